@@ -1,0 +1,54 @@
+# volcast: a volume ray caster with a scalar reference renderer and OpenCL backends.
+cmake_minimum_required(VERSION 3.20)
+project(volcast VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VOLCAST_BUILD_TESTS "Build the test suite" ON)
+option(VOLCAST_BUILD_BENCH "Build the benchmarks" ON)
+
+# Every dependency is found once, here.
+find_package(Threads REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+if(VOLCAST_BUILD_TESTS)
+  find_package(doctest CONFIG REQUIRED)
+endif()
+
+include(cmake/warnings.cmake)
+include(GNUInstallDirs)
+
+add_subdirectory(engine)
+add_subdirectory(apps)
+if(VOLCAST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VOLCAST_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Installation: headers, library, CLI and a package config for find_package(volcast).
+include(CMakePackageConfigHelpers)
+install(TARGETS volcast_engine volcast_warnings EXPORT volcastTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY engine/include/volcast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT volcastTargets NAMESPACE volcast::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/volcast)
+configure_package_config_file(cmake/volcastConfig.cmake.in
+        ${CMAKE_CURRENT_BINARY_DIR}/volcastConfig.cmake
+        INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/volcast)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/volcastConfigVersion.cmake
+        COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/volcastConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/volcastConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/volcast)

@@ -1,0 +1,203 @@
+// The volcast CLI: parse arguments, call the engine, report. Exit 1 for bad input, 2 for
+// device or runtime failures.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+
+#include "volcast/error.h"
+#include "volcast/renderer.h"
+#include "volcast/scene.h"
+
+namespace {
+
+using namespace volcast;
+
+std::string vec_str(const Vec3d& v) {
+  std::ostringstream o;
+  o << "(" << v.x << ", " << v.y << ", " << v.z << ")";
+  return o.str();
+}
+
+// "WxH" with W, H >= 1
+std::pair<int, int> parse_size(const std::string& s) {
+  const std::size_t x = s.find('x');
+  auto parse = [&](const std::string& part) {
+    std::size_t used = 0;
+    long v = 0;
+    try {
+      v = std::stol(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != part.size() || v < 1 || v > 65536)
+      throw InputError("--size: expected WIDTHxHEIGHT with each in [1, 65536], got '" + s + "'");
+    return int(v);
+  };
+  if (x == std::string::npos) throw InputError("--size: expected WIDTHxHEIGHT (e.g. 640x480), got '" + s + "'");
+  return {parse(s.substr(0, x)), parse(s.substr(x + 1))};
+}
+
+// Fails before rendering when an output's directory does not exist.
+void check_output_dir(const std::string& path, const std::string& flag) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  struct stat st {};
+  if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+    throw InputError(flag + ": the directory '" + dir + "' of '" + path + "' does not exist");
+}
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+  void update(double fraction) {
+    if (!enabled_) return;
+    const int percent = int(fraction * 100);
+    if (percent == last_) return;
+    last_ = percent;
+    const int filled = percent * 40 / 100;
+    std::fprintf(stderr, "\rrendering [%s%s] %3d%%", std::string(std::size_t(filled), '#').c_str(),
+                 std::string(std::size_t(40 - filled), ' ').c_str(), percent);
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_ && last_ >= 0) std::fprintf(stderr, "\r%60s\r", "");
+  }
+
+ private:
+  bool enabled_;
+  int last_ = -1;
+};
+
+struct RenderArgs {
+  std::string scene_path;
+  std::string output = "volcast.exr";
+  std::string png;
+  std::string backend = "auto";
+  std::string size;
+  std::optional<double> step;
+  bool half = false;
+  bool quiet = false;
+};
+
+int run_render(const RenderArgs& a) {
+  Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
+  // Command-line values override the scene's
+  if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
+  if (a.step) scene.render.step = *a.step;
+  scene.camera.validate("--size/camera");
+  scene.render.validate("--step/render");
+  check_output_dir(a.output, "-o");
+  if (!a.png.empty()) check_output_dir(a.png, "--png");
+
+  std::string note;
+  auto renderer = make_renderer(parse_backend(a.backend), &note);
+  if (!a.quiet && a.backend == "auto") std::cerr << "volcast: " << note << "\n";
+  ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
+  RenderResult result = renderer->render(scene, [&](double f) { bar.update(f); });
+  bar.finish();
+  write_exr(result.image, a.output, a.half ? ExrPixelType::half : ExrPixelType::float32);
+  if (!a.png.empty()) write_png(result.image, a.png, scene.render.background);
+  if (!a.quiet) {
+    const double rate = result.stats.seconds > 0 ? double(result.stats.samples) / result.stats.seconds : 0.0;
+    std::fprintf(stderr, "volcast: %dx%d, %s on %s, %.3f s, %.1f M samples/s -> %s%s%s\n", scene.camera.width,
+                 scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
+                 rate / 1e6, a.output.c_str(), a.png.empty() ? "" : ", ", a.png.c_str());
+  }
+  return 0;
+}
+
+int run_info(const std::string& path) {
+  const Scene s = load_scene(path);
+  const Volume& v = *s.volume;
+  const auto [lo, hi] = v.range();
+  std::cout << "scene:        " << s.source << "\n"
+            << "volume:       " << s.volume_source << "\n"
+            << "  dims:       " << v.dims()[0] << " x " << v.dims()[1] << " x " << v.dims()[2] << " ("
+            << v.voxel_count() << " voxels, " << v.size_bytes() << " bytes)\n"
+            << "  dtype:      " << to_string(v.type()) << "\n"
+            << "  range:      [" << lo << ", " << hi << "]\n"
+            << "  spacing:    " << vec_str(v.spacing()) << "\n"
+            << "  origin:     " << vec_str(v.origin()) << "\n"
+            << "  box:        " << vec_str(v.box_lo()) << " - " << vec_str(v.box_hi()) << "\n";
+  const TransferFunction& t = s.transfer;
+  if (t.kind() == TransferFunction::Kind::points) {
+    std::cout << "transfer:     " << t.points().size() << " control points over [" << t.points().front().value << ", "
+              << t.points().back().value << "]";
+  } else {
+    std::cout << "transfer:     label map of " << t.labels().size() << " labels";
+  }
+  std::cout << ", opacity_unit_distance " << t.opacity_unit_distance() << "\n";
+  const Camera& c = s.camera;
+  std::cout << "camera:       " << to_string(c.projection) << ", "
+            << (c.projection == Projection::perspective ? "fov_y " + std::to_string(c.fov_y) + " deg"
+                                                        : "view_height " + std::to_string(c.view_height))
+            << ", " << c.width << "x" << c.height << "\n"
+            << "  eye:        " << vec_str(c.eye) << "\n"
+            << "  center:     " << vec_str(c.center) << "\n"
+            << "  up:         " << vec_str(c.up) << "\n";
+  const RenderSettings& r = s.render;
+  std::cout << "render:       step " << r.step << ", " << to_string(r.interpolation) << ", early_termination "
+            << r.early_termination << ", background "
+            << (r.background ? vec_str(*r.background) : std::string("none (transparent)")) << ", precision "
+            << to_string(r.precision) << "\n";
+  return 0;
+}
+
+int run_diff(const std::string& a, const std::string& b) {
+  const ImageDiff d = diff_images(read_exr(a), read_exr(b));
+  std::printf("max_abs %.9g\nrmse %.9g\npsnr %.3f dB\n", d.max_abs, d.rmse, d.psnr);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"volcast: volume ray casting to OpenEXR"};
+  app.require_subcommand(1);
+  RenderArgs r;
+  auto* render = app.add_subcommand("render", "render a scene (the built-in paper scene without one) to EXR");
+  render->add_option("scene", r.scene_path, "scene JSON file");
+  render->add_option("-o,--output", r.output, "output EXR (default volcast.exr)");
+  render->add_option("--png", r.png, "also write an 8-bit sRGB PNG preview");
+  render->add_option("--backend", r.backend, "auto | scalar | opencl (default auto)");
+  render->add_option("--size", r.size, "image size WIDTHxHEIGHT, overrides the scene");
+  render->add_option("--step", r.step, "sampling step in world units, overrides the scene");
+  render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
+  render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
+  std::string info_path;
+  auto* info = app.add_subcommand("info", "print what a scene resolves to, without rendering");
+  info->add_option("scene", info_path, "scene JSON file")->required();
+  std::string diff_a, diff_b;
+  auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR");
+  diff->add_option("a", diff_a, "first EXR")->required();
+  diff->add_option("b", diff_b, "second EXR")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "volcast: error: " << e.what() << "\n" << "run 'volcast --help' for usage\n";
+    return 1;
+  }
+  try {
+    if (*render) return run_render(r);
+    if (*info) return run_info(info_path);
+    if (*diff) return run_diff(diff_a, diff_b);
+  } catch (const InputError& e) {
+    std::cerr << "volcast: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "volcast: error: " << e.what() << "\n";
+    return 2;
+  }
+  return 1;
+}

@@ -1,0 +1,62 @@
+// A float RGBA image, premultiplied alpha, row 0 at the top, plus metadata that the EXR
+// writer stores as header attributes.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "volcast/vec.h"
+
+namespace volcast {
+
+struct ImageMetadata {
+  std::map<std::string, std::string> strings;
+  std::map<std::string, double> numbers;
+};
+
+class Image {
+ public:
+  Image() = default;
+  Image(int width, int height);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  float* pixel(int x, int y) { return &rgba_[4 * (static_cast<std::size_t>(y) * width_ + x)]; }
+  const float* pixel(int x, int y) const { return &rgba_[4 * (static_cast<std::size_t>(y) * width_ + x)]; }
+  std::vector<float>& rgba() { return rgba_; }
+  const std::vector<float>& rgba() const { return rgba_; }
+
+  ImageMetadata metadata;
+
+ private:
+  int width_ = 0, height_ = 0;
+  std::vector<float> rgba_;
+};
+
+enum class ExrPixelType { float32, half };
+
+// Writes R, G, B, A and the metadata (attribute names "volcast:<key>") atomically: to a
+// temporary file in the same directory, then renamed over `path`. On failure nothing is
+// left behind and an existing `path` is untouched. Throws RuntimeError.
+void write_exr(const Image& image, const std::string& path, ExrPixelType type = ExrPixelType::float32);
+
+// Reads R, G, B, A (a missing A reads as 1) and the volcast metadata. Throws InputError
+// naming the file when it cannot be read.
+Image read_exr(const std::string& path);
+
+// Writes an 8-bit sRGB PNG preview: the premultiplied image composited over `under`
+// (white when unset), atomically like write_exr.
+void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under = std::nullopt);
+
+struct ImageDiff {
+  double max_abs = 0;  // over all channels
+  double rmse = 0;     // over all channels
+  double psnr = 0;     // 20 log10(1 / rmse), +inf when identical
+};
+// Throws InputError when the sizes differ.
+ImageDiff diff_images(const Image& a, const Image& b);
+
+}  // namespace volcast

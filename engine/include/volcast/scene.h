@@ -1,0 +1,62 @@
+// A scene: volume, transfer function, camera and render settings, from JSON or built-in.
+//
+// The JSON format and every key's default are documented in README.md ("Scene files").
+// Relative file paths are relative to the scene file's directory.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "volcast/camera.h"
+#include "volcast/generators.h"
+#include "volcast/settings.h"
+#include "volcast/transfer_function.h"
+#include "volcast/volume.h"
+
+namespace volcast {
+
+enum class Endian { little, big };
+
+// A raw volume file: dims x bytes-per-voxel bytes after `offset` header bytes.
+struct RawFileSpec {
+  std::string path;
+  DataType type = DataType::uint8;
+  Grid grid;
+  Endian endian = Endian::little;
+  std::uint64_t offset = 0;
+};
+
+// Reads a raw file. Throws InputError (naming `where`) when the file is missing or its
+// size differs from offset + dims x bytes per voxel (both numbers are given), and checks
+// memory before allocating.
+Volume load_raw(const RawFileSpec& spec, const std::string& where);
+
+struct Scene {
+  std::shared_ptr<const Volume> volume;
+  TransferFunction transfer;
+  Camera camera;
+  RenderSettings render;
+  std::string source = "built-in paper scene";  // where the scene came from
+  std::string volume_source;                    // generator name or volume file path
+
+  // Validates camera and settings (e.g. after command-line overrides).
+  void validate() const;
+};
+
+// Reads and validates a scene file. Every problem is an InputError that names the file
+// and the JSON key path ("scene.json: camera.fov_y: ...").
+Scene load_scene(const std::string& path);
+// The same from text; `name` is used in messages and `base_dir` resolves relative paths.
+Scene parse_scene(const std::string& json_text, const std::string& name, const std::string& base_dir);
+
+// The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
+// that shows the cube, the sphere and the core.
+Scene default_scene();
+
+// The camera the scene format uses when `camera` omits eye/center: looking at the box
+// centre from the direction (1, 0.75, 0.6) (z up), far enough for a 30 degree perspective
+// view to frame the box's bounding sphere.
+Camera default_camera(const Volume& volume);
+
+}  // namespace volcast

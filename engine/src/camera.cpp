@@ -1,0 +1,44 @@
+// Camera validation and frame (docs/model.md section 2).
+#include "volcast/camera.h"
+
+#include <cmath>
+#include <string>
+
+#include "volcast/error.h"
+
+namespace volcast {
+
+std::string_view to_string(Projection projection) {
+  return projection == Projection::orthographic ? "orthographic" : "perspective";
+}
+
+Projection parse_projection(std::string_view name) {
+  if (name == "orthographic") return Projection::orthographic;
+  if (name == "perspective") return Projection::perspective;
+  throw InputError("unknown projection '" + std::string(name) + "', expected one of: orthographic, perspective");
+}
+
+void Camera::validate(const std::string& where) const {
+  auto fail = [&](const std::string& key, const std::string& what) {
+    throw InputError(where + "." + key + ": " + what);
+  };
+  if (!is_finite(eye)) fail("eye", "must be three finite numbers");
+  if (!is_finite(center)) fail("center", "must be three finite numbers");
+  if (!is_finite(up)) fail("up", "must be three finite numbers");
+  if (length(eye - center) == 0) fail("center", "must differ from eye (the view direction is undefined)");
+  if (length(up) == 0) fail("up", "must not be the zero vector");
+  if (!(length(cross(up, w())) > 1e-6 * length(up)))
+    fail("up", "must not be parallel to the view direction (eye - center)");
+  if (projection == Projection::perspective && !(std::isfinite(fov_y) && fov_y > 0 && fov_y < 180))
+    fail("fov_y", "must be in (0, 180) degrees, got " + std::to_string(fov_y));
+  if (projection == Projection::orthographic && !(std::isfinite(view_height) && view_height > 0))
+    fail("view_height", "must be a finite number > 0, got " + std::to_string(view_height));
+  if (width < 1) fail("width", "must be >= 1, got " + std::to_string(width));
+  if (height < 1) fail("height", "must be >= 1, got " + std::to_string(height));
+}
+
+Vec3d Camera::w() const { return normalize(eye - center); }
+Vec3d Camera::u() const { return normalize(cross(up, w())); }
+Vec3d Camera::v() const { return cross(w(), u()); }
+
+}  // namespace volcast

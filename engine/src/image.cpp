@@ -1,0 +1,32 @@
+// Image storage and comparison.
+#include "volcast/image.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "volcast/error.h"
+
+namespace volcast {
+
+Image::Image(int width, int height)
+    : width_(width), height_(height), rgba_(4 * static_cast<std::size_t>(width) * height, 0.0f) {}
+
+ImageDiff diff_images(const Image& a, const Image& b) {
+  if (a.width() != b.width() || a.height() != b.height())
+    throw InputError("images differ in size: " + std::to_string(a.width()) + "x" + std::to_string(a.height()) +
+                     " and " + std::to_string(b.width()) + "x" + std::to_string(b.height()));
+  ImageDiff d;
+  double sum_sq = 0;
+  const std::size_t n = a.rgba().size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = std::abs(double(a.rgba()[i]) - double(b.rgba()[i]));
+    d.max_abs = std::max(d.max_abs, e);
+    sum_sq += e * e;
+  }
+  d.rmse = n ? std::sqrt(sum_sq / double(n)) : 0.0;
+  d.psnr = d.rmse > 0 ? 20 * std::log10(1.0 / d.rmse) : std::numeric_limits<double>::infinity();
+  return d;
+}
+
+}  // namespace volcast

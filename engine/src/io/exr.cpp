@@ -1,0 +1,93 @@
+// OpenEXR output and input of float RGBA images with volcast metadata attributes.
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
+#include <ImfStringAttribute.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfArray.h>
+#include <half.h>
+
+#include <string>
+#include <vector>
+
+#include "io/atomic_file.h"
+#include "volcast/error.h"
+#include "volcast/image.h"
+
+namespace volcast {
+
+namespace {
+constexpr const char* kPrefix = "volcast:";
+constexpr const char* kChannels[4] = {"R", "G", "B", "A"};
+}  // namespace
+
+void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
+  if (image.width() < 1 || image.height() < 1) throw RuntimeError("cannot write '" + path + "': the image is empty");
+  io::write_atomically(path, [&](const std::string& temp) {
+    try {
+      Imf::Header header(image.width(), image.height());
+      const Imf::PixelType pixel_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
+      for (const char* c : kChannels) header.channels().insert(c, Imf::Channel(pixel_type));
+      for (const auto& [key, value] : image.metadata.strings)
+        header.insert(kPrefix + key, Imf::StringAttribute(value));
+      for (const auto& [key, value] : image.metadata.numbers)
+        header.insert(kPrefix + key, Imf::DoubleAttribute(value));
+
+      // Interleaved RGBA: x stride 4 floats, y stride one row
+      const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(image.width());
+      Imf::FrameBuffer frame;
+      std::vector<half> halves;
+      if (type == ExrPixelType::half) {
+        halves.assign(image.rgba().begin(), image.rgba().end());
+        const std::size_t hxs = 4 * sizeof(half), hys = hxs * std::size_t(image.width());
+        for (int c = 0; c < 4; ++c)
+          frame.insert(kChannels[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves.data() + c), hxs, hys));
+      } else {
+        char* base = const_cast<char*>(reinterpret_cast<const char*>(image.rgba().data()));
+        for (int c = 0; c < 4; ++c)
+          frame.insert(kChannels[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+      }
+      Imf::OutputFile file(temp.c_str(), header);
+      file.setFrameBuffer(frame);
+      file.writePixels(image.height());
+    } catch (const std::exception& e) {
+      throw RuntimeError("cannot write '" + path + "': " + e.what());
+    }
+  });
+}
+
+Image read_exr(const std::string& path) {
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imath::Box2i dw = file.header().dataWindow();
+    const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
+    Image image(width, height);
+    const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(width);
+    // Slices are addressed relative to the data window's origin
+    char* base = reinterpret_cast<char*>(image.rgba().data()) -
+                 (std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs) + std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(ys));
+    Imf::FrameBuffer frame;
+    for (int c = 0; c < 4; ++c)
+      frame.insert(kChannels[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+    file.setFrameBuffer(frame);
+    file.readPixels(dw.min.y, dw.max.y);
+    const std::string prefix = kPrefix;
+    for (auto it = file.header().begin(); it != file.header().end(); ++it) {
+      const std::string name = it.name();
+      if (name.rfind(prefix, 0) != 0) continue;
+      const std::string key = name.substr(prefix.size());
+      if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) image.metadata.strings[key] = s->value();
+      else if (auto* d = dynamic_cast<const Imf::DoubleAttribute*>(&it.attribute())) image.metadata.numbers[key] = d->value();
+    }
+    return image;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError("cannot read EXR '" + path + "': " + e.what());
+  }
+}
+
+}  // namespace volcast

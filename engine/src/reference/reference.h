@@ -1,0 +1,233 @@
+// The scalar reference renderer's steps, one function per step of docs/model.md, templated
+// on the arithmetic (float or double). This is the oracle: it is written to be read next to
+// the model, not to be fast. Tests call these functions directly.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "volcast/camera.h"
+#include "volcast/transfer_function.h"
+#include "volcast/vec.h"
+#include "volcast/volume.h"
+
+namespace volcast::reference {
+
+template <class Real>
+struct Ray {
+  Vec3<Real> origin;
+  Vec3<Real> direction;  // unit length
+};
+
+// Camera rays, model section 2, with the frame computed in Real.
+template <class Real>
+class CameraRays {
+ public:
+  explicit CameraRays(const Camera& camera)
+      : orthographic_(camera.projection == Projection::orthographic),
+        width_(camera.width),
+        height_(camera.height) {
+    eye_ = Vec3<Real>(camera.eye);
+    w_ = normalize(Vec3<Real>(camera.eye) - Vec3<Real>(camera.center));
+    u_ = normalize(cross(Vec3<Real>(camera.up), w_));
+    v_ = cross(w_, u_);
+    aspect_ = Real(camera.width) / Real(camera.height);
+    // Orthographic: half the view height in world units; perspective: tan(fov_y / 2)
+    half_height_ = orthographic_ ? Real(camera.view_height) / 2
+                                 : Real(std::tan(Real(camera.fov_y) * Real(3.14159265358979323846) / 360));
+  }
+
+  Ray<Real> ray(int px, int py) const {
+    // Normalised image coordinates of the pixel centre; row 0 is the top
+    const Real sx = 2 * (Real(px) + Real(0.5)) / Real(width_) - 1;
+    const Real sy = 1 - 2 * (Real(py) + Real(0.5)) / Real(height_);
+    const Real right = sx * aspect_ * half_height_;
+    const Real up = sy * half_height_;
+    if (orthographic_) return {eye_ + right * u_ + up * v_, -w_};
+    return {eye_, normalize(-w_ + right * u_ + up * v_)};
+  }
+
+ private:
+  bool orthographic_;
+  int width_, height_;
+  Vec3<Real> eye_, u_, v_, w_;
+  Real aspect_, half_height_;
+};
+
+template <class Real>
+struct Chord {
+  Real t_in, t_out;
+};
+
+// Robust slab test, model section 3. Axes with a zero direction component (either sign)
+// are tested by containment, so no 0 * inf arises; t_in is clamped to 0.
+template <class Real>
+std::optional<Chord<Real>> intersect_box(const Ray<Real>& ray, const Vec3<Real>& lo, const Vec3<Real>& hi) {
+  Real t_in = 0;
+  Real t_out = std::numeric_limits<Real>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    const Real o = ray.origin[a], d = ray.direction[a];
+    if (d == 0) {
+      // Parallel to this pair of faces: inside the slab (faces included) or a miss
+      if (o < lo[a] || o > hi[a]) return std::nullopt;
+      continue;
+    }
+    const Real t0 = (lo[a] - o) / d, t1 = (hi[a] - o) / d;
+    t_in = std::max(t_in, std::min(t0, t1));
+    t_out = std::min(t_out, std::max(t0, t1));
+  }
+  if (!(t_out > t_in)) return std::nullopt;
+  return Chord<Real>{t_in, t_out};
+}
+
+// A read-only view of the voxels with the grid geometry in Real.
+template <class Real, class Voxel>
+struct GridView {
+  const Voxel* data;
+  std::uint64_t n[3];
+  Vec3<Real> origin, spacing;
+
+  GridView(const Voxel* voxels, const Grid& grid)
+      : data(voxels), n{grid.dims[0], grid.dims[1], grid.dims[2]},
+        origin(grid.origin), spacing(grid.spacing) {}
+
+  Real voxel(std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
+    return Real(data[i + n[0] * (j + n[1] * k)]);
+  }
+
+  // Voxel coordinate q = (p - origin) / spacing, clamped per axis to [0, n - 1]
+  Vec3<Real> voxel_coord(const Vec3<Real>& p) const {
+    Vec3<Real> q = (p - origin) / spacing;
+    for (int a = 0; a < 3; ++a) q[a] = std::clamp(q[a], Real(0), Real(n[a] - 1));
+    return q;
+  }
+};
+
+// Nearest: round(q) = floor(q + 0.5) per axis, model section 4.
+template <class Real, class Voxel>
+Real sample_nearest(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
+  const Vec3<Real> q = grid.voxel_coord(p);
+  std::uint64_t idx[3];
+  for (int a = 0; a < 3; ++a)
+    idx[a] = std::min(static_cast<std::uint64_t>(std::floor(q[a] + Real(0.5))), grid.n[a] - 1);
+  return grid.voxel(idx[0], idx[1], idx[2]);
+}
+
+// Trilinear: i = min(floor(q), n - 2), f = q - i, blend of the 8 neighbours, model section 4.
+template <class Real, class Voxel>
+Real sample_trilinear(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
+  const Vec3<Real> q = grid.voxel_coord(p);
+  std::uint64_t i0[3], i1[3];
+  Real f[3];
+  for (int a = 0; a < 3; ++a) {
+    if (grid.n[a] == 1) {
+      i0[a] = i1[a] = 0;
+      f[a] = 0;
+      continue;
+    }
+    i0[a] = std::min(static_cast<std::uint64_t>(std::floor(q[a])), grid.n[a] - 2);
+    i1[a] = i0[a] + 1;
+    f[a] = q[a] - Real(i0[a]);
+  }
+  // Blend along x, then y, then z
+  auto lerp = [](Real a, Real b, Real t) { return (1 - t) * a + t * b; };
+  const Real c00 = lerp(grid.voxel(i0[0], i0[1], i0[2]), grid.voxel(i1[0], i0[1], i0[2]), f[0]);
+  const Real c10 = lerp(grid.voxel(i0[0], i1[1], i0[2]), grid.voxel(i1[0], i1[1], i0[2]), f[0]);
+  const Real c01 = lerp(grid.voxel(i0[0], i0[1], i1[2]), grid.voxel(i1[0], i0[1], i1[2]), f[0]);
+  const Real c11 = lerp(grid.voxel(i0[0], i1[1], i1[2]), grid.voxel(i1[0], i1[1], i1[2]), f[0]);
+  return lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]);
+}
+
+template <class Real>
+struct Sample {
+  Vec3<Real> color;  // r, g, b (not premultiplied)
+  Real opacity;      // per opacity_unit_distance
+};
+
+// Piecewise-linear control points, model section 5(a).
+template <class Real>
+class PointsClassifier {
+ public:
+  explicit PointsClassifier(const TransferFunction& tf) {
+    for (const ControlPoint& p : tf.points()) {
+      x_.push_back(Real(p.value));
+      rgba_.push_back({Vec3<Real>(Real(p.rgba.r), Real(p.rgba.g), Real(p.rgba.b)), Real(p.rgba.a)});
+    }
+  }
+  Sample<Real> operator()(Real x) const {
+    if (x <= x_.front()) return rgba_.front();
+    if (x >= x_.back()) return rgba_.back();
+    // First i with x < x_i; then x_{i-1} <= x < x_i
+    const std::size_t i = std::size_t(std::upper_bound(x_.begin(), x_.end(), x) - x_.begin());
+    const Real f = (x - x_[i - 1]) / (x_[i] - x_[i - 1]);
+    const Sample<Real>& a = rgba_[i - 1];
+    const Sample<Real>& b = rgba_[i];
+    return {(1 - f) * a.color + f * b.color, (1 - f) * a.opacity + f * b.opacity};
+  }
+
+ private:
+  std::vector<Real> x_;
+  std::vector<Sample<Real>> rgba_;
+};
+
+// Label map, model section 5(b): a table over the integer type's whole range.
+template <class Real>
+class LabelClassifier {
+ public:
+  LabelClassifier(const TransferFunction& tf, DataType type) {
+    const auto [lo, hi] = type_limits(type);
+    lo_ = static_cast<std::int64_t>(lo);
+    table_.assign(static_cast<std::size_t>(hi - lo + 1), Sample<Real>{{0, 0, 0}, 0});
+    for (const auto& [label, c] : tf.labels())
+      if (label >= lo_ && label <= static_cast<std::int64_t>(hi))
+        table_[std::size_t(label - lo_)] = {Vec3<Real>(Real(c.r), Real(c.g), Real(c.b)), Real(c.a)};
+  }
+  // x is a voxel value taken with nearest sampling, so it is an integer of the type
+  Sample<Real> operator()(Real x) const { return table_[std::size_t(std::int64_t(x) - lo_)]; }
+
+ private:
+  std::int64_t lo_ = 0;
+  std::vector<Sample<Real>> table_;
+};
+
+// Opacity of a segment of length d: 1 - (1 - a)^(d / unit), model section 5.
+template <class Real>
+Real segment_alpha(Real a, Real d, Real unit) {
+  return -std::expm1((d / unit) * std::log1p(-a));
+}
+
+template <class Real>
+struct RayResult {
+  Vec3<Real> color{0, 0, 0};  // premultiplied
+  Real transmittance = 1;
+  std::uint64_t samples = 0;
+};
+
+// Midpoint segments over [t_in, t_out] and front-to-back compositing, model sections 4
+// and 6. `segment(m, d)` returns the colour and alpha of the segment of length d whose
+// midpoint is at t = m.
+template <class Real, class SegmentFn>
+RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termination, SegmentFn&& segment) {
+  RayResult<Real> result;
+  const Real chord = t_out - t_in;
+  const std::uint64_t n = static_cast<std::uint64_t>(std::ceil(chord / step));
+  for (std::uint64_t k = 0; k < n; ++k) {
+    // Segment k: [t_k, t_k + d_k], the last one shorter
+    const Real t_k = t_in + Real(k) * step;
+    const Real d_k = std::min(step, t_out - t_k);
+    if (!(d_k > 0)) continue;
+    const auto [c, alpha] = segment(t_k + d_k / 2, d_k);
+    // C += T alpha c, T *= 1 - alpha
+    result.color = result.color + (result.transmittance * alpha) * c;
+    result.transmittance *= 1 - alpha;
+    ++result.samples;
+    if (1 - result.transmittance >= early_termination) break;
+  }
+  return result;
+}
+
+}  // namespace volcast::reference

@@ -1,0 +1,440 @@
+// Scene files: JSON parsing with key paths in every error, defaults, and raw volume loading.
+#include "volcast/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include "volcast/error.h"
+
+namespace volcast {
+
+using nlohmann::json;
+
+namespace {
+
+// Where a value sits: the scene file and the key path inside it ("camera.eye[1]").
+struct Where {
+  const std::string& file;
+  std::string path;
+
+  Where operator/(const std::string& key) const { return {file, path.empty() ? key : path + "." + key}; }
+  Where operator[](std::size_t i) const { return {file, path + "[" + std::to_string(i) + "]"}; }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw InputError(file + ": " + (path.empty() ? std::string("top level") : path) + ": " + what);
+  }
+  std::string prefix() const { return file + ": " + path; }
+};
+
+std::string type_name(const json& j) {
+  if (j.is_number_integer()) return "integer " + j.dump();
+  if (j.is_number()) return "number " + j.dump();
+  if (j.is_string()) return "string " + j.dump();
+  if (j.is_boolean()) return "boolean " + j.dump();
+  if (j.is_null()) return "null";
+  if (j.is_array()) return "an array of " + std::to_string(j.size());
+  return "an object";
+}
+
+std::string join(std::initializer_list<const char*> keys) {
+  std::string out;
+  for (const char* k : keys) out += (out.empty() ? "" : ", ") + std::string(k);
+  return out;
+}
+
+const json& require_object(const json& j, const Where& at) {
+  if (!j.is_object()) at.fail("expected an object, got " + type_name(j));
+  return j;
+}
+
+// Unknown keys are errors: a typo must not be silently ignored.
+void check_keys(const json& obj, const Where& at, std::initializer_list<const char*> allowed) {
+  for (auto it = obj.begin(); it != obj.end(); ++it) {
+    const bool known = std::any_of(allowed.begin(), allowed.end(), [&](const char* k) { return it.key() == k; });
+    if (!known) (at / it.key()).fail("unknown key '" + it.key() + "', expected one of: " + join(allowed));
+  }
+}
+
+double as_number(const json& j, const Where& at) {
+  if (!j.is_number()) at.fail("expected a number, got " + type_name(j));
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) at.fail("expected a finite number");
+  return v;
+}
+
+std::string as_string(const json& j, const Where& at) {
+  if (!j.is_string()) at.fail("expected a string, got " + type_name(j));
+  return j.get<std::string>();
+}
+
+std::int64_t as_integer(const json& j, const Where& at, std::int64_t lo, std::int64_t hi) {
+  if (!j.is_number_integer()) at.fail("expected an integer, got " + type_name(j));
+  if (j.is_number_unsigned() && j.get<std::uint64_t>() > std::uint64_t(std::numeric_limits<std::int64_t>::max()))
+    at.fail("expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+  const std::int64_t v = j.get<std::int64_t>();
+  if (v < lo || v > hi)
+    at.fail("expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + j.dump());
+  return v;
+}
+
+const json& as_array(const json& j, const Where& at, std::size_t n) {
+  if (!j.is_array() || j.size() != n)
+    at.fail("expected an array of " + std::to_string(n) + " numbers, got " + type_name(j));
+  return j;
+}
+
+Vec3d as_vec3(const json& j, const Where& at) {
+  as_array(j, at, 3);
+  return {as_number(j[0], at[0]), as_number(j[1], at[1]), as_number(j[2], at[2])};
+}
+
+Vec3d as_positive_vec3(const json& j, const Where& at) {
+  const Vec3d v = as_vec3(j, at);
+  for (std::size_t a = 0; a < 3; ++a)
+    if (!(v[int(a)] > 0)) at[a].fail("expected a number > 0, got " + j[a].dump());
+  return v;
+}
+
+Dims as_dims(const json& j, const Where& at) {
+  if (!j.is_array() || j.size() != 3) at.fail("expected an array of 3 integers, got " + type_name(j));
+  Dims d{};
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (!j[a].is_number_integer()) at[a].fail("expected an integer >= 1, got " + type_name(j[a]));
+    if (!j[a].is_number_unsigned() || j[a].get<std::uint64_t>() == 0)
+      at[a].fail("expected an integer >= 1, got " + j[a].dump());
+    d[a] = j[a].get<std::uint64_t>();
+  }
+  return d;
+}
+
+template <class Parse>
+auto as_choice(const json& j, const Where& at, Parse parse) {
+  const std::string s = as_string(j, at);
+  try {
+    return parse(s);
+  } catch (const InputError& e) {
+    at.fail(e.what());
+  }
+}
+
+// Reads dims, dtype, spacing and origin and checks the size and memory before anything
+// is allocated.
+Grid parse_grid(const json& v, const Where& at, Dims default_dims, DataType type) {
+  Grid grid;
+  grid.dims = v.contains("dims") ? as_dims(v["dims"], at / "dims") : default_dims;
+  if (v.contains("spacing")) grid.spacing = as_positive_vec3(v["spacing"], at / "spacing");
+  if (v.contains("origin")) grid.origin = as_vec3(v["origin"], at / "origin");
+  const std::string where = (at / "dims").prefix();
+  try {
+    check_fits_in_memory(checked_volume_bytes(grid.dims, type, where), where);
+  } catch (const InputError& e) {
+    throw InputError(e.what());
+  }
+  return grid;
+}
+
+std::string resolve(const std::string& base_dir, const std::string& path) {
+  if (path.empty() || path[0] == '/' || base_dir.empty()) return path;
+  return base_dir + "/" + path;
+}
+
+struct ParsedVolume {
+  std::shared_ptr<const Volume> volume;
+  std::string source;
+  bool paper = false;
+};
+
+ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir) {
+  require_object(v, at);
+  const bool has_gen = v.contains("generator"), has_file = v.contains("file");
+  if (has_gen == has_file) at.fail("expected exactly one of 'generator' or 'file'");
+  ParsedVolume out;
+
+  if (has_file) {
+    check_keys(v, at, {"file", "dims", "dtype", "spacing", "origin", "endian", "offset"});
+    RawFileSpec spec;
+    spec.path = resolve(base_dir, as_string(v["file"], at / "file"));
+    if (!v.contains("dims")) (at / "dims").fail("is required for a raw volume file");
+    if (!v.contains("dtype")) (at / "dtype").fail("is required for a raw volume file (uint8, uint16, int16, float32)");
+    spec.type = as_choice(v["dtype"], at / "dtype", parse_data_type);
+    if (v.contains("endian")) {
+      const std::string e = as_string(v["endian"], at / "endian");
+      if (e == "little") spec.endian = Endian::little;
+      else if (e == "big") spec.endian = Endian::big;
+      else (at / "endian").fail("unknown endian '" + e + "', expected one of: little, big");
+    }
+    if (v.contains("offset"))
+      spec.offset = std::uint64_t(as_integer(v["offset"], at / "offset", 0, std::numeric_limits<std::int64_t>::max()));
+    spec.grid = parse_grid(v, at, {}, spec.type);
+    out.volume = std::make_shared<const Volume>(load_raw(spec, (at / "file").prefix()));
+    out.source = spec.path;
+    return out;
+  }
+
+  const GeneratorKind kind = as_choice(v["generator"], at / "generator", parse_generator_kind);
+  switch (kind) {
+    case GeneratorKind::paper: check_keys(v, at, {"generator", "dims", "dtype", "spacing", "origin"}); break;
+    case GeneratorKind::constant: check_keys(v, at, {"generator", "dims", "dtype", "spacing", "origin", "value"}); break;
+    case GeneratorKind::sphere:
+      check_keys(v, at, {"generator", "dims", "dtype", "spacing", "origin", "value", "center", "radius"});
+      break;
+    case GeneratorKind::linear:
+      check_keys(v, at, {"generator", "dims", "dtype", "spacing", "origin", "axis", "v0", "v1"});
+      break;
+    case GeneratorKind::marschner_lobb: check_keys(v, at, {"generator", "dims", "dtype", "spacing", "origin"}); break;
+  }
+  GeneratorParams p;
+  p.kind = kind;
+  const bool paper = kind == GeneratorKind::paper;
+  p.type = v.contains("dtype") ? as_choice(v["dtype"], at / "dtype", parse_data_type)
+                               : (paper ? DataType::uint8 : DataType::float32);
+  p.grid = parse_grid(v, at, paper ? Dims{256, 256, 256} : Dims{64, 64, 64}, p.type);
+  if (v.contains("value")) p.value = as_number(v["value"], at / "value");
+  if (v.contains("center")) p.center = as_vec3(v["center"], at / "center");
+  if (v.contains("radius")) {
+    p.radius = as_number(v["radius"], at / "radius");
+    if (!(*p.radius > 0)) (at / "radius").fail("expected a number > 0, got " + v["radius"].dump());
+  }
+  if (v.contains("axis")) {
+    const json& a = v["axis"];
+    if (a.is_string()) {
+      const std::string s = a.get<std::string>();
+      if (s == "x") p.axis = 0;
+      else if (s == "y") p.axis = 1;
+      else if (s == "z") p.axis = 2;
+      else (at / "axis").fail("unknown axis '" + s + "', expected one of: x, y, z, 0, 1, 2");
+    } else {
+      p.axis = int(as_integer(a, at / "axis", 0, 2));
+    }
+  }
+  if (v.contains("v0")) p.v0 = as_number(v["v0"], at / "v0");
+  if (v.contains("v1")) p.v1 = as_number(v["v1"], at / "v1");
+  out.volume = std::make_shared<const Volume>(generate(p));
+  out.source = std::string(to_string(kind));
+  out.paper = paper;
+  return out;
+}
+
+Rgba as_rgba(const json& j, const Where& at) {
+  as_array(j, at, 4);
+  return {as_number(j[0], at[0]), as_number(j[1], at[1]), as_number(j[2], at[2]), as_number(j[3], at[3])};
+}
+
+TransferFunction parse_transfer(const json& t, const Where& at, const Volume& volume) {
+  require_object(t, at);
+  check_keys(t, at, {"points", "labels", "opacity_unit_distance"});
+  const bool has_points = t.contains("points"), has_labels = t.contains("labels");
+  if (has_points == has_labels) at.fail("expected exactly one of 'points' or 'labels'");
+  double unit = 1.0;
+  if (t.contains("opacity_unit_distance")) {
+    unit = as_number(t["opacity_unit_distance"], at / "opacity_unit_distance");
+    if (!(unit > 0)) (at / "opacity_unit_distance").fail("expected a number > 0, got " + t["opacity_unit_distance"].dump());
+  }
+  try {
+    if (has_points) {
+      const json& pts = t["points"];
+      const Where pat = at / "points";
+      if (!pts.is_array() || pts.empty()) pat.fail("expected a non-empty array of [value, r, g, b, a], got " + type_name(pts));
+      std::vector<ControlPoint> points;
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        const json& p = pts[i];
+        if (!p.is_array() || p.size() != 5) pat[i].fail("expected [value, r, g, b, a], got " + type_name(p));
+        ControlPoint cp;
+        cp.value = as_number(p[0], pat[i][0]);
+        cp.rgba = {as_number(p[1], pat[i][1]), as_number(p[2], pat[i][2]), as_number(p[3], pat[i][3]),
+                   as_number(p[4], pat[i][4])};
+        points.push_back(cp);
+      }
+      return TransferFunction::from_points(std::move(points), unit);
+    }
+    const json& labels = t["labels"];
+    const Where lat = at / "labels";
+    if (!labels.is_object()) lat.fail("expected an object mapping label values to [r, g, b, a], got " + type_name(labels));
+    if (!is_integer(volume.type()))
+      lat.fail("a label map needs an integer volume (uint8, uint16, int16), the volume is " +
+               std::string(to_string(volume.type())));
+    const auto [lo, hi] = type_limits(volume.type());
+    std::map<std::int64_t, Rgba> map;
+    for (auto it = labels.begin(); it != labels.end(); ++it) {
+      const Where kat = lat / it.key();
+      std::size_t used = 0;
+      long long label = 0;
+      try {
+        label = std::stoll(it.key(), &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != it.key().size()) kat.fail("label keys must be integers, got '" + it.key() + "'");
+      if (double(label) < lo || double(label) > hi)
+        kat.fail("label " + it.key() + " is outside the range of " + std::string(to_string(volume.type())) + " [" +
+                 std::to_string(std::int64_t(lo)) + ", " + std::to_string(std::int64_t(hi)) + "]");
+      map[label] = as_rgba(it.value(), kat);
+    }
+    return TransferFunction::from_labels(std::move(map), unit);
+  } catch (const InputError& e) {
+    // Messages from TransferFunction name the entry ("points[2]: ...") but not the file
+    const std::string msg = e.what();
+    if (msg.rfind(at.file + ":", 0) == 0) throw;
+    throw InputError(at.prefix() + "." + msg);
+  }
+}
+
+TransferFunction default_transfer(const Volume& volume) {
+  const auto [lo, hi] = volume.range();
+  return TransferFunction::from_points({{lo, {1, 1, 1, 0}}, {hi, {1, 1, 1, 0.1}}}, 1.0);
+}
+
+Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
+  require_object(c, at);
+  check_keys(c, at, {"eye", "center", "up", "projection", "view_height", "fov_y", "width", "height"});
+  Camera cam = default_camera(volume);
+  if (c.contains("projection")) cam.projection = as_choice(c["projection"], at / "projection", parse_projection);
+  if (c.contains("center")) cam.center = as_vec3(c["center"], at / "center");
+  if (c.contains("eye")) {
+    cam.eye = as_vec3(c["eye"], at / "eye");
+  } else if (c.contains("center")) {
+    // Keep the default viewing direction and distance around the given centre
+    const Camera d = default_camera(volume);
+    cam.eye = cam.center + (d.eye - d.center);
+  }
+  if (c.contains("up")) cam.up = as_vec3(c["up"], at / "up");
+  if (c.contains("view_height")) cam.view_height = as_number(c["view_height"], at / "view_height");
+  if (c.contains("fov_y")) cam.fov_y = as_number(c["fov_y"], at / "fov_y");
+  if (c.contains("width")) cam.width = int(as_integer(c["width"], at / "width", 1, 1 << 16));
+  if (c.contains("height")) cam.height = int(as_integer(c["height"], at / "height", 1, 1 << 16));
+  cam.validate(at.prefix());
+  return cam;
+}
+
+RenderSettings parse_render(const json& r, const Where& at, const Volume& volume) {
+  require_object(r, at);
+  check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads"});
+  RenderSettings s;
+  const Vec3d sp = volume.spacing();
+  s.step = std::min({sp.x, sp.y, sp.z});
+  if (r.contains("step")) s.step = as_number(r["step"], at / "step");
+  if (r.contains("interpolation")) s.interpolation = as_choice(r["interpolation"], at / "interpolation", parse_interpolation);
+  if (r.contains("early_termination")) s.early_termination = as_number(r["early_termination"], at / "early_termination");
+  if (r.contains("background") && !r["background"].is_null()) s.background = as_vec3(r["background"], at / "background");
+  if (r.contains("precision")) s.precision = as_choice(r["precision"], at / "precision", parse_precision);
+  if (r.contains("threads")) s.threads = int(as_integer(r["threads"], at / "threads", 0, 1024));
+  s.validate(at.prefix());
+  return s;
+}
+
+}  // namespace
+
+Camera default_camera(const Volume& volume) {
+  const Vec3d lo = volume.box_lo(), hi = volume.box_hi();
+  const double radius = std::max(0.5 * length(hi - lo), 1e-6);
+  Camera cam;
+  cam.center = 0.5 * (lo + hi);
+  cam.up = {0, 0, 1};
+  cam.projection = Projection::perspective;
+  cam.fov_y = 30.0;
+  // Distance at which the bounding sphere just fits the vertical field of view
+  const double distance = radius / std::sin(cam.fov_y * 3.14159265358979323846 / 360.0);
+  cam.eye = cam.center + distance * normalize(Vec3d(1.0, 0.75, 0.6));
+  cam.view_height = 2 * radius;
+  cam.width = cam.height = 512;
+  return cam;
+}
+
+void Scene::validate() const {
+  camera.validate();
+  render.validate();
+}
+
+Volume load_raw(const RawFileSpec& spec, const std::string& where) {
+  const std::uint64_t payload = checked_volume_bytes(spec.grid.dims, spec.type, where);
+  struct stat st {};
+  if (stat(spec.path.c_str(), &st) != 0)
+    throw InputError(where + ": cannot open volume file '" + spec.path + "': " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw InputError(where + ": volume file '" + spec.path + "' is not a regular file");
+  const std::uint64_t expected = spec.offset + payload;
+  if (expected < payload || std::uint64_t(st.st_size) != expected)
+    throw InputError(where + ": volume file '" + spec.path + "' has " + std::to_string(st.st_size) +
+                     " bytes, expected " + std::to_string(expected) + " (" + std::to_string(spec.offset) +
+                     " header bytes + " + std::to_string(spec.grid.dims[0]) + " x " + std::to_string(spec.grid.dims[1]) +
+                     " x " + std::to_string(spec.grid.dims[2]) + " voxels x " +
+                     std::to_string(bytes_per_voxel(spec.type)) + " bytes)");
+  check_fits_in_memory(payload, where);
+  Volume volume(spec.type, spec.grid);
+  std::ifstream in(spec.path, std::ios::binary);
+  in.seekg(std::streamoff(spec.offset));
+  in.read(reinterpret_cast<char*>(volume.data()), std::streamsize(payload));
+  if (!in || std::uint64_t(in.gcount()) != payload)
+    throw InputError(where + ": cannot read " + std::to_string(payload) + " bytes from '" + spec.path + "'");
+  // Swap bytes when the file's byte order differs from this machine's
+  const std::size_t bpv = bytes_per_voxel(spec.type);
+  const bool host_little = [] { const std::uint16_t one = 1; return *reinterpret_cast<const std::uint8_t*>(&one) == 1; }();
+  if (bpv > 1 && (spec.endian == Endian::little) != host_little) {
+    std::byte* d = volume.data();
+    for (std::uint64_t i = 0; i < payload; i += bpv) std::reverse(d + i, d + i + bpv);
+  }
+  if (spec.type == DataType::float32) {
+    const float* f = volume.data_as<float>();
+    for (std::uint64_t i = 0; i < volume.voxel_count(); ++i)
+      if (!std::isfinite(f[i]))
+        throw InputError(where + ": volume file '" + spec.path + "' holds a non-finite value at byte offset " +
+                         std::to_string(spec.offset + 4 * i) + " (voxel " + std::to_string(i) + ")");
+  }
+  return volume;
+}
+
+Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // nlohmann's message names the byte; keep it, and the file
+    throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  }
+  const Where top{name, ""};
+  require_object(root, top);
+  check_keys(root, top, {"volume", "transfer", "camera", "render"});
+
+  Scene scene;
+  scene.source = name;
+  ParsedVolume v = root.contains("volume")
+                       ? parse_volume(root["volume"], top / "volume", base_dir)
+                       : ParsedVolume{std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true};
+  scene.volume = v.volume;
+  scene.volume_source = v.source;
+  scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
+                   : v.paper                 ? paper_transfer_function()
+                                             : default_transfer(*scene.volume);
+  scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", *scene.volume)
+                                         : default_camera(*scene.volume);
+  scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", *scene.volume);
+  return scene;
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open scene file: " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::size_t slash = path.find_last_of('/');
+  return parse_scene(text.str(), path, slash == std::string::npos ? "" : path.substr(0, slash));
+}
+
+Scene default_scene() {
+  Scene scene = parse_scene("{}", "built-in paper scene", "");
+  // Closer than the generic default: the cube fills 0.8 of the box, so frame the cube
+  scene.camera.eye = scene.camera.center + kPaperCubeHalf * (scene.camera.eye - scene.camera.center);
+  // A dark background so the white cube shows in the preview
+  scene.render.background = Vec3d(0.02, 0.02, 0.03);
+  scene.source = "built-in paper scene";
+  return scene;
+}
+
+}  // namespace volcast

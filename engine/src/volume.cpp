@@ -1,0 +1,170 @@
+// Volume storage, data types, size checks and the memory guard.
+#include "volcast/volume.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "volcast/error.h"
+
+namespace volcast {
+
+std::string_view to_string(DataType type) {
+  switch (type) {
+    case DataType::uint8: return "uint8";
+    case DataType::uint16: return "uint16";
+    case DataType::int16: return "int16";
+    case DataType::float32: return "float32";
+  }
+  return "?";
+}
+
+DataType parse_data_type(std::string_view name) {
+  for (DataType t : {DataType::uint8, DataType::uint16, DataType::int16, DataType::float32})
+    if (name == to_string(t)) return t;
+  throw InputError("unknown data type '" + std::string(name) +
+                   "', expected one of: uint8, uint16, int16, float32");
+}
+
+std::size_t bytes_per_voxel(DataType type) {
+  switch (type) {
+    case DataType::uint8: return 1;
+    case DataType::uint16: return 2;
+    case DataType::int16: return 2;
+    case DataType::float32: return 4;
+  }
+  return 0;
+}
+
+bool is_integer(DataType type) { return type != DataType::float32; }
+
+std::pair<double, double> type_limits(DataType type) {
+  switch (type) {
+    case DataType::uint8: return {0.0, 255.0};
+    case DataType::uint16: return {0.0, 65535.0};
+    case DataType::int16: return {-32768.0, 32767.0};
+    case DataType::float32:
+      return {-double(std::numeric_limits<float>::max()), double(std::numeric_limits<float>::max())};
+  }
+  return {0, 0};
+}
+
+std::uint64_t checked_volume_bytes(const Dims& dims, DataType type, const std::string& what) {
+  std::uint64_t total = bytes_per_voxel(type);
+  for (int a = 0; a < 3; ++a) {
+    if (dims[a] == 0)
+      throw InputError(what + ": dims must be >= 1 on every axis, got " + std::to_string(dims[0]) +
+                       " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]));
+    if (__builtin_mul_overflow(total, dims[a], &total))
+      throw InputError(what + ": dims " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) +
+                       " x " + std::to_string(dims[2]) + " x " + std::to_string(bytes_per_voxel(type)) +
+                       " bytes overflow a 64-bit size");
+  }
+  return total;
+}
+
+namespace {
+
+// MemAvailable from /proc/meminfo, else physical pages; 0 when unknown.
+std::uint64_t available_memory_bytes() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  std::uint64_t kib = 0;
+  std::string unit;
+  while (meminfo >> key >> kib >> unit)
+    if (key == "MemAvailable:") return kib * 1024;
+  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return (pages > 0 && page > 0) ? std::uint64_t(pages) * std::uint64_t(page) : 0;
+}
+
+std::string human_bytes(std::uint64_t bytes) {
+  std::ostringstream out;
+  out.precision(3);
+  const double gib = double(bytes) / (1024.0 * 1024.0 * 1024.0);
+  if (gib >= 1.0) out << gib << " GiB";
+  else out << double(bytes) / (1024.0 * 1024.0) << " MiB";
+  return out.str();
+}
+
+}  // namespace
+
+void check_fits_in_memory(std::uint64_t bytes, const std::string& what) {
+  const std::uint64_t available = available_memory_bytes();
+  if (available != 0 && bytes > available)
+    throw InputError(what + ": the volume needs " + std::to_string(bytes) + " bytes (" +
+                     human_bytes(bytes) + ") but only " + std::to_string(available) + " bytes (" +
+                     human_bytes(available) + ") of memory are available");
+}
+
+Vec3d Grid::box_hi() const {
+  return origin + Vec3d(double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1)) * spacing;
+}
+
+Vec3d Grid::position(std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
+  return origin + Vec3d(double(i), double(j), double(k)) * spacing;
+}
+
+Volume::Volume(DataType type, const Grid& grid) : type_(type), grid_(grid) {
+  const std::uint64_t bytes = checked_volume_bytes(grid.dims, type, "volume");
+  for (int a = 0; a < 3; ++a) {
+    if (!(std::isfinite(grid.spacing[a]) && grid.spacing[a] > 0))
+      throw InputError("volume: spacing must be finite and > 0 on every axis");
+    if (!std::isfinite(grid.origin[a])) throw InputError("volume: origin must be finite");
+  }
+  check_fits_in_memory(bytes, "volume");
+  data_ = std::shared_ptr<std::byte[]>(new std::byte[bytes]());
+}
+
+double Volume::value(std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
+  const std::uint64_t n = index(i, j, k);
+  switch (type_) {
+    case DataType::uint8: return data_as<std::uint8_t>()[n];
+    case DataType::uint16: return data_as<std::uint16_t>()[n];
+    case DataType::int16: return data_as<std::int16_t>()[n];
+    case DataType::float32: return data_as<float>()[n];
+  }
+  return 0;
+}
+
+void Volume::set_value(std::uint64_t i, std::uint64_t j, std::uint64_t k, double v) {
+  const std::uint64_t n = index(i, j, k);
+  const auto [lo, hi] = type_limits(type_);
+  const double q = is_integer(type_) ? std::floor(std::clamp(v, lo, hi) + 0.5) : v;
+  switch (type_) {
+    case DataType::uint8: data_as<std::uint8_t>()[n] = static_cast<std::uint8_t>(std::min(q, hi)); break;
+    case DataType::uint16: data_as<std::uint16_t>()[n] = static_cast<std::uint16_t>(std::min(q, hi)); break;
+    case DataType::int16: data_as<std::int16_t>()[n] = static_cast<std::int16_t>(std::min(q, hi)); break;
+    case DataType::float32: data_as<float>()[n] = static_cast<float>(q); break;
+  }
+}
+
+namespace {
+template <class V>
+std::pair<double, double> minmax_of(const V* data, std::uint64_t n) {
+  V lo = data[0], hi = data[0];
+  for (std::uint64_t i = 1; i < n; ++i) {
+    lo = std::min(lo, data[i]);
+    hi = std::max(hi, data[i]);
+  }
+  return {double(lo), double(hi)};
+}
+}  // namespace
+
+std::pair<double, double> Volume::range() const {
+  const std::uint64_t n = voxel_count();
+  switch (type_) {
+    case DataType::uint8: return minmax_of(data_as<std::uint8_t>(), n);
+    case DataType::uint16: return minmax_of(data_as<std::uint16_t>(), n);
+    case DataType::int16: return minmax_of(data_as<std::int16_t>(), n);
+    case DataType::float32: return minmax_of(data_as<float>(), n);
+  }
+  return {0, 0};
+}
+
+}  // namespace volcast
