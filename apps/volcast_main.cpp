@@ -150,7 +150,9 @@ int run_info(const std::string& path) {
 }
 
 int run_diff(const std::string& a, const std::string& b) {
-  const ImageDiff d = diff_images(read_exr(a), read_exr(b));
+  const Image image_a = read_exr(a);
+  const Image image_b = read_exr(b);
+  const ImageDiff d = diff_images(image_a, image_b);
   std::printf("max_abs %.9g\nrmse %.9g\npsnr %.3f dB\n", d.max_abs, d.rmse, d.psnr);
   return 0;
 }

@@ -1,0 +1,134 @@
+// Camera frame, pixel-centre rays and camera input errors (docs/model.md section 2).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "reference/reference.h"
+#include "support/analytic.h"
+#include "volcast/camera.h"
+#include "volcast/error.h"
+
+using namespace volcast;
+
+namespace {
+
+Camera looking_down_minus_z(Projection projection) {
+  Camera c;
+  c.eye = {0, 0, 10};
+  c.center = {0, 0, 0};
+  c.up = {0, 1, 0};
+  c.projection = projection;
+  c.view_height = 4;
+  c.fov_y = 90;
+  c.width = 4;
+  c.height = 2;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("the camera frame is the paper's RotationMatrix: w to the eye, u right, v up") {
+  const Camera c = looking_down_minus_z(Projection::orthographic);
+  // eye - center = +z, so w = (0, 0, 1); u = up x w = y x z = x; v = w x u = z x x = y
+  CHECK(c.w() == Vec3d(0, 0, 1));
+  CHECK(c.u() == Vec3d(1, 0, 0));
+  CHECK(c.v() == Vec3d(0, 1, 0));
+}
+
+TEST_CASE("orthographic rays start on the eye plane at pixel centres, row 0 at the top") {
+  const Camera c = looking_down_minus_z(Projection::orthographic);
+  const reference::CameraRays<double> rays(c);
+  // view_height 4, aspect 2 -> the image spans x in [-4, 4], y in [-2, 2];
+  // pixel (0, 0) is the top-left: centre at x = -4 + 1 = -3, y = 2 - 1 = 1
+  const auto r00 = rays.ray(0, 0);
+  CHECK(r00.origin.x == doctest::Approx(-3.0));
+  CHECK(r00.origin.y == doctest::Approx(1.0));
+  CHECK(r00.origin.z == doctest::Approx(10.0));
+  CHECK(r00.direction == Vec3d(0, 0, -1));
+  // pixel (3, 1) is bottom-right: x = 3, y = -1
+  const auto r31 = rays.ray(3, 1);
+  CHECK(r31.origin.x == doctest::Approx(3.0));
+  CHECK(r31.origin.y == doctest::Approx(-1.0));
+}
+
+TEST_CASE("perspective rays leave the eye through the pixel centres of the fov_y frustum") {
+  const Camera c = looking_down_minus_z(Projection::perspective);
+  const reference::CameraRays<double> rays(c);
+  // fov_y 90 -> tan(45) = 1; pixel (0, 0): sx = -0.75, sy = 0.5, aspect 2
+  // -> direction ~ (-0.75 * 2, 0.5, -1) normalised
+  const auto r = rays.ray(0, 0);
+  const double n = std::sqrt(1.5 * 1.5 + 0.25 + 1);
+  CHECK(r.origin == c.eye);
+  CHECK(r.direction.x == doctest::Approx(-1.5 / n));
+  CHECK(r.direction.y == doctest::Approx(0.5 / n));
+  CHECK(r.direction.z == doctest::Approx(-1 / n));
+  CHECK(length(r.direction) == doctest::Approx(1.0));
+}
+
+TEST_CASE("the reference camera matches an independent long-double camera at oblique angles") {
+  for (Projection p : {Projection::orthographic, Projection::perspective}) {
+    Camera c;
+    c.eye = {7.5, -3.25, 4.0};
+    c.center = {0.3, 0.2, -0.1};
+    c.up = {0.1, 0.2, 1.0};
+    c.projection = p;
+    c.view_height = 3.5;
+    c.fov_y = 37;
+    c.width = 13;
+    c.height = 9;
+    const reference::CameraRays<double> rays(c);
+    for (int py = 0; py < c.height; py += 4)
+      for (int px = 0; px < c.width; px += 3) {
+        const auto r = rays.ray(px, py);
+        const test::RayL e = test::camera_ray_l(c, px, py);
+        INFO("projection ", int(p), " pixel ", px, ",", py);
+        for (int a = 0; a < 3; ++a) {
+          CHECK(r.origin[a] == doctest::Approx(double(e.o[a])).epsilon(1e-12));
+          CHECK(r.direction[a] == doctest::Approx(double(e.d[a])).epsilon(1e-12));
+        }
+      }
+  }
+}
+
+TEST_CASE("camera input errors name the key") {
+  auto expect_error = [](Camera c, const char* key) {
+    INFO("key ", key);
+    try {
+      c.validate("camera");
+      FAIL("expected an InputError");
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find(std::string("camera.") + key) != std::string::npos);
+    }
+  };
+  const Camera good = looking_down_minus_z(Projection::perspective);
+  CHECK_NOTHROW(good.validate());
+  Camera c = good;
+  c.center = c.eye;
+  expect_error(c, "center");
+  c = good;
+  c.up = {0, 0, 2};  // parallel to w
+  expect_error(c, "up");
+  c = good;
+  c.up = {0, 0, 0};
+  expect_error(c, "up");
+  c = good;
+  c.eye.x = std::numeric_limits<double>::quiet_NaN();
+  expect_error(c, "eye");
+  c = good;
+  c.center.y = std::numeric_limits<double>::infinity();
+  expect_error(c, "center");
+  for (double fov : {0.0, 180.0, -5.0, 200.0}) {
+    c = good;
+    c.fov_y = fov;
+    expect_error(c, "fov_y");
+  }
+  c = looking_down_minus_z(Projection::orthographic);
+  c.view_height = 0;
+  expect_error(c, "view_height");
+  c.view_height = -1;
+  expect_error(c, "view_height");
+  c = good;
+  c.width = 0;
+  expect_error(c, "width");
+}

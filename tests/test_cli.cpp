@@ -1,0 +1,173 @@
+// The volcast CLI end to end: outputs, overrides, exit codes and messages, nothing lost on
+// failure.
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+#include "support/temp_dir.h"
+#include "volcast/image.h"
+
+using namespace volcast;
+
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string output;  // stdout and stderr together
+};
+
+Run run_cli(const std::string& args) {
+  const std::string cmd = std::string("'") + VOLCAST_CLI + "' " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  REQUIRE(pipe);
+  std::string out;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+const char* kScene = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
+  "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.5, 0.2, 0.3]]},
+  "camera": {"width": 20, "height": 10}})";
+
+}  // namespace
+
+TEST_CASE("volcast render without a scene writes the paper scene to EXR and PNG") {
+  test::TempDir dir;
+  const Run r = run_cli("render --size 40x30 -o '" + dir.file("p.exr") + "' --png '" + dir.file("p.png") + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  // One summary line naming size, backend and rate
+  CHECK(r.output.find("40x30, scalar") != std::string::npos);
+  CHECK(r.output.find("samples/s") != std::string::npos);
+  const Image img = read_exr(dir.file("p.exr"));
+  CHECK(img.width() == 40);
+  CHECK(img.height() == 30);
+  CHECK(img.metadata.strings.at("renderer") == "volcast scalar reference");
+  CHECK(img.metadata.strings.at("scene") == "built-in paper scene");
+  CHECK(test::file_exists(dir.file("p.png")));
+  // The default scene has a background: every pixel is opaque, the centre is not background
+  CHECK(img.pixel(20, 15)[3] == 1.0f);
+  CHECK(img.pixel(20, 15)[0] > 0.2f);
+}
+
+TEST_CASE("command-line values override the scene's; --quiet prints nothing") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  const Run r = run_cli("render '" + scene + "' --size 12x8 --step 0.5 --quiet -o '" + dir.file("o.exr") + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.output.empty());
+  const Image img = read_exr(dir.file("o.exr"));
+  CHECK(img.width() == 12);
+  CHECK(img.height() == 8);
+  CHECK(img.metadata.numbers.at("step") == 0.5);
+  // --half writes half channels that read back close
+  REQUIRE(run_cli("render '" + scene + "' --half -q -o '" + dir.file("h.exr") + "'").exit_code == 0);
+  CHECK(read_exr(dir.file("h.exr")).width() == 20);
+}
+
+TEST_CASE("a misspelled scene key exits 1, names the key and writes nothing") {
+  test::TempDir dir;
+  const std::string scene = dir.write("typo.json", R"({"camera": {"fov": 30}})");
+  const std::string out = dir.file("out.exr");
+  std::ofstream(dir.file("keep.exr")) << "precious";
+  const Run r = run_cli("render '" + scene + "' -o '" + out + "' --png '" + dir.file("out.png") + "'");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("volcast: error: ") == 0);
+  CHECK(r.output.find("typo.json: camera.fov: unknown key 'fov'") != std::string::npos);
+  CHECK_FALSE(test::file_exists(out));
+  CHECK_FALSE(test::file_exists(dir.file("out.png")));
+  // An existing output is not damaged by a failed run
+  const Run again = run_cli("render '" + scene + "' -o '" + dir.file("keep.exr") + "'");
+  CHECK(again.exit_code == 1);
+  CHECK(test::read_file(dir.file("keep.exr")) == "precious");
+}
+
+TEST_CASE("a truncated raw file exits 1 with both sizes and writes nothing") {
+  test::TempDir dir;
+  dir.write("head.raw", std::string(1000, '\x07'));
+  const std::string scene =
+      dir.write("raw.json", R"({"volume": {"file": "head.raw", "dims": [10, 10, 12], "dtype": "uint8"}})");
+  const Run r = run_cli("render '" + scene + "' -o '" + dir.file("o.exr") + "'");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("has 1000 bytes, expected 1200") != std::string::npos);
+  CHECK(r.output.find("volume.file") != std::string::npos);
+  CHECK_FALSE(test::file_exists(dir.file("o.exr")));
+  // The right size renders
+  dir.write("head.raw", std::string(1200, '\x07'));
+  CHECK(run_cli("render '" + scene + "' --size 8x8 -q -o '" + dir.file("o.exr") + "'").exit_code == 0);
+}
+
+TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  const std::string out = " -o '" + dir.file("o.exr") + "'";
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const Case cases[] = {
+      {"render '" + scene + "' --size 12" + out, 1, "--size: expected WIDTHxHEIGHT"},
+      {"render '" + scene + "' --size 0x10" + out, 1, "--size"},
+      {"render '" + scene + "' --size 10xten" + out, 1, "--size"},
+      {"render '" + scene + "' --step -1" + out, 1, "step"},
+      {"render '" + scene + "' --step abc" + out, 1, "--step"},
+      {"render '" + scene + "' --backend gpu" + out, 1, "auto, scalar, opencl"},
+      {"render '" + scene + "' --backend opencl" + out, 2, "OpenCL"},
+      {"render '" + scene + "' --frobnicate" + out, 1, "frobnicate"},
+      {"render '" + scene + "' -o /nonexistent/dir/o.exr", 1, "/nonexistent/dir"},
+      {"render '" + dir.file("missing.json") + "'" + out, 1, "missing.json"},
+      {"", 1, "subcommand"},
+      {"info", 1, "scene"},
+      {"diff '" + dir.file("a.exr") + "' '" + dir.file("b.exr") + "'", 1, "a.exr"},
+  };
+  for (const Case& c : cases) {
+    const Run r = run_cli(c.args);
+    INFO("args: ", c.args);
+    INFO("output: ", r.output);
+    CHECK(r.exit_code == c.code);
+    CHECK(r.output.find("volcast: error: ") != std::string::npos);
+    CHECK(r.output.find(c.message) != std::string::npos);
+  }
+  CHECK_FALSE(test::file_exists(dir.file("o.exr")));
+}
+
+TEST_CASE("volcast info prints what the scene resolves to without rendering") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  const Run r = run_cli("info '" + scene + "'");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK(r.output.find("16 x 16 x 16") != std::string::npos);
+  CHECK(r.output.find("uint8") != std::string::npos);
+  CHECK(r.output.find("range:      [0, 200]") != std::string::npos);
+  CHECK(r.output.find("box:        (0, 0, 0) - (15, 15, 15)") != std::string::npos);
+  CHECK(r.output.find("20x10") != std::string::npos);
+  CHECK(r.output.find("step 1, trilinear, early_termination 0.99") != std::string::npos);
+}
+
+TEST_CASE("volcast diff compares two EXRs") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  REQUIRE(run_cli("render '" + scene + "' -q -o '" + dir.file("a.exr") + "'").exit_code == 0);
+  REQUIRE(run_cli("render '" + scene + "' -q --step 4 -o '" + dir.file("b.exr") + "'").exit_code == 0);
+  const Run same = run_cli("diff '" + dir.file("a.exr") + "' '" + dir.file("a.exr") + "'");
+  CHECK(same.exit_code == 0);
+  CHECK(same.output.find("max_abs 0\n") != std::string::npos);
+  CHECK(same.output.find("psnr inf dB") != std::string::npos);
+  const Run differ = run_cli("diff '" + dir.file("a.exr") + "' '" + dir.file("b.exr") + "'");
+  CHECK(differ.exit_code == 0);
+  CHECK(differ.output.find("max_abs 0\n") == std::string::npos);
+  REQUIRE(run_cli("render '" + scene + "' -q --size 5x5 -o '" + dir.file("c.exr") + "'").exit_code == 0);
+  const Run sizes = run_cli("diff '" + dir.file("a.exr") + "' '" + dir.file("c.exr") + "'");
+  CHECK(sizes.exit_code == 1);
+  CHECK(sizes.output.find("differ in size") != std::string::npos);
+}

@@ -1,0 +1,213 @@
+// Scene files: valid scenes resolve as documented; every input error names file and key.
+#include <doctest/doctest.h>
+
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "support/temp_dir.h"
+#include "volcast/error.h"
+#include "volcast/scene.h"
+
+using namespace volcast;
+
+namespace {
+
+// The InputError message of parsing `json`, or "no error".
+std::string error_of(const std::string& json, const std::string& base_dir = "") {
+  try {
+    parse_scene(json, "s.json", base_dir);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Checks that parsing fails with a message containing every one of `parts`.
+void expect_error(const std::string& json, std::initializer_list<const char*> parts, const std::string& base = "") {
+  const std::string msg = error_of(json, base);
+  INFO("scene: ", json);
+  INFO("message: ", msg);
+  CHECK(msg.rfind("s.json: ", 0) == 0);
+  for (const char* p : parts) CHECK(msg.find(p) != std::string::npos);
+}
+
+const char* kSmall = R"("volume": {"generator": "sphere", "dims": [8, 8, 8]})";
+
+std::string with_small(const std::string& rest) { return std::string("{") + kSmall + (rest.empty() ? "" : ", " + rest) + "}"; }
+
+}  // namespace
+
+TEST_CASE("an empty scene is the paper scene with documented defaults") {
+  const Scene s = parse_scene("{}", "s.json", "");
+  CHECK(s.volume->dims() == Dims{256, 256, 256});
+  CHECK(s.volume->type() == DataType::uint8);
+  CHECK(s.transfer.kind() == TransferFunction::Kind::labels);
+  CHECK(s.camera.width == 512);
+  CHECK(s.camera.projection == Projection::perspective);
+  CHECK(s.render.step == 1.0);
+  CHECK(s.render.early_termination == 0.99);
+  CHECK_FALSE(s.render.background);
+  CHECK(s.render.interpolation == Interpolation::trilinear);
+}
+
+TEST_CASE("a full scene resolves every key") {
+  const Scene s = parse_scene(R"({
+    "volume": {"generator": "linear", "dims": [4, 5, 6], "dtype": "uint16", "spacing": [0.5, 1, 2],
+               "origin": [1, 2, 3], "axis": "z", "v0": 10, "v1": 1000},
+    "transfer": {"points": [[0, 0, 0, 0, 0], [1000, 1, 0.5, 0.25, 0.8]], "opacity_unit_distance": 2.5},
+    "camera": {"eye": [10, 0, 0], "center": [0, 0, 0], "up": [0, 0, 1], "projection": "orthographic",
+               "view_height": 7, "width": 33, "height": 21},
+    "render": {"step": 0.25, "interpolation": "nearest", "early_termination": 0.5,
+               "background": [0.1, 0.2, 0.3], "precision": "float", "threads": 1}
+  })", "s.json", "");
+  CHECK(s.volume->dims() == Dims{4, 5, 6});
+  CHECK(s.volume->type() == DataType::uint16);
+  CHECK(s.volume->spacing() == Vec3d(0.5, 1, 2));
+  CHECK(s.volume->box_hi() == Vec3d(2.5, 6, 13));
+  CHECK(s.volume->value(0, 0, 0) == 10);
+  CHECK(s.volume->value(3, 4, 5) == 1000);
+  CHECK(s.transfer.points().size() == 2);
+  CHECK(s.transfer.opacity_unit_distance() == 2.5);
+  CHECK(s.camera.projection == Projection::orthographic);
+  CHECK(s.camera.view_height == 7);
+  CHECK(s.camera.width == 33);
+  CHECK(s.render.step == 0.25);
+  CHECK(s.render.interpolation == Interpolation::nearest);
+  CHECK(*s.render.background == Vec3d(0.1, 0.2, 0.3));
+  CHECK(s.render.precision == Precision::float32);
+}
+
+TEST_CASE("the default step is one voxel of the finest spacing; the default camera frames the box") {
+  const Scene s = parse_scene(R"({"volume": {"generator": "constant", "dims": [3, 3, 3], "spacing": [0.5, 0.25, 2]}})",
+                              "s.json", "");
+  CHECK(s.render.step == 0.25);
+  CHECK(s.camera.center == 0.5 * (s.volume->box_lo() + s.volume->box_hi()));
+  // A non-paper volume without transfer gets a white ramp over its range
+  CHECK(s.transfer.kind() == TransferFunction::Kind::points);
+}
+
+TEST_CASE("raw volume files load with dtype, endian and offset, relative to the scene file") {
+  test::TempDir dir;
+  // 2x2x1 uint16 big-endian after a 3-byte header: values 1, 2, 258, 65535
+  const std::string data = std::string("HDR") + std::string("\x00\x01\x00\x02\x01\x02\xff\xff", 8);
+  dir.write("v.raw", data);
+  const std::string scene = dir.write("s.json", R"({"volume": {"file": "v.raw", "dims": [2, 2, 1], "dtype": "uint16",
+      "endian": "big", "offset": 3}})");
+  const Scene s = load_scene(scene);
+  CHECK(s.volume->value(0, 0, 0) == 1);
+  CHECK(s.volume->value(1, 0, 0) == 2);
+  CHECK(s.volume->value(0, 1, 0) == 258);
+  CHECK(s.volume->value(1, 1, 0) == 65535);
+  // little endian float32
+  const float f[2] = {1.5f, -2.25f};
+  dir.write("f.raw", std::string(reinterpret_cast<const char*>(f), sizeof f));
+  const Scene t = parse_scene(R"({"volume": {"file": "f.raw", "dims": [2, 1, 1], "dtype": "float32"}})", "s.json", dir.path());
+  CHECK(t.volume->value(1, 0, 0) == -2.25);
+}
+
+TEST_CASE("raw file errors: missing file, wrong size with both numbers, non-finite floats") {
+  test::TempDir dir;
+  dir.write("short.raw", std::string(7, '\0'));
+  expect_error(R"({"volume": {"file": "nope.raw", "dims": [2, 2, 2], "dtype": "uint8"}})",
+               {"volume.file", "nope.raw", "cannot open"}, dir.path());
+  expect_error(R"({"volume": {"file": "short.raw", "dims": [2, 2, 2], "dtype": "uint8"}})",
+               {"volume.file", "has 7 bytes, expected 8"}, dir.path());
+  expect_error(R"({"volume": {"file": "short.raw", "dims": [2, 2, 1], "dtype": "uint16", "offset": 1}})",
+               {"has 7 bytes, expected 9", "1 header bytes"}, dir.path());
+  const float bad[2] = {1.0f, std::numeric_limits<float>::quiet_NaN()};
+  dir.write("nan.raw", std::string(reinterpret_cast<const char*>(bad), sizeof bad));
+  expect_error(R"({"volume": {"file": "nan.raw", "dims": [2, 1, 1], "dtype": "float32"}})",
+               {"non-finite", "byte offset 4"}, dir.path());
+  expect_error(R"({"volume": {"file": "short.raw", "dims": [7, 1, 1]}})", {"volume.dtype", "required"}, dir.path());
+  expect_error(R"({"volume": {"file": "short.raw", "dtype": "uint8"}})", {"volume.dims", "required"}, dir.path());
+  expect_error(R"({"volume": {"file": "short.raw", "dims": [7, 1, 1], "dtype": "uint8", "endian": "middle"}})",
+               {"volume.endian", "little, big"}, dir.path());
+  expect_error(R"({"volume": {"file": ".", "dims": [7, 1, 1], "dtype": "uint8"}})", {"not a regular file"}, dir.path());
+}
+
+TEST_CASE("dims of zero, overflowing dims and volumes larger than memory are rejected before allocating") {
+  expect_error(R"({"volume": {"generator": "constant", "dims": [0, 4, 4]}})", {"volume.dims[0]", ">= 1"});
+  expect_error(R"({"volume": {"generator": "constant", "dims": [-3, 4, 4]}})", {"volume.dims[0]"});
+  expect_error(R"({"volume": {"generator": "constant", "dims": [4.5, 4, 4]}})", {"volume.dims[0]", "integer"});
+  expect_error(R"({"volume": {"generator": "constant", "dims": [4, 4]}})", {"volume.dims", "3 integers"});
+  expect_error(R"({"volume": {"generator": "constant", "dims": [4294967296, 4294967296, 4]}})",
+               {"volume.dims", "overflow"});
+  // 2^20 cubed voxels x 4 bytes = 4 EiB: no machine has it, and nothing is allocated
+  expect_error(R"({"volume": {"generator": "constant", "dims": [1048576, 1048576, 1048576]}})",
+               {"volume.dims", "of memory are available"});
+}
+
+TEST_CASE("unknown keys are errors that list the valid keys") {
+  expect_error(R"({"camra": {}})", {"camra", "unknown key", "volume, transfer, camera, render"});
+  expect_error(with_small(R"("camera": {"fov": 30})"), {"camera.fov", "unknown key", "fov_y"});
+  expect_error(with_small(R"("render": {"stepsize": 1})"), {"render.stepsize", "step"});
+  expect_error(with_small(R"("transfer": {"points": [[0, 1, 1, 1, 1]], "unit": 2})"), {"transfer.unit"});
+  expect_error(R"({"volume": {"generator": "constant", "radius": 3}})", {"volume.radius", "unknown key"});
+  expect_error(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8], "colour": 3}})", {"volume.colour"});
+}
+
+TEST_CASE("wrong types and out-of-range values name the key path") {
+  expect_error(with_small(R"("camera": {"fov_y": "wide"})"), {"camera.fov_y", "expected a number", "string"});
+  expect_error(with_small(R"("camera": {"fov_y": 180})"), {"camera.fov_y", "(0, 180)"});
+  expect_error(with_small(R"("camera": {"eye": [1, 2]})"), {"camera.eye", "3 numbers"});
+  expect_error(with_small(R"("camera": {"eye": [1, "x", 2]})"), {"camera.eye[1]", "expected a number"});
+  expect_error(with_small(R"("camera": {"eye": [0, 0, 0], "center": [0, 0, 0]})"), {"camera.center", "differ"});
+  expect_error(with_small(R"("camera": {"eye": [0, 0, 5], "center": [0, 0, 0], "up": [0, 0, 1]})"),
+               {"camera.up", "parallel"});
+  expect_error(with_small(R"("camera": {"projection": "fisheye"})"), {"camera.projection", "orthographic, perspective"});
+  expect_error(with_small(R"("camera": {"projection": "orthographic", "view_height": 0})"), {"camera.view_height"});
+  expect_error(with_small(R"("camera": {"width": 0})"), {"camera.width"});
+  expect_error(with_small(R"("camera": {"height": 1.5})"), {"camera.height", "integer"});
+  expect_error(with_small(R"("render": {"step": 0})"), {"render.step", "> 0"});
+  expect_error(with_small(R"("render": {"step": -1})"), {"render.step"});
+  expect_error(with_small(R"("render": {"early_termination": 1.5})"), {"render.early_termination", "(0, 1]"});
+  expect_error(with_small(R"("render": {"early_termination": 0})"), {"render.early_termination"});
+  expect_error(with_small(R"("render": {"interpolation": "cubic"})"), {"render.interpolation", "nearest, trilinear"});
+  expect_error(with_small(R"("render": {"background": [1, 1]})"), {"render.background"});
+  expect_error(with_small(R"("render": {"background": [-1, 1, 1]})"), {"render.background", ">= 0"});
+  expect_error(with_small(R"("render": {"precision": "quad"})"), {"render.precision", "float, double"});
+  expect_error(with_small(R"("render": 3)"), {"render", "expected an object"});
+  expect_error(R"({"volume": {"generator": "cloud"}})", {"volume.generator", "paper, constant, sphere"});
+  expect_error(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8], "dtype": "int64"}})",
+               {"volume.dtype", "uint8, uint16, int16, float32"});
+  expect_error(R"({"volume": {"generator": "sphere", "radius": -1, "dims": [8, 8, 8]}})", {"volume.radius", "> 0"});
+  expect_error(R"({"volume": {"generator": "linear", "dims": [8, 8, 8], "axis": 3}})", {"volume.axis"});
+  expect_error(R"({"volume": {"generator": "linear", "dims": [8, 8, 8], "axis": "w"}})", {"volume.axis", "x, y, z"});
+  expect_error(R"({"volume": {"generator": "sphere", "file": "x.raw"}})", {"volume", "exactly one of"});
+  expect_error(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8], "spacing": [1, 0, 1]}})",
+               {"volume.spacing[1]", "> 0"});
+  expect_error(R"([1, 2])", {"top level", "expected an object"});
+}
+
+TEST_CASE("transfer function errors name the entry") {
+  expect_error(with_small(R"("transfer": {"points": []})"), {"transfer.points", "non-empty"});
+  expect_error(with_small(R"("transfer": {"points": [[0, 1, 1, 1]]})"), {"transfer.points[0]", "[value, r, g, b, a]"});
+  expect_error(with_small(R"("transfer": {"points": [[0, 1, 1, 1, 2]]})"), {"transfer.points[0]", "opacity"});
+  expect_error(with_small(R"("transfer": {"points": [[5, 1, 1, 1, 1], [1, 1, 1, 1, 1]]})"),
+               {"transfer.points[1]", "non-decreasing"});
+  expect_error(with_small(R"("transfer": {"points": [[0, 1, 1, 1, 1]], "opacity_unit_distance": 0})"),
+               {"transfer.opacity_unit_distance", "> 0"});
+  expect_error(with_small(R"("transfer": {})"), {"transfer", "exactly one of 'points' or 'labels'"});
+  expect_error(with_small(R"("transfer": {"labels": {"1": [1, 1, 1, 1]}})"), {"transfer.labels", "integer volume"});
+  const std::string u8 = R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, "transfer": )";
+  expect_error(u8 + R"({"labels": {"one": [1, 1, 1, 1]}}})", {"transfer.labels.one", "integers"});
+  expect_error(u8 + R"({"labels": {"300": [1, 1, 1, 1]}}})", {"transfer.labels.300", "[0, 255]"});
+  expect_error(u8 + R"({"labels": {"2": [1, 1, 1]}}})", {"transfer.labels.2", "4 numbers"});
+  expect_error(u8 + R"({"labels": {"2": [1, 1, 1, -0.5]}}})", {"transfer.labels", "opacity"});
+}
+
+TEST_CASE("invalid JSON names the byte offset") {
+  expect_error("{\"camera\": {\"width\": 64,}}", {"invalid JSON at byte"});
+  expect_error("", {"invalid JSON"});
+}
+
+TEST_CASE("load_scene names the missing scene file") {
+  try {
+    load_scene("/nonexistent/scene.json");
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("/nonexistent/scene.json") != std::string::npos);
+  }
+}
