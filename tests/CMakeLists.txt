@@ -13,7 +13,8 @@ add_executable(volcast_tests
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG)
-target_compile_definitions(volcast_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>")
+target_compile_definitions(volcast_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
+                                               VOLCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(volcast_tests volcast)
 add_test(NAME unit COMMAND volcast_tests)
 

@@ -211,3 +211,14 @@ TEST_CASE("load_scene names the missing scene file") {
     CHECK(std::string(e.what()).find("/nonexistent/scene.json") != std::string::npos);
   }
 }
+
+TEST_CASE("the example scene in README.md parses") {
+  const std::string readme = test::read_file(VOLCAST_SOURCE_DIR "/README.md");
+  const std::size_t start = readme.find("```json\n");
+  REQUIRE(start != std::string::npos);
+  const std::size_t end = readme.find("```", start + 8);
+  const Scene s = parse_scene(readme.substr(start + 8, end - start - 8), "README.md", "");
+  CHECK(s.volume->dims() == Dims{256, 256, 256});
+  CHECK(s.transfer.labels().size() == 3);
+  CHECK(*s.render.background == Vec3d(0.02, 0.02, 0.03));
+}
