@@ -79,6 +79,7 @@ struct RenderArgs {
   std::string output = "volcast.exr";
   std::string png;
   std::string backend = "auto";
+  std::string device;
   std::string size;
   std::optional<double> step;
   bool half = false;
@@ -96,7 +97,9 @@ int run_render(const RenderArgs& a) {
   if (!a.png.empty()) check_output_dir(a.png, "--png");
 
   std::string note;
-  auto renderer = make_renderer(parse_backend(a.backend), &note);
+  OpenClOptions cl_options;
+  cl_options.device = a.device;
+  auto renderer = make_renderer(parse_backend(a.backend), &note, cl_options);
   if (!a.quiet && a.backend == "auto") std::cerr << "volcast: " << note << "\n";
   ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
   RenderResult result = renderer->render(scene, [&](double f) { bar.update(f); });
@@ -168,6 +171,7 @@ int main(int argc, char** argv) {
   render->add_option("-o,--output", r.output, "output EXR (default volcast.exr)");
   render->add_option("--png", r.png, "also write an 8-bit sRGB PNG preview");
   render->add_option("--backend", r.backend, "auto | scalar | opencl (default auto)");
+  render->add_option("--device", r.device, "OpenCL device: index or name substring (default VOLCAST_DEVICE, else the first GPU, else the first device)");
   render->add_option("--size", r.size, "image size WIDTHxHEIGHT, overrides the scene");
   render->add_option("--step", r.step, "sampling step in world units, overrides the scene");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");

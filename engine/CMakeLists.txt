@@ -7,6 +7,7 @@ add_library(volcast_engine STATIC
   src/io/exr.cpp
   src/io/png.cpp
   src/reference/reference_renderer.cpp
+  src/render_common.cpp
   src/renderer.cpp
   src/scene.cpp
   src/settings.cpp
@@ -22,3 +23,32 @@ target_include_directories(volcast_engine
 target_link_libraries(volcast_engine
   PUBLIC Threads::Threads
   PRIVATE volcast::warnings OpenEXR::OpenEXR PNG::PNG nlohmann_json::nlohmann_json)
+
+# The OpenCL backend, with the kernels embedded in the library at build time
+set(VOLCAST_KERNELS raycast.cl layout_probe.cl)
+set(VOLCAST_KERNEL_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/shared/raycast_params.h)
+foreach(k IN LISTS VOLCAST_KERNELS)
+  list(APPEND VOLCAST_KERNEL_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/${k})
+endforeach()
+# Comma-separated: a CMake list would split into separate command arguments
+string(REPLACE ";" "," VOLCAST_KERNEL_LIST "${VOLCAST_KERNELS}")
+if(VOLCAST_WITH_OPENCL)
+  add_custom_command(
+    OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp
+    COMMAND ${CMAKE_COMMAND} -DKERNEL_DIR=${PROJECT_SOURCE_DIR}/kernels
+            -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp
+            -DKERNELS=${VOLCAST_KERNEL_LIST} -P ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
+    DEPENDS ${VOLCAST_KERNEL_DEPENDS} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
+    COMMENT "Embedding OpenCL kernels" VERBATIM)
+  target_sources(volcast_engine PRIVATE
+    src/opencl/cl_error.cpp
+    src/opencl/device.cpp
+    src/opencl/layout_probe.cpp
+    src/opencl/opencl_renderer.cpp
+    src/opencl/program_cache.cpp
+    ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)
+  target_link_libraries(volcast_engine PRIVATE OpenCL::OpenCL)
+  target_compile_definitions(volcast_engine PUBLIC VOLCAST_WITH_OPENCL=1)
+else()
+  target_sources(volcast_engine PRIVATE src/opencl/no_opencl.cpp)
+endif()

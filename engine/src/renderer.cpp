@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "volcast/devices.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -22,15 +23,27 @@ Backend parse_backend(std::string_view name) {
   throw InputError("unknown backend '" + std::string(name) + "', expected one of: auto, scalar, opencl");
 }
 
-std::unique_ptr<Renderer> make_renderer(Backend backend, std::string* note) {
+std::unique_ptr<Renderer> make_renderer(Backend backend, std::string* note, const OpenClOptions& options) {
+  auto say = [&](const std::string& s) {
+    if (note) *note = s;
+  };
   switch (backend) {
-    case Backend::opencl:
-      throw RuntimeError("the OpenCL backend is not part of this build yet; use --backend scalar");
+    case Backend::opencl: {
+      auto r = make_opencl_renderer(options);
+      say("backend: opencl on " + select_device(options.device).label());
+      return r;
+    }
     case Backend::automatic:
-      if (note) *note = "backend: scalar (this build has no OpenCL backend)";
+      if (opencl_compiled_in() && !list_devices().empty()) {
+        const DeviceInfo d = select_device(options.device);
+        say("backend: opencl on " + d.label());
+        return make_opencl_renderer(options);
+      }
+      say(opencl_compiled_in() ? "backend: scalar (no OpenCL device found)"
+                               : "backend: scalar (this build has no OpenCL backend)");
       return make_scalar_renderer();
     case Backend::scalar:
-      if (note) *note = "backend: scalar";
+      say("backend: scalar");
       return make_scalar_renderer();
   }
   return make_scalar_renderer();

@@ -26,3 +26,13 @@ class RuntimeError : public Error {
 };
 
 }  // namespace volcast
+
+namespace volcast {
+
+// A render stopped by Renderer::cancel().
+class Cancelled : public Error {
+ public:
+  using Error::Error;
+};
+
+}  // namespace volcast

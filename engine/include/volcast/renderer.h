@@ -14,10 +14,13 @@
 namespace volcast {
 
 struct RenderStats {
-  std::uint64_t samples = 0;  // segments composited over all pixels
-  double seconds = 0;         // wall time of the render
-  std::string backend;        // "scalar", "opencl"
-  std::string device;         // e.g. "cpu (2 threads, double)"
+  std::uint64_t samples = 0;   // segments composited over all pixels
+  double seconds = 0;          // wall time of the render (uploads and read-back included)
+  double kernel_seconds = 0;   // OpenCL: device time of the kernels, from profiling events
+  double build_seconds = 0;    // OpenCL: program build time (0 when the program was cached)
+  std::string backend;         // "scalar", "opencl"
+  std::string device;          // e.g. "cpu (2 threads, double)"
+  std::string build_options;   // OpenCL: the program's build options
 };
 
 struct RenderResult {
@@ -25,14 +28,20 @@ struct RenderResult {
   RenderStats stats;
 };
 
-// Called from the rendering threads with the fraction of rows done, in [0, 1].
+// Called with the fraction of the image done, in [0, 1]; calls are serialised (never two
+// at once) but may come from a rendering thread.
 using ProgressFn = std::function<void(double fraction)>;
 
 class Renderer {
  public:
   virtual ~Renderer() = default;
   virtual std::string name() const = 0;
+  // Throws InputError for a scene the model rejects, RuntimeError for device failures and
+  // Cancelled when cancel() stopped it.
   virtual RenderResult render(const Scene& scene, const ProgressFn& progress = {}) = 0;
+  // Asks a render in progress on another thread to stop soon (between rows or tiles); the
+  // render then throws Cancelled. Has no effect on renders started after it returns.
+  virtual void cancel() = 0;
 };
 
 enum class Backend { automatic, scalar, opencl };
@@ -42,9 +51,21 @@ Backend parse_backend(std::string_view name);
 // The scalar reference renderer (docs/model.md, in the precision of scene.render).
 std::unique_ptr<Renderer> make_scalar_renderer();
 
+struct OpenClOptions {
+  std::string device;       // index or name substring; "" = VOLCAST_DEVICE, else the first GPU, else the first
+  bool specialise = true;   // compile only what the scene uses into the program (false: one generic program)
+  int tile_size = 256;      // pixels per side of one dispatch
+  int local_x = 8, local_y = 8;  // work-group shape (8x8 measured best on PoCL); 0 = the implementation chooses
+};
+
+// The OpenCL renderer on the selected device. Throws RuntimeError when there is no such
+// device (listing the devices found) or the build has no OpenCL.
+std::unique_ptr<Renderer> make_opencl_renderer(const OpenClOptions& options = {});
+
 // Picks a backend. `automatic` uses OpenCL when a device exists and the scalar renderer
 // otherwise; `note` receives one line saying which was chosen and why. Throws
 // RuntimeError when an explicitly requested backend is unavailable.
-std::unique_ptr<Renderer> make_renderer(Backend backend, std::string* note = nullptr);
+std::unique_ptr<Renderer> make_renderer(Backend backend, std::string* note = nullptr,
+                                        const OpenClOptions& options = {});
 
 }  // namespace volcast

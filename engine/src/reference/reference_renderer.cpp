@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "reference/reference.h"
+#include "render_common.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 
@@ -18,9 +19,6 @@ namespace {
 
 using reference::CameraRays;
 using reference::GridView;
-
-// The most segments one ray may take; beyond it a step is an input error, not a hang.
-constexpr double kMaxSegmentsPerRay = 1e12;
 
 template <class Real, class Voxel>
 class ScalarJob {
@@ -103,7 +101,8 @@ int worker_count(const RenderSettings& settings) {
 
 // Rows are handed out one at a time from a shared counter, so uneven rows balance.
 template <class Real, class Voxel>
-std::uint64_t render_all(const Scene& scene, Image& image, const ProgressFn& progress, int workers) {
+std::uint64_t render_all(const Scene& scene, Image& image, const ProgressFn& progress, int workers,
+                         const std::atomic<bool>& cancel) {
   const ScalarJob<Real, Voxel> job(scene, image);
   std::atomic<int> next_row{0};
   std::atomic<std::uint64_t> samples{0};
@@ -112,7 +111,7 @@ std::uint64_t render_all(const Scene& scene, Image& image, const ProgressFn& pro
   const int height = scene.camera.height;
   auto work = [&] {
     std::uint64_t mine = 0;
-    for (int py = next_row++; py < height; py = next_row++) {
+    for (int py = next_row++; py < height && !cancel; py = next_row++) {
       mine += job.render_row(py);
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -129,12 +128,13 @@ std::uint64_t render_all(const Scene& scene, Image& image, const ProgressFn& pro
 }
 
 template <class Real>
-std::uint64_t render_typed(const Scene& scene, Image& image, const ProgressFn& progress, int workers) {
+std::uint64_t render_typed(const Scene& scene, Image& image, const ProgressFn& progress, int workers,
+                           const std::atomic<bool>& cancel) {
   switch (scene.volume->type()) {
-    case DataType::uint8: return render_all<Real, std::uint8_t>(scene, image, progress, workers);
-    case DataType::uint16: return render_all<Real, std::uint16_t>(scene, image, progress, workers);
-    case DataType::int16: return render_all<Real, std::int16_t>(scene, image, progress, workers);
-    case DataType::float32: return render_all<Real, float>(scene, image, progress, workers);
+    case DataType::uint8: return render_all<Real, std::uint8_t>(scene, image, progress, workers, cancel);
+    case DataType::uint16: return render_all<Real, std::uint16_t>(scene, image, progress, workers, cancel);
+    case DataType::int16: return render_all<Real, std::int16_t>(scene, image, progress, workers, cancel);
+    case DataType::float32: return render_all<Real, float>(scene, image, progress, workers, cancel);
   }
   return 0;
 }
@@ -144,42 +144,28 @@ class ScalarRenderer final : public Renderer {
   std::string name() const override { return "scalar"; }
 
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
-    if (!scene.volume) throw InputError("scene has no volume");
-    scene.validate();
-    if (scene.transfer.kind() == TransferFunction::Kind::labels && !is_integer(scene.volume->type()))
-      throw InputError("transfer.labels: a label map needs an integer volume, the volume is float32");
-    const double diagonal = length(scene.volume->box_hi() - scene.volume->box_lo());
-    if (diagonal / scene.render.step > kMaxSegmentsPerRay)
-      throw InputError("render.step: " + std::to_string(scene.render.step) +
-                       " is too small for this volume: a ray could take more than 1e12 segments");
-
+    check_renderable(scene);
+    cancel_ = false;
     const int workers = worker_count(scene.render);
     RenderResult result;
     result.image = Image(scene.camera.width, scene.camera.height);
     const auto start = std::chrono::steady_clock::now();
     result.stats.samples = scene.render.precision == Precision::float32
-                               ? render_typed<float>(scene, result.image, progress, workers)
-                               : render_typed<double>(scene, result.image, progress, workers);
+                               ? render_typed<float>(scene, result.image, progress, workers, cancel_)
+                               : render_typed<double>(scene, result.image, progress, workers, cancel_);
+    if (cancel_) throw Cancelled("render cancelled");
     result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.stats.backend = "scalar";
     result.stats.device = "cpu (" + std::to_string(workers) + " threads, " +
                           std::string(to_string(scene.render.precision)) + ")";
-
-    ImageMetadata& m = result.image.metadata;
-    m.strings["renderer"] = "volcast scalar reference";
-    m.strings["device"] = result.stats.device;
-    m.strings["interpolation"] = std::string(to_string(scene.render.interpolation));
-    m.strings["precision"] = std::string(to_string(scene.render.precision));
-    m.strings["projection"] = std::string(to_string(scene.camera.projection));
-    m.strings["scene"] = scene.source;
-    m.numbers["step"] = scene.render.step;
-    m.numbers["early_termination"] = scene.render.early_termination;
-    m.numbers["width"] = scene.camera.width;
-    m.numbers["height"] = scene.camera.height;
-    m.numbers["render_time_s"] = result.stats.seconds;
-    m.numbers["samples"] = double(result.stats.samples);
+    fill_metadata(result.image, scene, result.stats, "volcast scalar reference");
     return result;
   }
+
+  void cancel() override { cancel_ = true; }
+
+ private:
+  std::atomic<bool> cancel_{false};
 };
 
 }  // namespace

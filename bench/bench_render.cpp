@@ -1,0 +1,97 @@
+// Frame times of the paper scene per backend: 3 warm-up frames, then the median of 10.
+//
+// Usage: volcast_bench_render [--sizes 512,1024] [--backends scalar,opencl,opencl-generic]
+//                             [--device SPEC] [--local WxH] [--tile N] [--runs N]
+// Prints ms per frame, rays per second and effective samples per second: box chord / step
+// summed over the pixels, the same count for every backend whatever it skips.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "reference/reference.h"
+#include "volcast/devices.h"
+#include "volcast/renderer.h"
+#include "volcast/scene.h"
+
+using namespace volcast;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+  return out;
+}
+
+// Sum over pixels of chord / step: the samples a renderer without skipping takes.
+double effective_samples(const Scene& s) {
+  const reference::CameraRays<double> rays(s.camera);
+  double total = 0;
+  for (int y = 0; y < s.camera.height; ++y)
+    for (int x = 0; x < s.camera.width; ++x)
+      if (auto c = reference::intersect_box(rays.ray(x, y), s.volume->box_lo(), s.volume->box_hi()))
+        total += (c->t_out - c->t_in) / s.render.step;
+  return total;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<int> sizes{512, 1024};
+  std::vector<std::string> backends{"scalar", "opencl", "opencl-generic"};
+  OpenClOptions cl;
+  int runs = 10, warmup = 3;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const char* v = i + 1 < argc ? argv[i + 1] : "";
+    if (a == "--sizes") { sizes.clear(); for (auto& s : split(v)) sizes.push_back(std::atoi(s.c_str())); ++i; }
+    else if (a == "--backends") { backends = split(v); ++i; }
+    else if (a == "--device") { cl.device = v; ++i; }
+    else if (a == "--local") { std::sscanf(v, "%dx%d", &cl.local_x, &cl.local_y); ++i; }
+    else if (a == "--tile") { cl.tile_size = std::atoi(v); ++i; }
+    else if (a == "--runs") { runs = std::max(1, std::atoi(v)); ++i; }
+    else { std::fprintf(stderr, "unknown argument '%s'\n", a.c_str()); return 1; }
+  }
+  Scene scene = default_scene();
+  std::printf("# paper scene 256^3 uint8, labels, step 1 voxel, early termination 0.99, perspective 30 deg; "
+              "%d warm-up frames, median of %d\n", warmup, runs);
+  std::printf("%-48s %10s %10s %12s %12s %10s  %s\n", "name", "ms/frame", "kernel_ms", "Mrays/s", "Msamples/s",
+              "build_s", "device");
+  for (int size : sizes) {
+    scene.camera.width = scene.camera.height = size;
+    const double samples = effective_samples(scene);
+    for (const std::string& b : backends) {
+      std::unique_ptr<Renderer> r;
+      OpenClOptions o = cl;
+      o.specialise = b != "opencl-generic";
+      if (b == "scalar") r = make_scalar_renderer();
+      else r = make_opencl_renderer(o);
+      std::vector<double> wall, kernel;
+      RenderStats last;
+      double build = 0;
+      for (int i = 0; i < warmup + runs; ++i) {
+        const RenderResult res = r->render(scene);
+        if (i == 0) build = res.stats.build_seconds;
+        if (i >= warmup) {
+          wall.push_back(res.stats.seconds);
+          kernel.push_back(res.stats.kernel_seconds);
+        }
+        last = res.stats;
+      }
+      std::sort(wall.begin(), wall.end());
+      std::sort(kernel.begin(), kernel.end());
+      const double ms = wall[wall.size() / 2] * 1e3, kms = kernel[kernel.size() / 2] * 1e3;
+      const std::string name = "paper256/" + std::to_string(size) + "x" + std::to_string(size) + "/step1/" + b;
+      std::printf("%-48s %10.1f %10.1f %12.2f %12.1f %10.2f  %s\n", name.c_str(), ms, kms,
+                  double(size) * size / (ms * 1e-3) / 1e6, samples / (ms * 1e-3) / 1e6, build, last.device.c_str());
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}

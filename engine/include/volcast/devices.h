@@ -1,0 +1,42 @@
+// OpenCL device discovery and selection, without OpenCL types.
+//
+// Devices are numbered in platform order, then device order within a platform: the
+// numbering `volcast devices` prints and `--device N` takes.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace volcast {
+
+struct DeviceInfo {
+  int index = -1;
+  std::string platform;
+  std::string name;
+  std::string type;  // "cpu", "gpu", "accelerator", "other"
+  unsigned compute_units = 0;
+  std::uint64_t global_memory = 0;   // bytes
+  std::uint64_t max_allocation = 0;  // bytes, CL_DEVICE_MAX_MEM_ALLOC_SIZE
+  bool image_support = false;
+  bool double_support = false;
+  std::string opencl_c_version;  // e.g. "OpenCL C 1.2 pocl"
+  std::string driver_version;
+
+  // "0: pthread-skylake-avx512 (Portable Computing Language, cpu)"
+  std::string label() const;
+};
+
+// True when this build has the OpenCL backend.
+bool opencl_compiled_in();
+
+// Every OpenCL device found; empty when there is no platform (never throws for that).
+std::vector<DeviceInfo> list_devices();
+
+// Picks a device from `spec`: a decimal index, or a case-insensitive substring of the name
+// or platform. An empty spec uses the VOLCAST_DEVICE environment variable, and when that is
+// unset too the first GPU, else the first device. Throws RuntimeError listing the devices
+// found when nothing matches or there is no device.
+DeviceInfo select_device(const std::string& spec);
+
+}  // namespace volcast

@@ -1,0 +1,250 @@
+// The OpenCL renderer: uploads the volume and transfer function, builds the ray-cast
+// program specialised to the scene, dispatches it in tiles and reads the image back.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "../../../kernels/shared/raycast_params.h"
+#include "opencl/device.h"
+#include "opencl/program_cache.h"
+#include "render_common.h"
+#include "volcast/error.h"
+#include "volcast/renderer.h"
+
+namespace volcast::ocl {
+extern const char* const kKernel_raycast;
+}
+
+namespace volcast {
+
+namespace {
+
+int dtype_code(DataType t) {
+  switch (t) {
+    case DataType::uint8: return VC_DTYPE_UINT8;
+    case DataType::uint16: return VC_DTYPE_UINT16;
+    case DataType::int16: return VC_DTYPE_INT16;
+    case DataType::float32: return VC_DTYPE_FLOAT32;
+  }
+  return -1;
+}
+
+void put4(vc_f32 (&out)[4], const Vec3d& v, double w = 0) {
+  out[0] = vc_f32(v.x);
+  out[1] = vc_f32(v.y);
+  out[2] = vc_f32(v.z);
+  out[3] = vc_f32(w);
+}
+
+// The parameter block of docs/model.md's quantities for this scene (camera frame in double,
+// then stored as float: the kernel's arithmetic is float).
+VcRenderParams make_params(const Scene& s) {
+  VcRenderParams p;
+  std::memset(&p, 0, sizeof p);
+  const Volume& v = *s.volume;
+  for (int a = 0; a < 3; ++a) p.dims[a] = v.dims()[std::size_t(a)];
+  const Camera& c = s.camera;
+  put4(p.eye, c.eye);
+  put4(p.cam_u, c.u());
+  put4(p.cam_v, c.v());
+  put4(p.cam_w, c.w());
+  put4(p.box_lo, v.box_lo());
+  put4(p.box_hi, v.box_hi());
+  put4(p.grid_origin, v.origin());
+  put4(p.grid_spacing, v.spacing());
+  put4(p.background, s.render.background.value_or(Vec3d(0, 0, 0)));
+  p.aspect = vc_f32(double(c.width) / double(c.height));
+  p.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
+                                                                  : std::tan(c.fov_y * 3.14159265358979323846 / 360));
+  p.step = vc_f32(s.render.step);
+  p.early_termination = vc_f32(s.render.early_termination);
+  p.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
+  p.width = c.width;
+  p.height = c.height;
+  p.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
+  p.interpolation =
+      s.render.interpolation == Interpolation::trilinear ? VC_INTERPOLATION_TRILINEAR : VC_INTERPOLATION_NEAREST;
+  const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
+  p.transfer_kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
+  p.has_background = s.render.background ? 1 : 0;
+  p.point_count = labels ? 0 : int(s.transfer.points().size());
+  if (labels) {
+    const auto [lo, hi] = type_limits(v.type());
+    p.label_min = int(lo);
+    p.label_count = int(hi - lo + 1);
+  }
+  return p;
+}
+
+// Build options: the voxel type always; with specialisation every feature switch too.
+std::string build_options(const VcRenderParams& p, DataType type, bool specialise) {
+  std::string o = "-cl-std=CL1.2 -DVC_DTYPE=" + std::to_string(dtype_code(type));
+  if (specialise) {
+    // Labels are always sampled nearest, so interpolation is only a switch for points
+    const bool labels = p.transfer_kind == VC_TRANSFER_LABELS;
+    o += " -DVC_SPECIALISED=1";
+    o += " -DVC_PERSPECTIVE=" + std::to_string(p.projection == VC_PROJECTION_PERSPECTIVE ? 1 : 0);
+    o += " -DVC_TRILINEAR=" + std::to_string(!labels && p.interpolation == VC_INTERPOLATION_TRILINEAR ? 1 : 0);
+    o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
+    o += " -DVC_BACKGROUND=" + std::to_string(p.has_background);
+    if (p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
+  }
+  return o;
+}
+
+class OpenClRenderer final : public Renderer {
+ public:
+  explicit OpenClRenderer(const OpenClOptions& options)
+      : options_(options), device_(ocl::device_context(select_device(options.device).index)) {}
+
+  std::string name() const override { return "opencl"; }
+  void cancel() override { cancel_ = true; }
+
+  RenderResult render(const Scene& scene, const ProgressFn& progress) override {
+    check_renderable(scene);
+    cancel_ = false;
+    try {
+      return render_checked(scene, progress);
+    } catch (const cl::Error& e) {
+      ocl::rethrow(e, device_->info.label());
+    }
+  }
+
+ private:
+  RenderResult render_checked(const Scene& scene, const ProgressFn& progress) {
+    const auto start = std::chrono::steady_clock::now();
+    const DeviceInfo& info = device_->info;
+    const Volume& volume = *scene.volume;
+    const int width = scene.camera.width, height = scene.camera.height;
+    const std::size_t pixels = std::size_t(width) * std::size_t(height);
+
+    // The volume must fit one allocation of this device (bricking is later work)
+    if (volume.size_bytes() > info.max_allocation || volume.size_bytes() > info.global_memory)
+      throw RuntimeError("the volume needs " + std::to_string(volume.size_bytes()) + " bytes but device " +
+                         info.label() + " allows at most " + std::to_string(info.max_allocation) +
+                         " bytes in one allocation (" + std::to_string(info.global_memory) + " bytes of memory)");
+
+    // Program specialised to the scene, cached per (device, options)
+    const VcRenderParams params = make_params(scene);
+    const std::string options = build_options(params, volume.type(), options_.specialise);
+    const ocl::BuiltProgram built = ocl::get_program(*device_, "kernels/raycast.cl", ocl::kKernel_raycast, options);
+    cl::Kernel kernel(built.program, "vc_raycast");
+
+    // Upload: the volume once per volume object, the small tables every frame
+    cl::Context& ctx = device_->context;
+    cl::CommandQueue& queue = device_->queue;
+    if (uploaded_volume_ != scene.volume) {
+      volume_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(volume.size_bytes()),
+                                  const_cast<std::byte*>(volume.data()));
+      uploaded_volume_ = scene.volume;
+    }
+    std::vector<float> tf_values;
+    std::vector<float> tf_colors;
+    std::vector<float> tf_full_step(4, 0.0f);
+    if (params.transfer_kind == VC_TRANSFER_LABELS) {
+      tf_values.push_back(0.0f);
+      tf_colors.assign(4 * std::size_t(params.label_count), 0.0f);
+      tf_full_step.assign(4 * std::size_t(params.label_count), 0.0f);
+      const double d_over_unit = scene.render.step / scene.transfer.opacity_unit_distance();
+      for (const auto& [label, c] : scene.transfer.labels()) {
+        const std::int64_t i = label - params.label_min;
+        if (i < 0 || i >= params.label_count) continue;
+        const float rgba[4] = {float(c.r), float(c.g), float(c.b), float(c.a)};
+        std::copy(rgba, rgba + 4, tf_colors.begin() + 4 * i);
+        // The opacity of one full step, 1 - (1 - a)^(step / unit), and the premultiplied colour
+        const double alpha = c.a >= 1 ? 1.0 : -std::expm1(d_over_unit * std::log1p(-c.a));
+        const float full[4] = {float(c.r * alpha), float(c.g * alpha), float(c.b * alpha), float(alpha)};
+        std::copy(full, full + 4, tf_full_step.begin() + 4 * i);
+      }
+    } else {
+      for (const ControlPoint& cp : scene.transfer.points()) {
+        tf_values.push_back(float(cp.value));
+        for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) tf_colors.push_back(float(ch));
+      }
+    }
+    cl::Buffer params_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof params,
+                             const_cast<VcRenderParams*>(&params));
+    cl::Buffer values_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_values.size() * sizeof(float),
+                             tf_values.data());
+    cl::Buffer colors_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_colors.size() * sizeof(float),
+                             tf_colors.data());
+    cl::Buffer full_step_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_full_step.size() * sizeof(float),
+                                tf_full_step.data());
+    cl::Buffer image_buffer(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
+    cl::Buffer counts_buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
+    kernel.setArg(0, params_buffer);
+    kernel.setArg(1, volume_buffer_);
+    kernel.setArg(2, values_buffer);
+    kernel.setArg(3, colors_buffer);
+    kernel.setArg(4, full_step_buffer);
+    kernel.setArg(5, image_buffer);
+    kernel.setArg(6, counts_buffer);
+
+    // Dispatch in tiles: the progress bar moves, cancel() is honoured, no dispatch runs long
+    const int tile = std::max(1, options_.tile_size);
+    const int tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
+    const int total = tiles_x * tiles_y;
+    double kernel_seconds = 0;
+    int done = 0;
+    for (int ty = 0; ty < tiles_y; ++ty)
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        if (cancel_) throw Cancelled("render cancelled");
+        const int x0 = tx * tile, y0 = ty * tile;
+        const int w = std::min(tile, width - x0), h = std::min(tile, height - y0);
+        kernel.setArg(7, x0);
+        kernel.setArg(8, y0);
+        kernel.setArg(9, w);
+        kernel.setArg(10, h);
+        cl::NDRange local = cl::NullRange;
+        std::size_t gx = std::size_t(w), gy = std::size_t(h);
+        if (options_.local_x > 0 && options_.local_y > 0) {
+          const std::size_t lx = std::size_t(options_.local_x), ly = std::size_t(options_.local_y);
+          gx = (gx + lx - 1) / lx * lx;
+          gy = (gy + ly - 1) / ly * ly;
+          local = cl::NDRange(lx, ly);
+        }
+        cl::Event event;
+        queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(gx, gy), local, nullptr, &event);
+        event.wait();
+        const cl_ulong t0 = event.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+        const cl_ulong t1 = event.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+        kernel_seconds += double(t1 - t0) * 1e-9;
+        if (progress) progress(double(++done) / total);
+      }
+
+    RenderResult result;
+    result.image = Image(width, height);
+    std::vector<cl_uint> counts(pixels);
+    queue.enqueueReadBuffer(image_buffer, CL_TRUE, 0, pixels * 4 * sizeof(float), result.image.rgba().data());
+    queue.enqueueReadBuffer(counts_buffer, CL_TRUE, 0, pixels * sizeof(cl_uint), counts.data());
+    for (cl_uint c : counts) result.stats.samples += c;
+
+    result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.stats.kernel_seconds = kernel_seconds;
+    result.stats.build_seconds = built.build_seconds;
+    result.stats.backend = "opencl";
+    result.stats.device = info.name + " (" + info.platform + ")";
+    result.stats.build_options = options;
+    fill_metadata(result.image, scene, result.stats, "volcast opencl");
+    return result;
+  }
+
+  OpenClOptions options_;
+  std::shared_ptr<ocl::DeviceContext> device_;
+  std::atomic<bool> cancel_{false};
+  std::shared_ptr<const Volume> uploaded_volume_;
+  cl::Buffer volume_buffer_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> make_opencl_renderer(const OpenClOptions& options) {
+  return std::make_unique<OpenClRenderer>(options);
+}
+
+}  // namespace volcast

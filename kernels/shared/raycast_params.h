@@ -1,0 +1,74 @@
+/* The one contract both compilers see: the POD parameter block of the ray-cast kernel.
+ *
+ * Compiled as C++ (the host, engine/src/opencl/) and as OpenCL C 1.2 (kernels/). Only
+ * fixed-width scalars and 4-wide arrays, explicit padding, no float3/bool/size_t: their
+ * sizes differ between host and device. A test has the device report sizeof and the
+ * offset of every member (VC_RENDER_PARAMS_MEMBERS) and compares them with the host's. */
+#ifndef VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H
+#define VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H
+
+#ifdef __OPENCL_C_VERSION__
+typedef uint vc_u32;
+typedef int vc_i32;
+typedef ulong vc_u64;
+typedef float vc_f32;
+#else
+#include <cstdint>
+typedef std::uint32_t vc_u32;
+typedef std::int32_t vc_i32;
+typedef std::uint64_t vc_u64;
+typedef float vc_f32;
+#endif
+
+/* Values of the enumerated members */
+#define VC_PROJECTION_ORTHOGRAPHIC 0
+#define VC_PROJECTION_PERSPECTIVE 1
+#define VC_INTERPOLATION_NEAREST 0
+#define VC_INTERPOLATION_TRILINEAR 1
+#define VC_TRANSFER_POINTS 0
+#define VC_TRANSFER_LABELS 1
+
+/* Voxel types, for -DVC_DTYPE=... */
+#define VC_DTYPE_UINT8 0
+#define VC_DTYPE_UINT16 1
+#define VC_DTYPE_INT16 2
+#define VC_DTYPE_FLOAT32 3
+
+typedef struct VcRenderParams {
+  vc_u64 dims[4];              /* nx, ny, nz, unused */
+  vc_f32 eye[4];               /* camera position, world */
+  vc_f32 cam_u[4];             /* image right */
+  vc_f32 cam_v[4];             /* image up */
+  vc_f32 cam_w[4];             /* towards the eye */
+  vc_f32 box_lo[4];            /* the volume box, world */
+  vc_f32 box_hi[4];
+  vc_f32 grid_origin[4];       /* voxel (0,0,0), world */
+  vc_f32 grid_spacing[4];      /* world units per voxel */
+  vc_f32 background[4];        /* r, g, b, unused */
+  vc_f32 aspect;               /* width / height */
+  vc_f32 half_height;          /* orthographic: view_height / 2; perspective: tan(fov_y / 2) */
+  vc_f32 step;                 /* world units */
+  vc_f32 early_termination;    /* stop once 1 - T >= this */
+  vc_f32 opacity_unit_distance;
+  vc_i32 width;                /* image size, pixels */
+  vc_i32 height;
+  vc_i32 projection;           /* VC_PROJECTION_* */
+  vc_i32 interpolation;        /* VC_INTERPOLATION_* */
+  vc_i32 transfer_kind;        /* VC_TRANSFER_* */
+  vc_i32 has_background;       /* 0 or 1 */
+  vc_i32 point_count;          /* control points in tf_values / tf_colors */
+  vc_i32 label_min;            /* labels: tf_colors[v - label_min] */
+  vc_i32 label_count;
+  vc_i32 pad0;
+  vc_i32 pad1;
+} VcRenderParams;
+
+/* X(member) for every member, in order: the layout test walks this list on both sides. */
+#define VC_RENDER_PARAMS_MEMBERS(X)                                                        \
+  X(dims) X(eye) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
+  X(grid_spacing) X(background) X(aspect) X(half_height) X(step) X(early_termination)      \
+  X(opacity_unit_distance) X(width) X(height) X(projection) X(interpolation)               \
+  X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(pad0)    \
+  X(pad1)
+
+#endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */
