@@ -10,6 +10,8 @@
 #include <string>
 #include <sys/stat.h>
 
+#include "volcast/check.h"
+#include "volcast/devices.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
@@ -160,6 +162,57 @@ int run_diff(const std::string& a, const std::string& b) {
   return 0;
 }
 
+std::string mib(std::uint64_t bytes) { return std::to_string(bytes / (1024 * 1024)) + " MiB"; }
+
+int run_devices() {
+  if (!opencl_compiled_in()) {
+    std::cout << "this build of volcast has no OpenCL backend\n";
+    return 0;
+  }
+  const std::vector<DeviceInfo> devices = list_devices();
+  if (devices.empty()) {
+    std::cout << "no OpenCL device found (is an ICD such as pocl-opencl-icd installed?)\n";
+    return 0;
+  }
+  for (const DeviceInfo& d : devices) {
+    std::cout << d.index << ": " << d.name << "\n"
+              << "    platform:        " << d.platform << "\n"
+              << "    type:            " << d.type << "\n"
+              << "    compute units:   " << d.compute_units << "\n"
+              << "    global memory:   " << mib(d.global_memory) << "\n"
+              << "    max allocation:  " << mib(d.max_allocation) << "\n"
+              << "    image support:   " << (d.image_support ? "yes" : "no") << "\n"
+              << "    double support:  " << (d.double_support ? "yes" : "no") << "\n"
+              << "    OpenCL C:        " << d.opencl_c_version << "\n"
+              << "    driver:          " << d.driver_version << "\n";
+  }
+  return 0;
+}
+
+int run_check(const std::string& device, const std::string& failures, bool verbose) {
+  std::vector<int> indices;
+  if (!device.empty()) {
+    indices.push_back(select_device(device).index);
+  } else {
+    for (const DeviceInfo& d : list_devices()) indices.push_back(d.index);
+  }
+  if (indices.empty()) throw RuntimeError("volcast check: no OpenCL device found (is an ICD such as pocl-opencl-icd installed?)");
+  if (!failures.empty()) check_output_dir(failures + "/x", "--failures");
+  const auto reports = check_devices(indices, failures, [&](const DeviceInfo& d, const CaseResult& c) {
+    if (!verbose) return;
+    std::printf("  %s %-62s max_abs %.3g (limit %.3g)  rmse %.3g (limit %.3g)%s%s\n", c.pass ? "ok  " : "FAIL",
+                c.name.c_str(), c.max_abs, c.max_abs_limit, c.rmse, c.rmse_limit, c.error.empty() ? "" : "  ",
+                c.error.c_str());
+    (void)d;
+  });
+  bool all = true;
+  for (const DeviceReport& r : reports) {
+    std::cout << r.verdict() << "\n";
+    all = all && r.pass();
+  }
+  return all ? 0 : 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -184,6 +237,14 @@ int main(int argc, char** argv) {
   diff->add_option("a", diff_a, "first EXR")->required();
   diff->add_option("b", diff_b, "second EXR")->required();
 
+  app.add_subcommand("devices", "list the OpenCL devices found");
+  std::string check_device, check_failures;
+  bool check_verbose = false;
+  auto* check = app.add_subcommand("check", "render the portability suite on each OpenCL device and compare with the "
+                                            "scalar oracle; exit 0 only if every device passes");
+  check->add_option("--device", check_device, "only this device (index or name substring)");
+  check->add_option("--failures", check_failures, "write expected, actual and diff EXRs of failing cases here");
+  check->add_flag("-v,--verbose", check_verbose, "print every case's metrics");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -198,6 +259,8 @@ int main(int argc, char** argv) {
     if (*render) return run_render(r);
     if (*info) return run_info(info_path);
     if (*diff) return run_diff(diff_a, diff_b);
+    if (app.got_subcommand("devices")) return run_devices();
+    if (*check) return run_check(check_device, check_failures, check_verbose);
   } catch (const InputError& e) {
     std::cerr << "volcast: error: " << e.what() << "\n";
     return 1;

@@ -1,6 +1,7 @@
 # volcast::engine: volume, transfer function, camera, scene, images and the renderers.
 add_library(volcast_engine STATIC
   src/camera.cpp
+  src/check/portability.cpp
   src/generators.cpp
   src/image.cpp
   src/io/atomic_file.cpp

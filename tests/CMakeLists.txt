@@ -2,6 +2,7 @@
 add_executable(volcast_tests
   test_main.cpp
   test_camera.cpp
+  test_opencl.cpp
   test_cli.cpp
   test_image_io.cpp
   test_integrate.cpp
@@ -14,7 +15,11 @@ add_executable(volcast_tests
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG)
 target_compile_definitions(volcast_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
-                                               VOLCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                                               VOLCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               VOLCAST_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
+if(VOLCAST_WITH_OPENCL)
+  target_link_libraries(volcast_tests PRIVATE OpenCL::OpenCL)
+endif()
 add_dependencies(volcast_tests volcast)
 add_test(NAME unit COMMAND volcast_tests)
 
@@ -24,5 +29,35 @@ if(EXRHEADER)
   add_test(NAME exrheader_reads_cli_output
            COMMAND sh -c "'$<TARGET_FILE:volcast>' render --size 64x48 --quiet -o exrheader_check.exr && '${EXRHEADER}' exrheader_check.exr")
   set_tests_properties(exrheader_reads_cli_output PROPERTIES
-           PASS_REGULAR_EXPRESSION "volcast:renderer \\(type string\\): \"volcast scalar reference\"")
+           PASS_REGULAR_EXPRESSION "volcast:renderer \\(type string\\): \"volcast (scalar reference|opencl)\"")
+endif()
+
+# An offline syntax check of the kernels with clang, for every specialisation switch, so a
+# kernel typo fails without a device.
+find_program(VOLCAST_CLANG NAMES clang clang-16 clang-15 clang-14)
+if(VOLCAST_CLANG)
+  set(cl_check ${VOLCAST_CLANG} -x cl -cl-std=CL1.2 -fsyntax-only -Werror -Xclang -finclude-default-header
+      -I ${PROJECT_SOURCE_DIR}/kernels)
+  foreach(dtype 0 1 2 3)
+    add_test(NAME kernel_syntax_generic_dtype${dtype}
+             COMMAND ${cl_check} -DVC_DTYPE=${dtype} ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  endforeach()
+  foreach(variant "0;0;0;0" "1;1;0;1" "0;0;1;0" "1;0;1;1")
+    list(GET variant 0 persp)
+    list(GET variant 1 tri)
+    list(GET variant 2 labels)
+    list(GET variant 3 bg)
+    add_test(NAME kernel_syntax_specialised_p${persp}t${tri}l${labels}b${bg}
+             COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_PERSPECTIVE=${persp} -DVC_TRILINEAR=${tri}
+                     -DVC_LABELS=${labels} -DVC_BACKGROUND=${bg} -DVC_INDEX32=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  endforeach()
+  add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)
+else()
+  message(WARNING "clang not found: the offline OpenCL kernel syntax check is not registered (.ci/setup installs it)")
+endif()
+
+# volcast check end to end on this machine's devices (exit 0 only if all pass)
+if(VOLCAST_WITH_OPENCL)
+  add_test(NAME volcast_check_cli COMMAND volcast check)
+  set_tests_properties(volcast_check_cli PROPERTIES PASS_REGULAR_EXPRESSION "^PASS " SKIP_REGULAR_EXPRESSION "no OpenCL device found")
 endif()

@@ -20,8 +20,9 @@ struct Run {
   std::string output;  // stdout and stderr together
 };
 
-Run run_cli(const std::string& args) {
-  const std::string cmd = std::string("'") + VOLCAST_CLI + "' " + args + " 2>&1";
+// Runs the CLI with `env` (assignments such as "OCL_ICD_VENDORS=/none") before it.
+Run run_cli(const std::string& args, const std::string& env = "") {
+  const std::string cmd = env + " '" + VOLCAST_CLI + "' " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   REQUIRE(pipe);
   std::string out;
@@ -40,7 +41,8 @@ const char* kScene = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16],
 
 TEST_CASE("volcast render without a scene writes the paper scene to EXR and PNG") {
   test::TempDir dir;
-  const Run r = run_cli("render --size 40x30 -o '" + dir.file("p.exr") + "' --png '" + dir.file("p.png") + "'");
+  const Run r =
+      run_cli("render --backend scalar --size 40x30 -o '" + dir.file("p.exr") + "' --png '" + dir.file("p.png") + "'");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   // One summary line naming size, backend and rate
@@ -121,7 +123,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --step -1" + out, 1, "step"},
       {"render '" + scene + "' --step abc" + out, 1, "--step"},
       {"render '" + scene + "' --backend gpu" + out, 1, "auto, scalar, opencl"},
-      {"render '" + scene + "' --backend opencl" + out, 2, "OpenCL"},
+      {"render '" + scene + "' --backend opencl --device no-such-device" + out, 2, "no OpenCL device matches"},
       {"render '" + scene + "' --frobnicate" + out, 1, "frobnicate"},
       {"render '" + scene + "' -o /nonexistent/dir/o.exr", 1, "/nonexistent/dir"},
       {"render '" + dir.file("missing.json") + "'" + out, 1, "missing.json"},
@@ -170,4 +172,38 @@ TEST_CASE("volcast diff compares two EXRs") {
   const Run sizes = run_cli("diff '" + dir.file("a.exr") + "' '" + dir.file("c.exr") + "'");
   CHECK(sizes.exit_code == 1);
   CHECK(sizes.output.find("differ in size") != std::string::npos);
+}
+
+// OCL_ICD_VENDORS pointing nowhere makes the ICD loader find no platform: a machine
+// without OpenCL devices.
+constexpr const char* kNoDevices = "OCL_ICD_VENDORS=/nonexistent-volcast-icd-dir";
+
+TEST_CASE("without a device, auto falls back to the scalar renderer and says so; opencl exits 2") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  const Run a = run_cli("render '" + scene + "' -o '" + dir.file("a.exr") + "'", kNoDevices);
+  INFO(a.output);
+  CHECK(a.exit_code == 0);
+  CHECK(a.output.find("backend: scalar") != std::string::npos);
+  CHECK(read_exr(dir.file("a.exr")).metadata.strings.at("renderer") == "volcast scalar reference");
+  const Run o = run_cli("render '" + scene + "' --backend opencl -o '" + dir.file("o.exr") + "'", kNoDevices);
+  CHECK(o.exit_code == 2);
+  CHECK(o.output.find("volcast: error: no usable OpenCL device") != std::string::npos);
+  CHECK_FALSE(test::file_exists(dir.file("o.exr")));
+  const Run c = run_cli("check", kNoDevices);
+  CHECK(c.exit_code == 2);
+  CHECK(c.output.find("no OpenCL device found") != std::string::npos);
+  const Run d = run_cli("devices", kNoDevices);
+  CHECK(d.exit_code == 0);
+  CHECK(d.output.find("no OpenCL device found") != std::string::npos);
+}
+
+TEST_CASE("volcast devices lists each device's properties") {
+  const Run r = run_cli("devices");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  if (r.output.find("no OpenCL device") != std::string::npos) return;  // test_opencl.cpp decides if that is allowed
+  for (const char* field : {"0: ", "platform:", "type:", "compute units:", "global memory:", "max allocation:",
+                            "image support:", "double support:", "OpenCL C:", "driver:"})
+    CHECK(r.output.find(field) != std::string::npos);
 }

@@ -33,8 +33,8 @@ bool opencl_compiled_in();
 // Every OpenCL device found; empty when there is no platform (never throws for that).
 std::vector<DeviceInfo> list_devices();
 
-// Picks a device from `spec`: a decimal index, or a case-insensitive substring of the name
-// or platform. An empty spec uses the VOLCAST_DEVICE environment variable, and when that is
+// Picks a device from `spec`: a decimal index, or a case-insensitive substring of the name,
+// the platform or the OpenCL C version (so "pocl" finds PoCL's CPU device). An empty spec uses the VOLCAST_DEVICE environment variable, and when that is
 // unset too the first GPU, else the first device. Throws RuntimeError listing the devices
 // found when nothing matches or there is no device.
 DeviceInfo select_device(const std::string& spec);

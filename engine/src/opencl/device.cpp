@@ -125,10 +125,10 @@ DeviceInfo select_device(const std::string& spec_in) {
     if (index >= 0 && index < long(found.size())) return found[std::size_t(index)].info;
     throw RuntimeError("no OpenCL device with index " + spec + "; " + listing(found));
   }
+  // A substring of the name, the platform or the OpenCL C version ("OpenCL C 1.2 PoCL")
   for (const Found& f : found)
-    if (lower(f.info.name).find(lower(spec)) != std::string::npos ||
-        lower(f.info.platform).find(lower(spec)) != std::string::npos)
-      return f.info;
+    for (const std::string& field : {f.info.name, f.info.platform, f.info.opencl_c_version})
+      if (lower(field).find(lower(spec)) != std::string::npos) return f.info;
   throw RuntimeError("no OpenCL device matches '" + spec + "'; " + listing(found));
 }
 

@@ -1,0 +1,186 @@
+// The device-portability matrix and its comparison with the oracle.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "check/tolerances.h"
+#include "volcast/check.h"
+#include "volcast/error.h"
+#include "volcast/renderer.h"
+#include "volcast/scene.h"
+
+namespace volcast {
+
+namespace {
+
+struct Case {
+  std::string name;
+  std::string json;            // the scene
+  check::Tolerance tolerance;  // kSmooth or kDiscrete, by what the scene samples
+  bool specialise = true;      // false: the generic program
+};
+
+// Paper, homogeneous, linear ramps and Marschner-Lobb; both projections, both
+// interpolations, both transfer-function kinds, every voxel type, steps 0.25 to 2 voxels,
+// odd image sizes, background and early termination on and off, and one generic build.
+std::vector<Case> cases() {
+  using check::kDiscrete;
+  using check::kSmooth;
+  const std::string paper = R"("volume": {"generator": "paper", "dims": [64, 64, 64]})";
+  const std::string homogeneous =
+      R"("volume": {"generator": "constant", "dims": [17, 13, 9], "spacing": [1, 1.5, 0.8], "origin": [-3, 2, 1]},
+         "transfer": {"points": [[0, 0.9, 0.5, 2.0, 0.3], [2, 0.9, 0.5, 2.0, 0.3]], "opacity_unit_distance": 0.7})";
+  const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+         "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0.2, 0.4, 1, 0.05], [0.55, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
+                      "opacity_unit_distance": 4})";
+  const std::string ortho = R"("projection": "orthographic")";
+  auto scene = [](const std::string& volume, const std::string& camera, const std::string& render) {
+    return "{" + volume + ", \"camera\": {" + camera + "}, \"render\": {" + render + "}}";
+  };
+  return {
+      {"paper/perspective/labels/step1/96x96", scene(paper, R"("width": 96, "height": 96)", ""), kDiscrete},
+      {"paper/orthographic/labels/step0.5/background/7x5",
+       scene(paper, ortho + R"(, "width": 7, "height": 5)", R"("step": 0.5, "background": [0.1, 0.2, 0.3])"), kDiscrete},
+      {"paper/perspective/labels/step2/513x257",
+       scene(R"("volume": {"generator": "paper", "dims": [48, 48, 48]})", R"("width": 513, "height": 257)",
+             R"("step": 2)"),
+       kDiscrete},
+      {"paper/perspective/labels/step1/96x96/generic", scene(paper, R"("width": 96, "height": 96)", ""), kDiscrete,
+       false},
+      {"homogeneous/orthographic/trilinear/step0.7/7x5",
+       scene(homogeneous, ortho + R"(, "width": 7, "height": 5)", R"("step": 0.7, "early_termination": 1)"), kSmooth},
+      {"homogeneous/perspective/trilinear/step2/1x1",
+       scene(homogeneous, R"("width": 1, "height": 1)", R"("step": 2, "early_termination": 1)"), kSmooth},
+      {"homogeneous/perspective/nearest/step0.25/background/33x17",
+       scene(homogeneous, R"("width": 33, "height": 17)",
+             R"("step": 0.25, "interpolation": "nearest", "background": [1, 1, 1])"),
+       kSmooth},
+      {"linear-float32/perspective/trilinear/step0.25/64x48",
+       scene(R"("volume": {"generator": "linear", "dims": [24, 20, 28], "axis": "z", "v0": 0, "v1": 1},
+                "transfer": {"points": [[0, 1, 0, 0, 0], [0.5, 0, 1, 0, 0.1], [1, 0, 0, 1, 0.3]]})",
+             R"("width": 64, "height": 48)", R"("step": 0.25)"),
+       kSmooth},
+      {"linear-uint16/orthographic/nearest/step1.3/background/40x30",
+       scene(R"("volume": {"generator": "linear", "dims": [30, 30, 30], "dtype": "uint16", "axis": "x", "v0": 0, "v1": 4000},
+                "transfer": {"points": [[500, 1, 1, 1, 0], [3500, 1, 0.5, 0, 0.2]]})",
+             ortho + R"(, "width": 40, "height": 30)", R"("step": 1.3, "interpolation": "nearest", "background": [0, 0, 0.2])"),
+       kDiscrete},
+      {"linear-int16/perspective/trilinear/step0.5/generic/31x23",
+       scene(R"("volume": {"generator": "linear", "dims": [20, 32, 16], "dtype": "int16", "axis": "y", "v0": -1000, "v1": 3000},
+                "transfer": {"points": [[-1000, 0, 0, 1, 0.02], [3000, 1, 0, 0, 0.2]]})",
+             R"("width": 31, "height": 23)", R"("step": 0.5)"),
+       kSmooth, false},
+      {"marschner-lobb41/perspective/trilinear/step0.5/64x64", scene(ml, R"("width": 64, "height": 64)", R"("step": 0.5)"),
+       kSmooth},
+      {"marschner-lobb41/orthographic/nearest/step1/et0.9/48x48",
+       scene(ml, ortho + R"(, "width": 48, "height": 48)", R"("step": 1, "interpolation": "nearest", "early_termination": 0.9)"),
+       kDiscrete},
+      {"sphere-uint16/orthographic/labels/step0.5/32x32",
+       scene(R"("volume": {"generator": "sphere", "dims": [24, 24, 24], "dtype": "uint16", "value": 700},
+                "transfer": {"labels": {"700": [0.2, 0.9, 0.4, 0.15], "0": [0, 0, 0.05, 0.01]}})",
+             ortho + R"(, "width": 32, "height": 32)", R"("step": 0.5)"),
+       kDiscrete},
+  };
+}
+
+std::string file_name(const std::string& case_name) {
+  std::string s = case_name;
+  std::replace(s.begin(), s.end(), '/', '_');
+  return s;
+}
+
+void write_failure_images(const std::string& dir, const std::string& name, const Image& expected, const Image& actual) {
+  Image diff(expected.width(), expected.height());
+  for (std::size_t i = 0; i < diff.rgba().size(); ++i) diff.rgba()[i] = std::abs(expected.rgba()[i] - actual.rgba()[i]);
+  const std::string base = dir + "/" + file_name(name);
+  write_exr(expected, base + ".expected.exr");
+  write_exr(actual, base + ".actual.exr");
+  write_exr(diff, base + ".diff.exr");
+}
+
+}  // namespace
+
+double CaseResult::severity() const {
+  if (!error.empty()) return INFINITY;
+  return std::max(max_abs / max_abs_limit, rmse / rmse_limit);
+}
+
+bool DeviceReport::pass() const {
+  return !cases.empty() && std::all_of(cases.begin(), cases.end(), [](const CaseResult& c) { return c.pass; });
+}
+
+const CaseResult* DeviceReport::worst() const {
+  const CaseResult* w = nullptr;
+  for (const CaseResult& c : cases)
+    if (!w || c.severity() > w->severity()) w = &c;
+  return w;
+}
+
+std::string DeviceReport::verdict() const {
+  std::ostringstream o;
+  o << (pass() ? "PASS " : "FAIL ") << device.label() << ": " << cases.size() << " cases";
+  if (const CaseResult* w = worst()) {
+    if (!w->error.empty()) {
+      o << ", " << w->name << " failed: " << w->error;
+    } else {
+      o.precision(3);
+      o << ", worst " << w->name << ": max abs " << w->max_abs << " (limit " << w->max_abs_limit << "), rmse "
+        << w->rmse << " (limit " << w->rmse_limit << ")";
+    }
+  }
+  return o.str();
+}
+
+std::vector<std::string> portability_case_names() {
+  std::vector<std::string> names;
+  for (const Case& c : cases()) names.push_back(c.name);
+  return names;
+}
+
+std::vector<DeviceReport> check_devices(const std::vector<int>& device_indices, const std::string& failure_dir,
+                                        const std::function<void(const DeviceInfo&, const CaseResult&)>& on_case) {
+  const std::vector<DeviceInfo> all = list_devices();
+  std::vector<DeviceReport> reports;
+  std::vector<std::unique_ptr<Renderer>> specialised, generic;
+  for (int index : device_indices) {
+    if (index < 0 || index >= int(all.size())) throw RuntimeError("no OpenCL device with index " + std::to_string(index));
+    DeviceReport r;
+    r.device = all[std::size_t(index)];
+    reports.push_back(r);
+    OpenClOptions o;
+    o.device = std::to_string(index);
+    specialised.push_back(make_opencl_renderer(o));
+    o.specialise = false;
+    generic.push_back(make_opencl_renderer(o));
+  }
+  auto oracle = make_scalar_renderer();
+  for (const Case& c : cases()) {
+    const Scene scene = parse_scene(c.json, c.name, "");
+    const Image expected = oracle->render(scene).image;
+    for (std::size_t d = 0; d < reports.size(); ++d) {
+      CaseResult result;
+      result.name = c.name;
+      result.max_abs_limit = c.tolerance.max_abs;
+      result.rmse_limit = c.tolerance.rmse;
+      try {
+        const Image actual = (c.specialise ? specialised : generic)[d]->render(scene).image;
+        const ImageDiff diff = diff_images(expected, actual);
+        result.max_abs = diff.max_abs;
+        result.rmse = diff.rmse;
+        result.pass = diff.max_abs <= c.tolerance.max_abs && diff.rmse <= c.tolerance.rmse;
+        if (!result.pass && !failure_dir.empty()) write_failure_images(failure_dir, c.name, expected, actual);
+      } catch (const Error& e) {
+        result.error = e.what();
+      }
+      if (on_case) on_case(reports[d].device, result);
+      reports[d].cases.push_back(result);
+    }
+  }
+  return reports;
+}
+
+}  // namespace volcast

@@ -1,0 +1,29 @@
+// The tolerances of the device-portability suite (a float OpenCL kernel against the double
+// oracle), each beside its reason. Measured on PoCL 3.1 (CPU), 2026-12-12, worst over the
+// matrix (`volcast check -v`): smooth cases max abs 8e-6, RMSE 5e-7; discrete cases max abs
+// 0.146 (one pixel of the 513x257 paper case), RMSE 2.6e-4; all other discrete cases ~1e-6.
+#pragma once
+
+namespace volcast::check {
+
+struct Tolerance {
+  double max_abs;
+  double rmse;
+};
+
+// Smooth cases (trilinear, or any interpolation of a constant field): the kernel computes
+// in float. Positions carry a relative error near 1e-7 of the ray length (about 1e-5 voxel
+// over a few hundred voxels), the transmittance product rounds once per segment (up to ~500
+// segments: ~3e-5), and the camera frame is rounded to float; 1e-3 leaves a wide margin
+// above the ~1e-5 observed while still catching any wrong formula (a wrong opacity
+// correction or a skipped last segment gives errors of 1e-2 and more).
+constexpr Tolerance kSmooth{1e-3, 1e-4};
+
+// Discrete cases (nearest sampling, label maps): where a sample lies within rounding of the
+// boundary between two voxels, float and double can pick different voxels. One pixel then
+// differs by one segment's contribution, up to that segment's opacity (0.3 for the paper's
+// core); such pixels are rare (a sample lands within 1e-5 voxel of a boundary about once in
+// 1e5), so the RMSE stays small. A wrong formula shifts every pixel and fails the RMSE.
+constexpr Tolerance kDiscrete{0.35, 2e-3};
+
+}  // namespace volcast::check

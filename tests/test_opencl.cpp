@@ -1,0 +1,174 @@
+// OpenCL devices against the oracle: the portability suite on every device found (or the one
+// VOLCAST_TEST_DEVICE names), the shared struct layout, build errors and cancellation.
+// Where VOLCAST_REQUIRE_DEVICE=1 (CI), a missing device is a failure, not a skip.
+#include <doctest/doctest.h>
+
+#include <sys/stat.h>
+
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "support/scenes.h"
+#include "volcast/check.h"
+#include "volcast/devices.h"
+#include "volcast/error.h"
+#include "volcast/renderer.h"
+
+#ifdef VOLCAST_WITH_OPENCL
+#include "opencl/cl.h"
+#include "opencl/device.h"
+#include "opencl/layout_probe.h"
+#include "opencl/program_cache.h"
+#endif
+
+using namespace volcast;
+
+namespace {
+
+// The devices under test; empty means skip (and fails where a device is required).
+std::vector<int> devices_under_test() {
+  std::vector<int> out;
+  const char* only = std::getenv("VOLCAST_TEST_DEVICE");
+  if (only && *only) {
+    out.push_back(select_device(only).index);
+    return out;
+  }
+  for (const DeviceInfo& d : list_devices()) out.push_back(d.index);
+  if (out.empty()) {
+    const char* require = std::getenv("VOLCAST_REQUIRE_DEVICE");
+    if (require && std::string(require) == "1") FAIL("VOLCAST_REQUIRE_DEVICE=1 but no OpenCL device was found");
+    MESSAGE("no OpenCL device found: device tests skipped");
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("every OpenCL device renders the portability suite within tolerance of the oracle") {
+  const std::vector<int> devices = devices_under_test();
+  if (devices.empty()) return;
+  const std::string failures = VOLCAST_TEST_OUTPUT_DIR "/device-failures";
+  mkdir(VOLCAST_TEST_OUTPUT_DIR, 0755);
+  mkdir(failures.c_str(), 0755);
+  const std::vector<DeviceReport> reports = check_devices(devices, failures);
+  REQUIRE(reports.size() == devices.size());
+  for (const DeviceReport& r : reports) {
+    INFO("device ", r.device.label());
+    CHECK(r.cases.size() == portability_case_names().size());
+    for (const CaseResult& c : r.cases) {
+      INFO("case ", c.name, ": max abs ", c.max_abs, " (limit ", c.max_abs_limit, "), rmse ", c.rmse, " (limit ",
+           c.rmse_limit, ")", c.error.empty() ? "" : ", error: ", c.error, "; images in ", failures);
+      CHECK(c.pass);
+    }
+    MESSAGE(r.verdict());
+  }
+}
+
+TEST_CASE("the OpenCL image of a homogeneous medium matches the closed form") {
+  const std::vector<int> devices = devices_under_test();
+  for (int index : devices) {
+    Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 0.5, 0.25, 0.2}, 1.0);
+    s.camera.eye = {4, 4, 30};
+    s.camera.center = {4, 4, 0};
+    s.camera.up = {0, 1, 0};
+    s.camera.projection = Projection::orthographic;
+    s.camera.view_height = 4;
+    s.camera.width = s.camera.height = 4;
+    s.render.step = 0.3;  // 8 / 0.3: 26 full segments and a short one
+    OpenClOptions o;
+    o.device = std::to_string(index);
+    const RenderResult r = make_opencl_renderer(o)->render(s);
+    // -> every ray crosses z in [0, 8]: A = 1 - 0.8^8, C = (1, 0.5, 0.25) A
+    const double A = 1 - std::pow(0.8, 8);
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x) {
+        CHECK(r.image.pixel(x, y)[3] == doctest::Approx(A).epsilon(1e-5));
+        CHECK(r.image.pixel(x, y)[1] == doctest::Approx(0.5 * A).epsilon(1e-5));
+      }
+    CHECK(r.stats.samples == 16 * 27);
+    CHECK(r.stats.backend == "opencl");
+    CHECK(r.image.metadata.strings.at("build_options").find("-DVC_DTYPE=3") != std::string::npos);
+    CHECK(r.image.metadata.numbers.count("kernel_time_s") == 1);
+  }
+}
+
+TEST_CASE("cancel() stops a render in progress with Cancelled, on every backend") {
+  Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.01}, 1.0);
+  s.camera.width = s.camera.height = 600;
+  s.camera.eye = {20, 18, 15};
+  s.camera.center = {4, 4, 4};
+  s.camera.up = {0, 0, 1};
+  std::vector<std::unique_ptr<Renderer>> renderers;
+  renderers.push_back(make_scalar_renderer());
+  for (int index : devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(index);
+    o.tile_size = 64;  // many tiles, so the cancel lands between two of them
+    renderers.push_back(make_opencl_renderer(o));
+  }
+  for (auto& r : renderers) {
+    INFO("renderer ", r->name());
+    Renderer* raw = r.get();
+    // Cancelled from the first progress report, so the render is certainly still running
+    CHECK_THROWS_AS(r->render(s, [raw](double) { raw->cancel(); }), Cancelled);
+    // The next render is not affected
+    CHECK(r->render(s).image.width() == 600);
+  }
+}
+
+TEST_CASE("device selection by index and name; a bad choice lists the devices found") {
+  const std::vector<DeviceInfo> all = list_devices();
+  if (all.empty()) {
+    CHECK_THROWS_AS(select_device(""), RuntimeError);
+    return;
+  }
+  CHECK(select_device("0").index == 0);
+  CHECK(select_device(all[0].name.substr(0, 5)).index == 0);
+  try {
+    select_device("no-such-device-anywhere");
+    FAIL("expected a RuntimeError");
+  } catch (const RuntimeError& e) {
+    CHECK(std::string(e.what()).find(all[0].name) != std::string::npos);
+  }
+  CHECK_THROWS_AS(select_device("999"), RuntimeError);
+}
+
+#ifdef VOLCAST_WITH_OPENCL
+TEST_CASE("each device lays out the shared parameter struct as the host does") {
+  const std::vector<std::uint32_t> host = ocl::host_params_layout();
+  for (int index : devices_under_test()) {
+    INFO("device ", index);
+    // sizeof first, then each member's offset in VC_RENDER_PARAMS_MEMBERS order
+    CHECK(ocl::device_params_layout(index) == host);
+  }
+}
+
+TEST_CASE("a kernel build failure reports the device, the options and the build log") {
+  for (int index : devices_under_test()) {
+    const auto device = ocl::device_context(index);
+    try {
+      ocl::get_program(*device, "broken.cl", "__kernel void k(__global float* x) { x[0] = undefined_name; }",
+                       "-cl-std=CL1.2 -DVC_TEST=1");
+      FAIL("expected a RuntimeError");
+    } catch (const RuntimeError& e) {
+      const std::string m = e.what();
+      CHECK(m.find("broken.cl") != std::string::npos);
+      CHECK(m.find(device->info.name) != std::string::npos);
+      CHECK(m.find("-DVC_TEST=1") != std::string::npos);
+      CHECK(m.find("undefined_name") != std::string::npos);  // from the build log
+    }
+  }
+}
+
+TEST_CASE("OpenCL error codes translate to their symbolic names") {
+  CHECK(ocl::error_name(CL_OUT_OF_RESOURCES) == "CL_OUT_OF_RESOURCES");
+  CHECK(ocl::error_name(CL_INVALID_KERNEL_ARGS) == "CL_INVALID_KERNEL_ARGS");
+  CHECK(ocl::error_name(-12345) == "CL_UNKNOWN_ERROR(-12345)");
+  try {
+    ocl::throw_error("clEnqueueNDRangeKernel", CL_OUT_OF_RESOURCES, "0: some device");
+  } catch (const RuntimeError& e) {
+    CHECK(std::string(e.what()) == "OpenCL clEnqueueNDRangeKernel failed with CL_OUT_OF_RESOURCES on 0: some device");
+  }
+}
+#endif
