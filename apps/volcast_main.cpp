@@ -110,9 +110,13 @@ int run_render(const RenderArgs& a) {
   if (!a.png.empty()) write_png(result.image, a.png, scene.render.background);
   if (!a.quiet) {
     const double rate = result.stats.seconds > 0 ? double(result.stats.samples) / result.stats.seconds : 0.0;
-    std::fprintf(stderr, "volcast: %dx%d, %s on %s, %.3f s, %.1f M samples/s -> %s%s%s\n", scene.camera.width,
+    char opencl[96] = "";
+    if (!result.stats.build_options.empty())
+      std::snprintf(opencl, sizeof opencl, " (kernel %.3f s, build %.2f s)", result.stats.kernel_seconds,
+                    result.stats.build_seconds);
+    std::fprintf(stderr, "volcast: %dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s%s%s\n", scene.camera.width,
                  scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
-                 rate / 1e6, a.output.c_str(), a.png.empty() ? "" : ", ", a.png.c_str());
+                 opencl, rate / 1e6, a.output.c_str(), a.png.empty() ? "" : ", ", a.png.c_str());
   }
   return 0;
 }
