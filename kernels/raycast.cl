@@ -97,6 +97,15 @@ static float4 vol_classify_points(vc_params p, __global const float* xs, __globa
 /* Label map: the table row of an integer voxel value (taken with nearest sampling) */
 static int vol_label_index(vc_params p, vc_voxel x) { return clamp((int)x - p->label_min, 0, p->label_count - 1); }
 
+/* The straight (not premultiplied) colour and opacity at voxel coordinate q; labels are
+ * always sampled nearest so they never blend */
+static float4 vol_classify_at(vc_params p, const vc_grid* g, float3 q, __global const float* xs,
+                              __global const float4* colors) {
+  if (VC_IS_LABELS(p)) return colors[vol_label_index(p, vol_voxel_nearest(g, q))];
+  const float x = VC_IS_TRILINEAR(p) ? vol_sample_trilinear(g, q) : vol_sample_nearest(g, q);
+  return vol_classify_points(p, xs, colors, x);
+}
+
 /* alpha = 1 - (1 - a)^(d / unit) in the expm1/log1p form; a = 1 is opaque */
 static float vol_segment_alpha(float a, float d_over_unit) {
   return a >= 1.0f ? 1.0f : -expm1(d_over_unit * log1p(-a));
@@ -168,8 +177,7 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
         /* Premultiplied colour and opacity of a full step straight from the table */
         rgba = tf_full_step[vol_label_index(p, vol_voxel_nearest(&g, q))];
       } else {
-        const float x = VC_IS_TRILINEAR(p) ? vol_sample_trilinear(&g, q) : vol_sample_nearest(&g, q);
-        rgba = vol_classify_points(p, tf_values, tf_colors, x);
+        rgba = vol_classify_at(p, &g, q, tf_values, tf_colors);
         rgba.w = rgba.w > 0.0f ? vol_segment_alpha(rgba.w, step * inv_unit) : 0.0f;
         rgba.xyz *= rgba.w;
       }
@@ -186,13 +194,7 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
       if (d > 0.0f) {
         const float3 q = q0 + (t_k + 0.5f * d) * dq;
         ++samples;
-        float4 rgba;
-        if (VC_IS_LABELS(p)) {
-          rgba = tf_colors[vol_label_index(p, vol_voxel_nearest(&g, q))];
-        } else {
-          const float x = VC_IS_TRILINEAR(p) ? vol_sample_trilinear(&g, q) : vol_sample_nearest(&g, q);
-          rgba = vol_classify_points(p, tf_values, tf_colors, x);
-        }
+        const float4 rgba = vol_classify_at(p, &g, q, tf_values, tf_colors);
         if (rgba.w > 0.0f) {
           const float alpha = vol_segment_alpha(rgba.w, d * inv_unit);
           C += (T * alpha) * rgba.xyz;
