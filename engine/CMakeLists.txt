@@ -7,6 +7,7 @@ add_library(volcast_engine STATIC
   src/io/atomic_file.cpp
   src/io/exr.cpp
   src/io/png.cpp
+  src/lighting.cpp
   src/reference/reference_renderer.cpp
   src/render_common.cpp
   src/renderer.cpp

@@ -10,7 +10,10 @@
 namespace volcast {
 
 Image::Image(int width, int height)
-    : width_(width), height_(height), rgba_(4 * static_cast<std::size_t>(width) * height, 0.0f) {}
+    : width_(width),
+      height_(height),
+      rgba_(4 * static_cast<std::size_t>(width) * height, 0.0f),
+      depth_(static_cast<std::size_t>(width) * height, std::numeric_limits<float>::infinity()) {}
 
 ImageDiff diff_images(const Image& a, const Image& b) {
   if (a.width() != b.width() || a.height() != b.height())

@@ -85,6 +85,11 @@ std::int64_t as_integer(const json& j, const Where& at, std::int64_t lo, std::in
   return v;
 }
 
+bool as_bool(const json& j, const Where& at) {
+  if (!j.is_boolean()) at.fail("expected true or false, got " + type_name(j));
+  return j.get<bool>();
+}
+
 const json& as_array(const json& j, const Where& at, std::size_t n) {
   if (!j.is_array() || j.size() != n)
     at.fail("expected an array of " + std::to_string(n) + " numbers, got " + type_name(j));
@@ -94,6 +99,13 @@ const json& as_array(const json& j, const Where& at, std::size_t n) {
 Vec3d as_vec3(const json& j, const Where& at) {
   as_array(j, at, 3);
   return {as_number(j[0], at[0]), as_number(j[1], at[1]), as_number(j[2], at[2])};
+}
+
+// A number (grey) or [r, g, b], each >= 0
+Vec3d as_colour(const json& j, const Where& at) {
+  const Vec3d c = j.is_number() ? Vec3d(as_number(j, at), as_number(j, at), as_number(j, at)) : as_vec3(j, at);
+  if (c.x < 0 || c.y < 0 || c.z < 0) at.fail("expected values >= 0, got " + j.dump());
+  return c;
 }
 
 Vec3d as_positive_vec3(const json& j, const Where& at) {
@@ -316,7 +328,9 @@ Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
 
 RenderSettings parse_render(const json& r, const Where& at, const Volume& volume) {
   require_object(r, at);
-  check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads"});
+  check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads", "mode",
+                     "iso_value", "iso_refinements", "max_depth", "shadows", "shadow_step", "shading",
+                     "gradient_threshold"});
   RenderSettings s;
   const Vec3d sp = volume.spacing();
   s.step = std::min({sp.x, sp.y, sp.z});
@@ -326,8 +340,62 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   if (r.contains("background") && !r["background"].is_null()) s.background = as_vec3(r["background"], at / "background");
   if (r.contains("precision")) s.precision = as_choice(r["precision"], at / "precision", parse_precision);
   if (r.contains("threads")) s.threads = int(as_integer(r["threads"], at / "threads", 0, 1024));
+  if (r.contains("mode")) s.mode = as_choice(r["mode"], at / "mode", parse_render_mode);
+  if (r.contains("iso_value")) s.iso_value = as_number(r["iso_value"], at / "iso_value");
+  else if (s.mode == RenderMode::isosurface) (at / "iso_value").fail("is required in isosurface mode");
+  if (r.contains("iso_refinements"))
+    s.iso_refinements = int(as_integer(r["iso_refinements"], at / "iso_refinements", 0, 64));
+  if (r.contains("max_depth")) s.max_depth = int(as_integer(r["max_depth"], at / "max_depth", 0, kMaxDepthLimit));
+  if (r.contains("shadows")) s.shadows = as_bool(r["shadows"], at / "shadows");
+  if (r.contains("shadow_step")) s.shadow_step = as_number(r["shadow_step"], at / "shadow_step");
+  if (r.contains("shading")) s.shading = as_bool(r["shading"], at / "shading");
+  if (r.contains("gradient_threshold")) s.gradient_threshold = as_number(r["gradient_threshold"], at / "gradient_threshold");
   s.validate(at.prefix());
   return s;
+}
+
+std::vector<Light> parse_lights(const json& l, const Where& at) {
+  if (!l.is_array()) at.fail("expected an array of lights, got " + type_name(l));
+  std::vector<Light> lights;
+  for (std::size_t i = 0; i < l.size(); ++i) {
+    const Where li = at[i];
+    require_object(l[i], li);
+    check_keys(l[i], li, {"type", "position", "direction", "intensity"});
+    Light light;
+    const std::string type = l[i].contains("type") ? as_string(l[i]["type"], li / "type") : "point";
+    if (type == "point") {
+      light.type = Light::Type::point;
+      if (!l[i].contains("position")) (li / "position").fail("is required for a point light");
+      if (l[i].contains("direction")) (li / "direction").fail("applies to directional lights, this one is a point light");
+      light.position = as_vec3(l[i]["position"], li / "position");
+    } else if (type == "directional") {
+      light.type = Light::Type::directional;
+      if (!l[i].contains("direction")) (li / "direction").fail("is required for a directional light");
+      if (l[i].contains("position")) (li / "position").fail("applies to point lights, this one is directional");
+      light.direction = as_vec3(l[i]["direction"], li / "direction");
+      if (length(light.direction) == 0) (li / "direction").fail("must not be the zero vector");
+    } else {
+      (li / "type").fail("unknown light type '" + type + "', expected one of: point, directional");
+    }
+    if (l[i].contains("intensity")) light.intensity = as_colour(l[i]["intensity"], li / "intensity");
+    lights.push_back(light);
+  }
+  return lights;
+}
+
+Material parse_material(const json& m, const Where& at) {
+  require_object(m, at);
+  check_keys(m, at, {"model", "ka", "kd", "ks", "kt", "roughness", "ior", "f0", "shininess"});
+  Material mat;
+  if (m.contains("model")) mat.model = as_choice(m["model"], at / "model", parse_specular_model);
+  if (m.contains("ior") && m.contains("f0")) at.fail("give one of 'ior' and 'f0', not both");
+  for (auto [key, field] : {std::pair<const char*, double*>{"ka", &mat.ka}, {"kd", &mat.kd}, {"ks", &mat.ks},
+                            {"kt", &mat.kt}, {"roughness", &mat.roughness}, {"f0", &mat.f0},
+                            {"shininess", &mat.shininess}})
+    if (m.contains(key)) *field = as_number(m[key], at / key);
+  if (m.contains("ior")) mat.ior = as_number(m["ior"], at / "ior");
+  mat.validate(at.prefix());
+  return mat;
 }
 
 }  // namespace
@@ -351,6 +419,21 @@ Camera default_camera(const Volume& volume) {
 void Scene::validate() const {
   camera.validate();
   render.validate();
+  validate_lights(lights);
+  material.validate();
+  if (!is_finite(ambient) || ambient.x < 0 || ambient.y < 0 || ambient.z < 0)
+    throw InputError("ambient: must be finite and >= 0");
+  if (render.mode == RenderMode::isosurface && transfer.kind() == TransferFunction::Kind::labels)
+    throw InputError("render.mode: isosurface needs a transfer function of control points (its colour at iso_value), "
+                     "not a label map");
+}
+
+double Scene::gradient_threshold() const {
+  if (render.gradient_threshold) return *render.gradient_threshold;
+  const auto [lo, hi] = volume->range();
+  const Vec3d sp = volume->spacing();
+  const double range = hi - lo;
+  return range > 0 ? 0.01 * range / std::min({sp.x, sp.y, sp.z}) : 1.0;
 }
 
 Volume load_raw(const RawFileSpec& spec, const std::string& where) {
@@ -400,7 +483,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   }
   const Where top{name, ""};
   require_object(root, top);
-  check_keys(root, top, {"volume", "transfer", "camera", "render"});
+  check_keys(root, top, {"volume", "transfer", "camera", "render", "lights", "ambient", "material"});
 
   Scene scene;
   scene.source = name;
@@ -415,6 +498,12 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", *scene.volume)
                                          : default_camera(*scene.volume);
   scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", *scene.volume);
+  if (root.contains("lights")) scene.lights = parse_lights(root["lights"], top / "lights");
+  if (root.contains("ambient")) scene.ambient = as_colour(root["ambient"], top / "ambient");
+  if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
+  if (scene.render.mode == RenderMode::isosurface && scene.transfer.kind() == TransferFunction::Kind::labels)
+    (top / "render" / "mode").fail("isosurface needs a transfer function of control points (its colour at iso_value), "
+                                   "not a label map");
   return scene;
 }
 

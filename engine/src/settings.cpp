@@ -28,6 +28,25 @@ Precision parse_precision(std::string_view name) {
   throw InputError("unknown precision '" + std::string(name) + "', expected one of: float, double");
 }
 
+std::string_view to_string(RenderMode mode) {
+  switch (mode) {
+    case RenderMode::composite: return "composite";
+    case RenderMode::isosurface: return "isosurface";
+    case RenderMode::mip: return "mip";
+    case RenderMode::minip: return "minip";
+    case RenderMode::average: return "average";
+  }
+  return "?";
+}
+
+RenderMode parse_render_mode(std::string_view name) {
+  for (RenderMode m : {RenderMode::composite, RenderMode::isosurface, RenderMode::mip, RenderMode::minip,
+                       RenderMode::average})
+    if (name == to_string(m)) return m;
+  throw InputError("unknown mode '" + std::string(name) +
+                   "', expected one of: composite, isosurface, mip, minip, average");
+}
+
 void RenderSettings::validate(const std::string& where) const {
   auto fail = [&](const std::string& key, const std::string& what) {
     throw InputError(where + "." + key + ": " + what);
@@ -40,6 +59,15 @@ void RenderSettings::validate(const std::string& where) const {
       fail("background", "must be three finite numbers >= 0");
   }
   if (threads < 0) fail("threads", "must be >= 0 (0 = all hardware threads), got " + std::to_string(threads));
+  if (!std::isfinite(iso_value)) fail("iso_value", "must be a finite number");
+  if (iso_refinements < 0 || iso_refinements > 64)
+    fail("iso_refinements", "must be in [0, 64], got " + std::to_string(iso_refinements));
+  if (max_depth < 0 || max_depth > kMaxDepthLimit)
+    fail("max_depth", "must be in [0, " + std::to_string(kMaxDepthLimit) + "], got " + std::to_string(max_depth));
+  if (shadow_step && !(std::isfinite(*shadow_step) && *shadow_step > 0))
+    fail("shadow_step", "must be a finite number > 0, got " + std::to_string(*shadow_step));
+  if (gradient_threshold && !(std::isfinite(*gradient_threshold) && *gradient_threshold > 0))
+    fail("gradient_threshold", "must be a finite number > 0, got " + std::to_string(*gradient_threshold));
 }
 
 }  // namespace volcast

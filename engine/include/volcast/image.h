@@ -1,5 +1,6 @@
-// A float RGBA image, premultiplied alpha, row 0 at the top, plus metadata that the EXR
-// writer stores as header attributes.
+// A float RGBA image, premultiplied alpha, row 0 at the top, with a depth plane Z (world
+// units along the primary ray, +inf where nothing was found; docs/model.md section 10) and
+// metadata that the EXR writer stores as header attributes.
 #pragma once
 
 #include <cstddef>
@@ -28,22 +29,27 @@ class Image {
   const float* pixel(int x, int y) const { return &rgba_[4 * (static_cast<std::size_t>(y) * width_ + x)]; }
   std::vector<float>& rgba() { return rgba_; }
   const std::vector<float>& rgba() const { return rgba_; }
+  float& depth(int x, int y) { return depth_[static_cast<std::size_t>(y) * width_ + x]; }
+  float depth(int x, int y) const { return depth_[static_cast<std::size_t>(y) * width_ + x]; }
+  std::vector<float>& depth() { return depth_; }
+  const std::vector<float>& depth() const { return depth_; }
 
   ImageMetadata metadata;
 
  private:
   int width_ = 0, height_ = 0;
   std::vector<float> rgba_;
+  std::vector<float> depth_;
 };
 
 enum class ExrPixelType { float32, half };
 
-// Writes R, G, B, A and the metadata (attribute names "volcast:<key>") atomically: to a
+// Writes R, G, B, A, Z (Z always 32-bit float) and the metadata (attribute names "volcast:<key>") atomically: to a
 // temporary file in the same directory, then renamed over `path`. On failure nothing is
 // left behind and an existing `path` is untouched. Throws RuntimeError.
 void write_exr(const Image& image, const std::string& path, ExrPixelType type = ExrPixelType::float32);
 
-// Reads R, G, B, A (a missing A reads as 1) and the volcast metadata. Throws InputError
+// Reads R, G, B, A, Z (a missing A reads as 1, a missing Z as +inf) and the volcast metadata. Throws InputError
 // naming the file when it cannot be read.
 Image read_exr(const std::string& path);
 

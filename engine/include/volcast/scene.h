@@ -10,6 +10,7 @@
 
 #include "volcast/camera.h"
 #include "volcast/generators.h"
+#include "volcast/lighting.h"
 #include "volcast/settings.h"
 #include "volcast/transfer_function.h"
 #include "volcast/volume.h"
@@ -37,11 +38,20 @@ struct Scene {
   TransferFunction transfer;
   Camera camera;
   RenderSettings render;
+  std::vector<Light> lights;
+  Vec3d ambient{1, 1, 1};
+  Material material;
   std::string source = "built-in paper scene";  // where the scene came from
   std::string volume_source;                    // generator name or volume file path
 
-  // Validates camera and settings (e.g. after command-line overrides).
+  // Validates camera, settings, lights and material (e.g. after command-line overrides).
   void validate() const;
+
+  // Resolved settings (docs/model.md sections 7-8)
+  bool shading_enabled() const { return render.shading.value_or(!lights.empty()); }
+  double shadow_step() const { return render.shadow_step.value_or(render.step); }
+  // gradient_threshold, or 0.01 (max - min) / min(spacing) of the volume (1 if constant)
+  double gradient_threshold() const;
 };
 
 // Reads and validates a scene file. Every problem is an InputError that names the file

@@ -10,6 +10,7 @@
 #include <ImfArray.h>
 #include <half.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,7 @@ void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
       Imf::Header header(image.width(), image.height());
       const Imf::PixelType pixel_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
       for (const char* c : kChannels) header.channels().insert(c, Imf::Channel(pixel_type));
+      header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
       for (const auto& [key, value] : image.metadata.strings)
         header.insert(kPrefix + key, Imf::StringAttribute(value));
       for (const auto& [key, value] : image.metadata.numbers)
@@ -50,6 +52,8 @@ void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
         for (int c = 0; c < 4; ++c)
           frame.insert(kChannels[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
       }
+      frame.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(image.depth().data())),
+                                   sizeof(float), sizeof(float) * std::size_t(image.width())));
       Imf::OutputFile file(temp.c_str(), header);
       file.setFrameBuffer(frame);
       file.writePixels(image.height());
@@ -72,6 +76,11 @@ Image read_exr(const std::string& path) {
     Imf::FrameBuffer frame;
     for (int c = 0; c < 4; ++c)
       frame.insert(kChannels[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, c == 3 ? 1.0 : 0.0));
+    char* zbase = reinterpret_cast<char*>(image.depth().data()) -
+                  (std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(sizeof(float)) +
+                   std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(sizeof(float) * std::size_t(width)));
+    frame.insert("Z", Imf::Slice(Imf::FLOAT, zbase, sizeof(float), sizeof(float) * std::size_t(width), 1, 1,
+                                 double(std::numeric_limits<float>::infinity())));
     file.setFrameBuffer(frame);
     file.readPixels(dw.min.y, dw.max.y);
     const std::string prefix = kPrefix;

@@ -205,6 +205,8 @@ struct RayResult {
   Vec3<Real> color{0, 0, 0};  // premultiplied
   Real transmittance = 1;
   std::uint64_t samples = 0;
+  // Midpoint of the first segment after which 1 - T >= 0.5 (model section 10)
+  Real depth = std::numeric_limits<Real>::infinity();
 };
 
 // Midpoint segments over [t_in, t_out] and front-to-back compositing, model sections 4
@@ -220,11 +222,14 @@ RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termi
     const Real t_k = t_in + Real(k) * step;
     const Real d_k = std::min(step, t_out - t_k);
     if (!(d_k > 0)) continue;
-    const auto [c, alpha] = segment(t_k + d_k / 2, d_k);
+    const Real m_k = t_k + d_k / 2;
+    const auto [c, alpha] = segment(m_k, d_k);
     // C += T alpha c, T *= 1 - alpha
     result.color = result.color + (result.transmittance * alpha) * c;
     result.transmittance *= 1 - alpha;
     ++result.samples;
+    if (!(result.depth < std::numeric_limits<Real>::infinity()) && 1 - result.transmittance >= Real(0.5))
+      result.depth = m_k;
     if (1 - result.transmittance >= early_termination) break;
   }
   return result;

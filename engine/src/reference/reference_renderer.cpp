@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "reference/reference.h"
+#include "reference/shading.h"
 #include "render_common.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
@@ -33,22 +34,28 @@ class ScalarJob {
         step_(Real(scene.render.step)),
         early_termination_(Real(scene.render.early_termination)),
         unit_(Real(scene.transfer.opacity_unit_distance())),
-        labels_(scene.transfer.kind() == TransferFunction::Kind::labels) {
+        labels_(scene.transfer.kind() == TransferFunction::Kind::labels),
+        shading_(scene.shading_enabled()),
+        lighting_(scene.lights, scene.ambient, scene.material),
+        gradient_threshold_(Real(scene.gradient_threshold())),
+        shadow_step_(Real(scene.shadow_step())),
+        min_spacing_(Real(std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z}))) {
     if (labels_) label_classifier_.emplace(scene.transfer, scene.volume->type());
     else points_classifier_.emplace(scene.transfer);
+    if (scene.render.background) background_ = Vec3<Real>(*scene.render.background);
   }
 
-  // Renders row py; returns the number of segments composited.
+  // Renders row py; returns the number of primary samples.
   std::uint64_t render_row(int py) const {
     std::uint64_t samples = 0;
     for (int px = 0; px < scene_.camera.width; ++px) {
-      const reference::RayResult<Real> r = render_pixel(px, py);
+      const Pixel r = render_pixel(px, py);
       samples += r.samples;
       Vec3<Real> c = r.color;
       Real alpha = 1 - r.transmittance;
       // Composite the background under the volume: C += T * background, A = 1
       if (scene_.render.background) {
-        c = c + r.transmittance * Vec3<Real>(*scene_.render.background);
+        c = c + r.transmittance * background_;
         alpha = 1;
       }
       float* out = image_.pixel(px, py);
@@ -56,32 +63,127 @@ class ScalarJob {
       out[1] = float(c.y);
       out[2] = float(c.z);
       out[3] = float(alpha);
+      image_.depth(px, py) = float(r.depth);
     }
     return samples;
   }
 
  private:
-  reference::RayResult<Real> render_pixel(int px, int py) const {
+  struct Pixel {
+    Vec3<Real> color{0, 0, 0};  // premultiplied
+    Real transmittance = 1;
+    Real depth = std::numeric_limits<Real>::infinity();
+    std::uint64_t samples = 0;
+  };
+
+  Pixel render_pixel(int px, int py) const {
     // Generate the camera ray and clip it to the volume box
     const reference::Ray<Real> ray = rays_.ray(px, py);
+    if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray);
     const auto chord = reference::intersect_box(ray, lo_, hi_);
     if (!chord) return {};
-    // March front to back: sample at each segment's midpoint, classify, correct opacity
+    if (scene_.render.mode == RenderMode::composite) return composite_pixel(ray, *chord);
+    return projection_pixel(ray, *chord);
+  }
+
+  // Model sections 4-8: midpoint segments, classification, shading, compositing
+  Pixel composite_pixel(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord) const {
     auto segment = [&](Real t_mid, Real d) {
       const Vec3<Real> p = ray.origin + t_mid * ray.direction;
       const reference::Sample<Real> s = classify(p);
-      return std::make_pair(s.color, reference::segment_alpha(s.opacity, d, unit_));
+      const Real alpha = reference::segment_alpha(s.opacity, d, unit_);
+      if (!shading_ || !(alpha > 0)) return std::make_pair(s.color, alpha);
+      return std::make_pair(shade(s.color, p, -ray.direction), alpha);
     };
-    return reference::integrate_ray(chord->t_in, chord->t_out, step_, early_termination_, segment);
+    const auto r = reference::integrate_ray(chord.t_in, chord.t_out, step_, early_termination_, segment);
+    return {r.color, r.transmittance, r.depth, r.samples};
   }
 
-  reference::Sample<Real> classify(const Vec3<Real>& p) const {
-    // Labels are looked up with nearest sampling so they never blend
-    if (labels_) return (*label_classifier_)(reference::sample_nearest(grid_, p));
-    const Real value = scene_.render.interpolation == Interpolation::nearest ? reference::sample_nearest(grid_, p)
-                                                                             : reference::sample_trilinear(grid_, p);
-    return (*points_classifier_)(value);
+  // c' = (1 - w) c + w L_out(c), w = min(1, |g| / g_t) (model 7)
+  Vec3<Real> shade(const Vec3<Real>& c, const Vec3<Real>& p, const Vec3<Real>& V) const {
+    const Vec3<Real> g = reference::gradient(grid_, p);
+    const Real w = std::min(Real(1), length(g) / gradient_threshold_);
+    if (!(w > 0)) return c;
+    const Vec3<Real> N = reference::facing_normal(g, V);
+    auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
+      if (!scene_.render.shadows) return Real(1);
+      auto alpha = [&](const Vec3<Real>& q, Real d) { return reference::segment_alpha(classify(q).opacity, d, unit_); };
+      return reference::shadow_transmittance(p, L, distance, lo_, hi_, shadow_step_, early_termination_, alpha);
+    };
+    const Vec3<Real> lit = reference::local_illumination(c, p, N, V, lighting_, shadow);
+    return (1 - w) * c + w * lit;
   }
+
+  // Model section 9: mip, minip, average, classified with the straight opacity
+  Pixel projection_pixel(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord) const {
+    auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
+    const auto proj = reference::project(scene_.render.mode, chord.t_in, chord.t_out, step_, value);
+    const reference::Sample<Real> s = classify_value(proj.value);
+    return {s.opacity * s.color, 1 - s.opacity, proj.depth, proj.samples};
+  }
+
+  // Model section 9: the isosurface with Whitted recursion
+  Pixel isosurface_pixel(const reference::Ray<Real>& ray) const {
+    Pixel px;
+    Real depth = std::numeric_limits<Real>::infinity();
+    const auto colour = trace(ray, Real(0), 0, &depth, &px.samples);
+    if (!(depth < std::numeric_limits<Real>::infinity())) return px;  // a miss: the background
+    px.color = colour;
+    px.transmittance = 0;
+    px.depth = depth;
+    return px;
+  }
+
+  // The first crossing of iso_value along the ray from t_start to the box exit
+  std::optional<Real> iso_hit(const reference::Ray<Real>& ray, Real t_start, Real t_max, std::uint64_t* samples) const {
+    const auto chord = reference::intersect_box(ray, lo_, hi_);
+    if (!chord) return std::nullopt;
+    const Real t_lo = std::max(chord->t_in, t_start), t_hi = std::min(chord->t_out, t_max);
+    auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
+    return reference::find_iso_hit(t_lo, t_hi, step_, Real(scene_.render.iso_value), scene_.render.iso_refinements,
+                                   value, samples);
+  }
+
+  Vec3<Real> trace(const reference::Ray<Real>& ray, Real t_start, int depth, Real* hit_depth,
+                   std::uint64_t* samples) const {
+    if (depth > scene_.render.max_depth) return {0, 0, 0};
+    const auto t = iso_hit(ray, t_start, std::numeric_limits<Real>::infinity(), samples);
+    if (!t) return background_;
+    if (hit_depth) *hit_depth = *t;
+    const Vec3<Real> p = ray.origin + *t * ray.direction;
+    const Vec3<Real> V = -ray.direction;
+    const Vec3<Real> g = reference::gradient(grid_, p);
+    // A surface is always shaded; where the gradient vanishes the normal faces the ray
+    const Vec3<Real> N = length(g) > 0 ? reference::facing_normal(g, V) : V;
+    const Vec3<Real> c = classify_value(Real(scene_.render.iso_value)).color;
+    const Real epsilon = Real(0.01) * min_spacing_;
+    auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
+      if (!scene_.render.shadows) return Real(1);
+      return iso_hit({p, L}, epsilon, distance, nullptr) ? Real(0) : Real(1);
+    };
+    Vec3<Real> colour = reference::local_illumination(c, p, N, V, lighting_, shadow);
+    if (lighting_.ks > 0)
+      colour = colour + lighting_.ks * trace({p, reference::reflect(ray.direction, N)}, epsilon, depth + 1, nullptr, nullptr);
+    if (lighting_.kt > 0) {
+      // Entering the region f > iso when the field grows along the ray
+      const Real eta = dot(g, ray.direction) > 0 ? 1 / lighting_.ior : lighting_.ior;
+      if (const auto T = reference::refract(ray.direction, N, eta))
+        colour = colour + lighting_.kt * trace({p, *T}, epsilon, depth + 1, nullptr, nullptr);
+    }
+    return colour;
+  }
+
+  Real sample(const Vec3<Real>& p) const {
+    // Labels are looked up with nearest sampling so they never blend
+    return labels_ || scene_.render.interpolation == Interpolation::nearest ? reference::sample_nearest(grid_, p)
+                                                                            : reference::sample_trilinear(grid_, p);
+  }
+
+  reference::Sample<Real> classify_value(Real value) const {
+    return labels_ ? (*label_classifier_)(value) : (*points_classifier_)(value);
+  }
+
+  reference::Sample<Real> classify(const Vec3<Real>& p) const { return classify_value(sample(p)); }
 
   const Scene& scene_;
   Image& image_;
@@ -90,6 +192,10 @@ class ScalarJob {
   Vec3<Real> lo_, hi_;
   Real step_, early_termination_, unit_;
   bool labels_;
+  bool shading_;
+  reference::Lighting<Real> lighting_;
+  Real gradient_threshold_, shadow_step_, min_spacing_;
+  Vec3<Real> background_{0, 0, 0};
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
 };
