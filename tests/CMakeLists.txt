@@ -9,6 +9,7 @@ add_executable(volcast_tests
   test_intersect.cpp
   test_paper.cpp
   test_sampling.cpp
+  test_shading.cpp
   test_scene.cpp
   test_transfer.cpp
 )

@@ -77,3 +77,22 @@ inline long double chord_length_l(const RayL& r, const long double lo[3], const 
 }
 
 }  // namespace volcast::test
+
+namespace volcast::test {
+
+// The parameter interval [t0, t1] (t >= 0) of the ray inside the closed box; t1 <= t0 on a miss.
+inline std::pair<long double, long double> chord_l(const RayL& r, const long double lo[3], const long double hi[3]) {
+  long double t0 = 0, t1 = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    if (r.d[a] == 0) {
+      if (r.o[a] < lo[a] || r.o[a] > hi[a]) return {1, 0};
+      continue;
+    }
+    const long double ta = (lo[a] - r.o[a]) / r.d[a], tb = (hi[a] - r.o[a]) / r.d[a];
+    t0 = std::max(t0, std::min(ta, tb));
+    t1 = std::min(t1, std::max(ta, tb));
+  }
+  return {t0, t1};
+}
+
+}  // namespace volcast::test
