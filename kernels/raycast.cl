@@ -5,7 +5,9 @@
  * specialises the program with build options:
  *   -DVC_DTYPE=VC_DTYPE_*       voxel type (always given)
  *   -DVC_SPECIALISED=1 with -DVC_PERSPECTIVE=0|1 -DVC_TRILINEAR=0|1 -DVC_LABELS=0|1
- *       -DVC_BACKGROUND=0|1     compile in only what the scene uses; without
+ *       -DVC_BACKGROUND=0|1 -DVC_MODE=VC_MODE_* -DVC_SHADING=0|1 -DVC_SHADOWS=0|1
+ *       -DVC_COOK_TORRANCE=0|1 -DVC_REFLECT=0|1 -DVC_REFRACT=0|1
+ *                               compile in only what the scene uses; without
  *                               VC_SPECIALISED the kernel reads these from the parameters.
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
  *                               otherwise they are 64-bit, for volumes of any size. */
@@ -38,25 +40,51 @@ typedef ulong vc_index;
 #define VC_IS_TRILINEAR(p) (VC_TRILINEAR)
 #define VC_IS_LABELS(p) (VC_LABELS)
 #define VC_HAS_BACKGROUND(p) (VC_BACKGROUND)
+#define VC_MODE_OF(p) (VC_MODE)
+#define VC_HAS_SHADING(p) (VC_SHADING)
+#define VC_HAS_SHADOWS(p) (VC_SHADOWS)
+#define VC_IS_COOK_TORRANCE(p) (VC_COOK_TORRANCE)
+#define VC_HAS_REFLECT(p) (VC_REFLECT)
+#define VC_HAS_REFRACT(p) (VC_REFRACT)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->interpolation == VC_INTERPOLATION_TRILINEAR)
 #define VC_IS_LABELS(p) ((p)->transfer_kind == VC_TRANSFER_LABELS)
 #define VC_HAS_BACKGROUND(p) ((p)->has_background != 0)
+#define VC_MODE_OF(p) ((p)->mode)
+#define VC_HAS_SHADING(p) ((p)->shading != 0)
+#define VC_HAS_SHADOWS(p) ((p)->shadows != 0)
+#define VC_IS_COOK_TORRANCE(p) ((p)->specular_model == VC_MODEL_COOK_TORRANCE)
+#define VC_HAS_REFLECT(p) ((p)->ks > 0.0f)
+#define VC_HAS_REFRACT(p) ((p)->kt > 0.0f)
 #endif
 
 typedef __constant const VcRenderParams* vc_params;
 
-/* The volume's voxels and geometry, set up once per work-item */
+/* Everything a ray needs: the volume, its geometry and the tables, set up once per work-item */
 typedef struct {
+  vc_params p;
   __global const vc_voxel* data;
+  __global const float* tf_values;     /* control point values (points) */
+  __global const float4* tf_colors;    /* control point or label RGBA, straight */
+  __global const float4* tf_full_step; /* labels: premultiplied RGBA of one full step */
+  __global const float4* lights;       /* 2 per light: (position or to_light, type), (intensity) */
   vc_index nx, nxy;
-  float3 q_max;     /* n - 1 per axis: the clamp of voxel coordinates */
-  float3 cell_max;  /* max(n - 2, 0): the last cell origin trilinear may use */
+  float3 q_max;        /* n - 1 per axis: the clamp of voxel coordinates */
+  float3 cell_max;     /* max(n - 2, 0): the last cell origin trilinear may use */
+  float3 grid_origin;  /* world */
+  float3 inv_spacing;  /* voxels per world unit */
+  float3 spacing;
+  float3 box_lo, box_hi;
+  float3 background;   /* 0 without one */
+  float inv_unit;      /* 1 / opacity_unit_distance */
+  int label_min, label_max;  /* labels: table rows are value - label_min in [0, label_max] */
 } vc_grid;
 
-/* Nearest at voxel coordinate q: round(q) = floor(q + 0.5) of q clamped to [0, n - 1];
- * q + 0.5 >= 0, so the conversion's truncation is the floor */
+/* ---- Sampling (model section 4), at voxel coordinates q = (p - origin) / spacing ---- */
+
+/* Nearest: round(q) = floor(q + 0.5) of q clamped to [0, n - 1]; q + 0.5 >= 0, so the
+ * conversion's truncation is the floor */
 static vc_voxel vol_voxel_nearest(const vc_grid* g, float3 q) {
   const float3 c = fmin(clamp(q, (float3)(0.0f), g->q_max) + 0.5f, g->q_max);
   return g->data[(vc_index)c.x + (vc_index)c.y * g->nx + (vc_index)c.z * g->nxy];
@@ -64,7 +92,6 @@ static vc_voxel vol_voxel_nearest(const vc_grid* g, float3 q) {
 
 static float vol_sample_nearest(const vc_grid* g, float3 q) { return (float)vol_voxel_nearest(g, q); }
 
-/* Trilinear at voxel coordinate q, clamped to [0, n - 1] */
 static float vol_sample_trilinear(const vc_grid* g, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
   /* Cell origin: floor(q), kept below the last voxel so the +1 neighbour exists; on an
@@ -84,9 +111,21 @@ static float vol_sample_trilinear(const vc_grid* g, float3 q_in) {
   return mix(a, b, f.z);
 }
 
+/* The value the render samples: labels always nearest, so they never blend */
+static float vol_sample(const vc_grid* g, float3 q) {
+  if (VC_IS_LABELS(g->p)) return vol_sample_nearest(g, q);
+  return VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear(g, q) : vol_sample_nearest(g, q);
+}
+
+static float3 vol_voxel_coord(const vc_grid* g, float3 world) { return (world - g->grid_origin) * g->inv_spacing; }
+
+/* ---- Classification (model section 5) ---- */
+
 /* Piecewise-linear control points: clamp outside, linear between x_{i-1} <= x < x_i */
-static float4 vol_classify_points(vc_params p, __global const float* xs, __global const float4* rgba, float x) {
-  const int n = p->point_count;
+static float4 vol_classify_points(const vc_grid* g, float x) {
+  __global const float* xs = g->tf_values;
+  __global const float4* rgba = g->tf_colors;
+  const int n = g->p->point_count;
   if (x <= xs[0]) return rgba[0];
   if (x >= xs[n - 1]) return rgba[n - 1];
   int i = 1;
@@ -94,22 +133,21 @@ static float4 vol_classify_points(vc_params p, __global const float* xs, __globa
   return mix(rgba[i - 1], rgba[i], (x - xs[i - 1]) / (xs[i] - xs[i - 1]));
 }
 
-/* Label map: the table row of an integer voxel value (taken with nearest sampling) */
-static int vol_label_index(vc_params p, vc_voxel x) { return clamp((int)x - p->label_min, 0, p->label_count - 1); }
+/* Label map: the table row of an integer voxel value */
+static int vol_label_index(const vc_grid* g, float x) { return clamp((int)x - g->label_min, 0, g->label_max); }
 
-/* The straight (not premultiplied) colour and opacity at voxel coordinate q; labels are
- * always sampled nearest so they never blend */
-static float4 vol_classify_at(vc_params p, const vc_grid* g, float3 q, __global const float* xs,
-                              __global const float4* colors) {
-  if (VC_IS_LABELS(p)) return colors[vol_label_index(p, vol_voxel_nearest(g, q))];
-  const float x = VC_IS_TRILINEAR(p) ? vol_sample_trilinear(g, q) : vol_sample_nearest(g, q);
-  return vol_classify_points(p, xs, colors, x);
+/* Straight colour and opacity of a value */
+static float4 vol_classify(const vc_grid* g, float x) {
+  if (VC_IS_LABELS(g->p)) return g->tf_colors[vol_label_index(g, x)];
+  return vol_classify_points(g, x);
 }
 
 /* alpha = 1 - (1 - a)^(d / unit) in the expm1/log1p form; a = 1 is opaque */
 static float vol_segment_alpha(float a, float d_over_unit) {
   return a >= 1.0f ? 1.0f : -expm1(d_over_unit * log1p(-a));
 }
+
+/* ---- Geometry (model section 3) ---- */
 
 /* Robust slab test: axes with a zero direction component are tested by containment */
 static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_in, float* t_out) {
@@ -124,14 +162,229 @@ static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_
   return *t_out > *t_in;
 }
 
-/* One work-item per pixel of the tile at (tile_x0, tile_y0).
- * tf_values: control point values (points). tf_colors: control point or label RGBA.
- * tf_full_step: labels only, per label (r a', g a', b a', a') with a' the opacity of one
- * full step: the table the host computes once so full segments need no expm1/log1p. */
+/* ---- Shading (model sections 7 and 8) ---- */
+
+/* Central differences of the trilinear field one voxel apart, in world units */
+static float3 vol_gradient(const vc_grid* g, float3 q) {
+  const float gx = vol_sample_trilinear(g, q + (float3)(1.0f, 0.0f, 0.0f)) - vol_sample_trilinear(g, q - (float3)(1.0f, 0.0f, 0.0f));
+  const float gy = vol_sample_trilinear(g, q + (float3)(0.0f, 1.0f, 0.0f)) - vol_sample_trilinear(g, q - (float3)(0.0f, 1.0f, 0.0f));
+  const float gz = vol_sample_trilinear(g, q + (float3)(0.0f, 0.0f, 1.0f)) - vol_sample_trilinear(g, q - (float3)(0.0f, 0.0f, 1.0f));
+  return (float3)(gx, gy, gz) * 0.5f * g->inv_spacing;
+}
+
+/* Volumetric shadow: the transmittance of midpoint segments from p towards the light */
+static float vol_shadow_transmittance(const vc_grid* g, float3 p, float3 L, float light_distance) {
+  float t0, t1;
+  if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
+  t1 = fmin(t1, light_distance);
+  if (!(t1 > t0)) return 1.0f;
+  const float step = g->p->shadow_step, et = g->p->early_termination;
+  const float3 q0 = vol_voxel_coord(g, p), dq = L * g->inv_spacing;
+  const ulong segments = (ulong)ceil((t1 - t0) / step);
+  float T = 1.0f;
+  for (ulong k = 0; k < segments; ++k) {
+    const float t_k = t0 + (float)k * step;
+    const float d = fmin(step, t1 - t_k);
+    if (!(d > 0.0f)) continue;
+    const float a = vol_classify(g, vol_sample(g, q0 + (t_k + 0.5f * d) * dq)).w;
+    if (a > 0.0f) {
+      T *= 1.0f - vol_segment_alpha(a, d * g->inv_unit);
+      if (1.0f - T >= et) break;
+    }
+  }
+  return T;
+}
+
+static int vol_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples);
+
+/* The shadow factor of light i seen from p: volumetric (composite) or binary (isosurface) */
+static float vol_shadow(const vc_grid* g, float3 p, float3 L, float light_distance) {
+  if (!VC_HAS_SHADOWS(g->p)) return 1.0f;
+  if (VC_MODE_OF(g->p) == VC_MODE_ISOSURFACE) {
+    float t;
+    return vol_find_iso(g, p, L, g->p->epsilon, light_distance, &t, 0) ? 0.0f : 1.0f;
+  }
+  return vol_shadow_transmittance(g, p, L, light_distance);
+}
+
+/* ka Ia c + sum S I (kd c (N.L) + spec) / d^2 over lights with N.L > 0; N faces V */
+static float3 vol_local_illumination(const vc_grid* g, float3 c, float3 pos, float3 N, float3 V) {
+  vc_params p = g->p;
+  float3 out = p->ka * vload3(0, p->ambient) * c;
+  for (int i = 0; i < p->light_count; ++i) {
+    const float4 geometry = g->lights[2 * i];
+    const float3 intensity = g->lights[2 * i + 1].xyz;
+    float3 L;
+    float distance, falloff;
+    if (geometry.w == (float)VC_LIGHT_POINT) {
+      const float3 to = geometry.xyz - pos;
+      distance = length(to);
+      L = to / distance;
+      falloff = 1.0f / (distance * distance);
+    } else {
+      L = geometry.xyz;
+      distance = INFINITY;
+      falloff = 1.0f;
+    }
+    const float n_dot_l = dot(N, L);
+    if (!(n_dot_l > 0.0f)) continue;
+    const float S = vol_shadow(g, pos, L, distance);
+    if (!(S > 0.0f)) continue;
+    const float3 H = normalize(L + V);
+    const float n_dot_h = dot(N, H);
+    float spec;
+    if (VC_IS_COOK_TORRANCE(p)) {
+      /* ks F D G / (pi max(N.V, 1e-4)): Schlick F, Beckmann D, Cook-Torrance G */
+      const float n_dot_v = dot(N, V), v_dot_h = dot(V, H);
+      spec = 0.0f;
+      if (n_dot_h > 0.0f && v_dot_h > 0.0f) {
+        const float m2 = p->roughness * p->roughness;
+        const float one_minus = 1.0f - v_dot_h;
+        const float F = p->f0 + (1.0f - p->f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+        const float cos2 = n_dot_h * n_dot_h;
+        const float D = exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
+        const float G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
+        spec = p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f));
+      }
+    } else {
+      spec = p->ks * pow(fmax(n_dot_h, 0.0f), p->shininess);
+    }
+    out += (S * falloff) * intensity * (p->kd * n_dot_l * c + spec);
+  }
+  return out;
+}
+
+/* -g / |g|, flipped to face V */
+static float3 vol_facing_normal(float3 grad, float3 V) {
+  const float3 N = -normalize(grad);
+  return dot(N, V) < 0.0f ? -N : N;
+}
+
+/* c' = (1 - w) c + w L_out(c), w = min(1, |g| / g_t); w = 0 leaves c (no normal formed) */
+static float3 vol_shade(const vc_grid* g, float3 c, float3 q, float3 pos, float3 V) {
+  const float3 grad = vol_gradient(g, q);
+  const float w = fmin(1.0f, length(grad) / g->p->gradient_threshold);
+  if (!(w > 0.0f)) return c;
+  return mix(c, vol_local_illumination(g, c, pos, vol_facing_normal(grad, V), V), w);
+}
+
+/* ---- Isosurfaces (model section 9) ---- */
+
+/* First crossing of iso_value on [t_start, min(box exit, t_max)], sampled every step, then
+ * bisected iso_refinements times and linearly interpolated in the final bracket */
+static int vol_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
+  float t0, t1;
+  if (!vol_intersect_box(o, d, g->box_lo, g->box_hi, &t0, &t1)) return 0;
+  t0 = fmax(t0, t_start);
+  t1 = fmin(t1, t_max);
+  if (!(t1 > t0)) return 0;
+  const float iso = g->p->iso_value, step = g->p->step;
+  const float3 q0 = vol_voxel_coord(g, o), dq = d * g->inv_spacing;
+  float t_prev = t0, f_prev = vol_sample(g, q0 + t0 * dq);
+  const ulong n = (ulong)ceil((t1 - t0) / step);
+  uint count = 1;
+  int found = 0;
+  for (ulong j = 1; j <= n; ++j) {
+    const float t_j = fmin(t0 + (float)j * step, t1);
+    const float f_j = vol_sample(g, q0 + t_j * dq);
+    ++count;
+    if ((f_j >= iso) != (f_prev >= iso)) {
+      float a = t_prev, fa = f_prev, b = t_j, fb = f_j;
+      for (int r = 0; r < g->p->iso_refinements; ++r) {
+        const float mid = 0.5f * (a + b), fm = vol_sample(g, q0 + mid * dq);
+        if ((fm >= iso) == (fa >= iso)) {
+          a = mid;
+          fa = fm;
+        } else {
+          b = mid;
+          fb = fm;
+        }
+      }
+      *t_hit = fa == fb ? a : clamp(a + (b - a) * (iso - fa) / (fb - fa), a, b);
+      found = 1;
+      break;
+    }
+    t_prev = t_j;
+    f_prev = f_j;
+  }
+  if (samples) *samples += count;
+  return found;
+}
+
+/* Whitted recursion without recursion: colour = sum over the ray tree of weight x local,
+ * plus weight x background for rays that leave; children past max_depth contribute black
+ * and are never pushed, so depth-first the stack holds at most max_depth + 1 rays */
+typedef struct {
+  float3 o, d;
+  float weight, t_start;
+  int depth;
+} vc_ray;
+
+static vc_ray vc_make_ray(float3 o, float3 d, float weight, float t_start, int depth) {
+  vc_ray r;
+  r.o = o;
+  r.d = d;
+  r.weight = weight;
+  r.t_start = t_start;
+  r.depth = depth;
+  return r;
+}
+
+static float3 vol_trace_isosurface(const vc_grid* g, float3 origin, float3 dir, float* depth_out, uint* samples) {
+  vc_params p = g->p;
+  vc_ray stack[VC_MAX_DEPTH_LIMIT + 1];
+  int top = 0;
+  stack[top++] = vc_make_ray(origin, dir, 1.0f, 0.0f, 0);
+  float3 colour = (float3)(0.0f);
+  const float3 c = vol_classify_points(g, p->iso_value).xyz;
+  while (top > 0) {
+    const vc_ray r = stack[--top];
+    float t;
+    if (!vol_find_iso(g, r.o, r.d, r.t_start, INFINITY, &t, r.depth == 0 ? samples : 0)) {
+      if (r.depth > 0) colour += r.weight * g->background;
+      continue;
+    }
+    if (r.depth == 0) *depth_out = t;
+    const float3 pos = r.o + t * r.d, V = -r.d;
+    const float3 grad = vol_gradient(g, vol_voxel_coord(g, pos));
+    const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
+    colour += r.weight * vol_local_illumination(g, c, pos, N, V);
+    if (r.depth + 1 > p->max_depth) continue;
+    if (VC_HAS_REFLECT(p) && p->ks > 0.0f)
+      stack[top++] = vc_make_ray(pos, r.d - 2.0f * dot(r.d, N) * N, r.weight * p->ks, p->epsilon, r.depth + 1);
+    if (VC_HAS_REFRACT(p) && p->kt > 0.0f) {
+      /* Snell: eta = 1 / ior entering f > iso (the field grows along the ray), ior leaving */
+      const float eta = dot(grad, r.d) > 0.0f ? 1.0f / p->ior : p->ior;
+      const float c1 = -dot(r.d, N);
+      const float k = 1.0f - eta * eta * (1.0f - c1 * c1);
+      if (k >= 0.0f)
+        stack[top++] = vc_make_ray(pos, normalize(eta * r.d + (eta * c1 - sqrt(k)) * N), r.weight * p->kt, p->epsilon,
+                                   r.depth + 1);
+    }
+  }
+  return colour;
+}
+
+/* Premultiplied colour and opacity of the segment of length d at voxel coordinate q (world
+ * position pos): classified, opacity-corrected and shaded. Labels without shading take a
+ * full step straight from the host's table (no expm1/log1p). */
+static float4 vol_segment_rgba(const vc_grid* g, float3 q, float3 pos, float3 V, float d, int full_step) {
+  if (VC_IS_LABELS(g->p) && full_step) {
+    if (!VC_HAS_SHADING(g->p))
+      return g->tf_full_step[clamp((int)vol_voxel_nearest(g, q) - g->label_min, 0, g->label_max)];
+  }
+  float4 rgba = vol_classify(g, vol_sample(g, q));
+  if (!(rgba.w > 0.0f)) return (float4)(0.0f);
+  rgba.w = vol_segment_alpha(rgba.w, d * g->inv_unit);
+  if (VC_HAS_SHADING(g->p)) rgba.xyz = vol_shade(g, rgba.xyz, q, pos, V);
+  return (float4)(rgba.xyz * rgba.w, rgba.w);
+}
+
+/* One work-item per pixel of the tile at (tile_x0, tile_y0). */
 __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global const float* tf_values,
                          __global const float4* tf_colors, __global const float4* tf_full_step,
-                         __global float4* image, __global uint* sample_counts, int tile_x0, int tile_y0,
-                         int tile_w, int tile_h) {
+                         __global const float4* lights, __global float4* image, __global float* depth_image,
+                         __global uint* sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h) {
   const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
   if (tx >= tile_w || ty >= tile_h) return;
   const int px = tile_x0 + tx, py = tile_y0 + ty;
@@ -149,65 +402,120 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
     dir = -w;
   }
 
+  vc_grid g;
+  g.p = p;
+  g.data = volume;
+  g.tf_values = tf_values;
+  g.tf_colors = tf_colors;
+  g.tf_full_step = tf_full_step;
+  g.lights = lights;
+  g.nx = (vc_index)p->dims[0];
+  g.nxy = (vc_index)(p->dims[0] * p->dims[1]);
+  g.q_max = (float3)((float)(p->dims[0] - 1), (float)(p->dims[1] - 1), (float)(p->dims[2] - 1));
+  g.cell_max = fmax(g.q_max - 1.0f, (float3)(0.0f));
+  g.grid_origin = vload3(0, p->grid_origin);
+  g.spacing = vload3(0, p->grid_spacing);
+  g.inv_spacing = 1.0f / g.spacing;
+  g.box_lo = vload3(0, p->box_lo);
+  g.box_hi = vload3(0, p->box_hi);
+  g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->background) : (float3)(0.0f);
+  g.inv_unit = 1.0f / p->opacity_unit_distance;
+  g.label_min = p->label_min;
+  g.label_max = p->label_count - 1;
+
   float3 C = (float3)(0.0f);
   float T = 1.0f;
+  float depth = INFINITY;
   uint samples = 0;
   float t_in, t_out;
-  if (vol_intersect_box(origin, dir, vload3(0, p->box_lo), vload3(0, p->box_hi), &t_in, &t_out)) {
-    vc_grid g;
-    g.data = volume;
-    g.nx = p->dims[0];
-    g.nxy = p->dims[0] * p->dims[1];
-    g.q_max = (float3)((float)(p->dims[0] - 1), (float)(p->dims[1] - 1), (float)(p->dims[2] - 1));
-    g.cell_max = fmax(g.q_max - 1.0f, (float3)(0.0f));
-    /* March in voxel coordinates: q(t) = q0 + t dq with q = (p - grid_origin) / spacing */
-    const float3 inv_spacing = 1.0f / vload3(0, p->grid_spacing);
-    const float3 q0 = (origin - vload3(0, p->grid_origin)) * inv_spacing;
-    const float3 dq = dir * inv_spacing;
-    const float step = p->step, inv_unit = 1.0f / p->opacity_unit_distance, et = p->early_termination;
-    /* Midpoint segments [t_k, t_k + d_k]: full steps, then the last one, shorter */
+  const int mode = VC_MODE_OF(p);
+  if (mode == VC_MODE_ISOSURFACE) {
+    C = vol_trace_isosurface(&g, origin, dir, &depth, &samples);
+    if (depth < INFINITY) T = 0.0f;
+    else C = (float3)(0.0f);
+  } else if (vol_intersect_box(origin, dir, g.box_lo, g.box_hi, &t_in, &t_out)) {
+    /* March in voxel coordinates: q(t) = q0 + t dq */
+    const float3 q0 = vol_voxel_coord(&g, origin);
+    const float3 dq = dir * g.inv_spacing;
+    const float step = p->step, et = p->early_termination;
     const ulong segments = (ulong)ceil((t_out - t_in) / step);
-    const ulong full = segments > 0 ? segments - 1 : 0;
-    ulong k = 0;
-    for (; k < full; ++k) {
-      const float3 q = q0 + (t_in + ((float)k + 0.5f) * step) * dq;
-      ++samples;
-      float4 rgba;
-      if (VC_IS_LABELS(p)) {
-        /* Premultiplied colour and opacity of a full step straight from the table */
-        rgba = tf_full_step[vol_label_index(p, vol_voxel_nearest(&g, q))];
-      } else {
-        rgba = vol_classify_at(p, &g, q, tf_values, tf_colors);
-        rgba.w = rgba.w > 0.0f ? vol_segment_alpha(rgba.w, step * inv_unit) : 0.0f;
-        rgba.xyz *= rgba.w;
-      }
-      if (rgba.w > 0.0f) {
-        C += T * rgba.xyz;
-        T *= 1.0f - rgba.w;
-        if (1.0f - T >= et) break;
-      }
-    }
-    /* The last segment, unless the march stopped early */
-    if (k == full && segments > 0) {
-      const float t_k = t_in + (float)k * step;
-      const float d = fmin(step, t_out - t_k);
-      if (d > 0.0f) {
-        const float3 q = q0 + (t_k + 0.5f * d) * dq;
+    if (mode == VC_MODE_COMPOSITE) {
+      /* Midpoint segments [t_k, t_k + d_k]: full steps, then the last one, shorter */
+      const ulong full = segments > 0 ? segments - 1 : 0;
+      const float3 V = -dir;
+      ulong k = 0;
+      for (; k < full; ++k) {
+        const float t_mid = t_in + ((float)k + 0.5f) * step;
         ++samples;
-        const float4 rgba = vol_classify_at(p, &g, q, tf_values, tf_colors);
+        const float4 rgba = vol_segment_rgba(&g, q0 + t_mid * dq, origin + t_mid * dir, V, step, 1);
         if (rgba.w > 0.0f) {
-          const float alpha = vol_segment_alpha(rgba.w, d * inv_unit);
-          C += (T * alpha) * rgba.xyz;
-          T *= 1.0f - alpha;
+          C += T * rgba.xyz;
+          /* Depth: the first segment after which 1 - T >= 0.5 (T only falls: once) */
+          const float T_before = T;
+          T *= 1.0f - rgba.w;
+          depth = T_before > 0.5f && T <= 0.5f ? t_mid : depth;
+          if (1.0f - T >= et) break;
         }
       }
+      /* The last segment, unless the march stopped early */
+      if (k == full && segments > 0) {
+        const float t_k = t_in + (float)k * step;
+        const float d = fmin(step, t_out - t_k);
+        if (d > 0.0f) {
+          const float t_mid = t_k + 0.5f * d;
+          ++samples;
+          const float4 rgba = vol_segment_rgba(&g, q0 + t_mid * dq, origin + t_mid * dir, V, d, 0);
+          if (rgba.w > 0.0f) {
+            C += T * rgba.xyz;
+            const float T_before = T;
+            T *= 1.0f - rgba.w;
+            depth = T_before > 0.5f && T <= 0.5f ? t_mid : depth;
+          }
+        }
+      }
+    } else {
+      /* mip / minip over the chord ends and the midpoints; average by the midpoint rule */
+      const int is_mip = mode == VC_MODE_MIP;
+      float best = 0.0f, sum = 0.0f;
+      if (mode != VC_MODE_AVERAGE) {
+        best = vol_sample(&g, q0 + t_in * dq);
+        depth = t_in;
+      }
+      for (ulong k = 0; k < segments; ++k) {
+        const float t_k = t_in + (float)k * step;
+        const float d = fmin(step, t_out - t_k);
+        if (!(d > 0.0f)) continue;
+        const float t_mid = t_k + 0.5f * d;
+        const float x = vol_sample(&g, q0 + t_mid * dq);
+        ++samples;
+        if (mode == VC_MODE_AVERAGE) {
+          sum += x * d;
+        } else if (is_mip ? x > best : x < best) {
+          best = x;
+          depth = t_mid;
+        }
+      }
+      if (mode == VC_MODE_AVERAGE) {
+        best = sum / (t_out - t_in);
+        depth = 0.5f * (t_in + t_out);
+      } else {
+        const float x = vol_sample(&g, q0 + t_out * dq);
+        if (is_mip ? x > best : x < best) {
+          best = x;
+          depth = t_out;
+        }
+      }
+      const float4 rgba = vol_classify(&g, best);
+      C = rgba.w * rgba.xyz;
+      T = 1.0f - rgba.w;
     }
   }
 
   /* Premultiplied RGBA; a background is composited under the volume */
   float4 out = (float4)(C, 1.0f - T);
-  if (VC_HAS_BACKGROUND(p)) out = (float4)(C + T * vload3(0, p->background), 1.0f);
+  if (VC_HAS_BACKGROUND(p)) out = (float4)(C + T * g.background, 1.0f);
   const size_t pixel = (size_t)py * (size_t)p->width + (size_t)px;
   image[pixel] = out;
+  depth_image[pixel] = depth;
   sample_counts[pixel] = samples;
 }

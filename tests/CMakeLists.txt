@@ -43,14 +43,29 @@ if(VOLCAST_CLANG)
     add_test(NAME kernel_syntax_generic_dtype${dtype}
              COMMAND ${cl_check} -DVC_DTYPE=${dtype} ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   endforeach()
-  foreach(variant "0;0;0;0" "1;1;0;1" "0;0;1;0" "1;0;1;1")
-    list(GET variant 0 persp)
-    list(GET variant 1 tri)
-    list(GET variant 2 labels)
-    list(GET variant 3 bg)
-    add_test(NAME kernel_syntax_specialised_p${persp}t${tri}l${labels}b${bg}
-             COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_PERSPECTIVE=${persp} -DVC_TRILINEAR=${tri}
-                     -DVC_LABELS=${labels} -DVC_BACKGROUND=${bg} -DVC_INDEX32=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # name, then the switches: perspective trilinear labels background mode shading shadows cook-torrance reflect refract
+  foreach(variant
+      "composite_plain;0;0;0;0;0;0;0;0;0;0"
+      "composite_lit;1;1;0;1;0;1;1;1;0;0"
+      "composite_labels_lit;1;0;1;0;0;1;1;0;0;0"
+      "composite_labels;1;0;1;1;0;0;0;0;0;0"
+      "isosurface_whitted;1;1;0;1;1;1;1;1;1;1"
+      "isosurface_plain;0;0;0;0;1;1;0;0;0;0"
+      "mip;1;1;0;0;2;0;0;0;0;0"
+      "minip;0;0;1;1;3;0;0;0;0;0"
+      "average;1;1;0;0;4;0;0;0;0;0")
+    list(GET variant 0 name)
+    set(defines "")
+    set(i 1)
+    foreach(switch VC_PERSPECTIVE VC_TRILINEAR VC_LABELS VC_BACKGROUND VC_MODE VC_SHADING VC_SHADOWS
+                   VC_COOK_TORRANCE VC_REFLECT VC_REFRACT)
+      list(GET variant ${i} value)
+      list(APPEND defines -D${switch}=${value})
+      math(EXPR i "${i} + 1")
+    endforeach()
+    add_test(NAME kernel_syntax_specialised_${name}
+             COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 ${defines}
+                     ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   endforeach()
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)
 else()

@@ -27,6 +27,17 @@ typedef float vc_f32;
 #define VC_INTERPOLATION_TRILINEAR 1
 #define VC_TRANSFER_POINTS 0
 #define VC_TRANSFER_LABELS 1
+#define VC_MODE_COMPOSITE 0
+#define VC_MODE_ISOSURFACE 1
+#define VC_MODE_MIP 2
+#define VC_MODE_MINIP 3
+#define VC_MODE_AVERAGE 4
+#define VC_MODEL_COOK_TORRANCE 0
+#define VC_MODEL_BLINN_PHONG 1
+#define VC_LIGHT_POINT 0
+#define VC_LIGHT_DIRECTIONAL 1
+/* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays */
+#define VC_MAX_DEPTH_LIMIT 8
 
 /* Voxel types, for -DVC_DTYPE=... */
 #define VC_DTYPE_UINT8 0
@@ -45,6 +56,7 @@ typedef struct VcRenderParams {
   vc_f32 grid_origin[4];       /* voxel (0,0,0), world */
   vc_f32 grid_spacing[4];      /* world units per voxel */
   vc_f32 background[4];        /* r, g, b, unused */
+  vc_f32 ambient[4];           /* Ia: r, g, b, unused */
   vc_f32 aspect;               /* width / height */
   vc_f32 half_height;          /* orthographic: view_height / 2; perspective: tan(fov_y / 2) */
   vc_f32 step;                 /* world units */
@@ -59,16 +71,33 @@ typedef struct VcRenderParams {
   vc_i32 point_count;          /* control points in tf_values / tf_colors */
   vc_i32 label_min;            /* labels: tf_colors[v - label_min] */
   vc_i32 label_count;
+  vc_i32 mode;                 /* VC_MODE_* */
+  vc_i32 shading;              /* 0 or 1 */
+  vc_i32 shadows;              /* 0 or 1 */
+  vc_i32 light_count;          /* lights in the lights buffer (2 float4 each) */
+  vc_i32 specular_model;       /* VC_MODEL_* */
+  vc_i32 iso_refinements;
+  vc_i32 max_depth;            /* [0, VC_MAX_DEPTH_LIMIT] */
+  vc_f32 iso_value;
+  vc_f32 gradient_threshold;   /* value units per world unit */
+  vc_f32 shadow_step;          /* world units */
+  vc_f32 ka, kd, ks, kt;       /* material */
+  vc_f32 roughness;            /* Beckmann m */
+  vc_f32 f0;                   /* Schlick F0 */
+  vc_f32 shininess;            /* Blinn-Phong exponent */
+  vc_f32 ior;                  /* index of refraction of the region f > iso_value */
+  vc_f32 epsilon;              /* start offset of secondary and shadow rays, world units */
   vc_i32 pad0;
-  vc_i32 pad1;
 } VcRenderParams;
 
 /* X(member) for every member, in order: the layout test walks this list on both sides. */
 #define VC_RENDER_PARAMS_MEMBERS(X)                                                        \
   X(dims) X(eye) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
-  X(grid_spacing) X(background) X(aspect) X(half_height) X(step) X(early_termination)      \
+  X(grid_spacing) X(background) X(ambient) X(aspect) X(half_height) X(step) X(early_termination)      \
   X(opacity_unit_distance) X(width) X(height) X(projection) X(interpolation)               \
-  X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(pad0)    \
-  X(pad1)
+  X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(mode)    \
+  X(shading) X(shadows) X(light_count) X(specular_model) X(iso_refinements) X(max_depth)   \
+  X(iso_value) X(gradient_threshold) X(shadow_step) X(ka) X(kd) X(ks) X(kt) X(roughness)   \
+  X(f0) X(shininess) X(ior) X(epsilon) X(pad0)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

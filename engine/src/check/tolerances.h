@@ -26,4 +26,11 @@ constexpr Tolerance kSmooth{1e-3, 1e-4};
 // 1e5), so the RMSE stays small. A wrong formula shifts every pixel and fails the RMSE.
 constexpr Tolerance kDiscrete{0.35, 2e-3};
 
+// Isosurfaces (with Whitted recursion): hits agree to ~1e-5 world units, so colours agree
+// to ~1e-5 (3.5e-5 measured on PoCL). A ray that grazes the surface could in principle hit it
+// in double and miss it in float, swapping one pixel's colour for the background: that
+// would exceed these limits, and the failure images show it as a single silhouette pixel.
+// Wider limits would let a wrong refraction index through (it moves pixels by ~0.2).
+constexpr Tolerance kSurface{0.05, 5e-4};
+
 }  // namespace volcast::check

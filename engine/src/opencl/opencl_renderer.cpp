@@ -78,7 +78,52 @@ VcRenderParams make_params(const Scene& s) {
     p.label_min = int(lo);
     p.label_count = int(hi - lo + 1);
   }
+  // Modes, shading and the material (docs/model.md sections 7 to 9)
+  const RenderSettings& r = s.render;
+  switch (r.mode) {
+    case RenderMode::composite: p.mode = VC_MODE_COMPOSITE; break;
+    case RenderMode::isosurface: p.mode = VC_MODE_ISOSURFACE; break;
+    case RenderMode::mip: p.mode = VC_MODE_MIP; break;
+    case RenderMode::minip: p.mode = VC_MODE_MINIP; break;
+    case RenderMode::average: p.mode = VC_MODE_AVERAGE; break;
+  }
+  // The isosurface mode always shades its hits; composite only when the scene asks
+  p.shading = r.mode == RenderMode::isosurface || (r.mode == RenderMode::composite && s.shading_enabled()) ? 1 : 0;
+  p.shadows = r.shadows && p.shading ? 1 : 0;
+  p.light_count = p.shading ? int(s.lights.size()) : 0;
+  const Material& m = s.material;
+  p.specular_model = m.model == SpecularModel::cook_torrance ? VC_MODEL_COOK_TORRANCE : VC_MODEL_BLINN_PHONG;
+  p.iso_refinements = r.iso_refinements;
+  p.max_depth = r.max_depth;
+  p.iso_value = vc_f32(r.iso_value);
+  p.gradient_threshold = vc_f32(s.gradient_threshold());
+  p.shadow_step = vc_f32(s.shadow_step());
+  p.ka = vc_f32(m.ka);
+  p.kd = vc_f32(m.kd);
+  p.ks = vc_f32(m.ks);
+  p.kt = vc_f32(m.kt);
+  p.roughness = vc_f32(m.roughness);
+  p.f0 = vc_f32(m.fresnel_f0());
+  p.shininess = vc_f32(m.shininess);
+  p.ior = vc_f32(m.refraction_index());
+  const Vec3d sp = v.spacing();
+  p.epsilon = vc_f32(0.01 * std::min({sp.x, sp.y, sp.z}));
+  put4(p.ambient, s.ambient);
   return p;
+}
+
+// Two float4 per light: (position or the direction towards the light, type), (intensity)
+std::vector<float> light_table(const Scene& s) {
+  std::vector<float> t;
+  for (const Light& l : s.lights) {
+    const bool point = l.type == Light::Type::point;
+    const Vec3d g = point ? l.position : -normalize(l.direction);
+    for (double x : {g.x, g.y, g.z, double(point ? VC_LIGHT_POINT : VC_LIGHT_DIRECTIONAL), l.intensity.x,
+                     l.intensity.y, l.intensity.z, 0.0})
+      t.push_back(float(x));
+  }
+  if (t.empty()) t.assign(8, 0.0f);
+  return t;
 }
 
 // Build options: the voxel type always; with specialisation every feature switch too.
@@ -92,6 +137,13 @@ std::string build_options(const VcRenderParams& p, DataType type, bool specialis
     o += " -DVC_TRILINEAR=" + std::to_string(!labels && p.interpolation == VC_INTERPOLATION_TRILINEAR ? 1 : 0);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
     o += " -DVC_BACKGROUND=" + std::to_string(p.has_background);
+    o += " -DVC_MODE=" + std::to_string(p.mode);
+    o += " -DVC_SHADING=" + std::to_string(p.shading);
+    o += " -DVC_SHADOWS=" + std::to_string(p.shadows);
+    o += " -DVC_COOK_TORRANCE=" + std::to_string(p.specular_model == VC_MODEL_COOK_TORRANCE ? 1 : 0);
+    const bool iso = p.mode == VC_MODE_ISOSURFACE;
+    o += " -DVC_REFLECT=" + std::to_string(iso && p.ks > 0 && p.max_depth > 0 ? 1 : 0);
+    o += " -DVC_REFRACT=" + std::to_string(iso && p.kt > 0 && p.max_depth > 0 ? 1 : 0);
     if (p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -175,15 +227,21 @@ class OpenClRenderer final : public Renderer {
                              tf_colors.data());
     cl::Buffer full_step_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_full_step.size() * sizeof(float),
                                 tf_full_step.data());
+    const std::vector<float> lights = light_table(scene);
+    cl::Buffer lights_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lights.size() * sizeof(float),
+                             const_cast<float*>(lights.data()));
     cl::Buffer image_buffer(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
+    cl::Buffer depth_buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
     cl::Buffer counts_buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
     kernel.setArg(0, params_buffer);
     kernel.setArg(1, volume_buffer_);
     kernel.setArg(2, values_buffer);
     kernel.setArg(3, colors_buffer);
     kernel.setArg(4, full_step_buffer);
-    kernel.setArg(5, image_buffer);
-    kernel.setArg(6, counts_buffer);
+    kernel.setArg(5, lights_buffer);
+    kernel.setArg(6, image_buffer);
+    kernel.setArg(7, depth_buffer);
+    kernel.setArg(8, counts_buffer);
 
     // Dispatch in tiles: the progress bar moves, cancel() is honoured, no dispatch runs long
     const int tile = std::max(1, options_.tile_size);
@@ -196,10 +254,10 @@ class OpenClRenderer final : public Renderer {
         if (cancel_) throw Cancelled("render cancelled");
         const int x0 = tx * tile, y0 = ty * tile;
         const int w = std::min(tile, width - x0), h = std::min(tile, height - y0);
-        kernel.setArg(7, x0);
-        kernel.setArg(8, y0);
-        kernel.setArg(9, w);
-        kernel.setArg(10, h);
+        kernel.setArg(9, x0);
+        kernel.setArg(10, y0);
+        kernel.setArg(11, w);
+        kernel.setArg(12, h);
         cl::NDRange local = cl::NullRange;
         std::size_t gx = std::size_t(w), gy = std::size_t(h);
         if (options_.local_x > 0 && options_.local_y > 0) {
@@ -221,6 +279,7 @@ class OpenClRenderer final : public Renderer {
     result.image = Image(width, height);
     std::vector<cl_uint> counts(pixels);
     queue.enqueueReadBuffer(image_buffer, CL_TRUE, 0, pixels * 4 * sizeof(float), result.image.rgba().data());
+    queue.enqueueReadBuffer(depth_buffer, CL_TRUE, 0, pixels * sizeof(float), result.image.depth().data());
     queue.enqueueReadBuffer(counts_buffer, CL_TRUE, 0, pixels * sizeof(cl_uint), counts.data());
     for (cl_uint c : counts) result.stats.samples += c;
 
