@@ -5,3 +5,6 @@ target_link_libraries(volcast_bench_reference PRIVATE volcast::engine volcast::w
 add_executable(volcast_bench_render bench_render.cpp)
 target_include_directories(volcast_bench_render PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(volcast_bench_render PRIVATE volcast::engine volcast::warnings)
+
+add_executable(volcast_bench_features bench_features.cpp)
+target_link_libraries(volcast_bench_features PRIVATE volcast::engine volcast::warnings)

@@ -58,7 +58,10 @@ int main(int argc, char** argv) {
     else if (a == "--runs") { runs = std::max(1, std::atoi(v)); ++i; }
     else { std::fprintf(stderr, "unknown argument '%s'\n", a.c_str()); return 1; }
   }
+  // The unshaded paper scene of issue 3: the default view without its light
   Scene scene = default_scene();
+  scene.lights.clear();
+  scene.render.shadows = false;
   std::printf("# paper scene 256^3 uint8, labels, step 1 voxel, early termination 0.99, perspective 30 deg; "
               "%d warm-up frames, median of %d\n", warmup, runs);
   std::printf("%-48s %10s %10s %12s %12s %10s  %s\n", "name", "ms/frame", "kernel_ms", "Mrays/s", "Msamples/s",

@@ -366,12 +366,16 @@ static float3 vol_trace_isosurface(const vc_grid* g, float3 origin, float3 dir, 
 }
 
 /* Premultiplied colour and opacity of the segment of length d at voxel coordinate q (world
- * position pos): classified, opacity-corrected and shaded. Labels without shading take a
- * full step straight from the host's table (no expm1/log1p). */
+ * position pos): classified, opacity-corrected and shaded. Labels take a full step's opacity
+ * (and, unshaded, its premultiplied colour) straight from the host's table: no expm1/log1p. */
 static float4 vol_segment_rgba(const vc_grid* g, float3 q, float3 pos, float3 V, float d, int full_step) {
   if (VC_IS_LABELS(g->p) && full_step) {
-    if (!VC_HAS_SHADING(g->p))
-      return g->tf_full_step[clamp((int)vol_voxel_nearest(g, q) - g->label_min, 0, g->label_max)];
+    const int row = clamp((int)vol_voxel_nearest(g, q) - g->label_min, 0, g->label_max);
+    const float4 full = g->tf_full_step[row];
+    if (!VC_HAS_SHADING(g->p)) return full;
+    /* Shaded: the table's full-step opacity, the straight colour shaded */
+    if (!(full.w > 0.0f)) return (float4)(0.0f);
+    return (float4)(vol_shade(g, g->tf_colors[row].xyz, q, pos, V) * full.w, full.w);
   }
   float4 rgba = vol_classify(g, vol_sample(g, q));
   if (!(rgba.w > 0.0f)) return (float4)(0.0f);

@@ -522,6 +522,15 @@ Scene default_scene() {
   scene.camera.eye = scene.camera.center + kPaperCubeHalf * (scene.camera.eye - scene.camera.center);
   // A dark background so the white cube shows in the preview
   scene.render.background = Vec3d(0.02, 0.02, 0.03);
+  // Lit as in the paper: a point light above and to the left of the viewer, with shadows
+  Light light;
+  light.type = Light::Type::point;
+  light.position = scene.camera.center + 255.0 / 256.0 * double(scene.volume->dims()[0]) * Vec3d(0.9, -0.6, 1.3);
+  const double distance = length(light.position - scene.camera.center);
+  light.intensity = Vec3d(4, 4, 4) * (distance * distance);  // 4 at the centre after 1/d^2
+  scene.lights = {light};
+  scene.render.shadows = true;
+  scene.render.shadow_step = 2.0;
   scene.source = "built-in paper scene";
   return scene;
 }
