@@ -447,6 +447,8 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
       /* Midpoint segments [t_k, t_k + d_k]: full steps, then the last one, shorter */
       const ulong full = segments > 0 ? segments - 1 : 0;
       const float3 V = -dir;
+      const float t_stop = 1.0f - et + 1e-6f;
+      float watch = fmax(0.5f, t_stop);
       ulong k = 0;
       for (; k < full; ++k) {
         const float t_mid = t_in + ((float)k + 0.5f) * step;
@@ -454,11 +456,15 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
         const float4 rgba = vol_segment_rgba(&g, q0 + t_mid * dq, origin + t_mid * dir, V, step, 1);
         if (rgba.w > 0.0f) {
           C += T * rgba.xyz;
-          /* Depth: the first segment after which 1 - T >= 0.5 (T only falls: once) */
-          const float T_before = T;
           T *= 1.0f - rgba.w;
-          depth = T_before > 0.5f && T <= 0.5f ? t_mid : depth;
-          if (1.0f - T >= et) break;
+          /* One comparison per sample watches for both the depth (1 - T >= 0.5, exact as
+           * T <= 0.5) and early termination (watched from just above 1 - et, then tested
+           * exactly); T only falls, so each fires once */
+          if (T <= watch) {
+            if (!(depth < INFINITY) && T <= 0.5f) depth = t_mid;
+            if (1.0f - T >= et) break;
+            watch = depth < INFINITY ? t_stop : fmax(0.5f, t_stop);
+          }
         }
       }
       /* The last segment, unless the march stopped early */
@@ -471,9 +477,8 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
           const float4 rgba = vol_segment_rgba(&g, q0 + t_mid * dq, origin + t_mid * dir, V, d, 0);
           if (rgba.w > 0.0f) {
             C += T * rgba.xyz;
-            const float T_before = T;
             T *= 1.0f - rgba.w;
-            depth = T_before > 0.5f && T <= 0.5f ? t_mid : depth;
+            if (!(depth < INFINITY) && T <= 0.5f) depth = t_mid;
           }
         }
       }
