@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -206,4 +207,27 @@ TEST_CASE("volcast devices lists each device's properties") {
   for (const char* field : {"0: ", "platform:", "type:", "compute units:", "global memory:", "max allocation:",
                             "image support:", "double support:", "OpenCL C:", "driver:"})
     CHECK(r.output.find(field) != std::string::npos);
+}
+
+TEST_CASE("volcast render renders every mode and writes a depth channel") {
+  test::TempDir dir;
+  for (const char* mode : {"composite", "isosurface", "mip", "minip", "average"}) {
+    const std::string scene = dir.write(std::string(mode) + ".json", std::string(R"({
+      "volume": {"generator": "marschner-lobb", "dims": [17, 17, 17]},
+      "transfer": {"points": [[0, 0, 0, 0, 0], [1, 1, 0.8, 0.5, 0.6]]},
+      "lights": [{"type": "directional", "direction": [-1, -1, -1]}],
+      "camera": {"width": 24, "height": 16},
+      "render": {"mode": ")") + mode + R"(", "iso_value": 0.5, "shadows": true}})");
+    for (const char* backend : {"scalar", "auto"}) {
+      INFO("mode ", mode, " backend ", backend);
+      const std::string out = dir.file(std::string(mode) + "-" + backend + ".exr");
+      const Run r = run_cli("render '" + scene + "' -q --backend " + backend + " -o '" + out + "'");
+      INFO(r.output);
+      REQUIRE(r.exit_code == 0);
+      const Image img = read_exr(out);
+      int finite = 0;
+      for (float z : img.depth()) finite += std::isfinite(z);
+      CHECK(finite > 0);  // the centre of the view sees the volume in every mode
+    }
+  }
 }

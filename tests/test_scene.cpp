@@ -222,3 +222,59 @@ TEST_CASE("the example scene in README.md parses") {
   CHECK(s.transfer.labels().size() == 3);
   CHECK(*s.render.background == Vec3d(0.02, 0.02, 0.03));
 }
+
+TEST_CASE("lights, material, ambient and the render modes resolve from the scene file") {
+  const Scene s = parse_scene(R"({
+    "volume": {"generator": "sphere", "dims": [8, 8, 8]},
+    "lights": [{"type": "point", "position": [1, 2, 3], "intensity": 5},
+               {"type": "directional", "direction": [0, 0, -1], "intensity": [1, 0.5, 0.25]}],
+    "ambient": [0.1, 0.2, 0.3],
+    "material": {"model": "blinn-phong", "ka": 0.1, "kd": 0.5, "ks": 0.2, "kt": 0.1, "shininess": 8, "ior": 1.33},
+    "render": {"mode": "isosurface", "iso_value": 0.5, "iso_refinements": 4, "max_depth": 2, "shadows": true,
+               "shadow_step": 0.5, "shading": true, "gradient_threshold": 0.2}
+  })", "s.json", "");
+  REQUIRE(s.lights.size() == 2);
+  CHECK(s.lights[0].type == Light::Type::point);
+  CHECK(s.lights[0].intensity == Vec3d(5, 5, 5));
+  CHECK(s.lights[1].intensity == Vec3d(1, 0.5, 0.25));
+  CHECK(s.ambient == Vec3d(0.1, 0.2, 0.3));
+  CHECK(s.material.model == SpecularModel::blinn_phong);
+  CHECK(s.material.fresnel_f0() == doctest::Approx(std::pow(0.33 / 2.33, 2)));
+  CHECK(s.render.mode == RenderMode::isosurface);
+  CHECK(s.render.max_depth == 2);
+  CHECK(s.shadow_step() == 0.5);
+  CHECK(s.gradient_threshold() == 0.2);
+  CHECK(s.shading_enabled());
+  // Defaults: shading follows the lights; the shadow step is the step
+  const Scene d = parse_scene(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8]}})", "s.json", "");
+  CHECK_FALSE(d.shading_enabled());
+  CHECK(d.shadow_step() == d.render.step);
+  CHECK(d.render.mode == RenderMode::composite);
+}
+
+TEST_CASE("light, material and mode errors name the key path") {
+  expect_error(with_small(R"("lights": {})"), {"lights", "array"});
+  expect_error(with_small(R"("lights": [{"type": "spot", "position": [0, 0, 0]}])"), {"lights[0].type", "point, directional"});
+  expect_error(with_small(R"("lights": [{"type": "point"}])"), {"lights[0].position", "required"});
+  expect_error(with_small(R"("lights": [{"type": "directional"}])"), {"lights[0].direction", "required"});
+  expect_error(with_small(R"("lights": [{"type": "directional", "direction": [0, 0, 0]}])"), {"lights[0].direction", "zero"});
+  expect_error(with_small(R"("lights": [{"position": [0, 0, 0], "direction": [0, 0, 1]}])"), {"lights[0].direction", "point light"});
+  expect_error(with_small(R"("lights": [{"position": [0, 0, 0], "intensity": -1}])"), {"lights[0].intensity", ">= 0"});
+  expect_error(with_small(R"("lights": [{"position": [0, 0, 0], "colour": 1}])"), {"lights[0].colour", "unknown key"});
+  expect_error(with_small(R"("ambient": "bright")"), {"ambient", "expected"});
+  expect_error(with_small(R"("material": {"model": "phong"})"), {"material.model", "cook-torrance, blinn-phong"});
+  expect_error(with_small(R"("material": {"roughness": 0})"), {"material.roughness"});
+  expect_error(with_small(R"("material": {"kd": -0.5})"), {"material.kd"});
+  expect_error(with_small(R"("material": {"f0": 1.5})"), {"material.f0"});
+  expect_error(with_small(R"("material": {"ior": 1.5, "f0": 0.04})"), {"material", "not both"});
+  expect_error(with_small(R"("material": {"gloss": 1})"), {"material.gloss", "unknown key"});
+  expect_error(with_small(R"("render": {"mode": "xray"})"), {"render.mode", "composite, isosurface, mip, minip, average"});
+  expect_error(with_small(R"("render": {"mode": "isosurface"})"), {"render.iso_value", "required"});
+  expect_error(with_small(R"("render": {"max_depth": 9})"), {"render.max_depth", "[0, 8]"});
+  expect_error(with_small(R"("render": {"iso_refinements": -1})"), {"render.iso_refinements"});
+  expect_error(with_small(R"("render": {"shadows": "yes"})"), {"render.shadows", "true or false"});
+  expect_error(with_small(R"("render": {"shadow_step": 0})"), {"render.shadow_step", "> 0"});
+  expect_error(with_small(R"("render": {"gradient_threshold": -1})"), {"render.gradient_threshold"});
+  expect_error(R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, "render": {"mode": "isosurface", "iso_value": 1}})",
+               {"render.mode", "label map"});
+}

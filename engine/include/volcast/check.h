@@ -16,6 +16,11 @@ struct CaseResult {
   double rmse = 0;
   double max_abs_limit = 0;
   double rmse_limit = 0;
+  // Depth (Z): the largest difference where both images have a finite depth, in world
+  // units, and the fraction of pixels where only one of them does
+  double depth_max_abs = 0;
+  double depth_mismatch = 0;
+  double depth_limit = 0;  // one step (a crossing can move by one segment) plus 1e-4 of the box
   bool pass = false;
   std::string error;       // a render that threw: its message (then pass is false)
 

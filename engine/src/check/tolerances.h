@@ -33,4 +33,9 @@ constexpr Tolerance kDiscrete{0.35, 2e-3};
 // Wider limits would let a wrong refraction index through (it moves pixels by ~0.2).
 constexpr Tolerance kSurface{0.05, 5e-4};
 
+// Depth: the fraction of pixels whose depth may be finite in one image and infinite in the
+// other (1 - T reaching 0.5 within rounding at the end of a chord, a ray grazing a surface).
+// Where both are finite they agree within one step (the crossing segment may differ by one).
+constexpr double kDepthMismatch = 0.005;
+
 }  // namespace volcast::check
