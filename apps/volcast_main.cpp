@@ -154,7 +154,26 @@ int run_info(const std::string& path) {
   std::cout << "render:       step " << r.step << ", " << to_string(r.interpolation) << ", early_termination "
             << r.early_termination << ", background "
             << (r.background ? vec_str(*r.background) : std::string("none (transparent)")) << ", precision "
-            << to_string(r.precision) << "\n";
+            << to_string(r.precision) << "\n"
+            << "  mode:       " << to_string(r.mode);
+  if (r.mode == RenderMode::isosurface)
+    std::cout << ", iso_value " << r.iso_value << ", max_depth " << r.max_depth << ", iso_refinements "
+              << r.iso_refinements;
+  std::cout << "\n"
+            << "shading:      " << (s.shading_enabled() ? "on" : "off") << ", " << s.lights.size() << " lights, shadows "
+            << (r.shadows ? "on (step " + std::to_string(s.shadow_step()) + ")" : std::string("off"))
+            << ", gradient_threshold " << s.gradient_threshold() << "\n";
+  for (std::size_t i = 0; i < s.lights.size(); ++i) {
+    const Light& l = s.lights[i];
+    std::cout << "  light " << i << ":    "
+              << (l.type == Light::Type::point ? "point at " + vec_str(l.position)
+                                               : "directional along " + vec_str(l.direction))
+              << ", intensity " << vec_str(l.intensity) << "\n";
+  }
+  const Material& m = s.material;
+  std::cout << "material:     " << to_string(m.model) << ", ka " << m.ka << ", kd " << m.kd << ", ks " << m.ks << ", kt "
+            << m.kt << ", roughness " << m.roughness << ", F0 " << m.fresnel_f0() << ", ior " << m.refraction_index()
+            << ", shininess " << m.shininess << "; ambient " << vec_str(s.ambient) << "\n";
   return 0;
 }
 
