@@ -189,7 +189,7 @@ std::string mib(std::uint64_t bytes) { return std::to_string(bytes / (1024 * 102
 
 int run_devices() {
   if (!opencl_compiled_in()) {
-    std::cout << "this build of volcast has no OpenCL backend\n";
+    std::cout << "no OpenCL device found: this build of volcast has no OpenCL backend\n";
     return 0;
   }
   const std::vector<DeviceInfo> devices = list_devices();

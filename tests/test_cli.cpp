@@ -124,7 +124,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --step -1" + out, 1, "step"},
       {"render '" + scene + "' --step abc" + out, 1, "--step"},
       {"render '" + scene + "' --backend gpu" + out, 1, "auto, scalar, opencl"},
-      {"render '" + scene + "' --backend opencl --device no-such-device" + out, 2, "no OpenCL device matches"},
+      {"render '" + scene + "' --backend opencl --device no-such-device" + out, 2, "OpenCL device"},
       {"render '" + scene + "' --frobnicate" + out, 1, "frobnicate"},
       {"render '" + scene + "' -o /nonexistent/dir/o.exr", 1, "/nonexistent/dir"},
       {"render '" + dir.file("missing.json") + "'" + out, 1, "missing.json"},
@@ -185,7 +185,7 @@ TEST_CASE("without a device, auto falls back to the scalar renderer and says so;
   const Run a = run_cli("render '" + scene + "' -o '" + dir.file("a.exr") + "'", kNoDevices);
   INFO(a.output);
   CHECK(a.exit_code == 0);
-  CHECK(a.output.find("backend: scalar") != std::string::npos);
+  CHECK(a.output.find("backend: scalar (") != std::string::npos);
   CHECK(read_exr(dir.file("a.exr")).metadata.strings.at("renderer") == "volcast scalar reference");
   const Run o = run_cli("render '" + scene + "' --backend opencl -o '" + dir.file("o.exr") + "'", kNoDevices);
   CHECK(o.exit_code == 2);

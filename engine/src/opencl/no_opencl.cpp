@@ -9,7 +9,9 @@ std::string DeviceInfo::label() const { return std::to_string(index) + ": " + na
 bool opencl_compiled_in() { return false; }
 std::vector<DeviceInfo> list_devices() { return {}; }
 DeviceInfo select_device(const std::string&) {
-  throw RuntimeError("this build of volcast has no OpenCL backend (configure with OpenCL headers and an ICD loader)");
+  throw RuntimeError(
+      "no usable OpenCL device: this build of volcast has no OpenCL backend (configure with OpenCL headers, opencl.hpp "
+      "and an ICD loader)");
 }
 std::unique_ptr<Renderer> make_opencl_renderer(const OpenClOptions&) {
   select_device("");
