@@ -15,13 +15,20 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The box's normalised coordinates s in [-1, 1]^3 (0 on an axis with one voxel).
-Vec3d normalised(const Grid& grid, const Vec3d& p) {
-  const Vec3d lo = grid.box_lo(), hi = grid.box_hi();
-  Vec3d s;
-  for (int a = 0; a < 3; ++a) s[a] = hi[a] > lo[a] ? 2 * (p[a] - lo[a]) / (hi[a] - lo[a]) - 1 : 0.0;
-  return s;
-}
+// The box's normalised coordinates s in [-1, 1]^3 (0 on an axis with one voxel), with the
+// box computed once rather than per voxel.
+class Normaliser {
+ public:
+  explicit Normaliser(const Grid& grid) : lo_(grid.box_lo()), hi_(grid.box_hi()) {}
+  Vec3d operator()(const Vec3d& p) const {
+    Vec3d s;
+    for (int a = 0; a < 3; ++a) s[a] = hi_[a] > lo_[a] ? 2 * (p[a] - lo_[a]) / (hi_[a] - lo_[a]) - 1 : 0.0;
+    return s;
+  }
+
+ private:
+  Vec3d lo_, hi_;
+};
 
 double max_abs(const Vec3d& s) { return std::max({std::abs(s.x), std::abs(s.y), std::abs(s.z)}); }
 
@@ -51,8 +58,8 @@ Field make_field(const GeneratorParams& params) {
   switch (params.kind) {
     case GeneratorKind::paper:
       // A cube holding a sphere holding a small cube (the seed paper's test scene)
-      return [grid](const Vec3d& p) {
-        const Vec3d s = normalised(grid, p);
+      return [normalised = Normaliser(grid)](const Vec3d& p) {
+        const Vec3d s = normalised(p);
         if (max_abs(s) <= kPaperCoreHalf) return 3.0;
         if (length(s) <= kPaperSphereRadius) return 2.0;
         if (max_abs(s) <= kPaperCubeHalf) return 1.0;
@@ -79,8 +86,8 @@ Field make_field(const GeneratorParams& params) {
     case GeneratorKind::marschner_lobb:
       // rho(x, y, z) = (1 - sin(pi z / 2) + alpha (1 + rho_r(sqrt(x^2 + y^2)))) / (2 (1 + alpha)),
       // rho_r(r) = cos(2 pi fM cos(pi r / 2)), on [-1, 1]^3
-      return [grid](const Vec3d& p) {
-        const Vec3d s = normalised(grid, p);
+      return [normalised = Normaliser(grid)](const Vec3d& p) {
+        const Vec3d s = normalised(p);
         const double r = std::sqrt(s.x * s.x + s.y * s.y);
         const double rho_r = std::cos(2 * kPi * kMarschnerLobbFm * std::cos(kPi * r / 2));
         return (1 - std::sin(kPi * s.z / 2) + kMarschnerLobbAlpha * (1 + rho_r)) /
