@@ -79,7 +79,14 @@ typedef struct {
   float3 background;   /* 0 without one */
   float inv_unit;      /* 1 / opacity_unit_distance */
   int label_min, label_max;  /* labels: table rows are value - label_min in [0, label_max] */
+  __global const uchar* uniform_blocks;  /* shading: 1 where a block's gradient is exactly 0 */
+  __global const float* tf_log1m;        /* labels: log(1 - a) per table row (shadow rays) */
+  float log_shadow_stop;                 /* log(1 - early_termination): shadow rays stop below */
+  int blocks_x, blocks_y;                /* blocks of VC_BLOCK voxels per axis */
 } vc_grid;
+
+/* The side of a uniform-block cell in voxels (a power of two) */
+#define VC_BLOCK_SHIFT 3
 
 /* ---- Sampling (model section 4), at voxel coordinates q = (p - origin) / spacing ---- */
 
@@ -172,27 +179,39 @@ static float3 vol_gradient(const vc_grid* g, float3 q) {
   return (float3)(gx, gy, gz) * 0.5f * g->inv_spacing;
 }
 
-/* Volumetric shadow: the transmittance of midpoint segments from p towards the light */
+/* Volumetric shadow: the transmittance of midpoint segments from p towards the light,
+ * prod (1 - a_k)^(d_k / unit), accumulated as its logarithm sum (d_k / unit) log(1 - a_k):
+ * labels read log(1 - a) from the host's table, so no transcendental per sample; the early
+ * exit 1 - S >= et becomes sum <= log(1 - et) */
 static float vol_shadow_transmittance(const vc_grid* g, float3 p, float3 L, float light_distance) {
   float t0, t1;
   if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
   t1 = fmin(t1, light_distance);
   if (!(t1 > t0)) return 1.0f;
-  const float step = g->p->shadow_step, et = g->p->early_termination;
+  const float step = g->p->shadow_step;
+  const float stop = g->log_shadow_stop * g->p->opacity_unit_distance;  /* in units of d log(1 - a) */
   const float3 q0 = vol_voxel_coord(g, p), dq = L * g->inv_spacing;
   const ulong segments = (ulong)ceil((t1 - t0) / step);
-  float T = 1.0f;
+  float sum = 0.0f;  /* sum of d log(1 - a) */
   for (ulong k = 0; k < segments; ++k) {
     const float t_k = t0 + (float)k * step;
     const float d = fmin(step, t1 - t_k);
     if (!(d > 0.0f)) continue;
-    const float a = vol_classify(g, vol_sample(g, q0 + (t_k + 0.5f * d) * dq)).w;
-    if (a > 0.0f) {
-      T *= 1.0f - vol_segment_alpha(a, d * g->inv_unit);
-      if (1.0f - T >= et) break;
+    const float3 q = q0 + (t_k + 0.5f * d) * dq;
+    float log1m;
+    if (VC_IS_LABELS(g->p)) {
+      log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
+    } else {
+      const float a = vol_classify_points(g, vol_sample(g, q)).w;
+      log1m = a >= 1.0f ? -INFINITY : log1p(-a);
+    }
+    if (log1m < 0.0f) {
+      if (log1m == -INFINITY) return 0.0f;  /* an opaque segment */
+      sum += d * log1m;
+      if (sum <= stop) break;
     }
   }
-  return T;
+  return exp(sum * g->inv_unit);
 }
 
 static int vol_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples);
@@ -262,6 +281,11 @@ static float3 vol_facing_normal(float3 grad, float3 V) {
 
 /* c' = (1 - w) c + w L_out(c), w = min(1, |g| / g_t); w = 0 leaves c (no normal formed) */
 static float3 vol_shade(const vc_grid* g, float3 c, float3 q, float3 pos, float3 V) {
+  /* Where every voxel the gradient stencil can read holds one value, the gradient is exactly
+   * 0 (trilinear blends of equal values are exact), so w = 0: skip the 48 voxel reads. The
+   * host marks such blocks; this changes no pixel. */
+  const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> VC_BLOCK_SHIFT;
+  if (g->uniform_blocks[b.x + g->blocks_x * (b.y + g->blocks_y * b.z)]) return c;
   const float3 grad = vol_gradient(g, q);
   const float w = fmin(1.0f, length(grad) / g->p->gradient_threshold);
   if (!(w > 0.0f)) return c;
@@ -387,7 +411,9 @@ static float4 vol_segment_rgba(const vc_grid* g, float3 q, float3 pos, float3 V,
 /* One work-item per pixel of the tile at (tile_x0, tile_y0). */
 __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global const float* tf_values,
                          __global const float4* tf_colors, __global const float4* tf_full_step,
-                         __global const float4* lights, __global float4* image, __global float* depth_image,
+                         __global const float* tf_log1m, __global const float4* lights,
+                         __global const uchar* uniform_blocks, int blocks_x,
+                         int blocks_y, __global float4* image, __global float* depth_image,
                          __global uint* sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h) {
   const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
   if (tx >= tile_w || ty >= tile_h) return;
@@ -426,6 +452,11 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
   g.inv_unit = 1.0f / p->opacity_unit_distance;
   g.label_min = p->label_min;
   g.label_max = p->label_count - 1;
+  g.uniform_blocks = uniform_blocks;
+  g.tf_log1m = tf_log1m;
+  g.log_shadow_stop = p->early_termination >= 1.0f ? -INFINITY : log1p(-p->early_termination);
+  g.blocks_x = blocks_x;
+  g.blocks_y = blocks_y;
 
   float3 C = (float3)(0.0f);
   float T = 1.0f;

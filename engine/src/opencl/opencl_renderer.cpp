@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -149,6 +150,45 @@ std::string build_options(const VcRenderParams& p, DataType type, bool specialis
   return o;
 }
 
+// The side of a uniform block in voxels: VC_BLOCK_SHIFT in kernels/raycast.cl
+constexpr std::uint64_t kBlock = 8;
+
+template <class V>
+std::vector<cl_uchar> uniform_blocks_of(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz) {
+  // A block is uniform when every voxel within 2 of it (the reach of the trilinear gradient
+  // stencil of any sample whose voxel coordinate falls in the block) holds the same value
+  const Dims n = v.dims();
+  const V* d = v.data_as<V>();
+  std::vector<cl_uchar> flags(std::size_t(bx * by * bz), 0);
+  for (std::uint64_t k = 0; k < bz; ++k)
+    for (std::uint64_t j = 0; j < by; ++j)
+      for (std::uint64_t i = 0; i < bx; ++i) {
+        auto lo = [](std::uint64_t b) { return b * kBlock >= 2 ? b * kBlock - 2 : 0; };
+        auto hi = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, b * kBlock + kBlock + 2); };
+        const V first = d[lo(i) + n[0] * (lo(j) + n[1] * lo(k))];
+        bool uniform = true;
+        for (std::uint64_t z = lo(k); uniform && z <= hi(k, n[2]); ++z)
+          for (std::uint64_t y = lo(j); uniform && y <= hi(j, n[1]); ++y)
+            for (std::uint64_t x = lo(i); x <= hi(i, n[0]); ++x)
+              if (!(d[x + n[0] * (y + n[1] * z)] == first)) {
+                uniform = false;
+                break;
+              }
+        flags[std::size_t(i + bx * (j + by * k))] = uniform ? 1 : 0;
+      }
+  return flags;
+}
+
+std::vector<cl_uchar> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz) {
+  switch (v.type()) {
+    case DataType::uint8: return uniform_blocks_of<std::uint8_t>(v, bx, by, bz);
+    case DataType::uint16: return uniform_blocks_of<std::uint16_t>(v, bx, by, bz);
+    case DataType::int16: return uniform_blocks_of<std::int16_t>(v, bx, by, bz);
+    case DataType::float32: return uniform_blocks_of<float>(v, bx, by, bz);
+  }
+  return {};
+}
+
 class OpenClRenderer final : public Renderer {
  public:
   explicit OpenClRenderer(const OpenClOptions& options)
@@ -194,14 +234,30 @@ class OpenClRenderer final : public Renderer {
       volume_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(volume.size_bytes()),
                                   const_cast<std::byte*>(volume.data()));
       uploaded_volume_ = scene.volume;
+      blocks_buffer_ = cl::Buffer();
+    }
+    // Uniform blocks, for shaded composites only: computed once per volume
+    const std::uint64_t bx = (volume.dims()[0] + kBlock - 1) / kBlock, by = (volume.dims()[1] + kBlock - 1) / kBlock,
+                        bz = (volume.dims()[2] + kBlock - 1) / kBlock;
+    const bool need_blocks = params.mode == VC_MODE_COMPOSITE && params.shading;
+    if (need_blocks && !blocks_buffer_()) {
+      std::vector<cl_uchar> flags = uniform_blocks(volume, bx, by, bz);
+      blocks_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, flags.size(), flags.data());
+    }
+    cl::Buffer no_blocks;
+    if (!need_blocks) {
+      cl_uchar none = 0;
+      no_blocks = cl::Buffer(ctx, cl_mem_flags(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR), std::size_t(1), &none);
     }
     std::vector<float> tf_values;
     std::vector<float> tf_colors;
     std::vector<float> tf_full_step(4, 0.0f);
+    std::vector<float> tf_log1m(1, 0.0f);
     if (params.transfer_kind == VC_TRANSFER_LABELS) {
       tf_values.push_back(0.0f);
       tf_colors.assign(4 * std::size_t(params.label_count), 0.0f);
       tf_full_step.assign(4 * std::size_t(params.label_count), 0.0f);
+      tf_log1m.assign(std::size_t(params.label_count), 0.0f);
       const double d_over_unit = scene.render.step / scene.transfer.opacity_unit_distance();
       for (const auto& [label, c] : scene.transfer.labels()) {
         const std::int64_t i = label - params.label_min;
@@ -212,6 +268,8 @@ class OpenClRenderer final : public Renderer {
         const double alpha = c.a >= 1 ? 1.0 : -std::expm1(d_over_unit * std::log1p(-c.a));
         const float full[4] = {float(c.r * alpha), float(c.g * alpha), float(c.b * alpha), float(alpha)};
         std::copy(full, full + 4, tf_full_step.begin() + 4 * i);
+        // log(1 - a) for the shadow rays' logarithmic transmittance (-inf when opaque)
+        tf_log1m[std::size_t(i)] = c.a >= 1 ? -std::numeric_limits<float>::infinity() : float(std::log1p(-c.a));
       }
     } else {
       for (const ControlPoint& cp : scene.transfer.points()) {
@@ -227,6 +285,8 @@ class OpenClRenderer final : public Renderer {
                              tf_colors.data());
     cl::Buffer full_step_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_full_step.size() * sizeof(float),
                                 tf_full_step.data());
+    cl::Buffer log1m_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_log1m.size() * sizeof(float),
+                            tf_log1m.data());
     const std::vector<float> lights = light_table(scene);
     cl::Buffer lights_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lights.size() * sizeof(float),
                              const_cast<float*>(lights.data()));
@@ -238,10 +298,14 @@ class OpenClRenderer final : public Renderer {
     kernel.setArg(2, values_buffer);
     kernel.setArg(3, colors_buffer);
     kernel.setArg(4, full_step_buffer);
-    kernel.setArg(5, lights_buffer);
-    kernel.setArg(6, image_buffer);
-    kernel.setArg(7, depth_buffer);
-    kernel.setArg(8, counts_buffer);
+    kernel.setArg(5, log1m_buffer);
+    kernel.setArg(6, lights_buffer);
+    kernel.setArg(7, need_blocks ? blocks_buffer_ : no_blocks);
+    kernel.setArg(8, cl_int(bx));
+    kernel.setArg(9, cl_int(by));
+    kernel.setArg(10, image_buffer);
+    kernel.setArg(11, depth_buffer);
+    kernel.setArg(12, counts_buffer);
 
     // Dispatch in tiles: the progress bar moves, cancel() is honoured, no dispatch runs long
     const int tile = std::max(1, options_.tile_size);
@@ -254,10 +318,10 @@ class OpenClRenderer final : public Renderer {
         if (cancel_) throw Cancelled("render cancelled");
         const int x0 = tx * tile, y0 = ty * tile;
         const int w = std::min(tile, width - x0), h = std::min(tile, height - y0);
-        kernel.setArg(9, x0);
-        kernel.setArg(10, y0);
-        kernel.setArg(11, w);
-        kernel.setArg(12, h);
+        kernel.setArg(13, x0);
+        kernel.setArg(14, y0);
+        kernel.setArg(15, w);
+        kernel.setArg(16, h);
         cl::NDRange local = cl::NullRange;
         std::size_t gx = std::size_t(w), gy = std::size_t(h);
         if (options_.local_x > 0 && options_.local_y > 0) {
@@ -298,6 +362,7 @@ class OpenClRenderer final : public Renderer {
   std::atomic<bool> cancel_{false};
   std::shared_ptr<const Volume> uploaded_volume_;
   cl::Buffer volume_buffer_;
+  cl::Buffer blocks_buffer_;  // uniform-block flags of uploaded_volume_, made on first shaded render
 };
 
 }  // namespace
