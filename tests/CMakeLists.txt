@@ -2,6 +2,7 @@
 add_executable(volcast_tests
   test_main.cpp
   test_camera.cpp
+  test_extremes.cpp
   test_opencl.cpp
   test_cli.cpp
   test_image_io.cpp

@@ -1,0 +1,268 @@
+// Numerical stability at the extremes (part of issue 5): each case on the double and float
+// oracle and on every OpenCL device, against a closed form or the double oracle.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "support/analytic.h"
+#include "support/scenes.h"
+#include "support/temp_dir.h"
+#include "volcast/devices.h"
+
+using namespace volcast;
+
+namespace {
+
+struct Rendered {
+  std::string backend;
+  Image image;
+  bool is_float;  // float arithmetic (float oracle or a device)
+};
+
+// The scene on the double oracle, the float oracle and every OpenCL device.
+std::vector<Rendered> render_everywhere(Scene s) {
+  std::vector<Rendered> out;
+  s.render.precision = Precision::float64;
+  out.push_back({"scalar-double", test::render_scalar(s).image, false});
+  s.render.precision = Precision::float32;
+  out.push_back({"scalar-float", test::render_scalar(s).image, true});
+  const char* only = std::getenv("VOLCAST_TEST_DEVICE");
+  for (const DeviceInfo& d : list_devices()) {
+    if (only && *only && select_device(only).index != d.index) continue;
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    out.push_back({"opencl " + d.label(), make_opencl_renderer(o)->render(s).image, true});
+  }
+  return out;
+}
+
+Scene homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
+
+Camera looking_down(const Vec3d& at, double z, double view, int w, int h) {
+  Camera c;
+  c.eye = {at.x, at.y, z};
+  c.center = at;
+  c.up = {0, 1, 0};
+  c.projection = Projection::orthographic;
+  c.view_height = view;
+  c.width = w;
+  c.height = h;
+  return c;
+}
+
+bool all_finite(const Image& img) {
+  for (float v : img.rgba())
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("extremes: an empty volume gives exactly the background") {
+  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0});
+  s.camera = looking_down({4, 4, 4}, 20, 12, 7, 5);
+  for (bool bg : {false, true}) {
+    if (bg) s.render.background = Vec3d(0.3, 0.6, 0.9);
+    for (const Rendered& r : render_everywhere(s)) {
+      INFO(r.backend, " background ", bg);
+      for (int y = 0; y < 5; ++y)
+        for (int x = 0; x < 7; ++x) {
+          const float* p = r.image.pixel(x, y);
+          CHECK(p[0] == (bg ? 0.3f : 0.0f));
+          CHECK(p[1] == (bg ? 0.6f : 0.0f));
+          CHECK(p[2] == (bg ? 0.9f : 0.0f));
+          CHECK(p[3] == (bg ? 1.0f : 0.0f));
+          CHECK(std::isinf(r.image.depth(x, y)));
+        }
+    }
+  }
+}
+
+TEST_CASE("extremes: the opaque limit (optical depth 1e4) gives transmittance 0 and nothing non-finite") {
+  // a per unit with -log(1 - a) * 8 = 1e4 over the chord of 8 -> a = 1 - exp(-1250)
+  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {0.5, 1.0, 2.0, 1 - 1e-300});
+  s.camera = looking_down({4, 4, 4}, 20, 4, 4, 4);
+  for (const Rendered& r : render_everywhere(s)) {
+    INFO(r.backend);
+    CHECK(all_finite(r.image));
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x) {
+        CHECK(r.image.pixel(x, y)[3] == 1.0f);
+        CHECK(r.image.pixel(x, y)[2] == doctest::Approx(2.0).epsilon(1e-6));
+      }
+  }
+}
+
+TEST_CASE("extremes: a step longer than the chord and chords that are not whole steps") {
+  const Grid grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}};
+  for (double step : {100.0, 8.0, 3.0, 0.37}) {
+    Scene s = homogeneous(grid, {1, 1, 1, 0.25});
+    s.camera = looking_down({4, 4, 4}, 20, 4, 3, 3);
+    s.render.step = step;
+    // -> chord 8: A = 1 - 0.75^8 whatever the step
+    const double A = 1 - std::pow(0.75, 8);
+    for (const Rendered& r : render_everywhere(s)) {
+      INFO(r.backend, " step ", step);
+      CHECK(r.image.pixel(1, 1)[3] == doctest::Approx(A).epsilon(r.is_float ? 1e-5 : 1e-7));
+    }
+  }
+}
+
+TEST_CASE("extremes: opacity exactly 1 stops at the first segment even at step 1e-9; exactly 0 adds nothing") {
+  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {0.25, 0.5, 0.75, 1.0});
+  s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  s.render.step = 1e-9;
+  for (const Rendered& r : render_everywhere(s)) {
+    INFO(r.backend);
+    const float* p = r.image.pixel(0, 0);
+    CHECK(p[0] == 0.25f);
+    CHECK(p[1] == 0.5f);
+    CHECK(p[3] == 1.0f);
+  }
+  Scene z = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.0});
+  z.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  z.render.step = 1e-3;  // 8000 segments per ray, each exactly transparent
+  for (const Rendered& r : render_everywhere(z)) {
+    INFO(r.backend);
+    for (int c = 0; c < 4; ++c) CHECK(r.image.pixel(1, 1)[c] == 0.0f);
+  }
+}
+
+TEST_CASE("extremes: rays on the min and max faces and along edges agree, finite, on every backend") {
+  // Box [0, 4]^3 seen straight down: 2x2 pixels over 8 units put the rays on the four
+  // vertical edges; 2x1 pixels over 4 units put them on the faces x = 0 and x = 4
+  const Grid grid{{5, 5, 5}, {1, 1, 1}, {0, 0, 0}};
+  const double A = 1 - std::pow(0.8, 4);
+  for (auto [view, w, h] : {std::tuple{8.0, 2, 2}, std::tuple{4.0, 2, 1}}) {
+    Scene s = homogeneous(grid, {1, 1, 1, 0.2});
+    s.camera = looking_down({2, 2, 0}, 10, view, w, h);
+    for (const Rendered& r : render_everywhere(s)) {
+      INFO(r.backend, " view ", view);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) CHECK(r.image.pixel(x, y)[3] == doctest::Approx(A).epsilon(1e-6));
+      CHECK(r.image.pixel(0, 0)[3] == r.image.pixel(w - 1, h - 1)[3]);
+    }
+  }
+}
+
+TEST_CASE("extremes: perspective at fov 1e-3 and 179 degrees matches the closed form") {
+  const Grid grid{{9, 7, 11}, {1, 1.5, 0.8}, {-2, 1, 0.5}};
+  const long double lo[3] = {-2, 1, 0.5}, hi[3] = {6, 10, 8.5};
+  for (double fov : {1e-3, 179.0}) {
+    Scene s = homogeneous(grid, {1, 1, 1, 0.3});
+    s.camera.projection = Projection::perspective;
+    s.camera.fov_y = fov;
+    s.camera.center = {2, 5.5, 4.5};
+    s.camera.eye = fov < 1 ? Vec3d(2.2, 5.3, 300) : Vec3d(2.2, 5.3, 10);
+    s.camera.up = {0, 1, 0};
+    s.camera.width = 9;
+    s.camera.height = 7;
+    for (const Rendered& r : render_everywhere(s)) {
+      INFO(r.backend, " fov ", fov);
+      CHECK(all_finite(r.image));
+      for (int py = 0; py < 7; ++py)
+        for (int px = 0; px < 9; ++px) {
+          const long double L = test::chord_length_l(test::camera_ray_l(s.camera, px, py), lo, hi);
+          const double expected = double(1 - std::pow(0.7L, L));
+          // float directions at fov 179 are accurate to ~1e-7 rad; chords up to ~10 units
+          CHECK(std::abs(r.image.pixel(px, py)[3] - expected) <= (r.is_float ? 2e-5 : 1e-6));
+        }
+    }
+  }
+}
+
+TEST_CASE("extremes: volumes of 1x1x1, 1xNx1 and 2x2x2 voxels") {
+  for (Dims d : {Dims{1, 1, 1}, Dims{1, 6, 1}, Dims{2, 2, 2}}) {
+    Scene s = homogeneous(Grid{d, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.4});
+    // Looking along -x obliquely so thin boxes still have chords where they have extent
+    s.camera.eye = {5, 1.3, 0.7};
+    s.camera.center = {0.5, 0.5 * double(d[1] - 1), 0.5};
+    s.camera.up = {0, 0, 1};
+    s.camera.width = 8;
+    s.camera.height = 6;
+    s.camera.fov_y = 60;
+    std::vector<Rendered> all = render_everywhere(s);
+    for (const Rendered& r : all) {
+      INFO(r.backend, " dims ", d[0], "x", d[1], "x", d[2]);
+      CHECK(all_finite(r.image));
+      // Every backend agrees with the double oracle (a box of zero thickness is empty)
+      CHECK(diff_images(all[0].image, r.image).max_abs <= 1e-5);
+    }
+  }
+}
+
+TEST_CASE("extremes: HDR colour 1e4 and denormal opacities survive unclamped into the EXR") {
+  test::TempDir dir;
+  Scene s = homogeneous(Grid{{5, 5, 5}, {1, 1, 1}, {0, 0, 0}}, {1e4, 1e4, 1e4, 0.5});
+  s.camera = looking_down({2, 2, 2}, 10, 2, 2, 2);
+  for (const Rendered& r : render_everywhere(s)) {
+    INFO(r.backend);
+    write_exr(r.image, dir.file("hdr.exr"));
+    const Image back = read_exr(dir.file("hdr.exr"));
+    // -> A = 1 - 0.5^4, C = 1e4 A: far above 1, kept
+    CHECK(back.pixel(0, 0)[0] == doctest::Approx(1e4 * (1 - 0.0625)).epsilon(1e-5));
+  }
+  // A denormal opacity (1e-40 in float) gives a tiny positive alpha, never NaN
+  Scene d = homogeneous(Grid{{5, 5, 5}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 1e-40});
+  d.camera = looking_down({2, 2, 2}, 10, 2, 2, 2);
+  for (const Rendered& r : render_everywhere(d)) {
+    INFO(r.backend);
+    CHECK(all_finite(r.image));
+    CHECK(r.image.pixel(0, 0)[3] >= 0.0f);
+    CHECK(r.image.pixel(0, 0)[3] < 1e-30f);
+  }
+}
+
+TEST_CASE("extremes: scaling the world by 1e-6 and 1e6 (opacity unit too) gives the same image") {
+  auto scaled = [](double k) {
+    Scene s = homogeneous(Grid{{9, 7, 11}, {k, 1.5 * k, 0.8 * k}, {-2 * k, k, 0.5 * k}}, {0.9, 0.5, 2, 0.3}, 0.7 * k);
+    s.camera.center = Vec3d(2.1, 5.4, 4.3) * k;
+    s.camera.eye = s.camera.center + Vec3d(14, -9, 6.5) * k;
+    s.camera.up = {0, 0.2, 1};
+    s.camera.fov_y = 50;
+    s.camera.width = 12;
+    s.camera.height = 9;
+    s.render.step = 0.37 * k;
+    return s;
+  };
+  const std::vector<Rendered> unit = render_everywhere(scaled(1));
+  for (double k : {1e-6, 1e6}) {
+    const std::vector<Rendered> other = render_everywhere(scaled(k));
+    REQUIRE(other.size() == unit.size());
+    for (std::size_t i = 0; i < unit.size(); ++i) {
+      INFO(unit[i].backend, " scale ", k);
+      CHECK(diff_images(unit[i].image, other[i].image).max_abs <= (unit[i].is_float ? 2e-5 : 1e-9));
+    }
+  }
+}
+
+TEST_CASE("extremes: image sizes 1x1, 1x4097 and 8191x3 on every backend") {
+  for (auto [w, h] : {std::pair{1, 1}, std::pair{1, 4097}, std::pair{8191, 3}}) {
+    // Orthographic, oblique, framing the box along the image's long side: sizes that are
+    // not multiples of any work-group or tile size (a perspective view at aspect 2730 would
+    // test grazing-ray precision instead, not the dispatch)
+    Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 0.5, 0.25, 0.2});
+    s.camera.eye = {20, 15, 12};
+    s.camera.center = {4, 4, 4};
+    s.camera.up = {0, 0, 1};
+    s.camera.projection = Projection::orthographic;
+    s.camera.view_height = h > w ? 16.0 : 16.0 * h / w;
+    s.camera.width = w;
+    s.camera.height = h;
+    std::vector<Rendered> all = render_everywhere(s);
+    for (const Rendered& r : all) {
+      INFO(r.backend, " ", w, "x", h);
+      REQUIRE(r.image.width() == w);
+      CHECK(diff_images(all[0].image, r.image).max_abs <= 2e-5);
+    }
+    int hit = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) hit += all[0].image.pixel(x, y)[3] > 0;
+    CHECK(hit > (w * h) / 4);  // the box fills a good part of the image
+  }
+}
