@@ -156,17 +156,22 @@ static float vol_segment_alpha(float a, float d_over_unit) {
 
 /* ---- Geometry (model section 3) ---- */
 
-/* Robust slab test: axes with a zero direction component are tested by containment */
-static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_in, float* t_out) {
+/* Robust slab test: axes with a zero direction component are tested by containment; the
+ * entry is clamped to t_min (0, or the eye's parameter for an anchored camera ray) */
+static int vol_intersect_box_from(float3 o, float3 d, float3 lo, float3 hi, float t_min, float* t_in, float* t_out) {
   const int3 parallel = (d == (float3)(0.0f));
   if (any(parallel & ((o < lo) | (o > hi)))) return 0;
   const float3 inv = 1.0f / d;
   const float3 ta = (lo - o) * inv, tb = (hi - o) * inv;
   const float3 t_near = select(fmin(ta, tb), (float3)(-INFINITY), parallel);
   const float3 t_far = select(fmax(ta, tb), (float3)(INFINITY), parallel);
-  *t_in = fmax(0.0f, fmax(t_near.x, fmax(t_near.y, t_near.z)));
+  *t_in = fmax(t_min, fmax(t_near.x, fmax(t_near.y, t_near.z)));
   *t_out = fmin(t_far.x, fmin(t_far.y, t_far.z));
   return *t_out > *t_in;
+}
+
+static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_in, float* t_out) {
+  return vol_intersect_box_from(o, d, lo, hi, 0.0f, t_in, t_out);
 }
 
 /* ---- Shading (model sections 7 and 8) ---- */
@@ -298,8 +303,7 @@ static float3 vol_shade(const vc_grid* g, float3 c, float3 q, float3 pos, float3
  * bisected iso_refinements times and linearly interpolated in the final bracket */
 static int vol_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
   float t0, t1;
-  if (!vol_intersect_box(o, d, g->box_lo, g->box_hi, &t0, &t1)) return 0;
-  t0 = fmax(t0, t_start);
+  if (!vol_intersect_box_from(o, d, g->box_lo, g->box_hi, t_start, &t0, &t1)) return 0;
   t1 = fmin(t1, t_max);
   if (!(t1 > t0)) return 0;
   const float iso = g->p->iso_value, step = g->p->step;
@@ -354,11 +358,12 @@ static vc_ray vc_make_ray(float3 o, float3 d, float weight, float t_start, int d
   return r;
 }
 
-static float3 vol_trace_isosurface(const vc_grid* g, float3 origin, float3 dir, float* depth_out, uint* samples) {
+static float3 vol_trace_isosurface(const vc_grid* g, float3 origin, float3 dir, float t_min, float* depth_out,
+                                   uint* samples) {
   vc_params p = g->p;
   vc_ray stack[VC_MAX_DEPTH_LIMIT + 1];
   int top = 0;
-  stack[top++] = vc_make_ray(origin, dir, 1.0f, 0.0f, 0);
+  stack[top++] = vc_make_ray(origin, dir, 1.0f, t_min, 0);
   float3 colour = (float3)(0.0f);
   const float3 c = vol_classify_points(g, p->iso_value).xyz;
   while (top > 0) {
@@ -419,17 +424,24 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
   if (tx >= tile_w || ty >= tile_h) return;
   const int px = tile_x0 + tx, py = tile_y0 + ty;
 
-  /* Camera ray through the pixel centre; row 0 is the top */
+  /* Camera ray through the pixel centre (row 0 is the top), anchored where it crosses the
+   * plane through the box centre: origin A, parameter s = t - t_A, the eye at s = -t_A */
   const float sx = (2.0f * ((float)px + 0.5f) / (float)p->width - 1.0f) * p->aspect * p->half_height;
   const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->height) * p->half_height;
-  const float3 eye = vload3(0, p->eye), u = vload3(0, p->cam_u), v = vload3(0, p->cam_v), w = vload3(0, p->cam_w);
+  const float3 anchor = vload3(0, p->anchor), u = vload3(0, p->cam_u), v = vload3(0, p->cam_v),
+               w = vload3(0, p->cam_w);
+  const float D = p->anchor_distance;
+  const float3 offset = sx * u + sy * v;
   float3 origin, dir;
+  float t_a;
   if (VC_IS_PERSPECTIVE(p)) {
-    origin = eye;
-    dir = normalize(sx * u + sy * v - w);
+    origin = anchor + D * offset;
+    dir = normalize(offset - w);
+    t_a = D * length(offset - w);
   } else {
-    origin = eye + sx * u + sy * v;
+    origin = anchor + offset;
     dir = -w;
+    t_a = D;
   }
 
   vc_grid g;
@@ -465,10 +477,10 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
   float t_in, t_out;
   const int mode = VC_MODE_OF(p);
   if (mode == VC_MODE_ISOSURFACE) {
-    C = vol_trace_isosurface(&g, origin, dir, &depth, &samples);
+    C = vol_trace_isosurface(&g, origin, dir, -t_a, &depth, &samples);
     if (depth < INFINITY) T = 0.0f;
     else C = (float3)(0.0f);
-  } else if (vol_intersect_box(origin, dir, g.box_lo, g.box_hi, &t_in, &t_out)) {
+  } else if (vol_intersect_box_from(origin, dir, g.box_lo, g.box_hi, -t_a, &t_in, &t_out)) {
     /* March in voxel coordinates: q(t) = q0 + t dq */
     const float3 q0 = vol_voxel_coord(&g, origin);
     const float3 dq = dir * g.inv_spacing;
@@ -556,6 +568,6 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
   if (VC_HAS_BACKGROUND(p)) out = (float4)(C + T * g.background, 1.0f);
   const size_t pixel = (size_t)py * (size_t)p->width + (size_t)px;
   image[pixel] = out;
-  depth_image[pixel] = depth;
+  depth_image[pixel] = depth + t_a;  /* t = s + t_A (infinity stays infinity) */
   sample_counts[pixel] = samples;
 }

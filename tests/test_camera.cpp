@@ -38,7 +38,7 @@ TEST_CASE("the camera frame is the paper's RotationMatrix: w to the eye, u right
 
 TEST_CASE("orthographic rays start on the eye plane at pixel centres, row 0 at the top") {
   const Camera c = looking_down_minus_z(Projection::orthographic);
-  const reference::CameraRays<double> rays(c);
+  const reference::CameraRays<double> rays(c, c.eye);  // anchored at the eye: rays start on the eye plane
   // view_height 4, aspect 2 -> the image spans x in [-4, 4], y in [-2, 2];
   // pixel (0, 0) is the top-left: centre at x = -4 + 1 = -3, y = 2 - 1 = 1
   const auto r00 = rays.ray(0, 0);
@@ -54,7 +54,7 @@ TEST_CASE("orthographic rays start on the eye plane at pixel centres, row 0 at t
 
 TEST_CASE("perspective rays leave the eye through the pixel centres of the fov_y frustum") {
   const Camera c = looking_down_minus_z(Projection::perspective);
-  const reference::CameraRays<double> rays(c);
+  const reference::CameraRays<double> rays(c, c.eye);  // anchored at the eye: rays start on the eye plane
   // fov_y 90 -> tan(45) = 1; pixel (0, 0): sx = -0.75, sy = 0.5, aspect 2
   // -> direction ~ (-0.75 * 2, 0.5, -1) normalised
   const auto r = rays.ray(0, 0);
@@ -77,7 +77,7 @@ TEST_CASE("the reference camera matches an independent long-double camera at obl
     c.fov_y = 37;
     c.width = 13;
     c.height = 9;
-    const reference::CameraRays<double> rays(c);
+    const reference::CameraRays<double> rays(c, c.eye);  // anchored at the eye: rays start on the eye plane
     for (int py = 0; py < c.height; py += 4)
       for (int px = 0; px < c.width; px += 3) {
         const auto r = rays.ray(px, py);

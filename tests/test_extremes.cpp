@@ -266,3 +266,56 @@ TEST_CASE("extremes: image sizes 1x1, 1x4097 and 8191x3 on every backend") {
     CHECK(hit > (w * h) / 4);  // the box fills a good part of the image
   }
 }
+
+TEST_CASE("extremes: cameras inside, on a face and 1e5 and 1e6 volume sizes away keep positions to 0.01 voxel") {
+  // f = z on a box [0, 10]^3: the MIP of a ray is the z of its far or near end, a direct
+  // read-out of where the renderer puts its samples
+  auto v = std::make_shared<Volume>(DataType::float32, Grid{{11, 11, 11}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < 11; ++k)
+    for (std::uint64_t j = 0; j < 11; ++j)
+      for (std::uint64_t i = 0; i < 11; ++i) v->set_value(i, j, k, double(k));
+  const long double lo[3] = {0, 0, 0}, hi[3] = {10, 10, 10};
+  struct View {
+    const char* name;
+    Projection projection;
+    double distance;  // eye from the box centre, in box sizes
+    double fov_or_height;
+  };
+  const View views[] = {{"inside", Projection::perspective, 0.2, 60},
+                        {"on a face", Projection::perspective, 0.5, 40},
+                        {"1e5 away, perspective", Projection::perspective, 1e5, 7.0 / 1e6 * 57.2957795},
+                        {"1e6 away, perspective", Projection::perspective, 1e6, 7.0 / 1e7 * 57.2957795},
+                        {"1e6 away, orthographic", Projection::orthographic, 1e6, 9}};
+  for (const View& view : views) {
+    Scene s;
+    s.volume = v;
+    s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {10, {1, 1, 1, 1}}});
+    s.render.mode = RenderMode::mip;
+    s.render.step = 0.5;
+    const Vec3d centre{5, 5, 5}, dir = normalize(Vec3d(0.3, -0.2, 1));
+    s.camera.center = centre + Vec3d(0.1, 0.2, -0.3);
+    s.camera.eye = view.distance == 0.5 ? Vec3d(5, 5, 10) : centre + (view.distance * 10) * dir;
+    s.camera.up = {0, 1, 0};
+    s.camera.projection = view.projection;
+    s.camera.fov_y = view.fov_or_height;
+    s.camera.view_height = view.fov_or_height;
+    s.camera.width = 7;
+    s.camera.height = 5;
+    for (const Rendered& r : render_everywhere(s)) {
+      INFO(r.backend, " camera ", std::string(view.name));
+      int hits = 0;
+      for (int py = 0; py < 5; ++py)
+        for (int px = 0; px < 7; ++px) {
+          const test::RayL ray = test::camera_ray_l(s.camera, px, py);
+          const auto [t0, t1] = test::chord_l(ray, lo, hi);
+          if (!(t1 > t0)) continue;
+          ++hits;
+          // -> the largest z over the chord, at one of its ends; a = x / 10 premultiplied
+          const long double z = std::max(ray.o[2] + t0 * ray.d[2], ray.o[2] + t1 * ray.d[2]);
+          const double a = double(z) / 10;
+          CHECK(std::abs(r.image.pixel(px, py)[3] - a) <= 0.001);  // 0.01 voxel of z
+        }
+      CHECK(hits > 10);
+    }
+  }
+}

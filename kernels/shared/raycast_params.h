@@ -48,6 +48,8 @@ typedef float vc_f32;
 typedef struct VcRenderParams {
   vc_u64 dims[4];              /* nx, ny, nz, unused */
   vc_f32 eye[4];               /* camera position, world */
+  vc_f32 anchor[4];            /* c' = eye - D w: rays are anchored on the plane through the
+                                  box centre (docs/model.md section 2, anchoring) */
   vc_f32 cam_u[4];             /* image right */
   vc_f32 cam_v[4];             /* image up */
   vc_f32 cam_w[4];             /* towards the eye */
@@ -87,17 +89,17 @@ typedef struct VcRenderParams {
   vc_f32 shininess;            /* Blinn-Phong exponent */
   vc_f32 ior;                  /* index of refraction of the region f > iso_value */
   vc_f32 epsilon;              /* start offset of secondary and shadow rays, world units */
-  vc_i32 pad0;
+  vc_f32 anchor_distance;      /* D = (eye - box centre) . w, signed */
 } VcRenderParams;
 
 /* X(member) for every member, in order: the layout test walks this list on both sides. */
 #define VC_RENDER_PARAMS_MEMBERS(X)                                                        \
-  X(dims) X(eye) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
+  X(dims) X(eye) X(anchor) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
   X(grid_spacing) X(background) X(ambient) X(aspect) X(half_height) X(step) X(early_termination)      \
   X(opacity_unit_distance) X(width) X(height) X(projection) X(interpolation)               \
   X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(mode)    \
   X(shading) X(shadows) X(light_count) X(specular_model) X(iso_refinements) X(max_depth)   \
   X(iso_value) X(gradient_threshold) X(shadow_step) X(ka) X(kd) X(ks) X(kt) X(roughness)   \
-  X(f0) X(shininess) X(ior) X(epsilon) X(pad0)
+  X(f0) X(shininess) X(ior) X(epsilon) X(anchor_distance)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

@@ -51,6 +51,10 @@ VcRenderParams make_params(const Scene& s) {
   for (int a = 0; a < 3; ++a) p.dims[a] = v.dims()[std::size_t(a)];
   const Camera& c = s.camera;
   put4(p.eye, c.eye);
+  // The anchor plane through the box centre, in double (docs/model.md section 2)
+  const double D = dot(c.eye - 0.5 * (v.box_lo() + v.box_hi()), c.w());
+  p.anchor_distance = vc_f32(D);
+  put4(p.anchor, c.eye - D * c.w());
   put4(p.cam_u, c.u());
   put4(p.cam_v, c.v());
   put4(p.cam_w, c.w());

@@ -21,20 +21,30 @@ template <class Real>
 struct Ray {
   Vec3<Real> origin;
   Vec3<Real> direction;  // unit length
+  // The smallest parameter rendered (model section 3): 0 from the origin; for an anchored
+  // camera ray -t_A, the eye's parameter.
+  Real t_min = 0;
+  // t (distance from the eye) = parameter + t_offset; t_A for anchored camera rays
+  Real t_offset = 0;
 };
 
-// Camera rays, model section 2, with the frame computed in Real.
+// Camera rays, model section 2, anchored on the plane through `anchor` orthogonal to w (the
+// box centre in the renderer; the eye gives rays that start at the eye plane). The frame is
+// computed in Real; the anchor point c' and its distance D in double.
 template <class Real>
 class CameraRays {
  public:
-  explicit CameraRays(const Camera& camera)
+  CameraRays(const Camera& camera, const Vec3d& anchor)
       : orthographic_(camera.projection == Projection::orthographic),
         width_(camera.width),
         height_(camera.height) {
-    eye_ = Vec3<Real>(camera.eye);
     w_ = normalize(Vec3<Real>(camera.eye) - Vec3<Real>(camera.center));
     u_ = normalize(cross(Vec3<Real>(camera.up), w_));
     v_ = cross(w_, u_);
+    // D = (eye - anchor) . w and c' = eye - D w, in double: c' lies near the volume
+    const Vec3d w_d = camera.w();
+    distance_ = dot(camera.eye - anchor, w_d);
+    plane_centre_ = Vec3<Real>(camera.eye - distance_ * w_d);
     aspect_ = Real(camera.width) / Real(camera.height);
     // Orthographic: half the view height in world units; perspective: tan(fov_y / 2)
     half_height_ = orthographic_ ? Real(camera.view_height) / 2
@@ -47,14 +57,21 @@ class CameraRays {
     const Real sy = 1 - 2 * (Real(py) + Real(0.5)) / Real(height_);
     const Real right = sx * aspect_ * half_height_;
     const Real up = sy * half_height_;
-    if (orthographic_) return {eye_ + right * u_ + up * v_, -w_};
-    return {eye_, normalize(-w_ + right * u_ + up * v_)};
+    const Vec3<Real> offset = right * u_ + up * v_;
+    const Real D = Real(distance_);
+    if (orthographic_) return {plane_centre_ + offset, -w_, -D, D};
+    // A = c' + D o, direction = normalize(o - w), t_A = D |o - w|
+    const Vec3<Real> towards = offset - w_;
+    const Real t_a = D * length(towards);
+    return {plane_centre_ + D * offset, normalize(towards), -t_a, t_a};
   }
 
  private:
   bool orthographic_;
   int width_, height_;
-  Vec3<Real> eye_, u_, v_, w_;
+  Vec3<Real> u_, v_, w_;
+  double distance_;
+  Vec3<Real> plane_centre_;
   Real aspect_, half_height_;
 };
 
@@ -64,10 +81,10 @@ struct Chord {
 };
 
 // Robust slab test, model section 3. Axes with a zero direction component (either sign)
-// are tested by containment, so no 0 * inf arises; t_in is clamped to 0.
+// are tested by containment, so no 0 * inf arises; t_in is clamped to ray.t_min.
 template <class Real>
 std::optional<Chord<Real>> intersect_box(const Ray<Real>& ray, const Vec3<Real>& lo, const Vec3<Real>& hi) {
-  Real t_in = 0;
+  Real t_in = ray.t_min;
   Real t_out = std::numeric_limits<Real>::infinity();
   for (int a = 0; a < 3; ++a) {
     const Real o = ray.origin[a], d = ray.direction[a];

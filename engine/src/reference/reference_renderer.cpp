@@ -28,7 +28,7 @@ class ScalarJob {
       : scene_(scene),
         image_(image),
         grid_(scene.volume->data_as<Voxel>(), scene.volume->grid()),
-        rays_(scene.camera),
+        rays_(scene.camera, 0.5 * (scene.volume->box_lo() + scene.volume->box_hi())),
         lo_(scene.volume->box_lo()),
         hi_(scene.volume->box_hi()),
         step_(Real(scene.render.step)),
@@ -96,7 +96,7 @@ class ScalarJob {
       return std::make_pair(shade(s.color, p, -ray.direction), alpha);
     };
     const auto r = reference::integrate_ray(chord.t_in, chord.t_out, step_, early_termination_, segment);
-    return {r.color, r.transmittance, r.depth, r.samples};
+    return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples};
   }
 
   // c' = (1 - w) c + w L_out(c), w = min(1, |g| / g_t) (model 7)
@@ -119,18 +119,18 @@ class ScalarJob {
     auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
     const auto proj = reference::project(scene_.render.mode, chord.t_in, chord.t_out, step_, value);
     const reference::Sample<Real> s = classify_value(proj.value);
-    return {s.opacity * s.color, 1 - s.opacity, proj.depth, proj.samples};
+    return {s.opacity * s.color, 1 - s.opacity, proj.depth + ray.t_offset, proj.samples};
   }
 
   // Model section 9: the isosurface with Whitted recursion
   Pixel isosurface_pixel(const reference::Ray<Real>& ray) const {
     Pixel px;
     Real depth = std::numeric_limits<Real>::infinity();
-    const auto colour = trace(ray, Real(0), 0, &depth, &px.samples);
+    const auto colour = trace(ray, ray.t_min, 0, &depth, &px.samples);
     if (!(depth < std::numeric_limits<Real>::infinity())) return px;  // a miss: the background
     px.color = colour;
     px.transmittance = 0;
-    px.depth = depth;
+    px.depth = depth + ray.t_offset;
     return px;
   }
 
