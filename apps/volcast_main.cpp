@@ -84,6 +84,9 @@ struct RenderArgs {
   std::string device;
   std::string size;
   std::optional<double> step;
+  std::string interpolation, quadrature, accumulation, kernel_math;
+  std::optional<double> early_termination;
+  std::optional<std::uint32_t> seed;
   bool half = false;
   bool quiet = false;
 };
@@ -93,6 +96,20 @@ int run_render(const RenderArgs& a) {
   // Command-line values override the scene's
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   if (a.step) scene.render.step = *a.step;
+  // Accuracy knobs; each parse names the flag on a bad value
+  auto flag = [](const char* name, auto parse, const std::string& value) {
+    try {
+      return parse(value);
+    } catch (const InputError& e) {
+      throw InputError(std::string(name) + ": " + e.what());
+    }
+  };
+  if (!a.interpolation.empty()) scene.render.interpolation = flag("--interpolation", parse_interpolation, a.interpolation);
+  if (!a.quadrature.empty()) scene.render.quadrature = flag("--quadrature", parse_quadrature, a.quadrature);
+  if (!a.accumulation.empty()) scene.render.accumulation = flag("--accumulation", parse_accumulation, a.accumulation);
+  if (!a.kernel_math.empty()) scene.render.kernel_math = flag("--kernel-math", parse_kernel_math, a.kernel_math);
+  if (a.early_termination) scene.render.early_termination = *a.early_termination;
+  if (a.seed) scene.render.seed = *a.seed;
   scene.camera.validate("--size/camera");
   scene.render.validate("--step/render");
   check_output_dir(a.output, "-o");
@@ -251,6 +268,12 @@ int main(int argc, char** argv) {
   render->add_option("--device", r.device, "OpenCL device: index or name substring (default VOLCAST_DEVICE, else the first GPU, else the first device)");
   render->add_option("--size", r.size, "image size WIDTHxHEIGHT, overrides the scene");
   render->add_option("--step", r.step, "sampling step in world units, overrides the scene");
+  render->add_option("--interpolation", r.interpolation, "nearest | trilinear, overrides the scene");
+  render->add_option("--early-termination", r.early_termination, "in (0, 1], overrides the scene (1: exact)");
+  render->add_option("--quadrature", r.quadrature, "midpoint | left | jittered, overrides the scene");
+  render->add_option("--seed", r.seed, "jitter seed (unsigned 32-bit), overrides the scene");
+  render->add_option("--accumulation", r.accumulation, "product | optical-depth, overrides the scene");
+  render->add_option("--kernel-math", r.kernel_math, "default | fast | native (OpenCL), overrides the scene");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;

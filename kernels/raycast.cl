@@ -9,6 +9,8 @@
  *       -DVC_COOK_TORRANCE=0|1 -DVC_REFLECT=0|1 -DVC_REFRACT=0|1
  *                               compile in only what the scene uses; without
  *                               VC_SPECIALISED the kernel reads these from the parameters.
+ *       -DVC_QUADRATURE=VC_QUADRATURE_* -DVC_OPTICAL_DEPTH=0|1
+ *   -DVC_NATIVE_MATH=1          native_ exp/log/pow/sqrt in the opacity and shading code
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
  *                               otherwise they are 64-bit, for volumes of any size. */
 #include "shared/raycast_params.h"
@@ -46,6 +48,8 @@ typedef ulong vc_index;
 #define VC_IS_COOK_TORRANCE(p) (VC_COOK_TORRANCE)
 #define VC_HAS_REFLECT(p) (VC_REFLECT)
 #define VC_HAS_REFRACT(p) (VC_REFRACT)
+#define VC_QUADRATURE_OF(p) (VC_QUADRATURE)
+#define VC_IS_OPTICAL_DEPTH(p) (VC_OPTICAL_DEPTH)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->interpolation == VC_INTERPOLATION_TRILINEAR)
@@ -57,6 +61,25 @@ typedef ulong vc_index;
 #define VC_IS_COOK_TORRANCE(p) ((p)->specular_model == VC_MODEL_COOK_TORRANCE)
 #define VC_HAS_REFLECT(p) ((p)->ks > 0.0f)
 #define VC_HAS_REFRACT(p) ((p)->kt > 0.0f)
+#define VC_QUADRATURE_OF(p) ((p)->quadrature)
+#define VC_IS_OPTICAL_DEPTH(p) ((p)->optical_depth != 0)
+#endif
+
+/* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
+#if defined(VC_NATIVE_MATH) && VC_NATIVE_MATH
+#define vc_exp native_exp
+#define vc_log native_log
+#define vc_sqrt native_sqrt
+#define vc_powr native_powr
+#define vc_expm1(x) (native_exp(x) - 1.0f)
+#define vc_log1p(x) native_log(1.0f + (x))
+#else
+#define vc_exp exp
+#define vc_log log
+#define vc_sqrt sqrt
+#define vc_powr powr
+#define vc_expm1 expm1
+#define vc_log1p log1p
 #endif
 
 typedef __constant const VcRenderParams* vc_params;
@@ -126,6 +149,17 @@ static float vol_sample(const vc_grid* g, float3 q) {
 
 static float3 vol_voxel_coord(const vc_grid* g, float3 world) { return (world - g->grid_origin) * g->inv_spacing; }
 
+/* The per-pixel jitter: lowbias32 of (px + width py) ^ (seed * 0x9E3779B9), top 24 bits */
+static float vol_jitter(uint px, uint py, uint width, uint seed) {
+  uint x = (px + width * py) ^ (seed * 0x9E3779B9u);
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return (float)(x >> 8) * (1.0f / 16777216.0f);
+}
+
 /* ---- Classification (model section 5) ---- */
 
 /* Piecewise-linear control points: clamp outside, linear between x_{i-1} <= x < x_i */
@@ -151,7 +185,7 @@ static float4 vol_classify(const vc_grid* g, float x) {
 
 /* alpha = 1 - (1 - a)^(d / unit) in the expm1/log1p form; a = 1 is opaque */
 static float vol_segment_alpha(float a, float d_over_unit) {
-  return a >= 1.0f ? 1.0f : -expm1(d_over_unit * log1p(-a));
+  return a >= 1.0f ? 1.0f : -vc_expm1(d_over_unit * vc_log1p(-a));
 }
 
 /* ---- Geometry (model section 3) ---- */
@@ -208,7 +242,7 @@ static float vol_shadow_transmittance(const vc_grid* g, float3 p, float3 L, floa
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
     } else {
       const float a = vol_classify_points(g, vol_sample(g, q)).w;
-      log1m = a >= 1.0f ? -INFINITY : log1p(-a);
+      log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
     }
     if (log1m < 0.0f) {
       if (log1m == -INFINITY) return 0.0f;  /* an opaque segment */
@@ -216,7 +250,7 @@ static float vol_shadow_transmittance(const vc_grid* g, float3 p, float3 L, floa
       if (sum <= stop) break;
     }
   }
-  return exp(sum * g->inv_unit);
+  return vc_exp(sum * g->inv_unit);
 }
 
 static int vol_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples);
@@ -266,12 +300,12 @@ static float3 vol_local_illumination(const vc_grid* g, float3 c, float3 pos, flo
         const float one_minus = 1.0f - v_dot_h;
         const float F = p->f0 + (1.0f - p->f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
         const float cos2 = n_dot_h * n_dot_h;
-        const float D = exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
+        const float D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
         const float G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
         spec = p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f));
       }
     } else {
-      spec = p->ks * pow(fmax(n_dot_h, 0.0f), p->shininess);
+      spec = p->ks * vc_powr(fmax(n_dot_h, 0.0f), p->shininess);
     }
     out += (S * falloff) * intensity * (p->kd * n_dot_l * c + spec);
   }
@@ -487,19 +521,33 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
     const float step = p->step, et = p->early_termination;
     const ulong segments = (ulong)ceil((t_out - t_in) / step);
     if (mode == VC_MODE_COMPOSITE) {
-      /* Midpoint segments [t_k, t_k + d_k]: full steps, then the last one, shorter */
+      /* Segments [t_k, t_k + d_k]: full steps, then the last one, shorter; each sampled at
+       * t_k + j d_k (j = 1/2 midpoint, 0 left, or the pixel's jitter) */
       const ulong full = segments > 0 ? segments - 1 : 0;
       const float3 V = -dir;
       const float t_stop = 1.0f - et + 1e-6f;
       float watch = fmax(0.5f, t_stop);
+      const int quadrature = VC_QUADRATURE_OF(p);
+      const float j = quadrature == VC_QUADRATURE_MIDPOINT ? 0.5f
+                      : quadrature == VC_QUADRATURE_LEFT   ? 0.0f
+                                                           : vol_jitter((uint)px, (uint)py, (uint)p->width, p->seed);
+      float tau = 0.0f, compensation = 0.0f;  /* optical depth, Kahan-summed */
       ulong k = 0;
       for (; k < full; ++k) {
-        const float t_mid = t_in + ((float)k + 0.5f) * step;
+        const float t_mid = t_in + ((float)k + j) * step;
         ++samples;
         const float4 rgba = vol_segment_rgba(&g, q0 + t_mid * dq, origin + t_mid * dir, V, step, 1);
         if (rgba.w > 0.0f) {
           C += T * rgba.xyz;
-          T *= 1.0f - rgba.w;
+          if (VC_IS_OPTICAL_DEPTH(p)) {
+            const float y = -vc_log1p(-rgba.w) - compensation;
+            const float sum = tau + y;
+            compensation = (sum - tau) - y;
+            tau = sum;
+            T = vc_exp(-tau);
+          } else {
+            T *= 1.0f - rgba.w;
+          }
           /* One comparison per sample watches for both the depth (1 - T >= 0.5, exact as
            * T <= 0.5) and early termination (watched from just above 1 - et, then tested
            * exactly); T only falls, so each fires once */
@@ -515,12 +563,13 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
         const float t_k = t_in + (float)k * step;
         const float d = fmin(step, t_out - t_k);
         if (d > 0.0f) {
-          const float t_mid = t_k + 0.5f * d;
+          const float t_mid = t_k + j * d;
           ++samples;
           const float4 rgba = vol_segment_rgba(&g, q0 + t_mid * dq, origin + t_mid * dir, V, d, 0);
           if (rgba.w > 0.0f) {
             C += T * rgba.xyz;
-            T *= 1.0f - rgba.w;
+            if (VC_IS_OPTICAL_DEPTH(p)) T = vc_exp(-(tau + (-vc_log1p(-rgba.w) - compensation)));
+            else T *= 1.0f - rgba.w;
             if (!(depth < INFINITY) && T <= 0.5f) depth = t_mid;
           }
         }

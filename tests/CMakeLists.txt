@@ -44,22 +44,23 @@ if(VOLCAST_CLANG)
     add_test(NAME kernel_syntax_generic_dtype${dtype}
              COMMAND ${cl_check} -DVC_DTYPE=${dtype} ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   endforeach()
-  # name, then the switches: perspective trilinear labels background mode shading shadows cook-torrance reflect refract
+  # name, then the switches: perspective trilinear labels background mode shading shadows cook-torrance
+  # reflect refract quadrature optical-depth
   foreach(variant
-      "composite_plain;0;0;0;0;0;0;0;0;0;0"
-      "composite_lit;1;1;0;1;0;1;1;1;0;0"
-      "composite_labels_lit;1;0;1;0;0;1;1;0;0;0"
-      "composite_labels;1;0;1;1;0;0;0;0;0;0"
-      "isosurface_whitted;1;1;0;1;1;1;1;1;1;1"
-      "isosurface_plain;0;0;0;0;1;1;0;0;0;0"
-      "mip;1;1;0;0;2;0;0;0;0;0"
-      "minip;0;0;1;1;3;0;0;0;0;0"
-      "average;1;1;0;0;4;0;0;0;0;0")
+      "composite_plain;0;0;0;0;0;0;0;0;0;0;0;0"
+      "composite_lit;1;1;0;1;0;1;1;1;0;0;2;1"
+      "composite_labels_lit;1;0;1;0;0;1;1;0;0;0;1;0"
+      "composite_labels;1;0;1;1;0;0;0;0;0;0;0;1"
+      "isosurface_whitted;1;1;0;1;1;1;1;1;1;1;0;0"
+      "isosurface_plain;0;0;0;0;1;1;0;0;0;0;0;0"
+      "mip;1;1;0;0;2;0;0;0;0;0;0;0"
+      "minip;0;0;1;1;3;0;0;0;0;0;0;0"
+      "average;1;1;0;0;4;0;0;0;0;0;0;0")
     list(GET variant 0 name)
     set(defines "")
     set(i 1)
     foreach(switch VC_PERSPECTIVE VC_TRILINEAR VC_LABELS VC_BACKGROUND VC_MODE VC_SHADING VC_SHADOWS
-                   VC_COOK_TORRANCE VC_REFLECT VC_REFRACT)
+                   VC_COOK_TORRANCE VC_REFLECT VC_REFRACT VC_QUADRATURE VC_OPTICAL_DEPTH)
       list(GET variant ${i} value)
       list(APPEND defines -D${switch}=${value})
       math(EXPR i "${i} + 1")
@@ -68,6 +69,8 @@ if(VOLCAST_CLANG)
              COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 ${defines}
                      ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   endforeach()
+  add_test(NAME kernel_syntax_native_math
+           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_NATIVE_MATH=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)
 else()
   message(WARNING "clang not found: the offline OpenCL kernel syntax check is not registered (.ci/setup installs it)")

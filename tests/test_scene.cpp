@@ -278,3 +278,17 @@ TEST_CASE("light, material and mode errors name the key path") {
   expect_error(R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, "render": {"mode": "isosurface", "iso_value": 1}})",
                {"render.mode", "label map"});
 }
+
+TEST_CASE("accuracy knobs resolve from the scene file and reject bad values") {
+  const Scene s = parse_scene(with_small(R"("render": {"quadrature": "jittered", "seed": 4000000000,
+      "accumulation": "optical-depth", "kernel_math": "fast"})"), "s.json", "");
+  CHECK(s.render.quadrature == Quadrature::jittered);
+  CHECK(s.render.seed == 4000000000u);
+  CHECK(s.render.accumulation == Accumulation::optical_depth);
+  CHECK(s.render.kernel_math == KernelMath::fast);
+  expect_error(with_small(R"("render": {"quadrature": "simpson"})"), {"render.quadrature", "midpoint, left, jittered"});
+  expect_error(with_small(R"("render": {"seed": -1})"), {"render.seed", "[0, 4294967295]"});
+  expect_error(with_small(R"("render": {"seed": 1.5})"), {"render.seed", "integer"});
+  expect_error(with_small(R"("render": {"accumulation": "sum"})"), {"render.accumulation", "product, optical-depth"});
+  expect_error(with_small(R"("render": {"kernel_math": "unsafe"})"), {"render.kernel_math", "default, fast, native"});
+}

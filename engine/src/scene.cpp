@@ -330,7 +330,7 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   require_object(r, at);
   check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads", "mode",
                      "iso_value", "iso_refinements", "max_depth", "shadows", "shadow_step", "shading",
-                     "gradient_threshold"});
+                     "gradient_threshold", "quadrature", "seed", "accumulation", "kernel_math"});
   RenderSettings s;
   const Vec3d sp = volume.spacing();
   s.step = std::min({sp.x, sp.y, sp.z});
@@ -350,6 +350,10 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   if (r.contains("shadow_step")) s.shadow_step = as_number(r["shadow_step"], at / "shadow_step");
   if (r.contains("shading")) s.shading = as_bool(r["shading"], at / "shading");
   if (r.contains("gradient_threshold")) s.gradient_threshold = as_number(r["gradient_threshold"], at / "gradient_threshold");
+  if (r.contains("quadrature")) s.quadrature = as_choice(r["quadrature"], at / "quadrature", parse_quadrature);
+  if (r.contains("seed")) s.seed = std::uint32_t(as_integer(r["seed"], at / "seed", 0, 4294967295LL));
+  if (r.contains("accumulation")) s.accumulation = as_choice(r["accumulation"], at / "accumulation", parse_accumulation);
+  if (r.contains("kernel_math")) s.kernel_math = as_choice(r["kernel_math"], at / "kernel_math", parse_kernel_math);
   s.validate(at.prefix());
   return s;
 }

@@ -47,6 +47,34 @@ RenderMode parse_render_mode(std::string_view name) {
                    "', expected one of: composite, isosurface, mip, minip, average");
 }
 
+std::string_view to_string(Quadrature q) {
+  return q == Quadrature::midpoint ? "midpoint" : q == Quadrature::left ? "left" : "jittered";
+}
+
+Quadrature parse_quadrature(std::string_view name) {
+  for (Quadrature q : {Quadrature::midpoint, Quadrature::left, Quadrature::jittered})
+    if (name == to_string(q)) return q;
+  throw InputError("unknown quadrature '" + std::string(name) + "', expected one of: midpoint, left, jittered");
+}
+
+std::string_view to_string(Accumulation a) { return a == Accumulation::product ? "product" : "optical-depth"; }
+
+Accumulation parse_accumulation(std::string_view name) {
+  if (name == "product") return Accumulation::product;
+  if (name == "optical-depth") return Accumulation::optical_depth;
+  throw InputError("unknown accumulation '" + std::string(name) + "', expected one of: product, optical-depth");
+}
+
+std::string_view to_string(KernelMath m) {
+  return m == KernelMath::standard ? "default" : m == KernelMath::fast ? "fast" : "native";
+}
+
+KernelMath parse_kernel_math(std::string_view name) {
+  for (KernelMath m : {KernelMath::standard, KernelMath::fast, KernelMath::native})
+    if (name == to_string(m)) return m;
+  throw InputError("unknown kernel_math '" + std::string(name) + "', expected one of: default, fast, native");
+}
+
 void RenderSettings::validate(const std::string& where) const {
   auto fail = [&](const std::string& key, const std::string& what) {
     throw InputError(where + "." + key + ": " + what);

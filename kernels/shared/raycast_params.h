@@ -34,6 +34,9 @@ typedef float vc_f32;
 #define VC_MODE_AVERAGE 4
 #define VC_MODEL_COOK_TORRANCE 0
 #define VC_MODEL_BLINN_PHONG 1
+#define VC_QUADRATURE_MIDPOINT 0
+#define VC_QUADRATURE_LEFT 1
+#define VC_QUADRATURE_JITTERED 2
 #define VC_LIGHT_POINT 0
 #define VC_LIGHT_DIRECTIONAL 1
 /* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays */
@@ -90,6 +93,10 @@ typedef struct VcRenderParams {
   vc_f32 ior;                  /* index of refraction of the region f > iso_value */
   vc_f32 epsilon;              /* start offset of secondary and shadow rays, world units */
   vc_f32 anchor_distance;      /* D = (eye - box centre) . w, signed */
+  vc_i32 quadrature;           /* VC_QUADRATURE_* */
+  vc_u32 seed;                 /* jittered quadrature */
+  vc_i32 optical_depth;        /* 1: accumulate Kahan-summed optical depth, 0: the product */
+  vc_i32 pad0;
 } VcRenderParams;
 
 /* X(member) for every member, in order: the layout test walks this list on both sides. */
@@ -100,6 +107,7 @@ typedef struct VcRenderParams {
   X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(mode)    \
   X(shading) X(shadows) X(light_count) X(specular_model) X(iso_refinements) X(max_depth)   \
   X(iso_value) X(gradient_threshold) X(shadow_step) X(ka) X(kd) X(ks) X(kt) X(roughness)   \
-  X(f0) X(shininess) X(ior) X(epsilon) X(anchor_distance)
+  X(f0) X(shininess) X(ior) X(epsilon) X(anchor_distance) \
+  X(quadrature) X(seed) X(optical_depth) X(pad0)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

@@ -1,6 +1,7 @@
 // Render settings: sampling step, interpolation, early termination, background, precision.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -12,6 +13,9 @@ namespace volcast {
 enum class Interpolation { nearest, trilinear };
 enum class Precision { float32, float64 };
 enum class RenderMode { composite, isosurface, mip, minip, average };
+enum class Quadrature { midpoint, left, jittered };
+enum class Accumulation { product, optical_depth };
+enum class KernelMath { standard, fast, native };
 
 std::string_view to_string(Interpolation interpolation);
 Interpolation parse_interpolation(std::string_view name);
@@ -19,6 +23,12 @@ std::string_view to_string(Precision precision);
 Precision parse_precision(std::string_view name);
 std::string_view to_string(RenderMode mode);
 RenderMode parse_render_mode(std::string_view name);
+std::string_view to_string(Quadrature q);         // "midpoint", "left", "jittered"
+Quadrature parse_quadrature(std::string_view name);
+std::string_view to_string(Accumulation a);       // "product", "optical-depth"
+Accumulation parse_accumulation(std::string_view name);
+std::string_view to_string(KernelMath m);         // "default", "fast", "native"
+KernelMath parse_kernel_math(std::string_view name);
 
 constexpr int kMaxDepthLimit = 8;  // the deepest Whitted recursion (the kernel's stack bound)
 
@@ -40,6 +50,12 @@ struct RenderSettings {
   std::optional<double> shadow_step;         // default: step
   std::optional<bool> shading;               // default: on when the scene has lights
   std::optional<double> gradient_threshold;  // default: from the volume (docs/model.md 7)
+
+  // Accuracy knobs (docs/model.md sections 4, 6 and 10)
+  Quadrature quadrature = Quadrature::midpoint;
+  std::uint32_t seed = 0;  // jittered quadrature
+  Accumulation accumulation = Accumulation::product;
+  KernelMath kernel_math = KernelMath::standard;  // OpenCL only
 
   // Throws InputError naming the key (prefixed by `where`).
   void validate(const std::string& where = "render") const;

@@ -114,6 +114,13 @@ VcRenderParams make_params(const Scene& s) {
   const Vec3d sp = v.spacing();
   p.epsilon = vc_f32(0.01 * std::min({sp.x, sp.y, sp.z}));
   put4(p.ambient, s.ambient);
+  switch (r.quadrature) {
+    case Quadrature::midpoint: p.quadrature = VC_QUADRATURE_MIDPOINT; break;
+    case Quadrature::left: p.quadrature = VC_QUADRATURE_LEFT; break;
+    case Quadrature::jittered: p.quadrature = VC_QUADRATURE_JITTERED; break;
+  }
+  p.seed = r.seed;
+  p.optical_depth = r.accumulation == Accumulation::optical_depth ? 1 : 0;
   return p;
 }
 
@@ -132,8 +139,10 @@ std::vector<float> light_table(const Scene& s) {
 }
 
 // Build options: the voxel type always; with specialisation every feature switch too.
-std::string build_options(const VcRenderParams& p, DataType type, bool specialise) {
+std::string build_options(const VcRenderParams& p, DataType type, bool specialise, KernelMath math) {
   std::string o = "-cl-std=CL1.2 -DVC_DTYPE=" + std::to_string(dtype_code(type));
+  if (math == KernelMath::fast) o += " -cl-fast-relaxed-math";
+  if (math == KernelMath::native) o += " -DVC_NATIVE_MATH=1";
   if (specialise) {
     // Labels are always sampled nearest, so interpolation is only a switch for points
     const bool labels = p.transfer_kind == VC_TRANSFER_LABELS;
@@ -149,6 +158,8 @@ std::string build_options(const VcRenderParams& p, DataType type, bool specialis
     const bool iso = p.mode == VC_MODE_ISOSURFACE;
     o += " -DVC_REFLECT=" + std::to_string(iso && p.ks > 0 && p.max_depth > 0 ? 1 : 0);
     o += " -DVC_REFRACT=" + std::to_string(iso && p.kt > 0 && p.max_depth > 0 ? 1 : 0);
+    o += " -DVC_QUADRATURE=" + std::to_string(p.quadrature);
+    o += " -DVC_OPTICAL_DEPTH=" + std::to_string(p.optical_depth);
     if (p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -227,7 +238,7 @@ class OpenClRenderer final : public Renderer {
 
     // Program specialised to the scene, cached per (device, options)
     const VcRenderParams params = make_params(scene);
-    const std::string options = build_options(params, volume.type(), options_.specialise);
+    const std::string options = build_options(params, volume.type(), options_.specialise, scene.render.kernel_math);
     const ocl::BuiltProgram built = ocl::get_program(*device_, "kernels/raycast.cl", ocl::kKernel_raycast, options);
     cl::Kernel kernel(built.program, "vc_raycast");
 

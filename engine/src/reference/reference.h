@@ -226,24 +226,47 @@ struct RayResult {
   Real depth = std::numeric_limits<Real>::infinity();
 };
 
-// Midpoint segments over [t_in, t_out] and front-to-back compositing, model sections 4
-// and 6. `segment(m, d)` returns the colour and alpha of the segment of length d whose
-// midpoint is at t = m.
+// The jitter of pixel (px, py): the lowbias32 hash of (px + width py) XOR (seed 0x9E3779B9),
+// its top 24 bits as a fraction in [0, 1) (model section 4).
+inline double jitter_fraction(int px, int py, int width, std::uint32_t seed) {
+  std::uint32_t x = (std::uint32_t(px) + std::uint32_t(width) * std::uint32_t(py)) ^ (seed * 0x9E3779B9u);
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return double(x >> 8) * (1.0 / 16777216.0);
+}
+
+// Segments over [t_in, t_out] and front-to-back compositing, model sections 4 and 6.
+// Segment k is sampled at t_k + fraction d_k (1/2: midpoint, 0: left, a jitter in [0, 1));
+// `segment(t, d)` returns the colour and alpha of the segment of length d sampled at t.
+// `optical_depth` accumulates tau = sum -log1p(-alpha) with Kahan compensation, T = exp(-tau).
 template <class Real, class SegmentFn>
-RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termination, SegmentFn&& segment) {
+RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termination, SegmentFn&& segment,
+                              Real fraction = Real(0.5), bool optical_depth = false) {
   RayResult<Real> result;
   const Real chord = t_out - t_in;
   const std::uint64_t n = static_cast<std::uint64_t>(std::ceil(chord / step));
+  Real tau = 0, compensation = 0;
   for (std::uint64_t k = 0; k < n; ++k) {
     // Segment k: [t_k, t_k + d_k], the last one shorter
     const Real t_k = t_in + Real(k) * step;
     const Real d_k = std::min(step, t_out - t_k);
     if (!(d_k > 0)) continue;
-    const Real m_k = t_k + d_k / 2;
+    const Real m_k = t_k + fraction * d_k;
     const auto [c, alpha] = segment(m_k, d_k);
-    // C += T alpha c, T *= 1 - alpha
+    // C += T alpha c, then T *= 1 - alpha (or tau += -log(1 - alpha), T = exp(-tau))
     result.color = result.color + (result.transmittance * alpha) * c;
-    result.transmittance *= 1 - alpha;
+    if (optical_depth) {
+      const Real y = -std::log1p(-alpha) - compensation;
+      const Real sum = tau + y;
+      compensation = (sum - tau) - y;
+      tau = sum;
+      result.transmittance = std::exp(-tau);
+    } else {
+      result.transmittance *= 1 - alpha;
+    }
     ++result.samples;
     if (!(result.depth < std::numeric_limits<Real>::infinity()) && 1 - result.transmittance >= Real(0.5))
       result.depth = m_k;

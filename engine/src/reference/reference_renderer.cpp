@@ -82,12 +82,23 @@ class ScalarJob {
     if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray);
     const auto chord = reference::intersect_box(ray, lo_, hi_);
     if (!chord) return {};
-    if (scene_.render.mode == RenderMode::composite) return composite_pixel(ray, *chord);
+    if (scene_.render.mode == RenderMode::composite) return composite_pixel(ray, *chord, px, py);
     return projection_pixel(ray, *chord);
   }
 
-  // Model sections 4-8: midpoint segments, classification, shading, compositing
-  Pixel composite_pixel(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord) const {
+  // Where in its segment a sample sits (model section 4, quadrature)
+  Real sample_fraction(int px, int py) const {
+    switch (scene_.render.quadrature) {
+      case Quadrature::midpoint: return Real(0.5);
+      case Quadrature::left: return Real(0);
+      case Quadrature::jittered:
+        return Real(reference::jitter_fraction(px, py, scene_.camera.width, scene_.render.seed));
+    }
+    return Real(0.5);
+  }
+
+  // Model sections 4-8: segments, classification, shading, compositing
+  Pixel composite_pixel(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord, int px, int py) const {
     auto segment = [&](Real t_mid, Real d) {
       const Vec3<Real> p = ray.origin + t_mid * ray.direction;
       const reference::Sample<Real> s = classify(p);
@@ -95,7 +106,9 @@ class ScalarJob {
       if (!shading_ || !(alpha > 0)) return std::make_pair(s.color, alpha);
       return std::make_pair(shade(s.color, p, -ray.direction), alpha);
     };
-    const auto r = reference::integrate_ray(chord.t_in, chord.t_out, step_, early_termination_, segment);
+    const auto r = reference::integrate_ray(chord.t_in, chord.t_out, step_, early_termination_, segment,
+                                            sample_fraction(px, py),
+                                            scene_.render.accumulation == Accumulation::optical_depth);
     return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples};
   }
 
