@@ -93,6 +93,8 @@ struct RenderArgs {
 
 int run_render(const RenderArgs& a) {
   Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
+  if (!a.quiet)
+    for (const std::string& w : scene.warnings) std::cerr << "volcast: warning: " << w << "\n";
   // Command-line values override the scene's
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   if (a.step) scene.render.step = *a.step;
@@ -140,6 +142,7 @@ int run_render(const RenderArgs& a) {
 
 int run_info(const std::string& path) {
   const Scene s = load_scene(path);
+  for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
   const Volume& v = *s.volume;
   const auto [lo, hi] = v.range();
   std::cout << "scene:        " << s.source << "\n"

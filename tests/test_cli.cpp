@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <string>
 
@@ -236,4 +237,19 @@ TEST_CASE("volcast render renders every mode and writes a depth channel") {
       CHECK(finite > 0);  // the centre of the view sees the volume in every mode
     }
   }
+}
+
+TEST_CASE("volcast render warns about non-finite voxels on stderr and still renders") {
+  test::TempDir dir;
+  const float voxels[8] = {0, 1, std::numeric_limits<float>::quiet_NaN(), 1, 0, 1, 0, 1};
+  dir.write("v.raw", std::string(reinterpret_cast<const char*>(voxels), sizeof voxels));
+  const std::string scene = dir.write("s.json", R"({"volume": {"file": "v.raw", "dims": [2, 2, 2], "dtype": "float32"},
+      "camera": {"width": 8, "height": 8}})");
+  const Run r = run_cli("render '" + scene + "' -o '" + dir.file("o.exr") + "'");
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK(r.output.find("volcast: warning: ") != std::string::npos);
+  CHECK(r.output.find("1 non-finite values (1 NaN") != std::string::npos);
+  const Image img = read_exr(dir.file("o.exr"));
+  for (float v : img.rgba()) CHECK(std::isfinite(v));
 }

@@ -448,3 +448,39 @@ TEST_CASE("fast and native kernel math: deviations on tiny steps, face rays and 
       }
   }
 }
+
+TEST_CASE("extremes: anisotropic spacing 1:1:10 renders as its isotropically resampled equivalent") {
+  // A: 9 x 9 x 4 voxels at spacing (1, 1, 10); B: A resampled to spacing 1 (9 x 9 x 31) by
+  // trilinear interpolation. A's trilinear field is linear between its z planes, which are
+  // voxel planes of B, so B's trilinear field is the same function: the images must agree.
+  auto f = [](double x, double y, double z) { return std::sin(0.7 * x) * std::cos(0.5 * y) + 0.03 * z; };
+  auto a = std::make_shared<Volume>(DataType::float32, Grid{{9, 9, 4}, {1, 1, 10}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < 4; ++k)
+    for (std::uint64_t j = 0; j < 9; ++j)
+      for (std::uint64_t i = 0; i < 9; ++i) a->set_value(i, j, k, f(double(i), double(j), 10.0 * double(k)));
+  auto b = std::make_shared<Volume>(DataType::float32, Grid{{9, 9, 31}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < 31; ++k) {
+    const std::uint64_t k0 = std::min<std::uint64_t>(k / 10, 2);
+    const double t = (double(k) - 10.0 * double(k0)) / 10.0;
+    for (std::uint64_t j = 0; j < 9; ++j)
+      for (std::uint64_t i = 0; i < 9; ++i)
+        b->set_value(i, j, k, (1 - t) * a->value(i, j, k0) + t * a->value(i, j, k0 + 1));
+  }
+  Scene s;
+  s.transfer = TransferFunction::from_points({{-1, {0, 0, 1, 0.02}}, {0, {0, 1, 0, 0.05}}, {2, {1, 0, 0, 0.2}}});
+  s.camera.eye = {30, 20, 45};
+  s.camera.center = {4, 4, 15};
+  s.camera.up = {0, 0, 1};
+  s.camera.width = 16;
+  s.camera.height = 12;
+  s.render.step = 0.5;
+  s.volume = a;
+  const std::vector<Rendered> ra = render_everywhere(s);
+  s.volume = b;
+  const std::vector<Rendered> rb = render_everywhere(s);
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    INFO(ra[i].backend);
+    // B's voxels are float-rounded blends of A's: agreement to float rounding of the values
+    CHECK(diff_images(ra[i].image, rb[i].image).max_abs <= 2e-5);
+  }
+}

@@ -107,7 +107,7 @@ TEST_CASE("raw volume files load with dtype, endian and offset, relative to the 
   CHECK(t.volume->value(1, 0, 0) == -2.25);
 }
 
-TEST_CASE("raw file errors: missing file, wrong size with both numbers, non-finite floats") {
+TEST_CASE("raw file errors: missing file, wrong size with both numbers, missing keys") {
   test::TempDir dir;
   dir.write("short.raw", std::string(7, '\0'));
   expect_error(R"({"volume": {"file": "nope.raw", "dims": [2, 2, 2], "dtype": "uint8"}})",
@@ -116,10 +116,6 @@ TEST_CASE("raw file errors: missing file, wrong size with both numbers, non-fini
                {"volume.file", "has 7 bytes, expected 8"}, dir.path());
   expect_error(R"({"volume": {"file": "short.raw", "dims": [2, 2, 1], "dtype": "uint16", "offset": 1}})",
                {"has 7 bytes, expected 9", "1 header bytes"}, dir.path());
-  const float bad[2] = {1.0f, std::numeric_limits<float>::quiet_NaN()};
-  dir.write("nan.raw", std::string(reinterpret_cast<const char*>(bad), sizeof bad));
-  expect_error(R"({"volume": {"file": "nan.raw", "dims": [2, 1, 1], "dtype": "float32"}})",
-               {"non-finite", "byte offset 4"}, dir.path());
   expect_error(R"({"volume": {"file": "short.raw", "dims": [7, 1, 1]}})", {"volume.dtype", "required"}, dir.path());
   expect_error(R"({"volume": {"file": "short.raw", "dtype": "uint8"}})", {"volume.dims", "required"}, dir.path());
   expect_error(R"({"volume": {"file": "short.raw", "dims": [7, 1, 1], "dtype": "uint8", "endian": "middle"}})",
@@ -291,4 +287,29 @@ TEST_CASE("accuracy knobs resolve from the scene file and reject bad values") {
   expect_error(with_small(R"("render": {"seed": 1.5})"), {"render.seed", "integer"});
   expect_error(with_small(R"("render": {"accumulation": "sum"})"), {"render.accumulation", "product, optical-depth"});
   expect_error(with_small(R"("render": {"kernel_math": "unsafe"})"), {"render.kernel_math", "default, fast, native"});
+}
+
+TEST_CASE("non-finite float voxels are replaced with a warning naming the count and the first byte offset") {
+  test::TempDir dir;
+  const float inf = std::numeric_limits<float>::infinity();
+  const float voxels[6] = {1.5f, std::numeric_limits<float>::quiet_NaN(), -2.5f, inf, -inf, 7.0f};
+  dir.write("nan.raw", std::string(reinterpret_cast<const char*>(voxels), sizeof voxels));
+  const Scene s = parse_scene(R"({"volume": {"file": "nan.raw", "dims": [6, 1, 1], "dtype": "float32"}})", "s.json",
+                              dir.path());
+  REQUIRE(s.warnings.size() == 1);
+  const std::string& w = s.warnings[0];
+  INFO(w);
+  CHECK(w.find("s.json: volume.file") == 0);
+  CHECK(w.find("3 non-finite values (1 NaN, 1 +Inf, 1 -Inf; the first at byte offset 4)") != std::string::npos);
+  // -> NaN and -Inf become the smallest finite value -2.5, +Inf the largest 7
+  CHECK(s.volume->value(1, 0, 0) == -2.5);
+  CHECK(s.volume->value(3, 0, 0) == 7.0);
+  CHECK(s.volume->value(4, 0, 0) == -2.5);
+  CHECK(s.volume->value(0, 0, 0) == 1.5);
+  CHECK(s.volume->range() == std::pair<double, double>(-2.5, 7.0));
+  // A finite file has no warning
+  const float fine[2] = {0.0f, 1.0f};
+  dir.write("fine.raw", std::string(reinterpret_cast<const char*>(fine), sizeof fine));
+  CHECK(parse_scene(R"({"volume": {"file": "fine.raw", "dims": [2, 1, 1], "dtype": "float32"}})", "s.json", dir.path())
+            .warnings.empty());
 }

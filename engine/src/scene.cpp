@@ -164,7 +164,8 @@ struct ParsedVolume {
   bool paper = false;
 };
 
-ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir) {
+ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir,
+                          std::vector<std::string>* warnings) {
   require_object(v, at);
   const bool has_gen = v.contains("generator"), has_file = v.contains("file");
   if (has_gen == has_file) at.fail("expected exactly one of 'generator' or 'file'");
@@ -186,7 +187,7 @@ ParsedVolume parse_volume(const json& v, const Where& at, const std::string& bas
     if (v.contains("offset"))
       spec.offset = std::uint64_t(as_integer(v["offset"], at / "offset", 0, std::numeric_limits<std::int64_t>::max()));
     spec.grid = parse_grid(v, at, {}, spec.type);
-    out.volume = std::make_shared<const Volume>(load_raw(spec, (at / "file").prefix()));
+    out.volume = std::make_shared<const Volume>(load_raw(spec, (at / "file").prefix(), warnings));
     out.source = spec.path;
     return out;
   }
@@ -440,7 +441,7 @@ double Scene::gradient_threshold() const {
   return range > 0 ? 0.01 * range / std::min({sp.x, sp.y, sp.z}) : 1.0;
 }
 
-Volume load_raw(const RawFileSpec& spec, const std::string& where) {
+Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings) {
   const std::uint64_t payload = checked_volume_bytes(spec.grid.dims, spec.type, where);
   struct stat st {};
   if (stat(spec.path.c_str(), &st) != 0)
@@ -467,12 +468,15 @@ Volume load_raw(const RawFileSpec& spec, const std::string& where) {
     std::byte* d = volume.data();
     for (std::uint64_t i = 0; i < payload; i += bpv) std::reverse(d + i, d + i + bpv);
   }
-  if (spec.type == DataType::float32) {
-    const float* f = volume.data_as<float>();
-    for (std::uint64_t i = 0; i < volume.voxel_count(); ++i)
-      if (!std::isfinite(f[i]))
-        throw InputError(where + ": volume file '" + spec.path + "' holds a non-finite value at byte offset " +
-                         std::to_string(spec.offset + 4 * i) + " (voxel " + std::to_string(i) + ")");
+  // Non-finite float voxels have a defined meaning (docs/model.md section 1), with a warning
+  const Volume::NonFinite bad = volume.replace_non_finite();
+  if (bad.total() > 0 && warnings) {
+    std::ostringstream w;
+    w << where << ": volume file '" << spec.path << "' holds " << bad.total() << " non-finite values (" << bad.nan
+      << " NaN, " << bad.positive_infinity << " +Inf, " << bad.negative_infinity << " -Inf; the first at byte offset "
+      << spec.offset + 4 * bad.first_index << "): NaN and -Inf are read as the smallest finite value (" << bad.smallest
+      << "), +Inf as the largest (" << bad.largest << ")";
+    warnings->push_back(w.str());
   }
   return volume;
 }
@@ -492,7 +496,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   Scene scene;
   scene.source = name;
   ParsedVolume v = root.contains("volume")
-                       ? parse_volume(root["volume"], top / "volume", base_dir)
+                       ? parse_volume(root["volume"], top / "volume", base_dir, &scene.warnings)
                        : ParsedVolume{std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true};
   scene.volume = v.volume;
   scene.volume_source = v.source;

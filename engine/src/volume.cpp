@@ -156,6 +156,38 @@ std::pair<double, double> minmax_of(const V* data, std::uint64_t n) {
 }
 }  // namespace
 
+Volume::NonFinite Volume::replace_non_finite() {
+  NonFinite r;
+  if (type_ != DataType::float32) return r;
+  float* f = data_as<float>();
+  const std::uint64_t n = voxel_count();
+  // The finite range first, then the replacement
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (std::uint64_t i = 0; i < n; ++i)
+    if (std::isfinite(f[i])) {
+      lo = std::min(lo, f[i]);
+      hi = std::max(hi, f[i]);
+    }
+  if (!(lo <= hi)) lo = hi = 0.0f;
+  r.smallest = lo;
+  r.largest = hi;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    if (std::isfinite(f[i])) continue;
+    if (r.total() == 0) r.first_index = i;
+    if (std::isnan(f[i])) {
+      ++r.nan;
+      f[i] = lo;
+    } else if (f[i] > 0) {
+      ++r.positive_infinity;
+      f[i] = hi;
+    } else {
+      ++r.negative_infinity;
+      f[i] = lo;
+    }
+  }
+  return r;
+}
+
 std::pair<double, double> Volume::range() const {
   const std::uint64_t n = voxel_count();
   switch (type_) {

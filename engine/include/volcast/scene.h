@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "volcast/camera.h"
 #include "volcast/generators.h"
@@ -30,8 +31,9 @@ struct RawFileSpec {
 
 // Reads a raw file. Throws InputError (naming `where`) when the file is missing or its
 // size differs from offset + dims x bytes per voxel (both numbers are given), and checks
-// memory before allocating.
-Volume load_raw(const RawFileSpec& spec, const std::string& where);
+// memory before allocating. Non-finite float voxels are replaced (Volume::replace_non_finite)
+// and reported in `warnings` with their count and the first byte offset.
+Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings = nullptr);
 
 struct Scene {
   std::shared_ptr<const Volume> volume;
@@ -43,6 +45,7 @@ struct Scene {
   Material material;
   std::string source = "built-in paper scene";  // where the scene came from
   std::string volume_source;                    // generator name or volume file path
+  std::vector<std::string> warnings;            // what loading changed (e.g. non-finite voxels)
 
   // Validates camera, settings, lights and material (e.g. after command-line overrides).
   void validate() const;

@@ -82,6 +82,17 @@ class Volume {
   // Minimum and maximum stored value (one pass over the data).
   std::pair<double, double> range() const;
 
+  // Float volumes only (docs/model.md section 1): replaces NaN and -Inf voxels by the
+  // smallest finite value and +Inf by the largest (0 when no voxel is finite). Returns what
+  // it found; integer volumes find nothing.
+  struct NonFinite {
+    std::uint64_t nan = 0, positive_infinity = 0, negative_infinity = 0;
+    std::uint64_t first_index = 0;  // linear index of the first one
+    double smallest = 0, largest = 0;  // the finite values they were replaced by
+    std::uint64_t total() const { return nan + positive_infinity + negative_infinity; }
+  };
+  NonFinite replace_non_finite();
+
  private:
   DataType type_;
   Grid grid_;
