@@ -76,6 +76,19 @@ class ProgressBar {
   int last_ = -1;
 };
 
+// Parses a flag's value with `parse`, naming the flag in the error.
+template <class Parse>
+auto flag_parse_impl(const char* name, Parse parse, const std::string& value) {
+  try {
+    return parse(value);
+  } catch (const InputError& e) {
+    throw InputError(std::string(name) + ": " + e.what());
+  }
+}
+const auto flag_parse = [](const char* name, auto parse, const std::string& value) {
+  return flag_parse_impl(name, parse, value);
+};
+
 struct RenderArgs {
   std::string scene_path;
   std::string output = "volcast.exr";
@@ -84,7 +97,7 @@ struct RenderArgs {
   std::string device;
   std::string size;
   std::optional<double> step;
-  std::string interpolation, quadrature, accumulation, kernel_math;
+  std::string interpolation, quadrature, accumulation, kernel_math, quality;
   std::optional<double> early_termination;
   std::optional<std::uint32_t> seed;
   bool half = false;
@@ -96,16 +109,15 @@ int run_render(const RenderArgs& a) {
   if (!a.quiet)
     for (const std::string& w : scene.warnings) std::cerr << "volcast: warning: " << w << "\n";
   // Command-line values override the scene's
+  // A quality preset first, so that the explicit flags below refine it
+  if (!a.quality.empty()) {
+    const Vec3d sp = scene.volume->spacing();
+    scene.render.apply_quality(flag_parse("--quality", parse_quality, a.quality), std::min({sp.x, sp.y, sp.z}));
+  }
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   if (a.step) scene.render.step = *a.step;
   // Accuracy knobs; each parse names the flag on a bad value
-  auto flag = [](const char* name, auto parse, const std::string& value) {
-    try {
-      return parse(value);
-    } catch (const InputError& e) {
-      throw InputError(std::string(name) + ": " + e.what());
-    }
-  };
+  const auto& flag = flag_parse;
   if (!a.interpolation.empty()) scene.render.interpolation = flag("--interpolation", parse_interpolation, a.interpolation);
   if (!a.quadrature.empty()) scene.render.quadrature = flag("--quadrature", parse_quadrature, a.quadrature);
   if (!a.accumulation.empty()) scene.render.accumulation = flag("--accumulation", parse_accumulation, a.accumulation);
@@ -271,6 +283,9 @@ int main(int argc, char** argv) {
   render->add_option("--device", r.device, "OpenCL device: index or name substring (default VOLCAST_DEVICE, else the first GPU, else the first device)");
   render->add_option("--size", r.size, "image size WIDTHxHEIGHT, overrides the scene");
   render->add_option("--step", r.step, "sampling step in world units, overrides the scene");
+  render->add_option("--quality", r.quality,
+                     "draft | interactive | reference: a measured preset of step, interpolation and early termination "
+                     "(docs/accuracy.md); the flags below refine it");
   render->add_option("--interpolation", r.interpolation, "nearest | trilinear, overrides the scene");
   render->add_option("--early-termination", r.early_termination, "in (0, 1], overrides the scene (1: exact)");
   render->add_option("--quadrature", r.quadrature, "midpoint | left | jittered, overrides the scene");

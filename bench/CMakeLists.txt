@@ -8,3 +8,6 @@ target_link_libraries(volcast_bench_render PRIVATE volcast::engine volcast::warn
 
 add_executable(volcast_bench_features bench_features.cpp)
 target_link_libraries(volcast_bench_features PRIVATE volcast::engine volcast::warnings)
+
+add_executable(volcast_bench_accuracy bench_accuracy.cpp)
+target_link_libraries(volcast_bench_accuracy PRIVATE volcast::engine volcast::warnings)

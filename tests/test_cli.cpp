@@ -131,6 +131,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --interpolation cubic" + out, 1, "--interpolation"},
       {"render '" + scene + "' --early-termination 2" + out, 1, "early_termination"},
       {"render '" + scene + "' --seed -4" + out, 1, "--seed"},
+      {"render '" + scene + "' --quality best" + out, 1, "--quality: unknown quality 'best'"},
       {"render '" + scene + "' --backend opencl --device no-such-device" + out, 2, "OpenCL device"},
       {"render '" + scene + "' --frobnicate" + out, 1, "frobnicate"},
       {"render '" + scene + "' -o /nonexistent/dir/o.exr", 1, "/nonexistent/dir"},
@@ -252,4 +253,25 @@ TEST_CASE("volcast render warns about non-finite voxels on stderr and still rend
   CHECK(r.output.find("1 non-finite values (1 NaN") != std::string::npos);
   const Image img = read_exr(dir.file("o.exr"));
   for (float v : img.rgba()) CHECK(std::isfinite(v));
+}
+
+TEST_CASE("--quality applies a measured preset in voxels of the scene; explicit flags refine it") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", R"({"volume": {"generator": "sphere", "dims": [12, 12, 12],
+      "spacing": [0.5, 0.5, 0.5]}, "camera": {"width": 8, "height": 8}})");
+  struct Case {
+    std::string flags;
+    double step, early_termination;
+  };
+  for (const Case& c : {Case{"--quality draft", 0.5, 0.99}, Case{"--quality interactive", 0.25, 1.0},
+                        Case{"--quality reference", 0.0625, 1.0}, Case{"--quality reference --step 0.3", 0.3, 1.0},
+                        Case{"--quality draft --early-termination 0.9", 0.5, 0.9}}) {
+    INFO(c.flags);
+    const Run r = run_cli("render '" + scene + "' -q " + c.flags + " -o '" + dir.file("o.exr") + "'");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    const Image img = read_exr(dir.file("o.exr"));
+    CHECK(img.metadata.numbers.at("step") == c.step);
+    CHECK(img.metadata.numbers.at("early_termination") == doctest::Approx(c.early_termination));
+  }
 }

@@ -75,6 +75,37 @@ KernelMath parse_kernel_math(std::string_view name) {
   throw InputError("unknown kernel_math '" + std::string(name) + "', expected one of: default, fast, native");
 }
 
+std::string_view to_string(Quality q) {
+  return q == Quality::draft ? "draft" : q == Quality::interactive ? "interactive" : "reference";
+}
+
+Quality parse_quality(std::string_view name) {
+  for (Quality q : {Quality::draft, Quality::interactive, Quality::reference})
+    if (name == to_string(q)) return q;
+  throw InputError("unknown quality '" + std::string(name) + "', expected one of: draft, interactive, reference");
+}
+
+void RenderSettings::apply_quality(Quality quality, double voxel) {
+  // From the Pareto fronts of bench/bench_accuracy (docs/accuracy.md, 2026-12-12):
+  // worst max abs 0.046 / 0.0093 / 0.00072 over the smooth scenes
+  interpolation = Interpolation::trilinear;
+  quadrature = Quadrature::midpoint;
+  switch (quality) {
+    case Quality::draft:
+      step = 1.0 * voxel;
+      early_termination = kDefaultEarlyTermination;
+      break;
+    case Quality::interactive:
+      step = 0.5 * voxel;
+      early_termination = 1.0;
+      break;
+    case Quality::reference:
+      step = 0.125 * voxel;
+      early_termination = 1.0;
+      break;
+  }
+}
+
 void RenderSettings::validate(const std::string& where) const {
   auto fail = [&](const std::string& key, const std::string& what) {
     throw InputError(where + "." + key + ": " + what);

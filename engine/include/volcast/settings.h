@@ -34,6 +34,12 @@ constexpr int kMaxDepthLimit = 8;  // the deepest Whitted recursion (the kernel'
 
 constexpr double kDefaultEarlyTermination = 0.99;
 
+// Quality presets, measured by bench/bench_accuracy (docs/accuracy.md): the cheapest
+// configuration whose worst max abs error over the smooth benchmark scenes meets a tier.
+enum class Quality { draft, interactive, reference };
+std::string_view to_string(Quality q);
+Quality parse_quality(std::string_view name);
+
 struct RenderSettings {
   double step = 1.0;  // world units along the ray, > 0
   Interpolation interpolation = Interpolation::trilinear;
@@ -59,6 +65,12 @@ struct RenderSettings {
 
   // Throws InputError naming the key (prefixed by `where`).
   void validate(const std::string& where = "render") const;
+
+  // Sets step (in units of `voxel`, the finest spacing), interpolation, early termination
+  // and quadrature to the preset: draft = step 1 voxel, trilinear, early termination 0.99;
+  // interactive = step 0.5 voxel, no early termination; reference = step 0.125 voxel, no
+  // early termination; all midpoint quadrature.
+  void apply_quality(Quality quality, double voxel);
 };
 
 }  // namespace volcast
