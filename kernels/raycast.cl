@@ -525,7 +525,7 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
        * t_k + j d_k (j = 1/2 midpoint, 0 left, or the pixel's jitter) */
       const ulong full = segments > 0 ? segments - 1 : 0;
       const float3 V = -dir;
-      const float t_stop = 1.0f - et + 1e-6f;
+      const float t_stop = 1.0f - et;  /* stop once T <= 1 - early_termination */
       float watch = fmax(0.5f, t_stop);
       const int quadrature = VC_QUADRATURE_OF(p);
       const float j = quadrature == VC_QUADRATURE_MIDPOINT ? 0.5f
@@ -549,11 +549,10 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
             T *= 1.0f - rgba.w;
           }
           /* One comparison per sample watches for both the depth (1 - T >= 0.5, exact as
-           * T <= 0.5) and early termination (watched from just above 1 - et, then tested
-           * exactly); T only falls, so each fires once */
+           * T <= 0.5) and early termination (T <= 1 - et); T only falls, so each fires once */
           if (T <= watch) {
             if (!(depth < INFINITY) && T <= 0.5f) depth = t_mid;
-            if (1.0f - T >= et) break;
+            if (T <= t_stop) break;
             watch = depth < INFINITY ? t_stop : fmax(0.5f, t_stop);
           }
         }

@@ -14,6 +14,7 @@
 #include "support/scenes.h"
 #include "support/temp_dir.h"
 #include "volcast/devices.h"
+#include "volcast/error.h"
 
 using namespace volcast;
 
@@ -114,10 +115,24 @@ TEST_CASE("extremes: a step longer than the chord and chords that are not whole 
   }
 }
 
-TEST_CASE("extremes: opacity exactly 1 stops at the first segment even at step 1e-9; exactly 0 adds nothing") {
+TEST_CASE("extremes: opacity exactly 1 stops at the first segment at steps down to 1e-9; exactly 0 adds nothing") {
   Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {0.25, 0.5, 0.75, 1.0});
   s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  // Step 1e-9: the double oracle renders it (1.4e10 potential segments, one taken); float
+  // renderers refuse with a clear error, since they place at most 2^24 segments exactly
   s.render.step = 1e-9;
+  const Image tiny = test::render_scalar(s).image;
+  CHECK(tiny.pixel(0, 0)[0] == 0.25f);
+  CHECK(tiny.pixel(0, 0)[3] == 1.0f);
+  s.render.precision = Precision::float32;
+  CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("2^24"), InputError);
+  for (const DeviceInfo& d : list_devices()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains("2^24"), InputError);
+  }
+  // Step 1e-6 (1.4e7 potential segments, within 2^24) on every backend: exactly the first segment
+  s.render.step = 1e-6;
   for (const Rendered& r : render_everywhere(s)) {
     INFO(r.backend);
     const float* p = r.image.pixel(0, 0);
@@ -483,4 +498,55 @@ TEST_CASE("extremes: anisotropic spacing 1:1:10 renders as its isotropically res
     // B's voxels are float-rounded blends of A's: agreement to float rounding of the values
     CHECK(diff_images(ra[i].image, rb[i].image).max_abs <= 2e-5);
   }
+}
+
+TEST_CASE("review findings: early termination 1 is exact even when T falls below float's 2^-25") {
+  // 64 unit segments of opacity 0.5 straight down, over a background of 1e6: T = 2^-64, so
+  // the background adds 1e6 * 2^-64 = 5e-14; stopping at T = 2^-25 would add 0.03
+  Scene s = homogeneous(Grid{{3, 3, 65}, {1, 1, 1}, {0, 0, 0}}, {0.25, 0.5, 1.0, 0.5});
+  s.camera = looking_down({1, 1, 32}, 100, 1, 1, 1);
+  s.render.step = 1;
+  s.render.early_termination = 1.0;
+  s.render.background = Vec3d(1e6, 1e6, 1e6);
+  for (const Rendered& r : render_everywhere(s)) {
+    INFO(r.backend);
+    CHECK(std::abs(r.image.pixel(0, 0)[0] - 0.25) <= 1e-6);
+    CHECK(std::abs(r.image.pixel(0, 0)[2] - 1.0) <= 1e-6);
+  }
+}
+
+TEST_CASE("review findings: tiny shadow steps and lengths float cannot hold are errors, not hangs") {
+  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+  s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  Light light;
+  light.position = {4, 4, 30};
+  s.lights = {light};
+  s.render.shadows = true;
+  s.render.shadow_step = 1e-13;
+  CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("render.shadow_step"), InputError);
+  // Spacing 1e-50 is fine in double, not in float
+  Scene t = homogeneous(Grid{{9, 9, 9}, {1e-50, 1e-50, 1e-50}, {0, 0, 0}}, {1, 1, 1, 0.2}, 1e-50);
+  t.camera = looking_down({4e-50, 4e-50, 4e-50}, 1e-48, 4e-50, 2, 2);
+  t.render.step = 1e-50;
+  CHECK_NOTHROW(test::render_scalar(t));
+  t.render.precision = Precision::float32;
+  CHECK_THROWS_WITH_AS(test::render_scalar(t), doctest::Contains("[1e-30, 1e30]"), InputError);
+  for (const DeviceInfo& d : list_devices()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(t), doctest::Contains("[1e-30, 1e30]"), InputError);
+  }
+}
+
+TEST_CASE("review findings: an exception in a progress callback reaches the caller, not std::terminate") {
+  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+  s.camera.eye = {20, 15, 12};
+  s.camera.center = {4, 4, 4};
+  s.camera.up = {0, 0, 1};
+  s.camera.width = s.camera.height = 64;
+  s.render.threads = 2;
+  auto renderer = make_scalar_renderer();
+  CHECK_THROWS_WITH(renderer->render(s, [](double) { throw std::runtime_error("stop from the callback"); }),
+                    "stop from the callback");
+  CHECK(renderer->render(s).image.width() == 64);
 }

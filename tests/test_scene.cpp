@@ -313,3 +313,19 @@ TEST_CASE("non-finite float voxels are replaced with a warning naming the count 
   CHECK(parse_scene(R"({"volume": {"file": "fine.raw", "dims": [2, 1, 1], "dtype": "float32"}})", "s.json", dir.path())
             .warnings.empty());
 }
+
+TEST_CASE("review findings: labels averaged, odd label keys, out-of-range generator values, huge images are errors") {
+  const std::string u8 = R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, )";
+  expect_error(u8 + R"("render": {"mode": "average"}})", {"render.mode", "average", "label"});
+  for (const char* key : {" 3", "+3", "03", "3 "})
+    expect_error(u8 + R"("transfer": {"labels": {")" + key + R"(": [1, 1, 1, 1]}}})", {"transfer.labels", "plainly"});
+  expect_error(R"({"volume": {"generator": "constant", "dims": [4, 4, 4], "dtype": "uint8", "value": 300}})",
+               {"volume.value", "outside the range of uint8 [0, 255]"});
+  expect_error(R"({"volume": {"generator": "linear", "dims": [4, 4, 4], "dtype": "int16", "v1": 40000}})",
+               {"volume.v1", "int16"});
+  expect_error(with_small(R"("camera": {"width": 65536, "height": 65536})"), {"camera.width", "2^28"});
+  // A box of 1e300 spacing still gets a finite default camera (no overflow in its length)
+  const Scene big = parse_scene(R"({"volume": {"generator": "constant", "dims": [2, 2, 2], "spacing": [1e300, 1e300, 1e300]}})",
+                                "s.json", "");
+  CHECK(is_finite(big.camera.eye));
+}

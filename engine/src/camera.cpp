@@ -2,8 +2,10 @@
 #include "volcast/camera.h"
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 
+#include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -30,11 +32,14 @@ void Camera::validate(const std::string& where) const {
   if (!(length(cross(up, w())) > 1e-6 * length(up)))
     fail("up", "must not be parallel to the view direction (eye - center)");
   if (projection == Projection::perspective && !(std::isfinite(fov_y) && fov_y > 0 && fov_y < 180))
-    fail("fov_y", "must be in (0, 180) degrees, got " + std::to_string(fov_y));
+    fail("fov_y", "must be in (0, 180) degrees, got " + num(fov_y));
   if (projection == Projection::orthographic && !(std::isfinite(view_height) && view_height > 0))
-    fail("view_height", "must be a finite number > 0, got " + std::to_string(view_height));
+    fail("view_height", "must be a finite number > 0, got " + num(view_height));
   if (width < 1) fail("width", "must be >= 1, got " + std::to_string(width));
   if (height < 1) fail("height", "must be >= 1, got " + std::to_string(height));
+  if (std::int64_t(width) * std::int64_t(height) > (std::int64_t(1) << 28))
+    fail("width", std::to_string(width) + " x " + std::to_string(height) +
+                      " pixels exceed the 2^28 (268435456) an image may have");
 }
 
 Vec3d Camera::w() const { return normalize(eye - center); }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -29,8 +30,8 @@ double Material::refraction_index() const { return ior.value_or(1.5); }
 void Material::validate(const std::string& where) const {
   auto check = [&](const char* key, double v, double lo, double hi, bool lo_open) {
     if (!std::isfinite(v) || v > hi || (lo_open ? v <= lo : v < lo))
-      throw InputError(where + "." + key + ": must be in " + (lo_open ? "(" : "[") + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "], got " + std::to_string(v));
+      throw InputError(where + "." + key + ": must be in " + (lo_open ? "(" : "[") + num(lo) + ", " +
+                       num(hi) + "], got " + num(v));
   };
   check("ka", ka, 0, 1e6, false);
   check("kd", kd, 0, 1e6, false);

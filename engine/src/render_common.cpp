@@ -1,23 +1,59 @@
 // Scene checks and image metadata shared by the backends.
 #include "render_common.h"
 
+#include <cmath>
+#include <cstdint>
 #include <string>
+#include <utility>
 
+#include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
 
-void check_renderable(const Scene& scene) {
+void check_renderable(const Scene& scene, bool float_arithmetic) {
   if (!scene.volume) throw InputError("scene has no volume");
   scene.validate();
-  if (scene.transfer.kind() == TransferFunction::Kind::labels && !is_integer(scene.volume->type()))
+  const Volume& v = *scene.volume;
+  if (scene.transfer.kind() == TransferFunction::Kind::labels && !is_integer(v.type()))
     throw InputError("transfer.labels: a label map needs an integer volume, the volume is float32");
   if (scene.transfer.kind() == TransferFunction::Kind::points && scene.transfer.points().empty())
     throw InputError("transfer.points: at least one control point is needed");
-  const double diagonal = length(scene.volume->box_hi() - scene.volume->box_lo());
-  if (diagonal / scene.render.step > kMaxSegmentsPerRay)
-    throw InputError("render.step: " + std::to_string(scene.render.step) +
-                     " is too small for this volume: a ray could take more than 1e12 segments");
+  // Segments per ray: the longest chord is the box diagonal
+  const Vec3d extent = v.box_hi() - v.box_lo();
+  const double diagonal = std::hypot(extent.x, extent.y, extent.z);
+  const double limit = float_arithmetic ? kMaxFloatSegmentsPerRay : kMaxSegmentsPerRay;
+  const char* why = float_arithmetic
+                        ? " segments; float renderers (OpenCL, precision float) place at most 2^24 = 16777216 exactly: "
+                          "use a larger step, or the scalar renderer in double"
+                        : " segments";
+  for (auto [key, step] : {std::pair<const char*, double>{"render.step", scene.render.step},
+                           {"render.shadow_step", scene.shadow_step()}})
+    if (diagonal / step > limit)
+      throw InputError(std::string(key) + ": " + num(step) + " is too small for this volume: a ray could take " +
+                       num(diagonal / step) + why);
+  if (!float_arithmetic) return;
+  for (int a = 0; a < 3; ++a)
+    if (v.dims()[std::size_t(a)] > (std::uint64_t(1) << 24))
+      throw InputError("volume.dims[" + std::to_string(a) + "]: " + std::to_string(v.dims()[std::size_t(a)]) +
+                       " voxels exceed the 2^24 = 16777216 per axis that float voxel coordinates address exactly");
+  // Lengths float holds with room for their reciprocals and squares
+  auto in_float_range = [](const char* key, double x) {
+    const double m = std::abs(x);
+    if (m != 0 && (m < 1e-30 || m > 1e30))
+      throw InputError(std::string(key) + ": " + num(x) +
+                       " is outside [1e-30, 1e30], the range float renderers (OpenCL, precision float) compute with");
+  };
+  for (int a = 0; a < 3; ++a) {
+    in_float_range("volume.spacing", v.spacing()[a]);
+    in_float_range("volume.origin", v.origin()[a]);
+    in_float_range("volume box", v.box_hi()[a]);
+    in_float_range("camera.eye", scene.camera.eye[a]);
+  }
+  in_float_range("render.step", scene.render.step);
+  in_float_range("render.shadow_step", scene.shadow_step());
+  in_float_range("transfer.opacity_unit_distance", scene.transfer.opacity_unit_distance());
+  if (scene.camera.projection == Projection::orthographic) in_float_range("camera.view_height", scene.camera.view_height);
 }
 
 void fill_metadata(Image& image, const Scene& scene, const RenderStats& stats, const std::string& renderer) {

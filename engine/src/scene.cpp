@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -230,6 +231,15 @@ ParsedVolume parse_volume(const json& v, const Where& at, const std::string& bas
   }
   if (v.contains("v0")) p.v0 = as_number(v["v0"], at / "v0");
   if (v.contains("v1")) p.v1 = as_number(v["v1"], at / "v1");
+  // Values the voxel type cannot hold are errors, not silent clamps
+  const auto [type_lo, type_hi] = type_limits(p.type);
+  for (const char* key : {"value", "v0", "v1"})
+    if (v.contains(key)) {
+      const double x = v[key].get<double>();
+      if (x < type_lo || x > type_hi)
+        (at / key).fail(num(x) + " is outside the range of " + std::string(to_string(p.type)) + " [" + num(type_lo) +
+                        ", " + num(type_hi) + "]");
+    }
   out.volume = std::make_shared<const Volume>(generate(p));
   out.source = std::string(to_string(kind));
   out.paper = paper;
@@ -285,7 +295,8 @@ TransferFunction parse_transfer(const json& t, const Where& at, const Volume& vo
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used == 0 || used != it.key().size()) kat.fail("label keys must be integers, got '" + it.key() + "'");
+      if (used == 0 || used != it.key().size() || std::to_string(label) != it.key())
+        kat.fail("label keys must be integers written plainly (\"3\", \"-2\"), got '" + it.key() + "'");
       if (double(label) < lo || double(label) > hi)
         kat.fail("label " + it.key() + " is outside the range of " + std::string(to_string(volume.type())) + " [" +
                  std::to_string(std::int64_t(lo)) + ", " + std::to_string(std::int64_t(hi)) + "]");
@@ -407,7 +418,8 @@ Material parse_material(const json& m, const Where& at) {
 
 Camera default_camera(const Volume& volume) {
   const Vec3d lo = volume.box_lo(), hi = volume.box_hi();
-  const double radius = std::max(0.5 * length(hi - lo), 1e-6);
+  const Vec3d extent = hi - lo;
+  const double radius = std::max(0.5 * std::hypot(extent.x, extent.y, extent.z), 1e-6);  // hypot: no overflow
   Camera cam;
   cam.center = 0.5 * (lo + hi);
   cam.up = {0, 0, 1};
@@ -431,6 +443,9 @@ void Scene::validate() const {
   if (render.mode == RenderMode::isosurface && transfer.kind() == TransferFunction::Kind::labels)
     throw InputError("render.mode: isosurface needs a transfer function of control points (its colour at iso_value), "
                      "not a label map");
+  if (render.mode == RenderMode::average && transfer.kind() == TransferFunction::Kind::labels)
+    throw InputError("render.mode: average blends values, and a blend of labels is no label: use control points, "
+                     "or mip / minip");
 }
 
 double Scene::gradient_threshold() const {
@@ -512,6 +527,9 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   if (scene.render.mode == RenderMode::isosurface && scene.transfer.kind() == TransferFunction::Kind::labels)
     (top / "render" / "mode").fail("isosurface needs a transfer function of control points (its colour at iso_value), "
                                    "not a label map");
+  if (scene.render.mode == RenderMode::average && scene.transfer.kind() == TransferFunction::Kind::labels)
+    (top / "render" / "mode").fail("average blends values, and a blend of labels is no label: use control points, "
+                                   "or mip / minip");
   return scene;
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -110,9 +111,9 @@ void RenderSettings::validate(const std::string& where) const {
   auto fail = [&](const std::string& key, const std::string& what) {
     throw InputError(where + "." + key + ": " + what);
   };
-  if (!(std::isfinite(step) && step > 0)) fail("step", "must be a finite number > 0, got " + std::to_string(step));
+  if (!(std::isfinite(step) && step > 0)) fail("step", "must be a finite number > 0, got " + num(step));
   if (!(std::isfinite(early_termination) && early_termination > 0 && early_termination <= 1))
-    fail("early_termination", "must be in (0, 1], got " + std::to_string(early_termination));
+    fail("early_termination", "must be in (0, 1], got " + num(early_termination));
   if (background) {
     if (!is_finite(*background) || background->x < 0 || background->y < 0 || background->z < 0)
       fail("background", "must be three finite numbers >= 0");
@@ -124,9 +125,9 @@ void RenderSettings::validate(const std::string& where) const {
   if (max_depth < 0 || max_depth > kMaxDepthLimit)
     fail("max_depth", "must be in [0, " + std::to_string(kMaxDepthLimit) + "], got " + std::to_string(max_depth));
   if (shadow_step && !(std::isfinite(*shadow_step) && *shadow_step > 0))
-    fail("shadow_step", "must be a finite number > 0, got " + std::to_string(*shadow_step));
+    fail("shadow_step", "must be a finite number > 0, got " + num(*shadow_step));
   if (gradient_threshold && !(std::isfinite(*gradient_threshold) && *gradient_threshold > 0))
-    fail("gradient_threshold", "must be a finite number > 0, got " + std::to_string(*gradient_threshold));
+    fail("gradient_threshold", "must be a finite number > 0, got " + num(*gradient_threshold));
 }
 
 }  // namespace volcast

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -12,7 +13,7 @@ namespace {
 
 void check_unit(double unit) {
   if (!(std::isfinite(unit) && unit > 0))
-    throw InputError("opacity_unit_distance must be a finite number > 0, got " + std::to_string(unit));
+    throw InputError("opacity_unit_distance must be a finite number > 0, got " + num(unit));
 }
 
 // `where` names the entry, e.g. "points[2]" or "labels.\"3\"".
@@ -23,7 +24,7 @@ void check_rgba(const Rgba& c, const std::string& where) {
   if (c.r < 0 || c.g < 0 || c.b < 0)
     throw InputError(where + ": colour channels must be >= 0");
   if (c.a < 0 || c.a > 1)
-    throw InputError(where + ": opacity must be in [0, 1], got " + std::to_string(c.a));
+    throw InputError(where + ": opacity must be in [0, 1], got " + num(c.a));
 }
 
 }  // namespace
@@ -36,8 +37,8 @@ TransferFunction TransferFunction::from_points(std::vector<ControlPoint> points,
     if (!std::isfinite(points[i].value)) throw InputError(where + ": value must be finite");
     check_rgba(points[i].rgba, where);
     if (i > 0 && points[i].value < points[i - 1].value)
-      throw InputError(where + ": values must be non-decreasing, got " + std::to_string(points[i].value) +
-                       " after " + std::to_string(points[i - 1].value));
+      throw InputError(where + ": values must be non-decreasing, got " + num(points[i].value) +
+                       " after " + num(points[i - 1].value));
   }
   TransferFunction tf;
   tf.kind_ = Kind::points;

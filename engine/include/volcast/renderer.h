@@ -32,6 +32,9 @@ struct RenderResult {
 // at once) but may come from a rendering thread.
 using ProgressFn = std::function<void(double fraction)>;
 
+// Thread safety: a Renderer renders one scene at a time; concurrent render() calls on one
+// object are serialised (OpenCL) or independent (scalar). cancel() may be called from any
+// thread. Different Renderer objects may render concurrently.
 class Renderer {
  public:
   virtual ~Renderer() = default;

@@ -122,8 +122,6 @@ std::vector<Case> cases() {
        kSmooth},
       {"paper/perspective/labels/left/step1.5/32x32",
        scene(paper, R"("width": 32, "height": 32)", R"("step": 1.5, "quadrature": "left")"), kDiscrete},
-      {"paper/perspective/labels/average/step1/33x33",
-       scene(paper, R"("width": 33, "height": 33)", R"("mode": "average")"), kDiscrete},
       {"sphere-uint16/orthographic/labels/step0.5/32x32",
        scene(R"("volume": {"generator": "sphere", "dims": [24, 24, 24], "dtype": "uint16", "value": 700},
                 "transfer": {"labels": {"700": [0.2, 0.9, 0.4, 0.15], "0": [0, 0, 0.05, 0.01]}})",

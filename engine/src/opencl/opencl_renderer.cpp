@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -213,7 +214,9 @@ class OpenClRenderer final : public Renderer {
   void cancel() override { cancel_ = true; }
 
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
-    check_renderable(scene);
+    // One render at a time per renderer: the uploaded volume and its tables are shared state
+    std::lock_guard<std::mutex> lock(render_mutex_);
+    check_renderable(scene, true);
     cancel_ = false;
     try {
       return render_checked(scene, progress);
@@ -375,6 +378,7 @@ class OpenClRenderer final : public Renderer {
   OpenClOptions options_;
   std::shared_ptr<ocl::DeviceContext> device_;
   std::atomic<bool> cancel_{false};
+  std::mutex render_mutex_;
   std::shared_ptr<const Volume> uploaded_volume_;
   cl::Buffer volume_buffer_;
   cl::Buffer blocks_buffer_;  // uniform-block flags of uploaded_volume_, made on first shaded render

@@ -270,7 +270,7 @@ RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termi
     ++result.samples;
     if (!(result.depth < std::numeric_limits<Real>::infinity()) && 1 - result.transmittance >= Real(0.5))
       result.depth = m_k;
-    if (1 - result.transmittance >= early_termination) break;
+    if (result.transmittance <= 1 - early_termination) break;
   }
   return result;
 }

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -228,21 +229,38 @@ std::uint64_t render_all(const Scene& scene, Image& image, const ProgressFn& pro
   std::mutex progress_mutex;
   int rows_done = 0;
   const int height = scene.camera.height;
+  // The first exception of any worker (a progress callback that throws, say) stops the
+  // others and is rethrown here, instead of terminating the process
+  std::exception_ptr failure;
+  std::atomic<bool> failed{false};
   auto work = [&] {
-    std::uint64_t mine = 0;
-    for (int py = next_row++; py < height && !cancel; py = next_row++) {
-      mine += job.render_row(py);
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(double(++rows_done) / height);
+    try {
+      std::uint64_t mine = 0;
+      for (int py = next_row++; py < height && !cancel && !failed; py = next_row++) {
+        mine += job.render_row(py);
+        if (progress) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          progress(double(++rows_done) / height);
+        }
       }
+      samples += mine;
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      if (!failure) failure = std::current_exception();
+      failed = true;
     }
-    samples += mine;
   };
   std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
+  try {
+    for (int w = 1; w < workers; ++w) pool.emplace_back(work);
+  } catch (...) {
+    failed = true;  // could not start a thread: stop the ones running, then report
+    for (auto& t : pool) t.join();
+    throw RuntimeError("cannot start the scalar renderer's worker threads");
+  }
   work();
   for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
   return samples;
 }
 
@@ -263,7 +281,7 @@ class ScalarRenderer final : public Renderer {
   std::string name() const override { return "scalar"; }
 
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
-    check_renderable(scene);
+    check_renderable(scene, scene.render.precision == Precision::float32);
     cancel_ = false;
     const int workers = worker_count(scene.render);
     RenderResult result;
