@@ -284,8 +284,8 @@ int main(int argc, char** argv) {
   render->add_option("--size", r.size, "image size WIDTHxHEIGHT, overrides the scene");
   render->add_option("--step", r.step, "sampling step in world units, overrides the scene");
   render->add_option("--quality", r.quality,
-                     "draft | interactive | reference: a measured preset of step, interpolation and early termination "
-                     "(docs/accuracy.md); the flags below refine it");
+                     "draft | interactive | reference: a measured preset of step, interpolation, early termination "
+                     "and quadrature (docs/accuracy.md); the flags below refine it");
   render->add_option("--interpolation", r.interpolation, "nearest | trilinear, overrides the scene");
   render->add_option("--early-termination", r.early_termination, "in (0, 1], overrides the scene (1: exact)");
   render->add_option("--quadrature", r.quadrature, "midpoint | left | jittered, overrides the scene");

@@ -161,8 +161,8 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   std::vector<std::string> convergence;
   for (SceneCase& sc : scenes(size)) {
-    // The reference: the double oracle, no early termination, midpoint, step refined until
-    // halving it changes no pixel by more than 1/10 of the smallest error measured below
+    // The reference: the double oracle, no early termination, midpoint, at 1/32 voxel; the
+    // change from 1/16 is compared with 1/10 of the smallest error measured below and printed
     Scene ref_scene = sc.scene;
     ref_scene.render.early_termination = 1.0;
     ref_scene.render.precision = Precision::float64;

@@ -10,7 +10,8 @@
  *                               compile in only what the scene uses; without
  *                               VC_SPECIALISED the kernel reads these from the parameters.
  *       -DVC_QUADRATURE=VC_QUADRATURE_* -DVC_OPTICAL_DEPTH=0|1
- *   -DVC_NATIVE_MATH=1          native_ exp/log/pow/sqrt in the opacity and shading code
+ *   -DVC_NATIVE_MATH=1          native_ exp/powr (and expm1, log1p from native exp/log) in
+ *                               the opacity, shadow and shading code
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
  *                               otherwise they are 64-bit, for volumes of any size. */
 #include "shared/raycast_params.h"
@@ -68,14 +69,12 @@ typedef ulong vc_index;
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
 #if defined(VC_NATIVE_MATH) && VC_NATIVE_MATH
 #define vc_exp native_exp
-#define vc_log native_log
-#define vc_sqrt native_sqrt
+#define vc_sqrt sqrt
 #define vc_powr native_powr
 #define vc_expm1(x) (native_exp(x) - 1.0f)
 #define vc_log1p(x) native_log(1.0f + (x))
 #else
 #define vc_exp exp
-#define vc_log log
 #define vc_sqrt sqrt
 #define vc_powr powr
 #define vc_expm1 expm1
@@ -421,7 +420,7 @@ static float3 vol_trace_isosurface(const vc_grid* g, float3 origin, float3 dir, 
       const float c1 = -dot(r.d, N);
       const float k = 1.0f - eta * eta * (1.0f - c1 * c1);
       if (k >= 0.0f)
-        stack[top++] = vc_make_ray(pos, normalize(eta * r.d + (eta * c1 - sqrt(k)) * N), r.weight * p->kt, p->epsilon,
+        stack[top++] = vc_make_ray(pos, normalize(eta * r.d + (eta * c1 - vc_sqrt(k)) * N), r.weight * p->kt, p->epsilon,
                                    r.depth + 1);
     }
   }

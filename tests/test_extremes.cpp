@@ -550,3 +550,29 @@ TEST_CASE("review findings: an exception in a progress callback reaches the call
                     "stop from the callback");
   CHECK(renderer->render(s).image.width() == 64);
 }
+
+TEST_CASE("review findings: a volume far from the world origin renders as well as one at the origin") {
+  // Marschner-Lobb at UTM-like coordinates: float renderers work in box-centred coordinates
+  auto render_at = [](const Vec3d& origin) {
+    Scene s = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+        "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]], "opacity_unit_distance": 4},
+        "camera": {"width": 24, "height": 24}, "render": {"mode": "mip", "step": 0.5}})", "s.json", "");
+    // Move the volume and the camera together
+    Scene t = s;
+    Volume v(s.volume->type(), Grid{s.volume->dims(), s.volume->spacing(), origin});
+    std::copy(s.volume->data(), s.volume->data() + s.volume->size_bytes(), v.data());
+    t.volume = std::make_shared<const Volume>(std::move(v));
+    t.camera.eye = s.camera.eye + origin;
+    t.camera.center = s.camera.center + origin;
+    t.camera.up = {0, 0, 1e20};  // a huge (valid) up vector: the frame is built in double
+    return render_everywhere(t);
+  };
+  const std::vector<Rendered> near = render_at({0, 0, 0}), far = render_at({500000, 4000000, 0});
+  for (std::size_t i = 0; i < near.size(); ++i) {
+    INFO(near[i].backend);
+    CHECK(diff_images(near[0].image, far[i].image).max_abs <= 2e-5);
+    for (std::size_t p = 0; p < near[i].image.depth().size(); ++p)
+      if (std::isfinite(near[0].image.depth()[p]))
+        CHECK(std::abs(far[i].image.depth()[p] - near[0].image.depth()[p]) <= 1e-3);
+  }
+}

@@ -46,10 +46,17 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   };
   for (int a = 0; a < 3; ++a) {
     in_float_range("volume.spacing", v.spacing()[a]);
-    in_float_range("volume.origin", v.origin()[a]);
-    in_float_range("volume box", v.box_hi()[a]);
-    in_float_range("camera.eye", scene.camera.eye[a]);
+    in_float_range("volume box", v.box_hi()[a] - v.box_lo()[a]);
+    in_float_range("camera.eye", scene.camera.eye[a] - 0.5 * (v.box_lo()[a] + v.box_hi()[a]));
   }
+  // Positions relative to the box centre (the renderers' frame), and the lights
+  const Vec3d b = 0.5 * (v.box_lo() + v.box_hi());
+  for (int a = 0; a < 3; ++a) in_float_range("camera.center", scene.camera.center[a] - b[a]);
+  for (std::size_t i = 0; i < scene.lights.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      in_float_range(("lights[" + std::to_string(i) + "].position").c_str(), scene.lights[i].position[a] - b[a]);
+      in_float_range(("lights[" + std::to_string(i) + "].intensity").c_str(), scene.lights[i].intensity[a]);
+    }
   in_float_range("render.step", scene.render.step);
   in_float_range("render.shadow_step", scene.shadow_step());
   in_float_range("transfer.opacity_unit_distance", scene.transfer.opacity_unit_distance());

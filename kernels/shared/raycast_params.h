@@ -50,7 +50,8 @@ typedef float vc_f32;
 
 typedef struct VcRenderParams {
   vc_u64 dims[4];              /* nx, ny, nz, unused */
-  vc_f32 eye[4];               /* camera position, world */
+  vc_f32 eye[4];               /* camera position; all positions are box-centred: world minus
+                                  the box centre (docs/model.md section 2) */
   vc_f32 anchor[4];            /* c' = eye - D w: rays are anchored on the plane through the
                                   box centre (docs/model.md section 2, anchoring) */
   vc_f32 cam_u[4];             /* image right */

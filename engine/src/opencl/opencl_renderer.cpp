@@ -51,17 +51,19 @@ VcRenderParams make_params(const Scene& s) {
   const Volume& v = *s.volume;
   for (int a = 0; a < 3; ++a) p.dims[a] = v.dims()[std::size_t(a)];
   const Camera& c = s.camera;
-  put4(p.eye, c.eye);
-  // The anchor plane through the box centre, in double (docs/model.md section 2)
-  const double D = dot(c.eye - 0.5 * (v.box_lo() + v.box_hi()), c.w());
-  p.anchor_distance = vc_f32(D);
-  put4(p.anchor, c.eye - D * c.w());
+  // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
+  // in double, then rounded to float; the anchor plane through b without cancellation
+  const Vec3d b = 0.5 * (v.box_lo() + v.box_hi());
+  const double along = dot(c.center - b, c.w());
+  p.anchor_distance = vc_f32(length(c.eye - c.center) + along);
+  put4(p.anchor, (c.center - b) - along * c.w());
+  put4(p.eye, c.eye - b);
   put4(p.cam_u, c.u());
   put4(p.cam_v, c.v());
   put4(p.cam_w, c.w());
-  put4(p.box_lo, v.box_lo());
-  put4(p.box_hi, v.box_hi());
-  put4(p.grid_origin, v.origin());
+  put4(p.box_lo, v.box_lo() - b);
+  put4(p.box_hi, v.box_hi() - b);
+  put4(p.grid_origin, v.origin() - b);
   put4(p.grid_spacing, v.spacing());
   put4(p.background, s.render.background.value_or(Vec3d(0, 0, 0)));
   p.aspect = vc_f32(double(c.width) / double(c.height));
@@ -130,7 +132,7 @@ std::vector<float> light_table(const Scene& s) {
   std::vector<float> t;
   for (const Light& l : s.lights) {
     const bool point = l.type == Light::Type::point;
-    const Vec3d g = point ? l.position : -normalize(l.direction);
+    const Vec3d g = point ? l.position - 0.5 * (s.volume->box_lo() + s.volume->box_hi()) : -normalize(l.direction);
     for (double x : {g.x, g.y, g.z, double(point ? VC_LIGHT_POINT : VC_LIGHT_DIRECTIONAL), l.intensity.x,
                      l.intensity.y, l.intensity.z, 0.0})
       t.push_back(float(x));

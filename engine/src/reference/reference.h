@@ -29,22 +29,26 @@ struct Ray {
 };
 
 // Camera rays, model section 2, anchored on the plane through `anchor` orthogonal to w (the
-// box centre in the renderer; the eye gives rays that start at the eye plane). The frame is
-// computed in Real; the anchor point c' and its distance D in double.
+// box centre in the renderer; the eye gives rays that start at the eye plane), with every
+// position expressed relative to `shift` (the box centre in the renderer: box-centred
+// coordinates; 0 for world coordinates). The frame, the anchor point c' and its distance D
+// are computed in double and then rounded to Real.
 template <class Real>
 class CameraRays {
  public:
-  CameraRays(const Camera& camera, const Vec3d& anchor)
+  CameraRays(const Camera& camera, const Vec3d& anchor, const Vec3d& shift = Vec3d(0, 0, 0))
       : orthographic_(camera.projection == Projection::orthographic),
         width_(camera.width),
         height_(camera.height) {
-    w_ = normalize(Vec3<Real>(camera.eye) - Vec3<Real>(camera.center));
-    u_ = normalize(cross(Vec3<Real>(camera.up), w_));
-    v_ = cross(w_, u_);
-    // D = (eye - anchor) . w and c' = eye - D w, in double: c' lies near the volume
     const Vec3d w_d = camera.w();
-    distance_ = dot(camera.eye - anchor, w_d);
-    plane_centre_ = Vec3<Real>(camera.eye - distance_ * w_d);
+    w_ = Vec3<Real>(w_d);
+    u_ = Vec3<Real>(camera.u());
+    v_ = Vec3<Real>(camera.v());
+    // c' = center - ((center - anchor) . w) w and D = |eye - center| + (center - anchor) . w:
+    // the same as eye - D w and (eye - anchor) . w, without cancelling a far eye
+    const double along = dot(camera.center - anchor, w_d);
+    distance_ = length(camera.eye - camera.center) + along;
+    plane_centre_ = Vec3<Real>((camera.center - shift) - along * w_d);
     aspect_ = Real(camera.width) / Real(camera.height);
     // Orthographic: half the view height in world units; perspective: tan(fov_y / 2)
     half_height_ = orthographic_ ? Real(camera.view_height) / 2

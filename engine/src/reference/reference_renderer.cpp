@@ -25,19 +25,21 @@ using reference::GridView;
 template <class Real, class Voxel>
 class ScalarJob {
  public:
+  // Positions are box-centred (docs/model.md section 2): world minus the box centre
   ScalarJob(const Scene& scene, Image& image)
       : scene_(scene),
         image_(image),
-        grid_(scene.volume->data_as<Voxel>(), scene.volume->grid()),
-        rays_(scene.camera, 0.5 * (scene.volume->box_lo() + scene.volume->box_hi())),
-        lo_(scene.volume->box_lo()),
-        hi_(scene.volume->box_hi()),
+        centre_(0.5 * (scene.volume->box_lo() + scene.volume->box_hi())),
+        grid_(scene.volume->data_as<Voxel>(), shifted(scene.volume->grid(), centre_)),
+        rays_(scene.camera, centre_, centre_),
+        lo_(scene.volume->box_lo() - centre_),
+        hi_(scene.volume->box_hi() - centre_),
         step_(Real(scene.render.step)),
         early_termination_(Real(scene.render.early_termination)),
         unit_(Real(scene.transfer.opacity_unit_distance())),
         labels_(scene.transfer.kind() == TransferFunction::Kind::labels),
         shading_(scene.shading_enabled()),
-        lighting_(scene.lights, scene.ambient, scene.material),
+        lighting_(shifted(scene.lights, centre_), scene.ambient, scene.material),
         gradient_threshold_(Real(scene.gradient_threshold())),
         shadow_step_(Real(scene.shadow_step())),
         min_spacing_(Real(std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z}))) {
@@ -199,8 +201,18 @@ class ScalarJob {
 
   reference::Sample<Real> classify(const Vec3<Real>& p) const { return classify_value(sample(p)); }
 
+  static Grid shifted(Grid g, const Vec3d& by) {
+    g.origin = g.origin - by;
+    return g;
+  }
+  static std::vector<Light> shifted(std::vector<Light> lights, const Vec3d& by) {
+    for (Light& l : lights) l.position = l.position - by;
+    return lights;
+  }
+
   const Scene& scene_;
   Image& image_;
+  Vec3d centre_;
   GridView<Real, Voxel> grid_;
   CameraRays<Real> rays_;
   Vec3<Real> lo_, hi_;
