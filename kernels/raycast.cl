@@ -96,7 +96,6 @@ typedef struct {
   float3 cell_max;     /* max(n - 2, 0): the last cell origin trilinear may use */
   float3 grid_origin;  /* world */
   float3 inv_spacing;  /* voxels per world unit */
-  float3 spacing;
   float3 box_lo, box_hi;
   float3 background;   /* 0 without one */
   float inv_unit;      /* 1 / opacity_unit_distance */
@@ -489,8 +488,7 @@ __kernel void vc_raycast(vc_params p, __global const vc_voxel* volume, __global 
   g.q_max = (float3)((float)(p->dims[0] - 1), (float)(p->dims[1] - 1), (float)(p->dims[2] - 1));
   g.cell_max = fmax(g.q_max - 1.0f, (float3)(0.0f));
   g.grid_origin = vload3(0, p->grid_origin);
-  g.spacing = vload3(0, p->grid_spacing);
-  g.inv_spacing = 1.0f / g.spacing;
+  g.inv_spacing = 1.0f / vload3(0, p->grid_spacing);
   g.box_lo = vload3(0, p->box_lo);
   g.box_hi = vload3(0, p->box_hi);
   g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->background) : (float3)(0.0f);

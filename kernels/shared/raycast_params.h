@@ -50,10 +50,9 @@ typedef float vc_f32;
 
 typedef struct VcRenderParams {
   vc_u64 dims[4];              /* nx, ny, nz, unused */
-  vc_f32 eye[4];               /* camera position; all positions are box-centred: world minus
-                                  the box centre (docs/model.md section 2) */
   vc_f32 anchor[4];            /* c' = eye - D w: rays are anchored on the plane through the
-                                  box centre (docs/model.md section 2, anchoring) */
+                                  box centre (docs/model.md section 2, anchoring); like every
+                                  position here it is box-centred: world minus the box centre */
   vc_f32 cam_u[4];             /* image right */
   vc_f32 cam_v[4];             /* image up */
   vc_f32 cam_w[4];             /* towards the eye */
@@ -102,7 +101,7 @@ typedef struct VcRenderParams {
 
 /* X(member) for every member, in order: the layout test walks this list on both sides. */
 #define VC_RENDER_PARAMS_MEMBERS(X)                                                        \
-  X(dims) X(eye) X(anchor) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
+  X(dims) X(anchor) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
   X(grid_spacing) X(background) X(ambient) X(aspect) X(half_height) X(step) X(early_termination)      \
   X(opacity_unit_distance) X(width) X(height) X(projection) X(interpolation)               \
   X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(mode)    \

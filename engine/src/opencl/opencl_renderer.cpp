@@ -57,7 +57,6 @@ VcRenderParams make_params(const Scene& s) {
   const double along = dot(c.center - b, c.w());
   p.anchor_distance = vc_f32(length(c.eye - c.center) + along);
   put4(p.anchor, (c.center - b) - along * c.w());
-  put4(p.eye, c.eye - b);
   put4(p.cam_u, c.u());
   put4(p.cam_v, c.v());
   put4(p.cam_w, c.w());
