@@ -286,7 +286,7 @@ int main(int argc, char** argv) {
   render->add_option("--quality", r.quality,
                      "draft | interactive | reference: a measured preset of step, interpolation, early termination "
                      "and quadrature (docs/accuracy.md); the flags below refine it");
-  render->add_option("--interpolation", r.interpolation, "nearest | trilinear, overrides the scene");
+  render->add_option("--interpolation", r.interpolation, "nearest | trilinear | catmull-rom, overrides the scene");
   render->add_option("--early-termination", r.early_termination, "in (0, 1], overrides the scene (1: exact)");
   render->add_option("--quadrature", r.quadrature, "midpoint | left | jittered, overrides the scene");
   render->add_option("--seed", r.seed, "jitter seed (unsigned 32-bit), overrides the scene");

@@ -68,10 +68,10 @@ std::vector<Run> runs() {
     std::snprintf(name, sizeof name, "step %.3g", step);
     out.push_back({"step", name, step, base});
   }
-  {
+  for (Interpolation i : {Interpolation::nearest, Interpolation::catmull_rom}) {
     RenderSettings s = base;
-    s.interpolation = Interpolation::nearest;
-    out.push_back({"interpolation", "nearest", 0.5, s});
+    s.interpolation = i;
+    out.push_back({"interpolation", std::string(to_string(i)), 0.5, s});
   }
   for (double et : {0.9, 0.95, 1.0}) {
     RenderSettings s = base;

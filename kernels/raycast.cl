@@ -4,7 +4,7 @@
  * the oracle's names with a vol_ prefix so the two can be read side by side. The host
  * specialises the program with build options:
  *   -DVC_DTYPE=VC_DTYPE_*       voxel type (always given)
- *   -DVC_SPECIALISED=1 with -DVC_PERSPECTIVE=0|1 -DVC_TRILINEAR=0|1 -DVC_LABELS=0|1
+ *   -DVC_SPECIALISED=1 with -DVC_PERSPECTIVE=0|1 -DVC_TRILINEAR=0|1 -DVC_CUBIC=0|1 -DVC_LABELS=0|1
  *       -DVC_BACKGROUND=0|1 -DVC_MODE=VC_MODE_* -DVC_SHADING=0|1 -DVC_SHADOWS=0|1
  *       -DVC_COOK_TORRANCE=0|1 -DVC_REFLECT=0|1 -DVC_REFRACT=0|1
  *                               compile in only what the scene uses; without
@@ -41,6 +41,7 @@ typedef ulong vc_index;
 #if VC_SPECIALISED
 #define VC_IS_PERSPECTIVE(p) (VC_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) (VC_TRILINEAR)
+#define VC_IS_CUBIC(p) (VC_CUBIC)
 #define VC_IS_LABELS(p) (VC_LABELS)
 #define VC_HAS_BACKGROUND(p) (VC_BACKGROUND)
 #define VC_MODE_OF(p) (VC_MODE)
@@ -54,6 +55,7 @@ typedef ulong vc_index;
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->interpolation == VC_INTERPOLATION_TRILINEAR)
+#define VC_IS_CUBIC(p) ((p)->interpolation == VC_INTERPOLATION_CATMULL_ROM)
 #define VC_IS_LABELS(p) ((p)->transfer_kind == VC_TRANSFER_LABELS)
 #define VC_HAS_BACKGROUND(p) ((p)->has_background != 0)
 #define VC_MODE_OF(p) ((p)->mode)
@@ -139,9 +141,45 @@ static float vol_sample_trilinear(const vc_grid* g, float3 q_in) {
   return mix(a, b, f.z);
 }
 
+/* Catmull-Rom weights of the 4 neighbours -1, 0, 1, 2 at fraction f */
+static float4 vol_catmull_rom_weights(float f) {
+  const float f2 = f * f, f3 = f2 * f;
+  return (float4)(-f3 + 2.0f * f2 - f, 3.0f * f3 - 5.0f * f2 + 2.0f, -3.0f * f3 + 4.0f * f2 + f, f3 - f2) * 0.5f;
+}
+
+/* Tricubic Catmull-Rom over the 4x4x4 voxels around q, indices clamped to the volume */
+static float vol_sample_catmull_rom(const vc_grid* g, float3 q_in) {
+  const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
+  const float3 c = floor(q);
+  const float3 f = q - c;
+  const float4 wx = vol_catmull_rom_weights(f.x), wy = vol_catmull_rom_weights(f.y), wz = vol_catmull_rom_weights(f.z);
+  const int3 n1 = convert_int3(g->q_max);
+  const int3 base = convert_int3(c);
+  vc_index xs[4], ys[4], zs[4];
+  for (int k = 0; k < 4; ++k) {
+    xs[k] = (vc_index)clamp(base.x + k - 1, 0, n1.x);
+    ys[k] = (vc_index)clamp(base.y + k - 1, 0, n1.y) * g->nx;
+    zs[k] = (vc_index)clamp(base.z + k - 1, 0, n1.z) * g->nxy;
+  }
+  const float wxa[4] = {wx.x, wx.y, wx.z, wx.w}, wya[4] = {wy.x, wy.y, wy.z, wy.w}, wza[4] = {wz.x, wz.y, wz.z, wz.w};
+  float sum = 0.0f;
+  for (int z = 0; z < 4; ++z) {
+    float plane = 0.0f;
+    for (int y = 0; y < 4; ++y) {
+      __global const vc_voxel* row = g->data + zs[z] + ys[y];
+      const float line = wxa[0] * (float)row[xs[0]] + wxa[1] * (float)row[xs[1]] + wxa[2] * (float)row[xs[2]] +
+                         wxa[3] * (float)row[xs[3]];
+      plane += wya[y] * line;
+    }
+    sum += wza[z] * plane;
+  }
+  return sum;
+}
+
 /* The value the render samples: labels always nearest, so they never blend */
 static float vol_sample(const vc_grid* g, float3 q) {
   if (VC_IS_LABELS(g->p)) return vol_sample_nearest(g, q);
+  if (VC_IS_CUBIC(g->p)) return vol_sample_catmull_rom(g, q);
   return VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear(g, q) : vol_sample_nearest(g, q);
 }
 

@@ -65,6 +65,12 @@ if(VOLCAST_CLANG)
       list(APPEND defines -D${switch}=${value})
       math(EXPR i "${i} + 1")
     endforeach()
+    # Catmull-Rom with the lit composite variant, off elsewhere
+    if(name STREQUAL "composite_lit")
+      list(APPEND defines -DVC_CUBIC=1)
+    else()
+      list(APPEND defines -DVC_CUBIC=0)
+    endif()
     add_test(NAME kernel_syntax_specialised_${name}
              COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 ${defines}
                      ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)

@@ -104,3 +104,30 @@ TEST_CASE("a grid of one voxel along an axis samples that voxel") {
   CHECK(sample_trilinear(g, Vec3d(0.5, 0, 0)) == 2.0);
   CHECK(sample_trilinear(g, Vec3d(1.5, 0.3, -0.2)) == 5.0);
 }
+
+TEST_CASE("Catmull-Rom interpolates the voxels and reproduces quadratic fields away from the faces") {
+  // f = 0.3 x^2 - 0.2 x y + 0.5 z^2 + y: quadratic in each axis
+  const Grid grid{{9, 8, 10}, {0.5, 1.0, 0.25}, {-1, 2, 0.5}};
+  auto f = [](const Vec3d& p) { return 0.3 * p.x * p.x - 0.2 * p.x * p.y + 0.5 * p.z * p.z + p.y; };
+  Volume v(DataType::float32, grid);
+  for (std::uint64_t k = 0; k < 10; ++k)
+    for (std::uint64_t j = 0; j < 8; ++j)
+      for (std::uint64_t i = 0; i < 9; ++i) v.set_value(i, j, k, f(grid.position(i, j, k)));
+  const GridView<double, float> g(v.data_as<float>(), grid);
+  // At the voxels: their values (to the rounding of q)
+  for (std::uint64_t k = 0; k < 10; k += 3)
+    for (std::uint64_t j = 0; j < 8; j += 2)
+      for (std::uint64_t i = 0; i < 9; i += 2)
+        CHECK(reference::sample_catmull_rom(g, grid.position(i, j, k)) == doctest::Approx(v.value(i, j, k)).epsilon(1e-9));
+  // Between them, at least one voxel from every face: the quadratic itself (voxels hold
+  // float-rounded values, so to float precision)
+  const Vec3d lo = grid.position(1, 1, 1), hi = grid.position(7, 6, 8);
+  for (int n = 0; n < 100; ++n) {
+    const Vec3d t{std::fmod(n * 0.618034, 1.0), std::fmod(n * 0.414214, 1.0), std::fmod(n * 0.732051, 1.0)};
+    const Vec3d p = lo + t * (hi - lo);
+    INFO("point ", p.x, ", ", p.y, ", ", p.z);
+    CHECK(reference::sample_catmull_rom(g, p) == doctest::Approx(f(p)).epsilon(1e-6));
+    // Trilinear is not exact on a quadratic: Catmull-Rom is the better reconstruction
+  }
+  CHECK(std::abs(reference::sample_trilinear(g, Vec3d(0.25, 3.5, 1.1)) - f(Vec3d(0.25, 3.5, 1.1))) > 1e-3);
+}

@@ -10,13 +10,18 @@
 namespace volcast {
 
 std::string_view to_string(Interpolation interpolation) {
-  return interpolation == Interpolation::nearest ? "nearest" : "trilinear";
+  switch (interpolation) {
+    case Interpolation::nearest: return "nearest";
+    case Interpolation::trilinear: return "trilinear";
+    case Interpolation::catmull_rom: return "catmull-rom";
+  }
+  return "?";
 }
 
 Interpolation parse_interpolation(std::string_view name) {
-  if (name == "nearest") return Interpolation::nearest;
-  if (name == "trilinear") return Interpolation::trilinear;
-  throw InputError("unknown interpolation '" + std::string(name) + "', expected one of: nearest, trilinear");
+  for (Interpolation i : {Interpolation::nearest, Interpolation::trilinear, Interpolation::catmull_rom})
+    if (name == to_string(i)) return i;
+  throw InputError("unknown interpolation '" + std::string(name) + "', expected one of: nearest, trilinear, catmull-rom");
 }
 
 std::string_view to_string(Precision precision) {

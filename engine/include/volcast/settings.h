@@ -10,7 +10,7 @@
 
 namespace volcast {
 
-enum class Interpolation { nearest, trilinear };
+enum class Interpolation { nearest, trilinear, catmull_rom };
 enum class Precision { float32, float64 };
 enum class RenderMode { composite, isosurface, mip, minip, average };
 enum class Quadrature { midpoint, left, jittered };

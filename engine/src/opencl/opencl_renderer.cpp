@@ -74,8 +74,9 @@ VcRenderParams make_params(const Scene& s) {
   p.width = c.width;
   p.height = c.height;
   p.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
-  p.interpolation =
-      s.render.interpolation == Interpolation::trilinear ? VC_INTERPOLATION_TRILINEAR : VC_INTERPOLATION_NEAREST;
+  p.interpolation = s.render.interpolation == Interpolation::trilinear     ? VC_INTERPOLATION_TRILINEAR
+                    : s.render.interpolation == Interpolation::catmull_rom ? VC_INTERPOLATION_CATMULL_ROM
+                                                                           : VC_INTERPOLATION_NEAREST;
   const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
   p.transfer_kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
   p.has_background = s.render.background ? 1 : 0;
@@ -151,6 +152,7 @@ std::string build_options(const VcRenderParams& p, DataType type, bool specialis
     o += " -DVC_SPECIALISED=1";
     o += " -DVC_PERSPECTIVE=" + std::to_string(p.projection == VC_PROJECTION_PERSPECTIVE ? 1 : 0);
     o += " -DVC_TRILINEAR=" + std::to_string(!labels && p.interpolation == VC_INTERPOLATION_TRILINEAR ? 1 : 0);
+    o += " -DVC_CUBIC=" + std::to_string(!labels && p.interpolation == VC_INTERPOLATION_CATMULL_ROM ? 1 : 0);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
     o += " -DVC_BACKGROUND=" + std::to_string(p.has_background);
     o += " -DVC_MODE=" + std::to_string(p.mode);

@@ -163,6 +163,33 @@ Real sample_trilinear(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
   return lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]);
 }
 
+// Catmull-Rom: i = floor(q) (n - 1 at the last voxel), f = q - i, the tensor product of the
+// weights over voxels i-1 .. i+2 per axis, indices clamped (model section 4).
+template <class Real, class Voxel>
+Real sample_catmull_rom(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
+  const Vec3<Real> q = grid.voxel_coord(p);
+  std::uint64_t idx[3][4];
+  Real w[3][4];
+  for (int a = 0; a < 3; ++a) {
+    const std::uint64_t i = std::min(static_cast<std::uint64_t>(std::floor(q[a])), grid.n[a] - 1);
+    const Real f = q[a] - Real(i), f2 = f * f, f3 = f2 * f;
+    w[a][0] = (-f3 + 2 * f2 - f) / 2;
+    w[a][1] = (3 * f3 - 5 * f2 + 2) / 2;
+    w[a][2] = (-3 * f3 + 4 * f2 + f) / 2;
+    w[a][3] = (f3 - f2) / 2;
+    for (int k = 0; k < 4; ++k) {
+      const std::int64_t j = std::int64_t(i) + k - 1;
+      idx[a][k] = std::uint64_t(std::clamp<std::int64_t>(j, 0, std::int64_t(grid.n[a]) - 1));
+    }
+  }
+  Real sum = 0;
+  for (int z = 0; z < 4; ++z)
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x)
+        sum += w[0][x] * w[1][y] * w[2][z] * grid.voxel(idx[0][x], idx[1][y], idx[2][z]);
+  return sum;
+}
+
 template <class Real>
 struct Sample {
   Vec3<Real> color;  // r, g, b (not premultiplied)

@@ -191,8 +191,9 @@ class ScalarJob {
 
   Real sample(const Vec3<Real>& p) const {
     // Labels are looked up with nearest sampling so they never blend
-    return labels_ || scene_.render.interpolation == Interpolation::nearest ? reference::sample_nearest(grid_, p)
-                                                                            : reference::sample_trilinear(grid_, p);
+    if (labels_ || scene_.render.interpolation == Interpolation::nearest) return reference::sample_nearest(grid_, p);
+    if (scene_.render.interpolation == Interpolation::catmull_rom) return reference::sample_catmull_rom(grid_, p);
+    return reference::sample_trilinear(grid_, p);
   }
 
   reference::Sample<Real> classify_value(Real value) const {
