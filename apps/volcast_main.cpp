@@ -78,16 +78,13 @@ class ProgressBar {
 
 // Parses a flag's value with `parse`, naming the flag in the error.
 template <class Parse>
-auto flag_parse_impl(const char* name, Parse parse, const std::string& value) {
+auto parse_flag(const char* name, Parse parse, const std::string& value) {
   try {
     return parse(value);
   } catch (const InputError& e) {
     throw InputError(std::string(name) + ": " + e.what());
   }
 }
-const auto flag_parse = [](const char* name, auto parse, const std::string& value) {
-  return flag_parse_impl(name, parse, value);
-};
 
 struct RenderArgs {
   std::string scene_path;
@@ -112,16 +109,15 @@ int run_render(const RenderArgs& a) {
   // A quality preset first, so that the explicit flags below refine it
   if (!a.quality.empty()) {
     const Vec3d sp = scene.volume->spacing();
-    scene.render.apply_quality(flag_parse("--quality", parse_quality, a.quality), std::min({sp.x, sp.y, sp.z}));
+    scene.render.apply_quality(parse_flag("--quality", parse_quality, a.quality), std::min({sp.x, sp.y, sp.z}));
   }
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   if (a.step) scene.render.step = *a.step;
   // Accuracy knobs; each parse names the flag on a bad value
-  const auto& flag = flag_parse;
-  if (!a.interpolation.empty()) scene.render.interpolation = flag("--interpolation", parse_interpolation, a.interpolation);
-  if (!a.quadrature.empty()) scene.render.quadrature = flag("--quadrature", parse_quadrature, a.quadrature);
-  if (!a.accumulation.empty()) scene.render.accumulation = flag("--accumulation", parse_accumulation, a.accumulation);
-  if (!a.kernel_math.empty()) scene.render.kernel_math = flag("--kernel-math", parse_kernel_math, a.kernel_math);
+  if (!a.interpolation.empty()) scene.render.interpolation = parse_flag("--interpolation", parse_interpolation, a.interpolation);
+  if (!a.quadrature.empty()) scene.render.quadrature = parse_flag("--quadrature", parse_quadrature, a.quadrature);
+  if (!a.accumulation.empty()) scene.render.accumulation = parse_flag("--accumulation", parse_accumulation, a.accumulation);
+  if (!a.kernel_math.empty()) scene.render.kernel_math = parse_flag("--kernel-math", parse_kernel_math, a.kernel_math);
   if (a.early_termination) scene.render.early_termination = *a.early_termination;
   if (a.seed) scene.render.seed = *a.seed;
   scene.camera.validate("--size/camera");

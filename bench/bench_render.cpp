@@ -31,7 +31,7 @@ std::vector<std::string> split(const std::string& s) {
 
 // Sum over pixels of chord / step: the samples a renderer without skipping takes.
 double effective_samples(const Scene& s) {
-  const reference::CameraRays<double> rays(s.camera, 0.5 * (s.volume->box_lo() + s.volume->box_hi()));
+  const reference::CameraRays<double> rays(s.camera, s.volume->box_centre());
   double total = 0;
   for (int y = 0; y < s.camera.height; ++y)
     for (int x = 0; x < s.camera.width; ++x)

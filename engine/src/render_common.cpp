@@ -47,10 +47,10 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   for (int a = 0; a < 3; ++a) {
     in_float_range("volume.spacing", v.spacing()[a]);
     in_float_range("volume box", v.box_hi()[a] - v.box_lo()[a]);
-    in_float_range("camera.eye", scene.camera.eye[a] - 0.5 * (v.box_lo()[a] + v.box_hi()[a]));
+    in_float_range("camera.eye", scene.camera.eye[a] - v.box_centre()[a]);
   }
   // Positions relative to the box centre (the renderers' frame), and the lights
-  const Vec3d b = 0.5 * (v.box_lo() + v.box_hi());
+  const Vec3d b = v.box_centre();
   for (int a = 0; a < 3; ++a) in_float_range("camera.center", scene.camera.center[a] - b[a]);
   for (std::size_t i = 0; i < scene.lights.size(); ++i)
     for (int a = 0; a < 3; ++a) {

@@ -414,6 +414,16 @@ Material parse_material(const json& m, const Where& at) {
   return mat;
 }
 
+// Render modes a label map cannot serve; "" when the combination is fine.
+std::string mode_transfer_conflict(const Scene& scene) {
+  if (scene.transfer.kind() != TransferFunction::Kind::labels) return "";
+  if (scene.render.mode == RenderMode::isosurface)
+    return "isosurface needs a transfer function of control points (its colour at iso_value), not a label map";
+  if (scene.render.mode == RenderMode::average)
+    return "average blends values, and a blend of labels is no label: use control points, or mip / minip";
+  return "";
+}
+
 }  // namespace
 
 Camera default_camera(const Volume& volume) {
@@ -440,12 +450,8 @@ void Scene::validate() const {
   material.validate();
   if (!is_finite(ambient) || ambient.x < 0 || ambient.y < 0 || ambient.z < 0)
     throw InputError("ambient: must be finite and >= 0");
-  if (render.mode == RenderMode::isosurface && transfer.kind() == TransferFunction::Kind::labels)
-    throw InputError("render.mode: isosurface needs a transfer function of control points (its colour at iso_value), "
-                     "not a label map");
-  if (render.mode == RenderMode::average && transfer.kind() == TransferFunction::Kind::labels)
-    throw InputError("render.mode: average blends values, and a blend of labels is no label: use control points, "
-                     "or mip / minip");
+  const std::string conflict = mode_transfer_conflict(*this);
+  if (!conflict.empty()) throw InputError("render.mode: " + conflict);
 }
 
 double Scene::gradient_threshold() const {
@@ -524,12 +530,8 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   if (root.contains("lights")) scene.lights = parse_lights(root["lights"], top / "lights");
   if (root.contains("ambient")) scene.ambient = as_colour(root["ambient"], top / "ambient");
   if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
-  if (scene.render.mode == RenderMode::isosurface && scene.transfer.kind() == TransferFunction::Kind::labels)
-    (top / "render" / "mode").fail("isosurface needs a transfer function of control points (its colour at iso_value), "
-                                   "not a label map");
-  if (scene.render.mode == RenderMode::average && scene.transfer.kind() == TransferFunction::Kind::labels)
-    (top / "render" / "mode").fail("average blends values, and a blend of labels is no label: use control points, "
-                                   "or mip / minip");
+  const std::string conflict = mode_transfer_conflict(scene);
+  if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   return scene;
 }
 

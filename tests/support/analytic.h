@@ -55,9 +55,9 @@ inline RayL camera_ray_l(const Camera& c, int px, int py) {
   return r;
 }
 
-// Length of the part of the ray (t >= 0) inside the closed box [lo, hi], by clipping the
-// parameter interval against each of the six half-spaces (Cyrus-Beck), 0 on a miss.
-inline long double chord_length_l(const RayL& r, const long double lo[3], const long double hi[3]) {
+// The parameter interval [t0, t1] (t >= 0) of the ray inside the closed box [lo, hi], by
+// clipping it against each of the six half-spaces (Cyrus-Beck); t1 <= t0 on a miss.
+inline std::pair<long double, long double> chord_l(const RayL& r, const long double lo[3], const long double hi[3]) {
   long double t0 = 0, t1 = INFINITY;
   for (int a = 0; a < 3; ++a) {
     // Half-space x_a >= lo_a: o + t d >= lo; and x_a <= hi_a
@@ -65,7 +65,7 @@ inline long double chord_length_l(const RayL& r, const long double lo[3], const 
     for (const auto& hs : half_spaces) {
       const long double slope = hs[0], offset = hs[1];  // offset + t * slope >= 0
       if (slope == 0) {
-        if (offset < 0) return 0;
+        if (offset < 0) return {1, 0};
       } else if (slope > 0) {
         t0 = std::max(t0, -offset / slope);
       } else {
@@ -73,26 +73,13 @@ inline long double chord_length_l(const RayL& r, const long double lo[3], const 
       }
     }
   }
-  return t1 > t0 ? t1 - t0 : 0;
+  return {t0, t1};
 }
 
-}  // namespace volcast::test
-
-namespace volcast::test {
-
-// The parameter interval [t0, t1] (t >= 0) of the ray inside the closed box; t1 <= t0 on a miss.
-inline std::pair<long double, long double> chord_l(const RayL& r, const long double lo[3], const long double hi[3]) {
-  long double t0 = 0, t1 = INFINITY;
-  for (int a = 0; a < 3; ++a) {
-    if (r.d[a] == 0) {
-      if (r.o[a] < lo[a] || r.o[a] > hi[a]) return {1, 0};
-      continue;
-    }
-    const long double ta = (lo[a] - r.o[a]) / r.d[a], tb = (hi[a] - r.o[a]) / r.d[a];
-    t0 = std::max(t0, std::min(ta, tb));
-    t1 = std::min(t1, std::max(ta, tb));
-  }
-  return {t0, t1};
+// Length of the part of the ray (t >= 0) inside the closed box, 0 on a miss.
+inline long double chord_length_l(const RayL& r, const long double lo[3], const long double hi[3]) {
+  const auto [t0, t1] = chord_l(r, lo, hi);
+  return t1 > t0 ? t1 - t0 : 0;
 }
 
 }  // namespace volcast::test

@@ -46,6 +46,7 @@ struct Grid {
 
   Vec3d box_lo() const { return origin; }
   Vec3d box_hi() const;
+  Vec3d box_centre() const { return 0.5 * (box_lo() + box_hi()); }
   std::uint64_t voxel_count() const { return dims[0] * dims[1] * dims[2]; }
   // World position of voxel (i, j, k).
   Vec3d position(std::uint64_t i, std::uint64_t j, std::uint64_t k) const;
@@ -63,6 +64,7 @@ class Volume {
   Vec3d origin() const { return grid_.origin; }
   Vec3d box_lo() const { return grid_.box_lo(); }
   Vec3d box_hi() const { return grid_.box_hi(); }
+  Vec3d box_centre() const { return grid_.box_centre(); }  // the renderers' coordinate origin
   std::uint64_t voxel_count() const { return grid_.voxel_count(); }
   std::uint64_t size_bytes() const { return voxel_count() * bytes_per_voxel(type_); }
 

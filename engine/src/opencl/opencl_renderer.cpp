@@ -53,7 +53,7 @@ VcRenderParams make_params(const Scene& s) {
   const Camera& c = s.camera;
   // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
   // in double, then rounded to float; the anchor plane through b without cancellation
-  const Vec3d b = 0.5 * (v.box_lo() + v.box_hi());
+  const Vec3d b = v.box_centre();
   const double along = dot(c.center - b, c.w());
   p.anchor_distance = vc_f32(length(c.eye - c.center) + along);
   put4(p.anchor, (c.center - b) - along * c.w());
@@ -132,7 +132,7 @@ std::vector<float> light_table(const Scene& s) {
   std::vector<float> t;
   for (const Light& l : s.lights) {
     const bool point = l.type == Light::Type::point;
-    const Vec3d g = point ? l.position - 0.5 * (s.volume->box_lo() + s.volume->box_hi()) : -normalize(l.direction);
+    const Vec3d g = point ? l.position - s.volume->box_centre() : -normalize(l.direction);
     for (double x : {g.x, g.y, g.z, double(point ? VC_LIGHT_POINT : VC_LIGHT_DIRECTIONAL), l.intensity.x,
                      l.intensity.y, l.intensity.z, 0.0})
       t.push_back(float(x));

@@ -29,7 +29,7 @@ class ScalarJob {
   ScalarJob(const Scene& scene, Image& image)
       : scene_(scene),
         image_(image),
-        centre_(0.5 * (scene.volume->box_lo() + scene.volume->box_hi())),
+        centre_(scene.volume->box_centre()),
         grid_(scene.volume->data_as<Voxel>(), shifted(scene.volume->grid(), centre_)),
         rays_(scene.camera, centre_, centre_),
         lo_(scene.volume->box_lo() - centre_),
