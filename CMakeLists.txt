@@ -28,6 +28,7 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 if(VOLCAST_WITH_OPENCL)
+find_package(DCMTK CONFIG REQUIRED)  # DICOM series (engine/src/io/dicom.cpp); Debian's libdcmtk-dev
   find_package(OpenCL)
   find_path(VOLCAST_OPENCL_HPP_DIR CL/opencl.hpp HINTS ${OpenCL_INCLUDE_DIRS})
   if(NOT OpenCL_FOUND OR NOT VOLCAST_OPENCL_HPP_DIR)

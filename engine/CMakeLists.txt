@@ -5,6 +5,7 @@ add_library(volcast_engine STATIC
   src/generators.cpp
   src/image.cpp
   src/io/atomic_file.cpp
+  src/io/dicom.cpp
   src/io/exr.cpp
   src/io/metaimage.cpp
   src/io/nifti.cpp
@@ -31,7 +32,8 @@ target_include_directories(volcast_engine
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(volcast_engine
   PUBLIC Threads::Threads
-  PRIVATE volcast::warnings OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB nlohmann_json::nlohmann_json)
+  PRIVATE volcast::warnings OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB nlohmann_json::nlohmann_json
+          DCMTK::dcmdata DCMTK::dcmjpeg DCMTK::dcmjpls)  # DICOM: parsing, RLE; JPEG; JPEG-LS decoders
 
 # The OpenCL backend, with the kernels embedded in the library at build time
 set(VOLCAST_KERNELS raycast.cl layout_probe.cl)

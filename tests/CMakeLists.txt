@@ -6,6 +6,7 @@ add_executable(volcast_tests
   test_opencl.cpp
   test_cli.cpp
   test_image_io.cpp
+  test_dicom.cpp
   test_integrate.cpp
   test_intersect.cpp
   test_metaimage.cpp

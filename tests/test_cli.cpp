@@ -345,3 +345,31 @@ TEST_CASE("volcast convert round-trips a volume through .nrrd, .mha and .raw wit
   CHECK(same.exit_code == 1);
   CHECK(same.output.find("is the input") != std::string::npos);
 }
+
+TEST_CASE("volcast info, convert and render take a DICOM directory; a bad series exits 1 naming the file") {
+  test::TempDir dir;
+  const std::string data = std::string(VOLCAST_SOURCE_DIR) + "/tests/data/dicom";
+  const Run info = run_cli("info '" + data + "/ct_int16/'");
+  INFO(info.output);
+  CHECK(info.exit_code == 0);
+  CHECK(info.output.find("4 x 3 x 5") != std::string::npos);
+  CHECK(info.output.find("int16") != std::string::npos);
+  // -> converted to NRRD, the same voxels
+  const Run convert = run_cli("convert '" + data + "/ct_int16' '" + dir.file("ct.nrrd") + "'");
+  INFO(convert.output);
+  REQUIRE(convert.exit_code == 0);
+  const Volume a = *load_scene(data + "/ct_int16").volume, b = *load_scene(dir.file("ct.nrrd")).volume;
+  CHECK(b.dims() == a.dims());
+  CHECK(b.spacing() == a.spacing());
+  CHECK(b.origin() == a.origin());
+  CHECK(b.value(3, 2, 4) == a.value(3, 2, 4));
+  const Run render = run_cli("render '" + data + "/ct_int16' --size 16x12 -q -o '" + dir.file("ct.exr") + "'");
+  INFO(render.output);
+  CHECK(render.exit_code == 0);
+  CHECK(read_exr(dir.file("ct.exr")).width() == 16);
+  const Run bad = run_cli("info '" + data + "/bad/missing_slice'");
+  INFO(bad.output);
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.output.find("volcast: error: ") != std::string::npos);
+  CHECK(bad.output.find("not evenly spaced (missing slices?)") != std::string::npos);
+}

@@ -173,8 +173,10 @@ ParsedVolume parse_volume(const json& v, const Where& at, const std::string& bas
   if (has_gen == has_file) at.fail("expected exactly one of 'generator' or 'file'");
   ParsedVolume out;
 
-  if (has_file && !io::format_of(as_string(v["file"], at / "file")).empty()) {
-    // A file format that carries its own geometry (NRRD, MetaImage, NIfTI): nothing else
+  // A format that carries its own geometry (NRRD, MetaImage, NIfTI, DICOM): nothing else. A
+  // directory (DICOM) given with raw keys stays a raw file, which it cannot be
+  const std::string format = has_file ? io::format_of(resolve(base_dir, as_string(v["file"], at / "file"))) : "";
+  if (!format.empty() && !(format == "dicom" && (v.contains("dims") || v.contains("dtype")))) {
     check_keys(v, at, {"file"});
     const std::string path = resolve(base_dir, as_string(v["file"], at / "file"));
     try {
@@ -560,14 +562,17 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   return scene;
 }
 
-Scene load_scene(const std::string& path) {
+Scene load_scene(const std::string& given) {
+  // (a directory's trailing slashes dropped, so that it has a name)
+  std::string path = given;
+  while (path.size() > 1 && path.back() == '/') path.pop_back();
   const std::size_t slash = path.find_last_of('/');
   // (a file in "/" has the directory "/", not "")
   const std::string dir = slash == std::string::npos ? "" : slash == 0 ? "/" : path.substr(0, slash);
   // A volume file on its own: the scene of defaults around it (README, "volume files")
   if (!io::format_of(path).empty()) {
     // (a dark background, so the default white opacity ramp shows)
-    json scene = {{"volume", {{"file", slash == std::string::npos ? path : path.substr(slash + 1)}}},
+    json scene = {{"volume", {{"file", slash == std::string::npos ? path : path == "/" ? "." : path.substr(slash + 1)}}},
                   {"render", {{"background", {0.02, 0.02, 0.03}}}}};
     return parse_scene(scene.dump(), path, dir);
   }

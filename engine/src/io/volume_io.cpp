@@ -231,6 +231,9 @@ std::string format_of(const std::string& path) {
   if (ends(".nrrd") || ends(".nhdr")) return "nrrd";
   if (ends(".mha") || ends(".mhd")) return "metaimage";
   if (ends(".nii") || ends(".nii.gz")) return "nifti";
+  // DICOM slices seldom carry an extension: a directory, or a file with the preamble, is one
+  struct stat st {};
+  if (ends(".dcm") || (::stat(path.c_str(), &st) == 0 && (S_ISDIR(st.st_mode) || is_dicom_file(path)))) return "dicom";
   return "";
 }
 
@@ -239,7 +242,10 @@ Volume read_volume_file(const std::string& path, std::vector<std::string>* warni
   if (f == "nrrd") return read_nrrd(path, warnings);
   if (f == "metaimage") return read_metaimage(path, warnings);
   if (f == "nifti") return read_nifti(path, warnings);
-  throw InputError("volume file '" + path + "': unknown format (expected .nrrd, .nhdr, .mha, .mhd, .nii or .nii.gz)");
+  if (f == "dicom") return read_dicom_series(path, warnings);
+  throw InputError("volume file '" + path +
+                   "': unknown format (expected .nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, a DICOM file or a directory of "
+                   "DICOM slices)");
 }
 
 }  // namespace volcast::io

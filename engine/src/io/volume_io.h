@@ -43,7 +43,8 @@ double parse_number(const std::string& text, const std::string& what);
 std::uint64_t parse_count(const std::string& text, const std::string& what);
 
 // The volume in `path`, by its extension: .nrrd/.nhdr (NRRD), .mha/.mhd (MetaImage),
-// .nii/.nii.gz (NIfTI-1). `format_of` returns "" for anything else.
+// .nii/.nii.gz (NIfTI-1); else DICOM for a .dcm file, a directory, or a file with the DICOM
+// preamble ("DICM" at byte 128). `format_of` returns "" for anything else.
 std::string format_of(const std::string& path);
 Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings);
 
@@ -51,6 +52,12 @@ Volume read_volume_file(const std::string& path, std::vector<std::string>* warni
 Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings);
 Volume read_metaimage(const std::string& path, std::vector<std::string>* warnings);
 Volume read_nifti(const std::string& path, std::vector<std::string>* warnings);
+
+// The DICOM series in the directory `path`, or, for a file, the series of that file in its
+// directory (README.md, "volume files"). Files that are not DICOM images are skipped.
+Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings);
+// Whether `path` starts with the 128-byte preamble and "DICM" of a DICOM Part 10 file.
+bool is_dicom_file(const std::string& path);
 
 }  // namespace volcast::io
 

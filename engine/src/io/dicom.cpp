@@ -1,0 +1,420 @@
+// DICOM series through DCMTK: the single-frame slices of one series in a directory (not its
+// subdirectories), stacked by their position along the slice normal, with RescaleSlope and
+// RescaleIntercept applied (Hounsfield units for CT).
+//
+// The world frame is DICOM's patient frame (LPS, millimetres) as the files give it, as the
+// other readers take their file's frame: rows must run along +x and columns along +y (axial
+// slices); oblique, flipped or permuted orientations are refused until volumes carry a
+// transform. Every error names the file (or the directory) and the tag.
+#include <dcmtk/config/osconfig.h>  // first, as DCMTK requires
+#include <dcmtk/dcmdata/dccodec.h>
+#include <dcmtk/dcmdata/dcdeftag.h>
+#include <dcmtk/dcmdata/dcdict.h>
+#include <dcmtk/dcmdata/dcfilefo.h>
+#include <dcmtk/dcmdata/dcpixel.h>
+#include <dcmtk/dcmdata/dcrledrg.h>
+#include <dcmtk/dcmdata/dcxfer.h>
+#include <dcmtk/dcmjpeg/djdecode.h>
+#include <dcmtk/dcmjpls/djdecode.h>
+#include <dcmtk/oflog/oflog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <type_traits>
+
+#include "format.h"
+#include "io/volume_io.h"
+#include "volcast/error.h"
+
+namespace volcast::io {
+
+namespace {
+
+constexpr double kCosineTolerance = 1e-4;  // direction cosines this close to 0 or 1 are axis-aligned
+// Slice gaps may differ from the series' spacing (and slices sit off the stack's axis) by 1%
+// of the spacing or 0.01 mm, whichever is larger
+double tolerance(double spacing) { return std::max(0.01 * spacing, 0.01); }
+
+// DCMTK, once per process: its console log off (volcast reports every error itself), and
+// the decoders it has for compressed transfer syntaxes (RLE, JPEG, JPEG-LS) registered
+void init_dcmtk() {
+  [[maybe_unused]] static const bool once = [] {
+    OFLog::getLogger("dcmtk").setLogLevel(OFLogger::OFF_LOG_LEVEL);
+    DcmRLEDecoderRegistration::registerCodecs();
+    DJDecoderRegistration::registerCodecs();
+    DJLSDecoderRegistration::registerCodecs();
+    return true;
+  }();
+}
+
+std::string tag_name(const DcmTagKey& key) { return std::string(DcmTag(key).getTagName()) + " " + key.toString().c_str(); }
+
+// The `count` numbers of `key` (any numeric or decimal-string VR), or throws naming the tag
+std::vector<double> numbers(DcmItem& ds, const DcmTagKey& key, unsigned long count, const std::string& what) {
+  DcmElement* e = nullptr;
+  if (ds.findAndGetElement(key, e).bad() || e->getLength() == 0)
+    throw InputError(what + ": " + tag_name(key) + " is missing");
+  if (e->getVM() != count)
+    throw InputError(what + ": " + tag_name(key) + " has " + std::to_string(e->getVM()) + " values, expected " +
+                     std::to_string(count));
+  std::vector<double> v(count);
+  for (unsigned long i = 0; i < count; ++i) {
+    OFString s;
+    e->getOFString(s, i);
+    v[i] = parse_number(s.c_str(), what + ": " + tag_name(key));
+  }
+  return v;
+}
+
+// What every slice of a series must share, compared in this order (tolerance: absolute)
+struct SharedTag {
+  DcmTagKey key;
+  unsigned long count;
+  double tolerance;
+};
+const SharedTag kShared[] = {{DCM_Rows, 1, 0},          {DCM_Columns, 1, 0},
+                             {DCM_SamplesPerPixel, 1, 0}, {DCM_BitsAllocated, 1, 0},
+                             {DCM_BitsStored, 1, 0},    {DCM_HighBit, 1, 0},
+                             {DCM_PixelRepresentation, 1, 0}, {DCM_PixelSpacing, 2, 1e-4},
+                             {DCM_ImageOrientationPatient, 6, kCosineTolerance}};
+enum { kRows, kColumns, kSamples, kBitsAllocated, kBitsStored, kHighBit, kSigned, kPixelSpacing, kOrientation };
+
+// One image file: its dataset (the pixel data stay in the file until read) and its place
+struct Slice {
+  std::string file;
+  std::unique_ptr<DcmFileFormat> dcm;
+  std::string series;                       // SeriesInstanceUID ("" when absent)
+  std::vector<std::vector<double>> shared;  // the kShared values
+  Vec3d position;                           // ImagePositionPatient
+  double along = 0;                         // the position along the slice normal
+  double slope = 1, intercept = 0;
+  DcmDataset& ds() const { return *dcm->getDataset(); }
+  std::string what() const { return "DICOM file '" + file + "'"; }
+};
+
+// After a failed load: when the file ends inside its pixel data, an error with both sizes.
+// DCMTK keeps the element it was reading but not where it started, so the element's header
+// (its tag and declared length, in any of the three encodings) is looked up in the bytes.
+[[noreturn]] void throw_load_error(const Slice& s, const OFCondition& c) {
+  DcmElement* pixels = nullptr;
+  if (s.ds().findAndGetElement(DCM_PixelData, pixels).good() && pixels->getLength() != 0xffffffff) {
+    const std::uint32_t declared = pixels->getLength();
+    const std::vector<std::uint8_t> b = read_file_bytes(s.file);
+    auto u32 = [&](std::size_t at, bool big) {
+      return big ? std::uint32_t(b[at]) << 24 | std::uint32_t(b[at + 1]) << 16 | std::uint32_t(b[at + 2]) << 8 | b[at + 3]
+                 : std::uint32_t(b[at + 3]) << 24 | std::uint32_t(b[at + 2]) << 16 | std::uint32_t(b[at + 1]) << 8 | b[at];
+    };
+    for (std::size_t at = b.size() >= 12 ? b.size() - 12 : 0; at-- > 0;) {
+      const bool le = b[at] == 0xe0 && b[at + 1] == 0x7f && b[at + 2] == 0x10 && b[at + 3] == 0x00;
+      const bool be = b[at] == 0x7f && b[at + 1] == 0xe0 && b[at + 2] == 0x00 && b[at + 3] == 0x10;
+      const std::size_t start = (le && u32(at + 4, false) == declared) ? at + 8
+                                : ((le || be) && u32(at + 8, be) == declared) ? at + 12 : 0;
+      if (start > 0)
+        throw InputError(s.what() + ": the pixel data, " + tag_name(DCM_PixelData) + ", are truncated: the file ends after " +
+                         std::to_string(b.size() - start) + " of the " + std::to_string(declared) + " bytes declared");
+    }
+  }
+  throw InputError(s.what() + ": cannot parse it (DCMTK: " + c.text() + ")");
+}
+
+// The slice in `file`, or nothing when it is not a DICOM image (no DICOM preamble, or no
+// pixel data: a DICOMDIR, a report, a structure set)
+std::optional<Slice> read_slice(const std::string& file) {
+  if (!is_dicom_file(file)) return std::nullopt;
+  Slice s;
+  s.file = file;
+  s.dcm = std::make_unique<DcmFileFormat>();
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(file, ec);
+  if (!ec) check_fits_in_memory(size, s.what());  // what DCMTK may hold of it
+  // Elements longer than 4096 bytes (the pixel data) are read from the file when needed
+  const OFCondition c = s.dcm->loadFile(file.c_str(), EXS_Unknown, EGL_noChange, 4096, ERM_fileOnly);
+  if (c.bad()) throw_load_error(s, c);
+  if (!s.ds().tagExists(DCM_PixelData)) return std::nullopt;
+  OFString uid;
+  if (s.ds().findAndGetOFString(DCM_SeriesInstanceUID, uid).good()) s.series = uid.c_str();
+  return s;
+}
+
+// The geometry and pixel layout of a slice of the series being read
+void read_geometry(Slice& s) {
+  DcmDataset& ds = s.ds();
+  Sint32 frames = 1;
+  if (ds.findAndGetSint32(DCM_NumberOfFrames, frames).good() && frames != 1)
+    throw InputError(s.what() + ": " + tag_name(DCM_NumberOfFrames) + " is " + std::to_string(frames) +
+                     ": multi-frame images are not supported, only series of single-frame slices");
+  for (const SharedTag& t : kShared) s.shared.push_back(numbers(ds, t.key, t.count, s.what()));
+  const std::vector<double> p = numbers(ds, DCM_ImagePositionPatient, 3, s.what());
+  s.position = Vec3d(p[0], p[1], p[2]);
+  if (ds.tagExists(DCM_RescaleSlope)) s.slope = numbers(ds, DCM_RescaleSlope, 1, s.what())[0];
+  if (ds.tagExists(DCM_RescaleIntercept)) s.intercept = numbers(ds, DCM_RescaleIntercept, 1, s.what())[0];
+  if (s.slope == 0) throw InputError(s.what() + ": " + tag_name(DCM_RescaleSlope) + " is 0");
+  if (ds.tagExists(DCM_ModalityLUTSequence))
+    throw InputError(s.what() + ": " + tag_name(DCM_ModalityLUTSequence) +
+                     " is not supported (only RescaleSlope and RescaleIntercept)");
+}
+
+std::string values(const std::vector<double>& v) {
+  std::string out;
+  for (double d : v) out += (out.empty() ? "" : "\\") + num(d);
+  return out;
+}
+
+// Checks what the slices share and that the first slice's layout is one volcast reads
+void check_layout(const std::vector<Slice>& slices, const std::string& what) {
+  const Slice& first = slices.front();
+  for (const Slice& s : slices)
+    for (std::size_t t = 0; t < std::size(kShared); ++t)
+      for (std::size_t i = 0; i < kShared[t].count; ++i)
+        if (!(std::abs(s.shared[t][i] - first.shared[t][i]) <= kShared[t].tolerance))
+          throw InputError(what + ": the slices differ in " + tag_name(kShared[t].key) + ": '" + first.file + "' has " +
+                           values(first.shared[t]) + ", '" + s.file + "' has " + values(s.shared[t]));
+  const std::vector<std::vector<double>>& v = first.shared;
+  auto fail = [&](int t, const std::string& why) {
+    throw InputError(first.what() + ": " + tag_name(kShared[t].key) + " is " + values(v[std::size_t(t)]) + ": " + why);
+  };
+  if (v[kRows][0] < 1) fail(kRows, "expected at least 1");
+  if (v[kColumns][0] < 1) fail(kColumns, "expected at least 1");
+  if (v[kSamples][0] != 1) fail(kSamples, "only single-sample (grey-scale) images are supported, not colour");
+  const double bits = v[kBitsAllocated][0], stored = v[kBitsStored][0], high = v[kHighBit][0];
+  if (bits != 8 && bits != 16 && bits != 32) fail(kBitsAllocated, "expected 8, 16 or 32");
+  if (stored < 1 || stored > bits) fail(kBitsStored, "expected 1 to BitsAllocated (" + num(bits) + ")");
+  if (high < stored - 1 || high >= bits)
+    fail(kHighBit, "expected BitsStored - 1 (" + num(stored - 1) + ") to BitsAllocated - 1");
+  if (v[kSigned][0] != 0 && v[kSigned][0] != 1) fail(kSigned, "expected 0 (unsigned) or 1 (signed)");
+  for (double d : v[kPixelSpacing])
+    if (!(d > 0)) fail(kPixelSpacing, "spacings must be > 0");
+  // Rows along +x, columns along +y: anything else needs a transform the grid lacks
+  const std::vector<double>& o = v[kOrientation];
+  auto is = [](double a, double b) { return std::abs(a - b) <= kCosineTolerance; };
+  if (!(is(o[0], 1) && is(o[1], 0) && is(o[2], 0) && is(o[3], 0) && is(o[4], 1) && is(o[5], 0))) {
+    const bool aligned = std::all_of(o.begin(), o.end(), [&](double c) { return is(c, 0) || is(std::abs(c), 1); });
+    fail(kOrientation, aligned ? "rows or columns run along another axis or backwards (a coronal, sagittal or flipped "
+                                 "series); only axial slices with rows along +x and columns along +y are supported "
+                                 "until volumes carry a transform"
+                               : "the slices are oblique (rotated); only axis-aligned slices with rows along +x and "
+                                 "columns along +y are supported until volumes carry a transform");
+  }
+}
+
+// Sorts the slices along the normal and returns the spacing between them, checking that
+// they are evenly spaced (no slice missing), distinct, and stacked along the normal
+double stack(std::vector<Slice>& slices, const std::string& what) {
+  const std::vector<double>& o = slices.front().shared[kOrientation];
+  const Vec3d row(o[0], o[1], o[2]), column(o[3], o[4], o[5]);
+  const Vec3d normal = cross(row, column);
+  for (Slice& s : slices) s.along = dot(s.position, normal);
+  std::sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) { return a.along < b.along; });
+  const std::size_t n = slices.size();
+  if (n == 1) {
+    // One slice: the slice spacing, or the thickness, or 1
+    for (const DcmTagKey& key : {DCM_SpacingBetweenSlices, DCM_SliceThickness})
+      if (slices[0].ds().tagExists(key)) {
+        const double d = numbers(slices[0].ds(), key, 1, slices[0].what())[0];
+        if (d > 0) return d;
+      }
+    return 1;
+  }
+  auto where = [](const Slice& s) { return "'" + s.file + "' (at " + num(s.along) + " mm)"; };
+  std::vector<double> gaps(n - 1);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    gaps[i] = slices[i + 1].along - slices[i].along;
+    if (gaps[i] < 1e-4)
+      throw InputError(what + ": slices " + where(slices[i]) + " and " + where(slices[i + 1]) +
+                       " are at the same position; several images per position (time points, echoes) are not supported");
+  }
+  // The expected gap is the median one: missing slices make a few gaps larger
+  std::vector<double> sorted = gaps;
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+  const double expected = sorted[sorted.size() / 2];
+  for (std::size_t i = 0; i + 1 < n; ++i)
+    if (std::abs(gaps[i] - expected) > tolerance(expected))
+      throw InputError(what + ": the slices are not evenly spaced (missing slices?): the gap between " + where(slices[i]) +
+                       " and " + where(slices[i + 1]) + " is " + num(gaps[i]) + " mm, the series' spacing is " +
+                       num(expected) + " mm (" + std::to_string(n) + " slices from " + num(slices.front().along) +
+                       " to " + num(slices.back().along) + " mm)");
+  // Each slice's in-plane offset from the first must be zero (no gantry tilt or shear)
+  const std::vector<double>& ps = slices.front().shared[kPixelSpacing];
+  for (const Slice& s : slices) {
+    const Vec3d d = s.position - slices.front().position;
+    if (std::abs(dot(d, row)) > tolerance(ps[1]) || std::abs(dot(d, column)) > tolerance(ps[0]))
+      throw InputError(what + ": slice '" + s.file + "' is shifted in-plane by (" + num(dot(d, row)) + ", " +
+                       num(dot(d, column)) + ") mm from '" + slices.front().file +
+                       "' (a tilted gantry or a sheared stack); not supported until volumes carry a transform");
+  }
+  return (slices.back().along - slices.front().along) / double(n - 1);
+}
+
+// Decodes a slice's frame into `dst` (columns x rows floats) as slope x stored + intercept
+void read_pixels(const Slice& s, float* dst, double& lo, double& hi, bool& integral, bool& rounded,
+                 std::vector<std::string>* warnings) {
+  DcmDataset& ds = s.ds();
+  const DcmXfer xfer(ds.getOriginalXfer());
+  if (xfer.isEncapsulated() && !DcmCodecList::canChangeCoding(xfer.getXfer(), EXS_LittleEndianExplicit))
+    throw InputError(s.what() + ": transfer syntax " + xfer.getXferID() + " (" + xfer.getXferName() +
+                     ") is not supported; volcast decodes uncompressed, deflated, RLE, JPEG and JPEG-LS data");
+  const std::vector<std::vector<double>>& v = s.shared;
+  const std::size_t count = std::size_t(v[kRows][0]) * std::size_t(v[kColumns][0]);
+  const std::size_t bytes = std::size_t(v[kBitsAllocated][0]) / 8;
+  DcmElement* pixels = nullptr;
+  ds.findAndGetElement(DCM_PixelData, pixels);
+  // Uncompressed: the declared length against the frame's (padded to even length)
+  const std::uint64_t need = count * bytes, held = pixels->getLength();
+  if (!xfer.isEncapsulated() && held < need)
+    throw InputError(s.what() + ": the pixel data, " + tag_name(DCM_PixelData) + ", hold " + std::to_string(held) +
+                     " bytes, fewer than Rows x Columns x BitsAllocated / 8 = " + std::to_string(need));
+  if (!xfer.isEncapsulated() && held > need + need % 2 && warnings)
+    warnings->push_back(s.what() + ": the pixel data, " + tag_name(DCM_PixelData) + ", hold " + std::to_string(held) +
+                        " bytes, more than Rows x Columns x BitsAllocated / 8 = " + std::to_string(need) +
+                        "; the rest is ignored");
+  std::vector<std::uint8_t> frame(count * bytes + 1);  // (+1: DCMTK may pad to even length)
+  Uint32 fragment = 0;
+  OFString colour;
+  const OFCondition c = pixels->getUncompressedFrame(&ds, 0, fragment, frame.data(), Uint32(frame.size()), colour);
+  if (c.bad())
+    throw InputError(s.what() + ": cannot decode the pixel data (" + xfer.getXferName() + "; DCMTK: " + c.text() + ")");
+  // The stored value: BitsStored bits ending at HighBit, two's complement when signed
+  const unsigned stored_bits = unsigned(v[kBitsStored][0]), shift = unsigned(v[kHighBit][0]) + 1 - stored_bits;
+  const std::uint64_t mask = (std::uint64_t(1) << stored_bits) - 1;
+  const bool is_signed = v[kSigned][0] == 1;
+  // DCMTK gives the frame in host byte order, swapping 16-bit words (the VR is OW): 32-bit
+  // values from big-endian data then have their halves swapped
+  const bool swap_halves = bytes == 4 && xfer.isBigEndian();
+  for (std::size_t i = 0; i < count; ++i) {
+    std::uint32_t raw = 0;
+    if (bytes == 1) raw = frame[i];
+    else if (bytes == 2) { std::uint16_t w; std::memcpy(&w, &frame[2 * i], 2); raw = w; }
+    else std::memcpy(&raw, &frame[4 * i], 4);
+    if (swap_halves) raw = raw >> 16 | raw << 16;
+    const std::uint64_t u = (raw >> shift) & mask;
+    const double stored = is_signed && (u >> (stored_bits - 1)) ? double(u) - std::ldexp(1.0, int(stored_bits)) : double(u);
+    const double value = s.slope * stored + s.intercept;
+    lo = std::min(lo, value);
+    hi = std::max(hi, value);
+    const bool whole = value == std::floor(value);
+    integral = integral && whole;
+    dst[i] = float(value);
+    rounded = rounded || (whole && double(dst[i]) != value);
+  }
+}
+
+}  // namespace
+
+bool is_dicom_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[132] = {};
+  return in.read(head, sizeof head) && std::memcmp(head + 128, "DICM", 4) == 0;
+}
+
+Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings) {
+  namespace fs = std::filesystem;
+  init_dcmtk();
+  if (!dcmDataDict.isDictionaryLoaded())
+    throw InputError("DICOM series '" + path +
+                     "': DCMTK's data dictionary is not loaded (set DCMDICTPATH, or reinstall libdcmtk17)");
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st))
+    throw InputError("cannot open DICOM series '" + path + "': " + (ec ? ec.message() : "No such file or directory"));
+
+  // A file stands for its series in its directory
+  std::optional<std::string> wanted;
+  if (!fs::is_directory(st)) {
+    if (!fs::is_regular_file(st)) throw InputError("DICOM file '" + path + "' is not a regular file");
+    const std::optional<Slice> s = read_slice(path);
+    if (!s)
+      throw InputError("DICOM file '" + path + "': " +
+                       (is_dicom_file(path) ? "not an image (it has no " + tag_name(DCM_PixelData) + ")"
+                                            : "not a DICOM file (no 'DICM' at byte 128)"));
+    wanted = s->series;
+  }
+  const fs::path parent = fs::path(path).parent_path();
+  const std::string dir = !wanted ? path : parent.empty() ? "." : parent.string();
+  const std::string what = "DICOM series '" + dir + "'";
+
+  // The images in the directory (not its subdirectories) by series, in name order
+  std::vector<fs::path> files;
+  std::vector<std::string> subdirs;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->is_directory(ec)) subdirs.push_back(it->path().filename().string());
+    else if (it->is_regular_file(ec)) files.push_back(it->path());
+  }
+  if (ec) throw InputError("cannot list " + what + ": " + ec.message());
+  std::sort(files.begin(), files.end());
+  std::sort(subdirs.begin(), subdirs.end());
+  std::map<std::string, std::vector<Slice>> series;
+  for (const fs::path& f : files)
+    if (std::optional<Slice> s = read_slice(f.string())) series[s->series].push_back(std::move(*s));
+  if (series.empty()) {
+    std::string listed;
+    for (std::size_t i = 0; i < subdirs.size() && i < 8; ++i) listed += (i ? ", " : "") + subdirs[i];
+    throw InputError("no DICOM images in '" + dir + "' (" +
+                     (files.empty() ? "it holds no files" : "none of its " + std::to_string(files.size()) + " files is one") +
+                     (subdirs.empty() ? "" : "; subdirectories are not searched, and it has " + listed) +
+                     (subdirs.size() > 8 ? ", ..." : "") + ")");
+  }
+  if (!wanted && series.size() > 1) {
+    std::string listed;
+    for (const auto& [uid, in] : series)
+      listed += std::string(listed.empty() ? "" : "; ") + (uid.empty() ? "none" : uid) + ": " + std::to_string(in.size()) +
+                " slices, e.g. '" + in.front().file + "'";
+    throw InputError(what + ": mixed series, " + std::to_string(series.size()) + " different " +
+                     tag_name(DCM_SeriesInstanceUID) + " (" + listed +
+                     "); give a directory of one series, or one of its files to read that series");
+  }
+  std::vector<Slice> slices = std::move(series[wanted.value_or(series.begin()->first)]);
+
+  // The grid: columns along x, rows along y, slices along z
+  for (Slice& s : slices) read_geometry(s);
+  check_layout(slices, what);
+  const double slice_spacing = stack(slices, what);
+  const std::vector<std::vector<double>>& v = slices.front().shared;
+  Grid grid;
+  grid.dims = {std::uint64_t(v[kColumns][0]), std::uint64_t(v[kRows][0]), slices.size()};
+  // PixelSpacing is (between rows, between columns): y first
+  grid.spacing = Vec3d(v[kPixelSpacing][1], v[kPixelSpacing][0], slice_spacing);
+  grid.origin = slices.front().position;
+
+  // The rescaled values as float32 (room for a narrower copy checked first), slice by slice
+  check_fits_in_memory(checked_volume_bytes(grid.dims, DataType::float32, what) +
+                           checked_volume_bytes(grid.dims, DataType::int16, what),
+                       what);
+  Volume f(DataType::float32, grid);
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  bool integral = true, rounded = false;
+  const std::uint64_t plane = grid.dims[0] * grid.dims[1];
+  for (std::size_t k = 0; k < slices.size(); ++k) {
+    read_pixels(slices[k], f.data_as<float>() + k * plane, lo, hi, integral, rounded, warnings);
+    slices[k].dcm.reset();
+  }
+  if (rounded && warnings)
+    warnings->push_back(what + ": rescaled values " + num(lo) + " to " + num(hi) +
+                        " are kept as float32 (integers beyond 2^24 round to float's precision)");
+
+  // Kept as the smallest type that holds every value exactly
+  const DataType type = !integral                        ? DataType::float32
+                        : lo >= 0 && hi <= 255           ? DataType::uint8
+                        : lo >= -32768 && hi <= 32767    ? DataType::int16
+                        : lo >= 0 && hi <= 65535         ? DataType::uint16
+                                                         : DataType::float32;
+  if (type == DataType::float32) return f;
+  Volume out(type, grid);
+  auto narrow = [&](auto* dst) {
+    using T = std::remove_pointer_t<decltype(dst)>;
+    std::transform(f.data_as<float>(), f.data_as<float>() + f.voxel_count(), dst, [](float x) { return T(x); });
+  };
+  if (type == DataType::uint8) narrow(out.data_as<std::uint8_t>());
+  if (type == DataType::int16) narrow(out.data_as<std::int16_t>());
+  if (type == DataType::uint16) narrow(out.data_as<std::uint16_t>());
+  return out;
+}
+
+}  // namespace volcast::io
