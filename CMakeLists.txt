@@ -14,6 +14,7 @@ option(VOLCAST_BUILD_BENCH "Build the benchmarks" ON)
 option(VOLCAST_WITH_OPENCL "Build the OpenCL backend (needs OpenCL headers, opencl.hpp and an ICD loader)" ON)
 option(VOLCAST_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VOLCAST_FUZZ "Build the libFuzzer targets (clang only; tests/fuzz)" OFF)
+option(VOLCAST_PYTHON "Build the Python module (pybind11, NumPy)" ON)
 
 if(VOLCAST_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
@@ -27,8 +28,8 @@ find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
-if(VOLCAST_WITH_OPENCL)
 find_package(DCMTK CONFIG REQUIRED)  # DICOM series (engine/src/io/dicom.cpp); Debian's libdcmtk-dev
+if(VOLCAST_WITH_OPENCL)
   find_package(OpenCL)
   find_path(VOLCAST_OPENCL_HPP_DIR CL/opencl.hpp HINTS ${OpenCL_INCLUDE_DIRS})
   if(NOT OpenCL_FOUND OR NOT VOLCAST_OPENCL_HPP_DIR)
@@ -39,11 +40,17 @@ endif()
 if(VOLCAST_BUILD_TESTS)
   find_package(doctest CONFIG REQUIRED)
 endif()
+if(VOLCAST_PYTHON)
+  include(cmake/python.cmake)
+endif()
 
 include(cmake/warnings.cmake)
 include(GNUInstallDirs)
 
 add_subdirectory(engine)
+if(VOLCAST_PYTHON AND VOLCAST_PYTHON_FOUND)
+  add_subdirectory(engine/python)
+endif()
 add_subdirectory(apps)
 if(VOLCAST_BUILD_TESTS)
   enable_testing()
@@ -66,7 +73,8 @@ install(TARGETS volcast_engine volcast_warnings EXPORT volcastTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY engine/include/volcast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY engine/include/volcast ${CMAKE_CURRENT_BINARY_DIR}/engine/include/volcast
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT volcastTargets NAMESPACE volcast::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/volcast)
 configure_package_config_file(cmake/volcastConfig.cmake.in

@@ -240,11 +240,16 @@ int run_info(const std::string& path) {
   return 0;
 }
 
-int run_diff(const std::string& a, const std::string& b) {
+// Exit 3 when --max-abs is given and exceeded (or a value is NaN)
+int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs) {
   const Image image_a = read_exr(a);
   const Image image_b = read_exr(b);
   const ImageDiff d = diff_images(image_a, image_b);
   std::printf("max_abs %.9g\nrmse %.9g\npsnr %.3f dB\n", d.max_abs, d.rmse, d.psnr);
+  if (max_abs && !(d.max_abs <= *max_abs)) {
+    std::printf("FAIL: max_abs %.9g exceeds --max-abs %.9g\n", d.max_abs, *max_abs);
+    return 3;
+  }
   return 0;
 }
 
@@ -308,7 +313,7 @@ int main(int argc, char** argv) {
   RenderArgs r;
   auto* render = app.add_subcommand("render", "render a scene (the built-in paper scene without one) to EXR");
   render->add_option("scene", r.scene_path,
-                     "scene JSON file, or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz) rendered with defaults");
+                     "scene JSON file, or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) rendered with defaults");
   render->add_option("-o,--output", r.output, "output EXR (default volcast.exr)");
   render->add_option("--png", r.png, "also write an 8-bit sRGB PNG preview");
   render->add_option("--backend", r.backend, "auto | scalar | opencl (default auto)");
@@ -334,18 +339,21 @@ int main(int argc, char** argv) {
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;
   auto* info = app.add_subcommand("info", "print what a scene resolves to, without rendering");
-  info->add_option("scene", info_path, "scene JSON file, or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz)")
+  info->add_option("scene", info_path, "scene JSON file, or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice)")
       ->required();
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;
   auto* convert = app.add_subcommand("convert", "write a volume (a volume file or a scene's) as .raw with a JSON "
                                                 "sidecar scene, .nrrd or .mha");
-  convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz) or scene JSON")
+  convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) or scene JSON")
       ->required();
   convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd or OUT.mha")->required();
   auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR");
   diff->add_option("a", diff_a, "first EXR")->required();
   diff->add_option("b", diff_b, "second EXR")->required();
+  std::optional<double> diff_max_abs;
+  diff->add_option("--max-abs", diff_max_abs, "exit 3 when the largest difference exceeds this")
+      ->check(CLI::NonNegativeNumber);
 
   app.add_subcommand("devices", "list the OpenCL devices found");
   std::string check_device, check_failures;
@@ -369,7 +377,7 @@ int main(int argc, char** argv) {
     if (*render) return run_render(r);
     if (*info) return run_info(info_path);
     if (*convert) return run_convert(convert_in, convert_out);
-    if (*diff) return run_diff(diff_a, diff_b);
+    if (*diff) return run_diff(diff_a, diff_b, diff_max_abs);
     if (app.got_subcommand("devices")) return run_devices();
     if (*check) return run_check(check_device, check_failures, check_verbose);
   } catch (const InputError& e) {

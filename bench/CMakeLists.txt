@@ -21,3 +21,7 @@ target_link_libraries(volcast_export_volume PRIVATE volcast::engine volcast::war
 add_executable(volcast_bench_scaling bench_scaling.cpp)
 target_include_directories(volcast_bench_scaling PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(volcast_bench_scaling PRIVATE volcast::engine volcast::warnings)
+
+# Per-frame cost for a host application with one renderer (docs/api.md)
+add_executable(volcast_bench_frames bench_frames.cpp)
+target_link_libraries(volcast_bench_frames PRIVATE volcast::engine volcast::warnings)

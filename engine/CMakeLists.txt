@@ -11,6 +11,7 @@ add_library(volcast_engine STATIC
   src/io/nifti.cpp
   src/io/nrrd.cpp
   src/io/png.cpp
+  src/io/volume_file.cpp
   src/io/volume_io.cpp
   src/io/volume_write.cpp
   src/lighting.cpp
@@ -27,8 +28,11 @@ add_library(volcast_engine STATIC
 add_library(volcast::engine ALIAS volcast_engine)
 set_target_properties(volcast_engine PROPERTIES OUTPUT_NAME volcast EXPORT_NAME engine
                       POSITION_INDEPENDENT_CODE ON)
+# volcast/version.h, from the project version
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/volcast/version.h @ONLY)
 target_include_directories(volcast_engine
-  PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
+          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(volcast_engine
   PUBLIC Threads::Threads

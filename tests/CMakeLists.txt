@@ -1,12 +1,13 @@
 # The doctest suite: one binary, registered with ctest, plus checks with OpenEXR's tools.
 add_executable(volcast_tests
   test_main.cpp
+  test_api.cpp
   test_camera.cpp
   test_extremes.cpp
   test_opencl.cpp
   test_cli.cpp
-  test_image_io.cpp
   test_dicom.cpp
+  test_image_io.cpp
   test_integrate.cpp
   test_intersect.cpp
   test_metaimage.cpp
@@ -103,4 +104,42 @@ endif()
 if(VOLCAST_WITH_OPENCL)
   add_test(NAME volcast_check_cli COMMAND volcast check)
   set_tests_properties(volcast_check_cli PROPERTIES PASS_REGULAR_EXPRESSION "^PASS " SKIP_REGULAR_EXPRESSION "no OpenCL device found")
+endif()
+
+# The installed package: install this build tree into a scratch prefix, build the consumer
+# project against it (find_package(volcast CONFIG)), and check its image against the CLI's.
+# (Not in the sanitizer build: the consumer does not carry the sanitizer flags.)
+if(NOT VOLCAST_SANITIZE)
+  set(install_prefix ${CMAKE_CURRENT_BINARY_DIR}/package-install)
+  add_test(NAME package_install
+           COMMAND ${CMAKE_COMMAND} -E rm -rf ${install_prefix} ${CMAKE_CURRENT_BINARY_DIR}/consumer-build)
+  add_test(NAME package_install_tree COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${install_prefix})
+  set_tests_properties(package_install PROPERTIES FIXTURES_SETUP package_clean)
+  set_tests_properties(package_install_tree PROPERTIES FIXTURES_REQUIRED package_clean FIXTURES_SETUP package)
+  add_test(NAME package_consumer_builds_and_renders
+           COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                   ${CMAKE_CURRENT_BINARY_DIR}/consumer-build
+                   --build-generator ${CMAKE_GENERATOR}
+                   --build-options -DCMAKE_PREFIX_PATH=${install_prefix} -DCMAKE_BUILD_TYPE=Release
+                                   -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+                   --test-command ${CMAKE_CURRENT_BINARY_DIR}/consumer-build/consumer
+                                  ${CMAKE_CURRENT_BINARY_DIR}/consumer.exr)
+  set_tests_properties(package_consumer_builds_and_renders PROPERTIES FIXTURES_REQUIRED package
+                       FIXTURES_SETUP consumer_image PASS_REGULAR_EXPRESSION "rendered with backend: scalar")
+  # The same scene through the installed CLI: the images agree exactly
+  add_test(NAME package_consumer_matches_cli
+           COMMAND sh -c "'${install_prefix}/bin/volcast' render --size 64x64 --backend scalar --quiet -o cli_64.exr && '${install_prefix}/bin/volcast' diff --max-abs 0 cli_64.exr '${CMAKE_CURRENT_BINARY_DIR}/consumer.exr'")
+  set_tests_properties(package_consumer_matches_cli PROPERTIES FIXTURES_REQUIRED "package;consumer_image")
+endif()
+
+# The Python module through pytest (Debian's python3-pytest), against the built module and CLI
+if(TARGET volcast_python)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest" RESULT_VARIABLE no_pytest OUTPUT_QUIET ERROR_QUIET)
+  if(no_pytest)
+    message(WARNING "pytest not found for ${Python_EXECUTABLE}: the Python tests are not registered (.ci/setup installs python3-pytest)")
+  else()
+    add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python PROPERTIES TIMEOUT 600 ENVIRONMENT
+      "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOLCAST_CLI=$<TARGET_FILE:volcast>;VOLCAST_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endif()
 endif()

@@ -1,6 +1,8 @@
 // Backend names and selection.
 #include "volcast/renderer.h"
 
+#include <algorithm>
+#include <cstring>
 #include <string>
 
 #include "volcast/devices.h"
@@ -32,6 +34,21 @@ std::string device_labels(const std::string& spec) {
 }
 
 }  // namespace
+
+RenderStats Renderer::render_into(const Scene& scene, float* rgba, std::size_t row_stride, float* depth,
+                                  const ProgressFn& progress) {
+  if (rgba == nullptr) throw InputError("render_into: the rgba pointer is null");
+  const std::size_t w = std::size_t(scene.camera.width), h = std::size_t(scene.camera.height);
+  if (row_stride == 0) row_stride = 4 * w;
+  if (row_stride < 4 * w)
+    throw InputError("render_into: a row stride of " + std::to_string(row_stride) + " floats is less than 4 x width = " +
+                     std::to_string(4 * w));
+  RenderResult r = render(scene, progress);
+  for (std::size_t y = 0; y < h; ++y)
+    std::memcpy(rgba + y * row_stride, r.image.rgba().data() + y * 4 * w, 4 * w * sizeof(float));
+  if (depth) std::copy(r.image.depth().begin(), r.image.depth().end(), depth);
+  return r.stats;
+}
 
 std::unique_ptr<Renderer> make_renderer(Backend backend, std::string* note, const OpenClOptions& options) {
   auto say = [&](const std::string& s) {

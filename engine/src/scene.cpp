@@ -529,7 +529,10 @@ Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<s
   return volume;
 }
 
-Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
+namespace {
+// A scene from JSON text; `given` (when set) is the volume, and the text must not have one
+Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
+                       std::shared_ptr<const Volume> given) {
   json root;
   try {
     root = json::parse(text);
@@ -543,9 +546,10 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
 
   Scene scene;
   scene.source = name;
-  ParsedVolume v = root.contains("volume")
-                       ? parse_volume(root["volume"], top / "volume", base_dir, &scene.warnings)
-                       : ParsedVolume{std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true};
+  if (given && root.contains("volume")) (top / "volume").fail("is not allowed here: the volume is given by the caller");
+  ParsedVolume v = given                   ? ParsedVolume{std::move(given), "host memory", false}
+                   : root.contains("volume") ? parse_volume(root["volume"], top / "volume", base_dir, &scene.warnings)
+                                             : ParsedVolume{std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true};
   scene.volume = v.volume;
   scene.volume_source = v.source;
   scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
@@ -560,6 +564,16 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   const std::string conflict = mode_transfer_conflict(scene);
   if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   return scene;
+}
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
+  return parse_scene_with(text, name, base_dir, nullptr);
+}
+
+Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_text, const std::string& name) {
+  if (!volume) throw InputError(name + ": the volume is null");
+  return parse_scene_with(json_text, name, "", std::move(volume));
 }
 
 Scene load_scene(const std::string& given) {

@@ -117,15 +117,62 @@ Vec3d Grid::position(std::uint64_t i, std::uint64_t j, std::uint64_t k) const {
   return origin + Vec3d(double(i), double(j), double(k)) * spacing;
 }
 
-Volume::Volume(DataType type, const Grid& grid) : type_(type), grid_(grid) {
+namespace {
+// Checks the grid; returns the bytes of its voxels.
+std::uint64_t checked_grid_bytes(const Grid& grid, DataType type) {
   const std::uint64_t bytes = checked_volume_bytes(grid.dims, type, "volume");
   for (int a = 0; a < 3; ++a) {
     if (!(std::isfinite(grid.spacing[a]) && grid.spacing[a] > 0))
       throw InputError("volume: spacing must be finite and > 0 on every axis");
     if (!std::isfinite(grid.origin[a])) throw InputError("volume: origin must be finite");
   }
+  return bytes;
+}
+
+// Host voxels: present, aligned, and finite when float
+void check_host_voxels(DataType type, const Grid& grid, const void* data) {
+  if (data == nullptr) throw InputError("volume: the voxel pointer is null");
+  if (reinterpret_cast<std::uintptr_t>(data) % bytes_per_voxel(type) != 0)
+    throw InputError("volume: the " + std::string(to_string(type)) + " voxels at " +
+                     std::to_string(reinterpret_cast<std::uintptr_t>(data)) + " are not aligned to " +
+                     std::to_string(bytes_per_voxel(type)) + " bytes");
+  if (type != DataType::float32) return;
+  const float* f = static_cast<const float*>(data);
+  const std::uint64_t n = grid.voxel_count();
+  for (std::uint64_t i = 0; i < n; ++i)
+    if (!std::isfinite(f[i])) {
+      const std::uint64_t x = i % grid.dims[0], y = i / grid.dims[0] % grid.dims[1], z = i / grid.dims[0] / grid.dims[1];
+      std::ostringstream o;
+      o << "volume: voxel (" << x << ", " << y << ", " << z << ") is " << f[i]
+        << ": float voxels must be finite (replace NaN and infinities before handing them to volcast)";
+      throw InputError(o.str());
+    }
+}
+}  // namespace
+
+Volume::Volume(DataType type, const Grid& grid) : type_(type), grid_(grid) {
+  const std::uint64_t bytes = checked_grid_bytes(grid, type);
   check_fits_in_memory(bytes, "volume");
   data_ = std::shared_ptr<std::byte[]>(new std::byte[bytes]());
+}
+
+Volume::Volume(DataType type, const Grid& grid, std::shared_ptr<std::byte[]> data)
+    : type_(type), grid_(grid), data_(std::move(data)) {}
+
+Volume Volume::wrap(DataType type, const Grid& grid, const void* data, std::shared_ptr<const void> owner) {
+  checked_grid_bytes(grid, type);
+  check_host_voxels(type, grid, data);
+  // Shares ownership with `owner` (none when it is empty) and points at the host's voxels
+  return Volume(type, grid,
+                std::shared_ptr<std::byte[]>(std::move(owner), const_cast<std::byte*>(static_cast<const std::byte*>(data))));
+}
+
+Volume Volume::copy(DataType type, const Grid& grid, const void* data) {
+  checked_grid_bytes(grid, type);
+  check_host_voxels(type, grid, data);
+  Volume v(type, grid);
+  std::memcpy(v.data(), data, std::size_t(v.size_bytes()));
+  return v;
 }
 
 double Volume::value(std::uint64_t i, std::uint64_t j, std::uint64_t k) const {

@@ -18,6 +18,7 @@ struct RenderStats {
   double seconds = 0;          // wall time of the render (uploads and read-back included)
   double kernel_seconds = 0;   // OpenCL: device time of the kernels, from profiling events
   double build_seconds = 0;    // OpenCL: program build time (0 when the program was cached)
+  std::uint64_t upload_bytes = 0;  // OpenCL: voxel bytes sent to the device for this frame (0 when reused)
   std::string backend;         // "scalar", "opencl"
   std::string device;          // e.g. "cpu (2 threads, double)"
   std::string build_options;   // OpenCL: the program's build options
@@ -34,7 +35,13 @@ using ProgressFn = std::function<void(double fraction)>;
 
 // Thread safety: a Renderer renders one scene at a time; concurrent render() calls on one
 // object are serialised (OpenCL) or independent (scalar). cancel() may be called from any
-// thread. Different Renderer objects may render concurrently.
+// thread. Different Renderer objects may render concurrently. A scene (and its volume) must
+// not change while a render reads it.
+//
+// Reuse: the OpenCL renderer keeps the last volume it rendered on the device (and the
+// tables derived from it) and uploads again only for another volume, a new
+// Volume::generation() or other sampling settings; a new camera, transfer function, lights
+// or step reuse it. It holds a reference to that volume until it renders another.
 class Renderer {
  public:
   virtual ~Renderer() = default;
@@ -42,6 +49,12 @@ class Renderer {
   // Throws InputError for a scene the model rejects, RuntimeError for device failures and
   // Cancelled when cancel() stopped it.
   virtual RenderResult render(const Scene& scene, const ProgressFn& progress = {}) = 0;
+  // Renders into host memory: `rgba` receives width x height pixels of 4 floats
+  // (premultiplied, row 0 at the top), rows `row_stride` floats apart (0: width x 4);
+  // `depth`, when not null, width x height floats. The renderer renders into its own image
+  // and copies it; nothing is written when render() throws.
+  RenderStats render_into(const Scene& scene, float* rgba, std::size_t row_stride = 0, float* depth = nullptr,
+                          const ProgressFn& progress = {});
   // Asks a render in progress on another thread to stop soon (between rows or tiles); the
   // render then throws Cancelled. Has no effect on renders started after it returns.
   virtual void cancel() = 0;

@@ -63,6 +63,15 @@ Scene load_scene(const std::string& path);
 // The same from text; `name` is used in messages and `base_dir` resolves relative paths.
 Scene parse_scene(const std::string& json_text, const std::string& name, const std::string& base_dir);
 
+// The scene of a volume the host made (Volume::wrap, Volume::copy, read_volume), with the
+// scene file's other keys from `json_text` ("transfer", "camera", "render", "lights",
+// "ambient", "material"; not "volume"), each defaulting as in a scene file: an opacity ramp
+// over the value range, default_camera, step = the finest spacing. Errors are InputErrors
+// named "`name`: key.path: ...". Relative paths in the text are relative to the working
+// directory.
+Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_text = "{}",
+                 const std::string& name = "scene");
+
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.
 Scene default_scene();

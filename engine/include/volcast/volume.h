@@ -53,10 +53,23 @@ struct Grid {
   Vec3d position(std::uint64_t i, std::uint64_t j, std::uint64_t k) const;
 };
 
+// The voxels and their grid. Copies of a Volume share the voxels (a shallow copy).
 class Volume {
  public:
   // Allocates a zero-filled volume; checks sizes and memory first.
   Volume(DataType type, const Grid& grid);
+
+  // A volume over voxels the host owns, without copying them (docs/api.md). `data` holds
+  // voxel_count x bytes_per_voxel(type) bytes, x fastest, suitably aligned for the type, and
+  // must stay valid while this Volume, a copy of it, or a renderer that last rendered it
+  // exists: `owner` is kept alive that long (pass the host's shared_ptr, or nothing when the
+  // host guarantees the lifetime). volcast never writes through it. Float voxels must be
+  // finite (checked here: InputError naming the first non-finite voxel). After changing the
+  // voxels in place, call touch().
+  static Volume wrap(DataType type, const Grid& grid, const void* data, std::shared_ptr<const void> owner = {});
+  // A volume volcast owns, with a copy of `data` (laid out as for wrap; non-finite float
+  // voxels are an InputError too).
+  static Volume copy(DataType type, const Grid& grid, const void* data);
 
   DataType type() const { return type_; }
   const Grid& grid() const { return grid_; }
@@ -69,6 +82,8 @@ class Volume {
   std::uint64_t voxel_count() const { return grid_.voxel_count(); }
   std::uint64_t size_bytes() const { return voxel_count() * bytes_per_voxel(type_); }
 
+  // Writable voxels: only for volumes volcast allocated (not wrap()ed); call touch() after
+  // writing once a renderer has seen the volume.
   std::byte* data() { return data_.get(); }
   const std::byte* data() const { return data_.get(); }
   template <class V> const V* data_as() const { return reinterpret_cast<const V*>(data_.get()); }
@@ -81,6 +96,12 @@ class Volume {
   double value(std::uint64_t i, std::uint64_t j, std::uint64_t k) const;
   // Stores v; for integer types rounded to nearest and clamped to the type's range.
   void set_value(std::uint64_t i, std::uint64_t j, std::uint64_t k, double v);
+
+  // Changes when the voxels change: renderers re-upload a volume whose generation differs
+  // from the one they uploaded (and reuse it, with its derived tables, otherwise). touch()
+  // must not run while a render reads the volume.
+  std::uint64_t generation() const { return generation_; }
+  void touch() { ++generation_; }
 
   // Minimum and maximum stored value (one pass over the data).
   std::pair<double, double> range() const;
@@ -100,6 +121,9 @@ class Volume {
   DataType type_;
   Grid grid_;
   std::shared_ptr<std::byte[]> data_;
+  std::uint64_t generation_ = 0;
+
+  Volume(DataType type, const Grid& grid, std::shared_ptr<std::byte[]> data);
 };
 
 }  // namespace volcast

@@ -413,11 +413,13 @@ class OpenClRenderer final : public Renderer {
     // What the kernel samples: the volume, or one derived from it (B-spline coefficients,
     // half floats), made and uploaded once per (volume, derivation, sampler)
     const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-    const UploadKey key{scene.volume.get(), !labels && scene.render.interpolation == Interpolation::bspline,
+    const UploadKey key{scene.volume.get(), volume.generation(),
+                        !labels && scene.render.interpolation == Interpolation::bspline,
                         !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
+    std::uint64_t upload_bytes = 0;
     if (uploaded_volume_ != scene.volume || !(key == uploaded_key_)) {
       uploaded_volume_.reset();
-      upload(scene, key);
+      upload_bytes = upload(scene, key);
       uploaded_volume_ = scene.volume;
       uploaded_key_ = key;
     }
@@ -645,6 +647,7 @@ class OpenClRenderer final : public Renderer {
     result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.stats.kernel_seconds = kernel_seconds;
     result.stats.build_seconds = built.build_seconds;
+    result.stats.upload_bytes = upload_bytes;
     result.stats.backend = "opencl";
     result.stats.device = info.name + " (" + info.platform + ")";
     result.stats.build_options = options;
@@ -655,14 +658,16 @@ class OpenClRenderer final : public Renderer {
   // What was uploaded: the volume object, and how it is sampled
   struct UploadKey {
     const Volume* volume = nullptr;
+    std::uint64_t generation = 0;
     bool bspline = false, half = false, image = false;
     bool operator==(const UploadKey& o) const {
-      return volume == o.volume && bspline == o.bspline && half == o.half && image == o.image;
+      return volume == o.volume && generation == o.generation && bspline == o.bspline && half == o.half &&
+             image == o.image;
     }
   };
 
-  // Derives the sampled volume and uploads it as a buffer or a 3D image
-  void upload(const Scene& scene, const UploadKey& key) {
+  // Derives the sampled volume and uploads it as a buffer or a 3D image; returns the bytes sent
+  std::uint64_t upload(const Scene& scene, const UploadKey& key) {
     const DeviceInfo& info = device_->info;
     const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
     sampled_ = sampled_volume(scene.volume, scene.render, labels);
@@ -690,14 +695,14 @@ class OpenClRenderer final : public Renderer {
     if (!key.image) {
       volume_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(bytes), host);
       image_scale_ = 1;
-      return;
+      return bytes;
     }
-    upload_image(v);
+    return upload_image(v);
   }
 
   // The sampler image: a one-channel 3D image in a format the device filters linearly
   // (storage half is refused with the image sampler: check_renderable)
-  void upload_image(const Volume& v) {
+  std::uint64_t upload_image(const Volume& v) {
     const DeviceInfo& info = device_->info;
     const cl::Device& dev = device_->device;
     if (!dev.getInfo<CL_DEVICE_IMAGE_SUPPORT>())
@@ -738,6 +743,7 @@ class OpenClRenderer final : public Renderer {
     volume_image_ = cl::Image3D(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, cl::ImageFormat(CL_R, type),
                                 std::size_t(v.dims()[0]), std::size_t(v.dims()[1]), std::size_t(v.dims()[2]), 0, 0,
                                 host);
+    return v.voxel_count() * (type == CL_FLOAT ? 4 : type == CL_UNORM_INT16 ? 2 : 1);
   }
 
   OpenClOptions options_;
@@ -863,6 +869,7 @@ class MultiDeviceRenderer final : public Renderer {
       out.stats.samples += r.stats.samples;
       out.stats.kernel_seconds = std::max(out.stats.kernel_seconds, r.stats.kernel_seconds);
       out.stats.build_seconds = std::max(out.stats.build_seconds, r.stats.build_seconds);
+      out.stats.upload_bytes += r.stats.upload_bytes;
       devices += (i ? " + " : "") + r.stats.device + " [" + std::to_string(edges[i + 1] - edges[i]) + " rows]";
       // The next frame's bands follow this one's kernel speeds (not the first frame's build
       // and upload)

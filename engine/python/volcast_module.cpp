@@ -1,0 +1,419 @@
+// The `volcast` Python module (pybind11): the C++ API over NumPy arrays (docs/api.md,
+// "Python").
+//
+// Arrays are (z, y, x) in C order, so x varies fastest as in volcast's memory order; world
+// vectors (spacing, origin, eye ...) are (x, y, z). A volume made from an array wraps it
+// without a copy and keeps a reference to it. The GIL is released while rendering.
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "volcast/volcast.h"
+
+namespace py = pybind11;
+using namespace volcast;
+
+namespace {
+
+// ---- conversions ---------------------------------------------------------------------
+
+Vec3d to_vec3(const py::handle& h, const char* what) {
+  py::sequence s;
+  try {
+    s = py::reinterpret_borrow<py::sequence>(h);
+    if (!py::isinstance<py::sequence>(h) || py::isinstance<py::str>(h) || s.size() != 3) throw py::type_error("");
+    return {s[0].cast<double>(), s[1].cast<double>(), s[2].cast<double>()};
+  } catch (const py::error_already_set&) {
+  } catch (const py::cast_error&) {
+  } catch (const py::type_error&) {
+  }
+  throw InputError(std::string(what) + ": expected 3 numbers (x, y, z), got " + std::string(py::repr(h)));
+}
+
+py::tuple from_vec3(const Vec3d& v) { return py::make_tuple(v.x, v.y, v.z); }
+
+// JSON text of a Python object (dicts, lists, numbers, strings, booleans, None)
+std::string json_dumps(const py::object& o) { return py::module_::import("json").attr("dumps")(o).cast<std::string>(); }
+
+DataType dtype_of(const py::array& a) {
+  const py::dtype dt = a.dtype();
+  if (dt.byteorder() == '>') throw InputError("volume: big-endian arrays are not supported; use array.astype(array.dtype.newbyteorder('='))");
+  if (dt.is(py::dtype::of<std::uint8_t>())) return DataType::uint8;
+  if (dt.is(py::dtype::of<std::uint16_t>())) return DataType::uint16;
+  if (dt.is(py::dtype::of<std::int16_t>())) return DataType::int16;
+  if (dt.is(py::dtype::of<float>())) return DataType::float32;
+  throw InputError("volume: dtype " + std::string(py::str(static_cast<const py::handle&>(dt))) +
+                   " is not supported: volcast keeps uint8, uint16, int16 and float32 voxels "
+                   "(convert with array.astype(numpy.float32))");
+}
+
+// A Volume over the array's memory, holding a reference to the array
+std::shared_ptr<Volume> volume_from_array(const py::array& a, const py::object& spacing, const py::object& origin) {
+  if (a.ndim() != 3) {
+    std::ostringstream shape;
+    shape << "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape << (i ? ", " : "") << a.shape(i);
+    shape << (a.ndim() == 1 ? ",)" : ")");
+    throw InputError("volume: expected a 3-D array indexed (z, y, x), got " + std::to_string(a.ndim()) +
+                     " dimensions, shape " + shape.str());
+  }
+  const DataType type = dtype_of(a);
+  if (!(a.flags() & py::array::c_style))
+    throw InputError("volume: the array is not C-contiguous (a transposed or sliced view); pass "
+                     "numpy.ascontiguousarray(array), which copies it");
+  Grid grid;
+  grid.dims = {std::uint64_t(a.shape(2)), std::uint64_t(a.shape(1)), std::uint64_t(a.shape(0))};
+  if (!spacing.is_none()) grid.spacing = to_vec3(spacing, "spacing");
+  if (!origin.is_none()) grid.origin = to_vec3(origin, "origin");
+  // The owner holds a reference to the array; it may be released on any thread
+  auto* ref = new py::object(a);
+  std::shared_ptr<const void> owner(ref, [](const void* p) {
+    if (!Py_IsInitialized()) return;  // the interpreter is gone: nothing left to release
+    py::gil_scoped_acquire gil;
+    delete static_cast<const py::object*>(p);
+  });
+  return std::make_shared<Volume>(Volume::wrap(type, grid, a.data(), std::move(owner)));
+}
+
+std::shared_ptr<Volume> as_volume(const py::object& v, const py::object& spacing, const py::object& origin) {
+  if (py::isinstance<Volume>(v)) {
+    if (!spacing.is_none() || !origin.is_none())
+      throw InputError("spacing and origin are given by the Volume; pass them with an array only");
+    return v.cast<std::shared_ptr<Volume>>();
+  }
+  if (py::isinstance<py::array>(v)) return volume_from_array(v.cast<py::array>(), spacing, origin);
+  throw InputError("volume: expected a numpy.ndarray or a volcast.Volume, got " +
+                   std::string(py::str(v.get_type().attr("__name__"))));
+}
+
+// The scene-file JSON of a transfer argument: [(value, r, g, b, a), ...] or a dict in the
+// scene format ({"points": ...} or {"labels": ...})
+py::object transfer_json(const py::object& t) {
+  if (py::isinstance<py::dict>(t)) return t;
+  py::dict d;
+  d["points"] = t;
+  return d;
+}
+
+// ---- a scene from Python arguments ---------------------------------------------------
+
+Scene scene_from(const std::shared_ptr<const Volume>& volume, const py::object& transfer, const py::object& camera,
+                 const py::dict& settings, const std::string& name) {
+  py::dict root;
+  if (!transfer.is_none() && !py::isinstance<TransferFunction>(transfer)) root["transfer"] = transfer_json(transfer);
+  if (!camera.is_none() && !py::isinstance<Camera>(camera)) root["camera"] = camera;
+  if (py::len(settings) > 0) root["render"] = settings;
+  std::string text;
+  try {
+    text = json_dumps(root);
+  } catch (const py::error_already_set& e) {
+    throw InputError(name + ": the arguments cannot be written as scene JSON: " + std::string(e.what()));
+  }
+  Scene scene = make_scene(volume, text, name);
+  if (py::isinstance<TransferFunction>(transfer)) scene.transfer = transfer.cast<TransferFunction>();
+  if (py::isinstance<Camera>(camera)) {
+    scene.camera = camera.cast<Camera>();
+    scene.camera.validate(name + ": camera");
+  }
+  return scene;
+}
+
+// ---- rendering -----------------------------------------------------------------------
+
+py::dict stats_dict(const RenderStats& s) {
+  py::dict d;
+  d["samples"] = s.samples;
+  d["seconds"] = s.seconds;
+  d["kernel_seconds"] = s.kernel_seconds;
+  d["build_seconds"] = s.build_seconds;
+  d["upload_bytes"] = s.upload_bytes;
+  d["backend"] = s.backend;
+  d["device"] = s.device;
+  return d;
+}
+
+// A renderer and the stats of its last frame
+struct PyRenderer {
+  std::unique_ptr<Renderer> renderer;
+  std::string note;
+  py::dict last_stats;
+
+  // Renders with the GIL released; a progress callback runs with it held, and an exception
+  // it raises cancels the render and propagates
+  py::object render(const Scene& scene, const py::object& progress, bool depth) {
+    scene.validate();
+    const int w = scene.camera.width, h = scene.camera.height;
+    py::array_t<float> rgba({py::ssize_t(h), py::ssize_t(w), py::ssize_t(4)});
+    py::array_t<float> z({py::ssize_t(h), py::ssize_t(w)});
+    float* rgba_out = rgba.mutable_data();
+    float* z_out = depth ? z.mutable_data() : nullptr;
+    std::mutex failure_mutex;
+    std::unique_ptr<py::error_already_set> failure;
+    ProgressFn fn;
+    if (!progress.is_none())
+      fn = [&](double fraction) {
+        py::gil_scoped_acquire gil;
+        try {
+          progress(fraction);
+        } catch (py::error_already_set& e) {
+          std::lock_guard<std::mutex> lock(failure_mutex);
+          if (!failure) failure = std::make_unique<py::error_already_set>(std::move(e));
+          renderer->cancel();
+        }
+      };
+    RenderStats stats;
+    try {
+      py::gil_scoped_release released;
+      stats = renderer->render_into(scene, rgba_out, 0, z_out, fn);
+    } catch (const Cancelled&) {
+      if (failure) throw *failure;
+      throw;
+    }
+    if (failure) throw *failure;  // raised after the last row was done
+    last_stats = stats_dict(stats);
+    if (depth) return py::make_tuple(rgba, z);
+    return std::move(rgba);
+  }
+};
+
+std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const std::string& device) {
+  auto r = std::make_unique<PyRenderer>();
+  OpenClOptions options;
+  options.device = device;
+  r->renderer = make_renderer(parse_backend(backend), &r->note, options);
+  return r;
+}
+
+// An Image from an (H, W, 4) float32 array (and an optional (H, W) depth)
+Image image_from(const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& depth) {
+  if (rgba.ndim() != 3 || rgba.shape(2) != 4)
+    throw InputError("write_exr: expected an (height, width, 4) array, got " + std::to_string(rgba.ndim()) + " dimensions");
+  const int h = int(rgba.shape(0)), w = int(rgba.shape(1));
+  Image image(w, h);
+  std::memcpy(image.rgba().data(), rgba.data(), image.rgba().size() * sizeof(float));
+  if (!depth.is_none()) {
+    const auto z = depth.cast<py::array_t<float, py::array::c_style | py::array::forcecast>>();
+    if (z.ndim() != 2 || z.shape(0) != h || z.shape(1) != w)
+      throw InputError("write_exr: depth must be (height, width) = (" + std::to_string(h) + ", " + std::to_string(w) + ")");
+    std::memcpy(image.depth().data(), z.data(), image.depth().size() * sizeof(float));
+  }
+  return image;
+}
+
+py::array volume_array(const std::shared_ptr<Volume>& v, const py::object& self) {
+  const Dims d = v->dims();
+  const std::vector<py::ssize_t> shape{py::ssize_t(d[2]), py::ssize_t(d[1]), py::ssize_t(d[0])};
+  py::dtype dt;
+  switch (v->type()) {
+    case DataType::uint8: dt = py::dtype::of<std::uint8_t>(); break;
+    case DataType::uint16: dt = py::dtype::of<std::uint16_t>(); break;
+    case DataType::int16: dt = py::dtype::of<std::int16_t>(); break;
+    case DataType::float32: dt = py::dtype::of<float>(); break;
+  }
+  py::array a(dt, shape, {}, static_cast<const void*>(v->data()), self);  // a view that keeps the Volume alive
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(volcast, m) {
+  m.doc() = "volcast: a volume ray caster (docs/api.md). Arrays are indexed (z, y, x); vectors are (x, y, z).";
+  m.attr("__version__") = VOLCAST_VERSION;
+
+  // Exceptions: the C++ hierarchy, with InputError also a ValueError and RuntimeError also
+  // Python's RuntimeError
+  static py::exception<Error> error(m, "Error");
+  static py::object input_error = py::reinterpret_steal<py::object>(
+      PyErr_NewException("volcast.InputError", py::make_tuple(error, py::handle(PyExc_ValueError)).ptr(), nullptr));
+  static py::object runtime_error = py::reinterpret_steal<py::object>(
+      PyErr_NewException("volcast.RuntimeError", py::make_tuple(error, py::handle(PyExc_RuntimeError)).ptr(), nullptr));
+  static py::object cancelled = py::reinterpret_steal<py::object>(
+      PyErr_NewException("volcast.Cancelled", py::make_tuple(error).ptr(), nullptr));
+  m.attr("InputError") = input_error;
+  m.attr("RuntimeError") = runtime_error;
+  m.attr("Cancelled") = cancelled;
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      PyErr_SetString(input_error.ptr(), e.what());
+    } catch (const RuntimeError& e) {
+      PyErr_SetString(runtime_error.ptr(), e.what());
+    } catch (const Cancelled& e) {
+      PyErr_SetString(cancelled.ptr(), e.what());
+    } catch (const Error& e) {
+      PyErr_SetString(error.ptr(), e.what());
+    }
+  });
+
+  py::class_<Volume, std::shared_ptr<Volume>>(m, "Volume",
+      "A 3-D scalar grid. Volume(array, spacing=(1, 1, 1), origin=(0, 0, 0)) wraps a C-contiguous (z, y, x) "
+      "array of uint8, uint16, int16 or float32 without copying it; call touch() after changing the array.")
+      .def(py::init([](const py::array& a, const py::object& spacing, const py::object& origin) {
+             return volume_from_array(a, spacing, origin);
+           }),
+           py::arg("array"), py::arg("spacing") = py::none(), py::arg("origin") = py::none())
+      .def_property_readonly("dims", [](const Volume& v) { return py::make_tuple(v.dims()[0], v.dims()[1], v.dims()[2]); },
+                             "(nx, ny, nz)")
+      .def_property_readonly("dtype", [](const Volume& v) { return std::string(to_string(v.type())); })
+      .def_property_readonly("spacing", [](const Volume& v) { return from_vec3(v.spacing()); })
+      .def_property_readonly("origin", [](const Volume& v) { return from_vec3(v.origin()); })
+      .def("range", &Volume::range, "(min, max) of the voxels")
+      .def("touch", &Volume::touch, "Marks the voxels changed: renderers upload them again")
+      .def_property_readonly("generation", &Volume::generation)
+      .def("to_numpy", [](const py::object& self) { return volume_array(self.cast<std::shared_ptr<Volume>>(), self); },
+           "A read-only (z, y, x) view of the voxels (no copy)")
+      .def("__repr__", [](const Volume& v) {
+        std::ostringstream o;
+        o << "volcast.Volume(dims=(" << v.dims()[0] << ", " << v.dims()[1] << ", " << v.dims()[2]
+          << "), dtype=" << to_string(v.type()) << ")";
+        return o.str();
+      });
+  m.def("read_volume", [](const std::string& path) {
+        std::vector<std::string> warnings;
+        auto v = std::make_shared<Volume>(read_volume(path, &warnings));
+        if (!warnings.empty()) {
+          py::module_ warn = py::module_::import("warnings");
+          for (const std::string& w : warnings) warn.attr("warn")(w);
+        }
+        return v;
+      }, py::arg("path"), "Reads a volume file (NRRD, MetaImage, NIfTI-1, a DICOM series directory or slice); conversions are reported as warnings");
+  m.def("write_volume", &write_volume, py::arg("volume"), py::arg("path"),
+        "Writes .raw (with a JSON sidecar scene), .nrrd or .mha; returns the paths written");
+
+  py::class_<TransferFunction>(m, "TransferFunction", "Value to colour and opacity (docs/model.md section 5)")
+      .def_static("points", [](const std::vector<std::array<double, 5>>& pts, double unit) {
+            std::vector<ControlPoint> points;
+            for (const auto& p : pts) points.push_back({p[0], {p[1], p[2], p[3], p[4]}});
+            return TransferFunction::from_points(std::move(points), unit);
+          }, py::arg("points"), py::arg("opacity_unit_distance") = 1.0, "[(value, r, g, b, a), ...]")
+      .def_static("labels", [](const std::map<std::int64_t, std::array<double, 4>>& labels, double unit) {
+            std::map<std::int64_t, Rgba> l;
+            for (const auto& [k, c] : labels) l[k] = {c[0], c[1], c[2], c[3]};
+            return TransferFunction::from_labels(std::move(l), unit);
+          }, py::arg("labels"), py::arg("opacity_unit_distance") = 1.0, "{label: (r, g, b, a), ...}")
+      .def("lookup", [](const TransferFunction& t, double v) {
+            const Rgba c = t.lookup(v);
+            return py::make_tuple(c.r, c.g, c.b, c.a);
+          }, py::arg("value"))
+      .def_property_readonly("opacity_unit_distance", &TransferFunction::opacity_unit_distance);
+
+  py::class_<Camera>(m, "Camera", "The look-at camera (docs/model.md section 2); vectors are (x, y, z)")
+      .def(py::init([](const py::object& eye, const py::object& center, const py::object& up,
+                       const std::string& projection, double fov_y, double view_height, int width, int height) {
+             Camera c;
+             c.eye = to_vec3(eye, "eye");
+             c.center = to_vec3(center, "center");
+             c.up = to_vec3(up, "up");
+             c.projection = parse_projection(projection);
+             c.fov_y = fov_y;
+             c.view_height = view_height;
+             c.width = width;
+             c.height = height;
+             c.validate("camera");
+             return c;
+           }),
+           py::arg("eye"), py::arg("center"), py::arg("up") = py::make_tuple(0, 1, 0),
+           py::arg("projection") = "perspective", py::arg("fov_y") = 30.0, py::arg("view_height") = 1.0,
+           py::arg("width") = 512, py::arg("height") = 512)
+      .def_property("eye", [](const Camera& c) { return from_vec3(c.eye); },
+                    [](Camera& c, const py::object& v) { c.eye = to_vec3(v, "eye"); })
+      .def_property("center", [](const Camera& c) { return from_vec3(c.center); },
+                    [](Camera& c, const py::object& v) { c.center = to_vec3(v, "center"); })
+      .def_property("up", [](const Camera& c) { return from_vec3(c.up); },
+                    [](Camera& c, const py::object& v) { c.up = to_vec3(v, "up"); })
+      .def_property("projection", [](const Camera& c) { return std::string(to_string(c.projection)); },
+                    [](Camera& c, const std::string& p) { c.projection = parse_projection(p); })
+      .def_readwrite("fov_y", &Camera::fov_y)
+      .def_readwrite("view_height", &Camera::view_height)
+      .def_readwrite("width", &Camera::width)
+      .def_readwrite("height", &Camera::height)
+      .def("validate", [](const Camera& c) { c.validate("camera"); });
+
+  py::class_<Scene>(m, "Scene",
+      "Volume, transfer function, camera, settings and lights. Scene(volume, transfer=None, camera=None, "
+      "**settings) takes the scene file's keys (README.md, 'Scene files'): transfer as [(value, r, g, b, a), ...], "
+      "a dict or a TransferFunction; camera as a dict or a Camera; settings as the 'render' keys.")
+      .def(py::init([](const py::object& volume, const py::object& transfer, const py::object& camera,
+                       const py::object& spacing, const py::object& origin, const py::kwargs& settings) {
+             return scene_from(as_volume(volume, spacing, origin), transfer, camera, settings, "volcast.Scene");
+           }),
+           py::arg("volume"), py::arg("transfer") = py::none(), py::arg("camera") = py::none(),
+           py::arg("spacing") = py::none(), py::arg("origin") = py::none())
+      .def_property("volume", [](const Scene& s) { return std::const_pointer_cast<Volume>(s.volume); },
+                    [](Scene& s, const std::shared_ptr<Volume>& v) { s.volume = v; })
+      .def_readwrite("camera", &Scene::camera)
+      .def_readwrite("transfer", &Scene::transfer)
+      .def_readonly("source", &Scene::source)
+      .def_readonly("warnings", &Scene::warnings)
+      .def("set", [](Scene& s, const py::kwargs& settings) {
+             const Scene parsed = scene_from(s.volume, py::none(), py::none(), settings, "volcast.Scene.set");
+             s.render = parsed.render;
+           }, "Replaces the render settings with the given 'render' keys (the others take their defaults)");
+  m.def("load_scene", &load_scene, py::arg("path"), "Reads a scene file or a volume file (as the CLI does)");
+  m.def("parse_scene", [](const std::string& text, const std::string& name) { return parse_scene(text, name, ""); },
+        py::arg("text"), py::arg("name") = "scene", "A scene from JSON text");
+  m.def("default_scene", &default_scene, "The built-in paper scene");
+
+  py::class_<PyRenderer>(m, "Renderer",
+      "Renderer(backend='auto', device=''): one renderer for many frames; the volume stays on the device "
+      "while only the camera, transfer function or lights change")
+      .def(py::init(&make_py_renderer), py::arg("backend") = "auto", py::arg("device") = "")
+      .def("render", &PyRenderer::render, py::arg("scene"), py::arg("progress") = py::none(), py::arg("depth") = false,
+           "An (height, width, 4) float32 RGBA array, premultiplied (and the (height, width) depth with depth=True)")
+      .def("cancel", [](PyRenderer& r) { r.renderer->cancel(); })
+      .def_property_readonly("name", [](const PyRenderer& r) { return r.renderer->name(); })
+      .def_readonly("note", &PyRenderer::note, "Which backend was chosen and why")
+      .def_readonly("last_stats", &PyRenderer::last_stats);
+
+  m.def("render", [](const py::object& volume, const py::object& spacing, const py::object& origin,
+                     const py::object& transfer, const py::object& camera, const std::string& backend,
+                     const std::string& device, const py::kwargs& settings) {
+        const Scene scene = scene_from(as_volume(volume, spacing, origin), transfer, camera, settings, "volcast.render");
+        return make_py_renderer(backend, device)->render(scene, py::none(), false);
+      }, py::arg("volume"), py::arg("spacing") = py::none(), py::arg("origin") = py::none(),
+      py::arg("transfer") = py::none(), py::arg("camera") = py::none(), py::arg("backend") = "auto",
+      py::arg("device") = "",
+      "Renders an array (z, y, x) or a Volume; returns (height, width, 4) float32 RGBA. Keyword settings are the "
+      "scene file's 'render' keys (step=0.5, interpolation='bspline', ...).");
+
+  m.def("devices", [] {
+    py::list out;
+    for (const DeviceInfo& d : list_devices()) {
+      py::dict e;
+      e["index"] = d.index;
+      e["name"] = d.name;
+      e["platform"] = d.platform;
+      e["type"] = d.type;
+      e["compute_units"] = d.compute_units;
+      e["global_memory"] = d.global_memory;
+      e["label"] = d.label();
+      out.append(e);
+    }
+    return out;
+  }, "The OpenCL devices found (empty without OpenCL)");
+
+  m.def("write_exr", [](const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba,
+                        const std::string& path, const py::object& depth, bool half) {
+        write_exr(image_from(rgba, depth), path, half ? ExrPixelType::half : ExrPixelType::float32);
+      }, py::arg("rgba"), py::arg("path"), py::arg("depth") = py::none(), py::arg("half") = false,
+      "Writes an (height, width, 4) array (and depth) as OpenEXR, atomically");
+  m.def("read_exr", [](const std::string& path, bool depth) -> py::object {
+        const Image image = read_exr(path);
+        py::array_t<float> rgba({py::ssize_t(image.height()), py::ssize_t(image.width()), py::ssize_t(4)});
+        std::memcpy(rgba.mutable_data(), image.rgba().data(), image.rgba().size() * sizeof(float));
+        if (!depth) return std::move(rgba);
+        py::array_t<float> z({py::ssize_t(image.height()), py::ssize_t(image.width())});
+        std::memcpy(z.mutable_data(), image.depth().data(), image.depth().size() * sizeof(float));
+        return py::make_tuple(rgba, z);
+      }, py::arg("path"), py::arg("depth") = false, "Reads an EXR as an (height, width, 4) float32 array");
+}

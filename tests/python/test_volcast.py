@@ -1,0 +1,242 @@
+"""The volcast Python module: closed forms, agreement with the CLI, reuse, the GIL, and bad input.
+
+Run by ctest (tests/CMakeLists.txt) with PYTHONPATH at the built module and VOLCAST_CLI at the CLI.
+"""
+import math
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import volcast
+
+BACKENDS = ["scalar"] + (["opencl"] if volcast.devices() else [])
+
+
+def looking_down(width=3, height=3, view_height=4.0):
+    """An orthographic camera looking down -z at the centre of a 9^3 box of spacing 1."""
+    return volcast.Camera(eye=(4, 4, 20), center=(4, 4, 4), up=(0, 1, 0), projection="orthographic",
+                          view_height=view_height, width=width, height=height)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("spacing_z", [1.0, 2.0])
+def test_homogeneous_slab_matches_the_closed_form(backend, spacing_z):
+    # A = 1 - (1 - a)^(L / unit) through a constant medium of opacity a per unit length;
+    # premultiplied colour = c A. The chord is L = 8 voxels x spacing along z.
+    field = np.ones((9, 9, 9), dtype=np.float32)
+    a, colour = 0.25, (0.5, 1.0, 2.0)
+    transfer = [(0.0, *colour, a), (2.0, *colour, a)]
+    camera = looking_down()
+    camera.eye = (4, 4, 40)
+    camera.center = (4, 4, 4 * spacing_z)
+    image = volcast.render(field, spacing=(1, 1, spacing_z), transfer=transfer, camera=camera, backend=backend,
+                           early_termination=1.0, step=0.37)
+    assert image.shape == (3, 3, 4) and image.dtype == np.float32
+    A = 1 - (1 - a) ** (8 * spacing_z)
+    tol = 1e-5 if backend == "opencl" else 1e-6
+    np.testing.assert_allclose(image[..., 3], A, rtol=tol)
+    for c in range(3):
+        np.testing.assert_allclose(image[..., c], colour[c] * A, rtol=tol)
+
+
+def test_the_paper_scene_agrees_with_the_cli(tmp_path):
+    cli = os.environ["VOLCAST_CLI"]
+    out = tmp_path / "cli.exr"
+    subprocess.run([cli, "render", "--size", "64x48", "--backend", "scalar", "--quiet", "-o", str(out)], check=True)
+    scene = volcast.default_scene()
+    scene.camera.width, scene.camera.height = 64, 48
+    image = volcast.Renderer("scalar").render(scene)
+    expected = volcast.read_exr(str(out))
+    assert expected.shape == image.shape == (48, 64, 4)
+    assert np.abs(image[..., 3]).max() > 0.5  # the cube is there
+    np.testing.assert_array_equal(image, expected)
+
+
+def test_a_scene_file_renders_as_through_the_cli(tmp_path):
+    cli = os.environ["VOLCAST_CLI"]
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text('{"volume": {"generator": "sphere", "dims": [24, 24, 24], "dtype": "float32"},'
+                          ' "camera": {"width": 40, "height": 30}, "render": {"step": 0.5}}')
+    subprocess.run([cli, "render", str(scene_file), "--backend", "scalar", "--quiet", "-o", str(tmp_path / "a.exr")],
+                   check=True)
+    image = volcast.Renderer("scalar").render(volcast.load_scene(str(scene_file)))
+    np.testing.assert_array_equal(image, volcast.read_exr(str(tmp_path / "a.exr")))
+
+
+def test_arrays_are_wrapped_without_a_copy_and_touch_reuploads():
+    field = np.zeros((16, 16, 16), dtype=np.uint8)
+    volume = volcast.Volume(field, spacing=(1, 1, 1))
+    assert volume.dims == (16, 16, 16) and volume.dtype == "uint8"
+    assert np.shares_memory(volume.to_numpy(), field)
+    assert not volume.to_numpy().flags.writeable
+    scene = volcast.Scene(volume, transfer=[(0, 1, 1, 1, 0), (255, 1, 1, 1, 1)], camera={"width": 8, "height": 8},
+                          early_termination=1.0)
+    for backend in BACKENDS:
+        renderer = volcast.Renderer(backend)
+        assert renderer.render(scene)[..., 3].max() == 0  # empty
+        field[4:12, 4:12, 4:12] = 255  # the host changes its data in place
+        volume.touch()
+        assert renderer.render(scene)[..., 3].max() > 0.99
+        if backend == "opencl":
+            assert renderer.last_stats["upload_bytes"] == field.nbytes
+            scene.camera.eye = (0, 0, 40)  # only the camera: the volume stays on the device
+            renderer.render(scene)
+            assert renderer.last_stats["upload_bytes"] == 0
+        field[:] = 0
+        volume.touch()
+
+
+def test_a_wrapped_array_outlives_its_python_name():
+    volume = volcast.Volume(np.full((4, 5, 6), 7, dtype=np.int16))
+    assert volume.dims == (6, 5, 4)  # (nx, ny, nz) from a (z, y, x) array
+    assert volume.range() == (7.0, 7.0)
+    assert volume.to_numpy().sum() == 7 * 120
+
+
+def test_the_gil_is_released_while_rendering():
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 160
+    renderer = volcast.Renderer("scalar")
+    start = time.perf_counter()
+    renderer.render(scene)
+    alone = time.perf_counter() - start
+    # Python code in this thread keeps running while another thread renders
+    ticks = []
+    worker = threading.Thread(target=renderer.render, args=(scene,))
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0.001)
+    worker.join()
+    gaps = np.diff(ticks)
+    assert alone > 0.05 and len(ticks) > 10
+    assert gaps.max() < alone / 2, f"the main thread stalled {gaps.max():.3f} s of a {alone:.3f} s render"
+
+
+def test_progress_reaches_one_and_its_exceptions_propagate():
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 32
+    renderer = volcast.Renderer("scalar")
+    seen = []
+    renderer.render(scene, progress=seen.append)
+    assert seen and seen[-1] == 1.0 and all(0 <= f <= 1 for f in seen)
+
+    def fail(fraction):
+        raise KeyError("from the callback")
+
+    with pytest.raises(KeyError, match="from the callback"):
+        renderer.render(scene, progress=fail)
+
+    with pytest.raises(volcast.Cancelled):
+        renderer.render(scene, progress=lambda f: renderer.cancel())
+
+
+def test_depth_and_exr_round_trip(tmp_path):
+    scene = volcast.default_scene()
+    scene.camera.width, scene.camera.height = 20, 10
+    rgba, depth = volcast.Renderer("scalar").render(scene, depth=True)
+    assert depth.shape == (10, 20)
+    assert np.isinf(depth[0, 0]) and np.isfinite(depth[5, 10])
+    path = str(tmp_path / "x.exr")
+    volcast.write_exr(rgba, path, depth=depth)
+    back, back_depth = volcast.read_exr(path, depth=True)
+    np.testing.assert_array_equal(back, rgba)
+    np.testing.assert_array_equal(back_depth, depth)
+
+
+def test_read_volume_and_write_volume(tmp_path):
+    src = os.environ["VOLCAST_SOURCE_DIR"] + "/tests/data/nrrd"
+    files = sorted(f for f in os.listdir(src) if f.endswith(".nrrd"))
+    volume = volcast.read_volume(os.path.join(src, files[0]))
+    written = volcast.write_volume(volume, str(tmp_path / "v.mha"))
+    again = volcast.read_volume(written[0])
+    assert again.dims == volume.dims
+    np.testing.assert_array_equal(again.to_numpy(), volume.to_numpy())
+
+
+# ---- bad input: a clear volcast.InputError (also a ValueError), nothing rendered ----------
+
+@pytest.mark.parametrize("array, message", [
+    (np.zeros((4, 4, 4), dtype=np.int32), "dtype int32 is not supported"),
+    (np.zeros((4, 4, 4), dtype=np.float64), "dtype float64 is not supported"),
+    (np.zeros((4, 4), dtype=np.float32), "expected a 3-D array"),
+    (np.zeros((2, 4, 4, 4), dtype=np.float32), "got 4 dimensions"),
+    (np.zeros((4, 5, 6), dtype=np.float32).transpose(), "not C-contiguous"),
+    (np.zeros((8, 8, 8), dtype=np.uint16)[::2], "not C-contiguous"),
+    (np.zeros((4, 4, 4), dtype=">u2"), "big-endian"),
+    (np.zeros((0, 4, 4), dtype=np.uint8), "dims"),
+    (np.array([[[np.nan]]], dtype=np.float32), "must be finite"),
+])
+def test_bad_arrays_are_refused(array, message):
+    with pytest.raises(volcast.InputError, match=message):
+        volcast.Volume(array)
+    with pytest.raises(ValueError, match=message):
+        volcast.render(array)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"step": -1}, "render.step"),
+    ({"stepp": 1}, "stepp"),
+    ({"interpolation": "bicubic"}, "render.interpolation"),
+    ({"transfer": [(1, 1, 1, 1, 1), (0, 1, 1, 1, 1)]}, "transfer"),
+    ({"transfer": [(0, 1, 1, 1)]}, "transfer.points\\[0\\]"),
+    ({"camera": {"width": 0}}, "camera.width"),
+    ({"camera": {"fov_y": 180}}, "camera.fov_y"),
+    ({"spacing": (1, 0, 1)}, "spacing"),
+    ({"spacing": (1, 1)}, "spacing: expected 3 numbers"),
+    ({"origin": "abc"}, "origin: expected 3 numbers"),
+    ({"backend": "cuda"}, "cuda"),
+    ({"background": object()}, "cannot be written as scene JSON"),
+])
+def test_bad_arguments_name_the_key(kwargs, message):
+    with pytest.raises(volcast.InputError, match=message):
+        volcast.render(np.zeros((4, 4, 4), dtype=np.float32), **kwargs)
+
+
+def test_bad_files_name_the_file(tmp_path):
+    missing = str(tmp_path / "missing.json")
+    with pytest.raises(volcast.InputError, match="missing.json"):
+        volcast.load_scene(missing)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"camera": {"width": "wide"}}')
+    with pytest.raises(volcast.InputError, match="bad.json: camera.width"):
+        volcast.load_scene(str(bad))
+    truncated = tmp_path / "t.nrrd"
+    truncated.write_bytes(b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n\n" + bytes(10))
+    with pytest.raises(volcast.InputError, match="t.nrrd"):
+        volcast.read_volume(str(truncated))
+    with pytest.raises(volcast.InputError, match="no_such.exr"):
+        volcast.read_exr(str(tmp_path / "no_such.exr"))
+
+
+def test_a_failed_write_leaves_an_existing_file_intact(tmp_path):
+    path = tmp_path / "keep.exr"
+    path.write_bytes(b"precious")
+    with pytest.raises(volcast.InputError):
+        volcast.write_exr(np.zeros((2, 2, 3), dtype=np.float32), str(path))
+    assert path.read_bytes() == b"precious"
+
+
+def test_errors_form_one_hierarchy():
+    assert issubclass(volcast.InputError, volcast.Error) and issubclass(volcast.InputError, ValueError)
+    assert issubclass(volcast.RuntimeError, volcast.Error) and issubclass(volcast.RuntimeError, RuntimeError)
+    assert issubclass(volcast.Cancelled, volcast.Error)
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/api.md"])
+def test_the_documented_python_example_runs(doc, tmp_path):
+    # The ```python blocks of the docs, run as a new user would run them
+    text = open(os.path.join(os.environ["VOLCAST_SOURCE_DIR"], doc)).read()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    assert blocks, f"{doc} has no Python example"
+    for code in blocks:
+        subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, env=os.environ)
+        written = [f for f in os.listdir(tmp_path) if f.endswith(".exr")]
+        assert written, "the example wrote no EXR"
+        image = volcast.read_exr(str(tmp_path / written[0]))
+        assert image[..., 3].max() > 0.1  # something is visible

@@ -1,0 +1,135 @@
+// The embedding API (docs/api.md): volumes over host memory, reuse across frames, rendering
+// into host memory, scenes around a host volume.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "support/scenes.h"
+#include "volcast/volcast.h"
+
+using namespace volcast;
+
+namespace {
+
+Grid cube_grid(std::uint64_t n) {
+  Grid g;
+  g.dims = {n, n, n};
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("api: Volume::wrap reads the host's memory without a copy and keeps its owner alive") {
+  auto field = std::make_shared<std::vector<float>>(8 * 8 * 8, 0.5f);
+  std::weak_ptr<std::vector<float>> watch = field;
+  std::shared_ptr<const Volume> v;
+  {
+    v = std::make_shared<Volume>(Volume::wrap(DataType::float32, cube_grid(8), field->data(), field));
+    field.reset();
+  }
+  CHECK_FALSE(watch.expired());  // the volume holds the host's vector
+  CHECK(static_cast<const void*>(v->data()) == static_cast<const void*>(watch.lock()->data()));
+  (*watch.lock())[3] = 2.0f;  // seen through the volume: the same memory
+  CHECK(v->value(3, 0, 0) == 2.0);
+  v.reset();
+  CHECK(watch.expired());  // released with the last volume
+}
+
+TEST_CASE("api: wrap and copy refuse bad host voxels with the reason") {
+  std::vector<float> f(27, 1.0f);
+  f[13] = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(Volume::wrap(DataType::float32, cube_grid(3), f.data()),
+                       doctest::Contains("voxel (1, 1, 1) is nan"), InputError);
+  f[13] = -std::numeric_limits<float>::infinity();
+  CHECK_THROWS_WITH_AS(Volume::copy(DataType::float32, cube_grid(3), f.data()), doctest::Contains("must be finite"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(Volume::wrap(DataType::uint8, cube_grid(3), nullptr), doctest::Contains("null"), InputError);
+  std::vector<std::uint16_t> u(28);
+  CHECK_THROWS_WITH_AS(Volume::wrap(DataType::uint16, cube_grid(3), reinterpret_cast<const std::uint8_t*>(u.data()) + 1),
+                       doctest::Contains("not aligned to 2 bytes"), InputError);
+  Grid zero = cube_grid(3);
+  zero.dims[1] = 0;
+  CHECK_THROWS_AS(Volume::wrap(DataType::uint16, zero, u.data()), InputError);
+  Grid bad_spacing = cube_grid(3);
+  bad_spacing.spacing.y = -1;
+  CHECK_THROWS_WITH_AS(Volume::copy(DataType::uint16, bad_spacing, u.data()), doctest::Contains("spacing"), InputError);
+  // copy owns its voxels
+  std::vector<std::int16_t> s(27, 7);
+  const Volume c = Volume::copy(DataType::int16, cube_grid(3), s.data());
+  s[0] = 9;
+  CHECK(c.value(0, 0, 0) == 7);
+}
+
+TEST_CASE("api: make_scene builds the scene-file defaults around a host volume and names bad keys") {
+  std::vector<std::uint8_t> voxels(16 * 16 * 16, 10);
+  auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(16), voxels.data()));
+  const Scene s = make_scene(v, R"({"camera": {"width": 32, "height": 24}, "render": {"step": 0.25}})", "host");
+  CHECK(s.volume.get() == static_cast<const Volume*>(v.get()));
+  CHECK(s.camera.width == 32);
+  CHECK(s.render.step == 0.25);
+  CHECK(s.transfer.points().size() == 2);  // the default ramp over the range
+  CHECK_THROWS_WITH_AS(make_scene(v, R"({"render": {"step": -1}})", "host"), doctest::Contains("host: render.step"),
+                       InputError);
+  CHECK_THROWS_WITH_AS(make_scene(v, R"({"volume": {"generator": "sphere"}})", "host"),
+                       doctest::Contains("host: volume: is not allowed here"), InputError);
+  CHECK_THROWS_WITH_AS(make_scene(v, "{oops", "host"), doctest::Contains("host: invalid JSON"), InputError);
+  CHECK_THROWS_WITH_AS(make_scene(nullptr), doctest::Contains("null"), InputError);
+}
+
+TEST_CASE("api: render_into writes the image into host memory with a row stride") {
+  Scene s = default_scene();
+  s.camera.width = 12;
+  s.camera.height = 7;
+  auto r = make_scalar_renderer();
+  const RenderResult ref = r->render(s);
+  const std::size_t stride = 4 * 12 + 5;
+  std::vector<float> out(stride * 7, -1.0f), depth(12 * 7);
+  r->render_into(s, out.data(), stride, depth.data());
+  for (int y = 0; y < 7; ++y) {
+    for (int x = 0; x < 12; ++x) {
+      for (int c = 0; c < 4; ++c) CHECK(out[std::size_t(y) * stride + 4 * x + c] == ref.image.pixel(x, y)[c]);
+      CHECK((depth[std::size_t(y) * 12 + x] == ref.image.depth(x, y) ||
+             (std::isinf(depth[std::size_t(y) * 12 + x]) && std::isinf(ref.image.depth(x, y)))));
+    }
+    for (std::size_t pad = 48; pad < stride; ++pad) CHECK(out[std::size_t(y) * stride + pad] == -1.0f);  // untouched
+  }
+  CHECK_THROWS_WITH_AS(r->render_into(s, out.data(), 47), doctest::Contains("less than 4 x width = 48"), InputError);
+  CHECK_THROWS_AS(r->render_into(s, nullptr), InputError);
+  // A scene the renderer rejects writes nothing
+  std::vector<float> untouched(4 * 12 * 7, -1.0f);
+  s.render.step = -1;
+  CHECK_THROWS_AS(r->render_into(s, untouched.data()), InputError);
+  CHECK(untouched[0] == -1.0f);
+}
+
+TEST_CASE("api: the OpenCL renderer uploads a volume once, and again only after touch()") {
+  if (list_devices().empty()) {
+    MESSAGE("no OpenCL device: skipped");
+    return;
+  }
+  std::vector<std::uint8_t> voxels(24 * 24 * 24, 0);
+  auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(24), voxels.data()));
+  Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}, "render": {"early_termination": 1}})");
+  s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {255, {1, 1, 1, 1}}});
+  auto r = make_opencl_renderer();
+  RenderResult a = r->render(s);
+  CHECK(a.stats.upload_bytes == voxels.size());
+  CHECK(a.image.pixel(8, 8)[3] == 0.0f);
+  s.camera.eye = s.camera.eye + Vec3d(3, -2, 1);  // a new camera: the volume stays
+  CHECK(r->render(s).stats.upload_bytes == 0);
+  s.transfer = TransferFunction::from_points({{0, {1, 0, 0, 0}}, {255, {1, 0, 0, 0.5}}});  // and a new transfer function
+  CHECK(r->render(s).stats.upload_bytes == 0);
+  // The host changes its voxels in place: without touch() the renderer keeps the upload
+  // (documented), with it the new voxels are rendered and match the scalar oracle
+  std::fill(voxels.begin() + 24 * 24 * 8, voxels.begin() + 24 * 24 * 16, std::uint8_t(255));
+  v->touch();
+  const RenderResult b = r->render(s);
+  CHECK(b.stats.upload_bytes == voxels.size());
+  CHECK(b.image.pixel(8, 8)[3] > 0.5f);
+  const RenderResult oracle = make_scalar_renderer()->render(s);
+  CHECK(diff_images(b.image, oracle.image).max_abs < 1e-4);
+}
