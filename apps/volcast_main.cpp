@@ -344,10 +344,10 @@ int main(int argc, char** argv) {
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;
   auto* convert = app.add_subcommand("convert", "write a volume (a volume file or a scene's) as .raw with a JSON "
-                                                "sidecar scene, .nrrd or .mha");
+                                                "sidecar scene, .nrrd, .mha, .nii or .nii.gz");
   convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) or scene JSON")
       ->required();
-  convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd or OUT.mha")->required();
+  convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd, OUT.mha, OUT.nii or OUT.nii.gz")->required();
   auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR");
   diff->add_option("a", diff_a, "first EXR")->required();
   diff->add_option("b", diff_b, "second EXR")->required();

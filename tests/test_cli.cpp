@@ -17,6 +17,7 @@
 #include "support/temp_dir.h"
 #include "volcast/image.h"
 #include "volcast/scene.h"
+#include "volcast/volume_file.h"
 
 using namespace volcast;
 
@@ -372,4 +373,52 @@ TEST_CASE("volcast info, convert and render take a DICOM directory; a bad series
   CHECK(bad.exit_code == 1);
   CHECK(bad.output.find("volcast: error: ") != std::string::npos);
   CHECK(bad.output.find("not evenly spaced (missing slices?)") != std::string::npos);
+}
+
+TEST_CASE("volcast convert writes NIfTI-1 (.nii, .nii.gz) that volcast and nibabel read back exactly") {
+  test::TempDir dir;
+  Grid grid;
+  grid.dims = {5, 4, 3};
+  grid.spacing = {0.5, 1.25, 2};  // exact in float, as NIfTI stores them
+  grid.origin = {-3.5, 4, 10.25};
+  for (DataType type : {DataType::uint8, DataType::int16, DataType::uint16, DataType::float32}) {
+    Volume v(type, grid);
+    for (std::uint64_t k = 0; k < 3; ++k)
+      for (std::uint64_t j = 0; j < 4; ++j)
+        for (std::uint64_t i = 0; i < 5; ++i) v.set_value(i, j, k, double(i + 5 * j + 20 * k) - (is_integer(type) && type != DataType::int16 ? 0 : 30));
+    const std::string src = dir.file(std::string("src_") + std::string(to_string(type)) + ".nrrd");
+    write_volume(v, src);
+    for (const char* ext : {".nii", ".nii.gz"}) {
+      const std::string out = dir.file(std::string("v_") + std::string(to_string(type)) + ext);
+      const Run r = run_cli("convert '" + src + "' '" + out + "'");
+      INFO(to_string(type), ext, ": ", r.output);
+      REQUIRE(r.exit_code == 0);
+      const Volume b = read_volume(out);
+      CHECK(b.type() == type);
+      CHECK(b.dims() == v.dims());
+      CHECK(b.spacing() == v.spacing());
+      CHECK(b.origin() == v.origin());
+      CHECK(std::memcmp(b.data(), v.data(), v.size_bytes()) == 0);
+    }
+  }
+  // An independent reader: nibabel (Debian's python3-nibabel), where installed
+  if (std::system("/usr/bin/python3 -c 'import nibabel' 2>/dev/null") == 0) {
+    const std::string script = "import nibabel, numpy; i = nibabel.load('" + dir.file("v_int16.nii.gz") +
+                               "'); d = numpy.asarray(i.dataobj); "
+                               "assert d.shape == (5, 4, 3) and d.dtype == numpy.int16, (d.shape, d.dtype); "
+                               "assert d[4, 3, 2] == 4 + 15 + 40 - 30 and d[0, 0, 0] == -30; "
+                               "assert numpy.allclose(i.affine, [[0.5,0,0,-3.5],[0,1.25,0,4],[0,0,2,10.25],[0,0,0,1]]), i.affine";
+    CHECK(std::system(("/usr/bin/python3 -c \"" + script + "\"").c_str()) == 0);
+  } else {
+    MESSAGE("python3-nibabel not installed: the independent NIfTI read is skipped");
+  }
+  // Beyond NIfTI-1's 32767 voxels per axis: exit 1 before writing anything
+  Grid wide;
+  wide.dims = {40000, 1, 1};
+  write_volume(Volume(DataType::uint8, wide), dir.file("wide.nrrd"));
+  const Run bad = run_cli("convert '" + dir.file("wide.nrrd") + "' '" + dir.file("wide.nii") + "'");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.output.find("at most 32767 voxels per axis") != std::string::npos);
+  struct stat st {};
+  CHECK(::stat(dir.file("wide.nii").c_str(), &st) != 0);
 }

@@ -288,7 +288,7 @@ PYBIND11_MODULE(volcast, m) {
         return v;
       }, py::arg("path"), "Reads a volume file (NRRD, MetaImage, NIfTI-1, a DICOM series directory or slice); conversions are reported as warnings");
   m.def("write_volume", &write_volume, py::arg("volume"), py::arg("path"),
-        "Writes .raw (with a JSON sidecar scene), .nrrd or .mha; returns the paths written");
+        "Writes .raw (with a JSON sidecar scene), .nrrd, .mha, .nii or .nii.gz; returns the paths written");
 
   py::class_<TransferFunction>(m, "TransferFunction", "Value to colour and opacity (docs/model.md section 5)")
       .def_static("points", [](const std::vector<std::array<double, 5>>& pts, double unit) {

@@ -1,5 +1,5 @@
-// Volume files: read any supported format, write raw (with a JSON sidecar), NRRD or
-// MetaImage. The formats, their keys and their errors are in README.md ("Volume files")
+// Volume files: read any supported format, write raw (with a JSON sidecar), NRRD,
+// MetaImage or NIfTI-1. The formats, their keys and their errors are in README.md ("Volume files")
 // and docs/input-errors.md.
 #pragma once
 
@@ -19,7 +19,7 @@ namespace volcast {
 Volume read_volume(const std::string& path, std::vector<std::string>* warnings = nullptr);
 
 // Writes `volume` as `path` by its extension: .raw (with the scene `path`.json that reads
-// it back), .nrrd or .mha, atomically (nothing partial; an existing file is replaced only
+// it back), .nrrd, .mha, .nii or .nii.gz (NIfTI-1, at most 32767 voxels per axis), atomically (nothing partial; an existing file is replaced only
 // once the new one is complete). Returns the paths written. Throws InputError for another
 // extension, RuntimeError when writing fails.
 std::vector<std::string> write_volume(const Volume& volume, const std::string& path);

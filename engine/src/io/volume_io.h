@@ -67,7 +67,8 @@ namespace volcast::io {
 // that is a volcast scene reading them: {"volume": {"file", "dims", "dtype", "spacing",
 // "origin"}}), .nrrd (attached raw, little endian) or .mha (inline raw). Written
 // atomically (nothing partial, an existing file undamaged); throws InputError for another
-// extension. Returns the paths written.
+// extension. .nii/.nii.gz: NIfTI-1 with the grid in the sform (InputError beyond 32767
+// voxels per axis). Returns the paths written.
 std::vector<std::string> write_volume_file(const Volume& v, const std::string& path);
 
 }  // namespace volcast::io

@@ -1,6 +1,10 @@
-// Volume writers for `volcast convert`: raw with a JSON sidecar, NRRD, MetaImage.
+// Volume writers for `volcast convert`: raw with a JSON sidecar, NRRD, MetaImage, NIfTI-1.
+#include <zlib.h>
+
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -49,6 +53,73 @@ const char* met_type(DataType t) {
     case DataType::float32: return "MET_FLOAT";
   }
   return "?";
+}
+
+// A NIfTI-1 single file: the 348-byte header, 4 bytes of no extension, the voxels. The grid
+// goes in the sform (scanner coordinates: spacing on the diagonal, origin in the last column)
+// and pixdim; units are millimetres.
+std::vector<std::uint8_t> nifti_bytes(const Volume& v, const std::string& path) {
+  const Dims n = v.dims();
+  for (int a = 0; a < 3; ++a)
+    if (n[std::size_t(a)] > 32767)
+      throw InputError("output '" + path + "': NIfTI-1 holds at most 32767 voxels per axis, dims[" + std::to_string(a) +
+                       "] is " + std::to_string(n[std::size_t(a)]) + " (write .nrrd or .mha instead)");
+  std::vector<std::uint8_t> out(352 + std::size_t(v.size_bytes()), 0);
+  auto put = [&](std::size_t at, auto value) { std::memcpy(out.data() + at, &value, sizeof value); };
+  put(0, std::int32_t(348));
+  const std::int16_t dim[8] = {3, std::int16_t(n[0]), std::int16_t(n[1]), std::int16_t(n[2]), 1, 1, 1, 1};
+  for (int i = 0; i < 8; ++i) put(40 + 2 * std::size_t(i), dim[i]);
+  const auto [code, bits] = [&]() -> std::pair<std::int16_t, std::int16_t> {
+    switch (v.type()) {
+      case DataType::uint8: return {2, 8};
+      case DataType::int16: return {4, 16};
+      case DataType::float32: return {16, 32};
+      case DataType::uint16: return {512, 16};
+    }
+    return {0, 0};
+  }();
+  put(70, code);
+  put(72, bits);
+  const Vec3d s = v.spacing(), o = v.origin();
+  const float pixdim[4] = {1.0f, float(s.x), float(s.y), float(s.z)};
+  for (int i = 0; i < 4; ++i) put(76 + 4 * std::size_t(i), pixdim[i]);
+  put(108, 352.0f);  // vox_offset
+  put(112, 1.0f);    // scl_slope: values as stored
+  out[123] = 2;      // xyzt_units: millimetres
+  put(254, std::int16_t(1));  // sform_code: scanner coordinates
+  const float srow[3][4] = {{float(s.x), 0, 0, float(o.x)}, {0, float(s.y), 0, float(o.y)}, {0, 0, float(s.z), float(o.z)}};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) put(280 + 16 * std::size_t(r) + 4 * std::size_t(c), srow[r][c]);
+  std::memcpy(out.data() + 344, "n+1", 4);
+  std::memcpy(out.data() + 352, v.data(), std::size_t(v.size_bytes()));
+  return out;
+}
+
+// gzip (one member) of `data`
+std::vector<std::uint8_t> gzip(const std::vector<std::uint8_t>& data, const std::string& path) {
+  z_stream z{};
+  if (deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+    throw RuntimeError("output '" + path + "': cannot start zlib");
+  std::vector<std::uint8_t> out;
+  std::size_t done = 0;
+  int rc = Z_OK;
+  std::uint8_t chunk[1 << 16];
+  z.next_in = const_cast<Bytef*>(data.data());
+  do {
+    const std::size_t take = std::min<std::size_t>(data.size() - done, std::numeric_limits<uInt>::max());
+    z.avail_in = uInt(take);
+    done += take;
+    const int flush = done == data.size() ? Z_FINISH : Z_NO_FLUSH;
+    do {
+      z.next_out = chunk;
+      z.avail_out = sizeof chunk;
+      rc = deflate(&z, flush);
+      out.insert(out.end(), chunk, chunk + (sizeof chunk - z.avail_out));
+    } while (z.avail_out == 0);
+  } while (rc != Z_STREAM_END && done < data.size());
+  deflateEnd(&z);
+  if (rc != Z_STREAM_END) throw RuntimeError("output '" + path + "': zlib could not compress the voxels");
+  return out;
 }
 
 }  // namespace
@@ -103,8 +174,18 @@ std::vector<std::string> write_volume_file(const Volume& v, const std::string& p
     });
     return {path};
   }
+  if (ends_with(path, ".nii") || ends_with(path, ".nii.gz")) {
+    std::vector<std::uint8_t> bytes = nifti_bytes(v, path);
+    if (ends_with(path, ".gz")) bytes = gzip(bytes, path);
+    write_atomically(path, [&](const std::string& temp) {
+      std::ofstream out(temp, std::ios::binary);
+      out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+      if (!out) throw RuntimeError("cannot write " + std::to_string(bytes.size()) + " bytes to '" + temp + "'");
+    });
+    return {path};
+  }
   throw InputError("output '" + path + "': unknown format, expected a name ending in .raw (with a JSON sidecar), "
-                   ".nrrd or .mha");
+                   ".nrrd, .mha, .nii or .nii.gz (volcast does not write DICOM)");
 }
 
 }  // namespace volcast::io
