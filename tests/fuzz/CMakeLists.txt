@@ -5,7 +5,7 @@
 # fixed, so a run explores the same inputs as any longer run before it. An input that ever
 # crashed a target is added to its seeds, where every run replays it.
 set(VOLCAST_FUZZ_SECONDS 30 CACHE STRING "seconds per bounded fuzz run")
-foreach(target nrrd metaimage nifti nifti_gz scene)
+foreach(target nrrd metaimage nifti nifti_gz dicom scene)
   add_executable(fuzz_${target} fuzz_reader.cpp)
   target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
@@ -22,4 +22,6 @@ target_compile_definitions(fuzz_nrrd PRIVATE VOLCAST_FUZZ_EXTENSION=".nrrd")
 target_compile_definitions(fuzz_metaimage PRIVATE VOLCAST_FUZZ_EXTENSION=".mha")
 target_compile_definitions(fuzz_nifti PRIVATE VOLCAST_FUZZ_EXTENSION=".nii")
 target_compile_definitions(fuzz_nifti_gz PRIVATE VOLCAST_FUZZ_EXTENSION=".nii.gz")
+# (one DICOM slice: the series of one file in its scratch directory; DCMTK parses it)
+target_compile_definitions(fuzz_dicom PRIVATE VOLCAST_FUZZ_EXTENSION=".dcm")
 target_compile_definitions(fuzz_scene PRIVATE VOLCAST_FUZZ_SCENE=1)
