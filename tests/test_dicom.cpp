@@ -77,7 +77,6 @@ TEST_CASE("DICOM series written by pydicom and DCMTK read with exact grids and v
   const std::vector<Fixture> fixtures = {
       {"ct_int16", DataType::int16, {4, 3, 5}, 2.5, 10, ct},
       {"rle", DataType::int16, {4, 3, 5}, 2.5, 10, ct},
-      {"deflated", DataType::int16, {4, 3, 5}, 2.5, 10, ct},
       {"jpeg_lossless", DataType::int16, {4, 3, 5}, 2.5, 10, ct},
       {"jpegls", DataType::int16, {4, 3, 5}, 2.5, 10, ct},
       {"single_slice", DataType::int16, {4, 3, 1}, 3, 10, ct},  // -> dz from SliceThickness
@@ -261,6 +260,10 @@ TEST_CASE("bad DICOM series are errors naming the file or the directory and the 
       {"corrupt", "s2", {"cannot parse it (DCMTK: "}},
       {"not_dicom", "", {"no DICOM images in", "none of its 2 files is one"}},
   };
+  // The deflated syntax is refused (fuzz_dicom found DCMTK allocating what an inflated element declares)
+  const std::string deflated = error_of(kData + "deflated");
+  CHECK(deflated.find("transfer syntax 1.2.840.10008.1.2.1.99 (Deflated Explicit VR Little Endian) is not supported") !=
+        std::string::npos);
   for (const Case& c : cases) {
     const std::string dir = kData + "bad/" + c.dir;
     const std::string msg = error_of(dir);

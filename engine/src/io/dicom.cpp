@@ -11,6 +11,7 @@
 #include <dcmtk/dcmdata/dcdeftag.h>
 #include <dcmtk/dcmdata/dcdict.h>
 #include <dcmtk/dcmdata/dcfilefo.h>
+#include <dcmtk/dcmdata/dcmetinf.h>
 #include <dcmtk/dcmdata/dcpixel.h>
 #include <dcmtk/dcmdata/dcrledrg.h>
 #include <dcmtk/dcmdata/dcxfer.h>
@@ -135,6 +136,18 @@ std::optional<Slice> read_slice(const std::string& file) {
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(file, ec);
   if (!ec) check_fits_in_memory(size, s.what());  // what DCMTK may hold of it
+  // The deflated syntax is refused before DCMTK reads the dataset: an inflated element may
+  // declare any length, and DCMTK allocates what it declares (found by fuzz_dicom)
+  {
+    DcmFileFormat meta;
+    OFString syntax;
+    if (meta.loadFile(file.c_str(), EXS_Unknown, EGL_noChange, 4096, ERM_metaOnly).good() &&
+        meta.getMetaInfo()->findAndGetOFString(DCM_TransferSyntaxUID, syntax).good() &&
+        DcmXfer(syntax.c_str()).getXfer() == EXS_DeflatedLittleEndianExplicit)
+      throw InputError(s.what() + ": transfer syntax " + syntax.c_str() +
+                       " (Deflated Explicit VR Little Endian) is not supported; volcast decodes uncompressed, RLE, "
+                       "JPEG and JPEG-LS data");
+  }
   // Elements longer than 4096 bytes (the pixel data) are read from the file when needed
   const OFCondition c = s.dcm->loadFile(file.c_str(), EXS_Unknown, EGL_noChange, 4096, ERM_fileOnly);
   if (c.bad()) throw_load_error(s, c);
@@ -260,7 +273,7 @@ void read_pixels(const Slice& s, float* dst, double& lo, double& hi, bool& integ
   const DcmXfer xfer(ds.getOriginalXfer());
   if (xfer.isEncapsulated() && !DcmCodecList::canChangeCoding(xfer.getXfer(), EXS_LittleEndianExplicit))
     throw InputError(s.what() + ": transfer syntax " + xfer.getXferID() + " (" + xfer.getXferName() +
-                     ") is not supported; volcast decodes uncompressed, deflated, RLE, JPEG and JPEG-LS data");
+                     ") is not supported; volcast decodes uncompressed, RLE, JPEG and JPEG-LS data");
   const std::vector<std::vector<double>>& v = s.shared;
   const std::size_t count = std::size_t(v[kRows][0]) * std::size_t(v[kColumns][0]);
   const std::size_t bytes = std::size_t(v[kBitsAllocated][0]) / 8;
