@@ -130,6 +130,15 @@ if(NOT VOLCAST_SANITIZE)
   add_test(NAME package_consumer_matches_cli
            COMMAND sh -c "'${install_prefix}/bin/volcast' render --size 64x64 --backend scalar --quiet -o cli_64.exr && '${install_prefix}/bin/volcast' diff --max-abs 0 cli_64.exr '${CMAKE_CURRENT_BINARY_DIR}/consumer.exr'")
   set_tests_properties(package_consumer_matches_cli PROPERTIES FIXTURES_REQUIRED "package;consumer_image")
+  # The installed Python module, where docs/api.md says it is
+  if(TARGET volcast_python)
+    add_test(NAME package_python_module
+             COMMAND ${Python_EXECUTABLE} -c "import sys, volcast; assert volcast.__file__.startswith(sys.argv[1]), volcast.__file__; s = volcast.default_scene(); s.camera.width = s.camera.height = 16; assert volcast.Renderer('scalar').render(s)[..., 3].max() > 0.5; print('installed module OK')"
+                     ${install_prefix}/${VOLCAST_PYTHON_INSTALL_DIR})
+    set_tests_properties(package_python_module PROPERTIES FIXTURES_REQUIRED package
+                         ENVIRONMENT "PYTHONPATH=${install_prefix}/${VOLCAST_PYTHON_INSTALL_DIR}"
+                         PASS_REGULAR_EXPRESSION "installed module OK")
+  endif()
 endif()
 
 # The Python module through pytest (Debian's python3-pytest), against the built module and CLI

@@ -2,10 +2,12 @@
 // into host memory, scenes around a host volume.
 #include <doctest/doctest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "support/scenes.h"
@@ -132,4 +134,68 @@ TEST_CASE("api: the OpenCL renderer uploads a volume once, and again only after 
   CHECK(b.image.pixel(8, 8)[3] > 0.5f);
   const RenderResult oracle = make_scalar_renderer()->render(s);
   CHECK(diff_images(b.image, oracle.image).max_abs < 1e-4);
+}
+
+TEST_CASE("api: generations follow the voxels: shared by copies, unique per volume, renewed by touch()") {
+  std::vector<std::uint8_t> a(8, 1), b(8, 2);
+  Grid g;
+  g.dims = {2, 2, 2};
+  const Volume va = Volume::wrap(DataType::uint8, g, a.data()), vb = Volume::wrap(DataType::uint8, g, b.data());
+  CHECK(va.generation() != vb.generation());
+  const Volume copy = va;
+  CHECK(copy.generation() == va.generation());
+  const std::uint64_t before = va.generation();
+  copy.touch();  // on a copy: the shared voxels changed
+  CHECK(va.generation() != before);
+  CHECK(va.generation() == copy.generation());
+}
+
+TEST_CASE("api: a volume assigned over another, or touched through a copy, is uploaded again") {
+  if (list_devices().empty()) {
+    MESSAGE("no OpenCL device: skipped");
+    return;
+  }
+  std::vector<std::uint8_t> small(8 * 8 * 8, 0), large(40 * 40 * 40, 200);
+  auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(8), small.data()));
+  Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}})");
+  s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {255, {1, 1, 1, 1}}});
+  OpenClOptions o;
+  o.skip_along_rays = 0;
+  auto r = make_opencl_renderer(o);
+  CHECK(r->render(s).stats.upload_bytes == small.size());
+  *v = Volume::wrap(DataType::uint8, cube_grid(40), large.data());  // the same Volume object, other voxels
+  s.camera = default_camera(*v);
+  s.camera.width = s.camera.height = 16;
+  const RenderResult after = r->render(s);
+  CHECK(after.stats.upload_bytes == large.size());
+  CHECK(diff_images(after.image, make_scalar_renderer()->render(s).image).max_abs < 1e-4);
+  // touch() through a copy of the scene's volume
+  const Volume copy = *v;
+  std::fill(large.begin(), large.end(), std::uint8_t(0));
+  copy.touch();
+  const RenderResult cleared = r->render(s);
+  CHECK(cleared.stats.upload_bytes == large.size());
+  CHECK(cleared.image.pixel(8, 8)[3] == 0.0f);
+}
+
+TEST_CASE("api: concurrent scalar renders on one renderer are independent; cancel() stops those in progress") {
+  Scene s = default_scene();
+  s.camera.width = s.camera.height = 48;
+  auto r = make_scalar_renderer();
+  const RenderResult ref = r->render(s);
+  // One render cancels itself from its progress callback while another runs on the same renderer
+  std::atomic<bool> cancelled{false};
+  std::thread other([&] {
+    try {
+      r->render(s, [&](double f) {
+        if (f > 0.2) r->cancel();
+      });
+    } catch (const Cancelled&) {
+      cancelled = true;
+    }
+  });
+  other.join();
+  CHECK(cancelled);
+  // A render started after the cancel is unaffected
+  CHECK(diff_images(r->render(s).image, ref.image).max_abs == 0);
 }

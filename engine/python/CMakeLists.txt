@@ -4,7 +4,13 @@ pybind11_add_module(volcast_python MODULE volcast_module.cpp)
 set_target_properties(volcast_python PROPERTIES OUTPUT_NAME volcast
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(volcast_python PRIVATE volcast::engine volcast::warnings)
-# Debian's layout for modules outside the system Python's own packages
-set(VOLCAST_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
+# Debian's layout: /usr/lib/python3/dist-packages for the system prefix, and
+# lib/python3.X/dist-packages elsewhere (on sys.path for /usr/local; PYTHONPATH for others)
+if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
+  set(python_dir lib/python3/dist-packages)
+else()
+  set(python_dir lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
+endif()
+set(VOLCAST_PYTHON_INSTALL_DIR ${python_dir} CACHE STRING
     "Where cmake --install puts the Python module, relative to the prefix")
 install(TARGETS volcast_python LIBRARY DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR})

@@ -9,7 +9,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cstring>
+#include <iterator>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -40,16 +43,36 @@ Vec3d to_vec3(const py::handle& h, const char* what) {
 
 py::tuple from_vec3(const Vec3d& v) { return py::make_tuple(v.x, v.y, v.z); }
 
-// JSON text of a Python object (dicts, lists, numbers, strings, booleans, None)
-std::string json_dumps(const py::object& o) { return py::module_::import("json").attr("dumps")(o).cast<std::string>(); }
+// JSON text of a Python object (dicts, lists, numbers, strings, booleans, None; NumPy
+// scalars and arrays as their Python values). Throws InputError naming `what` for anything
+// else, and for NaN or infinity.
+std::string json_dumps(const py::object& o, const std::string& what) {
+  const py::cpp_function as_python([](const py::handle& x) -> py::object {
+    if (py::hasattr(x, "tolist")) return x.attr("tolist")();  // NumPy scalars and arrays
+    throw py::type_error("a " + std::string(py::str(x.get_type().attr("__name__"))) + " is not a number, string, "
+                         "list or dict");
+  });
+  try {
+    return py::module_::import("json").attr("dumps")(o, py::arg("allow_nan") = false, py::arg("default") = as_python)
+        .cast<std::string>();
+  } catch (py::error_already_set& e) {
+    const std::string reason = py::str(e.value());
+    throw InputError(what + ": the arguments cannot be written as scene JSON (" + reason +
+                     (reason.find("Out of range float") != std::string::npos ? "; NaN and infinity are not valid settings" : "") +
+                     ")");
+  }
+}
 
 DataType dtype_of(const py::array& a) {
   const py::dtype dt = a.dtype();
   if (dt.byteorder() == '>') throw InputError("volume: big-endian arrays are not supported; use array.astype(array.dtype.newbyteorder('='))");
-  if (dt.is(py::dtype::of<std::uint8_t>())) return DataType::uint8;
-  if (dt.is(py::dtype::of<std::uint16_t>())) return DataType::uint16;
-  if (dt.is(py::dtype::of<std::int16_t>())) return DataType::int16;
-  if (dt.is(py::dtype::of<float>())) return DataType::float32;
+  // By kind and size, so equivalent dtypes (with metadata, from ctypes ...) are accepted
+  const char kind = dt.kind();
+  const py::ssize_t size = dt.itemsize();
+  if (kind == 'u' && size == 1) return DataType::uint8;
+  if (kind == 'u' && size == 2) return DataType::uint16;
+  if (kind == 'i' && size == 2) return DataType::int16;
+  if (kind == 'f' && size == 4) return DataType::float32;
   throw InputError("volume: dtype " + std::string(py::str(static_cast<const py::handle&>(dt))) +
                    " is not supported: volcast keeps uint8, uint16, int16 and float32 voxels "
                    "(convert with array.astype(numpy.float32))");
@@ -105,19 +128,22 @@ py::object transfer_json(const py::object& t) {
 
 // ---- a scene from Python arguments ---------------------------------------------------
 
+// The keyword arguments that are top-level scene keys; every other one is a `render` key
+constexpr const char* kSceneKeys[] = {"lights", "ambient", "material"};
+
 Scene scene_from(const std::shared_ptr<const Volume>& volume, const py::object& transfer, const py::object& camera,
-                 const py::dict& settings, const std::string& name) {
-  py::dict root;
+                 const py::dict& kwargs, const std::string& name) {
+  py::dict root, settings;
   if (!transfer.is_none() && !py::isinstance<TransferFunction>(transfer)) root["transfer"] = transfer_json(transfer);
   if (!camera.is_none() && !py::isinstance<Camera>(camera)) root["camera"] = camera;
-  if (py::len(settings) > 0) root["render"] = settings;
-  std::string text;
-  try {
-    text = json_dumps(root);
-  } catch (const py::error_already_set& e) {
-    throw InputError(name + ": the arguments cannot be written as scene JSON: " + std::string(e.what()));
+  for (const auto& [key, value] : kwargs) {
+    const std::string k = py::str(key);
+    const bool top = std::find_if(std::begin(kSceneKeys), std::end(kSceneKeys),
+                                  [&](const char* t) { return k == t; }) != std::end(kSceneKeys);
+    (top ? root : settings)[key] = value;
   }
-  Scene scene = make_scene(volume, text, name);
+  if (py::len(settings) > 0) root["render"] = settings;
+  Scene scene = make_scene(volume, json_dumps(root, name), name);
   if (py::isinstance<TransferFunction>(transfer)) scene.transfer = transfer.cast<TransferFunction>();
   if (py::isinstance<Camera>(camera)) {
     scene.camera = camera.cast<Camera>();
@@ -149,6 +175,7 @@ struct PyRenderer {
   // Renders with the GIL released; a progress callback runs with it held, and an exception
   // it raises cancels the render and propagates
   py::object render(const Scene& scene, const py::object& progress, bool depth) {
+    struct Stop {};  // thrown from the progress function: stops this render only
     scene.validate();
     const int w = scene.camera.width, h = scene.camera.height;
     py::array_t<float> rgba({py::ssize_t(h), py::ssize_t(w), py::ssize_t(4)});
@@ -157,27 +184,29 @@ struct PyRenderer {
     float* z_out = depth ? z.mutable_data() : nullptr;
     std::mutex failure_mutex;
     std::unique_ptr<py::error_already_set> failure;
-    ProgressFn fn;
-    if (!progress.is_none())
-      fn = [&](double fraction) {
-        py::gil_scoped_acquire gil;
-        try {
+    // Runs the callback (or, without one, checks for Ctrl-C) with the GIL held; a Python
+    // exception stops this render (not others on the renderer) and is raised from render()
+    const ProgressFn fn = [&](double fraction) {
+      py::gil_scoped_acquire gil;
+      try {
+        if (progress.is_none()) {
+          if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        } else {
           progress(fraction);
-        } catch (py::error_already_set& e) {
-          std::lock_guard<std::mutex> lock(failure_mutex);
-          if (!failure) failure = std::make_unique<py::error_already_set>(std::move(e));
-          renderer->cancel();
         }
-      };
+      } catch (py::error_already_set& e) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::make_unique<py::error_already_set>(std::move(e));
+        throw Stop{};
+      }
+    };
     RenderStats stats;
     try {
       py::gil_scoped_release released;
       stats = renderer->render_into(scene, rgba_out, 0, z_out, fn);
-    } catch (const Cancelled&) {
-      if (failure) throw *failure;
-      throw;
+    } catch (const Stop&) {
+      throw *failure;
     }
-    if (failure) throw *failure;  // raised after the last row was done
     last_stats = stats_dict(stats);
     if (depth) return py::make_tuple(rgba, z);
     return std::move(rgba);
@@ -258,8 +287,11 @@ PYBIND11_MODULE(volcast, m) {
   py::class_<Volume, std::shared_ptr<Volume>>(m, "Volume",
       "A 3-D scalar grid. Volume(array, spacing=(1, 1, 1), origin=(0, 0, 0)) wraps a C-contiguous (z, y, x) "
       "array of uint8, uint16, int16 or float32 without copying it; call touch() after changing the array.")
-      .def(py::init([](const py::array& a, const py::object& spacing, const py::object& origin) {
-             return volume_from_array(a, spacing, origin);
+      .def(py::init([](const py::object& a, const py::object& spacing, const py::object& origin) {
+             if (!py::isinstance<py::array>(a))
+               throw InputError("volume: expected a numpy.ndarray, got " +
+                                std::string(py::str(a.get_type().attr("__name__"))) + " (use numpy.asarray)");
+             return volume_from_array(a.cast<py::array>(), spacing, origin);
            }),
            py::arg("array"), py::arg("spacing") = py::none(), py::arg("origin") = py::none())
       .def_property_readonly("dims", [](const Volume& v) { return py::make_tuple(v.dims()[0], v.dims()[1], v.dims()[2]); },
@@ -356,9 +388,28 @@ PYBIND11_MODULE(volcast, m) {
       .def_readonly("source", &Scene::source)
       .def_readonly("warnings", &Scene::warnings)
       .def("set", [](Scene& s, const py::kwargs& settings) {
+             // Parsed (and checked) as a scene file's keys, then only those given are applied
              const Scene parsed = scene_from(s.volume, py::none(), py::none(), settings, "volcast.Scene.set");
-             s.render = parsed.render;
-           }, "Replaces the render settings with the given 'render' keys (the others take their defaults)");
+             using Apply = void (*)(Scene&, const Scene&);
+#define VOLCAST_RENDER_KEY(k) {#k, [](Scene& d, const Scene& p) { d.render.k = p.render.k; }}
+             static const std::map<std::string, Apply> apply = {
+                 VOLCAST_RENDER_KEY(step), VOLCAST_RENDER_KEY(interpolation), VOLCAST_RENDER_KEY(early_termination),
+                 VOLCAST_RENDER_KEY(background), VOLCAST_RENDER_KEY(precision), VOLCAST_RENDER_KEY(threads),
+                 VOLCAST_RENDER_KEY(mode), VOLCAST_RENDER_KEY(iso_value), VOLCAST_RENDER_KEY(iso_refinements),
+                 VOLCAST_RENDER_KEY(max_depth), VOLCAST_RENDER_KEY(shadows), VOLCAST_RENDER_KEY(shadow_step),
+                 VOLCAST_RENDER_KEY(shading), VOLCAST_RENDER_KEY(gradient_threshold), VOLCAST_RENDER_KEY(quadrature),
+                 VOLCAST_RENDER_KEY(seed), VOLCAST_RENDER_KEY(accumulation), VOLCAST_RENDER_KEY(kernel_math),
+                 VOLCAST_RENDER_KEY(classification), VOLCAST_RENDER_KEY(storage), VOLCAST_RENDER_KEY(sampler),
+                 VOLCAST_RENDER_KEY(empty_space_block),
+                 {"lights", [](Scene& d, const Scene& p) { d.lights = p.lights; }},
+                 {"ambient", [](Scene& d, const Scene& p) { d.ambient = p.ambient; }},
+                 {"material", [](Scene& d, const Scene& p) { d.material = p.material; }}};
+#undef VOLCAST_RENDER_KEY
+             Scene updated = s;
+             for (const auto& item : settings) apply.at(py::str(item.first))(updated, parsed);
+             updated.validate();
+             s = std::move(updated);
+           }, "Changes the given settings (the scene file's 'render' keys, and lights, ambient, material); the others keep their values");
   m.def("load_scene", &load_scene, py::arg("path"), "Reads a scene file or a volume file (as the CLI does)");
   m.def("parse_scene", [](const std::string& text, const std::string& name) { return parse_scene(text, name, ""); },
         py::arg("text"), py::arg("name") = "scene", "A scene from JSON text");

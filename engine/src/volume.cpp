@@ -150,14 +150,29 @@ void check_host_voxels(DataType type, const Grid& grid, const void* data) {
 }
 }  // namespace
 
-Volume::Volume(DataType type, const Grid& grid) : type_(type), grid_(grid) {
+namespace {
+// Generations are unique in the process: a volume assigned over another (same address)
+// never matches what a renderer uploaded for the old one
+std::uint64_t next_generation() {
+  static std::atomic<std::uint64_t> counter{0};
+  return ++counter;
+}
+}  // namespace
+
+Volume::Volume(DataType type, const Grid& grid)
+    : type_(type), grid_(grid), generation_(std::make_shared<std::atomic<std::uint64_t>>(next_generation())) {
   const std::uint64_t bytes = checked_grid_bytes(grid, type);
   check_fits_in_memory(bytes, "volume");
   data_ = std::shared_ptr<std::byte[]>(new std::byte[bytes]());
 }
 
 Volume::Volume(DataType type, const Grid& grid, std::shared_ptr<std::byte[]> data)
-    : type_(type), grid_(grid), data_(std::move(data)) {}
+    : type_(type),
+      grid_(grid),
+      data_(std::move(data)),
+      generation_(std::make_shared<std::atomic<std::uint64_t>>(next_generation())) {}
+
+void Volume::touch() const { *generation_ = next_generation(); }
 
 Volume Volume::wrap(DataType type, const Grid& grid, const void* data, std::shared_ptr<const void> owner) {
   checked_grid_bytes(grid, type);

@@ -159,6 +159,63 @@ def test_read_volume_and_write_volume(tmp_path):
     np.testing.assert_array_equal(again.to_numpy(), volume.to_numpy())
 
 
+def test_equivalent_dtypes_and_numpy_values_are_accepted():
+    for dt in [np.dtype("u2").newbyteorder("="), np.dtype(np.float32, metadata={"unit": "HU"}), np.dtype("<i2")]:
+        assert volcast.Volume(np.zeros((2, 2, 2), dtype=dt)).dims == (2, 2, 2)
+    image = volcast.render(np.ones((4, 4, 4), np.float32), step=np.float32(0.5), camera={"width": np.int64(5), "height": 4},
+                           transfer=np.array([[0, 1, 1, 1, 0.5], [2, 1, 1, 1, 0.5]]))
+    assert image.shape == (4, 5, 4) and image[..., 3].max() > 0
+
+
+def test_scene_set_changes_only_the_given_keys():
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 24
+    renderer = volcast.Renderer("scalar")
+    before = renderer.render(scene)
+    scene.set(step=1.0)  # the default scene's step: nothing changes (background, shadows kept)
+    np.testing.assert_array_equal(renderer.render(scene), before)
+    scene.set(mode="mip")
+    assert not np.array_equal(renderer.render(scene), before)
+    with pytest.raises(volcast.InputError, match="render.step"):
+        scene.set(step=0)
+
+
+def test_lights_ambient_and_material_are_scene_keys():
+    field = np.zeros((24, 24, 24), np.float32)
+    field[6:18, 6:18, 6:18] = 1
+    args = dict(transfer=[(0, 1, 1, 1, 0), (1, 1, 1, 1, 1)], camera={"width": 16, "height": 16}, backend="scalar")
+    unlit = volcast.render(field, **args)
+    lit = volcast.render(field, lights=[{"type": "directional", "direction": [-1, -1, -1], "intensity": 2}],
+                         ambient=0.1, material={"kd": 0.9}, **args)
+    assert unlit[..., 3].max() > 0.9
+    assert not np.allclose(lit[..., :3], unlit[..., :3])
+    with pytest.raises(volcast.InputError, match="lights"):
+        volcast.render(field, lights=[{"type": "spot"}], **args)
+
+
+def test_a_failing_callback_stops_only_its_own_render():
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 64
+    renderer = volcast.Renderer("scalar")
+    expected = renderer.render(scene)
+    started = threading.Event()
+    results = {}
+
+    def steady():
+        results["b"] = renderer.render(scene, progress=lambda f: started.set())
+
+    def failing(f):
+        started.wait(5)
+        raise ValueError("A")
+
+    b = threading.Thread(target=steady)
+    b.start()
+    with pytest.raises(ValueError, match="A"):
+        renderer.render(scene, progress=failing)
+    b.join()
+    np.testing.assert_array_equal(results["b"], expected)
+
+
 # ---- bad input: a clear volcast.InputError (also a ValueError), nothing rendered ----------
 
 @pytest.mark.parametrize("array, message", [
@@ -171,8 +228,14 @@ def test_read_volume_and_write_volume(tmp_path):
     (np.zeros((4, 4, 4), dtype=">u2"), "big-endian"),
     (np.zeros((0, 4, 4), dtype=np.uint8), "dims"),
     (np.array([[[np.nan]]], dtype=np.float32), "must be finite"),
+    (np.zeros((2, 2, 2), dtype=np.bool_), "dtype bool is not supported"),
+    ([[[1.0]]], "expected a numpy.ndarray, got list"),
 ])
 def test_bad_arrays_are_refused(array, message):
+    if isinstance(array, list):
+        with pytest.raises(volcast.InputError, match=message):
+            volcast.Volume(array)
+        return
     with pytest.raises(volcast.InputError, match=message):
         volcast.Volume(array)
     with pytest.raises(ValueError, match=message):
@@ -192,6 +255,8 @@ def test_bad_arrays_are_refused(array, message):
     ({"origin": "abc"}, "origin: expected 3 numbers"),
     ({"backend": "cuda"}, "cuda"),
     ({"background": object()}, "cannot be written as scene JSON"),
+    ({"step": float("nan")}, "NaN and infinity are not valid settings"),
+    ({"early_termination": float("inf")}, "NaN and infinity"),
 ])
 def test_bad_arguments_name_the_key(kwargs, message):
     with pytest.raises(volcast.InputError, match=message):
@@ -240,3 +305,16 @@ def test_the_documented_python_example_runs(doc, tmp_path):
         assert written, "the example wrote no EXR"
         image = volcast.read_exr(str(tmp_path / written[0]))
         assert image[..., 3].max() > 0.1  # something is visible
+
+
+def test_ctrl_c_interrupts_a_render_without_a_callback():
+    import _thread
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 1024  # seconds of work
+    renderer = volcast.Renderer("scalar")
+    timer = threading.Timer(0.2, _thread.interrupt_main)  # as Ctrl-C does, while rendering
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        renderer.render(scene)
+    timer.join()
+    assert renderer.last_stats == {}  # raised from inside the render, not after it finished

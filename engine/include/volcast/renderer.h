@@ -30,7 +30,8 @@ struct RenderResult {
 };
 
 // Called with the fraction of the image done, in [0, 1]; calls are serialised (never two
-// at once) but may come from a rendering thread.
+// at once) but may come from a rendering thread. An exception it throws stops that render
+// (only that one) and propagates from render().
 using ProgressFn = std::function<void(double fraction)>;
 
 // Thread safety: a Renderer renders one scene at a time; concurrent render() calls on one

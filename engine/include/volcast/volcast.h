@@ -2,6 +2,7 @@
 #pragma once
 
 #include "volcast/camera.h"
+#include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
 #include "volcast/generators.h"

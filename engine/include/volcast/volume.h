@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -97,11 +98,13 @@ class Volume {
   // Stores v; for integer types rounded to nearest and clamped to the type's range.
   void set_value(std::uint64_t i, std::uint64_t j, std::uint64_t k, double v);
 
-  // Changes when the voxels change: renderers re-upload a volume whose generation differs
-  // from the one they uploaded (and reuse it, with its derived tables, otherwise). touch()
-  // must not run while a render reads the volume.
-  std::uint64_t generation() const { return generation_; }
-  void touch() { ++generation_; }
+  // Identifies the voxels' content: unique in the process to these voxels (copies of a
+  // Volume share it, as they share the voxels) and renewed by touch(). Renderers upload
+  // again when it differs from the one they uploaded, and reuse the upload (with its derived
+  // tables) otherwise. Call touch() on any copy after changing the voxels in place; it must
+  // not run while a render reads the volume.
+  std::uint64_t generation() const { return generation_->load(); }
+  void touch() const;
 
   // Minimum and maximum stored value (one pass over the data).
   std::pair<double, double> range() const;
@@ -121,7 +124,7 @@ class Volume {
   DataType type_;
   Grid grid_;
   std::shared_ptr<std::byte[]> data_;
-  std::uint64_t generation_ = 0;
+  std::shared_ptr<std::atomic<std::uint64_t>> generation_;  // shared by the copies
 
   Volume(DataType type, const Grid& grid, std::shared_ptr<std::byte[]> data);
 };

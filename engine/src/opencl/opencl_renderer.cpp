@@ -413,7 +413,7 @@ class OpenClRenderer final : public Renderer {
     // What the kernel samples: the volume, or one derived from it (B-spline coefficients,
     // half floats), made and uploaded once per (volume, derivation, sampler)
     const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-    const UploadKey key{scene.volume.get(), volume.generation(),
+    const UploadKey key{scene.volume.get(), volume.data(), volume.generation(),
                         !labels && scene.render.interpolation == Interpolation::bspline,
                         !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
     std::uint64_t upload_bytes = 0;
@@ -658,11 +658,12 @@ class OpenClRenderer final : public Renderer {
   // What was uploaded: the volume object, and how it is sampled
   struct UploadKey {
     const Volume* volume = nullptr;
-    std::uint64_t generation = 0;
+    const std::byte* voxels = nullptr;
+    std::uint64_t generation = 0;  // unique per content in the process (Volume::generation)
     bool bspline = false, half = false, image = false;
     bool operator==(const UploadKey& o) const {
-      return volume == o.volume && generation == o.generation && bspline == o.bspline && half == o.half &&
-             image == o.image;
+      return volume == o.volume && voxels == o.voxels && generation == o.generation && bspline == o.bspline &&
+             half == o.half && image == o.image;
     }
   };
 

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -318,17 +319,31 @@ class ScalarRenderer final : public Renderer {
  public:
   std::string name() const override { return "scalar"; }
 
+  // Concurrent renders are independent: each has its own cancel flag, and cancel() raises
+  // the flags of the renders in progress
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
     check_renderable(scene, scene.render.precision == Precision::float32);
-    cancel_ = false;
+    auto cancel = std::make_shared<std::atomic<bool>>(false);
+    {
+      std::lock_guard<std::mutex> lock(active_mutex_);
+      active_.push_back(cancel);
+    }
+    struct Done {
+      ScalarRenderer* self;
+      const std::shared_ptr<std::atomic<bool>>* flag;
+      ~Done() {
+        std::lock_guard<std::mutex> lock(self->active_mutex_);
+        self->active_.erase(std::find(self->active_.begin(), self->active_.end(), *flag));
+      }
+    } done{this, &cancel};
     const int workers = worker_count(scene.render);
     RenderResult result;
     result.image = Image(scene.camera.width, scene.camera.height);
     const auto start = std::chrono::steady_clock::now();
     result.stats.samples = scene.render.precision == Precision::float32
-                               ? render_typed<float>(scene, result.image, progress, workers, cancel_)
-                               : render_typed<double>(scene, result.image, progress, workers, cancel_);
-    if (cancel_) throw Cancelled("render cancelled");
+                               ? render_typed<float>(scene, result.image, progress, workers, *cancel)
+                               : render_typed<double>(scene, result.image, progress, workers, *cancel);
+    if (*cancel) throw Cancelled("render cancelled");
     result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     result.stats.backend = "scalar";
     result.stats.device = "cpu (" + std::to_string(workers) + " threads, " +
@@ -337,10 +352,14 @@ class ScalarRenderer final : public Renderer {
     return result;
   }
 
-  void cancel() override { cancel_ = true; }
+  void cancel() override {
+    std::lock_guard<std::mutex> lock(active_mutex_);
+    for (const auto& flag : active_) *flag = true;
+  }
 
  private:
-  std::atomic<bool> cancel_{false};
+  std::mutex active_mutex_;
+  std::vector<std::shared_ptr<std::atomic<bool>>> active_;  // the renders in progress
 };
 
 }  // namespace
