@@ -1,6 +1,7 @@
 """The volcast Python module: closed forms, agreement with the CLI, reuse, the GIL, and bad input.
 
-Run by ctest (tests/CMakeLists.txt) with PYTHONPATH at the built module and VOLCAST_CLI at the CLI.
+Run by ctest (tests/CMakeLists.txt) with PYTHONPATH at the built module, VOLCAST_CLI at the CLI
+and VOLCAST_SOURCE_DIR at the checkout.
 """
 import math
 import os
@@ -14,6 +15,9 @@ import pytest
 
 import volcast
 
+# Set by ctest; by hand: PYTHONPATH=build/python /usr/bin/python3 -m pytest tests/python
+SOURCE_DIR = os.environ.get("VOLCAST_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+CLI = os.environ.get("VOLCAST_CLI", os.path.join(SOURCE_DIR, "build", "apps", "volcast"))
 BACKENDS = ["scalar"] + (["opencl"] if volcast.devices() else [])
 
 
@@ -45,7 +49,7 @@ def test_homogeneous_slab_matches_the_closed_form(backend, spacing_z):
 
 
 def test_the_paper_scene_agrees_with_the_cli(tmp_path):
-    cli = os.environ["VOLCAST_CLI"]
+    cli = CLI
     out = tmp_path / "cli.exr"
     subprocess.run([cli, "render", "--size", "64x48", "--backend", "scalar", "--quiet", "-o", str(out)], check=True)
     scene = volcast.default_scene()
@@ -58,7 +62,7 @@ def test_the_paper_scene_agrees_with_the_cli(tmp_path):
 
 
 def test_a_scene_file_renders_as_through_the_cli(tmp_path):
-    cli = os.environ["VOLCAST_CLI"]
+    cli = CLI
     scene_file = tmp_path / "scene.json"
     scene_file.write_text('{"volume": {"generator": "sphere", "dims": [24, 24, 24], "dtype": "float32"},'
                           ' "camera": {"width": 40, "height": 30}, "render": {"step": 0.5}}')
@@ -150,7 +154,7 @@ def test_depth_and_exr_round_trip(tmp_path):
 
 
 def test_read_volume_and_write_volume(tmp_path):
-    src = os.environ["VOLCAST_SOURCE_DIR"] + "/tests/data/nrrd"
+    src = SOURCE_DIR + "/tests/data/nrrd"
     files = sorted(f for f in os.listdir(src) if f.endswith(".nrrd"))
     volume = volcast.read_volume(os.path.join(src, files[0]))
     written = volcast.write_volume(volume, str(tmp_path / "v.mha"))
@@ -296,7 +300,7 @@ def test_errors_form_one_hierarchy():
 @pytest.mark.parametrize("doc", ["README.md", "docs/api.md"])
 def test_the_documented_python_example_runs(doc, tmp_path):
     # The ```python blocks of the docs, run as a new user would run them
-    text = open(os.path.join(os.environ["VOLCAST_SOURCE_DIR"], doc)).read()
+    text = open(os.path.join(SOURCE_DIR, doc)).read()
     blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
     assert blocks, f"{doc} has no Python example"
     for code in blocks:
