@@ -304,7 +304,8 @@ def test_the_documented_python_example_runs(doc, tmp_path):
     blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
     assert blocks, f"{doc} has no Python example"
     for code in blocks:
-        subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, env=os.environ)
+        env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.abspath(volcast.__file__)))  # this module
+        subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, env=env)
         written = [f for f in os.listdir(tmp_path) if f.endswith(".exr")]
         assert written, "the example wrote no EXR"
         image = volcast.read_exr(str(tmp_path / written[0]))
