@@ -74,47 +74,30 @@ int main(int argc, char** argv) {
   std::printf("%-34s %9.1f ms  (%llu bytes uploaded, program build %.1f ms)\n", "first frame", 1e3 * r.stats.seconds,
               static_cast<unsigned long long>(r.stats.upload_bytes), 1e3 * r.stats.build_seconds);
 
-  std::vector<double> ms;
-  std::uint64_t up = 0;
-  for (int f = 1; f <= frames; ++f) {
-    orbit(f);
-    r = renderer->render(scene);
-    ms.push_back(1e3 * r.stats.seconds);
-    up = std::max(up, r.stats.upload_bytes);
-  }
-  report("camera only (orbit)", ms, up);
-
-  ms.clear();
-  up = 0;
-  for (int f = 1; f <= frames; ++f) {
+  // `frames` frames, each after `change(f)`, rendered by `render()`: wall ms (renderer
+  // creation included) and the most bytes any of them uploaded
+  auto measure = [&](const char* what, const auto& change, const auto& render) {
+    std::vector<double> ms;
+    std::uint64_t up = 0;
+    for (int f = 1; f <= frames; ++f) {
+      change(f);
+      const auto start = std::chrono::steady_clock::now();
+      const RenderResult frame = render();
+      ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      up = std::max(up, frame.stats.upload_bytes);
+    }
+    report(what, ms, up);
+  };
+  const auto same_renderer = [&] { return renderer->render(scene); };
+  measure("camera only (orbit)", orbit, same_renderer);
+  measure("transfer function only", [&](int f) {
     scene.transfer = TransferFunction::from_points(
         {{0, {1, 1, 1, 0}}, {double(32 + 8 * f), {1, 0.6, 0.3, 0.02}}, {255, {1, 1, 1, 0.3}}});
-    r = renderer->render(scene);
-    ms.push_back(1e3 * r.stats.seconds);
-    up = std::max(up, r.stats.upload_bytes);
-  }
-  report("transfer function only", ms, up);
-
-  ms.clear();
-  up = 0;
-  for (int f = 1; f <= frames; ++f) {
+  }, same_renderer);
+  measure("voxels changed (touch)", [&](int f) {
     (*field)[std::size_t(f)] = std::uint8_t(f);  // the host changed its data in place
     volume->touch();
-    r = renderer->render(scene);
-    ms.push_back(1e3 * r.stats.seconds);
-    up = std::max(up, r.stats.upload_bytes);
-  }
-  report("voxels changed (touch)", ms, up);
-
-  ms.clear();
-  up = 0;
-  for (int f = 1; f <= frames; ++f) {
-    orbit(f);
-    const auto start = std::chrono::steady_clock::now();
-    r = make_renderer(b)->render(scene);
-    ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    up = std::max(up, r.stats.upload_bytes);
-  }
-  report("a new renderer per frame", ms, up);
+  }, same_renderer);
+  measure("a new renderer per frame", orbit, [&] { return make_renderer(b)->render(scene); });
   return 0;
 }
