@@ -10,7 +10,7 @@ foreach(target nrrd metaimage nifti nifti_gz dicom scene)
   target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
-  target_link_libraries(fuzz_${target} PRIVATE volcast::engine)
+  target_link_libraries(fuzz_${target} PRIVATE volcast::engine nlohmann_json::nlohmann_json)
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/corpus/${target})
   add_test(NAME fuzz_${target}
            COMMAND fuzz_${target} -seed=1 -max_total_time=${VOLCAST_FUZZ_SECONDS} -rss_limit_mb=1024 -timeout=10

@@ -9,11 +9,15 @@
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "io/volume_io.h"
 #include "volcast/error.h"
+#include "volcast/generators.h"
 #include "volcast/scene.h"
 
 namespace {
@@ -48,7 +52,21 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<std::string> warnings;
   try {
 #ifdef VOLCAST_FUZZ_SCENE
-    volcast::parse_scene(std::string(reinterpret_cast<const char*>(data), size), "fuzz.json", "/tmp");
+    // A scene without a volume would generate the default 256^3 paper volume for every
+    // input (seconds under the sanitizers: libFuzzer timeouts that say nothing about the
+    // parser); those get a small paper volume through make_scene instead
+    const std::string text(reinterpret_cast<const char*>(data), size);
+    const nlohmann::json root = nlohmann::json::parse(text, nullptr, false);
+    if (root.is_object() && !root.contains("volume")) {
+      static const auto small_paper = [] {
+        volcast::GeneratorParams p;
+        p.grid.dims = {8, 8, 8};
+        return std::make_shared<const volcast::Volume>(volcast::generate(p));
+      }();
+      volcast::make_scene(small_paper, text, "fuzz.json");
+    } else {
+      volcast::parse_scene(text, "fuzz.json", "/tmp");
+    }
 #else
     volcast::io::read_volume_file(path, &warnings);
 #endif
