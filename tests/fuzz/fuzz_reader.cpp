@@ -38,8 +38,13 @@ std::string scratch_file() {
 }  // namespace
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  // Volumes the inputs declare are refused beyond 16 MB instead of allocated (and generated)
+  // Volumes the inputs declare are refused beyond 16 MB instead of allocated; generated ones
+  // (the scene target) beyond 1 MB, since generating 16 MB takes seconds under the sanitizers
+#ifdef VOLCAST_FUZZ_SCENE
+  ::setenv("VOLCAST_MAX_MEMORY_BYTES", "1048576", 1);
+#else
   ::setenv("VOLCAST_MAX_MEMORY_BYTES", "16777216", 1);
+#endif
   return 0;
 }
 
