@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "support/in_place.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
@@ -109,6 +110,40 @@ TEST_CASE("DICOM series written by pydicom and DCMTK read with exact grids and v
       for (std::uint64_t j = 0; j < fx.dims[1]; ++j)
         for (std::uint64_t i = 0; i < fx.dims[0]; ++i)
           CHECK(v.value(i, j, k) == fx.value(double(i), double(j), double(k)));
+  }
+}
+
+TEST_CASE("flipped, coronal and sagittal DICOM series are reordered into the patient frame, voxels in place") {
+  // tests/data/dicom/make_fixtures.sh: slice k's pixel (column i, row j) is ct_int16's value
+  // 300 k + 10 j + i - 1224, at p + 2.5 k n + 0.25 i r + 0.5 j c (LPS, as the file gives it)
+  struct Fixture {
+    const char* dir;
+    Vec3d r, c, n;     // row and column cosines, slice step direction
+    Dims dims;         // -> the world-ordered grid
+    Vec3d spacing, origin;
+  };
+  const Vec3d p(-5.5, 7.25, 10);
+  const std::vector<Fixture> fixtures = {
+      // -> rows along -x: x reversed, its origin at the far column -5.5 - 3 x 0.25
+      {"flipped", {-1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {4, 3, 3}, {0.25, 0.5, 2.5}, {-6.25, 7.25, 10}},
+      // -> slices along y, rows down z: y and z swapped, z reversed (origin 10 - 2 x 0.5)
+      {"coronal", {1, 0, 0}, {0, 0, -1}, {0, 1, 0}, {4, 3, 3}, {0.25, 2.5, 0.5}, {-5.5, 7.25, 9}},
+      // -> columns along y, rows down z, slices along x
+      {"sagittal", {0, 1, 0}, {0, 0, -1}, {1, 0, 0}, {3, 4, 3}, {2.5, 0.25, 0.5}, {-5.5, 7.25, 9}},
+  };
+  for (const Fixture& fx : fixtures) {
+    INFO(std::string(fx.dir));
+    std::vector<std::string> warnings;
+    const Volume v = io::read_dicom_series(kData + fx.dir, &warnings);
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("axes reordered to the world frame") != std::string::npos);
+    CHECK(v.type() == DataType::int16);
+    REQUIRE(v.dims() == fx.dims);
+    CHECK(v.spacing() == fx.spacing);
+    CHECK(v.origin() == fx.origin);
+    // -> every pixel of every file is found at its own world position
+    test::check_voxels_in_place(v, {4, 3, 3}, {0.25 * fx.r, 0.5 * fx.c, 2.5 * fx.n}, p,
+                                [](int i, int j, int k) { return 300 * k + 10 * j + i - 1224; });
   }
 }
 
@@ -232,8 +267,6 @@ TEST_CASE("bad DICOM series are errors naming the file or the directory and the 
       {"sheared", "", {"s1' is shifted in-plane by (0, 0.8) mm", "tilted gantry"}},
       {"oblique", "s0", {"ImageOrientationPatient (0020,0037) is 0.866025\\0.5\\0\\-0.5\\0.866025\\0", "oblique",
                          "until volumes carry a transform"}},
-      {"coronal", "s0", {"ImageOrientationPatient (0020,0037) is 1\\0\\0\\0\\0\\-1", "coronal, sagittal or flipped"}},
-      {"flipped", "s0", {"ImageOrientationPatient (0020,0037) is -1\\0\\0\\0\\1\\0", "coronal, sagittal or flipped"}},
       {"rows_differ", "", {"the slices differ in Rows (0028,0010)", "s0' has 3", "s1' has 2"}},
       {"spacing_differ", "", {"differ in PixelSpacing (0028,0030)", "has 0.5\\0.25", "has 0.5\\0.3"}},
       {"bits_differ", "", {"differ in BitsAllocated (0028,0100)", "has 16", "has 8"}},

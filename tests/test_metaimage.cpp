@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "support/in_place.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 
@@ -72,6 +73,47 @@ std::string mha_with(const std::string& replace, const std::string& data = std::
 }
 
 }  // namespace
+
+TEST_CASE("a flipped or permuted TransformMatrix reorders the voxels, each at its world position") {
+  test::TempDir dir;
+  // file voxel (i, j, k) = i + 10 j + 100 k over 3 x 2 x 2; TransformMatrix row a holds index
+  // axis a's direction cosines (ITK's convention), ElementSpacing its length
+  std::string data;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 3; ++i) data += char(i + 10 * j + 100 * k);
+  const auto value = [](int i, int j, int k) { return i + 10 * j + 100 * k; };
+  auto read = [&](const std::string& spacing, const std::string& matrix, std::vector<std::string>& warnings) {
+    const std::string p = dir.write("o.mha", "ObjectType = Image\nNDims = 3\nDimSize = 3 2 2\nElementType = MET_UCHAR\n"
+                                             "ElementSpacing = " + spacing + "\nOffset = 1 2 3\nTransformMatrix = " +
+                                             matrix + "\nElementDataFile = LOCAL\n" + data);
+    return io::read_metaimage(p, &warnings);
+  };
+  SUBCASE("axis 1 flipped") {
+    std::vector<std::string> warnings;
+    const Volume v = read("0.5 2 3", "1 0 0 0 -1 0 0 0 1", warnings);
+    // -> y reversed: its origin moves to the far voxel, 2 - (2 - 1) x 2 = 0
+    CHECK(v.dims() == Dims{3, 2, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(1, 0, 3));
+    CHECK(v.value(2, 0, 1) == value(2, 1, 1));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0.5, 0, 0), Vec3d(0, -2, 0), Vec3d(0, 0, 3)}, Vec3d(1, 2, 3), value);
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("line 7 (TransformMatrix): axes reordered to the world frame") != std::string::npos);
+  }
+  SUBCASE("axes permuted, one flipped") {
+    std::vector<std::string> warnings;
+    const Volume v = read("2 3 0.5", "0 1 0 0 0 -1 1 0 0", warnings);
+    // -> index axis 0 (3 voxels) along +y, 1 (2) along -z, 2 (2) along +x: dims 2 x 3 x 2,
+    //    z origin 3 - (2 - 1) x 3 = 0
+    CHECK(v.dims() == Dims{2, 3, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(1, 2, 0));
+    CHECK(v.value(1, 2, 0) == value(2, 1, 1));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0, 2, 0), Vec3d(0, 0, -3), Vec3d(0.5, 0, 0)}, Vec3d(1, 2, 3), value);
+    CHECK(warnings.size() == 1);
+  }
+}
 
 TEST_CASE("a big-endian uint16 .mha with inline data reads exact dims, spacing, origin and values") {
   test::TempDir dir;
@@ -218,8 +260,12 @@ TEST_CASE("bad MetaImage headers and data are errors naming the file, the key an
       {mha_with("BinaryData = False"), {"line 6 (BinaryData)", "ASCII"}},
       {mha_with("BinaryData = maybe"), {"line 6 (BinaryData)", "True or False"}},
       {mha_with("ElementNumberOfChannels = 3"), {"line 7 (ElementNumberOfChannels)", "only 1 channel"}},
-      {mha_with("TransformMatrix = 0 1 0 1 0 0 0 0 1"), {"line 7 (TransformMatrix)", "only the identity", "not supported yet"}},
-      {mha_with("TransformMatrix = 1 0 0 0 1 0 0 0 -1"), {"(TransformMatrix)", "not supported yet"}},
+      {mha_with("TransformMatrix = 0.8 0.6 0 -0.6 0.8 0 0 0 1"),
+       {"line 7 (TransformMatrix)", "index axis 0 direction (0.8, 0.6, 0) is rotated or sheared",
+        "until volumes carry a transform"}},
+      {mha_with("Rotation = 1 0 0 1 0 0 0 0 1"), {"line 7 (Rotation)", "index axes 0 and 1", "both run along x"}},
+      {mha_with("TransformMatrix = 0 1 0 1 0 0 0 0 1"), {"no error"}},
+      {mha_with("TransformMatrix = 1 0 0 0 1 0 0 0 -1"), {"no error"}},
       {mha_with("Offset = 1 2 3") , {"no error"}},
       {"NDims = 3\nOffset = 1 2 3\nOrigin = 1 2 4\nDimSize = 1 1 1\nElementType = MET_UCHAR\nElementDataFile = LOCAL\nx",
        {"line 3 (Origin)", "contradicts Offset on line 2"}},

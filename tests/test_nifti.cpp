@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "support/in_place.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 
@@ -47,6 +48,13 @@ class NiftiFile {
   NiftiFile& sform(float sx, float sy, float sz, float ox, float oy, float oz) {
     put<std::int16_t>(254, 2);
     const float rows[3][4] = {{sx, 0, 0, ox}, {0, sy, 0, oy}, {0, 0, sz, oz}};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) put<float>(280 + 16 * std::size_t(r) + 4 * std::size_t(c), rows[r][c]);
+    return *this;
+  }
+  // A general sform: world = rows * (i, j, k, 1)
+  NiftiFile& sform_rows(const float (&rows)[3][4]) {
+    put<std::int16_t>(254, 2);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) put<float>(280 + 16 * std::size_t(r) + 4 * std::size_t(c), rows[r][c]);
     return *this;
@@ -142,6 +150,84 @@ TEST_CASE("a gzipped big-endian float32 .nii.gz with an identity qform reads exa
   CHECK(io::read_volume_file(path, nullptr).dims() == Dims{4, 3, 2});
 }
 
+TEST_CASE("a flipped or permuted NIfTI sform or qform reorders the voxels, each at its world position") {
+  test::TempDir dir;
+  // file voxel (i, j, k) = i + 10 j + 100 k over 3 x 2 x 2, in the file's frame (RAS, verbatim)
+  const auto value = [](int i, int j, int k) { return i + 10 * j + 100 * k; };
+  auto file = [&](float sx, float sy, float sz) {
+    NiftiFile f;
+    f.dims(3, 2, 2).type(2, 8).spacing(sx, sy, sz);
+    for (int k = 0; k < 2; ++k)
+      for (int j = 0; j < 2; ++j)
+        for (int i = 0; i < 3; ++i) f.voxel<std::uint8_t>(std::uint8_t(value(i, j, k)));
+    return f;
+  };
+  auto read = [&](NiftiFile& f, std::vector<std::string>& warnings) {
+    return io::read_nifti(dir.write("o.nii", f.bytes()), &warnings);
+  };
+  SUBCASE("sform with x flipped") {
+    NiftiFile f = file(0.5f, 2, 3);
+    f.sform(-0.5f, 2, 3, 1, 2, 3);
+    std::vector<std::string> warnings;
+    const Volume v = read(f, warnings);
+    // -> x reversed: its origin moves to the far voxel, 1 - (3 - 1) x 0.5 = 0
+    CHECK(v.dims() == Dims{3, 2, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(0, 2, 3));
+    CHECK(v.value(0, 1, 1) == value(2, 1, 1));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(-0.5, 0, 0), Vec3d(0, 2, 0), Vec3d(0, 0, 3)}, Vec3d(1, 2, 3), value);
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("byte 280 (srow_x, srow_y, srow_z): axes reordered to the world frame: index axis 0 runs "
+                           "along -x (flipped)") != std::string::npos);
+  }
+  SUBCASE("sform with axes permuted, one flipped") {
+    NiftiFile f = file(2, 3, 0.5f);
+    // columns: index axis 0 along +y (2), 1 along -z (3), 2 along +x (0.5)
+    f.sform_rows({{0, 0, 0.5f, 1}, {2, 0, 0, 2}, {0, -3, 0, 3}});
+    std::vector<std::string> warnings;
+    const Volume v = read(f, warnings);
+    // -> dims 2 x 3 x 2, z origin 3 - (2 - 1) x 3 = 0
+    CHECK(v.dims() == Dims{2, 3, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(1, 2, 0));
+    CHECK(v.value(1, 2, 0) == value(2, 1, 1));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0, 2, 0), Vec3d(0, 0, -3), Vec3d(0.5, 0, 0)}, Vec3d(1, 2, 3), value);
+    CHECK(warnings.size() == 1);
+  }
+  SUBCASE("qform with qfac -1: z flipped") {
+    NiftiFile f = file(0.5f, 2, 3);
+    f.put<std::int16_t>(252, 1).put<float>(76, -1.0f);                      // qform_code, qfac
+    f.put<float>(268, 1.0f).put<float>(272, 2.0f).put<float>(276, 3.0f);  // qoffset
+    std::vector<std::string> warnings;
+    const Volume v = read(f, warnings);
+    // -> z reversed: origin 3 - (2 - 1) x 3 = 0
+    CHECK(v.dims() == Dims{3, 2, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(1, 2, 0));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0.5, 0, 0), Vec3d(0, 2, 0), Vec3d(0, 0, -3)}, Vec3d(1, 2, 3), value);
+    CHECK(warnings.size() == 1);
+  }
+  SUBCASE("qform turning 90 degrees about z: x and y swapped, one flipped") {
+    NiftiFile f = file(2, 0.5f, 3);
+    // quaternion (cos 45, 0, 0, sin 45): R maps +x to +y and +y to -x
+    f.put<std::int16_t>(252, 1).put<float>(76, 1.0f).put<float>(264, std::sqrt(0.5f));
+    f.put<float>(268, 1.0f).put<float>(272, 2.0f).put<float>(276, 3.0f);
+    std::vector<std::string> warnings;
+    const Volume v = read(f, warnings);
+    // -> index axis 0 (3 voxels, 2) along +y, 1 (2 voxels, 0.5) along -x: dims 2 x 3 x 2,
+    //    x origin 1 - (2 - 1) x 0.5 = 0.5 (to float's precision of the quaternion)
+    CHECK(v.dims() == Dims{2, 3, 2});
+    CHECK(v.spacing().x == doctest::Approx(0.5));
+    CHECK(v.spacing().y == doctest::Approx(2));
+    CHECK(v.spacing().z == doctest::Approx(3));
+    CHECK(v.origin().x == doctest::Approx(0.5));
+    CHECK(v.origin().y == doctest::Approx(2));
+    CHECK(v.origin().z == doctest::Approx(3));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0, 2, 0), Vec3d(-0.5, 0, 0), Vec3d(0, 0, 3)}, Vec3d(1, 2, 3), value);
+    CHECK(warnings.size() == 1);
+  }
+}
+
 TEST_CASE("a NIfTI file with neither sform nor qform has origin 0 and pixdim spacing") {
   test::TempDir dir;
   NiftiFile f = small();
@@ -221,10 +307,12 @@ TEST_CASE("bad NIfTI files are errors naming the file and the field's byte offse
       {with([](NiftiFile& f) { f.put<float>(108, 4000); }), {"byte 108 (vox_offset)", "past the end"}},
       {with([](NiftiFile& f) { f.bytes().pop_back(); }), {"voxels from byte 352", "hold 3 bytes", "declares 4"}},
       {with([](NiftiFile& f) { f.voxel<std::uint8_t>(9); }), {"voxels from byte 352", "hold 5 bytes"}},
-      {with([](NiftiFile& f) { f.sform(-1, 1, 1, 0, 0, 0); }), {"byte 280 (srow_x)", "flipped or rotated orientations are not supported yet"}},
-      {with([](NiftiFile& f) { f.sform(1, 1, 1, 0, 0, 0).put<float>(296, 0.5f); }), {"byte 296 (srow_y)", "flipped or rotated"}},
-      {with([](NiftiFile& f) { f.put<std::int16_t>(252, 1).put<float>(260, 0.7f); }), {"byte 256 (quatern_b/c/d)", "flipped or rotated"}},
-      {with([](NiftiFile& f) { f.put<std::int16_t>(252, 1).put<float>(76, -1.0f); }), {"byte 76 (pixdim[0])", "flipped or rotated"}},
+      {with([](NiftiFile& f) { f.sform(1, 1, 1, 0, 0, 0).put<float>(296, 0.5f); }),
+       {"byte 280 (srow_x, srow_y, srow_z)", "index axis 0 direction (1, 0.5, 0) is rotated or sheared",
+        "until volumes carry a transform"}},
+      {with([](NiftiFile& f) { f.sform(1, 1, 1, 0, 0, 0).put<float>(300, std::nanf("")); }), {"byte 300 (srow_y)", "non-finite"}},
+      {with([](NiftiFile& f) { f.put<std::int16_t>(252, 1).put<float>(260, 0.7f); }),
+       {"byte 256 (quatern_b/c/d, pixdim[0] = qfac)", "is rotated or sheared", "until volumes carry a transform"}},
   };
   for (const Case& c : cases) {
     const std::string path = dir.write("bad.nii", c.content);

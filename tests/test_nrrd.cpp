@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "support/in_place.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/volume.h"
@@ -199,6 +200,45 @@ TEST_CASE("NRRD: axis-aligned space directions and space origin give spacing and
   CHECK(v.value(1, 1, 1) == 8);
 }
 
+TEST_CASE("NRRD: flipped and permuted space directions reorder the voxels, each at its world position") {
+  test::TempDir dir;
+  const std::string data = ramp<std::uint8_t>(3, 2, 2, false);  // file voxel (i, j, k) = i + 10 j + 100 k
+  const auto value = [](int i, int j, int k) { return i + 10 * j + 100 * k; };
+  const Vec3d origin(1, 2, 3);
+  auto read = [&](const std::string& directions, std::vector<std::string>& warnings) {
+    const std::string p = dir.write("o.nrrd", "NRRD0004\ntype: uchar\ndimension: 3\nspace: right-anterior-superior\n"
+                                              "sizes: 3 2 2\nspace directions: " + directions +
+                                              "\nspace origin: (1,2,3)\nencoding: raw\n\n" + data);
+    return io::read_nrrd(p, &warnings);
+  };
+  SUBCASE("axis 1 flipped") {
+    std::vector<std::string> warnings;
+    const Volume v = read("(0.5,0,0) (0,-2,0) (0,0,3)", warnings);
+    // -> y reversed: its origin moves to the far voxel, 2 - (2 - 1) x 2 = 0
+    CHECK(v.dims() == Dims{3, 2, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(1, 0, 3));
+    CHECK(v.value(2, 0, 1) == value(2, 1, 1));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0.5, 0, 0), Vec3d(0, -2, 0), Vec3d(0, 0, 3)}, origin, value);
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("field 'space directions'") != std::string::npos);
+    CHECK(warnings[0].find("axes reordered to the world frame: index axis 0 runs along +x, index axis 1 runs along -y "
+                           "(flipped), index axis 2 runs along +z") != std::string::npos);
+  }
+  SUBCASE("axes permuted, one flipped") {
+    std::vector<std::string> warnings;
+    const Volume v = read("(0,2,0) (0,0,-3) (0.5,0,0)", warnings);
+    // -> index axis 0 (3 voxels) along +y, 1 (2) along -z, 2 (2) along +x: dims 2 x 3 x 2,
+    //    z origin 3 - (2 - 1) x 3 = 0
+    CHECK(v.dims() == Dims{2, 3, 2});
+    CHECK(v.spacing() == Vec3d(0.5, 2, 3));
+    CHECK(v.origin() == Vec3d(1, 2, 0));
+    CHECK(v.value(1, 2, 0) == value(2, 1, 1));
+    test::check_voxels_in_place(v, {3, 2, 2}, {Vec3d(0, 2, 0), Vec3d(0, 0, -3), Vec3d(0.5, 0, 0)}, origin, value);
+    CHECK(warnings.size() == 1);
+  }
+}
+
 TEST_CASE("NRRD: a 2D image is one slice") {
   test::TempDir dir;
   const std::string p = dir.write("j.nrrd", "NRRD0001\ntype: uint8\ndimension: 2\nsizes: 3 2\nspacings: 2 4\n"
@@ -281,8 +321,8 @@ TEST_CASE("NRRD: every bad header or data block is an InputError naming the file
        {"'spacings'", "'space directions'", "only one"}},
       {"rotated space directions", h + "space directions: (1,0,0) (0,0.7,0.7) (0,0,1)\n\n" + good,
        {"field 'space directions'", "rotated", "transform"}},
-      {"flipped space direction", h + "space directions: (1,0,0) (0,-1,0) (0,0,1)\n\n" + good,
-       {"field 'space directions'", "flipped axes are not supported"}},
+      {"two axes along x", h + "space directions: (1,0,0) (-2,0,0) (0,0,1)\n\n" + good,
+       {"field 'space directions'", "index axes 0 and 1", "both run along x", "transform"}},
       {"bad space origin", h + "space origin: 1 2 3\n\n" + good, {"field 'space origin'", "vector"}},
       {"corrupt gzip", edit("encoding: raw", "encoding: gzip") + "\n" + std::string("\x1f\x8b\x08\x00garbage garbage", 19),
        {"corrupt compressed data"}},

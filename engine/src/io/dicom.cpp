@@ -3,9 +3,10 @@
 // RescaleIntercept applied (Hounsfield units for CT).
 //
 // The world frame is DICOM's patient frame (LPS, millimetres) as the files give it, as the
-// other readers take their file's frame: rows must run along +x and columns along +y (axial
-// slices); oblique, flipped or permuted orientations are refused until volumes carry a
-// transform. Every error names the file (or the directory) and the tag.
+// other readers take their file's frame. Axial, coronal and sagittal slices, flipped or not,
+// are reordered into that frame (io::orient); oblique slices and tilted-gantry stacks are
+// refused until volumes carry a transform. Every error names the file (or the directory) and
+// the tag.
 #include <dcmtk/config/osconfig.h>  // first, as DCMTK requires
 #include <dcmtk/dcmdata/dccodec.h>
 #include <dcmtk/dcmdata/dcdeftag.h>
@@ -20,6 +21,7 @@
 #include <dcmtk/oflog/oflog.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -205,17 +207,17 @@ void check_layout(const std::vector<Slice>& slices, const std::string& what) {
   if (v[kSigned][0] != 0 && v[kSigned][0] != 1) fail(kSigned, "expected 0 (unsigned) or 1 (signed)");
   for (double d : v[kPixelSpacing])
     if (!(d > 0)) fail(kPixelSpacing, "spacings must be > 0");
-  // Rows along +x, columns along +y: anything else needs a transform the grid lacks
+  // Rows and columns each along a world axis, forwards or backwards (axial, coronal, sagittal,
+  // flipped: read_dicom_series reorders them); oblique slices need a transform the grid lacks
   const std::vector<double>& o = v[kOrientation];
   auto is = [](double a, double b) { return std::abs(a - b) <= kCosineTolerance; };
-  if (!(is(o[0], 1) && is(o[1], 0) && is(o[2], 0) && is(o[3], 0) && is(o[4], 1) && is(o[5], 0))) {
-    const bool aligned = std::all_of(o.begin(), o.end(), [&](double c) { return is(c, 0) || is(std::abs(c), 1); });
-    fail(kOrientation, aligned ? "rows or columns run along another axis or backwards (a coronal, sagittal or flipped "
-                                 "series); only axial slices with rows along +x and columns along +y are supported "
-                                 "until volumes carry a transform"
-                               : "the slices are oblique (rotated); only axis-aligned slices with rows along +x and "
-                                 "columns along +y are supported until volumes carry a transform");
-  }
+  if (!std::all_of(o.begin(), o.end(), [&](double c) { return is(c, 0) || is(std::abs(c), 1); }))
+    fail(kOrientation, "the slices are oblique (rotated); only axis-aligned slices (axial, coronal or sagittal, "
+                       "flipped or not) are supported until volumes carry a transform");
+  const Vec3d row(std::round(o[0]), std::round(o[1]), std::round(o[2]));
+  const Vec3d column(std::round(o[3]), std::round(o[4]), std::round(o[5]));
+  if (length(row) != 1 || length(column) != 1 || dot(row, column) != 0)
+    fail(kOrientation, "the row and column directions are not two different axes");
 }
 
 // Sorts the slices along the normal and returns the spacing between them, checking that
@@ -385,7 +387,7 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
   }
   std::vector<Slice> slices = std::move(series[wanted.value_or(series.begin()->first)]);
 
-  // The grid: columns along x, rows along y, slices along z
+  // The grid in index order: columns, rows, slices (reordered into the world frame at the end)
   for (Slice& s : slices) read_geometry(s);
   check_layout(slices, what);
   const double slice_spacing = stack(slices, what);
@@ -395,6 +397,13 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
   // PixelSpacing is (between rows, between columns): y first
   grid.spacing = Vec3d(v[kPixelSpacing][1], v[kPixelSpacing][0], slice_spacing);
   grid.origin = slices.front().position;
+  // The world step along each index axis: the row and column cosines (checked to be within
+  // kCosineTolerance of 0 or +-1, so rounded exactly) and the normal the slices are sorted along
+  const std::vector<double>& o = v[kOrientation];
+  const Vec3d row(std::round(o[0]), std::round(o[1]), std::round(o[2]));
+  const Vec3d column(std::round(o[3]), std::round(o[4]), std::round(o[5]));
+  const std::array<Vec3d, 3> axes{grid.spacing[0] * row, grid.spacing[1] * column,
+                                  grid.spacing[2] * cross(row, column)};
 
   // The rescaled values as float32 (room for a narrower copy checked first), slice by slice
   check_fits_in_memory(checked_volume_bytes(grid.dims, DataType::float32, what) +
@@ -418,7 +427,7 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
                         : lo >= -32768 && hi <= 32767    ? DataType::int16
                         : lo >= 0 && hi <= 65535         ? DataType::uint16
                                                          : DataType::float32;
-  if (type == DataType::float32) return f;
+  if (type == DataType::float32) return orient(f, axes, grid.origin, what, warnings);
   Volume out(type, grid);
   auto narrow = [&](auto* dst) {
     using T = std::remove_pointer_t<decltype(dst)>;
@@ -427,7 +436,7 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
   if (type == DataType::uint8) narrow(out.data_as<std::uint8_t>());
   if (type == DataType::int16) narrow(out.data_as<std::int16_t>());
   if (type == DataType::uint16) narrow(out.data_as<std::uint16_t>());
-  return out;
+  return orient(out, axes, grid.origin, what, warnings);
 }
 
 }  // namespace volcast::io

@@ -1,6 +1,7 @@
 // MetaImage (.mha with inline data, .mhd with a separate data file): ITK/VTK's "Key = Value"
 // header. Every error names the file, the key and its header line.
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -211,14 +212,19 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
     }
   if (auto origin = h.aliased({"Offset", "Origin", "Position"}, n))
     for (std::size_t i = 0; i < n; ++i) grid.origin[int(i)] = (*origin)[i];
-  for (const char* key : {"TransformMatrix", "Rotation", "Orientation"}) {
-    auto m = h.numbers(key, n * n);
-    if (!m) continue;
-    for (std::size_t r = 0; r < n; ++r)
-      for (std::size_t c = 0; c < n; ++c)
-        if ((*m)[r * n + c] != (r == c ? 1.0 : 0.0))
-          h.fail(key, "only the identity is supported (rotated, flipped or permuted axes are not supported yet), got '" +
-                          h.value(key) + "'");
+  // TransformMatrix (alias Rotation, Orientation): row a holds the direction cosines of index
+  // axis a (ITK's convention), scaled here by its spacing; orient() below reorders flipped or
+  // permuted axes and refuses rotated ones
+  std::array<Vec3d, 3> axes{Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
+  std::string orientation_what = "volume file '" + path + "'";
+  if (auto m = h.aliased({"TransformMatrix", "Rotation", "Orientation"}, n * n)) {
+    for (const char* key : {"Orientation", "Rotation", "TransformMatrix"})
+      if (h.has(key)) orientation_what = h.where(key);
+    for (std::size_t r = 0; r < n; ++r) {
+      Vec3d row((*m)[r * n], (*m)[r * n + 1], n > 2 ? (*m)[r * n + 2] : 0.0);
+      if (length(row) > 0) row = normalize(row);  // cosines: the length is ElementSpacing's
+      axes[r] = grid.spacing[int(r)] * row;
+    }
   }
 
   // Encoding
@@ -301,12 +307,15 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
     available -= header_size;
   }
 
-  if (!compressed) return make_volume(type, endian, data, available, grid, data_what, warnings);
+  if (!compressed)
+    return orient(make_volume(type, endian, data, available, grid, data_what, warnings), axes, grid.origin,
+                  orientation_what, warnings);
   if (compressed_size && *compressed_size != available)
     h.fail("CompressedDataSize", "declares " + std::to_string(*compressed_size) + " compressed bytes, the data hold " +
                                      std::to_string(available));
   const std::vector<std::uint8_t> raw = inflate(data, std::size_t(available), voxel_bytes, data_what);
-  return make_volume(type, endian, raw.data(), raw.size(), grid, data_what, warnings);
+  return orient(make_volume(type, endian, raw.data(), raw.size(), grid, data_what, warnings), axes, grid.origin,
+                orientation_what, warnings);
 }
 
 }  // namespace volcast::io

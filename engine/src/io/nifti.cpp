@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -209,40 +210,59 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
     f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", past the end of the " +
                                   std::to_string(bytes.size()) + " bytes");
 
-  // Orientation: the sform if set, else the qform, else none (origin 0)
+  // Orientation: the sform if set, else the qform, else none (origin 0). axes[a] is the world
+  // step along index axis a in the file's frame (RAS, taken verbatim); orient() below
+  // reorders flipped or permuted axes and refuses rotated ones
   const int qform_code = f.i16(252), sform_code = f.i16(254);
-  const char* kOrientation = "flipped or rotated orientations are not supported yet";
+  std::array<Vec3d, 3> axes{Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
+  std::string orientation_what = where;
   if (sform_code > 0) {
     double m[3][4];
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) m[r][c] = f.f32(280 + 16 * std::size_t(r) + 4 * std::size_t(c));
-    for (int r = 0; r < 3; ++r) {
-      const std::size_t row = 280 + 16 * std::size_t(r);
-      const std::string name = std::string("srow_") + char('x' + r);
+    for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c)
-        if (!std::isfinite(m[r][c])) f.fail(row + 4 * std::size_t(c), name, "non-finite value " + num(m[r][c]));
-      for (int c = 0; c < 3; ++c)
-        if (c != r && m[r][c] != 0)
-          f.fail(row, name, std::string(kOrientation) + " (the sform has off-diagonal terms)");
-      if (!(m[r][r] > 0)) f.fail(row, name, std::string(kOrientation) + " (the sform's diagonal is " + num(m[r][r]) + ")");
-      if (warnings && std::abs(m[r][r] - grid.spacing[r]) > 1e-5 * std::max(m[r][r], grid.spacing[r]))
-        warnings->push_back(where + ": the sform's spacing " + num(m[r][r]) + " on axis " + std::to_string(r) +
-                            " differs from pixdim[" + std::to_string(r + 1) + "] " + num(grid.spacing[r]) +
+        if (!std::isfinite(m[r][c]))
+          f.fail(280 + 16 * std::size_t(r) + 4 * std::size_t(c), std::string("srow_") + char('x' + r),
+                 "non-finite value " + num(m[r][c]));
+    // world = srow * (i, j, k, 1): column a of the sform is index axis a's step
+    for (int a = 0; a < 3; ++a) {
+      axes[std::size_t(a)] = Vec3d(m[0][a], m[1][a], m[2][a]);
+      const double s = length(axes[std::size_t(a)]);
+      if (warnings && s > 0 && std::abs(s - grid.spacing[a]) > 1e-5 * std::max(s, grid.spacing[a]))
+        warnings->push_back(where + ": the sform's spacing " + num(s) + " on axis " + std::to_string(a) +
+                            " differs from pixdim[" + std::to_string(a + 1) + "] " + num(grid.spacing[a]) +
                             "; the sform's is used");
-      grid.spacing[r] = m[r][r];
-      grid.origin[r] = m[r][3];
+      grid.spacing[a] = s;
+      grid.origin[a] = m[a][3];
     }
+    orientation_what = where + ", byte 280 (srow_x, srow_y, srow_z)";
   } else if (qform_code > 0) {
-    const float b = f.f32(256), c = f.f32(260), d = f.f32(264), qfac = f.f32(76);
-    if (b != 0 || c != 0 || d != 0)
-      f.fail(256, "quatern_b/c/d", std::string(kOrientation) + " (the qform rotates: b, c, d = " + num(b) + ", " +
-                                       num(c) + ", " + num(d) + ")");
-    if (qfac < 0) f.fail(76, "pixdim[0]", std::string(kOrientation) + " (qfac = -1 flips the z axis)");
+    const double b = f.f32(256), c = f.f32(260), d = f.f32(264);
+    if (!(std::isfinite(b) && std::isfinite(c) && std::isfinite(d)))
+      f.fail(256, "quatern_b/c/d", "non-finite value in " + num(b) + ", " + num(c) + ", " + num(d));
     for (int i = 0; i < 3; ++i) {
       const float o = f.f32(268 + 4 * std::size_t(i));
       if (!std::isfinite(o)) f.fail(268 + 4 * std::size_t(i), "qoffset", "non-finite value " + num(o));
       grid.origin[i] = o;
     }
+    // The rotation of the quaternion (a, b, c, d), a = sqrt(1 - b^2 - c^2 - d^2), as
+    // nifti1_io's nifti_quatern_to_mat44 (b, c, d renormalised when a rounds to 0)
+    double a = 1 - (b * b + c * c + d * d), qb = b, qc = c, qd = d;
+    if (a < 1e-7) {
+      const double inv = 1 / std::sqrt(b * b + c * c + d * d);
+      qb *= inv, qc *= inv, qd *= inv, a = 0;
+    } else {
+      a = std::sqrt(a);
+    }
+    const double R[3][3] = {{a * a + qb * qb - qc * qc - qd * qd, 2 * (qb * qc - a * qd), 2 * (qb * qd + a * qc)},
+                            {2 * (qb * qc + a * qd), a * a + qc * qc - qb * qb - qd * qd, 2 * (qc * qd - a * qb)},
+                            {2 * (qb * qd - a * qc), 2 * (qc * qd + a * qb), a * a + qd * qd - qc * qc - qb * qb}};
+    // qfac = pixdim[0] = -1 flips index axis k (0 or anything else counts as 1)
+    const double qfac = f.f32(76) < 0 ? -1 : 1;
+    for (int j = 0; j < 3; ++j)
+      axes[std::size_t(j)] = (grid.spacing[j] * (j == 2 ? qfac : 1.0)) * Vec3d(R[0][j], R[1][j], R[2][j]);
+    orientation_what = where + ", byte 256 (quatern_b/c/d, pixdim[0] = qfac)";
   }
 
   // The voxels, then scl_slope/scl_inter
@@ -251,7 +271,7 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
                          where + ": the voxels from byte " + std::to_string(start), warnings);
   const float slope = f.f32(112), inter = f.f32(116);
   const bool scaled = std::isfinite(slope) && slope != 0 && !(slope == 1 && inter == 0);
-  if (!scaled) return v;
+  if (!scaled) return orient(v, axes, grid.origin, orientation_what, warnings);
   if (!std::isfinite(inter)) f.fail(116, "scl_inter", "non-finite value " + num(inter));
   // value = scl_slope * stored + scl_inter, kept as float32
   Volume out(DataType::float32, grid);
@@ -277,7 +297,7 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
   if (warnings)
     warnings->push_back(where + ": scl_slope " + num(slope) + " and scl_inter " + num(inter) +
                         " scale the voxels to float32 (values " + num(lo) + " to " + num(hi) + ")");
-  return out;
+  return orient(out, axes, grid.origin, orientation_what, warnings);
 }
 
 }  // namespace volcast::io

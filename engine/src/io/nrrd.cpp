@@ -2,8 +2,9 @@
 // (.nhdr + data file) headers, raw or gzip data, 2D (one slice) and 3D scalar grids.
 //
 // Header errors name the file, the line number, its byte offset and the field. Geometry
-// comes from `spacings` or axis-aligned `space directions`, plus `space origin`; rotated,
-// sheared or flipped directions are refused until volumes carry a transform.
+// comes from `spacings` or `space directions`, plus `space origin`: flipped or permuted
+// directions reorder the voxels into the world frame (io::orient); rotated or sheared ones
+// are refused until volumes carry a transform.
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -293,6 +294,8 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
       check_spacing(grid.spacing[a], *spacings);
     }
   }
+  // The world vector of one step along each index axis (orient() reads them)
+  std::array<Vec3d, 3> axes{Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
   if (directions) {
     const std::vector<std::string> w = vector_words(directions->value);
     if (int(w.size()) != n)
@@ -306,20 +309,19 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
         throw InputError(directions->where + ": vector " + w[a] + " has " + std::to_string(v.size()) +
                          " components, expected " + std::to_string(space_dim.value_or(std::size_t(n))));
       space_dim = v.size();
-      // Axis a must point along world axis a: anything else needs a transform the grid lacks
-      for (std::size_t c = 0; c < v.size(); ++c)
-        if (int(c) != a && v[c] != 0)
-          throw InputError(directions->where + ": axis " + std::to_string(a) + " direction " + w[a] +
-                           " is rotated or sheared; only axis-aligned space directions are supported until volumes "
-                           "carry a transform");
-      const double s = v[std::size_t(a)];
-      if (s < 0)
-        throw InputError(directions->where + ": axis " + std::to_string(a) + " direction " + w[a] +
-                         " points backwards; flipped axes are not supported yet");
-      if (!(s > 0))
+      const Vec3d d(v[0], v[1], v.size() > 2 ? v[2] : 0.0);
+      if (!(length(d) > 0))
         throw InputError(directions->where + ": axis " + std::to_string(a) + " direction " + w[a] +
                          " has zero length; spacing must be > 0");
-      grid.spacing[a] = s;
+      // Flipped or permuted axes are reordered by orient() below; rotated ones are refused there
+      axes[std::size_t(a)] = d;
+      grid.spacing[a] = length(d);
+    }
+    // A single slice's third axis: the plane's normal (its sign is moot for one voxel)
+    if (n == 2) {
+      const Vec3d c = cross(axes[0], axes[1]);
+      axes[2] = Vec3d(std::abs(c.x), std::abs(c.y), std::abs(c.z));
+      if (length(c) > 0) axes[2] = (1 / length(c)) * axes[2];
     }
   }
   if (const Field* f = get("spaceorigin")) {
@@ -329,6 +331,8 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
                        " components, got '" + f->value + "'");
     for (std::size_t c = 0; c < o.size(); ++c) grid.origin[int(c)] = o[c];
   }
+
+  const std::string orientation_what = directions ? directions->where : file;
 
   // Sizes: refuse what overflows or does not fit before anything is allocated
   const std::uint64_t source_size = [&] {
@@ -413,7 +417,8 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
       throw InputError(data_what + ": byte skip " + std::to_string(byte_skip) + " overflows");
     const std::vector<std::uint8_t> raw =
         inflate(data->data() + offset, available, expected, data_what + " at byte " + std::to_string(offset));
-    return make_volume(*type, endian, raw.data() + byte_skip, raw.size() - byte_skip, grid, data_what, warnings);
+    return orient(make_volume(*type, endian, raw.data() + byte_skip, raw.size() - byte_skip, grid, data_what, warnings),
+                  axes, grid.origin, orientation_what, warnings);
   }
   if (skip_to_end) {
     if (available < source_size)
@@ -427,8 +432,9 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
                        std::to_string(available) + " bytes after byte " + std::to_string(offset) + ")");
     offset += std::size_t(byte_skip);
   }
-  return make_volume(*type, endian, data->data() + offset, data->size() - offset, grid,
-                     data_what + " at byte " + std::to_string(offset), warnings);
+  return orient(make_volume(*type, endian, data->data() + offset, data->size() - offset, grid,
+                            data_what + " at byte " + std::to_string(offset), warnings),
+                axes, grid.origin, orientation_what, warnings);
 }
 
 }  // namespace volcast::io

@@ -202,6 +202,95 @@ Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std
   return v;
 }
 
+namespace {
+
+// Copies the voxels of `src` (T each) to `dst`, index (i, j, k) going to
+// base + i * step[0] + j * step[1] + k * step[2]
+template <class T>
+void scatter(const Volume& src, Volume& dst, std::int64_t base, const std::array<std::int64_t, 3>& step) {
+  const T* in = src.data_as<T>();
+  T* out = dst.data_as<T>();
+  const Dims& d = src.dims();
+  for (std::uint64_t k = 0; k < d[2]; ++k)
+    for (std::uint64_t j = 0; j < d[1]; ++j) {
+      std::int64_t o = base + std::int64_t(j) * step[1] + std::int64_t(k) * step[2];
+      for (std::uint64_t i = 0; i < d[0]; ++i, o += step[0]) out[o] = *in++;
+    }
+}
+
+std::string vector_text(const Vec3d& v) { return "(" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + ")"; }
+
+}  // namespace
+
+Volume orient(Volume v, const std::array<Vec3d, 3>& directions, const Vec3d& origin, const std::string& what,
+              std::vector<std::string>* warnings) {
+  // Each index axis a runs along one world axis world[a], forwards or backwards: every other
+  // component within 1e-4 of the vector's length of zero (the tolerance DICOM's cosines had)
+  constexpr double kAxisTolerance = 1e-4;
+  const char* kUnsupported = "only axis-aligned orientations (flipped or permuted axes) are supported until volumes "
+                             "carry a transform";
+  std::array<int, 3> world{};
+  std::array<bool, 3> flipped{};
+  Grid grid;
+  for (int a = 0; a < 3; ++a) {
+    const Vec3d& d = directions[std::size_t(a)];
+    const double len = length(d);
+    if (!std::isfinite(len) || !(len > 0))
+      throw InputError(what + ": index axis " + std::to_string(a) + " direction " + vector_text(d) +
+                       " has zero or non-finite length; spacing must be finite and > 0");
+    int w = 0;
+    for (int c = 1; c < 3; ++c)
+      if (std::abs(d[c]) > std::abs(d[w])) w = c;
+    for (int c = 0; c < 3; ++c)
+      if (c != w && std::abs(d[c]) > kAxisTolerance * len)
+        throw InputError(what + ": index axis " + std::to_string(a) + " direction " + vector_text(d) +
+                         " is rotated or sheared; " + kUnsupported);
+    for (int b = 0; b < a; ++b)
+      if (world[std::size_t(b)] == w)
+        throw InputError(what + ": index axes " + std::to_string(b) + " and " + std::to_string(a) + " (directions " +
+                         vector_text(directions[std::size_t(b)]) + " and " + vector_text(d) + ") both run along " +
+                         char('x' + w) + " (a degenerate or sheared orientation); " + kUnsupported);
+    world[std::size_t(a)] = w;
+    flipped[std::size_t(a)] = d[w] < 0;
+    // Voxel i along a sits at origin_w + sign * len * i: backwards, the far voxel is the lowest
+    const std::uint64_t n = v.dims()[std::size_t(a)];
+    grid.dims[std::size_t(w)] = n;
+    grid.spacing[w] = len;
+    grid.origin[w] = origin[w] - (flipped[std::size_t(a)] ? double(n - 1) * len : 0.0);
+  }
+
+  // The identity: the voxels stay as they are
+  const bool identity = world == std::array<int, 3>{0, 1, 2} && !flipped[0] && !flipped[1] && !flipped[2];
+  if (identity && v.spacing() == grid.spacing && v.origin() == grid.origin) return v;
+
+  // Reorder: index (i0, i1, i2) goes to output index i_a (or n_a - 1 - i_a) on axis world[a]
+  const std::array<std::int64_t, 3> stride{1, std::int64_t(grid.dims[0]), std::int64_t(grid.dims[0] * grid.dims[1])};
+  std::array<std::int64_t, 3> step{};
+  std::int64_t base = 0;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::int64_t s = stride[std::size_t(world[a])];
+    step[a] = flipped[a] ? -s : s;
+    if (flipped[a]) base += std::int64_t(v.dims()[a] - 1) * s;
+  }
+  Volume out(v.type(), grid);
+  switch (bytes_per_voxel(v.type())) {
+    case 1: scatter<std::uint8_t>(v, out, base, step); break;
+    case 2: scatter<std::uint16_t>(v, out, base, step); break;
+    default: scatter<std::uint32_t>(v, out, base, step); break;
+  }
+  if (!identity && warnings) {
+    std::ostringstream w;
+    w << what << ": axes reordered to the world frame:";
+    for (std::size_t a = 0; a < 3; ++a)
+      w << (a ? "," : "") << " index axis " << a << " runs along " << (flipped[a] ? "-" : "+") << char('x' + world[a])
+        << (flipped[a] ? " (flipped)" : "");
+    w << "; the grid is " << grid.dims[0] << " x " << grid.dims[1] << " x " << grid.dims[2] << " voxels from "
+      << vector_text(grid.origin) << " (each voxel keeps its world position)";
+    warnings->push_back(w.str());
+  }
+  return out;
+}
+
 double parse_number(const std::string& text, const std::string& what) {
   std::istringstream in(text);
   in.imbue(std::locale::classic());

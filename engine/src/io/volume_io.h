@@ -4,6 +4,7 @@
 // that names the file (and, where it applies, the header field or byte offset).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -37,6 +38,19 @@ std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, st
 // replaced as the raw reader does (docs/model.md section 1), with a warning.
 Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std::uint64_t bytes, const Grid& grid,
                    const std::string& what, std::vector<std::string>* warnings);
+
+// The volume `v` (voxels in the file's index order, x fastest) in the world frame, where
+// directions[a] is the world vector of one step along index axis a (its length is the
+// spacing) and `origin` the world position of voxel (0, 0, 0). Directions that are a signed
+// permutation of the world axes (each within 1e-4 of its length of one axis, as for DICOM's
+// cosines) are exact in the axis-aligned grid: an axis running backwards is reversed (the
+// origin on its world axis moves to its far end, origin - (n - 1) * spacing), and the axes
+// are transposed so that array axis k runs along world axis k; every voxel keeps its world
+// position, and a warning says what was done. Identity directions return `v` itself (no
+// copy) when its grid already holds that spacing and origin, as the readers build it.
+// Rotated, sheared, degenerate or zero-length directions throw InputError naming `what`.
+Volume orient(Volume v, const std::array<Vec3d, 3>& directions, const Vec3d& origin, const std::string& what,
+              std::vector<std::string>* warnings);
 
 // Parses a finite decimal number / a non-negative integer from text, or throws naming `what`.
 double parse_number(const std::string& text, const std::string& what);

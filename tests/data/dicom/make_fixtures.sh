@@ -24,12 +24,18 @@
 #   uint8_odd/           3 x 3 pixels (odd length, padded), 2 slices 4 mm apart from z0 = 0;
 #                        uint8, slope 2, intercept 1: value = 2 (50 k + 3 j + i) + 1
 #   single_slice/        one slice of ct_int16 with SliceThickness 3 (the z spacing)
+#   flipped/, coronal/, sagittal/   3 slices of ct_int16's values (file sK holds slice k),
+#                        2.5 mm apart, in other axis-aligned orientations (rows along r,
+#                        columns along c, slice K at p + 2.5 K n):
+#                        flipped   r = -x, c = +y, p = (-5.5, 7.25, 10), n = +z
+#                        coronal   r = +x, c = -z, p = (-5.5, 7.25, 10), n = +y
+#                        sagittal  r = +y, c = -z, p = (-5.5, 7.25, 10), n = +x
 # bad/*: one error each (tests/test_dicom.cpp lists what each must say).
 # expected/*.txt: the voxels pydicom reads from Debian's CT5N series and MR_small.dcm
 # (first line: dims; then the values, x fastest, slices in order of position).
 set -e
 cd "$(dirname "$0")"
-rm -rf ct_int16 rle deflated jpeg_lossless jpegls mr_uint16_reversed be_uint12_slope be_int32 int12_signed uint8_odd single_slice bad expected
+rm -rf ct_int16 rle deflated jpeg_lossless jpegls mr_uint16_reversed be_uint12_slope be_int32 int12_signed uint8_odd single_slice flipped coronal sagittal bad expected
 /usr/bin/python3 - <<'PY'
 import os
 import numpy as np
@@ -147,6 +153,17 @@ for k in range(2):
     save(slice_ds("u8", k, 4 * k, ramp(k, 50, 3, 1, 0, rows=3, cols=3), bits=8, signed=False, slope=2, intercept=1,
                   rows=3, cols=3), f"uint8_odd/s{k}")
 
+# Axis-aligned orientations other than axial: (name, row and column cosines, slice step)
+for name, orientation, step in [("flipped", [-1, 0, 0, 0, 1, 0], (0, 0, 2.5)),
+                                ("coronal", [1, 0, 0, 0, 0, -1], (0, 2.5, 0)),
+                                ("sagittal", [0, 1, 0, 0, 0, -1], (2.5, 0, 0))]:
+    for k in range(3):
+        ds = ct(k)
+        ds.SeriesInstanceUID = uid("series", name)
+        ds.ImageOrientationPatient = orientation
+        ds.ImagePositionPatient = [-5.5 + k * step[0], 7.25 + k * step[1], 10 + k * step[2]]
+        save(ds, f"{name}/s{k}")
+
 
 # bad/NAME: three ct slices (2.5 mm apart from 10), edited by edit(k, ds) (None: not written)
 def bad(name, edit, n=3):
@@ -176,8 +193,6 @@ bad("missing_slice", lambda k, ds: None if k == 2 else ds, n=5)
 bad("duplicate_position", on(2, set_(ImagePositionPatient=[-5.5, 7.25, 12.5])))
 bad("sheared", lambda k, ds: set_(ImagePositionPatient=[-5.5, 7.25 + 0.8 * k, 10 + 2.5 * k])(ds) or ds)
 bad("oblique", lambda k, ds: set_(ImageOrientationPatient=[0.866025, 0.5, 0, -0.5, 0.866025, 0])(ds) or ds)
-bad("coronal", lambda k, ds: set_(ImageOrientationPatient=[1, 0, 0, 0, 0, -1])(ds) or ds)
-bad("flipped", lambda k, ds: set_(ImageOrientationPatient=[-1, 0, 0, 0, 1, 0])(ds) or ds)
 bad("rows_differ", lambda k, ds: ds if k != 1 else slice_ds("ct", 1, 12.5, ramp(1, 300, 10, 1, -200, rows=2), rows=2))
 bad("spacing_differ", on(1, set_(PixelSpacing=[0.5, 0.3])))
 bad("bits_differ", lambda k, ds: ds if k != 1 else slice_ds("ct", 1, 12.5, ramp(1, 1, 1, 1, 0), bits=8, signed=False))
