@@ -199,3 +199,25 @@ TEST_CASE("api: concurrent scalar renders on one renderer are independent; cance
   // A render started after the cancel is unaffected
   CHECK(diff_images(r->render(s).image, ref.image).max_abs == 0);
 }
+
+TEST_CASE("api: update_scene changes only the keys given and leaves the scene as it was on an error") {
+  Scene s = default_scene();
+  const RenderSettings before = s.render;
+  update_scene(s, R"({"render": {"step": 0.5}, "ambient": 0.25})", "host");
+  CHECK(s.render.step == 0.5);
+  CHECK(s.render.background == before.background);  // kept
+  CHECK(s.render.shadows == before.shadows);
+  CHECK(s.ambient.x == 0.25);
+  CHECK(s.lights.size() == 1);
+  CHECK_THROWS_WITH_AS(update_scene(s, R"({"render": {"mode": "isosurface", "iso_value": 1.5}})"),
+                       doctest::Contains("not a label map"), InputError);  // the paper scene's labels
+  s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {3, {1, 1, 1, 1}}});
+  update_scene(s, R"({"render": {"mode": "isosurface", "iso_value": 1.5}})");
+  update_scene(s, R"({"render": {"iso_refinements": 4}})");  // still isosurface: iso_value kept
+  CHECK(s.render.iso_value == 1.5);
+  CHECK_THROWS_WITH_AS(update_scene(s, R"({"render": {"step": -1}, "ambient": 2})", "host"),
+                       doctest::Contains("host: render.step"), InputError);
+  CHECK(s.render.step == 0.5);
+  CHECK(s.ambient.x == 0.25);
+  CHECK_THROWS_WITH_AS(update_scene(s, R"({"camera": {}})", "host"), doctest::Contains("camera"), InputError);
+}

@@ -131,8 +131,9 @@ py::object transfer_json(const py::object& t) {
 // The keyword arguments that are top-level scene keys; every other one is a `render` key
 constexpr const char* kSceneKeys[] = {"lights", "ambient", "material"};
 
-Scene scene_from(const std::shared_ptr<const Volume>& volume, const py::object& transfer, const py::object& camera,
-                 const py::dict& kwargs, const std::string& name) {
+// The scene-file JSON of Python arguments: transfer and camera (unless objects), the keyword
+// arguments under "render" but for the top-level ones
+py::dict scene_json(const py::object& transfer, const py::object& camera, const py::dict& kwargs) {
   py::dict root, settings;
   if (!transfer.is_none() && !py::isinstance<TransferFunction>(transfer)) root["transfer"] = transfer_json(transfer);
   if (!camera.is_none() && !py::isinstance<Camera>(camera)) root["camera"] = camera;
@@ -143,7 +144,12 @@ Scene scene_from(const std::shared_ptr<const Volume>& volume, const py::object& 
     (top ? root : settings)[key] = value;
   }
   if (py::len(settings) > 0) root["render"] = settings;
-  Scene scene = make_scene(volume, json_dumps(root, name), name);
+  return root;
+}
+
+Scene scene_from(const std::shared_ptr<const Volume>& volume, const py::object& transfer, const py::object& camera,
+                 const py::dict& kwargs, const std::string& name) {
+  Scene scene = make_scene(volume, json_dumps(scene_json(transfer, camera, kwargs), name), name);
   if (py::isinstance<TransferFunction>(transfer)) scene.transfer = transfer.cast<TransferFunction>();
   if (py::isinstance<Camera>(camera)) {
     scene.camera = camera.cast<Camera>();
@@ -388,27 +394,8 @@ PYBIND11_MODULE(volcast, m) {
       .def_readonly("source", &Scene::source)
       .def_readonly("warnings", &Scene::warnings)
       .def("set", [](Scene& s, const py::kwargs& settings) {
-             // Parsed (and checked) as a scene file's keys, then only those given are applied
-             const Scene parsed = scene_from(s.volume, py::none(), py::none(), settings, "volcast.Scene.set");
-             using Apply = void (*)(Scene&, const Scene&);
-#define VOLCAST_RENDER_KEY(k) {#k, [](Scene& d, const Scene& p) { d.render.k = p.render.k; }}
-             static const std::map<std::string, Apply> apply = {
-                 VOLCAST_RENDER_KEY(step), VOLCAST_RENDER_KEY(interpolation), VOLCAST_RENDER_KEY(early_termination),
-                 VOLCAST_RENDER_KEY(background), VOLCAST_RENDER_KEY(precision), VOLCAST_RENDER_KEY(threads),
-                 VOLCAST_RENDER_KEY(mode), VOLCAST_RENDER_KEY(iso_value), VOLCAST_RENDER_KEY(iso_refinements),
-                 VOLCAST_RENDER_KEY(max_depth), VOLCAST_RENDER_KEY(shadows), VOLCAST_RENDER_KEY(shadow_step),
-                 VOLCAST_RENDER_KEY(shading), VOLCAST_RENDER_KEY(gradient_threshold), VOLCAST_RENDER_KEY(quadrature),
-                 VOLCAST_RENDER_KEY(seed), VOLCAST_RENDER_KEY(accumulation), VOLCAST_RENDER_KEY(kernel_math),
-                 VOLCAST_RENDER_KEY(classification), VOLCAST_RENDER_KEY(storage), VOLCAST_RENDER_KEY(sampler),
-                 VOLCAST_RENDER_KEY(empty_space_block),
-                 {"lights", [](Scene& d, const Scene& p) { d.lights = p.lights; }},
-                 {"ambient", [](Scene& d, const Scene& p) { d.ambient = p.ambient; }},
-                 {"material", [](Scene& d, const Scene& p) { d.material = p.material; }}};
-#undef VOLCAST_RENDER_KEY
-             Scene updated = s;
-             for (const auto& item : settings) apply.at(py::str(item.first))(updated, parsed);
-             updated.validate();
-             s = std::move(updated);
+             update_scene(s, json_dumps(scene_json(py::none(), py::none(), settings), "volcast.Scene.set"),
+                          "volcast.Scene.set");
            }, "Changes the given settings (the scene file's 'render' keys, and lights, ambient, material); the others keep their values");
   m.def("load_scene", &load_scene, py::arg("path"), "Reads a scene file or a volume file (as the CLI does)");
   m.def("parse_scene", [](const std::string& text, const std::string& name) { return parse_scene(text, name, ""); },

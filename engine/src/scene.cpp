@@ -358,7 +358,8 @@ Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
   return cam;
 }
 
-RenderSettings parse_render(const json& r, const Where& at, const Volume& volume) {
+// The settings of `r` over `base` (a scene's current settings), or over the defaults
+RenderSettings parse_render(const json& r, const Where& at, const Volume& volume, const RenderSettings* base = nullptr) {
   require_object(r, at);
   check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads", "mode",
                      "iso_value", "iso_refinements", "max_depth", "shadows", "shadow_step", "shading",
@@ -367,6 +368,7 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   RenderSettings s;
   const Vec3d sp = volume.spacing();
   s.step = std::min({sp.x, sp.y, sp.z});
+  if (base) s = *base;
   if (r.contains("step")) s.step = as_number(r["step"], at / "step");
   if (r.contains("interpolation")) s.interpolation = as_choice(r["interpolation"], at / "interpolation", parse_interpolation);
   if (r.contains("early_termination")) s.early_termination = as_number(r["early_termination"], at / "early_termination");
@@ -375,7 +377,8 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   if (r.contains("threads")) s.threads = int(as_integer(r["threads"], at / "threads", 0, 1024));
   if (r.contains("mode")) s.mode = as_choice(r["mode"], at / "mode", parse_render_mode);
   if (r.contains("iso_value")) s.iso_value = as_number(r["iso_value"], at / "iso_value");
-  else if (s.mode == RenderMode::isosurface) (at / "iso_value").fail("is required in isosurface mode");
+  else if (s.mode == RenderMode::isosurface && !(base && base->mode == RenderMode::isosurface))
+    (at / "iso_value").fail("is required in isosurface mode");
   if (r.contains("iso_refinements"))
     s.iso_refinements = int(as_integer(r["iso_refinements"], at / "iso_refinements", 0, 64));
   if (r.contains("max_depth")) s.max_depth = int(as_integer(r["max_depth"], at / "max_depth", 0, kMaxDepthLimit));
@@ -569,6 +572,28 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
 
 Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
   return parse_scene_with(text, name, base_dir, nullptr);
+}
+
+void update_scene(Scene& scene, const std::string& json_text, const std::string& name) {
+  json root;
+  try {
+    root = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  }
+  const Where top{name, ""};
+  require_object(root, top);
+  check_keys(root, top, {"render", "lights", "ambient", "material"});
+  Scene updated = scene;
+  if (root.contains("render"))
+    updated.render = parse_render(root["render"], top / "render", *scene.volume, &scene.render);
+  if (root.contains("lights")) updated.lights = parse_lights(root["lights"], top / "lights");
+  if (root.contains("ambient")) updated.ambient = as_colour(root["ambient"], top / "ambient");
+  if (root.contains("material")) updated.material = parse_material(root["material"], top / "material");
+  const std::string conflict = mode_transfer_conflict(updated);
+  if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
+  updated.validate();
+  scene = std::move(updated);
 }
 
 Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_text, const std::string& name) {
