@@ -100,6 +100,7 @@ struct RenderArgs {
   std::optional<double> early_termination;
   std::optional<std::uint32_t> seed;
   std::optional<int> empty_space_block;
+  std::optional<int> transfer_table;
   bool half = false;
   bool quiet = false;
 };
@@ -128,6 +129,7 @@ int run_render(const RenderArgs& a) {
   if (a.early_termination) scene.render.early_termination = *a.early_termination;
   if (a.seed) scene.render.seed = *a.seed;
   if (a.empty_space_block) scene.render.empty_space_block = *a.empty_space_block;
+  if (a.transfer_table) scene.render.transfer_table = *a.transfer_table;
   scene.camera.validate("--size/camera");
   scene.render.validate("--step/render");
   check_output_dir(a.output, "-o");
@@ -335,6 +337,9 @@ int main(int argc, char** argv) {
   render->add_option("--sampler", r.sampler, "buffer | image (OpenCL: hardware trilinear), overrides the scene");
   render->add_option("--empty-space-block", r.empty_space_block,
                      "empty-space skipping block side in voxels (power of two, 2-64; 0 = off; OpenCL), overrides the scene");
+  render->add_option("--transfer-table", r.transfer_table,
+                     "nodes of the tabulated classification of control points (2-65536; 0 = exact per-sample "
+                     "evaluation), overrides the scene");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;

@@ -17,6 +17,7 @@ add_library(volcast_engine STATIC
   src/lighting.cpp
   src/reference/reference_renderer.cpp
   src/preintegration.cpp
+  src/transfer_table.cpp
   src/render_common.cpp
   src/sampled_volume.cpp
   src/renderer.cpp

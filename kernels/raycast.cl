@@ -13,7 +13,8 @@
  *       -DVC_COOK_TORRANCE=0|1 -DVC_REFLECT=0|1 -DVC_REFRACT=0|1
  *                               compile in only what the scene uses; without
  *                               VC_SPECIALISED the kernel reads these from the parameters.
- *       -DVC_QUADRATURE=VC_QUADRATURE_* -DVC_OPTICAL_DEPTH=0|1
+ *       -DVC_QUADRATURE=VC_QUADRATURE_* -DVC_OPTICAL_DEPTH=0|1 -DVC_TABLE=0|1 (control points
+ *       tabulated, model 5(d))
  *   -DVC_NATIVE_MATH=1          native_ exp/powr (and expm1, log1p from native exp/log) in
  *                               the opacity, shadow and shading code
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
@@ -83,6 +84,7 @@ typedef ulong vc_index;
 #define VC_HAS_REFRACT(p) (VC_REFRACT)
 #define VC_QUADRATURE_OF(p) (VC_QUADRATURE)
 #define VC_IS_OPTICAL_DEPTH(p) (VC_OPTICAL_DEPTH)
+#define VC_IS_TABLE(p) (VC_TABLE)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->interpolation == VC_INTERPOLATION_TRILINEAR)
@@ -101,6 +103,7 @@ typedef ulong vc_index;
 #define VC_HAS_REFRACT(p) ((p)->kt > 0.0f)
 #define VC_QUADRATURE_OF(p) ((p)->quadrature)
 #define VC_IS_OPTICAL_DEPTH(p) ((p)->optical_depth != 0)
+#define VC_IS_TABLE(p) ((p)->table_size > 0)
 #endif
 
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
@@ -126,7 +129,7 @@ typedef struct {
   __global const vc_voxel* data;
   __global const float* tf_values;     /* control point values (points) */
   __global const float4* tf_colors;    /* control point or label RGBA, straight */
-  __global const float4* tf_full_step; /* labels: premultiplied RGBA of one full step */
+  __global const float4* tf_full_step; /* labels, or the table's nodes (model 5(d)): premultiplied RGBA of one full step */
   __global const float4* lights;       /* 2 per light: (position or to_light, type), (intensity) */
   vc_index nx, nxy;
   vc_index last_voxel; /* nx ny nz - 1 */
@@ -139,7 +142,7 @@ typedef struct {
   float inv_unit;      /* 1 / opacity_unit_distance */
   int label_min, label_max;  /* labels: table rows are value - label_min in [0, label_max] */
   __global const uchar* uniform_blocks;  /* shading: 1 where a block's gradient is exactly 0 */
-  __global const float* tf_log1m;        /* labels: log(1 - a) per table row (shadow rays) */
+  __global const float* tf_log1m;        /* labels or table nodes: log(1 - a) per row (shadow rays) */
   float log_shadow_stop;                 /* log(1 - early_termination): shadow rays stop below */
   int blocks_x, blocks_y;                /* blocks of VC_BLOCK voxels per axis */
   __global const float4* preint;         /* pre-integration table: premultiplied RGBA, N x N */
@@ -306,6 +309,34 @@ static float4 vol_classify_points(const vc_grid* g, float x) {
   return mix(rgba[i - 1], rgba[i], (x - xs[i - 1]) / (xs[i] - xs[i - 1]));
 }
 
+/* Tabulated control points (model 5(d)): node coordinate q = (x - x_lo) scale clamped to
+ * [0, N - 1] (NaN to 0), its cell i <= N - 2 and the fraction within it */
+static float vol_table_coordinate(const vc_grid* g, float x, int* i) {
+  const int n = g->p->table_size;
+  const float top = (float)(n - 1);
+  float q = (x - g->p->table_lo) * g->p->table_scale;
+  q = q > 0.0f ? q : 0.0f;
+  q = q < top ? q : top;
+  *i = min((int)q, n - 2);
+  return q - (float)*i;
+}
+
+/* Premultiplied colour and full-step opacity of value x, linear between the nodes */
+static float4 vol_classify_table(const vc_grid* g, float x) {
+  int i;
+  const float f = vol_table_coordinate(g, x, &i);
+  float4 rgba = mix(g->tf_full_step[i], g->tf_full_step[i + 1], f);
+  rgba.w = fmin(rgba.w, 1.0f);
+  return rgba;
+}
+
+/* log(1 - a) of value x, linear between the nodes (an opaque node holds -1e30) */
+static float vol_table_log1m(const vc_grid* g, float x) {
+  int i;
+  const float f = vol_table_coordinate(g, x, &i);
+  return mix(g->tf_log1m[i], g->tf_log1m[i + 1], f);
+}
+
 /* Label map: the table row of an integer voxel value */
 static int vol_label_index(const vc_grid* g, float x) { return clamp((int)x - g->label_min, 0, g->label_max); }
 
@@ -407,6 +438,8 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
     float log1m;
     if (VC_IS_LABELS(g->p)) {
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
+    } else if (VC_IS_TABLE(g->p)) {
+      log1m = vol_table_log1m(g, vol_sample(g VC_IMG, q));
     } else {
       const float a = vol_classify_points(g, vol_sample(g VC_IMG, q)).w;
       log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
@@ -596,8 +629,9 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
 }
 
 /* Premultiplied colour and opacity of the segment of length d at voxel coordinate q (world
- * position pos): classified, opacity-corrected and shaded. Labels take a full step's opacity
- * (and, unshaded, its premultiplied colour) straight from the host's table: no expm1/log1p. */
+ * position pos): classified, opacity-corrected and shaded. Labels and tabulated control
+ * points take a full step's opacity (and, unshaded, its premultiplied colour) straight from
+ * the host's table: no search over the points, no expm1/log1p. */
 static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 pos, float3 V, float d, int full_step) {
   if (VC_IS_LABELS(g->p) && full_step) {
     const int row = vol_label_row_on_chord(g, q);
@@ -606,6 +640,13 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
     /* Shaded: the table's full-step opacity, the straight colour shaded */
     if (!(full.w > 0.0f)) return (float4)(0.0f);
     return (float4)(vol_shade(g VC_IMG, g->tf_colors[row].xyz, q, pos, V) * full.w, full.w);
+  }
+  if (VC_IS_TABLE(g->p) && full_step) {
+    const float4 full = vol_classify_table(g, vol_sample(g VC_IMG, q));
+    if (!(full.w > 0.0f)) return (float4)(0.0f);
+    if (!VC_HAS_SHADING(g->p)) return full;
+    /* Shaded: the straight colour is the premultiplied one over the opacity */
+    return (float4)(vol_shade(g VC_IMG, full.xyz / full.w, q, pos, V) * full.w, full.w);
   }
   float4 rgba = vol_classify(g, vol_sample(g VC_IMG, q));
   if (!(rgba.w > 0.0f)) return (float4)(0.0f);
@@ -825,7 +866,8 @@ __kernel void vc_raycast(vc_params p, VC_VOLUME_PARAM, __global const float4* pr
         if (d > 0.0f) {
           const float t_mid = t_k + j * d;
           ++samples;
-          const float4 rgba = vol_segment_rgba(&g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, V, d, 0);
+          /* A last segment of a whole step reads the tables as the others do */
+          const float4 rgba = vol_segment_rgba(&g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, V, d, d >= step);
           if (rgba.w > 0.0f) {
             C += T * rgba.xyz;
             if (VC_IS_OPTICAL_DEPTH(p)) T = vc_exp(-(tau + (-vc_log1p(-rgba.w) - compensation)));

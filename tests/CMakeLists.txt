@@ -18,6 +18,7 @@ add_executable(volcast_tests
   test_shading.cpp
   test_scene.cpp
   test_transfer.cpp
+  test_transfer_table.cpp
   test_nrrd.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
@@ -79,6 +80,12 @@ if(VOLCAST_CLANG)
     else()
       list(APPEND defines -DVC_CUBIC=0)
     endif()
+    # The transfer table with the control-point composites
+    if(name STREQUAL "composite_plain" OR name STREQUAL "composite_lit")
+      list(APPEND defines -DVC_TABLE=1)
+    else()
+      list(APPEND defines -DVC_TABLE=0)
+    endif()
     list(APPEND defines -DVC_PREINTEGRATED=0 -DVC_SKIP=2)
     add_test(NAME kernel_syntax_specialised_${name}
              COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 ${defines}
@@ -92,7 +99,7 @@ if(VOLCAST_CLANG)
            COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_IMAGE=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=1
                    -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=0
                    -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
-                   -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+                   -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_native_math
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_NATIVE_MATH=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)

@@ -291,6 +291,9 @@ TEST_CASE("review findings: skipping along a very long axis stays exact for tric
   s.camera.width = s.camera.height = 1;
   s.render.interpolation = Interpolation::catmull_rom;
   s.render.early_termination = 1;
+  // Exact classification: under the transfer table the zeros fall in a cell whose lower node
+  // (a value just below 0, opacity -x / 1000) is not transparent, so no block could be skipped
+  s.render.transfer_table = 0;
   for (int index : devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(index);

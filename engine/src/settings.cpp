@@ -163,6 +163,8 @@ void RenderSettings::validate(const std::string& where) const {
   if (empty_space_block != 0 &&
       (empty_space_block < 2 || empty_space_block > 64 || (empty_space_block & (empty_space_block - 1)) != 0))
     fail("empty_space_block", "must be 0 (off) or a power of two in [2, 64], got " + std::to_string(empty_space_block));
+  if (transfer_table != 0 && (transfer_table < 2 || transfer_table > 65536))
+    fail("transfer_table", "must be 0 (exact evaluation) or a node count in [2, 65536], got " + std::to_string(transfer_table));
   if (gradient_threshold && !(std::isfinite(*gradient_threshold) && *gradient_threshold > 0))
     fail("gradient_threshold", "must be a finite number > 0, got " + num(*gradient_threshold));
 }

@@ -110,6 +110,10 @@ typedef struct VcRenderParams {
   vc_i32 skip_blocks_x;        /* blocks per axis of the empty-block flags */
   vc_i32 skip_blocks_y;
   vc_i32 skip_in_ray;          /* 1: also skip transparent blocks along the ray (else the box only) */
+  vc_i32 table_size;           /* tabulated control points (model 5(d)): N nodes; 0 exact evaluation */
+  vc_f32 table_lo;             /* node 0's value */
+  vc_f32 table_scale;          /* (N - 1) / (x_hi - x_lo): node coordinate per value unit */
+  vc_i32 table_pad;            /* unused */
 } VcRenderParams;
 
 /* X(member) for every member, in order: the layout test walks this list on both sides. */
@@ -122,6 +126,7 @@ typedef struct VcRenderParams {
   X(iso_value) X(gradient_threshold) X(shadow_step) X(ka) X(kd) X(ks) X(kt) X(roughness)   \
   X(f0) X(shininess) X(ior) X(epsilon) X(anchor_distance) \
   X(quadrature) X(seed) X(optical_depth) X(preintegrated) X(image_scale) X(preint_size) \
-  X(preint_lo) X(preint_scale) X(skip_shift) X(skip_blocks_x) X(skip_blocks_y) X(skip_in_ray)
+  X(preint_lo) X(preint_scale) X(skip_shift) X(skip_blocks_x) X(skip_blocks_y) X(skip_in_ray) \
+  X(table_size) X(table_lo) X(table_scale) X(table_pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

@@ -80,6 +80,13 @@ struct RenderSettings {
   // two in [2, 64], or 0 for off. Exact: the image does not change (docs/model.md 6).
   int empty_space_block = 8;
 
+  // Tabulated classification (docs/model.md 5(d); composite mode, post-classification,
+  // control points): full steps read the transfer function's premultiplied colour and
+  // full-step opacity from a table of this many nodes over the sample range, linearly
+  // interpolated; 0 evaluates the control points and the opacity correction per sample
+  // (exact). In [2, 65536] or 0.
+  int transfer_table = 4096;
+
   // Throws InputError naming the key (prefixed by `where`).
   void validate(const std::string& where = "render") const;
 

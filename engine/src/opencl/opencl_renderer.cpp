@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <utility>
@@ -21,6 +22,7 @@
 #include "reference/reference.h"
 #include "render_common.h"
 #include "sampled_volume.h"
+#include "transfer_table.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 
@@ -185,6 +187,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_REFRACT=" + std::to_string(iso && p.kt > 0 && p.max_depth > 0 ? 1 : 0);
     o += " -DVC_QUADRATURE=" + std::to_string(p.quadrature);
     o += " -DVC_OPTICAL_DEPTH=" + std::to_string(p.optical_depth);
+    o += " -DVC_TABLE=" + std::to_string(p.table_size > 0 ? 1 : 0);
     if (p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -327,7 +330,7 @@ bool transparent_on(const TransferFunction& tf, double lo, double hi) {
 // voxels: Catmull-Rom's negative weights (the tensor weights' positive sum is below 1.5, so
 // values stay within half the block's spread beyond it), and a relative 1e-5 for rounding
 // (of the sample and of the control points to float).
-std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene) {
+std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table) {
   std::vector<cl_uchar> flags(r.lo.size(), 0);
   if (scene.transfer.kind() == TransferFunction::Kind::labels) {
     // Labels are sampled nearest: transparent when no label in [lo, hi] has opacity
@@ -344,6 +347,25 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene) {
     return flags;
   }
   const bool catmull_rom = scene.render.interpolation == Interpolation::catmull_rom;
+  // Tabulated classification (model 5(d)): full steps read the table, so a block is also
+  // transparent only if no node its values can reach with a nonzero weight has opacity:
+  // nodes floor(q) to ceil(q) of the node coordinates q of [lo, hi], widened by more than the
+  // rounding of the float q (an exact node, q integral, gives its neighbour weight 0)
+  std::vector<std::uint32_t> opaque_nodes;  // prefix counts of nodes with float alpha > 0
+  if (table) {
+    opaque_nodes.assign(std::size_t(table->size) + 1, 0);
+    for (int i = 0; i < table->size; ++i)
+      opaque_nodes[std::size_t(i) + 1] = opaque_nodes[std::size_t(i)] + (float(table->rgba[4 * std::size_t(i) + 3]) > 0 ? 1 : 0);
+  }
+  auto table_transparent = [&](double lo, double hi) {
+    if (!table) return true;
+    const double top = table->size - 1;
+    const double m = 1e-5 * ((std::abs(lo) + std::abs(hi) + std::abs(table->x_lo)) * table->scale + 1);
+    const double m0 = (lo == hi && lo == table->x_lo) ? 0 : m;  // q = 0 exactly in float
+    const double q0 = std::clamp(std::floor((lo - table->x_lo) * table->scale - m0), 0.0, top);
+    const double q1 = std::clamp(std::ceil((hi - table->x_lo) * table->scale + m0), 0.0, top);
+    return opaque_nodes[std::size_t(q1) + 1] == opaque_nodes[std::size_t(q0)];
+  };
   for (std::size_t b = 0; b < flags.size(); ++b) {
     double lo = r.lo[b], hi = r.hi[b];
     if (catmull_rom) {
@@ -352,7 +374,7 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene) {
       hi += 0.5 * spread;
     }
     const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
-    flags[b] = transparent_on(scene.transfer, lo - slack, hi + slack) ? 1 : 0;
+    flags[b] = transparent_on(scene.transfer, lo - slack, hi + slack) && table_transparent(lo - slack, hi + slack) ? 1 : 0;
   }
   return flags;
 }
@@ -427,6 +449,15 @@ class OpenClRenderer final : public Renderer {
     // Program specialised to the scene, cached per (device, options)
     VcRenderParams params = make_params(scene);
     params.image_scale = image_scale_;
+    // Tabulated control points (model 5(d)) for composite rays with post-classification
+    std::optional<TransferTable> tf_table;
+    if (!labels && scene.render.transfer_table > 0 && params.mode == VC_MODE_COMPOSITE && !params.preintegrated) {
+      const auto [lo, hi] = sample_range(sample_range_, scene.render.interpolation == Interpolation::catmull_rom);
+      tf_table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+      params.table_size = tf_table->size;
+      params.table_lo = vc_f32(tf_table->x_lo);
+      params.table_scale = vc_f32(tf_table->scale);
+    }
     // Empty-space skipping: the blocks' value ranges once per upload and block size, their
     // transparency for this transfer function every frame
     std::vector<cl_uchar> empty(1, 0);
@@ -434,7 +465,7 @@ class OpenClRenderer final : public Renderer {
     if (skipping(scene)) {
       if (block_ranges_.side != scene.render.empty_space_block)
         block_ranges_ = block_ranges(*sampled_, scene.render.empty_space_block);
-      empty = empty_blocks(block_ranges_, scene);
+      empty = empty_blocks(block_ranges_, scene, tf_table ? &*tf_table : nullptr);
       int shift = 0;
       while ((1 << shift) < block_ranges_.side) ++shift;
       params.skip_shift = shift;
@@ -522,6 +553,10 @@ class OpenClRenderer final : public Renderer {
       for (const ControlPoint& cp : scene.transfer.points()) {
         tf_values.push_back(float(cp.value));
         for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) tf_colors.push_back(float(ch));
+      }
+      if (tf_table) {
+        tf_full_step = tf_table->rgba_float();
+        tf_log1m = tf_table->log1m_float();
       }
     }
     cl::Buffer values_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tf_values.size() * sizeof(float),
@@ -673,6 +708,7 @@ class OpenClRenderer final : public Renderer {
     const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
     sampled_ = sampled_volume(scene.volume, scene.render, labels);
     sampled_range_ = scene.volume->range();  // the values (not B-spline coefficients)
+    sample_range_ = sampled_->range();       // what the kernel samples (B-spline coefficients)
     block_ranges_ = BlockRanges();
     blocks_buffer_ = cl::Buffer();
     volume_buffer_ = cl::Buffer();
@@ -756,6 +792,7 @@ class OpenClRenderer final : public Renderer {
   UploadKey uploaded_key_;
   std::shared_ptr<const Volume> sampled_;          // what the kernel samples
   std::pair<double, double> sampled_range_{0, 0};  // the volume's value range (pre-integration table)
+  std::pair<double, double> sample_range_{0, 0};   // sampled_'s value range (the transfer table)
   int sampled_dtype_ = VC_DTYPE_FLOAT32;
   float image_scale_ = 1;
   cl::Buffer volume_buffer_;

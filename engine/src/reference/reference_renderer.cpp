@@ -13,6 +13,7 @@
 #include "reference/reference.h"
 #include "reference/shading.h"
 #include "preintegration.h"
+#include "transfer_table.h"
 #include "render_common.h"
 #include "sampled_volume.h"
 #include "volcast/error.h"
@@ -53,6 +54,12 @@ class ScalarJob {
     if (scene.render.classification == Classification::preintegrated) {
       const auto [lo, hi] = scene.volume->range();
       preintegration_.emplace(build_preintegration_table(scene.transfer, lo, hi, scene.render.step));
+    }
+    // Model 5(d): full steps of composite rays read the tabulated control points
+    if (!labels_ && scene.render.transfer_table > 0 && scene.render.mode == RenderMode::composite &&
+        scene.render.classification == Classification::post) {
+      const auto [lo, hi] = sample_range(sampled.range(), scene.render.interpolation == Interpolation::catmull_rom);
+      table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
     }
     if (scene.render.background) background_ = Vec3<Real>(*scene.render.background);
   }
@@ -126,6 +133,13 @@ class ScalarJob {
     }
     auto segment = [&](Real t_mid, Real d) {
       const Vec3<Real> p = ray.origin + t_mid * ray.direction;
+      if (table_ && d == step_) {
+        // A full step: premultiplied colour and full-step opacity from the table
+        const TableSample<Real> s = lookup_table<Real>(*table_, sample(p));
+        if (!(s.alpha > 0)) return std::make_pair(Vec3<Real>(0, 0, 0), Real(0));
+        const Vec3<Real> c(s.color.x / s.alpha, s.color.y / s.alpha, s.color.z / s.alpha);
+        return std::make_pair(shading_ ? shade(c, p, -ray.direction) : c, s.alpha);
+      }
       const reference::Sample<Real> s = classify(p);
       const Real alpha = reference::segment_alpha(s.opacity, d, unit_);
       if (!shading_ || !(alpha > 0)) return std::make_pair(s.color, alpha);
@@ -144,7 +158,11 @@ class ScalarJob {
     const Vec3<Real> N = reference::facing_normal(g, V);
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
       if (!scene_.render.shadows) return Real(1);
-      auto alpha = [&](const Vec3<Real>& q, Real d) { return reference::segment_alpha(classify(q).opacity, d, unit_); };
+      auto alpha = [&](const Vec3<Real>& q, Real d) {
+        // Tabulated: log(1 - a) from the table, alpha = -expm1((d / unit) log(1 - a))
+        if (table_) return -std::expm1((d / unit_) * lookup_log1m<Real>(*table_, sample(q)));
+        return reference::segment_alpha(classify(q).opacity, d, unit_);
+      };
       return reference::shadow_transmittance(p, L, distance, lo_, hi_, shadow_step_, early_termination_, alpha);
     };
     const Vec3<Real> lit = reference::local_illumination(c, p, N, V, lighting_, shadow);
@@ -249,6 +267,7 @@ class ScalarJob {
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
   std::optional<PreintegrationTable> preintegration_;
+  std::optional<TransferTable> table_;
 };
 
 int worker_count(const RenderSettings& settings) {
