@@ -1,13 +1,15 @@
 // Frame times of the paper scene per backend: 3 warm-up frames, then the median of 10.
 //
-// Usage: volcast_bench_render [--sizes 512,1024] [--backends scalar,opencl,opencl-noskip,opencl-generic]
+// Usage: volcast_bench_render [--sizes 512,1024]
+//                             [--backends scalar,opencl,opencl-noskip,opencl-generic,opencl-nopackets,opencl-exact]
 //                             [--scene SCENE.json] (default: the unshaded paper scene)
 //                             [--device SPEC] [--local WxH] [--tile N] [--runs N]
 // Prints ms per frame, rays per second and effective samples per second: box chord / step
 // summed over the pixels, the same count for every backend whatever it skips; the samples
 // actually taken (as a fraction of those); and the first frame's time (upload, program
 // build, empty-space classification) apart from the steady state. opencl-noskip turns
-// empty-space skipping off.
+// empty-space skipping off, opencl-nopackets turns the packet kernel off (one ray per work-item
+// instead), opencl-exact turns the transfer table off (render.transfer_table 0).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -70,10 +72,12 @@ int main(int argc, char** argv) {
       std::unique_ptr<Renderer> r;
       OpenClOptions o = cl;
       o.specialise = b != "opencl-generic";
+      if (b == "opencl-nopackets") o.packets = 0;
       if (b == "scalar") r = make_scalar_renderer();
       else r = make_opencl_renderer(o);
       Scene sc = scene;
       if (b == "opencl-noskip") sc.render.empty_space_block = 0;
+      if (b == "opencl-exact") sc.render.transfer_table = 0;
       std::vector<double> wall, kernel;
       RenderStats last;
       double build = 0, first = 0;

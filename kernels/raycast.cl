@@ -692,50 +692,64 @@ static void vol_composite(vc_params p, float4 rgba, float3* C, float* T, float* 
   }
 }
 
-/* One work-item per pixel of the tile at (tile_x0, tile_y0). */
-#if VC_IMAGE
-#define VC_VOLUME_PARAM read_only image3d_t img
-#else
-#define VC_VOLUME_PARAM __global const vc_voxel* volume
-#endif
-__kernel void vc_raycast(vc_params p, VC_VOLUME_PARAM, __global const float4* preint,
-                         __global const uchar* empty_blocks, __global const float* tf_values,
-                         __global const float4* tf_colors, __global const float4* tf_full_step,
-                         __global const float* tf_log1m, __global const float4* lights,
-                         __global const uchar* uniform_blocks, int blocks_x,
-                         int blocks_y, __global float4* image, __global float* depth_image,
-                         __global uint* sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h) {
-  const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
-  if (tx >= tile_w || ty >= tile_h) return;
-  const int px = tile_x0 + tx, py = tile_y0 + ty;
+/* ---- Rays (model sections 2 and 4) ---- */
 
-  /* Camera ray through the pixel centre (row 0 is the top), anchored where it crosses the
-   * plane through the box centre: origin A, parameter s = t - t_A, the eye at s = -t_A */
+/* The camera ray through the centre of pixel (px, py) (row 0 is the top), anchored where it
+ * crosses the plane through the box centre: origin A, parameter s = t - t_A, the eye at
+ * s = -t_A */
+static void vol_camera_ray(vc_params p, int px, int py, float3* origin, float3* dir, float* t_a) {
   const float sx = (2.0f * ((float)px + 0.5f) / (float)p->width - 1.0f) * p->aspect * p->half_height;
   const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->height) * p->half_height;
   const float3 anchor = vload3(0, p->anchor), u = vload3(0, p->cam_u), v = vload3(0, p->cam_v),
                w = vload3(0, p->cam_w);
   const float D = p->anchor_distance;
   const float3 offset = sx * u + sy * v;
-  float3 origin, dir;
-  float t_a;
   if (VC_IS_PERSPECTIVE(p)) {
-    origin = anchor + D * offset;
-    dir = normalize(offset - w);
-    t_a = D * length(offset - w);
+    *origin = anchor + D * offset;
+    *dir = normalize(offset - w);
+    *t_a = D * length(offset - w);
   } else {
-    origin = anchor + offset;
-    dir = -w;
-    t_a = D;
+    *origin = anchor + offset;
+    *dir = -w;
+    *t_a = D;
   }
+}
 
+/* Where in its segment the pixel's samples sit: j = 1/2 midpoint, 0 left, or its jitter */
+static float vol_sample_fraction(vc_params p, int px, int py) {
+  const int quadrature = VC_QUADRATURE_OF(p);
+  return quadrature == VC_QUADRATURE_MIDPOINT ? 0.5f
+         : quadrature == VC_QUADRATURE_LEFT   ? 0.0f
+                                              : vol_jitter((uint)px, (uint)py, (uint)p->width, p->seed);
+}
+
+/* The buffers every ray reads, as the kernels receive them */
+#if VC_IMAGE
+#define VC_VOLUME_PARAM read_only image3d_t img
+#define VC_VOLUME_DATA 0
+#else
+#define VC_VOLUME_PARAM __global const vc_voxel* volume
+#define VC_VOLUME_DATA volume
+#endif
+#define VC_KERNEL_PARAMS                                                                                           \
+  vc_params p, VC_VOLUME_PARAM, __global const float4 *preint, __global const uchar *empty_blocks,             \
+      __global const float *tf_values, __global const float4 *tf_colors, __global const float4 *tf_full_step,  \
+      __global const float *tf_log1m, __global const float4 *lights, __global const uchar *uniform_blocks,      \
+      int blocks_x, int blocks_y, __global float4 *image, __global float *depth_image,                         \
+      __global uint *sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h
+#define VC_GRID_ARGS                                                                                        \
+  p, VC_VOLUME_DATA, preint, empty_blocks, tf_values, tf_colors, tf_full_step, tf_log1m, lights, uniform_blocks, \
+      blocks_x, blocks_y
+
+/* Everything a ray needs, set up once per work-item */
+static vc_grid vol_make_grid(vc_params p, __global const vc_voxel* data, __global const float4* preint,
+                             __global const uchar* empty_blocks, __global const float* tf_values,
+                             __global const float4* tf_colors, __global const float4* tf_full_step,
+                             __global const float* tf_log1m, __global const float4* lights,
+                             __global const uchar* uniform_blocks, int blocks_x, int blocks_y) {
   vc_grid g;
   g.p = p;
-#if VC_IMAGE
-  g.data = 0;
-#else
-  g.data = volume;
-#endif
+  g.data = data;
   g.preint = preint;
   g.empty_blocks = empty_blocks;
   g.tf_values = tf_values;
@@ -760,165 +774,415 @@ __kernel void vc_raycast(vc_params p, VC_VOLUME_PARAM, __global const float4* pr
   g.log_shadow_stop = p->early_termination >= 1.0f ? -INFINITY : log1p(-p->early_termination);
   g.blocks_x = blocks_x;
   g.blocks_y = blocks_y;
+  return g;
+}
 
-  float3 C = (float3)(0.0f);
-  float T = 1.0f;
-  float depth = INFINITY;
-  uint samples = 0;
+/* Skipping, first per ray (model section 6): only samples within the box of the
+ * non-transparent blocks (widened by the rounding margin) can contribute. The full steps
+ * k in [*k_begin, *k_end) of `full` are marched and the last segment only if *take_last. */
+static void vol_skip_box(const vc_grid* g, float3 q0, float3 dq, float t_in, float t_out, float j, ulong full,
+                         ulong* k_begin, ulong* k_end, int* take_last) {
+  *k_begin = 0;
+  *k_end = full;
+  *take_last = 1;
+  if (!VC_HAS_SKIP(g->p)) return;
+  const float step = g->p->step, inv_step = 1.0f / step;
+  float c0, c1;
+  if (vol_intersect_box_from(q0, dq, vload3(0, g->p->skip_lo), vload3(0, g->p->skip_hi), t_in, &c0, &c1)) {
+    const float first = floor((c0 - t_in) * inv_step - j), last = floor((c1 - t_in) * inv_step - j) + 1.0f;
+    *k_begin = first > 0.0f ? min((ulong)first, full) : 0;
+    *k_end = last > 0.0f ? min((ulong)last + 1, full) : 0;
+    const float t_last = t_in + (float)full * step;
+    const float t_mid_last = t_last + j * fmin(step, t_out - t_last);
+    *take_last = t_mid_last >= c0 && t_mid_last <= c1;
+  } else {
+    *k_end = 0;
+    *take_last = 0;
+  }
+}
+
+/* The state of a composite ray: C, T, the optical depth (Kahan-summed), the depth, the count */
+typedef struct {
+  float3 C;
+  float T, tau, compensation, depth;
+  uint samples;
+} vc_march;
+
+static vc_march vol_march_start(void) {
+  vc_march m;
+  m.C = (float3)(0.0f);
+  m.T = 1.0f;
+  m.tau = 0.0f;
+  m.compensation = 0.0f;
+  m.depth = INFINITY;
+  m.samples = 0;
+  return m;
+}
+
+/* The last segment of a composite ray, shorter than a step or a whole one (model section 4) */
+static void vol_last_segment(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float3 origin, float3 dir, float t_in,
+                             float t_out, float j, ulong k, vc_march* m) {
+  const float step = g->p->step;
+  const float t_k = t_in + (float)k * step;
+  const float d = fmin(step, t_out - t_k);
+  if (!(d > 0.0f)) return;
+  const float t_mid = t_k + j * d;
+  ++m->samples;
+  /* A last segment of a whole step reads the tables as the others do */
+  const float4 rgba = vol_segment_rgba(g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, -dir, d, d >= step);
+  if (rgba.w > 0.0f) {
+    m->C += m->T * rgba.xyz;
+    if (VC_IS_OPTICAL_DEPTH(g->p)) m->T = vc_exp(-(m->tau + (-vc_log1p(-rgba.w) - m->compensation)));
+    else m->T *= 1.0f - rgba.w;
+    if (!(m->depth < INFINITY) && m->T <= 0.5f) m->depth = t_mid;
+  }
+}
+
+/* Pre-integrated segments (model 5(c)): segment k from its front value (the previous back)
+ * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start */
+static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_in, float t_out,
+                                    ulong segments, vc_march* m) {
+  const float step = g->p->step, t_stop = 1.0f - g->p->early_termination;
+  float front = vol_sample(g VC_IMG, q0 + t_in * dq);
+  ++m->samples;
+  for (ulong k = 0; k < segments; ++k) {
+    const float t_k = t_in + (float)k * step;
+    const float d = fmin(step, t_out - t_k);
+    if (!(d > 0.0f)) continue;
+    const float t_b = k + 1 < segments ? t_in + (float)(k + 1) * step : t_out;
+    const float back = vol_sample(g VC_IMG, q0 + t_b * dq);
+    ++m->samples;
+    const float4 rgba = vol_preintegrated(g, front, back, d / step);
+    front = back;
+    if (!(rgba.w > 0.0f)) continue;
+    vol_composite(g->p, rgba, &m->C, &m->T, &m->tau, &m->compensation);
+    if (!(m->depth < INFINITY) && m->T <= 0.5f) m->depth = t_k;
+    if (m->T <= t_stop) break;
+  }
+}
+
+/* A composite ray over its chord [t_in, t_out] (model sections 4 to 6): segments
+ * [t_k, t_k + d_k], full steps then the last one, shorter; each sampled at t_k + j d_k */
+static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
+                                  float j) {
+  vc_params p = g->p;
+  vc_march m = vol_march_start();
+  const float3 q0 = vol_voxel_coord(g, origin);
+  const float3 dq = dir * g->inv_spacing;
+  const float step = p->step;
+  const ulong segments = (ulong)ceil((t_out - t_in) / step);
+  if (VC_IS_PREINTEGRATED(p)) {
+    vol_march_preintegrated(g VC_IMG, q0, dq, t_in, t_out, segments, &m);
+    return m;
+  }
+  const ulong full = segments > 0 ? segments - 1 : 0;
+  const float3 V = -dir;
+  const float t_stop = 1.0f - p->early_termination;  /* stop once T <= 1 - early_termination */
+  float watch = fmax(0.5f, t_stop);
+  ulong k, k_end;
+  int take_last;
+  vol_skip_box(g, q0, dq, t_in, t_out, j, full, &k, &k_end, &take_last);
+  ulong k_check = 0;  /* skipping along the ray: the next sample whose block is looked up */
+  const float3 inv_dq = 1.0f / dq;
+  const float inv_step = 1.0f / step;
+  const float skip_margin = 1e-3f + 1e-6f * fmax(g->q_max.x, fmax(g->q_max.y, g->q_max.z));
+  for (; k < k_end; ++k) {
+    const float t_mid = t_in + ((float)k + j) * step;
+    if (VC_SKIP_IN_RAY(p) && k >= k_check) {
+      int empty;
+      const ulong last = vol_block_span(g, q0, dq, inv_dq, q0 + t_mid * dq, t_in, j, inv_step, k, skip_margin, &empty);
+      if (empty) {
+        /* The loop's ++k moves past `last` (at most to k_end); the last segment is not skipped here */
+        k = min(last, k_end - 1);
+        continue;
+      }
+      k_check = last + 1;
+    }
+    ++m.samples;
+    const float4 rgba = vol_segment_rgba(g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, V, step, 1);
+    if (rgba.w > 0.0f) {
+      vol_composite(p, rgba, &m.C, &m.T, &m.tau, &m.compensation);
+      /* One comparison per sample watches for both the depth (1 - T >= 0.5, exact as
+       * T <= 0.5) and early termination (T <= 1 - et); T only falls, so each fires once */
+      if (m.T <= watch) {
+        if (!(m.depth < INFINITY) && m.T <= 0.5f) m.depth = t_mid;
+        if (m.T <= t_stop) break;
+        watch = m.depth < INFINITY ? t_stop : fmax(0.5f, t_stop);
+      }
+    }
+  }
+  /* The last segment, unless the march stopped early (or it lies outside the skipping box) */
+  if (k == k_end && take_last && segments > 0) vol_last_segment(g VC_IMG, q0, dq, origin, dir, t_in, t_out, j, k, &m);
+  return m;
+}
+
+/* mip / minip over the chord ends and the midpoints; average by the midpoint rule (model 9) */
+static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out) {
+  vc_march m = vol_march_start();
+  const int mode = VC_MODE_OF(g->p);
+  const float3 q0 = vol_voxel_coord(g, origin);
+  const float3 dq = dir * g->inv_spacing;
+  const float step = g->p->step;
+  const ulong segments = (ulong)ceil((t_out - t_in) / step);
+  const int is_mip = mode == VC_MODE_MIP;
+  float best = 0.0f, sum = 0.0f;
+  if (mode != VC_MODE_AVERAGE) {
+    best = vol_sample(g VC_IMG, q0 + t_in * dq);
+    m.depth = t_in;
+  }
+  for (ulong k = 0; k < segments; ++k) {
+    const float t_k = t_in + (float)k * step;
+    const float d = fmin(step, t_out - t_k);
+    if (!(d > 0.0f)) continue;
+    const float t_mid = t_k + 0.5f * d;
+    const float x = vol_sample(g VC_IMG, q0 + t_mid * dq);
+    ++m.samples;
+    if (mode == VC_MODE_AVERAGE) {
+      sum += x * d;
+    } else if (is_mip ? x > best : x < best) {
+      best = x;
+      m.depth = t_mid;
+    }
+  }
+  if (mode == VC_MODE_AVERAGE) {
+    best = sum / (t_out - t_in);
+    m.depth = 0.5f * (t_in + t_out);
+  } else {
+    const float x = vol_sample(g VC_IMG, q0 + t_out * dq);
+    if (is_mip ? x > best : x < best) {
+      best = x;
+      m.depth = t_out;
+    }
+  }
+  const float4 rgba = vol_classify(g, best);
+  m.C = rgba.w * rgba.xyz;
+  m.T = 1.0f - rgba.w;
+  return m;
+}
+
+/* Premultiplied RGBA, a background composited under the volume; the depth as t = s + t_A
+ * (infinity stays infinity); the samples taken */
+static void vol_write_pixel(const vc_grid* g, int px, int py, const vc_march* m, float t_a, __global float4* image,
+                            __global float* depth_image, __global uint* sample_counts) {
+  float4 out = (float4)(m->C, 1.0f - m->T);
+  if (VC_HAS_BACKGROUND(g->p)) out = (float4)(m->C + m->T * g->background, 1.0f);
+  const size_t pixel = (size_t)py * (size_t)g->p->width + (size_t)px;
+  image[pixel] = out;
+  depth_image[pixel] = m->depth + t_a;
+  sample_counts[pixel] = m->samples;
+}
+
+/* One work-item per pixel of the tile at (tile_x0, tile_y0). */
+__kernel void vc_raycast(VC_KERNEL_PARAMS) {
+  const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
+  if (tx >= tile_w || ty >= tile_h) return;
+  const int px = tile_x0 + tx, py = tile_y0 + ty;
+  float3 origin, dir;
+  float t_a;
+  vol_camera_ray(p, px, py, &origin, &dir, &t_a);
+  const vc_grid g = vol_make_grid(VC_GRID_ARGS);
+  vc_march m = vol_march_start();
   float t_in, t_out;
   const int mode = VC_MODE_OF(p);
   if (mode == VC_MODE_ISOSURFACE) {
-    C = vol_trace_isosurface(&g VC_IMG, origin, dir, -t_a, &depth, &samples);
-    if (depth < INFINITY) T = 0.0f;
-    else C = (float3)(0.0f);
+    m.C = vol_trace_isosurface(&g VC_IMG, origin, dir, -t_a, &m.depth, &m.samples);
+    if (m.depth < INFINITY) m.T = 0.0f;
+    else m.C = (float3)(0.0f);
   } else if (vol_intersect_box_from(origin, dir, g.box_lo, g.box_hi, -t_a, &t_in, &t_out)) {
-    /* March in voxel coordinates: q(t) = q0 + t dq */
-    const float3 q0 = vol_voxel_coord(&g, origin);
-    const float3 dq = dir * g.inv_spacing;
-    const float step = p->step, et = p->early_termination;
-    const ulong segments = (ulong)ceil((t_out - t_in) / step);
-    if (mode == VC_MODE_COMPOSITE) {
-      /* Segments [t_k, t_k + d_k]: full steps, then the last one, shorter; each sampled at
-       * t_k + j d_k (j = 1/2 midpoint, 0 left, or the pixel's jitter) */
-      const ulong full = segments > 0 ? segments - 1 : 0;
-      const float3 V = -dir;
-      const float t_stop = 1.0f - et;  /* stop once T <= 1 - early_termination */
-      float watch = fmax(0.5f, t_stop);
-      const int quadrature = VC_QUADRATURE_OF(p);
-      const float j = quadrature == VC_QUADRATURE_MIDPOINT ? 0.5f
-                      : quadrature == VC_QUADRATURE_LEFT   ? 0.0f
-                                                           : vol_jitter((uint)px, (uint)py, (uint)p->width, p->seed);
-      float tau = 0.0f, compensation = 0.0f;  /* optical depth, Kahan-summed */
-      ulong k = 0;
-      if (VC_IS_PREINTEGRATED(p)) {
-        /* Segment k from its front value (the previous back) to its back value at
-         * t_in + (k + 1) step, t_out for the last; the depth is the segment's start */
-        float front = vol_sample(&g VC_IMG, q0 + t_in * dq);
-        ++samples;
-        for (k = 0; k < segments; ++k) {
-          const float t_k = t_in + (float)k * step;
-          const float d = fmin(step, t_out - t_k);
-          if (!(d > 0.0f)) continue;
-          const float t_b = k + 1 < segments ? t_in + (float)(k + 1) * step : t_out;
-          const float back = vol_sample(&g VC_IMG, q0 + t_b * dq);
-          ++samples;
-          const float4 rgba = vol_preintegrated(&g, front, back, d / step);
-          front = back;
-          if (!(rgba.w > 0.0f)) continue;
-          vol_composite(p, rgba, &C, &T, &tau, &compensation);
-          if (!(depth < INFINITY) && T <= 0.5f) depth = t_k;
-          if (T <= t_stop) break;
-        }
-        k = segments;  /* past `full`: the last-segment code below is skipped */
-      }
-      ulong k_check = 0;  /* skipping: the next sample whose block is looked up */
-      const float3 inv_dq = 1.0f / dq;
-      const float inv_step = 1.0f / step;
-      const float skip_margin = 1e-3f + 1e-6f * fmax(g.q_max.x, fmax(g.q_max.y, g.q_max.z));
-      /* Skipping, first per ray: only samples within the box of the non-transparent blocks
-       * (widened by the rounding margin) can contribute; the chord's samples outside it are
-       * never taken. k_end and take_last bound the march to it. */
-      ulong k_end = full;
-      int take_last = 1;
-      if (VC_HAS_SKIP(p)) {
-        float c0, c1;
-        if (vol_intersect_box_from(q0, dq, vload3(0, p->skip_lo), vload3(0, p->skip_hi), t_in, &c0, &c1)) {
-          const float first = floor((c0 - t_in) * inv_step - j), last = floor((c1 - t_in) * inv_step - j) + 1.0f;
-          k = first > 0.0f ? min((ulong)first, full) : 0;
-          k_end = last > 0.0f ? min((ulong)last + 1, full) : 0;
-          const float t_last = t_in + (float)full * step;
-          const float t_mid_last = t_last + j * fmin(step, t_out - t_last);
-          take_last = t_mid_last >= c0 && t_mid_last <= c1;
-        } else {
-          k_end = 0;
-          take_last = 0;
-        }
-      }
-      for (; k < k_end; ++k) {
-        const float t_mid = t_in + ((float)k + j) * step;
-        if (VC_SKIP_IN_RAY(p) && k >= k_check) {
-          int empty;
-          const ulong last = vol_block_span(&g, q0, dq, inv_dq, q0 + t_mid * dq, t_in, j, inv_step, k, skip_margin, &empty);
-          if (empty) {
-            /* The loop's ++k moves past `last` (at most to k_end); the last segment is not skipped here */
-            k = min(last, k_end - 1);
-            continue;
-          }
-          k_check = last + 1;
-        }
-        ++samples;
-        const float4 rgba = vol_segment_rgba(&g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, V, step, 1);
-        if (rgba.w > 0.0f) {
-          vol_composite(p, rgba, &C, &T, &tau, &compensation);
-          /* One comparison per sample watches for both the depth (1 - T >= 0.5, exact as
-           * T <= 0.5) and early termination (T <= 1 - et); T only falls, so each fires once */
-          if (T <= watch) {
-            if (!(depth < INFINITY) && T <= 0.5f) depth = t_mid;
-            if (T <= t_stop) break;
-            watch = depth < INFINITY ? t_stop : fmax(0.5f, t_stop);
-          }
-        }
-      }
-      /* The last segment, unless the march stopped early (or it lies outside the skipping box) */
-      if (k == k_end && take_last && segments > 0) {
-        const float t_k = t_in + (float)k * step;
-        const float d = fmin(step, t_out - t_k);
-        if (d > 0.0f) {
-          const float t_mid = t_k + j * d;
-          ++samples;
-          /* A last segment of a whole step reads the tables as the others do */
-          const float4 rgba = vol_segment_rgba(&g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, V, d, d >= step);
-          if (rgba.w > 0.0f) {
-            C += T * rgba.xyz;
-            if (VC_IS_OPTICAL_DEPTH(p)) T = vc_exp(-(tau + (-vc_log1p(-rgba.w) - compensation)));
-            else T *= 1.0f - rgba.w;
-            if (!(depth < INFINITY) && T <= 0.5f) depth = t_mid;
-          }
-        }
-      }
-    } else {
-      /* mip / minip over the chord ends and the midpoints; average by the midpoint rule */
-      const int is_mip = mode == VC_MODE_MIP;
-      float best = 0.0f, sum = 0.0f;
-      if (mode != VC_MODE_AVERAGE) {
-        best = vol_sample(&g VC_IMG, q0 + t_in * dq);
-        depth = t_in;
-      }
-      for (ulong k = 0; k < segments; ++k) {
-        const float t_k = t_in + (float)k * step;
-        const float d = fmin(step, t_out - t_k);
-        if (!(d > 0.0f)) continue;
-        const float t_mid = t_k + 0.5f * d;
-        const float x = vol_sample(&g VC_IMG, q0 + t_mid * dq);
-        ++samples;
-        if (mode == VC_MODE_AVERAGE) {
-          sum += x * d;
-        } else if (is_mip ? x > best : x < best) {
-          best = x;
-          depth = t_mid;
-        }
-      }
-      if (mode == VC_MODE_AVERAGE) {
-        best = sum / (t_out - t_in);
-        depth = 0.5f * (t_in + t_out);
-      } else {
-        const float x = vol_sample(&g VC_IMG, q0 + t_out * dq);
-        if (is_mip ? x > best : x < best) {
-          best = x;
-          depth = t_out;
-        }
-      }
-      const float4 rgba = vol_classify(&g, best);
-      C = rgba.w * rgba.xyz;
-      T = 1.0f - rgba.w;
+    if (mode == VC_MODE_COMPOSITE) m = vol_composite_ray(&g VC_IMG, origin, dir, t_in, t_out, vol_sample_fraction(p, px, py));
+    else m = vol_projection_ray(&g VC_IMG, origin, dir, t_in, t_out);
+  }
+  vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts);
+}
+
+#if defined(VC_PACKETS) && VC_PACKETS
+/* ---- Packets: 8 composite rays per work-item, marched in float8 lanes (CPU devices) ----
+ *
+ * The same model and the same arithmetic per lane as vol_composite_ray, for the composite
+ * mode with post-classification from the host's tables (control points tabulated, model
+ * 5(d), or labels), nearest or trilinear buffer sampling, product accumulation, 32-bit
+ * voxel indices and short axes; skipping by the box of the non-transparent blocks only.
+ * The voxel and table reads are per lane; the arithmetic is vector. Shading, the last
+ * segment and everything per pixel run per lane with the scalar functions. The host picks
+ * this kernel (docs/performance.md). */
+#define VC_LANES 8
+#define VC_GATHER8(ptr, i)                                                                              \
+  (float8)(vc_load(ptr, (i).s0), vc_load(ptr, (i).s1), vc_load(ptr, (i).s2), vc_load(ptr, (i).s3),      \
+           vc_load(ptr, (i).s4), vc_load(ptr, (i).s5), vc_load(ptr, (i).s6), vc_load(ptr, (i).s7))
+
+/* vol_sample_trilinear, lane by lane */
+static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  qx = clamp(qx, 0.0f, g->q_max.x);
+  qy = clamp(qy, 0.0f, g->q_max.y);
+  qz = clamp(qz, 0.0f, g->q_max.z);
+  const float8 cx = fmin(floor(qx), g->cell_max.x), cy = fmin(floor(qy), g->cell_max.y),
+               cz = fmin(floor(qz), g->cell_max.z);
+  const float8 fx = qx - cx, fy = qy - cy, fz = qz - cz;
+  const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
+  const uint8 x0 = convert_uint8(cx), y0 = convert_uint8(cy) * nx, z0 = convert_uint8(cz) * nxy;
+  const uint8 x1 = convert_uint8(fmin(cx + 1.0f, g->q_max.x)), y1 = convert_uint8(fmin(cy + 1.0f, g->q_max.y)) * nx,
+              z1 = convert_uint8(fmin(cz + 1.0f, g->q_max.z)) * nxy;
+  __global const vc_voxel* d = g->data;
+  const float8 v000 = VC_GATHER8(d, x0 + y0 + z0), v100 = VC_GATHER8(d, x1 + y0 + z0);
+  const float8 v010 = VC_GATHER8(d, x0 + y1 + z0), v110 = VC_GATHER8(d, x1 + y1 + z0);
+  const float8 v001 = VC_GATHER8(d, x0 + y0 + z1), v101 = VC_GATHER8(d, x1 + y0 + z1);
+  const float8 v011 = VC_GATHER8(d, x0 + y1 + z1), v111 = VC_GATHER8(d, x1 + y1 + z1);
+  const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
+  const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
+  return mix(a, b, fz);
+}
+
+/* vol_sample_nearest, lane by lane */
+static float8 vol_sample_nearest8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  const float8 cx = fmin(clamp(qx, 0.0f, g->q_max.x) + 0.5f, g->q_max.x);
+  const float8 cy = fmin(clamp(qy, 0.0f, g->q_max.y) + 0.5f, g->q_max.y);
+  const float8 cz = fmin(clamp(qz, 0.0f, g->q_max.z) + 0.5f, g->q_max.z);
+  return VC_GATHER8(g->data, convert_uint8(cx) + convert_uint8(cy) * (uint)g->nx + convert_uint8(cz) * (uint)g->nxy);
+}
+
+/* vol_label_row_on_chord (short axes), lane by lane */
+static int8 vol_label_row8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  const uint last = (uint)g->last_voxel;
+  const uint8 i = min(convert_uint8(qx + 0.5f) + convert_uint8(qy + 0.5f) * (uint)g->nx +
+                          convert_uint8(qz + 0.5f) * (uint)g->nxy,
+                      last);
+  return convert_int8(VC_GATHER8(g->data, i)) - g->label_min;
+}
+
+/* Rows i of a float4 table, or i and i + 1 blended by f (vol_classify_table), as lanes */
+#define VC_ROW_LANE(K)                                                                          \
+  {                                                                                             \
+    const float4 e = blend ? mix(t[i.s##K], t[i.s##K + 1], f.s##K) : t[i.s##K];                \
+    r->s##K = e.x;                                                                              \
+    gg->s##K = e.y;                                                                             \
+    b->s##K = e.z;                                                                              \
+    a->s##K = e.w;                                                                              \
+  }
+static void vol_rows8(__global const float4* t, int8 i, float8 f, int blend, float8* r, float8* gg, float8* b,
+                      float8* a) {
+  VC_ROW_LANE(0) VC_ROW_LANE(1) VC_ROW_LANE(2) VC_ROW_LANE(3) VC_ROW_LANE(4) VC_ROW_LANE(5) VC_ROW_LANE(6)
+  VC_ROW_LANE(7)
+}
+
+/* The full-step premultiplied RGBA of 8 samples (vol_segment_rgba's table paths, unshaded);
+ * labels also give their rows (for the shaded colour) */
+static void vol_full_step8(const vc_grid* g, float8 qx, float8 qy, float8 qz, float8* r, float8* gg, float8* b,
+                           float8* a, int8* rows) {
+  if (VC_IS_LABELS(g->p)) {
+    *rows = vol_label_row8(g, qx, qy, qz);
+    vol_rows8(g->tf_full_step, *rows, (float8)(0.0f), 0, r, gg, b, a);
+    return;
+  }
+  const float8 x = VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear8(g, qx, qy, qz) : vol_sample_nearest8(g, qx, qy, qz);
+  /* vol_table_coordinate: clamp to [0, N - 1] with NaN to 0, the cell, the fraction */
+  const int n = g->p->table_size;
+  const float top = (float)(n - 1);
+  float8 q = (x - g->p->table_lo) * g->p->table_scale;
+  q = select((float8)(0.0f), q, q > 0.0f);
+  q = select((float8)(top), q, q < top);
+  const int8 i = min(convert_int8(q), n - 2);
+  vol_rows8(g->tf_full_step, i, q - convert_float8(i), 1, r, gg, b, a);
+  *a = fmin(*a, 1.0f);
+  *rows = i;
+}
+
+/* Lane K of the ray arrays as a float3 */
+#define VC_F3(x, y, z, K) ((float3)((x)[K], (y)[K], (z)[K]))
+
+__kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
+  const int tx0 = (int)get_global_id(0) * VC_LANES, ty = (int)get_global_id(1);
+  if (tx0 >= tile_w || ty >= tile_h) return;
+  const int py = tile_y0 + ty;
+  const vc_grid g = vol_make_grid(VC_GRID_ARGS);
+  const float step = p->step, t_stop = 1.0f - p->early_termination;
+
+  /* Each lane's ray, chord and sample range, as vol_composite_ray sets them up */
+  float ox[VC_LANES], oy[VC_LANES], oz[VC_LANES], dx[VC_LANES], dy[VC_LANES], dz[VC_LANES];
+  float q0x[VC_LANES], q0y[VC_LANES], q0z[VC_LANES], dqx[VC_LANES], dqy[VC_LANES], dqz[VC_LANES];
+  float ta[VC_LANES], tin[VC_LANES], tout[VC_LANES], js[VC_LANES];
+  int kb[VC_LANES], ke[VC_LANES], live[VC_LANES], last[VC_LANES];
+  for (int l = 0; l < VC_LANES; ++l) {
+    const int px = tile_x0 + tx0 + l;
+    float3 origin, dir;
+    float t_a, t_in = 0.0f, t_out = 0.0f;
+    vol_camera_ray(p, min(px, p->width - 1), py, &origin, &dir, &t_a);
+    live[l] = tx0 + l < tile_w && vol_intersect_box_from(origin, dir, g.box_lo, g.box_hi, -t_a, &t_in, &t_out);
+    const float3 q0 = vol_voxel_coord(&g, origin), dq = dir * g.inv_spacing;
+    const float j = vol_sample_fraction(p, px, py);
+    ulong k_begin = 0, k_end = 0;
+    int take_last = 0;
+    if (live[l]) {
+      const ulong segments = (ulong)ceil((t_out - t_in) / step);
+      vol_skip_box(&g, q0, dq, t_in, t_out, j, segments > 0 ? segments - 1 : 0, &k_begin, &k_end, &take_last);
+      take_last = take_last && segments > 0;
     }
+    ox[l] = origin.x, oy[l] = origin.y, oz[l] = origin.z, dx[l] = dir.x, dy[l] = dir.y, dz[l] = dir.z;
+    q0x[l] = q0.x, q0y[l] = q0.y, q0z[l] = q0.z, dqx[l] = dq.x, dqy[l] = dq.y, dqz[l] = dq.z;
+    ta[l] = t_a, tin[l] = t_in, tout[l] = t_out, js[l] = j;
+    kb[l] = (int)k_begin, ke[l] = (int)k_end, last[l] = take_last;
+  }
+  const float8 vq0x = vload8(0, q0x), vq0y = vload8(0, q0y), vq0z = vload8(0, q0z);
+  const float8 vdqx = vload8(0, dqx), vdqy = vload8(0, dqy), vdqz = vload8(0, dqz);
+  const float8 vtin = vload8(0, tin), vj = vload8(0, js);
+  const int8 k_end = vload8(0, ke);
+  int8 k = vload8(0, kb);
+  int8 active = (k < k_end) & (vload8(0, live) != 0);
+  float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
+  float8 depth = (float8)(INFINITY);
+  int8 samples = (int8)(0);
+
+  /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
+  while (any(active)) {
+    const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
+    const float8 qx = vq0x + t_mid * vdqx, qy = vq0y + t_mid * vdqy, qz = vq0z + t_mid * vdqz;
+    float8 r, gg, b, a;
+    int8 rows;
+    vol_full_step8(&g, qx, qy, qz, &r, &gg, &b, &a, &rows);
+    samples -= active;  /* active lanes are -1 */
+    const int8 take = active & (a > 0.0f);
+    if (VC_HAS_SHADING(p) && any(take)) {
+      /* Shaded per lane: the straight colour (labels' row colour, or P / alpha) shaded, times alpha */
+      float tm[VC_LANES], pr[VC_LANES], pg[VC_LANES], pb[VC_LANES], pa[VC_LANES], qxs[VC_LANES], qys[VC_LANES],
+          qzs[VC_LANES];
+      int tk[VC_LANES], rw[VC_LANES];
+      vstore8(t_mid, 0, tm), vstore8(r, 0, pr), vstore8(gg, 0, pg), vstore8(b, 0, pb), vstore8(a, 0, pa);
+      vstore8(qx, 0, qxs), vstore8(qy, 0, qys), vstore8(qz, 0, qzs), vstore8(take, 0, tk), vstore8(rows, 0, rw);
+      for (int l = 0; l < VC_LANES; ++l) {
+        if (!tk[l]) continue;
+        const float3 dir = VC_F3(dx, dy, dz, l);
+        const float3 pos = VC_F3(ox, oy, oz, l) + tm[l] * dir;
+        const float3 c = VC_IS_LABELS(p) ? g.tf_colors[rw[l]].xyz : (float3)(pr[l], pg[l], pb[l]) / pa[l];
+        const float3 shaded = vol_shade(&g VC_IMG, c, VC_F3(qxs, qys, qzs, l), pos, -dir) * pa[l];
+        pr[l] = shaded.x, pg[l] = shaded.y, pb[l] = shaded.z;
+      }
+      r = vload8(0, pr), gg = vload8(0, pg), b = vload8(0, pb);
+    }
+    /* vol_composite (product), then the depth and early termination */
+    Cr = select(Cr, Cr + T * r, take);
+    Cg = select(Cg, Cg + T * gg, take);
+    Cb = select(Cb, Cb + T * b, take);
+    T = select(T, T * (1.0f - a), take);
+    depth = select(depth, t_mid, take & isinf(depth) & (T <= 0.5f));
+    const int8 stop = take & (T <= t_stop);
+    k = select(k, k + 1, active & ~stop);
+    active = active & ~stop & (k < k_end);
   }
 
-  /* Premultiplied RGBA; a background is composited under the volume */
-  float4 out = (float4)(C, 1.0f - T);
-  if (VC_HAS_BACKGROUND(p)) out = (float4)(C + T * g.background, 1.0f);
-  const size_t pixel = (size_t)py * (size_t)p->width + (size_t)px;
-  image[pixel] = out;
-  depth_image[pixel] = depth + t_a;  /* t = s + t_A (infinity stays infinity) */
-  sample_counts[pixel] = samples;
+  /* Per lane: the last segment (unless stopped early), then the pixel */
+  float cr[VC_LANES], cg[VC_LANES], cb[VC_LANES], ts[VC_LANES], ds[VC_LANES];
+  int ks[VC_LANES], ns[VC_LANES];
+  vstore8(Cr, 0, cr), vstore8(Cg, 0, cg), vstore8(Cb, 0, cb), vstore8(T, 0, ts), vstore8(depth, 0, ds);
+  vstore8(k, 0, ks), vstore8(samples, 0, ns);
+  for (int l = 0; l < VC_LANES && tx0 + l < tile_w; ++l) {
+    vc_march m = vol_march_start();
+    m.C = (float3)(cr[l], cg[l], cb[l]);
+    m.T = ts[l];
+    m.depth = ds[l];
+    m.samples = (uint)ns[l];
+    if (live[l] && ks[l] == ke[l] && last[l])
+      vol_last_segment(&g VC_IMG, VC_F3(q0x, q0y, q0z, l), VC_F3(dqx, dqy, dqz, l), VC_F3(ox, oy, oz, l),
+                       VC_F3(dx, dy, dz, l), tin[l], tout[l], js[l], (ulong)ks[l], &m);
+    vol_write_pixel(&g, tile_x0 + tx0 + l, py, &m, ta[l], image, depth_image, sample_counts);
+  }
 }
+#endif

@@ -100,6 +100,17 @@ if(VOLCAST_CLANG)
                    -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=0
                    -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # The packet kernel: tabulated points shaded with shadows, and labels
+  add_test(NAME kernel_syntax_specialised_packets_points
+           COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
+                   -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0
+                   -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=2
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  add_test(NAME kernel_syntax_specialised_packets_labels
+           COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
+                   -DVC_PERSPECTIVE=0 -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0
+                   -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_native_math
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_NATIVE_MATH=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)

@@ -5,6 +5,8 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <utility>
@@ -309,6 +311,56 @@ TEST_CASE("review findings: skipping along a very long axis stays exact for tric
       CHECK(off.image.pixel(0, 0)[3] > 0);  // the lobes are seen
       CHECK(std::memcmp(on.image.rgba().data(), off.image.rgba().data(), 4 * sizeof(float)) == 0);
       CHECK(on.stats.samples < off.stats.samples);
+    }
+  }
+}
+
+TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample for sample") {
+  const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+      "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
+                   "opacity_unit_distance": 4})";
+  // Widths that are not multiples of 8 leave lanes of the last packet of a row without a pixel
+  const std::vector<std::pair<std::string, std::string>> scenes = {
+      {"paper labels", R"({"volume": {"generator": "paper", "dims": [64, 64, 64]}, "camera": {"width": 45, "height": 40}})"},
+      {"paper labels, light, shadows",
+       R"({"volume": {"generator": "paper", "dims": [48, 48, 48]}, "lights": [{"position": [90, -30, 110], "intensity": 9000}],
+          "camera": {"width": 37, "height": 33}, "render": {"shadows": true, "background": [0.1, 0.1, 0.1]}})"},
+      {"ml trilinear table", "{" + ml + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.5}})"},
+      {"ml nearest orthographic, no early termination", "{" + ml + R"(, "camera": {"projection": "orthographic", "width": 33, "height": 31},
+          "render": {"interpolation": "nearest", "step": 1.3, "early_termination": 1}})"},
+      {"ml shaded cook-torrance, shadows, jittered", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "camera": {"width": 30, "height": 29}, "render": {"quadrature": "jittered", "seed": 7, "shadows": true, "step": 0.7}})"},
+      {"ml trilinear, skipping off, left", "{" + ml + R"(, "camera": {"width": 27, "height": 20},
+          "render": {"empty_space_block": 0, "quadrature": "left", "step": 0.45}})"},
+  };
+  for (int index : devices_under_test()) {
+    OpenClOptions one, eight;
+    one.device = eight.device = std::to_string(index);
+    one.skip_along_rays = eight.skip_along_rays = 0;  // the packets skip by the per-ray box only
+    one.packets = 0;
+    eight.packets = 1;
+    auto scalar = make_opencl_renderer(one), packets = make_opencl_renderer(eight);
+    for (const auto& entry : scenes) {
+      INFO("device ", index, ", scene ", entry.first);
+      const Scene s = parse_scene(entry.second, entry.first, "");
+      const RenderResult a = scalar->render(s), b = packets->render(s);
+      CHECK(a.stats.build_options.find("VC_PACKETS") == std::string::npos);
+      CHECK(b.stats.build_options.find("-DVC_PACKETS=1") != std::string::npos);
+      CHECK(a.stats.samples == b.stats.samples);
+      double worst = 0, worst_depth = 0;
+      for (std::size_t i = 0; i < a.image.rgba().size(); ++i)
+        worst = std::max(worst, double(std::abs(a.image.rgba()[i] - b.image.rgba()[i])));
+      for (std::size_t i = 0; i < a.image.depth().size(); ++i) {
+        const float da = a.image.depth()[i], db = b.image.depth()[i];
+        CHECK(std::isinf(da) == std::isinf(db));
+        if (!std::isinf(da)) worst_depth = std::max(worst_depth, double(std::abs(da - db)));
+      }
+      // The same float arithmetic per lane; only contraction into fused multiply-adds may differ
+      CHECK(worst <= 1e-5);
+      CHECK(worst_depth <= 1e-4);
+      double sum = 0;
+      for (float x : b.image.rgba()) sum += x;
+      CHECK(sum > 0);  // something was rendered
     }
   }
 }

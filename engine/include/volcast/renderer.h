@@ -76,6 +76,10 @@ struct OpenClOptions {
   // Empty-space skipping along the ray (beyond the per-ray box): -1 decides per frame from
   // the share of transparent blocks (docs/model.md section 6), 0 never, 1 always
   int skip_along_rays = -1;
+  // Packets of 8 rays marched in float8 lanes (docs/performance.md): -1 on CPU devices for
+  // the scenes the packet kernel covers (composite, post-classification from a table,
+  // nearest or trilinear buffer sampling, product accumulation), 0 never, 1 wherever covered
+  int packets = -1;
 };
 
 // The OpenCL renderer on the selected device. Throws RuntimeError when there is no such

@@ -400,6 +400,19 @@ bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box) {
   return transparent_fraction_in_box >= (expensive ? 0.2 : 0.5);
 }
 
+// Whether the packet kernel (vc_raycast_packets, 8 rays per work-item in float8 lanes)
+// covers the frame: composite, post-classification from a table (labels or tabulated
+// control points), nearest or trilinear from a buffer, product accumulation, 32-bit voxel
+// indices and short axes
+bool packets_cover(const VcRenderParams& p, bool image) {
+  const bool labels = p.transfer_kind == VC_TRANSFER_LABELS;
+  const bool sampled = labels || p.interpolation == VC_INTERPOLATION_NEAREST || p.interpolation == VC_INTERPOLATION_TRILINEAR;
+  const std::uint64_t longest = std::max({p.dims[0], p.dims[1], p.dims[2]});
+  return p.mode == VC_MODE_COMPOSITE && !p.preintegrated && (labels || p.table_size > 0) && sampled && !image &&
+         !p.optical_depth && p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32) &&
+         longest <= (std::uint64_t(1) << 22);
+}
+
 class OpenClRenderer final : public Renderer {
  public:
   OpenClRenderer(const OpenClOptions& options, int device_index)
@@ -506,10 +519,15 @@ class OpenClRenderer final : public Renderer {
                                                       : options_.skip_along_rays > 0;
       params.skip_in_ray = any && along ? 1 : 0;
     }
+    // Packets on CPU devices (GPUs keep one ray per work-item), or as forced
+    const bool packets = options_.packets != 0 && packets_cover(params, key.image) &&
+                         (options_.packets > 0 || info.type == "cpu");
     const std::string options =
-        build_options(params, sampled_dtype_, key.image, options_.specialise, scene.render.kernel_math);
+        build_options(params, sampled_dtype_, key.image, options_.specialise, scene.render.kernel_math) +
+        (packets ? " -DVC_PACKETS=1" : "");
     const ocl::BuiltProgram built = ocl::get_program(*device_, "kernels/raycast.cl", ocl::kKernel_raycast, options);
-    cl::Kernel kernel(built.program, "vc_raycast");
+    cl::Kernel kernel(built.program, packets ? "vc_raycast_packets" : "vc_raycast");
+    const int lanes = packets ? 8 : 1;  // VC_LANES: pixels of a row per work-item
 
     cl::Context& ctx = device_->context;
     cl::CommandQueue& queue = device_->queue;
@@ -648,7 +666,7 @@ class OpenClRenderer final : public Renderer {
         kernel.setArg(tile_arg + 2, w);
         kernel.setArg(tile_arg + 3, h);
         cl::NDRange local = cl::NullRange;
-        std::size_t gx = std::size_t(w), gy = std::size_t(h);
+        std::size_t gx = std::size_t((w + lanes - 1) / lanes), gy = std::size_t(h);
         if (options_.local_x > 0 && options_.local_y > 0) {
           const std::size_t lx = std::size_t(options_.local_x), ly = std::size_t(options_.local_y);
           gx = (gx + lx - 1) / lx * lx;
