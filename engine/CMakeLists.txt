@@ -18,6 +18,7 @@ add_library(volcast_engine STATIC
   src/reference/reference_renderer.cpp
   src/preintegration.cpp
   src/transfer_table.cpp
+  src/gradient_volume.cpp
   src/render_common.cpp
   src/sampled_volume.cpp
   src/renderer.cpp

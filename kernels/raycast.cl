@@ -14,7 +14,7 @@
  *                               compile in only what the scene uses; without
  *                               VC_SPECIALISED the kernel reads these from the parameters.
  *       -DVC_QUADRATURE=VC_QUADRATURE_* -DVC_OPTICAL_DEPTH=0|1 -DVC_TABLE=0|1 (control points
- *       tabulated, model 5(d))
+ *       tabulated, model 5(d)) -DVC_GRADIENTS=0|1 (precomputed shading gradients, model 7)
  *   -DVC_NATIVE_MATH=1          native_ exp/powr (and expm1, log1p from native exp/log) in
  *                               the opacity, shadow and shading code
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
@@ -85,6 +85,7 @@ typedef ulong vc_index;
 #define VC_QUADRATURE_OF(p) (VC_QUADRATURE)
 #define VC_IS_OPTICAL_DEPTH(p) (VC_OPTICAL_DEPTH)
 #define VC_IS_TABLE(p) (VC_TABLE)
+#define VC_HAS_GRADIENTS(p) (VC_GRADIENTS)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->interpolation == VC_INTERPOLATION_TRILINEAR)
@@ -104,6 +105,7 @@ typedef ulong vc_index;
 #define VC_QUADRATURE_OF(p) ((p)->quadrature)
 #define VC_IS_OPTICAL_DEPTH(p) ((p)->optical_depth != 0)
 #define VC_IS_TABLE(p) ((p)->table_size > 0)
+#define VC_HAS_GRADIENTS(p) ((p)->precomputed_gradients != 0)
 #endif
 
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
@@ -147,6 +149,7 @@ typedef struct {
   int blocks_x, blocks_y;                /* blocks of VC_BLOCK voxels per axis */
   __global const float4* preint;         /* pre-integration table: premultiplied RGBA, N x N */
   __global const uchar* empty_blocks;    /* skipping: 1 where every sample of the block is transparent */
+  __global const half* gradients;        /* precomputed: s D_x, s D_y, s D_z, 0 per voxel */
 } vc_grid;
 
 /* The side of a uniform-block cell in voxels (a power of two) */
@@ -397,9 +400,31 @@ static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_
 
 /* ---- Shading (model sections 7 and 8) ---- */
 
+/* The precomputed gradient: the voxels' central differences s D, interpolated trilinearly at
+ * q as vol_sample_trilinear interpolates the voxels, times 1 / (2 s) per spacing; equal to
+ * the central differences of the trilinear field one voxel apart (model 7) */
+static float3 vol_gradient_precomputed(const vc_grid* g, float3 q_in) {
+  const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
+  const float3 c0 = fmin(floor(q), g->cell_max);
+  const float3 f = q - c0;
+  const float3 c1 = fmin(c0 + 1.0f, g->q_max);
+  const vc_index x0 = (vc_index)c0.x, y0 = (vc_index)c0.y * g->nx, z0 = (vc_index)c0.z * g->nxy;
+  const vc_index x1 = (vc_index)c1.x, y1 = (vc_index)c1.y * g->nx, z1 = (vc_index)c1.z * g->nxy;
+  __global const half* d = g->gradients;
+  const float4 v000 = vload_half4(x0 + y0 + z0, d), v100 = vload_half4(x1 + y0 + z0, d);
+  const float4 v010 = vload_half4(x0 + y1 + z0, d), v110 = vload_half4(x1 + y1 + z0, d);
+  const float4 v001 = vload_half4(x0 + y0 + z1, d), v101 = vload_half4(x1 + y0 + z1, d);
+  const float4 v011 = vload_half4(x0 + y1 + z1, d), v111 = vload_half4(x1 + y1 + z1, d);
+  const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
+  const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
+  return mix(a, b, f.z).xyz * g->p->gradient_unscale * g->inv_spacing;
+}
+
 /* The gradient in world units: the analytic gradient of a tricubic filter, else central
- * differences of the trilinear field one voxel apart (labels: always the latter) */
+ * differences of the trilinear field one voxel apart (labels: always the latter), on the fly
+ * or precomputed */
 static float3 vol_gradient(const vc_grid* g VC_IMG_PARAM, float3 q) {
+  if (VC_HAS_GRADIENTS(g->p)) return vol_gradient_precomputed(g, q);
   if (VC_IS_CUBIC(g->p)) {
     if (!VC_IS_LABELS(g->p)) {
       float3 grad;
@@ -735,19 +760,21 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
   vc_params p, VC_VOLUME_PARAM, __global const float4 *preint, __global const uchar *empty_blocks,             \
       __global const float *tf_values, __global const float4 *tf_colors, __global const float4 *tf_full_step,  \
       __global const float *tf_log1m, __global const float4 *lights, __global const uchar *uniform_blocks,      \
-      int blocks_x, int blocks_y, __global float4 *image, __global float *depth_image,                         \
-      __global uint *sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h
+      int blocks_x, int blocks_y, __global const half *gradients, __global float4 *image,                      \
+      __global float *depth_image, __global uint *sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h
 #define VC_GRID_ARGS                                                                                        \
   p, VC_VOLUME_DATA, preint, empty_blocks, tf_values, tf_colors, tf_full_step, tf_log1m, lights, uniform_blocks, \
-      blocks_x, blocks_y
+      blocks_x, blocks_y, gradients
 
 /* Everything a ray needs, set up once per work-item */
 static vc_grid vol_make_grid(vc_params p, __global const vc_voxel* data, __global const float4* preint,
                              __global const uchar* empty_blocks, __global const float* tf_values,
                              __global const float4* tf_colors, __global const float4* tf_full_step,
                              __global const float* tf_log1m, __global const float4* lights,
-                             __global const uchar* uniform_blocks, int blocks_x, int blocks_y) {
+                             __global const uchar* uniform_blocks, int blocks_x, int blocks_y,
+                             __global const half* gradients) {
   vc_grid g;
+  g.gradients = gradients;
   g.p = p;
   g.data = data;
   g.preint = preint;
@@ -1001,7 +1028,7 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
  * The same model and the same arithmetic per lane as vol_composite_ray, for the composite
  * mode with post-classification from the host's tables (control points tabulated, model
  * 5(d), or labels), nearest or trilinear buffer sampling, product accumulation, 32-bit
- * voxel indices and short axes; skipping by the box of the non-transparent blocks only.
+ * voxel indices and short axes; skipping by the box and along each lane's ray.
  * The voxel and table reads are per lane; the arithmetic is vector. Shading, the last
  * segment and everything per pixel run per lane with the scalar functions. The host picks
  * this kernel (docs/performance.md). */
@@ -1127,12 +1154,38 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const int8 k_end = vload8(0, ke);
   int8 k = vload8(0, kb);
   int8 active = (k < k_end) & (vload8(0, live) != 0);
+  int kc[VC_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};  /* skipping along the ray: each lane's next block test */
+  const float skip_margin = 1e-3f + 1e-6f * fmax(g.q_max.x, fmax(g.q_max.y, g.q_max.z));
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
   float8 depth = (float8)(INFINITY);
   int8 samples = (int8)(0);
 
   /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
   while (any(active)) {
+    if (VC_SKIP_IN_RAY(p) && any(active & (k >= vload8(0, kc)))) {
+      /* Lanes entering a block test it as vol_composite_ray does: a transparent block moves
+       * the lane past its last sample there (at most to its end), tested again at the next */
+      int ks[VC_LANES], on[VC_LANES];
+      vstore8(k, 0, ks), vstore8(active, 0, on);
+      for (int l = 0; l < VC_LANES; ++l) {
+        const float3 q0 = VC_F3(q0x, q0y, q0z, l), dq = VC_F3(dqx, dqy, dqz, l);
+        while (on[l] && ks[l] >= kc[l]) {
+          const float t_mid = tin[l] + ((float)ks[l] + js[l]) * step;
+          int empty;
+          const ulong last = vol_block_span(&g, q0, dq, 1.0f / dq, q0 + t_mid * dq, tin[l], js[l], 1.0f / step,
+                                            (ulong)ks[l], skip_margin, &empty);
+          if (!empty) {
+            kc[l] = (int)last + 1;
+            break;
+          }
+          ks[l] = (int)min(last, (ulong)(ke[l] - 1)) + 1;
+          on[l] = ks[l] < ke[l];
+        }
+      }
+      k = vload8(0, ks);
+      active = vload8(0, on) != 0;
+      if (!any(active)) break;
+    }
     const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
     const float8 qx = vq0x + t_mid * vdqx, qy = vq0y + t_mid * vdqy, qz = vq0z + t_mid * vdqz;
     float8 r, gg, b, a;

@@ -19,6 +19,7 @@ add_executable(volcast_tests
   test_scene.cpp
   test_transfer.cpp
   test_transfer_table.cpp
+  test_gradients.cpp
   test_nrrd.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
@@ -86,6 +87,12 @@ if(VOLCAST_CLANG)
     else()
       list(APPEND defines -DVC_TABLE=0)
     endif()
+    # Precomputed gradients with the lit label composite and the plain isosurface
+    if(name STREQUAL "composite_labels_lit" OR name STREQUAL "isosurface_plain")
+      list(APPEND defines -DVC_GRADIENTS=1)
+    else()
+      list(APPEND defines -DVC_GRADIENTS=0)
+    endif()
     list(APPEND defines -DVC_PREINTEGRATED=0 -DVC_SKIP=2)
     add_test(NAME kernel_syntax_specialised_${name}
              COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 ${defines}
@@ -99,18 +106,18 @@ if(VOLCAST_CLANG)
            COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_IMAGE=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=1
                    -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=0
                    -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
-                   -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+                   -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # The packet kernel: tabulated points shaded with shadows, and labels
   add_test(NAME kernel_syntax_specialised_packets_points
            COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
                    -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0
                    -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=2
-                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_packets_labels
            COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
                    -DVC_PERSPECTIVE=0 -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0
                    -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
-                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_native_math
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_NATIVE_MATH=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)

@@ -143,6 +143,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --transfer-table 1" + out, 1, "transfer_table"},
       {"render '" + scene + "' --transfer-table 70000" + out, 1, "transfer_table"},
       {"render '" + scene + "' --transfer-table many" + out, 1, "--transfer-table"},
+      {"render '" + scene + "' --gradients sobel" + out, 1, "--gradients: unknown gradients"},
       {"render '" + scene + "' --sampler image --interpolation nearest" + out, 1, "render.sampler"},
       {"render '" + scene + "' --early-termination 2" + out, 1, "early_termination"},
       {"render '" + scene + "' --seed -4" + out, 1, "--seed"},

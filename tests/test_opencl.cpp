@@ -333,15 +333,16 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
       {"ml trilinear, skipping off, left", "{" + ml + R"(, "camera": {"width": 27, "height": 20},
           "render": {"empty_space_block": 0, "quadrature": "left", "step": 0.45}})"},
   };
-  for (int index : devices_under_test()) {
+  for (int index : devices_under_test())
+    for (int along : {0, 1}) {
     OpenClOptions one, eight;
     one.device = eight.device = std::to_string(index);
-    one.skip_along_rays = eight.skip_along_rays = 0;  // the packets skip by the per-ray box only
+    one.skip_along_rays = eight.skip_along_rays = along;
     one.packets = 0;
     eight.packets = 1;
     auto scalar = make_opencl_renderer(one), packets = make_opencl_renderer(eight);
     for (const auto& entry : scenes) {
-      INFO("device ", index, ", scene ", entry.first);
+      INFO("device ", index, ", skip_along_rays ", along, ", scene ", entry.first);
       const Scene s = parse_scene(entry.second, entry.first, "");
       const RenderResult a = scalar->render(s), b = packets->render(s);
       CHECK(a.stats.build_options.find("VC_PACKETS") == std::string::npos);

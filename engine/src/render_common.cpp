@@ -33,6 +33,11 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
     throw InputError("render.sampler: image with storage half is not supported: PoCL 3.1 reads half-float images "
                      "wrongly and no other device has validated it; use sampler buffer with storage half, or "
                      "sampler image with storage native");
+  if (r.gradients == Gradients::precomputed && !labels &&
+      (r.interpolation == Interpolation::catmull_rom || r.interpolation == Interpolation::bspline))
+    throw InputError("render.gradients: precomputed replaces the trilinear field's central differences; interpolation " +
+                     std::string(to_string(r.interpolation)) +
+                     " shades with its filter's analytic gradient: use gradients auto or on-the-fly");
   if (r.classification == Classification::preintegrated) {
     auto refuse = [](const std::string& why) {
       throw InputError("render.classification: preintegrated " + why);

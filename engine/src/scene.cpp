@@ -364,7 +364,7 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads", "mode",
                      "iso_value", "iso_refinements", "max_depth", "shadows", "shadow_step", "shading",
                      "gradient_threshold", "quadrature", "seed", "accumulation", "kernel_math", "classification",
-                     "storage", "sampler", "empty_space_block", "transfer_table"});
+                     "storage", "sampler", "empty_space_block", "transfer_table", "gradients"});
   RenderSettings s;
   const Vec3d sp = volume.spacing();
   s.step = std::min({sp.x, sp.y, sp.z});
@@ -396,6 +396,7 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   if (r.contains("sampler")) s.sampler = as_choice(r["sampler"], at / "sampler", parse_sampler);
   if (r.contains("empty_space_block"))
     s.empty_space_block = int(as_integer(r["empty_space_block"], at / "empty_space_block", 0, 64));
+  if (r.contains("gradients")) s.gradients = as_choice(r["gradients"], at / "gradients", parse_gradients);
   if (r.contains("transfer_table"))
     s.transfer_table = int(as_integer(r["transfer_table"], at / "transfer_table", 0, 65536));
   s.validate(at.prefix());

@@ -108,6 +108,16 @@ Sampler parse_sampler(std::string_view name) {
   throw InputError("unknown sampler '" + std::string(name) + "', expected one of: buffer, image");
 }
 
+std::string_view to_string(Gradients g) {
+  return g == Gradients::automatic ? "auto" : g == Gradients::on_the_fly ? "on-the-fly" : "precomputed";
+}
+
+Gradients parse_gradients(std::string_view name) {
+  for (Gradients g : {Gradients::automatic, Gradients::on_the_fly, Gradients::precomputed})
+    if (name == to_string(g)) return g;
+  throw InputError("unknown gradients '" + std::string(name) + "', expected one of: auto, on-the-fly, precomputed");
+}
+
 std::string_view to_string(Quality q) {
   return q == Quality::draft ? "draft" : q == Quality::interactive ? "interactive" : "reference";
 }

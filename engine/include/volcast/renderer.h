@@ -77,8 +77,9 @@ struct OpenClOptions {
   // the share of transparent blocks (docs/model.md section 6), 0 never, 1 always
   int skip_along_rays = -1;
   // Packets of 8 rays marched in float8 lanes (docs/performance.md): -1 on CPU devices for
-  // the scenes the packet kernel covers (composite, post-classification from a table,
-  // nearest or trilinear buffer sampling, product accumulation), 0 never, 1 wherever covered
+  // the unshaded scenes the packet kernel covers (composite, post-classification from a
+  // table, nearest or trilinear buffer sampling, product accumulation), 0 never, 1 wherever
+  // covered (shaded too)
   int packets = -1;
 };
 

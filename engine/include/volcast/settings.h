@@ -19,6 +19,7 @@ enum class KernelMath { standard, fast, native };
 enum class Classification { post, preintegrated };
 enum class Storage { native, half };
 enum class Sampler { buffer, image };
+enum class Gradients { automatic, on_the_fly, precomputed };
 
 std::string_view to_string(Interpolation interpolation);
 Interpolation parse_interpolation(std::string_view name);
@@ -38,10 +39,13 @@ std::string_view to_string(Storage s);            // "native", "half"
 Storage parse_storage(std::string_view name);
 std::string_view to_string(Sampler s);            // "buffer", "image"
 Sampler parse_sampler(std::string_view name);
+std::string_view to_string(Gradients g);          // "auto", "on-the-fly", "precomputed"
+Gradients parse_gradients(std::string_view name);
 
 constexpr int kMaxDepthLimit = 8;  // the deepest Whitted recursion (the kernel's stack bound)
 
 constexpr double kDefaultEarlyTermination = 0.99;
+constexpr std::uint64_t kMaxPrecomputedGradientBytes = std::uint64_t(1) << 30;  // gradients auto: 1 GiB
 
 // Quality presets, measured by bench/bench_accuracy (docs/accuracy.md): the cheapest
 // configuration whose worst max abs error over the smooth benchmark scenes meets a tier.
@@ -86,6 +90,12 @@ struct RenderSettings {
   // interpolated; 0 evaluates the control points and the opacity correction per sample
   // (exact). In [2, 65536] or 0.
   int transfer_table = 4096;
+
+  // The shading gradient of the trilinear field (docs/model.md 7): central differences one
+  // voxel apart sampled on the fly (6 trilinear samples), or precomputed per voxel (half
+  // floats, 8 bytes a voxel) and interpolated (1 trilinear fetch); auto precomputes for
+  // shaded composites when they take at most kMaxPrecomputedGradientBytes.
+  Gradients gradients = Gradients::automatic;
 
   // Throws InputError naming the key (prefixed by `where`).
   void validate(const std::string& where = "render") const;

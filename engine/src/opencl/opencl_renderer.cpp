@@ -23,6 +23,7 @@
 #include "render_common.h"
 #include "sampled_volume.h"
 #include "transfer_table.h"
+#include "gradient_volume.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 
@@ -188,6 +189,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_QUADRATURE=" + std::to_string(p.quadrature);
     o += " -DVC_OPTICAL_DEPTH=" + std::to_string(p.optical_depth);
     o += " -DVC_TABLE=" + std::to_string(p.table_size > 0 ? 1 : 0);
+    o += " -DVC_GRADIENTS=" + std::to_string(p.precomputed_gradients);
     if (p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -519,9 +521,27 @@ class OpenClRenderer final : public Renderer {
                                                       : options_.skip_along_rays > 0;
       params.skip_in_ray = any && along ? 1 : 0;
     }
-    // Packets on CPU devices (GPUs keep one ray per work-item), or as forced
+    // Precomputed gradients (model 7): made and uploaded once per upload
+    if (uses_precomputed_gradients(scene)) {
+      if (!gradients_buffer_()) {
+        const GradientVolume gv = build_gradient_volume(*sampled_);
+        if (gv.bytes() > info.max_allocation)
+          throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(gv.bytes()) +
+                             " bytes but device " + info.label() + " allows at most " +
+                             std::to_string(info.max_allocation) + " in one allocation; use gradients on-the-fly");
+        gradients_buffer_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(gv.bytes()),
+                                       const_cast<std::uint16_t*>(gv.halves.data()));
+        gradient_unscale_ = 1 / (2 * gv.scale);
+        upload_bytes += gv.bytes();
+      }
+      params.precomputed_gradients = 1;
+      params.gradient_unscale = vc_f32(gradient_unscale_);
+    }
+    // Packets on CPU devices for unshaded frames (GPUs keep one ray per work-item; shaded
+    // lanes shade one by one, slower than one ray per work-item on PoCL, docs/performance.md),
+    // or wherever covered when forced
     const bool packets = options_.packets != 0 && packets_cover(params, key.image) &&
-                         (options_.packets > 0 || info.type == "cpu");
+                         (options_.packets > 0 || (info.type == "cpu" && !params.shading));
     const std::string options =
         build_options(params, sampled_dtype_, key.image, options_.specialise, scene.render.kernel_math) +
         (packets ? " -DVC_PACKETS=1" : "");
@@ -643,6 +663,12 @@ class OpenClRenderer final : public Renderer {
     kernel.setArg(arg++, need_blocks ? blocks_buffer_ : no_blocks);
     kernel.setArg(arg++, cl_int(bx));
     kernel.setArg(arg++, cl_int(by));
+    cl::Buffer no_gradients;
+    if (!params.precomputed_gradients) {
+      const cl_ushort none[4] = {0, 0, 0, 0};
+      no_gradients = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof none, const_cast<cl_ushort*>(none));
+    }
+    kernel.setArg(arg++, params.precomputed_gradients ? gradients_buffer_ : no_gradients);
     kernel.setArg(arg++, image_buffer);
     kernel.setArg(arg++, depth_buffer);
     kernel.setArg(arg++, counts_buffer);
@@ -729,6 +755,7 @@ class OpenClRenderer final : public Renderer {
     sample_range_ = sampled_->range();       // what the kernel samples (B-spline coefficients)
     block_ranges_ = BlockRanges();
     blocks_buffer_ = cl::Buffer();
+    gradients_buffer_ = cl::Buffer();
     volume_buffer_ = cl::Buffer();
     volume_image_ = cl::Image3D();
     const Volume& v = *sampled_;
@@ -824,6 +851,8 @@ class OpenClRenderer final : public Renderer {
     int size = 0;
   } preint_;
   cl::Buffer blocks_buffer_;  // uniform-block flags of uploaded_volume_, made on first shaded render
+  cl::Buffer gradients_buffer_;  // precomputed gradients of sampled_, made on first use
+  double gradient_unscale_ = 1;  // 1 / (2 s) of gradients_buffer_
 };
 
 // Several devices at once (docs/performance.md): each renders a band of rows, sized by the

@@ -14,6 +14,7 @@
 #include "reference/shading.h"
 #include "preintegration.h"
 #include "transfer_table.h"
+#include "gradient_volume.h"
 #include "render_common.h"
 #include "sampled_volume.h"
 #include "volcast/error.h"
@@ -62,6 +63,18 @@ class ScalarJob {
       table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
     }
     if (scene.render.background) background_ = Vec3<Real>(*scene.render.background);
+    // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
+    if (uses_precomputed_gradients(scene)) {
+      const GradientVolume gv = build_gradient_volume(sampled);
+      for (int a = 0; a < 3; ++a) {
+        gradient_data_[a].resize(std::size_t(sampled.voxel_count()));
+        for (std::size_t i = 0; i < gradient_data_[a].size(); ++i)
+          gradient_data_[a][i] = half_value(gv.halves[4 * i + std::size_t(a)]);
+      }
+      gradient_unscale_ = Real(1 / (2 * gv.scale));
+      for (int a = 0; a < 3; ++a)
+        gradient_grids_.emplace_back(gradient_data_[a].data(), shifted(sampled.grid(), centre_));
+    }
   }
 
   // Renders row py; returns the number of primary samples.
@@ -152,7 +165,7 @@ class ScalarJob {
 
   // c' = (1 - w) c + w L_out(c), w = min(1, |g| / g_t) (model 7)
   Vec3<Real> shade(const Vec3<Real>& c, const Vec3<Real>& p, const Vec3<Real>& V) const {
-    const Vec3<Real> g = reference::gradient(grid_, p, gradient_filter_);
+    const Vec3<Real> g = gradient(p);
     const Real w = std::min(Real(1), length(g) / gradient_threshold_);
     if (!(w > 0)) return c;
     const Vec3<Real> N = reference::facing_normal(g, V);
@@ -207,7 +220,7 @@ class ScalarJob {
     if (hit_depth) *hit_depth = *t;
     const Vec3<Real> p = ray.origin + *t * ray.direction;
     const Vec3<Real> V = -ray.direction;
-    const Vec3<Real> g = reference::gradient(grid_, p, gradient_filter_);
+    const Vec3<Real> g = gradient(p);
     // A surface is always shaded; where the gradient vanishes the normal faces the ray
     const Vec3<Real> N = length(g) > 0 ? reference::facing_normal(g, V) : V;
     const Vec3<Real> c = classify_value(Real(scene_.render.iso_value)).color;
@@ -226,6 +239,16 @@ class ScalarJob {
         colour = colour + lighting_.kt * trace({p, *T}, epsilon, depth + 1, nullptr, nullptr);
     }
     return colour;
+  }
+
+  // Model 7: the gradient of the sampling filter, or the precomputed differences
+  // interpolated trilinearly, D / (2 s spacing)
+  Vec3<Real> gradient(const Vec3<Real>& p) const {
+    if (gradient_grids_.empty()) return reference::gradient(grid_, p, gradient_filter_);
+    Vec3<Real> g;
+    for (int a = 0; a < 3; ++a)
+      g[a] = reference::sample_trilinear(gradient_grids_[std::size_t(a)], p) * gradient_unscale_ / grid_.spacing[a];
+    return g;
   }
 
   Real sample(const Vec3<Real>& p) const {
@@ -268,6 +291,9 @@ class ScalarJob {
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
   std::optional<PreintegrationTable> preintegration_;
   std::optional<TransferTable> table_;
+  std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis
+  std::vector<GridView<Real, float>> gradient_grids_;
+  Real gradient_unscale_ = 1;
 };
 
 int worker_count(const RenderSettings& settings) {

@@ -1,0 +1,32 @@
+// Precomputed shading gradients (docs/model.md section 7): per voxel the central
+// differences of the sampled voxels, scaled by a power of two and stored as half floats, so
+// a sample's gradient is one trilinear fetch instead of six trilinear samples.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "volcast/scene.h"
+#include "volcast/volume.h"
+
+namespace volcast {
+
+struct GradientVolume {
+  // 4 halves per voxel (x fastest): s D_x, s D_y, s D_z, 0, with
+  // D_a = v[i + e_a] - v[i - e_a], indices clamped to the volume
+  std::vector<std::uint16_t> halves;
+  double scale = 1;  // s, a power of two: s max|D| <= 32768
+  std::uint64_t bytes() const { return halves.size() * sizeof(std::uint16_t); }
+};
+
+// The differences of `sampled` (the voxels the renderer samples), rounded to half after
+// scaling: exact for integer differences of up to 11 significant bits (every uint8 and most
+// int16 volumes), within a relative 2^-12 otherwise.
+GradientVolume build_gradient_volume(const Volume& sampled);
+
+// Whether the scene's shading reads precomputed gradients: `precomputed`, or `auto` for a
+// shaded composite with a trilinear gradient (not a tricubic filter's analytic one) whose
+// gradients take at most kMaxPrecomputedGradientBytes (8 bytes a voxel).
+bool uses_precomputed_gradients(const Scene& scene);
+
+}  // namespace volcast
