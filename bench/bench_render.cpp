@@ -1,7 +1,8 @@
 // Frame times of the paper scene per backend: 3 warm-up frames, then the median of 10.
 //
 // Usage: volcast_bench_render [--sizes 512,1024]
-//                             [--backends scalar,opencl,opencl-noskip,opencl-generic,opencl-nopackets,opencl-exact]
+//                             [--backends scalar,opencl,opencl-noskip,opencl-generic,opencl-nopackets,
+//                                         opencl-packets,opencl-exact]
 //                             [--scene SCENE.json] (default: the unshaded paper scene)
 //                             [--device SPEC] [--local WxH] [--tile N] [--runs N]
 // Prints ms per frame, rays per second and effective samples per second: box chord / step
@@ -9,7 +10,8 @@
 // actually taken (as a fraction of those); and the first frame's time (upload, program
 // build, empty-space classification) apart from the steady state. opencl-noskip turns
 // empty-space skipping off, opencl-nopackets turns the packet kernel off (one ray per work-item
-// instead), opencl-exact turns the transfer table off (render.transfer_table 0).
+// instead), opencl-packets forces it wherever it covers the scene, opencl-exact turns the
+// transfer table off (render.transfer_table 0).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -73,6 +75,7 @@ int main(int argc, char** argv) {
       OpenClOptions o = cl;
       o.specialise = b != "opencl-generic";
       if (b == "opencl-nopackets") o.packets = 0;
+      if (b == "opencl-packets") o.packets = 1;
       if (b == "scalar") r = make_scalar_renderer();
       else r = make_opencl_renderer(o);
       Scene sc = scene;

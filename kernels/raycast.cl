@@ -1113,6 +1113,81 @@ static void vol_full_step8(const vc_grid* g, float8 qx, float8 qy, float8 qz, fl
   *rows = i;
 }
 
+/* vol_shade for 8 lanes at once (no shadow rays; precomputed gradients): c' = (1 - w) c + w
+ * L_out(c) with the gradient, fade, normal and local illumination of model 7 in vector
+ * arithmetic; lanes in uniform blocks, with w = 0 or not in `take` keep c. The gradient
+ * fetch is per lane. */
+static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8 qz, float8 px, float8 py, float8 pz,
+                       float8 vx, float8 vy, float8 vz, float8* cr, float8* cg, float8* cb) {
+  vc_params p = g->p;
+  float qxs[VC_LANES], qys[VC_LANES], qzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
+  int tk[VC_LANES];
+  vstore8(qx, 0, qxs), vstore8(qy, 0, qys), vstore8(qz, 0, qzs), vstore8(take, 0, tk);
+  for (int l = 0; l < VC_LANES; ++l) {
+    float3 grad = (float3)(0.0f);
+    if (tk[l]) {
+      const float3 q = (float3)(qxs[l], qys[l], qzs[l]);
+      const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> VC_BLOCK_SHIFT;
+      if (!g->uniform_blocks[b.x + g->blocks_x * (b.y + g->blocks_y * b.z)]) grad = vol_gradient_precomputed(g, q);
+    }
+    gxs[l] = grad.x, gys[l] = grad.y, gzs[l] = grad.z;
+  }
+  const float8 gx = vload8(0, gxs), gy = vload8(0, gys), gz = vload8(0, gzs);
+  const float8 len = sqrt(gx * gx + gy * gy + gz * gz);
+  const float8 w = fmin(1.0f, len / p->gradient_threshold);
+  const int8 lit = take & (w > 0.0f);
+  if (!any(lit)) return;
+  /* N = -g / |g|, flipped to face V */
+  const float8 inv = select((float8)(0.0f), 1.0f / len, lit);
+  float8 nx = -gx * inv, ny = -gy * inv, nz = -gz * inv;
+  const float8 flip = select((float8)(1.0f), (float8)(-1.0f), nx * vx + ny * vy + nz * vz < 0.0f);
+  nx *= flip, ny *= flip, nz *= flip;
+  const float3 ambient = p->ka * vload3(0, p->ambient);
+  float8 outr = ambient.x * *cr, outg = ambient.y * *cg, outb = ambient.z * *cb;
+  for (int i = 0; i < p->light_count; ++i) {
+    const float4 geometry = g->lights[2 * i];
+    const float3 intensity = g->lights[2 * i + 1].xyz;
+    float8 lx, ly, lz, falloff;
+    if (geometry.w == (float)VC_LIGHT_POINT) {
+      const float8 tx = geometry.x - px, ty = geometry.y - py, tz = geometry.z - pz;
+      const float8 d2 = tx * tx + ty * ty + tz * tz, distance = sqrt(d2);
+      lx = tx / distance, ly = ty / distance, lz = tz / distance;
+      falloff = 1.0f / (distance * distance);
+    } else {
+      lx = (float8)(geometry.x), ly = (float8)(geometry.y), lz = (float8)(geometry.z);
+      falloff = (float8)(1.0f);
+    }
+    const float8 n_dot_l = nx * lx + ny * ly + nz * lz;
+    const int8 on = lit & (n_dot_l > 0.0f);
+    if (!any(on)) continue;
+    float8 hx = lx + vx, hy = ly + vy, hz = lz + vz;
+    const float8 h_inv = rsqrt(hx * hx + hy * hy + hz * hz);
+    hx *= h_inv, hy *= h_inv, hz *= h_inv;
+    const float8 n_dot_h = nx * hx + ny * hy + nz * hz;
+    float8 spec;
+    if (VC_IS_COOK_TORRANCE(p)) {
+      const float8 n_dot_v = nx * vx + ny * vy + nz * vz, v_dot_h = vx * hx + vy * hy + vz * hz;
+      const float m2 = p->roughness * p->roughness;
+      const float8 one_minus = 1.0f - v_dot_h;
+      const float8 F = p->f0 + (1.0f - p->f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+      const float8 cos2 = n_dot_h * n_dot_h;
+      const float8 D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
+      const float8 G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
+      spec = select((float8)(0.0f), p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),
+                    (n_dot_h > 0.0f) & (v_dot_h > 0.0f));
+    } else {
+      spec = p->ks * vc_powr(fmax(n_dot_h, 0.0f), p->shininess);
+    }
+    const float8 kd_nl = p->kd * n_dot_l;
+    outr = select(outr, outr + falloff * intensity.x * (kd_nl * *cr + spec), on);
+    outg = select(outg, outg + falloff * intensity.y * (kd_nl * *cg + spec), on);
+    outb = select(outb, outb + falloff * intensity.z * (kd_nl * *cb + spec), on);
+  }
+  *cr = select(*cr, mix(*cr, outr, w), lit);
+  *cg = select(*cg, mix(*cg, outg, w), lit);
+  *cb = select(*cb, mix(*cb, outb, w), lit);
+}
+
 /* Lane K of the ray arrays as a float3 */
 #define VC_F3(x, y, z, K) ((float3)((x)[K], (y)[K], (z)[K]))
 
@@ -1193,7 +1268,24 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     vol_full_step8(&g, qx, qy, qz, &r, &gg, &b, &a, &rows);
     samples -= active;  /* active lanes are -1 */
     const int8 take = active & (a > 0.0f);
-    if (VC_HAS_SHADING(p) && any(take)) {
+    int vector_shading = VC_HAS_SHADING(p) ? 1 : 0;  /* no shadow rays, precomputed gradients */
+    if (VC_HAS_SHADOWS(p)) vector_shading = 0;
+    if (!VC_HAS_GRADIENTS(p)) vector_shading = 0;
+    if (vector_shading && any(take)) {
+      /* Shaded in vector lanes: the straight colour (labels' row colour, or P / alpha) shaded, times alpha */
+      float8 sr, sg, sb;
+      if (VC_IS_LABELS(p)) {
+        float8 unused;
+        vol_rows8(g.tf_colors, rows, (float8)(0.0f), 0, &sr, &sg, &sb, &unused);
+      } else {
+        const float8 inv_a = select((float8)(0.0f), 1.0f / a, take);
+        sr = r * inv_a, sg = gg * inv_a, sb = b * inv_a;
+      }
+      const float8 ddx = vload8(0, dx), ddy = vload8(0, dy), ddz = vload8(0, dz);
+      vol_shade8(&g, take, qx, qy, qz, vload8(0, ox) + t_mid * ddx, vload8(0, oy) + t_mid * ddy,
+                 vload8(0, oz) + t_mid * ddz, -ddx, -ddy, -ddz, &sr, &sg, &sb);
+      r = sr * a, gg = sg * a, b = sb * a;
+    } else if (VC_HAS_SHADING(p) && any(take)) {
       /* Shaded per lane: the straight colour (labels' row colour, or P / alpha) shaded, times alpha */
       float tm[VC_LANES], pr[VC_LANES], pg[VC_LANES], pb[VC_LANES], pa[VC_LANES], qxs[VC_LANES], qys[VC_LANES],
           qzs[VC_LANES];

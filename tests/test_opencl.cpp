@@ -330,6 +330,13 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
           "render": {"interpolation": "nearest", "step": 1.3, "early_termination": 1}})"},
       {"ml shaded cook-torrance, shadows, jittered", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
           "camera": {"width": 30, "height": 29}, "render": {"quadrature": "jittered", "seed": 7, "shadows": true, "step": 0.7}})"},
+      {"ml shaded blinn-phong, point light and directional, vector shading",
+       "{" + ml + R"(, "lights": [{"position": [60, -20, 50], "intensity": 3000}, {"type": "directional", "direction": [1, 0.3, -0.5]}],
+          "material": {"model": "blinn-phong", "ks": 0.5, "shininess": 20},
+          "camera": {"width": 31, "height": 26}, "render": {"step": 0.6}})"},
+      {"paper labels shaded cook-torrance, vector shading",
+       R"({"volume": {"generator": "paper", "dims": [48, 48, 48]}, "lights": [{"position": [90, -30, 110], "intensity": 9000}],
+          "camera": {"width": 35, "height": 30}})"},
       {"ml trilinear, skipping off, left", "{" + ml + R"(, "camera": {"width": 27, "height": 20},
           "render": {"empty_space_block": 0, "quadrature": "left", "step": 0.45}})"},
   };

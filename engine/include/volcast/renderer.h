@@ -77,9 +77,10 @@ struct OpenClOptions {
   // the share of transparent blocks (docs/model.md section 6), 0 never, 1 always
   int skip_along_rays = -1;
   // Packets of 8 rays marched in float8 lanes (docs/performance.md): -1 on CPU devices for
-  // the unshaded scenes the packet kernel covers (composite, post-classification from a
-  // table, nearest or trilinear buffer sampling, product accumulation), 0 never, 1 wherever
-  // covered (shaded too)
+  // the scenes the packet kernel covers (composite, post-classification from a table,
+  // nearest or trilinear buffer sampling, product accumulation) and shades in vector lanes
+  // (unshaded, or without shadow rays from precomputed gradients), 0 never, 1 wherever
+  // covered (shadow rays and on-the-fly gradients lane by lane)
   int packets = -1;
 };
 

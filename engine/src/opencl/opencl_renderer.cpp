@@ -537,11 +537,13 @@ class OpenClRenderer final : public Renderer {
       params.precomputed_gradients = 1;
       params.gradient_unscale = vc_f32(gradient_unscale_);
     }
-    // Packets on CPU devices for unshaded frames (GPUs keep one ray per work-item; shaded
-    // lanes shade one by one, slower than one ray per work-item on PoCL, docs/performance.md),
-    // or wherever covered when forced
+    // Packets on CPU devices (GPUs keep one ray per work-item) where they shade in vector
+    // lanes: unshaded, or shaded without shadow rays from precomputed gradients (elsewhere the
+    // lanes shade one by one, slower than one ray per work-item on PoCL, docs/performance.md);
+    // wherever covered when forced
+    const bool vector_shading = !params.shading || (!params.shadows && params.precomputed_gradients);
     const bool packets = options_.packets != 0 && packets_cover(params, key.image) &&
-                         (options_.packets > 0 || (info.type == "cpu" && !params.shading));
+                         (options_.packets > 0 || (info.type == "cpu" && vector_shading));
     const std::string options =
         build_options(params, sampled_dtype_, key.image, options_.specialise, scene.render.kernel_math) +
         (packets ? " -DVC_PACKETS=1" : "");
