@@ -96,7 +96,7 @@ struct RenderArgs {
   std::string device;
   std::string size;
   std::optional<double> step;
-  std::string interpolation, quadrature, accumulation, kernel_math, quality, classification, storage, sampler;
+  std::string interpolation, quadrature, accumulation, kernel_math, quality, classification, storage, sampler, gradients;
   std::optional<double> early_termination;
   std::optional<std::uint32_t> seed;
   std::optional<int> empty_space_block;
@@ -126,6 +126,7 @@ int run_render(const RenderArgs& a) {
     scene.render.classification = parse_flag("--classification", parse_classification, a.classification);
   if (!a.storage.empty()) scene.render.storage = parse_flag("--storage", parse_storage, a.storage);
   if (!a.sampler.empty()) scene.render.sampler = parse_flag("--sampler", parse_sampler, a.sampler);
+  if (!a.gradients.empty()) scene.render.gradients = parse_flag("--gradients", parse_gradients, a.gradients);
   if (a.early_termination) scene.render.early_termination = *a.early_termination;
   if (a.seed) scene.render.seed = *a.seed;
   if (a.empty_space_block) scene.render.empty_space_block = *a.empty_space_block;
@@ -337,6 +338,8 @@ int main(int argc, char** argv) {
   render->add_option("--sampler", r.sampler, "buffer | image (OpenCL: hardware trilinear), overrides the scene");
   render->add_option("--empty-space-block", r.empty_space_block,
                      "empty-space skipping block side in voxels (power of two, 2-64; 0 = off; OpenCL), overrides the scene");
+  render->add_option("--gradients", r.gradients,
+                     "auto | on-the-fly | precomputed: the shading gradient, overrides the scene");
   render->add_option("--transfer-table", r.transfer_table,
                      "nodes of the tabulated classification of control points (2-65536; 0 = exact per-sample "
                      "evaluation), overrides the scene");
