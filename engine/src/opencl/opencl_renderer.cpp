@@ -310,22 +310,31 @@ BlockRanges block_ranges(const Volume& v, int side) {
 
 // Opacity 0 for every value in [lo, hi] under the control points (clamped outside them):
 // at both ends and at every point inside, which bounds the linear pieces between. Points
-// that round together in float keep their order (the later still wins at a step).
-bool transparent_on(const TransferFunction& tf, double lo, double hi) {
-  // The control points as the kernel gets them: rounded to float, values below float's
-  // normal range as 0 (a device may flush them)
-  std::vector<ControlPoint> pts = tf.points();
-  for (ControlPoint& p : pts) {
-    const float f = float(p.value);
-    p.value = std::abs(f) < std::numeric_limits<float>::min() ? 0.0 : double(f);
+// that round together in float keep their order (the later still wins at a step). Made once
+// per frame, asked once per block.
+class TransparencyTest {
+ public:
+  explicit TransparencyTest(const TransferFunction& tf) : points_(tf.points()) {
+    // The control points as the kernel gets them: rounded to float, values below float's
+    // normal range as 0 (a device may flush them)
+    for (ControlPoint& p : points_) {
+      const float f = float(p.value);
+      p.value = std::abs(f) < std::numeric_limits<float>::min() ? 0.0 : double(f);
+    }
+    classify_.emplace(TransferFunction::from_points(points_, tf.opacity_unit_distance()));
   }
-  // The model's classification (the oracle's) of those points
-  const reference::PointsClassifier<double> classify(TransferFunction::from_points(pts, tf.opacity_unit_distance()));
-  if (classify(lo).opacity > 0 || classify(hi).opacity > 0) return false;
-  for (const ControlPoint& p : pts)
-    if (p.value >= lo && p.value <= hi && p.rgba.a > 0) return false;
-  return true;
-}
+  bool transparent_on(double lo, double hi) const {
+    // The model's classification (the oracle's) of those points
+    if ((*classify_)(lo).opacity > 0 || (*classify_)(hi).opacity > 0) return false;
+    for (const ControlPoint& p : points_)
+      if (p.value >= lo && p.value <= hi && p.rgba.a > 0) return false;
+    return true;
+  }
+
+ private:
+  std::vector<ControlPoint> points_;
+  std::optional<reference::PointsClassifier<double>> classify_;
+};
 
 // 1 for the blocks in which every sample is transparent under this transfer function. The
 // value interval of a block is widened for what the float kernel may compute beyond the
@@ -368,6 +377,7 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, con
     const double q1 = std::clamp(std::ceil((hi - table->x_lo) * table->scale + m0), 0.0, top);
     return opaque_nodes[std::size_t(q1) + 1] == opaque_nodes[std::size_t(q0)];
   };
+  const TransparencyTest test(scene.transfer);
   for (std::size_t b = 0; b < flags.size(); ++b) {
     double lo = r.lo[b], hi = r.hi[b];
     if (catmull_rom) {
@@ -376,7 +386,7 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, con
       hi += 0.5 * spread;
     }
     const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
-    flags[b] = transparent_on(scene.transfer, lo - slack, hi + slack) && table_transparent(lo - slack, hi + slack) ? 1 : 0;
+    flags[b] = test.transparent_on(lo - slack, hi + slack) && table_transparent(lo - slack, hi + slack) ? 1 : 0;
   }
   return flags;
 }
