@@ -175,6 +175,12 @@ std::vector<Run> runs() {
     s.sampler = Sampler::image;
     out.push_back({"sampler", "image", 0.5, s});
   }
+  // The transfer table (model 5(d); the default has 4096 nodes): exact evaluation, coarser, finer
+  for (int nodes : {0, 256, 65536}) {
+    RenderSettings s = base;
+    s.transfer_table = nodes;
+    out.push_back({"transfer_table", nodes == 0 ? std::string("exact") : std::to_string(nodes) + " nodes", 0.5, s});
+  }
   for (double et : {0.9, 0.95, 1.0}) {
     RenderSettings s = base;
     s.early_termination = et;
@@ -389,6 +395,7 @@ int main(int argc, char** argv) {
       ref_scene.render.precision = Precision::float64;
       ref_scene.render.quadrature = Quadrature::midpoint;
       ref_scene.render.accumulation = Accumulation::product;
+      ref_scene.render.transfer_table = 0;  // the exact control points (model 5(a))
       auto render_reference = [&](double step_voxels) {
         const auto t0 = std::chrono::steady_clock::now();
         Image img;

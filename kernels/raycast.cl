@@ -445,6 +445,14 @@ static float3 vol_gradient(const vc_grid* g VC_IMG_PARAM, float3 q) {
  * prod (1 - a_k)^(d_k / unit), accumulated as its logarithm sum (d_k / unit) log(1 - a_k):
  * labels read log(1 - a) from the host's table, so no transcendental per sample; the early
  * exit 1 - S >= et becomes sum <= log(1 - et) */
+static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_dq, float3 q, float t_in, float j,
+                            float inv_step, ulong k, float margin, int* empty);
+
+/* The block-exit margin of skipping (model section 6): more than the rounding of q */
+static float vol_skip_margin(const vc_grid* g) { return 1e-3f + 1e-6f * fmax(g->q_max.x, fmax(g->q_max.y, g->q_max.z)); }
+
+/* Volumetric shadow (see below), skipping along the shadow ray the blocks in which every
+ * sample is transparent (model section 6): their segments add log(1 - 0) = 0 exactly */
 static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float light_distance) {
   float t0, t1;
   if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
@@ -455,11 +463,23 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
   const float3 q0 = vol_voxel_coord(g, p), dq = L * g->inv_spacing;
   const ulong segments = (ulong)ceil((t1 - t0) / step);
   float sum = 0.0f;  /* sum of d log(1 - a) */
+  ulong k_check = 0;
+  const float3 inv_dq = 1.0f / dq;
+  const float inv_step = 1.0f / step, margin = vol_skip_margin(g);
   for (ulong k = 0; k < segments; ++k) {
     const float t_k = t0 + (float)k * step;
     const float d = fmin(step, t1 - t_k);
     if (!(d > 0.0f)) continue;
     const float3 q = q0 + (t_k + 0.5f * d) * dq;
+    if (VC_SKIP_IN_RAY(g->p) && k >= k_check) {
+      int empty;
+      const ulong last = vol_block_span(g, q0, dq, inv_dq, q, t0, 0.5f, inv_step, k, margin, &empty);
+      if (empty) {
+        k = last;  /* segments k .. last lie in the block (the last one's midpoint is nearer still) */
+        continue;
+      }
+      k_check = last + 1;
+    }
     float log1m;
     if (VC_IS_LABELS(g->p)) {
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
@@ -571,6 +591,9 @@ static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float
   const ulong n = (ulong)ceil((t1 - t0) / step);
   uint count = 1;
   int found = 0;
+  ulong j_check = 1;  /* skipping: the next sample whose block is looked up */
+  const float3 inv_dq = 1.0f / dq;
+  const float inv_step = 1.0f / step, margin = vol_skip_margin(g);
   for (ulong j = 1; j <= n; ++j) {
     const float t_j = fmin(t0 + (float)j * step, t1);
     const float f_j = vol_sample(g VC_IMG, q0 + t_j * dq);
@@ -593,6 +616,20 @@ static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float
     }
     t_prev = t_j;
     f_prev = f_j;
+    /* Skipping (model section 6): in a block whose values stay on one side of the iso value,
+     * samples j + 1 .. last are on f_j's side: no crossing among them; the march resumes from
+     * the last one, taken as the next bracket's start */
+    if (VC_SKIP_IN_RAY(g->p) && j >= j_check && j < n) {
+      int one_side;
+      const ulong last = vol_block_span(g, q0, dq, inv_dq, q0 + t_j * dq, t0, 0.0f, inv_step, j, margin, &one_side);
+      if (one_side && last > j) {
+        j = min(last, n);
+        t_prev = fmin(t0 + (float)j * step, t1);
+        f_prev = vol_sample(g VC_IMG, q0 + t_prev * dq);
+        ++count;
+      }
+      j_check = last + 1;
+    }
   }
   if (samples) *samples += count;
   return found;
@@ -912,7 +949,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   ulong k_check = 0;  /* skipping along the ray: the next sample whose block is looked up */
   const float3 inv_dq = 1.0f / dq;
   const float inv_step = 1.0f / step;
-  const float skip_margin = 1e-3f + 1e-6f * fmax(g->q_max.x, fmax(g->q_max.y, g->q_max.z));
+  const float skip_margin = vol_skip_margin(g);
   for (; k < k_end; ++k) {
     const float t_mid = t_in + ((float)k + j) * step;
     if (VC_SKIP_IN_RAY(p) && k >= k_check) {
@@ -1230,7 +1267,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   int8 k = vload8(0, kb);
   int8 active = (k < k_end) & (vload8(0, live) != 0);
   int kc[VC_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};  /* skipping along the ray: each lane's next block test */
-  const float skip_margin = 1e-3f + 1e-6f * fmax(g.q_max.x, fmax(g.q_max.y, g.q_max.z));
+  const float skip_margin = vol_skip_margin(&g);
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
   float8 depth = (float8)(INFINITY);
   int8 samples = (int8)(0);

@@ -178,7 +178,7 @@ TEST_CASE("OpenCL error codes translate to their symbolic names") {
 }
 #endif
 
-TEST_CASE("empty-space skipping changes no bit of the image or the depth, and takes fewer samples") {
+TEST_CASE("empty-space skipping changes no bit of the image or the depth, and takes fewer samples (composite, shadow and isosurface rays)") {
   // Scenes with transparent regions under every filter and both transfer-function kinds:
   // each rendered with skipping off and with blocks of 2, 8 and 32 voxels
   const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
@@ -201,6 +201,15 @@ TEST_CASE("empty-space skipping changes no bit of the image or the depth, and ta
       {"gaussian uint16 half left", "{" + blob + R"(, "camera": {"width": 40, "height": 30},
           "render": {"storage": "half", "quadrature": "left", "step": 0.4}})"},
       {"gaussian image sampler", "{" + blob + R"(, "camera": {"width": 30, "height": 30}, "render": {"sampler": "image"}})"},
+      // Shadow rays through transparent blocks (tabulated points), and isosurface searches
+      // (primary, shadow and Whitted rays) past blocks that hold no crossing
+      {"ml trilinear shaded shadows", "{" + ml + R"(, "lights": [{"position": [60, -20, 50], "intensity": 3000}],
+          "camera": {"width": 30, "height": 28}, "render": {"step": 0.6, "shadows": true, "shadow_step": 0.8}})"},
+      {"ml isosurface whitted shadows", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "material": {"ks": 0.4, "kt": 0.3}, "camera": {"width": 30, "height": 30},
+          "render": {"mode": "isosurface", "iso_value": 0.55, "max_depth": 2, "shadows": true, "step": 0.4}})"},
+      {"ml isosurface catmull-rom", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [1, 0.2, -0.5]}],
+          "camera": {"width": 28, "height": 26}, "render": {"mode": "isosurface", "iso_value": 0.7, "interpolation": "catmull-rom", "step": 0.5}})"},
       // A hard edge: transparent space right against voxels of opacity 0.9
       {"sphere edge", R"({"volume": {"generator": "sphere", "dims": [50, 50, 50], "dtype": "uint8", "value": 200},
           "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.8, 0.5, 0.9]]},

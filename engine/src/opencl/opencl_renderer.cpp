@@ -358,6 +358,22 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, con
     return flags;
   }
   const bool catmull_rom = scene.render.interpolation == Interpolation::catmull_rom;
+  if (scene.render.mode == RenderMode::isosurface) {
+    // Isosurfaces: 1 where every sample of the block lies on one side of the iso value, so no
+    // crossing can be found there (the ranges widened as below)
+    const double iso = scene.render.iso_value;
+    for (std::size_t b = 0; b < flags.size(); ++b) {
+      double lo = r.lo[b], hi = r.hi[b];
+      if (catmull_rom) {
+        const double spread = hi - lo;
+        lo -= 0.5 * spread;
+        hi += 0.5 * spread;
+      }
+      const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo) + std::abs(iso));
+      flags[b] = hi + slack < iso || lo - slack > iso ? 1 : 0;
+    }
+    return flags;
+  }
   // Tabulated classification (model 5(d)): full steps read the table, so a block is also
   // transparent only if no node its values can reach with a nonzero weight has opacity:
   // nodes floor(q) to ceil(q) of the node coordinates q of [lo, hi], widened by more than the
@@ -392,10 +408,13 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, con
 }
 
 // Skipping applies to composite rays with post-classification (a pre-integrated segment
-// spans two samples, so one transparent end says nothing about the segment)
+// spans two samples, so one transparent end says nothing about the segment), their shadow
+// rays, and isosurface searches (primary, shadow and Whitted rays)
 bool skipping(const Scene& scene) {
   const RenderSettings& r = scene.render;
-  return r.empty_space_block > 0 && r.mode == RenderMode::composite && r.classification == Classification::post;
+  if (r.empty_space_block <= 0) return false;
+  return (r.mode == RenderMode::composite && r.classification == Classification::post) ||
+         r.mode == RenderMode::isosurface;
 }
 
 // Whether rays also test the blocks they cross, beyond clipping to the box of the
@@ -527,9 +546,11 @@ class OpenClRenderer final : public Renderer {
               ++inside;
               transparent += empty[std::size_t(i + block_ranges_.nx * (jj + block_ranges_.ny * k))];
             }
-      const bool along = options_.skip_along_rays < 0 ? skip_in_ray(scene, double(transparent) / double(inside))
+      // (isosurface searches test blocks along every ray: most blocks hold no crossing)
+      const bool iso = scene.render.mode == RenderMode::isosurface;
+      const bool along = options_.skip_along_rays < 0 ? iso || skip_in_ray(scene, double(transparent) / double(inside))
                                                       : options_.skip_along_rays > 0;
-      params.skip_in_ray = any && along ? 1 : 0;
+      params.skip_in_ray = (any || iso) && along ? 1 : 0;
     }
     // Precomputed gradients (model 7): made and uploaded once per upload
     if (uses_precomputed_gradients(scene)) {
