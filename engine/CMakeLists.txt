@@ -19,6 +19,7 @@ add_library(volcast_engine STATIC
   src/preintegration.cpp
   src/transfer_table.cpp
   src/gradient_volume.cpp
+  src/block_distance.cpp
   src/render_common.cpp
   src/sampled_volume.cpp
   src/renderer.cpp

@@ -719,18 +719,22 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
 
 /* Empty-space skipping (model section 6): the block of the sample at q, whether the host
  * found it transparent for this transfer function (every value a sample there can take has
- * opacity 0), and the index of the last sample k' >= k that surely lies in it: its position
- * t_in + (k' + j) step is before the ray's exit from the block shrunk by `margin`, larger
- * than the rounding of q (whose operands are up to the longest axis in size). Samples k .. k' of a transparent block contribute exactly nothing,
- * so skipping them changes no bit of the image; in any other block they are all taken
- * without looking at the flags again. */
+ * opacity 0; the flag is the chessboard distance d in blocks to the nearest block that is
+ * not, so every block within d - 1 of it is transparent too), and the index of the last
+ * sample k' >= k that surely lies in the block (d = 0) or in the cube of blocks within d - 1
+ * (d > 0): its position t_in + (k' + j) step is before the ray's exit from that box shrunk
+ * by `margin`, larger than the rounding of q (whose operands are up to the longest axis in
+ * size). Samples k .. k' of a transparent cube contribute exactly nothing, so skipping them
+ * changes no bit of the image; in any other block they are all taken without looking at
+ * the flags again. */
 static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_dq, float3 q, float t_in, float j,
                             float inv_step, ulong k, float margin, int* empty) {
   const int shift = g->p->skip_shift;
   const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> shift;
-  *empty = g->empty_blocks[b.x + g->p->skip_blocks_x * (b.y + g->p->skip_blocks_y * b.z)];
-  const float side = (float)(1 << shift);
-  const float3 lo = convert_float3(b) * side, hi = lo + side;
+  const int d = g->empty_blocks[b.x + g->p->skip_blocks_x * (b.y + g->p->skip_blocks_y * b.z)];
+  *empty = d > 0;
+  const float side = (float)(1 << shift), reach = (float)max(d - 1, 0) * side;
+  const float3 lo = convert_float3(b) * side - reach, hi = convert_float3(b) * side + side + reach;
   const float3 bound = select(lo + margin, hi - margin, dq > 0.0f);
   const float3 t_axis = select((bound - q0) * inv_dq, (float3)(INFINITY), dq == 0.0f);
   const float t_exit = fmin(t_axis.x, fmin(t_axis.y, t_axis.z));

@@ -23,6 +23,7 @@
 #include "render_common.h"
 #include "sampled_volume.h"
 #include "transfer_table.h"
+#include "block_distance.h"
 #include "gradient_volume.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
@@ -551,6 +552,9 @@ class OpenClRenderer final : public Renderer {
       const bool along = options_.skip_along_rays < 0 ? iso || skip_in_ray(scene, double(transparent) / double(inside))
                                                       : options_.skip_along_rays > 0;
       params.skip_in_ray = (any || iso) && along ? 1 : 0;
+      // Along the ray the flags are distances: a ray in a transparent block leaps the cube of
+      // transparent blocks around it (model section 6)
+      if (params.skip_in_ray) empty = chessboard_distances(empty, block_ranges_.nx, block_ranges_.ny, block_ranges_.nz);
     }
     // Precomputed gradients (model 7): made and uploaded once per upload
     if (uses_precomputed_gradients(scene)) {

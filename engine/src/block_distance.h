@@ -1,0 +1,18 @@
+// Empty-space skipping's distances (docs/model.md section 6): for each block of a grid, the
+// chessboard (L-infinity) distance in blocks to the nearest block that is not transparent.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace volcast {
+
+// `transparent` holds nx ny nz flags, x fastest (nonzero: every sample of the block is
+// transparent). Returns per block 0 where it is not transparent, else the chessboard distance
+// to the nearest such block (every block within distance - 1 is transparent too), capped at
+// `cap`; `cap` where no block is non-transparent. Two raster passes over the 26 neighbours
+// with unit weights (exact for this metric).
+std::vector<std::uint8_t> chessboard_distances(const std::vector<std::uint8_t>& transparent, std::uint64_t nx,
+                                               std::uint64_t ny, std::uint64_t nz, std::uint8_t cap = 255);
+
+}  // namespace volcast
