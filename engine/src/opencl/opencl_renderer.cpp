@@ -315,26 +315,29 @@ BlockRanges block_ranges(const Volume& v, int side) {
 // per frame, asked once per block.
 class TransparencyTest {
  public:
-  explicit TransparencyTest(const TransferFunction& tf) : points_(tf.points()) {
-    // The control points as the kernel gets them: rounded to float, values below float's
-    // normal range as 0 (a device may flush them)
-    for (ControlPoint& p : points_) {
-      const float f = float(p.value);
-      p.value = std::abs(f) < std::numeric_limits<float>::min() ? 0.0 : double(f);
-    }
-    classify_.emplace(TransferFunction::from_points(points_, tf.opacity_unit_distance()));
-  }
+  explicit TransparencyTest(const TransferFunction& tf)
+      : points_(as_kernel_gets(tf.points())),
+        classify_(TransferFunction::from_points(points_, tf.opacity_unit_distance())) {}
   bool transparent_on(double lo, double hi) const {
     // The model's classification (the oracle's) of those points
-    if ((*classify_)(lo).opacity > 0 || (*classify_)(hi).opacity > 0) return false;
+    if (classify_(lo).opacity > 0 || classify_(hi).opacity > 0) return false;
     for (const ControlPoint& p : points_)
       if (p.value >= lo && p.value <= hi && p.rgba.a > 0) return false;
     return true;
   }
 
  private:
+  // The control points as the kernel gets them: rounded to float, values below float's
+  // normal range as 0 (a device may flush them)
+  static std::vector<ControlPoint> as_kernel_gets(std::vector<ControlPoint> points) {
+    for (ControlPoint& p : points) {
+      const float f = float(p.value);
+      p.value = std::abs(f) < std::numeric_limits<float>::min() ? 0.0 : double(f);
+    }
+    return points;
+  }
   std::vector<ControlPoint> points_;
-  std::optional<reference::PointsClassifier<double>> classify_;
+  reference::PointsClassifier<double> classify_;
 };
 
 // 1 for the blocks in which every sample is transparent under this transfer function. The
