@@ -219,6 +219,10 @@ TEST_CASE("transfer function errors name the entry") {
 TEST_CASE("invalid JSON names the byte offset") {
   expect_error("{\"camera\": {\"width\": 64,}}", {"invalid JSON at byte"});
   expect_error("", {"invalid JSON"});
+  // A number beyond double's range is an input error naming the file and the number (the
+  // scene fuzzer's finding: it escaped as nlohmann's out_of_range)
+  expect_error(R"({"render": {"step": 1e400}})", {"invalid JSON", "1e400", "1.8e308"});
+  expect_error("1E111311ht\":", {"invalid JSON"});
 }
 
 TEST_CASE("load_scene names the missing scene file") {

@@ -545,6 +545,9 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   } catch (const json::parse_error& e) {
     // nlohmann's message names the byte; keep it, and the file
     throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  } catch (const json::out_of_range& e) {
+    // A number beyond double's range (1e400): the message quotes the number
+    throw InputError(name + ": invalid JSON: " + e.what() + " (numbers must lie within +-1.8e308)");
   }
   const Where top{name, ""};
   require_object(root, top);
