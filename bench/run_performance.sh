@@ -18,10 +18,16 @@ mkdir -p bench/results
   echo "## volcast against VTK (bench/run_vtk_compare.sh)"
   bench/run_vtk_compare.sh "$build" 2>/dev/null
   echo
+  echo "## Where volcast's time goes (bench/time_split.py)"
+  /usr/bin/python3 bench/time_split.py "$build/vtk_compare"
+  echo
+  echo "## The transfer table and precomputed gradients on the scans (bench/run_knob_diffs.sh)"
+  bench/run_knob_diffs.sh "$build"
+  echo
   echo "## Frame times (volcast_bench_render)"
   "$build/bench/volcast_bench_render" --sizes 512,1024
   bench/fetch_scan.sh "$build" >&2
-  "$build/bench/volcast_bench_render" --sizes 512,1024 --backends scalar,opencl,opencl-noskip --scene "$build/scan/ch2bet.json"
+  "$build/bench/volcast_bench_render" --sizes 512,1024 --backends scalar,opencl,opencl-noskip,opencl-nopackets,opencl-exact --scene "$build/scan/ch2bet.json"
   echo
   echo "## The cost of each feature (volcast_bench_features)"
   "$build/bench/volcast_bench_features" --runs 5 --scalar
