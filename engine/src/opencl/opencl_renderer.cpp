@@ -345,6 +345,12 @@ class TransparencyTest {
 // voxels: Catmull-Rom's negative weights (the tensor weights' positive sum is below 1.5, so
 // values stay within half the block's spread beyond it), and a relative 1e-5 for rounding
 // (of the sample and of the control points to float).
+// The values a sample in block b can take: its voxels' range, for Catmull-Rom widened by half
+// its spread on each side (the tensor weights' positive sum is below 1.5)
+std::pair<double, double> sample_interval(const BlockRanges& r, std::size_t b, bool catmull_rom) {
+  return sample_range({r.lo[b], r.hi[b]}, catmull_rom);
+}
+
 std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table) {
   std::vector<cl_uchar> flags(r.lo.size(), 0);
   if (scene.transfer.kind() == TransferFunction::Kind::labels) {
@@ -367,12 +373,7 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, con
     // crossing can be found there (the ranges widened as below)
     const double iso = scene.render.iso_value;
     for (std::size_t b = 0; b < flags.size(); ++b) {
-      double lo = r.lo[b], hi = r.hi[b];
-      if (catmull_rom) {
-        const double spread = hi - lo;
-        lo -= 0.5 * spread;
-        hi += 0.5 * spread;
-      }
+      const auto [lo, hi] = sample_interval(r, b, catmull_rom);
       const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo) + std::abs(iso));
       flags[b] = hi + slack < iso || lo - slack > iso ? 1 : 0;
     }
@@ -399,12 +400,7 @@ std::vector<cl_uchar> empty_blocks(const BlockRanges& r, const Scene& scene, con
   };
   const TransparencyTest test(scene.transfer);
   for (std::size_t b = 0; b < flags.size(); ++b) {
-    double lo = r.lo[b], hi = r.hi[b];
-    if (catmull_rom) {
-      const double spread = hi - lo;
-      lo -= 0.5 * spread;
-      hi += 0.5 * spread;
-    }
+    const auto [lo, hi] = sample_interval(r, b, catmull_rom);
     const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
     flags[b] = test.transparent_on(lo - slack, hi + slack) && table_transparent(lo - slack, hi + slack) ? 1 : 0;
   }
