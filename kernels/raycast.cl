@@ -1229,6 +1229,31 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   *cb = select(*cb, mix(*cb, outb, w), lit);
 }
 
+/* vol_block_span for 8 lanes: each lane's sample at q (its ray q0 + t dq), the chessboard
+ * distance of its block (a gather of the flags), and the last sample in the block or cube */
+static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z, float8 dqx, float8 dqy, float8 dqz,
+                            float8 qx, float8 qy, float8 qz, float8 t_in, float8 j, int8 k, float margin, int8* empty) {
+  const int shift = g->p->skip_shift;
+  const int8 bx = convert_int8(clamp(qx, 0.0f, g->q_max.x)) >> shift;
+  const int8 by = convert_int8(clamp(qy, 0.0f, g->q_max.y)) >> shift;
+  const int8 bz = convert_int8(clamp(qz, 0.0f, g->q_max.z)) >> shift;
+  const int8 i = bx + g->p->skip_blocks_x * (by + g->p->skip_blocks_y * bz);
+  __global const uchar* f = g->empty_blocks;
+  const int8 d = (int8)(f[i.s0], f[i.s1], f[i.s2], f[i.s3], f[i.s4], f[i.s5], f[i.s6], f[i.s7]);
+  *empty = d > 0;
+  const float side = (float)(1 << shift);
+  const float8 reach = convert_float8(max(d - 1, 0)) * side;
+  const float8 lox = convert_float8(bx) * side - reach, hix = convert_float8(bx) * side + side + reach;
+  const float8 loy = convert_float8(by) * side - reach, hiy = convert_float8(by) * side + side + reach;
+  const float8 loz = convert_float8(bz) * side - reach, hiz = convert_float8(bz) * side + side + reach;
+  const float8 tx = select((select(lox + margin, hix - margin, dqx > 0.0f) - q0x) * (1.0f / dqx), (float8)(INFINITY), dqx == 0.0f);
+  const float8 ty = select((select(loy + margin, hiy - margin, dqy > 0.0f) - q0y) * (1.0f / dqy), (float8)(INFINITY), dqy == 0.0f);
+  const float8 tz = select((select(loz + margin, hiz - margin, dqz > 0.0f) - q0z) * (1.0f / dqz), (float8)(INFINITY), dqz == 0.0f);
+  const float8 t_exit = fmin(tx, fmin(ty, tz));
+  const float8 last = floor((t_exit - t_in) * (1.0f / g->p->step) - j);
+  return select(k, convert_int8_sat(last), last > convert_float8(k));
+}
+
 /* Lane K of the ray arrays as a float3 */
 #define VC_F3(x, y, z, K) ((float3)((x)[K], (y)[K], (z)[K]))
 
@@ -1270,7 +1295,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const int8 k_end = vload8(0, ke);
   int8 k = vload8(0, kb);
   int8 active = (k < k_end) & (vload8(0, live) != 0);
-  int kc[VC_LANES] = {0, 0, 0, 0, 0, 0, 0, 0};  /* skipping along the ray: each lane's next block test */
+  int8 kc = (int8)(0);  /* skipping along the ray: each lane's next block test */
   const float skip_margin = vol_skip_margin(&g);
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
   float8 depth = (float8)(INFINITY);
@@ -1278,28 +1303,22 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
 
   /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
   while (any(active)) {
-    if (VC_SKIP_IN_RAY(p) && any(active & (k >= vload8(0, kc)))) {
-      /* Lanes entering a block test it as vol_composite_ray does: a transparent block moves
-       * the lane past its last sample there (at most to its end), tested again at the next */
-      int ks[VC_LANES], on[VC_LANES];
-      vstore8(k, 0, ks), vstore8(active, 0, on);
-      for (int l = 0; l < VC_LANES; ++l) {
-        const float3 q0 = VC_F3(q0x, q0y, q0z, l), dq = VC_F3(dqx, dqy, dqz, l);
-        while (on[l] && ks[l] >= kc[l]) {
-          const float t_mid = tin[l] + ((float)ks[l] + js[l]) * step;
-          int empty;
-          const ulong last = vol_block_span(&g, q0, dq, 1.0f / dq, q0 + t_mid * dq, tin[l], js[l], 1.0f / step,
-                                            (ulong)ks[l], skip_margin, &empty);
-          if (!empty) {
-            kc[l] = (int)last + 1;
-            break;
-          }
-          ks[l] = (int)min(last, (ulong)(ke[l] - 1)) + 1;
-          on[l] = ks[l] < ke[l];
-        }
+    if (VC_SKIP_IN_RAY(p)) {
+      /* Lanes entering a block test it as vol_composite_ray does, all at once: a transparent
+       * block (or cube) moves the lane past its last sample there (at most to its end), where
+       * it is tested again */
+      int8 need = active & (k >= kc);
+      while (any(need)) {
+        const float8 tm = vtin + (convert_float8(k) + vj) * step;
+        int8 empty;
+        const int8 last = vol_block_span8(&g, vq0x, vq0y, vq0z, vdqx, vdqy, vdqz, vq0x + tm * vdqx, vq0y + tm * vdqy,
+                                          vq0z + tm * vdqz, vtin, vj, k, skip_margin, &empty);
+        const int8 jump = need & empty;
+        kc = select(kc, last + 1, need & ~empty);
+        k = select(k, min(last, k_end - 1) + 1, jump);
+        active = active & (k < k_end);
+        need = jump & active;
       }
-      k = vload8(0, ks);
-      active = vload8(0, on) != 0;
       if (!any(active)) break;
     }
     const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
