@@ -187,19 +187,28 @@ static int vol_label_row_on_chord(const vc_grid* g, float3 q) {
 #endif
 }
 
+/* The trilinear cell of a clamped voxel coordinate q: its origin floor(q), kept below the
+ * last voxel so the +1 neighbour exists (on an axis of one voxel q = 0 and both neighbours
+ * are voxel 0), the fraction f within it, and the two indices per axis (y and z scaled by
+ * the row and slice) */
+static void vol_trilinear_cell(const vc_grid* g, float3 q, float3* f, vc_index* x0, vc_index* y0, vc_index* z0,
+                               vc_index* x1, vc_index* y1, vc_index* z1) {
+  const float3 c0 = fmin(floor(q), g->cell_max);
+  *f = q - c0;
+  const float3 c1 = fmin(c0 + 1.0f, g->q_max);
+  *x0 = (vc_index)c0.x, *y0 = (vc_index)c0.y * g->nx, *z0 = (vc_index)c0.z * g->nxy;
+  *x1 = (vc_index)c1.x, *y1 = (vc_index)c1.y * g->nx, *z1 = (vc_index)c1.z * g->nxy;
+}
+
 static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
 #if VC_IMAGE
   /* Hardware linear filtering: texel i's centre is at i + 0.5 */
   return read_imagef(img, vc_linear, (float4)(q + 0.5f, 0.0f)).x * g->p->image_scale;
 #else
-  /* Cell origin: floor(q), kept below the last voxel so the +1 neighbour exists; on an
-   * axis of one voxel q = 0 and both neighbours are voxel 0 */
-  const float3 c0 = fmin(floor(q), g->cell_max);
-  const float3 f = q - c0;
-  const float3 c1 = fmin(c0 + 1.0f, g->q_max);
-  const vc_index x0 = (vc_index)c0.x, y0 = (vc_index)c0.y * g->nx, z0 = (vc_index)c0.z * g->nxy;
-  const vc_index x1 = (vc_index)c1.x, y1 = (vc_index)c1.y * g->nx, z1 = (vc_index)c1.z * g->nxy;
+  float3 f;
+  vc_index x0, y0, z0, x1, y1, z1;
+  vol_trilinear_cell(g, q, &f, &x0, &y0, &z0, &x1, &y1, &z1);
   __global const vc_voxel* d = g->data;
   const float v000 = vc_load(d, x0 + y0 + z0), v100 = vc_load(d, x1 + y0 + z0);
   const float v010 = vc_load(d, x0 + y1 + z0), v110 = vc_load(d, x1 + y1 + z0);
@@ -404,12 +413,9 @@ static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_
  * q as vol_sample_trilinear interpolates the voxels, times 1 / (2 s) per spacing; equal to
  * the central differences of the trilinear field one voxel apart (model 7) */
 static float3 vol_gradient_precomputed(const vc_grid* g, float3 q_in) {
-  const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
-  const float3 c0 = fmin(floor(q), g->cell_max);
-  const float3 f = q - c0;
-  const float3 c1 = fmin(c0 + 1.0f, g->q_max);
-  const vc_index x0 = (vc_index)c0.x, y0 = (vc_index)c0.y * g->nx, z0 = (vc_index)c0.z * g->nxy;
-  const vc_index x1 = (vc_index)c1.x, y1 = (vc_index)c1.y * g->nx, z1 = (vc_index)c1.z * g->nxy;
+  float3 f;
+  vc_index x0, y0, z0, x1, y1, z1;
+  vol_trilinear_cell(g, clamp(q_in, (float3)(0.0f), g->q_max), &f, &x0, &y0, &z0, &x1, &y1, &z1);
   __global const half* d = g->gradients;
   const float4 v000 = vload_half4(x0 + y0 + z0, d), v100 = vload_half4(x1 + y0 + z0, d);
   const float4 v010 = vload_half4(x0 + y1 + z0, d), v110 = vload_half4(x1 + y1 + z0, d);
