@@ -48,6 +48,12 @@ std::vector<int> devices_under_test() {
   return out;
 }
 
+// Marschner-Lobb 41^3 under a transfer function transparent below 0.5: transparent space
+// (for skipping) beside translucent and denser shells (the JSON keys of volume and transfer)
+const char* const kMarschnerLobbWithSpace = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+      "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
+                   "opacity_unit_distance": 4})";
+
 }  // namespace
 
 TEST_CASE("every OpenCL device renders the portability suite within tolerance of the oracle") {
@@ -181,9 +187,7 @@ TEST_CASE("OpenCL error codes translate to their symbolic names") {
 TEST_CASE("empty-space skipping changes no bit of the image or the depth, and takes fewer samples (composite, shadow and isosurface rays)") {
   // Scenes with transparent regions under every filter and both transfer-function kinds:
   // each rendered with skipping off and with blocks of 2, 8 and 32 voxels
-  const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
-      "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
-                   "opacity_unit_distance": 4})";
+  const std::string ml = kMarschnerLobbWithSpace;
   const std::string blob = R"("volume": {"generator": "gaussian", "dims": [40, 36, 44], "dtype": "uint16", "spacing": [1, 1.2, 0.9]},
       "transfer": {"points": [[0, 0, 0, 0, 0], [0.3, 0, 0, 0, 0], [0.31, 0.2, 0.5, 1, 0.1], [1, 1, 0.2, 0.1, 0.6]]})";
   const std::vector<std::pair<std::string, std::string>> scenes = {
@@ -325,9 +329,7 @@ TEST_CASE("review findings: skipping along a very long axis stays exact for tric
 }
 
 TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample for sample") {
-  const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
-      "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
-                   "opacity_unit_distance": 4})";
+  const std::string ml = kMarschnerLobbWithSpace;
   // Widths that are not multiples of 8 leave lanes of the last packet of a row without a pixel
   const std::vector<std::pair<std::string, std::string>> scenes = {
       {"paper labels", R"({"volume": {"generator": "paper", "dims": [64, 64, 64]}, "camera": {"width": 45, "height": 40}})"},
