@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <new>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <sys/stat.h>
 
+#include "io/image_files.h"
+#include "io/output_files.h"
 #include "io/volume_io.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
@@ -133,8 +136,11 @@ int run_render(const RenderArgs& a) {
   if (a.transfer_table) scene.render.transfer_table = *a.transfer_table;
   scene.camera.validate("--size/camera");
   scene.render.validate("--step/render");
-  check_output_dir(a.output, "-o");
-  if (!a.png.empty()) check_output_dir(a.png, "--png");
+  // Every output checked before rendering: the EXR and PNG are one transaction, and neither
+  // may be one of the files the scene was read from (io/output_files.h)
+  std::vector<io::OutputSpec> outputs{{a.output, "-o"}};
+  if (!a.png.empty()) outputs.push_back({a.png, "--png"});
+  io::OutputFiles files(outputs, scene.inputs);
 
   std::string note;
   OpenClOptions cl_options;
@@ -144,8 +150,12 @@ int run_render(const RenderArgs& a) {
   ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
   RenderResult result = renderer->render(scene, [&](double f) { bar.update(f); });
   bar.finish();
-  write_exr(result.image, a.output, a.half ? ExrPixelType::half : ExrPixelType::float32);
-  if (!a.png.empty()) write_png(result.image, a.png, scene.render.background);
+  files.write(0, [&](const std::string& temp) {
+    io::write_exr_file(result.image, a.output, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
+  });
+  if (!a.png.empty())
+    files.write(1, [&](const std::string& temp) { io::write_png_file(result.image, a.png, temp, scene.render.background); });
+  files.commit();
   if (!a.quiet) {
     const double rate = result.stats.seconds > 0 ? double(result.stats.samples) / result.stats.seconds : 0.0;
     char opencl[96] = "";
@@ -160,10 +170,12 @@ int run_render(const RenderArgs& a) {
 }
 
 int run_convert(const std::string& in, const std::string& out) {
-  if (in == out) throw InputError("convert: the output '" + out + "' is the input");
+  // (the outputs checked before the read as well, so a bad one fails before a long read)
+  io::OutputFiles early({{out, "output"}}, {in});
   const Scene s = load_scene(in);
   for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
-  for (const std::string& written : io::write_volume_file(*s.volume, out)) std::cerr << "volcast: wrote " << written << "\n";
+  for (const std::string& written : io::write_volume_file(*s.volume, out, s.inputs))
+    std::cerr << "volcast: wrote " << written << "\n";
   return 0;
 }
 
@@ -249,6 +261,9 @@ int run_diff(const std::string& a, const std::string& b, std::optional<double> m
   const Image image_b = read_exr(b);
   const ImageDiff d = diff_images(image_a, image_b);
   std::printf("max_abs %.9g\nrmse %.9g\npsnr %.3f dB\n", d.max_abs, d.rmse, d.psnr);
+  if (d.non_finite > 0)
+    std::printf("non-finite %llu channels are NaN or an infinity in one image only\n",
+                static_cast<unsigned long long>(d.non_finite));
   if (max_abs && !(d.max_abs <= *max_abs)) {
     std::printf("FAIL: max_abs %.9g exceeds --max-abs %.9g\n", d.max_abs, *max_abs);
     return 3;
@@ -316,7 +331,7 @@ int main(int argc, char** argv) {
   RenderArgs r;
   auto* render = app.add_subcommand("render", "render a scene (the built-in paper scene without one) to EXR");
   render->add_option("scene", r.scene_path,
-                     "scene JSON file, or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) rendered with defaults");
+                     "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) rendered with defaults");
   render->add_option("-o,--output", r.output, "output EXR (default volcast.exr)");
   render->add_option("--png", r.png, "also write an 8-bit sRGB PNG preview");
   render->add_option("--backend", r.backend, "auto | scalar | opencl (default auto)");
@@ -347,7 +362,7 @@ int main(int argc, char** argv) {
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;
   auto* info = app.add_subcommand("info", "print what a scene resolves to, without rendering");
-  info->add_option("scene", info_path, "scene JSON file, or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice)")
+  info->add_option("scene", info_path, "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice)")
       ->required();
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;
@@ -391,6 +406,10 @@ int main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::cerr << "volcast: error: " << e.what() << "\n";
     return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "volcast: error: out of memory: an allocation failed although the memory check passed (the machine's "
+                 "free memory changed, or a limit volcast does not see); nothing was written\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "volcast: error: " << e.what() << "\n";
     return 2;

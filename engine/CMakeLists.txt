@@ -4,7 +4,7 @@ add_library(volcast_engine STATIC
   src/check/portability.cpp
   src/generators.cpp
   src/image.cpp
-  src/io/atomic_file.cpp
+  src/io/output_files.cpp
   src/io/dicom.cpp
   src/io/exr.cpp
   src/io/metaimage.cpp

@@ -345,6 +345,6 @@ TEST_CASE("a DICOM series larger than the memory budget is refused before its vo
   const std::string msg = error_of(ct5n);
   unsetenv("VOLCAST_MAX_MEMORY_BYTES");
   INFO(msg);
-  CHECK(msg.find("DICOM series '" + ct5n + "': the volume needs 7680 bytes") != std::string::npos);
+  CHECK(msg.find("DICOM series '" + ct5n + "': needs 7680 bytes") != std::string::npos);
   CHECK(msg.find("5000 bytes (") != std::string::npos);
 }

@@ -121,12 +121,10 @@ TEST_CASE("extremes: a step longer than the chord and chords that are not whole 
 TEST_CASE("extremes: opacity exactly 1 stops at the first segment at steps down to 1e-9; exactly 0 adds nothing") {
   Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {0.25, 0.5, 0.75, 1.0});
   s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
-  // Step 1e-9: the double oracle renders it (1.4e10 potential segments, one taken); float
-  // renderers refuse with a clear error, since they place at most 2^24 segments exactly
+  // Step 1e-9 (1.4e10 potential segments): every renderer refuses with a clear error, the
+  // double oracle too (issue 19: the same 2^24 segments per ray everywhere, not hours)
   s.render.step = 1e-9;
-  const Image tiny = test::render_scalar(s).image;
-  CHECK(tiny.pixel(0, 0)[0] == 0.25f);
-  CHECK(tiny.pixel(0, 0)[3] == 1.0f);
+  CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("2^24"), InputError);
   s.render.precision = Precision::float32;
   CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("2^24"), InputError);
   for (const DeviceInfo& d : list_devices()) {

@@ -67,8 +67,9 @@ TEST_CASE("a failed EXR write leaves an existing file untouched and no temporary
   // An empty image cannot be written
   CHECK_THROWS_AS(write_exr(Image(), path), RuntimeError);
   CHECK(test::read_file(path) == "precious");
-  // A directory that cannot be written (a file in the way)
-  CHECK_THROWS_AS(write_exr(sample_image(), dir.file("keep.exr/sub.exr")), RuntimeError);
+  // A directory that cannot be written (a file in the way): refused before writing
+  CHECK_THROWS_WITH_AS(write_exr(sample_image(), dir.file("keep.exr/sub.exr")), doctest::Contains("Not a directory"),
+                       InputError);
   CHECK(test::read_file(path) == "precious");
   // Only the one file is in the directory: no temporary left over
   const std::string listing = dir.file("listing");

@@ -1,13 +1,16 @@
 // Scene checks and image metadata shared by the backends.
 #include "render_common.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "format.h"
+#include "gradient_volume.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -52,11 +55,9 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   // Segments per ray: the longest chord is the box diagonal
   const Vec3d extent = v.box_hi() - v.box_lo();
   const double diagonal = std::hypot(extent.x, extent.y, extent.z);
-  const double limit = float_arithmetic ? kMaxFloatSegmentsPerRay : kMaxSegmentsPerRay;
-  const char* why = float_arithmetic
-                        ? " segments; float renderers (OpenCL, precision float) place at most 2^24 = 16777216 exactly: "
-                          "use a larger step, or the scalar renderer in double"
-                        : " segments";
+  const double limit = kMaxSegmentsPerRay;
+  const char* why = " segments; volcast renders at most 2^24 = 16777216 per ray (float renderers place no more "
+                    "exactly, and the double oracle would take hours): use a larger step";
   for (auto [key, step] : {std::pair<const char*, double>{"render.step", scene.render.step},
                            {"render.shadow_step", scene.shadow_step()}})
     if (diagonal / step > limit)
@@ -101,6 +102,43 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   in_float_range("render.shadow_step", scene.shadow_step());
   in_float_range("transfer.opacity_unit_distance", scene.transfer.opacity_unit_distance());
   if (scene.camera.projection == Projection::orthographic) in_float_range("camera.view_height", scene.camera.view_height);
+}
+
+void check_frame_memory(const Scene& scene, bool device_copies) {
+  const std::uint64_t pixels = std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height);
+  const std::uint64_t copies = device_copies ? 2 : 1;
+  std::uint64_t bytes = copies * 20 * pixels;
+  if (uses_precomputed_gradients(scene)) bytes += copies * 8 * scene.volume->voxel_count();
+  if (device_copies) bytes += scene.volume->size_bytes();
+  check_fits_in_memory(bytes, "the frame (a " + std::to_string(scene.camera.width) + "x" +
+                                  std::to_string(scene.camera.height) + " image" +
+                                  (uses_precomputed_gradients(scene) ? ", precomputed gradients" : "") +
+                                  (device_copies ? " and the device's copies" : "") + ")");
+}
+
+void check_finite_image(const Image& image, const std::string& renderer) {
+  const std::vector<float>& rgba = image.rgba();
+  const std::vector<float>& depth = image.depth();
+  std::uint64_t bad = 0;
+  std::size_t first = 0;
+  std::string first_what;
+  for (std::size_t i = 0; i < rgba.size(); ++i)
+    if (!std::isfinite(rgba[i]) && bad++ == 0) {
+      first = i / 4;
+      first_what = std::string("RGBA"[i % 4], 1) + " = " + num(double(rgba[i]));
+    }
+  for (std::size_t i = 0; i < depth.size(); ++i)
+    if (std::isnan(depth[i]) && bad++ == 0) {
+      first = i;
+      first_what = "Z = nan";
+    }
+  if (bad == 0) return;
+  const std::size_t w = std::size_t(std::max(image.width(), 1));
+  throw RuntimeError("the " + renderer + " renderer produced " + std::to_string(bad) +
+                     " non-finite values (NaN or infinity); the first at pixel (" + std::to_string(first % w) + ", " +
+                     std::to_string(first / w) + "), " + first_what +
+                     ". Nothing was written: the scene holds values beyond what this renderer's arithmetic holds "
+                     "that validation did not refuse; please report it with the scene");
 }
 
 void fill_metadata(Image& image, const Scene& scene, const RenderStats& stats, const std::string& renderer) {

@@ -9,13 +9,24 @@ namespace volcast {
 // Throws InputError for a scene no backend can render: no volume, invalid camera or
 // settings, a label map on a float volume, or a step (or shadow step) so small a ray would
 // take more than kMaxSegmentsPerRay segments. With `float_arithmetic` (the OpenCL kernel,
-// the float oracle) also for what float cannot represent: more than kMaxFloatSegmentsPerRay
-// segments per ray (positions t_in + k step stop being exact), an axis longer than 2^24
-// voxels, or a length outside [1e-30, 1e30].
+// the float oracle) also for what float cannot represent: an axis longer than 2^24 voxels,
+// or a length outside [1e-30, 1e30].
 void check_renderable(const Scene& scene, bool float_arithmetic);
 
-constexpr double kMaxSegmentsPerRay = 1e12;
-constexpr double kMaxFloatSegmentsPerRay = 16777216.0;  // 2^24
+// Throws InputError when the frame's own buffers do not fit the memory budget
+// (check_fits_in_memory): the image (RGBA and depth, 20 bytes a pixel), the precomputed
+// gradients when used (8 bytes a voxel) and, with `device_copies` (OpenCL), the device's
+// copies of the image, the gradients and the voxels.
+void check_frame_memory(const Scene& scene, bool device_copies);
+
+// Both renderers take at most 2^24 segments per ray: float places no more exactly, and the
+// double oracle at that many already takes hours for a full image
+constexpr double kMaxSegmentsPerRay = 16777216.0;
+
+// The last guard (issue 19): throws RuntimeError when the image holds a NaN or infinite
+// colour or alpha, or a NaN depth, with the count and the first pixel; validation should
+// have refused the input, so this names the renderer for the report.
+void check_finite_image(const Image& image, const std::string& renderer);
 
 // Fills image.metadata from the scene and the stats (renderer, device, step, ...).
 void fill_metadata(Image& image, const Scene& scene, const RenderStats& stats, const std::string& renderer);

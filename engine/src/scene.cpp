@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 #include <initializer_list>
+#include <iostream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -497,13 +498,15 @@ double Scene::gradient_threshold() const {
 
 Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings) {
   const std::uint64_t payload = checked_volume_bytes(spec.grid.dims, spec.type, where);
-  struct stat st {};
-  if (stat(spec.path.c_str(), &st) != 0)
-    throw InputError(where + ": cannot open volume file '" + spec.path + "': " + std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) throw InputError(where + ": volume file '" + spec.path + "' is not a regular file");
+  std::uint64_t file_size = 0;
+  try {
+    file_size = io::check_input_file(spec.path, "volume file");
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
   const std::uint64_t expected = spec.offset + payload;
-  if (expected < payload || std::uint64_t(st.st_size) != expected)
-    throw InputError(where + ": volume file '" + spec.path + "' has " + std::to_string(st.st_size) +
+  if (expected < payload || file_size != expected)
+    throw InputError(where + ": volume file '" + spec.path + "' has " + std::to_string(file_size) +
                      " bytes, expected " + std::to_string(expected) + " (" + std::to_string(spec.offset) +
                      " header bytes + " + std::to_string(spec.grid.dims[0]) + " x " + std::to_string(spec.grid.dims[1]) +
                      " x " + std::to_string(spec.grid.dims[2]) + " voxels x " +
@@ -539,6 +542,7 @@ namespace {
 // A scene from JSON text; `given` (when set) is the volume, and the text must not have one
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
                        std::shared_ptr<const Volume> given) {
+  io::InputRecorder recorder;
   json root;
   try {
     root = json::parse(text);
@@ -572,6 +576,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
   const std::string conflict = mode_transfer_conflict(scene);
   if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
+  scene.inputs = recorder.files;
   return scene;
 }
 }  // namespace
@@ -607,7 +612,25 @@ Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_t
   return parse_scene_with(json_text, name, "", std::move(volume));
 }
 
+namespace {
+// The text of a scene, at most kMaxSceneBytes (a stream such as standard input has no size
+// to check first)
+std::string read_scene_text(std::istream& in, const std::string& name) {
+  std::string text;
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    text.append(buf, std::size_t(in.gcount()));
+    if (text.size() > kMaxSceneBytes)
+      throw InputError(name + ": a scene has at most " + std::to_string(kMaxSceneBytes) +
+                       " bytes (volumes belong in volume files); this one has more");
+  }
+  return text;
+}
+}  // namespace
+
 Scene load_scene(const std::string& given) {
+  // "-": the scene on standard input (relative paths from the working directory)
+  if (given == "-") return parse_scene(read_scene_text(std::cin, "standard input"), "standard input", "");
   // (a directory's trailing slashes dropped, so that it has a name)
   std::string path = given;
   while (path.size() > 1 && path.back() == '/') path.pop_back();
@@ -621,11 +644,15 @@ Scene load_scene(const std::string& given) {
                   {"render", {{"background", {0.02, 0.02, 0.03}}}}};
     return parse_scene(scene.dump(), path, dir);
   }
+  const std::uint64_t size = io::check_input_file(path, "scene file");
+  if (size > kMaxSceneBytes)
+    throw InputError("scene file '" + path + "' has " + std::to_string(size) + " bytes, more than the " +
+                     std::to_string(kMaxSceneBytes) + " a scene may have (volumes belong in volume files)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open scene file: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scene(text.str(), path, dir);
+  Scene scene = parse_scene(read_scene_text(in, path), path, dir);
+  scene.inputs.insert(scene.inputs.begin(), path);
+  return scene;
 }
 
 Scene default_scene() {

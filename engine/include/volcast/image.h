@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -46,11 +47,15 @@ enum class ExrPixelType { float32, half };
 
 // Writes R, G, B, A, Z (Z always 32-bit float) and the metadata (attribute names "volcast:<key>") atomically: to a
 // temporary file in the same directory, then renamed over `path`. On failure nothing is
-// left behind and an existing `path` is untouched. Throws RuntimeError.
+// left behind and an existing `path` is untouched. The output rules of
+// docs/input-errors.md hold: a symlink is followed, an existing file keeps its mode, a
+// character device is written in place, and a directory, FIFO, socket or block device is
+// refused (InputError, before anything is written). Write failures throw RuntimeError.
 void write_exr(const Image& image, const std::string& path, ExrPixelType type = ExrPixelType::float32);
 
 // Reads R, G, B, A, Z (a missing A reads as 1, a missing Z as +inf) and the volcast metadata. Throws InputError
-// naming the file when it cannot be read.
+// naming the file when it cannot be read, is not a regular file, or declares more pixels
+// than the memory budget holds (checked from the header, before the pixels are allocated).
 Image read_exr(const std::string& path);
 
 // Writes an 8-bit sRGB PNG preview: the premultiplied image composited over `under`
@@ -58,8 +63,9 @@ Image read_exr(const std::string& path);
 void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under = std::nullopt);
 
 struct ImageDiff {
-  double max_abs = 0;  // over all channels
-  double rmse = 0;     // over all channels
+  double max_abs = 0;  // over all channels; +inf when non_finite > 0
+  double rmse = 0;     // over all channels; +inf when non_finite > 0
+  std::uint64_t non_finite = 0;  // channels where either is NaN, or an infinity the other lacks
   double psnr = 0;     // 20 log10(1 / rmse), +inf when identical
 };
 // Throws InputError when the sizes differ.

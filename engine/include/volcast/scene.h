@@ -4,6 +4,7 @@
 // Relative file paths are relative to the scene file's directory.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -46,6 +47,7 @@ struct Scene {
   std::string source = "built-in paper scene";  // where the scene came from
   std::string volume_source;                    // generator name or volume file path
   std::vector<std::string> warnings;            // what loading changed (e.g. non-finite voxels)
+  std::vector<std::string> inputs;              // the files read: the scene, volume and data files
 
   // Validates camera, settings, lights and material (e.g. after command-line overrides).
   void validate() const;
@@ -57,7 +59,11 @@ struct Scene {
   double gradient_threshold() const;
 };
 
-// Reads and validates a scene file. Every problem is an InputError that names the file
+// The largest scene file read (16 MiB): scenes are text; volumes belong in volume files.
+inline constexpr std::uint64_t kMaxSceneBytes = std::uint64_t(16) << 20;
+
+// Reads and validates a scene file ("-": standard input; a volume file: the scene of
+// defaults around it). Only regular files are opened. Every problem is an InputError that names the file
 // and the JSON key path ("scene.json: camera.fov_y: ...").
 Scene load_scene(const std::string& path);
 // The same from text; `name` is used in messages and `base_dir` resolves relative paths.

@@ -20,6 +20,8 @@
 #include <dcmtk/dcmjpls/djdecode.h>
 #include <dcmtk/oflog/oflog.h>
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -324,6 +326,9 @@ void read_pixels(const Slice& s, float* dst, double& lo, double& hi, bool& integ
 }  // namespace
 
 bool is_dicom_file(const std::string& path) {
+  // (only a regular file is opened: a FIFO would block the sniffer forever)
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
   std::ifstream in(path, std::ios::binary);
   char head[132] = {};
   return in.read(head, sizeof head) && std::memcmp(head + 128, "DICM", 4) == 0;

@@ -10,11 +10,14 @@
 #include <ImfArray.h>
 #include <half.h>
 
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
 
-#include "io/atomic_file.h"
+#include "io/image_files.h"
+#include "io/output_files.h"
+#include "io/volume_io.h"
 #include "volcast/error.h"
 #include "volcast/image.h"
 
@@ -25,9 +28,10 @@ constexpr const char* kPrefix = "volcast:";
 constexpr const char* kChannels[4] = {"R", "G", "B", "A"};
 }  // namespace
 
-void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
+namespace io {
+
+void write_exr_file(const Image& image, const std::string& path, const std::string& temp, ExrPixelType type) {
   if (image.width() < 1 || image.height() < 1) throw RuntimeError("cannot write '" + path + "': the image is empty");
-  io::write_atomically(path, [&](const std::string& temp) {
     try {
       Imf::Header header(image.width(), image.height());
       const Imf::PixelType pixel_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
@@ -60,14 +64,28 @@ void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
     } catch (const std::exception& e) {
       throw RuntimeError("cannot write '" + path + "': " + e.what());
     }
-  });
+}
+
+}  // namespace io
+
+void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
+  io::write_output(path, "output", [&](const std::string& temp) { io::write_exr_file(image, path, temp, type); });
 }
 
 Image read_exr(const std::string& path) {
+  io::check_input_file(path, "EXR file");
   try {
     Imf::InputFile file(path.c_str());
     const Imath::Box2i dw = file.header().dataWindow();
-    const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
+    // The data window's size in 64 bits (a hostile header's corners overflow int), checked
+    // against the budget before the 20 bytes a pixel are allocated
+    const std::int64_t w64 = std::int64_t(dw.max.x) - dw.min.x + 1, h64 = std::int64_t(dw.max.y) - dw.min.y + 1;
+    if (w64 < 1 || h64 < 1 || w64 > 65536 || h64 > 65536)
+      throw InputError("cannot read EXR '" + path + "': the data window is " + std::to_string(w64) + " x " +
+                       std::to_string(h64) + " pixels; volcast reads 1 to 65536 on each side");
+    check_fits_in_memory(std::uint64_t(w64 * h64) * 20, "EXR '" + path + "' (" + std::to_string(w64) + " x " +
+                                                            std::to_string(h64) + " pixels)");
+    const int width = int(w64), height = int(h64);
     Image image(width, height);
     const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(width);
     // Slices are addressed relative to the data window's origin

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "format.h"
@@ -26,63 +27,77 @@ bool ends_with_gz(const std::string& path) {
   return tail == ".gz";
 }
 
-// The whole decompressed content of gzip data (several members are concatenated, as gzip
-// does). io::inflate needs the exact size up front, which a .nii.gz does not state.
-std::vector<std::uint8_t> gunzip(const std::vector<std::uint8_t>& in, const std::string& what) {
-  if (in.size() < 2 || in[0] != 0x1f || in[1] != 0x8b)
-    throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
-  std::vector<std::uint8_t> out(std::max<std::size_t>(in.size() * 4, 4096));
-  z_stream z{};
-  if (inflateInit2(&z, 15 + 16) != Z_OK) throw InputError(what + ": cannot start zlib");
-  std::size_t in_pos = 0, out_pos = 0;
-  constexpr std::size_t kChunk = std::size_t(1) << 30;  // zlib counts in 32-bit units
-  auto fail = [&](const std::string& why) {
-    inflateEnd(&z);
-    throw InputError(what + ": " + why);
-  };
-  for (;;) {
-    if (z.avail_in == 0 && in_pos < in.size()) {
-      const std::size_t n = std::min(in.size() - in_pos, kChunk);
-      z.next_in = const_cast<Bytef*>(in.data() + in_pos);
-      z.avail_in = uInt(n);
-      in_pos += n;
-    }
-    if (out_pos == out.size()) {
-      try {
-        check_fits_in_memory(std::uint64_t(out.size()) * 2, what);
-      } catch (...) {
-        inflateEnd(&z);
-        throw;
+// gzip data inflated on demand (several members are concatenated, as gzip does): the
+// header first, then exactly the bytes it declares, so a small file that inflates to
+// gigabytes costs only what its header asks for (and the memory check refuses that).
+class Gunzip {
+ public:
+  Gunzip(const std::vector<std::uint8_t>& in, std::string what) : in_(in), what_(std::move(what)) {
+    if (in.size() < 2 || in[0] != 0x1f || in[1] != 0x8b)
+      throw InputError(what_ + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
+    if (inflateInit2(&z_, 15 + 16) != Z_OK) throw InputError(what_ + ": cannot start zlib");
+  }
+  ~Gunzip() { inflateEnd(&z_); }
+  Gunzip(const Gunzip&) = delete;
+  Gunzip& operator=(const Gunzip&) = delete;
+
+  // Appends decompressed bytes to `out` until it holds `total` or the data end
+  void read_to(std::vector<std::uint8_t>& out, std::uint64_t total) {
+    constexpr std::size_t kChunk = std::size_t(1) << 30;  // zlib counts in 32-bit units
+    std::size_t pos = out.size();
+    out.resize(std::size_t(total));
+    while (pos < out.size() && !done_) {
+      if (z_.avail_in == 0 && in_pos_ < in_.size()) {
+        const std::size_t n = std::min(in_.size() - in_pos_, kChunk);
+        z_.next_in = const_cast<Bytef*>(in_.data() + in_pos_);
+        z_.avail_in = uInt(n);
+        in_pos_ += n;
       }
-      out.resize(out.size() * 2);
-    }
-    const std::size_t room = std::min(out.size() - out_pos, kChunk);
-    z.next_out = out.data() + out_pos;
-    z.avail_out = uInt(room);
-    const int rc = ::inflate(&z, Z_NO_FLUSH);
-    out_pos += room - z.avail_out;
-    if (rc == Z_STREAM_END) {
-      // Another gzip member may follow; anything else after the stream is an error
-      const std::size_t consumed = in_pos - z.avail_in;
-      if (consumed == in.size()) break;
-      if (in.size() - consumed >= 2 && in[consumed] == 0x1f && in[consumed + 1] == 0x8b) {
-        inflateReset(&z);
+      const std::size_t room = std::min(out.size() - pos, kChunk);
+      z_.next_out = out.data() + pos;
+      z_.avail_out = uInt(room);
+      const int rc = ::inflate(&z_, Z_NO_FLUSH);
+      pos += room - z_.avail_out;
+      decoded_ += room - z_.avail_out;
+      if (rc == Z_STREAM_END) {
+        // Another gzip member may follow; anything else after the stream is an error
+        const std::size_t consumed = in_pos_ - z_.avail_in;
+        if (consumed == in_.size()) {
+          done_ = true;
+        } else if (in_.size() - consumed >= 2 && in_[consumed] == 0x1f && in_[consumed + 1] == 0x8b) {
+          inflateReset(&z_);
+        } else {
+          throw InputError(what_ + ": " + std::to_string(in_.size() - consumed) +
+                           " bytes that are not gzip data follow the compressed stream at byte " +
+                           std::to_string(consumed));
+        }
         continue;
       }
-      fail(std::to_string(in.size() - consumed) + " bytes that are not gzip data follow the compressed stream at byte " +
-           std::to_string(consumed));
+      if (rc == Z_NEED_DICT || rc == Z_DATA_ERROR || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR)
+        throw InputError(what_ + ": corrupt gzip data (zlib: " + std::string(z_.msg ? z_.msg : "error " + std::to_string(rc)) +
+                         ") near byte " + std::to_string(in_pos_ - z_.avail_in) + " of the file");
+      if (z_.avail_in == 0 && in_pos_ >= in_.size() && rc == Z_BUF_ERROR)
+        throw InputError(what_ + ": the gzip data are truncated: the file ends after " + std::to_string(decoded_) +
+                         " decompressed bytes, before the end of the compressed stream");
     }
-    if (rc == Z_NEED_DICT || rc == Z_DATA_ERROR || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR)
-      fail("corrupt gzip data (zlib: " + std::string(z.msg ? z.msg : "error " + std::to_string(rc)) + ") near byte " +
-           std::to_string(in_pos - z.avail_in) + " of the file");
-    if (z.avail_in == 0 && in_pos >= in.size() && rc == Z_BUF_ERROR)
-      fail("the gzip data are truncated: the file ends after " + std::to_string(out_pos) +
-           " decompressed bytes, before the end of the compressed stream");
+    out.resize(pos);
   }
-  inflateEnd(&z);
-  out.resize(out_pos);
-  return out;
-}
+  // Whether decompressed data remain
+  bool more() {
+    std::vector<std::uint8_t> probe;
+    read_to(probe, 1);
+    return !probe.empty();
+  }
+  std::uint64_t decoded() const { return decoded_; }
+
+ private:
+  const std::vector<std::uint8_t>& in_;
+  std::string what_;
+  z_stream z_{};
+  std::size_t in_pos_ = 0;
+  std::uint64_t decoded_ = 0;
+  bool done_ = false;
+};
 
 // Header fields at their byte offsets, in the file's byte order
 class Fields {
@@ -128,8 +143,17 @@ constexpr TypeCode kTypes[] = {
 
 Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
   const std::string what = "volume file '" + path + "'";
-  std::vector<std::uint8_t> bytes = read_file_bytes(path);
-  if (ends_with_gz(path)) bytes = gunzip(bytes, what);
+  std::vector<std::uint8_t> file = read_file_bytes(path);
+  // A .nii.gz: the header (and the 4 extension bytes) inflated first, the rest once the
+  // header has declared its size
+  std::optional<Gunzip> gz;
+  std::vector<std::uint8_t> bytes;
+  if (ends_with_gz(path)) {
+    gz.emplace(file, what);
+    gz->read_to(bytes, kHeaderBytes + 4);
+  } else {
+    bytes = std::move(file);
+  }
   const std::string where = ends_with_gz(path) ? what + " (decompressed)" : what;
 
   // sizeof_hdr = 348 in either byte order gives the endianness
@@ -206,6 +230,18 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
   const float vox_offset = f.f32(108);
   if (!(std::isfinite(vox_offset) && vox_offset >= 352 && vox_offset == std::floor(vox_offset)))
     f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(vox_offset));
+  if (gz) {
+    // Exactly the declared bytes: vox_offset, then dims x the type's size
+    std::uint64_t total = source_bytes(tc->type);
+    for (std::uint64_t d : grid.dims) total *= d;  // (each dim < 2^15, the size < 2^49)
+    if (double(vox_offset) > 1e15) f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", beyond any file");
+    total += std::uint64_t(vox_offset);
+    check_fits_in_memory(total, where);
+    gz->read_to(bytes, total);
+    if (bytes.size() == total && gz->more())
+      throw InputError(where + ": the gzip data decode to more than the " + std::to_string(total) +
+                       " bytes the header declares (vox_offset " + num(vox_offset) + " + the voxels)");
+  }
   if (double(vox_offset) > double(bytes.size()))
     f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", past the end of the " +
                                   std::to_string(bytes.size()) + " bytes");

@@ -7,7 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "io/atomic_file.h"
+#include "io/image_files.h"
+#include "io/output_files.h"
 #include "volcast/error.h"
 #include "volcast/image.h"
 
@@ -24,7 +25,9 @@ std::uint8_t to_srgb8(double linear) {
 
 }  // namespace
 
-void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under) {
+namespace io {
+
+void write_png_file(const Image& image, const std::string& path, const std::string& temp, std::optional<Vec3d> under) {
   const Vec3d bg = under.value_or(Vec3d(1, 1, 1));
   // Composite the premultiplied image over the background: C + (1 - A) * bg
   std::vector<std::uint8_t> rgb(3 * std::size_t(image.width()) * std::size_t(image.height()));
@@ -35,7 +38,7 @@ void write_png(const Image& image, const std::string& path, std::optional<Vec3d>
       std::uint8_t* o = &rgb[3 * (std::size_t(y) * image.width() + x)];
       for (int c = 0; c < 3; ++c) o[c] = to_srgb8(double(p[c]) + t * bg[c]);
     }
-  io::write_atomically(path, [&](const std::string& temp) {
+  {
     std::FILE* f = std::fopen(temp.c_str(), "wb");
     if (!f) throw RuntimeError("cannot write '" + path + "': cannot open the temporary file");
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
@@ -54,7 +57,13 @@ void write_png(const Image& image, const std::string& path, std::optional<Vec3d>
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
     if (std::fclose(f) != 0) throw RuntimeError("cannot write '" + path + "': close failed");
-  });
+  }
+}
+
+}  // namespace io
+
+void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under) {
+  io::write_output(path, "output", [&](const std::string& temp) { io::write_png_file(image, path, temp, under); });
 }
 
 }  // namespace volcast

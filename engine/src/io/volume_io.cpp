@@ -43,18 +43,40 @@ std::string_view to_string(SourceType t) {
   return "?";
 }
 
-std::vector<std::uint8_t> read_file_bytes(const std::string& path, std::uint64_t limit) {
+namespace {
+thread_local std::vector<InputRecorder*> t_recorders;
+
+std::string kind_of(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  return "not a regular file";
+}
+}  // namespace
+
+InputRecorder::InputRecorder() { t_recorders.push_back(this); }
+InputRecorder::~InputRecorder() { t_recorders.erase(std::find(t_recorders.begin(), t_recorders.end(), this)); }
+
+std::uint64_t check_input_file(const std::string& path, const std::string& what) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0)
-    throw InputError("cannot open volume file '" + path + "': " + std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) throw InputError("volume file '" + path + "' is not a regular file");
-  if (std::uint64_t(st.st_size) > limit)
-    throw InputError("volume file '" + path + "' has " + std::to_string(st.st_size) + " bytes, more than the " +
+  if (::stat(path.c_str(), &st) != 0) throw InputError("cannot open " + what + " '" + path + "': " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode))
+    throw InputError(what + " '" + path + "' is " + kind_of(st.st_mode) + ", not a regular file");
+  for (InputRecorder* r : t_recorders) r->files.push_back(path);
+  return std::uint64_t(st.st_size);
+}
+
+std::vector<std::uint8_t> read_file_bytes(const std::string& path, std::uint64_t limit) {
+  const std::uint64_t size = check_input_file(path, "volume file");
+  if (size > limit)
+    throw InputError("volume file '" + path + "' has " + std::to_string(size) + " bytes, more than the " +
                      std::to_string(limit) + " expected");
-  check_fits_in_memory(std::uint64_t(st.st_size), "volume file '" + path + "'");
+  check_fits_in_memory(size, "volume file '" + path + "'");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot open volume file '" + path + "': " + std::strerror(errno));
-  std::vector<std::uint8_t> bytes(std::size_t(st.st_size));
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
   in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
   if (std::uint64_t(in.gcount()) != bytes.size())
     throw InputError("cannot read " + std::to_string(bytes.size()) + " bytes from '" + path + "'");
@@ -93,15 +115,25 @@ std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, st
       out_pos += n;
     }
     const int rc = ::inflate(&z, Z_NO_FLUSH);
-    if (rc == Z_STREAM_END) break;
+    if (rc == Z_STREAM_END) {
+      // Concatenated gzip members (what `cat a.gz b.gz` and parallel gzips write) continue
+      // the data; inflateReset keeps the input and output positions
+      const std::size_t consumed = in_pos - z.avail_in;
+      if (out_pos - z.avail_out < expected && size - consumed >= 2 && data[consumed] == 0x1f &&
+          data[consumed + 1] == 0x8b) {
+        inflateReset(&z);
+        continue;
+      }
+      break;
+    }
     if (rc == Z_NEED_DICT || rc == Z_DATA_ERROR || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR)
       fail("corrupt compressed data (zlib: " + std::string(z.msg ? z.msg : "error " + std::to_string(rc)) + ") after " +
-           std::to_string(z.total_in) + " compressed bytes");
+           std::to_string(in_pos - z.avail_in) + " compressed bytes");
     if (z.avail_in == 0 && in_pos >= size && z.avail_out > 0)
-      fail("the compressed data end after " + std::to_string(z.total_out) + " of the " + std::to_string(expected) +
+      fail("the compressed data end after " + std::to_string(out_pos - z.avail_out) + " of the " + std::to_string(expected) +
            " bytes the header declares");
   }
-  const std::uint64_t produced = z.total_out;
+  const std::uint64_t produced = out_pos - z.avail_out;
   inflateEnd(&z);
   if (produced != expected)
     throw InputError(what + ": the compressed data decode to " +

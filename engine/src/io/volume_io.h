@@ -20,6 +20,23 @@ enum class SourceType { uint8, int8, uint16, int16, uint32, int32, uint64, int64
 std::size_t source_bytes(SourceType t);
 std::string_view to_string(SourceType t);
 
+// Checks that `path` names a regular file before it is opened for reading (symlinks
+// followed): a FIFO, socket, device or directory would block, never end or read as
+// something else. Throws InputError "`what` 'path' is a FIFO ...". Returns the file's
+// size, and records the file in every InputRecorder alive on this thread.
+std::uint64_t check_input_file(const std::string& path, const std::string& what);
+
+// Lists the files read on this thread while it is alive (Scene::inputs: the files an
+// output must not overwrite).
+class InputRecorder {
+ public:
+  InputRecorder();
+  ~InputRecorder();
+  InputRecorder(const InputRecorder&) = delete;
+  InputRecorder& operator=(const InputRecorder&) = delete;
+  std::vector<std::string> files;
+};
+
 // The whole file. Throws for a missing or unreadable path, a directory or other non-regular
 // file (symlinks are followed; a loop fails to open), and a file larger than `limit` bytes.
 std::vector<std::uint8_t> read_file_bytes(const std::string& path, std::uint64_t limit = ~std::uint64_t(0));
@@ -80,9 +97,12 @@ namespace volcast::io {
 // Writes `v` as `path` by its extension: .raw (the voxels, with a JSON sidecar `path`.json
 // that is a volcast scene reading them: {"volume": {"file", "dims", "dtype", "spacing",
 // "origin"}}), .nrrd (attached raw, little endian) or .mha (inline raw). Written
-// atomically (nothing partial, an existing file undamaged); throws InputError for another
+// atomically (nothing partial, an existing file undamaged; the .raw and its sidecar as one
+// transaction); throws InputError for another
 // extension. .nii/.nii.gz: NIfTI-1 with the grid in the sform (InputError beyond 32767
 // voxels per axis). Returns the paths written.
-std::vector<std::string> write_volume_file(const Volume& v, const std::string& path);
+// Outputs follow io/output_files.h; none may be one of `inputs`.
+std::vector<std::string> write_volume_file(const Volume& v, const std::string& path,
+                                           const std::vector<std::string>& inputs = {});
 
 }  // namespace volcast::io

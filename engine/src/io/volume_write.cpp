@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "format.h"
-#include "io/atomic_file.h"
+#include "io/output_files.h"
 #include "io/volume_io.h"
 #include "volcast/error.h"
 
@@ -124,7 +124,7 @@ std::vector<std::uint8_t> gzip(const std::vector<std::uint8_t>& data, const std:
 
 }  // namespace
 
-std::vector<std::string> write_volume_file(const Volume& v, const std::string& path) {
+std::vector<std::string> write_volume_file(const Volume& v, const std::string& path, const std::vector<std::string>& inputs) {
   const Dims n = v.dims();
   const Vec3d s = v.spacing(), o = v.origin();
   // Every format written here stores the machine's bytes: little endian on the hosts volcast builds on
@@ -140,30 +140,33 @@ std::vector<std::string> write_volume_file(const Volume& v, const std::string& p
           {"dtype", std::string(to_string(v.type()))},
           {"spacing", {s.x, s.y, s.z}},
           {"origin", {o.x, o.y, o.z}}}}};
-    write_atomically(path, [&](const std::string& temp) {
+    // The voxels and their sidecar are one transaction: neither replaced unless both were written
+    OutputFiles files({{path, "output"}, {path + ".json", "output sidecar"}}, inputs);
+    files.write(0, [&](const std::string& temp) {
       std::ofstream out(temp, std::ios::binary);
       write_bytes(out, v, temp);
     });
-    write_atomically(path + ".json", [&](const std::string& temp) {
+    files.write(1, [&](const std::string& temp) {
       std::ofstream out(temp);
       out << scene.dump(2) << "\n";
       if (!out) throw RuntimeError("cannot write '" + temp + "'");
     });
+    files.commit();
     return {path, path + ".json"};
   }
   if (ends_with(path, ".nrrd")) {
-    write_atomically(path, [&](const std::string& temp) {
+    write_output(path, "output", [&](const std::string& temp) {
       std::ofstream out(temp, std::ios::binary);
       out << "NRRD0004\n# written by volcast convert\ntype: " << nrrd_type(v.type()) << "\ndimension: 3\nsizes: " << n[0]
           << " " << n[1] << " " << n[2] << "\nspace dimension: 3\nspace directions: (" << exact(s.x) << ",0,0) (0,"
           << exact(s.y) << ",0) (0,0," << exact(s.z) << ")\nspace origin: (" << exact(o.x) << "," << exact(o.y) << ","
           << exact(o.z) << ")\nendian: little\nencoding: raw\n\n";
       write_bytes(out, v, temp);
-    });
+    }, inputs);
     return {path};
   }
   if (ends_with(path, ".mha")) {
-    write_atomically(path, [&](const std::string& temp) {
+    write_output(path, "output", [&](const std::string& temp) {
       std::ofstream out(temp, std::ios::binary);
       out << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
           << "CompressedData = False\nTransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " << exact(o.x) << " " << exact(o.y)
@@ -171,17 +174,17 @@ std::vector<std::string> write_volume_file(const Volume& v, const std::string& p
           << "\nDimSize = " << n[0] << " " << n[1] << " " << n[2] << "\nElementType = " << met_type(v.type())
           << "\nElementDataFile = LOCAL\n";
       write_bytes(out, v, temp);
-    });
+    }, inputs);
     return {path};
   }
   if (ends_with(path, ".nii") || ends_with(path, ".nii.gz")) {
     std::vector<std::uint8_t> bytes = nifti_bytes(v, path);
     if (ends_with(path, ".gz")) bytes = gzip(bytes, path);
-    write_atomically(path, [&](const std::string& temp) {
+    write_output(path, "output", [&](const std::string& temp) {
       std::ofstream out(temp, std::ios::binary);
       out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
       if (!out) throw RuntimeError("cannot write " + std::to_string(bytes.size()) + " bytes to '" + temp + "'");
-    });
+    }, inputs);
     return {path};
   }
   throw InputError("output '" + path + "': unknown format, expected a name ending in .raw (with a JSON sidecar), "

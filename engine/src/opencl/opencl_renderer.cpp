@@ -460,9 +460,12 @@ class OpenClRenderer final : public Renderer {
     // One render at a time per renderer: the uploaded volume and its tables are shared state
     std::lock_guard<std::mutex> lock(render_mutex_);
     check_renderable(scene, true);
+    check_frame_memory(scene, true);
     cancel_ = false;
     try {
-      return render_checked(scene, progress);
+      RenderResult result = render_checked(scene, progress);
+      check_finite_image(result.image, "OpenCL");
+      return result;
     } catch (const cl::Error& e) {
       ocl::rethrow(e, device_->info.label());
     }
@@ -909,6 +912,7 @@ class MultiDeviceRenderer final : public Renderer {
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
     std::lock_guard<std::mutex> lock(mutex_);
     check_renderable(scene, true);
+    check_frame_memory(scene, true);
     const auto start = std::chrono::steady_clock::now();
     const int height = scene.camera.height;
     // Bands proportional to the measured speeds (kernel rows per second of the last frame a

@@ -368,6 +368,7 @@ class ScalarRenderer final : public Renderer {
   // the flags of the renders in progress
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
     check_renderable(scene, scene.render.precision == Precision::float32);
+    check_frame_memory(scene, false);
     auto cancel = std::make_shared<std::atomic<bool>>(false);
     {
       std::lock_guard<std::mutex> lock(active_mutex_);
@@ -394,6 +395,7 @@ class ScalarRenderer final : public Renderer {
     result.stats.device = "cpu (" + std::to_string(workers) + " threads, " +
                           std::string(to_string(scene.render.precision)) + ")";
     fill_metadata(result.image, scene, result.stats, "volcast scalar reference");
+    check_finite_image(result.image, "scalar");
     return result;
   }
 
