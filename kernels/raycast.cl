@@ -912,11 +912,18 @@ static void vol_last_segment(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq
   }
 }
 
+/* The transmittance at which a march stops (model 6): 1 - early_termination, but below 1
+ * even when that rounds to 1 (early_termination under 6e-8), so a ray stops after the first
+ * segment that lowers T rather than before any (both renderers, issue 19) */
+static float vol_stop_transmittance(float early_termination) {
+  return fmin(1.0f - early_termination, 0x1.fffffep-1f);
+}
+
 /* Pre-integrated segments (model 5(c)): segment k from its front value (the previous back)
  * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start */
 static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_in, float t_out,
                                     ulong segments, vc_march* m) {
-  const float step = g->p->step, t_stop = 1.0f - g->p->early_termination;
+  const float step = g->p->step, t_stop = vol_stop_transmittance(g->p->early_termination);
   float front = vol_sample(g VC_IMG, q0 + t_in * dq);
   ++m->samples;
   for (ulong k = 0; k < segments; ++k) {
@@ -951,7 +958,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   }
   const ulong full = segments > 0 ? segments - 1 : 0;
   const float3 V = -dir;
-  const float t_stop = 1.0f - p->early_termination;  /* stop once T <= 1 - early_termination */
+  const float t_stop = vol_stop_transmittance(p->early_termination);  /* stop once T <= 1 - early_termination */
   float watch = fmax(0.5f, t_stop);
   ulong k, k_end;
   int take_last;
@@ -1268,7 +1275,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   if (tx0 >= tile_w || ty >= tile_h) return;
   const int py = tile_y0 + ty;
   const vc_grid g = vol_make_grid(VC_GRID_ARGS);
-  const float step = p->step, t_stop = 1.0f - p->early_termination;
+  const float step = p->step, t_stop = vol_stop_transmittance(p->early_termination);
 
   /* Each lane's ray, chord and sample range, as vol_composite_ray sets them up */
   float ox[VC_LANES], oy[VC_LANES], oz[VC_LANES], dx[VC_LANES], dy[VC_LANES], dz[VC_LANES];

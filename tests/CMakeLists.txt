@@ -21,6 +21,7 @@ add_executable(volcast_tests
   test_transfer_table.cpp
   test_gradients.cpp
   test_skipping.cpp
+  test_faults.cpp
   test_nrrd.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)

@@ -14,6 +14,7 @@
 #include <iterator>
 #include <string>
 
+#include "support/cli.h"
 #include "support/temp_dir.h"
 #include "volcast/image.h"
 #include "volcast/scene.h"
@@ -23,23 +24,8 @@ using namespace volcast;
 
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string output;  // stdout and stderr together
-};
-
-// Runs the CLI with `env` (assignments such as "OCL_ICD_VENDORS=/none") before it.
-Run run_cli(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + " '" + VOLCAST_CLI + "' " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  REQUIRE(pipe);
-  std::string out;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using test::Run;
+using test::run_cli;
 
 const char* kScene = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
   "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.5, 0.2, 0.3]]},

@@ -196,8 +196,20 @@ TEST_CASE("extremes: perspective at fov 1e-3 and 179 degrees matches the closed 
   }
 }
 
-TEST_CASE("extremes: volumes of 1x1x1, 1xNx1 and 2x2x2 voxels") {
-  for (Dims d : {Dims{1, 1, 1}, Dims{1, 6, 1}, Dims{2, 2, 2}}) {
+TEST_CASE("extremes: volumes of 1x1x1 and 1xNx1 voxels are refused by every backend; 2x2x2 renders") {
+  // A box of zero thickness (model 1) rendered an empty image with exit 0 (issue 19): now an
+  // InputError naming the axis on every backend
+  for (Dims d : {Dims{1, 1, 1}, Dims{1, 6, 1}, Dims{6, 6, 1}}) {
+    Scene s = homogeneous(Grid{d, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.4});
+    CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("the volume has one voxel along"), InputError);
+    for (const DeviceInfo& info : list_devices()) {
+      OpenClOptions o;
+      o.device = std::to_string(info.index);
+      CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains("the volume has one voxel along"),
+                           InputError);
+    }
+  }
+  for (Dims d : {Dims{2, 2, 2}, Dims{2, 6, 2}}) {
     Scene s = homogeneous(Grid{d, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.4});
     // Looking along -x obliquely so thin boxes still have chords where they have extent
     s.camera.eye = {5, 1.3, 0.7};
@@ -210,7 +222,7 @@ TEST_CASE("extremes: volumes of 1x1x1, 1xNx1 and 2x2x2 voxels") {
     for (const Rendered& r : all) {
       INFO(r.backend, " dims ", d[0], "x", d[1], "x", d[2]);
       CHECK(all_finite(r.image));
-      // Every backend agrees with the double oracle (a box of zero thickness is empty)
+      // Every backend agrees with the double oracle
       CHECK(diff_images(all[0].image, r.image).max_abs <= 1e-5);
     }
   }
@@ -664,5 +676,84 @@ TEST_CASE("review findings: control points float cannot hold are refused by the 
     OpenClOptions o;
     o.device = std::to_string(d.index);
     CHECK_THROWS_AS(make_opencl_renderer(o)->render(s), InputError);
+  }
+}
+
+TEST_CASE("inputs that used to render NaN or infinity are refused on every backend with the bound in the message") {
+  // Each of issue 19's findings: the key named, the bound stated; never a non-finite image
+  struct Case {
+    const char* json;
+    const char* message;
+  };
+  const char* sphere = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
+    "camera": {"width": 12, "height": 8}, )";
+  const Case cases[] = {
+      {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "material": {"roughness": 1e-19}})",
+       "material.roughness: the specular term ks D / (pi 1e-4) could reach"},
+      {R"("transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e308, 1e308, 1e308, 0.5]]}})",
+       "transfer.points[1]: the colour could reach 1e+308"},
+      {R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e300, 1e300, 1e300]}]})",
+       "lights[0].intensity"},
+      {R"("ambient": [1e300, 1e300, 1e300], "lights": [{"type": "directional", "direction": [0, 0, -1]}]})",
+       "ambient: ka x ambient x colour could reach"},
+      {R"("render": {"background": [1e31, 0, 0]}})", "render.background"},
+  };
+  for (const Case& c : cases) {
+    Scene s = parse_scene(std::string(sphere) + c.json, "nan.json", "");
+    INFO(c.json);
+    for (Precision p : {Precision::float64, Precision::float32}) {
+      s.render.precision = p;
+      CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains(c.message), InputError);
+    }
+    for (const DeviceInfo& d : list_devices()) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains(c.message), InputError);
+    }
+  }
+  // Just inside the bounds: every backend renders, finite
+  Scene ok = parse_scene(std::string(sphere) + R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e20, 1e20, 1e20]}],
+    "material": {"roughness": 1e-3}, "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e6, 1e6, 1e6, 0.5]]}})", "ok.json", "");
+  for (const Rendered& r : render_everywhere(ok)) {
+    INFO(r.backend);
+    CHECK(all_finite(r.image));
+  }
+  // Values: a float32 volume spanning +-3e38 overflows float's divisions (max - min), and
+  // the average mode's value x length integral; the double oracle holds them
+  Volume wide(DataType::float32, Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t i = 0; i < 64; ++i) wide.set_value(i % 4, i / 4 % 4, i / 16, i % 2 ? 3e38 : -3e38);
+  Scene w = make_scene(std::make_shared<const Volume>(std::move(wide)),
+                       R"({"camera": {"width": 4, "height": 4}, "render": {"mode": "average"}})");
+  w.render.precision = Precision::float32;
+  CHECK_THROWS_WITH_AS(test::render_scalar(w), doctest::Contains("beyond float's largest value"), InputError);
+  w.render.precision = Precision::float64;
+  CHECK(all_finite(test::render_scalar(w).image));
+}
+
+TEST_CASE("half EXR output refuses a pixel above half's 65504 instead of writing infinity") {
+  test::TempDir dir;
+  Image img(2, 1);
+  img.pixel(1, 0)[2] = 70000.0f;
+  CHECK_THROWS_WITH_AS(write_exr(img, dir.file("h.exr"), ExrPixelType::half),
+                       doctest::Contains("pixel (1, 0) has B = 70000"), InputError);
+  CHECK_FALSE(test::file_exists(dir.file("h.exr")));
+  img.pixel(1, 0)[2] = 65504.0f;
+  CHECK_NOTHROW(write_exr(img, dir.file("h.exr"), ExrPixelType::half));
+}
+
+TEST_CASE("early_termination below float's and double's resolution: every backend stops after the first segment") {
+  // A homogeneous cube of opacity a per unit, step 1: alpha of one segment is a; with
+  // early_termination 1e-20 (1 - 1e-20 rounds to 1 in both precisions) every backend stops
+  // after the first segment that lowers T, so A = a, as at early_termination 1e-3
+  const double a = 0.25;
+  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, a});
+  s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  s.render.step = 1;
+  for (double et : {1e-20, 1e-12, 1e-3}) {
+    s.render.early_termination = et;
+    for (const Rendered& r : render_everywhere(s)) {
+      INFO(r.backend, " early_termination ", et);
+      CHECK(r.image.pixel(0, 0)[3] == doctest::Approx(a).epsilon(1e-6));
+    }
   }
 }

@@ -27,9 +27,11 @@ void Camera::validate(const std::string& where) const {
   if (!is_finite(eye)) fail("eye", "must be three finite numbers");
   if (!is_finite(center)) fail("center", "must be three finite numbers");
   if (!is_finite(up)) fail("up", "must be three finite numbers");
-  if (length(eye - center) == 0) fail("center", "must differ from eye (the view direction is undefined)");
-  if (length(up) == 0) fail("up", "must not be the zero vector");
-  if (!(length(cross(up, w())) > 1e-6 * length(up)))
+  if (!is_finite(eye - center))
+    fail("eye", "eye - center overflows double: place eye and center within 1e308 of each other");
+  if (scaled_length(eye - center) == 0) fail("center", "must differ from eye (the view direction is undefined)");
+  if (scaled_length(up) == 0) fail("up", "must not be the zero vector");
+  if (!(length(cross(scaled_normalize(up), w())) > 1e-6))
     fail("up", "must not be parallel to the view direction (eye - center)");
   if (projection == Projection::perspective && !(std::isfinite(fov_y) && fov_y > 0 && fov_y < 180))
     fail("fov_y", "must be in (0, 180) degrees, got " + num(fov_y));
@@ -42,8 +44,8 @@ void Camera::validate(const std::string& where) const {
                       " pixels exceed the 2^28 (268435456) an image may have");
 }
 
-Vec3d Camera::w() const { return normalize(eye - center); }
-Vec3d Camera::u() const { return normalize(cross(up, w())); }
+Vec3d Camera::w() const { return scaled_normalize(eye - center); }
+Vec3d Camera::u() const { return normalize(cross(scaled_normalize(up), w())); }
 Vec3d Camera::v() const { return cross(w(), u()); }
 
 }  // namespace volcast

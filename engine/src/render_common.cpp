@@ -15,10 +15,137 @@
 
 namespace volcast {
 
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The largest value the Beckmann D of model 7 takes over all half vectors:
+// D = exp(-tan^2 / m^2) / (m^2 cos^4); with t = tan^2 it is exp(-t / m^2) (1 + t)^2 / m^2,
+// largest at t = 0 (1 / m^2) when m^2 <= 1/2, else at t = 2 m^2 - 1 (4 m^2 exp(1 / m^2 - 2))
+double beckmann_max(double m) {
+  const double m2 = m * m;
+  return m2 <= 0.5 ? 1 / m2 : 4 * m2 * std::exp(1 / m2 - 2);
+}
+
+// Throws InputError when a pixel could overflow the renderer's arithmetic: a bound of every
+// colour the model can produce, derived term by term from docs/model.md (classification,
+// sections 7-9), must stay below `limit`, and so must each factor of it
+void check_value_bounds(const Scene& scene, bool float_arithmetic) {
+  // The image is float on every renderer (and so is the arithmetic of the OpenCL kernel and
+  // the float oracle): 1e30 leaves room below float's 3.4e38 for the products of the terms
+  const double limit = 1e30;
+  auto refuse = [&](const std::string& key, const std::string& what, double bound) {
+    throw InputError(key + ": " + what + " could reach " + num(bound) + ", beyond the " + num(limit) +
+                     " that float images (and float arithmetic) keep finite with room for products; scale the "
+                     "values down");
+  };
+  // Values: float arithmetic divides by the spans between control points and over the value
+  // range, and the average mode integrates value x length; each must stay below FLT_MAX
+  const double flt_max = double(std::numeric_limits<float>::max());
+  auto refuse_value = [&](const std::string& key, const std::string& what, double bound) {
+    throw InputError(key + ": " + what + " is " + num(bound) + ", beyond float's largest value " + num(flt_max) +
+                     ", which float renderers (OpenCL, precision float) compute with; rescale the volume (or use "
+                     "the scalar renderer in double)");
+  };
+  const TransferFunction& t = scene.transfer;
+  // The classification's largest colour component, and where it comes from
+  double colour = 0;
+  std::string colour_key = "transfer";
+  auto see = [&](const Rgba& c, const std::string& key) {
+    const double m = std::max({c.r, c.g, c.b});
+    if (m > colour) colour = m, colour_key = key;
+  };
+  if (t.kind() == TransferFunction::Kind::points) {
+    for (std::size_t i = 0; i < t.points().size(); ++i) see(t.points()[i].rgba, "transfer.points[" + std::to_string(i) + "]");
+    // Interpolation divides by the spans between points; the table by the sample range
+    for (std::size_t i = 1; i < t.points().size() && float_arithmetic; ++i) {
+      const double span = t.points()[i].value - t.points()[i - 1].value;
+      if (span > flt_max) refuse_value("transfer.points[" + std::to_string(i) + "]", "the span from the previous point", span);
+    }
+  } else {
+    for (const auto& entry : t.labels()) see(entry.second, "transfer.labels." + std::to_string(entry.first));
+  }
+  if (colour > limit) refuse(colour_key, "the colour", colour);
+  if (float_arithmetic) {
+    const auto [lo, hi] = scene.volume->range();
+    if (hi - lo > flt_max) refuse_value("volume", "the value range (max - min)", hi - lo);
+    const Vec3d extent = scene.volume->box_hi() - scene.volume->box_lo();
+    const double integral = std::max(std::abs(lo), std::abs(hi)) * std::hypot(extent.x, extent.y, extent.z);
+    if (scene.render.mode == RenderMode::average && integral > flt_max)
+      refuse_value("render.mode", "average integrates value x length along a ray: its bound max|value| x diagonal",
+                   integral);
+  }
+  if (scene.render.background) {
+    const Vec3d& b = *scene.render.background;
+    if (std::max({b.x, b.y, b.z}) > limit) refuse("render.background", "the background", std::max({b.x, b.y, b.z}));
+  }
+  if (!scene.shading_enabled() && scene.render.mode != RenderMode::isosurface) return;
+  // Shaded: ka Ia c + sum_i S_i I_i falloff_i (kd c (N.L) + spec), spec <= ks F D G / (pi 1e-4)
+  // with F, G <= 1 (Cook-Torrance) or ks (Blinn-Phong); falloff 1 / d^2 with d at least the
+  // light's distance to the box (a light inside the box is left to the final guard)
+  const Material& m = scene.material;
+  const double spec = m.model == SpecularModel::cook_torrance ? m.ks * beckmann_max(m.roughness) / (kPi * 1e-4) : m.ks;
+  if (spec > limit) refuse("material.roughness", "the specular term ks D / (pi 1e-4)", spec);
+  double total = m.ka * std::max({scene.ambient.x, scene.ambient.y, scene.ambient.z}) * colour;
+  if (total > limit) refuse("ambient", "ka x ambient x colour", total);
+  for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+    const Light& l = scene.lights[i];
+    double falloff = 1;
+    if (l.type == Light::Type::point) {
+      Vec3d gap;
+      for (int a = 0; a < 3; ++a)
+        gap[a] = std::max({scene.volume->box_lo()[a] - l.position[a], 0.0, l.position[a] - scene.volume->box_hi()[a]});
+      const double d = std::hypot(gap.x, gap.y, gap.z);
+      falloff = d > 0 ? 1 / (d * d) : 1;
+    }
+    const double intensity = std::max({l.intensity.x, l.intensity.y, l.intensity.z}) * falloff;
+    const double term = intensity * (m.kd * colour + spec);
+    const std::string key = "lights[" + std::to_string(i) + "].intensity";
+    if (intensity > limit) refuse(key, "the intensity at the volume", intensity);
+    if (term > limit) refuse(key, "the light's term I (kd c + spec)", term);
+    total += term;
+  }
+  // Whitted isosurfaces add ks and kt times the traced colours, max_depth times over
+  if (scene.render.mode == RenderMode::isosurface) {
+    const double gain = m.ks + m.kt;
+    double sum = 1, power = 1;
+    for (int d = 0; d < scene.render.max_depth; ++d) sum += (power *= gain);
+    total *= sum;
+  }
+  if (total > limit) refuse(scene.lights.empty() ? "ambient" : "lights", "a shaded colour", total);
+}
+
+}  // namespace
+
+void check_renderable_as_given(const Scene& scene, bool float_arithmetic);
+
 void check_renderable(const Scene& scene, bool float_arithmetic) {
+  try {
+    check_renderable_as_given(scene, float_arithmetic);
+  } catch (const InputError& e) {
+    // An error about a value the scene never wrote says that it is volcast's default
+    const std::string m = e.what();
+    for (const std::string& key : scene.defaulted)
+      if (m.rfind(key, 0) == 0 && m.size() > key.size() && (m[key.size()] == '.' || m[key.size()] == '[' || m[key.size()] == ':'))
+        throw InputError(m + " (the scene does not set '" + key + "': this is volcast's default for the volume; set '" +
+                         key + "' in the scene)");
+    throw;
+  }
+}
+
+void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (!scene.volume) throw InputError("scene has no volume");
   scene.validate();
   const Volume& v = *scene.volume;
+  // The box spans the voxel centres (model 1): one voxel along an axis gives it no thickness,
+  // so no ray would have a segment in it and the image would be empty
+  for (int a = 0; a < 3; ++a)
+    if (v.dims()[std::size_t(a)] < 2)
+      throw InputError("volume.dims[" + std::to_string(a) + "]: the volume has one voxel along " + std::string(1, "xyz"[a]) +
+                       " (" + std::to_string(v.dims()[0]) + " x " + std::to_string(v.dims()[1]) + " x " +
+                       std::to_string(v.dims()[2]) + "); its box, from the first to the last voxel centre, has no "
+                       "thickness there, so there is nothing to render (docs/model.md section 1): a single slice is "
+                       "an image; volcast renders volumes of at least 2 voxels on every axis");
   if (scene.transfer.kind() == TransferFunction::Kind::labels && !is_integer(v.type()))
     throw InputError("transfer.labels: a label map needs an integer volume, the volume is float32");
   if (scene.transfer.kind() == TransferFunction::Kind::points && scene.transfer.points().empty())
@@ -63,6 +190,7 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
     if (diagonal / step > limit)
       throw InputError(std::string(key) + ": " + num(step) + " is too small for this volume: a ray could take " +
                        num(diagonal / step) + why);
+  check_value_bounds(scene, float_arithmetic);
   if (!float_arithmetic) return;
   // Control-point values float holds as they are: not beyond its range, and not so small a
   // device may flush them to 0 (the kernel would classify another transfer function)
@@ -125,7 +253,7 @@ void check_finite_image(const Image& image, const std::string& renderer) {
   for (std::size_t i = 0; i < rgba.size(); ++i)
     if (!std::isfinite(rgba[i]) && bad++ == 0) {
       first = i / 4;
-      first_what = std::string("RGBA"[i % 4], 1) + " = " + num(double(rgba[i]));
+      first_what = std::string(1, "RGBA"[i % 4]) + " = " + num(double(rgba[i]));
     }
   for (std::size_t i = 0; i < depth.size(); ++i)
     if (std::isnan(depth[i]) && bad++ == 0) {

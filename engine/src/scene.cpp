@@ -8,6 +8,7 @@
 #include <initializer_list>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -51,6 +52,52 @@ std::string join(std::initializer_list<const char*> keys) {
   std::string out;
   for (const char* k : keys) out += (out.empty() ? "" : ", ") + std::string(k);
   return out;
+}
+
+// Duplicate keys in valid JSON text: nlohmann keeps the last value silently, so a scene
+// that sets "step" twice would render with whichever came last. A scan of the text (already
+// parsed, so well formed) tracks each object's keys with their byte offsets.
+void check_duplicate_keys(const std::string& text, const std::string& name) {
+  struct Frame {
+    bool object;
+    bool want_key = true;
+    std::size_t index = 0;
+    std::string key;
+    std::map<std::string, std::size_t> seen;
+  };
+  std::vector<Frame> stack;
+  auto line_of = [&](std::size_t at) { return 1 + std::count(text.begin(), text.begin() + std::ptrdiff_t(at), '\n'); };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '"') {
+      std::size_t j = i + 1;
+      while (j < text.size() && text[j] != '"') j += text[j] == '\\' ? 2 : 1;
+      if (!stack.empty() && stack.back().object && stack.back().want_key) {
+        Frame& f = stack.back();
+        const std::string key = json::parse(text.substr(i, j + 1 - i)).get<std::string>();
+        if (const auto it = f.seen.find(key); it != f.seen.end()) {
+          std::string path;
+          for (std::size_t k = 0; k + 1 < stack.size(); ++k)
+            path += stack[k].object ? (path.empty() ? "" : ".") + stack[k].key : "[" + std::to_string(stack[k].index) + "]";
+          path += (path.empty() ? "" : ".") + key;
+          throw InputError(name + ": " + path + ": the key appears twice, at byte " + std::to_string(it->second) +
+                           " (line " + std::to_string(line_of(it->second)) + ") and at byte " + std::to_string(i) +
+                           " (line " + std::to_string(line_of(i)) + "); keep one");
+        }
+        f.seen[key] = i;
+        f.key = key;
+        f.want_key = false;
+      }
+      i = j;
+    } else if (c == '{' || c == '[') {
+      stack.push_back(Frame{c == '{'});
+    } else if ((c == '}' || c == ']') && !stack.empty()) {
+      stack.pop_back();
+    } else if (c == ',' && !stack.empty()) {
+      if (stack.back().object) stack.back().want_key = true;
+      else ++stack.back().index;
+    }
+  }
 }
 
 const json& require_object(const json& j, const Where& at) {
@@ -553,6 +600,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
     // A number beyond double's range (1e400): the message quotes the number
     throw InputError(name + ": invalid JSON: " + e.what() + " (numbers must lie within +-1.8e308)");
   }
+  check_duplicate_keys(text, name);
   const Where top{name, ""};
   require_object(root, top);
   check_keys(root, top, {"volume", "transfer", "camera", "render", "lights", "ambient", "material"});
@@ -577,6 +625,10 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   const std::string conflict = mode_transfer_conflict(scene);
   if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   scene.inputs = recorder.files;
+  // What the scene left to volcast, so errors about those values can say so
+  for (const char* key : {"transfer", "camera"})
+    if (!root.contains(key)) scene.defaulted.push_back(key);
+  if (!root.contains("render") || !root["render"].contains("step")) scene.defaulted.push_back("render.step");
   return scene;
 }
 }  // namespace
@@ -591,7 +643,10 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
     root = json::parse(json_text);
   } catch (const json::parse_error& e) {
     throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  } catch (const json::out_of_range& e) {
+    throw InputError(name + ": invalid JSON: " + e.what() + " (numbers must lie within +-1.8e308)");
   }
+  check_duplicate_keys(json_text, name);
   const Where top{name, ""};
   require_object(root, top);
   check_keys(root, top, {"render", "lights", "ambient", "material"});

@@ -48,6 +48,7 @@ struct Scene {
   std::string volume_source;                    // generator name or volume file path
   std::vector<std::string> warnings;            // what loading changed (e.g. non-finite voxels)
   std::vector<std::string> inputs;              // the files read: the scene, volume and data files
+  std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
 
   // Validates camera, settings, lights and material (e.g. after command-line overrides).
   void validate() const;

@@ -37,6 +37,16 @@ template <class T> constexpr Vec3<T> cross(Vec3<T> a, Vec3<T> b) {
 }
 template <class T> T length(Vec3<T> a) { return std::sqrt(dot(a, a)); }
 template <class T> Vec3<T> normalize(Vec3<T> a) { return (T(1) / length(a)) * a; }
+// Length and direction without overflow or underflow of the squares (hypot-style: scaled
+// by the largest component first), for lengths of user input such as eye - center
+template <class T> T scaled_length(Vec3<T> a) {
+  const T m = std::fmax(std::fabs(a.x), std::fmax(std::fabs(a.y), std::fabs(a.z)));
+  return m > 0 && std::isfinite(m) ? m * length((T(1) / m) * a) : m;
+}
+template <class T> Vec3<T> scaled_normalize(Vec3<T> a) {
+  const T m = std::fmax(std::fabs(a.x), std::fmax(std::fabs(a.y), std::fabs(a.z)));
+  return normalize((T(1) / m) * a);
+}
 template <class T> bool is_finite(Vec3<T> a) {
   return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
 }

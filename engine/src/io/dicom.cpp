@@ -25,6 +25,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -133,6 +134,9 @@ struct Slice {
 // The slice in `file`, or nothing when it is not a DICOM image (no DICOM preamble, or no
 // pixel data: a DICOMDIR, a report, a structure set)
 std::optional<Slice> read_slice(const std::string& file) {
+  // A file that cannot be opened is an error, never a slice skipped (the series would lose it)
+  if (std::ifstream probe(file, std::ios::binary); !probe)
+    throw InputError("DICOM file '" + file + "': cannot open it: " + std::strerror(errno));
   if (!is_dicom_file(file)) return std::nullopt;
   Slice s;
   s.file = file;
@@ -364,8 +368,19 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
   std::vector<fs::path> files;
   std::vector<std::string> subdirs;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    if (it->is_directory(ec)) subdirs.push_back(it->path().filename().string());
-    else if (it->is_regular_file(ec)) files.push_back(it->path());
+    std::error_code kind_ec;
+    if (it->is_directory(kind_ec)) {
+      subdirs.push_back(it->path().filename().string());
+    } else if (it->is_regular_file(kind_ec)) {
+      files.push_back(it->path());
+    } else {
+      // A broken link, FIFO, socket or device among the slices may be a lost slice: say so
+      // rather than read a series without it
+      const bool broken = it->is_symlink(kind_ec) && !fs::exists(it->path(), kind_ec);
+      throw InputError(what + ": '" + it->path().filename().string() + "' is " +
+                       (broken ? "a symbolic link to a missing file" : "not a regular file (a FIFO, socket or device)") +
+                       "; a series directory holds regular files: remove it or restore the file it stood for");
+    }
   }
   if (ec) throw InputError("cannot list " + what + ": " + ec.message());
   std::sort(files.begin(), files.end());

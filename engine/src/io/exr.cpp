@@ -8,9 +8,12 @@
 #include <ImfStringAttribute.h>
 #include <ImfDoubleAttribute.h>
 #include <ImfArray.h>
+#include <ImfStdIO.h>
+#include <ImfVersion.h>
 #include <half.h>
 
 #include <cstdint>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -47,6 +50,16 @@ void write_exr_file(const Image& image, const std::string& path, const std::stri
       Imf::FrameBuffer frame;
       std::vector<half> halves;
       if (type == ExrPixelType::half) {
+        // Half holds at most 65504: a brighter pixel would be written as infinity
+        const std::vector<float>& v = image.rgba();
+        for (std::size_t i = 0; i < v.size(); ++i)
+          if (!(std::abs(v[i]) <= 65504.0f)) {
+            const std::size_t p = i / 4, w = std::size_t(image.width());
+            throw InputError("cannot write '" + path + "' in half floats: pixel (" + std::to_string(p % w) + ", " +
+                             std::to_string(p / w) + ") has " + std::string(1, "RGBA"[i % 4]) + " = " +
+                             std::to_string(v[i]) + ", beyond half's largest finite value 65504; write 32-bit float "
+                             "(without --half), or scale the colours down");
+          }
         halves.assign(image.rgba().begin(), image.rgba().end());
         const std::size_t hxs = 4 * sizeof(half), hys = hxs * std::size_t(image.width());
         for (int c = 0; c < 4; ++c)
@@ -61,6 +74,8 @@ void write_exr_file(const Image& image, const std::string& path, const std::stri
       Imf::OutputFile file(temp.c_str(), header);
       file.setFrameBuffer(frame);
       file.writePixels(image.height());
+    } catch (const Error&) {
+      throw;
     } catch (const std::exception& e) {
       throw RuntimeError("cannot write '" + path + "': " + e.what());
     }
@@ -75,8 +90,21 @@ void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
 Image read_exr(const std::string& path) {
   io::check_input_file(path, "EXR file");
   try {
-    Imf::InputFile file(path.c_str());
-    const Imath::Box2i dw = file.header().dataWindow();
+    // The header alone first (OpenEXR's InputFile would read the offset tables and then the
+    // pixels of whatever size it declares): its data window is checked before anything else
+    Imath::Box2i dw;
+    {
+      Imf::StdIFStream stream(path.c_str());
+      char magic[4];
+      std::int32_t version = 0;
+      stream.read(magic, 4);
+      stream.read(reinterpret_cast<char*>(&version), 4);  // (little endian, as EXR stores it)
+      if (!Imf::isImfMagic(magic)) throw InputError("cannot read EXR '" + path + "': not an OpenEXR file");
+      Imf::Header header;
+      int v = version;
+      header.readFrom(stream, v);
+      dw = header.dataWindow();
+    }
     // The data window's size in 64 bits (a hostile header's corners overflow int), checked
     // against the budget before the 20 bytes a pixel are allocated
     const std::int64_t w64 = std::int64_t(dw.max.x) - dw.min.x + 1, h64 = std::int64_t(dw.max.y) - dw.min.y + 1;
@@ -86,6 +114,8 @@ Image read_exr(const std::string& path) {
     check_fits_in_memory(std::uint64_t(w64 * h64) * 20, "EXR '" + path + "' (" + std::to_string(w64) + " x " +
                                                             std::to_string(h64) + " pixels)");
     const int width = int(w64), height = int(h64);
+    Imf::InputFile file(path.c_str());
+    if (!(file.header().dataWindow() == dw)) throw InputError("cannot read EXR '" + path + "': its header changed");
     Image image(width, height);
     const std::size_t xs = 4 * sizeof(float), ys = xs * std::size_t(width);
     // Slices are addressed relative to the data window's origin

@@ -347,7 +347,9 @@ RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termi
     ++result.samples;
     if (!(result.depth < std::numeric_limits<Real>::infinity()) && 1 - result.transmittance >= Real(0.5))
       result.depth = m_k;
-    if (result.transmittance <= 1 - early_termination) break;
+    // (1 - early_termination, kept below 1 when it rounds to 1: the first segment that lowers
+    // T stops the ray, not the state before any segment; model 6)
+    if (result.transmittance <= std::min(Real(1) - early_termination, std::nextafter(Real(1), Real(0)))) break;
   }
   return result;
 }

@@ -1,0 +1,33 @@
+// Runs the volcast CLI (the binary the build made, VOLCAST_CLI) through the shell.
+#pragma once
+
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace volcast::test {
+
+struct Run {
+  int exit_code;       // -1 when a signal ended it
+  std::string output;  // stdout and stderr together
+};
+
+// Runs the CLI with `env` (assignments such as "OCL_ICD_VENDORS=/none", or a shell prefix
+// such as "ulimit -v 400000;") before it.
+inline Run run_cli(const std::string& args, const std::string& env = "") {
+  const std::string cmd = env + " '" + VOLCAST_CLI + "' " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  REQUIRE(pipe);
+  std::string out;
+  std::array<char, 4096> buf{};
+  std::size_t n = 0;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+}  // namespace volcast::test
