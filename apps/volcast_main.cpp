@@ -148,7 +148,15 @@ int run_render(const RenderArgs& a) {
   auto renderer = make_renderer(parse_backend(a.backend), &note, cl_options);
   if (!a.quiet && a.backend == "auto") std::cerr << "volcast: " << note << "\n";
   ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
-  RenderResult result = renderer->render(scene, [&](double f) { bar.update(f); });
+  // (the renderers' checks name key paths; the message names the scene too)
+  RenderResult result;
+  try {
+    result = renderer->render(scene, [&](double f) { bar.update(f); });
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    if (m.rfind(scene.source + ":", 0) == 0) throw;
+    throw InputError(scene.source + ": " + m);
+  }
   bar.finish();
   files.write(0, [&](const std::string& temp) {
     io::write_exr_file(result.image, a.output, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);

@@ -39,7 +39,7 @@ target_include_directories(volcast_engine
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(volcast_engine
   PUBLIC Threads::Threads
-  PRIVATE volcast::warnings OpenEXR::OpenEXR PNG::PNG ZLIB::ZLIB nlohmann_json::nlohmann_json
+  PRIVATE volcast::warnings OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG ZLIB::ZLIB nlohmann_json::nlohmann_json
           DCMTK::dcmdata DCMTK::dcmjpeg DCMTK::dcmjpls)  # DICOM: parsing, RLE; JPEG; JPEG-LS decoders
 
 # The OpenCL backend, with the kernels embedded in the library at build time

@@ -410,6 +410,18 @@ TEST_CASE("an EXR header declaring 20000x20000 pixels is refused from the header
   const test::Run r = run_cli("diff " + quoted(big) + " " + quoted(small), "VOLCAST_MAX_MEMORY_BYTES=100000000");
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("20000 x 20000 pixels): needs 8000000000 bytes") != std::string::npos);
+  // An attribute declaring 1.6 GB in a small file (OpenEXR's Header::readFrom allocated it:
+  // fuzz_exr) is refused by OpenEXRCore's header check
+  {
+    std::string a = test::read_file(small);
+    const std::string ckey("compression\0compression\0", 24);
+    const std::size_t c = a.find(ckey);
+    REQUIRE(c != std::string::npos);
+    const std::int32_t declared = 1634231040;
+    std::memcpy(&a[c + ckey.size()], &declared, 4);
+    CHECK_THROWS_WITH_AS(read_exr(dir.write("attribute.exr", a)),
+                         doctest::Contains("Attribute 'compression': Invalid size 1634231040"), InputError);
+  }
   // Beyond 65536 a side is refused whatever the budget
   const std::int32_t huge = 1 << 20;
   std::memcpy(&bytes[at + key.size() + 4 + 8], &huge, 4);
@@ -511,6 +523,9 @@ TEST_CASE("duplicate JSON keys are errors naming the key path and both positions
   CHECK_NOTHROW(parse_scene(R"({"camera": {"width": 4, "height": 4}, "render": {"step": 1, "background": [0, 0, 0]},
                                "lights": [{"type": "directional", "direction": [0, 0, 1]}, {"type": "directional", "direction": [1, 0, 0]}]})",
                             "ok.json", ""));
+  // A NUL byte ended nlohmann's input: "{}\0..." parsed as {} (found by fuzz_render)
+  CHECK_THROWS_WITH_AS(parse_scene(std::string("{}\0{\"camera\": 1}", 16), "nul.json", ""),
+                       doctest::Contains("nul.json: invalid JSON at byte 2: a NUL byte"), InputError);
   Scene s = default_scene();
   CHECK_THROWS_WITH_AS(update_scene(s, R"({"render": {"step": 1, "step": 2}})", "update"),
                        doctest::Contains("update: render.step: the key appears twice"), InputError);

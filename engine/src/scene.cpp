@@ -57,9 +57,18 @@ std::string join(std::initializer_list<const char*> keys) {
 // Duplicate keys in valid JSON text: nlohmann keeps the last value silently, so a scene
 // that sets "step" twice would render with whichever came last. A scan of the text (already
 // parsed, so well formed) tracks each object's keys with their byte offsets.
+// nlohmann's lexer takes a NUL byte for the end of the input, so "{}\0anything" would parse
+// as {}: a scene holding one is not JSON text
+void check_no_nul(const std::string& text, const std::string& name) {
+  const std::size_t at = text.find('\0');
+  if (at != std::string::npos)
+    throw InputError(name + ": invalid JSON at byte " + std::to_string(at) +
+                     ": a NUL byte (JSON text holds none; is this a binary file?)");
+}
+
 void check_duplicate_keys(const std::string& text, const std::string& name) {
   struct Frame {
-    bool object;
+    bool object = false;
     bool want_key = true;
     std::size_t index = 0;
     std::string key;
@@ -74,7 +83,8 @@ void check_duplicate_keys(const std::string& text, const std::string& name) {
       while (j < text.size() && text[j] != '"') j += text[j] == '\\' ? 2 : 1;
       if (!stack.empty() && stack.back().object && stack.back().want_key) {
         Frame& f = stack.back();
-        const std::string key = json::parse(text.substr(i, j + 1 - i)).get<std::string>();
+        const json decoded = json::parse(text.substr(i, j + 1 - i), nullptr, false);
+        const std::string key = decoded.is_string() ? decoded.get<std::string>() : text.substr(i, j + 1 - i);
         if (const auto it = f.seen.find(key); it != f.seen.end()) {
           std::string path;
           for (std::size_t k = 0; k + 1 < stack.size(); ++k)
@@ -90,7 +100,8 @@ void check_duplicate_keys(const std::string& text, const std::string& name) {
       }
       i = j;
     } else if (c == '{' || c == '[') {
-      stack.push_back(Frame{c == '{'});
+      stack.emplace_back();
+      stack.back().object = c == '{';
     } else if ((c == '}' || c == ']') && !stack.empty()) {
       stack.pop_back();
     } else if (c == ',' && !stack.empty()) {
@@ -590,6 +601,7 @@ namespace {
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
                        std::shared_ptr<const Volume> given) {
   io::InputRecorder recorder;
+  check_no_nul(text, name);
   json root;
   try {
     root = json::parse(text);
@@ -638,6 +650,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
 }
 
 void update_scene(Scene& scene, const std::string& json_text, const std::string& name) {
+  check_no_nul(json_text, name);
   json root;
   try {
     root = json::parse(json_text);

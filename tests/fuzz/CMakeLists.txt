@@ -1,11 +1,12 @@
-# libFuzzer targets for every header parser and the scene JSON reader (issue 7), built
+# libFuzzer targets for every header parser, the scene JSON reader (issue 7), the EXR
+# reader and tiny renders of fuzzed scenes (issue 19), built
 # with -DVOLCAST_FUZZ=ON by clang (configure the whole build with clang and sanitizers:
 # .ci/fuzz). Each ctest run is bounded by VOLCAST_FUZZ_SECONDS; its corpus starts from the
 # seeds in tests/fuzz/seeds/<target> and grows in the build directory; the random seed is
 # fixed, so a run explores the same inputs as any longer run before it. An input that ever
 # crashed a target is added to its seeds, where every run replays it.
 set(VOLCAST_FUZZ_SECONDS 30 CACHE STRING "seconds per bounded fuzz run")
-foreach(target nrrd metaimage nifti nifti_gz dicom scene)
+foreach(target nrrd metaimage nifti nifti_gz dicom scene render exr)
   add_executable(fuzz_${target} fuzz_reader.cpp)
   target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
@@ -25,3 +26,6 @@ target_compile_definitions(fuzz_nifti_gz PRIVATE VOLCAST_FUZZ_EXTENSION=".nii.gz
 # (one DICOM slice: the series of one file in its scratch directory; DCMTK parses it)
 target_compile_definitions(fuzz_dicom PRIVATE VOLCAST_FUZZ_EXTENSION=".dcm")
 target_compile_definitions(fuzz_scene PRIVATE VOLCAST_FUZZ_SCENE=1)
+# (the scene reader's inputs, each rendered tiny on the scalar renderer: issue 19)
+target_compile_definitions(fuzz_render PRIVATE VOLCAST_FUZZ_RENDER=1)
+target_compile_definitions(fuzz_exr PRIVATE VOLCAST_FUZZ_EXTENSION=".exr" VOLCAST_FUZZ_EXR=1)

@@ -2,7 +2,10 @@
 // format's extension (VOLCAST_FUZZ_EXTENSION) and read; every input error is an
 // InputError, anything else (a crash, a sanitizer report, an unexpected exception, a hang,
 // an allocation beyond the memory budget) is a finding. The scene JSON target reads the
-// input as a scene instead (VOLCAST_FUZZ_SCENE).
+// input as a scene instead (VOLCAST_FUZZ_SCENE); the render target (VOLCAST_FUZZ_RENDER)
+// also renders every scene it accepts, tiny, on the scalar renderer, where a non-finite
+// image (the final guard's RuntimeError) or any other error than InputError is a finding;
+// the EXR target (VOLCAST_FUZZ_EXR) reads the input as an EXR image.
 #include <unistd.h>
 
 #include <cstddef>
@@ -18,6 +21,8 @@
 #include "io/volume_io.h"
 #include "volcast/error.h"
 #include "volcast/generators.h"
+#include "volcast/image.h"
+#include "volcast/renderer.h"
 #include "volcast/scene.h"
 
 namespace {
@@ -40,7 +45,7 @@ std::string scratch_file() {
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   // Volumes the inputs declare are refused beyond 16 MB instead of allocated; generated ones
   // (the scene target) beyond 1 MB, since generating 16 MB takes seconds under the sanitizers
-#ifdef VOLCAST_FUZZ_SCENE
+#if defined(VOLCAST_FUZZ_SCENE) || defined(VOLCAST_FUZZ_RENDER)
   ::setenv("VOLCAST_MAX_MEMORY_BYTES", "1048576", 1);
 #else
   ::setenv("VOLCAST_MAX_MEMORY_BYTES", "16777216", 1);
@@ -56,22 +61,38 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   std::vector<std::string> warnings;
   try {
-#ifdef VOLCAST_FUZZ_SCENE
+#if defined(VOLCAST_FUZZ_SCENE) || defined(VOLCAST_FUZZ_RENDER)
     // A scene without a volume would generate the default 256^3 paper volume for every
     // input (seconds under the sanitizers: libFuzzer timeouts that say nothing about the
     // parser); those get a small paper volume through make_scene instead
     const std::string text(reinterpret_cast<const char*>(data), size);
     const nlohmann::json root = nlohmann::json::parse(text, nullptr, false);
+    volcast::Scene scene;
     if (root.is_object() && !root.contains("volume")) {
       static const auto small_paper = [] {
         volcast::GeneratorParams p;
         p.grid.dims = {8, 8, 8};
         return std::make_shared<const volcast::Volume>(volcast::generate(p));
       }();
-      volcast::make_scene(small_paper, text, "fuzz.json");
+      scene = volcast::make_scene(small_paper, text, "fuzz.json");
     } else {
-      volcast::parse_scene(text, "fuzz.json", "/tmp");
+      scene = volcast::parse_scene(text, "fuzz.json", "/tmp");
     }
+#ifdef VOLCAST_FUZZ_RENDER
+    // Tiny and bounded, so each input renders in milliseconds: at most 6 x 6 pixels, 64
+    // segments per primary ray, 16 per shadow ray, one Whitted bounce
+    const volcast::Vec3d extent = scene.volume->box_hi() - scene.volume->box_lo();
+    const double diagonal = std::max(length(extent), 1e-300);
+    scene.camera.width = std::min(scene.camera.width, 6);
+    scene.camera.height = std::min(scene.camera.height, 6);
+    scene.render.step = std::max(scene.render.step, diagonal / 64);
+    scene.render.shadow_step = std::max(scene.shadow_step(), diagonal / 16);
+    scene.render.max_depth = std::min(scene.render.max_depth, 1);
+    scene.render.threads = 1;
+    (void)volcast::make_scalar_renderer()->render(scene);
+#endif
+#elif defined(VOLCAST_FUZZ_EXR)
+    (void)volcast::read_exr(path);
 #else
     volcast::io::read_volume_file(path, &warnings);
 #endif

@@ -8,12 +8,14 @@
 #include <ImfStringAttribute.h>
 #include <ImfDoubleAttribute.h>
 #include <ImfArray.h>
-#include <ImfStdIO.h>
-#include <ImfVersion.h>
 #include <half.h>
+#include <openexr.h>
 
 #include <cstdint>
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -28,6 +30,62 @@ namespace volcast {
 
 namespace {
 constexpr const char* kPrefix = "volcast:";
+
+// The headers are validated by OpenEXRCore before the C++ library reads them: Imf's
+// Header::readFrom allocates whatever size an attribute declares and parses typed
+// attributes past their declared sizes (fuzz_exr: 1.6 GB from a 1.2 KB file), while Core
+// checks every attribute against its size and the file's, and here allocates through a
+// budget (a header needs little more than the file holds; the cap refuses the rest).
+thread_local std::size_t t_core_budget = 0;
+
+void* core_alloc(std::size_t bytes) {
+  if (bytes > t_core_budget) return nullptr;
+  void* p = std::malloc(bytes + 16);
+  if (!p) return nullptr;
+  t_core_budget -= bytes;
+  std::memcpy(p, &bytes, sizeof bytes);
+  return static_cast<char*>(p) + 16;
+}
+
+void core_free(void* ptr) {
+  if (!ptr) return;
+  char* p = static_cast<char*>(ptr) - 16;
+  std::size_t bytes = 0;
+  std::memcpy(&bytes, p, sizeof bytes);
+  t_core_budget += bytes;
+  std::free(p);
+}
+
+thread_local std::string t_core_error;
+
+void core_error(exr_const_context_t, exr_result_t, const char* msg) {
+  if (t_core_error.empty() && msg) t_core_error = msg;
+}
+
+// The first part's data window of a header OpenEXRCore accepts under the cap
+Imath::Box2i validated_data_window(const std::string& path, std::uint64_t file_size) {
+  exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+  init.error_handler_fn = core_error;
+  init.alloc_fn = core_alloc;
+  init.free_fn = core_free;
+  init.flags = EXR_CONTEXT_FLAG_STRICT_HEADER;
+  t_core_budget = std::size_t(std::min<std::uint64_t>(4 * file_size + (1u << 20), std::uint64_t(1) << 30));
+  t_core_error.clear();
+  exr_context_t ctx = nullptr;
+  exr_attr_box2i_t box{};
+  exr_result_t rc = exr_start_read(&ctx, path.c_str(), &init);
+  if (rc == EXR_ERR_SUCCESS) rc = exr_get_data_window(ctx, 0, &box);
+  if (ctx) exr_finish(&ctx);
+  if (rc != EXR_ERR_SUCCESS)
+    throw InputError("cannot read EXR '" + path + "': " + (t_core_error.empty() ? exr_get_default_error_message(rc)
+                                                                                 : t_core_error) +
+                     " (OpenEXRCore's header check)");
+  return Imath::Box2i(Imath::V2i(box.min.x, box.min.y), Imath::V2i(box.max.x, box.max.y));
+}
+
+}  // namespace
+
+namespace {
 constexpr const char* kChannels[4] = {"R", "G", "B", "A"};
 }  // namespace
 
@@ -88,23 +146,11 @@ void write_exr(const Image& image, const std::string& path, ExrPixelType type) {
 }
 
 Image read_exr(const std::string& path) {
-  io::check_input_file(path, "EXR file");
+  const std::uint64_t file_size = io::check_input_file(path, "EXR file");
   try {
     // The header alone first (OpenEXR's InputFile would read the offset tables and then the
     // pixels of whatever size it declares): its data window is checked before anything else
-    Imath::Box2i dw;
-    {
-      Imf::StdIFStream stream(path.c_str());
-      char magic[4];
-      std::int32_t version = 0;
-      stream.read(magic, 4);
-      stream.read(reinterpret_cast<char*>(&version), 4);  // (little endian, as EXR stores it)
-      if (!Imf::isImfMagic(magic)) throw InputError("cannot read EXR '" + path + "': not an OpenEXR file");
-      Imf::Header header;
-      int v = version;
-      header.readFrom(stream, v);
-      dw = header.dataWindow();
-    }
+    const Imath::Box2i dw = validated_data_window(path, file_size);
     // The data window's size in 64 bits (a hostile header's corners overflow int), checked
     // against the budget before the 20 bytes a pixel are allocated
     const std::int64_t w64 = std::int64_t(dw.max.x) - dw.min.x + 1, h64 = std::int64_t(dw.max.y) - dw.min.y + 1;
