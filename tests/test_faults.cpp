@@ -428,14 +428,33 @@ TEST_CASE("an EXR header declaring 20000x20000 pixels is refused from the header
   CHECK_THROWS_WITH_AS(read_exr(dir.write("huge.exr", bytes)), doctest::Contains("1 to 65536 on each side"), InputError);
 }
 
+namespace {
+// AddressSanitizer reserves terabytes of address space for its shadow memory, so a CLI
+// built with it cannot start under ulimit -v
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+}  // namespace
+
 TEST_CASE("the memory budget honours ulimit -v and counts the image buffers") {
   test::TempDir dir;
   // 1.7 GB of generated voxels under a 1 GB address-space limit: refused with the limit named
-  const std::string big = dir.write("big.json", R"({"volume": {"generator": "sphere", "dims": [1200, 1200, 1200], "dtype": "uint8"}})");
-  const test::Run r = run_cli("render -q --backend scalar " + quoted(big) + " -o " + quoted(dir.file("x.exr")),
-                              "ulimit -v 1000000;");
-  CHECK(r.exit_code == 1);
-  CHECK(r.output.find("address-space limit (ulimit -v)") != std::string::npos);
+  if (!kAddressSanitizer) {
+    const std::string big =
+        dir.write("big.json", R"({"volume": {"generator": "sphere", "dims": [1200, 1200, 1200], "dtype": "uint8"}})");
+    const test::Run r = run_cli("render -q --backend scalar " + quoted(big) + " -o " + quoted(dir.file("x.exr")),
+                                "ulimit -v 1000000;");
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find("address-space limit (ulimit -v)") != std::string::npos);
+  }
   // A 65536 x 4096 image needs 5.4 GB of image buffers: counted before rendering
   const std::string scene = dir.write("s.json", kScene);
   const test::Run image = run_cli("render -q --backend scalar --size 65536x4096 " + quoted(scene) + " -o " +
