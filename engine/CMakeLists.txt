@@ -3,6 +3,7 @@ add_library(volcast_engine STATIC
   src/camera.cpp
   src/check/portability.cpp
   src/generators.cpp
+  src/memory_budget.cpp
   src/image.cpp
   src/io/output_files.cpp
   src/io/dicom.cpp
@@ -27,6 +28,11 @@ add_library(volcast_engine STATIC
   src/settings.cpp
   src/transfer_function.cpp
   src/volume.cpp
+  # (the OpenCL backend's parts that need no OpenCL: built and tested in every build)
+  src/opencl/bands.cpp
+  src/opencl/kernel_params.cpp
+  src/opencl/skipping.cpp
+  src/opencl/transfer_buffers.cpp
 )
 add_library(volcast::engine ALIAS volcast_engine)
 set_target_properties(volcast_engine PROPERTIES OUTPUT_NAME volcast EXPORT_NAME engine
@@ -61,7 +67,9 @@ if(VOLCAST_WITH_OPENCL)
   target_sources(volcast_engine PRIVATE
     src/opencl/cl_error.cpp
     src/opencl/device.cpp
+    src/opencl/device_volume.cpp
     src/opencl/layout_probe.cpp
+    src/opencl/multi_device.cpp
     src/opencl/opencl_renderer.cpp
     src/opencl/program_cache.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)

@@ -25,6 +25,7 @@
 
 #include "io/output_files.h"
 #include "io/volume_io.h"
+#include "memory_budget.h"
 #include "render_common.h"
 #include "support/cli.h"
 #include "support/temp_dir.h"
@@ -566,4 +567,35 @@ TEST_CASE("camera lengths are computed without overflow; an error on a defaulted
                        doctest::Contains("(the scene does not set 'transfer': this is volcast's default"), InputError);
   wide.render.precision = Precision::float64;
   CHECK_NOTHROW(make_scalar_renderer()->render(wide));
+}
+
+TEST_CASE("the memory cgroup's room is read from cgroup v2 and v1 files, in the process's cgroup or at the root") {
+  test::TempDir root;
+  auto put = [&](const std::string& rel, const std::string& text) {
+    std::filesystem::create_directories(std::filesystem::path(root.file(rel)).parent_path());
+    root.write(rel, text);
+  };
+  // No files: no limit
+  CHECK(cgroup_room(root.path()) == 0);
+  // v2, the process's own cgroup
+  put("proc/self/cgroup", "0::/user.slice/job\n");
+  put("sys/fs/cgroup/user.slice/job/memory.max", "1000000\n");
+  put("sys/fs/cgroup/user.slice/job/memory.current", "400000\n");
+  CHECK(cgroup_room(root.path()) == 600000);
+  // "max" means none; used beyond the limit leaves 1 (none, not unlimited)
+  put("sys/fs/cgroup/user.slice/job/memory.max", "max\n");
+  CHECK(cgroup_room(root.path()) == 0);
+  put("sys/fs/cgroup/user.slice/job/memory.max", "300000\n");
+  CHECK(cgroup_room(root.path()) == 1);
+  // v1 in a container: the memory controller's own path is not mounted, its root is
+  test::TempDir v1;
+  std::filesystem::create_directories(v1.file("proc/self"));
+  v1.write("proc/self/cgroup", "4:memory:/process_api/abc\n0::/\n");
+  std::filesystem::create_directories(v1.file("sys/fs/cgroup/memory"));
+  v1.write("sys/fs/cgroup/memory/memory.limit_in_bytes", "2147483648\n");
+  v1.write("sys/fs/cgroup/memory/memory.usage_in_bytes", "147483648\n");
+  CHECK(cgroup_room(v1.path()) == 2000000000);
+  // v1's "no limit" is a huge number
+  v1.write("sys/fs/cgroup/memory/memory.limit_in_bytes", "9223372036854771712\n");
+  CHECK(cgroup_room(v1.path()) == 0);
 }

@@ -1,4 +1,6 @@
-// Empty-space skipping's block distances (docs/model.md section 6) against brute force.
+// Empty-space skipping (docs/model.md section 6) as its own object: the block distances
+// against brute force, the model's max_opacity_on against the oracle's classifier, the
+// block ranges and the frame's plan against the voxels; and the multi-device bands.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -8,6 +10,11 @@
 #include <vector>
 
 #include "block_distance.h"
+#include "opencl/bands.h"
+#include "opencl/skipping.h"
+#include "reference/reference.h"
+#include "volcast/generators.h"
+#include "volcast/scene.h"
 
 using namespace volcast;
 
@@ -38,6 +45,133 @@ TEST_CASE("block distances are the chessboard distance to the nearest non-transp
           INFO("trial ", trial, " block ", x, " ", y, " ", z);
           CHECK(int(d[x + nx * (y + ny * z)]) == best);
         }
+  }
+}
+
+TEST_CASE("max_opacity_on is the oracle classifier's largest opacity on the interval, for points and labels") {
+  std::mt19937 rng(5);
+  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * double(rng() % 100000) / 99999.0; };
+  for (int trial = 0; trial < 200; ++trial) {
+    // Random control points, some at one value (a step), some opacities exactly 0
+    std::vector<ControlPoint> points;
+    double x = uniform(-50, 0);
+    const int n = 1 + int(rng() % 6);
+    for (int i = 0; i < n; ++i) {
+      if (rng() % 4) x += uniform(0, 30);
+      const double a = rng() % 3 == 0 ? 0.0 : uniform(0, 1);
+      points.push_back({x, {0.5, 0.5, 0.5, a}});
+    }
+    const TransferFunction tf = TransferFunction::from_points(points);
+    const reference::PointsClassifier<double> oracle(tf);
+    for (int q = 0; q < 20; ++q) {
+      double lo = uniform(-80, 150), hi = lo + (q % 5 == 0 ? 0.0 : uniform(0, 60));
+      // The oracle at both ends and every point inside (piecewise linear: the maximum is
+      // at one of them), and densely sampled in between, which never exceeds it
+      double best = std::max(oracle(lo).opacity, oracle(hi).opacity);
+      for (const ControlPoint& p : points)
+        if (p.value >= lo && p.value <= hi) best = std::max(best, p.rgba.a);
+      double dense = 0;
+      for (int k = 0; k <= 400; ++k) dense = std::max(dense, oracle(lo + (hi - lo) * k / 400.0).opacity);
+      INFO("trial ", trial, " [", lo, ", ", hi, "]");
+      CHECK(tf.max_opacity_on(lo, hi) == best);
+      CHECK(dense <= best + 1e-12);
+      CHECK((dense > 0) <= (best > 0));
+    }
+  }
+  const TransferFunction labels = TransferFunction::from_labels({{2, {1, 0, 0, 0.25}}, {5, {0, 1, 0, 0.75}}, {9, {0, 0, 1, 0}}});
+  CHECK(labels.max_opacity_on(0, 1.4) == 0);
+  CHECK(labels.max_opacity_on(1.6, 1.6) == 0.25);  // rounds to label 2
+  CHECK(labels.max_opacity_on(2, 5) == 0.75);
+  CHECK(labels.max_opacity_on(5.6, 9) == 0);
+}
+
+namespace {
+
+// A 24^3 uint8 volume: 0 everywhere but a 4^3 cube of 200 at [10, 13]^3
+Volume small_cube() {
+  Volume v(DataType::uint8, Grid{{24, 24, 24}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 10; k < 14; ++k)
+    for (std::uint64_t j = 10; j < 14; ++j)
+      for (std::uint64_t i = 10; i < 14; ++i) v.set_value(i, j, k, 200);
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("block ranges hold every voxel within one of each block, and the plan marks the transparent blocks") {
+  const Volume v = small_cube();
+  const ocl::BlockRanges r = ocl::block_ranges(v, 4);
+  CHECK(r.nx == 6);
+  for (std::uint64_t k = 0; k < r.nz; ++k)
+    for (std::uint64_t j = 0; j < r.ny; ++j)
+      for (std::uint64_t i = 0; i < r.nx; ++i) {
+        // Brute force over voxels [4b - 1, 4b + 5] clamped
+        double lo = 1e9, hi = -1e9;
+        for (std::uint64_t z = k * 4 ? k * 4 - 1 : 0; z <= std::min<std::uint64_t>(23, k * 4 + 5); ++z)
+          for (std::uint64_t y = j * 4 ? j * 4 - 1 : 0; y <= std::min<std::uint64_t>(23, j * 4 + 5); ++y)
+            for (std::uint64_t x = i * 4 ? i * 4 - 1 : 0; x <= std::min<std::uint64_t>(23, i * 4 + 5); ++x) {
+              lo = std::min(lo, v.value(x, y, z));
+              hi = std::max(hi, v.value(x, y, z));
+            }
+        const std::size_t b = std::size_t(i + r.nx * (j + r.ny * k));
+        INFO("block ", i, " ", j, " ", k);
+        CHECK(double(r.lo[b]) == lo);
+        CHECK(double(r.hi[b]) == hi);
+      }
+  Scene s = make_scene(std::make_shared<const Volume>(small_cube()),
+                       R"({"transfer": {"points": [[0, 0, 0, 0, 0], [100, 0, 0, 0, 0], [200, 1, 1, 1, 0.5]]},
+                           "render": {"empty_space_block": 4}})");
+  ocl::EmptySpaceSkipping skipping;
+  const ocl::SkipPlan plan = skipping.plan(s, *s.volume, nullptr, 0);
+  CHECK(plan.shift == 2);
+  CHECK(plan.blocks_x == 6);
+  CHECK_FALSE(plan.in_ray);
+  // Blocks 2 and 3 on each axis reach the cube (voxels 7-13 and 11-17); all others are empty
+  for (std::uint64_t b = 0; b < plan.flags.size(); ++b) {
+    const std::uint64_t i = b % 6, j = b / 6 % 6, k = b / 36;
+    const bool reaches = i >= 2 && i <= 3 && j >= 2 && j <= 3 && k >= 2 && k <= 3;
+    CHECK(plan.flags[b] == (reaches ? 0 : 1));
+  }
+  // The box of the non-transparent blocks: [8, 16] widened by the margin
+  for (int a = 0; a < 3; ++a) {
+    CHECK(plan.lo[a] < 8.0f);
+    CHECK(plan.lo[a] > 7.99f);
+    CHECK(plan.hi[a] > 16.0f);
+    CHECK(plan.hi[a] < 16.01f);
+  }
+  // Along the rays (forced): the flags become chessboard distances
+  const ocl::SkipPlan along = skipping.plan(s, *s.volume, nullptr, 1);
+  CHECK(along.in_ray);
+  CHECK(along.flags == chessboard_distances(plan.flags, 6, 6, 6));
+  // An opaque transfer function leaves nothing to skip; skipping off gives no plan
+  update_scene(s, R"({"render": {"empty_space_block": 4}})");
+  s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0.1}}, {200, {1, 1, 1, 0.5}}});
+  const ocl::SkipPlan opaque = skipping.plan(s, *s.volume, nullptr, 0);
+  CHECK(std::count(opaque.flags.begin(), opaque.flags.end(), 1) == 0);
+  s.render.empty_space_block = 0;
+  CHECK(skipping.plan(s, *s.volume, nullptr, 0).shift == -1);
+}
+
+TEST_CASE("the multi-device bands follow the measured speeds, cover every row once and give each device a row") {
+  CHECK(ocl::band_edges({0, 0}, 100) == std::vector<int>{0, 50, 100});  // unmeasured: equal
+  CHECK(ocl::band_edges({1, 3}, 100) == std::vector<int>{0, 25, 100});
+  CHECK(ocl::band_edges({30, 0}, 90) == std::vector<int>{0, 45, 90});   // an unmeasured one: the mean
+  CHECK(ocl::band_edges({1000, 1, 1}, 3) == std::vector<int>{0, 1, 2, 3});  // one row each at least
+  CHECK(ocl::band_edges({1, 1, 1}, 2) == std::vector<int>{0, 1, 1, 2});   // fewer rows than devices
+  CHECK(ocl::band_edges({5}, 7) == std::vector<int>{0, 7});
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 500; ++trial) {
+    std::vector<double> speeds(1 + rng() % 5);
+    for (double& s : speeds) s = rng() % 4 == 0 ? 0.0 : double(1 + rng() % 1000);
+    const int height = int(rng() % 300);
+    const std::vector<int> e = ocl::band_edges(speeds, height);
+    REQUIRE(e.size() == speeds.size() + 1);
+    CHECK(e.front() == 0);
+    CHECK(e.back() == height);
+    for (std::size_t i = 0; i + 1 < e.size(); ++i) {
+      CHECK(e[i] <= e[i + 1]);
+      if (height >= int(speeds.size())) CHECK(e[i + 1] - e[i] >= 1);
+    }
   }
 }
 

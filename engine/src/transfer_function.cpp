@@ -1,6 +1,7 @@
 // Transfer function construction, validation and the reference lookup (docs/model.md 5).
 #include "volcast/transfer_function.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -74,6 +75,20 @@ Rgba TransferFunction::lookup(double x) const {
   auto mix = [f](double c0, double c1) { return (1 - f) * c0 + f * c1; };
   return {mix(p0.rgba.r, p1.rgba.r), mix(p0.rgba.g, p1.rgba.g), mix(p0.rgba.b, p1.rgba.b),
           mix(p0.rgba.a, p1.rgba.a)};
+}
+
+double TransferFunction::max_opacity_on(double lo, double hi) const {
+  if (kind_ == Kind::labels) {
+    double m = 0;
+    const auto first = labels_.lower_bound(static_cast<std::int64_t>(std::floor(lo + 0.5)));
+    const auto last = labels_.upper_bound(static_cast<std::int64_t>(std::floor(hi + 0.5)));
+    for (auto it = first; it != last; ++it) m = std::max(m, it->second.a);
+    return m;
+  }
+  double m = std::max(lookup(lo).a, lookup(hi).a);
+  for (const ControlPoint& p : points_)
+    if (p.value >= lo && p.value <= hi) m = std::max(m, p.rgba.a);
+  return m;
 }
 
 }  // namespace volcast

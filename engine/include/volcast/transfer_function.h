@@ -36,6 +36,11 @@ class TransferFunction {
 
   // Classification of one value (labels: the value rounded to the nearest integer).
   Rgba lookup(double value) const;
+  // The largest opacity lookup() gives on [lo, hi] (lo <= hi): control points interpolate
+  // linearly between points and clamp outside them, so it is the largest of the ends and of
+  // the points inside; labels: the largest over the labels [round(lo), round(hi)]. What
+  // empty-space skipping asks of the model (docs/model.md section 6).
+  double max_opacity_on(double lo, double hi) const;
 
  private:
   Kind kind_ = Kind::points;

@@ -1,0 +1,139 @@
+// The volume on one device and what is derived from it (device_volume.h).
+#include "opencl/device_volume.h"
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "gradient_volume.h"
+#include "opencl/kernel_params.h"
+#include "sampled_volume.h"
+#include "volcast/error.h"
+
+namespace volcast::ocl {
+
+std::uint64_t DeviceVolume::ensure(const Scene& scene) {
+  const Volume& volume = *scene.volume;
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  const Key key{scene.volume.get(), volume.data(), volume.generation(),
+                !labels && scene.render.interpolation == Interpolation::bspline,
+                !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
+  if (uploaded_ == scene.volume && key == key_) return 0;
+  uploaded_.reset();
+  key_ = key;
+  const std::uint64_t bytes = upload(scene);
+  uploaded_ = scene.volume;
+  return bytes;
+}
+
+const cl::Buffer& DeviceVolume::uniform_blocks() {
+  if (!uniform_blocks_()) {
+    const Dims n = sampled_->dims();
+    const std::uint64_t bx = (n[0] + kUniformBlock - 1) / kUniformBlock, by = (n[1] + kUniformBlock - 1) / kUniformBlock,
+                        bz = (n[2] + kUniformBlock - 1) / kUniformBlock;
+    std::vector<std::uint8_t> flags = ocl::uniform_blocks(*sampled_, bx, by, bz);
+    uniform_blocks_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, flags.size(), flags.data());
+  }
+  return uniform_blocks_;
+}
+
+const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
+  if (!gradients_()) {
+    const DeviceInfo& info = device_->info;
+    const GradientVolume gv = build_gradient_volume(*sampled_);
+    if (gv.bytes() > info.max_allocation)
+      throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(gv.bytes()) +
+                         " bytes but device " + info.label() + " allows at most " +
+                         std::to_string(info.max_allocation) + " in one allocation; use gradients on-the-fly");
+    gradients_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(gv.bytes()),
+                            const_cast<std::uint16_t*>(gv.halves.data()));
+    gradient_unscale_ = 1 / (2 * gv.scale);
+    upload_bytes += gv.bytes();
+  }
+  return gradients_;
+}
+
+// Derives the sampled volume and uploads it as a buffer or a 3D image; returns the bytes sent
+std::uint64_t DeviceVolume::upload(const Scene& scene) {
+const Key& key = key_;
+  const DeviceInfo& info = device_->info;
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  sampled_ = sampled_volume(scene.volume, scene.render, labels);
+  value_range_ = scene.volume->range();  // the values (not B-spline coefficients)
+  sample_range_ = sampled_->range();     // what the kernel samples (B-spline coefficients)
+  skipping_.reset();
+  uniform_blocks_ = cl::Buffer();
+  gradients_ = cl::Buffer();
+  buffer_ = cl::Buffer();
+  image_ = cl::Image3D();
+  const Volume& v = *sampled_;
+  std::vector<cl_half> halves;
+  if (key.half) {
+    halves.resize(std::size_t(v.voxel_count()));
+    const float* d = v.data_as<float>();
+    for (std::size_t i = 0; i < halves.size(); ++i) halves[i] = half_bits(d[i]);
+  }
+  dtype_ = key.half ? VC_DTYPE_HALF : dtype_code(v.type());
+  const std::uint64_t bytes = key.half ? v.voxel_count() * 2 : v.size_bytes();
+  // The volume must fit one allocation of this device (bricking is later work)
+  if (bytes > info.max_allocation || bytes > info.global_memory)
+    throw RuntimeError("the volume needs " + std::to_string(bytes) + " bytes but device " + info.label() +
+                       " allows at most " + std::to_string(info.max_allocation) + " bytes in one allocation (" +
+                       std::to_string(info.global_memory) + " bytes of memory)");
+  void* host = key.half ? static_cast<void*>(halves.data()) : const_cast<std::byte*>(v.data());
+  cl::Context& ctx = device_->context;
+  if (!key.image) {
+    buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(bytes), host);
+    image_scale_ = 1;
+    return bytes;
+  }
+  return upload_image(v);
+}
+
+// The sampler image: a one-channel 3D image in a format the device filters linearly
+// (storage half is refused with the image sampler: check_renderable)
+std::uint64_t DeviceVolume::upload_image(const Volume& v) {
+  const DeviceInfo& info = device_->info;
+  const cl::Device& dev = device_->device;
+  if (!dev.getInfo<CL_DEVICE_IMAGE_SUPPORT>())
+    throw RuntimeError("render.sampler image: device " + info.label() + " has no image support; use sampler buffer");
+  const std::size_t limits[3] = {dev.getInfo<CL_DEVICE_IMAGE3D_MAX_WIDTH>(), dev.getInfo<CL_DEVICE_IMAGE3D_MAX_HEIGHT>(),
+                                 dev.getInfo<CL_DEVICE_IMAGE3D_MAX_DEPTH>()};
+  for (int a = 0; a < 3; ++a)
+    if (v.dims()[std::size_t(a)] > limits[a])
+      throw RuntimeError("render.sampler image: volume.dims[" + std::to_string(a) + "] = " +
+                         std::to_string(v.dims()[std::size_t(a)]) + " exceeds device " + info.label() +
+                         "'s 3D image limit of " + std::to_string(limits[a]) + "; use sampler buffer");
+  std::vector<cl::ImageFormat> formats;
+  device_->context.getSupportedImageFormats(CL_MEM_READ_ONLY, CL_MEM_OBJECT_IMAGE3D, &formats);
+  auto supported = [&](cl_channel_type t) {
+    return std::any_of(formats.begin(), formats.end(), [&](const cl::ImageFormat& f) {
+      return f.image_channel_order == CL_R && f.image_channel_data_type == t;
+    });
+  };
+  // Normalised integers keep the voxel's bytes (read back times the scale); int16 and
+  // float voxels go as float
+  cl_channel_type type = CL_FLOAT;
+  image_scale_ = 1;
+  std::vector<float> as_float;
+  void* host = const_cast<std::byte*>(v.data());
+  if (v.type() == DataType::uint8 && supported(CL_UNORM_INT8)) type = CL_UNORM_INT8, image_scale_ = 255;
+  else if (v.type() == DataType::uint16 && supported(CL_UNORM_INT16)) type = CL_UNORM_INT16, image_scale_ = 65535;
+  if (!supported(type))
+    throw RuntimeError("render.sampler image: device " + info.label() +
+                       " cannot hold this volume in a one-channel 3D image format; use sampler buffer");
+  if (type == CL_FLOAT && v.type() != DataType::float32) {
+    as_float.resize(std::size_t(v.voxel_count()));
+    const Dims n = v.dims();
+    for (std::uint64_t k = 0; k < n[2]; ++k)
+      for (std::uint64_t j = 0; j < n[1]; ++j)
+        for (std::uint64_t i = 0; i < n[0]; ++i) as_float[std::size_t(v.index(i, j, k))] = float(v.value(i, j, k));
+    host = as_float.data();
+  }
+  image_ = cl::Image3D(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, cl::ImageFormat(CL_R, type),
+                              std::size_t(v.dims()[0]), std::size_t(v.dims()[1]), std::size_t(v.dims()[2]), 0, 0,
+                              host);
+  return v.voxel_count() * (type == CL_FLOAT ? 4 : type == CL_UNORM_INT16 ? 2 : 1);
+}
+
+}  // namespace volcast::ocl

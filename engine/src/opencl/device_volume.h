@@ -1,0 +1,74 @@
+// The volume on one device and what is derived from it, uploaded once per (volume,
+// derivation, sampler) and kept while the scene's volume stays: the voxels the kernel
+// samples (the volume, its B-spline coefficients or half floats; a buffer or a 3D image),
+// their ranges, the uniform-block flags and precomputed gradients (made on first use), and
+// the empty-space skipping block ranges.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <utility>
+
+#include "opencl/device.h"
+#include "opencl/skipping.h"
+#include "volcast/scene.h"
+
+namespace volcast::ocl {
+
+class DeviceVolume {
+ public:
+  explicit DeviceVolume(std::shared_ptr<DeviceContext> device) : device_(std::move(device)) {}
+
+  // Uploads the scene's volume as it is sampled, unless it is there already; returns the
+  // bytes sent (0 when cached). Throws RuntimeError when the device cannot hold it.
+  std::uint64_t ensure(const Scene& scene);
+  // The uniform-block flags of the sampled volume (kUniformBlock voxels a side), made and
+  // uploaded on first use
+  const cl::Buffer& uniform_blocks();
+  // The precomputed gradients (model 7), made and uploaded on first use; adds the bytes
+  // sent to `upload_bytes`
+  const cl::Buffer& gradients(std::uint64_t& upload_bytes);
+  const cl::Buffer& gradient_buffer() const { return gradients_; }
+
+  bool image() const { return key_.image; }
+  const cl::Buffer& buffer() const { return buffer_; }
+  const cl::Image3D& image3d() const { return image_; }
+  const Volume& sampled() const { return *sampled_; }
+  int dtype() const { return dtype_; }                    // VC_DTYPE_* of what the kernel samples
+  float image_scale() const { return image_scale_; }      // normalised image formats' value scale
+  double gradient_unscale() const { return gradient_unscale_; }
+  std::pair<double, double> value_range() const { return value_range_; }    // the volume's values
+  std::pair<double, double> sample_range() const { return sample_range_; }  // what the kernel samples
+  EmptySpaceSkipping& skipping() { return skipping_; }
+
+ private:
+  // What was uploaded: the volume object, and how it is sampled
+  struct Key {
+    const Volume* volume = nullptr;
+    const std::byte* voxels = nullptr;
+    std::uint64_t generation = 0;  // unique per content in the process (Volume::generation)
+    bool bspline = false, half = false, image = false;
+    bool operator==(const Key& o) const {
+      return volume == o.volume && voxels == o.voxels && generation == o.generation && bspline == o.bspline &&
+             half == o.half && image == o.image;
+    }
+  };
+  std::uint64_t upload(const Scene& scene);
+  std::uint64_t upload_image(const Volume& v);
+
+  std::shared_ptr<DeviceContext> device_;
+  std::shared_ptr<const Volume> uploaded_;
+  Key key_;
+  std::shared_ptr<const Volume> sampled_;
+  std::pair<double, double> value_range_{0, 0}, sample_range_{0, 0};
+  int dtype_ = 0;
+  float image_scale_ = 1;
+  cl::Buffer buffer_;
+  cl::Image3D image_;
+  cl::Buffer uniform_blocks_;
+  cl::Buffer gradients_;
+  double gradient_unscale_ = 1;  // 1 / (2 s) of gradients_
+  EmptySpaceSkipping skipping_;
+};
+
+}  // namespace volcast::ocl

@@ -1,0 +1,59 @@
+// The OpenCL renderer of one device: the frame. It asks the device volume for the voxels
+// (device_volume.h), builds the kernel's parameters and tables (kernel_params.h,
+// transfer_buffers.h, skipping.h), gets the program specialised to them (program_cache.h),
+// dispatches it in tiles and reads the image back. multi_device.h splits a frame between
+// several of these.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "opencl/device.h"
+#include "opencl/device_volume.h"
+#include "opencl/transfer_buffers.h"
+#include "volcast/renderer.h"
+
+namespace volcast::ocl {
+
+class OpenClRenderer final : public Renderer {
+ public:
+  OpenClRenderer(const OpenClOptions& options, int device_index);
+
+  std::string name() const override { return "opencl"; }
+  void cancel() override { cancel_ = true; }
+  RenderResult render(const Scene& scene, const ProgressFn& progress) override;
+
+  // Renders only rows [begin, end) of later images (the multi-device renderer's share)
+  void set_rows(int begin, int end) { rows_ = {begin, end}; }
+  const DeviceInfo& device() const { return device_->info; }
+
+ private:
+  struct Frame;
+  struct Buffers;
+  RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
+  Frame prepare(const Scene& scene);
+  void preintegration(const Scene& scene, VcRenderParams& params);
+  cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg);
+  double dispatch(cl::Kernel& kernel, int first_tile_arg, int lanes, const Scene& scene, const ProgressFn& progress);
+
+  OpenClOptions options_;
+  std::pair<int, int> rows_{0, std::numeric_limits<int>::max()};
+  std::shared_ptr<DeviceContext> device_;
+  std::atomic<bool> cancel_{false};
+  std::mutex render_mutex_;  // one render at a time: the device volume and tables are shared state
+  DeviceVolume volume_;
+  struct Preintegration {  // the last pre-integration table and what it was built from
+    std::optional<PreintegrationKey> key;
+    cl::Buffer buffer;
+    int size = 0;
+    double lo = 0, scale = 0;
+  } preint_;
+};
+
+}  // namespace volcast::ocl

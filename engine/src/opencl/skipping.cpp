@@ -1,0 +1,270 @@
+// Empty-space skipping: block ranges, transparent blocks, the frame's plan (skipping.h).
+#include "opencl/skipping.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "block_distance.h"
+
+namespace volcast::ocl {
+
+namespace {
+
+template <class V>
+std::vector<std::uint8_t> uniform_blocks_of(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz) {
+  // A block is uniform when every voxel within 2 of it (the reach of the trilinear gradient
+  // stencil of any sample whose voxel coordinate falls in the block) holds the same value
+  const Dims n = v.dims();
+  const V* d = v.data_as<V>();
+  std::vector<std::uint8_t> flags(std::size_t(bx * by * bz), 0);
+  for (std::uint64_t k = 0; k < bz; ++k)
+    for (std::uint64_t j = 0; j < by; ++j)
+      for (std::uint64_t i = 0; i < bx; ++i) {
+        auto lo = [](std::uint64_t b) { return b * kUniformBlock >= 2 ? b * kUniformBlock - 2 : 0; };
+        auto hi = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, b * kUniformBlock + kUniformBlock + 2); };
+        const V first = d[lo(i) + n[0] * (lo(j) + n[1] * lo(k))];
+        bool uniform = true;
+        for (std::uint64_t z = lo(k); uniform && z <= hi(k, n[2]); ++z)
+          for (std::uint64_t y = lo(j); uniform && y <= hi(j, n[1]); ++y)
+            for (std::uint64_t x = lo(i); x <= hi(i, n[0]); ++x)
+              if (!(d[x + n[0] * (y + n[1] * z)] == first)) {
+                uniform = false;
+                break;
+              }
+        flags[std::size_t(i + bx * (j + by * k))] = uniform ? 1 : 0;
+      }
+  return flags;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz) {
+  switch (v.type()) {
+    case DataType::uint8: return uniform_blocks_of<std::uint8_t>(v, bx, by, bz);
+    case DataType::uint16: return uniform_blocks_of<std::uint16_t>(v, bx, by, bz);
+    case DataType::int16: return uniform_blocks_of<std::int16_t>(v, bx, by, bz);
+    case DataType::float32: return uniform_blocks_of<float>(v, bx, by, bz);
+  }
+  return {};
+}
+
+namespace {
+
+template <class V>
+BlockRanges block_ranges_of(const Volume& v, int side) {
+  BlockRanges r;
+  r.side = side;
+  const Dims n = v.dims();
+  const std::uint64_t s = std::uint64_t(side);
+  r.nx = (n[0] + s - 1) / s;
+  r.ny = (n[1] + s - 1) / s;
+  r.nz = (n[2] + s - 1) / s;
+  auto first = [&](std::uint64_t b) { return b * s >= 1 ? b * s - 1 : 0; };
+  auto last = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, (b + 1) * s + 1); };
+  // Separable: ranges over the x reach per (block x, y, z), then over y, then over z
+  const V* d = v.data_as<V>();
+  std::vector<float> lo_x(std::size_t(r.nx * n[1] * n[2])), hi_x(lo_x.size());
+  for (std::uint64_t z = 0; z < n[2]; ++z)
+    for (std::uint64_t y = 0; y < n[1]; ++y) {
+      const V* row = d + n[0] * (y + n[1] * z);
+      for (std::uint64_t i = 0; i < r.nx; ++i) {
+        float lo = float(row[first(i)]), hi = lo;
+        for (std::uint64_t x = first(i); x <= last(i, n[0]); ++x) {
+          lo = std::min(lo, float(row[x]));
+          hi = std::max(hi, float(row[x]));
+        }
+        lo_x[std::size_t(i + r.nx * (y + n[1] * z))] = lo;
+        hi_x[std::size_t(i + r.nx * (y + n[1] * z))] = hi;
+      }
+    }
+  std::vector<float> lo_y(std::size_t(r.nx * r.ny * n[2])), hi_y(lo_y.size());
+  for (std::uint64_t z = 0; z < n[2]; ++z)
+    for (std::uint64_t j = 0; j < r.ny; ++j)
+      for (std::uint64_t i = 0; i < r.nx; ++i) {
+        float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+        for (std::uint64_t y = first(j); y <= last(j, n[1]); ++y) {
+          lo = std::min(lo, lo_x[std::size_t(i + r.nx * (y + n[1] * z))]);
+          hi = std::max(hi, hi_x[std::size_t(i + r.nx * (y + n[1] * z))]);
+        }
+        lo_y[std::size_t(i + r.nx * (j + r.ny * z))] = lo;
+        hi_y[std::size_t(i + r.nx * (j + r.ny * z))] = hi;
+      }
+  r.lo.resize(std::size_t(r.nx * r.ny * r.nz));
+  r.hi.resize(r.lo.size());
+  for (std::uint64_t k = 0; k < r.nz; ++k)
+    for (std::uint64_t j = 0; j < r.ny; ++j)
+      for (std::uint64_t i = 0; i < r.nx; ++i) {
+        float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+        for (std::uint64_t z = first(k); z <= last(k, n[2]); ++z) {
+          lo = std::min(lo, lo_y[std::size_t(i + r.nx * (j + r.ny * z))]);
+          hi = std::max(hi, hi_y[std::size_t(i + r.nx * (j + r.ny * z))]);
+        }
+        r.lo[std::size_t(i + r.nx * (j + r.ny * k))] = lo;
+        r.hi[std::size_t(i + r.nx * (j + r.ny * k))] = hi;
+      }
+  return r;
+}
+
+}  // namespace
+
+BlockRanges block_ranges(const Volume& v, int side) {
+  switch (v.type()) {
+    case DataType::uint8: return block_ranges_of<std::uint8_t>(v, side);
+    case DataType::uint16: return block_ranges_of<std::uint16_t>(v, side);
+    case DataType::int16: return block_ranges_of<std::int16_t>(v, side);
+    case DataType::float32: return block_ranges_of<float>(v, side);
+  }
+  return {};
+}
+
+// The values a sample in block b can take: its voxels' range, for Catmull-Rom widened by half
+// its spread on each side (the tensor weights' positive sum is below 1.5)
+namespace {
+
+std::pair<double, double> sample_interval(const BlockRanges& r, std::size_t b, bool catmull_rom) {
+  return sample_range({r.lo[b], r.hi[b]}, catmull_rom);
+}
+
+// The control points as the kernel gets them: rounded to float, values below float's normal
+// range as 0 (a device may flush them); points that round together keep their order (the
+// later still wins at a step)
+TransferFunction as_kernel_gets(const TransferFunction& tf) {
+  std::vector<ControlPoint> points = tf.points();
+  for (ControlPoint& p : points) {
+    const float f = float(p.value);
+    p.value = std::abs(f) < std::numeric_limits<float>::min() ? 0.0 : double(f);
+  }
+  return TransferFunction::from_points(std::move(points), tf.opacity_unit_distance());
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table) {
+  std::vector<std::uint8_t> flags(r.lo.size(), 0);
+  if (scene.transfer.kind() == TransferFunction::Kind::labels) {
+    // Labels are sampled nearest: transparent when no label in [lo, hi] has opacity
+    const auto [type_lo, type_hi] = type_limits(scene.volume->type());
+    const std::int64_t base = std::int64_t(type_lo);
+    std::vector<std::uint32_t> visible(std::size_t(type_hi - type_lo + 2), 0);  // prefix counts
+    for (const auto& [label, c] : scene.transfer.labels())
+      if (c.a > 0 && label >= base && label <= std::int64_t(type_hi)) visible[std::size_t(label - base + 1)] = 1;
+    for (std::size_t i = 1; i < visible.size(); ++i) visible[i] += visible[i - 1];
+    for (std::size_t b = 0; b < flags.size(); ++b) {
+      const std::size_t lo = std::size_t(std::int64_t(r.lo[b]) - base), hi = std::size_t(std::int64_t(r.hi[b]) - base);
+      flags[b] = visible[hi + 1] == visible[lo] ? 1 : 0;
+    }
+    return flags;
+  }
+  const bool catmull_rom = scene.render.interpolation == Interpolation::catmull_rom;
+  if (scene.render.mode == RenderMode::isosurface) {
+    // Isosurfaces: 1 where every sample of the block lies on one side of the iso value, so no
+    // crossing can be found there (the ranges widened as below)
+    const double iso = scene.render.iso_value;
+    for (std::size_t b = 0; b < flags.size(); ++b) {
+      const auto [lo, hi] = sample_interval(r, b, catmull_rom);
+      const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo) + std::abs(iso));
+      flags[b] = hi + slack < iso || lo - slack > iso ? 1 : 0;
+    }
+    return flags;
+  }
+  // Tabulated classification (model 5(d)): full steps read the table, so a block is also
+  // transparent only if no node its values can reach with a nonzero weight has opacity:
+  // nodes floor(q) to ceil(q) of the node coordinates q of [lo, hi], widened by more than the
+  // rounding of the float q (an exact node, q integral, gives its neighbour weight 0)
+  std::vector<std::uint32_t> opaque_nodes;  // prefix counts of nodes with float alpha > 0
+  if (table) {
+    opaque_nodes.assign(std::size_t(table->size) + 1, 0);
+    for (int i = 0; i < table->size; ++i)
+      opaque_nodes[std::size_t(i) + 1] = opaque_nodes[std::size_t(i)] + (float(table->rgba[4 * std::size_t(i) + 3]) > 0 ? 1 : 0);
+  }
+  auto table_transparent = [&](double lo, double hi) {
+    if (!table) return true;
+    const double top = table->size - 1;
+    const double m = 1e-5 * ((std::abs(lo) + std::abs(hi) + std::abs(table->x_lo)) * table->scale + 1);
+    const double m0 = (lo == hi && lo == table->x_lo) ? 0 : m;  // q = 0 exactly in float
+    const double q0 = std::clamp(std::floor((lo - table->x_lo) * table->scale - m0), 0.0, top);
+    const double q1 = std::clamp(std::ceil((hi - table->x_lo) * table->scale + m0), 0.0, top);
+    return opaque_nodes[std::size_t(q1) + 1] == opaque_nodes[std::size_t(q0)];
+  };
+  const TransferFunction kernel_points = as_kernel_gets(scene.transfer);
+  for (std::size_t b = 0; b < flags.size(); ++b) {
+    const auto [lo, hi] = sample_interval(r, b, catmull_rom);
+    const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
+    flags[b] = kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack) ? 1 : 0;
+  }
+  return flags;
+}
+
+bool skipping(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  if (r.empty_space_block <= 0) return false;
+  return (r.mode == RenderMode::composite && r.classification == Classification::post) ||
+         r.mode == RenderMode::isosurface;
+}
+
+bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box) {
+  const Interpolation i = scene.render.interpolation;
+  const bool cubic = scene.transfer.kind() == TransferFunction::Kind::points &&
+                     (i == Interpolation::catmull_rom || i == Interpolation::bspline);
+  const bool expensive = scene.shading_enabled() || cubic;
+  return transparent_fraction_in_box >= (expensive ? 0.2 : 0.5);
+}
+
+SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along) {
+  SkipPlan plan;
+  if (!skipping(scene)) return plan;
+  if (ranges_.side != scene.render.empty_space_block) ranges_ = block_ranges(sampled, scene.render.empty_space_block);
+  const BlockRanges& r = ranges_;
+  plan.flags = empty_blocks(r, scene, table);
+  int shift = 0;
+  while ((1 << shift) < r.side) ++shift;
+  plan.shift = shift;
+  plan.blocks_x = int(r.nx);
+  plan.blocks_y = int(r.ny);
+  // The box of the non-transparent blocks in voxel coordinates, widened by more than the
+  // rounding of q; far away and empty when every block is transparent
+  std::uint64_t lo[3] = {~0ull, ~0ull, ~0ull}, hi[3] = {0, 0, 0};
+  bool any = false;
+  auto flag = [&](std::uint64_t i, std::uint64_t j, std::uint64_t k) { return plan.flags[std::size_t(i + r.nx * (j + r.ny * k))]; };
+  for (std::uint64_t k = 0; k < r.nz; ++k)
+    for (std::uint64_t j = 0; j < r.ny; ++j)
+      for (std::uint64_t i = 0; i < r.nx; ++i)
+        if (!flag(i, j, k)) {
+          const std::uint64_t b[3] = {i, j, k};
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], b[a]);
+            hi[a] = std::max(hi[a], b[a]);
+          }
+          any = true;
+        }
+  const double side = r.side;
+  const Dims n = sampled.dims();
+  const double margin = 1e-3 + 1e-6 * double(std::max({n[0], n[1], n[2]}));
+  for (int a = 0; a < 3; ++a) {
+    plan.lo[a] = any ? float(double(lo[a]) * side - margin) : -1e30f;
+    plan.hi[a] = any ? float(double(hi[a] + 1) * side + margin) : -1e30f;
+  }
+  // The transparent share of the blocks inside the box decides the test along the ray
+  std::uint64_t inside = 0, transparent = 0;
+  if (any)
+    for (std::uint64_t k = lo[2]; k <= hi[2]; ++k)
+      for (std::uint64_t j = lo[1]; j <= hi[1]; ++j)
+        for (std::uint64_t i = lo[0]; i <= hi[0]; ++i) {
+          ++inside;
+          transparent += flag(i, j, k);
+        }
+  // (isosurface searches test blocks along every ray: most blocks hold no crossing)
+  const bool iso = scene.render.mode == RenderMode::isosurface;
+  const bool test_along = along < 0 ? iso || skip_in_ray(scene, double(transparent) / double(inside)) : along > 0;
+  plan.in_ray = (any || iso) && test_along;
+  // Along the ray the flags are distances: a ray in a transparent block leaps the cube of
+  // transparent blocks around it (model section 6)
+  if (plan.in_ray) plan.flags = chessboard_distances(plan.flags, r.nx, r.ny, r.nz);
+  return plan;
+}
+
+}  // namespace volcast::ocl

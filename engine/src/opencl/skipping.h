@@ -1,0 +1,75 @@
+// Empty-space skipping for the OpenCL kernel (docs/model.md section 6), in the manner of
+// Open VKL's grid accelerator: the value range of every block of the sampled volume, made
+// once per volume and block side, and per frame the blocks in which every sample is
+// transparent under the scene's transfer function (or holds no iso crossing), the box of
+// the others, and whether rays test blocks along the way. Free of OpenCL: the kernel gets
+// the plan's flags and numbers as they are.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "transfer_table.h"
+#include "volcast/scene.h"
+
+namespace volcast::ocl {
+
+// The value range of every block of `side` voxels: over voxels [b side - 1, (b + 1) side + 1]
+// per axis, clamped to the volume: the reach of every filter for samples whose voxel
+// coordinate falls in the block.
+struct BlockRanges {
+  int side = 0;
+  std::uint64_t nx = 0, ny = 0, nz = 0;
+  std::vector<float> lo, hi;
+};
+BlockRanges block_ranges(const Volume& v, int side);
+
+// 1 for the blocks in which every sample is transparent under this transfer function (asked
+// of the public model, TransferFunction::max_opacity_on, with the control points as the
+// float kernel gets them), no node of the transfer table its values reach has opacity, or,
+// for isosurfaces, every sample lies on one side of the iso value. The value interval is
+// widened for what the float kernel may compute beyond the voxels (Catmull-Rom's negative
+// weights, and a relative 1e-5 for rounding).
+std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table);
+
+// Skipping applies to composite rays with post-classification (a pre-integrated segment
+// spans two samples, so one transparent end says nothing about the segment), their shadow
+// rays, and isosurface searches (primary, shadow and Whitted rays)
+bool skipping(const Scene& scene);
+
+// Whether rays also test the blocks they cross, beyond clipping to the box of the
+// non-transparent blocks (one slab test per ray). A test costs about as much as 2.5
+// unshaded label or trilinear samples on PoCL, paid at every block a ray crosses, and saves
+// only the samples in transparent blocks inside the box (docs/performance.md): so it is
+// made when at least half of the box's blocks are transparent, or a fifth where samples
+// are expensive (shaded or tricubic).
+bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box);
+
+// What the kernel gets for one frame
+struct SkipPlan {
+  std::vector<std::uint8_t> flags = {0};  // per block: 1 transparent; distances when in_ray
+  int shift = -1;                         // log2 of the block side; -1: no skipping
+  int blocks_x = 0, blocks_y = 0;
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // the non-transparent blocks' box (voxel coordinates)
+  bool in_ray = false;
+};
+
+class EmptySpaceSkipping {
+ public:
+  // Forgets the block ranges (a new volume was uploaded)
+  void reset() { ranges_ = BlockRanges(); }
+  // The plan for this frame over `sampled` (what the kernel samples); `along` is
+  // OpenClOptions::skip_along_rays (-1: skip_in_ray decides, 0: never, 1: always)
+  SkipPlan plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along);
+
+ private:
+  BlockRanges ranges_;  // of the sampled volume (side 0: not made yet)
+};
+
+// The side of a uniform block in voxels: VC_BLOCK_SHIFT in kernels/raycast.cl
+constexpr std::uint64_t kUniformBlock = 8;
+// 1 for the blocks of kUniformBlock voxels where every voxel within the reach of the
+// trilinear gradient stencil holds the same value (shaded composites skip the gradient)
+std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz);
+
+}  // namespace volcast::ocl

@@ -1,0 +1,55 @@
+// The transfer function as the kernel reads it (transfer_buffers.h).
+#include "opencl/transfer_buffers.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace volcast::ocl {
+
+KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table) {
+  KernelTransfer t;
+  if (params.transfer_kind == VC_TRANSFER_LABELS) {
+    t.values.push_back(0.0f);
+    t.colors.assign(4 * std::size_t(params.label_count), 0.0f);
+    t.full_step.assign(4 * std::size_t(params.label_count), 0.0f);
+    t.log1m.assign(std::size_t(params.label_count), 0.0f);
+    const double d_over_unit = scene.render.step / scene.transfer.opacity_unit_distance();
+    for (const auto& [label, c] : scene.transfer.labels()) {
+      const std::int64_t i = label - params.label_min;
+      if (i < 0 || i >= params.label_count) continue;
+      const float rgba[4] = {float(c.r), float(c.g), float(c.b), float(c.a)};
+      std::copy(rgba, rgba + 4, t.colors.begin() + 4 * i);
+      // The opacity of one full step, 1 - (1 - a)^(step / unit), and the premultiplied colour
+      const double alpha = c.a >= 1 ? 1.0 : -std::expm1(d_over_unit * std::log1p(-c.a));
+      const float full[4] = {float(c.r * alpha), float(c.g * alpha), float(c.b * alpha), float(alpha)};
+      std::copy(full, full + 4, t.full_step.begin() + 4 * i);
+      // log(1 - a) for the shadow rays' logarithmic transmittance (-inf when opaque)
+      t.log1m[std::size_t(i)] = c.a >= 1 ? -std::numeric_limits<float>::infinity() : float(std::log1p(-c.a));
+    }
+    return t;
+  }
+  for (const ControlPoint& cp : scene.transfer.points()) {
+    t.values.push_back(float(cp.value));
+    for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) t.colors.push_back(float(ch));
+  }
+  if (table) {
+    t.full_step = table->rgba_float();
+    t.log1m = table->log1m_float();
+  }
+  return t;
+}
+
+PreintegrationKey PreintegrationKey::of(const Scene& scene, std::pair<double, double> range) {
+  return {scene.transfer.points(), scene.render.step, scene.transfer.opacity_unit_distance(), range};
+}
+
+bool PreintegrationKey::operator==(const PreintegrationKey& o) const {
+  return step == o.step && range == o.range && unit == o.unit && points.size() == o.points.size() &&
+         std::equal(points.begin(), points.end(), o.points.begin(), [](const ControlPoint& a, const ControlPoint& b) {
+           return a.value == b.value && a.rgba.r == b.rgba.r && a.rgba.g == b.rgba.g && a.rgba.b == b.rgba.b &&
+                  a.rgba.a == b.rgba.a;
+         });
+}
+
+}  // namespace volcast::ocl

@@ -1,0 +1,37 @@
+// The transfer function as the kernel reads it (docs/model.md section 5): for a label map,
+// each label's colour, the opacity and premultiplied colour of one full step and log(1 - a)
+// for the shadow rays; for control points, the points and, when tabulated (model 5(d)),
+// the table's full-step entries and log(1 - a). And what a pre-integration table was built
+// from, so the frame rebuilds it only when that changes.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+#include "../../../kernels/shared/raycast_params.h"
+#include "transfer_table.h"
+#include "volcast/scene.h"
+
+namespace volcast::ocl {
+
+struct KernelTransfer {
+  std::vector<float> values;            // control-point values (labels: one unused 0)
+  std::vector<float> colors;            // RGBA per point or per label from params.label_min
+  std::vector<float> full_step{0, 0, 0, 0};  // premultiplied RGB and alpha of one full step
+  std::vector<float> log1m{0};          // log(1 - a) per label or table node (-inf when opaque)
+};
+
+// `table` is the frame's tabulated classification of control points, or null
+KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table);
+
+// What a pre-integration table depends on: the control points, the opacity unit, the step
+// and the volume's value range
+struct PreintegrationKey {
+  std::vector<ControlPoint> points;
+  double step = 0, unit = 0;
+  std::pair<double, double> range{0, 0};
+  static PreintegrationKey of(const Scene& scene, std::pair<double, double> range);
+  bool operator==(const PreintegrationKey& o) const;
+};
+
+}  // namespace volcast::ocl
