@@ -20,6 +20,7 @@
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
+#include "volcast/version.h"
 
 namespace {
 
@@ -335,6 +336,7 @@ int run_check(const std::string& device, const std::string& failures, bool verbo
 
 int main(int argc, char** argv) {
   CLI::App app{"volcast: volume ray casting to OpenEXR"};
+  app.set_version_flag("--version", std::string("volcast ") + VOLCAST_VERSION);
   app.require_subcommand(1);
   RenderArgs r;
   auto* render = app.add_subcommand("render", "render a scene (the built-in paper scene without one) to EXR");
@@ -396,6 +398,8 @@ int main(int argc, char** argv) {
   check->add_flag("-v,--verbose", check_verbose, "print every case's metrics");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {

@@ -18,6 +18,7 @@
 #include "support/temp_dir.h"
 #include "volcast/image.h"
 #include "volcast/scene.h"
+#include "volcast/version.h"
 #include "volcast/volume_file.h"
 
 using namespace volcast;
@@ -47,7 +48,12 @@ TEST_CASE("volcast render without a scene writes the paper scene to EXR and PNG"
   CHECK(img.height() == 30);
   CHECK(img.metadata.strings.at("renderer") == "volcast scalar reference");
   CHECK(img.metadata.strings.at("scene") == "built-in paper scene");
+  CHECK(img.metadata.strings.at("version") == VOLCAST_VERSION);
   CHECK(test::file_exists(dir.file("p.png")));
+  // One version everywhere: the CLI's, the EXR header's and the headers' (the CMake project's)
+  const Run v = run_cli("--version");
+  CHECK(v.exit_code == 0);
+  CHECK(v.output == std::string("volcast ") + VOLCAST_VERSION + "\n");
   // The default scene has a background: every pixel is opaque, the centre is not background
   CHECK(img.pixel(20, 15)[3] == 1.0f);
   CHECK(img.pixel(20, 15)[0] > 0.2f);

@@ -12,6 +12,7 @@
 #include "format.h"
 #include "gradient_volume.h"
 #include "volcast/error.h"
+#include "volcast/version.h"
 
 namespace volcast {
 
@@ -272,6 +273,7 @@ void check_finite_image(const Image& image, const std::string& renderer) {
 void fill_metadata(Image& image, const Scene& scene, const RenderStats& stats, const std::string& renderer) {
   ImageMetadata& m = image.metadata;
   m.strings["renderer"] = renderer;
+  m.strings["version"] = VOLCAST_VERSION;
   m.strings["device"] = stats.device;
   m.strings["interpolation"] = std::string(to_string(scene.render.interpolation));
   m.strings["projection"] = std::string(to_string(scene.camera.projection));

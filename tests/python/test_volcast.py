@@ -61,6 +61,11 @@ def test_the_paper_scene_agrees_with_the_cli(tmp_path):
     np.testing.assert_array_equal(image, expected)
 
 
+def test_the_module_version_is_the_cli_version():
+    out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True).stdout
+    assert out == "volcast %s\n" % volcast.__version__
+
+
 def test_a_scene_file_renders_as_through_the_cli(tmp_path):
     cli = CLI
     scene_file = tmp_path / "scene.json"
