@@ -33,7 +33,19 @@ if(VOLCAST_WITH_OPENCL)
   target_link_libraries(volcast_tests PRIVATE OpenCL::OpenCL)
 endif()
 add_dependencies(volcast_tests volcast)
-add_test(NAME unit COMMAND volcast_tests)
+# One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
+# parallel and a failure names its suite; the last entry fails if any case is outside them
+set(VOLCAST_TEST_SUITES api camera cli dicom extremes faults gradients "image io" integrate intersect metaimage nifti
+    nrrd opencl paper preintegration sampling scene shading skipping transfer "transfer table")
+foreach(suite IN LISTS VOLCAST_TEST_SUITES)
+  string(REPLACE " " "_" suite_name "${suite}")
+  add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")
+  set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
+endforeach()
+list(JOIN VOLCAST_TEST_SUITES "," all_suites)
+add_test(NAME unit_every_case_in_a_listed_suite COMMAND volcast_tests --count "--test-suite-exclude=${all_suites}")
+set_tests_properties(unit_every_case_in_a_listed_suite PROPERTIES LABELS unit
+                     PASS_REGULAR_EXPRESSION "passing the current filters: 0\n")
 
 # The EXR the CLI writes is readable by OpenEXR's own exrheader, with our metadata.
 find_program(EXRHEADER exrheader)

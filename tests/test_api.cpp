@@ -15,6 +15,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("api") {
+
 namespace {
 
 Grid cube_grid(std::uint64_t n) {
@@ -221,3 +223,5 @@ TEST_CASE("api: update_scene changes only the keys given and leaves the scene as
   CHECK(s.ambient.x == 0.25);
   CHECK_THROWS_WITH_AS(update_scene(s, R"({"camera": {}})", "host"), doctest::Contains("camera"), InputError);
 }
+
+}  // TEST_SUITE

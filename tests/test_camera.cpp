@@ -11,6 +11,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("camera") {
+
 namespace {
 
 Camera looking_down_minus_z(Projection projection) {
@@ -132,3 +134,5 @@ TEST_CASE("camera input errors name the key") {
   c.width = 0;
   expect_error(c, "width");
 }
+
+}  // TEST_SUITE

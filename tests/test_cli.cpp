@@ -23,6 +23,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("cli") {
+
 namespace {
 
 using test::Run;
@@ -418,3 +420,5 @@ TEST_CASE("volcast convert writes NIfTI-1 (.nii, .nii.gz) that volcast and nibab
   struct stat st {};
   CHECK(::stat(dir.file("wide.nii").c_str(), &st) != 0);
 }
+
+}  // TEST_SUITE

@@ -19,6 +19,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("dicom") {
+
 namespace {
 
 const std::string kData = std::string(VOLCAST_SOURCE_DIR) + "/tests/data/dicom/";
@@ -348,3 +350,5 @@ TEST_CASE("a DICOM series larger than the memory budget is refused before its vo
   CHECK(msg.find("DICOM series '" + ct5n + "': needs 7680 bytes") != std::string::npos);
   CHECK(msg.find("5000 bytes (") != std::string::npos);
 }
+
+}  // TEST_SUITE

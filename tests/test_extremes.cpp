@@ -21,6 +21,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("extremes") {
+
 namespace {
 
 struct Rendered {
@@ -757,3 +759,5 @@ TEST_CASE("early_termination below float's and double's resolution: every backen
     }
   }
 }
+
+}  // TEST_SUITE

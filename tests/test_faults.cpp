@@ -37,6 +37,8 @@
 using namespace volcast;
 using test::run_cli;
 
+TEST_SUITE("faults") {
+
 namespace {
 
 const char* kScene = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
@@ -599,3 +601,5 @@ TEST_CASE("the memory cgroup's room is read from cgroup v2 and v1 files, in the 
   v1.write("sys/fs/cgroup/memory/memory.limit_in_bytes", "9223372036854771712\n");
   CHECK(cgroup_room(v1.path()) == 0);
 }
+
+}  // TEST_SUITE

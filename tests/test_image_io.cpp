@@ -15,6 +15,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("image io") {
+
 namespace {
 
 // An image whose pixels exercise the float range: HDR, tiny, negative zero, exact 1.
@@ -135,3 +137,5 @@ TEST_CASE("image comparison reports max abs, RMSE and PSNR") {
   CHECK(std::isinf(diff_images(a, a).psnr));
   CHECK_THROWS_AS(diff_images(a, Image(1, 2)), InputError);
 }
+
+}  // TEST_SUITE

@@ -10,6 +10,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("integrate") {
+
 namespace {
 
 const Grid kGrid{{9, 7, 11}, {1.0, 1.5, 0.8}, {-2.0, 1.0, 0.5}};
@@ -236,3 +238,5 @@ TEST_CASE("render statistics count the composited segments") {
   CHECK(r.image.metadata.numbers.at("samples") == 128.0);
   CHECK(r.image.metadata.strings.at("renderer") == "volcast scalar reference");
 }
+
+}  // TEST_SUITE

@@ -9,6 +9,8 @@ using namespace volcast;
 using reference::intersect_box;
 using reference::Ray;
 
+TEST_SUITE("intersect") {
+
 namespace {
 const Vec3d kLo{0, 0, 0}, kHi{2, 3, 4};
 
@@ -93,3 +95,5 @@ TEST_CASE("tiny direction components give finite, correct chords in float and do
   CHECK(std::isfinite(c->t_out));
   CHECK(c->t_out - c->t_in == doctest::Approx(2.0f));
 }
+
+}  // TEST_SUITE

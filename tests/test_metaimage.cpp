@@ -19,6 +19,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("metaimage") {
+
 namespace {
 
 // Little- or big-endian bytes of a value
@@ -322,3 +324,5 @@ TEST_CASE("review findings: a data file beside its header is not reported outsid
   CHECK(v.dims() == Dims{2, 1, 1});
   CHECK(warnings.empty());
 }
+
+}  // TEST_SUITE

@@ -17,6 +17,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("nifti") {
+
 namespace {
 
 // A NIfTI-1 single file built field by field at the standard byte offsets
@@ -344,3 +346,5 @@ TEST_CASE("bad NIfTI files are errors naming the file and the field's byte offse
     CHECK(msg.find(c.part) != std::string::npos);
   }
 }
+
+}  // TEST_SUITE

@@ -19,6 +19,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("nrrd") {
+
 namespace {
 
 // v as `bytes` bytes in little or big endian order
@@ -373,3 +375,5 @@ TEST_CASE("NRRD: an unknown field warns; with gzip the byte skip applies to the 
   CHECK(warnings[0].find("line 7") != std::string::npos);
   CHECK(warnings[0].find("'spacingz': unknown field") != std::string::npos);
 }
+
+}  // TEST_SUITE

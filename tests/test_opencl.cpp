@@ -29,6 +29,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("opencl") {
+
 namespace {
 
 // The devices under test; empty means skip (and fails where a device is required).
@@ -383,3 +385,5 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
     }
   }
 }
+
+}  // TEST_SUITE

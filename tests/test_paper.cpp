@@ -8,6 +8,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("paper") {
+
 namespace {
 
 // 65^3 voxels (box [0, 64]^3), orthographic from +z, one pixel per voxel column:
@@ -82,3 +84,5 @@ TEST_CASE("the float renderer agrees with the double oracle on the paper scene")
   const ImageDiff diff = diff_images(d, f);
   CHECK(diff.max_abs < 1e-4);
 }
+
+}  // TEST_SUITE

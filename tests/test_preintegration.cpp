@@ -12,6 +12,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("preintegration") {
+
 namespace {
 
 const double* entry(const PreintegrationTable& t, int i_front, int j_back) { return t.entry(i_front, j_back); }
@@ -420,3 +422,5 @@ TEST_CASE("review findings: a value range whose spread overflows float is refuse
     CHECK(std::string(e.what()).find("spans more than float holds") != std::string::npos);
   }
 }
+
+}  // TEST_SUITE

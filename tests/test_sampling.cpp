@@ -20,6 +20,8 @@ using reference::GridView;
 using reference::sample_nearest;
 using reference::sample_trilinear;
 
+TEST_SUITE("sampling") {
+
 namespace {
 
 // 2x2x2 grid, spacing (2, 1, 0.5), origin (1, -1, 0): v(i, j, k) = 1 + i + 2 j + 4 k
@@ -285,3 +287,5 @@ TEST_CASE("review findings: B-spline coefficients beyond float's range are an in
     CHECK(std::string(e.what()).find("linear index") != std::string::npos);
   }
 }
+
+}  // TEST_SUITE

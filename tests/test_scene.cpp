@@ -16,6 +16,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("scene") {
+
 namespace {
 
 // The InputError message of parsing `json`, or "no error".
@@ -431,3 +433,5 @@ TEST_CASE("a volume file that is a symlink loop is an input error naming the pat
   REQUIRE(::symlink(a.c_str(), b.c_str()) == 0);
   expect_error(R"({"volume": {"file": "a.nrrd"}})", {"volume.file", "a.nrrd", "symbolic links"}, dir.path());
 }
+
+}  // TEST_SUITE

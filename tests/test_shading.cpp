@@ -12,6 +12,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("shading") {
+
 namespace {
 
 constexpr double kPiD = 3.14159265358979323846;
@@ -399,3 +401,5 @@ TEST_CASE("the isosurface search is exact for a field linear along the ray") {
     }
   CHECK_FALSE(reference::find_iso_hit(0.0, 1.0, 0.3, 100.0, 8, f));
 }
+
+}  // TEST_SUITE

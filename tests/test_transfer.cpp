@@ -9,6 +9,8 @@
 
 using namespace volcast;
 
+TEST_SUITE("transfer") {
+
 TEST_CASE("control points interpolate every channel linearly and clamp outside") {
   const TransferFunction tf = TransferFunction::from_points(
       {{10, {0, 0, 0, 0}}, {20, {1, 2, 4, 0.5}}, {40, {1, 0, 0, 1}}});
@@ -94,3 +96,5 @@ TEST_CASE("transfer function input errors name the entry") {
   CHECK(message([] { TransferFunction::from_labels({{4, {0, 0, 0, NAN}}}); }).find("labels.\"4\"") !=
         std::string::npos);
 }
+
+}  // TEST_SUITE
