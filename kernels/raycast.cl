@@ -152,9 +152,6 @@ typedef struct {
   __global const half* gradients;        /* precomputed: s D_x, s D_y, s D_z, 0 per voxel */
 } vc_grid;
 
-/* The side of a uniform-block cell in voxels (a power of two) */
-#define VC_BLOCK_SHIFT 3
-
 /* ---- Sampling (model section 4), at voxel coordinates q = (p - origin) / spacing ---- */
 
 /* Nearest: round(q) = floor(q + 0.5) of q clamped to [0, n - 1]; q + 0.5 >= 0, so the
@@ -1086,7 +1083,6 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
  * The voxel and table reads are per lane; the arithmetic is vector. Shading, the last
  * segment and everything per pixel run per lane with the scalar functions. The host picks
  * this kernel (docs/performance.md). */
-#define VC_LANES 8
 #define VC_GATHER8(ptr, i)                                                                              \
   (float8)(vc_load(ptr, (i).s0), vc_load(ptr, (i).s1), vc_load(ptr, (i).s2), vc_load(ptr, (i).s3),      \
            vc_load(ptr, (i).s4), vc_load(ptr, (i).s5), vc_load(ptr, (i).s6), vc_load(ptr, (i).s7))

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "io/output_files.h"
+#include "invariant.h"
 #include "io/volume_io.h"
 #include "memory_budget.h"
 #include "render_common.h"
@@ -600,6 +601,15 @@ TEST_CASE("the memory cgroup's room is read from cgroup v2 and v1 files, in the 
   // v1's "no limit" is a huge number
   v1.write("sys/fs/cgroup/memory/memory.limit_in_bytes", "9223372036854771712\n");
   CHECK(cgroup_room(v1.path()) == 0);
+}
+
+TEST_CASE("a broken invariant is an internal error naming the file, the line and both values") {
+  CHECK_NOTHROW(VOLCAST_CHECK_EQ(2 + 2, 4));
+  CHECK_THROWS_WITH_AS(VOLCAST_CHECK_EQ(1 + 1, 3), doctest::Contains("1 + 1 == 3 failed (2 vs 3)"), RuntimeError);
+  CHECK_THROWS_WITH_AS(VOLCAST_CHECK(1 > 2), doctest::Contains("test_faults.cpp"), RuntimeError);
+  CHECK_THROWS_WITH_AS(VOLCAST_UNREACHABLE("x"), doctest::Contains("internal error"), RuntimeError);
+  // A value outside an enumeration reaches the marker instead of a silent sentinel
+  CHECK_THROWS_WITH_AS(to_string(static_cast<DataType>(77)), doctest::Contains("unreachable"), RuntimeError);
 }
 
 }  // TEST_SUITE

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "volcast/error.h"
+#include "invariant.h"
 
 namespace volcast {
 
@@ -43,7 +44,7 @@ std::string_view to_string(GeneratorKind kind) {
     case GeneratorKind::marschner_lobb: return "marschner-lobb";
     case GeneratorKind::gaussian: return "gaussian";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 GeneratorKind parse_generator_kind(std::string_view name) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "sampled_volume.h"
+#include "invariant.h"
 
 namespace volcast {
 
@@ -52,7 +53,7 @@ GradientVolume build_gradient_volume(const Volume& sampled) {
     case DataType::int16: return build_of<std::int16_t>(sampled);
     case DataType::float32: return build_of<float>(sampled);
   }
-  return {};
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 bool uses_precomputed_gradients(const Scene& scene) {

@@ -7,6 +7,7 @@
 
 #include "volcast/devices.h"
 #include "volcast/error.h"
+#include "invariant.h"
 
 namespace volcast {
 
@@ -16,7 +17,7 @@ std::string_view to_string(Backend backend) {
     case Backend::scalar: return "scalar";
     case Backend::opencl: return "opencl";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 Backend parse_backend(std::string_view name) {
@@ -44,6 +45,8 @@ RenderStats Renderer::render_into(const Scene& scene, float* rgba, std::size_t r
     throw InputError("render_into: a row stride of " + std::to_string(row_stride) + " floats is less than 4 x width = " +
                      std::to_string(4 * w));
   RenderResult r = render(scene, progress);
+  VOLCAST_CHECK_EQ(std::size_t(r.image.width()), w);
+  VOLCAST_CHECK_EQ(std::size_t(r.image.height()), h);
   for (std::size_t y = 0; y < h; ++y)
     std::memcpy(rgba + y * row_stride, r.image.rgba().data() + y * 4 * w, 4 * w * sizeof(float));
   if (depth) std::copy(r.image.depth().begin(), r.image.depth().end(), depth);
@@ -73,7 +76,7 @@ std::unique_ptr<Renderer> make_renderer(Backend backend, std::string* note, cons
       say("backend: scalar");
       return make_scalar_renderer();
   }
-  return make_scalar_renderer();
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 }  // namespace volcast

@@ -6,6 +6,7 @@
 
 #include "format.h"
 #include "volcast/error.h"
+#include "invariant.h"
 
 namespace volcast {
 
@@ -16,7 +17,7 @@ std::string_view to_string(Interpolation interpolation) {
     case Interpolation::catmull_rom: return "catmull-rom";
     case Interpolation::bspline: return "bspline";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 Interpolation parse_interpolation(std::string_view name) {
@@ -45,7 +46,7 @@ std::string_view to_string(RenderMode mode) {
     case RenderMode::minip: return "minip";
     case RenderMode::average: return "average";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 RenderMode parse_render_mode(std::string_view name) {

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "volcast/error.h"
+#include "invariant.h"
 
 namespace volcast {
 
@@ -23,7 +24,7 @@ std::string_view to_string(DataType type) {
     case DataType::int16: return "int16";
     case DataType::float32: return "float32";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 DataType parse_data_type(std::string_view name) {

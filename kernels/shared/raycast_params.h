@@ -41,8 +41,13 @@ typedef float vc_f32;
 #define VC_QUADRATURE_JITTERED 2
 #define VC_LIGHT_POINT 0
 #define VC_LIGHT_DIRECTIONAL 1
-/* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays */
+/* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays
+ * (the host's kMaxDepthLimit, tied to it by a static_assert in kernel_params.cpp) */
 #define VC_MAX_DEPTH_LIMIT 8
+/* The side of a uniform-block cell in voxels, 2^VC_BLOCK_SHIFT (the host's kUniformBlock) */
+#define VC_BLOCK_SHIFT 3
+/* Rays per work-item of vc_raycast_packets (float8 lanes) */
+#define VC_LANES 8
 
 /* Voxel types, for -DVC_DTYPE=... */
 #define VC_DTYPE_UINT8 0

@@ -14,6 +14,7 @@
 
 #include "format.h"
 #include "volcast/error.h"
+#include "invariant.h"
 
 namespace volcast::io {
 
@@ -24,7 +25,7 @@ std::size_t source_bytes(SourceType t) {
     case SourceType::uint32: case SourceType::int32: case SourceType::float32: return 4;
     case SourceType::uint64: case SourceType::int64: case SourceType::float64: return 8;
   }
-  return 1;
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 std::string_view to_string(SourceType t) {
@@ -40,7 +41,7 @@ std::string_view to_string(SourceType t) {
     case SourceType::float32: return "float32";
     case SourceType::float64: return "float64";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 namespace {

@@ -13,6 +13,7 @@
 #include "io/output_files.h"
 #include "io/volume_io.h"
 #include "volcast/error.h"
+#include "invariant.h"
 
 namespace volcast::io {
 
@@ -42,7 +43,7 @@ const char* nrrd_type(DataType t) {
     case DataType::int16: return "int16";
     case DataType::float32: return "float";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 const char* met_type(DataType t) {
@@ -52,7 +53,7 @@ const char* met_type(DataType t) {
     case DataType::int16: return "MET_SHORT";
     case DataType::float32: return "MET_FLOAT";
   }
-  return "?";
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 // A NIfTI-1 single file: the 348-byte header, 4 bytes of no extension, the voxels. The grid

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gradient_volume.h"
+#include "invariant.h"
 #include "opencl/kernel_params.h"
 #include "sampled_volume.h"
 #include "volcast/error.h"
@@ -32,6 +33,7 @@ const cl::Buffer& DeviceVolume::uniform_blocks() {
     const std::uint64_t bx = (n[0] + kUniformBlock - 1) / kUniformBlock, by = (n[1] + kUniformBlock - 1) / kUniformBlock,
                         bz = (n[2] + kUniformBlock - 1) / kUniformBlock;
     std::vector<std::uint8_t> flags = ocl::uniform_blocks(*sampled_, bx, by, bz);
+    VOLCAST_CHECK_EQ(flags.size(), std::size_t(bx * by * bz));
     uniform_blocks_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, flags.size(), flags.data());
   }
   return uniform_blocks_;

@@ -7,9 +7,16 @@
 #include <string>
 #include <vector>
 
+#include "invariant.h"
+#include "opencl/skipping.h"
 #include "volcast/error.h"
+#include "volcast/settings.h"
 
 namespace volcast::ocl {
+
+// The constants host and kernel share must agree
+static_assert(VC_MAX_DEPTH_LIMIT == kMaxDepthLimit, "the kernel's Whitted stack and the settings' limit differ");
+static_assert((std::uint64_t(1) << VC_BLOCK_SHIFT) == kUniformBlock, "the kernel's uniform block and the host's differ");
 
 int dtype_code(DataType t) {
   switch (t) {
@@ -18,7 +25,7 @@ int dtype_code(DataType t) {
     case DataType::int16: return VC_DTYPE_INT16;
     case DataType::float32: return VC_DTYPE_FLOAT32;
   }
-  return -1;
+  VOLCAST_UNREACHABLE("a DataType outside the enumeration");
 }
 
 namespace {

@@ -7,6 +7,7 @@
 #include <string>
 #include <thread>
 
+#include "invariant.h"
 #include "render_common.h"
 #include "volcast/error.h"
 
@@ -72,6 +73,8 @@ RenderResult MultiDeviceRenderer::render(const Scene& scene, const ProgressFn& p
   std::vector<double> speeds;
   for (const Part& p : parts_) speeds.push_back(p.rows_per_second);
   const std::vector<int> edges = band_edges(speeds, height);
+  VOLCAST_CHECK_EQ(edges.size(), parts_.size() + 1);
+  VOLCAST_CHECK_EQ(edges.back(), height);
   const std::vector<RenderResult> results = render_bands(scene, edges, progress);
 
   RenderResult out;

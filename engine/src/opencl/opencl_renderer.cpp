@@ -218,7 +218,7 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
   Buffers b;
   int tile_arg = 0;
   cl::Kernel kernel = bind(scene, f, b, tile_arg);
-  const double kernel_seconds = dispatch(kernel, tile_arg, f.packets ? 8 : 1, scene, progress);
+  const double kernel_seconds = dispatch(kernel, tile_arg, f.packets ? VC_LANES : 1, scene, progress);
 
   // Read back the rows rendered (the others stay 0 in the image)
   const int width = scene.camera.width, height = scene.camera.height;

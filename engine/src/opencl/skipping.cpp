@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "block_distance.h"
+#include "invariant.h"
 
 namespace volcast::ocl {
 
@@ -49,7 +50,7 @@ std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std:
     case DataType::int16: return uniform_blocks_of<std::int16_t>(v, bx, by, bz);
     case DataType::float32: return uniform_blocks_of<float>(v, bx, by, bz);
   }
-  return {};
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 namespace {
@@ -118,7 +119,7 @@ BlockRanges block_ranges(const Volume& v, int side) {
     case DataType::int16: return block_ranges_of<std::int16_t>(v, side);
     case DataType::float32: return block_ranges_of<float>(v, side);
   }
-  return {};
+  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
 
 // The values a sample in block b can take: its voxels' range, for Catmull-Rom widened by half

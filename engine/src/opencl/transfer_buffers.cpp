@@ -1,6 +1,8 @@
 // The transfer function as the kernel reads it (transfer_buffers.h).
 #include "opencl/transfer_buffers.h"
 
+#include "invariant.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -36,7 +38,9 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
   if (table) {
     t.full_step = table->rgba_float();
     t.log1m = table->log1m_float();
+    VOLCAST_CHECK_EQ(t.full_step.size(), 4 * std::size_t(params.table_size));
   }
+  VOLCAST_CHECK_EQ(t.colors.size(), 4 * t.values.size());
   return t;
 }
 
