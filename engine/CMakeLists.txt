@@ -5,6 +5,7 @@ add_library(volcast_engine STATIC
   src/generators.cpp
   src/memory_budget.cpp
   src/image.cpp
+  src/json_read.cpp
   src/io/output_files.cpp
   src/io/dicom.cpp
   src/io/exr.cpp

@@ -6,128 +6,32 @@
 
 #include "format.h"
 #include "volcast/error.h"
-#include "invariant.h"
+#include "enum_names.h"
 
 namespace volcast {
 
-std::string_view to_string(Interpolation interpolation) {
-  switch (interpolation) {
-    case Interpolation::nearest: return "nearest";
-    case Interpolation::trilinear: return "trilinear";
-    case Interpolation::catmull_rom: return "catmull-rom";
-    case Interpolation::bspline: return "bspline";
-  }
-  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
-}
-
-Interpolation parse_interpolation(std::string_view name) {
-  for (Interpolation i : {Interpolation::nearest, Interpolation::trilinear, Interpolation::catmull_rom,
-                          Interpolation::bspline})
-    if (name == to_string(i)) return i;
-  throw InputError("unknown interpolation '" + std::string(name) +
-                   "', expected one of: nearest, trilinear, catmull-rom, bspline");
-}
-
-std::string_view to_string(Precision precision) {
-  return precision == Precision::float32 ? "float" : "double";
-}
-
-Precision parse_precision(std::string_view name) {
-  if (name == "float") return Precision::float32;
-  if (name == "double") return Precision::float64;
-  throw InputError("unknown precision '" + std::string(name) + "', expected one of: float, double");
-}
-
-std::string_view to_string(RenderMode mode) {
-  switch (mode) {
-    case RenderMode::composite: return "composite";
-    case RenderMode::isosurface: return "isosurface";
-    case RenderMode::mip: return "mip";
-    case RenderMode::minip: return "minip";
-    case RenderMode::average: return "average";
-  }
-  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
-}
-
-RenderMode parse_render_mode(std::string_view name) {
-  for (RenderMode m : {RenderMode::composite, RenderMode::isosurface, RenderMode::mip, RenderMode::minip,
-                       RenderMode::average})
-    if (name == to_string(m)) return m;
-  throw InputError("unknown mode '" + std::string(name) +
-                   "', expected one of: composite, isosurface, mip, minip, average");
-}
-
-std::string_view to_string(Quadrature q) {
-  return q == Quadrature::midpoint ? "midpoint" : q == Quadrature::left ? "left" : "jittered";
-}
-
-Quadrature parse_quadrature(std::string_view name) {
-  for (Quadrature q : {Quadrature::midpoint, Quadrature::left, Quadrature::jittered})
-    if (name == to_string(q)) return q;
-  throw InputError("unknown quadrature '" + std::string(name) + "', expected one of: midpoint, left, jittered");
-}
-
-std::string_view to_string(Accumulation a) { return a == Accumulation::product ? "product" : "optical-depth"; }
-
-Accumulation parse_accumulation(std::string_view name) {
-  if (name == "product") return Accumulation::product;
-  if (name == "optical-depth") return Accumulation::optical_depth;
-  throw InputError("unknown accumulation '" + std::string(name) + "', expected one of: product, optical-depth");
-}
-
-std::string_view to_string(KernelMath m) {
-  return m == KernelMath::standard ? "default" : m == KernelMath::fast ? "fast" : "native";
-}
-
-KernelMath parse_kernel_math(std::string_view name) {
-  for (KernelMath m : {KernelMath::standard, KernelMath::fast, KernelMath::native})
-    if (name == to_string(m)) return m;
-  throw InputError("unknown kernel_math '" + std::string(name) + "', expected one of: default, fast, native");
-}
-
-std::string_view to_string(Classification c) { return c == Classification::post ? "post" : "preintegrated"; }
-
-Classification parse_classification(std::string_view name) {
-  if (name == "post") return Classification::post;
-  if (name == "preintegrated") return Classification::preintegrated;
-  throw InputError("unknown classification '" + std::string(name) + "', expected one of: post, preintegrated");
-}
-
-std::string_view to_string(Storage s) { return s == Storage::native ? "native" : "half"; }
-
-Storage parse_storage(std::string_view name) {
-  if (name == "native") return Storage::native;
-  if (name == "half") return Storage::half;
-  throw InputError("unknown storage '" + std::string(name) + "', expected one of: native, half");
-}
-
-std::string_view to_string(Sampler s) { return s == Sampler::buffer ? "buffer" : "image"; }
-
-Sampler parse_sampler(std::string_view name) {
-  if (name == "buffer") return Sampler::buffer;
-  if (name == "image") return Sampler::image;
-  throw InputError("unknown sampler '" + std::string(name) + "', expected one of: buffer, image");
-}
-
-std::string_view to_string(Gradients g) {
-  return g == Gradients::automatic ? "auto" : g == Gradients::on_the_fly ? "on-the-fly" : "precomputed";
-}
-
-Gradients parse_gradients(std::string_view name) {
-  for (Gradients g : {Gradients::automatic, Gradients::on_the_fly, Gradients::precomputed})
-    if (name == to_string(g)) return g;
-  throw InputError("unknown gradients '" + std::string(name) + "', expected one of: auto, on-the-fly, precomputed");
-}
-
-std::string_view to_string(Quality q) {
-  return q == Quality::draft ? "draft" : q == Quality::interactive ? "interactive" : "reference";
-}
-
-Quality parse_quality(std::string_view name) {
-  for (Quality q : {Quality::draft, Quality::interactive, Quality::reference})
-    if (name == to_string(q)) return q;
-  throw InputError("unknown quality '" + std::string(name) + "', expected one of: draft, interactive, reference");
-}
+std::string_view to_string(Interpolation v) { return names::name(v); }
+Interpolation parse_interpolation(std::string_view s) { return names::parse<Interpolation>(s, "interpolation"); }
+std::string_view to_string(Precision v) { return names::name(v); }
+Precision parse_precision(std::string_view s) { return names::parse<Precision>(s, "precision"); }
+std::string_view to_string(RenderMode v) { return names::name(v); }
+RenderMode parse_render_mode(std::string_view s) { return names::parse<RenderMode>(s, "mode"); }
+std::string_view to_string(Quadrature v) { return names::name(v); }
+Quadrature parse_quadrature(std::string_view s) { return names::parse<Quadrature>(s, "quadrature"); }
+std::string_view to_string(Accumulation v) { return names::name(v); }
+Accumulation parse_accumulation(std::string_view s) { return names::parse<Accumulation>(s, "accumulation"); }
+std::string_view to_string(KernelMath v) { return names::name(v); }
+KernelMath parse_kernel_math(std::string_view s) { return names::parse<KernelMath>(s, "kernel_math"); }
+std::string_view to_string(Classification v) { return names::name(v); }
+Classification parse_classification(std::string_view s) { return names::parse<Classification>(s, "classification"); }
+std::string_view to_string(Storage v) { return names::name(v); }
+Storage parse_storage(std::string_view s) { return names::parse<Storage>(s, "storage"); }
+std::string_view to_string(Sampler v) { return names::name(v); }
+Sampler parse_sampler(std::string_view s) { return names::parse<Sampler>(s, "sampler"); }
+std::string_view to_string(Gradients v) { return names::name(v); }
+Gradients parse_gradients(std::string_view s) { return names::parse<Gradients>(s, "gradients"); }
+std::string_view to_string(Quality v) { return names::name(v); }
+Quality parse_quality(std::string_view s) { return names::parse<Quality>(s, "quality"); }
 
 void RenderSettings::apply_quality(Quality quality, double voxel) {
   // From the Pareto fronts of bench/run_accuracy.sh (docs/accuracy.md, 2026-12-12): worst
