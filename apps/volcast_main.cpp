@@ -3,9 +3,11 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <new>
 #include <optional>
 #include <sstream>
@@ -15,6 +17,7 @@
 #include "io/image_files.h"
 #include "io/output_files.h"
 #include "io/volume_io.h"
+#include "settings_table.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
@@ -99,15 +102,33 @@ struct RenderArgs {
   std::string backend = "auto";
   std::string device;
   std::string size;
-  std::optional<double> step;
-  std::string interpolation, quadrature, accumulation, kernel_math, quality, classification, storage, sampler, gradients;
-  std::optional<double> early_termination;
-  std::optional<std::uint32_t> seed;
-  std::optional<int> empty_space_block;
-  std::optional<int> transfer_table;
+  std::string quality;
+  // One flag per render setting (settings_table.h): key -> the flag's text, when given
+  std::map<std::string, std::string> settings;
+  std::map<std::string, CLI::Option*> setting_options;
   bool half = false;
   bool quiet = false;
 };
+
+// The render-setting flags given, as the scene file's "render" object, applied with
+// update_scene (as Python's keyword settings are); errors name the flag and the key
+void apply_setting_flags(const RenderArgs& a, Scene& scene) {
+  nlohmann::json render = nlohmann::json::object();
+  for (const RenderKey& k : render_keys())
+    if (a.setting_options.at(k.key)->count() > 0) render[k.key] = flag_value(k, a.settings.at(k.key));
+  if (render.empty()) return;
+  const std::string name = "the command line";
+  try {
+    update_scene(scene, nlohmann::json{{"render", render}}.dump(), name);
+  } catch (const InputError& e) {
+    std::string m = e.what();
+    for (const RenderKey& k : render_keys()) {
+      const std::string prefix = name + ": render." + k.key + ":";
+      if (m.rfind(prefix, 0) == 0) throw InputError(k.flag() + " (render." + k.key + "):" + m.substr(prefix.size()));
+    }
+    throw;
+  }
+}
 
 int run_render(const RenderArgs& a) {
   Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
@@ -120,23 +141,8 @@ int run_render(const RenderArgs& a) {
     scene.render.apply_quality(parse_flag("--quality", parse_quality, a.quality), std::min({sp.x, sp.y, sp.z}));
   }
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
-  if (a.step) scene.render.step = *a.step;
-  // Accuracy knobs; each parse names the flag on a bad value
-  if (!a.interpolation.empty()) scene.render.interpolation = parse_flag("--interpolation", parse_interpolation, a.interpolation);
-  if (!a.quadrature.empty()) scene.render.quadrature = parse_flag("--quadrature", parse_quadrature, a.quadrature);
-  if (!a.accumulation.empty()) scene.render.accumulation = parse_flag("--accumulation", parse_accumulation, a.accumulation);
-  if (!a.kernel_math.empty()) scene.render.kernel_math = parse_flag("--kernel-math", parse_kernel_math, a.kernel_math);
-  if (!a.classification.empty())
-    scene.render.classification = parse_flag("--classification", parse_classification, a.classification);
-  if (!a.storage.empty()) scene.render.storage = parse_flag("--storage", parse_storage, a.storage);
-  if (!a.sampler.empty()) scene.render.sampler = parse_flag("--sampler", parse_sampler, a.sampler);
-  if (!a.gradients.empty()) scene.render.gradients = parse_flag("--gradients", parse_gradients, a.gradients);
-  if (a.early_termination) scene.render.early_termination = *a.early_termination;
-  if (a.seed) scene.render.seed = *a.seed;
-  if (a.empty_space_block) scene.render.empty_space_block = *a.empty_space_block;
-  if (a.transfer_table) scene.render.transfer_table = *a.transfer_table;
+  apply_setting_flags(a, scene);
   scene.camera.validate("--size/camera");
-  scene.render.validate("--step/render");
   // Every output checked before rendering: the EXR and PNG are one transaction, and neither
   // may be one of the files the scene was read from (io/output_files.h)
   std::vector<io::OutputSpec> outputs{{a.output, "-o"}};
@@ -175,6 +181,21 @@ int run_render(const RenderArgs& a) {
                  scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
                  opencl, rate / 1e6, a.output.c_str(), a.png.empty() ? "" : ", ", a.png.c_str());
   }
+  return 0;
+}
+
+// Every render setting: key, flag, default and help (settings_table.h); --markdown prints
+// the README's reference of them
+int run_settings(bool markdown) {
+  if (markdown) {
+    std::cout << render_keys_markdown();
+    return 0;
+  }
+  const RenderSettings defaults;
+  for (const RenderKey& k : render_keys())
+    std::printf("%-20s %-22s default %-10s %s\n", k.key.c_str(), k.flag().c_str(),
+                k.derived_default ? "derived" : k.show(defaults).c_str(),
+                k.help.c_str());
   return 0;
 }
 
@@ -348,26 +369,12 @@ int main(int argc, char** argv) {
   render->add_option("--device", r.device, "OpenCL device: index or name substring, a comma-separated list of them or 'all' (the image split across "
                      "them by speed); default VOLCAST_DEVICE, else the first GPU, else the first device");
   render->add_option("--size", r.size, "image size WIDTHxHEIGHT, overrides the scene");
-  render->add_option("--step", r.step, "sampling step in world units, overrides the scene");
   render->add_option("--quality", r.quality,
                      "draft | interactive | reference: a measured preset of step, interpolation, early termination "
-                     "and quadrature (docs/accuracy.md); the flags below refine it");
-  render->add_option("--interpolation", r.interpolation, "nearest | trilinear | catmull-rom | bspline, overrides the scene");
-  render->add_option("--early-termination", r.early_termination, "in (0, 1], overrides the scene (1: exact)");
-  render->add_option("--quadrature", r.quadrature, "midpoint | left | jittered, overrides the scene");
-  render->add_option("--seed", r.seed, "jitter seed (unsigned 32-bit), overrides the scene");
-  render->add_option("--accumulation", r.accumulation, "product | optical-depth, overrides the scene");
-  render->add_option("--kernel-math", r.kernel_math, "default | fast | native (OpenCL), overrides the scene");
-  render->add_option("--classification", r.classification, "post | preintegrated, overrides the scene");
-  render->add_option("--storage", r.storage, "native | half: the voxels as sampled, overrides the scene");
-  render->add_option("--sampler", r.sampler, "buffer | image (OpenCL: hardware trilinear), overrides the scene");
-  render->add_option("--empty-space-block", r.empty_space_block,
-                     "empty-space skipping block side in voxels (power of two, 2-64; 0 = off; OpenCL), overrides the scene");
-  render->add_option("--gradients", r.gradients,
-                     "auto | on-the-fly | precomputed: the shading gradient, overrides the scene");
-  render->add_option("--transfer-table", r.transfer_table,
-                     "nodes of the tabulated classification of control points (2-65536; 0 = exact per-sample "
-                     "evaluation), overrides the scene");
+                     "and quadrature (docs/accuracy.md); the setting flags below refine it");
+  // Every render setting of the scene file's "render" object, as --key-with-dashes
+  for (const RenderKey& k : render_keys())
+    r.setting_options[k.key] = render->add_option(k.flag(), r.settings[k.key], k.help + "; overrides render." + k.key);
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;
@@ -389,6 +396,9 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
 
   app.add_subcommand("devices", "list the OpenCL devices found");
+  bool settings_markdown = false;
+  auto* settings = app.add_subcommand("settings", "list every render setting: its scene key, its flag, its default");
+  settings->add_flag("--markdown", settings_markdown, "print the README's reference of the render keys");
   std::string check_device, check_failures;
   bool check_verbose = false;
   auto* check = app.add_subcommand("check", "render the portability suite on each OpenCL device and compare with the "
@@ -414,6 +424,7 @@ int main(int argc, char** argv) {
     if (*convert) return run_convert(convert_in, convert_out);
     if (*diff) return run_diff(diff_a, diff_b, diff_max_abs);
     if (app.got_subcommand("devices")) return run_devices();
+    if (*settings) return run_settings(settings_markdown);
     if (*check) return run_check(check_device, check_failures, check_verbose);
   } catch (const InputError& e) {
     std::cerr << "volcast: error: " << e.what() << "\n";

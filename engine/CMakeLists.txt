@@ -27,6 +27,7 @@ add_library(volcast_engine STATIC
   src/renderer.cpp
   src/scene.cpp
   src/settings.cpp
+  src/settings_table.cpp
   src/transfer_function.cpp
   src/volume.cpp
   # (the OpenCL backend's parts that need no OpenCL: built and tested in every build)

@@ -72,6 +72,15 @@ TEST_CASE("command-line values override the scene's; --quiet prints nothing") {
   CHECK(img.width() == 12);
   CHECK(img.height() == 8);
   CHECK(img.metadata.numbers.at("step") == 0.5);
+  // Any render key as a flag: the same image as the scene file with those keys
+  const std::string keyed = dir.write("k.json", std::string(kScene).substr(0, std::string(kScene).rfind('}')) +
+                                                    R"(, "render": {"mode": "mip", "background": [0.1, 0.2, 0.3], "step": 0.25}})");
+  REQUIRE(run_cli("render -q --backend scalar '" + keyed + "' -o '" + dir.file("k.exr") + "'").exit_code == 0);
+  REQUIRE(run_cli("render -q --backend scalar '" + scene + "' --mode mip --background 0.1,0.2,0.3 --step 0.25 -o '" +
+                  dir.file("f.exr") + "'").exit_code == 0);
+  const Image by_key = read_exr(dir.file("k.exr")), by_flag = read_exr(dir.file("f.exr"));
+  CHECK(diff_images(by_key, by_flag).max_abs == 0);
+  CHECK(by_flag.pixel(0, 0)[3] == 1.0f);  // the background makes alpha 1
   // --half writes half channels that read back close
   REQUIRE(run_cli("render '" + scene + "' --half -q -o '" + dir.file("h.exr") + "'").exit_code == 0);
   CHECK(read_exr(dir.file("h.exr")).width() == 20);
@@ -125,23 +134,30 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --step -1" + out, 1, "step"},
       {"render '" + scene + "' --step abc" + out, 1, "--step"},
       {"render '" + scene + "' --backend gpu" + out, 1, "auto, scalar, opencl"},
-      {"render '" + scene + "' --quadrature simpson" + out, 1, "--quadrature: unknown quadrature"},
+      {"render '" + scene + "' --quadrature simpson" + out, 1, "--quadrature (render.quadrature): unknown quadrature"},
       {"render '" + scene + "' --accumulation sum" + out, 1, "--accumulation"},
       {"render '" + scene + "' --kernel-math unsafe" + out, 1, "--kernel-math"},
       {"render '" + scene + "' --interpolation cubic" + out, 1, "--interpolation"},
-      {"render '" + scene + "' --classification pre" + out, 1, "--classification: unknown classification"},
-      {"render '" + scene + "' --storage float16" + out, 1, "--storage: unknown storage"},
-      {"render '" + scene + "' --sampler texture" + out, 1, "--sampler: unknown sampler"},
+      {"render '" + scene + "' --classification pre" + out, 1, "--classification (render.classification): unknown classification"},
+      {"render '" + scene + "' --storage float16" + out, 1, "--storage (render.storage): unknown storage"},
+      {"render '" + scene + "' --sampler texture" + out, 1, "--sampler (render.sampler): unknown sampler"},
       {"render '" + scene + "' --empty-space-block 6" + out, 1, "empty_space_block"},
       {"render '" + scene + "' --empty-space-block x" + out, 1, "--empty-space-block"},
       {"render '" + scene + "' --transfer-table 1" + out, 1, "transfer_table"},
       {"render '" + scene + "' --transfer-table 70000" + out, 1, "transfer_table"},
       {"render '" + scene + "' --transfer-table many" + out, 1, "--transfer-table"},
-      {"render '" + scene + "' --gradients sobel" + out, 1, "--gradients: unknown gradients"},
+      {"render '" + scene + "' --gradients sobel" + out, 1, "--gradients (render.gradients): unknown gradients"},
       {"render '" + scene + "' --sampler image --interpolation nearest" + out, 1, "render.sampler"},
       {"render '" + scene + "' --early-termination 2" + out, 1, "early_termination"},
       {"render '" + scene + "' --seed -4" + out, 1, "--seed"},
       {"render '" + scene + "' --quality best" + out, 1, "--quality: unknown quality 'best'"},
+      // Every render key is a flag (settings_table.h), read and checked as the scene's key
+      {"render '" + scene + "' --mode xray" + out, 1, "--mode (render.mode): unknown mode 'xray'"},
+      {"render '" + scene + "' --max-depth 9" + out, 1, "--max-depth (render.max_depth): expected an integer in [0, 8]"},
+      {"render '" + scene + "' --shadows maybe" + out, 1, "--shadows: expected true or false, got 'maybe'"},
+      {"render '" + scene + "' --background 1,2" + out, 1, "--background: expected r,g,b"},
+      {"render '" + scene + "' --mode isosurface" + out, 1, "--iso-value (render.iso_value): is required in isosurface mode"},
+      {"render '" + scene + "' --threads -1" + out, 1, "--threads (render.threads)"},
       {"render '" + scene + "' --backend opencl --device no-such-device" + out, 2, "OpenCL device"},
       {"render '" + scene + "' --frobnicate" + out, 1, "frobnicate"},
       {"render '" + scene + "' -o /nonexistent/dir/o.exr", 1, "/nonexistent/dir"},

@@ -18,6 +18,7 @@
 #include "format.h"
 #include "io/volume_io.h"
 #include "json_read.h"
+#include "settings_table.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -249,44 +250,15 @@ Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
 // The settings of `r` over `base` (a scene's current settings), or over the defaults
 RenderSettings parse_render(const json& r, const Where& at, const Volume& volume, const RenderSettings* base = nullptr) {
   require_object(r, at);
-  check_keys(r, at, {"step", "interpolation", "early_termination", "background", "precision", "threads", "mode",
-                     "iso_value", "iso_refinements", "max_depth", "shadows", "shadow_step", "shading",
-                     "gradient_threshold", "quadrature", "seed", "accumulation", "kernel_math", "classification",
-                     "storage", "sampler", "empty_space_block", "transfer_table", "gradients"});
+  check_keys(r, at, render_key_names());
   RenderSettings s;
   const Vec3d sp = volume.spacing();
   s.step = std::min({sp.x, sp.y, sp.z});
   if (base) s = *base;
-  if (r.contains("step")) s.step = as_number(r["step"], at / "step");
-  if (r.contains("interpolation")) s.interpolation = as_choice(r["interpolation"], at / "interpolation", parse_interpolation);
-  if (r.contains("early_termination")) s.early_termination = as_number(r["early_termination"], at / "early_termination");
-  if (r.contains("background") && !r["background"].is_null()) s.background = as_vec3(r["background"], at / "background");
-  if (r.contains("precision")) s.precision = as_choice(r["precision"], at / "precision", parse_precision);
-  if (r.contains("threads")) s.threads = int(as_integer(r["threads"], at / "threads", 0, 1024));
-  if (r.contains("mode")) s.mode = as_choice(r["mode"], at / "mode", parse_render_mode);
-  if (r.contains("iso_value")) s.iso_value = as_number(r["iso_value"], at / "iso_value");
-  else if (s.mode == RenderMode::isosurface && !(base && base->mode == RenderMode::isosurface))
+  for (const RenderKey& k : render_keys())
+    if (r.contains(k.key)) k.read(s, r[k.key], at / k.key);
+  if (!r.contains("iso_value") && s.mode == RenderMode::isosurface && !(base && base->mode == RenderMode::isosurface))
     (at / "iso_value").fail("is required in isosurface mode");
-  if (r.contains("iso_refinements"))
-    s.iso_refinements = int(as_integer(r["iso_refinements"], at / "iso_refinements", 0, 64));
-  if (r.contains("max_depth")) s.max_depth = int(as_integer(r["max_depth"], at / "max_depth", 0, kMaxDepthLimit));
-  if (r.contains("shadows")) s.shadows = as_bool(r["shadows"], at / "shadows");
-  if (r.contains("shadow_step")) s.shadow_step = as_number(r["shadow_step"], at / "shadow_step");
-  if (r.contains("shading")) s.shading = as_bool(r["shading"], at / "shading");
-  if (r.contains("gradient_threshold")) s.gradient_threshold = as_number(r["gradient_threshold"], at / "gradient_threshold");
-  if (r.contains("quadrature")) s.quadrature = as_choice(r["quadrature"], at / "quadrature", parse_quadrature);
-  if (r.contains("seed")) s.seed = std::uint32_t(as_integer(r["seed"], at / "seed", 0, 4294967295LL));
-  if (r.contains("accumulation")) s.accumulation = as_choice(r["accumulation"], at / "accumulation", parse_accumulation);
-  if (r.contains("kernel_math")) s.kernel_math = as_choice(r["kernel_math"], at / "kernel_math", parse_kernel_math);
-  if (r.contains("classification"))
-    s.classification = as_choice(r["classification"], at / "classification", parse_classification);
-  if (r.contains("storage")) s.storage = as_choice(r["storage"], at / "storage", parse_storage);
-  if (r.contains("sampler")) s.sampler = as_choice(r["sampler"], at / "sampler", parse_sampler);
-  if (r.contains("empty_space_block"))
-    s.empty_space_block = int(as_integer(r["empty_space_block"], at / "empty_space_block", 0, 64));
-  if (r.contains("gradients")) s.gradients = as_choice(r["gradients"], at / "gradients", parse_gradients);
-  if (r.contains("transfer_table"))
-    s.transfer_table = int(as_integer(r["transfer_table"], at / "transfer_table", 0, 65536));
   s.validate(at.prefix());
   return s;
 }

@@ -1,0 +1,276 @@
+// Every render setting, defined once (settings_table.h).
+#include "settings_table.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <sstream>
+
+#include "enum_names.h"
+#include "format.h"
+
+namespace volcast {
+
+namespace {
+
+using json = nlohmann::json;
+using json_read::Where;
+using Kind = RenderKey::Kind;
+
+RenderKey base(const char* key, const char* group, Kind kind, const char* help, const char* doc) {
+  RenderKey k;
+  k.key = key;
+  k.group = group;
+  k.kind = kind;
+  k.help = help;
+  k.doc = doc;
+  return k;
+}
+
+RenderKey number(const char* key, const char* group, double RenderSettings::*field, const char* help, const char* doc) {
+  RenderKey k = base(key, group, Kind::number, help, doc);
+  k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_number(v, at); };
+  k.show = [field](const RenderSettings& s) { return num(s.*field); };
+  return k;
+}
+
+// A number whose default is derived elsewhere (unset until given)
+RenderKey derived_number(const char* key, const char* group, std::optional<double> RenderSettings::*field,
+                         const char* help, const char* doc) {
+  RenderKey k = base(key, group, Kind::number, help, doc);
+  k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_number(v, at); };
+  k.show = [field](const RenderSettings& s) { return (s.*field) ? num(*(s.*field)) : std::string("derived"); };
+  return k;
+}
+
+template <class T>
+RenderKey integer(const char* key, const char* group, T RenderSettings::*field, std::int64_t lo, std::int64_t hi,
+                  const char* help, const char* doc) {
+  RenderKey k = base(key, group, Kind::integer, help, doc);
+  k.lo = lo;
+  k.hi = hi;
+  k.read = [field, lo, hi](RenderSettings& s, const json& v, const Where& at) {
+    s.*field = T(json_read::as_integer(v, at, lo, hi));
+  };
+  k.show = [field](const RenderSettings& s) { return std::to_string(s.*field); };
+  return k;
+}
+
+RenderKey boolean(const char* key, const char* group, bool RenderSettings::*field, const char* help, const char* doc) {
+  RenderKey k = base(key, group, Kind::boolean, help, doc);
+  k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_bool(v, at); };
+  k.show = [field](const RenderSettings& s) { return std::string(s.*field ? "true" : "false"); };
+  return k;
+}
+
+template <class E>
+RenderKey choice(const char* key, const char* group, E RenderSettings::*field, E (*parse)(std::string_view),
+                 const char* help, const char* doc) {
+  RenderKey k = base(key, group, Kind::choice, help, doc);
+  k.choices = names::list<E>();
+  k.read = [field, parse](RenderSettings& s, const json& v, const Where& at) {
+    s.*field = json_read::as_choice(v, at, parse);
+  };
+  k.show = [field](const RenderSettings& s) { return std::string(names::name(s.*field)); };
+  return k;
+}
+
+std::vector<RenderKey> make_keys() {
+  std::vector<RenderKey> keys;
+  // Sampling and output
+  keys.push_back(number("step", "sampling", &RenderSettings::step, "sampling step in world units (> 0)",
+                        "world units along the ray, > 0; default one voxel of the finest spacing"));
+  keys.back().derived_default = true;
+  keys.push_back(choice("interpolation", "sampling", &RenderSettings::interpolation, parse_interpolation,
+                        "nearest | trilinear | catmull-rom | bspline",
+                        "`trilinear` (default), `nearest`, `catmull-rom` (tricubic, interpolating, exact for "
+                        "quadratic fields) or `bspline` (the prefiltered cubic B-spline, interpolating, C2, exact for "
+                        "cubic fields away from the faces); both tricubic filters shade with their own analytic "
+                        "gradient"));
+  keys.push_back(number("early_termination", "sampling", &RenderSettings::early_termination,
+                        "in (0, 1]; 1 computes the exact integral",
+                        "in (0, 1], default 0.99: a ray stops once its opacity reaches it; 1 computes the exact "
+                        "integral"));
+  {
+    RenderKey k = base("background", "sampling", Kind::colour, "r,g,b composited under the volume, or none",
+                       "`[r, g, b]` (or one number, grey) composited under the volume, making alpha 1; `null` or "
+                       "absent: none, transparent (the default)");
+    k.read = [](RenderSettings& s, const json& v, const Where& at) {
+      if (v.is_null()) s.background.reset();
+      else s.background = json_read::as_colour(v, at);
+    };
+    k.show = [](const RenderSettings& s) {
+      return s.background ? "[" + num(s.background->x) + ", " + num(s.background->y) + ", " + num(s.background->z) + "]"
+                          : std::string("none");
+    };
+    keys.push_back(k);
+  }
+  keys.push_back(choice("precision", "sampling", &RenderSettings::precision, parse_precision,
+                        "double | float: the scalar renderer's arithmetic",
+                        "`double` (default) or `float`: the scalar renderer's arithmetic"));
+  keys.push_back(integer("threads", "sampling", &RenderSettings::threads, 0, 1024,
+                         "scalar renderer worker threads (0: all)",
+                         "scalar renderer worker threads, 0 (default) for all hardware threads"));
+  // Accuracy knobs
+  keys.push_back(choice("quadrature", "accuracy", &RenderSettings::quadrature, parse_quadrature,
+                        "midpoint | left | jittered",
+                        "`midpoint` (default, second order), `left` (the paper's, first order) or `jittered` (one "
+                        "offset per pixel from a hash of the pixel and `seed`, identical on every device; averaging "
+                        "several seeds converges to the integral, the cure for wood-grain banding)"));
+  keys.push_back(integer("seed", "accuracy", &RenderSettings::seed, 0, 4294967295LL,
+                         "jitter seed (unsigned 32-bit)", "the jittered quadrature's seed, unsigned 32-bit, default 0"));
+  keys.push_back(choice("accumulation", "accuracy", &RenderSettings::accumulation, parse_accumulation,
+                        "product | optical-depth",
+                        "`product` (default) or `optical-depth` (Kahan-compensated optical depth: accurate over "
+                        "millions of segments, where the float product drifts)"));
+  keys.push_back(choice("kernel_math", "accuracy", &RenderSettings::kernel_math, parse_kernel_math,
+                        "default | fast | native (OpenCL)",
+                        "OpenCL only: `default`, `fast` (`-cl-fast-relaxed-math`) or `native` (`native_` functions)"));
+  keys.push_back(choice("classification", "accuracy", &RenderSettings::classification, parse_classification,
+                        "post | preintegrated",
+                        "`post` (default: sample, then classify) or `preintegrated` (each segment looked up in a "
+                        "256 x 256 table over its front and back values, integrated for the step with "
+                        "self-attenuation: large steps through sharp transfer functions without slicing artefacts; "
+                        "composite mode, unshaded, midpoint quadrature, control points)"));
+  keys.push_back(choice("storage", "accuracy", &RenderSettings::storage, parse_storage,
+                        "native | half: the voxels as sampled",
+                        "`native` (default, the voxels' own type) or `half` (every voxel rounded to a 16-bit float "
+                        "first, in both renderers: half the device memory of float32)"));
+  keys.push_back(integer("empty_space_block", "accuracy", &RenderSettings::empty_space_block, 0, 64,
+                         "skipping block side in voxels (power of two, 2-64; 0 = off; OpenCL)",
+                         "OpenCL only: the side in voxels of the blocks empty-space skipping classifies per transfer "
+                         "function (a power of two, 2 to 64; default 8; 0 turns skipping off). Exact: images are "
+                         "bit-identical with it off (docs/model.md section 6)"));
+  keys.push_back(integer("transfer_table", "accuracy", &RenderSettings::transfer_table, 0, 65536,
+                         "nodes of the tabulated classification (2-65536; 0 = exact per sample)",
+                         "the nodes of the tabulated classification of control points (docs/model.md section 5(d); "
+                         "default 4096, 2 to 65536, or 0): full steps of composite rays read the premultiplied colour "
+                         "and full-step opacity from the table, linearly interpolated, instead of searching the "
+                         "control points and correcting the opacity per sample; 0 evaluates both exactly at every "
+                         "sample. The table's error bound is derived in the model and measured in docs/accuracy.md"));
+  keys.push_back(choice("gradients", "accuracy", &RenderSettings::gradients, parse_gradients,
+                        "auto | on-the-fly | precomputed: the shading gradient",
+                        "`auto` (default), `on-the-fly` or `precomputed`: the shading gradient of the trilinear "
+                        "field from six trilinear samples per shaded sample, or from the voxels' central differences "
+                        "precomputed once per volume (half floats, 8 bytes a voxel) and interpolated (docs/model.md "
+                        "section 7; the same gradient, exact for `uint8` volumes); `auto` precomputes for shaded "
+                        "composites up to 1 GiB of gradients"));
+  keys.push_back(choice("sampler", "accuracy", &RenderSettings::sampler, parse_sampler,
+                        "buffer | image (OpenCL: hardware trilinear)",
+                        "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "
+                        "device's linear filter: trilinear only; GPUs filter with low-precision weights, "
+                        "docs/model.md section 4)"));
+  // Modes and lighting
+  keys.push_back(choice("mode", "modes", &RenderSettings::mode, parse_render_mode,
+                        "composite | isosurface | mip | minip | average",
+                        "`composite` (default), `isosurface`, `mip`, `minip` or `average` (the integral of the value "
+                        "over the chord divided by its length, an X-ray-like projection)"));
+  keys.push_back(number("iso_value", "modes", &RenderSettings::iso_value, "the isosurface's value",
+                        "the isosurface's value, required in isosurface mode"));
+  keys.push_back(integer("iso_refinements", "modes", &RenderSettings::iso_refinements, 0, 64,
+                         "bisections of an isosurface crossing", "bisections of the crossing, 0 to 64, default 8"));
+  keys.push_back(integer("max_depth", "modes", &RenderSettings::max_depth, 0, kMaxDepthLimit,
+                         "Whitted recursion depth", "Whitted recursion depth, 0 to 8, default 3"));
+  {
+    RenderKey k = base("shading", "modes", Kind::boolean, "true | false: shade (default: when there are lights)",
+                       "`true` or `false`; default: on when `lights` is not empty");
+    k.read = [](RenderSettings& s, const json& v, const Where& at) { s.shading = json_read::as_bool(v, at); };
+    k.show = [](const RenderSettings& s) {
+      return s.shading ? std::string(*s.shading ? "true" : "false") : std::string("derived");
+    };
+    keys.push_back(k);
+  }
+  keys.push_back(derived_number("gradient_threshold", "modes", &RenderSettings::gradient_threshold,
+                                "gradient magnitude of full shading",
+                                "the gradient magnitude, value units per world unit, at which shading is fully "
+                                "applied; below it the colour fades to the unshaded one; default 0.01 x the value "
+                                "range / the finest spacing"));
+  keys.push_back(boolean("shadows", "modes", &RenderSettings::shadows, "true | false: shadow rays",
+                         "`true` or `false` (default): volumetric shadow rays in composite mode, binary ones at "
+                         "isosurfaces"));
+  keys.push_back(derived_number("shadow_step", "modes", &RenderSettings::shadow_step, "the shadow rays' step",
+                                "the shadow rays' step in world units; default `step`"));
+  return keys;
+}
+
+}  // namespace
+
+std::string RenderKey::flag() const {
+  std::string f = "--" + key;
+  for (char& c : f)
+    if (c == '_') c = '-';
+  return f;
+}
+
+const std::vector<RenderKey>& render_keys() {
+  static const std::vector<RenderKey> keys = make_keys();
+  return keys;
+}
+
+std::vector<std::string> render_key_names() {
+  std::vector<std::string> out;
+  for (const RenderKey& k : render_keys()) out.push_back(k.key);
+  return out;
+}
+
+json flag_value(const RenderKey& key, const std::string& text) {
+  auto fail = [&](const std::string& expected) -> json {
+    throw InputError(key.flag() + ": expected " + expected + ", got '" + text + "'");
+  };
+  auto number = [&](const std::string& t, double* out) {
+    errno = 0;
+    char* end = nullptr;
+    *out = std::strtod(t.c_str(), &end);
+    return !t.empty() && end == t.c_str() + t.size() && errno == 0;
+  };
+  switch (key.kind) {
+    case Kind::number: {
+      double v = 0;
+      return number(text, &v) ? json(v) : fail("a number");
+    }
+    case Kind::integer: {
+      errno = 0;
+      char* end = nullptr;
+      const long long v = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || end != text.c_str() + text.size() || errno != 0)
+        return fail("an integer in [" + std::to_string(key.lo) + ", " + std::to_string(key.hi) + "]");
+      return json(v);
+    }
+    case Kind::boolean:
+      if (text == "true" || text == "1" || text == "yes" || text == "on") return json(true);
+      if (text == "false" || text == "0" || text == "no" || text == "off") return json(false);
+      return fail("true or false");
+    case Kind::choice:
+      return json(text);
+    case Kind::colour: {
+      if (text == "none") return json(nullptr);
+      std::vector<double> c;
+      std::stringstream in(text);
+      std::string part;
+      while (std::getline(in, part, ',')) {
+        double v = 0;
+        if (!number(part, &v)) return fail("r,g,b (or one number, or none)");
+        c.push_back(v);
+      }
+      if (c.size() == 1) return json(c[0]);
+      if (c.size() != 3) return fail("r,g,b (or one number, or none)");
+      return json(c);
+    }
+  }
+  VOLCAST_UNREACHABLE("a RenderKey kind outside the enumeration");
+}
+
+std::string render_keys_markdown() {
+  static const std::pair<const char*, const char*> groups[] = {
+      {"sampling", "Sampling and output:"},
+      {"accuracy", "Accuracy knobs (docs/model.md sections 4, 5, 6 and 10; measured in docs/accuracy.md):"},
+      {"modes", "Modes and lighting (docs/model.md sections 7 to 10):"}};
+  std::string out;
+  for (const auto& [group, title] : groups) {
+    out += std::string(out.empty() ? "" : "\n") + title + "\n\n";
+    for (const RenderKey& k : render_keys())
+      if (k.group == group) out += "- `" + k.key + "` (`" + k.flag() + "`): " + k.doc + ".\n";
+  }
+  return out;
+}
+
+}  // namespace volcast
