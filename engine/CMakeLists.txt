@@ -13,6 +13,7 @@ add_library(volcast_engine STATIC
   src/io/nifti.cpp
   src/io/nrrd.cpp
   src/io/png.cpp
+  src/io/raw_file.cpp
   src/io/volume_file.cpp
   src/io/volume_io.cpp
   src/io/volume_write.cpp
@@ -26,6 +27,7 @@ add_library(volcast_engine STATIC
   src/sampled_volume.cpp
   src/renderer.cpp
   src/scene.cpp
+  src/scene_volume.cpp
   src/settings.cpp
   src/settings_table.cpp
   src/transfer_function.cpp

@@ -17,6 +17,13 @@
 
 namespace volcast {
 
+Endian host_endian() {
+  const std::uint16_t one = 1;
+  std::uint8_t first = 0;
+  std::memcpy(&first, &one, 1);
+  return first == 1 ? Endian::little : Endian::big;
+}
+
 std::string_view to_string(DataType type) {
   switch (type) {
     case DataType::uint8: return "uint8";

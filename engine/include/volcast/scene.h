@@ -19,8 +19,6 @@
 
 namespace volcast {
 
-enum class Endian { little, big };
-
 // A raw volume file: dims x bytes-per-voxel bytes after `offset` header bytes.
 struct RawFileSpec {
   std::string path;

@@ -20,6 +20,10 @@ namespace volcast {
 
 enum class DataType { uint8, uint16, int16, float32 };
 
+// The byte order of a file's voxels, and this machine's
+enum class Endian { little, big };
+Endian host_endian();
+
 // "uint8", "uint16", "int16", "float32".
 std::string_view to_string(DataType type);
 // Parses one of the names above; throws InputError listing the valid choices.

@@ -160,7 +160,7 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
   if (bytes.size() < kHeaderBytes)
     throw InputError(where + ": holds " + std::to_string(bytes.size()) +
                      " bytes, fewer than the 348 of a NIfTI-1 header");
-  const bool host_little = [] { const std::uint16_t one = 1; return *reinterpret_cast<const std::uint8_t*>(&one) == 1; }();
+  const bool host_little = host_endian() == Endian::little;
   std::int32_t sizeof_hdr = 0;
   std::memcpy(&sizeof_hdr, bytes.data(), 4);
   bool swap = false;

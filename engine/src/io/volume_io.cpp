@@ -181,7 +181,7 @@ Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std
                      std::to_string(expected) + " (" + std::to_string(grid.dims[0]) + " x " +
                      std::to_string(grid.dims[1]) + " x " + std::to_string(grid.dims[2]) + " voxels x " +
                      std::to_string(source_bytes(type)) + " bytes of " + std::string(to_string(type)) + ")");
-  const bool host_little = [] { const std::uint16_t one = 1; return *reinterpret_cast<const std::uint8_t*>(&one) == 1; }();
+  const bool host_little = host_endian() == Endian::little;
   const bool swap = source_bytes(type) > 1 && (endian == Endian::little) != host_little;
   DataType kept = DataType::float32;
   switch (type) {

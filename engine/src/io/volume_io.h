@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "volcast/scene.h"
 #include "volcast/volume.h"
 
 namespace volcast::io {

@@ -129,7 +129,7 @@ std::vector<std::string> write_volume_file(const Volume& v, const std::string& p
   const Dims n = v.dims();
   const Vec3d s = v.spacing(), o = v.origin();
   // Every format written here stores the machine's bytes: little endian on the hosts volcast builds on
-  const bool host_little = [] { const std::uint16_t one = 1; return *reinterpret_cast<const std::uint8_t*>(&one) == 1; }();
+  const bool host_little = host_endian() == Endian::little;
   if (!host_little) throw RuntimeError("volcast convert writes little-endian files and this machine is big endian");
   if (ends_with(path, ".raw")) {
     const std::size_t slash = path.find_last_of('/');

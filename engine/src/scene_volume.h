@@ -1,0 +1,24 @@
+// A scene file's "volume" section (README, "volume"): a generator, a raw file with its
+// dims and type, or a volume file (NRRD, MetaImage, NIfTI, DICOM) by name; relative paths
+// from `base_dir`. Sizes and memory are checked before anything is allocated.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "json_read.h"
+#include "volcast/volume.h"
+
+namespace volcast {
+
+struct ParsedVolume {
+  std::shared_ptr<const Volume> volume;
+  std::string source;  // the generator's name or the file's path
+  bool paper = false;  // the paper phantom (its own transfer function by default)
+};
+
+ParsedVolume parse_volume(const nlohmann::json& v, const json_read::Where& at, const std::string& base_dir,
+                          std::vector<std::string>* warnings);
+
+}  // namespace volcast
