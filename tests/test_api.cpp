@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "support/scenes.h"
+#include "support/devices.h"
 #include "volcast/volcast.h"
 
 using namespace volcast;
@@ -111,10 +112,7 @@ TEST_CASE("api: render_into writes the image into host memory with a row stride"
 }
 
 TEST_CASE("api: the OpenCL renderer uploads a volume once, and again only after touch()") {
-  if (list_devices().empty()) {
-    MESSAGE("no OpenCL device: skipped");
-    return;
-  }
+  if (test::devices_under_test().empty()) return;
   std::vector<std::uint8_t> voxels(24 * 24 * 24, 0);
   auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(24), voxels.data()));
   Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}, "render": {"early_termination": 1}})");
@@ -153,10 +151,7 @@ TEST_CASE("api: generations follow the voxels: shared by copies, unique per volu
 }
 
 TEST_CASE("api: a volume assigned over another, or touched through a copy, is uploaded again") {
-  if (list_devices().empty()) {
-    MESSAGE("no OpenCL device: skipped");
-    return;
-  }
+  if (test::devices_under_test().empty()) return;
   std::vector<std::uint8_t> small(8 * 8 * 8, 0), large(40 * 40 * 40, 200);
   auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(8), small.data()));
   Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}})");

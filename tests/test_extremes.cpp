@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "reference/reference.h"
+#include "support/devices.h"
 #include "support/analytic.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
@@ -38,9 +39,7 @@ std::vector<Rendered> render_everywhere(Scene s) {
   out.push_back({"scalar-double", test::render_scalar(s).image, false});
   s.render.precision = Precision::float32;
   out.push_back({"scalar-float", test::render_scalar(s).image, true});
-  const char* only = std::getenv("VOLCAST_TEST_DEVICE");
-  for (const DeviceInfo& d : list_devices()) {
-    if (only && *only && select_device(only).index != d.index) continue;
+  for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(d.index);
     out.push_back({"opencl " + d.label(), make_opencl_renderer(o)->render(s).image, true});
@@ -129,7 +128,7 @@ TEST_CASE("extremes: opacity exactly 1 stops at the first segment at steps down 
   CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("2^24"), InputError);
   s.render.precision = Precision::float32;
   CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("2^24"), InputError);
-  for (const DeviceInfo& d : list_devices()) {
+  for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(d.index);
     CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains("2^24"), InputError);
@@ -204,7 +203,7 @@ TEST_CASE("extremes: volumes of 1x1x1 and 1xNx1 voxels are refused by every back
   for (Dims d : {Dims{1, 1, 1}, Dims{1, 6, 1}, Dims{6, 6, 1}}) {
     Scene s = homogeneous(Grid{d, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.4});
     CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("the volume has one voxel along"), InputError);
-    for (const DeviceInfo& info : list_devices()) {
+    for (const DeviceInfo& info : test::devices_under_test()) {
       OpenClOptions o;
       o.device = std::to_string(info.index);
       CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains("the volume has one voxel along"),
@@ -466,7 +465,7 @@ TEST_CASE("fast and native kernel math: deviations on tiny steps, face rays and 
   }
   for (Case& c : cases) {
     const Image reference = test::render_scalar(c.scene).image;
-    for (const DeviceInfo& d : list_devices())
+    for (const DeviceInfo& d : test::devices_under_test())
       for (KernelMath math : {KernelMath::standard, KernelMath::fast, KernelMath::native}) {
         c.scene.render.kernel_math = math;
         OpenClOptions o;
@@ -551,7 +550,7 @@ TEST_CASE("review findings: tiny shadow steps and lengths float cannot hold are 
   CHECK_NOTHROW(test::render_scalar(t));
   t.render.precision = Precision::float32;
   CHECK_THROWS_WITH_AS(test::render_scalar(t), doctest::Contains("[1e-30, 1e30]"), InputError);
-  for (const DeviceInfo& d : list_devices()) {
+  for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(d.index);
     CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(t), doctest::Contains("[1e-30, 1e30]"), InputError);
@@ -674,7 +673,7 @@ TEST_CASE("review findings: control points float cannot hold are refused by the 
     CHECK(std::string(e.what()).find("transfer.points[1]") != std::string::npos);
     CHECK(std::string(e.what()).find("normal range") != std::string::npos);
   }
-  for (const DeviceInfo& d : list_devices()) {
+  for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(d.index);
     CHECK_THROWS_AS(make_opencl_renderer(o)->render(s), InputError);
@@ -707,7 +706,7 @@ TEST_CASE("inputs that used to render NaN or infinity are refused on every backe
       s.render.precision = p;
       CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains(c.message), InputError);
     }
-    for (const DeviceInfo& d : list_devices()) {
+    for (const DeviceInfo& d : test::devices_under_test()) {
       OpenClOptions o;
       o.device = std::to_string(d.index);
       CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains(c.message), InputError);

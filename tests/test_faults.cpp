@@ -28,6 +28,7 @@
 #include "io/volume_io.h"
 #include "memory_budget.h"
 #include "render_common.h"
+#include "support/devices.h"
 #include "support/cli.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"

@@ -8,6 +8,7 @@
 #include "gradient_volume.h"
 #include "render_common.h"
 #include "sampled_volume.h"
+#include "support/devices.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
@@ -82,7 +83,7 @@ TEST_CASE("precomputed gradients shade as the on-the-fly central differences do,
       "material": {"model": "blinn-phong", "ks": 0.4, "shininess": 30}, "render": {"step": 0.5, "gradients": ")";
   std::vector<std::unique_ptr<Renderer>> renderers;
   renderers.push_back(make_scalar_renderer());
-  if (!list_devices().empty()) renderers.push_back(make_opencl_renderer());
+  if (!test::devices_under_test().empty()) renderers.push_back(make_opencl_renderer());
   for (auto& r : renderers) {
     for (const auto& entry : {std::make_pair(paper, 2e-5), std::make_pair(ml, 2e-3)}) {
       const std::string& base = entry.first;  // (captured by INFO: no structured binding in C++17)

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/devices.h"
 #include "support/scenes.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
@@ -33,20 +34,10 @@ TEST_SUITE("opencl") {
 
 namespace {
 
-// The devices under test; empty means skip (and fails where a device is required).
+// The devices under test (tests/support/devices.h)
 std::vector<int> devices_under_test() {
   std::vector<int> out;
-  const char* only = std::getenv("VOLCAST_TEST_DEVICE");
-  if (only && *only) {
-    out.push_back(select_device(only).index);
-    return out;
-  }
-  for (const DeviceInfo& d : list_devices()) out.push_back(d.index);
-  if (out.empty()) {
-    const char* require = std::getenv("VOLCAST_REQUIRE_DEVICE");
-    if (require && std::string(require) == "1") FAIL("VOLCAST_REQUIRE_DEVICE=1 but no OpenCL device was found");
-    MESSAGE("no OpenCL device found: device tests skipped");
-  }
+  for (const DeviceInfo& d : test::devices_under_test()) out.push_back(d.index);
   return out;
 }
 
