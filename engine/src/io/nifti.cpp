@@ -27,78 +27,6 @@ bool ends_with_gz(const std::string& path) {
   return tail == ".gz";
 }
 
-// gzip data inflated on demand (several members are concatenated, as gzip does): the
-// header first, then exactly the bytes it declares, so a small file that inflates to
-// gigabytes costs only what its header asks for (and the memory check refuses that).
-class Gunzip {
- public:
-  Gunzip(const std::vector<std::uint8_t>& in, std::string what) : in_(in), what_(std::move(what)) {
-    if (in.size() < 2 || in[0] != 0x1f || in[1] != 0x8b)
-      throw InputError(what_ + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
-    if (inflateInit2(&z_, 15 + 16) != Z_OK) throw InputError(what_ + ": cannot start zlib");
-  }
-  ~Gunzip() { inflateEnd(&z_); }
-  Gunzip(const Gunzip&) = delete;
-  Gunzip& operator=(const Gunzip&) = delete;
-
-  // Appends decompressed bytes to `out` until it holds `total` or the data end
-  void read_to(std::vector<std::uint8_t>& out, std::uint64_t total) {
-    constexpr std::size_t kChunk = std::size_t(1) << 30;  // zlib counts in 32-bit units
-    std::size_t pos = out.size();
-    out.resize(std::size_t(total));
-    while (pos < out.size() && !done_) {
-      if (z_.avail_in == 0 && in_pos_ < in_.size()) {
-        const std::size_t n = std::min(in_.size() - in_pos_, kChunk);
-        z_.next_in = const_cast<Bytef*>(in_.data() + in_pos_);
-        z_.avail_in = uInt(n);
-        in_pos_ += n;
-      }
-      const std::size_t room = std::min(out.size() - pos, kChunk);
-      z_.next_out = out.data() + pos;
-      z_.avail_out = uInt(room);
-      const int rc = ::inflate(&z_, Z_NO_FLUSH);
-      pos += room - z_.avail_out;
-      decoded_ += room - z_.avail_out;
-      if (rc == Z_STREAM_END) {
-        // Another gzip member may follow; anything else after the stream is an error
-        const std::size_t consumed = in_pos_ - z_.avail_in;
-        if (consumed == in_.size()) {
-          done_ = true;
-        } else if (in_.size() - consumed >= 2 && in_[consumed] == 0x1f && in_[consumed + 1] == 0x8b) {
-          inflateReset(&z_);
-        } else {
-          throw InputError(what_ + ": " + std::to_string(in_.size() - consumed) +
-                           " bytes that are not gzip data follow the compressed stream at byte " +
-                           std::to_string(consumed));
-        }
-        continue;
-      }
-      if (rc == Z_NEED_DICT || rc == Z_DATA_ERROR || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR)
-        throw InputError(what_ + ": corrupt gzip data (zlib: " + std::string(z_.msg ? z_.msg : "error " + std::to_string(rc)) +
-                         ") near byte " + std::to_string(in_pos_ - z_.avail_in) + " of the file");
-      if (z_.avail_in == 0 && in_pos_ >= in_.size() && rc == Z_BUF_ERROR)
-        throw InputError(what_ + ": the gzip data are truncated: the file ends after " + std::to_string(decoded_) +
-                         " decompressed bytes, before the end of the compressed stream");
-    }
-    out.resize(pos);
-  }
-  // Whether decompressed data remain
-  bool more() {
-    std::vector<std::uint8_t> probe;
-    read_to(probe, 1);
-    return !probe.empty();
-  }
-  std::uint64_t decoded() const { return decoded_; }
-
- private:
-  const std::vector<std::uint8_t>& in_;
-  std::string what_;
-  z_stream z_{};
-  std::size_t in_pos_ = 0;
-  std::uint64_t decoded_ = 0;
-  bool done_ = false;
-};
-
 // Header fields at their byte offsets, in the file's byte order
 class Fields {
  public:
@@ -146,10 +74,12 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
   std::vector<std::uint8_t> file = read_file_bytes(path);
   // A .nii.gz: the header (and the 4 extension bytes) inflated first, the rest once the
   // header has declared its size
-  std::optional<Gunzip> gz;
+  std::optional<Inflater> gz;
   std::vector<std::uint8_t> bytes;
   if (ends_with_gz(path)) {
-    gz.emplace(file, what);
+    if (file.size() < 2 || file[0] != 0x1f || file[1] != 0x8b)
+      throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
+    gz.emplace(file.data(), file.size(), what, "gzip", true);
     gz->read_to(bytes, kHeaderBytes + 4);
   } else {
     bytes = std::move(file);

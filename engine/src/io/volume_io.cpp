@@ -84,63 +84,76 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path, std::uint64_t
   return bytes;
 }
 
-std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, std::uint64_t expected,
-                                  const std::string& what) {
-  check_fits_in_memory(expected, what);
-  // One byte more than declared, so a longer stream shows; grown as data decode, so a
-  // header that declares more than its stream holds costs only what the stream decodes to
-  const std::size_t capacity = std::size_t(expected) + 1;
-  std::vector<std::uint8_t> out(std::min<std::size_t>(capacity, std::size_t(1) << 24));
-  z_stream z{};
-  if (inflateInit2(&z, 15 + 32) != Z_OK) throw InputError(what + ": cannot start zlib");  // +32: gzip or zlib header
-  std::size_t in_pos = 0, out_pos = 0;
+Inflater::Inflater(const std::uint8_t* data, std::size_t size, std::string what, std::string kind, bool trailing_is_error)
+    : data_(data), size_(size), what_(std::move(what)), kind_(std::move(kind)), trailing_is_error_(trailing_is_error) {
+  if (inflateInit2(&z_, 15 + 32) != Z_OK) throw InputError(what_ + ": cannot start zlib");  // +32: gzip or zlib header
+}
+
+Inflater::~Inflater() { inflateEnd(&z_); }
+
+void Inflater::read_to(std::vector<std::uint8_t>& out, std::uint64_t total) {
   constexpr std::size_t kChunk = std::size_t(1) << 30;  // zlib counts in 32-bit units
-  auto fail = [&](const std::string& why) {
-    inflateEnd(&z);
-    throw InputError(what + ": " + why);
-  };
-  for (;;) {
-    if (z.avail_in == 0 && in_pos < size) {
-      const std::size_t n = std::min(size - in_pos, kChunk);
-      z.next_in = const_cast<Bytef*>(data + in_pos);
-      z.avail_in = uInt(n);
-      in_pos += n;
+  // The buffer grows as data decode (from 16 MiB, doubling), so a header that declares more
+  // than its stream holds costs only what the stream decodes to
+  std::size_t pos = out.size();
+  const std::size_t goal = std::size_t(total);
+  while (pos < goal && !done_) {
+    if (pos == out.size()) out.resize(std::min(goal, std::max<std::size_t>(2 * out.size(), std::size_t(1) << 24)));
+    if (z_.avail_in == 0 && in_pos_ < size_) {
+      const std::size_t n = std::min(size_ - in_pos_, kChunk);
+      z_.next_in = const_cast<Bytef*>(data_ + in_pos_);
+      z_.avail_in = uInt(n);
+      in_pos_ += n;
     }
-    if (z.avail_out == 0) {
-      if (out_pos >= capacity)
-        fail("the compressed data decode to more than the " + std::to_string(expected) + " bytes the header declares");
-      if (out_pos >= out.size()) out.resize(std::min(capacity, out.size() * 2));
-      const std::size_t n = std::min(out.size() - out_pos, kChunk);
-      z.next_out = out.data() + out_pos;
-      z.avail_out = uInt(n);
-      out_pos += n;
-    }
-    const int rc = ::inflate(&z, Z_NO_FLUSH);
+    const std::size_t room = std::min(out.size() - pos, kChunk);
+    z_.next_out = out.data() + pos;
+    z_.avail_out = uInt(room);
+    const int rc = ::inflate(&z_, Z_NO_FLUSH);
+    pos += room - z_.avail_out;
+    decoded_ += room - z_.avail_out;
+    const std::size_t consumed = in_pos_ - z_.avail_in;
     if (rc == Z_STREAM_END) {
       // Concatenated gzip members (what `cat a.gz b.gz` and parallel gzips write) continue
       // the data; inflateReset keeps the input and output positions
-      const std::size_t consumed = in_pos - z.avail_in;
-      if (out_pos - z.avail_out < expected && size - consumed >= 2 && data[consumed] == 0x1f &&
-          data[consumed + 1] == 0x8b) {
-        inflateReset(&z);
+      if (size_ - consumed >= 2 && data_[consumed] == 0x1f && data_[consumed + 1] == 0x8b) {
+        inflateReset(&z_);
         continue;
       }
-      break;
+      if (consumed < size_ && trailing_is_error_)
+        throw InputError(what_ + ": " + std::to_string(size_ - consumed) + " bytes that are not " + kind_ +
+                         " data follow the compressed stream at byte " + std::to_string(consumed));
+      done_ = true;
+      continue;
     }
     if (rc == Z_NEED_DICT || rc == Z_DATA_ERROR || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR)
-      fail("corrupt compressed data (zlib: " + std::string(z.msg ? z.msg : "error " + std::to_string(rc)) + ") after " +
-           std::to_string(in_pos - z.avail_in) + " compressed bytes");
-    if (z.avail_in == 0 && in_pos >= size && z.avail_out > 0)
-      fail("the compressed data end after " + std::to_string(out_pos - z.avail_out) + " of the " + std::to_string(expected) +
-           " bytes the header declares");
+      throw InputError(what_ + ": corrupt " + kind_ + " data (zlib: " +
+                       std::string(z_.msg ? z_.msg : "error " + std::to_string(rc)) + ") after " +
+                       std::to_string(consumed) + " compressed bytes");
+    if (z_.avail_in == 0 && in_pos_ >= size_ && z_.avail_out > 0)
+      throw InputError(what_ + ": the " + kind_ + " data end after " + std::to_string(decoded_) + " of the " +
+                       std::to_string(total) + " bytes needed, inside the compressed stream (truncated)");
   }
-  const std::uint64_t produced = out_pos - z.avail_out;
-  inflateEnd(&z);
-  if (produced != expected)
-    throw InputError(what + ": the compressed data decode to " +
-                     (produced > expected ? "more than " + std::to_string(expected) : std::to_string(produced)) +
+  out.resize(pos);
+}
+
+bool Inflater::more() {
+  std::vector<std::uint8_t> probe;
+  read_to(probe, 1);
+  return !probe.empty();
+}
+
+std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, std::uint64_t expected,
+                                  const std::string& what) {
+  check_fits_in_memory(expected, what);
+  Inflater z(data, size, what, "compressed", false);
+  std::vector<std::uint8_t> out;
+  z.read_to(out, expected);
+  if (out.size() < expected)
+    throw InputError(what + ": the compressed data decode to " + std::to_string(out.size()) +
                      " bytes, the header declares " + std::to_string(expected));
-  out.resize(std::size_t(expected));
+  if (z.more())
+    throw InputError(what + ": the compressed data decode to more than the " + std::to_string(expected) +
+                     " bytes the header declares");
   return out;
 }
 

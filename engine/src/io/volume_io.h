@@ -4,6 +4,8 @@
 // that names the file (and, where it applies, the header field or byte offset).
 #pragma once
 
+#include <zlib.h>
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -40,9 +42,37 @@ class InputRecorder {
 // file (symlinks are followed; a loop fails to open), and a file larger than `limit` bytes.
 std::vector<std::uint8_t> read_file_bytes(const std::string& path, std::uint64_t limit = ~std::uint64_t(0));
 
+// gzip or zlib data (detected from the header; gzip members may be concatenated) inflated
+// on demand, so a reader can inflate a header first and then exactly the bytes it
+// declares: a small file that would inflate to gigabytes costs only what is asked. Errors
+// name `what` and call the data `kind` ("gzip", "compressed"): corrupt data (zlib's
+// message and the compressed offset), a stream truncated inside, and, when
+// `trailing_is_error`, bytes after the last stream.
+class Inflater {
+ public:
+  Inflater(const std::uint8_t* data, std::size_t size, std::string what, std::string kind, bool trailing_is_error);
+  ~Inflater();
+  Inflater(const Inflater&) = delete;
+  Inflater& operator=(const Inflater&) = delete;
+  // Appends decompressed bytes to `out` until it holds `total` bytes or the data end
+  void read_to(std::vector<std::uint8_t>& out, std::uint64_t total);
+  // Whether decompressed data remain
+  bool more();
+
+ private:
+  const std::uint8_t* data_;
+  std::size_t size_;
+  std::string what_, kind_;
+  bool trailing_is_error_;
+  z_stream z_{};
+  std::size_t in_pos_ = 0;
+  std::uint64_t decoded_ = 0;
+  bool done_ = false;
+};
+
 // Inflates gzip or zlib data (detected from the header) that must decode to exactly
-// `expected` bytes. Throws, naming `what`, for corrupt data, truncated data, or a
-// different decoded size (both numbers).
+// `expected` bytes, through Inflater. Throws, naming `what`, for corrupt data, truncated
+// data, or a different decoded size (both numbers).
 std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, std::uint64_t expected,
                                   const std::string& what);
 
