@@ -142,12 +142,11 @@ SourceType element_type(const Header& h) {
   h.fail("ElementType", "unsupported element type '" + v + "', expected one of " + valid);
 }
 
-}  // namespace
 
-Volume read_metaimage(const std::string& path, std::vector<std::string>* warnings) {
-  const std::vector<std::uint8_t> file = read_file_bytes(path);
-  Header h(path);
-
+// The "Key = Value" lines up to ElementDataFile, which ends the header; returns the first
+// byte after that line
+std::size_t read_lines(const std::vector<std::uint8_t>& file, const std::string& path, Header& h,
+                       std::vector<std::string>* warnings) {
   // Read "Key = Value" lines up to ElementDataFile, which ends the header
   std::size_t pos = 0;
   int line_no = 0;
@@ -174,9 +173,15 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
                                       [&](const char* k) { return key == k; }) != std::end(kIgnoredKeys);
     if (!known && !ignored && warnings) warnings->push_back(where_line + ": unknown key " + key + " is ignored");
   }
-  const std::size_t header_end = pos;  // the first byte after the ElementDataFile line
   if (!ended) throw InputError("volume file '" + path + "': the header has no ElementDataFile key (it must be the last)");
+  return pos;
 
+}
+
+// Object, dimensions, type, and the geometry: spacing, origin, orientation
+VolumeLayout read_layout(const Header& h, const std::string& path) {
+  VolumeLayout layout;
+  Grid& grid = layout.grid;
   // Object and dimensions
   if (h.has("ObjectType") && h.value("ObjectType") != "Image")
     h.fail("ObjectType", "expected Image, got '" + h.value("ObjectType") + "'");
@@ -188,7 +193,6 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
   const std::vector<std::string> dim_words = words(h.value("DimSize"));
   if (dim_words.size() != n)
     h.fail("DimSize", "expected " + std::to_string(n) + " sizes (NDims), got " + std::to_string(dim_words.size()));
-  Grid grid;
   for (std::size_t i = 0; i < n; ++i) {
     grid.dims[i] = parse_count(dim_words[i], h.where("DimSize"));
     if (grid.dims[i] == 0) h.fail("DimSize", "sizes must be >= 1, got '" + h.value("DimSize") + "'");
@@ -196,7 +200,8 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
   if (h.has("ElementNumberOfChannels") && parse_count(h.value("ElementNumberOfChannels"),
                                                       h.where("ElementNumberOfChannels")) != 1)
     h.fail("ElementNumberOfChannels", "only 1 channel is supported, got " + h.value("ElementNumberOfChannels"));
-  const SourceType type = element_type(h);
+  layout.type = element_type(h);
+  layout.dimension = int(n);
 
   // Geometry: spacing (ElementSize stands in when there is no ElementSpacing), origin, orientation
   auto spacing = h.numbers("ElementSpacing", n);
@@ -215,8 +220,10 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
   // TransformMatrix (alias Rotation, Orientation): row a holds the direction cosines of index
   // axis a (ITK's convention), scaled here by its spacing; orient() below reorders flipped or
   // permuted axes and refuses rotated ones
-  std::array<Vec3d, 3> axes{Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
-  std::string orientation_what = "volume file '" + path + "'";
+  std::array<Vec3d, 3>& axes = layout.axes;
+  axes = {Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
+  std::string& orientation_what = layout.orientation_what;
+  orientation_what = "volume file '" + path + "'";
   if (auto m = h.aliased({"TransformMatrix", "Rotation", "Orientation"}, n * n)) {
     for (const char* key : {"Orientation", "Rotation", "TransformMatrix"})
       if (h.has(key)) orientation_what = h.where(key);
@@ -227,6 +234,14 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
     }
   }
 
+  return layout;
+}
+
+// The encoding, then the data: inline after the header (LOCAL) or in a file beside it
+Volume read_payload(const Header& h, VolumeLayout& layout, const std::string& path, const std::vector<std::uint8_t>& file,
+                    std::size_t header_end, std::vector<std::string>* warnings) {
+  const Grid& grid = layout.grid;
+  const SourceType type = layout.type;
   // Encoding
   if (auto binary = h.boolean("BinaryData"); binary && !*binary)
     h.fail("BinaryData", "ASCII voxel data are not supported, only BinaryData = True");
@@ -237,7 +252,7 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
                                         std::to_string(h.line("BinaryDataByteOrderMSB")));
     msb = element_msb;
   }
-  const Endian endian = msb.value_or(false) ? Endian::big : Endian::little;
+  layout.endian = msb.value_or(false) ? Endian::big : Endian::little;
   const bool compressed = h.boolean("CompressedData").value_or(false);
   std::optional<std::uint64_t> compressed_size;
   if (h.has("CompressedDataSize")) {
@@ -307,15 +322,22 @@ Volume read_metaimage(const std::string& path, std::vector<std::string>* warning
     available -= header_size;
   }
 
-  if (!compressed)
-    return orient(make_volume(type, endian, data, available, grid, data_what, warnings), axes, grid.origin,
-                  orientation_what, warnings);
+  if (!compressed) return finish_volume(layout, data, available, data_what, warnings);
   if (compressed_size && *compressed_size != available)
     h.fail("CompressedDataSize", "declares " + std::to_string(*compressed_size) + " compressed bytes, the data hold " +
                                      std::to_string(available));
   const std::vector<std::uint8_t> raw = inflate(data, std::size_t(available), voxel_bytes, data_what);
-  return orient(make_volume(type, endian, raw.data(), raw.size(), grid, data_what, warnings), axes, grid.origin,
-                orientation_what, warnings);
+  return finish_volume(layout, raw.data(), raw.size(), data_what, warnings);
+}
+
+}  // namespace
+
+Volume read_metaimage(const std::string& path, std::vector<std::string>* warnings) {
+  const std::vector<std::uint8_t> file = read_file_bytes(path);
+  Header h(path);
+  const std::size_t header_end = read_lines(file, path, h, warnings);
+  VolumeLayout layout = read_layout(h, path);
+  return read_payload(h, layout, path, file, header_end, warnings);
 }
 
 }  // namespace volcast::io

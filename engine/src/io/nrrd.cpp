@@ -125,12 +125,28 @@ bool is_ignored_field(const std::string& key) {
   return std::any_of(std::begin(kIgnored), std::end(kIgnored), [&](const char* k) { return key == k; });
 }
 
-}  // namespace
+// The header: the magic, then fields (by canonical name: lower case, no spaces) until an
+// empty line; the attached data start after it
+struct Header {
+  std::string file;  // "volume file '...'", for messages
+  std::map<std::string, Field> fields;
+  bool blank_line = false;
+  std::size_t data_start = 0;
+  const Field* get(const std::string& key) const {
+    const auto it = fields.find(key);
+    return it == fields.end() ? nullptr : &it->second;
+  }
+  const Field& require(const std::string& key, const char* name) const {
+    const Field* f = get(key);
+    if (!f) throw InputError(file + ": the header has no '" + name + "' field, which NRRD requires");
+    return *f;
+  }
+};
 
-Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
-  const std::string file = "volume file '" + path + "'";
-  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
-
+Header read_header(const std::vector<std::uint8_t>& bytes, const std::string& file, std::vector<std::string>* warnings) {
+  Header h;
+  h.file = file;
+  std::map<std::string, Field>& fields = h.fields;
   // Split the header into lines: the magic, then fields until an empty line or the end
   auto line_at = [&](std::size_t pos, std::size_t& next) {
     std::size_t e = pos;
@@ -146,13 +162,11 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
     throw InputError(file + ": line 1: not a NRRD file (expected the magic NRRD0001 to NRRD0005, got '" +
                      (magic.size() > 40 ? magic.substr(0, 40) + "..." : magic) + "')");
   pos = next;
-  std::map<std::string, Field> fields;  // by canonical name: lower case, no spaces
-  bool blank_line = false;
   for (int line = 2; pos < bytes.size(); ++line) {
     const std::size_t start = pos;
     const std::string text = line_at(pos, next);
     pos = next;
-    if (text.empty()) { blank_line = true; break; }
+    if (text.empty()) { h.blank_line = true; break; }
     if (text[0] == '#') continue;
     const std::string at = file + ": line " + std::to_string(line) + " (byte " + std::to_string(start) + ")";
     std::size_t colon = text.find(": ");
@@ -171,17 +185,7 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
     if (dup != fields.end()) throw InputError(f.where + ": duplicated (first given at " + dup->second.where.substr(file.size() + 2) + ")");
     fields.emplace(key, f);
   }
-  const std::size_t data_start = pos;  // first byte after the empty line (attached data)
-
-  auto get = [&](const std::string& key) -> const Field* {
-    const auto it = fields.find(key);
-    return it == fields.end() ? nullptr : &it->second;
-  };
-  auto require = [&](const std::string& key, const char* name) -> const Field& {
-    const Field* f = get(key);
-    if (!f) throw InputError(file + ": the header has no '" + name + "' field, which NRRD requires");
-    return *f;
-  };
+  h.data_start = pos;  // first byte after the empty line (attached data)
 
   // Unknown fields: warn (a typo must not pass silently), known unused ones are ignored
   static const char* kUsed[] = {"type", "dimension", "sizes", "encoding", "endian", "spacings", "spacedirections",
@@ -194,6 +198,16 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
       warnings->push_back(entry.second.where + ": unknown field, ignored");
   }
 
+  return h;
+}
+
+// type, dimension, sizes, kinds, encoding and endian
+VolumeLayout read_layout(const Header& h, bool& gzip, const Field*& sizes_out) {
+  auto get = [&](const std::string& key) { return h.get(key); };
+  auto require = [&](const std::string& key, const char* name) -> const Field& { return h.require(key, name); };
+  const std::string& file = h.file;
+  VolumeLayout layout;
+  Grid& grid = layout.grid;
   // type
   const Field& type_field = require("type", "type");
   const std::optional<SourceType> type = parse_type(type_field.value);
@@ -216,7 +230,6 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
   if (int(size_words.size()) != n)
     throw InputError(sizes_field.where + ": expected " + std::to_string(n) + " sizes (the dimension), got " +
                      std::to_string(size_words.size()) + ": '" + sizes_field.value + "'");
-  Grid grid;
   for (int a = 0; a < n; ++a) {
     grid.dims[a] = parse_count(size_words[a], sizes_field.where);
     if (grid.dims[a] == 0) throw InputError(sizes_field.where + ": sizes must be >= 1, got '" + sizes_field.value + "'");
@@ -239,7 +252,7 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
   // encoding
   const Field& enc_field = require("encoding", "encoding");
   const std::string enc = lower(enc_field.value);
-  bool gzip = false;
+  gzip = false;
   if (enc == "gzip" || enc == "gz") gzip = true;
   else if (enc != "raw") {
     const bool known = enc == "ascii" || enc == "text" || enc == "txt" || enc == "hex" || enc == "bzip2" || enc == "bz2";
@@ -248,7 +261,7 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
   }
 
   // endian: needed when a voxel has more than one byte
-  Endian endian = Endian::little;
+  Endian& endian = layout.endian;
   if (const Field* f = get("endian")) {
     const std::string e = lower(f->value);
     if (e == "little") endian = Endian::little;
@@ -259,6 +272,19 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
                      " needs (expected 'endian: little' or 'endian: big')");
   }
 
+  layout.type = *type;
+  layout.dimension = n;
+  sizes_out = &sizes_field;
+  return layout;
+}
+
+// space, space dimension, spacings or space directions, and the space origin: the world step
+// of each index axis and the origin
+void read_geometry(const Header& h, VolumeLayout& layout) {
+  auto get = [&](const std::string& key) { return h.get(key); };
+  const std::string& file = h.file;
+  const int n = layout.dimension;
+  Grid& grid = layout.grid;
   // space / space dimension: how many components the direction and origin vectors have
   std::optional<std::size_t> space_dim;
   if (const Field* f = get("space")) {
@@ -295,7 +321,8 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
     }
   }
   // The world vector of one step along each index axis (orient() reads them)
-  std::array<Vec3d, 3> axes{Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
+  std::array<Vec3d, 3>& axes = layout.axes;
+  axes = {Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
   if (directions) {
     const std::vector<std::string> w = vector_words(directions->value);
     if (int(w.size()) != n)
@@ -332,28 +359,16 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
     for (std::size_t c = 0; c < o.size(); ++c) grid.origin[int(c)] = o[c];
   }
 
-  const std::string orientation_what = directions ? directions->where : file;
+  layout.orientation_what = directions ? directions->where : file;
 
-  // Sizes: refuse what overflows or does not fit before anything is allocated
-  const std::uint64_t source_size = [&] {
-    std::uint64_t total = source_bytes(*type);
-    for (int a = 0; a < 3; ++a)
-      if (__builtin_mul_overflow(total, grid.dims[a], &total))
-        throw InputError(sizes_field.where + ": sizes " + std::to_string(grid.dims[0]) + " x " +
-                         std::to_string(grid.dims[1]) + " x " + std::to_string(grid.dims[2]) + " x " +
-                         std::to_string(source_bytes(*type)) + " bytes of " + std::string(to_string(*type)) +
-                         " overflow a 64-bit size");
-    return total;
-  }();
-  check_fits_in_memory(source_size, sizes_field.where);
-  {
-    const DataType kept = *type == SourceType::uint8    ? DataType::uint8
-                          : *type == SourceType::uint16 ? DataType::uint16
-                          : (*type == SourceType::int8 || *type == SourceType::int16) ? DataType::int16
-                                                                                      : DataType::float32;
-    check_fits_in_memory(checked_volume_bytes(grid.dims, kept, sizes_field.where), sizes_field.where);
-  }
+}
 
+// line skip, byte skip, data file, encoding: the voxels as read and converted
+Volume read_payload(const Header& h, const VolumeLayout& layout, bool gzip, const std::string& path,
+                    const std::vector<std::uint8_t>& bytes, std::vector<std::string>* warnings) {
+  auto get = [&](const std::string& key) { return h.get(key); };
+  const std::string& file = h.file;
+  const std::uint64_t source_size = layout.source_bytes();
   // line skip / byte skip
   std::uint64_t line_skip = 0;
   if (const Field* f = get("lineskip")) line_skip = parse_count(f->value, f->where);
@@ -373,7 +388,7 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
   // The data: attached after the empty line, or in the data file
   std::vector<std::uint8_t> detached;
   const std::vector<std::uint8_t>* data = &bytes;
-  std::size_t offset = data_start;
+  std::size_t offset = h.data_start;
   std::string data_what = file;
   if (const Field* f = get("datafile")) {
     const std::vector<std::string> w = words(f->value);
@@ -398,7 +413,7 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
     }
     data = &detached;
     offset = 0;
-  } else if (!blank_line) {
+  } else if (!h.blank_line) {
     throw InputError(file + ": the header ends without an empty line before attached data, and has no 'data file' field");
   }
 
@@ -417,8 +432,7 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
       throw InputError(data_what + ": byte skip " + std::to_string(byte_skip) + " overflows");
     const std::vector<std::uint8_t> raw =
         inflate(data->data() + offset, available, expected, data_what + " at byte " + std::to_string(offset));
-    return orient(make_volume(*type, endian, raw.data() + byte_skip, raw.size() - byte_skip, grid, data_what, warnings),
-                  axes, grid.origin, orientation_what, warnings);
+    return finish_volume(layout, raw.data() + byte_skip, raw.size() - byte_skip, data_what, warnings);
   }
   if (skip_to_end) {
     if (available < source_size)
@@ -432,9 +446,23 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
                        std::to_string(available) + " bytes after byte " + std::to_string(offset) + ")");
     offset += std::size_t(byte_skip);
   }
-  return orient(make_volume(*type, endian, data->data() + offset, data->size() - offset, grid,
-                            data_what + " at byte " + std::to_string(offset), warnings),
-                axes, grid.origin, orientation_what, warnings);
+  return finish_volume(layout, data->data() + offset, data->size() - offset,
+                       data_what + " at byte " + std::to_string(offset), warnings);
+}
+
+}  // namespace
+
+Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
+  const std::string file = "volume file '" + path + "'";
+  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+  const Header header = read_header(bytes, file, warnings);
+  bool gzip = false;
+  const Field* sizes = nullptr;
+  VolumeLayout layout = read_layout(header, gzip, sizes);
+  read_geometry(header, layout);
+  // Sizes: refuse what overflows or does not fit before anything is allocated
+  check_layout_fits(layout, sizes->where);
+  return read_payload(header, layout, gzip, path, bytes, warnings);
 }
 
 }  // namespace volcast::io

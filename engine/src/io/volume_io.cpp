@@ -142,6 +142,31 @@ bool Inflater::more() {
   return !probe.empty();
 }
 
+std::uint64_t VolumeLayout::source_bytes() const {
+  return std::uint64_t(io::source_bytes(type)) * grid.dims[0] * grid.dims[1] * grid.dims[2];
+}
+
+void check_layout_fits(const VolumeLayout& l, const std::string& where) {
+  std::uint64_t total = io::source_bytes(l.type);
+  for (int a = 0; a < 3; ++a)
+    if (__builtin_mul_overflow(total, l.grid.dims[a], &total))
+      throw InputError(where + ": sizes " + std::to_string(l.grid.dims[0]) + " x " + std::to_string(l.grid.dims[1]) +
+                       " x " + std::to_string(l.grid.dims[2]) + " x " + std::to_string(io::source_bytes(l.type)) +
+                       " bytes of " + std::string(to_string(l.type)) + " overflow a 64-bit size");
+  check_fits_in_memory(total, where);
+  const DataType kept = l.type == SourceType::uint8    ? DataType::uint8
+                        : l.type == SourceType::uint16 ? DataType::uint16
+                        : (l.type == SourceType::int8 || l.type == SourceType::int16) ? DataType::int16
+                                                                                      : DataType::float32;
+  check_fits_in_memory(checked_volume_bytes(l.grid.dims, kept, where), where);
+}
+
+Volume finish_volume(const VolumeLayout& l, const std::uint8_t* data, std::uint64_t bytes, const std::string& what,
+                     std::vector<std::string>* warnings) {
+  return orient(make_volume(l.type, l.endian, data, bytes, l.grid, what, warnings), l.axes, l.grid.origin,
+                l.orientation_what, warnings);
+}
+
 std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, std::uint64_t expected,
                                   const std::string& what) {
   check_fits_in_memory(expected, what);

@@ -85,6 +85,29 @@ std::vector<std::uint8_t> inflate(const std::uint8_t* data, std::size_t size, st
 Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std::uint64_t bytes, const Grid& grid,
                    const std::string& what, std::vector<std::string>* warnings);
 
+// What a reader's header declares, the middle of the pipeline every reader follows
+// (header -> layout -> payload -> finish_volume): the voxels' type and byte order, the
+// grid in index order, the world step of each index axis (orient() reads them) and where
+// the orientation came from (for messages).
+struct VolumeLayout {
+  SourceType type = SourceType::uint8;
+  Endian endian = Endian::little;
+  int dimension = 3;  // 2 for a single slice
+  Grid grid;
+  std::array<Vec3d, 3> axes{Vec3d(1, 0, 0), Vec3d(0, 1, 0), Vec3d(0, 0, 1)};
+  std::string orientation_what;
+  std::uint64_t source_bytes() const;  // dims x the type's size (check_layout_fits first)
+};
+
+// Refuses, naming `where`, sizes that overflow 64 bits or need more memory than the budget
+// holds, as the file's type and as the type the renderers keep, before anything is read
+void check_layout_fits(const VolumeLayout& layout, const std::string& where);
+
+// The end of every reader: the payload (exactly dims x the type's size) converted to a type
+// the renderers keep (make_volume) and oriented into the world frame (orient)
+Volume finish_volume(const VolumeLayout& layout, const std::uint8_t* data, std::uint64_t bytes, const std::string& what,
+                     std::vector<std::string>* warnings);
+
 // The volume `v` (voxels in the file's index order, x fastest) in the world frame, where
 // directions[a] is the world vector of one step along index axis a (its length is the
 // spacing) and `origin` the world position of voxel (0, 0, 0). Directions that are a signed
