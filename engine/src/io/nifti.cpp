@@ -67,30 +67,12 @@ constexpr TypeCode kTypes[] = {
     {512, SourceType::uint16, "uint16"},  {768, SourceType::uint32, "uint32"}, {1024, SourceType::int64, "int64"},
     {1280, SourceType::uint64, "uint64"}};
 
-}  // namespace
-
-Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
-  const std::string what = "volume file '" + path + "'";
-  std::vector<std::uint8_t> file = read_file_bytes(path);
-  // A .nii.gz: the header (and the 4 extension bytes) inflated first, the rest once the
-  // header has declared its size
-  std::optional<Inflater> gz;
-  std::vector<std::uint8_t> bytes;
-  if (ends_with_gz(path)) {
-    if (file.size() < 2 || file[0] != 0x1f || file[1] != 0x8b)
-      throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
-    gz.emplace(file.data(), file.size(), what, "gzip", true);
-    gz->read_to(bytes, kHeaderBytes + 4);
-  } else {
-    bytes = std::move(file);
-  }
-  const std::string where = ends_with_gz(path) ? what + " (decompressed)" : what;
-
+// sizeof_hdr = 348 in either byte order gives the endianness: whether the fields swap
+bool swapped_header(const std::vector<std::uint8_t>& bytes, const std::string& where) {
   // sizeof_hdr = 348 in either byte order gives the endianness
   if (bytes.size() < kHeaderBytes)
     throw InputError(where + ": holds " + std::to_string(bytes.size()) +
                      " bytes, fewer than the 348 of a NIfTI-1 header");
-  const bool host_little = host_endian() == Endian::little;
   std::int32_t sizeof_hdr = 0;
   std::memcpy(&sizeof_hdr, bytes.data(), 4);
   bool swap = false;
@@ -106,9 +88,11 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
     }
     swap = true;
   }
-  const Endian endian = (host_little != swap) ? Endian::little : Endian::big;
-  const Fields f(bytes, swap, where);
+  return swap;
+}
 
+// The magic, dims, datatype, bitpix and pixdim: the layout (orientation read later)
+VolumeLayout read_layout(const std::vector<std::uint8_t>& bytes, const Fields& f) {
   // magic: "n+1\0" is a single file; "ni1\0" is a .hdr/.img pair
   const std::string magic(reinterpret_cast<const char*>(bytes.data() + 344), 3);
   if (magic == "ni1" && bytes[347] == 0)
@@ -119,6 +103,8 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
     f.fail(344, "magic", "not a NIfTI-1 single file: expected 'n+1\\0', got bytes " + hex.str());
   }
 
+  VolumeLayout layout;
+  Grid& grid = layout.grid;
   // dim: 3 spatial axes (a 4th or higher only of size 1)
   const int ndim = f.i16(40);
   if (ndim < 3 || ndim > 7) f.fail(40, "dim[0]", "expected 3 dimensions (or 4 with dim[4] = 1), got " + std::to_string(ndim));
@@ -127,7 +113,6 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
       f.fail(40 + 2 * std::size_t(i), "dim[" + std::to_string(i) + "]",
              "only one volume is supported (dim[" + std::to_string(i) + "] must be 1), got " +
                  std::to_string(f.i16(40 + 2 * std::size_t(i))));
-  Grid grid;
   for (int i = 1; i <= 3; ++i) {
     const int d = f.i16(40 + 2 * std::size_t(i));
     if (d < 1) f.fail(40 + 2 * std::size_t(i), "dim[" + std::to_string(i) + "]", "sizes must be >= 1, got " + std::to_string(d));
@@ -156,32 +141,20 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
     grid.spacing[i - 1] = p;
   }
 
-  // vox_offset: where the voxels start (after the header and any extensions)
-  const float vox_offset = f.f32(108);
-  if (!(std::isfinite(vox_offset) && vox_offset >= 352 && vox_offset == std::floor(vox_offset)))
-    f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(vox_offset));
-  if (gz) {
-    // Exactly the declared bytes: vox_offset, then dims x the type's size
-    std::uint64_t total = source_bytes(tc->type);
-    for (std::uint64_t d : grid.dims) total *= d;  // (each dim < 2^15, the size < 2^49)
-    if (double(vox_offset) > 1e15) f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", beyond any file");
-    total += std::uint64_t(vox_offset);
-    check_fits_in_memory(total, where);
-    gz->read_to(bytes, total);
-    if (bytes.size() == total && gz->more())
-      throw InputError(where + ": the gzip data decode to more than the " + std::to_string(total) +
-                       " bytes the header declares (vox_offset " + num(vox_offset) + " + the voxels)");
-  }
-  if (double(vox_offset) > double(bytes.size()))
-    f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", past the end of the " +
-                                  std::to_string(bytes.size()) + " bytes");
+  layout.type = tc->type;
+  return layout;
+}
 
-  // Orientation: the sform if set, else the qform, else none (origin 0). axes[a] is the world
-  // step along index axis a in the file's frame (RAS, taken verbatim); orient() below
-  // reorders flipped or permuted axes and refuses rotated ones
+// The sform if set, else the qform, else none (origin 0): layout.axes[a] is the world step
+// along index axis a in the file's frame (RAS, taken verbatim); orient() reorders flipped
+// or permuted axes and refuses rotated ones
+void read_orientation(const Fields& f, VolumeLayout& layout, const std::string& where, std::vector<std::string>* warnings) {
+  Grid& grid = layout.grid;
   const int qform_code = f.i16(252), sform_code = f.i16(254);
-  std::array<Vec3d, 3> axes{Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
-  std::string orientation_what = where;
+  std::array<Vec3d, 3>& axes = layout.axes;
+  axes = {Vec3d(grid.spacing[0], 0, 0), Vec3d(0, grid.spacing[1], 0), Vec3d(0, 0, grid.spacing[2])};
+  std::string& orientation_what = layout.orientation_what;
+  orientation_what = where;
   if (sform_code > 0) {
     double m[3][4];
     for (int r = 0; r < 3; ++r)
@@ -231,15 +204,13 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
     orientation_what = where + ", byte 256 (quatern_b/c/d, pixdim[0] = qfac)";
   }
 
-  // The voxels, then scl_slope/scl_inter
-  const std::size_t start = std::size_t(vox_offset);
-  Volume v = make_volume(tc->type, endian, bytes.data() + start, bytes.size() - start, grid,
-                         where + ": the voxels from byte " + std::to_string(start), warnings);
-  const float slope = f.f32(112), inter = f.f32(116);
-  const bool scaled = std::isfinite(slope) && slope != 0 && !(slope == 1 && inter == 0);
-  if (!scaled) return orient(v, axes, grid.origin, orientation_what, warnings);
+}
+
+// value = scl_slope * stored + scl_inter, kept as float32, with a warning stating the range
+Volume scaled(const Volume& v, const Fields& f, float slope, float inter, const std::string& where,
+              std::vector<std::string>* warnings) {
+  const Grid& grid = v.grid();
   if (!std::isfinite(inter)) f.fail(116, "scl_inter", "non-finite value " + num(inter));
-  // value = scl_slope * stored + scl_inter, kept as float32
   Volume out(DataType::float32, grid);
   float* dst = out.data_as<float>();
   const std::uint64_t n = grid.voxel_count();
@@ -263,7 +234,64 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
   if (warnings)
     warnings->push_back(where + ": scl_slope " + num(slope) + " and scl_inter " + num(inter) +
                         " scale the voxels to float32 (values " + num(lo) + " to " + num(hi) + ")");
-  return orient(out, axes, grid.origin, orientation_what, warnings);
+  return out;
+}
+
+}  // namespace
+
+Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
+  const std::string what = "volume file '" + path + "'";
+  std::vector<std::uint8_t> file = read_file_bytes(path);
+  // A .nii.gz: the header (and the 4 extension bytes) inflated first, the rest once the
+  // header has declared its size
+  std::optional<Inflater> gz;
+  std::vector<std::uint8_t> bytes;
+  if (ends_with_gz(path)) {
+    if (file.size() < 2 || file[0] != 0x1f || file[1] != 0x8b)
+      throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
+    gz.emplace(file.data(), file.size(), what, "gzip", true);
+    gz->read_to(bytes, kHeaderBytes + 4);
+  } else {
+    bytes = std::move(file);
+  }
+  const std::string where = ends_with_gz(path) ? what + " (decompressed)" : what;
+  const bool swap = swapped_header(bytes, where);
+  const Fields f(bytes, swap, where);
+  VolumeLayout layout = read_layout(bytes, f);
+  layout.endian = ((host_endian() == Endian::little) != swap) ? Endian::little : Endian::big;
+
+  // vox_offset: where the voxels start (after the header and any extensions)
+  const float vox_offset = f.f32(108);
+  if (!(std::isfinite(vox_offset) && vox_offset >= 352 && vox_offset == std::floor(vox_offset)))
+    f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(vox_offset));
+  if (gz) {
+    // Exactly the declared bytes: vox_offset, then dims x the type's size
+    std::uint64_t total = source_bytes(layout.type);
+    for (std::uint64_t d : layout.grid.dims) total *= d;  // (each dim < 2^15, the size < 2^49)
+    if (double(vox_offset) > 1e15) f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", beyond any file");
+    total += std::uint64_t(vox_offset);
+    check_fits_in_memory(total, where);
+    gz->read_to(bytes, total);
+    if (bytes.size() == total && gz->more())
+      throw InputError(where + ": the gzip data decode to more than the " + std::to_string(total) +
+                       " bytes the header declares (vox_offset " + num(vox_offset) + " + the voxels)");
+  }
+  if (double(vox_offset) > double(bytes.size()))
+    f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", past the end of the " +
+                                  std::to_string(bytes.size()) + " bytes");
+
+  read_orientation(f, layout, where, warnings);
+
+  // The voxels, then scl_slope/scl_inter
+  const std::size_t start = std::size_t(vox_offset);
+  const float slope = f.f32(112), inter = f.f32(116);
+  if (!(std::isfinite(slope) && slope != 0 && !(slope == 1 && inter == 0)))
+    return finish_volume(layout, bytes.data() + start, bytes.size() - start,
+                         where + ": the voxels from byte " + std::to_string(start), warnings);
+  const Volume v = make_volume(layout.type, layout.endian, bytes.data() + start, bytes.size() - start, layout.grid,
+                               where + ": the voxels from byte " + std::to_string(start), warnings);
+  return orient(scaled(v, f, slope, inter, where, warnings), layout.axes, layout.grid.origin, layout.orientation_what,
+                warnings);
 }
 
 }  // namespace volcast::io
