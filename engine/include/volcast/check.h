@@ -21,6 +21,10 @@ struct CaseResult {
   double depth_max_abs = 0;
   double depth_mismatch = 0;
   double depth_limit = 0;  // one step (a crossing can move by one segment) plus 1e-4 of the box
+  // The fraction of pixels, finite in both, whose depths differ by more than 1% of a step
+  // (plus 1e-5 of the box): a crossing moved by a segment is rare; a depth off by half a
+  // step everywhere (a wrong formula) makes every pixel one
+  double depth_outliers = 0;
   bool pass = false;
   std::string error;       // a render that threw: its message (then pass is false)
 

@@ -188,25 +188,33 @@ void write_failure_images(const std::string& dir, const std::string& name, const
   write_exr(diff, base + ".diff.exr");
 }
 
-// Depth agrees within one step where both are finite; finiteness may differ at rare pixels
-// where 1 - T reaches 0.5 at the very end of the chord (or a ray grazes an isosurface).
-void compare_depth(const Image& expected, const Image& actual, const Scene& scene, CaseResult& r) {
-  r.depth_limit = scene.render.step + 1e-4 * length(scene.volume->box_hi() - scene.volume->box_lo());
-  std::size_t mismatched = 0;
+}  // namespace
+
+// Depth agrees within one step where both are finite, and within 1% of a step but at rare
+// pixels; finiteness may differ at rare pixels where 1 - T reaches 0.5 at the very end of
+// the chord (or a ray grazes an isosurface)
+void check::compare_depth(const Image& expected, const Image& actual, const Scene& scene, CaseResult& r) {
+  const double diagonal = length(scene.volume->box_hi() - scene.volume->box_lo());
+  r.depth_limit = scene.render.step + 1e-4 * diagonal;
+  const double tight = 0.01 * scene.render.step + 1e-5 * diagonal;
+  std::size_t mismatched = 0, outliers = 0;
   for (std::size_t i = 0; i < expected.depth().size(); ++i) {
     const double a = expected.depth()[i], b = actual.depth()[i];
-    if (std::isfinite(a) != std::isfinite(b)) ++mismatched;
-    else if (std::isfinite(a)) r.depth_max_abs = std::max(r.depth_max_abs, std::abs(a - b));
+    if (std::isfinite(a) != std::isfinite(b)) {
+      ++mismatched;
+    } else if (std::isfinite(a)) {
+      r.depth_max_abs = std::max(r.depth_max_abs, std::abs(a - b));
+      if (std::abs(a - b) > tight) ++outliers;
+    }
   }
   r.depth_mismatch = double(mismatched) / double(expected.depth().size());
+  r.depth_outliers = double(outliers) / double(expected.depth().size());
 }
-
-}  // namespace
 
 double CaseResult::severity() const {
   if (!error.empty()) return INFINITY;
   return std::max({max_abs / max_abs_limit, rmse / rmse_limit, depth_max_abs / depth_limit,
-                   depth_mismatch / check::kDepthMismatch});
+                   depth_mismatch / check::kDepthMismatch, depth_outliers / check::kDepthMismatch});
 }
 
 bool DeviceReport::pass() const {
@@ -272,9 +280,10 @@ std::vector<DeviceReport> check_devices(const std::vector<int>& device_indices, 
         const ImageDiff diff = diff_images(expected, actual);
         result.max_abs = diff.max_abs;
         result.rmse = diff.rmse;
-        compare_depth(expected, actual, scene, result);
+        check::compare_depth(expected, actual, scene, result);
         result.pass = diff.max_abs <= c.tolerance.max_abs && diff.rmse <= c.tolerance.rmse &&
-                      result.depth_max_abs <= result.depth_limit && result.depth_mismatch <= check::kDepthMismatch;
+                      result.depth_max_abs <= result.depth_limit && result.depth_mismatch <= check::kDepthMismatch &&
+                      result.depth_outliers <= check::kDepthMismatch;
         if (!result.pass && !failure_dir.empty()) write_failure_images(failure_dir, c.name, expected, actual);
       } catch (const Error& e) {
         result.error = e.what();
