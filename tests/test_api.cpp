@@ -2,6 +2,8 @@
 // into host memory, scenes around a host volume.
 #include <doctest/doctest.h>
 
+#include <functional>
+
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -195,6 +197,61 @@ TEST_CASE("api: concurrent scalar renders on one renderer are independent; cance
   CHECK(cancelled);
   // A render started after the cancel is unaffected
   CHECK(diff_images(r->render(s).image, ref.image).max_abs == 0);
+}
+
+TEST_CASE("api: renders on several threads at once give each scene's image bit for bit, shared renderer or not") {
+  // Four views of the paper scene, each rendered alone first
+  std::vector<Scene> scenes;
+  for (int i = 0; i < 4; ++i) {
+    Scene s = default_scene();
+    s.camera.width = 40;
+    s.camera.height = 32;
+    s.camera.eye = s.camera.eye + Vec3d(30.0 * i, -20.0 * i, 10.0 * i);
+    scenes.push_back(s);
+  }
+  const bool opencl = !test::devices_under_test().empty();
+  std::vector<Image> alone_scalar, alone_opencl;
+  for (const Scene& s : scenes) {
+    alone_scalar.push_back(make_scalar_renderer()->render(s).image);
+    if (opencl) alone_opencl.push_back(make_opencl_renderer()->render(s).image);
+  }
+  // Every thread waits for the others, then renders: the renders overlap
+  auto together = [](int n, const std::function<void(int)>& work) {
+    std::atomic<int> ready{0};
+    std::vector<std::thread> threads;
+    for (int i = 0; i < n; ++i)
+      threads.emplace_back([&, i] {
+        ++ready;
+        while (ready.load() < n) std::this_thread::yield();
+        work(i);
+      });
+    for (std::thread& t : threads) t.join();
+  };
+  std::vector<Image> got(4);
+  // One renderer per thread, scalar and OpenCL mixed
+  together(4, [&](int i) {
+    got[std::size_t(i)] = (opencl && i % 2 ? make_opencl_renderer() : make_scalar_renderer())->render(scenes[std::size_t(i)]).image;
+  });
+  for (std::size_t i = 0; i < 4; ++i) {
+    INFO("own renderer, scene ", i);
+    CHECK(diff_images(got[i], opencl && i % 2 ? alone_opencl[i] : alone_scalar[i]).max_abs == 0);
+  }
+  // One scalar renderer shared by all threads (independent renders, docs/api.md)
+  const auto shared_scalar = make_scalar_renderer();
+  together(4, [&](int i) { got[std::size_t(i)] = shared_scalar->render(scenes[std::size_t(i)]).image; });
+  for (std::size_t i = 0; i < 4; ++i) {
+    INFO("shared scalar renderer, scene ", i);
+    CHECK(diff_images(got[i], alone_scalar[i]).max_abs == 0);
+  }
+  // One OpenCL renderer shared (renders serialised on its upload)
+  if (opencl) {
+    const auto shared_cl = make_opencl_renderer();
+    together(4, [&](int i) { got[std::size_t(i)] = shared_cl->render(scenes[std::size_t(i)]).image; });
+    for (std::size_t i = 0; i < 4; ++i) {
+      INFO("shared OpenCL renderer, scene ", i);
+      CHECK(diff_images(got[i], alone_opencl[i]).max_abs == 0);
+    }
+  }
 }
 
 TEST_CASE("api: update_scene changes only the keys given and leaves the scene as it was on an error") {

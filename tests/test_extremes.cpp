@@ -435,7 +435,7 @@ TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 
   }
 }
 
-TEST_CASE("fast and native kernel math: deviations on tiny steps, face rays and far cameras are recorded") {
+TEST_CASE("fast and native kernel math stay within 2e-3 of the oracle on tiny steps, face rays and far cameras") {
   struct Case {
     const char* name;
     Scene scene;
@@ -470,15 +470,16 @@ TEST_CASE("fast and native kernel math: deviations on tiny steps, face rays and 
         c.scene.render.kernel_math = math;
         OpenClOptions o;
         o.device = std::to_string(d.index);
-        const Image img = make_opencl_renderer(o)->render(c.scene).image;
-        const ImageDiff diff = diff_images(reference, img);
-        int non_finite = 0;
-        for (float x : img.rgba()) non_finite += !std::isfinite(x);
+        // (a non-finite pixel would make render() throw: the final guard)
+        Image img;
         const std::string name = c.name;
         INFO(name, " ", to_string(math), " on ", d.label());
-        if (math == KernelMath::standard) CHECK(diff.max_abs <= 1e-4);
-        else MESSAGE(name, ", kernel_math ", to_string(math), ", ", d.label(), ": max abs ", diff.max_abs,
-                     ", non-finite pixels ", non_finite);
+        REQUIRE_NOTHROW(img = make_opencl_renderer(o)->render(c.scene).image);
+        const ImageDiff diff = diff_images(reference, img);
+        // The default is float IEEE: 1e-4; fast and native trade ulps for speed: 2e-3, 4x
+        // the largest measured (5.0e-4, native on 1e5 tiny steps; docs/accuracy.md)
+        CHECK(diff.max_abs <= (math == KernelMath::standard ? 1e-4 : 2e-3));
+        MESSAGE(name, ", kernel_math ", to_string(math), ", ", d.label(), ": max abs ", diff.max_abs);
       }
   }
 }
@@ -519,7 +520,7 @@ TEST_CASE("extremes: anisotropic spacing 1:1:10 renders as its isotropically res
   }
 }
 
-TEST_CASE("review findings: early termination 1 is exact even when T falls below float's 2^-25") {
+TEST_CASE("early termination 1 is exact even when T falls below float's 2^-25") {
   // 64 unit segments of opacity 0.5 straight down, over a background of 1e6: T = 2^-64, so
   // the background adds 1e6 * 2^-64 = 5e-14; stopping at T = 2^-25 would add 0.03
   Scene s = homogeneous(Grid{{3, 3, 65}, {1, 1, 1}, {0, 0, 0}}, {0.25, 0.5, 1.0, 0.5});
@@ -534,7 +535,7 @@ TEST_CASE("review findings: early termination 1 is exact even when T falls below
   }
 }
 
-TEST_CASE("review findings: tiny shadow steps and lengths float cannot hold are errors, not hangs") {
+TEST_CASE("tiny shadow steps and lengths float cannot hold are errors, not hangs") {
   Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
   s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
   Light light;
@@ -557,7 +558,7 @@ TEST_CASE("review findings: tiny shadow steps and lengths float cannot hold are 
   }
 }
 
-TEST_CASE("review findings: an exception in a progress callback reaches the caller, not std::terminate") {
+TEST_CASE("an exception in a progress callback reaches the caller, not std::terminate") {
   Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
   s.camera.eye = {20, 15, 12};
   s.camera.center = {4, 4, 4};
@@ -570,7 +571,7 @@ TEST_CASE("review findings: an exception in a progress callback reaches the call
   CHECK(renderer->render(s).image.width() == 64);
 }
 
-TEST_CASE("review findings: a volume far from the world origin renders as well as one at the origin") {
+TEST_CASE("a volume far from the world origin renders as well as one at the origin") {
   // Marschner-Lobb at UTM-like coordinates: float renderers work in box-centred coordinates
   auto render_at = [](const Vec3d& origin) {
     Scene s = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
@@ -658,7 +659,7 @@ TEST_CASE("extremes: voxels at the limits of their type render as the double ora
   }
 }
 
-TEST_CASE("review findings: control points float cannot hold are refused by the float renderers") {
+TEST_CASE("control points float cannot hold are refused by the float renderers") {
   Scene s = homogeneous(Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.3});
   s.transfer = TransferFunction::from_points({{-1, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0.5}},
                                               {2, {1, 1, 1, 0.5}}});

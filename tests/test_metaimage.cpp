@@ -311,7 +311,7 @@ TEST_CASE("bad MetaImage headers and data are errors naming the file, the key an
   }
 }
 
-TEST_CASE("review findings: a data file beside its header is not reported outside it when the path has a ./") {
+TEST_CASE("a data file beside its header is not reported outside it when the path has a ./") {
   test::TempDir dir;
   ::mkdir(dir.file("sub").c_str(), 0755);
   {

@@ -279,7 +279,7 @@ TEST_CASE("several devices render bands of rows that together are the single-dev
   }
 }
 
-TEST_CASE("review findings: skipping along a very long axis stays exact for tricubic filters") {
+TEST_CASE("skipping along a very long axis stays exact for tricubic filters") {
   // A 262144-voxel axis: q's rounding grows with the axis, not with the block's place on it;
   // only Catmull-Rom's negative lobes around two spikes are visible, right by the blocks
   // the march skips

@@ -413,7 +413,7 @@ TEST_CASE("a degenerate pre-integration range is widened around its value") {
   CHECK(big.x_hi - big.x_lo == doctest::Approx(2 * std::ldexp(1e8 + 0.5, -20)));
 }
 
-TEST_CASE("review findings: a value range whose spread overflows float is refused for pre-integration") {
+TEST_CASE("a value range whose spread overflows float is refused for pre-integration") {
   const TransferFunction tf = TransferFunction::from_points({{-3e38, {1, 1, 1, 0.1}}, {3e38, {1, 1, 1, 0.2}}});
   try {
     build_preintegration_table(tf, -3e38, 3e38, 1.0);

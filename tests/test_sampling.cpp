@@ -273,7 +273,7 @@ TEST_CASE("half storage rounds every voxel to binary16 and refuses values beyond
   }
 }
 
-TEST_CASE("review findings: B-spline coefficients beyond float's range are an input error, not NaN pixels") {
+TEST_CASE("B-spline coefficients beyond float's range are an input error, not NaN pixels") {
   Volume v(DataType::float32, Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}});
   v.set_value(4, 4, 4, 3e38);  // its coefficient is about sqrt(3) x 3e38
   auto shared = std::make_shared<const Volume>(std::move(v));

@@ -395,7 +395,7 @@ TEST_CASE("non-finite float voxels are replaced with a warning naming the count 
             .warnings.empty());
 }
 
-TEST_CASE("review findings: labels averaged, odd label keys, out-of-range generator values, huge images are errors") {
+TEST_CASE("labels averaged, odd label keys, out-of-range generator values, huge images are errors") {
   const std::string u8 = R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, )";
   expect_error(u8 + R"("render": {"mode": "average"}})", {"render.mode", "average", "label"});
   for (const char* key : {" 3", "+3", "03", "3 "})
