@@ -1,5 +1,6 @@
 // Shading, shadows, projections, isosurfaces, Whitted recursion and depth against closed
-// forms (docs/model.md sections 7 to 10), in double and float.
+// forms (docs/model.md sections 7 to 10), on the double and float oracles and every OpenCL
+// device (tests/support/backends.h): the kernel is held to mathematics, not only to the oracle.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -7,6 +8,7 @@
 
 #include "reference/shading.h"
 #include "support/analytic.h"
+#include "support/backends.h"
 #include "support/scenes.h"
 #include "support/tolerances.h"
 
@@ -46,19 +48,18 @@ Camera top_down(double cx, double cy, double z, int n, double view) {
 }
 
 // Relative: images store float, so even the double oracle is compared to float rounding
-double tol(Precision p) { return p == Precision::float64 ? 3e-7 : 2e-5; }
+double tol(const test::Backend& b) { return b.is_float() ? 2e-5 : 3e-7; }
 
 }  // namespace
 
 TEST_CASE("an isosurface of a linear ramp is a plane lit exactly ka Ia c + I kd c (N.L)") {
-  for (Precision prec : {Precision::float64, Precision::float32}) {
+  for (const test::Backend& prec : test::backends()) {
     Scene s;
     s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });  // f = z
     s.transfer = grey_ramp();
     s.camera = top_down(4, 4, 20, 5, 4);
     s.render.mode = RenderMode::isosurface;
     s.render.iso_value = 4.3;
-    s.render.precision = prec;
     s.material.ka = 0.2;
     s.material.kd = 0.7;
     s.material.ks = 0;
@@ -69,8 +70,8 @@ TEST_CASE("an isosurface of a linear ramp is a plane lit exactly ka Ia c + I kd 
     light.direction = {-std::sin(theta), 0, -std::cos(theta)};
     light.intensity = {1.5, 1.0, 0.5};
     s.lights = {light};
-    INFO("precision ", to_string(prec));
-    const Image img = test::render_scalar(s).image;
+    INFO("backend ", prec.name);
+    const Image img = prec.render(s).image;
     // -> plane z = 4.3, N = (0, 0, 1), N.L = cos(theta); depth 20 - 4.3 from the eye plane
     const double c[3] = {0.8, 0.6, 0.4}, I[3] = {1.5, 1.0, 0.5};
     for (int y = 0; y < 5; ++y)
@@ -84,8 +85,8 @@ TEST_CASE("an isosurface of a linear ramp is a plane lit exactly ka Ia c + I kd 
 }
 
 TEST_CASE("a point light shows the exact 1/d^2 falloff and Cook-Torrance at normal incidence is ks F0 / (pi m^2)") {
-  for (Precision prec : {Precision::float64, Precision::float32}) {
-    INFO("precision ", to_string(prec));
+  for (const test::Backend& prec : test::backends()) {
+    INFO("backend ", prec.name);
     auto render_centre = [&](double height, const Material& m) {
       Scene s;
       s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
@@ -93,14 +94,13 @@ TEST_CASE("a point light shows the exact 1/d^2 falloff and Cook-Torrance at norm
       s.camera = top_down(4, 4, 20, 1, 1);  // one ray, straight down through (4, 4)
       s.render.mode = RenderMode::isosurface;
       s.render.iso_value = 4.0;
-      s.render.precision = prec;
       s.render.max_depth = 0;
       s.material = m;
       Light light;
       light.position = {4, 4, 4.0 + height};  // straight above the hit: N = V = L
       light.intensity = {2, 2, 2};
       s.lights = {light};
-      return test::render_scalar(s).image.pixel(0, 0)[0];
+      return prec.render(s).image.pixel(0, 0)[0];
     };
     // Diffuse only: I kd c / d^2
     Material diffuse;
@@ -186,19 +186,18 @@ TEST_CASE("shadows darken lit samples behind an occluder and never brighten any"
 }
 
 TEST_CASE("a homogeneous volume with shading on equals the unshaded image: finite, no black") {
-  for (Precision prec : {Precision::float64, Precision::float32}) {
+  for (const test::Backend& prec : test::backends()) {
     Scene s = test::homogeneous_scene(Grid{{9, 7, 5}, {1, 1, 1}, {0, 0, 0}}, {0.9, 0.5, 0.2, 0.3}, 1.0);
-    s.render.precision = prec;
     s.camera.eye = {20, 15, 12};
     s.camera.center = {4, 3, 2};
     s.camera.up = {0, 0, 1};
     s.camera.width = s.camera.height = 16;
-    const Image plain = test::render_scalar(s).image;
+    const Image plain = prec.render(s).image;
     Light light;
     light.position = {4, 3, 30};
     s.lights = {light};
     s.render.shadows = true;
-    const Image shaded = test::render_scalar(s).image;
+    const Image shaded = prec.render(s).image;
     // -> |grad| = 0 everywhere: w = 0, the unshaded colour exactly
     CHECK(plain.rgba() == shaded.rgba());
     for (float v : shaded.rgba()) CHECK(std::isfinite(v));
@@ -207,7 +206,7 @@ TEST_CASE("a homogeneous volume with shading on equals the unshaded image: finit
 
 TEST_CASE("MIP, MinIP and average of a linear ramp are its far end, near end and chord midpoint") {
   // f = 8 - 0.6 z on z in [0, 10] (decreasing upwards), viewed from above in perspective
-  for (Precision prec : {Precision::float64, Precision::float32}) {
+  for (const test::Backend& prec : test::backends()) {
     for (RenderMode mode : {RenderMode::mip, RenderMode::minip, RenderMode::average}) {
       Scene s;
       s.volume = field_volume({11, 11, 11}, [](double, double, double z) { return 8 - 0.6 * z; });
@@ -219,9 +218,8 @@ TEST_CASE("MIP, MinIP and average of a linear ramp are its far end, near end and
       s.camera.width = s.camera.height = 9;
       s.render.mode = mode;
       s.render.step = 0.7;
-      s.render.precision = prec;
-      INFO("mode ", to_string(mode), " precision ", to_string(prec));
-      const Image img = test::render_scalar(s).image;
+      INFO("mode ", to_string(mode), " backend ", prec.name);
+      const Image img = prec.render(s).image;
       const long double lo[3] = {0, 0, 0}, hi[3] = {10, 10, 10};
       int hits = 0;
       for (int py = 0; py < 9; ++py)
@@ -265,13 +263,12 @@ namespace {
 
 // f = |z - 5| on z in [0, 10]: the iso value 3 gives the planes z = 2 and z = 8; trilinear
 // interpolation is exact because the kink lies on the voxel plane z = 5.
-Scene two_planes(Precision prec) {
+Scene two_planes() {
   Scene s;
   s.volume = field_volume({21, 7, 11}, [](double, double, double z) { return std::abs(z - 5); });
   s.transfer = TransferFunction::from_points({{0, {0.8, 0.6, 0.4, 1}}, {10, {0.8, 0.6, 0.4, 1}}});
   s.render.mode = RenderMode::isosurface;
   s.render.iso_value = 3;
-  s.render.precision = prec;
   s.render.step = 0.25;
   s.render.iso_refinements = 4;
   return s;
@@ -281,9 +278,9 @@ Scene two_planes(Precision prec) {
 
 TEST_CASE("Whitted: a mirror shows the second surface's shaded colour; max_depth 0 removes it") {
   const double phi = 40 * kPiD / 180;
-  for (Precision prec : {Precision::float64, Precision::float32}) {
-    INFO("precision ", to_string(prec));
-    Scene s = two_planes(prec);
+  for (const test::Backend& prec : test::backends()) {
+    INFO("backend ", prec.name);
+    Scene s = two_planes();
     // Between the planes, looking down at phi from the vertical, towards +x
     s.camera.projection = Projection::orthographic;
     s.camera.eye = {4, 3, 5};
@@ -311,9 +308,9 @@ TEST_CASE("Whitted: a mirror shows the second surface's shaded colour; max_depth
       B[ch] = 0.3 * c[ch] + up.intensity[ch] * 0.6 * c[ch];
     }
     s.render.max_depth = 1;
-    const Image one = test::render_scalar(s).image;
+    const Image one = prec.render(s).image;
     s.render.max_depth = 0;
-    const Image zero = test::render_scalar(s).image;
+    const Image zero = prec.render(s).image;
     for (int ch = 0; ch < 3; ++ch) {
       // max_depth 1: A + ks B (B's own reflection is past max_depth: black)
       CHECK(one.pixel(1, 1)[ch] == doctest::Approx(A[ch] + 0.5 * B[ch]).epsilon(tol(prec)));
@@ -330,9 +327,9 @@ TEST_CASE("Whitted: a transmitted ray bends by Snell's law at a flat interface")
   // where the bent ray lands.
   const double phi = 30 * kPiD / 180, ior = 1.2;
   const double theta = std::asin(ior * std::sin(phi));  // Snell: sin(theta) = ior sin(phi)
-  for (Precision prec : {Precision::float64, Precision::float32}) {
-    INFO("precision ", to_string(prec));
-    Scene s = two_planes(prec);
+  for (const test::Backend& prec : test::backends()) {
+    INFO("backend ", prec.name);
+    Scene s = two_planes();
     s.camera.projection = Projection::orthographic;
     const Vec3d A{4, 3, 8};  // where the centre ray meets the upper plane
     const Vec3d d{std::sin(phi), 0, -std::cos(phi)};
@@ -356,7 +353,7 @@ TEST_CASE("Whitted: a transmitted ray bends by Snell's law at a flat interface")
     const Vec3d to_light = light.position - B;
     const double dist = length(to_light), n_dot_l = to_light.z / dist;
     const double expected = 0.7 * 9 * 1.0 * 0.8 * n_dot_l / (dist * dist);
-    const Image img = test::render_scalar(s).image;
+    const Image img = prec.render(s).image;
     CHECK(img.pixel(0, 0)[0] == doctest::Approx(expected).epsilon(tol(prec) * 10));
     // Without the bend the ray would land at x = 4 + 6 tan(phi): a clearly different value
     const Vec3d straight{A.x + 6 * std::tan(phi), 3, 2};
@@ -369,9 +366,9 @@ TEST_CASE("Whitted: a transmitted ray bends by Snell's law at a flat interface")
     const double a_dist = length(a_to_light);
     const double a_local = 9 * 1.0 * 0.8 * (a_to_light.z / a_dist) / (a_dist * a_dist);
     s.render.shadows = true;
-    CHECK(test::render_scalar(s).image.pixel(0, 0)[0] == doctest::Approx(a_local).epsilon(tol(prec) * 10));
+    CHECK(prec.render(s).image.pixel(0, 0)[0] == doctest::Approx(a_local).epsilon(tol(prec) * 10));
     s.render.shadows = false;
-    CHECK(test::render_scalar(s).image.pixel(0, 0)[0] > a_local + 1e-3);
+    CHECK(prec.render(s).image.pixel(0, 0)[0] > a_local + 1e-3);
   }
 }
 
