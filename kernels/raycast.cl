@@ -1266,44 +1266,118 @@ static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z
 /* Lane K of the ray arrays as a float3 */
 #define VC_F3(x, y, z, K) ((float3)((x)[K], (y)[K], (z)[K]))
 
+/* One packet's rays: each lane's ray, chord and sample range, as vol_composite_ray sets
+ * them up */
+typedef struct {
+  float ox[VC_LANES], oy[VC_LANES], oz[VC_LANES], dx[VC_LANES], dy[VC_LANES], dz[VC_LANES];
+  float q0x[VC_LANES], q0y[VC_LANES], q0z[VC_LANES], dqx[VC_LANES], dqy[VC_LANES], dqz[VC_LANES];
+  float ta[VC_LANES], tin[VC_LANES], tout[VC_LANES], js[VC_LANES];
+  int kb[VC_LANES], ke[VC_LANES], live[VC_LANES], last[VC_LANES];
+} vc_packet;
+
+static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, int py, vc_packet* pk) {
+  vc_params p = g->p;
+  const float step = p->step;
+  for (int l = 0; l < VC_LANES; ++l) {
+    const int px = tile_x0 + tx0 + l;
+    float3 origin, dir;
+    float t_a, t_in = 0.0f, t_out = 0.0f;
+    vol_camera_ray(p, min(px, p->width - 1), py, &origin, &dir, &t_a);
+    pk->live[l] = tx0 + l < tile_w && vol_intersect_box_from(origin, dir, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
+    const float3 q0 = vol_voxel_coord(g, origin), dq = dir * g->inv_spacing;
+    const float j = vol_sample_fraction(p, px, py);
+    ulong k_begin = 0, k_end = 0;
+    int take_last = 0;
+    if (pk->live[l]) {
+      const ulong segments = (ulong)ceil((t_out - t_in) / step);
+      vol_skip_box(g, q0, dq, t_in, t_out, j, segments > 0 ? segments - 1 : 0, &k_begin, &k_end, &take_last);
+      take_last = take_last && segments > 0;
+    }
+    pk->ox[l] = origin.x, pk->oy[l] = origin.y, pk->oz[l] = origin.z;
+    pk->dx[l] = dir.x, pk->dy[l] = dir.y, pk->dz[l] = dir.z;
+    pk->q0x[l] = q0.x, pk->q0y[l] = q0.y, pk->q0z[l] = q0.z, pk->dqx[l] = dq.x, pk->dqy[l] = dq.y, pk->dqz[l] = dq.z;
+    pk->ta[l] = t_a, pk->tin[l] = t_in, pk->tout[l] = t_out, pk->js[l] = j;
+    pk->kb[l] = (int)k_begin, pk->ke[l] = (int)k_end, pk->last[l] = take_last;
+  }
+}
+
+/* Skipping along the rays: lanes entering a block test it as vol_composite_ray does, all at
+ * once; a transparent block (or cube) moves the lane past its last sample there (at most to
+ * its end), where it is tested again */
+static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, float skip_margin, int8* k, int8* kc,
+                            int8* active) {
+  const float step = g->p->step;
+  const float8 vq0x = vload8(0, pk->q0x), vq0y = vload8(0, pk->q0y), vq0z = vload8(0, pk->q0z);
+  const float8 vdqx = vload8(0, pk->dqx), vdqy = vload8(0, pk->dqy), vdqz = vload8(0, pk->dqz);
+  const float8 vtin = vload8(0, pk->tin), vj = vload8(0, pk->js);
+  int8 need = *active & (*k >= *kc);
+  while (any(need)) {
+    const float8 tm = vtin + (convert_float8(*k) + vj) * step;
+    int8 empty;
+    const int8 last = vol_block_span8(g, vq0x, vq0y, vq0z, vdqx, vdqy, vdqz, vq0x + tm * vdqx, vq0y + tm * vdqy,
+                                      vq0z + tm * vdqz, vtin, vj, *k, skip_margin, &empty);
+    const int8 jump = need & empty;
+    *kc = select(*kc, last + 1, need & ~empty);
+    *k = select(*k, min(last, k_end - 1) + 1, jump);
+    *active = *active & (*k < k_end);
+    need = jump & *active;
+  }
+}
+
+/* Shading of one step's samples: the straight colour (labels' row colour, or P / alpha)
+ * shaded, times alpha; in vector lanes without shadow rays from precomputed gradients, lane
+ * by lane otherwise */
+static void vol_packet_shade(const vc_grid* g, const vc_packet* pk, int8 take, float8 t_mid, float8 qx, float8 qy,
+                             float8 qz, int8 rows, float8 a, float8* r, float8* gg, float8* b) {
+  vc_params p = g->p;
+  int vector_shading = 1;  /* no shadow rays, precomputed gradients */
+  if (VC_HAS_SHADOWS(p)) vector_shading = 0;
+  if (!VC_HAS_GRADIENTS(p)) vector_shading = 0;
+  if (vector_shading) {
+    float8 sr, sg, sb;
+    if (VC_IS_LABELS(p)) {
+      float8 unused;
+      vol_rows8(g->tf_colors, rows, (float8)(0.0f), 0, &sr, &sg, &sb, &unused);
+    } else {
+      const float8 inv_a = select((float8)(0.0f), 1.0f / a, take);
+      sr = *r * inv_a, sg = *gg * inv_a, sb = *b * inv_a;
+    }
+    const float8 ddx = vload8(0, pk->dx), ddy = vload8(0, pk->dy), ddz = vload8(0, pk->dz);
+    vol_shade8(g, take, qx, qy, qz, vload8(0, pk->ox) + t_mid * ddx, vload8(0, pk->oy) + t_mid * ddy,
+               vload8(0, pk->oz) + t_mid * ddz, -ddx, -ddy, -ddz, &sr, &sg, &sb);
+    *r = sr * a, *gg = sg * a, *b = sb * a;
+    return;
+  }
+  float tm[VC_LANES], pr[VC_LANES], pg[VC_LANES], pb[VC_LANES], pa[VC_LANES], qxs[VC_LANES], qys[VC_LANES],
+      qzs[VC_LANES];
+  int tk[VC_LANES], rw[VC_LANES];
+  vstore8(t_mid, 0, tm), vstore8(*r, 0, pr), vstore8(*gg, 0, pg), vstore8(*b, 0, pb), vstore8(a, 0, pa);
+  vstore8(qx, 0, qxs), vstore8(qy, 0, qys), vstore8(qz, 0, qzs), vstore8(take, 0, tk), vstore8(rows, 0, rw);
+  for (int l = 0; l < VC_LANES; ++l) {
+    if (!tk[l]) continue;
+    const float3 dir = VC_F3(pk->dx, pk->dy, pk->dz, l);
+    const float3 pos = VC_F3(pk->ox, pk->oy, pk->oz, l) + tm[l] * dir;
+    const float3 c = VC_IS_LABELS(p) ? g->tf_colors[rw[l]].xyz : (float3)(pr[l], pg[l], pb[l]) / pa[l];
+    const float3 shaded = vol_shade(g VC_IMG, c, VC_F3(qxs, qys, qzs, l), pos, -dir) * pa[l];
+    pr[l] = shaded.x, pg[l] = shaded.y, pb[l] = shaded.z;
+  }
+  *r = vload8(0, pr), *gg = vload8(0, pg), *b = vload8(0, pb);
+}
+
 __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const int tx0 = (int)get_global_id(0) * VC_LANES, ty = (int)get_global_id(1);
   if (tx0 >= tile_w || ty >= tile_h) return;
   const int py = tile_y0 + ty;
   const vc_grid g = vol_make_grid(VC_GRID_ARGS);
   const float step = p->step, t_stop = vol_stop_transmittance(p->early_termination);
-
-  /* Each lane's ray, chord and sample range, as vol_composite_ray sets them up */
-  float ox[VC_LANES], oy[VC_LANES], oz[VC_LANES], dx[VC_LANES], dy[VC_LANES], dz[VC_LANES];
-  float q0x[VC_LANES], q0y[VC_LANES], q0z[VC_LANES], dqx[VC_LANES], dqy[VC_LANES], dqz[VC_LANES];
-  float ta[VC_LANES], tin[VC_LANES], tout[VC_LANES], js[VC_LANES];
-  int kb[VC_LANES], ke[VC_LANES], live[VC_LANES], last[VC_LANES];
-  for (int l = 0; l < VC_LANES; ++l) {
-    const int px = tile_x0 + tx0 + l;
-    float3 origin, dir;
-    float t_a, t_in = 0.0f, t_out = 0.0f;
-    vol_camera_ray(p, min(px, p->width - 1), py, &origin, &dir, &t_a);
-    live[l] = tx0 + l < tile_w && vol_intersect_box_from(origin, dir, g.box_lo, g.box_hi, -t_a, &t_in, &t_out);
-    const float3 q0 = vol_voxel_coord(&g, origin), dq = dir * g.inv_spacing;
-    const float j = vol_sample_fraction(p, px, py);
-    ulong k_begin = 0, k_end = 0;
-    int take_last = 0;
-    if (live[l]) {
-      const ulong segments = (ulong)ceil((t_out - t_in) / step);
-      vol_skip_box(&g, q0, dq, t_in, t_out, j, segments > 0 ? segments - 1 : 0, &k_begin, &k_end, &take_last);
-      take_last = take_last && segments > 0;
-    }
-    ox[l] = origin.x, oy[l] = origin.y, oz[l] = origin.z, dx[l] = dir.x, dy[l] = dir.y, dz[l] = dir.z;
-    q0x[l] = q0.x, q0y[l] = q0.y, q0z[l] = q0.z, dqx[l] = dq.x, dqy[l] = dq.y, dqz[l] = dq.z;
-    ta[l] = t_a, tin[l] = t_in, tout[l] = t_out, js[l] = j;
-    kb[l] = (int)k_begin, ke[l] = (int)k_end, last[l] = take_last;
-  }
-  const float8 vq0x = vload8(0, q0x), vq0y = vload8(0, q0y), vq0z = vload8(0, q0z);
-  const float8 vdqx = vload8(0, dqx), vdqy = vload8(0, dqy), vdqz = vload8(0, dqz);
-  const float8 vtin = vload8(0, tin), vj = vload8(0, js);
-  const int8 k_end = vload8(0, ke);
-  int8 k = vload8(0, kb);
-  int8 active = (k < k_end) & (vload8(0, live) != 0);
+  vc_packet pk;
+  vol_packet_rays(&g, tile_x0, tx0, tile_w, py, &pk);
+  const float8 vq0x = vload8(0, pk.q0x), vq0y = vload8(0, pk.q0y), vq0z = vload8(0, pk.q0z);
+  const float8 vdqx = vload8(0, pk.dqx), vdqy = vload8(0, pk.dqy), vdqz = vload8(0, pk.dqz);
+  const float8 vtin = vload8(0, pk.tin), vj = vload8(0, pk.js);
+  const int8 k_end = vload8(0, pk.ke);
+  int8 k = vload8(0, pk.kb);
+  int8 active = (k < k_end) & (vload8(0, pk.live) != 0);
   int8 kc = (int8)(0);  /* skipping along the ray: each lane's next block test */
   const float skip_margin = vol_skip_margin(&g);
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
@@ -1313,21 +1387,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
   while (any(active)) {
     if (VC_SKIP_IN_RAY(p)) {
-      /* Lanes entering a block test it as vol_composite_ray does, all at once: a transparent
-       * block (or cube) moves the lane past its last sample there (at most to its end), where
-       * it is tested again */
-      int8 need = active & (k >= kc);
-      while (any(need)) {
-        const float8 tm = vtin + (convert_float8(k) + vj) * step;
-        int8 empty;
-        const int8 last = vol_block_span8(&g, vq0x, vq0y, vq0z, vdqx, vdqy, vdqz, vq0x + tm * vdqx, vq0y + tm * vdqy,
-                                          vq0z + tm * vdqz, vtin, vj, k, skip_margin, &empty);
-        const int8 jump = need & empty;
-        kc = select(kc, last + 1, need & ~empty);
-        k = select(k, min(last, k_end - 1) + 1, jump);
-        active = active & (k < k_end);
-        need = jump & active;
-      }
+      vol_packet_skip(&g, &pk, k_end, skip_margin, &k, &kc, &active);
       if (!any(active)) break;
     }
     const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
@@ -1337,40 +1397,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     vol_full_step8(&g, qx, qy, qz, &r, &gg, &b, &a, &rows);
     samples -= active;  /* active lanes are -1 */
     const int8 take = active & (a > 0.0f);
-    int vector_shading = VC_HAS_SHADING(p) ? 1 : 0;  /* no shadow rays, precomputed gradients */
-    if (VC_HAS_SHADOWS(p)) vector_shading = 0;
-    if (!VC_HAS_GRADIENTS(p)) vector_shading = 0;
-    if (vector_shading && any(take)) {
-      /* Shaded in vector lanes: the straight colour (labels' row colour, or P / alpha) shaded, times alpha */
-      float8 sr, sg, sb;
-      if (VC_IS_LABELS(p)) {
-        float8 unused;
-        vol_rows8(g.tf_colors, rows, (float8)(0.0f), 0, &sr, &sg, &sb, &unused);
-      } else {
-        const float8 inv_a = select((float8)(0.0f), 1.0f / a, take);
-        sr = r * inv_a, sg = gg * inv_a, sb = b * inv_a;
-      }
-      const float8 ddx = vload8(0, dx), ddy = vload8(0, dy), ddz = vload8(0, dz);
-      vol_shade8(&g, take, qx, qy, qz, vload8(0, ox) + t_mid * ddx, vload8(0, oy) + t_mid * ddy,
-                 vload8(0, oz) + t_mid * ddz, -ddx, -ddy, -ddz, &sr, &sg, &sb);
-      r = sr * a, gg = sg * a, b = sb * a;
-    } else if (VC_HAS_SHADING(p) && any(take)) {
-      /* Shaded per lane: the straight colour (labels' row colour, or P / alpha) shaded, times alpha */
-      float tm[VC_LANES], pr[VC_LANES], pg[VC_LANES], pb[VC_LANES], pa[VC_LANES], qxs[VC_LANES], qys[VC_LANES],
-          qzs[VC_LANES];
-      int tk[VC_LANES], rw[VC_LANES];
-      vstore8(t_mid, 0, tm), vstore8(r, 0, pr), vstore8(gg, 0, pg), vstore8(b, 0, pb), vstore8(a, 0, pa);
-      vstore8(qx, 0, qxs), vstore8(qy, 0, qys), vstore8(qz, 0, qzs), vstore8(take, 0, tk), vstore8(rows, 0, rw);
-      for (int l = 0; l < VC_LANES; ++l) {
-        if (!tk[l]) continue;
-        const float3 dir = VC_F3(dx, dy, dz, l);
-        const float3 pos = VC_F3(ox, oy, oz, l) + tm[l] * dir;
-        const float3 c = VC_IS_LABELS(p) ? g.tf_colors[rw[l]].xyz : (float3)(pr[l], pg[l], pb[l]) / pa[l];
-        const float3 shaded = vol_shade(&g VC_IMG, c, VC_F3(qxs, qys, qzs, l), pos, -dir) * pa[l];
-        pr[l] = shaded.x, pg[l] = shaded.y, pb[l] = shaded.z;
-      }
-      r = vload8(0, pr), gg = vload8(0, pg), b = vload8(0, pb);
-    }
+    if (VC_HAS_SHADING(p) && any(take)) vol_packet_shade(&g, &pk, take, t_mid, qx, qy, qz, rows, a, &r, &gg, &b);
     /* vol_composite (product), then the depth and early termination */
     Cr = select(Cr, Cr + T * r, take);
     Cg = select(Cg, Cg + T * gg, take);
@@ -1393,10 +1420,11 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     m.T = ts[l];
     m.depth = ds[l];
     m.samples = (uint)ns[l];
-    if (live[l] && ks[l] == ke[l] && last[l])
-      vol_last_segment(&g VC_IMG, VC_F3(q0x, q0y, q0z, l), VC_F3(dqx, dqy, dqz, l), VC_F3(ox, oy, oz, l),
-                       VC_F3(dx, dy, dz, l), tin[l], tout[l], js[l], (ulong)ks[l], &m);
-    vol_write_pixel(&g, tile_x0 + tx0 + l, py, &m, ta[l], image, depth_image, sample_counts);
+    if (pk.live[l] && ks[l] == pk.ke[l] && pk.last[l])
+      vol_last_segment(&g VC_IMG, VC_F3(pk.q0x, pk.q0y, pk.q0z, l), VC_F3(pk.dqx, pk.dqy, pk.dqz, l),
+                       VC_F3(pk.ox, pk.oy, pk.oz, l), VC_F3(pk.dx, pk.dy, pk.dz, l), pk.tin[l], pk.tout[l], pk.js[l],
+                       (ulong)ks[l], &m);
+    vol_write_pixel(&g, tile_x0 + tx0 + l, py, &m, pk.ta[l], image, depth_image, sample_counts);
   }
 }
 #endif
