@@ -22,6 +22,7 @@ add_executable(volcast_tests
   test_gradients.cpp
   test_skipping.cpp
   test_faults.cpp
+  test_knobs.cpp
   test_nrrd.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
@@ -35,7 +36,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api camera cli dicom extremes faults gradients "image io" integrate intersect metaimage nifti
+set(VOLCAST_TEST_SUITES api camera cli dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd opencl paper preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")

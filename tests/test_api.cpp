@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "support/backends.h"
 #include "support/scenes.h"
 #include "support/devices.h"
 #include "volcast/volcast.h"
@@ -274,6 +275,27 @@ TEST_CASE("api: update_scene changes only the keys given and leaves the scene as
   CHECK(s.render.step == 0.5);
   CHECK(s.ambient.x == 0.25);
   CHECK_THROWS_WITH_AS(update_scene(s, R"({"camera": {}})", "host"), doctest::Contains("camera"), InputError);
+}
+
+namespace {
+using test::all_finite;
+using test::looking_down;
+using test::render_everywhere;
+using test::Rendered;
+Scene moved_homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
+}  // namespace
+
+TEST_CASE("an exception in a progress callback reaches the caller, not std::terminate") {
+  Scene s = moved_homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+  s.camera.eye = {20, 15, 12};
+  s.camera.center = {4, 4, 4};
+  s.camera.up = {0, 0, 1};
+  s.camera.width = s.camera.height = 64;
+  s.render.threads = 2;
+  auto renderer = make_scalar_renderer();
+  CHECK_THROWS_WITH(renderer->render(s, [](double) { throw std::runtime_error("stop from the callback"); }),
+                    "stop from the callback");
+  CHECK(renderer->render(s).image.width() == 64);
 }
 
 }  // TEST_SUITE

@@ -15,6 +15,7 @@
 #include "reference/reference.h"
 #include "support/devices.h"
 #include "support/analytic.h"
+#include "support/backends.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
 #include "volcast/devices.h"
@@ -26,46 +27,12 @@ TEST_SUITE("extremes") {
 
 namespace {
 
-struct Rendered {
-  std::string backend;
-  Image image;
-  bool is_float;  // float arithmetic (float oracle or a device)
-};
-
-// The scene on the double oracle, the float oracle and every OpenCL device.
-std::vector<Rendered> render_everywhere(Scene s) {
-  std::vector<Rendered> out;
-  s.render.precision = Precision::float64;
-  out.push_back({"scalar-double", test::render_scalar(s).image, false});
-  s.render.precision = Precision::float32;
-  out.push_back({"scalar-float", test::render_scalar(s).image, true});
-  for (const DeviceInfo& d : test::devices_under_test()) {
-    OpenClOptions o;
-    o.device = std::to_string(d.index);
-    out.push_back({"opencl " + d.label(), make_opencl_renderer(o)->render(s).image, true});
-  }
-  return out;
-}
+using test::all_finite;
+using test::looking_down;
+using test::render_everywhere;
+using test::Rendered;
 
 Scene homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
-
-Camera looking_down(const Vec3d& at, double z, double view, int w, int h) {
-  Camera c;
-  c.eye = {at.x, at.y, z};
-  c.center = at;
-  c.up = {0, 1, 0};
-  c.projection = Projection::orthographic;
-  c.view_height = view;
-  c.width = w;
-  c.height = h;
-  return c;
-}
-
-bool all_finite(const Image& img) {
-  for (float v : img.rgba())
-    if (!std::isfinite(v)) return false;
-  return true;
-}
 
 }  // namespace
 
@@ -354,136 +321,6 @@ TEST_CASE("extremes: cameras inside, on a face and 1e5 and 1e6 volume sizes away
   }
 }
 
-TEST_CASE("quadrature: left is first order, midpoint second order on a curved extinction") {
-  // sigma(t) = 0.02 + 0.01 t^2 on [0, 6]: tau = 0.12 + 0.72 = 0.84
-  const double exact_tau = 0.02 * 6 + 0.01 * 216 / 3;
-  auto tau_for = [&](double step, double fraction) {
-    auto segment = [](double t, double d) {
-      return std::make_pair(Vec3d(0, 0, 0), -std::expm1(-(0.02 + 0.01 * t * t) * d));
-    };
-    const auto r = reference::integrate_ray<double>(0.0, 6.0, step, 1.0, segment, fraction);
-    return -std::log(r.transmittance);
-  };
-  for (const auto& c : {std::pair{0.0, 1.0}, std::pair{0.5, 2.0}}) {
-    const double fraction = c.first, order = c.second;
-    const double e1 = std::abs(tau_for(0.2, fraction) - exact_tau), e2 = std::abs(tau_for(0.1, fraction) - exact_tau);
-    INFO("fraction ", fraction, " errors ", e1, " ", e2);
-    // Halving the step divides the error by 2^order
-    CHECK(e1 / e2 == doctest::Approx(std::pow(2.0, order)).epsilon(0.05));
-  }
-}
-
-TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean over seeds converges at K^-1/2") {
-  Scene s;
-  auto v = std::make_shared<Volume>(DataType::float32, Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t k = 0; k < 9; ++k)
-    for (std::uint64_t j = 0; j < 9; ++j)
-      for (std::uint64_t i = 0; i < 9; ++i) v->set_value(i, j, k, double(i + j * k) / 72.0);
-  s.volume = v;
-  s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {1, {1, 0.5, 0.2, 0.3}}});
-  s.camera.eye = {20, 15, 12};
-  s.camera.center = {4, 4, 4};
-  s.camera.up = {0, 0, 1};
-  s.camera.width = s.camera.height = 12;
-  s.render.quadrature = Quadrature::jittered;
-  s.render.seed = 7;
-  s.render.step = 0.8;
-  const std::vector<Rendered> a = render_everywhere(s), b = render_everywhere(s);
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    INFO(a[i].backend);
-    CHECK(a[i].image.rgba() == b[i].image.rgba());
-    // Every backend computes the same jitter: within float rounding of the double oracle
-    CHECK(diff_images(a[0].image, a[i].image).max_abs <= 2e-5);
-  }
-  s.render.seed = 8;
-  CHECK(test::render_scalar(s).image.rgba() != a[0].image.rgba());
-
-  // The mean optical depth over K seeds against the exact integral of a curved extinction
-  const double exact_tau = 0.02 * 6 + 0.01 * 216 / 3;
-  auto mean_error = [&](std::uint32_t K) {
-    double sum = 0;
-    for (std::uint32_t seed = 0; seed < K; ++seed) {
-      const double j = reference::jitter_fraction(3, 5, 64, seed);
-      auto segment = [](double t, double d) {
-        return std::make_pair(Vec3d(0, 0, 0), -std::expm1(-(0.02 + 0.01 * t * t) * d));
-      };
-      sum += -std::log(reference::integrate_ray<double>(0.0, 6.0, 1.5, 1.0, segment, j).transmittance);
-    }
-    return std::abs(sum / K - exact_tau);
-  };
-  const double e16 = mean_error(16), e4096 = mean_error(4096);
-  INFO("errors ", e16, " ", e4096);
-  // K^-1/2: 256 times the seeds should give about a 16th of the error; demand a 4th
-  CHECK(e4096 < e16 / 4);
-}
-
-TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 1e-5 with compensated optical depth") {
-  // Chord 8 straight down, step 8e-6: 1e6 segments, -log(1 - a) = 1/8 per unit
-  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
-  s.camera = looking_down({4, 4, 4}, 20, 2, 2, 1);
-  s.render.step = 8e-6;
-  const double A = 1 - std::exp(-1.0);
-  for (Accumulation acc : {Accumulation::optical_depth, Accumulation::product}) {
-    s.render.accumulation = acc;
-    for (const Rendered& r : render_everywhere(s)) {
-      const double error = std::abs(r.image.pixel(0, 0)[3] - A);
-      INFO(r.backend, " accumulation ", to_string(acc), " error ", error);
-      if (acc == Accumulation::optical_depth) CHECK(error <= 1e-5);
-      else MESSAGE("plain product over 1e6 segments, ", r.backend, ": error ", error);  // reported, not hidden
-      CHECK(std::isfinite(r.image.pixel(0, 0)[3]));
-    }
-  }
-}
-
-TEST_CASE("fast and native kernel math stay within 2e-3 of the oracle on tiny steps, face rays and far cameras") {
-  struct Case {
-    const char* name;
-    Scene scene;
-  };
-  std::vector<Case> cases;
-  {
-    Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
-    s.camera = looking_down({4, 4, 4}, 20, 2, 2, 1);
-    s.render.step = 8e-5;
-    s.render.accumulation = Accumulation::optical_depth;
-    cases.push_back({"tiny steps", s});
-  }
-  {
-    Scene s = homogeneous(Grid{{5, 5, 5}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
-    s.camera = looking_down({2, 2, 0}, 10, 8, 2, 2);
-    cases.push_back({"rays on edges", s});
-  }
-  {
-    Scene s = homogeneous(Grid{{11, 11, 11}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
-    s.camera.center = {5, 5, 5};
-    s.camera.eye = Vec3d(5, 5, 5) + 1e7 * normalize(Vec3d(0.3, -0.2, 1));
-    s.camera.up = {0, 1, 0};
-    s.camera.fov_y = 7.0 / 1e7 * 57.2957795;
-    s.camera.width = 7;
-    s.camera.height = 5;
-    cases.push_back({"far camera", s});
-  }
-  for (Case& c : cases) {
-    const Image reference = test::render_scalar(c.scene).image;
-    for (const DeviceInfo& d : test::devices_under_test())
-      for (KernelMath math : {KernelMath::standard, KernelMath::fast, KernelMath::native}) {
-        c.scene.render.kernel_math = math;
-        OpenClOptions o;
-        o.device = std::to_string(d.index);
-        // (a non-finite pixel would make render() throw: the final guard)
-        Image img;
-        const std::string name = c.name;
-        INFO(name, " ", to_string(math), " on ", d.label());
-        REQUIRE_NOTHROW(img = make_opencl_renderer(o)->render(c.scene).image);
-        const ImageDiff diff = diff_images(reference, img);
-        // The default is float IEEE: 1e-4; fast and native trade ulps for speed: 2e-3, 4x
-        // the largest measured (5.0e-4, native on 1e5 tiny steps; docs/accuracy.md)
-        CHECK(diff.max_abs <= (math == KernelMath::standard ? 1e-4 : 2e-3));
-        MESSAGE(name, ", kernel_math ", to_string(math), ", ", d.label(), ": max abs ", diff.max_abs);
-      }
-  }
-}
-
 TEST_CASE("extremes: anisotropic spacing 1:1:10 renders as its isotropically resampled equivalent") {
   // A: 9 x 9 x 4 voxels at spacing (1, 1, 10); B: A resampled to spacing 1 (9 x 9 x 31) by
   // trilinear interpolation. A's trilinear field is linear between its z planes, which are
@@ -533,42 +370,6 @@ TEST_CASE("early termination 1 is exact even when T falls below float's 2^-25") 
     CHECK(std::abs(r.image.pixel(0, 0)[0] - 0.25) <= 1e-6);
     CHECK(std::abs(r.image.pixel(0, 0)[2] - 1.0) <= 1e-6);
   }
-}
-
-TEST_CASE("tiny shadow steps and lengths float cannot hold are errors, not hangs") {
-  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
-  s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
-  Light light;
-  light.position = {4, 4, 30};
-  s.lights = {light};
-  s.render.shadows = true;
-  s.render.shadow_step = 1e-13;
-  CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("render.shadow_step"), InputError);
-  // Spacing 1e-50 is fine in double, not in float
-  Scene t = homogeneous(Grid{{9, 9, 9}, {1e-50, 1e-50, 1e-50}, {0, 0, 0}}, {1, 1, 1, 0.2}, 1e-50);
-  t.camera = looking_down({4e-50, 4e-50, 4e-50}, 1e-48, 4e-50, 2, 2);
-  t.render.step = 1e-50;
-  CHECK_NOTHROW(test::render_scalar(t));
-  t.render.precision = Precision::float32;
-  CHECK_THROWS_WITH_AS(test::render_scalar(t), doctest::Contains("[1e-30, 1e30]"), InputError);
-  for (const DeviceInfo& d : test::devices_under_test()) {
-    OpenClOptions o;
-    o.device = std::to_string(d.index);
-    CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(t), doctest::Contains("[1e-30, 1e30]"), InputError);
-  }
-}
-
-TEST_CASE("an exception in a progress callback reaches the caller, not std::terminate") {
-  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
-  s.camera.eye = {20, 15, 12};
-  s.camera.center = {4, 4, 4};
-  s.camera.up = {0, 0, 1};
-  s.camera.width = s.camera.height = 64;
-  s.render.threads = 2;
-  auto renderer = make_scalar_renderer();
-  CHECK_THROWS_WITH(renderer->render(s, [](double) { throw std::runtime_error("stop from the callback"); }),
-                    "stop from the callback");
-  CHECK(renderer->render(s).image.width() == 64);
 }
 
 TEST_CASE("a volume far from the world origin renders as well as one at the origin") {
@@ -657,90 +458,6 @@ TEST_CASE("extremes: voxels at the limits of their type render as the double ora
       CHECK(green > 0.2);
     }
   }
-}
-
-TEST_CASE("control points float cannot hold are refused by the float renderers") {
-  Scene s = homogeneous(Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.3});
-  s.transfer = TransferFunction::from_points({{-1, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0.5}},
-                                              {2, {1, 1, 1, 0.5}}});
-  s.camera.width = s.camera.height = 2;
-  s.render.precision = Precision::float64;
-  CHECK_NOTHROW(test::render_scalar(s));  // double holds 1e-50
-  s.render.precision = Precision::float32;
-  try {
-    test::render_scalar(s);
-    FAIL("expected an error");
-  } catch (const InputError& e) {
-    CHECK(std::string(e.what()).find("transfer.points[1]") != std::string::npos);
-    CHECK(std::string(e.what()).find("normal range") != std::string::npos);
-  }
-  for (const DeviceInfo& d : test::devices_under_test()) {
-    OpenClOptions o;
-    o.device = std::to_string(d.index);
-    CHECK_THROWS_AS(make_opencl_renderer(o)->render(s), InputError);
-  }
-}
-
-TEST_CASE("inputs that used to render NaN or infinity are refused on every backend with the bound in the message") {
-  // Each of issue 19's findings: the key named, the bound stated; never a non-finite image
-  struct Case {
-    const char* json;
-    const char* message;
-  };
-  const char* sphere = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
-    "camera": {"width": 12, "height": 8}, )";
-  const Case cases[] = {
-      {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "material": {"roughness": 1e-19}})",
-       "material.roughness: the specular term ks D / (pi 1e-4) could reach"},
-      {R"("transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e308, 1e308, 1e308, 0.5]]}})",
-       "transfer.points[1]: the colour could reach 1e+308"},
-      {R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e300, 1e300, 1e300]}]})",
-       "lights[0].intensity"},
-      {R"("ambient": [1e300, 1e300, 1e300], "lights": [{"type": "directional", "direction": [0, 0, -1]}]})",
-       "ambient: ka x ambient x colour could reach"},
-      {R"("render": {"background": [1e31, 0, 0]}})", "render.background"},
-  };
-  for (const Case& c : cases) {
-    Scene s = parse_scene(std::string(sphere) + c.json, "nan.json", "");
-    INFO(c.json);
-    for (Precision p : {Precision::float64, Precision::float32}) {
-      s.render.precision = p;
-      CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains(c.message), InputError);
-    }
-    for (const DeviceInfo& d : test::devices_under_test()) {
-      OpenClOptions o;
-      o.device = std::to_string(d.index);
-      CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains(c.message), InputError);
-    }
-  }
-  // Just inside the bounds: every backend renders, finite
-  Scene ok = parse_scene(std::string(sphere) + R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e20, 1e20, 1e20]}],
-    "material": {"roughness": 1e-3}, "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e6, 1e6, 1e6, 0.5]]}})", "ok.json", "");
-  for (const Rendered& r : render_everywhere(ok)) {
-    INFO(r.backend);
-    CHECK(all_finite(r.image));
-  }
-  // Values: a float32 volume spanning +-3e38 overflows float's divisions (max - min), and
-  // the average mode's value x length integral; the double oracle holds them
-  Volume wide(DataType::float32, Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t i = 0; i < 64; ++i) wide.set_value(i % 4, i / 4 % 4, i / 16, i % 2 ? 3e38 : -3e38);
-  Scene w = make_scene(std::make_shared<const Volume>(std::move(wide)),
-                       R"({"camera": {"width": 4, "height": 4}, "render": {"mode": "average"}})");
-  w.render.precision = Precision::float32;
-  CHECK_THROWS_WITH_AS(test::render_scalar(w), doctest::Contains("beyond float's largest value"), InputError);
-  w.render.precision = Precision::float64;
-  CHECK(all_finite(test::render_scalar(w).image));
-}
-
-TEST_CASE("half EXR output refuses a pixel above half's 65504 instead of writing infinity") {
-  test::TempDir dir;
-  Image img(2, 1);
-  img.pixel(1, 0)[2] = 70000.0f;
-  CHECK_THROWS_WITH_AS(write_exr(img, dir.file("h.exr"), ExrPixelType::half),
-                       doctest::Contains("pixel (1, 0) has B = 70000"), InputError);
-  CHECK_FALSE(test::file_exists(dir.file("h.exr")));
-  img.pixel(1, 0)[2] = 65504.0f;
-  CHECK_NOTHROW(write_exr(img, dir.file("h.exr"), ExrPixelType::half));
 }
 
 TEST_CASE("early_termination below float's and double's resolution: every backend stops after the first segment") {

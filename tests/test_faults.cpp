@@ -28,6 +28,8 @@
 #include "io/volume_io.h"
 #include "memory_budget.h"
 #include "render_common.h"
+#include "support/scenes.h"
+#include "support/backends.h"
 #include "support/devices.h"
 #include "support/cli.h"
 #include "support/temp_dir.h"
@@ -611,6 +613,110 @@ TEST_CASE("a broken invariant is an internal error naming the file, the line and
   CHECK_THROWS_WITH_AS(VOLCAST_UNREACHABLE("x"), doctest::Contains("internal error"), RuntimeError);
   // A value outside an enumeration reaches the marker instead of a silent sentinel
   CHECK_THROWS_WITH_AS(to_string(static_cast<DataType>(77)), doctest::Contains("unreachable"), RuntimeError);
+}
+
+namespace {
+using test::all_finite;
+using test::looking_down;
+using test::render_everywhere;
+using test::Rendered;
+Scene moved_homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
+}  // namespace
+
+TEST_CASE("tiny shadow steps and lengths float cannot hold are errors, not hangs") {
+  Scene s = moved_homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+  s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  Light light;
+  light.position = {4, 4, 30};
+  s.lights = {light};
+  s.render.shadows = true;
+  s.render.shadow_step = 1e-13;
+  CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("render.shadow_step"), InputError);
+  // Spacing 1e-50 is fine in double, not in float
+  Scene t = moved_homogeneous(Grid{{9, 9, 9}, {1e-50, 1e-50, 1e-50}, {0, 0, 0}}, {1, 1, 1, 0.2}, 1e-50);
+  t.camera = looking_down({4e-50, 4e-50, 4e-50}, 1e-48, 4e-50, 2, 2);
+  t.render.step = 1e-50;
+  CHECK_NOTHROW(test::render_scalar(t));
+  t.render.precision = Precision::float32;
+  CHECK_THROWS_WITH_AS(test::render_scalar(t), doctest::Contains("[1e-30, 1e30]"), InputError);
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(t), doctest::Contains("[1e-30, 1e30]"), InputError);
+  }
+}
+
+TEST_CASE("control points float cannot hold are refused by the float renderers") {
+  Scene s = moved_homogeneous(Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.3});
+  s.transfer = TransferFunction::from_points({{-1, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0.5}},
+                                              {2, {1, 1, 1, 0.5}}});
+  s.camera.width = s.camera.height = 2;
+  s.render.precision = Precision::float64;
+  CHECK_NOTHROW(test::render_scalar(s));  // double holds 1e-50
+  s.render.precision = Precision::float32;
+  try {
+    test::render_scalar(s);
+    FAIL("expected an error");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("transfer.points[1]") != std::string::npos);
+    CHECK(std::string(e.what()).find("normal range") != std::string::npos);
+  }
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    CHECK_THROWS_AS(make_opencl_renderer(o)->render(s), InputError);
+  }
+}
+
+TEST_CASE("inputs that used to render NaN or infinity are refused on every backend with the bound in the message") {
+  // Each of issue 19's findings: the key named, the bound stated; never a non-finite image
+  struct Case {
+    const char* json;
+    const char* message;
+  };
+  const char* sphere = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
+    "camera": {"width": 12, "height": 8}, )";
+  const Case cases[] = {
+      {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "material": {"roughness": 1e-19}})",
+       "material.roughness: the specular term ks D / (pi 1e-4) could reach"},
+      {R"("transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e308, 1e308, 1e308, 0.5]]}})",
+       "transfer.points[1]: the colour could reach 1e+308"},
+      {R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e300, 1e300, 1e300]}]})",
+       "lights[0].intensity"},
+      {R"("ambient": [1e300, 1e300, 1e300], "lights": [{"type": "directional", "direction": [0, 0, -1]}]})",
+       "ambient: ka x ambient x colour could reach"},
+      {R"("render": {"background": [1e31, 0, 0]}})", "render.background"},
+  };
+  for (const Case& c : cases) {
+    Scene s = parse_scene(std::string(sphere) + c.json, "nan.json", "");
+    INFO(c.json);
+    for (Precision p : {Precision::float64, Precision::float32}) {
+      s.render.precision = p;
+      CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains(c.message), InputError);
+    }
+    for (const DeviceInfo& d : test::devices_under_test()) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains(c.message), InputError);
+    }
+  }
+  // Just inside the bounds: every backend renders, finite
+  Scene ok = parse_scene(std::string(sphere) + R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e20, 1e20, 1e20]}],
+    "material": {"roughness": 1e-3}, "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e6, 1e6, 1e6, 0.5]]}})", "ok.json", "");
+  for (const Rendered& r : render_everywhere(ok)) {
+    INFO(r.backend);
+    CHECK(all_finite(r.image));
+  }
+  // Values: a float32 volume spanning +-3e38 overflows float's divisions (max - min), and
+  // the average mode's value x length integral; the double oracle holds them
+  Volume wide(DataType::float32, Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t i = 0; i < 64; ++i) wide.set_value(i % 4, i / 4 % 4, i / 16, i % 2 ? 3e38 : -3e38);
+  Scene w = make_scene(std::make_shared<const Volume>(std::move(wide)),
+                       R"({"camera": {"width": 4, "height": 4}, "render": {"mode": "average"}})");
+  w.render.precision = Precision::float32;
+  CHECK_THROWS_WITH_AS(test::render_scalar(w), doctest::Contains("beyond float's largest value"), InputError);
+  w.render.precision = Precision::float64;
+  CHECK(all_finite(test::render_scalar(w).image));
 }
 
 }  // TEST_SUITE

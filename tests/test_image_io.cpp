@@ -9,6 +9,9 @@
 #include <cstring>
 #include <limits>
 
+#include "support/devices.h"
+#include "support/scenes.h"
+#include "support/backends.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/image.h"
@@ -136,6 +139,25 @@ TEST_CASE("image comparison reports max abs, RMSE and PSNR") {
   CHECK(d.psnr == doctest::Approx(20 * std::log10(1 / std::sqrt(0.25 / 8))));
   CHECK(std::isinf(diff_images(a, a).psnr));
   CHECK_THROWS_AS(diff_images(a, Image(1, 2)), InputError);
+}
+
+namespace {
+using test::all_finite;
+using test::looking_down;
+using test::render_everywhere;
+using test::Rendered;
+Scene moved_homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
+}  // namespace
+
+TEST_CASE("half EXR output refuses a pixel above half's 65504 instead of writing infinity") {
+  test::TempDir dir;
+  Image img(2, 1);
+  img.pixel(1, 0)[2] = 70000.0f;
+  CHECK_THROWS_WITH_AS(write_exr(img, dir.file("h.exr"), ExrPixelType::half),
+                       doctest::Contains("pixel (1, 0) has B = 70000"), InputError);
+  CHECK_FALSE(test::file_exists(dir.file("h.exr")));
+  img.pixel(1, 0)[2] = 65504.0f;
+  CHECK_NOTHROW(write_exr(img, dir.file("h.exr"), ExrPixelType::half));
 }
 
 }  // TEST_SUITE

@@ -2,6 +2,7 @@
 // oracle and each OpenCL device under test (tests/support/devices.h).
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -26,10 +27,47 @@ struct Backend {
   }
 };
 
+// One render of a scene on one backend
+struct Rendered {
+  std::string backend;
+  Image image;
+  bool is_float;  // float arithmetic (float oracle or a device)
+};
+
+inline std::vector<Backend> backends();
+
+// The scene on the double oracle, the float oracle and every OpenCL device under test
+inline std::vector<Rendered> render_everywhere(const Scene& s);
+
 inline std::vector<Backend> backends() {
   std::vector<Backend> out{{"scalar-double", Precision::float64, -1}, {"scalar-float", Precision::float32, -1}};
   for (const DeviceInfo& d : devices_under_test()) out.push_back({"opencl " + d.label(), Precision::float32, d.index});
   return out;
+}
+
+inline std::vector<Rendered> render_everywhere(const Scene& s) {
+  std::vector<Rendered> out;
+  for (const Backend& b : backends()) out.push_back({b.name, b.render(s).image, b.is_float()});
+  return out;
+}
+
+// An orthographic camera looking straight down -z at `at` from height z, `view` tall
+inline Camera looking_down(const Vec3d& at, double z, double view, int w, int h) {
+  Camera c;
+  c.eye = {at.x, at.y, z};
+  c.center = at;
+  c.up = {0, 1, 0};
+  c.projection = Projection::orthographic;
+  c.view_height = view;
+  c.width = w;
+  c.height = h;
+  return c;
+}
+
+inline bool all_finite(const Image& img) {
+  for (float v : img.rgba())
+    if (!std::isfinite(v)) return false;
+  return true;
 }
 
 }  // namespace volcast::test
