@@ -277,16 +277,8 @@ TEST_CASE("api: update_scene changes only the keys given and leaves the scene as
   CHECK_THROWS_WITH_AS(update_scene(s, R"({"camera": {}})", "host"), doctest::Contains("camera"), InputError);
 }
 
-namespace {
-using test::all_finite;
-using test::looking_down;
-using test::render_everywhere;
-using test::Rendered;
-Scene moved_homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
-}  // namespace
-
 TEST_CASE("an exception in a progress callback reaches the caller, not std::terminate") {
-  Scene s = moved_homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+  Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
   s.camera.eye = {20, 15, 12};
   s.camera.center = {4, 4, 4};
   s.camera.up = {0, 0, 1};

@@ -615,17 +615,9 @@ TEST_CASE("a broken invariant is an internal error naming the file, the line and
   CHECK_THROWS_WITH_AS(to_string(static_cast<DataType>(77)), doctest::Contains("unreachable"), RuntimeError);
 }
 
-namespace {
-using test::all_finite;
-using test::looking_down;
-using test::render_everywhere;
-using test::Rendered;
-Scene moved_homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
-}  // namespace
-
 TEST_CASE("tiny shadow steps and lengths float cannot hold are errors, not hangs") {
-  Scene s = moved_homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
-  s.camera = looking_down({4, 4, 4}, 20, 4, 2, 2);
+  Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+  s.camera = test::looking_down({4, 4, 4}, 20, 4, 2, 2);
   Light light;
   light.position = {4, 4, 30};
   s.lights = {light};
@@ -633,8 +625,8 @@ TEST_CASE("tiny shadow steps and lengths float cannot hold are errors, not hangs
   s.render.shadow_step = 1e-13;
   CHECK_THROWS_WITH_AS(test::render_scalar(s), doctest::Contains("render.shadow_step"), InputError);
   // Spacing 1e-50 is fine in double, not in float
-  Scene t = moved_homogeneous(Grid{{9, 9, 9}, {1e-50, 1e-50, 1e-50}, {0, 0, 0}}, {1, 1, 1, 0.2}, 1e-50);
-  t.camera = looking_down({4e-50, 4e-50, 4e-50}, 1e-48, 4e-50, 2, 2);
+  Scene t = test::homogeneous_scene(Grid{{9, 9, 9}, {1e-50, 1e-50, 1e-50}, {0, 0, 0}}, {1, 1, 1, 0.2}, 1e-50);
+  t.camera = test::looking_down({4e-50, 4e-50, 4e-50}, 1e-48, 4e-50, 2, 2);
   t.render.step = 1e-50;
   CHECK_NOTHROW(test::render_scalar(t));
   t.render.precision = Precision::float32;
@@ -647,7 +639,7 @@ TEST_CASE("tiny shadow steps and lengths float cannot hold are errors, not hangs
 }
 
 TEST_CASE("control points float cannot hold are refused by the float renderers") {
-  Scene s = moved_homogeneous(Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.3});
+  Scene s = test::homogeneous_scene(Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.3});
   s.transfer = TransferFunction::from_points({{-1, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0}}, {1e-50, {1, 1, 1, 0.5}},
                                               {2, {1, 1, 1, 0.5}}});
   s.camera.width = s.camera.height = 2;
@@ -703,9 +695,9 @@ TEST_CASE("inputs that used to render NaN or infinity are refused on every backe
   // Just inside the bounds: every backend renders, finite
   Scene ok = parse_scene(std::string(sphere) + R"("lights": [{"type": "directional", "direction": [0, 0, -1], "intensity": [1e20, 1e20, 1e20]}],
     "material": {"roughness": 1e-3}, "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1e6, 1e6, 1e6, 0.5]]}})", "ok.json", "");
-  for (const Rendered& r : render_everywhere(ok)) {
+  for (const test::Rendered& r : test::render_everywhere(ok)) {
     INFO(r.backend);
-    CHECK(all_finite(r.image));
+    CHECK(test::all_finite(r.image));
   }
   // Values: a float32 volume spanning +-3e38 overflows float's divisions (max - min), and
   // the average mode's value x length integral; the double oracle holds them
@@ -716,7 +708,7 @@ TEST_CASE("inputs that used to render NaN or infinity are refused on every backe
   w.render.precision = Precision::float32;
   CHECK_THROWS_WITH_AS(test::render_scalar(w), doctest::Contains("beyond float's largest value"), InputError);
   w.render.precision = Precision::float64;
-  CHECK(all_finite(test::render_scalar(w).image));
+  CHECK(test::all_finite(test::render_scalar(w).image));
 }
 
 }  // TEST_SUITE

@@ -141,14 +141,6 @@ TEST_CASE("image comparison reports max abs, RMSE and PSNR") {
   CHECK_THROWS_AS(diff_images(a, Image(1, 2)), InputError);
 }
 
-namespace {
-using test::all_finite;
-using test::looking_down;
-using test::render_everywhere;
-using test::Rendered;
-Scene moved_homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
-}  // namespace
-
 TEST_CASE("half EXR output refuses a pixel above half's 65504 instead of writing infinity") {
   test::TempDir dir;
   Image img(2, 1);

@@ -20,17 +20,6 @@ using namespace volcast;
 
 TEST_SUITE("knobs") {
 
-namespace {
-
-using test::all_finite;
-using test::looking_down;
-using test::render_everywhere;
-using test::Rendered;
-
-Scene homogeneous(const Grid& grid, Rgba rgba, double unit = 1.0) { return test::homogeneous_scene(grid, rgba, unit); }
-
-}  // namespace
-
 TEST_CASE("quadrature: left is first order, midpoint second order on a curved extinction") {
   // sigma(t) = 0.02 + 0.01 t^2 on [0, 6]: tau = 0.12 + 0.72 = 0.84
   const double exact_tau = 0.02 * 6 + 0.01 * 216 / 3;
@@ -65,7 +54,7 @@ TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean ove
   s.render.quadrature = Quadrature::jittered;
   s.render.seed = 7;
   s.render.step = 0.8;
-  const std::vector<Rendered> a = render_everywhere(s), b = render_everywhere(s);
+  const std::vector<test::Rendered> a = test::render_everywhere(s), b = test::render_everywhere(s);
   for (std::size_t i = 0; i < a.size(); ++i) {
     INFO(a[i].backend);
     CHECK(a[i].image.rgba() == b[i].image.rgba());
@@ -96,13 +85,13 @@ TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean ove
 
 TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 1e-5 with compensated optical depth") {
   // Chord 8 straight down, step 8e-6: 1e6 segments, -log(1 - a) = 1/8 per unit
-  Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
-  s.camera = looking_down({4, 4, 4}, 20, 2, 2, 1);
+  Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
+  s.camera = test::looking_down({4, 4, 4}, 20, 2, 2, 1);
   s.render.step = 8e-6;
   const double A = 1 - std::exp(-1.0);
   for (Accumulation acc : {Accumulation::optical_depth, Accumulation::product}) {
     s.render.accumulation = acc;
-    for (const Rendered& r : render_everywhere(s)) {
+    for (const test::Rendered& r : test::render_everywhere(s)) {
       const double error = std::abs(r.image.pixel(0, 0)[3] - A);
       INFO(r.backend, " accumulation ", to_string(acc), " error ", error);
       if (acc == Accumulation::optical_depth) CHECK(error <= 1e-5);
@@ -119,19 +108,19 @@ TEST_CASE("fast and native kernel math stay within 2e-3 of the oracle on tiny st
   };
   std::vector<Case> cases;
   {
-    Scene s = homogeneous(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
-    s.camera = looking_down({4, 4, 4}, 20, 2, 2, 1);
+    Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
+    s.camera = test::looking_down({4, 4, 4}, 20, 2, 2, 1);
     s.render.step = 8e-5;
     s.render.accumulation = Accumulation::optical_depth;
     cases.push_back({"tiny steps", s});
   }
   {
-    Scene s = homogeneous(Grid{{5, 5, 5}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
-    s.camera = looking_down({2, 2, 0}, 10, 8, 2, 2);
+    Scene s = test::homogeneous_scene(Grid{{5, 5, 5}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+    s.camera = test::looking_down({2, 2, 0}, 10, 8, 2, 2);
     cases.push_back({"rays on edges", s});
   }
   {
-    Scene s = homogeneous(Grid{{11, 11, 11}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
+    Scene s = test::homogeneous_scene(Grid{{11, 11, 11}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, 0.2});
     s.camera.center = {5, 5, 5};
     s.camera.eye = Vec3d(5, 5, 5) + 1e7 * normalize(Vec3d(0.3, -0.2, 1));
     s.camera.up = {0, 1, 0};

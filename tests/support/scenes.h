@@ -10,7 +10,7 @@
 namespace volcast::test {
 
 // A homogeneous medium: constant value 1 everywhere, colour c and opacity a per `unit`.
-inline Scene homogeneous_scene(const Grid& grid, Rgba rgba, double unit) {
+inline Scene homogeneous_scene(const Grid& grid, Rgba rgba, double unit = 1.0) {
   GeneratorParams p;
   p.kind = GeneratorKind::constant;
   p.grid = grid;
