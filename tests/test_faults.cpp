@@ -32,6 +32,7 @@
 #include "support/backends.h"
 #include "support/devices.h"
 #include "support/cli.h"
+#include "support/readers.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/image.h"
@@ -326,17 +327,8 @@ TEST_CASE("a scene on standard input: 'render -' and 'info -'; a scene over 16 M
 namespace {
 
 std::vector<std::uint8_t> gzip_bytes(const std::vector<std::uint8_t>& data) {
-  z_stream z{};
-  REQUIRE(deflateInit2(&z, 1, Z_DEFLATED, 15 + 16, 9, Z_DEFAULT_STRATEGY) == Z_OK);
-  std::vector<std::uint8_t> out(deflateBound(&z, uLong(data.size())) + 64);
-  z.next_in = const_cast<Bytef*>(data.data());
-  z.avail_in = uInt(data.size());
-  z.next_out = out.data();
-  z.avail_out = uInt(out.size());
-  REQUIRE(deflate(&z, Z_FINISH) == Z_STREAM_END);
-  out.resize(z.total_out);
-  deflateEnd(&z);
-  return out;
+  const std::string z = test::gzip(std::string(data.begin(), data.end()), 1);
+  return {z.begin(), z.end()};
 }
 
 void write_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes) {

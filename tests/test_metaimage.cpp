@@ -14,6 +14,7 @@
 
 #include "io/volume_io.h"
 #include "support/in_place.h"
+#include "support/readers.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 
@@ -34,25 +35,9 @@ std::string bytes_of(T v, bool big) {
   return s;
 }
 
-std::string zlib_compress(const std::string& raw) {
-  uLongf size = compressBound(uLong(raw.size()));
-  std::string out(size, '\0');
-  REQUIRE(compress2(reinterpret_cast<Bytef*>(out.data()), &size, reinterpret_cast<const Bytef*>(raw.data()),
-                    uLong(raw.size()), 9) == Z_OK);
-  out.resize(size);
-  return out;
-}
+using test::zlib_compress;
 
-// The InputError message of reading `path`, or "no error".
-std::string error_of(const std::string& path) {
-  try {
-    std::vector<std::string> warnings;
-    io::read_metaimage(path, &warnings);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+std::string error_of(const std::string& path) { return test::error_of(io::read_metaimage, path); }
 
 // A valid 2 x 2 x 1 uint8 .mha header with `replace` substituted for the line starting
 // with its key (or added before ElementDataFile when the key is new), then `data`.

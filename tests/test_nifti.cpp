@@ -12,6 +12,7 @@
 
 #include "io/volume_io.h"
 #include "support/in_place.h"
+#include "support/readers.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 
@@ -81,16 +82,7 @@ std::string write_gz(const std::string& path, const std::string& content) {
   return path;
 }
 
-// The InputError message of reading `path`, or "no error".
-std::string error_of(const std::string& path) {
-  try {
-    std::vector<std::string> warnings;
-    io::read_nifti(path, &warnings);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+std::string error_of(const std::string& path) { return test::error_of(io::read_nifti, path); }
 
 // A valid 2 x 2 x 1 uint8 file
 NiftiFile small() {

@@ -13,6 +13,7 @@
 
 #include "io/volume_io.h"
 #include "support/in_place.h"
+#include "support/readers.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/volume.h"
@@ -43,31 +44,9 @@ std::string ramp(int nx, int ny, int nz, bool big, double scale = 1, double offs
   return s;
 }
 
-// A real gzip stream (zlib's deflate with a gzip wrapper)
-std::string gzip(const std::string& in) {
-  z_stream z{};
-  REQUIRE(deflateInit2(&z, 9, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) == Z_OK);
-  std::string out(deflateBound(&z, uLong(in.size())) + 64, '\0');
-  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
-  z.avail_in = uInt(in.size());
-  z.next_out = reinterpret_cast<Bytef*>(out.data());
-  z.avail_out = uInt(out.size());
-  REQUIRE(deflate(&z, Z_FINISH) == Z_STREAM_END);
-  out.resize(z.total_out);
-  deflateEnd(&z);
-  return out;
-}
+using test::gzip;
 
-// The InputError message of reading `path`, or "no error"
-std::string error_of(const std::string& path) {
-  try {
-    std::vector<std::string> warnings;
-    io::read_nrrd(path, &warnings);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+std::string error_of(const std::string& path) { return test::error_of(io::read_nrrd, path); }
 
 const char* kHeader16 = "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 4 3 2\nencoding: raw\nendian: little\n";
 

@@ -5,20 +5,14 @@
 #include <cstdint>
 #include <string>
 
+#include "enum_names.h"
 #include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
 
-std::string_view to_string(Projection projection) {
-  return projection == Projection::orthographic ? "orthographic" : "perspective";
-}
-
-Projection parse_projection(std::string_view name) {
-  if (name == "orthographic") return Projection::orthographic;
-  if (name == "perspective") return Projection::perspective;
-  throw InputError("unknown projection '" + std::string(name) + "', expected one of: orthographic, perspective");
-}
+std::string_view to_string(Projection v) { return names::name(v); }
+Projection parse_projection(std::string_view s) { return names::parse<Projection>(s, "projection"); }
 
 void Camera::validate(const std::string& where) const {
   auto fail = [&](const std::string& key, const std::string& what) {

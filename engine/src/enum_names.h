@@ -11,6 +11,8 @@
 
 #include "invariant.h"
 #include "volcast/error.h"
+#include "volcast/camera.h"
+#include "volcast/lighting.h"
 #include "volcast/settings.h"
 
 namespace volcast::names {
@@ -68,6 +70,16 @@ inline const Table<Gradients>& of(Gradients) {
 inline const Table<Quality>& of(Quality) {
   static const Table<Quality> t{{Quality::draft, "draft"}, {Quality::interactive, "interactive"},
                                 {Quality::reference, "reference"}};
+  return t;
+}
+
+inline const Table<Projection>& of(Projection) {
+  static const Table<Projection> t{{Projection::orthographic, "orthographic"}, {Projection::perspective, "perspective"}};
+  return t;
+}
+inline const Table<SpecularModel>& of(SpecularModel) {
+  static const Table<SpecularModel> t{{SpecularModel::cook_torrance, "cook-torrance"},
+                                      {SpecularModel::blinn_phong, "blinn-phong"}};
   return t;
 }
 

@@ -4,20 +4,14 @@
 #include <cmath>
 #include <string>
 
+#include "enum_names.h"
 #include "format.h"
 #include "volcast/error.h"
 
 namespace volcast {
 
-std::string_view to_string(SpecularModel model) {
-  return model == SpecularModel::cook_torrance ? "cook-torrance" : "blinn-phong";
-}
-
-SpecularModel parse_specular_model(std::string_view name) {
-  if (name == "cook-torrance") return SpecularModel::cook_torrance;
-  if (name == "blinn-phong") return SpecularModel::blinn_phong;
-  throw InputError("unknown material model '" + std::string(name) + "', expected one of: cook-torrance, blinn-phong");
-}
+std::string_view to_string(SpecularModel v) { return names::name(v); }
+SpecularModel parse_specular_model(std::string_view s) { return names::parse<SpecularModel>(s, "material model"); }
 
 double Material::fresnel_f0() const {
   if (!ior) return f0;
