@@ -338,32 +338,14 @@ bool is_dicom_file(const std::string& path) {
   return in.read(head, sizeof head) && std::memcmp(head + 128, "DICM", 4) == 0;
 }
 
-Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings) {
+namespace {
+
+// The slices of the series in `dir` (all of them, or those of `wanted`'s SeriesInstanceUID),
+// by file name; errors for a directory without images, a mixed series or a lost slice
+std::vector<Slice> series_slices(const std::string& dir, const std::optional<std::string>& wanted,
+                                 const std::string& what) {
   namespace fs = std::filesystem;
-  init_dcmtk();
-  if (!dcmDataDict.isDictionaryLoaded())
-    throw InputError("DICOM series '" + path +
-                     "': DCMTK's data dictionary is not loaded (set DCMDICTPATH, or reinstall libdcmtk17)");
   std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st))
-    throw InputError("cannot open DICOM series '" + path + "': " + (ec ? ec.message() : "No such file or directory"));
-
-  // A file stands for its series in its directory
-  std::optional<std::string> wanted;
-  if (!fs::is_directory(st)) {
-    if (!fs::is_regular_file(st)) throw InputError("DICOM file '" + path + "' is not a regular file");
-    const std::optional<Slice> s = read_slice(path);
-    if (!s)
-      throw InputError("DICOM file '" + path + "': " +
-                       (is_dicom_file(path) ? "not an image (it has no " + tag_name(DCM_PixelData) + ")"
-                                            : "not a DICOM file (no 'DICM' at byte 128)"));
-    wanted = s->series;
-  }
-  const fs::path parent = fs::path(path).parent_path();
-  const std::string dir = !wanted ? path : parent.empty() ? "." : parent.string();
-  const std::string what = "DICOM series '" + dir + "'";
-
   // The images in the directory (not its subdirectories) by series, in name order
   std::vector<fs::path> files;
   std::vector<std::string> subdirs;
@@ -405,8 +387,13 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
                      tag_name(DCM_SeriesInstanceUID) + " (" + listed +
                      "); give a directory of one series, or one of its files to read that series");
   }
-  std::vector<Slice> slices = std::move(series[wanted.value_or(series.begin()->first)]);
+  return std::move(series[wanted.value_or(series.begin()->first)]);
 
+}
+
+// The volume of sorted, checked slices: the grid in index order, the rescaled values kept
+// in the smallest type that holds them exactly, oriented into the patient frame
+Volume series_volume(std::vector<Slice>& slices, const std::string& what, std::vector<std::string>* warnings) {
   // The grid in index order: columns, rows, slices (reordered into the world frame at the end)
   for (Slice& s : slices) read_geometry(s);
   check_layout(slices, what);
@@ -457,6 +444,38 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
   if (type == DataType::int16) narrow(out.data_as<std::int16_t>());
   if (type == DataType::uint16) narrow(out.data_as<std::uint16_t>());
   return orient(out, axes, grid.origin, what, warnings);
+}
+
+}  // namespace
+
+Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings) {
+  namespace fs = std::filesystem;
+  init_dcmtk();
+  if (!dcmDataDict.isDictionaryLoaded())
+    throw InputError("DICOM series '" + path +
+                     "': DCMTK's data dictionary is not loaded (set DCMDICTPATH, or reinstall libdcmtk17)");
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st))
+    throw InputError("cannot open DICOM series '" + path + "': " + (ec ? ec.message() : "No such file or directory"));
+
+  // A file stands for its series in its directory
+  std::optional<std::string> wanted;
+  if (!fs::is_directory(st)) {
+    if (!fs::is_regular_file(st)) throw InputError("DICOM file '" + path + "' is not a regular file");
+    const std::optional<Slice> s = read_slice(path);
+    if (!s)
+      throw InputError("DICOM file '" + path + "': " +
+                       (is_dicom_file(path) ? "not an image (it has no " + tag_name(DCM_PixelData) + ")"
+                                            : "not a DICOM file (no 'DICM' at byte 128)"));
+    wanted = s->series;
+  }
+  const fs::path parent = fs::path(path).parent_path();
+  const std::string dir = !wanted ? path : parent.empty() ? "." : parent.string();
+  const std::string what = "DICOM series '" + dir + "'";
+
+  std::vector<Slice> slices = series_slices(dir, wanted, what);
+  return series_volume(slices, what, warnings);
 }
 
 }  // namespace volcast::io
