@@ -259,14 +259,17 @@ int run_info(const std::string& path) {
             << "  center:     " << vec_str(c.center) << "\n"
             << "  up:         " << vec_str(c.up) << "\n";
   const RenderSettings& r = s.render;
-  std::cout << "render:       step " << r.step << ", " << to_string(r.interpolation) << ", early_termination "
-            << r.early_termination << ", background "
-            << (r.background ? vec_str(*r.background) : std::string("none (transparent)")) << ", precision "
-            << to_string(r.precision) << "\n"
-            << "  mode:       " << to_string(r.mode);
-  if (r.mode == RenderMode::isosurface)
-    std::cout << ", iso_value " << r.iso_value << ", max_depth " << r.max_depth << ", iso_refinements "
-              << r.iso_refinements;
+  // Every render key as the settings table prints it, a few a line ("derived": resolved below)
+  std::cout << "render:      ";
+  int on_line = 0;
+  for (const RenderKey& k : render_keys()) {
+    if (on_line == 4) {
+      std::cout << "\n             ";
+      on_line = 0;
+    }
+    std::cout << (on_line ? ", " : " ") << k.key << " " << k.show(r);
+    ++on_line;
+  }
   std::cout << "\n"
             << "shading:      " << (s.shading_enabled() ? "on" : "off") << ", " << s.lights.size() << " lights, shadows "
             << (r.shadows ? "on (step " + std::to_string(s.shadow_step()) + ")" : std::string("off"))

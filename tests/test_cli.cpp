@@ -188,7 +188,10 @@ TEST_CASE("volcast info prints what the scene resolves to without rendering") {
   CHECK(r.output.find("range:      [0, 200]") != std::string::npos);
   CHECK(r.output.find("box:        (0, 0, 0) - (15, 15, 15)") != std::string::npos);
   CHECK(r.output.find("20x10") != std::string::npos);
-  CHECK(r.output.find("step 1, trilinear, early_termination 0.99") != std::string::npos);
+  // Every render key, from the settings table
+  CHECK(r.output.find("step 1, interpolation trilinear, early_termination 0.99") != std::string::npos);
+  for (const char* key : {"transfer_table 4096", "gradients auto", "mode composite", "shadow_step derived"})
+    CHECK(r.output.find(key) != std::string::npos);
 }
 
 TEST_CASE("volcast diff compares two EXRs") {
