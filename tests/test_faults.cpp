@@ -219,6 +219,14 @@ TEST_CASE("an output that is an input (by device and inode) or another output is
     CHECK(r.exit_code == 1);
     CHECK(r.output.find(c.message) != std::string::npos);
   }
+  // A slice of a DICOM series read as a directory
+  const std::filesystem::path series = std::filesystem::path(VOLCAST_SOURCE_DIR) / "tests/data/dicom/ct_int16";
+  std::filesystem::copy(series, dir.file("ct"));
+  const std::string slice_before = test::read_file(dir.file("ct/IM_0003"));
+  const test::Run dicom = run_cli("render -q " + quoted(dir.file("ct")) + " -o " + quoted(dir.file("ct/IM_0003")));
+  CHECK(dicom.exit_code == 1);
+  CHECK(dicom.output.find("is the input") != std::string::npos);
+  CHECK(test::read_file(dir.file("ct/IM_0003")) == slice_before);
   CHECK(test::read_file(scene) == kScene);
   CHECK(test::read_file(raw) == voxels);
   CHECK_FALSE(test::file_exists(dir.file("a.exr")));

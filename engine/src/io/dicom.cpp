@@ -134,6 +134,8 @@ struct Slice {
 // The slice in `file`, or nothing when it is not a DICOM image (no DICOM preamble, or no
 // pixel data: a DICOMDIR, a report, a structure set)
 std::optional<Slice> read_slice(const std::string& file) {
+  // (a regular file, recorded as an input: an output must not replace a slice)
+  check_input_file(file, "DICOM file");
   // A file that cannot be opened is an error, never a slice skipped (the series would lose it)
   if (std::ifstream probe(file, std::ios::binary); !probe)
     throw InputError("DICOM file '" + file + "': cannot open it: " + std::strerror(errno));
