@@ -1330,10 +1330,7 @@ static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, f
 static void vol_packet_shade(const vc_grid* g, const vc_packet* pk, int8 take, float8 t_mid, float8 qx, float8 qy,
                              float8 qz, int8 rows, float8 a, float8* r, float8* gg, float8* b) {
   vc_params p = g->p;
-  int vector_shading = 1;  /* no shadow rays, precomputed gradients */
-  if (VC_HAS_SHADOWS(p)) vector_shading = 0;
-  if (!VC_HAS_GRADIENTS(p)) vector_shading = 0;
-  if (vector_shading) {
+  if (!VC_HAS_SHADOWS(p) && VC_HAS_GRADIENTS(p)) {  /* in vector lanes */
     float8 sr, sg, sb;
     if (VC_IS_LABELS(p)) {
       float8 unused;

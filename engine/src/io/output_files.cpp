@@ -43,13 +43,13 @@ extern "C" void remove_temporaries_and_reraise(int sig) {
   ::raise(sig);  // delivered when the handler returns: the default action, termination
 }
 
-// Returns the slot, or -1 when all are taken (the temporary is then removed only on exceptions)
-int register_temporary(const std::string& path) {
+// (when every slot is taken the temporary is removed only on exceptions, not on signals)
+void register_temporary(const std::string& path) {
   std::lock_guard<std::mutex> lock(g_mutex);
   int slot = -1;
   for (int i = 0; i < kSlots && slot < 0; ++i)
     if (!g_used[i]) slot = i;
-  if (slot < 0 || path.size() >= PATH_MAX) return -1;
+  if (slot < 0 || path.size() >= PATH_MAX) return;
   std::memcpy(g_paths[slot], path.c_str(), path.size() + 1);
   g_used[slot] = 1;
   if (g_live++ == 0)
@@ -64,7 +64,6 @@ int register_temporary(const std::string& path) {
         g_installed[s] = true;
       }
     }
-  return slot;
 }
 
 void release_temporary(int slot) {
@@ -268,8 +267,7 @@ void OutputFiles::write(std::size_t index, const std::function<void(const std::s
   const char* tmpdir = std::getenv("TMPDIR");
   const std::string dir = t.device ? (tmpdir && *tmpdir ? tmpdir : "/tmp") : dir_of(t.resolved);
   const std::string temp = make_temporary(dir, base_of(t.resolved), t.resolved);
-  const int slot = register_temporary(temp);
-  (void)slot;
+  register_temporary(temp);
   t.temp = temp;
   try {
     // The mode an existing file has, else what a normal create gives; the owner where permitted
@@ -315,7 +313,6 @@ void OutputFiles::commit() {
       release_temporary(slot_of(t.temp));
       t.temp.clear();
     }
-  committed_ = true;
 }
 
 void write_output(const std::string& path, const std::string& what,

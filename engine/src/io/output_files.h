@@ -42,9 +42,6 @@ class OutputFiles {
   // can fail on a full device), then the renames. Throws RuntimeError naming the target.
   void commit();
 
-  // The path a target resolves to (symlinks followed), as it will be replaced.
-  const std::string& target(std::size_t index) const { return targets_[index].resolved; }
-
  private:
   struct Target {
     OutputSpec spec;
@@ -54,7 +51,6 @@ class OutputFiles {
     std::string temp;
   };
   std::vector<Target> targets_;
-  bool committed_ = false;
 };
 
 // One output: check, write through a temporary, commit.
