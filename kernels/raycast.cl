@@ -1087,18 +1087,25 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
   (float8)(vc_load(ptr, (i).s0), vc_load(ptr, (i).s1), vc_load(ptr, (i).s2), vc_load(ptr, (i).s3),      \
            vc_load(ptr, (i).s4), vc_load(ptr, (i).s5), vc_load(ptr, (i).s6), vc_load(ptr, (i).s7))
 
+/* x clamped to [0, hi] by compare and select: NaN goes to 0, and no NaN-propagating fmin or
+ * fmax (PoCL expands those into compare, min and blend per call) */
+static float8 vc_clamp8(float8 x, float hi) {
+  x = select((float8)(0.0f), x, x > 0.0f);
+  return select((float8)(hi), x, x < hi);
+}
+
 /* vol_sample_trilinear, lane by lane */
 static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  qx = clamp(qx, 0.0f, g->q_max.x);
-  qy = clamp(qy, 0.0f, g->q_max.y);
-  qz = clamp(qz, 0.0f, g->q_max.z);
-  const float8 cx = fmin(floor(qx), g->cell_max.x), cy = fmin(floor(qy), g->cell_max.y),
-               cz = fmin(floor(qz), g->cell_max.z);
-  const float8 fx = qx - cx, fy = qy - cy, fz = qz - cz;
+  /* vol_trilinear_cell: q clamped to [0, q_max] (so floor is the truncation), the cell below
+   * the last voxel */
+  qx = vc_clamp8(qx, g->q_max.x), qy = vc_clamp8(qy, g->q_max.y), qz = vc_clamp8(qz, g->q_max.z);
+  const uint8 cx = min(convert_uint8(qx), (uint)g->cell_max.x), cy = min(convert_uint8(qy), (uint)g->cell_max.y),
+              cz = min(convert_uint8(qz), (uint)g->cell_max.z);
+  const float8 fx = qx - convert_float8(cx), fy = qy - convert_float8(cy), fz = qz - convert_float8(cz);
   const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
-  const uint8 x0 = convert_uint8(cx), y0 = convert_uint8(cy) * nx, z0 = convert_uint8(cz) * nxy;
-  const uint8 x1 = convert_uint8(fmin(cx + 1.0f, g->q_max.x)), y1 = convert_uint8(fmin(cy + 1.0f, g->q_max.y)) * nx,
-              z1 = convert_uint8(fmin(cz + 1.0f, g->q_max.z)) * nxy;
+  const uint8 x0 = cx, y0 = cy * nx, z0 = cz * nxy;
+  const uint8 x1 = min(cx + 1, (uint)g->q_max.x), y1 = min(cy + 1, (uint)g->q_max.y) * nx,
+              z1 = min(cz + 1, (uint)g->q_max.z) * nxy;
   __global const vc_voxel* d = g->data;
   const float8 v000 = VC_GATHER8(d, x0 + y0 + z0), v100 = VC_GATHER8(d, x1 + y0 + z0);
   const float8 v010 = VC_GATHER8(d, x0 + y1 + z0), v110 = VC_GATHER8(d, x1 + y1 + z0);
@@ -1111,9 +1118,9 @@ static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, floa
 
 /* vol_sample_nearest, lane by lane */
 static float8 vol_sample_nearest8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  const float8 cx = fmin(clamp(qx, 0.0f, g->q_max.x) + 0.5f, g->q_max.x);
-  const float8 cy = fmin(clamp(qy, 0.0f, g->q_max.y) + 0.5f, g->q_max.y);
-  const float8 cz = fmin(clamp(qz, 0.0f, g->q_max.z) + 0.5f, g->q_max.z);
+  const float8 cx = vc_clamp8(vc_clamp8(qx, g->q_max.x) + 0.5f, g->q_max.x);
+  const float8 cy = vc_clamp8(vc_clamp8(qy, g->q_max.y) + 0.5f, g->q_max.y);
+  const float8 cz = vc_clamp8(vc_clamp8(qz, g->q_max.z) + 0.5f, g->q_max.z);
   return VC_GATHER8(g->data, convert_uint8(cx) + convert_uint8(cy) * (uint)g->nx + convert_uint8(cz) * (uint)g->nxy);
 }
 
@@ -1243,9 +1250,9 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
 static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z, float8 dqx, float8 dqy, float8 dqz,
                             float8 qx, float8 qy, float8 qz, float8 t_in, float8 j, int8 k, float margin, int8* empty) {
   const int shift = g->p->skip_shift;
-  const int8 bx = convert_int8(clamp(qx, 0.0f, g->q_max.x)) >> shift;
-  const int8 by = convert_int8(clamp(qy, 0.0f, g->q_max.y)) >> shift;
-  const int8 bz = convert_int8(clamp(qz, 0.0f, g->q_max.z)) >> shift;
+  const int8 bx = convert_int8(vc_clamp8(qx, g->q_max.x)) >> shift;
+  const int8 by = convert_int8(vc_clamp8(qy, g->q_max.y)) >> shift;
+  const int8 bz = convert_int8(vc_clamp8(qz, g->q_max.z)) >> shift;
   const int8 i = bx + g->p->skip_blocks_x * (by + g->p->skip_blocks_y * bz);
   __global const uchar* f = g->empty_blocks;
   const int8 d = (int8)(f[i.s0], f[i.s1], f[i.s2], f[i.s3], f[i.s4], f[i.s5], f[i.s6], f[i.s7]);
@@ -1258,9 +1265,10 @@ static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z
   const float8 tx = select((select(lox + margin, hix - margin, dqx > 0.0f) - q0x) * (1.0f / dqx), (float8)(INFINITY), dqx == 0.0f);
   const float8 ty = select((select(loy + margin, hiy - margin, dqy > 0.0f) - q0y) * (1.0f / dqy), (float8)(INFINITY), dqy == 0.0f);
   const float8 tz = select((select(loz + margin, hiz - margin, dqz > 0.0f) - q0z) * (1.0f / dqz), (float8)(INFINITY), dqz == 0.0f);
-  const float8 t_exit = fmin(tx, fmin(ty, tz));
-  const float8 last = floor((t_exit - t_in) * (1.0f / g->p->step) - j);
-  return select(k, convert_int8_sat(last), last > convert_float8(k));
+  const float8 t_xy = select(ty, tx, tx < ty), t_exit = select(tz, t_xy, t_xy < tz);
+  /* floor, as truncation: a negative or NaN x gives last <= 0 <= k, as floor did */
+  const int8 last = convert_int8_sat((t_exit - t_in) * (1.0f / g->p->step) - j);
+  return select(k, last, last > k);
 }
 
 /* Lane K of the ray arrays as a float3 */
@@ -1275,30 +1283,89 @@ typedef struct {
   int kb[VC_LANES], ke[VC_LANES], live[VC_LANES], last[VC_LANES];
 } vc_packet;
 
+/* vol_intersect_box_from for 8 rays at once (o + t d, t >= t_min): the t interval in each
+ * lane, empty (*t_out <= *t_in) where the ray misses */
+static void vol_intersect_box8(float8 ox, float8 oy, float8 oz, float8 dx, float8 dy, float8 dz, float3 lo, float3 hi,
+                               float8 t_min, float8* t_in, float8* t_out) {
+  float8 t_near = t_min, t_far = (float8)(INFINITY);
+  int8 outside = (int8)(0);
+#define VC_SLAB(o, d, l, h)                                                                       {                                                                                                const int8 parallel = d == 0.0f;                                                               outside |= parallel & ((o < l) | (o > h));                                                     const float8 inv = 1.0f / d, ta = (l - o) * inv, tb = (h - o) * inv;                           const float8 near = select(select(tb, ta, ta < tb), (float8)(-INFINITY), parallel);            const float8 far = select(select(tb, ta, ta > tb), (float8)(INFINITY), parallel);              t_near = select(t_near, near, near > t_near);                                                  t_far = select(t_far, far, far < t_far);                                                     }
+  VC_SLAB(ox, dx, lo.x, hi.x) VC_SLAB(oy, dy, lo.y, hi.y) VC_SLAB(oz, dz, lo.z, hi.z)
+#undef VC_SLAB
+  *t_in = t_near;
+  *t_out = select(t_far, t_near, outside);  /* a miss: an empty interval */
+}
+
+/* The packet's 8 rays, in vector lanes as vol_composite_ray sets each up: vol_camera_ray,
+ * the box chord, the samples and vol_skip_box's range of full steps */
 static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, int py, vc_packet* pk) {
   vc_params p = g->p;
   const float step = p->step;
-  for (int l = 0; l < VC_LANES; ++l) {
-    const int px = tile_x0 + tx0 + l;
-    float3 origin, dir;
-    float t_a, t_in = 0.0f, t_out = 0.0f;
-    vol_camera_ray(p, min(px, p->width - 1), py, &origin, &dir, &t_a);
-    pk->live[l] = tx0 + l < tile_w && vol_intersect_box_from(origin, dir, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
-    const float3 q0 = vol_voxel_coord(g, origin), dq = dir * g->inv_spacing;
-    const float j = vol_sample_fraction(p, px, py);
-    ulong k_begin = 0, k_end = 0;
-    int take_last = 0;
-    if (pk->live[l]) {
-      const ulong segments = (ulong)ceil((t_out - t_in) / step);
-      vol_skip_box(g, q0, dq, t_in, t_out, j, segments > 0 ? segments - 1 : 0, &k_begin, &k_end, &take_last);
-      take_last = take_last && segments > 0;
-    }
-    pk->ox[l] = origin.x, pk->oy[l] = origin.y, pk->oz[l] = origin.z;
-    pk->dx[l] = dir.x, pk->dy[l] = dir.y, pk->dz[l] = dir.z;
-    pk->q0x[l] = q0.x, pk->q0y[l] = q0.y, pk->q0z[l] = q0.z, pk->dqx[l] = dq.x, pk->dqy[l] = dq.y, pk->dqz[l] = dq.z;
-    pk->ta[l] = t_a, pk->tin[l] = t_in, pk->tout[l] = t_out, pk->js[l] = j;
-    pk->kb[l] = (int)k_begin, pk->ke[l] = (int)k_end, pk->last[l] = take_last;
+  const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  const int8 px = tile_x0 + tx0 + lane;
+  /* vol_camera_ray */
+  const float8 sx = (2.0f * (convert_float8(min(px, p->width - 1)) + 0.5f) / (float)p->width - 1.0f) * p->aspect *
+                    p->half_height;
+  const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->height) * p->half_height;
+  const float3 anchor = vload3(0, p->anchor), u = vload3(0, p->cam_u), v = vload3(0, p->cam_v),
+               w = vload3(0, p->cam_w);
+  const float D = p->anchor_distance;
+  const float8 offx = sx * u.x + sy * v.x, offy = sx * u.y + sy * v.y, offz = sx * u.z + sy * v.z;
+  float8 ox, oy, oz, dx, dy, dz, t_a;
+  if (VC_IS_PERSPECTIVE(p)) {
+    ox = anchor.x + D * offx, oy = anchor.y + D * offy, oz = anchor.z + D * offz;
+    const float8 ex = offx - w.x, ey = offy - w.y, ez = offz - w.z;
+    const float8 len = sqrt(ex * ex + ey * ey + ez * ez);
+    dx = ex / len, dy = ey / len, dz = ez / len;
+    t_a = D * len;
+  } else {
+    ox = anchor.x + offx, oy = anchor.y + offy, oz = anchor.z + offz;
+    dx = (float8)(-w.x), dy = (float8)(-w.y), dz = (float8)(-w.z);
+    t_a = (float8)(D);
   }
+  /* The chord, the voxel-space ray and the sample fraction */
+  float8 t_in, t_out;
+  vol_intersect_box8(ox, oy, oz, dx, dy, dz, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
+  const int8 live = (tx0 + lane < tile_w) & (t_out > t_in);
+  const float8 q0x = (ox - g->grid_origin.x) * g->inv_spacing.x, q0y = (oy - g->grid_origin.y) * g->inv_spacing.y,
+               q0z = (oz - g->grid_origin.z) * g->inv_spacing.z;
+  const float8 dqx = dx * g->inv_spacing.x, dqy = dy * g->inv_spacing.y, dqz = dz * g->inv_spacing.z;
+  float8 j;
+  if (VC_QUADRATURE_OF(p) == VC_QUADRATURE_JITTERED) {
+    /* vol_jitter */
+    uint8 x = (convert_uint8(px) + (uint)p->width * (uint)py) ^ (p->seed * 0x9E3779B9u);
+    x ^= x >> 16;
+    x *= 0x7feb352du;
+    x ^= x >> 15;
+    x *= 0x846ca68bu;
+    x ^= x >> 16;
+    j = convert_float8(x >> 8) * (1.0f / 16777216.0f);
+  } else {
+    j = (float8)(VC_QUADRATURE_OF(p) == VC_QUADRATURE_MIDPOINT ? 0.5f : 0.0f);
+  }
+  /* vol_skip_box: the full steps [k_begin, k_end) of `full`, and whether the last segment counts */
+  const int8 segments = select((int8)(0), convert_int8(ceil((t_out - t_in) / step)), live);
+  const int8 full = max(segments - 1, 0);
+  int8 k_begin = (int8)(0), k_end = full, take_last = live & (segments > 0);
+  if (VC_HAS_SKIP(p)) {
+    float8 c0, c1;
+    vol_intersect_box8(q0x, q0y, q0z, dqx, dqy, dqz, vload3(0, p->skip_lo), vload3(0, p->skip_hi), t_in, &c0, &c1);
+    const int8 hit = c1 > c0;
+    const float inv_step = 1.0f / step;
+    const float8 first = floor((c0 - t_in) * inv_step - j), last = floor((c1 - t_in) * inv_step - j) + 1.0f;
+    k_begin = select((int8)(0), min(convert_int8_sat(first), full), hit & (first > 0.0f));
+    k_end = select((int8)(0), min(convert_int8_sat(last) + 1, full), hit & (last > 0.0f));
+    const float8 t_last = t_in + convert_float8(full) * step;
+    const float8 rest = t_out - t_last, t_mid_last = t_last + j * select(rest, (float8)(step), step < rest);
+    take_last &= hit & (t_mid_last >= c0) & (t_mid_last <= c1);
+  }
+  k_end = select((int8)(0), k_end, live);
+  vstore8(ox, 0, pk->ox), vstore8(oy, 0, pk->oy), vstore8(oz, 0, pk->oz);
+  vstore8(dx, 0, pk->dx), vstore8(dy, 0, pk->dy), vstore8(dz, 0, pk->dz);
+  vstore8(q0x, 0, pk->q0x), vstore8(q0y, 0, pk->q0y), vstore8(q0z, 0, pk->q0z);
+  vstore8(dqx, 0, pk->dqx), vstore8(dqy, 0, pk->dqy), vstore8(dqz, 0, pk->dqz);
+  vstore8(t_a, 0, pk->ta), vstore8(t_in, 0, pk->tin), vstore8(t_out, 0, pk->tout), vstore8(j, 0, pk->js);
+  vstore8(k_begin, 0, pk->kb), vstore8(k_end, 0, pk->ke), vstore8(live, 0, pk->live), vstore8(take_last, 0, pk->last);
 }
 
 /* Skipping along the rays: lanes entering a block test it as vol_composite_ray does, all at
