@@ -1177,15 +1177,34 @@ static void vol_full_step8(const vc_grid* g, float8 qx, float8 qy, float8 qz, fl
 static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8 qz, float8 px, float8 py, float8 pz,
                        float8 vx, float8 vy, float8 vz, float8* cr, float8* cg, float8* cb) {
   vc_params p = g->p;
-  float qxs[VC_LANES], qys[VC_LANES], qzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
+  /* vol_gradient_precomputed's cell (as vol_sample_trilinear8) and vol_shade's uniform-block
+   * flag in vector lanes; the eight half4 differences are read and blended lane by lane */
+  const float8 cqx = vc_clamp8(qx, g->q_max.x), cqy = vc_clamp8(qy, g->q_max.y), cqz = vc_clamp8(qz, g->q_max.z);
+  const uint8 tx = convert_uint8(cqx), ty = convert_uint8(cqy), tz = convert_uint8(cqz);
+  const uint8 block = (tx >> VC_BLOCK_SHIFT) + (uint)g->blocks_x * ((ty >> VC_BLOCK_SHIFT) +
+                                                                     (uint)g->blocks_y * (tz >> VC_BLOCK_SHIFT));
+  const uint8 cx = min(tx, (uint)g->cell_max.x), cy = min(ty, (uint)g->cell_max.y), cz = min(tz, (uint)g->cell_max.z);
+  const uint row = (uint)g->nx, slice = (uint)g->nxy;
+  const uint8 x1 = min(cx + 1, (uint)g->q_max.x), y0 = cy * row, y1 = min(cy + 1, (uint)g->q_max.y) * row,
+              z0 = cz * slice, z1 = min(cz + 1, (uint)g->q_max.z) * slice;
+  float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
+  uint i000[VC_LANES], dxs[VC_LANES], dys[VC_LANES], dzs[VC_LANES], bs[VC_LANES];
   int tk[VC_LANES];
-  vstore8(qx, 0, qxs), vstore8(qy, 0, qys), vstore8(qz, 0, qzs), vstore8(take, 0, tk);
+  vstore8(cqx - convert_float8(cx), 0, fxs), vstore8(cqy - convert_float8(cy), 0, fys);
+  vstore8(cqz - convert_float8(cz), 0, fzs), vstore8(take, 0, tk), vstore8(block, 0, bs);
+  vstore8(cx + y0 + z0, 0, i000), vstore8(x1 - cx, 0, dxs), vstore8(y1 - y0, 0, dys), vstore8(z1 - z0, 0, dzs);
+  __global const half* d = g->gradients;
   for (int l = 0; l < VC_LANES; ++l) {
     float3 grad = (float3)(0.0f);
-    if (tk[l]) {
-      const float3 q = (float3)(qxs[l], qys[l], qzs[l]);
-      const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> VC_BLOCK_SHIFT;
-      if (!g->uniform_blocks[b.x + g->blocks_x * (b.y + g->blocks_y * b.z)]) grad = vol_gradient_precomputed(g, q);
+    if (tk[l] && !g->uniform_blocks[bs[l]]) {
+      const uint i = i000[l], ix = dxs[l], iy = dys[l], iz = dzs[l];
+      const float4 v000 = vload_half4(i, d), v100 = vload_half4(i + ix, d);
+      const float4 v010 = vload_half4(i + iy, d), v110 = vload_half4(i + ix + iy, d);
+      const float4 v001 = vload_half4(i + iz, d), v101 = vload_half4(i + ix + iz, d);
+      const float4 v011 = vload_half4(i + iy + iz, d), v111 = vload_half4(i + ix + iy + iz, d);
+      const float4 a = mix(mix(v000, v100, fxs[l]), mix(v010, v110, fxs[l]), fys[l]);
+      const float4 b = mix(mix(v001, v101, fxs[l]), mix(v011, v111, fxs[l]), fys[l]);
+      grad = mix(a, b, fzs[l]).xyz * p->gradient_unscale * g->inv_spacing;
     }
     gxs[l] = grad.x, gys[l] = grad.y, gzs[l] = grad.z;
   }
