@@ -1333,10 +1333,15 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   float8 ox, oy, oz, dx, dy, dz, t_a;
   if (VC_IS_PERSPECTIVE(p)) {
     ox = anchor.x + D * offx, oy = anchor.y + D * offy, oz = anchor.z + D * offz;
-    const float8 ex = offx - w.x, ey = offy - w.y, ez = offz - w.z;
-    const float8 len = sqrt(ex * ex + ey * ey + ez * ez);
-    dx = ex / len, dy = ey / len, dz = ez / len;
-    t_a = D * len;
+    /* normalize and length lane by lane: the built-ins' rounding, so the packets' rays are
+     * vol_camera_ray's to the bit */
+    float ex[VC_LANES], ey[VC_LANES], ez[VC_LANES], ta[VC_LANES];
+    vstore8(offx - w.x, 0, ex), vstore8(offy - w.y, 0, ey), vstore8(offz - w.z, 0, ez);
+    for (int l = 0; l < VC_LANES; ++l) {
+      const float3 e = (float3)(ex[l], ey[l], ez[l]), n = normalize(e);
+      ex[l] = n.x, ey[l] = n.y, ez[l] = n.z, ta[l] = D * length(e);
+    }
+    dx = vload8(0, ex), dy = vload8(0, ey), dz = vload8(0, ez), t_a = vload8(0, ta);
   } else {
     ox = anchor.x + offx, oy = anchor.y + offy, oz = anchor.z + offz;
     dx = (float8)(-w.x), dy = (float8)(-w.y), dz = (float8)(-w.z);
