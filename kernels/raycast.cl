@@ -23,12 +23,16 @@
 
 #if VC_DTYPE == VC_DTYPE_UINT8
 typedef uchar vc_voxel;
+typedef uchar16 vc_voxel16;
 #elif VC_DTYPE == VC_DTYPE_UINT16
 typedef ushort vc_voxel;
+typedef ushort16 vc_voxel16;
 #elif VC_DTYPE == VC_DTYPE_INT16
 typedef short vc_voxel;
+typedef short16 vc_voxel16;
 #elif VC_DTYPE == VC_DTYPE_FLOAT32
 typedef float vc_voxel;
+typedef float16 vc_voxel16;
 #elif VC_DTYPE == VC_DTYPE_HALF
 typedef half vc_voxel; /* only behind a pointer, read with vload_half: no cl_khr_fp16 needed */
 #else
@@ -1094,6 +1098,21 @@ static float8 vc_clamp8(float8 x, float hi) {
   return select((float8)(hi), x, x < hi);
 }
 
+/* Voxels i and i + 1 of each lane, as two vectors: one two-voxel read per lane */
+#if VC_DTYPE == VC_DTYPE_HALF
+#define VC_PAIR(d, i) vload_half2(0, (d) + (i))
+#define VC_PAIRS16 float16
+#else
+#define VC_PAIR(d, i) vload2(0, (d) + (i))
+#define VC_PAIRS16 vc_voxel16
+#endif
+static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
+  const VC_PAIRS16 pairs = (VC_PAIRS16)(VC_PAIR(d, i.s0), VC_PAIR(d, i.s1), VC_PAIR(d, i.s2), VC_PAIR(d, i.s3),
+                                        VC_PAIR(d, i.s4), VC_PAIR(d, i.s5), VC_PAIR(d, i.s6), VC_PAIR(d, i.s7));
+  *v0 = convert_float8(pairs.even);
+  *v1 = convert_float8(pairs.odd);
+}
+
 /* vol_sample_trilinear, lane by lane */
 static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
   /* vol_trilinear_cell: q clamped to [0, q_max] (so floor is the truncation), the cell below
@@ -1104,13 +1123,15 @@ static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, floa
   const float8 fx = qx - convert_float8(cx), fy = qy - convert_float8(cy), fz = qz - convert_float8(cz);
   const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
   const uint8 x0 = cx, y0 = cy * nx, z0 = cz * nxy;
-  const uint8 x1 = min(cx + 1, (uint)g->q_max.x), y1 = min(cy + 1, (uint)g->q_max.y) * nx,
-              z1 = min(cz + 1, (uint)g->q_max.z) * nxy;
+  const uint8 y1 = min(cy + 1, (uint)g->q_max.y) * nx, z1 = min(cz + 1, (uint)g->q_max.z) * nxy;
+  /* Every axis has at least 2 voxels (a render refuses one), so x1 = x0 + 1: each lane reads
+   * the x neighbours as one pair */
   __global const vc_voxel* d = g->data;
-  const float8 v000 = VC_GATHER8(d, x0 + y0 + z0), v100 = VC_GATHER8(d, x1 + y0 + z0);
-  const float8 v010 = VC_GATHER8(d, x0 + y1 + z0), v110 = VC_GATHER8(d, x1 + y1 + z0);
-  const float8 v001 = VC_GATHER8(d, x0 + y0 + z1), v101 = VC_GATHER8(d, x1 + y0 + z1);
-  const float8 v011 = VC_GATHER8(d, x0 + y1 + z1), v111 = VC_GATHER8(d, x1 + y1 + z1);
+  float8 v000, v100, v010, v110, v001, v101, v011, v111;
+  vol_gather_pairs8(d, x0 + y0 + z0, &v000, &v100);
+  vol_gather_pairs8(d, x0 + y1 + z0, &v010, &v110);
+  vol_gather_pairs8(d, x0 + y0 + z1, &v001, &v101);
+  vol_gather_pairs8(d, x0 + y1 + z1, &v011, &v111);
   const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
   const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
   return mix(a, b, fz);
