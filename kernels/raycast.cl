@@ -1171,8 +1171,8 @@ static void vol_rows8(__global const float4* t, int8 i, float8 f, int blend, flo
 
 /* The full-step premultiplied RGBA of 8 samples (vol_segment_rgba's table paths, unshaded);
  * labels also give their rows (for the shaded colour) */
-static void vol_full_step8(const vc_grid* g, float8 qx, float8 qy, float8 qz, float8* r, float8* gg, float8* b,
-                           float8* a, int8* rows) {
+static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float8* r, float8* gg,
+                           float8* b, float8* a, int8* rows) {
   if (VC_IS_LABELS(g->p)) {
     *rows = vol_label_row8(g, qx, qy, qz);
     vol_rows8(g->tf_full_step, *rows, (float8)(0.0f), 0, r, gg, b, a);
@@ -1186,9 +1186,15 @@ static void vol_full_step8(const vc_grid* g, float8 qx, float8 qy, float8 qz, fl
   q = select((float8)(0.0f), q, q > 0.0f);
   q = select((float8)(top), q, q < top);
   const int8 i = min(convert_int8(q), n - 2);
+  *rows = i;
+  /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
+   * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md) */
+  if (!any(active & (q >= g->p->table_visible_lo) & (q < g->p->table_visible_hi))) {
+    *r = *gg = *b = *a = (float8)(0.0f);
+    return;
+  }
   vol_rows8(g->tf_full_step, i, q - convert_float8(i), 1, r, gg, b, a);
   *a = fmin(*a, 1.0f);
-  *rows = i;
 }
 
 /* vol_shade for 8 lanes at once (no shadow rays; precomputed gradients): c' = (1 - w) c + w
@@ -1503,7 +1509,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     const float8 qx = vq0x + t_mid * vdqx, qy = vq0y + t_mid * vdqy, qz = vq0z + t_mid * vdqz;
     float8 r, gg, b, a;
     int8 rows;
-    vol_full_step8(&g, qx, qy, qz, &r, &gg, &b, &a, &rows);
+    vol_full_step8(&g, active, qx, qy, qz, &r, &gg, &b, &a, &rows);
     samples -= active;  /* active lanes are -1 */
     const int8 take = active & (a > 0.0f);
     if (VC_HAS_SHADING(p) && any(take)) vol_packet_shade(&g, &pk, take, t_mid, qx, qy, qz, rows, a, &r, &gg, &b);

@@ -118,6 +118,8 @@ typedef struct VcRenderParams {
   vc_i32 table_size;           /* tabulated control points (model 5(d)): N nodes; 0 exact evaluation */
   vc_f32 table_lo;             /* node 0's value */
   vc_f32 table_scale;          /* (N - 1) / (x_hi - x_lo): node coordinate per value unit */
+  vc_f32 table_visible_lo;     /* node coordinates q < this or >= table_visible_hi read two nodes */
+  vc_f32 table_visible_hi;     /* of alpha 0: the sample is transparent, its rows need not be read */
   vc_i32 precomputed_gradients; /* 1: the shading gradient from the precomputed differences (model 7) */
   vc_f32 gradient_unscale;     /* 1 / (2 s): gradient = trilinear(s D) gradient_unscale / spacing */
   vc_i32 params_pad;           /* unused */
@@ -134,7 +136,7 @@ typedef struct VcRenderParams {
   X(f0) X(shininess) X(ior) X(epsilon) X(anchor_distance) \
   X(quadrature) X(seed) X(optical_depth) X(preintegrated) X(image_scale) X(preint_size) \
   X(preint_lo) X(preint_scale) X(skip_shift) X(skip_blocks_x) X(skip_blocks_y) X(skip_in_ray) \
-  X(table_size) X(table_lo) X(table_scale) X(precomputed_gradients) X(gradient_unscale) \
+  X(table_size) X(table_lo) X(table_scale) X(table_visible_lo) X(table_visible_hi) X(precomputed_gradients) X(gradient_unscale) \
   X(params_pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */
