@@ -410,6 +410,24 @@ static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_
 
 /* ---- Shading (model sections 7 and 8) ---- */
 
+/* max(N.H, 0)^shininess (Blinn-Phong, model 7): for a whole shininess (32, the default, and
+ * what users give) by binary powers, a few multiplications within about 2 log2(n) ulp of the
+ * exact power, as good as powr's and a third of the shaded frame cheaper on PoCL; otherwise
+ * powr. x^0 = 1 as the oracle's std::pow (powr(0, 0) would be NaN). */
+#define VC_WHOLE_POWER(T)                                                                   \
+  {                                                                                          \
+    if (!(e == floor(e) && e <= 16777216.0f)) return vc_powr(x, e);                          \
+    T r = (T)(1.0f), b = x;                                                                  \
+    for (uint n = (uint)e; n != 0; n >>= 1) {                                                \
+      if (n & 1) r *= b;                                                                     \
+      b *= b;                                                                                \
+    }                                                                                        \
+    return r;                                                                                \
+  }
+static float vol_specular_power(float x, float e) VC_WHOLE_POWER(float)
+static float8 vol_specular_power8(float8 x, float e) VC_WHOLE_POWER(float8)
+#undef VC_WHOLE_POWER
+
 /* The precomputed gradient: the voxels' central differences s D, interpolated trilinearly at
  * q as vol_sample_trilinear interpolates the voxels, times 1 / (2 s) per spacing; equal to
  * the central differences of the trilinear field one voxel apart (model 7) */
@@ -557,7 +575,7 @@ static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, fl
         spec = p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f));
       }
     } else {
-      spec = p->ks * vc_powr(fmax(n_dot_h, 0.0f), p->shininess);
+      spec = p->ks * vol_specular_power(fmax(n_dot_h, 0.0f), p->shininess);
     }
     out += (S * falloff) * intensity * (p->kd * n_dot_l * c + spec);
   }
@@ -1279,7 +1297,7 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
       spec = select((float8)(0.0f), p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),
                     (n_dot_h > 0.0f) & (v_dot_h > 0.0f));
     } else {
-      spec = p->ks * vc_powr(fmax(n_dot_h, 0.0f), p->shininess);
+      spec = p->ks * vol_specular_power8(fmax(n_dot_h, 0.0f), p->shininess);
     }
     const float8 kd_nl = p->kd * n_dot_l;
     outr = select(outr, outr + falloff * intensity.x * (kd_nl * *cr + spec), on);
