@@ -1234,26 +1234,29 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
               z0 = cz * slice, z1 = min(cz + 1, (uint)g->q_max.z) * slice;
   float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
   uint i000[VC_LANES], dxs[VC_LANES], dys[VC_LANES], dzs[VC_LANES], bs[VC_LANES];
-  int tk[VC_LANES];
   vstore8(cqx - convert_float8(cx), 0, fxs), vstore8(cqy - convert_float8(cy), 0, fys);
-  vstore8(cqz - convert_float8(cz), 0, fzs), vstore8(take, 0, tk), vstore8(block, 0, bs);
+  vstore8(cqz - convert_float8(cz), 0, fzs), vstore8(block, 0, bs);
   vstore8(cx + y0 + z0, 0, i000), vstore8(x1 - cx, 0, dxs), vstore8(y1 - y0, 0, dys), vstore8(z1 - z0, 0, dzs);
+  /* Every lane reads (its clamped cell is inside the volume), with no branch per lane: which
+   * lanes take a sample is data-dependent, and mispredicted branches cost more than the reads */
   __global const half* d = g->gradients;
+  int uniform[VC_LANES];
   for (int l = 0; l < VC_LANES; ++l) {
-    float3 grad = (float3)(0.0f);
-    if (tk[l] && !g->uniform_blocks[bs[l]]) {
-      const uint i = i000[l], ix = dxs[l], iy = dys[l], iz = dzs[l];
-      const float4 v000 = vload_half4(i, d), v100 = vload_half4(i + ix, d);
-      const float4 v010 = vload_half4(i + iy, d), v110 = vload_half4(i + ix + iy, d);
-      const float4 v001 = vload_half4(i + iz, d), v101 = vload_half4(i + ix + iz, d);
-      const float4 v011 = vload_half4(i + iy + iz, d), v111 = vload_half4(i + ix + iy + iz, d);
-      const float4 a = mix(mix(v000, v100, fxs[l]), mix(v010, v110, fxs[l]), fys[l]);
-      const float4 b = mix(mix(v001, v101, fxs[l]), mix(v011, v111, fxs[l]), fys[l]);
-      grad = mix(a, b, fzs[l]).xyz * p->gradient_unscale * g->inv_spacing;
-    }
+    const uint i = i000[l], ix = dxs[l], iy = dys[l], iz = dzs[l];
+    const float4 v000 = vload_half4(i, d), v100 = vload_half4(i + ix, d);
+    const float4 v010 = vload_half4(i + iy, d), v110 = vload_half4(i + ix + iy, d);
+    const float4 v001 = vload_half4(i + iz, d), v101 = vload_half4(i + ix + iz, d);
+    const float4 v011 = vload_half4(i + iy + iz, d), v111 = vload_half4(i + ix + iy + iz, d);
+    const float4 a = mix(mix(v000, v100, fxs[l]), mix(v010, v110, fxs[l]), fys[l]);
+    const float4 b = mix(mix(v001, v101, fxs[l]), mix(v011, v111, fxs[l]), fys[l]);
+    const float3 grad = mix(a, b, fzs[l]).xyz * p->gradient_unscale * g->inv_spacing;
     gxs[l] = grad.x, gys[l] = grad.y, gzs[l] = grad.z;
+    uniform[l] = g->uniform_blocks[bs[l]];
   }
-  const float8 gx = vload8(0, gxs), gy = vload8(0, gys), gz = vload8(0, gzs);
+  /* Lanes not taken, or in a uniform block (vol_shade: gradient 0 exactly), get 0 */
+  const int8 use = take & (vload8(0, uniform) == 0);
+  const float8 gx = select((float8)(0.0f), vload8(0, gxs), use), gy = select((float8)(0.0f), vload8(0, gys), use),
+               gz = select((float8)(0.0f), vload8(0, gzs), use);
   const float8 len = sqrt(gx * gx + gy * gy + gz * gz);
   const float8 w = fmin(1.0f, len / p->gradient_threshold);
   const int8 lit = take & (w > 0.0f);
