@@ -5,13 +5,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "format.h"
 #include "gradient_volume.h"
+#include "volume_range.h"
 #include "volcast/error.h"
 #include "volcast/version.h"
 
@@ -20,23 +20,6 @@ namespace volcast {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// The volume's value range, remembered for the last volume seen: every frame checks it, and
-// a float volume's range is a pass over every voxel (20 ms for a 4.4 M-voxel scan). Keyed by
-// the voxels' identity and generation, under the contract renderers' uploads already rely
-// on (Volume::touch after changing voxels in place).
-std::pair<double, double> volume_range(const Volume& volume) {
-  static std::mutex mutex;
-  static const std::byte* data = nullptr;
-  static std::uint64_t generation = 0, count = 0;
-  static std::pair<double, double> range;
-  const std::lock_guard<std::mutex> lock(mutex);
-  if (data != volume.data() || generation != volume.generation() || count != volume.voxel_count()) {
-    range = volume.range();
-    data = volume.data(), generation = volume.generation(), count = volume.voxel_count();
-  }
-  return range;
-}
 
 // The largest value the Beckmann D of model 7 takes over all half vectors:
 // D = exp(-tan^2 / m^2) / (m^2 cos^4); with t = tan^2 it is exp(-t / m^2) (1 + t)^2 / m^2,
@@ -89,7 +72,7 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
   // average mode's integral, need the volume's actual range
   const bool integer_voxels = is_integer(scene.volume->type());
   if (float_arithmetic && (!integer_voxels || scene.render.mode == RenderMode::average)) {
-    const auto [lo, hi] = volume_range(*scene.volume);
+    const auto [lo, hi] = remembered_range(*scene.volume);
     if (hi - lo > flt_max) refuse_value("volume", "the value range (max - min)", hi - lo);
     const Vec3d extent = scene.volume->box_hi() - scene.volume->box_lo();
     const double integral = std::max(std::abs(lo), std::abs(hi)) * std::hypot(extent.x, extent.y, extent.z);

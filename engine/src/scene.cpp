@@ -18,6 +18,7 @@
 
 #include "format.h"
 #include "io/volume_io.h"
+#include "volume_range.h"
 #include "json_read.h"
 #include "scene_volume.h"
 #include "settings_table.h"
@@ -224,7 +225,7 @@ void Scene::validate() const {
 
 double Scene::gradient_threshold() const {
   if (render.gradient_threshold) return *render.gradient_threshold;
-  const auto [lo, hi] = volume->range();
+  const auto [lo, hi] = remembered_range(*volume);
   const Vec3d sp = volume->spacing();
   const double range = hi - lo;
   return range > 0 ? 0.01 * range / std::min({sp.x, sp.y, sp.z}) : 1.0;

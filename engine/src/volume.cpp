@@ -9,10 +9,12 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <sstream>
 #include <string>
 
 #include "volcast/error.h"
+#include "volume_range.h"
 #include "invariant.h"
 
 namespace volcast {
@@ -235,6 +237,19 @@ std::pair<double, double> Volume::range() const {
     case DataType::float32: return minmax_of(data_as<float>(), n);
   }
   return {0, 0};
+}
+
+std::pair<double, double> remembered_range(const Volume& volume) {
+  static std::mutex mutex;
+  static const std::byte* data = nullptr;
+  static std::uint64_t generation = 0, count = 0;
+  static std::pair<double, double> range;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (data != volume.data() || generation != volume.generation() || count != volume.voxel_count()) {
+    range = volume.range();
+    data = volume.data(), generation = volume.generation(), count = volume.voxel_count();
+  }
+  return range;
 }
 
 }  // namespace volcast
