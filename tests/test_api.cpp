@@ -153,6 +153,28 @@ TEST_CASE("api: generations follow the voxels: shared by copies, unique per volu
   CHECK(va.generation() == copy.generation());
 }
 
+TEST_CASE("api: the default gradient threshold follows the voxels' range across volumes and touch()") {
+  // 0.01 (max - min) / smallest spacing; the range is remembered between frames, keyed by
+  // the voxels and their generation, so it must follow a touch() and a switch of volume
+  auto ramp = [](double top) {
+    auto v = std::make_shared<Volume>(DataType::float32, Grid{{4, 3, 2}, {0.5, 1, 2}, {0, 0, 0}});
+    for (std::uint64_t k = 0; k < 2; ++k)
+      for (std::uint64_t j = 0; j < 3; ++j)
+        for (std::uint64_t i = 0; i < 4; ++i) v->set_value(i, j, k, top * double(i) / 3.0);
+    return v;
+  };
+  Scene a, b;
+  a.volume = ramp(10);
+  b.volume = ramp(40);
+  CHECK(a.gradient_threshold() == doctest::Approx(0.01 * 10 / 0.5));
+  CHECK(b.gradient_threshold() == doctest::Approx(0.01 * 40 / 0.5));
+  CHECK(a.gradient_threshold() == doctest::Approx(0.01 * 10 / 0.5));
+  auto changed = std::const_pointer_cast<Volume>(a.volume);
+  changed->set_value(0, 0, 0, -90);
+  changed->touch();
+  CHECK(a.gradient_threshold() == doctest::Approx(0.01 * 100 / 0.5));
+}
+
 TEST_CASE("api: a volume assigned over another, or touched through a copy, is uploaded again") {
   if (test::devices_under_test().empty()) return;
   std::vector<std::uint8_t> small(8 * 8 * 8, 0), large(40 * 40 * 40, 200);

@@ -124,6 +124,35 @@ TEST_CASE("a point light shows the exact 1/d^2 falloff and Cook-Torrance at norm
   }
 }
 
+TEST_CASE("Blinn-Phong at an oblique half vector is ks (N.H)^shininess for whole, odd, fractional and zero powers") {
+  // One ray straight down onto the iso plane z = 4 (N = V = +z), a point light off to the
+  // side: L = (3, 0, 4) / 5 from the hit, H = normalize(L + V), spec = I ks (N.H)^n / d^2.
+  // The kernels take whole powers by repeated squaring and the rest by powr: both branches,
+  // and n = 0 (x^0 = 1, as std::pow; powr(0, 0) would be NaN).
+  const Vec3d L{0.6, 0, 0.8}, H = normalize(L + Vec3d{0, 0, 1});
+  for (const test::Backend& prec : test::backends())
+    for (double n : {7.0, 32.0, 7.5, 0.0}) {
+      INFO("backend ", prec.name, ", shininess ", n);
+      Scene s;
+      s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
+      s.transfer = grey_ramp();
+      s.camera = top_down(4, 4, 20, 1, 1);
+      s.render.mode = RenderMode::isosurface;
+      s.render.iso_value = 4.0;
+      s.render.max_depth = 0;
+      s.material.model = SpecularModel::blinn_phong;
+      s.material.ka = s.material.kd = 0;
+      s.material.ks = 0.5;
+      s.material.shininess = n;
+      Light light;
+      light.position = {4 + 3, 4, 4 + 4};  // d = 5
+      light.intensity = {2, 2, 2};
+      s.lights = {light};
+      const double expected = 2.0 / 25.0 * 0.5 * std::pow(H.z, n);
+      CHECK(prec.render(s).image.pixel(0, 0)[0] == doctest::Approx(expected).epsilon(tol(prec)));
+    }
+}
+
 TEST_CASE("Cook-Torrance terms match a hand computation at an oblique angle") {
   // N = z, V at 30 degrees, L at 50 degrees on the other side, in the xz plane
   const double v = 30 * kPiD / 180, l = 50 * kPiD / 180;
