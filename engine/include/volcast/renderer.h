@@ -72,7 +72,11 @@ struct OpenClOptions {
   std::string device;       // index or name substring; "" = VOLCAST_DEVICE, else the first GPU, else the first
   bool specialise = true;   // compile only what the scene uses into the program (false: one generic program)
   int tile_size = 256;      // pixels per side of one dispatch
-  int local_x = 8, local_y = 8;  // work-group shape (8x8 measured best on PoCL); 0 = the implementation chooses
+  // Work-group shape in work-items: -1 the shape measured best on PoCL for the kernel that
+  // runs (8x8 for one ray per work-item, 4x4 packets for the packet kernel: PoCL keeps every
+  // work-item's private packet state in one frame, which at 64 work-items overflows L1,
+  // docs/performance.md); 0 the implementation chooses
+  int local_x = -1, local_y = -1;
   // Empty-space skipping along the ray (beyond the per-ray box): -1 decides per frame from
   // the share of transparent blocks (docs/model.md section 6), 0 never, 1 always
   int skip_along_rays = -1;

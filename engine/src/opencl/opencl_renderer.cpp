@@ -203,8 +203,11 @@ double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, con
       kernel.setArg(tile_arg + 3, h);
       cl::NDRange local = cl::NullRange;
       std::size_t gx = std::size_t((w + lanes - 1) / lanes), gy = std::size_t(h);
-      if (options_.local_x > 0 && options_.local_y > 0) {
-        const std::size_t lx = std::size_t(options_.local_x), ly = std::size_t(options_.local_y);
+      const int shape = lanes > 1 ? 4 : 8;  // the defaults of OpenClOptions::local_x, local_y
+      const int local_x = options_.local_x < 0 ? shape : options_.local_x;
+      const int local_y = options_.local_y < 0 ? shape : options_.local_y;
+      if (local_x > 0 && local_y > 0) {
+        const std::size_t lx = std::size_t(local_x), ly = std::size_t(local_y);
         gx = (gx + lx - 1) / lx * lx;
         gy = (gy + ly - 1) / ly * ly;
         local = cl::NDRange(lx, ly);
