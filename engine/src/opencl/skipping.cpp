@@ -212,7 +212,7 @@ bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box) {
   const bool cubic = scene.transfer.kind() == TransferFunction::Kind::points &&
                      (i == Interpolation::catmull_rom || i == Interpolation::bspline);
   const bool expensive = scene.shading_enabled() || cubic;
-  return transparent_fraction_in_box >= (expensive ? 0.2 : 0.5);
+  return transparent_fraction_in_box >= (expensive ? 0.2 : 0.3);
 }
 
 SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along) {

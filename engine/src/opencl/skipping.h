@@ -38,11 +38,10 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
 bool skipping(const Scene& scene);
 
 // Whether rays also test the blocks they cross, beyond clipping to the box of the
-// non-transparent blocks (one slab test per ray). A test costs about as much as 2.5
-// unshaded label or trilinear samples on PoCL, paid at every block a ray crosses, and saves
-// only the samples in transparent blocks inside the box (docs/performance.md): so it is
-// made when at least half of the box's blocks are transparent, or a fifth where samples
-// are expensive (shaded or tricubic).
+// non-transparent blocks (one slab test per ray). A test is paid at every block a ray
+// crosses and saves only the samples in transparent blocks inside the box
+// (docs/performance.md): so it is made when at least 30% of the box's blocks are
+// transparent, or a fifth where samples are expensive (shaded or tricubic).
 bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box);
 
 // What the kernel gets for one frame
