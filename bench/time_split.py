@@ -8,9 +8,10 @@ output for the row's scene) and prints, for volcast OpenCL: the kernel's ms and 
 (frame minus kernel: tables, skipping flags, buffers, read-back), the effective samples
 (box chord / step over the pixels), the share the kernel took (skipping leaves the rest),
 the kernel's ns per taken sample on one core, and how far that is from a load-bound limit:
-a trilinear sample reads 8 voxels and 2 transfer-table rows (10 loads; shaded, 8 more rows of
-precomputed gradients: 18), and a core issues at most 2 loads per cycle, so a sample costs at
-least 5 (9) cycles at --ghz (default: this machine's clock from /proc/cpuinfo).
+a trilinear sample of the packet kernel reads its 8 voxels as 4 x-neighbour pairs and 2
+transfer-table rows (6 loads; shaded, 8 more rows of precomputed gradients: 14), and a core
+issues at most 2 loads per cycle, so a sample costs at least 3 (7) cycles at --ghz (default:
+this machine's clock from /proc/cpuinfo).
 """
 import argparse
 import glob
@@ -50,7 +51,7 @@ def main():
                     effective = msps * ms / 1000  # millions
                     samples = effective * taken
                     ns = kernel * 1e6 * a.cores / (samples * 1e6)
-                    loads = 18 if row.endswith("-shaded") else 10
+                    loads = 14 if row.endswith("-shaded") else 6
                     bound = loads / 2 / ghz
                     rows.append((row, int(size), kernel, ms - kernel, effective, taken, ns, bound))
     # The comparison's row order: each scan unshaded, then shaded

@@ -107,9 +107,9 @@ TEST_CASE("block ranges hold every voxel within one of each block, and the plan 
       for (std::uint64_t i = 0; i < r.nx; ++i) {
         // Brute force over voxels [4b - 1, 4b + 5] clamped
         double lo = 1e9, hi = -1e9;
-        for (std::uint64_t z = k * 4 ? k * 4 - 1 : 0; z <= std::min<std::uint64_t>(23, k * 4 + 5); ++z)
-          for (std::uint64_t y = j * 4 ? j * 4 - 1 : 0; y <= std::min<std::uint64_t>(23, j * 4 + 5); ++y)
-            for (std::uint64_t x = i * 4 ? i * 4 - 1 : 0; x <= std::min<std::uint64_t>(23, i * 4 + 5); ++x) {
+        for (std::uint64_t z = k > 0 ? k * 4 - 1 : 0; z <= std::min<std::uint64_t>(23, k * 4 + 5); ++z)
+          for (std::uint64_t y = j > 0 ? j * 4 - 1 : 0; y <= std::min<std::uint64_t>(23, j * 4 + 5); ++y)
+            for (std::uint64_t x = i > 0 ? i * 4 - 1 : 0; x <= std::min<std::uint64_t>(23, i * 4 + 5); ++x) {
               lo = std::min(lo, v.value(x, y, z));
               hi = std::max(hi, v.value(x, y, z));
             }
