@@ -757,8 +757,8 @@ static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_d
   const int shift = g->p->skip_shift;
   const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> shift;
   const int d = g->empty_blocks[b.x + g->p->skip_blocks_x * (b.y + g->p->skip_blocks_y * b.z)];
-  *empty = d > 0;
-  const float side = (float)(1 << shift), reach = (float)max(d - 1, 0) * side;
+  *empty = d > 0 && d < VC_SKIP_RUN_BASE;
+  const float side = (float)(1 << shift), reach = (float)(*empty ? d - 1 : max(d - VC_SKIP_RUN_BASE, 0)) * side;
   const float3 lo = convert_float3(b) * side - reach, hi = convert_float3(b) * side + side + reach;
   const float3 bound = select(lo + margin, hi - margin, dq > 0.0f);
   const float3 t_axis = select((bound - q0) * inv_dq, (float3)(INFINITY), dq == 0.0f);
@@ -1323,9 +1323,9 @@ static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z
   const int8 i = bx + g->p->skip_blocks_x * (by + g->p->skip_blocks_y * bz);
   __global const uchar* f = g->empty_blocks;
   const int8 d = (int8)(f[i.s0], f[i.s1], f[i.s2], f[i.s3], f[i.s4], f[i.s5], f[i.s6], f[i.s7]);
-  *empty = d > 0;
+  *empty = (d > 0) & (d < VC_SKIP_RUN_BASE);
   const float side = (float)(1 << shift);
-  const float8 reach = convert_float8(max(d - 1, 0)) * side;
+  const float8 reach = convert_float8(select(max(d - VC_SKIP_RUN_BASE, 0), d - 1, *empty)) * side;
   const float8 lox = convert_float8(bx) * side - reach, hix = convert_float8(bx) * side + side + reach;
   const float8 loy = convert_float8(by) * side - reach, hiy = convert_float8(by) * side + side + reach;
   const float8 loz = convert_float8(bz) * side - reach, hiz = convert_float8(bz) * side + side + reach;

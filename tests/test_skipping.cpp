@@ -48,6 +48,31 @@ TEST_CASE("block distances are the chessboard distance to the nearest non-transp
   }
 }
 
+TEST_CASE("skip distances: transparent blocks their distance to the nearest other, the others 128 + their run") {
+  // Brute force: a transparent block holds min(127, distance to the nearest non-transparent
+  // block); a non-transparent one 128 + min(127, distance to the nearest transparent - 1)
+  std::mt19937 rng(23);
+  for (int trial = 0; trial < 30; ++trial) {
+    const std::uint64_t nx = 1 + rng() % 9, ny = 1 + rng() % 7, nz = 1 + rng() % 8;
+    const double density = trial % 5 == 0 ? 1.0 : trial % 5 == 1 ? 0.0 : 0.05 + 0.9 * (rng() % 100) / 100.0;
+    std::vector<std::uint8_t> transparent(nx * ny * nz);
+    for (auto& t : transparent) t = (rng() % 1000) / 1000.0 < density ? 0 : 1;
+    const std::vector<std::uint8_t> d = skip_distances(transparent, nx, ny, nz);
+    for (std::uint64_t b = 0; b < d.size(); ++b) {
+      const std::int64_t x = std::int64_t(b % nx), y = std::int64_t(b / nx % ny), z = std::int64_t(b / (nx * ny));
+      int nearest = 1000;  // to the nearest block of the other kind
+      for (std::uint64_t o = 0; o < d.size(); ++o)
+        if (transparent[o] != transparent[b]) {
+          const std::int64_t xx = std::int64_t(o % nx), yy = std::int64_t(o / nx % ny), zz = std::int64_t(o / (nx * ny));
+          nearest = std::min<int>(nearest, int(std::max({std::llabs(x - xx), std::llabs(y - yy), std::llabs(z - zz)})));
+        }
+      INFO("trial ", trial, " block ", b);
+      if (transparent[b]) CHECK(int(d[b]) == std::min(nearest, 127));
+      else CHECK(int(d[b]) == 128 + std::min(nearest - 1, 127));
+    }
+  }
+}
+
 TEST_CASE("max_opacity_on is the oracle classifier's largest opacity on the interval, for points and labels") {
   std::mt19937 rng(5);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * double(rng() % 100000) / 99999.0; };
@@ -142,7 +167,7 @@ TEST_CASE("block ranges hold every voxel within one of each block, and the plan 
   // Along the rays (forced): the flags become chessboard distances
   const ocl::SkipPlan along = skipping.plan(s, *s.volume, nullptr, 1);
   CHECK(along.in_ray);
-  CHECK(along.flags == chessboard_distances(plan.flags, 6, 6, 6));
+  CHECK(along.flags == skip_distances(plan.flags, 6, 6, 6));
   // An opaque transfer function leaves nothing to skip; skipping off gives no plan
   update_scene(s, R"({"render": {"empty_space_block": 4}})");
   s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0.1}}, {200, {1, 1, 1, 0.5}}});

@@ -39,4 +39,15 @@ std::vector<std::uint8_t> chessboard_distances(const std::vector<std::uint8_t>& 
   return d;
 }
 
+std::vector<std::uint8_t> skip_distances(const std::vector<std::uint8_t>& transparent, std::uint64_t nx,
+                                         std::uint64_t ny, std::uint64_t nz) {
+  std::vector<std::uint8_t> opaque(transparent.size());
+  for (std::size_t i = 0; i < opaque.size(); ++i) opaque[i] = transparent[i] ? 0 : 1;
+  std::vector<std::uint8_t> d = chessboard_distances(transparent, nx, ny, nz, kSkipRunBase - 1);
+  const std::vector<std::uint8_t> run = chessboard_distances(opaque, nx, ny, nz, kSkipRunBase);
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (!transparent[i]) d[i] = std::uint8_t(kSkipRunBase + run[i] - 1);
+  return d;
+}
+
 }  // namespace volcast

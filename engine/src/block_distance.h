@@ -15,4 +15,15 @@ namespace volcast {
 std::vector<std::uint8_t> chessboard_distances(const std::vector<std::uint8_t>& transparent, std::uint64_t nx,
                                                std::uint64_t ny, std::uint64_t nz, std::uint8_t cap = 255);
 
+// The flags rays test along the way (docs/model.md section 6), one byte per block: a
+// transparent block holds its chessboard distance d in [1, 127] to the nearest
+// non-transparent one (the cube of blocks within d - 1 is transparent: the ray leaps it); a
+// non-transparent block holds 128 + r with r in [0, 127] the radius of the cube of
+// non-transparent blocks around it (r = distance to the nearest transparent block - 1,
+// capped): the ray takes every sample there without testing again. Nothing is skipped on
+// the strength of r, so it only saves tests.
+std::vector<std::uint8_t> skip_distances(const std::vector<std::uint8_t>& transparent, std::uint64_t nx,
+                                         std::uint64_t ny, std::uint64_t nz);
+constexpr std::uint8_t kSkipRunBase = 128;
+
 }  // namespace volcast

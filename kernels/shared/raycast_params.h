@@ -46,6 +46,9 @@ typedef float vc_f32;
 #define VC_MAX_DEPTH_LIMIT 8
 /* The side of a uniform-block cell in voxels, 2^VC_BLOCK_SHIFT (the host's kUniformBlock) */
 #define VC_BLOCK_SHIFT 3
+/* Skipping flags along rays (the host's kSkipRunBase): 1..127 a transparent block and its
+ * distance, VC_SKIP_RUN_BASE + r a non-transparent one whose cube of radius r is too */
+#define VC_SKIP_RUN_BASE 128
 /* Rays per work-item of vc_raycast_packets (float8 lanes) */
 #define VC_LANES 8
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "block_distance.h"
 #include "invariant.h"
 #include "opencl/skipping.h"
 #include "volcast/error.h"
@@ -17,6 +18,7 @@ namespace volcast::ocl {
 // The constants host and kernel share must agree
 static_assert(VC_MAX_DEPTH_LIMIT == kMaxDepthLimit, "the kernel's Whitted stack and the settings' limit differ");
 static_assert((std::uint64_t(1) << VC_BLOCK_SHIFT) == kUniformBlock, "the kernel's uniform block and the host's differ");
+static_assert(VC_SKIP_RUN_BASE == kSkipRunBase, "the kernel's skipping flags and the host's differ");
 
 int dtype_code(DataType t) {
   switch (t) {

@@ -263,8 +263,9 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   const bool test_along = along < 0 ? iso || skip_in_ray(scene, double(transparent) / double(inside)) : along > 0;
   plan.in_ray = (any || iso) && test_along;
   // Along the ray the flags are distances: a ray in a transparent block leaps the cube of
-  // transparent blocks around it (model section 6)
-  if (plan.in_ray) plan.flags = chessboard_distances(plan.flags, r.nx, r.ny, r.nz);
+  // transparent blocks around it, one in a non-transparent block tests again only after
+  // the cube of non-transparent blocks around it (model section 6)
+  if (plan.in_ray) plan.flags = skip_distances(plan.flags, r.nx, r.ny, r.nz);
   return plan;
 }
 
