@@ -1102,9 +1102,11 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
  * mode with post-classification from the host's tables (control points tabulated, model
  * 5(d), or labels), nearest or trilinear buffer sampling, product accumulation, 32-bit
  * voxel indices and short axes; skipping by the box and along each lane's ray.
- * The voxel and table reads are per lane; the arithmetic is vector. Shading, the last
- * segment and everything per pixel run per lane with the scalar functions. The host picks
- * this kernel (docs/performance.md). */
+ * The voxel, table and gradient reads are per lane (x86 hardware gathers measured slower);
+ * the ray setup, the march, the block tests and shading without shadow rays are vector.
+ * Shading with shadow rays or on-the-fly gradients, the last segment and the pixel's
+ * output run per lane with the scalar functions. The host picks this kernel and runs it in
+ * work-groups of 4x4 packets (docs/performance.md). */
 #define VC_GATHER8(ptr, i)                                                                              \
   (float8)(vc_load(ptr, (i).s0), vc_load(ptr, (i).s1), vc_load(ptr, (i).s2), vc_load(ptr, (i).s3),      \
            vc_load(ptr, (i).s4), vc_load(ptr, (i).s5), vc_load(ptr, (i).s6), vc_load(ptr, (i).s7))
