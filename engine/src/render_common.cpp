@@ -68,10 +68,7 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
     for (const auto& entry : t.labels()) see(entry.second, "transfer.labels." + std::to_string(entry.first));
   }
   if (colour > limit) refuse(colour_key, "the colour", colour);
-  // Integer voxels span at most 2^16 and reach |value| <= 2^16: only float voxels, or the
-  // average mode's integral, need the volume's actual range
-  const bool integer_voxels = is_integer(scene.volume->type());
-  if (float_arithmetic && (!integer_voxels || scene.render.mode == RenderMode::average)) {
+  if (float_arithmetic) {
     const auto [lo, hi] = remembered_range(*scene.volume);
     if (hi - lo > flt_max) refuse_value("volume", "the value range (max - min)", hi - lo);
     const Vec3d extent = scene.volume->box_hi() - scene.volume->box_lo();

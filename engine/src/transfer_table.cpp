@@ -138,6 +138,13 @@ void cell_bounds(const std::vector<ControlPoint>& p, double u0, double u1, doubl
 std::vector<float> TransferTable::rgba_float() const { return std::vector<float>(rgba.begin(), rgba.end()); }
 std::vector<float> TransferTable::log1m_float() const { return std::vector<float>(log1m.begin(), log1m.end()); }
 
+std::pair<int, int> TransferTable::visible_nodes() const {
+  int first = -1, last = -1;
+  for (int i = 0; i < size; ++i)
+    if (float(rgba[4 * std::size_t(i) + 3]) > 0) last = i, first = first < 0 ? i : first;
+  return {first, last};
+}
+
 std::pair<double, double> sample_range(std::pair<double, double> r, bool catmull_rom) {
   if (!catmull_rom) return r;
   const double spread = r.second - r.first;

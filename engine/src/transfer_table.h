@@ -45,6 +45,9 @@ struct TransferTable {
   double node(int i) const { return i == size - 1 ? x_hi : x_lo + double(i) * ((x_hi - x_lo) / double(size - 1)); }
   std::vector<float> rgba_float() const;   // 4 N floats: the kernel's buffer
   std::vector<float> log1m_float() const;  // N floats
+  // The first and last node whose alpha, rounded to float as the kernel reads it, is > 0;
+  // {-1, -1} when none is. Samples blending only nodes outside them are transparent.
+  std::pair<int, int> visible_nodes() const;
 };
 
 // The values a sample of `sampled` (the voxels the renderer reads, B-spline coefficients

@@ -70,13 +70,10 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
     params.table_size = f.table->size;
     params.table_lo = vc_f32(f.table->x_lo);
     params.table_scale = vc_f32(f.table->scale);
-    // The transparent ends of the table as the kernel reads it: with m the first node of
-    // float alpha > 0 and M the last, a coordinate q < m - 1 blends nodes below m and
-    // q >= M + 1 nodes above M (or, clamped to N - 1, node N - 1 at weight 1), all alpha 0
-    const std::vector<float> rgba = f.table->rgba_float();
-    int first = -1, last = -1;
-    for (int i = 0; i < f.table->size; ++i)
-      if (rgba[4 * std::size_t(i) + 3] > 0) last = i, first = first < 0 ? i : first;
+    // The transparent ends of the table as the kernel reads it: with m the first visible
+    // node and M the last, a coordinate q < m - 1 blends nodes below m and q >= M + 1 nodes
+    // above M (or, clamped to N - 1, node N - 1 at weight 1), all alpha 0
+    const auto [first, last] = f.table->visible_nodes();
     params.table_visible_lo = first < 0 ? 0.0f : vc_f32(first - 1);
     params.table_visible_hi = first < 0 ? 0.0f : vc_f32(last + 1);
   }
