@@ -1,5 +1,5 @@
 # libFuzzer targets for every header parser, the scene JSON reader (issue 7), the EXR
-# reader and tiny renders of fuzzed scenes (issue 19), built
+# reader and tiny renders of fuzzed scenes on both renderers (issues 18, 19), built
 # with -DVOLCAST_FUZZ=ON by clang (configure the whole build with clang and sanitizers:
 # .ci/fuzz). Each ctest run is bounded by VOLCAST_FUZZ_SECONDS; its corpus starts from the
 # seeds in tests/fuzz/seeds/<target> and grows in the build directory; the random seed is
@@ -26,6 +26,9 @@ target_compile_definitions(fuzz_nifti_gz PRIVATE VOLCAST_FUZZ_EXTENSION=".nii.gz
 # (one DICOM slice: the series of one file in its scratch directory; DCMTK parses it)
 target_compile_definitions(fuzz_dicom PRIVATE VOLCAST_FUZZ_EXTENSION=".dcm")
 target_compile_definitions(fuzz_scene PRIVATE VOLCAST_FUZZ_SCENE=1)
-# (the scene reader's inputs, each rendered tiny on the scalar renderer: issue 19)
+# (the scene reader's inputs, each rendered tiny on the scalar and the OpenCL renderer:
+# issues 18 and 19; PoCL's compiler allocations are not leaks of ours, lsan_pocl.supp)
 target_compile_definitions(fuzz_render PRIVATE VOLCAST_FUZZ_RENDER=1)
+set_tests_properties(fuzz_render PROPERTIES
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_pocl.supp")
 target_compile_definitions(fuzz_exr PRIVATE VOLCAST_FUZZ_EXTENSION=".exr" VOLCAST_FUZZ_EXR=1)

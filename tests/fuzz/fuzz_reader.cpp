@@ -3,12 +3,15 @@
 // InputError, anything else (a crash, a sanitizer report, an unexpected exception, a hang,
 // an allocation beyond the memory budget) is a finding. The scene JSON target reads the
 // input as a scene instead (VOLCAST_FUZZ_SCENE); the render target (VOLCAST_FUZZ_RENDER)
-// also renders every scene it accepts, tiny, on the scalar renderer, where a non-finite
-// image (the final guard's RuntimeError) or any other error than InputError is a finding;
+// also renders every scene it accepts, tiny, on the scalar renderer and on the OpenCL
+// renderer (the first device; with VOLCAST_REQUIRE_DEVICE=1 a missing device aborts), where
+// a non-finite image (the final guard's RuntimeError) or any other error than InputError is
+// a finding;
 // the EXR target (VOLCAST_FUZZ_EXR) reads the input as an EXR image.
 #include <unistd.h>
 
 #include <cstddef>
+#include <cstdio>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
@@ -26,6 +29,29 @@
 #include "volcast/scene.h"
 
 namespace {
+
+#ifdef VOLCAST_FUZZ_RENDER
+// One OpenCL renderer for the whole run (its programs are cached per option set, so an
+// input pays a kernel build only for a combination of settings not seen before); null
+// without a device unless VOLCAST_REQUIRE_DEVICE=1 asks for one
+volcast::Renderer* opencl_renderer() {
+  static std::unique_ptr<volcast::Renderer> renderer = [] {
+    try {
+      volcast::OpenClOptions options;
+      options.tile_size = 8;
+      return volcast::make_opencl_renderer(options);
+    } catch (const volcast::RuntimeError& e) {
+      const char* require = std::getenv("VOLCAST_REQUIRE_DEVICE");
+      if (require && std::string(require) == "1") {
+        std::fprintf(stderr, "fuzz_render: VOLCAST_REQUIRE_DEVICE=1 and no OpenCL device: %s\n", e.what());
+        std::abort();
+      }
+      return std::unique_ptr<volcast::Renderer>();
+    }
+  }();
+  return renderer.get();
+}
+#endif
 
 std::string scratch_file() {
   static std::string path = [] {
@@ -89,7 +115,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     scene.render.shadow_step = std::max(scene.shadow_step(), diagonal / 16);
     scene.render.max_depth = std::min(scene.render.max_depth, 1);
     scene.render.threads = 1;
-    (void)volcast::make_scalar_renderer()->render(scene);
+    // Each renderer on its own: an input the scalar renderer refuses may still reach the
+    // kernel's own checks
+    try {
+      (void)volcast::make_scalar_renderer()->render(scene);
+    } catch (const volcast::InputError&) {
+    }
+    if (volcast::Renderer* opencl = opencl_renderer()) (void)opencl->render(scene);
 #endif
 #elif defined(VOLCAST_FUZZ_EXR)
     (void)volcast::read_exr(path);
