@@ -258,14 +258,11 @@ py::array volume_array(const std::shared_ptr<Volume>& v, const py::object& self)
   return a;
 }
 
-}  // namespace
+// The module in five parts, each binding one header's types (volcast/*.h)
 
-PYBIND11_MODULE(volcast, m) {
-  m.doc() = "volcast: a volume ray caster (docs/api.md). Arrays are indexed (z, y, x); vectors are (x, y, z).";
-  m.attr("__version__") = VOLCAST_VERSION;
-
-  // Exceptions: the C++ hierarchy, with InputError also a ValueError and RuntimeError also
-  // Python's RuntimeError
+// Exceptions: the C++ hierarchy, with InputError also a ValueError and RuntimeError also
+// Python's RuntimeError
+void bind_errors(py::module_& m) {
   static py::exception<Error> error(m, "Error");
   static py::object input_error = py::reinterpret_steal<py::object>(
       PyErr_NewException("volcast.InputError", py::make_tuple(error, py::handle(PyExc_ValueError)).ptr(), nullptr));
@@ -290,6 +287,9 @@ PYBIND11_MODULE(volcast, m) {
     }
   });
 
+}
+
+void bind_volume(py::module_& m) {
   py::class_<Volume, std::shared_ptr<Volume>>(m, "Volume",
       "A 3-D scalar grid. Volume(array, spacing=(1, 1, 1), origin=(0, 0, 0)) wraps a C-contiguous (z, y, x) "
       "array of uint8, uint16, int16 or float32 without copying it; call touch() after changing the array.")
@@ -328,6 +328,9 @@ PYBIND11_MODULE(volcast, m) {
   m.def("write_volume", &write_volume, py::arg("volume"), py::arg("path"),
         "Writes .raw (with a JSON sidecar scene), .nrrd, .mha, .nii or .nii.gz; returns the paths written");
 
+}
+
+void bind_transfer_and_camera(py::module_& m) {
   py::class_<TransferFunction>(m, "TransferFunction", "Value to colour and opacity (docs/model.md section 5)")
       .def_static("points", [](const std::vector<std::array<double, 5>>& pts, double unit) {
             std::vector<ControlPoint> points;
@@ -377,6 +380,9 @@ PYBIND11_MODULE(volcast, m) {
       .def_readwrite("height", &Camera::height)
       .def("validate", [](const Camera& c) { c.validate("camera"); });
 
+}
+
+void bind_scene(py::module_& m) {
   py::class_<Scene>(m, "Scene",
       "Volume, transfer function, camera, settings and lights. Scene(volume, transfer=None, camera=None, "
       "**settings) takes the scene file's keys (README.md, 'Scene files'): transfer as [(value, r, g, b, a), ...], "
@@ -402,6 +408,9 @@ PYBIND11_MODULE(volcast, m) {
         py::arg("text"), py::arg("name") = "scene", "A scene from JSON text");
   m.def("default_scene", &default_scene, "The built-in paper scene");
 
+}
+
+void bind_rendering(py::module_& m) {
   py::class_<PyRenderer>(m, "Renderer",
       "Renderer(backend='auto', device=''): one renderer for many frames; the volume stays on the device "
       "while only the camera, transfer function or lights change")
@@ -454,4 +463,16 @@ PYBIND11_MODULE(volcast, m) {
         std::memcpy(z.mutable_data(), image.depth().data(), image.depth().size() * sizeof(float));
         return py::make_tuple(rgba, z);
       }, py::arg("path"), py::arg("depth") = false, "Reads an EXR as an (height, width, 4) float32 array");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(volcast, m) {
+  m.doc() = "volcast: a volume ray caster (docs/api.md). Arrays are indexed (z, y, x); vectors are (x, y, z).";
+  m.attr("__version__") = VOLCAST_VERSION;
+  bind_errors(m);
+  bind_volume(m);
+  bind_transfer_and_camera(m);
+  bind_scene(m);
+  bind_rendering(m);
 }

@@ -74,9 +74,8 @@ RenderKey choice(const char* key, const char* group, E RenderSettings::*field, E
   return k;
 }
 
-std::vector<RenderKey> make_keys() {
-  std::vector<RenderKey> keys;
-  // Sampling and output
+// The table in three groups (the order of the settings reference)
+void add_sampling_keys(std::vector<RenderKey>& keys) {
   keys.push_back(number("step", "sampling", &RenderSettings::step, "sampling step in world units (> 0)",
                         "world units along the ray, > 0; default one voxel of the finest spacing"));
   keys.back().derived_default = true;
@@ -110,7 +109,9 @@ std::vector<RenderKey> make_keys() {
   keys.push_back(integer("threads", "sampling", &RenderSettings::threads, 0, 1024,
                          "scalar renderer worker threads (0: all)",
                          "scalar renderer worker threads, 0 (default) for all hardware threads"));
-  // Accuracy knobs
+}
+
+void add_accuracy_keys(std::vector<RenderKey>& keys) {
   keys.push_back(choice("quadrature", "accuracy", &RenderSettings::quadrature, parse_quadrature,
                         "midpoint | left | jittered",
                         "`midpoint` (default, second order), `left` (the paper's, first order) or `jittered` (one "
@@ -159,7 +160,9 @@ std::vector<RenderKey> make_keys() {
                         "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "
                         "device's linear filter: trilinear only; GPUs filter with low-precision weights, "
                         "docs/model.md section 4)"));
-  // Modes and lighting
+}
+
+void add_mode_keys(std::vector<RenderKey>& keys) {
   keys.push_back(choice("mode", "modes", &RenderSettings::mode, parse_render_mode,
                         "composite | isosurface | mip | minip | average",
                         "`composite` (default), `isosurface`, `mip`, `minip` or `average` (the integral of the value "
@@ -189,6 +192,13 @@ std::vector<RenderKey> make_keys() {
                          "isosurfaces"));
   keys.push_back(derived_number("shadow_step", "modes", &RenderSettings::shadow_step, "the shadow rays' step",
                                 "the shadow rays' step in world units; default `step`"));
+}
+
+std::vector<RenderKey> make_keys() {
+  std::vector<RenderKey> keys;
+  add_sampling_keys(keys);
+  add_accuracy_keys(keys);
+  add_mode_keys(keys);
   return keys;
 }
 
