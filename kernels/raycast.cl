@@ -91,25 +91,25 @@ typedef ulong vc_index;
 #define VC_IS_TABLE(p) (VC_TABLE)
 #define VC_HAS_GRADIENTS(p) (VC_GRADIENTS)
 #else
-#define VC_IS_PERSPECTIVE(p) ((p)->projection == VC_PROJECTION_PERSPECTIVE)
-#define VC_IS_TRILINEAR(p) ((p)->interpolation == VC_INTERPOLATION_TRILINEAR)
-#define VC_IS_CUBIC(p) ((p)->interpolation == VC_INTERPOLATION_CATMULL_ROM || (p)->interpolation == VC_INTERPOLATION_BSPLINE)
-#define VC_IS_BSPLINE(p) ((p)->interpolation == VC_INTERPOLATION_BSPLINE)
-#define VC_IS_LABELS(p) ((p)->transfer_kind == VC_TRANSFER_LABELS)
-#define VC_IS_PREINTEGRATED(p) ((p)->preintegrated != 0)
-#define VC_HAS_SKIP(p) ((p)->skip_shift >= 0)
-#define VC_SKIP_IN_RAY(p) ((p)->skip_in_ray != 0)
-#define VC_HAS_BACKGROUND(p) ((p)->has_background != 0)
-#define VC_MODE_OF(p) ((p)->mode)
-#define VC_HAS_SHADING(p) ((p)->shading != 0)
-#define VC_HAS_SHADOWS(p) ((p)->shadows != 0)
-#define VC_IS_COOK_TORRANCE(p) ((p)->specular_model == VC_MODEL_COOK_TORRANCE)
-#define VC_HAS_REFLECT(p) ((p)->ks > 0.0f)
-#define VC_HAS_REFRACT(p) ((p)->kt > 0.0f)
-#define VC_QUADRATURE_OF(p) ((p)->quadrature)
-#define VC_IS_OPTICAL_DEPTH(p) ((p)->optical_depth != 0)
-#define VC_IS_TABLE(p) ((p)->table_size > 0)
-#define VC_HAS_GRADIENTS(p) ((p)->precomputed_gradients != 0)
+#define VC_IS_PERSPECTIVE(p) ((p)->camera.projection == VC_PROJECTION_PERSPECTIVE)
+#define VC_IS_TRILINEAR(p) ((p)->grid.interpolation == VC_INTERPOLATION_TRILINEAR)
+#define VC_IS_CUBIC(p) ((p)->grid.interpolation == VC_INTERPOLATION_CATMULL_ROM || (p)->grid.interpolation == VC_INTERPOLATION_BSPLINE)
+#define VC_IS_BSPLINE(p) ((p)->grid.interpolation == VC_INTERPOLATION_BSPLINE)
+#define VC_IS_LABELS(p) ((p)->transfer.kind == VC_TRANSFER_LABELS)
+#define VC_IS_PREINTEGRATED(p) ((p)->transfer.preintegrated != 0)
+#define VC_HAS_SKIP(p) ((p)->skip.shift >= 0)
+#define VC_SKIP_IN_RAY(p) ((p)->skip.in_ray != 0)
+#define VC_HAS_BACKGROUND(p) ((p)->march.has_background != 0)
+#define VC_MODE_OF(p) ((p)->march.mode)
+#define VC_HAS_SHADING(p) ((p)->shade.shading != 0)
+#define VC_HAS_SHADOWS(p) ((p)->shade.shadows != 0)
+#define VC_IS_COOK_TORRANCE(p) ((p)->shade.specular_model == VC_MODEL_COOK_TORRANCE)
+#define VC_HAS_REFLECT(p) ((p)->material.ks > 0.0f)
+#define VC_HAS_REFRACT(p) ((p)->material.kt > 0.0f)
+#define VC_QUADRATURE_OF(p) ((p)->march.quadrature)
+#define VC_IS_OPTICAL_DEPTH(p) ((p)->march.optical_depth != 0)
+#define VC_IS_TABLE(p) ((p)->table.size > 0)
+#define VC_HAS_GRADIENTS(p) ((p)->shade.precomputed_gradients != 0)
 #endif
 
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
@@ -205,7 +205,7 @@ static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
 #if VC_IMAGE
   /* Hardware linear filtering: texel i's centre is at i + 0.5 */
-  return read_imagef(img, vc_linear, (float4)(q + 0.5f, 0.0f)).x * g->p->image_scale;
+  return read_imagef(img, vc_linear, (float4)(q + 0.5f, 0.0f)).x * g->p->grid.image_scale;
 #else
   float3 f;
   vc_index x0, y0, z0, x1, y1, z1;
@@ -314,7 +314,7 @@ static float vol_jitter(uint px, uint py, uint width, uint seed) {
 static float4 vol_classify_points(const vc_grid* g, float x) {
   __global const float* xs = g->tf_values;
   __global const float4* rgba = g->tf_colors;
-  const int n = g->p->point_count;
+  const int n = g->p->transfer.point_count;
   if (x <= xs[0]) return rgba[0];
   if (x >= xs[n - 1]) return rgba[n - 1];
   int i = 1;
@@ -325,9 +325,9 @@ static float4 vol_classify_points(const vc_grid* g, float x) {
 /* Tabulated control points (model 5(d)): node coordinate q = (x - x_lo) scale clamped to
  * [0, N - 1] (NaN to 0), its cell i <= N - 2 and the fraction within it */
 static float vol_table_coordinate(const vc_grid* g, float x, int* i) {
-  const int n = g->p->table_size;
+  const int n = g->p->table.size;
   const float top = (float)(n - 1);
-  float q = (x - g->p->table_lo) * g->p->table_scale;
+  float q = (x - g->p->table.lo) * g->p->table.scale;
   q = q > 0.0f ? q : 0.0f;
   q = q < top ? q : top;
   *i = min((int)q, n - 2);
@@ -369,9 +369,9 @@ static float vol_segment_alpha(float a, float d_over_unit) {
  * back j at 4 (i + N j)); a partial segment, d_over_step < 1, takes
  * alpha' = 1 - (1 - alpha)^(d / step) and the colour scaled by alpha' / alpha */
 static float4 vol_preintegrated(const vc_grid* g, float front, float back, float d_over_step) {
-  const int n = g->p->preint_size;
+  const int n = g->p->preint.size;
   const float top = (float)(n - 1);
-  float u = (front - g->p->preint_lo) * g->p->preint_scale, v = (back - g->p->preint_lo) * g->p->preint_scale;
+  float u = (front - g->p->preint.lo) * g->p->preint.scale, v = (back - g->p->preint.lo) * g->p->preint.scale;
   u = u == u ? clamp(u, 0.0f, top) : 0.0f;  /* NaN reads node 0, whatever the math flags */
   v = v == v ? clamp(v, 0.0f, top) : 0.0f;
   const int i = min((int)u, n - 2), j = min((int)v, n - 2);
@@ -442,7 +442,7 @@ static float3 vol_gradient_precomputed(const vc_grid* g, float3 q_in) {
   const float4 v011 = vload_half4(x0 + y1 + z1, d), v111 = vload_half4(x1 + y1 + z1, d);
   const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
   const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
-  return mix(a, b, f.z).xyz * g->p->gradient_unscale * g->inv_spacing;
+  return mix(a, b, f.z).xyz * g->p->shade.gradient_unscale * g->inv_spacing;
 }
 
 /* The gradient in world units: the analytic gradient of a tricubic filter, else central
@@ -483,8 +483,8 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
   if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
   t1 = fmin(t1, light_distance);
   if (!(t1 > t0)) return 1.0f;
-  const float step = g->p->shadow_step;
-  const float stop = g->log_shadow_stop * g->p->opacity_unit_distance;  /* in units of d log(1 - a) */
+  const float step = g->p->shade.shadow_step;
+  const float stop = g->log_shadow_stop * g->p->transfer.opacity_unit_distance;  /* in units of d log(1 - a) */
   const float3 q0 = vol_voxel_coord(g, p), dq = L * g->inv_spacing;
   const ulong segments = (ulong)ceil((t1 - t0) / step);
   float sum = 0.0f;  /* sum of d log(1 - a) */
@@ -530,7 +530,7 @@ static float vol_shadow(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float
   if (!VC_HAS_SHADOWS(g->p)) return 1.0f;
   if (VC_MODE_OF(g->p) == VC_MODE_ISOSURFACE) {
     float t;
-    return vol_find_iso(g VC_IMG, p, L, g->p->epsilon, light_distance, &t, 0) ? 0.0f : 1.0f;
+    return vol_find_iso(g VC_IMG, p, L, g->p->march.epsilon, light_distance, &t, 0) ? 0.0f : 1.0f;
   }
   return vol_shadow_transmittance(g VC_IMG, p, L, light_distance);
 }
@@ -538,8 +538,8 @@ static float vol_shadow(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float
 /* ka Ia c + sum S I (kd c (N.L) + spec) / d^2 over lights with N.L > 0; N faces V */
 static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, float3 pos, float3 N, float3 V) {
   vc_params p = g->p;
-  float3 out = p->ka * vload3(0, p->ambient) * c;
-  for (int i = 0; i < p->light_count; ++i) {
+  float3 out = p->material.ka * vload3(0, p->shade.ambient) * c;
+  for (int i = 0; i < p->shade.light_count; ++i) {
     const float4 geometry = g->lights[2 * i];
     const float3 intensity = g->lights[2 * i + 1].xyz;
     float3 L;
@@ -566,18 +566,18 @@ static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, fl
       const float n_dot_v = dot(N, V), v_dot_h = dot(V, H);
       spec = 0.0f;
       if (n_dot_h > 0.0f && v_dot_h > 0.0f) {
-        const float m2 = p->roughness * p->roughness;
+        const float m2 = p->material.roughness * p->material.roughness;
         const float one_minus = 1.0f - v_dot_h;
-        const float F = p->f0 + (1.0f - p->f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+        const float F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
         const float cos2 = n_dot_h * n_dot_h;
         const float D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
         const float G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
-        spec = p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f));
+        spec = p->material.ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f));
       }
     } else {
-      spec = p->ks * vol_specular_power(fmax(n_dot_h, 0.0f), p->shininess);
+      spec = p->material.ks * vol_specular_power(fmax(n_dot_h, 0.0f), p->material.shininess);
     }
-    out += (S * falloff) * intensity * (p->kd * n_dot_l * c + spec);
+    out += (S * falloff) * intensity * (p->material.kd * n_dot_l * c + spec);
   }
   return out;
 }
@@ -596,7 +596,7 @@ static float3 vol_shade(const vc_grid* g VC_IMG_PARAM, float3 c, float3 q, float
   const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> VC_BLOCK_SHIFT;
   if (g->uniform_blocks[b.x + g->blocks_x * (b.y + g->blocks_y * b.z)]) return c;
   const float3 grad = vol_gradient(g VC_IMG, q);
-  const float w = fmin(1.0f, length(grad) / g->p->gradient_threshold);
+  const float w = fmin(1.0f, length(grad) / g->p->shade.gradient_threshold);
   if (!(w > 0.0f)) return c;
   return mix(c, vol_local_illumination(g VC_IMG, c, pos, vol_facing_normal(grad, V), V), w);
 }
@@ -610,7 +610,7 @@ static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float
   if (!vol_intersect_box_from(o, d, g->box_lo, g->box_hi, t_start, &t0, &t1)) return 0;
   t1 = fmin(t1, t_max);
   if (!(t1 > t0)) return 0;
-  const float iso = g->p->iso_value, step = g->p->step;
+  const float iso = g->p->march.iso_value, step = g->p->march.step;
   const float3 q0 = vol_voxel_coord(g, o), dq = d * g->inv_spacing;
   float t_prev = t0, f_prev = vol_sample(g VC_IMG, q0 + t0 * dq);
   const ulong n = (ulong)ceil((t1 - t0) / step);
@@ -625,7 +625,7 @@ static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float
     ++count;
     if ((f_j >= iso) != (f_prev >= iso)) {
       float a = t_prev, fa = f_prev, b = t_j, fb = f_j;
-      for (int r = 0; r < g->p->iso_refinements; ++r) {
+      for (int r = 0; r < g->p->march.iso_refinements; ++r) {
         const float mid = 0.5f * (a + b), fm = vol_sample(g VC_IMG, q0 + mid * dq);
         if ((fm >= iso) == (fa >= iso)) {
           a = mid;
@@ -686,7 +686,7 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
   int top = 0;
   stack[top++] = vc_make_ray(origin, dir, 1.0f, t_min, 0);
   float3 colour = (float3)(0.0f);
-  const float3 c = vol_classify_points(g, p->iso_value).xyz;
+  const float3 c = vol_classify_points(g, p->march.iso_value).xyz;
   while (top > 0) {
     const vc_ray r = stack[--top];
     float t;
@@ -699,16 +699,16 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
     const float3 grad = vol_gradient(g VC_IMG, vol_voxel_coord(g, pos));
     const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
     colour += r.weight * vol_local_illumination(g VC_IMG, c, pos, N, V);
-    if (r.depth + 1 > p->max_depth) continue;
-    if (VC_HAS_REFLECT(p) && p->ks > 0.0f)
-      stack[top++] = vc_make_ray(pos, r.d - 2.0f * dot(r.d, N) * N, r.weight * p->ks, p->epsilon, r.depth + 1);
-    if (VC_HAS_REFRACT(p) && p->kt > 0.0f) {
+    if (r.depth + 1 > p->march.max_depth) continue;
+    if (VC_HAS_REFLECT(p) && p->material.ks > 0.0f)
+      stack[top++] = vc_make_ray(pos, r.d - 2.0f * dot(r.d, N) * N, r.weight * p->material.ks, p->march.epsilon, r.depth + 1);
+    if (VC_HAS_REFRACT(p) && p->material.kt > 0.0f) {
       /* Snell: eta = 1 / ior entering f > iso (the field grows along the ray), ior leaving */
-      const float eta = dot(grad, r.d) > 0.0f ? 1.0f / p->ior : p->ior;
+      const float eta = dot(grad, r.d) > 0.0f ? 1.0f / p->material.ior : p->material.ior;
       const float c1 = -dot(r.d, N);
       const float k = 1.0f - eta * eta * (1.0f - c1 * c1);
       if (k >= 0.0f)
-        stack[top++] = vc_make_ray(pos, normalize(eta * r.d + (eta * c1 - vc_sqrt(k)) * N), r.weight * p->kt, p->epsilon,
+        stack[top++] = vc_make_ray(pos, normalize(eta * r.d + (eta * c1 - vc_sqrt(k)) * N), r.weight * p->material.kt, p->march.epsilon,
                                    r.depth + 1);
     }
   }
@@ -754,9 +754,9 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
  * the flags again. */
 static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_dq, float3 q, float t_in, float j,
                             float inv_step, ulong k, float margin, int* empty) {
-  const int shift = g->p->skip_shift;
+  const int shift = g->p->skip.shift;
   const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> shift;
-  const int d = g->empty_blocks[b.x + g->p->skip_blocks_x * (b.y + g->p->skip_blocks_y * b.z)];
+  const int d = g->empty_blocks[b.x + g->p->skip.blocks_x * (b.y + g->p->skip.blocks_y * b.z)];
   *empty = d > 0 && d < VC_SKIP_RUN_BASE;
   const float side = (float)(1 << shift), reach = (float)(*empty ? d - 1 : max(d - VC_SKIP_RUN_BASE, 0)) * side;
   const float3 lo = convert_float3(b) * side - reach, hi = convert_float3(b) * side + side + reach;
@@ -789,11 +789,11 @@ static void vol_composite(vc_params p, float4 rgba, float3* C, float* T, float* 
  * crosses the plane through the box centre: origin A, parameter s = t - t_A, the eye at
  * s = -t_A */
 static void vol_camera_ray(vc_params p, int px, int py, float3* origin, float3* dir, float* t_a) {
-  const float sx = (2.0f * ((float)px + 0.5f) / (float)p->width - 1.0f) * p->aspect * p->half_height;
-  const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->height) * p->half_height;
-  const float3 anchor = vload3(0, p->anchor), u = vload3(0, p->cam_u), v = vload3(0, p->cam_v),
-               w = vload3(0, p->cam_w);
-  const float D = p->anchor_distance;
+  const float sx = (2.0f * ((float)px + 0.5f) / (float)p->camera.width - 1.0f) * p->camera.aspect * p->camera.half_height;
+  const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->camera.height) * p->camera.half_height;
+  const float3 anchor = vload3(0, p->camera.anchor), u = vload3(0, p->camera.u), v = vload3(0, p->camera.v),
+               w = vload3(0, p->camera.w);
+  const float D = p->camera.anchor_distance;
   const float3 offset = sx * u + sy * v;
   if (VC_IS_PERSPECTIVE(p)) {
     *origin = anchor + D * offset;
@@ -811,7 +811,7 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
   const int quadrature = VC_QUADRATURE_OF(p);
   return quadrature == VC_QUADRATURE_MIDPOINT ? 0.5f
          : quadrature == VC_QUADRATURE_LEFT   ? 0.0f
-                                              : vol_jitter((uint)px, (uint)py, (uint)p->width, p->seed);
+                                              : vol_jitter((uint)px, (uint)py, (uint)p->camera.width, p->march.seed);
 }
 
 /* The buffers every ray reads, as the kernels receive them */
@@ -849,22 +849,22 @@ static vc_grid vol_make_grid(vc_params p, __global const vc_voxel* data, __globa
   g.tf_colors = tf_colors;
   g.tf_full_step = tf_full_step;
   g.lights = lights;
-  g.nx = (vc_index)p->dims[0];
-  g.nxy = (vc_index)(p->dims[0] * p->dims[1]);
-  g.last_voxel = (vc_index)(p->dims[0] * p->dims[1] * p->dims[2] - 1);
-  g.q_max = (float3)((float)(p->dims[0] - 1), (float)(p->dims[1] - 1), (float)(p->dims[2] - 1));
+  g.nx = (vc_index)p->grid.dims[0];
+  g.nxy = (vc_index)(p->grid.dims[0] * p->grid.dims[1]);
+  g.last_voxel = (vc_index)(p->grid.dims[0] * p->grid.dims[1] * p->grid.dims[2] - 1);
+  g.q_max = (float3)((float)(p->grid.dims[0] - 1), (float)(p->grid.dims[1] - 1), (float)(p->grid.dims[2] - 1));
   g.cell_max = fmax(g.q_max - 1.0f, (float3)(0.0f));
-  g.grid_origin = vload3(0, p->grid_origin);
-  g.inv_spacing = 1.0f / vload3(0, p->grid_spacing);
-  g.box_lo = vload3(0, p->box_lo);
-  g.box_hi = vload3(0, p->box_hi);
-  g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->background) : (float3)(0.0f);
-  g.inv_unit = 1.0f / p->opacity_unit_distance;
-  g.label_min = p->label_min;
-  g.label_max = p->label_count - 1;
+  g.grid_origin = vload3(0, p->grid.origin);
+  g.inv_spacing = 1.0f / vload3(0, p->grid.spacing);
+  g.box_lo = vload3(0, p->grid.box_lo);
+  g.box_hi = vload3(0, p->grid.box_hi);
+  g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->march.background) : (float3)(0.0f);
+  g.inv_unit = 1.0f / p->transfer.opacity_unit_distance;
+  g.label_min = p->transfer.label_min;
+  g.label_max = p->transfer.label_count - 1;
   g.uniform_blocks = uniform_blocks;
   g.tf_log1m = tf_log1m;
-  g.log_shadow_stop = p->early_termination >= 1.0f ? -INFINITY : log1p(-p->early_termination);
+  g.log_shadow_stop = p->march.early_termination >= 1.0f ? -INFINITY : log1p(-p->march.early_termination);
   g.blocks_x = blocks_x;
   g.blocks_y = blocks_y;
   return g;
@@ -879,9 +879,9 @@ static void vol_skip_box(const vc_grid* g, float3 q0, float3 dq, float t_in, flo
   *k_end = full;
   *take_last = 1;
   if (!VC_HAS_SKIP(g->p)) return;
-  const float step = g->p->step, inv_step = 1.0f / step;
+  const float step = g->p->march.step, inv_step = 1.0f / step;
   float c0, c1;
-  if (vol_intersect_box_from(q0, dq, vload3(0, g->p->skip_lo), vload3(0, g->p->skip_hi), t_in, &c0, &c1)) {
+  if (vol_intersect_box_from(q0, dq, vload3(0, g->p->skip.lo), vload3(0, g->p->skip.hi), t_in, &c0, &c1)) {
     const float first = floor((c0 - t_in) * inv_step - j), last = floor((c1 - t_in) * inv_step - j) + 1.0f;
     *k_begin = first > 0.0f ? min((ulong)first, full) : 0;
     *k_end = last > 0.0f ? min((ulong)last + 1, full) : 0;
@@ -915,7 +915,7 @@ static vc_march vol_march_start(void) {
 /* The last segment of a composite ray, shorter than a step or a whole one (model section 4) */
 static void vol_last_segment(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float3 origin, float3 dir, float t_in,
                              float t_out, float j, ulong k, vc_march* m) {
-  const float step = g->p->step;
+  const float step = g->p->march.step;
   const float t_k = t_in + (float)k * step;
   const float d = fmin(step, t_out - t_k);
   if (!(d > 0.0f)) return;
@@ -942,7 +942,7 @@ static float vol_stop_transmittance(float early_termination) {
  * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start */
 static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_in, float t_out,
                                     ulong segments, vc_march* m) {
-  const float step = g->p->step, t_stop = vol_stop_transmittance(g->p->early_termination);
+  const float step = g->p->march.step, t_stop = vol_stop_transmittance(g->p->march.early_termination);
   float front = vol_sample(g VC_IMG, q0 + t_in * dq);
   ++m->samples;
   for (ulong k = 0; k < segments; ++k) {
@@ -969,7 +969,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   vc_march m = vol_march_start();
   const float3 q0 = vol_voxel_coord(g, origin);
   const float3 dq = dir * g->inv_spacing;
-  const float step = p->step;
+  const float step = p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
   if (VC_IS_PREINTEGRATED(p)) {
     vol_march_preintegrated(g VC_IMG, q0, dq, t_in, t_out, segments, &m);
@@ -977,7 +977,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   }
   const ulong full = segments > 0 ? segments - 1 : 0;
   const float3 V = -dir;
-  const float t_stop = vol_stop_transmittance(p->early_termination);  /* stop once T <= 1 - early_termination */
+  const float t_stop = vol_stop_transmittance(p->march.early_termination);  /* stop once T <= 1 - early_termination */
   float watch = fmax(0.5f, t_stop);
   ulong k, k_end;
   int take_last;
@@ -1022,7 +1022,7 @@ static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin,
   const int mode = VC_MODE_OF(g->p);
   const float3 q0 = vol_voxel_coord(g, origin);
   const float3 dq = dir * g->inv_spacing;
-  const float step = g->p->step;
+  const float step = g->p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
   const int is_mip = mode == VC_MODE_MIP;
   float best = 0.0f, sum = 0.0f;
@@ -1066,7 +1066,7 @@ static void vol_write_pixel(const vc_grid* g, int px, int py, const vc_march* m,
                             __global float* depth_image, __global uint* sample_counts) {
   float4 out = (float4)(m->C, 1.0f - m->T);
   if (VC_HAS_BACKGROUND(g->p)) out = (float4)(m->C + m->T * g->background, 1.0f);
-  const size_t pixel = (size_t)py * (size_t)g->p->width + (size_t)px;
+  const size_t pixel = (size_t)py * (size_t)g->p->camera.width + (size_t)px;
   image[pixel] = out;
   depth_image[pixel] = m->depth + t_a;
   sample_counts[pixel] = m->samples;
@@ -1200,16 +1200,16 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
   }
   const float8 x = VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear8(g, qx, qy, qz) : vol_sample_nearest8(g, qx, qy, qz);
   /* vol_table_coordinate: clamp to [0, N - 1] with NaN to 0, the cell, the fraction */
-  const int n = g->p->table_size;
+  const int n = g->p->table.size;
   const float top = (float)(n - 1);
-  float8 q = (x - g->p->table_lo) * g->p->table_scale;
+  float8 q = (x - g->p->table.lo) * g->p->table.scale;
   q = select((float8)(0.0f), q, q > 0.0f);
   q = select((float8)(top), q, q < top);
   const int8 i = min(convert_int8(q), n - 2);
   *rows = i;
   /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
    * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md) */
-  if (!any(active & (q >= g->p->table_visible_lo) & (q < g->p->table_visible_hi))) {
+  if (!any(active & (q >= g->p->table.visible_lo) & (q < g->p->table.visible_hi))) {
     *r = *gg = *b = *a = (float8)(0.0f);
     return;
   }
@@ -1251,7 +1251,7 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
     const float4 v011 = vload_half4(i + iy + iz, d), v111 = vload_half4(i + ix + iy + iz, d);
     const float4 a = mix(mix(v000, v100, fxs[l]), mix(v010, v110, fxs[l]), fys[l]);
     const float4 b = mix(mix(v001, v101, fxs[l]), mix(v011, v111, fxs[l]), fys[l]);
-    const float3 grad = mix(a, b, fzs[l]).xyz * p->gradient_unscale * g->inv_spacing;
+    const float3 grad = mix(a, b, fzs[l]).xyz * p->shade.gradient_unscale * g->inv_spacing;
     gxs[l] = grad.x, gys[l] = grad.y, gzs[l] = grad.z;
     uniform[l] = g->uniform_blocks[bs[l]];
   }
@@ -1260,7 +1260,7 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   const float8 gx = select((float8)(0.0f), vload8(0, gxs), use), gy = select((float8)(0.0f), vload8(0, gys), use),
                gz = select((float8)(0.0f), vload8(0, gzs), use);
   const float8 len = sqrt(gx * gx + gy * gy + gz * gz);
-  const float8 w = fmin(1.0f, len / p->gradient_threshold);
+  const float8 w = fmin(1.0f, len / p->shade.gradient_threshold);
   const int8 lit = take & (w > 0.0f);
   if (!any(lit)) return;
   /* N = -g / |g|, flipped to face V */
@@ -1268,9 +1268,9 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   float8 nx = -gx * inv, ny = -gy * inv, nz = -gz * inv;
   const float8 flip = select((float8)(1.0f), (float8)(-1.0f), nx * vx + ny * vy + nz * vz < 0.0f);
   nx *= flip, ny *= flip, nz *= flip;
-  const float3 ambient = p->ka * vload3(0, p->ambient);
+  const float3 ambient = p->material.ka * vload3(0, p->shade.ambient);
   float8 outr = ambient.x * *cr, outg = ambient.y * *cg, outb = ambient.z * *cb;
-  for (int i = 0; i < p->light_count; ++i) {
+  for (int i = 0; i < p->shade.light_count; ++i) {
     const float4 geometry = g->lights[2 * i];
     const float3 intensity = g->lights[2 * i + 1].xyz;
     float8 lx, ly, lz, falloff;
@@ -1293,18 +1293,18 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
     float8 spec;
     if (VC_IS_COOK_TORRANCE(p)) {
       const float8 n_dot_v = nx * vx + ny * vy + nz * vz, v_dot_h = vx * hx + vy * hy + vz * hz;
-      const float m2 = p->roughness * p->roughness;
+      const float m2 = p->material.roughness * p->material.roughness;
       const float8 one_minus = 1.0f - v_dot_h;
-      const float8 F = p->f0 + (1.0f - p->f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+      const float8 F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
       const float8 cos2 = n_dot_h * n_dot_h;
       const float8 D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
       const float8 G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
-      spec = select((float8)(0.0f), p->ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),
+      spec = select((float8)(0.0f), p->material.ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),
                     (n_dot_h > 0.0f) & (v_dot_h > 0.0f));
     } else {
-      spec = p->ks * vol_specular_power8(fmax(n_dot_h, 0.0f), p->shininess);
+      spec = p->material.ks * vol_specular_power8(fmax(n_dot_h, 0.0f), p->material.shininess);
     }
-    const float8 kd_nl = p->kd * n_dot_l;
+    const float8 kd_nl = p->material.kd * n_dot_l;
     outr = select(outr, outr + falloff * intensity.x * (kd_nl * *cr + spec), on);
     outg = select(outg, outg + falloff * intensity.y * (kd_nl * *cg + spec), on);
     outb = select(outb, outb + falloff * intensity.z * (kd_nl * *cb + spec), on);
@@ -1318,11 +1318,11 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
  * distance of its block (a gather of the flags), and the last sample in the block or cube */
 static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z, float8 dqx, float8 dqy, float8 dqz,
                             float8 qx, float8 qy, float8 qz, float8 t_in, float8 j, int8 k, float margin, int8* empty) {
-  const int shift = g->p->skip_shift;
+  const int shift = g->p->skip.shift;
   const int8 bx = convert_int8(vc_clamp8(qx, g->q_max.x)) >> shift;
   const int8 by = convert_int8(vc_clamp8(qy, g->q_max.y)) >> shift;
   const int8 bz = convert_int8(vc_clamp8(qz, g->q_max.z)) >> shift;
-  const int8 i = bx + g->p->skip_blocks_x * (by + g->p->skip_blocks_y * bz);
+  const int8 i = bx + g->p->skip.blocks_x * (by + g->p->skip.blocks_y * bz);
   __global const uchar* f = g->empty_blocks;
   const int8 d = (int8)(f[i.s0], f[i.s1], f[i.s2], f[i.s3], f[i.s4], f[i.s5], f[i.s6], f[i.s7]);
   *empty = (d > 0) & (d < VC_SKIP_RUN_BASE);
@@ -1336,7 +1336,7 @@ static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z
   const float8 tz = select((select(loz + margin, hiz - margin, dqz > 0.0f) - q0z) * (1.0f / dqz), (float8)(INFINITY), dqz == 0.0f);
   const float8 t_xy = select(ty, tx, tx < ty), t_exit = select(tz, t_xy, t_xy < tz);
   /* floor, as truncation: a negative or NaN x gives last <= 0 <= k, as floor did */
-  const int8 last = convert_int8_sat((t_exit - t_in) * (1.0f / g->p->step) - j);
+  const int8 last = convert_int8_sat((t_exit - t_in) * (1.0f / g->p->march.step) - j);
   return select(k, last, last > k);
 }
 
@@ -1369,16 +1369,16 @@ static void vol_intersect_box8(float8 ox, float8 oy, float8 oz, float8 dx, float
  * the box chord, the samples and vol_skip_box's range of full steps */
 static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, int py, vc_packet* pk) {
   vc_params p = g->p;
-  const float step = p->step;
+  const float step = p->march.step;
   const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
   const int8 px = tile_x0 + tx0 + lane;
   /* vol_camera_ray */
-  const float8 sx = (2.0f * (convert_float8(min(px, p->width - 1)) + 0.5f) / (float)p->width - 1.0f) * p->aspect *
-                    p->half_height;
-  const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->height) * p->half_height;
-  const float3 anchor = vload3(0, p->anchor), u = vload3(0, p->cam_u), v = vload3(0, p->cam_v),
-               w = vload3(0, p->cam_w);
-  const float D = p->anchor_distance;
+  const float8 sx = (2.0f * (convert_float8(min(px, p->camera.width - 1)) + 0.5f) / (float)p->camera.width - 1.0f) * p->camera.aspect *
+                    p->camera.half_height;
+  const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->camera.height) * p->camera.half_height;
+  const float3 anchor = vload3(0, p->camera.anchor), u = vload3(0, p->camera.u), v = vload3(0, p->camera.v),
+               w = vload3(0, p->camera.w);
+  const float D = p->camera.anchor_distance;
   const float8 offx = sx * u.x + sy * v.x, offy = sx * u.y + sy * v.y, offz = sx * u.z + sy * v.z;
   float8 ox, oy, oz, dx, dy, dz, t_a;
   if (VC_IS_PERSPECTIVE(p)) {
@@ -1407,7 +1407,7 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   float8 j;
   if (VC_QUADRATURE_OF(p) == VC_QUADRATURE_JITTERED) {
     /* vol_jitter */
-    uint8 x = (convert_uint8(px) + (uint)p->width * (uint)py) ^ (p->seed * 0x9E3779B9u);
+    uint8 x = (convert_uint8(px) + (uint)p->camera.width * (uint)py) ^ (p->march.seed * 0x9E3779B9u);
     x ^= x >> 16;
     x *= 0x7feb352du;
     x ^= x >> 15;
@@ -1423,7 +1423,7 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   int8 k_begin = (int8)(0), k_end = full, take_last = live & (segments > 0);
   if (VC_HAS_SKIP(p)) {
     float8 c0, c1;
-    vol_intersect_box8(q0x, q0y, q0z, dqx, dqy, dqz, vload3(0, p->skip_lo), vload3(0, p->skip_hi), t_in, &c0, &c1);
+    vol_intersect_box8(q0x, q0y, q0z, dqx, dqy, dqz, vload3(0, p->skip.lo), vload3(0, p->skip.hi), t_in, &c0, &c1);
     const int8 hit = c1 > c0;
     const float inv_step = 1.0f / step;
     const float8 first = floor((c0 - t_in) * inv_step - j), last = floor((c1 - t_in) * inv_step - j) + 1.0f;
@@ -1447,7 +1447,7 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
  * its end), where it is tested again */
 static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, float skip_margin, int8* k, int8* kc,
                             int8* active) {
-  const float step = g->p->step;
+  const float step = g->p->march.step;
   const float8 vq0x = vload8(0, pk->q0x), vq0y = vload8(0, pk->q0y), vq0z = vload8(0, pk->q0z);
   const float8 vdqx = vload8(0, pk->dqx), vdqy = vload8(0, pk->dqy), vdqz = vload8(0, pk->dqz);
   const float8 vtin = vload8(0, pk->tin), vj = vload8(0, pk->js);
@@ -1507,7 +1507,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   if (tx0 >= tile_w || ty >= tile_h) return;
   const int py = tile_y0 + ty;
   const vc_grid g = vol_make_grid(VC_GRID_ARGS);
-  const float step = p->step, t_stop = vol_stop_transmittance(p->early_termination);
+  const float step = p->march.step, t_stop = vol_stop_transmittance(p->march.early_termination);
   vc_packet pk;
   vol_packet_rays(&g, tile_x0, tx0, tile_w, py, &pk);
   const float8 vq0x = vload8(0, pk.q0x), vq0y = vload8(0, pk.q0y), vq0z = vload8(0, pk.q0z);

@@ -59,87 +59,127 @@ typedef float vc_f32;
 #define VC_DTYPE_FLOAT32 3
 #define VC_DTYPE_HALF 4     /* IEEE binary16, read with vload_half (storage half) */
 
-typedef struct VcRenderParams {
+/* The parameter block in one small struct per concept, each read by the kernel's code for
+ * that concept (p->grid.dims, p->march.step, p->material.ks, ...); positions are box-centred:
+ * world minus the box centre (docs/model.md section 2, anchoring) */
+typedef struct VcGridParams {
   vc_u64 dims[4];              /* nx, ny, nz, unused */
-  vc_f32 anchor[4];            /* c' = eye - D w: rays are anchored on the plane through the
-                                  box centre (docs/model.md section 2, anchoring); like every
-                                  position here it is box-centred: world minus the box centre */
-  vc_f32 cam_u[4];             /* image right */
-  vc_f32 cam_v[4];             /* image up */
-  vc_f32 cam_w[4];             /* towards the eye */
-  vc_f32 box_lo[4];            /* the volume box, world */
+  vc_f32 box_lo[4];            /* the volume box */
   vc_f32 box_hi[4];
-  vc_f32 grid_origin[4];       /* voxel (0,0,0), world */
-  vc_f32 grid_spacing[4];      /* world units per voxel */
-  vc_f32 background[4];        /* r, g, b, unused */
-  vc_f32 ambient[4];           /* Ia: r, g, b, unused */
-  vc_f32 skip_lo[4];           /* skipping: the box of the non-transparent blocks, voxel coordinates, */
-  vc_f32 skip_hi[4];           /* widened by the rounding margin (lo > hi: every block transparent) */
+  vc_f32 origin[4];            /* voxel (0,0,0) */
+  vc_f32 spacing[4];           /* world units per voxel */
+  vc_i32 interpolation;        /* VC_INTERPOLATION_* */
+  vc_f32 image_scale;          /* sampler image: value = read_imagef(...).x * image_scale */
+} VcGridParams;
+
+typedef struct VcCameraParams {
+  vc_f32 anchor[4];            /* c' = eye - D w: rays are anchored on the plane through the box centre */
+  vc_f32 u[4];                 /* image right */
+  vc_f32 v[4];                 /* image up */
+  vc_f32 w[4];                 /* towards the eye */
   vc_f32 aspect;               /* width / height */
   vc_f32 half_height;          /* orthographic: view_height / 2; perspective: tan(fov_y / 2) */
-  vc_f32 step;                 /* world units */
-  vc_f32 early_termination;    /* stop once 1 - T >= this */
-  vc_f32 opacity_unit_distance;
+  vc_f32 anchor_distance;      /* D = (eye - box centre) . w, signed */
   vc_i32 width;                /* image size, pixels */
   vc_i32 height;
   vc_i32 projection;           /* VC_PROJECTION_* */
-  vc_i32 interpolation;        /* VC_INTERPOLATION_* */
-  vc_i32 transfer_kind;        /* VC_TRANSFER_* */
+} VcCameraParams;
+
+typedef struct VcMarchParams {
+  vc_f32 background[4];        /* r, g, b, unused */
+  vc_f32 step;                 /* world units */
+  vc_f32 early_termination;    /* stop once 1 - T >= this */
+  vc_f32 epsilon;              /* start offset of secondary and shadow rays, world units */
+  vc_f32 iso_value;
+  vc_i32 mode;                 /* VC_MODE_* */
+  vc_i32 quadrature;           /* VC_QUADRATURE_* */
+  vc_u32 seed;                 /* jittered quadrature */
+  vc_i32 optical_depth;        /* 1: accumulate Kahan-summed optical depth, 0: the product */
   vc_i32 has_background;       /* 0 or 1 */
+  vc_i32 iso_refinements;
+  vc_i32 max_depth;            /* [0, VC_MAX_DEPTH_LIMIT] */
+} VcMarchParams;
+
+typedef struct VcTransferParams {
+  vc_f32 opacity_unit_distance;
+  vc_i32 kind;                 /* VC_TRANSFER_* */
   vc_i32 point_count;          /* control points in tf_values / tf_colors */
   vc_i32 label_min;            /* labels: tf_colors[v - label_min] */
   vc_i32 label_count;
-  vc_i32 mode;                 /* VC_MODE_* */
+  vc_i32 preintegrated;        /* 1: pre-integrated classification from the table */
+} VcTransferParams;
+
+typedef struct VcTableParams {  /* tabulated control points (model 5(d)) */
+  vc_i32 size;                 /* N nodes; 0 exact evaluation */
+  vc_f32 lo;                   /* node 0's value */
+  vc_f32 scale;                /* (N - 1) / (x_hi - x_lo): node coordinate per value unit */
+  vc_f32 visible_lo;           /* node coordinates q < this or >= visible_hi read two nodes */
+  vc_f32 visible_hi;           /* of alpha 0: the sample is transparent, its rows need not be read */
+} VcTableParams;
+
+typedef struct VcPreintParams { /* pre-integration table */
+  vc_i32 size;                 /* N x N entries */
+  vc_f32 lo;                   /* the table's value range [lo, lo + (N - 1) / scale] */
+  vc_f32 scale;                /* (N - 1) / (hi - lo) */
+} VcPreintParams;
+
+typedef struct VcShadeParams {
+  vc_f32 ambient[4];           /* Ia: r, g, b, unused */
   vc_i32 shading;              /* 0 or 1 */
   vc_i32 shadows;              /* 0 or 1 */
   vc_i32 light_count;          /* lights in the lights buffer (2 float4 each) */
   vc_i32 specular_model;       /* VC_MODEL_* */
-  vc_i32 iso_refinements;
-  vc_i32 max_depth;            /* [0, VC_MAX_DEPTH_LIMIT] */
-  vc_f32 iso_value;
   vc_f32 gradient_threshold;   /* value units per world unit */
   vc_f32 shadow_step;          /* world units */
-  vc_f32 ka, kd, ks, kt;       /* material */
+  vc_i32 precomputed_gradients; /* 1: the shading gradient from the precomputed differences (model 7) */
+  vc_f32 gradient_unscale;     /* 1 / (2 s): gradient = trilinear(s D) gradient_unscale / spacing */
+} VcShadeParams;
+
+typedef struct VcMaterialParams {
+  vc_f32 ka, kd, ks, kt;
   vc_f32 roughness;            /* Beckmann m */
   vc_f32 f0;                   /* Schlick F0 */
   vc_f32 shininess;            /* Blinn-Phong exponent */
   vc_f32 ior;                  /* index of refraction of the region f > iso_value */
-  vc_f32 epsilon;              /* start offset of secondary and shadow rays, world units */
-  vc_f32 anchor_distance;      /* D = (eye - box centre) . w, signed */
-  vc_i32 quadrature;           /* VC_QUADRATURE_* */
-  vc_u32 seed;                 /* jittered quadrature */
-  vc_i32 optical_depth;        /* 1: accumulate Kahan-summed optical depth, 0: the product */
-  vc_i32 preintegrated;        /* 1: pre-integrated classification from the table */
-  vc_f32 image_scale;          /* sampler image: value = read_imagef(...).x * image_scale */
-  vc_i32 preint_size;          /* pre-integration table: N x N entries */
-  vc_f32 preint_lo;            /* the table's value range [lo, lo + (N - 1) / preint_scale] */
-  vc_f32 preint_scale;         /* (N - 1) / (hi - lo) */
-  vc_i32 skip_shift;           /* empty-space skipping: log2 of the block side; -1 off */
-  vc_i32 skip_blocks_x;        /* blocks per axis of the empty-block flags */
-  vc_i32 skip_blocks_y;
-  vc_i32 skip_in_ray;          /* 1: also skip transparent blocks along the ray (else the box only) */
-  vc_i32 table_size;           /* tabulated control points (model 5(d)): N nodes; 0 exact evaluation */
-  vc_f32 table_lo;             /* node 0's value */
-  vc_f32 table_scale;          /* (N - 1) / (x_hi - x_lo): node coordinate per value unit */
-  vc_f32 table_visible_lo;     /* node coordinates q < this or >= table_visible_hi read two nodes */
-  vc_f32 table_visible_hi;     /* of alpha 0: the sample is transparent, its rows need not be read */
-  vc_i32 precomputed_gradients; /* 1: the shading gradient from the precomputed differences (model 7) */
-  vc_f32 gradient_unscale;     /* 1 / (2 s): gradient = trilinear(s D) gradient_unscale / spacing */
-  vc_i32 params_pad;           /* unused */
+} VcMaterialParams;
+
+typedef struct VcSkipParams {  /* empty-space skipping (model section 6) */
+  vc_f32 lo[4];                /* the box of the non-transparent blocks, voxel coordinates, */
+  vc_f32 hi[4];                /* widened by the rounding margin (lo > hi: every block transparent) */
+  vc_i32 shift;                /* log2 of the block side; -1 off */
+  vc_i32 blocks_x;             /* blocks per axis of the empty-block flags */
+  vc_i32 blocks_y;
+  vc_i32 in_ray;               /* 1: also skip transparent blocks along the ray (else the box only) */
+} VcSkipParams;
+
+typedef struct VcRenderParams {
+  VcGridParams grid;           /* first: its 64-bit dims set the alignment */
+  VcCameraParams camera;
+  VcMarchParams march;
+  VcTransferParams transfer;
+  VcTableParams table;
+  VcPreintParams preint;
+  VcShadeParams shade;
+  VcMaterialParams material;
+  VcSkipParams skip;
+  vc_i32 pad;                  /* unused: the size a multiple of 8 */
 } VcRenderParams;
 
 /* X(member) for every member, in order: the layout test walks this list on both sides. */
-#define VC_RENDER_PARAMS_MEMBERS(X)                                                        \
-  X(dims) X(anchor) X(cam_u) X(cam_v) X(cam_w) X(box_lo) X(box_hi) X(grid_origin)             \
-  X(grid_spacing) X(background) X(ambient) X(skip_lo) X(skip_hi) X(aspect) X(half_height) X(step) X(early_termination)      \
-  X(opacity_unit_distance) X(width) X(height) X(projection) X(interpolation)               \
-  X(transfer_kind) X(has_background) X(point_count) X(label_min) X(label_count) X(mode)    \
-  X(shading) X(shadows) X(light_count) X(specular_model) X(iso_refinements) X(max_depth)   \
-  X(iso_value) X(gradient_threshold) X(shadow_step) X(ka) X(kd) X(ks) X(kt) X(roughness)   \
-  X(f0) X(shininess) X(ior) X(epsilon) X(anchor_distance) \
-  X(quadrature) X(seed) X(optical_depth) X(preintegrated) X(image_scale) X(preint_size) \
-  X(preint_lo) X(preint_scale) X(skip_shift) X(skip_blocks_x) X(skip_blocks_y) X(skip_in_ray) \
-  X(table_size) X(table_lo) X(table_scale) X(table_visible_lo) X(table_visible_hi) X(precomputed_gradients) X(gradient_unscale) \
-  X(params_pad)
+#define VC_RENDER_PARAMS_MEMBERS(X)                                                                  \
+  X(grid.dims) X(grid.box_lo) X(grid.box_hi) X(grid.origin) X(grid.spacing) X(grid.interpolation)     \
+  X(grid.image_scale) X(camera.anchor) X(camera.u) X(camera.v) X(camera.w) X(camera.aspect)           \
+  X(camera.half_height) X(camera.anchor_distance) X(camera.width) X(camera.height)                    \
+  X(camera.projection) X(march.background) X(march.step) X(march.early_termination) X(march.epsilon)  \
+  X(march.iso_value) X(march.mode) X(march.quadrature) X(march.seed) X(march.optical_depth)           \
+  X(march.has_background) X(march.iso_refinements) X(march.max_depth) X(transfer.opacity_unit_distance) \
+  X(transfer.kind) X(transfer.point_count) X(transfer.label_min) X(transfer.label_count)              \
+  X(transfer.preintegrated) X(table.size) X(table.lo) X(table.scale) X(table.visible_lo)              \
+  X(table.visible_hi) X(preint.size) X(preint.lo) X(preint.scale) X(shade.ambient) X(shade.shading)    \
+  X(shade.shadows) X(shade.light_count) X(shade.specular_model) X(shade.gradient_threshold)           \
+  X(shade.shadow_step) X(shade.precomputed_gradients) X(shade.gradient_unscale) X(material.ka)        \
+  X(material.kd) X(material.ks) X(material.kt) X(material.roughness) X(material.f0)                  \
+  X(material.shininess) X(material.ior) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
+  X(skip.blocks_y) X(skip.in_ray) X(pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

@@ -45,86 +45,86 @@ VcRenderParams make_params(const Scene& s) {
   VcRenderParams p;
   std::memset(&p, 0, sizeof p);
   const Volume& v = *s.volume;
-  for (int a = 0; a < 3; ++a) p.dims[a] = v.dims()[std::size_t(a)];
+  for (int a = 0; a < 3; ++a) p.grid.dims[a] = v.dims()[std::size_t(a)];
   const Camera& c = s.camera;
   // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
   // in double, then rounded to float; the anchor plane through b without cancellation
   const Vec3d b = v.box_centre();
   const double along = dot(c.center - b, c.w());
-  p.anchor_distance = vc_f32(length(c.eye - c.center) + along);
-  put4(p.anchor, (c.center - b) - along * c.w());
-  put4(p.cam_u, c.u());
-  put4(p.cam_v, c.v());
-  put4(p.cam_w, c.w());
-  put4(p.box_lo, v.box_lo() - b);
-  put4(p.box_hi, v.box_hi() - b);
-  put4(p.grid_origin, v.origin() - b);
-  put4(p.grid_spacing, v.spacing());
-  put4(p.background, s.render.background.value_or(Vec3d(0, 0, 0)));
-  p.aspect = vc_f32(double(c.width) / double(c.height));
-  p.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
+  p.camera.anchor_distance = vc_f32(length(c.eye - c.center) + along);
+  put4(p.camera.anchor, (c.center - b) - along * c.w());
+  put4(p.camera.u, c.u());
+  put4(p.camera.v, c.v());
+  put4(p.camera.w, c.w());
+  put4(p.grid.box_lo, v.box_lo() - b);
+  put4(p.grid.box_hi, v.box_hi() - b);
+  put4(p.grid.origin, v.origin() - b);
+  put4(p.grid.spacing, v.spacing());
+  put4(p.march.background, s.render.background.value_or(Vec3d(0, 0, 0)));
+  p.camera.aspect = vc_f32(double(c.width) / double(c.height));
+  p.camera.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
                                                                   : std::tan(c.fov_y * 3.14159265358979323846 / 360));
-  p.step = vc_f32(s.render.step);
-  p.early_termination = vc_f32(s.render.early_termination);
-  p.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
-  p.width = c.width;
-  p.height = c.height;
-  p.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
+  p.march.step = vc_f32(s.render.step);
+  p.march.early_termination = vc_f32(s.render.early_termination);
+  p.transfer.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
+  p.camera.width = c.width;
+  p.camera.height = c.height;
+  p.camera.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
   switch (s.render.interpolation) {
-    case Interpolation::nearest: p.interpolation = VC_INTERPOLATION_NEAREST; break;
-    case Interpolation::trilinear: p.interpolation = VC_INTERPOLATION_TRILINEAR; break;
-    case Interpolation::catmull_rom: p.interpolation = VC_INTERPOLATION_CATMULL_ROM; break;
-    case Interpolation::bspline: p.interpolation = VC_INTERPOLATION_BSPLINE; break;
+    case Interpolation::nearest: p.grid.interpolation = VC_INTERPOLATION_NEAREST; break;
+    case Interpolation::trilinear: p.grid.interpolation = VC_INTERPOLATION_TRILINEAR; break;
+    case Interpolation::catmull_rom: p.grid.interpolation = VC_INTERPOLATION_CATMULL_ROM; break;
+    case Interpolation::bspline: p.grid.interpolation = VC_INTERPOLATION_BSPLINE; break;
   }
   const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
-  p.transfer_kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
-  p.has_background = s.render.background ? 1 : 0;
-  p.point_count = labels ? 0 : int(s.transfer.points().size());
+  p.transfer.kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
+  p.march.has_background = s.render.background ? 1 : 0;
+  p.transfer.point_count = labels ? 0 : int(s.transfer.points().size());
   if (labels) {
     const auto [lo, hi] = type_limits(v.type());
-    p.label_min = int(lo);
-    p.label_count = int(hi - lo + 1);
+    p.transfer.label_min = int(lo);
+    p.transfer.label_count = int(hi - lo + 1);
   }
   // Modes, shading and the material (docs/model.md sections 7 to 9)
   const RenderSettings& r = s.render;
   switch (r.mode) {
-    case RenderMode::composite: p.mode = VC_MODE_COMPOSITE; break;
-    case RenderMode::isosurface: p.mode = VC_MODE_ISOSURFACE; break;
-    case RenderMode::mip: p.mode = VC_MODE_MIP; break;
-    case RenderMode::minip: p.mode = VC_MODE_MINIP; break;
-    case RenderMode::average: p.mode = VC_MODE_AVERAGE; break;
+    case RenderMode::composite: p.march.mode = VC_MODE_COMPOSITE; break;
+    case RenderMode::isosurface: p.march.mode = VC_MODE_ISOSURFACE; break;
+    case RenderMode::mip: p.march.mode = VC_MODE_MIP; break;
+    case RenderMode::minip: p.march.mode = VC_MODE_MINIP; break;
+    case RenderMode::average: p.march.mode = VC_MODE_AVERAGE; break;
   }
   // The isosurface mode always shades its hits; composite only when the scene asks
-  p.shading = r.mode == RenderMode::isosurface || (r.mode == RenderMode::composite && s.shading_enabled()) ? 1 : 0;
-  p.shadows = r.shadows && p.shading ? 1 : 0;
-  p.light_count = p.shading ? int(s.lights.size()) : 0;
+  p.shade.shading = r.mode == RenderMode::isosurface || (r.mode == RenderMode::composite && s.shading_enabled()) ? 1 : 0;
+  p.shade.shadows = r.shadows && p.shade.shading ? 1 : 0;
+  p.shade.light_count = p.shade.shading ? int(s.lights.size()) : 0;
   const Material& m = s.material;
-  p.specular_model = m.model == SpecularModel::cook_torrance ? VC_MODEL_COOK_TORRANCE : VC_MODEL_BLINN_PHONG;
-  p.iso_refinements = r.iso_refinements;
-  p.max_depth = r.max_depth;
-  p.iso_value = vc_f32(r.iso_value);
-  p.gradient_threshold = vc_f32(s.gradient_threshold());
-  p.shadow_step = vc_f32(s.shadow_step());
-  p.ka = vc_f32(m.ka);
-  p.kd = vc_f32(m.kd);
-  p.ks = vc_f32(m.ks);
-  p.kt = vc_f32(m.kt);
-  p.roughness = vc_f32(m.roughness);
-  p.f0 = vc_f32(m.fresnel_f0());
-  p.shininess = vc_f32(m.shininess);
-  p.ior = vc_f32(m.refraction_index());
+  p.shade.specular_model = m.model == SpecularModel::cook_torrance ? VC_MODEL_COOK_TORRANCE : VC_MODEL_BLINN_PHONG;
+  p.march.iso_refinements = r.iso_refinements;
+  p.march.max_depth = r.max_depth;
+  p.march.iso_value = vc_f32(r.iso_value);
+  p.shade.gradient_threshold = vc_f32(s.gradient_threshold());
+  p.shade.shadow_step = vc_f32(s.shadow_step());
+  p.material.ka = vc_f32(m.ka);
+  p.material.kd = vc_f32(m.kd);
+  p.material.ks = vc_f32(m.ks);
+  p.material.kt = vc_f32(m.kt);
+  p.material.roughness = vc_f32(m.roughness);
+  p.material.f0 = vc_f32(m.fresnel_f0());
+  p.material.shininess = vc_f32(m.shininess);
+  p.material.ior = vc_f32(m.refraction_index());
   const Vec3d sp = v.spacing();
-  p.epsilon = vc_f32(0.01 * std::min({sp.x, sp.y, sp.z}));
-  put4(p.ambient, s.ambient);
+  p.march.epsilon = vc_f32(0.01 * std::min({sp.x, sp.y, sp.z}));
+  put4(p.shade.ambient, s.ambient);
   switch (r.quadrature) {
-    case Quadrature::midpoint: p.quadrature = VC_QUADRATURE_MIDPOINT; break;
-    case Quadrature::left: p.quadrature = VC_QUADRATURE_LEFT; break;
-    case Quadrature::jittered: p.quadrature = VC_QUADRATURE_JITTERED; break;
+    case Quadrature::midpoint: p.march.quadrature = VC_QUADRATURE_MIDPOINT; break;
+    case Quadrature::left: p.march.quadrature = VC_QUADRATURE_LEFT; break;
+    case Quadrature::jittered: p.march.quadrature = VC_QUADRATURE_JITTERED; break;
   }
-  p.seed = r.seed;
-  p.optical_depth = r.accumulation == Accumulation::optical_depth ? 1 : 0;
-  p.preintegrated = r.classification == Classification::preintegrated ? 1 : 0;
-  p.image_scale = 1;
+  p.march.seed = r.seed;
+  p.march.optical_depth = r.accumulation == Accumulation::optical_depth ? 1 : 0;
+  p.transfer.preintegrated = r.classification == Classification::preintegrated ? 1 : 0;
+  p.grid.image_scale = 1;
   return p;
 }
 
@@ -145,46 +145,46 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
   std::string o = "-cl-std=CL1.2 -DVC_DTYPE=" + std::to_string(dtype);
   if (image) o += " -DVC_IMAGE=1";
   // Label fetches on the chord need no clamp while q's rounding stays far below half a voxel
-  if (std::max({p.dims[0], p.dims[1], p.dims[2]}) <= (std::uint64_t(1) << 22)) o += " -DVC_SHORT_AXES=1";
+  if (std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]}) <= (std::uint64_t(1) << 22)) o += " -DVC_SHORT_AXES=1";
   if (math == KernelMath::fast) o += " -cl-fast-relaxed-math";
   if (math == KernelMath::native) o += " -DVC_NATIVE_MATH=1";
   if (specialise) {
     // Labels are always sampled nearest, so interpolation is only a switch for points
-    const bool labels = p.transfer_kind == VC_TRANSFER_LABELS;
+    const bool labels = p.transfer.kind == VC_TRANSFER_LABELS;
     o += " -DVC_SPECIALISED=1";
-    o += " -DVC_PERSPECTIVE=" + std::to_string(p.projection == VC_PROJECTION_PERSPECTIVE ? 1 : 0);
-    o += " -DVC_TRILINEAR=" + std::to_string(!labels && p.interpolation == VC_INTERPOLATION_TRILINEAR ? 1 : 0);
+    o += " -DVC_PERSPECTIVE=" + std::to_string(p.camera.projection == VC_PROJECTION_PERSPECTIVE ? 1 : 0);
+    o += " -DVC_TRILINEAR=" + std::to_string(!labels && p.grid.interpolation == VC_INTERPOLATION_TRILINEAR ? 1 : 0);
     const int cubic = labels ? 0
-                      : p.interpolation == VC_INTERPOLATION_CATMULL_ROM ? 1
-                      : p.interpolation == VC_INTERPOLATION_BSPLINE     ? 2
+                      : p.grid.interpolation == VC_INTERPOLATION_CATMULL_ROM ? 1
+                      : p.grid.interpolation == VC_INTERPOLATION_BSPLINE     ? 2
                                                                         : 0;
     o += " -DVC_CUBIC=" + std::to_string(cubic);
-    o += " -DVC_PREINTEGRATED=" + std::to_string(p.preintegrated);
-    o += " -DVC_SKIP=" + std::to_string(p.skip_shift < 0 ? 0 : p.skip_in_ray ? 2 : 1);
+    o += " -DVC_PREINTEGRATED=" + std::to_string(p.transfer.preintegrated);
+    o += " -DVC_SKIP=" + std::to_string(p.skip.shift < 0 ? 0 : p.skip.in_ray ? 2 : 1);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
-    o += " -DVC_BACKGROUND=" + std::to_string(p.has_background);
-    o += " -DVC_MODE=" + std::to_string(p.mode);
-    o += " -DVC_SHADING=" + std::to_string(p.shading);
-    o += " -DVC_SHADOWS=" + std::to_string(p.shadows);
-    o += " -DVC_COOK_TORRANCE=" + std::to_string(p.specular_model == VC_MODEL_COOK_TORRANCE ? 1 : 0);
-    const bool iso = p.mode == VC_MODE_ISOSURFACE;
-    o += " -DVC_REFLECT=" + std::to_string(iso && p.ks > 0 && p.max_depth > 0 ? 1 : 0);
-    o += " -DVC_REFRACT=" + std::to_string(iso && p.kt > 0 && p.max_depth > 0 ? 1 : 0);
-    o += " -DVC_QUADRATURE=" + std::to_string(p.quadrature);
-    o += " -DVC_OPTICAL_DEPTH=" + std::to_string(p.optical_depth);
-    o += " -DVC_TABLE=" + std::to_string(p.table_size > 0 ? 1 : 0);
-    o += " -DVC_GRADIENTS=" + std::to_string(p.precomputed_gradients);
-    if (p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
+    o += " -DVC_BACKGROUND=" + std::to_string(p.march.has_background);
+    o += " -DVC_MODE=" + std::to_string(p.march.mode);
+    o += " -DVC_SHADING=" + std::to_string(p.shade.shading);
+    o += " -DVC_SHADOWS=" + std::to_string(p.shade.shadows);
+    o += " -DVC_COOK_TORRANCE=" + std::to_string(p.shade.specular_model == VC_MODEL_COOK_TORRANCE ? 1 : 0);
+    const bool iso = p.march.mode == VC_MODE_ISOSURFACE;
+    o += " -DVC_REFLECT=" + std::to_string(iso && p.material.ks > 0 && p.march.max_depth > 0 ? 1 : 0);
+    o += " -DVC_REFRACT=" + std::to_string(iso && p.material.kt > 0 && p.march.max_depth > 0 ? 1 : 0);
+    o += " -DVC_QUADRATURE=" + std::to_string(p.march.quadrature);
+    o += " -DVC_OPTICAL_DEPTH=" + std::to_string(p.march.optical_depth);
+    o += " -DVC_TABLE=" + std::to_string(p.table.size > 0 ? 1 : 0);
+    o += " -DVC_GRADIENTS=" + std::to_string(p.shade.precomputed_gradients);
+    if (p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
 }
 
 bool packets_cover(const VcRenderParams& p, bool image) {
-  const bool labels = p.transfer_kind == VC_TRANSFER_LABELS;
-  const bool sampled = labels || p.interpolation == VC_INTERPOLATION_NEAREST || p.interpolation == VC_INTERPOLATION_TRILINEAR;
-  const std::uint64_t longest = std::max({p.dims[0], p.dims[1], p.dims[2]});
-  return p.mode == VC_MODE_COMPOSITE && !p.preintegrated && (labels || p.table_size > 0) && sampled && !image &&
-         !p.optical_depth && p.dims[0] * p.dims[1] * p.dims[2] < (std::uint64_t(1) << 32) &&
+  const bool labels = p.transfer.kind == VC_TRANSFER_LABELS;
+  const bool sampled = labels || p.grid.interpolation == VC_INTERPOLATION_NEAREST || p.grid.interpolation == VC_INTERPOLATION_TRILINEAR;
+  const std::uint64_t longest = std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]});
+  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && (labels || p.table.size > 0) && sampled && !image &&
+         !p.march.optical_depth && p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32) &&
          longest <= (std::uint64_t(1) << 22);
 }
 

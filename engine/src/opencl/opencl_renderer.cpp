@@ -62,50 +62,50 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
   VcRenderParams& params = f.params;
   params = make_params(scene);
-  params.image_scale = volume_.image_scale();
+  params.grid.image_scale = volume_.image_scale();
   // Tabulated control points (model 5(d)) for composite rays with post-classification
-  if (!labels && scene.render.transfer_table > 0 && params.mode == VC_MODE_COMPOSITE && !params.preintegrated) {
+  if (!labels && scene.render.transfer_table > 0 && params.march.mode == VC_MODE_COMPOSITE && !params.transfer.preintegrated) {
     const auto [lo, hi] = sample_range(volume_.sample_range(), scene.render.interpolation == Interpolation::catmull_rom);
     f.table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
-    params.table_size = f.table->size;
-    params.table_lo = vc_f32(f.table->x_lo);
-    params.table_scale = vc_f32(f.table->scale);
+    params.table.size = f.table->size;
+    params.table.lo = vc_f32(f.table->x_lo);
+    params.table.scale = vc_f32(f.table->scale);
     // The transparent ends of the table as the kernel reads it: with m the first visible
     // node and M the last, a coordinate q < m - 1 blends nodes below m and q >= M + 1 nodes
     // above M (or, clamped to N - 1, node N - 1 at weight 1), all alpha 0
     const auto [first, last] = f.table->visible_nodes();
-    params.table_visible_lo = first < 0 ? 0.0f : vc_f32(first - 1);
-    params.table_visible_hi = first < 0 ? 0.0f : vc_f32(last + 1);
+    params.table.visible_lo = first < 0 ? 0.0f : vc_f32(first - 1);
+    params.table.visible_hi = first < 0 ? 0.0f : vc_f32(last + 1);
   }
   // Empty-space skipping: the blocks' transparency for this transfer function every frame
   f.skip = volume_.skipping().plan(scene, volume_.sampled(), f.table ? &*f.table : nullptr, options_.skip_along_rays);
-  params.skip_shift = f.skip.shift;
+  params.skip.shift = f.skip.shift;
   if (f.skip.shift >= 0) {
-    params.skip_blocks_x = f.skip.blocks_x;
-    params.skip_blocks_y = f.skip.blocks_y;
+    params.skip.blocks_x = f.skip.blocks_x;
+    params.skip.blocks_y = f.skip.blocks_y;
     for (int a = 0; a < 3; ++a) {
-      params.skip_lo[a] = vc_f32(f.skip.lo[a]);
-      params.skip_hi[a] = vc_f32(f.skip.hi[a]);
+      params.skip.lo[a] = vc_f32(f.skip.lo[a]);
+      params.skip.hi[a] = vc_f32(f.skip.hi[a]);
     }
-    params.skip_in_ray = f.skip.in_ray ? 1 : 0;
+    params.skip.in_ray = f.skip.in_ray ? 1 : 0;
   }
   // Precomputed gradients (model 7): made and uploaded once per upload
   if (uses_precomputed_gradients(scene)) {
     volume_.gradients(f.upload_bytes);
-    params.precomputed_gradients = 1;
-    params.gradient_unscale = vc_f32(volume_.gradient_unscale());
+    params.shade.precomputed_gradients = 1;
+    params.shade.gradient_unscale = vc_f32(volume_.gradient_unscale());
   }
   // Packets on CPU devices (GPUs keep one ray per work-item) where they shade in vector
   // lanes: unshaded, or shaded without shadow rays from precomputed gradients (elsewhere the
   // lanes shade one by one, slower than one ray per work-item on PoCL, docs/performance.md);
   // wherever covered when forced
-  const bool vector_shading = !params.shading || (!params.shadows && params.precomputed_gradients);
+  const bool vector_shading = !params.shade.shading || (!params.shade.shadows && params.shade.precomputed_gradients);
   f.packets = options_.packets != 0 && packets_cover(params, volume_.image()) &&
               (options_.packets > 0 || (device_->info.type == "cpu" && vector_shading));
   f.options = build_options(params, volume_.dtype(), volume_.image(), options_.specialise, scene.render.kernel_math) +
               (f.packets ? " -DVC_PACKETS=1" : "");
   f.built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, f.options);
-  f.need_blocks = params.mode == VC_MODE_COMPOSITE && params.shading;
+  f.need_blocks = params.march.mode == VC_MODE_COMPOSITE && params.shade.shading;
   preintegration(scene, params);
   return f;
 }
@@ -113,7 +113,7 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
 // Pre-integrated classification: the table for this transfer function and step (tens of
 // ms to build: kept while the transfer function, step and volume stay)
 void OpenClRenderer::preintegration(const Scene& scene, VcRenderParams& params) {
-  if (!params.preintegrated) return;
+  if (!params.transfer.preintegrated) return;
   const PreintegrationKey key = PreintegrationKey::of(scene, volume_.value_range());
   if (!(preint_.key && *preint_.key == key)) {
     const PreintegrationTable table =
@@ -126,9 +126,9 @@ void OpenClRenderer::preintegration(const Scene& scene, VcRenderParams& params) 
     preint_.lo = table.x_lo;
     preint_.scale = double(table.size - 1) / (table.x_hi - table.x_lo);
   }
-  params.preint_size = preint_.size;
-  params.preint_lo = vc_f32(preint_.lo);
-  params.preint_scale = vc_f32(preint_.scale);
+  params.preint.size = preint_.size;
+  params.preint.lo = vc_f32(preint_.lo);
+  params.preint.scale = vc_f32(preint_.scale);
 }
 
 namespace {
@@ -156,9 +156,9 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.counts = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
   b.empty = input_buffer(ctx, f.skip.flags);
   // (a one-element stand-in where a table is not used)
-  b.preint = f.params.preintegrated ? preint_.buffer : input_buffer(ctx, std::vector<float>(4, 0.0f));
+  b.preint = f.params.transfer.preintegrated ? preint_.buffer : input_buffer(ctx, std::vector<float>(4, 0.0f));
   b.blocks = f.need_blocks ? volume_.uniform_blocks() : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
-  b.gradients = f.params.precomputed_gradients ? volume_.gradient_buffer() : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
+  b.gradients = f.params.shade.precomputed_gradients ? volume_.gradient_buffer() : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
   b.params = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof f.params,
                         const_cast<VcRenderParams*>(&f.params));
   const Dims n = scene.volume->dims();

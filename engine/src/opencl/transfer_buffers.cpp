@@ -11,15 +11,15 @@ namespace volcast::ocl {
 
 KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table) {
   KernelTransfer t;
-  if (params.transfer_kind == VC_TRANSFER_LABELS) {
+  if (params.transfer.kind == VC_TRANSFER_LABELS) {
     t.values.push_back(0.0f);
-    t.colors.assign(4 * std::size_t(params.label_count), 0.0f);
-    t.full_step.assign(4 * std::size_t(params.label_count), 0.0f);
-    t.log1m.assign(std::size_t(params.label_count), 0.0f);
+    t.colors.assign(4 * std::size_t(params.transfer.label_count), 0.0f);
+    t.full_step.assign(4 * std::size_t(params.transfer.label_count), 0.0f);
+    t.log1m.assign(std::size_t(params.transfer.label_count), 0.0f);
     const double d_over_unit = scene.render.step / scene.transfer.opacity_unit_distance();
     for (const auto& [label, c] : scene.transfer.labels()) {
-      const std::int64_t i = label - params.label_min;
-      if (i < 0 || i >= params.label_count) continue;
+      const std::int64_t i = label - params.transfer.label_min;
+      if (i < 0 || i >= params.transfer.label_count) continue;
       const float rgba[4] = {float(c.r), float(c.g), float(c.b), float(c.a)};
       std::copy(rgba, rgba + 4, t.colors.begin() + 4 * i);
       // The opacity of one full step, 1 - (1 - a)^(step / unit), and the premultiplied colour
@@ -38,7 +38,7 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
   if (table) {
     t.full_step = table->rgba_float();
     t.log1m = table->log1m_float();
-    VOLCAST_CHECK_EQ(t.full_step.size(), 4 * std::size_t(params.table_size));
+    VOLCAST_CHECK_EQ(t.full_step.size(), 4 * std::size_t(params.table.size));
   }
   VOLCAST_CHECK_EQ(t.colors.size(), 4 * t.values.size());
   return t;

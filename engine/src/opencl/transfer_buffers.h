@@ -16,7 +16,7 @@ namespace volcast::ocl {
 
 struct KernelTransfer {
   std::vector<float> values;            // control-point values (labels: one unused 0)
-  std::vector<float> colors;            // RGBA per point or per label from params.label_min
+  std::vector<float> colors;            // RGBA per point or per label from params.transfer.label_min
   std::vector<float> full_step{0, 0, 0, 0};  // premultiplied RGB and alpha of one full step
   std::vector<float> log1m{0};          // log(1 - a) per label or table node (-inf when opaque)
 };
