@@ -36,6 +36,22 @@ void check_no_nul(const std::string& text, const std::string& name) {
                      ": a NUL byte (JSON text holds none; is this a binary file?)");
 }
 
+json parse_text(const std::string& text, const std::string& name) {
+  check_no_nul(text, name);
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // nlohmann's message names the byte; keep it, and the file
+    throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  } catch (const json::out_of_range& e) {
+    // A number beyond double's range (1e400): the message quotes the number
+    throw InputError(name + ": invalid JSON: " + e.what() + " (numbers must lie within +-1.8e308)");
+  }
+  check_duplicate_keys(text, name);
+  return root;
+}
+
 void check_duplicate_keys(const std::string& text, const std::string& name) {
   struct Frame {
     bool object = false;

@@ -40,6 +40,8 @@ std::string join(std::initializer_list<const char*> keys);
 // and a key twice in one object (nlohmann keeps the last silently), with byte offsets
 void check_no_nul(const std::string& text, const std::string& name);
 void check_duplicate_keys(const std::string& text, const std::string& name);
+// The JSON text parsed with both checks, its errors naming `name` and the byte
+json parse_text(const std::string& text, const std::string& name);
 
 const json& require_object(const json& j, const Where& at);
 // Unknown keys are errors: a typo must not be silently ignored

@@ -237,18 +237,7 @@ namespace {
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
                        std::shared_ptr<const Volume> given) {
   io::InputRecorder recorder;
-  check_no_nul(text, name);
-  json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // nlohmann's message names the byte; keep it, and the file
-    throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
-  } catch (const json::out_of_range& e) {
-    // A number beyond double's range (1e400): the message quotes the number
-    throw InputError(name + ": invalid JSON: " + e.what() + " (numbers must lie within +-1.8e308)");
-  }
-  check_duplicate_keys(text, name);
+  const json root = parse_text(text, name);
   const Where top{name, ""};
   require_object(root, top);
   check_keys(root, top, {"volume", "transfer", "camera", "render", "lights", "ambient", "material"});
@@ -286,16 +275,7 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
 }
 
 void update_scene(Scene& scene, const std::string& json_text, const std::string& name) {
-  check_no_nul(json_text, name);
-  json root;
-  try {
-    root = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    throw InputError(name + ": invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
-  } catch (const json::out_of_range& e) {
-    throw InputError(name + ": invalid JSON: " + e.what() + " (numbers must lie within +-1.8e308)");
-  }
-  check_duplicate_keys(json_text, name);
+  const json root = parse_text(json_text, name);
   const Where top{name, ""};
   require_object(root, top);
   check_keys(root, top, {"render", "lights", "ambient", "material"});
