@@ -77,6 +77,10 @@ typedef ulong vc_index;
 #define VC_IS_BSPLINE(p) (VC_CUBIC == 2)
 #define VC_IS_LABELS(p) (VC_LABELS)
 #define VC_IS_PREINTEGRATED(p) (VC_PREINTEGRATED)
+#ifndef VC_PRECLASSIFIED
+#define VC_PRECLASSIFIED 0
+#endif
+#define VC_PRECLASSIFIED_OF(p) (VC_PRECLASSIFIED)
 #define VC_HAS_SKIP(p) (VC_SKIP != 0)
 #define VC_SKIP_IN_RAY(p) (VC_SKIP == 2)
 #define VC_HAS_BACKGROUND(p) (VC_BACKGROUND)
@@ -97,6 +101,7 @@ typedef ulong vc_index;
 #define VC_IS_BSPLINE(p) ((p)->grid.interpolation == VC_INTERPOLATION_BSPLINE)
 #define VC_IS_LABELS(p) ((p)->transfer.kind == VC_TRANSFER_LABELS)
 #define VC_IS_PREINTEGRATED(p) ((p)->transfer.preintegrated != 0)
+#define VC_PRECLASSIFIED_OF(p) ((p)->transfer.preclassified)
 #define VC_HAS_SKIP(p) ((p)->skip.shift >= 0)
 #define VC_SKIP_IN_RAY(p) ((p)->skip.in_ray != 0)
 #define VC_HAS_BACKGROUND(p) ((p)->march.has_background != 0)
@@ -359,6 +364,31 @@ static float4 vol_classify(const vc_grid* g, float x) {
   return vol_classify_points(g, x);
 }
 
+/* Pre-classification (model 5(e)): straight colour and opacity at q, the blend along x, then
+ * y, then z of the trilinear cell's eight voxels classified (pre), or of their
+ * opacity-weighted colours and opacities, the colour then divided by the opacity
+ * (pre-weighted) */
+static float4 vol_preclassify(const vc_grid* g, float3 q_in) {
+  float3 f;
+  vc_index x0, y0, z0, x1, y1, z1;
+  vol_trilinear_cell(g, clamp(q_in, (float3)(0.0f), g->q_max), &f, &x0, &y0, &z0, &x1, &y1, &z1);
+  __global const vc_voxel* d = g->data;
+  const int weighted = VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED;
+#define VC_PRE_VOXEL(name, index)                          \
+  float4 name = vol_classify(g, vc_load(d, index));        \
+  if (weighted) name.xyz *= name.w;
+  VC_PRE_VOXEL(v000, x0 + y0 + z0) VC_PRE_VOXEL(v100, x1 + y0 + z0)
+  VC_PRE_VOXEL(v010, x0 + y1 + z0) VC_PRE_VOXEL(v110, x1 + y1 + z0)
+  VC_PRE_VOXEL(v001, x0 + y0 + z1) VC_PRE_VOXEL(v101, x1 + y0 + z1)
+  VC_PRE_VOXEL(v011, x0 + y1 + z1) VC_PRE_VOXEL(v111, x1 + y1 + z1)
+#undef VC_PRE_VOXEL
+  const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
+  const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
+  float4 rgba = mix(a, b, f.z);
+  if (weighted) rgba.xyz = rgba.w > 0.0f ? rgba.xyz / rgba.w : (float3)(0.0f);
+  return rgba;
+}
+
 /* alpha = 1 - (1 - a)^(d / unit) in the expm1/log1p form; a = 1 is opaque */
 static float vol_segment_alpha(float a, float d_over_unit) {
   return a >= 1.0f ? 1.0f : -vc_expm1(d_over_unit * vc_log1p(-a));
@@ -506,7 +536,10 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
       k_check = last + 1;
     }
     float log1m;
-    if (VC_IS_LABELS(g->p)) {
+    if (VC_PRECLASSIFIED_OF(g->p)) {
+      const float a = vol_preclassify(g, q).w;
+      log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
+    } else if (VC_IS_LABELS(g->p)) {
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
     } else if (VC_IS_TABLE(g->p)) {
       log1m = vol_table_log1m(g, vol_sample(g VC_IMG, q));
@@ -720,6 +753,13 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
  * points take a full step's opacity (and, unshaded, its premultiplied colour) straight from
  * the host's table: no search over the points, no expm1/log1p. */
 static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 pos, float3 V, float d, int full_step) {
+  if (VC_PRECLASSIFIED_OF(g->p)) {
+    float4 rgba = vol_preclassify(g, q);
+    if (!(rgba.w > 0.0f)) return (float4)(0.0f);
+    rgba.w = vol_segment_alpha(rgba.w, d * g->inv_unit);
+    if (VC_HAS_SHADING(g->p)) rgba.xyz = vol_shade(g VC_IMG, rgba.xyz, q, pos, V);
+    return (float4)(rgba.xyz * rgba.w, rgba.w);
+  }
   if (VC_IS_LABELS(g->p) && full_step) {
     const int row = vol_label_row_on_chord(g, q);
     const float4 full = g->tf_full_step[row];

@@ -1,6 +1,7 @@
 # The doctest suite: one binary, registered with ctest, plus checks with OpenEXR's tools.
 add_executable(volcast_tests
   test_main.cpp
+  test_preclassification.cpp
   test_api.cpp
   test_camera.cpp
   test_extremes.cpp
@@ -37,7 +38,7 @@ add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
 set(VOLCAST_TEST_SUITES api camera cli dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
-    nrrd opencl paper preintegration sampling scene shading skipping transfer "transfer table")
+    nrrd opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
   add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")
@@ -122,6 +123,13 @@ if(VOLCAST_CLANG)
                    -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=0
                    -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # Pre-classification (model 5(e)): opacity-weighted labels shaded with shadows, skipping along rays
+  add_test(NAME kernel_syntax_specialised_preclassified
+           COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=1
+                   -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0 -DVC_SHADING=1
+                   -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=2 -DVC_SKIP=2 -DVC_TABLE=0
+                   -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # The packet kernel: tabulated points shaded with shadows, and labels
   add_test(NAME kernel_syntax_specialised_packets_points
            COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1

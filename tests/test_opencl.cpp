@@ -208,6 +208,11 @@ TEST_CASE("empty-space skipping changes no bit of the image or the depth, and ta
           "render": {"mode": "isosurface", "iso_value": 0.55, "max_depth": 2, "shadows": true, "step": 0.4}})"},
       {"ml isosurface catmull-rom", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [1, 0.2, -0.5]}],
           "camera": {"width": 28, "height": 26}, "render": {"mode": "isosurface", "iso_value": 0.7, "interpolation": "catmull-rom", "step": 0.5}})"},
+      // Pre-classification (model 5(e)): the cells of the blocks' ranges, labels blended
+      {"sphere labels pre-weighted shaded shadows", R"({"volume": {"generator": "sphere", "dims": [40, 40, 40], "dtype": "uint8", "value": 200},
+          "transfer": {"labels": {"200": [1, 0.8, 0.5, 0.6]}}, "lights": [{"position": [60, -20, 50], "intensity": 3000}],
+          "camera": {"width": 33, "height": 29}, "render": {"classification": "pre-weighted", "shadows": true, "step": 0.45}})"},
+      {"ml pre", "{" + ml + R"(, "camera": {"width": 30, "height": 30}, "render": {"classification": "pre", "step": 0.6}})"},
       // A hard edge: transparent space right against voxels of opacity 0.9
       {"sphere edge", R"({"volume": {"generator": "sphere", "dims": [50, 50, 50], "dtype": "uint8", "value": 200},
           "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.8, 0.5, 0.9]]},

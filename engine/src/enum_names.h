@@ -51,7 +51,10 @@ inline const Table<KernelMath>& of(KernelMath) {
   return t;
 }
 inline const Table<Classification>& of(Classification) {
-  static const Table<Classification> t{{Classification::post, "post"}, {Classification::preintegrated, "preintegrated"}};
+  static const Table<Classification> t{{Classification::post, "post"},
+                                       {Classification::preintegrated, "preintegrated"},
+                                       {Classification::pre, "pre"},
+                                       {Classification::pre_weighted, "pre-weighted"}};
   return t;
 }
 inline const Table<Storage>& of(Storage) {

@@ -181,6 +181,18 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
       refuse("samples each segment's two ends; quadrature must be midpoint (the default), got " +
              std::string(to_string(r.quadrature)));
   }
+  if (r.classification == Classification::pre || r.classification == Classification::pre_weighted) {
+    const std::string name(to_string(r.classification));
+    auto refuse = [&](const std::string& why) { throw InputError("render.classification: " + name + " " + why); };
+    if (r.mode != RenderMode::composite)
+      refuse("blends classified voxels along composite rays; the scene's mode is " + std::string(to_string(r.mode)) +
+             " (use post)");
+    if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
+      refuse("interpolates the classified voxels of the trilinear cell: interpolation must be trilinear or nearest, "
+             "got " + std::string(to_string(r.interpolation)) +
+             " (its negative weights would blend opacities outside [0, 1])");
+    if (r.sampler == Sampler::image) refuse("classifies each voxel before blending: use sampler buffer");
+  }
   // Segments per ray: the longest chord is the box diagonal
   const Vec3d extent = v.box_hi() - v.box_lo();
   const double diagonal = std::hypot(extent.x, extent.y, extent.z);

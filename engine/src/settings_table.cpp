@@ -127,11 +127,15 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "default | fast | native (OpenCL)",
                         "OpenCL only: `default`, `fast` (`-cl-fast-relaxed-math`) or `native` (`native_` functions)"));
   keys.push_back(choice("classification", "accuracy", &RenderSettings::classification, parse_classification,
-                        "post | preintegrated",
-                        "`post` (default: sample, then classify) or `preintegrated` (each segment looked up in a "
+                        "post | preintegrated | pre | pre-weighted",
+                        "`post` (default: sample, then classify), `preintegrated` (each segment looked up in a "
                         "256 x 256 table over its front and back values, integrated for the step with "
                         "self-attenuation: large steps through sharp transfer functions without slicing artefacts; "
-                        "composite mode, unshaded, midpoint quadrature, control points)"));
+                        "composite mode, unshaded, midpoint quadrature, control points), `pre` (the paper's: every "
+                        "voxel classified, then colour and opacity interpolated trilinearly, so label boundaries "
+                        "blend) or `pre-weighted` (the same with opacity-weighted colours, which do not bleed); "
+                        "both pre-classifications are for composite mode with trilinear or nearest interpolation "
+                        "(docs/model.md section 5(e))"));
   keys.push_back(choice("storage", "accuracy", &RenderSettings::storage, parse_storage,
                         "native | half: the voxels as sampled",
                         "`native` (default, the voxels' own type) or `half` (every voxel rounded to a 16-bit float "

@@ -39,6 +39,9 @@ typedef float vc_f32;
 #define VC_QUADRATURE_MIDPOINT 0
 #define VC_QUADRATURE_LEFT 1
 #define VC_QUADRATURE_JITTERED 2
+#define VC_PRECLASSIFIED_OFF 0
+#define VC_PRECLASSIFIED_PRE 1
+#define VC_PRECLASSIFIED_WEIGHTED 2
 #define VC_LIGHT_POINT 0
 #define VC_LIGHT_DIRECTIONAL 1
 /* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays
@@ -107,6 +110,8 @@ typedef struct VcTransferParams {
   vc_i32 label_min;            /* labels: tf_colors[v - label_min] */
   vc_i32 label_count;
   vc_i32 preintegrated;        /* 1: pre-integrated classification from the table */
+  vc_i32 preclassified;        /* VC_PRECLASSIFIED_*: the cell's classified voxels blended (model 5(e)) */
+  vc_i32 pad;
 } VcTransferParams;
 
 typedef struct VcTableParams {  /* tabulated control points (model 5(d)) */
@@ -174,7 +179,7 @@ typedef struct VcRenderParams {
   X(march.iso_value) X(march.mode) X(march.quadrature) X(march.seed) X(march.optical_depth)           \
   X(march.has_background) X(march.iso_refinements) X(march.max_depth) X(transfer.opacity_unit_distance) \
   X(transfer.kind) X(transfer.point_count) X(transfer.label_min) X(transfer.label_count)              \
-  X(transfer.preintegrated) X(table.size) X(table.lo) X(table.scale) X(table.visible_lo)              \
+  X(transfer.preintegrated) X(transfer.preclassified) X(transfer.pad) X(table.size) X(table.lo) X(table.scale) X(table.visible_lo)              \
   X(table.visible_hi) X(preint.size) X(preint.lo) X(preint.scale) X(shade.ambient) X(shade.shading)    \
   X(shade.shadows) X(shade.light_count) X(shade.specular_model) X(shade.gradient_threshold)           \
   X(shade.shadow_step) X(shade.precomputed_gradients) X(shade.gradient_unscale) X(material.ka)        \

@@ -16,7 +16,7 @@ enum class RenderMode { composite, isosurface, mip, minip, average };
 enum class Quadrature { midpoint, left, jittered };
 enum class Accumulation { product, optical_depth };
 enum class KernelMath { standard, fast, native };
-enum class Classification { post, preintegrated };
+enum class Classification { post, preintegrated, pre, pre_weighted };
 enum class Storage { native, half };
 enum class Sampler { buffer, image };
 enum class Gradients { automatic, on_the_fly, precomputed };
@@ -33,7 +33,7 @@ std::string_view to_string(Accumulation a);       // "product", "optical-depth"
 Accumulation parse_accumulation(std::string_view name);
 std::string_view to_string(KernelMath m);         // "default", "fast", "native"
 KernelMath parse_kernel_math(std::string_view name);
-std::string_view to_string(Classification c);     // "post", "preintegrated"
+std::string_view to_string(Classification c);     // "post", "preintegrated", "pre", "pre-weighted"
 Classification parse_classification(std::string_view name);
 std::string_view to_string(Storage s);            // "native", "half"
 Storage parse_storage(std::string_view name);

@@ -124,6 +124,12 @@ VcRenderParams make_params(const Scene& s) {
   p.march.seed = r.seed;
   p.march.optical_depth = r.accumulation == Accumulation::optical_depth ? 1 : 0;
   p.transfer.preintegrated = r.classification == Classification::preintegrated ? 1 : 0;
+  // Pre-classification blends the classified voxels of the trilinear cell; with nearest
+  // sampling it is post-classification (model 5(e))
+  if (r.interpolation == Interpolation::trilinear) {
+    if (r.classification == Classification::pre) p.transfer.preclassified = VC_PRECLASSIFIED_PRE;
+    if (r.classification == Classification::pre_weighted) p.transfer.preclassified = VC_PRECLASSIFIED_WEIGHTED;
+  }
   p.grid.image_scale = 1;
   return p;
 }
@@ -160,6 +166,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
                                                                         : 0;
     o += " -DVC_CUBIC=" + std::to_string(cubic);
     o += " -DVC_PREINTEGRATED=" + std::to_string(p.transfer.preintegrated);
+    o += " -DVC_PRECLASSIFIED=" + std::to_string(p.transfer.preclassified);
     o += " -DVC_SKIP=" + std::to_string(p.skip.shift < 0 ? 0 : p.skip.in_ray ? 2 : 1);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
     o += " -DVC_BACKGROUND=" + std::to_string(p.march.has_background);
@@ -183,7 +190,7 @@ bool packets_cover(const VcRenderParams& p, bool image) {
   const bool labels = p.transfer.kind == VC_TRANSFER_LABELS;
   const bool sampled = labels || p.grid.interpolation == VC_INTERPOLATION_NEAREST || p.grid.interpolation == VC_INTERPOLATION_TRILINEAR;
   const std::uint64_t longest = std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]});
-  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && (labels || p.table.size > 0) && sampled && !image &&
+  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && !p.transfer.preclassified && (labels || p.table.size > 0) && sampled && !image &&
          !p.march.optical_depth && p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32) &&
          longest <= (std::uint64_t(1) << 22);
 }

@@ -203,7 +203,8 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
 bool skipping(const Scene& scene) {
   const RenderSettings& r = scene.render;
   if (r.empty_space_block <= 0) return false;
-  return (r.mode == RenderMode::composite && r.classification == Classification::post) ||
+  // Pre-classification stays exact (model 5(e)): a block's ranges cover the cells its samples read
+  return (r.mode == RenderMode::composite && r.classification != Classification::preintegrated) ||
          r.mode == RenderMode::isosurface;
 }
 

@@ -139,23 +139,36 @@ Real sample_nearest(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
   return grid.voxel(idx[0], idx[1], idx[2]);
 }
 
-// Trilinear: i = min(floor(q), n - 2), f = q - i, blend of the 8 neighbours, model section 4.
-template <class Real, class Voxel>
-Real sample_trilinear(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
-  const Vec3<Real> q = grid.voxel_coord(p);
+// The trilinear cell of p, model section 4: per axis i = min(floor(q), n - 2), the
+// neighbour i + 1 and the fraction f = q - i (an axis of one voxel: i = i + 1 = 0, f = 0)
+struct TrilinearCell {
   std::uint64_t i0[3], i1[3];
-  Real f[3];
+};
+
+template <class Real, class Voxel>
+TrilinearCell trilinear_cell(const GridView<Real, Voxel>& grid, const Vec3<Real>& p, Real (&f)[3]) {
+  const Vec3<Real> q = grid.voxel_coord(p);
+  TrilinearCell c;
   for (int a = 0; a < 3; ++a) {
     if (grid.n[a] == 1) {
-      i0[a] = i1[a] = 0;
+      c.i0[a] = c.i1[a] = 0;
       f[a] = 0;
       continue;
     }
-    i0[a] = std::min(static_cast<std::uint64_t>(std::floor(q[a])), grid.n[a] - 2);
-    i1[a] = i0[a] + 1;
-    f[a] = q[a] - Real(i0[a]);
+    c.i0[a] = std::min(static_cast<std::uint64_t>(std::floor(q[a])), grid.n[a] - 2);
+    c.i1[a] = c.i0[a] + 1;
+    f[a] = q[a] - Real(c.i0[a]);
   }
-  // Blend along x, then y, then z
+  return c;
+}
+
+// Trilinear: the blend of the cell's 8 voxels, along x, then y, then z, model section 4.
+template <class Real, class Voxel>
+Real sample_trilinear(const GridView<Real, Voxel>& grid, const Vec3<Real>& p) {
+  Real f[3];
+  const TrilinearCell c = trilinear_cell(grid, p, f);
+  const std::uint64_t* i0 = c.i0;
+  const std::uint64_t* i1 = c.i1;
   auto lerp = [](Real a, Real b, Real t) { return (1 - t) * a + t * b; };
   const Real c00 = lerp(grid.voxel(i0[0], i0[1], i0[2]), grid.voxel(i1[0], i0[1], i0[2]), f[0]);
   const Real c10 = lerp(grid.voxel(i0[0], i1[1], i0[2]), grid.voxel(i1[0], i1[1], i0[2]), f[0]);
@@ -287,6 +300,34 @@ class LabelClassifier {
   std::int64_t lo_ = 0;
   std::vector<Sample<Real>> table_;
 };
+
+// Pre-classification, model section 5(e): the cell's 8 voxels classified, then blended
+// along x, then y, then z; `weighted` blends opacity-weighted colours (pre-weighted) and
+// divides by the blended opacity, else colour and opacity blend independently (pre)
+template <class Real, class Voxel, class Classify>
+Sample<Real> preclassify(const GridView<Real, Voxel>& grid, const Vec3<Real>& p, bool weighted,
+                         const Classify& classify) {
+  Real f[3];
+  const TrilinearCell c = trilinear_cell(grid, p, f);
+  auto voxel = [&](int x, int y, int z) {
+    Sample<Real> s = classify(grid.voxel(x ? c.i1[0] : c.i0[0], y ? c.i1[1] : c.i0[1], z ? c.i1[2] : c.i0[2]));
+    if (weighted) s.color = s.opacity * s.color;
+    return s;
+  };
+  auto lerp = [](const Sample<Real>& a, const Sample<Real>& b, Real t) {
+    return Sample<Real>{(1 - t) * a.color + t * b.color, (1 - t) * a.opacity + t * b.opacity};
+  };
+  const Sample<Real> c00 = lerp(voxel(0, 0, 0), voxel(1, 0, 0), f[0]);
+  const Sample<Real> c10 = lerp(voxel(0, 1, 0), voxel(1, 1, 0), f[0]);
+  const Sample<Real> c01 = lerp(voxel(0, 0, 1), voxel(1, 0, 1), f[0]);
+  const Sample<Real> c11 = lerp(voxel(0, 1, 1), voxel(1, 1, 1), f[0]);
+  Sample<Real> s = lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2]);
+  if (weighted) {
+    const Real a = s.opacity;
+    s.color = a > 0 ? Vec3<Real>(s.color.x / a, s.color.y / a, s.color.z / a) : Vec3<Real>(0, 0, 0);
+  }
+  return s;
+}
 
 // Opacity of a segment of length d: 1 - (1 - a)^(d / unit), model section 5.
 template <class Real>

@@ -49,7 +49,9 @@ class ScalarJob {
         lighting_(shifted(scene.lights, centre_), scene.ambient, scene.material),
         gradient_threshold_(Real(scene.gradient_threshold())),
         shadow_step_(Real(scene.shadow_step())),
-        min_spacing_(Real(std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z}))) {
+        min_spacing_(Real(std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z}))),
+        pre_(scene.render.classification == Classification::pre ||
+             scene.render.classification == Classification::pre_weighted) {
     if (labels_) label_classifier_.emplace(scene.transfer, scene.volume->type());
     else points_classifier_.emplace(scene.transfer);
     if (scene.render.classification == Classification::preintegrated) {
@@ -263,7 +265,14 @@ class ScalarJob {
     return labels_ ? (*label_classifier_)(value) : (*points_classifier_)(value);
   }
 
-  reference::Sample<Real> classify(const Vec3<Real>& p) const { return classify_value(sample(p)); }
+  // Post-classification classifies the sampled value; pre-classification (model 5(e)) blends
+  // the classified voxels of the trilinear cell (with nearest sampling both are the same)
+  reference::Sample<Real> classify(const Vec3<Real>& p) const {
+    if (pre_ && scene_.render.interpolation == Interpolation::trilinear)
+      return reference::preclassify(grid_, p, scene_.render.classification == Classification::pre_weighted,
+                                    [this](Real v) { return classify_value(v); });
+    return classify_value(sample(p));
+  }
 
   static Grid shifted(Grid g, const Vec3d& by) {
     g.origin = g.origin - by;
@@ -286,6 +295,7 @@ class ScalarJob {
   bool shading_;
   reference::Lighting<Real> lighting_;
   Real gradient_threshold_, shadow_step_, min_spacing_;
+  bool pre_;  // pre-classification, model 5(e)
   Vec3<Real> background_{0, 0, 0};
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;

@@ -1,0 +1,190 @@
+// Pre-classification (docs/model.md section 5(e)): the paper's classified voxels blended
+// trilinearly (`pre`) and the opacity-weighted blend (`pre-weighted`), held to closed forms
+// on the double and float oracles and every OpenCL device.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "support/backends.h"
+#include "volcast/error.h"
+
+using namespace volcast;
+
+TEST_SUITE("preclassification") {
+
+namespace {
+
+const Rgba kFirst{1.0, 0.2, 0.1, 0.6}, kSecond{0.1, 0.3, 1.0, 0.3};
+
+// A uint8 volume of 2 x 3 x 3 voxels, spacing 1: label 1 at x = 0, label 2 at x = 1, so
+// along x every sample blends the two labels with the weight of its x
+Scene two_labels(bool second_listed) {
+  auto v = std::make_shared<Volume>(DataType::uint8, Grid{{2, 3, 3}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < 3; ++k)
+    for (std::uint64_t j = 0; j < 3; ++j) {
+      v->set_value(0, j, k, 1);
+      v->set_value(1, j, k, 2);
+    }
+  Scene s;
+  s.volume = v;
+  std::map<std::int64_t, Rgba> labels{{1, kFirst}};
+  if (second_listed) labels[2] = kSecond;
+  s.transfer = TransferFunction::from_labels(labels);
+  s.render.early_termination = 1.0;
+  return s;
+}
+
+// One orthographic pixel on the ray from `eye` towards `center`
+Camera one_ray(const Vec3d& eye, const Vec3d& center) {
+  Camera c;
+  c.eye = eye;
+  c.center = center;
+  c.up = std::abs(center.y - eye.y) > 0 ? Vec3d(0, 0, 1) : Vec3d(0, 1, 0);
+  c.projection = Projection::orthographic;
+  c.view_height = 0.01;
+  c.width = c.height = 1;
+  return c;
+}
+
+double tol(const test::Backend& b) { return b.is_float() ? 2e-5 : 3e-7; }
+
+double channel(const Rgba& c, int ch) { return ch == 0 ? c.r : ch == 1 ? c.g : c.b; }
+
+// The front-to-back composite of segments of length d at the midpoints x_k of [0, 1], each
+// with straight colour c(x) and opacity a(x): sum T_k c alpha_k, 1 - prod(1 - alpha_k)
+template <class Colour, class Opacity>
+std::array<double, 4> composite(int segments, Colour colour, Opacity opacity) {
+  const double d = 1.0 / segments;
+  std::array<double, 4> out{0, 0, 0, 0};
+  double T = 1;
+  for (int k = 0; k < segments; ++k) {
+    const double x = (k + 0.5) * d;
+    const double alpha = 1 - std::pow(1 - opacity(x), d);
+    for (int ch = 0; ch < 3; ++ch) out[std::size_t(ch)] += T * colour(x, ch) * alpha;
+    T *= 1 - alpha;
+  }
+  out[3] = 1 - T;
+  return out;
+}
+
+void check_pixel(const Image& img, const std::array<double, 4>& want, double tolerance) {
+  for (int ch = 0; ch < 4; ++ch)
+    CHECK(img.pixel(0, 0)[ch] == doctest::Approx(want[std::size_t(ch)]).epsilon(tolerance));
+}
+
+}  // namespace
+
+TEST_CASE("across two labels pre blends colour and opacity linearly, pre-weighted the opacity-weighted colour") {
+  // The ray runs along x through y = z = 1: the sample at x has a = (1 - x) a1 + x a2
+  const auto a = [](double x) { return (1 - x) * kFirst.a + x * kSecond.a; };
+  const auto pre_colour = [](double x, int ch) { return (1 - x) * channel(kFirst, ch) + x * channel(kSecond, ch); };
+  const auto weighted_colour = [&](double x, int ch) {
+    return ((1 - x) * kFirst.a * channel(kFirst, ch) + x * kSecond.a * channel(kSecond, ch)) / a(x);
+  };
+  // Post-classification samples the labels nearest: label 1 below x = 0.5, label 2 from it
+  const auto post_colour = [](double x, int ch) { return channel(x < 0.5 ? kFirst : kSecond, ch); };
+  const auto post_a = [](double x) { return x < 0.5 ? kFirst.a : kSecond.a; };
+  for (const test::Backend& b : test::backends())
+    for (int segments : {4, 10}) {
+      INFO("backend ", b.name, ", ", segments, " segments");
+      Scene s = two_labels(true);
+      s.camera = one_ray({-3, 1, 1}, {0.5, 1, 1});
+      s.render.step = 1.0 / segments;
+      s.render.classification = Classification::pre;
+      check_pixel(b.render(s).image, composite(segments, pre_colour, a), tol(b));
+      s.render.classification = Classification::pre_weighted;
+      check_pixel(b.render(s).image, composite(segments, weighted_colour, a), tol(b));
+      s.render.classification = Classification::post;
+      check_pixel(b.render(s).image, composite(segments, post_colour, post_a), tol(b));
+    }
+}
+
+TEST_CASE("next to a transparent label pre bleeds its black into the colour, pre-weighted does not") {
+  // A ray down z at x = f: every sample blends label 1 with weight 1 - f and the unlisted
+  // label 2, (0, 0, 0, 0), with weight f, so a = (1 - f) a1 along the whole chord of 2
+  for (const test::Backend& b : test::backends())
+    for (double f : {0.25, 0.6}) {
+      INFO("backend ", b.name, ", x = ", f);
+      Scene s = two_labels(false);
+      s.camera = one_ray({f, 1, 5}, {f, 1, 0});
+      s.render.step = 0.3;  // any step: the medium is homogeneous along the ray
+      const double a = (1 - f) * kFirst.a, A = 1 - std::pow(1 - a, 2.0);
+      s.render.classification = Classification::pre;
+      check_pixel(b.render(s).image,
+                  {(1 - f) * kFirst.r * A, (1 - f) * kFirst.g * A, (1 - f) * kFirst.b * A, A}, tol(b));
+      s.render.classification = Classification::pre_weighted;
+      check_pixel(b.render(s).image, {kFirst.r * A, kFirst.g * A, kFirst.b * A, A}, tol(b));
+    }
+}
+
+TEST_CASE("pre-classification classifies the voxels: two transparent voxel values stay transparent between them") {
+  // Control points: opaque only around 5; voxels 0 and 10 alternate along x, so every
+  // trilinear sample between them passes through 5 (post sees opacity there), while both
+  // voxels classify transparent (pre, pre-weighted: nothing at all)
+  auto v = std::make_shared<Volume>(DataType::float32, Grid{{4, 2, 2}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < 2; ++k)
+    for (std::uint64_t j = 0; j < 2; ++j)
+      for (std::uint64_t i = 0; i < 4; ++i) v->set_value(i, j, k, i % 2 ? 10.0 : 0.0);
+  Scene s;
+  s.volume = v;
+  s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {5, {1, 1, 1, 0.8}}, {10, {1, 1, 1, 0}}});
+  s.camera = one_ray({-3, 0.5, 0.5}, {1.5, 0.5, 0.5});
+  s.render.step = 0.1;
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    for (Classification c : {Classification::pre, Classification::pre_weighted}) {
+      s.render.classification = c;
+      const Image img = b.render(s).image;
+      for (int ch = 0; ch < 4; ++ch) CHECK(img.pixel(0, 0)[ch] == 0.0f);
+    }
+    s.render.classification = Classification::post;
+    CHECK(b.render(s).image.pixel(0, 0)[3] > 0.5f);
+  }
+}
+
+TEST_CASE("with nearest sampling both pre-classifications are post-classification to the bit") {
+  Scene s = default_scene();
+  s.camera.width = s.camera.height = 24;
+  s.render.interpolation = Interpolation::nearest;
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    s.render.classification = Classification::post;
+    const Image post = b.render(s).image;
+    for (Classification c : {Classification::pre, Classification::pre_weighted}) {
+      s.render.classification = c;
+      const Image pre = b.render(s).image;
+      CHECK(pre.rgba() == post.rgba());
+    }
+  }
+}
+
+TEST_CASE("pre-classification refuses what it cannot blend, naming render.classification") {
+  Scene s = two_labels(true);
+  s.camera = one_ray({-3, 1, 1}, {0.5, 1, 1});
+  s.render.classification = Classification::pre;
+  auto message = [&](const Scene& bad) -> std::string {
+    try {
+      make_scalar_renderer()->render(bad);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  Scene mip = s;
+  mip.render.mode = RenderMode::mip;
+  CHECK(message(mip).find("render.classification: pre blends classified voxels along composite rays") != std::string::npos);
+  Scene cubic = s;
+  cubic.render.interpolation = Interpolation::catmull_rom;
+  cubic.render.classification = Classification::pre_weighted;
+  CHECK(message(cubic).find("render.classification: pre-weighted") != std::string::npos);
+  CHECK(message(cubic).find("catmull-rom") != std::string::npos);
+  Scene image = s;
+  image.transfer = TransferFunction::from_points({{0, kFirst}, {2, kSecond}});
+  image.render.sampler = Sampler::image;
+  CHECK(message(image).find("sampler buffer") != std::string::npos);
+}
+
+}  // TEST_SUITE
