@@ -138,7 +138,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --accumulation sum" + out, 1, "--accumulation"},
       {"render '" + scene + "' --kernel-math unsafe" + out, 1, "--kernel-math"},
       {"render '" + scene + "' --interpolation cubic" + out, 1, "--interpolation"},
-      {"render '" + scene + "' --classification pre" + out, 1, "--classification (render.classification): unknown classification"},
+      {"render '" + scene + "' --classification pre-integrated" + out, 1, "--classification (render.classification): unknown classification"},
       {"render '" + scene + "' --storage float16" + out, 1, "--storage (render.storage): unknown storage"},
       {"render '" + scene + "' --sampler texture" + out, 1, "--sampler (render.sampler): unknown sampler"},
       {"render '" + scene + "' --empty-space-block 6" + out, 1, "empty_space_block"},

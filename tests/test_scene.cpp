@@ -322,7 +322,8 @@ TEST_CASE("accuracy knobs resolve from the scene file and reject bad values") {
   CHECK(t.render.storage == Storage::half);
   CHECK(t.render.sampler == Sampler::image);
   CHECK(t.render.interpolation == Interpolation::bspline);
-  expect_error(with_small(R"("render": {"classification": "pre"})"), {"render.classification", "post, preintegrated"});
+  expect_error(with_small(R"("render": {"classification": "pre-integrated"})"),
+               {"render.classification", "post, preintegrated, pre, pre-weighted"});
   expect_error(with_small(R"("render": {"storage": "float16"})"), {"render.storage", "native, half"});
   expect_error(with_small(R"("render": {"sampler": 3})"), {"render.sampler"});
   expect_error(with_small(R"("render": {"interpolation": "cubic"})"), {"render.interpolation", "bspline"});
