@@ -165,6 +165,13 @@ std::vector<Run> runs() {
     std::snprintf(name, sizeof name, "preintegrated step %.3g", step);
     out.push_back({"classification", name, step, s});
   }
+  // Pre-classification (model 5(e)): the classified voxels blended, the paper's and the
+  // opacity-weighted; against the field (post-classification of the continuous field)
+  for (Classification c : {Classification::pre, Classification::pre_weighted}) {
+    RenderSettings s = base;
+    s.classification = c;
+    out.push_back({"classification", std::string(to_string(c)), 0.5, s});
+  }
   {
     RenderSettings s = base;
     s.storage = Storage::half;

@@ -94,6 +94,10 @@ typedef ulong vc_index;
 #define VC_IS_OPTICAL_DEPTH(p) (VC_OPTICAL_DEPTH)
 #define VC_IS_TABLE(p) (VC_TABLE)
 #define VC_HAS_GRADIENTS(p) (VC_GRADIENTS)
+#ifndef VC_OCCLUSION
+#define VC_OCCLUSION 0
+#endif
+#define VC_HAS_OCCLUSION(p) (VC_OCCLUSION)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->camera.projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->grid.interpolation == VC_INTERPOLATION_TRILINEAR)
@@ -115,6 +119,7 @@ typedef ulong vc_index;
 #define VC_IS_OPTICAL_DEPTH(p) ((p)->march.optical_depth != 0)
 #define VC_IS_TABLE(p) ((p)->table.size > 0)
 #define VC_HAS_GRADIENTS(p) ((p)->shade.precomputed_gradients != 0)
+#define VC_HAS_OCCLUSION(p) ((p)->shade.occlusion_directions > 0)
 #endif
 
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
@@ -568,10 +573,48 @@ static float vol_shadow(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float
   return vol_shadow_transmittance(g VC_IMG, p, L, light_distance);
 }
 
-/* ka Ia c + sum S I (kd c (N.L) + spec) / d^2 over lights with N.L > 0; N faces V */
-static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, float3 pos, float3 N, float3 V) {
+/* Ambient occlusion (model 7): the mean over the host's directions (after the lights in the
+ * lights buffer) of the transmittance of [0, R] from pos, marched as a composite shadow
+ * ray; at an isosurface the directions turned into N's hemisphere and the transmittance
+ * binary, 0 where the isosurface is crossed within R */
+static float vol_occlusion(const vc_grid* g VC_IMG_PARAM, float3 pos, float3 N) {
   vc_params p = g->p;
-  float3 out = p->material.ka * vload3(0, p->shade.ambient) * c;
+  const int n = p->shade.occlusion_directions;
+  const float radius = p->shade.occlusion_radius;
+  float sum = 0.0f;
+  for (int i = 0; i < n; ++i) {
+    float3 d = g->lights[p->shade.occlusion_first + i].xyz;
+    if (VC_MODE_OF(p) == VC_MODE_ISOSURFACE) {
+      if (dot(d, N) < 0.0f) d = -d;
+      float t;
+      if (!vol_find_iso(g VC_IMG, pos, d, p->march.epsilon, radius, &t, 0)) sum += 1.0f;
+    } else {
+      sum += vol_shadow_transmittance(g VC_IMG, pos, d, radius);
+    }
+  }
+  return sum / (float)n;
+}
+
+/* The transmitted highlight's weight kt Rt max(N.H', 0)^m of a light behind the surface
+ * (model 9): H' = sign(1 - beta) normalize(V + beta L); 0 without a refracting facet */
+static float vol_transmitted_highlight(vc_params p, float3 N, float3 V, float3 L, float beta) {
+  const float3 h = V + beta * L;
+  const float len = length(h);
+  if (beta == 1.0f || !(len > 0.0f)) return 0.0f;
+  const float3 H = ((beta < 1.0f ? 1.0f : -1.0f) / len) * h;
+  const float one_minus = 1.0f - fabs(dot(V, H));
+  const float F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+  return p->material.kt * (1.0f - F) * vol_specular_power(fmax(dot(N, H), 0.0f), p->material.shininess);
+}
+
+/* f ka Ia c + sum S I (kd c (N.L) + spec) / d^2 over lights with N.L > 0; N faces V; f the
+ * ambient occlusion coefficient (1 without occlusion); beta > 0 (isosurfaces: eta behind /
+ * eta of the incoming ray's region) adds the transmitted highlight of lights with N.L < 0 */
+static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, float3 pos, float3 N, float3 V,
+                                     float beta) {
+  vc_params p = g->p;
+  const float f = VC_HAS_OCCLUSION(p) ? vol_occlusion(g VC_IMG, pos, N) : 1.0f;
+  float3 out = (p->material.ka * f) * vload3(0, p->shade.ambient) * c;
   for (int i = 0; i < p->shade.light_count; ++i) {
     const float4 geometry = g->lights[2 * i];
     const float3 intensity = g->lights[2 * i + 1].xyz;
@@ -588,6 +631,10 @@ static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, fl
       falloff = 1.0f;
     }
     const float n_dot_l = dot(N, L);
+    if (beta > 0.0f && n_dot_l < 0.0f) {
+      const float S = vol_shadow(g VC_IMG, pos, L, distance);
+      if (S > 0.0f) out += (S * falloff) * intensity * vol_transmitted_highlight(p, N, V, L, beta);
+    }
     if (!(n_dot_l > 0.0f)) continue;
     const float S = vol_shadow(g VC_IMG, pos, L, distance);
     if (!(S > 0.0f)) continue;
@@ -631,7 +678,7 @@ static float3 vol_shade(const vc_grid* g VC_IMG_PARAM, float3 c, float3 q, float
   const float3 grad = vol_gradient(g VC_IMG, q);
   const float w = fmin(1.0f, length(grad) / g->p->shade.gradient_threshold);
   if (!(w > 0.0f)) return c;
-  return mix(c, vol_local_illumination(g VC_IMG, c, pos, vol_facing_normal(grad, V), V), w);
+  return mix(c, vol_local_illumination(g VC_IMG, c, pos, vol_facing_normal(grad, V), V, 0.0f), w);
 }
 
 /* ---- Isosurfaces (model section 9) ---- */
@@ -731,7 +778,10 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
     const float3 pos = r.o + t * r.d, V = -r.d;
     const float3 grad = vol_gradient(g VC_IMG, vol_voxel_coord(g, pos));
     const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
-    colour += r.weight * vol_local_illumination(g VC_IMG, c, pos, N, V);
+    /* The transmitted highlight's beta = eta behind / eta of the incoming ray's region */
+    const float beta = p->material.transmitted_highlight ? (dot(grad, r.d) > 0.0f ? p->material.ior : 1.0f / p->material.ior)
+                                                        : 0.0f;
+    colour += r.weight * vol_local_illumination(g VC_IMG, c, pos, N, V, beta);
     if (r.depth + 1 > p->march.max_depth) continue;
     if (VC_HAS_REFLECT(p) && p->material.ks > 0.0f)
       stack[top++] = vc_make_ray(pos, r.d - 2.0f * dot(r.d, N) * N, r.weight * p->material.ks, p->march.epsilon, r.depth + 1);

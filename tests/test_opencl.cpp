@@ -213,6 +213,12 @@ TEST_CASE("empty-space skipping changes no bit of the image or the depth, and ta
           "transfer": {"labels": {"200": [1, 0.8, 0.5, 0.6]}}, "lights": [{"position": [60, -20, 50], "intensity": 3000}],
           "camera": {"width": 33, "height": 29}, "render": {"classification": "pre-weighted", "shadows": true, "step": 0.45}})"},
       {"ml pre", "{" + ml + R"(, "camera": {"width": 30, "height": 30}, "render": {"classification": "pre", "step": 0.6}})"},
+      // Ambient occlusion rays (model 7) through transparent blocks, composite and isosurface
+      {"ml ambient occlusion", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "camera": {"width": 26, "height": 24}, "render": {"step": 0.6, "ambient_occlusion": {"radius": 5, "directions": 6}}})"},
+      {"ml isosurface ambient occlusion", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "camera": {"width": 26, "height": 24}, "render": {"mode": "isosurface", "iso_value": 0.55, "step": 0.4,
+          "ambient_occlusion": {"radius": 8, "directions": 6}}})"},
       // A hard edge: transparent space right against voxels of opacity 0.9
       {"sphere edge", R"({"volume": {"generator": "sphere", "dims": [50, 50, 50], "dtype": "uint8", "value": 200},
           "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.8, 0.5, 0.9]]},

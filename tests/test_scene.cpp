@@ -254,7 +254,8 @@ TEST_CASE("lights, material, ambient and the render modes resolve from the scene
     "lights": [{"type": "point", "position": [1, 2, 3], "intensity": 5},
                {"type": "directional", "direction": [0, 0, -1], "intensity": [1, 0.5, 0.25]}],
     "ambient": [0.1, 0.2, 0.3],
-    "material": {"model": "blinn-phong", "ka": 0.1, "kd": 0.5, "ks": 0.2, "kt": 0.1, "shininess": 8, "ior": 1.33},
+    "material": {"model": "blinn-phong", "ka": 0.1, "kd": 0.5, "ks": 0.2, "kt": 0.1, "shininess": 8, "ior": 1.33,
+                 "transmitted_highlight": true},
     "render": {"mode": "isosurface", "iso_value": 0.5, "iso_refinements": 4, "max_depth": 2, "shadows": true,
                "shadow_step": 0.5, "shading": true, "gradient_threshold": 0.2}
   })", "s.json", "");
@@ -264,6 +265,7 @@ TEST_CASE("lights, material, ambient and the render modes resolve from the scene
   CHECK(s.lights[1].intensity == Vec3d(1, 0.5, 0.25));
   CHECK(s.ambient == Vec3d(0.1, 0.2, 0.3));
   CHECK(s.material.model == SpecularModel::blinn_phong);
+  CHECK(s.material.transmitted_highlight);
   CHECK(s.material.fresnel_f0() == doctest::Approx(std::pow(0.33 / 2.33, 2)));
   CHECK(s.render.mode == RenderMode::isosurface);
   CHECK(s.render.max_depth == 2);
@@ -273,6 +275,7 @@ TEST_CASE("lights, material, ambient and the render modes resolve from the scene
   // Defaults: shading follows the lights; the shadow step is the step
   const Scene d = parse_scene(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8]}})", "s.json", "");
   CHECK_FALSE(d.shading_enabled());
+  CHECK_FALSE(d.material.transmitted_highlight);
   CHECK(d.shadow_step() == d.render.step);
   CHECK(d.render.mode == RenderMode::composite);
 }
@@ -291,6 +294,7 @@ TEST_CASE("light, material and mode errors name the key path") {
   expect_error(with_small(R"("material": {"roughness": 0})"), {"material.roughness"});
   expect_error(with_small(R"("material": {"kd": -0.5})"), {"material.kd"});
   expect_error(with_small(R"("material": {"f0": 1.5})"), {"material.f0"});
+  expect_error(with_small(R"("material": {"transmitted_highlight": "yes"})"), {"material.transmitted_highlight"});
   expect_error(with_small(R"("material": {"ior": 1.5, "f0": 0.04})"), {"material", "not both"});
   expect_error(with_small(R"("material": {"gloss": 1})"), {"material.gloss", "unknown key"});
   expect_error(with_small(R"("render": {"mode": "xray"})"), {"render.mode", "composite, isosurface, mip, minip, average"});
@@ -459,6 +463,7 @@ TEST_CASE("the settings table defines every render key: the parser, the flags an
     else if (k.kind == RenderKey::Kind::boolean) values = {"true", "false"};
     else if (k.kind == RenderKey::Kind::integer) values = {std::to_string(k.lo == 0 && k.key == "empty_space_block" ? 16 : k.lo)};
     else if (k.kind == RenderKey::Kind::colour) values = {"0.5,0.25,1"};
+    else if (k.kind == RenderKey::Kind::occlusion) values = {"2.5,12", "none"};
     else values = {"0.75"};
     for (const std::string& v : values) {
       Scene s = base;

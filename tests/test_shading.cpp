@@ -428,4 +428,75 @@ TEST_CASE("the isosurface search is exact for a field linear along the ray") {
   CHECK_FALSE(reference::find_iso_hit(0.0, 1.0, 0.3, 100.0, 8, f));
 }
 
+TEST_CASE("the transmitted highlight: a light straight behind a plane seen head-on adds I kt (1 - F0) / d^2") {
+  // The plane z = 4.3 of f = z seen from above (V = N = +z); a point light below it, on the
+  // axis (L = -N): H' = N, N.H' = 1, F = F0. No mirror (ks 0); the transmitted ray finds
+  // nothing below (black), so the pixel is ka Ia c plus the highlight.
+  for (const test::Backend& prec : test::backends()) {
+    INFO("backend ", prec.name);
+    Scene s;
+    s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
+    s.transfer = grey_ramp();
+    s.camera = top_down(4, 4, 20, 3, 0.2);
+    s.render.mode = RenderMode::isosurface;
+    s.render.iso_value = 4.3;
+    s.material.ka = 0.2;
+    s.material.ks = 0;
+    s.material.kt = 0.6;
+    s.material.ior = 1.33;
+    s.material.shininess = 20;
+    s.ambient = {0.5, 0.5, 0.5};
+    Light light;
+    light.position = {4, 4, -10};
+    light.intensity = {300, 200, 100};
+    s.lights = {light};
+    const double c[3] = {0.8, 0.6, 0.4}, I[3] = {300, 200, 100}, d = 14.3;
+    const double F0 = std::pow((1.33 - 1) / (1.33 + 1), 2);
+    const Image off = prec.render(s).image;
+    s.material.transmitted_highlight = true;
+    const Image on = prec.render(s).image;
+    for (int ch = 0; ch < 3; ++ch) {
+      CHECK(off.pixel(1, 1)[ch] == doctest::Approx(0.2 * 0.5 * c[ch]).epsilon(tol(prec)));
+      CHECK(on.pixel(1, 1)[ch] == doctest::Approx(0.2 * 0.5 * c[ch] + I[ch] * 0.6 * (1 - F0) / (d * d)).epsilon(tol(prec)));
+    }
+  }
+}
+
+TEST_CASE("the transmitted highlight at an oblique light follows H' = sign(1 - beta) normalize(V + beta L)") {
+  // A directional light shining up through the plane at theta from the normal, seen from
+  // above: beta = eta behind / eta in front = 1 / ior (the viewer is in f > iso)
+  const double theta = 0.35, ior = 1.5, kt = 0.7;
+  for (double shininess : {7.0, 7.5}) {
+    const double L[3] = {-std::sin(theta), 0, -std::cos(theta)}, beta = 1 / ior;
+    double h[3] = {beta * L[0], beta * L[1], 1 + beta * L[2]};
+    const double len = std::sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    for (double& x : h) x /= len;  // sign(1 - beta) = +1
+    const double F0 = std::pow((ior - 1) / (ior + 1), 2), F = F0 + (1 - F0) * std::pow(1 - std::abs(h[2]), 5);
+    const double highlight = kt * (1 - F) * std::pow(h[2], shininess);
+    for (const test::Backend& prec : test::backends()) {
+      INFO("backend ", prec.name, ", shininess ", shininess);
+      Scene s;
+      s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
+      s.transfer = grey_ramp();
+      s.camera = top_down(4, 4, 20, 3, 0.2);
+      s.render.mode = RenderMode::isosurface;
+      s.render.iso_value = 4.3;
+      s.material.ka = 0;
+      s.material.ks = 0;
+      s.material.kt = kt;
+      s.material.ior = ior;
+      s.material.shininess = shininess;
+      s.material.transmitted_highlight = true;
+      Light light;
+      light.type = Light::Type::directional;
+      light.direction = {std::sin(theta), 0, std::cos(theta)};  // travels up through the plane
+      light.intensity = {1, 0.5, 0.25};
+      s.lights = {light};
+      const Image img = prec.render(s).image;
+      const double I[3] = {1, 0.5, 0.25};
+      for (int ch = 0; ch < 3; ++ch) CHECK(img.pixel(1, 1)[ch] == doctest::Approx(I[ch] * highlight).epsilon(tol(prec)));
+    }
+  }
+}
+
 }  // TEST_SUITE

@@ -170,7 +170,7 @@ std::vector<Light> parse_lights(const json& l, const Where& at) {
 
 Material parse_material(const json& m, const Where& at) {
   require_object(m, at);
-  check_keys(m, at, {"model", "ka", "kd", "ks", "kt", "roughness", "ior", "f0", "shininess"});
+  check_keys(m, at, {"model", "ka", "kd", "ks", "kt", "roughness", "ior", "f0", "shininess", "transmitted_highlight"});
   Material mat;
   if (m.contains("model")) mat.model = as_choice(m["model"], at / "model", parse_specular_model);
   if (m.contains("ior") && m.contains("f0")) at.fail("give one of 'ior' and 'f0', not both");
@@ -179,6 +179,8 @@ Material parse_material(const json& m, const Where& at) {
                             {"shininess", &mat.shininess}})
     if (m.contains(key)) *field = as_number(m[key], at / key);
   if (m.contains("ior")) mat.ior = as_number(m["ior"], at / "ior");
+  if (m.contains("transmitted_highlight"))
+    mat.transmitted_highlight = as_bool(m["transmitted_highlight"], at / "transmitted_highlight");
   mat.validate(at.prefix());
   return mat;
 }

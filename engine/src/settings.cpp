@@ -82,6 +82,13 @@ void RenderSettings::validate(const std::string& where) const {
     fail("transfer_table", "must be 0 (exact evaluation) or a node count in [2, 65536], got " + std::to_string(transfer_table));
   if (gradient_threshold && !(std::isfinite(*gradient_threshold) && *gradient_threshold > 0))
     fail("gradient_threshold", "must be a finite number > 0, got " + num(*gradient_threshold));
+  if (ambient_occlusion) {
+    if (!(std::isfinite(ambient_occlusion->radius) && ambient_occlusion->radius > 0))
+      fail("ambient_occlusion.radius", "must be a finite number > 0 (world units), got " + num(ambient_occlusion->radius));
+    if (ambient_occlusion->directions < 1 || ambient_occlusion->directions > kMaxOcclusionDirections)
+      fail("ambient_occlusion.directions", "must be in [1, " + std::to_string(kMaxOcclusionDirections) + "], got " +
+                                               std::to_string(ambient_occlusion->directions));
+  }
 }
 
 }  // namespace volcast

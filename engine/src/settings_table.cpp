@@ -2,6 +2,7 @@
 #include "settings_table.h"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <sstream>
 
@@ -196,6 +197,34 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
                          "isosurfaces"));
   keys.push_back(derived_number("shadow_step", "modes", &RenderSettings::shadow_step, "the shadow rays' step",
                                 "the shadow rays' step in world units; default `step`"));
+  {
+    RenderKey k = base("ambient_occlusion", "modes", Kind::occlusion,
+                       "RADIUS,DIRECTIONS: local ambient occlusion, or none",
+                       "`{\"radius\": R, \"directions\": N}` or null (default): local ambient occlusion, the "
+                       "paper's occlusion coefficient f of the ambient term as the mean transmittance over N fixed "
+                       "directions (1 to 256) of the neighbourhood of radius R world units (a hemisphere at "
+                       "isosurfaces; docs/model.md section 7); on the CLI `R,N` or `none`");
+    k.read = [](RenderSettings& s, const json& v, const Where& at) {
+      if (v.is_null()) {
+        s.ambient_occlusion.reset();
+        return;
+      }
+      json_read::require_object(v, at);
+      json_read::check_keys(v, at, {"radius", "directions"});
+      if (!v.contains("radius")) (at / "radius").fail("is required (world units, > 0)");
+      if (!v.contains("directions")) (at / "directions").fail("is required (an integer in [1, 256])");
+      AmbientOcclusion ao;
+      ao.radius = json_read::as_number(v["radius"], at / "radius");
+      ao.directions = int(json_read::as_integer(v["directions"], at / "directions", 1, kMaxOcclusionDirections));
+      s.ambient_occlusion = ao;
+    };
+    k.show = [](const RenderSettings& s) {
+      if (!s.ambient_occlusion) return std::string("null");
+      return "{\"radius\": " + num(s.ambient_occlusion->radius) +
+             ", \"directions\": " + std::to_string(s.ambient_occlusion->directions) + "}";
+    };
+    keys.push_back(k);
+  }
 }
 
 std::vector<RenderKey> make_keys() {
@@ -268,6 +297,15 @@ json flag_value(const RenderKey& key, const std::string& text) {
       if (c.size() == 1) return json(c[0]);
       if (c.size() != 3) return fail("r,g,b (or one number, or none)");
       return json(c);
+    }
+    case Kind::occlusion: {
+      if (text == "none") return json(nullptr);
+      const std::size_t comma = text.find(',');
+      double radius = 0, directions = 0;
+      if (comma == std::string::npos || !number(text.substr(0, comma), &radius) ||
+          !number(text.substr(comma + 1), &directions) || directions != std::floor(directions))
+        return fail("RADIUS,DIRECTIONS (a number and an integer) or none");
+      return json{{"radius", radius}, {"directions", std::int64_t(directions)}};
     }
   }
   VOLCAST_UNREACHABLE("a RenderKey kind outside the enumeration");

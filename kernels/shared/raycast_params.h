@@ -138,6 +138,10 @@ typedef struct VcShadeParams {
   vc_f32 shadow_step;          /* world units */
   vc_i32 precomputed_gradients; /* 1: the shading gradient from the precomputed differences (model 7) */
   vc_f32 gradient_unscale;     /* 1 / (2 s): gradient = trilinear(s D) gradient_unscale / spacing */
+  vc_i32 occlusion_directions; /* ambient occlusion (model 7): N directions, 0 off (f = 1) */
+  vc_f32 occlusion_radius;     /* R, world units */
+  vc_i32 occlusion_first;      /* the first direction's float4 in the lights buffer */
+  vc_i32 occlusion_pad;
 } VcShadeParams;
 
 typedef struct VcMaterialParams {
@@ -146,6 +150,8 @@ typedef struct VcMaterialParams {
   vc_f32 f0;                   /* Schlick F0 */
   vc_f32 shininess;            /* Blinn-Phong exponent */
   vc_f32 ior;                  /* index of refraction of the region f > iso_value */
+  vc_i32 transmitted_highlight; /* 1: kt Rt (N.H')^m of lights behind isosurfaces (model 9) */
+  vc_i32 pad;
 } VcMaterialParams;
 
 typedef struct VcSkipParams {  /* empty-space skipping (model section 6) */
@@ -182,9 +188,11 @@ typedef struct VcRenderParams {
   X(transfer.preintegrated) X(transfer.preclassified) X(transfer.pad) X(table.size) X(table.lo) X(table.scale) X(table.visible_lo)              \
   X(table.visible_hi) X(preint.size) X(preint.lo) X(preint.scale) X(shade.ambient) X(shade.shading)    \
   X(shade.shadows) X(shade.light_count) X(shade.specular_model) X(shade.gradient_threshold)           \
-  X(shade.shadow_step) X(shade.precomputed_gradients) X(shade.gradient_unscale) X(material.ka)        \
+  X(shade.shadow_step) X(shade.precomputed_gradients) X(shade.gradient_unscale) X(shade.occlusion_directions) \
+  X(shade.occlusion_radius) X(shade.occlusion_first) X(shade.occlusion_pad) X(material.ka)        \
   X(material.kd) X(material.ks) X(material.kt) X(material.roughness) X(material.f0)                  \
-  X(material.shininess) X(material.ior) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
+  X(material.shininess) X(material.ior) \
+  X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
   X(skip.blocks_y) X(skip.in_ray) X(pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

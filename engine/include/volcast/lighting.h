@@ -31,6 +31,9 @@ struct Material {
   double f0 = 0.04;            // Schlick F0, used unless ior is given
   std::optional<double> ior;   // index of refraction of the region f > iso_value
   double shininess = 32;       // Blinn-Phong exponent
+  // The paper's transmitted highlight kt Rt (N.H')^m of lights behind an isosurface
+  // (docs/model.md section 9); off by default, so transmitting scenes keep their images
+  bool transmitted_highlight = false;
 
   // F0 = ((ior - 1) / (ior + 1))^2 when ior is given, else f0.
   double fresnel_f0() const;

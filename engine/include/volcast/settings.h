@@ -53,6 +53,15 @@ enum class Quality { draft, interactive, reference };
 std::string_view to_string(Quality q);
 Quality parse_quality(std::string_view name);
 
+// Local ambient occlusion (docs/model.md section 7): the ambient term's occlusion
+// coefficient f, the mean transmittance over `directions` fixed directions of the
+// neighbourhood of radius `radius` (world units)
+struct AmbientOcclusion {
+  double radius = 1;
+  int directions = 16;
+};
+constexpr int kMaxOcclusionDirections = 256;
+
 struct RenderSettings {
   double step = 1.0;  // world units along the ray, > 0
   Interpolation interpolation = Interpolation::trilinear;
@@ -69,6 +78,7 @@ struct RenderSettings {
   std::optional<double> shadow_step;         // default: step
   std::optional<bool> shading;               // default: on when the scene has lights
   std::optional<double> gradient_threshold;  // default: from the volume (docs/model.md 7)
+  std::optional<AmbientOcclusion> ambient_occlusion;  // absent: f = 1 (docs/model.md 7)
 
   // Accuracy knobs (docs/model.md sections 4, 6 and 10)
   Quadrature quadrature = Quadrature::midpoint;

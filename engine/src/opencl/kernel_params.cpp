@@ -9,6 +9,7 @@
 
 #include "block_distance.h"
 #include "invariant.h"
+#include "occlusion_directions.h"
 #include "opencl/skipping.h"
 #include "volcast/error.h"
 #include "volcast/settings.h"
@@ -98,6 +99,12 @@ VcRenderParams make_params(const Scene& s) {
   p.shade.shading = r.mode == RenderMode::isosurface || (r.mode == RenderMode::composite && s.shading_enabled()) ? 1 : 0;
   p.shade.shadows = r.shadows && p.shade.shading ? 1 : 0;
   p.shade.light_count = p.shade.shading ? int(s.lights.size()) : 0;
+  // Ambient occlusion: its directions follow the lights in the lights buffer (light_table)
+  if (p.shade.shading && r.ambient_occlusion) {
+    p.shade.occlusion_directions = r.ambient_occlusion->directions;
+    p.shade.occlusion_radius = vc_f32(r.ambient_occlusion->radius);
+    p.shade.occlusion_first = 2 * int(s.lights.size());
+  }
   const Material& m = s.material;
   p.shade.specular_model = m.model == SpecularModel::cook_torrance ? VC_MODEL_COOK_TORRANCE : VC_MODEL_BLINN_PHONG;
   p.march.iso_refinements = r.iso_refinements;
@@ -113,6 +120,7 @@ VcRenderParams make_params(const Scene& s) {
   p.material.f0 = vc_f32(m.fresnel_f0());
   p.material.shininess = vc_f32(m.shininess);
   p.material.ior = vc_f32(m.refraction_index());
+  p.material.transmitted_highlight = r.mode == RenderMode::isosurface && m.transmitted_highlight && m.kt > 0 ? 1 : 0;
   const Vec3d sp = v.spacing();
   p.march.epsilon = vc_f32(0.01 * std::min({sp.x, sp.y, sp.z}));
   put4(p.shade.ambient, s.ambient);
@@ -143,6 +151,9 @@ std::vector<float> light_table(const Scene& s) {
                      l.intensity.y, l.intensity.z, 0.0})
       t.push_back(float(x));
   }
+  if (s.render.ambient_occlusion)
+    for (const Vec3d& d : occlusion_directions(s.render.ambient_occlusion->directions))
+      for (double x : {d.x, d.y, d.z, 0.0}) t.push_back(float(x));
   if (t.empty()) t.assign(8, 0.0f);
   return t;
 }
@@ -181,6 +192,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_OPTICAL_DEPTH=" + std::to_string(p.march.optical_depth);
     o += " -DVC_TABLE=" + std::to_string(p.table.size > 0 ? 1 : 0);
     o += " -DVC_GRADIENTS=" + std::to_string(p.shade.precomputed_gradients);
+    o += " -DVC_OCCLUSION=" + std::to_string(p.shade.occlusion_directions > 0 ? 1 : 0);
     if (p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -190,7 +202,8 @@ bool packets_cover(const VcRenderParams& p, bool image) {
   const bool labels = p.transfer.kind == VC_TRANSFER_LABELS;
   const bool sampled = labels || p.grid.interpolation == VC_INTERPOLATION_NEAREST || p.grid.interpolation == VC_INTERPOLATION_TRILINEAR;
   const std::uint64_t longest = std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]});
-  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && !p.transfer.preclassified && (labels || p.table.size > 0) && sampled && !image &&
+  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && !p.transfer.preclassified &&
+         p.shade.occlusion_directions == 0 && (labels || p.table.size > 0) && sampled && !image &&
          !p.march.optical_depth && p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32) &&
          longest <= (std::uint64_t(1) << 22);
 }

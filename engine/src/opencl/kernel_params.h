@@ -19,7 +19,8 @@ int dtype_code(DataType t);
 // on the upload and the tables (image scale, table, skipping, gradients, pre-integration).
 VcRenderParams make_params(const Scene& s);
 
-// Two float4 per light: (position or the direction towards the light, type), (intensity)
+// Two float4 per light: (position or the direction towards the light, type), (intensity);
+// then, with ambient occlusion, one float4 (x, y, z, 0) per occlusion direction
 std::vector<float> light_table(const Scene& s);
 
 // Build options: the voxel type always; with specialisation every feature switch too.

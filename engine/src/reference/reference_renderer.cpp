@@ -15,6 +15,7 @@
 #include "preintegration.h"
 #include "transfer_table.h"
 #include "gradient_volume.h"
+#include "occlusion_directions.h"
 #include "render_common.h"
 #include "sampled_volume.h"
 #include "volcast/error.h"
@@ -65,6 +66,11 @@ class ScalarJob {
       table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
     }
     if (scene.render.background) background_ = Vec3<Real>(*scene.render.background);
+    if (scene.render.ambient_occlusion) {
+      occlusion_radius_ = Real(scene.render.ambient_occlusion->radius);
+      for (const Vec3d& d : occlusion_directions(scene.render.ambient_occlusion->directions))
+        occlusion_directions_.push_back(Vec3<Real>(d));
+    }
     // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
     if (uses_precomputed_gradients(scene)) {
       const GradientVolume gv = build_gradient_volume(sampled);
@@ -171,8 +177,8 @@ class ScalarJob {
     const Real w = std::min(Real(1), length(g) / gradient_threshold_);
     if (!(w > 0)) return c;
     const Vec3<Real> N = reference::facing_normal(g, V);
-    auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
-      if (!scene_.render.shadows) return Real(1);
+    // The transmittance towards a light (model 8) or over an occlusion direction (model 7)
+    auto transmittance = [&](const Vec3<Real>& L, Real distance) {
       auto alpha = [&](const Vec3<Real>& q, Real d) {
         // Tabulated: log(1 - a) from the table, alpha = -expm1((d / unit) log(1 - a))
         if (table_) return -std::expm1((d / unit_) * lookup_log1m<Real>(*table_, sample(q)));
@@ -180,7 +186,16 @@ class ScalarJob {
       };
       return reference::shadow_transmittance(p, L, distance, lo_, hi_, shadow_step_, early_termination_, alpha);
     };
-    const Vec3<Real> lit = reference::local_illumination(c, p, N, V, lighting_, shadow);
+    auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
+      return scene_.render.shadows ? transmittance(L, distance) : Real(1);
+    };
+    Real f = 1;
+    if (!occlusion_directions_.empty()) {
+      Real sum = 0;
+      for (const Vec3<Real>& d : occlusion_directions_) sum += transmittance(d, occlusion_radius_);
+      f = sum / Real(occlusion_directions_.size());
+    }
+    const Vec3<Real> lit = reference::local_illumination(c, p, N, V, lighting_, shadow, f);
     return (1 - w) * c + w * lit;
   }
 
@@ -231,7 +246,21 @@ class ScalarJob {
       if (!scene_.render.shadows) return Real(1);
       return iso_hit({p, L}, epsilon, distance, nullptr) ? Real(0) : Real(1);
     };
-    Vec3<Real> colour = reference::local_illumination(c, p, N, V, lighting_, shadow);
+    // Ambient occlusion at a surface: the hemisphere around N, binary like its shadows
+    Real f = 1;
+    if (!occlusion_directions_.empty()) {
+      Real open = 0;
+      for (const Vec3<Real>& d : occlusion_directions_) {
+        const Vec3<Real> e = dot(d, N) < 0 ? -d : d;
+        if (!iso_hit({p, e}, epsilon, occlusion_radius_, nullptr)) open += 1;
+      }
+      f = open / Real(occlusion_directions_.size());
+    }
+    // The transmitted highlight (model 9): beta = eta behind / eta of the incoming ray's region
+    Real beta = 0;
+    if (scene_.material.transmitted_highlight && lighting_.kt > 0)
+      beta = dot(g, ray.direction) > 0 ? lighting_.ior : 1 / lighting_.ior;
+    Vec3<Real> colour = reference::local_illumination(c, p, N, V, lighting_, shadow, f, beta);
     if (lighting_.ks > 0)
       colour = colour + lighting_.ks * trace({p, reference::reflect(ray.direction, N)}, epsilon, depth + 1, nullptr, nullptr);
     if (lighting_.kt > 0) {
@@ -296,6 +325,8 @@ class ScalarJob {
   reference::Lighting<Real> lighting_;
   Real gradient_threshold_, shadow_step_, min_spacing_;
   bool pre_;  // pre-classification, model 5(e)
+  std::vector<Vec3<Real>> occlusion_directions_;  // ambient occlusion, model 7 (empty: f = 1)
+  Real occlusion_radius_ = 0;
   Vec3<Real> background_{0, 0, 0};
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;

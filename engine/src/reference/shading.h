@@ -99,15 +99,39 @@ Real blinn_phong_specular(Real n_dot_h, Real ks, Real shininess) {
   return ks * std::pow(std::max(n_dot_h, Real(0)), shininess);
 }
 
-// L_out = ka Ia c + sum S_i I_i (kd c (N.L) + spec) / d^2 over lights with N.L > 0 (model 7).
-// N faces the viewer; V points towards the ray origin; shadow(i, L, distance) gives S_i.
+// The transmitted highlight's weight kt Rt max(N.H', 0)^m of a light behind the surface
+// (model 9): H' = sign(1 - beta) normalize(V + beta L), beta = eta_behind / eta_viewer;
+// 0 where there is no refracting facet (beta = 1, or V + beta L = 0)
+template <class Real>
+Real transmitted_highlight(const Vec3<Real>& N, const Vec3<Real>& V, const Vec3<Real>& L, Real beta,
+                           const Lighting<Real>& lt) {
+  const Vec3<Real> h = V + beta * L;
+  const Real len = length(h);
+  if (beta == 1 || !(len > 0)) return 0;
+  const Vec3<Real> H = ((beta < 1 ? Real(1) : Real(-1)) / len) * h;
+  const Real one_minus = 1 - std::abs(dot(V, H));
+  const Real F = lt.f0 + (1 - lt.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+  return lt.kt * (1 - F) * std::pow(std::max(dot(N, H), Real(0)), lt.shininess);
+}
+
+// L_out = f ka Ia c + sum S_i I_i (kd c (N.L) + spec) / d^2 over lights with N.L > 0
+// (model 7). N faces the viewer; V points towards the ray origin; shadow(i, L, distance)
+// gives S_i; `occlusion` is the ambient occlusion coefficient f (1 without occlusion);
+// `beta` > 0 adds the transmitted highlight of lights with N.L < 0 (model 9; 0: none).
 template <class Real, class ShadowFn>
 Vec3<Real> local_illumination(const Vec3<Real>& c, const Vec3<Real>& p, const Vec3<Real>& N, const Vec3<Real>& V,
-                              const Lighting<Real>& lt, ShadowFn&& shadow) {
-  Vec3<Real> out = lt.ka * (lt.ambient * c);
+                              const Lighting<Real>& lt, ShadowFn&& shadow, Real occlusion = 1, Real beta = 0) {
+  Vec3<Real> out = (lt.ka * occlusion) * (lt.ambient * c);
   for (std::size_t i = 0; i < lt.lights.size(); ++i) {
     const LightAt<Real> at = light_at<Real>(lt.lights[i], p);
     const Real n_dot_l = dot(N, at.L);
+    if (beta > 0 && n_dot_l < 0) {
+      const Real S = shadow(i, at.L, at.distance);
+      if (S > 0) {
+        const Real t = transmitted_highlight(N, V, at.L, beta, lt);
+        out = out + ((S * at.falloff) * lt.lights[i].intensity) * Vec3<Real>(t, t, t);
+      }
+    }
     if (!(n_dot_l > 0)) continue;
     const Real S = shadow(i, at.L, at.distance);
     if (!(S > 0)) continue;
