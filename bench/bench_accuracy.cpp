@@ -557,6 +557,57 @@ int main(int argc, char** argv) {
       std::printf("- %s (max abs <= %.0e): none meets it; the closest is %s, worst max abs %.3g\n", tier.name,
                   tier.max_abs, closest.empty() ? "-" : closest.c_str(), closest_err);
   }
+  // Ambient occlusion (model 7): its two knobs on the smooth scenes and the scan, each lit by
+  // one directional light and shaded; the error of a direction count is measured against
+  // 256 directions at the same radius (the device's render: the sphere's sampling error is
+  // far above float rounding), the cost against the same shaded scene without occlusion
+  if (selected(family_filter, "ambient_occlusion")) {
+    std::printf("\nAmbient occlusion (`render.ambient_occlusion`, docs/model.md section 7), each scene shaded by one "
+                "directional light (Cook-Torrance, step 0.5 voxel): max abs against the same radius with 256 "
+                "directions, and the kernel time against the shaded scene without occlusion:\n\n"
+                "| scene | radius (voxels) | directions | ms | slowdown | max abs vs 256 directions | RMSE |\n"
+                "|---|---|---|---|---|---|---|\n");
+    for (const SceneCase& sc : cases) {
+      if (!selected(scene_filter, sc.name) || sc.name == "homogeneous" || sc.name == "linear-ramp" ||
+          sc.name == "paper128" || sc.name == "marschner-lobb161")
+        continue;
+      Scene s = sc.scene;
+      s.render = RenderSettings();
+      s.render.step = 0.5 * sc.voxel;
+      Light light;
+      light.type = Light::Type::directional;
+      light.direction = {-1, -0.5, -0.7};
+      s.lights = {light};
+      auto kernel_ms = [&](const Scene& scene, Image* image) {
+        std::vector<double> t;
+        RenderResult r = device->render(scene);
+        for (int k = 0; k < repeats; ++k) {
+          r = device->render(scene);
+          t.push_back(r.stats.kernel_seconds * 1e3);
+        }
+        std::sort(t.begin(), t.end());
+        if (image) *image = r.image;
+        return t[t.size() / 2];
+      };
+      const double plain_ms = kernel_ms(s, nullptr);
+      for (double radius : {2.0, 8.0}) {
+        Scene ref = s;
+        ref.render.ambient_occlusion = AmbientOcclusion{radius * sc.voxel, 256};
+        const Image reference = device->render(ref).image;
+        for (int n : {4, 16, 64}) {
+          Scene o = s;
+          o.render.ambient_occlusion = AmbientOcclusion{radius * sc.voxel, n};
+          Image img;
+          const double ms = kernel_ms(o, &img);
+          const ImageDiff d = diff_images(reference, img);
+          std::printf("| %s | %g | %d | %.2f | %.2fx | %.3g | %.3g |\n", sc.name.c_str(), radius, n, ms,
+                      plain_ms > 0 ? ms / plain_ms : 0.0, d.max_abs, d.rmse);
+          std::fflush(stdout);
+        }
+      }
+      std::fprintf(stderr, "%s: ambient occlusion done (total %.1f s)\n", sc.name.c_str(), seconds_since(t_start));
+    }
+  }
   std::fprintf(stderr, "total %.1f s\n", seconds_since(t_start));
   std::printf("\nTotal benchmark time: %.0f s.\n", seconds_since(t_start));
   return 0;

@@ -1,5 +1,6 @@
 // The cost of each rendering feature on the paper scene: unshaded, Blinn-Phong,
-// Cook-Torrance, with shadows, and isosurfaces with max_depth 0 / 1 / 3, each with the
+// Cook-Torrance, with shadows, isosurfaces with max_depth 0 / 1 / 3, pre-classification,
+// ambient occlusion and the transmitted highlight, each with the
 // specialised and the generic OpenCL program (and optionally the scalar oracle).
 //
 // Usage: volcast_bench_features [--size N] [--runs N] [--device SPEC] [--scalar]
@@ -56,6 +57,29 @@ std::vector<Config> configs(int size) {
                      s.material.ks = 0.3;
                      s.material.kt = 0.3;
                    })});
+  // The paper's last terms (issue 14): pre-classified labels, ambient occlusion, the
+  // transmitted highlight
+  out.push_back({"pre", with([](Scene& s) { s.render.classification = Classification::pre; })});
+  out.push_back({"pre-weighted", with([](Scene& s) { s.render.classification = Classification::pre_weighted; })});
+  out.push_back({"cook-torrance+occlusion R8 N8", with([&](Scene& s) {
+                   s.lights = light;
+                   s.render.ambient_occlusion = AmbientOcclusion{8, 8};
+                 })});
+  out.push_back({"cook-torrance+occlusion R8 N32", with([&](Scene& s) {
+                   s.lights = light;
+                   s.render.ambient_occlusion = AmbientOcclusion{8, 32};
+                 })});
+  const Scene iso = out[5].scene;  // isosurface/max_depth1
+  out.push_back({"isosurface/max_depth1+occlusion R8 N8", [&] {
+                   Scene s = iso;
+                   s.render.ambient_occlusion = AmbientOcclusion{8, 8};
+                   return s;
+                 }()});
+  out.push_back({"isosurface/max_depth1+transmitted", [&] {
+                   Scene s = iso;
+                   s.material.transmitted_highlight = true;
+                   return s;
+                 }()});
   return out;
 }
 

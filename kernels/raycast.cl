@@ -369,23 +369,31 @@ static float4 vol_classify(const vc_grid* g, float x) {
   return vol_classify_points(g, x);
 }
 
-/* Pre-classification (model 5(e)): straight colour and opacity at q, the blend along x, then
- * y, then z of the trilinear cell's eight voxels classified (pre), or of their
- * opacity-weighted colours and opacities, the colour then divided by the opacity
- * (pre-weighted) */
-static float4 vol_preclassify(const vc_grid* g, float3 q_in) {
-  float3 f;
+/* Pre-classification (model 5(e)): the eight voxels of q's trilinear cell, as a float8 in
+ * the order 000, 100, 010, 110, 001, 101, 011, 111 (x fastest), and the fractions *f */
+static float8 vol_pre_voxels(const vc_grid* g, float3 q_in, float3* f) {
   vc_index x0, y0, z0, x1, y1, z1;
-  vol_trilinear_cell(g, clamp(q_in, (float3)(0.0f), g->q_max), &f, &x0, &y0, &z0, &x1, &y1, &z1);
+  vol_trilinear_cell(g, clamp(q_in, (float3)(0.0f), g->q_max), f, &x0, &y0, &z0, &x1, &y1, &z1);
   __global const vc_voxel* d = g->data;
+  return (float8)(vc_load(d, x0 + y0 + z0), vc_load(d, x1 + y0 + z0), vc_load(d, x0 + y1 + z0),
+                  vc_load(d, x1 + y1 + z0), vc_load(d, x0 + y0 + z1), vc_load(d, x1 + y0 + z1),
+                  vc_load(d, x0 + y1 + z1), vc_load(d, x1 + y1 + z1));
+}
+
+/* Whether the cell's eight voxels hold one value: its classification is then the sample's
+ * (the blends of equal terms are exact), for labels the full-step table row */
+static int vol_pre_uniform(float8 u) { return all(u == (float8)(u.s0)); }
+
+/* The straight colour and opacity: the blend along x, then y, then z of the eight voxels
+ * classified (pre), or of their opacity-weighted colours and opacities, the colour then
+ * divided by the opacity (pre-weighted) */
+static float4 vol_pre_blend(const vc_grid* g, float8 u, float3 f) {
   const int weighted = VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED;
-#define VC_PRE_VOXEL(name, index)                          \
-  float4 name = vol_classify(g, vc_load(d, index));        \
+#define VC_PRE_VOXEL(name, value)        \
+  float4 name = vol_classify(g, value);  \
   if (weighted) name.xyz *= name.w;
-  VC_PRE_VOXEL(v000, x0 + y0 + z0) VC_PRE_VOXEL(v100, x1 + y0 + z0)
-  VC_PRE_VOXEL(v010, x0 + y1 + z0) VC_PRE_VOXEL(v110, x1 + y1 + z0)
-  VC_PRE_VOXEL(v001, x0 + y0 + z1) VC_PRE_VOXEL(v101, x1 + y0 + z1)
-  VC_PRE_VOXEL(v011, x0 + y1 + z1) VC_PRE_VOXEL(v111, x1 + y1 + z1)
+  VC_PRE_VOXEL(v000, u.s0) VC_PRE_VOXEL(v100, u.s1) VC_PRE_VOXEL(v010, u.s2) VC_PRE_VOXEL(v110, u.s3)
+  VC_PRE_VOXEL(v001, u.s4) VC_PRE_VOXEL(v101, u.s5) VC_PRE_VOXEL(v011, u.s6) VC_PRE_VOXEL(v111, u.s7)
 #undef VC_PRE_VOXEL
   const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
   const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
@@ -542,8 +550,14 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
     }
     float log1m;
     if (VC_PRECLASSIFIED_OF(g->p)) {
-      const float a = vol_preclassify(g, q).w;
-      log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
+      float3 f;
+      const float8 u = vol_pre_voxels(g, q, &f);
+      if (VC_IS_LABELS(g->p) && vol_pre_uniform(u)) {
+        log1m = g->tf_log1m[vol_label_index(g, u.s0)];
+      } else {
+        const float a = vol_pre_blend(g, u, f).w;
+        log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
+      }
     } else if (VC_IS_LABELS(g->p)) {
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
     } else if (VC_IS_TABLE(g->p)) {
@@ -804,7 +818,17 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
  * the host's table: no search over the points, no expm1/log1p. */
 static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 pos, float3 V, float d, int full_step) {
   if (VC_PRECLASSIFIED_OF(g->p)) {
-    float4 rgba = vol_preclassify(g, q);
+    float3 f;
+    const float8 u = vol_pre_voxels(g, q, &f);
+    if (VC_IS_LABELS(g->p) && full_step && vol_pre_uniform(u)) {
+      /* One label in the whole cell: its full step from the host's table, as post does */
+      const int row = vol_label_index(g, u.s0);
+      const float4 full = g->tf_full_step[row];
+      if (!(full.w > 0.0f)) return (float4)(0.0f);
+      if (!VC_HAS_SHADING(g->p)) return full;
+      return (float4)(vol_shade(g VC_IMG, g->tf_colors[row].xyz, q, pos, V) * full.w, full.w);
+    }
+    float4 rgba = vol_pre_blend(g, u, f);
     if (!(rgba.w > 0.0f)) return (float4)(0.0f);
     rgba.w = vol_segment_alpha(rgba.w, d * g->inv_unit);
     if (VC_HAS_SHADING(g->p)) rgba.xyz = vol_shade(g VC_IMG, rgba.xyz, q, pos, V);
