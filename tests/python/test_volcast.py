@@ -202,6 +202,28 @@ def test_lights_ambient_and_material_are_scene_keys():
         volcast.render(field, lights=[{"type": "spot"}], **args)
 
 
+def test_pre_classification_and_ambient_occlusion_are_settings():
+    # docs/model.md 5(e) and 7, through the keyword settings as through the scene file
+    field = np.zeros((24, 24, 24), np.float32)
+    field[6:18, 6:18, 6:18] = 1
+    # Not linear in the value (a linear one commutes with the interpolation: pre = post)
+    args = dict(transfer=[(0, 0, 0, 1, 0), (0.5, 1, 0.5, 0.2, 0.8), (1, 0.2, 1, 0.2, 0.3)],
+                camera={"width": 16, "height": 16}, backend="scalar")
+    post = volcast.render(field, **args)
+    pre = volcast.render(field, classification="pre", **args)
+    weighted = volcast.render(field, classification="pre-weighted", **args)
+    assert not np.array_equal(pre, post)
+    assert not np.array_equal(pre, weighted)
+    light = [{"type": "directional", "direction": [-1, -1, -1]}]
+    lit = volcast.render(field, lights=light, **args)
+    occluded = volcast.render(field, lights=light, ambient_occlusion={"radius": 4, "directions": 8}, **args)
+    assert (occluded[..., :3] <= lit[..., :3] + 1e-6).all() and occluded[..., 0].sum() < lit[..., 0].sum()
+    with pytest.raises(volcast.InputError, match="render.ambient_occlusion.directions"):
+        volcast.render(field, lights=light, ambient_occlusion={"radius": 4, "directions": 0}, **args)
+    with pytest.raises(volcast.InputError, match="render.classification: pre blends"):
+        volcast.render(field, classification="pre", mode="mip", **args)
+
+
 def test_a_failing_callback_stops_only_its_own_render():
     scene = volcast.default_scene()
     scene.camera.width = scene.camera.height = 64
