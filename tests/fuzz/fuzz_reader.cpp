@@ -106,7 +106,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
 #ifdef VOLCAST_FUZZ_RENDER
     // Tiny and bounded, so each input renders in milliseconds: at most 6 x 6 pixels, 64
-    // segments per primary ray, 16 per shadow ray, one Whitted bounce
+    // segments per primary ray, 16 per shadow or occlusion ray, one Whitted bounce, 8
+    // occlusion directions
     const volcast::Vec3d extent = scene.volume->box_hi() - scene.volume->box_lo();
     const double diagonal = std::max(length(extent), 1e-300);
     scene.camera.width = std::min(scene.camera.width, 6);
@@ -114,6 +115,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     scene.render.step = std::max(scene.render.step, diagonal / 64);
     scene.render.shadow_step = std::max(scene.shadow_step(), diagonal / 16);
     scene.render.max_depth = std::min(scene.render.max_depth, 1);
+    if (scene.render.ambient_occlusion)
+      scene.render.ambient_occlusion->directions = std::min(scene.render.ambient_occlusion->directions, 8);
     scene.render.threads = 1;
     // Each renderer on its own: an input the scalar renderer refuses may still reach the
     // kernel's own checks
