@@ -98,6 +98,10 @@ typedef ulong vc_index;
 #define VC_OCCLUSION 0
 #endif
 #define VC_HAS_OCCLUSION(p) (VC_OCCLUSION)
+#ifndef VC_CLIP
+#define VC_CLIP 0
+#endif
+#define VC_HAS_CLIP(p) (VC_CLIP)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->camera.projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->grid.interpolation == VC_INTERPOLATION_TRILINEAR)
@@ -120,6 +124,7 @@ typedef ulong vc_index;
 #define VC_IS_TABLE(p) ((p)->table.size > 0)
 #define VC_HAS_GRADIENTS(p) ((p)->shade.precomputed_gradients != 0)
 #define VC_HAS_OCCLUSION(p) ((p)->shade.occlusion_directions > 0)
+#define VC_HAS_CLIP(p) ((p)->clip.plane_count > 0 || (p)->clip.crop != VC_CROP_NONE)
 #endif
 
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
@@ -451,6 +456,47 @@ static int vol_intersect_box(float3 o, float3 d, float3 lo, float3 hi, float* t_
   return vol_intersect_box_from(o, d, lo, hi, 0.0f, t_in, t_out);
 }
 
+/* Clipping (model section 3): [*t0, *t1] cut by each plane's half-space n . x >= n . q, then
+ * by the crop box (kept, or cut away: the open interval inside it removed); returns how many
+ * intervals are left, 0, 1 or 2 (an inverted box may split the chord: the second in
+ * [*t2, *t3]) */
+static int vol_clip(vc_params p, float3 o, float3 d, float* t0, float* t1, float* t2, float* t3) {
+  for (int i = 0; i < p->clip.plane_count; ++i) {
+    const float3 n = vload3(0, p->clip.planes[i]);
+    const float s = dot(n, d), c = p->clip.planes[i][3] - dot(n, o);
+    if (s > 0.0f) *t0 = fmax(*t0, c / s);
+    else if (s < 0.0f) *t1 = fmin(*t1, c / s);
+    else if (c > 0.0f) return 0;
+  }
+  if (!(*t1 > *t0)) return 0;
+  if (p->clip.crop == VC_CROP_NONE) return 1;
+  float c_in, c_out;
+  const int hit = vol_intersect_box_from(o, d, vload3(0, p->clip.crop_lo), vload3(0, p->clip.crop_hi), -INFINITY, &c_in,
+                                         &c_out);
+  if (p->clip.crop == VC_CROP_KEEP) {
+    if (!hit) return 0;
+    *t0 = fmax(*t0, c_in);
+    *t1 = fmin(*t1, c_out);
+    return *t1 > *t0;
+  }
+  if (!hit || c_out <= *t0 || c_in >= *t1) return 1;
+  if (c_in > *t0) {
+    if (c_out < *t1) {
+      *t2 = c_out;
+      *t3 = *t1;
+      *t1 = c_in;
+      return 2;
+    }
+    *t1 = c_in;
+    return 1;
+  }
+  if (c_out < *t1) {
+    *t0 = c_out;
+    return 1;
+  }
+  return 0;
+}
+
 /* ---- Shading (model sections 7 and 8) ---- */
 
 /* max(N.H, 0)^shininess (Blinn-Phong, model 7): for a whole shininess (32, the default, and
@@ -521,16 +567,13 @@ static float vol_skip_margin(const vc_grid* g) { return 1e-3f + 1e-6f * fmax(g->
 
 /* Volumetric shadow (see below), skipping along the shadow ray the blocks in which every
  * sample is transparent (model section 6): their segments add log(1 - 0) = 0 exactly */
-static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float light_distance) {
-  float t0, t1;
-  if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
-  t1 = fmin(t1, light_distance);
-  if (!(t1 > t0)) return 1.0f;
+/* One interval [t0, t1] of a shadow ray: adds its segments' d log(1 - a) to *sum; returns 1
+ * when the ray is done (an opaque segment, *sum then -inf, or *sum at the early stop) */
+static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float t0, float t1, float* sum) {
   const float step = g->p->shade.shadow_step;
   const float stop = g->log_shadow_stop * g->p->transfer.opacity_unit_distance;  /* in units of d log(1 - a) */
   const float3 q0 = vol_voxel_coord(g, p), dq = L * g->inv_spacing;
   const ulong segments = (ulong)ceil((t1 - t0) / step);
-  float sum = 0.0f;  /* sum of d log(1 - a) */
   ulong k_check = 0;
   const float3 inv_dq = 1.0f / dq;
   const float inv_step = 1.0f / step, margin = vol_skip_margin(g);
@@ -567,12 +610,34 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
       log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
     }
     if (log1m < 0.0f) {
-      if (log1m == -INFINITY) return 0.0f;  /* an opaque segment */
-      sum += d * log1m;
-      if (sum <= stop) break;
+      if (log1m == -INFINITY) {  /* an opaque segment */
+        *sum = -INFINITY;
+        return 1;
+      }
+      *sum += d * log1m;
+      if (*sum <= stop) return 1;
     }
   }
-  return vc_exp(sum * g->inv_unit);
+  return 0;
+}
+
+/* Volumetric shadow (see above), skipping along the shadow ray the blocks in which every
+ * sample is transparent (model section 6): their segments add log(1 - 0) = 0 exactly; a
+ * clipped ray (model 3) marches what the clip keeps, interval after interval */
+static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float light_distance) {
+  float t0, t1, t2 = 0.0f, t3 = 0.0f;
+  if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
+  t1 = fmin(t1, light_distance);
+  if (!(t1 > t0)) return 1.0f;
+  const int pieces = VC_HAS_CLIP(g->p) ? vol_clip(g->p, p, L, &t0, &t1, &t2, &t3) : 1;
+  float sum = 0.0f;  /* sum of d log(1 - a) */
+  if (pieces > 0) {
+    const int done = vol_shadow_interval(g VC_IMG, p, L, t0, t1, &sum);
+    if (pieces > 1) {
+      if (!done) vol_shadow_interval(g VC_IMG, p, L, t2, t3, &sum);
+    }
+  }
+  return sum == -INFINITY ? 0.0f : vc_exp(sum * g->inv_unit);
 }
 
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples);
@@ -699,11 +764,24 @@ static float3 vol_shade(const vc_grid* g VC_IMG_PARAM, float3 c, float3 q, float
 
 /* First crossing of iso_value on [t_start, min(box exit, t_max)], sampled every step, then
  * bisected iso_refinements times and linearly interpolated in the final bracket */
+static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t0, float t1, float* t_hit,
+                                 uint* samples);
+
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
-  float t0, t1;
+  float t0, t1, t2 = 0.0f, t3 = 0.0f;
   if (!vol_intersect_box_from(o, d, g->box_lo, g->box_hi, t_start, &t0, &t1)) return 0;
   t1 = fmin(t1, t_max);
   if (!(t1 > t0)) return 0;
+  /* Clipped (model 3): the kept intervals in t order, each searched from its entry */
+  const int pieces = VC_HAS_CLIP(g->p) ? vol_clip(g->p, o, d, &t0, &t1, &t2, &t3) : 1;
+  if (pieces > 0 && vol_find_iso_interval(g VC_IMG, o, d, t0, t1, t_hit, samples)) return 1;
+  if (pieces > 1) return vol_find_iso_interval(g VC_IMG, o, d, t2, t3, t_hit, samples);
+  return 0;
+}
+
+/* The first crossing on one interval [t0, t1] of the ray */
+static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t0, float t1, float* t_hit,
+                                 uint* samples) {
   const float iso = g->p->march.iso_value, step = g->p->march.step;
   const float3 q0 = vol_voxel_coord(g, o), dq = d * g->inv_spacing;
   float t_prev = t0, f_prev = vol_sample(g VC_IMG, q0 + t0 * dq);
@@ -1078,9 +1156,10 @@ static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, fl
 /* A composite ray over its chord [t_in, t_out] (model sections 4 to 6): segments
  * [t_k, t_k + d_k], full steps then the last one, shorter; each sampled at t_k + j d_k */
 static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
-                                  float j) {
+                                  float j, vc_march m) {
   vc_params p = g->p;
-  vc_march m = vol_march_start();
+  /* A clipped chord's later interval (model 3) continues the march, unless it stopped */
+  if (m.T <= vol_stop_transmittance(p->march.early_termination)) return m;
   const float3 q0 = vol_voxel_coord(g, origin);
   const float3 dq = dir * g->inv_spacing;
   const float step = p->march.step;
@@ -1092,7 +1171,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   const ulong full = segments > 0 ? segments - 1 : 0;
   const float3 V = -dir;
   const float t_stop = vol_stop_transmittance(p->march.early_termination);  /* stop once T <= 1 - early_termination */
-  float watch = fmax(0.5f, t_stop);
+  float watch = m.depth < INFINITY ? t_stop : fmax(0.5f, t_stop);
   ulong k, k_end;
   int take_last;
   vol_skip_box(g, q0, dq, t_in, t_out, j, full, &k, &k_end, &take_last);
@@ -1131,8 +1210,8 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
 }
 
 /* mip / minip over the chord ends and the midpoints; average by the midpoint rule (model 9) */
-static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out) {
-  vc_march m = vol_march_start();
+static float vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
+                                  float* depth, uint* samples) {
   const int mode = VC_MODE_OF(g->p);
   const float3 q0 = vol_voxel_coord(g, origin);
   const float3 dq = dir * g->inv_spacing;
@@ -1142,7 +1221,7 @@ static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin,
   float best = 0.0f, sum = 0.0f;
   if (mode != VC_MODE_AVERAGE) {
     best = vol_sample(g VC_IMG, q0 + t_in * dq);
-    m.depth = t_in;
+    *depth = t_in;
   }
   for (ulong k = 0; k < segments; ++k) {
     const float t_k = t_in + (float)k * step;
@@ -1150,22 +1229,45 @@ static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin,
     if (!(d > 0.0f)) continue;
     const float t_mid = t_k + 0.5f * d;
     const float x = vol_sample(g VC_IMG, q0 + t_mid * dq);
-    ++m.samples;
+    ++*samples;
     if (mode == VC_MODE_AVERAGE) {
       sum += x * d;
     } else if (is_mip ? x > best : x < best) {
       best = x;
-      m.depth = t_mid;
+      *depth = t_mid;
     }
   }
   if (mode == VC_MODE_AVERAGE) {
     best = sum / (t_out - t_in);
-    m.depth = 0.5f * (t_in + t_out);
+    *depth = 0.5f * (t_in + t_out);
   } else {
     const float x = vol_sample(g VC_IMG, q0 + t_out * dq);
     if (is_mip ? x > best : x < best) {
       best = x;
-      m.depth = t_out;
+      *depth = t_out;
+    }
+  }
+  return best;
+}
+
+/* The projection of the kept intervals (model 3): mip / minip the extreme of both (the first
+ * on ties), average the length-weighted mean, its depth midway from the first entry to the
+ * last exit; then classified */
+static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
+                                   int pieces, float t2, float t3) {
+  vc_march m = vol_march_start();
+  float best = vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &m.depth, &m.samples);
+  if (pieces > 1) {
+    float depth;
+    const float second = vol_project_interval(g VC_IMG, origin, dir, t2, t3, &depth, &m.samples);
+    const int mode = VC_MODE_OF(g->p);
+    if (mode == VC_MODE_AVERAGE) {
+      const float l1 = t_out - t_in, l2 = t3 - t2;
+      best = (best * l1 + second * l2) / (l1 + l2);
+      m.depth = 0.5f * (t_in + t3);
+    } else if (mode == VC_MODE_MIP ? second > best : second < best) {
+      best = second;
+      m.depth = depth;
     }
   }
   const float4 rgba = vol_classify(g, best);
@@ -1203,8 +1305,16 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
     if (m.depth < INFINITY) m.T = 0.0f;
     else m.C = (float3)(0.0f);
   } else if (vol_intersect_box_from(origin, dir, g.box_lo, g.box_hi, -t_a, &t_in, &t_out)) {
-    if (mode == VC_MODE_COMPOSITE) m = vol_composite_ray(&g VC_IMG, origin, dir, t_in, t_out, vol_sample_fraction(p, px, py));
-    else m = vol_projection_ray(&g VC_IMG, origin, dir, t_in, t_out);
+    /* Clip planes and the crop box (model 3): up to two intervals of the chord */
+    float t2 = 0.0f, t3 = 0.0f;
+    const int pieces = VC_HAS_CLIP(p) ? vol_clip(p, origin, dir, &t_in, &t_out, &t2, &t3) : 1;
+    if (mode == VC_MODE_COMPOSITE) {
+      const float j = vol_sample_fraction(p, px, py);
+      if (pieces > 0) m = vol_composite_ray(&g VC_IMG, origin, dir, t_in, t_out, j, m);
+      if (pieces > 1) m = vol_composite_ray(&g VC_IMG, origin, dir, t2, t3, j, m);
+    } else if (pieces > 0) {
+      m = vol_projection_ray(&g VC_IMG, origin, dir, t_in, t_out, pieces, t2, t3);
+    }
   }
   vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts);
 }
@@ -1514,6 +1624,33 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   /* The chord, the voxel-space ray and the sample fraction */
   float8 t_in, t_out;
   vol_intersect_box8(ox, oy, oz, dx, dy, dz, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
+  if (VC_HAS_CLIP(p)) {
+    /* vol_clip lane by lane: the planes, then a kept crop box (a cut-away one splits chords,
+     * which packets do not cover) */
+    for (int i = 0; i < p->clip.plane_count; ++i) {
+      const float3 n = vload3(0, p->clip.planes[i]);
+      float sl[VC_LANES], cl[VC_LANES];
+      float ol[3][VC_LANES], dl[3][VC_LANES];
+      vstore8(ox, 0, ol[0]), vstore8(oy, 0, ol[1]), vstore8(oz, 0, ol[2]);
+      vstore8(dx, 0, dl[0]), vstore8(dy, 0, dl[1]), vstore8(dz, 0, dl[2]);
+      for (int l = 0; l < VC_LANES; ++l) {  /* dot lane by lane: vol_clip's rounding */
+        sl[l] = dot(n, (float3)(dl[0][l], dl[1][l], dl[2][l]));
+        cl[l] = p->clip.planes[i][3] - dot(n, (float3)(ol[0][l], ol[1][l], ol[2][l]));
+      }
+      const float8 sv = vload8(0, sl), cv = vload8(0, cl), t = cv / sv;
+      t_in = select(t_in, fmax(t_in, t), sv > 0.0f);
+      t_out = select(t_out, fmin(t_out, t), sv < 0.0f);
+      t_out = select(t_out, t_in, (sv == 0.0f) & (cv > 0.0f));  /* parallel, outside: empty */
+    }
+    if (p->clip.crop == VC_CROP_KEEP) {
+      float8 c0, c1;
+      vol_intersect_box8(ox, oy, oz, dx, dy, dz, vload3(0, p->clip.crop_lo), vload3(0, p->clip.crop_hi),
+                         (float8)(-INFINITY), &c0, &c1);
+      const int8 hit = c1 > c0;
+      t_in = fmax(t_in, c0);
+      t_out = select(t_in, fmin(t_out, c1), hit);
+    }
+  }
   const int8 live = (tx0 + lane < tile_w) & (t_out > t_in);
   const float8 q0x = (ox - g->grid_origin.x) * g->inv_spacing.x, q0y = (oy - g->grid_origin.y) * g->inv_spacing.y,
                q0z = (oz - g->grid_origin.z) * g->inv_spacing.z;

@@ -213,6 +213,13 @@ TEST_CASE("empty-space skipping changes no bit of the image or the depth, and ta
           "transfer": {"labels": {"200": [1, 0.8, 0.5, 0.6]}}, "lights": [{"position": [60, -20, 50], "intensity": 3000}],
           "camera": {"width": 33, "height": 29}, "render": {"classification": "pre-weighted", "shadows": true, "step": 0.45}})"},
       {"ml pre", "{" + ml + R"(, "camera": {"width": 30, "height": 30}, "render": {"classification": "pre", "step": 0.6}})"},
+      // Clipped (model 3): composite with a cut-away box, shadow rays, and a clipped isosurface
+      {"ml cut-away shaded shadows", "{" + ml + R"(, "lights": [{"position": [60, -20, 50], "intensity": 3000}],
+          "camera": {"width": 27, "height": 25}, "render": {"step": 0.6, "shadows": true,
+          "crop": {"min": [20, -1, 20], "max": [41, 41, 41], "invert": true}}})"},
+      {"ml isosurface clipped", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "camera": {"width": 26, "height": 24}, "render": {"mode": "isosurface", "iso_value": 0.55, "step": 0.4,
+          "clip_planes": [{"point": [20, 20, 20], "normal": [-1, 0.2, 0.1]}]}})"},
       // Ambient occlusion rays (model 7) through transparent blocks, composite and isosurface
       {"ml ambient occlusion", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
           "camera": {"width": 26, "height": 24}, "render": {"step": 0.6, "ambient_occlusion": {"radius": 5, "directions": 6}}})"},
@@ -359,6 +366,11 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
           "camera": {"width": 35, "height": 30}})"},
       {"ml trilinear, skipping off, left", "{" + ml + R"(, "camera": {"width": 27, "height": 20},
           "render": {"empty_space_block": 0, "quadrature": "left", "step": 0.45}})"},
+      // Clipping (model 3): two planes, one oblique, and a kept crop box
+      {"ml clip planes and crop, shaded", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "camera": {"width": 29, "height": 27}, "render": {"step": 0.55,
+          "clip_planes": [{"point": [20, 20, 20], "normal": [1, 0.3, 0.2]}, {"point": [0, 0, 30], "normal": [0, 0, -1]}],
+          "crop": {"min": [2, 3, 4], "max": [37, 36, 38]}}})"},
   };
   for (int index : devices_under_test())
     for (int along : {0, 1}) {

@@ -82,6 +82,21 @@ void RenderSettings::validate(const std::string& where) const {
     fail("transfer_table", "must be 0 (exact evaluation) or a node count in [2, 65536], got " + std::to_string(transfer_table));
   if (gradient_threshold && !(std::isfinite(*gradient_threshold) && *gradient_threshold > 0))
     fail("gradient_threshold", "must be a finite number > 0, got " + num(*gradient_threshold));
+  if (clip_planes.size() > std::size_t(kMaxClipPlanes))
+    fail("clip_planes", "at most " + std::to_string(kMaxClipPlanes) + " planes, got " + std::to_string(clip_planes.size()));
+  for (std::size_t i = 0; i < clip_planes.size(); ++i) {
+    const std::string key = "clip_planes[" + std::to_string(i) + "]";
+    if (!is_finite(clip_planes[i].point)) fail(key + ".point", "must be three finite numbers");
+    if (!is_finite(clip_planes[i].normal) || !(length(clip_planes[i].normal) > 0))
+      fail(key + ".normal", "must be three finite numbers, not all 0");
+  }
+  if (crop) {
+    if (!is_finite(crop->min) || !is_finite(crop->max)) fail("crop", "min and max must be three finite numbers each");
+    for (int a = 0; a < 3; ++a)
+      if (!(crop->min[a] < crop->max[a]))
+        fail("crop", std::string("min must be below max on every axis; on ") + "xyz"[a] + " min is " + num(crop->min[a]) +
+                         " and max " + num(crop->max[a]));
+  }
   if (ambient_occlusion) {
     if (!(std::isfinite(ambient_occlusion->radius) && ambient_occlusion->radius > 0))
       fail("ambient_occlusion.radius", "must be a finite number > 0 (world units), got " + num(ambient_occlusion->radius));

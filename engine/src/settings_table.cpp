@@ -167,6 +167,68 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "docs/model.md section 4)"));
 }
 
+// A world point or vector of three finite numbers
+Vec3d as_point(const json& v, const Where& at) { return json_read::as_vec3(v, at); }
+
+RenderKey clip_planes_key() {
+  RenderKey k = base("clip_planes", "sampling", Kind::json,
+                     "JSON [{\"point\": [x,y,z], \"normal\": [x,y,z]}, ...]: keep each normal's side",
+                     "`[{\"point\": [x, y, z], \"normal\": [x, y, z]}, ...]`, at most 8 (default none): world "
+                     "planes, each keeping the side its normal points to; every ray's interval is clipped "
+                     "analytically, so cut faces have no stair steps (docs/model.md section 3); on the CLI the "
+                     "JSON text");
+  k.read = [](RenderSettings& s, const json& v, const Where& at) {
+    if (!v.is_array()) at.fail("expected an array of {\"point\", \"normal\"} objects, got " + json_read::type_name(v));
+    s.clip_planes.clear();
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const Where e = at[i];
+      json_read::require_object(v[i], e);
+      json_read::check_keys(v[i], e, {"point", "normal"});
+      if (!v[i].contains("point")) (e / "point").fail("is required");
+      if (!v[i].contains("normal")) (e / "normal").fail("is required");
+      ClipPlane plane;
+      plane.point = as_point(v[i]["point"], e / "point");
+      plane.normal = as_point(v[i]["normal"], e / "normal");
+      s.clip_planes.push_back(plane);
+    }
+  };
+  k.show = [](const RenderSettings& s) {
+    json out = json::array();
+    for (const ClipPlane& p : s.clip_planes)
+      out.push_back({{"point", {p.point.x, p.point.y, p.point.z}}, {"normal", {p.normal.x, p.normal.y, p.normal.z}}});
+    return out.dump();
+  };
+  return k;
+}
+
+RenderKey crop_key() {
+  RenderKey k = base("crop", "sampling", Kind::json, "JSON {\"min\": [x,y,z], \"max\": [x,y,z], \"invert\": false} or null",
+                     "`{\"min\": [x, y, z], \"max\": [x, y, z], \"invert\": false}` or null (default): a world box "
+                     "that keeps the volume inside it, or with `invert` true cuts it away (the cut-away view); clipped "
+                     "analytically like the planes (docs/model.md section 3); on the CLI the JSON text");
+  k.read = [](RenderSettings& s, const json& v, const Where& at) {
+    if (v.is_null()) {
+      s.crop.reset();
+      return;
+    }
+    json_read::require_object(v, at);
+    json_read::check_keys(v, at, {"min", "max", "invert"});
+    if (!v.contains("min")) (at / "min").fail("is required");
+    if (!v.contains("max")) (at / "max").fail("is required");
+    CropBox box;
+    box.min = as_point(v["min"], at / "min");
+    box.max = as_point(v["max"], at / "max");
+    if (v.contains("invert")) box.invert = json_read::as_bool(v["invert"], at / "invert");
+    s.crop = box;
+  };
+  k.show = [](const RenderSettings& s) {
+    if (!s.crop) return std::string("null");
+    const CropBox& b = *s.crop;
+    return json{{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}, {"invert", b.invert}}.dump();
+  };
+  return k;
+}
+
 void add_mode_keys(std::vector<RenderKey>& keys) {
   keys.push_back(choice("mode", "modes", &RenderSettings::mode, parse_render_mode,
                         "composite | isosurface | mip | minip | average",
@@ -230,6 +292,8 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
 std::vector<RenderKey> make_keys() {
   std::vector<RenderKey> keys;
   add_sampling_keys(keys);
+  keys.push_back(clip_planes_key());
+  keys.push_back(crop_key());
   add_accuracy_keys(keys);
   add_mode_keys(keys);
   return keys;
@@ -297,6 +361,11 @@ json flag_value(const RenderKey& key, const std::string& text) {
       if (c.size() == 1) return json(c[0]);
       if (c.size() != 3) return fail("r,g,b (or one number, or none)");
       return json(c);
+    }
+    case Kind::json: {
+      const json v = json::parse(text, nullptr, false);
+      if (v.is_discarded()) return fail("JSON text");
+      return v;
     }
     case Kind::occlusion: {
       if (text == "none") return json(nullptr);

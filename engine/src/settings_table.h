@@ -19,7 +19,7 @@
 namespace volcast {
 
 struct RenderKey {
-  enum class Kind { number, integer, boolean, choice, colour, occlusion };
+  enum class Kind { number, integer, boolean, choice, colour, occlusion, json };
   std::string key;       // under "render"
   std::string group;     // the README's group: "sampling", "accuracy" or "modes"
   Kind kind = Kind::number;
@@ -39,7 +39,7 @@ std::vector<std::string> render_key_names();
 
 // A flag's text as the JSON value of its key ("0.5" -> 0.5, "mip" -> "mip", "true" -> true,
 // "0.1,0.2,0.3" -> [0.1, 0.2, 0.3], "none" -> null, "2,16" -> {"radius": 2, "directions": 16}
-// for ambient occlusion); InputError naming the flag
+// for ambient occlusion, JSON text as itself for the structured keys); InputError naming the flag
 nlohmann::json flag_value(const RenderKey& key, const std::string& text);
 
 // The README's reference of the render keys (between its "render keys" markers)

@@ -42,6 +42,10 @@ typedef float vc_f32;
 #define VC_PRECLASSIFIED_OFF 0
 #define VC_PRECLASSIFIED_PRE 1
 #define VC_PRECLASSIFIED_WEIGHTED 2
+#define VC_CROP_NONE 0
+#define VC_CROP_KEEP 1
+#define VC_CROP_INVERT 2
+#define VC_MAX_CLIP_PLANES 8
 #define VC_LIGHT_POINT 0
 #define VC_LIGHT_DIRECTIONAL 1
 /* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays
@@ -163,6 +167,15 @@ typedef struct VcSkipParams {  /* empty-space skipping (model section 6) */
   vc_i32 in_ray;               /* 1: also skip transparent blocks along the ray (else the box only) */
 } VcSkipParams;
 
+typedef struct VcClipParams {   /* clip planes and the crop box (model section 3) */
+  vc_f32 planes[8][4];         /* n (unit), n . q: keep n . x >= n . q */
+  vc_f32 crop_lo[4];           /* the crop box */
+  vc_f32 crop_hi[4];
+  vc_i32 plane_count;          /* 0 to 8 */
+  vc_i32 crop;                 /* VC_CROP_*: none, keep the inside, cut it away */
+  vc_i32 pad[2];
+} VcClipParams;
+
 typedef struct VcRenderParams {
   VcGridParams grid;           /* first: its 64-bit dims set the alignment */
   VcCameraParams camera;
@@ -173,6 +186,7 @@ typedef struct VcRenderParams {
   VcShadeParams shade;
   VcMaterialParams material;
   VcSkipParams skip;
+  VcClipParams clip;
   vc_i32 pad;                  /* unused: the size a multiple of 8 */
 } VcRenderParams;
 
@@ -193,6 +207,7 @@ typedef struct VcRenderParams {
   X(material.kd) X(material.ks) X(material.kt) X(material.roughness) X(material.f0)                  \
   X(material.shininess) X(material.ior) \
   X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
-  X(skip.blocks_y) X(skip.in_ray) X(pad)
+  X(skip.blocks_y) X(skip.in_ray) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
+  X(clip.crop) X(clip.pad) X(pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

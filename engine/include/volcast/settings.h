@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "volcast/vec.h"
 
@@ -62,6 +63,18 @@ struct AmbientOcclusion {
 };
 constexpr int kMaxOcclusionDirections = 256;
 
+// Clipping (docs/model.md section 3): half-spaces that keep the side the normal points to,
+// and a world-space crop box that keeps its inside (or, inverted, cuts it away)
+struct ClipPlane {
+  Vec3d point{0, 0, 0};
+  Vec3d normal{0, 0, 1};
+};
+struct CropBox {
+  Vec3d min{0, 0, 0}, max{1, 1, 1};
+  bool invert = false;
+};
+constexpr int kMaxClipPlanes = 8;
+
 struct RenderSettings {
   double step = 1.0;  // world units along the ray, > 0
   Interpolation interpolation = Interpolation::trilinear;
@@ -79,6 +92,8 @@ struct RenderSettings {
   std::optional<bool> shading;               // default: on when the scene has lights
   std::optional<double> gradient_threshold;  // default: from the volume (docs/model.md 7)
   std::optional<AmbientOcclusion> ambient_occlusion;  // absent: f = 1 (docs/model.md 7)
+  std::vector<ClipPlane> clip_planes;  // at most kMaxClipPlanes (docs/model.md 3)
+  std::optional<CropBox> crop;
 
   // Accuracy knobs (docs/model.md sections 4, 6 and 10)
   Quadrature quadrature = Quadrature::midpoint;

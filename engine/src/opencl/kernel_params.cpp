@@ -20,6 +20,7 @@ namespace volcast::ocl {
 static_assert(VC_MAX_DEPTH_LIMIT == kMaxDepthLimit, "the kernel's Whitted stack and the settings' limit differ");
 static_assert((std::uint64_t(1) << VC_BLOCK_SHIFT) == kUniformBlock, "the kernel's uniform block and the host's differ");
 static_assert(VC_SKIP_RUN_BASE == kSkipRunBase, "the kernel's skipping flags and the host's differ");
+static_assert(VC_MAX_CLIP_PLANES == kMaxClipPlanes, "the kernel's clip planes and the settings' limit differ");
 
 int dtype_code(DataType t) {
   switch (t) {
@@ -139,6 +140,17 @@ VcRenderParams make_params(const Scene& s) {
     if (r.classification == Classification::pre_weighted) p.transfer.preclassified = VC_PRECLASSIFIED_WEIGHTED;
   }
   p.grid.image_scale = 1;
+  // Clipping (model 3), box-centred: the plane's offset n . (q - b) in double
+  p.clip.plane_count = int(r.clip_planes.size());
+  for (std::size_t i = 0; i < r.clip_planes.size(); ++i) {
+    const Vec3d n = normalize(r.clip_planes[i].normal);
+    put4(p.clip.planes[i], n, dot(n, r.clip_planes[i].point - b));
+  }
+  if (r.crop) {
+    p.clip.crop = r.crop->invert ? VC_CROP_INVERT : VC_CROP_KEEP;
+    put4(p.clip.crop_lo, r.crop->min - b);
+    put4(p.clip.crop_hi, r.crop->max - b);
+  }
   return p;
 }
 
@@ -193,6 +205,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_TABLE=" + std::to_string(p.table.size > 0 ? 1 : 0);
     o += " -DVC_GRADIENTS=" + std::to_string(p.shade.precomputed_gradients);
     o += " -DVC_OCCLUSION=" + std::to_string(p.shade.occlusion_directions > 0 ? 1 : 0);
+    o += " -DVC_CLIP=" + std::to_string(p.clip.plane_count > 0 || p.clip.crop != VC_CROP_NONE ? 1 : 0);
     if (p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -203,7 +216,7 @@ bool packets_cover(const VcRenderParams& p, bool image) {
   const bool sampled = labels || p.grid.interpolation == VC_INTERPOLATION_NEAREST || p.grid.interpolation == VC_INTERPOLATION_TRILINEAR;
   const std::uint64_t longest = std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]});
   return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && !p.transfer.preclassified &&
-         p.shade.occlusion_directions == 0 && (labels || p.table.size > 0) && sampled && !image &&
+         p.shade.occlusion_directions == 0 && p.clip.crop != VC_CROP_INVERT && (labels || p.table.size > 0) && sampled && !image &&
          !p.march.optical_depth && p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32) &&
          longest <= (std::uint64_t(1) << 22);
 }

@@ -106,6 +106,42 @@ std::optional<Chord<Real>> intersect_box(const Ray<Real>& ray, const Vec3<Real>&
   return Chord<Real>{t_in, t_out};
 }
 
+// Clipping, model section 3: planes as (n, n . q) in the renderer's frame, and the crop box
+template <class Real>
+struct Clip {
+  std::vector<std::pair<Vec3<Real>, Real>> planes;
+  bool crop = false, invert = false;
+  Vec3<Real> lo, hi;
+  bool any() const { return !planes.empty() || crop; }
+};
+
+// The pieces of [t_in, t_out] the clip keeps, in t order: none, one or two (an inverted
+// crop box may split it)
+template <class Real>
+std::vector<Chord<Real>> clip_chord(const Clip<Real>& clip, const Ray<Real>& ray, Real t_in, Real t_out) {
+  for (const auto& [n, nq] : clip.planes) {
+    const Real s = dot(n, ray.direction), c = nq - dot(n, ray.origin);
+    if (s > 0) t_in = std::max(t_in, c / s);
+    else if (s < 0) t_out = std::min(t_out, c / s);
+    else if (c > 0) return {};
+  }
+  if (!(t_out > t_in)) return {};
+  if (!clip.crop) return {{t_in, t_out}};
+  Ray<Real> unbounded = ray;
+  unbounded.t_min = -std::numeric_limits<Real>::infinity();
+  const auto box = intersect_box(unbounded, clip.lo, clip.hi);
+  std::vector<Chord<Real>> out;
+  if (!clip.invert) {
+    if (box && std::min(t_out, box->t_out) > std::max(t_in, box->t_in))
+      out.push_back({std::max(t_in, box->t_in), std::min(t_out, box->t_out)});
+    return out;
+  }
+  if (!box || box->t_out <= t_in || box->t_in >= t_out) return {{t_in, t_out}};
+  if (box->t_in > t_in) out.push_back({t_in, box->t_in});
+  if (box->t_out < t_out) out.push_back({box->t_out, t_out});
+  return out;
+}
+
 // A read-only view of the voxels with the grid geometry in Real.
 template <class Real, class Voxel>
 struct GridView {
@@ -360,13 +396,25 @@ inline double jitter_fraction(int px, int py, int width, std::uint32_t seed) {
 // Segment k is sampled at t_k + fraction d_k (1/2: midpoint, 0: left, a jitter in [0, 1));
 // `segment(t, d)` returns the colour and alpha of the segment of length d sampled at t.
 // `optical_depth` accumulates tau = sum -log1p(-alpha) with Kahan compensation, T = exp(-tau).
-template <class Real, class SegmentFn>
-RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termination, SegmentFn&& segment,
-                              Real fraction = Real(0.5), bool optical_depth = false) {
+//
+// `integrate_interval` continues a march in `state` (a clipped chord's next piece, model
+// section 3): the same segments from this interval's entry, the same transmittance.
+template <class Real>
+struct MarchState {
   RayResult<Real> result;
+  Real tau = 0, compensation = 0;
+  bool stopped = false;  // early termination reached
+};
+
+template <class Real, class SegmentFn>
+void integrate_interval(MarchState<Real>& state, Real t_in, Real t_out, Real step, Real early_termination,
+                        SegmentFn&& segment, Real fraction = Real(0.5), bool optical_depth = false) {
+  if (state.stopped) return;
+  RayResult<Real>& result = state.result;
+  Real& tau = state.tau;
+  Real& compensation = state.compensation;
   const Real chord = t_out - t_in;
   const std::uint64_t n = static_cast<std::uint64_t>(std::ceil(chord / step));
-  Real tau = 0, compensation = 0;
   for (std::uint64_t k = 0; k < n; ++k) {
     // Segment k: [t_k, t_k + d_k], the last one shorter
     const Real t_k = t_in + Real(k) * step;
@@ -390,9 +438,19 @@ RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termi
       result.depth = m_k;
     // (1 - early_termination, kept below 1 when it rounds to 1: the first segment that lowers
     // T stops the ray, not the state before any segment; model 6)
-    if (result.transmittance <= std::min(Real(1) - early_termination, std::nextafter(Real(1), Real(0)))) break;
+    if (result.transmittance <= std::min(Real(1) - early_termination, std::nextafter(Real(1), Real(0)))) {
+      state.stopped = true;
+      break;
+    }
   }
-  return result;
+}
+
+template <class Real, class SegmentFn>
+RayResult<Real> integrate_ray(Real t_in, Real t_out, Real step, Real early_termination, SegmentFn&& segment,
+                              Real fraction = Real(0.5), bool optical_depth = false) {
+  MarchState<Real> state;
+  integrate_interval(state, t_in, t_out, step, early_termination, segment, fraction, optical_depth);
+  return state.result;
 }
 
 }  // namespace volcast::reference

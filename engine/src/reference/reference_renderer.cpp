@@ -66,6 +66,17 @@ class ScalarJob {
       table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
     }
     if (scene.render.background) background_ = Vec3<Real>(*scene.render.background);
+    // Clipping (model 3), box-centred like every position here
+    for (const ClipPlane& plane : scene.render.clip_planes) {
+      const Vec3d n = normalize(plane.normal);
+      clip_.planes.push_back({Vec3<Real>(n), Real(dot(n, plane.point - centre_))});
+    }
+    if (scene.render.crop) {
+      clip_.crop = true;
+      clip_.invert = scene.render.crop->invert;
+      clip_.lo = Vec3<Real>(scene.render.crop->min - centre_);
+      clip_.hi = Vec3<Real>(scene.render.crop->max - centre_);
+    }
     if (scene.render.ambient_occlusion) {
       occlusion_radius_ = Real(scene.render.ambient_occlusion->radius);
       for (const Vec3d& d : occlusion_directions(scene.render.ambient_occlusion->directions))
@@ -122,8 +133,16 @@ class ScalarJob {
     if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray);
     const auto chord = reference::intersect_box(ray, lo_, hi_);
     if (!chord) return {};
-    if (scene_.render.mode == RenderMode::composite) return composite_pixel(ray, *chord, px, py);
-    return projection_pixel(ray, *chord);
+    const std::vector<reference::Chord<Real>> pieces = pieces_of(ray, *chord);
+    if (pieces.empty()) return {};
+    if (scene_.render.mode == RenderMode::composite) return composite_pixel(ray, pieces, px, py);
+    return projection_pixel(ray, pieces);
+  }
+
+  // The chord, or what the clip planes and the crop box keep of it (model 3)
+  std::vector<reference::Chord<Real>> pieces_of(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord) const {
+    if (!clip_.any()) return {chord};
+    return reference::clip_chord(clip_, ray, chord.t_in, chord.t_out);
   }
 
   // Where in its segment a sample sits (model section 4, quadrature)
@@ -138,8 +157,10 @@ class ScalarJob {
   }
 
   // Model sections 4-8: segments, classification, shading, compositing
-  Pixel composite_pixel(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord, int px, int py) const {
+  Pixel composite_pixel(const reference::Ray<Real>& ray, const std::vector<reference::Chord<Real>>& pieces, int px,
+                        int py) const {
     const bool optical_depth = scene_.render.accumulation == Accumulation::optical_depth;
+    reference::MarchState<Real> state;
     if (preintegration_) {
       // Model 5(c): segment [t, t + d] from the value at its start to the value at its end;
       // the table gives premultiplied colour, integrate_ray wants it straight
@@ -148,9 +169,15 @@ class ScalarJob {
         const auto s = lookup_preintegrated<Real>(*preintegration_, front, back, d);
         return std::make_pair(s.alpha > 0 ? (1 / s.alpha) * s.color : Vec3<Real>(0, 0, 0), s.alpha);
       };
-      const auto r = reference::integrate_ray(chord.t_in, chord.t_out, step_, early_termination_, segment, Real(0),
-                                              optical_depth);
-      return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples + (r.samples > 0 ? 1 : 0)};
+      std::uint64_t fronts = 0;  // each piece samples its entry once more
+      for (const auto& piece : pieces) {
+        const std::uint64_t before = state.result.samples;
+        reference::integrate_interval(state, piece.t_in, piece.t_out, step_, early_termination_, segment, Real(0),
+                                      optical_depth);
+        if (state.result.samples > before) ++fronts;
+      }
+      const auto& r = state.result;
+      return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples + fronts};
     }
     auto segment = [&](Real t_mid, Real d) {
       const Vec3<Real> p = ray.origin + t_mid * ray.direction;
@@ -166,8 +193,10 @@ class ScalarJob {
       if (!shading_ || !(alpha > 0)) return std::make_pair(s.color, alpha);
       return std::make_pair(shade(s.color, p, -ray.direction), alpha);
     };
-    const auto r = reference::integrate_ray(chord.t_in, chord.t_out, step_, early_termination_, segment,
-                                            sample_fraction(px, py), optical_depth);
+    for (const auto& piece : pieces)
+      reference::integrate_interval(state, piece.t_in, piece.t_out, step_, early_termination_, segment,
+                                    sample_fraction(px, py), optical_depth);
+    const auto& r = state.result;
     return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples};
   }
 
@@ -184,7 +213,7 @@ class ScalarJob {
         if (table_) return -std::expm1((d / unit_) * lookup_log1m<Real>(*table_, sample(q)));
         return reference::segment_alpha(classify(q).opacity, d, unit_);
       };
-      return reference::shadow_transmittance(p, L, distance, lo_, hi_, shadow_step_, early_termination_, alpha);
+      return reference::shadow_transmittance(p, L, distance, lo_, hi_, shadow_step_, early_termination_, alpha, &clip_);
     };
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
       return scene_.render.shadows ? transmittance(L, distance) : Real(1);
@@ -200,9 +229,9 @@ class ScalarJob {
   }
 
   // Model section 9: mip, minip, average, classified with the straight opacity
-  Pixel projection_pixel(const reference::Ray<Real>& ray, const reference::Chord<Real>& chord) const {
+  Pixel projection_pixel(const reference::Ray<Real>& ray, const std::vector<reference::Chord<Real>>& pieces) const {
     auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
-    const auto proj = reference::project(scene_.render.mode, chord.t_in, chord.t_out, step_, value);
+    const auto proj = reference::project_pieces(scene_.render.mode, pieces, step_, value);
     const reference::Sample<Real> s = classify_value(proj.value);
     return {s.opacity * s.color, 1 - s.opacity, proj.depth + ray.t_offset, proj.samples};
   }
@@ -225,8 +254,16 @@ class ScalarJob {
     if (!chord) return std::nullopt;
     const Real t_lo = std::max(chord->t_in, t_start), t_hi = std::min(chord->t_out, t_max);
     auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
-    return reference::find_iso_hit(t_lo, t_hi, step_, Real(scene_.render.iso_value), scene_.render.iso_refinements,
-                                   value, samples);
+    if (!clip_.any())
+      return reference::find_iso_hit(t_lo, t_hi, step_, Real(scene_.render.iso_value), scene_.render.iso_refinements,
+                                     value, samples);
+    // Clipped (model 3): the pieces in t order, each searched from its entry
+    if (!(t_hi > t_lo)) return std::nullopt;
+    for (const auto& piece : reference::clip_chord(clip_, ray, t_lo, t_hi))
+      if (const auto t = reference::find_iso_hit(piece.t_in, piece.t_out, step_, Real(scene_.render.iso_value),
+                                                 scene_.render.iso_refinements, value, samples))
+        return t;
+    return std::nullopt;
   }
 
   Vec3<Real> trace(const reference::Ray<Real>& ray, Real t_start, int depth, Real* hit_depth,
@@ -326,6 +363,7 @@ class ScalarJob {
   Real gradient_threshold_, shadow_step_, min_spacing_;
   bool pre_;  // pre-classification, model 5(e)
   std::vector<Vec3<Real>> occlusion_directions_;  // ambient occlusion, model 7 (empty: f = 1)
+  reference::Clip<Real> clip_;                     // clip planes and crop box, model 3
   Real occlusion_radius_ = 0;
   Vec3<Real> background_{0, 0, 0};
   std::optional<reference::PointsClassifier<Real>> points_classifier_;

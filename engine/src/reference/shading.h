@@ -157,13 +157,20 @@ Vec3<Real> facing_normal(const Vec3<Real>& g, const Vec3<Real>& V) {
 // the light, t_end the box exit or the light's distance (model 8). alpha(q, d) classifies.
 template <class Real, class AlphaFn>
 Real shadow_transmittance(const Vec3<Real>& p, const Vec3<Real>& L, Real light_distance, const Vec3<Real>& lo,
-                          const Vec3<Real>& hi, Real step, Real early_termination, AlphaFn&& alpha) {
-  const auto chord = intersect_box(Ray<Real>{p, L}, lo, hi);
+                          const Vec3<Real>& hi, Real step, Real early_termination, AlphaFn&& alpha,
+                          const Clip<Real>* clip = nullptr) {
+  const Ray<Real> ray{p, L};
+  const auto chord = intersect_box(ray, lo, hi);
   if (!chord) return 1;
   const Real t_end = std::min(chord->t_out, light_distance);
   if (!(t_end > chord->t_in)) return 1;
   auto segment = [&](Real t_mid, Real d) { return std::make_pair(Vec3<Real>(0, 0, 0), alpha(p + t_mid * L, d)); };
-  return integrate_ray(chord->t_in, t_end, step, early_termination, segment).transmittance;
+  if (!clip || !clip->any()) return integrate_ray(chord->t_in, t_end, step, early_termination, segment).transmittance;
+  // Clipped (model 3): what is cut away casts no shadow
+  MarchState<Real> state;
+  for (const Chord<Real>& piece : clip_chord(*clip, ray, chord->t_in, t_end))
+    integrate_interval(state, piece.t_in, piece.t_out, step, early_termination, segment);
+  return state.result.transmittance;
 }
 
 template <class Real>
@@ -204,6 +211,33 @@ Projection<Real> project(RenderMode mode, Real t_in, Real t_out, Real step, Valu
     r.depth = t_in + chord / 2;
   } else {
     consider(t_out, value(t_out), false);
+  }
+  return r;
+}
+
+// The projection over the pieces of a clipped chord (model 3): mip / minip the extreme over
+// the pieces (the first in t order on ties), average the length-weighted mean, its depth the
+// midpoint from the first entry to the last exit; one piece is project() itself
+template <class Real, class ValueFn>
+Projection<Real> project_pieces(RenderMode mode, const std::vector<Chord<Real>>& pieces, Real step, ValueFn&& value) {
+  if (pieces.size() == 1) return project(mode, pieces[0].t_in, pieces[0].t_out, step, value);
+  Projection<Real> r;
+  Real sum = 0, length = 0;
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const Projection<Real> p = project(mode, pieces[i].t_in, pieces[i].t_out, step, value);
+    r.samples += p.samples;
+    const Real len = pieces[i].t_out - pieces[i].t_in;
+    if (mode == RenderMode::average) {
+      sum += p.value * len;
+      length += len;
+    } else if (i == 0 || (mode == RenderMode::mip ? p.value > r.value : p.value < r.value)) {
+      r.value = p.value;
+      r.depth = p.depth;
+    }
+  }
+  if (mode == RenderMode::average && !pieces.empty()) {
+    r.value = sum / length;
+    r.depth = (pieces.front().t_in + pieces.back().t_out) / 2;
   }
   return r;
 }
