@@ -1,6 +1,6 @@
 // The cost of each rendering feature on the paper scene: unshaded, Blinn-Phong,
 // Cook-Torrance, with shadows, isosurfaces with max_depth 0 / 1 / 3, pre-classification,
-// ambient occlusion and the transmitted highlight, each with the
+// ambient occlusion, the transmitted highlight and clipping, each with the
 // specialised and the generic OpenCL program (and optionally the scalar oracle).
 //
 // Usage: volcast_bench_features [--size N] [--runs N] [--device SPEC] [--scalar]
@@ -68,6 +68,25 @@ std::vector<Config> configs(int size) {
   out.push_back({"cook-torrance+occlusion R8 N32", with([&](Scene& s) {
                    s.lights = light;
                    s.render.ambient_occlusion = AmbientOcclusion{8, 32};
+                 })});
+  // Clipping (issue 16): a plane through the centre, a kept crop box, the cut-away box
+  const Vec3d centre = base.volume->box_centre();
+  const double side = base.volume->box_hi().x - base.volume->box_lo().x;
+  ClipPlane plane;
+  plane.point = centre;
+  plane.normal = {1, 0.3, 0.2};
+  CropBox quarter;
+  quarter.min = centre;
+  quarter.max = base.volume->box_hi() + Vec3d(side, side, side);
+  out.push_back({"unshaded+clip plane", with([&](Scene& s) { s.render.clip_planes = {plane}; })});
+  out.push_back({"unshaded+crop", with([&](Scene& s) { s.render.crop = quarter; })});
+  out.push_back({"unshaded+cut-away", with([&](Scene& s) {
+                   s.render.crop = quarter;
+                   s.render.crop->invert = true;
+                 })});
+  out.push_back({"cook-torrance+clip plane", with([&](Scene& s) {
+                   s.lights = light;
+                   s.render.clip_planes = {plane};
                  })});
   const Scene iso = out[5].scene;  // isosurface/max_depth1
   out.push_back({"isosurface/max_depth1+occlusion R8 N8", [&] {
