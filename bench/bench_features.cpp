@@ -78,6 +78,15 @@ std::vector<Config> configs(int size) {
   CropBox quarter;
   quarter.min = centre;
   quarter.max = base.volume->box_hi() + Vec3d(side, side, side);
+  // Planes and boxes that keep everything: the mechanism's own cost, the image unchanged
+  ClipPlane outside = plane;
+  outside.point = base.volume->box_lo() - Vec3d(side, side, side);
+  CropBox elsewhere;
+  elsewhere.min = base.volume->box_hi() + Vec3d(side, side, side);
+  elsewhere.max = elsewhere.min + Vec3d(side, side, side);
+  elsewhere.invert = true;
+  out.push_back({"unshaded+clip plane keeping all", with([&](Scene& s) { s.render.clip_planes = {outside}; })});
+  out.push_back({"unshaded+cut-away of nothing", with([&](Scene& s) { s.render.crop = elsewhere; })});
   out.push_back({"unshaded+clip plane", with([&](Scene& s) { s.render.clip_planes = {plane}; })});
   out.push_back({"unshaded+crop", with([&](Scene& s) { s.render.crop = quarter; })});
   out.push_back({"unshaded+cut-away", with([&](Scene& s) {
