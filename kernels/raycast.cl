@@ -1589,6 +1589,35 @@ static void vol_intersect_box8(float8 ox, float8 oy, float8 oz, float8 dx, float
   *t_out = select(t_far, t_near, outside);  /* a miss: an empty interval */
 }
 
+/* vol_clip lane by lane (model 3): the planes, then a kept crop box (a cut-away one splits
+ * chords, which packets do not cover); an empty lane gets t_out = t_in */
+static void vol_clip8(vc_params p, float8 ox, float8 oy, float8 oz, float8 dx, float8 dy, float8 dz, float8* t_in,
+                      float8* t_out) {
+  for (int i = 0; i < p->clip.plane_count; ++i) {
+    const float3 n = vload3(0, p->clip.planes[i]);
+    float sl[VC_LANES], cl[VC_LANES];
+    float ol[3][VC_LANES], dl[3][VC_LANES];
+    vstore8(ox, 0, ol[0]), vstore8(oy, 0, ol[1]), vstore8(oz, 0, ol[2]);
+    vstore8(dx, 0, dl[0]), vstore8(dy, 0, dl[1]), vstore8(dz, 0, dl[2]);
+    for (int l = 0; l < VC_LANES; ++l) {  /* dot lane by lane: vol_clip's rounding */
+      sl[l] = dot(n, (float3)(dl[0][l], dl[1][l], dl[2][l]));
+      cl[l] = p->clip.planes[i][3] - dot(n, (float3)(ol[0][l], ol[1][l], ol[2][l]));
+    }
+    const float8 sv = vload8(0, sl), cv = vload8(0, cl), t = cv / sv;
+    *t_in = select(*t_in, fmax(*t_in, t), sv > 0.0f);
+    *t_out = select(*t_out, fmin(*t_out, t), sv < 0.0f);
+    *t_out = select(*t_out, *t_in, (sv == 0.0f) & (cv > 0.0f));  /* parallel, outside: empty */
+  }
+  if (p->clip.crop == VC_CROP_KEEP) {
+    float8 c0, c1;
+    vol_intersect_box8(ox, oy, oz, dx, dy, dz, vload3(0, p->clip.crop_lo), vload3(0, p->clip.crop_hi),
+                       (float8)(-INFINITY), &c0, &c1);
+    const int8 hit = c1 > c0;
+    *t_in = fmax(*t_in, c0);
+    *t_out = select(*t_in, fmin(*t_out, c1), hit);
+  }
+}
+
 /* The packet's 8 rays, in vector lanes as vol_composite_ray sets each up: vol_camera_ray,
  * the box chord, the samples and vol_skip_box's range of full steps */
 static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, int py, vc_packet* pk) {
@@ -1624,33 +1653,7 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   /* The chord, the voxel-space ray and the sample fraction */
   float8 t_in, t_out;
   vol_intersect_box8(ox, oy, oz, dx, dy, dz, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
-  if (VC_HAS_CLIP(p)) {
-    /* vol_clip lane by lane: the planes, then a kept crop box (a cut-away one splits chords,
-     * which packets do not cover) */
-    for (int i = 0; i < p->clip.plane_count; ++i) {
-      const float3 n = vload3(0, p->clip.planes[i]);
-      float sl[VC_LANES], cl[VC_LANES];
-      float ol[3][VC_LANES], dl[3][VC_LANES];
-      vstore8(ox, 0, ol[0]), vstore8(oy, 0, ol[1]), vstore8(oz, 0, ol[2]);
-      vstore8(dx, 0, dl[0]), vstore8(dy, 0, dl[1]), vstore8(dz, 0, dl[2]);
-      for (int l = 0; l < VC_LANES; ++l) {  /* dot lane by lane: vol_clip's rounding */
-        sl[l] = dot(n, (float3)(dl[0][l], dl[1][l], dl[2][l]));
-        cl[l] = p->clip.planes[i][3] - dot(n, (float3)(ol[0][l], ol[1][l], ol[2][l]));
-      }
-      const float8 sv = vload8(0, sl), cv = vload8(0, cl), t = cv / sv;
-      t_in = select(t_in, fmax(t_in, t), sv > 0.0f);
-      t_out = select(t_out, fmin(t_out, t), sv < 0.0f);
-      t_out = select(t_out, t_in, (sv == 0.0f) & (cv > 0.0f));  /* parallel, outside: empty */
-    }
-    if (p->clip.crop == VC_CROP_KEEP) {
-      float8 c0, c1;
-      vol_intersect_box8(ox, oy, oz, dx, dy, dz, vload3(0, p->clip.crop_lo), vload3(0, p->clip.crop_hi),
-                         (float8)(-INFINITY), &c0, &c1);
-      const int8 hit = c1 > c0;
-      t_in = fmax(t_in, c0);
-      t_out = select(t_in, fmin(t_out, c1), hit);
-    }
-  }
+  if (VC_HAS_CLIP(p)) vol_clip8(p, ox, oy, oz, dx, dy, dz, &t_in, &t_out);
   const int8 live = (tx0 + lane < tile_w) & (t_out > t_in);
   const float8 q0x = (ox - g->grid_origin.x) * g->inv_spacing.x, q0y = (oy - g->grid_origin.y) * g->inv_spacing.y,
                q0z = (oz - g->grid_origin.z) * g->inv_spacing.z;

@@ -135,6 +135,39 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   }
 }
 
+namespace {
+
+// What each classification (model 5(c), 5(e)) can serve; InputError naming render.classification
+void check_classification(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  if (r.classification == Classification::preintegrated) {
+    auto refuse = [](const std::string& why) {
+      throw InputError("render.classification: preintegrated " + why);
+    };
+    if (labels) refuse("needs a control-point transfer function; a label map is classified per voxel");
+    if (r.mode != RenderMode::composite) refuse("is for composite mode, the scene's mode is " + std::string(to_string(r.mode)));
+    if (scene.shading_enabled()) refuse("is unshaded: set render.shading to false or remove the lights");
+    if (r.quadrature != Quadrature::midpoint)
+      refuse("samples each segment's two ends; quadrature must be midpoint (the default), got " +
+             std::string(to_string(r.quadrature)));
+  }
+  if (r.classification == Classification::pre || r.classification == Classification::pre_weighted) {
+    const std::string name(to_string(r.classification));
+    auto refuse = [&](const std::string& why) { throw InputError("render.classification: " + name + " " + why); };
+    if (r.mode != RenderMode::composite)
+      refuse("blends classified voxels along composite rays; the scene's mode is " + std::string(to_string(r.mode)) +
+             " (use post)");
+    if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
+      refuse("interpolates the classified voxels of the trilinear cell: interpolation must be trilinear or nearest, "
+             "got " + std::string(to_string(r.interpolation)) +
+             " (its negative weights would blend opacities outside [0, 1])");
+    if (r.sampler == Sampler::image) refuse("classifies each voxel before blending: use sampler buffer");
+  }
+}
+
+}  // namespace
+
 void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (!scene.volume) throw InputError("scene has no volume");
   scene.validate();
@@ -170,29 +203,7 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
     throw InputError("render.gradients: precomputed replaces the trilinear field's central differences; interpolation " +
                      std::string(to_string(r.interpolation)) +
                      " shades with its filter's analytic gradient: use gradients auto or on-the-fly");
-  if (r.classification == Classification::preintegrated) {
-    auto refuse = [](const std::string& why) {
-      throw InputError("render.classification: preintegrated " + why);
-    };
-    if (labels) refuse("needs a control-point transfer function; a label map is classified per voxel");
-    if (r.mode != RenderMode::composite) refuse("is for composite mode, the scene's mode is " + std::string(to_string(r.mode)));
-    if (scene.shading_enabled()) refuse("is unshaded: set render.shading to false or remove the lights");
-    if (r.quadrature != Quadrature::midpoint)
-      refuse("samples each segment's two ends; quadrature must be midpoint (the default), got " +
-             std::string(to_string(r.quadrature)));
-  }
-  if (r.classification == Classification::pre || r.classification == Classification::pre_weighted) {
-    const std::string name(to_string(r.classification));
-    auto refuse = [&](const std::string& why) { throw InputError("render.classification: " + name + " " + why); };
-    if (r.mode != RenderMode::composite)
-      refuse("blends classified voxels along composite rays; the scene's mode is " + std::string(to_string(r.mode)) +
-             " (use post)");
-    if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
-      refuse("interpolates the classified voxels of the trilinear cell: interpolation must be trilinear or nearest, "
-             "got " + std::string(to_string(r.interpolation)) +
-             " (its negative weights would blend opacities outside [0, 1])");
-    if (r.sampler == Sampler::image) refuse("classifies each voxel before blending: use sampler buffer");
-  }
+  check_classification(scene);
   // Segments per ray: the longest chord is the box diagonal
   const Vec3d extent = v.box_hi() - v.box_lo();
   const double diagonal = std::hypot(extent.x, extent.y, extent.z);

@@ -41,53 +41,11 @@ void put4(vc_f32 (&out)[4], const Vec3d& v, double w = 0) {
   out[3] = vc_f32(w);
 }
 
-}  // namespace
-
-VcRenderParams make_params(const Scene& s) {
-  VcRenderParams p;
-  std::memset(&p, 0, sizeof p);
+// Modes, shading, the material, the accuracy switches and clipping (docs/model.md sections 3
+// and 7 to 10), box-centred as the camera part of make_params
+void put_modes_and_lighting(const Scene& s, VcRenderParams& p) {
   const Volume& v = *s.volume;
-  for (int a = 0; a < 3; ++a) p.grid.dims[a] = v.dims()[std::size_t(a)];
-  const Camera& c = s.camera;
-  // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
-  // in double, then rounded to float; the anchor plane through b without cancellation
   const Vec3d b = v.box_centre();
-  const double along = dot(c.center - b, c.w());
-  p.camera.anchor_distance = vc_f32(length(c.eye - c.center) + along);
-  put4(p.camera.anchor, (c.center - b) - along * c.w());
-  put4(p.camera.u, c.u());
-  put4(p.camera.v, c.v());
-  put4(p.camera.w, c.w());
-  put4(p.grid.box_lo, v.box_lo() - b);
-  put4(p.grid.box_hi, v.box_hi() - b);
-  put4(p.grid.origin, v.origin() - b);
-  put4(p.grid.spacing, v.spacing());
-  put4(p.march.background, s.render.background.value_or(Vec3d(0, 0, 0)));
-  p.camera.aspect = vc_f32(double(c.width) / double(c.height));
-  p.camera.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
-                                                                  : std::tan(c.fov_y * 3.14159265358979323846 / 360));
-  p.march.step = vc_f32(s.render.step);
-  p.march.early_termination = vc_f32(s.render.early_termination);
-  p.transfer.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
-  p.camera.width = c.width;
-  p.camera.height = c.height;
-  p.camera.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
-  switch (s.render.interpolation) {
-    case Interpolation::nearest: p.grid.interpolation = VC_INTERPOLATION_NEAREST; break;
-    case Interpolation::trilinear: p.grid.interpolation = VC_INTERPOLATION_TRILINEAR; break;
-    case Interpolation::catmull_rom: p.grid.interpolation = VC_INTERPOLATION_CATMULL_ROM; break;
-    case Interpolation::bspline: p.grid.interpolation = VC_INTERPOLATION_BSPLINE; break;
-  }
-  const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
-  p.transfer.kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
-  p.march.has_background = s.render.background ? 1 : 0;
-  p.transfer.point_count = labels ? 0 : int(s.transfer.points().size());
-  if (labels) {
-    const auto [lo, hi] = type_limits(v.type());
-    p.transfer.label_min = int(lo);
-    p.transfer.label_count = int(hi - lo + 1);
-  }
-  // Modes, shading and the material (docs/model.md sections 7 to 9)
   const RenderSettings& r = s.render;
   switch (r.mode) {
     case RenderMode::composite: p.march.mode = VC_MODE_COMPOSITE; break;
@@ -151,6 +109,55 @@ VcRenderParams make_params(const Scene& s) {
     put4(p.clip.crop_lo, r.crop->min - b);
     put4(p.clip.crop_hi, r.crop->max - b);
   }
+}
+
+}  // namespace
+
+VcRenderParams make_params(const Scene& s) {
+  VcRenderParams p;
+  std::memset(&p, 0, sizeof p);
+  const Volume& v = *s.volume;
+  for (int a = 0; a < 3; ++a) p.grid.dims[a] = v.dims()[std::size_t(a)];
+  const Camera& c = s.camera;
+  // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
+  // in double, then rounded to float; the anchor plane through b without cancellation
+  const Vec3d b = v.box_centre();
+  const double along = dot(c.center - b, c.w());
+  p.camera.anchor_distance = vc_f32(length(c.eye - c.center) + along);
+  put4(p.camera.anchor, (c.center - b) - along * c.w());
+  put4(p.camera.u, c.u());
+  put4(p.camera.v, c.v());
+  put4(p.camera.w, c.w());
+  put4(p.grid.box_lo, v.box_lo() - b);
+  put4(p.grid.box_hi, v.box_hi() - b);
+  put4(p.grid.origin, v.origin() - b);
+  put4(p.grid.spacing, v.spacing());
+  put4(p.march.background, s.render.background.value_or(Vec3d(0, 0, 0)));
+  p.camera.aspect = vc_f32(double(c.width) / double(c.height));
+  p.camera.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
+                                                                  : std::tan(c.fov_y * 3.14159265358979323846 / 360));
+  p.march.step = vc_f32(s.render.step);
+  p.march.early_termination = vc_f32(s.render.early_termination);
+  p.transfer.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
+  p.camera.width = c.width;
+  p.camera.height = c.height;
+  p.camera.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
+  switch (s.render.interpolation) {
+    case Interpolation::nearest: p.grid.interpolation = VC_INTERPOLATION_NEAREST; break;
+    case Interpolation::trilinear: p.grid.interpolation = VC_INTERPOLATION_TRILINEAR; break;
+    case Interpolation::catmull_rom: p.grid.interpolation = VC_INTERPOLATION_CATMULL_ROM; break;
+    case Interpolation::bspline: p.grid.interpolation = VC_INTERPOLATION_BSPLINE; break;
+  }
+  const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
+  p.transfer.kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
+  p.march.has_background = s.render.background ? 1 : 0;
+  p.transfer.point_count = labels ? 0 : int(s.transfer.points().size());
+  if (labels) {
+    const auto [lo, hi] = type_limits(v.type());
+    p.transfer.label_min = int(lo);
+    p.transfer.label_count = int(hi - lo + 1);
+  }
+  put_modes_and_lighting(s, p);
   return p;
 }
 
