@@ -20,6 +20,7 @@ namespace volcast::ocl {
 static_assert(VC_MAX_DEPTH_LIMIT == kMaxDepthLimit, "the kernel's Whitted stack and the settings' limit differ");
 static_assert((std::uint64_t(1) << VC_BLOCK_SHIFT) == kUniformBlock, "the kernel's uniform block and the host's differ");
 static_assert(VC_SKIP_RUN_BASE == kSkipRunBase, "the kernel's skipping flags and the host's differ");
+static_assert(VC_MAX_CLIP_PLANES == kMaxClipPlanes, "the kernel's clip planes and the settings' limit differ");
 
 int dtype_code(DataType t) {
   switch (t) {
@@ -40,53 +41,11 @@ void put4(vc_f32 (&out)[4], const Vec3d& v, double w = 0) {
   out[3] = vc_f32(w);
 }
 
-}  // namespace
-
-VcRenderParams make_params(const Scene& s) {
-  VcRenderParams p;
-  std::memset(&p, 0, sizeof p);
+// Modes, shading, the material, the accuracy switches and clipping (docs/model.md sections 3
+// and 7 to 10), box-centred as the camera part of make_params
+void put_modes_and_lighting(const Scene& s, VcRenderParams& p) {
   const Volume& v = *s.volume;
-  for (int a = 0; a < 3; ++a) p.grid.dims[a] = v.dims()[std::size_t(a)];
-  const Camera& c = s.camera;
-  // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
-  // in double, then rounded to float; the anchor plane through b without cancellation
   const Vec3d b = v.box_centre();
-  const double along = dot(c.center - b, c.w());
-  p.camera.anchor_distance = vc_f32(length(c.eye - c.center) + along);
-  put4(p.camera.anchor, (c.center - b) - along * c.w());
-  put4(p.camera.u, c.u());
-  put4(p.camera.v, c.v());
-  put4(p.camera.w, c.w());
-  put4(p.grid.box_lo, v.box_lo() - b);
-  put4(p.grid.box_hi, v.box_hi() - b);
-  put4(p.grid.origin, v.origin() - b);
-  put4(p.grid.spacing, v.spacing());
-  put4(p.march.background, s.render.background.value_or(Vec3d(0, 0, 0)));
-  p.camera.aspect = vc_f32(double(c.width) / double(c.height));
-  p.camera.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
-                                                                  : std::tan(c.fov_y * 3.14159265358979323846 / 360));
-  p.march.step = vc_f32(s.render.step);
-  p.march.early_termination = vc_f32(s.render.early_termination);
-  p.transfer.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
-  p.camera.width = c.width;
-  p.camera.height = c.height;
-  p.camera.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
-  switch (s.render.interpolation) {
-    case Interpolation::nearest: p.grid.interpolation = VC_INTERPOLATION_NEAREST; break;
-    case Interpolation::trilinear: p.grid.interpolation = VC_INTERPOLATION_TRILINEAR; break;
-    case Interpolation::catmull_rom: p.grid.interpolation = VC_INTERPOLATION_CATMULL_ROM; break;
-    case Interpolation::bspline: p.grid.interpolation = VC_INTERPOLATION_BSPLINE; break;
-  }
-  const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
-  p.transfer.kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
-  p.march.has_background = s.render.background ? 1 : 0;
-  p.transfer.point_count = labels ? 0 : int(s.transfer.points().size());
-  if (labels) {
-    const auto [lo, hi] = type_limits(v.type());
-    p.transfer.label_min = int(lo);
-    p.transfer.label_count = int(hi - lo + 1);
-  }
-  // Modes, shading and the material (docs/model.md sections 7 to 9)
   const RenderSettings& r = s.render;
   switch (r.mode) {
     case RenderMode::composite: p.march.mode = VC_MODE_COMPOSITE; break;
@@ -139,6 +98,66 @@ VcRenderParams make_params(const Scene& s) {
     if (r.classification == Classification::pre_weighted) p.transfer.preclassified = VC_PRECLASSIFIED_WEIGHTED;
   }
   p.grid.image_scale = 1;
+  // Clipping (model 3), box-centred: the plane's offset n . (q - b) in double
+  p.clip.plane_count = int(r.clip_planes.size());
+  for (std::size_t i = 0; i < r.clip_planes.size(); ++i) {
+    const Vec3d n = normalize(r.clip_planes[i].normal);
+    put4(p.clip.planes[i], n, dot(n, r.clip_planes[i].point - b));
+  }
+  if (r.crop) {
+    p.clip.crop = r.crop->invert ? VC_CROP_INVERT : VC_CROP_KEEP;
+    put4(p.clip.crop_lo, r.crop->min - b);
+    put4(p.clip.crop_hi, r.crop->max - b);
+  }
+}
+
+}  // namespace
+
+VcRenderParams make_params(const Scene& s) {
+  VcRenderParams p;
+  std::memset(&p, 0, sizeof p);
+  const Volume& v = *s.volume;
+  for (int a = 0; a < 3; ++a) p.grid.dims[a] = v.dims()[std::size_t(a)];
+  const Camera& c = s.camera;
+  // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
+  // in double, then rounded to float; the anchor plane through b without cancellation
+  const Vec3d b = v.box_centre();
+  const double along = dot(c.center - b, c.w());
+  p.camera.anchor_distance = vc_f32(length(c.eye - c.center) + along);
+  put4(p.camera.anchor, (c.center - b) - along * c.w());
+  put4(p.camera.u, c.u());
+  put4(p.camera.v, c.v());
+  put4(p.camera.w, c.w());
+  put4(p.grid.box_lo, v.box_lo() - b);
+  put4(p.grid.box_hi, v.box_hi() - b);
+  put4(p.grid.origin, v.origin() - b);
+  put4(p.grid.spacing, v.spacing());
+  put4(p.march.background, s.render.background.value_or(Vec3d(0, 0, 0)));
+  p.camera.aspect = vc_f32(double(c.width) / double(c.height));
+  p.camera.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
+                                                                  : std::tan(c.fov_y * 3.14159265358979323846 / 360));
+  p.march.step = vc_f32(s.render.step);
+  p.march.early_termination = vc_f32(s.render.early_termination);
+  p.transfer.opacity_unit_distance = vc_f32(s.transfer.opacity_unit_distance());
+  p.camera.width = c.width;
+  p.camera.height = c.height;
+  p.camera.projection = c.projection == Projection::perspective ? VC_PROJECTION_PERSPECTIVE : VC_PROJECTION_ORTHOGRAPHIC;
+  switch (s.render.interpolation) {
+    case Interpolation::nearest: p.grid.interpolation = VC_INTERPOLATION_NEAREST; break;
+    case Interpolation::trilinear: p.grid.interpolation = VC_INTERPOLATION_TRILINEAR; break;
+    case Interpolation::catmull_rom: p.grid.interpolation = VC_INTERPOLATION_CATMULL_ROM; break;
+    case Interpolation::bspline: p.grid.interpolation = VC_INTERPOLATION_BSPLINE; break;
+  }
+  const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
+  p.transfer.kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
+  p.march.has_background = s.render.background ? 1 : 0;
+  p.transfer.point_count = labels ? 0 : int(s.transfer.points().size());
+  if (labels) {
+    const auto [lo, hi] = type_limits(v.type());
+    p.transfer.label_min = int(lo);
+    p.transfer.label_count = int(hi - lo + 1);
+  }
+  put_modes_and_lighting(s, p);
   return p;
 }
 
@@ -193,6 +212,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_TABLE=" + std::to_string(p.table.size > 0 ? 1 : 0);
     o += " -DVC_GRADIENTS=" + std::to_string(p.shade.precomputed_gradients);
     o += " -DVC_OCCLUSION=" + std::to_string(p.shade.occlusion_directions > 0 ? 1 : 0);
+    o += " -DVC_CLIP=" + std::to_string(p.clip.plane_count > 0 || p.clip.crop != VC_CROP_NONE ? 1 : 0);
     if (p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;
@@ -203,7 +223,7 @@ bool packets_cover(const VcRenderParams& p, bool image) {
   const bool sampled = labels || p.grid.interpolation == VC_INTERPOLATION_NEAREST || p.grid.interpolation == VC_INTERPOLATION_TRILINEAR;
   const std::uint64_t longest = std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]});
   return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && !p.transfer.preclassified &&
-         p.shade.occlusion_directions == 0 && (labels || p.table.size > 0) && sampled && !image &&
+         p.shade.occlusion_directions == 0 && p.clip.crop != VC_CROP_INVERT && (labels || p.table.size > 0) && sampled && !image &&
          !p.march.optical_depth && p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32) &&
          longest <= (std::uint64_t(1) << 22);
 }
