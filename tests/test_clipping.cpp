@@ -98,12 +98,8 @@ TEST_CASE("the crop box keeps its inside, or cut away leaves the two pieces arou
 
 TEST_CASE("projections over a cut-away chord take both pieces: mip, minip and the length-weighted average") {
   // f = z on [0, 16], the box cutting away (6, 12) along the ray: kept [0, 6] and [12, 16]
-  auto v = std::make_shared<Volume>(DataType::float32, Grid{{17, 17, 17}, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t k = 0; k < 17; ++k)
-    for (std::uint64_t j = 0; j < 17; ++j)
-      for (std::uint64_t i = 0; i < 17; ++i) v->set_value(i, j, k, double(k));
   Scene s = homogeneous_cube(8, 8);
-  s.volume = v;
+  s.volume = test::field_volume({17, 17, 17}, [](double, double, double z) { return z; });
   s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {16, {1, 1, 1, 1}}});  // a = f / 16
   CropBox box;
   box.min = {0, 0, 6};
@@ -130,12 +126,8 @@ TEST_CASE("projections over a cut-away chord take both pieces: mip, minip and th
 TEST_CASE("a clipped isosurface is searched from the cut: the surface is found below it and missed above it") {
   // f = z, iso 4.3: seen from above, a plane keeping z <= 6 leaves the surface; one keeping
   // z <= 3 cuts it away (the ray starts below it, where f < iso all the way down)
-  auto v = std::make_shared<Volume>(DataType::float32, Grid{{9, 9, 11}, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t k = 0; k < 11; ++k)
-    for (std::uint64_t j = 0; j < 9; ++j)
-      for (std::uint64_t i = 0; i < 9; ++i) v->set_value(i, j, k, double(k));
   Scene s = homogeneous_cube(4, 4);
-  s.volume = v;
+  s.volume = test::field_volume({9, 9, 11}, [](double, double, double z) { return z; });
   s.transfer = TransferFunction::from_points({{0, {0.8, 0.6, 0.4, 1}}, {10, {0.8, 0.6, 0.4, 1}}});
   s.render.mode = RenderMode::isosurface;
   s.render.iso_value = 4.3;

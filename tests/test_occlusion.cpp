@@ -9,6 +9,7 @@
 
 #include "occlusion_directions.h"
 #include "support/backends.h"
+#include "support/scenes.h"
 #include "volcast/error.h"
 
 using namespace volcast;
@@ -17,15 +18,7 @@ TEST_SUITE("occlusion") {
 
 namespace {
 
-// A float32 volume of spacing 1 holding f(x, y, z)
-template <class F>
-std::shared_ptr<const Volume> field_volume(Dims dims, F f) {
-  auto v = std::make_shared<Volume>(DataType::float32, Grid{dims, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t k = 0; k < dims[2]; ++k)
-    for (std::uint64_t j = 0; j < dims[1]; ++j)
-      for (std::uint64_t i = 0; i < dims[0]; ++i) v->set_value(i, j, k, f(double(i), double(j), double(k)));
-  return v;
-}
+using test::field_volume;
 
 Camera looking_down(double x, double y, double z) {
   Camera c;

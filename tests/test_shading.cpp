@@ -20,15 +20,7 @@ namespace {
 
 constexpr double kPiD = 3.14159265358979323846;
 
-// A float32 volume over x in [0, nx-1], y in [0, ny-1], z in [0, nz-1] (spacing 1) holding f.
-template <class F>
-std::shared_ptr<const Volume> field_volume(Dims dims, F f) {
-  auto v = std::make_shared<Volume>(DataType::float32, Grid{dims, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t k = 0; k < dims[2]; ++k)
-    for (std::uint64_t j = 0; j < dims[1]; ++j)
-      for (std::uint64_t i = 0; i < dims[0]; ++i) v->set_value(i, j, k, f(double(i), double(j), double(k)));
-  return v;
-}
+using test::field_volume;
 
 // Colour (0.8, 0.6, 0.4) everywhere, opacity a(x) = x / 10 over [0, 10]
 TransferFunction grey_ramp() {
@@ -45,6 +37,17 @@ Camera top_down(double cx, double cy, double z, int n, double view) {
   c.view_height = view;
   c.width = c.height = n;
   return c;
+}
+
+// The iso plane z = iso of f = z (9 x 9 x 11), seen straight down through (4, 4) by n x n pixels
+Scene iso_plane(double iso, int n, double view) {
+  Scene s;
+  s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
+  s.transfer = grey_ramp();
+  s.camera = top_down(4, 4, 20, n, view);
+  s.render.mode = RenderMode::isosurface;
+  s.render.iso_value = iso;
+  return s;
 }
 
 // Relative: images store float, so even the double oracle is compared to float rounding
@@ -133,12 +136,7 @@ TEST_CASE("Blinn-Phong at an oblique half vector is ks (N.H)^shininess for whole
   for (const test::Backend& prec : test::backends())
     for (double n : {7.0, 32.0, 7.5, 0.0}) {
       INFO("backend ", prec.name, ", shininess ", n);
-      Scene s;
-      s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
-      s.transfer = grey_ramp();
-      s.camera = top_down(4, 4, 20, 1, 1);
-      s.render.mode = RenderMode::isosurface;
-      s.render.iso_value = 4.0;
+      Scene s = iso_plane(4.0, 1, 1);
       s.render.max_depth = 0;
       s.material.model = SpecularModel::blinn_phong;
       s.material.ka = s.material.kd = 0;
@@ -434,12 +432,7 @@ TEST_CASE("the transmitted highlight: a light straight behind a plane seen head-
   // nothing below (black), so the pixel is ka Ia c plus the highlight.
   for (const test::Backend& prec : test::backends()) {
     INFO("backend ", prec.name);
-    Scene s;
-    s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
-    s.transfer = grey_ramp();
-    s.camera = top_down(4, 4, 20, 3, 0.2);
-    s.render.mode = RenderMode::isosurface;
-    s.render.iso_value = 4.3;
+    Scene s = iso_plane(4.3, 3, 0.2);
     s.material.ka = 0.2;
     s.material.ks = 0;
     s.material.kt = 0.6;
@@ -475,12 +468,7 @@ TEST_CASE("the transmitted highlight at an oblique light follows H' = sign(1 - b
     const double highlight = kt * (1 - F) * std::pow(h[2], shininess);
     for (const test::Backend& prec : test::backends()) {
       INFO("backend ", prec.name, ", shininess ", shininess);
-      Scene s;
-      s.volume = field_volume({9, 9, 11}, [](double, double, double z) { return z; });
-      s.transfer = grey_ramp();
-      s.camera = top_down(4, 4, 20, 3, 0.2);
-      s.render.mode = RenderMode::isosurface;
-      s.render.iso_value = 4.3;
+      Scene s = iso_plane(4.3, 3, 0.2);
       s.material.ka = 0;
       s.material.ks = 0;
       s.material.kt = kt;

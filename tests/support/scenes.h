@@ -1,6 +1,7 @@
 // Small scenes built in code for the renderer tests.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 
 #include "volcast/generators.h"
@@ -24,5 +25,15 @@ inline Scene homogeneous_scene(const Grid& grid, Rgba rgba, double unit = 1.0) {
 }
 
 inline RenderResult render_scalar(const Scene& s) { return make_scalar_renderer()->render(s); }
+
+// A float32 volume of spacing 1 from the origin holding f(x, y, z) at each voxel
+template <class F>
+std::shared_ptr<const Volume> field_volume(Dims dims, F f) {
+  auto v = std::make_shared<Volume>(DataType::float32, Grid{dims, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < dims[2]; ++k)
+    for (std::uint64_t j = 0; j < dims[1]; ++j)
+      for (std::uint64_t i = 0; i < dims[0]; ++i) v->set_value(i, j, k, f(double(i), double(j), double(k)));
+  return v;
+}
 
 }  // namespace volcast::test
