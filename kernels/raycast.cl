@@ -1574,6 +1574,8 @@ typedef struct {
   float q0x[VC_LANES], q0y[VC_LANES], q0z[VC_LANES], dqx[VC_LANES], dqy[VC_LANES], dqz[VC_LANES];
   float ta[VC_LANES], tin[VC_LANES], tout[VC_LANES], js[VC_LANES];
   int kb[VC_LANES], ke[VC_LANES], live[VC_LANES], last[VC_LANES];
+  float t2[VC_LANES], t3[VC_LANES];  /* clipping (model 3): a cut-away chord's second interval */
+  int pieces[VC_LANES];              /* the chord's intervals, 0 to 2 */
 } vc_packet;
 
 /* vol_intersect_box_from for 8 rays at once (o + t d, t >= t_min): the t interval in each
@@ -1589,33 +1591,24 @@ static void vol_intersect_box8(float8 ox, float8 oy, float8 oz, float8 dx, float
   *t_out = select(t_far, t_near, outside);  /* a miss: an empty interval */
 }
 
-/* vol_clip lane by lane (model 3): the planes, then a kept crop box (a cut-away one splits
- * chords, which packets do not cover); an empty lane gets t_out = t_in */
-static void vol_clip8(vc_params p, float8 ox, float8 oy, float8 oz, float8 dx, float8 dy, float8 dz, float8* t_in,
-                      float8* t_out) {
-  for (int i = 0; i < p->clip.plane_count; ++i) {
-    const float3 n = vload3(0, p->clip.planes[i]);
-    float sl[VC_LANES], cl[VC_LANES];
-    float ol[3][VC_LANES], dl[3][VC_LANES];
-    vstore8(ox, 0, ol[0]), vstore8(oy, 0, ol[1]), vstore8(oz, 0, ol[2]);
-    vstore8(dx, 0, dl[0]), vstore8(dy, 0, dl[1]), vstore8(dz, 0, dl[2]);
-    for (int l = 0; l < VC_LANES; ++l) {  /* dot lane by lane: vol_clip's rounding */
-      sl[l] = dot(n, (float3)(dl[0][l], dl[1][l], dl[2][l]));
-      cl[l] = p->clip.planes[i][3] - dot(n, (float3)(ol[0][l], ol[1][l], ol[2][l]));
-    }
-    const float8 sv = vload8(0, sl), cv = vload8(0, cl), t = cv / sv;
-    *t_in = select(*t_in, fmax(*t_in, t), sv > 0.0f);
-    *t_out = select(*t_out, fmin(*t_out, t), sv < 0.0f);
-    *t_out = select(*t_out, *t_in, (sv == 0.0f) & (cv > 0.0f));  /* parallel, outside: empty */
+/* vol_clip lane by lane (model 3), with its own arithmetic so the intervals are the one-ray
+ * kernel's to the bit: the first interval in *t_in, *t_out (empty: t_out = t_in), a cut-away
+ * chord's second in the packet's t2, t3 */
+static void vol_packet_clip(vc_params p, float8 ox, float8 oy, float8 oz, float8 dx, float8 dy, float8 dz, float8* t_in,
+                            float8* t_out, vc_packet* pk) {
+  float a[VC_LANES], b[VC_LANES], o[3][VC_LANES], d[3][VC_LANES];
+  vstore8(*t_in, 0, a), vstore8(*t_out, 0, b);
+  vstore8(ox, 0, o[0]), vstore8(oy, 0, o[1]), vstore8(oz, 0, o[2]);
+  vstore8(dx, 0, d[0]), vstore8(dy, 0, d[1]), vstore8(dz, 0, d[2]);
+  for (int l = 0; l < VC_LANES; ++l) {
+    pk->t2[l] = pk->t3[l] = 0.0f;
+    pk->pieces[l] = 1;
+    if (!(b[l] > a[l])) continue;
+    pk->pieces[l] = vol_clip(p, (float3)(o[0][l], o[1][l], o[2][l]), (float3)(d[0][l], d[1][l], d[2][l]), &a[l], &b[l],
+                             &pk->t2[l], &pk->t3[l]);
+    if (pk->pieces[l] == 0) b[l] = a[l];
   }
-  if (p->clip.crop == VC_CROP_KEEP) {
-    float8 c0, c1;
-    vol_intersect_box8(ox, oy, oz, dx, dy, dz, vload3(0, p->clip.crop_lo), vload3(0, p->clip.crop_hi),
-                       (float8)(-INFINITY), &c0, &c1);
-    const int8 hit = c1 > c0;
-    *t_in = fmax(*t_in, c0);
-    *t_out = select(*t_in, fmin(*t_out, c1), hit);
-  }
+  *t_in = vload8(0, a), *t_out = vload8(0, b);
 }
 
 /* The packet's 8 rays, in vector lanes as vol_composite_ray sets each up: vol_camera_ray,
@@ -1653,7 +1646,8 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   /* The chord, the voxel-space ray and the sample fraction */
   float8 t_in, t_out;
   vol_intersect_box8(ox, oy, oz, dx, dy, dz, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
-  if (VC_HAS_CLIP(p)) vol_clip8(p, ox, oy, oz, dx, dy, dz, &t_in, &t_out);
+  if (VC_HAS_CLIP(p)) vol_packet_clip(p, ox, oy, oz, dx, dy, dz, &t_in, &t_out, pk);
+  else for (int l = 0; l < VC_LANES; ++l) pk->pieces[l] = 1;
   const int8 live = (tx0 + lane < tile_w) & (t_out > t_in);
   const float8 q0x = (ox - g->grid_origin.x) * g->inv_spacing.x, q0y = (oy - g->grid_origin.y) * g->inv_spacing.y,
                q0z = (oz - g->grid_origin.z) * g->inv_spacing.z;
@@ -1816,6 +1810,10 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
       vol_last_segment(&g VC_IMG, VC_F3(pk.q0x, pk.q0y, pk.q0z, l), VC_F3(pk.dqx, pk.dqy, pk.dqz, l),
                        VC_F3(pk.ox, pk.oy, pk.oz, l), VC_F3(pk.dx, pk.dy, pk.dz, l), pk.tin[l], pk.tout[l], pk.js[l],
                        (ulong)ks[l], &m);
+    /* A cut-away chord's second interval (model 3), one ray: the march goes on from T */
+    if (VC_HAS_CLIP(p) && pk.live[l] && pk.pieces[l] > 1)
+      m = vol_composite_ray(&g VC_IMG, VC_F3(pk.ox, pk.oy, pk.oz, l), VC_F3(pk.dx, pk.dy, pk.dz, l), pk.t2[l], pk.t3[l],
+                            pk.js[l], m);
     vol_write_pixel(&g, tile_x0 + tx0 + l, py, &m, pk.ta[l], image, depth_image, sample_counts);
   }
 }

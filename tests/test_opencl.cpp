@@ -371,6 +371,11 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
           "camera": {"width": 29, "height": 27}, "render": {"step": 0.55,
           "clip_planes": [{"point": [20, 20, 20], "normal": [1, 0.3, 0.2]}, {"point": [0, 0, 30], "normal": [0, 0, -1]}],
           "crop": {"min": [2, 3, 4], "max": [37, 36, 38]}}})"},
+      {"ml cut-away, shaded", "{" + ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "camera": {"width": 29, "height": 27}, "render": {"step": 0.55,
+          "crop": {"min": [20, -1, 20], "max": [41, 41, 41], "invert": true}}})"},
+      {"paper labels cut-away", R"({"volume": {"generator": "paper", "dims": [48, 48, 48]}, "camera": {"width": 37, "height": 30},
+          "render": {"crop": {"min": [24, -1, 24], "max": [60, 60, 60], "invert": true}}})"},
   };
   for (int index : devices_under_test())
     for (int along : {0, 1}) {
