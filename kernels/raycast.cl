@@ -1646,8 +1646,7 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   /* The chord, the voxel-space ray and the sample fraction */
   float8 t_in, t_out;
   vol_intersect_box8(ox, oy, oz, dx, dy, dz, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
-  if (VC_HAS_CLIP(p)) vol_packet_clip(p, ox, oy, oz, dx, dy, dz, &t_in, &t_out, pk);
-  else for (int l = 0; l < VC_LANES; ++l) pk->pieces[l] = 1;
+  if (VC_HAS_CLIP(p)) vol_packet_clip(p, ox, oy, oz, dx, dy, dz, &t_in, &t_out, pk);  /* pieces: read only then */
   const int8 live = (tx0 + lane < tile_w) & (t_out > t_in);
   const float8 q0x = (ox - g->grid_origin.x) * g->inv_spacing.x, q0y = (oy - g->grid_origin.y) * g->inv_spacing.y,
                q0z = (oz - g->grid_origin.z) * g->inv_spacing.z;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+#include <utility>
 
 #include "enum_names.h"
 #include "format.h"
@@ -167,8 +168,17 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "docs/model.md section 4)"));
 }
 
-// A world point or vector of three finite numbers
-Vec3d as_point(const json& v, const Where& at) { return json_read::as_vec3(v, at); }
+// An object-valued setting's JSON: false for null (the setting unset); otherwise an object
+// of `keys` only, with each of `required` present (the error adds the key's hint)
+bool settings_object(const json& v, const Where& at, std::initializer_list<const char*> keys,
+                     std::initializer_list<std::pair<const char*, const char*>> required) {
+  if (v.is_null()) return false;
+  json_read::require_object(v, at);
+  json_read::check_keys(v, at, keys);
+  for (const auto& [key, hint] : required)
+    if (!v.contains(key)) (at / key).fail(std::string("is required") + hint);
+  return true;
+}
 
 RenderKey clip_planes_key() {
   RenderKey k = base("clip_planes", "sampling", Kind::json,
@@ -187,8 +197,8 @@ RenderKey clip_planes_key() {
       if (!v[i].contains("point")) (e / "point").fail("is required");
       if (!v[i].contains("normal")) (e / "normal").fail("is required");
       ClipPlane plane;
-      plane.point = as_point(v[i]["point"], e / "point");
-      plane.normal = as_point(v[i]["normal"], e / "normal");
+      plane.point = json_read::as_vec3(v[i]["point"], e / "point");
+      plane.normal = json_read::as_vec3(v[i]["normal"], e / "normal");
       s.clip_planes.push_back(plane);
     }
   };
@@ -207,17 +217,13 @@ RenderKey crop_key() {
                      "that keeps the volume inside it, or with `invert` true cuts it away (the cut-away view); clipped "
                      "analytically like the planes (docs/model.md section 3); on the CLI the JSON text");
   k.read = [](RenderSettings& s, const json& v, const Where& at) {
-    if (v.is_null()) {
+    if (!settings_object(v, at, {"min", "max", "invert"}, {{"min", ""}, {"max", ""}})) {
       s.crop.reset();
       return;
     }
-    json_read::require_object(v, at);
-    json_read::check_keys(v, at, {"min", "max", "invert"});
-    if (!v.contains("min")) (at / "min").fail("is required");
-    if (!v.contains("max")) (at / "max").fail("is required");
     CropBox box;
-    box.min = as_point(v["min"], at / "min");
-    box.max = as_point(v["max"], at / "max");
+    box.min = json_read::as_vec3(v["min"], at / "min");
+    box.max = json_read::as_vec3(v["max"], at / "max");
     if (v.contains("invert")) box.invert = json_read::as_bool(v["invert"], at / "invert");
     s.crop = box;
   };
@@ -267,14 +273,11 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
                        "directions (1 to 256) of the neighbourhood of radius R world units (a hemisphere at "
                        "isosurfaces; docs/model.md section 7); on the CLI `R,N` or `none`");
     k.read = [](RenderSettings& s, const json& v, const Where& at) {
-      if (v.is_null()) {
+      if (!settings_object(v, at, {"radius", "directions"},
+                           {{"radius", " (world units, > 0)"}, {"directions", " (an integer in [1, 256])"}})) {
         s.ambient_occlusion.reset();
         return;
       }
-      json_read::require_object(v, at);
-      json_read::check_keys(v, at, {"radius", "directions"});
-      if (!v.contains("radius")) (at / "radius").fail("is required (world units, > 0)");
-      if (!v.contains("directions")) (at / "directions").fail("is required (an integer in [1, 256])");
       AmbientOcclusion ao;
       ao.radius = json_read::as_number(v["radius"], at / "radius");
       ao.directions = int(json_read::as_integer(v["directions"], at / "directions", 1, kMaxOcclusionDirections));
