@@ -1,16 +1,19 @@
 // volcast_orbit: an example host application (docs/api.md walks through it).
 //
 // Renders an orbit of N frames around a volume to numbered EXRs with one renderer: the
-// volume goes to the device once, and each frame changes only the camera.
+// volume goes to the device once, and each frame changes only the camera. An opaque sphere
+// the application draws itself sits inside the volume (its depth and colour go to volcast).
 //
 //   volcast_orbit OUT_DIR [FRAMES] [VOLUME_FILE]
 //
 // Without VOLUME_FILE the volume is generated: a 128^3 uint8 field in memory the
 // application owns, handed to volcast without a copy (Volume::wrap).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +36,32 @@ std::shared_ptr<std::vector<std::uint8_t>> make_host_field(int n) {
         (*field)[(std::size_t(z) * n + y) * n + x] = std::uint8_t(std::lround(std::fmin(v, 1.0) * 255));
       }
   return field;
+}
+
+// The host's own opaque geometry: a sphere it "draws" by ray casting (a real host would read
+// its depth buffer back and convert it to distances along Camera::ray), shaded by a
+// headlight. volcast renders the volume around it: rays end at its depth and the volume
+// composites over its colour (docs/model.md section 10).
+std::shared_ptr<const volcast::HostLayer> draw_sphere(const volcast::Camera& camera, const volcast::Vec3d& centre,
+                                                       double radius) {
+  auto layer = std::make_shared<volcast::HostLayer>();
+  for (int py = 0; py < camera.height; ++py)
+    for (int px = 0; px < camera.width; ++px) {
+      const volcast::Camera::Ray ray = camera.ray(px, py);
+      const volcast::Vec3d oc = ray.origin - centre;
+      const double b = volcast::dot(oc, ray.direction), disc = b * b - (volcast::dot(oc, oc) - radius * radius);
+      const double t = disc >= 0 ? -b - std::sqrt(disc) : -1;
+      if (t < 0) {
+        layer->depth.push_back(std::numeric_limits<float>::infinity());
+        layer->rgba.insert(layer->rgba.end(), {0, 0, 0, 0});
+        continue;
+      }
+      const volcast::Vec3d n = volcast::normalize(ray.origin + t * ray.direction - centre);
+      const float lit = float(0.15 + 0.85 * std::max(0.0, -volcast::dot(n, ray.direction)));
+      layer->depth.push_back(float(t));
+      layer->rgba.insert(layer->rgba.end(), {0.8f * lit, 0.8f * lit, 0.85f * lit, 1.0f});
+    }
+  return layer;
 }
 
 int parse_frames(const std::string& text) {
@@ -90,12 +119,16 @@ int main(int argc, char** argv) try {
 
   // 4. The orbit: only the camera changes between frames
   const volcast::Vec3d centre = scene.camera.center, offset = scene.camera.eye - scene.camera.center;
+  const volcast::Vec3d extent = volume->box_hi() - volume->box_lo();
+  // The host's sphere, half inside the volume's blob
+  const double radius = 0.14 * std::min({extent.x, extent.y, extent.z});
+  const volcast::Vec3d sphere = centre + volcast::Vec3d(0.22 * extent.x, -0.12 * extent.y, 0.08 * extent.z);
   const double pi = std::acos(-1.0);
   for (int f = 0; f < frames; ++f) {
     const double angle = 2 * pi * f / frames;
     scene.camera.eye = centre + volcast::Vec3d(offset.x * std::cos(angle) - offset.y * std::sin(angle),
                                                offset.x * std::sin(angle) + offset.y * std::cos(angle), offset.z);
-    const volcast::RenderResult result = renderer->render(scene);
+    const volcast::RenderResult result = renderer->render(scene, draw_sphere(scene.camera, sphere, radius));
     char name[64];
     std::snprintf(name, sizeof name, "/frame_%04d.exr", f);
     volcast::write_exr(result.image, out_dir + name);

@@ -103,6 +103,7 @@ struct RenderArgs {
   std::string device;
   std::string size;
   std::string quality;
+  std::string depth_in;  // the host's opaque geometry: an EXR's Z and RGBA (docs/model.md section 10)
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;
@@ -143,6 +144,10 @@ int run_render(const RenderArgs& a) {
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   apply_setting_flags(a, scene);
   scene.camera.validate("--size/camera");
+  if (!a.depth_in.empty()) {
+    scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
+    scene.inputs.push_back(a.depth_in);  // an input: never an output of this render
+  }
   // Every output checked before rendering: the EXR and PNG are one transaction, and neither
   // may be one of the files the scene was read from (io/output_files.h)
   std::vector<io::OutputSpec> outputs{{a.output, "-o"}};
@@ -379,6 +384,9 @@ int main(int argc, char** argv) {
   // Every render setting of the scene file's "render" object, as --key-with-dashes
   for (const RenderKey& k : render_keys())
     r.setting_options[k.key] = render->add_option(k.flag(), r.settings[k.key], k.help + "; overrides render." + k.key);
+  render->add_option("--depth-in", r.depth_in,
+                     "opaque geometry to render into: an EXR whose Z (t along the primary ray) ends the rays and whose RGBA, "
+                     "when present, the volume composites over (docs/model.md section 10)");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;

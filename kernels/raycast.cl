@@ -102,6 +102,14 @@ typedef ulong vc_index;
 #define VC_CLIP 0
 #endif
 #define VC_HAS_CLIP(p) (VC_CLIP)
+#ifndef VC_HOST_DEPTH
+#define VC_HOST_DEPTH 0
+#endif
+#ifndef VC_HOST_COLOUR
+#define VC_HOST_COLOUR 0
+#endif
+#define VC_HAS_HOST_DEPTH(p) (VC_HOST_DEPTH)
+#define VC_HAS_HOST_COLOUR(p) (VC_HOST_COLOUR)
 #else
 #define VC_IS_PERSPECTIVE(p) ((p)->camera.projection == VC_PROJECTION_PERSPECTIVE)
 #define VC_IS_TRILINEAR(p) ((p)->grid.interpolation == VC_INTERPOLATION_TRILINEAR)
@@ -125,6 +133,8 @@ typedef ulong vc_index;
 #define VC_HAS_GRADIENTS(p) ((p)->shade.precomputed_gradients != 0)
 #define VC_HAS_OCCLUSION(p) ((p)->shade.occlusion_directions > 0)
 #define VC_HAS_CLIP(p) ((p)->clip.plane_count > 0 || (p)->clip.crop != VC_CROP_NONE)
+#define VC_HAS_HOST_DEPTH(p) ((p)->clip.host_depth != 0)
+#define VC_HAS_HOST_COLOUR(p) ((p)->clip.host_colour != 0)
 #endif
 
 /* Kernel math (docs/model.md): native_ functions of implementation-defined accuracy */
@@ -851,8 +861,8 @@ static vc_ray vc_make_ray(float3 o, float3 d, float weight, float t_start, int d
   return r;
 }
 
-static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_min, float* depth_out,
-                                   uint* samples) {
+static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_min, float t_host,
+                                   float* depth_out, uint* samples) {
   vc_params p = g->p;
   vc_ray stack[VC_MAX_DEPTH_LIMIT + 1];
   int top = 0;
@@ -862,7 +872,8 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
   while (top > 0) {
     const vc_ray r = stack[--top];
     float t;
-    if (!vol_find_iso(g VC_IMG, r.o, r.d, r.t_start, INFINITY, &t, r.depth == 0 ? samples : 0)) {
+    /* The primary ray ends at the host's surface (model 10); the Whitted rays do not see it */
+    if (!vol_find_iso(g VC_IMG, r.o, r.d, r.t_start, r.depth == 0 ? t_host : INFINITY, &t, r.depth == 0 ? samples : 0)) {
       if (r.depth > 0) colour += r.weight * g->background;
       continue;
     }
@@ -1019,7 +1030,8 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
       __global const float *tf_values, __global const float4 *tf_colors, __global const float4 *tf_full_step,  \
       __global const float *tf_log1m, __global const float4 *lights, __global const uchar *uniform_blocks,      \
       int blocks_x, int blocks_y, __global const half *gradients, __global float4 *image,                      \
-      __global float *depth_image, __global uint *sample_counts, int tile_x0, int tile_y0, int tile_w, int tile_h
+      __global float *depth_image, __global uint *sample_counts, __global const float *host_depth,                 \
+      __global const float4 *host_rgba, int tile_x0, int tile_y0, int tile_w, int tile_h
 #define VC_GRID_ARGS                                                                                        \
   p, VC_VOLUME_DATA, preint, empty_blocks, tf_values, tf_colors, tf_full_step, tf_log1m, lights, uniform_blocks, \
       blocks_x, blocks_y, gradients
@@ -1276,15 +1288,24 @@ static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin,
   return m;
 }
 
-/* Premultiplied RGBA, a background composited under the volume; the depth as t = s + t_A
- * (infinity stays infinity); the samples taken */
+/* Premultiplied RGBA over the host's colour (model 10), a background composited under both;
+ * the depth as t = s + t_A (infinity stays infinity), else the host's; the samples taken */
 static void vol_write_pixel(const vc_grid* g, int px, int py, const vc_march* m, float t_a, __global float4* image,
-                            __global float* depth_image, __global uint* sample_counts) {
-  float4 out = (float4)(m->C, 1.0f - m->T);
-  if (VC_HAS_BACKGROUND(g->p)) out = (float4)(m->C + m->T * g->background, 1.0f);
+                            __global float* depth_image, __global uint* sample_counts, __global const float* host_depth,
+                            __global const float4* host_rgba) {
   const size_t pixel = (size_t)py * (size_t)g->p->camera.width + (size_t)px;
+  float4 out = (float4)(m->C, 1.0f - m->T);
+  float behind = m->T; /* what shows of the background: T, or T (1 - A_h) under a host colour */
+  if (VC_HAS_HOST_COLOUR(g->p)) {
+    const float4 h = host_rgba[pixel];
+    behind = m->T * (1.0f - h.w);
+    out = (float4)(m->C + m->T * h.xyz, 1.0f - behind);
+  }
+  if (VC_HAS_BACKGROUND(g->p)) out = (float4)(out.xyz + behind * g->background, 1.0f);
+  float depth = m->depth + t_a;
+  if (VC_HAS_HOST_DEPTH(g->p) && isinf(depth)) depth = host_depth[pixel];
   image[pixel] = out;
-  depth_image[pixel] = m->depth + t_a;
+  depth_image[pixel] = depth;
   sample_counts[pixel] = m->samples;
 }
 
@@ -1300,14 +1321,19 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
   vc_march m = vol_march_start();
   float t_in, t_out;
   const int mode = VC_MODE_OF(p);
+  /* The host's surface ends the primary ray (model 10), in the ray's parameter */
+  const float t_host =
+      VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
   if (mode == VC_MODE_ISOSURFACE) {
-    m.C = vol_trace_isosurface(&g VC_IMG, origin, dir, -t_a, &m.depth, &m.samples);
+    m.C = vol_trace_isosurface(&g VC_IMG, origin, dir, -t_a, t_host, &m.depth, &m.samples);
     if (m.depth < INFINITY) m.T = 0.0f;
     else m.C = (float3)(0.0f);
   } else if (vol_intersect_box_from(origin, dir, g.box_lo, g.box_hi, -t_a, &t_in, &t_out)) {
+    if (VC_HAS_HOST_DEPTH(p)) t_out = fmin(t_out, t_host);
     /* Clip planes and the crop box (model 3): up to two intervals of the chord */
     float t2 = 0.0f, t3 = 0.0f;
-    const int pieces = VC_HAS_CLIP(p) ? vol_clip(p, origin, dir, &t_in, &t_out, &t2, &t3) : 1;
+    int pieces = 0;
+    if (t_out > t_in) pieces = VC_HAS_CLIP(p) ? vol_clip(p, origin, dir, &t_in, &t_out, &t2, &t3) : 1;
     if (mode == VC_MODE_COMPOSITE) {
       const float j = vol_sample_fraction(p, px, py);
       if (pieces > 0) m = vol_composite_ray(&g VC_IMG, origin, dir, t_in, t_out, j, m);
@@ -1316,7 +1342,7 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
       m = vol_projection_ray(&g VC_IMG, origin, dir, t_in, t_out, pieces, t2, t3);
     }
   }
-  vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts);
+  vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }
 
 #if defined(VC_PACKETS) && VC_PACKETS
@@ -1613,7 +1639,8 @@ static void vol_packet_clip(vc_params p, float8 ox, float8 oy, float8 oz, float8
 
 /* The packet's 8 rays, in vector lanes as vol_composite_ray sets each up: vol_camera_ray,
  * the box chord, the samples and vol_skip_box's range of full steps */
-static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, int py, vc_packet* pk) {
+static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, int py, __global const float* host_depth,
+                            vc_packet* pk) {
   vc_params p = g->p;
   const float step = p->march.step;
   const int8 lane = (int8)(0, 1, 2, 3, 4, 5, 6, 7);
@@ -1646,6 +1673,14 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   /* The chord, the voxel-space ray and the sample fraction */
   float8 t_in, t_out;
   vol_intersect_box8(ox, oy, oz, dx, dy, dz, g->box_lo, g->box_hi, -t_a, &t_in, &t_out);
+  if (VC_HAS_HOST_DEPTH(p)) {
+    /* The host's surface ends each lane's ray (model 10), as in vc_raycast */
+    float h[VC_LANES];
+    for (int l = 0; l < VC_LANES; ++l)
+      h[l] = host_depth[(size_t)py * (size_t)p->camera.width + (size_t)min(tile_x0 + tx0 + l, p->camera.width - 1)];
+    const float8 t_host = vload8(0, h) - t_a;
+    t_out = select(t_out, t_host, t_host < t_out);
+  }
   if (VC_HAS_CLIP(p)) vol_packet_clip(p, ox, oy, oz, dx, dy, dz, &t_in, &t_out, pk);  /* pieces: read only then */
   const int8 live = (tx0 + lane < tile_w) & (t_out > t_in);
   const float8 q0x = (ox - g->grid_origin.x) * g->inv_spacing.x, q0y = (oy - g->grid_origin.y) * g->inv_spacing.y,
@@ -1756,7 +1791,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const vc_grid g = vol_make_grid(VC_GRID_ARGS);
   const float step = p->march.step, t_stop = vol_stop_transmittance(p->march.early_termination);
   vc_packet pk;
-  vol_packet_rays(&g, tile_x0, tx0, tile_w, py, &pk);
+  vol_packet_rays(&g, tile_x0, tx0, tile_w, py, host_depth, &pk);
   const float8 vq0x = vload8(0, pk.q0x), vq0y = vload8(0, pk.q0y), vq0z = vload8(0, pk.q0z);
   const float8 vdqx = vload8(0, pk.dqx), vdqy = vload8(0, pk.dqy), vdqz = vload8(0, pk.dqz);
   const float8 vtin = vload8(0, pk.tin), vj = vload8(0, pk.js);
@@ -1813,7 +1848,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     if (VC_HAS_CLIP(p) && pk.live[l] && pk.pieces[l] > 1)
       m = vol_composite_ray(&g VC_IMG, VC_F3(pk.ox, pk.oy, pk.oz, l), VC_F3(pk.dx, pk.dy, pk.dz, l), pk.t2[l], pk.t3[l],
                             pk.js[l], m);
-    vol_write_pixel(&g, tile_x0 + tx0 + l, py, &m, pk.ta[l], image, depth_image, sample_counts);
+    vol_write_pixel(&g, tile_x0 + tx0 + l, py, &m, pk.ta[l], image, depth_image, sample_counts, host_depth, host_rgba);
   }
 }
 #endif

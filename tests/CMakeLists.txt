@@ -4,6 +4,7 @@ add_executable(volcast_tests
   test_preclassification.cpp
   test_occlusion.cpp
   test_clipping.cpp
+  test_host_depth.cpp
   test_api.cpp
   test_camera.cpp
   test_extremes.cpp
@@ -29,7 +30,7 @@ add_executable(volcast_tests
   test_nrrd.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
-target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG)
+target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG OpenEXR::OpenEXR)
 target_compile_definitions(volcast_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
                                                VOLCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                VOLCAST_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
@@ -39,7 +40,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api camera cli clipping dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api camera cli clipping "host depth" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -111,6 +112,10 @@ if(VOLCAST_CLANG)
     else()
       list(APPEND defines -DVC_GRADIENTS=0)
     endif()
+    # The host's depth and colour (model 10) with the Whitted isosurface and the lit composite
+    if(name STREQUAL "isosurface_whitted" OR name STREQUAL "composite_lit")
+      list(APPEND defines -DVC_HOST_DEPTH=1 -DVC_HOST_COLOUR=1)
+    endif()
     list(APPEND defines -DVC_PREINTEGRATED=0 -DVC_SKIP=2)
     add_test(NAME kernel_syntax_specialised_${name}
              COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 ${defines}
@@ -137,7 +142,8 @@ if(VOLCAST_CLANG)
            COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
                    -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0
                    -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=2
-                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=1 -DVC_HOST_DEPTH=1
+                   -DVC_HOST_COLOUR=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_packets_labels
            COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
                    -DVC_PERSPECTIVE=0 -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0

@@ -2,6 +2,7 @@
 // failure.
 #include <doctest/doctest.h>
 
+#include <ImfRgbaFile.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -438,6 +439,69 @@ TEST_CASE("volcast convert writes NIfTI-1 (.nii, .nii.gz) that volcast and nibab
   CHECK(bad.output.find("at most 32767 voxels per axis") != std::string::npos);
   struct stat st {};
   CHECK(::stat(dir.file("wide.nii").c_str(), &st) != 0);
+}
+
+TEST_CASE("--depth-in renders over a host's EXR: its Z ends the rays, its RGBA shows behind; bad ones exit 1") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  // The host's image: a surface at t = 0 (the eye) in the left half, nothing in the right
+  Image host(20, 10);
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 20; ++x) {
+      host.depth(x, y) = x < 10 ? 0.0f : std::numeric_limits<float>::infinity();
+      float* p = host.pixel(x, y);
+      p[0] = p[3] = x < 10 ? 1.0f : 0.0f;
+      p[1] = p[2] = 0.0f;
+    }
+  write_exr(host, dir.file("host.exr"));
+  Run r = run_cli("render '" + scene + "' --backend scalar -q -o '" + dir.file("plain.exr") + "'");
+  REQUIRE(r.exit_code == 0);
+  r = run_cli("render '" + scene + "' --backend scalar -q --depth-in '" + dir.file("host.exr") + "' -o '" +
+              dir.file("over.exr") + "'");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const Image plain = read_exr(dir.file("plain.exr")), over = read_exr(dir.file("over.exr"));
+  for (int y = 0; y < 10; ++y)
+    for (int x = 0; x < 20; ++x) {
+      INFO("pixel ", x, ", ", y);
+      if (x < 10) {
+        CHECK(over.pixel(x, y)[0] == 1.0f);  // the host's red, nothing of the volume
+        CHECK(over.pixel(x, y)[1] == 0.0f);
+        CHECK(over.depth(x, y) == 0.0f);
+      } else {
+        for (int c = 0; c < 4; ++c) CHECK(over.pixel(x, y)[c] == plain.pixel(x, y)[c]);
+        CHECK(over.depth(x, y) == plain.depth(x, y));
+      }
+    }
+  // Bad host images: missing, another size, no Z, a NaN depth; and the input as the output
+  auto refused = [&](const std::string& file, const std::string& message) {
+    std::ofstream(dir.file("keep.exr")) << "precious";
+    const Run bad = run_cli("render '" + scene + "' --backend scalar -q --depth-in '" + file + "' -o '" +
+                            dir.file("keep.exr") + "'");
+    INFO(bad.output);
+    CHECK(bad.exit_code == 1);
+    CHECK(bad.output.find(message) != std::string::npos);
+    std::ifstream in(dir.file("keep.exr"));
+    CHECK(std::string(std::istreambuf_iterator<char>(in), {}) == "precious");
+  };
+  refused(dir.file("none.exr"), "none.exr");
+  write_exr(Image(8, 8), dir.file("small.exr"));
+  refused(dir.file("small.exr"), "the EXR is 8 x 8 pixels; the image rendered is 20 x 10");
+  {
+    std::vector<Imf::Rgba> pixels(200, Imf::Rgba(0.5f, 0.5f, 0.5f, 1.0f));
+    Imf::RgbaOutputFile file(dir.file("noz.exr").c_str(), 20, 10, Imf::WRITE_RGBA);
+    file.setFrameBuffer(pixels.data(), 1, 20);
+    file.writePixels(10);
+  }
+  refused(dir.file("noz.exr"), "the EXR has no Z channel");
+  host.depth(3, 4) = -2.0f;
+  write_exr(host, dir.file("negative.exr"));
+  refused(dir.file("negative.exr"), "depth -2.000000 at pixel (3, 4)");
+  const Run same = run_cli("render '" + scene + "' --backend scalar -q --depth-in '" + dir.file("host.exr") + "' -o '" +
+                           dir.file("host.exr") + "'");
+  CHECK(same.exit_code == 1);
+  CHECK(same.output.find("is the input") != std::string::npos);
+  CHECK(read_exr(dir.file("host.exr")).depth(0, 0) == 0.0f);
 }
 
 }  // TEST_SUITE

@@ -172,6 +172,36 @@ py::dict stats_dict(const RenderStats& s) {
   return d;
 }
 
+// The scene over the host's opaque geometry (docs/model.md section 10): depth_in an (H, W)
+// array of t along the primary rays, colour_in an optional (H, W, 4) premultiplied RGBA
+Scene with_host_layer(const Scene& scene, const py::object& depth_in, const py::object& colour_in) {
+  if (depth_in.is_none()) {
+    if (!colour_in.is_none()) throw InputError("render: colour_in needs depth_in (the depth of the host's surfaces)");
+    return scene;
+  }
+  using Array = py::array_t<float, py::array::c_style | py::array::forcecast>;
+  const int w = scene.camera.width, h = scene.camera.height;
+  auto layer = std::make_shared<HostLayer>();
+  const Array d = depth_in.cast<Array>();
+  if (d.ndim() != 2 || d.shape(0) != h || d.shape(1) != w)
+    throw InputError("render: depth_in must be a (" + std::to_string(h) + ", " + std::to_string(w) +
+                     ") array (height, width of the camera), got " + std::to_string(d.ndim()) + " dimensions of size " +
+                     std::to_string(d.size()));
+  layer->depth.assign(d.data(), d.data() + d.size());
+  if (!colour_in.is_none()) {
+    const Array c = colour_in.cast<Array>();
+    if (c.ndim() != 3 || c.shape(0) != h || c.shape(1) != w || c.shape(2) != 4)
+      throw InputError("render: colour_in must be a (" + std::to_string(h) + ", " + std::to_string(w) +
+                       ", 4) premultiplied RGBA array, got " + std::to_string(c.ndim()) + " dimensions of size " +
+                       std::to_string(c.size()));
+    layer->rgba.assign(c.data(), c.data() + c.size());
+  }
+  layer->validate(w, h, "render: depth_in/colour_in");
+  Scene over = scene;
+  over.host = std::move(layer);
+  return over;
+}
+
 // A renderer and the stats of its last frame
 struct PyRenderer {
   std::unique_ptr<Renderer> renderer;
@@ -180,8 +210,10 @@ struct PyRenderer {
 
   // Renders with the GIL released; a progress callback runs with it held, and an exception
   // it raises cancels the render and propagates
-  py::object render(const Scene& scene, const py::object& progress, bool depth) {
+  py::object render(const Scene& given, const py::object& progress, bool depth, const py::object& depth_in,
+                    const py::object& colour_in) {
     struct Stop {};  // thrown from the progress function: stops this render only
+    const Scene scene = with_host_layer(given, depth_in, colour_in);
     scene.validate();
     const int w = scene.camera.width, h = scene.camera.height;
     py::array_t<float> rgba({py::ssize_t(h), py::ssize_t(w), py::ssize_t(4)});
@@ -416,7 +448,10 @@ void bind_rendering(py::module_& m) {
       "while only the camera, transfer function or lights change")
       .def(py::init(&make_py_renderer), py::arg("backend") = "auto", py::arg("device") = "")
       .def("render", &PyRenderer::render, py::arg("scene"), py::arg("progress") = py::none(), py::arg("depth") = false,
-           "An (height, width, 4) float32 RGBA array, premultiplied (and the (height, width) depth with depth=True)")
+           py::arg("depth_in") = py::none(), py::arg("colour_in") = py::none(),
+           "An (height, width, 4) float32 RGBA array, premultiplied (and the (height, width) depth with depth=True). "
+           "depth_in: the (height, width) depth of a host's opaque surfaces (t along the primary rays, +inf where none), "
+           "where the rays end; colour_in: their (height, width, 4) premultiplied RGBA, under the volume")
       .def("cancel", [](PyRenderer& r) { r.renderer->cancel(); })
       .def_property_readonly("name", [](const PyRenderer& r) { return r.renderer->name(); })
       .def_readonly("note", &PyRenderer::note, "Which backend was chosen and why")
@@ -426,7 +461,7 @@ void bind_rendering(py::module_& m) {
                      const py::object& transfer, const py::object& camera, const std::string& backend,
                      const std::string& device, const py::kwargs& settings) {
         const Scene scene = scene_from(as_volume(volume, spacing, origin), transfer, camera, settings, "volcast.render");
-        return make_py_renderer(backend, device)->render(scene, py::none(), false);
+        return make_py_renderer(backend, device)->render(scene, py::none(), false, py::none(), py::none());
       }, py::arg("volume"), py::arg("spacing") = py::none(), py::arg("origin") = py::none(),
       py::arg("transfer") = py::none(), py::arg("camera") = py::none(), py::arg("backend") = "auto",
       py::arg("device") = "",

@@ -42,4 +42,14 @@ Vec3d Camera::w() const { return scaled_normalize(eye - center); }
 Vec3d Camera::u() const { return normalize(cross(scaled_normalize(up), w())); }
 Vec3d Camera::v() const { return cross(w(), u()); }
 
+Camera::Ray Camera::ray(int px, int py) const {
+  const double sx = 2 * (px + 0.5) / width - 1, sy = 1 - 2 * (py + 0.5) / height;
+  const double aspect = double(width) / double(height);
+  const Vec3d W = w(), U = u(), V = v();
+  if (projection == Projection::orthographic)
+    return {eye + (sx * aspect * view_height / 2) * U + (sy * view_height / 2) * V, -W};
+  const double h = std::tan(fov_y * std::acos(-1.0) / 360);
+  return {eye, normalize((sx * aspect * h) * U + (sy * h) * V - W)};
+}
+
 }  // namespace volcast

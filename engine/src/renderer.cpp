@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "volcast/devices.h"
 #include "volcast/error.h"
@@ -35,6 +36,12 @@ std::string device_labels(const std::string& spec) {
 }
 
 }  // namespace
+
+RenderResult Renderer::render(const Scene& scene, std::shared_ptr<const HostLayer> host, const ProgressFn& progress) {
+  Scene over = scene;
+  over.host = std::move(host);
+  return render(over, progress);
+}
 
 RenderStats Renderer::render_into(const Scene& scene, float* rgba, std::size_t row_stride, float* depth,
                                   const ProgressFn& progress) {

@@ -223,6 +223,32 @@ void Scene::validate() const {
     throw InputError("ambient: must be finite and >= 0");
   const std::string conflict = mode_transfer_conflict(*this);
   if (!conflict.empty()) throw InputError("render.mode: " + conflict);
+  if (host) host->validate(camera.width, camera.height);
+}
+
+void HostLayer::validate(int width, int height, const std::string& where) const {
+  const std::size_t pixels = std::size_t(width) * std::size_t(height);
+  auto at = [&](std::size_t i) {
+    return " at pixel (" + std::to_string(i % std::size_t(width)) + ", " + std::to_string(i / std::size_t(width)) + ")";
+  };
+  if (depth.size() != pixels)
+    throw InputError(where + ": the depth has " + std::to_string(depth.size()) + " values; the image of " +
+                     std::to_string(width) + " x " + std::to_string(height) + " pixels needs " + std::to_string(pixels));
+  if (!rgba.empty() && rgba.size() != 4 * pixels)
+    throw InputError(where + ": the colour has " + std::to_string(rgba.size()) + " values; the image needs 4 x " +
+                     std::to_string(pixels) + " = " + std::to_string(4 * pixels) + " (RGBA a pixel), or none");
+  for (std::size_t i = 0; i < pixels; ++i)
+    if (!(depth[i] >= 0))
+      throw InputError(where + ": depth " + std::to_string(depth[i]) + at(i) +
+                       "; expected t >= 0 along the primary ray (+inf where the host drew nothing), in world units "
+                       "as volcast's Z (docs/model.md section 10), not a normalised depth-buffer value");
+  for (std::size_t i = 0; i < rgba.size(); ++i) {
+    const float c = rgba[i];
+    const bool alpha = i % 4 == 3;
+    if (!std::isfinite(c) || (alpha && !(c >= 0 && c <= 1)))
+      throw InputError(where + ": colour " + std::string(1, "RGBA"[i % 4]) + " = " + std::to_string(c) + at(i / 4) +
+                       (alpha ? "; expected an alpha in [0, 1]" : "; expected a finite premultiplied colour"));
+  }
 }
 
 double Scene::gradient_threshold() const {

@@ -167,13 +167,14 @@ typedef struct VcSkipParams {  /* empty-space skipping (model section 6) */
   vc_i32 in_ray;               /* 1: also skip transparent blocks along the ray (else the box only) */
 } VcSkipParams;
 
-typedef struct VcClipParams {   /* clip planes and the crop box (model section 3) */
+typedef struct VcClipParams {   /* clip planes and the crop box (model section 3), the host's depth (10) */
   vc_f32 planes[8][4];         /* n (unit), n . q: keep n . x >= n . q */
   vc_f32 crop_lo[4];           /* the crop box */
   vc_f32 crop_hi[4];
   vc_i32 plane_count;          /* 0 to 8 */
   vc_i32 crop;                 /* VC_CROP_*: none, keep the inside, cut it away */
-  vc_i32 pad[2];
+  vc_i32 host_depth;           /* 1: primary rays end at the host's depth (host_depth buffer, model 10) */
+  vc_i32 host_colour;          /* 1: the volume composites over the host's colour (host_rgba buffer) */
 } VcClipParams;
 
 typedef struct VcRenderParams {
@@ -208,6 +209,6 @@ typedef struct VcRenderParams {
   X(material.shininess) X(material.ior) \
   X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
   X(skip.blocks_y) X(skip.in_ray) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
-  X(clip.crop) X(clip.pad) X(pad)
+  X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

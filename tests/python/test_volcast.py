@@ -145,6 +145,36 @@ def test_progress_reaches_one_and_its_exceptions_propagate():
         renderer.render(scene, progress=lambda f: renderer.cancel())
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_host_surface_ends_the_rays_and_its_colour_shows_behind(backend):
+    # The slab above, cut by a host surface at z = 2 (t = 38 from the eye plane): L = 6 - 0
+    # voxels from the top face at z = 8; the host colour shows through the rest (model 10)
+    field = np.ones((9, 9, 9), dtype=np.float32)
+    a, colour = 0.25, (0.5, 1.0, 2.0)
+    scene = volcast.Scene(field, transfer=[(0.0, *colour, a), (2.0, *colour, a)], camera=looking_down(),
+                          early_termination=1.0, step=0.37)
+    scene.camera.eye = (4, 4, 40)
+    depth_in = np.full((3, 3), 38.0, dtype=np.float32)
+    depth_in[0, 0] = np.inf  # nothing drawn there: the whole chord
+    colour_in = np.zeros((3, 3, 4), dtype=np.float32)
+    colour_in[..., 1], colour_in[..., 3] = 0.5, 0.5
+    renderer = volcast.Renderer(backend)
+    rgba, depth = renderer.render(scene, depth=True, depth_in=depth_in, colour_in=colour_in)
+    tol = 1e-5 if backend == "opencl" else 1e-6
+    A = 1 - (1 - a) ** 6
+    np.testing.assert_allclose(rgba[1, 1, 0], colour[0] * A, rtol=tol)
+    np.testing.assert_allclose(rgba[1, 1, 1], colour[1] * A + (1 - A) * 0.5, rtol=tol)
+    np.testing.assert_allclose(rgba[1, 1, 3], 1 - (1 - A) * 0.5, rtol=tol)
+    np.testing.assert_allclose(rgba[0, 0, 3], 1 - (1 - (1 - (1 - a) ** 8)) * 0.5, rtol=tol)
+    assert np.all(depth <= 38.0)
+    with pytest.raises(volcast.InputError, match=r"depth_in must be a \(3, 3\) array"):
+        renderer.render(scene, depth_in=np.zeros((2, 3), dtype=np.float32))
+    with pytest.raises(volcast.InputError, match=r"depth -1.000000 at pixel \(0, 0\)"):
+        renderer.render(scene, depth_in=np.full((3, 3), -1.0, dtype=np.float32))
+    with pytest.raises(volcast.InputError, match="colour_in needs depth_in"):
+        renderer.render(scene, colour_in=colour_in)
+
+
 def test_depth_and_exr_round_trip(tmp_path):
     scene = volcast.default_scene()
     scene.camera.width, scene.camera.height = 20, 10

@@ -35,6 +35,15 @@ struct Camera {
   Vec3d w() const;
   Vec3d u() const;
   Vec3d v() const;
+
+  // The primary ray of pixel (px, py) (docs/model.md section 2) in double: `direction` of
+  // unit length, `origin` the eye (perspective) or the pixel's point on the eye plane
+  // (orthographic), so `origin + t direction` is at depth `t` in volcast's Z convention
+  // (section 10). For a host that draws opaque geometry and hands volcast its depth.
+  struct Ray {
+    Vec3d origin, direction;
+  };
+  Ray ray(int px, int py) const;
 };
 
 }  // namespace volcast

@@ -50,6 +50,10 @@ class Renderer {
   // Throws InputError for a scene the model rejects, RuntimeError for device failures and
   // Cancelled when cancel() stopped it.
   virtual RenderResult render(const Scene& scene, const ProgressFn& progress = {}) = 0;
+  // The same over a host's opaque geometry (docs/model.md section 10; Scene::host): rays stop
+  // at `host->depth`, the volume composites over `host->rgba`. Throws InputError for a layer
+  // of the wrong size or with bad values (HostLayer::validate).
+  RenderResult render(const Scene& scene, std::shared_ptr<const HostLayer> host, const ProgressFn& progress = {});
   // Renders into host memory: `rgba` receives width x height pixels of 4 floats
   // (premultiplied, row 0 at the top), rows `row_stride` floats apart (0: width x 4);
   // `depth`, when not null, width x height floats. The renderer renders into its own image

@@ -34,6 +34,25 @@ struct RawFileSpec {
 // and reported in `warnings` with their count and the first byte offset.
 Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings = nullptr);
 
+// Opaque geometry a host application drew, for one frame (docs/model.md section 10): per
+// pixel of camera.width x camera.height, row 0 at the top, the depth of its nearest surface
+// (t along the primary ray of Camera::ray, +inf where it drew nothing) and optionally its
+// premultiplied RGBA (4 floats a pixel; empty: the volume alone, for the host to composite
+// over its own colour). Rays stop at the depth; the volume composites over the colour.
+struct HostLayer {
+  std::vector<float> depth;
+  std::vector<float> rgba;
+  // Throws InputError (prefixed by `where`) for a size other than the image's, a NaN or
+  // negative depth, a non-finite colour or an alpha outside [0, 1], naming the pixel.
+  void validate(int width, int height, const std::string& where = "host layer") const;
+};
+
+// Reads a host layer from an EXR (the CLI's --depth-in): its Z channel as the depth and, when
+// it has R, G and B channels, its RGBA (A missing: 1) as the colour; volcast's own EXRs read
+// back so. Throws InputError naming the file when it cannot be read, has no Z channel, is not
+// width x height pixels, or holds a value HostLayer::validate refuses.
+HostLayer read_host_layer(const std::string& path, int width, int height);
+
 struct Scene {
   std::shared_ptr<const Volume> volume;
   TransferFunction transfer;
@@ -47,6 +66,7 @@ struct Scene {
   std::vector<std::string> warnings;            // what loading changed (e.g. non-finite voxels)
   std::vector<std::string> inputs;              // the files read: the scene, volume and data files
   std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
+  std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none
 
   // Validates camera, settings, lights and material (e.g. after command-line overrides).
   void validate() const;

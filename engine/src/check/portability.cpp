@@ -1,6 +1,7 @@
 // The device-portability matrix and its comparison with the oracle.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -22,7 +23,24 @@ struct Case {
   std::string json;            // the scene
   check::Tolerance tolerance;  // kSmooth or kDiscrete, by what the scene samples
   bool specialise = true;      // false: the generic program
+  bool host = false;           // rendered over a host's tilted plane (host_plane)
 };
+
+// A host's opaque plane through the box centre, tilted to the view, with a checkered
+// translucent colour (docs/model.md section 10): each ray ends where it meets the plane
+std::shared_ptr<const HostLayer> host_plane(const Scene& scene) {
+  auto layer = std::make_shared<HostLayer>();
+  const Vec3d c = scene.volume->box_centre(), n = normalize(Vec3d(0.3, 1, 0.5));
+  for (int py = 0; py < scene.camera.height; ++py)
+    for (int px = 0; px < scene.camera.width; ++px) {
+      const Camera::Ray r = scene.camera.ray(px, py);
+      const double s = dot(n, r.direction), t = s != 0 ? dot(n, c - r.origin) / s : -1;
+      layer->depth.push_back(t >= 0 ? float(t) : std::numeric_limits<float>::infinity());
+      const float a = (px / 4 + py / 4) % 2 ? 0.8f : 0.3f;
+      for (float v : {0.2f * a, 0.7f * a, 0.4f * a, a}) layer->rgba.push_back(v);
+    }
+  return layer;
+}
 
 // Paper, homogeneous, linear ramps and Marschner-Lobb; both projections, both
 // interpolations, both transfer-function kinds, every voxel type, steps 0.25 to 2 voxels,
@@ -216,6 +234,17 @@ std::vector<Case> cases() {
              R"("width": 32, "height": 32)",
              R"("mode": "isosurface", "iso_value": 0.5, "max_depth": 2, "clip_planes": [{"point": [20, 20, 20], "normal": [-1, 0.2, 0.1]}])"),
        kSurface},
+      {"marschner-lobb41/perspective/host-plane/shaded/40x40",
+       scene(ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]}])", R"("width": 40, "height": 40)",
+             R"("step": 0.6, "background": [0.1, 0.1, 0.2])"),
+       kSmooth, true, true},
+      {"paper/orthographic/labels/host-plane/37x29",
+       scene(paper, ortho + R"(, "width": 37, "height": 29)", R"("crop": {"min": [32, -1, 32], "max": [70, 70, 70], "invert": true})"),
+       kDiscrete, true, true},
+      {"marschner-lobb41/orthographic/isosurface/host-plane/32x32",
+       scene(ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.3, -1]}], "material": {"ks": 0.3})",
+             ortho + R"(, "width": 32, "height": 32)", R"("mode": "isosurface", "iso_value": 0.5, "max_depth": 1)"),
+       kSurface, true, true},
       {"sphere-uint16/orthographic/labels/step0.5/32x32",
        scene(R"("volume": {"generator": "sphere", "dims": [24, 24, 24], "dtype": "uint16", "value": 700},
                 "transfer": {"labels": {"700": [0.2, 0.9, 0.4, 0.15], "0": [0, 0, 0.05, 0.01]}})",
@@ -319,7 +348,8 @@ std::vector<DeviceReport> check_devices(const std::vector<int>& device_indices, 
   }
   auto oracle = make_scalar_renderer();
   for (const Case& c : cases()) {
-    const Scene scene = parse_scene(c.json, c.name, "");
+    Scene scene = parse_scene(c.json, c.name, "");
+    if (c.host) scene.host = host_plane(scene);
     const Image expected = oracle->render(scene).image;
     for (std::size_t d = 0; d < reports.size(); ++d) {
       CaseResult result;

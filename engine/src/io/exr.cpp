@@ -25,6 +25,7 @@
 #include "io/volume_io.h"
 #include "volcast/error.h"
 #include "volcast/image.h"
+#include "volcast/scene.h"
 
 namespace volcast {
 
@@ -191,6 +192,30 @@ Image read_exr(const std::string& path) {
   } catch (const std::exception& e) {
     throw InputError("cannot read EXR '" + path + "': " + e.what());
   }
+}
+
+HostLayer read_host_layer(const std::string& path, int width, int height) {
+  const Image image = read_exr(path);  // checks the file, its size against the budget, its pixels
+  bool depth = false, colour = true;
+  try {
+    Imf::InputFile file(path.c_str());
+    depth = file.header().channels().findChannel("Z") != nullptr;
+    for (const char* c : {"R", "G", "B"}) colour = colour && file.header().channels().findChannel(c) != nullptr;
+  } catch (const std::exception& e) {
+    throw InputError("cannot read EXR '" + path + "': " + e.what());
+  }
+  if (!depth)
+    throw InputError("--depth-in '" + path + "': the EXR has no Z channel; the host's depth is read from Z (t along " +
+                     "the primary ray, docs/model.md section 10)");
+  if (image.width() != width || image.height() != height)
+    throw InputError("--depth-in '" + path + "': the EXR is " + std::to_string(image.width()) + " x " +
+                     std::to_string(image.height()) + " pixels; the image rendered is " + std::to_string(width) + " x " +
+                     std::to_string(height));
+  HostLayer layer;
+  layer.depth = image.depth();
+  if (colour) layer.rgba = image.rgba();
+  layer.validate(width, height, "--depth-in '" + path + "'");
+  return layer;
 }
 
 }  // namespace volcast

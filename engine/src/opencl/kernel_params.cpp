@@ -158,6 +158,9 @@ VcRenderParams make_params(const Scene& s) {
     p.transfer.label_count = int(hi - lo + 1);
   }
   put_modes_and_lighting(s, p);
+  // The host's opaque geometry (model 10): its buffers are bound by the renderer
+  p.clip.host_depth = s.host ? 1 : 0;
+  p.clip.host_colour = s.host && !s.host->rgba.empty() ? 1 : 0;
   return p;
 }
 
@@ -213,6 +216,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_GRADIENTS=" + std::to_string(p.shade.precomputed_gradients);
     o += " -DVC_OCCLUSION=" + std::to_string(p.shade.occlusion_directions > 0 ? 1 : 0);
     o += " -DVC_CLIP=" + std::to_string(p.clip.plane_count > 0 || p.clip.crop != VC_CROP_NONE ? 1 : 0);
+    o += " -DVC_HOST_DEPTH=" + std::to_string(p.clip.host_depth) + " -DVC_HOST_COLOUR=" + std::to_string(p.clip.host_colour);
     if (p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32)) o += " -DVC_INDEX32=1";
   }
   return o;

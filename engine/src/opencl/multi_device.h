@@ -19,6 +19,7 @@ class MultiDeviceRenderer final : public Renderer {
   MultiDeviceRenderer(const OpenClOptions& options, const std::vector<DeviceInfo>& devices);
   std::string name() const override { return "opencl"; }
   void cancel() override;
+  using Renderer::render;
   RenderResult render(const Scene& scene, const ProgressFn& progress) override;
 
  private:

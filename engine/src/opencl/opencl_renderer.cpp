@@ -36,6 +36,7 @@ struct OpenClRenderer::Frame {
 // The frame's buffers, alive until the image is read back
 struct OpenClRenderer::Buffers {
   cl::Buffer params, values, colors, full_step, log1m, lights, empty, image, depth, counts, preint, blocks, gradients;
+  cl::Buffer host_depth, host_rgba;  // the host's opaque geometry (model 10), or one-element stand-ins
 };
 
 OpenClRenderer::OpenClRenderer(const OpenClOptions& options, int device_index)
@@ -160,6 +161,8 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.preint = f.params.transfer.preintegrated ? preint_.buffer : input_buffer(ctx, std::vector<float>(4, 0.0f));
   b.blocks = f.need_blocks ? volume_.uniform_blocks() : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
   b.gradients = f.params.shade.precomputed_gradients ? volume_.gradient_buffer() : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
+  b.host_depth = input_buffer(ctx, scene.host ? scene.host->depth : std::vector<float>(1, 0.0f));
+  b.host_rgba = input_buffer(ctx, scene.host && !scene.host->rgba.empty() ? scene.host->rgba : std::vector<float>(4, 0.0f));
   b.params = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof f.params,
                         const_cast<VcRenderParams*>(&f.params));
   const Dims n = scene.volume->dims();
@@ -173,7 +176,8 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
     kernel.setArg(arg++, *buffer);
   kernel.setArg(arg++, bx);
   kernel.setArg(arg++, by);
-  for (const cl::Buffer* buffer : {&b.gradients, &b.image, &b.depth, &b.counts}) kernel.setArg(arg++, *buffer);
+  for (const cl::Buffer* buffer : {&b.gradients, &b.image, &b.depth, &b.counts, &b.host_depth, &b.host_rgba})
+    kernel.setArg(arg++, *buffer);
   tile_arg = arg;
   return kernel;
 }

@@ -27,6 +27,7 @@ class OpenClRenderer final : public Renderer {
 
   std::string name() const override { return "opencl"; }
   void cancel() override { cancel_ = true; }
+  using Renderer::render;
   RenderResult render(const Scene& scene, const ProgressFn& progress) override;
 
   // Renders only rows [begin, end) of later images (the multi-device renderer's share)

@@ -2,15 +2,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <exception>
 #include <memory>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
 #include "reference/reference.h"
+#include "reference/row_pool.h"
 #include "reference/shading.h"
 #include "preintegration.h"
 #include "transfer_table.h"
@@ -103,10 +102,22 @@ class ScalarJob {
       const Pixel r = render_pixel(px, py);
       samples += r.samples;
       Vec3<Real> c = r.color;
-      Real alpha = 1 - r.transmittance;
+      Real alpha = 1 - r.transmittance, behind = r.transmittance;  // T, then T (1 - A_h)
+      Real depth = r.depth;
+      // The host's colour under the volume, then its depth where the volume has none (model 10)
+      if (host_) {
+        const std::size_t i = std::size_t(py) * std::size_t(scene_.camera.width) + std::size_t(px);
+        if (!host_->rgba.empty()) {
+          const float* h = &host_->rgba[4 * i];
+          c = c + r.transmittance * Vec3<Real>(Real(h[0]), Real(h[1]), Real(h[2]));
+          behind = r.transmittance * (1 - Real(h[3]));
+          alpha = 1 - behind;
+        }
+        if (!(depth < std::numeric_limits<Real>::infinity())) depth = Real(host_->depth[i]);
+      }
       // Composite the background under the volume: C += T * background, A = 1
       if (scene_.render.background) {
-        c = c + r.transmittance * background_;
+        c = c + behind * background_;
         alpha = 1;
       }
       float* out = image_.pixel(px, py);
@@ -114,7 +125,7 @@ class ScalarJob {
       out[1] = float(c.y);
       out[2] = float(c.z);
       out[3] = float(alpha);
-      image_.depth(px, py) = float(r.depth);
+      image_.depth(px, py) = float(depth);
     }
     return samples;
   }
@@ -130,9 +141,15 @@ class ScalarJob {
   Pixel render_pixel(int px, int py) const {
     // Generate the camera ray and clip it to the volume box
     const reference::Ray<Real> ray = rays_.ray(px, py);
-    if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray);
-    const auto chord = reference::intersect_box(ray, lo_, hi_);
+    // The host's surface ends the primary ray (model 10), in the ray's parameter
+    const Real t_host = host_ ? Real(host_->depth[std::size_t(py) * std::size_t(scene_.camera.width) + std::size_t(px)]) -
+                                    ray.t_offset
+                              : std::numeric_limits<Real>::infinity();
+    if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray, t_host);
+    auto chord = reference::intersect_box(ray, lo_, hi_);
     if (!chord) return {};
+    chord->t_out = std::min(chord->t_out, t_host);
+    if (!(chord->t_out > chord->t_in)) return {};
     const std::vector<reference::Chord<Real>> pieces = pieces_of(ray, *chord);
     if (pieces.empty()) return {};
     if (scene_.render.mode == RenderMode::composite) return composite_pixel(ray, pieces, px, py);
@@ -237,10 +254,10 @@ class ScalarJob {
   }
 
   // Model section 9: the isosurface with Whitted recursion
-  Pixel isosurface_pixel(const reference::Ray<Real>& ray) const {
+  Pixel isosurface_pixel(const reference::Ray<Real>& ray, Real t_host) const {
     Pixel px;
     Real depth = std::numeric_limits<Real>::infinity();
-    const auto colour = trace(ray, ray.t_min, 0, &depth, &px.samples);
+    const auto colour = trace(ray, ray.t_min, 0, &depth, &px.samples, t_host);
     if (!(depth < std::numeric_limits<Real>::infinity())) return px;  // a miss: the background
     px.color = colour;
     px.transmittance = 0;
@@ -266,10 +283,11 @@ class ScalarJob {
     return std::nullopt;
   }
 
-  Vec3<Real> trace(const reference::Ray<Real>& ray, Real t_start, int depth, Real* hit_depth,
-                   std::uint64_t* samples) const {
+  // `t_max`: where the primary ray meets the host's surface (model 10); the others run on
+  Vec3<Real> trace(const reference::Ray<Real>& ray, Real t_start, int depth, Real* hit_depth, std::uint64_t* samples,
+                   Real t_max = std::numeric_limits<Real>::infinity()) const {
     if (depth > scene_.render.max_depth) return {0, 0, 0};
-    const auto t = iso_hit(ray, t_start, std::numeric_limits<Real>::infinity(), samples);
+    const auto t = iso_hit(ray, t_start, t_max, samples);
     if (!t) return background_;
     if (hit_depth) *hit_depth = *t;
     const Vec3<Real> p = ray.origin + *t * ray.direction;
@@ -350,6 +368,7 @@ class ScalarJob {
   }
 
   const Scene& scene_;
+  const HostLayer* host_ = scene_.host.get();  // the host's opaque geometry, model 10 (null: none)
   Image& image_;
   Vec3d centre_;
   GridView<Real, Voxel> grid_;
@@ -375,54 +394,11 @@ class ScalarJob {
   Real gradient_unscale_ = 1;
 };
 
-int worker_count(const RenderSettings& settings) {
-  if (settings.threads > 0) return settings.threads;
-  return int(std::max(1u, std::thread::hardware_concurrency()));
-}
-
-// Rows are handed out one at a time from a shared counter, so uneven rows balance.
 template <class Real, class Voxel>
 std::uint64_t render_all(const Scene& scene, const Volume& sampled, Image& image, const ProgressFn& progress,
                          int workers, const std::atomic<bool>& cancel) {
   const ScalarJob<Real, Voxel> job(scene, sampled, image);
-  std::atomic<int> next_row{0};
-  std::atomic<std::uint64_t> samples{0};
-  std::mutex progress_mutex;
-  int rows_done = 0;
-  const int height = scene.camera.height;
-  // The first exception of any worker (a progress callback that throws, say) stops the
-  // others and is rethrown here, instead of terminating the process
-  std::exception_ptr failure;
-  std::atomic<bool> failed{false};
-  auto work = [&] {
-    try {
-      std::uint64_t mine = 0;
-      for (int py = next_row++; py < height && !cancel && !failed; py = next_row++) {
-        mine += job.render_row(py);
-        if (progress) {
-          std::lock_guard<std::mutex> lock(progress_mutex);
-          progress(double(++rows_done) / height);
-        }
-      }
-      samples += mine;
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      if (!failure) failure = std::current_exception();
-      failed = true;
-    }
-  };
-  std::vector<std::thread> pool;
-  try {
-    for (int w = 1; w < workers; ++w) pool.emplace_back(work);
-  } catch (...) {
-    failed = true;  // could not start a thread: stop the ones running, then report
-    for (auto& t : pool) t.join();
-    throw RuntimeError("cannot start the scalar renderer's worker threads");
-  }
-  work();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  return samples;
+  return reference::run_rows(scene.camera.height, workers, progress, cancel, [&](int py) { return job.render_row(py); });
 }
 
 template <class Real>
@@ -442,6 +418,7 @@ std::uint64_t render_typed(const Scene& scene, Image& image, const ProgressFn& p
 class ScalarRenderer final : public Renderer {
  public:
   std::string name() const override { return "scalar"; }
+  using Renderer::render;
 
   // Concurrent renders are independent: each has its own cancel flag, and cancel() raises
   // the flags of the renders in progress
@@ -461,7 +438,7 @@ class ScalarRenderer final : public Renderer {
         self->active_.erase(std::find(self->active_.begin(), self->active_.end(), *flag));
       }
     } done{this, &cancel};
-    const int workers = worker_count(scene.render);
+    const int workers = reference::worker_count(scene.render);
     RenderResult result;
     result.image = Image(scene.camera.width, scene.camera.height);
     const auto start = std::chrono::steady_clock::now();
