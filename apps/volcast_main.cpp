@@ -135,6 +135,8 @@ int run_render(const RenderArgs& a) {
   Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
   if (!a.quiet)
     for (const std::string& w : scene.warnings) std::cerr << "volcast: warning: " << w << "\n";
+  if (!a.quiet)
+    for (const std::string& n : scene.notes) std::cerr << "volcast: " << n << "\n";
   // Command-line values override the scene's
   // A quality preset first, so that the explicit flags below refine it
   if (!a.quality.empty()) {
@@ -186,6 +188,20 @@ int run_render(const RenderArgs& a) {
                  scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
                  opencl, rate / 1e6, a.output.c_str(), a.png.empty() ? "" : ", ", a.png.c_str());
   }
+  return 0;
+}
+
+// The named transfer functions (docs/model.md section 5), one a line: name, units, the
+// window and level they come with, what they show
+int run_presets() {
+  for (const TransferPreset& p : transfer_presets()) {
+    char span[96];
+    if (p.hounsfield) std::snprintf(span, sizeof span, "HU, window %g level %g", p.window, p.level);
+    else std::snprintf(span, sizeof span, "over the value range");
+    std::printf("%-12s %-34s %s\n", p.name.c_str(), span, p.description.c_str());
+  }
+  std::printf("\nuse: \"transfer\": {\"preset\": NAME} with \"window\" and \"level\" or \"range\": [lo, hi] to move it; "
+              "docs/images/presets.png shows each\n");
   return 0;
 }
 
@@ -408,6 +424,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
 
   app.add_subcommand("devices", "list the OpenCL devices found");
+  app.add_subcommand("presets", "list the named transfer functions (\"transfer\": {\"preset\": NAME})");
   bool settings_markdown = false;
   auto* settings = app.add_subcommand("settings", "list every render setting: its scene key, its flag, its default");
   settings->add_flag("--markdown", settings_markdown, "print the README's reference of the render keys");
@@ -436,6 +453,7 @@ int main(int argc, char** argv) {
     if (*convert) return run_convert(convert_in, convert_out);
     if (*diff) return run_diff(diff_a, diff_b, diff_max_abs);
     if (app.got_subcommand("devices")) return run_devices();
+    if (app.got_subcommand("presets")) return run_presets();
     if (*settings) return run_settings(settings_markdown);
     if (*check) return run_check(check_device, check_failures, check_verbose);
   } catch (const InputError& e) {

@@ -31,6 +31,7 @@ add_library(volcast_engine STATIC
   src/settings.cpp
   src/settings_table.cpp
   src/transfer_function.cpp
+  src/transfer_presets.cpp
   src/volume.cpp
   # (the OpenCL backend's parts that need no OpenCL: built and tested in every build)
   src/opencl/bands.cpp

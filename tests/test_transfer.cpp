@@ -5,6 +5,7 @@
 
 #include "reference/reference.h"
 #include "volcast/error.h"
+#include "volcast/scene.h"
 #include "volcast/transfer_function.h"
 
 using namespace volcast;
@@ -95,6 +96,100 @@ TEST_CASE("transfer function input errors name the entry") {
         std::string::npos);
   CHECK(message([] { TransferFunction::from_labels({{4, {0, 0, 0, NAN}}}); }).find("labels.\"4\"") !=
         std::string::npos);
+}
+
+namespace {
+
+double srgb_decoded(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
+// A scene around a generated constant volume of `type` holding `lo`
+Scene preset_scene(const std::string& transfer, const std::string& type = "float32", double lo = 10) {
+  return parse_scene(R"({"volume": {"generator": "constant", "dims": [4, 4, 4], "dtype": ")" + type +
+                         R"(", "value": )" + std::to_string(lo) + R"(}, "transfer": )" + transfer + "}",
+                     "s.json", "");
+}
+
+}  // namespace
+
+TEST_CASE("a preset at its own window is its points; window and level move and scale them exactly") {
+  const TransferPreset& bone = find_preset("ct-bone");
+  CHECK(bone.hounsfield);
+  CHECK(bone.points[2].value == 641.385);
+  CHECK(bone.window == doctest::Approx(641.385 + 16.4458));
+  CHECK(bone.points[2].rgba.g == doctest::Approx(srgb_decoded(0.815686)).epsilon(1e-12));  // sRGB decoded
+  CHECK(bone.points[2].rgba.a == 0.715686);                                                 // opacity as given
+  Scene s = preset_scene(R"({"preset": "ct-bone"})", "int16", 0);
+  REQUIRE(s.transfer.points().size() == bone.points.size());
+  for (std::size_t i = 0; i < bone.points.size(); ++i)
+    CHECK(s.transfer.points()[i].value == doctest::Approx(bone.points[i].value).epsilon(1e-12));
+  // Twice the window, the level 100 HU up: x' = L0 + 100 + 2 (x - L0)
+  s = preset_scene(R"({"preset": "ct-bone", "window": )" + std::to_string(2 * bone.window) + R"(, "level": )" +
+                       std::to_string(bone.level + 100) + "}",
+                   "int16", 0);
+  for (std::size_t i = 0; i < bone.points.size(); ++i) {
+    const double x = bone.level + 100 + 2 * (bone.points[i].value - bone.level);
+    CHECK(s.transfer.points()[i].value == doctest::Approx(x).epsilon(1e-6));
+    // The colour and opacity at the moved point are the preset's at the original one
+    CHECK(s.transfer.lookup(x).a == doctest::Approx(bone.points[i].rgba.a).epsilon(1e-9));
+  }
+  // range [lo, hi] is level (lo + hi) / 2 and window hi - lo
+  s = preset_scene(R"({"preset": "ct-lung", "range": [-800, -200]})", "int16", 0);
+  const TransferPreset& lung = find_preset("ct-lung");
+  CHECK(s.transfer.points()[1].value == doctest::Approx(-500 + (-600 - lung.level) * 600 / lung.window).epsilon(1e-9));
+}
+
+TEST_CASE("presets over the value range span the volume's range unless given one") {
+  const TransferPreset& viridis = find_preset("viridis");
+  CHECK_FALSE(viridis.hounsfield);
+  CHECK(viridis.points.size() == 9);
+  CHECK(viridis.points[8].rgba.r == doctest::Approx(srgb_decoded(0.9932)).epsilon(1e-12));
+  Scene s = parse_scene(R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
+                           "transfer": {"preset": "viridis"}})",
+                        "s.json", "");
+  const auto [lo, hi] = s.volume->range();
+  REQUIRE(hi > lo);
+  CHECK(s.transfer.points().front().value == doctest::Approx(lo));
+  CHECK(s.transfer.points().back().value == doctest::Approx(hi));
+  s = parse_scene(R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
+                      "transfer": {"preset": "mri-default", "range": [50, 150], "opacity_unit_distance": 2}})",
+                  "s.json", "");
+  CHECK(s.transfer.points().front().value == doctest::Approx(50));
+  CHECK(s.transfer.points().back().value == doctest::Approx(150));
+  CHECK(s.transfer.opacity_unit_distance() == 2);
+}
+
+TEST_CASE("bad presets, windows and ranges are refused with the key path") {
+  auto refuse = [](const std::string& transfer, const std::string& part) {
+    INFO(transfer);
+    CHECK_THROWS_WITH_AS(preset_scene(transfer), doctest::Contains(part.c_str()), InputError);
+  };
+  refuse(R"({"preset": "ct-bones"})", "transfer.preset: unknown preset 'ct-bones', expected one of: ct-bone, ct-skin");
+  refuse(R"({"preset": 3})", "transfer.preset");
+  refuse(R"({"preset": "ct-bone", "window": 0})", "transfer.window: expected a number > 0, got 0");
+  refuse(R"({"preset": "ct-bone", "window": -5, "level": 40})", "transfer.window: expected a number > 0");
+  refuse(R"({"preset": "ct-bone", "range": [300, 300]})", "transfer.range: expected [lo, hi] with lo < hi");
+  refuse(R"({"preset": "ct-bone", "range": [1, 2, 3]})", "transfer.range");
+  refuse(R"({"preset": "ct-bone", "range": [0, 400], "level": 40})", "give either 'range' or 'window' and 'level', not both");
+  refuse(R"({"points": [[0, 1, 1, 1, 0]], "window": 400})", "transfer.window: moves and scales a preset; it needs 'preset'");
+  refuse(R"({"points": [[0, 1, 1, 1, 0]], "preset": "ct-bone"})", "expected exactly one of 'points', 'labels' or 'preset'");
+}
+
+TEST_CASE("without a transfer function, Hounsfield-like values get ct-bone and others the ramp; the note says which") {
+  std::string note;
+  const TransferFunction ct = default_transfer(-1000, 1200, true, &note);
+  CHECK(note.find("ct-bone") != std::string::npos);
+  CHECK(ct.points().size() == find_preset("ct-bone").points.size());
+  const TransferFunction ramp = default_transfer(-1000, 1200, false, &note);  // unsigned: not CT
+  CHECK(note.find("opacity ramp") != std::string::npos);
+  CHECK(ramp.points().size() == 2);
+  CHECK(default_transfer(0, 1200, true, &note).points().size() == 2);  // no air
+  CHECK(default_transfer(-1000, 200, true, &note).points().size() == 2);  // no bone
+  CHECK(default_transfer(-3e38, 3e38, true, &note).points().size() == 2);  // not Hounsfield units
+  CHECK(default_transfer(-3024, 3071, true, &note).points().size() == 4);  // outside the field of view
+  // A scene file of a float volume from -1000 to 1200 HU names its choice in notes
+  const Scene scan = parse_scene(R"({"volume": {"generator": "linear", "dims": [8, 8, 8], "dtype": "float32"}})", "s.json", "");
+  REQUIRE(scan.notes.size() == 1);
+  CHECK(scan.notes[0].rfind("transfer: ", 0) == 0);
 }
 
 }  // TEST_SUITE

@@ -36,16 +36,50 @@ Rgba as_rgba(const json& j, const Where& at) {
   return {as_number(j[0], at[0]), as_number(j[1], at[1]), as_number(j[2], at[2]), as_number(j[3], at[3])};
 }
 
+// A preset moved and scaled by window and level, or by range (docs/model.md section 5)
+TransferFunction parse_preset(const json& t, const Where& at, const Volume& volume, double unit) {
+  const std::string name = as_string(t["preset"], at / "preset");
+  const TransferPreset* preset = nullptr;
+  try {
+    preset = &find_preset(name);
+  } catch (const InputError& e) {
+    (at / "preset").fail(e.what());
+  }
+  const bool has_range = t.contains("range"), has_wl = t.contains("window") || t.contains("level");
+  if (has_range && has_wl) at.fail("give either 'range' or 'window' and 'level', not both");
+  // HU presets keep their own window and level; the others span the value range
+  const auto [lo, hi] = volume.range();
+  double level = preset->hounsfield ? preset->level : 0.5 * (lo + hi);
+  double window = preset->hounsfield ? preset->window : (hi > lo ? hi - lo : 1.0);
+  if (has_range) {
+    as_array(t["range"], at / "range", 2);
+    const double a = as_number(t["range"][0], (at / "range")[0]), b = as_number(t["range"][1], (at / "range")[1]);
+    if (!(b > a)) (at / "range").fail("expected [lo, hi] with lo < hi, got " + t["range"].dump());
+    level = 0.5 * (a + b);
+    window = b - a;
+  }
+  if (t.contains("level")) level = as_number(t["level"], at / "level");
+  if (t.contains("window")) {
+    window = as_number(t["window"], at / "window");
+    if (!(window > 0)) (at / "window").fail("expected a number > 0, got " + t["window"].dump());
+  }
+  return preset_transfer(*preset, level, window, unit);
+}
+
 TransferFunction parse_transfer(const json& t, const Where& at, const Volume& volume) {
   require_object(t, at);
-  check_keys(t, at, {"points", "labels", "opacity_unit_distance"});
-  const bool has_points = t.contains("points"), has_labels = t.contains("labels");
-  if (has_points == has_labels) at.fail("expected exactly one of 'points' or 'labels'");
+  check_keys(t, at, {"points", "labels", "preset", "window", "level", "range", "opacity_unit_distance"});
+  const bool has_points = t.contains("points"), has_labels = t.contains("labels"), has_preset = t.contains("preset");
+  if (int(has_points) + int(has_labels) + int(has_preset) != 1)
+    at.fail("expected exactly one of 'points', 'labels' or 'preset'");
+  for (const char* key : {"window", "level", "range"})
+    if (t.contains(key) && !has_preset) (at / key).fail("moves and scales a preset; it needs 'preset'");
   double unit = 1.0;
   if (t.contains("opacity_unit_distance")) {
     unit = as_number(t["opacity_unit_distance"], at / "opacity_unit_distance");
     if (!(unit > 0)) (at / "opacity_unit_distance").fail("expected a number > 0, got " + t["opacity_unit_distance"].dump());
   }
+  if (has_preset) return parse_preset(t, at, volume, unit);
   try {
     if (has_points) {
       const json& pts = t["points"];
@@ -96,9 +130,12 @@ TransferFunction parse_transfer(const json& t, const Where& at, const Volume& vo
   }
 }
 
-TransferFunction default_transfer(const Volume& volume) {
+// The scene's transfer function when it names none: a CT preset for Hounsfield-like values,
+// else an opacity ramp (volcast/transfer_function.h); `note` says which
+TransferFunction default_transfer(const Volume& volume, std::string* note) {
   const auto [lo, hi] = volume.range();
-  return TransferFunction::from_points({{lo, {1, 1, 1, 0}}, {hi, {1, 1, 1, 0.1}}}, 1.0);
+  const bool signed_or_float = volume.type() == DataType::int16 || volume.type() == DataType::float32;
+  return volcast::default_transfer(lo, hi, signed_or_float, note);
 }
 
 Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
@@ -280,7 +317,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   scene.volume_source = v.source;
   scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
                    : v.paper                 ? paper_transfer_function()
-                                             : default_transfer(*scene.volume);
+                                             : default_transfer(*scene.volume, &scene.notes.emplace_back());
   scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", *scene.volume)
                                          : default_camera(*scene.volume);
   scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", *scene.volume);

@@ -64,6 +64,7 @@ struct Scene {
   std::string source = "built-in paper scene";  // where the scene came from
   std::string volume_source;                    // generator name or volume file path
   std::vector<std::string> warnings;            // what loading changed (e.g. non-finite voxels)
+  std::vector<std::string> notes;               // what volcast chose for the scene (the default transfer function)
   std::vector<std::string> inputs;              // the files read: the scene, volume and data files
   std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
   std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <string>
 #include <vector>
 
 namespace volcast {
@@ -48,5 +49,29 @@ class TransferFunction {
   std::map<std::int64_t, Rgba> labels_;
   double unit_ = 1.0;
 };
+
+// A named transfer function (docs/model.md section 5, "Presets"): CT presets in Hounsfield
+// units, the others over fractions [0, 1] of the volume's value range. `level` and `window`
+// are the preset's own: the span of its non-constant part (HU), or 0.5 and 1.
+struct TransferPreset {
+  std::string name, description;
+  bool hounsfield = false;
+  double level = 0.5, window = 1;
+  std::vector<ControlPoint> points;  // colours linear (the sources' sRGB decoded)
+};
+
+// Every preset, in the order `volcast presets` lists them.
+const std::vector<TransferPreset>& transfer_presets();
+// The preset named `name`; throws InputError listing the names when there is none.
+const TransferPreset& find_preset(const std::string& name);
+// The preset's points moved and scaled from its own level and window to `level` and
+// `window` (> 0): x' = level + (x - L0) window / W0, colours and opacities unchanged.
+TransferFunction preset_transfer(const TransferPreset& preset, double level, double window, double opacity_unit_distance = 1);
+// The transfer function volcast picks for a volume whose scene names none, and one line
+// saying which and why: the ct-bone preset for values that look like CT Hounsfield units (a
+// signed or float volume with air at -500 or below but not below -3100, and bone at 300 or
+// above but not beyond 32767), else a white opacity
+// ramp over the value range.
+TransferFunction default_transfer(double lo, double hi, bool float_or_signed, std::string* note = nullptr);
 
 }  // namespace volcast
