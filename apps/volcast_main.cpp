@@ -267,6 +267,8 @@ int run_info(const std::string& path) {
   if (t.kind() == TransferFunction::Kind::points) {
     std::cout << "transfer:     " << t.points().size() << " control points over [" << t.points().front().value << ", "
               << t.points().back().value << "]";
+  } else if (t.kind() == TransferFunction::Kind::boxes) {
+    std::cout << "transfer:     2D, " << t.boxes().size() << " boxes over value and gradient magnitude";
   } else {
     std::cout << "transfer:     label map of " << t.labels().size() << " labels";
   }

@@ -76,6 +76,10 @@ typedef ulong vc_index;
 #define VC_IS_CUBIC(p) (VC_CUBIC != 0)
 #define VC_IS_BSPLINE(p) (VC_CUBIC == 2)
 #define VC_IS_LABELS(p) (VC_LABELS)
+#ifndef VC_BOXES
+#define VC_BOXES 0
+#endif
+#define VC_IS_BOXES(p) (VC_BOXES)
 #define VC_IS_PREINTEGRATED(p) (VC_PREINTEGRATED)
 #ifndef VC_PRECLASSIFIED
 #define VC_PRECLASSIFIED 0
@@ -116,6 +120,7 @@ typedef ulong vc_index;
 #define VC_IS_CUBIC(p) ((p)->grid.interpolation == VC_INTERPOLATION_CATMULL_ROM || (p)->grid.interpolation == VC_INTERPOLATION_BSPLINE)
 #define VC_IS_BSPLINE(p) ((p)->grid.interpolation == VC_INTERPOLATION_BSPLINE)
 #define VC_IS_LABELS(p) ((p)->transfer.kind == VC_TRANSFER_LABELS)
+#define VC_IS_BOXES(p) ((p)->transfer.kind == VC_TRANSFER_BOXES)
 #define VC_IS_PREINTEGRATED(p) ((p)->transfer.preintegrated != 0)
 #define VC_PRECLASSIFIED_OF(p) ((p)->transfer.preclassified)
 #define VC_HAS_SKIP(p) ((p)->skip.shift >= 0)
@@ -565,6 +570,31 @@ static float3 vol_gradient(const vc_grid* g VC_IMG_PARAM, float3 q) {
   return (float3)(gx, gy, gz) * 0.5f * g->inv_spacing;
 }
 
+/* A 2D transfer function (model 5(f)): the boxes holding value x and gradient magnitude m,
+ * in list order, opacities as independent media, colours weighted by opacity; straight
+ * colour and opacity (transparent outside every box). tf_values holds each box's value and
+ * gradient bounds, tf_colors its colour. */
+static float4 vol_classify_boxes(const vc_grid* g, float x, float m) {
+  float transmit = 1.0f, weight = 0.0f;
+  float3 c = (float3)(0.0f);
+  for (int i = 0; i < g->p->transfer.point_count; ++i) {
+    const float4 b = vload4(i, g->tf_values);
+    if (x >= b.x && x <= b.y && m >= b.z && m <= b.w) {
+      const float4 rgba = g->tf_colors[i];
+      transmit *= 1.0f - rgba.w;
+      weight += rgba.w;
+      c += rgba.w * rgba.xyz;
+    }
+  }
+  if (!(weight > 0.0f)) return (float4)(0.0f);
+  return (float4)(c * (1.0f / weight), 1.0f - transmit);
+}
+
+/* The straight colour and opacity of the sample at q under the 2D transfer function */
+static float4 vol_classify_at(const vc_grid* g VC_IMG_PARAM, float3 q) {
+  return vol_classify_boxes(g, vol_sample(g VC_IMG, q), length(vol_gradient(g VC_IMG, q)));
+}
+
 /* Volumetric shadow: the transmittance of midpoint segments from p towards the light,
  * prod (1 - a_k)^(d_k / unit), accumulated as its logarithm sum (d_k / unit) log(1 - a_k):
  * labels read log(1 - a) from the host's table, so no transcendental per sample; the early
@@ -615,6 +645,9 @@ static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
     } else if (VC_IS_TABLE(g->p)) {
       log1m = vol_table_log1m(g, vol_sample(g VC_IMG, q));
+    } else if (VC_IS_BOXES(g->p)) {
+      const float a = vol_classify_at(g VC_IMG, q).w;
+      log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
     } else {
       const float a = vol_classify_points(g, vol_sample(g VC_IMG, q)).w;
       log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
@@ -938,7 +971,7 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
     /* Shaded: the straight colour is the premultiplied one over the opacity */
     return (float4)(vol_shade(g VC_IMG, full.xyz / full.w, q, pos, V) * full.w, full.w);
   }
-  float4 rgba = vol_classify(g, vol_sample(g VC_IMG, q));
+  float4 rgba = VC_IS_BOXES(g->p) ? vol_classify_at(g VC_IMG, q) : vol_classify(g, vol_sample(g VC_IMG, q));
   if (!(rgba.w > 0.0f)) return (float4)(0.0f);
   rgba.w = vol_segment_alpha(rgba.w, d * g->inv_unit);
   if (VC_HAS_SHADING(g->p)) rgba.xyz = vol_shade(g VC_IMG, rgba.xyz, q, pos, V);

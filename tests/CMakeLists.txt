@@ -5,6 +5,7 @@ add_executable(volcast_tests
   test_occlusion.cpp
   test_clipping.cpp
   test_host_depth.cpp
+  test_transfer_2d.cpp
   test_api.cpp
   test_camera.cpp
   test_extremes.cpp
@@ -40,7 +41,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api camera cli clipping "host depth" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api camera cli clipping "host depth" "transfer 2d" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -111,6 +112,10 @@ if(VOLCAST_CLANG)
       list(APPEND defines -DVC_GRADIENTS=1)
     else()
       list(APPEND defines -DVC_GRADIENTS=0)
+    endif()
+    # 2D boxes (model 5(f)) with the plain composite
+    if(name STREQUAL "composite_plain")
+      list(APPEND defines -DVC_BOXES=1)
     endif()
     # The host's depth and colour (model 10) with the Whitted isosurface and the lit composite
     if(name STREQUAL "isosurface_whitted" OR name STREQUAL "composite_lit")

@@ -210,7 +210,7 @@ TEST_CASE("transfer function errors name the entry") {
                {"transfer.points[1]", "non-decreasing"});
   expect_error(with_small(R"("transfer": {"points": [[0, 1, 1, 1, 1]], "opacity_unit_distance": 0})"),
                {"transfer.opacity_unit_distance", "> 0"});
-  expect_error(with_small(R"("transfer": {})"), {"transfer", "exactly one of 'points', 'labels' or 'preset'"});
+  expect_error(with_small(R"("transfer": {})"), {"transfer", "exactly one of 'points', 'labels', 'preset' or 'boxes'"});
   expect_error(with_small(R"("transfer": {"labels": {"1": [1, 1, 1, 1]}})"), {"transfer.labels", "integer volume"});
   const std::string u8 = R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, "transfer": )";
   expect_error(u8 + R"({"labels": {"one": [1, 1, 1, 1]}}})", {"transfer.labels.one", "integers"});

@@ -171,7 +171,7 @@ TEST_CASE("bad presets, windows and ranges are refused with the key path") {
   refuse(R"({"preset": "ct-bone", "range": [1, 2, 3]})", "transfer.range");
   refuse(R"({"preset": "ct-bone", "range": [0, 400], "level": 40})", "give either 'range' or 'window' and 'level', not both");
   refuse(R"({"points": [[0, 1, 1, 1, 0]], "window": 400})", "transfer.window: moves and scales a preset; it needs 'preset'");
-  refuse(R"({"points": [[0, 1, 1, 1, 0]], "preset": "ct-bone"})", "expected exactly one of 'points', 'labels' or 'preset'");
+  refuse(R"({"points": [[0, 1, 1, 1, 0]], "preset": "ct-bone"})", "expected exactly one of 'points', 'labels', 'preset' or 'boxes'");
 }
 
 TEST_CASE("without a transfer function, Hounsfield-like values get ct-bone and others the ramp; the note says which") {

@@ -374,10 +374,28 @@ void bind_transfer_and_camera(py::module_& m) {
             for (const auto& [k, c] : labels) l[k] = {c[0], c[1], c[2], c[3]};
             return TransferFunction::from_labels(std::move(l), unit);
           }, py::arg("labels"), py::arg("opacity_unit_distance") = 1.0, "{label: (r, g, b, a), ...}")
-      .def("lookup", [](const TransferFunction& t, double v) {
-            const Rgba c = t.lookup(v);
+      .def_static("boxes", [](const std::vector<py::dict>& boxes, double unit) {
+            std::vector<TransferBox> out;
+            for (const py::dict& d : boxes) {
+              TransferBox b;
+              const auto value = d["value"].cast<std::array<double, 2>>();
+              b.value_lo = value[0], b.value_hi = value[1];
+              if (d.contains("gradient")) {
+                const auto g = d["gradient"].cast<std::array<double, 2>>();
+                b.gradient_lo = g[0], b.gradient_hi = g[1];
+              }
+              const auto c = d["rgba"].cast<std::array<double, 4>>();
+              b.rgba = {c[0], c[1], c[2], c[3]};
+              out.push_back(b);
+            }
+            return TransferFunction::from_boxes(std::move(out), unit);
+          }, py::arg("boxes"), py::arg("opacity_unit_distance") = 1.0,
+          "[{'value': (lo, hi), 'gradient': (lo, hi), 'rgba': (r, g, b, a)}, ...]: a 2D transfer function")
+      .def("lookup", [](const TransferFunction& t, double v, const py::object& gradient) {
+            const Rgba c = gradient.is_none() ? t.lookup(v) : t.lookup(v, gradient.cast<double>());
             return py::make_tuple(c.r, c.g, c.b, c.a);
-          }, py::arg("value"))
+          }, py::arg("value"), py::arg("gradient") = py::none(),
+          "(r, g, b, a) of a value (2D: and a gradient magnitude; without one, at any gradient)")
       .def_property_readonly("opacity_unit_distance", &TransferFunction::opacity_unit_distance);
 
   py::class_<Camera>(m, "Camera", "The look-at camera (docs/model.md section 2); vectors are (x, y, z)")

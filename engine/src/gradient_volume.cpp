@@ -63,7 +63,9 @@ bool uses_precomputed_gradients(const Scene& scene) {
   const bool cubic = !labels && (r.interpolation == Interpolation::catmull_rom || r.interpolation == Interpolation::bspline);
   if (cubic) return false;  // the analytic gradient of the filter
   if (r.gradients == Gradients::precomputed) return true;
-  return r.mode == RenderMode::composite && scene.shading_enabled() &&
+  // Shading reads the gradient at every lit sample, a 2D transfer function at every sample
+  const bool boxes = scene.transfer.kind() == TransferFunction::Kind::boxes;
+  return r.mode == RenderMode::composite && (scene.shading_enabled() || boxes) &&
          8 * scene.volume->voxel_count() <= kMaxPrecomputedGradientBytes;
 }
 

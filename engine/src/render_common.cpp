@@ -64,6 +64,8 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
       const double span = t.points()[i].value - t.points()[i - 1].value;
       if (span > flt_max) refuse_value("transfer.points[" + std::to_string(i) + "]", "the span from the previous point", span);
     }
+  } else if (t.kind() == TransferFunction::Kind::boxes) {
+    for (std::size_t i = 0; i < t.boxes().size(); ++i) see(t.boxes()[i].rgba, "transfer.boxes[" + std::to_string(i) + "]");
   } else {
     for (const auto& entry : t.labels()) see(entry.second, "transfer.labels." + std::to_string(entry.first));
   }
@@ -141,6 +143,10 @@ namespace {
 void check_classification(const Scene& scene) {
   const RenderSettings& r = scene.render;
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  if (scene.transfer.kind() == TransferFunction::Kind::boxes && r.classification != Classification::post)
+    throw InputError("render.classification: " + std::string(to_string(r.classification)) +
+                     " classifies values alone; a 2D transfer function (transfer.boxes) classifies each sample by its "
+                     "value and gradient: use post");
   if (r.classification == Classification::preintegrated) {
     auto refuse = [](const std::string& why) {
       throw InputError("render.classification: preintegrated " + why);
@@ -190,6 +196,8 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (labels && r.storage == Storage::half)
     throw InputError("render.storage: half is for control-point transfer functions; a label map looks up exact "
                      "integer voxels: use storage native");
+  if (scene.transfer.kind() == TransferFunction::Kind::boxes && r.sampler == Sampler::image)
+    throw InputError("render.sampler: image is not supported with a 2D transfer function (transfer.boxes); use sampler buffer");
   if (r.sampler == Sampler::image && (labels || r.interpolation != Interpolation::trilinear))
     throw InputError(std::string("render.sampler: image filters trilinearly in hardware; it needs interpolation "
                                  "trilinear and a control-point transfer function, the scene has ") +
@@ -219,6 +227,13 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (!float_arithmetic) return;
   // Control-point values float holds as they are: not beyond its range, and not so small a
   // device may flush them to 0 (the kernel would classify another transfer function)
+  for (std::size_t i = 0; i < scene.transfer.boxes().size(); ++i) {
+    const TransferBox& b = scene.transfer.boxes()[i];
+    for (double x : {b.value_lo, b.value_hi, b.gradient_lo})
+      if (std::abs(x) > double(std::numeric_limits<float>::max()))
+        throw InputError("transfer.boxes[" + std::to_string(i) + "]: the bound " + num(x) +
+                         " is beyond float's range (3.4e38), which float renderers compute with");
+  }
   if (scene.transfer.kind() == TransferFunction::Kind::points)
     for (std::size_t i = 0; i < scene.transfer.points().size(); ++i) {
       const double x = scene.transfer.points()[i].value, m = std::abs(x);

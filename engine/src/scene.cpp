@@ -66,12 +66,43 @@ TransferFunction parse_preset(const json& t, const Where& at, const Volume& volu
   return preset_transfer(*preset, level, window, unit);
 }
 
+// 2D boxes over value and gradient magnitude (docs/model.md section 5(f))
+TransferFunction parse_boxes(const json& boxes, const Where& at, double unit) {
+  if (!boxes.is_array() || boxes.empty())
+    at.fail("expected a non-empty array of {\"value\": [lo, hi], \"gradient\": [lo, hi], \"rgba\": [r, g, b, a]}, got " +
+            type_name(boxes));
+  std::vector<TransferBox> out;
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const Where bat = at[i];
+    require_object(boxes[i], bat);
+    check_keys(boxes[i], bat, {"value", "gradient", "rgba"});
+    auto pair = [&](const char* key, double& lo, double& hi) {
+      as_array(boxes[i][key], bat / key, 2);
+      lo = as_number(boxes[i][key][0], (bat / key)[0]);
+      hi = as_number(boxes[i][key][1], (bat / key)[1]);
+    };
+    TransferBox b;
+    if (!boxes[i].contains("value")) bat.fail("needs 'value': [lo, hi]");
+    if (!boxes[i].contains("rgba")) bat.fail("needs 'rgba': [r, g, b, a]");
+    pair("value", b.value_lo, b.value_hi);
+    if (boxes[i].contains("gradient")) pair("gradient", b.gradient_lo, b.gradient_hi);
+    b.rgba = as_rgba(boxes[i]["rgba"], bat / "rgba");
+    out.push_back(b);
+  }
+  try {
+    return TransferFunction::from_boxes(std::move(out), unit);
+  } catch (const InputError& e) {
+    throw InputError(at.prefix() + std::string(e.what()).substr(std::string("boxes").size()));
+  }
+}
+
 TransferFunction parse_transfer(const json& t, const Where& at, const Volume& volume) {
   require_object(t, at);
-  check_keys(t, at, {"points", "labels", "preset", "window", "level", "range", "opacity_unit_distance"});
+  check_keys(t, at, {"points", "labels", "preset", "boxes", "window", "level", "range", "opacity_unit_distance"});
   const bool has_points = t.contains("points"), has_labels = t.contains("labels"), has_preset = t.contains("preset");
-  if (int(has_points) + int(has_labels) + int(has_preset) != 1)
-    at.fail("expected exactly one of 'points', 'labels' or 'preset'");
+  const bool has_boxes = t.contains("boxes");
+  if (int(has_points) + int(has_labels) + int(has_preset) + int(has_boxes) != 1)
+    at.fail("expected exactly one of 'points', 'labels', 'preset' or 'boxes'");
   for (const char* key : {"window", "level", "range"})
     if (t.contains(key) && !has_preset) (at / key).fail("moves and scales a preset; it needs 'preset'");
   double unit = 1.0;
@@ -80,6 +111,7 @@ TransferFunction parse_transfer(const json& t, const Where& at, const Volume& vo
     if (!(unit > 0)) (at / "opacity_unit_distance").fail("expected a number > 0, got " + t["opacity_unit_distance"].dump());
   }
   if (has_preset) return parse_preset(t, at, volume, unit);
+  if (has_boxes) return parse_boxes(t["boxes"], at / "boxes", unit);
   try {
     if (has_points) {
       const json& pts = t["points"];
@@ -224,6 +256,9 @@ Material parse_material(const json& m, const Where& at) {
 
 // Render modes a label map cannot serve; "" when the combination is fine.
 std::string mode_transfer_conflict(const Scene& scene) {
+  if (scene.transfer.kind() == TransferFunction::Kind::boxes && scene.render.mode != RenderMode::composite)
+    return "a 2D transfer function (transfer.boxes) classifies samples by their gradient, in composite mode only; "
+           "the scene's mode is " + std::string(to_string(scene.render.mode));
   if (scene.transfer.kind() != TransferFunction::Kind::labels) return "";
   if (scene.render.mode == RenderMode::isosurface)
     return "isosurface needs a transfer function of control points (its colour at iso_value), not a label map";

@@ -58,7 +58,52 @@ TransferFunction TransferFunction::from_labels(std::map<std::int64_t, Rgba> labe
   return tf;
 }
 
+TransferFunction TransferFunction::from_boxes(std::vector<TransferBox> boxes, double unit) {
+  check_unit(unit);
+  if (boxes.empty()) throw InputError("boxes: at least one box is needed");
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const std::string where = "boxes[" + std::to_string(i) + "]";
+    const TransferBox& b = boxes[i];
+    if (!(std::isfinite(b.value_lo) && std::isfinite(b.value_hi) && b.value_lo <= b.value_hi))
+      throw InputError(where + ".value: expected finite [lo, hi] with lo <= hi, got [" + num(b.value_lo) + ", " +
+                       num(b.value_hi) + "]");
+    if (!(std::isfinite(b.gradient_lo) && b.gradient_lo >= 0 && b.gradient_hi >= b.gradient_lo && !std::isnan(b.gradient_hi)))
+      throw InputError(where + ".gradient: expected [lo, hi] with 0 <= lo <= hi (value units per world unit), got [" +
+                       num(b.gradient_lo) + ", " + num(b.gradient_hi) + "]");
+    check_rgba(b.rgba, where + ".rgba");
+  }
+  TransferFunction tf;
+  tf.kind_ = Kind::boxes;
+  tf.boxes_ = std::move(boxes);
+  tf.unit_ = unit;
+  return tf;
+}
+
+namespace {
+
+// Model 5(f): the boxes holding value x (and, unless `any_gradient`, gradient magnitude m) in
+// list order: opacities as independent media, colours weighted by opacity
+Rgba combine_boxes(const std::vector<TransferBox>& boxes, double x, double m, bool any_gradient) {
+  double transmit = 1, weight = 0, r = 0, g = 0, b = 0;
+  for (const TransferBox& box : boxes)
+    if (x >= box.value_lo && x <= box.value_hi && (any_gradient || (m >= box.gradient_lo && m <= box.gradient_hi))) {
+      transmit *= 1 - box.rgba.a;
+      weight += box.rgba.a;
+      r += box.rgba.a * box.rgba.r, g += box.rgba.a * box.rgba.g, b += box.rgba.a * box.rgba.b;
+    }
+  if (!(weight > 0)) return {};
+  return {r / weight, g / weight, b / weight, 1 - transmit};
+}
+
+}  // namespace
+
+Rgba TransferFunction::lookup(double x, double gradient) const {
+  if (kind_ != Kind::boxes) return lookup(x);
+  return combine_boxes(boxes_, x, gradient, false);
+}
+
 Rgba TransferFunction::lookup(double x) const {
+  if (kind_ == Kind::boxes) return combine_boxes(boxes_, x, 0, true);
   if (kind_ == Kind::labels) {
     auto it = labels_.find(static_cast<std::int64_t>(std::floor(x + 0.5)));
     return it == labels_.end() ? Rgba{} : it->second;
@@ -84,6 +129,13 @@ double TransferFunction::max_opacity_on(double lo, double hi) const {
     const auto last = labels_.upper_bound(static_cast<std::int64_t>(std::floor(hi + 0.5)));
     for (auto it = first; it != last; ++it) m = std::max(m, it->second.a);
     return m;
+  }
+  if (kind_ == Kind::boxes) {
+    // Every box whose value range meets [lo, hi], at any gradient: an upper bound
+    double transmit = 1;
+    for (const TransferBox& b : boxes_)
+      if (b.value_lo <= hi && b.value_hi >= lo) transmit *= 1 - b.rgba.a;
+    return 1 - transmit;
   }
   double m = std::max(lookup(lo).a, lookup(hi).a);
   for (const ControlPoint& p : points_)

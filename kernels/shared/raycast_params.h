@@ -29,6 +29,7 @@ typedef float vc_f32;
 #define VC_INTERPOLATION_BSPLINE 3
 #define VC_TRANSFER_POINTS 0
 #define VC_TRANSFER_LABELS 1
+#define VC_TRANSFER_BOXES 2  /* 2D boxes over value and gradient magnitude (model 5(f)) */
 #define VC_MODE_COMPOSITE 0
 #define VC_MODE_ISOSURFACE 1
 #define VC_MODE_MIP 2
@@ -110,7 +111,7 @@ typedef struct VcMarchParams {
 typedef struct VcTransferParams {
   vc_f32 opacity_unit_distance;
   vc_i32 kind;                 /* VC_TRANSFER_* */
-  vc_i32 point_count;          /* control points in tf_values / tf_colors */
+  vc_i32 point_count;          /* control points (or 2D boxes: 4 values each) in tf_values / tf_colors */
   vc_i32 label_min;            /* labels: tf_colors[v - label_min] */
   vc_i32 label_count;
   vc_i32 preintegrated;        /* 1: pre-integrated classification from the table */

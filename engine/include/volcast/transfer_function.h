@@ -20,23 +20,40 @@ struct ControlPoint {
   Rgba rgba;
 };
 
+// A 2D transfer-function box (docs/model.md section 5(f)): samples whose value lies in
+// [value_lo, value_hi] and whose gradient magnitude (value units per world unit) lies in
+// [gradient_lo, gradient_hi] take `rgba`; where boxes overlap, optical depths add.
+struct TransferBox {
+  double value_lo = 0, value_hi = 0;
+  double gradient_lo = 0, gradient_hi = 1e300;
+  Rgba rgba;
+};
+
 class TransferFunction {
  public:
-  enum class Kind { points, labels };
+  enum class Kind { points, labels, boxes };
 
   // Throws InputError unless there is at least one point, values are finite and
   // non-decreasing, colours >= 0 and opacities in [0, 1], and unit > 0.
   static TransferFunction from_points(std::vector<ControlPoint> points, double opacity_unit_distance = 1.0);
   // Labels absent from the map are transparent.
   static TransferFunction from_labels(std::map<std::int64_t, Rgba> labels, double opacity_unit_distance = 1.0);
+  // Throws InputError unless there is at least one box, every bound is finite (gradient_hi
+  // may be +inf) with lo <= hi, gradient_lo >= 0 and the colour as for points.
+  static TransferFunction from_boxes(std::vector<TransferBox> boxes, double opacity_unit_distance = 1.0);
 
   Kind kind() const { return kind_; }
   const std::vector<ControlPoint>& points() const { return points_; }
   const std::map<std::int64_t, Rgba>& labels() const { return labels_; }
+  const std::vector<TransferBox>& boxes() const { return boxes_; }
   double opacity_unit_distance() const { return unit_; }
 
-  // Classification of one value (labels: the value rounded to the nearest integer).
+  // Classification of one value (labels: the value rounded to the nearest integer; boxes:
+  // every box holding the value, whatever the gradient, the most opaque it can be).
   Rgba lookup(double value) const;
+  // Boxes: the classification of a value with gradient magnitude `gradient` (model 5(f)):
+  // a = 1 - prod (1 - a_i), c = sum a_i c_i / sum a_i over the boxes holding both.
+  Rgba lookup(double value, double gradient) const;
   // The largest opacity lookup() gives on [lo, hi] (lo <= hi): control points interpolate
   // linearly between points and clamp outside them, so it is the largest of the ends and of
   // the points inside; labels: the largest over the labels [round(lo), round(hi)]. What
@@ -47,6 +64,7 @@ class TransferFunction {
   Kind kind_ = Kind::points;
   std::vector<ControlPoint> points_;
   std::map<std::int64_t, Rgba> labels_;
+  std::vector<TransferBox> boxes_;
   double unit_ = 1.0;
 };
 

@@ -149,9 +149,10 @@ VcRenderParams make_params(const Scene& s) {
     case Interpolation::bspline: p.grid.interpolation = VC_INTERPOLATION_BSPLINE; break;
   }
   const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
-  p.transfer.kind = labels ? VC_TRANSFER_LABELS : VC_TRANSFER_POINTS;
+  const bool boxes = s.transfer.kind() == TransferFunction::Kind::boxes;
+  p.transfer.kind = labels ? VC_TRANSFER_LABELS : boxes ? VC_TRANSFER_BOXES : VC_TRANSFER_POINTS;
   p.march.has_background = s.render.background ? 1 : 0;
-  p.transfer.point_count = labels ? 0 : int(s.transfer.points().size());
+  p.transfer.point_count = labels ? 0 : boxes ? int(s.transfer.boxes().size()) : int(s.transfer.points().size());
   if (labels) {
     const auto [lo, hi] = type_limits(v.type());
     p.transfer.label_min = int(lo);
@@ -202,6 +203,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_PRECLASSIFIED=" + std::to_string(p.transfer.preclassified);
     o += " -DVC_SKIP=" + std::to_string(p.skip.shift < 0 ? 0 : p.skip.in_ray ? 2 : 1);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
+    o += " -DVC_BOXES=" + std::to_string(p.transfer.kind == VC_TRANSFER_BOXES ? 1 : 0);
     o += " -DVC_BACKGROUND=" + std::to_string(p.march.has_background);
     o += " -DVC_MODE=" + std::to_string(p.march.mode);
     o += " -DVC_SHADING=" + std::to_string(p.shade.shading);

@@ -60,12 +60,12 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
   Frame f;
   // What the kernel samples: the volume, or one derived from it, uploaded once
   f.upload_bytes = volume_.ensure(scene);
-  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
   VcRenderParams& params = f.params;
   params = make_params(scene);
   params.grid.image_scale = volume_.image_scale();
   // Tabulated control points (model 5(d)) for composite rays with post-classification
-  if (!labels && scene.render.transfer_table > 0 && params.march.mode == VC_MODE_COMPOSITE &&
+  if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
+      params.march.mode == VC_MODE_COMPOSITE &&
       scene.render.classification == Classification::post) {
     const auto [lo, hi] = sample_range(volume_.sample_range(), scene.render.interpolation == Interpolation::catmull_rom);
     f.table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));

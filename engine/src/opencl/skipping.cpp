@@ -134,6 +134,12 @@ std::pair<double, double> sample_interval(const BlockRanges& r, std::size_t b, b
 // range as 0 (a device may flush them); points that round together keep their order (the
 // later still wins at a step)
 TransferFunction as_kernel_gets(const TransferFunction& tf) {
+  if (tf.kind() == TransferFunction::Kind::boxes) {
+    // 2D boxes (model 5(f)): their value bounds as floats; max_opacity_on ignores the gradient
+    std::vector<TransferBox> boxes = tf.boxes();
+    for (TransferBox& b : boxes) b.value_lo = double(float(b.value_lo)), b.value_hi = double(float(b.value_hi));
+    return TransferFunction::from_boxes(std::move(boxes), tf.opacity_unit_distance());
+  }
   std::vector<ControlPoint> points = tf.points();
   for (ControlPoint& p : points) {
     const float f = float(p.value);

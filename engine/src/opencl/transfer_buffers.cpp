@@ -31,6 +31,15 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
     }
     return t;
   }
+  if (params.transfer.kind == VC_TRANSFER_BOXES) {
+    // 2D boxes (model 5(f)): four floats a box (value lo, hi, gradient lo, hi) and its colour
+    for (const TransferBox& b : scene.transfer.boxes()) {
+      for (double v : {b.value_lo, b.value_hi, b.gradient_lo, std::min(b.gradient_hi, 1e300)})
+        t.values.push_back(float(v));  // (a bound beyond float's range becomes infinity)
+      for (double ch : {b.rgba.r, b.rgba.g, b.rgba.b, b.rgba.a}) t.colors.push_back(float(ch));
+    }
+    return t;
+  }
   for (const ControlPoint& cp : scene.transfer.points()) {
     t.values.push_back(float(cp.value));
     for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) t.colors.push_back(float(ch));

@@ -317,6 +317,39 @@ class PointsClassifier {
   std::vector<Sample<Real>> rgba_;
 };
 
+// 2D boxes over value and gradient magnitude, model section 5(f): in list order, the
+// opacities of the boxes holding (x, m) combine as independent media, their colours weighted
+// by opacity.
+template <class Real>
+class BoxesClassifier {
+ public:
+  explicit BoxesClassifier(const TransferFunction& tf) {
+    for (const TransferBox& b : tf.boxes())
+      boxes_.push_back({Real(b.value_lo), Real(b.value_hi), Real(b.gradient_lo), Real(b.gradient_hi),
+                        Vec3<Real>(Real(b.rgba.r), Real(b.rgba.g), Real(b.rgba.b)), Real(b.rgba.a)});
+  }
+  Sample<Real> operator()(Real x, Real m) const {
+    Real transmit = 1, weight = 0;
+    Vec3<Real> c(0, 0, 0);
+    for (const Box& b : boxes_)
+      if (x >= b.v_lo && x <= b.v_hi && m >= b.g_lo && m <= b.g_hi) {
+        transmit *= 1 - b.a;
+        weight += b.a;
+        c = c + b.a * b.c;
+      }
+    if (!(weight > 0)) return {{0, 0, 0}, 0};
+    return {(1 / weight) * c, 1 - transmit};
+  }
+
+ private:
+  struct Box {
+    Real v_lo, v_hi, g_lo, g_hi;
+    Vec3<Real> c;
+    Real a;
+  };
+  std::vector<Box> boxes_;
+};
+
 // Label map, model section 5(b): a table over the integer type's whole range.
 template <class Real>
 class LabelClassifier {

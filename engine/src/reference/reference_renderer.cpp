@@ -53,13 +53,15 @@ class ScalarJob {
         pre_(scene.render.classification == Classification::pre ||
              scene.render.classification == Classification::pre_weighted) {
     if (labels_) label_classifier_.emplace(scene.transfer, scene.volume->type());
+    else if (scene.transfer.kind() == TransferFunction::Kind::boxes) boxes_classifier_.emplace(scene.transfer);
     else points_classifier_.emplace(scene.transfer);
     if (scene.render.classification == Classification::preintegrated) {
       const auto [lo, hi] = scene.volume->range();
       preintegration_.emplace(build_preintegration_table(scene.transfer, lo, hi, scene.render.step));
     }
     // Model 5(d): full steps of composite rays read the tabulated control points
-    if (!labels_ && scene.render.transfer_table > 0 && scene.render.mode == RenderMode::composite &&
+    if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
+        scene.render.mode == RenderMode::composite &&
         scene.render.classification == Classification::post) {
       const auto [lo, hi] = sample_range(sampled.range(), scene.render.interpolation == Interpolation::catmull_rom);
       table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
@@ -352,6 +354,8 @@ class ScalarJob {
   // Post-classification classifies the sampled value; pre-classification (model 5(e)) blends
   // the classified voxels of the trilinear cell (with nearest sampling both are the same)
   reference::Sample<Real> classify(const Vec3<Real>& p) const {
+    // A 2D transfer function (model 5(f)): the value and the gradient's magnitude (model 7)
+    if (boxes_classifier_) return (*boxes_classifier_)(sample(p), length(gradient(p)));
     if (pre_ && scene_.render.interpolation == Interpolation::trilinear)
       return reference::preclassify(grid_, p, scene_.render.classification == Classification::pre_weighted,
                                     [this](Real v) { return classify_value(v); });
@@ -387,6 +391,7 @@ class ScalarJob {
   Vec3<Real> background_{0, 0, 0};
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
+  std::optional<reference::BoxesClassifier<Real>> boxes_classifier_;
   std::optional<PreintegrationTable> preintegration_;
   std::optional<TransferTable> table_;
   std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis
