@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -95,6 +96,40 @@ auto parse_flag(const char* name, Parse parse, const std::string& value) {
   }
 }
 
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// --time's step: an integer in [0, steps)
+int parse_time(const std::string& text, int steps) {
+  std::size_t used = 0;
+  long t = -1;
+  try {
+    t = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size())
+    throw InputError("expected a time step (an integer) or 'all', got '" + text + "'");
+  if (t < 0 || t >= steps)
+    throw InputError("time step " + text + " does not exist: " +
+                     (steps == 1 ? std::string("the scene's volume is one step, 0 (a series is volume.files or a 4D NIfTI)")
+                                 : "the series has steps 0 to " + std::to_string(steps - 1)));
+  return int(t);
+}
+
+// Frame t of `--time all`: the step number before the extension, at least 4 digits
+// (out.exr: out_0000.exr, out_0001.exr, ...)
+std::string frame_path(const std::string& path, int t, int steps) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::size_t dot = path.find_last_of('.');
+  const std::size_t at = dot == std::string::npos || (slash != std::string::npos && dot < slash) || dot == slash + 1 ? path.size() : dot;
+  std::string digits = std::to_string(t);
+  const std::size_t width = std::max<std::size_t>(4, std::to_string(std::max(steps - 1, 0)).size());
+  if (digits.size() < width) digits.insert(0, width - digits.size(), '0');
+  return path.substr(0, at) + "_" + digits + path.substr(at);
+}
+
 struct RenderArgs {
   std::string scene_path;
   std::string output = "volcast.exr";
@@ -104,6 +139,7 @@ struct RenderArgs {
   std::string size;
   std::string quality;
   std::string depth_in;  // the host's opaque geometry: an EXR's Z and RGBA (docs/model.md section 10)
+  std::string time;      // a time step of a series, or "all" (README, "time series")
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;
@@ -150,10 +186,22 @@ int run_render(const RenderArgs& a) {
     scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
     scene.inputs.push_back(a.depth_in);  // an input: never an output of this render
   }
-  // Every output checked before rendering: the EXR and PNG are one transaction, and neither
-  // may be one of the files the scene was read from (io/output_files.h)
-  std::vector<io::OutputSpec> outputs{{a.output, "-o"}};
-  if (!a.png.empty()) outputs.push_back({a.png, "--png"});
+  // The time steps to render: the scene's own (volume.time), one --time picks, or all of them
+  std::vector<int> steps{scene.time};
+  const bool all_steps = a.time == "all";
+  if (all_steps) {
+    steps.clear();
+    for (int t = 0; t < scene.time_steps(); ++t) steps.push_back(t);
+  } else if (!a.time.empty()) {
+    steps = {parse_flag("--time", [&](const std::string& text) { return parse_time(text, scene.time_steps()); }, a.time)};
+  }
+  // Every output checked before rendering: the EXRs and PNGs are one transaction (all the
+  // frames or none), and none may be one of the files the scene was read from (io/output_files.h)
+  std::vector<io::OutputSpec> outputs;
+  for (int t : steps) {
+    outputs.push_back({all_steps ? frame_path(a.output, t, scene.time_steps()) : a.output, "-o"});
+    if (!a.png.empty()) outputs.push_back({all_steps ? frame_path(a.png, t, scene.time_steps()) : a.png, "--png"});
+  }
   io::OutputFiles files(outputs, scene.inputs);
 
   std::string note;
@@ -162,32 +210,52 @@ int run_render(const RenderArgs& a) {
   auto renderer = make_renderer(parse_backend(a.backend), &note, cl_options);
   if (!a.quiet && a.backend == "auto") std::cerr << "volcast: " << note << "\n";
   ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
-  // (the renderers' checks name key paths; the message names the scene too)
-  RenderResult result;
-  try {
-    result = renderer->render(scene, [&](double f) { bar.update(f); });
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    if (m.rfind(scene.source + ":", 0) == 0) throw;
-    throw InputError(scene.source + ": " + m);
+  const std::size_t per_frame = a.png.empty() ? 1 : 2;
+  for (std::size_t f = 0; f < steps.size(); ++f) {
+    std::vector<std::string> warnings;
+    const bool reads = steps[f] != scene.time;  // (the scene's own step was read with it)
+    const double read_start = seconds_now();
+    set_time(scene, steps[f], &warnings);
+    const double read_seconds = seconds_now() - read_start;
+    if (!a.quiet)
+      for (const std::string& w : warnings) std::cerr << "volcast: warning: " << w << "\n";
+    // (the renderers' checks name key paths; the message names the scene too)
+    RenderResult result;
+    try {
+      result = renderer->render(scene, [&](double p) { bar.update((double(f) + p) / double(steps.size())); });
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      if (m.rfind(scene.source + ":", 0) == 0) throw;
+      throw InputError(scene.source + ": " + m);
+    }
+    const std::string& exr = outputs[f * per_frame].path;
+    files.write(f * per_frame, [&](const std::string& temp) {
+      io::write_exr_file(result.image, exr, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
+    });
+    if (!a.png.empty())
+      files.write(f * per_frame + 1, [&](const std::string& temp) {
+        io::write_png_file(result.image, outputs[f * per_frame + 1].path, temp, scene.render.background);
+      });
+    if (!a.quiet) {
+      bar.finish();
+      const double rate = result.stats.seconds > 0 ? double(result.stats.samples) / result.stats.seconds : 0.0;
+      char opencl[96] = "";
+      if (!result.stats.build_options.empty())
+        std::snprintf(opencl, sizeof opencl, " (kernel %.3f s, build %.2f s)", result.stats.kernel_seconds,
+                      result.stats.build_seconds);
+      char series[96] = "";
+      if (scene.series && reads)
+        std::snprintf(series, sizeof series, "time step %d of %d (read %.3f s), ", steps[f], scene.time_steps(), read_seconds);
+      else if (scene.series)
+        std::snprintf(series, sizeof series, "time step %d of %d, ", steps[f], scene.time_steps());
+      const std::string& png = a.png.empty() ? a.png : outputs[f * per_frame + 1].path;
+      std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s%s%s\n", series, scene.camera.width,
+                   scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
+                   opencl, rate / 1e6, exr.c_str(), png.empty() ? "" : ", ", png.c_str());
+    }
   }
   bar.finish();
-  files.write(0, [&](const std::string& temp) {
-    io::write_exr_file(result.image, a.output, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
-  });
-  if (!a.png.empty())
-    files.write(1, [&](const std::string& temp) { io::write_png_file(result.image, a.png, temp, scene.render.background); });
   files.commit();
-  if (!a.quiet) {
-    const double rate = result.stats.seconds > 0 ? double(result.stats.samples) / result.stats.seconds : 0.0;
-    char opencl[96] = "";
-    if (!result.stats.build_options.empty())
-      std::snprintf(opencl, sizeof opencl, " (kernel %.3f s, build %.2f s)", result.stats.kernel_seconds,
-                    result.stats.build_seconds);
-    std::fprintf(stderr, "volcast: %dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s%s%s\n", scene.camera.width,
-                 scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
-                 opencl, rate / 1e6, a.output.c_str(), a.png.empty() ? "" : ", ", a.png.c_str());
-  }
   return 0;
 }
 
@@ -236,7 +304,10 @@ int run_info(const std::string& path) {
   const Volume& v = *s.volume;
   const auto [lo, hi] = v.range();
   std::cout << "scene:        " << s.source << "\n"
-            << "volume:       " << s.volume_source << "\n"
+            << "volume:       " << s.volume_source << "\n";
+  if (s.series)
+    std::cout << "  time steps: " << s.time_steps() << " (step " << s.time << " shown below; render --time picks one or all)\n";
+  std::cout
             << "  dims:       " << v.dims()[0] << " x " << v.dims()[1] << " x " << v.dims()[2] << " ("
             << v.voxel_count() << " voxels, " << v.size_bytes() << " bytes)\n"
             << "  dtype:      " << to_string(v.type()) << "\n"
@@ -405,6 +476,9 @@ int main(int argc, char** argv) {
   render->add_option("--depth-in", r.depth_in,
                      "opaque geometry to render into: an EXR whose Z (t along the primary ray) ends the rays and whose RGBA, "
                      "when present, the volume composites over (docs/model.md section 10)");
+  render->add_option("--time", r.time,
+                     "a time series' step to render (default the scene's volume.time), or 'all': every step, to "
+                     "OUT_0000.exr, OUT_0001.exr, ... (PNGs likewise), all written or none");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;

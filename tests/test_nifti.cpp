@@ -82,7 +82,7 @@ std::string write_gz(const std::string& path, const std::string& content) {
   return path;
 }
 
-std::string error_of(const std::string& path) { return test::error_of(io::read_nifti, path); }
+std::string error_of(const std::string& path) { return test::error_of([](const std::string& p, std::vector<std::string>* w) { return io::read_nifti(p, w); }, path); }
 
 // A valid 2 x 2 x 1 uint8 file
 NiftiFile small() {
@@ -271,6 +271,57 @@ TEST_CASE("MRIcron's ch2bet template reads as 181 x 217 x 181 at 1 mm, where ins
   CHECK(v.origin() == Vec3d(-90, -125, -71));
 }
 
+TEST_CASE("a 4D NIfTI is a time series: each step reads its own voxels, .nii and .nii.gz alike") {
+  test::TempDir dir;
+  // 3 steps of 2x2x1 int16, step t voxel i = 100 t + i, scaled by 0.5 + 1 in the third file
+  NiftiFile f;
+  f.dims(2, 2, 1).type(4, 16).spacing(1, 2, 3);
+  f.put<std::int16_t>(40, 4).put<std::int16_t>(48, 3);
+  for (int t = 0; t < 3; ++t)
+    for (int i = 0; i < 4; ++i) f.voxel<std::int16_t>(std::int16_t(100 * t + i));
+  const std::string nii = dir.write("t.nii", f.bytes());
+  const std::string gz = write_gz(dir.file("t.nii.gz"), f.bytes());
+  NiftiFile scaled = f;
+  scaled.put<float>(112, 0.5f).put<float>(116, 1.0f);
+  const std::string sc = dir.write("s.nii", scaled.bytes());
+  for (const std::string& path : {nii, gz, sc}) {
+    INFO(path);
+    CHECK(io::nifti_time_steps(path) == 3);
+    for (int t = 0; t < 3; ++t) {
+      const Volume v = io::read_nifti(path, nullptr, t);
+      REQUIRE(v.dims() == Dims{2, 2, 1});
+      CHECK(v.spacing() == Vec3d(1, 2, 3));
+      for (int i = 0; i < 4; ++i) {
+        const double stored = 100 * t + i;
+        CHECK(v.value(std::uint64_t(i % 2), std::uint64_t(i / 2), 0) == (path == sc ? 0.5 * stored + 1 : stored));
+      }
+    }
+    // Past the last step: the field and the count
+    CHECK_THROWS_WITH_AS(io::read_nifti(path, nullptr, 3),
+                         doctest::Contains("byte 48 (dim[4]): time step 3 is past the last, 2 (dim[4] = 3)"), InputError);
+    // Without a step: step 0, with a warning saying so
+    std::vector<std::string> warnings;
+    const Volume first = io::read_nifti(path, &warnings);
+    CHECK(first.value(1, 1, 0) == (path == sc ? 2.5 : 3));
+    CHECK(std::count_if(warnings.begin(), warnings.end(), [](const std::string& w) {
+            return w.find("holds 3 time steps (dim[4]); step 0 is read") != std::string::npos;
+          }) == 1);
+  }
+  // A 3D file is one step
+  CHECK(io::nifti_time_steps(dir.write("one.nii", small().bytes())) == 1);
+  // A truncated series: the uncompressed size names the steps; gzip data ending before the
+  // step asked for say so
+  std::string cut = f.bytes();
+  cut.resize(cut.size() - 8);
+  CHECK_THROWS_WITH_AS(io::read_nifti(dir.write("cut.nii", cut), nullptr, 0),
+                       doctest::Contains("holds 368 bytes, the header declares 376 (vox_offset 352 + 3 time steps of 8 bytes)"),
+                       InputError);
+  const std::string cut_gz = write_gz(dir.file("cut.nii.gz"), cut.substr(0, 352 + 8));
+  CHECK(io::read_nifti(cut_gz, nullptr, 0).value(1, 1, 0) == 3);
+  CHECK_THROWS_WITH_AS(io::read_nifti(cut_gz, nullptr, 2), doctest::Contains("the gzip data end before time step 2"),
+                       InputError);
+}
+
 TEST_CASE("bad NIfTI files are errors naming the file and the field's byte offset") {
   test::TempDir dir;
   struct Case {
@@ -289,7 +340,12 @@ TEST_CASE("bad NIfTI files are errors naming the file and the field's byte offse
       {with([](NiftiFile& f) { std::memcpy(&f.bytes()[344], "ni1\0", 4); }), {"byte 344 (magic)", ".hdr/.img pair"}},
       {with([](NiftiFile& f) { std::memcpy(&f.bytes()[344], "abc\0", 4); }), {"byte 344 (magic)", "not a NIfTI-1 single file"}},
       {with([](NiftiFile& f) { f.put<std::int16_t>(40, 2); }), {"byte 40 (dim[0])", "expected 3"}},
-      {with([](NiftiFile& f) { f.put<std::int16_t>(40, 4).put<std::int16_t>(48, 2); }), {"byte 48 (dim[4])", "only one volume"}},
+      {with([](NiftiFile& f) { f.put<std::int16_t>(40, 4).put<std::int16_t>(48, 2); }),
+       {"holds 356 bytes", "declares 360", "2 time steps of 4 bytes"}},
+      {with([](NiftiFile& f) { f.put<std::int16_t>(40, 4).put<std::int16_t>(48, 0); }), {"byte 48 (dim[4])", "time steps must be >= 1"}},
+      {with([](NiftiFile& f) { f.put<std::int16_t>(40, 5).put<std::int16_t>(48, 1).put<std::int16_t>(50, 2); }),
+       {"byte 50 (dim[5])", "only volumes over time", "got 2"}},
+      {with([](NiftiFile& f) { f.put<std::int16_t>(40, 8); }), {"byte 40 (dim[0])", "or 4 for a time series, got 8"}},
       {with([](NiftiFile& f) { f.put<std::int16_t>(44, 0); }), {"byte 44 (dim[2])", ">= 1"}},
       {with([](NiftiFile& f) { f.put<std::int16_t>(46, -3); }), {"byte 46 (dim[3])", ">= 1, got -3"}},
       {with([](NiftiFile& f) { f.type(128, 24); }), {"byte 70 (datatype)", "unsupported datatype 128", "512 (uint16)"}},

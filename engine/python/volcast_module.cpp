@@ -449,6 +449,14 @@ void bind_scene(py::module_& m) {
       .def_readwrite("transfer", &Scene::transfer)
       .def_readonly("source", &Scene::source)
       .def_readonly("warnings", &Scene::warnings)
+      .def_property("time", [](const Scene& s) { return s.time; },
+                    [](Scene& s, int t) { set_time(s, t, &s.warnings); },
+                    "The time step the volume is, of a series (volume.files or a 4D NIfTI); setting it reads that "
+                    "step (same grid and type, or ValueError) and keeps the transfer function, camera and settings")
+      .def_property_readonly("time_steps", &Scene::time_steps, "The number of time steps (1 without a series)")
+      .def_property_readonly("time_step_files", [](const Scene& s) {
+             return s.series ? s.series->steps : std::vector<std::string>{s.volume_source};
+           }, "What each time step is read from")
       .def("set", [](Scene& s, const py::kwargs& settings) {
              update_scene(s, json_dumps(scene_json(py::none(), py::none(), settings), "volcast.Scene.set"),
                           "volcast.Scene.set");

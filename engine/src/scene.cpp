@@ -345,11 +345,20 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   Scene scene;
   scene.source = name;
   if (given && root.contains("volume")) (top / "volume").fail("is not allowed here: the volume is given by the caller");
-  ParsedVolume v = given                   ? ParsedVolume{std::move(given), "host memory", false}
+  auto in_memory = [](std::shared_ptr<const Volume> volume, const char* source, bool paper) {
+    ParsedVolume p;
+    p.volume = std::move(volume);
+    p.source = source;
+    p.paper = paper;
+    return p;
+  };
+  ParsedVolume v = given                   ? in_memory(std::move(given), "host memory", false)
                    : root.contains("volume") ? parse_volume(root["volume"], top / "volume", base_dir, &scene.warnings)
-                                             : ParsedVolume{std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true};
+                                             : in_memory(std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true);
   scene.volume = v.volume;
   scene.volume_source = v.source;
+  scene.series = v.series;
+  scene.time = v.time;
   scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
                    : v.paper                 ? paper_transfer_function()
                                              : default_transfer(*scene.volume, &scene.notes.emplace_back());
@@ -362,6 +371,9 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   const std::string conflict = mode_transfer_conflict(scene);
   if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   scene.inputs = recorder.files;
+  // Every step's file, read now or later, is an input no output may overwrite
+  for (const std::string& f : v.step_files)
+    if (std::find(scene.inputs.begin(), scene.inputs.end(), f) == scene.inputs.end()) scene.inputs.push_back(f);
   // What the scene left to volcast, so errors about those values can say so
   for (const char* key : {"transfer", "camera"})
     if (!root.contains(key)) scene.defaulted.push_back(key);
@@ -389,6 +401,39 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
   if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   updated.validate();
   scene = std::move(updated);
+}
+
+void set_time(Scene& scene, int t, std::vector<std::string>* warnings) {
+  const int n = scene.time_steps();
+  if (t < 0 || t >= n)
+    throw InputError(scene.source + ": time step " + std::to_string(t) +
+                     (n == 1 ? " does not exist: the volume is one step (0); a series is volume.files or a 4D NIfTI"
+                             : " is outside the series' steps 0 to " + std::to_string(n - 1)));
+  if (t == scene.time) return;
+  auto next = std::make_shared<const Volume>(scene.series->read(t, warnings));
+  // Every step on the grid of the others: the camera, step and skipping were made for it
+  const Volume& now = *scene.volume;
+  auto close = [](const Vec3d& a, const Vec3d& b) {
+    auto one = [](double x, double y) { return std::abs(x - y) <= 1e-6 * std::max({1.0, std::abs(x), std::abs(y)}); };
+    return one(a.x, b.x) && one(a.y, b.y) && one(a.z, b.z);
+  };
+  auto dims = [](const Dims& d) { return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]); };
+  auto vec = [](const Vec3d& a) { return "(" + num(a.x) + ", " + num(a.y) + ", " + num(a.z) + ")"; };
+  std::string differs;
+  if (next->dims() != now.dims()) differs = "dims " + dims(next->dims()) + ", the series' are " + dims(now.dims());
+  else if (next->type() != now.type())
+    differs = "voxel type " + std::string(to_string(next->type())) + ", the series' is " + std::string(to_string(now.type()));
+  else if (!close(next->spacing(), now.spacing()))
+    differs = "spacing " + vec(next->spacing()) + ", the series' is " + vec(now.spacing());
+  else if (!close(next->origin(), now.origin()))
+    differs = "origin " + vec(next->origin()) + ", the series' is " + vec(now.origin());
+  if (!differs.empty())
+    throw InputError(scene.source + ": volume: time step " + std::to_string(t) + " ('" + scene.series->steps[std::size_t(t)] +
+                     "') has " + differs + " (time step " + std::to_string(scene.time) +
+                     "'s); every step of a series has one grid and voxel type");
+  scene.volume = std::move(next);
+  scene.time = t;
+  scene.volume_source = scene.series->steps[std::size_t(t)];
 }
 
 Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_text, const std::string& name) {

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <sys/stat.h>
 #include <vector>
 
 #include "format.h"
@@ -40,47 +42,213 @@ std::string resolve(const std::string& base_dir, const std::string& path) {
   return base_dir + "/" + path;
 }
 
+// The most steps a series may have (a pattern stops counting there)
+constexpr std::int64_t kMaxTimeSteps = 100000;
+
+bool path_exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+// A numbered file name: one %d or %0Nd (N 1 to 9) for the step number, %% for a '%'
+struct Pattern {
+  std::string before, after;
+  int width = 0;
+  std::string name(std::int64_t n) const {
+    std::string digits = std::to_string(n);
+    if (int(digits.size()) < width) digits.insert(0, std::size_t(width) - digits.size(), '0');
+    return before + digits + after;
+  }
+};
+
+Pattern parse_pattern(const std::string& text, const Where& at) {
+  Pattern p;
+  std::string* part = &p.before;
+  bool found = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '%') {
+      *part += text[i];
+      continue;
+    }
+    if (i + 1 < text.size() && text[i + 1] == '%') {
+      *part += '%';
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    int width = 0;
+    if (j + 1 < text.size() && text[j] == '0' && text[j + 1] >= '1' && text[j + 1] <= '9') {
+      width = text[j + 1] - '0';
+      j += 2;
+    }
+    if (j >= text.size() || text[j] != 'd')
+      at.fail("'" + text + "': the '%' at character " + std::to_string(i) +
+              " starts neither %d, %0Nd (N from 1 to 9) nor %% (a '%' in a name)");
+    if (found) at.fail("'" + text + "' has two step numbers; a pattern has one %d or %0Nd");
+    found = true;
+    p.width = width;
+    part = &p.after;
+    i = j;
+  }
+  if (!found)
+    at.fail("'" + text + "' has no step number: a pattern numbers its files with %d or %0Nd "
+            "(\"ct_%03d.nrrd\": ct_000.nrrd, ct_001.nrrd, ...); or give a list of files");
+  return p;
+}
+
+// The files of volume.files: a list, or a pattern counted from volume.first (volume.count
+// of them, or as many consecutive files as exist)
+std::vector<std::string> step_paths(const json& v, const char* key, const Where& at, const std::string& base_dir) {
+  const json& files = v[key];
+  const Where fat = at / key;
+  std::vector<std::string> paths;
+  if (files.is_array()) {
+    for (const char* number : {"first", "count"})
+      if (v.contains(number)) (at / number).fail("numbers the files of a pattern string in 'files', not of a list");
+    if (files.empty()) fat.fail("is empty; expected the time steps' files, at least one");
+    if (std::int64_t(files.size()) > kMaxTimeSteps)
+      fat.fail("has " + std::to_string(files.size()) + " files; a series has at most " + std::to_string(kMaxTimeSteps));
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      paths.push_back(resolve(base_dir, as_string(files[i], fat[i])));
+      if (!path_exists(paths.back())) fat[i].fail("'" + paths.back() + "' does not exist");
+    }
+    return paths;
+  }
+  if (!files.is_string())
+    fat.fail("expected a list of files or a numbered pattern string (\"ct_%03d.nrrd\"), got " + type_name(files));
+  Pattern pattern = parse_pattern(files.get<std::string>(), fat);
+  // (the scene's directory prepended after parsing: it may hold a '%' of its own)
+  const std::string given = files.get<std::string>();
+  if (!base_dir.empty() && !given.empty() && given[0] != '/') pattern.before = base_dir + "/" + pattern.before;
+  const std::int64_t first = v.contains("first") ? as_integer(v["first"], at / "first", 0, 999999999) : 0;
+  if (v.contains("count")) {
+    const std::int64_t count = as_integer(v["count"], at / "count", 1, kMaxTimeSteps);
+    for (std::int64_t n = first; n < first + count; ++n) {
+      paths.push_back(pattern.name(n));
+      if (!path_exists(paths.back()))
+        fat.fail("time step " + std::to_string(n - first) + "'s file '" + paths.back() + "' does not exist (volume.count = " +
+                 std::to_string(count) + " files numbered from " + std::to_string(first) + ")");
+    }
+    return paths;
+  }
+  for (std::int64_t n = first; std::int64_t(paths.size()) < kMaxTimeSteps && path_exists(pattern.name(n)); ++n)
+    paths.push_back(pattern.name(n));
+  if (paths.empty())
+    fat.fail("no file matches: the first, '" + pattern.name(first) + "', does not exist" +
+             (path_exists(pattern.name(first + 1)) ? "; the numbers start at " + std::to_string(first + 1) + ": set volume.first"
+                                                   : ""));
+  return paths;
+}
+
+// "a NRRD file", "raw data", ... for messages about a series of mixed formats
+std::string format_name(const std::string& format) { return format.empty() ? "raw data" : format; }
+
 }  // namespace
 
 ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir,
                           std::vector<std::string>* warnings) {
   require_object(v, at);
-  const bool has_gen = v.contains("generator"), has_file = v.contains("file");
-  if (has_gen == has_file) at.fail("expected exactly one of 'generator' or 'file'");
+  const bool has_gen = v.contains("generator"), has_file = v.contains("file"), has_files = v.contains("files");
+  if (int(has_gen) + int(has_file) + int(has_files) != 1)
+    at.fail("expected exactly one of 'generator', 'file' or 'files' (a time series)");
   ParsedVolume out;
 
-  // A format that carries its own geometry (NRRD, MetaImage, NIfTI, DICOM): nothing else. A
-  // directory (DICOM) given with raw keys stays a raw file, which it cannot be
-  const std::string format = has_file ? io::format_of(resolve(base_dir, as_string(v["file"], at / "file"))) : "";
-  if (!format.empty() && !(format == "dicom" && (v.contains("dims") || v.contains("dtype")))) {
-    check_keys(v, at, {"file"});
-    const std::string path = resolve(base_dir, as_string(v["file"], at / "file"));
-    try {
-      out.volume = std::make_shared<const Volume>(io::read_volume_file(path, warnings));
-    } catch (const InputError& e) {
-      throw InputError((at / "file").prefix() + ": " + e.what());
-    }
-    out.source = path;
-    return out;
-  }
-  if (has_file) {
-    check_keys(v, at, {"file", "dims", "dtype", "spacing", "origin", "endian", "offset"});
+  if (has_file || has_files) {
+    const char* key = has_files ? "files" : "file";
+    // A numbered pattern in "file" ("step_%04d.raw", no file of that name itself): a series
+    // as volume.files
+    const bool file_pattern = has_file && v["file"].is_string() && v["file"].get<std::string>().find('%') != std::string::npos &&
+                              !path_exists(resolve(base_dir, v["file"].get<std::string>()));
+    const bool many = has_files || file_pattern;
+    const std::vector<std::string> paths =
+        many ? step_paths(v, key, at, base_dir) : std::vector<std::string>{resolve(base_dir, as_string(v["file"], at / "file"))};
+    const Where fat = at / key;
+    const bool list = has_files && v["files"].is_array();
+    // Where step t's errors point: the list's entry, the pattern (with the step), the file
+    std::vector<std::string> step_at;
+    for (std::size_t t = 0; t < paths.size(); ++t)
+      step_at.push_back(list ? fat[t].prefix() : many ? fat.prefix() + " (time step " + std::to_string(t) + ", '" + paths[t] + "')" : fat.prefix());
+
+    // A format that carries its own geometry (NRRD, MetaImage, NIfTI, DICOM): nothing else. A
+    // directory (DICOM) given with raw keys stays a raw file, which it cannot be
+    const std::string format = io::format_of(paths[0]);
+    const bool raw = format.empty() || (format == "dicom" && (v.contains("dims") || v.contains("dtype")));
+    for (std::size_t t = 1; t < paths.size(); ++t)
+      if (io::format_of(paths[t]) != format)
+        throw InputError(step_at[t] + ": '" + paths[t] + "' is " + format_name(io::format_of(paths[t])) + " but time step 0 ('" +
+                         paths[0] + "') is " + format_name(format) + "; the steps of a series are of one format");
+    std::vector<std::string> keys{key, "time"};
+    if (many && !list) keys.insert(keys.end(), {"first", "count"});
+    if (raw) keys.insert(keys.end(), {"dims", "dtype", "spacing", "origin", "endian", "offset"});
+    check_keys(v, at, keys);
+
     RawFileSpec spec;
-    spec.path = resolve(base_dir, as_string(v["file"], at / "file"));
-    if (!v.contains("dims")) (at / "dims").fail("is required for a raw volume file");
-    if (!v.contains("dtype")) (at / "dtype").fail("is required for a raw volume file (uint8, uint16, int16, float32)");
-    spec.type = as_choice(v["dtype"], at / "dtype", parse_data_type);
-    if (v.contains("endian")) {
-      const std::string e = as_string(v["endian"], at / "endian");
-      if (e == "little") spec.endian = Endian::little;
-      else if (e == "big") spec.endian = Endian::big;
-      else (at / "endian").fail("unknown endian '" + e + "', expected one of: little, big");
+    if (raw) {
+      if (!v.contains("dims")) (at / "dims").fail("is required for a raw volume file");
+      if (!v.contains("dtype")) (at / "dtype").fail("is required for a raw volume file (uint8, uint16, int16, float32)");
+      spec.type = as_choice(v["dtype"], at / "dtype", parse_data_type);
+      if (v.contains("endian")) {
+        const std::string e = as_string(v["endian"], at / "endian");
+        if (e == "little") spec.endian = Endian::little;
+        else if (e == "big") spec.endian = Endian::big;
+        else (at / "endian").fail("unknown endian '" + e + "', expected one of: little, big");
+      }
+      if (v.contains("offset"))
+        spec.offset = std::uint64_t(as_integer(v["offset"], at / "offset", 0, std::numeric_limits<std::int64_t>::max()));
+      spec.grid = parse_grid(v, at, {}, spec.type);
     }
-    if (v.contains("offset"))
-      spec.offset = std::uint64_t(as_integer(v["offset"], at / "offset", 0, std::numeric_limits<std::int64_t>::max()));
-    spec.grid = parse_grid(v, at, {}, spec.type);
-    out.volume = std::make_shared<const Volume>(load_raw(spec, (at / "file").prefix(), warnings));
-    out.source = spec.path;
+
+    // The time steps: one a file, or a 4D NIfTI's dim[4]
+    std::int64_t steps = std::int64_t(paths.size());
+    const bool nifti_series = !many && format == "nifti";
+    if (nifti_series) {
+      try {
+        steps = std::int64_t(std::min<std::uint64_t>(io::volume_time_steps(paths[0]), kMaxTimeSteps + 1));
+      } catch (const InputError& e) {
+        throw InputError(fat.prefix() + ": " + e.what());
+      }
+      if (steps > kMaxTimeSteps)
+        fat.fail("'" + paths[0] + "' holds more than " + std::to_string(kMaxTimeSteps) + " time steps (dim[4]), more than a series may have");
+    }
+    if (v.contains("time")) {
+      out.time = int(as_integer(v["time"], at / "time", 0, std::numeric_limits<int>::max()));
+      if (out.time >= steps)
+        (at / "time").fail("time step " + std::to_string(out.time) + " is past the last, " + std::to_string(steps - 1) +
+                           (steps == 1 ? " (this volume is one step; a series is volume.files or a 4D NIfTI)"
+                                       : " (the series has " + std::to_string(steps) + " steps)"));
+    }
+    const bool series = many || steps > 1;
+    auto read = [paths, step_at, format, raw, spec, nifti_series, series](int t, std::vector<std::string>* w) {
+      const std::string& path = nifti_series ? paths[0] : paths[std::size_t(t)];
+      const std::string& where = step_at[nifti_series ? 0 : std::size_t(t)];
+      if (raw) {
+        RawFileSpec one = spec;
+        one.path = path;
+        return load_raw(one, where, w);
+      }
+      try {
+        // (a series of files holds one volume a file)
+        if (!nifti_series && format == "nifti" && series) {
+          const std::uint64_t n = io::volume_time_steps(path);
+          if (n > 1)
+            throw InputError("'" + path + "' holds " + std::to_string(n) +
+                             " time steps (dim[4]); each file of volume.files is one step (a 4D NIfTI is a series on its own: volume.file)");
+        }
+        return io::read_volume_file(path, w, nifti_series ? t : -1);
+      } catch (const InputError& e) {
+        throw InputError(where + ": " + e.what());
+      }
+    };
+    out.volume = std::make_shared<const Volume>(read(out.time, warnings));
+    out.source = paths[nifti_series ? 0 : std::size_t(out.time)];
+    out.step_files = paths;
+    if (series) {
+      auto ts = std::make_shared<TimeSeries>();
+      for (std::int64_t t = 0; t < steps; ++t)
+        ts->steps.push_back(nifti_series ? paths[0] + " (time step " + std::to_string(t) + ")" : paths[std::size_t(t)]);
+      ts->read = read;
+      out.series = std::move(ts);
+    }
     return out;
   }
 

@@ -1,5 +1,6 @@
 // A scene file's "volume" section (README, "volume"): a generator, a raw file with its
-// dims and type, or a volume file (NRRD, MetaImage, NIfTI, DICOM) by name; relative paths
+// dims and type, or a volume file (NRRD, MetaImage, NIfTI, DICOM) by name, or a time series
+// of them (volume.files, a 4D NIfTI; volume.time picks the step read); relative paths
 // from `base_dir`. Sizes and memory are checked before anything is allocated.
 #pragma once
 
@@ -8,6 +9,7 @@
 #include <vector>
 
 #include "json_read.h"
+#include "volcast/scene.h"
 #include "volcast/volume.h"
 
 namespace volcast {
@@ -16,6 +18,9 @@ struct ParsedVolume {
   std::shared_ptr<const Volume> volume;
   std::string source;  // the generator's name or the file's path
   bool paper = false;  // the paper phantom (its own transfer function by default)
+  std::shared_ptr<const TimeSeries> series;  // volume.files or a 4D NIfTI; null: one volume
+  int time = 0;                              // the step `volume` is (volume.time)
+  std::vector<std::string> step_files;       // every step's file (outputs must not overwrite them)
 };
 
 ParsedVolume parse_volume(const nlohmann::json& v, const json_read::Where& at, const std::string& base_dir,

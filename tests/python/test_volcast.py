@@ -3,6 +3,7 @@
 Run by ctest (tests/CMakeLists.txt) with PYTHONPATH at the built module, VOLCAST_CLI at the CLI
 and VOLCAST_SOURCE_DIR at the checkout.
 """
+import json
 import math
 import os
 import subprocess
@@ -338,6 +339,34 @@ def test_bad_files_name_the_file(tmp_path):
         volcast.read_volume(str(truncated))
     with pytest.raises(volcast.InputError, match="no_such.exr"):
         volcast.read_exr(str(tmp_path / "no_such.exr"))
+
+
+def test_a_time_series_moves_between_steps(tmp_path):
+    # Three constant cubes as NRRD files c_0.nrrd ... : each step renders as its own volume
+    for t, value in enumerate([40, 120, 240]):
+        volcast.write_volume(volcast.Volume(np.full((9, 9, 9), value, dtype=np.uint8)), str(tmp_path / f"c_{t}.nrrd"))
+    (tmp_path / "s.json").write_text(json.dumps({
+        "volume": {"files": "c_%d.nrrd", "time": 1},
+        "transfer": {"points": [[0, 1, 1, 1, 0], [255, 1, 1, 1, 0.5]]},
+        "camera": {"width": 8, "height": 8}}))
+    scene = volcast.load_scene(str(tmp_path / "s.json"))
+    assert scene.time_steps == 3 and scene.time == 1
+    assert scene.time_step_files[2] == str(tmp_path / "c_2.nrrd")
+    assert scene.volume.to_numpy().max() == 120
+    renderer = volcast.Renderer("scalar")
+    alphas = []
+    for t in range(3):
+        scene.time = t
+        assert scene.volume.to_numpy().max() == [40, 120, 240][t]
+        alphas.append(renderer.render(scene)[4, 4, 3])
+    assert alphas[0] < alphas[1] < alphas[2]
+    with pytest.raises(volcast.InputError, match="time step 3 is outside the series' steps 0 to 2"):
+        scene.time = 3
+    assert scene.time == 2
+    one = volcast.Scene(np.zeros((4, 4, 4), dtype=np.float32))
+    assert one.time_steps == 1
+    with pytest.raises(volcast.InputError, match="the volume is one step"):
+        one.time = 1
 
 
 def test_a_failed_write_leaves_an_existing_file_intact(tmp_path):

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -53,6 +54,15 @@ struct HostLayer {
 // width x height pixels, or holds a value HostLayer::validate refuses.
 HostLayer read_host_layer(const std::string& path, int width, int height);
 
+// Volumes over time on one grid (README, "time series"; docs/model.md section 13): a scene's
+// volume.files (a list of files or a numbered pattern) or a 4D NIfTI. A step is read when it
+// is asked for; every step must have step 0's dims, spacing, origin and voxel type.
+struct TimeSeries {
+  std::vector<std::string> steps;  // what each step is read from: a path, or "path (time step t)"
+  // Reads step t (0 <= t < steps.size()); InputErrors name the scene file and key path
+  std::function<Volume(int t, std::vector<std::string>* warnings)> read;
+};
+
 struct Scene {
   std::shared_ptr<const Volume> volume;
   TransferFunction transfer;
@@ -68,6 +78,10 @@ struct Scene {
   std::vector<std::string> inputs;              // the files read: the scene, volume and data files
   std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
   std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none
+  std::shared_ptr<const TimeSeries> series;     // the volume's time steps; null: one volume
+  int time = 0;                                 // the step `volume` holds
+
+  int time_steps() const { return series ? int(series->steps.size()) : 1; }
 
   // Validates camera, settings, lights and material (e.g. after command-line overrides).
   void validate() const;
@@ -102,6 +116,14 @@ Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_t
 // "ambient", "material"): only the keys given change, and the result is checked as a scene
 // file would be. Throws InputError naming "`name`: key.path: ..." and leaves `scene` as it was.
 void update_scene(Scene& scene, const std::string& json_text, const std::string& name = "scene");
+
+// Makes `volume` time step `t` of the scene's series (0 <= t < time_steps(); without a series
+// only 0). The transfer function, camera and settings stay as they are: they were derived
+// from the step the scene was loaded with, so every step looks the same way. Throws
+// InputError naming the step and its file when it cannot be read, or when its dims, spacing,
+// origin or voxel type differ from the scene's volume; `scene` is then unchanged. What reading
+// changed (non-finite voxels) goes to `warnings`.
+void set_time(Scene& scene, int t, std::vector<std::string>* warnings = nullptr);
 
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.

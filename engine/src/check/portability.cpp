@@ -24,7 +24,27 @@ struct Case {
   check::Tolerance tolerance;  // kSmooth or kDiscrete, by what the scene samples
   bool specialise = true;      // false: the generic program
   bool host = false;           // rendered over a host's tilted plane (host_plane)
+  bool series = false;         // a time series: step 1 rendered after step 0 (with_second_step)
 };
+
+// The scene as a series of two steps on its grid (docs/model.md section 13): step 0 its own
+// volume, step 1 a Gaussian blob. The device renders step 0 and then step 1 on one renderer,
+// so a renderer that kept step 0's voxels fails against the oracle's step 1
+void with_second_step(Scene& scene) {
+  auto series = std::make_shared<TimeSeries>();
+  series->steps = {"step 0: " + scene.volume_source, "step 1: gaussian"};
+  const std::shared_ptr<const Volume> first = scene.volume;
+  GeneratorParams blob;
+  blob.kind = GeneratorKind::gaussian;
+  blob.type = first->type();
+  blob.grid = first->grid();
+  blob.sigma = 0.35;
+  series->read = [first, blob](int t, std::vector<std::string>*) {
+    return t == 0 ? Volume::copy(first->type(), first->grid(), first->data()) : generate(blob);
+  };
+  scene.series = std::move(series);
+  scene.time = 0;
+}
 
 // A host's opaque plane through the box centre, tilted to the view, with a checkered
 // translucent colour (docs/model.md section 10): each ray ends where it meets the plane
@@ -245,6 +265,12 @@ std::vector<Case> cases() {
        scene(ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.3, -1]}], "material": {"ks": 0.3})",
              ortho + R"(, "width": 32, "height": 32)", R"("mode": "isosurface", "iso_value": 0.5, "max_depth": 1)"),
        kSurface, true, true},
+      {"marschner-lobb41/perspective/time-series/step1-after-step0/shaded/32x32",
+       scene(ml + R"(, "lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]}])", R"("width": 32, "height": 32)",
+             R"("step": 0.7)"),
+       kSmooth, true, false, true},
+      {"marschner-lobb41/orthographic/time-series/step1-after-step0/generic/24x24",
+       scene(ml, ortho + R"(, "width": 24, "height": 24)", R"("step": 0.9)"), kSmooth, false, false, true},
       {"marschner-lobb41/perspective/2d-boxes/shaded/shadows/36x36",
        scene(R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
                 "transfer": {"boxes": [{"value": [0.3, 0.7], "gradient": [0.02, 0.2], "rgba": [1, 0.6, 0.2, 0.3]},
@@ -362,6 +388,10 @@ std::vector<DeviceReport> check_devices(const std::vector<int>& device_indices, 
   for (const Case& c : cases()) {
     Scene scene = parse_scene(c.json, c.name, "");
     if (c.host) scene.host = host_plane(scene);
+    if (c.series) {
+      with_second_step(scene);
+      set_time(scene, 1);
+    }
     const Image expected = oracle->render(scene).image;
     for (std::size_t d = 0; d < reports.size(); ++d) {
       CaseResult result;
@@ -369,7 +399,13 @@ std::vector<DeviceReport> check_devices(const std::vector<int>& device_indices, 
       result.max_abs_limit = c.tolerance.max_abs;
       result.rmse_limit = c.tolerance.rmse;
       try {
-        const Image actual = (c.specialise ? specialised : generic)[d]->render(scene).image;
+        Renderer& renderer = *(c.specialise ? specialised : generic)[d];
+        if (c.series) {
+          set_time(scene, 0);
+          renderer.render(scene);  // step 0 on the device first
+          set_time(scene, 1);
+        }
+        const Image actual = renderer.render(scene).image;
         const ImageDiff diff = diff_images(expected, actual);
         result.max_abs = diff.max_abs;
         result.rmse = diff.rmse;

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -105,13 +106,20 @@ VolumeLayout read_layout(const std::vector<std::uint8_t>& bytes, const Fields& f
 
   VolumeLayout layout;
   Grid& grid = layout.grid;
-  // dim: 3 spatial axes (a 4th or higher only of size 1)
+  // dim: 3 spatial axes, a 4th for time (a series of volumes, docs/model.md section 13),
+  // any higher only of size 1
   const int ndim = f.i16(40);
-  if (ndim < 3 || ndim > 7) f.fail(40, "dim[0]", "expected 3 dimensions (or 4 with dim[4] = 1), got " + std::to_string(ndim));
-  for (int i = 4; i <= ndim; ++i)
+  if (ndim < 3 || ndim > 7)
+    f.fail(40, "dim[0]", "expected 3 dimensions, or 4 for a time series, got " + std::to_string(ndim));
+  if (ndim >= 4) {
+    const int steps = f.i16(48);
+    if (steps < 1) f.fail(48, "dim[4]", "the number of time steps must be >= 1, got " + std::to_string(steps));
+    layout.time_steps = std::uint64_t(steps);
+  }
+  for (int i = 5; i <= ndim; ++i)
     if (f.i16(40 + 2 * std::size_t(i)) != 1)
       f.fail(40 + 2 * std::size_t(i), "dim[" + std::to_string(i) + "]",
-             "only one volume is supported (dim[" + std::to_string(i) + "] must be 1), got " +
+             "only volumes over time are supported (dim[" + std::to_string(i) + "] must be 1), got " +
                  std::to_string(f.i16(40 + 2 * std::size_t(i))));
   for (int i = 1; i <= 3; ++i) {
     const int d = f.i16(40 + 2 * std::size_t(i));
@@ -239,43 +247,133 @@ Volume scaled(const Volume& v, const Fields& f, float slope, float inter, const 
 
 }  // namespace
 
-Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
+namespace {
+
+// `count` bytes of `path` from byte `offset` (the file already checked by check_input_file)
+std::vector<std::uint8_t> read_range(const std::string& path, std::uint64_t offset, std::uint64_t count) {
+  check_fits_in_memory(count, "volume file '" + path + "'");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot open volume file '" + path + "': " + std::strerror(errno));
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(count));
+  in.seekg(std::streamoff(offset));
+  in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
+  if (std::uint64_t(in.gcount()) != bytes.size())
+    throw InputError("cannot read " + std::to_string(bytes.size()) + " bytes at byte " + std::to_string(offset) +
+                     " of '" + path + "'");
+  return bytes;
+}
+
+// The header's layout and where the voxels start; `bytes` holds at least the header
+struct Header {
+  VolumeLayout layout;
+  bool swap = false;
+  float vox_offset = 0;
+};
+
+Header read_header(const std::vector<std::uint8_t>& bytes, const std::string& where) {
+  Header h;
+  h.swap = swapped_header(bytes, where);
+  const Fields f(bytes, h.swap, where);
+  h.layout = read_layout(bytes, f);
+  h.layout.endian = ((host_endian() == Endian::little) != h.swap) ? Endian::little : Endian::big;
+  // vox_offset: where the voxels start (after the header and any extensions)
+  h.vox_offset = f.f32(108);
+  if (!(std::isfinite(h.vox_offset) && h.vox_offset >= 352 && h.vox_offset == std::floor(h.vox_offset)))
+    f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(h.vox_offset));
+  if (double(h.vox_offset) > 1e15)
+    f.fail(108, "vox_offset", "the voxels start at byte " + num(h.vox_offset) + ", beyond any file");
+  return h;
+}
+
+}  // namespace
+
+std::uint64_t nifti_time_steps(const std::string& path) {
   const std::string what = "volume file '" + path + "'";
+  if (!ends_with_gz(path)) {
+    const std::uint64_t size = check_input_file(path, "volume file");
+    return read_header(read_range(path, 0, std::min<std::uint64_t>(size, kHeaderBytes + 4)), what).layout.time_steps;
+  }
   std::vector<std::uint8_t> file = read_file_bytes(path);
+  if (file.size() < 2 || file[0] != 0x1f || file[1] != 0x8b)
+    throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
+  Inflater gz(file.data(), file.size(), what, "gzip", true);
+  std::vector<std::uint8_t> bytes;
+  gz.read_to(bytes, kHeaderBytes + 4);
+  return read_header(bytes, what + " (decompressed)").layout.time_steps;
+}
+
+Volume read_nifti(const std::string& path, std::vector<std::string>* warnings, int time) {
+  const std::string what = "volume file '" + path + "'";
+  const bool gzipped = ends_with_gz(path);
   // A .nii.gz: the header (and the 4 extension bytes) inflated first, the rest once the
-  // header has declared its size
+  // header has declared its size. A .nii: the header read first, then only the voxels of
+  // the time step asked for
+  std::vector<std::uint8_t> file;
   std::optional<Inflater> gz;
   std::vector<std::uint8_t> bytes;
-  if (ends_with_gz(path)) {
+  std::uint64_t file_size = 0;
+  if (gzipped) {
+    file = read_file_bytes(path);
     if (file.size() < 2 || file[0] != 0x1f || file[1] != 0x8b)
       throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
     gz.emplace(file.data(), file.size(), what, "gzip", true);
     gz->read_to(bytes, kHeaderBytes + 4);
   } else {
-    bytes = std::move(file);
+    file_size = check_input_file(path, "volume file");
+    bytes = read_range(path, 0, std::min<std::uint64_t>(file_size, kHeaderBytes + 4));
   }
-  const std::string where = ends_with_gz(path) ? what + " (decompressed)" : what;
-  const bool swap = swapped_header(bytes, where);
-  const Fields f(bytes, swap, where);
-  VolumeLayout layout = read_layout(bytes, f);
-  layout.endian = ((host_endian() == Endian::little) != swap) ? Endian::little : Endian::big;
-
-  // vox_offset: where the voxels start (after the header and any extensions)
-  const float vox_offset = f.f32(108);
-  if (!(std::isfinite(vox_offset) && vox_offset >= 352 && vox_offset == std::floor(vox_offset)))
-    f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(vox_offset));
+  const std::string where = gzipped ? what + " (decompressed)" : what;
+  Header h = read_header(bytes, where);
+  VolumeLayout& layout = h.layout;
+  const float vox_offset = h.vox_offset;
+  const std::uint64_t steps = layout.time_steps;
+  if (time < 0) {
+    if (steps > 1 && warnings)
+      warnings->push_back(where + ": holds " + std::to_string(steps) +
+                          " time steps (dim[4]); step 0 is read (a scene's volume.time picks another)");
+    time = 0;
+  } else if (std::uint64_t(time) >= steps) {
+    throw InputError(where + ", byte 48 (dim[4]): time step " + std::to_string(time) + " is past the last, " +
+                     std::to_string(steps - 1) + " (dim[4] = " + std::to_string(steps) + ")");
+  }
+  // The voxels of one step: dims x the type's size (each dim < 2^15, the size < 2^49)
+  const std::uint64_t step_bytes = layout.source_bytes();
+  const std::uint64_t start_byte = std::uint64_t(vox_offset), skip = std::uint64_t(time) * step_bytes;
   if (gz) {
-    // Exactly the declared bytes: vox_offset, then dims x the type's size
-    std::uint64_t total = source_bytes(layout.type);
-    for (std::uint64_t d : layout.grid.dims) total *= d;  // (each dim < 2^15, the size < 2^49)
-    if (double(vox_offset) > 1e15) f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", beyond any file");
-    total += std::uint64_t(vox_offset);
-    check_fits_in_memory(total, where);
-    gz->read_to(bytes, total);
-    if (bytes.size() == total && gz->more())
-      throw InputError(where + ": the gzip data decode to more than the " + std::to_string(total) +
-                       " bytes the header declares (vox_offset " + num(vox_offset) + " + the voxels)");
+    // Exactly the declared bytes: vox_offset, then dim[4] steps of dims x the type's size.
+    // A compressed stream has no random access: the steps before `time` are decoded and dropped
+    check_fits_in_memory(start_byte + step_bytes, where);
+    gz->read_to(bytes, start_byte);
+    std::vector<std::uint8_t> scratch;
+    for (std::uint64_t left = skip; left > 0 && bytes.size() == start_byte;) {
+      const std::uint64_t n = std::min<std::uint64_t>(left, std::uint64_t(1) << 26);
+      scratch.clear();
+      gz->read_to(scratch, n);
+      if (scratch.size() < n)
+        throw InputError(where + ": the gzip data end before time step " + std::to_string(time) + " (dim[4] = " +
+                         std::to_string(steps) + " steps of " + std::to_string(step_bytes) + " bytes)");
+      left -= n;
+    }
+    if (bytes.size() == start_byte) gz->read_to(bytes, start_byte + step_bytes);
+    if (bytes.size() == start_byte + step_bytes && std::uint64_t(time) + 1 == steps && gz->more())
+      throw InputError(where + ": the gzip data decode to more than the " +
+                       std::to_string(start_byte + steps * step_bytes) + " bytes the header declares (vox_offset " +
+                       num(vox_offset) + " + the voxels)");
+  } else if (steps == 1) {
+    check_fits_in_memory(file_size, where);
+    bytes = read_range(path, 0, file_size);
+  } else {
+    // A series: the file holds exactly vox_offset + dim[4] steps; only step `time` is read
+    const std::uint64_t declared = start_byte + steps * step_bytes;
+    if (file_size != declared)
+      throw InputError(where + ": holds " + std::to_string(file_size) + " bytes, the header declares " +
+                       std::to_string(declared) + " (vox_offset " + num(vox_offset) + " + " + std::to_string(steps) +
+                       " time steps of " + std::to_string(step_bytes) + " bytes)");
+    bytes = read_range(path, 0, start_byte);
+    const std::vector<std::uint8_t> step = read_range(path, start_byte + skip, step_bytes);
+    bytes.insert(bytes.end(), step.begin(), step.end());
   }
+  const Fields f(bytes, h.swap, where);
   if (double(vox_offset) > double(bytes.size()))
     f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", past the end of the " +
                                   std::to_string(bytes.size()) + " bytes");
@@ -284,12 +382,14 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings) {
 
   // The voxels, then scl_slope/scl_inter
   const std::size_t start = std::size_t(vox_offset);
+  const std::string voxels = steps > 1 ? where + ": time step " + std::to_string(time) + "'s voxels from byte " +
+                                             std::to_string(start_byte + skip)
+                                       : where + ": the voxels from byte " + std::to_string(start);
   const float slope = f.f32(112), inter = f.f32(116);
   if (!(std::isfinite(slope) && slope != 0 && !(slope == 1 && inter == 0)))
-    return finish_volume(layout, bytes.data() + start, bytes.size() - start,
-                         where + ": the voxels from byte " + std::to_string(start), warnings);
-  const Volume v = make_volume(layout.type, layout.endian, bytes.data() + start, bytes.size() - start, layout.grid,
-                               where + ": the voxels from byte " + std::to_string(start), warnings);
+    return finish_volume(layout, bytes.data() + start, bytes.size() - start, voxels, warnings);
+  const Volume v =
+      make_volume(layout.type, layout.endian, bytes.data() + start, bytes.size() - start, layout.grid, voxels, warnings);
   return orient(scaled(v, f, slope, inter, where, warnings), layout.axes, layout.grid.origin, layout.orientation_what,
                 warnings);
 }

@@ -397,11 +397,18 @@ std::string format_of(const std::string& path) {
   return "";
 }
 
-Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings) {
+std::uint64_t volume_time_steps(const std::string& path) {
+  return format_of(path) == "nifti" ? nifti_time_steps(path) : 1;
+}
+
+Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings, int time) {
   const std::string f = format_of(path);
+  if (f == "nifti") return read_nifti(path, warnings, time);
+  if (time > 0)
+    throw InputError("volume file '" + path + "' holds one volume, not time step " + std::to_string(time) +
+                     " (only a 4D NIfTI holds several; a series of files is a scene's volume.files)");
   if (f == "nrrd") return read_nrrd(path, warnings);
   if (f == "metaimage") return read_metaimage(path, warnings);
-  if (f == "nifti") return read_nifti(path, warnings);
   if (f == "dicom") return read_dicom_series(path, warnings);
   throw InputError("volume file '" + path +
                    "': unknown format (expected .nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, a DICOM file or a directory of "

@@ -96,6 +96,7 @@ struct VolumeLayout {
   Grid grid;
   std::array<Vec3d, 3> axes{Vec3d(1, 0, 0), Vec3d(0, 1, 0), Vec3d(0, 0, 1)};
   std::string orientation_what;
+  std::uint64_t time_steps = 1;  // a NIfTI's dim[4]: volumes over time, one after another
   std::uint64_t source_bytes() const;  // dims x the type's size (check_layout_fits first)
 };
 
@@ -129,12 +130,21 @@ std::uint64_t parse_count(const std::string& text, const std::string& what);
 // .nii/.nii.gz (NIfTI-1); else DICOM for a .dcm file, a directory, or a file with the DICOM
 // preamble ("DICM" at byte 128). `format_of` returns "" for anything else.
 std::string format_of(const std::string& path);
-Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings);
+// `time`: the time step of a file that holds volumes over time (a 4D NIfTI); -1 reads step 0
+// (with a warning when there are more), and a file of one volume has only step 0.
+Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings, int time = -1);
+// The number of time steps in `path`: a NIfTI's dim[4], 1 for every other format
+std::uint64_t volume_time_steps(const std::string& path);
 
 // The readers (each in its own file)
 Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings);
 Volume read_metaimage(const std::string& path, std::vector<std::string>* warnings);
-Volume read_nifti(const std::string& path, std::vector<std::string>* warnings);
+// A NIfTI's time step `time` (dim[4] volumes one after another; -1: step 0, with a warning
+// when there are more); a .nii reads only that step's bytes, a .nii.gz decodes the steps
+// before it too (a compressed stream has no random access)
+Volume read_nifti(const std::string& path, std::vector<std::string>* warnings, int time = -1);
+// The number of time steps (dim[4]) a NIfTI holds, from its header; 1 for a 3D volume
+std::uint64_t nifti_time_steps(const std::string& path);
 
 // The DICOM series in the directory `path`, or, for a file, the series of that file in its
 // directory (README.md, "volume files"). Files that are not DICOM images are skipped.
