@@ -335,7 +335,11 @@ int run_info(const std::string& path) {
     std::cout << "\n";
   }
   const TransferFunction& t = s.transfer;
-  if (t.kind() == TransferFunction::Kind::points) {
+  if (s.by_label) {
+    std::cout << "transfer:     by label, " << s.by_label->functions.size() << " labels' control points (labels";
+    for (const auto& entry : s.by_label->functions) std::cout << " " << entry.first;
+    std::cout << ") from the label volume " << s.by_label->source;
+  } else if (t.kind() == TransferFunction::Kind::points) {
     std::cout << "transfer:     " << t.points().size() << " control points over [" << t.points().front().value << ", "
               << t.points().back().value << "]";
   } else if (t.kind() == TransferFunction::Kind::boxes) {

@@ -21,6 +21,7 @@ add_library(volcast_engine STATIC
   src/reference/reference_renderer.cpp
   src/preintegration.cpp
   src/transfer_table.cpp
+  src/label_slots.cpp
   src/gradient_volume.cpp
   src/block_distance.cpp
   src/render_common.cpp

@@ -80,6 +80,10 @@ typedef ulong vc_index;
 #define VC_BOXES 0
 #endif
 #define VC_IS_BOXES(p) (VC_BOXES)
+#ifndef VC_BY_LABEL
+#define VC_BY_LABEL 0
+#endif
+#define VC_IS_BY_LABEL(p) (VC_BY_LABEL)
 #define VC_IS_PREINTEGRATED(p) (VC_PREINTEGRATED)
 #ifndef VC_PRECLASSIFIED
 #define VC_PRECLASSIFIED 0
@@ -121,6 +125,7 @@ typedef ulong vc_index;
 #define VC_IS_BSPLINE(p) ((p)->grid.interpolation == VC_INTERPOLATION_BSPLINE)
 #define VC_IS_LABELS(p) ((p)->transfer.kind == VC_TRANSFER_LABELS)
 #define VC_IS_BOXES(p) ((p)->transfer.kind == VC_TRANSFER_BOXES)
+#define VC_IS_BY_LABEL(p) ((p)->transfer.kind == VC_TRANSFER_BY_LABEL)
 #define VC_IS_PREINTEGRATED(p) ((p)->transfer.preintegrated != 0)
 #define VC_PRECLASSIFIED_OF(p) ((p)->transfer.preclassified)
 #define VC_HAS_SKIP(p) ((p)->skip.shift >= 0)
@@ -184,6 +189,8 @@ typedef struct {
   __global const float4* preint;         /* pre-integration table: premultiplied RGBA, N x N */
   __global const uchar* empty_blocks;    /* skipping: 1 where every sample of the block is transparent */
   __global const half* gradients;        /* precomputed: s D_x, s D_y, s D_z, 0 per voxel */
+  __global const ushort* label_slots;    /* by label (model 5(g)): each voxel's slot */
+  __global const int* slot_points;       /* by label: per slot, its first control point and their count */
 } vc_grid;
 
 /* ---- Sampling (model section 4), at voxel coordinates q = (p - origin) / spacing ---- */
@@ -341,15 +348,16 @@ static float vol_jitter(uint px, uint py, uint width, uint seed) {
 /* ---- Classification (model section 5) ---- */
 
 /* Piecewise-linear control points: clamp outside, linear between x_{i-1} <= x < x_i */
-static float4 vol_classify_points(const vc_grid* g, float x) {
-  __global const float* xs = g->tf_values;
-  __global const float4* rgba = g->tf_colors;
-  const int n = g->p->transfer.point_count;
+static float4 vol_classify_points_in(__global const float* xs, __global const float4* rgba, int n, float x) {
   if (x <= xs[0]) return rgba[0];
   if (x >= xs[n - 1]) return rgba[n - 1];
   int i = 1;
   while (x >= xs[i]) ++i;
   return mix(rgba[i - 1], rgba[i], (x - xs[i - 1]) / (xs[i] - xs[i - 1]));
+}
+
+static float4 vol_classify_points(const vc_grid* g, float x) {
+  return vol_classify_points_in(g->tf_values, g->tf_colors, g->p->transfer.point_count, x);
 }
 
 /* Tabulated control points (model 5(d)): node coordinate q = (x - x_lo) scale clamped to
@@ -590,8 +598,20 @@ static float4 vol_classify_boxes(const vc_grid* g, float x, float m) {
   return (float4)(c * (1.0f / weight), 1.0f - transmit);
 }
 
-/* The straight colour and opacity of the sample at q under the 2D transfer function */
+/* By label (model 5(g)): the control points of the slot of the label volume's nearest voxel
+ * (slot 0: the labels not listed) at the sample's value */
+static float4 vol_classify_by_label(const vc_grid* g VC_IMG_PARAM, float3 q) {
+  const float3 c = fmin(clamp(q, (float3)(0.0f), g->q_max) + 0.5f, g->q_max);
+  const int slot = g->label_slots[(vc_index)c.x + (vc_index)c.y * g->nx + (vc_index)c.z * g->nxy];
+  const int first = g->slot_points[2 * slot];
+  return vol_classify_points_in(g->tf_values + first, g->tf_colors + first, g->slot_points[2 * slot + 1],
+                                vol_sample(g VC_IMG, q));
+}
+
+/* The straight colour and opacity of the sample at q when it depends on more than the value:
+ * the 2D transfer function, or the function of its label */
 static float4 vol_classify_at(const vc_grid* g VC_IMG_PARAM, float3 q) {
+  if (VC_IS_BY_LABEL(g->p)) return vol_classify_by_label(g VC_IMG, q);
   return vol_classify_boxes(g, vol_sample(g VC_IMG, q), length(vol_gradient(g VC_IMG, q)));
 }
 
@@ -645,7 +665,7 @@ static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
     } else if (VC_IS_TABLE(g->p)) {
       log1m = vol_table_log1m(g, vol_sample(g VC_IMG, q));
-    } else if (VC_IS_BOXES(g->p)) {
+    } else if (VC_IS_BOXES(g->p) || VC_IS_BY_LABEL(g->p)) {
       const float a = vol_classify_at(g VC_IMG, q).w;
       log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
     } else {
@@ -971,7 +991,7 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
     /* Shaded: the straight colour is the premultiplied one over the opacity */
     return (float4)(vol_shade(g VC_IMG, full.xyz / full.w, q, pos, V) * full.w, full.w);
   }
-  float4 rgba = VC_IS_BOXES(g->p) ? vol_classify_at(g VC_IMG, q) : vol_classify(g, vol_sample(g VC_IMG, q));
+  float4 rgba = VC_IS_BOXES(g->p) || VC_IS_BY_LABEL(g->p) ? vol_classify_at(g VC_IMG, q) : vol_classify(g, vol_sample(g VC_IMG, q));
   if (!(rgba.w > 0.0f)) return (float4)(0.0f);
   rgba.w = vol_segment_alpha(rgba.w, d * g->inv_unit);
   if (VC_HAS_SHADING(g->p)) rgba.xyz = vol_shade(g VC_IMG, rgba.xyz, q, pos, V);
@@ -1062,12 +1082,13 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
   vc_params p, VC_VOLUME_PARAM, __global const float4 *preint, __global const uchar *empty_blocks,             \
       __global const float *tf_values, __global const float4 *tf_colors, __global const float4 *tf_full_step,  \
       __global const float *tf_log1m, __global const float4 *lights, __global const uchar *uniform_blocks,      \
-      int blocks_x, int blocks_y, __global const half *gradients, __global float4 *image,                      \
+      int blocks_x, int blocks_y, __global const half *gradients, __global const ushort *label_slots,           \
+      __global const int *slot_points, __global float4 *image,                                                  \
       __global float *depth_image, __global uint *sample_counts, __global const float *host_depth,                 \
       __global const float4 *host_rgba, int tile_x0, int tile_y0, int tile_w, int tile_h
 #define VC_GRID_ARGS                                                                                        \
   p, VC_VOLUME_DATA, preint, empty_blocks, tf_values, tf_colors, tf_full_step, tf_log1m, lights, uniform_blocks, \
-      blocks_x, blocks_y, gradients
+      blocks_x, blocks_y, gradients, label_slots, slot_points
 
 /* Everything a ray needs, set up once per work-item */
 static vc_grid vol_make_grid(vc_params p, __global const vc_voxel* data, __global const float4* preint,
@@ -1075,9 +1096,12 @@ static vc_grid vol_make_grid(vc_params p, __global const vc_voxel* data, __globa
                              __global const float4* tf_colors, __global const float4* tf_full_step,
                              __global const float* tf_log1m, __global const float4* lights,
                              __global const uchar* uniform_blocks, int blocks_x, int blocks_y,
-                             __global const half* gradients) {
+                             __global const half* gradients, __global const ushort* label_slots,
+                             __global const int* slot_points) {
   vc_grid g;
   g.gradients = gradients;
+  g.label_slots = label_slots;
+  g.slot_points = slot_points;
   g.p = p;
   g.data = data;
   g.preint = preint;

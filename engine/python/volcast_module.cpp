@@ -453,6 +453,23 @@ void bind_scene(py::module_& m) {
                     [](Scene& s, int t) { set_time(s, t, &s.warnings); },
                     "The time step the volume is, of a series (volume.files or a 4D NIfTI); setting it reads that "
                     "step (same grid and type, or ValueError) and keeps the transfer function, camera and settings")
+      .def("set_label_transfer", [](Scene& s, const py::object& labels, const py::dict& functions) {
+             std::map<std::int64_t, TransferFunction> map;
+             for (const auto& item : functions) map[item.first.cast<std::int64_t>()] = item.second.cast<TransferFunction>();
+             // (an array lies on the scene volume's grid)
+             const bool array = py::isinstance<py::array>(labels) && s.volume;
+             set_label_transfer(s,
+                                as_volume(labels, array ? py::object(from_vec3(s.volume->spacing())) : py::object(py::none()),
+                                          array ? py::object(from_vec3(s.volume->origin())) : py::object(py::none())),
+                                std::move(map));
+           }, py::arg("labels"), py::arg("functions"),
+           "Classifies each sample by its label (docs/model.md section 5(g)): labels an integer Volume or (z, y, x) "
+           "array on the volume's grid, functions {label: TransferFunction.points(...)}; a label not listed takes "
+           "label 0's function, or none")
+      .def_property_readonly("label_volume", [](const Scene& s) -> py::object {
+             if (!s.by_label) return py::none();
+             return py::cast(std::const_pointer_cast<Volume>(s.by_label->labels));
+           }, "The label volume of a scene classified by label, or None")
       .def_property_readonly("time_steps", &Scene::time_steps, "The number of time steps (1 without a series)")
       .def_property_readonly("time_step_files", [](const Scene& s) {
              return s.series ? s.series->steps : std::vector<std::string>{s.volume_source};

@@ -119,6 +119,32 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
   if (total > limit) refuse(scene.lights.empty() ? "ambient" : "lights", "a shaded colour", total);
 }
 
+// Transfer functions by label (model 5(g)): integer labels on the volume's grid, composite
+// samples classified after interpolation
+void check_by_label(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  if (!scene.by_label->labels) throw InputError("label_volume: the label volume is null");
+  const Volume& l = *scene.by_label->labels;
+  const Volume& v = *scene.volume;
+  if (!is_integer(l.type()))
+    throw InputError("label_volume: expected integer labels (uint8, uint16, int16), got " + std::string(to_string(l.type())));
+  if (l.dims() != v.dims() || l.spacing() != v.spacing() || l.origin() != v.origin())
+    throw InputError("label_volume: its grid (dims, spacing, origin) is not the volume's; the labels must lie on the "
+                     "volume's grid");
+  if (scene.by_label->functions.size() > kMaxLabelFunctions)
+    throw InputError("transfer.by_label: at most " + std::to_string(kMaxLabelFunctions) + " labels are supported");
+  if (r.mode != RenderMode::composite)
+    throw InputError("render.mode: " + std::string(to_string(r.mode)) +
+                     " classifies one value a ray; transfer functions by label (transfer.by_label) classify each "
+                     "composite sample: use composite");
+  if (r.classification != Classification::post)
+    throw InputError("render.classification: " + std::string(to_string(r.classification)) +
+                     " is not supported with transfer functions by label (transfer.by_label); use post");
+  if (r.sampler == Sampler::image)
+    throw InputError("render.sampler: image is not supported with transfer functions by label (transfer.by_label); use "
+                     "sampler buffer");
+}
+
 }  // namespace
 
 void check_renderable_as_given(const Scene& scene, bool float_arithmetic);
@@ -212,6 +238,7 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
                      std::string(to_string(r.interpolation)) +
                      " shades with its filter's analytic gradient: use gradients auto or on-the-fly");
   check_classification(scene);
+  if (scene.by_label) check_by_label(scene);
   // Segments per ray: the longest chord is the box diagonal
   const Vec3d extent = v.box_hi() - v.box_lo();
   const double diagonal = std::hypot(extent.x, extent.y, extent.z);
@@ -224,6 +251,20 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
       throw InputError(std::string(key) + ": " + num(step) + " is too small for this volume: a ray could take " +
                        num(diagonal / step) + why);
   check_value_bounds(scene, float_arithmetic);
+  // Each label's function as the scene's (model 5(g)), named by its label
+  if (scene.by_label)
+    for (const auto& [label, f] : scene.by_label->functions) {
+      Scene one = scene;
+      one.by_label = nullptr;
+      one.transfer = f;
+      try {
+        check_value_bounds(one, float_arithmetic);
+      } catch (const InputError& e) {
+        const std::string m = e.what();
+        if (m.rfind("transfer", 0) != 0) throw;
+        throw InputError("transfer.by_label." + std::to_string(label) + m.substr(std::string("transfer").size()));
+      }
+    }
   if (!float_arithmetic) return;
   // Control-point values float holds as they are: not beyond its range, and not so small a
   // device may flush them to 0 (the kernel would classify another transfer function)
@@ -234,14 +275,18 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
         throw InputError("transfer.boxes[" + std::to_string(i) + "]: the bound " + num(x) +
                          " is beyond float's range (3.4e38), which float renderers compute with");
   }
-  if (scene.transfer.kind() == TransferFunction::Kind::points)
-    for (std::size_t i = 0; i < scene.transfer.points().size(); ++i) {
-      const double x = scene.transfer.points()[i].value, m = std::abs(x);
+  auto float_points = [](const TransferFunction& t, const std::string& key) {
+    for (std::size_t i = 0; i < t.points().size(); ++i) {
+      const double x = t.points()[i].value, m = std::abs(x);
       if (m != 0 && (m < double(std::numeric_limits<float>::min()) || m > double(std::numeric_limits<float>::max())))
-        throw InputError("transfer.points[" + std::to_string(i) + "]: the value " + num(x) +
+        throw InputError(key + ".points[" + std::to_string(i) + "]: the value " + num(x) +
                          " is outside float's normal range (1.2e-38 to 3.4e38), which float renderers (OpenCL, "
                          "precision float) compute with");
     }
+  };
+  if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label) float_points(scene.transfer, "transfer");
+  if (scene.by_label)
+    for (const auto& [label, f] : scene.by_label->functions) float_points(f, "transfer.by_label." + std::to_string(label));
   for (int a = 0; a < 3; ++a)
     if (v.dims()[std::size_t(a)] > (std::uint64_t(1) << 24))
       throw InputError("volume.dims[" + std::to_string(a) + "]: " + std::to_string(v.dims()[std::size_t(a)]) +

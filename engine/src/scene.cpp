@@ -96,6 +96,24 @@ TransferFunction parse_boxes(const json& boxes, const Where& at, double unit) {
   }
 }
 
+// A label map's key: an integer written plainly, within the range of the label voxels' type
+std::int64_t parse_label_key(const std::string& key, const Where& kat, DataType type) {
+  std::size_t used = 0;
+  long long label = 0;
+  try {
+    label = std::stoll(key, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != key.size() || std::to_string(label) != key)
+    kat.fail("label keys must be integers written plainly (\"3\", \"-2\"), got '" + key + "'");
+  const auto [lo, hi] = type_limits(type);
+  if (double(label) < lo || double(label) > hi)
+    kat.fail("label " + key + " is outside the range of " + std::string(to_string(type)) + " [" +
+             std::to_string(std::int64_t(lo)) + ", " + std::to_string(std::int64_t(hi)) + "]");
+  return label;
+}
+
 TransferFunction parse_transfer(const json& t, const Where& at, const Volume& volume) {
   require_object(t, at);
   check_keys(t, at, {"points", "labels", "preset", "boxes", "window", "level", "range", "opacity_unit_distance"});
@@ -135,30 +153,48 @@ TransferFunction parse_transfer(const json& t, const Where& at, const Volume& vo
     if (!is_integer(volume.type()))
       lat.fail("a label map needs an integer volume (uint8, uint16, int16), the volume is " +
                std::string(to_string(volume.type())));
-    const auto [lo, hi] = type_limits(volume.type());
     std::map<std::int64_t, Rgba> map;
-    for (auto it = labels.begin(); it != labels.end(); ++it) {
-      const Where kat = lat / it.key();
-      std::size_t used = 0;
-      long long label = 0;
-      try {
-        label = std::stoll(it.key(), &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != it.key().size() || std::to_string(label) != it.key())
-        kat.fail("label keys must be integers written plainly (\"3\", \"-2\"), got '" + it.key() + "'");
-      if (double(label) < lo || double(label) > hi)
-        kat.fail("label " + it.key() + " is outside the range of " + std::string(to_string(volume.type())) + " [" +
-                 std::to_string(std::int64_t(lo)) + ", " + std::to_string(std::int64_t(hi)) + "]");
-      map[label] = as_rgba(it.value(), kat);
-    }
+    for (auto it = labels.begin(); it != labels.end(); ++it)
+      map[parse_label_key(it.key(), lat / it.key(), volume.type())] = as_rgba(it.value(), lat / it.key());
     return TransferFunction::from_labels(std::move(map), unit);
   } catch (const InputError& e) {
     // Messages from TransferFunction name the entry ("points[2]: ...") but not the file
     const std::string msg = e.what();
     if (msg.rfind(at.file + ":", 0) == 0) throw;
     throw InputError(at.prefix() + "." + msg);
+  }
+}
+
+// transfer.by_label (docs/model.md section 5(g)): label -> a control-point function (points or a
+// preset) of the intensity volume, all with the one transfer.opacity_unit_distance
+void parse_by_label(const json& t, const Where& at, const Volume& volume, const Volume& labels,
+                                std::map<std::int64_t, TransferFunction>& functions) {
+  check_keys(t, at, {"by_label", "opacity_unit_distance"});
+  double unit = 1.0;
+  if (t.contains("opacity_unit_distance")) {
+    unit = as_number(t["opacity_unit_distance"], at / "opacity_unit_distance");
+    if (!(unit > 0)) (at / "opacity_unit_distance").fail("expected a number > 0, got " + t["opacity_unit_distance"].dump());
+  }
+  const json& map = t["by_label"];
+  const Where mat = at / "by_label";
+  if (!map.is_object() || map.empty())
+    mat.fail("expected an object mapping labels to transfer functions ({\"1\": {\"points\": [...]}, ...}), got " +
+             (map.is_object() ? std::string("an empty object") : type_name(map)));
+  if (map.size() > kMaxLabelFunctions)
+    mat.fail("has " + std::to_string(map.size()) + " labels; at most " + std::to_string(kMaxLabelFunctions) + " are supported");
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    const Where kat = mat / it.key();
+    const std::int64_t label = parse_label_key(it.key(), kat, labels.type());
+    require_object(it.value(), kat);
+    for (const char* key : {"labels", "boxes"})
+      if (it.value().contains(key))
+        (kat / key).fail("a label's function is control points ('points' or 'preset'); label maps and 2D boxes are not "
+                         "supported by label");
+    if (it.value().contains("opacity_unit_distance"))
+      (kat / "opacity_unit_distance")
+          .fail("is set once for every label, as transfer.opacity_unit_distance");
+    const TransferFunction f = parse_transfer(it.value(), kat, volume);
+    functions[label] = TransferFunction::from_points(f.points(), unit);
   }
 }
 
@@ -340,7 +376,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   const json root = parse_text(text, name);
   const Where top{name, ""};
   require_object(root, top);
-  check_keys(root, top, {"volume", "transfer", "camera", "render", "lights", "ambient", "material"});
+  check_keys(root, top, {"volume", "label_volume", "transfer", "camera", "render", "lights", "ambient", "material"});
 
   Scene scene;
   scene.source = name;
@@ -359,9 +395,29 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   scene.volume_source = v.source;
   scene.series = v.series;
   scene.time = v.time;
-  scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
-                   : v.paper                 ? paper_transfer_function()
-                                             : default_transfer(*scene.volume, &scene.notes.emplace_back());
+  const bool by_label = root.contains("transfer") && root["transfer"].is_object() && root["transfer"].contains("by_label");
+  if (root.contains("label_volume")) {
+    // A segmentation over the volume (model 5(g)): integer labels on the volume's grid
+    const Where lat = top / "label_volume";
+    if (!by_label) lat.fail("needs transfer.by_label: the transfer function of each label");
+    ParsedVolume lv = parse_volume(root["label_volume"], lat, base_dir, &scene.warnings);
+    if (lv.series) lat.fail("is one volume; a time series of labels is not supported");
+    if (!is_integer(lv.volume->type()))
+      lat.fail("expected integer labels (uint8, uint16, int16), got " + std::string(to_string(lv.volume->type())) + " voxels");
+    std::map<std::int64_t, TransferFunction> functions;
+    parse_by_label(root["transfer"], top / "transfer", *scene.volume, *lv.volume, functions);
+    try {
+      set_label_transfer(scene, lv.volume, std::move(functions), lv.source);
+    } catch (const InputError& e) {
+      throw InputError(name + ": " + e.what());
+    }
+  } else if (by_label) {
+    (top / "transfer" / "by_label").fail("needs a label_volume: the labels that pick each sample's function");
+  }
+  if (!scene.by_label)
+    scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
+                     : v.paper                 ? paper_transfer_function()
+                                               : default_transfer(*scene.volume, &scene.notes.emplace_back());
   scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", *scene.volume)
                                          : default_camera(*scene.volume);
   scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", *scene.volume);
@@ -401,6 +457,51 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
   if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   updated.validate();
   scene = std::move(updated);
+}
+
+void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std::map<std::int64_t, TransferFunction> functions,
+                        const std::string& source) {
+  if (!labels) throw InputError("label_volume: the label volume is null");
+  if (!scene.volume) throw InputError("label_volume: the scene has no volume to lay the labels over");
+  const Volume& l = *labels;
+  const Volume& iv = *scene.volume;
+  if (!is_integer(l.type()))
+    throw InputError("label_volume: expected integer labels (uint8, uint16, int16), got " + std::string(to_string(l.type())) +
+                     " voxels");
+  auto vec = [](const Vec3d& a) { return "(" + num(a.x) + ", " + num(a.y) + ", " + num(a.z) + ")"; };
+  auto dims = [](const Dims& d) { return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]); };
+  const std::string grid = "; the labels lie on the volume's grid";
+  if (l.dims() != iv.dims()) throw InputError("label_volume: has dims " + dims(l.dims()) + ", the volume " + dims(iv.dims()) + grid);
+  if (l.spacing() != iv.spacing())
+    throw InputError("label_volume: has spacing " + vec(l.spacing()) + ", the volume " + vec(iv.spacing()) + grid);
+  if (l.origin() != iv.origin())
+    throw InputError("label_volume: has origin " + vec(l.origin()) + ", the volume " + vec(iv.origin()) + grid);
+  if (functions.empty()) throw InputError("transfer.by_label: no label has a transfer function");
+  if (functions.size() > kMaxLabelFunctions)
+    throw InputError("transfer.by_label: has " + std::to_string(functions.size()) + " labels; at most " +
+                     std::to_string(kMaxLabelFunctions) + " are supported");
+  const double unit = functions.begin()->second.opacity_unit_distance();
+  const auto [lo, hi] = type_limits(l.type());
+  for (const auto& [label, f] : functions) {
+    const std::string at = "transfer.by_label." + std::to_string(label);
+    if (double(label) < lo || double(label) > hi)
+      throw InputError(at + ": label " + std::to_string(label) + " is outside the range of " +
+                       std::string(to_string(l.type())) + " [" + std::to_string(std::int64_t(lo)) + ", " +
+                       std::to_string(std::int64_t(hi)) + "]");
+    if (f.kind() != TransferFunction::Kind::points || f.points().empty())
+      throw InputError(at + ": a label's function is control points; label maps and 2D boxes are not supported by label");
+    if (f.opacity_unit_distance() != unit)
+      throw InputError(at + ": opacity_unit_distance " + num(f.opacity_unit_distance()) + " differs from label " +
+                       std::to_string(functions.begin()->first) + "'s " + num(unit) + "; the labels share one");
+  }
+  auto lt = std::make_shared<LabelTransfer>();
+  lt->labels = std::move(labels);
+  lt->source = source;
+  const auto zero = functions.find(0);
+  scene.transfer = zero != functions.end() ? zero->second
+                                           : TransferFunction::from_points({ControlPoint{0.0, Rgba{0, 0, 0, 0}}}, unit);
+  lt->functions = std::move(functions);
+  scene.by_label = std::move(lt);
 }
 
 void set_time(Scene& scene, int t, std::vector<std::string>* warnings) {

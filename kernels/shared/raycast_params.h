@@ -30,6 +30,7 @@ typedef float vc_f32;
 #define VC_TRANSFER_POINTS 0
 #define VC_TRANSFER_LABELS 1
 #define VC_TRANSFER_BOXES 2  /* 2D boxes over value and gradient magnitude (model 5(f)) */
+#define VC_TRANSFER_BY_LABEL 3  /* control points picked by a label volume (model 5(g)) */
 #define VC_MODE_COMPOSITE 0
 #define VC_MODE_ISOSURFACE 1
 #define VC_MODE_MIP 2

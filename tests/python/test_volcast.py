@@ -369,6 +369,26 @@ def test_a_time_series_moves_between_steps(tmp_path):
         one.time = 1
 
 
+def test_a_label_volume_picks_each_samples_transfer_function():
+    # A constant field; labels 1 for x <= 7 and 2 beyond, seen along -x: 8.5 of label 2, then 7.5 of label 1
+    field = np.full((17, 17, 17), 100, dtype=np.uint8)
+    labels = np.where(np.arange(17)[None, None, :] <= 7, 1, 2).astype(np.uint8) * np.ones((17, 17, 1), dtype=np.uint8)
+    camera = volcast.Camera(eye=(40, 8, 8), center=(8, 8, 8), up=(0, 0, 1), projection="orthographic",
+                            view_height=0.01, width=1, height=1)
+    scene = volcast.Scene(field, camera=camera, step=0.5, early_termination=1.0)
+    scene.set_label_transfer(labels, {1: volcast.TransferFunction.points([(0, 1, 0, 0, 0.1)]),
+                                      2: volcast.TransferFunction.points([(0, 0, 0, 1, 0.05)])})
+    assert scene.label_volume.dims == (17, 17, 17)
+    pixel = volcast.Renderer("scalar").render(scene)[0, 0]
+    t2, t1 = 0.95 ** 8.5, 0.9 ** 7.5
+    assert pixel[3] == pytest.approx(1 - t1 * t2, rel=1e-5)
+    assert pixel[2] == pytest.approx(1 - t2, rel=1e-5)
+    with pytest.raises(volcast.InputError, match="label_volume: has dims"):
+        scene.set_label_transfer(labels[:8], {1: volcast.TransferFunction.points([(0, 1, 0, 0, 0.1)])})
+    with pytest.raises(volcast.InputError, match="float32"):
+        scene.set_label_transfer(labels.astype(np.float32), {1: volcast.TransferFunction.points([(0, 1, 0, 0, 0.1)])})
+
+
 def test_a_failed_write_leaves_an_existing_file_intact(tmp_path):
     path = tmp_path / "keep.exr"
     path.write_bytes(b"precious")

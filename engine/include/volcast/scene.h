@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -63,6 +64,17 @@ struct TimeSeries {
   std::function<Volume(int t, std::vector<std::string>* warnings)> read;
 };
 
+// Transfer functions by label (docs/model.md section 5(g); README, "label_volume"): each sample
+// classified by the function of the label volume's nearest voxel. A label not listed takes
+// label 0's function when there is one, else it is transparent.
+inline constexpr std::size_t kMaxLabelFunctions = 256;  // labels transfer.by_label may list
+
+struct LabelTransfer {
+  std::shared_ptr<const Volume> labels;                // integer voxels on the volume's grid
+  std::map<std::int64_t, TransferFunction> functions;  // label -> its control points (one opacity unit)
+  std::string source;                                  // the label volume's generator or file
+};
+
 struct Scene {
   std::shared_ptr<const Volume> volume;
   TransferFunction transfer;
@@ -79,6 +91,9 @@ struct Scene {
   std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
   std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none
   std::shared_ptr<const TimeSeries> series;     // the volume's time steps; null: one volume
+  // Transfer functions by label (null: `transfer` for every sample); when set, `transfer` is
+  // the function of the labels not listed (label 0's, or transparent)
+  std::shared_ptr<const LabelTransfer> by_label;
   int time = 0;                                 // the step `volume` holds
 
   int time_steps() const { return series ? int(series->steps.size()) : 1; }
@@ -124,6 +139,13 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
 // origin or voxel type differ from the scene's volume; `scene` is then unchanged. What reading
 // changed (non-finite voxels) goes to `warnings`.
 void set_time(Scene& scene, int t, std::vector<std::string>* warnings = nullptr);
+
+// Classifies the scene by label (docs/model.md section 5(g)): `labels` integer voxels (uint8,
+// uint16, int16) on the volume's grid, `functions` label -> control points, all with one opacity
+// unit distance (at most kMaxLabelFunctions). Sets `by_label` and makes `transfer` the function
+// of the labels not listed (label 0's, or transparent). Throws InputError naming what is wrong.
+void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels,
+                        std::map<std::int64_t, TransferFunction> functions, const std::string& source = "host memory");
 
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.

@@ -7,6 +7,7 @@
 
 #include "gradient_volume.h"
 #include "invariant.h"
+#include "label_slots.h"
 #include "opencl/kernel_params.h"
 #include "sampled_volume.h"
 #include "volcast/error.h"
@@ -53,6 +54,23 @@ const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
     upload_bytes += gv.bytes();
   }
   return gradients_;
+}
+
+const cl::Buffer& DeviceVolume::label_slots(const Scene& scene, std::uint64_t& upload_bytes) {
+  std::vector<std::int64_t> labels;
+  for (const auto& entry : scene.by_label->functions) labels.push_back(entry.first);
+  const std::shared_ptr<const Volume>& l = scene.by_label->labels;
+  if (label_slots_() && slots_of_ == l && slots_generation_ == l->generation() && slots_labels_ == labels)
+    return label_slots_;
+  const LabelSlots slots = volcast::label_slots(scene);
+  const std::size_t bytes = slots.slot.size() * sizeof(std::uint16_t);
+  label_slots_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes,
+                            const_cast<std::uint16_t*>(slots.slot.data()));
+  slots_of_ = l;
+  slots_generation_ = l->generation();
+  slots_labels_ = std::move(labels);
+  upload_bytes += bytes;
+  return label_slots_;
 }
 
 // Derives the sampled volume and uploads it as a buffer or a 3D image; returns the bytes sent

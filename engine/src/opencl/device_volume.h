@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <utility>
+#include <vector>
 
 #include "opencl/device.h"
 #include "opencl/skipping.h"
@@ -29,6 +30,9 @@ class DeviceVolume {
   // sent to `upload_bytes`
   const cl::Buffer& gradients(std::uint64_t& upload_bytes);
   const cl::Buffer& gradient_buffer() const { return gradients_; }
+  // By label (model 5(g)): each voxel's slot (label_slots.h), uploaded when the label volume
+  // or the labels listed change; adds the bytes sent to `upload_bytes`
+  const cl::Buffer& label_slots(const Scene& scene, std::uint64_t& upload_bytes);
 
   bool image() const { return key_.image; }
   const cl::Buffer& buffer() const { return buffer_; }
@@ -69,6 +73,11 @@ class DeviceVolume {
   cl::Buffer gradients_;
   double gradient_unscale_ = 1;  // 1 / (2 s) of gradients_
   EmptySpaceSkipping skipping_;
+  // The label slots and what they were made from
+  cl::Buffer label_slots_;
+  std::shared_ptr<const Volume> slots_of_;
+  std::uint64_t slots_generation_ = 0;
+  std::vector<std::int64_t> slots_labels_;
 };
 
 }  // namespace volcast::ocl

@@ -150,7 +150,7 @@ VcRenderParams make_params(const Scene& s) {
   }
   const bool labels = s.transfer.kind() == TransferFunction::Kind::labels;
   const bool boxes = s.transfer.kind() == TransferFunction::Kind::boxes;
-  p.transfer.kind = labels ? VC_TRANSFER_LABELS : boxes ? VC_TRANSFER_BOXES : VC_TRANSFER_POINTS;
+  p.transfer.kind = labels ? VC_TRANSFER_LABELS : boxes ? VC_TRANSFER_BOXES : s.by_label ? VC_TRANSFER_BY_LABEL : VC_TRANSFER_POINTS;
   p.march.has_background = s.render.background ? 1 : 0;
   p.transfer.point_count = labels ? 0 : boxes ? int(s.transfer.boxes().size()) : int(s.transfer.points().size());
   if (labels) {
@@ -204,6 +204,7 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_SKIP=" + std::to_string(p.skip.shift < 0 ? 0 : p.skip.in_ray ? 2 : 1);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
     o += " -DVC_BOXES=" + std::to_string(p.transfer.kind == VC_TRANSFER_BOXES ? 1 : 0);
+    o += " -DVC_BY_LABEL=" + std::to_string(p.transfer.kind == VC_TRANSFER_BY_LABEL ? 1 : 0);
     o += " -DVC_BACKGROUND=" + std::to_string(p.march.has_background);
     o += " -DVC_MODE=" + std::to_string(p.march.mode);
     o += " -DVC_SHADING=" + std::to_string(p.shade.shading);

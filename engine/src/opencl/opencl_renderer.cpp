@@ -36,6 +36,7 @@ struct OpenClRenderer::Frame {
 // The frame's buffers, alive until the image is read back
 struct OpenClRenderer::Buffers {
   cl::Buffer params, values, colors, full_step, log1m, lights, empty, image, depth, counts, preint, blocks, gradients;
+  cl::Buffer label_slots, slot_points;  // by label (model 5(g)): each voxel's slot, each slot's control points
   cl::Buffer host_depth, host_rgba;  // the host's opaque geometry (model 10), or one-element stand-ins
 };
 
@@ -64,7 +65,7 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
   params = make_params(scene);
   params.grid.image_scale = volume_.image_scale();
   // Tabulated control points (model 5(d)) for composite rays with post-classification
-  if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
+  if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label && scene.render.transfer_table > 0 &&
       params.march.mode == VC_MODE_COMPOSITE &&
       scene.render.classification == Classification::post) {
     const auto [lo, hi] = sample_range(volume_.sample_range(), scene.render.interpolation == Interpolation::catmull_rom);
@@ -91,6 +92,8 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
     }
     params.skip.in_ray = f.skip.in_ray ? 1 : 0;
   }
+  // By label (model 5(g)): each voxel's slot, sent when the labels change
+  if (scene.by_label) volume_.label_slots(scene, f.upload_bytes);
   // Precomputed gradients (model 7): made and uploaded once per upload
   if (uses_precomputed_gradients(scene)) {
     volume_.gradients(f.upload_bytes);
@@ -161,6 +164,9 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.preint = f.params.transfer.preintegrated ? preint_.buffer : input_buffer(ctx, std::vector<float>(4, 0.0f));
   b.blocks = f.need_blocks ? volume_.uniform_blocks() : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
   b.gradients = f.params.shade.precomputed_gradients ? volume_.gradient_buffer() : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
+  b.slot_points = input_buffer(ctx, transfer.slot_points.empty() ? std::vector<std::int32_t>(2, 0) : transfer.slot_points);
+  std::uint64_t uploaded = 0;  // (counted when prepare sent them)
+  b.label_slots = scene.by_label ? volume_.label_slots(scene, uploaded) : input_buffer(ctx, std::vector<cl_ushort>(1, 0));
   b.host_depth = input_buffer(ctx, scene.host ? scene.host->depth : std::vector<float>(1, 0.0f));
   b.host_rgba = input_buffer(ctx, scene.host && !scene.host->rgba.empty() ? scene.host->rgba : std::vector<float>(4, 0.0f));
   b.params = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof f.params,
@@ -176,7 +182,9 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
     kernel.setArg(arg++, *buffer);
   kernel.setArg(arg++, bx);
   kernel.setArg(arg++, by);
-  for (const cl::Buffer* buffer : {&b.gradients, &b.image, &b.depth, &b.counts, &b.host_depth, &b.host_rgba})
+  kernel.setArg(arg++, b.gradients);
+  kernel.setArg(arg++, b.label_slots);
+  for (const cl::Buffer* buffer : {&b.slot_points, &b.image, &b.depth, &b.counts, &b.host_depth, &b.host_rgba})
     kernel.setArg(arg++, *buffer);
   tile_arg = arg;
   return kernel;

@@ -10,6 +10,7 @@
 
 #include "block_distance.h"
 #include "invariant.h"
+#include "label_slots.h"
 
 namespace volcast::ocl {
 
@@ -151,6 +152,18 @@ TransferFunction as_kernel_gets(const TransferFunction& tf) {
 }  // namespace
 
 std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table) {
+  // By label (model 5(g)): transparent only where every label's function is
+  if (scene.by_label) {
+    std::vector<std::uint8_t> all(r.lo.size(), 1);
+    for (const TransferFunction& f : label_slot_functions(scene)) {
+      Scene one = scene;
+      one.by_label = nullptr;
+      one.transfer = f;
+      const std::vector<std::uint8_t> flags = empty_blocks(r, one, nullptr);
+      for (std::size_t b = 0; b < all.size(); ++b) all[b] = all[b] && flags[b] ? 1 : 0;
+    }
+    return all;
+  }
   std::vector<std::uint8_t> flags(r.lo.size(), 0);
   if (scene.transfer.kind() == TransferFunction::Kind::labels) {
     // Labels are sampled nearest: transparent when no label in [lo, hi] has opacity

@@ -2,6 +2,7 @@
 #include "opencl/transfer_buffers.h"
 
 #include "invariant.h"
+#include "label_slots.h"
 
 #include <algorithm>
 #include <cmath>
@@ -37,6 +38,18 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
       for (double v : {b.value_lo, b.value_hi, b.gradient_lo, std::min(b.gradient_hi, 1e300)})
         t.values.push_back(float(v));  // (a bound beyond float's range becomes infinity)
       for (double ch : {b.rgba.r, b.rgba.g, b.rgba.b, b.rgba.a}) t.colors.push_back(float(ch));
+    }
+    return t;
+  }
+  if (params.transfer.kind == VC_TRANSFER_BY_LABEL) {
+    // By label (model 5(g)): every slot's control points one after another
+    for (const TransferFunction& f : label_slot_functions(scene)) {
+      t.slot_points.push_back(std::int32_t(t.values.size()));
+      t.slot_points.push_back(std::int32_t(f.points().size()));
+      for (const ControlPoint& cp : f.points()) {
+        t.values.push_back(float(cp.value));
+        for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) t.colors.push_back(float(ch));
+      }
     }
     return t;
   }

@@ -14,6 +14,7 @@
 #include "preintegration.h"
 #include "transfer_table.h"
 #include "gradient_volume.h"
+#include "label_slots.h"
 #include "occlusion_directions.h"
 #include "render_common.h"
 #include "sampled_volume.h"
@@ -52,6 +53,13 @@ class ScalarJob {
         min_spacing_(Real(std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z}))),
         pre_(scene.render.classification == Classification::pre ||
              scene.render.classification == Classification::pre_weighted) {
+    // Transfer functions by label (model 5(g)): each voxel's slot, and each slot's function
+    if (scene.by_label) {
+      LabelSlots slots = label_slots(scene);
+      slots_ = std::move(slots.slot);
+      for (const TransferFunction& f : slots.functions) slot_classifiers_.emplace_back(f);
+      slot_grid_.emplace(slots_.data(), shifted(scene.volume->grid(), centre_));
+    }
     if (labels_) label_classifier_.emplace(scene.transfer, scene.volume->type());
     else if (scene.transfer.kind() == TransferFunction::Kind::boxes) boxes_classifier_.emplace(scene.transfer);
     else points_classifier_.emplace(scene.transfer);
@@ -60,7 +68,7 @@ class ScalarJob {
       preintegration_.emplace(build_preintegration_table(scene.transfer, lo, hi, scene.render.step));
     }
     // Model 5(d): full steps of composite rays read the tabulated control points
-    if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
+    if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label && scene.render.transfer_table > 0 &&
         scene.render.mode == RenderMode::composite &&
         scene.render.classification == Classification::post) {
       const auto [lo, hi] = sample_range(sampled.range(), scene.render.interpolation == Interpolation::catmull_rom);
@@ -356,6 +364,8 @@ class ScalarJob {
   reference::Sample<Real> classify(const Vec3<Real>& p) const {
     // A 2D transfer function (model 5(f)): the value and the gradient's magnitude (model 7)
     if (boxes_classifier_) return (*boxes_classifier_)(sample(p), length(gradient(p)));
+    // By label (model 5(g)): the function of the label volume's nearest voxel
+    if (slot_grid_) return slot_classifiers_[std::size_t(reference::sample_nearest(*slot_grid_, p))](sample(p));
     if (pre_ && scene_.render.interpolation == Interpolation::trilinear)
       return reference::preclassify(grid_, p, scene_.render.classification == Classification::pre_weighted,
                                     [this](Real v) { return classify_value(v); });
@@ -392,6 +402,9 @@ class ScalarJob {
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
   std::optional<reference::BoxesClassifier<Real>> boxes_classifier_;
+  std::vector<std::uint16_t> slots_;  // by label (model 5(g)): each voxel's slot
+  std::optional<GridView<Real, std::uint16_t>> slot_grid_;
+  std::vector<reference::PointsClassifier<Real>> slot_classifiers_;
   std::optional<PreintegrationTable> preintegration_;
   std::optional<TransferTable> table_;
   std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis

@@ -1,0 +1,22 @@
+// Transfer functions by label (docs/model.md section 5(g)) as both renderers read them: each
+// voxel's slot, the index of its label's function, with slot 0 the function of the labels not
+// listed (label 0's, or transparent) and slots 1.. the other listed labels in order.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "volcast/scene.h"
+
+namespace volcast {
+
+struct LabelSlots {
+  std::vector<std::uint16_t> slot;            // per voxel of the label volume, x fastest
+  std::vector<TransferFunction> functions;    // per slot
+};
+
+LabelSlots label_slots(const Scene& scene);
+// The slots' functions alone, in slot order (without the per-voxel pass)
+std::vector<TransferFunction> label_slot_functions(const Scene& scene);
+
+}  // namespace volcast
