@@ -189,7 +189,7 @@ typedef struct {
   __global const float4* preint;         /* pre-integration table: premultiplied RGBA, N x N */
   __global const uchar* empty_blocks;    /* skipping: 1 where every sample of the block is transparent */
   __global const half* gradients;        /* precomputed: s D_x, s D_y, s D_z, 0 per voxel */
-  __global const ushort* label_slots;    /* by label (model 5(g)): each voxel's slot */
+  __global const uchar* label_slots;     /* by label (model 5(g)): each voxel's slot */
   __global const int* slot_points;       /* by label: per slot, its first control point and their count */
 } vc_grid;
 
@@ -372,19 +372,33 @@ static float vol_table_coordinate(const vc_grid* g, float x, int* i) {
   return q - (float)*i;
 }
 
-/* Premultiplied colour and full-step opacity of value x, linear between the nodes */
-static float4 vol_classify_table(const vc_grid* g, float x) {
+/* By label (model 5(g)): the slot of the label volume's nearest voxel to q */
+static int vol_label_slot(const vc_grid* g, float3 q) {
+  const float3 c = fmin(clamp(q, (float3)(0.0f), g->q_max) + 0.5f, g->q_max);
+  return g->label_slots[(vc_index)c.x + (vc_index)c.y * g->nx + (vc_index)c.z * g->nxy];
+}
+
+/* The first node of the table that classifies the sample at q: 0, or by label its slot's */
+static int vol_table_base(const vc_grid* g, float3 q) {
+  return VC_IS_BY_LABEL(g->p) ? vol_label_slot(g, q) * g->p->table.size : 0;
+}
+
+/* Premultiplied colour and full-step opacity of value x, linear between the nodes of the table
+ * at node `base` (0; by label, the slot's table) */
+static float4 vol_classify_table(const vc_grid* g, int base, float x) {
   int i;
   const float f = vol_table_coordinate(g, x, &i);
+  i += base;
   float4 rgba = mix(g->tf_full_step[i], g->tf_full_step[i + 1], f);
   rgba.w = fmin(rgba.w, 1.0f);
   return rgba;
 }
 
 /* log(1 - a) of value x, linear between the nodes (an opaque node holds -1e30) */
-static float vol_table_log1m(const vc_grid* g, float x) {
+static float vol_table_log1m(const vc_grid* g, int base, float x) {
   int i;
   const float f = vol_table_coordinate(g, x, &i);
+  i += base;
   return mix(g->tf_log1m[i], g->tf_log1m[i + 1], f);
 }
 
@@ -601,8 +615,7 @@ static float4 vol_classify_boxes(const vc_grid* g, float x, float m) {
 /* By label (model 5(g)): the control points of the slot of the label volume's nearest voxel
  * (slot 0: the labels not listed) at the sample's value */
 static float4 vol_classify_by_label(const vc_grid* g VC_IMG_PARAM, float3 q) {
-  const float3 c = fmin(clamp(q, (float3)(0.0f), g->q_max) + 0.5f, g->q_max);
-  const int slot = g->label_slots[(vc_index)c.x + (vc_index)c.y * g->nx + (vc_index)c.z * g->nxy];
+  const int slot = vol_label_slot(g, q);
   const int first = g->slot_points[2 * slot];
   return vol_classify_points_in(g->tf_values + first, g->tf_colors + first, g->slot_points[2 * slot + 1],
                                 vol_sample(g VC_IMG, q));
@@ -664,7 +677,7 @@ static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L
     } else if (VC_IS_LABELS(g->p)) {
       log1m = g->tf_log1m[vol_label_index(g, vol_sample_nearest(g, q))];
     } else if (VC_IS_TABLE(g->p)) {
-      log1m = vol_table_log1m(g, vol_sample(g VC_IMG, q));
+      log1m = vol_table_log1m(g, vol_table_base(g, q), vol_sample(g VC_IMG, q));
     } else if (VC_IS_BOXES(g->p) || VC_IS_BY_LABEL(g->p)) {
       const float a = vol_classify_at(g VC_IMG, q).w;
       log1m = a >= 1.0f ? -INFINITY : vc_log1p(-a);
@@ -985,7 +998,7 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
     return (float4)(vol_shade(g VC_IMG, g->tf_colors[row].xyz, q, pos, V) * full.w, full.w);
   }
   if (VC_IS_TABLE(g->p) && full_step) {
-    const float4 full = vol_classify_table(g, vol_sample(g VC_IMG, q));
+    const float4 full = vol_classify_table(g, vol_table_base(g, q), vol_sample(g VC_IMG, q));
     if (!(full.w > 0.0f)) return (float4)(0.0f);
     if (!VC_HAS_SHADING(g->p)) return full;
     /* Shaded: the straight colour is the premultiplied one over the opacity */
@@ -1082,7 +1095,7 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
   vc_params p, VC_VOLUME_PARAM, __global const float4 *preint, __global const uchar *empty_blocks,             \
       __global const float *tf_values, __global const float4 *tf_colors, __global const float4 *tf_full_step,  \
       __global const float *tf_log1m, __global const float4 *lights, __global const uchar *uniform_blocks,      \
-      int blocks_x, int blocks_y, __global const half *gradients, __global const ushort *label_slots,           \
+      int blocks_x, int blocks_y, __global const half *gradients, __global const uchar *label_slots,            \
       __global const int *slot_points, __global float4 *image,                                                  \
       __global float *depth_image, __global uint *sample_counts, __global const float *host_depth,                 \
       __global const float4 *host_rgba, int tile_x0, int tile_y0, int tile_w, int tile_h
@@ -1096,7 +1109,7 @@ static vc_grid vol_make_grid(vc_params p, __global const vc_voxel* data, __globa
                              __global const float4* tf_colors, __global const float4* tf_full_step,
                              __global const float* tf_log1m, __global const float4* lights,
                              __global const uchar* uniform_blocks, int blocks_x, int blocks_y,
-                             __global const half* gradients, __global const ushort* label_slots,
+                             __global const half* gradients, __global const uchar* label_slots,
                              __global const int* slot_points) {
   vc_grid g;
   g.gradients = gradients;
@@ -1481,6 +1494,17 @@ static int8 vol_label_row8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
   return convert_int8(VC_GATHER8(g->data, i)) - g->label_min;
 }
 
+/* By label (model 5(g)): the slots of the nearest voxels of 8 samples on their chords (as
+ * vol_label_row8: q + 0.5 > 0 there, the index bounded by the last voxel) */
+static int8 vol_label_slot8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  const uint last = (uint)g->last_voxel;
+  const uint8 i = min(convert_uint8(qx + 0.5f) + convert_uint8(qy + 0.5f) * (uint)g->nx +
+                          convert_uint8(qz + 0.5f) * (uint)g->nxy,
+                      last);
+  __global const uchar* s = g->label_slots;
+  return (int8)(s[i.s0], s[i.s1], s[i.s2], s[i.s3], s[i.s4], s[i.s5], s[i.s6], s[i.s7]);
+}
+
 /* Rows i of a float4 table, or i and i + 1 blended by f (vol_classify_table), as lanes */
 #define VC_ROW_LANE(K)                                                                          \
   {                                                                                             \
@@ -1512,7 +1536,9 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
   float8 q = (x - g->p->table.lo) * g->p->table.scale;
   q = select((float8)(0.0f), q, q > 0.0f);
   q = select((float8)(top), q, q < top);
-  const int8 i = min(convert_int8(q), n - 2);
+  int8 i = min(convert_int8(q), n - 2);
+  /* By label: each lane's node in its slot's table (every table on one node grid) */
+  if (VC_IS_BY_LABEL(g->p)) i += vol_label_slot8(g, qx, qy, qz) * n;
   *rows = i;
   /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
    * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md) */
@@ -1520,7 +1546,7 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
     *r = *gg = *b = *a = (float8)(0.0f);
     return;
   }
-  vol_rows8(g->tf_full_step, i, q - convert_float8(i), 1, r, gg, b, a);
+  vol_rows8(g->tf_full_step, i, q - convert_float8(min(convert_int8(q), n - 2)), 1, r, gg, b, a);
   *a = fmin(*a, 1.0f);
 }
 

@@ -153,6 +153,11 @@ TEST_CASE("bad label volumes and by_label entries are errors naming the key") {
            red + "}}}",
        "s.json: label_volume.file"},
   };
+  std::string many;
+  for (int l = 0; l < 256; ++l) many += (l ? ", \"" : "\"") + std::to_string(l) + "\": " + red;
+  const std::string too_many = "{" + volume + ", " + labels + R"(, "transfer": {"by_label": {)" + many + "}}}";
+  CHECK(error_of(too_many, dir.path()).find("s.json: transfer.by_label: has 256 labels; at most 255 are supported") !=
+        std::string::npos);
   for (const Case& c : cases) {
     INFO(c.text);
     const std::string e = error_of(c.text, dir.path());

@@ -10,8 +10,8 @@ namespace volcast {
 namespace {
 
 template <class Label>
-void assign_slots(const Volume& labels, const std::unordered_map<std::int64_t, std::uint16_t>& slot_of,
-                  std::vector<std::uint16_t>& out) {
+void assign_slots(const Volume& labels, const std::unordered_map<std::int64_t, std::uint8_t>& slot_of,
+                  std::vector<std::uint8_t>& out) {
   const Label* v = labels.data_as<Label>();
   out.resize(std::size_t(labels.voxel_count()));
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -30,15 +30,32 @@ std::vector<TransferFunction> label_slot_functions(const Scene& scene) {
   return functions;
 }
 
+std::vector<TransferTable> label_slot_tables(const Scene& scene, double lo, double hi) {
+  std::vector<TransferTable> tables;
+  for (const TransferFunction& f : label_slot_functions(scene)) {
+    // Constant beyond its ends, so points there with the end values change nothing
+    std::vector<ControlPoint> p = f.points();
+    if (lo < p.front().value) p.insert(p.begin(), ControlPoint{lo, p.front().rgba});
+    if (hi > p.back().value) p.push_back(ControlPoint{hi, p.back().rgba});
+    tables.push_back(build_transfer_table(TransferFunction::from_points(std::move(p), f.opacity_unit_distance()), lo, hi,
+                                          scene.render.step, scene.render.transfer_table));
+  }
+  for (const TransferTable& t : tables) {
+    VOLCAST_CHECK_EQ(t.x_lo, tables.front().x_lo);
+    VOLCAST_CHECK_EQ(t.scale, tables.front().scale);
+  }
+  return tables;
+}
+
 LabelSlots label_slots(const Scene& scene) {
   VOLCAST_CHECK(scene.by_label != nullptr);
   const LabelTransfer& lt = *scene.by_label;
   LabelSlots s;
   s.functions = label_slot_functions(scene);
-  std::unordered_map<std::int64_t, std::uint16_t> slot_of;
-  std::uint16_t next = 1;
+  std::unordered_map<std::int64_t, std::uint8_t> slot_of;
+  int next = 1;
   for (const auto& entry : lt.functions)
-    if (entry.first != 0) slot_of[entry.first] = next++;
+    if (entry.first != 0) slot_of[entry.first] = std::uint8_t(next++);
   const Volume& l = *lt.labels;
   switch (l.type()) {
     case DataType::uint8: assign_slots<std::uint8_t>(l, slot_of, s.slot); break;

@@ -6,17 +6,22 @@
 #include <cstdint>
 #include <vector>
 
+#include "transfer_table.h"
 #include "volcast/scene.h"
 
 namespace volcast {
 
 struct LabelSlots {
-  std::vector<std::uint16_t> slot;            // per voxel of the label volume, x fastest
+  std::vector<std::uint8_t> slot;             // per voxel of the label volume, x fastest
   std::vector<TransferFunction> functions;    // per slot
 };
 
 LabelSlots label_slots(const Scene& scene);
 // The slots' functions alone, in slot order (without the per-voxel pass)
 std::vector<TransferFunction> label_slot_functions(const Scene& scene);
+// Each slot's tabulated classification (model 5(d)) over the sample range [lo, hi], every table
+// on one node grid (the functions extended, unchanged, to span [lo, hi]), so one node
+// coordinate serves them all: slot s's nodes follow slot s - 1's
+std::vector<TransferTable> label_slot_tables(const Scene& scene, double lo, double hi);
 
 }  // namespace volcast

@@ -67,7 +67,7 @@ struct TimeSeries {
 // Transfer functions by label (docs/model.md section 5(g); README, "label_volume"): each sample
 // classified by the function of the label volume's nearest voxel. A label not listed takes
 // label 0's function when there is one, else it is transparent.
-inline constexpr std::size_t kMaxLabelFunctions = 256;  // labels transfer.by_label may list
+inline constexpr std::size_t kMaxLabelFunctions = 255;  // labels transfer.by_label may list (slots fit a byte)
 
 struct LabelTransfer {
   std::shared_ptr<const Volume> labels;                // integer voxels on the volume's grid

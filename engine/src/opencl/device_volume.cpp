@@ -63,9 +63,9 @@ const cl::Buffer& DeviceVolume::label_slots(const Scene& scene, std::uint64_t& u
   if (label_slots_() && slots_of_ == l && slots_generation_ == l->generation() && slots_labels_ == labels)
     return label_slots_;
   const LabelSlots slots = volcast::label_slots(scene);
-  const std::size_t bytes = slots.slot.size() * sizeof(std::uint16_t);
+  const std::size_t bytes = slots.slot.size() * sizeof(std::uint8_t);
   label_slots_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes,
-                            const_cast<std::uint16_t*>(slots.slot.data()));
+                            const_cast<std::uint8_t*>(slots.slot.data()));
   slots_of_ = l;
   slots_generation_ = l->generation();
   slots_labels_ = std::move(labels);

@@ -1,6 +1,8 @@
 // The OpenCL renderer of one device: the frame (opencl_renderer.h).
 #include "opencl/opencl_renderer.h"
 
+#include "label_slots.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -25,6 +27,7 @@ namespace volcast::ocl {
 struct OpenClRenderer::Frame {
   VcRenderParams params;
   std::optional<TransferTable> table;  // the tabulated classification of control points (model 5(d))
+  std::vector<TransferTable> slot_tables;  // by label (model 5(g)): each slot's, `table` slot 0's
   SkipPlan skip;
   bool packets = false;     // vc_raycast_packets, 8 rays per work-item
   bool need_blocks = false;  // the uniform-block flags (shaded composites)
@@ -65,23 +68,37 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
   params = make_params(scene);
   params.grid.image_scale = volume_.image_scale();
   // Tabulated control points (model 5(d)) for composite rays with post-classification
-  if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label && scene.render.transfer_table > 0 &&
+  if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
       params.march.mode == VC_MODE_COMPOSITE &&
       scene.render.classification == Classification::post) {
     const auto [lo, hi] = sample_range(volume_.sample_range(), scene.render.interpolation == Interpolation::catmull_rom);
-    f.table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+    // By label (model 5(g)): one table a slot on one node grid; slot 0's gives the grid
+    if (scene.by_label) {
+      f.slot_tables = label_slot_tables(scene, lo, hi);
+      f.table.emplace(f.slot_tables.front());
+    } else {
+      f.table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+    }
     params.table.size = f.table->size;
     params.table.lo = vc_f32(f.table->x_lo);
     params.table.scale = vc_f32(f.table->scale);
     // The transparent ends of the table as the kernel reads it: with m the first visible
     // node and M the last, a coordinate q < m - 1 blends nodes below m and q >= M + 1 nodes
     // above M (or, clamped to N - 1, node N - 1 at weight 1), all alpha 0
-    const auto [first, last] = f.table->visible_nodes();
+    int first = -1, last = -1;
+    for (const TransferTable& t : f.slot_tables.empty() ? std::vector<TransferTable>{*f.table} : f.slot_tables) {
+      // (by label: the node coordinates some slot's table has visible)
+      const auto [lo, hi] = t.visible_nodes();
+      if (lo < 0) continue;
+      first = first < 0 ? lo : std::min(first, lo);
+      last = std::max(last, hi);
+    }
     params.table.visible_lo = first < 0 ? 0.0f : vc_f32(first - 1);
     params.table.visible_hi = first < 0 ? 0.0f : vc_f32(last + 1);
   }
   // Empty-space skipping: the blocks' transparency for this transfer function every frame
-  f.skip = volume_.skipping().plan(scene, volume_.sampled(), f.table ? &*f.table : nullptr, options_.skip_along_rays);
+  f.skip = volume_.skipping().plan(scene, volume_.sampled(), f.table ? &*f.table : nullptr, options_.skip_along_rays,
+                                   f.slot_tables.empty() ? nullptr : &f.slot_tables);
   params.skip.shift = f.skip.shift;
   if (f.skip.shift >= 0) {
     params.skip.blocks_x = f.skip.blocks_x;
@@ -150,7 +167,8 @@ cl::Buffer input_buffer(cl::Context& ctx, const std::vector<T>& data) {
 cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, int& tile_arg) {
   cl::Context& ctx = device_->context;
   const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
-  const KernelTransfer transfer = kernel_transfer(scene, f.params, f.table ? &*f.table : nullptr);
+  const KernelTransfer transfer =
+      kernel_transfer(scene, f.params, f.table ? &*f.table : nullptr, f.slot_tables.empty() ? nullptr : &f.slot_tables);
   b.values = input_buffer(ctx, transfer.values);
   b.colors = input_buffer(ctx, transfer.colors);
   b.full_step = input_buffer(ctx, transfer.full_step);
@@ -166,7 +184,7 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.gradients = f.params.shade.precomputed_gradients ? volume_.gradient_buffer() : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
   b.slot_points = input_buffer(ctx, transfer.slot_points.empty() ? std::vector<std::int32_t>(2, 0) : transfer.slot_points);
   std::uint64_t uploaded = 0;  // (counted when prepare sent them)
-  b.label_slots = scene.by_label ? volume_.label_slots(scene, uploaded) : input_buffer(ctx, std::vector<cl_ushort>(1, 0));
+  b.label_slots = scene.by_label ? volume_.label_slots(scene, uploaded) : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
   b.host_depth = input_buffer(ctx, scene.host ? scene.host->depth : std::vector<float>(1, 0.0f));
   b.host_rgba = input_buffer(ctx, scene.host && !scene.host->rgba.empty() ? scene.host->rgba : std::vector<float>(4, 0.0f));
   b.params = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof f.params,

@@ -151,15 +151,17 @@ TransferFunction as_kernel_gets(const TransferFunction& tf) {
 
 }  // namespace
 
-std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table) {
-  // By label (model 5(g)): transparent only where every label's function is
+std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table,
+                                       const std::vector<TransferTable>* slot_tables) {
+  // By label (model 5(g)): transparent only where every label's function (and table) is
   if (scene.by_label) {
     std::vector<std::uint8_t> all(r.lo.size(), 1);
-    for (const TransferFunction& f : label_slot_functions(scene)) {
+    const std::vector<TransferFunction> functions = label_slot_functions(scene);
+    for (std::size_t i = 0; i < functions.size(); ++i) {
       Scene one = scene;
       one.by_label = nullptr;
-      one.transfer = f;
-      const std::vector<std::uint8_t> flags = empty_blocks(r, one, nullptr);
+      one.transfer = functions[i];
+      const std::vector<std::uint8_t> flags = empty_blocks(r, one, slot_tables ? &(*slot_tables)[i] : nullptr);
       for (std::size_t b = 0; b < all.size(); ++b) all[b] = all[b] && flags[b] ? 1 : 0;
     }
     return all;
@@ -235,12 +237,13 @@ bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box) {
   return transparent_fraction_in_box >= (expensive ? 0.2 : 0.3);
 }
 
-SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along) {
+SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along,
+                                  const std::vector<TransferTable>* slot_tables) {
   SkipPlan plan;
   if (!skipping(scene)) return plan;
   if (ranges_.side != scene.render.empty_space_block) ranges_ = block_ranges(sampled, scene.render.empty_space_block);
   const BlockRanges& r = ranges_;
-  plan.flags = empty_blocks(r, scene, table);
+  plan.flags = empty_blocks(r, scene, table, slot_tables);
   int shift = 0;
   while ((1 << shift) < r.side) ++shift;
   plan.shift = shift;

@@ -30,7 +30,8 @@ BlockRanges block_ranges(const Volume& v, int side);
 // for isosurfaces, every sample lies on one side of the iso value. The value interval is
 // widened for what the float kernel may compute beyond the voxels (Catmull-Rom's negative
 // weights, and a relative 1e-5 for rounding).
-std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table);
+std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table,
+                                       const std::vector<TransferTable>* slot_tables = nullptr);
 
 // Skipping applies to composite rays with post-classification (a pre-integrated segment
 // spans two samples, so one transparent end says nothing about the segment), their shadow
@@ -59,7 +60,9 @@ class EmptySpaceSkipping {
   void reset() { ranges_ = BlockRanges(); }
   // The plan for this frame over `sampled` (what the kernel samples); `along` is
   // OpenClOptions::skip_along_rays (-1: skip_in_ray decides, 0: never, 1: always)
-  SkipPlan plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along);
+  // `slot_tables`: by label (model 5(g)), each slot's table (null: untabulated)
+  SkipPlan plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along,
+                const std::vector<TransferTable>* slot_tables = nullptr);
 
  private:
   BlockRanges ranges_;  // of the sampled volume (side 0: not made yet)

@@ -10,7 +10,8 @@
 
 namespace volcast::ocl {
 
-KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table) {
+KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table,
+                               const std::vector<TransferTable>* slot_tables) {
   KernelTransfer t;
   if (params.transfer.kind == VC_TRANSFER_LABELS) {
     t.values.push_back(0.0f);
@@ -49,6 +50,16 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
       for (const ControlPoint& cp : f.points()) {
         t.values.push_back(float(cp.value));
         for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) t.colors.push_back(float(ch));
+      }
+    }
+    if (slot_tables) {
+      t.full_step.clear();
+      t.log1m.clear();
+      for (const TransferTable& st : *slot_tables) {
+        VOLCAST_CHECK_EQ(st.size, params.table.size);
+        const std::vector<float> rgba = st.rgba_float(), log1m = st.log1m_float();
+        t.full_step.insert(t.full_step.end(), rgba.begin(), rgba.end());
+        t.log1m.insert(t.log1m.end(), log1m.begin(), log1m.end());
       }
     }
     return t;

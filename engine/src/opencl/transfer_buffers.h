@@ -24,7 +24,9 @@ struct KernelTransfer {
 };
 
 // `table` is the frame's tabulated classification of control points, or null
-KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table);
+// `slot_tables`, by label (model 5(g)), each slot's table, concatenated in slot order
+KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table,
+                               const std::vector<TransferTable>* slot_tables = nullptr);
 
 // What a pre-integration table depends on: the control points, the opacity unit, the step
 // and the volume's value range

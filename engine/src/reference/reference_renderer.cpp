@@ -68,11 +68,13 @@ class ScalarJob {
       preintegration_.emplace(build_preintegration_table(scene.transfer, lo, hi, scene.render.step));
     }
     // Model 5(d): full steps of composite rays read the tabulated control points
-    if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label && scene.render.transfer_table > 0 &&
+    if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
         scene.render.mode == RenderMode::composite &&
         scene.render.classification == Classification::post) {
       const auto [lo, hi] = sample_range(sampled.range(), scene.render.interpolation == Interpolation::catmull_rom);
-      table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+      // By label: one table a slot, on one node grid (model 5(g))
+      if (scene.by_label) slot_tables_ = label_slot_tables(scene, lo, hi);
+      else table_.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
     }
     if (scene.render.background) background_ = Vec3<Real>(*scene.render.background);
     // Clipping (model 3), box-centred like every position here
@@ -208,9 +210,10 @@ class ScalarJob {
     }
     auto segment = [&](Real t_mid, Real d) {
       const Vec3<Real> p = ray.origin + t_mid * ray.direction;
-      if (table_ && d == step_) {
+      const TransferTable* table = table_at(p);
+      if (table && d == step_) {
         // A full step: premultiplied colour and full-step opacity from the table
-        const TableSample<Real> s = lookup_table<Real>(*table_, sample(p));
+        const TableSample<Real> s = lookup_table<Real>(*table, sample(p));
         if (!(s.alpha > 0)) return std::make_pair(Vec3<Real>(0, 0, 0), Real(0));
         const Vec3<Real> c(s.color.x / s.alpha, s.color.y / s.alpha, s.color.z / s.alpha);
         return std::make_pair(shading_ ? shade(c, p, -ray.direction) : c, s.alpha);
@@ -237,7 +240,7 @@ class ScalarJob {
     auto transmittance = [&](const Vec3<Real>& L, Real distance) {
       auto alpha = [&](const Vec3<Real>& q, Real d) {
         // Tabulated: log(1 - a) from the table, alpha = -expm1((d / unit) log(1 - a))
-        if (table_) return -std::expm1((d / unit_) * lookup_log1m<Real>(*table_, sample(q)));
+        if (const TransferTable* table = table_at(q)) return -std::expm1((d / unit_) * lookup_log1m<Real>(*table, sample(q)));
         return reference::segment_alpha(classify(q).opacity, d, unit_);
       };
       return reference::shadow_transmittance(p, L, distance, lo_, hi_, shadow_step_, early_termination_, alpha, &clip_);
@@ -355,6 +358,14 @@ class ScalarJob {
     return reference::sample_trilinear(grid_, p);
   }
 
+  // The table that classifies full steps at p (model 5(d)): the scene's, by label the slot's
+  // (model 5(g)), or none
+  const TransferTable* table_at(const Vec3<Real>& p) const {
+    if (table_) return &*table_;
+    if (slot_tables_.empty()) return nullptr;
+    return &slot_tables_[std::size_t(reference::sample_nearest(*slot_grid_, p))];
+  }
+
   reference::Sample<Real> classify_value(Real value) const {
     return labels_ ? (*label_classifier_)(value) : (*points_classifier_)(value);
   }
@@ -402,11 +413,12 @@ class ScalarJob {
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
   std::optional<reference::BoxesClassifier<Real>> boxes_classifier_;
-  std::vector<std::uint16_t> slots_;  // by label (model 5(g)): each voxel's slot
-  std::optional<GridView<Real, std::uint16_t>> slot_grid_;
+  std::vector<std::uint8_t> slots_;  // by label (model 5(g)): each voxel's slot
+  std::optional<GridView<Real, std::uint8_t>> slot_grid_;
   std::vector<reference::PointsClassifier<Real>> slot_classifiers_;
   std::optional<PreintegrationTable> preintegration_;
   std::optional<TransferTable> table_;
+  std::vector<TransferTable> slot_tables_;  // by label: each slot's table
   std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis
   std::vector<GridView<Real, float>> gradient_grids_;
   Real gradient_unscale_ = 1;
