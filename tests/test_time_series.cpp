@@ -340,4 +340,30 @@ TEST_CASE("volcast render --time renders one step or all of them, every frame wr
   CHECK(info.output.find("time steps: 3") != std::string::npos);
 }
 
+TEST_CASE("a host's volumes become a series with set_time_series; steps off the grid are refused") {
+  std::vector<std::shared_ptr<const Volume>> steps;
+  for (double v : {50, 100, 200}) steps.push_back(std::make_shared<const Volume>(constant({17, 17, 17}, v)));
+  Scene s = parse_scene(scene_text(R"({"generator": "constant", "dims": [17, 17, 17], "dtype": "uint8", "value": 50})"),
+                        "s.json", "");
+  set_time_series(s, steps, 2);
+  CHECK(s.time == 2);
+  CHECK(s.volume == steps[2]);
+  for (int t : {0, 1}) {
+    set_time(s, t);
+    CHECK(s.volume->data() == steps[std::size_t(t)]->data());  // wrapped, not copied
+    const double a = steps[std::size_t(t)]->value(0, 0, 0) / 255.0 * 0.51;
+    for (const test::Backend& b : test::backends()) {
+      INFO("step ", t, ", backend ", b.name);
+      CHECK(b.render(s).image.pixel(0, 0)[3] == doctest::Approx(1 - std::pow(1 - a, 16.0)).epsilon(b.is_float() ? 2e-5 : 3e-7));
+    }
+  }
+  CHECK_THROWS_WITH_AS(set_time_series(s, {}), doctest::Contains("time series: no time steps given"), InputError);
+  CHECK_THROWS_WITH_AS(set_time_series(s, steps, 3), doctest::Contains("time step 3 is outside the steps 0 to 2"), InputError);
+  steps.push_back(std::make_shared<const Volume>(constant({17, 17, 16}, 1)));
+  CHECK_THROWS_WITH_AS(set_time_series(s, steps), doctest::Contains("time step 3 (17 x 17 x 16 uint8) is not on step 0's grid"),
+                       InputError);
+  steps.back() = std::make_shared<const Volume>(constant({17, 17, 17}, 1, DataType::float32));
+  CHECK_THROWS_WITH_AS(set_time_series(s, steps), doctest::Contains("float32) is not on step 0's grid"), InputError);
+}
+
 }  // TEST_SUITE

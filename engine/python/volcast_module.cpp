@@ -470,6 +470,19 @@ void bind_scene(py::module_& m) {
              if (!s.by_label) return py::none();
              return py::cast(std::const_pointer_cast<Volume>(s.by_label->labels));
            }, "The label volume of a scene classified by label, or None")
+      .def("set_time_series", [](Scene& s, const py::list& steps, int time) {
+             std::vector<std::shared_ptr<const Volume>> volumes;
+             const bool keep = s.volume != nullptr;
+             for (const auto& item : steps) {
+               const py::object step = py::reinterpret_borrow<py::object>(item);
+               const bool array = py::isinstance<py::array>(step) && keep;
+               volumes.push_back(as_volume(step, array ? py::object(from_vec3(s.volume->spacing())) : py::object(py::none()),
+                                           array ? py::object(from_vec3(s.volume->origin())) : py::object(py::none())));
+             }
+             set_time_series(s, std::move(volumes), time);
+           }, py::arg("steps"), py::arg("time") = 0,
+           "Makes the volume a time series of Volumes or (z, y, x) arrays (arrays on the scene volume's spacing and "
+           "origin), all on one grid and type; `time` the step shown. Then scene.time moves between them")
       .def_property_readonly("time_steps", &Scene::time_steps, "The number of time steps (1 without a series)")
       .def_property_readonly("time_step_files", [](const Scene& s) {
              return s.series ? s.series->steps : std::vector<std::string>{s.volume_source};

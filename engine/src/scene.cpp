@@ -504,6 +504,35 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
   scene.by_label = std::move(lt);
 }
 
+void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> steps, int time) {
+  if (steps.empty()) throw InputError("time series: no time steps given");
+  if (time < 0 || std::size_t(time) >= steps.size())
+    throw InputError("time series: time step " + std::to_string(time) + " is outside the steps 0 to " +
+                     std::to_string(steps.size() - 1));
+  auto dims = [](const Dims& d) { return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]); };
+  for (std::size_t t = 0; t < steps.size(); ++t) {
+    if (!steps[t]) throw InputError("time series: time step " + std::to_string(t) + " is null");
+    const Volume& a = *steps[t];
+    const Volume& first = *steps[0];
+    if (a.dims() != first.dims() || a.type() != first.type() || a.spacing() != first.spacing() || a.origin() != first.origin())
+      throw InputError("time series: time step " + std::to_string(t) + " (" + dims(a.dims()) + " " +
+                       std::string(to_string(a.type())) + ") is not on step 0's grid (" + dims(first.dims()) + " " +
+                       std::string(to_string(first.type())) + ", with its spacing and origin); every step of a series "
+                       "has one grid and voxel type");
+  }
+  auto series = std::make_shared<TimeSeries>();
+  for (std::size_t t = 0; t < steps.size(); ++t) series->steps.push_back("host memory (time step " + std::to_string(t) + ")");
+  // (each step wrapped, not copied: its owner kept alive by the series)
+  series->read = [steps](int t, std::vector<std::string>*) {
+    const std::shared_ptr<const Volume>& v = steps[std::size_t(t)];
+    return Volume::wrap(v->type(), v->grid(), v->data(), v);
+  };
+  scene.volume = steps[std::size_t(time)];
+  scene.series = std::move(series);
+  scene.time = time;
+  scene.volume_source = scene.series->steps[std::size_t(time)];
+}
+
 void set_time(Scene& scene, int t, std::vector<std::string>* warnings) {
   const int n = scene.time_steps();
   if (t < 0 || t >= n)

@@ -369,6 +369,23 @@ def test_a_time_series_moves_between_steps(tmp_path):
         one.time = 1
 
 
+def test_a_time_series_of_arrays():
+    steps = [np.full((6, 6, 6), v, dtype=np.float32) for v in (0.2, 0.5, 0.9)]
+    scene = volcast.Scene(steps[0], transfer=[(0, 1, 1, 1, 0), (1, 1, 1, 1, 0.3)],
+                          camera={"width": 4, "height": 4})
+    scene.set_time_series(steps, time=1)
+    assert scene.time_steps == 3 and scene.time == 1
+    renderer = volcast.Renderer("scalar")
+    alphas = []
+    for t in range(3):
+        scene.time = t
+        assert scene.volume.to_numpy()[0, 0, 0] == pytest.approx(steps[t][0, 0, 0])
+        alphas.append(renderer.render(scene)[2, 2, 3])
+    assert alphas[0] < alphas[1] < alphas[2]
+    with pytest.raises(volcast.InputError, match="time step 1 .* is not on step 0's grid"):
+        scene.set_time_series([steps[0], np.zeros((6, 6, 5), dtype=np.float32)])
+
+
 def test_a_label_volume_picks_each_samples_transfer_function():
     # A constant field; labels 1 for x <= 7 and 2 beyond, seen along -x: 8.5 of label 2, then 7.5 of label 1
     field = np.full((17, 17, 17), 100, dtype=np.uint8)

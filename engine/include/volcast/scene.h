@@ -147,6 +147,11 @@ void set_time(Scene& scene, int t, std::vector<std::string>* warnings = nullptr)
 void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels,
                         std::map<std::int64_t, TransferFunction> functions, const std::string& source = "host memory");
 
+// Makes the scene's volume a time series of volumes the host holds (docs/model.md section 13):
+// `steps` on one grid and voxel type (else InputError naming the step), the scene showing step
+// `time`, its volume replaced by that step. The transfer function, camera and settings stay.
+void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> steps, int time = 0);
+
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.
 Scene default_scene();
