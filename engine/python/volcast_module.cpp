@@ -483,6 +483,13 @@ void bind_scene(py::module_& m) {
            }, py::arg("steps"), py::arg("time") = 0,
            "Makes the volume a time series of Volumes or (z, y, x) arrays (arrays on the scene volume's spacing and "
            "origin), all on one grid and type; `time` the step shown. Then scene.time moves between them")
+      .def("add_volume", [](Scene& s, const py::object& volume, const TransferFunction& transfer, const py::object& spacing,
+                            const py::object& origin) { add_volume(s, as_volume(volume, spacing, origin), transfer); },
+           py::arg("volume"), py::arg("transfer"), py::arg("spacing") = py::none(), py::arg("origin") = py::none(),
+           "Adds a volume (a Volume or a (z, y, x) array with its spacing and origin) with its control points "
+           "(TransferFunction.points): several volumes, composited where their boxes overlap (docs/model.md section 14)")
+      .def_property_readonly("volume_count", [](const Scene& s) { return int(s.more_volumes.size() + 1); },
+                             "The volumes in the scene (volume and those add_volume added)")
       .def_property_readonly("time_steps", &Scene::time_steps, "The number of time steps (1 without a series)")
       .def_property_readonly("time_step_files", [](const Scene& s) {
              return s.series ? s.series->steps : std::vector<std::string>{s.volume_source};

@@ -119,6 +119,42 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
   if (total > limit) refuse(scene.lights.empty() ? "ambient" : "lights", "a shaded colour", total);
 }
 
+// Several volumes (model 14): what their shared march does today; InputError naming the key
+void check_volumes(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  auto refuse = [](const std::string& key, const std::string& why) {
+    throw InputError(key + ": " + why + " (several volumes, docs/model.md section 14)");
+  };
+  if (scene.more_volumes.size() + 1 > kMaxVolumes)
+    refuse("volumes", "at most " + std::to_string(kMaxVolumes) + " volumes are supported");
+  if (scene.transfer.kind() != TransferFunction::Kind::points) refuse("volumes[0].transfer", "control points are needed");
+  for (std::size_t i = 0; i < scene.more_volumes.size(); ++i) {
+    const SceneVolume& v = scene.more_volumes[i];
+    const std::string at = "volumes[" + std::to_string(i + 1) + "]";
+    if (!v.volume) refuse(at + ".volume", "the volume is null");
+    if (v.transfer.kind() != TransferFunction::Kind::points || v.transfer.points().empty())
+      refuse(at + ".transfer", "control points are needed");
+    for (int a = 0; a < 3; ++a)
+      if (v.volume->dims()[std::size_t(a)] < 2)
+        refuse(at + ".volume.dims[" + std::to_string(a) + "]", "a volume needs at least 2 voxels on every axis");
+  }
+  if (scene.by_label) refuse("transfer.by_label", "a label volume is not supported");
+  if (scene.series) refuse("volume", "a time series is not supported");
+  if (r.mode != RenderMode::composite) refuse("render.mode", std::string(to_string(r.mode)) + " is not supported; use composite");
+  if (r.classification != Classification::post)
+    refuse("render.classification", std::string(to_string(r.classification)) + " is not supported; use post");
+  if (r.quadrature != Quadrature::midpoint)
+    refuse("render.quadrature", std::string(to_string(r.quadrature)) + " is not supported; use midpoint");
+  if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
+    refuse("render.interpolation", std::string(to_string(r.interpolation)) + " is not supported; use trilinear or nearest");
+  if (scene.shading_enabled()) refuse("render.shading", "shading is not supported yet: remove the lights or set shading false");
+  if (!r.clip_planes.empty()) refuse("render.clip_planes", "clip planes are not supported yet");
+  if (r.crop) refuse("render.crop", "the crop box is not supported yet");
+  if (r.storage != Storage::native) refuse("render.storage", "half storage is not supported; use native");
+  if (r.sampler != Sampler::image) return;
+  refuse("render.sampler", "image is not supported; use buffer");
+}
+
 // Transfer functions by label (model 5(g)): integer labels on the volume's grid, composite
 // samples classified after interpolation
 void check_by_label(const Scene& scene) {
@@ -239,6 +275,7 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
                      " shades with its filter's analytic gradient: use gradients auto or on-the-fly");
   check_classification(scene);
   if (scene.by_label) check_by_label(scene);
+  if (!scene.more_volumes.empty()) check_volumes(scene);
   // Segments per ray: the longest chord is the box diagonal
   const Vec3d extent = v.box_hi() - v.box_lo();
   const double diagonal = std::hypot(extent.x, extent.y, extent.z);
@@ -265,6 +302,18 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
         throw InputError("transfer.by_label." + std::to_string(label) + m.substr(std::string("transfer").size()));
       }
     }
+  // Each further volume as a scene of its own (model 14), named by its entry
+  for (std::size_t i = 0; i < scene.more_volumes.size(); ++i) {
+    Scene one = scene;
+    one.more_volumes.clear();
+    one.volume = scene.more_volumes[i].volume;
+    one.transfer = scene.more_volumes[i].transfer;
+    try {
+      check_value_bounds(one, float_arithmetic);
+    } catch (const InputError& e) {
+      throw InputError("volumes[" + std::to_string(i + 1) + "]: " + e.what());
+    }
+  }
   if (!float_arithmetic) return;
   // Control-point values float holds as they are: not beyond its range, and not so small a
   // device may flush them to 0 (the kernel would classify another transfer function)

@@ -376,11 +376,75 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   const json root = parse_text(text, name);
   const Where top{name, ""};
   require_object(root, top);
-  check_keys(root, top, {"volume", "label_volume", "transfer", "camera", "render", "lights", "ambient", "material"});
+  check_keys(root, top, {"volume", "volumes", "label_volume", "transfer", "camera", "render", "lights", "ambient", "material"});
 
   Scene scene;
   scene.source = name;
   if (given && root.contains("volume")) (top / "volume").fail("is not allowed here: the volume is given by the caller");
+  // Several volumes (model 14): each entry a volume and its control points; the first becomes
+  // `volume` and `transfer`
+  std::optional<Volume> bounds;  // a stand-in spanning every box, for the camera's defaults
+  if (root.contains("volumes")) {
+    const Where vat = top / "volumes";
+    if (given) vat.fail("is not allowed here: the volume is given by the caller");
+    for (const char* key : {"volume", "transfer", "label_volume"})
+      if (root.contains(key))
+        (top / key).fail("is not allowed with 'volumes': each entry of volumes has its own volume and transfer");
+    const json& list = root["volumes"];
+    if (!list.is_array() || list.size() < 2 || list.size() > kMaxVolumes)
+      vat.fail("expected a list of 2 to " + std::to_string(kMaxVolumes) +
+               " entries {\"volume\": {...}, \"transfer\": {...}}, got " + type_name(list));
+    Vec3d lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
+    double finest = 1e300;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const Where eat = vat[i];
+      require_object(list[i], eat);
+      check_keys(list[i], eat, {"volume", "transfer"});
+      if (!list[i].contains("volume")) eat.fail("needs 'volume': a volume section");
+      ParsedVolume pv = parse_volume(list[i]["volume"], eat / "volume", base_dir, &scene.warnings);
+      if (pv.series) (eat / "volume").fail("is one volume; time series are not supported with several volumes");
+      SceneVolume sv;
+      sv.volume = pv.volume;
+      sv.source = pv.source;
+      if (list[i].contains("transfer")) {
+        sv.transfer = parse_transfer(list[i]["transfer"], eat / "transfer", *pv.volume);
+        if (sv.transfer.kind() != TransferFunction::Kind::points)
+          (eat / "transfer").fail("several volumes take control points ('points' or 'preset'); label maps and 2D boxes are "
+                                  "not supported with them");
+      } else {
+        sv.transfer = default_transfer(*pv.volume, &scene.notes.emplace_back());
+        scene.notes.back() = "volumes[" + std::to_string(i) + "]: " + scene.notes.back();
+      }
+      lo = Vec3d(std::min(lo.x, pv.volume->box_lo().x), std::min(lo.y, pv.volume->box_lo().y), std::min(lo.z, pv.volume->box_lo().z));
+      hi = Vec3d(std::max(hi.x, pv.volume->box_hi().x), std::max(hi.y, pv.volume->box_hi().y), std::max(hi.z, pv.volume->box_hi().z));
+      const Vec3d sp = pv.volume->spacing();
+      finest = std::min({finest, sp.x, sp.y, sp.z});
+      if (i == 0) {
+        scene.volume = sv.volume;
+        scene.volume_source = sv.source;
+        scene.transfer = sv.transfer;
+      } else {
+        scene.more_volumes.push_back(std::move(sv));
+      }
+    }
+    Grid g;
+    g.dims = {2, 2, 2};
+    g.origin = lo;
+    g.spacing = Vec3d(std::max(hi.x - lo.x, 1e-12), std::max(hi.y - lo.y, 1e-12), std::max(hi.z - lo.z, 1e-12));
+    const std::uint8_t zeros[8] = {};
+    bounds = Volume::copy(DataType::uint8, g, zeros);
+    const Volume& box = *bounds;
+    scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", box) : default_camera(box);
+    scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", *scene.volume);
+    if (!root.contains("render") || !root["render"].contains("step")) scene.render.step = finest;
+    if (root.contains("lights")) scene.lights = parse_lights(root["lights"], top / "lights");
+    if (root.contains("ambient")) scene.ambient = as_colour(root["ambient"], top / "ambient");
+    if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
+    scene.inputs = recorder.files;
+    if (!root.contains("camera")) scene.defaulted.push_back("camera");
+    if (!root.contains("render") || !root["render"].contains("step")) scene.defaulted.push_back("render.step");
+    return scene;
+  }
   auto in_memory = [](std::shared_ptr<const Volume> volume, const char* source, bool paper) {
     ParsedVolume p;
     p.volume = std::move(volume);
@@ -502,6 +566,16 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
                                            : TransferFunction::from_points({ControlPoint{0.0, Rgba{0, 0, 0, 0}}}, unit);
   lt->functions = std::move(functions);
   scene.by_label = std::move(lt);
+}
+
+void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunction transfer, const std::string& source) {
+  const std::string at = "volumes[" + std::to_string(scene.more_volumes.size() + 1) + "]";
+  if (!volume) throw InputError(at + ".volume: the volume is null");
+  if (scene.more_volumes.size() + 1 >= kMaxVolumes)
+    throw InputError(at + ": a scene holds at most " + std::to_string(kMaxVolumes) + " volumes");
+  if (transfer.kind() != TransferFunction::Kind::points || transfer.points().empty())
+    throw InputError(at + ".transfer: several volumes take control points; label maps and 2D boxes are not supported with them");
+  scene.more_volumes.push_back({std::move(volume), std::move(transfer), source});
 }
 
 void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> steps, int time) {

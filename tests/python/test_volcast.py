@@ -386,6 +386,21 @@ def test_a_time_series_of_arrays():
         scene.set_time_series([steps[0], np.zeros((6, 6, 5), dtype=np.float32)])
 
 
+def test_several_volumes_composite_where_they_overlap():
+    # Two constant blocks overlapping over 4 of their 8 along x, seen along -x
+    camera = volcast.Camera(eye=(40, 4, 4), center=(4, 4, 4), up=(0, 0, 1), projection="orthographic",
+                            view_height=0.01, width=1, height=1)
+    scene = volcast.Scene(np.ones((9, 9, 9), dtype=np.float32), transfer=[(0, 1, 0, 0, 0.1)], camera=camera,
+                          step=0.7, early_termination=1.0)
+    scene.add_volume(np.ones((9, 9, 9), dtype=np.float32), volcast.TransferFunction.points([(0, 0, 0, 1, 0.2)]),
+                     origin=(4, 0, 0))
+    assert scene.volume_count == 2
+    alpha = volcast.Renderer("scalar").render(scene)[0, 0, 3]
+    assert alpha == pytest.approx(1 - 0.8 ** 8 * 0.9 ** 8, rel=1e-5)
+    with pytest.raises(volcast.InputError, match="several volumes take control points"):
+        scene.add_volume(np.ones((4, 4, 4), dtype=np.uint8), volcast.TransferFunction.labels({1: (1, 1, 1, 1)}))
+
+
 def test_a_label_volume_picks_each_samples_transfer_function():
     # A constant field; labels 1 for x <= 7 and 2 beyond, seen along -x: 8.5 of label 2, then 7.5 of label 1
     field = np.full((17, 17, 17), 100, dtype=np.uint8)

@@ -67,6 +67,15 @@ struct TimeSeries {
 // Transfer functions by label (docs/model.md section 5(g); README, "label_volume"): each sample
 // classified by the function of the label volume's nearest voxel. A label not listed takes
 // label 0's function when there is one, else it is transparent.
+// One more volume of a scene of several (docs/model.md section 14): its own grid, box and
+// control-point transfer function, composited with the others where their boxes overlap
+struct SceneVolume {
+  std::shared_ptr<const Volume> volume;
+  TransferFunction transfer;
+  std::string source;  // the generator's name or the file's path
+};
+inline constexpr std::size_t kMaxVolumes = 4;  // volumes a scene may hold ("volumes")
+
 inline constexpr std::size_t kMaxLabelFunctions = 255;  // labels transfer.by_label may list (slots fit a byte)
 
 struct LabelTransfer {
@@ -94,6 +103,9 @@ struct Scene {
   // Transfer functions by label (null: `transfer` for every sample); when set, `transfer` is
   // the function of the labels not listed (label 0's, or transparent)
   std::shared_ptr<const LabelTransfer> by_label;
+  // Several volumes (model section 14): `volume` and `transfer` are the first, these the others
+  // (empty: one volume)
+  std::vector<SceneVolume> more_volumes;
   int time = 0;                                 // the step `volume` holds
 
   int time_steps() const { return series ? int(series->steps.size()) : 1; }
@@ -151,6 +163,13 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels,
 // `steps` on one grid and voxel type (else InputError naming the step), the scene showing step
 // `time`, its volume replaced by that step. The transfer function, camera and settings stay.
 void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> steps, int time = 0);
+
+// Adds a volume to the scene (docs/model.md section 14): its own grid and box, classified by
+// `transfer` (control points), composited with the scene's volume and the others where their
+// boxes overlap. At most kMaxVolumes in all; InputError otherwise or for another kind of
+// transfer function. The camera and step are left as they are.
+void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunction transfer,
+                const std::string& source = "host memory");
 
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.

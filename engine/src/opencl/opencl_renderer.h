@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <tuple>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -38,6 +39,8 @@ class OpenClRenderer final : public Renderer {
   struct Frame;
   struct Buffers;
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
+  // Several volumes (model 14): vc_raycast_volumes over every volume as float32
+  RenderResult render_volumes(const Scene& scene, const ProgressFn& progress);
   Frame prepare(const Scene& scene);
   void preintegration(const Scene& scene, VcRenderParams& params);
   cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg);
@@ -49,6 +52,11 @@ class OpenClRenderer final : public Renderer {
   std::atomic<bool> cancel_{false};
   std::mutex render_mutex_;  // one render at a time: the device volume and tables are shared state
   DeviceVolume volume_;
+  // Several volumes (model 14): their float32 voxels on the device, kept while they stay
+  struct VolumesUpload {
+    std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
+    cl::Buffer voxels;
+  } volumes_;
   struct Preintegration {  // the last pre-integration table and what it was built from
     std::optional<PreintegrationKey> key;
     cl::Buffer buffer;

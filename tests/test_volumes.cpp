@@ -1,0 +1,169 @@
+// Several volumes in one scene (docs/model.md section 14): two overlapping homogeneous boxes
+// have a closed form for any step, on every backend; a scene of several volumes defaults its
+// camera and step over all of them; and every bad "volumes" entry or unsupported setting is an
+// error naming its key.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+
+#include "support/backends.h"
+#include "support/devices.h"
+#include "volcast/error.h"
+#include "volcast/scene.h"
+
+using namespace volcast;
+
+TEST_SUITE("volumes") {
+
+namespace {
+
+// A: [0, 8]^3 red, a = 0.1 per unit 1; B: [4, 12] x [0, 8]^2 blue, a = 0.2 per unit 2; seen
+// along -x through y = z = 4: 4 of B alone, 4 of both, 4 of A alone
+std::string two_boxes(const std::string& render) {
+  return R"({"volumes": [
+      {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1},
+       "transfer": {"points": [[0, 1, 0, 0, 0.1]]}},
+      {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1, "origin": [4, 0, 0]},
+       "transfer": {"points": [[0, 0, 0, 1, 0.2]], "opacity_unit_distance": 2}}],
+    "camera": {"eye": [40, 4, 4], "center": [4, 4, 4], "up": [0, 0, 1], "projection": "orthographic",
+               "view_height": 0.01, "width": 1, "height": 1},
+    "render": {"early_termination": 1.0)" + render + "}}";
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_scene(text, "s.json", "");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST_CASE("two overlapping boxes: optical depths add and colours mix by extinction, exactly for any step") {
+  const double wa = -std::log(0.9), wb = -std::log(0.8) / 2;
+  const double tb = std::pow(0.8, 4.0 / 2), to = std::exp(-(wa + wb) * 4), ta = std::pow(0.9, 4.0);
+  const double red = tb * (1 - to) * wa / (wa + wb) + tb * to * (1 - ta);
+  const double blue = (1 - tb) + tb * (1 - to) * wb / (wa + wb);
+  for (const char* step : {"0.7", "1", "0.25", "3"}) {
+    const Scene s = parse_scene(two_boxes(std::string(R"(, "step": )") + step), "s.json", "");
+    REQUIRE(s.more_volumes.size() == 1);
+    for (const test::Backend& b : test::backends()) {
+      INFO("step ", std::string(step), ", backend ", b.name);
+      const double tol = b.is_float() ? 2e-5 : 3e-7;
+      const Image img = b.render(s).image;
+      CHECK(img.pixel(0, 0)[3] == doctest::Approx(1 - tb * to * ta).epsilon(tol));
+      CHECK(img.pixel(0, 0)[0] == doctest::Approx(red).epsilon(tol));
+      CHECK(img.pixel(0, 0)[2] == doctest::Approx(blue).epsilon(tol));
+      // The depth: where 1 - T first reaches 1/2, a segment's midpoint (model 10)
+      CHECK(std::isfinite(img.depth(0, 0)));
+    }
+  }
+  // An opaque volume over the other: its colour, the mean of the opaque ones where several are
+  const Scene opaque = parse_scene(R"({"volumes": [
+      {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1}, "transfer": {"points": [[0, 1, 0, 0, 1]]}},
+      {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1}, "transfer": {"points": [[0, 0, 0, 1, 1]]}}],
+    "camera": {"eye": [40, 4, 4], "center": [4, 4, 4], "up": [0, 0, 1], "projection": "orthographic",
+               "view_height": 0.01, "width": 1, "height": 1}})",
+                                   "s.json", "");
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    const Image img = b.render(opaque).image;
+    CHECK(img.pixel(0, 0)[0] == doctest::Approx(0.5));
+    CHECK(img.pixel(0, 0)[2] == doctest::Approx(0.5));
+    CHECK(img.pixel(0, 0)[3] == doctest::Approx(1));
+  }
+}
+
+TEST_CASE("one OpenCL renderer keeps the volumes on the device while they stay, and sends them again when one changes") {
+  Scene s = parse_scene(two_boxes(R"(, "step": 0.7)"), "s.json", "");
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    INFO("device ", d.label());
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    auto renderer = make_opencl_renderer(o);
+    const RenderResult first = renderer->render(s);
+    CHECK(first.stats.upload_bytes == 2 * 9 * 9 * 9 * sizeof(float));
+    CHECK(renderer->render(s).stats.upload_bytes == 0);
+    // The second block denser: sent again, and its image is a fresh renderer's
+    Scene denser = s;
+    denser.more_volumes[0].transfer = TransferFunction::from_points({ControlPoint{0, Rgba{0, 0, 1, 0.2}}}, 2);
+    denser.more_volumes[0].volume = std::make_shared<const Volume>(Volume::copy(
+        DataType::float32, s.more_volumes[0].volume->grid(), std::vector<float>(9 * 9 * 9, 1.0f).data()));
+    const RenderResult again = renderer->render(denser);
+    CHECK(again.stats.upload_bytes > 0);
+    CHECK(again.image.rgba() == make_opencl_renderer(o)->render(denser).image.rgba());
+  }
+}
+
+TEST_CASE("a scene of several volumes frames them all and steps by the finest spacing") {
+  const Scene s = parse_scene(R"({"volumes": [
+      {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1, "spacing": [2, 2, 2]}},
+      {"volume": {"generator": "gaussian", "dims": [11, 11, 11], "spacing": [0.5, 0.5, 0.5], "origin": [20, 0, 0]}}]})",
+                              "s.json", "");
+  CHECK(s.render.step == 0.5);
+  CHECK(s.camera.center.x == doctest::Approx((0 + 25) / 2.0));  // the union box [0, 25] on x
+  CHECK(s.notes.size() == 2);                                   // each volume's default ramp, named
+  CHECK(s.notes[1].rfind("volumes[1]: ", 0) == 0);
+  // Renders on every backend alike (a gaussian blob and a block of different grids)
+  Scene small = s;
+  small.camera.width = small.camera.height = 12;
+  const Image oracle = test::backends()[0].render(small).image;
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    const Image img = b.render(small).image;
+    for (std::size_t i = 0; i < img.rgba().size(); ++i) CHECK(img.rgba()[i] == doctest::Approx(oracle.rgba()[i]).epsilon(1e-4).scale(1));
+  }
+}
+
+TEST_CASE("bad volumes entries and unsupported settings are errors naming the key") {
+  const std::string one = R"({"volume": {"generator": "constant", "dims": [4, 4, 4]}})";
+  struct Case {
+    std::string text, expected;
+  };
+  const Case cases[] = {
+      {R"({"volumes": [)" + one + "]}", "s.json: volumes: expected a list of 2 to 4 entries"},
+      {R"({"volumes": [)" + one + "," + one + "," + one + "," + one + "," + one + "]}", "s.json: volumes: expected a list of 2 to 4"},
+      {R"({"volumes": 3})", "s.json: volumes: expected a list of 2 to 4 entries"},
+      {R"({"volumes": [)" + one + R"(, {"transfer": {"points": [[0, 1, 1, 1, 1]]}}]})", "s.json: volumes[1]: needs 'volume'"},
+      {R"({"volumes": [)" + one + R"(, {"volume": {"generator": "constant"}, "camera": {}}]})",
+       "s.json: volumes[1].camera: unknown key 'camera'"},
+      {R"({"volumes": [)" + one + R"(, {"volume": {"generator": "constant", "dtype": "uint8"}, "transfer": {"labels": {"1": [1, 1, 1, 1]}}}]})",
+       "s.json: volumes[1].transfer: several volumes take control points"},
+      {R"({"volume": {"generator": "paper"}, "volumes": [)" + one + "," + one + "]}",
+       "s.json: volume: is not allowed with 'volumes'"},
+      {R"({"transfer": {"points": [[0, 1, 1, 1, 1]]}, "volumes": [)" + one + "," + one + "]}",
+       "s.json: transfer: is not allowed with 'volumes'"},
+      {R"({"volumes": [)" + one + R"(, {"volume": {"generator": "constant", "dims": [4, 4, 0]}}]})",
+       "s.json: volumes[1].volume.dims[2]"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.text);
+    const std::string e = error_of(c.text);
+    CHECK_MESSAGE(e.find(c.expected) != std::string::npos, e);
+  }
+  const Scene s = parse_scene(two_boxes(""), "s.json", "");
+  struct Refused {
+    void (*change)(Scene&);
+    const char* expected;
+  };
+  const Refused refused[] = {
+      {[](Scene& x) { x.render.mode = RenderMode::mip; }, "render.mode: mip is not supported; use composite"},
+      {[](Scene& x) { x.lights = {Light{}}; }, "render.shading: shading is not supported yet"},
+      {[](Scene& x) { x.render.clip_planes = {ClipPlane{{4, 4, 4}, {1, 0, 0}}}; }, "render.clip_planes: clip planes are not supported yet"},
+      {[](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, "render.interpolation: catmull-rom is not supported"},
+      {[](Scene& x) { x.render.quadrature = Quadrature::jittered; }, "render.quadrature: jittered is not supported"},
+      {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre is not supported"},
+  };
+  for (const test::Backend& b : test::backends())
+    for (const Refused& r : refused) {
+      INFO("backend ", b.name, ": ", r.expected);
+      Scene x = s;
+      r.change(x);
+      CHECK_THROWS_WITH_AS(b.render(x), doctest::Contains(r.expected), InputError);
+    }
+}
+
+}  // TEST_SUITE
