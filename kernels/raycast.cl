@@ -1604,22 +1604,21 @@ static float8 vol_sample_nearest8(const vc_grid* g, float8 qx, float8 qy, float8
   return VC_GATHER8(g->data, convert_uint8(cx) + convert_uint8(cy) * (uint)g->nx + convert_uint8(cz) * (uint)g->nxy);
 }
 
-/* vol_label_row_on_chord (short axes), lane by lane */
-static int8 vol_label_row8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  const uint last = (uint)g->last_voxel;
-  const uint8 i = min(convert_uint8(qx + 0.5f) + convert_uint8(qy + 0.5f) * (uint)g->nx +
-                          convert_uint8(qz + 0.5f) * (uint)g->nxy,
-                      last);
-  return convert_int8(VC_GATHER8(g->data, i)) - g->label_min;
+/* The nearest voxel's index of 8 samples on their chords, as vol_label_row_on_chord with short
+ * axes: q + 0.5 > 0 there, the index bounded by the last voxel */
+static uint8 vol_nearest_index8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  return min(convert_uint8(qx + 0.5f) + convert_uint8(qy + 0.5f) * (uint)g->nx + convert_uint8(qz + 0.5f) * (uint)g->nxy,
+             (uint)g->last_voxel);
 }
 
-/* By label (model 5(g)): the slots of the nearest voxels of 8 samples on their chords (as
- * vol_label_row8: q + 0.5 > 0 there, the index bounded by the last voxel) */
+/* The label-table rows of 8 samples (vol_label_row_on_chord, lane by lane) */
+static int8 vol_label_row8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  return convert_int8(VC_GATHER8(g->data, vol_nearest_index8(g, qx, qy, qz))) - g->label_min;
+}
+
+/* By label (model 5(g)): the slots of the nearest voxels of 8 samples on their chords */
 static int8 vol_label_slot8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  const uint last = (uint)g->last_voxel;
-  const uint8 i = min(convert_uint8(qx + 0.5f) + convert_uint8(qy + 0.5f) * (uint)g->nx +
-                          convert_uint8(qz + 0.5f) * (uint)g->nxy,
-                      last);
+  const uint8 i = vol_nearest_index8(g, qx, qy, qz);
   __global const uchar* s = g->label_slots;
   return (int8)(s[i.s0], s[i.s1], s[i.s2], s[i.s3], s[i.s4], s[i.s5], s[i.s6], s[i.s7]);
 }

@@ -251,6 +251,27 @@ double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, con
   return seconds;
 }
 
+// Reads back the rows rendered (the others stay 0 in the image) and their sample counts
+RenderResult OpenClRenderer::read_back(const Scene& scene, const cl::Buffer& image, const cl::Buffer& depth,
+                                       const cl::Buffer& counts) {
+  const int width = scene.camera.width, height = scene.camera.height;
+  const int row_begin = std::clamp(rows_.first, 0, height), row_end = std::clamp(rows_.second, row_begin, height);
+  RenderResult result;
+  result.image = Image(width, height);
+  const std::size_t first = std::size_t(row_begin) * std::size_t(width);
+  const std::size_t count = std::size_t(row_end - row_begin) * std::size_t(width);
+  std::vector<cl_uint> samples(count);
+  if (count > 0) {
+    cl::CommandQueue& queue = device_->queue;
+    queue.enqueueReadBuffer(image, CL_TRUE, first * 4 * sizeof(float), count * 4 * sizeof(float),
+                            result.image.rgba().data() + first * 4);
+    queue.enqueueReadBuffer(depth, CL_TRUE, first * sizeof(float), count * sizeof(float), result.image.depth().data() + first);
+    queue.enqueueReadBuffer(counts, CL_TRUE, first * sizeof(cl_uint), count * sizeof(cl_uint), samples.data());
+  }
+  for (cl_uint c : samples) result.stats.samples += c;
+  return result;
+}
+
 RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
@@ -327,21 +348,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     kernel.setArg(arg++, *b);
   const double kernel_seconds = dispatch(kernel, arg, 1, scene, progress);
 
-  const int width = scene.camera.width, height = scene.camera.height;
-  const int row_begin = std::clamp(rows_.first, 0, height), row_end = std::clamp(rows_.second, row_begin, height);
-  RenderResult result;
-  result.image = Image(width, height);
-  const std::size_t first = std::size_t(row_begin) * std::size_t(width);
-  const std::size_t count = std::size_t(row_end - row_begin) * std::size_t(width);
-  std::vector<cl_uint> sample_counts(count);
-  if (count > 0) {
-    cl::CommandQueue& queue = device_->queue;
-    queue.enqueueReadBuffer(image, CL_TRUE, first * 4 * sizeof(float), count * 4 * sizeof(float),
-                            result.image.rgba().data() + first * 4);
-    queue.enqueueReadBuffer(depth, CL_TRUE, first * sizeof(float), count * sizeof(float), result.image.depth().data() + first);
-    queue.enqueueReadBuffer(counts, CL_TRUE, first * sizeof(cl_uint), count * sizeof(cl_uint), sample_counts.data());
-  }
-  for (cl_uint c : sample_counts) result.stats.samples += c;
+  RenderResult result = read_back(scene, image, depth, counts);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = built.build_seconds;
@@ -363,23 +370,7 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
   cl::Kernel kernel = bind(scene, f, b, tile_arg);
   const double kernel_seconds = dispatch(kernel, tile_arg, f.packets ? VC_LANES : 1, scene, progress);
 
-  // Read back the rows rendered (the others stay 0 in the image)
-  const int width = scene.camera.width, height = scene.camera.height;
-  const int row_begin = std::clamp(rows_.first, 0, height), row_end = std::clamp(rows_.second, row_begin, height);
-  RenderResult result;
-  result.image = Image(width, height);
-  const std::size_t first = std::size_t(row_begin) * std::size_t(width);
-  const std::size_t count = std::size_t(row_end - row_begin) * std::size_t(width);
-  std::vector<cl_uint> counts(count);
-  if (count > 0) {
-    cl::CommandQueue& queue = device_->queue;
-    queue.enqueueReadBuffer(b.image, CL_TRUE, first * 4 * sizeof(float), count * 4 * sizeof(float),
-                            result.image.rgba().data() + first * 4);
-    queue.enqueueReadBuffer(b.depth, CL_TRUE, first * sizeof(float), count * sizeof(float),
-                            result.image.depth().data() + first);
-    queue.enqueueReadBuffer(b.counts, CL_TRUE, first * sizeof(cl_uint), count * sizeof(cl_uint), counts.data());
-  }
-  for (cl_uint c : counts) result.stats.samples += c;
+  RenderResult result = read_back(scene, b.image, b.depth, b.counts);
 
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;

@@ -41,6 +41,7 @@ class OpenClRenderer final : public Renderer {
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
   // Several volumes (model 14): vc_raycast_volumes over every volume as float32
   RenderResult render_volumes(const Scene& scene, const ProgressFn& progress);
+  RenderResult read_back(const Scene& scene, const cl::Buffer& image, const cl::Buffer& depth, const cl::Buffer& counts);
   Frame prepare(const Scene& scene);
   void preintegration(const Scene& scene, VcRenderParams& params);
   cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg);
