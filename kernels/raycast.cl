@@ -1415,40 +1415,62 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
   vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }
 
+#if !VC_IMAGE  /* (built for buffers only: the host builds it with its own options) */
 /* ---- Several volumes (model section 14): one ray over up to four boxes ----
  *
  * Each volume's voxels as float32 in one buffer; per volume v, vint[8 v ..]: nx, ny, nz, its
  * first voxel (low and high 32 bits), its first control point and their count, 0; vflt[16 v ..]:
- * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, 0, 0, 0, box-centred
+ * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
+ * threshold, 0, 0, box-centred
  * as every position here. The union of the chords is cut at every box face; in each interval
  * the volumes whose chords cover it contribute to every sample: their optical depths add and
- * their colours mix by extinction. Composite, post-classification, midpoint, unshaded. */
-static float4 vol_volume_sample(__global const float* voxels, __global const int* vi, __global const float* vf,
-                                __global const float* tf_values, __global const float4* tf_colors, float3 pos,
-                                int nearest) {
+ * their colours mix by extinction, each volume's colour shaded by its own gradient. Composite,
+ * post-classification, midpoint, no shadow rays. */
+/* Volume v's value at voxel coordinate q (clamped to its grid), nearest or trilinear */
+static float vol_volume_value(__global const float* voxels, __global const int* vi, float3 q_in, int nearest) {
   const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
-  const float3 q = clamp((pos - vload3(0, vf)) * vload3(1, vf), (float3)(0.0f), q_max);
+  const float3 q = clamp(q_in, (float3)(0.0f), q_max);
   const ulong nx = (ulong)vi[0], nxy = nx * (ulong)vi[1];
   __global const float* d = voxels + ((ulong)(uint)vi[3] | ((ulong)(uint)vi[4] << 32));
-  float x;
   if (nearest) {
     const float3 c = fmin(q + 0.5f, q_max);
-    x = d[(ulong)c.x + (ulong)c.y * nx + (ulong)c.z * nxy];
-  } else {
-    const float3 i0 = fmin(floor(q), fmax(q_max - 1.0f, (float3)(0.0f)));
-    const float3 f = q - i0;
-    const ulong i = (ulong)i0.x + (ulong)i0.y * nx + (ulong)i0.z * nxy;
-    const ulong dx = q_max.x > 0.0f ? 1 : 0, dy = q_max.y > 0.0f ? nx : 0, dz = q_max.z > 0.0f ? nxy : 0;
-    const float c00 = mix(d[i], d[i + dx], f.x), c10 = mix(d[i + dy], d[i + dy + dx], f.x);
-    const float c01 = mix(d[i + dz], d[i + dz + dx], f.x), c11 = mix(d[i + dz + dy], d[i + dz + dy + dx], f.x);
-    x = mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+    return d[(ulong)c.x + (ulong)c.y * nx + (ulong)c.z * nxy];
   }
-  return vol_classify_points_in(tf_values + vi[5], tf_colors + vi[5], vi[6], x);
+  const float3 i0 = fmin(floor(q), fmax(q_max - 1.0f, (float3)(0.0f)));
+  const float3 f = q - i0;
+  const ulong i = (ulong)i0.x + (ulong)i0.y * nx + (ulong)i0.z * nxy;
+  const ulong dx = q_max.x > 0.0f ? 1 : 0, dy = q_max.y > 0.0f ? nx : 0, dz = q_max.z > 0.0f ? nxy : 0;
+  const float c00 = mix(d[i], d[i + dx], f.x), c10 = mix(d[i + dy], d[i + dy + dx], f.x);
+  const float c01 = mix(d[i + dz], d[i + dz + dx], f.x), c11 = mix(d[i + dz + dy], d[i + dz + dy + dx], f.x);
+  return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
+}
+
+/* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by
+ * its own gradient, central differences of its trilinear field one voxel apart, faded by its
+ * own threshold (model 7) */
+static float4 vol_volume_sample(const vc_grid* g, __global const float* voxels, __global const int* vi,
+                                __global const float* vf, __global const float* tf_values,
+                                __global const float4* tf_colors, float3 pos, float3 V, int nearest) {
+  const float3 q = (pos - vload3(0, vf)) * vload3(1, vf);
+  float4 rgba = vol_classify_points_in(tf_values + vi[5], tf_colors + vi[5], vi[6], vol_volume_value(voxels, vi, q, nearest));
+  if (!VC_HAS_SHADING(g->p) || !(rgba.w > 0.0f)) return rgba;
+  const float3 grad = (float3)(vol_volume_value(voxels, vi, q + (float3)(1.0f, 0.0f, 0.0f), 0) -
+                                   vol_volume_value(voxels, vi, q - (float3)(1.0f, 0.0f, 0.0f), 0),
+                               vol_volume_value(voxels, vi, q + (float3)(0.0f, 1.0f, 0.0f), 0) -
+                                   vol_volume_value(voxels, vi, q - (float3)(0.0f, 1.0f, 0.0f), 0),
+                               vol_volume_value(voxels, vi, q + (float3)(0.0f, 0.0f, 1.0f), 0) -
+                                   vol_volume_value(voxels, vi, q - (float3)(0.0f, 0.0f, 1.0f), 0)) *
+                      0.5f * vload3(1, vf);
+  const float w = fmin(1.0f, length(grad) / vf[13]);
+  if (!(w > 0.0f)) return rgba;
+  rgba.xyz = mix(rgba.xyz, vol_local_illumination(g VC_IMG, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
+  return rgba;
 }
 
 __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __global const int* vint,
                                  __global const float* vflt, __global const float* tf_values,
-                                 __global const float4* tf_colors, int volume_count, __global float4* image,
+                                 __global const float4* tf_colors, __global const float4* lights, int volume_count,
+                                 __global float4* image,
                                  __global float* depth_image, __global uint* sample_counts,
                                  __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
                                  int tile_y0, int tile_w, int tile_h) {
@@ -1460,6 +1482,7 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
   vol_camera_ray(p, px, py, &origin, &dir, &t_a);
   vc_grid g;
   g.p = p;
+  g.lights = lights;
   g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->march.background) : (float3)(0.0f);
   vc_march m = vol_march_start();
   const float t_host =
@@ -1506,7 +1529,7 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
       int opaque = 0;
       for (int v = 0; v < volume_count; ++v) {
         if (!((active >> v) & 1)) continue;
-        const float4 rgba = vol_volume_sample(voxels, vint + 8 * v, vflt + 16 * v, tf_values, tf_colors, pos, nearest);
+        const float4 rgba = vol_volume_sample(&g, voxels, vint + 8 * v, vflt + 16 * v, tf_values, tf_colors, pos, -dir, nearest);
         if (rgba.w >= 1.0f) {
           ++opaque;
           c_opaque += rgba.xyz;
@@ -1533,6 +1556,7 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
   }
   vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }
+#endif
 
 #if defined(VC_PACKETS) && VC_PACKETS
 /* ---- Packets: 8 composite rays per work-item, marched in float8 lanes (CPU devices) ----

@@ -283,7 +283,7 @@ TEST_CASE("bad series are errors naming the key path; a step on another grid lea
   CHECK_THROWS_WITH_AS(set_time(raw, 1), doctest::Contains("500"), InputError);
   CHECK(raw.time == 0);
   // A pattern's step names its number and file
-  for (int n = 0; n < 2; ++n) write_volume(constant({8, 8, 8 - 4 * n}, 5), dir.file("p" + std::to_string(n) + ".nrrd"));
+  for (int n = 0; n < 2; ++n) write_volume(constant({8, 8, std::uint64_t(8 - 4 * n)}, 5), dir.file("p" + std::to_string(n) + ".nrrd"));
   Scene pattern = parse_scene(R"({"volume": {"files": "p%d.nrrd"}})", "s.json", dir.path());
   CHECK_THROWS_WITH_AS(set_time(pattern, 1), doctest::Contains("has dims 8 x 8 x 4"), InputError);
 }

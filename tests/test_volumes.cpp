@@ -118,6 +118,36 @@ TEST_CASE("a scene of several volumes frames them all and steps by the finest sp
   }
 }
 
+TEST_CASE("shaded, each volume takes its own gradient: beside a transparent one, a volume looks as it does alone") {
+  // The Marschner-Lobb signal lit by a point and a directional light, alone (gradients on the
+  // fly, no table: what several volumes use) and inside the box of a transparent second volume
+  // (which cuts no chord inside the first, so the samples fall where they fall alone)
+  const std::string ml = R"({"generator": "marschner-lobb", "dims": [33, 33, 33]})";
+  const std::string tf = R"({"points": [[0, 0, 0, 0, 0], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.6]], "opacity_unit_distance": 4})";
+  const std::string rest = R"("lights": [{"type": "point", "position": [60, 50, 40], "intensity": [800, 800, 800]},
+                                         {"type": "directional", "direction": [-1, -0.5, -0.7]}],
+    "camera": {"width": 24, "height": 20}, "render": {"step": 0.6, "gradients": "on-the-fly", "transfer_table": 0}})";
+  const Scene alone = parse_scene(R"({"volume": )" + ml + R"(, "transfer": )" + tf + ", " + rest, "s.json", "");
+  Scene both = parse_scene(R"({"volumes": [{"volume": )" + ml + R"(, "transfer": )" + tf +
+                               R"(}, {"volume": {"generator": "gaussian", "dims": [9, 9, 9], "spacing": [5.25, 5.25, 5.25], "origin": [-5, -5, -5]},
+                                      "transfer": {"points": [[0, 1, 1, 1, 0]]}}], )" + rest,
+                           "s.json", "");
+  both.camera = alone.camera;  // (the default camera frames the union)
+  const Image truth = test::backends()[0].render(alone).image;
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    const Image img = b.render(both).image;
+    double worst = 0;
+    for (std::size_t i = 0; i < img.rgba().size(); ++i) worst = std::max(worst, double(std::abs(img.rgba()[i] - truth.rgba()[i])));
+    CHECK(worst < (b.is_float() ? 5e-5 : 1e-6));
+  }
+  // Shadow rays are not there yet
+  Scene shadows = both;
+  shadows.render.shadows = true;
+  for (const test::Backend& b : test::backends())
+    CHECK_THROWS_WITH_AS(b.render(shadows), doctest::Contains("render.shadows: shadow rays are not supported yet"), InputError);
+}
+
 TEST_CASE("bad volumes entries and unsupported settings are errors naming the key") {
   const std::string one = R"({"volume": {"generator": "constant", "dims": [4, 4, 4]}})";
   struct Case {
@@ -151,7 +181,7 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
   };
   const Refused refused[] = {
       {[](Scene& x) { x.render.mode = RenderMode::mip; }, "render.mode: mip is not supported; use composite"},
-      {[](Scene& x) { x.lights = {Light{}}; }, "render.shading: shading is not supported yet"},
+      {[](Scene& x) { x.render.ambient_occlusion = AmbientOcclusion{}; x.lights = {Light{}}; }, "render.ambient_occlusion: is not supported yet"},
       {[](Scene& x) { x.render.clip_planes = {ClipPlane{{4, 4, 4}, {1, 0, 0}}}; }, "render.clip_planes: clip planes are not supported yet"},
       {[](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, "render.interpolation: catmull-rom is not supported"},
       {[](Scene& x) { x.render.quadrature = Quadrature::jittered; }, "render.quadrature: jittered is not supported"},

@@ -359,10 +359,12 @@ void HostLayer::validate(int width, int height, const std::string& where) const 
   }
 }
 
-double Scene::gradient_threshold() const {
-  if (render.gradient_threshold) return *render.gradient_threshold;
-  const auto [lo, hi] = remembered_range(*volume);
-  const Vec3d sp = volume->spacing();
+double Scene::gradient_threshold() const { return volume_gradient_threshold(*this, *volume); }
+
+double volume_gradient_threshold(const Scene& scene, const Volume& volume) {
+  if (scene.render.gradient_threshold) return *scene.render.gradient_threshold;
+  const auto [lo, hi] = remembered_range(volume);
+  const Vec3d sp = volume.spacing();
   const double range = hi - lo;
   return range > 0 ? 0.01 * range / std::min({sp.x, sp.y, sp.z}) : 1.0;
 }

@@ -170,6 +170,9 @@ void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> st
 // transfer function. The camera and step are left as they are.
 void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunction transfer,
                 const std::string& source = "host memory");
+// render.gradient_threshold, or 0.01 (max - min) / min(spacing) of `volume` (1 if constant):
+// Scene::gradient_threshold of one of several volumes (model 14)
+double volume_gradient_threshold(const Scene& scene, const Volume& volume);
 
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.

@@ -298,6 +298,17 @@ std::vector<Case> cases() {
                  "transfer": {"points": [[0, 0, 0, 0, 0], [0.3, 1, 0.2, 0.1, 0.1], [1, 1, 0.8, 0.2, 0.6]]}}])",
              R"("width": 32, "height": 28)", R"("step": 0.6)"),
        kSmooth},
+      {"volumes/marschner-lobb41+gaussian/perspective/shaded/30x30",
+       scene(R"("volumes": [
+                {"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+                 "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.6]], "opacity_unit_distance": 4}},
+                {"volume": {"generator": "gaussian", "dims": [21, 21, 21], "spacing": [1.5, 1.5, 1.5], "origin": [15, 8, 10]},
+                 "transfer": {"points": [[0, 0, 0, 0, 0], [0.4, 0.2, 0.5, 1, 0.05], [1, 0.2, 0.5, 1, 0.3]]}}],
+                "lights": [{"type": "point", "position": [80, 60, 50], "intensity": [4000, 4000, 4000]},
+                           {"type": "directional", "direction": [-1, -0.5, -0.7]}],
+                "material": {"model": "blinn-phong", "shininess": 20})",
+             R"("width": 30, "height": 30)", R"("step": 0.7)"),
+       kSmooth},
       {"volumes/three-constant-boxes/orthographic/nearest/background/17x13",
        scene(R"("volumes": [
                 {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1}, "transfer": {"points": [[0, 1, 0, 0, 0.1]]}},

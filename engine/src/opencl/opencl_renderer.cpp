@@ -85,13 +85,18 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
     // The transparent ends of the table as the kernel reads it: with m the first visible
     // node and M the last, a coordinate q < m - 1 blends nodes below m and q >= M + 1 nodes
     // above M (or, clamped to N - 1, node N - 1 at weight 1), all alpha 0
+    // (by label: the node coordinates some slot's table has visible)
+    std::vector<const TransferTable*> tables{&*f.table};
+    if (!f.slot_tables.empty()) {
+      tables.clear();
+      for (const TransferTable& t : f.slot_tables) tables.push_back(&t);
+    }
     int first = -1, last = -1;
-    for (const TransferTable& t : f.slot_tables.empty() ? std::vector<TransferTable>{*f.table} : f.slot_tables) {
-      // (by label: the node coordinates some slot's table has visible)
-      const auto [lo, hi] = t.visible_nodes();
-      if (lo < 0) continue;
-      first = first < 0 ? lo : std::min(first, lo);
-      last = std::max(last, hi);
+    for (const TransferTable* t : tables) {
+      const auto [visible_lo, visible_hi] = t->visible_nodes();
+      if (visible_lo < 0) continue;
+      first = first < 0 ? visible_lo : std::min(first, visible_lo);
+      last = std::max(last, visible_hi);
     }
     params.table.visible_lo = first < 0 ? 0.0f : vc_f32(first - 1);
     params.table.visible_hi = first < 0 ? 0.0f : vc_f32(last + 1);
@@ -309,7 +314,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     vint.push_back(0);
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
-                     1 / tf.opacity_unit_distance(), 0.0, 0.0, 0.0})
+                     1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), 0.0, 0.0})
       vflt.push_back(float(x));
     for (const ControlPoint& cp : tf.points()) {
       values.push_back(float(cp.value));
@@ -341,7 +346,8 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
       counts(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
   cl::Kernel kernel(built.program, "vc_raycast_volumes");
   int arg = 0;
-  for (const cl::Buffer* b : {&params_buffer, &voxel_buffer, &vint_buffer, &vflt_buffer, &values_buffer, &colors_buffer})
+  const cl::Buffer lights = input_buffer(ctx, light_table(scene));
+  for (const cl::Buffer* b : {&params_buffer, &voxel_buffer, &vint_buffer, &vflt_buffer, &values_buffer, &colors_buffer, &lights})
     kernel.setArg(arg++, *b);
   kernel.setArg(arg++, cl_int(scene.more_volumes.size() + 1));
   for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{&image, &depth, &counts, &host_depth, &host_rgba})

@@ -64,7 +64,8 @@ class ScalarJob {
     extras_.reserve(scene.more_volumes.size());
     for (const SceneVolume& sv : scene.more_volumes) {
       Extra e{as_floats(*sv.volume), {}, Vec3<Real>(sv.volume->box_lo() - centre_), Vec3<Real>(sv.volume->box_hi() - centre_),
-              reference::PointsClassifier<Real>(sv.transfer), Real(sv.transfer.opacity_unit_distance())};
+              reference::PointsClassifier<Real>(sv.transfer), Real(sv.transfer.opacity_unit_distance()),
+              Real(volume_gradient_threshold(scene, *sv.volume))};
       extras_.push_back(std::move(e));
       extras_.back().grid.emplace(extras_.back().data.data(), shifted(sv.volume->grid(), centre_));
     }
@@ -215,8 +216,20 @@ class ScalarJob {
         Vec3<Real> c(0, 0, 0), c_opaque(0, 0, 0);
         int opaque = 0;
         for (std::size_t i : active) {
-          const reference::Sample<Real> s = i == 0 ? classify(p) : extra_sample(extras_[i - 1], p);
+          reference::Sample<Real> s = i == 0 ? classify(p) : extra_sample(extras_[i - 1], p);
           const Real unit = i == 0 ? unit_ : extras_[i - 1].unit;
+          // Shaded by its own gradient (model 14): central differences on the fly, its own fade
+          if (shading_ && s.opacity > 0) {
+            const Vec3<Real> g = i == 0 ? reference::gradient(grid_, p) : reference::gradient(*extras_[i - 1].grid, p);
+            const Real w = std::min(Real(1), length(g) / (i == 0 ? gradient_threshold_ : extras_[i - 1].gradient_threshold));
+            if (w > 0) {
+              const Vec3<Real> V = -ray.direction;
+              auto unshadowed = [](std::size_t, const Vec3<Real>&, Real) { return Real(1); };
+              const Vec3<Real> lit =
+                  reference::local_illumination(s.color, p, reference::facing_normal(g, V), V, lighting_, unshadowed);
+              s.color = (1 - w) * s.color + w * lit;
+            }
+          }
           if (s.opacity >= 1) {
             ++opaque;
             c_opaque = c_opaque + s.color;
@@ -242,6 +255,7 @@ class ScalarJob {
     Vec3<Real> lo, hi;
     reference::PointsClassifier<Real> classify;
     Real unit;
+    Real gradient_threshold;  // its own, as Scene::gradient_threshold of it
   };
 
   reference::Sample<Real> extra_sample(const Extra& e, const Vec3<Real>& p) const {
