@@ -13,4 +13,14 @@ inline std::string num(double v) {
   return buffer;
 }
 
+// "(x, y, z)" and "nx x ny x nz" in messages
+template <class V>
+std::string vec_text(const V& v) {
+  return "(" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + ")";
+}
+template <class D>
+std::string dims_text(const D& d) {
+  return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]);
+}
+
 }  // namespace volcast

@@ -534,14 +534,12 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
   if (!is_integer(l.type()))
     throw InputError("label_volume: expected integer labels (uint8, uint16, int16), got " + std::string(to_string(l.type())) +
                      " voxels");
-  auto vec = [](const Vec3d& a) { return "(" + num(a.x) + ", " + num(a.y) + ", " + num(a.z) + ")"; };
-  auto dims = [](const Dims& d) { return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]); };
   const std::string grid = "; the labels lie on the volume's grid";
-  if (l.dims() != iv.dims()) throw InputError("label_volume: has dims " + dims(l.dims()) + ", the volume " + dims(iv.dims()) + grid);
+  if (l.dims() != iv.dims()) throw InputError("label_volume: has dims " + dims_text(l.dims()) + ", the volume " + dims_text(iv.dims()) + grid);
   if (l.spacing() != iv.spacing())
-    throw InputError("label_volume: has spacing " + vec(l.spacing()) + ", the volume " + vec(iv.spacing()) + grid);
+    throw InputError("label_volume: has spacing " + vec_text(l.spacing()) + ", the volume " + vec_text(iv.spacing()) + grid);
   if (l.origin() != iv.origin())
-    throw InputError("label_volume: has origin " + vec(l.origin()) + ", the volume " + vec(iv.origin()) + grid);
+    throw InputError("label_volume: has origin " + vec_text(l.origin()) + ", the volume " + vec_text(iv.origin()) + grid);
   if (functions.empty()) throw InputError("transfer.by_label: no label has a transfer function");
   if (functions.size() > kMaxLabelFunctions)
     throw InputError("transfer.by_label: has " + std::to_string(functions.size()) + " labels; at most " +
@@ -585,14 +583,13 @@ void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> st
   if (time < 0 || std::size_t(time) >= steps.size())
     throw InputError("time series: time step " + std::to_string(time) + " is outside the steps 0 to " +
                      std::to_string(steps.size() - 1));
-  auto dims = [](const Dims& d) { return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]); };
   for (std::size_t t = 0; t < steps.size(); ++t) {
     if (!steps[t]) throw InputError("time series: time step " + std::to_string(t) + " is null");
     const Volume& a = *steps[t];
     const Volume& first = *steps[0];
     if (a.dims() != first.dims() || a.type() != first.type() || a.spacing() != first.spacing() || a.origin() != first.origin())
-      throw InputError("time series: time step " + std::to_string(t) + " (" + dims(a.dims()) + " " +
-                       std::string(to_string(a.type())) + ") is not on step 0's grid (" + dims(first.dims()) + " " +
+      throw InputError("time series: time step " + std::to_string(t) + " (" + dims_text(a.dims()) + " " +
+                       std::string(to_string(a.type())) + ") is not on step 0's grid (" + dims_text(first.dims()) + " " +
                        std::string(to_string(first.type())) + ", with its spacing and origin); every step of a series "
                        "has one grid and voxel type");
   }
@@ -623,16 +620,14 @@ void set_time(Scene& scene, int t, std::vector<std::string>* warnings) {
     auto one = [](double x, double y) { return std::abs(x - y) <= 1e-6 * std::max({1.0, std::abs(x), std::abs(y)}); };
     return one(a.x, b.x) && one(a.y, b.y) && one(a.z, b.z);
   };
-  auto dims = [](const Dims& d) { return std::to_string(d[0]) + " x " + std::to_string(d[1]) + " x " + std::to_string(d[2]); };
-  auto vec = [](const Vec3d& a) { return "(" + num(a.x) + ", " + num(a.y) + ", " + num(a.z) + ")"; };
   std::string differs;
-  if (next->dims() != now.dims()) differs = "dims " + dims(next->dims()) + ", the series' are " + dims(now.dims());
+  if (next->dims() != now.dims()) differs = "dims " + dims_text(next->dims()) + ", the series' are " + dims_text(now.dims());
   else if (next->type() != now.type())
     differs = "voxel type " + std::string(to_string(next->type())) + ", the series' is " + std::string(to_string(now.type()));
   else if (!close(next->spacing(), now.spacing()))
-    differs = "spacing " + vec(next->spacing()) + ", the series' is " + vec(now.spacing());
+    differs = "spacing " + vec_text(next->spacing()) + ", the series' is " + vec_text(now.spacing());
   else if (!close(next->origin(), now.origin()))
-    differs = "origin " + vec(next->origin()) + ", the series' is " + vec(now.origin());
+    differs = "origin " + vec_text(next->origin()) + ", the series' is " + vec_text(now.origin());
   if (!differs.empty())
     throw InputError(scene.source + ": volume: time step " + std::to_string(t) + " ('" + scene.series->steps[std::size_t(t)] +
                      "') has " + differs + " (time step " + std::to_string(scene.time) +

@@ -140,7 +140,7 @@ std::vector<std::string> step_paths(const json& v, const char* key, const Where&
   return paths;
 }
 
-// "a NRRD file", "raw data", ... for messages about a series of mixed formats
+// "nrrd", "raw data", ... for messages about a series of mixed formats
 std::string format_name(const std::string& format) { return format.empty() ? "raw data" : format; }
 
 }  // namespace
