@@ -31,6 +31,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from picture_common import load_sized, srgb  # noqa: E402
+
 GREY = [0.75, 0.75, 0.78]
 CREAM = [1.0, 0.93, 0.75]
 RED = [1.0, 0.25, 0.2]
@@ -73,11 +76,6 @@ def write_scenes(build):
     return paths
 
 
-def srgb(rgb):
-    c = np.clip(rgb, 0, 1)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
-
-
 def picture(volcast, paths, out):
     paths = paths[:2]
     import matplotlib
@@ -87,10 +85,7 @@ def picture(volcast, paths, out):
     dark = np.array([0.02, 0.02, 0.03])
     images = []
     for path in paths:
-        scene = volcast.load_scene(path)
-        camera = scene.camera
-        camera.width = camera.height = 384
-        scene.camera = camera
+        scene = load_sized(volcast, path, 384)
         rgba = np.asarray(volcast.Renderer().render(scene))
         images.append(srgb(rgba[..., :3] + (1 - rgba[..., 3:4]) * dark))
     plt.imsave(out, np.concatenate(images, axis=1))
@@ -103,10 +98,8 @@ def timings(volcast, paths):
     for shaded in (False, True):
         scenes = []
         for path in paths:
-            scene = volcast.load_scene(path)
+            scene = load_sized(volcast, path, 512)
             camera = scene.camera
-            camera.width = camera.height = 512
-            scene.camera = camera
             if shaded:
                 scene.set(lights=[{"type": "directional", "direction": list(np.subtract(camera.center, camera.eye))}])
             scenes.append(scene)

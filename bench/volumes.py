@@ -26,6 +26,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from picture_common import load_sized, srgb  # noqa: E402
+
 GREY = [0.8, 0.8, 0.85]
 
 
@@ -54,32 +57,19 @@ def write_scenes(build):
     return paths
 
 
-def srgb(rgb):
-    c = np.clip(rgb, 0, 1)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
-
-
-def load(volcast, path, size):
-    scene = volcast.load_scene(path)
-    camera = scene.camera
-    camera.width = camera.height = size
-    scene.camera = camera
-    return scene
-
-
 def picture(volcast, paths, out):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rgba = np.asarray(volcast.Renderer().render(load(volcast, paths[1], 384)))
+    rgba = np.asarray(volcast.Renderer().render(load_sized(volcast, paths[1], 384)))
     plt.imsave(out, srgb(rgba[..., :3] + (1 - rgba[..., 3:4]) * np.array([0.02, 0.02, 0.03])))
     print("wrote", out)
 
 
 def timings(volcast, paths):
     renderer = volcast.Renderer("opencl")
-    scenes = [load(volcast, p, 512) for p in paths]
+    scenes = [load_sized(volcast, p, 512) for p in paths]
     for s in scenes:
         renderer.render(s)
     seconds = [[] for _ in scenes]
