@@ -1419,10 +1419,10 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
 /* ---- Several volumes (model section 14): one ray over up to four boxes ----
  *
  * Each volume's voxels as float32 in one buffer; per volume v, vint[8 v ..]: nx, ny, nz, its
- * first voxel (low and high 32 bits), its first control point and their count, 0; vflt[16 v ..]:
- * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
- * threshold, 0, 0, box-centred
- * as every position here. The union of the chords is cut at every box face; in each interval
+ * first voxel (low and high 32 bits), its first control point and their count, the first of
+ * its 8^3 blocks' transparency flags in `empty`; vflt[16 v ..]: origin (3), 1 / spacing (3),
+ * box lo (3), box hi (3), 1 / opacity unit, the gradient threshold, 0, 0, box-centred as every
+ * position here. The union of the chords is cut at every box face; in each interval
  * the volumes whose chords cover it contribute to every sample: their optical depths add and
  * their colours mix by extinction, each volume's colour shaded by its own gradient. Composite,
  * post-classification, midpoint, no shadow rays. */
@@ -1467,9 +1467,19 @@ static float4 vol_volume_sample(const vc_grid* g, __global const float* voxels, 
   return rgba;
 }
 
+/* Whether volume v's 8^3 block at pos is one the host found transparent (model 6: every sample
+ * a segment can take there has opacity 0, so leaving it out changes nothing) */
+static int vol_volume_empty(__global const int* vi, __global const float* vf, __global const uchar* empty, float3 pos) {
+  const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
+  const int3 b = convert_int3(clamp((pos - vload3(0, vf)) * vload3(1, vf), (float3)(0.0f), q_max)) >> 3;
+  const int bx = (vi[0] + 7) >> 3, by = (vi[1] + 7) >> 3;
+  return empty[vi[7] + b.x + bx * (b.y + by * b.z)];
+}
+
 __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __global const int* vint,
                                  __global const float* vflt, __global const float* tf_values,
-                                 __global const float4* tf_colors, __global const float4* lights, int volume_count,
+                                 __global const float4* tf_colors, __global const float4* lights,
+                                 __global const uchar* empty, int volume_count,
                                  __global float4* image,
                                  __global float* depth_image, __global uint* sample_counts,
                                  __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
@@ -1528,7 +1538,7 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
       float3 c = (float3)(0.0f), c_opaque = (float3)(0.0f);
       int opaque = 0;
       for (int v = 0; v < volume_count; ++v) {
-        if (!((active >> v) & 1)) continue;
+        if (!((active >> v) & 1) || vol_volume_empty(vint + 8 * v, vflt + 16 * v, empty, pos)) continue;
         const float4 rgba = vol_volume_sample(&g, voxels, vint + 8 * v, vflt + 16 * v, tf_values, tf_colors, pos, -dir, nearest);
         if (rgba.w >= 1.0f) {
           ++opaque;

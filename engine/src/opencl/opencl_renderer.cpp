@@ -13,6 +13,7 @@
 #include "opencl/kernel_params.h"
 #include "opencl/multi_device.h"
 #include "opencl/program_cache.h"
+#include "opencl/skipping.h"
 #include "preintegration.h"
 #include "render_common.h"
 #include "volcast/error.h"
@@ -277,6 +278,9 @@ RenderResult OpenClRenderer::read_back(const Scene& scene, const cl::Buffer& ima
   return result;
 }
 
+// The block side of the several-volumes kernel's transparency flags (VC_VOLUMES_BLOCK_SHIFT)
+constexpr int kVolumesBlock = 8;
+
 RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
@@ -289,6 +293,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const Vec3d centre = scene.volume->box_centre();
   std::vector<float> voxels, vflt, values, colors;
   std::vector<cl_int> vint;
+  std::vector<std::uint8_t> flags;  // each volume's transparent blocks
   // (the voxels converted and sent only when a volume changed since the last frame)
   std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
   key.emplace_back(scene.volume.get(), scene.volume->data(), scene.volume->generation());
@@ -311,7 +316,14 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
     vint.push_back(cl_int(values.size()));
     vint.push_back(cl_int(tf.points().size()));
-    vint.push_back(0);
+    // Its 8^3 blocks where every sample is transparent under its function (model 6), exact
+    Scene alone = scene;
+    alone.more_volumes.clear();
+    alone.volume = std::shared_ptr<const Volume>(std::shared_ptr<const Volume>{}, &v);
+    alone.transfer = tf;
+    const std::vector<std::uint8_t> empty = empty_blocks(block_ranges(v, kVolumesBlock), alone, nullptr);
+    vint.push_back(cl_int(flags.size()));
+    flags.insert(flags.end(), empty.begin(), empty.end());
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
                      1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), 0.0, 0.0})
@@ -346,8 +358,9 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
       counts(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
   cl::Kernel kernel(built.program, "vc_raycast_volumes");
   int arg = 0;
-  const cl::Buffer lights = input_buffer(ctx, light_table(scene));
-  for (const cl::Buffer* b : {&params_buffer, &voxel_buffer, &vint_buffer, &vflt_buffer, &values_buffer, &colors_buffer, &lights})
+  const cl::Buffer lights = input_buffer(ctx, light_table(scene)), flags_buffer = input_buffer(ctx, flags);
+  for (const cl::Buffer* b :
+       {&params_buffer, &voxel_buffer, &vint_buffer, &vflt_buffer, &values_buffer, &colors_buffer, &lights, &flags_buffer})
     kernel.setArg(arg++, *b);
   kernel.setArg(arg++, cl_int(scene.more_volumes.size() + 1));
   for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{&image, &depth, &counts, &host_depth, &host_rgba})
