@@ -190,6 +190,15 @@ int run_render(const RenderArgs& a) {
   std::vector<int> steps{scene.time};
   const bool all_steps = a.time == "all";
   if (all_steps) {
+    // One file a frame, named from -o and --png: a device or other non-regular file has no
+    // numbered siblings to write (-o /dev/null_0000 would be a new file beside the device)
+    for (const auto& [path, flag] : {std::pair<std::string, const char*>{a.output, "-o"}, {a.png, "--png"}}) {
+      struct stat st {};
+      if (!path.empty() && ::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+        throw InputError(std::string("--time all: ") + flag + " '" + path +
+                         "' is not a regular file; every frame is written to its own file named from it (OUT_0000.exr, "
+                         "...): give a file name");
+    }
     steps.clear();
     for (int t = 0; t < scene.time_steps(); ++t) steps.push_back(t);
   } else if (!a.time.empty()) {

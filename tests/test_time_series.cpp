@@ -335,6 +335,11 @@ TEST_CASE("volcast render --time renders one step or all of them, every frame wr
   test::Run over = test::run_cli("render '" + scene + "' --backend scalar -q --time 0 -o '" + dir.file("c1.raw") + "'");
   CHECK(over.exit_code == 1);
   CHECK(test::read_file(dir.file("c1.raw")).size() == 17 * 17 * 17);
+  // --time all writes a file a frame: a device as -o is refused, nothing written beside it
+  test::Run device = test::run_cli("render '" + scene + "' --backend scalar -q --time all -o /dev/null");
+  CHECK(device.exit_code == 1);
+  CHECK(device.output.find("--time all: -o '/dev/null' is not a regular file") != std::string::npos);
+  CHECK_FALSE(test::file_exists("/dev/null_0000"));
   // volcast info names the steps
   test::Run info = test::run_cli("info '" + scene + "'");
   CHECK(info.output.find("time steps: 3") != std::string::npos);
