@@ -21,7 +21,6 @@ right one (a region of interest, facing the default camera), 0 elsewhere. Two sc
 alternating rounds after a warm-up, the median of the renderer's own seconds) and prints a
 markdown table.
 """
-import argparse
 import json
 import os
 import platform
@@ -32,7 +31,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from picture_common import load_sized, srgb  # noqa: E402
+from picture_common import load_sized, run, srgb  # noqa: E402
 
 GREY = [0.75, 0.75, 0.78]
 CREAM = [1.0, 0.93, 0.75]
@@ -125,22 +124,5 @@ def timings(volcast, paths):
         print(f"| {shading} | {name} | {t:.3f} | {rate:.1f} | {ratio:.2f} |")
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("build_dir")
-    ap.add_argument("--picture")
-    ap.add_argument("--time", action="store_true")
-    args = ap.parse_args()
-    build = os.path.abspath(args.build_dir)
-    sys.path.insert(0, os.path.join(build, "python"))
-    import volcast
-
-    paths = write_scenes(build)
-    if args.picture:
-        picture(volcast, paths, args.picture)
-    if args.time:
-        timings(volcast, paths)
-
-
 if __name__ == "__main__":
-    main()
+    run(write_scenes, picture, timings)

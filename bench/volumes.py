@@ -16,7 +16,6 @@ its low values clear. Both scenes use the default camera (the union of the boxes
 two at 512^2, unshaded, on one OpenCL renderer (five alternating rounds after a warm-up, the
 median of the renderer's own seconds) and prints a markdown table.
 """
-import argparse
 import json
 import os
 import platform
@@ -27,7 +26,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from picture_common import load_sized, srgb  # noqa: E402
+from picture_common import load_sized, run, srgb  # noqa: E402
 
 GREY = [0.8, 0.8, 0.85]
 
@@ -90,22 +89,5 @@ def timings(volcast, paths):
         print(f"| {name} | {t:.3f} | {samples[i] / t / 1e6:.1f} |")
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("build_dir")
-    ap.add_argument("--picture")
-    ap.add_argument("--time", action="store_true")
-    args = ap.parse_args()
-    build = os.path.abspath(args.build_dir)
-    sys.path.insert(0, os.path.join(build, "python"))
-    import volcast
-
-    paths = write_scenes(build)
-    if args.picture:
-        picture(volcast, paths, args.picture)
-    if args.time:
-        timings(volcast, paths)
-
-
 if __name__ == "__main__":
-    main()
+    run(write_scenes, picture, timings)

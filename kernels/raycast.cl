@@ -1688,9 +1688,9 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
   float8 q = (x - g->p->table.lo) * g->p->table.scale;
   q = select((float8)(0.0f), q, q > 0.0f);
   q = select((float8)(top), q, q < top);
-  int8 i = min(convert_int8(q), n - 2);
+  const int8 cell = min(convert_int8(q), n - 2);
   /* By label: each lane's node in its slot's table (every table on one node grid) */
-  if (VC_IS_BY_LABEL(g->p)) i += vol_label_slot8(g, qx, qy, qz) * n;
+  const int8 i = VC_IS_BY_LABEL(g->p) ? cell + vol_label_slot8(g, qx, qy, qz) * n : cell;
   *rows = i;
   /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
    * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md) */
@@ -1698,7 +1698,7 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
     *r = *gg = *b = *a = (float8)(0.0f);
     return;
   }
-  vol_rows8(g->tf_full_step, i, q - convert_float8(min(convert_int8(q), n - 2)), 1, r, gg, b, a);
+  vol_rows8(g->tf_full_step, i, q - convert_float8(cell), 1, r, gg, b, a);
   *a = fmin(*a, 1.0f);
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "support/backends.h"
+#include "support/scenes.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
@@ -43,14 +44,7 @@ const char* kBlue = R"({"points": [[0, 0, 0, 1, 0.05]]})";
 // Opacity by value: 0.002 v, so 0.2 at the field's 100
 const char* kRamp = R"({"points": [[0, 0, 1, 0, 0], [255, 0, 1, 0, 0.51]]})";
 
-std::string error_of(const std::string& text, const std::string& dir) {
-  try {
-    parse_scene(text, "s.json", dir);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string error_of(const std::string& text, const std::string& dir) { return test::scene_error(text, dir); }
 
 double tol(const test::Backend& b) { return b.is_float() ? 2e-5 : 3e-7; }
 

@@ -1,6 +1,8 @@
 // Scene files: valid scenes resolve as documented; every input error names file and key.
 #include <doctest/doctest.h>
 
+#include "support/scenes.h"
+
 #include <unistd.h>
 
 #include <cmath>
@@ -21,15 +23,7 @@ TEST_SUITE("scene") {
 
 namespace {
 
-// The InputError message of parsing `json`, or "no error".
-std::string error_of(const std::string& json, const std::string& base_dir = "") {
-  try {
-    parse_scene(json, "s.json", base_dir);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
-}
+std::string error_of(const std::string& json, const std::string& base_dir = "") { return test::scene_error(json, base_dir); }
 
 // Checks that parsing fails with a message containing every one of `parts`.
 void expect_error(const std::string& json, std::initializer_list<const char*> parts, const std::string& base = "") {

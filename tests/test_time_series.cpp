@@ -51,14 +51,7 @@ std::string scene_text(const std::string& volume) {
     "render": {"step": 0.7, "early_termination": 1.0}})";
 }
 
-std::string error_of(const std::string& text, const std::string& dir) {
-  try {
-    parse_scene(text, "s.json", dir);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string error_of(const std::string& text, const std::string& dir) { return test::scene_error(text, dir); }
 
 // A 4D NIfTI of `steps` int16 volumes of 4 x 3 x 2, step t voxel i = 100 t + i: the writer's
 // 3D file with dim[0] = 4, dim[4] = steps and the later steps' voxels appended

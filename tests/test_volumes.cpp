@@ -8,6 +8,7 @@
 #include <string>
 
 #include "support/backends.h"
+#include "support/scenes.h"
 #include "support/devices.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
@@ -31,14 +32,7 @@ std::string two_boxes(const std::string& render) {
     "render": {"early_termination": 1.0)" + render + "}}";
 }
 
-std::string error_of(const std::string& text) {
-  try {
-    parse_scene(text, "s.json", "");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
+std::string error_of(const std::string& text) { return test::scene_error(text); }
 
 }  // namespace
 

@@ -3,12 +3,24 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 
+#include "volcast/error.h"
 #include "volcast/generators.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
 
 namespace volcast::test {
+
+// The InputError message of parsing the scene `json` (named "s.json"), or "no error"
+inline std::string scene_error(const std::string& json, const std::string& base_dir = "") {
+  try {
+    parse_scene(json, "s.json", base_dir);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
 
 // A homogeneous medium: constant value 1 everywhere, colour c and opacity a per `unit`.
 inline Scene homogeneous_scene(const Grid& grid, Rgba rgba, double unit = 1.0) {
