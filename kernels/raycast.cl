@@ -1584,6 +1584,14 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
   (float8)(vc_load(ptr, (i).s0), vc_load(ptr, (i).s1), vc_load(ptr, (i).s2), vc_load(ptr, (i).s3),      \
            vc_load(ptr, (i).s4), vc_load(ptr, (i).s5), vc_load(ptr, (i).s6), vc_load(ptr, (i).s7))
 
+/* any() of a lane mask (lanes 0 or -1) as an OR tree in vector registers and one sign test:
+ * PoCL expands any(int8) into a shuffle, an extract and a branch per lane pair */
+static int vc_any8(int8 m) {
+  const int4 a = m.lo | m.hi;
+  const int2 b = a.lo | a.hi;
+  return (b.x | b.y) < 0;
+}
+
 /* x clamped to [0, hi] by compare and select: NaN goes to 0, and no NaN-propagating fmin or
  * fmax (PoCL expands those into compare, min and blend per call) */
 static float8 vc_clamp8(float8 x, float hi) {
@@ -1694,7 +1702,7 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
   *rows = i;
   /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
    * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md) */
-  if (!any(active & (q >= g->p->table.visible_lo) & (q < g->p->table.visible_hi))) {
+  if (!vc_any8(active & (q >= g->p->table.visible_lo) & (q < g->p->table.visible_hi))) {
     *r = *gg = *b = *a = (float8)(0.0f);
     return;
   }
@@ -1747,7 +1755,7 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   const float8 len = sqrt(gx * gx + gy * gy + gz * gz);
   const float8 w = fmin(1.0f, len / p->shade.gradient_threshold);
   const int8 lit = take & (w > 0.0f);
-  if (!any(lit)) return;
+  if (!vc_any8(lit)) return;
   /* N = -g / |g|, flipped to face V */
   const float8 inv = select((float8)(0.0f), 1.0f / len, lit);
   float8 nx = -gx * inv, ny = -gy * inv, nz = -gz * inv;
@@ -1770,7 +1778,7 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
     }
     const float8 n_dot_l = nx * lx + ny * ly + nz * lz;
     const int8 on = lit & (n_dot_l > 0.0f);
-    if (!any(on)) continue;
+    if (!vc_any8(on)) continue;
     float8 hx = lx + vx, hy = ly + vy, hz = lz + vz;
     const float8 h_inv = rsqrt(hx * hx + hy * hy + hz * hz);
     hx *= h_inv, hy *= h_inv, hz *= h_inv;
@@ -1969,7 +1977,7 @@ static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, f
   const float8 vdqx = vload8(0, pk->dqx), vdqy = vload8(0, pk->dqy), vdqz = vload8(0, pk->dqz);
   const float8 vtin = vload8(0, pk->tin), vj = vload8(0, pk->js);
   int8 need = *active & (*k >= *kc);
-  while (any(need)) {
+  while (vc_any8(need)) {
     const float8 tm = vtin + (convert_float8(*k) + vj) * step;
     int8 empty;
     const int8 last = vol_block_span8(g, vq0x, vq0y, vq0z, vdqx, vdqy, vdqz, vq0x + tm * vdqx, vq0y + tm * vdqy,
@@ -2040,10 +2048,10 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   int8 samples = (int8)(0);
 
   /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
-  while (any(active)) {
+  while (vc_any8(active)) {
     if (VC_SKIP_IN_RAY(p)) {
       vol_packet_skip(&g, &pk, k_end, skip_margin, &k, &kc, &active);
-      if (!any(active)) break;
+      if (!vc_any8(active)) break;
     }
     const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
     const float8 qx = vq0x + t_mid * vdqx, qy = vq0y + t_mid * vdqy, qz = vq0z + t_mid * vdqz;
@@ -2052,7 +2060,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     vol_full_step8(&g, active, qx, qy, qz, &r, &gg, &b, &a, &rows);
     samples -= active;  /* active lanes are -1 */
     const int8 take = active & (a > 0.0f);
-    if (VC_HAS_SHADING(p) && any(take)) vol_packet_shade(&g, &pk, take, t_mid, qx, qy, qz, rows, a, &r, &gg, &b);
+    if (VC_HAS_SHADING(p) && vc_any8(take)) vol_packet_shade(&g, &pk, take, t_mid, qx, qy, qz, rows, a, &r, &gg, &b);
     /* vol_composite (product), then the depth and early termination */
     Cr = select(Cr, Cr + T * r, take);
     Cg = select(Cg, Cg + T * gg, take);
