@@ -6,6 +6,7 @@
 #include <ImfOutputFile.h>
 #include <ImfStandardAttributes.h>
 #include <ImfStringAttribute.h>
+#include <ImfThreading.h>
 #include <ImfDoubleAttribute.h>
 #include <ImfArray.h>
 #include <half.h>
@@ -17,7 +18,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "io/image_files.h"
@@ -130,7 +133,11 @@ void write_exr_file(const Image& image, const std::string& path, const std::stri
       }
       frame.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(image.depth().data())),
                                    sizeof(float), sizeof(float) * std::size_t(image.width())));
-      Imf::OutputFile file(temp.c_str(), header);
+      // Compressed on every core: OpenEXR's pool compresses the line blocks in parallel (a
+      // 512^2 frame's ZIP took 111 ms on one core of the 2-core EPYC, as long as its render)
+      static std::once_flag pool;
+      std::call_once(pool, [] { Imf::setGlobalThreadCount(int(std::max(1u, std::thread::hardware_concurrency()))); });
+      Imf::OutputFile file(temp.c_str(), header, Imf::globalThreadCount());
       file.setFrameBuffer(frame);
       file.writePixels(image.height());
     } catch (const Error&) {
