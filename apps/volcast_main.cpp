@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -22,6 +23,7 @@
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
+#include "volcast/frames.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
 #include "volcast/version.h"
@@ -140,6 +142,8 @@ struct RenderArgs {
   std::string quality;
   std::string depth_in;  // the host's opaque geometry: an EXR's Z and RGBA (docs/model.md section 10)
   std::string time;      // a time step of a series, or "all" (README, "time series")
+  std::string frames;    // a batch of frames (volcast/frames.h): orbit:N, KEY:A:B:N, shift:A:B:N, time
+  std::string shard;     // K/N: the batch's frames K, K + N, ... only
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;
@@ -186,31 +190,45 @@ int run_render(const RenderArgs& a) {
     scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
     scene.inputs.push_back(a.depth_in);  // an input: never an output of this render
   }
-  // The time steps to render: the scene's own (volume.time), one --time picks, or all of them
-  std::vector<int> steps{scene.time};
-  const bool all_steps = a.time == "all";
-  if (all_steps) {
+  // The frames to render: one (the scene's own time step, or the one --time picks), every
+  // time step (--time all), or a batch (--frames), all of it or one --shard of it. Each frame
+  // is set from the scene as loaded (FrameBatch::apply), so shards render what a serial run does
+  std::optional<FrameBatch> batch;
+  if (!a.frames.empty()) {
+    if (!a.time.empty())
+      throw InputError("--frames '" + a.frames + "' and --time '" + a.time +
+                       "': give one of them (--frames time renders every step of a series)");
+    batch.emplace(a.frames, scene, "--frames");
+  } else if (a.time == "all") {
+    batch.emplace("time", scene, "--time all");
+  }
+  if (!a.shard.empty() && !batch)
+    throw InputError("--shard '" + a.shard + "' splits a batch of frames: give --frames (or --time all) too");
+  std::vector<int> frames{scene.time};
+  if (batch) frames = shard_frames(batch->count(), a.shard.empty() ? Shard{} : parse_shard(a.shard));
+  else if (!a.time.empty())
+    frames = {parse_flag("--time", [&](const std::string& text) { return parse_time(text, scene.time_steps()); }, a.time)};
+  if (batch) {
     // One file a frame, named from -o and --png: a device or other non-regular file has no
     // numbered siblings to write (-o /dev/null_0000 would be a new file beside the device)
+    const std::string what = a.frames.empty() ? "--time all" : "--frames";
     for (const auto& [path, flag] : {std::pair<std::string, const char*>{a.output, "-o"}, {a.png, "--png"}}) {
       struct stat st {};
       if (!path.empty() && ::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
-        throw InputError(std::string("--time all: ") + flag + " '" + path +
+        throw InputError(what + ": " + flag + " '" + path +
                          "' is not a regular file; every frame is written to its own file named from it (OUT_0000.exr, "
                          "...): give a file name");
     }
-    steps.clear();
-    for (int t = 0; t < scene.time_steps(); ++t) steps.push_back(t);
-  } else if (!a.time.empty()) {
-    steps = {parse_flag("--time", [&](const std::string& text) { return parse_time(text, scene.time_steps()); }, a.time)};
   }
   // Every output checked before rendering: the EXRs and PNGs are one transaction (all the
   // frames or none), and none may be one of the files the scene was read from (io/output_files.h)
   std::vector<io::OutputSpec> outputs;
-  for (int t : steps) {
-    outputs.push_back({all_steps ? frame_path(a.output, t, scene.time_steps()) : a.output, "-o"});
-    if (!a.png.empty()) outputs.push_back({all_steps ? frame_path(a.png, t, scene.time_steps()) : a.png, "--png"});
+  for (int i : frames) {
+    outputs.push_back({batch ? frame_path(a.output, i, batch->count()) : a.output, "-o"});
+    if (!a.png.empty()) outputs.push_back({batch ? frame_path(a.png, i, batch->count()) : a.png, "--png"});
   }
+  if (frames.empty() && !a.quiet)
+    std::cerr << "volcast: shard " << a.shard << " of a batch of " << batch->count() << " frames has no frames to render\n";
   io::OutputFiles files(outputs, scene.inputs);
 
   std::string note;
@@ -220,50 +238,67 @@ int run_render(const RenderArgs& a) {
   if (!a.quiet && a.backend == "auto") std::cerr << "volcast: " << note << "\n";
   ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
   const std::size_t per_frame = a.png.empty() ? 1 : 2;
-  for (std::size_t f = 0; f < steps.size(); ++f) {
+  const bool time_batch = batch && (a.frames.empty() || a.frames == "time");
+  std::future<void> writing;  // the previous frame's files (after `files`: waited for before its rollback)
+  for (std::size_t f = 0; f < frames.size(); ++f) {
     std::vector<std::string> warnings;
-    const bool reads = steps[f] != scene.time;  // (the scene's own step was read with it)
+    const int step = batch && !time_batch ? scene.time : frames[f];  // the time step this frame shows
+    const bool reads = scene.series && step != scene.time;             // (the scene's own step was read with it)
     const double read_start = seconds_now();
-    set_time(scene, steps[f], &warnings);
+    if (batch) batch->apply(scene, frames[f], &warnings);
+    else set_time(scene, frames[f], &warnings);
     const double read_seconds = seconds_now() - read_start;
     if (!a.quiet)
       for (const std::string& w : warnings) std::cerr << "volcast: warning: " << w << "\n";
     // (the renderers' checks name key paths; the message names the scene too)
     RenderResult result;
     try {
-      result = renderer->render(scene, [&](double p) { bar.update((double(f) + p) / double(steps.size())); });
+      result = renderer->render(scene, [&](double p) { bar.update((double(f) + p) / double(frames.size())); });
     } catch (const InputError& e) {
       const std::string m = e.what();
       if (m.rfind(scene.source + ":", 0) == 0) throw;
       throw InputError(scene.source + ": " + m);
     }
-    const std::string& exr = outputs[f * per_frame].path;
-    files.write(f * per_frame, [&](const std::string& temp) {
-      io::write_exr_file(result.image, exr, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
-    });
-    if (!a.png.empty())
-      files.write(f * per_frame + 1, [&](const std::string& temp) {
-        io::write_png_file(result.image, outputs[f * per_frame + 1].path, temp, scene.render.background);
+    if (batch && !time_batch)
+      result.image.metadata.strings["frame"] =
+          std::to_string(frames[f]) + " of " + std::to_string(batch->count()) + " (" + a.frames + ": " + batch->describe(frames[f]) + ")";
+    // The frame is written while the next one renders (one write in flight: the previous
+    // frame's finishes, or throws, first); the transaction commits after the last
+    if (writing.valid()) writing.get();
+    auto frame = std::make_shared<RenderResult>(std::move(result));
+    writing = std::async(std::launch::async, [&files, &outputs, &a, frame, f, per_frame, background = scene.render.background] {
+      const std::string& exr = outputs[f * per_frame].path;
+      files.write(f * per_frame, [&](const std::string& temp) {
+        io::write_exr_file(frame->image, exr, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
       });
+      if (!a.png.empty())
+        files.write(f * per_frame + 1, [&](const std::string& temp) {
+          io::write_png_file(frame->image, outputs[f * per_frame + 1].path, temp, background);
+        });
+    });
     if (!a.quiet) {
       bar.finish();
-      const double rate = result.stats.seconds > 0 ? double(result.stats.samples) / result.stats.seconds : 0.0;
+      const double rate = frame->stats.seconds > 0 ? double(frame->stats.samples) / frame->stats.seconds : 0.0;
       char opencl[96] = "";
-      if (!result.stats.build_options.empty())
-        std::snprintf(opencl, sizeof opencl, " (kernel %.3f s, build %.2f s)", result.stats.kernel_seconds,
-                      result.stats.build_seconds);
-      char series[96] = "";
-      if (scene.series && reads)
-        std::snprintf(series, sizeof series, "time step %d of %d (read %.3f s), ", steps[f], scene.time_steps(), read_seconds);
+      if (!frame->stats.build_options.empty())
+        std::snprintf(opencl, sizeof opencl, " (kernel %.3f s, build %.2f s)", frame->stats.kernel_seconds,
+                      frame->stats.build_seconds);
+      char series[160] = "";
+      if (batch && !time_batch)
+        std::snprintf(series, sizeof series, "frame %d of %d (%s), ", frames[f], batch->count(),
+                      batch->describe(frames[f]).c_str());
+      else if (scene.series && reads)
+        std::snprintf(series, sizeof series, "time step %d of %d (read %.3f s), ", scene.time, scene.time_steps(), read_seconds);
       else if (scene.series)
-        std::snprintf(series, sizeof series, "time step %d of %d, ", steps[f], scene.time_steps());
+        std::snprintf(series, sizeof series, "time step %d of %d, ", scene.time, scene.time_steps());
       const std::string& png = a.png.empty() ? a.png : outputs[f * per_frame + 1].path;
       std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s%s%s\n", series, scene.camera.width,
-                   scene.camera.height, result.stats.backend.c_str(), result.stats.device.c_str(), result.stats.seconds,
-                   opencl, rate / 1e6, exr.c_str(), png.empty() ? "" : ", ", png.c_str());
+                   scene.camera.height, frame->stats.backend.c_str(), frame->stats.device.c_str(), frame->stats.seconds,
+                   opencl, rate / 1e6, outputs[f * per_frame].path.c_str(), png.empty() ? "" : ", ", png.c_str());
     }
   }
   bar.finish();
+  if (writing.valid()) writing.get();
   files.commit();
   return 0;
 }
@@ -492,6 +527,14 @@ int main(int argc, char** argv) {
   render->add_option("--time", r.time,
                      "a time series' step to render (default the scene's volume.time), or 'all': every step, to "
                      "OUT_0000.exr, OUT_0001.exr, ... (PNGs likewise), all written or none");
+  render->add_option("--frames", r.frames,
+                     "a batch of frames, to OUT_0000.exr, OUT_0001.exr, ... (PNGs likewise), all written or none: "
+                     "orbit:N[:DEGREES] (the eye and lights turned about camera.up), KEY:A:B:N (a render setting from A "
+                     "to B, e.g. iso_value:100:300:8), shift:A:B:N (the transfer function slid along the values) or "
+                     "time (every step of the series)");
+  render->add_option("--shard", r.shard,
+                     "K/N: render only frames K, K+N, K+2N, ... of the batch (K from 0), for a job array or GNU "
+                     "parallel; the frames equal a serial run's bit for bit");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   std::string info_path;

@@ -7,6 +7,7 @@ add_executable(volcast_tests
   test_host_depth.cpp
   test_transfer_2d.cpp
   test_time_series.cpp
+  test_frames.cpp
   test_label_volume.cpp
   test_volumes.cpp
   test_api.cpp
@@ -44,7 +45,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api camera cli clipping "host depth" "transfer 2d" "time series" "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api camera cli clipping "host depth" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")

@@ -14,3 +14,6 @@ endif()
 set(VOLCAST_PYTHON_INSTALL_DIR ${python_dir} CACHE STRING
     "Where cmake --install puts the Python module, relative to the prefix")
 install(TARGETS volcast_python LIBRARY DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR})
+# The frame batch on a Dask cluster (python3 -m volcast_batch), beside the module
+configure_file(volcast_batch.py ${CMAKE_BINARY_DIR}/python/volcast_batch.py COPYONLY)
+install(FILES volcast_batch.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR})

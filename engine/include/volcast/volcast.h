@@ -5,6 +5,7 @@
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
+#include "volcast/frames.h"
 #include "volcast/generators.h"
 #include "volcast/image.h"
 #include "volcast/lighting.h"
