@@ -25,3 +25,7 @@ target_link_libraries(volcast_bench_scaling PRIVATE volcast::engine volcast::war
 # Per-frame cost for a host application with one renderer (docs/api.md)
 add_executable(volcast_bench_frames bench_frames.cpp)
 target_link_libraries(volcast_bench_frames PRIVATE volcast::engine volcast::warnings)
+
+# The per-pixel cost of sort-last compositing ("over" and Z), for docs/scaling.md's model
+add_executable(volcast_bench_composite bench_composite.cpp)
+target_link_libraries(volcast_bench_composite PRIVATE volcast::warnings)
