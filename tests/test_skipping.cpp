@@ -6,13 +6,16 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <functional>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "block_distance.h"
 #include "opencl/bands.h"
 #include "opencl/skipping.h"
 #include "reference/reference.h"
+#include "transfer_table.h"
 #include "volcast/generators.h"
 #include "volcast/scene.h"
 
@@ -175,6 +178,61 @@ TEST_CASE("block ranges hold every voxel within one of each block, and the plan 
   CHECK(std::count(opaque.flags.begin(), opaque.flags.end(), 1) == 0);
   s.render.empty_space_block = 0;
   CHECK(skipping.plan(s, *s.volume, nullptr, 0).shift == -1);
+}
+
+TEST_CASE("a plan is reused only while everything it is made from is unchanged") {
+  // One EmptySpaceSkipping across frames against a fresh one each frame: the same plan after
+  // every change of an input (the reuse must never keep a stale plan)
+  Scene s = make_scene(std::make_shared<const Volume>(small_cube()),
+                       R"({"transfer": {"points": [[0, 0, 0, 0, 0], [100, 0, 0, 0, 0], [200, 1, 1, 1, 0.5]]},
+                           "render": {"empty_space_block": 4}})");
+  ocl::EmptySpaceSkipping kept;
+  const TransferTable table = build_transfer_table(s.transfer, 0, 255, 1.0, 64);
+  TransferTable other_table = table;
+  other_table.rgba[3] = 0.25;  // node 0 (the zeros around the cube) made visible
+  struct Frame {
+    const char* what;
+    std::function<void(Scene&)> change;
+    const TransferTable* table;
+    int along;
+  };
+  const Frame frames[] = {
+      {"first", [](Scene&) {}, nullptr, 0},
+      {"the same again", [](Scene&) {}, nullptr, 0},
+      {"a camera move", [](Scene& x) { x.camera.eye.x += 1; }, nullptr, 0},
+      {"along the rays", [](Scene&) {}, nullptr, 1},
+      {"a control point moved", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.5}}});
+       }, nullptr, 1},
+      {"a table", [](Scene&) {}, &table, 1},
+      {"another table", [](Scene&) {}, &other_table, 1},
+      {"the block side", [](Scene& x) { x.render.empty_space_block = 8; }, &other_table, 1},
+      {"isosurface mode", [](Scene& x) { x.render.mode = RenderMode::isosurface; x.render.iso_value = 150; }, nullptr, -1},
+      {"another iso value", [](Scene& x) { x.render.iso_value = 30; }, nullptr, -1},
+      {"Catmull-Rom", [](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, nullptr, -1},
+      {"composite again, shaded", [](Scene& x) {
+         x.render.mode = RenderMode::composite;
+         x.render.shading = true;
+       }, nullptr, -1},
+      {"labels", [](Scene& x) {
+         x.render.interpolation = Interpolation::nearest;
+         x.transfer = TransferFunction::from_labels({{150, {1, 0, 0, 0.5}}});
+       }, nullptr, -1},
+  };
+  for (const Frame& f : frames) {
+    INFO(std::string(f.what));
+    f.change(s);
+    const ocl::SkipPlan reused = kept.plan(s, *s.volume, f.table, f.along);
+    ocl::EmptySpaceSkipping fresh;
+    const ocl::SkipPlan expected = fresh.plan(s, *s.volume, f.table, f.along);
+    CHECK(reused.flags == expected.flags);
+    CHECK(reused.shift == expected.shift);
+    CHECK(reused.in_ray == expected.in_ray);
+    for (int a = 0; a < 3; ++a) {
+      CHECK(reused.lo[a] == expected.lo[a]);
+      CHECK(reused.hi[a] == expected.hi[a]);
+    }
+  }
 }
 
 TEST_CASE("the multi-device bands follow the measured speeds, cover every row once and give each device a row") {

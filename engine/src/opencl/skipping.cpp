@@ -237,10 +237,58 @@ bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box) {
   return transparent_fraction_in_box >= (expensive ? 0.2 : 0.3);
 }
 
+namespace {
+
+bool same_rgba(const Rgba& a, const Rgba& b) { return a.r == b.r && a.g == b.g && a.b == b.b && a.a == b.a; }
+
+bool same_transfer(const TransferFunction& a, const TransferFunction& b) {
+  if (a.kind() != b.kind() || a.opacity_unit_distance() != b.opacity_unit_distance()) return false;
+  const auto& pa = a.points();
+  const auto& pb = b.points();
+  if (pa.size() != pb.size() || a.labels().size() != b.labels().size() || a.boxes().size() != b.boxes().size()) return false;
+  for (std::size_t i = 0; i < pa.size(); ++i)
+    if (pa[i].value != pb[i].value || !same_rgba(pa[i].rgba, pb[i].rgba)) return false;
+  for (auto ia = a.labels().begin(), ib = b.labels().begin(); ia != a.labels().end(); ++ia, ++ib)
+    if (ia->first != ib->first || !same_rgba(ia->second, ib->second)) return false;
+  for (std::size_t i = 0; i < a.boxes().size(); ++i) {
+    const TransferBox &x = a.boxes()[i], &y = b.boxes()[i];
+    if (x.value_lo != y.value_lo || x.value_hi != y.value_hi || x.gradient_lo != y.gradient_lo ||
+        x.gradient_hi != y.gradient_hi || !same_rgba(x.rgba, y.rgba))
+      return false;
+  }
+  return true;
+}
+
+SkipPlanInputs::Table table_key(const TransferTable& t) { return {t.size, t.x_lo, t.scale, t.rgba}; }
+
+}  // namespace
+
+bool SkipPlanInputs::same_as(const SkipPlanInputs& o) const {
+  return sampled == o.sampled && side == o.side && along == o.along && by_label == o.by_label && mode == o.mode &&
+         classification == o.classification && iso_value == o.iso_value && interpolation == o.interpolation &&
+         shading == o.shading && tables == o.tables && same_transfer(transfer, o.transfer);
+}
+
 SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along,
                                   const std::vector<TransferTable>* slot_tables) {
   SkipPlan plan;
   if (!skipping(scene)) return plan;
+  // Everything the flags, the box and the choice of testing along the rays read
+  SkipPlanInputs in;
+  in.sampled = &sampled;
+  in.side = scene.render.empty_space_block;
+  in.along = along;
+  in.transfer = scene.transfer;
+  in.by_label = scene.by_label.get();
+  in.mode = scene.render.mode;
+  in.classification = scene.render.classification;
+  in.iso_value = scene.render.iso_value;
+  in.interpolation = scene.render.interpolation;
+  in.shading = scene.shading_enabled();
+  if (table) in.tables.push_back(table_key(*table));
+  if (slot_tables)
+    for (const TransferTable& t : *slot_tables) in.tables.push_back(table_key(t));
+  if (last_ && last_->inputs.same_as(in)) return last_->plan;
   if (ranges_.side != scene.render.empty_space_block) ranges_ = block_ranges(sampled, scene.render.empty_space_block);
   const BlockRanges& r = ranges_;
   plan.flags = empty_blocks(r, scene, table, slot_tables);
@@ -289,6 +337,7 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   // transparent blocks around it, one in a non-transparent block tests again only after
   // the cube of non-transparent blocks around it (model section 6)
   if (plan.in_ray) plan.flags = skip_distances(plan.flags, r.nx, r.ny, r.nz);
+  last_ = Last{std::move(in), plan};
   return plan;
 }
 

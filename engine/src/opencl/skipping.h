@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "transfer_table.h"
@@ -54,10 +55,35 @@ struct SkipPlan {
   bool in_ray = false;
 };
 
+// What a plan is made from: a frame whose inputs equal the last frame's reuses its plan
+// (a camera move, a steady frame), so the blocks are classified once per transfer function
+struct SkipPlanInputs {
+  const Volume* sampled = nullptr;
+  int side = 0, along = 0;
+  TransferFunction transfer;
+  const void* by_label = nullptr;  // the scene's LabelTransfer (immutable: a new one is a new object)
+  RenderMode mode = RenderMode::composite;
+  Classification classification = Classification::post;
+  double iso_value = 0;
+  Interpolation interpolation = Interpolation::trilinear;
+  bool shading = false;
+  struct Table {  // what the flags read of a transfer table
+    int size = 0;
+    double x_lo = 0, scale = 0;
+    std::vector<double> rgba;
+    bool operator==(const Table& o) const { return size == o.size && x_lo == o.x_lo && scale == o.scale && rgba == o.rgba; }
+  };
+  std::vector<Table> tables;  // the frame's table, or each label slot's
+  bool same_as(const SkipPlanInputs& o) const;
+};
+
 class EmptySpaceSkipping {
  public:
-  // Forgets the block ranges (a new volume was uploaded)
-  void reset() { ranges_ = BlockRanges(); }
+  // Forgets the block ranges and the last plan (a new volume was uploaded)
+  void reset() {
+    ranges_ = BlockRanges();
+    last_.reset();
+  }
   // The plan for this frame over `sampled` (what the kernel samples); `along` is
   // OpenClOptions::skip_along_rays (-1: skip_in_ray decides, 0: never, 1: always)
   // `slot_tables`: by label (model 5(g)), each slot's table (null: untabulated)
@@ -66,6 +92,11 @@ class EmptySpaceSkipping {
 
  private:
   BlockRanges ranges_;  // of the sampled volume (side 0: not made yet)
+  struct Last {
+    SkipPlanInputs inputs;
+    SkipPlan plan;
+  };
+  std::optional<Last> last_;  // the last frame's plan and what it was made from
 };
 
 // The side of a uniform block in voxels: VC_BLOCK_SHIFT in kernels/raycast.cl
