@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <utility>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -257,6 +258,41 @@ TEST_CASE("empty-space skipping changes no bit of the image or the depth, and ta
           if (block == 2 && mode == 1) CHECK(on.stats.samples < off.stats.samples);
           CHECK(on.stats.samples <= off.stats.samples);
         }
+    }
+  }
+}
+
+TEST_CASE("one renderer across frames renders what a fresh renderer renders: the reused table and skipping plan follow every change") {
+  // A camera move, a new transfer function, a new step (the table's full-step opacity), the
+  // first function again, a new table size and shading: the frame equals a fresh renderer's
+  const std::string ml = kMarschnerLobbWithSpace;
+  Scene s = parse_scene("{" + ml + R"(, "camera": {"width": 36, "height": 32}, "render": {"step": 0.6}})", "frames", "");
+  const TransferFunction first = s.transfer;
+  const TransferFunction second = TransferFunction::from_points({{0.0, {0, 0, 0, 0}}, {0.5, {0, 0, 0, 0}},
+                                                                 {0.52, {0.2, 0.9, 0.3, 0.4}}, {1.0, {1, 1, 1, 0.8}}});
+  const std::vector<std::pair<const char*, std::function<void(Scene&)>>> frames = {
+      {"first", [](Scene&) {}},
+      {"the same", [](Scene&) {}},
+      {"a camera move", [](Scene& x) { x.camera.eye.x += 3; }},
+      {"another transfer function", [&](Scene& x) { x.transfer = second; }},
+      {"another step", [](Scene& x) { x.render.step = 0.9; }},
+      {"the first function again", [&](Scene& x) { x.transfer = first; }},
+      {"another table size", [](Scene& x) { x.render.transfer_table = 512; }},
+      {"shaded", [](Scene& x) { update_scene(x, R"({"lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}]})"); }},
+  };
+  for (int index : devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(index);
+    auto kept = make_opencl_renderer(o);
+    Scene frame = s;
+    for (const auto& f : frames) {
+      INFO(std::string(f.first));
+      f.second(frame);
+      const RenderResult reused = kept->render(frame);
+      const RenderResult fresh = make_opencl_renderer(o)->render(frame);
+      CHECK(reused.image.rgba() == fresh.image.rgba());
+      CHECK(reused.image.depth() == fresh.image.depth());
+      CHECK(reused.stats.samples == fresh.stats.samples);
     }
   }
 }

@@ -144,3 +144,28 @@ double TransferFunction::max_opacity_on(double lo, double hi) const {
 }
 
 }  // namespace volcast
+
+namespace volcast {
+
+namespace {
+bool same_rgba(const Rgba& a, const Rgba& b) { return a.r == b.r && a.g == b.g && a.b == b.b && a.a == b.a; }
+}  // namespace
+
+bool TransferFunction::operator==(const TransferFunction& o) const {
+  if (kind_ != o.kind_ || unit_ != o.unit_ || points_.size() != o.points_.size() || labels_.size() != o.labels_.size() ||
+      boxes_.size() != o.boxes_.size())
+    return false;
+  for (std::size_t i = 0; i < points_.size(); ++i)
+    if (points_[i].value != o.points_[i].value || !same_rgba(points_[i].rgba, o.points_[i].rgba)) return false;
+  for (auto a = labels_.begin(), b = o.labels_.begin(); a != labels_.end(); ++a, ++b)
+    if (a->first != b->first || !same_rgba(a->second, b->second)) return false;
+  for (std::size_t i = 0; i < boxes_.size(); ++i) {
+    const TransferBox &x = boxes_[i], &y = o.boxes_[i];
+    if (x.value_lo != y.value_lo || x.value_hi != y.value_hi || x.gradient_lo != y.gradient_lo ||
+        x.gradient_hi != y.gradient_hi || !same_rgba(x.rgba, y.rgba))
+      return false;
+  }
+  return true;
+}
+
+}  // namespace volcast

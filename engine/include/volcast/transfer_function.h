@@ -47,6 +47,9 @@ class TransferFunction {
   const std::map<std::int64_t, Rgba>& labels() const { return labels_; }
   const std::vector<TransferBox>& boxes() const { return boxes_; }
   double opacity_unit_distance() const { return unit_; }
+  // The same kind, points, labels or boxes and unit, value for value
+  bool operator==(const TransferFunction& o) const;
+  bool operator!=(const TransferFunction& o) const { return !(*this == o); }
 
   // Classification of one value (labels: the value rounded to the nearest integer; boxes:
   // every box holding the value, whatever the gradient, the most opaque it can be).

@@ -78,7 +78,14 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
       f.slot_tables = label_slot_tables(scene, lo, hi);
       f.table.emplace(f.slot_tables.front());
     } else {
-      f.table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+      // The last frame's table while its function, value range, step and size are the same
+      TableCache& c = table_cache_;
+      if (!c.table || c.transfer != scene.transfer || c.lo != lo || c.hi != hi || c.step != scene.render.step ||
+          c.size != scene.render.transfer_table) {
+        c.table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+        c.transfer = scene.transfer, c.lo = lo, c.hi = hi, c.step = scene.render.step, c.size = scene.render.transfer_table;
+      }
+      f.table = c.table;
     }
     params.table.size = f.table->size;
     params.table.lo = vc_f32(f.table->x_lo);

@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "opencl/device.h"
+#include "transfer_table.h"
 #include "opencl/device_volume.h"
 #include "opencl/transfer_buffers.h"
 #include "volcast/renderer.h"
@@ -53,6 +54,12 @@ class OpenClRenderer final : public Renderer {
   std::atomic<bool> cancel_{false};
   std::mutex render_mutex_;  // one render at a time: the device volume and tables are shared state
   DeviceVolume volume_;
+  struct TableCache {  // the last transfer table and what it was built from (model 5(d))
+    TransferFunction transfer;
+    double lo = 0, hi = 0, step = 0;
+    int size = 0;
+    std::optional<TransferTable> table;
+  } table_cache_;
   // Several volumes (model 14): their float32 voxels on the device, kept while they stay
   struct VolumesUpload {
     std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;

@@ -239,26 +239,6 @@ bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box) {
 
 namespace {
 
-bool same_rgba(const Rgba& a, const Rgba& b) { return a.r == b.r && a.g == b.g && a.b == b.b && a.a == b.a; }
-
-bool same_transfer(const TransferFunction& a, const TransferFunction& b) {
-  if (a.kind() != b.kind() || a.opacity_unit_distance() != b.opacity_unit_distance()) return false;
-  const auto& pa = a.points();
-  const auto& pb = b.points();
-  if (pa.size() != pb.size() || a.labels().size() != b.labels().size() || a.boxes().size() != b.boxes().size()) return false;
-  for (std::size_t i = 0; i < pa.size(); ++i)
-    if (pa[i].value != pb[i].value || !same_rgba(pa[i].rgba, pb[i].rgba)) return false;
-  for (auto ia = a.labels().begin(), ib = b.labels().begin(); ia != a.labels().end(); ++ia, ++ib)
-    if (ia->first != ib->first || !same_rgba(ia->second, ib->second)) return false;
-  for (std::size_t i = 0; i < a.boxes().size(); ++i) {
-    const TransferBox &x = a.boxes()[i], &y = b.boxes()[i];
-    if (x.value_lo != y.value_lo || x.value_hi != y.value_hi || x.gradient_lo != y.gradient_lo ||
-        x.gradient_hi != y.gradient_hi || !same_rgba(x.rgba, y.rgba))
-      return false;
-  }
-  return true;
-}
-
 SkipPlanInputs::Table table_key(const TransferTable& t) { return {t.size, t.x_lo, t.scale, t.rgba}; }
 
 }  // namespace
@@ -266,7 +246,7 @@ SkipPlanInputs::Table table_key(const TransferTable& t) { return {t.size, t.x_lo
 bool SkipPlanInputs::same_as(const SkipPlanInputs& o) const {
   return sampled == o.sampled && side == o.side && along == o.along && by_label == o.by_label && mode == o.mode &&
          classification == o.classification && iso_value == o.iso_value && interpolation == o.interpolation &&
-         shading == o.shading && tables == o.tables && same_transfer(transfer, o.transfer);
+         shading == o.shading && tables == o.tables && transfer == o.transfer;
 }
 
 SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, const TransferTable* table, int along,
