@@ -145,7 +145,7 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
   keys.push_back(integer("empty_space_block", "accuracy", &RenderSettings::empty_space_block, 0, 64,
                          "skipping block side in voxels (power of two, 2-64; 0 = off; OpenCL)",
                          "OpenCL only: the side in voxels of the blocks empty-space skipping classifies per transfer "
-                         "function (a power of two, 2 to 64; default 8; 0 turns skipping off). Exact: images are "
+                         "function (a power of two, 2 to 64; default 4; 0 turns skipping off; the host keeps 8 bytes a block, 1/8 byte a voxel at 4, 1/64 at 8). Exact: images are "
                          "bit-identical with it off (docs/model.md section 6)"));
   keys.push_back(integer("transfer_table", "accuracy", &RenderSettings::transfer_table, 0, 65536,
                          "nodes of the tabulated classification (2-65536; 0 = exact per sample)",

@@ -107,7 +107,7 @@ struct RenderSettings {
   // Empty-space skipping (OpenCL, composite mode with post-classification): the side in
   // voxels of the blocks whose transparency is decided per transfer function; a power of
   // two in [2, 64], or 0 for off. Exact: the image does not change (docs/model.md 6).
-  int empty_space_block = 8;
+  int empty_space_block = 4;
 
   // Tabulated classification (docs/model.md 5(d); composite mode, post-classification,
   // control points): full steps read the transfer function's premultiplied colour and
