@@ -113,6 +113,12 @@ TEST_CASE("a sweep sets a render setting from A to B, ends included; integer set
     refinements.apply(frame, i);
     CHECK(frame.render.iso_refinements == rounded[i]);
   }
+  FrameBatch ends("iso_refinements:1.6:5.5:2", scene);  // integer ends round too: 2 and 6
+  Scene rounded_end = scene;
+  ends.apply(rounded_end, 0);
+  CHECK(rounded_end.render.iso_refinements == 2);
+  ends.apply(rounded_end, 1);
+  CHECK(rounded_end.render.iso_refinements == 6);
   FrameBatch one("step:0.25:4:1", scene);
   Scene frame = scene;
   one.apply(frame, 0);

@@ -107,9 +107,8 @@ FrameBatch::FrameBatch(const std::string& spec, const Scene& scene, const std::s
 }
 
 double FrameBatch::value(int i) const {
-  if (count_ == 1) return a_;
-  if (i == count_ - 1) return b_;  // the end exactly as given
-  const double v = a_ + (b_ - a_) * double(i) / double(count_ - 1);
+  // The ends exactly as given; integer settings take the nearest integer, ends included
+  const double v = count_ == 1 || i == 0 ? a_ : i == count_ - 1 ? b_ : a_ + (b_ - a_) * double(i) / double(count_ - 1);
   return integer_ ? std::round(v) : v;
 }
 
