@@ -143,10 +143,6 @@ double TransferFunction::max_opacity_on(double lo, double hi) const {
   return m;
 }
 
-}  // namespace volcast
-
-namespace volcast {
-
 namespace {
 bool same_rgba(const Rgba& a, const Rgba& b) { return a.r == b.r && a.g == b.g && a.b == b.b && a.a == b.a; }
 }  // namespace
