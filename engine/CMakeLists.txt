@@ -3,6 +3,7 @@ add_library(volcast_engine STATIC
   src/camera.cpp
   src/check/portability.cpp
   src/frames.cpp
+  src/bricks.cpp
   src/generators.cpp
   src/memory_budget.cpp
   src/image.cpp

@@ -18,7 +18,10 @@
  *   -DVC_NATIVE_MATH=1          native_ exp/powr (and expm1, log1p from native exp/log) in
  *                               the opacity, shadow and shading code
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
- *                               otherwise they are 64-bit, for volumes of any size. */
+ *                               otherwise they are 64-bit, for volumes of any size.
+ *   -DVC_BRICK=1                the buffer holds one brick of the volume (model section 15):
+ *                               composite rays take the samples the brick owns and continue
+ *                               the march state of the bricks before it (brick_state). */
 #include "shared/raycast_params.h"
 
 #if VC_DTYPE == VC_DTYPE_UINT8
@@ -62,6 +65,9 @@ __constant sampler_t vc_linear = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP
 
 #ifndef VC_SPECIALISED
 #define VC_SPECIALISED 0
+#endif
+#ifndef VC_BRICK
+#define VC_BRICK 0
 #endif
 
 #if defined(VC_INDEX32) && VC_INDEX32
@@ -583,12 +589,21 @@ static float3 vol_gradient(const vc_grid* g VC_IMG_PARAM, float3 q) {
       return grad * g->inv_spacing;
     }
   }
-  const float gx = vol_sample_trilinear(g VC_IMG, q + (float3)(1.0f, 0.0f, 0.0f)) -
-                   vol_sample_trilinear(g VC_IMG, q - (float3)(1.0f, 0.0f, 0.0f));
-  const float gy = vol_sample_trilinear(g VC_IMG, q + (float3)(0.0f, 1.0f, 0.0f)) -
-                   vol_sample_trilinear(g VC_IMG, q - (float3)(0.0f, 1.0f, 0.0f));
-  const float gz = vol_sample_trilinear(g VC_IMG, q + (float3)(0.0f, 0.0f, 1.0f)) -
-                   vol_sample_trilinear(g VC_IMG, q - (float3)(0.0f, 0.0f, 1.0f));
+#if VC_BRICK
+  /* In a brick the stencil's points are rounded as the whole grid's are (q + q_first is the
+   * whole grid's coordinate exactly, and so is the difference back; model 15) */
+  const float3 first = vload3(0, g->p->brick.offset), qw = q + first;
+#define VC_STENCIL(e) (qw + (e) - first)
+#else
+#define VC_STENCIL(e) (q + (e))
+#endif
+  const float gx = vol_sample_trilinear(g VC_IMG, VC_STENCIL((float3)(1.0f, 0.0f, 0.0f))) -
+                   vol_sample_trilinear(g VC_IMG, VC_STENCIL((float3)(-1.0f, 0.0f, 0.0f)));
+  const float gy = vol_sample_trilinear(g VC_IMG, VC_STENCIL((float3)(0.0f, 1.0f, 0.0f))) -
+                   vol_sample_trilinear(g VC_IMG, VC_STENCIL((float3)(0.0f, -1.0f, 0.0f)));
+  const float gz = vol_sample_trilinear(g VC_IMG, VC_STENCIL((float3)(0.0f, 0.0f, 1.0f))) -
+                   vol_sample_trilinear(g VC_IMG, VC_STENCIL((float3)(0.0f, 0.0f, -1.0f)));
+#undef VC_STENCIL
   return (float3)(gx, gy, gz) * 0.5f * g->inv_spacing;
 }
 
@@ -1098,7 +1113,8 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
       int blocks_x, int blocks_y, __global const half *gradients, __global const uchar *label_slots,            \
       __global const int *slot_points, __global float4 *image,                                                  \
       __global float *depth_image, __global uint *sample_counts, __global const float *host_depth,                 \
-      __global const float4 *host_rgba, int tile_x0, int tile_y0, int tile_w, int tile_h
+      __global const float4 *host_rgba, __global float8 *brick_state, int tile_x0, int tile_y0, int tile_w,  \
+      int tile_h
 #define VC_GRID_ARGS                                                                                        \
   p, VC_VOLUME_DATA, preint, empty_blocks, tf_values, tf_colors, tf_full_step, tf_log1m, lights, uniform_blocks, \
       blocks_x, blocks_y, gradients, label_slots, slot_points
@@ -1186,7 +1202,17 @@ static vc_march vol_march_start(void) {
   return m;
 }
 
-/* The last segment of a composite ray, shorter than a step or a whole one (model section 4) */
+#if VC_BRICK
+/* Bricks (model section 15): whether this brick owns the sample at voxel coordinate q of the
+ * whole grid, in the half-open box [lo, hi) per axis (the bricks' boxes tile space) */
+static int vol_brick_owns(vc_params p, float3 q) {
+  return all((q >= vload3(0, p->brick.lo)) & (q < vload3(0, p->brick.hi)));
+}
+#endif
+
+/* The last segment of a composite ray, shorter than a step or a whole one (model section 4);
+ * q0 the origin's voxel coordinate (of the whole grid in a brick: the sample is taken only
+ * where the brick owns it, and read at its own coordinates) */
 static void vol_last_segment(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float3 origin, float3 dir, float t_in,
                              float t_out, float j, ulong k, vc_march* m) {
   const float step = g->p->march.step;
@@ -1194,9 +1220,14 @@ static void vol_last_segment(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq
   const float d = fmin(step, t_out - t_k);
   if (!(d > 0.0f)) return;
   const float t_mid = t_k + j * d;
+  float3 q = q0 + t_mid * dq;
+#if VC_BRICK
+  if (!vol_brick_owns(g->p, q)) return;
+  q -= vload3(0, g->p->brick.offset);
+#endif
   ++m->samples;
   /* A last segment of a whole step reads the tables as the others do */
-  const float4 rgba = vol_segment_rgba(g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, -dir, d, d >= step);
+  const float4 rgba = vol_segment_rgba(g VC_IMG, q, origin + t_mid * dir, -dir, d, d >= step);
   if (rgba.w > 0.0f) {
     m->C += m->T * rgba.xyz;
     if (VC_IS_OPTICAL_DEPTH(g->p)) m->T = vc_exp(-(m->tau + (-vc_log1p(-rgba.w) - m->compensation)));
@@ -1243,11 +1274,18 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   /* A clipped chord's later interval (model 3) continues the march, unless it stopped */
   if (m.T <= vol_stop_transmittance(p->march.early_termination)) return m;
   const float3 q0 = vol_voxel_coord(g, origin);
+#if VC_BRICK
+  /* In a brick q0 is of the whole grid; the brick's own coordinates are q - q_first */
+  const float3 q_first = vload3(0, p->brick.offset);
+  const float3 q0b = q0 - q_first;
+#else
+  const float3 q0b = q0;
+#endif
   const float3 dq = dir * g->inv_spacing;
   const float step = p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
   if (VC_IS_PREINTEGRATED(p)) {
-    vol_march_preintegrated(g VC_IMG, q0, dq, t_in, t_out, segments, &m);
+    vol_march_preintegrated(g VC_IMG, q0b, dq, t_in, t_out, segments, &m);
     return m;
   }
   const ulong full = segments > 0 ? segments - 1 : 0;
@@ -1256,16 +1294,36 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   float watch = m.depth < INFINITY ? t_stop : fmax(0.5f, t_stop);
   ulong k, k_end;
   int take_last;
-  vol_skip_box(g, q0, dq, t_in, t_out, j, full, &k, &k_end, &take_last);
+  vol_skip_box(g, q0b, dq, t_in, t_out, j, full, &k, &k_end, &take_last);
   ulong k_check = 0;  /* skipping along the ray: the next sample whose block is looked up */
   const float3 inv_dq = 1.0f / dq;
   const float inv_step = 1.0f / step;
   const float skip_margin = vol_skip_margin(g);
+#if VC_BRICK
+  /* Only the full steps near the brick's owned box (a step's margin each side): the others
+   * belong to other bricks; each sample is then tested */
+  float b0, b1;
+  if (vol_intersect_box_from(q0, dq, vload3(0, p->brick.lo), vload3(0, p->brick.hi), t_in, &b0, &b1)) {
+    const float first = floor((b0 - t_in) * inv_step - j) - 1.0f, last = floor((b1 - t_in) * inv_step - j) + 2.0f;
+    if (first > 0.0f) k = max(k, min((ulong)first, full));
+    k_end = last > 0.0f ? min(k_end, (ulong)last) : 0;
+  } else {
+    k_end = 0;
+    take_last = 0;
+  }
+#endif
   for (; k < k_end; ++k) {
     const float t_mid = t_in + ((float)k + j) * step;
+#if VC_BRICK
+    const float3 q_whole = q0 + t_mid * dq;
+    if (!vol_brick_owns(p, q_whole)) continue;
+    const float3 q = q_whole - q_first;
+#else
+    const float3 q = q0 + t_mid * dq;
+#endif
     if (VC_SKIP_IN_RAY(p) && k >= k_check) {
       int empty;
-      const ulong last = vol_block_span(g, q0, dq, inv_dq, q0 + t_mid * dq, t_in, j, inv_step, k, skip_margin, &empty);
+      const ulong last = vol_block_span(g, q0b, dq, inv_dq, q, t_in, j, inv_step, k, skip_margin, &empty);
       if (empty) {
         /* The loop's ++k moves past `last` (at most to k_end); the last segment is not skipped here */
         k = min(last, k_end - 1);
@@ -1274,7 +1332,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
       k_check = last + 1;
     }
     ++m.samples;
-    const float4 rgba = vol_segment_rgba(g VC_IMG, q0 + t_mid * dq, origin + t_mid * dir, V, step, 1);
+    const float4 rgba = vol_segment_rgba(g VC_IMG, q, origin + t_mid * dir, V, step, 1);
     if (rgba.w > 0.0f) {
       vol_composite(p, rgba, &m.C, &m.T, &m.tau, &m.compensation);
       /* One comparison per sample watches for both the depth (1 - T >= 0.5, exact as
@@ -1287,7 +1345,8 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
     }
   }
   /* The last segment, unless the march stopped early (or it lies outside the skipping box) */
-  if (k == k_end && take_last && segments > 0) vol_last_segment(g VC_IMG, q0, dq, origin, dir, t_in, t_out, j, k, &m);
+  if (k == k_end && k_end == full && take_last && segments > 0)
+    vol_last_segment(g VC_IMG, q0, dq, origin, dir, t_in, t_out, j, k, &m);
   return m;
 }
 
@@ -1389,6 +1448,19 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
   vol_camera_ray(p, px, py, &origin, &dir, &t_a);
   const vc_grid g = vol_make_grid(VC_GRID_ARGS);
   vc_march m = vol_march_start();
+#if VC_BRICK
+  /* A brick after the first continues the march the bricks before it left (model 15) */
+  __global float8* state = brick_state + ((size_t)py * (size_t)p->camera.width + (size_t)px);
+  if (!p->brick.first) {
+    const float8 s = *state;
+    m.C = s.s012;
+    m.T = s.s3;
+    m.tau = s.s4;
+    m.compensation = s.s5;
+    m.depth = s.s6;
+    m.samples = as_uint(s.s7);
+  }
+#endif
   float t_in, t_out;
   const int mode = VC_MODE_OF(p);
   /* The host's surface ends the primary ray (model 10), in the ray's parameter */
@@ -1412,6 +1484,12 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
       m = vol_projection_ray(&g VC_IMG, origin, dir, t_in, t_out, pieces, t2, t3);
     }
   }
+#if VC_BRICK
+  if (!p->brick.last) {
+    *state = (float8)(m.C, m.T, m.tau, m.compensation, m.depth, as_float(m.samples));
+    return;
+  }
+#endif
   vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }
 

@@ -8,6 +8,7 @@ add_executable(volcast_tests
   test_transfer_2d.cpp
   test_time_series.cpp
   test_frames.cpp
+  test_bricks.cpp
   test_label_volume.cpp
   test_volumes.cpp
   test_api.cpp
@@ -45,7 +46,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api camera cli clipping "host depth" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks camera cli clipping "host depth" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -132,6 +133,8 @@ if(VOLCAST_CLANG)
   endforeach()
   # Half storage, the sampler image, and pre-integration (specialised, on half in an image)
   add_test(NAME kernel_syntax_generic_half COMMAND ${cl_check} -DVC_DTYPE=4 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # A brick of a volume (model 15)
+  add_test(NAME kernel_syntax_generic_brick COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_BRICK=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_generic_image
            COMMAND ${cl_check} -DVC_DTYPE=1 -DVC_IMAGE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_preintegrated

@@ -147,6 +147,8 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --transfer-table 1" + out, 1, "transfer_table"},
       {"render '" + scene + "' --transfer-table 70000" + out, 1, "transfer_table"},
       {"render '" + scene + "' --transfer-table many" + out, 1, "--transfer-table"},
+      {"render '" + scene + "' --max-device-bytes -5" + out, 1, "--max-device-bytes"},
+      {"render '" + scene + "' --max-device-bytes 4GiB" + out, 1, "--max-device-bytes"},
       {"render '" + scene + "' --gradients sobel" + out, 1, "--gradients (render.gradients): unknown gradients"},
       {"render '" + scene + "' --sampler image --interpolation nearest" + out, 1, "render.sampler"},
       {"render '" + scene + "' --early-termination 2" + out, 1, "early_termination"},

@@ -331,6 +331,11 @@ TEST_CASE("accuracy knobs resolve from the scene file and reject bad values") {
   expect_error(with_small(R"("render": {"empty_space_block": 1})"), {"render.empty_space_block", "power of two"});
   expect_error(with_small(R"("render": {"empty_space_block": 128})"), {"render.empty_space_block"});
   expect_error(with_small(R"("render": {"empty_space_block": "big"})"), {"render.empty_space_block"});
+  CHECK(parse_scene(with_small(R"("render": {"max_device_bytes": 123456789})"), "s.json", "").render.max_device_bytes == 123456789);
+  expect_error(with_small(R"("render": {"max_device_bytes": -1})"), {"render.max_device_bytes"});
+  expect_error(with_small(R"("render": {"max_device_bytes": 1.5})"), {"render.max_device_bytes"});
+  expect_error(with_small(R"("render": {"max_device_bytes": "1GB"})"), {"render.max_device_bytes"});
+  expect_error(with_small(R"("render": {"max_device_bytes": 1e30})"), {"render.max_device_bytes"});
 }
 
 TEST_CASE("knob combinations no renderer serves are refused before rendering, naming the key and the reason") {

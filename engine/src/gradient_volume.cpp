@@ -12,7 +12,7 @@ namespace volcast {
 namespace {
 
 template <class V>
-GradientVolume build_of(const Volume& v) {
+GradientVolume build_of(const Volume& v, double scale) {
   const Dims n = v.dims();
   const V* d = v.data_as<V>();
   const std::uint64_t nx = n[0], nxy = n[0] * n[1];
@@ -25,14 +25,22 @@ GradientVolume build_of(const Volume& v) {
     hi[a] = std::min(c[a] + 1, n[std::size_t(a)] - 1);
     return at(hi[0], hi[1], hi[2]) - at(lo[0], lo[1], lo[2]);
   };
-  double largest = 0;
-  for (std::uint64_t k = 0; k < n[2]; ++k)
-    for (std::uint64_t j = 0; j < n[1]; ++j)
-      for (std::uint64_t i = 0; i < n[0]; ++i)
-        for (int a = 0; a < 3; ++a) largest = std::max(largest, std::abs(diff(i, j, k, a)));
   GradientVolume g;
-  // s = 2^floor(log2(32768 / max|D|)): the largest difference lands in [16384, 32768]
-  g.scale = largest > 0 ? std::ldexp(1.0, int(std::floor(std::log2(32768.0 / largest)))) : 1.0;
+  if (scale > 0) {
+    g.scale = scale;
+  } else {
+    double largest = 0;
+    for (std::uint64_t k = 0; k < n[2]; ++k)
+      for (std::uint64_t j = 0; j < n[1]; ++j)
+        for (std::uint64_t i = 0; i < n[0]; ++i)
+          for (int a = 0; a < 3; ++a) largest = std::max(largest, std::abs(diff(i, j, k, a)));
+    // s = 2^floor(log2(32768 / max|D|)): the largest difference lands in [16384, 32768]
+    g.scale = largest > 0 ? std::ldexp(1.0, int(std::floor(std::log2(32768.0 / largest)))) : 1.0;
+  }
+  if (scale < 0) {
+    g.halves.clear();  // (the scale alone)
+    return g;
+  }
   g.halves.resize(4 * std::size_t(v.voxel_count()));
   std::size_t o = 0;
   for (std::uint64_t k = 0; k < n[2]; ++k)
@@ -46,15 +54,17 @@ GradientVolume build_of(const Volume& v) {
 
 }  // namespace
 
-GradientVolume build_gradient_volume(const Volume& sampled) {
+GradientVolume build_gradient_volume(const Volume& sampled, double scale) {
   switch (sampled.type()) {
-    case DataType::uint8: return build_of<std::uint8_t>(sampled);
-    case DataType::uint16: return build_of<std::uint16_t>(sampled);
-    case DataType::int16: return build_of<std::int16_t>(sampled);
-    case DataType::float32: return build_of<float>(sampled);
+    case DataType::uint8: return build_of<std::uint8_t>(sampled, scale);
+    case DataType::uint16: return build_of<std::uint16_t>(sampled, scale);
+    case DataType::int16: return build_of<std::int16_t>(sampled, scale);
+    case DataType::float32: return build_of<float>(sampled, scale);
   }
   VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
+
+double gradient_scale(const Volume& sampled) { return build_gradient_volume(sampled, -1).scale; }
 
 bool uses_precomputed_gradients(const Scene& scene) {
   const RenderSettings& r = scene.render;

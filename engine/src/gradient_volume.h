@@ -22,7 +22,10 @@ struct GradientVolume {
 // The differences of `sampled` (the voxels the renderer samples), rounded to half after
 // scaling: exact for integer differences of up to 11 significant bits (every uint8 and most
 // int16 volumes), within a relative 2^-12 otherwise.
-GradientVolume build_gradient_volume(const Volume& sampled);
+// `scale` > 0 sets s (a brick takes its whole volume's, model 15); 0 derives it as above.
+GradientVolume build_gradient_volume(const Volume& sampled, double scale = 0);
+// The s that build_gradient_volume derives for `sampled`, without the gradients
+double gradient_scale(const Volume& sampled);
 
 // Whether the scene's shading reads precomputed gradients: `precomputed`, or `auto` for a
 // shaded composite with a trilinear gradient (not a tricubic filter's analytic one) whose

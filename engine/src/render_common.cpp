@@ -427,6 +427,7 @@ void fill_metadata(Image& image, const Scene& scene, const RenderStats& stats, c
     m.numbers["kernel_time_s"] = stats.kernel_seconds;
     m.numbers["build_time_s"] = stats.build_seconds;
     m.strings["precision"] = "float";
+    if (!stats.bricks.empty()) m.strings["bricks"] = stats.bricks;
   } else {
     m.strings["precision"] = std::string(to_string(scene.render.precision));
   }

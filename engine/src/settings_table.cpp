@@ -161,6 +161,12 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "precomputed once per volume (half floats, 8 bytes a voxel) and interpolated (docs/model.md "
                         "section 7; the same gradient, exact for `uint8` volumes); `auto` precomputes for shaded "
                         "composites up to 1 GiB of gradients"));
+  keys.push_back(integer("max_device_bytes", "sampling", &RenderSettings::max_device_bytes, 0, std::int64_t(1) << 62,
+                         "device bytes the volume may take; beyond: bricks (0 = the device's limits; OpenCL)",
+                         "OpenCL only: the most bytes the volume may take on the device (its voxels as sampled plus "
+                         "the precomputed gradients where used; default 0: the device's largest allocation and memory "
+                         "only). A volume beyond it, or beyond the device's limits, is rendered brick by brick: the same "
+                         "image (docs/model.md section 15; composite mode without shadow rays or ambient occlusion)"));
   keys.push_back(choice("sampler", "accuracy", &RenderSettings::sampler, parse_sampler,
                         "buffer | image (OpenCL: hardware trilinear)",
                         "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "

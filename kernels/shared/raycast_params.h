@@ -179,6 +179,14 @@ typedef struct VcClipParams {   /* clip planes and the crop box (model section 3
   vc_i32 host_colour;          /* 1: the volume composites over the host's colour (host_rgba buffer) */
 } VcClipParams;
 
+typedef struct VcBrickParams {  /* bricks (model section 15); read with -DVC_BRICK=1 only */
+  vc_f32 lo[4];                /* the owned box [lo, hi) in voxel coordinates of the whole grid */
+  vc_f32 hi[4];                /* (+-1e30 at the grid's ends) */
+  vc_f32 offset[4];            /* the brick's first voxel in the whole grid (integers) */
+  vc_i32 first;                /* 1: the first brick marched (the march state starts fresh) */
+  vc_i32 last;                 /* 1: the last (the pixel is written) */
+} VcBrickParams;
+
 typedef struct VcRenderParams {
   VcGridParams grid;           /* first: its 64-bit dims set the alignment */
   VcCameraParams camera;
@@ -190,6 +198,7 @@ typedef struct VcRenderParams {
   VcMaterialParams material;
   VcSkipParams skip;
   VcClipParams clip;
+  VcBrickParams brick;
   vc_i32 pad;                  /* unused: the size a multiple of 8 */
 } VcRenderParams;
 
@@ -211,6 +220,7 @@ typedef struct VcRenderParams {
   X(material.shininess) X(material.ior) \
   X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
   X(skip.blocks_y) X(skip.in_ray) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
-  X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(pad)
+  X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(brick.lo) X(brick.hi) X(brick.offset) X(brick.first)  \
+  X(brick.last) X(pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

@@ -22,6 +22,7 @@ struct RenderStats {
   std::string backend;         // "scalar", "opencl"
   std::string device;          // e.g. "cpu (2 threads, double)"
   std::string build_options;   // OpenCL: the program's build options
+  std::string bricks;          // OpenCL: the brick grid ("2x2x2") of a bricked frame (docs/model.md 15), else ""
 };
 
 struct RenderResult {

@@ -122,6 +122,11 @@ struct RenderSettings {
   // shaded composites when they take at most kMaxPrecomputedGradientBytes.
   Gradients gradients = Gradients::automatic;
 
+  // The most bytes the volume may take on an OpenCL device (its voxels as sampled, and the
+  // precomputed gradients where used); a volume beyond it, or beyond the device's largest
+  // allocation, is rendered brick by brick (docs/model.md 15). 0: the device's limits only.
+  std::uint64_t max_device_bytes = 0;
+
   // Throws InputError naming the key (prefixed by `where`).
   void validate(const std::string& where = "render") const;
 

@@ -28,6 +28,21 @@ std::uint64_t DeviceVolume::ensure(const Scene& scene) {
   return bytes;
 }
 
+std::uint64_t DeviceVolume::ensure_brick(const Scene& scene, std::shared_ptr<const Volume> brick,
+                                         std::pair<double, double> value_range, std::pair<double, double> sample_range,
+                                         double gradient_scale) {
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  uploaded_.reset();
+  key_ = Key{brick.get(), brick->data(), brick->generation(),
+             !labels && scene.render.interpolation == Interpolation::bspline,
+             !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
+  sampled_ = std::move(brick);
+  value_range_ = value_range;
+  sample_range_ = sample_range;
+  gradient_scale_ = gradient_scale;
+  return upload_sampled();
+}
+
 const cl::Buffer& DeviceVolume::uniform_blocks() {
   if (!uniform_blocks_()) {
     const Dims n = sampled_->dims();
@@ -43,7 +58,7 @@ const cl::Buffer& DeviceVolume::uniform_blocks() {
 const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
   if (!gradients_()) {
     const DeviceInfo& info = device_->info;
-    const GradientVolume gv = build_gradient_volume(*sampled_);
+    const GradientVolume gv = build_gradient_volume(*sampled_, gradient_scale_);
     if (gv.bytes() > info.max_allocation)
       throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(gv.bytes()) +
                          " bytes but device " + info.label() + " allows at most " +
@@ -75,12 +90,18 @@ const cl::Buffer& DeviceVolume::label_slots(const Scene& scene, std::uint64_t& u
 
 // Derives the sampled volume and uploads it as a buffer or a 3D image; returns the bytes sent
 std::uint64_t DeviceVolume::upload(const Scene& scene) {
-const Key& key = key_;
-  const DeviceInfo& info = device_->info;
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
   sampled_ = sampled_volume(scene.volume, scene.render, labels);
   value_range_ = scene.volume->range();  // the values (not B-spline coefficients)
   sample_range_ = sampled_->range();     // what the kernel samples (B-spline coefficients)
+  gradient_scale_ = 0;
+  return upload_sampled();
+}
+
+// Uploads sampled_ as key_ says: a buffer (half floats or the voxels) or a 3D image
+std::uint64_t DeviceVolume::upload_sampled() {
+  const Key& key = key_;
+  const DeviceInfo& info = device_->info;
   skipping_.reset();
   uniform_blocks_ = cl::Buffer();
   gradients_ = cl::Buffer();
@@ -95,7 +116,7 @@ const Key& key = key_;
   }
   dtype_ = key.half ? VC_DTYPE_HALF : dtype_code(v.type());
   const std::uint64_t bytes = key.half ? v.voxel_count() * 2 : v.size_bytes();
-  // The volume must fit one allocation of this device (bricking is later work)
+  // The volume (or brick) must fit one allocation of this device
   if (bytes > info.max_allocation || bytes > info.global_memory)
     throw RuntimeError("the volume needs " + std::to_string(bytes) + " bytes but device " + info.label() +
                        " allows at most " + std::to_string(info.max_allocation) + " bytes in one allocation (" +

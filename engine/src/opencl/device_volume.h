@@ -23,6 +23,12 @@ class DeviceVolume {
   // Uploads the scene's volume as it is sampled, unless it is there already; returns the
   // bytes sent (0 when cached). Throws RuntimeError when the device cannot hold it.
   std::uint64_t ensure(const Scene& scene);
+  // Uploads one brick of the scene's volume (model 15): `brick` holds the sampled voxels of
+  // its box and ghosts (already derived: B-spline coefficients or half-rounded values); the
+  // value ranges and the gradients' scale are the whole volume's, so its tables are the
+  // unbricked ones. Returns the bytes sent.
+  std::uint64_t ensure_brick(const Scene& scene, std::shared_ptr<const Volume> brick, std::pair<double, double> value_range,
+                             std::pair<double, double> sample_range, double gradient_scale);
   // The uniform-block flags of the sampled volume (kUniformBlock voxels a side), made and
   // uploaded on first use
   const cl::Buffer& uniform_blocks();
@@ -58,6 +64,7 @@ class DeviceVolume {
     }
   };
   std::uint64_t upload(const Scene& scene);
+  std::uint64_t upload_sampled();
   std::uint64_t upload_image(const Volume& v);
 
   std::shared_ptr<DeviceContext> device_;
@@ -72,6 +79,7 @@ class DeviceVolume {
   cl::Buffer uniform_blocks_;
   cl::Buffer gradients_;
   double gradient_unscale_ = 1;  // 1 / (2 s) of gradients_
+  double gradient_scale_ = 0;    // s to use (a brick's: its volume's), 0 derived from the voxels
   EmptySpaceSkipping skipping_;
   // The label slots and what they were made from
   cl::Buffer label_slots_;

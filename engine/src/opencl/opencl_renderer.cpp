@@ -16,6 +16,7 @@
 #include "opencl/skipping.h"
 #include "preintegration.h"
 #include "render_common.h"
+#include "sampled_volume.h"
 #include "volcast/error.h"
 
 namespace volcast::ocl {
@@ -37,11 +38,22 @@ struct OpenClRenderer::Frame {
   std::uint64_t upload_bytes = 0;
 };
 
+// One brick of a bricked frame (model 15): its voxels as sampled, the whole volume's ranges
+// and gradient scale, its place in the grid and in the order
+struct OpenClRenderer::BrickFrame {
+  std::shared_ptr<const Volume> voxels;
+  std::pair<double, double> value_range{0, 0}, sample_range{0, 0};
+  double gradient_scale = 0;
+  Brick brick;
+  bool first = false, last = false;
+};
+
 // The frame's buffers, alive until the image is read back
 struct OpenClRenderer::Buffers {
   cl::Buffer params, values, colors, full_step, log1m, lights, empty, image, depth, counts, preint, blocks, gradients;
   cl::Buffer label_slots, slot_points;  // by label (model 5(g)): each voxel's slot, each slot's control points
   cl::Buffer host_depth, host_rgba;  // the host's opaque geometry (model 10), or one-element stand-ins
+  cl::Buffer brick_state;  // a one-element stand-in where the frame is not bricked
 };
 
 OpenClRenderer::OpenClRenderer(const OpenClOptions& options, int device_index)
@@ -61,13 +73,27 @@ RenderResult OpenClRenderer::render(const Scene& scene, const ProgressFn& progre
   }
 }
 
-OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
+OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFrame* brick) {
   Frame f;
-  // What the kernel samples: the volume, or one derived from it, uploaded once
-  f.upload_bytes = volume_.ensure(scene);
+  // What the kernel samples: the volume, or one derived from it, uploaded once (or a brick
+  // of it, model 15)
+  f.upload_bytes = brick ? volume_.ensure_brick(scene, brick->voxels, brick->value_range, brick->sample_range,
+                                                brick->gradient_scale)
+                         : volume_.ensure(scene);
   VcRenderParams& params = f.params;
   params = make_params(scene);
   params.grid.image_scale = volume_.image_scale();
+  if (brick) {
+    // The brick's voxels; positions, the box and the chords stay the whole volume's
+    for (int a = 0; a < 3; ++a) {
+      params.grid.dims[a] = brick->brick.dims[std::size_t(a)];
+      params.brick.lo[a] = brick->brick.lo[std::size_t(a)];
+      params.brick.hi[a] = brick->brick.hi[std::size_t(a)];
+      params.brick.offset[a] = vc_f32(brick->brick.first[std::size_t(a)]);
+    }
+    params.brick.first = brick->first ? 1 : 0;
+    params.brick.last = brick->last ? 1 : 0;
+  }
   // Tabulated control points (model 5(d)) for composite rays with post-classification
   if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
       params.march.mode == VC_MODE_COMPOSITE &&
@@ -135,10 +161,10 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene) {
   // lanes shade one by one, slower than one ray per work-item on PoCL, docs/performance.md);
   // wherever covered when forced
   const bool vector_shading = !params.shade.shading || (!params.shade.shadows && params.shade.precomputed_gradients);
-  f.packets = options_.packets != 0 && packets_cover(params, volume_.image()) &&
+  f.packets = !brick && options_.packets != 0 && packets_cover(params, volume_.image()) &&
               (options_.packets > 0 || (device_->info.type == "cpu" && vector_shading));
   f.options = build_options(params, volume_.dtype(), volume_.image(), options_.specialise, scene.render.kernel_math) +
-              (f.packets ? " -DVC_PACKETS=1" : "");
+              (f.packets ? " -DVC_PACKETS=1" : "") + (brick ? " -DVC_BRICK=1" : "");
   f.built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, f.options);
   f.need_blocks = params.march.mode == VC_MODE_COMPOSITE && params.shade.shading;
   preintegration(scene, params);
@@ -177,7 +203,8 @@ cl::Buffer input_buffer(cl::Context& ctx, const std::vector<T>& data) {
 
 // Makes the frame's buffers and sets the kernel's arguments in kernels/raycast.cl's order;
 // returns the kernel, and in `tile_arg` the first of the tile arguments that follow
-cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, int& tile_arg) {
+cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, int& tile_arg,
+                                const cl::Buffer* brick_state) {
   cl::Context& ctx = device_->context;
   const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
   const KernelTransfer transfer =
@@ -202,7 +229,8 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.host_rgba = input_buffer(ctx, scene.host && !scene.host->rgba.empty() ? scene.host->rgba : std::vector<float>(4, 0.0f));
   b.params = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof f.params,
                         const_cast<VcRenderParams*>(&f.params));
-  const Dims n = scene.volume->dims();
+  b.brick_state = brick_state ? *brick_state : input_buffer(ctx, std::vector<float>(8, 0.0f));
+  const Dims n = volume_.sampled().dims();  // (a brick's own)
   const cl_int bx = cl_int((n[0] + kUniformBlock - 1) / kUniformBlock), by = cl_int((n[1] + kUniformBlock - 1) / kUniformBlock);
   cl::Kernel kernel(f.built.program, f.packets ? "vc_raycast_packets" : "vc_raycast");
   int arg = 0;
@@ -215,7 +243,7 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   kernel.setArg(arg++, by);
   kernel.setArg(arg++, b.gradients);
   kernel.setArg(arg++, b.label_slots);
-  for (const cl::Buffer* buffer : {&b.slot_points, &b.image, &b.depth, &b.counts, &b.host_depth, &b.host_rgba})
+  for (const cl::Buffer* buffer : {&b.slot_points, &b.image, &b.depth, &b.counts, &b.host_depth, &b.host_rgba, &b.brick_state})
     kernel.setArg(arg++, *buffer);
   tile_arg = arg;
   return kernel;
@@ -386,8 +414,112 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   return result;
 }
 
+namespace {
+
+// The bytes one voxel takes on the device (model 15): as sampled (section 4), the
+// precomputed gradients (section 7) and the label slots (5(g)); `largest` the largest of the
+// allocations per voxel
+struct VoxelBytes {
+  std::uint64_t total = 0, largest = 0;
+};
+
+VoxelBytes device_bytes_per_voxel(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  const DataType t = scene.volume->type();
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  std::uint64_t voxel = bytes_per_voxel(t);
+  if (!labels && r.storage == Storage::half) voxel = 2;
+  else if (!labels && r.interpolation == Interpolation::bspline) voxel = 4;
+  else if (r.sampler == Sampler::image && t != DataType::uint8 && t != DataType::uint16) voxel = 4;
+  VoxelBytes b;
+  b.total = voxel;
+  b.largest = voxel;
+  if (uses_precomputed_gradients(scene)) b.total += 8, b.largest = 8;
+  if (scene.by_label) b.total += 1;
+  return b;
+}
+
+// Why bricks cannot render the scene (model 15), or "" when they can
+std::string brick_refusal(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  if (r.mode != RenderMode::composite) return "mode " + std::string(to_string(r.mode)) + " (bricks are for composite)";
+  if (r.classification == Classification::preintegrated) return "pre-integrated classification";
+  if (scene.shading_enabled() && r.shadows) return "shadow rays (they leave the brick)";
+  if (scene.shading_enabled() && r.ambient_occlusion) return "ambient occlusion (its rays leave the brick)";
+  if (scene.by_label) return "transfer functions by label";
+  if (r.sampler == Sampler::image) return "the image sampler";
+  return "";
+}
+
+}  // namespace
+
+RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const DeviceInfo& info = device_->info;
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  // The whole volume as sampled (B-spline coefficients are the whole volume's), cut brick by brick
+  const std::shared_ptr<const Volume> sampled = sampled_volume(scene.volume, scene.render, labels);
+  BrickFrame bf;
+  bf.value_range = scene.volume->range();
+  bf.sample_range = sampled->range();
+  bf.gradient_scale = uses_precomputed_gradients(scene) ? gradient_scale(*sampled) : 0;
+  const std::vector<Brick> bricks = grid.bricks(sampled->dims());
+  const std::vector<int> order = brick_order(grid, scene.volume->grid(), scene.camera);
+  // Every pixel's march state, carried from brick to brick
+  const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
+  const cl::Buffer state(device_->context, CL_MEM_READ_WRITE, pixels * 8 * sizeof(float));
+  RenderResult result;
+  double kernel_seconds = 0, build_seconds = 0;
+  std::uint64_t uploaded = 0;
+  std::string options;
+  for (std::size_t n = 0; n < order.size(); ++n) {
+    bf.brick = bricks[std::size_t(order[n])];
+    bf.first = n == 0;
+    bf.last = n + 1 == order.size();
+    bf.voxels = crop_brick(*sampled, bf.brick);
+    Frame f = prepare(scene, &bf);
+    Buffers b;
+    int tile_arg = 0;
+    cl::Kernel kernel = bind(scene, f, b, tile_arg, &state);
+    const ProgressFn part = progress ? ProgressFn([&](double x) { progress((double(n) + x) / double(order.size())); })
+                                     : ProgressFn();
+    kernel_seconds += dispatch(kernel, tile_arg, 1, scene, part);
+    build_seconds += f.built.build_seconds;
+    uploaded += f.upload_bytes;
+    options = f.options;
+    if (bf.last) result = read_back(scene, b.image, b.depth, b.counts);
+  }
+  result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.stats.kernel_seconds = kernel_seconds;
+  result.stats.build_seconds = build_seconds;
+  result.stats.upload_bytes = uploaded;
+  result.stats.backend = "opencl";
+  result.stats.device = info.name + " (" + info.platform + ")";
+  result.stats.build_options = options;
+  result.stats.bricks = grid.label();
+  fill_metadata(result.image, scene, result.stats, "volcast opencl");
+  return result;
+}
+
 RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn& progress) {
   if (!scene.more_volumes.empty()) return render_volumes(scene, progress);
+  // A volume whose device copy does not fit goes brick by brick (model 15)
+  {
+    const DeviceInfo& info = device_->info;
+    const VoxelBytes per = device_bytes_per_voxel(scene);
+    const std::uint64_t cap = scene.render.max_device_bytes;
+    std::uint64_t budget = std::min<std::uint64_t>(info.global_memory, info.max_allocation / per.largest * per.total);
+    if (cap > 0) budget = std::min(budget, cap);
+    const std::uint64_t needed = scene.volume->voxel_count() * per.total;
+    if (needed > budget) {
+      if (const std::string why = brick_refusal(scene); !why.empty())
+        throw RuntimeError("the volume needs " + std::to_string(needed) + " bytes on device " + info.label() +
+                           ", which allows " + std::to_string(budget) +
+                           (cap > 0 && cap == budget ? " (render.max_device_bytes)" : " (its largest allocation and memory)") +
+                           "; bricks (docs/model.md section 15) would split it, but they do not serve " + why);
+      return render_bricked(scene, plan_bricks(scene.volume->dims(), per.total, budget), progress);
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
   Frame f = prepare(scene);

@@ -15,6 +15,7 @@
 #include <string>
 #include <utility>
 
+#include "bricks.h"
 #include "opencl/device.h"
 #include "transfer_table.h"
 #include "opencl/device_volume.h"
@@ -39,13 +40,17 @@ class OpenClRenderer final : public Renderer {
  private:
   struct Frame;
   struct Buffers;
+  struct BrickFrame;
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
+  // Brick by brick (model 15): a volume whose device copy does not fit
+  RenderResult render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress);
   // Several volumes (model 14): vc_raycast_volumes over every volume as float32
   RenderResult render_volumes(const Scene& scene, const ProgressFn& progress);
   RenderResult read_back(const Scene& scene, const cl::Buffer& image, const cl::Buffer& depth, const cl::Buffer& counts);
-  Frame prepare(const Scene& scene);
+  Frame prepare(const Scene& scene, const BrickFrame* brick = nullptr);
   void preintegration(const Scene& scene, VcRenderParams& params);
-  cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg);
+  cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg,
+                  const cl::Buffer* brick_state = nullptr);
   double dispatch(cl::Kernel& kernel, int first_tile_arg, int lanes, const Scene& scene, const ProgressFn& progress);
 
   OpenClOptions options_;

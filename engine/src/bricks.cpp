@@ -1,0 +1,132 @@
+// Bricks (bricks.h, docs/model.md section 15).
+#include "bricks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <numeric>
+
+#include "invariant.h"
+#include "volcast/error.h"
+
+namespace volcast {
+
+std::vector<std::uint64_t> brick_cuts(std::uint64_t n, int count) {
+  std::vector<std::uint64_t> cuts(std::size_t(count) + 1);
+  for (int i = 0; i <= count; ++i)
+    cuts[std::size_t(i)] = std::uint64_t(std::llround(double(i) * double(n - 1) / double(count)));
+  return cuts;
+}
+
+Brick BrickGrid::brick(int i, int j, int k, const Dims& n) const {
+  Brick b;
+  b.index = {i, j, k};
+  for (int a = 0; a < 3; ++a) {
+    const std::vector<std::uint64_t>& c = cuts[std::size_t(a)];
+    const std::size_t at = std::size_t(b.index[std::size_t(a)]);
+    const std::uint64_t lo = c[at], hi = c[at + 1];
+    b.first[std::size_t(a)] = lo >= kBrickGhost ? lo - kBrickGhost : 0;
+    const std::uint64_t last = std::min(hi + kBrickGhost, n[std::size_t(a)] - 1);
+    b.dims[std::size_t(a)] = last - b.first[std::size_t(a)] + 1;
+    b.lo[std::size_t(a)] = at == 0 ? -kBrickUnbounded : float(lo);
+    b.hi[std::size_t(a)] = at + 1 == c.size() - 1 ? kBrickUnbounded : float(hi);
+  }
+  return b;
+}
+
+std::vector<Brick> BrickGrid::bricks(const Dims& n) const {
+  std::vector<Brick> out;
+  for (int k = 0; k < counts[2]; ++k)
+    for (int j = 0; j < counts[1]; ++j)
+      for (int i = 0; i < counts[0]; ++i) out.push_back(brick(i, j, k, n));
+  return out;
+}
+
+std::string BrickGrid::label() const {
+  return std::to_string(counts[0]) + "x" + std::to_string(counts[1]) + "x" + std::to_string(counts[2]);
+}
+
+std::uint64_t largest_brick_span(const BrickGrid& g, int a, std::uint64_t n) {
+  const std::vector<std::uint64_t>& c = g.cuts[std::size_t(a)];
+  std::uint64_t widest = 0;
+  for (std::size_t i = 0; i + 1 < c.size(); ++i) {
+    const std::uint64_t first = c[i] >= kBrickGhost ? c[i] - kBrickGhost : 0;
+    const std::uint64_t last = std::min(c[i + 1] + kBrickGhost, n - 1);
+    widest = std::max(widest, last - first + 1);
+  }
+  return widest;
+}
+
+BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget) {
+  VOLCAST_CHECK(bytes_per_voxel > 0);
+  BrickGrid g;
+  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], 1);
+  // One brick is the whole volume (no ghosts to add)
+  if (n[0] * n[1] * n[2] * bytes_per_voxel <= budget) return g;
+  for (;;) {
+    std::array<std::uint64_t, 3> span{};
+    for (int a = 0; a < 3; ++a) span[std::size_t(a)] = largest_brick_span(g, a, n[std::size_t(a)]);
+    if (span[0] * span[1] * span[2] * bytes_per_voxel <= budget) return g;
+    // Halve the axis with the most voxels a brick
+    int a = 0;
+    for (int b = 1; b < 3; ++b)
+      if (span[std::size_t(b)] > span[std::size_t(a)]) a = b;
+    const int count = g.counts[std::size_t(a)] * 2;
+    if ((n[std::size_t(a)] - 1) / std::uint64_t(count) < kMinBrickVoxels)
+      throw InputError("render.max_device_bytes: the volume (" + std::to_string(n[0]) + " x " + std::to_string(n[1]) +
+                       " x " + std::to_string(n[2]) + " voxels, " + std::to_string(bytes_per_voxel) +
+                       " bytes a voxel on the device) does not fit " + std::to_string(budget) +
+                       " bytes even in bricks of " + std::to_string(kMinBrickVoxels) +
+                       " voxels an axis with their ghosts; allow more device bytes");
+    g.counts[std::size_t(a)] = count;
+    g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], count);
+  }
+}
+
+std::vector<int> brick_order(const BrickGrid& g, const Grid& grid, const Camera& camera) {
+  // The eye's brick per axis (clamped to the grid); parallel rays: the end they come from
+  std::array<int, 3> e{0, 0, 0};
+  const Vec3d view = -camera.w();
+  const double eye[3] = {camera.eye.x, camera.eye.y, camera.eye.z}, o[3] = {grid.origin.x, grid.origin.y, grid.origin.z},
+               s[3] = {grid.spacing.x, grid.spacing.y, grid.spacing.z}, d[3] = {view.x, view.y, view.z};
+  for (int a = 0; a < 3; ++a) {
+    const int last = g.counts[std::size_t(a)] - 1;
+    if (camera.projection == Projection::orthographic) {
+      e[std::size_t(a)] = d[a] < 0 ? last : 0;
+      continue;
+    }
+    const double q = (eye[a] - o[a]) / s[a];
+    const std::vector<std::uint64_t>& c = g.cuts[std::size_t(a)];
+    int at = 0;
+    while (at < last && q >= double(c[std::size_t(at) + 1])) ++at;
+    e[std::size_t(a)] = at;
+  }
+  std::vector<int> order(std::size_t(g.size()));
+  std::iota(order.begin(), order.end(), 0);
+  auto distance = [&](int index) {
+    const int i = index % g.counts[0], j = (index / g.counts[0]) % g.counts[1], k = index / (g.counts[0] * g.counts[1]);
+    return std::abs(i - e[0]) + std::abs(j - e[1]) + std::abs(k - e[2]);
+  };
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return distance(x) < distance(y); });
+  return order;
+}
+
+std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b) {
+  Grid grid;
+  grid.dims = b.dims;
+  grid.spacing = v.spacing();
+  grid.origin = v.grid().position(b.first[0], b.first[1], b.first[2]);
+  auto out = std::make_shared<Volume>(v.type(), grid);
+  const std::size_t voxel = bytes_per_voxel(v.type());
+  const std::size_t row = std::size_t(b.dims[0]) * voxel;
+  const std::byte* from = v.data();
+  std::byte* to = out->data();
+  for (std::uint64_t z = 0; z < b.dims[2]; ++z)
+    for (std::uint64_t y = 0; y < b.dims[1]; ++y)
+      std::memcpy(to + std::size_t(b.dims[0] * (y + b.dims[1] * z)) * voxel,
+                  from + std::size_t(v.index(b.first[0], b.first[1] + y, b.first[2] + z)) * voxel, row);
+  return out;
+}
+
+}  // namespace volcast

@@ -1,0 +1,61 @@
+// Bricks (docs/model.md section 15): the grid of bricks a volume is cut into when its device
+// copy does not fit, each brick's owned box and held voxels, the order that is front to back
+// for every ray, and the crop of a brick's voxels.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "volcast/camera.h"
+#include "volcast/volume.h"
+
+namespace volcast {
+
+// Ghost voxels a brick holds on each side beyond its owned box (clamped to the volume)
+constexpr std::uint64_t kBrickGhost = 3;
+// The fewest voxels a brick may own along an axis
+constexpr std::uint64_t kMinBrickVoxels = 8;
+// The owned box's bounds at the grid's ends: beyond every voxel coordinate of a sample
+constexpr float kBrickUnbounded = 1e30f;
+
+struct Brick {
+  std::array<int, 3> index{0, 0, 0};  // in the grid
+  Dims first{0, 0, 0};                 // the first voxel held
+  Dims dims{0, 0, 0};                  // the voxels held (owned box and ghosts)
+  std::array<float, 3> lo{}, hi{};     // the owned box [lo, hi) in voxel coordinates (+-kBrickUnbounded at the ends)
+};
+
+struct BrickGrid {
+  std::array<int, 3> counts{1, 1, 1};
+  std::array<std::vector<std::uint64_t>, 3> cuts;  // per axis counts + 1 voxel coordinates, 0 to n - 1
+
+  int size() const { return counts[0] * counts[1] * counts[2]; }
+  Brick brick(int i, int j, int k, const Dims& n) const;
+  std::vector<Brick> bricks(const Dims& n) const;  // x fastest
+  std::string label() const;                       // "2x2x1"
+};
+
+// The cuts of an axis of n voxels into `count` bricks: round(i (n - 1) / count)
+std::vector<std::uint64_t> brick_cuts(std::uint64_t n, int count);
+
+// The voxels a brick of `g` along axis a holds at most (its widest owned span and ghosts)
+std::uint64_t largest_brick_span(const BrickGrid& g, int a, std::uint64_t n);
+
+// The grid for a volume of dims n whose device copy takes bytes_per_voxel a voxel, within
+// `budget` bytes: one brick when the whole fits, else the axis with the most voxels a brick
+// halved (its count doubled) until the largest brick fits. Throws InputError naming
+// render.max_device_bytes when a brick would own fewer than kMinBrickVoxels on an axis.
+BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget);
+
+// The bricks' indices into bricks(n) in an order that is front to back for every ray of the
+// camera (model 15): by |i - e_x| + |j - e_y| + |k - e_z| from the eye's brick e (per axis by
+// the view direction's sign for a parallel projection), ties by index. `grid` is the volume's.
+std::vector<int> brick_order(const BrickGrid& g, const Grid& grid, const Camera& camera);
+
+// The brick's voxels of `v` (its first and dims), a new volume on the same spacing
+std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);
+
+}  // namespace volcast
