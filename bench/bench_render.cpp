@@ -2,7 +2,7 @@
 //
 // Usage: volcast_bench_render [--sizes 512,1024]
 //                             [--backends scalar,opencl,opencl-noskip,opencl-generic,opencl-nopackets,
-//                                         opencl-packets,opencl-exact]
+//                                         opencl-packets,opencl-exact,opencl-bricks=BYTES]
 //                             [--scene SCENE.json] (default: the unshaded paper scene)
 //                             [--device SPEC] [--local WxH] [--tile N] [--runs N]
 // Prints ms per frame, rays per second and effective samples per second: box chord / step
@@ -11,7 +11,8 @@
 // build, empty-space classification) apart from the steady state. opencl-noskip turns
 // empty-space skipping off, opencl-nopackets turns the packet kernel off (one ray per work-item
 // instead), opencl-packets forces it wherever it covers the scene, opencl-exact turns the
-// transfer table off (render.transfer_table 0).
+// transfer table off (render.transfer_table 0), opencl-bricks=BYTES sets render.max_device_bytes
+// (docs/model.md section 15: brick by brick beyond it; the grid follows the name).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -81,6 +82,8 @@ int main(int argc, char** argv) {
       Scene sc = scene;
       if (b == "opencl-noskip") sc.render.empty_space_block = 0;
       if (b == "opencl-exact") sc.render.transfer_table = 0;
+      // opencl-bricks=BYTES: render.max_device_bytes (docs/model.md 15), the grid in the name
+      if (b.rfind("opencl-bricks=", 0) == 0) sc.render.max_device_bytes = std::strtoull(b.c_str() + 14, nullptr, 10);
       std::vector<double> wall, kernel;
       RenderStats last;
       double build = 0, first = 0;
@@ -100,7 +103,8 @@ int main(int argc, char** argv) {
       std::sort(kernel.begin(), kernel.end());
       const double ms = wall[wall.size() / 2] * 1e3, kms = kernel[kernel.size() / 2] * 1e3;
       const std::string name = scene_name + "/" + std::to_string(size) + "x" + std::to_string(size) +
-                               (scene_path.empty() ? "/step1/" : "/") + b;
+                               (scene_path.empty() ? "/step1/" : "/") + b +
+                               (last.bricks.empty() ? "" : " (" + last.bricks + ")");
       std::printf("%-44s %9.1f %9.1f %9.1f %9.2f %11.1f %8.3f %9.2f  %s\n", name.c_str(), first * 1e3, ms, kms,
                   double(size) * size / (ms * 1e-3) / 1e6, samples / (ms * 1e-3) / 1e6, double(last.samples) / samples,
                   build, last.device.c_str());

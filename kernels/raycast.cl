@@ -1449,9 +1449,10 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
   const vc_grid g = vol_make_grid(VC_GRID_ARGS);
   vc_march m = vol_march_start();
 #if VC_BRICK
-  /* A brick after the first continues the march the bricks before it left (model 15) */
+  /* A brick continues the march the bricks before it left (model 15; the host starts every
+   * pixel's state as vol_march_start's) */
   __global float8* state = brick_state + ((size_t)py * (size_t)p->camera.width + (size_t)px);
-  if (!p->brick.first) {
+  {
     const float8 s = *state;
     m.C = s.s012;
     m.T = s.s3;
@@ -1459,6 +1460,11 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
     m.compensation = s.s5;
     m.depth = s.s6;
     m.samples = as_uint(s.s7);
+  }
+  /* The pass after the last brick writes every pixel from its state */
+  if (p->brick.last) {
+    vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
+    return;
   }
 #endif
   float t_in, t_out;
@@ -1485,10 +1491,8 @@ __kernel void vc_raycast(VC_KERNEL_PARAMS) {
     }
   }
 #if VC_BRICK
-  if (!p->brick.last) {
-    *state = (float8)(m.C, m.T, m.tau, m.compensation, m.depth, as_float(m.samples));
-    return;
-  }
+  *state = (float8)(m.C, m.T, m.tau, m.compensation, m.depth, as_float(m.samples));
+  return;
 #endif
   vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }

@@ -146,6 +146,65 @@ TEST_CASE("the brick order is front to back along every ray, perspective from in
   CHECK(crossings > 2 * rays);  // the rays cross many bricks
 }
 
+TEST_CASE("a brick's pixel footprint holds every pixel whose ray meets the brick inside the volume box") {
+  const Dims n{33, 41, 25};
+  Grid grid{n, {1.0, 0.5, 2.0}, {-4, 2, 1}};
+  BrickGrid g;
+  g.counts = {2, 3, 2};
+  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], g.counts[std::size_t(a)]);
+  const std::vector<Brick> bricks = g.bricks(n);
+  // The slab test of the ray from its origin (t >= 0) against [lo, hi]
+  auto hits = [](const Camera::Ray& r, const double lo[3], const double hi[3]) {
+    double t0 = 0, t1 = 1e300;
+    const double o[3] = {r.origin.x, r.origin.y, r.origin.z}, d[3] = {r.direction.x, r.direction.y, r.direction.z};
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] == 0) {
+        if (o[a] < lo[a] || o[a] > hi[a]) return false;
+        continue;
+      }
+      const double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+      t0 = std::max(t0, std::min(ta, tb));
+      t1 = std::min(t1, std::max(ta, tb));
+    }
+    return t1 > t0;
+  };
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vec3d mid = grid.box_centre();
+  int outside = 0, narrower = 0;
+  for (int c = 0; c < 12; ++c) {
+    Camera cam;
+    cam.width = 48;
+    cam.height = 40;
+    cam.projection = c % 2 ? Projection::orthographic : Projection::perspective;
+    cam.view_height = 60;
+    cam.eye = mid + Vec3d{u(rng) * 90, u(rng) * 90, 60 + u(rng) * 30};
+    cam.center = mid + Vec3d{u(rng) * 3, u(rng) * 3, u(rng) * 3};
+    cam.up = {0, 1, 0};
+    for (const Brick& b : bricks) {
+      const PixelRect r = brick_footprint(b, grid, cam);
+      if ((r.x1 - r.x0) * (r.y1 - r.y0) < cam.width * cam.height) ++narrower;
+      double lo[3], hi[3];
+      const double o[3] = {grid.origin.x, grid.origin.y, grid.origin.z}, sp[3] = {grid.spacing.x, grid.spacing.y, grid.spacing.z};
+      const Vec3d blo = grid.box_lo(), bhi = grid.box_hi();
+      const double vlo[3] = {blo.x, blo.y, blo.z}, vhi[3] = {bhi.x, bhi.y, bhi.z};
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::max(vlo[a], o[a] + double(b.lo[std::size_t(a)]) * sp[a]);
+        hi[a] = std::min(vhi[a], o[a] + double(b.hi[std::size_t(a)]) * sp[a]);
+      }
+      for (int py = 0; py < cam.height; ++py)
+        for (int px = 0; px < cam.width; ++px) {
+          if (px >= r.x0 && px < r.x1 && py >= r.y0 && py < r.y1) continue;
+          ++outside;
+          INFO("camera ", c, " pixel ", px, ", ", py);
+          CHECK_FALSE(hits(cam.ray(px, py), lo, hi));
+        }
+    }
+  }
+  CHECK(narrower > 100);  // the footprints do leave pixels out
+  CHECK(outside > 50000);
+}
+
 TEST_CASE("crop_brick copies the brick's voxels") {
   const auto v = test::field_volume(Dims{13, 11, 9}, [](double x, double y, double z) { return x + 20 * y + 400 * z; });
   Brick b;

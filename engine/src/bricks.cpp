@@ -112,6 +112,46 @@ std::vector<int> brick_order(const BrickGrid& g, const Grid& grid, const Camera&
   return order;
 }
 
+PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera) {
+  const int width = camera.width, height = camera.height;
+  const PixelRect all{0, 0, width, height};
+  const Vec3d lo = grid.box_lo(), hi = grid.box_hi();
+  const double s[3] = {grid.spacing.x, grid.spacing.y, grid.spacing.z}, o[3] = {grid.origin.x, grid.origin.y, grid.origin.z};
+  const double box_lo[3] = {lo.x, lo.y, lo.z}, box_hi[3] = {hi.x, hi.y, hi.z};
+  // The owned box in world units, within the volume box
+  double a[3], z[3];
+  for (int i = 0; i < 3; ++i) {
+    a[i] = std::max(box_lo[i], o[i] + double(b.lo[std::size_t(i)]) * s[i]);
+    z[i] = std::min(box_hi[i], o[i] + double(b.hi[std::size_t(i)]) * s[i]);
+  }
+  const Vec3d u = camera.u(), v = camera.v(), w = camera.w();
+  const bool perspective = camera.projection == Projection::perspective;
+  const double half = perspective ? std::tan(camera.fov_y * 3.14159265358979323846 / 360) : camera.view_height / 2;
+  const double aspect = double(width) / double(height);
+  double x_min = 1e300, x_max = -1e300, y_min = 1e300, y_max = -1e300;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3d p{(c & 1) ? z[0] : a[0], (c & 2) ? z[1] : a[1], (c & 4) ? z[2] : a[2]};
+    const Vec3d d = p - camera.eye;
+    double sx = dot(d, u), sy = dot(d, v);
+    if (perspective) {
+      const double depth = -dot(d, w);
+      if (!(depth > 1e-9 * (1 + length(d)))) return all;
+      sx /= depth, sy /= depth;
+    }
+    // Pixel coordinates of the point (vol_camera_ray inverted): centres at integers
+    const double px = (sx / (aspect * half) + 1) * width / 2 - 0.5, py = (1 - sy / half) * height / 2 - 0.5;
+    x_min = std::min(x_min, px), x_max = std::max(x_max, px);
+    y_min = std::min(y_min, py), y_max = std::max(y_max, py);
+  }
+  auto clampi = [](double x, int hi) { return int(std::clamp(x, 0.0, double(hi))); };
+  PixelRect r;
+  r.x0 = clampi(std::floor(x_min) - 1, width);
+  r.x1 = clampi(std::ceil(x_max) + 2, width);
+  r.y0 = clampi(std::floor(y_min) - 1, height);
+  r.y1 = clampi(std::ceil(y_max) + 2, height);
+  return r;
+}
+
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b) {
   Grid grid;
   grid.dims = b.dims;

@@ -55,6 +55,14 @@ BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_
 // the view direction's sign for a parallel projection), ties by index. `grid` is the volume's.
 std::vector<int> brick_order(const BrickGrid& g, const Grid& grid, const Camera& camera);
 
+// The pixels [x0, x1) x [y0, y1) whose rays can meet the brick's owned box within the volume
+// box: the bounding rectangle of its 8 corners' projections, a pixel wider each side; the
+// whole image when a corner is not in front of a perspective eye
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera);
+
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);
 

@@ -183,8 +183,8 @@ typedef struct VcBrickParams {  /* bricks (model section 15); read with -DVC_BRI
   vc_f32 lo[4];                /* the owned box [lo, hi) in voxel coordinates of the whole grid */
   vc_f32 hi[4];                /* (+-1e30 at the grid's ends) */
   vc_f32 offset[4];            /* the brick's first voxel in the whole grid (integers) */
-  vc_i32 first;                /* 1: the first brick marched (the march state starts fresh) */
-  vc_i32 last;                 /* 1: the last (the pixel is written) */
+  vc_i32 last;                 /* 0: march the brick; 1: the pass after the last, writing the pixels */
+  vc_i32 pad;
 } VcBrickParams;
 
 typedef struct VcRenderParams {
@@ -220,7 +220,7 @@ typedef struct VcRenderParams {
   X(material.shininess) X(material.ior) \
   X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
   X(skip.blocks_y) X(skip.in_ray) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
-  X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(brick.lo) X(brick.hi) X(brick.offset) X(brick.first)  \
-  X(brick.last) X(pad)
+  X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(brick.lo) X(brick.hi) X(brick.offset) X(brick.last)    \
+  X(brick.pad) X(pad)
 
 #endif /* VOLCAST_KERNELS_SHARED_RAYCAST_PARAMS_H */

@@ -45,7 +45,6 @@ struct OpenClRenderer::BrickFrame {
   std::pair<double, double> value_range{0, 0}, sample_range{0, 0};
   double gradient_scale = 0;
   Brick brick;
-  bool first = false, last = false;
 };
 
 // The frame's buffers, alive until the image is read back
@@ -91,8 +90,6 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
       params.brick.hi[a] = brick->brick.hi[std::size_t(a)];
       params.brick.offset[a] = vc_f32(brick->brick.first[std::size_t(a)]);
     }
-    params.brick.first = brick->first ? 1 : 0;
-    params.brick.last = brick->last ? 1 : 0;
   }
   // Tabulated control points (model 5(d)) for composite rays with post-classification
   if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
@@ -253,9 +250,15 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
 // device), so the progress bar moves, cancel() is honoured and no dispatch runs long;
 // returns the kernels' time from the profiling events
 double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, const Scene& scene,
-                                const ProgressFn& progress) {
-  const int width = scene.camera.width, height = scene.camera.height;
-  const int row_begin = std::clamp(rows_.first, 0, height), row_end = std::clamp(rows_.second, row_begin, height);
+                                const ProgressFn& progress, const PixelRect* rect) {
+  const int height = scene.camera.height;
+  int row_begin = std::clamp(rows_.first, 0, height), row_end = std::clamp(rows_.second, row_begin, height);
+  int col_begin = 0, col_end = scene.camera.width;
+  if (rect) {
+    row_begin = std::max(row_begin, rect->y0), row_end = std::max(row_begin, std::min(row_end, rect->y1));
+    col_begin = std::clamp(rect->x0, 0, col_end), col_end = std::clamp(rect->x1, col_begin, col_end);
+  }
+  const int width = col_end - col_begin;
   const int tile = std::max(1, options_.tile_size);
   const int tiles_x = (width + tile - 1) / tile, tiles_y = (row_end - row_begin + tile - 1) / tile;
   const int total = std::max(1, tiles_x * tiles_y);
@@ -264,8 +267,8 @@ double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, con
   for (int ty = 0; ty < tiles_y; ++ty)
     for (int tx = 0; tx < tiles_x; ++tx) {
       if (cancel_) throw Cancelled("render cancelled");
-      const int x0 = tx * tile, y0 = row_begin + ty * tile;
-      const int w = std::min(tile, width - x0), h = std::min(tile, row_end - y0);
+      const int x0 = col_begin + tx * tile, y0 = row_begin + ty * tile;
+      const int w = std::min(tile, col_end - x0), h = std::min(tile, row_end - y0);
       kernel.setArg(tile_arg, x0);
       kernel.setArg(tile_arg + 1, y0);
       kernel.setArg(tile_arg + 2, w);
@@ -465,17 +468,18 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
   bf.gradient_scale = uses_precomputed_gradients(scene) ? gradient_scale(*sampled) : 0;
   const std::vector<Brick> bricks = grid.bricks(sampled->dims());
   const std::vector<int> order = brick_order(grid, scene.volume->grid(), scene.camera);
-  // Every pixel's march state, carried from brick to brick
+  // Every pixel's march state, carried from brick to brick, from vol_march_start's: C = 0,
+  // T = 1, no optical depth, no depth, no samples
   const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
   const cl::Buffer state(device_->context, CL_MEM_READ_WRITE, pixels * 8 * sizeof(float));
+  const cl_float8 start_state{{0, 0, 0, 1, 0, 0, std::numeric_limits<float>::infinity(), 0}};
+  device_->queue.enqueueFillBuffer(state, start_state, 0, pixels * sizeof(cl_float8));
   RenderResult result;
   double kernel_seconds = 0, build_seconds = 0;
   std::uint64_t uploaded = 0;
   std::string options;
   for (std::size_t n = 0; n < order.size(); ++n) {
     bf.brick = bricks[std::size_t(order[n])];
-    bf.first = n == 0;
-    bf.last = n + 1 == order.size();
     bf.voxels = crop_brick(*sampled, bf.brick);
     Frame f = prepare(scene, &bf);
     Buffers b;
@@ -483,11 +487,18 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
     cl::Kernel kernel = bind(scene, f, b, tile_arg, &state);
     const ProgressFn part = progress ? ProgressFn([&](double x) { progress((double(n) + x) / double(order.size())); })
                                      : ProgressFn();
-    kernel_seconds += dispatch(kernel, tile_arg, 1, scene, part);
+    // Only the pixels whose rays can meet the brick
+    const PixelRect rect = brick_footprint(bf.brick, scene.volume->grid(), scene.camera);
+    kernel_seconds += dispatch(kernel, tile_arg, 1, scene, part, &rect);
     build_seconds += f.built.build_seconds;
     uploaded += f.upload_bytes;
     options = f.options;
-    if (bf.last) result = read_back(scene, b.image, b.depth, b.counts);
+    if (n + 1 < order.size()) continue;
+    // Then every pixel written from its state (brick.last 1: no march)
+    f.params.brick.last = 1;
+    device_->queue.enqueueWriteBuffer(b.params, CL_TRUE, 0, sizeof f.params, &f.params);
+    kernel_seconds += dispatch(kernel, tile_arg, 1, scene, ProgressFn());
+    result = read_back(scene, b.image, b.depth, b.counts);
   }
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;

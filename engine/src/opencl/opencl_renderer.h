@@ -51,7 +51,9 @@ class OpenClRenderer final : public Renderer {
   void preintegration(const Scene& scene, VcRenderParams& params);
   cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg,
                   const cl::Buffer* brick_state = nullptr);
-  double dispatch(cl::Kernel& kernel, int first_tile_arg, int lanes, const Scene& scene, const ProgressFn& progress);
+  // (over the pixels of `rect` only, where given)
+  double dispatch(cl::Kernel& kernel, int first_tile_arg, int lanes, const Scene& scene, const ProgressFn& progress,
+                  const PixelRect* rect = nullptr);
 
   OpenClOptions options_;
   std::pair<int, int> rows_{0, std::numeric_limits<int>::max()};
