@@ -295,6 +295,25 @@ TEST_CASE("bricks within the oracle's limits, with the default packet kernel for
   }
 }
 
+TEST_CASE("automatic gradients that do not fit the device go on the fly before the volume goes into bricks") {
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    Scene s = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+        "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+        "camera": {"width": 32, "height": 30}, "render": {"step": 0.8}})", "bricks", "");
+    // 41^3 float32 voxels take 275684 bytes, with precomputed gradients 3 times that
+    s.render.max_device_bytes = 41 * 41 * 41 * 4;
+    const RenderResult fitted = make_opencl_renderer(o)->render(s);
+    CHECK(fitted.stats.bricks.empty());
+    s.render.gradients = Gradients::on_the_fly;
+    CHECK(make_opencl_renderer(o)->render(s).image.rgba() == fitted.image.rgba());
+    // Asked for, precomputed gradients are kept and the volume goes into bricks
+    s.render.gradients = Gradients::precomputed;
+    CHECK_FALSE(make_opencl_renderer(o)->render(s).stats.bricks.empty());
+  }
+}
+
 TEST_CASE("scenes bricks do not serve are refused with the reason, naming the limit") {
   const std::vector<std::pair<const char*, const char*>> cases = {
       {R"("render": {"mode": "mip"})", "mode mip"},

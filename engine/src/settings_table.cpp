@@ -160,7 +160,7 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "field from six trilinear samples per shaded sample, or from the voxels' central differences "
                         "precomputed once per volume (half floats, 8 bytes a voxel) and interpolated (docs/model.md "
                         "section 7; the same gradient, exact for `uint8` volumes); `auto` precomputes for shaded "
-                        "composites up to 1 GiB of gradients"));
+                        "composites up to 1 GiB of gradients that fit the device with the volume"));
   keys.push_back(integer("max_device_bytes", "sampling", &RenderSettings::max_device_bytes, 0, std::int64_t(1) << 62,
                          "device bytes the volume may take; beyond: bricks (0 = the device's limits; OpenCL)",
                          "OpenCL only: the most bytes the volume may take on the device (its voxels as sampled plus "

@@ -522,6 +522,13 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
     std::uint64_t budget = std::min<std::uint64_t>(info.global_memory, info.max_allocation / per.largest * per.total);
     if (cap > 0) budget = std::min(budget, cap);
     const std::uint64_t needed = scene.volume->voxel_count() * per.total;
+    // auto gradients that do not fit go on the fly (model 7) rather than the volume into
+    // bricks, whose gradients would be made again every frame
+    if (needed > budget && scene.render.gradients == Gradients::automatic && uses_precomputed_gradients(scene)) {
+      Scene on_the_fly = scene;
+      on_the_fly.render.gradients = Gradients::on_the_fly;
+      return render_checked(on_the_fly, progress);
+    }
     if (needed > budget) {
       if (const std::string why = brick_refusal(scene); !why.empty())
         throw RuntimeError("the volume needs " + std::to_string(needed) + " bytes on device " + info.label() +
