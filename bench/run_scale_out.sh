@@ -4,8 +4,8 @@
 # LocalCluster of 1 and 2 workers (python3 -m volcast_batch); every run's frames compared with
 # the serial run's (they must be equal bit for bit). Rows: the T1 MRI of bench/vtk_scenes.py
 # (mricron-data's ch2bet, 181x217x181 uint8, control points, trilinear), unshaded and shaded.
-# Bricked and MPI rendering (issue 15's items 1 and 2) are not built yet: this script times
-# what is.
+# Bricked frames on one device are timed by bench/run_bricks.sh (run at the end here); MPI
+# (issue 15's item 2) is not built yet.
 #
 # Usage: bench/run_scale_out.sh BUILD_DIR [--frames N] [--size S] [--runs R] [--rows LIST]
 #   --frames  frames of the orbit (default 16)
@@ -92,3 +92,7 @@ for row in "${row_list[@]}"; do
       'BEGIN {printf "| %s | %s | %.2f | %.2f | %.2f |\n", row, label, s, n / s, base / s}'
   done
 done
+
+# Bricked against whole frames on one device (docs/scaling.md, "Bricks on one device")
+echo
+"$root/bench/run_bricks.sh" "$build" --size "$size" --rows "$rows"

@@ -78,6 +78,7 @@ if(VOLCAST_WITH_OPENCL)
     src/opencl/device_volume.cpp
     src/opencl/layout_probe.cpp
     src/opencl/multi_device.cpp
+    src/opencl/data_parallel.cpp
     src/opencl/opencl_renderer.cpp
     src/opencl/program_cache.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)

@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "bricks.h"
+#include "data_parallel.h"
 #include "support/devices.h"
 #include "support/scenes.h"
 #include "volcast/error.h"
@@ -217,7 +220,92 @@ TEST_CASE("crop_brick copies the brick's voxels") {
       for (std::uint64_t x = 0; x < 7; ++x) CHECK(c->value(x, y, z) == v->value(x + 3, y + 2, z + 4));
 }
 
+TEST_CASE("bricks_for_count cuts exactly the count, the axis with the most voxels a brick first") {
+  const Dims n{61, 41, 33};
+  for (int count : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 12, 16}) CHECK(bricks_for_count(n, count).size() == count);
+  CHECK(bricks_for_count(n, 2).label() == "2x1x1");
+  CHECK(bricks_for_count(n, 3).label() == "3x1x1");
+  CHECK(bricks_for_count(n, 4).label() == "2x2x1");
+  CHECK(bricks_for_count(n, 6).label() == "3x2x1");
+  CHECK(bricks_for_count(n, 8).label() == "2x2x2");
+  try {
+    bricks_for_count(Dims{20, 20, 20}, 64);
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("use fewer processes") != std::string::npos);
+  }
+}
+
+TEST_CASE("composite_states is front-to-back over: colour, transmittance, optical depth, the nearest depth, the counts") {
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> front = {0.2f, 0.1f, 0.0f, 0.5f, 0.7f, 0.0f, inf, 0, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 3.0f, 0};
+  const std::vector<float> back = {0.4f, 0.2f, 0.6f, 0.25f, 1.4f, 0.0f, 9.0f, 0, 0.5f, 0.5f, 0.5f, 0.5f, 0.7f, 0.0f, 8.0f, 0};
+  std::uint32_t n = 7, m = 5;
+  std::memcpy(&front[7], &n, 4);
+  std::memcpy(&front[15], &n, 4);
+  std::vector<float> b = back;
+  std::memcpy(&b[7], &m, 4);
+  std::memcpy(&b[15], &m, 4);
+  composite_states(front.data(), b.data(), 2);
+  CHECK(front[0] == doctest::Approx(0.2 + 0.5 * 0.4));
+  CHECK(front[2] == doctest::Approx(0.5 * 0.6));
+  CHECK(front[3] == doctest::Approx(0.125));
+  CHECK(front[4] == doctest::Approx(2.1));
+  CHECK(front[6] == 9.0f);   // the front had no depth: the back's
+  CHECK(front[14] == 3.0f);  // the front's depth stays
+  CHECK(front[8] == 0.5f);   // T = 1 in front: the back shows whole
+  std::uint32_t sum = 0;
+  std::memcpy(&sum, &front[7], 4);
+  CHECK(sum == 12);
+}
+
 #ifdef VOLCAST_WITH_OPENCL
+TEST_CASE("bricks marched apart and composited in the order are the whole frame (the data-parallel path without MPI)") {
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    o.packets = 0;
+    for (const char* camera : {R"("width": 40, "height": 36)", R"("width": 40, "height": 36, "projection": "orthographic")",
+                               R"("width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80)"}) {
+      Scene s = parse_scene(std::string(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+          "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+          "render": {"step": 0.7, "early_termination": 1, "background": [0.1, 0.1, 0.2]}, "camera": {)") + camera + "}}",
+                            "parts", "");
+      const RenderResult whole = make_opencl_renderer(o)->render(s);
+      for (int count : {1, 2, 3, 4}) {
+        INFO(d.label(), ", ", std::string(camera), ": ", count, " bricks");
+        const BrickGrid grid = bricks_for_count(s.volume->dims(), count);
+        const std::vector<int> order = brick_order(grid, s.volume->grid(), s.camera);
+        BrickMarcher marcher(o);
+        std::vector<float> composited;
+        for (int index : order) {
+          RenderStats stats;
+          std::vector<float> state = marcher.march(s, grid, index, stats);
+          if (composited.empty()) composited = std::move(state);
+          else composite_states(composited.data(), state.data(), composited.size() / kBrickStateFloats);
+        }
+        const RenderResult r = marcher.finish(s, composited);
+        const ImageDiff diff = diff_images(r.image, whole.image);
+        CHECK(diff.max_abs <= 1e-5);
+        // The depth is the nearest brick's own (where its T alone reaches 1/2): never nearer
+        // than the whole frame's, and none where the whole frame has none
+        std::size_t nearer = 0, extra = 0, same = 0, finite = 0;
+        for (std::size_t i = 0; i < r.image.depth().size(); ++i) {
+          const float z = r.image.depth()[i], w = whole.image.depth()[i];
+          nearer += z < w - 1e-3f;
+          extra += std::isinf(w) && !std::isinf(z);
+          same += z == w || std::abs(z - w) <= 1e-3f;
+          finite += !std::isinf(w);
+        }
+        CHECK(nearer == 0);
+        CHECK(extra == 0);
+        CHECK(finite > 100);
+        if (count == 1) CHECK(same == r.image.depth().size());
+      }
+    }
+  }
+}
+
 TEST_CASE("a frame rendered brick by brick is the whole frame's, bit for bit, on every device") {
   const char* const ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]],

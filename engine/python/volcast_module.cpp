@@ -169,6 +169,7 @@ py::dict stats_dict(const RenderStats& s) {
   d["upload_bytes"] = s.upload_bytes;
   d["backend"] = s.backend;
   d["device"] = s.device;
+  d["bricks"] = s.bricks;
   return d;
 }
 

@@ -84,6 +84,38 @@ BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_
   }
 }
 
+BrickGrid bricks_for_count(const Dims& n, int count) {
+  VOLCAST_CHECK(count >= 1);
+  std::vector<int> factors;
+  for (int c = count, f = 2; c > 1;) {
+    if (c % f == 0) {
+      factors.push_back(f);
+      c /= f;
+    } else {
+      ++f;
+    }
+  }
+  std::sort(factors.rbegin(), factors.rend());
+  BrickGrid g;
+  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], 1);
+  for (int f : factors) {
+    int a = 0;
+    double widest = 0;
+    for (int b = 0; b < 3; ++b) {
+      const double span = double(n[std::size_t(b)] - 1) / g.counts[std::size_t(b)];
+      if (span > widest) widest = span, a = b;
+    }
+    g.counts[std::size_t(a)] *= f;
+    if ((n[std::size_t(a)] - 1) / std::uint64_t(g.counts[std::size_t(a)]) < kMinBrickVoxels)
+      throw InputError(std::to_string(count) + " bricks (one a process): the volume (" + std::to_string(n[0]) + " x " +
+                       std::to_string(n[1]) + " x " + std::to_string(n[2]) + " voxels) cannot be cut into " +
+                       std::to_string(count) + " bricks of at least " + std::to_string(kMinBrickVoxels) +
+                       " voxels an axis; use fewer processes");
+    g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], g.counts[std::size_t(a)]);
+  }
+  return g;
+}
+
 std::vector<int> brick_order(const BrickGrid& g, const Grid& grid, const Camera& camera) {
   // The eye's brick per axis (clamped to the grid); parallel rays: the end they come from
   std::array<int, 3> e{0, 0, 0};
@@ -150,6 +182,24 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
   r.y0 = clampi(std::floor(y_min) - 1, height);
   r.y1 = clampi(std::ceil(y_max) + 2, height);
   return r;
+}
+
+void composite_states(float* front, const float* back, std::size_t pixels) {
+  for (std::size_t i = 0; i < pixels; ++i) {
+    float* f = front + i * kBrickStateFloats;
+    const float* b = back + i * kBrickStateFloats;
+    const float t = f[3];
+    for (int c = 0; c < 3; ++c) f[c] += t * b[c];
+    f[3] = t * b[3];
+    f[4] += b[4];
+    f[5] += b[5];
+    if (!(f[6] < INFINITY)) f[6] = b[6];
+    std::uint32_t nf, nb;
+    std::memcpy(&nf, f + 7, 4);
+    std::memcpy(&nb, b + 7, 4);
+    nf += nb;
+    std::memcpy(f + 7, &nf, 4);
+  }
 }
 
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b) {

@@ -20,6 +20,9 @@ constexpr std::uint64_t kBrickGhost = 3;
 constexpr std::uint64_t kMinBrickVoxels = 8;
 // The owned box's bounds at the grid's ends: beyond every voxel coordinate of a sample
 constexpr float kBrickUnbounded = 1e30f;
+// A pixel's march state between bricks: r, g, b, T, optical depth, its compensation, depth,
+// sample count (a uint's bits)
+constexpr int kBrickStateFloats = 8;
 
 struct Brick {
   std::array<int, 3> index{0, 0, 0};  // in the grid
@@ -50,6 +53,11 @@ std::uint64_t largest_brick_span(const BrickGrid& g, int a, std::uint64_t n);
 // render.max_device_bytes when a brick would own fewer than kMinBrickVoxels on an axis.
 BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget);
 
+// The grid of exactly `count` bricks (a data-parallel frame's, one a process): count's prime
+// factors, largest first, each multiplying the count of the axis with the most voxels a
+// brick. Throws InputError when a brick would own fewer than kMinBrickVoxels on an axis.
+BrickGrid bricks_for_count(const Dims& n, int count);
+
 // The bricks' indices into bricks(n) in an order that is front to back for every ray of the
 // camera (model 15): by |i - e_x| + |j - e_y| + |k - e_z| from the eye's brick e (per axis by
 // the view direction's sign for a parallel projection), ties by index. `grid` is the volume's.
@@ -62,6 +70,11 @@ struct PixelRect {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
 };
 PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera);
+
+// front := front over back, pixel by pixel (model 6 and 15): C = C_f + T_f C_b, T = T_f T_b,
+// the optical depths added, the depth the front's where it has one (else the back's), the
+// counts added. Both hold `pixels` states of kBrickStateFloats.
+void composite_states(float* front, const float* back, std::size_t pixels);
 
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);

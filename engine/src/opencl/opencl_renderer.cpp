@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gradient_volume.h"
+#include "invariant.h"
 #include "opencl/kernel_params.h"
 #include "opencl/multi_device.h"
 #include "opencl/program_cache.h"
@@ -55,8 +56,20 @@ struct OpenClRenderer::Buffers {
   cl::Buffer brick_state;  // a one-element stand-in where the frame is not bricked
 };
 
+// One brick's pass: its frame, buffers and bound kernel
+struct OpenClRenderer::BrickPass {
+  Frame f;
+  Buffers b;
+  cl::Kernel kernel;
+  int tile_arg = 0;
+  cl::Buffer state;
+  int width = 0, height = 0;
+};
+
 OpenClRenderer::OpenClRenderer(const OpenClOptions& options, int device_index)
     : options_(options), device_(device_context(device_index)), volume_(device_) {}
+
+OpenClRenderer::~OpenClRenderer() = default;
 
 RenderResult OpenClRenderer::render(const Scene& scene, const ProgressFn& progress) {
   std::lock_guard<std::mutex> lock(render_mutex_);
@@ -456,60 +469,138 @@ std::string brick_refusal(const Scene& scene) {
 
 }  // namespace
 
+// Every pixel's march state (model 15) from vol_march_start's: C = 0, T = 1, no optical
+// depth, no depth, no samples
+cl::Buffer OpenClRenderer::start_state(const Scene& scene) {
+  const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
+  cl::Buffer state(device_->context, CL_MEM_READ_WRITE, pixels * kBrickStateFloats * sizeof(float));
+  const cl_float8 start{{0, 0, 0, 1, 0, 0, std::numeric_limits<float>::infinity(), 0}};
+  static_assert(sizeof start == kBrickStateFloats * sizeof(float), "the state is a float8 a pixel");
+  device_->queue.enqueueFillBuffer(state, start, 0, pixels * sizeof start);
+  return state;
+}
+
+double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, BrickFrame& bf, const BrickGrid& grid,
+                                 int index, const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress) {
+  bf.brick = grid.brick(index % grid.counts[0], (index / grid.counts[0]) % grid.counts[1],
+                        index / (grid.counts[0] * grid.counts[1]), sampled.dims());
+  bf.voxels = crop_brick(sampled, bf.brick);
+  pass.f = prepare(scene, &bf);
+  pass.b = Buffers();
+  pass.kernel = bind(scene, pass.f, pass.b, pass.tile_arg, &state);
+  pass.state = state;
+  pass.width = scene.camera.width, pass.height = scene.camera.height;
+  // Only the pixels whose rays can meet the brick
+  const PixelRect rect = brick_footprint(bf.brick, scene.volume->grid(), scene.camera);
+  return dispatch(pass.kernel, pass.tile_arg, 1, scene, progress, &rect);
+}
+
+namespace {
+
+// The whole volume as sampled (B-spline coefficients are the whole volume's), its ranges and
+// gradient scale, for its bricks
+std::shared_ptr<const Volume> whole_sampled(const Scene& scene, double* gradient_scale_of) {
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  std::shared_ptr<const Volume> sampled = sampled_volume(scene.volume, scene.render, labels);
+  *gradient_scale_of = uses_precomputed_gradients(scene) ? gradient_scale(*sampled) : 0;
+  return sampled;
+}
+
+}  // namespace
+
 RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
-  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-  // The whole volume as sampled (B-spline coefficients are the whole volume's), cut brick by brick
-  const std::shared_ptr<const Volume> sampled = sampled_volume(scene.volume, scene.render, labels);
   BrickFrame bf;
+  const std::shared_ptr<const Volume> sampled = whole_sampled(scene, &bf.gradient_scale);
   bf.value_range = scene.volume->range();
   bf.sample_range = sampled->range();
-  bf.gradient_scale = uses_precomputed_gradients(scene) ? gradient_scale(*sampled) : 0;
-  const std::vector<Brick> bricks = grid.bricks(sampled->dims());
   const std::vector<int> order = brick_order(grid, scene.volume->grid(), scene.camera);
-  // Every pixel's march state, carried from brick to brick, from vol_march_start's: C = 0,
-  // T = 1, no optical depth, no depth, no samples
-  const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
-  const cl::Buffer state(device_->context, CL_MEM_READ_WRITE, pixels * 8 * sizeof(float));
-  const cl_float8 start_state{{0, 0, 0, 1, 0, 0, std::numeric_limits<float>::infinity(), 0}};
-  device_->queue.enqueueFillBuffer(state, start_state, 0, pixels * sizeof(cl_float8));
+  // Every pixel's march state, carried from brick to brick
+  const cl::Buffer state = start_state(scene);
   RenderResult result;
   double kernel_seconds = 0, build_seconds = 0;
   std::uint64_t uploaded = 0;
-  std::string options;
+  BrickPass pass;
   for (std::size_t n = 0; n < order.size(); ++n) {
-    bf.brick = bricks[std::size_t(order[n])];
-    bf.voxels = crop_brick(*sampled, bf.brick);
-    Frame f = prepare(scene, &bf);
-    Buffers b;
-    int tile_arg = 0;
-    cl::Kernel kernel = bind(scene, f, b, tile_arg, &state);
     const ProgressFn part = progress ? ProgressFn([&](double x) { progress((double(n) + x) / double(order.size())); })
                                      : ProgressFn();
-    // Only the pixels whose rays can meet the brick
-    const PixelRect rect = brick_footprint(bf.brick, scene.volume->grid(), scene.camera);
-    kernel_seconds += dispatch(kernel, tile_arg, 1, scene, part, &rect);
-    build_seconds += f.built.build_seconds;
-    uploaded += f.upload_bytes;
-    options = f.options;
-    if (n + 1 < order.size()) continue;
-    // Then every pixel written from its state (brick.last 1: no march)
-    f.params.brick.last = 1;
-    device_->queue.enqueueWriteBuffer(b.params, CL_TRUE, 0, sizeof f.params, &f.params);
-    kernel_seconds += dispatch(kernel, tile_arg, 1, scene, ProgressFn());
-    result = read_back(scene, b.image, b.depth, b.counts);
+    kernel_seconds += march_one(scene, *sampled, bf, grid, order[n], state, pass, part);
+    build_seconds += pass.f.built.build_seconds;
+    uploaded += pass.f.upload_bytes;
   }
+  // Then every pixel written from its state (brick.last 1: no march)
+  pass.f.params.brick.last = 1;
+  device_->queue.enqueueWriteBuffer(pass.b.params, CL_TRUE, 0, sizeof pass.f.params, &pass.f.params);
+  kernel_seconds += dispatch(pass.kernel, pass.tile_arg, 1, scene, ProgressFn());
+  result = read_back(scene, pass.b.image, pass.b.depth, pass.b.counts);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = build_seconds;
   result.stats.upload_bytes = uploaded;
   result.stats.backend = "opencl";
   result.stats.device = info.name + " (" + info.platform + ")";
-  result.stats.build_options = options;
+  result.stats.build_options = pass.f.options;
   result.stats.bricks = grid.label();
   fill_metadata(result.image, scene, result.stats, "volcast opencl");
   return result;
+}
+
+std::vector<float> OpenClRenderer::march_brick(const Scene& scene, const BrickGrid& grid, int index, RenderStats& stats) {
+  std::lock_guard<std::mutex> lock(render_mutex_);
+  const auto start = std::chrono::steady_clock::now();
+  check_renderable(scene, true);
+  if (const std::string why = brick_refusal(scene); !why.empty())
+    throw InputError("data-parallel frames render bricks (docs/model.md section 15), which do not serve " + why);
+  if (!scene.more_volumes.empty()) throw InputError("data-parallel frames render one volume; the scene has several");
+  VOLCAST_CHECK(index >= 0 && index < grid.size());
+  cancel_ = false;
+  try {
+    BrickFrame bf;
+    const std::shared_ptr<const Volume> sampled = whole_sampled(scene, &bf.gradient_scale);
+    bf.value_range = scene.volume->range();
+    bf.sample_range = sampled->range();
+    part_ = std::make_unique<BrickPass>();
+    const cl::Buffer state = start_state(scene);
+    stats = RenderStats();
+    stats.kernel_seconds = march_one(scene, *sampled, bf, grid, index, state, *part_, ProgressFn());
+    std::vector<float> out(std::size_t(scene.camera.width) * std::size_t(scene.camera.height) * kBrickStateFloats);
+    device_->queue.enqueueReadBuffer(state, CL_TRUE, 0, out.size() * sizeof(float), out.data());
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats.build_seconds = part_->f.built.build_seconds;
+    stats.upload_bytes = part_->f.upload_bytes;
+    stats.backend = "opencl";
+    stats.device = device_->info.name + " (" + device_->info.platform + ")";
+    stats.build_options = part_->f.options;
+    stats.bricks = grid.label();
+    return out;
+  } catch (const cl::Error& e) {
+    rethrow(e, device_->info.label());
+  }
+}
+
+RenderResult OpenClRenderer::finish_bricks(const Scene& scene, const std::vector<float>& state) {
+  std::lock_guard<std::mutex> lock(render_mutex_);
+  VOLCAST_CHECK(part_ && part_->width == scene.camera.width && part_->height == scene.camera.height);
+  VOLCAST_CHECK_EQ(state.size(), std::size_t(scene.camera.width) * std::size_t(scene.camera.height) * kBrickStateFloats);
+  try {
+    BrickPass& pass = *part_;
+    device_->queue.enqueueWriteBuffer(pass.state, CL_TRUE, 0, state.size() * sizeof(float), state.data());
+    pass.f.params.brick.last = 1;
+    device_->queue.enqueueWriteBuffer(pass.b.params, CL_TRUE, 0, sizeof pass.f.params, &pass.f.params);
+    const double kernel_seconds = dispatch(pass.kernel, pass.tile_arg, 1, scene, ProgressFn());
+    RenderResult result = read_back(scene, pass.b.image, pass.b.depth, pass.b.counts);
+    check_finite_image(result.image, "OpenCL");
+    result.stats.kernel_seconds = kernel_seconds;
+    result.stats.backend = "opencl";
+    result.stats.device = device_->info.name + " (" + device_->info.platform + ")";
+    result.stats.build_options = pass.f.options;
+    fill_metadata(result.image, scene, result.stats, "volcast opencl");
+    part_.reset();
+    return result;
+  } catch (const cl::Error& e) {
+    rethrow(e, device_->info.label());
+  }
 }
 
 RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn& progress) {

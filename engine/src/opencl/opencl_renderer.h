@@ -27,11 +27,19 @@ namespace volcast::ocl {
 class OpenClRenderer final : public Renderer {
  public:
   OpenClRenderer(const OpenClOptions& options, int device_index);
+  ~OpenClRenderer() override;
 
   std::string name() const override { return "opencl"; }
   void cancel() override { cancel_ = true; }
   using Renderer::render;
   RenderResult render(const Scene& scene, const ProgressFn& progress) override;
+
+  // Data-parallel frames (data_parallel.h): brick `index` of `grid` alone, marched from the
+  // start state; returns every pixel's march state (kBrickStateFloats each)
+  std::vector<float> march_brick(const Scene& scene, const BrickGrid& grid, int index, RenderStats& stats);
+  // The image from the bricks' composited state, by the pass after the last brick, on the
+  // kernel of the last march_brick (of the same scene)
+  RenderResult finish_bricks(const Scene& scene, const std::vector<float>& state);
 
   // Renders only rows [begin, end) of later images (the multi-device renderer's share)
   void set_rows(int begin, int end) { rows_ = {begin, end}; }
@@ -41,6 +49,13 @@ class OpenClRenderer final : public Renderer {
   struct Frame;
   struct Buffers;
   struct BrickFrame;
+  struct BrickPass;
+  // Brick `index` of `grid`: its frame prepared and bound over `state`, dispatched over its
+  // footprint; returns the kernel's seconds
+  double march_one(const Scene& scene, const Volume& sampled, BrickFrame& bf, const BrickGrid& grid, int index,
+                   const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress);
+  cl::Buffer start_state(const Scene& scene);
+  std::unique_ptr<BrickPass> part_;  // the last march_brick's kernel, for finish_bricks
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
   // Brick by brick (model 15): a volume whose device copy does not fit
   RenderResult render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress);
