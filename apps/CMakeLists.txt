@@ -3,6 +3,20 @@ add_executable(volcast volcast_main.cpp)
 target_link_libraries(volcast PRIVATE volcast::engine volcast::warnings CLI11::CLI11)
 # The volume writers of `volcast convert` are engine internals (engine/src/io)
 target_include_directories(volcast PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+# Data-parallel frames over MPI (mpirun -np N volcast render, docs/scaling.md): where MPI and
+# OpenCL are found; without MPI the same volcast, which refuses to run under mpirun
+option(VOLCAST_MPI "build MPI data-parallel rendering into volcast when MPI is found" ON)
+if(VOLCAST_MPI AND VOLCAST_WITH_OPENCL)
+  set(MPI_CXX_SKIP_MPICXX ON)  # (the C API from C++, not the deprecated C++ bindings)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    target_sources(volcast PRIVATE volcast_mpi.cpp)
+    target_link_libraries(volcast PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(volcast PRIVATE VOLCAST_WITH_MPI=1)
+    message(STATUS "volcast: MPI data-parallel rendering (${MPI_CXX_LIBRARIES})")
+    set_property(GLOBAL PROPERTY VOLCAST_WITH_MPI ON)
+  endif()
+endif()
 install(TARGETS volcast RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The example host application of docs/api.md: an orbit of frames with one renderer. It

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <future>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <new>
@@ -27,6 +28,9 @@
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
 #include "volcast/version.h"
+#if VOLCAST_WITH_MPI
+#include "volcast_mpi.h"
+#endif
 
 namespace {
 
@@ -171,11 +175,30 @@ void apply_setting_flags(const RenderArgs& a, Scene& scene) {
   }
 }
 
-int run_render(const RenderArgs& a) {
+#if VOLCAST_WITH_MPI
+using MpiSession = mpi::Session;
+#else
+struct MpiSession {
+  int rank() const { return 0; }
+  int size() const { return 1; }
+};
+#endif
+
+// `session`: a data-parallel frame over MPI (every rank runs this; rank 0 writes the files)
+int run_render_in(const RenderArgs& a, MpiSession* session) {
+  const bool writer = !session || session->rank() == 0;
+  const double load_start = seconds_now();
   Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
-  if (!a.quiet)
+#if VOLCAST_WITH_MPI
+  // Every rank reads the whole scene and volume (docs/scaling.md: reading one brick a rank is not built yet)
+  if (session) {
+    const double read = mpi::slowest(*session, seconds_now() - load_start);
+    if (writer && !a.quiet) std::fprintf(stderr, "volcast: mpi: %d ranks; read %.3f s (the slowest rank)\n", session->size(), read);
+  }
+#endif
+  if (!a.quiet && writer)
     for (const std::string& w : scene.warnings) std::cerr << "volcast: warning: " << w << "\n";
-  if (!a.quiet)
+  if (!a.quiet && writer)
     for (const std::string& n : scene.notes) std::cerr << "volcast: " << n << "\n";
   // Command-line values override the scene's
   // A quality preset first, so that the explicit flags below refine it
@@ -229,14 +252,22 @@ int run_render(const RenderArgs& a) {
   }
   if (frames.empty() && !a.quiet)
     std::cerr << "volcast: shard " << a.shard << " of a batch of " << batch->count() << " frames has no frames to render\n";
-  io::OutputFiles files(outputs, scene.inputs);
+  io::OutputFiles files(writer ? outputs : std::vector<io::OutputSpec>{}, scene.inputs);
 
   std::string note;
   OpenClOptions cl_options;
   cl_options.device = a.device;
-  auto renderer = make_renderer(parse_backend(a.backend), &note, cl_options);
-  if (!a.quiet && a.backend == "auto") std::cerr << "volcast: " << note << "\n";
-  ProgressBar bar(!a.quiet && isatty(STDERR_FILENO));
+  std::unique_ptr<Renderer> renderer;
+#if VOLCAST_WITH_MPI
+  if (session) {
+    if (a.backend != "auto" && a.backend != "opencl")
+      throw InputError("--backend " + a.backend + ": a frame over MPI (mpirun) renders on OpenCL; use --backend opencl");
+    renderer = mpi::make_renderer(cl_options, *session, !a.quiet);
+  }
+#endif
+  if (!renderer) renderer = make_renderer(parse_backend(a.backend), &note, cl_options);
+  if (!a.quiet && a.backend == "auto" && !session) std::cerr << "volcast: " << note << "\n";
+  ProgressBar bar(!a.quiet && writer && isatty(STDERR_FILENO));
   const std::size_t per_frame = a.png.empty() ? 1 : 2;
   const bool time_batch = batch && (a.frames.empty() || a.frames == "time");
   std::future<void> writing;  // the previous frame's files (after `files`: waited for before its rollback)
@@ -248,7 +279,7 @@ int run_render(const RenderArgs& a) {
     if (batch) batch->apply(scene, frames[f], &warnings);
     else set_time(scene, frames[f], &warnings);
     const double read_seconds = seconds_now() - read_start;
-    if (!a.quiet)
+    if (!a.quiet && writer)
       for (const std::string& w : warnings) std::cerr << "volcast: warning: " << w << "\n";
     // (the renderers' checks name key paths; the message names the scene too)
     RenderResult result;
@@ -259,6 +290,7 @@ int run_render(const RenderArgs& a) {
       if (m.rfind(scene.source + ":", 0) == 0) throw;
       throw InputError(scene.source + ": " + m);
     }
+    if (!writer) continue;  // (the frame is rank 0's to write)
     if (batch && !time_batch)
       result.image.metadata.strings["frame"] =
           std::to_string(frames[f]) + " of " + std::to_string(batch->count()) + " (" + a.frames + ": " + batch->describe(frames[f]) + ")";
@@ -298,9 +330,32 @@ int run_render(const RenderArgs& a) {
     }
   }
   bar.finish();
+  const double write_start = seconds_now();
   if (writing.valid()) writing.get();
   files.commit();
+  if (session && writer && !a.quiet)
+    std::fprintf(stderr, "volcast: mpi: write %.3f s (rank 0; the last frame's, after its render)\n", seconds_now() - write_start);
   return 0;
+}
+
+int run_render(const RenderArgs& a) {
+#if VOLCAST_WITH_MPI
+  // Started by mpirun: a data-parallel frame; an error on any rank ends every rank
+  if (mpi::launched()) {
+    mpi::Session session;
+    try {
+      return run_render_in(a, &session);
+    } catch (const std::exception& e) {
+      session.abort(e.what());
+    }
+  }
+#else
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(v))
+      throw RuntimeError("volcast render was started by an MPI launcher, but this volcast was built without MPI "
+                         "(install libopenmpi-dev and build again: CMake finds MPI by itself)");
+#endif
+  return run_render_in(a, nullptr);
 }
 
 // The named transfer functions (docs/model.md section 5), one a line: name, units, the

@@ -174,6 +174,21 @@ if(VOLCAST_WITH_OPENCL)
   set_tests_properties(volcast_check_cli PROPERTIES PASS_REGULAR_EXPRESSION "^PASS " SKIP_REGULAR_EXPRESSION "no OpenCL device found")
 endif()
 
+# Data-parallel frames over MPI at 1 to 4 ranks against one process (where volcast has MPI)
+get_property(volcast_mpi GLOBAL PROPERTY VOLCAST_WITH_MPI)
+find_program(VOLCAST_MPIRUN mpirun)
+if(volcast_mpi AND VOLCAST_MPIRUN)
+  add_test(NAME mpi_render COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_render.sh $<TARGET_FILE:volcast>
+                                   ${CMAKE_CURRENT_BINARY_DIR}/mpi_render)
+  set_tests_properties(mpi_render PROPERTIES PASS_REGULAR_EXPRESSION "mpi_render: passed" SKIP_REGULAR_EXPRESSION "no OpenCL device")
+  # (Open MPI keeps its allocations to the end of the process: LeakSanitizer would report them)
+  if(VOLCAST_SANITIZE)
+    set_tests_properties(mpi_render PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+elseif(VOLCAST_WITH_OPENCL)
+  message(STATUS "volcast: MPI not found: the mpi_render test is not registered (.ci/setup installs Open MPI)")
+endif()
+
 # The installed package: install this build tree into a scratch prefix, build the consumer
 # project against it (find_package(volcast CONFIG)), and check its image against the CLI's.
 # (Not in the sanitizer build: the consumer does not carry the sanitizer flags.)

@@ -1,0 +1,171 @@
+// Data-parallel rendering over MPI (volcast_mpi.h).
+#include "volcast_mpi.h"
+
+#include <mpi.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <vector>
+
+#include "bricks.h"
+#include "data_parallel.h"
+#include "volcast/error.h"
+
+namespace volcast::mpi {
+
+bool launched() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
+Session::Session() {
+  int ready = 0;
+  MPI_Initialized(&ready);
+  if (!ready) MPI_Init(nullptr, nullptr);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+Session::~Session() {
+  int done = 0;
+  MPI_Finalized(&done);
+  if (!done) MPI_Finalize();
+}
+
+void Session::abort(const std::string& message) const {
+  std::cerr << "volcast: error (rank " << rank_ << " of " << size_ << "): " << message << std::endl;
+  MPI_Abort(MPI_COMM_WORLD, 1);
+  std::exit(1);
+}
+
+double slowest(const Session&, double seconds) {
+  double out = 0;
+  MPI_Allreduce(&seconds, &out, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  return out;
+}
+
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// inout := in over inout, per pixel state (MPI's rule for a non-commutative operation:
+// `in` comes from the lower rank, in front)
+void over(void* in, void* inout, int* len, MPI_Datatype*) {
+  std::vector<float> front(static_cast<float*>(in), static_cast<float*>(in) + std::size_t(*len) * kBrickStateFloats);
+  composite_states(front.data(), static_cast<const float*>(inout), std::size_t(*len));
+  std::memcpy(inout, front.data(), front.size() * sizeof(float));
+}
+
+// This process's peak resident memory in MiB
+double peak_mib() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) / 1024.0;  // (KiB on Linux)
+}
+
+class MpiRenderer final : public Renderer {
+ public:
+  MpiRenderer(const OpenClOptions& options, const Session& session, bool verbose)
+      : session_(session), marcher_(options), verbose_(verbose) {
+    MPI_Type_contiguous(kBrickStateFloats, MPI_FLOAT, &pixel_);
+    MPI_Type_commit(&pixel_);
+    MPI_Op_create(&over, 0, &over_);  // 0: not commutative, applied in rank order
+  }
+  ~MpiRenderer() override {
+    MPI_Op_free(&over_);
+    MPI_Type_free(&pixel_);
+  }
+  std::string name() const override { return "opencl (MPI)"; }
+  void cancel() override {}
+
+  RenderResult render(const Scene& scene, const ProgressFn&) override {
+    const int ranks = session_.size(), rank = session_.rank();
+    const double t0 = now();
+    // The grid of one brick a rank, and the ranks ordered front to back for this frame
+    const BrickGrid grid = bricks_for_count(scene.volume->dims(), ranks);
+    const std::vector<int> order = brick_order(grid, scene.volume->grid(), scene.camera);
+    const int key = int(std::find(order.begin(), order.end(), rank) - order.begin());
+    const int root = int(std::find(order.begin(), order.end(), 0) - order.begin());  // world rank 0 there
+    MPI_Comm ordered;
+    MPI_Comm_split(MPI_COMM_WORLD, 0, key, &ordered);
+    // This rank's brick (brick index = world rank)
+    RenderStats stats;
+    std::vector<float> state;
+    try {
+      state = marcher_.march(scene, grid, rank, stats);
+    } catch (const std::exception& e) {
+      session_.abort(e.what());
+    }
+    const double t_march = now();
+    // Padded to a whole block a rank; the padding is the start state
+    const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
+    const std::size_t block = (pixels + std::size_t(ranks) - 1) / std::size_t(ranks);
+    const float start[kBrickStateFloats] = {0, 0, 0, 1, 0, 0, INFINITY, 0};
+    for (std::size_t i = pixels; i < block * std::size_t(ranks); ++i) state.insert(state.end(), start, start + kBrickStateFloats);
+    std::vector<float> mine(block * kBrickStateFloats);
+    MPI_Reduce_scatter_block(state.data(), mine.data(), int(block), pixel_, over_, ordered);
+    const double t_composite = now();
+    std::vector<float> whole(rank == 0 ? block * std::size_t(ranks) * kBrickStateFloats : 0);
+    MPI_Gather(mine.data(), int(block), pixel_, whole.data(), int(block), pixel_, root, ordered);
+    const double t_gather = now();
+    MPI_Comm_free(&ordered);
+    RenderResult result;
+    if (rank == 0) {
+      whole.resize(pixels * kBrickStateFloats);
+      try {
+        result = marcher_.finish(scene, whole);
+      } catch (const std::exception& e) {
+        session_.abort(e.what());
+      }
+    }
+    const double t_finish = now();
+    // Each phase's slowest rank, and every rank's peak memory
+    double phases[4] = {t_march - t0, t_composite - t_march, t_gather - t_composite, t_finish - t_gather}, slowest[4];
+    MPI_Reduce(phases, slowest, 4, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+    const double peak = peak_mib();
+    std::vector<double> peaks(std::size_t(rank == 0 ? ranks : 0));
+    MPI_Gather(&peak, 1, MPI_DOUBLE, peaks.data(), 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    if (rank != 0) return result;
+    result.stats.seconds = t_finish - t0;
+    result.stats.kernel_seconds += stats.kernel_seconds;
+    result.stats.build_seconds = stats.build_seconds;
+    result.stats.upload_bytes = stats.upload_bytes;
+    result.stats.bricks = grid.label();
+    result.stats.backend = "opencl, " + std::to_string(ranks) + " MPI ranks";
+    result.image.metadata.strings["bricks"] = grid.label();
+    result.image.metadata.numbers["ranks"] = ranks;
+    result.image.metadata.numbers["render_time_s"] = result.stats.seconds;
+    if (verbose_) {
+      std::fprintf(stderr,
+                   "volcast: mpi: %d ranks, bricks %s; render %.3f s (upload and march, the slowest rank), composite "
+                   "%.3f s, gather %.3f s, finish %.3f s; peak memory per rank:",
+                   ranks, grid.label().c_str(), slowest[0], slowest[1], slowest[2], slowest[3]);
+      for (double p : peaks) std::fprintf(stderr, " %.0f", p);
+      std::fprintf(stderr, " MiB\n");
+    }
+    return result;
+  }
+
+ private:
+  const Session& session_;
+  BrickMarcher marcher_;
+  bool verbose_;
+  MPI_Datatype pixel_;
+  MPI_Op over_;
+};
+
+}  // namespace
+
+std::unique_ptr<Renderer> make_renderer(const OpenClOptions& options, const Session& session, bool verbose) {
+  return std::make_unique<MpiRenderer>(options, session, verbose);
+}
+
+}  // namespace volcast::mpi
