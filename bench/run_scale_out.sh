@@ -4,8 +4,8 @@
 # LocalCluster of 1 and 2 workers (python3 -m volcast_batch); every run's frames compared with
 # the serial run's (they must be equal bit for bit). Rows: the T1 MRI of bench/vtk_scenes.py
 # (mricron-data's ch2bet, 181x217x181 uint8, control points, trilinear), unshaded and shaded.
-# Bricked frames on one device are timed by bench/run_bricks.sh (run at the end here); MPI
-# (issue 15's item 2) is not built yet.
+# Then bricked frames on one device (bench/run_bricks.sh) and data-parallel frames over MPI
+# (bench/run_mpi.sh), each its own table.
 #
 # Usage: bench/run_scale_out.sh BUILD_DIR [--frames N] [--size S] [--runs R] [--rows LIST]
 #   --frames  frames of the orbit (default 16)
@@ -96,3 +96,7 @@ done
 # Bricked against whole frames on one device (docs/scaling.md, "Bricks on one device")
 echo
 "$root/bench/run_bricks.sh" "$build" --size "$size" --rows "$rows"
+
+# Data-parallel frames over MPI at 1, 2, 4 and 8 ranks (docs/scaling.md, "Data-parallel frames over MPI")
+echo
+"$root/bench/run_mpi.sh" "$build" --size "$size" --rows "$rows"

@@ -414,7 +414,8 @@ TEST_CASE("scenes bricks do not serve are refused with the reason, naming the li
     OpenClOptions o;
     o.device = std::to_string(d.index);
     auto r = make_opencl_renderer(o);
-    for (const auto& [json, why] : cases) {
+    for (const auto& c : cases) {
+      const std::string json = c.first, why = c.second;
       INFO(json);
       Scene s = parse_scene(std::string(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
           "camera": {"width": 16, "height": 16}, )") + json + "}", "bricks", "");
