@@ -128,8 +128,12 @@ class MpiRenderer final : public Renderer {
     }
     const double t_finish = now();
     // Each phase's slowest rank, and every rank's peak memory
-    double phases[4] = {t_march - t0, t_composite - t_march, t_gather - t_composite, t_finish - t_gather}, slowest[4];
-    MPI_Reduce(phases, slowest, 4, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+    // (the march's host part: the crop, the upload, the skipping plan; then the kernel)
+    const double host = std::max(0.0, stats.seconds - stats.kernel_seconds);
+    double phases[6] = {t_march - t0, t_composite - t_march, t_gather - t_composite, t_finish - t_gather, host,
+                        stats.kernel_seconds},
+           slowest[6];
+    MPI_Reduce(phases, slowest, 6, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
     const double peak = peak_mib();
     std::vector<double> peaks(std::size_t(rank == 0 ? ranks : 0));
     MPI_Gather(&peak, 1, MPI_DOUBLE, peaks.data(), 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
@@ -145,9 +149,9 @@ class MpiRenderer final : public Renderer {
     result.image.metadata.numbers["render_time_s"] = result.stats.seconds;
     if (verbose_) {
       std::fprintf(stderr,
-                   "volcast: mpi: %d ranks, bricks %s; render %.3f s (upload and march, the slowest rank), composite "
-                   "%.3f s, gather %.3f s, finish %.3f s; peak memory per rank:",
-                   ranks, grid.label().c_str(), slowest[0], slowest[1], slowest[2], slowest[3]);
+                   "volcast: mpi: %d ranks, bricks %s; render %.3f s (upload %.3f s and march %.3f s: the slowest "
+                   "rank's each), composite %.3f s, gather %.3f s, finish %.3f s; peak memory per rank:",
+                   ranks, grid.label().c_str(), slowest[0], slowest[4], slowest[5], slowest[1], slowest[2], slowest[3]);
       for (double p : peaks) std::fprintf(stderr, " %.0f", p);
       std::fprintf(stderr, " MiB\n");
     }

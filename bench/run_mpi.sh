@@ -39,8 +39,8 @@ export OMPI_MCA_btl_vader_single_copy_mechanism=none
 now() { date +%s.%N; }
 
 echo "run_mpi: $cores cores, ${size}x$size, one frame a run (the second of two: the first builds the programs)" >&2
-echo "| row | ranks | bricks | wall s | read s | render s | composite s | gather s | finish s | write s | peak MiB a rank (max) | image vs one process |"
-echo "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+echo "| row | ranks | bricks | wall s | read s | render s | of which upload s | march s | composite s | gather s | finish s | write s | peak MiB a rank (max) | image vs one process |"
+echo "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
 IFS=, read -ra row_list <<<"$rows"
 IFS=, read -ra rank_list <<<"$ranks"
 for row in "${row_list[@]}"; do
@@ -62,6 +62,8 @@ for row in "${row_list[@]}"; do
       /mpi: .*bricks/ {
         match($0, /bricks [0-9x]+/); bricks = substr($0, RSTART + 7, RLENGTH - 7)
         match($0, /render [0-9.]+/); render = substr($0, RSTART + 7, RLENGTH - 7)
+        match($0, /upload [0-9.]+/); upload = substr($0, RSTART + 7, RLENGTH - 7)
+        match($0, /march [0-9.]+/); march = substr($0, RSTART + 6, RLENGTH - 6)
         match($0, /composite [0-9.]+/); comp = substr($0, RSTART + 10, RLENGTH - 10)
         match($0, /gather [0-9.]+/); gather = substr($0, RSTART + 7, RLENGTH - 7)
         match($0, /finish [0-9.]+/); finish = substr($0, RSTART + 7, RLENGTH - 7)
@@ -69,7 +71,7 @@ for row in "${row_list[@]}"; do
         for (i = 1; i <= NF; ++i) if ($i + 0 > peak) peak = $i + 0
       }
       /mpi: write/ { match($0, /write [0-9.]+/); write = substr($0, RSTART + 6, RLENGTH - 6) }
-      END { printf "| %s | %d | %s | %.2f | %s | %s | %s | %s | %s | %s | %d | %s |\n", row, n, bricks, wall, read, render, comp, gather, finish, write, peak, d }
+      END { printf "| %s | %d | %s | %.2f | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |\n", row, n, bricks, wall, read, render, upload, march, comp, gather, finish, write, peak, d }
     ' "$work/$row-$n.log"
   done
 done
