@@ -101,6 +101,24 @@ def test_arrays_are_wrapped_without_a_copy_and_touch_reuploads():
         volume.touch()
 
 
+@pytest.mark.skipif("opencl" not in BACKENDS, reason="no OpenCL device")
+def test_a_volume_beyond_max_device_bytes_renders_brick_by_brick():
+    z, y, x = np.mgrid[0:40, 0:40, 0:40].astype(np.float32)
+    field = np.exp(-((x - 20) ** 2 + (y - 17) ** 2 + (z - 22) ** 2) / 120.0).astype(np.float32)
+    scene = volcast.Scene(volcast.Volume(field), transfer=[(0.1, 1, 1, 1, 0), (1, 1, 0.5, 0.2, 0.6)],
+                          camera={"width": 32, "height": 24}, step=0.7)
+    renderer = volcast.Renderer("opencl")
+    whole = renderer.render(scene)
+    assert renderer.last_stats["bricks"] == ""
+    scene.set(max_device_bytes=60000)  # 40^3 float32 voxels take 256000 bytes
+    bricked = renderer.render(scene)
+    assert renderer.last_stats["bricks"] == "2x2x2"
+    assert whole[..., 3].max() > 0.3
+    np.testing.assert_allclose(bricked, whole, atol=1e-5)
+    with pytest.raises(volcast.InputError, match="max_device_bytes"):
+        scene.set(max_device_bytes=-1)
+
+
 def test_a_wrapped_array_outlives_its_python_name():
     volume = volcast.Volume(np.full((4, 5, 6), 7, dtype=np.int16))
     assert volume.dims == (6, 5, 4)  # (nx, ny, nz) from a (z, y, x) array
