@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -25,6 +26,14 @@ using namespace volcast;
 TEST_SUITE("bricks") {
 
 namespace {
+
+// A grid of these counts a side over dims n
+BrickGrid grid_of(const Dims& n, std::array<int, 3> counts) {
+  BrickGrid g;
+  g.counts = counts;
+  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], counts[std::size_t(a)]);
+  return g;
+}
 
 // The brick (by index into bricks(n)) whose owned box holds voxel coordinate q
 int owner(const std::vector<Brick>& bricks, const Vec3d& q) {
@@ -48,9 +57,7 @@ TEST_CASE("the cuts split each axis evenly and the owned boxes tile space, each 
   CHECK(brick_cuts(41, 2) == std::vector<std::uint64_t>{0, 20, 40});
   CHECK(brick_cuts(100, 3) == std::vector<std::uint64_t>{0, 33, 66, 99});
   const Dims n{41, 30, 17};
-  BrickGrid g;
-  g.counts = {2, 3, 1};
-  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], g.counts[std::size_t(a)]);
+  const BrickGrid g = grid_of(n, {2, 3, 1});
   const std::vector<Brick> bricks = g.bricks(n);
   REQUIRE(bricks.size() == 6);
   CHECK(g.label() == "2x3x1");
@@ -100,9 +107,7 @@ TEST_CASE("plan_bricks keeps one brick when the volume fits and halves the longe
 TEST_CASE("the brick order is front to back along every ray, perspective from inside and outside, and parallel") {
   const Dims n{33, 41, 25};
   Grid grid{n, {1.0, 0.5, 2.0}, {-4, 2, 1}};
-  BrickGrid g;
-  g.counts = {3, 4, 2};
-  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], g.counts[std::size_t(a)]);
+  const BrickGrid g = grid_of(n, {3, 4, 2});
   const std::vector<Brick> bricks = g.bricks(n);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -152,9 +157,7 @@ TEST_CASE("the brick order is front to back along every ray, perspective from in
 TEST_CASE("a brick's pixel footprint holds every pixel whose ray meets the brick inside the volume box") {
   const Dims n{33, 41, 25};
   Grid grid{n, {1.0, 0.5, 2.0}, {-4, 2, 1}};
-  BrickGrid g;
-  g.counts = {2, 3, 2};
-  for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], g.counts[std::size_t(a)]);
+  const BrickGrid g = grid_of(n, {2, 3, 2});
   const std::vector<Brick> bricks = g.bricks(n);
   // The slab test of the ray from its origin (t >= 0) against [lo, hi]
   auto hits = [](const Camera::Ray& r, const double lo[3], const double hi[3]) {
