@@ -188,13 +188,20 @@ struct MpiSession {
 int run_render_in(const RenderArgs& a, MpiSession* session) {
   const bool writer = !session || session->rank() == 0;
   const double load_start = seconds_now();
-  Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
 #if VOLCAST_WITH_MPI
-  // Every rank reads the whole scene and volume (docs/scaling.md: reading one brick a rank is not built yet)
+  // Over MPI each rank reads only its brick where the scene allows (docs/scaling.md)
+  std::string whole_because;
+  Scene scene = session ? mpi::load_scene(*session, a.scene_path, &whole_because)
+                : a.scene_path.empty() ? default_scene()
+                                       : load_scene(a.scene_path);
   if (session) {
     const double read = mpi::slowest(*session, seconds_now() - load_start);
-    if (writer && !a.quiet) std::fprintf(stderr, "volcast: mpi: %d ranks; read %.3f s (the slowest rank)\n", session->size(), read);
+    if (writer && !a.quiet)
+      std::fprintf(stderr, "volcast: mpi: %d ranks; read %.3f s (the slowest rank), %s\n", session->size(), read,
+                   scene.brick_of ? "each rank its brick" : ("every rank the whole volume: " + whole_because).c_str());
   }
+#else
+  Scene scene = a.scene_path.empty() ? default_scene() : load_scene(a.scene_path);
 #endif
   if (!a.quiet && writer)
     for (const std::string& w : scene.warnings) std::cerr << "volcast: warning: " << w << "\n";
@@ -203,7 +210,7 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   // Command-line values override the scene's
   // A quality preset first, so that the explicit flags below refine it
   if (!a.quality.empty()) {
-    const Vec3d sp = scene.volume->spacing();
+    const Vec3d sp = scene.geometry().spacing;
     scene.render.apply_quality(parse_flag("--quality", parse_quality, a.quality), std::min({sp.x, sp.y, sp.z}));
   }
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);

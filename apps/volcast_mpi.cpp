@@ -16,6 +16,7 @@
 
 #include "bricks.h"
 #include "data_parallel.h"
+#include "sampled_volume.h"
 #include "volcast/error.h"
 
 namespace volcast::mpi {
@@ -44,6 +45,22 @@ void Session::abort(const std::string& message) const {
   std::cerr << "volcast: error (rank " << rank_ << " of " << size_ << "): " << message << std::endl;
   MPI_Abort(MPI_COMM_WORLD, 1);
   std::exit(1);
+}
+
+Scene load_scene(const Session& session, const std::string& path, std::string* whole_because) {
+  if (!path.empty()) {
+    auto choose = [&](const Grid& whole) {
+      const BrickGrid grid = bricks_for_count(whole.dims, session.size());
+      const int i = session.rank();
+      const Brick b = grid.brick(i % grid.counts[0], (i / grid.counts[0]) % grid.counts[1], i / (grid.counts[0] * grid.counts[1]),
+                                 whole.dims);
+      return std::pair<Dims, Dims>{b.first, b.dims};
+    };
+    if (std::optional<Scene> brick = load_scene_brick(path, choose, whole_because)) return std::move(*brick);
+  } else {
+    *whole_because = "the scene is the built-in one";
+  }
+  return path.empty() ? default_scene() : volcast::load_scene(path);
 }
 
 double slowest(const Session&, double seconds) {
@@ -84,14 +101,37 @@ class MpiRenderer final : public Renderer {
     MPI_Type_free(&pixel_);
   }
   std::string name() const override { return "opencl (MPI)"; }
+
+  // A rank holding one brick: the whole volume's value range from every rank's (and what is
+  // sampled: half-rounded ends for storage half), the default gradient threshold from it, and
+  // gradients on the fly (precomputed ones scale by the whole volume's largest difference)
+  Scene whole_ranges(const Scene& given) const {
+    if (!given.brick_of) return given;
+    Scene s = given;
+    auto b = std::make_shared<BrickOf>(*given.brick_of);
+    const double mine[2] = {-b->value_range.first, b->value_range.second};
+    double all[2];
+    MPI_Allreduce(mine, all, 2, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    b->value_range = {-all[0], all[1]};
+    b->sample_range = b->value_range;
+    if (s.render.storage == Storage::half && s.transfer.kind() != TransferFunction::Kind::labels)
+      b->sample_range = {half_value(half_bits(float(b->value_range.first))), half_value(half_bits(float(b->value_range.second)))};
+    s.brick_of = b;
+    if (!s.render.gradient_threshold)
+      s.render.gradient_threshold = default_gradient_threshold(b->value_range, b->whole.spacing);
+    if (s.render.gradients == Gradients::automatic) s.render.gradients = Gradients::on_the_fly;
+    return s;
+  }
   void cancel() override {}
 
-  RenderResult render(const Scene& scene, const ProgressFn&) override {
+  RenderResult render(const Scene& given, const ProgressFn&) override {
     const int ranks = session_.size(), rank = session_.rank();
     const double t0 = now();
+    const Scene scene = whole_ranges(given);
     // The grid of one brick a rank, and the ranks ordered front to back for this frame
-    const BrickGrid grid = bricks_for_count(scene.volume->dims(), ranks);
-    const std::vector<int> order = brick_order(grid, scene.volume->grid(), scene.camera);
+    const Grid geometry = scene.geometry();
+    const BrickGrid grid = bricks_for_count(geometry.dims, ranks);
+    const std::vector<int> order = brick_order(grid, geometry, scene.camera);
     const int key = int(std::find(order.begin(), order.end(), rank) - order.begin());
     const int root = int(std::find(order.begin(), order.end(), 0) - order.begin());  // world rank 0 there
     MPI_Comm ordered;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "volcast/renderer.h"
+#include "volcast/scene.h"
 
 namespace volcast::mpi {
 
@@ -30,6 +31,11 @@ class Session {
  private:
   int rank_ = 0, size_ = 1;
 };
+
+// The scene file as this rank holds it: only its brick's voxels where the scene allows
+// (load_scene_brick: one raw file, a given transfer function), else the whole volume, with
+// the reason in *whole_because
+Scene load_scene(const Session& session, const std::string& path, std::string* whole_because);
 
 // The slowest rank's `seconds` (every rank calls it)
 double slowest(const Session& session, double seconds);

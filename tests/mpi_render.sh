@@ -44,6 +44,57 @@ for name in "${!scenes[@]}"; do
   done
 done
 
+# A raw volume with a given transfer function: each rank reads only its brick (the log says
+# so), and the frame is one process's; the paper labels (uint8) converted to raw, and the
+# Marschner-Lobb field in half storage
+"$volcast" convert shaded.json ml.raw >/dev/null 2>&1
+"$volcast" convert labels.json paper.raw >/dev/null 2>&1
+tf='"transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 3}'
+raw_ml='"volume": {"file": "ml.raw", "dims": [41, 41, 41], "dtype": "float32", "spacing": [1, 1.2, 0.9]}'
+declare -A raw_scenes=(
+  [raw-shaded]="{$raw_ml, $tf, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"gradients\": \"on-the-fly\"}}"
+  [raw-half]="{$raw_ml, $tf, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"early_termination\": 1, \"storage\": \"half\"}}"
+  [raw-labels]="{\"volume\": {\"file\": \"paper.raw\", \"dims\": [45, 37, 41], \"dtype\": \"uint8\"}, \"transfer\": {\"labels\": {\"1\": [1, 1, 1, 0.05], \"2\": [1, 0, 0, 0.3], \"3\": [1, 1, 0, 0.9]}}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
+)
+for name in "${!raw_scenes[@]}"; do
+  echo "${raw_scenes[$name]}" >"$name.json"
+  "$volcast" render "$name.json" --backend opencl -q -o "$name-single.exr"
+  for np in 1 2 3 4; do
+    "${mpi[@]}" -np "$np" "$volcast" render "$name.json" -o "$name-$np.exr" >"$name-$np.log" 2>&1 ||
+      { cat "$name-$np.log" >&2; fail "$name at $np ranks failed"; }
+    grep -q "each rank its brick" "$name-$np.log" || { cat "$name-$np.log" >&2; fail "$name at $np ranks: the ranks read the whole volume"; }
+    "$volcast" diff "$name-single.exr" "$name-$np.exr" --max-abs 1e-5 >"$name-$np.diff" ||
+      { cat "$name-$np.diff" >&2; fail "$name at $np ranks differs from one process by more than 1e-5"; }
+    echo "mpi_render: $name, $np ranks, each reading its brick: $(head -1 "$name-$np.diff")"
+  done
+done
+# A volume beyond one process's memory budget (VOLCAST_MAX_MEMORY_BYTES: 96^3 float32 voxels
+# take 3.5 MB, the budget is 2 MB) is refused by one process and renders over 4 ranks, each
+# holding its brick (about 1 MB), as one process without the budget renders it
+echo '{"volume": {"generator": "marschner-lobb", "dims": [96, 96, 96]}}' >big-gen.json
+"$volcast" convert big-gen.json big.raw >/dev/null 2>&1
+echo "{\"volume\": {\"file\": \"big.raw\", \"dims\": [96, 96, 96], \"dtype\": \"float32\"}, $tf, \"camera\": {\"width\": 40, \"height\": 32}, \"render\": {\"early_termination\": 1}}" >big.json
+"$volcast" render big.json --backend opencl -q -o big-single.exr
+if VOLCAST_MAX_MEMORY_BYTES=2000000 "$volcast" render big.json --backend opencl -q -o big-budget.exr >big-budget.log 2>&1; then
+  fail "one process rendered 3.5 MB of voxels within a 2 MB budget"
+fi
+grep -q "VOLCAST_MAX_MEMORY_BYTES" big-budget.log || { cat big-budget.log >&2; fail "no budget in the error"; }
+"${mpi[@]}" -np 4 -x VOLCAST_MAX_MEMORY_BYTES=2000000 "$volcast" render big.json -o big-4.exr >big-4.log 2>&1 ||
+  { cat big-4.log >&2; fail "4 ranks over the 2 MB budget failed"; }
+"$volcast" diff big-single.exr big-4.exr --max-abs 1e-5 >big.diff || { cat big.diff >&2; fail "big over 4 ranks differs"; }
+echo "mpi_render: 96^3 over 4 ranks within a 2 MB budget a rank: $(head -1 big.diff)"
+
+# A scene a rank cannot read by bricks (its transfer function a default) is read whole, and says why
+"${mpi[@]}" -np 2 "$volcast" render ml.raw.json -o whole.exr >whole.log 2>&1 || { cat whole.log >&2; fail "ml.raw.json over MPI failed"; }
+grep -q "every rank the whole volume: its transfer function is not given" whole.log || { cat whole.log >&2; fail "no reason for reading whole"; }
+# A non-finite voxel in a brick read alone is an error naming its byte offset
+cp ml.raw nan.raw
+printf '\x00\x00\xc0\x7f' | dd of=nan.raw bs=1 seek=40000 conv=notrunc status=none
+sed 's/ml.raw/nan.raw/' raw-half.json >nan.json
+if "${mpi[@]}" -np 2 "$volcast" render nan.json -o nan.exr >nan.log 2>&1; then fail "a NaN voxel over MPI succeeded"; fi
+grep -q "non-finite value at byte offset 40000" nan.log || { cat nan.log >&2; fail "no offset for the NaN"; }
+[[ ! -e nan.exr ]] || fail "nan.exr was written"
+
 # An error on the ranks (a mode bricks do not serve) ends them all with status 1; the existing
 # output stays as it was
 echo "keep me" >kept.exr

@@ -9,17 +9,21 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "bricks.h"
 #include "data_parallel.h"
+#include "sampled_volume.h"
 #include "support/devices.h"
 #include "support/scenes.h"
+#include "support/temp_dir.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
+#include "volcast/volume_file.h"
 
 using namespace volcast;
 
@@ -262,7 +266,105 @@ TEST_CASE("composite_states is front-to-back over: colour, transmittance, optica
   CHECK(sum == 12);
 }
 
+namespace {
+
+// A raw Marschner-Lobb field of 41 x 37 x 45 float32 voxels in `dir` and a scene over it
+// with `transfer` (a JSON member, or "" for none)
+std::string raw_scene(const test::TempDir& dir, const std::string& transfer, const std::string& render = "") {
+  const Scene g = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 37, 45]}})", "gen", "");
+  write_volume(*g.volume, dir.file("ml.raw"));
+  return dir.write("scene.json", std::string(R"({"volume": {"file": "ml.raw", "dims": [41, 37, 45], "dtype": "float32",
+      "spacing": [1, 1.2, 0.9], "origin": [3, -2, 1]}, "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+      "camera": {"width": 40, "height": 36}, "render": {"early_termination": 1)") + render + "}" +
+                     (transfer.empty() ? "" : ", " + transfer) + "}");
+}
+
+const char* const kPoints = R"("transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3],
+    [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 3})";
+
+}  // namespace
+
+TEST_CASE("load_scene_brick reads only the brick's voxels and keeps the whole volume's geometry and defaults") {
+  test::TempDir dir;
+  const std::string path = raw_scene(dir, kPoints);
+  const Scene whole = load_scene(path);
+  std::string why;
+  const Dims first{17, 0, 20}, dims{24, 37, 25};
+  const std::optional<Scene> b = load_scene_brick(path, [&](const Grid& g) {
+    CHECK(g.dims == whole.volume->dims());
+    return std::pair<Dims, Dims>{first, dims};
+  }, &why);
+  REQUIRE(b);
+  REQUIRE(b->brick_of);
+  CHECK(b->volume->dims() == dims);
+  CHECK(b->brick_of->first == first);
+  CHECK(b->brick_of->whole.dims == whole.volume->dims());
+  CHECK(b->geometry().box_lo() == whole.volume->box_lo());
+  CHECK(b->geometry().box_hi() == whole.volume->box_hi());
+  for (std::uint64_t z = 0; z < dims[2]; z += 3)
+    for (std::uint64_t y = 0; y < dims[1]; y += 2)
+      for (std::uint64_t x = 0; x < dims[0]; ++x)
+        REQUIRE(b->volume->value(x, y, z) == whole.volume->value(x + first[0], y + first[1], z + first[2]));
+  // The defaults that depend on the grid are the whole volume's
+  CHECK(b->camera.eye == whole.camera.eye);
+  CHECK(b->camera.center == whole.camera.center);
+  CHECK(b->render.step == whole.render.step);
+  CHECK(b->transfer == whole.transfer);
+  // Only data-parallel frames render it
+  CHECK_THROWS_WITH_AS(test::render_scalar(*b), doctest::Contains("one brick of a larger volume"), InputError);
+  // Scenes it does not serve say why
+  test::TempDir other;
+  for (const auto& c : std::vector<std::pair<std::string, const char*>>{
+           {raw_scene(other, ""), "transfer function is not given"},
+           {raw_scene(other, R"("transfer": {"preset": "ct-bone"})"), "transfer function is not given"},
+           {other.write("g.json", R"({"volume": {"generator": "sphere", "dims": [20, 20, 20]}, "transfer": {"points": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}})"),
+            "not one raw file"}}) {
+    INFO(c.first);
+    why.clear();
+    CHECK_FALSE(load_scene_brick(c.first, [](const Grid& g) { return std::pair<Dims, Dims>{Dims{0, 0, 0}, g.dims}; }, &why));
+    CHECK(why.find(c.second) != std::string::npos);
+  }
+}
+
 #ifdef VOLCAST_WITH_OPENCL
+TEST_CASE("bricks each read alone, marched and composited in the order are the whole frame") {
+  test::TempDir dir;
+  for (const char* render : {R"(, "gradients": "on-the-fly")", R"(, "storage": "half", "shading": false)"}) {
+    const std::string path = raw_scene(dir, kPoints, render);
+    const Scene whole = load_scene(path);
+    for (const DeviceInfo& d : test::devices_under_test()) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.packets = 0;
+      const RenderResult reference = make_opencl_renderer(o)->render(whole);
+      const BrickGrid grid = bricks_for_count(whole.volume->dims(), 4);
+      BrickMarcher marcher(o);
+      std::vector<float> composited;
+      for (int index : brick_order(grid, whole.volume->grid(), whole.camera)) {
+        std::string why;
+        std::optional<Scene> b = load_scene_brick(path, [&](const Grid& g) {
+          const Brick x = grid.brick(index % grid.counts[0], (index / grid.counts[0]) % grid.counts[1],
+                                     index / (grid.counts[0] * grid.counts[1]), g.dims);
+          return std::pair<Dims, Dims>{x.first, x.dims};
+        }, &why);
+        REQUIRE(b);
+        // The ranges and the gradient threshold the ranks agree: the whole volume's
+        auto of = std::make_shared<BrickOf>(*b->brick_of);
+        of->value_range = whole.volume->range();
+        of->sample_range = sampled_volume(whole.volume, whole.render, false)->range();
+        b->brick_of = of;
+        b->render.gradient_threshold = whole.gradient_threshold();
+        RenderStats stats;
+        std::vector<float> state = marcher.march(*b, grid, index, stats);
+        if (composited.empty()) composited = std::move(state);
+        else composite_states(composited.data(), state.data(), composited.size() / kBrickStateFloats);
+      }
+      INFO(d.label(), ": ", std::string(render));
+      CHECK(diff_images(marcher.finish(whole, composited).image, reference.image).max_abs <= 1e-5);
+    }
+  }
+}
+
 TEST_CASE("bricks marched apart and composited in the order are the whole frame (the data-parallel path without MPI)") {
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;

@@ -369,6 +369,12 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (scene.camera.projection == Projection::orthographic) in_float_range("camera.view_height", scene.camera.view_height);
 }
 
+void refuse_brick_scene(const Scene& scene) {
+  if (scene.brick_of)
+    throw InputError("the scene holds one brick of a larger volume (a data-parallel frame's, docs/scaling.md): only "
+                     "the ranks of that frame render it, together");
+}
+
 void check_frame_memory(const Scene& scene, bool device_copies) {
   const std::uint64_t pixels = std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height);
   const std::uint64_t copies = device_copies ? 2 : 1;

@@ -18,6 +18,9 @@ void check_renderable(const Scene& scene, bool float_arithmetic);
 // gradients when used (8 bytes a voxel) and, with `device_copies` (OpenCL), the device's
 // copies of the image, the gradients and the voxels.
 void check_frame_memory(const Scene& scene, bool device_copies);
+// InputError for a scene holding one brick of a larger volume (Scene::brick_of): only a
+// data-parallel frame renders it
+void refuse_brick_scene(const Scene& scene);
 
 // Both renderers take at most 2^24 segments per ray: float places no more exactly, and the
 // double oracle at that many already takes hours for a full image

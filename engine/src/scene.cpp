@@ -363,10 +363,12 @@ double Scene::gradient_threshold() const { return volume_gradient_threshold(*thi
 
 double volume_gradient_threshold(const Scene& scene, const Volume& volume) {
   if (scene.render.gradient_threshold) return *scene.render.gradient_threshold;
-  const auto [lo, hi] = remembered_range(volume);
-  const Vec3d sp = volume.spacing();
-  const double range = hi - lo;
-  return range > 0 ? 0.01 * range / std::min({sp.x, sp.y, sp.z}) : 1.0;
+  return default_gradient_threshold(remembered_range(volume), volume.spacing());
+}
+
+double default_gradient_threshold(std::pair<double, double> range, const Vec3d& sp) {
+  const double r = range.second - range.first;
+  return r > 0 ? 0.01 * r / std::min({sp.x, sp.y, sp.z}) : 1.0;
 }
 
 
@@ -657,6 +659,62 @@ std::string read_scene_text(std::istream& in, const std::string& name) {
   return text;
 }
 }  // namespace
+
+std::optional<Scene> load_scene_brick(const std::string& path,
+                                      const std::function<std::pair<Dims, Dims>(const Grid& whole)>& choose,
+                                      std::string* why_not) {
+  auto no = [&](const std::string& why) {
+    *why_not = why;
+    return std::optional<Scene>();
+  };
+  if (path == "-" || !io::format_of(path).empty()) return no("the scene is not a scene file");
+  const std::size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "" : slash == 0 ? "/" : path.substr(0, slash);
+  const std::uint64_t size = io::check_input_file(path, "scene file");
+  if (size > kMaxSceneBytes) return no("the scene file is too large");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open scene file: " + std::strerror(errno));
+  const std::string text = read_scene_text(in, path);
+  json root = parse_text(text, path);
+  const Where top{path, ""};
+  require_object(root, top);
+  if (!root.contains("volume")) return no("the scene has no volume section");
+  for (const char* key : {"volumes", "label_volume"})
+    if (root.contains(key)) return no(std::string("the scene has '") + key + "'");
+  const std::optional<RawFileSpec> spec = raw_volume_spec(root["volume"], top / "volume", dir);
+  if (!spec) return no("its volume is not one raw file (dims and dtype given)");
+  const json* t = root.contains("transfer") ? &root["transfer"] : nullptr;
+  if (!t || !t->is_object() || !(t->contains("points") || t->contains("labels") || t->contains("boxes")))
+    return no("its transfer function is not given as points, labels or boxes (a default or a preset reads every voxel)");
+  // The scene around a stand-in of 2 x 2 x 2 voxels spanning the whole box (its camera's
+  // defaults), the whole grid's step, then the brick's voxels
+  const Grid& whole = spec->grid;
+  Grid stand_in;
+  stand_in.dims = {2, 2, 2};
+  stand_in.origin = whole.origin;
+  const double s[3] = {whole.spacing.x, whole.spacing.y, whole.spacing.z};
+  double span[3];
+  for (int a = 0; a < 3; ++a) span[a] = whole.dims[std::size_t(a)] > 1 ? double(whole.dims[std::size_t(a)] - 1) * s[a] : s[a];
+  stand_in.spacing = {span[0], span[1], span[2]};
+  const std::uint8_t zeros[32] = {};
+  const bool step_given = root.contains("render") && root["render"].is_object() && root["render"].contains("step");
+  json rest = root;
+  rest.erase("volume");
+  Scene scene = parse_scene_with(rest.dump(), path, dir,
+                                 std::make_shared<const Volume>(Volume::copy(spec->type, stand_in, zeros)));
+  if (!step_given) scene.render.step = std::min({s[0], s[1], s[2]});
+  const auto [first, dims] = choose(whole);
+  scene.volume = std::make_shared<const Volume>(load_raw_box(*spec, first, dims, (top / "volume" / "file").prefix()));
+  auto brick = std::make_shared<BrickOf>();
+  brick->whole = whole;
+  brick->first = first;
+  brick->value_range = brick->sample_range = scene.volume->range();
+  scene.brick_of = brick;
+  scene.source = path;
+  scene.volume_source = spec->path;
+  scene.inputs.insert(scene.inputs.begin(), {path, spec->path});
+  return scene;
+}
 
 Scene load_scene(const std::string& given) {
   // "-": the scene on standard input (relative paths from the working directory)

@@ -23,17 +23,15 @@ namespace {
 
 // Reads dims, dtype, spacing and origin and checks the size and memory before anything
 // is allocated.
-Grid parse_grid(const json& v, const Where& at, Dims default_dims, DataType type) {
+// (`held`: the volume is held whole, so its bytes must fit memory; a brick read alone checks its own)
+Grid parse_grid(const json& v, const Where& at, Dims default_dims, DataType type, bool held = true) {
   Grid grid;
   grid.dims = v.contains("dims") ? as_dims(v["dims"], at / "dims") : default_dims;
   if (v.contains("spacing")) grid.spacing = as_positive_vec3(v["spacing"], at / "spacing");
   if (v.contains("origin")) grid.origin = as_vec3(v["origin"], at / "origin");
   const std::string where = (at / "dims").prefix();
-  try {
-    check_fits_in_memory(checked_volume_bytes(grid.dims, type, where), where);
-  } catch (const InputError& e) {
-    throw InputError(e.what());
-  }
+  const std::uint64_t bytes = checked_volume_bytes(grid.dims, type, where);
+  if (held) check_fits_in_memory(bytes, where);
   return grid;
 }
 
@@ -145,6 +143,41 @@ std::string format_name(const std::string& format) { return format.empty() ? "ra
 
 }  // namespace
 
+namespace {
+
+// A raw file's keys: dtype, endian, offset and the grid (dims, spacing, origin)
+void read_raw_keys(const json& v, const Where& at, RawFileSpec& spec, bool held = true) {
+  spec.type = as_choice(v["dtype"], at / "dtype", parse_data_type);
+  if (v.contains("endian")) {
+    const std::string e = as_string(v["endian"], at / "endian");
+    if (e == "little") spec.endian = Endian::little;
+    else if (e == "big") spec.endian = Endian::big;
+    else (at / "endian").fail("unknown endian '" + e + "', expected one of: little, big");
+  }
+  if (v.contains("offset"))
+    spec.offset = std::uint64_t(as_integer(v["offset"], at / "offset", 0, std::numeric_limits<std::int64_t>::max()));
+  spec.grid = parse_grid(v, at, {}, spec.type, held);
+}
+
+}  // namespace
+
+std::optional<RawFileSpec> raw_volume_spec(const json& v, const Where& at, const std::string& base_dir) {
+  if (!v.is_object() || !v.contains("file") || v.contains("generator") || v.contains("files") || !v["file"].is_string())
+    return std::nullopt;
+  if (!v.contains("dims") || !v.contains("dtype")) return std::nullopt;
+  const std::string path = resolve(base_dir, v["file"].get<std::string>());
+  if (path.find('%') != std::string::npos && !path_exists(path)) return std::nullopt;  // (a numbered series)
+  const std::string format = io::format_of(path);
+  if (!format.empty() && format != "dicom") return std::nullopt;
+  check_keys(v, at, {"file", "time", "dims", "dtype", "spacing", "origin", "endian", "offset"});
+  if (v.contains("time") && as_integer(v["time"], at / "time", 0, std::numeric_limits<int>::max()) != 0)
+    (at / "time").fail("time step " + v["time"].dump() + " is past the last, 0 (this volume is one step)");
+  RawFileSpec spec;
+  spec.path = path;
+  read_raw_keys(v, at, spec, false);
+  return spec;
+}
+
 ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir,
                           std::vector<std::string>* warnings) {
   require_object(v, at);
@@ -186,16 +219,7 @@ ParsedVolume parse_volume(const json& v, const Where& at, const std::string& bas
     if (raw) {
       if (!v.contains("dims")) (at / "dims").fail("is required for a raw volume file");
       if (!v.contains("dtype")) (at / "dtype").fail("is required for a raw volume file (uint8, uint16, int16, float32)");
-      spec.type = as_choice(v["dtype"], at / "dtype", parse_data_type);
-      if (v.contains("endian")) {
-        const std::string e = as_string(v["endian"], at / "endian");
-        if (e == "little") spec.endian = Endian::little;
-        else if (e == "big") spec.endian = Endian::big;
-        else (at / "endian").fail("unknown endian '" + e + "', expected one of: little, big");
-      }
-      if (v.contains("offset"))
-        spec.offset = std::uint64_t(as_integer(v["offset"], at / "offset", 0, std::numeric_limits<std::int64_t>::max()));
-      spec.grid = parse_grid(v, at, {}, spec.type);
+      read_raw_keys(v, at, spec);
     }
 
     // The time steps: one a file, or a 4D NIfTI's dim[4]

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,5 +26,10 @@ struct ParsedVolume {
 
 ParsedVolume parse_volume(const nlohmann::json& v, const json_read::Where& at, const std::string& base_dir,
                           std::vector<std::string>* warnings);
+
+// A "volume" section that is one raw file (file with dims and dtype; no series, no time
+// step) as its spec, checked as parse_volume checks it, without reading the voxels; nullopt
+// for any other section
+std::optional<RawFileSpec> raw_volume_spec(const nlohmann::json& v, const json_read::Where& at, const std::string& base_dir);
 
 }  // namespace volcast

@@ -35,6 +35,11 @@ struct RawFileSpec {
 // memory before allocating. Non-finite float voxels are replaced (Volume::replace_non_finite)
 // and reported in `warnings` with their count and the first byte offset.
 Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings = nullptr);
+// The box [first, first + dims) of a raw file's voxels alone, read row by row from their byte
+// offsets (a brick of a data-parallel frame, docs/scaling.md), on the file's spacing with its
+// first voxel's position as origin. The file is checked as by load_raw; a non-finite float
+// voxel is an InputError naming its byte offset (the whole volume's range would replace it).
+Volume load_raw_box(const RawFileSpec& spec, const Dims& first, const Dims& dims, const std::string& where);
 
 // Opaque geometry a host application drew, for one frame (docs/model.md section 10): per
 // pixel of camera.width x camera.height, row 0 at the top, the depth of its nearest surface
@@ -84,6 +89,15 @@ struct LabelTransfer {
   std::string source;                                  // the label volume's generator or file
 };
 
+// A data-parallel frame's brick (docs/model.md section 15, docs/scaling.md): a scene whose
+// `volume` holds only the voxels [first, first + volume dims) of a larger volume, this grid,
+// with that volume's value range (and the range of what is sampled)
+struct BrickOf {
+  Grid whole;
+  Dims first{0, 0, 0};
+  std::pair<double, double> value_range{0, 0}, sample_range{0, 0};
+};
+
 struct Scene {
   std::shared_ptr<const Volume> volume;
   TransferFunction transfer;
@@ -107,6 +121,8 @@ struct Scene {
   // (empty: one volume)
   std::vector<SceneVolume> more_volumes;
   int time = 0;                                 // the step `volume` holds
+  // Set where `volume` is one brick of a larger volume: only data-parallel frames render it
+  std::shared_ptr<const BrickOf> brick_of;
 
   int time_steps() const { return series ? int(series->steps.size()) : 1; }
 
@@ -118,6 +134,9 @@ struct Scene {
   double shadow_step() const { return render.shadow_step.value_or(render.step); }
   // gradient_threshold, or 0.01 (max - min) / min(spacing) of the volume (1 if constant)
   double gradient_threshold() const;
+  // The grid rays are placed by (docs/model.md sections 1 and 2): the volume's, or the whole
+  // volume's where `volume` is a brick of it
+  Grid geometry() const { return brick_of ? brick_of->whole : volume->grid(); }
 };
 
 // The largest scene file read (16 MiB): scenes are text; volumes belong in volume files.
@@ -173,6 +192,19 @@ void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunc
 // render.gradient_threshold, or 0.01 (max - min) / min(spacing) of `volume` (1 if constant):
 // Scene::gradient_threshold of one of several volumes (model 14)
 double volume_gradient_threshold(const Scene& scene, const Volume& volume);
+// The default gradient threshold of values over [range] on a grid of `spacing`:
+// 0.01 (max - min) / min(spacing), 1 for a constant volume (docs/model.md section 7)
+double default_gradient_threshold(std::pair<double, double> range, const Vec3d& spacing);
+
+// One brick of a scene file's volume for a data-parallel frame (docs/scaling.md): where the
+// volume is one raw file and the transfer function is given as points, labels or boxes, the
+// scene with only the voxels `choose(whole grid)` = {first, dims} read (Scene::brick_of set,
+// its ranges this brick's own: the caller agrees the whole volume's); otherwise nullopt, with
+// the reason in *why_not (the volume is then read whole). The scene's defaults that depend on
+// the grid (camera, step) are the whole volume's.
+std::optional<Scene> load_scene_brick(const std::string& path,
+                                      const std::function<std::pair<Dims, Dims>(const Grid& whole)>& choose,
+                                      std::string* why_not);
 
 // The built-in default: the paper scene at 256^3, 512x512, an oblique perspective view
 // that shows the cube, the sphere and the core.

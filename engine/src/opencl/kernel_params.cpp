@@ -44,7 +44,7 @@ void put4(vc_f32 (&out)[4], const Vec3d& v, double w = 0) {
 // Modes, shading, the material, the accuracy switches and clipping (docs/model.md sections 3
 // and 7 to 10), box-centred as the camera part of make_params
 void put_modes_and_lighting(const Scene& s, VcRenderParams& p) {
-  const Volume& v = *s.volume;
+  const Grid v = s.geometry();
   const Vec3d b = v.box_centre();
   const RenderSettings& r = s.render;
   switch (r.mode) {
@@ -80,7 +80,7 @@ void put_modes_and_lighting(const Scene& s, VcRenderParams& p) {
   p.material.shininess = vc_f32(m.shininess);
   p.material.ior = vc_f32(m.refraction_index());
   p.material.transmitted_highlight = r.mode == RenderMode::isosurface && m.transmitted_highlight && m.kt > 0 ? 1 : 0;
-  const Vec3d sp = v.spacing();
+  const Vec3d sp = v.spacing;
   p.march.epsilon = vc_f32(0.01 * std::min({sp.x, sp.y, sp.z}));
   put4(p.shade.ambient, s.ambient);
   switch (r.quadrature) {
@@ -116,8 +116,8 @@ void put_modes_and_lighting(const Scene& s, VcRenderParams& p) {
 VcRenderParams make_params(const Scene& s) {
   VcRenderParams p;
   std::memset(&p, 0, sizeof p);
-  const Volume& v = *s.volume;
-  for (int a = 0; a < 3; ++a) p.grid.dims[a] = v.dims()[std::size_t(a)];
+  const Grid v = s.geometry();  // (a brick's whole volume's: positions, the box, the chords)
+  for (int a = 0; a < 3; ++a) p.grid.dims[a] = s.volume->dims()[std::size_t(a)];
   const Camera& c = s.camera;
   // Box-centred coordinates (docs/model.md section 2): every position minus the box centre b,
   // in double, then rounded to float; the anchor plane through b without cancellation
@@ -130,8 +130,8 @@ VcRenderParams make_params(const Scene& s) {
   put4(p.camera.w, c.w());
   put4(p.grid.box_lo, v.box_lo() - b);
   put4(p.grid.box_hi, v.box_hi() - b);
-  put4(p.grid.origin, v.origin() - b);
-  put4(p.grid.spacing, v.spacing());
+  put4(p.grid.origin, v.origin - b);
+  put4(p.grid.spacing, v.spacing);
   put4(p.march.background, s.render.background.value_or(Vec3d(0, 0, 0)));
   p.camera.aspect = vc_f32(double(c.width) / double(c.height));
   p.camera.half_height = vc_f32(c.projection == Projection::orthographic ? c.view_height / 2
@@ -154,7 +154,7 @@ VcRenderParams make_params(const Scene& s) {
   p.march.has_background = s.render.background ? 1 : 0;
   p.transfer.point_count = labels ? 0 : boxes ? int(s.transfer.boxes().size()) : int(s.transfer.points().size());
   if (labels) {
-    const auto [lo, hi] = type_limits(v.type());
+    const auto [lo, hi] = type_limits(s.volume->type());
     p.transfer.label_min = int(lo);
     p.transfer.label_count = int(hi - lo + 1);
   }
@@ -169,7 +169,7 @@ std::vector<float> light_table(const Scene& s) {
   std::vector<float> t;
   for (const Light& l : s.lights) {
     const bool point = l.type == Light::Type::point;
-    const Vec3d g = point ? l.position - s.volume->box_centre() : -normalize(l.direction);
+    const Vec3d g = point ? l.position - s.geometry().box_centre() : -normalize(l.direction);
     for (double x : {g.x, g.y, g.z, double(point ? VC_LIGHT_POINT : VC_LIGHT_DIRECTIONAL), l.intensity.x,
                      l.intensity.y, l.intensity.z, 0.0})
       t.push_back(float(x));

@@ -73,6 +73,7 @@ OpenClRenderer::~OpenClRenderer() = default;
 
 RenderResult OpenClRenderer::render(const Scene& scene, const ProgressFn& progress) {
   std::lock_guard<std::mutex> lock(render_mutex_);
+  refuse_brick_scene(scene);
   check_renderable(scene, true);
   check_frame_memory(scene, true);
   cancel_ = false;
@@ -482,16 +483,26 @@ cl::Buffer OpenClRenderer::start_state(const Scene& scene) {
 
 double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, BrickFrame& bf, const BrickGrid& grid,
                                  int index, const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress) {
+  const Grid whole = scene.geometry();
   bf.brick = grid.brick(index % grid.counts[0], (index / grid.counts[0]) % grid.counts[1],
-                        index / (grid.counts[0] * grid.counts[1]), sampled.dims());
-  bf.voxels = crop_brick(sampled, bf.brick);
+                        index / (grid.counts[0] * grid.counts[1]), whole.dims);
+  if (scene.brick_of) {
+    // The scene holds this brick alone: it must be the grid's brick `index`
+    if (!(scene.brick_of->first == bf.brick.first && sampled.dims() == bf.brick.dims))
+      throw InputError("data-parallel frames: the scene holds voxels " + std::to_string(scene.brick_of->first[0]) + ", " +
+                       std::to_string(scene.brick_of->first[1]) + ", " + std::to_string(scene.brick_of->first[2]) +
+                       " on, not brick " + std::to_string(index) + " of a " + grid.label() + " grid");
+    bf.voxels = std::shared_ptr<const Volume>(std::shared_ptr<const Volume>{}, &sampled);
+  } else {
+    bf.voxels = crop_brick(sampled, bf.brick);
+  }
   pass.f = prepare(scene, &bf);
   pass.b = Buffers();
   pass.kernel = bind(scene, pass.f, pass.b, pass.tile_arg, &state);
   pass.state = state;
   pass.width = scene.camera.width, pass.height = scene.camera.height;
   // Only the pixels whose rays can meet the brick
-  const PixelRect rect = brick_footprint(bf.brick, scene.volume->grid(), scene.camera);
+  const PixelRect rect = brick_footprint(bf.brick, whole, scene.camera);
   return dispatch(pass.kernel, pass.tile_arg, 1, scene, progress, &rect);
 }
 
@@ -515,7 +526,7 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
   const std::shared_ptr<const Volume> sampled = whole_sampled(scene, &bf.gradient_scale);
   bf.value_range = scene.volume->range();
   bf.sample_range = sampled->range();
-  const std::vector<int> order = brick_order(grid, scene.volume->grid(), scene.camera);
+  const std::vector<int> order = brick_order(grid, scene.geometry(), scene.camera);
   // Every pixel's march state, carried from brick to brick
   const cl::Buffer state = start_state(scene);
   RenderResult result;
@@ -554,12 +565,19 @@ std::vector<float> OpenClRenderer::march_brick(const Scene& scene, const BrickGr
     throw InputError("data-parallel frames render bricks (docs/model.md section 15), which do not serve " + why);
   if (!scene.more_volumes.empty()) throw InputError("data-parallel frames render one volume; the scene has several");
   VOLCAST_CHECK(index >= 0 && index < grid.size());
+  if (scene.brick_of && scene.render.interpolation == Interpolation::bspline &&
+      scene.transfer.kind() != TransferFunction::Kind::labels)
+    throw InputError("render.interpolation: bspline prefilters the whole volume, which a rank reading one brick does not "
+                     "hold; use catmull-rom, or a volume every rank reads whole");
+  if (scene.brick_of && uses_precomputed_gradients(scene))
+    throw InputError("render.gradients: precomputed gradients are scaled by the whole volume's largest difference, which "
+                     "a rank reading one brick does not know; use on-the-fly");
   cancel_ = false;
   try {
     BrickFrame bf;
     const std::shared_ptr<const Volume> sampled = whole_sampled(scene, &bf.gradient_scale);
-    bf.value_range = scene.volume->range();
-    bf.sample_range = sampled->range();
+    bf.value_range = scene.brick_of ? scene.brick_of->value_range : scene.volume->range();
+    bf.sample_range = scene.brick_of ? scene.brick_of->sample_range : sampled->range();
     part_ = std::make_unique<BrickPass>();
     const cl::Buffer state = start_state(scene);
     stats = RenderStats();

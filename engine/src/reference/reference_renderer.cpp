@@ -559,6 +559,7 @@ class ScalarRenderer final : public Renderer {
   // the flags of the renders in progress
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
     check_renderable(scene, scene.render.precision == Precision::float32);
+    refuse_brick_scene(scene);
     check_frame_memory(scene, false);
     auto cancel = std::make_shared<std::atomic<bool>>(false);
     {
