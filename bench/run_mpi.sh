@@ -7,7 +7,9 @@
 #
 # Usage: bench/run_mpi.sh BUILD_DIR [--size S] [--rows LIST] [--ranks LIST]
 #   --size   square image size (default 512)
-#   --rows   bench/vtk_scenes.py rows (default mri-brain,mri-brain-shaded)
+#   --rows   bench/vtk_scenes.py rows (default mri-brain,mri-brain-shaded), and ml-256: a
+#            Marschner-Lobb field of 256^3 float32 voxels (64 MiB) as a raw file, where each
+#            rank's share of the memory shows
 #   --ranks  rank counts (default 1,2,4,8)
 set -euo pipefail
 
@@ -15,7 +17,7 @@ usage() { sed -n 8,11p "$0" | sed 's/^# \{0,1\}//'; exit 1; }
 [[ $# -ge 1 ]] || usage
 build=$(realpath -m "$1"); shift
 root=$(cd "$(dirname "$0")/.." && pwd)
-size=512 rows=mri-brain,mri-brain-shaded ranks=1,2,4,8
+size=512 rows=mri-brain,mri-brain-shaded,ml-256 ranks=1,2,4,8
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --size) size=$2; shift 2 ;;
@@ -30,7 +32,17 @@ mkdir -p "$work"
 "$root/bench/apt_install.sh" python3-numpy mricron-data libopenmpi-dev openmpi-bin
 [[ -f $build/CMakeCache.txt ]] || cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >&2
 cmake --build "$build" -j"${JOBS:-2}" --target volcast >&2
-"$py" "$root/bench/vtk_scenes.py" make "$work" --rows "$rows" --threads 2 >&2
+vtk_rows=$(echo "$rows" | tr , '\n' | grep -v '^ml-256$' | paste -sd, -)
+[[ -z $vtk_rows ]] || "$py" "$root/bench/vtk_scenes.py" make "$work" --rows "$vtk_rows" --threads 2 >&2
+if [[ ,$rows, == *,ml-256,* ]]; then
+  echo '{"volume": {"generator": "marschner-lobb", "dims": [256, 256, 256]}}' >"$work/ml-256-gen.json"
+  [[ -f $work/ml-256.raw ]] || "$build/apps/volcast" convert "$work/ml-256-gen.json" "$work/ml-256.raw" >&2
+  cat >"$work/ml-256.json" <<JSON
+{"volume": {"file": "ml-256.raw", "dims": [256, 256, 256], "dtype": "float32"},
+ "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 8},
+ "camera": {"width": 512, "height": 512}}
+JSON
+fi
 volcast=$build/apps/volcast
 cores=$(nproc)
 mpi=(mpirun --oversubscribe)
@@ -39,8 +51,8 @@ export OMPI_MCA_btl_vader_single_copy_mechanism=none
 now() { date +%s.%N; }
 
 echo "run_mpi: $cores cores, ${size}x$size, one frame a run (the second of two: the first builds the programs)" >&2
-echo "| row | ranks | bricks | wall s | read s | render s | of which upload s | march s | composite s | gather s | finish s | write s | peak MiB a rank (max) | image vs one process |"
-echo "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+echo "| row | ranks | bricks | a rank reads | wall s | read s | render s | of which upload s | march s | composite s | gather s | finish s | write s | peak MiB a rank (max) | image vs one process |"
+echo "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"
 IFS=, read -ra row_list <<<"$rows"
 IFS=, read -ra rank_list <<<"$ranks"
 for row in "${row_list[@]}"; do
@@ -58,7 +70,7 @@ for row in "${row_list[@]}"; do
     end=$(now)
     d=$("$volcast" diff "$work/$row-single.exr" "$work/$row-$n.exr" | awk '/max_abs/ {print "max abs " $2}')
     awk -v row="$row" -v n="$n" -v wall="$(awk -v a="$start" -v b="$end" 'BEGIN {print b - a}')" -v d="$d" '
-      /mpi: .*read/ { match($0, /read [0-9.]+/); read = substr($0, RSTART + 5, RLENGTH - 5) }
+      /mpi: .*read/ { match($0, /read [0-9.]+/); read = substr($0, RSTART + 5, RLENGTH - 5); reads = /each rank its brick/ ? "its brick" : "the whole volume" }
       /mpi: .*bricks/ {
         match($0, /bricks [0-9x]+/); bricks = substr($0, RSTART + 7, RLENGTH - 7)
         match($0, /render [0-9.]+/); render = substr($0, RSTART + 7, RLENGTH - 7)
@@ -71,7 +83,7 @@ for row in "${row_list[@]}"; do
         for (i = 1; i <= NF; ++i) if ($i + 0 > peak) peak = $i + 0
       }
       /mpi: write/ { match($0, /write [0-9.]+/); write = substr($0, RSTART + 6, RLENGTH - 6) }
-      END { printf "| %s | %d | %s | %.2f | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |\n", row, n, bricks, wall, read, render, upload, march, comp, gather, finish, write, peak, d }
+      END { printf "| %s | %d | %s | %s | %.2f | %s | %s | %s | %s | %s | %s | %s | %s | %d | %s |\n", row, n, bricks, reads, wall, read, render, upload, march, comp, gather, finish, write, peak, d }
     ' "$work/$row-$n.log"
   done
 done
