@@ -13,7 +13,10 @@
 
 namespace volcast {
 
-Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings) {
+namespace {
+
+// The raw file's voxel bytes, after checking that it is a regular file of offset + those bytes
+std::uint64_t check_raw_file(const RawFileSpec& spec, const std::string& where) {
   const std::uint64_t payload = checked_volume_bytes(spec.grid.dims, spec.type, where);
   std::uint64_t file_size = 0;
   try {
@@ -28,6 +31,13 @@ Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<s
                      " header bytes + " + std::to_string(spec.grid.dims[0]) + " x " + std::to_string(spec.grid.dims[1]) +
                      " x " + std::to_string(spec.grid.dims[2]) + " voxels x " +
                      std::to_string(bytes_per_voxel(spec.type)) + " bytes)");
+  return payload;
+}
+
+}  // namespace
+
+Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<std::string>* warnings) {
+  const std::uint64_t payload = check_raw_file(spec, where);
   check_fits_in_memory(payload, where);
   Volume volume(spec.type, spec.grid);
   std::ifstream in(spec.path, std::ios::binary);
@@ -56,20 +66,7 @@ Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<s
 }
 
 Volume load_raw_box(const RawFileSpec& spec, const Dims& first, const Dims& dims, const std::string& where) {
-  const std::uint64_t payload = checked_volume_bytes(spec.grid.dims, spec.type, where);
-  std::uint64_t file_size = 0;
-  try {
-    file_size = io::check_input_file(spec.path, "volume file");
-  } catch (const InputError& e) {
-    throw InputError(where + ": " + e.what());
-  }
-  const std::uint64_t expected = spec.offset + payload;
-  if (expected < payload || file_size != expected)
-    throw InputError(where + ": volume file '" + spec.path + "' has " + std::to_string(file_size) +
-                     " bytes, expected " + std::to_string(expected) + " (" + std::to_string(spec.offset) +
-                     " header bytes + " + std::to_string(spec.grid.dims[0]) + " x " + std::to_string(spec.grid.dims[1]) +
-                     " x " + std::to_string(spec.grid.dims[2]) + " voxels x " +
-                     std::to_string(bytes_per_voxel(spec.type)) + " bytes)");
+  check_raw_file(spec, where);
   for (int a = 0; a < 3; ++a)
     if (dims[std::size_t(a)] == 0 || first[std::size_t(a)] + dims[std::size_t(a)] > spec.grid.dims[std::size_t(a)])
       throw InputError(where + ": the box of a brick lies outside the volume");
