@@ -51,9 +51,7 @@ Scene load_scene(const Session& session, const std::string& path, std::string* w
   if (!path.empty()) {
     auto choose = [&](const Grid& whole) {
       const BrickGrid grid = bricks_for_count(whole.dims, session.size());
-      const int i = session.rank();
-      const Brick b = grid.brick(i % grid.counts[0], (i / grid.counts[0]) % grid.counts[1], i / (grid.counts[0] * grid.counts[1]),
-                                 whole.dims);
+      const Brick b = grid.brick(session.rank(), whole.dims);
       return std::pair<Dims, Dims>{b.first, b.dims};
     };
     if (std::optional<Scene> brick = load_scene_brick(path, choose, whole_because)) return std::move(*brick);

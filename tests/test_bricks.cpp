@@ -343,8 +343,7 @@ TEST_CASE("bricks each read alone, marched and composited in the order are the w
       for (int index : brick_order(grid, whole.volume->grid(), whole.camera)) {
         std::string why;
         std::optional<Scene> b = load_scene_brick(path, [&](const Grid& g) {
-          const Brick x = grid.brick(index % grid.counts[0], (index / grid.counts[0]) % grid.counts[1],
-                                     index / (grid.counts[0] * grid.counts[1]), g.dims);
+          const Brick x = grid.brick(index, g.dims);
           return std::pair<Dims, Dims>{x.first, x.dims};
         }, &why);
         REQUIRE(b);

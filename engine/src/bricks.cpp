@@ -35,6 +35,10 @@ Brick BrickGrid::brick(int i, int j, int k, const Dims& n) const {
   return b;
 }
 
+Brick BrickGrid::brick(int index, const Dims& n) const {
+  return brick(index % counts[0], (index / counts[0]) % counts[1], index / (counts[0] * counts[1]), n);
+}
+
 std::vector<Brick> BrickGrid::bricks(const Dims& n) const {
   std::vector<Brick> out;
   for (int k = 0; k < counts[2]; ++k)
@@ -175,7 +179,7 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
     x_min = std::min(x_min, px), x_max = std::max(x_max, px);
     y_min = std::min(y_min, py), y_max = std::max(y_max, py);
   }
-  auto clampi = [](double x, int hi) { return int(std::clamp(x, 0.0, double(hi))); };
+  auto clampi = [](double x, int limit) { return int(std::clamp(x, 0.0, double(limit))); };
   PixelRect r;
   r.x0 = clampi(std::floor(x_min) - 1, width);
   r.x1 = clampi(std::ceil(x_max) + 2, width);

@@ -37,6 +37,7 @@ struct BrickGrid {
 
   int size() const { return counts[0] * counts[1] * counts[2]; }
   Brick brick(int i, int j, int k, const Dims& n) const;
+  Brick brick(int index, const Dims& n) const;     // by index into bricks(n), x fastest
   std::vector<Brick> bricks(const Dims& n) const;  // x fastest
   std::string label() const;                       // "2x2x1"
 };

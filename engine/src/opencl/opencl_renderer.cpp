@@ -484,8 +484,7 @@ cl::Buffer OpenClRenderer::start_state(const Scene& scene) {
 double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, BrickFrame& bf, const BrickGrid& grid,
                                  int index, const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress) {
   const Grid whole = scene.geometry();
-  bf.brick = grid.brick(index % grid.counts[0], (index / grid.counts[0]) % grid.counts[1],
-                        index / (grid.counts[0] * grid.counts[1]), whole.dims);
+  bf.brick = grid.brick(index, whole.dims);
   if (scene.brick_of) {
     // The scene holds this brick alone: it must be the grid's brick `index`
     if (!(scene.brick_of->first == bf.brick.first && sampled.dims() == bf.brick.dims))
@@ -519,6 +518,15 @@ std::shared_ptr<const Volume> whole_sampled(const Scene& scene, double* gradient
 
 }  // namespace
 
+// The pass after the last brick (brick.last 1: no march): every pixel written from its state;
+// adds the kernel's seconds
+RenderResult OpenClRenderer::write_pass(const Scene& scene, BrickPass& pass, double& kernel_seconds) {
+  pass.f.params.brick.last = 1;
+  device_->queue.enqueueWriteBuffer(pass.b.params, CL_TRUE, 0, sizeof pass.f.params, &pass.f.params);
+  kernel_seconds += dispatch(pass.kernel, pass.tile_arg, 1, scene, ProgressFn());
+  return read_back(scene, pass.b.image, pass.b.depth, pass.b.counts);
+}
+
 RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
@@ -529,7 +537,6 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
   const std::vector<int> order = brick_order(grid, scene.geometry(), scene.camera);
   // Every pixel's march state, carried from brick to brick
   const cl::Buffer state = start_state(scene);
-  RenderResult result;
   double kernel_seconds = 0, build_seconds = 0;
   std::uint64_t uploaded = 0;
   BrickPass pass;
@@ -540,11 +547,7 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
     build_seconds += pass.f.built.build_seconds;
     uploaded += pass.f.upload_bytes;
   }
-  // Then every pixel written from its state (brick.last 1: no march)
-  pass.f.params.brick.last = 1;
-  device_->queue.enqueueWriteBuffer(pass.b.params, CL_TRUE, 0, sizeof pass.f.params, &pass.f.params);
-  kernel_seconds += dispatch(pass.kernel, pass.tile_arg, 1, scene, ProgressFn());
-  result = read_back(scene, pass.b.image, pass.b.depth, pass.b.counts);
+  RenderResult result = write_pass(scene, pass, kernel_seconds);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = build_seconds;
@@ -604,10 +607,8 @@ RenderResult OpenClRenderer::finish_bricks(const Scene& scene, const std::vector
   try {
     BrickPass& pass = *part_;
     device_->queue.enqueueWriteBuffer(pass.state, CL_TRUE, 0, state.size() * sizeof(float), state.data());
-    pass.f.params.brick.last = 1;
-    device_->queue.enqueueWriteBuffer(pass.b.params, CL_TRUE, 0, sizeof pass.f.params, &pass.f.params);
-    const double kernel_seconds = dispatch(pass.kernel, pass.tile_arg, 1, scene, ProgressFn());
-    RenderResult result = read_back(scene, pass.b.image, pass.b.depth, pass.b.counts);
+    double kernel_seconds = 0;
+    RenderResult result = write_pass(scene, pass, kernel_seconds);
     check_finite_image(result.image, "OpenCL");
     result.stats.kernel_seconds = kernel_seconds;
     result.stats.backend = "opencl";

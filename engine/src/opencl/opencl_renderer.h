@@ -55,6 +55,7 @@ class OpenClRenderer final : public Renderer {
   double march_one(const Scene& scene, const Volume& sampled, BrickFrame& bf, const BrickGrid& grid, int index,
                    const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress);
   cl::Buffer start_state(const Scene& scene);
+  RenderResult write_pass(const Scene& scene, BrickPass& pass, double& kernel_seconds);
   std::unique_ptr<BrickPass> part_;  // the last march_brick's kernel, for finish_bricks
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
   // Brick by brick (model 15): a volume whose device copy does not fit
