@@ -9,7 +9,8 @@
 #   --size   square image size (default 512)
 #   --rows   bench/vtk_scenes.py rows (default mri-brain,mri-brain-shaded), and ml-256: a
 #            Marschner-Lobb field of 256^3 float32 voxels (64 MiB) as a raw file, where each
-#            rank's share of the memory shows
+#            rank's share of the memory shows; ml-256-nrrd and ml-256-nii-gz: the same field
+#            as a raw NRRD and a gzip NIfTI (what each format costs a rank to read)
 #   --ranks  rank counts (default 1,2,4,8)
 set -euo pipefail
 
@@ -17,7 +18,7 @@ usage() { sed -n 8,11p "$0" | sed 's/^# \{0,1\}//'; exit 1; }
 [[ $# -ge 1 ]] || usage
 build=$(realpath -m "$1"); shift
 root=$(cd "$(dirname "$0")/.." && pwd)
-size=512 rows=mri-brain,mri-brain-shaded,ml-256 ranks=1,2,4,8
+size=512 rows=mri-brain,mri-brain-shaded,ml-256,ml-256-nrrd,ml-256-nii-gz ranks=1,2,4,8
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --size) size=$2; shift 2 ;;
@@ -32,16 +33,19 @@ mkdir -p "$work"
 "$root/bench/apt_install.sh" python3-numpy mricron-data libopenmpi-dev openmpi-bin
 [[ -f $build/CMakeCache.txt ]] || cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >&2
 cmake --build "$build" -j"${JOBS:-2}" --target volcast >&2
-vtk_rows=$(echo "$rows" | tr , '\n' | grep -v '^ml-256$' | paste -sd, -)
+vtk_rows=$(echo "$rows" | tr , '\n' | grep -v '^ml-256' | paste -sd, -)
 [[ -z $vtk_rows ]] || "$py" "$root/bench/vtk_scenes.py" make "$work" --rows "$vtk_rows" --threads 2 >&2
-if [[ ,$rows, == *,ml-256,* ]]; then
+if [[ ,$rows, == *,ml-256* ]]; then
   echo '{"volume": {"generator": "marschner-lobb", "dims": [256, 256, 256]}}' >"$work/ml-256-gen.json"
-  [[ -f $work/ml-256.raw ]] || "$build/apps/volcast" convert "$work/ml-256-gen.json" "$work/ml-256.raw" >&2
-  cat >"$work/ml-256.json" <<JSON
-{"volume": {"file": "ml-256.raw", "dims": [256, 256, 256], "dtype": "float32"},
- "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 8},
- "camera": {"width": 512, "height": 512}}
-JSON
+  ml_tf='"transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 8}'
+  for f in raw:ml-256.raw nrrd:ml-256.nrrd nii-gz:ml-256.nii.gz; do
+    kind=${f%%:*} file=${f#*:}
+    [[ -f $work/$file ]] || "$build/apps/volcast" convert "$work/ml-256-gen.json" "$work/$file" >&2
+    volume="{\"file\": \"$file\"}"
+    [[ $kind == raw ]] && volume="{\"file\": \"$file\", \"dims\": [256, 256, 256], \"dtype\": \"float32\"}"
+    name=ml-256; [[ $kind == raw ]] || name=ml-256-$kind
+    echo "{\"volume\": $volume, $ml_tf, \"camera\": {\"width\": 512, \"height\": 512}}" >"$work/$name.json"
+  done
 fi
 volcast=$build/apps/volcast
 cores=$(nproc)

@@ -14,6 +14,7 @@ add_library(volcast_engine STATIC
   src/io/metaimage.cpp
   src/io/nifti.cpp
   src/io/nrrd.cpp
+  src/io/volume_box.cpp
   src/io/png.cpp
   src/io/raw_file.cpp
   src/io/volume_file.cpp

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "bricks.h"
+#include "io/volume_io.h"
+#include "support/readers.h"
 #include "data_parallel.h"
 #include "sampled_volume.h"
 #include "support/devices.h"
@@ -318,12 +320,189 @@ TEST_CASE("load_scene_brick reads only the brick's voxels and keeps the whole vo
            {raw_scene(other, ""), "transfer function is not given"},
            {raw_scene(other, R"("transfer": {"preset": "ct-bone"})"), "transfer function is not given"},
            {other.write("g.json", R"({"volume": {"generator": "sphere", "dims": [20, 20, 20]}, "transfer": {"points": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}})"),
-            "not one raw file"}}) {
+            "not one raw"}}) {
     INFO(c.first);
     why.clear();
     CHECK_FALSE(load_scene_brick(c.first, [](const Grid& g) { return std::pair<Dims, Dims>{Dims{0, 0, 0}, g.dims}; }, &why));
     CHECK(why.find(c.second) != std::string::npos);
   }
+}
+
+namespace {
+
+// Voxel i of a test volume as bytes of `bytes` each in `big` or little endian order: values
+// that differ from voxel to voxel (a float type gets halves)
+std::string voxel_bytes(std::uint64_t count, int bytes, bool is_float, bool big) {
+  std::string out;
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::int64_t v = std::int64_t((i * 37) % 251) - (bytes > 1 ? 100 : 0);
+    char b[8] = {};
+    if (is_float && bytes == 8) {
+      const double d = double(v) + 0.5;
+      std::memcpy(b, &d, 8);
+    } else if (is_float) {
+      const float f = float(v) + 0.5f;
+      std::memcpy(b, &f, 4);
+    } else if (bytes == 2) {
+      const std::int16_t h = std::int16_t(v);
+      std::memcpy(b, &h, 2);
+    } else {
+      b[0] = char(std::uint8_t(v));
+    }
+    if (big) std::reverse(b, b + bytes);  // (this machine is little endian: CI's and the tests')
+    out.append(b, std::size_t(bytes));
+  }
+  return out;
+}
+
+std::string nrrd_header(const std::string& type, const std::string& endian, const std::string& extra) {
+  return "NRRD0004\ntype: " + type + "\ndimension: 3\nsizes: 26 22 18\nendian: " + endian + "\n" + extra;
+}
+
+// A NIfTI-1 file of 26 x 22 x 18 x `steps` int16 voxels, its sform rows `rows`, scl_slope
+// and scl_inter as given
+std::string nifti_bytes(const std::string& voxels, int steps, const float (&rows)[3][4], float slope, float inter) {
+  std::string h(352, '\0');
+  auto put = [&](std::size_t at, auto v) { std::memcpy(&h[at], &v, sizeof v); };
+  put(0, std::int32_t(348));
+  const std::int16_t dim[8] = {std::int16_t(steps > 1 ? 4 : 3), 26, 22, 18, std::int16_t(steps), 1, 1, 1};
+  for (int i = 0; i < 8; ++i) put(40 + 2 * std::size_t(i), dim[i]);
+  put(70, std::int16_t(4));
+  put(72, std::int16_t(16));
+  const float pixdim[4] = {1, std::abs(rows[0][0] + rows[0][1] + rows[0][2]), std::abs(rows[1][0] + rows[1][1] + rows[1][2]),
+                           std::abs(rows[2][0] + rows[2][1] + rows[2][2])};
+  for (int i = 0; i < 4; ++i) put(76 + 4 * std::size_t(i), pixdim[i]);
+  put(108, 352.0f);
+  put(112, slope);
+  put(116, inter);
+  put(254, std::int16_t(2));
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) put(280 + 16 * std::size_t(r) + 4 * std::size_t(c), rows[r][c]);
+  std::memcpy(&h[344], "n+1\0", 4);
+  return h + voxels;
+}
+
+// Every brick of `counts` bricks, read alone, against the whole read's voxels and grid
+void check_boxes(const std::string& path, int time) {
+  INFO(path);
+  std::vector<std::string> warnings;
+  const Volume whole = io::read_volume_file(path, &warnings, time);
+  std::string why;
+  const std::optional<io::VoxelSource> source = io::voxel_source(path, time, &why);
+  REQUIRE_MESSAGE(source, why);
+  CHECK(io::orientation(source->layout.grid.dims, source->layout.axes, source->layout.grid.origin, "").grid.dims ==
+        whole.dims());
+  for (int count : {1, 2, 3, 4, 8}) {
+    const BrickGrid grid = bricks_for_count(whole.dims(), count);
+    for (int index = 0; index < count; ++index) {
+      const Brick b = grid.brick(index, whole.dims());
+      const Volume box = io::read_source_box(*source, b.first, b.dims, nullptr);
+      REQUIRE(box.dims() == b.dims);
+      CHECK(box.type() == whole.type());
+      CHECK(box.type() == source->kept);
+      CHECK(box.spacing() == whole.spacing());
+      CHECK(box.origin() == whole.grid().position(b.first[0], b.first[1], b.first[2]));
+      for (std::uint64_t z = 0; z < b.dims[2]; ++z)
+        for (std::uint64_t y = 0; y < b.dims[1]; ++y)
+          for (std::uint64_t x = 0; x < b.dims[0]; ++x)
+            REQUIRE(box.value(x, y, z) == whole.value(x + b.first[0], y + b.first[1], z + b.first[2]));
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("a brick of a NRRD or NIfTI file read alone is that box of the whole read, on every orientation") {
+  test::TempDir dir;
+  const std::uint64_t n = 26 * 22 * 18;
+  const std::string flipped = "space dimension: 3\nspace directions: (0,-2,0) (1.5,0,0) (0,0,-1)\nspace origin: (1,2,3)\n";
+  // NRRD: attached raw, attached gzip with a byte skip, a data file with byte skip -1, each
+  // type kind and byte order, the axes as they are, flipped and permuted
+  dir.write("a.nrrd", nrrd_header("uint16", "little", "encoding: raw\n\n") + voxel_bytes(n, 2, false, false));
+  dir.write("b.nrrd", nrrd_header("int16", "big", flipped + "encoding: raw\n\n") + voxel_bytes(n, 2, false, true));
+  dir.write("c.nrrd", nrrd_header("double", "little", flipped + "encoding: gzip\nbyte skip: 5\n\n") +
+                          test::gzip("12345" + voxel_bytes(n, 8, true, false)));
+  dir.write("d.raw", "header bytes" + voxel_bytes(n, 4, true, true));
+  dir.write("d.nhdr", nrrd_header("float", "big", "spacings: 0.5 1 2\nencoding: raw\nbyte skip: -1\ndata file: d.raw\n"));
+  dir.write("e.nrrd", nrrd_header("uchar", "little", flipped + "encoding: gz\n\n") + test::gzip(voxel_bytes(n, 1, false, false)));
+  for (const char* name : {"a.nrrd", "b.nrrd", "c.nrrd", "d.nhdr", "e.nrrd"}) check_boxes(dir.file(name), -1);
+  // NIfTI: .nii and .nii.gz, scl_slope, permuted and flipped rows, a step of a series
+  const float permuted[3][4] = {{-1.5f, 0, 0, 10}, {0, 0, 2, 0}, {0, 0.5f, 0, -5}};
+  const float plain[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}};
+  dir.write("f.nii", nifti_bytes(voxel_bytes(n, 2, false, false), 1, permuted, 0.5f, 10));
+  dir.write("g.nii.gz", test::gzip(nifti_bytes(voxel_bytes(3 * n, 2, false, false), 3, plain, 0, 0)));
+  dir.write("h.nii", nifti_bytes(voxel_bytes(3 * n, 2, false, false), 3, permuted, 1, 0));
+  check_boxes(dir.file("f.nii"), -1);
+  for (int t : {0, 1, 2}) {
+    check_boxes(dir.file("g.nii.gz"), t);
+    check_boxes(dir.file("h.nii"), t);
+  }
+
+  // A scene over a NRRD reads only its brick
+  const std::string scene = dir.write("s.json", R"({"volume": {"file": "b.nrrd"}, "transfer": {"points": [[-100, 0, 0, 0, 0], [150, 1, 1, 1, 1]]}})");
+  std::string why;
+  const Dims first{2, 3, 1}, dims{5, 4, 6};
+  const std::optional<Scene> b = load_scene_brick(scene, [&](const Grid&) { return std::pair<Dims, Dims>{first, dims}; }, &why);
+  REQUIRE_MESSAGE(b, why);
+  const Scene whole = load_scene(scene);
+  CHECK(b->volume->dims() == dims);
+  CHECK(b->brick_of->whole.dims == whole.volume->dims());
+  CHECK(b->geometry().box_lo() == whole.volume->box_lo());
+  CHECK(b->geometry().box_hi() == whole.volume->box_hi());
+  CHECK(b->volume->value(1, 2, 3) == whole.volume->value(first[0] + 1, first[1] + 2, first[2] + 3));
+  CHECK(b->camera.eye == whole.camera.eye);
+  CHECK(std::find(b->inputs.begin(), b->inputs.end(), dir.file("b.nrrd")) != b->inputs.end());
+}
+
+TEST_CASE("a brick read of a bad NRRD or NIfTI file fails as the whole read does, or says why it reads whole") {
+  test::TempDir dir;
+  const std::uint64_t n = 26 * 22 * 18;
+  const Dims first{0, 0, 0}, dims{4, 4, 4};
+  auto box_error = [&](const std::string& name, int time = -1) {
+    std::string why;
+    const std::optional<io::VoxelSource> source = io::voxel_source(dir.file(name), time, &why);
+    REQUIRE_MESSAGE(source, why);
+    try {
+      io::read_source_box(*source, first, dims, nullptr);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    FAIL("no error for " << name);
+    return std::string();
+  };
+  // A raw file a byte short, or a byte long
+  std::string voxels = voxel_bytes(n, 2, false, false);
+  dir.write("short.nrrd", nrrd_header("short", "little", "encoding: raw\n\n") + voxels.substr(1));
+  dir.write("long.nii", nifti_bytes(voxels + "x", 1, {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}, 0, 0));
+  CHECK(box_error("short.nrrd").find("header declares") != std::string::npos);
+  CHECK(box_error("long.nii").find("header declares") != std::string::npos);
+  // gzip data that decode short, or long, of the voxels
+  dir.write("gz-short.nrrd", nrrd_header("short", "little", "encoding: gzip\n\n") + test::gzip(voxels.substr(2)));
+  dir.write("gz-long.nrrd", nrrd_header("short", "little", "encoding: gzip\n\n") + test::gzip(voxels + "xy"));
+  CHECK(box_error("gz-short.nrrd").find("decode to") != std::string::npos);
+  CHECK(box_error("gz-long.nrrd").find("decode to more") != std::string::npos);
+  CHECK_THROWS_AS(io::read_volume_file(dir.file("gz-long.nrrd"), nullptr), InputError);
+  // A NaN inside the box: an error naming its byte offset (voxel (1, 2, 3) of the file)
+  std::string floats = voxel_bytes(n, 4, true, false);
+  const std::uint64_t nan_voxel = (3 * 22 + 2) * 26 + 1;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(&floats[nan_voxel * 4], &nan, 4);
+  const std::string header = nrrd_header("float", "little", "encoding: raw\n\n");
+  dir.write("nan.nrrd", header + floats);
+  const std::string e = box_error("nan.nrrd");
+  CHECK(e.find("non-finite value at byte offset " + std::to_string(header.size() + nan_voxel * 4)) != std::string::npos);
+  // Files a brick cannot be read from alone say why (the whole read then applies)
+  dir.write("skip.nrrd", nrrd_header("short", "little", "encoding: raw\nline skip: 1\n\n") + "line\n" + voxels);
+  dir.write("m.mha", "ObjectType = Image\nNDims = 3\nDimSize = 13 11 9\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" + voxels);
+  for (const auto& c : std::vector<std::pair<std::string, std::string>>{{"skip.nrrd", "line skip"}, {"m.mha", "read whole"}}) {
+    std::string why;
+    CHECK_FALSE(io::voxel_source(dir.file(c.first), -1, &why));
+    CHECK(why.find(c.second) != std::string::npos);
+  }
+  // A time step past the last: the whole read's error
+  dir.write("series.nii", nifti_bytes(voxel_bytes(2 * n, 2, false, false), 2, {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}, 0, 0));
+  std::string why;
+  CHECK_THROWS_WITH_AS(io::voxel_source(dir.file("series.nii"), 2, &why), doctest::Contains("past the last"), InputError);
 }
 
 #ifdef VOLCAST_WITH_OPENCL

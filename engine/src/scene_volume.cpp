@@ -178,6 +178,22 @@ std::optional<RawFileSpec> raw_volume_spec(const json& v, const Where& at, const
   return spec;
 }
 
+std::optional<VolumeFileSpec> volume_file_spec(const json& v, const std::string& base_dir) {
+  if (!v.is_object() || !v.contains("file") || !v["file"].is_string()) return std::nullopt;
+  for (const auto& item : v.items())
+    if (item.key() != "file" && item.key() != "time") return std::nullopt;
+  VolumeFileSpec spec;
+  if (v.contains("time")) {
+    if (!v["time"].is_number_integer() || v["time"].get<std::int64_t>() < 0 ||
+        v["time"].get<std::int64_t>() > std::numeric_limits<int>::max())
+      return std::nullopt;
+    spec.time = v["time"].get<int>();
+  }
+  spec.path = resolve(base_dir, v["file"].get<std::string>());
+  if (io::format_of(spec.path).empty() || !path_exists(spec.path)) return std::nullopt;
+  return spec;
+}
+
 ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir,
                           std::vector<std::string>* warnings) {
   require_object(v, at);

@@ -32,4 +32,13 @@ ParsedVolume parse_volume(const nlohmann::json& v, const json_read::Where& at, c
 // for any other section
 std::optional<RawFileSpec> raw_volume_spec(const nlohmann::json& v, const json_read::Where& at, const std::string& base_dir);
 
+// A "volume" section that is one volume file by name (NRRD, MetaImage, NIfTI, DICOM; only
+// "file" and an integer "time"): its resolved path and time step (-1 when not given);
+// nullopt for any other section (parse_volume then checks it)
+struct VolumeFileSpec {
+  std::string path;
+  int time = -1;
+};
+std::optional<VolumeFileSpec> volume_file_spec(const nlohmann::json& v, const std::string& base_dir);
+
 }  // namespace volcast

@@ -394,4 +394,55 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings, i
                 warnings);
 }
 
+std::optional<VoxelSource> nifti_source(const std::string& path, int time, std::string* why_not) {
+  (void)why_not;  // every NIfTI-1 file this reader reads can be read by box
+  const std::string what = "volume file '" + path + "'";
+  const bool gzipped = ends_with_gz(path);
+  std::vector<std::uint8_t> bytes;
+  std::uint64_t file_size = 0;
+  if (gzipped) {
+    const std::vector<std::uint8_t> file = read_file_bytes(path);
+    if (file.size() < 2 || file[0] != 0x1f || file[1] != 0x8b)
+      throw InputError(what + ": not gzip-compressed data (a .nii.gz must start with bytes 1f 8b)");
+    Inflater gz(file.data(), file.size(), what, "gzip", true);
+    gz.read_to(bytes, kHeaderBytes + 4);
+  } else {
+    file_size = check_input_file(path, "volume file");
+    bytes = read_range(path, 0, std::min<std::uint64_t>(file_size, kHeaderBytes + 4));
+  }
+  const std::string where = gzipped ? what + " (decompressed)" : what;
+  Header h = read_header(bytes, where);
+  const std::uint64_t steps = h.layout.time_steps;
+  if (time < 0) time = 0;
+  if (std::uint64_t(time) >= steps)
+    throw InputError(where + ", byte 48 (dim[4]): time step " + std::to_string(time) + " is past the last, " +
+                     std::to_string(steps - 1) + " (dim[4] = " + std::to_string(steps) + ")");
+  const Fields f(bytes, h.swap, where);
+  VoxelSource s;
+  s.layout = h.layout;
+  read_orientation(f, s.layout, where, nullptr);
+  check_layout_fits(s.layout, where);
+  const std::uint64_t step_bytes = s.layout.source_bytes(), start = std::uint64_t(h.vox_offset);
+  s.path = path;
+  s.what = steps > 1 ? where + ": time step " + std::to_string(time) : where;
+  s.gzip = gzipped;
+  if (gzipped) {
+    s.skip = start + std::uint64_t(time) * step_bytes;
+    s.last = std::uint64_t(time) + 1 == steps;
+  } else {
+    s.offset = start + std::uint64_t(time) * step_bytes;
+    s.file_size = start + steps * step_bytes;
+  }
+  s.kept = kept_type(s.layout.type);
+  // scl_slope and scl_inter, as the whole read applies them
+  const float slope = f.f32(112), inter = f.f32(116);
+  if (std::isfinite(slope) && slope != 0 && !(slope == 1 && inter == 0)) {
+    s.kept = DataType::float32;
+    s.transform = [header = bytes, swap = h.swap, where, slope, inter](const Volume& v) {
+      return scaled(v, Fields(header, swap, where), slope, inter, where, nullptr);
+    };
+  }
+  return s;
+}
+
 }  // namespace volcast::io

@@ -11,10 +11,12 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "format.h"
@@ -363,27 +365,58 @@ void read_geometry(const Header& h, VolumeLayout& layout) {
 
 }
 
+// line skip and byte skip
+struct Skips {
+  std::uint64_t lines = 0;
+  std::uint64_t bytes = 0;
+  bool to_end = false;  // byte skip -1: the voxels end the data
+  const Field* byte_skip_field = nullptr;
+};
+
+Skips read_skips(const Header& h, bool gzip) {
+  Skips s;
+  if (const Field* f = h.get("lineskip")) s.lines = parse_count(f->value, f->where);
+  if (const Field* f = s.byte_skip_field = h.get("byteskip")) {
+    if (trim(f->value) == "-1") {
+      if (gzip)
+        throw InputError(f->where + ": byte skip -1 (data at the end of the file) needs raw encoding, not gzip");
+      s.to_end = true;
+    } else {
+      s.bytes = parse_count(f->value, f->where + " (expected -1 or an integer >= 0)");
+    }
+  }
+  return s;
+}
+
+// The file a 'data file' field names (relative to the header's directory), with a warning
+// when it lies outside that directory (moving the header then breaks it)
+std::string data_file_path(const Field& f, const std::string& path, std::vector<std::string>* warnings) {
+  const std::vector<std::string> w = words(f.value);
+  if (!w.empty() && (w[0] == "LIST" || (w.size() >= 4 && w[0].find('%') != std::string::npos)))
+    throw InputError(f.where + ": data split across several files ('" + f.value + "') is not supported");
+  namespace fs = std::filesystem;
+  const fs::path header_dir = fs::path(path).parent_path();
+  const fs::path data_path = fs::path(f.value).is_absolute() ? fs::path(f.value) : header_dir / f.value;
+  std::error_code ec;
+  const fs::path dir_c = fs::weakly_canonical(header_dir.empty() ? fs::path(".") : header_dir, ec);
+  const fs::path data_c = fs::weakly_canonical(data_path, ec);
+  const fs::path rel = data_c.lexically_relative(dir_c);
+  if (warnings && !ec && (rel.empty() || *rel.begin() == ".."))
+    warnings->push_back(f.where + ": data file '" + data_path.string() + "' is outside the header's directory " +
+                        dir_c.string());
+  return data_path.string();
+}
+
 // line skip, byte skip, data file, encoding: the voxels as read and converted
 Volume read_payload(const Header& h, const VolumeLayout& layout, bool gzip, const std::string& path,
                     const std::vector<std::uint8_t>& bytes, std::vector<std::string>* warnings) {
   auto get = [&](const std::string& key) { return h.get(key); };
   const std::string& file = h.file;
   const std::uint64_t source_size = layout.source_bytes();
-  // line skip / byte skip
-  std::uint64_t line_skip = 0;
-  if (const Field* f = get("lineskip")) line_skip = parse_count(f->value, f->where);
-  bool skip_to_end = false;
-  std::uint64_t byte_skip = 0;
-  const Field* byte_skip_field = get("byteskip");
-  if (const Field* f = byte_skip_field) {
-    if (trim(f->value) == "-1") {
-      if (gzip)
-        throw InputError(f->where + ": byte skip -1 (data at the end of the file) needs raw encoding, not gzip");
-      skip_to_end = true;
-    } else {
-      byte_skip = parse_count(f->value, f->where + " (expected -1 or an integer >= 0)");
-    }
-  }
+  const Skips skips = read_skips(h, gzip);
+  const std::uint64_t line_skip = skips.lines, byte_skip = skips.bytes;
+  const bool skip_to_end = skips.to_end;
+  const Field* byte_skip_field = skips.byte_skip_field;
 
   // The data: attached after the empty line, or in the data file
   std::vector<std::uint8_t> detached;
@@ -391,23 +424,10 @@ Volume read_payload(const Header& h, const VolumeLayout& layout, bool gzip, cons
   std::size_t offset = h.data_start;
   std::string data_what = file;
   if (const Field* f = get("datafile")) {
-    const std::vector<std::string> w = words(f->value);
-    if (!w.empty() && (w[0] == "LIST" || (w.size() >= 4 && w[0].find('%') != std::string::npos)))
-      throw InputError(f->where + ": data split across several files ('" + f->value + "') is not supported");
-    namespace fs = std::filesystem;
-    const fs::path header_dir = fs::path(path).parent_path();
-    const fs::path data_path = fs::path(f->value).is_absolute() ? fs::path(f->value) : header_dir / f->value;
-    // A data file outside the header's directory works, but moving the header then breaks it
-    std::error_code ec;
-    const fs::path dir_c = fs::weakly_canonical(header_dir.empty() ? fs::path(".") : header_dir, ec);
-    const fs::path data_c = fs::weakly_canonical(data_path, ec);
-    const fs::path rel = data_c.lexically_relative(dir_c);
-    if (warnings && !ec && (rel.empty() || *rel.begin() == ".."))
-      warnings->push_back(f->where + ": data file '" + data_path.string() +
-                          "' is outside the header's directory " + dir_c.string());
-    data_what = file + " (data file '" + data_path.string() + "')";
+    const std::string data_path = data_file_path(*f, path, warnings);
+    data_what = file + " (data file '" + data_path + "')";
     try {
-      detached = read_file_bytes(data_path.string());
+      detached = read_file_bytes(data_path);
     } catch (const InputError& e) {
       throw InputError(f->where + ": " + e.what());
     }
@@ -463,6 +483,57 @@ Volume read_nrrd(const std::string& path, std::vector<std::string>* warnings) {
   // Sizes: refuse what overflows or does not fit before anything is allocated
   check_layout_fits(layout, sizes->where);
   return read_payload(header, layout, gzip, path, bytes, warnings);
+}
+
+std::optional<VoxelSource> nrrd_source(const std::string& path, std::string* why_not) {
+  const std::string file = "volume file '" + path + "'";
+  // The header alone: the file's first bytes up to the empty line (at most 16 MiB of them)
+  const std::uint64_t size = check_input_file(path, "volume file");
+  std::vector<std::uint8_t> bytes;
+  for (std::uint64_t n = std::min<std::uint64_t>(size, 1 << 16);; n = std::min<std::uint64_t>(size, n * 4)) {
+    std::ifstream in(path, std::ios::binary);
+    bytes.resize(std::size_t(n));
+    in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(n));
+    if (std::uint64_t(in.gcount()) != n) throw InputError(file + ": cannot read its first " + std::to_string(n) + " bytes");
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    if (text.find("\n\n") != std::string_view::npos || text.find("\n\r\n") != std::string_view::npos || n == size) break;
+    if (n >= (std::uint64_t(16) << 20)) {
+      *why_not = "its header is longer than 16 MiB";
+      return std::nullopt;
+    }
+  }
+  const Header header = read_header(bytes, file, nullptr);
+  VoxelSource s;
+  const Field* sizes = nullptr;
+  s.layout = read_layout(header, s.gzip, sizes);
+  read_geometry(header, s.layout);
+  check_layout_fits(s.layout, sizes->where);
+  const Skips skips = read_skips(header, s.gzip);
+  if (skips.lines > 0) {
+    *why_not = "its data start after a line skip";
+    return std::nullopt;
+  }
+  s.path = path;
+  s.what = file;
+  s.offset = header.data_start;
+  if (const Field* f = header.get("datafile")) {
+    s.path = data_file_path(*f, path, nullptr);
+    s.what = file + " (data file '" + s.path + "')";
+    s.offset = 0;
+  } else if (!header.blank_line) {
+    *why_not = "its header has no empty line";
+    return std::nullopt;
+  }
+  const std::uint64_t data_size = s.path == path ? size : check_input_file(s.path, "volume file");
+  const std::uint64_t voxels = s.layout.source_bytes();
+  if (s.gzip) {
+    s.skip = skips.bytes;
+  } else {
+    s.offset = skips.to_end ? (data_size < voxels ? 0 : data_size - voxels) : s.offset + skips.bytes;
+    s.file_size = skips.to_end ? std::max(data_size, voxels) : s.offset + voxels;
+  }
+  s.kept = kept_type(s.layout.type);
+  return s;
 }
 
 }  // namespace volcast::io

@@ -142,6 +142,15 @@ bool Inflater::more() {
   return !probe.empty();
 }
 
+DataType kept_type(SourceType t) {
+  switch (t) {
+    case SourceType::uint8: return DataType::uint8;
+    case SourceType::uint16: return DataType::uint16;
+    case SourceType::int8: case SourceType::int16: return DataType::int16;
+    default: return DataType::float32;
+  }
+}
+
 std::uint64_t VolumeLayout::source_bytes() const {
   return std::uint64_t(io::source_bytes(type)) * grid.dims[0] * grid.dims[1] * grid.dims[2];
 }
@@ -154,11 +163,7 @@ void check_layout_fits(const VolumeLayout& l, const std::string& where) {
                        " x " + std::to_string(l.grid.dims[2]) + " x " + std::to_string(io::source_bytes(l.type)) +
                        " bytes of " + std::string(to_string(l.type)) + " overflow a 64-bit size");
   check_fits_in_memory(total, where);
-  const DataType kept = l.type == SourceType::uint8    ? DataType::uint8
-                        : l.type == SourceType::uint16 ? DataType::uint16
-                        : (l.type == SourceType::int8 || l.type == SourceType::int16) ? DataType::int16
-                                                                                      : DataType::float32;
-  check_fits_in_memory(checked_volume_bytes(l.grid.dims, kept, where), where);
+  check_fits_in_memory(checked_volume_bytes(l.grid.dims, kept_type(l.type), where), where);
 }
 
 Volume finish_volume(const VolumeLayout& l, const std::uint8_t* data, std::uint64_t bytes, const std::string& what,
@@ -221,13 +226,7 @@ Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std
                      std::to_string(source_bytes(type)) + " bytes of " + std::string(to_string(type)) + ")");
   const bool host_little = host_endian() == Endian::little;
   const bool swap = source_bytes(type) > 1 && (endian == Endian::little) != host_little;
-  DataType kept = DataType::float32;
-  switch (type) {
-    case SourceType::uint8: kept = DataType::uint8; break;
-    case SourceType::uint16: kept = DataType::uint16; break;
-    case SourceType::int8: case SourceType::int16: kept = DataType::int16; break;
-    default: kept = DataType::float32; break;
-  }
+  const DataType kept = kept_type(type);
   check_fits_in_memory(count * bytes_per_voxel(kept), what);
   Volume v(kept, grid);
   double lo = 0, hi = 0;
@@ -293,16 +292,17 @@ std::string vector_text(const Vec3d& v) { return "(" + num(v.x) + ", " + num(v.y
 
 }  // namespace
 
-Volume orient(Volume v, const std::array<Vec3d, 3>& directions, const Vec3d& origin, const std::string& what,
-              std::vector<std::string>* warnings) {
+Orientation orientation(const Dims& dims, const std::array<Vec3d, 3>& directions, const Vec3d& origin,
+                        const std::string& what) {
   // Each index axis a runs along one world axis world[a], forwards or backwards: every other
   // component within 1e-4 of the vector's length of zero (the tolerance DICOM's cosines had)
   constexpr double kAxisTolerance = 1e-4;
   const char* kUnsupported = "only axis-aligned orientations (flipped or permuted axes) are supported until volumes "
                              "carry a transform";
-  std::array<int, 3> world{};
-  std::array<bool, 3> flipped{};
-  Grid grid;
+  Orientation o;
+  std::array<int, 3>& world = o.world;
+  std::array<bool, 3>& flipped = o.flipped;
+  Grid& grid = o.grid;
   for (int a = 0; a < 3; ++a) {
     const Vec3d& d = directions[std::size_t(a)];
     const double len = length(d);
@@ -324,11 +324,20 @@ Volume orient(Volume v, const std::array<Vec3d, 3>& directions, const Vec3d& ori
     world[std::size_t(a)] = w;
     flipped[std::size_t(a)] = d[w] < 0;
     // Voxel i along a sits at origin_w + sign * len * i: backwards, the far voxel is the lowest
-    const std::uint64_t n = v.dims()[std::size_t(a)];
+    const std::uint64_t n = dims[std::size_t(a)];
     grid.dims[std::size_t(w)] = n;
     grid.spacing[w] = len;
     grid.origin[w] = origin[w] - (flipped[std::size_t(a)] ? double(n - 1) * len : 0.0);
   }
+  return o;
+}
+
+Volume orient(Volume v, const std::array<Vec3d, 3>& directions, const Vec3d& origin, const std::string& what,
+              std::vector<std::string>* warnings) {
+  const Orientation o = orientation(v.dims(), directions, origin, what);
+  const std::array<int, 3>& world = o.world;
+  const std::array<bool, 3>& flipped = o.flipped;
+  const Grid& grid = o.grid;
 
   // The identity: the voxels stay as they are
   const bool identity = world == std::array<int, 3>{0, 1, 2} && !flipped[0] && !flipped[1] && !flipped[2];

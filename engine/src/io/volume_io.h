@@ -9,6 +9,8 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,9 @@ namespace volcast::io {
 enum class SourceType { uint8, int8, uint16, int16, uint32, int32, uint64, int64, float32, float64 };
 std::size_t source_bytes(SourceType t);
 std::string_view to_string(SourceType t);
+// The type the renderers keep a source type as: uint8, uint16 and int16 as they are, int8 as
+// int16, the others as float32 (make_volume)
+DataType kept_type(SourceType t);
 
 // Checks that `path` names a regular file before it is opened for reading (symlinks
 // followed): a FIFO, socket, device or directory would block, never end or read as
@@ -121,6 +126,52 @@ Volume finish_volume(const VolumeLayout& layout, const std::uint8_t* data, std::
 // Rotated, sheared, degenerate or zero-length directions throw InputError naming `what`.
 Volume orient(Volume v, const std::array<Vec3d, 3>& directions, const Vec3d& origin, const std::string& what,
               std::vector<std::string>* warnings);
+
+// Where each index axis of a file runs in the world frame, by orient()'s rules (and with its
+// errors): index axis a along world axis world[a], backwards where flipped[a]; `grid` is the
+// oriented grid of a volume of `dims` voxels in index order
+struct Orientation {
+  std::array<int, 3> world{};
+  std::array<bool, 3> flipped{};
+  Grid grid;
+};
+Orientation orientation(const Dims& dims, const std::array<Vec3d, 3>& directions, const Vec3d& origin,
+                        const std::string& what);
+
+// Where a file's voxels lie, so that one box of them can be read without the rest (a brick of
+// a data-parallel frame, docs/scaling.md): the layout as the whole read sees it (orientation
+// read), the file holding the voxels, and how they are stored there
+struct VoxelSource {
+  VolumeLayout layout;
+  std::string path;             // the file that holds the voxels (a detached NRRD's data file)
+  std::string what;             // names it in messages
+  bool gzip = false;            // a gzip or zlib stream, else the voxels as they are
+  std::uint64_t offset = 0;     // raw: the first voxel's byte; gzip: the stream's first byte
+  std::uint64_t file_size = 0;  // raw: the size the whole read requires of the file
+  std::uint64_t skip = 0;       // gzip: decoded bytes before the voxels
+  bool last = true;             // gzip: the voxels end the stream (the whole read checks that)
+  // NIfTI's scl_slope and scl_inter, applied to the converted box (in index order) as the
+  // whole read applies them to the whole volume; empty for none
+  std::function<Volume(const Volume&)> transform;
+  DataType kept = DataType::uint8;  // the type the box is kept as
+};
+
+// The voxels of `path` as a VoxelSource where a box can be read alone: NRRD (raw or gzip, in
+// the file or a data file, no line skip) and NIfTI-1 (.nii or .nii.gz, time step `time`, -1
+// for 0). Else std::nullopt, with the reason in `why_not` (the whole read then applies, with
+// its errors). Header errors throw as the whole read's do.
+std::optional<VoxelSource> voxel_source(const std::string& path, int time, std::string* why_not);
+std::optional<VoxelSource> nrrd_source(const std::string& path, std::string* why_not);
+std::optional<VoxelSource> nifti_source(const std::string& path, int time, std::string* why_not);
+
+// The box [first, first + dims) of the oriented volume (voxel coordinates of
+// orientation(...).grid), on its spacing with the box's first voxel as origin. Raw voxels are
+// read row by row from their byte offsets; a gzip stream is decoded one slice at a time to
+// its end (no random access, and its length is checked as the whole read checks it), keeping
+// the box's rows. The voxels are converted as the whole read converts them; a non-finite
+// float is an InputError naming its byte offset (the whole volume's range would replace it).
+Volume read_source_box(const VoxelSource& source, const Dims& first, const Dims& dims,
+                       std::vector<std::string>* warnings);
 
 // Parses a finite decimal number / a non-negative integer from text, or throws naming `what`.
 double parse_number(const std::string& text, const std::string& what);

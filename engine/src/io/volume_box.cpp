@@ -1,0 +1,153 @@
+// One box of a volume file's voxels, read without the rest (volume_io.h, read_source_box):
+// the bricks of a data-parallel frame, each rank reading its own (docs/scaling.md).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "io/volume_io.h"
+#include "volcast/error.h"
+
+namespace volcast::io {
+
+namespace {
+
+// The box in the file's index order: where orientation `o` puts world box [first, first + dims)
+struct FileBox {
+  Dims first{}, dims{};
+};
+
+FileBox file_box(const VolumeLayout& layout, const Orientation& o, const Dims& first, const Dims& dims) {
+  FileBox b;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::size_t w = std::size_t(o.world[a]);
+    const std::uint64_t n = layout.grid.dims[a];
+    b.dims[a] = dims[w];
+    b.first[a] = o.flipped[a] ? n - first[w] - dims[w] : first[w];
+  }
+  return b;
+}
+
+// Refuses a non-finite float in the box's source bytes, naming its byte offset in the stream
+// (`at(i)`: the offset of the box's voxel i)
+template <class F, class At>
+void refuse_non_finite(const std::uint8_t* data, std::uint64_t count, bool swap, const At& at, const std::string& what) {
+  for (std::uint64_t i = 0; i < count; ++i) {
+    std::uint8_t b[sizeof(F)];
+    std::memcpy(b, data + i * sizeof(F), sizeof(F));
+    if (swap) std::reverse(b, b + sizeof(F));
+    F v;
+    std::memcpy(&v, b, sizeof(F));
+    if (!std::isfinite(v))
+      throw InputError(what + ": a non-finite value at byte offset " + std::to_string(at(i)) +
+                       "; a brick read alone (one a rank) cannot replace it with the volume's finite range: read the "
+                       "volume whole");
+  }
+}
+
+}  // namespace
+
+std::optional<VoxelSource> voxel_source(const std::string& path, int time, std::string* why_not) {
+  const std::string format = format_of(path);
+  if (format == "nrrd") {
+    if (time > 0) {
+      *why_not = "a NRRD holds one time step";
+      return std::nullopt;
+    }
+    return nrrd_source(path, why_not);
+  }
+  if (format == "nifti") return nifti_source(path, time, why_not);
+  *why_not = format.empty() ? "'" + path + "' is not a volume file" : "a " + format + " volume is read whole (only raw, NRRD and NIfTI files are read by brick)";
+  return std::nullopt;
+}
+
+Volume read_source_box(const VoxelSource& s, const Dims& first, const Dims& dims, std::vector<std::string>* warnings) {
+  const VolumeLayout& layout = s.layout;
+  const Orientation o = orientation(layout.grid.dims, layout.axes, layout.grid.origin, layout.orientation_what);
+  for (std::size_t a = 0; a < 3; ++a)
+    if (dims[a] == 0 || first[a] + dims[a] > o.grid.dims[a])
+      throw InputError(s.what + ": the box of a brick lies outside the volume");
+  const FileBox box = file_box(layout, o, first, dims);
+  const Dims& n = layout.grid.dims;
+  const std::uint64_t bpv = source_bytes(layout.type);
+  const std::uint64_t row = box.dims[0] * bpv, slice = n[0] * n[1] * bpv;
+  const std::uint64_t count = box.dims[0] * box.dims[1] * box.dims[2];
+  check_fits_in_memory(count * bpv, s.what);
+  std::vector<std::uint8_t> bytes(std::size_t(count * bpv));
+  // The byte of file voxel (x, y, z) in the voxels
+  auto voxel_byte = [&](std::uint64_t x, std::uint64_t y, std::uint64_t z) { return ((z * n[1] + y) * n[0] + x) * bpv; };
+  std::uint8_t* out = bytes.data();
+  if (!s.gzip) {
+    const std::uint64_t size = check_input_file(s.path, "volume file");
+    if (size != s.file_size)
+      throw InputError(s.what + ": holds " + std::to_string(size) + " bytes, the header declares " +
+                       std::to_string(s.file_size) + " (the voxels from byte " + std::to_string(s.offset) + ")");
+    std::ifstream in(s.path, std::ios::binary);
+    if (!in) throw InputError(s.what + ": cannot open '" + s.path + "'");
+    for (std::uint64_t z = 0; z < box.dims[2]; ++z)
+      for (std::uint64_t y = 0; y < box.dims[1]; ++y, out += row) {
+        const std::uint64_t at = s.offset + voxel_byte(box.first[0], box.first[1] + y, box.first[2] + z);
+        in.seekg(std::streamoff(at));
+        in.read(reinterpret_cast<char*>(out), std::streamsize(row));
+        if (!in || std::uint64_t(in.gcount()) != row)
+          throw InputError(s.what + ": cannot read " + std::to_string(row) + " bytes at byte offset " + std::to_string(at));
+      }
+  } else {
+    // No random access into a stream: decoded a slice at a time to the stream's end
+    const std::vector<std::uint8_t> file = read_file_bytes(s.path);
+    if (s.offset > file.size()) throw InputError(s.what + ": the compressed data start past the end of the file");
+    Inflater z(file.data() + s.offset, file.size() - std::size_t(s.offset), s.what, "compressed", false);
+    std::vector<std::uint8_t> chunk;
+    for (std::uint64_t left = s.skip; left > 0;) {
+      const std::uint64_t take = std::min<std::uint64_t>(left, std::uint64_t(1) << 24);
+      chunk.clear();
+      z.read_to(chunk, take);
+      if (chunk.size() < take) throw InputError(s.what + ": the compressed data end before the voxels");
+      left -= take;
+    }
+    check_fits_in_memory(slice, s.what);
+    for (std::uint64_t k = 0; k < n[2]; ++k) {
+      chunk.clear();
+      z.read_to(chunk, slice);
+      if (chunk.size() < slice)
+        throw InputError(s.what + ": the compressed data decode to " + std::to_string(s.skip + k * slice + chunk.size()) +
+                         " bytes, the header declares " + std::to_string(s.skip + n[2] * slice));
+      if (k < box.first[2] || k >= box.first[2] + box.dims[2]) continue;
+      for (std::uint64_t y = 0; y < box.dims[1]; ++y, out += row)
+        std::memcpy(out, chunk.data() + voxel_byte(box.first[0], box.first[1] + y, 0), std::size_t(row));
+    }
+    if (s.last && z.more())
+      throw InputError(s.what + ": the compressed data decode to more than the " + std::to_string(s.skip + n[2] * slice) +
+                       " bytes the header declares");
+  }
+  // Non-finite floats: refused (the whole read replaces them by the whole volume's range)
+  const bool swap = bpv > 1 && (layout.endian == Endian::little) != (host_endian() == Endian::little);
+  auto at = [&](std::uint64_t i) {
+    const std::uint64_t x = i % box.dims[0], y = (i / box.dims[0]) % box.dims[1], k = i / (box.dims[0] * box.dims[1]);
+    return (s.gzip ? s.skip : s.offset) + voxel_byte(box.first[0] + x, box.first[1] + y, box.first[2] + k);
+  };
+  if (layout.type == SourceType::float32) refuse_non_finite<float>(bytes.data(), count, swap, at, s.what);
+  if (layout.type == SourceType::float64) refuse_non_finite<double>(bytes.data(), count, swap, at, s.what);
+  // Converted as the whole read converts, then oriented from the box's first voxel
+  Grid grid;
+  grid.dims = box.dims;
+  grid.spacing = layout.grid.spacing;
+  Vec3d origin = layout.grid.origin;
+  for (std::size_t a = 0; a < 3; ++a) origin = origin + double(box.first[a]) * layout.axes[a];
+  grid.origin = origin;
+  Volume v = make_volume(layout.type, layout.endian, bytes.data(), bytes.size(), grid, s.what, warnings);
+  if (s.transform) v = s.transform(v);
+  // (no reordering warning a brick: the whole read gives it)
+  Volume oriented = orient(std::move(v), layout.axes, origin, layout.orientation_what, nullptr);
+  // The box's origin exactly where the whole grid puts its first voxel
+  // (the same voxels, shared: Volume copies are shallow)
+  Grid exact = oriented.grid();
+  exact.origin = o.grid.position(first[0], first[1], first[2]);
+  auto keep = std::make_shared<const Volume>(std::move(oriented));
+  return Volume::wrap(keep->type(), exact, keep->data(), keep);
+}
+
+}  // namespace volcast::io
