@@ -33,7 +33,7 @@ mkdir -p "$work"
 "$root/bench/apt_install.sh" python3-numpy mricron-data libopenmpi-dev openmpi-bin
 [[ -f $build/CMakeCache.txt ]] || cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >&2
 cmake --build "$build" -j"${JOBS:-2}" --target volcast >&2
-vtk_rows=$(echo "$rows" | tr , '\n' | grep -v '^ml-256' | paste -sd, -)
+vtk_rows=$(echo "$rows" | tr , '\n' | { grep -v '^ml-256' || true; } | paste -sd, -)
 [[ -z $vtk_rows ]] || "$py" "$root/bench/vtk_scenes.py" make "$work" --rows "$vtk_rows" --threads 2 >&2
 if [[ ,$rows, == *,ml-256* ]]; then
   echo '{"volume": {"generator": "marschner-lobb", "dims": [256, 256, 256]}}' >"$work/ml-256-gen.json"

@@ -481,4 +481,58 @@ TEST_CASE("the settings table defines every render key: the parser, the flags an
                        doctest::Contains("unknown key 'stepp', expected one of: step, interpolation"), InputError);
 }
 
+TEST_CASE("scene_state_json beside the scene's volume section gives the same scene and the same image") {
+  // Scenes of every transfer kind, light kind and the structured render keys, changed after
+  // loading as a viewer changes them (numbers that 9 digits do not round-trip)
+  struct Case {
+    std::string volume;  // the scene's volume section ("" for the built-in paper volume)
+    std::string rest;
+  };
+  const std::vector<Case> cases = {
+      {"", ""},
+      {R"("volume": {"generator": "marschner-lobb", "dims": [24, 20, 22], "spacing": [1, 1.1, 0.9]})",
+       R"("transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 3},
+          "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8], "intensity": [0.9, 0.8, 0.7]},
+                     {"type": "point", "position": [30, -10, 40]}], "ambient": [0.3, 0.3, 0.35],
+          "material": {"ka": 0.25, "ior": 1.4, "roughness": 0.2},
+          "render": {"background": [0.1, 0.2, 0.3], "clip_planes": [{"point": [10, 10, 10], "normal": [1, 0.2, 0]}],
+                     "crop": {"min": [2, 2, 2], "max": [20, 18, 19], "invert": true}, "ambient_occlusion": {"radius": 2, "directions": 4},
+                     "shadow_step": 1.3, "interpolation": "catmull-rom"}, "camera": {"width": 20, "height": 16})"},
+      {R"("volume": {"generator": "paper", "dims": [30, 30, 30]})",
+       R"("transfer": {"labels": {"1": [1, 1, 1, 0.05], "2": [1, 0, 0, 0.3], "3": [1, 1, 0, 0.9]}},
+          "camera": {"width": 18, "height": 14, "projection": "orthographic"}, "render": {"mode": "mip"})"},
+      {R"("volume": {"generator": "marschner-lobb", "dims": [20, 20, 20]})",
+       R"("transfer": {"boxes": [{"value": [0.3, 0.7], "gradient": [0, 0.2], "rgba": [1, 0.5, 0.2, 0.6]}]},
+          "camera": {"width": 16, "height": 16})"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.volume);
+    const std::string text = "{" + c.volume + (c.volume.empty() || c.rest.empty() ? "" : ", ") + c.rest + "}";
+    Scene a = c.volume.empty() ? default_scene() : parse_scene(text, "a.json", "");
+    a.camera.width = 24;
+    a.camera.height = 18;
+    a.camera.eye = a.camera.eye + Vec3d(std::sqrt(2.0), -1.0 / 3.0, std::acos(-1.0));
+    a.render.step = a.render.step * (1 + 1e-12);
+    a.render.early_termination = 0.987654321012;
+    const nlohmann::json state = nlohmann::json::parse(scene_state_json(a));
+    nlohmann::json again = c.volume.empty() ? nlohmann::json::object() : nlohmann::json::parse("{" + c.volume + "}");
+    for (const auto& item : state.items()) again[item.key()] = item.value();
+    const Scene b = parse_scene(again.dump(), "b.json", "");
+    CHECK(b.camera.eye == a.camera.eye);
+    CHECK(b.camera.width == a.camera.width);
+    CHECK(b.transfer == a.transfer);
+    CHECK(b.lights.size() == a.lights.size());
+    CHECK(b.ambient == a.ambient);
+    for (const RenderKey& k : render_keys()) {
+      INFO(k.key);
+      REQUIRE(k.value);
+      CHECK(k.value(b.render) == k.value(a.render));
+    }
+    // Writing b gives the same text: nothing is lost or rounded on the way
+    CHECK(scene_state_json(b) == scene_state_json(a));
+    const RenderResult ra = test::render_scalar(a), rb = test::render_scalar(b);
+    CHECK(ra.image.rgba() == rb.image.rgba());
+  }
+}
+
 }  // TEST_SUITE

@@ -32,6 +32,7 @@ RenderKey number(const char* key, const char* group, double RenderSettings::*fie
   RenderKey k = base(key, group, Kind::number, help, doc);
   k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_number(v, at); };
   k.show = [field](const RenderSettings& s) { return num(s.*field); };
+  k.value = [field](const RenderSettings& s) { return json(s.*field); };
   return k;
 }
 
@@ -41,6 +42,7 @@ RenderKey derived_number(const char* key, const char* group, std::optional<doubl
   RenderKey k = base(key, group, Kind::number, help, doc);
   k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_number(v, at); };
   k.show = [field](const RenderSettings& s) { return (s.*field) ? num(*(s.*field)) : std::string("derived"); };
+  k.value = [field](const RenderSettings& s) { return (s.*field) ? json(*(s.*field)) : json(); };
   return k;
 }
 
@@ -54,6 +56,7 @@ RenderKey integer(const char* key, const char* group, T RenderSettings::*field, 
     s.*field = T(json_read::as_integer(v, at, lo, hi));
   };
   k.show = [field](const RenderSettings& s) { return std::to_string(s.*field); };
+  k.value = [field](const RenderSettings& s) { return json(s.*field); };
   return k;
 }
 
@@ -61,6 +64,7 @@ RenderKey boolean(const char* key, const char* group, bool RenderSettings::*fiel
   RenderKey k = base(key, group, Kind::boolean, help, doc);
   k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_bool(v, at); };
   k.show = [field](const RenderSettings& s) { return std::string(s.*field ? "true" : "false"); };
+  k.value = [field](const RenderSettings& s) { return json(bool(s.*field)); };
   return k;
 }
 
@@ -73,6 +77,7 @@ RenderKey choice(const char* key, const char* group, E RenderSettings::*field, E
     s.*field = json_read::as_choice(v, at, parse);
   };
   k.show = [field](const RenderSettings& s) { return std::string(names::name(s.*field)); };
+  k.value = [field](const RenderSettings& s) { return json(std::string(names::name(s.*field))); };
   return k;
 }
 
@@ -102,6 +107,9 @@ void add_sampling_keys(std::vector<RenderKey>& keys) {
     k.show = [](const RenderSettings& s) {
       return s.background ? "[" + num(s.background->x) + ", " + num(s.background->y) + ", " + num(s.background->z) + "]"
                           : std::string("none");
+    };
+    k.value = [](const RenderSettings& s) {
+      return s.background ? json::array({s.background->x, s.background->y, s.background->z}) : json();
     };
     keys.push_back(k);
   }
@@ -214,6 +222,7 @@ RenderKey clip_planes_key() {
       out.push_back({{"point", {p.point.x, p.point.y, p.point.z}}, {"normal", {p.normal.x, p.normal.y, p.normal.z}}});
     return out.dump();
   };
+  k.value = [show = k.show](const RenderSettings& s) { return json::parse(show(s)); };
   return k;
 }
 
@@ -238,6 +247,7 @@ RenderKey crop_key() {
     const CropBox& b = *s.crop;
     return json{{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}, {"invert", b.invert}}.dump();
   };
+  k.value = [show = k.show](const RenderSettings& s) { return s.crop ? json::parse(show(s)) : json(); };
   return k;
 }
 
@@ -259,6 +269,7 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
     k.show = [](const RenderSettings& s) {
       return s.shading ? std::string(*s.shading ? "true" : "false") : std::string("derived");
     };
+    k.value = [](const RenderSettings& s) { return s.shading ? json(*s.shading) : json(); };
     keys.push_back(k);
   }
   keys.push_back(derived_number("gradient_threshold", "modes", &RenderSettings::gradient_threshold,
@@ -293,6 +304,10 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
       if (!s.ambient_occlusion) return std::string("null");
       return "{\"radius\": " + num(s.ambient_occlusion->radius) +
              ", \"directions\": " + std::to_string(s.ambient_occlusion->directions) + "}";
+    };
+    k.value = [](const RenderSettings& s) {
+      return s.ambient_occlusion ? json{{"radius", s.ambient_occlusion->radius}, {"directions", s.ambient_occlusion->directions}}
+                                 : json();
     };
     keys.push_back(k);
   }

@@ -29,6 +29,9 @@ struct RenderKey {
   std::string doc;                   // the README's entry (Markdown)
   std::function<void(RenderSettings&, const nlohmann::json&, const json_read::Where&)> read;
   std::function<std::string(const RenderSettings&)> show;  // the value, as the JSON would spell it
+  // The value as JSON, exact (numbers round-trip); null where unset (derived, or none): the
+  // key left out then reads the same (scene_state_json)
+  std::function<nlohmann::json(const RenderSettings&)> value;
   bool derived_default = false;  // the scene derives the default from the volume (step: one voxel)
 
   std::string flag() const;  // "--early-termination"

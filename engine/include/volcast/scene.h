@@ -163,6 +163,14 @@ Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_t
 // file would be. Throws InputError naming "`name`: key.path: ..." and leaves `scene` as it was.
 void update_scene(Scene& scene, const std::string& json_text, const std::string& name = "scene");
 
+// The scene's state as the sections of a scene file, JSON text: "camera" (every key),
+// "transfer" (points, labels or boxes, and the opacity unit; absent for functions by label),
+// "render" (every key, as `volcast settings` names them), "lights", "ambient" and "material".
+// The volume sections are not written: with the scene's own "volume" (or "volumes",
+// "label_volume") beside them, parse_scene gives the same scene and the same image (numbers
+// are written to round-trip). What a viewer saves (`volcast view`, "Save scene").
+std::string scene_state_json(const Scene& scene);
+
 // Makes `volume` time step `t` of the scene's series (0 <= t < time_steps(); without a series
 // only 0). The transfer function, camera and settings stay as they are: they were derived
 // from the step the scene was loaded with, so every step looks the same way. Throws
