@@ -397,7 +397,31 @@ void bind_transfer_and_camera(py::module_& m) {
             return py::make_tuple(c.r, c.g, c.b, c.a);
           }, py::arg("value"), py::arg("gradient") = py::none(),
           "(r, g, b, a) of a value (2D: and a gradient magnitude; without one, at any gradient)")
-      .def_property_readonly("opacity_unit_distance", &TransferFunction::opacity_unit_distance);
+      .def_property_readonly("opacity_unit_distance", &TransferFunction::opacity_unit_distance)
+      .def_property_readonly("kind", [](const TransferFunction& t) {
+            return std::string(t.kind() == TransferFunction::Kind::points ? "points"
+                               : t.kind() == TransferFunction::Kind::labels ? "labels" : "boxes");
+          }, "'points', 'labels' or 'boxes'")
+      .def_property_readonly("control_points", [](const TransferFunction& t) {
+            std::vector<std::array<double, 5>> out;
+            for (const ControlPoint& p : t.points()) out.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
+            return out;
+          }, "[(value, r, g, b, a), ...] of a function of control points (empty for the other kinds)");
+  m.def("transfer_presets", [] {
+        py::list out;
+        for (const TransferPreset& p : transfer_presets())
+          out.append(py::dict(py::arg("name") = p.name, py::arg("description") = p.description,
+                              py::arg("hounsfield") = p.hounsfield));
+        return out;
+      }, "The transfer-function presets (`volcast presets`): [{'name', 'description', 'hounsfield'}, ...]");
+  m.def("preset_transfer", [](const std::string& name, const Volume& volume, double unit) {
+        const TransferPreset& p = find_preset(name);
+        const auto [lo, hi] = volume.range();
+        const auto [level, window] = preset_level_window(p, lo, hi);
+        return preset_transfer(p, level, window, unit);
+      }, py::arg("name"), py::arg("volume"), py::arg("opacity_unit_distance") = 1.0,
+      "The preset's control points for `volume`, as a scene file's {'preset': name} places them: Hounsfield presets "
+      "at their own level and window, the others over the volume's value range");
 
   py::class_<Camera>(m, "Camera", "The look-at camera (docs/model.md section 2); vectors are (x, y, z)")
       .def(py::init([](const py::object& eye, const py::object& center, const py::object& up,
@@ -448,6 +472,10 @@ void bind_scene(py::module_& m) {
                     [](Scene& s, const std::shared_ptr<Volume>& v) { s.volume = v; })
       .def_readwrite("camera", &Scene::camera)
       .def_readwrite("transfer", &Scene::transfer)
+      .def("copy", [](const Scene& s) { return Scene(s); }, "A copy (the voxels shared) whose settings change apart")
+      .def("state_json", &scene_state_json,
+           "The camera, transfer function, render settings, lights, ambient and material as a scene file's sections "
+           "(JSON text; beside the scene's volume section, the same scene and image)")
       .def_readonly("source", &Scene::source)
       .def_readonly("warnings", &Scene::warnings)
       .def_property("time", [](const Scene& s) { return s.time; },

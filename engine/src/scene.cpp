@@ -47,10 +47,8 @@ TransferFunction parse_preset(const json& t, const Where& at, const Volume& volu
   }
   const bool has_range = t.contains("range"), has_wl = t.contains("window") || t.contains("level");
   if (has_range && has_wl) at.fail("give either 'range' or 'window' and 'level', not both");
-  // HU presets keep their own window and level; the others span the value range
   const auto [lo, hi] = volume.range();
-  double level = preset->hounsfield ? preset->level : 0.5 * (lo + hi);
-  double window = preset->hounsfield ? preset->window : (hi > lo ? hi - lo : 1.0);
+  auto [level, window] = preset_level_window(*preset, lo, hi);
   if (has_range) {
     as_array(t["range"], at / "range", 2);
     const double a = as_number(t["range"][0], (at / "range")[0]), b = as_number(t["range"][1], (at / "range")[1]);

@@ -135,6 +135,12 @@ const TransferPreset& find_preset(const std::string& name) {
   throw InputError("unknown preset '" + name + "', expected one of: " + names + " (volcast presets lists them)");
 }
 
+std::pair<double, double> preset_level_window(const TransferPreset& preset, double lo, double hi) {
+  // HU presets keep their own window and level; the others span the value range
+  if (preset.hounsfield) return {preset.level, preset.window};
+  return {0.5 * (lo + hi), hi > lo ? hi - lo : 1.0};
+}
+
 TransferFunction preset_transfer(const TransferPreset& preset, double level, double window, double unit) {
   if (!(std::isfinite(level) && std::isfinite(window) && window > 0))
     throw InputError("window must be a finite number > 0 and level finite, got window " + std::to_string(window) +

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace volcast {
@@ -85,6 +86,10 @@ struct TransferPreset {
 const std::vector<TransferPreset>& transfer_presets();
 // The preset named `name`; throws InputError listing the names when there is none.
 const TransferPreset& find_preset(const std::string& name);
+// Where a scene file's {"preset": name} without range, level or window puts the preset over a
+// volume of values [lo, hi]: a Hounsfield preset at its own level and window, the others over
+// the value range (level the middle, window the span, 1 if empty)
+std::pair<double, double> preset_level_window(const TransferPreset& preset, double lo, double hi);
 // The preset's points moved and scaled from its own level and window to `level` and
 // `window` (> 0): x' = level + (x - L0) window / W0, colours and opacities unchanged.
 TransferFunction preset_transfer(const TransferPreset& preset, double level, double window, double opacity_unit_distance = 1);
