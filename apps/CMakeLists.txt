@@ -17,6 +17,15 @@ if(VOLCAST_MPI AND VOLCAST_WITH_OPENCL)
     set_property(GLOBAL PROPERTY VOLCAST_WITH_MPI ON)
   endif()
 endif()
+# `volcast view` runs the browser viewer (engine/python/volcast_view.py) with the Python that
+# the module was built for, from the build tree or, installed, from the install tree
+if(TARGET volcast_python)
+  target_compile_definitions(volcast PRIVATE
+    VOLCAST_PYTHON_EXECUTABLE="${Python_EXECUTABLE}"
+    VOLCAST_PYTHON_BUILD_DIR="${CMAKE_BINARY_DIR}/python"
+    VOLCAST_PYTHON_INSTALLED_DIR="${CMAKE_INSTALL_PREFIX}/${VOLCAST_PYTHON_INSTALL_DIR}"
+    VOLCAST_INSTALLED_BIN_DIR="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}")
+endif()
 install(TARGETS volcast RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The example host application of docs/api.md: an orbit of frames with one renderer. It

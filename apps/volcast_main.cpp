@@ -9,12 +9,15 @@
 #include <future>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <cerrno>
 #include <iostream>
 #include <map>
 #include <new>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <sys/stat.h>
 
 #include "io/image_files.h"
@@ -561,9 +564,54 @@ int run_check(const std::string& device, const std::string& failures, bool verbo
   return all ? 0 : 2;
 }
 
+// `volcast view ARGS...`: the browser viewer, python3 -m volcast_view ARGS... (its options are
+// its own: volcast view --help) with the module's directory on PYTHONPATH
+int run_view(int argc, char** argv) {
+#ifdef VOLCAST_PYTHON_EXECUTABLE
+  // The installed volcast runs the installed viewer; the build tree's, the build tree's
+  std::string self(4096, '\0');
+  const ssize_t n = readlink("/proc/self/exe", self.data(), self.size() - 1);
+  self.resize(n > 0 ? std::size_t(n) : 0);
+  const bool installed = self.rfind(std::string(VOLCAST_INSTALLED_BIN_DIR) + "/", 0) == 0;
+  std::vector<std::string> dirs{VOLCAST_PYTHON_BUILD_DIR, VOLCAST_PYTHON_INSTALLED_DIR};
+  if (installed) std::swap(dirs[0], dirs[1]);
+  if (const char* given = std::getenv("VOLCAST_PYTHONPATH")) dirs.insert(dirs.begin(), given);
+  std::string dir;
+  struct stat st{};
+  for (const std::string& d : dirs)
+    if (stat((d + "/volcast_view.py").c_str(), &st) == 0) {
+      dir = d;
+      break;
+    }
+  if (dir.empty()) {
+    std::cerr << "volcast: error: view: volcast_view.py is in none of " << dirs[0] << ", " << dirs[1]
+              << " (build the Python module: cmake --build build)\n";
+    return 1;
+  }
+  const char* old = std::getenv("PYTHONPATH");
+  const std::string path = dir + (old && *old ? std::string(":") + old : std::string());
+  setenv("PYTHONPATH", path.c_str(), 1);
+  std::vector<char*> args{const_cast<char*>(VOLCAST_PYTHON_EXECUTABLE), const_cast<char*>("-m"),
+                          const_cast<char*>("volcast_view")};
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  args.push_back(nullptr);
+  execv(VOLCAST_PYTHON_EXECUTABLE, args.data());
+  std::cerr << "volcast: error: view: cannot run " << VOLCAST_PYTHON_EXECUTABLE << ": " << std::strerror(errno) << "\n";
+  return 1;
+#else
+  (void)argc;
+  (void)argv;
+  std::cerr << "volcast: error: view needs the Python module, which this build does not have (configure with "
+               "-DVOLCAST_PYTHON=ON and pybind11, NumPy; .ci/setup installs them)\n";
+  return 1;
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The viewer's arguments are its own (python3 -m volcast_view): passed on whole
+  if (argc >= 2 && std::string(argv[1]) == "view") return run_view(argc, argv);
   CLI::App app{"volcast: volume ray casting to OpenEXR"};
   app.set_version_flag("--version", std::string("volcast ") + VOLCAST_VERSION);
   app.require_subcommand(1);
@@ -617,6 +665,7 @@ int main(int argc, char** argv) {
   diff->add_option("--max-abs", diff_max_abs, "exit 3 when the largest difference exceeds this")
       ->check(CLI::NonNegativeNumber);
 
+  app.add_subcommand("view", "explore a scene or volume in the browser, rendered by volcast (volcast view --help)");
   app.add_subcommand("devices", "list the OpenCL devices found");
   app.add_subcommand("presets", "list the named transfer functions (\"transfer\": {\"preset\": NAME})");
   bool settings_markdown = false;

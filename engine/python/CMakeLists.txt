@@ -17,3 +17,10 @@ install(TARGETS volcast_python LIBRARY DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR}
 # The frame batch on a Dask cluster (python3 -m volcast_batch), beside the module
 configure_file(volcast_batch.py ${CMAKE_BINARY_DIR}/python/volcast_batch.py COPYONLY)
 install(FILES volcast_batch.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR})
+# The browser viewer (python3 -m volcast_view, `volcast view`) and its page, beside the module
+configure_file(volcast_view.py ${CMAKE_BINARY_DIR}/python/volcast_view.py COPYONLY)
+foreach(f index.html viewer.js viewer.css)
+  configure_file(volcast_view_static/${f} ${CMAKE_BINARY_DIR}/python/volcast_view_static/${f} COPYONLY)
+endforeach()
+install(FILES volcast_view.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR})
+install(DIRECTORY volcast_view_static DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR})

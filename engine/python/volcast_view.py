@@ -1,0 +1,544 @@
+"""volcast view: explore a volume in the browser, rendered by volcast (README, "volcast view").
+
+    python3 -m volcast_view [SCENE.json | VOLUME] [--port N] [--host H] [--no-open]
+
+(`volcast view ...` runs this.) A local aiohttp server renders with the volcast module and
+streams the frames to the page over a WebSocket; the page sends the view (camera, transfer
+function, settings) as JSON messages. The first line of standard output is the page's URL,
+with a token made for this run: every request without it is answered 403.
+
+Frames, per connection (each browser tab has its own view):
+- while the user drags: the draft (docs/model.md's draft preset: step one voxel, trilinear,
+  early termination 0.99) at half the size;
+- when they stop: the full size at the scene's own settings (the "full-quality frame",
+  what `volcast render` of the saved scene gives), then jittered passes (docs/model.md 4,
+  quadrature "jittered", seeds 1, 2, ...) averaged with it until the mean changes by less
+  than 1e-3 on every channel, 16 passes (--passes), or the next interaction;
+- newest wins: a frame of a view that has changed since is dropped, and a connection holds
+  at most one frame waiting to be sent (a newer one replaces it, never queues behind it).
+
+The server never reads a path the page sends: the messages carry numbers and names only,
+each checked by volcast's own validation on a copy of the view, which a bad message leaves
+as it was (the page gets {"type": "error", "message": ...}).
+"""
+
+import argparse
+import asyncio
+import concurrent.futures
+import io
+import ipaddress
+import json
+import math
+import os
+import secrets
+import struct
+import sys
+import tempfile
+import time
+import webbrowser
+
+import numpy as np
+from aiohttp import WSMsgType, web
+from PIL import Image
+
+import volcast
+
+STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
+MAX_MESSAGE = 1 << 20          # bytes of one message from the page
+MAX_SIDE = 4096                # pixels of the viewport a side
+DRAFT_SCALE = 0.5              # the draft's size against the viewport's
+PASSES = 16                    # jittered passes after the full frame (--passes)
+CONVERGED = 1e-3               # the mean's largest change a pass, on any channel
+DISPLAY_BACKGROUND = 0.08      # linear grey under transparent pixels on the page
+RENDER_KEYS = {"step", "mode", "iso_value", "interpolation", "clip_planes", "crop", "shading",
+               "early_termination", "background"}
+CAMERA_KEYS = {"eye", "center", "up", "fov_y", "view_height", "projection"}
+MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render"}
+
+
+class BadMessage(ValueError):
+    """A message from the page that changes nothing"""
+
+
+def finite_vector(v, what):
+    if not (isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+        raise BadMessage(f"{what}: expected [x, y, z] (three numbers), got {json.dumps(v)[:80]}")
+    if not all(math.isfinite(x) for x in v):
+        raise BadMessage(f"{what}: expected finite numbers, got {json.dumps(v)[:80]}")
+    return [float(x) for x in v]
+
+
+def is_scene_file(path):
+    """A scene file is JSON text (an object); anything else load_scene reads as a volume file"""
+    if os.path.isdir(path):
+        return False
+    with open(path, "rb") as f:
+        head = f.read(64).lstrip()
+    return head.startswith(b"{")
+
+
+def absolute_paths(section, base_dir):
+    """A volume section with its file paths made absolute (the saved scene may be anywhere)"""
+    if not isinstance(section, dict):
+        return section
+    out = dict(section)
+    if isinstance(out.get("file"), str):
+        out["file"] = os.path.join(base_dir, out["file"])
+    if isinstance(out.get("files"), str):
+        out["files"] = os.path.join(base_dir, out["files"])
+    elif isinstance(out.get("files"), list):
+        out["files"] = [os.path.join(base_dir, f) if isinstance(f, str) else f for f in out["files"]]
+    return out
+
+
+class Source:
+    """What the viewer was started on: the scene, and the scene-file sections the view's
+    state_json() goes beside when it is saved"""
+
+    def __init__(self, arg):
+        if arg is None:
+            self.scene = volcast.default_scene()
+            self.base = {}  # the built-in paper volume is what a scene without "volume" gets
+            self.name = "the paper scene"
+        else:
+            path = os.path.abspath(arg)
+            if not os.path.exists(path):
+                raise SystemExit(f"volcast view: '{arg}' does not exist")
+            self.scene = volcast.load_scene(path)
+            self.name = os.path.basename(path.rstrip("/"))
+            if is_scene_file(path):
+                with open(path, "rb") as f:
+                    original = json.load(f)
+                base_dir = os.path.dirname(path)
+                self.base = {}
+                for key in ("volume", "label_volume"):
+                    if key in original:
+                        self.base[key] = absolute_paths(original[key], base_dir)
+                if "volumes" in original:
+                    self.base["volumes"] = [dict(v, volume=absolute_paths(v.get("volume"), base_dir))
+                                            for v in original["volumes"]]
+                if isinstance(original.get("transfer"), dict) and "by_label" in original["transfer"]:
+                    self.base["transfer"] = original["transfer"]
+            else:
+                self.base = {"volume": {"file": path}}
+        volume = self.scene.volume
+        lo, hi = volume.range()
+        self.range = (float(lo), float(hi))
+        voxels = volume.to_numpy()
+        counts, _ = np.histogram(voxels, bins=128, range=(lo, hi if hi > lo else lo + 1))
+        self.histogram = [int(c) for c in counts]
+        # The transfer function is edited as control points where the scene's is one
+        # (a label map or boxes is replaced by the control points the user starts)
+        self.editable = self.scene.volume_count == 1 and self.scene.label_volume is None
+
+    def saved(self, scene):
+        """The scene file of `scene` (a view of this source)"""
+        state = json.loads(scene.state_json())
+        if "transfer" in self.base or "volumes" in self.base:
+            state.pop("transfer", None)  # (functions by label, several volumes: the scene's own)
+        out = dict(self.base)
+        out.update(state)
+        return out
+
+
+def display_bytes(rgba, fmt):
+    """The premultiplied linear RGBA frame over the page's grey, sRGB-encoded, as JPEG or PNG"""
+    a = rgba[..., 3:4]
+    rgb = np.clip(rgba[..., :3] + (1.0 - a) * DISPLAY_BACKGROUND, 0.0, 1.0)
+    s = np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * np.power(rgb, 1.0 / 2.4) - 0.055)
+    image = Image.fromarray(np.ascontiguousarray(np.round(s * 255.0).astype(np.uint8)), "RGB")
+    out = io.BytesIO()
+    if fmt == "jpeg":
+        image.save(out, "JPEG", quality=88)
+    else:
+        image.save(out, "PNG", compress_level=1)
+    return out.getvalue()
+
+
+def encode(rgba, draft):
+    """JPEG or PNG, chosen by size: drafts as JPEG; other frames as PNG (lossless) unless
+    the PNG is more than 1.5 times the JPEG"""
+    jpeg = display_bytes(rgba, "jpeg")
+    if draft:
+        return "jpeg", jpeg
+    png = display_bytes(rgba, "png")
+    return ("png", png) if len(png) <= 1.5 * len(jpeg) else ("jpeg", jpeg)
+
+
+class Server:
+    def __init__(self, source, backend, passes=PASSES):
+        self.source = source
+        self.passes = passes
+        self.renderer = volcast.Renderer(backend)
+        self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)  # one device, one frame at a time
+        self.token = secrets.token_urlsafe(24)
+        self.sessions = {}
+        self.device = self.renderer.name
+
+    def render_and_encode(self, scene, draft, mean=None):
+        """In the render thread: the frame (or, with `mean`, the mean it updates), encoded"""
+        start = time.perf_counter()
+        rgba = self.renderer.render(scene)
+        ms = 1000.0 * (time.perf_counter() - start)
+        stats = dict(self.renderer.last_stats)
+        shown = rgba if mean is None else mean(rgba)
+        fmt, data = encode(shown, draft)
+        return rgba, ms, stats, fmt, data
+
+    async def run(self, fn, *args):
+        return await asyncio.get_running_loop().run_in_executor(self.pool, fn, *args)
+
+
+class Session:
+    """One page's view and its frames"""
+
+    def __init__(self, server, ws):
+        self.server = server
+        self.ws = ws
+        self.id = secrets.token_hex(8)
+        self.scene = server.source.scene.copy()
+        self.version = 0
+        self.seq = 0
+        self.interacting = False
+        self.wake = asyncio.Event()
+        self.outbox = None
+        self.out_ready = asyncio.Event()
+        self.full = None       # the full-quality frame of the current view (RGBA float32)
+        self.shown = None      # what the page shows at full size: the mean of the passes
+        self.passes = 0
+
+    def hello(self):
+        s = self.server.source
+        state = json.loads(self.scene.state_json())
+        sp = self.scene.volume.spacing
+        return {
+            "type": "hello", "session": self.id, "name": s.name, "device": self.server.device,
+            "dims": list(self.scene.volume.dims), "range": list(s.range), "histogram": s.histogram,
+            "finest_spacing": float(min(sp)), "editable": s.editable,
+            "transfer": {"kind": self.scene.transfer.kind,
+                         "points": [list(p) for p in self.scene.transfer.control_points]},
+            "presets": [p["name"] for p in volcast.transfer_presets()],
+            "camera": state["camera"], "render": state["render"],
+            "box": [list(self.scene.volume.origin),
+                    [o + (n - 1) * d for o, n, d in zip(self.scene.volume.origin, self.scene.volume.dims, sp)]],
+        }
+
+    def apply(self, msg):
+        """The view after `msg`, on a copy: raises BadMessage (or volcast's error) and leaves
+        the view as it was when any part is wrong"""
+        unknown = set(msg) - MESSAGE_KEYS
+        if unknown:
+            raise BadMessage(f"unknown key {sorted(unknown)[0]!r}, expected some of: {', '.join(sorted(MESSAGE_KEYS))}")
+        trial = self.scene.copy()
+        if "viewport" in msg:
+            v = msg["viewport"]
+            if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, int) and not isinstance(x, bool)
+                                                                 and 16 <= x <= MAX_SIDE for x in v)):
+                raise BadMessage(f"viewport: expected [width, height], integers in [16, {MAX_SIDE}], got {json.dumps(v)[:80]}")
+            cam = trial.camera
+            cam.width, cam.height = v
+            trial.camera = cam
+        if "camera" in msg:
+            c = msg["camera"]
+            if not isinstance(c, dict):
+                raise BadMessage("camera: expected an object")
+            bad = set(c) - CAMERA_KEYS
+            if bad:
+                raise BadMessage(f"camera: unknown key {sorted(bad)[0]!r}, expected some of: {', '.join(sorted(CAMERA_KEYS))}")
+            cam = trial.camera
+            for key in ("eye", "center", "up"):
+                if key in c:
+                    setattr(cam, key, finite_vector(c[key], f"camera.{key}"))
+            for key in ("fov_y", "view_height"):
+                if key in c:
+                    if not isinstance(c[key], (int, float)) or isinstance(c[key], bool) or not math.isfinite(c[key]):
+                        raise BadMessage(f"camera.{key}: expected a finite number")
+                    setattr(cam, key, float(c[key]))
+            if "projection" in c:
+                if c["projection"] not in ("perspective", "orthographic"):
+                    raise BadMessage("camera.projection: expected 'perspective' or 'orthographic'")
+                cam.projection = c["projection"]
+            cam.validate()
+            trial.camera = cam
+        if "transfer" in msg:
+            t = msg["transfer"]
+            if not isinstance(t, dict) or len(t) != 1 or not ({"points", "preset"} & set(t)):
+                raise BadMessage("transfer: expected {\"points\": [[value, r, g, b, a], ...]} or {\"preset\": name}")
+            if not self.server.source.editable:
+                raise BadMessage("transfer: this scene's transfer functions (by label, or of several volumes) are not "
+                                 "edited here")
+            unit = trial.transfer.opacity_unit_distance
+            if "points" in t:
+                pts = t["points"]
+                if not (isinstance(pts, list) and 1 <= len(pts) <= 256 and all(
+                        isinstance(p, list) and len(p) == 5 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                                     and math.isfinite(x) for x in p) for p in pts)):
+                    raise BadMessage("transfer.points: expected 1 to 256 points [value, r, g, b, a] of finite numbers")
+                trial.transfer = volcast.TransferFunction.points([tuple(float(x) for x in p) for p in pts], unit)
+            else:
+                if not isinstance(t["preset"], str):
+                    raise BadMessage("transfer.preset: expected a preset's name")
+                trial.transfer = volcast.preset_transfer(t["preset"], trial.volume, unit)
+        if "render" in msg:
+            r = msg["render"]
+            if not isinstance(r, dict):
+                raise BadMessage("render: expected an object")
+            bad = set(r) - RENDER_KEYS
+            if bad:
+                raise BadMessage(f"render: key {sorted(bad)[0]!r} is not set from the viewer, expected some of: "
+                                 f"{', '.join(sorted(RENDER_KEYS))}")
+            if r:
+                trial.set(**r)
+        if "interacting" in msg and not isinstance(msg["interacting"], bool):
+            raise BadMessage("interacting: expected true or false")
+        if "seq" in msg and not (isinstance(msg["seq"], int) and not isinstance(msg["seq"], bool)):
+            raise BadMessage("seq: expected an integer")
+        self.scene = trial
+        self.interacting = bool(msg.get("interacting", False))
+        self.seq = msg.get("seq", self.seq)
+        self.version += 1
+        self.full = None
+        self.wake.set()
+
+    def draft_scene(self):
+        s = self.scene.copy()
+        cam = s.camera
+        cam.width = max(16, round(cam.width * DRAFT_SCALE))
+        cam.height = max(16, round(cam.height * DRAFT_SCALE))
+        s.camera = cam
+        settings = json.loads(s.state_json())["render"]
+        finest = float(min(s.volume.spacing))
+        draft = {"step": max(settings["step"], finest), "early_termination": min(settings["early_termination"], 0.99)}
+        if settings["interpolation"] in ("catmull-rom", "bspline"):
+            draft["interpolation"] = "trilinear"
+        s.set(**draft)
+        return s
+
+    def post(self, header, data):
+        """The newest frame for the sender; one not yet sent is dropped"""
+        head = json.dumps(header).encode()
+        self.outbox = struct.pack(">I", len(head)) + head + data
+        self.out_ready.set()
+
+    async def send_loop(self):
+        while True:
+            await self.out_ready.wait()
+            self.out_ready.clear()
+            message, self.outbox = self.outbox, None
+            if message is not None:
+                await self.ws.send_bytes(message)
+
+    def header(self, kind, seq, ms, stats, fmt, width, height, k=0, converged=False):
+        return {"type": "frame", "kind": kind, "seq": seq, "pass": k, "converged": converged, "format": fmt,
+                "width": width, "height": height, "render_ms": round(ms, 2), "device": stats.get("device", self.server.device),
+                "backend": stats.get("backend", "")}
+
+    async def render_loop(self):
+        srv = self.server
+        while True:
+            await self.wake.wait()
+            self.wake.clear()
+            v, seq = self.version, self.seq
+            if self.interacting:
+                s = self.draft_scene()
+                _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, True)
+                self.post(self.header("draft", seq, ms, stats, fmt, s.camera.width, s.camera.height), data)
+                continue
+            s = self.scene.copy()
+            rgba, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, False)
+            if v != self.version:
+                continue  # the view changed while it rendered: dropped, the newer one renders
+            self.full = rgba
+            self.shown = rgba.astype(np.float64)
+            self.passes = 1
+            w, h = s.camera.width, s.camera.height
+            self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, srv.passes == 0), data)
+            for k in range(1, srv.passes + 1):
+                if v != self.version:
+                    break
+                j = self.scene.copy()
+                j.set(quadrature="jittered", seed=k)
+                change = [0.0]
+
+                def update(rgba, n=k + 1):
+                    before = self.shown
+                    mean = before + (rgba.astype(np.float64) - before) / n
+                    change[0] = float(np.max(np.abs(mean - before)))
+                    self.shown = mean
+                    return mean.astype(np.float32)
+
+                _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, j, False, update)
+                if v != self.version:
+                    break
+                self.passes = k + 1
+                converged = change[0] < CONVERGED or k == srv.passes
+                self.post(self.header("refine", seq, ms, stats, fmt, w, h, k, converged), data)
+                if converged:
+                    break
+
+    async def full_frame(self):
+        """The full-quality frame of the current view (rendered now if not yet)"""
+        if self.full is None:
+            s = self.scene.copy()
+            self.full, *_ = await self.server.run(self.server.render_and_encode, s, False)
+        return self.full
+
+
+def token_ok(request, server):
+    given = request.query.get("token", "")
+    return secrets.compare_digest(given.encode(), server.token.encode())
+
+
+def make_app(server):
+    @web.middleware
+    async def require_token(request, handler):
+        if not token_ok(request, server):
+            return web.Response(status=403, text="403: this page needs the token volcast view printed with its URL\n")
+        return await handler(request)
+
+    app = web.Application(middlewares=[require_token], client_max_size=MAX_MESSAGE)
+
+    with open(os.path.join(STATIC, "index.html"), encoding="utf-8") as f:
+        page = f.read()
+    # (the page's own files are asked for with the token too)
+    for name in ("viewer.css", "viewer.js"):
+        page = page.replace(f'"static/{name}"', f'"static/{name}?token={server.token}"')
+
+    async def index(request):
+        return web.Response(text=page, content_type="text/html", headers={"Cache-Control": "no-store"})
+
+    async def static(request):
+        name = request.match_info["name"]
+        if name not in ("viewer.js", "viewer.css"):
+            raise web.HTTPNotFound()
+        return web.FileResponse(os.path.join(STATIC, name), headers={"Cache-Control": "no-store"})
+
+    def session_of(request):
+        s = server.sessions.get(request.query.get("session", ""))
+        if s is None:
+            raise web.HTTPNotFound(text="no such session (the page's connection is closed)\n")
+        return s
+
+    async def scene_json(request):
+        s = session_of(request)
+        body = json.dumps(server.source.saved(s.scene), indent=1)
+        return web.Response(text=body, content_type="application/json",
+                            headers={"Content-Disposition": 'attachment; filename="volcast-scene.json"'})
+
+    async def frame_exr(request):
+        s = session_of(request)
+        which = request.query.get("which", "full")
+        if which not in ("full", "shown"):
+            raise web.HTTPBadRequest(text="which: expected full or shown\n")
+        rgba = await s.full_frame()
+        if which == "shown" and s.shown is not None and s.shown.shape == rgba.shape:
+            rgba = s.shown.astype(np.float32)
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "frame.exr")
+            volcast.write_exr(rgba, path)
+            with open(path, "rb") as f:
+                data = f.read()
+        return web.Response(body=data, content_type="image/x-exr",
+                            headers={"Content-Disposition": 'attachment; filename="volcast-frame.exr"'})
+
+    async def websocket(request):
+        ws = web.WebSocketResponse(max_msg_size=MAX_MESSAGE, heartbeat=30)
+        await ws.prepare(request)
+        session = Session(server, ws)
+        server.sessions[session.id] = session
+        tasks = [asyncio.create_task(session.render_loop()), asyncio.create_task(session.send_loop())]
+        try:
+            await ws.send_json(session.hello())
+            async for msg in ws:
+                if msg.type == WSMsgType.TEXT:
+                    try:
+                        data = json.loads(msg.data)
+                        if not isinstance(data, dict) or data.get("type") != "state":
+                            raise BadMessage("expected a JSON object {\"type\": \"state\", ...}")
+                        session.apply(data)
+                        if isinstance(data.get("transfer"), dict) and "preset" in data["transfer"]:
+                            await ws.send_json({"type": "transfer",
+                                                "points": [list(p) for p in session.scene.transfer.control_points]})
+                    except Exception as e:  # a bad message: answered, nothing changed
+                        await ws.send_json({"type": "error", "message": str(e)})
+                elif msg.type == WSMsgType.BINARY:
+                    await ws.send_json({"type": "error", "message": "expected text (JSON) messages"})
+        except (ConnectionResetError, asyncio.CancelledError):
+            pass
+        finally:
+            for t in tasks:
+                t.cancel()
+            server.sessions.pop(session.id, None)
+        return ws
+
+    app.router.add_get("/", index)
+    app.router.add_get("/static/{name}", static)
+    app.router.add_get("/scene.json", scene_json)
+    app.router.add_get("/frame.exr", frame_exr)
+    app.router.add_get("/ws", websocket)
+    return app
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="volcast view", description="Explore a volume in the browser, rendered by volcast")
+    p.add_argument("scene", nargs="?", help="a scene file or a volume file (default: the paper scene)")
+    p.add_argument("--port", type=int, default=0, help="the port (0: any free port; the default)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="the address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--no-open", action="store_true", help="do not start a browser")
+    p.add_argument("--backend", default="auto", help="auto | opencl | scalar (as volcast render)")
+    p.add_argument("--passes", type=int, default=PASSES,
+                   help=f"jittered passes averaged after the full frame, at most (0 to 256; default {PASSES})")
+    a = p.parse_args(argv)
+    if not 0 <= a.port <= 65535:
+        p.error(f"--port: expected 0 to 65535, got {a.port}")
+    if not 0 <= a.passes <= 256:
+        p.error(f"--passes: expected 0 to 256, got {a.passes}")
+    try:
+        loopback = ipaddress.ip_address(a.host).is_loopback
+    except ValueError:
+        loopback = a.host == "localhost"
+    if not loopback:
+        print(f"volcast view: warning: listening on {a.host}: anyone who can reach it and has the URL's token "
+              "can drive this viewer (and read the frames); the default, 127.0.0.1, is this machine only",
+              file=sys.stderr)
+    try:
+        source = Source(a.scene)
+        server = Server(source, a.backend, a.passes)
+    except Exception as e:  # (volcast's InputError among them: the message names the file and key)
+        print(f"volcast view: error: {e}", file=sys.stderr)
+        return 1
+
+    async def serve():
+        runner = web.AppRunner(make_app(server), access_log=None)
+        await runner.setup()
+        site = web.TCPSite(runner, a.host, a.port)
+        try:
+            await site.start()
+        except OSError as e:
+            print(f"volcast view: error: cannot listen on {a.host}:{a.port}: {e.strerror}", file=sys.stderr)
+            return 1
+        port = runner.addresses[0][1]
+        host = f"[{a.host}]" if ":" in a.host else a.host
+        url = f"http://{host}:{port}/?token={server.token}"
+        print(url, flush=True)
+        print(f"volcast view: {source.name} on {server.device}; Ctrl-C stops", file=sys.stderr, flush=True)
+        if not a.no_open:
+            try:
+                webbrowser.open(url)
+            except Exception:
+                pass
+        try:
+            await asyncio.Event().wait()
+        finally:
+            await runner.cleanup()
+        return 0
+
+    try:
+        return asyncio.run(serve())
+    except KeyboardInterrupt:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
