@@ -9,7 +9,9 @@ with a token made for this run: every request without it is answered 403.
 
 Frames, per connection (each browser tab has its own view):
 - while the user drags: the draft (docs/model.md's draft preset: step one voxel, trilinear,
-  early termination 0.99) at half the size;
+  early termination 0.99) at a reduced size, which follows the drafts' render times so that
+  one takes about 60 ms (--draft-ms; half the size a side to start, between 1/8 and 1), as
+  ParaView's and VTK's interactive subsampling do;
 - when they stop: the full size at the scene's own settings (the "full-quality frame",
   what `volcast render` of the saved scene gives), then jittered passes (docs/model.md 4,
   quadrature "jittered", seeds 1, 2, ...) averaged with it until the mean changes by less
@@ -46,7 +48,8 @@ import volcast
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
 MAX_MESSAGE = 1 << 20          # bytes of one message from the page
 MAX_SIDE = 4096                # pixels of the viewport a side
-DRAFT_SCALE = 0.5              # the draft's size against the viewport's
+DRAFT_MS = 60.0                # the drafts' render time aimed at (--draft-ms): their size follows it
+DRAFT_SCALES = (0.125, 1.0)    # the draft's size against the viewport's, a side: at least, at most
 PASSES = 16                    # jittered passes after the full frame (--passes)
 CONVERGED = 1e-3               # the mean's largest change a pass, on any channel
 DISPLAY_BACKGROUND = 0.08      # linear grey under transparent pixels on the page
@@ -166,9 +169,10 @@ def encode(rgba, draft):
 
 
 class Server:
-    def __init__(self, source, backend, passes=PASSES):
+    def __init__(self, source, backend, passes=PASSES, draft_ms=DRAFT_MS):
         self.source = source
         self.passes = passes
+        self.draft_ms = draft_ms
         self.renderer = volcast.Renderer(backend)
         self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)  # one device, one frame at a time
         self.token = secrets.token_urlsafe(24)
@@ -206,6 +210,7 @@ class Session:
         self.full = None       # the full-quality frame of the current view (RGBA float32)
         self.shown = None      # what the page shows at full size: the mean of the passes
         self.passes = 0
+        self.draft_scale = 0.5
 
     def hello(self):
         s = self.server.source
@@ -303,8 +308,8 @@ class Session:
     def draft_scene(self):
         s = self.scene.copy()
         cam = s.camera
-        cam.width = max(16, round(cam.width * DRAFT_SCALE))
-        cam.height = max(16, round(cam.height * DRAFT_SCALE))
+        cam.width = max(16, round(cam.width * self.draft_scale))
+        cam.height = max(16, round(cam.height * self.draft_scale))
         s.camera = cam
         settings = json.loads(s.state_json())["render"]
         finest = float(min(s.volume.spacing))
@@ -343,6 +348,11 @@ class Session:
                 s = self.draft_scene()
                 _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, True)
                 self.post(self.header("draft", seq, ms, stats, fmt, s.camera.width, s.camera.height), data)
+                # The next draft's size: render time goes with the pixels, so a side by the square
+                # root of the time's ratio (halfway there, against noise)
+                if ms > 0:
+                    aim = self.draft_scale * math.sqrt(srv.draft_ms / ms)
+                    self.draft_scale = min(DRAFT_SCALES[1], max(DRAFT_SCALES[0], math.sqrt(self.draft_scale * aim)))
                 continue
             s = self.scene.copy()
             rgba, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, False)
@@ -487,6 +497,8 @@ def main(argv=None):
                    help="the address to listen on (default 127.0.0.1: this machine only)")
     p.add_argument("--no-open", action="store_true", help="do not start a browser")
     p.add_argument("--backend", default="auto", help="auto | opencl | scalar (as volcast render)")
+    p.add_argument("--draft-ms", type=float, default=DRAFT_MS,
+                   help=f"the drafts' render time aimed at while dragging, ms (their size follows it; default {DRAFT_MS:g})")
     p.add_argument("--passes", type=int, default=PASSES,
                    help=f"jittered passes averaged after the full frame, at most (0 to 256; default {PASSES})")
     a = p.parse_args(argv)
@@ -494,6 +506,8 @@ def main(argv=None):
         p.error(f"--port: expected 0 to 65535, got {a.port}")
     if not 0 <= a.passes <= 256:
         p.error(f"--passes: expected 0 to 256, got {a.passes}")
+    if not (math.isfinite(a.draft_ms) and 1 <= a.draft_ms <= 10000):
+        p.error(f"--draft-ms: expected 1 to 10000, got {a.draft_ms:g}")
     try:
         loopback = ipaddress.ip_address(a.host).is_loopback
     except ValueError:
@@ -504,7 +518,7 @@ def main(argv=None):
               file=sys.stderr)
     try:
         source = Source(a.scene)
-        server = Server(source, a.backend, a.passes)
+        server = Server(source, a.backend, a.passes, a.draft_ms)
     except Exception as e:  # (volcast's InputError among them: the message names the file and key)
         print(f"volcast view: error: {e}", file=sys.stderr)
         return 1

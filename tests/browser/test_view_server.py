@@ -140,7 +140,9 @@ def test_newest_wins_drafts_while_dragging_then_the_full_frame_and_passes(viewer
             if h["seq"] == 100 and h["converged"]:
                 break
         drafts = [h for h in seen if h["kind"] == "draft"]
-        assert all(h["width"] == 64 and h["height"] == 48 for h in drafts)
+        # (reduced: half the size a side first, then what the draft time aims at)
+        assert drafts and drafts[0]["width"] == 64 and drafts[0]["height"] == 48
+        assert all(16 <= h["width"] <= 128 and abs(h["width"] / h["height"] - 4 / 3) < 0.1 for h in drafts)
         assert len(drafts) < 30
         final = [h for h in seen if h["seq"] == 100]
         assert final[0]["kind"] == "full" and final[0]["width"] == 128
@@ -152,7 +154,7 @@ def test_newest_wins_drafts_while_dragging_then_the_full_frame_and_passes(viewer
 
 
 def test_the_cli_refuses_bad_arguments(tmp_path):
-    for args, text in [(["--port", "70000"], "--port"), (["--passes", "-1"], "--passes"),
+    for args, text in [(["--port", "70000"], "--port"), (["--passes", "-1"], "--passes"), (["--draft-ms", "0"], "--draft-ms"),
                        ([str(tmp_path / "missing.json")], "does not exist")]:
         r = subprocess.run([CLI, "view", "--no-open", *args], capture_output=True, text=True, timeout=60)
         assert r.returncode != 0 and text in r.stderr, (args, r.stderr)

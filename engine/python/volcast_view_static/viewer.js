@@ -15,7 +15,7 @@
   const tfCanvas = $('tf'), tfCtx = tfCanvas.getContext('2d');
   const stats = window.volcastStats = {
     frames: 0, kinds: {}, latencies: { draft: [], full: [], refine: [] }, errors: [], session: null,
-    last: null, converged: false, sent: 0,
+    last: null, converged: false, sent: 0, times: [], draftWidths: [],
   };
 
   // --- vectors ---
@@ -105,7 +105,10 @@
     ctx.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
     bitmap.close();
     const t0 = sentAt.get(header.seq);
-    if (t0 !== undefined && header.seq === seq) stats.latencies[header.kind].push(performance.now() - t0);
+    // input to display: from sending the view this frame shows to drawing it
+    if (t0 !== undefined) stats.latencies[header.kind].push(performance.now() - t0);
+    stats.times.push([performance.now(), header.kind]);
+    if (header.kind === 'draft') stats.draftWidths.push(header.width);
     stats.frames++;
     stats.kinds[header.kind] = (stats.kinds[header.kind] || 0) + 1;
     stats.last = header;
