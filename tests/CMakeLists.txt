@@ -223,6 +223,13 @@ if(NOT VOLCAST_SANITIZE)
                          PASS_REGULAR_EXPRESSION "installed module OK")
   endif()
 endif()
+# `pip install .` (pyproject.toml) into a new virtual environment: the module and the viewer
+# without PYTHONPATH (tests/package_pip.sh; skipped, with the reason, where PyPI is out of reach)
+if(TARGET volcast_python)
+  add_test(NAME package_pip COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package_pip.sh ${PROJECT_SOURCE_DIR}
+                                    ${CMAKE_BINARY_DIR}/package_pip)
+  set_tests_properties(package_pip PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800)
+endif()
 
 # The Python module through pytest (Debian's python3-pytest), against the built module and CLI
 if(TARGET volcast_python)
