@@ -23,10 +23,13 @@ else
 fi
 env -u PYTHONPATH "$work/venv/bin/pip" install -q "$work/src" >"$work/pip.log" 2>&1 || { tail -40 "$work/pip.log"; exit 1; }
 cd "$work"
-env -u PYTHONPATH "$work/venv/bin/python" - <<'PY'
+SRC=$src env -u PYTHONPATH "$work/venv/bin/python" - <<'PY'
 import os, sys
 import volcast, volcast_view, volcast_batch  # noqa: F401
 assert volcast.__file__.startswith(sys.prefix), volcast.__file__
+import importlib.metadata, re
+cmake = open(os.path.join(os.environ["SRC"], "CMakeLists.txt")).read()
+assert importlib.metadata.version("volcast") == re.search(r"project\(volcast VERSION ([0-9.]+)", cmake).group(1)
 scene = volcast.default_scene()
 cam = scene.camera
 cam.width, cam.height = 24, 18
