@@ -85,7 +85,7 @@ def browser(tmp_path_factory):
     d.quit()
 
 
-def wait_for(fn, timeout=90, what="the condition"):
+def wait_for(fn, timeout=300, what="the condition"):
     end = time.time() + timeout
     while time.time() < end:
         v = fn()

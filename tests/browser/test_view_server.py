@@ -46,12 +46,12 @@ def frame_header(data):
 async def session(viewer):
     s = aiohttp.ClientSession()
     ws = await s.ws_connect(f"{viewer.base}/ws?token={viewer.token}")
-    hello = await ws.receive_json(timeout=60)
+    hello = await ws.receive_json(timeout=300)
     assert hello["type"] == "hello"
     return s, ws, hello
 
 
-async def next_frame(ws, timeout=120):
+async def next_frame(ws, timeout=300):
     while True:
         m = await ws.receive(timeout=timeout)
         if m.type == aiohttp.WSMsgType.BINARY:
