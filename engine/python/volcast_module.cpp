@@ -473,6 +473,12 @@ void bind_scene(py::module_& m) {
       .def_readwrite("camera", &Scene::camera)
       .def_readwrite("transfer", &Scene::transfer)
       .def("copy", [](const Scene& s) { return Scene(s); }, "A copy (the voxels shared) whose settings change apart")
+      .def("apply_quality", [](Scene& s, const std::string& quality) {
+             const Vec3d sp = s.volume->spacing();
+             s.render.apply_quality(parse_quality(quality), std::min({sp.x, sp.y, sp.z}));
+           }, py::arg("quality"),
+           "Sets step, interpolation, early termination and quadrature to a quality preset ('draft', 'interactive', "
+           "'reference'; `volcast render --quality`) over the volume's finest spacing")
       .def("state_json", &scene_state_json,
            "The camera, transfer function, render settings, lights, ambient and material as a scene file's sections "
            "(JSON text; beside the scene's volume section, the same scene and image)")

@@ -56,7 +56,9 @@ DISPLAY_BACKGROUND = 0.08      # linear grey under transparent pixels on the pag
 RENDER_KEYS = {"step", "mode", "iso_value", "interpolation", "clip_planes", "crop", "shading",
                "early_termination", "background"}
 CAMERA_KEYS = {"eye", "center", "up", "fov_y", "view_height", "projection"}
-MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render"}
+MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render", "quality"}
+QUALITIES = ("scene", "draft", "interactive", "reference")  # "scene": the scene's own as loaded
+QUALITY_KEYS = ("step", "interpolation", "early_termination", "quadrature")  # what a preset sets
 
 
 class BadMessage(ValueError):
@@ -284,6 +286,15 @@ class Session:
                 if not isinstance(t["preset"], str):
                     raise BadMessage("transfer.preset: expected a preset's name")
                 trial.transfer = volcast.preset_transfer(t["preset"], trial.volume, unit)
+        if "quality" in msg:
+            q = msg["quality"]
+            if q not in QUALITIES:
+                raise BadMessage(f"quality: expected one of {', '.join(QUALITIES)}, got {json.dumps(q)[:40]}")
+            if q == "scene":
+                own = json.loads(self.server.source.scene.state_json())["render"]
+                trial.set(**{k: own[k] for k in QUALITY_KEYS})
+            else:
+                trial.apply_quality(q)
         if "render" in msg:
             r = msg["render"]
             if not isinstance(r, dict):
@@ -311,12 +322,11 @@ class Session:
         cam.width = max(16, round(cam.width * self.draft_scale))
         cam.height = max(16, round(cam.height * self.draft_scale))
         s.camera = cam
-        settings = json.loads(s.state_json())["render"]
-        finest = float(min(s.volume.spacing))
-        draft = {"step": max(settings["step"], finest), "early_termination": min(settings["early_termination"], 0.99)}
-        if settings["interpolation"] in ("catmull-rom", "bspline"):
-            draft["interpolation"] = "trilinear"
-        s.set(**draft)
+        # The draft preset, at the view's step where that is coarser
+        step = json.loads(s.state_json())["render"]["step"]
+        s.apply_quality("draft")
+        if step > json.loads(s.state_json())["render"]["step"]:
+            s.set(step=step)
         return s
 
     def post(self, header, data):
@@ -466,6 +476,8 @@ def make_app(server):
                         if not isinstance(data, dict) or data.get("type") != "state":
                             raise BadMessage("expected a JSON object {\"type\": \"state\", ...}")
                         session.apply(data)
+                        if "quality" in data:  # (the page shows the step the preset set)
+                            await ws.send_json({"type": "render", "render": json.loads(session.scene.state_json())["render"]})
                         if isinstance(data.get("transfer"), dict) and "preset" in data["transfer"]:
                             await ws.send_json({"type": "transfer",
                                                 "points": [list(p) for p in session.scene.transfer.control_points]})

@@ -89,6 +89,7 @@ def test_bad_messages_are_answered_and_change_nothing(viewer):
             # the server never reads a path the page sends
             json.dumps({"type": "state", "volume": {"file": "/etc/passwd"}}),
             json.dumps({"type": "state", "render": {"step": 2}, "camera": {"fov_y": 500}}),  # one bad part: none applies
+            json.dumps({"type": "state", "quality": "best"}),
         ]
         for text in bad:
             await ws.send_str(text)
@@ -172,3 +173,23 @@ def test_another_host_is_served_only_when_asked_with_a_warning(ml_scene):
     finally:
         v.close()
     assert "warning: listening on 0.0.0.0" in v.proc.stderr.read()
+
+
+def test_a_quality_preset_sets_the_step_and_the_scene_s_own_comes_back(viewer):
+    async def run():
+        s, ws, hello = await session(viewer)
+        own = saved_scene(viewer, hello["session"])["render"]
+        for quality, step, termination in [("reference", 0.125, 1.0), ("draft", 1.0, 0.99),
+                                            ("scene", own["step"], own["early_termination"])]:
+            await ws.send_json({"type": "state", "quality": quality, "viewport": [32, 32]})
+            while True:  # (the reply comes before the frames)
+                m = await ws.receive(timeout=300)
+                if m.type == aiohttp.WSMsgType.TEXT:
+                    break
+            reply = json.loads(m.data)
+            assert reply["type"] == "render" and reply["render"]["step"] == step, (quality, reply)
+            saved = saved_scene(viewer, hello["session"])["render"]
+            assert saved["step"] == step and saved["early_termination"] == termination, quality
+        await ws.close()
+        await s.close()
+    asyncio.run(run())

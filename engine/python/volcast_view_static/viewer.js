@@ -8,10 +8,23 @@
   const token = params.get('token') || '';
   const $ = (id) => document.getElementById(id);
   const canvas = $('view'), ctx = canvas.getContext('2d');
-  // ?size=N: a square view of N pixels (default 512)
-  const size = Math.min(4096, Math.max(16, Number(params.get('size')) || 512));
-  canvas.width = canvas.height = size;
-  canvas.style.width = canvas.style.height = size + 'px';
+  // The view: a square of ?size=N pixels, or (without it) of the room the page gives it,
+  // following the window
+  const fixedSize = Number(params.get('size')) || 0;
+  function fitView() {
+    const room = Math.min($('stage').clientWidth, window.innerHeight - 60);
+    const size = Math.min(4096, Math.max(16, fixedSize || 8 * Math.floor(Math.max(128, Math.min(2048, room)) / 8)));
+    if (size === canvas.width && canvas.style.width) return false;
+    canvas.width = canvas.height = size;
+    canvas.style.width = canvas.style.height = size + 'px';
+    return true;
+  }
+  fitView();
+  let resizeTimer = null;
+  window.addEventListener('resize', () => {
+    clearTimeout(resizeTimer);
+    resizeTimer = setTimeout(() => { if (fitView()) schedule(false); }, 200);
+  });
   const tfCanvas = $('tf'), tfCtx = tfCanvas.getContext('2d');
   const stats = window.volcastStats = {
     frames: 0, kinds: {}, latencies: { draft: [], full: [], refine: [] }, errors: [], session: null,
@@ -34,7 +47,7 @@
 
   // --- the view ---
   let hello = null, ws = null, seq = 0;
-  let cam = null, points = [], renderChanged = {}, transferChanged = null, selected = -1;
+  let cam = null, points = [], renderChanged = {}, transferChanged = null, qualityChanged = null, selected = -1;
   const sentAt = new Map();
 
   function basis() {
@@ -84,6 +97,7 @@
         view_height: cam.view_height },
     };
     if (transferChanged) { msg.transfer = transferChanged; transferChanged = null; }
+    if (qualityChanged) { msg.quality = qualityChanged; qualityChanged = null; }
     if (Object.keys(renderChanged).length) { msg.render = renderChanged; renderChanged = {}; }
     sentAt.set(seq, performance.now());
     if (sentAt.size > 500) sentAt.delete(sentAt.keys().next().value);
@@ -132,6 +146,7 @@
       if (msg.type === 'hello') start(msg);
       else if (msg.type === 'error') { stats.errors.push(msg.message); setMessage(msg.message, true); }
       else if (msg.type === 'transfer') { points = msg.points; selected = -1; drawTransfer(); }
+      else if (msg.type === 'render') showStep(msg.render.step);
     };
     ws.onclose = () => { $('state').textContent = 'disconnected'; };
   }
@@ -156,9 +171,7 @@
     $('preset').disabled = !h.editable;
     $('colour').disabled = !h.editable;
     stepScale.lo = h.finest_spacing / 8; stepScale.hi = h.finest_spacing * 4;
-    const step = h.render.step;
-    $('step').value = String(Math.round(100 * Math.log(step / stepScale.lo) / Math.log(stepScale.hi / stepScale.lo)));
-    $('step-out').textContent = step.toPrecision(3);
+    showStep(h.render.step);
     $('mode').value = h.render.mode;
     const [lo, hi] = h.range;
     const iso = h.render.iso_value;
@@ -169,6 +182,11 @@
     drawTransfer();
     schedule(false);
   }
+  function showStep(step) {
+    $('step').value = String(Math.round(100 * Math.log(step / stepScale.lo) / Math.log(stepScale.hi / stepScale.lo)));
+    $('step-out').textContent = step.toPrecision(3);
+  }
+  $('quality').addEventListener('change', () => { qualityChanged = $('quality').value; schedule(false); });
   const isoValue = () => {
     const [lo, hi] = hello.range;
     return lo + (hi - lo) * Number($('iso').value) / 1000;
