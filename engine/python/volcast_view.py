@@ -65,12 +65,24 @@ class BadMessage(ValueError):
     """A message from the page that changes nothing"""
 
 
+def is_finite_number(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
 def finite_vector(v, what):
-    if not (isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
-        raise BadMessage(f"{what}: expected [x, y, z] (three numbers), got {json.dumps(v)[:80]}")
-    if not all(math.isfinite(x) for x in v):
-        raise BadMessage(f"{what}: expected finite numbers, got {json.dumps(v)[:80]}")
+    if not (isinstance(v, list) and len(v) == 3 and all(is_finite_number(x) for x in v)):
+        raise BadMessage(f"{what}: expected [x, y, z], three finite numbers, got {json.dumps(v)[:80]}")
     return [float(x) for x in v]
+
+
+def object_of(value, allowed, what):
+    """`value`, a JSON object with some of the keys `allowed`, or BadMessage naming `what`"""
+    if not isinstance(value, dict):
+        raise BadMessage(f"{what}: expected an object")
+    unknown = set(value) - allowed
+    if unknown:
+        raise BadMessage(f"{what}: unknown key {sorted(unknown)[0]!r}, expected some of: {', '.join(sorted(allowed))}")
+    return value
 
 
 def is_scene_file(path):
@@ -233,9 +245,7 @@ class Session:
     def apply(self, msg):
         """The view after `msg`, on a copy: raises BadMessage (or volcast's error) and leaves
         the view as it was when any part is wrong"""
-        unknown = set(msg) - MESSAGE_KEYS
-        if unknown:
-            raise BadMessage(f"unknown key {sorted(unknown)[0]!r}, expected some of: {', '.join(sorted(MESSAGE_KEYS))}")
+        object_of(msg, MESSAGE_KEYS, "the message")
         trial = self.scene.copy()
         if "viewport" in msg:
             v = msg["viewport"]
@@ -246,19 +256,14 @@ class Session:
             cam.width, cam.height = v
             trial.camera = cam
         if "camera" in msg:
-            c = msg["camera"]
-            if not isinstance(c, dict):
-                raise BadMessage("camera: expected an object")
-            bad = set(c) - CAMERA_KEYS
-            if bad:
-                raise BadMessage(f"camera: unknown key {sorted(bad)[0]!r}, expected some of: {', '.join(sorted(CAMERA_KEYS))}")
+            c = object_of(msg["camera"], CAMERA_KEYS, "camera")
             cam = trial.camera
             for key in ("eye", "center", "up"):
                 if key in c:
                     setattr(cam, key, finite_vector(c[key], f"camera.{key}"))
             for key in ("fov_y", "view_height"):
                 if key in c:
-                    if not isinstance(c[key], (int, float)) or isinstance(c[key], bool) or not math.isfinite(c[key]):
+                    if not is_finite_number(c[key]):
                         raise BadMessage(f"camera.{key}: expected a finite number")
                     setattr(cam, key, float(c[key]))
             if "projection" in c:
@@ -278,8 +283,7 @@ class Session:
             if "points" in t:
                 pts = t["points"]
                 if not (isinstance(pts, list) and 1 <= len(pts) <= 256 and all(
-                        isinstance(p, list) and len(p) == 5 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                                     and math.isfinite(x) for x in p) for p in pts)):
+                        isinstance(p, list) and len(p) == 5 and all(is_finite_number(x) for x in p) for p in pts)):
                     raise BadMessage("transfer.points: expected 1 to 256 points [value, r, g, b, a] of finite numbers")
                 trial.transfer = volcast.TransferFunction.points([tuple(float(x) for x in p) for p in pts], unit)
             else:
@@ -296,13 +300,7 @@ class Session:
             else:
                 trial.apply_quality(q)
         if "render" in msg:
-            r = msg["render"]
-            if not isinstance(r, dict):
-                raise BadMessage("render: expected an object")
-            bad = set(r) - RENDER_KEYS
-            if bad:
-                raise BadMessage(f"render: key {sorted(bad)[0]!r} is not set from the viewer, expected some of: "
-                                 f"{', '.join(sorted(RENDER_KEYS))}")
+            r = object_of(msg["render"], RENDER_KEYS, "render (the keys the viewer sets)")
             if r:
                 trial.set(**r)
         if "interacting" in msg and not isinstance(msg["interacting"], bool):

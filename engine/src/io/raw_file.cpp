@@ -66,48 +66,27 @@ Volume load_raw(const RawFileSpec& spec, const std::string& where, std::vector<s
 }
 
 Volume load_raw_box(const RawFileSpec& spec, const Dims& first, const Dims& dims, const std::string& where) {
-  check_raw_file(spec, where);
-  for (int a = 0; a < 3; ++a)
-    if (dims[std::size_t(a)] == 0 || first[std::size_t(a)] + dims[std::size_t(a)] > spec.grid.dims[std::size_t(a)])
-      throw InputError(where + ": the box of a brick lies outside the volume");
-  const std::size_t bpv = bytes_per_voxel(spec.type);
-  check_fits_in_memory(dims[0] * dims[1] * dims[2] * bpv, where);
-  Grid grid;
-  grid.dims = dims;
-  grid.spacing = spec.grid.spacing;
-  grid.origin = spec.grid.position(first[0], first[1], first[2]);
-  Volume volume(spec.type, grid);
-  std::ifstream in(spec.path, std::ios::binary);
-  const Dims& n = spec.grid.dims;
-  const std::uint64_t row = dims[0] * bpv;
-  std::byte* d = volume.data();
-  // One row of the box at a time, from its byte offset in the file
-  for (std::uint64_t z = 0; z < dims[2]; ++z)
-    for (std::uint64_t y = 0; y < dims[1]; ++y) {
-      const std::uint64_t at = spec.offset + ((first[2] + z) * n[1] * n[0] + (first[1] + y) * n[0] + first[0]) * bpv;
-      in.seekg(std::streamoff(at));
-      in.read(reinterpret_cast<char*>(d + (z * dims[1] + y) * row), std::streamsize(row));
-      if (!in || std::uint64_t(in.gcount()) != row)
-        throw InputError(where + ": cannot read " + std::to_string(row) + " bytes at byte offset " + std::to_string(at) +
-                         " of '" + spec.path + "'");
-    }
-  const bool host_little = host_endian() == Endian::little;
-  if (bpv > 1 && (spec.endian == Endian::little) != host_little)
-    for (std::uint64_t i = 0; i < volume.size_bytes(); i += bpv) std::reverse(d + i, d + i + bpv);
-  // Non-finite voxels are read as the whole volume's finite ends (model 1), which one brick
-  // does not know: refused here
-  if (spec.type == DataType::float32) {
-    const float* f = volume.data_as<float>();
-    for (std::uint64_t i = 0; i < volume.voxel_count(); ++i)
-      if (!std::isfinite(f[i])) {
-        const std::uint64_t x = i % dims[0], y = (i / dims[0]) % dims[1], z = i / (dims[0] * dims[1]);
-        throw InputError(where + ": volume file '" + spec.path + "' holds a non-finite value at byte offset " +
-                         std::to_string(spec.offset + ((first[2] + z) * n[1] * n[0] + (first[1] + y) * n[0] + first[0] + x) * 4) +
-                         "; a brick read alone (one a rank) cannot replace it with the volume's finite range: read the "
-                         "volume whole");
-      }
+  // A raw file is voxels at a byte offset with the axes as they are: io::read_source_box's
+  // uncompressed case
+  const std::uint64_t payload = check_raw_file(spec, where);
+  io::VoxelSource s;
+  switch (spec.type) {
+    case DataType::uint8: s.layout.type = io::SourceType::uint8; break;
+    case DataType::uint16: s.layout.type = io::SourceType::uint16; break;
+    case DataType::int16: s.layout.type = io::SourceType::int16; break;
+    case DataType::float32: s.layout.type = io::SourceType::float32; break;
   }
-  return volume;
+  s.layout.endian = spec.endian;
+  s.layout.grid = spec.grid;
+  const Vec3d& d = spec.grid.spacing;
+  s.layout.axes = {Vec3d(d.x, 0, 0), Vec3d(0, d.y, 0), Vec3d(0, 0, d.z)};
+  s.layout.orientation_what = where;
+  s.path = spec.path;
+  s.what = where + ": volume file '" + spec.path + "'";
+  s.offset = spec.offset;
+  s.file_size = spec.offset + payload;
+  s.kept = spec.type;
+  return io::read_source_box(s, first, dims, nullptr);
 }
 
 }  // namespace volcast
