@@ -9,8 +9,9 @@
 #   --size   square image size (default 512)
 #   --rows   bench/vtk_scenes.py rows (default mri-brain,mri-brain-shaded), and ml-256: a
 #            Marschner-Lobb field of 256^3 float32 voxels (64 MiB) as a raw file, where each
-#            rank's share of the memory shows; ml-256-nrrd and ml-256-nii-gz: the same field
-#            as a raw NRRD and a gzip NIfTI (what each format costs a rank to read)
+#            rank's share of the memory shows; ml-256-nrrd, ml-256-nii-gz and ml-256-dicom:
+#            the same field as a raw NRRD, a gzip NIfTI and a DICOM series of int16 slices,
+#            1000 x the value (what each format costs a rank to read)
 #   --ranks  rank counts (default 1,2,4,8)
 set -euo pipefail
 
@@ -18,7 +19,7 @@ usage() { sed -n 8,11p "$0" | sed 's/^# \{0,1\}//'; exit 1; }
 [[ $# -ge 1 ]] || usage
 build=$(realpath -m "$1"); shift
 root=$(cd "$(dirname "$0")/.." && pwd)
-size=512 rows=mri-brain,mri-brain-shaded,ml-256,ml-256-nrrd,ml-256-nii-gz ranks=1,2,4,8
+size=512 rows=mri-brain,mri-brain-shaded,ml-256,ml-256-nrrd,ml-256-nii-gz,ml-256-dicom ranks=1,2,4,8
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --size) size=$2; shift 2 ;;
@@ -30,7 +31,7 @@ done
 py=/usr/bin/python3
 work=$build/mpi_bench
 mkdir -p "$work"
-"$root/bench/apt_install.sh" python3-numpy mricron-data libopenmpi-dev openmpi-bin
+"$root/bench/apt_install.sh" python3-numpy python3-pydicom mricron-data libopenmpi-dev openmpi-bin
 [[ -f $build/CMakeCache.txt ]] || cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release >&2
 cmake --build "$build" -j"${JOBS:-2}" --target volcast >&2
 vtk_rows=$(echo "$rows" | tr , '\n' | { grep -v '^ml-256' || true; } | paste -sd, -)
@@ -46,6 +47,11 @@ if [[ ,$rows, == *,ml-256* ]]; then
     name=ml-256; [[ $kind == raw ]] || name=ml-256-$kind
     echo "{\"volume\": $volume, $ml_tf, \"camera\": {\"width\": 512, \"height\": 512}}" >"$work/$name.json"
   done
+  if [[ ! -d $work/ml-256-dicom ]]; then
+    "$py" "$root/bench/raw_to_dicom.py" "$work/ml-256.raw" 256 256 256 1 1 1 "$work/ml-256-dicom.tmp" && mv "$work/ml-256-dicom.tmp" "$work/ml-256-dicom"
+  fi
+  dicom_tf='"transfer": {"points": [[0, 0, 0, 0, 0], [450, 0, 0, 0, 0], [600, 1, 0.6, 0.2, 0.3], [1000, 1, 1, 1, 0.7]], "opacity_unit_distance": 8}'
+  echo "{\"volume\": {\"file\": \"ml-256-dicom\"}, $dicom_tf, \"camera\": {\"width\": 512, \"height\": 512}}" >"$work/ml-256-dicom.json"
 fi
 volcast=$build/apps/volcast
 cores=$(nproc)

@@ -454,6 +454,39 @@ TEST_CASE("a brick of a NRRD or NIfTI file read alone is that box of the whole r
   CHECK(std::find(b->inputs.begin(), b->inputs.end(), dir.file("b.nrrd")) != b->inputs.end());
 }
 
+TEST_CASE("a box of a DICOM series, decoded from only its slices, is that box of the whole read") {
+  // tests/data/dicom (make_fixtures.sh): axial, flipped, coronal and sagittal series; int16,
+  // uint16, 12 bits with a slope, uint8 of odd length, RLE and lossless JPEG
+  const std::string data = std::string(VOLCAST_SOURCE_DIR) + "/tests/data/dicom/";
+  for (const char* name : {"ct_int16", "flipped", "coronal", "sagittal", "mr_uint16_reversed", "be_uint12_slope",
+                           "uint8_odd", "rle", "jpeg_lossless"}) {
+    INFO(std::string(name));
+    const Volume whole = io::read_volume_file(data + name, nullptr);
+    std::string why;
+    const std::optional<io::BoxSource> source = io::box_source(data + name, -1, &why);
+    REQUIRE_MESSAGE(source, why);
+    CHECK(source->grid.dims == whole.dims());
+    CHECK(source->grid.spacing == whole.spacing());
+    CHECK(source->grid.origin == whole.origin());
+    CHECK(source->files.size() >= 2);  // (the slices: an output must not replace one)
+    const Dims& n = whole.dims();
+    // Every box with its corners on the grid's first, middle and last voxels
+    for (std::uint64_t x0 = 0; x0 < n[0]; x0 += std::max<std::uint64_t>(1, n[0] / 2))
+      for (std::uint64_t y0 = 0; y0 < n[1]; y0 += std::max<std::uint64_t>(1, n[1] / 2))
+        for (std::uint64_t z0 = 0; z0 < n[2]; z0 += std::max<std::uint64_t>(1, n[2] / 2)) {
+          const Dims first{x0, y0, z0}, dims{n[0] - x0, n[1] - y0, std::min<std::uint64_t>(2, n[2] - z0)};
+          const Volume box = source->read(first, dims, nullptr);
+          REQUIRE(box.dims() == dims);
+          CHECK(box.type() == source->kept);
+          CHECK(box.origin() == whole.grid().position(x0, y0, z0));
+          for (std::uint64_t z = 0; z < dims[2]; ++z)
+            for (std::uint64_t y = 0; y < dims[1]; ++y)
+              for (std::uint64_t x = 0; x < dims[0]; ++x)
+                REQUIRE(box.value(x, y, z) == whole.value(x + x0, y + y0, z + z0));
+        }
+  }
+}
+
 TEST_CASE("a brick read of a bad NRRD or NIfTI file fails as the whole read does, or says why it reads whole") {
   test::TempDir dir;
   const std::uint64_t n = 26 * 22 * 18;

@@ -740,16 +740,16 @@ std::optional<Scene> load_scene_brick(const std::string& path,
   if (!root.contains("volume")) return no("the scene has no volume section");
   for (const char* key : {"volumes", "label_volume"})
     if (root.contains(key)) return no(std::string("the scene has '") + key + "'");
-  // One raw file (its dims and dtype given), or one NRRD or NIfTI file (io::voxel_source)
+  // One raw file (its dims and dtype given), or one NRRD, NIfTI or DICOM series (io::box_source)
   const std::optional<RawFileSpec> spec = raw_volume_spec(root["volume"], top / "volume", dir);
-  std::optional<io::VoxelSource> source;
+  std::optional<io::BoxSource> source;
   std::string volume_path = spec ? spec->path : "";
   if (!spec) {
     const std::optional<VolumeFileSpec> file = volume_file_spec(root["volume"], dir);
-    if (!file) return no("its volume is not one raw, NRRD or NIfTI file");
+    if (!file) return no("its volume is not one raw, NRRD, NIfTI or DICOM file");
     volume_path = file->path;
     std::string why;
-    source = io::voxel_source(file->path, file->time, &why);
+    source = io::box_source(file->path, file->time, &why);
     if (!source) return no(why);
   }
   const json* t = root.contains("transfer") ? &root["transfer"] : nullptr;
@@ -757,10 +757,7 @@ std::optional<Scene> load_scene_brick(const std::string& path,
     return no("its transfer function is not given as points, labels or boxes (a default or a preset reads every voxel)");
   // The scene around a stand-in of 2 x 2 x 2 voxels spanning the whole box (its camera's
   // defaults), the whole grid's step, then the brick's voxels
-  const Grid whole = spec ? spec->grid
-                          : io::orientation(source->layout.grid.dims, source->layout.axes, source->layout.grid.origin,
-                                            source->layout.orientation_what)
-                                .grid;
+  const Grid whole = spec ? spec->grid : source->grid;
   const DataType type = spec ? spec->type : source->kept;
   Grid stand_in;
   stand_in.dims = {2, 2, 2};
@@ -778,7 +775,7 @@ std::optional<Scene> load_scene_brick(const std::string& path,
   if (!step_given) scene.render.step = std::min({s[0], s[1], s[2]});
   const auto [first, dims] = choose(whole);
   scene.volume = std::make_shared<const Volume>(spec ? load_raw_box(*spec, first, dims, (top / "volume" / "file").prefix())
-                                                     : io::read_source_box(*source, first, dims, &scene.warnings));
+                                                     : source->read(first, dims, &scene.warnings));
   auto brick = std::make_shared<BrickOf>();
   brick->whole = whole;
   brick->first = first;
@@ -787,7 +784,9 @@ std::optional<Scene> load_scene_brick(const std::string& path,
   scene.source = path;
   scene.volume_source = volume_path;
   scene.inputs.insert(scene.inputs.begin(), {path, volume_path});
-  if (source && source->path != volume_path) scene.inputs.push_back(source->path);  // (a detached NRRD's data)
+  if (source)  // (a detached NRRD's data file, a series' slices)
+    for (const std::string& f : source->files)
+      if (f != volume_path) scene.inputs.push_back(f);
   return scene;
 }
 

@@ -393,15 +393,20 @@ std::vector<Slice> series_slices(const std::string& dir, const std::optional<std
 
 }
 
-// The volume of sorted, checked slices: the grid in index order, the rescaled values kept
-// in the smallest type that holds them exactly, oriented into the patient frame
-Volume series_volume(std::vector<Slice>& slices, const std::string& what, std::vector<std::string>* warnings) {
-  // The grid in index order: columns, rows, slices (reordered into the world frame at the end)
+// The grid of sorted, checked slices in index order (columns, rows, slices) and the world
+// step along each index axis
+struct SeriesLayout {
+  Grid grid;
+  std::array<Vec3d, 3> axes;
+};
+
+SeriesLayout series_layout(std::vector<Slice>& slices, const std::string& what) {
   for (Slice& s : slices) read_geometry(s);
   check_layout(slices, what);
   const double slice_spacing = stack(slices, what);
   const std::vector<std::vector<double>>& v = slices.front().shared;
-  Grid grid;
+  SeriesLayout out;
+  Grid& grid = out.grid;
   grid.dims = {std::uint64_t(v[kColumns][0]), std::uint64_t(v[kRows][0]), slices.size()};
   // PixelSpacing is (between rows, between columns): y first
   grid.spacing = Vec3d(v[kPixelSpacing][1], v[kPixelSpacing][0], slice_spacing);
@@ -411,8 +416,39 @@ Volume series_volume(std::vector<Slice>& slices, const std::string& what, std::v
   const std::vector<double>& o = v[kOrientation];
   const Vec3d row(std::round(o[0]), std::round(o[1]), std::round(o[2]));
   const Vec3d column(std::round(o[3]), std::round(o[4]), std::round(o[5]));
-  const std::array<Vec3d, 3> axes{grid.spacing[0] * row, grid.spacing[1] * column,
-                                  grid.spacing[2] * cross(row, column)};
+  out.axes = {grid.spacing[0] * row, grid.spacing[1] * column, grid.spacing[2] * cross(row, column)};
+  return out;
+}
+
+// The smallest type that holds every value in [lo, hi] exactly (integral: every value an integer)
+DataType smallest_exact_type(double lo, double hi, bool integral) {
+  return !integral                     ? DataType::float32
+         : lo >= 0 && hi <= 255        ? DataType::uint8
+         : lo >= -32768 && hi <= 32767 ? DataType::int16
+         : lo >= 0 && hi <= 65535      ? DataType::uint16
+                                       : DataType::float32;
+}
+
+// `f` (float32 values that `type` holds exactly) as `type`
+Volume narrowed(const Volume& f, DataType type) {
+  if (type == DataType::float32) return f;
+  Volume out(type, f.grid());
+  auto narrow = [&](auto* dst) {
+    using T = std::remove_pointer_t<decltype(dst)>;
+    std::transform(f.data_as<float>(), f.data_as<float>() + f.voxel_count(), dst, [](float x) { return T(x); });
+  };
+  if (type == DataType::uint8) narrow(out.data_as<std::uint8_t>());
+  if (type == DataType::int16) narrow(out.data_as<std::int16_t>());
+  if (type == DataType::uint16) narrow(out.data_as<std::uint16_t>());
+  return out;
+}
+
+// The volume of sorted, checked slices: the grid in index order, the rescaled values kept
+// in the smallest type that holds them exactly, oriented into the patient frame
+Volume series_volume(std::vector<Slice>& slices, const std::string& what, std::vector<std::string>* warnings) {
+  const SeriesLayout layout = series_layout(slices, what);
+  const Grid& grid = layout.grid;
+  const std::array<Vec3d, 3>& axes = layout.axes;
 
   // The rescaled values as float32 (room for a narrower copy checked first), slice by slice
   check_fits_in_memory(checked_volume_bytes(grid.dims, DataType::float32, what) +
@@ -431,26 +467,16 @@ Volume series_volume(std::vector<Slice>& slices, const std::string& what, std::v
                         " are kept as float32 (integers beyond 2^24 round to float's precision)");
 
   // Kept as the smallest type that holds every value exactly
-  const DataType type = !integral                        ? DataType::float32
-                        : lo >= 0 && hi <= 255           ? DataType::uint8
-                        : lo >= -32768 && hi <= 32767    ? DataType::int16
-                        : lo >= 0 && hi <= 65535         ? DataType::uint16
-                                                         : DataType::float32;
-  if (type == DataType::float32) return orient(f, axes, grid.origin, what, warnings);
-  Volume out(type, grid);
-  auto narrow = [&](auto* dst) {
-    using T = std::remove_pointer_t<decltype(dst)>;
-    std::transform(f.data_as<float>(), f.data_as<float>() + f.voxel_count(), dst, [](float x) { return T(x); });
-  };
-  if (type == DataType::uint8) narrow(out.data_as<std::uint8_t>());
-  if (type == DataType::int16) narrow(out.data_as<std::int16_t>());
-  if (type == DataType::uint16) narrow(out.data_as<std::uint16_t>());
-  return orient(out, axes, grid.origin, what, warnings);
+  return orient(narrowed(f, smallest_exact_type(lo, hi, integral)), axes, grid.origin, what, warnings);
 }
 
 }  // namespace
 
-Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings) {
+namespace {
+
+// The slices of the series `path` names (a directory, or a file standing for its series in
+// its directory), and the name errors give the series
+std::vector<Slice> path_slices(const std::string& path, std::string& what) {
   namespace fs = std::filesystem;
   init_dcmtk();
   if (!dcmDataDict.isDictionaryLoaded())
@@ -474,10 +500,69 @@ Volume read_dicom_series(const std::string& path, std::vector<std::string>* warn
   }
   const fs::path parent = fs::path(path).parent_path();
   const std::string dir = !wanted ? path : parent.empty() ? "." : parent.string();
-  const std::string what = "DICOM series '" + dir + "'";
+  what = "DICOM series '" + dir + "'";
+  return series_slices(dir, wanted, what);
+}
 
-  std::vector<Slice> slices = series_slices(dir, wanted, what);
+}  // namespace
+
+Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings) {
+  std::string what;
+  std::vector<Slice> slices = path_slices(path, what);
   return series_volume(slices, what, warnings);
+}
+
+std::optional<BoxSource> dicom_box_source(const std::string& path, std::string* why_not) {
+  (void)why_not;  // every series this reader reads can be read by box
+  auto what = std::make_shared<std::string>();
+  auto slices = std::make_shared<std::vector<Slice>>(path_slices(path, *what));
+  const SeriesLayout layout = series_layout(*slices, *what);
+  // The type: what every slice's stored bits, rescaled, can hold (the whole read looks at the
+  // values themselves, which no box sees all of)
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  bool integral = true;
+  for (const Slice& s : *slices) {
+    const std::vector<std::vector<double>>& v = s.shared;
+    const int bits = int(v[kBitsStored][0]);
+    const bool is_signed = v[kSigned][0] == 1;
+    const double smin = is_signed ? -std::ldexp(1.0, bits - 1) : 0.0;
+    const double smax = is_signed ? std::ldexp(1.0, bits - 1) - 1 : std::ldexp(1.0, bits) - 1;
+    const double a = s.slope * smin + s.intercept, b = s.slope * smax + s.intercept;
+    lo = std::min({lo, a, b});
+    hi = std::max({hi, a, b});
+    integral = integral && s.slope == std::floor(s.slope) && s.intercept == std::floor(s.intercept) &&
+               std::max(std::abs(lo), std::abs(hi)) <= 16777216.0;
+  }
+  BoxSource out;
+  const Orientation o = orientation(layout.grid.dims, layout.axes, layout.grid.origin, *what);
+  out.grid = o.grid;
+  out.kept = smallest_exact_type(lo, hi, integral);
+  for (const Slice& s : *slices) out.files.push_back(s.file);
+  out.read = [slices, what, layout, o, kept = out.kept](const Dims& first, const Dims& dims,
+                                                       std::vector<std::string>* warnings) {
+    for (std::size_t a = 0; a < 3; ++a)
+      if (dims[a] == 0 || first[a] + dims[a] > o.grid.dims[a])
+        throw InputError(*what + ": the box of a brick lies outside the volume");
+    const FileBox box = file_box(o, layout.grid.dims, first, dims);
+    const Dims& n = layout.grid.dims;
+    Grid grid;
+    grid.dims = box.dims;
+    grid.spacing = layout.grid.spacing;
+    Volume f(DataType::float32, grid);
+    std::vector<float> plane(std::size_t(n[0] * n[1]));
+    float* out = f.data_as<float>();
+    // Only the slices the box crosses are decoded, one at a time; the box's rows kept
+    for (std::uint64_t k = box.first[2]; k < box.first[2] + box.dims[2]; ++k) {
+      Slice& s = (*slices)[std::size_t(k)];
+      double slo = 0, shi = 0;
+      bool sint = true, rounded = false;
+      read_pixels(s, plane.data(), slo, shi, sint, rounded, warnings);
+      for (std::uint64_t y = 0; y < box.dims[1]; ++y, out += box.dims[0])
+        std::memcpy(out, plane.data() + (box.first[1] + y) * n[0] + box.first[0], std::size_t(box.dims[0]) * sizeof(float));
+    }
+    return orient_box(narrowed(f, kept), layout.axes, layout.grid.origin, box, o.grid, first, *what);
+  };
+  return out;
 }
 
 }  // namespace volcast::io

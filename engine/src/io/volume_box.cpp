@@ -15,22 +15,6 @@ namespace volcast::io {
 
 namespace {
 
-// The box in the file's index order: where orientation `o` puts world box [first, first + dims)
-struct FileBox {
-  Dims first{}, dims{};
-};
-
-FileBox file_box(const VolumeLayout& layout, const Orientation& o, const Dims& first, const Dims& dims) {
-  FileBox b;
-  for (std::size_t a = 0; a < 3; ++a) {
-    const std::size_t w = std::size_t(o.world[a]);
-    const std::uint64_t n = layout.grid.dims[a];
-    b.dims[a] = dims[w];
-    b.first[a] = o.flipped[a] ? n - first[w] - dims[w] : first[w];
-  }
-  return b;
-}
-
 // Refuses a non-finite float in the box's source bytes, naming its byte offset in the stream
 // (`at(i)`: the offset of the box's voxel i)
 template <class F, class At>
@@ -50,6 +34,55 @@ void refuse_non_finite(const std::uint8_t* data, std::uint64_t count, bool swap,
 
 }  // namespace
 
+FileBox file_box(const Orientation& o, const Dims& file_dims, const Dims& first, const Dims& dims) {
+  FileBox b;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::size_t w = std::size_t(o.world[a]);
+    b.dims[a] = dims[w];
+    b.first[a] = o.flipped[a] ? file_dims[a] - first[w] - dims[w] : first[w];
+  }
+  return b;
+}
+
+Volume orient_box(Volume v, const std::array<Vec3d, 3>& axes, const Vec3d& file_origin, const FileBox& box,
+                  const Grid& whole, const Dims& first, const std::string& what) {
+  Vec3d origin = file_origin;
+  for (std::size_t a = 0; a < 3; ++a) origin = origin + double(box.first[a]) * axes[a];
+  // (at its origin, so that axes as they are keep the voxels where they are, uncopied)
+  Grid placed = v.grid();
+  placed.origin = origin;
+  auto held = std::make_shared<const Volume>(std::move(v));
+  // (no reordering warning a box: the whole read gives it)
+  Volume oriented = orient(Volume::wrap(held->type(), placed, held->data(), held), axes, origin, what, nullptr);
+  // The same voxels (Volume copies are shallow) at the whole grid's position of `first`
+  Grid exact = oriented.grid();
+  exact.origin = whole.position(first[0], first[1], first[2]);
+  auto keep = std::make_shared<const Volume>(std::move(oriented));
+  return Volume::wrap(keep->type(), exact, keep->data(), keep);
+}
+
+std::optional<BoxSource> box_source(const std::string& path, int time, std::string* why_not) {
+  if (format_of(path) == "dicom") {
+    if (time > 0) {
+      *why_not = "a DICOM series holds one time step";
+      return std::nullopt;
+    }
+    return dicom_box_source(path, why_not);
+  }
+  std::optional<VoxelSource> source = voxel_source(path, time, why_not);
+  if (!source) return std::nullopt;
+  BoxSource b;
+  const VolumeLayout& l = source->layout;
+  b.grid = orientation(l.grid.dims, l.axes, l.grid.origin, l.orientation_what).grid;
+  b.kept = source->kept;
+  b.files = {path};
+  if (source->path != path) b.files.push_back(source->path);
+  b.read = [s = std::move(*source)](const Dims& first, const Dims& dims, std::vector<std::string>* warnings) {
+    return read_source_box(s, first, dims, warnings);
+  };
+  return b;
+}
+
 std::optional<VoxelSource> voxel_source(const std::string& path, int time, std::string* why_not) {
   const std::string format = format_of(path);
   if (format == "nrrd") {
@@ -60,7 +93,8 @@ std::optional<VoxelSource> voxel_source(const std::string& path, int time, std::
     return nrrd_source(path, why_not);
   }
   if (format == "nifti") return nifti_source(path, time, why_not);
-  *why_not = format.empty() ? "'" + path + "' is not a volume file" : "a " + format + " volume is read whole (only raw, NRRD and NIfTI files are read by brick)";
+  *why_not = format.empty() ? "'" + path + "' is not a volume file"
+                            : "a " + format + " volume is read whole (raw, NRRD, NIfTI and DICOM files are read by brick)";
   return std::nullopt;
 }
 
@@ -70,7 +104,7 @@ Volume read_source_box(const VoxelSource& s, const Dims& first, const Dims& dims
   for (std::size_t a = 0; a < 3; ++a)
     if (dims[a] == 0 || first[a] + dims[a] > o.grid.dims[a])
       throw InputError(s.what + ": the box of a brick lies outside the volume");
-  const FileBox box = file_box(layout, o, first, dims);
+  const FileBox box = file_box(o, layout.grid.dims, first, dims);
   const Dims& n = layout.grid.dims;
   const std::uint64_t bpv = source_bytes(layout.type);
   const std::uint64_t row = box.dims[0] * bpv, slice = n[0] * n[1] * bpv;
@@ -135,19 +169,9 @@ Volume read_source_box(const VoxelSource& s, const Dims& first, const Dims& dims
   Grid grid;
   grid.dims = box.dims;
   grid.spacing = layout.grid.spacing;
-  Vec3d origin = layout.grid.origin;
-  for (std::size_t a = 0; a < 3; ++a) origin = origin + double(box.first[a]) * layout.axes[a];
-  grid.origin = origin;
   Volume v = make_volume(layout.type, layout.endian, bytes.data(), bytes.size(), grid, s.what, warnings);
   if (s.transform) v = s.transform(v);
-  // (no reordering warning a brick: the whole read gives it)
-  Volume oriented = orient(std::move(v), layout.axes, origin, layout.orientation_what, nullptr);
-  // The box's origin exactly where the whole grid puts its first voxel
-  // (the same voxels, shared: Volume copies are shallow)
-  Grid exact = oriented.grid();
-  exact.origin = o.grid.position(first[0], first[1], first[2]);
-  auto keep = std::make_shared<const Volume>(std::move(oriented));
-  return Volume::wrap(keep->type(), exact, keep->data(), keep);
+  return orient_box(std::move(v), layout.axes, layout.grid.origin, box, o.grid, first, layout.orientation_what);
 }
 
 }  // namespace volcast::io

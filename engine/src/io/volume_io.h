@@ -164,6 +164,37 @@ std::optional<VoxelSource> voxel_source(const std::string& path, int time, std::
 std::optional<VoxelSource> nrrd_source(const std::string& path, std::string* why_not);
 std::optional<VoxelSource> nifti_source(const std::string& path, int time, std::string* why_not);
 
+// The box of a file's index grid (`file_dims` voxels) that orientation `o` maps the world box
+// [first, first + dims) of the oriented grid to
+struct FileBox {
+  Dims first{}, dims{};
+};
+FileBox file_box(const Orientation& o, const Dims& file_dims, const Dims& first, const Dims& dims);
+// A box's voxels read in the file's index order (`v`, its grid on the file's spacing),
+// oriented as the whole volume is, with its origin exactly where the whole oriented grid
+// `whole` puts voxel `first`
+Volume orient_box(Volume v, const std::array<Vec3d, 3>& axes, const Vec3d& file_origin, const FileBox& box,
+                  const Grid& whole, const Dims& first, const std::string& what);
+
+// A volume file one box of which can be read without the rest: its oriented grid, the type
+// every box is kept as, the files it reads, and the read of a box [first, first + dims) of
+// that grid (on its spacing, the box's first voxel as origin)
+struct BoxSource {
+  Grid grid;
+  DataType kept = DataType::uint8;
+  std::vector<std::string> files;
+  std::function<Volume(const Dims& first, const Dims& dims, std::vector<std::string>* warnings)> read;
+};
+// NRRD and NIfTI through voxel_source and read_source_box; a DICOM series through
+// dicom_box_source. Else std::nullopt with the reason in `why_not`.
+std::optional<BoxSource> box_source(const std::string& path, int time, std::string* why_not);
+// A DICOM series (a directory, or a file standing for its series, as read_dicom_series reads
+// it): every slice's header read, each box decoding only the slices it crosses. Boxes are
+// kept in the smallest type that holds every value the headers allow (BitsStored,
+// PixelRepresentation, RescaleSlope and RescaleIntercept of every slice), which may be wider
+// than the type the whole read picks from the values themselves; the values are the same.
+std::optional<BoxSource> dicom_box_source(const std::string& path, std::string* why_not);
+
 // The box [first, first + dims) of the oriented volume (voxel coordinates of
 // orientation(...).grid), on its spacing with the box's first voxel as origin. Raw voxels are
 // read row by row from their byte offsets; a gzip stream is decoded one slice at a time to
