@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <random>
@@ -485,6 +487,37 @@ TEST_CASE("a box of a DICOM series, decoded from only its slices, is that box of
                 REQUIRE(box.value(x, y, z) == whole.value(x + x0, y + y0, z + z0));
         }
   }
+}
+
+TEST_CASE("a box of a bad DICOM series fails with the whole read's error") {
+  // Every bad fixture (tests/data/dicom/bad): the headers' errors when the source is made, the
+  // pixels' when a box crossing the slice is read; the same message as the whole read
+  const std::string bad = std::string(VOLCAST_SOURCE_DIR) + "/tests/data/dicom/bad/";
+  auto error = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  int cases = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(bad)) {
+    if (!entry.is_directory()) continue;
+    const std::string dir = entry.path().string();
+    INFO(dir);
+    const std::string whole = error([&] { io::read_volume_file(dir, nullptr); });
+    const std::string box = error([&] {
+      std::string why;
+      const std::optional<io::BoxSource> s = io::box_source(dir, -1, &why);
+      REQUIRE_MESSAGE(s, why);
+      s->read(Dims{0, 0, 0}, s->grid.dims, nullptr);
+    });
+    CHECK(whole != "no error");
+    CHECK(box == whole);
+    ++cases;
+  }
+  CHECK(cases >= 25);
 }
 
 TEST_CASE("a brick read of a bad NRRD or NIfTI file fails as the whole read does, or says why it reads whole") {
