@@ -9,12 +9,8 @@ last pass, and the passes drawn.
 Usage: python3 bench/view_latency.py VOLCAST_CLI [SCENE] [--size 512] [--drag 10] [--label NAME]
 """
 import argparse
-import json
-import os
 import subprocess
-import sys
 import time
-import urllib.parse
 
 import numpy as np
 from selenium import webdriver

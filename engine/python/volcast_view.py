@@ -223,7 +223,6 @@ class Session:
         self.out_ready = asyncio.Event()
         self.full = None       # the full-quality frame of the current view (RGBA float32)
         self.shown = None      # what the page shows at full size: the mean of the passes
-        self.passes = 0
         self.draft_scale = 0.5
 
     def hello(self):
@@ -368,7 +367,6 @@ class Session:
                 continue  # the view changed while it rendered: dropped, the newer one renders
             self.full = rgba
             self.shown = rgba.astype(np.float64)
-            self.passes = 1
             w, h = s.camera.width, s.camera.height
             self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, srv.passes == 0), data)
             for k in range(1, srv.passes + 1):
@@ -388,7 +386,6 @@ class Session:
                 _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, j, False, update)
                 if v != self.version:
                     break
-                self.passes = k + 1
                 converged = change[0] < CONVERGED or k == srv.passes
                 self.post(self.header("refine", seq, ms, stats, fmt, w, h, k, converged), data)
                 if converged:

@@ -5,7 +5,6 @@ rendered by `volcast render` is the viewer's full-quality frame.
 import json
 import os
 import subprocess
-import time
 import urllib.request
 
 import numpy as np
