@@ -1040,7 +1040,10 @@ static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_d
                             float inv_step, ulong k, float margin, int* empty) {
   const int shift = g->p->skip.shift;
   const int3 b = convert_int3(clamp(q, (float3)(0.0f), g->q_max)) >> shift;
-  const int d = g->empty_blocks[b.x + g->p->skip.blocks_x * (b.y + g->p->skip.blocks_y * b.z)];
+  /* The flags of the ray's octant of directions: its forward cube from b */
+  const uint octant = (uint)(dq.x < 0.0f) | ((uint)(dq.y < 0.0f) << 1) | ((uint)(dq.z < 0.0f) << 2);
+  const int d = g->empty_blocks[octant * (uint)g->p->skip.octant_blocks +
+                                (uint)(b.x + g->p->skip.blocks_x * (b.y + g->p->skip.blocks_y * b.z))];
   *empty = d > 0 && d < VC_SKIP_RUN_BASE;
   const float side = (float)(1 << shift), reach = (float)(*empty ? d - 1 : max(d - VC_SKIP_RUN_BASE, 0)) * side;
   const float3 lo = convert_float3(b) * side - reach, hi = convert_float3(b) * side + side + reach;
@@ -1689,12 +1692,40 @@ static float8 vc_clamp8(float8 x, float hi) {
 #define VC_PAIR(d, i) vload2(0, (d) + (i))
 #define VC_PAIRS16 vc_voxel16
 #endif
+#if defined(__ENDIAN_LITTLE__) && (VC_DTYPE == VC_DTYPE_UINT16 || VC_DTYPE == VC_DTYPE_INT16)
+/* 16-bit voxels: each lane's pair as one 32-bit word (little-endian: voxel i in the low
+ * half), split by shifts; the even/odd shuffles of 16 shorts cost several times more */
+#define VC_WORD(d, i) as_uint(vload2(0, (d) + (i)))
+static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
+  const uint8 w = (uint8)(VC_WORD(d, i.s0), VC_WORD(d, i.s1), VC_WORD(d, i.s2), VC_WORD(d, i.s3), VC_WORD(d, i.s4),
+                          VC_WORD(d, i.s5), VC_WORD(d, i.s6), VC_WORD(d, i.s7));
+#if VC_DTYPE == VC_DTYPE_UINT16
+  *v0 = convert_float8(w & 0xFFFFu);
+  *v1 = convert_float8(w >> 16);
+#else
+  *v0 = convert_float8(as_int8(w << 16) >> 16);
+  *v1 = convert_float8(as_int8(w) >> 16);
+#endif
+}
+#undef VC_WORD
+#elif defined(__ENDIAN_LITTLE__) && VC_DTYPE == VC_DTYPE_UINT8
+/* 8-bit voxels: each lane's pair as one 16-bit word, split likewise */
+#define VC_WORD(d, i) as_ushort(vload2(0, (d) + (i)))
+static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
+  const uint8 w = convert_uint8((ushort8)(VC_WORD(d, i.s0), VC_WORD(d, i.s1), VC_WORD(d, i.s2), VC_WORD(d, i.s3),
+                                          VC_WORD(d, i.s4), VC_WORD(d, i.s5), VC_WORD(d, i.s6), VC_WORD(d, i.s7)));
+  *v0 = convert_float8(w & 0xFFu);
+  *v1 = convert_float8(w >> 8);
+}
+#undef VC_WORD
+#else
 static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
   const VC_PAIRS16 pairs = (VC_PAIRS16)(VC_PAIR(d, i.s0), VC_PAIR(d, i.s1), VC_PAIR(d, i.s2), VC_PAIR(d, i.s3),
                                         VC_PAIR(d, i.s4), VC_PAIR(d, i.s5), VC_PAIR(d, i.s6), VC_PAIR(d, i.s7));
   *v0 = convert_float8(pairs.even);
   *v1 = convert_float8(pairs.odd);
 }
+#endif
 
 /* vol_sample_trilinear, lane by lane */
 static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
@@ -1810,26 +1841,37 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   const uint8 x1 = min(cx + 1, (uint)g->q_max.x), y0 = cy * row, y1 = min(cy + 1, (uint)g->q_max.y) * row,
               z0 = cz * slice, z1 = min(cz + 1, (uint)g->q_max.z) * slice;
   float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
-  uint i000[VC_LANES], dxs[VC_LANES], dys[VC_LANES], dzs[VC_LANES], bs[VC_LANES];
+  uint corner[8][VC_LANES], bs[VC_LANES];  /* each lane's 8 gradient indices, x fastest */
   vstore8(cqx - convert_float8(cx), 0, fxs), vstore8(cqy - convert_float8(cy), 0, fys);
   vstore8(cqz - convert_float8(cz), 0, fzs), vstore8(block, 0, bs);
-  vstore8(cx + y0 + z0, 0, i000), vstore8(x1 - cx, 0, dxs), vstore8(y1 - y0, 0, dys), vstore8(z1 - z0, 0, dzs);
+  const uint8 c000 = cx + y0 + z0, ix = x1 - cx, iy = y1 - y0, iz = z1 - z0;
+  vstore8(c000, 0, corner[0]), vstore8(c000 + ix, 0, corner[1]), vstore8(c000 + iy, 0, corner[2]);
+  vstore8(c000 + ix + iy, 0, corner[3]), vstore8(c000 + iz, 0, corner[4]), vstore8(c000 + ix + iz, 0, corner[5]);
+  vstore8(c000 + iy + iz, 0, corner[6]), vstore8(c000 + ix + iy + iz, 0, corner[7]);
   /* Every lane reads (its clamped cell is inside the volume), with no branch per lane: which
    * lanes take a sample is data-dependent, and mispredicted branches cost more than the reads */
   __global const half* d = g->gradients;
   int uniform[VC_LANES];
-  for (int l = 0; l < VC_LANES; ++l) {
-    const uint i = i000[l], ix = dxs[l], iy = dys[l], iz = dzs[l];
-    const float4 v000 = vload_half4(i, d), v100 = vload_half4(i + ix, d);
-    const float4 v010 = vload_half4(i + iy, d), v110 = vload_half4(i + ix + iy, d);
-    const float4 v001 = vload_half4(i + iz, d), v101 = vload_half4(i + ix + iz, d);
-    const float4 v011 = vload_half4(i + iy + iz, d), v111 = vload_half4(i + ix + iy + iz, d);
-    const float4 a = mix(mix(v000, v100, fxs[l]), mix(v010, v110, fxs[l]), fys[l]);
-    const float4 b = mix(mix(v001, v101, fxs[l]), mix(v011, v111, fxs[l]), fys[l]);
-    const float3 grad = mix(a, b, fzs[l]).xyz * p->shade.gradient_unscale * g->inv_spacing;
-    gxs[l] = grad.x, gys[l] = grad.y, gzs[l] = grad.z;
+  /* Two lanes at a time, one in each half of a float8: the same arithmetic per component as
+   * one lane's float4 */
+#define VC_GRAD_PAIR(c) (float8)(vload_half4(corner[c][l], d), vload_half4(corner[c][l + 1], d))
+  const float3 unscale = p->shade.gradient_unscale * g->inv_spacing;
+  for (int l = 0; l < VC_LANES; l += 2) {
+    const float8 v000 = VC_GRAD_PAIR(0), v100 = VC_GRAD_PAIR(1), v010 = VC_GRAD_PAIR(2), v110 = VC_GRAD_PAIR(3);
+    const float8 v001 = VC_GRAD_PAIR(4), v101 = VC_GRAD_PAIR(5), v011 = VC_GRAD_PAIR(6), v111 = VC_GRAD_PAIR(7);
+    const float8 fx = (float8)((float4)(fxs[l]), (float4)(fxs[l + 1]));
+    const float8 fy = (float8)((float4)(fys[l]), (float4)(fys[l + 1]));
+    const float8 fz = (float8)((float4)(fzs[l]), (float4)(fzs[l + 1]));
+    const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
+    const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
+    const float8 grad = mix(a, b, fz);
+    const float3 g0 = grad.s012 * unscale, g1 = grad.s456 * unscale;
+    gxs[l] = g0.x, gys[l] = g0.y, gzs[l] = g0.z;
+    gxs[l + 1] = g1.x, gys[l + 1] = g1.y, gzs[l + 1] = g1.z;
     uniform[l] = g->uniform_blocks[bs[l]];
+    uniform[l + 1] = g->uniform_blocks[bs[l + 1]];
   }
+#undef VC_GRAD_PAIR
   /* Lanes not taken, or in a uniform block (vol_shade: gradient 0 exactly), get 0 */
   const int8 use = take & (vload8(0, uniform) == 0);
   const float8 gx = select((float8)(0.0f), vload8(0, gxs), use), gy = select((float8)(0.0f), vload8(0, gys), use),
@@ -1892,12 +1934,13 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
 /* vol_block_span for 8 lanes: each lane's sample at q (its ray q0 + t dq), the chessboard
  * distance of its block (a gather of the flags), and the last sample in the block or cube */
 static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z, float8 dqx, float8 dqy, float8 dqz,
-                            float8 qx, float8 qy, float8 qz, float8 t_in, float8 j, int8 k, float margin, int8* empty) {
+                            float8 qx, float8 qy, float8 qz, float8 t_in, float8 j, int8 k, float margin,
+                            uint8 octant_base, int8* empty) {
   const int shift = g->p->skip.shift;
   const int8 bx = convert_int8(vc_clamp8(qx, g->q_max.x)) >> shift;
   const int8 by = convert_int8(vc_clamp8(qy, g->q_max.y)) >> shift;
   const int8 bz = convert_int8(vc_clamp8(qz, g->q_max.z)) >> shift;
-  const int8 i = bx + g->p->skip.blocks_x * (by + g->p->skip.blocks_y * bz);
+  const uint8 i = octant_base + as_uint8(bx + g->p->skip.blocks_x * (by + g->p->skip.blocks_y * bz));
   __global const uchar* f = g->empty_blocks;
   const int8 d = (int8)(f[i.s0], f[i.s1], f[i.s2], f[i.s3], f[i.s4], f[i.s5], f[i.s6], f[i.s7]);
   *empty = (d > 0) & (d < VC_SKIP_RUN_BASE);
@@ -2051,7 +2094,11 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
 
 /* Skipping along the rays: lanes entering a block test it as vol_composite_ray does, all at
  * once; a transparent block (or cube) moves the lane past its last sample there (at most to
- * its end), where it is tested again */
+ * its end), where it is tested again. The other active lanes test, in the same vector test,
+ * the block they enter next (at their sample kc, the test they would make on reaching it):
+ * a non-transparent one moves their next test past it, so lanes out of step with each other
+ * share tests; a transparent one is left to be tested, and skipped, when they reach it. The
+ * samples taken are the same. */
 static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, float skip_margin, int8* k, int8* kc,
                             int8* active) {
   const float step = g->p->march.step;
@@ -2059,13 +2106,19 @@ static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, f
   const float8 vdqx = vload8(0, pk->dqx), vdqy = vload8(0, pk->dqy), vdqz = vload8(0, pk->dqz);
   const float8 vtin = vload8(0, pk->tin), vj = vload8(0, pk->js);
   int8 need = *active & (*k >= *kc);
+  if (!vc_any8(need)) return;
+  /* Each lane's octant of directions (vol_block_span) */
+  const uint8 octant_base = (as_uint8(vdqx < 0.0f) & 1u) | (as_uint8(vdqy < 0.0f) & 2u) | (as_uint8(vdqz < 0.0f) & 4u);
+  const uint8 base = octant_base * (uint)g->p->skip.octant_blocks;
   while (vc_any8(need)) {
-    const float8 tm = vtin + (convert_float8(*k) + vj) * step;
+    const int8 ahead = *active & ~need & (*kc < k_end);
+    const int8 kt = select(*kc, *k, need);
+    const float8 tm = vtin + (convert_float8(kt) + vj) * step;
     int8 empty;
     const int8 last = vol_block_span8(g, vq0x, vq0y, vq0z, vdqx, vdqy, vdqz, vq0x + tm * vdqx, vq0y + tm * vdqy,
-                                      vq0z + tm * vdqz, vtin, vj, *k, skip_margin, &empty);
+                                      vq0z + tm * vdqz, vtin, vj, kt, skip_margin, base, &empty);
     const int8 jump = need & empty;
-    *kc = select(*kc, last + 1, need & ~empty);
+    *kc = select(*kc, last + 1, (need | ahead) & ~empty);
     *k = select(*k, min(last, k_end - 1) + 1, jump);
     *active = *active & (*k < k_end);
     need = jump & *active;

@@ -76,6 +76,41 @@ TEST_CASE("skip distances: transparent blocks their distance to the nearest othe
   }
 }
 
+TEST_CASE("octant skip distances: each block's forward cube in each octant of directions, against brute force") {
+  // Octant o (bits: x, y, z decreasing) at block b: the chessboard distance R to the nearest
+  // block of the other kind among b + m s (m >= 0 componentwise, s the octant's signs);
+  // transparent blocks hold min(R, 127), the others 128 + min(R, 128) - 1
+  std::mt19937 rng(29);
+  for (int trial = 0; trial < 30; ++trial) {
+    const std::uint64_t nx = 1 + rng() % 9, ny = 1 + rng() % 7, nz = 1 + rng() % 8;
+    const double density = trial % 5 == 0 ? 1.0 : trial % 5 == 1 ? 0.0 : 0.05 + 0.9 * double(rng() % 100) / 100.0;
+    std::vector<std::uint8_t> transparent(nx * ny * nz);
+    for (auto& t : transparent) t = double(rng() % 1000) / 1000.0 < density ? 0 : 1;
+    const std::vector<std::uint8_t> d = octant_skip_distances(transparent, nx, ny, nz);
+    REQUIRE(d.size() == 8 * transparent.size());
+    const std::vector<std::uint8_t> whole = skip_distances(transparent, nx, ny, nz);
+    for (int octant = 0; octant < 8; ++octant) {
+      const std::int64_t s[3] = {octant & 1 ? -1 : 1, octant & 2 ? -1 : 1, octant & 4 ? -1 : 1};
+      for (std::uint64_t b = 0; b < transparent.size(); ++b) {
+        const std::int64_t x = std::int64_t(b % nx), y = std::int64_t(b / nx % ny), z = std::int64_t(b / (nx * ny));
+        int nearest = 1000;
+        for (std::uint64_t o = 0; o < transparent.size(); ++o) {
+          const std::int64_t mx = (std::int64_t(o % nx) - x) * s[0], my = (std::int64_t(o / nx % ny) - y) * s[1],
+                             mz = (std::int64_t(o / (nx * ny)) - z) * s[2];
+          if (transparent[o] != transparent[b] && mx >= 0 && my >= 0 && mz >= 0)
+            nearest = std::min<int>(nearest, int(std::max({mx, my, mz})));
+        }
+        const int got = d[std::size_t(octant) * transparent.size() + b];
+        INFO("trial ", trial, " octant ", octant, " block ", b);
+        if (transparent[b]) CHECK(got == std::min(nearest, 127));
+        else CHECK(got == 128 + std::min(nearest, 128) - 1);
+        // The forward cube holds the whole cube of skip_distances: never a shorter reach
+        CHECK(got >= int(whole[b]));
+      }
+    }
+  }
+}
+
 TEST_CASE("max_opacity_on is the oracle classifier's largest opacity on the interval, for points and labels") {
   std::mt19937 rng(5);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * double(rng() % 100000) / 99999.0; };
@@ -167,10 +202,11 @@ TEST_CASE("block ranges hold every voxel within one of each block, and the plan 
     CHECK(plan.hi[a] > 16.0f);
     CHECK(plan.hi[a] < 16.01f);
   }
-  // Along the rays (forced): the flags become chessboard distances
+  // Along the rays (forced): the flags become each octant's forward chessboard distances
   const ocl::SkipPlan along = skipping.plan(s, *s.volume, nullptr, 1);
   CHECK(along.in_ray);
-  CHECK(along.flags == skip_distances(plan.flags, 6, 6, 6));
+  CHECK(along.blocks == 216);
+  CHECK(along.flags == octant_skip_distances(plan.flags, 6, 6, 6));
   // An opaque transfer function leaves nothing to skip; skipping off gives no plan
   update_scene(s, R"({"render": {"empty_space_block": 4}})");
   s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0.1}}, {200, {1, 1, 1, 0.5}}});

@@ -26,4 +26,16 @@ std::vector<std::uint8_t> skip_distances(const std::vector<std::uint8_t>& transp
                                          std::uint64_t ny, std::uint64_t nz);
 constexpr std::uint8_t kSkipRunBase = 128;
 
+// The same flags for rays going one way (docs/model.md section 6), 8 x nx ny nz bytes: octant
+// o (bit 0, 1, 2 set: the ray's x, y, z decreasing; an axis it does not move along counts as
+// increasing) holds at block b the flag of b's forward cube [b, b + (R - 1) s], s the octant's
+// signs: a transparent block holds R in [1, 127] with every block of that cube in the grid
+// transparent (R the chessboard distance to the nearest non-transparent block b + m s, m >= 0
+// componentwise, capped), a non-transparent one 128 + R - 1 with R in [1, 128], its forward
+// cube non-transparent. A ray moving along s from a sample in b stays in b + m s, so it leaps
+// or takes its forward cube as it does the whole cube of skip_distances, which the forward
+// cube contains (R >= d), so it tests no more often and mostly less.
+std::vector<std::uint8_t> octant_skip_distances(const std::vector<std::uint8_t>& transparent, std::uint64_t nx,
+                                                std::uint64_t ny, std::uint64_t nz);
+
 }  // namespace volcast

@@ -55,8 +55,9 @@ typedef float vc_f32;
 #define VC_MAX_DEPTH_LIMIT 8
 /* The side of a uniform-block cell in voxels, 2^VC_BLOCK_SHIFT (the host's kUniformBlock) */
 #define VC_BLOCK_SHIFT 3
-/* Skipping flags along rays (the host's kSkipRunBase): 1..127 a transparent block and its
- * distance, VC_SKIP_RUN_BASE + r a non-transparent one whose cube of radius r is too */
+/* Skipping flags along rays (the host's kSkipRunBase and octant_skip_distances), one set per
+ * octant of ray directions: 1..R a transparent block whose forward cube of R blocks a side is
+ * transparent, VC_SKIP_RUN_BASE + R - 1 a non-transparent one whose forward cube is too */
 #define VC_SKIP_RUN_BASE 128
 /* Rays per work-item of vc_raycast_packets (float8 lanes) */
 #define VC_LANES 8
@@ -167,6 +168,8 @@ typedef struct VcSkipParams {  /* empty-space skipping (model section 6) */
   vc_i32 blocks_x;             /* blocks per axis of the empty-block flags */
   vc_i32 blocks_y;
   vc_i32 in_ray;               /* 1: also skip transparent blocks along the ray (else the box only) */
+  vc_i32 octant_blocks;        /* in_ray: the flags of one octant of directions (all blocks) */
+  vc_i32 pad[3];
 } VcSkipParams;
 
 typedef struct VcClipParams {   /* clip planes and the crop box (model section 3), the host's depth (10) */
@@ -219,7 +222,7 @@ typedef struct VcRenderParams {
   X(material.kd) X(material.ks) X(material.kt) X(material.roughness) X(material.f0)                  \
   X(material.shininess) X(material.ior) \
   X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
-  X(skip.blocks_y) X(skip.in_ray) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
+  X(skip.blocks_y) X(skip.in_ray) X(skip.octant_blocks) X(skip.pad) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
   X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(brick.lo) X(brick.hi) X(brick.offset) X(brick.last)    \
   X(brick.pad) X(pad)
 

@@ -153,6 +153,7 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
   if (f.skip.shift >= 0) {
     params.skip.blocks_x = f.skip.blocks_x;
     params.skip.blocks_y = f.skip.blocks_y;
+    params.skip.octant_blocks = vc_i32(f.skip.blocks);
     for (int a = 0; a < 3; ++a) {
       params.skip.lo[a] = vc_f32(f.skip.lo[a]);
       params.skip.hi[a] = vc_f32(f.skip.hi[a]);

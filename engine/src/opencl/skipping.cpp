@@ -277,6 +277,7 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   plan.shift = shift;
   plan.blocks_x = int(r.nx);
   plan.blocks_y = int(r.ny);
+  plan.blocks = std::int64_t(r.nx * r.ny * r.nz);
   // The box of the non-transparent blocks in voxel coordinates, widened by more than the
   // rounding of q; far away and empty when every block is transparent
   std::uint64_t lo[3] = {~0ull, ~0ull, ~0ull}, hi[3] = {0, 0, 0};
@@ -316,7 +317,7 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   // Along the ray the flags are distances: a ray in a transparent block leaps the cube of
   // transparent blocks around it, one in a non-transparent block tests again only after
   // the cube of non-transparent blocks around it (model section 6)
-  if (plan.in_ray) plan.flags = skip_distances(plan.flags, r.nx, r.ny, r.nz);
+  if (plan.in_ray) plan.flags = octant_skip_distances(plan.flags, r.nx, r.ny, r.nz);
   last_ = Last{std::move(in), plan};
   return plan;
 }

@@ -48,9 +48,11 @@ bool skip_in_ray(const Scene& scene, double transparent_fraction_in_box);
 
 // What the kernel gets for one frame
 struct SkipPlan {
-  std::vector<std::uint8_t> flags = {0};  // per block: 1 transparent; distances when in_ray
-  int shift = -1;                         // log2 of the block side; -1: no skipping
+  // per block: 1 transparent; when in_ray the 8 octants' distances (octant_skip_distances)
+  std::vector<std::uint8_t> flags = {0};
+  int shift = -1;  // log2 of the block side; -1: no skipping
   int blocks_x = 0, blocks_y = 0;
+  std::int64_t blocks = 0;  // blocks_x blocks_y blocks_z: one octant's flags
   float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // the non-transparent blocks' box (voxel coordinates)
   bool in_ray = false;
 };
