@@ -1848,28 +1848,40 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   vstore8(c000, 0, corner[0]), vstore8(c000 + ix, 0, corner[1]), vstore8(c000 + iy, 0, corner[2]);
   vstore8(c000 + ix + iy, 0, corner[3]), vstore8(c000 + iz, 0, corner[4]), vstore8(c000 + ix + iz, 0, corner[5]);
   vstore8(c000 + iy + iz, 0, corner[6]), vstore8(c000 + ix + iy + iz, 0, corner[7]);
-  /* Every lane reads (its clamped cell is inside the volume), with no branch per lane: which
-   * lanes take a sample is data-dependent, and mispredicted branches cost more than the reads */
+  /* Only the lanes taking a sample read, two at a time (one in each half of a float8, the
+   * same arithmetic per component as one lane's float4): their indices are packed first
+   * without a branch per lane (which lanes take one is data-dependent, and mispredicted
+   * branches cost more than the reads); an odd count reads its last lane twice. Every other
+   * lane's gradient is 0 and unused (`use` below). */
   __global const half* d = g->gradients;
   int uniform[VC_LANES];
-  /* Two lanes at a time, one in each half of a float8: the same arithmetic per component as
-   * one lane's float4 */
-#define VC_GRAD_PAIR(c) (float8)(vload_half4(corner[c][l], d), vload_half4(corner[c][l + 1], d))
+  vstore8((float8)(0.0f), 0, gxs), vstore8((float8)(0.0f), 0, gys), vstore8((float8)(0.0f), 0, gzs);
+  vstore8((int8)(0), 0, uniform);
+  /* The taking lanes as bits, lowest first */
+  const int8 bits = take & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
+  const int4 b4 = bits.lo | bits.hi;
+  const int2 b2 = b4.lo | b4.hi;
+  uint mask = (uint)(b2.x | b2.y);
+#define VC_GRAD_PAIR(c) (float8)(vload_half4(corner[c][l0], d), vload_half4(corner[c][l1], d))
   const float3 unscale = p->shade.gradient_unscale * g->inv_spacing;
-  for (int l = 0; l < VC_LANES; l += 2) {
+  while (mask != 0u) {
+    const int l0 = 31 - (int)clz(mask & (0u - mask));
+    mask &= mask - 1u;
+    const int l1 = mask != 0u ? 31 - (int)clz(mask & (0u - mask)) : l0;
+    mask &= mask - 1u;
     const float8 v000 = VC_GRAD_PAIR(0), v100 = VC_GRAD_PAIR(1), v010 = VC_GRAD_PAIR(2), v110 = VC_GRAD_PAIR(3);
     const float8 v001 = VC_GRAD_PAIR(4), v101 = VC_GRAD_PAIR(5), v011 = VC_GRAD_PAIR(6), v111 = VC_GRAD_PAIR(7);
-    const float8 fx = (float8)((float4)(fxs[l]), (float4)(fxs[l + 1]));
-    const float8 fy = (float8)((float4)(fys[l]), (float4)(fys[l + 1]));
-    const float8 fz = (float8)((float4)(fzs[l]), (float4)(fzs[l + 1]));
+    const float8 fx = (float8)((float4)(fxs[l0]), (float4)(fxs[l1]));
+    const float8 fy = (float8)((float4)(fys[l0]), (float4)(fys[l1]));
+    const float8 fz = (float8)((float4)(fzs[l0]), (float4)(fzs[l1]));
     const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
     const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
     const float8 grad = mix(a, b, fz);
     const float3 g0 = grad.s012 * unscale, g1 = grad.s456 * unscale;
-    gxs[l] = g0.x, gys[l] = g0.y, gzs[l] = g0.z;
-    gxs[l + 1] = g1.x, gys[l + 1] = g1.y, gzs[l + 1] = g1.z;
-    uniform[l] = g->uniform_blocks[bs[l]];
-    uniform[l + 1] = g->uniform_blocks[bs[l + 1]];
+    gxs[l0] = g0.x, gys[l0] = g0.y, gzs[l0] = g0.z;
+    gxs[l1] = g1.x, gys[l1] = g1.y, gzs[l1] = g1.z;
+    uniform[l0] = g->uniform_blocks[bs[l0]];
+    uniform[l1] = g->uniform_blocks[bs[l1]];
   }
 #undef VC_GRAD_PAIR
   /* Lanes not taken, or in a uniform block (vol_shade: gradient 0 exactly), get 0 */
