@@ -1736,16 +1736,16 @@ static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, floa
               cz = min(convert_uint8(qz), (uint)g->cell_max.z);
   const float8 fx = qx - convert_float8(cx), fy = qy - convert_float8(cy), fz = qz - convert_float8(cz);
   const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
-  const uint8 x0 = cx, y0 = cy * nx, z0 = cz * nxy;
-  const uint8 y1 = min(cy + 1, (uint)g->q_max.y) * nx, z1 = min(cz + 1, (uint)g->q_max.z) * nxy;
-  /* Every axis has at least 2 voxels (a render refuses one), so x1 = x0 + 1: each lane reads
-   * the x neighbours as one pair */
+  /* Every axis has at least 2 voxels (a render refuses one), so the cell's far corner is
+   * inside (c <= n - 2): x1 = x0 + 1, y1 = y0 + nx, z1 = z0 + nxy. Each lane reads the x
+   * neighbours as one pair, at one index from 4 row pointers. */
+  const uint8 i = cx + cy * nx + cz * nxy;
   __global const vc_voxel* d = g->data;
   float8 v000, v100, v010, v110, v001, v101, v011, v111;
-  vol_gather_pairs8(d, x0 + y0 + z0, &v000, &v100);
-  vol_gather_pairs8(d, x0 + y1 + z0, &v010, &v110);
-  vol_gather_pairs8(d, x0 + y0 + z1, &v001, &v101);
-  vol_gather_pairs8(d, x0 + y1 + z1, &v011, &v111);
+  vol_gather_pairs8(d, i, &v000, &v100);
+  vol_gather_pairs8(d + nx, i, &v010, &v110);
+  vol_gather_pairs8(d + nxy, i, &v001, &v101);
+  vol_gather_pairs8(d + nx + nxy, i, &v011, &v111);
   const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
   const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
   return mix(a, b, fz);
