@@ -262,7 +262,7 @@ TEST_CASE("empty-space skipping changes no bit of the image or the depth, and ta
   }
 }
 
-TEST_CASE("one renderer across frames renders what a fresh renderer renders: the reused table and skipping plan follow every change") {
+TEST_CASE("one renderer across frames renders what a fresh renderer renders: the reused table, skipping plan and output buffers follow every change") {
   // A camera move, a new transfer function, a new step (the table's full-step opacity), the
   // first function again, a new table size and shading: the frame equals a fresh renderer's
   const std::string ml = kMarschnerLobbWithSpace;
@@ -279,6 +279,10 @@ TEST_CASE("one renderer across frames renders what a fresh renderer renders: the
       {"the first function again", [&](Scene& x) { x.transfer = first; }},
       {"another table size", [](Scene& x) { x.render.transfer_table = 512; }},
       {"shaded", [](Scene& x) { update_scene(x, R"({"lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}]})"); }},
+      // The output buffers are kept for frames of the same size: every pixel is written anew
+      {"a smaller image", [](Scene& x) { x.camera.width = 20, x.camera.height = 18; }},
+      {"the first size again", [](Scene& x) { x.camera.width = 36, x.camera.height = 32; }},
+      {"most rays missing", [](Scene& x) { x.camera.eye.x += 400; }},
   };
   for (int index : devices_under_test()) {
     OpenClOptions o;

@@ -216,7 +216,7 @@ cl::Buffer input_buffer(cl::Context& ctx, const std::vector<T>& data) {
 // Makes the frame's buffers and sets the kernel's arguments in kernels/raycast.cl's order;
 // returns the kernel, and in `tile_arg` the first of the tile arguments that follow
 cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, int& tile_arg,
-                                const cl::Buffer* brick_state) {
+                                const cl::Buffer* brick_state, bool reuse_outputs) {
   cl::Context& ctx = device_->context;
   const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
   const KernelTransfer transfer =
@@ -226,9 +226,14 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.full_step = input_buffer(ctx, transfer.full_step);
   b.log1m = input_buffer(ctx, transfer.log1m);
   b.lights = input_buffer(ctx, light_table(scene));
-  b.image = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
-  b.depth = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
-  b.counts = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
+  if (reuse_outputs && outputs_.pixels == pixels) {
+    b.image = outputs_.image, b.depth = outputs_.depth, b.counts = outputs_.counts;
+  } else {
+    b.image = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
+    b.depth = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
+    b.counts = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
+    if (reuse_outputs) outputs_ = Outputs{pixels, b.image, b.depth, b.counts};
+  }
   b.empty = input_buffer(ctx, f.skip.flags);
   // (a one-element stand-in where a table is not used)
   b.preint = f.params.transfer.preintegrated ? preint_.buffer : input_buffer(ctx, std::vector<float>(4, 0.0f));
@@ -654,7 +659,7 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
   Frame f = prepare(scene);
   Buffers b;
   int tile_arg = 0;
-  cl::Kernel kernel = bind(scene, f, b, tile_arg);
+  cl::Kernel kernel = bind(scene, f, b, tile_arg, nullptr, true);
   const double kernel_seconds = dispatch(kernel, tile_arg, f.packets ? VC_LANES : 1, scene, progress);
 
   RenderResult result = read_back(scene, b.image, b.depth, b.counts);

@@ -65,8 +65,9 @@ class OpenClRenderer final : public Renderer {
   RenderResult read_back(const Scene& scene, const cl::Buffer& image, const cl::Buffer& depth, const cl::Buffer& counts);
   Frame prepare(const Scene& scene, const BrickFrame* brick = nullptr);
   void preintegration(const Scene& scene, VcRenderParams& params);
+  // (reuse_outputs: the whole frame's path, which reads its outputs back before the next)
   cl::Kernel bind(const Scene& scene, const Frame& frame, Buffers& buffers, int& tile_arg,
-                  const cl::Buffer* brick_state = nullptr);
+                  const cl::Buffer* brick_state = nullptr, bool reuse_outputs = false);
   // (over the pixels of `rect` only, where given)
   double dispatch(cl::Kernel& kernel, int first_tile_arg, int lanes, const Scene& scene, const ProgressFn& progress,
                   const PixelRect* rect = nullptr);
@@ -88,6 +89,12 @@ class OpenClRenderer final : public Renderer {
     std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
     cl::Buffer voxels;
   } volumes_;
+  // The output buffers of the last whole (unbricked) frame, reused by the next of the same
+  // size: fresh ones cost a page fault per 4 KiB written (at 1024^2 about 24 MiB a frame)
+  struct Outputs {
+    std::size_t pixels = 0;
+    cl::Buffer image, depth, counts;
+  } outputs_;
   struct Preintegration {  // the last pre-integration table and what it was built from
     std::optional<PreintegrationKey> key;
     cl::Buffer buffer;
