@@ -23,59 +23,6 @@ using namespace volcast;
 
 TEST_SUITE("skipping") {
 
-TEST_CASE("block distances are the chessboard distance to the nearest non-transparent block, capped") {
-  std::mt19937 rng(17);
-  for (int trial = 0; trial < 40; ++trial) {
-    const std::uint64_t nx = 1 + rng() % 9, ny = 1 + rng() % 7, nz = 1 + rng() % 8;
-    const double density = trial % 4 == 0 ? 0.0 : 0.02 + 0.3 * (rng() % 100) / 100.0;
-    std::vector<std::uint8_t> transparent(nx * ny * nz);
-    for (auto& t : transparent) t = (rng() % 1000) / 1000.0 < density ? 0 : 1;
-    const std::uint8_t cap = trial % 3 == 0 ? 2 : 255;
-    const std::vector<std::uint8_t> d = chessboard_distances(transparent, nx, ny, nz, cap);
-    for (std::uint64_t z = 0; z < nz; ++z)
-      for (std::uint64_t y = 0; y < ny; ++y)
-        for (std::uint64_t x = 0; x < nx; ++x) {
-          int best = cap;
-          for (std::uint64_t zz = 0; zz < nz; ++zz)
-            for (std::uint64_t yy = 0; yy < ny; ++yy)
-              for (std::uint64_t xx = 0; xx < nx; ++xx)
-                if (!transparent[xx + nx * (yy + ny * zz)]) {
-                  const int c = int(std::max({std::llabs(std::int64_t(x) - std::int64_t(xx)),
-                                              std::llabs(std::int64_t(y) - std::int64_t(yy)),
-                                              std::llabs(std::int64_t(z) - std::int64_t(zz))}));
-                  best = std::min(best, c);
-                }
-          INFO("trial ", trial, " block ", x, " ", y, " ", z);
-          CHECK(int(d[x + nx * (y + ny * z)]) == best);
-        }
-  }
-}
-
-TEST_CASE("skip distances: transparent blocks their distance to the nearest other, the others 128 + their run") {
-  // Brute force: a transparent block holds min(127, distance to the nearest non-transparent
-  // block); a non-transparent one 128 + min(127, distance to the nearest transparent - 1)
-  std::mt19937 rng(23);
-  for (int trial = 0; trial < 30; ++trial) {
-    const std::uint64_t nx = 1 + rng() % 9, ny = 1 + rng() % 7, nz = 1 + rng() % 8;
-    const double density = trial % 5 == 0 ? 1.0 : trial % 5 == 1 ? 0.0 : 0.05 + 0.9 * (rng() % 100) / 100.0;
-    std::vector<std::uint8_t> transparent(nx * ny * nz);
-    for (auto& t : transparent) t = (rng() % 1000) / 1000.0 < density ? 0 : 1;
-    const std::vector<std::uint8_t> d = skip_distances(transparent, nx, ny, nz);
-    for (std::uint64_t b = 0; b < d.size(); ++b) {
-      const std::int64_t x = std::int64_t(b % nx), y = std::int64_t(b / nx % ny), z = std::int64_t(b / (nx * ny));
-      int nearest = 1000;  // to the nearest block of the other kind
-      for (std::uint64_t o = 0; o < d.size(); ++o)
-        if (transparent[o] != transparent[b]) {
-          const std::int64_t xx = std::int64_t(o % nx), yy = std::int64_t(o / nx % ny), zz = std::int64_t(o / (nx * ny));
-          nearest = std::min<int>(nearest, int(std::max({std::llabs(x - xx), std::llabs(y - yy), std::llabs(z - zz)})));
-        }
-      INFO("trial ", trial, " block ", b);
-      if (transparent[b]) CHECK(int(d[b]) == std::min(nearest, 127));
-      else CHECK(int(d[b]) == 128 + std::min(nearest - 1, 127));
-    }
-  }
-}
-
 TEST_CASE("octant skip distances: each block's forward cube in each octant of directions, against brute force") {
   // Octant o (bits: x, y, z decreasing) at block b: the chessboard distance R to the nearest
   // block of the other kind among b + m s (m >= 0 componentwise, s the octant's signs);
@@ -88,24 +35,26 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
     for (auto& t : transparent) t = double(rng() % 1000) / 1000.0 < density ? 0 : 1;
     const std::vector<std::uint8_t> d = octant_skip_distances(transparent, nx, ny, nz);
     REQUIRE(d.size() == 8 * transparent.size());
-    const std::vector<std::uint8_t> whole = skip_distances(transparent, nx, ny, nz);
     for (int octant = 0; octant < 8; ++octant) {
       const std::int64_t s[3] = {octant & 1 ? -1 : 1, octant & 2 ? -1 : 1, octant & 4 ? -1 : 1};
       for (std::uint64_t b = 0; b < transparent.size(); ++b) {
         const std::int64_t x = std::int64_t(b % nx), y = std::int64_t(b / nx % ny), z = std::int64_t(b / (nx * ny));
-        int nearest = 1000;
+        int nearest = 1000, around = 1000;  // ahead of b in the octant, and in any direction
         for (std::uint64_t o = 0; o < transparent.size(); ++o) {
           const std::int64_t mx = (std::int64_t(o % nx) - x) * s[0], my = (std::int64_t(o / nx % ny) - y) * s[1],
                              mz = (std::int64_t(o / (nx * ny)) - z) * s[2];
-          if (transparent[o] != transparent[b] && mx >= 0 && my >= 0 && mz >= 0)
-            nearest = std::min<int>(nearest, int(std::max({mx, my, mz})));
+          if (transparent[o] == transparent[b]) continue;
+          const int c = int(std::max({std::llabs(mx), std::llabs(my), std::llabs(mz)}));
+          around = std::min(around, c);
+          if (mx >= 0 && my >= 0 && mz >= 0) nearest = std::min(nearest, c);
         }
         const int got = d[std::size_t(octant) * transparent.size() + b];
         INFO("trial ", trial, " octant ", octant, " block ", b);
         if (transparent[b]) CHECK(got == std::min(nearest, 127));
         else CHECK(got == 128 + std::min(nearest, 128) - 1);
-        // The forward cube holds the whole cube of skip_distances: never a shorter reach
-        CHECK(got >= int(whole[b]));
+        // The forward cube holds the whole cube of the same reach: never a shorter one
+        if (transparent[b]) CHECK(got >= std::min(around, 127));
+        else CHECK(got >= 128 + std::min(around, 128) - 1);
       }
     }
   }
