@@ -1863,6 +1863,8 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   const int2 b2 = b4.lo | b4.hi;
   uint mask = (uint)(b2.x | b2.y);
 #define VC_GRAD_PAIR(c) (float8)(vload_half4(corner[c][l0], d), vload_half4(corner[c][l1], d))
+  /* gradient_unscale is a power of two, so grad * (unscale * inv_spacing) is
+   * vol_gradient_precomputed's (grad * unscale) * inv_spacing to the bit */
   const float3 unscale = p->shade.gradient_unscale * g->inv_spacing;
   while (mask != 0u) {
     const int l0 = 31 - (int)clz(mask & (0u - mask));

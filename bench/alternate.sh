@@ -1,0 +1,31 @@
+#!/bin/bash
+# Two builds' kernel time on one scene, alternating: frame times of one binary on a shared
+# 2-core machine move by up to 50% between runs minutes apart, so each round runs both
+# binaries and the medians over the rounds are compared (docs/performance.md).
+#
+# Usage: bench/alternate.sh ROUNDS SCENE.json BENCH_A BENCH_B [SIZE]
+#   BENCH_A, BENCH_B  two builds' bench/volcast_bench_render (copy one aside before rebuilding)
+#   SIZE              square image size (default 512)
+# Prints "SCENE A_ms B_ms A/B": the median kernel ms of each (3 frames a round, the bench's
+# median), and their ratio (above 1: B is faster).
+set -euo pipefail
+if [[ $# -lt 4 ]]; then
+  sed -n '2,10p' "$0" >&2
+  exit 2
+fi
+rounds=$1 scene=$2 a=$3 b=$4 size=${5:-512}
+kernel_ms() {
+  "$1" --scene "$scene" --sizes "$size" --backends opencl --runs 3 | awk 'END { print $4 }'
+}
+for ((i = 0; i < rounds; ++i)); do
+  echo "a $(kernel_ms "$a")"
+  echo "b $(kernel_ms "$b")"
+done | /usr/bin/python3 -c '
+import statistics, sys
+v = {"a": [], "b": []}
+for line in sys.stdin:
+    k, ms = line.split()
+    v[k].append(float(ms))
+a, b = statistics.median(v["a"]), statistics.median(v["b"])
+print("%s %.1f %.1f %.3f" % (sys.argv[1], a, b, a / b))
+' "$(basename "$scene" .json)"
