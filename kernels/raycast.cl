@@ -1028,10 +1028,11 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
 
 /* Empty-space skipping (model section 6): the block of the sample at q, whether the host
  * found it transparent for this transfer function (every value a sample there can take has
- * opacity 0; the flag is the chessboard distance d in blocks to the nearest block that is
- * not, so every block within d - 1 of it is transparent too), and the index of the last
- * sample k' >= k that surely lies in the block (d = 0) or in the cube of blocks within d - 1
- * (d > 0): its position t_in + (k' + j) step is before the ray's exit from that box shrunk
+ * opacity 0; the flag of the ray's octant of directions is the side R of the block's forward
+ * cube, the blocks ahead of it along the ray's signs, that are transparent too; a
+ * non-transparent block's flag VC_SKIP_RUN_BASE + R - 1 its forward cube that is not), and
+ * the index of the last sample k' >= k that surely lies in that forward cube, which the ray
+ * leaves through a far face: its position t_in + (k' + j) step is before the ray's exit from that box shrunk
  * by `margin`, larger than the rounding of q (whose operands are up to the longest axis in
  * size). Samples k .. k' of a transparent cube contribute exactly nothing, so skipping them
  * changes no bit of the image; in any other block they are all taken without looking at
@@ -1945,8 +1946,9 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   *cb = select(*cb, mix(*cb, outb, w), lit);
 }
 
-/* vol_block_span for 8 lanes: each lane's sample at q (its ray q0 + t dq), the chessboard
- * distance of its block (a gather of the flags), and the last sample in the block or cube */
+/* vol_block_span for 8 lanes: each lane's sample at q (its ray q0 + t dq), its block's flag
+ * in its octant's set (octant_base: the octant's offset; a gather of the flags), and the
+ * last sample in the forward cube */
 static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z, float8 dqx, float8 dqy, float8 dqz,
                             float8 qx, float8 qy, float8 qz, float8 t_in, float8 j, int8 k, float margin,
                             uint8 octant_base, int8* empty) {
