@@ -1838,17 +1838,15 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   const uint8 block = (tx >> VC_BLOCK_SHIFT) + (uint)g->blocks_x * ((ty >> VC_BLOCK_SHIFT) +
                                                                      (uint)g->blocks_y * (tz >> VC_BLOCK_SHIFT));
   const uint8 cx = min(tx, (uint)g->cell_max.x), cy = min(ty, (uint)g->cell_max.y), cz = min(tz, (uint)g->cell_max.z);
+  /* The cell's far corner is inside (c <= n - 2, as in vol_sample_trilinear8): its corners
+   * are the cell index plus 0, 1, nx, nxy and their sums */
   const uint row = (uint)g->nx, slice = (uint)g->nxy;
-  const uint8 x1 = min(cx + 1, (uint)g->q_max.x), y0 = cy * row, y1 = min(cy + 1, (uint)g->q_max.y) * row,
-              z0 = cz * slice, z1 = min(cz + 1, (uint)g->q_max.z) * slice;
   float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
-  uint corner[8][VC_LANES], bs[VC_LANES];  /* each lane's 8 gradient indices, x fastest */
+  uint cell[VC_LANES], bs[VC_LANES];
   vstore8(cqx - convert_float8(cx), 0, fxs), vstore8(cqy - convert_float8(cy), 0, fys);
   vstore8(cqz - convert_float8(cz), 0, fzs), vstore8(block, 0, bs);
-  const uint8 c000 = cx + y0 + z0, ix = x1 - cx, iy = y1 - y0, iz = z1 - z0;
-  vstore8(c000, 0, corner[0]), vstore8(c000 + ix, 0, corner[1]), vstore8(c000 + iy, 0, corner[2]);
-  vstore8(c000 + ix + iy, 0, corner[3]), vstore8(c000 + iz, 0, corner[4]), vstore8(c000 + ix + iz, 0, corner[5]);
-  vstore8(c000 + iy + iz, 0, corner[6]), vstore8(c000 + ix + iy + iz, 0, corner[7]);
+  vstore8(cx + cy * row + cz * slice, 0, cell);
+  const uint corner[8] = {0, 1, row, row + 1, slice, slice + 1, slice + row, slice + row + 1};
   /* Only the lanes taking a sample read, two at a time (one in each half of a float8, the
    * same arithmetic per component as one lane's float4): their indices are packed first
    * without a branch per lane (which lanes take one is data-dependent, and mispredicted
@@ -1863,7 +1861,7 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   const int4 b4 = bits.lo | bits.hi;
   const int2 b2 = b4.lo | b4.hi;
   uint mask = (uint)(b2.x | b2.y);
-#define VC_GRAD_PAIR(c) (float8)(vload_half4(corner[c][l0], d), vload_half4(corner[c][l1], d))
+#define VC_GRAD_PAIR(c) (float8)(vload_half4(cell[l0] + corner[c], d), vload_half4(cell[l1] + corner[c], d))
   /* gradient_unscale is a power of two, so grad * (unscale * inv_spacing) is
    * vol_gradient_precomputed's (grad * unscale) * inv_spacing to the bit */
   const float3 unscale = p->shade.gradient_unscale * g->inv_spacing;
