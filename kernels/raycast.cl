@@ -1673,9 +1673,14 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
 /* any() of a lane mask (lanes 0 or -1) as an OR tree in vector registers and one sign test:
  * PoCL expands any(int8) into a shuffle, an extract and a branch per lane pair */
 static int vc_any8(int8 m) {
+#if defined(__x86_64__) && defined(__AVX__)
+  /* on x86 the sign bits in one move (vmovmskps), where the OR tree takes 7 instructions */
+  return __builtin_ia32_movmskps256(as_float8(m)) != 0;
+#else
   const int4 a = m.lo | m.hi;
   const int2 b = a.lo | a.hi;
   return (b.x | b.y) < 0;
+#endif
 }
 
 /* x clamped to [0, hi] by compare and select: NaN goes to 0, and no NaN-propagating fmin or
@@ -1733,9 +1738,11 @@ static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, floa
   /* vol_trilinear_cell: q clamped to [0, q_max] (so floor is the truncation), the cell below
    * the last voxel */
   qx = vc_clamp8(qx, g->q_max.x), qy = vc_clamp8(qy, g->q_max.y), qz = vc_clamp8(qz, g->q_max.z);
-  const uint8 cx = min(convert_uint8(qx), (uint)g->cell_max.x), cy = min(convert_uint8(qy), (uint)g->cell_max.y),
-              cz = min(convert_uint8(qz), (uint)g->cell_max.z);
-  const float8 fx = qx - convert_float8(cx), fy = qy - convert_float8(cy), fz = qz - convert_float8(cz);
+  /* (signed conversions, exact on [0, q_max]: the unsigned ones cost 5 instructions more a vector) */
+  const int8 sx = min(convert_int8(qx), (int)g->cell_max.x), sy = min(convert_int8(qy), (int)g->cell_max.y),
+             sz = min(convert_int8(qz), (int)g->cell_max.z);
+  const float8 fx = qx - convert_float8(sx), fy = qy - convert_float8(sy), fz = qz - convert_float8(sz);
+  const uint8 cx = as_uint8(sx), cy = as_uint8(sy), cz = as_uint8(sz);
   const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
   /* Every axis has at least 2 voxels (a render refuses one), so the cell's far corner is
    * inside (c <= n - 2): x1 = x0 + 1, y1 = y0 + nx, z1 = z0 + nxy. Each lane reads the x
@@ -1757,13 +1764,15 @@ static float8 vol_sample_nearest8(const vc_grid* g, float8 qx, float8 qy, float8
   const float8 cx = vc_clamp8(vc_clamp8(qx, g->q_max.x) + 0.5f, g->q_max.x);
   const float8 cy = vc_clamp8(vc_clamp8(qy, g->q_max.y) + 0.5f, g->q_max.y);
   const float8 cz = vc_clamp8(vc_clamp8(qz, g->q_max.z) + 0.5f, g->q_max.z);
-  return VC_GATHER8(g->data, convert_uint8(cx) + convert_uint8(cy) * (uint)g->nx + convert_uint8(cz) * (uint)g->nxy);
+  return VC_GATHER8(g->data, as_uint8(convert_int8(cx)) + as_uint8(convert_int8(cy)) * (uint)g->nx +
+                                 as_uint8(convert_int8(cz)) * (uint)g->nxy);
 }
 
 /* The nearest voxel's index of 8 samples on their chords, as vol_label_row_on_chord with short
  * axes: q + 0.5 > 0 there, the index bounded by the last voxel */
 static uint8 vol_nearest_index8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  return min(convert_uint8(qx + 0.5f) + convert_uint8(qy + 0.5f) * (uint)g->nx + convert_uint8(qz + 0.5f) * (uint)g->nxy,
+  return min(as_uint8(convert_int8(qx + 0.5f)) + as_uint8(convert_int8(qy + 0.5f)) * (uint)g->nx +
+                 as_uint8(convert_int8(qz + 0.5f)) * (uint)g->nxy,
              (uint)g->last_voxel);
 }
 
@@ -1779,19 +1788,58 @@ static int8 vol_label_slot8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
   return (int8)(s[i.s0], s[i.s1], s[i.s2], s[i.s3], s[i.s4], s[i.s5], s[i.s6], s[i.s7]);
 }
 
-/* Rows i of a float4 table, or i and i + 1 blended by f (vol_classify_table), as lanes */
-#define VC_ROW_LANE(K)                                                                          \
-  {                                                                                             \
-    const float4 e = blend ? mix(t[i.s##K], t[i.s##K + 1], f.s##K) : t[i.s##K];                \
-    r->s##K = e.x;                                                                              \
-    gg->s##K = e.y;                                                                             \
-    b->s##K = e.z;                                                                              \
-    a->s##K = e.w;                                                                              \
-  }
-static void vol_rows8(__global const float4* t, int8 i, float8 f, int blend, float8* r, float8* gg, float8* b,
-                      float8* a) {
-  VC_ROW_LANE(0) VC_ROW_LANE(1) VC_ROW_LANE(2) VC_ROW_LANE(3) VC_ROW_LANE(4) VC_ROW_LANE(5) VC_ROW_LANE(6)
-  VC_ROW_LANE(7)
+/* An optimisation barrier on x86 with AVX: the register holds all of v, so LLVM does not
+ * fold a transpose's shuffles into per-element builds (it split each 8-float load into
+ * 64-bit pieces and built every output lane by lane); elsewhere nothing */
+#if defined(__x86_64__) && defined(__AVX__)
+#define VC_KEEP8(v) __asm__("" : "+x"(v))
+#else
+#define VC_KEEP8(v) ((void)0)
+#endif
+
+/* Rows i of a float4 table as 4 vectors of 8 lanes (r, g, b, a): lanes K and K + 4 share
+ * one 8-float register, transposed by 8 shuffles, where inserting 32 scalars cost several
+ * times more */
+static void vol_rows8(__global const float4* t, int8 i, float8* r, float8* gg, float8* b, float8* a) {
+  float8 m0 = (float8)(t[i.s0], t[i.s4]), m1 = (float8)(t[i.s1], t[i.s5]), m2 = (float8)(t[i.s2], t[i.s6]),
+         m3 = (float8)(t[i.s3], t[i.s7]);
+  VC_KEEP8(m0); VC_KEEP8(m1); VC_KEEP8(m2); VC_KEEP8(m3);
+  float8 t0 = shuffle2(m0, m1, (uint8)(0, 8, 1, 9, 4, 12, 5, 13));    /* r0 r1 g0 g1 | r4 r5 g4 g5 */
+  float8 t1 = shuffle2(m0, m1, (uint8)(2, 10, 3, 11, 6, 14, 7, 15));  /* b0 b1 a0 a1 | b4 b5 a4 a5 */
+  float8 t2 = shuffle2(m2, m3, (uint8)(0, 8, 1, 9, 4, 12, 5, 13));
+  float8 t3 = shuffle2(m2, m3, (uint8)(2, 10, 3, 11, 6, 14, 7, 15));
+  VC_KEEP8(t0); VC_KEEP8(t1); VC_KEEP8(t2); VC_KEEP8(t3);
+  const uint8 lo = (uint8)(0, 1, 8, 9, 4, 5, 12, 13), hi = (uint8)(2, 3, 10, 11, 6, 7, 14, 15);
+  *r = shuffle2(t0, t2, lo), *gg = shuffle2(t0, t2, hi), *b = shuffle2(t1, t3, lo), *a = shuffle2(t1, t3, hi);
+}
+
+/* Rows i and i + 1 of a float4 table blended by f (vol_classify_table), as lanes: each lane
+ * reads its two rows as one 8-float word, and an 8 x 8 transpose (24 shuffles) gives each
+ * channel of both rows in 8 lanes */
+static void vol_rows_blend8(__global const float4* t, int8 i, float8 f, float8* r, float8* gg, float8* b,
+                            float8* a) {
+  __global const float* base = (__global const float*)t;
+  const uint8 o = as_uint8(i) * 4u;
+  float8 a0 = vload8(0, base + o.s0), a1 = vload8(0, base + o.s1), a2 = vload8(0, base + o.s2),
+               a3 = vload8(0, base + o.s3), a4 = vload8(0, base + o.s4), a5 = vload8(0, base + o.s5),
+               a6 = vload8(0, base + o.s6), a7 = vload8(0, base + o.s7);
+  VC_KEEP8(a0); VC_KEEP8(a1); VC_KEEP8(a2); VC_KEEP8(a3); VC_KEEP8(a4); VC_KEEP8(a5); VC_KEEP8(a6); VC_KEEP8(a7);
+  const uint8 ul = (uint8)(0, 8, 1, 9, 4, 12, 5, 13), uh = (uint8)(2, 10, 3, 11, 6, 14, 7, 15);
+  float8 t0 = shuffle2(a0, a1, ul), t1 = shuffle2(a0, a1, uh), t2 = shuffle2(a2, a3, ul),
+               t3 = shuffle2(a2, a3, uh), t4 = shuffle2(a4, a5, ul), t5 = shuffle2(a4, a5, uh),
+               t6 = shuffle2(a6, a7, ul), t7 = shuffle2(a6, a7, uh);
+  VC_KEEP8(t0); VC_KEEP8(t1); VC_KEEP8(t2); VC_KEEP8(t3); VC_KEEP8(t4); VC_KEEP8(t5); VC_KEEP8(t6); VC_KEEP8(t7);
+  const uint8 sl = (uint8)(0, 1, 8, 9, 4, 5, 12, 13), sh = (uint8)(2, 3, 10, 11, 6, 7, 14, 15);
+  /* u0: channel 0 of lanes 0-3 | channel 4 of lanes 0-3, and so on */
+  float8 u0 = shuffle2(t0, t2, sl), u1 = shuffle2(t0, t2, sh), u2 = shuffle2(t1, t3, sl),
+               u3 = shuffle2(t1, t3, sh), u4 = shuffle2(t4, t6, sl), u5 = shuffle2(t4, t6, sh),
+               u6 = shuffle2(t5, t7, sl), u7 = shuffle2(t5, t7, sh);
+  VC_KEEP8(u0); VC_KEEP8(u1); VC_KEEP8(u2); VC_KEEP8(u3); VC_KEEP8(u4); VC_KEEP8(u5); VC_KEEP8(u6); VC_KEEP8(u7);
+  const uint8 pl = (uint8)(0, 1, 2, 3, 8, 9, 10, 11), ph = (uint8)(4, 5, 6, 7, 12, 13, 14, 15);
+  *r = mix(shuffle2(u0, u4, pl), shuffle2(u0, u4, ph), f);
+  *gg = mix(shuffle2(u1, u5, pl), shuffle2(u1, u5, ph), f);
+  *b = mix(shuffle2(u2, u6, pl), shuffle2(u2, u6, ph), f);
+  *a = mix(shuffle2(u3, u7, pl), shuffle2(u3, u7, ph), f);
 }
 
 /* The full-step premultiplied RGBA of 8 samples (vol_segment_rgba's table paths, unshaded);
@@ -1800,7 +1848,7 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
                            float8* b, float8* a, int8* rows) {
   if (VC_IS_LABELS(g->p)) {
     *rows = vol_label_row8(g, qx, qy, qz);
-    vol_rows8(g->tf_full_step, *rows, (float8)(0.0f), 0, r, gg, b, a);
+    vol_rows8(g->tf_full_step, *rows, r, gg, b, a);
     return;
   }
   const float8 x = VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear8(g, qx, qy, qz) : vol_sample_nearest8(g, qx, qy, qz);
@@ -1820,7 +1868,7 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
     *r = *gg = *b = *a = (float8)(0.0f);
     return;
   }
-  vol_rows8(g->tf_full_step, i, q - convert_float8(cell), 1, r, gg, b, a);
+  vol_rows_blend8(g->tf_full_step, i, q - convert_float8(cell), r, gg, b, a);
   *a = fmin(*a, 1.0f);
 }
 
@@ -1834,17 +1882,19 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
   /* vol_gradient_precomputed's cell (as vol_sample_trilinear8) and vol_shade's uniform-block
    * flag in vector lanes; the eight half4 differences are read and blended lane by lane */
   const float8 cqx = vc_clamp8(qx, g->q_max.x), cqy = vc_clamp8(qy, g->q_max.y), cqz = vc_clamp8(qz, g->q_max.z);
-  const uint8 tx = convert_uint8(cqx), ty = convert_uint8(cqy), tz = convert_uint8(cqz);
+  const int8 sx = convert_int8(cqx), sy = convert_int8(cqy), sz = convert_int8(cqz);
+  const uint8 tx = as_uint8(sx), ty = as_uint8(sy), tz = as_uint8(sz);
   const uint8 block = (tx >> VC_BLOCK_SHIFT) + (uint)g->blocks_x * ((ty >> VC_BLOCK_SHIFT) +
                                                                      (uint)g->blocks_y * (tz >> VC_BLOCK_SHIFT));
-  const uint8 cx = min(tx, (uint)g->cell_max.x), cy = min(ty, (uint)g->cell_max.y), cz = min(tz, (uint)g->cell_max.z);
+  const int8 scx = min(sx, (int)g->cell_max.x), scy = min(sy, (int)g->cell_max.y), scz = min(sz, (int)g->cell_max.z);
+  const uint8 cx = as_uint8(scx), cy = as_uint8(scy), cz = as_uint8(scz);
   /* The cell's far corner is inside (c <= n - 2, as in vol_sample_trilinear8): its corners
    * are the cell index plus 0, 1, nx, nxy and their sums */
   const uint row = (uint)g->nx, slice = (uint)g->nxy;
   float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
   uint cell[VC_LANES], bs[VC_LANES];
-  vstore8(cqx - convert_float8(cx), 0, fxs), vstore8(cqy - convert_float8(cy), 0, fys);
-  vstore8(cqz - convert_float8(cz), 0, fzs), vstore8(block, 0, bs);
+  vstore8(cqx - convert_float8(scx), 0, fxs), vstore8(cqy - convert_float8(scy), 0, fys);
+  vstore8(cqz - convert_float8(scz), 0, fzs), vstore8(block, 0, bs);
   vstore8(cx + cy * row + cz * slice, 0, cell);
   const uint corner[8] = {0, 1, row, row + 1, slice, slice + 1, slice + row, slice + row + 1};
   /* Only the lanes taking a sample read, two at a time (one in each half of a float8, the
@@ -2149,7 +2199,7 @@ static void vol_packet_shade(const vc_grid* g, const vc_packet* pk, int8 take, f
     float8 sr, sg, sb;
     if (VC_IS_LABELS(p)) {
       float8 unused;
-      vol_rows8(g->tf_colors, rows, (float8)(0.0f), 0, &sr, &sg, &sb, &unused);
+      vol_rows8(g->tf_colors, rows, &sr, &sg, &sb, &unused);
     } else {
       const float8 inv_a = select((float8)(0.0f), 1.0f / a, take);
       sr = *r * inv_a, sg = *gg * inv_a, sb = *b * inv_a;
