@@ -7,10 +7,12 @@
 # ms, the VTK / volcast ratios, and the error of each image against a converged volcast
 # reference (scalar, double, step 1/8 voxel, exact control points).
 #
-# Usage: bench/run_vtk_compare.sh BUILD_DIR [--runs N] [--threads N] [--sizes LIST] [--rows PATTERNS]
-#                                 [--results DIR] [--no-convergence]
+# Usage: bench/run_vtk_compare.sh BUILD_DIR [--runs N] [--rounds N] [--threads N] [--sizes LIST]
+#                                 [--rows PATTERNS] [--results DIR] [--no-convergence]
 #   BUILD_DIR  a volcast CMake build directory (configured as Release if it is empty)
 #   --runs     timed frames per renderer after 3 warm-up frames, median reported (default 10)
+#   --rounds   alternating rounds of volcast OpenCL and VTK fixed-point per row, each in a fresh
+#              process; their steady frame is the median of the rounds' medians (default 1)
 #   --threads  CPU threads for every renderer (default 2): PoCL (POCL_CPU_MAX_CU_NUM,
 #              POCL_MAX_PTHREAD_COUNT), the scalar renderer (render.threads), the fixed-point
 #              mapper (SetNumberOfThreads) and Mesa llvmpipe under the GPU mapper (LP_NUM_THREADS)
@@ -26,14 +28,15 @@
 # images, timings and logs stay in BUILD_DIR/vtk_compare/ROW/SIZE/.
 set -euo pipefail
 
-usage() { sed -n 10,26p "$0" | sed 's/^# \{0,1\}//'; exit 1; }
+usage() { sed -n 10,28p "$0" | sed 's/^# \{0,1\}//'; exit 1; }
 [[ $# -ge 1 ]] || usage
 build=$(realpath -m "$1"); shift
 root=$(cd "$(dirname "$0")/.." && pwd)
-runs=10 threads=2 sizes=512,1024 rows="" results=$root/bench/results convergence=()
+runs=10 rounds=1 threads=2 sizes=512,1024 rows="" results=$root/bench/results convergence=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --runs) runs=$2; shift 2 ;;
+    --rounds) rounds=$2; shift 2 ;;
     --threads) threads=$2; shift 2 ;;
     --sizes) sizes=$2; shift 2 ;;
     --rows) rows=$2; shift 2 ;;
@@ -75,9 +78,9 @@ cmake --build "$build" -j"${JOBS:-2}" --target volcast volcast_bench_render volc
 export POCL_CPU_MAX_CU_NUM=$threads POCL_MAX_PTHREAD_COUNT=$threads
 export LP_NUM_THREADS=$threads LIBGL_ALWAYS_SOFTWARE=1 GALLIUM_DRIVER=llvmpipe
 
-echo "run_vtk_compare: $(wc -l <<<"$row_list") rows x sizes $sizes, --runs $runs, --threads $threads" >&2
+echo "run_vtk_compare: $(wc -l <<<"$row_list") rows x sizes $sizes, --runs $runs, --rounds $rounds, --threads $threads" >&2
 # One virtual X server for every VTK process (offscreen rendering on Mesa's llvmpipe)
 xvfb-run -a -s "-screen 0 1280x1024x24" \
   "$py" "$root/bench/vtk_compare.py" run "$work" --build "$build" ${rows:+--rows "$rows"} --sizes "$sizes" \
-  --runs "$runs" --threads "$threads" "${convergence[@]}" \
+  --runs "$runs" --rounds "$rounds" --threads "$threads" "${convergence[@]}" \
   --csv "$results/vtk_compare.csv" --png "$results/vtk_compare.png"

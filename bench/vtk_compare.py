@@ -12,11 +12,12 @@ Subcommands:
       as volcast's) with the timings. --size N renders N x N instead of the scene's size.
 
   vtk_compare.py run WORK --build BUILD [--rows PATTERNS] [--sizes 512,1024] [--runs N]
-                     [--threads N] [--csv FILE] [--png FILE] [--no-convergence]
+                     [--rounds N] [--threads N] [--csv FILE] [--png FILE] [--no-convergence]
       For every selected row (WORK/ROW.json, written by vtk_scenes.py make) and size: the
       converged volcast reference, volcast's OpenCL and scalar images and steady-frame timings
       (BUILD/bench/volcast_bench_render), then both VTK mappers (this script's `vtk`, so run
-      `run` under xvfb-run); then `report`. Outputs under WORK/ROW/SIZE/.
+      `run` under xvfb-run), then --rounds - 1 more rounds of volcast OpenCL and VTK
+      fixed-point alternating; then `report`. Outputs under WORK/ROW/SIZE/.
 
   vtk_compare.py report WORK [--rows PATTERNS] [--sizes ...] [--threads N] [--csv FILE] [--png FILE]
       Reads WORK/ROW/SIZE/ for the rows and sizes given (those missing are skipped), prints a
@@ -69,6 +70,7 @@ What is the same and what is not:
 """
 import argparse
 import csv
+import glob
 import json
 import os
 import re
@@ -499,6 +501,20 @@ def run(args):
                 t = _run([sys.executable, HERE, "vtk", scene, mapper, f"{d}/vtk_{mapper}.npz", "--size", str(size),
                           "--runs", str(args.runs), "--warmup", "3", "--threads", str(args.threads)], log)
                 say(f"VTK {mapper}", t)
+            # More rounds of the two steady frames the goal compares, volcast OpenCL and VTK
+            # fixed-point alternating, each in a fresh process: on a shared machine the load
+            # moves between minutes, and alternating puts both renderers under each part of it
+            for k in range(2, args.rounds + 1):
+                with open(f"{d}/timing_round{k}.txt", "w") as out:
+                    t = _run([bench, "--scene", scene, "--sizes", str(size), "--backends", "opencl",
+                              "--runs", str(args.runs)], log, stdout=out)
+                say(f"volcast timing, round {k}", t)
+                t = _run([sys.executable, HERE, "vtk", scene, "fixed", f"{d}/vtk_fixed_round{k}.npz", "--size",
+                          str(size), "--runs", str(args.runs), "--warmup", "3", "--threads", str(args.threads)], log)
+                say(f"VTK fixed, round {k}", t)
+            for stale in glob.glob(f"{d}/timing_round*.txt") + glob.glob(f"{d}/vtk_fixed_round*.npz"):
+                if int(re.search(r"round(\d+)", stale).group(1)) > args.rounds:
+                    os.remove(stale)
     print(f"vtk_compare: rendering took {time.perf_counter() - t_start:.0f} s", file=sys.stderr)
     report(args)
 
@@ -550,13 +566,25 @@ def collect(work, row, size):
     if not m or abs(float(m.group(1)) - mine) > 1e-6:
         raise SystemExit(f"vtk_compare: {d}: EXR reader disagrees with volcast diff ({mine} vs {m and m.group(1)})")
     bench = parse_bench(os.path.join(d, "timing.txt"))
+    # The alternating rounds (run --rounds): each renderer's steady frame is the median of its
+    # rounds' medians; the first round's is in timing.txt and vtk_fixed.npz
+    rounds = sorted(glob.glob(os.path.join(d, "timing_round*.txt")),
+                    key=lambda p: int(re.search(r"round(\d+)", p).group(1)))
+    opencl_rounds = [bench["opencl"]["ms"]] + [parse_bench(p)["opencl"]["ms"] for p in rounds]
+    fixed_rounds = []
+    for p in [os.path.join(d, "vtk_fixed.npz")] + [p.replace("timing_", "vtk_fixed_").replace(".txt", ".npz")
+                                                  for p in rounds]:
+        if os.path.exists(p):
+            fixed_rounds.append(json.loads(str(np.load(p)["info"]))["median_ms"])
     meta = vtk_scenes.ROWS[row]
     with open(os.path.join(work, f"{row}.json")) as f:
         vol = json.load(f)["volume"]
     r = {"row": row, "description": meta["description"], "size": size, "shaded": meta["shaded"],
          "interpolation": meta["interpolation"], "dtype": vol["dtype"], "dims": "x".join(map(str, vol["dims"])),
          "package": meta["package"] or "volcast (generator)",
-         "opencl_ms": bench["opencl"]["ms"], "opencl_first_ms": bench["opencl"]["first_ms"],
+         "opencl_ms": float(np.median(opencl_rounds)), "opencl_first_ms": bench["opencl"]["first_ms"],
+         "rounds": len(opencl_rounds), "opencl_ms_rounds": " ".join(f"{v:.1f}" for v in opencl_rounds),
+         "fixed_ms_rounds": " ".join(f"{v:.1f}" for v in fixed_rounds),
          "scalar_ms": bench["scalar"]["ms"], "scalar_first_ms": bench["scalar"]["first_ms"],
          "opencl_device": bench["opencl"]["device"]}
     r["max_opencl"], r["rmse_opencl"] = errors(ocl, ref)
@@ -576,6 +604,8 @@ def collect(work, row, size):
         z = np.load(path)
         info = json.loads(str(z["info"]))
         r[f"{key}_ms"], r[f"{key}_first_ms"] = info["median_ms"], info["first_ms"]
+        if key == "fixed" and len(fixed_rounds) == len(opencl_rounds):
+            r["fixed_ms"] = float(np.median(fixed_rounds))
         r[f"{key}_max"], r[f"{key}_rmse"] = errors(z["rgb"], ref)
         if left is not None:
             r[f"{key}_rmse_vs_left"] = errors(z["rgb"], left)[1]
@@ -609,7 +639,8 @@ CSV_FIELDS = [
     ("fixed_rmse_vs_left", "rmse_vtk_fixed_vs_volcast_left", ".6f"),
     ("gpu_rmse_vs_left", "rmse_vtk_gpu_vs_volcast_left", ".6f"),
     ("rmse_ref_quarter", "rmse_reference_step_quarter", ".6f"),
-    ("runs", "runs", None), ("opencl_device", "opencl_device", None), ("fixed_threads", "vtk_fixed_threads", None),
+    ("runs", "runs", None), ("rounds", "rounds", None), ("opencl_ms_rounds", "volcast_opencl_ms_per_round", None),
+    ("fixed_ms_rounds", "vtk_fixed_ms_per_round", None), ("opencl_device", "opencl_device", None), ("fixed_threads", "vtk_fixed_threads", None),
     ("vtk", "vtk_version", None), ("gl_renderer", "vtk_gpu_gl_renderer", None),
     ("gpu_threads", "lp_num_threads", None),
 ]
@@ -664,6 +695,10 @@ def report(args):
           f"{args.threads} threads; VTK {r0.get('vtk', '?')} vtkFixedPointVolumeRayCastMapper with "
           f"{r0.get('fixed_threads', '?')} threads and vtkGPUVolumeRayCastMapper on {r0.get('gl_renderer', '?')} "
           f"(LP_NUM_THREADS={r0.get('gpu_threads', '?')}), offscreen under Xvfb.")
+    if r0.get("rounds", 1) > 1:
+        print(f"# volcast OpenCL and VTK fixed-point: {r0['rounds']} alternating rounds per row (volcast OpenCL, "
+              f"VTK fixed, ..., each a fresh process); their ms is the median of the rounds' medians (per round in "
+              f"the CSV); the other columns are the first round's.")
     print(f"# ms per frame: median of {r0.get('runs', '?')} after 3 warm-ups; first: the first frame of a fresh "
           f"renderer in a fresh process (upload, program or shader build with the disk caches PoCL and Mesa "
           f"keep, tables, gradients); ratios: VTK's steady frame / volcast OpenCL's (above 1: volcast is faster).")
@@ -722,6 +757,8 @@ def main():
         if name == "run":
             p.add_argument("--build", required=True)
             p.add_argument("--runs", type=int, default=10)
+            p.add_argument("--rounds", type=int, default=1,
+                           help="alternating rounds of volcast OpenCL and VTK fixed-point steady frames")
             p.add_argument("--no-convergence", dest="convergence", action="store_false",
                            help="skip the step-1/4 reference at the first size")
     a = ap.parse_args()

@@ -2017,8 +2017,12 @@ static int8 vol_block_span8(const vc_grid* g, float8 q0x, float8 q0y, float8 q0z
   const float8 ty = select((select(loy + margin, hiy - margin, dqy > 0.0f) - q0y) * (1.0f / dqy), (float8)(INFINITY), dqy == 0.0f);
   const float8 tz = select((select(loz + margin, hiz - margin, dqz > 0.0f) - q0z) * (1.0f / dqz), (float8)(INFINITY), dqz == 0.0f);
   const float8 t_xy = select(ty, tx, tx < ty), t_exit = select(tz, t_xy, t_xy < tz);
-  /* floor, as truncation: a negative or NaN x gives last <= 0 <= k, as floor did */
-  const int8 last = convert_int8_sat((t_exit - t_in) * (1.0f / g->p->march.step) - j);
+  /* floor, as truncation: a negative or NaN x gives last <= 0 <= k, as floor did; x capped
+   * at 2e9, past any ray's samples (a compare and a blend each, where the saturating
+   * conversion took 12 instructions) */
+  float8 x = (t_exit - t_in) * (1.0f / g->p->march.step) - j;
+  x = select(x, (float8)(2.0e9f), x > 2.0e9f);
+  const int8 last = select(convert_int8(x), (int8)(-1), isnan(x));
   return select(k, last, last > k);
 }
 
