@@ -1821,19 +1821,19 @@ static void vol_rows_blend8(__global const float4* t, int8 i, float8 f, float8* 
   __global const float* base = (__global const float*)t;
   const uint8 o = as_uint8(i) * 4u;
   float8 a0 = vload8(0, base + o.s0), a1 = vload8(0, base + o.s1), a2 = vload8(0, base + o.s2),
-               a3 = vload8(0, base + o.s3), a4 = vload8(0, base + o.s4), a5 = vload8(0, base + o.s5),
-               a6 = vload8(0, base + o.s6), a7 = vload8(0, base + o.s7);
+         a3 = vload8(0, base + o.s3), a4 = vload8(0, base + o.s4), a5 = vload8(0, base + o.s5),
+         a6 = vload8(0, base + o.s6), a7 = vload8(0, base + o.s7);
   VC_KEEP8(a0); VC_KEEP8(a1); VC_KEEP8(a2); VC_KEEP8(a3); VC_KEEP8(a4); VC_KEEP8(a5); VC_KEEP8(a6); VC_KEEP8(a7);
   const uint8 ul = (uint8)(0, 8, 1, 9, 4, 12, 5, 13), uh = (uint8)(2, 10, 3, 11, 6, 14, 7, 15);
   float8 t0 = shuffle2(a0, a1, ul), t1 = shuffle2(a0, a1, uh), t2 = shuffle2(a2, a3, ul),
-               t3 = shuffle2(a2, a3, uh), t4 = shuffle2(a4, a5, ul), t5 = shuffle2(a4, a5, uh),
-               t6 = shuffle2(a6, a7, ul), t7 = shuffle2(a6, a7, uh);
+         t3 = shuffle2(a2, a3, uh), t4 = shuffle2(a4, a5, ul), t5 = shuffle2(a4, a5, uh),
+         t6 = shuffle2(a6, a7, ul), t7 = shuffle2(a6, a7, uh);
   VC_KEEP8(t0); VC_KEEP8(t1); VC_KEEP8(t2); VC_KEEP8(t3); VC_KEEP8(t4); VC_KEEP8(t5); VC_KEEP8(t6); VC_KEEP8(t7);
   const uint8 sl = (uint8)(0, 1, 8, 9, 4, 5, 12, 13), sh = (uint8)(2, 3, 10, 11, 6, 7, 14, 15);
   /* u0: channel 0 of lanes 0-3 | channel 4 of lanes 0-3, and so on */
   float8 u0 = shuffle2(t0, t2, sl), u1 = shuffle2(t0, t2, sh), u2 = shuffle2(t1, t3, sl),
-               u3 = shuffle2(t1, t3, sh), u4 = shuffle2(t4, t6, sl), u5 = shuffle2(t4, t6, sh),
-               u6 = shuffle2(t5, t7, sl), u7 = shuffle2(t5, t7, sh);
+         u3 = shuffle2(t1, t3, sh), u4 = shuffle2(t4, t6, sl), u5 = shuffle2(t4, t6, sh),
+         u6 = shuffle2(t5, t7, sl), u7 = shuffle2(t5, t7, sh);
   VC_KEEP8(u0); VC_KEEP8(u1); VC_KEEP8(u2); VC_KEEP8(u3); VC_KEEP8(u4); VC_KEEP8(u5); VC_KEEP8(u6); VC_KEEP8(u7);
   const uint8 pl = (uint8)(0, 1, 2, 3, 8, 9, 10, 11), ph = (uint8)(4, 5, 6, 7, 12, 13, 14, 15);
   *r = mix(shuffle2(u0, u4, pl), shuffle2(u0, u4, ph), f);
