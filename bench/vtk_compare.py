@@ -512,9 +512,11 @@ def run(args):
                 t = _run([sys.executable, HERE, "vtk", scene, "fixed", f"{d}/vtk_fixed_round{k}.npz", "--size",
                           str(size), "--runs", str(args.runs), "--warmup", "3", "--threads", str(args.threads)], log)
                 say(f"VTK fixed, round {k}", t)
-            for stale in glob.glob(f"{d}/timing_round*.txt") + glob.glob(f"{d}/vtk_fixed_round*.npz"):
-                if int(re.search(r"round(\d+)", stale).group(1)) > args.rounds:
-                    os.remove(stale)
+            for k, timing, fixed in round_files(d):  # a previous run's rounds beyond this one's
+                if k > args.rounds:
+                    for stale in (timing, fixed):
+                        if os.path.exists(stale):
+                            os.remove(stale)
     print(f"vtk_compare: rendering took {time.perf_counter() - t_start:.0f} s", file=sys.stderr)
     report(args)
 
@@ -522,6 +524,16 @@ def run(args):
 # ---------------------------------------------------------------------------------------
 # Report
 # ---------------------------------------------------------------------------------------
+
+def round_files(d):
+    """The alternating rounds after the first in a row's directory (run --rounds), by round:
+    [(k, volcast timing file, VTK fixed-point npz)]."""
+    found = []
+    for timing in glob.glob(os.path.join(d, "timing_round*.txt")):
+        k = int(re.search(r"round(\d+)\.txt$", timing).group(1))
+        found.append((k, timing, os.path.join(d, f"vtk_fixed_round{k}.npz")))
+    return sorted(found)
+
 
 def errors(rgb, ref):
     d = rgb - ref
@@ -568,14 +580,15 @@ def collect(work, row, size):
     bench = parse_bench(os.path.join(d, "timing.txt"))
     # The alternating rounds (run --rounds): each renderer's steady frame is the median of its
     # rounds' medians; the first round's is in timing.txt and vtk_fixed.npz
-    rounds = sorted(glob.glob(os.path.join(d, "timing_round*.txt")),
-                    key=lambda p: int(re.search(r"round(\d+)", p).group(1)))
-    opencl_rounds = [bench["opencl"]["ms"]] + [parse_bench(p)["opencl"]["ms"] for p in rounds]
+    rounds = round_files(d)
+    opencl_rounds = [bench["opencl"]["ms"]] + [parse_bench(timing)["opencl"]["ms"] for _, timing, _ in rounds]
     fixed_rounds = []
-    for p in [os.path.join(d, "vtk_fixed.npz")] + [p.replace("timing_", "vtk_fixed_").replace(".txt", ".npz")
-                                                  for p in rounds]:
-        if os.path.exists(p):
-            fixed_rounds.append(json.loads(str(np.load(p)["info"]))["median_ms"])
+    for path in [os.path.join(d, "vtk_fixed.npz")] + [fixed for _, _, fixed in rounds]:
+        if not os.path.exists(path):
+            if rounds:
+                raise SystemExit(f"vtk_compare: {path} missing: the rounds of {d} are incomplete")
+            break
+        fixed_rounds.append(json.loads(str(np.load(path)["info"]))["median_ms"])
     meta = vtk_scenes.ROWS[row]
     with open(os.path.join(work, f"{row}.json")) as f:
         vol = json.load(f)["volume"]
@@ -604,7 +617,7 @@ def collect(work, row, size):
         z = np.load(path)
         info = json.loads(str(z["info"]))
         r[f"{key}_ms"], r[f"{key}_first_ms"] = info["median_ms"], info["first_ms"]
-        if key == "fixed" and len(fixed_rounds) == len(opencl_rounds):
+        if key == "fixed":
             r["fixed_ms"] = float(np.median(fixed_rounds))
         r[f"{key}_max"], r[f"{key}_rmse"] = errors(z["rgb"], ref)
         if left is not None:
