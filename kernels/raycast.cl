@@ -1076,6 +1076,24 @@ static void vol_composite(vc_params p, float4 rgba, float3* C, float* T, float* 
 /* The camera ray through the centre of pixel (px, py) (row 0 is the top), anchored where it
  * crosses the plane through the box centre: origin A, parameter s = t - t_A, the eye at
  * s = -t_A */
+/* A perspective ray's unit direction and length: for a squared length in [FLT_MIN, inf) the
+ * built-ins' own arithmetic (PoCL's normalize and length: e * (1 / sqrt(l2)) and sqrt(l2),
+ * the squares summed x, y, then z, unfused), written out so the packet kernel can do it in
+ * vector lanes and agree to the bit on every device; the built-ins otherwise */
+static float3 vol_unit_length(float3 e, float* len) {
+  const float xx = e.x * e.x;
+  const float yy = e.y * e.y;
+  const float zz = e.z * e.z;
+  const float xy = xx + yy;
+  const float l2 = xy + zz;
+  if (l2 >= FLT_MIN && l2 < INFINITY) {
+    *len = sqrt(l2);
+    return e * (1.0f / *len);
+  }
+  *len = length(e);
+  return normalize(e);
+}
+
 static void vol_camera_ray(vc_params p, int px, int py, float3* origin, float3* dir, float* t_a) {
   const float sx = (2.0f * ((float)px + 0.5f) / (float)p->camera.width - 1.0f) * p->camera.aspect * p->camera.half_height;
   const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->camera.height) * p->camera.half_height;
@@ -1085,8 +1103,9 @@ static void vol_camera_ray(vc_params p, int px, int py, float3* origin, float3* 
   const float3 offset = sx * u + sy * v;
   if (VC_IS_PERSPECTIVE(p)) {
     *origin = anchor + D * offset;
-    *dir = normalize(offset - w);
-    *t_a = D * length(offset - w);
+    float len;
+    *dir = vol_unit_length(offset - w, &len);
+    *t_a = D * len;
   } else {
     *origin = anchor + offset;
     *dir = -w;
@@ -2092,15 +2111,29 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
   float8 ox, oy, oz, dx, dy, dz, t_a;
   if (VC_IS_PERSPECTIVE(p)) {
     ox = anchor.x + D * offx, oy = anchor.y + D * offy, oz = anchor.z + D * offz;
-    /* normalize and length lane by lane: the built-ins' rounding, so the packets' rays are
-     * vol_camera_ray's to the bit */
-    float ex[VC_LANES], ey[VC_LANES], ez[VC_LANES], ta[VC_LANES];
-    vstore8(offx - w.x, 0, ex), vstore8(offy - w.y, 0, ey), vstore8(offz - w.z, 0, ez);
-    for (int l = 0; l < VC_LANES; ++l) {
-      const float3 e = (float3)(ex[l], ey[l], ez[l]), n = normalize(e);
-      ex[l] = n.x, ey[l] = n.y, ez[l] = n.z, ta[l] = D * length(e);
+    /* vol_unit_length in vector lanes (its arithmetic, so the packets' rays are
+     * vol_camera_ray's to the bit), and lane by lane where a lane's squared length is out of
+     * its range */
+    const float8 ex = offx - w.x, ey = offy - w.y, ez = offz - w.z;
+    const float8 xx = ex * ex;
+    const float8 yy = ey * ey;
+    const float8 zz = ez * ez;
+    const float8 xy = xx + yy;
+    const float8 l2 = xy + zz;
+    const float8 len = sqrt(l2), inv = 1.0f / len;
+    dx = ex * inv, dy = ey * inv, dz = ez * inv, t_a = D * len;
+    const int8 odd = ~((l2 >= FLT_MIN) & (l2 < INFINITY));
+    if (vc_any8(odd)) {
+      float qx[VC_LANES], qy[VC_LANES], qz[VC_LANES], ta[VC_LANES], ux[VC_LANES], uy[VC_LANES], uz[VC_LANES];
+      vstore8(ex, 0, qx), vstore8(ey, 0, qy), vstore8(ez, 0, qz);
+      vstore8(dx, 0, ux), vstore8(dy, 0, uy), vstore8(dz, 0, uz), vstore8(t_a, 0, ta);
+      for (int l = 0; l < VC_LANES; ++l) {
+        float n_len;
+        const float3 n = vol_unit_length((float3)(qx[l], qy[l], qz[l]), &n_len);
+        ux[l] = n.x, uy[l] = n.y, uz[l] = n.z, ta[l] = D * n_len;
+      }
+      dx = vload8(0, ux), dy = vload8(0, uy), dz = vload8(0, uz), t_a = vload8(0, ta);
     }
-    dx = vload8(0, ex), dy = vload8(0, ey), dz = vload8(0, ez), t_a = vload8(0, ta);
   } else {
     ox = anchor.x + offx, oy = anchor.y + offy, oz = anchor.z + offz;
     dx = (float8)(-w.x), dy = (float8)(-w.y), dz = (float8)(-w.z);
@@ -2165,21 +2198,32 @@ static void vol_packet_rays(const vc_grid* g, int tile_x0, int tx0, int tile_w, 
  * its end), where it is tested again. The other active lanes test, in the same vector test,
  * the block they enter next (at their sample kc, the test they would make on reaching it):
  * a non-transparent one moves their next test past it, so lanes out of step with each other
- * share tests; a transparent one is left to be tested, and skipped, when they reach it. The
- * samples taken are the same. */
+ * share tests; a transparent one is kept as a pending leap (its last sample, in kl) and taken
+ * when they reach it, without testing it again: the test at kc gives the same answer whenever
+ * it is made, and a lane reaches kc exactly, one step at a time. The samples taken are the
+ * same. */
 static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, float skip_margin, int8* k, int8* kc,
-                            int8* active) {
+                            int8* kl, int8* active) {
   const float step = g->p->march.step;
   const float8 vq0x = vload8(0, pk->q0x), vq0y = vload8(0, pk->q0y), vq0z = vload8(0, pk->q0z);
   const float8 vdqx = vload8(0, pk->dqx), vdqy = vload8(0, pk->dqy), vdqz = vload8(0, pk->dqz);
   const float8 vtin = vload8(0, pk->tin), vj = vload8(0, pk->js);
   int8 need = *active & (*k >= *kc);
   if (!vc_any8(need)) return;
+  /* The pending leaps of the lanes arriving at their block */
+  const int8 leap = need & (*kl >= 0);
+  if (vc_any8(leap)) {
+    *k = select(*k, min(*kl, k_end - 1) + 1, leap);
+    *kl = select(*kl, (int8)(-1), leap);
+    *active = *active & (*k < k_end);
+    need = need & *active;
+    if (!vc_any8(need)) return;
+  }
   /* Each lane's octant of directions (vol_block_span) */
   const uint8 octant_base = (as_uint8(vdqx < 0.0f) & 1u) | (as_uint8(vdqy < 0.0f) & 2u) | (as_uint8(vdqz < 0.0f) & 4u);
   const uint8 base = octant_base * (uint)g->p->skip.octant_blocks;
   while (vc_any8(need)) {
-    const int8 ahead = *active & ~need & (*kc < k_end);
+    const int8 ahead = *active & ~need & (*kc < k_end) & (*kl < 0);
     const int8 kt = select(*kc, *k, need);
     const float8 tm = vtin + (convert_float8(kt) + vj) * step;
     int8 empty;
@@ -2187,6 +2231,7 @@ static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, f
                                       vq0z + tm * vdqz, vtin, vj, kt, skip_margin, base, &empty);
     const int8 jump = need & empty;
     *kc = select(*kc, last + 1, (need | ahead) & ~empty);
+    *kl = select(*kl, last, ahead & empty);
     *k = select(*k, min(last, k_end - 1) + 1, jump);
     *active = *active & (*k < k_end);
     need = jump & *active;
@@ -2244,7 +2289,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const int8 k_end = vload8(0, pk.ke);
   int8 k = vload8(0, pk.kb);
   int8 active = (k < k_end) & (vload8(0, pk.live) != 0);
-  int8 kc = (int8)(0);  /* skipping along the ray: each lane's next block test */
+  int8 kc = (int8)(0), kl = (int8)(-1);  /* skipping along the ray: each lane's next block test, its pending leap */
   const float skip_margin = vol_skip_margin(&g);
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
   float8 depth = (float8)(INFINITY);
@@ -2253,7 +2298,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
   while (vc_any8(active)) {
     if (VC_SKIP_IN_RAY(p)) {
-      vol_packet_skip(&g, &pk, k_end, skip_margin, &k, &kc, &active);
+      vol_packet_skip(&g, &pk, k_end, skip_margin, &k, &kc, &kl, &active);
       if (!vc_any8(active)) break;
     }
     const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
