@@ -3,19 +3,26 @@
 # 2-core machine move by up to 50% between runs minutes apart, so each round runs both
 # binaries and the medians over the rounds are compared (docs/performance.md).
 #
-# Usage: bench/alternate.sh ROUNDS SCENE.json BENCH_A BENCH_B [SIZE]
+# Usage: bench/alternate.sh [--frame] ROUNDS SCENE.json BENCH_A BENCH_B [SIZE]
+#   --frame           compare the whole frame (ms/frame: dispatches, tables, read-back)
+#                     instead of the kernels' time
 #   BENCH_A, BENCH_B  two builds' bench/volcast_bench_render (copy one aside before rebuilding)
 #   SIZE              square image size (default 512)
-# Prints "SCENE A_ms B_ms A/B": the median kernel ms of each (3 frames a round, the bench's
-# median), and their ratio (above 1: B is faster).
+# Prints "SCENE A_ms B_ms A/B": the median kernel (or frame) ms of each (3 frames a round, the
+# bench's median), and their ratio (above 1: B is faster).
 set -euo pipefail
+column=4
+if [[ ${1:-} == --frame ]]; then
+  column=3
+  shift
+fi
 if [[ $# -lt 4 ]]; then
-  sed -n '2,10p' "$0" >&2
+  sed -n '2,13p' "$0" >&2
   exit 2
 fi
 rounds=$1 scene=$2 a=$3 b=$4 size=${5:-512}
 kernel_ms() {
-  "$1" --scene "$scene" --sizes "$size" --backends opencl --runs 3 | awk 'END { print $4 }'
+  "$1" --scene "$scene" --sizes "$size" --backends opencl --runs 3 | awk -v c=$column 'END { print $c }'
 }
 for ((i = 0; i < rounds; ++i)); do
   echo "a $(kernel_ms "$a")"

@@ -176,12 +176,12 @@ int main(int argc, char** argv) {
       o.local_y = ly;
       rows.push_back(measure(lx ? "work-group " + std::to_string(lx) + "x" + std::to_string(ly) : std::string("work-group: PoCL's choice"), base, o));
     }
-    for (int tile : {64, 128, 512}) {
+    for (int tile : {64, 128, 256, 512}) {
       OpenClOptions o = cl;
       o.tile_size = tile;
       rows.push_back(measure("tile " + std::to_string(tile) + " (work-group 8x8)", base, o));
     }
-    table("Work-group shape and tile size (paper 256^3, 512^2, step 1; default 8x8, tiles of 256):", rows);
+    table("Work-group shape and tile size (paper 256^3, 512^2, step 1; default 8x8, adaptive bands):", rows);
   }
   return 0;
 }

@@ -123,6 +123,40 @@ TEST_CASE("cancel() stops a render in progress with Cancelled, on every backend"
   }
 }
 
+TEST_CASE("adaptive bands (tile_size 0) render what square tiles render, report progress in steps up to 1, and honour cancel") {
+  Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {0.9, 0.4, 0.2, 0.3}, 1.0);
+  s.camera.width = 600, s.camera.height = 500;
+  s.camera.eye = {20, 18, 15};
+  s.camera.center = {4, 4, 4};
+  s.camera.up = {0, 0, 1};
+  for (int index : devices_under_test()) {
+    OpenClOptions tiles, bands;
+    tiles.device = bands.device = std::to_string(index);
+    tiles.tile_size = 64;
+    bands.tile_size = 0;
+    const RenderResult expected = make_opencl_renderer(tiles)->render(s);
+    auto renderer = make_opencl_renderer(bands);
+    // A fresh renderer's first band is 65536 pixels, and a band at most 4 times the one
+    // before: 300000 pixels take at least 2 bands
+    std::vector<double> reports;
+    const RenderResult first = renderer->render(s, [&](double f) { reports.push_back(f); });
+    REQUIRE(reports.size() >= 2);
+    for (std::size_t i = 1; i < reports.size(); ++i) CHECK(reports[i] > reports[i - 1]);
+    CHECK(reports.back() == 1.0);
+    CHECK(first.image.rgba() == expected.image.rgba());
+    CHECK(first.image.depth() == expected.image.depth());
+    CHECK(first.stats.samples == expected.stats.samples);
+    // Later frames are sized from the last one's time per pixel
+    const RenderResult again = renderer->render(s);
+    CHECK(again.image.rgba() == expected.image.rgba());
+    CHECK(again.stats.samples == expected.stats.samples);
+    // A fresh renderer cancelled from its first report stops between two bands
+    auto cancelled = make_opencl_renderer(bands);
+    Renderer* raw = cancelled.get();
+    CHECK_THROWS_AS(cancelled->render(s, [raw](double) { raw->cancel(); }), Cancelled);
+    CHECK(cancelled->render(s).image.rgba() == expected.image.rgba());
+  }
+}
 TEST_CASE("device selection by index and name; a bad choice lists the devices found") {
   const std::vector<DeviceInfo> all = list_devices();
   if (all.empty()) {

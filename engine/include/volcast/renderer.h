@@ -76,7 +76,10 @@ std::unique_ptr<Renderer> make_scalar_renderer();
 struct OpenClOptions {
   std::string device;       // index or name substring; "" = VOLCAST_DEVICE, else the first GPU, else the first
   bool specialise = true;   // compile only what the scene uses into the program (false: one generic program)
-  int tile_size = 256;      // pixels per side of one dispatch
+  // Pixels per side of one dispatch's square tile; 0 (the default): bands of whole rows, each
+  // sized from the measured time per pixel to take about a quarter of a second (one dispatch
+  // for most frames on a CPU, where each costs about 1 ms of launch and tail)
+  int tile_size = 0;
   // Work-group shape in work-items: -1 the shape measured best on PoCL for the kernel that
   // runs (8x8 for one ray per work-item, 4x4 packets for the packet kernel: PoCL keeps every
   // work-item's private packet state in one frame, which at 64 work-items overflows L1,

@@ -266,9 +266,11 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   return kernel;
 }
 
-// Dispatches the kernel in tiles over the rows [row_begin, row_end) (all of them on one
-// device), so the progress bar moves, cancel() is honoured and no dispatch runs long;
-// returns the kernels' time from the profiling events
+// Dispatches the kernel over the rows [row_begin, row_end) (all of them on one device) in
+// pieces, so the progress bar moves, cancel() is honoured and no dispatch runs long; returns
+// the kernels' time from the profiling events. With tile_size 0 the pieces are bands of whole
+// rows, each sized from the time per pixel measured before it to take about
+// kDispatchSeconds; otherwise square tiles of tile_size.
 double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, const Scene& scene,
                                 const ProgressFn& progress, const PixelRect* rect) {
   const int height = scene.camera.height;
@@ -279,39 +281,62 @@ double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, con
     col_begin = std::clamp(rect->x0, 0, col_end), col_end = std::clamp(rect->x1, col_begin, col_end);
   }
   const int width = col_end - col_begin;
-  const int tile = std::max(1, options_.tile_size);
-  const int tiles_x = (width + tile - 1) / tile, tiles_y = (row_end - row_begin + tile - 1) / tile;
-  const int total = std::max(1, tiles_x * tiles_y);
-  double seconds = 0;
-  int done = 0;
-  for (int ty = 0; ty < tiles_y; ++ty)
-    for (int tx = 0; tx < tiles_x; ++tx) {
-      if (cancel_) throw Cancelled("render cancelled");
-      const int x0 = col_begin + tx * tile, y0 = row_begin + ty * tile;
-      const int w = std::min(tile, col_end - x0), h = std::min(tile, row_end - y0);
-      kernel.setArg(tile_arg, x0);
-      kernel.setArg(tile_arg + 1, y0);
-      kernel.setArg(tile_arg + 2, w);
-      kernel.setArg(tile_arg + 3, h);
-      cl::NDRange local = cl::NullRange;
-      std::size_t gx = std::size_t((w + lanes - 1) / lanes), gy = std::size_t(h);
-      const int shape = lanes > 1 ? 4 : 8;  // the defaults of OpenClOptions::local_x, local_y
-      const int local_x = options_.local_x < 0 ? shape : options_.local_x;
-      const int local_y = options_.local_y < 0 ? shape : options_.local_y;
-      if (local_x > 0 && local_y > 0) {
-        const std::size_t lx = std::size_t(local_x), ly = std::size_t(local_y);
-        gx = (gx + lx - 1) / lx * lx;
-        gy = (gy + ly - 1) / ly * ly;
-        local = cl::NDRange(lx, ly);
-      }
-      cl::Event event;
-      device_->queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(gx, gy), local, nullptr, &event);
-      event.wait();
-      const cl_ulong t0 = event.getProfilingInfo<CL_PROFILING_COMMAND_START>();
-      const cl_ulong t1 = event.getProfilingInfo<CL_PROFILING_COMMAND_END>();
-      seconds += double(t1 - t0) * 1e-9;
-      if (progress) progress(double(++done) / total);
+  // One piece: its kernel seconds
+  auto run = [&](int x0, int y0, int w, int h) {
+    if (cancel_) throw Cancelled("render cancelled");
+    kernel.setArg(tile_arg, x0);
+    kernel.setArg(tile_arg + 1, y0);
+    kernel.setArg(tile_arg + 2, w);
+    kernel.setArg(tile_arg + 3, h);
+    cl::NDRange local = cl::NullRange;
+    std::size_t gx = std::size_t((w + lanes - 1) / lanes), gy = std::size_t(h);
+    const int shape = lanes > 1 ? 4 : 8;  // the defaults of OpenClOptions::local_x, local_y
+    const int local_x = options_.local_x < 0 ? shape : options_.local_x;
+    const int local_y = options_.local_y < 0 ? shape : options_.local_y;
+    if (local_x > 0 && local_y > 0) {
+      const std::size_t lx = std::size_t(local_x), ly = std::size_t(local_y);
+      gx = (gx + lx - 1) / lx * lx;
+      gy = (gy + ly - 1) / ly * ly;
+      local = cl::NDRange(lx, ly);
     }
+    cl::Event event;
+    device_->queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(gx, gy), local, nullptr, &event);
+    event.wait();
+    const cl_ulong t0 = event.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+    const cl_ulong t1 = event.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+    return double(t1 - t0) * 1e-9;
+  };
+  double seconds = 0;
+  if (options_.tile_size > 0) {
+    const int tile = options_.tile_size;
+    const int tiles_x = (width + tile - 1) / tile, tiles_y = (row_end - row_begin + tile - 1) / tile;
+    const int total = std::max(1, tiles_x * tiles_y);
+    int done = 0;
+    for (int ty = 0; ty < tiles_y; ++ty)
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        const int x0 = col_begin + tx * tile, y0 = row_begin + ty * tile;
+        seconds += run(x0, y0, std::min(tile, col_end - x0), std::min(tile, row_end - y0));
+        if (progress) progress(double(++done) / total);
+      }
+    return seconds;
+  }
+  if (width <= 0) return 0;
+  // Bands: the first from the last call's time per pixel (a fresh renderer's: kFirstBandPixels),
+  // each next from this call's so far, none more than kBandGrowth times the one before
+  const double total = double(width) * double(row_end - row_begin);
+  double done = 0, last = 0;
+  for (int y0 = row_begin; y0 < row_end;) {
+    const double rate = done > 0 && seconds > 0 ? seconds / done : seconds_per_pixel_;
+    double pixels = rate > 0 ? kDispatchSeconds / rate : kFirstBandPixels;
+    pixels = std::min(pixels, last > 0 ? kBandGrowth * last : kMaxFirstBandPixels);
+    const int rows = int(std::clamp(pixels / width, 1.0, double(row_end - y0)));
+    seconds += run(col_begin, y0, width, rows);
+    last = double(width) * rows;
+    done += last;
+    y0 += rows;
+    if (progress) progress(done / total);
+  }
+  if (seconds > 0) seconds_per_pixel_ = seconds / done;
   return seconds;
 }
 

@@ -74,6 +74,12 @@ class OpenClRenderer final : public Renderer {
 
   OpenClOptions options_;
   std::pair<int, int> rows_{0, std::numeric_limits<int>::max()};
+  // Adaptive dispatch (tile_size 0): the kernel seconds per pixel of the last dispatch() call,
+  // the time one band aims at, a fresh renderer's first band, and the bounds on a band: a
+  // call's first (the last call's rate may be a cheaper scene's) and its growth
+  double seconds_per_pixel_ = 0;
+  static constexpr double kDispatchSeconds = 0.25, kFirstBandPixels = 65536, kMaxFirstBandPixels = 1 << 20,
+                          kBandGrowth = 4;
   std::shared_ptr<DeviceContext> device_;
   std::atomic<bool> cancel_{false};
   std::mutex render_mutex_;  // one render at a time: the device volume and tables are shared state
