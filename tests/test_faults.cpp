@@ -483,6 +483,14 @@ TEST_CASE("a rendered image with a non-finite value is an error naming the count
   Image depth(2, 2);
   depth.depth(1, 1) = std::numeric_limits<float>::quiet_NaN();
   CHECK_THROWS_WITH_AS(check_finite_image(depth, "test"), doctest::Contains("pixel (1, 1), Z = nan"), RuntimeError);
+  // Negative ones too (the first pass tests the exponent bits whatever the sign)
+  Image negative(2, 2);
+  negative.depth(0, 1) = -std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(check_finite_image(negative, "test"), doctest::Contains("pixel (0, 1), Z = nan"), RuntimeError);
+  negative.depth(0, 1) = -std::numeric_limits<float>::infinity();  // a depth may be infinite
+  CHECK_NOTHROW(check_finite_image(negative, "test"));
+  negative.pixel(1, 0)[0] = -std::numeric_limits<float>::infinity();
+  CHECK_THROWS_WITH_AS(check_finite_image(negative, "test"), doctest::Contains("pixel (1, 0), R = -inf"), RuntimeError);
 }
 
 TEST_CASE("volcast diff counts a NaN as a difference beyond any --max-abs") {

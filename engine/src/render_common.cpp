@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <utility>
@@ -392,6 +393,18 @@ void check_frame_memory(const Scene& scene, bool device_copies) {
 void check_finite_image(const Image& image, const std::string& renderer) {
   const std::vector<float>& rgba = image.rgba();
   const std::vector<float>& depth = image.depth();
+  // A branch-free pass first (it vectorises: an exponent of all ones is infinity or NaN, and
+  // NaN is the only depth that fails); the count and the first place only when one is found
+  auto exponent_all_ones = [](const std::vector<float>& v, bool nan_only) {
+    std::uint32_t any = 0;
+    for (float x : v) {
+      std::uint32_t bits;
+      std::memcpy(&bits, &x, sizeof bits);
+      any |= std::uint32_t((bits & 0x7f800000u) == 0x7f800000u && (!nan_only || (bits & 0x007fffffu) != 0));
+    }
+    return any != 0;
+  };
+  if (!exponent_all_ones(rgba, false) && !exponent_all_ones(depth, true)) return;
   std::uint64_t bad = 0;
   std::size_t first = 0;
   std::string first_what;
