@@ -1,7 +1,8 @@
 #!/bin/bash
 # Two builds' kernel time on one scene, alternating: frame times of one binary on a shared
 # 2-core machine move by up to 50% between runs minutes apart, so each round runs both
-# binaries and the medians over the rounds are compared (docs/performance.md).
+# binaries, each first in turn, and the medians over the rounds are compared
+# (docs/performance.md).
 #
 # Usage: bench/alternate.sh [--frame] ROUNDS SCENE.json BENCH_A BENCH_B [SIZE]
 #   --frame           compare the whole frame (ms/frame: dispatches, tables, read-back)
@@ -25,8 +26,14 @@ kernel_ms() {
   "$1" --scene "$scene" --sizes "$size" --backends opencl --runs 3 | awk -v c=$column 'END { print $c }'
 }
 for ((i = 0; i < rounds; ++i)); do
-  echo "a $(kernel_ms "$a")"
-  echo "b $(kernel_ms "$b")"
+  # (in turn first: the first of two back-to-back processes was measured up to 12% faster)
+  if ((i % 2 == 0)); then
+    echo "a $(kernel_ms "$a")"
+    echo "b $(kernel_ms "$b")"
+  else
+    echo "b $(kernel_ms "$b")"
+    echo "a $(kernel_ms "$a")"
+  fi
 done | /usr/bin/python3 -c '
 import statistics, sys
 v = {"a": [], "b": []}

@@ -2293,7 +2293,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const float skip_margin = vol_skip_margin(&g);
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
   float8 depth = (float8)(INFINITY);
-  int8 samples = (int8)(0);
+  int8 samples = (int8)(0), stopped = (int8)(0);
 
   /* The full steps, all lanes at once; a lane leaves at its end or its early termination */
   while (vc_any8(active)) {
@@ -2316,7 +2316,11 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     T = select(T, T * (1.0f - a), take);
     depth = select(depth, t_mid, take & isinf(depth) & (T <= 0.5f));
     const int8 stop = take & (T <= t_stop);
-    k = select(k, k + 1, active & ~stop);
+    /* Every lane's k moves on, so the next step's positions wait on no sample of this one
+     * (a stopped or finished lane's k is not used again: a lane not stopped early ends at
+     * k_end, and only those take the last segment) */
+    k = k + 1;
+    stopped |= stop;
     active = active & ~stop & (k < k_end);
   }
 
@@ -2324,7 +2328,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   float cr[VC_LANES], cg[VC_LANES], cb[VC_LANES], ts[VC_LANES], ds[VC_LANES];
   int ks[VC_LANES], ns[VC_LANES];
   vstore8(Cr, 0, cr), vstore8(Cg, 0, cg), vstore8(Cb, 0, cb), vstore8(T, 0, ts), vstore8(depth, 0, ds);
-  vstore8(k, 0, ks), vstore8(samples, 0, ns);
+  vstore8(select(k_end, (int8)(-1), stopped), 0, ks), vstore8(samples, 0, ns);
   for (int l = 0; l < VC_LANES && tx0 + l < tile_w; ++l) {
     vc_march m = vol_march_start();
     m.C = (float3)(cr[l], cg[l], cb[l]);
