@@ -1073,9 +1073,6 @@ static void vol_composite(vc_params p, float4 rgba, float3* C, float* T, float* 
 
 /* ---- Rays (model sections 2 and 4) ---- */
 
-/* The camera ray through the centre of pixel (px, py) (row 0 is the top), anchored where it
- * crosses the plane through the box centre: origin A, parameter s = t - t_A, the eye at
- * s = -t_A */
 /* A perspective ray's unit direction and length: for a squared length in [FLT_MIN, inf) the
  * built-ins' own arithmetic (PoCL's normalize and length: e * (1 / sqrt(l2)) and sqrt(l2),
  * the squares summed x, y, then z, unfused), written out so the packet kernel can do it in
@@ -1094,6 +1091,9 @@ static float3 vol_unit_length(float3 e, float* len) {
   return normalize(e);
 }
 
+/* The camera ray through the centre of pixel (px, py) (row 0 is the top), anchored where it
+ * crosses the plane through the box centre: origin A, parameter s = t - t_A, the eye at
+ * s = -t_A */
 static void vol_camera_ray(vc_params p, int px, int py, float3* origin, float3* dir, float* t_a) {
   const float sx = (2.0f * ((float)px + 0.5f) / (float)p->camera.width - 1.0f) * p->camera.aspect * p->camera.half_height;
   const float sy = (1.0f - 2.0f * ((float)py + 0.5f) / (float)p->camera.height) * p->camera.half_height;
