@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "settings_table.h"
 #include "support/cli.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
@@ -92,7 +93,7 @@ TEST_CASE("an orbit turns the eye and the lights about camera.up through the cen
   CHECK(batch.describe(2) == "orbit 90 degrees");
 }
 
-TEST_CASE("a sweep sets a render setting from A to B, ends included; integer settings take the nearest integer") {
+TEST_CASE("a sweep sets a render setting from A to B, ends included; integer settings' frames between take the nearest integer") {
   Scene scene = small_scene();
   FrameBatch iso("iso_value:1:2.5:4", scene);
   CHECK(iso.count() == 4);
@@ -113,16 +114,38 @@ TEST_CASE("a sweep sets a render setting from A to B, ends included; integer set
     refinements.apply(frame, i);
     CHECK(frame.render.iso_refinements == rounded[i]);
   }
-  FrameBatch ends("iso_refinements:1.6:5.5:2", scene);  // integer ends round too: 2 and 6
-  Scene rounded_end = scene;
-  ends.apply(rounded_end, 0);
-  CHECK(rounded_end.render.iso_refinements == 2);
-  ends.apply(rounded_end, 1);
-  CHECK(rounded_end.render.iso_refinements == 6);
   FrameBatch one("step:0.25:4:1", scene);
   Scene frame = scene;
   one.apply(frame, 0);
   CHECK(frame.render.step == 0.25);
+}
+
+TEST_CASE("an integer sweep's ends must be whole numbers in the key's range, named with the key and the part") {
+  // seed:0:1e300:2 printed render.seed -9223372036854775808 (1e300 converted to int64), and
+  // iso_refinements:1.6:5.5:2 rendered 2 and 6 silently; every integer key is refused so
+  const Scene scene = small_scene();
+  const std::pair<const char*, const char*> cases[] = {
+      {"seed:0:1e300:2", "B (the last frame's value): render.seed is an integer from 0 to 4294967295, got '1e300' (out of range)"},
+      {"seed:-1:3:2", "A (the first frame's value): render.seed is an integer from 0 to 4294967295, got '-1'"},
+      {"iso_refinements:1.6:5:2", "A (the first frame's value): render.iso_refinements is an integer from 0 to 64, got '1.6' (not a whole number)"},
+      {"iso_refinements:1:5.5:2", "B (the last frame's value): render.iso_refinements is an integer from 0 to 64, got '5.5'"},
+      {"max_device_bytes:0:1e19:2", "render.max_device_bytes is an integer from 0 to 4611686018427387904, got '1e19'"},
+  };
+  for (const auto& c : cases) {
+    INFO(c.first);
+    const std::string e = error_of(c.first, scene);
+    CHECK_MESSAGE(e.find(c.second) != std::string::npos, e);
+    CHECK(e.rfind(std::string("--frames '") + c.first + "'", 0) == 0);
+  }
+  // Every integer key takes whole ends in range and refuses a fractional one
+  for (const RenderKey& k : render_keys()) {
+    if (k.kind != RenderKey::Kind::integer) continue;
+    INFO(k.key);
+    CHECK(error_of(k.key + ":" + std::to_string(k.lo) + ":" + std::to_string(k.lo) + ":1", scene).empty());
+    CHECK(error_of(k.key + ":" + std::to_string(k.lo) + ".5:" + std::to_string(k.lo) + ":1", scene).find("not a whole number") !=
+          std::string::npos);
+    CHECK(error_of(k.key + ":0:1e300:2", scene).find("render." + k.key + " is an integer from") != std::string::npos);
+  }
 }
 
 TEST_CASE("shift slides control points and 2D boxes along the value axis") {

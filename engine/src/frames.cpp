@@ -44,6 +44,16 @@ int parse_count(const std::string& text, const std::string& where, const char* w
   return int(v);
 }
 
+// An integer key's end must be an integer in the key's range: a fractional end was rounded
+// silently, and one beyond int64 became -9223372036854775808 in the conversion
+void check_integer_end(double v, const std::string& text, const RenderKey& key, const std::string& where,
+                       const char* what) {
+  if (v == std::floor(v) && v >= double(key.lo) && v <= double(key.hi)) return;
+  throw InputError(where + ": " + what + ": render." + key.key + " is an integer from " + std::to_string(key.lo) +
+                   " to " + std::to_string(key.hi) + ", got '" + text + "'" +
+                   (v == std::floor(v) ? " (out of range)" : " (not a whole number)"));
+}
+
 // v turned by `radians` about the unit axis k (Rodrigues)
 Vec3d rotate(const Vec3d& v, const Vec3d& k, double radians) {
   const double c = std::cos(radians), s = std::sin(radians);
@@ -101,6 +111,10 @@ FrameBatch::FrameBatch(const std::string& spec, const Scene& scene, const std::s
   if (found->kind != RenderKey::Kind::number && found->kind != RenderKey::Kind::integer)
     throw InputError(at + ": render." + key_ + " is not a number; a sweep goes over a number or integer setting");
   integer_ = found->kind == RenderKey::Kind::integer;
+  if (integer_) {  // the ends as given, before any conversion (1e300 to int64 overflows)
+    check_integer_end(a_, parts[1], *found, at, "A (the first frame's value)");
+    check_integer_end(b_, parts[2], *found, at, "B (the last frame's value)");
+  }
   Scene probe = scene;  // both ends checked now, before any frame renders
   apply(probe, 0);
   apply(probe, count_ - 1);

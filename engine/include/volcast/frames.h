@@ -9,8 +9,9 @@
 //                      by DEGREES * i / N (default 360), the lights turned with it (a
 //                      turntable: the volume seems to spin under a fixed rig)
 //   KEY:A:B:N          the render setting KEY (a number or integer key of "render") from A to
-//                      B in N frames, ends included: A + (B - A) * i / (N - 1); integer keys
-//                      take the nearest integer
+//                      B in N frames, ends included: A + (B - A) * i / (N - 1); an integer
+//                      key's ends are whole numbers in its range, the frames between take
+//                      the nearest integer
 //   shift:A:B:N        the transfer function (control points, or 2D boxes' value bounds)
 //                      slid along the value axis by A to B, ends included, as dragging a
 //                      window's level
