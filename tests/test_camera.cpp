@@ -2,12 +2,15 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "reference/reference.h"
 #include "support/analytic.h"
+#include "support/backends.h"
 #include "volcast/camera.h"
 #include "volcast/error.h"
+#include "volcast/scene.h"
 
 using namespace volcast;
 
@@ -133,6 +136,45 @@ TEST_CASE("camera input errors name the key") {
   c = good;
   c.width = 0;
   expect_error(c, "width");
+}
+
+TEST_CASE("the default camera frames a box of any size: spacing 1e-8 renders the image of spacing 1") {
+  // A 9^3 box of spacing 1e-8 (8e-8 world units) was framed by the radius floor of 1e-6: a
+  // speck in a 32x32 image, exit 0. Everything scaled by s (spacing, the default step of one
+  // voxel, opacity_unit_distance and the default camera's distance) keeps every ray's
+  // samples and optical depths, so the image must be the image of spacing 1
+  auto scene_at = [](double spacing, const Vec3d& origin) {
+    auto v = std::make_shared<Volume>(DataType::float32, Grid{{9, 9, 9}, {spacing, spacing, spacing}, origin});
+    for (std::uint64_t k = 0; k < 9; ++k)
+      for (std::uint64_t j = 0; j < 9; ++j)
+        for (std::uint64_t i = 0; i < 9; ++i) v->set_value(i, j, k, double(i) + 0.5 * double(j * k) - double(k));
+    char unit[32];
+    std::snprintf(unit, sizeof unit, "%.17g", 2 * spacing);
+    return make_scene(v, R"({"transfer": {"points": [[-8, 0, 0, 1, 0], [4, 1, 0.5, 0, 0.4], [40, 1, 1, 1, 0.9]],
+                                          "opacity_unit_distance": )" + std::string(unit) + R"(},
+                            "camera": {"width": 32, "height": 32}, "render": {"early_termination": 1}})");
+  };
+  const Scene unit = scene_at(1, {0, 0, 0});
+  for (const auto& [spacing, origin] : {std::pair<double, Vec3d>{1e-8, {0, 0, 0}}, {1e-8, {-4e-8, 1e-7, 3e-8}},
+                                        {1e-30, {0, 0, 0}}, {1e20, {0, 0, 0}}}) {
+    const Scene tiny = scene_at(spacing, origin);
+    // The eye is the unit box's, scaled: distance from the centre = s x the unit box's
+    const double d_unit = length(unit.camera.eye - unit.camera.center);
+    CHECK(length(tiny.camera.eye - tiny.camera.center) == doctest::Approx(spacing * d_unit).epsilon(1e-12));
+    for (const test::Backend& b : test::backends()) {
+      if (b.is_float() && spacing < 1e-20) continue;  // (float renderers refuse lengths under 1e-30)
+      INFO(b.name << ", spacing " << spacing << ", origin " << origin.x);
+      const Image a = b.render(unit).image, c = b.render(tiny).image;
+      // The unit image holds something to compare: a visible box on a black background
+      float alpha_max = 0, diff = 0;
+      for (std::size_t i = 0; i < a.rgba().size(); ++i) {
+        if (i % 4 == 3) alpha_max = std::max(alpha_max, a.rgba()[i]);
+        diff = std::max(diff, std::abs(a.rgba()[i] - c.rgba()[i]));
+      }
+      CHECK(alpha_max > 0.3f);
+      CHECK(diff <= (b.is_float() ? 2e-4f : 1e-6f));
+    }
+  }
 }
 
 }  // TEST_SUITE

@@ -306,9 +306,14 @@ std::string mode_transfer_conflict(const Scene& scene) {
 Camera default_camera(const Volume& volume) {
   const Vec3d lo = volume.box_lo(), hi = volume.box_hi();
   const Vec3d extent = hi - lo;
-  const double radius = std::max(0.5 * std::hypot(extent.x, extent.y, extent.z), 1e-6);  // hypot: no overflow
   Camera cam;
   cam.center = 0.5 * (lo + hi);
+  // The bounding sphere (hypot: no overflow), whatever the box's size: the floor is relative
+  // to the centre's magnitude, where the eye would round onto the centre (an absolute 1e-6
+  // framed boxes under 2e-6 world units as a speck), and DBL_MIN only against a zero radius
+  const double magnitude = std::max({std::abs(cam.center.x), std::abs(cam.center.y), std::abs(cam.center.z)});
+  const double radius = std::max({0.5 * std::hypot(extent.x, extent.y, extent.z), 1e-12 * magnitude,
+                                  std::numeric_limits<double>::min()});
   cam.up = {0, 0, 1};
   cam.projection = Projection::perspective;
   cam.fov_y = 30.0;
