@@ -172,6 +172,15 @@ TEST_CASE("bad presets, windows and ranges are refused with the key path") {
   refuse(R"({"preset": "ct-bone", "range": [0, 400], "level": 40})", "give either 'range' or 'window' and 'level', not both");
   refuse(R"({"points": [[0, 1, 1, 1, 0]], "window": 400})", "transfer.window: moves and scales a preset; it needs 'preset'");
   refuse(R"({"points": [[0, 1, 1, 1, 0]], "preset": "ct-bone"})", "expected exactly one of 'points', 'labels', 'preset' or 'boxes'");
+  // Overflows named no file or key ("points[0]: value must be finite", "window must be a
+  // finite number > 0 ..."): the file, the key that moved the preset, the values, what was expected
+  refuse(R"({"preset": "ct-bone", "window": 1e308})",
+         "s.json: transfer.window: window 1e+308 and level 312.4696 move the ct-bone preset's point 0 (-3024) to -inf: "
+         "expected a window and level whose points stay finite");
+  refuse(R"({"preset": "ct-bone", "window": 1e308, "level": -1.7e308})", "s.json: transfer.window: window 1e+308 and level -1.7e+308 move");
+  refuse(R"({"preset": "ct-lung", "level": 1.7e308, "window": 1e307})", "s.json: transfer.window: window 1e+307 and level 1.7e+308");
+  refuse(R"({"preset": "mri-default", "range": [-1e308, 1e308]})",
+         "s.json: transfer.range: window inf and level 0: expected a finite window > 0 and a finite level");
 }
 
 TEST_CASE("without a transfer function, Hounsfield-like values get ct-bone and others the ramp; the note says which") {

@@ -61,7 +61,13 @@ TransferFunction parse_preset(const json& t, const Where& at, const Volume& volu
     window = as_number(t["window"], at / "window");
     if (!(window > 0)) (at / "window").fail("expected a number > 0, got " + t["window"].dump());
   }
-  return preset_transfer(*preset, level, window, unit);
+  // An overflow names the keys that moved the preset (or the preset, spread over the values)
+  const Where moved = has_range ? at / "range" : t.contains("window") ? at / "window" : t.contains("level") ? at / "level" : at / "preset";
+  try {
+    return preset_transfer(*preset, level, window, unit);
+  } catch (const InputError& e) {
+    moved.fail(e.what());
+  }
 }
 
 // 2D boxes over value and gradient magnitude (docs/model.md section 5(f))

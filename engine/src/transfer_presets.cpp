@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "format.h"
 #include "volcast/error.h"
 #include "volcast/transfer_function.h"
 
@@ -142,11 +143,19 @@ std::pair<double, double> preset_level_window(const TransferPreset& preset, doub
 }
 
 TransferFunction preset_transfer(const TransferPreset& preset, double level, double window, double unit) {
+  const std::string given = "window " + num(window) + " and level " + num(level);
   if (!(std::isfinite(level) && std::isfinite(window) && window > 0))
-    throw InputError("window must be a finite number > 0 and level finite, got window " + std::to_string(window) +
-                     ", level " + std::to_string(level));
+    throw InputError(given + ": expected a finite window > 0 and a finite level (a range's hi - lo overflows double "
+                     "beyond 1.8e308)");
   std::vector<ControlPoint> points = preset.points;
-  for (ControlPoint& p : points) p.value = level + (p.value - preset.level) * (window / preset.window);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    ControlPoint& p = points[i];
+    const double x = p.value;
+    p.value = level + (x - preset.level) * (window / preset.window);
+    if (!std::isfinite(p.value))
+      throw InputError(given + " move the " + preset.name + " preset's point " + std::to_string(i) + " (" + num(x) +
+                       ") to " + num(p.value) + ": expected a window and level whose points stay finite");
+  }
   return TransferFunction::from_points(std::move(points), unit);
 }
 
