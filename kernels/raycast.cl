@@ -1055,9 +1055,22 @@ static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_d
   return last > (float)k ? (ulong)last : k;
 }
 
+/* The product accumulation's step T(1 - alpha) (model section 6), compensated: T -= T alpha
+ * with the part of each decrement that rounding dropped kept in e and taken with the next
+ * one (Kahan), so the float product does not drift over many segments (T *= 1 - alpha rounds
+ * 1 - alpha the same way at every segment of a homogeneous medium: 4e-4 off after 150,000).
+ * e is computed from the unclamped difference, so alpha = 1 leaves T = 0 and e = 0 */
+static float vol_transmit(float T, float alpha, float* e) {
+  const float y = T * alpha + *e;
+  const float t = T - y;
+  *e = (t - T) + y;
+  return fmax(t, 0.0f);
+}
+
 /* Front-to-back compositing of one segment's premultiplied RGBA (model section 6):
- * C += T c, then T *= 1 - alpha, or with optical-depth accumulation the Kahan-summed
- * tau += -log(1 - alpha) and T = exp(-tau) */
+ * C += T c, then T -= T alpha compensated (vol_transmit), or with optical-depth accumulation
+ * the Kahan-summed tau += -log(1 - alpha) and T = exp(-tau); `compensation` is the running
+ * compensation of whichever is accumulated */
 static void vol_composite(vc_params p, float4 rgba, float3* C, float* T, float* tau, float* compensation) {
   *C += *T * rgba.xyz;
   if (VC_IS_OPTICAL_DEPTH(p)) {
@@ -1067,7 +1080,7 @@ static void vol_composite(vc_params p, float4 rgba, float3* C, float* T, float* 
     *tau = sum;
     *T = vc_exp(-*tau);
   } else {
-    *T *= 1.0f - rgba.w;
+    *T = vol_transmit(*T, rgba.w, compensation);
   }
 }
 
@@ -1254,7 +1267,7 @@ static void vol_last_segment(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq
   if (rgba.w > 0.0f) {
     m->C += m->T * rgba.xyz;
     if (VC_IS_OPTICAL_DEPTH(g->p)) m->T = vc_exp(-(m->tau + (-vc_log1p(-rgba.w) - m->compensation)));
-    else m->T *= 1.0f - rgba.w;
+    else m->T = vol_transmit(m->T, rgba.w, &m->compensation);
     if (!(m->depth < INFINITY) && m->T <= 0.5f) m->depth = t_mid;
   }
 }
@@ -2291,7 +2304,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   int8 active = (k < k_end) & (vload8(0, pk.live) != 0);
   int8 kc = (int8)(0), kl = (int8)(-1);  /* skipping along the ray: each lane's next block test, its pending leap */
   const float skip_margin = vol_skip_margin(&g);
-  float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f);
+  float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f), E = (float8)(0.0f);
   float8 depth = (float8)(INFINITY);
   int8 samples = (int8)(0), stopped = (int8)(0);
 
@@ -2313,7 +2326,11 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     Cr = select(Cr, Cr + T * r, take);
     Cg = select(Cg, Cg + T * gg, take);
     Cb = select(Cb, Cb + T * b, take);
-    T = select(T, T * (1.0f - a), take);
+    {  /* vol_transmit in lanes */
+      const float8 y = T * a + E, t = T - y;
+      E = select(E, (t - T) + y, take);
+      T = select(T, fmax(t, 0.0f), take);
+    }
     depth = select(depth, t_mid, take & isinf(depth) & (T <= 0.5f));
     const int8 stop = take & (T <= t_stop);
     /* Every lane's k moves on, so the next step's positions wait on no sample of this one
@@ -2325,14 +2342,15 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   }
 
   /* Per lane: the last segment (unless stopped early), then the pixel */
-  float cr[VC_LANES], cg[VC_LANES], cb[VC_LANES], ts[VC_LANES], ds[VC_LANES];
+  float cr[VC_LANES], cg[VC_LANES], cb[VC_LANES], ts[VC_LANES], es[VC_LANES], ds[VC_LANES];
   int ks[VC_LANES], ns[VC_LANES];
-  vstore8(Cr, 0, cr), vstore8(Cg, 0, cg), vstore8(Cb, 0, cb), vstore8(T, 0, ts), vstore8(depth, 0, ds);
+  vstore8(Cr, 0, cr), vstore8(Cg, 0, cg), vstore8(Cb, 0, cb), vstore8(T, 0, ts), vstore8(E, 0, es), vstore8(depth, 0, ds);
   vstore8(select(k_end, (int8)(-1), stopped), 0, ks), vstore8(samples, 0, ns);
   for (int l = 0; l < VC_LANES && tx0 + l < tile_w; ++l) {
     vc_march m = vol_march_start();
     m.C = (float3)(cr[l], cg[l], cb[l]);
     m.T = ts[l];
+    m.compensation = es[l];
     m.depth = ds[l];
     m.samples = (uint)ns[l];
     if (pk.live[l] && ks[l] == pk.ke[l] && pk.last[l])

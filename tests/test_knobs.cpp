@@ -83,7 +83,7 @@ TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean ove
   CHECK(e4096 < e16 / 4);
 }
 
-TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 1e-5 with compensated optical depth") {
+TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 1e-5, compensated product and optical depth") {
   // Chord 8 straight down, step 8e-6: 1e6 segments, -log(1 - a) = 1/8 per unit
   Scene s = test::homogeneous_scene(Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}}, {1, 1, 1, -std::expm1(-0.125)});
   s.camera = test::looking_down({4, 4, 4}, 20, 2, 2, 1);
@@ -94,9 +94,31 @@ TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 
     for (const test::Rendered& r : test::render_everywhere(s)) {
       const double error = std::abs(r.image.pixel(0, 0)[3] - A);
       INFO(r.backend, " accumulation ", to_string(acc), " error ", error);
-      if (acc == Accumulation::optical_depth) CHECK(error <= 1e-5);
-      else MESSAGE("plain product over 1e6 segments, ", r.backend, ": error ", error);  // reported, not hidden
+      // Both compensated (model 6): a few rounding units whatever the segment count (the plain
+      // float product T *= 1 - a was 2e-2 off here)
+      CHECK(error <= 1e-5);
       CHECK(std::isfinite(r.image.pixel(0, 0)[3]));
+    }
+  }
+}
+
+TEST_CASE("accumulation: the default product stays on the closed form at 150,000 segments and just under the 2^24 cap") {
+  // A homogeneous cube [0, 15]^3 seen straight down: alpha = 1 - (1 - a)^15 for every pixel,
+  // at step 1e-4 (150,000 segments: the plain float product was 4.4e-4 off on OpenCL) and at
+  // the smallest step the cap allows (2^24 segments on the box's diagonal: 9.7 million here)
+  const double a = 0.05, A = 1 - std::pow(1 - a, 15.0);
+  Scene s = test::homogeneous_scene(Grid{{16, 16, 16}, {1, 1, 1}, {0, 0, 0}}, {0.8, 0.6, 0.4, a});
+  s.camera = test::looking_down({7.5, 7.5, 7.5}, 40, 2, 3, 2);
+  for (double step : {1e-4, 15.0 * std::sqrt(3.0) / double((1 << 24) - 4096)}) {
+    s.render.step = step;
+    for (const test::Rendered& r : test::render_everywhere(s)) {
+      double worst = 0;
+      for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 3; ++x) worst = std::max(worst, std::abs(double(r.image.pixel(x, y)[3]) - A));
+      INFO(r.backend, " step ", step, " worst alpha error ", worst);
+      // a few rounding units (2.3e-9 measured on PoCL, the float output's own rounding of A);
+      // the plain float product was 2.4e-4 and 1.9e-3 off here
+      CHECK(worst <= 2e-6);
     }
   }
 }

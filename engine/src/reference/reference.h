@@ -428,7 +428,8 @@ inline double jitter_fraction(int px, int py, int width, std::uint32_t seed) {
 // Segments over [t_in, t_out] and front-to-back compositing, model sections 4 and 6.
 // Segment k is sampled at t_k + fraction d_k (1/2: midpoint, 0: left, a jitter in [0, 1));
 // `segment(t, d)` returns the colour and alpha of the segment of length d sampled at t.
-// `optical_depth` accumulates tau = sum -log1p(-alpha) with Kahan compensation, T = exp(-tau).
+// `optical_depth` accumulates tau = sum -log1p(-alpha) with Kahan compensation, T = exp(-tau);
+// otherwise T -= T alpha, compensated the same way (`attenuate`).
 //
 // `integrate_interval` continues a march in `state` (a clipped chord's next piece, model
 // section 3): the same segments from this interval's entry, the same transmittance.
@@ -438,6 +439,17 @@ struct MarchState {
   Real tau = 0, compensation = 0;
   bool stopped = false;  // early termination reached
 };
+
+// The product accumulation's T (1 - alpha) (model section 6) as T -= T alpha, with what the
+// rounding of each decrement dropped kept in `e` and taken with the next one, so the product
+// does not drift over millions of segments in float; alpha = 1 leaves T = 0 and e = 0.
+template <class Real>
+Real attenuate(Real T, Real alpha, Real& e) {
+  const Real y = T * alpha + e;
+  const Real t = T - y;
+  e = (t - T) + y;
+  return std::max(t, Real(0));
+}
 
 template <class Real, class SegmentFn>
 void integrate_interval(MarchState<Real>& state, Real t_in, Real t_out, Real step, Real early_termination,
@@ -455,7 +467,7 @@ void integrate_interval(MarchState<Real>& state, Real t_in, Real t_out, Real ste
     if (!(d_k > 0)) continue;
     const Real m_k = t_k + fraction * d_k;
     const auto [c, alpha] = segment(m_k, d_k);
-    // C += T alpha c, then T *= 1 - alpha (or tau += -log(1 - alpha), T = exp(-tau))
+    // C += T alpha c, then T -= T alpha compensated (or tau += -log(1 - alpha), T = exp(-tau))
     result.color = result.color + (result.transmittance * alpha) * c;
     if (optical_depth) {
       const Real y = -std::log1p(-alpha) - compensation;
@@ -464,7 +476,7 @@ void integrate_interval(MarchState<Real>& state, Real t_in, Real t_out, Real ste
       tau = sum;
       result.transmittance = std::exp(-tau);
     } else {
-      result.transmittance *= 1 - alpha;
+      result.transmittance = attenuate(result.transmittance, alpha, compensation);
     }
     ++result.samples;
     if (!(result.depth < std::numeric_limits<Real>::infinity()) && 1 - result.transmittance >= Real(0.5))
