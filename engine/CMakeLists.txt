@@ -28,6 +28,7 @@ add_library(volcast_engine STATIC
   src/gradient_volume.cpp
   src/block_distance.cpp
   src/render_common.cpp
+  src/frame_budget.cpp
   src/sampled_volume.cpp
   src/renderer.cpp
   src/scene.cpp
