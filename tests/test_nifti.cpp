@@ -1,6 +1,9 @@
 // NIfTI-1 (.nii, .nii.gz): headers written here and by nibabel read with exact grids and
 // values; every bad header is an InputError naming the file and the field's byte offset.
 #include <doctest/doctest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -320,6 +323,71 @@ TEST_CASE("a 4D NIfTI is a time series: each step reads its own voxels, .nii and
   CHECK(io::read_nifti(cut_gz, nullptr, 0).value(1, 1, 0) == 3);
   CHECK_THROWS_WITH_AS(io::read_nifti(cut_gz, nullptr, 2), doctest::Contains("the gzip data end before time step 2"),
                        InputError);
+}
+
+TEST_CASE("a .nii.gz's extensions are inflated and dropped, not held; a vox_offset past 256 MiB or past its data is refused") {
+  test::TempDir dir;
+  // 2 x 2 x 1 uint8 voxels after 64 MiB of extension bytes (zeros: about 64 KB of gzip data)
+  const std::uint64_t offset = std::uint64_t(64) << 20;
+  NiftiFile f = small();
+  f.put<float>(108, float(offset));
+  const std::string far = write_gz(dir.file("far.nii.gz"),
+                                   f.bytes().substr(0, 352) + std::string(offset - 352, '\0') + f.bytes().substr(352));
+  REQUIRE(test::file_exists(far));
+  // -> read under a 16 MB budget (the reader asks for the 4 voxels' bytes, not vox_offset's 64 MiB)
+  setenv("VOLCAST_MAX_MEMORY_BYTES", "16000000", 1);
+  const std::string under_budget = error_of(far);
+  unsetenv("VOLCAST_MAX_MEMORY_BYTES");
+  CHECK(under_budget == "no error");
+  // -> and the peak resident memory of a child that reads it grows by less than 32 MiB over
+  // one that does not (buffering what is skipped would add the 64 MiB)
+  auto peak_kb = [&](bool read) {
+    const pid_t child = ::fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+      int code = 0;
+      if (read) {
+        try {
+          code = io::read_nifti(far, nullptr).value(1, 1, 0) == 3 ? 0 : 3;
+        } catch (...) {
+          code = 4;
+        }
+      }
+      ::_exit(code);
+    }
+    int status = 0;
+    struct rusage ru {};
+    REQUIRE(::wait4(child, &status, 0, &ru) == child);
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    return long(ru.ru_maxrss);
+  };
+  const long idle = peak_kb(false), reading = peak_kb(true);
+  INFO("peak RSS idle ", idle, " KB, reading ", reading, " KB");
+  CHECK(reading - idle < 32 * 1024);
+
+  // Refused from the header, before inflating: beyond the 256 MiB bound (a 4 GiB vox_offset),
+  // and beyond what the gzip data can decode to (1032:1)
+  NiftiFile huge = small();
+  huge.put<float>(108, 4294967296.0f);
+  std::string msg = error_of(write_gz(dir.file("huge.nii.gz"), huge.bytes()));
+  INFO(msg);
+  CHECK(msg.find("byte 108 (vox_offset): the voxels start at byte 4294967296, beyond the 268435456 (256 MiB)") !=
+        std::string::npos);
+  NiftiFile claims = small();
+  claims.put<float>(108, float(std::uint64_t(100) << 20));
+  msg = error_of(write_gz(dir.file("claims.nii.gz"), claims.bytes()));
+  CHECK(msg.find("byte 108 (vox_offset): the header declares 104857604 decoded bytes") != std::string::npos);
+  CHECK(msg.find("bytes of gzip data can decode to (1032:1 at most)") != std::string::npos);
+  // Within both bounds but past the data present: 100 KB of incompressible bytes, vox_offset 200 KB
+  NiftiFile past = small();
+  past.put<float>(108, 200000.0f);
+  std::string noise = past.bytes().substr(0, 352);
+  std::uint32_t x = 12345;
+  for (int i = 0; i < 100000; ++i) noise.push_back(char((x = x * 1664525u + 1013904223u) >> 24));
+  msg = error_of(write_gz(dir.file("past.nii.gz"), noise));
+  CHECK(msg.find("byte 108 (vox_offset): the voxels start at byte 200000, past the end of the decompressed data") !=
+        std::string::npos);
 }
 
 TEST_CASE("bad NIfTI files are errors naming the file and the field's byte offset") {

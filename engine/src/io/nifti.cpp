@@ -20,6 +20,13 @@ namespace volcast::io {
 namespace {
 
 constexpr std::size_t kHeaderBytes = 348;
+// The most bytes the header and its extensions may take before the voxels (vox_offset): a
+// .nii.gz has no random access, so whatever lies before the voxels is inflated (and dropped)
+// to reach them; extensions in practice hold kilobytes to a few megabytes
+constexpr std::uint64_t kMaxVoxOffset = std::uint64_t(1) << 28;
+// Deflate's largest expansion: a 258-byte match in 2 bits, so gzip data of n bytes decode to
+// at most 1032 n (zlib's technical notes); a header declaring more cannot be true
+constexpr std::uint64_t kMaxDeflateRatio = 1032;
 
 bool ends_with_gz(const std::string& path) {
   if (path.size() < 3) return false;
@@ -280,9 +287,63 @@ Header read_header(const std::vector<std::uint8_t>& bytes, const std::string& wh
   h.vox_offset = f.f32(108);
   if (!(std::isfinite(h.vox_offset) && h.vox_offset >= 352 && h.vox_offset == std::floor(h.vox_offset)))
     f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(h.vox_offset));
-  if (double(h.vox_offset) > 1e15)
-    f.fail(108, "vox_offset", "the voxels start at byte " + num(h.vox_offset) + ", beyond any file");
+  if (double(h.vox_offset) > double(kMaxVoxOffset))
+    f.fail(108, "vox_offset", "the voxels start at byte " + std::to_string(std::uint64_t(h.vox_offset)) + ", beyond the " +
+                                  std::to_string(kMaxVoxOffset) + " (256 MiB) volcast allows for the header and its extensions");
   return h;
+}
+
+// A .nii.gz's voxels of step `time`: exactly the declared bytes, the header and extensions
+// up to vox_offset and the steps before `time` inflated and dropped, never held (a header
+// claiming more than the compressed bytes could decode to is refused uninflated). `decoded`
+// bytes (the header) are already read; `compressed` is the file's size
+std::vector<std::uint8_t> inflate_step(Inflater& gz, const Fields& f, std::uint64_t decoded, std::uint64_t compressed,
+                                       const Header& h, int time) {
+  const std::uint64_t steps = h.layout.time_steps, step_bytes = h.layout.source_bytes();
+  const std::uint64_t start_byte = std::uint64_t(h.vox_offset), end = start_byte + (std::uint64_t(time) + 1) * step_bytes;
+  if (end > kMaxDeflateRatio * compressed)
+    f.fail(108, "vox_offset", "the header declares " + std::to_string(end) + " decoded bytes to the end of time step " +
+                                  std::to_string(time) + " (vox_offset " + num(h.vox_offset) + " + the voxels), more than the " +
+                                  std::to_string(kMaxDeflateRatio * compressed) + " that " + std::to_string(compressed) +
+                                  " bytes of gzip data can decode to (1032:1 at most)");
+  check_fits_in_memory(step_bytes, f.what());
+  const std::uint64_t before = start_byte - std::min(start_byte, decoded);
+  if (gz.skip(before) < before)
+    f.fail(108, "vox_offset", "the voxels start at byte " + num(h.vox_offset) +
+                                  ", past the end of the decompressed data (the gzip data end first)");
+  const std::uint64_t skip = std::uint64_t(time) * step_bytes;
+  if (gz.skip(skip) < skip)
+    throw InputError(f.what() + ": the gzip data end before time step " + std::to_string(time) + " (dim[4] = " +
+                     std::to_string(steps) + " steps of " + std::to_string(step_bytes) + " bytes)");
+  std::vector<std::uint8_t> voxels;
+  gz.read_to(voxels, step_bytes);
+  if (voxels.size() == step_bytes && std::uint64_t(time) + 1 == steps && gz.more())
+    throw InputError(f.what() + ": the gzip data decode to more than the " +
+                     std::to_string(start_byte + steps * step_bytes) + " bytes the header declares (vox_offset " +
+                     num(h.vox_offset) + " + the voxels)");
+  return voxels;
+}
+
+// A .nii's voxels of step `time`, read from their offset alone (the extensions before them
+// are never read): for one step, to the end of the file (a longer or shorter block is then
+// an error with both sizes); for a series, whose size must be exactly what it declares, one step
+std::vector<std::uint8_t> read_step(const std::string& path, const Fields& f, std::uint64_t file_size, const Header& h,
+                                    int time) {
+  const std::uint64_t steps = h.layout.time_steps, step_bytes = h.layout.source_bytes();
+  const std::uint64_t start_byte = std::uint64_t(h.vox_offset);
+  if (start_byte > file_size)
+    f.fail(108, "vox_offset", "the voxels start at byte " + num(h.vox_offset) + ", past the end of the " +
+                                  std::to_string(file_size) + " bytes");
+  if (steps == 1) {
+    check_fits_in_memory(file_size - start_byte, f.what());
+    return read_range(path, start_byte, file_size - start_byte);
+  }
+  const std::uint64_t declared = start_byte + steps * step_bytes;
+  if (file_size != declared)
+    throw InputError(f.what() + ": holds " + std::to_string(file_size) + " bytes, the header declares " +
+                     std::to_string(declared) + " (vox_offset " + num(h.vox_offset) + " + " + std::to_string(steps) +
+                     " time steps of " + std::to_string(step_bytes) + " bytes)");
+  return read_range(path, start_byte + std::uint64_t(time) * step_bytes, step_bytes);
 }
 
 }  // namespace
@@ -339,57 +400,22 @@ Volume read_nifti(const std::string& path, std::vector<std::string>* warnings, i
   // The voxels of one step: dims x the type's size (each dim < 2^15, the size < 2^49)
   const std::uint64_t step_bytes = layout.source_bytes();
   const std::uint64_t start_byte = std::uint64_t(vox_offset), skip = std::uint64_t(time) * step_bytes;
-  if (gz) {
-    // Exactly the declared bytes: vox_offset, then dim[4] steps of dims x the type's size.
-    // A compressed stream has no random access: the steps before `time` are decoded and dropped
-    check_fits_in_memory(start_byte + step_bytes, where);
-    gz->read_to(bytes, start_byte);
-    std::vector<std::uint8_t> scratch;
-    for (std::uint64_t left = skip; left > 0 && bytes.size() == start_byte;) {
-      const std::uint64_t n = std::min<std::uint64_t>(left, std::uint64_t(1) << 26);
-      scratch.clear();
-      gz->read_to(scratch, n);
-      if (scratch.size() < n)
-        throw InputError(where + ": the gzip data end before time step " + std::to_string(time) + " (dim[4] = " +
-                         std::to_string(steps) + " steps of " + std::to_string(step_bytes) + " bytes)");
-      left -= n;
-    }
-    if (bytes.size() == start_byte) gz->read_to(bytes, start_byte + step_bytes);
-    if (bytes.size() == start_byte + step_bytes && std::uint64_t(time) + 1 == steps && gz->more())
-      throw InputError(where + ": the gzip data decode to more than the " +
-                       std::to_string(start_byte + steps * step_bytes) + " bytes the header declares (vox_offset " +
-                       num(vox_offset) + " + the voxels)");
-  } else if (steps == 1) {
-    check_fits_in_memory(file_size, where);
-    bytes = read_range(path, 0, file_size);
-  } else {
-    // A series: the file holds exactly vox_offset + dim[4] steps; only step `time` is read
-    const std::uint64_t declared = start_byte + steps * step_bytes;
-    if (file_size != declared)
-      throw InputError(where + ": holds " + std::to_string(file_size) + " bytes, the header declares " +
-                       std::to_string(declared) + " (vox_offset " + num(vox_offset) + " + " + std::to_string(steps) +
-                       " time steps of " + std::to_string(step_bytes) + " bytes)");
-    bytes = read_range(path, 0, start_byte);
-    const std::vector<std::uint8_t> step = read_range(path, start_byte + skip, step_bytes);
-    bytes.insert(bytes.end(), step.begin(), step.end());
-  }
   const Fields f(bytes, h.swap, where);
-  if (double(vox_offset) > double(bytes.size()))
-    f.fail(108, "vox_offset", "the voxels start at byte " + num(vox_offset) + ", past the end of the " +
-                                  std::to_string(bytes.size()) + " bytes");
+  std::vector<std::uint8_t> voxels;
+  if (gz) voxels = inflate_step(*gz, f, bytes.size(), file.size(), h, time);
+  else voxels = read_step(path, f, file_size, h, time);
 
   read_orientation(f, layout, where, warnings);
 
   // The voxels, then scl_slope/scl_inter
-  const std::size_t start = std::size_t(vox_offset);
-  const std::string voxels = steps > 1 ? where + ": time step " + std::to_string(time) + "'s voxels from byte " +
-                                             std::to_string(start_byte + skip)
-                                       : where + ": the voxels from byte " + std::to_string(start);
+  const std::string what_voxels = steps > 1 ? where + ": time step " + std::to_string(time) + "'s voxels from byte " +
+                                                  std::to_string(start_byte + skip)
+                                            : where + ": the voxels from byte " + std::to_string(start_byte);
   const float slope = f.f32(112), inter = f.f32(116);
   if (!(std::isfinite(slope) && slope != 0 && !(slope == 1 && inter == 0)))
-    return finish_volume(layout, bytes.data() + start, bytes.size() - start, voxels, warnings);
+    return finish_volume(layout, voxels.data(), voxels.size(), what_voxels, warnings);
   const Volume v =
-      make_volume(layout.type, layout.endian, bytes.data() + start, bytes.size() - start, layout.grid, voxels, warnings);
+      make_volume(layout.type, layout.endian, voxels.data(), voxels.size(), layout.grid, what_voxels, warnings);
   return orient(scaled(v, f, slope, inter, where, warnings), layout.axes, layout.grid.origin, layout.orientation_what,
                 warnings);
 }

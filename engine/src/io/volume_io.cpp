@@ -142,6 +142,19 @@ bool Inflater::more() {
   return !probe.empty();
 }
 
+std::uint64_t Inflater::skip(std::uint64_t count) {
+  std::vector<std::uint8_t> piece;
+  std::uint64_t done = 0;
+  while (done < count) {
+    const std::uint64_t n = std::min<std::uint64_t>(count - done, std::uint64_t(1) << 20);
+    piece.clear();
+    read_to(piece, n);
+    done += piece.size();
+    if (piece.size() < n) break;
+  }
+  return done;
+}
+
 DataType kept_type(SourceType t) {
   switch (t) {
     case SourceType::uint8: return DataType::uint8;

@@ -63,6 +63,9 @@ class Inflater {
   void read_to(std::vector<std::uint8_t>& out, std::uint64_t total);
   // Whether decompressed data remain
   bool more();
+  // Inflates and drops up to `count` bytes (in pieces of at most 1 MiB, so what is skipped is
+  // never held); returns how many there were before the data end
+  std::uint64_t skip(std::uint64_t count);
 
  private:
   const std::uint8_t* data_;
