@@ -376,20 +376,6 @@ void refuse_brick_scene(const Scene& scene) {
                      "the ranks of that frame render it, together");
 }
 
-void check_frame_memory(const Scene& scene, bool device_copies) {
-  const std::uint64_t pixels = std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height);
-  const std::uint64_t copies = device_copies ? 2 : 1;
-  std::uint64_t bytes = copies * 20 * pixels;
-  if (uses_precomputed_gradients(scene)) bytes += copies * 8 * scene.volume->voxel_count();
-  if (device_copies) bytes += scene.volume->size_bytes();
-  // The device's copy of the host's depth and colour (model 10); the host holds its own
-  if (device_copies && scene.host) bytes += 4 * (scene.host->depth.size() + scene.host->rgba.size());
-  check_fits_in_memory(bytes, "the frame (a " + std::to_string(scene.camera.width) + "x" +
-                                  std::to_string(scene.camera.height) + " image" +
-                                  (uses_precomputed_gradients(scene) ? ", precomputed gradients" : "") +
-                                  (device_copies ? " and the device's copies" : "") + ")");
-}
-
 void check_finite_image(const Image& image, const std::string& renderer) {
   const std::vector<float>& rgba = image.rgba();
   const std::vector<float>& depth = image.depth();

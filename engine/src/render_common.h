@@ -13,10 +13,10 @@ namespace volcast {
 // or a length outside [1e-30, 1e30].
 void check_renderable(const Scene& scene, bool float_arithmetic);
 
-// Throws InputError when the frame's own buffers do not fit the memory budget
-// (check_fits_in_memory): the image (RGBA and depth, 20 bytes a pixel), the precomputed
-// gradients when used (8 bytes a voxel) and, with `device_copies` (OpenCL), the device's
-// copies of the image, the gradients and the voxels.
+// Throws InputError when the frame's own buffers (frame_budget.h, frame_buffers: the scalar
+// renderer's, or with `device_copies` the OpenCL renderer's) do not fit the memory budget
+// (check_fits_in_memory); without `device_copies` (the scalar renderer's call) also when
+// its samples exceed the cap (check_frame_cost). Defined in frame_budget.cpp.
 void check_frame_memory(const Scene& scene, bool device_copies);
 // InputError for a scene holding one brick of a larger volume (Scene::brick_of): only a
 // data-parallel frame renders it

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_budget.h"
 #include "gradient_volume.h"
 #include "invariant.h"
 #include "opencl/kernel_params.h"
@@ -229,6 +230,7 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   if (reuse_outputs && outputs_.pixels == pixels) {
     b.image = outputs_.image, b.depth = outputs_.depth, b.counts = outputs_.counts;
   } else {
+    if (reuse_outputs) outputs_ = Outputs{};  // (the last size's, released before the new ones are made)
     b.image = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
     b.depth = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
     b.counts = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
@@ -340,6 +342,22 @@ double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, con
   return seconds;
 }
 
+namespace {
+
+// The bytes of the distinct memory objects among `mems` (CL_MEM_SIZE): shared ones once
+std::uint64_t distinct_bytes(std::initializer_list<const cl::Memory*> mems) {
+  std::vector<cl_mem> seen;
+  std::uint64_t sum = 0;
+  for (const cl::Memory* m : mems) {
+    if (!(*m)() || std::find(seen.begin(), seen.end(), (*m)()) != seen.end()) continue;
+    seen.push_back((*m)());
+    sum += m->getInfo<CL_MEM_SIZE>();
+  }
+  return sum;
+}
+
+}  // namespace
+
 // Reads back the rows rendered (the others stay 0 in the image) and their sample counts
 RenderResult OpenClRenderer::read_back(const Scene& scene, const cl::Buffer& image, const cl::Buffer& depth,
                                        const cl::Buffer& counts) {
@@ -358,6 +376,7 @@ RenderResult OpenClRenderer::read_back(const Scene& scene, const cl::Buffer& ima
     queue.enqueueReadBuffer(counts, CL_TRUE, first * sizeof(cl_uint), count * sizeof(cl_uint), samples.data());
   }
   for (cl_uint c : samples) result.stats.samples += c;
+  read_back_bytes_ = 4 * (result.image.rgba().capacity() + result.image.depth().capacity() + samples.capacity());
   return result;
 }
 
@@ -463,29 +482,6 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
 }
 
 namespace {
-
-// The bytes one voxel takes on the device (model 15): as sampled (section 4), the
-// precomputed gradients (section 7) and the label slots (5(g)); `largest` the largest of the
-// allocations per voxel
-struct VoxelBytes {
-  std::uint64_t total = 0, largest = 0;
-};
-
-VoxelBytes device_bytes_per_voxel(const Scene& scene) {
-  const RenderSettings& r = scene.render;
-  const DataType t = scene.volume->type();
-  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-  std::uint64_t voxel = bytes_per_voxel(t);
-  if (!labels && r.storage == Storage::half) voxel = 2;
-  else if (!labels && r.interpolation == Interpolation::bspline) voxel = 4;
-  else if (r.sampler == Sampler::image && t != DataType::uint8 && t != DataType::uint16) voxel = 4;
-  VoxelBytes b;
-  b.total = voxel;
-  b.largest = voxel;
-  if (uses_precomputed_gradients(scene)) b.total += 8, b.largest = 8;
-  if (scene.by_label) b.total += 1;
-  return b;
-}
 
 // Why bricks cannot render the scene (model 15), or "" when they can
 std::string brick_refusal(const Scene& scene) {
@@ -688,6 +684,11 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
   const double kernel_seconds = dispatch(kernel, tile_arg, f.packets ? VC_LANES : 1, scene, progress);
 
   RenderResult result = read_back(scene, b.image, b.depth, b.counts);
+  last_frame_bytes_ = read_back_bytes_ + (&volume_.sampled() == scene.volume.get() ? 0 : volume_.sampled().size_bytes()) +
+                      distinct_bytes({&b.params, &b.values, &b.colors, &b.full_step, &b.log1m, &b.lights, &b.empty,
+                                      &b.image, &b.depth, &b.counts, &b.preint, &b.blocks, &b.gradients, &b.label_slots,
+                                      &b.slot_points, &b.host_depth, &b.host_rgba, &b.brick_state, &volume_.buffer(),
+                                      &volume_.image3d(), &volume_.gradient_buffer()});
 
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;

@@ -44,6 +44,10 @@ class OpenClRenderer final : public Renderer {
   // Renders only rows [begin, end) of later images (the multi-device renderer's share)
   void set_rows(int begin, int end) { rows_ = {begin, end}; }
   const DeviceInfo& device() const { return device_->info; }
+  // What the last whole (unbricked) frame held, as allocated: its distinct device buffers
+  // (CL_MEM_SIZE) and on the host the image and sample counts read back and a derived
+  // volume; frame_budget.h counts the frame before it renders, at least this (a test holds it)
+  std::uint64_t last_frame_bytes() const { return last_frame_bytes_; }
 
  private:
   struct Frame;
@@ -101,6 +105,7 @@ class OpenClRenderer final : public Renderer {
     std::size_t pixels = 0;
     cl::Buffer image, depth, counts;
   } outputs_;
+  std::uint64_t last_frame_bytes_ = 0, read_back_bytes_ = 0;  // (last_frame_bytes; read_back's host side)
   struct Preintegration {  // the last pre-integration table and what it was built from
     std::optional<PreintegrationKey> key;
     cl::Buffer buffer;
