@@ -416,7 +416,7 @@ TEST_CASE("an EXR header declaring 20000x20000 pixels is refused from the header
   const std::string big = dir.write("big.exr", bytes);
   const test::Run r = run_cli("diff " + quoted(big) + " " + quoted(small), "VOLCAST_MAX_MEMORY_BYTES=100000000");
   CHECK(r.exit_code == 1);
-  CHECK(r.output.find("20000 x 20000 pixels): needs 8000000000 bytes") != std::string::npos);
+  CHECK(r.output.find("it is 20000 x 20000 pixels; volcast reads and writes EXRs of 1 to 65536") != std::string::npos);
   // An attribute declaring 1.6 GB in a small file (OpenEXR's Header::readFrom allocated it:
   // fuzz_exr) is refused by OpenEXRCore's header check
   {

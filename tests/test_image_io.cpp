@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -103,6 +104,80 @@ TEST_CASE("reading a missing or corrupt EXR is an InputError naming the file") {
   const std::string whole = test::read_file(dir.file("t.exr"));
   dir.write("trunc.exr", whole.substr(0, whole.size() / 2));
   CHECK_THROWS_AS(read_exr(dir.file("trunc.exr")), InputError);
+}
+
+namespace {
+
+// `from` with its data window's far corner (box2i: xMin, yMin, xMax, yMax) moved to (max_x, max_y)
+std::string patched_exr(const test::TempDir& dir, const std::string& from, std::int32_t max_x, std::int32_t max_y,
+                        const std::string& name) {
+  std::string bytes = test::read_file(from);
+  const std::string key("dataWindow\0box2i\0", 17);
+  const std::size_t at = bytes.find(key);
+  REQUIRE(at != std::string::npos);
+  std::memcpy(&bytes[at + key.size() + 4 + 8], &max_x, 4);
+  std::memcpy(&bytes[at + key.size() + 4 + 12], &max_y, 4);
+  return dir.write(name, bytes);
+}
+
+}  // namespace
+
+TEST_CASE("an EXR claiming more pixels than its file holds is refused from its header and chunk table, unallocated") {
+  test::TempDir dir;
+  const std::string small = dir.file("small.exr");
+  write_exr(Image(4, 4), small);
+  const std::uint64_t small_size = test::read_file(small).size();
+  // 20000 x 20000: 4e8 pixels, beyond the 2^28 volcast reads and writes, whatever the budget
+  const std::string big = patched_exr(dir, small, 19999, 19999, "big.exr");
+  CHECK_THROWS_WITH_AS(read_exr(big),
+                       doctest::Contains(("cannot read EXR '" + big + "': it is 20000 x 20000 pixels; volcast reads and "
+                                          "writes EXRs of 1 to 65536 pixels a side and at most 268435456 (2^28) pixels")
+                                             .c_str()),
+                       InputError);
+  // 64 x 16000 (20 MB of image, within every limit) in 1000 chunks of 16 lines (ZIP): the
+  // offset table and the chunks' 8-byte leaders alone take 16000 bytes, more than the file
+  const std::string tall = patched_exr(dir, small, 63, 15999, "tall.exr");
+  CHECK_THROWS_WITH_AS(read_exr(tall),
+                       doctest::Contains(("the header declares 64 x 16000 pixels in 1000 chunks, whose offset table and "
+                                          "chunk leaders alone take 16000 bytes, but the file holds " +
+                                          std::to_string(small_size))
+                                             .c_str()),
+                       InputError);
+  // 64 x 64 of noise (about 80 KB) claiming 64 x 2048: 128 chunks fit the file's size, but the
+  // table's entries past the file's 4 real chunks point at pixel data, not chunks
+  Image noise(64, 64);
+  std::uint32_t x = 1;
+  for (float& v : noise.rgba()) v = float((x = x * 1664525u + 1013904223u) >> 8);
+  write_exr(noise, dir.file("noise.exr"));
+  const std::string claims = patched_exr(dir, dir.file("noise.exr"), 63, 2047, "claims.exr");
+  std::string msg;
+  try {
+    read_exr(claims);
+  } catch (const InputError& e) {
+    msg = e.what();
+  }
+  INFO(msg);
+  CHECK(msg.find("cannot read EXR '" + claims + "': chunk ") != std::string::npos);
+  CHECK(msg.find(" of 128 (lines ") != std::string::npos);
+  CHECK(msg.find("of 64 x 2048 pixels)") != std::string::npos);
+}
+
+TEST_CASE("write_exr refuses what read_exr refuses: 70000 x 1 is an error and leaves no file; 65536 x 1 round-trips") {
+  test::TempDir dir;
+  const std::string path = dir.file("wide.exr");
+  const std::string expected = "cannot write EXR '" + path +
+                               "': it is 70000 x 1 pixels; volcast reads and writes EXRs of 1 to 65536 pixels a side";
+  CHECK_THROWS_WITH_AS(write_exr(Image(70000, 1), path), doctest::Contains(expected.c_str()), InputError);
+  const std::string listing = dir.file("listing");
+  CHECK(std::system(("ls -A '" + dir.path() + "' > '" + listing + "'").c_str()) == 0);
+  CHECK(test::read_file(listing) == "listing\n");  // neither the file nor a temporary
+  // An existing file stays as it was
+  std::ofstream(path) << "old";
+  CHECK_THROWS_AS(write_exr(Image(70000, 1), path), InputError);
+  CHECK(test::read_file(path) == "old");
+  // The largest side both accept
+  write_exr(Image(65536, 1), path);
+  CHECK(read_exr(path).width() == 65536);
 }
 
 TEST_CASE("the PNG preview is 8-bit sRGB composited over the background") {

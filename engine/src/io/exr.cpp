@@ -66,7 +66,56 @@ void core_error(exr_const_context_t, exr_result_t, const char* msg) {
   if (t_core_error.empty() && msg) t_core_error = msg;
 }
 
-// The first part's data window of a header OpenEXRCore accepts under the cap
+[[noreturn]] void fail_core(const std::string& path, exr_result_t rc, const std::string& during) {
+  throw InputError("cannot read EXR '" + path + "': " +
+                   (t_core_error.empty() ? exr_get_default_error_message(rc) : t_core_error) + " (" + during + ")");
+}
+
+// The first part's chunks (line blocks or tiles) against the file's size, before a pixel is
+// allocated: the offset table holds 8 bytes a chunk and each chunk at least its leader (a
+// line block's y and size, 8 bytes; a tile's 20), and in a scanline file every chunk's
+// offset and size must lie inside the file (an 11 KB file claiming 20000^2 pixels holds
+// neither: OpenEXR read it whole, 7.8 GB, before finding the lines missing)
+void check_chunks(exr_context_t ctx, const std::string& path, std::uint64_t file_size, const exr_attr_box2i_t& box) {
+  std::int32_t chunks = 0, lines = 1;
+  exr_storage_t storage = EXR_STORAGE_SCANLINE;
+  exr_result_t rc = exr_get_chunk_count(ctx, 0, &chunks);
+  if (rc == EXR_ERR_SUCCESS) rc = exr_get_storage(ctx, 0, &storage);
+  if (rc != EXR_ERR_SUCCESS) fail_core(path, rc, "the chunk count");
+  const std::uint64_t leader = storage == EXR_STORAGE_SCANLINE ? 8 : 20;
+  const std::uint64_t least = std::uint64_t(chunks) * (8 + leader);
+  const std::string size = std::to_string(std::int64_t(box.max.x) - box.min.x + 1) + " x " +
+                           std::to_string(std::int64_t(box.max.y) - box.min.y + 1);
+  if (least > file_size)
+    throw InputError("cannot read EXR '" + path + "': the header declares " + size + " pixels in " +
+                     std::to_string(chunks) + " chunks, whose offset table and chunk leaders alone take " +
+                     std::to_string(least) + " bytes, but the file holds " + std::to_string(file_size) +
+                     " (truncated, or a header claiming more than the file holds)");
+  if (storage != EXR_STORAGE_SCANLINE) return;
+  if ((rc = exr_get_scanlines_per_chunk(ctx, 0, &lines)) != EXR_ERR_SUCCESS) fail_core(path, rc, "the lines per chunk");
+  for (std::int32_t c = 0; c < chunks; ++c) {
+    const std::int64_t y = std::int64_t(box.min.y) + std::int64_t(c) * lines;
+    const std::string which = "chunk " + std::to_string(c) + " of " + std::to_string(chunks) + " (lines " +
+                              std::to_string(y) + " to " + std::to_string(std::min<std::int64_t>(y + lines - 1, box.max.y)) +
+                              " of " + size + " pixels)";
+    exr_chunk_info_t info{};
+    t_core_error.clear();
+    rc = exr_read_scanline_chunk_info(ctx, 0, int(y), &info);
+    if (rc != EXR_ERR_SUCCESS)
+      throw InputError("cannot read EXR '" + path + "': " + which + " is not in the file (" +
+                       (t_core_error.empty() ? exr_get_default_error_message(rc) : t_core_error) +
+                       "); expected every chunk the header declares inside the file");
+    if (info.data_offset > file_size || info.packed_size > file_size - info.data_offset)
+      throw InputError("cannot read EXR '" + path + "': " + which + " declares bytes " + std::to_string(info.data_offset) +
+                       " to " + std::to_string(info.data_offset + info.packed_size) + ", past the end of the " +
+                       std::to_string(file_size) + " bytes of the file");
+  }
+}
+
+// The first part's data window of a header OpenEXRCore accepts under the cap, checked
+// before anything is allocated for it: its size in 64 bits (a hostile header's corners
+// overflow int) within the sizes volcast reads and writes and the memory budget (the 20
+// bytes a pixel), and its chunks against the file's size
 Imath::Box2i validated_data_window(const std::string& path, std::uint64_t file_size) {
   exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
   init.error_handler_fn = core_error;
@@ -79,11 +128,21 @@ Imath::Box2i validated_data_window(const std::string& path, std::uint64_t file_s
   exr_attr_box2i_t box{};
   exr_result_t rc = exr_start_read(&ctx, path.c_str(), &init);
   if (rc == EXR_ERR_SUCCESS) rc = exr_get_data_window(ctx, 0, &box);
-  if (ctx) exr_finish(&ctx);
-  if (rc != EXR_ERR_SUCCESS)
-    throw InputError("cannot read EXR '" + path + "': " + (t_core_error.empty() ? exr_get_default_error_message(rc)
-                                                                                 : t_core_error) +
-                     " (OpenEXRCore's header check)");
+  try {
+    if (rc != EXR_ERR_SUCCESS) fail_core(path, rc, "OpenEXRCore's header check");
+    const std::int64_t w = std::int64_t(box.max.x) - box.min.x + 1, h = std::int64_t(box.max.y) - box.min.y + 1;
+    if (w < 1 || h < 1 || w > io::kMaxExrSide || h > io::kMaxExrSide)
+      throw InputError("cannot read EXR '" + path + "': the data window is " + std::to_string(w) + " x " +
+                       std::to_string(h) + " pixels; volcast reads 1 to 65536 on each side");
+    io::check_exr_size(w, h, path, "read");
+    check_chunks(ctx, path, file_size, box);
+    check_fits_in_memory(std::uint64_t(w * h) * 20,
+                         "EXR '" + path + "' (" + std::to_string(w) + " x " + std::to_string(h) + " pixels)");
+  } catch (...) {
+    if (ctx) exr_finish(&ctx);
+    throw;
+  }
+  exr_finish(&ctx);
   return Imath::Box2i(Imath::V2i(box.min.x, box.min.y), Imath::V2i(box.max.x, box.max.y));
 }
 
@@ -95,8 +154,18 @@ constexpr const char* kChannels[4] = {"R", "G", "B", "A"};
 
 namespace io {
 
+void check_exr_size(std::int64_t width, std::int64_t height, const std::string& path, const char* verb) {
+  if (width < 1 || height < 1 || width > kMaxExrSide || height > kMaxExrSide || width * height > kMaxExrPixels)
+    throw InputError(std::string("cannot ") + verb + " EXR '" + path + "': it is " + std::to_string(width) + " x " +
+                     std::to_string(height) + " pixels; volcast reads and writes EXRs of 1 to " +
+                     std::to_string(kMaxExrSide) + " pixels a side and at most " + std::to_string(kMaxExrPixels) +
+                     " (2^28) pixels");
+}
+
 void write_exr_file(const Image& image, const std::string& path, const std::string& temp, ExrPixelType type) {
   if (image.width() < 1 || image.height() < 1) throw RuntimeError("cannot write '" + path + "': the image is empty");
+  // What read_exr would refuse is not written (the temporary is removed, the target untouched)
+  check_exr_size(image.width(), image.height(), path, "write");
     try {
       Imf::Header header(image.width(), image.height());
       const Imf::PixelType pixel_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
@@ -159,15 +228,7 @@ Image read_exr(const std::string& path) {
     // The header alone first (OpenEXR's InputFile would read the offset tables and then the
     // pixels of whatever size it declares): its data window is checked before anything else
     const Imath::Box2i dw = validated_data_window(path, file_size);
-    // The data window's size in 64 bits (a hostile header's corners overflow int), checked
-    // against the budget before the 20 bytes a pixel are allocated
-    const std::int64_t w64 = std::int64_t(dw.max.x) - dw.min.x + 1, h64 = std::int64_t(dw.max.y) - dw.min.y + 1;
-    if (w64 < 1 || h64 < 1 || w64 > 65536 || h64 > 65536)
-      throw InputError("cannot read EXR '" + path + "': the data window is " + std::to_string(w64) + " x " +
-                       std::to_string(h64) + " pixels; volcast reads 1 to 65536 on each side");
-    check_fits_in_memory(std::uint64_t(w64 * h64) * 20, "EXR '" + path + "' (" + std::to_string(w64) + " x " +
-                                                            std::to_string(h64) + " pixels)");
-    const int width = int(w64), height = int(h64);
+    const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
     Imf::InputFile file(path.c_str());
     if (!(file.header().dataWindow() == dw)) throw InputError("cannot read EXR '" + path + "': its header changed");
     Image image(width, height);
