@@ -2,15 +2,24 @@
 #include <doctest/doctest.h>
 
 #include <png.h>
+#include <sched.h>
+#include <sys/mount.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
+#include <vector>
 
 #include "support/devices.h"
+#include "support/processes.h"
 #include "support/scenes.h"
 #include "support/backends.h"
 #include "support/temp_dir.h"
@@ -20,6 +29,9 @@
 using namespace volcast;
 
 TEST_SUITE("image io") {
+
+using test::in_child;
+using test::names_in;
 
 namespace {
 
@@ -225,6 +237,73 @@ TEST_CASE("half EXR output refuses a pixel above half's 65504 instead of writing
   CHECK_FALSE(test::file_exists(dir.file("h.exr")));
   img.pixel(1, 0)[2] = 65504.0f;
   CHECK_NOTHROW(write_exr(img, dir.file("h.exr"), ExrPixelType::half));
+}
+
+
+TEST_CASE("a PNG write that fails (a file size limit, a full filesystem) names the path and the system's reason") {
+  test::TempDir dir;
+  Image noise(256, 256);
+  std::uint32_t x = 7;
+  for (float& v : noise.rgba()) v = float((x = x * 1664525u + 1013904223u) >> 8) / 16777216.0f;
+  // Writes `noise` to `path` in a child; the message comes back through a pipe
+  auto failing_write = [&](const std::string& path, auto&& setup) {
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    const int status = in_child([&] {
+      ::close(fds[0]);
+      if (!setup()) return 77;
+      std::ofstream(path) << "old";
+      std::string msg = "no error";
+      try {
+        write_png(noise, path);
+      } catch (const Error& e) {
+        msg = e.what();
+      }
+      // (nothing but the old file may remain: checked here, the mount being the child's own)
+      if (names_in(path.substr(0, path.rfind('/'))) != std::vector<std::string>{path.substr(path.rfind('/') + 1)} ||
+          test::read_file(path) != "old")
+        msg += " [the directory or the old file changed]";
+      [[maybe_unused]] ssize_t n = ::write(fds[1], msg.data(), msg.size());
+      return 0;
+    });
+    ::close(fds[1]);
+    std::string msg;
+    char buf[1024];
+    for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) msg.append(buf, std::size_t(n));
+    ::close(fds[0]);
+    REQUIRE(WIFEXITED(status));
+    return std::make_pair(WEXITSTATUS(status), msg);
+  };
+  // A 4 KB file size limit (RLIMIT_FSIZE, any user): the write fails with EFBIG
+  const std::string limited = dir.file("limited/p.png");
+  REQUIRE(::mkdir(dir.file("limited").c_str(), 0755) == 0);
+  const auto [code, msg] = failing_write(limited, [] {
+    ::signal(SIGXFSZ, SIG_IGN);
+    const struct rlimit four_kb {4096, 4096};
+    return ::setrlimit(RLIMIT_FSIZE, &four_kb) == 0;
+  });
+  CHECK(code == 0);
+  INFO(msg);
+  CHECK(msg.rfind("cannot write '" + limited + "': writing the temporary file '" + dir.file("limited/.p.png.tmp."), 0) == 0);
+  CHECK(msg.find("': File too large") != std::string::npos);
+  CHECK(msg.find("[the directory") == std::string::npos);
+  // A full 64 KB tmpfs (ENOSPC), mounted in a mount namespace of the child's own where
+  // permitted (root with CAP_SYS_ADMIN)
+  const std::string mnt = dir.file("full");
+  REQUIRE(::mkdir(mnt.c_str(), 0755) == 0);
+  const auto [full_code, full_msg] = failing_write(mnt + "/p.png", [&] {
+    return ::unshare(CLONE_NEWNS) == 0 && ::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr) == 0 &&
+           ::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=64k") == 0;
+  });
+  if (full_code == 77) {
+    MESSAGE("a tmpfs cannot be mounted here (not root, or no CAP_SYS_ADMIN): the full-filesystem case is skipped");
+  } else {
+    INFO(full_msg);
+    CHECK(full_code == 0);
+    CHECK(full_msg.rfind("cannot write '" + mnt + "/p.png': ", 0) == 0);
+    CHECK(full_msg.find("No space left on device") != std::string::npos);
+    CHECK(full_msg.find("[the directory") == std::string::npos);
+  }
 }
 
 }  // TEST_SUITE

@@ -2,6 +2,8 @@
 #include <png.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -23,6 +25,38 @@ std::uint8_t to_srgb8(double linear) {
   return static_cast<std::uint8_t>(std::lround(s * 255.0));
 }
 
+// libpng's output through stdio, keeping the system's reason for a failed write (ENOSPC,
+// EFBIG) and libpng's own message, which its defaults print to stderr and drop
+struct PngSink {
+  std::FILE* file = nullptr;
+  int write_errno = 0;
+  std::string message;
+};
+
+extern "C" void png_sink_error(png_structp png, png_const_charp message) {
+  static_cast<PngSink*>(png_get_error_ptr(png))->message = message ? message : "error";
+  png_longjmp(png, 1);
+}
+
+extern "C" void png_sink_warning(png_structp, png_const_charp) {}
+
+extern "C" void png_sink_write(png_structp png, png_bytep data, png_size_t size) {
+  auto* sink = static_cast<PngSink*>(png_get_io_ptr(png));
+  errno = 0;
+  if (std::fwrite(data, 1, size, sink->file) != size) {
+    sink->write_errno = errno ? errno : EIO;
+    png_error(png, "write failed");
+  }
+}
+
+extern "C" void png_sink_flush(png_structp png) {
+  auto* sink = static_cast<PngSink*>(png_get_io_ptr(png));
+  if (std::fflush(sink->file) != 0) {
+    sink->write_errno = errno ? errno : EIO;
+    png_error(png, "flush failed");
+  }
+}
+
 }  // namespace
 
 namespace io {
@@ -39,16 +73,21 @@ void write_png_file(const Image& image, const std::string& path, const std::stri
       for (int c = 0; c < 3; ++c) o[c] = to_srgb8(double(p[c]) + t * bg[c]);
     }
   {
-    std::FILE* f = std::fopen(temp.c_str(), "wb");
-    if (!f) throw RuntimeError("cannot write '" + path + "': cannot open the temporary file");
-    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    PngSink sink;
+    sink.file = std::fopen(temp.c_str(), "wb");
+    if (!sink.file)
+      throw RuntimeError("cannot write '" + path + "': cannot open the temporary file '" + temp + "': " +
+                         std::strerror(errno));
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, png_sink_error, png_sink_warning);
     png_infop info = png ? png_create_info_struct(png) : nullptr;
     if (!png || !info || setjmp(png_jmpbuf(png))) {
       png_destroy_write_struct(&png, &info);
-      std::fclose(f);
-      throw RuntimeError("cannot write '" + path + "': libpng failed");
+      std::fclose(sink.file);
+      throw RuntimeError("cannot write '" + path + "': " +
+                         (sink.write_errno ? "writing the temporary file '" + temp + "': " + std::strerror(sink.write_errno)
+                                           : "libpng: " + (sink.message.empty() ? std::string("out of memory") : sink.message)));
     }
-    png_init_io(png, f);
+    png_set_write_fn(png, &sink, png_sink_write, png_sink_flush);
     png_set_IHDR(png, info, png_uint_32(image.width()), png_uint_32(image.height()), 8, PNG_COLOR_TYPE_RGB,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
@@ -56,7 +95,9 @@ void write_png_file(const Image& image, const std::string& path, const std::stri
     for (int y = 0; y < image.height(); ++y) png_write_row(png, &rgb[3 * std::size_t(y) * image.width()]);
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
-    if (std::fclose(f) != 0) throw RuntimeError("cannot write '" + path + "': close failed");
+    // (the last buffered bytes reach the file here: a full disk may say so only now)
+    if (std::fclose(sink.file) != 0)
+      throw RuntimeError("cannot write '" + path + "': closing the temporary file '" + temp + "': " + std::strerror(errno));
   }
 }
 
