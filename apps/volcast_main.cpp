@@ -241,6 +241,14 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   if (batch) frames = shard_frames(batch->count(), a.shard.empty() ? Shard{} : parse_shard(a.shard));
   else if (!a.time.empty())
     frames = {parse_flag("--time", [&](const std::string& text) { return parse_time(text, scene.time_steps()); }, a.time)};
+#if VOLCAST_WITH_MPI
+  // Ranks given other arguments hung or composited a wrong image: every rank compares first
+  if (session) {
+    std::string which = "--frames '" + a.frames + "', --time '" + a.time + "', --shard '" + a.shard + "': frames";
+    for (int i : frames) which += " " + std::to_string(i);
+    mpi::check_ranks_agree(*session, scene, which);
+  }
+#endif
   if (batch) {
     // One file a frame, named from -o and --png: a device or other non-regular file has no
     // numbered siblings to write (-o /dev/null_0000 would be a new file beside the device)

@@ -2,6 +2,7 @@
 #include "volcast_mpi.h"
 
 #include <mpi.h>
+#include <nlohmann/json.hpp>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 
 #include "bricks.h"
 #include "data_parallel.h"
+#include "format.h"
 #include "sampled_volume.h"
 #include "volcast/error.h"
 
@@ -59,6 +61,44 @@ Scene load_scene(const Session& session, const std::string& path, std::string* w
     *whole_because = "the scene is the built-in one";
   }
   return path.empty() ? default_scene() : volcast::load_scene(path);
+}
+
+namespace {
+
+// FNV-1a, 64 bits: equal texts give equal hashes on every rank
+std::uint64_t text_hash(const std::string& text) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+}  // namespace
+
+void check_ranks_agree(const Session& session, const Scene& scene, const std::string& frames) {
+  // What every rank must hold alike, as text (the volume's voxels differ: a rank may hold its brick)
+  const Grid g = scene.geometry();
+  const nlohmann::json state = nlohmann::json::parse(scene_state_json(scene));
+  std::vector<std::pair<std::string, std::string>> parts = {
+      {"volume dims, spacing, origin and type",
+       dims_text(g.dims) + ", " + vec_text(g.spacing) + ", " + vec_text(g.origin) + ", " + std::string(to_string(scene.volume->type()))},
+      {"frames (--frames, --time, --shard)", frames}};
+  for (const auto& [key, value] : state.items()) parts.push_back({"'" + key + "' (the scene's and the flags')", value.dump()});
+  // The least of each hash and of its complement (the greatest) in one reduction
+  std::vector<std::uint64_t> mine, least(2 * parts.size());
+  for (const auto& part : parts) mine.push_back(text_hash(part.second));
+  for (const auto& part : parts) mine.push_back(~text_hash(part.second));
+  MPI_Allreduce(mine.data(), least.data(), int(mine.size()), MPI_UINT64_T, MPI_MIN, MPI_COMM_WORLD);
+  std::string differ;
+  for (std::size_t i = 0; i < parts.size(); ++i)
+    if (least[i] != ~least[parts.size() + i]) {
+      const std::string& v = parts[i].second;
+      differ += (differ.empty() ? "" : "; ") + parts[i].first + ", this rank's " +
+                (v.size() > 300 ? v.substr(0, 300) + "..." : v);
+    }
+  if (!differ.empty())
+    throw InputError("the " + std::to_string(session.size()) + " MPI ranks were not given the same scene and arguments: " +
+                     differ + ". Every rank must render the same frames of the same scene (start them all with one "
+                     "command line: mpirun -np N volcast render SCENE ...)");
 }
 
 double slowest(const Session&, double seconds) {

@@ -37,6 +37,14 @@ class Session {
 // the reason in *whole_because
 Scene load_scene(const Session& session, const std::string& path, std::string* whole_because);
 
+// Throws InputError on every rank unless every rank holds the same scene and frames: the
+// volume's grid and type, the camera, the transfer function, the render settings, the lights
+// and material, and `frames` (the batch, time step and shard as this rank will render them),
+// each compared by a hash of its text over the communicator (ranks started with other
+// arguments hung in a collective or composited a wrong image). The message names what
+// differs and this rank's value. Every rank calls it, before any output is checked.
+void check_ranks_agree(const Session& session, const Scene& scene, const std::string& frames);
+
 // The slowest rank's `seconds` (every rank calls it)
 double slowest(const Session& session, double seconds);
 

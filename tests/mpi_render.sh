@@ -120,4 +120,25 @@ if "${mpi[@]}" -np 4 "$volcast" render small.json -o small.exr >small.log 2>&1; 
 fi
 grep -q "use fewer processes" small.log || { cat small.log >&2; fail "no reason for too many ranks"; }
 [[ ! -e small.exr ]] || fail "small.exr was written"
+# Ranks given other arguments (one command line a rank, MPMD) fail promptly, every rank, with
+# what differs and nothing written: another --frames used to hang in a collective, other volume
+# dims to composite a wrong image with exit 0 (timeout: a hang fails rather than blocks)
+sed 's/41, 41, 41/41, 41, 40/' shaded.json >other-dims.json
+for case in frames dims; do
+  if [[ $case == frames ]]; then
+    args=(-np 1 "$volcast" render shaded.json --frames orbit:4 -o differ.exr : -np 1 "$volcast" render shaded.json --frames orbit:5 -o differ.exr)
+    expect="frames (--frames, --time, --shard), this rank's --frames 'orbit:"
+  else
+    args=(-np 1 "$volcast" render shaded.json -o differ.exr : -np 1 "$volcast" render other-dims.json -o differ.exr)
+    expect="volume dims, spacing, origin and type, this rank's 41 x 41 x 4"
+  fi
+  status=0
+  timeout 120 "${mpi[@]}" "${args[@]}" >"differ-$case.log" 2>&1 || status=$?
+  [[ $status -ne 124 ]] || fail "ranks given different $case hung (killed after 120 s)"
+  [[ $status -ne 0 ]] || fail "ranks given different $case succeeded"
+  { grep -qF "were not given the same scene and arguments" "differ-$case.log" && grep -qF "$expect" "differ-$case.log"; } ||
+    { cat "differ-$case.log" >&2; fail "no reason for ranks given different $case"; }
+  [[ -z $(ls differ*.exr 2>/dev/null) ]] || fail "ranks given different $case wrote output"
+  echo "mpi_render: ranks given different $case fail (status $status) naming it"
+done
 echo "mpi_render: passed"
