@@ -9,6 +9,7 @@ add_library(volcast_engine STATIC
   src/image.cpp
   src/json_read.cpp
   src/io/output_files.cpp
+  src/io/temporaries.cpp
   src/io/dicom.cpp
   src/io/exr.cpp
   src/io/metaimage.cpp

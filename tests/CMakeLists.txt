@@ -32,6 +32,7 @@ add_executable(volcast_tests
   test_gradients.cpp
   test_skipping.cpp
   test_faults.cpp
+  test_faults_outputs.cpp
   test_knobs.cpp
   test_nrrd.cpp
 )

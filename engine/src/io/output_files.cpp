@@ -1,5 +1,5 @@
-// The output rules of output_files.h: targets checked before any work, temporaries, one
-// commit, and temporaries removed on SIGINT/SIGTERM.
+// The output rules of output_files.h: targets checked and their temporaries made before any
+// work, one commit (the temporaries and their signal handling: temporaries.cpp).
 #include "io/output_files.h"
 
 #include <fcntl.h>
@@ -12,88 +12,13 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <mutex>
 
+#include "io/temporaries.h"
 #include "volcast/error.h"
 
 namespace volcast::io {
 
 namespace {
-
-// --- Temporaries removed on SIGINT and SIGTERM -------------------------------------------
-// Fixed slots, so the handler touches no allocator; a slot's path is complete before its
-// flag is set. The handlers are installed only over the default action (a host such as
-// Python that handles the signal itself keeps its handler, and its thread then unwinds
-// through ~OutputFiles, which removes the temporaries).
-constexpr int kSlots = 32;
-char g_paths[kSlots][PATH_MAX];
-volatile sig_atomic_t g_used[kSlots];
-std::mutex g_mutex;
-int g_live = 0;
-bool g_installed[2] = {false, false};
-constexpr int kSignals[2] = {SIGINT, SIGTERM};
-
-extern "C" void remove_temporaries_and_reraise(int sig) {
-  for (int i = 0; i < kSlots; ++i)
-    if (g_used[i]) ::unlink(g_paths[i]);
-  struct sigaction dfl {};
-  dfl.sa_handler = SIG_DFL;
-  sigemptyset(&dfl.sa_mask);
-  ::sigaction(sig, &dfl, nullptr);
-  ::raise(sig);  // delivered when the handler returns: the default action, termination
-}
-
-// (when every slot is taken the temporary is removed only on exceptions, not on signals)
-void register_temporary(const std::string& path) {
-  std::lock_guard<std::mutex> lock(g_mutex);
-  int slot = -1;
-  for (int i = 0; i < kSlots && slot < 0; ++i)
-    if (!g_used[i]) slot = i;
-  if (slot < 0 || path.size() >= PATH_MAX) return;
-  std::memcpy(g_paths[slot], path.c_str(), path.size() + 1);
-  g_used[slot] = 1;
-  if (g_live++ == 0)
-    for (int s = 0; s < 2; ++s) {
-      struct sigaction old {};
-      ::sigaction(kSignals[s], nullptr, &old);
-      if (!(old.sa_flags & SA_SIGINFO) && old.sa_handler == SIG_DFL) {
-        struct sigaction act {};
-        act.sa_handler = remove_temporaries_and_reraise;
-        sigemptyset(&act.sa_mask);
-        ::sigaction(kSignals[s], &act, nullptr);
-        g_installed[s] = true;
-      }
-    }
-}
-
-void release_temporary(int slot) {
-  if (slot < 0) return;
-  std::lock_guard<std::mutex> lock(g_mutex);
-  g_used[slot] = 0;
-  if (--g_live == 0)
-    for (int s = 0; s < 2; ++s)
-      if (g_installed[s]) {
-        struct sigaction dfl {};
-        dfl.sa_handler = SIG_DFL;
-        sigemptyset(&dfl.sa_mask);
-        ::sigaction(kSignals[s], &dfl, nullptr);
-        g_installed[s] = false;
-      }
-}
-
-int slot_of(const std::string& path) {
-  std::lock_guard<std::mutex> lock(g_mutex);
-  for (int i = 0; i < kSlots; ++i)
-    if (g_used[i] && path == g_paths[i]) return i;
-  return -1;
-}
-
-void remove_temporary(const std::string& path) {
-  if (path.empty()) return;
-  const int slot = slot_of(path);
-  ::unlink(path.c_str());
-  release_temporary(slot);
-}
 
 // --- Paths -------------------------------------------------------------------------------
 std::string dir_of(const std::string& path) {
@@ -157,18 +82,6 @@ std::string resolve_links(const std::string& path, const std::string& what) {
     p = link.front() == '/' ? link : dir_of(p) + "/" + link;
   }
   throw InputError(what + ": cannot write '" + path + "': " + std::strerror(ELOOP));
-}
-
-std::string make_temporary(const std::string& dir, const std::string& base, const std::string& target) {
-  std::string pattern = dir + "/." + base + ".tmp.XXXXXX";
-  std::vector<char> buffer(pattern.begin(), pattern.end());
-  buffer.push_back('\0');
-  const int fd = ::mkstemp(buffer.data());
-  if (fd < 0)
-    throw RuntimeError("cannot write '" + target + "': cannot create a temporary file in '" + dir +
-                       "': " + std::strerror(errno));
-  ::close(fd);
-  return buffer.data();
 }
 
 // Copies `from` into the character device `to`, written in place
@@ -252,23 +165,37 @@ OutputFiles::OutputFiles(std::vector<OutputSpec> outputs, const std::vector<std:
     t.spec = std::move(spec);
     targets_.push_back(std::move(t));
   }
+  // Each output's temporary made now, before any rendering or reading: a directory that
+  // refuses a new file (TMPDIR's, for a device) fails in milliseconds, not after the work
+  try {
+    for (Target& t : targets_) t.temp = create_temporary(temporary_dir(t), base_of(t.resolved), t.resolved);
+  } catch (const RuntimeError& e) {
+    for (Target& t : targets_) remove_temporary(t.temp);
+    throw InputError(std::string(e.what()) + (targets_.size() > 1 ? " (no output was written)" : ""));
+  }
 }
 
 OutputFiles::~OutputFiles() {
   for (Target& t : targets_) remove_temporary(t.temp);
 }
 
+// Regular targets: a temporary beside the target, so rename() stays on one filesystem;
+// devices: one in the temporary directory, copied into the device at commit
+std::string OutputFiles::temporary_dir(const Target& t) {
+  const char* tmpdir = std::getenv("TMPDIR");
+  return t.device ? (tmpdir && *tmpdir ? tmpdir : "/tmp") : dir_of(t.resolved);
+}
+
 void OutputFiles::write(std::size_t index, const std::function<void(const std::string&)>& write) {
   Target& t = targets_.at(index);
-  remove_temporary(t.temp);
-  t.temp.clear();
-  // Regular targets: a temporary beside the target, so rename() stays on one filesystem;
-  // devices: one in the temporary directory, copied into the device at commit
-  const char* tmpdir = std::getenv("TMPDIR");
-  const std::string dir = t.device ? (tmpdir && *tmpdir ? tmpdir : "/tmp") : dir_of(t.resolved);
-  const std::string temp = make_temporary(dir, base_of(t.resolved), t.resolved);
-  register_temporary(temp);
-  t.temp = temp;
+  // The temporary made with the checks, or a fresh one when this output is written again
+  if (t.written || t.temp.empty()) {
+    remove_temporary(t.temp);
+    t.temp.clear();
+    t.temp = create_temporary(temporary_dir(t), base_of(t.resolved), t.resolved);
+  }
+  t.written = false;
+  const std::string temp = t.temp;
   try {
     // The mode an existing file has, else what a normal create gives; the owner where permitted
     if (t.exists && !t.device) {
@@ -290,6 +217,7 @@ void OutputFiles::write(std::size_t index, const std::function<void(const std::s
       ::fsync(fd);
       ::close(fd);
     }
+    t.written = true;
   } catch (...) {
     remove_temporary(t.temp);
     t.temp.clear();
@@ -299,19 +227,21 @@ void OutputFiles::write(std::size_t index, const std::function<void(const std::s
 
 void OutputFiles::commit() {
   for (const Target& t : targets_)
-    if (t.temp.empty()) throw RuntimeError("cannot write '" + t.spec.path + "': nothing was written for it");
+    if (!t.written) throw RuntimeError("cannot write '" + t.spec.path + "': nothing was written for it");
   for (Target& t : targets_)
     if (t.device) {
       copy_into_device(t.temp, t.resolved, t.spec.what);
       remove_temporary(t.temp);
       t.temp.clear();
+      t.written = false;
     }
   for (Target& t : targets_)
     if (!t.device) {
       if (std::rename(t.temp.c_str(), t.resolved.c_str()) != 0)
         throw RuntimeError(t.spec.what + ": cannot write '" + t.resolved + "': " + std::strerror(errno));
-      release_temporary(slot_of(t.temp));
+      forget_temporary(t.temp);
       t.temp.clear();
+      t.written = false;
     }
 }
 

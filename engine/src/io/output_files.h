@@ -11,8 +11,10 @@
 //     anything is written;
 //   - an output that is the same file (device and inode, or the same resolved name when it
 //     does not exist yet) as an input or as another output is refused;
-//   - every output is written to a temporary first and nothing is renamed until all writes
-//     succeeded; SIGINT and SIGTERM while temporaries exist remove them and re-raise.
+//   - every output's temporary is made when the outputs are checked (so a directory that
+//     refuses files fails before any work), written, and nothing is renamed until all writes
+//     succeeded; SIGINT and SIGTERM while temporaries exist remove them and re-raise
+//     (io/temporaries.h, which also says how this survives an OpenCL runtime's handlers).
 #pragma once
 
 #include <functional>
@@ -28,8 +30,9 @@ struct OutputSpec {
 
 class OutputFiles {
  public:
-  // Checks every output (InputError naming `what` and the path); `inputs` are the files
-  // the outputs must not overwrite.
+  // Checks every output (InputError naming `what` and the path) and makes its temporary
+  // (InputError when its directory refuses one); `inputs` are the files the outputs must
+  // not overwrite.
   OutputFiles(std::vector<OutputSpec> outputs, const std::vector<std::string>& inputs = {});
   ~OutputFiles();
   OutputFiles(const OutputFiles&) = delete;
@@ -48,8 +51,10 @@ class OutputFiles {
     std::string resolved;
     bool exists = false, device = false;
     unsigned mode = 0, uid = 0, gid = 0;
-    std::string temp;
+    std::string temp;      // made by the constructor (io/temporaries.h)
+    bool written = false;  // write() filled temp
   };
+  static std::string temporary_dir(const Target& t);
   std::vector<Target> targets_;
 };
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "io/temporaries.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -34,6 +35,8 @@ struct Found {
 
 // Every device of every platform, numbered; errors of a single platform are skipped.
 std::vector<Found> discover() {
+  // (PoCL's LLVM installs its SIGINT/SIGTERM handlers here: volcast's cleanup goes back on top)
+  io::RuntimeSignalScope signals;
   std::vector<Found> found;
   std::vector<cl::Platform> platforms;
   try {
@@ -169,6 +172,7 @@ std::shared_ptr<DeviceContext> device_context(int index) {
   if (!slot) {
     const Found& f = found[std::size_t(index)];
     try {
+      io::RuntimeSignalScope signals;
       auto ctx = std::make_shared<DeviceContext>();
       ctx->info = f.info;
       ctx->device = f.device;

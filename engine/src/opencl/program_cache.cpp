@@ -6,6 +6,7 @@
 #include <mutex>
 #include <tuple>
 
+#include "io/temporaries.h"
 #include "volcast/error.h"
 
 namespace volcast::ocl {
@@ -25,6 +26,7 @@ BuiltProgram get_program(const DeviceContext& device, const std::string& source_
   const auto start = std::chrono::steady_clock::now();
   try {
     program = cl::Program(device.context, text);
+    io::RuntimeSignalScope signals;  // (the compiler may install its handlers: temporaries.h)
     program.build({device.device}, options.c_str());
   } catch (const cl::Error& e) {
     std::string log;
