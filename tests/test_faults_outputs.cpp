@@ -1,9 +1,10 @@
 // The fault suite's output cases (test_faults.cpp holds the rest): temporaries made before
 // the work and removed on SIGINT/SIGTERM however many there are, also under an OpenCL
-// runtime's own handlers.
+// runtime's own handlers, and symlinks in sticky world-writable directories.
 #include <doctest/doctest.h>
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -145,6 +146,63 @@ TEST_CASE("an output's temporary is made before rendering: a device output with 
   CHECK_THROWS_WITH_AS(write_exr(Image(2, 2), "/dev/null"), doctest::Contains("cannot create a temporary file"), InputError);
   unsetenv("TMPDIR");
   CHECK(names_in(dir.path()).empty());
+}
+
+TEST_CASE("a symlink output in a sticky world-writable directory is followed only if the caller's or the directory owner's") {
+  test::TempDir dir;
+  REQUIRE(::chmod(dir.path().c_str(), 0755) == 0);
+  const std::string sticky = dir.file("sticky"), elsewhere = dir.file("elsewhere");
+  REQUIRE(::mkdir(sticky.c_str(), 0777) == 0);
+  REQUIRE(::chmod(sticky.c_str(), 01777) == 0);
+  REQUIRE(::mkdir(elsewhere.c_str(), 0777) == 0);
+  REQUIRE(::chmod(elsewhere.c_str(), 0777) == 0);
+  const std::string victim = dir.write("elsewhere/victim.exr", "victim");
+  const std::string link = sticky + "/out.exr";
+  REQUIRE(::symlink(victim.c_str(), link.c_str()) == 0);
+  // -> the caller's own link is followed: the target replaced, the link kept
+  write_exr(Image(2, 2), link);
+  CHECK(read_exr(victim).width() == 2);
+  struct stat st {};
+  CHECK((::lstat(link.c_str(), &st) == 0 && S_ISLNK(st.st_mode)));
+  if (::geteuid() != 0) {
+    MESSAGE("not root: links owned by another user cannot be made here; the refusals run as root (CI)");
+    return;
+  }
+  // -> root, a link owned by uid 12345 in root's sticky directory: refused, the target untouched
+  dir.write("elsewhere/victim.exr", "victim");
+  REQUIRE(::lchown(link.c_str(), 12345, 12345) == 0);
+  const std::string refused = "-o: refusing to follow the symlink '" + link + "': it is owned by uid 12345 in the " +
+                              "sticky world-writable directory '" + sticky + "' (owned by uid 0)";
+  CHECK_THROWS_WITH_AS(io::OutputFiles({{link, "-o"}}), doctest::Contains(refused.c_str()), InputError);
+  CHECK_THROWS_WITH_AS(write_exr(Image(2, 2), link), doctest::Contains("fs.protected_symlinks"), InputError);
+  CHECK(test::read_file(victim) == "victim");
+  CHECK(names_in(sticky) == std::vector<std::string>{"out.exr"});
+  // -> followed where the directory is not sticky, or is the link owner's
+  REQUIRE(::chmod(sticky.c_str(), 0777) == 0);
+  CHECK_NOTHROW(io::OutputFiles({{link, "-o"}}));
+  REQUIRE(::chmod(sticky.c_str(), 01777) == 0);
+  REQUIRE(::chown(sticky.c_str(), 12345, 12345) == 0);
+  CHECK_NOTHROW(io::OutputFiles({{link, "-o"}}));
+  REQUIRE(::chown(sticky.c_str(), 0, 0) == 0);
+  // -> a caller who is not root (uid 65534) follows its own link and root's (the directory's
+  // owner's), not uid 12345's
+  const std::string own = sticky + "/own.exr", roots = sticky + "/roots.exr";
+  REQUIRE(::symlink((elsewhere + "/v1.exr").c_str(), own.c_str()) == 0);
+  REQUIRE(::symlink((elsewhere + "/v2.exr").c_str(), roots.c_str()) == 0);
+  REQUIRE(::lchown(own.c_str(), 65534, 65534) == 0);
+  const int status = in_child([&] {
+    if (::setgid(65534) != 0 || ::setuid(65534) != 0) return 10;
+    try {
+      io::OutputFiles files({{link, "-o"}});
+      return 11;
+    } catch (const InputError& e) {
+      if (std::string(e.what()).find("owned by uid 12345") == std::string::npos) return 12;
+    }
+    io::OutputFiles files({{own, "-o"}, {roots, "--png"}});
+    return 0;
+  });
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
 }
 
 }  // TEST_SUITE

@@ -65,6 +65,26 @@ Identity identity_of(const std::string& path) {
   return id;
 }
 
+// The kernel's fs.protected_symlinks rule, applied whether the sysctl is set or not (volcast
+// follows the link itself, by readlink, and renames onto its target, which the kernel's check
+// never sees): a symlink in a sticky world-writable directory (/tmp) is followed only when its
+// owner is the follower or the directory's owner. Otherwise a root-run `-o /tmp/x` would
+// replace whatever file another user's link /tmp/x names
+void check_protected_link(const std::string& link, const struct stat& link_st, const std::string& path,
+                          const std::string& what) {
+  const std::string dir = dir_of(link);
+  struct stat ds {};
+  if (::stat(dir.c_str(), &ds) != 0) return;  // (the link was just found in it; a vanished directory fails later)
+  if ((ds.st_mode & (S_ISVTX | S_IWOTH)) != (S_ISVTX | S_IWOTH)) return;
+  const uid_t me = ::geteuid();
+  if (link_st.st_uid == me || link_st.st_uid == ds.st_uid) return;
+  throw InputError(what + ": refusing to follow the symlink '" + link + "'" + (link == path ? "" : " (from '" + path + "')") +
+                   ": it is owned by uid " + std::to_string(link_st.st_uid) + " in the sticky world-writable directory '" +
+                   dir + "' (owned by uid " + std::to_string(ds.st_uid) + "), and such a link is followed only when it is " +
+                   "the caller's (uid " + std::to_string(me) + ") or the directory's owner's, as the kernel's " +
+                   "fs.protected_symlinks rule says; name the link's target instead");
+}
+
 // Follows symlinks to the file that will be written (which may not exist yet)
 std::string resolve_links(const std::string& path, const std::string& what) {
   std::string p = path;
@@ -75,6 +95,7 @@ std::string resolve_links(const std::string& path, const std::string& what) {
       throw InputError(what + ": cannot write '" + path + "': " + std::strerror(errno));
     }
     if (!S_ISLNK(st.st_mode)) return p;
+    check_protected_link(p, st, path, what);
     char buf[PATH_MAX];
     const ssize_t n = ::readlink(p.c_str(), buf, sizeof buf - 1);
     if (n < 0) throw InputError(what + ": cannot write '" + path + "': " + std::strerror(errno));

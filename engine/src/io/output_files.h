@@ -5,6 +5,8 @@
 //   - an existing regular file is replaced atomically (a temporary in its directory, then
 //     rename(2)), keeping its mode and, where permitted, its owner;
 //   - a symlink is followed (to any depth) and its final target replaced; the link stays;
+//     in a sticky world-writable directory only a link of the caller's or of the directory's
+//     owner is followed (the kernel's fs.protected_symlinks rule), others are refused;
 //   - a character device (/dev/null, /dev/full, a terminal) is written in place; a write
 //     error there is a RuntimeError;
 //   - directories, FIFOs, sockets and block devices are refused (InputError) before
