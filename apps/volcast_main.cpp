@@ -557,11 +557,8 @@ int run_check(const std::string& device, const std::string& failures, bool verbo
   if (!failures.empty()) check_output_dir(failures + "/x", "--failures");
   const auto reports = check_devices(indices, failures, [&](const DeviceInfo& d, const CaseResult& c) {
     if (!verbose) return;
-    std::printf("  %s %-62s max_abs %.3g (limit %.3g)  rmse %.3g (limit %.3g)  depth %.3g (limit %.3g)  "
-                "depth mismatch %.3g  depth outliers %.3g%s%s\n",
-                c.pass ? "ok  " : "FAIL", c.name.c_str(), c.max_abs, c.max_abs_limit, c.rmse, c.rmse_limit,
-                c.depth_max_abs, c.depth_limit, c.depth_mismatch, c.depth_outliers, c.error.empty() ? "" : "  ",
-                c.error.c_str());
+    std::printf("  %s %-62s %s%s%s\n", c.pass ? "ok  " : "FAIL", c.name.c_str(), describe(c).c_str(),
+                c.error.empty() ? "" : "  ", c.error.c_str());
     (void)d;
   });
   bool all = true;

@@ -1,6 +1,8 @@
 # volcast::engine: volume, transfer function, camera, scene, images and the renderers.
 add_library(volcast_engine STATIC
   src/camera.cpp
+  src/check/cases.cpp
+  src/check/compare.cpp
   src/check/portability.cpp
   src/frames.cpp
   src/bricks.cpp

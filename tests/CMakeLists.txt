@@ -13,6 +13,7 @@ add_executable(volcast_tests
   test_volumes.cpp
   test_api.cpp
   test_camera.cpp
+  test_check.cpp
   test_extremes.cpp
   test_opencl.cpp
   test_cli.cpp
@@ -47,12 +48,18 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks camera cli clipping "host depth" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks camera check cli clipping "host depth" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
   add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
+endforeach()
+# The portability matrix and the host-depth, clipping and label closed forms also on PoCL's
+# `basic` device (one work-item at a time, no work-group vectoriser: the scheduling other
+# drivers take) beside `pthread`; every suite runs both kernel drivers (tests/support/backends.h)
+foreach(suite check host_depth clipping label_volume)
+  set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
 add_test(NAME unit_every_case_in_a_listed_suite COMMAND volcast_tests --count "--test-suite-exclude=${all_suites}")
@@ -169,10 +176,11 @@ else()
   message(WARNING "clang not found: the offline OpenCL kernel syntax check is not registered (.ci/setup installs it)")
 endif()
 
-# volcast check end to end on this machine's devices (exit 0 only if all pass)
+# volcast check end to end on this machine's devices: its exit status (0 only if every case
+# of every device passes) and its PASS lines (tests/check_cli.sh)
 if(VOLCAST_WITH_OPENCL)
-  add_test(NAME volcast_check_cli COMMAND volcast check)
-  set_tests_properties(volcast_check_cli PROPERTIES PASS_REGULAR_EXPRESSION "^PASS " SKIP_REGULAR_EXPRESSION "no OpenCL device found")
+  add_test(NAME volcast_check_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.sh $<TARGET_FILE:volcast>)
+  set_tests_properties(volcast_check_cli PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # Data-parallel frames over MPI at 1 to 4 ranks against one process (where volcast has MPI)

@@ -5,6 +5,7 @@
 #include <functional>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -205,19 +206,53 @@ TEST_CASE("api: concurrent scalar renders on one renderer are independent; cance
   s.camera.width = s.camera.height = 48;
   auto r = make_scalar_renderer();
   const RenderResult ref = r->render(s);
-  // One render cancels itself from its progress callback while another runs on the same renderer
-  std::atomic<bool> cancelled{false};
-  std::thread other([&] {
-    try {
-      r->render(s, [&](double f) {
-        if (f > 0.2) r->cancel();
+  // Two renders on the one renderer at once: each waits in its first progress report until
+  // the other has reported too (so they overlap), and each gives the image of a render alone
+  // (progress reports of one render come one at a time, from any of its workers)
+  std::atomic<int> started{0};
+  std::vector<Image> images(2);
+  {
+    std::vector<std::thread> both;
+    for (int i = 0; i < 2; ++i)
+      both.emplace_back([&, i] {
+        bool first = true;
+        images[std::size_t(i)] = r->render(s, [&](double) {
+                                    if (!first) return;
+                                    first = false;
+                                    ++started;
+                                    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+                                    while (started < 2 && std::chrono::steady_clock::now() < until)
+                                      std::this_thread::yield();
+                                  }).image;
       });
-    } catch (const Cancelled&) {
-      cancelled = true;
-    }
-  });
-  other.join();
-  CHECK(cancelled);
+    for (std::thread& t : both) t.join();
+  }
+  CHECK(started == 2);
+  for (const Image& img : images) CHECK(diff_images(img, ref.image).max_abs == 0);
+  // Two overlapping renders again: once both are in progress one calls cancel(), and both stop
+  Scene big = s;
+  big.camera.width = big.camera.height = 160;
+  std::atomic<int> running{0}, cancelled{0};
+  std::vector<std::thread> both;
+  for (int i = 0; i < 2; ++i)
+    both.emplace_back([&, i] {
+      bool first = true;
+      try {
+        r->render(big, [&](double) {
+          if (!first) return;
+          first = false;
+          ++running;
+          const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+          while (running < 2 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+          if (i == 0) r->cancel();
+        });
+      } catch (const Cancelled&) {
+        ++cancelled;
+      }
+    });
+  for (std::thread& t : both) t.join();
+  CHECK(running == 2);
+  CHECK(cancelled == 2);
   // A render started after the cancel is unaffected
   CHECK(diff_images(r->render(s).image, ref.image).max_abs == 0);
 }

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "support/cli.h"
+#include "support/devices.h"
 #include "support/temp_dir.h"
 #include "volcast/image.h"
 #include "volcast/scene.h"
@@ -430,7 +431,7 @@ TEST_CASE("volcast convert writes NIfTI-1 (.nii, .nii.gz) that volcast and nibab
                                "assert numpy.allclose(i.affine, [[0.5,0,0,-3.5],[0,1.25,0,4],[0,0,2,10.25],[0,0,0,1]]), i.affine";
     CHECK(std::system(("/usr/bin/python3 -c \"" + script + "\"").c_str()) == 0);
   } else {
-    MESSAGE("python3-nibabel not installed: the independent NIfTI read is skipped");
+    test::missing("nibabel, for the independent NIfTI read (Debian package python3-nibabel)");
   }
   // Beyond NIfTI-1's 32767 voxels per axis: exit 1 before writing anything
   Grid wide;

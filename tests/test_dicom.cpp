@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "support/devices.h"
 #include "support/in_place.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
@@ -182,7 +183,7 @@ TEST_CASE("a scene's volume file may be a DICOM directory; with raw keys a direc
 TEST_CASE("Debian's CT5N series reads in Hounsfield units exactly as pydicom reads it, where installed") {
   const std::string ct5n = kPydicom + "dicomdirtests/98892001/CT5N";
   if (!test::file_exists(ct5n + "/2062")) {
-    MESSAGE("skipped: " << ct5n << " is not installed (Debian package python3-pydicom)");
+    test::missing(ct5n + " (Debian package python3-pydicom)");
     return;
   }
   std::vector<std::string> warnings;
@@ -203,7 +204,7 @@ TEST_CASE("Debian's CT5N series reads in Hounsfield units exactly as pydicom rea
 TEST_CASE("Debian's CT2 misses slices, CT2N mixes orientations, 98892001 holds only subdirectories") {
   const std::string dirs = kPydicom + "dicomdirtests/";
   if (!test::file_exists(dirs + "77654033/CT2/17106")) {
-    MESSAGE("skipped: " << dirs << " is not installed (Debian package python3-pydicom)");
+    test::missing(dirs + " (Debian package python3-pydicom)");
     return;
   }
   struct Case {
@@ -228,7 +229,7 @@ TEST_CASE("Debian's CT2 misses slices, CT2N mixes orientations, 98892001 holds o
 
 TEST_CASE("pydicom's MR_small reads the same in every encoding DCMTK decodes; J2K and a truncated copy are errors") {
   if (!test::file_exists(kPydicom + "MR_small.dcm")) {
-    MESSAGE("skipped: pydicom's test files are not installed (Debian package python3-pydicom)");
+    test::missing("pydicom's test files (Debian package python3-pydicom)");
     return;
   }
   test::TempDir dir;
@@ -338,7 +339,7 @@ TEST_CASE("bad DICOM series are errors naming the file or the directory and the 
 TEST_CASE("a DICOM series larger than the memory budget is refused before its voxels are allocated") {
   const std::string ct5n = kPydicom + "dicomdirtests/98892001/CT5N";
   if (!test::file_exists(ct5n + "/2062")) {
-    MESSAGE("skipped: " << ct5n << " is not installed (Debian package python3-pydicom)");
+    test::missing(ct5n + " (Debian package python3-pydicom)");
     return;
   }
   // -> each slice file (3936 bytes) fits 5000 bytes; 16 x 16 x 5 voxels of float32 plus the

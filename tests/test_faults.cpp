@@ -205,7 +205,7 @@ TEST_CASE("an output that is an input (by device and inode) or another output is
       {"render -q " + quoted(scene) + " -o " + quoted(dir.file("soft.json")), "is the input"},
       {"render -q " + quoted(scene) + " -o " + quoted(dir.path() + "/./s.json"), "is the input"},
       {"render -q " + quoted(raw_scene) + " -o " + quoted(raw), "is the input"},
-      {"render -q " + quoted(raw_scene) + " -o x.exr --png " + quoted(raw), "is the input"},
+      {"render -q " + quoted(raw_scene) + " -o " + quoted(dir.file("x.exr")) + " --png " + quoted(raw), "is the input"},
       {"render -q " + quoted(scene) + " -o " + quoted(dir.file("a.exr")) + " --png " + quoted(dir.file("a.exr")),
        "is also the output of -o"},
       {"render -q " + quoted(scene) + " -o " + quoted(dir.file("a.exr")) + " --png " + quoted(dir.path() + "/../" +
@@ -220,7 +220,7 @@ TEST_CASE("an output that is an input (by device and inode) or another output is
     CHECK(r.output.find(c.message) != std::string::npos);
   }
   // A slice of a DICOM series read as a directory
-  const std::filesystem::path series = std::filesystem::path(VOLCAST_SOURCE_DIR) / "tests/data/dicom/ct_int16";
+  const std::filesystem::path series = std::filesystem::path(test::source_dir()) / "tests/data/dicom/ct_int16";
   std::filesystem::copy(series, dir.file("ct"));
   const std::string slice_before = test::read_file(dir.file("ct/IM_0003"));
   const test::Run dicom = run_cli("render -q " + quoted(dir.file("ct")) + " -o " + quoted(dir.file("ct/IM_0003")));
@@ -524,7 +524,7 @@ TEST_CASE("a single-slice volume is refused at render with the reason; info and 
 
 TEST_CASE("a DICOM series with a broken link or a FIFO among its slices is an error naming it") {
   test::TempDir dir;
-  const std::filesystem::path series = std::filesystem::path(VOLCAST_SOURCE_DIR) / "tests/data/dicom/ct_int16";
+  const std::filesystem::path series = std::filesystem::path(test::source_dir()) / "tests/data/dicom/ct_int16";
   REQUIRE(std::filesystem::is_directory(series));
   std::filesystem::copy(series, dir.file("ct"));
   CHECK(io::read_volume_file(dir.file("ct"), nullptr).dims() == io::read_volume_file(series.string(), nullptr).dims());

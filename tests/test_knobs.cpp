@@ -39,7 +39,7 @@ TEST_CASE("quadrature: left is first order, midpoint second order on a curved ex
   }
 }
 
-TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean over seeds converges at K^-1/2") {
+TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean over K seeds converges at K^-1/2") {
   Scene s;
   auto v = std::make_shared<Volume>(DataType::float32, Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}});
   for (std::uint64_t k = 0; k < 9; ++k)
@@ -64,23 +64,31 @@ TEST_CASE("jittered quadrature: the same seed is bit-identical, and the mean ove
   s.render.seed = 8;
   CHECK(test::render_scalar(s).image.rgba() != a[0].image.rgba());
 
-  // The mean optical depth over K seeds against the exact integral of a curved extinction
+  // The mean optical depth over K seeds against the exact integral of a curved extinction:
+  // jittered midpoints are unbiased, so the error of a K-seed mean has a spread of sigma /
+  // sqrt(K). Its RMS over 64 disjoint batches of seeds, at K = 16 and at K = 256, falls by
+  // sqrt(16) = 4 (the RMS of 64 draws is within about 9% of its expectation: [3, 5.3] is
+  // over 3 standard deviations each way, while K^-1/4 would give 2 and K^-1 16)
   const double exact_tau = 0.02 * 6 + 0.01 * 216 / 3;
-  auto mean_error = [&](std::uint32_t K) {
-    double sum = 0;
-    for (std::uint32_t seed = 0; seed < K; ++seed) {
-      const double j = reference::jitter_fraction(3, 5, 64, seed);
-      auto segment = [](double t, double d) {
-        return std::make_pair(Vec3d(0, 0, 0), -std::expm1(-(0.02 + 0.01 * t * t) * d));
-      };
-      sum += -std::log(reference::integrate_ray<double>(0.0, 6.0, 1.5, 1.0, segment, j).transmittance);
+  auto batch_rms = [&](std::uint32_t K) {
+    double sum_squares = 0;
+    for (std::uint32_t batch = 0; batch < 64; ++batch) {
+      double sum = 0;
+      for (std::uint32_t i = 0; i < K; ++i) {
+        const double j = reference::jitter_fraction(3, 5, 64, batch * K + i + 1000 * K);
+        auto segment = [](double t, double d) {
+          return std::make_pair(Vec3d(0, 0, 0), -std::expm1(-(0.02 + 0.01 * t * t) * d));
+        };
+        sum += -std::log(reference::integrate_ray<double>(0.0, 6.0, 1.5, 1.0, segment, j).transmittance);
+      }
+      sum_squares += (sum / K - exact_tau) * (sum / K - exact_tau);
     }
-    return std::abs(sum / K - exact_tau);
+    return std::sqrt(sum_squares / 64);
   };
-  const double e16 = mean_error(16), e4096 = mean_error(4096);
-  INFO("errors ", e16, " ", e4096);
-  // K^-1/2: 256 times the seeds should give about a 16th of the error; demand a 4th
-  CHECK(e4096 < e16 / 4);
+  const double e16 = batch_rms(16), e256 = batch_rms(256);
+  INFO("RMS errors of the mean ", e16, " (16 seeds) ", e256, " (256 seeds), ratio ", e16 / e256);
+  CHECK(e16 / e256 >= 3);
+  CHECK(e16 / e256 <= 5.3);
 }
 
 TEST_CASE("accumulation: 1e6 segments of total optical depth 1 give T = e^-1 to 1e-5, compensated product and optical depth") {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "support/devices.h"
 #include "support/in_place.h"
 #include "support/readers.h"
 #include "support/temp_dir.h"
@@ -263,7 +264,7 @@ TEST_CASE("NIfTI fixtures written by nibabel read exactly") {
 TEST_CASE("MRIcron's ch2bet template reads as 181 x 217 x 181 at 1 mm, where installed") {
   const std::string path = "/usr/share/mricron/templates/ch2bet.nii.gz";
   if (!test::file_exists(path)) {
-    MESSAGE("skipped: " << path << " is not installed (Debian package mricron-data)");
+    test::missing(path + " (Debian package mricron-data)");
     return;
   }
   const Volume v = io::read_nifti(path, nullptr);

@@ -51,26 +51,6 @@ const char* const kMarschnerLobbWithSpace = R"("volume": {"generator": "marschne
 
 }  // namespace
 
-TEST_CASE("every OpenCL device renders the portability suite within tolerance of the oracle") {
-  const std::vector<int> devices = devices_under_test();
-  if (devices.empty()) return;
-  const std::string failures = VOLCAST_TEST_OUTPUT_DIR "/device-failures";
-  mkdir(VOLCAST_TEST_OUTPUT_DIR, 0755);
-  mkdir(failures.c_str(), 0755);
-  const std::vector<DeviceReport> reports = check_devices(devices, failures);
-  REQUIRE(reports.size() == devices.size());
-  for (const DeviceReport& r : reports) {
-    INFO("device ", r.device.label());
-    CHECK(r.cases.size() == portability_case_names().size());
-    for (const CaseResult& c : r.cases) {
-      INFO("case ", c.name, ": max abs ", c.max_abs, " (limit ", c.max_abs_limit, "), rmse ", c.rmse, " (limit ",
-           c.rmse_limit, ")", c.error.empty() ? "" : ", error: ", c.error, "; images in ", failures);
-      CHECK(c.pass);
-    }
-    MESSAGE(r.verdict());
-  }
-}
-
 TEST_CASE("the OpenCL image of a homogeneous medium matches the closed form") {
   const std::vector<int> devices = devices_under_test();
   for (int index : devices) {
@@ -482,30 +462,6 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
       CHECK(sum > 0);  // something was rendered
     }
   }
-}
-
-TEST_CASE("the portability depth check fails a depth off by half a step and passes one pixel off by a step") {
-  Scene s = make_scene(std::make_shared<const Volume>(Volume(DataType::uint8, Grid{{9, 9, 9}, {1, 1, 1}, {0, 0, 0}})),
-                       R"({"camera": {"width": 20, "height": 20}, "render": {"step": 0.5}})");
-  Image expected(20, 20);
-  for (float& z : expected.depth()) z = 7.25f;
-  Image actual = expected;
-  CaseResult ok;
-  check::compare_depth(expected, actual, s, ok);
-  CHECK(ok.depth_outliers == 0);
-  // One pixel a whole step later (a crossing moved by one segment): within every limit
-  actual.depth(3, 4) += 0.5f;
-  CaseResult one;
-  check::compare_depth(expected, actual, s, one);
-  CHECK(one.depth_max_abs <= one.depth_limit);
-  CHECK(one.depth_outliers <= check::kDepthMismatch);
-  // Every pixel off by half a step (a wrong depth formula): within the one-step limit, but
-  // every pixel is an outlier
-  for (float& z : actual.depth()) z = 7.5f;
-  CaseResult half;
-  check::compare_depth(expected, actual, s, half);
-  CHECK(half.depth_max_abs <= half.depth_limit);
-  CHECK(half.depth_outliers > check::kDepthMismatch);
 }
 
 }  // TEST_SUITE

@@ -4,6 +4,7 @@
 // error naming its key.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -34,6 +35,22 @@ std::string two_boxes(const std::string& render) {
 
 std::string error_of(const std::string& text) { return test::scene_error(text); }
 
+// The depth of two_boxes for a step: its stretches [28, 32] (B alone), [32, 36] (both) and
+// [36, 40] (A alone) from the eye, each in segments of `step` from its start; the midpoint of
+// the segment after which the optical depth reaches log 2 (1 - T = 1/2)
+double two_boxes_depth(double step) {
+  const double wa = -std::log(0.9), wb = -std::log(0.8) / 2;
+  const double cuts[] = {28, 32, 36, 40}, w[] = {wb, wa + wb, wa};
+  double tau = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; cuts[i] + k * step < cuts[i + 1]; ++k) {
+      const double t = cuts[i] + k * step, d = std::min(step, cuts[i + 1] - t);
+      tau += w[i] * d;
+      if (tau >= std::log(2.0)) return t + d / 2;
+    }
+  return INFINITY;
+}
+
 }  // namespace
 
 TEST_CASE("two overlapping boxes: optical depths add and colours mix by extinction, exactly for any step") {
@@ -51,8 +68,9 @@ TEST_CASE("two overlapping boxes: optical depths add and colours mix by extincti
       CHECK(img.pixel(0, 0)[3] == doctest::Approx(1 - tb * to * ta).epsilon(tol));
       CHECK(img.pixel(0, 0)[0] == doctest::Approx(red).epsilon(tol));
       CHECK(img.pixel(0, 0)[2] == doctest::Approx(blue).epsilon(tol));
-      // The depth: where 1 - T first reaches 1/2, a segment's midpoint (model 10)
-      CHECK(std::isfinite(img.depth(0, 0)));
+      // The depth: the midpoint of the segment after which 1 - T first reaches 1/2 (model 10),
+      // each stretch marched from its start (model 14)
+      CHECK(img.depth(0, 0) == doctest::Approx(two_boxes_depth(std::stod(step))).epsilon(b.is_float() ? 1e-5 : 1e-7));  // (stored as float)
     }
   }
   // An opaque volume over the other: its colour, the mean of the opaque ones where several are

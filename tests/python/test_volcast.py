@@ -19,7 +19,10 @@ import volcast
 # Set by ctest; by hand: PYTHONPATH=build/python /usr/bin/python3 -m pytest tests/python
 SOURCE_DIR = os.environ.get("VOLCAST_SOURCE_DIR", os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 CLI = os.environ.get("VOLCAST_CLI", os.path.join(SOURCE_DIR, "build", "apps", "volcast"))
-BACKENDS = ["scalar"] + (["opencl"] if volcast.devices() else [])
+# Where a device is required (VOLCAST_REQUIRE_DEVICE=1 or CI=true, both set by .ci/run) the
+# OpenCL cases are collected without a device too, and fail there instead of vanishing
+DEVICE_REQUIRED = os.environ.get("VOLCAST_REQUIRE_DEVICE") == "1" or os.environ.get("CI") == "true"
+BACKENDS = ["scalar"] + (["opencl"] if DEVICE_REQUIRED or volcast.devices() else [])
 
 
 def looking_down(width=3, height=3, view_height=4.0):
@@ -251,22 +254,38 @@ def test_lights_ambient_and_material_are_scene_keys():
         volcast.render(field, lights=[{"type": "spot"}], **args)
 
 
-def test_pre_classification_and_ambient_occlusion_are_settings():
-    # docs/model.md 5(e) and 7, through the keyword settings as through the scene file
+def test_pre_classification_and_ambient_occlusion_are_settings(tmp_path):
+    # docs/model.md 5(e) and 7: the keyword settings render exactly what the same settings in a
+    # scene file render (whose closed forms the C++ suites hold), and each changes the image
     field = np.zeros((24, 24, 24), np.float32)
     field[6:18, 6:18, 6:18] = 1
+    volcast.write_volume(volcast.Volume(field), str(tmp_path / "f.nrrd"))
     # Not linear in the value (a linear one commutes with the interpolation: pre = post)
-    args = dict(transfer=[(0, 0, 0, 1, 0), (0.5, 1, 0.5, 0.2, 0.8), (1, 0.2, 1, 0.2, 0.3)],
-                camera={"width": 16, "height": 16}, backend="scalar")
-    post = volcast.render(field, **args)
-    pre = volcast.render(field, classification="pre", **args)
-    weighted = volcast.render(field, classification="pre-weighted", **args)
-    assert not np.array_equal(pre, post)
-    assert not np.array_equal(pre, weighted)
+    points = [(0, 0, 0, 1, 0), (0.5, 1, 0.5, 0.2, 0.8), (1, 0.2, 1, 0.2, 0.3)]
+    args = dict(transfer=points, camera={"width": 16, "height": 16}, backend="scalar")
     light = [{"type": "directional", "direction": [-1, -1, -1]}]
+
+    def from_file(render, lights=None):
+        scene = {"volume": {"file": "f.nrrd"}, "transfer": {"points": [list(p) for p in points]},
+                 "camera": {"width": 16, "height": 16}, "render": render}
+        if lights:
+            scene["lights"] = lights
+        (tmp_path / "s.json").write_text(json.dumps(scene))
+        return volcast.Renderer("scalar").render(volcast.load_scene(str(tmp_path / "s.json")))
+
+    post = volcast.render(field, **args)
+    np.testing.assert_array_equal(post, from_file({}))
+    for classification in ("pre", "pre-weighted"):
+        image = volcast.render(field, classification=classification, **args)
+        np.testing.assert_array_equal(image, from_file({"classification": classification}))
+        # At the cube's faces the classified colours blend: the silhouette's pixels differ by
+        # far more than rounding
+        assert np.abs(image - post).max() > 1e-2
     lit = volcast.render(field, lights=light, **args)
     occluded = volcast.render(field, lights=light, ambient_occlusion={"radius": 4, "directions": 8}, **args)
-    assert (occluded[..., :3] <= lit[..., :3] + 1e-6).all() and occluded[..., 0].sum() < lit[..., 0].sum()
+    np.testing.assert_array_equal(occluded, from_file({"ambient_occlusion": {"radius": 4, "directions": 8}}, light))
+    # Occlusion only takes ambient light away (model 7): never brighter, and darker somewhere
+    assert (occluded[..., :3] <= lit[..., :3] + 1e-6).all() and np.abs(occluded - lit).max() > 1e-3
     with pytest.raises(volcast.InputError, match="render.ambient_occlusion.directions"):
         volcast.render(field, lights=light, ambient_occlusion={"radius": 4, "directions": 0}, **args)
     with pytest.raises(volcast.InputError, match="render.classification: pre blends"):

@@ -1,5 +1,7 @@
 // Every backend a closed-form test holds to mathematics: the double oracle, the float
-// oracle and each OpenCL device under test (tests/support/devices.h).
+// oracle and each OpenCL device under test (tests/support/devices.h), a CPU device twice:
+// its default driver (packets of 8 rays where they cover the scene) and one ray per
+// work-item (the driver GPUs run), so every closed form reaches both kernel drivers.
 #pragma once
 
 #include <cmath>
@@ -15,6 +17,7 @@ struct Backend {
   std::string name;
   Precision precision = Precision::float64;  // the scalar renderer's arithmetic
   int device = -1;                           // an OpenCL device index, or -1 for the scalar renderer
+  int packets = -1;                          // OpenClOptions::packets: -1 the default driver, 0 one ray
   bool is_float() const { return device >= 0 || precision == Precision::float32; }
   RenderResult render(Scene s) const {
     if (device < 0) {
@@ -23,6 +26,7 @@ struct Backend {
     }
     OpenClOptions o;
     o.device = std::to_string(device);
+    o.packets = packets;
     return make_opencl_renderer(o)->render(s);
   }
 };
@@ -41,7 +45,10 @@ inline std::vector<Rendered> render_everywhere(const Scene& s);
 
 inline std::vector<Backend> backends() {
   std::vector<Backend> out{{"scalar-double", Precision::float64, -1}, {"scalar-float", Precision::float32, -1}};
-  for (const DeviceInfo& d : devices_under_test()) out.push_back({"opencl " + d.label(), Precision::float32, d.index});
+  for (const DeviceInfo& d : devices_under_test()) {
+    out.push_back({"opencl " + d.label(), Precision::float32, d.index, -1});
+    if (d.type == "cpu") out.push_back({"opencl " + d.label() + " [one ray]", Precision::float32, d.index, 0});
+  }
   return out;
 }
 

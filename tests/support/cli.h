@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 namespace volcast::test {
@@ -16,10 +17,23 @@ struct Run {
   std::string output;  // stdout and stderr together
 };
 
+// The CLI under test: VOLCAST_CLI from the environment (a copy of the build's, as .ci/run
+// hands the fault suite to a user without root), else the binary the build made
+inline std::string cli_path() {
+  const char* from_env = std::getenv("VOLCAST_CLI");
+  return from_env && *from_env ? from_env : VOLCAST_CLI;
+}
+
+// The source tree's test data: VOLCAST_SOURCE_DIR from the environment, else the build's
+inline std::string source_dir() {
+  const char* from_env = std::getenv("VOLCAST_SOURCE_DIR");
+  return from_env && *from_env ? from_env : VOLCAST_SOURCE_DIR;
+}
+
 // Runs the CLI with `env` (assignments such as "OCL_ICD_VENDORS=/none", or a shell prefix
 // such as "ulimit -v 400000;") before it.
 inline Run run_cli(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + " '" + VOLCAST_CLI + "' " + args + " 2>&1";
+  const std::string cmd = env + " '" + cli_path() + "' " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   REQUIRE(pipe);
   std::string out;
