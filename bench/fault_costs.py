@@ -2,7 +2,8 @@
 """What each hostile input of issue 19 costs before volcast refuses it: wall time and peak
 resident memory of one `volcast` run per input (issue 19's "done when": under a second and
 100 MB each). Builds the inputs in a scratch directory, runs each through the CLI with
-getrusage on the child, and writes a Markdown table.
+getrusage on the child, and writes a Markdown table. The last rows end OpenCL renders by
+SIGTERM and SIGINT and count the temporaries left behind.
 
     bench/fault_costs.py BUILD [--out bench/results/fault_costs.md]
 """
@@ -11,6 +12,7 @@ import gzip
 import json
 import os
 import resource
+import signal
 import socket
 import struct
 import subprocess
@@ -32,6 +34,11 @@ def nifti_header(n):
     struct.pack_into("<f", h, 108, 352.0)
     h[344:348] = b"n+1\0"
     return bytes(h)
+
+
+def cpu_name():
+    with open("/proc/cpuinfo") as f:
+        return next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "unknown")
 
 
 def make_inputs(d, volcast):
@@ -58,7 +65,35 @@ def make_inputs(d, volcast):
     open(big, "wb").write(data)
     cases.append(("an EXR of %d bytes claiming 20000 x 20000 pixels (diff, a 100 MB budget)" % len(data),
                   ["diff", big, small], {"VOLCAST_MAX_MEMORY_BYTES": str(100 * 1000 * 1000)}))
-    cases.append(("the same EXR, the machine's budget (the offset table fails)", ["diff", big, small]))
+    cases.append(("the same EXR, the machine's budget (the pixel limit refuses it)", ["diff", big, small]))
+    cases.append(("the same EXR as --depth-in", ["render", "-q", scene, "--depth-in", big, "-o", os.path.join(d, "d.exr")]))
+    # 64 x 16000 (20 MB of image, within every limit) in the 4x4 file: its chunk table alone outgrows the file
+    tall_data = bytearray(data)
+    struct.pack_into("<ii", tall_data, at + 8, 63, 15999)
+    tall = os.path.join(d, "tall.exr")
+    open(tall, "wb").write(tall_data)
+    cases.append(("an EXR of %d bytes claiming 64 x 16000 pixels in 1000 chunks (diff)" % len(tall_data),
+                  ["diff", tall, small]))
+    # A .nii.gz whose vox_offset claims 4 GiB (it buffered what it skipped: 35.8 s, 8.4 GB)
+    far = os.path.join(d, "far.nii.gz")
+    header = bytearray(nifti_header(4))
+    struct.pack_into("<f", header, 108, 4294967296.0)
+    with gzip.open(far, "wb") as f:
+        f.write(bytes(header) + bytes(64))
+    cases.append(("a .nii.gz of %d bytes whose vox_offset is 4 GiB" % os.path.getsize(far), ["info", far]))
+    # 200 MiB of extension bytes really there (zeros), then the voxels: inflated and dropped
+    ext = os.path.join(d, "ext.nii.gz")
+    offset = 200 << 20
+    struct.pack_into("<f", header, 108, float(offset))
+    with gzip.open(ext, "wb", compresslevel=1) as f:
+        f.write(bytes(header))
+        left = offset - len(header)
+        while left > 0:
+            f.write(bytes(min(left, 1 << 24)))
+            left -= min(left, 1 << 24)
+        f.write(bytes(64))
+    cases.append(("a .nii.gz of %d KB whose vox_offset is 200 MiB of real extension bytes (read)" %
+                  (os.path.getsize(ext) // 1024), ["info", ext]))
     fifo = os.path.join(d, "fifo.json")
     os.mkfifo(fifo)
     cases.append(("a FIFO as the scene", ["render", "-q", fifo]))
@@ -114,6 +149,61 @@ def run(volcast, case):
     return label, p.returncode, float(wall), int(kb) / 1024.0, message
 
 
+def signal_case(volcast, d, sig, args, ready, label, delay=0.0):
+    """volcast started with `args` in `d` (holding an old output), `sig` sent `delay` seconds
+    after ready(pid, output so far) says so: the wall time to the end, the time from the
+    signal, the peak RSS, and what is left in the directory."""
+    old = sorted(os.listdir(d))
+    start = time.monotonic()
+    p = subprocess.Popen([volcast] + args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=d)
+    os.set_blocking(p.stdout.fileno(), False)
+    out = b""
+    while not ready(p.pid, out.decode(errors="replace")) and time.monotonic() - start < 120:
+        time.sleep(0.01)
+        try:
+            out += p.stdout.read() or b""
+        except (BlockingIOError, TypeError):
+            pass
+    time.sleep(delay)
+    sent = time.monotonic()
+    os.kill(p.pid, sig)
+    _, status, usage = os.wait4(p.pid, 0)
+    p.returncode = -os.WTERMSIG(status) if os.WIFSIGNALED(status) else os.WEXITSTATUS(status)
+    end = time.monotonic()
+    now = sorted(os.listdir(d))
+    left = [n for n in now if ".tmp." in n]
+    intact = all(open(os.path.join(d, n), "rb").read() == b"old" for n in old)
+    message = "ended by %s %.3f s after it; %d temporaries left; the old output %s" % (
+        signal.Signals(sig).name, end - sent, len(left), "intact" if intact else "CHANGED")
+    return label, p.returncode, end - start, usage.ru_maxrss / 1024.0, message
+
+
+def llvm_handlers(pid):
+    """PoCL's LLVM catches SIGHUP (volcast does not): its handlers are in place"""
+    with open("/proc/%d/status" % pid) as f:
+        caught = next(l for l in f if l.startswith("SigCgt:")).split()[1]
+    return int(caught, 16) & 1
+
+
+def signal_cases(volcast, d):
+    rows = []
+    batch = os.path.join(d, "batch")
+    os.mkdir(batch)
+    open(os.path.join(batch, "b_0000.exr"), "w").write("old")
+    rows.append(signal_case(volcast, batch, signal.SIGTERM,
+                            ["render", "--backend", "opencl", "--size", "256x256", "--frames", "orbit:20", "-o", "b.exr",
+                             "--png", "b.png"], lambda pid, out: "frame 0 of 20" in out,
+                            "SIGTERM after frame 0 of an OpenCL batch of 20 frames with PNGs (40 outputs)"))
+    one = os.path.join(d, "one")
+    os.mkdir(one)
+    open(os.path.join(one, "one.exr"), "w").write("old")
+    rows.append(signal_case(volcast, one, signal.SIGINT,
+                            ["render", "--backend", "opencl", "--size", "2048x2048", "-o", "one.exr"],
+                            lambda pid, out: llvm_handlers(pid) and len(os.listdir(one)) == 2,
+                            "SIGINT during an OpenCL 2048^2 render, 1 s after PoCL's handlers are installed", 1.0))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("build")
@@ -128,9 +218,11 @@ def main():
         for case in cases:
             rows.append(run(volcast, case))
         sock.close()
+        rows += signal_cases(volcast, d)
     lines = ["# What hostile inputs cost before volcast refuses them (issue 19)", "",
              "`bench/fault_costs.py %s` at %s: one `volcast` run per input under GNU time, its wall time and "
-             "peak resident memory (the process's own, shared libraries included)." % (a.build, commit), "",
+             "peak resident memory (the process's own, shared libraries included); the signal rows: the run until "
+             "it ended, the exit as minus the signal. CPU: %s." % (a.build, commit, cpu_name()), "",
              "| input | exit | wall s | peak RSS MB | message |", "|---|---|---|---|---|"]
     for label, rc, wall, peak, message in rows:
         lines.append("| %s | %d | %.2f | %.1f | %s |" % (label, rc, wall, peak, message.replace("|", "\\|")[:220]))
