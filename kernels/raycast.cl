@@ -1058,13 +1058,14 @@ static ulong vol_block_span(const vc_grid* g, float3 q0, float3 dq, float3 inv_d
 /* The product accumulation's step T(1 - alpha) (model section 6), compensated: T -= T alpha
  * with the part of each decrement that rounding dropped kept in e and taken with the next
  * one (Kahan), so the float product does not drift over many segments (T *= 1 - alpha rounds
- * 1 - alpha the same way at every segment of a homogeneous medium: 4e-4 off after 150,000).
- * e is computed from the unclamped difference, so alpha = 1 leaves T = 0 and e = 0 */
+ * 1 - alpha the same way at every segment of a homogeneous medium: 2.4e-4 off after 150,000).
+ * |e| <= 2^-25, so alpha = 1 leaves T within 2^-25 of 0 (1 - T rounds to 1), and the march
+ * stops there */
 static float vol_transmit(float T, float alpha, float* e) {
   const float y = T * alpha + *e;
   const float t = T - y;
   *e = (t - T) + y;
-  return fmax(t, 0.0f);
+  return t;
 }
 
 /* Front-to-back compositing of one segment's premultiplied RGBA (model section 6):
@@ -2329,7 +2330,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     {  /* vol_transmit in lanes */
       const float8 y = T * a + E, t = T - y;
       E = select(E, (t - T) + y, take);
-      T = select(T, fmax(t, 0.0f), take);
+      T = select(T, t, take);
     }
     depth = select(depth, t_mid, take & isinf(depth) & (T <= 0.5f));
     const int8 stop = take & (T <= t_stop);

@@ -256,3 +256,11 @@ if(TARGET volcast_python)
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;VOLCAST_CLI=$<TARGET_FILE:volcast>;VOLCAST_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
 endif()
+
+# Every results file that docs/ and README.md cite is a file of the repository
+# (bench/doc_sources.py; needs git and a checkout, so not from a source archive)
+find_program(VOLCAST_GIT git)
+find_program(VOLCAST_PYTHON3 python3)
+if(VOLCAST_GIT AND VOLCAST_PYTHON3 AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  add_test(NAME docs_cite_committed_results COMMAND ${VOLCAST_PYTHON3} ${PROJECT_SOURCE_DIR}/bench/doc_sources.py)
+endif()

@@ -131,8 +131,9 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                          "jitter seed (unsigned 32-bit)", "the jittered quadrature's seed, unsigned 32-bit, default 0"));
   keys.push_back(choice("accumulation", "accuracy", &RenderSettings::accumulation, parse_accumulation,
                         "product | optical-depth",
-                        "`product` (default) or `optical-depth` (Kahan-compensated optical depth: accurate over "
-                        "millions of segments, where the float product drifts)"));
+                        "`product` (default: T -= T alpha, Kahan-compensated) or `optical-depth` (the "
+                        "Kahan-compensated sum of -log(1 - alpha), T = exp(-tau)): both accurate to rounding over "
+                        "millions of segments in float; fast kernel math may undo the compensation"));
   keys.push_back(choice("kernel_math", "accuracy", &RenderSettings::kernel_math, parse_kernel_math,
                         "default | fast | native (OpenCL)",
                         "OpenCL only: `default`, `fast` (`-cl-fast-relaxed-math`) or `native` (`native_` functions)"));

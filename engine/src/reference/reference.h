@@ -442,13 +442,14 @@ struct MarchState {
 
 // The product accumulation's T (1 - alpha) (model section 6) as T -= T alpha, with what the
 // rounding of each decrement dropped kept in `e` and taken with the next one, so the product
-// does not drift over millions of segments in float; alpha = 1 leaves T = 0 and e = 0.
+// does not drift over millions of segments in float; |e| is at most half a unit in the last
+// place of T, so alpha = 1 leaves T within that of 0 (1 - T rounds to 1) and the march stops.
 template <class Real>
 Real attenuate(Real T, Real alpha, Real& e) {
   const Real y = T * alpha + e;
   const Real t = T - y;
   e = (t - T) + y;
-  return std::max(t, Real(0));
+  return t;
 }
 
 template <class Real, class SegmentFn>
