@@ -137,7 +137,7 @@ TEST_CASE("api: the OpenCL renderer uploads a volume once, and again only after 
   CHECK(b.stats.upload_bytes == voxels.size());
   CHECK(b.image.pixel(8, 8)[3] > 0.5f);
   const RenderResult oracle = make_scalar_renderer()->render(s);
-  CHECK(diff_images(b.image, oracle.image).max_abs < 1e-4);
+  CHECK(diff_images(b.image, oracle.image).max_abs < 1e-5);  // (4.3e-7 measured on PoCL)
 }
 
 TEST_CASE("api: generations follow the voxels: shared by copies, unique per volume, renewed by touch()") {
@@ -191,7 +191,7 @@ TEST_CASE("api: a volume assigned over another, or touched through a copy, is up
   s.camera.width = s.camera.height = 16;
   const RenderResult after = r->render(s);
   CHECK(after.stats.upload_bytes == large.size());
-  CHECK(diff_images(after.image, make_scalar_renderer()->render(s).image).max_abs < 1e-4);
+  CHECK(diff_images(after.image, make_scalar_renderer()->render(s).image).max_abs < 1e-4);  // (1.3e-5 measured)
   // touch() through a copy of the scene's volume
   const Volume copy = *v;
   std::fill(large.begin(), large.end(), std::uint8_t(0));

@@ -100,8 +100,7 @@ TEST_CASE("a label not listed takes label 0's function, or none; shading and sha
   for (const test::Backend& b : test::backends()) {
     INFO("backend ", b.name);
     const Image img = b.render(lit).image;
-    for (std::size_t i = 0; i < img.rgba().size(); ++i)
-      CHECK(img.rgba()[i] == doctest::Approx(oracle.rgba()[i]).epsilon(1e-4).scale(1));
+    CHECK(diff_images(img, oracle).max_abs <= 1e-6);  // (6e-8 measured on PoCL, both drivers)
   }
 }
 

@@ -82,7 +82,7 @@ TEST_CASE("the float renderer agrees with the double oracle on the paper scene")
   s.render.precision = Precision::float32;
   const Image f = test::render_scalar(s).image;
   const ImageDiff diff = diff_images(d, f);
-  CHECK(diff.max_abs < 1e-4);
+  CHECK(diff.max_abs < 4e-6);  // (1.8e-7 measured)
 }
 
 }  // TEST_SUITE

@@ -126,7 +126,7 @@ TEST_CASE("a scene of several volumes frames them all and steps by the finest sp
   for (const test::Backend& b : test::backends()) {
     INFO("backend ", b.name);
     const Image img = b.render(small).image;
-    for (std::size_t i = 0; i < img.rgba().size(); ++i) CHECK(img.rgba()[i] == doctest::Approx(oracle.rgba()[i]).epsilon(1e-4).scale(1));
+    CHECK(diff_images(img, oracle).max_abs <= 1e-6);  // (9e-8 measured on PoCL, both drivers)
   }
 }
 
