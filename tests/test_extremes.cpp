@@ -570,8 +570,9 @@ TEST_CASE("the OpenCL frame's memory estimate counts at least every buffer the f
   scenes.push_back({"host layer", host});
   for (const DeviceInfo& d : test::devices_under_test()) {
     ocl::OpenClRenderer renderer(OpenClOptions{}, d.index);
-    for (const auto& [name, s] : scenes) {
-      INFO(d.label() << ", " << name);
+    for (const auto& named : scenes) {
+      const Scene& s = named.second;  // (no structured binding: clang refuses one captured by INFO)
+      INFO(d.label() << ", " << named.first);
       renderer.render(s, ProgressFn());
       CHECK(renderer.last_frame_bytes() > 24 * std::uint64_t(s.camera.width) * std::uint64_t(s.camera.height));
       CHECK(frame_bytes(s, true) >= renderer.last_frame_bytes());

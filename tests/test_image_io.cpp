@@ -277,11 +277,14 @@ TEST_CASE("a PNG write that fails (a file size limit, a full filesystem) names t
   // A 4 KB file size limit (RLIMIT_FSIZE, any user): the write fails with EFBIG
   const std::string limited = dir.file("limited/p.png");
   REQUIRE(::mkdir(dir.file("limited").c_str(), 0755) == 0);
-  const auto [code, msg] = failing_write(limited, [] {
+  // (pairs, not structured bindings: INFO captures them, which clang refuses for bindings)
+  const std::pair<int, std::string> limited_write = failing_write(limited, [] {
     ::signal(SIGXFSZ, SIG_IGN);
     const struct rlimit four_kb {4096, 4096};
     return ::setrlimit(RLIMIT_FSIZE, &four_kb) == 0;
   });
+  const int code = limited_write.first;
+  const std::string msg = limited_write.second;
   CHECK(code == 0);
   INFO(msg);
   CHECK(msg.rfind("cannot write '" + limited + "': writing the temporary file '" + dir.file("limited/.p.png.tmp."), 0) == 0);
@@ -291,10 +294,12 @@ TEST_CASE("a PNG write that fails (a file size limit, a full filesystem) names t
   // permitted (root with CAP_SYS_ADMIN)
   const std::string mnt = dir.file("full");
   REQUIRE(::mkdir(mnt.c_str(), 0755) == 0);
-  const auto [full_code, full_msg] = failing_write(mnt + "/p.png", [&] {
+  const std::pair<int, std::string> full_write = failing_write(mnt + "/p.png", [&] {
     return ::unshare(CLONE_NEWNS) == 0 && ::mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr) == 0 &&
            ::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=64k") == 0;
   });
+  const int full_code = full_write.first;
+  const std::string full_msg = full_write.second;
   if (full_code == 77) {
     MESSAGE("a tmpfs cannot be mounted here (not root, or no CAP_SYS_ADMIN): the full-filesystem case is skipped");
   } else {
