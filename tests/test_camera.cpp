@@ -155,11 +155,11 @@ TEST_CASE("the default camera frames a box of any size: spacing 1e-8 renders the
                             "camera": {"width": 32, "height": 32}, "render": {"early_termination": 1}})");
   };
   const Scene unit = scene_at(1, {0, 0, 0});
-  for (const auto& c : {std::pair<double, Vec3d>{1e-8, {0, 0, 0}}, {1e-8, {-4e-8, 1e-7, 3e-8}}, {1e-30, {0, 0, 0}},
-                        {1e20, {0, 0, 0}}}) {
+  for (const auto& at : {std::pair<double, Vec3d>{1e-8, {0, 0, 0}}, {1e-8, {-4e-8, 1e-7, 3e-8}}, {1e-30, {0, 0, 0}},
+                         {1e20, {0, 0, 0}}}) {
     // (not a structured binding: INFO captures these in a lambda, which clang refuses for bindings)
-    const double spacing = c.first;
-    const Vec3d origin = c.second;
+    const double spacing = at.first;
+    const Vec3d origin = at.second;
     const Scene tiny = scene_at(spacing, origin);
     // The eye is the unit box's, scaled: distance from the centre = s x the unit box's
     const double d_unit = length(unit.camera.eye - unit.camera.center);

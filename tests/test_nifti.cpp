@@ -375,6 +375,10 @@ TEST_CASE("a .nii.gz's extensions are inflated and dropped, not held; a vox_offs
   INFO(msg);
   CHECK(msg.find("byte 108 (vox_offset): the voxels start at byte 4294967296, beyond the 268435456 (256 MiB)") !=
         std::string::npos);
+  // One beyond any integer type (its conversion for the message was undefined: the fuzzer's find)
+  huge.put<float>(108, 7.09755e22f);
+  msg = error_of(write_gz(dir.file("huger.nii.gz"), huge.bytes()));
+  CHECK(msg.find("byte 108 (vox_offset): the voxels start at byte 70975") != std::string::npos);
   NiftiFile claims = small();
   claims.put<float>(108, float(std::uint64_t(100) << 20));
   msg = error_of(write_gz(dir.file("claims.nii.gz"), claims.bytes()));

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -287,9 +288,13 @@ Header read_header(const std::vector<std::uint8_t>& bytes, const std::string& wh
   h.vox_offset = f.f32(108);
   if (!(std::isfinite(h.vox_offset) && h.vox_offset >= 352 && h.vox_offset == std::floor(h.vox_offset)))
     f.fail(108, "vox_offset", "expected a whole number >= 352, got " + num(h.vox_offset));
-  if (double(h.vox_offset) > double(kMaxVoxOffset))
-    f.fail(108, "vox_offset", "the voxels start at byte " + std::to_string(std::uint64_t(h.vox_offset)) + ", beyond the " +
+  if (double(h.vox_offset) > double(kMaxVoxOffset)) {
+    // (printed whole as a double: a float vox_offset can exceed any integer type, 7e22 say)
+    char whole[64];
+    std::snprintf(whole, sizeof whole, "%.0f", double(h.vox_offset));
+    f.fail(108, "vox_offset", "the voxels start at byte " + std::string(whole) + ", beyond the " +
                                   std::to_string(kMaxVoxOffset) + " (256 MiB) volcast allows for the header and its extensions");
+  }
   return h;
 }
 
