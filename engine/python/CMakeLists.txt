@@ -20,9 +20,14 @@ install(TARGETS volcast_python LIBRARY DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR}
 configure_file(volcast_batch.py ${CMAKE_BINARY_DIR}/python/volcast_batch.py COPYONLY)
 install(FILES volcast_batch.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONENT python)
 # The browser viewer (python3 -m volcast_view, `volcast view`) and its page, beside the module
-configure_file(volcast_view.py ${CMAKE_BINARY_DIR}/python/volcast_view.py COPYONLY)
+# (volcast_view_checks: a view's checks before it renders; volcast_view_guard: connections,
+# Host and Origin, the log, the browser)
+foreach(f volcast_view.py volcast_view_checks.py volcast_view_guard.py)
+  configure_file(${f} ${CMAKE_BINARY_DIR}/python/${f} COPYONLY)
+endforeach()
 foreach(f index.html viewer.js viewer.css)
   configure_file(volcast_view_static/${f} ${CMAKE_BINARY_DIR}/python/volcast_view_static/${f} COPYONLY)
 endforeach()
-install(FILES volcast_view.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONENT python)
+install(FILES volcast_view.py volcast_view_checks.py volcast_view_guard.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR}
+        COMPONENT python)
 install(DIRECTORY volcast_view_static DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONENT python)

@@ -20,8 +20,17 @@ Frames, per connection (each browser tab has its own view):
   at most one frame waiting to be sent (a newer one replaces it, never queues behind it).
 
 The server never reads a path the page sends: the messages carry numbers and names only,
-each checked by volcast's own validation on a copy of the view, which a bad message leaves
-as it was (the page gets {"type": "error", "message": ...}).
+each checked by volcast's own validation on a copy of the view, and by what the renderers
+would refuse when the frame starts (volcast_view_checks), which a bad message leaves as it
+was (the page gets {"type": "error", "message": ...}); a frame that fails all the same is
+answered and logged, the view goes back to the last one that rendered, and the page's
+session goes on. A newer view stops the frame in progress (between bands of rows).
+
+Limits (volcast_view_guard): the Host must be this server's address (or localhost) and a
+WebSocket's Origin its page, else 403; at most --max-connections connections, one idle
+(no request in progress) for --idle-timeout seconds closed; at most --max-sessions pages
+and --max-pixels pixels a view; errors logged a few lines a period. The browser opens a
+file of this user's alone that sends it to the URL, so the token is on no command line.
 """
 
 import argparse
@@ -30,24 +39,29 @@ import concurrent.futures
 import io
 import ipaddress
 import json
+import logging
 import math
 import os
 import secrets
+import signal
 import struct
 import sys
 import tempfile
 import time
-import webbrowser
 
 import numpy as np
 from aiohttp import WSMsgType, web
 from PIL import Image
 
 import volcast
+import volcast_view_guard as guard
+from volcast_view_checks import BadMessage, box_of, check_view, histogram, locked_keys
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
 MAX_MESSAGE = 1 << 20          # bytes of one message from the page
 MAX_SIDE = 4096                # pixels of the viewport a side
+MAX_PIXELS = 2048 * 2048       # pixels of a view (--max-pixels): a session holds about 100 bytes a pixel
+MAX_SESSIONS = 8               # pages (tabs) served at once (--max-sessions)
 DRAFT_MS = 60.0                # the drafts' render time aimed at (--draft-ms): their size follows it
 DRAFT_SCALES = (0.125, 1.0)    # the draft's size against the viewport's, a side: at least, at most
 PASSES = 16                    # jittered passes after the full frame (--passes)
@@ -61,8 +75,8 @@ QUALITIES = ("scene", "draft", "interactive", "reference")  # "scene": the scene
 QUALITY_KEYS = ("step", "interpolation", "early_termination", "quadrature")  # what a preset sets
 
 
-class BadMessage(ValueError):
-    """A message from the page that changes nothing"""
+class Superseded(Exception):
+    """Raised from a frame's progress callback: its view has changed (or the server stops)"""
 
 
 def is_finite_number(x):
@@ -141,9 +155,7 @@ class Source:
         volume = self.scene.volume
         lo, hi = volume.range()
         self.range = (float(lo), float(hi))
-        voxels = volume.to_numpy()
-        counts, _ = np.histogram(voxels, bins=128, range=(lo, hi if hi > lo else lo + 1))
-        self.histogram = [int(c) for c in counts]
+        self.histogram = histogram(volume.to_numpy(), lo, hi)
         # The transfer function is edited as control points where the scene's is one
         # (a label map or boxes is replaced by the control points the user starts)
         self.editable = self.scene.volume_count == 1 and self.scene.label_volume is None
@@ -183,20 +195,49 @@ def encode(rgba, draft):
 
 
 class Server:
-    def __init__(self, source, backend, passes=PASSES, draft_ms=DRAFT_MS):
+    def __init__(self, source, backend, passes=PASSES, draft_ms=DRAFT_MS, max_sessions=MAX_SESSIONS,
+                 max_pixels=MAX_PIXELS):
         self.source = source
         self.passes = passes
         self.draft_ms = draft_ms
+        self.max_sessions = max_sessions
+        self.max_pixels = max_pixels
         self.renderer = volcast.Renderer(backend)
         self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)  # one device, one frame at a time
         self.token = secrets.token_urlsafe(24)
         self.sessions = {}
         self.device = self.renderer.name
+        # (the OpenCL kernel computes in float; the scalar renderer as the scene's precision says)
+        self.float_renderer = self.renderer.name != "scalar"
+        self.log = guard.RateLimitedLog()
+        self.hosts = None        # the Host headers answered (guard.Hosts), once the port is known
+        self.connections = None  # the guard.ConnectionGuard
+        self.closing = False
+        self.last_cost = None    # segments a ray could take, in the last frame rendered
 
-    def render_and_encode(self, scene, draft, mean=None):
-        """In the render thread: the frame (or, with `mean`, the mean it updates), encoded"""
+    def render_and_encode(self, scene, draft, mean=None, stop=None):
+        """In the render thread: the frame (or, with `mean`, the mean it updates), encoded;
+        Superseded as soon as `stop()` (or shutdown) says (the progress callback runs between
+        bands of rows and stops this frame alone)"""
+        def progress(_):
+            if self.closing or (stop is not None and stop()):
+                raise Superseded()
+        if self.closing:
+            raise Superseded()
+        # A frame stops only between bands of rows, and the OpenCL renderer sizes a frame's
+        # first band from the last frame's time a pixel: a frame 1000 times costlier a pixel
+        # than the last (a step 1000 times finer) would take minutes to stop. A first frame, or
+        # one over 4 times costlier, comes after a 16x16 frame of its view, which sets the rate
+        cost = math.dist(*box_of(scene.volume)) / json.loads(scene.state_json())["render"]["step"]
+        if self.last_cost is None or cost > 4 * self.last_cost:
+            probe = scene.copy()
+            cam = probe.camera
+            cam.width = cam.height = 16
+            probe.camera = cam
+            self.renderer.render(probe, progress)
+        self.last_cost = cost
         start = time.perf_counter()
-        rgba = self.renderer.render(scene)
+        rgba = self.renderer.render(scene, progress)
         ms = 1000.0 * (time.perf_counter() - start)
         stats = dict(self.renderer.last_stats)
         shown = rgba if mean is None else mean(rgba)
@@ -205,6 +246,12 @@ class Server:
 
     async def run(self, fn, *args):
         return await asyncio.get_running_loop().run_in_executor(self.pool, fn, *args)
+
+    def shutdown(self):
+        """Stops the frame in flight (and any queued) so that exiting does not wait for it"""
+        self.closing = True
+        self.renderer.cancel()
+        self.pool.shutdown(wait=False, cancel_futures=True)
 
 
 class Session:
@@ -223,6 +270,7 @@ class Session:
         self.out_ready = asyncio.Event()
         self.full = None       # the full-quality frame of the current view (RGBA float32)
         self.shown = None      # what the page shows at full size: the mean of the passes
+        self.good = self.scene  # the last view a frame rendered (a frame that fails goes back to it)
         self.draft_scale = 0.5
 
     def hello(self):
@@ -232,7 +280,8 @@ class Session:
         return {
             "type": "hello", "session": self.id, "name": s.name, "device": self.server.device,
             "dims": list(self.scene.volume.dims), "range": list(s.range), "histogram": s.histogram,
-            "finest_spacing": float(min(sp)), "editable": s.editable,
+            "finest_spacing": float(min(sp)), "editable": s.editable, "max_pixels": self.server.max_pixels,
+            "locked": locked_keys(self.scene),
             "transfer": {"kind": self.scene.transfer.kind,
                          "points": [list(p) for p in self.scene.transfer.control_points]},
             "presets": [p["name"] for p in volcast.transfer_presets()],
@@ -251,6 +300,9 @@ class Session:
             if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, int) and not isinstance(x, bool)
                                                                  and 16 <= x <= MAX_SIDE for x in v)):
                 raise BadMessage(f"viewport: expected [width, height], integers in [16, {MAX_SIDE}], got {json.dumps(v)[:80]}")
+            if v[0] * v[1] > self.server.max_pixels:
+                raise BadMessage(f"viewport: {v[0]}x{v[1]} is {v[0] * v[1]} pixels, more than the {self.server.max_pixels} "
+                                 "a view may have (volcast view --max-pixels): expected a smaller view")
             cam = trial.camera
             cam.width, cam.height = v
             trial.camera = cam
@@ -300,12 +352,17 @@ class Session:
                 trial.apply_quality(q)
         if "render" in msg:
             r = object_of(msg["render"], RENDER_KEYS, "render (the keys the viewer sets)")
+            locked, current = locked_keys(trial), json.loads(trial.state_json())["render"]
+            for key in sorted(k for k in set(r) & set(locked) if r[k] != current.get(k)):
+                raise BadMessage(f"render.{key}: this scene's is fixed at {json.dumps(current.get(key))}: {locked[key]}")
             if r:
                 trial.set(**r)
         if "interacting" in msg and not isinstance(msg["interacting"], bool):
             raise BadMessage("interacting: expected true or false")
         if "seq" in msg and not (isinstance(msg["seq"], int) and not isinstance(msg["seq"], bool)):
             raise BadMessage("seq: expected an integer")
+        # What the renderers would refuse only when the frame starts
+        check_view(trial, self.server.float_renderer or json.loads(trial.state_json())["render"]["precision"] == "float")
         self.scene = trial
         self.interacting = bool(msg.get("interacting", False))
         self.seq = msg.get("seq", self.seq)
@@ -346,50 +403,76 @@ class Session:
                 "backend": stats.get("backend", "")}
 
     async def render_loop(self):
-        srv = self.server
+        """Renders the newest view, for ever: a frame that fails is answered with the error
+        (and logged), the view goes back to the last one that rendered, and the loop goes on"""
         while True:
             await self.wake.wait()
             self.wake.clear()
             v, seq = self.version, self.seq
-            if self.interacting:
-                s = self.draft_scene()
-                _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, True)
-                self.post(self.header("draft", seq, ms, stats, fmt, s.camera.width, s.camera.height), data)
-                # The next draft's size: render time goes with the pixels, so a side by the square
-                # root of the time's ratio (halfway there, against noise)
-                if ms > 0:
-                    aim = self.draft_scale * math.sqrt(srv.draft_ms / ms)
-                    self.draft_scale = min(DRAFT_SCALES[1], max(DRAFT_SCALES[0], math.sqrt(self.draft_scale * aim)))
-                continue
-            s = self.scene.copy()
-            rgba, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, False)
+            try:
+                await self.render_view(v, seq)
+            except Superseded:
+                pass  # the view changed while it rendered (or the server stops): the newer one renders
+            except Exception as e:  # (volcast's errors, and any other: the session stays)
+                if v != self.version or self.server.closing:
+                    continue
+                message = f"the frame of this view failed: {e}; the view is back to the last one that rendered"
+                self.server.log(f"volcast view: session {self.id}: view {seq}: {type(e).__name__}: {e}")
+                self.scene, self.full = self.good, None
+                try:
+                    await self.ws.send_json({"type": "error", "seq": seq, "message": message})
+                except ConnectionError:
+                    return
+
+    async def render_view(self, v, seq):
+        """The frames of view `v` (seq `seq`): a draft, or the full frame and its passes"""
+        srv = self.server
+        stop = lambda: v != self.version  # noqa: E731  (superseded: a newer view came)
+        if self.interacting:
+            # (a draft is finished and shown, superseded or not, so that a drag shows motion: its
+            # size follows its render time, about --draft-ms; only shutdown stops it)
+            s = self.draft_scene()
+            _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, True)
+            self.good = self.scene if v == self.version else self.good
+            self.post(self.header("draft", seq, ms, stats, fmt, s.camera.width, s.camera.height), data)
+            # The next draft's size: render time goes with the pixels, so a side by the square
+            # root of the time's ratio (halfway there, against noise)
+            if ms > 0:
+                aim = self.draft_scale * math.sqrt(srv.draft_ms / ms)
+                self.draft_scale = min(DRAFT_SCALES[1], max(DRAFT_SCALES[0], math.sqrt(self.draft_scale * aim)))
+            return
+        s = self.scene.copy()
+        rgba, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, False, None, stop)
+        if v != self.version:
+            return  # the view changed while it rendered: dropped, the newer one renders
+        self.good = self.scene
+        self.full = rgba
+        self.shown = rgba.astype(np.float64)
+        w, h = s.camera.width, s.camera.height
+        # (several volumes take midpoint quadrature only: no jittered passes)
+        passes = srv.passes if self.scene.volume_count == 1 else 0
+        self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, passes == 0), data)
+        for k in range(1, passes + 1):
             if v != self.version:
-                continue  # the view changed while it rendered: dropped, the newer one renders
-            self.full = rgba
-            self.shown = rgba.astype(np.float64)
-            w, h = s.camera.width, s.camera.height
-            self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, srv.passes == 0), data)
-            for k in range(1, srv.passes + 1):
-                if v != self.version:
-                    break
-                j = self.scene.copy()
-                j.set(quadrature="jittered", seed=k)
-                change = [0.0]
+                break
+            j = self.scene.copy()
+            j.set(quadrature="jittered", seed=k)
+            change = [0.0]
 
-                def update(rgba, n=k + 1):
-                    before = self.shown
-                    mean = before + (rgba.astype(np.float64) - before) / n
-                    change[0] = float(np.max(np.abs(mean - before)))
-                    self.shown = mean
-                    return mean.astype(np.float32)
+            def update(rgba, n=k + 1):
+                before = self.shown
+                mean = before + (rgba.astype(np.float64) - before) / n
+                change[0] = float(np.max(np.abs(mean - before)))
+                self.shown = mean
+                return mean.astype(np.float32)
 
-                _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, j, False, update)
-                if v != self.version:
-                    break
-                converged = change[0] < CONVERGED or k == srv.passes
-                self.post(self.header("refine", seq, ms, stats, fmt, w, h, k, converged), data)
-                if converged:
-                    break
+            _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, j, False, update, stop)
+            if v != self.version:
+                break
+            converged = change[0] < CONVERGED or k == passes
+            self.post(self.header("refine", seq, ms, stats, fmt, w, h, k, converged), data)
+            if converged:
+                break
 
     async def full_frame(self):
         """The full-quality frame of the current view (rendered now if not yet)"""
@@ -406,12 +489,28 @@ def token_ok(request, server):
 
 def make_app(server):
     @web.middleware
+    async def guarded(request, handler):
+        """Marks the connection busy while its request is served (guard.ConnectionGuard), and
+        answers only this server's own Host (a DNS-rebinding page's name gets 403)"""
+        if server.connections is not None:
+            server.connections.request_started(request.protocol)
+        try:
+            if server.hosts is None or not server.hosts.allows(request.headers.get("Host", "")):
+                expected = server.hosts.expected() if server.hosts else "the address printed with the URL"
+                return web.Response(status=403, text=f"403: Host {request.headers.get('Host', '')!r} is not this "
+                                                     f"viewer's address (expected {expected})\n")
+            return await handler(request)
+        finally:
+            if server.connections is not None:
+                server.connections.request_ended(request.protocol)
+
+    @web.middleware
     async def require_token(request, handler):
         if not token_ok(request, server):
             return web.Response(status=403, text="403: this page needs the token volcast view printed with its URL\n")
         return await handler(request)
 
-    app = web.Application(middlewares=[require_token], client_max_size=MAX_MESSAGE)
+    app = web.Application(middlewares=[guarded, require_token], client_max_size=MAX_MESSAGE)
 
     with open(os.path.join(STATIC, "index.html"), encoding="utf-8") as f:
         page = f.read()
@@ -445,7 +544,12 @@ def make_app(server):
         which = request.query.get("which", "full")
         if which not in ("full", "shown"):
             raise web.HTTPBadRequest(text="which: expected full or shown\n")
-        rgba = await s.full_frame()
+        try:
+            rgba = await s.full_frame()
+        except Superseded:
+            raise web.HTTPServiceUnavailable(text="the viewer is stopping\n")
+        except Exception as e:  # (a view the renderer refuses: said, not a traceback)
+            raise web.HTTPInternalServerError(text=f"the frame failed: {e}\n")
         if which == "shown" and s.shown is not None and s.shown.shape == rgba.shape:
             rgba = s.shown.astype(np.float32)
         with tempfile.TemporaryDirectory() as d:
@@ -457,8 +561,18 @@ def make_app(server):
                             headers={"Content-Disposition": 'attachment; filename="volcast-frame.exr"'})
 
     async def websocket(request):
+        # A browser sends the page's Origin: another site's page (or a file's, "null") gets 403
+        origin = request.headers.get("Origin")
+        if origin is not None and not server.hosts.allows_origin(origin):
+            return web.Response(status=403, text=f"403: Origin {origin!r} is not this viewer's page (expected "
+                                                 f"http:// and {server.hosts.expected()})\n")
         ws = web.WebSocketResponse(max_msg_size=MAX_MESSAGE, heartbeat=30)
         await ws.prepare(request)
+        if len(server.sessions) >= server.max_sessions:
+            await ws.send_json({"type": "error", "message": f"this viewer serves at most {server.max_sessions} pages "
+                                f"at once (volcast view --max-sessions): close another and reload this one"})
+            await ws.close(code=1013, message=b"too many sessions")
+            return ws
         session = Session(server, ws)
         server.sessions[session.id] = session
         tasks = [asyncio.create_task(session.render_loop()), asyncio.create_task(session.send_loop())]
@@ -508,6 +622,16 @@ def main(argv=None):
                    help=f"the drafts' render time aimed at while dragging, ms (their size follows it; default {DRAFT_MS:g})")
     p.add_argument("--passes", type=int, default=PASSES,
                    help=f"jittered passes averaged after the full frame, at most (0 to 256; default {PASSES})")
+    p.add_argument("--max-sessions", type=int, default=MAX_SESSIONS,
+                   help=f"pages (tabs) served at once, at most (default {MAX_SESSIONS})")
+    p.add_argument("--max-pixels", type=int, default=MAX_PIXELS,
+                   help=f"pixels of a page's view, at most (default {MAX_PIXELS} = 2048^2)")
+    p.add_argument("--max-connections", type=int, default=guard.MAX_CONNECTIONS,
+                   help=f"connections open at once, at most (default {guard.MAX_CONNECTIONS}; less where the "
+                        "process's file limit needs)")
+    p.add_argument("--idle-timeout", type=float, default=guard.IDLE_SECONDS,
+                   help=f"seconds a connection may stay open without a request in progress (one whose headers "
+                        f"are not all read, or between requests; default {guard.IDLE_SECONDS:g})")
     a = p.parse_args(argv)
     if not 0 <= a.port <= 65535:
         p.error(f"--port: expected 0 to 65535, got {a.port}")
@@ -515,6 +639,12 @@ def main(argv=None):
         p.error(f"--passes: expected 0 to 256, got {a.passes}")
     if not (math.isfinite(a.draft_ms) and 1 <= a.draft_ms <= 10000):
         p.error(f"--draft-ms: expected 1 to 10000, got {a.draft_ms:g}")
+    for name, value, lo, hi in (("--max-sessions", a.max_sessions, 1, 1000), ("--max-pixels", a.max_pixels, 256, MAX_SIDE ** 2),
+                                ("--max-connections", a.max_connections, 4, 100000)):
+        if not lo <= value <= hi:
+            p.error(f"{name}: expected {lo} to {hi}, got {value}")
+    if not (math.isfinite(a.idle_timeout) and 0.1 <= a.idle_timeout <= 3600):
+        p.error(f"--idle-timeout: expected 0.1 to 3600 seconds, got {a.idle_timeout:g}")
     try:
         loopback = ipaddress.ip_address(a.host).is_loopback
     except ValueError:
@@ -525,34 +655,58 @@ def main(argv=None):
               file=sys.stderr)
     try:
         source = Source(a.scene)
-        server = Server(source, a.backend, a.passes, a.draft_ms)
+        server = Server(source, a.backend, a.passes, a.draft_ms, a.max_sessions, a.max_pixels)
     except Exception as e:  # (volcast's InputError among them: the message names the file and key)
         print(f"volcast view: error: {e}", file=sys.stderr)
         return 1
 
     async def serve():
+        loop = asyncio.get_running_loop()
+        # Errors of the loop (accept() out of file descriptors) and of aiohttp: a few lines a
+        # period, not one a connection
+        loop.set_exception_handler(guard.exception_logger(server.log))
+        handler = logging.Handler()
+        handler.emit = lambda record: server.log(f"volcast view: {record.getMessage()}" +
+                                                 (f": {record.exc_info[1]!r}" if record.exc_info else ""))
+        for name in ("aiohttp", "asyncio"):
+            logging.getLogger(name).addHandler(handler)
+            logging.getLogger(name).propagate = False
         runner = web.AppRunner(make_app(server), access_log=None)
         await runner.setup()
-        site = web.TCPSite(runner, a.host, a.port)
+        server.connections = guard.ConnectionGuard(runner.server, guard.connection_cap(a.max_connections),
+                                                   a.idle_timeout, server.log)
         try:
-            await site.start()
+            listener = await loop.create_server(server.connections, a.host, a.port, reuse_address=True,
+                                                backlog=guard.BACKLOG)
         except OSError as e:
             print(f"volcast view: error: cannot listen on {a.host}:{a.port}: {e.strerror}", file=sys.stderr)
             return 1
-        port = runner.addresses[0][1]
+        port = listener.sockets[0].getsockname()[1]
+        server.hosts = guard.Hosts(a.host, port)
+        sweep = asyncio.create_task(server.connections.sweep())
         host = f"[{a.host}]" if ":" in a.host else a.host
         url = f"http://{host}:{port}/?token={server.token}"
         print(url, flush=True)
         print(f"volcast view: {source.name} on {server.device}; Ctrl-C stops", file=sys.stderr, flush=True)
-        if not a.no_open:
-            try:
-                webbrowser.open(url)
-            except Exception:
-                pass
+        # The browser: off the loop, and the token on no command line (guard.BrowserOpener)
+        opener = None if a.no_open else guard.BrowserOpener(url)
+        if opener:
+            opener.start()
+        stop = asyncio.Event()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, stop.set)
         try:
-            await asyncio.Event().wait()
+            await stop.wait()
         finally:
+            # The frame in flight stops at its next band of rows; the connections close
+            server.shutdown()
+            sweep.cancel()
+            listener.close()
+            for protocol in list(server.connections.open):
+                server.connections.close(protocol)
             await runner.cleanup()
+            if opener:
+                opener.remove()
         return 0
 
     try:

@@ -28,8 +28,12 @@ ML_SCENE = {
 
 
 class Viewer:
-    def __init__(self, args, cwd):
-        self.proc = subprocess.Popen([CLI, "view", "--no-open", "--port", "0", *args], cwd=cwd,
+    """`volcast view ARGS` (with --no-open unless `open_browser`), its environment `env` and
+    `preexec_fn` as subprocess.Popen takes them"""
+
+    def __init__(self, args, cwd, open_browser=False, env=None, preexec_fn=None):
+        self.proc = subprocess.Popen([CLI, "view", *([] if open_browser else ["--no-open"]), "--port", "0", *args],
+                                     cwd=cwd, env=env, preexec_fn=preexec_fn,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self.proc.stdout.readline().strip()
         if not line.startswith("http://"):

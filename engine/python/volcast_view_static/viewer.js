@@ -11,9 +11,10 @@
   // The view: a square of ?size=N pixels, or (without it) of the room the page gives it,
   // following the window
   const fixedSize = Number(params.get('size')) || 0;
+  let largest = 2048;  // a side, at most: the server's --max-pixels (hello.max_pixels) sets it
   function fitView() {
     const room = Math.min($('stage').clientWidth, window.innerHeight - 60);
-    const size = Math.min(4096, Math.max(16, fixedSize || 8 * Math.floor(Math.max(128, Math.min(2048, room)) / 8)));
+    const size = Math.min(largest, Math.max(16, fixedSize || 8 * Math.floor(Math.max(128, Math.min(2048, room)) / 8)));
     if (size === canvas.width && canvas.style.width) return false;
     canvas.width = canvas.height = size;
     canvas.style.width = canvas.style.height = size + 'px';
@@ -170,6 +171,8 @@
     }
     $('preset').disabled = !h.editable;
     $('colour').disabled = !h.editable;
+    largest = Math.min(4096, Math.floor(Math.sqrt(h.max_pixels)));
+    fitView();
     stepScale.lo = h.finest_spacing / 8; stepScale.hi = h.finest_spacing * 4;
     showStep(h.render.step);
     $('mode').value = h.render.mode;
@@ -179,6 +182,12 @@
     $('iso-out').textContent = iso.toPrecision(4);
     $('projection').value = cam.projection;
     buildCrop(h);
+    // The settings this scene cannot take (several volumes, functions by label): shown, not changed
+    const locked = h.locked || {};
+    const lock = (ids, why) => ids.forEach((id) => { $(id).disabled = true; $(id).title = why; });
+    if (locked.mode) lock(['mode', 'iso'], locked.mode);
+    if (locked.crop) lock(['crop-on', 'crop-invert'], locked.crop);
+    if (locked.crop) cropSliders.forEach((s) => { s.disabled = true; s.title = locked.crop; });
     drawTransfer();
     schedule(false);
   }
