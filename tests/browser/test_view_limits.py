@@ -77,10 +77,11 @@ def test_views_the_renderer_would_refuse_are_answered_with_the_key_and_change_no
         s, ws, hello = await session(viewer)
         await ws.send_json({"type": "state", "seq": 1, "viewport": [48, 48]})
         assert (await next_frame(ws))["seq"] == 1
-        # -> each refused with its key and value, as the renderer would refuse its frame
-        for part, key, value in [({"camera": {"eye": [1e35, 0, 0]}}, "camera.eye", "1e+35"),
-                                 ({"camera": {"projection": "orthographic", "view_height": 1e-300}},
-                                  "camera.view_height", "1e-300"),
+        # -> each refused with its key and value, as the renderer would refuse its frame (float's
+        # range: the OpenCL renderer's; the others: every renderer's)
+        float_only = [({"camera": {"eye": [1e35, 0, 0]}}, "camera.eye", "1e+35"),
+                      ({"camera": {"projection": "orthographic", "view_height": 1e-300}}, "camera.view_height", "1e-300")]
+        for part, key, value in (float_only if hello["device"] != "scalar" else []) + [
                                  ({"render": {"step": 1e-7}}, "render.step", "1e-07"),
                                  ({"render": {"background": [1e31, 0, 0]}}, "render.background", "1e+31"),
                                  ({"transfer": {"points": [[0, 1e300, 0, 0, 0.5], [1, 1, 1, 1, 1]]}},
@@ -318,6 +319,15 @@ def test_the_browser_is_started_without_the_token_on_its_command_line(opened):
     assert status(v.url) == 200
 
 
+def test_the_file_the_browser_is_given_opens_the_page(opened, browser):
+    v, d = opened
+    browser.get((d / "argv").read_text().strip())
+    # -> the browser is sent on to the viewer's page, which connects and draws a frame
+    wait_for(lambda: browser.current_url.startswith(v.base + "/?token="), 60, "the page's URL")
+    wait_for(lambda: (browser.execute_script("return window.volcastStats") or {}).get("frames", 0) > 0, 120,
+             "a frame on the page")
+
+
 def test_a_browser_command_that_stays_in_the_foreground_does_not_hold_the_server(opened):
     v, d = opened
     pid = int((d / "pid").read_text())
@@ -474,8 +484,8 @@ def test_volumes_of_extreme_values_start_the_viewer(tmp_path, name, voxels):
             await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
             while True:
                 m = await receive(ws, 120)
-                if m.type == aiohttp.WSMsgType.BINARY:
-                    assert name != "flt-max-both-signs"
+                if m.type == aiohttp.WSMsgType.BINARY:  # (the scalar renderer computes in double)
+                    assert name != "flt-max-both-signs" or hello["device"] == "scalar"
                     break
                 msg = json.loads(m.data)
                 assert msg["type"] == "error" and name == "flt-max-both-signs" and "6.8e+38" in msg["message"], msg
