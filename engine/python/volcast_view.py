@@ -36,7 +36,6 @@ file of this user's alone that sends it to the URL, so the token is on no comman
 import argparse
 import asyncio
 import concurrent.futures
-import io
 import ipaddress
 import json
 import logging
@@ -51,11 +50,11 @@ import time
 
 import numpy as np
 from aiohttp import WSMsgType, web
-from PIL import Image
 
 import volcast
 import volcast_view_guard as guard
-from volcast_view_checks import BadMessage, box_of, check_view, histogram, locked_keys
+from volcast_view_checks import BadMessage, box_of, check_view, locked_keys
+from volcast_view_source import Source, encode
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
 MAX_MESSAGE = 1 << 20          # bytes of one message from the page
@@ -66,7 +65,6 @@ DRAFT_MS = 60.0                # the drafts' render time aimed at (--draft-ms): 
 DRAFT_SCALES = (0.125, 1.0)    # the draft's size against the viewport's, a side: at least, at most
 PASSES = 16                    # jittered passes after the full frame (--passes)
 CONVERGED = 1e-3               # the mean's largest change a pass, on any channel
-DISPLAY_BACKGROUND = 0.08      # linear grey under transparent pixels on the page
 RENDER_KEYS = {"step", "mode", "iso_value", "interpolation", "clip_planes", "crop", "shading",
                "early_termination", "background"}
 CAMERA_KEYS = {"eye", "center", "up", "fov_y", "view_height", "projection"}
@@ -97,101 +95,6 @@ def object_of(value, allowed, what):
     if unknown:
         raise BadMessage(f"{what}: unknown key {sorted(unknown)[0]!r}, expected some of: {', '.join(sorted(allowed))}")
     return value
-
-
-def is_scene_file(path):
-    """A scene file is JSON text (an object); anything else load_scene reads as a volume file"""
-    if os.path.isdir(path):
-        return False
-    with open(path, "rb") as f:
-        head = f.read(64).lstrip()
-    return head.startswith(b"{")
-
-
-def absolute_paths(section, base_dir):
-    """A volume section with its file paths made absolute (the saved scene may be anywhere)"""
-    if not isinstance(section, dict):
-        return section
-    out = dict(section)
-    if isinstance(out.get("file"), str):
-        out["file"] = os.path.join(base_dir, out["file"])
-    if isinstance(out.get("files"), str):
-        out["files"] = os.path.join(base_dir, out["files"])
-    elif isinstance(out.get("files"), list):
-        out["files"] = [os.path.join(base_dir, f) if isinstance(f, str) else f for f in out["files"]]
-    return out
-
-
-class Source:
-    """What the viewer was started on: the scene, and the scene-file sections the view's
-    state_json() goes beside when it is saved"""
-
-    def __init__(self, arg):
-        if arg is None:
-            self.scene = volcast.default_scene()
-            self.base = {}  # the built-in paper volume is what a scene without "volume" gets
-            self.name = "the paper scene"
-        else:
-            path = os.path.abspath(arg)
-            if not os.path.exists(path):
-                raise SystemExit(f"volcast view: '{arg}' does not exist")
-            self.scene = volcast.load_scene(path)
-            self.name = os.path.basename(path.rstrip("/"))
-            if is_scene_file(path):
-                with open(path, "rb") as f:
-                    original = json.load(f)
-                base_dir = os.path.dirname(path)
-                self.base = {}
-                for key in ("volume", "label_volume"):
-                    if key in original:
-                        self.base[key] = absolute_paths(original[key], base_dir)
-                if "volumes" in original:
-                    self.base["volumes"] = [dict(v, volume=absolute_paths(v.get("volume"), base_dir))
-                                            for v in original["volumes"]]
-                if isinstance(original.get("transfer"), dict) and "by_label" in original["transfer"]:
-                    self.base["transfer"] = original["transfer"]
-            else:
-                self.base = {"volume": {"file": path}}
-        volume = self.scene.volume
-        lo, hi = volume.range()
-        self.range = (float(lo), float(hi))
-        self.histogram = histogram(volume.to_numpy(), lo, hi)
-        # The transfer function is edited as control points where the scene's is one
-        # (a label map or boxes is replaced by the control points the user starts)
-        self.editable = self.scene.volume_count == 1 and self.scene.label_volume is None
-
-    def saved(self, scene):
-        """The scene file of `scene` (a view of this source)"""
-        state = json.loads(scene.state_json())
-        if "transfer" in self.base or "volumes" in self.base:
-            state.pop("transfer", None)  # (functions by label, several volumes: the scene's own)
-        out = dict(self.base)
-        out.update(state)
-        return out
-
-
-def display_bytes(rgba, fmt):
-    """The premultiplied linear RGBA frame over the page's grey, sRGB-encoded, as JPEG or PNG"""
-    a = rgba[..., 3:4]
-    rgb = np.clip(rgba[..., :3] + (1.0 - a) * DISPLAY_BACKGROUND, 0.0, 1.0)
-    s = np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * np.power(rgb, 1.0 / 2.4) - 0.055)
-    image = Image.fromarray(np.ascontiguousarray(np.round(s * 255.0).astype(np.uint8)), "RGB")
-    out = io.BytesIO()
-    if fmt == "jpeg":
-        image.save(out, "JPEG", quality=88)
-    else:
-        image.save(out, "PNG", compress_level=1)
-    return out.getvalue()
-
-
-def encode(rgba, draft):
-    """JPEG or PNG, chosen by size: drafts as JPEG; other frames as PNG (lossless) unless
-    the PNG is more than 1.5 times the JPEG"""
-    jpeg = display_bytes(rgba, "jpeg")
-    if draft:
-        return "jpeg", jpeg
-    png = display_bytes(rgba, "png")
-    return ("png", png) if len(png) <= 1.5 * len(jpeg) else ("jpeg", jpeg)
 
 
 class Server:
