@@ -1,0 +1,123 @@
+/* kernels/drivers/packets_shade.cl (kernels/raycast.cl includes it, in order; embedded at build
+ * time). Driver: packets of 8 rays, their shading in float8 lanes. */
+/* vol_shade for 8 lanes at once (no shadow rays; precomputed gradients): c' = (1 - w) c + w
+ * L_out(c) with the gradient, fade, normal and local illumination of model 7 in vector
+ * arithmetic; lanes in uniform blocks, with w = 0 or not in `take` keep c. The gradient
+ * fetch is per lane. */
+static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8 qz, float8 px, float8 py, float8 pz,
+                       float8 vx, float8 vy, float8 vz, float8* cr, float8* cg, float8* cb) {
+  vc_params p = g->p;
+  /* vol_gradient_precomputed's cell (as vol_sample_trilinear8) and vol_shade's uniform-block
+   * flag in vector lanes; the eight half4 differences are read and blended lane by lane */
+  const float8 cqx = vc_clamp8(qx, g->q_max.x), cqy = vc_clamp8(qy, g->q_max.y), cqz = vc_clamp8(qz, g->q_max.z);
+  const int8 sx = convert_int8(cqx), sy = convert_int8(cqy), sz = convert_int8(cqz);
+  const uint8 tx = as_uint8(sx), ty = as_uint8(sy), tz = as_uint8(sz);
+  const uint8 block = (tx >> VC_BLOCK_SHIFT) + (uint)g->blocks_x * ((ty >> VC_BLOCK_SHIFT) +
+                                                                     (uint)g->blocks_y * (tz >> VC_BLOCK_SHIFT));
+  const int8 scx = min(sx, (int)g->cell_max.x), scy = min(sy, (int)g->cell_max.y), scz = min(sz, (int)g->cell_max.z);
+  const uint8 cx = as_uint8(scx), cy = as_uint8(scy), cz = as_uint8(scz);
+  /* The cell's far corner is inside (c <= n - 2, as in vol_sample_trilinear8): its corners
+   * are the cell index plus 0, 1, nx, nxy and their sums */
+  const uint row = (uint)g->nx, slice = (uint)g->nxy;
+  float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
+  uint cell[VC_LANES], bs[VC_LANES];
+  vstore8(cqx - convert_float8(scx), 0, fxs), vstore8(cqy - convert_float8(scy), 0, fys);
+  vstore8(cqz - convert_float8(scz), 0, fzs), vstore8(block, 0, bs);
+  vstore8(cx + cy * row + cz * slice, 0, cell);
+  const uint corner[8] = {0, 1, row, row + 1, slice, slice + 1, slice + row, slice + row + 1};
+  /* Only the lanes taking a sample read, two at a time (one in each half of a float8, the
+   * same arithmetic per component as one lane's float4): their indices are packed first
+   * without a branch per lane (which lanes take one is data-dependent, and mispredicted
+   * branches cost more than the reads); an odd count reads its last lane twice. Every other
+   * lane's gradient is 0 and unused (`use` below). */
+  __global const half* d = g->gradients;
+  int uniform[VC_LANES];
+  vstore8((float8)(0.0f), 0, gxs), vstore8((float8)(0.0f), 0, gys), vstore8((float8)(0.0f), 0, gzs);
+  vstore8((int8)(0), 0, uniform);
+  /* The taking lanes as bits, lowest first */
+  const int8 bits = take & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
+  const int4 b4 = bits.lo | bits.hi;
+  const int2 b2 = b4.lo | b4.hi;
+  uint mask = (uint)(b2.x | b2.y);
+#define VC_GRAD_PAIR(c) (float8)(vload_half4(cell[l0] + corner[c], d), vload_half4(cell[l1] + corner[c], d))
+  /* gradient_unscale is a power of two, so grad * (unscale * inv_spacing) is
+   * vol_gradient_precomputed's (grad * unscale) * inv_spacing to the bit */
+  const float3 unscale = p->shade.gradient_unscale * g->inv_spacing;
+  while (mask != 0u) {
+    const int l0 = 31 - (int)clz(mask & (0u - mask));
+    mask &= mask - 1u;
+    const int l1 = mask != 0u ? 31 - (int)clz(mask & (0u - mask)) : l0;
+    mask &= mask - 1u;
+    const float8 v000 = VC_GRAD_PAIR(0), v100 = VC_GRAD_PAIR(1), v010 = VC_GRAD_PAIR(2), v110 = VC_GRAD_PAIR(3);
+    const float8 v001 = VC_GRAD_PAIR(4), v101 = VC_GRAD_PAIR(5), v011 = VC_GRAD_PAIR(6), v111 = VC_GRAD_PAIR(7);
+    const float8 fx = (float8)((float4)(fxs[l0]), (float4)(fxs[l1]));
+    const float8 fy = (float8)((float4)(fys[l0]), (float4)(fys[l1]));
+    const float8 fz = (float8)((float4)(fzs[l0]), (float4)(fzs[l1]));
+    const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
+    const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
+    const float8 grad = mix(a, b, fz);
+    const float3 g0 = grad.s012 * unscale, g1 = grad.s456 * unscale;
+    gxs[l0] = g0.x, gys[l0] = g0.y, gzs[l0] = g0.z;
+    gxs[l1] = g1.x, gys[l1] = g1.y, gzs[l1] = g1.z;
+    uniform[l0] = g->uniform_blocks[bs[l0]];
+    uniform[l1] = g->uniform_blocks[bs[l1]];
+  }
+#undef VC_GRAD_PAIR
+  /* Lanes not taken, or in a uniform block (vol_shade: gradient 0 exactly), get 0 */
+  const int8 use = take & (vload8(0, uniform) == 0);
+  const float8 gx = select((float8)(0.0f), vload8(0, gxs), use), gy = select((float8)(0.0f), vload8(0, gys), use),
+               gz = select((float8)(0.0f), vload8(0, gzs), use);
+  const float8 len = sqrt(gx * gx + gy * gy + gz * gz);
+  const float8 w = fmin(1.0f, len / p->shade.gradient_threshold);
+  const int8 lit = take & (w > 0.0f);
+  if (!vc_any8(lit)) return;
+  /* N = -g / |g|, flipped to face V */
+  const float8 inv = select((float8)(0.0f), 1.0f / len, lit);
+  float8 nx = -gx * inv, ny = -gy * inv, nz = -gz * inv;
+  const float8 flip = select((float8)(1.0f), (float8)(-1.0f), nx * vx + ny * vy + nz * vz < 0.0f);
+  nx *= flip, ny *= flip, nz *= flip;
+  const float3 ambient = p->material.ka * vload3(0, p->shade.ambient);
+  float8 outr = ambient.x * *cr, outg = ambient.y * *cg, outb = ambient.z * *cb;
+  for (int i = 0; i < p->shade.light_count; ++i) {
+    const float4 geometry = g->lights[2 * i];
+    const float3 intensity = g->lights[2 * i + 1].xyz;
+    float8 lx, ly, lz, falloff;
+    if (geometry.w == (float)VC_LIGHT_POINT) {
+      const float8 tx = geometry.x - px, ty = geometry.y - py, tz = geometry.z - pz;
+      const float8 d2 = tx * tx + ty * ty + tz * tz, distance = sqrt(d2);
+      lx = tx / distance, ly = ty / distance, lz = tz / distance;
+      falloff = 1.0f / (distance * distance);
+    } else {
+      lx = (float8)(geometry.x), ly = (float8)(geometry.y), lz = (float8)(geometry.z);
+      falloff = (float8)(1.0f);
+    }
+    const float8 n_dot_l = nx * lx + ny * ly + nz * lz;
+    const int8 on = lit & (n_dot_l > 0.0f);
+    if (!vc_any8(on)) continue;
+    float8 hx = lx + vx, hy = ly + vy, hz = lz + vz;
+    const float8 h_inv = rsqrt(hx * hx + hy * hy + hz * hz);
+    hx *= h_inv, hy *= h_inv, hz *= h_inv;
+    const float8 n_dot_h = nx * hx + ny * hy + nz * hz;
+    float8 spec;
+    if (VC_IS_COOK_TORRANCE(p)) {
+      const float8 n_dot_v = nx * vx + ny * vy + nz * vz, v_dot_h = vx * hx + vy * hy + vz * hz;
+      const float m2 = p->material.roughness * p->material.roughness;
+      const float8 one_minus = 1.0f - v_dot_h;
+      const float8 F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
+      const float8 cos2 = n_dot_h * n_dot_h;
+      const float8 D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
+      const float8 G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
+      spec = select((float8)(0.0f), p->material.ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),
+                    (n_dot_h > 0.0f) & (v_dot_h > 0.0f));
+    } else {
+      spec = p->material.ks * vol_specular_power8(fmax(n_dot_h, 0.0f), p->material.shininess);
+    }
+    const float8 kd_nl = p->material.kd * n_dot_l;
+    outr = select(outr, outr + falloff * intensity.x * (kd_nl * *cr + spec), on);
+    outg = select(outg, outg + falloff * intensity.y * (kd_nl * *cg + spec), on);
+    outb = select(outb, outb + falloff * intensity.z * (kd_nl * *cb + spec), on);
+  }
+  *cr = select(*cr, mix(*cr, outr, w), lit);
+  *cg = select(*cg, mix(*cg, outg, w), lit);
+  *cb = select(*cb, mix(*cb, outb, w), lit);
+}

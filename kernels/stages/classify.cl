@@ -1,0 +1,129 @@
+/* kernels/stages/classify.cl (kernels/raycast.cl includes it, in order; embedded at build time).
+ * Classify: transfer functions, labels, 2D boxes, pre-classification (model section 5). */
+/* ---- Classification (model section 5) ---- */
+
+/* Piecewise-linear control points: clamp outside, linear between x_{i-1} <= x < x_i */
+static float4 vol_classify_points_in(__global const float* xs, __global const float4* rgba, int n, float x) {
+  if (x <= xs[0]) return rgba[0];
+  if (x >= xs[n - 1]) return rgba[n - 1];
+  int i = 1;
+  while (x >= xs[i]) ++i;
+  return mix(rgba[i - 1], rgba[i], (x - xs[i - 1]) / (xs[i] - xs[i - 1]));
+}
+
+static float4 vol_classify_points(const vc_grid* g, float x) {
+  return vol_classify_points_in(g->tf_values, g->tf_colors, g->p->transfer.point_count, x);
+}
+
+/* Tabulated control points (model 5(d)): node coordinate q = (x - x_lo) scale clamped to
+ * [0, N - 1] (NaN to 0), its cell i <= N - 2 and the fraction within it */
+static float vol_table_coordinate(const vc_grid* g, float x, int* i) {
+  const int n = g->p->table.size;
+  const float top = (float)(n - 1);
+  float q = (x - g->p->table.lo) * g->p->table.scale;
+  q = q > 0.0f ? q : 0.0f;
+  q = q < top ? q : top;
+  *i = min((int)q, n - 2);
+  return q - (float)*i;
+}
+
+/* By label (model 5(g)): the slot of the label volume's nearest voxel to q */
+static int vol_label_slot(const vc_grid* g, float3 q) {
+  const float3 c = fmin(clamp(q, (float3)(0.0f), g->q_max) + 0.5f, g->q_max);
+  return g->label_slots[(vc_index)c.x + (vc_index)c.y * g->nx + (vc_index)c.z * g->nxy];
+}
+
+/* The first node of the table that classifies the sample at q: 0, or by label its slot's */
+static int vol_table_base(const vc_grid* g, float3 q) {
+  return VC_IS_BY_LABEL(g->p) ? vol_label_slot(g, q) * g->p->table.size : 0;
+}
+
+/* Premultiplied colour and full-step opacity of value x, linear between the nodes of the table
+ * at node `base` (0; by label, the slot's table) */
+static float4 vol_classify_table(const vc_grid* g, int base, float x) {
+  int i;
+  const float f = vol_table_coordinate(g, x, &i);
+  i += base;
+  float4 rgba = mix(g->tf_full_step[i], g->tf_full_step[i + 1], f);
+  rgba.w = fmin(rgba.w, 1.0f);
+  return rgba;
+}
+
+/* log(1 - a) of value x, linear between the nodes (an opaque node holds -1e30) */
+static float vol_table_log1m(const vc_grid* g, int base, float x) {
+  int i;
+  const float f = vol_table_coordinate(g, x, &i);
+  i += base;
+  return mix(g->tf_log1m[i], g->tf_log1m[i + 1], f);
+}
+
+/* Label map: the table row of an integer voxel value */
+static int vol_label_index(const vc_grid* g, float x) { return clamp((int)x - g->label_min, 0, g->label_max); }
+
+/* Straight colour and opacity of a value */
+static float4 vol_classify(const vc_grid* g, float x) {
+  if (VC_IS_LABELS(g->p)) return g->tf_colors[vol_label_index(g, x)];
+  return vol_classify_points(g, x);
+}
+
+/* Pre-classification (model 5(e)): the eight voxels of q's trilinear cell, as a float8 in
+ * the order 000, 100, 010, 110, 001, 101, 011, 111 (x fastest), and the fractions *f */
+static float8 vol_pre_voxels(const vc_grid* g, float3 q_in, float3* f) {
+  vc_index x0, y0, z0, x1, y1, z1;
+  vol_trilinear_cell(g, clamp(q_in, (float3)(0.0f), g->q_max), f, &x0, &y0, &z0, &x1, &y1, &z1);
+  __global const vc_voxel* d = g->data;
+  return (float8)(vc_load(d, x0 + y0 + z0), vc_load(d, x1 + y0 + z0), vc_load(d, x0 + y1 + z0),
+                  vc_load(d, x1 + y1 + z0), vc_load(d, x0 + y0 + z1), vc_load(d, x1 + y0 + z1),
+                  vc_load(d, x0 + y1 + z1), vc_load(d, x1 + y1 + z1));
+}
+
+/* Whether the cell's eight voxels hold one value: its classification is then the sample's
+ * (the blends of equal terms are exact), for labels the full-step table row */
+static int vol_pre_uniform(float8 u) { return all(u == (float8)(u.s0)); }
+
+/* The straight colour and opacity: the blend along x, then y, then z of the eight voxels
+ * classified (pre), or of their opacity-weighted colours and opacities, the colour then
+ * divided by the opacity (pre-weighted) */
+static float4 vol_pre_blend(const vc_grid* g, float8 u, float3 f) {
+  const int weighted = VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED;
+#define VC_PRE_VOXEL(name, value)        \
+  float4 name = vol_classify(g, value);  \
+  if (weighted) name.xyz *= name.w;
+  VC_PRE_VOXEL(v000, u.s0) VC_PRE_VOXEL(v100, u.s1) VC_PRE_VOXEL(v010, u.s2) VC_PRE_VOXEL(v110, u.s3)
+  VC_PRE_VOXEL(v001, u.s4) VC_PRE_VOXEL(v101, u.s5) VC_PRE_VOXEL(v011, u.s6) VC_PRE_VOXEL(v111, u.s7)
+#undef VC_PRE_VOXEL
+  const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
+  const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
+  float4 rgba = mix(a, b, f.z);
+  if (weighted) rgba.xyz = rgba.w > 0.0f ? rgba.xyz / rgba.w : (float3)(0.0f);
+  return rgba;
+}
+
+/* alpha = 1 - (1 - a)^(d / unit) in the expm1/log1p form; a = 1 is opaque */
+static float vol_segment_alpha(float a, float d_over_unit) {
+  return a >= 1.0f ? 1.0f : -vc_expm1(d_over_unit * vc_log1p(-a));
+}
+
+/* Pre-integrated classification (model section 5c): premultiplied RGBA of a segment whose
+ * value runs from `front` to `back`, bilinear in the host's N x N table (entry front i,
+ * back j at 4 (i + N j)); a partial segment, d_over_step < 1, takes
+ * alpha' = 1 - (1 - alpha)^(d / step) and the colour scaled by alpha' / alpha */
+static float4 vol_preintegrated(const vc_grid* g, float front, float back, float d_over_step) {
+  const int n = g->p->preint.size;
+  const float top = (float)(n - 1);
+  float u = (front - g->p->preint.lo) * g->p->preint.scale, v = (back - g->p->preint.lo) * g->p->preint.scale;
+  u = u == u ? clamp(u, 0.0f, top) : 0.0f;  /* NaN reads node 0, whatever the math flags */
+  v = v == v ? clamp(v, 0.0f, top) : 0.0f;
+  const int i = min((int)u, n - 2), j = min((int)v, n - 2);
+  const float fu = u - (float)i, fv = v - (float)j;
+  __global const float4* t = g->preint;
+  const float4 lo = mix(t[i + n * j], t[i + 1 + n * j], fu);
+  const float4 hi = mix(t[i + n * (j + 1)], t[i + 1 + n * (j + 1)], fu);
+  float4 rgba = mix(lo, hi, fv);
+  rgba.w = fmin(rgba.w, 1.0f);  /* a blend rounding above 1 would make log1p(-alpha) NaN */
+  if (d_over_step < 1.0f && rgba.w > 0.0f) {
+    const float alpha = rgba.w >= 1.0f ? 1.0f : -vc_expm1(d_over_step * vc_log1p(-rgba.w));
+    rgba = (float4)(rgba.xyz * (alpha / rgba.w), alpha);
+  }
+  return rgba;
+}
