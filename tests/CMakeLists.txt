@@ -31,6 +31,7 @@ add_executable(volcast_tests
   test_transfer.cpp
   test_transfer_table.cpp
   test_gradients.cpp
+  test_host_threads.cpp
   test_skipping.cpp
   test_faults.cpp
   test_faults_outputs.cpp
@@ -48,7 +49,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks camera check cli clipping "host depth" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks camera check cli clipping "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")

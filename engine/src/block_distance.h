@@ -24,8 +24,9 @@ constexpr std::uint8_t kSkipRunBase = 128;
 // the whole cube of the same reach around b, so R is at least the distance to the nearest
 // block of the other kind in any direction. One raster pass per octant against its
 // direction: R(b) = 1 + the least R of the 7 forward neighbours in the grid, one of the
-// other kind counting 0.
+// other kind counting 0. The octants on `threads` threads (0: the machine's, parallel_for.h),
+// each pass on one, so the same bits on any number.
 std::vector<std::uint8_t> octant_skip_distances(const std::vector<std::uint8_t>& transparent, std::uint64_t nx,
-                                                std::uint64_t ny, std::uint64_t nz);
+                                                std::uint64_t ny, std::uint64_t nz, int threads = 0);
 
 }  // namespace volcast

@@ -3,37 +3,58 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <mutex>
+#include <type_traits>
+#include <vector>
 
-#include "sampled_volume.h"
 #include "invariant.h"
+#include "parallel_for.h"
+#include "sampled_volume.h"
 
 namespace volcast {
 
 namespace {
 
 template <class V>
-GradientVolume build_of(const Volume& v, double scale) {
+GradientVolume build_of(const Volume& v, double scale, int threads) {
   const Dims n = v.dims();
   const V* d = v.data_as<V>();
   const std::uint64_t nx = n[0], nxy = n[0] * n[1];
-  auto at = [&](std::uint64_t i, std::uint64_t j, std::uint64_t k) { return double(d[i + nx * j + nxy * k]); };
-  // The differences along axis a at voxel (i, j, k), neighbours clamped to the volume
-  auto diff = [&](std::uint64_t i, std::uint64_t j, std::uint64_t k, int a) {
-    const std::uint64_t c[3] = {i, j, k};
-    std::uint64_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
-    lo[a] = c[a] > 0 ? c[a] - 1 : 0;
-    hi[a] = std::min(c[a] + 1, n[std::size_t(a)] - 1);
-    return at(hi[0], hi[1], hi[2]) - at(lo[0], lo[1], lo[2]);
+  // each(i, D_x, D_y, D_z) along row (j, k): the differences at voxel (i, j, k), neighbours
+  // clamped to the volume
+  auto row = [&](std::uint64_t j, std::uint64_t k, auto&& each) {
+    const V* c = d + nx * j + nxy * k;
+    const V* y0 = d + nx * (j > 0 ? j - 1 : 0) + nxy * k;
+    const V* y1 = d + nx * std::min(j + 1, n[1] - 1) + nxy * k;
+    const V* z0 = d + nx * j + nxy * (k > 0 ? k - 1 : 0);
+    const V* z1 = d + nx * j + nxy * std::min(k + 1, n[2] - 1);
+    for (std::uint64_t i = 0; i < nx; ++i) {
+      const std::uint64_t x0 = i > 0 ? i - 1 : 0, x1 = std::min(i + 1, nx - 1);
+      each(i, double(c[x1]) - double(c[x0]), double(y1[i]) - double(y0[i]), double(z1[i]) - double(z0[i]));
+    }
   };
   GradientVolume g;
   if (scale > 0) {
     g.scale = scale;
   } else {
+    // Slabs of z on the host's threads: the largest of their largest (a NaN difference is
+    // passed over as on one thread, std::max keeping its first argument)
     double largest = 0;
-    for (std::uint64_t k = 0; k < n[2]; ++k)
-      for (std::uint64_t j = 0; j < n[1]; ++j)
-        for (std::uint64_t i = 0; i < n[0]; ++i)
-          for (int a = 0; a < 3; ++a) largest = std::max(largest, std::abs(diff(i, j, k, a)));
+    std::mutex largest_mutex;
+    parallel_for(n[2], [&](std::uint64_t k0, std::uint64_t k1) {
+      double mine = 0;
+      for (std::uint64_t k = k0; k < k1; ++k)
+        for (std::uint64_t j = 0; j < n[1]; ++j)
+          row(j, k, [&](std::uint64_t, double dx, double dy, double dz) {
+            mine = std::max(mine, std::abs(dx));
+            mine = std::max(mine, std::abs(dy));
+            mine = std::max(mine, std::abs(dz));
+          });
+      const std::lock_guard<std::mutex> lock(largest_mutex);
+      largest = std::max(largest, mine);
+    }, threads);
     // s = 2^floor(log2(32768 / max|D|)): the largest difference lands in [16384, 32768]
     g.scale = largest > 0 ? std::ldexp(1.0, int(std::floor(std::log2(32768.0 / largest)))) : 1.0;
   }
@@ -41,25 +62,46 @@ GradientVolume build_of(const Volume& v, double scale) {
     g.halves.clear();  // (the scale alone)
     return g;
   }
+  // Left unset by resize: slabs of z on the host's threads write every voxel's 4 halves
   g.halves.resize(4 * std::size_t(v.voxel_count()));
-  std::size_t o = 0;
-  for (std::uint64_t k = 0; k < n[2]; ++k)
-    for (std::uint64_t j = 0; j < n[1]; ++j)
-      for (std::uint64_t i = 0; i < n[0]; ++i) {
-        for (int a = 0; a < 3; ++a) g.halves[o++] = half_bits(float(diff(i, j, k, a) * g.scale));
-        g.halves[o++] = 0;
+  std::uint16_t* h = g.halves.data();
+  const double s = g.scale;
+  // Integer voxels differ by integers D in [-span, span]: their halves, half_bits(float(D s)),
+  // looked up (the same bits, one conversion per D instead of per voxel and axis)
+  std::vector<std::uint16_t> table;
+  std::int64_t span = 0;
+  if constexpr (std::is_integral_v<V>) {
+    span = std::int64_t(std::numeric_limits<V>::max()) - std::int64_t(std::numeric_limits<V>::min());
+    table.resize(std::size_t(2 * span + 1));
+    for (std::int64_t dv = -span; dv <= span; ++dv) table[std::size_t(dv + span)] = half_bits(float(double(dv) * s));
+  }
+  auto to_half = [&](double dv) {
+    if constexpr (std::is_integral_v<V>) return table[std::size_t(std::int64_t(dv) + span)];
+    return half_bits(float(dv * s));
+  };
+  parallel_for(n[2], [&](std::uint64_t k0, std::uint64_t k1) {
+    for (std::uint64_t k = k0; k < k1; ++k)
+      for (std::uint64_t j = 0; j < n[1]; ++j) {
+        std::uint16_t* o = h + 4 * (nx * j + nxy * k);
+        row(j, k, [&](std::uint64_t i, double dx, double dy, double dz) {
+          o[4 * i] = to_half(dx);
+          o[4 * i + 1] = to_half(dy);
+          o[4 * i + 2] = to_half(dz);
+          o[4 * i + 3] = 0;
+        });
       }
+  }, threads);
   return g;
 }
 
 }  // namespace
 
-GradientVolume build_gradient_volume(const Volume& sampled, double scale) {
+GradientVolume build_gradient_volume(const Volume& sampled, double scale, int threads) {
   switch (sampled.type()) {
-    case DataType::uint8: return build_of<std::uint8_t>(sampled, scale);
-    case DataType::uint16: return build_of<std::uint16_t>(sampled, scale);
-    case DataType::int16: return build_of<std::int16_t>(sampled, scale);
-    case DataType::float32: return build_of<float>(sampled, scale);
+    case DataType::uint8: return build_of<std::uint8_t>(sampled, scale, threads);
+    case DataType::uint16: return build_of<std::uint16_t>(sampled, scale, threads);
+    case DataType::int16: return build_of<std::int16_t>(sampled, scale, threads);
+    case DataType::float32: return build_of<float>(sampled, scale, threads);
   }
   VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }

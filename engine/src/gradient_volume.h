@@ -4,6 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <new>
+#include <utility>
 #include <vector>
 
 #include "volcast/scene.h"
@@ -11,10 +14,31 @@
 
 namespace volcast {
 
+// An allocator whose resize leaves new elements unset: the builder's threads write every
+// one, without a zeroing pass (and its page faults) on one thread first
+template <class T>
+struct UnsetAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UnsetAllocator<U>;
+  };
+  UnsetAllocator() = default;
+  template <class U>
+  UnsetAllocator(const UnsetAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+
 struct GradientVolume {
   // 4 halves per voxel (x fastest): s D_x, s D_y, s D_z, 0, with
   // D_a = v[i + e_a] - v[i - e_a], indices clamped to the volume
-  std::vector<std::uint16_t> halves;
+  std::vector<std::uint16_t, UnsetAllocator<std::uint16_t>> halves;
   double scale = 1;  // s, a power of two: s max|D| <= 32768
   std::uint64_t bytes() const { return halves.size() * sizeof(std::uint16_t); }
 };
@@ -23,7 +47,8 @@ struct GradientVolume {
 // scaling: exact for integer differences of up to 11 significant bits (every uint8 and most
 // int16 volumes), within a relative 2^-12 otherwise.
 // `scale` > 0 sets s (a brick takes its whole volume's, model 15); 0 derives it as above.
-GradientVolume build_gradient_volume(const Volume& sampled, double scale = 0);
+// Slabs of z on `threads` threads (0: the machine's, parallel_for.h), the same bits on any number.
+GradientVolume build_gradient_volume(const Volume& sampled, double scale = 0, int threads = 0);
 // The s that build_gradient_volume derives for `sampled`, without the gradients
 double gradient_scale(const Volume& sampled);
 

@@ -3,10 +3,13 @@
 
 #include <half.h>
 
+#include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <string>
 
 #include "format.h"
+#include "parallel_for.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -84,6 +87,15 @@ std::vector<double> bspline_coefficients(const Volume& v) {
 
 std::uint16_t half_bits(float x) { return half(x).bits(); }
 
+// Runs of this many values a chunk: enough to outweigh handing the chunk out
+constexpr std::uint64_t kHalfGrain = 1 << 16;
+
+void half_bits_of(const float* in, std::uint64_t count, std::uint16_t* out, int threads) {
+  parallel_for(count, [&](std::uint64_t first, std::uint64_t end) {
+    for (std::uint64_t i = first; i < end; ++i) out[i] = half_bits(in[i]);
+  }, threads, kHalfGrain);
+}
+
 float half_value(std::uint16_t bits) {
   half h;
   h.setBits(bits);
@@ -112,15 +124,26 @@ std::shared_ptr<const Volume> sampled_volume(const std::shared_ptr<const Volume>
         for (std::uint64_t i = 0; i < n[0]; ++i) d[v->index(i, j, k)] = float(v->value(i, j, k));
   }
   if (r.storage == Storage::half) {
+    // Runs on the host's threads; each stops at its first value out of range, and the
+    // lowest of those is the one reported, as on one thread
     constexpr float kHalfMax = 65504.0f;
-    for (std::uint64_t i = 0; i < count; ++i) {
-      if (!(std::abs(d[i]) <= kHalfMax))
-        throw InputError(std::string("render.storage: half holds values in [-65504, 65504], but the ") +
-                         (r.interpolation == Interpolation::bspline ? "B-spline coefficient" : "voxel") +
-                         " at linear index " + std::to_string(i) + " is " + num(double(d[i])) +
-                         ": use storage native");
-      d[i] = half_value(half_bits(d[i]));
-    }
+    std::uint64_t bad = count;
+    std::mutex bad_mutex;
+    parallel_for(count, [&](std::uint64_t first, std::uint64_t end) {
+      for (std::uint64_t i = first; i < end; ++i) {
+        if (!(std::abs(d[i]) <= kHalfMax)) {
+          const std::lock_guard<std::mutex> lock(bad_mutex);
+          bad = std::min(bad, i);
+          return;
+        }
+        d[i] = half_value(half_bits(d[i]));
+      }
+    }, 0, kHalfGrain);
+    if (bad < count)
+      throw InputError(std::string("render.storage: half holds values in [-65504, 65504], but the ") +
+                       (r.interpolation == Interpolation::bspline ? "B-spline coefficient" : "voxel") +
+                       " at linear index " + std::to_string(bad) + " is " + num(double(d[bad])) +
+                       ": use storage native");
   }
   return out;
 }

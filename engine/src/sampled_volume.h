@@ -36,5 +36,8 @@ std::int64_t mirror_index(std::int64_t j, std::int64_t n);
 // gives infinity beyond the range (sampled_volume checks the range first).
 std::uint16_t half_bits(float x);
 float half_value(std::uint16_t bits);
+// out[i] = half_bits(in[i]) for i < count, in runs on `threads` threads (0: the machine's,
+// parallel_for.h)
+void half_bits_of(const float* in, std::uint64_t count, std::uint16_t* out, int threads = 0);
 
 }  // namespace volcast

@@ -108,11 +108,10 @@ std::uint64_t DeviceVolume::upload_sampled() {
   buffer_ = cl::Buffer();
   image_ = cl::Image3D();
   const Volume& v = *sampled_;
-  std::vector<cl_half> halves;
+  std::vector<cl_half, UnsetAllocator<cl_half>> halves;  // (each one written by half_bits_of)
   if (key.half) {
     halves.resize(std::size_t(v.voxel_count()));
-    const float* d = v.data_as<float>();
-    for (std::size_t i = 0; i < halves.size(); ++i) halves[i] = half_bits(d[i]);
+    half_bits_of(v.data_as<float>(), halves.size(), halves.data());
   }
   dtype_ = key.half ? VC_DTYPE_HALF : dtype_code(v.type());
   const std::uint64_t bytes = key.half ? v.voxel_count() * 2 : v.size_bytes();

@@ -383,6 +383,20 @@ RenderResult OpenClRenderer::read_back(const Scene& scene, const cl::Buffer& ima
 // The block side of the several-volumes kernel's transparency flags (VC_VOLUMES_BLOCK_SHIFT)
 constexpr int kVolumesBlock = 8;
 
+namespace {
+
+// Appends the voxels of `v` as float32, x fastest
+void append_as_float(const Volume& v, std::vector<float>& voxels) {
+  const Dims n = v.dims();
+  std::size_t i = voxels.size();
+  voxels.resize(i + std::size_t(v.voxel_count()));
+  for (std::uint64_t z = 0; z < n[2]; ++z)
+    for (std::uint64_t y = 0; y < n[1]; ++y)
+      for (std::uint64_t x = 0; x < n[0]; ++x) voxels[i++] = float(v.value(x, y, z));
+}
+
+}  // namespace
+
 RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
@@ -402,17 +416,15 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   for (const SceneVolume& sv : scene.more_volumes) key.emplace_back(sv.volume.get(), sv.volume->data(), sv.volume->generation());
   const bool send = !(volumes_.voxels() && volumes_.key == key);
   std::uint64_t total = 0;
+  std::vector<BlockRanges> ranges;  // (made again only with the voxels)
+  std::size_t added = 0;
   auto add = [&](const Volume& v, const TransferFunction& tf) {
+    if (send) ranges.push_back(block_ranges(v, kVolumesBlock));
+    const BlockRanges& r = send ? ranges.back() : volumes_.ranges[added++];
     const std::uint64_t first = total;
     total += v.voxel_count();
     const Dims n = v.dims();
-    if (send) {
-      voxels.resize(std::size_t(total));
-      std::size_t i = std::size_t(first);
-      for (std::uint64_t z = 0; z < n[2]; ++z)
-        for (std::uint64_t y = 0; y < n[1]; ++y)
-          for (std::uint64_t x = 0; x < n[0]; ++x) voxels[i++] = float(v.value(x, y, z));
-    }
+    if (send) append_as_float(v, voxels);
     for (std::uint64_t d : n) vint.push_back(cl_int(d));
     vint.push_back(cl_int(std::uint32_t(first & 0xffffffffu)));
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
@@ -423,7 +435,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     alone.more_volumes.clear();
     alone.volume = std::shared_ptr<const Volume>(std::shared_ptr<const Volume>{}, &v);
     alone.transfer = tf;
-    const std::vector<std::uint8_t> empty = empty_blocks(block_ranges(v, kVolumesBlock), alone, nullptr);
+    const std::vector<std::uint8_t> empty = empty_blocks(r, alone, nullptr);
     vint.push_back(cl_int(flags.size()));
     flags.insert(flags.end(), empty.begin(), empty.end());
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
@@ -447,6 +459,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   if (send) {
     volumes_.key.clear();
     volumes_.voxels = input_buffer(ctx, voxels);
+    volumes_.ranges = std::move(ranges);
     volumes_.key = key;
   }
   const cl::Buffer& voxel_buffer = volumes_.voxels;

@@ -2,6 +2,7 @@
 #include "opencl/skipping.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -11,45 +12,51 @@
 #include "block_distance.h"
 #include "invariant.h"
 #include "label_slots.h"
+#include "parallel_for.h"
 
 namespace volcast::ocl {
 
 namespace {
 
 template <class V>
-std::vector<std::uint8_t> uniform_blocks_of(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz) {
+std::vector<std::uint8_t> uniform_blocks_of(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz,
+                                            int threads) {
   // A block is uniform when every voxel within 2 of it (the reach of the trilinear gradient
   // stencil of any sample whose voxel coordinate falls in the block) holds the same value
   const Dims n = v.dims();
   const V* d = v.data_as<V>();
   std::vector<std::uint8_t> flags(std::size_t(bx * by * bz), 0);
-  for (std::uint64_t k = 0; k < bz; ++k)
-    for (std::uint64_t j = 0; j < by; ++j)
-      for (std::uint64_t i = 0; i < bx; ++i) {
-        auto lo = [](std::uint64_t b) { return b * kUniformBlock >= 2 ? b * kUniformBlock - 2 : 0; };
-        auto hi = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, b * kUniformBlock + kUniformBlock + 2); };
-        const V first = d[lo(i) + n[0] * (lo(j) + n[1] * lo(k))];
-        bool uniform = true;
-        for (std::uint64_t z = lo(k); uniform && z <= hi(k, n[2]); ++z)
-          for (std::uint64_t y = lo(j); uniform && y <= hi(j, n[1]); ++y)
-            for (std::uint64_t x = lo(i); x <= hi(i, n[0]); ++x)
-              if (!(d[x + n[0] * (y + n[1] * z)] == first)) {
-                uniform = false;
-                break;
-              }
-        flags[std::size_t(i + bx * (j + by * k))] = uniform ? 1 : 0;
-      }
+  auto lo = [](std::uint64_t b) { return b * kUniformBlock >= 2 ? b * kUniformBlock - 2 : 0; };
+  auto hi = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, b * kUniformBlock + kUniformBlock + 2); };
+  // Slabs of blocks along z on the host's threads, each writing its own flags
+  parallel_for(bz, [&](std::uint64_t k0, std::uint64_t k1) {
+    for (std::uint64_t k = k0; k < k1; ++k)
+      for (std::uint64_t j = 0; j < by; ++j)
+        for (std::uint64_t i = 0; i < bx; ++i) {
+          const V first = d[lo(i) + n[0] * (lo(j) + n[1] * lo(k))];
+          bool uniform = true;
+          for (std::uint64_t z = lo(k); uniform && z <= hi(k, n[2]); ++z)
+            for (std::uint64_t y = lo(j); uniform && y <= hi(j, n[1]); ++y)
+              for (std::uint64_t x = lo(i); x <= hi(i, n[0]); ++x)
+                if (!(d[x + n[0] * (y + n[1] * z)] == first)) {
+                  uniform = false;
+                  break;
+                }
+          flags[std::size_t(i + bx * (j + by * k))] = uniform ? 1 : 0;
+        }
+  }, threads);
   return flags;
 }
 
 }  // namespace
 
-std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz) {
+std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz,
+                                         int threads) {
   switch (v.type()) {
-    case DataType::uint8: return uniform_blocks_of<std::uint8_t>(v, bx, by, bz);
-    case DataType::uint16: return uniform_blocks_of<std::uint16_t>(v, bx, by, bz);
-    case DataType::int16: return uniform_blocks_of<std::int16_t>(v, bx, by, bz);
-    case DataType::float32: return uniform_blocks_of<float>(v, bx, by, bz);
+    case DataType::uint8: return uniform_blocks_of<std::uint8_t>(v, bx, by, bz, threads);
+    case DataType::uint16: return uniform_blocks_of<std::uint16_t>(v, bx, by, bz, threads);
+    case DataType::int16: return uniform_blocks_of<std::int16_t>(v, bx, by, bz, threads);
+    case DataType::float32: return uniform_blocks_of<float>(v, bx, by, bz, threads);
   }
   VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
@@ -57,7 +64,7 @@ std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std:
 namespace {
 
 template <class V>
-BlockRanges block_ranges_of(const Volume& v, int side) {
+BlockRanges block_ranges_of(const Volume& v, int side, int threads) {
   BlockRanges r;
   r.side = side;
   const Dims n = v.dims();
@@ -69,59 +76,71 @@ BlockRanges block_ranges_of(const Volume& v, int side) {
   auto last = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, (b + 1) * s + 1); };
   // Separable: ranges over the x reach per (block x, y, z), then over y, then over z
   const V* d = v.data_as<V>();
+  // (each pass in slabs of z on the host's threads, each slab writing its own entries)
   std::vector<float> lo_x(std::size_t(r.nx * n[1] * n[2])), hi_x(lo_x.size());
-  for (std::uint64_t z = 0; z < n[2]; ++z)
-    for (std::uint64_t y = 0; y < n[1]; ++y) {
-      const V* row = d + n[0] * (y + n[1] * z);
-      for (std::uint64_t i = 0; i < r.nx; ++i) {
-        float lo = float(row[first(i)]), hi = lo;
-        for (std::uint64_t x = first(i); x <= last(i, n[0]); ++x) {
-          lo = std::min(lo, float(row[x]));
-          hi = std::max(hi, float(row[x]));
+  parallel_for(n[2], [&](std::uint64_t z0, std::uint64_t z1) {
+    for (std::uint64_t z = z0; z < z1; ++z)
+      for (std::uint64_t y = 0; y < n[1]; ++y) {
+        const V* row = d + n[0] * (y + n[1] * z);
+        for (std::uint64_t i = 0; i < r.nx; ++i) {
+          float lo = float(row[first(i)]), hi = lo;
+          for (std::uint64_t x = first(i); x <= last(i, n[0]); ++x) {
+            lo = std::min(lo, float(row[x]));
+            hi = std::max(hi, float(row[x]));
+          }
+          lo_x[std::size_t(i + r.nx * (y + n[1] * z))] = lo;
+          hi_x[std::size_t(i + r.nx * (y + n[1] * z))] = hi;
         }
-        lo_x[std::size_t(i + r.nx * (y + n[1] * z))] = lo;
-        hi_x[std::size_t(i + r.nx * (y + n[1] * z))] = hi;
       }
-    }
+  }, threads);
   std::vector<float> lo_y(std::size_t(r.nx * r.ny * n[2])), hi_y(lo_y.size());
-  for (std::uint64_t z = 0; z < n[2]; ++z)
-    for (std::uint64_t j = 0; j < r.ny; ++j)
-      for (std::uint64_t i = 0; i < r.nx; ++i) {
-        float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-        for (std::uint64_t y = first(j); y <= last(j, n[1]); ++y) {
-          lo = std::min(lo, lo_x[std::size_t(i + r.nx * (y + n[1] * z))]);
-          hi = std::max(hi, hi_x[std::size_t(i + r.nx * (y + n[1] * z))]);
+  parallel_for(n[2], [&](std::uint64_t z0, std::uint64_t z1) {
+    for (std::uint64_t z = z0; z < z1; ++z)
+      for (std::uint64_t j = 0; j < r.ny; ++j)
+        for (std::uint64_t i = 0; i < r.nx; ++i) {
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          for (std::uint64_t y = first(j); y <= last(j, n[1]); ++y) {
+            lo = std::min(lo, lo_x[std::size_t(i + r.nx * (y + n[1] * z))]);
+            hi = std::max(hi, hi_x[std::size_t(i + r.nx * (y + n[1] * z))]);
+          }
+          lo_y[std::size_t(i + r.nx * (j + r.ny * z))] = lo;
+          hi_y[std::size_t(i + r.nx * (j + r.ny * z))] = hi;
         }
-        lo_y[std::size_t(i + r.nx * (j + r.ny * z))] = lo;
-        hi_y[std::size_t(i + r.nx * (j + r.ny * z))] = hi;
-      }
+  }, threads);
   r.lo.resize(std::size_t(r.nx * r.ny * r.nz));
   r.hi.resize(r.lo.size());
-  for (std::uint64_t k = 0; k < r.nz; ++k)
-    for (std::uint64_t j = 0; j < r.ny; ++j)
-      for (std::uint64_t i = 0; i < r.nx; ++i) {
-        float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-        for (std::uint64_t z = first(k); z <= last(k, n[2]); ++z) {
-          lo = std::min(lo, lo_y[std::size_t(i + r.nx * (j + r.ny * z))]);
-          hi = std::max(hi, hi_y[std::size_t(i + r.nx * (j + r.ny * z))]);
+  parallel_for(r.nz, [&](std::uint64_t k0, std::uint64_t k1) {
+    for (std::uint64_t k = k0; k < k1; ++k)
+      for (std::uint64_t j = 0; j < r.ny; ++j)
+        for (std::uint64_t i = 0; i < r.nx; ++i) {
+          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+          for (std::uint64_t z = first(k); z <= last(k, n[2]); ++z) {
+            lo = std::min(lo, lo_y[std::size_t(i + r.nx * (j + r.ny * z))]);
+            hi = std::max(hi, hi_y[std::size_t(i + r.nx * (j + r.ny * z))]);
+          }
+          r.lo[std::size_t(i + r.nx * (j + r.ny * k))] = lo;
+          r.hi[std::size_t(i + r.nx * (j + r.ny * k))] = hi;
         }
-        r.lo[std::size_t(i + r.nx * (j + r.ny * k))] = lo;
-        r.hi[std::size_t(i + r.nx * (j + r.ny * k))] = hi;
-      }
+  }, threads);
   return r;
 }
 
 }  // namespace
 
-BlockRanges block_ranges(const Volume& v, int side) {
+std::atomic<std::uint64_t> ranges_made{0};
+
+BlockRanges block_ranges(const Volume& v, int side, int threads) {
+  ++ranges_made;
   switch (v.type()) {
-    case DataType::uint8: return block_ranges_of<std::uint8_t>(v, side);
-    case DataType::uint16: return block_ranges_of<std::uint16_t>(v, side);
-    case DataType::int16: return block_ranges_of<std::int16_t>(v, side);
-    case DataType::float32: return block_ranges_of<float>(v, side);
+    case DataType::uint8: return block_ranges_of<std::uint8_t>(v, side, threads);
+    case DataType::uint16: return block_ranges_of<std::uint16_t>(v, side, threads);
+    case DataType::int16: return block_ranges_of<std::int16_t>(v, side, threads);
+    case DataType::float32: return block_ranges_of<float>(v, side, threads);
   }
   VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
 }
+
+std::uint64_t block_ranges_made() { return ranges_made; }
 
 // The values a sample in block b can take: its voxels' range, for Catmull-Rom widened by half
 // its spread on each side (the tensor weights' positive sum is below 1.5)

@@ -23,7 +23,10 @@ struct BlockRanges {
   std::uint64_t nx = 0, ny = 0, nz = 0;
   std::vector<float> lo, hi;
 };
-BlockRanges block_ranges(const Volume& v, int side);
+// Slabs of z on `threads` threads (0: the machine's, parallel_for.h), the same bits on any number.
+BlockRanges block_ranges(const Volume& v, int side, int threads = 0);
+// How many times block_ranges has run in this process (tests: what a frame makes again)
+std::uint64_t block_ranges_made();
 
 // 1 for the blocks in which every sample is transparent under this transfer function (asked
 // of the public model, TransferFunction::max_opacity_on, with the control points as the
@@ -104,7 +107,9 @@ class EmptySpaceSkipping {
 // The side of a uniform block in voxels: VC_BLOCK_SHIFT in kernels/raycast.cl
 constexpr std::uint64_t kUniformBlock = 8;
 // 1 for the blocks of kUniformBlock voxels where every voxel within the reach of the
-// trilinear gradient stencil holds the same value (shaded composites skip the gradient)
-std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz);
+// trilinear gradient stencil holds the same value (shaded composites skip the gradient);
+// slabs of blocks on `threads` threads (0: the machine's), the same bits on any number
+std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz,
+                                         int threads = 0);
 
 }  // namespace volcast::ocl
