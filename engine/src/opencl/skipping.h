@@ -104,7 +104,7 @@ class EmptySpaceSkipping {
   std::optional<Last> last_;  // the last frame's plan and what it was made from
 };
 
-// The side of a uniform block in voxels: VC_BLOCK_SHIFT in kernels/raycast.cl
+// The side of a uniform block in voxels: VC_BLOCK_SHIFT in kernels/shared/raycast_params.h
 constexpr std::uint64_t kUniformBlock = 8;
 // 1 for the blocks of kUniformBlock voxels where every voxel within the reach of the
 // trilinear gradient stencil holds the same value (shaded composites skip the gradient);
