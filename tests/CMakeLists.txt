@@ -15,6 +15,7 @@ add_executable(volcast_tests
   test_camera.cpp
   test_check.cpp
   test_extremes.cpp
+  test_frame_budget.cpp
   test_opencl.cpp
   test_cli.cpp
   test_dicom.cpp
