@@ -90,6 +90,8 @@ if(VOLCAST_WITH_OPENCL)
     src/opencl/multi_device.cpp
     src/opencl/data_parallel.cpp
     src/opencl/opencl_renderer.cpp
+    src/opencl/bricked_frames.cpp
+    src/opencl/several_volumes.cpp
     src/opencl/program_cache.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)
   target_link_libraries(volcast_engine PRIVATE OpenCL::OpenCL)
