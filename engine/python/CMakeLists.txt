@@ -22,12 +22,12 @@ install(FILES volcast_batch.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONE
 # The browser viewer (python3 -m volcast_view, `volcast view`) and its page, beside the module
 # (volcast_view_checks: a view's checks before it renders; volcast_view_guard: connections,
 # Host and Origin, the log, the browser; volcast_view_source: the scene and the frames' encoding)
-foreach(f volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_source.py)
+foreach(f volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_session.py volcast_view_source.py)
   configure_file(${f} ${CMAKE_BINARY_DIR}/python/${f} COPYONLY)
 endforeach()
 foreach(f index.html viewer.js viewer.css)
   configure_file(volcast_view_static/${f} ${CMAKE_BINARY_DIR}/python/volcast_view_static/${f} COPYONLY)
 endforeach()
-install(FILES volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_source.py
+install(FILES volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_session.py volcast_view_source.py
         DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONENT python)
 install(DIRECTORY volcast_view_static DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONENT python)
