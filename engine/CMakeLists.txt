@@ -35,6 +35,9 @@ add_library(volcast_engine STATIC
   src/sampled_volume.cpp
   src/renderer.cpp
   src/scene.cpp
+  src/scene_files.cpp
+  src/scene_state.cpp
+  src/scene_transfer.cpp
   src/scene_volume.cpp
   src/settings.cpp
   src/settings_table.cpp

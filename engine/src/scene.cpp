@@ -1,5 +1,6 @@
 // Scene files: JSON parsing with key paths in every error, and the defaults (the volume
-// section is scene_volume.cpp, raw files io/raw_file.cpp).
+// section is scene_volume.cpp, the transfer section scene_transfer.cpp, reading files
+// scene_files.cpp, the state as JSON scene_state.cpp, raw files io/raw_file.cpp).
 #include "volcast/scene.h"
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "io/volume_io.h"
 #include "volume_range.h"
 #include "json_read.h"
+#include "scene_parse.h"
 #include "scene_volume.h"
 #include "settings_table.h"
 #include "volcast/error.h"
@@ -30,185 +32,6 @@ using nlohmann::json;
 using namespace json_read;
 
 namespace {
-
-Rgba as_rgba(const json& j, const Where& at) {
-  as_array(j, at, 4);
-  return {as_number(j[0], at[0]), as_number(j[1], at[1]), as_number(j[2], at[2]), as_number(j[3], at[3])};
-}
-
-// A preset moved and scaled by window and level, or by range (docs/model.md section 5)
-TransferFunction parse_preset(const json& t, const Where& at, const Volume& volume, double unit) {
-  const std::string name = as_string(t["preset"], at / "preset");
-  const TransferPreset* preset = nullptr;
-  try {
-    preset = &find_preset(name);
-  } catch (const InputError& e) {
-    (at / "preset").fail(e.what());
-  }
-  const bool has_range = t.contains("range"), has_wl = t.contains("window") || t.contains("level");
-  if (has_range && has_wl) at.fail("give either 'range' or 'window' and 'level', not both");
-  const auto [lo, hi] = volume.range();
-  auto [level, window] = preset_level_window(*preset, lo, hi);
-  if (has_range) {
-    as_array(t["range"], at / "range", 2);
-    const double a = as_number(t["range"][0], (at / "range")[0]), b = as_number(t["range"][1], (at / "range")[1]);
-    if (!(b > a)) (at / "range").fail("expected [lo, hi] with lo < hi, got " + t["range"].dump());
-    level = 0.5 * (a + b);
-    window = b - a;
-  }
-  if (t.contains("level")) level = as_number(t["level"], at / "level");
-  if (t.contains("window")) {
-    window = as_number(t["window"], at / "window");
-    if (!(window > 0)) (at / "window").fail("expected a number > 0, got " + t["window"].dump());
-  }
-  // An overflow names the keys that moved the preset (or the preset, spread over the values)
-  const Where moved = has_range ? at / "range" : t.contains("window") ? at / "window" : t.contains("level") ? at / "level" : at / "preset";
-  try {
-    return preset_transfer(*preset, level, window, unit);
-  } catch (const InputError& e) {
-    moved.fail(e.what());
-  }
-}
-
-// 2D boxes over value and gradient magnitude (docs/model.md section 5(f))
-TransferFunction parse_boxes(const json& boxes, const Where& at, double unit) {
-  if (!boxes.is_array() || boxes.empty())
-    at.fail("expected a non-empty array of {\"value\": [lo, hi], \"gradient\": [lo, hi], \"rgba\": [r, g, b, a]}, got " +
-            type_name(boxes));
-  std::vector<TransferBox> out;
-  for (std::size_t i = 0; i < boxes.size(); ++i) {
-    const Where bat = at[i];
-    require_object(boxes[i], bat);
-    check_keys(boxes[i], bat, {"value", "gradient", "rgba"});
-    auto pair = [&](const char* key, double& lo, double& hi) {
-      as_array(boxes[i][key], bat / key, 2);
-      lo = as_number(boxes[i][key][0], (bat / key)[0]);
-      hi = as_number(boxes[i][key][1], (bat / key)[1]);
-    };
-    TransferBox b;
-    if (!boxes[i].contains("value")) bat.fail("needs 'value': [lo, hi]");
-    if (!boxes[i].contains("rgba")) bat.fail("needs 'rgba': [r, g, b, a]");
-    pair("value", b.value_lo, b.value_hi);
-    if (boxes[i].contains("gradient")) pair("gradient", b.gradient_lo, b.gradient_hi);
-    b.rgba = as_rgba(boxes[i]["rgba"], bat / "rgba");
-    out.push_back(b);
-  }
-  try {
-    return TransferFunction::from_boxes(std::move(out), unit);
-  } catch (const InputError& e) {
-    throw InputError(at.prefix() + std::string(e.what()).substr(std::string("boxes").size()));
-  }
-}
-
-// A label map's key: an integer written plainly, within the range of the label voxels' type
-std::int64_t parse_label_key(const std::string& key, const Where& kat, DataType type) {
-  std::size_t used = 0;
-  long long label = 0;
-  try {
-    label = std::stoll(key, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != key.size() || std::to_string(label) != key)
-    kat.fail("label keys must be integers written plainly (\"3\", \"-2\"), got '" + key + "'");
-  const auto [lo, hi] = type_limits(type);
-  if (double(label) < lo || double(label) > hi)
-    kat.fail("label " + key + " is outside the range of " + std::string(to_string(type)) + " [" +
-             std::to_string(std::int64_t(lo)) + ", " + std::to_string(std::int64_t(hi)) + "]");
-  return label;
-}
-
-TransferFunction parse_transfer(const json& t, const Where& at, const Volume& volume) {
-  require_object(t, at);
-  check_keys(t, at, {"points", "labels", "preset", "boxes", "window", "level", "range", "opacity_unit_distance"});
-  const bool has_points = t.contains("points"), has_labels = t.contains("labels"), has_preset = t.contains("preset");
-  const bool has_boxes = t.contains("boxes");
-  if (int(has_points) + int(has_labels) + int(has_preset) + int(has_boxes) != 1)
-    at.fail("expected exactly one of 'points', 'labels', 'preset' or 'boxes'");
-  for (const char* key : {"window", "level", "range"})
-    if (t.contains(key) && !has_preset) (at / key).fail("moves and scales a preset; it needs 'preset'");
-  double unit = 1.0;
-  if (t.contains("opacity_unit_distance")) {
-    unit = as_number(t["opacity_unit_distance"], at / "opacity_unit_distance");
-    if (!(unit > 0)) (at / "opacity_unit_distance").fail("expected a number > 0, got " + t["opacity_unit_distance"].dump());
-  }
-  if (has_preset) return parse_preset(t, at, volume, unit);
-  if (has_boxes) return parse_boxes(t["boxes"], at / "boxes", unit);
-  try {
-    if (has_points) {
-      const json& pts = t["points"];
-      const Where pat = at / "points";
-      if (!pts.is_array() || pts.empty()) pat.fail("expected a non-empty array of [value, r, g, b, a], got " + type_name(pts));
-      std::vector<ControlPoint> points;
-      for (std::size_t i = 0; i < pts.size(); ++i) {
-        const json& p = pts[i];
-        if (!p.is_array() || p.size() != 5) pat[i].fail("expected [value, r, g, b, a], got " + type_name(p));
-        ControlPoint cp;
-        cp.value = as_number(p[0], pat[i][0]);
-        cp.rgba = {as_number(p[1], pat[i][1]), as_number(p[2], pat[i][2]), as_number(p[3], pat[i][3]),
-                   as_number(p[4], pat[i][4])};
-        points.push_back(cp);
-      }
-      return TransferFunction::from_points(std::move(points), unit);
-    }
-    const json& labels = t["labels"];
-    const Where lat = at / "labels";
-    if (!labels.is_object()) lat.fail("expected an object mapping label values to [r, g, b, a], got " + type_name(labels));
-    if (!is_integer(volume.type()))
-      lat.fail("a label map needs an integer volume (uint8, uint16, int16), the volume is " +
-               std::string(to_string(volume.type())));
-    std::map<std::int64_t, Rgba> map;
-    for (auto it = labels.begin(); it != labels.end(); ++it)
-      map[parse_label_key(it.key(), lat / it.key(), volume.type())] = as_rgba(it.value(), lat / it.key());
-    return TransferFunction::from_labels(std::move(map), unit);
-  } catch (const InputError& e) {
-    // Messages from TransferFunction name the entry ("points[2]: ...") but not the file
-    const std::string msg = e.what();
-    if (msg.rfind(at.file + ":", 0) == 0) throw;
-    throw InputError(at.prefix() + "." + msg);
-  }
-}
-
-// transfer.by_label (docs/model.md section 5(g)): label -> a control-point function (points or a
-// preset) of the intensity volume, all with the one transfer.opacity_unit_distance
-void parse_by_label(const json& t, const Where& at, const Volume& volume, const Volume& labels,
-                                std::map<std::int64_t, TransferFunction>& functions) {
-  check_keys(t, at, {"by_label", "opacity_unit_distance"});
-  double unit = 1.0;
-  if (t.contains("opacity_unit_distance")) {
-    unit = as_number(t["opacity_unit_distance"], at / "opacity_unit_distance");
-    if (!(unit > 0)) (at / "opacity_unit_distance").fail("expected a number > 0, got " + t["opacity_unit_distance"].dump());
-  }
-  const json& map = t["by_label"];
-  const Where mat = at / "by_label";
-  if (!map.is_object() || map.empty())
-    mat.fail("expected an object mapping labels to transfer functions ({\"1\": {\"points\": [...]}, ...}), got " +
-             (map.is_object() ? std::string("an empty object") : type_name(map)));
-  if (map.size() > kMaxLabelFunctions)
-    mat.fail("has " + std::to_string(map.size()) + " labels; at most " + std::to_string(kMaxLabelFunctions) + " are supported");
-  for (auto it = map.begin(); it != map.end(); ++it) {
-    const Where kat = mat / it.key();
-    const std::int64_t label = parse_label_key(it.key(), kat, labels.type());
-    require_object(it.value(), kat);
-    for (const char* key : {"labels", "boxes"})
-      if (it.value().contains(key))
-        (kat / key).fail("a label's function is control points ('points' or 'preset'); label maps and 2D boxes are not "
-                         "supported by label");
-    if (it.value().contains("opacity_unit_distance"))
-      (kat / "opacity_unit_distance")
-          .fail("is set once for every label, as transfer.opacity_unit_distance");
-    const TransferFunction f = parse_transfer(it.value(), kat, volume);
-    functions[label] = TransferFunction::from_points(f.points(), unit);
-  }
-}
-
-// The scene's transfer function when it names none: a CT preset for Hounsfield-like values,
-// else an opacity ramp (volcast/transfer_function.h); `note` says which
-TransferFunction default_transfer(const Volume& volume, std::string* note) {
-  const auto [lo, hi] = volume.range();
-  const bool signed_or_float = volume.type() == DataType::int16 || volume.type() == DataType::float32;
-  return volcast::default_transfer(lo, hi, signed_or_float, note);
-}
 
 Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
   require_object(c, at);
@@ -381,8 +204,6 @@ double default_gradient_threshold(std::pair<double, double> range, const Vec3d& 
 }
 
 
-namespace {
-// A scene from JSON text; `given` (when set) is the volume, and the text must not have one
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
                        std::shared_ptr<const Volume> given) {
   io::InputRecorder recorder;
@@ -513,7 +334,6 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   if (!root.contains("render") || !root["render"].contains("step")) scene.defaulted.push_back("render.step");
   return scene;
 }
-}  // namespace
 
 Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
   return parse_scene_with(text, name, base_dir, nullptr);
@@ -651,200 +471,6 @@ void set_time(Scene& scene, int t, std::vector<std::string>* warnings) {
 Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_text, const std::string& name) {
   if (!volume) throw InputError(name + ": the volume is null");
   return parse_scene_with(json_text, name, "", std::move(volume));
-}
-
-namespace {
-// The text of a scene, at most kMaxSceneBytes (a stream such as standard input has no size
-// to check first)
-std::string read_scene_text(std::istream& in, const std::string& name) {
-  std::string text;
-  char buf[1 << 16];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    text.append(buf, std::size_t(in.gcount()));
-    if (text.size() > kMaxSceneBytes)
-      throw InputError(name + ": a scene has at most " + std::to_string(kMaxSceneBytes) +
-                       " bytes (volumes belong in volume files); this one has more");
-  }
-  return text;
-}
-}  // namespace
-
-std::string scene_state_json(const Scene& s) {
-  auto vec = [](const Vec3d& v) { return json::array({v.x, v.y, v.z}); };
-  auto rgba = [](const Rgba& c) { return json::array({c.r, c.g, c.b, c.a}); };
-  json out = json::object();
-  const Camera& c = s.camera;
-  out["camera"] = {{"eye", vec(c.eye)},          {"center", vec(c.center)},   {"up", vec(c.up)},
-                   {"projection", std::string(to_string(c.projection))},     {"fov_y", c.fov_y},
-                   {"view_height", c.view_height}, {"width", c.width},        {"height", c.height}};
-  if (!s.by_label) {
-    const TransferFunction& t = s.transfer;
-    json tf = {{"opacity_unit_distance", t.opacity_unit_distance()}};
-    switch (t.kind()) {
-      case TransferFunction::Kind::points: {
-        json pts = json::array();
-        for (const ControlPoint& p : t.points()) pts.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
-        tf["points"] = pts;
-        break;
-      }
-      case TransferFunction::Kind::labels: {
-        json labels = json::object();
-        for (const auto& entry : t.labels()) labels[std::to_string(entry.first)] = rgba(entry.second);
-        tf["labels"] = labels;
-        break;
-      }
-      case TransferFunction::Kind::boxes: {
-        json boxes = json::array();
-        for (const TransferBox& b : t.boxes())
-          boxes.push_back({{"value", {b.value_lo, b.value_hi}}, {"gradient", {b.gradient_lo, b.gradient_hi}}, {"rgba", rgba(b.rgba)}});
-        tf["boxes"] = boxes;
-        break;
-      }
-    }
-    out["transfer"] = tf;
-  }
-  json render = json::object();
-  for (const RenderKey& k : render_keys())
-    if (json v = k.value(s.render); !v.is_null()) render[k.key] = std::move(v);
-  out["render"] = render;
-  json lights = json::array();
-  for (const Light& l : s.lights) {
-    json j = {{"intensity", vec(l.intensity)}};
-    if (l.type == Light::Type::point) {
-      j["type"] = "point";
-      j["position"] = vec(l.position);
-    } else {
-      j["type"] = "directional";
-      j["direction"] = vec(l.direction);
-    }
-    lights.push_back(j);
-  }
-  out["lights"] = lights;
-  out["ambient"] = vec(s.ambient);
-  const Material& m = s.material;
-  json mat = {{"model", std::string(to_string(m.model))}, {"ka", m.ka}, {"kd", m.kd}, {"ks", m.ks}, {"kt", m.kt},
-              {"roughness", m.roughness}, {"shininess", m.shininess}, {"transmitted_highlight", m.transmitted_highlight}};
-  if (m.ior) mat["ior"] = *m.ior;
-  else mat["f0"] = m.f0;
-  out["material"] = mat;
-  return out.dump();
-}
-
-std::optional<Scene> load_scene_brick(const std::string& path,
-                                      const std::function<std::pair<Dims, Dims>(const Grid& whole)>& choose,
-                                      std::string* why_not) {
-  auto no = [&](const std::string& why) {
-    *why_not = why;
-    return std::optional<Scene>();
-  };
-  if (path == "-" || !io::format_of(path).empty()) return no("the scene is not a scene file");
-  const std::size_t slash = path.find_last_of('/');
-  const std::string dir = slash == std::string::npos ? "" : slash == 0 ? "/" : path.substr(0, slash);
-  const std::uint64_t size = io::check_input_file(path, "scene file");
-  if (size > kMaxSceneBytes) return no("the scene file is too large");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open scene file: " + std::strerror(errno));
-  const std::string text = read_scene_text(in, path);
-  json root = parse_text(text, path);
-  const Where top{path, ""};
-  require_object(root, top);
-  if (!root.contains("volume")) return no("the scene has no volume section");
-  for (const char* key : {"volumes", "label_volume"})
-    if (root.contains(key)) return no(std::string("the scene has '") + key + "'");
-  // One raw file (its dims and dtype given), or one NRRD, NIfTI or DICOM series (io::box_source)
-  const std::optional<RawFileSpec> spec = raw_volume_spec(root["volume"], top / "volume", dir);
-  std::optional<io::BoxSource> source;
-  std::string volume_path = spec ? spec->path : "";
-  if (!spec) {
-    const std::optional<VolumeFileSpec> file = volume_file_spec(root["volume"], dir);
-    if (!file) return no("its volume is not one raw, NRRD, NIfTI or DICOM file");
-    volume_path = file->path;
-    std::string why;
-    source = io::box_source(file->path, file->time, &why);
-    if (!source) return no(why);
-  }
-  const json* t = root.contains("transfer") ? &root["transfer"] : nullptr;
-  if (!t || !t->is_object() || !(t->contains("points") || t->contains("labels") || t->contains("boxes")))
-    return no("its transfer function is not given as points, labels or boxes (a default or a preset reads every voxel)");
-  // The scene around a stand-in of 2 x 2 x 2 voxels spanning the whole box (its camera's
-  // defaults), the whole grid's step, then the brick's voxels
-  const Grid whole = spec ? spec->grid : source->grid;
-  const DataType type = spec ? spec->type : source->kept;
-  Grid stand_in;
-  stand_in.dims = {2, 2, 2};
-  stand_in.origin = whole.origin;
-  const double s[3] = {whole.spacing.x, whole.spacing.y, whole.spacing.z};
-  double span[3];
-  for (int a = 0; a < 3; ++a) span[a] = whole.dims[std::size_t(a)] > 1 ? double(whole.dims[std::size_t(a)] - 1) * s[a] : s[a];
-  stand_in.spacing = {span[0], span[1], span[2]};
-  const std::uint8_t zeros[32] = {};
-  const bool step_given = root.contains("render") && root["render"].is_object() && root["render"].contains("step");
-  json rest = root;
-  rest.erase("volume");
-  Scene scene = parse_scene_with(rest.dump(), path, dir,
-                                 std::make_shared<const Volume>(Volume::copy(type, stand_in, zeros)));
-  if (!step_given) scene.render.step = std::min({s[0], s[1], s[2]});
-  const auto [first, dims] = choose(whole);
-  scene.volume = std::make_shared<const Volume>(spec ? load_raw_box(*spec, first, dims, (top / "volume" / "file").prefix())
-                                                     : source->read(first, dims, &scene.warnings));
-  auto brick = std::make_shared<BrickOf>();
-  brick->whole = whole;
-  brick->first = first;
-  brick->value_range = brick->sample_range = scene.volume->range();
-  scene.brick_of = brick;
-  scene.source = path;
-  scene.volume_source = volume_path;
-  scene.inputs.insert(scene.inputs.begin(), {path, volume_path});
-  if (source)  // (a detached NRRD's data file, a series' slices)
-    for (const std::string& f : source->files)
-      if (f != volume_path) scene.inputs.push_back(f);
-  return scene;
-}
-
-Scene load_scene(const std::string& given) {
-  // "-": the scene on standard input (relative paths from the working directory)
-  if (given == "-") return parse_scene(read_scene_text(std::cin, "standard input"), "standard input", "");
-  // (a directory's trailing slashes dropped, so that it has a name)
-  std::string path = given;
-  while (path.size() > 1 && path.back() == '/') path.pop_back();
-  const std::size_t slash = path.find_last_of('/');
-  // (a file in "/" has the directory "/", not "")
-  const std::string dir = slash == std::string::npos ? "" : slash == 0 ? "/" : path.substr(0, slash);
-  // A volume file on its own: the scene of defaults around it (README, "volume files")
-  if (!io::format_of(path).empty()) {
-    // (a dark background, so the default white opacity ramp shows)
-    json scene = {{"volume", {{"file", slash == std::string::npos ? path : path == "/" ? "." : path.substr(slash + 1)}}},
-                  {"render", {{"background", {0.02, 0.02, 0.03}}}}};
-    return parse_scene(scene.dump(), path, dir);
-  }
-  const std::uint64_t size = io::check_input_file(path, "scene file");
-  if (size > kMaxSceneBytes)
-    throw InputError("scene file '" + path + "' has " + std::to_string(size) + " bytes, more than the " +
-                     std::to_string(kMaxSceneBytes) + " a scene may have (volumes belong in volume files)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open scene file: " + std::strerror(errno));
-  Scene scene = parse_scene(read_scene_text(in, path), path, dir);
-  scene.inputs.insert(scene.inputs.begin(), path);
-  return scene;
-}
-
-Scene default_scene() {
-  Scene scene = parse_scene("{}", "built-in paper scene", "");
-  // Closer than the generic default: the cube fills 0.8 of the box, so frame the cube
-  scene.camera.eye = scene.camera.center + kPaperCubeHalf * (scene.camera.eye - scene.camera.center);
-  // A dark background so the white cube shows in the preview
-  scene.render.background = Vec3d(0.02, 0.02, 0.03);
-  // Lit as in the paper: a point light above and to the left of the viewer, with shadows
-  Light light;
-  light.type = Light::Type::point;
-  light.position = scene.camera.center + 255.0 / 256.0 * double(scene.volume->dims()[0]) * Vec3d(0.9, -0.6, 1.3);
-  const double distance = length(light.position - scene.camera.center);
-  light.intensity = Vec3d(4, 4, 4) * (distance * distance);  // 4 at the centre after 1/d^2
-  scene.lights = {light};
-  scene.render.shadows = true;
-  scene.render.shadow_step = 2.0;
-  scene.source = "built-in paper scene";
-  return scene;
 }
 
 }  // namespace volcast
