@@ -1,0 +1,18 @@
+// The CLI's commands beside render (apps/volcast_commands.cpp), and what they share with
+// render (apps/volcast_main.cpp parses the flags and calls them).
+#pragma once
+
+#include <optional>
+#include <string>
+
+// Fails before rendering when an output's directory does not exist; `flag` names the option
+void check_output_dir(const std::string& path, const std::string& flag);
+
+int run_presets();                                                 // volcast presets
+int run_settings(bool markdown);                                   // volcast settings [--markdown]
+int run_convert(const std::string& in, const std::string& out);    // volcast convert IN OUT
+int run_info(const std::string& path);                             // volcast info FILE
+int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs);  // volcast diff
+int run_devices();                                                 // volcast devices
+int run_check(const std::string& device, const std::string& failures, bool verbose);     // volcast check
+int run_view(int argc, char** argv);                               // volcast view ARGS... (execs the viewer)
