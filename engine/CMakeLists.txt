@@ -17,6 +17,7 @@ add_library(volcast_engine STATIC
   src/io/metaimage.cpp
   src/io/nifti.cpp
   src/io/nrrd.cpp
+  src/io/nrrd_header.cpp
   src/io/volume_box.cpp
   src/io/png.cpp
   src/io/raw_file.cpp
