@@ -13,6 +13,7 @@ add_library(volcast_engine STATIC
   src/io/output_files.cpp
   src/io/temporaries.cpp
   src/io/dicom.cpp
+  src/io/dicom_slices.cpp
   src/io/exr.cpp
   src/io/metaimage.cpp
   src/io/nifti.cpp
