@@ -201,6 +201,17 @@ TEST_CASE("api: a volume assigned over another, or touched through a copy, is up
   CHECK(cleared.image.pixel(8, 8)[3] == 0.0f);
 }
 
+namespace {
+
+// Counts this render in and waits (at most 20 s) until the other of two has come too
+void arrive_and_wait(std::atomic<int>& arrived) {
+  ++arrived;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (arrived < 2 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+}
+
+}  // namespace
+
 TEST_CASE("api: concurrent scalar renders on one renderer are independent; cancel() stops those in progress") {
   Scene s = default_scene();
   s.camera.width = s.camera.height = 48;
@@ -219,10 +230,7 @@ TEST_CASE("api: concurrent scalar renders on one renderer are independent; cance
         images[std::size_t(i)] = r->render(s, [&](double) {
                                     if (!first) return;
                                     first = false;
-                                    ++started;
-                                    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-                                    while (started < 2 && std::chrono::steady_clock::now() < until)
-                                      std::this_thread::yield();
+                                    arrive_and_wait(started);
                                   }).image;
       });
     for (std::thread& t : both) t.join();
@@ -241,9 +249,7 @@ TEST_CASE("api: concurrent scalar renders on one renderer are independent; cance
         r->render(big, [&](double) {
           if (!first) return;
           first = false;
-          ++running;
-          const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-          while (running < 2 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+          arrive_and_wait(running);
           if (i == 0) r->cancel();
         });
       } catch (const Cancelled&) {

@@ -43,7 +43,7 @@ TEST_CASE("every OpenCL device renders the portability suite within its cases' l
     INFO("device ", r.device.label());
     // Every case, and on a CPU device every case again with one ray per work-item
     CHECK(r.cases.size() == portability_case_names().size() * (r.device.type == "cpu" ? 2 : 1));
-    const bool pocl = r.device.platform.find("Portable Computing Language") != std::string::npos;
+    const bool pocl = is_pocl(r.device);
     for (const CaseResult& c : r.cases) {
       INFO("case ", c.name, ": ", describe(c), c.error.empty() ? "" : ", error: ", c.error, "; images in ", failures);
       CHECK(c.pass);

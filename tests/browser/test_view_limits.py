@@ -72,6 +72,17 @@ async def frame_of(ws, seq, timeout=120):
 
 # --- 1: views that pass the message checks but that the renderer refuses -------------------
 
+def assert_a_frame_renders(v):
+    """A new session of viewer `v` gets the frame of a 32x32 view."""
+    async def run():
+        s, ws, hello = await session(v)
+        await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
+        assert (await next_frame(ws))["seq"] == 1
+        await ws.close()
+        await s.close()
+    asyncio.run(run())
+
+
 def test_views_the_renderer_would_refuse_are_answered_with_the_key_and_change_nothing(viewer):
     async def run():
         s, ws, hello = await session(viewer)
@@ -220,13 +231,7 @@ def test_idle_connections_beyond_the_cap_close_and_the_page_is_still_served(ml_s
         # -> an authorised client gets the page and a WebSocket
         assert raw_get(v.base, urllib.parse.urlsplit(v.url).path + "?token=" + v.token)[0] == 200
 
-        async def run():
-            s, ws, hello = await session(v)
-            await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
-            assert (await next_frame(ws))["seq"] == 1
-            await ws.close()
-            await s.close()
-        asyncio.run(run())
+        assert_a_frame_renders(v)
         # -> and every idle connection is closed by the server (beyond the cap, or idle 1 s)
         assert all(closed_by_server(sock) for sock in idle)
         # (an idle connection left alone closes too)
@@ -334,13 +339,7 @@ def test_a_browser_command_that_stays_in_the_foreground_does_not_hold_the_server
     os.kill(pid, 0)  # (the stub is still running: the viewer's call of it has not returned)
     assert status(v.url) == 200
 
-    async def run():
-        s, ws, hello = await session(v)
-        await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
-        assert (await next_frame(ws))["seq"] == 1
-        await ws.close()
-        await s.close()
-    asyncio.run(run())
+    assert_a_frame_renders(v)
     os.kill(pid, 0)
 
 

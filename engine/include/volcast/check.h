@@ -49,6 +49,10 @@ struct DeviceReport {
   std::string verdict() const;      // one line: PASS/FAIL, the device, the worst metric
 };
 
+// Whether `device` is PoCL's: the cases' recorded measurements are PoCL's, and it filters the
+// sampler image in float (any other device is allowed hardware filtering's error)
+bool is_pocl(const DeviceInfo& device);
+
 // Every metric of a case beside its limit, on one line
 std::string describe(const CaseResult& c);
 

@@ -108,6 +108,10 @@ std::string describe(const CaseResult& c) {
   return o.str();
 }
 
+bool is_pocl(const DeviceInfo& device) {
+  return device.platform.find("Portable Computing Language") != std::string::npos;
+}
+
 std::vector<std::string> portability_case_names() {
   std::vector<std::string> names;
   for (const Case& c : check::portability_cases()) names.push_back(c.name);
@@ -136,7 +140,7 @@ DeviceRenderers renderers_for(const DeviceInfo& device) {
     o.specialise = true;
     r.one_ray_specialised = make_opencl_renderer(o);
   }
-  r.pocl = device.platform.find("Portable Computing Language") != std::string::npos;
+  r.pocl = is_pocl(device);
   return r;
 }
 
