@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "volcast/compatibility.h"
 #include "io/image_files.h"
 #include "io/output_files.h"
 #include "io/volume_io.h"
@@ -48,6 +49,22 @@ int run_presets() {
   }
   std::printf("\nuse: \"transfer\": {\"preset\": NAME} with \"window\" and \"level\" or \"range\": [lo, hi] to move it; "
               "docs/images/presets.png shows each\n");
+  return 0;
+}
+
+// Every combination the renderers refuse (compatibility.h): one line a row, or with
+// --markdown docs/compatibility.md's table and matrix
+int run_compatibility(bool markdown) {
+  if (markdown) {
+    std::cout << compatibility_markdown();
+    return 0;
+  }
+  for (const Exclusion& row : exclusions()) {
+    std::string with;
+    for (const std::string& b : row.with) with += (with.empty() ? "" : ", ") + b;
+    std::cout << row.option << " with " << with << ": " << (row.true_exclusion ? "cannot be" : "not supported yet") << ": "
+              << row.reason << "\n";
+  }
   return 0;
 }
 

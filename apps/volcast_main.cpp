@@ -434,6 +434,10 @@ int main(int argc, char** argv) {
   bool settings_markdown = false;
   auto* settings = app.add_subcommand("settings", "list every render setting: its scene key, its flag, its default");
   settings->add_flag("--markdown", settings_markdown, "print the README's reference of the render keys");
+  bool compatibility_markdown = false;
+  auto* compatibility = app.add_subcommand("compatibility", "list the combinations of features volcast does not render, "
+                                                            "and why (docs/compatibility.md)");
+  compatibility->add_flag("--markdown", compatibility_markdown, "print docs/compatibility.md's table and matrix");
   std::string check_device, check_failures;
   bool check_verbose = false;
   auto* check = app.add_subcommand("check", "render the portability suite on each OpenCL device and compare with the "
@@ -461,6 +465,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("devices")) return run_devices();
     if (app.got_subcommand("presets")) return run_presets();
     if (*settings) return run_settings(settings_markdown);
+    if (*compatibility) return run_compatibility(compatibility_markdown);
     if (*check) return run_check(check_device, check_failures, check_verbose);
   } catch (const InputError& e) {
     std::cerr << "volcast: error: " << e.what() << "\n";

@@ -43,6 +43,7 @@ add_library(volcast_engine STATIC
   src/scene_volume.cpp
   src/settings.cpp
   src/settings_table.cpp
+  src/compatibility.cpp
   src/transfer_function.cpp
   src/transfer_presets.cpp
   src/volume.cpp

@@ -14,6 +14,7 @@ add_executable(volcast_tests
   test_api.cpp
   test_camera.cpp
   test_check.cpp
+  test_compatibility.cpp
   test_extremes.cpp
   test_frame_budget.cpp
   test_opencl.cpp
@@ -50,7 +51,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks camera check cli clipping "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks camera check cli clipping compatibility "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")

@@ -107,7 +107,7 @@ grep -q "non-finite value at byte offset 40000" nan.log || { cat nan.log >&2; fa
 # output stays as it was
 echo "keep me" >kept.exr
 if "${mpi[@]}" -np 2 "$volcast" render shaded.json --mode mip -o kept.exr >mip.log 2>&1; then fail "mode mip over MPI succeeded"; fi
-grep -q "do not serve mode mip" mip.log || { cat mip.log >&2; fail "no reason in the error"; }
+grep -q "mip with bricks is not supported yet" mip.log || { cat mip.log >&2; fail "no reason in the error"; }
 [[ $(cat kept.exr) == "keep me" ]] || fail "the failed run changed kept.exr"
 # An output rank 0 refuses (a directory) ends every rank too
 mkdir -p a_directory

@@ -328,7 +328,7 @@ TEST_CASE("api: update_scene changes only the keys given and leaves the scene as
   CHECK(s.ambient.x == 0.25);
   CHECK(s.lights.size() == 1);
   CHECK_THROWS_WITH_AS(update_scene(s, R"({"render": {"mode": "isosurface", "iso_value": 1.5}})"),
-                       doctest::Contains("not a label map"), InputError);  // the paper scene's labels
+                       doctest::Contains("render.mode: isosurface with label map cannot be"), InputError);  // the paper scene's labels
   s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {3, {1, 1, 1, 1}}});
   update_scene(s, R"({"render": {"mode": "isosurface", "iso_value": 1.5}})");
   update_scene(s, R"({"render": {"iso_refinements": 4}})");  // still isosurface: iso_value kept

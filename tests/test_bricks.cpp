@@ -753,11 +753,11 @@ TEST_CASE("automatic gradients that do not fit the device go on the fly before t
 
 TEST_CASE("scenes bricks do not serve are refused with the reason, naming the limit") {
   const std::vector<std::pair<const char*, const char*>> cases = {
-      {R"("render": {"mode": "mip"})", "mode mip"},
-      {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "mode isosurface"},
-      {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "render": {"shadows": true})", "shadow rays"},
-      {R"("render": {"classification": "preintegrated"})", "pre-integrated"},
-      {R"("render": {"sampler": "image"})", "image sampler"},
+      {R"("render": {"mode": "mip"})", "render.mode: mip with bricks"},
+      {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "render.mode: isosurface with bricks"},
+      {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "render": {"shadows": true})", "render.shadows: shadow rays with bricks"},
+      {R"("render": {"classification": "preintegrated"})", "render.classification: preintegrated with bricks"},
+      {R"("render": {"sampler": "image"})", "render.sampler: image sampler with bricks"},
   };
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;

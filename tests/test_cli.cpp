@@ -151,7 +151,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --max-device-bytes -5" + out, 1, "--max-device-bytes"},
       {"render '" + scene + "' --max-device-bytes 4GiB" + out, 1, "--max-device-bytes"},
       {"render '" + scene + "' --gradients sobel" + out, 1, "--gradients (render.gradients): unknown gradients"},
-      {"render '" + scene + "' --sampler image --interpolation nearest" + out, 1, "render.sampler"},
+      {"render '" + scene + "' --sampler image --interpolation nearest" + out, 1, "render.interpolation: nearest with image sampler cannot be"},
       {"render '" + scene + "' --early-termination 2" + out, 1, "early_termination"},
       {"render '" + scene + "' --seed -4" + out, 1, "--seed"},
       {"render '" + scene + "' --quality best" + out, 1, "--quality: unknown quality 'best'"},

@@ -66,7 +66,7 @@ TEST_CASE("auto precomputes for shaded composites with a trilinear gradient; pre
   CHECK(!uses_precomputed_gradients(parse_scene(lit + R"("mode": "isosurface", "iso_value": 0.5}})", "s", "")));
   CHECK(uses_precomputed_gradients(parse_scene(lit + R"("mode": "isosurface", "iso_value": 0.5, "gradients": "precomputed"}})", "s", "")));
   CHECK_THROWS_WITH_AS(check_renderable(parse_scene(lit + R"("interpolation": "bspline", "gradients": "precomputed"}})", "s", ""), false),
-                       doctest::Contains("render.gradients"), InputError);
+                       doctest::Contains("render.interpolation: bspline with precomputed gradients"), InputError);
   CHECK_THROWS_WITH_AS(parse_scene(lit + R"("gradients": "sobel"}})", "s", ""),
                        doctest::Contains("expected one of: auto, on-the-fly, precomputed"), InputError);
 }

@@ -162,10 +162,10 @@ TEST_CASE("bad label volumes and by_label entries are errors naming the key") {
     INFO("backend ", b.name);
     Scene mip = s;
     mip.render.mode = RenderMode::mip;
-    CHECK_THROWS_WITH_AS(b.render(mip), doctest::Contains("render.mode: mip classifies one value a ray"), InputError);
+    CHECK_THROWS_WITH_AS(b.render(mip), doctest::Contains("render.mode: mip with by label is not supported yet"), InputError);
     Scene pre = s;
     pre.render.classification = Classification::pre;
-    CHECK_THROWS_WITH_AS(b.render(pre), doctest::Contains("render.classification: pre is not supported with transfer functions by label"),
+    CHECK_THROWS_WITH_AS(b.render(pre), doctest::Contains("render.classification: pre with by label is not supported yet"),
                          InputError);
     // A host that swapped the volume for one on another grid
     Scene other = s;

@@ -175,11 +175,11 @@ TEST_CASE("pre-classification refuses what it cannot blend, naming render.classi
   };
   Scene mip = s;
   mip.render.mode = RenderMode::mip;
-  CHECK(message(mip).find("render.classification: pre blends classified voxels along composite rays") != std::string::npos);
+  CHECK(message(mip).find("render.mode: mip with pre cannot be: pre-classification blends classified voxels along composite rays") != std::string::npos);
   Scene cubic = s;
   cubic.render.interpolation = Interpolation::catmull_rom;
   cubic.render.classification = Classification::pre_weighted;
-  CHECK(message(cubic).find("render.classification: pre-weighted") != std::string::npos);
+  CHECK(message(cubic).find("render.interpolation: catmull-rom with pre-weighted cannot be") != std::string::npos);
   CHECK(message(cubic).find("catmull-rom") != std::string::npos);
   Scene image = s;
   image.transfer = TransferFunction::from_points({{0, kFirst}, {2, kSecond}});

@@ -298,8 +298,12 @@ TEST_CASE("light, material and mode errors name the key path") {
   expect_error(with_small(R"("render": {"shadows": "yes"})"), {"render.shadows", "true or false"});
   expect_error(with_small(R"("render": {"shadow_step": 0})"), {"render.shadow_step", "> 0"});
   expect_error(with_small(R"("render": {"gradient_threshold": -1})"), {"render.gradient_threshold"});
-  expect_error(R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, "render": {"mode": "isosurface", "iso_value": 1}})",
-               {"render.mode", "label map"});
+  // A combination the compatibility table refuses is refused when the scene is complete (its
+  // overrides given), not when it is read
+  CHECK_THROWS_WITH_AS(
+      parse_scene(R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, "render": {"mode": "isosurface", "iso_value": 1}})",
+                  "s.json", "").validate(),
+      doctest::Contains("render.mode: isosurface with label map cannot be"), InputError);
 }
 
 TEST_CASE("accuracy knobs resolve from the scene file and reject bad values") {
@@ -347,11 +351,11 @@ TEST_CASE("knob combinations no renderer serves are refused before rendering, na
   const std::string labels = R"("volume": {"generator": "paper", "dims": [8, 8, 8]})";
   const std::string points = R"("volume": {"generator": "sphere", "dims": [8, 8, 8]})";
   const Case cases[] = {
-      {R"("render": {"sampler": "image", "interpolation": "nearest"})", "render.sampler", "interpolation nearest"},
-      {R"("render": {"sampler": "image", "storage": "half"})", "render.sampler", "half"},
-      {R"("render": {"classification": "preintegrated", "mode": "mip"})", "render.classification", "composite"},
-      {R"("render": {"classification": "preintegrated", "quadrature": "left"})", "render.classification", "midpoint"},
-      {R"("render": {"classification": "preintegrated"}, "lights": [{"position": [1, 2, 3]}])", "render.classification",
+      {R"("render": {"sampler": "image", "interpolation": "nearest"})", "render.interpolation", "device's trilinear filter"},
+      {R"("render": {"sampler": "image", "storage": "half"})", "render.storage", "half-float images"},
+      {R"("render": {"classification": "preintegrated", "mode": "mip"})", "render.mode", "use composite"},
+      {R"("render": {"classification": "preintegrated", "quadrature": "left"})", "render.quadrature", "midpoint"},
+      {R"("render": {"classification": "preintegrated"}, "lights": [{"position": [1, 2, 3]}])", "render.shading",
        "unshaded"},
   };
   auto scalar = make_scalar_renderer();
@@ -401,7 +405,8 @@ TEST_CASE("non-finite float voxels are replaced with a warning naming the count 
 
 TEST_CASE("labels averaged, odd label keys, out-of-range generator values, huge images are errors") {
   const std::string u8 = R"({"volume": {"generator": "paper", "dims": [8, 8, 8]}, )";
-  expect_error(u8 + R"("render": {"mode": "average"}})", {"render.mode", "average", "label"});
+  CHECK_THROWS_WITH_AS(parse_scene(u8 + R"("render": {"mode": "average"}})", "s.json", "").validate(),
+                       doctest::Contains("render.mode: average with label map cannot be"), InputError);
   for (const char* key : {" 3", "+3", "03", "3 "})
     expect_error(u8 + R"("transfer": {"labels": {")" + key + R"(": [1, 1, 1, 1]}}})", {"transfer.labels", "plainly"});
   expect_error(R"({"volume": {"generator": "constant", "dims": [4, 4, 4], "dtype": "uint8", "value": 300}})",

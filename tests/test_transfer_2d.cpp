@@ -100,7 +100,7 @@ TEST_CASE("a constant field has gradient 0: only boxes reaching 0 show it") {
 TEST_CASE("2D transfer functions are refused where they have no meaning, and bad boxes name the box") {
   Scene s = ramp(2, {box(10, 20, 1, 3, {1, 1, 1, 0.1})});
   s.render.mode = RenderMode::mip;
-  CHECK_THROWS_WITH_AS(s.validate(), doctest::Contains("transfer.boxes) classifies samples by their gradient"), InputError);
+  CHECK_THROWS_WITH_AS(s.validate(), doctest::Contains("render.mode: mip with 2D boxes cannot be"), InputError);
   s.render.mode = RenderMode::composite;
   s.render.classification = Classification::preintegrated;
   CHECK_THROWS_WITH_AS(make_scalar_renderer()->render(s), doctest::Contains("render.classification: preintegrated"),

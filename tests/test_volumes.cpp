@@ -157,7 +157,7 @@ TEST_CASE("shaded, each volume takes its own gradient: beside a transparent one,
   Scene shadows = both;
   shadows.render.shadows = true;
   for (const test::Backend& b : test::backends())
-    CHECK_THROWS_WITH_AS(b.render(shadows), doctest::Contains("render.shadows: shadow rays are not supported yet"), InputError);
+    CHECK_THROWS_WITH_AS(b.render(shadows), doctest::Contains("render.shadows: shadow rays with several volumes is not supported yet"), InputError);
 }
 
 TEST_CASE("bad volumes entries and unsupported settings are errors naming the key") {
@@ -172,8 +172,6 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
       {R"({"volumes": [)" + one + R"(, {"transfer": {"points": [[0, 1, 1, 1, 1]]}}]})", "s.json: volumes[1]: needs 'volume'"},
       {R"({"volumes": [)" + one + R"(, {"volume": {"generator": "constant"}, "camera": {}}]})",
        "s.json: volumes[1].camera: unknown key 'camera'"},
-      {R"({"volumes": [)" + one + R"(, {"volume": {"generator": "constant", "dtype": "uint8"}, "transfer": {"labels": {"1": [1, 1, 1, 1]}}}]})",
-       "s.json: volumes[1].transfer: several volumes take control points"},
       {R"({"volume": {"generator": "paper"}, "volumes": [)" + one + "," + one + "]}",
        "s.json: volume: is not allowed with 'volumes'"},
       {R"({"transfer": {"points": [[0, 1, 1, 1, 1]]}, "volumes": [)" + one + "," + one + "]}",
@@ -192,12 +190,14 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
     const char* expected;
   };
   const Refused refused[] = {
-      {[](Scene& x) { x.render.mode = RenderMode::mip; }, "render.mode: mip is not supported; use composite"},
-      {[](Scene& x) { x.render.ambient_occlusion = AmbientOcclusion{}; x.lights = {Light{}}; }, "render.ambient_occlusion: is not supported yet"},
-      {[](Scene& x) { x.render.clip_planes = {ClipPlane{{4, 4, 4}, {1, 0, 0}}}; }, "render.clip_planes: clip planes are not supported yet"},
-      {[](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, "render.interpolation: catmull-rom is not supported"},
-      {[](Scene& x) { x.render.quadrature = Quadrature::jittered; }, "render.quadrature: jittered is not supported"},
-      {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre is not supported"},
+      {[](Scene& x) { x.render.mode = RenderMode::mip; }, "render.mode: mip with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.ambient_occlusion = AmbientOcclusion{}; x.lights = {Light{}}; }, "render.ambient_occlusion: ambient occlusion with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.clip_planes = {ClipPlane{{4, 4, 4}, {1, 0, 0}}}; }, "render.clip_planes: clip planes with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, "render.interpolation: catmull-rom with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.quadrature = Quadrature::jittered; }, "render.quadrature: jittered with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre with several volumes is not supported yet"},
+      {[](Scene& x) { x.more_volumes[0].transfer = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}); },
+       "volumes[1].transfer: label map with several volumes is not supported yet"},
   };
   for (const test::Backend& b : test::backends())
     for (const Refused& r : refused) {

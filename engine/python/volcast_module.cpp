@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "volcast/compatibility.h"
 #include "volcast/volcast.h"
 #include "volcast_python_support.h"
 
@@ -220,6 +221,11 @@ void bind_scene(py::module_& m) {
       .def("state_json", &scene_state_json,
            "The camera, transfer function, render settings, lights, ambient and material as a scene file's sections "
            "(JSON text; beside the scene's volume section, the same scene and image)")
+      .def("refusal", [](const Scene& s) -> py::object {
+             const std::string why = refusal(s);
+             return why.empty() ? py::object(py::none()) : py::object(py::str(why));
+           },
+           "The compatibility table's refusal of a pair of the scene's options (docs/compatibility.md), or None")
       .def_readonly("source", &Scene::source)
       .def_readonly("warnings", &Scene::warnings)
       .def_property("time", [](const Scene& s) { return s.time; },
@@ -271,6 +277,14 @@ void bind_scene(py::module_& m) {
              update_scene(s, json_dumps(scene_json(py::none(), py::none(), settings), "volcast.Scene.set"),
                           "volcast.Scene.set");
            }, "Changes the given settings (the scene file's 'render' keys, and lights, ambient, material); the others keep their values");
+  m.def("compatibility", [] {
+    py::list rows;
+    for (const Exclusion& e : exclusions())
+      rows.append(py::dict(py::arg("option") = e.option, py::arg("with") = e.with,
+                           py::arg("true_exclusion") = e.true_exclusion, py::arg("reason") = e.reason));
+    return rows;
+  }, "The compatibility table's rows (docs/compatibility.md): option, the options refused with it, whether that is a "
+     "true exclusion (else not built yet), and why");
   m.def("load_scene", &load_scene, py::arg("path"), "Reads a scene file or a volume file (as the CLI does)");
   m.def("parse_scene", [](const std::string& text, const std::string& name) { return parse_scene(text, name, ""); },
         py::arg("text"), py::arg("name") = "scene", "A scene from JSON text");

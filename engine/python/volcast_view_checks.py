@@ -1,8 +1,8 @@
 """volcast view's checks of a view before it renders, and the histogram of the volume.
 
 The renderers refuse some scenes only when a frame starts (engine/src/render_common.cpp,
-check_renderable and check_value_bounds: float's range, segments per ray, colour bounds, what
-several volumes and functions by label take). check_view() makes the same checks, for what
+check_renderable and check_value_bounds: float's range, segments per ray, colour bounds; and
+the compatibility table's pairs, Scene.refusal). check_view() makes the same checks, for what
 the page's messages can change, on the view a message would make, so the message is refused
 with the key and the value (the render loop still answers whatever else a frame raises).
 """
@@ -23,16 +23,52 @@ class BadMessage(ValueError):
     """A message from the page that changes nothing"""
 
 
+MODES = ("composite", "isosurface", "mip", "minip", "average")
+
+
+def page_choices(scene):
+    """What the page's controls can ask of the scene's render keys: each key's choices as the
+    settings Scene.set takes"""
+    lo, hi = box_of(scene.volume)
+    render = json.loads(scene.state_json())["render"]
+    iso = render.get("iso_value", 0.0)
+    return {
+        "mode": {m: {"mode": m, "iso_value": iso} for m in MODES},
+        "crop": {name: {"crop": {"min": lo, "max": hi, "invert": invert}}
+                 for name, invert in (("box", False), ("cut-away", True))},
+        "clip_planes": {"plane": {"clip_planes": [{"point": [(a + b) / 2 for a, b in zip(lo, hi)],
+                                                   "normal": [0.0, 0.0, 1.0]}]}},
+    }
+
+
+def refused_choices(scene):
+    """{key: {choice: why}}: the page's choices the compatibility table refuses for this scene
+    (docs/compatibility.md; Scene.refusal), with the table's reason"""
+    out = {}
+    for key, choices in page_choices(scene).items():
+        for name, settings in choices.items():
+            trial = scene.copy()
+            try:
+                trial.set(**settings)
+                why = trial.refusal()
+            except ValueError as e:  # Scene.set validates the scene: a refused pair raises
+                why = str(e) if "docs/compatibility.md" in str(e) else None
+            if why:
+                out.setdefault(key, {})[name] = why
+    return out
+
+
 def locked_keys(scene):
-    """The render keys the page may not change for this scene, each with why: several
-    volumes take composite mode without crop box or clip planes (docs/model.md 14), functions
-    by label composite mode (5(g))"""
-    if scene.volume_count > 1:
-        why = "several volumes (docs/model.md section 14) render in composite mode without a crop box or clip planes"
-        return {"mode": why, "crop": why, "clip_planes": why}
-    if scene.label_volume is not None:
-        return {"mode": "transfer functions by label (docs/model.md section 5(g)) classify composite samples"}
-    return {}
+    """The render keys the page may not change for this scene, each with why: those whose
+    every choice but the scene's own the compatibility table refuses"""
+    render = json.loads(scene.state_json())["render"]
+    own = {"mode": render["mode"], "crop": None, "clip_planes": None}
+    locked = {}
+    for key, refused in refused_choices(scene).items():
+        others = [c for c in page_choices(scene)[key] if c != own[key]]
+        if all(c in refused for c in others):
+            locked[key] = refused[others[0]]
+    return locked
 
 
 def box_of(volume):
@@ -118,23 +154,10 @@ def check_view(scene, float_arithmetic):
         if total > VALUE_LIMIT:
             raise BadMessage(f"transfer: a shaded colour could reach {total:.3g}, beyond {VALUE_LIMIT:g}, which float "
                              "images keep finite: expected smaller control-point colours")
-    # What several volumes, and functions by label, take
-    if scene.volume_count > 1:
-        several = " (several volumes, docs/model.md section 14)"
-        if render["mode"] != "composite":
-            raise BadMessage(f"render.mode: {render['mode']!r} is not supported{several}: expected 'composite'")
-        if render.get("crop") is not None:
-            raise BadMessage(f"render.crop: a crop box is not supported{several}: expected null")
-        if render.get("clip_planes"):
-            raise BadMessage(f"render.clip_planes: clip planes are not supported{several}: expected []")
-        if render["interpolation"] not in ("trilinear", "nearest"):
-            raise BadMessage(f"render.interpolation: {render['interpolation']!r} is not supported{several}: expected "
-                             "'trilinear' or 'nearest'")
-        if render["quadrature"] != "midpoint":
-            raise BadMessage(f"render.quadrature: {render['quadrature']!r} is not supported{several}: expected 'midpoint'")
-    if scene.label_volume is not None and render["mode"] != "composite":
-        raise BadMessage(f"render.mode: {render['mode']!r} classifies one value a ray; transfer functions by label "
-                         "classify each composite sample: expected 'composite'")
+    # Pairs of options the renderers do not combine: the compatibility table's
+    why = scene.refusal()
+    if why:
+        raise BadMessage(why)
 
 
 def histogram(voxels, lo, hi, bins=128):

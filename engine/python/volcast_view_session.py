@@ -14,7 +14,7 @@ import struct
 import numpy as np
 
 import volcast
-from volcast_view_checks import BadMessage, check_view, locked_keys
+from volcast_view_checks import BadMessage, check_view, locked_keys, refused_choices
 
 MAX_MESSAGE = 1 << 20          # bytes of one message from the page
 MAX_SIDE = 4096                # pixels of the viewport a side
@@ -83,7 +83,7 @@ class Session:
             "type": "hello", "session": self.id, "name": s.name, "device": self.server.device,
             "dims": list(self.scene.volume.dims), "range": list(s.range), "histogram": s.histogram,
             "finest_spacing": float(min(sp)), "editable": s.editable, "max_pixels": self.server.max_pixels,
-            "locked": locked_keys(self.scene),
+            "locked": locked_keys(self.scene), "refused": refused_choices(self.scene),
             "transfer": {"kind": self.scene.transfer.kind,
                          "points": [list(p) for p in self.scene.transfer.control_points]},
             "presets": [p["name"] for p in volcast.transfer_presets()],

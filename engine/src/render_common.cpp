@@ -120,49 +120,28 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
   if (total > limit) refuse(scene.lights.empty() ? "ambient" : "lights", "a shaded colour", total);
 }
 
-// Several volumes (model 14): what their shared march does today; InputError naming the key
+// Several volumes (model 14): how many, and each one's voxels and control points (what they
+// combine with is the compatibility table's); InputError naming the key
 void check_volumes(const Scene& scene) {
-  const RenderSettings& r = scene.render;
   auto refuse = [](const std::string& key, const std::string& why) {
     throw InputError(key + ": " + why + " (several volumes, docs/model.md section 14)");
   };
   if (scene.more_volumes.size() + 1 > kMaxVolumes)
     refuse("volumes", "at most " + std::to_string(kMaxVolumes) + " volumes are supported");
-  if (scene.transfer.kind() != TransferFunction::Kind::points) refuse("volumes[0].transfer", "control points are needed");
   for (std::size_t i = 0; i < scene.more_volumes.size(); ++i) {
     const SceneVolume& v = scene.more_volumes[i];
     const std::string at = "volumes[" + std::to_string(i + 1) + "]";
     if (!v.volume) refuse(at + ".volume", "the volume is null");
-    if (v.transfer.kind() != TransferFunction::Kind::points || v.transfer.points().empty())
-      refuse(at + ".transfer", "control points are needed");
+    if (v.transfer.kind() == TransferFunction::Kind::points && v.transfer.points().empty())
+      refuse(at + ".transfer", "at least one control point is needed");
     for (int a = 0; a < 3; ++a)
       if (v.volume->dims()[std::size_t(a)] < 2)
         refuse(at + ".volume.dims[" + std::to_string(a) + "]", "a volume needs at least 2 voxels on every axis");
   }
-  if (scene.by_label) refuse("transfer.by_label", "a label volume is not supported");
-  if (scene.series) refuse("volume", "a time series is not supported");
-  if (r.mode != RenderMode::composite) refuse("render.mode", std::string(to_string(r.mode)) + " is not supported; use composite");
-  if (r.classification != Classification::post)
-    refuse("render.classification", std::string(to_string(r.classification)) + " is not supported; use post");
-  if (r.quadrature != Quadrature::midpoint)
-    refuse("render.quadrature", std::string(to_string(r.quadrature)) + " is not supported; use midpoint");
-  if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
-    refuse("render.interpolation", std::string(to_string(r.interpolation)) + " is not supported; use trilinear or nearest");
-  if (scene.shading_enabled() && r.shadows) refuse("render.shadows", "shadow rays are not supported yet");
-  if (scene.shading_enabled() && r.ambient_occlusion) refuse("render.ambient_occlusion", "is not supported yet");
-  if (scene.shading_enabled() && r.gradients == Gradients::precomputed)
-    refuse("render.gradients", "precomputed is not supported: several volumes shade with gradients on the fly");
-  if (!r.clip_planes.empty()) refuse("render.clip_planes", "clip planes are not supported yet");
-  if (r.crop) refuse("render.crop", "the crop box is not supported yet");
-  if (r.storage != Storage::native) refuse("render.storage", "half storage is not supported; use native");
-  if (r.sampler != Sampler::image) return;
-  refuse("render.sampler", "image is not supported; use buffer");
 }
 
-// Transfer functions by label (model 5(g)): integer labels on the volume's grid, composite
-// samples classified after interpolation
+// Transfer functions by label (model 5(g)): integer labels on the volume's grid
 void check_by_label(const Scene& scene) {
-  const RenderSettings& r = scene.render;
   if (!scene.by_label->labels) throw InputError("label_volume: the label volume is null");
   const Volume& l = *scene.by_label->labels;
   const Volume& v = *scene.volume;
@@ -173,16 +152,6 @@ void check_by_label(const Scene& scene) {
                      "volume's grid");
   if (scene.by_label->functions.size() > kMaxLabelFunctions)
     throw InputError("transfer.by_label: at most " + std::to_string(kMaxLabelFunctions) + " labels are supported");
-  if (r.mode != RenderMode::composite)
-    throw InputError("render.mode: " + std::string(to_string(r.mode)) +
-                     " classifies one value a ray; transfer functions by label (transfer.by_label) classify each "
-                     "composite sample: use composite");
-  if (r.classification != Classification::post)
-    throw InputError("render.classification: " + std::string(to_string(r.classification)) +
-                     " is not supported with transfer functions by label (transfer.by_label); use post");
-  if (r.sampler == Sampler::image)
-    throw InputError("render.sampler: image is not supported with transfer functions by label (transfer.by_label); use "
-                     "sampler buffer");
 }
 
 }  // namespace
@@ -203,43 +172,6 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   }
 }
 
-namespace {
-
-// What each classification (model 5(c), 5(e)) can serve; InputError naming render.classification
-void check_classification(const Scene& scene) {
-  const RenderSettings& r = scene.render;
-  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-  if (scene.transfer.kind() == TransferFunction::Kind::boxes && r.classification != Classification::post)
-    throw InputError("render.classification: " + std::string(to_string(r.classification)) +
-                     " classifies values alone; a 2D transfer function (transfer.boxes) classifies each sample by its "
-                     "value and gradient: use post");
-  if (r.classification == Classification::preintegrated) {
-    auto refuse = [](const std::string& why) {
-      throw InputError("render.classification: preintegrated " + why);
-    };
-    if (labels) refuse("needs a control-point transfer function; a label map is classified per voxel");
-    if (r.mode != RenderMode::composite) refuse("is for composite mode, the scene's mode is " + std::string(to_string(r.mode)));
-    if (scene.shading_enabled()) refuse("is unshaded: set render.shading to false or remove the lights");
-    if (r.quadrature != Quadrature::midpoint)
-      refuse("samples each segment's two ends; quadrature must be midpoint (the default), got " +
-             std::string(to_string(r.quadrature)));
-  }
-  if (r.classification == Classification::pre || r.classification == Classification::pre_weighted) {
-    const std::string name(to_string(r.classification));
-    auto refuse = [&](const std::string& why) { throw InputError("render.classification: " + name + " " + why); };
-    if (r.mode != RenderMode::composite)
-      refuse("blends classified voxels along composite rays; the scene's mode is " + std::string(to_string(r.mode)) +
-             " (use post)");
-    if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
-      refuse("interpolates the classified voxels of the trilinear cell: interpolation must be trilinear or nearest, "
-             "got " + std::string(to_string(r.interpolation)) +
-             " (its negative weights would blend opacities outside [0, 1])");
-    if (r.sampler == Sampler::image) refuse("classifies each voxel before blending: use sampler buffer");
-  }
-}
-
-}  // namespace
-
 void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (!scene.volume) throw InputError("scene has no volume");
   scene.validate();
@@ -257,27 +189,6 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
     throw InputError("transfer.labels: a label map needs an integer volume, the volume is float32");
   if (scene.transfer.kind() == TransferFunction::Kind::points && scene.transfer.points().empty())
     throw InputError("transfer.points: at least one control point is needed");
-  const RenderSettings& r = scene.render;
-  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-  if (labels && r.storage == Storage::half)
-    throw InputError("render.storage: half is for control-point transfer functions; a label map looks up exact "
-                     "integer voxels: use storage native");
-  if (scene.transfer.kind() == TransferFunction::Kind::boxes && r.sampler == Sampler::image)
-    throw InputError("render.sampler: image is not supported with a 2D transfer function (transfer.boxes); use sampler buffer");
-  if (r.sampler == Sampler::image && (labels || r.interpolation != Interpolation::trilinear))
-    throw InputError(std::string("render.sampler: image filters trilinearly in hardware; it needs interpolation "
-                                 "trilinear and a control-point transfer function, the scene has ") +
-                     (labels ? "a label map" : "interpolation " + std::string(to_string(r.interpolation))));
-  if (r.sampler == Sampler::image && r.storage == Storage::half)
-    throw InputError("render.sampler: image with storage half is not supported: PoCL 3.1 reads half-float images "
-                     "wrongly and no other device has validated it; use sampler buffer with storage half, or "
-                     "sampler image with storage native");
-  if (r.gradients == Gradients::precomputed && !labels &&
-      (r.interpolation == Interpolation::catmull_rom || r.interpolation == Interpolation::bspline))
-    throw InputError("render.gradients: precomputed replaces the trilinear field's central differences; interpolation " +
-                     std::string(to_string(r.interpolation)) +
-                     " shades with its filter's analytic gradient: use gradients auto or on-the-fly");
-  check_classification(scene);
   if (scene.by_label) check_by_label(scene);
   if (!scene.more_volumes.empty()) check_volumes(scene);
   // Segments per ray: the longest chord is the box diagonal

@@ -21,6 +21,7 @@
 #include "io/volume_io.h"
 #include "volume_range.h"
 #include "json_read.h"
+#include "volcast/compatibility.h"
 #include "scene_parse.h"
 #include "scene_volume.h"
 #include "settings_table.h"
@@ -117,19 +118,6 @@ Material parse_material(const json& m, const Where& at) {
   return mat;
 }
 
-// Render modes a label map cannot serve; "" when the combination is fine.
-std::string mode_transfer_conflict(const Scene& scene) {
-  if (scene.transfer.kind() == TransferFunction::Kind::boxes && scene.render.mode != RenderMode::composite)
-    return "a 2D transfer function (transfer.boxes) classifies samples by their gradient, in composite mode only; "
-           "the scene's mode is " + std::string(to_string(scene.render.mode));
-  if (scene.transfer.kind() != TransferFunction::Kind::labels) return "";
-  if (scene.render.mode == RenderMode::isosurface)
-    return "isosurface needs a transfer function of control points (its colour at iso_value), not a label map";
-  if (scene.render.mode == RenderMode::average)
-    return "average blends values, and a blend of labels is no label: use control points, or mip / minip";
-  return "";
-}
-
 }  // namespace
 
 Camera default_camera(const Volume& volume) {
@@ -161,8 +149,7 @@ void Scene::validate() const {
   material.validate();
   if (!is_finite(ambient) || ambient.x < 0 || ambient.y < 0 || ambient.z < 0)
     throw InputError("ambient: must be finite and >= 0");
-  const std::string conflict = mode_transfer_conflict(*this);
-  if (!conflict.empty()) throw InputError("render.mode: " + conflict);
+  check_combinations(*this);
   if (host) host->validate(camera.width, camera.height);
 }
 
@@ -236,15 +223,12 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
       check_keys(list[i], eat, {"volume", "transfer"});
       if (!list[i].contains("volume")) eat.fail("needs 'volume': a volume section");
       ParsedVolume pv = parse_volume(list[i]["volume"], eat / "volume", base_dir, &scene.warnings);
-      if (pv.series) (eat / "volume").fail("is one volume; time series are not supported with several volumes");
+      if (pv.series) throw InputError(name + ": " + refusal_of("several volumes", "time series", (eat / "volume").path));
       SceneVolume sv;
       sv.volume = pv.volume;
       sv.source = pv.source;
       if (list[i].contains("transfer")) {
         sv.transfer = parse_transfer(list[i]["transfer"], eat / "transfer", *pv.volume);
-        if (sv.transfer.kind() != TransferFunction::Kind::points)
-          (eat / "transfer").fail("several volumes take control points ('points' or 'preset'); label maps and 2D boxes are "
-                                  "not supported with them");
       } else {
         sv.transfer = default_transfer(*pv.volume, &scene.notes.emplace_back());
         scene.notes.back() = "volumes[" + std::to_string(i) + "]: " + scene.notes.back();
@@ -322,8 +306,6 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   if (root.contains("lights")) scene.lights = parse_lights(root["lights"], top / "lights");
   if (root.contains("ambient")) scene.ambient = as_colour(root["ambient"], top / "ambient");
   if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
-  const std::string conflict = mode_transfer_conflict(scene);
-  if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   scene.inputs = recorder.files;
   // Every step's file, read now or later, is an input no output may overwrite
   for (const std::string& f : v.step_files)
@@ -350,8 +332,6 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
   if (root.contains("lights")) updated.lights = parse_lights(root["lights"], top / "lights");
   if (root.contains("ambient")) updated.ambient = as_colour(root["ambient"], top / "ambient");
   if (root.contains("material")) updated.material = parse_material(root["material"], top / "material");
-  const std::string conflict = mode_transfer_conflict(updated);
-  if (!conflict.empty()) (top / "render" / "mode").fail(conflict);
   updated.validate();
   scene = std::move(updated);
 }
@@ -383,8 +363,8 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
       throw InputError(at + ": label " + std::to_string(label) + " is outside the range of " +
                        std::string(to_string(l.type())) + " [" + std::to_string(std::int64_t(lo)) + ", " +
                        std::to_string(std::int64_t(hi)) + "]");
-    if (f.kind() != TransferFunction::Kind::points || f.points().empty())
-      throw InputError(at + ": a label's function is control points; label maps and 2D boxes are not supported by label");
+    if (f.kind() == TransferFunction::Kind::points && f.points().empty())
+      throw InputError(at + ": at least one control point is needed");
     if (f.opacity_unit_distance() != unit)
       throw InputError(at + ": opacity_unit_distance " + num(f.opacity_unit_distance()) + " differs from label " +
                        std::to_string(functions.begin()->first) + "'s " + num(unit) + "; the labels share one");
@@ -392,11 +372,16 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
   auto lt = std::make_shared<LabelTransfer>();
   lt->labels = std::move(labels);
   lt->source = source;
-  const auto zero = functions.find(0);
-  scene.transfer = zero != functions.end() ? zero->second
-                                           : TransferFunction::from_points({ControlPoint{0.0, Rgba{0, 0, 0, 0}}}, unit);
   lt->functions = std::move(functions);
-  scene.by_label = std::move(lt);
+  // A pair the compatibility table refuses (a label's function a label map) is refused now,
+  // the scene left as it was
+  Scene with = scene;
+  const auto zero = lt->functions.find(0);
+  with.transfer = zero != lt->functions.end() ? zero->second
+                                              : TransferFunction::from_points({ControlPoint{0.0, Rgba{0, 0, 0, 0}}}, unit);
+  with.by_label = std::move(lt);
+  if (const std::string why = refusal(with); !why.empty()) throw InputError(why);
+  scene = std::move(with);
 }
 
 void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunction transfer, const std::string& source) {
@@ -404,9 +389,14 @@ void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunc
   if (!volume) throw InputError(at + ".volume: the volume is null");
   if (scene.more_volumes.size() + 1 >= kMaxVolumes)
     throw InputError(at + ": a scene holds at most " + std::to_string(kMaxVolumes) + " volumes");
-  if (transfer.kind() != TransferFunction::Kind::points || transfer.points().empty())
-    throw InputError(at + ".transfer: several volumes take control points; label maps and 2D boxes are not supported with them");
-  scene.more_volumes.push_back({std::move(volume), std::move(transfer), source});
+  if (transfer.kind() == TransferFunction::Kind::points && transfer.points().empty())
+    throw InputError(at + ".transfer: at least one control point is needed");
+  // A pair the compatibility table refuses (a label map beside another volume) is refused now,
+  // the scene left as it was
+  Scene with = scene;
+  with.more_volumes.push_back({std::move(volume), std::move(transfer), source});
+  if (const std::string why = refusal(with); !why.empty()) throw InputError(why);
+  scene = std::move(with);
 }
 
 void set_time_series(Scene& scene, std::vector<std::shared_ptr<const Volume>> steps, int time) {

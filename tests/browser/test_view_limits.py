@@ -124,6 +124,7 @@ def test_a_frame_that_fails_is_answered_and_logged_and_later_views_render(tmp_pa
         async def run():
             s, ws, hello = await session(v)
             assert set(hello["locked"]) == {"mode"}  # (composite only, by label)
+            assert "mip with by label" in hello["refused"]["mode"]["mip"] and "composite" not in hello["refused"]["mode"]
             await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
             assert (await next_frame(ws))["seq"] == 1
             # -> the frame fails: an error naming the view and the renderer's reason
@@ -157,6 +158,9 @@ def test_several_volumes_refuse_the_page_s_mode_and_crop_and_render_without_pass
         async def run():
             s, ws, hello = await session(v)
             assert set(hello["locked"]) == {"mode", "crop", "clip_planes"}
+            # the page's modes the compatibility table refuses, each with its reason, composite not
+            assert set(hello["refused"]["mode"]) == {"mip", "minip", "average", "isosurface"}
+            assert "with several volumes is not supported yet" in hello["refused"]["mode"]["mip"]
             for part, key in [({"mode": "mip"}, "render.mode"),
                               ({"crop": {"min": [0, 0, 0], "max": [9, 9, 9]}}, "render.crop")]:
                 await ws.send_json({"type": "state", "seq": 1, "render": part})

@@ -288,7 +288,7 @@ def test_pre_classification_and_ambient_occlusion_are_settings(tmp_path):
     assert (occluded[..., :3] <= lit[..., :3] + 1e-6).all() and np.abs(occluded - lit).max() > 1e-3
     with pytest.raises(volcast.InputError, match="render.ambient_occlusion.directions"):
         volcast.render(field, lights=light, ambient_occlusion={"radius": 4, "directions": 0}, **args)
-    with pytest.raises(volcast.InputError, match="render.classification: pre blends"):
+    with pytest.raises(volcast.InputError, match="render.mode: mip with pre cannot be"):
         volcast.render(field, classification="pre", mode="mip", **args)
 
 
@@ -434,7 +434,7 @@ def test_several_volumes_composite_where_they_overlap():
     assert scene.volume_count == 2
     alpha = volcast.Renderer("scalar").render(scene)[0, 0, 3]
     assert alpha == pytest.approx(1 - 0.8 ** 8 * 0.9 ** 8, rel=1e-5)
-    with pytest.raises(volcast.InputError, match="several volumes take control points"):
+    with pytest.raises(volcast.InputError, match="label map with several volumes is not supported yet"):
         scene.add_volume(np.ones((4, 4, 4), dtype=np.uint8), volcast.TransferFunction.labels({1: (1, 1, 1, 1)}))
 
 

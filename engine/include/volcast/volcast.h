@@ -3,6 +3,7 @@
 
 #include "volcast/camera.h"
 #include "volcast/check.h"
+#include "volcast/compatibility.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
 #include "volcast/frames.h"

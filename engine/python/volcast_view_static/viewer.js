@@ -182,7 +182,13 @@
     $('iso-out').textContent = iso.toPrecision(4);
     $('projection').value = cam.projection;
     buildCrop(h);
-    // The settings this scene cannot take (several volumes, functions by label): shown, not changed
+    // The settings this scene cannot take (the compatibility table's, docs/compatibility.md):
+    // a mode it refuses is disabled with the table's reason; a key none of whose other
+    // choices it takes is shown, not changed
+    const refusedModes = (h.refused || {}).mode || {};
+    Array.from($('mode').options).forEach((o) => {
+      if (refusedModes[o.value]) { o.disabled = true; o.title = refusedModes[o.value]; }
+    });
     const locked = h.locked || {};
     const lock = (ids, why) => ids.forEach((id) => { $(id).disabled = true; $(id).title = why; });
     if (locked.mode) lock(['mode', 'iso'], locked.mode);

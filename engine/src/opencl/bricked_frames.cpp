@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bricks.h"
+#include "volcast/compatibility.h"
 #include "gradient_volume.h"
 #include "invariant.h"
 #include "opencl/frame.h"
@@ -16,16 +17,6 @@
 
 namespace volcast::ocl {
 
-std::string brick_refusal(const Scene& scene) {
-  const RenderSettings& r = scene.render;
-  if (r.mode != RenderMode::composite) return "mode " + std::string(to_string(r.mode)) + " (bricks are for composite)";
-  if (r.classification == Classification::preintegrated) return "pre-integrated classification";
-  if (scene.shading_enabled() && r.shadows) return "shadow rays (they leave the brick)";
-  if (scene.shading_enabled() && r.ambient_occlusion) return "ambient occlusion (its rays leave the brick)";
-  if (scene.by_label) return "transfer functions by label";
-  if (r.sampler == Sampler::image) return "the image sampler";
-  return "";
-}
 
 // Every pixel's march state (model 15) from vol_march_start's: C = 0, T = 1, no optical
 // depth, no depth, no samples
@@ -121,17 +112,11 @@ std::vector<float> OpenClRenderer::march_brick(const Scene& scene, const BrickGr
   std::lock_guard<std::mutex> lock(render_mutex_);
   const auto start = std::chrono::steady_clock::now();
   check_renderable(scene, true);
-  if (const std::string why = brick_refusal(scene); !why.empty())
-    throw InputError("data-parallel frames render bricks (docs/model.md section 15), which do not serve " + why);
-  if (!scene.more_volumes.empty()) throw InputError("data-parallel frames render one volume; the scene has several");
+  // Data-parallel frames render bricks (docs/model.md section 15): what they take is the
+  // compatibility table's
+  if (const std::string why = refusal(scene, RenderPath::rank); !why.empty())
+    throw InputError("data-parallel frames: " + why);
   VOLCAST_CHECK(index >= 0 && index < grid.size());
-  if (scene.brick_of && scene.render.interpolation == Interpolation::bspline &&
-      scene.transfer.kind() != TransferFunction::Kind::labels)
-    throw InputError("render.interpolation: bspline prefilters the whole volume, which a rank reading one brick does not "
-                     "hold; use catmull-rom, or a volume every rank reads whole");
-  if (scene.brick_of && uses_precomputed_gradients(scene))
-    throw InputError("render.gradients: precomputed gradients are scaled by the whole volume's largest difference, which "
-                     "a rank reading one brick does not know; use on-the-fly");
   cancel_ = false;
   try {
     BrickFrame bf;

@@ -83,7 +83,4 @@ inline std::uint64_t distinct_bytes(std::initializer_list<const cl::Memory*> mem
   return sum;
 }
 
-// Why bricks cannot render the scene (model 15), or "" when they can
-std::string brick_refusal(const Scene& scene);
-
 }  // namespace volcast::ocl

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "frame_budget.h"
+#include "volcast/compatibility.h"
 #include "gradient_volume.h"
 #include "invariant.h"
 #include "opencl/frame.h"
@@ -332,11 +333,11 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
       return render_checked(on_the_fly, progress);
     }
     if (needed > budget) {
-      if (const std::string why = brick_refusal(scene); !why.empty())
+      if (const std::string why = refusal(scene, RenderPath::bricks); !why.empty())
         throw RuntimeError("the volume needs " + std::to_string(needed) + " bytes on device " + info.label() +
                            ", which allows " + std::to_string(budget) +
                            (cap > 0 && cap == budget ? " (render.max_device_bytes)" : " (its largest allocation and memory)") +
-                           "; bricks (docs/model.md section 15) would split it, but they do not serve " + why);
+                           "; bricks (docs/model.md section 15) would split it, but " + why);
       return render_bricked(scene, plan_bricks(scene.volume->dims(), per.total, budget), progress);
     }
   }
