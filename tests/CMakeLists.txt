@@ -15,6 +15,7 @@ add_executable(volcast_tests
   test_camera.cpp
   test_check.cpp
   test_compatibility.cpp
+  test_pairwise.cpp
   test_extremes.cpp
   test_frame_budget.cpp
   test_opencl.cpp
@@ -51,7 +52,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks camera check cli clipping compatibility "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -61,7 +62,7 @@ endforeach()
 # The portability matrix and the host-depth, clipping and label closed forms also on PoCL's
 # `basic` device (one work-item at a time, no work-group vectoriser: the scheduling other
 # drivers take) beside `pthread`; every suite runs both kernel drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume)
+foreach(suite check host_depth clipping label_volume pairwise)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
