@@ -36,7 +36,8 @@
 
 /* The drivers over them */
 #include "drivers/one_ray.cl"
-#if !VC_IMAGE  /* (built for buffers only: the host builds it with its own options) */
+#if defined(VC_VOLUMES) && VC_VOLUMES  /* (the frames of several volumes only: the host builds it
+                                          with -DVC_VOLUMES=1, for buffers) */
 #include "drivers/volumes.cl"
 #endif
 #if defined(VC_PACKETS) && VC_PACKETS

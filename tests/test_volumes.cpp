@@ -153,11 +153,6 @@ TEST_CASE("shaded, each volume takes its own gradient: beside a transparent one,
     for (std::size_t i = 0; i < img.rgba().size(); ++i) worst = std::max(worst, double(std::abs(img.rgba()[i] - truth.rgba()[i])));
     CHECK(worst < (b.is_float() ? 5e-5 : 1e-6));
   }
-  // Shadow rays are not there yet
-  Scene shadows = both;
-  shadows.render.shadows = true;
-  for (const test::Backend& b : test::backends())
-    CHECK_THROWS_WITH_AS(b.render(shadows), doctest::Contains("render.shadows: shadow rays are not supported yet"), InputError);
 }
 
 TEST_CASE("bad volumes entries and unsupported settings are errors naming the key") {
@@ -193,8 +188,6 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
   };
   const Refused refused[] = {
       {[](Scene& x) { x.render.mode = RenderMode::mip; }, "render.mode: mip is not supported; use composite"},
-      {[](Scene& x) { x.render.ambient_occlusion = AmbientOcclusion{}; x.lights = {Light{}}; }, "render.ambient_occlusion: is not supported yet"},
-      {[](Scene& x) { x.render.clip_planes = {ClipPlane{{4, 4, 4}, {1, 0, 0}}}; }, "render.clip_planes: clip planes are not supported yet"},
       {[](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, "render.interpolation: catmull-rom is not supported"},
       {[](Scene& x) { x.render.quadrature = Quadrature::jittered; }, "render.quadrature: jittered is not supported"},
       {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre is not supported"},

@@ -25,11 +25,9 @@ class BadMessage(ValueError):
 
 def locked_keys(scene):
     """The render keys the page may not change for this scene, each with why: several
-    volumes take composite mode without crop box or clip planes (docs/model.md 14), functions
-    by label composite mode (5(g))"""
+    volumes take composite mode (docs/model.md 14), functions by label composite mode (5(g))"""
     if scene.volume_count > 1:
-        why = "several volumes (docs/model.md section 14) render in composite mode without a crop box or clip planes"
-        return {"mode": why, "crop": why, "clip_planes": why}
+        return {"mode": "several volumes (docs/model.md section 14) render in composite mode"}
     if scene.label_volume is not None:
         return {"mode": "transfer functions by label (docs/model.md section 5(g)) classify composite samples"}
     return {}
@@ -123,10 +121,6 @@ def check_view(scene, float_arithmetic):
         several = " (several volumes, docs/model.md section 14)"
         if render["mode"] != "composite":
             raise BadMessage(f"render.mode: {render['mode']!r} is not supported{several}: expected 'composite'")
-        if render.get("crop") is not None:
-            raise BadMessage(f"render.crop: a crop box is not supported{several}: expected null")
-        if render.get("clip_planes"):
-            raise BadMessage(f"render.clip_planes: clip planes are not supported{several}: expected []")
         if render["interpolation"] not in ("trilinear", "nearest"):
             raise BadMessage(f"render.interpolation: {render['interpolation']!r} is not supported{several}: expected "
                              "'trilinear' or 'nearest'")

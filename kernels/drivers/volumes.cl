@@ -8,8 +8,11 @@
  * box lo (3), box hi (3), 1 / opacity unit, the gradient threshold, 0, 0, box-centred as every
  * position here. The union of the chords is cut at every box face; in each interval
  * the volumes whose chords cover it contribute to every sample: their optical depths add and
- * their colours mix by extinction, each volume's colour shaded by its own gradient. Composite,
- * post-classification, midpoint, no shadow rays. */
+ * their colours mix by extinction, each volume's colour shaded by its own gradient. The clip
+ * planes and the crop box cut every volume's chord (model 3's vol_clip); shadow and ambient
+ * occlusion rays march through every volume the same way (vol_volumes_transmittance, which
+ * stages/shade.cl's vol_shadow_transmittance calls). Composite, post-classification,
+ * midpoint. */
 /* Volume v's value at voxel coordinate q (clamped to its grid), nearest or trilinear */
 static float vol_volume_value(__global const float* voxels, __global const int* vi, float3 q_in, int nearest) {
   const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
@@ -29,14 +32,24 @@ static float vol_volume_value(__global const float* voxels, __global const int* 
   return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
 }
 
+/* Volume v's straight colour and opacity at the box-centred position pos, unshaded (shadow
+ * rays; apart from vol_volume_sample, which shadow rays would otherwise call back into) */
+static float4 vol_volume_classified(const vc_grid* g, int v, float3 pos, int nearest) {
+  __global const int* vi = g->volume_ints + 8 * v;
+  __global const float* vf = g->volume_floats + 16 * v;
+  const float3 q = (pos - vload3(0, vf)) * vload3(1, vf);
+  return vol_classify_points_in(g->tf_values + vi[5], g->tf_colors + vi[5], vi[6], vol_volume_value(g->volume_voxels, vi, q, nearest));
+}
+
 /* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by
  * its own gradient, central differences of its trilinear field one voxel apart, faded by its
- * own threshold (model 7) */
-static float4 vol_volume_sample(const vc_grid* g, __global const float* voxels, __global const int* vi,
-                                __global const float* vf, __global const float* tf_values,
-                                __global const float4* tf_colors, float3 pos, float3 V, int nearest) {
+ * own threshold (model 7), lit with the shadows and occlusion of every volume */
+static float4 vol_volume_sample(const vc_grid* g, int v, float3 pos, float3 V, int nearest) {
+  __global const int* vi = g->volume_ints + 8 * v;
+  __global const float* vf = g->volume_floats + 16 * v;
+  __global const float* voxels = g->volume_voxels;
   const float3 q = (pos - vload3(0, vf)) * vload3(1, vf);
-  float4 rgba = vol_classify_points_in(tf_values + vi[5], tf_colors + vi[5], vi[6], vol_volume_value(voxels, vi, q, nearest));
+  float4 rgba = vol_volume_classified(g, v, pos, nearest);
   if (!VC_HAS_SHADING(g->p) || !(rgba.w > 0.0f)) return rgba;
   const float3 grad = (float3)(vol_volume_value(voxels, vi, q + (float3)(1.0f, 0.0f, 0.0f), 0) -
                                    vol_volume_value(voxels, vi, q - (float3)(1.0f, 0.0f, 0.0f), 0),
@@ -47,17 +60,130 @@ static float4 vol_volume_sample(const vc_grid* g, __global const float* voxels, 
                       0.5f * vload3(1, vf);
   const float w = fmin(1.0f, length(grad) / vf[13]);
   if (!(w > 0.0f)) return rgba;
-  rgba.xyz = mix(rgba.xyz, vol_local_illumination(g VC_IMG, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
+  rgba.xyz = mix(rgba.xyz, vol_local_illumination(g, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
   return rgba;
 }
 
 /* Whether volume v's 8^3 block at pos is one the host found transparent (model 6: every sample
  * a segment can take there has opacity 0, so leaving it out changes nothing) */
-static int vol_volume_empty(__global const int* vi, __global const float* vf, __global const uchar* empty, float3 pos) {
+static int vol_volume_empty(const vc_grid* g, int v, float3 pos) {
+  __global const int* vi = g->volume_ints + 8 * v;
+  __global const float* vf = g->volume_floats + 16 * v;
   const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
   const int3 b = convert_int3(clamp((pos - vload3(0, vf)) * vload3(1, vf), (float3)(0.0f), q_max)) >> 3;
   const int bx = (vi[0] + 7) >> 3, by = (vi[1] + 7) >> 3;
-  return empty[vi[7] + b.x + bx * (b.y + by * b.z)];
+  return g->volume_empty[vi[7] + b.x + bx * (b.y + by * b.z)];
+}
+
+/* A ray's pieces and cuts (model 14): volume v's pieces [piece[4 v], piece[4 v + 1]] and, when
+ * count[v] is 2, [piece[4 v + 2], piece[4 v + 3]]; every piece end in cuts, in order */
+typedef struct {
+  float piece[4 * VC_MAX_VOLUMES];
+  int count[VC_MAX_VOLUMES];
+  float cuts[4 * VC_MAX_VOLUMES];
+  int n_cuts;
+} vc_volume_cuts;
+
+/* The pieces of o + t d over [t_min, t_max]: each box's chord, ended at t_max, cut by the clip
+ * planes and the crop box (vol_clip, model 3) into at most two pieces, which are world-space
+ * cuts, the same for every volume; the piece ends sorted into the cuts */
+static void vol_volumes_cut(const vc_grid* g, float3 o, float3 d, float t_min, float t_max, vc_volume_cuts* c) {
+  c->n_cuts = 0;
+  for (int v = 0; v < g->volume_count; ++v) {
+    __global const float* vf = g->volume_floats + 16 * v;
+    float t0, t1, t2 = 0.0f, t3 = 0.0f;
+    c->count[v] = 0;
+    if (!vol_intersect_box_from(o, d, vload3(2, vf), vload3(3, vf), t_min, &t0, &t1)) continue;
+    t1 = fmin(t1, t_max);
+    if (!(t1 > t0)) continue;
+    const int n = VC_HAS_CLIP(g->p) ? vol_clip(g->p, o, d, &t0, &t1, &t2, &t3) : 1;
+    c->count[v] = n;
+    c->piece[4 * v] = t0;
+    c->piece[4 * v + 1] = t1;
+    c->piece[4 * v + 2] = t2;
+    c->piece[4 * v + 3] = t3;
+    for (int j = 0; j < 2 * n; ++j) c->cuts[c->n_cuts++] = c->piece[4 * v + j];
+  }
+  for (int i = 1; i < c->n_cuts; ++i)
+    for (int j = i; j > 0 && c->cuts[j - 1] > c->cuts[j]; --j) {
+      const float t = c->cuts[j];
+      c->cuts[j] = c->cuts[j - 1];
+      c->cuts[j - 1] = t;
+    }
+}
+
+/* The volumes with a piece over [c0, c1] (bit v: volume v) */
+static int vol_volumes_over(const vc_volume_cuts* c, int volume_count, float c0, float c1) {
+  int set = 0;
+  for (int v = 0; v < volume_count; ++v)
+    for (int j = 0; j < c->count[v]; ++j)
+      if (c->piece[4 * v + 2 * j] <= c0 && c->piece[4 * v + 2 * j + 1] >= c1) set |= 1 << v;
+  return set;
+}
+
+/* One segment of length d at pos over the volumes in `set` (model 14): w_i = -log(1 - a_i) / u_i
+ * added, colours weighted by w_i; where some a_i = 1, alpha = 1 and the mean of those volumes'
+ * colours. Premultiplied colour and alpha */
+static float4 vol_volumes_segment(const vc_grid* g, int set, float3 pos, float3 V, float d, int nearest) {
+  float extinction = 0.0f;
+  float3 c = (float3)(0.0f), c_opaque = (float3)(0.0f);
+  int opaque = 0;
+  for (int v = 0; v < g->volume_count; ++v) {
+    if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
+    const float4 rgba = vol_volume_sample(g, v, pos, V, nearest);
+    if (rgba.w >= 1.0f) {
+      ++opaque;
+      c_opaque += rgba.xyz;
+    } else if (rgba.w > 0.0f) {
+      const float w = -vc_log1p(-rgba.w) * g->volume_floats[16 * v + 12];
+      extinction += w;
+      c += w * rgba.xyz;
+    }
+  }
+  if (opaque > 0) return (float4)(c_opaque / (float)opaque, 1.0f);
+  if (!(extinction > 0.0f)) return (float4)(0.0f);
+  const float alpha = -vc_expm1(-extinction * d);
+  return (float4)(c / extinction * alpha, alpha);
+}
+
+/* The extinction sum_i w_i at pos over the volumes in `set` (model 14), INFINITY where some
+ * a_i = 1 */
+static float vol_volumes_extinction(const vc_grid* g, int set, float3 pos, int nearest) {
+  float extinction = 0.0f;
+  for (int v = 0; v < g->volume_count; ++v) {
+    if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
+    const float a = vol_volume_classified(g, v, pos, nearest).w;
+    if (a >= 1.0f) return INFINITY;
+    if (a > 0.0f) extinction -= vc_log1p(-a) * g->volume_floats[16 * v + 12];
+  }
+  return extinction;
+}
+
+/* The transmittance of [0, distance] from p along L through every volume (models 8 and 14):
+ * each interval of the cuts in midpoint segments of shadow_step from its start, log S =
+ * -sum d sum_i w_i; the early exit S <= 1 - et as log S <= log(1 - et) */
+static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, float distance) {
+  vc_volume_cuts c;
+  vol_volumes_cut(g, p, L, 0.0f, distance, &c);
+  const float step = g->p->shade.shadow_step;
+  const int nearest = g->p->grid.interpolation == VC_INTERPOLATION_NEAREST;
+  float log_s = 0.0f;
+  for (int k = 0; k + 1 < c.n_cuts; ++k) {
+    const float c0 = c.cuts[k], c1 = c.cuts[k + 1];
+    if (!(c1 > c0)) continue;
+    const int set = vol_volumes_over(&c, g->volume_count, c0, c1);
+    if (!set) continue;
+    const uint n = (uint)ceil((c1 - c0) / step);
+    for (uint s = 0; s < n; ++s) {
+      const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
+      if (!(d > 0.0f)) continue;
+      const float e = vol_volumes_extinction(g, set, p + (t_k + 0.5f * d) * L, nearest);
+      if (e == INFINITY) return 0.0f;
+      log_s -= d * e;
+      if (log_s <= g->log_shadow_stop) return vc_exp(log_s);
+    }
+  }
+  return vc_exp(log_s);
 }
 
 __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __global const int* vint,
@@ -78,67 +204,34 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
   g.p = p;
   g.lights = lights;
   g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->march.background) : (float3)(0.0f);
+  g.tf_values = tf_values;
+  g.tf_colors = tf_colors;
+  g.log_shadow_stop = p->march.early_termination >= 1.0f ? -INFINITY : log1p(-p->march.early_termination);
+  g.volume_voxels = voxels;
+  g.volume_ints = vint;
+  g.volume_floats = vflt;
+  g.volume_empty = empty;
+  g.volume_count = volume_count;
   vc_march m = vol_march_start();
   const float t_host =
       VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
-  /* Each volume's chord, and the cuts at their ends in order */
-  float t_in[4], t_out[4], cuts[8];
-  int n_cuts = 0, has = 0;
-  for (int v = 0; v < volume_count; ++v) {
-    float a, b;
-    if (vol_intersect_box_from(origin, dir, vload3(2, vflt + 16 * v), vload3(3, vflt + 16 * v), -t_a, &a, &b)) {
-      b = fmin(b, t_host);
-      if (b > a) {
-        t_in[v] = a, t_out[v] = b;
-        has |= 1 << v;
-        cuts[n_cuts++] = a;
-        cuts[n_cuts++] = b;
-      }
-    }
-  }
-  for (int i = 1; i < n_cuts; ++i)
-    for (int j = i; j > 0 && cuts[j - 1] > cuts[j]; --j) {
-      const float t = cuts[j];
-      cuts[j] = cuts[j - 1];
-      cuts[j - 1] = t;
-    }
+  /* Each volume's chord, clipped, and the cuts at the pieces' ends in order */
+  vc_volume_cuts c;
+  vol_volumes_cut(&g, origin, dir, -t_a, t_host, &c);
   const float step = p->march.step, stop = vol_stop_transmittance(p->march.early_termination);
   const int nearest = p->grid.interpolation == VC_INTERPOLATION_NEAREST;
   int stopped = 0;
-  for (int k = 0; k + 1 < n_cuts && !stopped; ++k) {
-    const float c0 = cuts[k], c1 = cuts[k + 1];
+  for (int k = 0; k + 1 < c.n_cuts && !stopped; ++k) {
+    const float c0 = c.cuts[k], c1 = c.cuts[k + 1];
     if (!(c1 > c0)) continue;
-    int active = 0;
-    for (int v = 0; v < volume_count; ++v)
-      if (((has >> v) & 1) && t_in[v] <= c0 && t_out[v] >= c1) active |= 1 << v;
-    if (!active) continue;
+    const int set = vol_volumes_over(&c, volume_count, c0, c1);
+    if (!set) continue;
     const uint n = (uint)ceil((c1 - c0) / step);
     for (uint s = 0; s < n; ++s) {
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
       const float t_mid = t_k + 0.5f * d;
-      const float3 pos = origin + t_mid * dir;
-      float extinction = 0.0f;
-      float3 c = (float3)(0.0f), c_opaque = (float3)(0.0f);
-      int opaque = 0;
-      for (int v = 0; v < volume_count; ++v) {
-        if (!((active >> v) & 1) || vol_volume_empty(vint + 8 * v, vflt + 16 * v, empty, pos)) continue;
-        const float4 rgba = vol_volume_sample(&g, voxels, vint + 8 * v, vflt + 16 * v, tf_values, tf_colors, pos, -dir, nearest);
-        if (rgba.w >= 1.0f) {
-          ++opaque;
-          c_opaque += rgba.xyz;
-        } else if (rgba.w > 0.0f) {
-          const float w = -vc_log1p(-rgba.w) * vflt[16 * v + 12];
-          extinction += w;
-          c += w * rgba.xyz;
-        }
-      }
-      float4 seg = (float4)(0.0f);
-      if (opaque > 0) seg = (float4)(c_opaque / (float)opaque, 1.0f);
-      else if (extinction > 0.0f) {
-        const float alpha = -vc_expm1(-extinction * d);
-        seg = (float4)(c / extinction * alpha, alpha);
-      }
+      const float4 seg = vol_volumes_segment(&g, set, origin + t_mid * dir, -dir, d, nearest);
       vol_composite(p, seg, &m.C, &m.T, &m.tau, &m.compensation);
       ++m.samples;
       if (isinf(m.depth) && 1.0f - m.T >= 0.5f) m.depth = t_mid;

@@ -53,6 +53,9 @@ typedef float vc_f32;
 /* The deepest Whitted recursion: the isosurface kernel's explicit stack holds this + 1 rays
  * (the host's kMaxDepthLimit, tied to it by a static_assert in kernel_params.cpp) */
 #define VC_MAX_DEPTH_LIMIT 8
+/* The most volumes one ray marches (model 14; the host's kMaxVolumes, tied to it by a
+ * static_assert in several_volumes.cpp) */
+#define VC_MAX_VOLUMES 4
 /* The side of a uniform-block cell in voxels, 2^VC_BLOCK_SHIFT (the host's kUniformBlock) */
 #define VC_BLOCK_SHIFT 3
 /* Skipping flags along rays (the host's kSkipRunBase and octant_skip_distances), one set per

@@ -174,4 +174,13 @@ typedef struct {
   __global const half* gradients;        /* precomputed: s D_x, s D_y, s D_z, 0 per voxel */
   __global const uchar* label_slots;     /* by label (model 5(g)): each voxel's slot */
   __global const int* slot_points;       /* by label: per slot, its first control point and their count */
+#if defined(VC_VOLUMES) && VC_VOLUMES
+  /* Several volumes (model 14, drivers/volumes.cl): every volume's voxels as float32, its
+   * integers and floats (vint, vflt), its transparent 8^3 blocks, and how many there are */
+  __global const float* volume_voxels;
+  __global const int* volume_ints;
+  __global const float* volume_floats;
+  __global const uchar* volume_empty;
+  int volume_count;
+#endif
 } vc_grid;

@@ -174,8 +174,17 @@ static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L
 
 /* Volumetric shadow (see above), skipping along the shadow ray the blocks in which every
  * sample is transparent (model section 6): their segments add log(1 - 0) = 0 exactly; a
- * clipped ray (model 3) marches what the clip keeps, interval after interval */
+ * clipped ray (model 3) marches what the clip keeps, interval after interval; with
+ * several volumes, drivers/volumes.cl's march through them all */
+#if defined(VC_VOLUMES) && VC_VOLUMES
+static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, float distance);
+#endif
+
 static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float light_distance) {
+#if defined(VC_VOLUMES) && VC_VOLUMES
+  /* Several volumes (model 14): through every volume, their optical depths added */
+  return vol_volumes_transmittance(g, p, L, light_distance);
+#else
   float t0, t1, t2 = 0.0f, t3 = 0.0f;
   if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;
   t1 = fmin(t1, light_distance);
@@ -189,6 +198,7 @@ static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, f
     }
   }
   return sum == -INFINITY ? 0.0f : vc_exp(sum * g->inv_unit);
+#endif
 }
 
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples);

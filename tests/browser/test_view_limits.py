@@ -148,7 +148,7 @@ def test_a_frame_that_fails_is_answered_and_logged_and_later_views_render(tmp_pa
     assert "view 2" in log and "lights[0].intensity" in log, log
 
 
-def test_several_volumes_refuse_the_page_s_mode_and_crop_and_render_without_passes(tmp_path):
+def test_several_volumes_refuse_the_page_s_mode_take_its_crop_and_render_without_passes(tmp_path):
     scene = {"volumes": [{"volume": {"generator": "marschner-lobb", "dims": [24, 24, 24]}},
                          {"volume": {"generator": "gaussian", "dims": [16, 16, 16], "origin": [5, 5, 5]}}]}
     path = write_scene(tmp_path, "two.json", scene)
@@ -156,14 +156,14 @@ def test_several_volumes_refuse_the_page_s_mode_and_crop_and_render_without_pass
     try:
         async def run():
             s, ws, hello = await session(v)
-            assert set(hello["locked"]) == {"mode", "crop", "clip_planes"}
-            for part, key in [({"mode": "mip"}, "render.mode"),
-                              ({"crop": {"min": [0, 0, 0], "max": [9, 9, 9]}}, "render.crop")]:
-                await ws.send_json({"type": "state", "seq": 1, "render": part})
-                m = await reply(ws)
-                assert m["type"] == "error" and m["message"].startswith(key) and "fixed" in m["message"], m
-            # (the page sends the mode it shows: the scene's own is taken)
-            await ws.send_json({"type": "state", "seq": 2, "viewport": [32, 32], "render": {"mode": "composite"}})
+            assert set(hello["locked"]) == {"mode"}
+            await ws.send_json({"type": "state", "seq": 1, "render": {"mode": "mip"}})
+            m = await reply(ws)
+            assert m["type"] == "error" and m["message"].startswith("render.mode") and "fixed" in m["message"], m
+            # (the page sends the mode it shows: the scene's own is taken; the crop box cuts every
+            # volume, docs/model.md section 14)
+            await ws.send_json({"type": "state", "seq": 2, "viewport": [32, 32],
+                                "render": {"mode": "composite", "crop": {"min": [0, 0, 0], "max": [9, 9, 9]}}})
             # -> the full frame, converged: jittered passes are not for several volumes
             h = await frame_of(ws, 2)
             assert h["kind"] == "full" and h["converged"], h
@@ -183,10 +183,11 @@ def test_the_page_disables_the_controls_several_volumes_cannot_take(browser, tmp
         s = wait_for(lambda: (lambda s: s if s and s["converged"] else None)(browser.execute_script(
             "return window.volcastStats")), 120, "the page's converged frame")
         assert s["errors"] == []
-        # -> mode, iso value and the crop box shown but not changed; the step still changes
-        for id in ("mode", "iso", "crop-on", "crop-invert"):
+        # -> mode and iso value shown but not changed; the step and the crop box still change
+        for id in ("mode", "iso"):
             assert browser.find_element("id", id).get_property("disabled"), id
-        assert not browser.find_element("id", "step").get_property("disabled")
+        for id in ("step", "crop-on", "crop-invert"):
+            assert not browser.find_element("id", id).get_property("disabled"), id
         assert "several volumes" in browser.find_element("id", "mode").get_attribute("title")
     finally:
         v.close()

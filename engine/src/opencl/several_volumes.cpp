@@ -19,6 +19,7 @@ namespace volcast::ocl {
 
 // The block side of the several-volumes kernel's transparency flags (VC_VOLUMES_BLOCK_SHIFT)
 constexpr int kVolumesBlock = 8;
+static_assert(VC_MAX_VOLUMES == kMaxVolumes, "the kernel's volumes a ray and the scene's limit differ");
 
 namespace {
 

@@ -10,6 +10,7 @@
 
 #include "reference/reference.h"
 #include "reference/row_pool.h"
+#include "reference/several_volumes.h"
 #include "reference/shading.h"
 #include "preintegration.h"
 #include "transfer_table.h"
@@ -60,15 +61,6 @@ class ScalarJob {
       for (const TransferFunction& f : slots.functions) slot_classifiers_.emplace_back(f);
       slot_grid_.emplace(slots_.data(), shifted(scene.volume->grid(), centre_));
     }
-    // Several volumes (model 14): the others as float grids in the same box-centred frame
-    extras_.reserve(scene.more_volumes.size());
-    for (const SceneVolume& sv : scene.more_volumes) {
-      Extra e{as_floats(*sv.volume), {}, Vec3<Real>(sv.volume->box_lo() - centre_), Vec3<Real>(sv.volume->box_hi() - centre_),
-              reference::PointsClassifier<Real>(sv.transfer), Real(sv.transfer.opacity_unit_distance()),
-              Real(volume_gradient_threshold(scene, *sv.volume))};
-      extras_.push_back(std::move(e));
-      extras_.back().grid.emplace(extras_.back().data.data(), shifted(sv.volume->grid(), centre_));
-    }
     if (labels_) label_classifier_.emplace(scene.transfer, scene.volume->type());
     else if (scene.transfer.kind() == TransferFunction::Kind::boxes) boxes_classifier_.emplace(scene.transfer);
     else points_classifier_.emplace(scene.transfer);
@@ -102,6 +94,9 @@ class ScalarJob {
       for (const Vec3d& d : occlusion_directions(scene.render.ambient_occlusion->directions))
         occlusion_directions_.push_back(Vec3<Real>(d));
     }
+    // Several volumes (model 14): every volume as a float grid in the same box-centred frame
+    if (!scene.more_volumes.empty())
+      volumes_.emplace(scene, centre_, clip_, lighting_, occlusion_directions_, occlusion_radius_);
     // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
     if (uses_precomputed_gradients(scene)) {
       const GradientVolume gv = build_gradient_volume(sampled);
@@ -167,7 +162,7 @@ class ScalarJob {
                                     ray.t_offset
                               : std::numeric_limits<Real>::infinity();
     if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray, t_host);
-    if (!extras_.empty()) return volumes_pixel(ray, t_host);
+    if (volumes_) return volumes_pixel(ray, t_host);
     auto chord = reference::intersect_box(ray, lo_, hi_);
     if (!chord) return {};
     chord->t_out = std::min(chord->t_out, t_host);
@@ -184,98 +179,11 @@ class ScalarJob {
     return reference::clip_chord(clip_, ray, chord.t_in, chord.t_out);
   }
 
-  // Several volumes (model 14): the union of their chords cut at every box face, so each
-  // interval has one set of volumes; in it, segments as one volume's, each sample's optical
-  // depths added and colours mixed by extinction
+  // Several volumes (model 14): their chords, clipped, cut at every piece end; in each
+  // interval the optical depths of the volumes over it added (reference/several_volumes.h)
   Pixel volumes_pixel(const reference::Ray<Real>& ray, Real t_host) const {
-    const std::size_t n = extras_.size() + 1;
-    std::vector<Real> t_in(n, 0), t_out(n, 0), cuts;
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto chord = reference::intersect_box(ray, i == 0 ? lo_ : extras_[i - 1].lo, i == 0 ? hi_ : extras_[i - 1].hi);
-      if (!chord) continue;
-      t_in[i] = chord->t_in;
-      t_out[i] = std::min(chord->t_out, t_host);
-      if (!(t_out[i] > t_in[i])) continue;
-      cuts.push_back(t_in[i]);
-      cuts.push_back(t_out[i]);
-    }
-    std::sort(cuts.begin(), cuts.end());
-    reference::MarchState<Real> state;
-    const bool optical_depth = scene_.render.accumulation == Accumulation::optical_depth;
-    std::vector<std::size_t> active;
-    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
-      const Real c0 = cuts[k], c1 = cuts[k + 1];
-      if (!(c1 > c0)) continue;
-      active.clear();
-      for (std::size_t i = 0; i < n; ++i)
-        if (t_out[i] > t_in[i] && t_in[i] <= c0 && t_out[i] >= c1) active.push_back(i);
-      if (active.empty()) continue;
-      auto segment = [&](Real t_mid, Real d) {
-        const Vec3<Real> p = ray.origin + t_mid * ray.direction;
-        Real extinction = 0;
-        Vec3<Real> c(0, 0, 0), c_opaque(0, 0, 0);
-        int opaque = 0;
-        for (std::size_t i : active) {
-          reference::Sample<Real> s = i == 0 ? classify(p) : extra_sample(extras_[i - 1], p);
-          const Real unit = i == 0 ? unit_ : extras_[i - 1].unit;
-          // Shaded by its own gradient (model 14): central differences on the fly, its own fade
-          if (shading_ && s.opacity > 0) {
-            const Vec3<Real> g = i == 0 ? reference::gradient(grid_, p) : reference::gradient(*extras_[i - 1].grid, p);
-            const Real w = std::min(Real(1), length(g) / (i == 0 ? gradient_threshold_ : extras_[i - 1].gradient_threshold));
-            if (w > 0) {
-              const Vec3<Real> V = -ray.direction;
-              auto unshadowed = [](std::size_t, const Vec3<Real>&, Real) { return Real(1); };
-              const Vec3<Real> lit =
-                  reference::local_illumination(s.color, p, reference::facing_normal(g, V), V, lighting_, unshadowed);
-              s.color = (1 - w) * s.color + w * lit;
-            }
-          }
-          if (s.opacity >= 1) {
-            ++opaque;
-            c_opaque = c_opaque + s.color;
-          } else if (s.opacity > 0) {
-            const Real w = -std::log1p(-s.opacity) / unit;
-            extinction += w;
-            c = c + w * s.color;
-          }
-        }
-        if (opaque > 0) return std::make_pair((Real(1) / Real(opaque)) * c_opaque, Real(1));
-        if (!(extinction > 0)) return std::make_pair(Vec3<Real>(0, 0, 0), Real(0));
-        return std::make_pair((Real(1) / extinction) * c, -std::expm1(-extinction * d));
-      };
-      reference::integrate_interval(state, c0, c1, step_, early_termination_, segment, Real(0.5), optical_depth);
-    }
-    const auto& r = state.result;
+    const reference::RayResult<Real> r = volumes_->march(ray, t_host);
     return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples};
-  }
-
-  struct Extra {
-    std::vector<float> data;
-    std::optional<GridView<Real, float>> grid;
-    Vec3<Real> lo, hi;
-    reference::PointsClassifier<Real> classify;
-    Real unit;
-    Real gradient_threshold;  // its own, as Scene::gradient_threshold of it
-  };
-
-  reference::Sample<Real> extra_sample(const Extra& e, const Vec3<Real>& p) const {
-    const Real x = scene_.render.interpolation == Interpolation::nearest ? reference::sample_nearest(*e.grid, p)
-                                                                         : reference::sample_trilinear(*e.grid, p);
-    return e.classify(x);
-  }
-
-  static std::vector<float> as_floats(const Volume& v) {
-    std::vector<float> out(std::size_t(v.voxel_count()));
-    auto copy = [&](auto* data) {
-      for (std::size_t i = 0; i < out.size(); ++i) out[i] = float(data[i]);
-    };
-    switch (v.type()) {
-      case DataType::uint8: copy(v.data_as<std::uint8_t>()); break;
-      case DataType::uint16: copy(v.data_as<std::uint16_t>()); break;
-      case DataType::int16: copy(v.data_as<std::int16_t>()); break;
-      case DataType::float32: copy(v.data_as<float>()); break;
-    }
-    return out;
   }
 
   // Where in its segment a sample sits (model section 4, quadrature)
@@ -523,7 +431,7 @@ class ScalarJob {
   std::optional<PreintegrationTable> preintegration_;
   std::optional<TransferTable> table_;
   std::vector<TransferTable> slot_tables_;  // by label: each slot's table
-  std::vector<Extra> extras_;  // several volumes (model 14): the others
+  std::optional<reference::SeveralVolumes<Real>> volumes_;  // several volumes (model 14)
   std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis
   std::vector<GridView<Real, float>> gradient_grids_;
   Real gradient_unscale_ = 1;

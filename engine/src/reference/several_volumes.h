@@ -1,0 +1,210 @@
+// The oracle's march of several volumes (docs/model.md section 14): each volume's chord cut
+// by the clip planes and the crop box, the union of the pieces cut at every piece end, and
+// each interval marched with the optical depths of the volumes over it added, along camera
+// rays, shadow rays and ambient occlusion rays alike. Part of the oracle
+// (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "reference/reference.h"
+#include "reference/shading.h"
+#include "volcast/scene.h"
+
+namespace volcast::reference {
+
+// An interval between consecutive cuts and the volumes over it (bit i: volume i)
+template <class Real>
+struct CoveredInterval {
+  Real t0, t1;
+  unsigned volumes;
+};
+
+// The intervals of `ray` up to t_max (model 14): each box's chord, ended at t_max, cut by the
+// clip into at most two pieces (clip_chord, model 3); the union of the pieces cut at every
+// piece end, each interval with the volumes that have a piece over it (intervals with none
+// are left out), in t order
+template <class Real>
+std::vector<CoveredInterval<Real>> covered_intervals(const std::vector<std::pair<Vec3<Real>, Vec3<Real>>>& boxes,
+                                                     const Clip<Real>& clip, const Ray<Real>& ray, Real t_max) {
+  std::vector<std::vector<Chord<Real>>> pieces(boxes.size());
+  std::vector<Real> cuts;
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const auto chord = intersect_box(ray, boxes[i].first, boxes[i].second);
+    if (!chord) continue;
+    const Real t_out = std::min(chord->t_out, t_max);
+    if (!(t_out > chord->t_in)) continue;
+    pieces[i] = clip.any() ? clip_chord(clip, ray, chord->t_in, t_out) : std::vector<Chord<Real>>{{chord->t_in, t_out}};
+    for (const Chord<Real>& c : pieces[i]) {
+      cuts.push_back(c.t_in);
+      cuts.push_back(c.t_out);
+    }
+  }
+  std::sort(cuts.begin(), cuts.end());
+  std::vector<CoveredInterval<Real>> out;
+  for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+    const Real c0 = cuts[k], c1 = cuts[k + 1];
+    if (!(c1 > c0)) continue;
+    unsigned set = 0;
+    for (std::size_t i = 0; i < pieces.size(); ++i)
+      for (const Chord<Real>& c : pieces[i])
+        if (c.t_in <= c0 && c.t_out >= c1) set |= 1u << i;
+    if (set) out.push_back({c0, c1, set});
+  }
+  return out;
+}
+
+// Every volume of a scene of several (model 14), the first included, as float grids
+template <class Real>
+class SeveralVolumes {
+ public:
+  // `clip`, `lighting` and the occlusion directions in the box-centred frame of `centre`
+  SeveralVolumes(const Scene& scene, const Vec3d& centre, const Clip<Real>& clip, const Lighting<Real>& lighting,
+                 const std::vector<Vec3<Real>>& occlusion_directions, Real occlusion_radius)
+      : clip_(clip),
+        lighting_(lighting),
+        occlusion_directions_(occlusion_directions),
+        occlusion_radius_(occlusion_radius),
+        step_(Real(scene.render.step)),
+        shadow_step_(Real(scene.shadow_step())),
+        early_termination_(Real(scene.render.early_termination)),
+        nearest_(scene.render.interpolation == Interpolation::nearest),
+        shading_(scene.shading_enabled()),
+        shadows_(scene.shading_enabled() && scene.render.shadows),
+        optical_depth_(scene.render.accumulation == Accumulation::optical_depth) {
+    volumes_.reserve(scene.more_volumes.size() + 1);
+    auto add = [&](const Volume& v, const TransferFunction& tf) {
+      volumes_.push_back({as_floats(v), std::nullopt, PointsClassifier<Real>(tf), Real(tf.opacity_unit_distance()),
+                          Real(volume_gradient_threshold(scene, v))});
+      Grid g = v.grid();
+      g.origin = g.origin - centre;
+      volumes_.back().grid.emplace(volumes_.back().data.data(), g);
+      boxes_.emplace_back(Vec3<Real>(v.box_lo() - centre), Vec3<Real>(v.box_hi() - centre));
+    };
+    add(*scene.volume, scene.transfer);
+    for (const SceneVolume& sv : scene.more_volumes) add(*sv.volume, sv.transfer);
+  }
+
+  // A camera ray's march (models 6 and 14) up to the host's surface at t_host (model 10)
+  RayResult<Real> march(const Ray<Real>& ray, Real t_host) const {
+    MarchState<Real> state;
+    const Vec3<Real> V = -ray.direction;
+    for (const CoveredInterval<Real>& in : covered_intervals(boxes_, clip_, ray, t_host)) {
+      auto segment = [&](Real t_mid, Real d) {
+        const Vec3<Real> p = ray.origin + t_mid * ray.direction;
+        Mix mix;
+        for (std::size_t i = 0; i < volumes_.size(); ++i)
+          if ((in.volumes >> i) & 1u) mix.add(shaded(volumes_[i], p, V), volumes_[i].unit);
+        return mix.segment(d);
+      };
+      integrate_interval(state, in.t0, in.t1, step_, early_termination_, segment, Real(0.5), optical_depth_);
+    }
+    return state.result;
+  }
+
+  // The transmittance S of [0, distance] from p along the unit direction L through every
+  // volume (models 8 and 14): their optical depths add, the clip cuts every chord
+  Real transmittance(const Vec3<Real>& p, const Vec3<Real>& L, Real distance) const {
+    const Ray<Real> ray{p, L};
+    MarchState<Real> state;
+    for (const CoveredInterval<Real>& in : covered_intervals(boxes_, clip_, ray, distance)) {
+      auto segment = [&](Real t_mid, Real d) {
+        const Vec3<Real> q = p + t_mid * L;
+        Mix mix;
+        for (std::size_t i = 0; i < volumes_.size(); ++i)
+          if ((in.volumes >> i) & 1u) mix.add(classified(volumes_[i], q), volumes_[i].unit);
+        return mix.segment(d);
+      };
+      integrate_interval(state, in.t0, in.t1, shadow_step_, early_termination_, segment);
+    }
+    return state.result.transmittance;
+  }
+
+ private:
+  struct One {
+    std::vector<float> data;
+    std::optional<GridView<Real, float>> grid;
+    PointsClassifier<Real> classify;
+    Real unit;
+    Real gradient_threshold;  // its own, as Scene::gradient_threshold of it
+  };
+
+  // The media of one segment (model 14): w_i = -log(1 - a_i) / u_i added, colours weighted
+  // by w_i; where some a_i = 1, alpha = 1 and the mean of those volumes' colours
+  struct Mix {
+    Real extinction = 0;
+    Vec3<Real> c{0, 0, 0}, c_opaque{0, 0, 0};
+    int opaque = 0;
+    void add(const Sample<Real>& s, Real unit) {
+      if (s.opacity >= 1) {
+        ++opaque;
+        c_opaque = c_opaque + s.color;
+      } else if (s.opacity > 0) {
+        const Real w = -std::log1p(-s.opacity) / unit;
+        extinction += w;
+        c = c + w * s.color;
+      }
+    }
+    std::pair<Vec3<Real>, Real> segment(Real d) const {
+      if (opaque > 0) return {(Real(1) / Real(opaque)) * c_opaque, Real(1)};
+      if (!(extinction > 0)) return {Vec3<Real>(0, 0, 0), Real(0)};
+      return {(Real(1) / extinction) * c, -std::expm1(-extinction * d)};
+    }
+  };
+
+  Sample<Real> classified(const One& v, const Vec3<Real>& p) const {
+    return v.classify(nearest_ ? sample_nearest(*v.grid, p) : sample_trilinear(*v.grid, p));
+  }
+
+  // Volume v's sample shaded by its own gradient (model 14: central differences on the fly,
+  // its own fade), lit with the shadows and occlusion of every volume at p (model 14)
+  Sample<Real> shaded(const One& v, const Vec3<Real>& p, const Vec3<Real>& V) const {
+    Sample<Real> s = classified(v, p);
+    if (!shading_ || !(s.opacity > 0)) return s;
+    const Vec3<Real> g = gradient(*v.grid, p);
+    const Real w = std::min(Real(1), length(g) / v.gradient_threshold);
+    if (!(w > 0)) return s;
+    auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
+      return shadows_ ? transmittance(p, L, distance) : Real(1);
+    };
+    Real f = 1;
+    if (!occlusion_directions_.empty()) {
+      Real sum = 0;
+      for (const Vec3<Real>& d : occlusion_directions_) sum += transmittance(p, d, occlusion_radius_);
+      f = sum / Real(occlusion_directions_.size());
+    }
+    const Vec3<Real> lit = local_illumination(s.color, p, facing_normal(g, V), V, lighting_, shadow, f);
+    s.color = (1 - w) * s.color + w * lit;
+    return s;
+  }
+
+  static std::vector<float> as_floats(const Volume& v) {
+    std::vector<float> out(std::size_t(v.voxel_count()));
+    auto copy = [&](auto* data) {
+      for (std::size_t i = 0; i < out.size(); ++i) out[i] = float(data[i]);
+    };
+    switch (v.type()) {
+      case DataType::uint8: copy(v.data_as<std::uint8_t>()); break;
+      case DataType::uint16: copy(v.data_as<std::uint16_t>()); break;
+      case DataType::int16: copy(v.data_as<std::int16_t>()); break;
+      case DataType::float32: copy(v.data_as<float>()); break;
+    }
+    return out;
+  }
+
+  std::vector<One> volumes_;
+  std::vector<std::pair<Vec3<Real>, Vec3<Real>>> boxes_;  // each volume's box
+  Clip<Real> clip_;
+  Lighting<Real> lighting_;
+  std::vector<Vec3<Real>> occlusion_directions_;  // ambient occlusion (empty: f = 1)
+  Real occlusion_radius_;
+  Real step_, shadow_step_, early_termination_;
+  bool nearest_, shading_, shadows_, optical_depth_;
+};
+
+}  // namespace volcast::reference
