@@ -148,12 +148,8 @@ void check_volumes(const Scene& scene) {
     refuse("render.quadrature", std::string(to_string(r.quadrature)) + " is not supported; use midpoint");
   if (r.interpolation != Interpolation::trilinear && r.interpolation != Interpolation::nearest)
     refuse("render.interpolation", std::string(to_string(r.interpolation)) + " is not supported; use trilinear or nearest");
-  if (scene.shading_enabled() && r.shadows) refuse("render.shadows", "shadow rays are not supported yet");
-  if (scene.shading_enabled() && r.ambient_occlusion) refuse("render.ambient_occlusion", "is not supported yet");
   if (scene.shading_enabled() && r.gradients == Gradients::precomputed)
     refuse("render.gradients", "precomputed is not supported: several volumes shade with gradients on the fly");
-  if (!r.clip_planes.empty()) refuse("render.clip_planes", "clip planes are not supported yet");
-  if (r.crop) refuse("render.crop", "the crop box is not supported yet");
   if (r.storage != Storage::native) refuse("render.storage", "half storage is not supported; use native");
   if (r.sampler != Sampler::image) return;
   refuse("render.sampler", "image is not supported; use buffer");
