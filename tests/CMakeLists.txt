@@ -59,10 +59,11 @@ foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
 endforeach()
-# The portability matrix and the host-depth, clipping and label closed forms also on PoCL's
-# `basic` device (one work-item at a time, no work-group vectoriser: the scheduling other
-# drivers take) beside `pthread`; every suite runs both kernel drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume)
+# The portability matrix and the host-depth, clipping, label and several volumes' clipping and
+# shadow closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
+# vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
+# drivers (tests/support/backends.h)
+foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
