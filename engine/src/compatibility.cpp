@@ -144,10 +144,7 @@ std::vector<Exclusion> make_rows() {
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
       {"several volumes", {"left", "jittered"}, false, "their shared march samples segment midpoints: use midpoint"},
       {"several volumes", {"catmull-rom", "bspline"}, false, "their shared march filters trilinearly: use trilinear or nearest"},
-      {"several volumes", {"shadow rays", "ambient occlusion"}, false,
-       "their shared march shades by local illumination only"},
       {"several volumes", {"precomputed gradients"}, false, "several volumes shade with gradients on the fly"},
-      {"several volumes", {"clip planes", "crop box", "cut-away"}, false, "their shared march cuts the rays at the boxes only"},
       {"several volumes", {"half storage", "image sampler"}, false,
        "their shared march reads float32 voxels from one buffer: use storage native and sampler buffer"},
       // Functions by label (model 5(g))
