@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <sys/stat.h>
 #include <vector>
@@ -194,104 +196,123 @@ std::optional<VolumeFileSpec> volume_file_spec(const json& v, const std::string&
   return spec;
 }
 
-ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir,
-                          std::vector<std::string>* warnings) {
-  require_object(v, at);
-  const bool has_gen = v.contains("generator"), has_file = v.contains("file"), has_files = v.contains("files");
-  if (int(has_gen) + int(has_file) + int(has_files) != 1)
-    at.fail("expected exactly one of 'generator', 'file' or 'files' (a time series)");
-  ParsedVolume out;
+namespace {
 
-  if (has_file || has_files) {
-    const char* key = has_files ? "files" : "file";
-    // A numbered pattern in "file" ("step_%04d.raw", no file of that name itself): a series
-    // as volume.files
-    const bool file_pattern = has_file && v["file"].is_string() && v["file"].get<std::string>().find('%') != std::string::npos &&
-                              !path_exists(resolve(base_dir, v["file"].get<std::string>()));
-    const bool many = has_files || file_pattern;
-    const std::vector<std::string> paths =
-        many ? step_paths(v, key, at, base_dir) : std::vector<std::string>{resolve(base_dir, as_string(v["file"], at / "file"))};
-    const Where fat = at / key;
-    const bool list = has_files && v["files"].is_array();
-    // Where step t's errors point: the list's entry, the pattern (with the step), the file
-    std::vector<std::string> step_at;
-    for (std::size_t t = 0; t < paths.size(); ++t)
-      step_at.push_back(list ? fat[t].prefix() : many ? fat.prefix() + " (time step " + std::to_string(t) + ", '" + paths[t] + "')" : fat.prefix());
+using TimeSeriesRead = std::function<Volume(int t, std::vector<std::string>* warnings)>;
 
-    // A format that carries its own geometry (NRRD, MetaImage, NIfTI, DICOM): nothing else. A
-    // directory (DICOM) given with raw keys stays a raw file, which it cannot be
-    const std::string format = io::format_of(paths[0]);
-    const bool raw = format.empty() || (format == "dicom" && (v.contains("dims") || v.contains("dtype")));
-    for (std::size_t t = 1; t < paths.size(); ++t)
-      if (io::format_of(paths[t]) != format)
-        throw InputError(step_at[t] + ": '" + paths[t] + "' is " + format_name(io::format_of(paths[t])) + " but time step 0 ('" +
-                         paths[0] + "') is " + format_name(format) + "; the steps of a series are of one format");
-    std::vector<std::string> keys{key, "time"};
-    if (many && !list) keys.insert(keys.end(), {"first", "count"});
-    if (raw) keys.insert(keys.end(), {"dims", "dtype", "spacing", "origin", "endian", "offset"});
-    check_keys(v, at, keys);
+// A 4D NIfTI's time steps (dim[4]), at most kMaxTimeSteps
+std::int64_t nifti_steps(const std::string& path, const Where& fat) {
+  std::int64_t steps = 0;
+  try {
+    steps = std::int64_t(std::min<std::uint64_t>(io::volume_time_steps(path), kMaxTimeSteps + 1));
+  } catch (const InputError& e) {
+    throw InputError(fat.prefix() + ": " + e.what());
+  }
+  if (steps > kMaxTimeSteps)
+    fat.fail("'" + path + "' holds more than " + std::to_string(kMaxTimeSteps) + " time steps (dim[4]), more than a series may have");
+  return steps;
+}
 
-    RawFileSpec spec;
+// volume.time: a step of the `steps` there are
+int parse_time(const json& t, const Where& at, std::int64_t steps) {
+  const int time = int(as_integer(t, at, 0, std::numeric_limits<int>::max()));
+  if (time >= steps)
+    at.fail("time step " + std::to_string(time) + " is past the last, " + std::to_string(steps - 1) +
+            (steps == 1 ? " (this volume is one step; a series is volume.files or a 4D NIfTI)"
+                        : " (the series has " + std::to_string(steps) + " steps)"));
+  return time;
+}
+
+// How step t of a file volume is read: a raw file by `raw`'s keys, else the file's format; its
+// errors name where step t is
+TimeSeriesRead step_reader(std::vector<std::string> paths, std::vector<std::string> step_at, std::string format,
+                           std::optional<RawFileSpec> raw, bool nifti_series, bool series) {
+  return [paths, step_at, format, raw, nifti_series, series](int t, std::vector<std::string>* w) {
+    const std::string& path = nifti_series ? paths[0] : paths[std::size_t(t)];
+    const std::string& where = step_at[nifti_series ? 0 : std::size_t(t)];
     if (raw) {
-      if (!v.contains("dims")) (at / "dims").fail("is required for a raw volume file");
-      if (!v.contains("dtype")) (at / "dtype").fail("is required for a raw volume file (uint8, uint16, int16, float32)");
-      read_raw_keys(v, at, spec);
+      RawFileSpec one = *raw;
+      one.path = path;
+      return load_raw(one, where, w);
     }
+    try {
+      // (a series of files holds one volume a file)
+      if (!nifti_series && format == "nifti" && series) {
+        const std::uint64_t n = io::volume_time_steps(path);
+        if (n > 1)
+          throw InputError("'" + path + "' holds " + std::to_string(n) +
+                           " time steps (dim[4]); each file of volume.files is one step (a 4D NIfTI is a series on its own: volume.file)");
+      }
+      return io::read_volume_file(path, w, nifti_series ? t : -1);
+    } catch (const InputError& e) {
+      throw InputError(where + ": " + e.what());
+    }
+  };
+}
 
-    // The time steps: one a file, or a 4D NIfTI's dim[4]
-    std::int64_t steps = std::int64_t(paths.size());
-    const bool nifti_series = !many && format == "nifti";
-    if (nifti_series) {
-      try {
-        steps = std::int64_t(std::min<std::uint64_t>(io::volume_time_steps(paths[0]), kMaxTimeSteps + 1));
-      } catch (const InputError& e) {
-        throw InputError(fat.prefix() + ": " + e.what());
-      }
-      if (steps > kMaxTimeSteps)
-        fat.fail("'" + paths[0] + "' holds more than " + std::to_string(kMaxTimeSteps) + " time steps (dim[4]), more than a series may have");
-    }
-    if (v.contains("time")) {
-      out.time = int(as_integer(v["time"], at / "time", 0, std::numeric_limits<int>::max()));
-      if (out.time >= steps)
-        (at / "time").fail("time step " + std::to_string(out.time) + " is past the last, " + std::to_string(steps - 1) +
-                           (steps == 1 ? " (this volume is one step; a series is volume.files or a 4D NIfTI)"
-                                       : " (the series has " + std::to_string(steps) + " steps)"));
-    }
-    const bool series = many || steps > 1;
-    auto read = [paths, step_at, format, raw, spec, nifti_series, series](int t, std::vector<std::string>* w) {
-      const std::string& path = nifti_series ? paths[0] : paths[std::size_t(t)];
-      const std::string& where = step_at[nifti_series ? 0 : std::size_t(t)];
-      if (raw) {
-        RawFileSpec one = spec;
-        one.path = path;
-        return load_raw(one, where, w);
-      }
-      try {
-        // (a series of files holds one volume a file)
-        if (!nifti_series && format == "nifti" && series) {
-          const std::uint64_t n = io::volume_time_steps(path);
-          if (n > 1)
-            throw InputError("'" + path + "' holds " + std::to_string(n) +
-                             " time steps (dim[4]); each file of volume.files is one step (a 4D NIfTI is a series on its own: volume.file)");
-        }
-        return io::read_volume_file(path, w, nifti_series ? t : -1);
-      } catch (const InputError& e) {
-        throw InputError(where + ": " + e.what());
-      }
-    };
-    out.volume = std::make_shared<const Volume>(read(out.time, warnings));
-    out.source = paths[nifti_series ? 0 : std::size_t(out.time)];
-    out.step_files = paths;
-    if (series) {
-      auto ts = std::make_shared<TimeSeries>();
-      for (std::int64_t t = 0; t < steps; ++t)
-        ts->steps.push_back(nifti_series ? paths[0] + " (time step " + std::to_string(t) + ")" : paths[std::size_t(t)]);
-      ts->read = read;
-      out.series = std::move(ts);
-    }
-    return out;
+// A volume section's file, files or numbered pattern: one volume or a time series
+ParsedVolume parse_file_volume(const json& v, const Where& at, const std::string& base_dir,
+                               std::vector<std::string>* warnings) {
+  const bool has_file = v.contains("file"), has_files = v.contains("files");
+  ParsedVolume out;
+  const char* key = has_files ? "files" : "file";
+  // A numbered pattern in "file" ("step_%04d.raw", no file of that name itself): a series
+  // as volume.files
+  const bool file_pattern = has_file && v["file"].is_string() && v["file"].get<std::string>().find('%') != std::string::npos &&
+                            !path_exists(resolve(base_dir, v["file"].get<std::string>()));
+  const bool many = has_files || file_pattern;
+  const std::vector<std::string> paths =
+      many ? step_paths(v, key, at, base_dir) : std::vector<std::string>{resolve(base_dir, as_string(v["file"], at / "file"))};
+  const Where fat = at / key;
+  const bool list = has_files && v["files"].is_array();
+  // Where step t's errors point: the list's entry, the pattern (with the step), the file
+  std::vector<std::string> step_at;
+  for (std::size_t t = 0; t < paths.size(); ++t)
+    step_at.push_back(list ? fat[t].prefix() : many ? fat.prefix() + " (time step " + std::to_string(t) + ", '" + paths[t] + "')" : fat.prefix());
+
+  // A format that carries its own geometry (NRRD, MetaImage, NIfTI, DICOM): nothing else. A
+  // directory (DICOM) given with raw keys stays a raw file, which it cannot be
+  const std::string format = io::format_of(paths[0]);
+  const bool raw = format.empty() || (format == "dicom" && (v.contains("dims") || v.contains("dtype")));
+  for (std::size_t t = 1; t < paths.size(); ++t)
+    if (io::format_of(paths[t]) != format)
+      throw InputError(step_at[t] + ": '" + paths[t] + "' is " + format_name(io::format_of(paths[t])) + " but time step 0 ('" +
+                       paths[0] + "') is " + format_name(format) + "; the steps of a series are of one format");
+  std::vector<std::string> keys{key, "time"};
+  if (many && !list) keys.insert(keys.end(), {"first", "count"});
+  if (raw) keys.insert(keys.end(), {"dims", "dtype", "spacing", "origin", "endian", "offset"});
+  check_keys(v, at, keys);
+
+  RawFileSpec spec;
+  if (raw) {
+    if (!v.contains("dims")) (at / "dims").fail("is required for a raw volume file");
+    if (!v.contains("dtype")) (at / "dtype").fail("is required for a raw volume file (uint8, uint16, int16, float32)");
+    read_raw_keys(v, at, spec);
   }
 
+  // The time steps: one a file, or a 4D NIfTI's dim[4]
+  const bool nifti_series = !many && format == "nifti";
+  const std::int64_t steps = nifti_series ? nifti_steps(paths[0], fat) : std::int64_t(paths.size());
+  if (v.contains("time")) out.time = parse_time(v["time"], at / "time", steps);
+  const bool series = many || steps > 1;
+  const TimeSeriesRead read = step_reader(paths, step_at, format, raw ? std::optional<RawFileSpec>(spec) : std::nullopt,
+                                          nifti_series, series);
+  out.volume = std::make_shared<const Volume>(read(out.time, warnings));
+  out.source = paths[nifti_series ? 0 : std::size_t(out.time)];
+  out.step_files = paths;
+  if (series) {
+    auto ts = std::make_shared<TimeSeries>();
+    for (std::int64_t t = 0; t < steps; ++t)
+      ts->steps.push_back(nifti_series ? paths[0] + " (time step " + std::to_string(t) + ")" : paths[std::size_t(t)]);
+    ts->read = read;
+    out.series = std::move(ts);
+  }
+  return out;
+}
+
+// A volume section's generator and its parameters
+ParsedVolume parse_generated_volume(const json& v, const Where& at) {
+  ParsedVolume out;
   const GeneratorKind kind = as_choice(v["generator"], at / "generator", parse_generator_kind);
   switch (kind) {
     case GeneratorKind::paper: check_keys(v, at, {"generator", "dims", "dtype", "spacing", "origin"}); break;
@@ -348,6 +369,17 @@ ParsedVolume parse_volume(const json& v, const Where& at, const std::string& bas
   out.source = std::string(to_string(kind));
   out.paper = paper;
   return out;
+}
+
+}  // namespace
+
+ParsedVolume parse_volume(const json& v, const Where& at, const std::string& base_dir,
+                          std::vector<std::string>* warnings) {
+  require_object(v, at);
+  const bool has_gen = v.contains("generator"), has_file = v.contains("file"), has_files = v.contains("files");
+  if (int(has_gen) + int(has_file) + int(has_files) != 1)
+    at.fail("expected exactly one of 'generator', 'file' or 'files' (a time series)");
+  return has_gen ? parse_generated_volume(v, at) : parse_file_volume(v, at, base_dir, warnings);
 }
 
 }  // namespace volcast
