@@ -172,6 +172,66 @@ void check_renderable(const Scene& scene, bool float_arithmetic) {
   }
 }
 
+namespace {
+
+// What float renderers (OpenCL, precision float) compute with: control-point values and
+// box bounds float holds as they are, axes float voxel coordinates address exactly, and
+// lengths with room for their reciprocals and squares; InputError naming the key
+void check_float_range(const Scene& scene) {
+  const Volume& v = *scene.volume;
+  // Control-point values float holds as they are: not beyond its range, and not so small a
+  // device may flush them to 0 (the kernel would classify another transfer function)
+  for (std::size_t i = 0; i < scene.transfer.boxes().size(); ++i) {
+    const TransferBox& b = scene.transfer.boxes()[i];
+    for (double x : {b.value_lo, b.value_hi, b.gradient_lo})
+      if (std::abs(x) > double(std::numeric_limits<float>::max()))
+        throw InputError("transfer.boxes[" + std::to_string(i) + "]: the bound " + num(x) +
+                         " is beyond float's range (3.4e38), which float renderers compute with");
+  }
+  auto float_points = [](const TransferFunction& t, const std::string& key) {
+    for (std::size_t i = 0; i < t.points().size(); ++i) {
+      const double x = t.points()[i].value, m = std::abs(x);
+      if (m != 0 && (m < double(std::numeric_limits<float>::min()) || m > double(std::numeric_limits<float>::max())))
+        throw InputError(key + ".points[" + std::to_string(i) + "]: the value " + num(x) +
+                         " is outside float's normal range (1.2e-38 to 3.4e38), which float renderers (OpenCL, "
+                         "precision float) compute with");
+    }
+  };
+  if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label) float_points(scene.transfer, "transfer");
+  if (scene.by_label)
+    for (const auto& [label, f] : scene.by_label->functions) float_points(f, "transfer.by_label." + std::to_string(label));
+  for (int a = 0; a < 3; ++a)
+    if (v.dims()[std::size_t(a)] > (std::uint64_t(1) << 24))
+      throw InputError("volume.dims[" + std::to_string(a) + "]: " + std::to_string(v.dims()[std::size_t(a)]) +
+                       " voxels exceed the 2^24 = 16777216 per axis that float voxel coordinates address exactly");
+  // Lengths float holds with room for their reciprocals and squares
+  auto in_float_range = [](const char* key, double x) {
+    const double m = std::abs(x);
+    if (m != 0 && (m < 1e-30 || m > 1e30))
+      throw InputError(std::string(key) + ": " + num(x) +
+                       " is outside [1e-30, 1e30], the range float renderers (OpenCL, precision float) compute with");
+  };
+  for (int a = 0; a < 3; ++a) {
+    in_float_range("volume.spacing", v.spacing()[a]);
+    in_float_range("volume box", v.box_hi()[a] - v.box_lo()[a]);
+    in_float_range("camera.eye", scene.camera.eye[a] - v.box_centre()[a]);
+  }
+  // Positions relative to the box centre (the renderers' frame), and the lights
+  const Vec3d b = v.box_centre();
+  for (int a = 0; a < 3; ++a) in_float_range("camera.center", scene.camera.center[a] - b[a]);
+  for (std::size_t i = 0; i < scene.lights.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      in_float_range(("lights[" + std::to_string(i) + "].position").c_str(), scene.lights[i].position[a] - b[a]);
+      in_float_range(("lights[" + std::to_string(i) + "].intensity").c_str(), scene.lights[i].intensity[a]);
+    }
+  in_float_range("render.step", scene.render.step);
+  in_float_range("render.shadow_step", scene.shadow_step());
+  in_float_range("transfer.opacity_unit_distance", scene.transfer.opacity_unit_distance());
+  if (scene.camera.projection == Projection::orthographic) in_float_range("camera.view_height", scene.camera.view_height);
+}
+
+}  // namespace
+
 void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
   if (!scene.volume) throw InputError("scene has no volume");
   scene.validate();
@@ -229,56 +289,7 @@ void check_renderable_as_given(const Scene& scene, bool float_arithmetic) {
       throw InputError("volumes[" + std::to_string(i + 1) + "]: " + e.what());
     }
   }
-  if (!float_arithmetic) return;
-  // Control-point values float holds as they are: not beyond its range, and not so small a
-  // device may flush them to 0 (the kernel would classify another transfer function)
-  for (std::size_t i = 0; i < scene.transfer.boxes().size(); ++i) {
-    const TransferBox& b = scene.transfer.boxes()[i];
-    for (double x : {b.value_lo, b.value_hi, b.gradient_lo})
-      if (std::abs(x) > double(std::numeric_limits<float>::max()))
-        throw InputError("transfer.boxes[" + std::to_string(i) + "]: the bound " + num(x) +
-                         " is beyond float's range (3.4e38), which float renderers compute with");
-  }
-  auto float_points = [](const TransferFunction& t, const std::string& key) {
-    for (std::size_t i = 0; i < t.points().size(); ++i) {
-      const double x = t.points()[i].value, m = std::abs(x);
-      if (m != 0 && (m < double(std::numeric_limits<float>::min()) || m > double(std::numeric_limits<float>::max())))
-        throw InputError(key + ".points[" + std::to_string(i) + "]: the value " + num(x) +
-                         " is outside float's normal range (1.2e-38 to 3.4e38), which float renderers (OpenCL, "
-                         "precision float) compute with");
-    }
-  };
-  if (scene.transfer.kind() == TransferFunction::Kind::points && !scene.by_label) float_points(scene.transfer, "transfer");
-  if (scene.by_label)
-    for (const auto& [label, f] : scene.by_label->functions) float_points(f, "transfer.by_label." + std::to_string(label));
-  for (int a = 0; a < 3; ++a)
-    if (v.dims()[std::size_t(a)] > (std::uint64_t(1) << 24))
-      throw InputError("volume.dims[" + std::to_string(a) + "]: " + std::to_string(v.dims()[std::size_t(a)]) +
-                       " voxels exceed the 2^24 = 16777216 per axis that float voxel coordinates address exactly");
-  // Lengths float holds with room for their reciprocals and squares
-  auto in_float_range = [](const char* key, double x) {
-    const double m = std::abs(x);
-    if (m != 0 && (m < 1e-30 || m > 1e30))
-      throw InputError(std::string(key) + ": " + num(x) +
-                       " is outside [1e-30, 1e30], the range float renderers (OpenCL, precision float) compute with");
-  };
-  for (int a = 0; a < 3; ++a) {
-    in_float_range("volume.spacing", v.spacing()[a]);
-    in_float_range("volume box", v.box_hi()[a] - v.box_lo()[a]);
-    in_float_range("camera.eye", scene.camera.eye[a] - v.box_centre()[a]);
-  }
-  // Positions relative to the box centre (the renderers' frame), and the lights
-  const Vec3d b = v.box_centre();
-  for (int a = 0; a < 3; ++a) in_float_range("camera.center", scene.camera.center[a] - b[a]);
-  for (std::size_t i = 0; i < scene.lights.size(); ++i)
-    for (int a = 0; a < 3; ++a) {
-      in_float_range(("lights[" + std::to_string(i) + "].position").c_str(), scene.lights[i].position[a] - b[a]);
-      in_float_range(("lights[" + std::to_string(i) + "].intensity").c_str(), scene.lights[i].intensity[a]);
-    }
-  in_float_range("render.step", scene.render.step);
-  in_float_range("render.shadow_step", scene.shadow_step());
-  in_float_range("transfer.opacity_unit_distance", scene.transfer.opacity_unit_distance());
-  if (scene.camera.projection == Projection::orthographic) in_float_range("camera.view_height", scene.camera.view_height);
+  if (float_arithmetic) check_float_range(scene);
 }
 
 void refuse_brick_scene(const Scene& scene) {
