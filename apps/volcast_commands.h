@@ -9,8 +9,8 @@
 void check_output_dir(const std::string& path, const std::string& flag);
 
 int run_presets();                                                 // volcast presets
-int run_settings(bool markdown);
-int run_compatibility(bool markdown);                              // volcast compatibility [--markdown]                                   // volcast settings [--markdown]
+int run_settings(bool markdown);                                   // volcast settings [--markdown]
+int run_compatibility(bool markdown);                              // volcast compatibility [--markdown]
 int run_convert(const std::string& in, const std::string& out);    // volcast convert IN OUT
 int run_info(const std::string& path);                             // volcast info FILE
 int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs);  // volcast diff

@@ -1,0 +1,32 @@
+// volcast render: its flags (RenderArgs, add_render_command) and the render itself, one frame,
+// a time series or a batch of frames, on one process or as a data-parallel frame over MPI
+// (apps/volcast_render.cpp).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <map>
+#include <string>
+
+struct RenderArgs {
+  std::string scene_path;
+  std::string output = "volcast.exr";
+  std::string png;
+  std::string backend = "auto";
+  std::string device;
+  std::string size;
+  std::string quality;
+  std::string depth_in;  // the host's opaque geometry: an EXR's Z and RGBA (docs/model.md section 10)
+  std::string time;      // a time step of a series, or "all" (README, "time series")
+  std::string frames;    // a batch of frames (volcast/frames.h): orbit:N, KEY:A:B:N, shift:A:B:N, time
+  std::string shard;     // K/N: the batch's frames K, K + N, ... only
+  // One flag per render setting (settings_table.h): key -> the flag's text, when given
+  std::map<std::string, std::string> settings;
+  std::map<std::string, CLI::Option*> setting_options;
+  bool half = false;
+  bool quiet = false;
+};
+
+CLI::App* add_render_command(CLI::App& app, RenderArgs& r);
+
+// Renders as `a` asks; 0 on success (errors are thrown: InputError for bad input)
+int run_render(const RenderArgs& a);
