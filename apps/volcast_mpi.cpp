@@ -15,10 +15,7 @@
 #include <iostream>
 #include <vector>
 
-#include "bricks.h"
-#include "data_parallel.h"
-#include "format.h"
-#include "sampled_volume.h"
+#include "app_support.h"
 #include "volcast/error.h"
 
 namespace volcast::mpi {

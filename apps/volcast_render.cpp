@@ -20,10 +20,7 @@
 #include <vector>
 #include <sys/stat.h>
 
-#include "io/image_files.h"
-#include "io/output_files.h"
-#include "io/volume_io.h"
-#include "settings_table.h"
+#include "app_support.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"

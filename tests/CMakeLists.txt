@@ -271,3 +271,8 @@ find_program(VOLCAST_PYTHON3 python3)
 if(VOLCAST_GIT AND VOLCAST_PYTHON3 AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
   add_test(NAME docs_cite_committed_results COMMAND ${VOLCAST_PYTHON3} ${PROJECT_SOURCE_DIR}/bench/doc_sources.py)
 endif()
+
+# The applications use the public API and the app-support library (engine/src/app_support.h)
+# only: no other engine header
+add_test(NAME apps_use_the_public_api_and_app_support
+         COMMAND sh -c "! grep -n '#include \"' ${PROJECT_SOURCE_DIR}/apps/*.cpp ${PROJECT_SOURCE_DIR}/apps/*.h | grep -v '#include \"volcast/\\|#include \"volcast_\\|#include \"app_support.h\"'")
