@@ -2,10 +2,12 @@
 // device or runtime failures. `render` is apps/volcast_render.cpp's, the other commands
 // apps/volcast_commands.cpp's.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 #include <new>
 #include <optional>
 #include <string>
+#include <vector>
 #include <sys/stat.h>
 
 #include "volcast/error.h"
@@ -22,6 +24,47 @@ void check_output_dir(const std::string& path, const std::string& flag) {
   if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
     throw InputError(flag + ": the directory '" + dir + "' of '" + path + "' does not exist");
 }
+
+namespace {
+
+// Edits from a to b: insertions, deletions, substitutions and swaps of two neighbours
+// (the optimal string alignment distance)
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+// For each --flag of the command line its subcommand does not have, the nearest one it has
+// ("did you mean --preset?"), when one is near
+std::string flag_hints(CLI::App& app, int argc, char** argv) {
+  std::vector<CLI::App*> used = app.get_subcommands();
+  CLI::App* sub = used.empty() ? &app : used.front();
+  std::vector<std::string> known;
+  for (const CLI::Option* o : sub->get_options())
+    for (const std::string& n : o->get_lnames()) known.push_back("--" + n);
+  std::string hints;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg.rfind("--", 0) != 0 || arg.size() < 3) continue;
+    arg = arg.substr(0, arg.find('='));
+    if (std::find(known.begin(), known.end(), arg) != known.end()) continue;
+    std::string best;
+    std::size_t best_d = std::max<std::size_t>(2, arg.size() / 3) + 1;
+    for (const std::string& k : known)
+      if (const std::size_t d = edit_distance(arg, k); d < best_d) best = k, best_d = d;
+    if (!best.empty()) hints += "volcast: " + arg + " is not a flag of volcast " + sub->get_name() + "; did you mean " + best + "?\n";
+  }
+  return hints;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // The viewer's arguments are its own (python3 -m volcast_view): passed on whole
@@ -75,7 +118,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "volcast: error: " << e.what() << "\n" << "run 'volcast --help' for usage\n";
+    std::cerr << "volcast: error: " << e.what() << "\n" << flag_hints(app, argc, argv) << "run 'volcast --help' for usage\n";
     return 1;
   }
   try {

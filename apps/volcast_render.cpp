@@ -144,6 +144,53 @@ void apply_setting_flags(const RenderArgs& a, Scene& scene) {
   }
 }
 
+// An update_scene from the command line, its errors naming the flag beside the key:
+// `flags` maps a key path ("transfer.preset") to its flag
+void update_from_flags(Scene& scene, const nlohmann::json& sections, const std::map<std::string, std::string>& flags) {
+  const std::string name = "the command line";
+  try {
+    update_scene(scene, sections.dump(), name);
+  } catch (const InputError& e) {
+    std::string m = e.what();
+    for (const auto& [key, flag] : flags) {
+      const std::string prefix = name + ": " + key + ":";
+      if (m.rfind(prefix, 0) == 0) throw InputError(flag + " (" + key + "):" + m.substr(prefix.size()));
+    }
+    throw;
+  }
+}
+
+// --preset NAME, --window W, --level L: the scene's transfer function as a scene file's
+// {"preset": NAME, "window": W, "level": L}
+void apply_transfer_flags(const RenderArgs& a, Scene& scene) {
+  if (a.preset.empty()) {
+    if (a.window || a.level)
+      throw InputError(std::string(a.window ? "--window" : "--level") +
+                       ": moves and scales a preset: give --preset NAME too (volcast presets lists them)");
+    return;
+  }
+  nlohmann::json t{{"preset", a.preset}};
+  if (a.window) t["window"] = *a.window;
+  if (a.level) t["level"] = *a.level;
+  update_from_flags(scene, {{"transfer", t}},
+                    {{"transfer.preset", "--preset"}, {"transfer.window", "--window"}, {"transfer.level", "--level"},
+                     {"transfer", "--preset"}});
+}
+
+// --light headlight: one directional light along the view (turning with the eye in an
+// orbit); --light none: no lights (unshaded unless render.shading says otherwise)
+void apply_light_flag(const RenderArgs& a, Scene& scene) {
+  if (a.light.empty()) return;
+  nlohmann::json lights = nlohmann::json::array();
+  if (a.light == "headlight") {
+    const Vec3d d = scene.camera.center - scene.camera.eye;
+    lights.push_back({{"type", "directional"}, {"direction", {d.x, d.y, d.z}}});
+  } else if (a.light != "none") {
+    throw InputError("--light: expected headlight or none, got '" + a.light + "'");
+  }
+  update_from_flags(scene, {{"lights", lights}}, {{"lights", "--light"}});
+}
+
 #if VOLCAST_WITH_MPI
 using MpiSession = mpi::Session;
 #else
@@ -184,7 +231,9 @@ Scene load_render_scene(const RenderArgs& a, MpiSession* session, bool writer) {
   }
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   apply_setting_flags(a, scene);
+  apply_transfer_flags(a, scene);
   scene.camera.validate("--size/camera");
+  apply_light_flag(a, scene);
   if (!a.depth_in.empty()) {
     scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
     scene.inputs.push_back(a.depth_in);  // an input: never an output of this render
@@ -420,6 +469,13 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   render->add_option("--shard", r.shard,
                      "K/N: render only frames K, K+N, K+2N, ... of the batch (K from 0), for a job array or GNU "
                      "parallel; the frames equal a serial run's bit for bit");
+  render->add_option("--preset", r.preset,
+                     "a named transfer function (volcast presets lists them), as the scene's "
+                     "\"transfer\": {\"preset\": NAME}; overrides the scene's transfer function");
+  render->add_option("--window", r.window, "the preset's window (the width of values it spans), with --preset");
+  render->add_option("--level", r.level, "the preset's level (the value at its centre), with --preset");
+  render->add_option("--light", r.light,
+                     "headlight: one directional light along the view; none: no lights; replaces the scene's lights");
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   return render;

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <map>
+#include <optional>
 #include <string>
 
 struct RenderArgs {
@@ -19,6 +20,9 @@ struct RenderArgs {
   std::string time;      // a time step of a series, or "all" (README, "time series")
   std::string frames;    // a batch of frames (volcast/frames.h): orbit:N, KEY:A:B:N, shift:A:B:N, time
   std::string shard;     // K/N: the batch's frames K, K + N, ... only
+  std::string preset;    // a named transfer function (volcast presets), moved by window and level
+  std::optional<double> window, level;
+  std::string light;     // headlight | none: the scene's lights replaced
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;

@@ -338,6 +338,18 @@ TEST_CASE("api: update_scene changes only the keys given and leaves the scene as
   CHECK(s.render.step == 0.5);
   CHECK(s.ambient.x == 0.25);
   CHECK_THROWS_WITH_AS(update_scene(s, R"({"camera": {}})", "host"), doctest::Contains("camera"), InputError);
+  // The transfer function as a scene file's; where the scene has one a volume, refused
+  update_scene(s, R"({"transfer": {"points": [[0, 1, 0, 0, 0], [3, 1, 0, 0, 1]]}})");
+  CHECK(s.transfer.points().size() == 2);
+  CHECK(s.transfer.points()[1].rgba.g == 0);
+  CHECK_THROWS_WITH_AS(update_scene(s, R"({"transfer": {"preset": "nosuch"}})", "host"),
+                       doctest::Contains("host: transfer.preset: unknown preset 'nosuch'"), InputError);
+  CHECK(s.transfer.points().size() == 2);
+  Scene two = s;
+  two.render.mode = RenderMode::composite;
+  add_volume(two, s.volume, s.transfer, "again");
+  CHECK_THROWS_WITH_AS(update_scene(two, R"({"transfer": {"preset": "viridis"}})", "host"),
+                       doctest::Contains("host: transfer: this scene has a transfer function per volume"), InputError);
 }
 
 TEST_CASE("an exception in a progress callback reaches the caller, not std::terminate") {

@@ -88,6 +88,29 @@ TEST_CASE("command-line values override the scene's; --quiet prints nothing") {
   CHECK(read_exr(dir.file("h.exr")).width() == 20);
 }
 
+TEST_CASE("--preset, --window, --level and --light are the scene file's transfer preset and lights") {
+  test::TempDir dir;
+  const std::string base = R"({"volume": {"generator": "linear", "dims": [12, 12, 12], "v0": -1000, "v1": 1500},
+      "camera": {"eye": [40, -30, 25], "center": [5.5, 5.5, 5.5], "up": [0, 0, 1], "width": 24, "height": 16})";
+  const std::string plain = dir.write("plain.json", base + "}");
+  const std::string keyed = dir.write("keyed.json", base + R"(, "transfer": {"preset": "ct-bone", "window": 900, "level": 300},
+      "lights": [{"type": "directional", "direction": [-34.5, 35.5, -19.5]}]})");
+  auto render = [&](const std::string& args, const std::string& out) {
+    const Run r = run_cli("render -q --backend scalar " + args + " -o '" + dir.file(out) + "'");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    return read_exr(dir.file(out));
+  };
+  const Image by_key = render("'" + keyed + "'", "k.exr");
+  const Image by_flag = render("'" + plain + "' --preset ct-bone --window 900 --level 300 --light headlight", "f.exr");
+  CHECK(diff_images(by_key, by_flag).max_abs == 0);
+  // ... and not the scene's own: its default ramp, unlit
+  CHECK(diff_images(render("'" + plain + "'", "p.exr"), by_flag).max_abs > 1e-2);
+  // --light none: no lights, as the scene file without them
+  const Image unlit = render("'" + keyed + "' --light none", "n.exr");
+  CHECK(diff_images(unlit, render("'" + plain + "' --preset ct-bone --window 900 --level 300", "u.exr")).max_abs == 0);
+}
+
 TEST_CASE("a misspelled scene key exits 1, names the key and writes nothing") {
   test::TempDir dir;
   const std::string scene = dir.write("typo.json", R"({"camera": {"fov": 30}})");
@@ -143,6 +166,13 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --classification pre-integrated" + out, 1, "--classification (render.classification): unknown classification"},
       {"render '" + scene + "' --storage float16" + out, 1, "--storage (render.storage): unknown storage"},
       {"render '" + scene + "' --sampler texture" + out, 1, "--sampler (render.sampler): unknown sampler"},
+      {"render '" + scene + "' --preset nosuch" + out, 1, "--preset (transfer.preset): unknown preset 'nosuch', expected one of: ct-bone"},
+      {"render '" + scene + "' --preset ct-bone --window 0" + out, 1, "--window (transfer.window): expected a number > 0"},
+      {"render '" + scene + "' --preset ct-bone --window wide" + out, 1, "--window"},
+      {"render '" + scene + "' --level 40" + out, 1, "--level: moves and scales a preset: give --preset NAME too"},
+      {"render '" + scene + "' --light sun" + out, 1, "--light: expected headlight or none, got 'sun'"},
+      {"render '" + scene + "' --presets ct-bone" + out, 1, "--presets is not a flag of volcast render; did you mean --preset?"},
+      {"render '" + scene + "' --stpe 0.5" + out, 1, "did you mean --step?"},
       {"render '" + scene + "' --empty-space-block 6" + out, 1, "empty_space_block"},
       {"render '" + scene + "' --empty-space-block x" + out, 1, "--empty-space-block"},
       {"render '" + scene + "' --transfer-table 1" + out, 1, "transfer_table"},

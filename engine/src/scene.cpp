@@ -341,8 +341,19 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
   const json root = parse_text(json_text, name);
   const Where top{name, ""};
   require_object(root, top);
-  check_keys(root, top, {"render", "lights", "ambient", "material"});
+  check_keys(root, top, {"render", "transfer", "lights", "ambient", "material"});
   Scene updated = scene;
+  if (root.contains("transfer")) {
+    // The scene's one transfer function (a scene of several volumes or functions by label has
+    // one a volume or a label, set where they are made)
+    if (scene.by_label || !scene.more_volumes.empty())
+      (top / "transfer")
+          .fail(std::string("this scene has ") + (scene.by_label ? "a transfer function per label (transfer.by_label)"
+                                                                 : "a transfer function per volume (volumes[i].transfer)") +
+                ", which one transfer function cannot replace");
+    updated.transfer = parse_transfer(root["transfer"], top / "transfer", *scene.volume);
+    updated.defaulted.erase(std::remove(updated.defaulted.begin(), updated.defaulted.end(), "transfer"), updated.defaulted.end());
+  }
   if (root.contains("render"))
     updated.render = parse_render(root["render"], top / "render", *scene.volume, &scene.render);
   if (root.contains("lights")) updated.lights = parse_lights(root["lights"], top / "lights");

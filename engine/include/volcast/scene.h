@@ -158,8 +158,8 @@ Scene parse_scene(const std::string& json_text, const std::string& name, const s
 Scene make_scene(std::shared_ptr<const Volume> volume, const std::string& json_text = "{}",
                  const std::string& name = "scene");
 
-// Changes `scene` by the scene file's keys in `json_text` ("render" keys, "lights",
-// "ambient", "material"): only the keys given change, and the result is checked as a scene
+// Changes `scene` by the scene file's keys in `json_text` ("render" keys, "transfer" as a
+// scene file's, "lights", "ambient", "material"): only the keys given change, and the result is checked as a scene
 // file would be. Throws InputError naming "`name`: key.path: ..." and leaves `scene` as it was.
 void update_scene(Scene& scene, const std::string& json_text, const std::string& name = "scene");
 
