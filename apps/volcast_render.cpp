@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <future>
 #include <cstdio>
@@ -273,13 +274,44 @@ FramePlan plan_frames(const RenderArgs& a, const Scene& scene) {
 // Every output, checked before rendering: the EXRs and PNGs of every frame, one transaction
 // (all the frames or none), none of them one of the files the scene was read from
 // (io/output_files.h)
+// Whether the frames are written as EXRs: always, unless --png is given without -o
+bool writes_exr(const RenderArgs& a) { return a.png.empty() || (a.output_option && a.output_option->count() > 0); }
+
+// A file name's extension, lower case ("" without one)
+std::string extension_of(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/'), dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string e = path.substr(dot);
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+// The output's extension is its format: -o writes OpenEXR, --png PNG; another extension is
+// refused rather than written as the wrong format (a device such as /dev/null is taken as it is)
+void check_output_format(const std::string& path, const char* flag, const std::string& format) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) return;
+  const std::string e = extension_of(path);
+  if (e == format) return;
+  const bool movie = e == ".mp4" || e == ".gif" || e == ".webm" || e == ".mov" || e == ".avi" || e == ".mkv";
+  throw InputError(std::string(flag) + " '" + path + "': writes " + (format == ".exr" ? "OpenEXR" : "PNG") + " images, named " +
+                   format + (e.empty() ? "; the name has no extension" : ", not " + e) +
+                   (movie ? ": volcast does not write movies yet; write the frames as PNGs (--frames ... --png OUT.png) "
+                            "and join them with ffmpeg (ffmpeg -i OUT_%04d.png movie" + e + ")"
+                          : ""));
+}
+
+// Every output, checked before rendering: the EXRs and PNGs of every frame, one transaction
+// (all the frames or none), none of them one of the files the scene was read from
+// (io/output_files.h)
 std::vector<io::OutputSpec> plan_outputs(const RenderArgs& a, const FramePlan& plan) {
   const std::optional<FrameBatch>& batch = plan.batch;
+  const bool exr = writes_exr(a);
   if (batch) {
     // One file a frame, named from -o and --png: a device or other non-regular file has no
     // numbered siblings to write (-o /dev/null_0000 would be a new file beside the device)
     const std::string what = a.frames.empty() ? "--time all" : "--frames";
-    for (const auto& [path, flag] : {std::pair<std::string, const char*>{a.output, "-o"}, {a.png, "--png"}}) {
+    for (const auto& [path, flag] : {std::pair<std::string, const char*>{exr ? a.output : "", "-o"}, {a.png, "--png"}}) {
       struct stat st {};
       if (!path.empty() && ::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
         throw InputError(what + ": " + flag + " '" + path +
@@ -289,7 +321,7 @@ std::vector<io::OutputSpec> plan_outputs(const RenderArgs& a, const FramePlan& p
   }
   std::vector<io::OutputSpec> outputs;
   for (int i : plan.frames) {
-    outputs.push_back({batch ? frame_path(a.output, i, batch->count()) : a.output, "-o"});
+    if (exr) outputs.push_back({batch ? frame_path(a.output, i, batch->count()) : a.output, "-o"});
     if (!a.png.empty()) outputs.push_back({batch ? frame_path(a.png, i, batch->count()) : a.png, "--png"});
   }
   return outputs;
@@ -318,7 +350,8 @@ void report_frame(const RenderArgs& a, const Scene& scene, const FramePlan& plan
                   const std::vector<io::OutputSpec>& outputs, bool reads, double read_seconds) {
   const std::optional<FrameBatch>& batch = plan.batch;
   const std::vector<int>& frames = plan.frames;
-  const std::size_t per_frame = a.png.empty() ? 1 : 2;
+  const bool exr = writes_exr(a);
+  const std::size_t per_frame = std::size_t(exr) + std::size_t(!a.png.empty());
   const bool time_batch = batch && (a.frames.empty() || a.frames == "time");
   const double rate = frame.stats.seconds > 0 ? double(frame.stats.samples) / frame.stats.seconds : 0.0;
   char opencl[96] = "";
@@ -333,10 +366,11 @@ void report_frame(const RenderArgs& a, const Scene& scene, const FramePlan& plan
     std::snprintf(series, sizeof series, "time step %d of %d (read %.3f s), ", scene.time, scene.time_steps(), read_seconds);
   else if (scene.series)
     std::snprintf(series, sizeof series, "time step %d of %d, ", scene.time, scene.time_steps());
-  const std::string& png = a.png.empty() ? a.png : outputs[f * per_frame + 1].path;
-  std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s%s%s\n", series, scene.camera.width,
+  std::string written;
+  for (std::size_t i = f * per_frame; i < (f + 1) * per_frame; ++i) written += (written.empty() ? "" : ", ") + outputs[i].path;
+  std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s\n", series, scene.camera.width,
                scene.camera.height, frame.stats.backend.c_str(), frame.stats.device.c_str(), frame.stats.seconds,
-               opencl, rate / 1e6, outputs[f * per_frame].path.c_str(), png.empty() ? "" : ", ", png.c_str());
+               opencl, rate / 1e6, written.c_str());
 }
 
 // `session`: a data-parallel frame over MPI (every rank runs this; rank 0 writes the files)
@@ -358,10 +392,14 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   if (frames.empty() && !a.quiet)
     std::cerr << "volcast: shard " << a.shard << " of a batch of " << batch->count() << " frames has no frames to render\n";
   io::OutputFiles files(writer ? outputs : std::vector<io::OutputSpec>{}, scene.inputs);
+  // (after the output rules, whose reasons come first: an input, a directory, a symlink)
+  if (writes_exr(a)) check_output_format(a.output, "-o", ".exr");
+  if (!a.png.empty()) check_output_format(a.png, "--png", ".png");
 
   const std::unique_ptr<Renderer> renderer = make_render_renderer(a, session);
   ProgressBar bar(!a.quiet && writer && isatty(STDERR_FILENO));
-  const std::size_t per_frame = a.png.empty() ? 1 : 2;
+  const bool exr = writes_exr(a);
+  const std::size_t per_frame = std::size_t(exr) + std::size_t(!a.png.empty());
   const bool time_batch = batch && (a.frames.empty() || a.frames == "time");
   std::future<void> writing;  // the previous frame's files (after `files`: waited for before its rollback)
   for (std::size_t f = 0; f < frames.size(); ++f) {
@@ -391,14 +429,16 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
     // frame's finishes, or throws, first); the transaction commits after the last
     if (writing.valid()) writing.get();
     auto frame = std::make_shared<RenderResult>(std::move(result));
-    writing = std::async(std::launch::async, [&files, &outputs, &a, frame, f, per_frame, background = scene.render.background] {
-      const std::string& exr = outputs[f * per_frame].path;
-      files.write(f * per_frame, [&](const std::string& temp) {
-        io::write_exr_file(frame->image, exr, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
-      });
+    writing = std::async(std::launch::async, [&files, &outputs, &a, frame, f, per_frame, exr,
+                                              background = scene.render.background] {
+      const std::size_t first = f * per_frame;
+      if (exr)
+        files.write(first, [&](const std::string& temp) {
+          io::write_exr_file(frame->image, outputs[first].path, temp, a.half ? ExrPixelType::half : ExrPixelType::float32);
+        });
       if (!a.png.empty())
-        files.write(f * per_frame + 1, [&](const std::string& temp) {
-          io::write_png_file(frame->image, outputs[f * per_frame + 1].path, temp, background);
+        files.write(first + std::size_t(exr), [&](const std::string& temp) {
+          io::write_png_file(frame->image, outputs[first + std::size_t(exr)].path, temp, background);
         });
     });
     if (!a.quiet) {
@@ -443,8 +483,9 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   CLI::App* render = app.add_subcommand("render", "render a scene (the built-in paper scene without one) to EXR");
   render->add_option("scene", r.scene_path,
                      "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) rendered with defaults");
-  render->add_option("-o,--output", r.output, "output EXR (default volcast.exr)");
-  render->add_option("--png", r.png, "also write an 8-bit sRGB PNG preview");
+  r.output_option = render->add_option("-o,--output", r.output,
+                                       "output EXR (default volcast.exr; none when --png is given without -o)");
+  render->add_option("--png", r.png, "write an 8-bit sRGB PNG (beside the EXR when -o is given)");
   render->add_option("--backend", r.backend, "auto | scalar | opencl (default auto)");
   render->add_option("--device", r.device, "OpenCL device: index or name substring, a comma-separated list of them or 'all' (the image split across "
                      "them by speed); default VOLCAST_DEVICE, else the first GPU, else the first device");

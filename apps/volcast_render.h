@@ -26,6 +26,7 @@ struct RenderArgs {
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;
+  CLI::Option* output_option = nullptr;  // -o, to tell whether it was given
   bool half = false;
   bool quiet = false;
 };

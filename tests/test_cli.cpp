@@ -111,6 +111,40 @@ TEST_CASE("--preset, --window, --level and --light are the scene file's transfer
   CHECK(diff_images(unlit, render("'" + plain + "' --preset ct-bone --window 900 --level 300", "u.exr")).max_abs == 0);
 }
 
+TEST_CASE("an output's extension is its format: --png alone writes no EXR, a movie or JPEG name is refused") {
+  test::TempDir dir;
+  const std::string scene = dir.write("s.json", kScene);
+  const std::string in_dir = "cd '" + dir.path() + "' &&";
+  // --png without -o: the PNG alone (no volcast.exr beside it)
+  const Run png = run_cli("render -q '" + scene + "' --png only.png", in_dir);
+  INFO(png.output);
+  REQUIRE(png.exit_code == 0);
+  CHECK(test::file_exists(dir.file("only.png")));
+  CHECK_FALSE(test::file_exists(dir.file("volcast.exr")));
+  // ... and with -o both, each frame of a batch
+  REQUIRE(run_cli("render -q '" + scene + "' --frames orbit:2 -o f.exr --png f.png", in_dir).exit_code == 0);
+  for (const char* f : {"f_0000.exr", "f_0001.exr", "f_0000.png", "f_0001.png"}) CHECK(test::file_exists(dir.file(f)));
+  // A name whose extension is not the format written: refused, nothing written, nothing damaged
+  std::ofstream(dir.file("keep.mp4")) << "precious";
+  struct Case {
+    std::string args, message;
+  };
+  const Case cases[] = {
+      {"-o movie.mp4 --frames orbit:3", "-o 'movie.mp4': writes OpenEXR images, named .exr, not .mp4: volcast does not write movies yet"},
+      {"-o keep.mp4", "-o 'keep.mp4': writes OpenEXR images, named .exr, not .mp4"},
+      {"-o out.EXR --png shot.jpg", "--png 'shot.jpg': writes PNG images, named .png, not .jpg"},
+      {"-o noextension", "-o 'noextension': writes OpenEXR images, named .exr; the name has no extension"},
+  };
+  for (const Case& c : cases) {
+    const Run r = run_cli("render -q '" + scene + "' " + c.args, in_dir);
+    INFO(c.args, ": ", r.output);
+    CHECK(r.exit_code == 1);
+    CHECK(r.output.find(c.message) != std::string::npos);
+  }
+  for (const char* f : {"movie_0000.mp4", "movie.mp4", "out.EXR", "shot.jpg", "noextension"}) CHECK_FALSE(test::file_exists(dir.file(f)));
+  CHECK(test::read_file(dir.file("keep.mp4")) == "precious");
+}
+
 TEST_CASE("a misspelled scene key exits 1, names the key and writes nothing") {
   test::TempDir dir;
   const std::string scene = dir.write("typo.json", R"({"camera": {"fov": 30}})");
