@@ -39,6 +39,7 @@
 #if defined(VC_VOLUMES) && VC_VOLUMES  /* (the frames of several volumes only: the host builds it
                                           with -DVC_VOLUMES=1, for buffers) */
 #include "drivers/volumes.cl"
+#include "drivers/volumes_modes.cl"
 #endif
 #if defined(VC_PACKETS) && VC_PACKETS
 #include "drivers/packets_sample.cl"

@@ -13,6 +13,7 @@ add_executable(volcast_tests
   test_volumes.cpp
   test_volumes_clipping.cpp
   test_volumes_shadows.cpp
+  test_volumes_modes.cpp
   test_api.cpp
   test_camera.cpp
   test_check.cpp
@@ -54,18 +55,18 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
   add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
 endforeach()
-# The portability matrix and the host-depth, clipping, label and several volumes' clipping and
-# shadow closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
+# The portability matrix and the host-depth, clipping, label and several volumes' clipping,
+# shadow and modes closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows pairwise)
+foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes pairwise)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)

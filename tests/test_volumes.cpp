@@ -185,9 +185,8 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
     const char* expected;
   };
   const Refused refused[] = {
-      {[](Scene& x) { x.render.mode = RenderMode::mip; }, "render.mode: mip with several volumes is not supported yet"},
-      {[](Scene& x) { x.render.interpolation = Interpolation::catmull_rom; }, "render.interpolation: catmull-rom with several volumes is not supported yet"},
-      {[](Scene& x) { x.render.quadrature = Quadrature::jittered; }, "render.quadrature: jittered with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.mode = RenderMode::isosurface; }, "render.mode: isosurface with several volumes is not supported yet"},
+      {[](Scene& x) { x.render.storage = Storage::half; }, "render.storage: half storage with several volumes is not supported yet"},
       {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre with several volumes is not supported yet"},
       {[](Scene& x) { x.more_volumes[0].transfer = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}); },
        "volumes[1].transfer: label map with several volumes is not supported yet"},

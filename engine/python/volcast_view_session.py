@@ -251,8 +251,7 @@ class Session:
         self.full = rgba
         self.shown = rgba.astype(np.float64)
         w, h = s.camera.width, s.camera.height
-        # (several volumes take midpoint quadrature only: no jittered passes)
-        passes = srv.passes if self.scene.volume_count == 1 else 0
+        passes = srv.passes
         self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, passes == 0), data)
         for k in range(1, passes + 1):
             if v != self.version:

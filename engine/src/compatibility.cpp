@@ -140,10 +140,9 @@ std::vector<Exclusion> make_rows() {
       {"several volumes", {"label map", "2D boxes"}, false,
        "several volumes mix their control-point functions by extinction (docs/model.md section 14): give each volume "
        "control points"},
-      {"several volumes", kModes, false, "their shared march composites: use composite"},
+      {"several volumes", {"isosurface"}, false,
+       "their shared march composites or projects each volume: use composite, mip, minip or average"},
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
-      {"several volumes", {"left", "jittered"}, false, "their shared march samples segment midpoints: use midpoint"},
-      {"several volumes", {"catmull-rom", "bspline"}, false, "their shared march filters trilinearly: use trilinear or nearest"},
       {"several volumes", {"precomputed gradients"}, false, "several volumes shade with gradients on the fly"},
       {"several volumes", {"half storage", "image sampler"}, false,
        "their shared march reads float32 voxels from one buffer: use storage native and sampler buffer"},

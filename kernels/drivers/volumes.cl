@@ -1,5 +1,7 @@
 /* kernels/drivers/volumes.cl (kernels/raycast.cl includes it, in order; embedded at build time).
- * Driver: several volumes along one ray (vc_raycast_volumes, model section 14). */
+ * Several volumes along one ray (model section 14): each volume's view, the cuts, a segment
+ * over several volumes and the transmittance through them; drivers/volumes_modes.cl marches
+ * them (vc_raycast_volumes). */
 /* ---- Several volumes (model section 14): one ray over up to four boxes ----
  *
  * Each volume's voxels as float32 in one buffer; per volume v, vint[8 v ..]: nx, ny, nz, its
@@ -11,54 +13,49 @@
  * their colours mix by extinction, each volume's colour shaded by its own gradient. The clip
  * planes and the crop box cut every volume's chord (model 3's vol_clip); shadow and ambient
  * occlusion rays march through every volume the same way (vol_volumes_transmittance, which
- * stages/shade.cl's vol_shadow_transmittance calls). Composite, post-classification,
- * midpoint. */
-/* Volume v's value at voxel coordinate q (clamped to its grid), nearest or trilinear */
-static float vol_volume_value(__global const float* voxels, __global const int* vi, float3 q_in, int nearest) {
-  const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
-  const float3 q = clamp(q_in, (float3)(0.0f), q_max);
-  const ulong nx = (ulong)vi[0], nxy = nx * (ulong)vi[1];
-  __global const float* d = voxels + ((ulong)(uint)vi[3] | ((ulong)(uint)vi[4] << 32));
-  if (nearest) {
-    const float3 c = fmin(q + 0.5f, q_max);
-    return d[(ulong)c.x + (ulong)c.y * nx + (ulong)c.z * nxy];
-  }
-  const float3 i0 = fmin(floor(q), fmax(q_max - 1.0f, (float3)(0.0f)));
-  const float3 f = q - i0;
-  const ulong i = (ulong)i0.x + (ulong)i0.y * nx + (ulong)i0.z * nxy;
-  const ulong dx = q_max.x > 0.0f ? 1 : 0, dy = q_max.y > 0.0f ? nx : 0, dz = q_max.z > 0.0f ? nxy : 0;
-  const float c00 = mix(d[i], d[i + dx], f.x), c10 = mix(d[i + dy], d[i + dy + dx], f.x);
-  const float c01 = mix(d[i + dz], d[i + dz + dx], f.x), c11 = mix(d[i + dz + dy], d[i + dz + dy + dx], f.x);
-  return mix(mix(c00, c10, f.y), mix(c01, c11, f.y), f.z);
-}
-
-/* Volume v's straight colour and opacity at the box-centred position pos, unshaded (shadow
- * rays; apart from vol_volume_sample, which shadow rays would otherwise call back into) */
-static float4 vol_volume_classified(const vc_grid* g, int v, float3 pos, int nearest) {
+ * stages/shade.cl's vol_shadow_transmittance calls). Each volume is sampled through its view
+ * (vol_volume_view) with the single volume's filters; post-classification. */
+/* Volume v as the one volume of a vc_grid: its voxels, their geometry, its box and its control
+ * points (their count is vint[8 v + 6]), so the single volume's samplers (stages/sample.cl:
+ * nearest, trilinear, Catmull-Rom, B-spline on its own coefficients), gradient (stages/shade.cl)
+ * and projection (stages/march.cl) read it as they read one volume */
+static vc_grid vol_volume_view(const vc_grid* g, int v) {
   __global const int* vi = g->volume_ints + 8 * v;
   __global const float* vf = g->volume_floats + 16 * v;
-  const float3 q = (pos - vload3(0, vf)) * vload3(1, vf);
-  return vol_classify_points_in(g->tf_values + vi[5], g->tf_colors + vi[5], vi[6], vol_volume_value(g->volume_voxels, vi, q, nearest));
+  vc_grid view = *g;
+  view.data = g->volume_voxels + ((ulong)(uint)vi[3] | ((ulong)(uint)vi[4] << 32));
+  view.nx = (vc_index)vi[0];
+  view.nxy = view.nx * (vc_index)vi[1];
+  view.last_voxel = view.nxy * (vc_index)vi[2] - 1;
+  view.q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
+  view.cell_max = fmax(view.q_max - 1.0f, (float3)(0.0f));
+  view.grid_origin = vload3(0, vf);
+  view.inv_spacing = vload3(1, vf);
+  view.box_lo = vload3(2, vf);
+  view.box_hi = vload3(3, vf);
+  view.inv_unit = vf[12];
+  view.tf_values = g->tf_values + vi[5];
+  view.tf_colors = g->tf_colors + vi[5];
+  return view;
+}
+
+/* Volume v's straight colour and opacity at voxel coordinate q of its view, unshaded (shadow
+ * rays; apart from vol_volume_sample, which shadow rays would otherwise call back into) */
+static float4 vol_volume_classified(const vc_grid* g, const vc_grid* view, int v, float3 q) {
+  return vol_classify_points_in(view->tf_values, view->tf_colors, g->volume_ints[8 * v + 6], vol_sample(view, q));
 }
 
 /* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by
- * its own gradient, central differences of its trilinear field one voxel apart, faded by its
- * own threshold (model 7), lit with the shadows and occlusion of every volume */
-static float4 vol_volume_sample(const vc_grid* g, int v, float3 pos, float3 V, int nearest) {
-  __global const int* vi = g->volume_ints + 8 * v;
-  __global const float* vf = g->volume_floats + 16 * v;
-  __global const float* voxels = g->volume_voxels;
-  const float3 q = (pos - vload3(0, vf)) * vload3(1, vf);
-  float4 rgba = vol_volume_classified(g, v, pos, nearest);
+ * its own gradient, its filter's (vol_gradient: central differences of its trilinear field one
+ * voxel apart, or a tricubic filter's analytic one), faded by its own threshold (model 7), lit
+ * with the shadows and occlusion of every volume */
+static float4 vol_volume_sample(const vc_grid* g, int v, float3 pos, float3 V) {
+  const vc_grid view = vol_volume_view(g, v);
+  const float3 q = vol_voxel_coord(&view, pos);
+  float4 rgba = vol_volume_classified(g, &view, v, q);
   if (!VC_HAS_SHADING(g->p) || !(rgba.w > 0.0f)) return rgba;
-  const float3 grad = (float3)(vol_volume_value(voxels, vi, q + (float3)(1.0f, 0.0f, 0.0f), 0) -
-                                   vol_volume_value(voxels, vi, q - (float3)(1.0f, 0.0f, 0.0f), 0),
-                               vol_volume_value(voxels, vi, q + (float3)(0.0f, 1.0f, 0.0f), 0) -
-                                   vol_volume_value(voxels, vi, q - (float3)(0.0f, 1.0f, 0.0f), 0),
-                               vol_volume_value(voxels, vi, q + (float3)(0.0f, 0.0f, 1.0f), 0) -
-                                   vol_volume_value(voxels, vi, q - (float3)(0.0f, 0.0f, 1.0f), 0)) *
-                      0.5f * vload3(1, vf);
-  const float w = fmin(1.0f, length(grad) / vf[13]);
+  const float3 grad = vol_gradient(&view, q);
+  const float w = fmin(1.0f, length(grad) / g->volume_floats[16 * v + 13]);
   if (!(w > 0.0f)) return rgba;
   rgba.xyz = mix(rgba.xyz, vol_local_illumination(g, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
   return rgba;
@@ -124,13 +121,13 @@ static int vol_volumes_over(const vc_volume_cuts* c, int volume_count, float c0,
 /* One segment of length d at pos over the volumes in `set` (model 14): w_i = -log(1 - a_i) / u_i
  * added, colours weighted by w_i; where some a_i = 1, alpha = 1 and the mean of those volumes'
  * colours. Premultiplied colour and alpha */
-static float4 vol_volumes_segment(const vc_grid* g, int set, float3 pos, float3 V, float d, int nearest) {
+static float4 vol_volumes_segment(const vc_grid* g, int set, float3 pos, float3 V, float d) {
   float extinction = 0.0f;
   float3 c = (float3)(0.0f), c_opaque = (float3)(0.0f);
   int opaque = 0;
   for (int v = 0; v < g->volume_count; ++v) {
     if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
-    const float4 rgba = vol_volume_sample(g, v, pos, V, nearest);
+    const float4 rgba = vol_volume_sample(g, v, pos, V);
     if (rgba.w >= 1.0f) {
       ++opaque;
       c_opaque += rgba.xyz;
@@ -148,11 +145,12 @@ static float4 vol_volumes_segment(const vc_grid* g, int set, float3 pos, float3 
 
 /* The extinction sum_i w_i at pos over the volumes in `set` (model 14), INFINITY where some
  * a_i = 1 */
-static float vol_volumes_extinction(const vc_grid* g, int set, float3 pos, int nearest) {
+static float vol_volumes_extinction(const vc_grid* g, int set, float3 pos) {
   float extinction = 0.0f;
   for (int v = 0; v < g->volume_count; ++v) {
     if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
-    const float a = vol_volume_classified(g, v, pos, nearest).w;
+    const vc_grid view = vol_volume_view(g, v);
+    const float a = vol_volume_classified(g, &view, v, vol_voxel_coord(&view, pos)).w;
     if (a >= 1.0f) return INFINITY;
     if (a > 0.0f) extinction -= vc_log1p(-a) * g->volume_floats[16 * v + 12];
   }
@@ -166,7 +164,6 @@ static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, flo
   vc_volume_cuts c;
   vol_volumes_cut(g, p, L, 0.0f, distance, &c);
   const float step = g->p->shade.shadow_step;
-  const int nearest = g->p->grid.interpolation == VC_INTERPOLATION_NEAREST;
   float log_s = 0.0f;
   for (int k = 0; k + 1 < c.n_cuts; ++k) {
     const float c0 = c.cuts[k], c1 = c.cuts[k + 1];
@@ -177,69 +174,11 @@ static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, flo
     for (uint s = 0; s < n; ++s) {
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
-      const float e = vol_volumes_extinction(g, set, p + (t_k + 0.5f * d) * L, nearest);
+      const float e = vol_volumes_extinction(g, set, p + (t_k + 0.5f * d) * L);
       if (e == INFINITY) return 0.0f;
       log_s -= d * e;
       if (log_s <= g->log_shadow_stop) return vc_exp(log_s);
     }
   }
   return vc_exp(log_s);
-}
-
-__kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __global const int* vint,
-                                 __global const float* vflt, __global const float* tf_values,
-                                 __global const float4* tf_colors, __global const float4* lights,
-                                 __global const uchar* empty, int volume_count,
-                                 __global float4* image,
-                                 __global float* depth_image, __global uint* sample_counts,
-                                 __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
-                                 int tile_y0, int tile_w, int tile_h) {
-  const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
-  if (tx >= tile_w || ty >= tile_h) return;
-  const int px = tile_x0 + tx, py = tile_y0 + ty;
-  float3 origin, dir;
-  float t_a;
-  vol_camera_ray(p, px, py, &origin, &dir, &t_a);
-  vc_grid g;
-  g.p = p;
-  g.lights = lights;
-  g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->march.background) : (float3)(0.0f);
-  g.tf_values = tf_values;
-  g.tf_colors = tf_colors;
-  g.log_shadow_stop = p->march.early_termination >= 1.0f ? -INFINITY : log1p(-p->march.early_termination);
-  g.volume_voxels = voxels;
-  g.volume_ints = vint;
-  g.volume_floats = vflt;
-  g.volume_empty = empty;
-  g.volume_count = volume_count;
-  vc_march m = vol_march_start();
-  const float t_host =
-      VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
-  /* Each volume's chord, clipped, and the cuts at the pieces' ends in order */
-  vc_volume_cuts c;
-  vol_volumes_cut(&g, origin, dir, -t_a, t_host, &c);
-  const float step = p->march.step, stop = vol_stop_transmittance(p->march.early_termination);
-  const int nearest = p->grid.interpolation == VC_INTERPOLATION_NEAREST;
-  int stopped = 0;
-  for (int k = 0; k + 1 < c.n_cuts && !stopped; ++k) {
-    const float c0 = c.cuts[k], c1 = c.cuts[k + 1];
-    if (!(c1 > c0)) continue;
-    const int set = vol_volumes_over(&c, volume_count, c0, c1);
-    if (!set) continue;
-    const uint n = (uint)ceil((c1 - c0) / step);
-    for (uint s = 0; s < n; ++s) {
-      const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
-      if (!(d > 0.0f)) continue;
-      const float t_mid = t_k + 0.5f * d;
-      const float4 seg = vol_volumes_segment(&g, set, origin + t_mid * dir, -dir, d, nearest);
-      vol_composite(p, seg, &m.C, &m.T, &m.tau, &m.compensation);
-      ++m.samples;
-      if (isinf(m.depth) && 1.0f - m.T >= 0.5f) m.depth = t_mid;
-      if (m.T <= stop) {
-        stopped = 1;
-        break;
-      }
-    }
-  }
-  vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }

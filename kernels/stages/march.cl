@@ -346,24 +346,31 @@ static float vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, 
 
 /* The projection of the kept intervals (model 3): mip / minip the extreme of both (the first
  * on ties), average the length-weighted mean, its depth midway from the first entry to the
- * last exit; then classified */
-static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
-                                   int pieces, float t2, float t3) {
-  vc_march m = vol_march_start();
-  float best = vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &m.depth, &m.samples);
+ * last exit */
+static float vol_project_pieces(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
+                                int pieces, float t2, float t3, float* depth, uint* samples) {
+  float best = vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, depth, samples);
   if (pieces > 1) {
-    float depth;
-    const float second = vol_project_interval(g VC_IMG, origin, dir, t2, t3, &depth, &m.samples);
+    float second_depth;
+    const float second = vol_project_interval(g VC_IMG, origin, dir, t2, t3, &second_depth, samples);
     const int mode = VC_MODE_OF(g->p);
     if (mode == VC_MODE_AVERAGE) {
       const float l1 = t_out - t_in, l2 = t3 - t2;
       best = (best * l1 + second * l2) / (l1 + l2);
-      m.depth = 0.5f * (t_in + t3);
+      *depth = 0.5f * (t_in + t3);
     } else if (mode == VC_MODE_MIP ? second > best : second < best) {
       best = second;
-      m.depth = depth;
+      *depth = second_depth;
     }
   }
+  return best;
+}
+
+/* The projection of the kept intervals (vol_project_pieces), classified */
+static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
+                                   int pieces, float t2, float t3) {
+  vc_march m = vol_march_start();
+  const float best = vol_project_pieces(g VC_IMG, origin, dir, t_in, t_out, pieces, t2, t3, &m.depth, &m.samples);
   const float4 rgba = vol_classify(g, best);
   m.C = rgba.w * rgba.xyz;
   m.T = 1.0f - rgba.w;

@@ -99,6 +99,7 @@ class OpenClRenderer final : public Renderer {
     std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
     cl::Buffer voxels;
     std::vector<BlockRanges> ranges;  // each volume's, for its transparent blocks a frame
+    bool bspline = false;             // the voxels are the volumes' B-spline coefficients
   } volumes_;
   // The output buffers of the last whole (unbricked) frame, reused by the next of the same
   // size: fresh ones cost a page fault per 4 KiB written (at 1024^2 about 24 MiB a frame)

@@ -13,6 +13,7 @@
 #include "opencl/program_cache.h"
 #include "opencl/skipping.h"
 #include "render_common.h"
+#include "sampled_volume.h"
 #include "volcast/error.h"
 
 namespace volcast::ocl {
@@ -39,8 +40,12 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
   VcRenderParams params = make_params(scene);
-  const std::string options =
-      build_options(params, VC_DTYPE_FLOAT32, false, options_.specialise, scene.render.kernel_math) + " -DVC_VOLUMES=1";
+  std::string options = build_options(params, VC_DTYPE_FLOAT32, false, options_.specialise, scene.render.kernel_math);
+  // (32-bit voxel indices only where every volume, not only the first, has fewer than 2^32)
+  for (const SceneVolume& sv : scene.more_volumes)
+    if (sv.volume->voxel_count() >= (std::uint64_t(1) << 32))
+      if (const auto at = options.find(" -DVC_INDEX32=1"); at != std::string::npos) options.erase(at, 15);
+  options += " -DVC_VOLUMES=1";
   const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
   // Every volume's voxels as float32, with its geometry box-centred on the first's box (as the
   // camera of make_params) and its control points
@@ -52,17 +57,21 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
   key.emplace_back(scene.volume.get(), scene.volume->data(), scene.volume->generation());
   for (const SceneVolume& sv : scene.more_volumes) key.emplace_back(sv.volume.get(), sv.volume->data(), sv.volume->generation());
-  const bool send = !(volumes_.voxels() && volumes_.key == key);
+  // (what is sampled: each volume's own B-spline coefficients for bspline, model 14)
+  const bool bspline = scene.render.interpolation == Interpolation::bspline;
+  const bool send = !(volumes_.voxels() && volumes_.key == key && volumes_.bspline == bspline);
   std::uint64_t total = 0;
   std::vector<BlockRanges> ranges;  // (made again only with the voxels)
   std::size_t added = 0;
-  auto add = [&](const Volume& v, const TransferFunction& tf) {
-    if (send) ranges.push_back(block_ranges(v, kVolumesBlock));
+  auto add = [&](const std::shared_ptr<const Volume>& volume, const TransferFunction& tf) {
+    const Volume& v = *volume;
+    const std::shared_ptr<const Volume> sampled = send ? sampled_volume(volume, scene.render, false) : nullptr;
+    if (send) ranges.push_back(block_ranges(*sampled, kVolumesBlock));
     const BlockRanges& r = send ? ranges.back() : volumes_.ranges[added++];
     const std::uint64_t first = total;
     total += v.voxel_count();
     const Dims n = v.dims();
-    if (send) append_as_float(v, voxels);
+    if (send) append_as_float(*sampled, voxels);
     for (std::uint64_t d : n) vint.push_back(cl_int(d));
     vint.push_back(cl_int(std::uint32_t(first & 0xffffffffu)));
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
@@ -85,8 +94,8 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
       for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) colors.push_back(float(ch));
     }
   };
-  add(*scene.volume, scene.transfer);
-  for (const SceneVolume& sv : scene.more_volumes) add(*sv.volume, sv.transfer);
+  add(scene.volume, scene.transfer);
+  for (const SceneVolume& sv : scene.more_volumes) add(sv.volume, sv.transfer);
   if (total * sizeof(float) > info.max_allocation)
     throw RuntimeError("volumes: the volumes need " + std::to_string(total * sizeof(float)) +
                        " bytes as float32 but device " + info.label() + " allows at most " +
@@ -99,6 +108,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     volumes_.voxels = input_buffer(ctx, voxels);
     volumes_.ranges = std::move(ranges);
     volumes_.key = key;
+    volumes_.bspline = bspline;
   }
   const cl::Buffer& voxel_buffer = volumes_.voxels;
   const cl::Buffer vint_buffer = input_buffer(ctx, vint),

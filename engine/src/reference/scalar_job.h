@@ -159,7 +159,7 @@ class ScalarJob {
                                     ray.t_offset
                               : std::numeric_limits<Real>::infinity();
     if (scene_.render.mode == RenderMode::isosurface) return isosurface_pixel(ray, t_host);
-    if (volumes_) return volumes_pixel(ray, t_host);
+    if (volumes_) return volumes_pixel(ray, t_host, px, py);
     auto chord = reference::intersect_box(ray, lo_, hi_);
     if (!chord) return {};
     chord->t_out = std::min(chord->t_out, t_host);
@@ -177,9 +177,12 @@ class ScalarJob {
   }
 
   // Several volumes (model 14): their chords, clipped, cut at every piece end; in each
-  // interval the optical depths of the volumes over it added (reference/several_volumes.h)
-  Pixel volumes_pixel(const reference::Ray<Real>& ray, Real t_host) const {
-    const reference::RayResult<Real> r = volumes_->march(ray, t_host);
+  // interval the optical depths of the volumes over it added; or each volume's projection
+  // (reference/several_volumes.h)
+  Pixel volumes_pixel(const reference::Ray<Real>& ray, Real t_host, int px, int py) const {
+    const reference::RayResult<Real> r = scene_.render.mode == RenderMode::composite
+                                             ? volumes_->march(ray, t_host, sample_fraction(px, py))
+                                             : volumes_->project(ray, t_host);
     return {r.color, r.transmittance, r.depth + ray.t_offset, r.samples};
   }
 

@@ -1,19 +1,22 @@
 // The oracle's march of several volumes (docs/model.md section 14): each volume's chord cut
 // by the clip planes and the crop box, the union of the pieces cut at every piece end, and
 // each interval marched with the optical depths of the volumes over it added, along camera
-// rays, shadow rays and ambient occlusion rays alike. Part of the oracle
+// rays, shadow rays and ambient occlusion rays alike; each volume projected alone for mip,
+// minip and average. Part of the oracle
 // (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
 
 #include "reference/reference.h"
 #include "reference/shading.h"
+#include "sampled_volume.h"
 #include "volcast/scene.h"
 
 namespace volcast::reference {
@@ -25,26 +28,35 @@ struct CoveredInterval {
   unsigned volumes;
 };
 
-// The intervals of `ray` up to t_max (model 14): each box's chord, ended at t_max, cut by the
-// clip into at most two pieces (clip_chord, model 3); the union of the pieces cut at every
-// piece end, each interval with the volumes that have a piece over it (intervals with none
-// are left out), in t order
+// Each volume's pieces of `ray` up to t_max (model 14): its box's chord, ended at t_max, cut
+// by the clip into at most two pieces (clip_chord, model 3); none where the ray misses it
 template <class Real>
-std::vector<CoveredInterval<Real>> covered_intervals(const std::vector<std::pair<Vec3<Real>, Vec3<Real>>>& boxes,
-                                                     const Clip<Real>& clip, const Ray<Real>& ray, Real t_max) {
+std::vector<std::vector<Chord<Real>>> clipped_pieces(const std::vector<std::pair<Vec3<Real>, Vec3<Real>>>& boxes,
+                                                    const Clip<Real>& clip, const Ray<Real>& ray, Real t_max) {
   std::vector<std::vector<Chord<Real>>> pieces(boxes.size());
-  std::vector<Real> cuts;
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     const auto chord = intersect_box(ray, boxes[i].first, boxes[i].second);
     if (!chord) continue;
     const Real t_out = std::min(chord->t_out, t_max);
     if (!(t_out > chord->t_in)) continue;
     pieces[i] = clip.any() ? clip_chord(clip, ray, chord->t_in, t_out) : std::vector<Chord<Real>>{{chord->t_in, t_out}};
-    for (const Chord<Real>& c : pieces[i]) {
+  }
+  return pieces;
+}
+
+// The intervals of `ray` up to t_max (model 14): the union of every volume's pieces
+// (clipped_pieces) cut at every piece end, each interval with the volumes that have a piece
+// over it (intervals with none are left out), in t order
+template <class Real>
+std::vector<CoveredInterval<Real>> covered_intervals(const std::vector<std::pair<Vec3<Real>, Vec3<Real>>>& boxes,
+                                                     const Clip<Real>& clip, const Ray<Real>& ray, Real t_max) {
+  const std::vector<std::vector<Chord<Real>>> pieces = clipped_pieces(boxes, clip, ray, t_max);
+  std::vector<Real> cuts;
+  for (const std::vector<Chord<Real>>& p : pieces)
+    for (const Chord<Real>& c : p) {
       cuts.push_back(c.t_in);
       cuts.push_back(c.t_out);
     }
-  }
   std::sort(cuts.begin(), cuts.end());
   std::vector<CoveredInterval<Real>> out;
   for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
@@ -73,25 +85,29 @@ class SeveralVolumes {
         step_(Real(scene.render.step)),
         shadow_step_(Real(scene.shadow_step())),
         early_termination_(Real(scene.render.early_termination)),
-        nearest_(scene.render.interpolation == Interpolation::nearest),
+        interpolation_(scene.render.interpolation),
+        mode_(scene.render.mode),
         shading_(scene.shading_enabled()),
         shadows_(scene.shading_enabled() && scene.render.shadows),
         optical_depth_(scene.render.accumulation == Accumulation::optical_depth) {
     volumes_.reserve(scene.more_volumes.size() + 1);
-    auto add = [&](const Volume& v, const TransferFunction& tf) {
-      volumes_.push_back({as_floats(v), std::nullopt, PointsClassifier<Real>(tf), Real(tf.opacity_unit_distance()),
+    // (each volume's own B-spline coefficients where the filter is bspline, model 14)
+    auto add = [&](const std::shared_ptr<const Volume>& sampled, const Volume& v, const TransferFunction& tf) {
+      volumes_.push_back({as_floats(*sampled), std::nullopt, PointsClassifier<Real>(tf), Real(tf.opacity_unit_distance()),
                           Real(volume_gradient_threshold(scene, v))});
       Grid g = v.grid();
       g.origin = g.origin - centre;
       volumes_.back().grid.emplace(volumes_.back().data.data(), g);
       boxes_.emplace_back(Vec3<Real>(v.box_lo() - centre), Vec3<Real>(v.box_hi() - centre));
     };
-    add(*scene.volume, scene.transfer);
-    for (const SceneVolume& sv : scene.more_volumes) add(*sv.volume, sv.transfer);
+    add(sampled_volume(scene.volume, scene.render, false), *scene.volume, scene.transfer);
+    for (const SceneVolume& sv : scene.more_volumes)
+      add(sampled_volume(sv.volume, scene.render, false), *sv.volume, sv.transfer);
   }
 
-  // A camera ray's march (models 6 and 14) up to the host's surface at t_host (model 10)
-  RayResult<Real> march(const Ray<Real>& ray, Real t_host) const {
+  // A camera ray's march (models 6 and 14) up to the host's surface at t_host (model 10), each
+  // segment sampled at t_k + fraction d_k (model 4's quadrature)
+  RayResult<Real> march(const Ray<Real>& ray, Real t_host, Real fraction) const {
     MarchState<Real> state;
     const Vec3<Real> V = -ray.direction;
     for (const CoveredInterval<Real>& in : covered_intervals(boxes_, clip_, ray, t_host)) {
@@ -102,9 +118,33 @@ class SeveralVolumes {
           if ((in.volumes >> i) & 1u) mix.add(shaded(volumes_[i], p, V), volumes_[i].unit);
         return mix.segment(d);
       };
-      integrate_interval(state, in.t0, in.t1, step_, early_termination_, segment, Real(0.5), optical_depth_);
+      integrate_interval(state, in.t0, in.t1, step_, early_termination_, segment, fraction, optical_depth_);
     }
     return state.result;
+  }
+
+  // A camera ray's projection (models 9 and 14): each volume's own mip, minip or average over
+  // its own pieces, classified by its own function; the pixel the most opaque of them (the
+  // first on ties), its depth that volume's, its samples every volume's
+  RayResult<Real> project(const Ray<Real>& ray, Real t_host) const {
+    RayResult<Real> r;
+    const std::vector<std::vector<Chord<Real>>> pieces = clipped_pieces(boxes_, clip_, ray, t_host);
+    Real best = -1;
+    for (std::size_t i = 0; i < volumes_.size(); ++i) {
+      if (pieces[i].empty()) continue;
+      const One& v = volumes_[i];
+      auto value = [&](Real t) { return sample(v, ray.origin + t * ray.direction); };
+      const Projection<Real> p = project_pieces(mode_, pieces[i], step_, value);
+      r.samples += p.samples;
+      const Sample<Real> s = v.classify(p.value);
+      if (s.opacity > best) {
+        best = s.opacity;
+        r.color = s.opacity * s.color;
+        r.transmittance = 1 - s.opacity;
+        r.depth = p.depth;
+      }
+    }
+    return r;
   }
 
   // The transmittance S of [0, distance] from p along the unit direction L through every
@@ -157,16 +197,25 @@ class SeveralVolumes {
     }
   };
 
-  Sample<Real> classified(const One& v, const Vec3<Real>& p) const {
-    return v.classify(nearest_ ? sample_nearest(*v.grid, p) : sample_trilinear(*v.grid, p));
+  // Volume v's value at p with the scene's filter (model 4) on its own grid
+  Real sample(const One& v, const Vec3<Real>& p) const {
+    switch (interpolation_) {
+      case Interpolation::nearest: return sample_nearest(*v.grid, p);
+      case Interpolation::catmull_rom: return sample_catmull_rom(*v.grid, p);
+      case Interpolation::bspline: return sample_bspline(*v.grid, p);
+      case Interpolation::trilinear: break;
+    }
+    return sample_trilinear(*v.grid, p);
   }
 
-  // Volume v's sample shaded by its own gradient (model 14: central differences on the fly,
-  // its own fade), lit with the shadows and occlusion of every volume at p (model 14)
+  Sample<Real> classified(const One& v, const Vec3<Real>& p) const { return v.classify(sample(v, p)); }
+
+  // Volume v's sample shaded by its own gradient (model 14: its filter's, on the fly, its own
+  // fade), lit with the shadows and occlusion of every volume at p (model 14)
   Sample<Real> shaded(const One& v, const Vec3<Real>& p, const Vec3<Real>& V) const {
     Sample<Real> s = classified(v, p);
     if (!shading_ || !(s.opacity > 0)) return s;
-    const Vec3<Real> g = gradient(*v.grid, p);
+    const Vec3<Real> g = gradient(*v.grid, p, interpolation_);
     const Real w = std::min(Real(1), length(g) / v.gradient_threshold);
     if (!(w > 0)) return s;
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
@@ -204,7 +253,9 @@ class SeveralVolumes {
   std::vector<Vec3<Real>> occlusion_directions_;  // ambient occlusion (empty: f = 1)
   Real occlusion_radius_;
   Real step_, shadow_step_, early_termination_;
-  bool nearest_, shading_, shadows_, optical_depth_;
+  Interpolation interpolation_;
+  RenderMode mode_;
+  bool shading_, shadows_, optical_depth_;
 };
 
 }  // namespace volcast::reference

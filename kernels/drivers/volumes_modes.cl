@@ -1,0 +1,95 @@
+/* kernels/drivers/volumes_modes.cl (kernels/raycast.cl includes it, in order; embedded at build time).
+ * Driver: several volumes along one ray (vc_raycast_volumes, model section 14), composited over
+ * the cuts of drivers/volumes.cl or projected volume by volume. */
+
+/* The composite march over the cuts (model 14): each interval in segments of step from its
+ * start, sampled at t_k + j d_k (the pixel's quadrature, model 4), the volumes over it mixed
+ * by extinction */
+static void vol_volumes_composite(const vc_grid* g, float3 origin, float3 dir, const vc_volume_cuts* c, float j,
+                                  vc_march* m) {
+  vc_params p = g->p;
+  const float step = p->march.step, stop = vol_stop_transmittance(p->march.early_termination);
+  for (int k = 0; k + 1 < c->n_cuts; ++k) {
+    const float c0 = c->cuts[k], c1 = c->cuts[k + 1];
+    if (!(c1 > c0)) continue;
+    const int set = vol_volumes_over(c, g->volume_count, c0, c1);
+    if (!set) continue;
+    const uint n = (uint)ceil((c1 - c0) / step);
+    for (uint s = 0; s < n; ++s) {
+      const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
+      if (!(d > 0.0f)) continue;
+      const float t_sample = t_k + j * d;
+      const float4 seg = vol_volumes_segment(g, set, origin + t_sample * dir, -dir, d);
+      vol_composite(p, seg, &m->C, &m->T, &m->tau, &m->compensation);
+      ++m->samples;
+      if (isinf(m->depth) && 1.0f - m->T >= 0.5f) m->depth = t_sample;
+      if (m->T <= stop) return;
+    }
+  }
+}
+
+/* The projections of several volumes (models 9 and 14): each volume's own mip, minip or
+ * average over its own pieces (vol_project_pieces on its view), classified by its own control
+ * points; the pixel the most opaque of them (the first on ties), its depth that volume's, its
+ * samples every volume's */
+static vc_march vol_volumes_projection(const vc_grid* g, float3 origin, float3 dir, const vc_volume_cuts* c) {
+  vc_march m = vol_march_start();
+  float best = -1.0f;
+  for (int v = 0; v < g->volume_count; ++v) {
+    if (c->count[v] == 0) continue;
+    const vc_grid view = vol_volume_view(g, v);
+    const float* piece = c->piece + 4 * v;
+    float depth = INFINITY;
+    const float x = vol_project_pieces(&view, origin, dir, piece[0], piece[1], c->count[v], piece[2], piece[3], &depth,
+                                       &m.samples);
+    const float4 rgba = vol_classify_points_in(view.tf_values, view.tf_colors, g->volume_ints[8 * v + 6], x);
+    if (rgba.w > best) {
+      best = rgba.w;
+      m.C = rgba.w * rgba.xyz;
+      m.T = 1.0f - rgba.w;
+      m.depth = depth;
+    }
+  }
+  return m;
+}
+
+__kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __global const int* vint,
+                                 __global const float* vflt, __global const float* tf_values,
+                                 __global const float4* tf_colors, __global const float4* lights,
+                                 __global const uchar* empty, int volume_count,
+                                 __global float4* image,
+                                 __global float* depth_image, __global uint* sample_counts,
+                                 __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
+                                 int tile_y0, int tile_w, int tile_h) {
+  const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
+  if (tx >= tile_w || ty >= tile_h) return;
+  const int px = tile_x0 + tx, py = tile_y0 + ty;
+  float3 origin, dir;
+  float t_a;
+  vol_camera_ray(p, px, py, &origin, &dir, &t_a);
+  vc_grid g;
+  g.p = p;
+  g.lights = lights;
+  g.background = VC_HAS_BACKGROUND(p) ? vload3(0, p->march.background) : (float3)(0.0f);
+  g.tf_values = tf_values;
+  g.tf_colors = tf_colors;
+  g.log_shadow_stop = p->march.early_termination >= 1.0f ? -INFINITY : log1p(-p->march.early_termination);
+  g.volume_voxels = voxels;
+  g.volume_ints = vint;
+  g.volume_floats = vflt;
+  g.volume_empty = empty;
+  g.volume_count = volume_count;
+  const float t_host =
+      VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
+  /* Each volume's chord, clipped, and the cuts at the pieces' ends in order */
+  vc_volume_cuts c;
+  vol_volumes_cut(&g, origin, dir, -t_a, t_host, &c);
+  vc_march m;
+  if (VC_MODE_OF(p) == VC_MODE_COMPOSITE) {
+    m = vol_march_start();
+    vol_volumes_composite(&g, origin, dir, &c, vol_sample_fraction(p, px, py), &m);
+  } else {
+    m = vol_volumes_projection(&g, origin, dir, &c);
+  }
+  vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
+}
