@@ -23,6 +23,12 @@ std::vector<Case> portability_cases() {
          "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0.2, 0.4, 1, 0.05], [0.55, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
                       "opacity_unit_distance": 4})";
   const std::string ortho = R"("projection": "orthographic")";
+  // Several volumes (model 14): the signal and a blob on its own grid overlapping it
+  const std::string volumes_pair = R"("volumes": [
+         {"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+          "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.6]], "opacity_unit_distance": 4}},
+         {"volume": {"generator": "gaussian", "dims": [21, 21, 21], "spacing": [1.5, 1.5, 1.5], "origin": [15, 8, 10]},
+          "transfer": {"points": [[0, 0, 0, 0, 0], [0.4, 0.2, 0.5, 1, 0.05], [1, 0.2, 0.5, 1, 0.3]]}}])";
   auto scene = [](const std::string& volume, const std::string& camera, const std::string& render) {
     return "{" + volume + ", \"camera\": {" + camera + "}, \"render\": {" + render + "}}";
   };
@@ -276,6 +282,24 @@ std::vector<Case> portability_cases() {
              R"("width": 24, "height": 24)",
              R"("step": 0.8, "shadows": true, "shadow_step": 1.1, "ambient_occlusion": {"directions": 8, "radius": 4})"),
        kSmooth, M{3.3e-6, 2.5e-7}},
+      {"volumes/marschner-lobb41+gaussian/perspective/mip/clip-plane/28x28",
+       scene(volumes_pair, R"("width": 28, "height": 28)",
+             R"("step": 0.7, "mode": "mip", "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, -1, 0.2]}])"),
+       kSmooth, M{1.4e-6, 1.5e-7}},
+      {"volumes/marschner-lobb41+gaussian/orthographic/average/bspline/24x24",
+       scene(volumes_pair, ortho + R"(, "width": 24, "height": 24)", R"("step": 0.8, "mode": "average", "interpolation": "bspline")"),
+       kSmooth, M{1.1e-6, 1.1e-7}},
+      {"volumes/marschner-lobb41+gaussian/perspective/minip/catmull-rom/20x20",
+       scene(volumes_pair, R"("width": 20, "height": 20)", R"("step": 0.9, "mode": "minip", "interpolation": "catmull-rom")"),
+       kSmooth, M{1.3e-6, 9.9e-8}},
+      {"volumes/marschner-lobb41+gaussian/perspective/shaded/jittered/catmull-rom/24x24",
+       scene(volumes_pair + R"(, "lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]}])",
+             R"("width": 24, "height": 24)", R"("step": 0.7, "quadrature": "jittered", "seed": 5, "interpolation": "catmull-rom")"),
+       kSmooth, M{2.6e-6, 2.8e-7}},
+      {"volumes/marschner-lobb41+gaussian/perspective/shaded/left/bspline/shadows/20x20",
+       scene(volumes_pair + R"(, "lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]}])",
+             R"("width": 20, "height": 20)", R"("step": 0.8, "quadrature": "left", "interpolation": "bspline", "shadows": true)"),
+       kSmooth, M{2.6e-6, 2.2e-7}},
       {"volumes/three-constant-boxes/orthographic/nearest/background/17x13",
        scene(R"("volumes": [
                 {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1}, "transfer": {"points": [[0, 1, 0, 0, 0.1]]}},
