@@ -1,9 +1,10 @@
-// Several volumes projected (mip, minip, average), sampled left or jittered, and filtered by
-// Catmull-Rom or the B-spline (docs/model.md sections 4, 9 and 14): a volume beside a
-// transparent one gives the image it gives alone, for every mode, quadrature and filter; two
-// homogeneous boxes' projection is the more opaque box's classified colour, whatever their
-// values; two homogeneous boxes composite exactly at any quadrature; and every device matches
-// the oracle on a shaded, clipped image of each.
+// Several volumes projected (mip, minip, average), as isosurfaces, sampled left or jittered,
+// and filtered by Catmull-Rom or the B-spline (docs/model.md sections 4, 9 and 14): a volume
+// beside a transparent one gives the image it gives alone, for every mode, quadrature and
+// filter; two homogeneous boxes' projection is the more opaque box's classified colour,
+// whatever their values; of two ramps' surfaces the nearer is hit; two homogeneous boxes
+// composite exactly at any quadrature; and every device matches the oracle on a shaded,
+// clipped image of each.
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -32,14 +33,15 @@ std::string rest(const std::string& render) {
          render + "}}";
 }
 
-// The signal alone, and beside a gaussian blob over the same box whose function is transparent
-// everywhere (first, so positions are centred on the same box)
+// The signal alone, and beside a constant 0 over the same box whose function is transparent
+// everywhere and which never reaches an iso value above 0 (first, so positions are centred on
+// the same box)
 Scene alone(const std::string& render) {
   return parse_scene(R"({"volume": )" + kSignal + R"(, "transfer": )" + kPoints + ", " + rest(render), "s.json", "");
 }
 Scene beside_transparent(const std::string& render) {
   return parse_scene(R"({"volumes": [{"volume": )" + kSignal + R"(, "transfer": )" + kPoints +
-                         R"(}, {"volume": {"generator": "gaussian", "dims": [13, 13, 13], "spacing": [2, 2, 2]},
+                         R"(}, {"volume": {"generator": "constant", "dims": [13, 13, 13], "spacing": [2, 2, 2], "value": 0},
                                 "transfer": {"points": [[0, 1, 1, 1, 0], [1, 0, 1, 0, 0]]}}], )" +
                          rest(render),
                      "s.json", "");
@@ -61,9 +63,10 @@ Scene two_constant_boxes(double a_a, double a_b, const char* mode) {
 
 }  // namespace
 
-TEST_CASE("a volume beside a transparent one gives its image alone: every projection, quadrature and filter") {
+TEST_CASE("a volume beside a transparent one gives its image alone: every mode, quadrature and filter") {
   // The transparent volume's projections classify to a = 0, so the signal's win every pixel
-  // (the first on ties where both are 0); composited, it adds no extinction. Its samples,
+  // (the first on ties where both are 0); composited, it adds no extinction; it has no
+  // surface, so the signal's is the nearest, and shadow rays find no other. Its samples,
   // chords and pieces are the ones it has alone, so the double oracle gives the same image up
   // to rounding, and float renderers within their own rounding of it
   const std::vector<std::string> renders = {
@@ -71,7 +74,8 @@ TEST_CASE("a volume beside a transparent one gives its image alone: every projec
       R"("mode": "mip", "interpolation": "catmull-rom")", R"("mode": "average", "interpolation": "bspline")",
       R"("mode": "minip", "interpolation": "nearest")", R"("quadrature": "left")",
       R"("quadrature": "jittered", "seed": 7)", R"("interpolation": "catmull-rom")",
-      R"("interpolation": "bspline", "quadrature": "jittered")"};
+      R"("interpolation": "bspline", "quadrature": "jittered")", R"("mode": "isosurface", "iso_value": 0.45)",
+      R"("mode": "isosurface", "iso_value": 0.6, "interpolation": "catmull-rom", "shadows": true)"};
   for (const std::string& r : renders) {
     const Image truth = test::backends()[0].render(alone(r)).image;
     const Scene both = beside_transparent(r);
@@ -107,6 +111,38 @@ TEST_CASE("two boxes project as the more opaque one's classified colour, whateve
       // seen from x = 40: 32), for average its chord's midpoint (36)
       CHECK(img.depth(0, 0) == doctest::Approx(std::string(mode) == "average" ? 36 : 32).epsilon(tol));
     }
+}
+
+TEST_CASE("of two ramps' isosurfaces the ray takes the nearer, coloured and placed by its volume") {
+  // Both on [0, 8]^3, seen along -x from x = 40 through y = z = 4; iso 3. A = x (red) crosses at
+  // x = 3, t = 37; B = 2 x - 8 (blue) at x = 5.5, t = 34.5, nearer: the pixel is B's, opaque,
+  // with no red. With B = 2 x it crosses at x = 1.5, t = 38.5, behind A: the pixel is A's. A
+  // ramp is linear along the ray, so the crossing is exact (model 9)
+  auto scene = [](double b_v0, double b_v1) {
+    return parse_scene(R"({"volumes": [
+        {"volume": {"generator": "linear", "dims": [9, 9, 9], "axis": "x", "v0": 0, "v1": 8},
+         "transfer": {"points": [[0, 1, 0, 0, 1]]}},
+        {"volume": {"generator": "linear", "dims": [9, 9, 9], "axis": "x", "v0": )" +
+                           std::to_string(b_v0) + R"(, "v1": )" + std::to_string(b_v1) + R"(},
+         "transfer": {"points": [[0, 0, 0, 1, 1]]}}],
+      "camera": {"eye": [40, 4, 4], "center": [4, 4, 4], "up": [0, 0, 1], "projection": "orthographic",
+                 "view_height": 0.01, "width": 1, "height": 1},
+      "render": {"mode": "isosurface", "iso_value": 3, "step": 0.7}})",
+                       "s.json", "");
+  };
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    const double tol = b.is_float() ? 2e-6 : 1e-9;
+    Image img = b.render(scene(-8, 8)).image;
+    CHECK(img.depth(0, 0) == doctest::Approx(34.5).epsilon(tol));
+    CHECK(img.pixel(0, 0)[0] == 0);
+    CHECK(img.pixel(0, 0)[2] > 0);
+    CHECK(img.pixel(0, 0)[3] == 1);
+    img = b.render(scene(0, 16)).image;
+    CHECK(img.depth(0, 0) == doctest::Approx(37).epsilon(tol));
+    CHECK(img.pixel(0, 0)[0] > 0);
+    CHECK(img.pixel(0, 0)[2] == 0);
+  }
 }
 
 TEST_CASE("two overlapping homogeneous boxes composite exactly with left and jittered quadrature") {
@@ -157,6 +193,8 @@ TEST_CASE("several volumes projected, jittered and tricubic: every device matche
       {R"("mode": "average", "interpolation": "bspline")", 8.6e-6},  // 5.4e-7
       {R"("quadrature": "jittered", "seed": 11, "interpolation": "catmull-rom")", 1.2e-5},  // 7.5e-7
       {R"("quadrature": "left", "interpolation": "bspline", "shadows": true)", 1.5e-5},  // 9.2e-7
+      {R"("mode": "isosurface", "iso_value": 0.45, "shadows": true, "ambient_occlusion": {"directions": 6, "radius": 3})",
+       1.7e-5},  // 1.0e-6
   };
   for (const Case& c : cases) {
     const Scene s = scene(c.render);

@@ -134,14 +134,12 @@ std::vector<Exclusion> make_rows() {
     return v;
   };
   return {
-      // Several volumes (model 14): one march of their own, composite and post-classified
+      // Several volumes (model 14): one march of their own, post-classified
       {"several volumes", {"time series", "by label"}, false,
        "each of several volumes is one grid at one time, classified by its own control points"},
       {"several volumes", {"label map", "2D boxes"}, false,
        "several volumes mix their control-point functions by extinction (docs/model.md section 14): give each volume "
        "control points"},
-      {"several volumes", {"isosurface"}, false,
-       "their shared march composites or projects each volume: use composite, mip, minip or average"},
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
       {"several volumes", {"precomputed gradients"}, false, "several volumes shade with gradients on the fly"},
       {"several volumes", {"half storage", "image sampler"}, false,

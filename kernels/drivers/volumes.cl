@@ -182,3 +182,29 @@ static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, flo
   }
   return vc_exp(log_s);
 }
+
+/* The nearest crossing of iso_value along o + t d over [t_start, t_max] of any volume (models 9
+ * and 14): each volume's pieces (vol_volumes_cut from t_start) searched in order as one
+ * volume's are (vol_find_iso_interval on its view); the smallest t (the first volume on ties)
+ * and, where `which` is given, its volume */
+static int vol_volumes_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit,
+                                uint* samples, int* which) {
+  vc_volume_cuts c;
+  vol_volumes_cut(g, o, d, t_start, t_max, &c);
+  int found = 0;
+  for (int v = 0; v < g->volume_count; ++v) {
+    const vc_grid view = vol_volume_view(g, v);
+    for (int j = 0; j < c.count[v]; ++j) {
+      float t;
+      if (vol_find_iso_interval(&view, o, d, c.piece[4 * v + 2 * j], c.piece[4 * v + 2 * j + 1], &t, samples)) {
+        if (!found || t < *t_hit) {
+          *t_hit = t;
+          if (which) *which = v;
+          found = 1;
+        }
+        break;
+      }
+    }
+  }
+  return found;
+}

@@ -1,6 +1,8 @@
 /* kernels/drivers/volumes_modes.cl (kernels/raycast.cl includes it, in order; embedded at build time).
  * Driver: several volumes along one ray (vc_raycast_volumes, model section 14), composited over
- * the cuts of drivers/volumes.cl or projected volume by volume. */
+ * the cuts of drivers/volumes.cl, projected volume by volume, or the nearest of their
+ * isosurfaces (stages/isosurface.cl's recursion, which finds surfaces through
+ * vol_volumes_find_iso). */
 
 /* The composite march over the cuts (model 14): each interval in segments of step from its
  * start, sampled at t_k + j d_k (the pixel's quadrature, model 4), the volumes over it mixed
@@ -85,7 +87,13 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
   vc_volume_cuts c;
   vol_volumes_cut(&g, origin, dir, -t_a, t_host, &c);
   vc_march m;
-  if (VC_MODE_OF(p) == VC_MODE_COMPOSITE) {
+  if (VC_MODE_OF(p) == VC_MODE_ISOSURFACE) {
+    /* The nearest of the volumes' surfaces, with the Whitted recursion through them all */
+    m = vol_march_start();
+    m.C = vol_trace_isosurface(&g, origin, dir, -t_a, t_host, &m.depth, &m.samples);
+    if (m.depth < INFINITY) m.T = 0.0f;
+    else m.C = (float3)(0.0f);
+  } else if (VC_MODE_OF(p) == VC_MODE_COMPOSITE) {
     m = vol_march_start();
     vol_volumes_composite(&g, origin, dir, &c, vol_sample_fraction(p, px, py), &m);
   } else {

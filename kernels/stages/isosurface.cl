@@ -7,7 +7,18 @@
 static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t0, float t1, float* t_hit,
                                  uint* samples);
 
+#if defined(VC_VOLUMES) && VC_VOLUMES
+/* Several volumes (model 14, drivers/volumes.cl): the nearest crossing of any volume's surface
+ * and which volume's; a volume as the one volume of a vc_grid */
+static int vol_volumes_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit,
+                                uint* samples, int* which);
+static vc_grid vol_volume_view(const vc_grid* g, int v);
+#endif
+
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
+#if defined(VC_VOLUMES) && VC_VOLUMES
+  return vol_volumes_find_iso(g, o, d, t_start, t_max, t_hit, samples, 0);
+#endif
   float t0, t1, t2 = 0.0f, t3 = 0.0f;
   if (!vol_intersect_box_from(o, d, g->box_lo, g->box_hi, t_start, &t0, &t1)) return 0;
   t1 = fmin(t1, t_max);
@@ -98,18 +109,31 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
   int top = 0;
   stack[top++] = vc_make_ray(origin, dir, 1.0f, t_min, 0);
   float3 colour = (float3)(0.0f);
-  const float3 c = vol_classify_points(g, p->march.iso_value).xyz;
+  float3 c = vol_classify_points(g, p->march.iso_value).xyz;
   while (top > 0) {
     const vc_ray r = stack[--top];
     float t;
     /* The primary ray ends at the host's surface (model 10); the Whitted rays do not see it */
-    if (!vol_find_iso(g VC_IMG, r.o, r.d, r.t_start, r.depth == 0 ? t_host : INFINITY, &t, r.depth == 0 ? samples : 0)) {
+    const float t_max = r.depth == 0 ? t_host : INFINITY;
+    uint* counted = r.depth == 0 ? samples : 0;
+#if defined(VC_VOLUMES) && VC_VOLUMES
+    /* Several volumes (model 14): the nearest surface of any, its volume's gradient and colour */
+    int which = 0;
+    const int hit = vol_volumes_find_iso(g, r.o, r.d, r.t_start, t_max, &t, counted, &which);
+    const vc_grid view = vol_volume_view(g, which);
+    const vc_grid* surface = &view;
+    c = vol_classify_points_in(view.tf_values, view.tf_colors, g->volume_ints[8 * which + 6], p->march.iso_value).xyz;
+#else
+    const int hit = vol_find_iso(g VC_IMG, r.o, r.d, r.t_start, t_max, &t, counted);
+    const vc_grid* surface = g;
+#endif
+    if (!hit) {
       if (r.depth > 0) colour += r.weight * g->background;
       continue;
     }
     if (r.depth == 0) *depth_out = t;
     const float3 pos = r.o + t * r.d, V = -r.d;
-    const float3 grad = vol_gradient(g VC_IMG, vol_voxel_coord(g, pos));
+    const float3 grad = vol_gradient(surface VC_IMG, vol_voxel_coord(surface, pos));
     const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
     /* The transmitted highlight's beta = eta behind / eta of the incoming ray's region */
     const float beta = p->material.transmitted_highlight ? (dot(grad, r.d) > 0.0f ? p->material.ior : 1.0f / p->material.ior)

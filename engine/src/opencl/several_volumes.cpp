@@ -40,6 +40,13 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
   VcRenderParams params = make_params(scene);
+  // (the isosurface's epsilon from the finest spacing of all the volumes, model 14; no
+  // single-volume skipping: each volume has its own transparent blocks)
+  double finest = std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z});
+  for (const SceneVolume& sv : scene.more_volumes)
+    finest = std::min({finest, sv.volume->spacing().x, sv.volume->spacing().y, sv.volume->spacing().z});
+  params.march.epsilon = float(0.01 * finest);
+  params.skip.shift = -1;
   std::string options = build_options(params, VC_DTYPE_FLOAT32, false, options_.specialise, scene.render.kernel_math);
   // (32-bit voxel indices only where every volume, not only the first, has fewer than 2^32)
   for (const SceneVolume& sv : scene.more_volumes)

@@ -91,9 +91,12 @@ class ScalarJob {
       for (const Vec3d& d : occlusion_directions(scene.render.ambient_occlusion->directions))
         occlusion_directions_.push_back(Vec3<Real>(d));
     }
-    // Several volumes (model 14): every volume as a float grid in the same box-centred frame
-    if (!scene.more_volumes.empty())
+    // Several volumes (model 14): every volume as a float grid in the same box-centred frame;
+    // the isosurface's epsilon from the finest spacing of them all
+    if (!scene.more_volumes.empty()) {
       volumes_.emplace(scene, centre_, clip_, lighting_, occlusion_directions_, occlusion_radius_);
+      min_spacing_ = volumes_->finest_spacing();
+    }
     // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
     if (uses_precomputed_gradients(scene)) {
       const GradientVolume gv = build_gradient_volume(sampled);
@@ -308,23 +311,37 @@ class ScalarJob {
     return std::nullopt;
   }
 
+  // The first crossing of iso_value: the volume's, or the nearest of several volumes' (model
+  // 14; `which`: the volume)
+  std::optional<Real> surface_hit(const reference::Ray<Real>& ray, Real t_start, Real t_max, std::uint64_t* samples,
+                                  std::size_t* which = nullptr) const {
+    if (!volumes_) return iso_hit(ray, t_start, t_max, samples);
+    const auto hit =
+        volumes_->iso_hit(ray, t_start, t_max, Real(scene_.render.iso_value), scene_.render.iso_refinements, samples);
+    if (!hit) return std::nullopt;
+    if (which) *which = hit->second;
+    return hit->first;
+  }
+
   // `t_max`: where the primary ray meets the host's surface (model 10); the others run on
   Vec3<Real> trace(const reference::Ray<Real>& ray, Real t_start, int depth, Real* hit_depth, std::uint64_t* samples,
                    Real t_max = std::numeric_limits<Real>::infinity()) const {
     if (depth > scene_.render.max_depth) return {0, 0, 0};
-    const auto t = iso_hit(ray, t_start, t_max, samples);
+    std::size_t which = 0;  // several volumes: the one hit, its gradient and colour (model 14)
+    const auto t = surface_hit(ray, t_start, t_max, samples, &which);
     if (!t) return background_;
     if (hit_depth) *hit_depth = *t;
     const Vec3<Real> p = ray.origin + *t * ray.direction;
     const Vec3<Real> V = -ray.direction;
-    const Vec3<Real> g = gradient(p);
+    const Real iso = Real(scene_.render.iso_value);
+    const Vec3<Real> g = volumes_ ? volumes_->surface_gradient(which, p) : gradient(p);
     // A surface is always shaded; where the gradient vanishes the normal faces the ray
     const Vec3<Real> N = length(g) > 0 ? reference::facing_normal(g, V) : V;
-    const Vec3<Real> c = classify_value(Real(scene_.render.iso_value)).color;
+    const Vec3<Real> c = volumes_ ? volumes_->surface_colour(which, iso) : classify_value(iso).color;
     const Real epsilon = Real(0.01) * min_spacing_;
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
       if (!scene_.render.shadows) return Real(1);
-      return iso_hit({p, L}, epsilon, distance, nullptr) ? Real(0) : Real(1);
+      return surface_hit({p, L}, epsilon, distance, nullptr) ? Real(0) : Real(1);
     };
     // Ambient occlusion at a surface: the hemisphere around N, binary like its shadows
     Real f = 1;
@@ -332,7 +349,7 @@ class ScalarJob {
       Real open = 0;
       for (const Vec3<Real>& d : occlusion_directions_) {
         const Vec3<Real> e = dot(d, N) < 0 ? -d : d;
-        if (!iso_hit({p, e}, epsilon, occlusion_radius_, nullptr)) open += 1;
+        if (!surface_hit({p, e}, epsilon, occlusion_radius_, nullptr)) open += 1;
       }
       f = open / Real(occlusion_directions_.size());
     }

@@ -2,13 +2,14 @@
 // by the clip planes and the crop box, the union of the pieces cut at every piece end, and
 // each interval marched with the optical depths of the volumes over it added, along camera
 // rays, shadow rays and ambient occlusion rays alike; each volume projected alone for mip,
-// minip and average. Part of the oracle
+// minip and average; the nearest of the volumes' isosurfaces. Part of the oracle
 // (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -145,6 +146,43 @@ class SeveralVolumes {
       }
     }
     return r;
+  }
+
+  // The nearest crossing of iso along `ray` over [t_start, t_max] of any volume (models 9 and
+  // 14): each volume's chord from t_start, ended at t_max and clipped, its pieces searched in
+  // order as one volume's are; the smallest t (the first volume on ties) and which volume's
+  std::optional<std::pair<Real, std::size_t>> iso_hit(const Ray<Real>& ray, Real t_start, Real t_max, Real iso,
+                                                      int refinements, std::uint64_t* samples) const {
+    std::optional<std::pair<Real, std::size_t>> hit;
+    for (std::size_t i = 0; i < volumes_.size(); ++i) {
+      const auto chord = intersect_box(ray, boxes_[i].first, boxes_[i].second);
+      if (!chord) continue;
+      const Real t_lo = std::max(chord->t_in, t_start), t_hi = std::min(chord->t_out, t_max);
+      if (!(t_hi > t_lo)) continue;
+      auto value = [&](Real t) { return sample(volumes_[i], ray.origin + t * ray.direction); };
+      const std::vector<Chord<Real>> pieces = clip_.any() ? clip_chord(clip_, ray, t_lo, t_hi)
+                                                          : std::vector<Chord<Real>>{{t_lo, t_hi}};
+      for (const Chord<Real>& piece : pieces)
+        if (const auto t = find_iso_hit(piece.t_in, piece.t_out, step_, iso, refinements, value, samples)) {
+          if (!hit || *t < hit->first) hit = std::make_pair(*t, i);
+          break;
+        }
+    }
+    return hit;
+  }
+
+  // Volume i's surface at p (model 14): its gradient (its filter's) and its colour at iso
+  Vec3<Real> surface_gradient(std::size_t i, const Vec3<Real>& p) const {
+    return gradient(*volumes_[i].grid, p, interpolation_);
+  }
+  Vec3<Real> surface_colour(std::size_t i, Real iso) const { return volumes_[i].classify(iso).color; }
+
+  // The finest spacing of all the volumes (model 14's epsilon)
+  Real finest_spacing() const {
+    Real finest = std::numeric_limits<Real>::infinity();
+    for (const One& v : volumes_)
+      for (int a = 0; a < 3; ++a) finest = std::min(finest, v.grid->spacing[a]);
+    return finest;
   }
 
   // The transmittance S of [0, distance] from p along the unit direction L through every
