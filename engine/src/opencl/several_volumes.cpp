@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "opencl/frame.h"
@@ -34,25 +35,38 @@ void append_as_float(const Volume& v, std::vector<float>& voxels) {
       for (std::uint64_t x = 0; x < n[0]; ++x) voxels[i++] = float(v.value(x, y, z));
 }
 
+// The parameters and build options of a frame of several volumes (model 14): the isosurface's
+// epsilon from the finest spacing of all the volumes, no single-volume skipping (each volume has
+// its own transparent blocks), 32-bit voxel indices only where every volume, not only the
+// first, has fewer than 2^32, and -DVC_VOLUMES=1
+std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams& params) {
+  double finest = std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z});
+  for (const SceneVolume& sv : scene.more_volumes)
+    finest = std::min({finest, sv.volume->spacing().x, sv.volume->spacing().y, sv.volume->spacing().z});
+  params.march.epsilon = float(0.01 * finest);
+  params.skip.shift = -1;
+  std::string options = build_options(params, VC_DTYPE_FLOAT32, false, specialise, scene.render.kernel_math);
+  for (const SceneVolume& sv : scene.more_volumes)
+    if (sv.volume->voxel_count() >= (std::uint64_t(1) << 32))
+      if (const auto at = options.find(" -DVC_INDEX32=1"); at != std::string::npos) options.erase(at, 15);
+  return options + " -DVC_VOLUMES=1";
+}
+
+// What identifies the volumes' voxels on the device: each volume, its data and its generation
+std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> volumes_key(const Scene& scene) {
+  std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
+  key.emplace_back(scene.volume.get(), scene.volume->data(), scene.volume->generation());
+  for (const SceneVolume& sv : scene.more_volumes) key.emplace_back(sv.volume.get(), sv.volume->data(), sv.volume->generation());
+  return key;
+}
+
 }  // namespace
 
 RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
   const DeviceInfo& info = device_->info;
   VcRenderParams params = make_params(scene);
-  // (the isosurface's epsilon from the finest spacing of all the volumes, model 14; no
-  // single-volume skipping: each volume has its own transparent blocks)
-  double finest = std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z});
-  for (const SceneVolume& sv : scene.more_volumes)
-    finest = std::min({finest, sv.volume->spacing().x, sv.volume->spacing().y, sv.volume->spacing().z});
-  params.march.epsilon = float(0.01 * finest);
-  params.skip.shift = -1;
-  std::string options = build_options(params, VC_DTYPE_FLOAT32, false, options_.specialise, scene.render.kernel_math);
-  // (32-bit voxel indices only where every volume, not only the first, has fewer than 2^32)
-  for (const SceneVolume& sv : scene.more_volumes)
-    if (sv.volume->voxel_count() >= (std::uint64_t(1) << 32))
-      if (const auto at = options.find(" -DVC_INDEX32=1"); at != std::string::npos) options.erase(at, 15);
-  options += " -DVC_VOLUMES=1";
+  const std::string options = volumes_options(scene, options_.specialise, params);
   const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
   // Every volume's voxels as float32, with its geometry box-centred on the first's box (as the
   // camera of make_params) and its control points
@@ -61,9 +75,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   std::vector<cl_int> vint;
   std::vector<std::uint8_t> flags;  // each volume's transparent blocks
   // (the voxels converted and sent only when a volume changed since the last frame)
-  std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
-  key.emplace_back(scene.volume.get(), scene.volume->data(), scene.volume->generation());
-  for (const SceneVolume& sv : scene.more_volumes) key.emplace_back(sv.volume.get(), sv.volume->data(), sv.volume->generation());
+  const auto key = volumes_key(scene);
   // (what is sampled: each volume's own B-spline coefficients for bspline, model 14)
   const bool bspline = scene.render.interpolation == Interpolation::bspline;
   const bool send = !(volumes_.voxels() && volumes_.key == key && volumes_.bspline == bspline);
