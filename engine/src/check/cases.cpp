@@ -300,6 +300,11 @@ std::vector<Case> portability_cases() {
        scene(volumes_pair + R"(, "lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]}])",
              R"("width": 20, "height": 20)", R"("step": 0.8, "quadrature": "left", "interpolation": "bspline", "shadows": true)"),
        kSmooth, M{2.6e-6, 2.2e-7}},
+      {"volumes/marschner-lobb41+gaussian/perspective/isosurface/whitted-depth1/shadows/24x24",
+       scene(volumes_pair + R"(, "lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]}],
+                "material": {"ks": 0.3, "kt": 0.2})",
+             R"("width": 24, "height": 24)", R"("step": 0.6, "mode": "isosurface", "iso_value": 0.45, "max_depth": 1, "shadows": true)"),
+       kSurface, M{7.3e-6, 2.4e-7}},
       {"volumes/three-constant-boxes/orthographic/nearest/background/17x13",
        scene(R"("volumes": [
                 {"volume": {"generator": "constant", "dims": [9, 9, 9], "value": 1}, "transfer": {"points": [[0, 1, 0, 0, 0.1]]}},
