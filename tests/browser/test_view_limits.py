@@ -149,7 +149,7 @@ def test_a_frame_that_fails_is_answered_and_logged_and_later_views_render(tmp_pa
     assert "view 2" in log and "lights[0].intensity" in log, log
 
 
-def test_several_volumes_refuse_the_page_s_mode_take_its_crop_and_render_without_passes(tmp_path):
+def test_several_volumes_take_the_page_s_modes_and_crop_and_render_with_passes(tmp_path):
     scene = {"volumes": [{"volume": {"generator": "marschner-lobb", "dims": [24, 24, 24]}},
                          {"volume": {"generator": "gaussian", "dims": [16, 16, 16], "origin": [5, 5, 5]}}]}
     path = write_scene(tmp_path, "two.json", scene)
@@ -157,20 +157,19 @@ def test_several_volumes_refuse_the_page_s_mode_take_its_crop_and_render_without
     try:
         async def run():
             s, ws, hello = await session(v)
-            assert set(hello["locked"]) == {"mode"}
-            # the page's modes the compatibility table refuses, each with its reason, composite not
-            assert set(hello["refused"]["mode"]) == {"mip", "minip", "average", "isosurface"}
-            assert "with several volumes is not supported yet" in hello["refused"]["mode"]["mip"]
-            await ws.send_json({"type": "state", "seq": 1, "render": {"mode": "mip"}})
-            m = await reply(ws)
-            assert m["type"] == "error" and m["message"].startswith("render.mode") and "fixed" in m["message"], m
-            # (the page sends the mode it shows: the scene's own is taken; the crop box cuts every
-            # volume, docs/model.md section 14)
+            # -> nothing locked or refused: several volumes take every mode the page offers
+            # (docs/model.md section 14)
+            assert "mode" not in hello["locked"], hello["locked"]
+            assert "mode" not in hello.get("refused", {}), hello["refused"]
+            await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32], "render": {"mode": "mip"}})
+            h = await frame_of(ws, 1)
+            while h["kind"] != "full":
+                h = await frame_of(ws, 1)
+            # (the crop box cuts every volume; jittered passes refine the composite frame)
             await ws.send_json({"type": "state", "seq": 2, "viewport": [32, 32],
                                 "render": {"mode": "composite", "crop": {"min": [0, 0, 0], "max": [9, 9, 9]}}})
-            # -> the full frame, converged: jittered passes are not for several volumes
             h = await frame_of(ws, 2)
-            assert h["kind"] == "full" and h["converged"], h
+            assert h["kind"] == "full" and not h["converged"], h
             await ws.close()
             await s.close()
         asyncio.run(run())
@@ -178,7 +177,7 @@ def test_several_volumes_refuse_the_page_s_mode_take_its_crop_and_render_without
         v.close()
 
 
-def test_the_page_disables_the_controls_several_volumes_cannot_take(browser, tmp_path):
+def test_the_page_leaves_every_control_to_several_volumes(browser, tmp_path):
     scene = {"volumes": [{"volume": {"generator": "marschner-lobb", "dims": [24, 24, 24]}},
                          {"volume": {"generator": "gaussian", "dims": [16, 16, 16], "origin": [5, 5, 5]}}]}
     v = Viewer([write_scene(tmp_path, "two.json", scene), "--passes", "0"], str(tmp_path))
@@ -187,12 +186,9 @@ def test_the_page_disables_the_controls_several_volumes_cannot_take(browser, tmp
         s = wait_for(lambda: (lambda s: s if s and s["converged"] else None)(browser.execute_script(
             "return window.volcastStats")), 120, "the page's converged frame")
         assert s["errors"] == []
-        # -> mode and iso value shown but not changed; the step and the crop box still change
-        for id in ("mode", "iso"):
-            assert browser.find_element("id", id).get_property("disabled"), id
-        for id in ("step", "crop-on", "crop-invert"):
+        # -> mode, iso value, step and the crop box all change (docs/model.md section 14)
+        for id in ("mode", "iso", "step", "crop-on", "crop-invert"):
             assert not browser.find_element("id", id).get_property("disabled"), id
-        assert "several volumes" in browser.find_element("id", "mode").get_attribute("title")
     finally:
         v.close()
 
