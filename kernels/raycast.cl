@@ -41,6 +41,7 @@
 #endif
 #if defined(VC_PACKETS) && VC_PACKETS
 #include "drivers/packets_sample.cl"
+#include "drivers/packets_classify.cl"
 #include "drivers/packets_shade.cl"
 #include "drivers/packets_march.cl"
 #endif

@@ -171,6 +171,13 @@ if(VOLCAST_CLANG)
                    -DVC_PERSPECTIVE=0 -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0
                    -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # The packet kernel pre-classifying (model 5(e)): opacity-weighted control points of int16, shaded
+  add_test(NAME kernel_syntax_specialised_packets_preclassified
+           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
+                   -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=0 -DVC_MODE=0
+                   -DVC_SHADING=1 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=2 -DVC_SKIP=2 -DVC_TABLE=0
+                   -DVC_GRADIENTS=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_native_math
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_NATIVE_MATH=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)

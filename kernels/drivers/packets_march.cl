@@ -225,15 +225,20 @@ static void vol_packet_skip(const vc_grid* g, const vc_packet* pk, int8 k_end, f
   }
 }
 
-/* Shading of one step's samples: the straight colour (labels' row colour, or P / alpha)
- * shaded, times alpha; in vector lanes without shadow rays from precomputed gradients, lane
- * by lane otherwise */
+/* Shading of one step's samples: the straight colour (given, pre-classified; labels' row
+ * colour; or P / alpha) shaded, times alpha; in vector lanes without shadow rays from
+ * precomputed gradients, lane by lane otherwise */
 static void vol_packet_shade(const vc_grid* g, const vc_packet* pk, int8 take, float8 t_mid, float8 qx, float8 qy,
                              float8 qz, int8 rows, float8 a, float8* r, float8* gg, float8* b) {
   vc_params p = g->p;
+  /* (pre-classified, or classified from the control points themselves: vol_pre_step8, vol_points_step8) */
+  const int pre = VC_PRECLASSIFIED_OF(p) != VC_PRECLASSIFIED_OFF, labels = VC_IS_LABELS(p) != 0;
+  const int straight = pre | ((labels == 0) & (VC_IS_TABLE(p) == 0));  /* (0 or 1, bitwise: specialised, constants) */
   if (!VC_HAS_SHADOWS(p) && VC_HAS_GRADIENTS(p)) {  /* in vector lanes */
     float8 sr, sg, sb;
-    if (VC_IS_LABELS(p)) {
+    if (straight) {
+      sr = *r, sg = *gg, sb = *b;
+    } else if (VC_IS_LABELS(p)) {
       float8 unused;
       vol_rows8(g->tf_colors, rows, &sr, &sg, &sb, &unused);
     } else {
@@ -255,7 +260,9 @@ static void vol_packet_shade(const vc_grid* g, const vc_packet* pk, int8 take, f
     if (!tk[l]) continue;
     const float3 dir = VC_F3(pk->dx, pk->dy, pk->dz, l);
     const float3 pos = VC_F3(pk->ox, pk->oy, pk->oz, l) + tm[l] * dir;
-    const float3 c = VC_IS_LABELS(p) ? g->tf_colors[rw[l]].xyz : (float3)(pr[l], pg[l], pb[l]) / pa[l];
+    const float3 c = straight              ? (float3)(pr[l], pg[l], pb[l])
+                     : VC_IS_LABELS(p) ? g->tf_colors[rw[l]].xyz
+                                       : (float3)(pr[l], pg[l], pb[l]) / pa[l];
     const float3 shaded = vol_shade(g VC_IMG, c, VC_F3(qxs, qys, qzs, l), pos, -dir) * pa[l];
     pr[l] = shaded.x, pg[l] = shaded.y, pb[l] = shaded.z;
   }
@@ -278,6 +285,11 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   int8 active = (k < k_end) & (vload8(0, pk.live) != 0);
   int8 kc = (int8)(0), kl = (int8)(-1);  /* skipping along the ray: each lane's next block test, its pending leap */
   const float skip_margin = vol_skip_margin(&g);
+  /* Control points classified here (pre-classified, or without the table): the values that
+   * need no classifying */
+  const int pre = VC_PRECLASSIFIED_OF(p) != VC_PRECLASSIFIED_OFF, labels = VC_IS_LABELS(p) != 0;
+  const int points = (labels == 0) & (pre | (VC_IS_TABLE(p) == 0));  /* (0 or 1, bitwise: specialised, constants) */
+  const float4 clear = points ? vol_points_clear_ends(&g) : (float4)(NAN);
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f), E = (float8)(0.0f);
   float8 depth = (float8)(INFINITY);
   int8 samples = (int8)(0), stopped = (int8)(0);
@@ -291,8 +303,10 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     const float8 t_mid = vtin + (convert_float8(k) + vj) * step;
     const float8 qx = vq0x + t_mid * vdqx, qy = vq0y + t_mid * vdqy, qz = vq0z + t_mid * vdqz;
     float8 r, gg, b, a;
-    int8 rows;
-    vol_full_step8(&g, active, qx, qy, qz, &r, &gg, &b, &a, &rows);
+    int8 rows = (int8)(0);
+    if (pre) vol_pre_step8(&g, active, qx, qy, qz, clear, &r, &gg, &b, &a);
+    else if (points) vol_points_step8(&g, active, qx, qy, qz, clear, &r, &gg, &b, &a);
+    else vol_full_step8(&g, active, qx, qy, qz, &r, &gg, &b, &a, &rows);
     samples -= active;  /* active lanes are -1 */
     const int8 take = active & (a > 0.0f);
     if (VC_HAS_SHADING(p) && vc_any8(take)) vol_packet_shade(&g, &pk, take, t_mid, qx, qy, qz, rows, a, &r, &gg, &b);

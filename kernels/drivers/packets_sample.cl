@@ -5,8 +5,10 @@
  *
  * The same model and the same arithmetic per lane as vol_composite_ray, for the composite
  * mode with post-classification from the host's tables (control points tabulated, model
- * 5(d), or labels), nearest or trilinear buffer sampling, product accumulation, 32-bit
- * voxel indices and short axes; skipping by the box and along each lane's ray.
+ * 5(d), or labels) or from the control points themselves, or pre-classification (model 5(e));
+ * those two in packets_classify.cl. Nearest or trilinear buffer sampling, product
+ * accumulation, 32-bit voxel indices and short axes; skipping by the box and along each lane's
+ * ray.
  * The voxel, table and gradient reads are per lane (x86 hardware gathers measured slower);
  * the ray setup, the march, the block tests and shading without shadow rays are vector.
  * Shading with shadow rays or on-the-fly gradients, the last segment and the pixel's
@@ -79,15 +81,17 @@ static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, f
 }
 #endif
 
-/* vol_sample_trilinear, lane by lane */
-static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+/* vol_trilinear_cell for 8 lanes: each lane's eight voxels c[0..7] in vol_pre_voxels' order
+ * (000, 100, 010, 110, 001, 101, 011, 111) and its fractions */
+static void vol_cell8(const vc_grid* g, float8 qx, float8 qy, float8 qz, float8* c, float8* fx, float8* fy,
+                      float8* fz) {
   /* vol_trilinear_cell: q clamped to [0, q_max] (so floor is the truncation), the cell below
    * the last voxel */
   qx = vc_clamp8(qx, g->q_max.x), qy = vc_clamp8(qy, g->q_max.y), qz = vc_clamp8(qz, g->q_max.z);
   /* (signed conversions, exact on [0, q_max]: the unsigned ones cost 5 instructions more a vector) */
   const int8 sx = min(convert_int8(qx), (int)g->cell_max.x), sy = min(convert_int8(qy), (int)g->cell_max.y),
              sz = min(convert_int8(qz), (int)g->cell_max.z);
-  const float8 fx = qx - convert_float8(sx), fy = qy - convert_float8(sy), fz = qz - convert_float8(sz);
+  *fx = qx - convert_float8(sx), *fy = qy - convert_float8(sy), *fz = qz - convert_float8(sz);
   const uint8 cx = as_uint8(sx), cy = as_uint8(sy), cz = as_uint8(sz);
   const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
   /* Every axis has at least 2 voxels (a render refuses one), so the cell's far corner is
@@ -95,14 +99,17 @@ static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, floa
    * neighbours as one pair, at one index from 4 row pointers. */
   const uint8 i = cx + cy * nx + cz * nxy;
   __global const vc_voxel* d = g->data;
-  float8 v000, v100, v010, v110, v001, v101, v011, v111;
-  vol_gather_pairs8(d, i, &v000, &v100);
-  vol_gather_pairs8(d + nx, i, &v010, &v110);
-  vol_gather_pairs8(d + nxy, i, &v001, &v101);
-  vol_gather_pairs8(d + nx + nxy, i, &v011, &v111);
-  const float8 a = mix(mix(v000, v100, fx), mix(v010, v110, fx), fy);
-  const float8 b = mix(mix(v001, v101, fx), mix(v011, v111, fx), fy);
-  return mix(a, b, fz);
+  vol_gather_pairs8(d, i, &c[0], &c[1]);
+  vol_gather_pairs8(d + nx, i, &c[2], &c[3]);
+  vol_gather_pairs8(d + nxy, i, &c[4], &c[5]);
+  vol_gather_pairs8(d + nx + nxy, i, &c[6], &c[7]);
+}
+
+/* vol_sample_trilinear, lane by lane */
+static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
+  float8 c[8], fx, fy, fz;
+  vol_cell8(g, qx, qy, qz, c, &fx, &fy, &fz);
+  return VC_TRILERP(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], fx, fy, fz);
 }
 
 /* vol_sample_nearest, lane by lane */

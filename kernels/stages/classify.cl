@@ -92,9 +92,7 @@ static float4 vol_pre_blend(const vc_grid* g, float8 u, float3 f) {
   VC_PRE_VOXEL(v000, u.s0) VC_PRE_VOXEL(v100, u.s1) VC_PRE_VOXEL(v010, u.s2) VC_PRE_VOXEL(v110, u.s3)
   VC_PRE_VOXEL(v001, u.s4) VC_PRE_VOXEL(v101, u.s5) VC_PRE_VOXEL(v011, u.s6) VC_PRE_VOXEL(v111, u.s7)
 #undef VC_PRE_VOXEL
-  const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
-  const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
-  float4 rgba = mix(a, b, f.z);
+  float4 rgba = VC_TRILERP(v000, v100, v010, v110, v001, v101, v011, v111, f.x, f.y, f.z);
   if (weighted) rgba.xyz = rgba.w > 0.0f ? rgba.xyz / rgba.w : (float3)(0.0f);
   return rgba;
 }

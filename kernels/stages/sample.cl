@@ -45,6 +45,14 @@ static void vol_trilinear_cell(const vc_grid* g, float3 q, float3* f, vc_index* 
   *x1 = (vc_index)c1.x, *y1 = (vc_index)c1.y * g->nx, *z1 = (vc_index)c1.z * g->nxy;
 }
 
+/* The trilinear blend of a cell's eight corner terms, along x, then y, then z (model 4, and
+ * the classified corners of pre-classification, 5(e)): written once for every driver, the
+ * terms scalar, float4 or 8 lanes */
+#define VC_TRILERP(v000, v100, v010, v110, v001, v101, v011, v111, fx, fy, fz) \
+  VC_BLEND_YZ(mix(v000, v100, fx), mix(v010, v110, fx), mix(v001, v101, fx), mix(v011, v111, fx), fy, fz)
+/* Its y and z blends of the four x blends (rows y0 z0, y1 z0, y0 z1, y1 z1) */
+#define VC_BLEND_YZ(x00, x10, x01, x11, fy, fz) mix(mix(x00, x10, fy), mix(x01, x11, fy), fz)
+
 static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
 #if VC_IMAGE
@@ -59,9 +67,7 @@ static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float v010 = vc_load(d, x0 + y1 + z0), v110 = vc_load(d, x1 + y1 + z0);
   const float v001 = vc_load(d, x0 + y0 + z1), v101 = vc_load(d, x1 + y0 + z1);
   const float v011 = vc_load(d, x0 + y1 + z1), v111 = vc_load(d, x1 + y1 + z1);
-  const float a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
-  const float b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
-  return mix(a, b, f.z);
+  return VC_TRILERP(v000, v100, v010, v110, v001, v101, v011, v111, f.x, f.y, f.z);
 #endif
 }
 

@@ -229,8 +229,11 @@ bool packets_cover(const VcRenderParams& p, bool image) {
   const bool labels = p.transfer.kind == VC_TRANSFER_LABELS;
   const bool sampled = labels || p.grid.interpolation == VC_INTERPOLATION_NEAREST || p.grid.interpolation == VC_INTERPOLATION_TRILINEAR;
   const std::uint64_t longest = std::max({p.grid.dims[0], p.grid.dims[1], p.grid.dims[2]});
-  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && !p.transfer.preclassified &&
-         p.shade.occlusion_directions == 0 && (labels || p.table.size > 0) && sampled && !image &&
+  // Labels, the tabulated control points, or the control points themselves (pre-classified
+  // voxels, model 5(e), or samples without the table)
+  const bool classified = labels || p.table.size > 0 || p.transfer.kind == VC_TRANSFER_POINTS;
+  return p.march.mode == VC_MODE_COMPOSITE && !p.transfer.preintegrated && p.shade.occlusion_directions == 0 &&
+         classified && sampled && !image &&
          !p.march.optical_depth && p.grid.dims[0] * p.grid.dims[1] * p.grid.dims[2] < (std::uint64_t(1) << 32) &&
          longest <= (std::uint64_t(1) << 22);
 }

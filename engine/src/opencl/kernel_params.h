@@ -28,9 +28,9 @@ std::vector<float> light_table(const Scene& s);
 std::string build_options(const VcRenderParams& p, int dtype, bool image, bool specialise, KernelMath math);
 
 // Whether the packet kernel (vc_raycast_packets, 8 rays per work-item in float8 lanes)
-// covers the frame: composite, post-classification from a table (labels or tabulated
-// control points), nearest or trilinear from a buffer, product accumulation, 32-bit voxel
-// indices and short axes
+// covers the frame: composite, labels or control points (tabulated or not, post- or
+// pre-classified, model 5(e); not 2D boxes, by label only tabulated), nearest or trilinear
+// from a buffer, product accumulation, 32-bit voxel indices and short axes
 bool packets_cover(const VcRenderParams& p, bool image);
 
 }  // namespace volcast::ocl

@@ -1,0 +1,155 @@
+/* kernels/drivers/packets_classify.cl (kernels/raycast.cl includes it, in order; embedded at
+ * build time). Driver: packets of 8 rays, their pre-classification (model 5(e)) in float8 lanes. */
+/* ---- vol_segment_rgba's pre-classified full step, 8 samples at once ----
+ *
+ * Each lane's eight voxels of vol_pre_voxels' cell are classified as vol_classify does them
+ * (control points by the same interval and blend, labels by their row), weighted where
+ * pre-weighted, blended by VC_TRILERP's order as vol_pre_blend does, and the opacity is
+ * corrected for the step by vol_segment_alpha's formula: the same arithmetic per lane as the
+ * one-ray kernel. Two shortcuts give what the blend would: a lane whose eight voxels all lie at
+ * a transparent end of the control points is opacity 0 (no corner classified), and a label
+ * cell of one label takes its full step from the host's table, as vol_segment_rgba does. */
+
+/* The control points' transparent ends: x <= e.s0 with x < e.s1 (at or below the point before
+ * the first of nonzero opacity, and below that one) and x >= e.s2 (at or above the point after
+ * the last of nonzero opacity) classify to opacity 0 exactly, clamped to a transparent end point
+ * or blended between two; NaN where an end has no such values */
+static float4 vol_points_clear_ends(const vc_grid* g) {
+  __global const float* xs = g->tf_values;
+  __global const float4* c = g->tf_colors;
+  const int n = g->p->transfer.point_count;
+  int first = 0, last = n - 1;
+  while (first < n && !(c[first].w > 0.0f)) ++first;
+  while (last >= 0 && !(c[last].w > 0.0f)) --last;
+  if (first == n) return (float4)(INFINITY, INFINITY, -INFINITY, 0.0f);  /* every value is transparent */
+  float4 e = (float4)(NAN);
+  if (first > 0) e.s0 = xs[first - 1], e.s1 = xs[first];
+  if (last < n - 1) e.s2 = xs[last + 1];
+  return e;
+}
+
+/* vol_classify_points for 8 lanes: the first point's RGBA at or below it, the last's at or above
+ * it, and between them the blend over the interval x_{i-1} <= x < x_i that the scalar search
+ * finds (NaN stays NaN, as the scalar blend makes it); the search ends once every lane has its
+ * interval, and intervals that no lane's value lies in are passed over */
+static void vol_classify_points8(const vc_grid* g, float8 x, float8* r, float8* gg, float8* b, float8* a) {
+  __global const float* xs = g->tf_values;
+  __global const float4* c = g->tf_colors;
+  const int n = g->p->transfer.point_count;
+  const float4 c0 = c[0], cn = c[n - 1];
+  const int8 below = x <= xs[0], above = x >= xs[n - 1];
+  *r = select(select((float8)(NAN), (float8)(cn.x), above), (float8)(c0.x), below);
+  *gg = select(select((float8)(NAN), (float8)(cn.y), above), (float8)(c0.y), below);
+  *b = select(select((float8)(NAN), (float8)(cn.z), above), (float8)(c0.z), below);
+  *a = select(select((float8)(NAN), (float8)(cn.w), above), (float8)(c0.w), below);
+  int8 open = ~(below | above) & (x == x);
+  for (int i = 1; i < n && vc_any8(open); ++i) {
+    const float x0 = xs[i - 1], x1 = xs[i];
+    const int8 in = open & (x >= x0) & (x < x1);
+    if (!vc_any8(in)) continue;
+    open &= ~in;
+    const float4 lo = c[i - 1], hi = c[i];
+    const float8 f = (x - x0) / (x1 - x0);
+    *r = select(*r, mix((float8)(lo.x), (float8)(hi.x), f), in);
+    *gg = select(*gg, mix((float8)(lo.y), (float8)(hi.y), f), in);
+    *b = select(*b, mix((float8)(lo.z), (float8)(hi.z), f), in);
+    *a = select(*a, mix((float8)(lo.w), (float8)(hi.w), f), in);
+  }
+}
+
+/* vol_label_index for 8 voxel values */
+static int8 vol_label_rows8(const vc_grid* g, float8 x) {
+  return clamp(convert_int8(x) - g->label_min, 0, g->label_max);
+}
+
+/* One corner voxel of 8 lanes classified (vol_classify), its colour weighted by its opacity
+ * where pre-weighted (vol_pre_blend's VC_PRE_VOXEL) */
+static void vol_pre_corner8(const vc_grid* g, float8 x, float8* r, float8* gg, float8* b, float8* a) {
+  if (VC_IS_LABELS(g->p)) vol_rows8(g->tf_colors, vol_label_rows8(g, x), r, gg, b, a);
+  else vol_classify_points8(g, x, r, gg, b, a);
+  if (VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED) *r *= *a, *gg *= *a, *b *= *a;
+}
+
+/* vol_pre_blend for 8 lanes, the straight colour and opacity: the corners classified in x pairs
+ * as they are blended along x (so 8 channels are live, not 32), then VC_BLEND_YZ */
+static void vol_pre_blend8(const vc_grid* g, const float8* c, float8 fx, float8 fy, float8 fz, float8* r, float8* gg,
+                           float8* b, float8* a) {
+  float8 xr[4], xg[4], xb[4], xa[4];
+  for (int k = 0; k < 4; ++k) {
+    float8 r0, g0, b0, a0, r1, g1, b1, a1;
+    vol_pre_corner8(g, c[2 * k], &r0, &g0, &b0, &a0);
+    vol_pre_corner8(g, c[2 * k + 1], &r1, &g1, &b1, &a1);
+    xr[k] = mix(r0, r1, fx), xg[k] = mix(g0, g1, fx), xb[k] = mix(b0, b1, fx), xa[k] = mix(a0, a1, fx);
+  }
+  *r = VC_BLEND_YZ(xr[0], xr[1], xr[2], xr[3], fy, fz);
+  *gg = VC_BLEND_YZ(xg[0], xg[1], xg[2], xg[3], fy, fz);
+  *b = VC_BLEND_YZ(xb[0], xb[1], xb[2], xb[3], fy, fz);
+  *a = VC_BLEND_YZ(xa[0], xa[1], xa[2], xa[3], fy, fz);
+  if (VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED) {
+    const int8 seen = *a > 0.0f;
+    *r = select((float8)(0.0f), *r / *a, seen), *gg = select((float8)(0.0f), *gg / *a, seen);
+    *b = select((float8)(0.0f), *b / *a, seen);
+  }
+}
+
+/* The lanes' straight colour and opacity c, a as vol_segment_rgba finishes a full step (d =
+ * step): a = 0 gives nothing, else alpha by vol_segment_alpha's formula and, unshaded, the
+ * colour premultiplied (shaded, the straight colour to shade); into the lanes of *r .. *a */
+static void vol_step_out8(const vc_grid* g, int8 lanes, float8 cr, float8 cg, float8 cb, float8 ca, float8* r,
+                          float8* gg, float8* b, float8* a) {
+  const float8 alpha = select(-vc_expm1((g->p->march.step * g->inv_unit) * vc_log1p(-ca)), (float8)(1.0f), ca >= 1.0f);
+  if (!VC_HAS_SHADING(g->p)) cr *= alpha, cg *= alpha, cb *= alpha;
+  const int8 seen = lanes & (ca > 0.0f);
+  *r = select(*r, cr, seen), *gg = select(*gg, cg, seen), *b = select(*b, cb, seen), *a = select(*a, alpha, seen);
+}
+
+/* The full step (d = step) of 8 pre-classified samples: premultiplied RGBA unshaded; shaded,
+ * the straight colour to shade and the opacity. Lanes not active, or of opacity 0, give 0. */
+static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float4 clear, float8* r,
+                          float8* gg, float8* b, float8* a) {
+  float8 c[8], fx, fy, fz;
+  vol_cell8(g, qx, qy, qz, c, &fx, &fy, &fz);
+  *r = *gg = *b = *a = (float8)(0.0f);
+  int8 blend = active;  /* the lanes whose corners are classified and blended */
+  if (VC_IS_LABELS(g->p)) {
+    /* One label in the whole cell: its full step from the host's table (the straight colour
+     * to shade from the labels' rows) */
+    const int8 one = active & (c[0] == c[1]) & (c[0] == c[2]) & (c[0] == c[3]) & (c[0] == c[4]) & (c[0] == c[5]) &
+                     (c[0] == c[6]) & (c[0] == c[7]);
+    if (vc_any8(one)) {
+      const int8 rows = vol_label_rows8(g, c[0]);
+      float8 fr, fg, fb, fa;
+      vol_rows8(g->tf_full_step, rows, &fr, &fg, &fb, &fa);
+      if (VC_HAS_SHADING(g->p)) {
+        float8 unused;
+        vol_rows8(g->tf_colors, rows, &fr, &fg, &fb, &unused);
+      }
+      *r = select(*r, fr, one), *gg = select(*gg, fg, one), *b = select(*b, fb, one), *a = select(*a, fa, one);
+      blend &= ~one;
+    }
+  } else {
+    /* Every voxel of the cell at one transparent end (NaN compares false: blended) */
+    const float8 lo = fmin(fmin(fmin(c[0], c[1]), fmin(c[2], c[3])), fmin(fmin(c[4], c[5]), fmin(c[6], c[7])));
+    const float8 hi = fmax(fmax(fmax(c[0], c[1]), fmax(c[2], c[3])), fmax(fmax(c[4], c[5]), fmax(c[6], c[7])));
+    blend &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+  }
+  if (!vc_any8(blend)) return;
+  float8 br, bg, bb, ba;
+  vol_pre_blend8(g, c, fx, fy, fz, &br, &bg, &bb, &ba);
+  vol_step_out8(g, blend, br, bg, bb, ba, r, gg, b, a);
+}
+
+/* The full step of 8 samples from the control points themselves, without the table (model 5(a):
+ * pre-classification with nearest sampling, which is post-classification, or
+ * render.transfer_table 0), as vol_segment_rgba's last path: the sample classified, then
+ * vol_step_out8; lanes at a transparent end classify nothing */
+static void vol_points_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float4 clear, float8* r,
+                             float8* gg, float8* b, float8* a) {
+  const float8 x = VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear8(g, qx, qy, qz) : vol_sample_nearest8(g, qx, qy, qz);
+  const int8 lanes = active & ~(((x <= clear.s0) & (x < clear.s1)) | (x >= clear.s2));
+  *r = *gg = *b = *a = (float8)(0.0f);
+  if (!vc_any8(lanes)) return;
+  float8 cr, cg, cb, ca;
+  vol_classify_points8(g, x, &cr, &cg, &cb, &ca);
+  vol_step_out8(g, lanes, cr, cg, cb, ca, r, gg, b, a);
+}
