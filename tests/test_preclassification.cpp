@@ -181,6 +181,10 @@ TEST_CASE("packets of 8 rays pre-classify as the oracle and one ray per work-ite
            R"(, "camera": {"width": 29, "height": 26}, "render": {"classification": "pre-weighted", "step": 0.7}})"},
       {"paper labels pre nearest", "{" + paper +
            R"(, "camera": {"width": 27, "height": 20}, "render": {"classification": "pre", "interpolation": "nearest"}})"},
+      // The label map through control points: cells of one value between labels' blends
+      {"paper points pre-weighted", "{" + paper + R"(, "transfer": {"points": [[0, 0, 0, 0, 0], [1, 1, 1, 1, 0.05],
+           [2, 1, 0, 0, 0.2], [3, 1, 1, 0, 0.6]]}, "camera": {"width": 35, "height": 27},
+           "render": {"classification": "pre-weighted"}})"},
       {"ml points pre", "{" + ml + R"(, "camera": {"width": 33, "height": 31}, "render": {"classification": "pre", "step": 0.5}})"},
       {"ml points pre-weighted shaded", "{" + ml + ", " + light +
            R"(, "camera": {"width": 30, "height": 29}, "render": {"classification": "pre-weighted", "step": 0.6}})"},

@@ -70,6 +70,14 @@ static void vol_pre_corner8(const vc_grid* g, float8 x, float8* r, float8* gg, f
   if (VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED) *r *= *a, *gg *= *a, *b *= *a;
 }
 
+/* Pre-weighted: the blended opacity-weighted colour over the blended opacity (0 where that is 0) */
+static void vol_pre_unweight8(const vc_grid* g, float8 a, float8* r, float8* gg, float8* b) {
+  if (VC_PRECLASSIFIED_OF(g->p) != VC_PRECLASSIFIED_WEIGHTED) return;
+  const int8 seen = a > 0.0f;
+  *r = select((float8)(0.0f), *r / a, seen), *gg = select((float8)(0.0f), *gg / a, seen);
+  *b = select((float8)(0.0f), *b / a, seen);
+}
+
 /* vol_pre_blend for 8 lanes, the straight colour and opacity: the corners classified in x pairs
  * as they are blended along x (so 8 channels are live, not 32), then VC_BLEND_YZ */
 static void vol_pre_blend8(const vc_grid* g, const float8* c, float8 fx, float8 fy, float8 fz, float8* r, float8* gg,
@@ -85,11 +93,7 @@ static void vol_pre_blend8(const vc_grid* g, const float8* c, float8 fx, float8 
   *gg = VC_BLEND_YZ(xg[0], xg[1], xg[2], xg[3], fy, fz);
   *b = VC_BLEND_YZ(xb[0], xb[1], xb[2], xb[3], fy, fz);
   *a = VC_BLEND_YZ(xa[0], xa[1], xa[2], xa[3], fy, fz);
-  if (VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED) {
-    const int8 seen = *a > 0.0f;
-    *r = select((float8)(0.0f), *r / *a, seen), *gg = select((float8)(0.0f), *gg / *a, seen);
-    *b = select((float8)(0.0f), *b / *a, seen);
-  }
+  vol_pre_unweight8(g, *a, r, gg, b);
 }
 
 /* The lanes' straight colour and opacity c, a as vol_segment_rgba finishes a full step (d =
@@ -103,19 +107,68 @@ static void vol_step_out8(const vc_grid* g, int8 lanes, float8 cr, float8 cg, fl
   *r = select(*r, cr, seen), *gg = select(*gg, cg, seen), *b = select(*b, cb, seen), *a = select(*a, alpha, seen);
 }
 
-/* The full step (d = step) of 8 pre-classified samples: premultiplied RGBA unshaded; shaded,
- * the straight colour to shade and the opacity. Lanes not active, or of opacity 0, give 0. */
-static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float4 clear, float8* r,
+/* The lanes in `mask` (bit l: lane l) one by one with the one-ray kernel's stage code
+ * (vol_pre_blend, vol_segment_alpha): where few lanes of a step blend, cheaper than all 8 lanes
+ * of the vector blend (eight table rows per voxel, the transposes, expm1 and log1p in 8 lanes) */
+static void vol_pre_lanes(const vc_grid* g, uint mask, const float8* c, float8 fx, float8 fy, float8 fz, float8* r,
                           float8* gg, float8* b, float8* a) {
+  float v[8][VC_LANES], f[3][VC_LANES], out[4][VC_LANES];
+  for (int k = 0; k < 8; ++k) vstore8(c[k], 0, v[k]);
+  vstore8(fx, 0, f[0]), vstore8(fy, 0, f[1]), vstore8(fz, 0, f[2]);
+  vstore8(*r, 0, out[0]), vstore8(*gg, 0, out[1]), vstore8(*b, 0, out[2]), vstore8(*a, 0, out[3]);
+  const float d_over_unit = g->p->march.step * g->inv_unit;
+  while (mask != 0u) {
+    const int l = 31 - (int)clz(mask & (0u - mask));
+    mask &= mask - 1u;
+    const float8 u = (float8)(v[0][l], v[1][l], v[2][l], v[3][l], v[4][l], v[5][l], v[6][l], v[7][l]);
+    float4 rgba = vol_pre_blend(g, u, (float3)(f[0][l], f[1][l], f[2][l]));
+    if (rgba.w > 0.0f) {
+      rgba.w = vol_segment_alpha(rgba.w, d_over_unit);
+      if (!VC_HAS_SHADING(g->p)) rgba.xyz *= rgba.w;
+    } else {
+      rgba = (float4)(0.0f);
+    }
+    out[0][l] = rgba.x, out[1][l] = rgba.y, out[2][l] = rgba.z, out[3][l] = rgba.w;
+  }
+  *r = vload8(0, out[0]), *gg = vload8(0, out[1]), *b = vload8(0, out[2]), *a = vload8(0, out[3]);
+}
+
+/* The lanes of a mask (0 or -1) as bits, lane l at bit l */
+static uint vc_lane_bits8(int8 m) {
+  const int8 bits = m & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
+  const int4 b4 = bits.lo | bits.hi;
+  const int2 b2 = b4.lo | b4.hi;
+  return (uint)(b2.x | b2.y);
+}
+
+#define VC_MIN8(x, y) select(y, x, (x) < (y))
+#define VC_MAX8(x, y) select(y, x, (x) > (y))
+
+/* Lanes whose cell blends more than one value go lane by lane when at most this many do */
+#define VC_PRE_LANE_BY_LANE 3
+
+/* Each lane's last cell of one value between control points and that value's full step
+ * (vol_step_out8): a ray through a region of one value (a label map through control points)
+ * classifies it and corrects its opacity once, not at every step; x NaN at first */
+typedef struct {
+  float8 x, r, g, b, a;
+} vc_pre_memo;
+
+/* The full step (d = step) of 8 pre-classified samples: premultiplied RGBA unshaded; shaded,
+ * the straight colour to shade and the opacity. Lanes not active, or of opacity 0, give 0.
+ * A cell of one value classifies that value once, exactly what its blend gives (the blends of
+ * equal terms are exact): for labels the full-step row, as vol_segment_rgba takes it */
+static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float4 clear,
+                          vc_pre_memo* memo, float8* r, float8* gg, float8* b, float8* a) {
   float8 c[8], fx, fy, fz;
   vol_cell8(g, qx, qy, qz, c, &fx, &fy, &fz);
   *r = *gg = *b = *a = (float8)(0.0f);
-  int8 blend = active;  /* the lanes whose corners are classified and blended */
+  const int8 uniform = (c[0] == c[1]) & (c[0] == c[2]) & (c[0] == c[3]) & (c[0] == c[4]) & (c[0] == c[5]) &
+                       (c[0] == c[6]) & (c[0] == c[7]);
+  int8 lanes = active;  /* the lanes to classify */
   if (VC_IS_LABELS(g->p)) {
-    /* One label in the whole cell: its full step from the host's table (the straight colour
-     * to shade from the labels' rows) */
-    const int8 one = active & (c[0] == c[1]) & (c[0] == c[2]) & (c[0] == c[3]) & (c[0] == c[4]) & (c[0] == c[5]) &
-                     (c[0] == c[6]) & (c[0] == c[7]);
+    /* One label: its full step from the host's table (the straight colour to shade from the rows) */
+    const int8 one = active & uniform;
     if (vc_any8(one)) {
       const int8 rows = vol_label_rows8(g, c[0]);
       float8 fr, fg, fb, fa;
@@ -125,18 +178,41 @@ static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, f
         vol_rows8(g->tf_colors, rows, &fr, &fg, &fb, &unused);
       }
       *r = select(*r, fr, one), *gg = select(*gg, fg, one), *b = select(*b, fb, one), *a = select(*a, fa, one);
-      blend &= ~one;
     }
+    lanes &= ~uniform;
   } else {
-    /* Every voxel of the cell at one transparent end (NaN compares false: blended) */
-    const float8 lo = fmin(fmin(fmin(c[0], c[1]), fmin(c[2], c[3])), fmin(fmin(c[4], c[5]), fmin(c[6], c[7])));
-    const float8 hi = fmax(fmax(fmax(c[0], c[1]), fmax(c[2], c[3])), fmax(fmax(c[4], c[5]), fmax(c[6], c[7])));
-    blend &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+    /* Every voxel of the cell at one transparent end: nothing. (min and max by compare and
+     * select, as vc_clamp8; a NaN voxel makes either answer 0, as its blend is NaN) */
+    const float8 lo = VC_MIN8(VC_MIN8(VC_MIN8(c[0], c[1]), VC_MIN8(c[2], c[3])), VC_MIN8(VC_MIN8(c[4], c[5]), VC_MIN8(c[6], c[7])));
+    const float8 hi = VC_MAX8(VC_MAX8(VC_MAX8(c[0], c[1]), VC_MAX8(c[2], c[3])), VC_MAX8(VC_MAX8(c[4], c[5]), VC_MAX8(c[6], c[7])));
+    lanes &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+    /* One value: classified once, and again only where it differs from the lane's last one */
+    const int8 one = lanes & uniform;
+    if (vc_any8(one)) {
+      const int8 fresh = one & (c[0] != memo->x);
+      if (vc_any8(fresh)) {
+        float8 cr, cg, cb, ca, fr = (float8)(0.0f), fg = fr, fb = fr, fa = fr;
+        vol_pre_corner8(g, c[0], &cr, &cg, &cb, &ca);
+        vol_pre_unweight8(g, ca, &cr, &cg, &cb);
+        vol_step_out8(g, fresh, cr, cg, cb, ca, &fr, &fg, &fb, &fa);
+        memo->x = select(memo->x, c[0], fresh);
+        memo->r = select(memo->r, fr, fresh), memo->g = select(memo->g, fg, fresh);
+        memo->b = select(memo->b, fb, fresh), memo->a = select(memo->a, fa, fresh);
+      }
+      *r = select(*r, memo->r, one), *gg = select(*gg, memo->g, one), *b = select(*b, memo->b, one);
+      *a = select(*a, memo->a, one);
+    }
+    lanes &= ~uniform;
   }
-  if (!vc_any8(blend)) return;
+  if (!vc_any8(lanes)) return;
+  const uint mask = vc_lane_bits8(lanes);
+  if (popcount(mask) <= VC_PRE_LANE_BY_LANE) {
+    vol_pre_lanes(g, mask, c, fx, fy, fz, r, gg, b, a);
+    return;
+  }
   float8 br, bg, bb, ba;
   vol_pre_blend8(g, c, fx, fy, fz, &br, &bg, &bb, &ba);
-  vol_step_out8(g, blend, br, bg, bb, ba, r, gg, b, a);
+  vol_step_out8(g, lanes, br, bg, bb, ba, r, gg, b, a);
 }
 
 /* The full step of 8 samples from the control points themselves, without the table (model 5(a):

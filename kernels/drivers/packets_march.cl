@@ -290,6 +290,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
   const int pre = VC_PRECLASSIFIED_OF(p) != VC_PRECLASSIFIED_OFF, labels = VC_IS_LABELS(p) != 0;
   const int points = (labels == 0) & (pre | (VC_IS_TABLE(p) == 0));  /* (0 or 1, bitwise: specialised, constants) */
   const float4 clear = points ? vol_points_clear_ends(&g) : (float4)(NAN);
+  vc_pre_memo memo = {(float8)(NAN), (float8)(0.0f), (float8)(0.0f), (float8)(0.0f), (float8)(0.0f)};
   float8 Cr = (float8)(0.0f), Cg = (float8)(0.0f), Cb = (float8)(0.0f), T = (float8)(1.0f), E = (float8)(0.0f);
   float8 depth = (float8)(INFINITY);
   int8 samples = (int8)(0), stopped = (int8)(0);
@@ -304,7 +305,7 @@ __kernel void vc_raycast_packets(VC_KERNEL_PARAMS) {
     const float8 qx = vq0x + t_mid * vdqx, qy = vq0y + t_mid * vdqy, qz = vq0z + t_mid * vdqz;
     float8 r, gg, b, a;
     int8 rows = (int8)(0);
-    if (pre) vol_pre_step8(&g, active, qx, qy, qz, clear, &r, &gg, &b, &a);
+    if (pre) vol_pre_step8(&g, active, qx, qy, qz, clear, &memo, &r, &gg, &b, &a);
     else if (points) vol_points_step8(&g, active, qx, qy, qz, clear, &r, &gg, &b, &a);
     else vol_full_step8(&g, active, qx, qy, qz, &r, &gg, &b, &a, &rows);
     samples -= active;  /* active lanes are -1 */
