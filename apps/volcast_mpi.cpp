@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <iterator>
 #include <vector>
 
 #include "bricks.h"
@@ -111,13 +112,18 @@ namespace {
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
-// inout := in over inout, per pixel state (MPI's rule for a non-commutative operation:
-// `in` comes from the lower rank, in front)
+// inout := in over inout, per pixel state of the render mode M (MPI's rule for a
+// non-commutative operation: `in` comes from the lower rank, in front)
+template <RenderMode M>
 void over(void* in, void* inout, int* len, MPI_Datatype*) {
   std::vector<float> front(static_cast<float*>(in), static_cast<float*>(in) + std::size_t(*len) * kBrickStateFloats);
-  composite_states(front.data(), static_cast<const float*>(inout), std::size_t(*len));
+  composite_states(front.data(), static_cast<const float*>(inout), std::size_t(*len), M);
   std::memcpy(inout, front.data(), front.size() * sizeof(float));
 }
+
+// The modes' "over" operations, by RenderMode
+constexpr MPI_User_function* kOver[] = {&over<RenderMode::composite>, &over<RenderMode::isosurface>,
+                                        &over<RenderMode::mip>, &over<RenderMode::minip>, &over<RenderMode::average>};
 
 // This process's peak resident memory in MiB
 double peak_mib() {
@@ -132,10 +138,11 @@ class MpiRenderer final : public Renderer {
       : session_(session), marcher_(options), verbose_(verbose) {
     MPI_Type_contiguous(kBrickStateFloats, MPI_FLOAT, &pixel_);
     MPI_Type_commit(&pixel_);
-    MPI_Op_create(&over, 0, &over_);  // 0: not commutative, applied in rank order
+    for (std::size_t m = 0; m < std::size(kOver); ++m)
+      MPI_Op_create(kOver[m], 0, &over_[m]);  // 0: not commutative, applied in rank order
   }
   ~MpiRenderer() override {
-    MPI_Op_free(&over_);
+    for (MPI_Op& op : over_) MPI_Op_free(&op);
     MPI_Type_free(&pixel_);
   }
   std::string name() const override { return "opencl (MPI)"; }
@@ -189,7 +196,7 @@ class MpiRenderer final : public Renderer {
     const float start[kBrickStateFloats] = {0, 0, 0, 1, 0, 0, INFINITY, 0};
     for (std::size_t i = pixels; i < block * std::size_t(ranks); ++i) state.insert(state.end(), start, start + kBrickStateFloats);
     std::vector<float> mine(block * kBrickStateFloats);
-    MPI_Reduce_scatter_block(state.data(), mine.data(), int(block), pixel_, over_, ordered);
+    MPI_Reduce_scatter_block(state.data(), mine.data(), int(block), pixel_, over_[std::size_t(scene.render.mode)], ordered);
     const double t_composite = now();
     std::vector<float> whole(rank == 0 ? block * std::size_t(ranks) * kBrickStateFloats : 0);
     MPI_Gather(mine.data(), int(block), pixel_, whole.data(), int(block), pixel_, root, ordered);
@@ -241,7 +248,7 @@ class MpiRenderer final : public Renderer {
   BrickMarcher marcher_;
   bool verbose_;
   MPI_Datatype pixel_;
-  MPI_Op over_;
+  MPI_Op over_[std::size(kOver)];
 };
 
 }  // namespace

@@ -73,7 +73,7 @@ set(VOLCAST_KERNELS raycast.cl layout_probe.cl)
 set(VOLCAST_KERNEL_PARTS shared/raycast_params.h
     stages/config.cl stages/sample.cl stages/classify.cl stages/intervals.cl stages/shade.cl stages/isosurface.cl
     stages/accumulate.cl stages/march.cl
-    drivers/one_ray.cl drivers/volumes.cl drivers/packets_sample.cl drivers/packets_shade.cl drivers/packets_march.cl)
+    drivers/bricks.cl drivers/one_ray.cl drivers/volumes.cl drivers/packets_sample.cl drivers/packets_shade.cl drivers/packets_march.cl)
 set(VOLCAST_KERNEL_DEPENDS "")
 foreach(k IN LISTS VOLCAST_KERNELS VOLCAST_KERNEL_PARTS)
   list(APPEND VOLCAST_KERNEL_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/${k})

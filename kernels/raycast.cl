@@ -20,8 +20,9 @@
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
  *                               otherwise they are 64-bit, for volumes of any size.
  *   -DVC_BRICK=1                the buffer holds one brick of the volume (model section 15):
- *                               composite rays take the samples the brick owns and continue
- *                               the march state of the bricks before it (brick_state). */
+ *                               composite and projection rays take the samples the brick owns
+ *                               and continue the march state of the bricks before it
+ *                               (brick_state; drivers/bricks.cl). */
 #include "shared/raycast_params.h"
 
 /* The stages, in the order each uses the ones before (docs/architecture.md) */
@@ -35,6 +36,9 @@
 #include "stages/march.cl"
 
 /* The drivers over them */
+#if VC_BRICK
+#include "drivers/bricks.cl"
+#endif
 #include "drivers/one_ray.cl"
 #if defined(VC_VOLUMES) && VC_VOLUMES  /* (the frames of several volumes only: the host builds it
                                           with -DVC_VOLUMES=1, for buffers) */

@@ -9,6 +9,7 @@ add_executable(volcast_tests
   test_time_series.cpp
   test_frames.cpp
   test_bricks.cpp
+  test_brick_modes.cpp
   test_label_volume.cpp
   test_volumes.cpp
   test_volumes_clipping.cpp
@@ -54,7 +55,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -65,7 +66,7 @@ endforeach()
 # shadow closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows pairwise)
+foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows pairwise brick_modes)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)

@@ -2,7 +2,8 @@
 # Data-parallel frames over MPI (docs/scaling.md, "MPI"): `mpirun -np N volcast render` at 1,
 # 2, 3 and 4 ranks (oversubscribed: this machine may have fewer cores) against the same scene
 # rendered by one process, within 1e-5 on every channel with early termination off (each rank
-# terminates on its own transmittance: with the default 0.99, within 1 - 0.99); the EXR's
+# terminates on its own transmittance: with the default 0.99, within 1 - 0.99), composite and
+# mip, minip and average scenes (model 15: the extreme, the sums of the clipped intervals); the EXR's
 # volcast:ranks and volcast:bricks; errors on any rank end every rank with status 1 and
 # leave an existing output as it was.
 #
@@ -18,6 +19,8 @@ fail() { echo "mpi_render: $*" >&2; exit 1; }
 
 ml='"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]}'
 light='"lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}]'
+# A transfer function that shows low values too (minip, average)
+low='"transfer": {"points": [[0, 0.2, 0.4, 1, 0.9], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.8]]}'
 declare -A scenes=(
   [shaded]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
   [orthographic]="{$ml, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
@@ -25,6 +28,9 @@ declare -A scenes=(
   [catmull-rom]="{$ml, $light, \"camera\": {\"width\": 40, \"height\": 32}, \"render\": {\"step\": 0.8, \"interpolation\": \"catmull-rom\", \"early_termination\": 1}}"
   [labels]="{\"volume\": {\"generator\": \"paper\", \"dims\": [45, 37, 41]}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
   [terminating]="{$ml, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.6}}"
+  [mip]="{$ml, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"mip\", \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
+  [minip]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"mode\": \"minip\", \"early_termination\": 1}}"
+  [average]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.5, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
 )
 for name in "${!scenes[@]}"; do
   echo "${scenes[$name]}" >"$name.json"
@@ -103,11 +109,11 @@ if "${mpi[@]}" -np 2 "$volcast" render nan.json -o nan.exr >nan.log 2>&1; then f
 grep -q "non-finite value at byte offset 40000" nan.log || { cat nan.log >&2; fail "no offset for the NaN"; }
 [[ ! -e nan.exr ]] || fail "nan.exr was written"
 
-# An error on the ranks (a mode bricks do not serve) ends them all with status 1; the existing
-# output stays as it was
+# An error on the ranks (shadow rays, which bricks do not serve) ends them all with status 1;
+# the existing output stays as it was
 echo "keep me" >kept.exr
-if "${mpi[@]}" -np 2 "$volcast" render shaded.json --mode mip -o kept.exr >mip.log 2>&1; then fail "mode mip over MPI succeeded"; fi
-grep -q "mip with bricks is not supported yet" mip.log || { cat mip.log >&2; fail "no reason in the error"; }
+if "${mpi[@]}" -np 2 "$volcast" render shaded.json --shadows true -o kept.exr >refused.log 2>&1; then fail "shadow rays over MPI succeeded"; fi
+grep -q "shadow rays with bricks is not supported yet" refused.log || { cat refused.log >&2; fail "no reason in the error"; }
 [[ $(cat kept.exr) == "keep me" ]] || fail "the failed run changed kept.exr"
 # An output rank 0 refuses (a directory) ends every rank too
 mkdir -p a_directory

@@ -188,21 +188,48 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
   return r;
 }
 
-void composite_states(float* front, const float* back, std::size_t pixels) {
+namespace {
+
+// A sample count's bits in a state's last float
+std::uint32_t count_of(const float* state) {
+  std::uint32_t n;
+  std::memcpy(&n, state + 7, 4);
+  return n;
+}
+
+// The extreme of two mip / minip states (model 15): the back's where the front has none, or
+// the back's is strictly beyond it, or equal and at a smaller t
+void keep_extreme(float* f, const float* b, bool is_mip) {
+  if (!(b[6] < INFINITY)) return;
+  const bool better = !(f[6] < INFINITY) || (is_mip ? b[0] > f[0] : b[0] < f[0]) || (b[0] == f[0] && b[6] < f[6]);
+  if (better) {
+    f[0] = b[0];
+    f[6] = b[6];
+  }
+}
+
+}  // namespace
+
+void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode) {
   for (std::size_t i = 0; i < pixels; ++i) {
     float* f = front + i * kBrickStateFloats;
     const float* b = back + i * kBrickStateFloats;
-    const float t = f[3];
-    for (int c = 0; c < 3; ++c) f[c] += t * b[c];
-    f[3] = t * b[3];
-    f[4] += b[4];
-    f[5] += b[5];
-    if (!(f[6] < INFINITY)) f[6] = b[6];
-    std::uint32_t nf, nb;
-    std::memcpy(&nf, f + 7, 4);
-    std::memcpy(&nb, b + 7, 4);
-    nf += nb;
-    std::memcpy(f + 7, &nf, 4);
+    const std::uint32_t n = count_of(f) + count_of(b);
+    if (mode == RenderMode::mip || mode == RenderMode::minip) {
+      keep_extreme(f, b, mode == RenderMode::mip);
+    } else if (mode == RenderMode::average) {
+      f[0] += b[0];
+      f[1] += b[1];
+    } else {
+      VOLCAST_CHECK(mode == RenderMode::composite);
+      const float t = f[3];
+      for (int c = 0; c < 3; ++c) f[c] += t * b[c];
+      f[3] = t * b[3];
+      f[4] += b[4];
+      f[5] += b[5];
+      if (!(f[6] < INFINITY)) f[6] = b[6];
+    }
+    std::memcpy(f + 7, &n, 4);
   }
 }
 

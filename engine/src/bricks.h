@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "volcast/camera.h"
+#include "volcast/settings.h"
 #include "volcast/volume.h"
 
 namespace volcast {
@@ -21,7 +22,9 @@ constexpr std::uint64_t kMinBrickVoxels = 8;
 // The owned box's bounds at the grid's ends: beyond every voxel coordinate of a sample
 constexpr float kBrickUnbounded = 1e30f;
 // A pixel's march state between bricks: r, g, b, T, optical depth, its compensation, depth,
-// sample count (a uint's bits)
+// sample count (a uint's bits); for mip and minip the extreme in place of r and the depth its
+// first sample's t (infinite before any), for average the two clip intervals' sums of f d in
+// place of r and g (model 15)
 constexpr int kBrickStateFloats = 8;
 
 struct Brick {
@@ -74,8 +77,10 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
 
 // front := front over back, pixel by pixel (model 6 and 15): C = C_f + T_f C_b, T = T_f T_b,
 // the optical depths added, the depth the front's where it has one (else the back's), the
-// counts added. Both hold `pixels` states of kBrickStateFloats.
-void composite_states(float* front, const float* back, std::size_t pixels);
+// counts added. mip and minip keep the greater (smaller) extreme, on a tie the one at the
+// smaller t, with its t; average adds the sums; the counts are added (associative, and for
+// mip and minip commutative: exact in any order). Both hold `pixels` states of kBrickStateFloats.
+void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode = RenderMode::composite);
 
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);

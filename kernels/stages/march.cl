@@ -303,71 +303,113 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   return m;
 }
 
-/* mip / minip over the chord ends and the midpoints; average by the midpoint rule (model 9) */
-static float vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
-                                  float* depth, uint* samples) {
+/* Whether sample x at t replaces the extreme (best, at depth) of a mip / minip: the first
+ * sample, a strictly greater (smaller) one, or an equal one nearer (the first sample holding
+ * the extreme wins, model 10, in whatever order bricks and ranks meet, model 15) */
+static int vol_projection_better(int is_mip, float x, float t, float best, float depth) {
+  return !(depth < INFINITY) || (is_mip ? x > best : x < best) || (x == best && t < depth);
+}
+
+/* A projection's sample at the chord's parameter t: the voxel coordinate, or in a brick
+ * (model 15) whether it owns the sample and the brick's own coordinate */
+static int vol_projection_q(const vc_grid* g, float3 q0, float3 dq, float t, float3* q) {
+  *q = q0 + t * dq;
+#if VC_BRICK
+  if (!vol_brick_owns(g->p, *q)) return 0;
+  *q -= vload3(0, g->p->brick.offset);
+#endif
+  return 1;
+}
+
+/* mip / minip over the chord end t_end: the extreme so far replaced where better */
+static void vol_project_end(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_end, int is_mip, float* best,
+                            float* depth) {
+  float3 q;
+  if (!vol_projection_q(g, q0, dq, t_end, &q)) return;
+  const float x = vol_sample(g VC_IMG, q);
+  if (vol_projection_better(is_mip, x, t_end, *best, *depth)) {
+    *best = x;
+    *depth = t_end;
+  }
+}
+
+/* One interval [t_in, t_out] of a projection (model 9), continuing its state: mip / minip the
+ * extreme over the chord ends and the midpoints and the t of its first sample (*depth infinite
+ * before any), average the sum of f(m_k) d_k (*sum); in a brick only the samples it owns */
+static void vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
+                                 float* best, float* depth, float* sum, uint* samples) {
   const int mode = VC_MODE_OF(g->p);
   const float3 q0 = vol_voxel_coord(g, origin);
   const float3 dq = dir * g->inv_spacing;
   const float step = g->p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
-  const int is_mip = mode == VC_MODE_MIP;
-  float best = 0.0f, sum = 0.0f;
-  if (mode != VC_MODE_AVERAGE) {
-    best = vol_sample(g VC_IMG, q0 + t_in * dq);
-    *depth = t_in;
-  }
+  const int is_mip = mode == VC_MODE_MIP, average = mode == VC_MODE_AVERAGE;
+  if (!average) vol_project_end(g VC_IMG, q0, dq, t_in, is_mip, best, depth);
   for (ulong k = 0; k < segments; ++k) {
     const float t_k = t_in + (float)k * step;
     const float d = fmin(step, t_out - t_k);
     if (!(d > 0.0f)) continue;
     const float t_mid = t_k + 0.5f * d;
-    const float x = vol_sample(g VC_IMG, q0 + t_mid * dq);
+    float3 q;
+    if (!vol_projection_q(g, q0, dq, t_mid, &q)) continue;
+    const float x = vol_sample(g VC_IMG, q);
     ++*samples;
-    if (mode == VC_MODE_AVERAGE) {
-      sum += x * d;
-    } else if (is_mip ? x > best : x < best) {
-      best = x;
+    if (average) {
+      *sum += x * d;
+    } else if (vol_projection_better(is_mip, x, t_mid, *best, *depth)) {
+      *best = x;
       *depth = t_mid;
     }
   }
-  if (mode == VC_MODE_AVERAGE) {
-    best = sum / (t_out - t_in);
-    *depth = 0.5f * (t_in + t_out);
-  } else {
-    const float x = vol_sample(g VC_IMG, q0 + t_out * dq);
-    if (is_mip ? x > best : x < best) {
-      best = x;
-      *depth = t_out;
+  if (!average) vol_project_end(g VC_IMG, q0, dq, t_out, is_mip, best, depth);
+}
+
+/* The pixel of a projection from its state over the kept intervals (model 3 and 9): mip /
+ * minip the extreme (none: nothing), average each interval's sum over its length, two
+ * intervals' means weighted by their lengths, the depth midway from the first entry to the last
+ * exit; then classified */
+static void vol_projection_pixel(const vc_grid* g, float best, float sum0, float sum1, float t_in, float t_out,
+                                 int pieces, float t2, float t3, vc_march* m) {
+  if (VC_MODE_OF(g->p) == VC_MODE_AVERAGE) {
+    if (pieces == 0) return;
+    best = sum0 / (t_out - t_in);
+    m->depth = 0.5f * (t_in + t_out);
+    if (pieces > 1) {
+      const float second = sum1 / (t3 - t2);
+      const float l1 = t_out - t_in, l2 = t3 - t2;
+      best = (best * l1 + second * l2) / (l1 + l2);
+      m->depth = 0.5f * (t_in + t3);
     }
+  } else if (!(m->depth < INFINITY)) {
+    return;
   }
-  return best;
+  const float4 rgba = vol_classify(g, best);
+  m->C = rgba.w * rgba.xyz;
+  m->T = 1.0f - rgba.w;
 }
 
 /* The projection of the kept intervals (model 3): mip / minip the extreme of both (the first
- * on ties), average the length-weighted mean, its depth midway from the first entry to the
- * last exit; then classified */
+ * on ties), average the length-weighted mean */
 static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
                                    int pieces, float t2, float t3) {
   vc_march m = vol_march_start();
-  float best = vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &m.depth, &m.samples);
-  if (pieces > 1) {
-    float depth;
-    const float second = vol_project_interval(g VC_IMG, origin, dir, t2, t3, &depth, &m.samples);
-    const int mode = VC_MODE_OF(g->p);
-    if (mode == VC_MODE_AVERAGE) {
-      const float l1 = t_out - t_in, l2 = t3 - t2;
-      best = (best * l1 + second * l2) / (l1 + l2);
-      m.depth = 0.5f * (t_in + t3);
-    } else if (mode == VC_MODE_MIP ? second > best : second < best) {
-      best = second;
-      m.depth = depth;
-    }
-  }
-  const float4 rgba = vol_classify(g, best);
-  m.C = rgba.w * rgba.xyz;
-  m.T = 1.0f - rgba.w;
+  float best = 0.0f, sum0 = 0.0f, sum1 = 0.0f;
+  vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &best, &m.depth, &sum0, &m.samples);
+  if (pieces > 1) vol_project_interval(g VC_IMG, origin, dir, t2, t3, &best, &m.depth, &sum1, &m.samples);
+  vol_projection_pixel(g, best, sum0, sum1, t_in, t_out, pieces, t2, t3, &m);
   return m;
+}
+
+/* A primary ray's kept intervals of the chord (model 3 and 10): the box, ended at the host's
+ * surface t_host, cut by the clip planes and the crop box; the count (0 to 2) */
+static int vol_primary_intervals(const vc_grid* g, float3 origin, float3 dir, float t_a, float t_host, float* t_in,
+                                 float* t_out, float* t2, float* t3) {
+  *t2 = 0.0f;
+  *t3 = 0.0f;
+  if (!vol_intersect_box_from(origin, dir, g->box_lo, g->box_hi, -t_a, t_in, t_out)) return 0;
+  if (VC_HAS_HOST_DEPTH(g->p)) *t_out = fmin(*t_out, t_host);
+  if (!(*t_out > *t_in)) return 0;
+  return VC_HAS_CLIP(g->p) ? vol_clip(g->p, origin, dir, t_in, t_out, t2, t3) : 1;
 }
 
 /* Premultiplied RGBA over the host's colour (model 10), a background composited under both;

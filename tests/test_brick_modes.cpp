@@ -1,0 +1,184 @@
+// Bricks in the output modes beyond composite (docs/model.md section 15): the projections'
+// states composed in any order, and on every OpenCL device a mip, minip or average frame
+// rendered brick by brick against the same frame rendered whole, bit for bit, on both kernel
+// drivers; bricks marched apart and composited (the data-parallel path without MPI).
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "bricks.h"
+#include "data_parallel.h"
+#include "support/devices.h"
+#include "volcast/renderer.h"
+#include "volcast/scene.h"
+
+using namespace volcast;
+
+TEST_SUITE("brick modes") {
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// One pixel's state: value (or the first interval's sum), the second sum, the depth, the count
+std::vector<float> state(float first, float second, float depth, std::uint32_t count) {
+  std::vector<float> s = {first, second, 0, 1, 0, 0, depth, 0};
+  std::memcpy(&s[7], &count, 4);
+  return s;
+}
+
+std::uint32_t count_of(const std::vector<float>& s) {
+  std::uint32_t n;
+  std::memcpy(&n, &s[7], 4);
+  return n;
+}
+
+// front over back in `mode`, one pixel
+std::vector<float> over(std::vector<float> front, const std::vector<float>& back, RenderMode mode) {
+  composite_states(front.data(), back.data(), 1, mode);
+  return front;
+}
+
+}  // namespace
+
+TEST_CASE("projection states compose by max, min (ties to the nearer t) and sums, in either order") {
+  // mip: 0.7 at t = 5 beats 0.4 at t = 2 from either side -> (0.7, 5)
+  const std::vector<float> a = state(0.4f, 0, 2.0f, 3), b = state(0.7f, 0, 5.0f, 4);
+  for (const auto& s : {over(a, b, RenderMode::mip), over(b, a, RenderMode::mip)}) {
+    CHECK(s[0] == 0.7f);
+    CHECK(s[6] == 5.0f);
+    CHECK(count_of(s) == 7);
+  }
+  // minip: 0.4 at t = 2 from either side
+  for (const auto& s : {over(a, b, RenderMode::minip), over(b, a, RenderMode::minip)}) {
+    CHECK(s[0] == 0.4f);
+    CHECK(s[6] == 2.0f);
+  }
+  // A tie: the first sample holding the extreme, the smaller t, whichever comes first
+  const std::vector<float> c = state(0.7f, 0, 3.0f, 1);
+  CHECK(over(b, c, RenderMode::mip)[6] == 3.0f);
+  CHECK(over(c, b, RenderMode::mip)[6] == 3.0f);
+  // A state with no sample (depth infinite) changes nothing, in front or behind
+  const std::vector<float> none = state(0, 0, kInf, 0);
+  CHECK(over(none, b, RenderMode::mip) == b);
+  CHECK(over(b, none, RenderMode::minip) == b);
+  CHECK(over(none, none, RenderMode::mip)[6] == kInf);
+  // average: the two intervals' sums add -> (1.5 + 0.25, 2 + 0.5), the depth untouched
+  const std::vector<float> s = over(state(1.5f, 2.0f, kInf, 2), state(0.25f, 0.5f, kInf, 6), RenderMode::average);
+  CHECK(s[0] == 1.75f);
+  CHECK(s[1] == 2.5f);
+  CHECK(s[6] == kInf);
+  CHECK(count_of(s) == 8);
+}
+
+#ifdef VOLCAST_WITH_OPENCL
+
+namespace {
+
+// Scenes of each projection over a Marschner-Lobb field, with a transfer function that
+// shows low values (minip) as well as high ones
+struct ModeCase {
+  const char* name;
+  std::string json;
+};
+
+std::vector<ModeCase> mode_cases() {
+  const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+      "transfer": {"points": [[0, 0.2, 0.4, 1, 0.9], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.8]]})";
+  const std::string cam = R"("camera": {"width": 40, "height": 36})";
+  std::vector<ModeCase> out;
+  for (const char* mode : {"mip", "minip", "average"}) {
+    const std::string m = std::string(R"("mode": ")") + mode + "\"";
+    out.push_back({mode, "{" + ml + ", " + cam + R"(, "render": {"step": 0.7, )" + m + "}}"});
+    out.push_back({mode, "{" + ml + R"(, "camera": {"width": 32, "height": 30, "projection": "orthographic"},
+        "render": {"step": 0.6, "interpolation": "catmull-rom", "background": [0.1, 0.2, 0.3], )" + m + "}}"});
+    out.push_back({mode, "{" + ml + R"(, "camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3],
+        "fov_y": 80}, "render": {"step": 0.5, "interpolation": "nearest", )" + m + "}}"});
+    // A clip plane and a cut-away crop box: up to two intervals a chord
+    out.push_back({mode, "{" + ml + ", " + cam + R"(, "render": {"step": 0.7, "storage": "half",
+        "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}],
+        "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}, )" + m + "}}"});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a mip, minip or average frame rendered brick by brick is the whole frame's, bit for bit, on both drivers") {
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    for (int packets : {-1, 0}) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.packets = packets;
+      auto whole_renderer = make_opencl_renderer(o), bricked_renderer = make_opencl_renderer(o);
+      for (const ModeCase& c : mode_cases()) {
+        INFO(d.label(), packets == 0 ? " [one ray]" : "", ": ", c.json);
+        Scene s = parse_scene(c.json, "brick modes", "");
+        const RenderResult whole = whole_renderer->render(s);
+        REQUIRE(whole.stats.bricks.empty());
+        // 2x2x2 bricks of at most 24^3 voxels (float32; half storage takes 2 bytes a voxel)
+        s.render.max_device_bytes = 24 * 24 * 24 * (s.render.storage == Storage::half ? 2 : 4);
+        const RenderResult bricked = bricked_renderer->render(s);
+        CHECK(bricked.stats.bricks == "2x2x2");
+        CHECK(bricked.image.rgba() == whole.image.rgba());
+        CHECK(bricked.image.depth() == whole.image.depth());
+        CHECK(bricked.stats.samples == whole.stats.samples);
+        // Something was drawn
+        CHECK(*std::max_element(whole.image.rgba().begin(), whole.image.rgba().end()) > 0.05f);
+      }
+    }
+  }
+}
+
+TEST_CASE("projection bricks marched apart and composited are the whole frame, in the order and reversed") {
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    o.packets = 0;
+    const std::vector<ModeCase> cases = mode_cases();
+    for (const ModeCase& c : cases) {
+      const Scene s = parse_scene(c.json, "brick modes", "");
+      const RenderResult whole = make_opencl_renderer(o)->render(s);
+      for (int count : {2, 3, 4}) {
+        for (bool reversed : {false, true}) {
+          INFO(d.label(), ": ", c.json, ", ", count, " bricks", reversed ? ", reversed" : "");
+          const BrickGrid grid = bricks_for_count(s.volume->dims(), count);
+          std::vector<int> order = brick_order(grid, s.volume->grid(), s.camera);
+          if (reversed) std::reverse(order.begin(), order.end());
+          BrickMarcher marcher(o);
+          std::vector<float> composited;
+          for (int index : order) {
+            RenderStats stats;
+            std::vector<float> part = marcher.march(s, grid, index, stats);
+            if (composited.empty()) {
+              composited = std::move(part);
+            } else if (reversed) {
+              // Back to front: each brick's state goes in front of those before it
+              composite_states(part.data(), composited.data(), part.size() / kBrickStateFloats, s.render.mode);
+              composited = std::move(part);
+            } else {
+              composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats, s.render.mode);
+            }
+          }
+          const RenderResult r = marcher.finish(s, composited);
+          // mip and minip: exact in any order; average: the sums in another order, within float rounding
+          if (s.render.mode == RenderMode::average) {
+            CHECK(diff_images(r.image, whole.image).max_abs <= 1e-6);
+          } else {
+            CHECK(r.image.rgba() == whole.image.rgba());
+          }
+          CHECK(r.image.depth() == whole.image.depth());
+        }
+      }
+    }
+  }
+}
+
+#endif
+
+}  // TEST_SUITE
