@@ -9,12 +9,14 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bricks.h"
 #include "data_parallel.h"
 #include "support/devices.h"
 #include "volcast/renderer.h"
+#include "volcast/error.h"
 #include "volcast/scene.h"
 
 using namespace volcast;
@@ -104,12 +106,24 @@ std::vector<ModeCase> mode_cases() {
         "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}],
         "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}, )" + m + "}}"});
   }
+  // Isosurfaces, the primary ray alone (max_depth 0), lit, a step of at most the spacing
+  const std::string light = R"("lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]},
+      {"type": "point", "position": [60, 50, 70], "intensity": 2000}])";
+  const std::string iso = R"("mode": "isosurface", "iso_value": 0.5, "max_depth": 0)";
+  out.push_back({"isosurface", "{" + ml + ", " + light + ", " + cam + R"(, "render": {"step": 0.7, )" + iso + "}}"});
+  out.push_back({"isosurface", "{" + ml + ", " + light + R"(, "camera": {"width": 32, "height": 30, "projection": "orthographic"},
+      "render": {"step": 1, "interpolation": "catmull-rom", "background": [0.1, 0.2, 0.3], )" + iso + "}}"});
+  out.push_back({"isosurface", "{" + ml + ", " + light + R"(, "camera": {"width": 40, "height": 36, "eye": [17, 22, 25],
+      "center": [40, 0, 3], "fov_y": 80}, "render": {"step": 0.5, "gradients": "precomputed", )" + iso + "}}"});
+  out.push_back({"isosurface", "{" + ml + ", " + light + ", " + cam + R"(, "render": {"step": 0.9, "storage": "half",
+      "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}],
+      "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}, )" + iso + "}}"});
   return out;
 }
 
 }  // namespace
 
-TEST_CASE("a mip, minip or average frame rendered brick by brick is the whole frame's, bit for bit, on both drivers") {
+TEST_CASE("a mip, minip, average or isosurface frame rendered brick by brick is the whole frame's, bit for bit, on both drivers") {
   for (const DeviceInfo& d : test::devices_under_test()) {
     for (int packets : {-1, 0}) {
       OpenClOptions o;
@@ -121,13 +135,16 @@ TEST_CASE("a mip, minip or average frame rendered brick by brick is the whole fr
         Scene s = parse_scene(c.json, "brick modes", "");
         const RenderResult whole = whole_renderer->render(s);
         REQUIRE(whole.stats.bricks.empty());
-        // 2x2x2 bricks of at most 24^3 voxels (float32; half storage takes 2 bytes a voxel)
-        s.render.max_device_bytes = 24 * 24 * 24 * (s.render.storage == Storage::half ? 2 : 4);
+        // 2x2x2 bricks of at most 24^3 voxels (float32; half storage takes 2 bytes a voxel,
+        // precomputed gradients 8 more)
+        s.render.max_device_bytes = 24 * 24 * 24 * ((s.render.storage == Storage::half ? 2 : 4) +
+                                                     (s.render.gradients == Gradients::precomputed ? 8 : 0));
         const RenderResult bricked = bricked_renderer->render(s);
         CHECK(bricked.stats.bricks == "2x2x2");
         CHECK(bricked.image.rgba() == whole.image.rgba());
         CHECK(bricked.image.depth() == whole.image.depth());
-        CHECK(bricked.stats.samples == whole.stats.samples);
+        // (an isosurface's brick samples its bracket's start again where the brick before took it)
+        if (s.render.mode != RenderMode::isosurface) CHECK(bricked.stats.samples == whole.stats.samples);
         // Something was drawn
         CHECK(*std::max_element(whole.image.rgba().begin(), whole.image.rgba().end()) > 0.05f);
       }
@@ -166,7 +183,8 @@ TEST_CASE("projection bricks marched apart and composited are the whole frame, i
             }
           }
           const RenderResult r = marcher.finish(s, composited);
-          // mip and minip: exact in any order; average: the sums in another order, within float rounding
+          // mip, minip and the nearest hit: exact in any order; average: the sums in another
+          // order, within float rounding
           if (s.render.mode == RenderMode::average) {
             CHECK(diff_images(r.image, whole.image).max_abs <= 1e-6);
           } else {
@@ -176,6 +194,39 @@ TEST_CASE("projection bricks marched apart and composited are the whole frame, i
         }
       }
     }
+  }
+}
+
+TEST_CASE("isosurfaces with Whitted rays, shadow rays or a step beyond the spacing are refused through bricks") {
+  const std::string base = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+      "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}], "camera": {"width": 16, "height": 16},
+      "render": {"mode": "isosurface", "iso_value": 0.5, "max_device_bytes": 60000)";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"(, "step": 0.5})", "render.max_depth: an isosurface through bricks"},
+      {R"(, "step": 0.5, "max_depth": 0, "shadows": true})", "render.shadows: shadow rays with bricks"},
+      {R"(, "step": 1.5, "max_depth": 0})", "render.step: an isosurface through bricks needs a step of at most"},
+  };
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    auto r = make_opencl_renderer(o);
+    for (const auto& [render, why] : cases) {
+      INFO(render);
+      const Scene s = parse_scene(base + render + "}", "brick modes", "");
+      try {
+        r->render(s);
+        FAIL("expected an error");
+      } catch (const Error& e) {
+        const std::string m = e.what();
+        CHECK(m.find(why) != std::string::npos);
+        CHECK(m.find("render.max_device_bytes") != std::string::npos);
+        CHECK(m.find("docs/model.md section 15") != std::string::npos);
+      }
+    }
+    // max_depth 3 with ks and kt 0 sends no Whitted rays: bricks take it
+    Scene s = parse_scene(base + R"(, "step": 0.5}})", "brick modes", "");
+    s.material.ks = 0;
+    CHECK_FALSE(r->render(s).stats.bricks.empty());
   }
 }
 

@@ -753,7 +753,7 @@ TEST_CASE("automatic gradients that do not fit the device go on the fly before t
 
 TEST_CASE("scenes bricks do not serve are refused with the reason, naming the limit") {
   const std::vector<std::pair<const char*, const char*>> cases = {
-      {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "render.mode: isosurface with bricks"},
+      {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "render.max_depth: an isosurface through bricks"},
       {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "render": {"shadows": true})", "render.shadows: shadow rays with bricks"},
       {R"("render": {"classification": "preintegrated"})", "render.classification: preintegrated with bricks"},
       {R"("render": {"sampler": "image"})", "render.sampler: image sampler with bricks"},

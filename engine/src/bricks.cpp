@@ -197,6 +197,12 @@ std::uint32_t count_of(const float* state) {
   return n;
 }
 
+// The nearer of two isosurface states (model 15): the back's hit where it is nearer (the
+// front's none: infinitely far)
+void keep_nearer(float* f, const float* b) {
+  if (b[6] < f[6]) std::memcpy(f, b, 7 * sizeof(float));
+}
+
 // The extreme of two mip / minip states (model 15): the back's where the front has none, or
 // the back's is strictly beyond it, or equal and at a smaller t
 void keep_extreme(float* f, const float* b, bool is_mip) {
@@ -217,6 +223,8 @@ void composite_states(float* front, const float* back, std::size_t pixels, Rende
     const std::uint32_t n = count_of(f) + count_of(b);
     if (mode == RenderMode::mip || mode == RenderMode::minip) {
       keep_extreme(f, b, mode == RenderMode::mip);
+    } else if (mode == RenderMode::isosurface) {
+      keep_nearer(f, b);
     } else if (mode == RenderMode::average) {
       f[0] += b[0];
       f[1] += b[1];
@@ -231,6 +239,25 @@ void composite_states(float* front, const float* back, std::size_t pixels, Rende
     }
     std::memcpy(f + 7, &n, 4);
   }
+}
+
+std::string brick_isosurface_refusal(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  if (r.mode != RenderMode::isosurface) return "";
+  const std::string model = " (docs/model.md section 15)";
+  if (r.max_depth > 0 && (scene.material.ks > 0 || scene.material.kt > 0))
+    return "render.max_depth: an isosurface through bricks takes the primary ray alone: its reflected and transmitted "
+           "rays leave the brick" + model + "; set render.max_depth to 0, or material.ks and material.kt to 0";
+  if (!scene.lights.empty() && (r.shadows || r.ambient_occlusion))
+    return std::string(r.shadows ? "render.shadows" : "render.ambient_occlusion") +
+           ": an isosurface through bricks takes the primary ray alone: shadow and occlusion rays leave the brick" + model;
+  const Grid g = scene.geometry();
+  const double spacing = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+  if (r.step > spacing)
+    return "render.step: an isosurface through bricks needs a step of at most the smallest voxel spacing (" +
+           std::to_string(spacing) + ", the step is " + std::to_string(r.step) +
+           "): a crossing's bracket then lies within the ghost voxels of the brick owning its end" + model;
+  return "";
 }
 
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b) {

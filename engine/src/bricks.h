@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "volcast/camera.h"
+#include "volcast/scene.h"
 #include "volcast/settings.h"
 #include "volcast/volume.h"
 
@@ -81,6 +82,13 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
 // smaller t, with its t; average adds the sums; the counts are added (associative, and for
 // mip and minip commutative: exact in any order). Both hold `pixels` states of kBrickStateFloats.
 void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode = RenderMode::composite);
+
+// Why an isosurface scene cannot go through bricks (model 15), as an error message naming the
+// key, or "" where it can: bricks take the primary ray alone (no reflected or transmitted
+// rays: render.max_depth 0 or material ks and kt 0; no shadow rays or occlusion), with a step
+// of at most the smallest spacing (a crossing's bracket then lies within the ghosts of the
+// brick owning its end)
+std::string brick_isosurface_refusal(const Scene& scene);
 
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);

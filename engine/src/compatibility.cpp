@@ -181,9 +181,6 @@ std::vector<Exclusion> make_rows() {
        "precomputed gradients replace the trilinear field's central differences; a cubic filter shades with its analytic "
        "gradient: use gradients auto or on-the-fly"},
       // Bricks in depth order (model 15)
-      {"bricks", {"isosurface"}, false,
-       "a brick's isosurface search would need the samples of a bracket that straddles bricks: use composite, mip, minip "
-       "or average"},
       {"bricks", {"preintegrated", "by label", "image sampler", "several volumes"}, false,
        "a brick's march takes one post-classified volume from the buffer"},
       {"bricks", {"shadow rays", "ambient occlusion"}, false, "their rays leave the brick"},

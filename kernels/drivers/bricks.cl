@@ -4,13 +4,21 @@
  * taken, the state written back; the pass after the last brick writes the pixels from it. */
 
 /* A pixel's state between bricks, float8 (bricks.h, kBrickStateFloats): composite C, T, the
- * optical depth, its compensation, the depth, the count; a projection (model 9) its extreme
- * (mip / minip) or its first interval's sum of f d (average) in s0, the second interval's
- * sum in s1, the depth (the extreme's first t; infinite before any sample) and the count */
+ * optical depth, its compensation, the depth, the count (an isosurface: its hit's colour, T 0
+ * and depth, or the start state before a hit); a projection (model 9) its extreme (mip /
+ * minip) or its first interval's sum of f d (average) in s0, the second interval's sum in s1,
+ * the depth (the extreme's first t; infinite before any sample) and the count */
 typedef struct {
   vc_march m;
   float best, sum0, sum1;
 } vc_brick_state;
+
+/* Whether the state is the composite march's (composite, isosurface) rather than a
+ * projection's (`|`, not `||`: a specialised mode is a constant, which clang warns of) */
+static int vol_brick_carries_march(vc_params p) {
+  const int mode = VC_MODE_OF(p);
+  return (mode == VC_MODE_COMPOSITE) | (mode == VC_MODE_ISOSURFACE);
+}
 
 static vc_brick_state vol_brick_load(float8 s) {
   vc_brick_state b;
@@ -28,15 +36,96 @@ static vc_brick_state vol_brick_load(float8 s) {
 
 static float8 vol_brick_store(vc_params p, const vc_brick_state* b) {
   const vc_march* m = &b->m;
-  if (VC_MODE_OF(p) == VC_MODE_COMPOSITE)
+  if (vol_brick_carries_march(p))
     return (float8)(m->C, m->T, m->tau, m->compensation, m->depth, as_float(m->samples));
   const float first = VC_MODE_OF(p) == VC_MODE_AVERAGE ? b->sum0 : b->best;
   return (float8)(first, b->sum1, 0.0f, 1.0f, 0.0f, 0.0f, m->depth, as_float(m->samples));
 }
 
+/* ---- Isosurfaces through bricks (model 15): the primary ray only (no shadow rays, no
+ * Whitted rays: the host refuses them) ---- */
+
+/* The first crossing among one interval's brackets [t_{j-1}, t_j] whose end t_j the brick owns,
+ * sampled, bisected and interpolated as vol_find_iso_interval does: t_{j-1}, the bisections and
+ * the hit lie within a step of t_j, inside the ghosts where a step moves at most a voxel along
+ * each axis (the host checks it); the count: the owned ends and the samples the brick adds */
+static int vol_brick_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t0, float t1, float* t_hit,
+                                  uint* samples) {
+  const float iso = g->p->march.iso_value, step = g->p->march.step;
+  const float3 q0 = vol_voxel_coord(g, o), dq = d * g->inv_spacing, first = vload3(0, g->p->brick.offset);
+  const ulong n = (ulong)ceil((t1 - t0) / step);
+  int have_prev = 0;
+  float t_prev = t0, f_prev = 0.0f;
+  for (ulong j = 1; j <= n; ++j) {
+    const float t_j = fmin(t0 + (float)j * step, t1);
+    const float3 q_j = q0 + t_j * dq;
+    if (!vol_brick_owns(g->p, q_j)) {
+      have_prev = 0;
+      continue;
+    }
+    if (!have_prev) {
+      /* The bracket's start, at the t the whole march samples it (j - 1 = 0: t0 itself) */
+      t_prev = fmin(t0 + (float)(j - 1) * step, t1);
+      f_prev = vol_sample(g VC_IMG, q0 + t_prev * dq - first);
+      ++*samples;
+    }
+    const float f_j = vol_sample(g VC_IMG, q_j - first);
+    ++*samples;
+    have_prev = 1;
+    if ((f_j >= iso) != (f_prev >= iso)) {
+      float a = t_prev, fa = f_prev, b = t_j, fb = f_j;
+      for (int r = 0; r < g->p->march.iso_refinements; ++r) {
+        const float mid = 0.5f * (a + b), fm = vol_sample(g VC_IMG, q0 + mid * dq - first);
+        if ((fm >= iso) == (fa >= iso)) {
+          a = mid;
+          fa = fm;
+        } else {
+          b = mid;
+          fb = fm;
+        }
+      }
+      *t_hit = fa == fb ? a : clamp(a + (b - a) * (iso - fa) / (fb - fa), a, b);
+      return 1;
+    }
+    t_prev = t_j;
+    f_prev = f_j;
+  }
+  return 0;
+}
+
+/* The brick's part of the primary ray's isosurface (as vol_find_iso over the kept intervals,
+ * then vol_trace_isosurface's local colour at a hit): a pixel a brick in front has hit keeps
+ * its hit, the nearest one */
+static void vol_brick_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_a, float t_host,
+                                 vc_march* m) {
+  if (m->depth < INFINITY) return;
+  float t0, t1, t2 = 0.0f, t3 = 0.0f, t;
+  if (!vol_intersect_box_from(origin, dir, g->box_lo, g->box_hi, -t_a, &t0, &t1)) return;
+  t1 = fmin(t1, t_host);
+  if (!(t1 > t0)) return;
+  const int pieces = VC_HAS_CLIP(g->p) ? vol_clip(g->p, origin, dir, &t0, &t1, &t2, &t3) : 1;
+  int hit = 0;
+  if (pieces > 0) hit = vol_brick_iso_interval(g VC_IMG, origin, dir, t0, t1, &t, &m->samples);
+  if (pieces > 1 && !hit) hit = vol_brick_iso_interval(g VC_IMG, origin, dir, t2, t3, &t, &m->samples);
+  if (!hit) return;
+  const float3 pos = origin + t * dir, V = -dir;
+  const float3 grad = vol_gradient(g VC_IMG, vol_voxel_coord(g, pos) - vload3(0, g->p->brick.offset));
+  const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
+  const float beta = g->p->material.transmitted_highlight
+                         ? (dot(grad, dir) > 0.0f ? g->p->material.ior : 1.0f / g->p->material.ior)
+                         : 0.0f;
+  m->C = vol_local_illumination(g VC_IMG, vol_classify_points(g, g->p->march.iso_value).xyz, pos, N, V, beta);
+  m->T = 0.0f;
+  m->depth = t;
+}
+
 /* The brick's samples of the primary ray over its kept intervals, continuing the state */
 static void vol_brick_march(const vc_grid* g VC_IMG_PARAM, int px, int py, float3 origin, float3 dir, float t_a,
                             float t_host, vc_brick_state* b) {
+  if (VC_MODE_OF(g->p) == VC_MODE_ISOSURFACE) {
+    vol_brick_isosurface(g VC_IMG, origin, dir, t_a, t_host, &b->m);
+    return;
+  }
   float t_in, t_out, t2, t3;
   const int pieces = vol_primary_intervals(g, origin, dir, t_a, t_host, &t_in, &t_out, &t2, &t3);
   if (pieces == 0) return;
@@ -51,10 +140,10 @@ static void vol_brick_march(const vc_grid* g VC_IMG_PARAM, int px, int py, float
 }
 
 /* The pass after the last brick: a projection's pixel from its state (the intervals found
- * again, for the average's lengths), a composite's as it stands */
+ * again, for the average's lengths), a composite's or an isosurface's as it stands */
 static vc_march vol_brick_result(const vc_grid* g, float3 origin, float3 dir, float t_a, float t_host,
                                  const vc_brick_state* b) {
-  if (VC_MODE_OF(g->p) == VC_MODE_COMPOSITE) return b->m;
+  if (vol_brick_carries_march(g->p)) return b->m;
   float t_in, t_out, t2, t3;
   const int pieces = vol_primary_intervals(g, origin, dir, t_a, t_host, &t_in, &t_out, &t2, &t3);
   vc_march m = vol_march_start();

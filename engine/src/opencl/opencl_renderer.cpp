@@ -333,7 +333,9 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
       return render_checked(on_the_fly, progress);
     }
     if (needed > budget) {
-      if (const std::string why = refusal(scene, RenderPath::bricks); !why.empty())
+      std::string why = refusal(scene, RenderPath::bricks);
+      if (why.empty()) why = brick_isosurface_refusal(scene);
+      if (!why.empty())
         throw RuntimeError("the volume needs " + std::to_string(needed) + " bytes on device " + info.label() +
                            ", which allows " + std::to_string(budget) +
                            (cap > 0 && cap == budget ? " (render.max_device_bytes)" : " (its largest allocation and memory)") +
