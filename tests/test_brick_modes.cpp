@@ -197,6 +197,62 @@ TEST_CASE("projection bricks marched apart and composited are the whole frame, i
   }
 }
 
+TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, bit for bit; marched apart, within 1e-5") {
+  const std::string ml = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+      "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]],
+                   "opacity_unit_distance": 3}, )";
+  const std::vector<std::string> cases = {
+      ml + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "classification": "preintegrated",
+          "early_termination": 1}})",
+      ml + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 1,
+          "classification": "preintegrated", "background": [0.1, 0.2, 0.3], "early_termination": 0.95}})",
+      ml + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
+          "render": {"step": 0.5, "classification": "preintegrated", "accumulation": "optical-depth", "early_termination": 1,
+          "interpolation": "catmull-rom", "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}],
+          "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}}})",
+  };
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    for (int packets : {-1, 0}) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.packets = packets;
+      auto whole_renderer = make_opencl_renderer(o), bricked_renderer = make_opencl_renderer(o);
+      for (const std::string& json : cases) {
+        INFO(d.label(), packets == 0 ? " [one ray]" : "", ": ", json);
+        Scene s = parse_scene(json, "brick modes", "");
+        const RenderResult whole = whole_renderer->render(s);
+        s.render.max_device_bytes = 24 * 24 * 24 * 4;
+        const RenderResult bricked = bricked_renderer->render(s);
+        CHECK(bricked.stats.bricks == "2x2x2");
+        CHECK(bricked.image.rgba() == whole.image.rgba());
+        CHECK(bricked.image.depth() == whole.image.depth());
+        CHECK(*std::max_element(whole.image.rgba().begin(), whole.image.rgba().end()) > 0.05f);
+        if (packets != 0 || s.render.early_termination < 1) continue;
+        // Bricks marched apart (from the start state each) and composited front to back:
+        // "over" in another grouping, within float rounding
+        s.render.max_device_bytes = 0;
+        const BrickGrid grid = bricks_for_count(s.volume->dims(), 3);
+        BrickMarcher marcher(o);
+        std::vector<float> composited;
+        for (int index : brick_order(grid, s.volume->grid(), s.camera)) {
+          RenderStats stats;
+          std::vector<float> part = marcher.march(s, grid, index, stats);
+          if (composited.empty()) composited = std::move(part);
+          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats);
+        }
+        CHECK(diff_images(marcher.finish(s, composited).image, whole.image).max_abs <= 1e-5);
+      }
+    }
+    // A step beyond the smallest spacing: a segment's front could lie beyond the ghosts
+    Scene s = parse_scene(ml + R"("camera": {"width": 16, "height": 16}, "render": {"step": 1.5,
+        "classification": "preintegrated", "max_device_bytes": 60000}})", "brick modes", "");
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    CHECK_THROWS_WITH(make_opencl_renderer(o)->render(s),
+                      doctest::Contains("render.step: pre-integrated classification through bricks"));
+  }
+}
+
 TEST_CASE("isosurfaces with Whitted rays, shadow rays or a step beyond the spacing are refused through bricks") {
   const std::string base = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}], "camera": {"width": 16, "height": 16},

@@ -241,22 +241,24 @@ void composite_states(float* front, const float* back, std::size_t pixels, Rende
   }
 }
 
-std::string brick_isosurface_refusal(const Scene& scene) {
+std::string brick_value_refusal(const Scene& scene) {
   const RenderSettings& r = scene.render;
-  if (r.mode != RenderMode::isosurface) return "";
+  const bool iso = r.mode == RenderMode::isosurface, preintegrated = r.classification == Classification::preintegrated;
+  if (!iso && !preintegrated) return "";
   const std::string model = " (docs/model.md section 15)";
-  if (r.max_depth > 0 && (scene.material.ks > 0 || scene.material.kt > 0))
+  if (iso && r.max_depth > 0 && (scene.material.ks > 0 || scene.material.kt > 0))
     return "render.max_depth: an isosurface through bricks takes the primary ray alone: its reflected and transmitted "
            "rays leave the brick" + model + "; set render.max_depth to 0, or material.ks and material.kt to 0";
-  if (!scene.lights.empty() && (r.shadows || r.ambient_occlusion))
+  if (iso && !scene.lights.empty() && (r.shadows || r.ambient_occlusion))
     return std::string(r.shadows ? "render.shadows" : "render.ambient_occlusion") +
            ": an isosurface through bricks takes the primary ray alone: shadow and occlusion rays leave the brick" + model;
   const Grid g = scene.geometry();
   const double spacing = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
   if (r.step > spacing)
-    return "render.step: an isosurface through bricks needs a step of at most the smallest voxel spacing (" +
-           std::to_string(spacing) + ", the step is " + std::to_string(r.step) +
-           "): a crossing's bracket then lies within the ghost voxels of the brick owning its end" + model;
+    return std::string("render.step: ") + (iso ? "an isosurface" : "pre-integrated classification") +
+           " through bricks needs a step of at most the smallest voxel spacing (" + std::to_string(spacing) +
+           ", the step is " + std::to_string(r.step) + "): a " + (iso ? "crossing's bracket" : "segment") +
+           " then lies within the ghost voxels of the brick owning its end" + model;
   return "";
 }
 

@@ -83,12 +83,13 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
 // mip and minip commutative: exact in any order). Both hold `pixels` states of kBrickStateFloats.
 void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode = RenderMode::composite);
 
-// Why an isosurface scene cannot go through bricks (model 15), as an error message naming the
-// key, or "" where it can: bricks take the primary ray alone (no reflected or transmitted
-// rays: render.max_depth 0 or material ks and kt 0; no shadow rays or occlusion), with a step
-// of at most the smallest spacing (a crossing's bracket then lies within the ghosts of the
-// brick owning its end)
-std::string brick_isosurface_refusal(const Scene& scene);
+// Why a scene the compatibility table lets through bricks cannot go for its values (model 15),
+// as an error message naming the key, or "" where it can: an isosurface takes the primary ray
+// alone (no reflected or transmitted rays: render.max_depth 0 or material ks and kt 0; no
+// shadow rays or occlusion); an isosurface or pre-integrated classification a step of at
+// most the smallest spacing (a bracket or segment then lies within the ghosts of the brick
+// owning its end)
+std::string brick_value_refusal(const Scene& scene);
 
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);

@@ -197,18 +197,41 @@ static float vol_stop_transmittance(float early_termination) {
 }
 
 /* Pre-integrated segments (model 5(c)): segment k from its front value (the previous back)
- * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start */
+ * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start. q0 is
+ * the whole grid's: in a brick (model 15) a segment belongs to the brick owning its back
+ * sample, which samples the front again where the brick in front took it (within a voxel of
+ * the back where the step is at most the spacing: inside the ghosts) */
 static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_in, float t_out,
                                     ulong segments, vc_march* m) {
   const float step = g->p->march.step, t_stop = vol_stop_transmittance(g->p->march.early_termination);
+#if VC_BRICK
+  const float3 first = vload3(0, g->p->brick.offset);
+  int have_front = 0;
+  float front = 0.0f;
+#else
+  const float3 first = (float3)(0.0f);
   float front = vol_sample(g VC_IMG, q0 + t_in * dq);
   ++m->samples;
+#endif
   for (ulong k = 0; k < segments; ++k) {
     const float t_k = t_in + (float)k * step;
     const float d = fmin(step, t_out - t_k);
     if (!(d > 0.0f)) continue;
     const float t_b = k + 1 < segments ? t_in + (float)(k + 1) * step : t_out;
-    const float back = vol_sample(g VC_IMG, q0 + t_b * dq);
+    const float3 q_b = q0 + t_b * dq;
+#if VC_BRICK
+    if (!vol_brick_owns(g->p, q_b)) {
+      have_front = 0;
+      continue;
+    }
+    /* (t_k is where the whole march took the front: the previous back, or t_in) */
+    if (!have_front) {
+      front = vol_sample(g VC_IMG, q0 + t_k * dq - first);
+      ++m->samples;
+    }
+    have_front = 1;
+#endif
+    const float back = vol_sample(g VC_IMG, q_b - first);
     ++m->samples;
     const float4 rgba = vol_preintegrated(g, front, back, d / step);
     front = back;
@@ -238,7 +261,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   const float step = p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
   if (VC_IS_PREINTEGRATED(p)) {
-    vol_march_preintegrated(g VC_IMG, q0b, dq, t_in, t_out, segments, &m);
+    vol_march_preintegrated(g VC_IMG, q0, dq, t_in, t_out, segments, &m);
     return m;
   }
   const ulong full = segments > 0 ? segments - 1 : 0;

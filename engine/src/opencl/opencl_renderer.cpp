@@ -334,7 +334,7 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
     }
     if (needed > budget) {
       std::string why = refusal(scene, RenderPath::bricks);
-      if (why.empty()) why = brick_isosurface_refusal(scene);
+      if (why.empty()) why = brick_value_refusal(scene);
       if (!why.empty())
         throw RuntimeError("the volume needs " + std::to_string(needed) + " bytes on device " + info.label() +
                            ", which allows " + std::to_string(budget) +
