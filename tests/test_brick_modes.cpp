@@ -1,7 +1,8 @@
-// Bricks in the output modes beyond composite (docs/model.md section 15): the projections'
-// states composed in any order, and on every OpenCL device a mip, minip or average frame
-// rendered brick by brick against the same frame rendered whole, bit for bit, on both kernel
-// drivers; bricks marched apart and composited (the data-parallel path without MPI).
+// Bricks in the output modes beyond composite, pre-integration and functions by label (docs/
+// model.md section 15): the projections' states composed in any order, and on every OpenCL
+// device a mip, minip, average, isosurface, pre-integrated or by-label frame rendered brick by
+// brick against the same frame rendered whole, bit for bit, on both kernel drivers; bricks
+// marched apart and composited (the data-parallel path without MPI); the refusals.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -250,6 +251,59 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
     o.device = std::to_string(d.index);
     CHECK_THROWS_WITH(make_opencl_renderer(o)->render(s),
                       doctest::Contains("render.step: pre-integrated classification through bricks"));
+  }
+}
+
+TEST_CASE("a frame classified by label rendered brick by brick is the whole frame's, bit for bit; marched apart, within 1e-5") {
+  // The Marschner-Lobb field classified by the paper phantom's labels (0 to 3), shaded or not
+  // (gradients on the fly: automatic ones would be precomputed whole and on the fly in bricks)
+  const std::string base = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+      "label_volume": {"generator": "paper", "dims": [41, 41, 41]},
+      "transfer": {"by_label": {"1": {"points": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 0.2]]},
+                                "2": {"points": [[0, 1, 0, 0, 0.1], [1, 1, 0.5, 0, 0.6]]},
+                                "3": {"points": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}, )";
+  const std::vector<std::string> cases = {
+      base + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "early_termination": 1}})",
+      base + R"("lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}], "camera": {"width": 32, "height": 30,
+          "projection": "orthographic"}, "render": {"step": 0.6, "background": [0.1, 0.2, 0.3], "early_termination": 0.95,
+          "gradients": "on-the-fly"}})",
+      base + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
+          "render": {"step": 0.5, "interpolation": "catmull-rom", "early_termination": 1,
+          "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}]}})",
+  };
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    for (int packets : {-1, 0}) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.packets = packets;
+      auto whole_renderer = make_opencl_renderer(o), bricked_renderer = make_opencl_renderer(o);
+      for (const std::string& json : cases) {
+        INFO(d.label(), packets == 0 ? " [one ray]" : "", ": ", json);
+        Scene s = parse_scene(json, "brick modes", "");
+        REQUIRE(bool(s.by_label));
+        const RenderResult whole = whole_renderer->render(s);
+        // (a voxel's label slot takes a byte on the device beside its float32 value)
+        s.render.max_device_bytes = 24 * 24 * 24 * 5;
+        const RenderResult bricked = bricked_renderer->render(s);
+        CHECK(bricked.stats.bricks == "2x2x2");
+        CHECK(bricked.image.rgba() == whole.image.rgba());
+        CHECK(bricked.image.depth() == whole.image.depth());
+        CHECK(*std::max_element(whole.image.rgba().begin(), whole.image.rgba().end()) > 0.05f);
+        if (packets != 0 || s.render.early_termination < 1) continue;
+        // Bricks marched apart and composited front to back: "over" grouped otherwise
+        s.render.max_device_bytes = 0;
+        const BrickGrid grid = bricks_for_count(s.volume->dims(), 4);
+        BrickMarcher marcher(o);
+        std::vector<float> composited;
+        for (int index : brick_order(grid, s.volume->grid(), s.camera)) {
+          RenderStats stats;
+          std::vector<float> part = marcher.march(s, grid, index, stats);
+          if (composited.empty()) composited = std::move(part);
+          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats);
+        }
+        CHECK(diff_images(marcher.finish(s, composited).image, whole.image).max_abs <= 1e-5);
+      }
+    }
   }
 }
 

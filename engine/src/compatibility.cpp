@@ -181,8 +181,7 @@ std::vector<Exclusion> make_rows() {
        "precomputed gradients replace the trilinear field's central differences; a cubic filter shades with its analytic "
        "gradient: use gradients auto or on-the-fly"},
       // Bricks in depth order (model 15)
-      {"bricks", {"by label", "image sampler", "several volumes"}, false,
-       "a brick's march reads one volume from the buffer, with no voxel's label slot"},
+      {"bricks", {"image sampler", "several volumes"}, false, "a brick's march reads one volume from the buffer"},
       {"bricks", {"shadow rays", "ambient occlusion"}, false, "their rays leave the brick"},
       {"a rank's brick", {"bspline", "precomputed gradients"}, true,
        "a rank holds one brick: the B-spline prefilter and the gradients' scale need the whole volume, use catmull-rom "

@@ -43,9 +43,18 @@ double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, Bric
   } else {
     bf.voxels = crop_brick(sampled, bf.brick);
   }
-  pass.f = prepare(scene, &bf);
+  // By label (model 5(g)): the slots of the brick's voxels, from the same box of the label volume
+  Scene labelled;
+  if (scene.by_label) {
+    labelled = scene;
+    auto l = std::make_shared<LabelTransfer>(*scene.by_label);
+    l->labels = crop_brick(*scene.by_label->labels, bf.brick);
+    labelled.by_label = std::move(l);
+  }
+  const Scene& s = scene.by_label ? labelled : scene;
+  pass.f = prepare(s, &bf);
   pass.b = Buffers();
-  pass.kernel = bind(scene, pass.f, pass.b, pass.tile_arg, &state);
+  pass.kernel = bind(s, pass.f, pass.b, pass.tile_arg, &state);
   pass.state = state;
   pass.width = scene.camera.width, pass.height = scene.camera.height;
   // Only the pixels whose rays can meet the brick
