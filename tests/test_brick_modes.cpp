@@ -198,7 +198,31 @@ TEST_CASE("projection bricks marched apart and composited are the whole frame, i
   }
 }
 
-TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, bit for bit; marched apart, within 1e-5") {
+namespace {
+
+// A scene whose step is longer than the spacing: within `max_device_bytes` one device renders
+// it in bricks with wider ghosts, the whole frame bit for bit; a data-parallel rank (3 ghost
+// voxels) refuses it with `why`
+void check_long_step(Scene s, const DeviceInfo& d, std::uint64_t max_device_bytes, const std::string& why) {
+  INFO(d.label(), ": step ", s.render.step);
+  OpenClOptions o;
+  o.device = std::to_string(d.index);
+  o.packets = 0;
+  const RenderResult whole = make_opencl_renderer(o)->render(s);
+  Scene bricked = s;
+  bricked.render.max_device_bytes = max_device_bytes;
+  const RenderResult b = make_opencl_renderer(o)->render(bricked);
+  CHECK_FALSE(b.stats.bricks.empty());
+  CHECK(b.image.rgba() == whole.image.rgba());
+  CHECK(b.image.depth() == whole.image.depth());
+  CHECK(*std::max_element(whole.image.rgba().begin(), whole.image.rgba().end()) > 0.05f);
+  RenderStats stats;
+  CHECK_THROWS_WITH(BrickMarcher(o).march(s, bricks_for_count(s.volume->dims(), 2), 0, stats), doctest::Contains(why.c_str()));
+}
+
+}  // namespace
+
+TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, bit for bit, also with a long step; marched apart, within 1e-5") {
   const std::string ml = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]],
                    "opacity_unit_distance": 3}, )";
@@ -244,13 +268,11 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
         CHECK(diff_images(marcher.finish(s, composited).image, whole.image).max_abs <= 1e-5);
       }
     }
-    // A step beyond the smallest spacing: a segment's front could lie beyond the ghosts
-    Scene s = parse_scene(ml + R"("camera": {"width": 16, "height": 16}, "render": {"step": 1.5,
-        "classification": "preintegrated", "max_device_bytes": 60000}})", "brick modes", "");
-    OpenClOptions o;
-    o.device = std::to_string(d.index);
-    CHECK_THROWS_WITH(make_opencl_renderer(o)->render(s),
-                      doctest::Contains("render.step: pre-integrated classification through bricks"));
+    // A step of 2.5 voxels: one device's bricks hold 2 + 3 ghost voxels a side, and the frame
+    // is the whole one; a rank's brick holds 3, which cover a step of one voxel only
+    Scene s = parse_scene(ml + R"("camera": {"width": 32, "height": 30}, "render": {"step": 2.5,
+        "classification": "preintegrated"}})", "brick modes", "");
+    check_long_step(s, d, 24 * 24 * 24 * 4, "render.step: pre-integrated classification in bricks of 3 ghost voxels");
   }
 }
 
@@ -307,14 +329,13 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
   }
 }
 
-TEST_CASE("isosurfaces with Whitted rays, shadow rays or a step beyond the spacing are refused through bricks") {
+TEST_CASE("isosurfaces with Whitted or shadow rays are refused through bricks; a long step takes wider ghosts") {
   const std::string base = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}], "camera": {"width": 16, "height": 16},
       "render": {"mode": "isosurface", "iso_value": 0.5, "max_device_bytes": 60000)";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {R"(, "step": 0.5})", "render.max_depth: an isosurface through bricks"},
       {R"(, "step": 0.5, "max_depth": 0, "shadows": true})", "render.shadows: shadow rays with bricks"},
-      {R"(, "step": 1.5, "max_depth": 0})", "render.step: an isosurface through bricks needs a step of at most"},
   };
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
@@ -337,6 +358,10 @@ TEST_CASE("isosurfaces with Whitted rays, shadow rays or a step beyond the spaci
     Scene s = parse_scene(base + R"(, "step": 0.5}})", "brick modes", "");
     s.material.ks = 0;
     CHECK_FALSE(r->render(s).stats.bricks.empty());
+    // A step of 2.2 voxels: one device's bricks take it (5 ghost voxels a side), a rank's not
+    Scene far = parse_scene(base + R"(, "step": 2.2, "max_depth": 0}})", "brick modes", "");
+    far.camera.width = far.camera.height = 32;
+    check_long_step(far, d, 24 * 24 * 24 * 4, "render.step: an isosurface in bricks of 3 ghost voxels");
   }
 }
 

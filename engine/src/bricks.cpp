@@ -26,8 +26,8 @@ Brick BrickGrid::brick(int i, int j, int k, const Dims& n) const {
     const std::vector<std::uint64_t>& c = cuts[std::size_t(a)];
     const std::size_t at = std::size_t(b.index[std::size_t(a)]);
     const std::uint64_t lo = c[at], hi = c[at + 1];
-    b.first[std::size_t(a)] = lo >= kBrickGhost ? lo - kBrickGhost : 0;
-    const std::uint64_t last = std::min(hi + kBrickGhost, n[std::size_t(a)] - 1);
+    b.first[std::size_t(a)] = lo >= ghost ? lo - ghost : 0;
+    const std::uint64_t last = std::min(hi + ghost, n[std::size_t(a)] - 1);
     b.dims[std::size_t(a)] = last - b.first[std::size_t(a)] + 1;
     b.lo[std::size_t(a)] = at == 0 ? -kBrickUnbounded : float(lo);
     b.hi[std::size_t(a)] = at + 1 == c.size() - 1 ? kBrickUnbounded : float(hi);
@@ -55,16 +55,18 @@ std::uint64_t largest_brick_span(const BrickGrid& g, int a, std::uint64_t n) {
   const std::vector<std::uint64_t>& c = g.cuts[std::size_t(a)];
   std::uint64_t widest = 0;
   for (std::size_t i = 0; i + 1 < c.size(); ++i) {
-    const std::uint64_t first = c[i] >= kBrickGhost ? c[i] - kBrickGhost : 0;
-    const std::uint64_t last = std::min(c[i + 1] + kBrickGhost, n - 1);
+    const std::uint64_t first = c[i] >= g.ghost ? c[i] - g.ghost : 0;
+    const std::uint64_t last = std::min(c[i + 1] + g.ghost, n - 1);
     widest = std::max(widest, last - first + 1);
   }
   return widest;
 }
 
-BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget) {
+BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget, std::uint64_t ghost) {
   VOLCAST_CHECK(bytes_per_voxel > 0);
+  VOLCAST_CHECK(ghost >= kBrickGhost);
   BrickGrid g;
+  g.ghost = ghost;
   for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], 1);
   // One brick is the whole volume (no ghosts to add)
   if (n[0] * n[1] * n[2] * bytes_per_voxel <= budget) return g;
@@ -241,10 +243,30 @@ void composite_states(float* front, const float* back, std::size_t pixels, Rende
   }
 }
 
-std::string brick_value_refusal(const Scene& scene) {
+namespace {
+
+// The most voxels a step moves along an axis: step / the smallest spacing
+double step_voxels(const Scene& scene) {
+  const Grid g = scene.geometry();
+  return scene.render.step / std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+}
+
+// Whether the scene's samples pair across a step (a bracket, a segment's two ends)
+bool pairs_samples(const Scene& scene) {
+  return scene.render.mode == RenderMode::isosurface || scene.render.classification == Classification::preintegrated;
+}
+
+}  // namespace
+
+std::uint64_t brick_ghost(const Scene& scene) {
+  if (!pairs_samples(scene)) return kBrickGhost;
+  return std::max<std::uint64_t>(kBrickGhost, 2 + std::uint64_t(std::ceil(step_voxels(scene))));
+}
+
+std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost) {
   const RenderSettings& r = scene.render;
-  const bool iso = r.mode == RenderMode::isosurface, preintegrated = r.classification == Classification::preintegrated;
-  if (!iso && !preintegrated) return "";
+  const bool iso = r.mode == RenderMode::isosurface;
+  if (!pairs_samples(scene)) return "";
   const std::string model = " (docs/model.md section 15)";
   if (iso && r.max_depth > 0 && (scene.material.ks > 0 || scene.material.kt > 0))
     return "render.max_depth: an isosurface through bricks takes the primary ray alone: its reflected and transmitted "
@@ -252,13 +274,11 @@ std::string brick_value_refusal(const Scene& scene) {
   if (iso && !scene.lights.empty() && (r.shadows || r.ambient_occlusion))
     return std::string(r.shadows ? "render.shadows" : "render.ambient_occlusion") +
            ": an isosurface through bricks takes the primary ray alone: shadow and occlusion rays leave the brick" + model;
-  const Grid g = scene.geometry();
-  const double spacing = std::min({g.spacing.x, g.spacing.y, g.spacing.z});
-  if (r.step > spacing)
-    return std::string("render.step: ") + (iso ? "an isosurface" : "pre-integrated classification") +
-           " through bricks needs a step of at most the smallest voxel spacing (" + std::to_string(spacing) +
-           ", the step is " + std::to_string(r.step) + "): a " + (iso ? "crossing's bracket" : "segment") +
-           " then lies within the ghost voxels of the brick owning its end" + model;
+  if (step_voxels(scene) > double(ghost - 2))
+    return std::string("render.step: ") + (iso ? "an isosurface" : "pre-integrated classification") + " in bricks of " +
+           std::to_string(ghost) + " ghost voxels needs a step of at most " + std::to_string(ghost - 2) +
+           " times the smallest voxel spacing (the step is " + std::to_string(step_voxels(scene)) + " times it): a " +
+           (iso ? "crossing's bracket" : "segment") + " then lies within the ghosts of the brick owning its end" + model;
   return "";
 }
 

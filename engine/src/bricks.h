@@ -38,6 +38,7 @@ struct Brick {
 struct BrickGrid {
   std::array<int, 3> counts{1, 1, 1};
   std::array<std::vector<std::uint64_t>, 3> cuts;  // per axis counts + 1 voxel coordinates, 0 to n - 1
+  std::uint64_t ghost = kBrickGhost;               // ghost voxels a side (more for long paired steps)
 
   int size() const { return counts[0] * counts[1] * counts[2]; }
   Brick brick(int i, int j, int k, const Dims& n) const;
@@ -56,7 +57,9 @@ std::uint64_t largest_brick_span(const BrickGrid& g, int a, std::uint64_t n);
 // `budget` bytes: one brick when the whole fits, else the axis with the most voxels a brick
 // halved (its count doubled) until the largest brick fits. Throws InputError naming
 // render.max_device_bytes when a brick would own fewer than kMinBrickVoxels on an axis.
-BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget);
+// Bricks hold `ghost` voxels a side (at least kBrickGhost).
+BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget,
+                      std::uint64_t ghost = kBrickGhost);
 
 // The grid of exactly `count` bricks (a data-parallel frame's, one a process): count's prime
 // factors, largest first, each multiplying the count of the axis with the most voxels a
@@ -83,13 +86,19 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
 // mip and minip commutative: exact in any order). Both hold `pixels` states of kBrickStateFloats.
 void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode = RenderMode::composite);
 
-// Why a scene the compatibility table lets through bricks cannot go for its values (model 15),
-// as an error message naming the key, or "" where it can: an isosurface takes the primary ray
-// alone (no reflected or transmitted rays: render.max_depth 0 or material ks and kt 0; no
-// shadow rays or occlusion); an isosurface or pre-integrated classification a step of at
-// most the smallest spacing (a bracket or segment then lies within the ghosts of the brick
-// owning its end)
-std::string brick_value_refusal(const Scene& scene);
+// The ghost voxels a side one device's bricks hold for the scene (model 15): kBrickGhost, or
+// for an isosurface or pre-integration, whose samples pair across a step (a bracket, a
+// segment), 2 + ceil(step / the smallest spacing) when that is more, so the step's far end
+// and its stencil lie inside the brick owning the near one
+std::uint64_t brick_ghost(const Scene& scene);
+
+// Why a scene the compatibility table lets through bricks of `ghost` voxels a side cannot go
+// for its values (model 15), as an error message naming the key, or "" where it can: an
+// isosurface takes the primary ray alone (no reflected or transmitted rays: render.max_depth
+// 0 or material ks and kt 0; no shadow rays or occlusion); an isosurface or pre-integration a
+// step of at most ghost - 2 times the smallest spacing (data-parallel ranks: kBrickGhost, so
+// the spacing)
+std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost);
 
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);

@@ -175,8 +175,8 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                          "OpenCL only: the most bytes the volume may take on the device (its voxels as sampled plus "
                          "the precomputed gradients where used; default 0: the device's largest allocation and memory "
                          "only). A volume beyond it, or beyond the device's limits, is rendered brick by brick: the same "
-                         "image (docs/model.md section 15; every mode, an isosurface with max_depth 0; an isosurface or "
-                         "pre-integration with a step of at most the spacing; no shadow rays or ambient occlusion)"));
+                         "image (docs/model.md section 15; every mode, an isosurface with max_depth 0; no shadow rays or "
+                         "ambient occlusion)"));
   keys.push_back(choice("sampler", "accuracy", &RenderSettings::sampler, parse_sampler,
                         "buffer | image (OpenCL: hardware trilinear)",
                         "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "

@@ -125,7 +125,7 @@ std::vector<float> OpenClRenderer::march_brick(const Scene& scene, const BrickGr
   // compatibility table's
   if (const std::string why = refusal(scene, RenderPath::rank); !why.empty())
     throw InputError("data-parallel frames: " + why);
-  if (const std::string why = brick_value_refusal(scene); !why.empty())
+  if (const std::string why = brick_value_refusal(scene, grid.ghost); !why.empty())
     throw InputError("data-parallel frames: " + why);
   VOLCAST_CHECK(index >= 0 && index < grid.size());
   cancel_ = false;

@@ -334,13 +334,13 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
     }
     if (needed > budget) {
       std::string why = refusal(scene, RenderPath::bricks);
-      if (why.empty()) why = brick_value_refusal(scene);
+      if (why.empty()) why = brick_value_refusal(scene, brick_ghost(scene));
       if (!why.empty())
         throw RuntimeError("the volume needs " + std::to_string(needed) + " bytes on device " + info.label() +
                            ", which allows " + std::to_string(budget) +
                            (cap > 0 && cap == budget ? " (render.max_device_bytes)" : " (its largest allocation and memory)") +
                            "; bricks (docs/model.md section 15) would split it, but " + why);
-      return render_bricked(scene, plan_bricks(scene.volume->dims(), per.total, budget), progress);
+      return render_bricked(scene, plan_bricks(scene.volume->dims(), per.total, budget, brick_ghost(scene)), progress);
     }
   }
   const auto start = std::chrono::steady_clock::now();
