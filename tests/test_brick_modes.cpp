@@ -268,11 +268,12 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
         CHECK(diff_images(marcher.finish(s, composited).image, whole.image).max_abs <= 1e-5);
       }
     }
-    // A step of 2.5 voxels: one device's bricks hold 2 + 3 ghost voxels a side, and the frame
-    // is the whole one; a rank's brick holds 3, which cover a step of one voxel only
-    Scene s = parse_scene(ml + R"("camera": {"width": 32, "height": 30}, "render": {"step": 2.5,
-        "classification": "preintegrated"}})", "brick modes", "");
-    check_long_step(s, d, 24 * 24 * 24 * 4, "render.step: pre-integrated classification in bricks of 3 ghost voxels");
+    // A step of 4.5 voxels with Catmull-Rom (a reach of 2): one device's bricks hold 2 + 5
+    // ghost voxels a side, and the frame is the whole one; a rank's brick holds 3, which cover
+    // a step of one voxel only
+    Scene s = parse_scene(ml + R"("camera": {"width": 32, "height": 30}, "render": {"step": 4.5,
+        "classification": "preintegrated", "interpolation": "catmull-rom"}})", "brick modes", "");
+    check_long_step(s, d, 30 * 30 * 30 * 4, "render.step: pre-integrated classification in bricks of 3 ghost voxels");
   }
 }
 
@@ -358,10 +359,12 @@ TEST_CASE("isosurfaces with Whitted or shadow rays are refused through bricks; a
     Scene s = parse_scene(base + R"(, "step": 0.5}})", "brick modes", "");
     s.material.ks = 0;
     CHECK_FALSE(r->render(s).stats.bricks.empty());
-    // A step of 2.2 voxels: one device's bricks take it (5 ghost voxels a side), a rank's not
-    Scene far = parse_scene(base + R"(, "step": 2.2, "max_depth": 0}})", "brick modes", "");
+    // A step of 4.5 voxels with Catmull-Rom: one device's bricks take it (7 ghost voxels a
+    // side), a rank's not
+    Scene far = parse_scene(base + R"(, "step": 4.5, "max_depth": 0, "interpolation": "catmull-rom"}})", "brick modes", "");
     far.camera.width = far.camera.height = 32;
-    check_long_step(far, d, 24 * 24 * 24 * 4, "render.step: an isosurface in bricks of 3 ghost voxels");
+    far.render.max_device_bytes = 0;
+    check_long_step(far, d, 30 * 30 * 30 * 4, "render.step: an isosurface in bricks of 3 ghost voxels");
   }
 }
 
