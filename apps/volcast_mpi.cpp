@@ -124,6 +124,9 @@ void over(void* in, void* inout, int* len, MPI_Datatype*) {
 // The modes' "over" operations, by RenderMode
 constexpr MPI_User_function* kOver[] = {&over<RenderMode::composite>, &over<RenderMode::isosurface>,
                                         &over<RenderMode::mip>, &over<RenderMode::minip>, &over<RenderMode::average>};
+static_assert(int(RenderMode::composite) == 0 && int(RenderMode::isosurface) == 1 && int(RenderMode::mip) == 2 &&
+                  int(RenderMode::minip) == 3 && int(RenderMode::average) == 4,
+              "kOver is indexed by RenderMode");
 
 // This process's peak resident memory in MiB
 double peak_mib() {
