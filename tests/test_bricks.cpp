@@ -753,10 +753,8 @@ TEST_CASE("automatic gradients that do not fit the device go on the fly before t
 
 TEST_CASE("scenes bricks do not serve are refused with the reason, naming the limit") {
   const std::vector<std::pair<const char*, const char*>> cases = {
-      {R"("render": {"mode": "mip"})", "render.mode: mip with bricks"},
-      {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "render.mode: isosurface with bricks"},
+      {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "render.max_depth: an isosurface through bricks"},
       {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "render": {"shadows": true})", "render.shadows: shadow rays with bricks"},
-      {R"("render": {"classification": "preintegrated"})", "render.classification: preintegrated with bricks"},
       {R"("render": {"sampler": "image"})", "render.sampler: image sampler with bricks"},
   };
   for (const DeviceInfo& d : test::devices_under_test()) {

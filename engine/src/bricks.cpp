@@ -26,8 +26,8 @@ Brick BrickGrid::brick(int i, int j, int k, const Dims& n) const {
     const std::vector<std::uint64_t>& c = cuts[std::size_t(a)];
     const std::size_t at = std::size_t(b.index[std::size_t(a)]);
     const std::uint64_t lo = c[at], hi = c[at + 1];
-    b.first[std::size_t(a)] = lo >= kBrickGhost ? lo - kBrickGhost : 0;
-    const std::uint64_t last = std::min(hi + kBrickGhost, n[std::size_t(a)] - 1);
+    b.first[std::size_t(a)] = lo >= ghost ? lo - ghost : 0;
+    const std::uint64_t last = std::min(hi + ghost, n[std::size_t(a)] - 1);
     b.dims[std::size_t(a)] = last - b.first[std::size_t(a)] + 1;
     b.lo[std::size_t(a)] = at == 0 ? -kBrickUnbounded : float(lo);
     b.hi[std::size_t(a)] = at + 1 == c.size() - 1 ? kBrickUnbounded : float(hi);
@@ -55,16 +55,18 @@ std::uint64_t largest_brick_span(const BrickGrid& g, int a, std::uint64_t n) {
   const std::vector<std::uint64_t>& c = g.cuts[std::size_t(a)];
   std::uint64_t widest = 0;
   for (std::size_t i = 0; i + 1 < c.size(); ++i) {
-    const std::uint64_t first = c[i] >= kBrickGhost ? c[i] - kBrickGhost : 0;
-    const std::uint64_t last = std::min(c[i + 1] + kBrickGhost, n - 1);
+    const std::uint64_t first = c[i] >= g.ghost ? c[i] - g.ghost : 0;
+    const std::uint64_t last = std::min(c[i + 1] + g.ghost, n - 1);
     widest = std::max(widest, last - first + 1);
   }
   return widest;
 }
 
-BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget) {
+BrickGrid plan_bricks(const Dims& n, std::uint64_t bytes_per_voxel, std::uint64_t budget, std::uint64_t ghost) {
   VOLCAST_CHECK(bytes_per_voxel > 0);
+  VOLCAST_CHECK(ghost >= kBrickGhost);
   BrickGrid g;
+  g.ghost = ghost;
   for (int a = 0; a < 3; ++a) g.cuts[std::size_t(a)] = brick_cuts(n[std::size_t(a)], 1);
   // One brick is the whole volume (no ghosts to add)
   if (n[0] * n[1] * n[2] * bytes_per_voxel <= budget) return g;
@@ -188,22 +190,96 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
   return r;
 }
 
-void composite_states(float* front, const float* back, std::size_t pixels) {
+namespace {
+
+// A sample count's bits in a state's last float
+std::uint32_t count_of(const float* state) {
+  std::uint32_t n;
+  std::memcpy(&n, state + 7, 4);
+  return n;
+}
+
+// The nearer of two isosurface states (model 15): the back's hit where it is nearer (the
+// front's none: infinitely far)
+void keep_nearer(float* f, const float* b) {
+  if (b[6] < f[6]) std::memcpy(f, b, 7 * sizeof(float));
+}
+
+// The extreme of two mip / minip states (model 15): the back's where the front has none, or
+// the back's is strictly beyond it, or equal and at a smaller t
+void keep_extreme(float* f, const float* b, bool is_mip) {
+  if (!(b[6] < INFINITY)) return;
+  const bool better = !(f[6] < INFINITY) || (is_mip ? b[0] > f[0] : b[0] < f[0]) || (b[0] == f[0] && b[6] < f[6]);
+  if (better) {
+    f[0] = b[0];
+    f[6] = b[6];
+  }
+}
+
+}  // namespace
+
+void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode) {
   for (std::size_t i = 0; i < pixels; ++i) {
     float* f = front + i * kBrickStateFloats;
     const float* b = back + i * kBrickStateFloats;
-    const float t = f[3];
-    for (int c = 0; c < 3; ++c) f[c] += t * b[c];
-    f[3] = t * b[3];
-    f[4] += b[4];
-    f[5] += b[5];
-    if (!(f[6] < INFINITY)) f[6] = b[6];
-    std::uint32_t nf, nb;
-    std::memcpy(&nf, f + 7, 4);
-    std::memcpy(&nb, b + 7, 4);
-    nf += nb;
-    std::memcpy(f + 7, &nf, 4);
+    const std::uint32_t n = count_of(f) + count_of(b);
+    if (mode == RenderMode::mip || mode == RenderMode::minip) {
+      keep_extreme(f, b, mode == RenderMode::mip);
+    } else if (mode == RenderMode::isosurface) {
+      keep_nearer(f, b);
+    } else if (mode == RenderMode::average) {
+      f[0] += b[0];
+      f[1] += b[1];
+    } else {
+      VOLCAST_CHECK(mode == RenderMode::composite);
+      const float t = f[3];
+      for (int c = 0; c < 3; ++c) f[c] += t * b[c];
+      f[3] = t * b[3];
+      f[4] += b[4];
+      f[5] += b[5];
+      if (!(f[6] < INFINITY)) f[6] = b[6];
+    }
+    std::memcpy(f + 7, &n, 4);
   }
+}
+
+namespace {
+
+// The most voxels a step moves along an axis: step / the smallest spacing
+double step_voxels(const Scene& scene) {
+  const Grid g = scene.geometry();
+  return scene.render.step / std::min({g.spacing.x, g.spacing.y, g.spacing.z});
+}
+
+// Whether the scene's samples pair across a step (a bracket, a segment's two ends)
+bool pairs_samples(const Scene& scene) {
+  return scene.render.mode == RenderMode::isosurface || scene.render.classification == Classification::preintegrated;
+}
+
+}  // namespace
+
+std::uint64_t brick_ghost(const Scene& scene) {
+  if (!pairs_samples(scene)) return kBrickGhost;
+  return std::max<std::uint64_t>(kBrickGhost, 2 + std::uint64_t(std::ceil(step_voxels(scene))));
+}
+
+std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost) {
+  const RenderSettings& r = scene.render;
+  const bool iso = r.mode == RenderMode::isosurface;
+  if (!pairs_samples(scene)) return "";
+  const std::string model = " (docs/model.md section 15)";
+  if (iso && r.max_depth > 0 && (scene.material.ks > 0 || scene.material.kt > 0))
+    return "render.max_depth: an isosurface through bricks takes the primary ray alone: its reflected and transmitted "
+           "rays leave the brick" + model + "; set render.max_depth to 0, or material.ks and material.kt to 0";
+  if (iso && !scene.lights.empty() && (r.shadows || r.ambient_occlusion))
+    return std::string(r.shadows ? "render.shadows" : "render.ambient_occlusion") +
+           ": an isosurface through bricks takes the primary ray alone: shadow and occlusion rays leave the brick" + model;
+  if (step_voxels(scene) > double(ghost - 2))
+    return std::string("render.step: ") + (iso ? "an isosurface" : "pre-integrated classification") + " in bricks of " +
+           std::to_string(ghost) + " ghost voxels needs a step of at most " + std::to_string(ghost - 2) +
+           " times the smallest voxel spacing (the step is " + std::to_string(step_voxels(scene)) + " times it): a " +
+           (iso ? "crossing's bracket" : "segment") + " then lies within the ghosts of the brick owning its end" + model;
+  return "";
 }
 
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b) {
