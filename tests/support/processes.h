@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "support/cli.h"
 #include "support/temp_dir.h"
 
 namespace volcast::test {
@@ -92,11 +93,13 @@ inline CliChild start_cli(std::vector<std::string> args) {
     sigset_t none;
     sigemptyset(&none);
     ::sigprocmask(SIG_SETMASK, &none, nullptr);
-    args.insert(args.begin(), VOLCAST_CLI);
+    // (the CLI of VOLCAST_CLI where set: .ci/nonroot-faults runs a copy another user can reach)
+    std::string cli = cli_path();
+    args.insert(args.begin(), cli);
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    ::execv(VOLCAST_CLI, argv.data());
+    ::execv(cli.c_str(), argv.data());
     ::_exit(127);
   }
   ::close(fds[1]);
