@@ -342,7 +342,9 @@ TEST_CASE("isosurfaces with Whitted or shadow rays are refused through bricks; a
     OpenClOptions o;
     o.device = std::to_string(d.index);
     auto r = make_opencl_renderer(o);
-    for (const auto& [render, why] : cases) {
+    for (const auto& c : cases) {
+      const std::string& render = c.first;
+      const std::string& why = c.second;
       INFO(render);
       const Scene s = parse_scene(base + render + "}", "brick modes", "");
       try {

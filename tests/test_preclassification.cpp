@@ -206,7 +206,9 @@ TEST_CASE("packets of 8 rays pre-classify as the oracle and one ray per work-ite
       one.packets = 0;
       eight.packets = 1;
       auto scalar = make_opencl_renderer(one), packets = make_opencl_renderer(eight);
-      for (const auto& [name, json] : scenes) {
+      for (const auto& entry : scenes) {
+        const std::string& name = entry.first;
+        const std::string& json = entry.second;
         INFO("device ", d.label(), ", skip_along_rays ", along, ", scene ", name);
         Scene s = parse_scene(json, name, "");
         const RenderResult a = scalar->render(s), b = packets->render(s);
