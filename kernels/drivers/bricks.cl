@@ -73,18 +73,7 @@ static int vol_brick_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float
     ++*samples;
     have_prev = 1;
     if ((f_j >= iso) != (f_prev >= iso)) {
-      float a = t_prev, fa = f_prev, b = t_j, fb = f_j;
-      for (int r = 0; r < g->p->march.iso_refinements; ++r) {
-        const float mid = 0.5f * (a + b), fm = vol_sample(g VC_IMG, q0 + mid * dq - first);
-        if ((fm >= iso) == (fa >= iso)) {
-          a = mid;
-          fa = fm;
-        } else {
-          b = mid;
-          fb = fm;
-        }
-      }
-      *t_hit = fa == fb ? a : clamp(a + (b - a) * (iso - fa) / (fb - fa), a, b);
+      *t_hit = vol_iso_refine(g VC_IMG, q0, dq, first, iso, t_prev, f_prev, t_j, f_j);
       return 1;
     }
     t_prev = t_j;

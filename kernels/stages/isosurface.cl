@@ -30,6 +30,24 @@ static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float
   return 0;
 }
 
+/* A crossing's bracket [a, b] (f(a) = fa, f(b) = fb on either side of iso) bisected
+ * iso_refinements times, then interpolated linearly (model 9); the samples at voxel coordinate
+ * q0 + t dq - first (`first` a brick's first voxel, 0 for the whole volume) */
+static float vol_iso_refine(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float3 first, float iso, float a, float fa,
+                            float b, float fb) {
+  for (int r = 0; r < g->p->march.iso_refinements; ++r) {
+    const float mid = 0.5f * (a + b), fm = vol_sample(g VC_IMG, q0 + mid * dq - first);
+    if ((fm >= iso) == (fa >= iso)) {
+      a = mid;
+      fa = fm;
+    } else {
+      b = mid;
+      fb = fm;
+    }
+  }
+  return fa == fb ? a : clamp(a + (b - a) * (iso - fa) / (fb - fa), a, b);
+}
+
 /* The first crossing on one interval [t0, t1] of the ray */
 static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t0, float t1, float* t_hit,
                                  uint* samples) {
@@ -47,18 +65,7 @@ static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3
     const float f_j = vol_sample(g VC_IMG, q0 + t_j * dq);
     ++count;
     if ((f_j >= iso) != (f_prev >= iso)) {
-      float a = t_prev, fa = f_prev, b = t_j, fb = f_j;
-      for (int r = 0; r < g->p->march.iso_refinements; ++r) {
-        const float mid = 0.5f * (a + b), fm = vol_sample(g VC_IMG, q0 + mid * dq);
-        if ((fm >= iso) == (fa >= iso)) {
-          a = mid;
-          fa = fm;
-        } else {
-          b = mid;
-          fb = fm;
-        }
-      }
-      *t_hit = fa == fb ? a : clamp(a + (b - a) * (iso - fa) / (fb - fa), a, b);
+      *t_hit = vol_iso_refine(g VC_IMG, q0, dq, (float3)(0.0f), iso, t_prev, f_prev, t_j, f_j);
       found = 1;
       break;
     }
