@@ -74,20 +74,12 @@ void update_from_flags(Scene& scene, const nlohmann::json& sections, const std::
 // update_scene (as Python's keyword settings are); errors name the flag and the key
 void apply_setting_flags(const RenderArgs& a, Scene& scene) {
   nlohmann::json render = nlohmann::json::object();
-  for (const RenderKey& k : render_keys())
+  std::map<std::string, std::string> flags;
+  for (const RenderKey& k : render_keys()) {
     if (a.setting_options.at(k.key)->count() > 0) render[k.key] = flag_value(k, a.settings.at(k.key));
-  if (render.empty()) return;
-  const std::string name = "the command line";
-  try {
-    update_scene(scene, nlohmann::json{{"render", render}}.dump(), name);
-  } catch (const InputError& e) {
-    std::string m = e.what();
-    for (const RenderKey& k : render_keys()) {
-      const std::string prefix = name + ": render." + k.key + ":";
-      if (m.rfind(prefix, 0) == 0) throw InputError(k.flag() + " (render." + k.key + "):" + m.substr(prefix.size()));
-    }
-    throw;
+    flags["render." + k.key] = k.flag();
   }
+  if (!render.empty()) update_from_flags(scene, {{"render", render}}, flags);
 }
 
 // --preset NAME, --window W, --level L: the scene's transfer function as a scene file's
