@@ -10,6 +10,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <iterator>
 #include <map>
@@ -42,12 +43,18 @@ void bind_errors(py::module_& m) {
       PyErr_NewException("volcast.RuntimeError", py::make_tuple(error, py::handle(PyExc_RuntimeError)).ptr(), nullptr));
   static py::object cancelled = py::reinterpret_steal<py::object>(
       PyErr_NewException("volcast.Cancelled", py::make_tuple(error).ptr(), nullptr));
+  // A missing file is an InputError and Python's FileNotFoundError (errno, message, path)
+  static py::object file_not_found = py::reinterpret_steal<py::object>(PyErr_NewException(
+      "volcast.FileNotFoundError", py::make_tuple(py::handle(PyExc_FileNotFoundError), input_error).ptr(), nullptr));
   m.attr("InputError") = input_error;
+  m.attr("FileNotFoundError") = file_not_found;
   m.attr("RuntimeError") = runtime_error;
   m.attr("Cancelled") = cancelled;
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
+    } catch (const FileNotFound& e) {
+      PyErr_SetObject(file_not_found.ptr(), py::make_tuple(ENOENT, e.what(), e.path()).ptr());
     } catch (const InputError& e) {
       PyErr_SetString(input_error.ptr(), e.what());
     } catch (const RuntimeError& e) {
@@ -131,6 +138,7 @@ void bind_transfer_and_camera(py::module_& m) {
             return TransferFunction::from_boxes(std::move(out), unit);
           }, py::arg("boxes"), py::arg("opacity_unit_distance") = 1.0,
           "[{'value': (lo, hi), 'gradient': (lo, hi), 'rgba': (r, g, b, a)}, ...]: a 2D transfer function")
+      .def("__repr__", &transfer_repr)
       .def("lookup", [](const TransferFunction& t, double v, const py::object& gradient) {
             const Rgba c = gradient.is_none() ? t.lookup(v) : t.lookup(v, gradient.cast<double>());
             return py::make_tuple(c.r, c.g, c.b, c.a);
@@ -192,7 +200,8 @@ void bind_transfer_and_camera(py::module_& m) {
       .def_readwrite("view_height", &Camera::view_height)
       .def_readwrite("width", &Camera::width)
       .def_readwrite("height", &Camera::height)
-      .def("validate", [](const Camera& c) { c.validate("camera"); });
+      .def("validate", [](const Camera& c) { c.validate("camera"); })
+      .def("__repr__", &camera_repr);
 
 }
 
@@ -212,6 +221,7 @@ void bind_scene(py::module_& m) {
       .def_readwrite("camera", &Scene::camera)
       .def_readwrite("transfer", &Scene::transfer)
       .def("copy", [](const Scene& s) { return Scene(s); }, "A copy (the voxels shared) whose settings change apart")
+      .def("__repr__", &scene_repr)
       .def("apply_quality", [](Scene& s, const std::string& quality) {
              const Vec3d sp = s.volume->spacing();
              s.render.apply_quality(parse_quality(quality), std::min({sp.x, sp.y, sp.z}));
@@ -339,6 +349,20 @@ void bind_rendering(py::module_& m) {
         write_exr(image_from(rgba, depth), path, half ? ExrPixelType::half : ExrPixelType::float32);
       }, py::arg("rgba"), py::arg("path"), py::arg("depth") = py::none(), py::arg("half") = false,
       "Writes an (height, width, 4) array (and depth) as OpenEXR, atomically");
+  m.def("to_srgb8", [](const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& background) {
+        const Image image = image_from(rgba, py::none(), "to_srgb8");
+        const std::vector<std::uint8_t> bytes = srgb8(image, to_vec3(background, "background"));
+        py::array_t<std::uint8_t> out({py::ssize_t(image.height()), py::ssize_t(image.width()), py::ssize_t(3)});
+        std::memcpy(out.mutable_data(), bytes.data(), bytes.size());
+        return out;
+      }, py::arg("rgba"), py::arg("background") = py::make_tuple(1, 1, 1),
+      "An (height, width, 3) uint8 sRGB image of a rendered (height, width, 4) premultiplied linear RGBA array, "
+      "composited over `background` (linear RGB, white by default): what save_png and the CLI's --png write");
+  m.def("save_png", [](const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const std::string& path,
+                       const py::object& background) {
+        write_png(image_from(rgba, py::none(), "save_png"), path, to_vec3(background, "background"));
+      }, py::arg("rgba"), py::arg("path"), py::arg("background") = py::make_tuple(1, 1, 1),
+      "Writes a rendered (height, width, 4) array as an 8-bit sRGB PNG over `background`, atomically");
   m.def("read_exr", [](const std::string& path, bool depth) -> py::object {
         const Image image = read_exr(path);
         py::array_t<float> rgba({py::ssize_t(image.height()), py::ssize_t(image.width()), py::ssize_t(4)});

@@ -3,6 +3,10 @@
 #include "volcast_python_support.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <cstdio>
 #include <cstring>
 #include <iterator>
 #include <map>
@@ -49,31 +53,89 @@ std::string json_dumps(const py::object& o, const std::string& what) {
   }
 }
 
-DataType dtype_of(const py::array& a) {
-  const py::dtype dt = a.dtype();
-  if (dt.byteorder() == '>') throw InputError("volume: big-endian arrays are not supported; use array.astype(array.dtype.newbyteorder('='))");
-  // By kind and size, so equivalent dtypes (with metadata, from ctypes ...) are accepted
-  const char kind = dt.kind();
-  const py::ssize_t size = dt.itemsize();
+namespace {
+
+// The type volcast keeps for a NumPy kind and size it stores as is, if any
+std::optional<DataType> native_type(char kind, py::ssize_t size) {
   if (kind == 'u' && size == 1) return DataType::uint8;
   if (kind == 'u' && size == 2) return DataType::uint16;
   if (kind == 'i' && size == 2) return DataType::int16;
   if (kind == 'f' && size == 4) return DataType::float32;
-  throw InputError("volume: dtype " + std::string(py::str(static_cast<const py::handle&>(dt))) +
+  return std::nullopt;
+}
+
+// The NumPy type name an array of a type volcast converts is kept as, as the CLI keeps a
+// file's voxels (docs/input-errors.md): int8 as int16, wider integers, float16 and float64
+// as float32, bool as uint8; empty for a type it refuses (complex, strings, objects)
+std::string converted_type(char kind, py::ssize_t size) {
+  if (kind == 'b') return "uint8";
+  if (kind == 'i' && size == 1) return "int16";
+  if ((kind == 'i' || kind == 'u') && size >= 4) return "float32";
+  if (kind == 'f' && (size == 2 || size == 8)) return "float32";
+  return "";
+}
+
+std::string dtype_name(const py::dtype& dt) { return py::str(static_cast<const py::handle&>(dt)); }
+
+// As the engine's messages print numbers: the shortest round-trippable form
+std::string format_number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.9g", v);
+  return buffer;
+}
+
+}  // namespace
+
+DataType dtype_of(const py::array& a) {
+  const py::dtype dt = a.dtype();
+  if (dt.byteorder() == '>') throw InputError("volume: big-endian arrays are not supported; use array.astype(array.dtype.newbyteorder('='))");
+  // By kind and size, so equivalent dtypes (with metadata, from ctypes ...) are accepted
+  if (const auto t = native_type(dt.kind(), dt.itemsize())) return *t;
+  throw InputError("volume: dtype " + dtype_name(dt) +
                    " is not supported: volcast keeps uint8, uint16, int16 and float32 voxels "
                    "(convert with array.astype(numpy.float32))");
 }
 
+py::array kept_array(const py::array& a) {
+  const py::dtype dt = a.dtype();
+  const bool big = dt.byteorder() == '>';
+  const bool native = native_type(dt.kind(), dt.itemsize()).has_value();
+  if (native && !big) return a;
+  const std::string kept = native ? std::string(to_string(*native_type(dt.kind(), dt.itemsize())))
+                                  : converted_type(dt.kind(), dt.itemsize());
+  if (kept.empty())
+    throw InputError("volume: dtype " + dtype_name(dt) +
+                     " is not supported: volcast keeps uint8, uint16, int16 and float32 voxels and converts "
+                     "bool, int8, (u)int32, (u)int64, float16 and float64 (convert with array.astype(numpy.float32))");
+  py::module_ np = py::module_::import("numpy");
+  std::ostringstream w;
+  w << "volume: " << dtype_name(dt) << (big ? " (big-endian)" : "") << " voxels";
+  if (a.size() > 0) {
+    const double lo = np.attr("nanmin")(a).cast<double>(), hi = np.attr("nanmax")(a).cast<double>();
+    if (dt.kind() == 'f' && std::isfinite(lo) && std::isfinite(hi) &&
+        std::max(std::abs(lo), std::abs(hi)) > double(std::numeric_limits<float>::max()))
+      throw InputError("volume: " + dtype_name(dt) + " values in [" + format_number(lo) + ", " + format_number(hi) +
+                       "] exceed float32, the type the renderers keep");
+    w << " (values " << format_number(lo) << " to " << format_number(hi) << ")";
+    if (kept == "float32" && dt.kind() != 'f' && std::max(std::abs(lo), std::abs(hi)) > 16777216.0)
+      w << " (integers beyond 2^24 round to float's precision)";
+  }
+  w << " are kept as " << kept << " (a copy)";
+  py::module_::import("warnings").attr("warn")(w.str(), py::module_::import("builtins").attr("UserWarning"), 3);
+  return np.attr("ascontiguousarray")(a, py::arg("dtype") = np.attr("dtype")(kept));
+}
+
 // A Volume over the array's memory, holding a reference to the array
-std::shared_ptr<Volume> volume_from_array(const py::array& a, const py::object& spacing, const py::object& origin) {
-  if (a.ndim() != 3) {
+std::shared_ptr<Volume> volume_from_array(const py::array& given, const py::object& spacing, const py::object& origin) {
+  if (given.ndim() != 3) {
     std::ostringstream shape;
     shape << "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape << (i ? ", " : "") << a.shape(i);
-    shape << (a.ndim() == 1 ? ",)" : ")");
-    throw InputError("volume: expected a 3-D array indexed (z, y, x), got " + std::to_string(a.ndim()) +
+    for (py::ssize_t i = 0; i < given.ndim(); ++i) shape << (i ? ", " : "") << given.shape(i);
+    shape << (given.ndim() == 1 ? ",)" : ")");
+    throw InputError("volume: expected a 3-D array indexed (z, y, x), got " + std::to_string(given.ndim()) +
                      " dimensions, shape " + shape.str());
   }
+  const py::array a = kept_array(given);
   const DataType type = dtype_of(a);
   if (!(a.flags() & py::array::c_style))
     throw InputError("volume: the array is not C-contiguous (a transposed or sliced view); pass "
@@ -199,16 +261,20 @@ std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const s
 }
 
 // An Image from an (H, W, 4) float32 array (and an optional (H, W) depth)
-Image image_from(const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& depth) {
-  if (rgba.ndim() != 3 || rgba.shape(2) != 4)
-    throw InputError("write_exr: expected an (height, width, 4) array, got " + std::to_string(rgba.ndim()) + " dimensions");
+Image image_from(const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& depth,
+                 const std::string& what) {
+  if (rgba.ndim() != 3 || rgba.shape(2) != 4) {
+    std::string shape;
+    for (py::ssize_t i = 0; i < rgba.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(rgba.shape(i));
+    throw InputError(what + ": expected an (height, width, 4) array, got shape (" + shape + ")");
+  }
   const int h = int(rgba.shape(0)), w = int(rgba.shape(1));
   Image image(w, h);
   std::memcpy(image.rgba().data(), rgba.data(), image.rgba().size() * sizeof(float));
   if (!depth.is_none()) {
     const auto z = depth.cast<py::array_t<float, py::array::c_style | py::array::forcecast>>();
     if (z.ndim() != 2 || z.shape(0) != h || z.shape(1) != w)
-      throw InputError("write_exr: depth must be (height, width) = (" + std::to_string(h) + ", " + std::to_string(w) + ")");
+      throw InputError(what + ": depth must be (height, width) = (" + std::to_string(h) + ", " + std::to_string(w) + ")");
     std::memcpy(image.depth().data(), z.data(), image.depth().size() * sizeof(float));
   }
   return image;
@@ -227,6 +293,52 @@ py::array volume_array(const std::shared_ptr<Volume>& v, const py::object& self)
   py::array a(dt, shape, {}, static_cast<const void*>(v->data()), self);  // a view that keeps the Volume alive
   a.attr("setflags")(py::arg("write") = false);
   return a;
+}
+
+namespace {
+
+std::string vec_repr(const Vec3d& v) {
+  return "(" + format_number(v.x) + ", " + format_number(v.y) + ", " + format_number(v.z) + ")";
+}
+
+}  // namespace
+
+std::string camera_repr(const Camera& c) {
+  std::ostringstream o;
+  o << "volcast.Camera(eye=" << vec_repr(c.eye) << ", center=" << vec_repr(c.center) << ", up=" << vec_repr(c.up)
+    << ", projection='" << to_string(c.projection) << "', "
+    << (c.projection == Projection::perspective ? "fov_y=" + format_number(c.fov_y)
+                                                 : "view_height=" + format_number(c.view_height))
+    << ", width=" << c.width << ", height=" << c.height << ")";
+  return o.str();
+}
+
+std::string transfer_repr(const TransferFunction& t) {
+  std::ostringstream o;
+  o << "volcast.TransferFunction(";
+  switch (t.kind()) {
+    case TransferFunction::Kind::points: o << t.points().size() << " control points"; break;
+    case TransferFunction::Kind::labels: o << t.labels().size() << " labels"; break;
+    case TransferFunction::Kind::boxes: o << t.boxes().size() << " 2D boxes"; break;
+  }
+  o << ", opacity_unit_distance=" << format_number(t.opacity_unit_distance()) << ")";
+  return o.str();
+}
+
+std::string scene_repr(const Scene& s) {
+  std::ostringstream o;
+  o << "volcast.Scene(volume=";
+  if (s.volume)
+    o << "(" << s.volume->dims()[0] << ", " << s.volume->dims()[1] << ", " << s.volume->dims()[2] << ") "
+      << to_string(s.volume->type());
+  else
+    o << "None";
+  if (!s.more_volumes.empty()) o << " and " << s.more_volumes.size() << " more";
+  if (s.series) o << ", time " << s.time << " of " << s.time_steps();
+  o << ", transfer=" << transfer_repr(s.transfer) << (s.by_label ? " by label" : "")
+    << ", mode='" << to_string(s.render.mode) << "', lights=" << s.lights.size() << ", camera=" << camera_repr(s.camera)
+    << ")";
+  return o.str();
 }
 
 }  // namespace volcast::python

@@ -31,7 +31,13 @@ std::string json_dumps(const py::object& o, const std::string& what);
 // The voxel type of a NumPy array (uint8, uint16, int16, float32); throws for others
 DataType dtype_of(const py::array& a);
 
-// A Volume over the array's memory, holding a reference to the array
+// The array as volcast keeps it: itself where its dtype is one volcast stores (native byte
+// order), else a converted C-contiguous copy, with a UserWarning saying so (as the CLI warns of
+// a file's converted voxels); throws InputError for a dtype it cannot convert, and for float
+// values beyond float32
+py::array kept_array(const py::array& a);
+
+// A Volume over the array's memory (kept_array's), holding a reference to the array
 std::shared_ptr<Volume> volume_from_array(const py::array& a, const py::object& spacing, const py::object& origin);
 
 // A Volume as given, or one over an array (volume_from_array)
@@ -53,7 +59,8 @@ Scene with_host_layer(const Scene& scene, const py::object& depth_in, const py::
 
 
 // An Image from an (H, W, 4) float32 array (and an optional (H, W) depth)
-Image image_from(const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& depth);
+Image image_from(const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& depth,
+                 const std::string& what = "write_exr");
 
 py::array volume_array(const std::shared_ptr<Volume>& v, const py::object& self);
 
@@ -110,6 +117,11 @@ struct PyRenderer {
     return std::move(rgba);
   }
 };
+
+// The reprs: what a person at the prompt needs to tell one object from another
+std::string camera_repr(const Camera& c);
+std::string transfer_repr(const TransferFunction& t);
+std::string scene_repr(const Scene& s);
 
 std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const std::string& device);
 

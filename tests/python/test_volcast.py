@@ -318,16 +318,14 @@ def test_a_failing_callback_stops_only_its_own_render():
 # ---- bad input: a clear volcast.InputError (also a ValueError), nothing rendered ----------
 
 @pytest.mark.parametrize("array, message", [
-    (np.zeros((4, 4, 4), dtype=np.int32), "dtype int32 is not supported"),
-    (np.zeros((4, 4, 4), dtype=np.float64), "dtype float64 is not supported"),
+    (np.zeros((4, 4, 4), dtype=np.complex128), "dtype complex128 is not supported"),
     (np.zeros((4, 4), dtype=np.float32), "expected a 3-D array"),
     (np.zeros((2, 4, 4, 4), dtype=np.float32), "got 4 dimensions"),
     (np.zeros((4, 5, 6), dtype=np.float32).transpose(), "not C-contiguous"),
     (np.zeros((8, 8, 8), dtype=np.uint16)[::2], "not C-contiguous"),
-    (np.zeros((4, 4, 4), dtype=">u2"), "big-endian"),
     (np.zeros((0, 4, 4), dtype=np.uint8), "dims"),
     (np.array([[[np.nan]]], dtype=np.float32), "must be finite"),
-    (np.zeros((2, 2, 2), dtype=np.bool_), "dtype bool is not supported"),
+    (np.zeros((2, 2, 2), dtype=np.str_), "dtype <U1 is not supported"),
     ([[[1.0]]], "expected a numpy.ndarray, got list"),
 ])
 def test_bad_arrays_are_refused(array, message):

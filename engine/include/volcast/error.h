@@ -7,6 +7,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace volcast {
 
@@ -18,6 +19,17 @@ class Error : public std::runtime_error {
 class InputError : public Error {
  public:
   using Error::Error;
+};
+
+// An input file that does not exist (the system's ENOENT): the InputError of a path a user
+// gave, naming it (Python raises it as volcast.FileNotFoundError, a FileNotFoundError too)
+class FileNotFound : public InputError {
+ public:
+  FileNotFound(const std::string& message, std::string path) : InputError(message), path_(std::move(path)) {}
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
 };
 
 class RuntimeError : public Error {

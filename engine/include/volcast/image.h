@@ -62,6 +62,11 @@ Image read_exr(const std::string& path);
 // (white when unset), atomically like write_exr.
 void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under = std::nullopt);
 
+// The 8-bit sRGB bytes of that preview, R G B per pixel, row 0 first: the premultiplied image
+// composited over `under` (white when unset), each channel clamped to [0, 1], through the
+// sRGB curve (IEC 61966-2-1) and rounded to nearest
+std::vector<std::uint8_t> srgb8(const Image& image, std::optional<Vec3d> under = std::nullopt);
+
 struct ImageDiff {
   double max_abs = 0;  // over all channels; +inf when non_finite > 0
   double rmse = 0;     // over all channels; +inf when non_finite > 0

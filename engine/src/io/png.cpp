@@ -62,16 +62,7 @@ extern "C" void png_sink_flush(png_structp png) {
 namespace io {
 
 void write_png_file(const Image& image, const std::string& path, const std::string& temp, std::optional<Vec3d> under) {
-  const Vec3d bg = under.value_or(Vec3d(1, 1, 1));
-  // Composite the premultiplied image over the background: C + (1 - A) * bg
-  std::vector<std::uint8_t> rgb(3 * std::size_t(image.width()) * std::size_t(image.height()));
-  for (int y = 0; y < image.height(); ++y)
-    for (int x = 0; x < image.width(); ++x) {
-      const float* p = image.pixel(x, y);
-      const double t = 1.0 - double(p[3]);
-      std::uint8_t* o = &rgb[3 * (std::size_t(y) * image.width() + x)];
-      for (int c = 0; c < 3; ++c) o[c] = to_srgb8(double(p[c]) + t * bg[c]);
-    }
+  const std::vector<std::uint8_t> rgb = srgb8(image, under);
   {
     PngSink sink;
     sink.file = std::fopen(temp.c_str(), "wb");
@@ -102,6 +93,20 @@ void write_png_file(const Image& image, const std::string& path, const std::stri
 }
 
 }  // namespace io
+
+std::vector<std::uint8_t> srgb8(const Image& image, std::optional<Vec3d> under) {
+  const Vec3d bg = under.value_or(Vec3d(1, 1, 1));
+  // Composite the premultiplied image over the background: C + (1 - A) * bg
+  std::vector<std::uint8_t> rgb(3 * std::size_t(image.width()) * std::size_t(image.height()));
+  for (int y = 0; y < image.height(); ++y)
+    for (int x = 0; x < image.width(); ++x) {
+      const float* p = image.pixel(x, y);
+      const double t = 1.0 - double(p[3]);
+      std::uint8_t* o = &rgb[3 * (std::size_t(y) * image.width() + x)];
+      for (int c = 0; c < 3; ++c) o[c] = to_srgb8(double(p[c]) + t * bg[c]);
+    }
+  return rgb;
+}
 
 void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under) {
   io::write_output(path, "output", [&](const std::string& temp) { io::write_png_file(image, path, temp, under); });

@@ -62,7 +62,12 @@ InputRecorder::~InputRecorder() { t_recorders.erase(std::find(t_recorders.begin(
 
 std::uint64_t check_input_file(const std::string& path, const std::string& what) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw InputError("cannot open " + what + " '" + path + "': " + std::strerror(errno));
+  if (::stat(path.c_str(), &st) != 0) {
+    const int err = errno;
+    const std::string message = "cannot open " + what + " '" + path + "': " + std::strerror(err);
+    if (err == ENOENT) throw FileNotFound(message, path);
+    throw InputError(message);
+  }
   if (!S_ISREG(st.st_mode))
     throw InputError(what + " '" + path + "' is " + kind_of(st.st_mode) + ", not a regular file");
   for (InputRecorder* r : t_recorders) r->files.push_back(path);

@@ -1,0 +1,155 @@
+"""What numpy users expect of the module: other dtypes converted with a warning, sRGB bytes and
+PNGs of a rendered array, reprs that say what an object is, FileNotFoundError for a missing file.
+
+Run by ctest with the module on PYTHONPATH (tests/CMakeLists.txt, test `python`).
+"""
+import errno
+import math
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+import volcast
+
+
+def srgb8_closed_form(linear):
+    """IEC 61966-2-1's curve of a linear value clamped to [0, 1], rounded to 8 bits."""
+    x = min(max(linear, 0.0), 1.0)
+    s = 12.92 * x if x <= 0.0031308 else 1.055 * x ** (1 / 2.4) - 0.055
+    return int(math.floor(s * 255 + 0.5))
+
+
+def ramp(dtype, lo=0, hi=200):
+    """A (4, 5, 6) ramp of integers from lo to hi, exact in every dtype below."""
+    values = np.linspace(lo, hi, 4 * 5 * 6).round().reshape(4, 5, 6)
+    return values.astype(dtype)
+
+
+# ---- other dtypes: converted, as the CLI converts a file's voxels, with a warning --------
+
+@pytest.mark.parametrize("dtype, kept", [
+    (np.float64, "float32"), (np.float16, "float32"), (np.int32, "float32"), (np.uint32, "float32"),
+    (np.int64, "float32"), (np.uint64, "float32"), (np.int8, "int16"), (">u2", "uint16"), (">f4", "float32"),
+])
+def test_other_dtypes_are_converted_with_a_warning(dtype, kept):
+    lo = -100 if np.dtype(dtype).kind in "if" else 0
+    array = ramp(dtype, lo, 100)
+    with pytest.warns(UserWarning, match=r"voxels \(values %d to 100\) are kept as %s" % (lo, kept)):
+        volume = volcast.Volume(array)
+    assert volume.dtype == kept
+    np.testing.assert_array_equal(volume.to_numpy(), array.astype(kept))
+    # The render of the converted array is the render of the array converted by hand
+    transfer = [(lo, 1, 1, 1, 0), (100, 1, 0.5, 0.2, 0.8)]
+    with pytest.warns(UserWarning):
+        image = volcast.render(array, transfer=transfer, camera={"width": 8, "height": 8}, backend="scalar")
+    expected = volcast.render(np.ascontiguousarray(array.astype(kept)), transfer=transfer,
+                              camera={"width": 8, "height": 8}, backend="scalar")
+    np.testing.assert_array_equal(image, expected)
+
+
+def test_a_bool_mask_is_kept_as_uint8():
+    mask = np.zeros((3, 3, 3), dtype=np.bool_)
+    mask[1, 1, 1] = True
+    with pytest.warns(UserWarning, match=r"bool voxels \(values 0 to 1\) are kept as uint8"):
+        volume = volcast.Volume(mask)
+    assert volume.dtype == "uint8" and volume.range() == (0.0, 1.0)
+
+
+def test_a_converted_copy_need_not_be_contiguous():
+    array = ramp(np.float64).transpose()
+    with pytest.warns(UserWarning, match="kept as float32"):
+        volume = volcast.Volume(array)
+    np.testing.assert_array_equal(volume.to_numpy(), array.astype(np.float32))
+
+
+def test_native_arrays_are_wrapped_without_a_warning_or_a_copy():
+    array = ramp(np.uint16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        volume = volcast.Volume(array)
+    assert np.shares_memory(volume.to_numpy(), array)
+
+
+@pytest.mark.parametrize("array, message", [
+    (np.full((2, 2, 2), 1e300), r"float64 values in \[1e\+300, 1e\+300\] exceed float32"),
+    (np.zeros((2, 2, 2), dtype=np.complex64), "dtype complex64 is not supported"),
+    (np.array([[[np.nan, 1.0]]]), "must be finite"),
+])
+def test_what_cannot_be_converted_is_refused(array, message):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(volcast.InputError, match=message):
+            volcast.Volume(array)
+
+
+# ---- sRGB bytes and PNGs of a rendered array ---------------------------------------------
+
+def test_to_srgb8_is_the_srgb_curve_over_the_background():
+    rgba = np.array([[[0.5, 0.5, 0.5, 1.0], [0.0, 0.0, 0.0, 0.0], [0.25, 0.0, 2.0, 0.5],
+                      [0.002, 0.01, 0.2, 1.0]]], dtype=np.float32)
+    out = volcast.to_srgb8(rgba)
+    assert out.shape == (1, 4, 3) and out.dtype == np.uint8
+    # composited over white: C + (1 - A) * 1, clamped, through the curve
+    expected = [[srgb8_closed_form(float(c) + (1 - float(p[3]))) for c in p[:3]] for p in rgba[0]]
+    assert out[0].tolist() == expected
+    assert out[0, 0].tolist() == [188, 188, 188] and out[0, 1].tolist() == [255, 255, 255]
+    black = volcast.to_srgb8(rgba, background=(0, 0, 0))
+    assert black[0, 1].tolist() == [0, 0, 0]
+    assert black[0, 2].tolist() == [srgb8_closed_form(0.25), 0, 255]
+
+
+def test_save_png_writes_what_to_srgb8_gives(tmp_path):
+    Image = pytest.importorskip("PIL.Image")  # python3-pil, installed by .ci/setup
+    rng = np.random.default_rng(7)
+    alpha = rng.random((5, 7, 1), dtype=np.float32)
+    rgba = np.concatenate([rng.random((5, 7, 3), dtype=np.float32) * alpha, alpha], axis=2)
+    path = str(tmp_path / "frame.png")
+    volcast.save_png(rgba, path, background=(0.1, 0.2, 0.3))
+    with Image.open(path) as png:
+        assert png.size == (7, 5) and png.mode == "RGB"
+        np.testing.assert_array_equal(np.asarray(png), volcast.to_srgb8(rgba, background=(0.1, 0.2, 0.3)))
+
+
+def test_a_bad_image_or_path_is_refused_and_nothing_is_damaged(tmp_path):
+    with pytest.raises(volcast.InputError, match=r"to_srgb8: expected an \(height, width, 4\) array, got shape \(4, 4\)"):
+        volcast.to_srgb8(np.zeros((4, 4), dtype=np.float32))
+    with pytest.raises(volcast.InputError, match="background"):
+        volcast.to_srgb8(np.zeros((1, 1, 4), dtype=np.float32), background=(1, 1))
+    kept = tmp_path / "kept.png"
+    kept.write_bytes(b"not touched")
+    with pytest.raises(volcast.InputError, match=r"save_png: expected an \(height, width, 4\) array"):
+        volcast.save_png(np.zeros((2, 2, 3), dtype=np.float32), str(kept))
+    assert kept.read_bytes() == b"not touched"
+    with pytest.raises(volcast.Error):
+        volcast.save_png(np.zeros((2, 2, 4), dtype=np.float32), str(tmp_path))  # a directory
+    assert os.path.isdir(tmp_path)
+
+
+# ---- reprs ------------------------------------------------------------------------------
+
+def test_reprs_say_what_an_object_is():
+    camera = volcast.Camera(eye=(4, 4, 20), center=(4, 4, 4), projection="orthographic", view_height=8,
+                            width=16, height=12)
+    assert repr(camera) == ("volcast.Camera(eye=(4, 4, 20), center=(4, 4, 4), up=(0, 1, 0), "
+                            "projection='orthographic', view_height=8, width=16, height=12)")
+    transfer = volcast.TransferFunction.points([(0, 1, 1, 1, 0), (1, 1, 0, 0, 1)], opacity_unit_distance=2)
+    assert repr(transfer) == "volcast.TransferFunction(2 control points, opacity_unit_distance=2)"
+    scene = volcast.Scene(np.zeros((3, 4, 5), dtype=np.uint8), transfer=transfer, camera=camera, mode="mip")
+    assert repr(scene) == ("volcast.Scene(volume=(5, 4, 3) uint8, transfer=" + repr(transfer) +
+                           ", mode='mip', lights=0, camera=" + repr(camera) + ")")
+    assert "labels" in repr(volcast.TransferFunction.labels({1: (1, 0, 0, 1), 2: (0, 1, 0, 1)}))
+
+
+# ---- a missing file -------------------------------------------------------------------
+
+@pytest.mark.parametrize("read, name", [
+    (volcast.read_volume, "head.nii.gz"), (volcast.load_scene, "scene.json"), (volcast.read_exr, "frame.exr"),
+])
+def test_a_missing_file_is_a_file_not_found_error(tmp_path, read, name):
+    path = str(tmp_path / name)
+    with pytest.raises(FileNotFoundError) as caught:
+        read(path)
+    assert caught.value.errno == errno.ENOENT and caught.value.filename == path
+    assert isinstance(caught.value, volcast.InputError) and path in str(caught.value)
