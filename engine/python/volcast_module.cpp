@@ -303,7 +303,7 @@ void bind_scene(py::module_& m) {
 }
 
 void bind_rendering(py::module_& m) {
-  py::class_<PyRenderer>(m, "Renderer",
+  py::class_<PyRenderer, std::shared_ptr<PyRenderer>>(m, "Renderer",
       "Renderer(backend='auto', device=''): one renderer for many frames; the volume stays on the device "
       "while only the camera, transfer function or lights change")
       .def(py::init(&make_py_renderer), py::arg("backend") = "auto", py::arg("device") = "")
@@ -384,4 +384,5 @@ PYBIND11_MODULE(volcast, m) {
   bind_transfer_and_camera(m);
   bind_scene(m);
   bind_rendering(m);
+  bind_frames(m);
 }

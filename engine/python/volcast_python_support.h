@@ -123,6 +123,9 @@ std::string camera_repr(const Camera& c);
 std::string transfer_repr(const TransferFunction& t);
 std::string scene_repr(const Scene& s);
 
+// volcast.FrameBatch, volcast.frames and volcast.orbit (volcast_frames.cpp)
+void bind_frames(py::module_& m);
+
 std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const std::string& device);
 
 }  // namespace volcast::python

@@ -153,3 +153,40 @@ def test_a_missing_file_is_a_file_not_found_error(tmp_path, read, name):
         read(path)
     assert caught.value.errno == errno.ENOENT and caught.value.filename == path
     assert isinstance(caught.value, volcast.InputError) and path in str(caught.value)
+
+
+# ---- batches of frames: the CLI's --frames, bit for bit ----------------------------------
+
+CLI = os.environ.get("VOLCAST_CLI", os.path.join(os.path.dirname(__file__), "..", "..", "build", "apps", "volcast"))
+
+
+def test_orbit_renders_the_frames_of_the_cli(tmp_path):
+    import subprocess
+    subprocess.run([CLI, "render", "--size", "16x16", "--frames", "orbit:4:180", "--backend", "scalar",
+                    "-o", str(tmp_path / "o.exr")], check=True, capture_output=True)
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 16
+    eye = scene.camera.eye
+    renderer = volcast.Renderer("scalar")
+    frames = volcast.orbit(scene, frames=4, degrees=180, renderer=renderer)
+    assert len(frames) == 4
+    seen = []
+    for i, image in frames:
+        seen.append(i)
+        np.testing.assert_array_equal(image, volcast.read_exr(str(tmp_path / ("o_%04d.exr" % i))))
+    assert seen == [0, 1, 2, 3] and scene.camera.eye == eye  # the scene itself is not turned
+    batch = volcast.FrameBatch("orbit:4:180", scene)
+    assert len(batch) == 4 and batch.describe(2) == "orbit 90 degrees"
+    assert repr(batch) == "volcast.FrameBatch('orbit:4:180', 4 frames)"
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda s: volcast.frames(s, "orbit:0"), "frames"),
+    (lambda s: volcast.frames(s, "spin:4"), "frames"),
+    (lambda s: volcast.orbit(s, frames=0), "orbit: frames must be at least 1, got 0"),
+    (lambda s: volcast.FrameBatch("orbit:4", s).apply(s, 4), "frame 4 is not in the batch's 0 to 3"),
+])
+def test_bad_batches_are_refused(call, message):
+    scene = volcast.default_scene()
+    with pytest.raises(volcast.InputError, match=message):
+        call(scene)
