@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <functional>
 #include <string>
 #include <vector>
@@ -166,10 +167,55 @@ TEST_CASE("a directory, a .dcm name or a file with the DICOM preamble is DICOM; 
   CHECK(io::read_dicom_series(kData + "bad/mixed_series/s0", nullptr).dims() == Dims{4, 3, 3});
 }
 
+// A copy of ct_int16's slices in `sub`, and `damaged` there: the first `keep` bytes of `source`
+std::string series_beside(const test::TempDir& dir, const std::string& sub, const std::string& source,
+                          const std::string& damaged, std::size_t keep) {
+  const std::string at = dir.file(sub);
+  std::filesystem::create_directory(at);
+  for (const char* f : {"IM_0001", "IM_0002", "IM_0003", "IM_0004", "IM_0005"})
+    std::filesystem::copy_file(kData + "ct_int16/" + f, at + "/" + f);
+  std::ifstream in(source, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ofstream(at + "/" + damaged, std::ios::binary) << bytes.substr(0, keep);
+  return at;
+}
+
+TEST_CASE("a file stands for its series beside damaged files of other series, not beside a damaged slice of its own") {
+  test::TempDir dir;
+  // -> a truncated file of another series (its pixel data cut) is skipped, and said
+  const std::string other = series_beside(dir, "other", kData + "bad/mixed_series/s4", "ZZ_OTHER", 800);
+  std::vector<std::string> warnings;
+  const Volume v = io::read_dicom_series(other + "/IM_0002", &warnings);
+  CHECK(v.dims() == Dims{4, 3, 5});
+  CHECK(v.value(3, 2, 4) == 300 * 4 + 10 * 2 + 3 - 200 - 1024);
+  REQUIRE(warnings.size() == 1);
+  INFO(warnings[0]);
+  CHECK(warnings[0].find("skipped 'ZZ_OTHER', which cannot be read") != std::string::npos);
+  CHECK(warnings[0].find("is of series") != std::string::npos);
+  // -> the directory itself stands for every file in it: the damaged one is an error
+  CHECK(error_of(other).find("ZZ_OTHER") != std::string::npos);
+  // -> a truncated slice of the file's own series is an error, never a slice dropped
+  const std::string same = series_beside(dir, "same", kData + "ct_int16/IM_0003", "ZZ_SAME", 800);
+  const std::string lost = error_of(same + "/IM_0002");
+  INFO(lost);
+  CHECK(lost.find("ZZ_SAME") != std::string::npos);
+  // -> so too pydicom's folder: its CT_small.dcm (one slice) reads beside MR_truncated.dcm,
+  // truncated files of other series and a deflated file, each named in a warning
+  if (test::file_exists(kPydicom + "CT_small.dcm")) {
+    std::vector<std::string> skipped;
+    CHECK(io::read_dicom_series(kPydicom + "CT_small.dcm", &skipped).dims() == Dims{128, 128, 1});
+    std::string all;
+    for (const std::string& w : skipped) all += w + "\n";
+    INFO(all);
+    CHECK(all.find("skipped 'MR_truncated.dcm'") != std::string::npos);
+    CHECK(all.find("skipped 'image_dfl.dcm'") != std::string::npos);
+  }
+}
+
 TEST_CASE("a scene's volume file may be a DICOM directory; with raw keys a directory stays an error") {
   const Scene s = parse_scene(R"({"volume": {"file": "ct_int16"}})", "s.json", kData);
   CHECK(s.volume->dims() == Dims{4, 3, 5});
-  CHECK(s.volume_source == kData + "/ct_int16");
+  CHECK(s.volume_source == kData + "ct_int16");
   // -> the default scene of a volume file: a trailing slash still names the directory
   CHECK(load_scene(kData + "ct_int16/").volume->origin() == Vec3d(-5.5, 7.25, 10));
   try {

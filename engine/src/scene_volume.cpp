@@ -39,7 +39,7 @@ Grid parse_grid(const json& v, const Where& at, Dims default_dims, DataType type
 
 std::string resolve(const std::string& base_dir, const std::string& path) {
   if (path.empty() || path[0] == '/' || base_dir.empty()) return path;
-  return base_dir + "/" + path;
+  return base_dir.back() == '/' ? base_dir + path : base_dir + "/" + path;  // ("/" + "a": "/a", not "//a")
 }
 
 // The most steps a series may have (a pattern stops counting there)
@@ -119,7 +119,8 @@ std::vector<std::string> step_paths(const json& v, const char* key, const Where&
   Pattern pattern = parse_pattern(files.get<std::string>(), fat);
   // (the scene's directory prepended after parsing: it may hold a '%' of its own)
   const std::string given = files.get<std::string>();
-  if (!base_dir.empty() && !given.empty() && given[0] != '/') pattern.before = base_dir + "/" + pattern.before;
+  if (!base_dir.empty() && !given.empty() && given[0] != '/')
+    pattern.before = (base_dir.back() == '/' ? base_dir : base_dir + "/") + pattern.before;
   const std::int64_t first = v.contains("first") ? as_integer(v["first"], at / "first", 0, 999999999) : 0;
   if (v.contains("count")) {
     const std::int64_t count = as_integer(v["count"], at / "count", 1, kMaxTimeSteps);

@@ -165,12 +165,12 @@ TransferFunction default_transfer(double lo, double hi, bool float_or_signed, st
   if (float_or_signed && lo >= -3100 && lo <= -500 && hi >= 300 && hi <= 32767) {
     const TransferPreset& bone = find_preset("ct-bone");
     if (note)
-      *note = "transfer: the ct-bone preset (the values, " + std::to_string(lo) + " to " + std::to_string(hi) +
+      *note = "transfer: the ct-bone preset (the values, " + num(lo) + " to " + num(hi) +
               ", look like CT Hounsfield units; set \"transfer\" in a scene to choose another)";
     return preset_transfer(bone, bone.level, bone.window);
   }
   if (note)
-    *note = "transfer: a white opacity ramp over the value range " + std::to_string(lo) + " to " + std::to_string(hi) +
+    *note = "transfer: a white opacity ramp over the value range " + num(lo) + " to " + num(hi) +
             " (set \"transfer\" in a scene, e.g. {\"preset\": \"mri-default\"}, to choose another)";
   return TransferFunction::from_points({{lo, {1, 1, 1, 0}}, {hi, {1, 1, 1, 0.1}}}, 1.0);
 }

@@ -60,7 +60,7 @@ namespace {
 // The slices of the series in `dir` (all of them, or those of `wanted`'s SeriesInstanceUID),
 // by file name; errors for a directory without images, a mixed series or a lost slice
 std::vector<Slice> series_slices(const std::string& dir, const std::optional<std::string>& wanted,
-                                 const std::string& what) {
+                                 const std::string& what, std::vector<std::string>* warnings) {
   namespace fs = std::filesystem;
   std::error_code ec;
   // The images in the directory (not its subdirectories) by series, in name order
@@ -85,8 +85,24 @@ std::vector<Slice> series_slices(const std::string& dir, const std::optional<std
   std::sort(files.begin(), files.end());
   std::sort(subdirs.begin(), subdirs.end());
   std::map<std::string, std::vector<Slice>> series;
-  for (const fs::path& f : files)
-    if (std::optional<Slice> s = read_slice(f.string())) series[s->series].push_back(std::move(*s));
+  for (const fs::path& f : files) {
+    // Beside a file that stands for its series, a file that cannot be read is skipped unless
+    // what can be read of it names that series (a damaged slice is an error, never dropped)
+    std::optional<Slice> s;
+    try {
+      s = read_slice(f.string());
+    } catch (const InputError& e) {
+      if (!wanted) throw;
+      const std::optional<std::string> uid = series_uid_of_damaged(f.string());
+      if (uid && *uid == *wanted) throw;
+      if (warnings)
+        warnings->push_back(what + ": skipped '" + f.filename().string() + "', which cannot be read (" + e.what() +
+                            ") and " + (uid ? "is of series " + *uid : "names no series") + ", not the file's " +
+                            (wanted->empty() ? "(none)" : *wanted));
+      continue;
+    }
+    if (s) series[s->series].push_back(std::move(*s));
+  }
   if (series.empty()) {
     std::string listed;
     for (std::size_t i = 0; i < subdirs.size() && i < 8; ++i) listed += (i ? ", " : "") + subdirs[i];
@@ -191,7 +207,7 @@ namespace {
 
 // The slices of the series `path` names (a directory, or a file standing for its series in
 // its directory), and the name errors give the series
-std::vector<Slice> path_slices(const std::string& path, std::string& what) {
+std::vector<Slice> path_slices(const std::string& path, std::string& what, std::vector<std::string>* warnings) {
   namespace fs = std::filesystem;
   init_dcmtk();
   if (!dcmDataDict.isDictionaryLoaded())
@@ -216,21 +232,22 @@ std::vector<Slice> path_slices(const std::string& path, std::string& what) {
   const fs::path parent = fs::path(path).parent_path();
   const std::string dir = !wanted ? path : parent.empty() ? "." : parent.string();
   what = "DICOM series '" + dir + "'";
-  return series_slices(dir, wanted, what);
+  return series_slices(dir, wanted, what, warnings);
 }
 
 }  // namespace
 
 Volume read_dicom_series(const std::string& path, std::vector<std::string>* warnings) {
   std::string what;
-  std::vector<Slice> slices = path_slices(path, what);
+  std::vector<Slice> slices = path_slices(path, what, warnings);
   return series_volume(slices, what, warnings);
 }
 
 std::optional<BoxSource> dicom_box_source(const std::string& path, std::string* why_not) {
   (void)why_not;  // every series this reader reads can be read by box
   auto what = std::make_shared<std::string>();
-  auto slices = std::make_shared<std::vector<Slice>>(path_slices(path, *what));
+  std::vector<std::string> skipped;  // (the whole read, which reports them, skips the same files)
+  auto slices = std::make_shared<std::vector<Slice>>(path_slices(path, *what, &skipped));
   const SeriesLayout layout = series_layout(*slices, *what);
   // The type: what every slice's stored bits, rescaled, can hold (the whole read looks at the
   // values themselves, which no box sees all of)

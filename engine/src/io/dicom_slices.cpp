@@ -152,6 +152,21 @@ std::optional<Slice> read_slice(const std::string& file) {
   return s;
 }
 
+std::optional<std::string> series_uid_of_damaged(const std::string& file) {
+  DcmFileFormat meta;
+  OFString syntax;
+  if (meta.loadFile(file.c_str(), EXS_Unknown, EGL_noChange, 4096, ERM_metaOnly).good() &&
+      meta.getMetaInfo()->findAndGetOFString(DCM_TransferSyntaxUID, syntax).good() &&
+      DcmXfer(syntax.c_str()).getXfer() == EXS_DeflatedLittleEndianExplicit)
+    return std::nullopt;
+  // A failed load keeps the elements read before the damage; the UID comes early (0020,000e)
+  DcmFileFormat dcm;
+  (void)dcm.loadFile(file.c_str(), EXS_Unknown, EGL_noChange, 4096, ERM_fileOnly);
+  OFString uid;
+  if (dcm.getDataset()->findAndGetOFString(DCM_SeriesInstanceUID, uid).good()) return std::string(uid.c_str());
+  return std::nullopt;
+}
+
 // The geometry and pixel layout of a slice of the series being read
 void read_geometry(Slice& s) {
   DcmDataset& ds = s.ds();

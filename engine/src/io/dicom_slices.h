@@ -43,6 +43,11 @@ std::string tag_name(const DcmTagKey& key);
 // pixel data: a DICOMDIR, a report, a structure set)
 std::optional<Slice> read_slice(const std::string& file);
 
+// The SeriesInstanceUID of a file read_slice refused (a truncated or damaged file), from what
+// DCMTK could read of its dataset; none where the file gives none (or is deflated, which is
+// never inflated to look)
+std::optional<std::string> series_uid_of_damaged(const std::string& file);
+
 // The geometry and pixel layout of a slice of the series being read
 void read_geometry(Slice& s);
 
