@@ -27,6 +27,9 @@ if(TARGET volcast_python)
     VOLCAST_INSTALLED_BIN_DIR="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}")
 endif()
 install(TARGETS volcast RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# volcast-mpirun -np N ARGS: `volcast ARGS` over N MPI ranks with the flags this machine needs
+configure_file(volcast-mpirun.sh ${CMAKE_CURRENT_BINARY_DIR}/volcast-mpirun COPYONLY)
+install(PROGRAMS volcast-mpirun.sh DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME volcast-mpirun)
 
 # The example host application of docs/api.md: an orbit of frames with one renderer. It
 # uses only the installed headers (volcast/volcast.h), as a host application would.

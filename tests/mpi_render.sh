@@ -55,6 +55,23 @@ for name in "${!scenes[@]}"; do
   done
 done
 
+# docs/scaling.md's command as written (volcast-mpirun, beside the CLI: mpirun with the flags
+# this machine needs) renders the frame of one process; its bad -np is refused
+docs=$(dirname "$(realpath "$0")")/../docs/scaling.md
+line=$(grep -m1 -o 'build/apps/volcast-mpirun -np 4 render SCENE.json -o out.exr' "$docs") ||
+  fail "docs/scaling.md no longer writes the command this test runs"
+wrapper=$(dirname "$volcast")/volcast-mpirun
+cp shaded.json SCENE.json && rm -f out.exr
+"$wrapper" ${line#build/apps/volcast-mpirun} -q >docs-command.log 2>&1 || { cat docs-command.log >&2; fail "the docs' command failed"; }
+"$volcast" diff shaded-single.exr out.exr --max-abs 1e-5 >docs-command.diff ||
+  { cat docs-command.diff >&2; fail "the docs' command differs from one process"; }
+for bad in 0 x -3; do
+  if "$wrapper" -np "$bad" render SCENE.json -o bad.exr 2>bad.err; then fail "volcast-mpirun -np $bad ran"; fi
+  grep -q "expected a number of ranks from 1 to 9999, got '$bad'" bad.err || fail "volcast-mpirun -np $bad: $(cat bad.err)"
+done
+[[ ! -e bad.exr ]] || fail "volcast-mpirun wrote bad.exr"
+echo "mpi_render: the docs' volcast-mpirun command equals one process"
+
 # A raw, NRRD, NIfTI or DICOM volume with a given transfer function: each rank reads only its
 # brick (the log says so), and the frame is one process's; the paper labels (uint8) converted
 # to raw and NRRD, and the Marschner-Lobb field as raw (also in half storage), gzip NIfTI and
