@@ -315,7 +315,10 @@ void bind_rendering(py::module_& m) {
       .def("cancel", [](PyRenderer& r) { r.renderer->cancel(); })
       .def_property_readonly("name", [](const PyRenderer& r) { return r.renderer->name(); })
       .def_readonly("note", &PyRenderer::note, "Which backend was chosen and why")
-      .def_readonly("last_stats", &PyRenderer::last_stats);
+      .def_readonly("last_stats", &PyRenderer::last_stats)
+      .def_readonly("last_metadata", &PyRenderer::last_metadata,
+                    "The last frame's metadata, as the CLI's EXR holds it (volcast:renderer, volcast:step, ...): "
+                    "write_exr(..., metadata=renderer.last_metadata)");
 
   m.def("render", [](const py::object& volume, const py::object& spacing, const py::object& origin,
                      const py::object& transfer, const py::object& camera, const std::string& backend,
@@ -345,10 +348,14 @@ void bind_rendering(py::module_& m) {
   }, "The OpenCL devices found (empty without OpenCL)");
 
   m.def("write_exr", [](const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba,
-                        const std::string& path, const py::object& depth, bool half) {
-        write_exr(image_from(rgba, depth), path, half ? ExrPixelType::half : ExrPixelType::float32);
+                        const std::string& path, const py::object& depth, bool half, const py::object& metadata) {
+        Image image = image_from(rgba, depth);
+        if (!metadata.is_none()) image.metadata = metadata_from(metadata);
+        write_exr(image, path, half ? ExrPixelType::half : ExrPixelType::float32);
       }, py::arg("rgba"), py::arg("path"), py::arg("depth") = py::none(), py::arg("half") = false,
-      "Writes an (height, width, 4) array (and depth) as OpenEXR, atomically");
+      py::arg("metadata") = py::none(),
+      "Writes an (height, width, 4) array (and depth) as OpenEXR, atomically; metadata: {key: str or number}, "
+      "stored as volcast:key attributes (Renderer.last_metadata is the CLI's)");
   m.def("to_srgb8", [](const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& background) {
         const Image image = image_from(rgba, py::none(), "to_srgb8");
         const std::vector<std::uint8_t> bytes = srgb8(image, to_vec3(background, "background"));
@@ -372,6 +379,13 @@ void bind_rendering(py::module_& m) {
         std::memcpy(z.mutable_data(), image.depth().data(), image.depth().size() * sizeof(float));
         return py::make_tuple(rgba, z);
       }, py::arg("path"), py::arg("depth") = false, "Reads an EXR as an (height, width, 4) float32 array");
+  m.def("read_exr_metadata", [](const std::string& path) {
+        const Image image = read_exr(path);
+        py::dict out;
+        for (const auto& [k, v] : image.metadata.strings) out[py::str(k)] = v;
+        for (const auto& [k, v] : image.metadata.numbers) out[py::str(k)] = v;
+        return out;
+      }, py::arg("path"), "The volcast:* attributes of an EXR as {key: str or number} (the volcast: prefix dropped)");
 }
 
 }  // namespace

@@ -341,4 +341,23 @@ std::string scene_repr(const Scene& s) {
   return o.str();
 }
 
+ImageMetadata metadata_from(const py::object& o) {
+  if (!py::isinstance<py::dict>(o)) throw InputError("metadata: expected a dict of {key: str or number}");
+  ImageMetadata m;
+  for (const auto& [k, v] : o.cast<py::dict>()) {
+    const std::string key = py::str(k);
+    if (key.empty() || key.find_first_of(" \t\n\r") != std::string::npos)
+      throw InputError("metadata: key " + std::string(py::repr(k)) + " is not a name (no spaces)");
+    if (py::isinstance<py::str>(v)) {
+      m.strings[key] = v.cast<std::string>();
+    } else if ((py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v)) && !py::isinstance<py::bool_>(v)) {
+      m.numbers[key] = v.cast<double>();
+    } else {
+      throw InputError("metadata." + key + ": expected a string or a number, got " +
+                       std::string(py::str(v.get_type().attr("__name__"))));
+    }
+  }
+  return m;
+}
+
 }  // namespace volcast::python

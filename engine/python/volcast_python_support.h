@@ -62,6 +62,9 @@ Scene with_host_layer(const Scene& scene, const py::object& depth_in, const py::
 Image image_from(const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const py::object& depth,
                  const std::string& what = "write_exr");
 
+// EXR metadata from {key: str or number}; throws InputError naming the key for anything else
+ImageMetadata metadata_from(const py::object& o);
+
 py::array volume_array(const std::shared_ptr<Volume>& v, const py::object& self);
 
 // A scene over `volume` from the keyword arguments of Scene(...) and render(...): the
@@ -74,6 +77,7 @@ struct PyRenderer {
   std::unique_ptr<Renderer> renderer;
   std::string note;
   py::dict last_stats;
+  py::dict last_metadata;  // the last frame's EXR metadata (write_exr's metadata=)
 
   // Renders with the GIL released; a progress callback runs with it held, and an exception
   // it raises cancels the render and propagates
@@ -106,13 +110,17 @@ struct PyRenderer {
       }
     };
     RenderStats stats;
+    ImageMetadata metadata;
     try {
       py::gil_scoped_release released;
-      stats = renderer->render_into(scene, rgba_out, 0, z_out, fn);
+      stats = renderer->render_into(scene, rgba_out, 0, z_out, fn, &metadata);
     } catch (const Stop&) {
       throw *failure;
     }
     last_stats = stats_dict(stats);
+    last_metadata = py::dict();
+    for (const auto& [k, v] : metadata.strings) last_metadata[py::str(k)] = v;
+    for (const auto& [k, v] : metadata.numbers) last_metadata[py::str(k)] = v;
     if (depth) return py::make_tuple(rgba, z);
     return std::move(rgba);
   }

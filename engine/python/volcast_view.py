@@ -55,9 +55,11 @@ import volcast_view_guard as guard
 from volcast_view_checks import BadMessage, box_of
 from volcast_view_session import (DRAFT_MS, MAX_MESSAGE, MAX_PIXELS, MAX_SESSIONS, MAX_SIDE, PASSES, Session,
                                    Superseded)
-from volcast_view_source import Source, encode
+from volcast_view_source import Source, display_bytes, encode
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
+STATIC_FILES = ("viewer.css", "viewer_camera.js", "viewer.js")  # the page's own files, asked for with the token
+
 class Server:
     def __init__(self, source, backend, passes=PASSES, draft_ms=DRAFT_MS, max_sessions=MAX_SESSIONS,
                  max_pixels=MAX_PIXELS):
@@ -104,6 +106,7 @@ class Server:
         rgba = self.renderer.render(scene, progress)
         ms = 1000.0 * (time.perf_counter() - start)
         stats = dict(self.renderer.last_stats)
+        stats["metadata"] = dict(self.renderer.last_metadata)  # (what the CLI's EXR of this frame holds)
         shown = rgba if mean is None else mean(rgba)
         fmt, data = encode(shown, draft)
         return rgba, ms, stats, fmt, data
@@ -151,7 +154,7 @@ def make_app(server):
     with open(os.path.join(STATIC, "index.html"), encoding="utf-8") as f:
         page = f.read()
     # (the page's own files are asked for with the token too)
-    for name in ("viewer.css", "viewer.js"):
+    for name in STATIC_FILES:
         page = page.replace(f'"static/{name}"', f'"static/{name}?token={server.token}"')
 
     async def index(request):
@@ -159,7 +162,7 @@ def make_app(server):
 
     async def static(request):
         name = request.match_info["name"]
-        if name not in ("viewer.js", "viewer.css"):
+        if name not in STATIC_FILES:
             raise web.HTTPNotFound()
         return web.FileResponse(os.path.join(STATIC, name), headers={"Cache-Control": "no-store"})
 
@@ -175,7 +178,9 @@ def make_app(server):
         return web.Response(text=body, content_type="application/json",
                             headers={"Content-Disposition": 'attachment; filename="volcast-scene.json"'})
 
-    async def frame_exr(request):
+    async def frame_of(request):
+        """The session's full-quality frame, or with which=shown the mean on screen, and its
+        metadata (the CLI's, and volcast:passes, the frames averaged)"""
         s = session_of(request)
         which = request.query.get("which", "full")
         if which not in ("full", "shown"):
@@ -186,15 +191,27 @@ def make_app(server):
             raise web.HTTPServiceUnavailable(text="the viewer is stopping\n")
         except Exception as e:  # (a view the renderer refuses: said, not a traceback)
             raise web.HTTPInternalServerError(text=f"the frame failed: {e}\n")
+        metadata = dict(s.full_metadata, passes=1)
         if which == "shown" and s.shown is not None and s.shown.shape == rgba.shape:
             rgba = s.shown.astype(np.float32)
+            metadata["passes"] = s.passes_shown
+        return rgba, metadata
+
+    async def frame_exr(request):
+        rgba, metadata = await frame_of(request)
         with tempfile.TemporaryDirectory() as d:
             path = os.path.join(d, "frame.exr")
-            volcast.write_exr(rgba, path)
+            volcast.write_exr(rgba, path, metadata=metadata)
             with open(path, "rb") as f:
                 data = f.read()
         return web.Response(body=data, content_type="image/x-exr",
                             headers={"Content-Disposition": 'attachment; filename="volcast-frame.exr"'})
+
+    async def frame_png(request):
+        # (what the page shows: over its grey, sRGB, 8 bits)
+        rgba, _ = await frame_of(request)
+        return web.Response(body=display_bytes(rgba, "png"), content_type="image/png",
+                            headers={"Content-Disposition": 'attachment; filename="volcast-frame.png"'})
 
     async def websocket(request):
         # A browser sends the page's Origin: another site's page (or a file's, "null") gets 403
@@ -242,6 +259,7 @@ def make_app(server):
     app.router.add_get("/static/{name}", static)
     app.router.add_get("/scene.json", scene_json)
     app.router.add_get("/frame.exr", frame_exr)
+    app.router.add_get("/frame.png", frame_png)
     app.router.add_get("/ws", websocket)
     return app
 

@@ -27,7 +27,8 @@ CONVERGED = 1e-3               # the mean's largest change a pass, on any channe
 RENDER_KEYS = {"step", "mode", "iso_value", "interpolation", "clip_planes", "crop", "shading",
                "early_termination", "background"}
 CAMERA_KEYS = {"eye", "center", "up", "fov_y", "view_height", "projection"}
-MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render", "quality"}
+MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render", "quality", "lights"}
+LIGHTS = ("scene", "headlight", "none")  # the scene's own lights, one along the view (turning with it), none
 QUALITIES = ("scene", "draft", "interactive", "reference")  # "scene": the scene's own as loaded
 QUALITY_KEYS = ("step", "interpolation", "early_termination", "quadrature")  # what a preset sets
 
@@ -74,6 +75,9 @@ class Session:
         self.shown = None      # what the page shows at full size: the mean of the passes
         self.good = self.scene  # the last view a frame rendered (a frame that fails goes back to it)
         self.draft_scale = 0.5
+        self.light = "scene"    # the lights of the view: LIGHTS
+        self.full_metadata = {}  # the full frame's EXR metadata (the CLI's)
+        self.passes_shown = 1    # the frames `shown` averages: the full frame and the passes so far
 
     def hello(self):
         s = self.server.source
@@ -88,6 +92,7 @@ class Session:
                          "points": [list(p) for p in self.scene.transfer.control_points]},
             "presets": [p["name"] for p in volcast.transfer_presets()],
             "camera": state["camera"], "render": state["render"],
+            "shaded": state["render"]["shading"] if state["render"].get("shading") is not None else bool(state["lights"]),
             "box": [list(self.scene.volume.origin),
                     [o + (n - 1) * d for o, n, d in zip(self.scene.volume.origin, self.scene.volume.dims, sp)]],
         }
@@ -159,6 +164,16 @@ class Session:
                 raise BadMessage(f"render.{key}: this scene's is fixed at {json.dumps(current.get(key))}: {locked[key]}")
             if r:
                 trial.set(**r)
+        light = msg.get("lights", self.light)
+        if light not in LIGHTS:
+            raise BadMessage(f"lights: expected one of {', '.join(LIGHTS)}, got {json.dumps(light)[:40]}")
+        if light == "headlight":  # (along the view: set again whenever the camera moves)
+            cam = trial.camera
+            trial.set(lights=[{"type": "directional", "direction": [c - e for c, e in zip(cam.center, cam.eye)]}])
+        elif light == "none":
+            trial.set(lights=[])
+        elif "lights" in msg:
+            trial.set(lights=json.loads(self.server.source.scene.state_json())["lights"])
         if "interacting" in msg and not isinstance(msg["interacting"], bool):
             raise BadMessage("interacting: expected true or false")
         if "seq" in msg and not (isinstance(msg["seq"], int) and not isinstance(msg["seq"], bool)):
@@ -166,6 +181,7 @@ class Session:
         # What the renderers would refuse only when the frame starts
         check_view(trial, self.server.float_renderer or json.loads(trial.state_json())["render"]["precision"] == "float")
         self.scene = trial
+        self.light = light
         self.interacting = bool(msg.get("interacting", False))
         self.seq = msg.get("seq", self.seq)
         self.version += 1
@@ -248,8 +264,8 @@ class Session:
         if v != self.version:
             return  # the view changed while it rendered: dropped, the newer one renders
         self.good = self.scene
-        self.full = rgba
-        self.shown = rgba.astype(np.float64)
+        self.full, self.full_metadata = rgba, stats.get("metadata", {})
+        self.shown, self.passes_shown = rgba.astype(np.float64), 1
         w, h = s.camera.width, s.camera.height
         passes = srv.passes
         self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, passes == 0), data)
@@ -264,7 +280,7 @@ class Session:
                 before = self.shown
                 mean = before + (rgba.astype(np.float64) - before) / n
                 change[0] = float(np.max(np.abs(mean - before)))
-                self.shown = mean
+                self.shown, self.passes_shown = mean, n
                 return mean.astype(np.float32)
 
             _, ms, stats, fmt, data = await srv.run(srv.render_and_encode, j, False, update, stop)
@@ -279,5 +295,6 @@ class Session:
         """The full-quality frame of the current view (rendered now if not yet)"""
         if self.full is None:
             s = self.scene.copy()
-            self.full, *_ = await self.server.run(self.server.render_and_encode, s, False)
+            self.full, _, stats, *_ = await self.server.run(self.server.render_and_encode, s, False)
+            self.full_metadata = stats.get("metadata", {})
         return self.full

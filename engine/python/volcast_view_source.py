@@ -88,10 +88,8 @@ class Source:
 
 def display_bytes(rgba, fmt):
     """The premultiplied linear RGBA frame over the page's grey, sRGB-encoded, as JPEG or PNG"""
-    a = rgba[..., 3:4]
-    rgb = np.clip(rgba[..., :3] + (1.0 - a) * DISPLAY_BACKGROUND, 0.0, 1.0)
-    s = np.where(rgb <= 0.0031308, 12.92 * rgb, 1.055 * np.power(rgb, 1.0 / 2.4) - 0.055)
-    image = Image.fromarray(np.ascontiguousarray(np.round(s * 255.0).astype(np.uint8)), "RGB")
+    # (the engine's sRGB bytes, as the CLI's --png writes them)
+    image = Image.fromarray(volcast.to_srgb8(rgba, background=(DISPLAY_BACKGROUND,) * 3), "RGB")
     out = io.BytesIO()
     if fmt == "jpeg":
         image.save(out, "JPEG", quality=88)

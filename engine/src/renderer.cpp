@@ -44,7 +44,7 @@ RenderResult Renderer::render(const Scene& scene, std::shared_ptr<const HostLaye
 }
 
 RenderStats Renderer::render_into(const Scene& scene, float* rgba, std::size_t row_stride, float* depth,
-                                  const ProgressFn& progress) {
+                                  const ProgressFn& progress, ImageMetadata* metadata) {
   if (rgba == nullptr) throw InputError("render_into: the rgba pointer is null");
   const std::size_t w = std::size_t(scene.camera.width), h = std::size_t(scene.camera.height);
   if (row_stride == 0) row_stride = 4 * w;
@@ -57,6 +57,7 @@ RenderStats Renderer::render_into(const Scene& scene, float* rgba, std::size_t r
   for (std::size_t y = 0; y < h; ++y)
     std::memcpy(rgba + y * row_stride, r.image.rgba().data() + y * 4 * w, 4 * w * sizeof(float));
   if (depth) std::copy(r.image.depth().begin(), r.image.depth().end(), depth);
+  if (metadata) *metadata = std::move(r.image.metadata);
   return r.stats;
 }
 

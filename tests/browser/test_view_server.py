@@ -90,6 +90,8 @@ def test_bad_messages_are_answered_and_change_nothing(viewer):
             json.dumps({"type": "state", "volume": {"file": "/etc/passwd"}}),
             json.dumps({"type": "state", "render": {"step": 2}, "camera": {"fov_y": 500}}),  # one bad part: none applies
             json.dumps({"type": "state", "quality": "best"}),
+            json.dumps({"type": "state", "lights": "sun"}),
+            json.dumps({"type": "state", "lights": "headlight", "camera": {"eye": [1, 2]}}),  # none applies
         ]
         for text in bad:
             await ws.send_str(text)

@@ -58,9 +58,10 @@ class Renderer {
   // Renders into host memory: `rgba` receives width x height pixels of 4 floats
   // (premultiplied, row 0 at the top), rows `row_stride` floats apart (0: width x 4);
   // `depth`, when not null, width x height floats. The renderer renders into its own image
-  // and copies it; nothing is written when render() throws.
+  // and copies it; nothing is written when render() throws. `metadata`, when not null,
+  // receives the frame's (RenderResult::image.metadata: what write_exr stores as volcast:*).
   RenderStats render_into(const Scene& scene, float* rgba, std::size_t row_stride = 0, float* depth = nullptr,
-                          const ProgressFn& progress = {});
+                          const ProgressFn& progress = {}, ImageMetadata* metadata = nullptr);
   // Asks a render in progress on another thread to stop soon (between rows or tiles); the
   // render then throws Cancelled. Has no effect on renders started after it returns.
   virtual void cancel() = 0;

@@ -32,54 +32,21 @@
     last: null, converged: false, sent: 0, times: [], draftWidths: [],
   };
 
-  // --- vectors ---
-  const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
-  const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-  const mul = (a, s) => [a[0] * s, a[1] * s, a[2] * s];
-  const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-  const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-  const len = (a) => Math.sqrt(dot(a, a));
-  const unit = (a) => mul(a, 1 / (len(a) || 1));
-  // Rodrigues: v rotated by angle about the unit axis k
-  const rotate = (v, k, angle) => {
-    const c = Math.cos(angle), s = Math.sin(angle);
-    return add(add(mul(v, c), mul(cross(k, v), s)), mul(k, dot(k, v) * (1 - c)));
-  };
+  // --- vectors and the camera's turntable (viewer_camera.js) ---
+  const C = window.volcastCamera;
+  const { add, sub, mul, len, unit } = C;
 
   // --- the view ---
   let hello = null, ws = null, seq = 0;
   let cam = null, points = [], renderChanged = {}, transferChanged = null, qualityChanged = null, selected = -1;
+  let lightChanged = null;
   const sentAt = new Map();
 
-  function basis() {
-    const forward = sub(cam.center, cam.eye);
-    const right = unit(cross(forward, cam.up));
-    const up = unit(cross(right, forward));
-    return { forward, right, up, dist: len(forward) };
-  }
-  function orbit(dx, dy) {
-    const b = basis();
-    let offset = sub(cam.eye, cam.center);
-    offset = rotate(offset, b.up, -dx * 0.008);
-    const right = unit(cross(mul(offset, -1), b.up));
-    offset = rotate(offset, right, -dy * 0.008);
-    const up = rotate(b.up, right, -dy * 0.008);
-    cam.eye = add(cam.center, offset);
-    cam.up = up;
-  }
-  function pan(dx, dy) {
-    const b = basis();
-    const height = cam.projection === 'orthographic' ? cam.view_height
-      : 2 * b.dist * Math.tan((cam.fov_y * Math.PI) / 360);
-    const perPixel = height / canvas.height;
-    const move = add(mul(b.right, -dx * perPixel), mul(b.up, dy * perPixel));
-    cam.eye = add(cam.eye, move);
-    cam.center = add(cam.center, move);
-  }
-  function zoom(factor) {
-    if (cam.projection === 'orthographic') cam.view_height *= factor;
-    else cam.eye = add(cam.center, mul(sub(cam.eye, cam.center), factor));
-  }
+  let upAxis = [0, 1, 0];  // the volume's up axis: the scene camera's up as loaded (the turntable's axis)
+  const basis = () => C.basis(cam);
+  const orbit = (dx, dy) => C.orbit(cam, upAxis, dx, dy);
+  const pan = (dx, dy) => C.pan(cam, dx, dy, canvas.height);
+  const zoom = (factor) => C.zoom(cam, factor);
 
   // --- messages ---
   let scheduled = false, pendingInteracting = false;
@@ -99,6 +66,7 @@
     };
     if (transferChanged) { msg.transfer = transferChanged; transferChanged = null; }
     if (qualityChanged) { msg.quality = qualityChanged; qualityChanged = null; }
+    if (lightChanged) { msg.lights = lightChanged; lightChanged = null; }
     if (Object.keys(renderChanged).length) { msg.render = renderChanged; renderChanged = {}; }
     sentAt.set(seq, performance.now());
     if (sentAt.size > 500) sentAt.delete(sentAt.keys().next().value);
@@ -160,6 +128,7 @@
     $('title').textContent = `volcast view: ${h.name}`;
     $('device').textContent = h.device;
     cam = Object.assign({}, h.camera);
+    upAxis = unit(h.camera.up);
     points = h.transfer.points;
     $('tf-note').textContent = !h.editable ? `this scene's transfer function (${h.transfer.kind}) is not edited here`
       : h.transfer.kind === 'points' ? 'drag a point; click to add one; double-click to remove it'
@@ -181,6 +150,8 @@
     $('iso').value = String(Math.round(1000 * (hi > lo ? (iso - lo) / (hi - lo) : 0.5)));
     $('iso-out').textContent = iso.toPrecision(4);
     $('projection').value = cam.projection;
+    $('shading').checked = h.shaded;
+    $('light').value = 'scene';
     buildCrop(h);
     // The settings this scene cannot take (the compatibility table's, docs/compatibility.md):
     // a mode it refuses is disabled with the table's reason; a key none of whose other
@@ -226,6 +197,14 @@
     cam.projection = $('projection').value;
     schedule(false);
   });
+  $('shading').addEventListener('change', () => { renderChanged.shading = $('shading').checked; schedule(false); });
+  // the scene's lights, one directional light along the view (turning with the eye), or none
+  $('light').addEventListener('change', () => {
+    lightChanged = $('light').value;
+    if (lightChanged !== 'none' && !$('shading').checked) { $('shading').checked = true; renderChanged.shading = true; }
+    schedule(false);
+  });
+  $('reset-view').addEventListener('click', () => { cam = Object.assign({}, hello.camera); schedule(false); });
   $('preset').addEventListener('change', () => {
     if (!$('preset').value) return;
     transferChanged = { preset: $('preset').value };
@@ -393,6 +372,10 @@
   // (for the browser tests: the control points, and where point i is drawn in page pixels)
   window.volcastView = {
     points: () => points.map((p) => p.slice()),
+    camera: () => JSON.parse(JSON.stringify(cam)),
+    sceneCamera: () => JSON.parse(JSON.stringify(hello.camera)),
+    elevation: () => C.elevation(cam, upAxis),
+    roll: () => C.roll(cam, upAxis),
     pointOnPage: (i) => {
       const r = tfCanvas.getBoundingClientRect();
       return [r.left + (tfX(points[i][0]) * r.width) / tfCanvas.width, r.top + (tfY(points[i][4]) * r.height) / tfCanvas.height];
@@ -455,6 +438,7 @@
   $('save-scene').addEventListener('click', () => download('scene.json', 'volcast-scene.json'));
   // (the frame on screen: the full-quality frame averaged with the passes so far)
   $('save-exr').addEventListener('click', () => download('frame.exr', 'volcast-frame.exr', '&which=shown'));
+  $('save-png').addEventListener('click', () => download('frame.png', 'volcast-frame.png', '&which=shown'));
 
   connect();
 })();
