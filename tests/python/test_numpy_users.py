@@ -190,3 +190,24 @@ def test_bad_batches_are_refused(call, message):
     scene = volcast.default_scene()
     with pytest.raises(volcast.InputError, match=message):
         call(scene)
+
+
+# ---- the EXR header: the CLI's volcast:* attributes from Python ---------------------------
+
+def test_a_frames_metadata_is_written_and_read_as_the_cli_writes_it(tmp_path):
+    renderer = volcast.Renderer("scalar")
+    scene = volcast.default_scene()
+    scene.camera.width = scene.camera.height = 8
+    image = renderer.render(scene)
+    meta = renderer.last_metadata
+    assert meta["renderer"].startswith("volcast scalar") and meta["width"] == 8 and meta["step"] > 0
+    path = str(tmp_path / "f.exr")
+    volcast.write_exr(image, path, metadata=dict(meta, passes=3))
+    assert volcast.read_exr_metadata(path) == dict(meta, passes=3.0)
+    kept = tmp_path / "kept.exr"
+    kept.write_bytes(b"not touched")
+    for bad, message in (({"a b": 1}, "is not a name"), ({"k": [1]}, "metadata.k: expected a string or a number, got list"),
+                         ({"k": True}, "got bool"), ([1], "expected a dict")):
+        with pytest.raises(volcast.InputError, match=message):
+            volcast.write_exr(image, str(kept), metadata=bad)
+        assert kept.read_bytes() == b"not touched"
