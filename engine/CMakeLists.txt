@@ -46,6 +46,9 @@ add_library(volcast_engine STATIC
   src/compatibility.cpp
   src/transfer_function.cpp
   src/transfer_presets.cpp
+  src/colormaps.cpp
+  src/colour_tables.cpp
+  src/views.cpp
   src/volume.cpp
   # (the OpenCL backend's parts that need no OpenCL: built and tested in every build)
   src/opencl/bands.cpp

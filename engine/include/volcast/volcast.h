@@ -3,6 +3,7 @@
 
 #include "volcast/camera.h"
 #include "volcast/check.h"
+#include "volcast/colormaps.h"
 #include "volcast/compatibility.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
@@ -15,5 +16,6 @@
 #include "volcast/settings.h"
 #include "volcast/transfer_function.h"
 #include "volcast/version.h"
+#include "volcast/views.h"
 #include "volcast/volume.h"
 #include "volcast/volume_file.h"
