@@ -5,8 +5,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -21,6 +25,7 @@
 #include "volcast/error.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
+#include "volcast/views.h"
 
 using namespace volcast;
 
@@ -107,6 +112,11 @@ int run_info(const std::string& path) {
             << "  spacing:    " << vec_str(v.spacing()) << "\n"
             << "  origin:     " << vec_str(v.origin()) << "\n"
             << "  box:        " << vec_str(v.box_lo()) << " - " << vec_str(v.box_hi()) << "\n";
+  const PatientFrame frame = volume_file_frame(s.volume_source);
+  std::cout << "  frame:      "
+            << (frame.known() ? frame.axes + " (the file's patient frame, render --view's directions)"
+                              : std::string("none (render --view takes the grid's axes as RAS)"))
+            << "\n";
   // A summary of the value distribution: the share of voxels in 8 equal bins over the range
   {
     std::uint64_t bins[8] = {};
@@ -178,15 +188,59 @@ int run_info(const std::string& path) {
   return 0;
 }
 
-// Exit 3 when --max-abs is given and exceeded (or a value is NaN)
-int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs) {
-  const Image image_a = read_exr(a);
-  const Image image_b = read_exr(b);
+namespace {
+
+// An image for diff: a PNG or JPEG named as what it is (read_exr would call it a file without
+// OpenEXR's magic number)
+Image read_diff_input(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char m[8] = {};
+  if (in.read(reinterpret_cast<char*>(m), sizeof m)) {
+    const bool png = std::memcmp(m, "\x89PNG\r\n\x1a\n", 8) == 0, jpeg = m[0] == 0xFF && m[1] == 0xD8 && m[2] == 0xFF;
+    if (png || jpeg)
+      throw InputError(path + ": a " + (png ? "PNG" : "JPEG") +
+                       " image; volcast diff compares OpenEXR images (float, as volcast render -o OUT.exr writes them; "
+                       "a PNG is an 8-bit preview)");
+  }
+  return read_exr(path);
+}
+
+// |a - b| channel by channel (R, G, B, A and Z; equal values, infinities included, give 0)
+Image difference_image(const Image& a, const Image& b, const std::string& name_a, const std::string& name_b) {
+  Image d(a.width(), a.height());
+  auto absdiff = [](float x, float y) { return x == y ? 0.0f : std::abs(x - y); };
+  for (std::size_t i = 0; i < d.rgba().size(); ++i) d.rgba()[i] = absdiff(a.rgba()[i], b.rgba()[i]);
+  for (std::size_t i = 0; i < d.depth().size(); ++i) d.depth()[i] = absdiff(a.depth()[i], b.depth()[i]);
+  d.metadata.strings["diff"] = "|a - b| of " + name_a + " and " + name_b;
+  return d;
+}
+
+}  // namespace
+
+// Exit 3 when --max-abs is given and exceeded (or a value is NaN); `out`: the difference image
+int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs, const std::string& out) {
+  std::optional<io::OutputFiles> files;
+  if (!out.empty()) {
+    std::string e = out.size() >= 4 ? out.substr(out.size() - 4) : "";
+    for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+    struct stat st {};
+    const bool device = ::stat(out.c_str(), &st) == 0 && !S_ISREG(st.st_mode);
+    if (!device && e != ".exr")
+      throw InputError("--out '" + out + "': writes the difference as an OpenEXR image, named .exr");
+    files.emplace(std::vector<io::OutputSpec>{{out, "--out"}}, std::vector<std::string>{a, b});
+  }
+  const Image image_a = read_diff_input(a);
+  const Image image_b = read_diff_input(b);
   const ImageDiff d = diff_images(image_a, image_b);
   std::printf("max_abs %.9g\nrmse %.9g\npsnr %.3f dB\n", d.max_abs, d.rmse, d.psnr);
   if (d.non_finite > 0)
     std::printf("non-finite %llu channels are NaN or an infinity in one image only\n",
                 static_cast<unsigned long long>(d.non_finite));
+  if (files) {
+    const Image diff = difference_image(image_a, image_b, a, b);
+    files->write(0, [&](const std::string& temp) { io::write_exr_file(diff, out, temp, ExrPixelType::float32); });
+    files->commit();
+  }
   if (max_abs && !(d.max_abs <= *max_abs)) {
     std::printf("FAIL: max_abs %.9g exceeds --max-abs %.9g\n", d.max_abs, *max_abs);
     return 3;

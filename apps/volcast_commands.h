@@ -13,7 +13,8 @@ int run_settings(bool markdown);                                   // volcast se
 int run_compatibility(bool markdown);                              // volcast compatibility [--markdown]
 int run_convert(const std::string& in, const std::string& out);    // volcast convert IN OUT
 int run_info(const std::string& path);                             // volcast info FILE
-int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs);  // volcast diff
+// volcast diff A B [--max-abs E] [--out DIFF.exr]
+int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs, const std::string& out);
 int run_devices();                                                 // volcast devices
 int run_check(const std::string& device, const std::string& failures, bool verbose);     // volcast check
 int run_view(int argc, char** argv);                               // volcast view ARGS... (execs the viewer)

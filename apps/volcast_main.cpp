@@ -85,12 +85,14 @@ int main(int argc, char** argv) {
   convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) or scene JSON")
       ->required();
   convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd, OUT.mha, OUT.nii or OUT.nii.gz")->required();
-  auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR");
+  auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR; --out writes their difference");
   diff->add_option("a", diff_a, "first EXR")->required();
   diff->add_option("b", diff_b, "second EXR")->required();
   std::optional<double> diff_max_abs;
   diff->add_option("--max-abs", diff_max_abs, "exit 3 when the largest difference exceeds this")
       ->check(CLI::NonNegativeNumber);
+  std::string diff_out;
+  diff->add_option("--out", diff_out, "write the per-pixel absolute difference |A - B| (R, G, B, A, Z) to this EXR");
 
   app.add_subcommand("view", "explore a scene or volume in the browser, rendered by volcast (volcast view --help)");
   app.add_subcommand("devices", "list the OpenCL devices found");
@@ -125,7 +127,7 @@ int main(int argc, char** argv) {
     if (*render) return run_render(r);
     if (*info) return run_info(info_path);
     if (*convert) return run_convert(convert_in, convert_out);
-    if (*diff) return run_diff(diff_a, diff_b, diff_max_abs);
+    if (*diff) return run_diff(diff_a, diff_b, diff_max_abs, diff_out);
     if (app.got_subcommand("devices")) return run_devices();
     if (app.got_subcommand("presets")) return run_presets();
     if (*settings) return run_settings(settings_markdown);

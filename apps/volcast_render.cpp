@@ -32,6 +32,7 @@
 #include "volcast_commands.h"
 #include "volcast_render.h"
 #include "volcast_render_flags.h"
+#include "volcast_render_look.h"
 #if VOLCAST_WITH_MPI
 #include "volcast_mpi.h"
 #endif
@@ -120,8 +121,14 @@ Scene load_render_scene(const RenderArgs& a, MpiSession* session, bool writer) {
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   apply_setting_flags(a, scene);
   apply_transfer_flags(a, scene);
+  apply_colormap_flag(a, scene);
+  apply_lut_flag(a, scene);
   scene.camera.validate("--size/camera");
+  std::string view_note;
+  apply_camera_flags(a, scene, &view_note);
+  if (!a.quiet && writer && !view_note.empty()) std::cerr << "volcast: " << view_note << "\n";
   apply_light_flag(a, scene);
+  check_passes(a, scene);
   if (!a.depth_in.empty()) {
     scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
     scene.inputs.push_back(a.depth_in);  // an input: never an output of this render
@@ -302,7 +309,8 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
     // (the renderers' checks name key paths; the message names the scene too)
     RenderResult result;
     try {
-      result = renderer->render(scene, [&](double p) { bar.update((double(f) + p) / double(frames.size())); });
+      result = render_passes(*renderer, scene, a.passes,
+                             [&](double p) { bar.update((double(f) + p) / double(frames.size())); });
     } catch (const InputError& e) {
       const std::string m = e.what();
       if (m.rfind(scene.source + ":", 0) == 0) throw;

@@ -23,6 +23,12 @@ struct RenderArgs {
   std::string preset;    // a named transfer function (volcast presets), moved by window and level
   std::optional<double> window, level;
   std::string light;     // headlight | none: the scene's lights replaced
+  std::string colormap;  // a named colour map (volcast/colormaps.h) over the range or the window
+  std::string lut;       // a colour table file (mricron .lut, ITK-SNAP, 3D Slicer) as a label map
+  std::string view;      // anterior | posterior | left | right | superior | inferior (volcast/views.h)
+  std::optional<double> azimuth, elevation, zoom;
+  bool fit = false;      // the camera framing the box of what the transfer function shows
+  int passes = 0;        // jittered passes averaged with the frame (volcast view's)
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;

@@ -10,6 +10,7 @@
 #include "app_support.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
+#include "volcast_render_look.h"
 
 using namespace volcast;
 
@@ -50,8 +51,6 @@ int parse_time(const std::string& text, int steps) {
   return int(t);
 }
 
-namespace {
-
 // An update_scene from the command line, its errors naming the flag beside the key:
 // `flags` maps a key path ("transfer.preset") to its flag
 void update_from_flags(Scene& scene, const nlohmann::json& sections, const std::map<std::string, std::string>& flags) {
@@ -67,8 +66,6 @@ void update_from_flags(Scene& scene, const nlohmann::json& sections, const std::
     throw;
   }
 }
-
-}  // namespace
 
 // The render-setting flags given, as the scene file's "render" object, applied with
 // update_scene (as Python's keyword settings are); errors name the flag and the key
@@ -86,9 +83,10 @@ void apply_setting_flags(const RenderArgs& a, Scene& scene) {
 // {"preset": NAME, "window": W, "level": L}
 void apply_transfer_flags(const RenderArgs& a, Scene& scene) {
   if (a.preset.empty()) {
-    if (a.window || a.level)
+    if ((a.window || a.level) && a.colormap.empty())
       throw InputError(std::string(a.window ? "--window" : "--level") +
-                       ": moves and scales a preset: give --preset NAME too (volcast presets lists them)");
+                       ": moves and scales a preset or a colour map: give --preset NAME or --colormap NAME too (volcast "
+                       "presets lists the presets)");
     return;
   }
   nlohmann::json t{{"preset", a.preset}};
@@ -148,10 +146,17 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   render->add_option("--preset", r.preset,
                      "a named transfer function (volcast presets lists them), as the scene's "
                      "\"transfer\": {\"preset\": NAME}; overrides the scene's transfer function");
-  render->add_option("--window", r.window, "the preset's window (the width of values it spans), with --preset");
-  render->add_option("--level", r.level, "the preset's level (the value at its centre), with --preset");
+  render->add_option("--window", r.window,
+                     "the preset's or colour map's window (the width of values it spans), with --preset or --colormap");
+  render->add_option("--level", r.level,
+                     "the preset's or colour map's level (the value at its centre), with --preset or --colormap");
+  render->add_option("--colormap", r.colormap,
+                     "grey | bone | hot | viridis | inferno | cool-warm: the colours over the value range (or "
+                     "--window/--level), the opacity the transfer function's; labels: each integer label but 0 a "
+                     "categorical colour, opaque");
   render->add_option("--light", r.light,
                      "headlight: one directional light along the view; none: no lights; replaces the scene's lights");
+  add_look_options(*render, r);
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   return render;

@@ -2,6 +2,8 @@
 // the scene as the scene file's keys (through update_scene), errors naming the flag and the key.
 #pragma once
 
+#include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 
@@ -23,6 +25,11 @@ auto parse_flag(const char* name, Parse parse, const std::string& value) {
 std::pair<int, int> parse_size(const std::string& s);
 // --time's step: an integer in [0, steps)
 int parse_time(const std::string& text, int steps);
+
+// An update_scene from the command line, its errors naming the flag beside the key:
+// `flags` maps a key path ("transfer.preset") to its flag
+void update_from_flags(volcast::Scene& scene, const nlohmann::json& sections,
+                       const std::map<std::string, std::string>& flags);
 
 // The render-setting flags given (--step, --mode, ...), as the scene file's "render" object
 void apply_setting_flags(const RenderArgs& a, volcast::Scene& scene);

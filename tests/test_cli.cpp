@@ -203,7 +203,7 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --preset nosuch" + out, 1, "--preset (transfer.preset): unknown preset 'nosuch', expected one of: ct-bone"},
       {"render '" + scene + "' --preset ct-bone --window 0" + out, 1, "--window (transfer.window): expected a number > 0"},
       {"render '" + scene + "' --preset ct-bone --window wide" + out, 1, "--window"},
-      {"render '" + scene + "' --level 40" + out, 1, "--level: moves and scales a preset: give --preset NAME too"},
+      {"render '" + scene + "' --level 40" + out, 1, "--level: moves and scales a preset or a colour map: give --preset NAME or --colormap NAME too"},
       {"render '" + scene + "' --light sun" + out, 1, "--light: expected headlight or none, got 'sun'"},
       {"render '" + scene + "' --presets ct-bone" + out, 1, "--presets is not a flag of volcast render; did you mean --preset?"},
       {"render '" + scene + "' --stpe 0.5" + out, 1, "did you mean --step?"},

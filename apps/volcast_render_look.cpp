@@ -1,0 +1,209 @@
+// volcast render's flags for how the image looks (apps/volcast_render_look.h).
+#include "volcast_render_look.h"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "volcast/colormaps.h"
+#include "volcast/error.h"
+#include "volcast/views.h"
+#include "volcast_render_flags.h"
+
+using namespace volcast;
+
+void add_look_options(CLI::App& render, RenderArgs& r) {
+  render.add_option("--lut", r.lut,
+                    "a colour table as the transfer function, a label map: mricron's .lut (768 bytes), ITK-SNAP's "
+                    "label descriptions or a 3D Slicer colour table (text)");
+  render.add_option("--view", r.view,
+                    "anterior | posterior | left | right | superior | inferior: the eye on that side of the camera's "
+                    "centre at its distance, in the file's patient frame (NIfTI RAS, DICOM LPS, NRRD's space), else "
+                    "the grid's axes taken as RAS");
+  render.add_option("--azimuth", r.azimuth, "degrees the eye turns about camera.up (toward the image's right)");
+  render.add_option("--elevation", r.elevation, "degrees the eye turns toward the image's top");
+  render.add_option("--zoom", r.zoom, "magnify the image F times (0.01 to 100) about its centre");
+  render.add_flag("--fit", r.fit,
+                  "frame the box of the voxels the transfer function shows (after --view, --azimuth, --elevation)");
+  render.add_option("--passes", r.passes,
+                    "N jittered passes (quadrature jittered, seeds 1 to N) averaged with the frame, as volcast view "
+                    "converges (0 to 256)")
+      ->check(CLI::Range(0, 256));
+}
+
+namespace {
+
+// The integer labels of the volume (at most 65536 distinct: uint8, uint16, int16)
+std::vector<std::int64_t> volume_labels(const Volume& v) {
+  if (v.type() == DataType::float32)
+    throw InputError("--colormap labels: colours a label map's integer labels; the volume is float32 (a label map "
+                     "is uint8, uint16 or int16)");
+  std::vector<bool> seen(65536 * 2, false);
+  const Dims n = v.dims();
+  for (std::uint64_t k = 0; k < n[2]; ++k)
+    for (std::uint64_t j = 0; j < n[1]; ++j)
+      for (std::uint64_t i = 0; i < n[0]; ++i) seen[std::size_t(std::int64_t(v.value(i, j, k)) + 65536)] = true;
+  std::vector<std::int64_t> labels;
+  for (std::size_t x = 0; x < seen.size(); ++x)
+    if (seen[x]) labels.push_back(std::int64_t(x) - 65536);
+  return labels;
+}
+
+// The range a ramp spans: --window/--level where given (the other from `range`), else
+// `range` (the values: the whole volume's, a brick's too; a label map's labels)
+std::pair<double, double> colormap_range(const RenderArgs& a, std::pair<double, double> range) {
+  auto [lo, hi] = range;
+  if (!(hi > lo)) hi = lo + 1;
+  if (!a.window && !a.level) return {lo, hi};
+  const double window = a.window ? *a.window : hi - lo, level = a.level ? *a.level : 0.5 * (lo + hi);
+  if (!(std::isfinite(window) && window > 0))
+    throw InputError("--window: expected a number > 0 (the width of values the colour map spans), got " +
+                     std::to_string(window));
+  if (!std::isfinite(level)) throw InputError("--level: expected a finite number");
+  return {level - 0.5 * window, level + 0.5 * window};
+}
+
+}  // namespace
+
+void apply_lut_flag(const RenderArgs& a, Scene& scene) {
+  if (a.lut.empty()) return;
+  if (!a.colormap.empty() || !a.preset.empty() || a.window || a.level)
+    throw InputError("--lut '" + a.lut + "': a colour table is the whole transfer function (a label map); give it "
+                     "without --colormap, --preset, --window and --level");
+  const TransferFunction f = parse_flag("--lut", [&](const std::string& path) {
+    return read_colour_table(path, scene.transfer.opacity_unit_distance());
+  }, a.lut);
+  nlohmann::json labels = nlohmann::json::object();
+  for (const auto& [label, c] : f.labels()) labels[std::to_string(label)] = {c.r, c.g, c.b, c.a};
+  update_from_flags(scene, {{"transfer", {{"labels", labels}, {"opacity_unit_distance", f.opacity_unit_distance()}}}},
+                    {{"transfer", "--lut"}, {"transfer.labels", "--lut"}});
+  scene.inputs.push_back(a.lut);  // an input: never an output of this render
+}
+
+void apply_colormap_flag(const RenderArgs& a, Scene& scene) {
+  if (a.colormap.empty()) return;
+  const Colormap& map = parse_flag("--colormap", find_colormap, a.colormap);
+  if (scene.by_label)
+    throw InputError("--colormap " + map.name + ": the scene classifies by label (transfer.by_label); a colour map "
+                     "replaces one transfer function");
+  const double unit = scene.transfer.opacity_unit_distance();
+  nlohmann::json t;
+  const TransferFunction& given = scene.transfer;
+  if (given.kind() == TransferFunction::Kind::labels) {
+    // A label map stays one: each label's colour the map's (a ramp's at its value), its opacity kept
+    if (map.categorical && (a.window || a.level))
+      throw InputError("--colormap labels: colours labels; --window and --level span a range");
+    std::vector<std::int64_t> listed;
+    for (const auto& entry : given.labels()) listed.push_back(entry.first);
+    const auto [lo, hi] = map.categorical ? std::pair<double, double>{0, 1}
+                                          : colormap_range(a, {double(listed.front()), double(listed.back())});
+    nlohmann::json labels = nlohmann::json::object();
+    for (const auto& [label, c] : given.labels()) {
+      const Vec3d rgb = map.categorical ? colormap_label_colour(map, label)
+                                        : colormap_colour(map, (double(label) - lo) / (hi - lo));
+      labels[std::to_string(label)] = {rgb.x, rgb.y, rgb.z, c.a};
+    }
+    t = {{"labels", labels}, {"opacity_unit_distance", unit}};
+  } else if (map.categorical) {
+    if (a.window || a.level) throw InputError("--colormap labels: colours labels; --window and --level span a range");
+    const TransferFunction f = label_palette(map, volume_labels(*scene.volume), 1.0, unit);
+    nlohmann::json labels = nlohmann::json::object();
+    for (const auto& [label, c] : f.labels()) labels[std::to_string(label)] = {c.r, c.g, c.b, c.a};
+    if (labels.empty())
+      throw InputError("--colormap labels: the volume holds no label but 0 (the background, left transparent)");
+    t = {{"labels", labels}, {"opacity_unit_distance", unit}};
+  } else {
+    if (given.kind() != TransferFunction::Kind::points)
+      throw InputError("--colormap " + map.name + ": takes its opacity from the transfer function's control points or "
+                       "label map; the scene's is 2D boxes");
+    const auto [lo, hi] = colormap_range(a, scene.brick_of ? scene.brick_of->value_range : scene.volume->range());
+    const TransferFunction f = colormap_transfer(map, lo, hi, given);
+    nlohmann::json points = nlohmann::json::array();
+    for (const ControlPoint& p : f.points()) points.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
+    t = {{"points", points}, {"opacity_unit_distance", unit}};
+  }
+  update_from_flags(scene, {{"transfer", t}}, {{"transfer", "--colormap"}, {"transfer.points", "--colormap"},
+                                               {"transfer.labels", "--colormap"}});
+}
+
+void apply_camera_flags(const RenderArgs& a, Scene& scene, std::string* note) {
+  Camera c = scene.camera;
+  if (!a.view.empty()) {
+    const PatientFrame frame = volume_file_frame(scene.volume_source);
+    c = parse_flag("--view", [&](const std::string& name) { return anatomical_view(c, frame, name); }, a.view);
+    if (note)
+      *note = "view: " + a.view +
+              (frame.known() ? " in the file's patient frame (" + frame.axes + ")"
+                             : " in the grid's axes taken as RAS (x right, y anterior, z superior): the volume gives "
+                               "no patient frame");
+  }
+  if (a.azimuth || a.elevation)
+    c = parse_flag("--azimuth/--elevation", [&](const std::string&) {
+      return orbit_camera(c, a.azimuth.value_or(0), a.elevation.value_or(0));
+    }, "");
+  if (a.fit) {
+    // (by label or several volumes: the volume's box; a brick: the whole volume's)
+    const bool whole = scene.by_label || !scene.more_volumes.empty() || scene.brick_of;
+    const Grid g = scene.geometry();
+    const auto [lo, hi] = whole ? std::pair<Vec3d, Vec3d>{g.box_lo(), g.box_hi()} : visible_box(*scene.volume, scene.transfer);
+    c = fit_camera(c, lo, hi);
+  }
+  if (a.zoom) {
+    if (!(*a.zoom >= 0.01 && *a.zoom <= 100))
+      throw InputError("--zoom: expected a factor from 0.01 to 100, got " + std::to_string(*a.zoom));
+    c = zoom_camera(c, *a.zoom);
+  }
+  c.validate("--view/--azimuth/--elevation/--fit/--zoom: camera");
+  scene.camera = c;
+}
+
+namespace {
+
+Scene jittered(const Scene& scene, int seed) {
+  Scene j = scene;
+  j.render.quadrature = Quadrature::jittered;
+  j.render.seed = std::uint32_t(seed);
+  return j;
+}
+
+}  // namespace
+
+void check_passes(const RenderArgs& a, const Scene& scene) {
+  if (a.passes == 0) return;
+  try {
+    jittered(scene, 1).validate();
+  } catch (const InputError& e) {
+    throw InputError("--passes " + std::to_string(a.passes) + ": a jittered pass (render.quadrature jittered): " + e.what());
+  }
+}
+
+RenderResult render_passes(Renderer& renderer, const Scene& scene, int passes, const ProgressFn& progress) {
+  const double n = double(passes + 1);
+  auto part = [&](int k) -> ProgressFn {
+    if (!progress) return {};
+    return [&progress, k, n](double p) { progress((double(k) + p) / n); };
+  };
+  RenderResult result = renderer.render(scene, part(0));
+  if (passes == 0) return result;
+  std::vector<float>& rgba = result.image.rgba();
+  std::vector<double> mean(rgba.begin(), rgba.end());
+  for (int k = 1; k <= passes; ++k) {
+    const RenderResult pass = renderer.render(jittered(scene, k), part(k));
+    const std::vector<float>& x = pass.image.rgba();
+    // (the running mean volcast view keeps: mean += (x - mean) / (k + 1), in double)
+    for (std::size_t i = 0; i < mean.size() && i < x.size(); ++i) mean[i] += (double(x[i]) - mean[i]) / double(k + 1);
+    result.stats.seconds += pass.stats.seconds;
+    result.stats.kernel_seconds += pass.stats.kernel_seconds;
+    result.stats.samples += pass.stats.samples;
+  }
+  for (std::size_t i = 0; i < rgba.size(); ++i) rgba[i] = float(mean[i]);
+  ImageMetadata& m = result.image.metadata;
+  m.numbers["passes"] = passes;
+  m.numbers["render_time_s"] = result.stats.seconds;
+  m.numbers["samples"] = double(result.stats.samples);
+  if (m.numbers.count("kernel_time_s")) m.numbers["kernel_time_s"] = result.stats.kernel_seconds;
+  return result;
+}
