@@ -138,6 +138,21 @@ TEST_CASE("--colormap labels colours each label but 0 from the categorical palet
   CHECK(centre[1] / centre[3] == doctest::Approx(want.y).epsilon(1e-5));
   CHECK(centre[2] / centre[3] == doctest::Approx(want.z).epsilon(1e-5));
   CHECK(img.pixel(0, 0)[3] == 0.0f);  // label 0: transparent
+  // A label map stays one: a ramp over its labels' range (1 to 7: label 7 the map's end), the
+  // label's opacity kept
+  const std::string listed = dir.write("listed.json", R"({"volume": {"generator": "sphere", "dims": [16, 16, 16],
+      "dtype": "uint8", "value": 7}, "transfer": {"labels": {"1": [1, 1, 1, 0.5], "7": [1, 1, 1, 0.25]}},
+      "camera": {"width": 20, "height": 20}})");
+  const Image own = render(dir, "'" + listed + "'", "own.exr");
+  const Image hot = render(dir, "'" + listed + "' --colormap hot", "hot.exr");
+  const Image tab = render(dir, "'" + listed + "' --colormap labels", "tab.exr");
+  const float* h = hot.pixel(10, 10);
+  REQUIRE(h[3] > 0.1f);
+  CHECK(h[3] == own.pixel(10, 10)[3]);
+  CHECK(h[0] / h[3] == doctest::Approx(1).epsilon(1e-5));  // hot's end: white
+  CHECK(h[2] / h[3] == doctest::Approx(1).epsilon(1e-5));
+  CHECK(tab.pixel(10, 10)[3] == own.pixel(10, 10)[3]);
+  CHECK(tab.pixel(10, 10)[1] / tab.pixel(10, 10)[3] == doctest::Approx(want.y).epsilon(1e-5));
   const std::string ramp = dir.write("ramp.json", kRamp);
   const std::string out = " -o '" + dir.file("bad.exr") + "'";
   struct Case {
