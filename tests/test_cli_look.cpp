@@ -285,6 +285,31 @@ TEST_CASE("--view puts the eye on that side in the file's patient frame, at the 
             .max_abs > 1e-3);
 }
 
+TEST_CASE("one anatomy as a NIfTI (RAS) and an LPS file gives one image from each --view") {
+  test::TempDir dir;
+  // The NRRD's voxels as a RAS NIfTI, and the same voxels in LPS: directions -x and -y from an
+  // origin at the RAS origin's LPS coordinates (the reader reorders the flipped axes)
+  const std::string ras = write_nrrd(dir, "ras.nrrd", "RAS");
+  write_volume(read_volume(ras), dir.file("head.nii"));
+  std::string lps = test::read_file(ras);
+  const std::string from = "space: RAS\nspace directions: (1,0,0) (0,1,0) (0,0,1)\n";
+  REQUIRE(lps.find(from) != std::string::npos);
+  lps.replace(lps.find(from), from.size(),
+              "space: LPS\nspace directions: (-1,0,0) (0,-1,0) (0,0,1)\nspace origin: (0,0,0)\n");
+  dir.write("head_lps.nrrd", lps);
+  const std::string common = " --size 24x20 --background 0.1,0.2,0.3";
+  for (const char* view : {"anterior", "left", "superior", "inferior"}) {
+    INFO("--view ", view);
+    const Image a = render(dir, "'" + dir.file("head.nii") + "' --view " + view + common, "a.exr");
+    const Image b = render(dir, "'" + dir.file("head_lps.nrrd") + "' --view " + view + common, "b.exr");
+    CHECK(diff_images(a, b).max_abs <= 1e-4);
+  }
+  // ... where the same world direction is another side of the head
+  CHECK(diff_images(render(dir, "'" + dir.file("head.nii") + "' --view anterior" + common, "a.exr"),
+                    render(dir, "'" + dir.file("head_lps.nrrd") + "' --view posterior" + common, "b.exr"))
+            .max_abs > 1e-2);
+}
+
 TEST_CASE("--azimuth and --elevation turn the eye about the centre; --zoom narrows the field; --fit frames") {
   test::TempDir dir;
   const std::string lps = write_nrrd(dir, "lps.nrrd", "left-posterior-superior");
