@@ -32,6 +32,7 @@ add_executable(volcast_tests
   test_nifti.cpp
   test_paper.cpp
   test_preintegration.cpp
+  test_preintegration_shaded.cpp
   test_sampling.cpp
   test_shading.cpp
   test_scene.cpp
@@ -159,6 +160,19 @@ if(VOLCAST_CLANG)
                    -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=0
                    -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # Pre-integration shaded (model 5(c)): precomputed gradients, shadow rays and occlusion, and in a brick
+  add_test(NAME kernel_syntax_specialised_preintegrated_shaded
+           COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=0
+                   -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=0 -DVC_MODE=0 -DVC_SHADING=1
+                   -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 -DVC_GRADIENTS=1
+                   -DVC_OCCLUSION=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  add_test(NAME kernel_syntax_specialised_preintegrated_shaded_brick
+           COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_BRICK=1 -DVC_PERSPECTIVE=1
+                   -DVC_TRILINEAR=0 -DVC_CUBIC=1 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=1
+                   -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=1 -DVC_PREINTEGRATED=1 -DVC_SKIP=0 -DVC_TABLE=0 -DVC_GRADIENTS=0
+                   ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # Pre-classification (model 5(e)): opacity-weighted labels shaded with shadows, skipping along rays
   add_test(NAME kernel_syntax_specialised_preclassified
            COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=1

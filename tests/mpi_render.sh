@@ -3,11 +3,10 @@
 # 2, 3 and 4 ranks (oversubscribed: this machine may have fewer cores) against the same scene
 # rendered by one process, within 1e-5 on every channel with early termination off (each rank
 # terminates on its own transmittance: with the default 0.99, within 1 - 0.99), composite and
-# mip, minip, average, isosurface, pre-integrated and by-label scenes (model 15: the extreme,
-# the sums of the clipped intervals, the nearest hit, segments by their back sample, each
-# brick's label slots); the EXR's
-# volcast:ranks and volcast:bricks; errors on any rank end every rank with status 1 and leave
-# an existing output as it was.
+# mip, minip, average, isosurface, pre-integrated (unshaded and shaded) and by-label scenes
+# (model 15: the extreme, the sums of the clipped intervals, the nearest hit, segments by
+# their back sample, each brick's label slots); the EXR's volcast:ranks and volcast:bricks;
+# errors on any rank end every rank with status 1 and leave an existing output as it was.
 #
 # Usage: tests/mpi_render.sh VOLCAST WORK_DIR
 set -euo pipefail
@@ -34,6 +33,7 @@ declare -A scenes=(
   [minip]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"mode\": \"minip\", \"early_termination\": 1}}"
   [isosurface]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"isosurface\", \"iso_value\": 0.5, \"max_depth\": 0, \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
   [preintegrated]="{$ml, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.8, \"classification\": \"preintegrated\", \"early_termination\": 1}}"
+  [preintegrated-shaded]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.9, \"classification\": \"preintegrated\", \"gradients\": \"on-the-fly\", \"early_termination\": 1}}"
   [by-label]="{$ml, \"label_volume\": {\"generator\": \"paper\", \"dims\": [41, 41, 41]}, \"transfer\": {\"by_label\": {\"1\": {\"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 0.2]]}, \"2\": {\"points\": [[0, 1, 0, 0, 0.1], [1, 1, 0.5, 0, 0.6]]}, \"3\": {\"points\": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1}}"
   [average]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.5, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
 )

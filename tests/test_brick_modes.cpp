@@ -226,15 +226,29 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
   const std::string ml = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]],
                    "opacity_unit_distance": 3}, )";
-  const std::vector<std::string> cases = {
-      ml + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "classification": "preintegrated",
-          "early_termination": 1}})",
-      ml + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 1,
-          "classification": "preintegrated", "background": [0.1, 0.2, 0.3], "early_termination": 0.95}})",
-      ml + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
+  // Shaded (model 5(c)): lit at each segment's midpoint, its gradient's stencil in the ghosts
+  const std::string lit = ml + R"("lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]},
+      {"type": "point", "position": [60, -20, 50], "intensity": [3000, 2500, 2000]}], )";
+  struct Case {
+    std::string json;
+    std::uint64_t bytes_per_voxel;  // on the device: 2x2x2 bricks of 24^3 voxels fit 24^3 times this
+  };
+  const std::vector<Case> cases = {
+      {ml + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "classification": "preintegrated",
+          "early_termination": 1}})", 4},
+      {ml + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 1,
+          "classification": "preintegrated", "background": [0.1, 0.2, 0.3], "early_termination": 0.95}})", 4},
+      {ml + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
           "render": {"step": 0.5, "classification": "preintegrated", "accumulation": "optical-depth", "early_termination": 1,
           "interpolation": "catmull-rom", "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}],
-          "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}}})",
+          "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}}})", 4},
+      {lit + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.9, "classification": "preintegrated",
+          "gradients": "on-the-fly", "early_termination": 1}})", 4},
+      {lit + R"("material": {"model": "blinn-phong", "shininess": 20}, "camera": {"width": 32, "height": 30},
+          "render": {"step": 2.5, "classification": "preintegrated", "interpolation": "catmull-rom",
+          "background": [0.1, 0.2, 0.3], "early_termination": 0.95}})", 6},  // (5 ghosts a side)
+      {lit + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 0.7,
+          "classification": "preintegrated", "gradients": "precomputed", "early_termination": 1}})", 12},
   };
   for (const DeviceInfo& d : test::devices_under_test()) {
     for (int packets : {-1, 0}) {
@@ -242,11 +256,11 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
       o.device = std::to_string(d.index);
       o.packets = packets;
       auto whole_renderer = make_opencl_renderer(o), bricked_renderer = make_opencl_renderer(o);
-      for (const std::string& json : cases) {
-        INFO(d.label(), packets == 0 ? " [one ray]" : "", ": ", json);
-        Scene s = parse_scene(json, "brick modes", "");
+      for (const Case& c : cases) {
+        INFO(d.label(), packets == 0 ? " [one ray]" : "", ": ", c.json);
+        Scene s = parse_scene(c.json, "brick modes", "");
         const RenderResult whole = whole_renderer->render(s);
-        s.render.max_device_bytes = 24 * 24 * 24 * 4;
+        s.render.max_device_bytes = 24 * 24 * 24 * c.bytes_per_voxel;
         const RenderResult bricked = bricked_renderer->render(s);
         CHECK(bricked.stats.bricks == "2x2x2");
         CHECK(bricked.image.rgba() == whole.image.rgba());

@@ -355,8 +355,6 @@ TEST_CASE("knob combinations no renderer serves are refused before rendering, na
       {R"("render": {"sampler": "image", "storage": "half"})", "render.storage", "half-float images"},
       {R"("render": {"classification": "preintegrated", "mode": "mip"})", "render.mode", "use composite"},
       {R"("render": {"classification": "preintegrated", "quadrature": "left"})", "render.quadrature", "midpoint"},
-      {R"("render": {"classification": "preintegrated"}, "lights": [{"position": [1, 2, 3]}])", "render.shading",
-       "unshaded"},
   };
   auto scalar = make_scalar_renderer();
   for (const Case& c : cases) {
@@ -475,7 +473,6 @@ TEST_CASE("the settings table defines every render key: the parser, the flags an
       Scene s = base;
       nlohmann::json render = {{k.key, flag_value(k, v)}};
       if (k.key == "mode" && v == "isosurface") render["iso_value"] = 1;
-      if (k.key == "classification" && v == "preintegrated") render["shading"] = false;
       update_scene(s, nlohmann::json{{"render", render}}.dump(), "t");
       const nlohmann::json shown = nlohmann::json::parse(k.kind == RenderKey::Kind::choice ? "\"" + k.show(s.render) + "\""
                                                                                           : k.show(s.render));

@@ -161,8 +161,6 @@ std::vector<Exclusion> make_rows() {
       {"preintegrated", but(kModes, {"left", "jittered"}), true,
        "pre-integration integrates the transfer function between a composite segment's two end samples: use composite, "
        "quadrature midpoint"},
-      {"preintegrated", {"shaded"}, false,
-       "the pre-integrated table holds unshaded colours: set render.shading to false or remove the lights, or use post"},
       {"pre", but(kModes, {"catmull-rom", "bspline"}), true,
        "pre-classification blends classified voxels along composite rays, with the trilinear cell's weights (a cubic "
        "filter's negative weights would blend opacities outside [0, 1]): use composite, trilinear or nearest"},

@@ -197,12 +197,14 @@ static float vol_stop_transmittance(float early_termination) {
 }
 
 /* Pre-integrated segments (model 5(c)): segment k from its front value (the previous back)
- * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start. q0 is
- * the whole grid's: in a brick (model 15) a segment belongs to the brick owning its back
- * sample, which samples the front again where the brick in front took it (within a voxel of
- * the back where the step is at most the spacing: inside the ghosts) */
-static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_in, float t_out,
-                                    ulong segments, vc_march* m) {
+ * to its back value at t_in + (k + 1) step, t_out for the last; the depth is its start;
+ * shaded, the straight colour C / alpha shaded at the midpoint t_k + d / 2 (as post shades
+ * its sample there) and multiplied by alpha again. q0 is the whole grid's: in a brick (model
+ * 15) a segment belongs to the brick owning its back sample, which samples the front again
+ * where the brick in front took it (within a voxel of the back where the step is at most the
+ * spacing: inside the ghosts, and the midpoint's gradient stencil with it) */
+static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float3 origin, float3 dir,
+                                    float t_in, float t_out, ulong segments, vc_march* m) {
   const float step = g->p->march.step, t_stop = vol_stop_transmittance(g->p->march.early_termination);
 #if VC_BRICK
   const float3 first = vload3(0, g->p->brick.offset);
@@ -233,9 +235,13 @@ static void vol_march_preintegrated(const vc_grid* g VC_IMG_PARAM, float3 q0, fl
 #endif
     const float back = vol_sample(g VC_IMG, q_b - first);
     ++m->samples;
-    const float4 rgba = vol_preintegrated(g, front, back, d / step);
+    float4 rgba = vol_preintegrated(g, front, back, d / step);
     front = back;
     if (!(rgba.w > 0.0f)) continue;
+    if (VC_HAS_SHADING(g->p)) {
+      const float t_mid = t_k + 0.5f * d;
+      rgba.xyz = vol_shade(g VC_IMG, rgba.xyz / rgba.w, q0 + t_mid * dq - first, origin + t_mid * dir, -dir) * rgba.w;
+    }
     vol_composite(g->p, rgba, &m->C, &m->T, &m->tau, &m->compensation);
     if (!(m->depth < INFINITY) && m->T <= 0.5f) m->depth = t_k;
     if (m->T <= t_stop) break;
@@ -261,7 +267,7 @@ static vc_march vol_composite_ray(const vc_grid* g VC_IMG_PARAM, float3 origin, 
   const float step = p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
   if (VC_IS_PREINTEGRATED(p)) {
-    vol_march_preintegrated(g VC_IMG, q0, dq, t_in, t_out, segments, &m);
+    vol_march_preintegrated(g VC_IMG, q0, dq, origin, dir, t_in, t_out, segments, &m);
     return m;
   }
   const ulong full = segments > 0 ? segments - 1 : 0;

@@ -207,11 +207,15 @@ class ScalarJob {
     reference::MarchState<Real> state;
     if (preintegration_) {
       // Model 5(c): segment [t, t + d] from the value at its start to the value at its end;
-      // the table gives premultiplied colour, integrate_ray wants it straight
+      // the table gives premultiplied colour, integrate_ray wants it straight; shaded, the
+      // straight colour is shaded at the segment's midpoint, where post takes its sample
       auto segment = [&](Real t, Real d) {
         const Real front = sample(ray.origin + t * ray.direction), back = sample(ray.origin + (t + d) * ray.direction);
         const auto s = lookup_preintegrated<Real>(*preintegration_, front, back, d);
-        return std::make_pair(s.alpha > 0 ? (1 / s.alpha) * s.color : Vec3<Real>(0, 0, 0), s.alpha);
+        if (!(s.alpha > 0)) return std::make_pair(Vec3<Real>(0, 0, 0), s.alpha);
+        const Vec3<Real> c = (1 / s.alpha) * s.color;
+        if (!shading_) return std::make_pair(c, s.alpha);
+        return std::make_pair(shade(c, ray.origin + (t + Real(0.5) * d) * ray.direction, -ray.direction), s.alpha);
       };
       std::uint64_t fronts = 0;  // each piece samples its entry once more
       for (const auto& piece : pieces) {
