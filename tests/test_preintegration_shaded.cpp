@@ -2,9 +2,10 @@
 // straight colour lit at its midpoint as post-classification lights its sample there. For a
 // transfer function constant over the values every table entry is the post-classified
 // segment, so the shaded pre-integrated image is the shaded post-classified one, on the
-// double and float oracles and every OpenCL device with both kernel drivers; and a shaded
-// pre-integrated scene with a varying function on the kernels within check's limits of the
-// double oracle (the portability cases that name it).
+// double and float oracles and every OpenCL device with both kernel drivers (the packet
+// driver leaves pre-integrated frames to one ray per work-item: packets_cover); and shaded
+// pre-integrated scenes with a varying function on the kernels within check's limits of the
+// double oracle (the portability cases that name them).
 #include <doctest/doctest.h>
 
 #include <algorithm>
