@@ -128,7 +128,6 @@ Scene load_render_scene(const RenderArgs& a, MpiSession* session, bool writer) {
   apply_camera_flags(a, scene, &view_note);
   if (!a.quiet && writer && !view_note.empty()) std::cerr << "volcast: " << view_note << "\n";
   apply_light_flag(a, scene);
-  check_passes(a, scene);
   if (!a.depth_in.empty()) {
     scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
     scene.inputs.push_back(a.depth_in);  // an input: never an output of this render
@@ -309,7 +308,7 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
     // (the renderers' checks name key paths; the message names the scene too)
     RenderResult result;
     try {
-      result = render_passes(*renderer, scene, a.passes,
+      result = render_passes(*renderer, scene,
                              [&](double p) { bar.update((double(f) + p) / double(frames.size())); });
     } catch (const InputError& e) {
       const std::string m = e.what();

@@ -28,7 +28,6 @@ struct RenderArgs {
   std::string view;      // anterior | posterior | left | right | superior | inferior (volcast/views.h)
   std::optional<double> azimuth, elevation, zoom;
   bool fit = false;      // the camera framing the box of what the transfer function shows
-  int passes = 0;        // jittered passes averaged with the frame (volcast view's)
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;

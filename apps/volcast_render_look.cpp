@@ -28,10 +28,6 @@ void add_look_options(CLI::App& render, RenderArgs& r) {
   render.add_option("--zoom", r.zoom, "magnify the image F times (0.01 to 100) about its centre");
   render.add_flag("--fit", r.fit,
                   "frame the box of the voxels the transfer function shows (after --view, --azimuth, --elevation)");
-  render.add_option("--passes", r.passes,
-                    "N jittered passes (quadrature jittered, seeds 1 to N) averaged with the frame, as volcast view "
-                    "converges (0 to 256)")
-      ->check(CLI::Range(0, 256));
 }
 
 namespace {
@@ -158,52 +154,4 @@ void apply_camera_flags(const RenderArgs& a, Scene& scene, std::string* note) {
   }
   c.validate("--view/--azimuth/--elevation/--fit/--zoom: camera");
   scene.camera = c;
-}
-
-namespace {
-
-Scene jittered(const Scene& scene, int seed) {
-  Scene j = scene;
-  j.render.quadrature = Quadrature::jittered;
-  j.render.seed = std::uint32_t(seed);
-  return j;
-}
-
-}  // namespace
-
-void check_passes(const RenderArgs& a, const Scene& scene) {
-  if (a.passes == 0) return;
-  try {
-    jittered(scene, 1).validate();
-  } catch (const InputError& e) {
-    throw InputError("--passes " + std::to_string(a.passes) + ": a jittered pass (render.quadrature jittered): " + e.what());
-  }
-}
-
-RenderResult render_passes(Renderer& renderer, const Scene& scene, int passes, const ProgressFn& progress) {
-  const double n = double(passes + 1);
-  auto part = [&](int k) -> ProgressFn {
-    if (!progress) return {};
-    return [&progress, k, n](double p) { progress((double(k) + p) / n); };
-  };
-  RenderResult result = renderer.render(scene, part(0));
-  if (passes == 0) return result;
-  std::vector<float>& rgba = result.image.rgba();
-  std::vector<double> mean(rgba.begin(), rgba.end());
-  for (int k = 1; k <= passes; ++k) {
-    const RenderResult pass = renderer.render(jittered(scene, k), part(k));
-    const std::vector<float>& x = pass.image.rgba();
-    // (the running mean volcast view keeps: mean += (x - mean) / (k + 1), in double)
-    for (std::size_t i = 0; i < mean.size() && i < x.size(); ++i) mean[i] += (double(x[i]) - mean[i]) / double(k + 1);
-    result.stats.seconds += pass.stats.seconds;
-    result.stats.kernel_seconds += pass.stats.kernel_seconds;
-    result.stats.samples += pass.stats.samples;
-  }
-  for (std::size_t i = 0; i < rgba.size(); ++i) rgba[i] = float(mean[i]);
-  ImageMetadata& m = result.image.metadata;
-  m.numbers["passes"] = passes;
-  m.numbers["render_time_s"] = result.stats.seconds;
-  m.numbers["samples"] = double(result.stats.samples);
-  if (m.numbers.count("kernel_time_s")) m.numbers["kernel_time_s"] = result.stats.kernel_seconds;
-  return result;
 }

@@ -9,8 +9,6 @@
 #include "volcast/scene.h"
 #include "volcast_render.h"
 
-// --lut FILE: the scene's transfer function a label map read from a colour table
-void apply_lut_flag(const RenderArgs& a, volcast::Scene& scene);
 // --lut, --view, --azimuth, --elevation, --zoom, --fit and --passes, filling `r`
 void add_look_options(CLI::App& render, RenderArgs& r);
 // --colormap NAME: the scene's transfer function's colours replaced by the map's over the
@@ -21,9 +19,3 @@ void apply_lut_flag(const RenderArgs& a, volcast::Scene& scene);
 // --view, --azimuth, --elevation, --fit, --zoom, in that order, about the scene's camera;
 // `note` says which frame the view was taken in
 void apply_camera_flags(const RenderArgs& a, volcast::Scene& scene, std::string* note);
-// Refuses --passes N where a jittered pass of the scene would be refused, before rendering
-void check_passes(const RenderArgs& a, const volcast::Scene& scene);
-// The frame at the scene's settings and `passes` jittered passes (quadrature jittered, seeds
-// 1 to passes) averaged, as volcast view's passes; Z is the first frame's
-volcast::RenderResult render_passes(volcast::Renderer& renderer, const volcast::Scene& scene, int passes,
-                                    const volcast::ProgressFn& progress);

@@ -390,7 +390,7 @@ TEST_CASE("--passes N averages the frame and N jittered passes (seeds 1 to N), a
   const std::string out = " -o '" + dir.file("bad.exr") + "'";
   for (const Refused& c : std::vector<Refused>{
            {"--passes 300", "--passes"}, {"--passes -1", "--passes"}, {"--passes many", "--passes"},
-           {"--passes 2 --classification preintegrated", "--passes 2: a jittered pass (render.quadrature jittered)"}}) {
+           {"--passes 2 --classification preintegrated", "2 jittered passes (render.quadrature jittered) of this scene"}}) {
     const Run r = run_cli("render -q '" + scene + "' " + c.args + out);
     INFO(c.args, ": ", r.output);
     CHECK(r.exit_code == 1);

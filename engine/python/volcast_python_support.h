@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -113,7 +114,15 @@ struct PyRenderer {
     ImageMetadata metadata;
     try {
       py::gil_scoped_release released;
-      stats = renderer->render_into(scene, rgba_out, 0, z_out, fn, &metadata);
+      if (scene.render.passes > 0) {  // (the frame and its jittered passes averaged: render.passes)
+        RenderResult r = render_passes(*renderer, scene, fn);
+        std::copy(r.image.rgba().begin(), r.image.rgba().end(), rgba_out);
+        if (z_out) std::copy(r.image.depth().begin(), r.image.depth().end(), z_out);
+        stats = r.stats;
+        metadata = std::move(r.image.metadata);
+      } else {
+        stats = renderer->render_into(scene, rgba_out, 0, z_out, fn, &metadata);
+      }
     } catch (const Stop&) {
       throw *failure;
     }

@@ -174,13 +174,16 @@ def make_app(server):
 
     async def scene_json(request):
         s = session_of(request)
-        body = json.dumps(server.source.saved(s.scene), indent=1)
+        saved = server.source.saved(s.scene)
+        # (the frame on screen: the full frame and the passes it has averaged so far)
+        saved.setdefault("render", {})["passes"] = s.passes_shown - 1 if s.shown is not None else 0
+        body = json.dumps(saved, indent=1)
         return web.Response(text=body, content_type="application/json",
                             headers={"Content-Disposition": 'attachment; filename="volcast-scene.json"'})
 
     async def frame_of(request):
         """The session's full-quality frame, or with which=shown the mean on screen, and its
-        metadata (the CLI's, and volcast:passes, the frames averaged)"""
+        metadata (the CLI's, and volcast:passes, the jittered passes averaged with the frame)"""
         s = session_of(request)
         which = request.query.get("which", "full")
         if which not in ("full", "shown"):
@@ -191,10 +194,10 @@ def make_app(server):
             raise web.HTTPServiceUnavailable(text="the viewer is stopping\n")
         except Exception as e:  # (a view the renderer refuses: said, not a traceback)
             raise web.HTTPInternalServerError(text=f"the frame failed: {e}\n")
-        metadata = dict(s.full_metadata, passes=1)
+        metadata = dict(s.full_metadata, passes=0)
         if which == "shown" and s.shown is not None and s.shown.shape == rgba.shape:
             rgba = s.shown.astype(np.float32)
-            metadata["passes"] = s.passes_shown
+            metadata["passes"] = s.passes_shown - 1  # (the jittered passes averaged with the frame)
         return rgba, metadata
 
     async def frame_exr(request):

@@ -65,6 +65,7 @@ class Session:
         self.ws = ws
         self.id = secrets.token_hex(8)
         self.scene = server.source.scene.copy()
+        self.scene.set(passes=0)  # (the session refines a view itself, pass by pass; render.passes is what it saves)
         self.version = 0
         self.seq = 0
         self.interacting = False

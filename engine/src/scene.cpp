@@ -151,6 +151,17 @@ void Scene::validate() const {
     throw InputError("ambient: must be finite and >= 0");
   check_combinations(*this);
   if (host) host->validate(camera.width, camera.height);
+  if (render.passes > 0) {  // (the passes are jittered frames of the same scene: each must be one it takes)
+    Scene pass = *this;
+    pass.render.passes = 0;
+    pass.render.quadrature = Quadrature::jittered;
+    try {
+      pass.validate();
+    } catch (const InputError& e) {
+      throw InputError("render.passes: " + std::to_string(render.passes) +
+                       " jittered passes (render.quadrature jittered) of this scene: " + e.what());
+    }
+  }
 }
 
 void HostLayer::validate(int width, int height, const std::string& where) const {

@@ -129,6 +129,10 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "several seeds converges to the integral, the cure for wood-grain banding)"));
   keys.push_back(integer("seed", "accuracy", &RenderSettings::seed, 0, 4294967295LL,
                          "jitter seed (unsigned 32-bit)", "the jittered quadrature's seed, unsigned 32-bit, default 0"));
+  keys.push_back(integer("passes", "accuracy", &RenderSettings::passes, 0, 256, "jittered passes averaged with the frame",
+                         "N (0 to 256, default 0): the frame and N jittered passes more (quadrature `jittered`, seeds 1 "
+                         "to N), averaged: what volcast view shows once it has refined a view (docs/model.md section 4; "
+                         "`--passes`)"));
   keys.push_back(choice("accumulation", "accuracy", &RenderSettings::accumulation, parse_accumulation,
                         "product | optical-depth",
                         "`product` (default: T -= T alpha, Kahan-compensated) or `optical-depth` (the "

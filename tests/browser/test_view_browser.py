@@ -92,7 +92,7 @@ def test_editing_a_control_point_changes_the_image_and_the_scene(page, viewer):
     assert saved["transfer"]["points"][top][4] == pytest.approx(after_points[top][4])
 
 
-def test_the_saved_scene_renders_the_viewers_full_quality_frame(page, viewer, tmp_path):
+def test_the_saved_scene_renders_the_viewers_converged_frame(page, viewer, tmp_path):
     converged(page)
     sid = stats(page)["session"]
     # The buttons download both files
@@ -103,18 +103,21 @@ def test_the_saved_scene_renders_the_viewers_full_quality_frame(page, viewer, tm
     wait_for(lambda: os.path.getsize(scene) > 0 and not os.path.exists(scene + ".crdownload"), 30, "the scene file")
     saved = json.load(open(scene))
     assert saved["camera"]["width"] == SIZE and saved["camera"]["height"] == SIZE
-    # The full-quality frame (the scene's own settings at full size, before the passes)
-    full = tmp_path / "full.exr"
-    full.write_bytes(urllib.request.urlopen(
-        f"{viewer.base}/frame.exr?token={viewer.token}&session={sid}&which=full", timeout=120).read())
+    # -> the scene records the jittered passes the page averaged (volcast view --passes 3)
+    shown_path = os.path.join(page.downloads, "volcast-frame.exr")
+    wait_for(lambda: os.path.getsize(shown_path) > 0 and not os.path.exists(shown_path + ".crdownload"), 30, "the EXR")
+    passes = volcast.read_exr_metadata(shown_path)["passes"]
+    assert 1 <= saved["render"]["passes"] <= 3 and saved["render"]["passes"] == passes
+    # -> `volcast render` of the saved scene is the converged frame on screen
     out = tmp_path / "render.exr"
     r = subprocess.run([CLI, "render", scene, "-q", "-o", str(out)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    d = subprocess.run([CLI, "diff", str(out), str(full), "--max-abs", "1e-6"], capture_output=True, text=True, timeout=60)
+    d = subprocess.run([CLI, "diff", str(out), shown_path, "--max-abs", "1e-6"], capture_output=True, text=True, timeout=60)
     assert d.returncode == 0, d.stdout + d.stderr
-    # and the downloaded EXR is the frame on screen: the mean of the full frame and the
-    # jittered passes, near the full frame but not it
-    shown = volcast.read_exr(os.path.join(page.downloads, "volcast-frame.exr"))
-    assert shown.shape == (SIZE, SIZE, 4)
-    difference = np.abs(shown - volcast.read_exr(str(full)))
+    # and the full-quality frame (the scene's own settings at full size, before the passes) is
+    # the first frame of that mean: near it but not it
+    full = tmp_path / "full.exr"
+    full.write_bytes(urllib.request.urlopen(
+        f"{viewer.base}/frame.exr?token={viewer.token}&session={sid}&which=full", timeout=120).read())
+    difference = np.abs(volcast.read_exr(shown_path) - volcast.read_exr(str(full)))
     assert 0 < np.mean(difference) < 0.01

@@ -141,4 +141,4 @@ def test_save_png_and_exr_download_the_frame_on_screen_with_its_header(page):
     assert np.mean(np.abs(shown - canvas_pixels(page)[..., :3].astype(float))) < 1.5
     header = volcast.read_exr_metadata(os.path.join(page.downloads, "volcast-frame.exr"))
     assert header["renderer"].startswith(("volcast opencl", "volcast scalar")) and header["width"] == SIZE and header["step"] > 0
-    assert 1 <= header["passes"] <= 4  # the full frame and up to --passes 3 jittered passes
+    assert 0 <= header["passes"] <= 3  # the jittered passes averaged with the full frame: volcast view --passes 3

@@ -211,3 +211,19 @@ def test_a_frames_metadata_is_written_and_read_as_the_cli_writes_it(tmp_path):
         with pytest.raises(volcast.InputError, match=message):
             volcast.write_exr(image, str(kept), metadata=bad)
         assert kept.read_bytes() == b"not touched"
+
+
+def test_passes_average_the_frame_and_its_jittered_passes():
+    field = ramp(np.float32) / 200
+    kwargs = dict(transfer=[(0, 1, 1, 1, 0), (1, 1, 0.5, 0.2, 0.9)], camera={"width": 12, "height": 10},
+                  backend="scalar", step=0.7)
+    averaged = volcast.render(field, passes=3, **kwargs)
+    frames = [volcast.render(field, **kwargs)] + [volcast.render(field, quadrature="jittered", seed=k, **kwargs)
+                                                  for k in (1, 2, 3)]
+    mean = frames[0].astype(np.float64)
+    for k, x in enumerate(frames[1:], start=1):
+        mean += (x - mean) / (k + 1)
+    assert np.max(np.abs(frames[1] - frames[0])) > 1e-4  # (the passes differ: the mean is none of them)
+    np.testing.assert_array_equal(averaged, mean.astype(np.float32))
+    with pytest.raises(volcast.InputError, match="render.passes: 2 jittered passes"):
+        volcast.render(field, passes=2, classification="preintegrated", **kwargs)

@@ -67,6 +67,13 @@ class Renderer {
   virtual void cancel() = 0;
 };
 
+// The frame of `scene` and, with scene.render.passes = N > 0, N jittered passes more (render
+// quadrature jittered, seeds 1 to N), averaged by the running mean volcast view keeps (in
+// double: mean += (x - mean) / (k + 1)); the depth and the host layer's are the first frame's;
+// the metadata says volcast:passes N and the passes' total time and samples. Progress runs
+// over all N + 1 frames. (docs/model.md section 4, "Passes")
+RenderResult render_passes(Renderer& renderer, const Scene& scene, const ProgressFn& progress = {});
+
 enum class Backend { automatic, scalar, opencl };
 std::string_view to_string(Backend backend);
 Backend parse_backend(std::string_view name);

@@ -98,6 +98,7 @@ struct RenderSettings {
   // Accuracy knobs (docs/model.md sections 4, 6 and 10)
   Quadrature quadrature = Quadrature::midpoint;
   std::uint32_t seed = 0;  // jittered quadrature
+  int passes = 0;          // jittered passes averaged with the frame (render_passes; volcast view's refinement)
   Accumulation accumulation = Accumulation::product;
   KernelMath kernel_math = KernelMath::standard;  // OpenCL only
   Classification classification = Classification::post;
