@@ -77,6 +77,16 @@ TEST_CASE("projection states compose by max, min (ties to the nearer t) and sums
   CHECK(s[1] == 2.5f);
   CHECK(s[6] == kInf);
   CHECK(count_of(s) == 8);
+  // Functions by label (model 5(g)): the slot of the label (s2) goes with the extreme; an
+  // average's is the one brick's that owns the midpoint, the others holding 0
+  std::vector<float> la = a, lb = b, mid = state(1.5f, 2.0f, kInf, 2);
+  la[2] = 1, lb[2] = 3, mid[2] = 2;
+  CHECK(over(la, lb, RenderMode::mip)[2] == 3);
+  CHECK(over(lb, la, RenderMode::mip)[2] == 3);
+  CHECK(over(la, lb, RenderMode::minip)[2] == 1);
+  CHECK(over(lb, la, RenderMode::minip)[2] == 1);
+  CHECK(over(mid, state(0.25f, 0.5f, kInf, 6), RenderMode::average)[2] == 2);
+  CHECK(over(state(0.25f, 0.5f, kInf, 6), mid, RenderMode::average)[2] == 2);
 }
 
 #ifdef VOLCAST_WITH_OPENCL
@@ -279,7 +289,9 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
 
 TEST_CASE("a frame classified by label rendered brick by brick is the whole frame's, bit for bit; marched apart, within 1e-5") {
   // The Marschner-Lobb field classified by the paper phantom's labels (0 to 3), shaded or not
-  // (gradients on the fly: automatic ones would be precomputed whole and on the fly in bricks)
+  // (gradients on the fly: automatic ones would be precomputed whole and on the fly in bricks),
+  // composite and each other mode (the label of a projection's extreme, of an average's
+  // midpoint, of a surface's hit: model 5(g))
   const std::string base = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "label_volume": {"generator": "paper", "dims": [41, 41, 41]},
       "transfer": {"by_label": {"1": {"points": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 0.2]]},
@@ -293,6 +305,14 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
       base + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
           "render": {"step": 0.5, "interpolation": "catmull-rom", "early_termination": 1,
           "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}]}})",
+      base + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "mode": "mip", "early_termination": 1}})",
+      base + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 0.6,
+          "mode": "minip", "background": [0.1, 0.2, 0.3], "early_termination": 1}})",
+      base + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "mode": "average", "early_termination": 1,
+          "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}}})",
+      base + R"("lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}], "camera": {"width": 40, "height": 36},
+          "render": {"step": 0.7, "mode": "isosurface", "iso_value": 0.5, "max_depth": 0, "early_termination": 1,
+          "gradients": "on-the-fly"}})",
   };
   for (const DeviceInfo& d : test::devices_under_test()) {
     for (int packets : {-1, 0}) {
@@ -304,6 +324,7 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
         INFO(d.label(), packets == 0 ? " [one ray]" : "", ": ", json);
         Scene s = parse_scene(json, "brick modes", "");
         REQUIRE(bool(s.by_label));
+        const RenderMode mode = s.render.mode;
         const RenderResult whole = whole_renderer->render(s);
         // (a voxel's label slot takes a byte on the device beside its float32 value)
         s.render.max_device_bytes = 24 * 24 * 24 * 5;
@@ -313,7 +334,8 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
         CHECK(bricked.image.depth() == whole.image.depth());
         CHECK(*std::max_element(whole.image.rgba().begin(), whole.image.rgba().end()) > 0.05f);
         if (packets != 0 || s.render.early_termination < 1) continue;
-        // Bricks marched apart and composited front to back: "over" grouped otherwise
+        // Bricks marched apart and composited front to back: "over" grouped otherwise (mip,
+        // minip and the nearest hit exact)
         s.render.max_device_bytes = 0;
         const BrickGrid grid = bricks_for_count(s.volume->dims(), 4);
         BrickMarcher marcher(o);
@@ -322,9 +344,13 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
           RenderStats stats;
           std::vector<float> part = marcher.march(s, grid, index, stats);
           if (composited.empty()) composited = std::move(part);
-          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats);
+          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats, mode);
         }
-        CHECK(diff_images(marcher.finish(s, composited).image, whole.image).max_abs <= 1e-5);
+        const Image apart = marcher.finish(s, composited).image;
+        if (mode == RenderMode::composite || mode == RenderMode::average) CHECK(diff_images(apart, whole.image).max_abs <= 1e-5);
+        else CHECK(apart.rgba() == whole.image.rgba());
+        // (a composite's depth is the nearest brick's own where its T alone reaches 0.5)
+        if (mode != RenderMode::composite) CHECK(apart.depth() == whole.image.depth());
       }
     }
   }

@@ -156,13 +156,11 @@ TEST_CASE("bad label volumes and by_label entries are errors naming the key") {
     const std::string e = error_of(c.text, dir.path());
     CHECK_MESSAGE(e.find(c.expected) != std::string::npos, e);
   }
-  // What a renderer refuses: other modes and classifications, the image sampler
+  // What a renderer refuses: other classifications (the other modes it takes:
+  // test_label_modes.cpp)
   Scene s = parse_scene(scene_text("l.raw", std::string(R"({"1": )") + kRed + "}"), "s.json", dir.path());
   for (const test::Backend& b : test::backends()) {
     INFO("backend ", b.name);
-    Scene mip = s;
-    mip.render.mode = RenderMode::mip;
-    CHECK_THROWS_WITH_AS(b.render(mip), doctest::Contains("render.mode: mip with by label is not supported yet"), InputError);
     Scene pre = s;
     pre.render.classification = Classification::pre;
     CHECK_THROWS_WITH_AS(b.render(pre), doctest::Contains("render.classification: pre with by label is not supported yet"),

@@ -206,12 +206,14 @@ void keep_nearer(float* f, const float* b) {
 }
 
 // The extreme of two mip / minip states (model 15): the back's where the front has none, or
-// the back's is strictly beyond it, or equal and at a smaller t
+// the back's is strictly beyond it, or equal and at a smaller t; with it the slot of its label
+// (functions by label, model 5(g))
 void keep_extreme(float* f, const float* b, bool is_mip) {
   if (!(b[6] < INFINITY)) return;
   const bool better = !(f[6] < INFINITY) || (is_mip ? b[0] > f[0] : b[0] < f[0]) || (b[0] == f[0] && b[6] < f[6]);
   if (better) {
     f[0] = b[0];
+    f[2] = b[2];
     f[6] = b[6];
   }
 }
@@ -230,6 +232,7 @@ void composite_states(float* front, const float* back, std::size_t pixels, Rende
     } else if (mode == RenderMode::average) {
       f[0] += b[0];
       f[1] += b[1];
+      f[2] = std::max(f[2], b[2]);  // the midpoint's slot: its brick's, 0 in the others (model 15)
     } else {
       VOLCAST_CHECK(mode == RenderMode::composite);
       const float t = f[3];

@@ -82,8 +82,9 @@ PixelRect brick_footprint(const Brick& b, const Grid& grid, const Camera& camera
 // front := front over back, pixel by pixel (model 6 and 15): C = C_f + T_f C_b, T = T_f T_b,
 // the optical depths added, the depth the front's where it has one (else the back's), the
 // counts added. mip and minip keep the greater (smaller) extreme, on a tie the one at the
-// smaller t, with its t; average adds the sums; the counts are added (associative, and for
-// mip and minip commutative: exact in any order). Both hold `pixels` states of kBrickStateFloats.
+// smaller t, with its t and its label's slot (s2, functions by label); average adds the sums
+// and keeps the larger slot (the midpoint's brick's; the others hold 0); the counts are added
+// (associative, and for mip and minip commutative: exact in any order). Both hold `pixels` states of kBrickStateFloats.
 void composite_states(float* front, const float* back, std::size_t pixels, RenderMode mode = RenderMode::composite);
 
 // The ghost voxels a side one device's bricks hold for the scene (model 15): kBrickGhost, or

@@ -145,7 +145,6 @@ std::vector<Exclusion> make_rows() {
       {"several volumes", {"half storage", "image sampler"}, false,
        "their shared march reads float32 voxels from one buffer: use storage native and sampler buffer"},
       // Functions by label (model 5(g))
-      {"by label", kModes, false, "functions by label classify each composite sample: use composite"},
       {"by label", kPre, false, "functions by label classify after interpolation: use post"},
       {"by label", {"label map", "2D boxes", "image sampler"}, false,
        "each label's function is control points, looked up by the label's slot beside the buffer's voxels: give each "

@@ -7,10 +7,13 @@
  * optical depth, its compensation, the depth, the count (an isosurface: its hit's colour, T 0
  * and depth, or the start state before a hit); a projection (model 9) its extreme (mip /
  * minip) or its first interval's sum of f d (average) in s0, the second interval's sum in s1,
- * the depth (the extreme's first t; infinite before any sample) and the count */
+ * by label (model 5(g)) the slot that classifies it in s2 (the extreme's, the average's
+ * midpoint's where a brick owns it; 0 before), the depth (the extreme's first t; infinite
+ * before any sample) and the count */
 typedef struct {
   vc_march m;
   float best, sum0, sum1;
+  int slot;
 } vc_brick_state;
 
 /* Whether the state is the composite march's (composite, isosurface) rather than a
@@ -31,6 +34,7 @@ static vc_brick_state vol_brick_load(float8 s) {
   b.best = s.s0;
   b.sum0 = s.s0;
   b.sum1 = s.s1;
+  b.slot = (int)s.s2;
   return b;
 }
 
@@ -39,7 +43,7 @@ static float8 vol_brick_store(vc_params p, const vc_brick_state* b) {
   if (vol_brick_carries_march(p))
     return (float8)(m->C, m->T, m->tau, m->compensation, m->depth, as_float(m->samples));
   const float first = VC_MODE_OF(p) == VC_MODE_AVERAGE ? b->sum0 : b->best;
-  return (float8)(first, b->sum1, 0.0f, 1.0f, 0.0f, 0.0f, m->depth, as_float(m->samples));
+  return (float8)(first, b->sum1, (float)b->slot, 1.0f, 0.0f, 0.0f, m->depth, as_float(m->samples));
 }
 
 /* ---- Isosurfaces through bricks (model 15): the primary ray only (no shadow rays, no
@@ -97,13 +101,13 @@ static void vol_brick_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin, f
   if (pieces > 0) hit = vol_brick_iso_interval(g VC_IMG, origin, dir, t0, t1, &t, &m->samples);
   if (pieces > 1 && !hit) hit = vol_brick_iso_interval(g VC_IMG, origin, dir, t2, t3, &t, &m->samples);
   if (!hit) return;
-  const float3 pos = origin + t * dir, V = -dir;
-  const float3 grad = vol_gradient(g VC_IMG, vol_voxel_coord(g, pos) - vload3(0, g->p->brick.offset));
+  const float3 pos = origin + t * dir, V = -dir, q = vol_voxel_coord(g, pos) - vload3(0, g->p->brick.offset);
+  const float3 grad = vol_gradient(g VC_IMG, q);
   const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
   const float beta = g->p->material.transmitted_highlight
                          ? (dot(grad, dir) > 0.0f ? g->p->material.ior : 1.0f / g->p->material.ior)
                          : 0.0f;
-  m->C = vol_local_illumination(g VC_IMG, vol_classify_points(g, g->p->march.iso_value).xyz, pos, N, V, beta);
+  m->C = vol_local_illumination(g VC_IMG, vol_iso_colour(g, q), pos, N, V, beta);
   m->T = 0.0f;
   m->depth = t;
 }
@@ -123,8 +127,10 @@ static void vol_brick_march(const vc_grid* g VC_IMG_PARAM, int px, int py, float
     b->m = vol_composite_ray(g VC_IMG, origin, dir, t_in, t_out, j, b->m);
     if (pieces > 1) b->m = vol_composite_ray(g VC_IMG, origin, dir, t2, t3, j, b->m);
   } else {
-    vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &b->best, &b->m.depth, &b->sum0, &b->m.samples);
-    if (pieces > 1) vol_project_interval(g VC_IMG, origin, dir, t2, t3, &b->best, &b->m.depth, &b->sum1, &b->m.samples);
+    vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &b->best, &b->m.depth, &b->slot, &b->sum0, &b->m.samples);
+    if (pieces > 1)
+      vol_project_interval(g VC_IMG, origin, dir, t2, t3, &b->best, &b->m.depth, &b->slot, &b->sum1, &b->m.samples);
+    vol_average_slot(g, origin, dir, t_in, t_out, pieces, t3, &b->slot);
   }
 }
 
@@ -138,7 +144,7 @@ static vc_march vol_brick_result(const vc_grid* g, float3 origin, float3 dir, fl
   vc_march m = vol_march_start();
   m.depth = b->m.depth;
   m.samples = b->m.samples;
-  vol_projection_pixel(g, b->best, b->sum0, b->sum1, t_in, t_out, pieces, t2, t3, &m);
+  vol_projection_pixel(g, b->best, b->slot, b->sum0, b->sum1, t_in, t_out, pieces, t2, t3, &m);
   return m;
 }
 

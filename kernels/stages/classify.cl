@@ -66,6 +66,22 @@ static float4 vol_classify(const vc_grid* g, float x) {
   return vol_classify_points(g, x);
 }
 
+/* Straight colour and opacity of value x by the control points of slot `slot` (by label, model
+ * 5(g); slot 0: the labels not listed), else vol_classify */
+static float4 vol_classify_slot(const vc_grid* g, int slot, float x) {
+  if (!VC_IS_BY_LABEL(g->p)) return vol_classify(g, x);
+  const int first = g->slot_points[2 * slot];
+  return vol_classify_points_in(g->tf_values + first, g->tf_colors + first, g->slot_points[2 * slot + 1], x);
+}
+
+/* Straight colour and opacity of value x at voxel coordinate q: by label (model 5(g)) the
+ * function of the label volume's nearest voxel to q, else vol_classify. Every classification
+ * by label goes through vol_classify_slot: a composite sample's, a projection's value by the
+ * label at its depth's point, an isosurface's colour at its hit */
+static float4 vol_classify_value_at(const vc_grid* g, float x, float3 q) {
+  return vol_classify_slot(g, VC_IS_BY_LABEL(g->p) ? vol_label_slot(g, q) : 0, x);
+}
+
 /* Pre-classification (model 5(e)): the eight voxels of q's trilinear cell, as a float8 in
  * the order 000, 100, 010, 110, 001, 101, 011, 111 (x fastest), and the fractions *f */
 static float8 vol_pre_voxels(const vc_grid* g, float3 q_in, float3* f) {

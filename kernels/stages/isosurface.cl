@@ -99,6 +99,13 @@ typedef struct {
   int depth;
 } vc_ray;
 
+/* A surface's colour at a hit at voxel coordinate q (model 9): the control points' colour at
+ * iso_value, by label (model 5(g)) those of the label at the hit; the whole march's and a
+ * brick's (drivers/bricks.cl) */
+static float3 vol_iso_colour(const vc_grid* g, float3 q) {
+  return vol_classify_value_at(g, g->p->march.iso_value, q).xyz;
+}
+
 static vc_ray vc_make_ray(float3 o, float3 d, float weight, float t_start, int depth) {
   vc_ray r;
   r.o = o;
@@ -140,7 +147,9 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
     }
     if (r.depth == 0) *depth_out = t;
     const float3 pos = r.o + t * r.d, V = -r.d;
-    const float3 grad = vol_gradient(surface VC_IMG, vol_voxel_coord(surface, pos));
+    const float3 q = vol_voxel_coord(surface, pos);
+    const float3 grad = vol_gradient(surface VC_IMG, q);
+    if (VC_IS_BY_LABEL(p)) c = vol_iso_colour(surface, q);  /* (several volumes take no labels) */
     const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
     /* The transmitted highlight's beta = eta behind / eta of the incoming ray's region */
     const float beta = p->material.transmitted_highlight ? (dot(grad, r.d) > 0.0f ? p->material.ior : 1.0f / p->material.ior)

@@ -344,30 +344,36 @@ static int vol_projection_q(const vc_grid* g, float3 q0, float3 dq, float t, flo
   return 1;
 }
 
+/* mip / minip: sample x at t and voxel coordinate q becomes the extreme (by label, model 5(g),
+ * with the slot of q's label, which classifies it) */
+static void vol_project_take(const vc_grid* g, float x, float t, float3 q, float* best, float* depth, int* slot) {
+  *best = x;
+  *depth = t;
+  if (VC_IS_BY_LABEL(g->p)) *slot = vol_label_slot(g, q);
+}
+
 /* mip / minip over the chord end t_end: the extreme so far replaced where better */
 static void vol_project_end(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq, float t_end, int is_mip, float* best,
-                            float* depth) {
+                            float* depth, int* slot) {
   float3 q;
   if (!vol_projection_q(g, q0, dq, t_end, &q)) return;
   const float x = vol_sample(g VC_IMG, q);
-  if (vol_projection_better(is_mip, x, t_end, *best, *depth)) {
-    *best = x;
-    *depth = t_end;
-  }
+  if (vol_projection_better(is_mip, x, t_end, *best, *depth)) vol_project_take(g, x, t_end, q, best, depth, slot);
 }
 
 /* One interval [t_in, t_out] of a projection (model 9), continuing its state: mip / minip the
  * extreme over the chord ends and the midpoints and the t of its first sample (*depth infinite
- * before any), average the sum of f(m_k) d_k (*sum); in a brick only the samples it owns */
+ * before any; by label the slot there, *slot), average the sum of f(m_k) d_k (*sum); in a brick
+ * only the samples it owns */
 static void vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
-                                 float* best, float* depth, float* sum, uint* samples) {
+                                 float* best, float* depth, int* slot, float* sum, uint* samples) {
   const int mode = VC_MODE_OF(g->p);
   const float3 q0 = vol_voxel_coord(g, origin);
   const float3 dq = dir * g->inv_spacing;
   const float step = g->p->march.step;
   const ulong segments = (ulong)ceil((t_out - t_in) / step);
   const int is_mip = mode == VC_MODE_MIP, average = mode == VC_MODE_AVERAGE;
-  if (!average) vol_project_end(g VC_IMG, q0, dq, t_in, is_mip, best, depth);
+  if (!average) vol_project_end(g VC_IMG, q0, dq, t_in, is_mip, best, depth, slot);
   for (ulong k = 0; k < segments; ++k) {
     const float t_k = t_in + (float)k * step;
     const float d = fmin(step, t_out - t_k);
@@ -380,33 +386,46 @@ static void vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, f
     if (average) {
       *sum += x * d;
     } else if (vol_projection_better(is_mip, x, t_mid, *best, *depth)) {
-      *best = x;
-      *depth = t_mid;
+      vol_project_take(g, x, t_mid, q, best, depth, slot);
     }
   }
-  if (!average) vol_project_end(g VC_IMG, q0, dq, t_out, is_mip, best, depth);
+  if (!average) vol_project_end(g VC_IMG, q0, dq, t_out, is_mip, best, depth, slot);
+}
+
+/* The average's depth (model 10): midway from the first entry to the last exit */
+static float vol_average_depth(float t_in, float t_out, int pieces, float t3) {
+  return 0.5f * (t_in + (pieces > 1 ? t3 : t_out));
+}
+
+/* By label (model 5(g)): an average's slot, the label's at its depth's point, where the brick
+ * owns that point (model 15; whole, always) */
+static void vol_average_slot(const vc_grid* g, float3 origin, float3 dir, float t_in, float t_out, int pieces, float t3,
+                             int* slot) {
+  float3 q;
+  if (VC_IS_BY_LABEL(g->p) && VC_MODE_OF(g->p) == VC_MODE_AVERAGE && pieces > 0 &&
+      vol_projection_q(g, vol_voxel_coord(g, origin), dir * g->inv_spacing, vol_average_depth(t_in, t_out, pieces, t3), &q))
+    *slot = vol_label_slot(g, q);
 }
 
 /* The pixel of a projection from its state over the kept intervals (model 3 and 9): mip /
  * minip the extreme (none: nothing), average each interval's sum over its length, two
  * intervals' means weighted by their lengths, the depth midway from the first entry to the last
- * exit; then classified */
-static void vol_projection_pixel(const vc_grid* g, float best, float sum0, float sum1, float t_in, float t_out,
+ * exit; then classified (by label by the function of `slot`, model 5(g)) */
+static void vol_projection_pixel(const vc_grid* g, float best, int slot, float sum0, float sum1, float t_in, float t_out,
                                  int pieces, float t2, float t3, vc_march* m) {
   if (VC_MODE_OF(g->p) == VC_MODE_AVERAGE) {
     if (pieces == 0) return;
     best = sum0 / (t_out - t_in);
-    m->depth = 0.5f * (t_in + t_out);
     if (pieces > 1) {
       const float second = sum1 / (t3 - t2);
       const float l1 = t_out - t_in, l2 = t3 - t2;
       best = (best * l1 + second * l2) / (l1 + l2);
-      m->depth = 0.5f * (t_in + t3);
     }
+    m->depth = vol_average_depth(t_in, t_out, pieces, t3);
   } else if (!(m->depth < INFINITY)) {
     return;
   }
-  const float4 rgba = vol_classify(g, best);
+  const float4 rgba = vol_classify_slot(g, slot, best);
   m->C = rgba.w * rgba.xyz;
   m->T = 1.0f - rgba.w;
 }
@@ -417,9 +436,11 @@ static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin,
                                    int pieces, float t2, float t3) {
   vc_march m = vol_march_start();
   float best = 0.0f, sum0 = 0.0f, sum1 = 0.0f;
-  vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &best, &m.depth, &sum0, &m.samples);
-  if (pieces > 1) vol_project_interval(g VC_IMG, origin, dir, t2, t3, &best, &m.depth, &sum1, &m.samples);
-  vol_projection_pixel(g, best, sum0, sum1, t_in, t_out, pieces, t2, t3, &m);
+  int slot = 0;
+  vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &best, &m.depth, &slot, &sum0, &m.samples);
+  if (pieces > 1) vol_project_interval(g VC_IMG, origin, dir, t2, t3, &best, &m.depth, &slot, &sum1, &m.samples);
+  vol_average_slot(g, origin, dir, t_in, t_out, pieces, t3, &slot);
+  vol_projection_pixel(g, best, slot, sum0, sum1, t_in, t_out, pieces, t2, t3, &m);
   return m;
 }
 
@@ -429,8 +450,9 @@ static vc_march vol_projection_ray(const vc_grid* g VC_IMG_PARAM, float3 origin,
 static float vol_project_pieces(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, float t_in, float t_out,
                                 int pieces, float t2, float t3, float* depth, uint* samples) {
   float best = 0.0f, sum0 = 0.0f, sum1 = 0.0f;
-  vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &best, depth, &sum0, samples);
-  if (pieces > 1) vol_project_interval(g VC_IMG, origin, dir, t2, t3, &best, depth, &sum1, samples);
+  int slot = 0;  /* (several volumes take no functions by label) */
+  vol_project_interval(g VC_IMG, origin, dir, t_in, t_out, &best, depth, &slot, &sum0, samples);
+  if (pieces > 1) vol_project_interval(g VC_IMG, origin, dir, t2, t3, &best, depth, &slot, &sum1, samples);
   if (VC_MODE_OF(g->p) != VC_MODE_AVERAGE) return best;
   const float l1 = t_out - t_in;
   *depth = 0.5f * (t_in + (pieces > 1 ? t3 : t_out));

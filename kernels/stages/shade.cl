@@ -90,10 +90,7 @@ static float4 vol_classify_boxes(const vc_grid* g, float x, float m) {
 /* By label (model 5(g)): the control points of the slot of the label volume's nearest voxel
  * (slot 0: the labels not listed) at the sample's value */
 static float4 vol_classify_by_label(const vc_grid* g VC_IMG_PARAM, float3 q) {
-  const int slot = vol_label_slot(g, q);
-  const int first = g->slot_points[2 * slot];
-  return vol_classify_points_in(g->tf_values + first, g->tf_colors + first, g->slot_points[2 * slot + 1],
-                                vol_sample(g VC_IMG, q));
+  return vol_classify_value_at(g, vol_sample(g VC_IMG, q), q);
 }
 
 /* The straight colour and opacity of the sample at q when it depends on more than the value:

@@ -123,8 +123,8 @@ def test_a_frame_that_fails_is_answered_and_logged_and_later_views_render(tmp_pa
     try:
         async def run():
             s, ws, hello = await session(v)
-            assert set(hello["locked"]) == {"mode"}  # (composite only, by label)
-            assert "mip with by label" in hello["refused"]["mode"]["mip"] and "composite" not in hello["refused"]["mode"]
+            # (functions by label take every mode the page offers, docs/model.md section 5(g))
+            assert "mode" not in hello["locked"] and "mode" not in hello["refused"], hello
             await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
             assert (await next_frame(ws))["seq"] == 1
             # -> the frame fails: an error naming the view and the renderer's reason
@@ -132,13 +132,9 @@ def test_a_frame_that_fails_is_answered_and_logged_and_later_views_render(tmp_pa
             m = await reply(ws)
             assert m["type"] == "error" and m["seq"] == 2 and "frame of this view failed" in m["message"] \
                 and "lights[0].intensity" in m["message"], m
-            # -> the page's own mode control: refused for functions by label, naming the key
-            await ws.send_json({"type": "state", "seq": 3, "render": {"mode": "mip"}})
-            m = await reply(ws)
-            assert m["type"] == "error" and m["message"].startswith("render.mode"), m
             # -> and the session lives: the next view renders (unshaded again: the view went back)
-            await ws.send_json({"type": "state", "seq": 4, "camera": {"eye": [60, -30, 40]}})
-            h = await frame_of(ws, 4)
+            await ws.send_json({"type": "state", "seq": 3, "camera": {"eye": [60, -30, 40]}})
+            h = await frame_of(ws, 3)
             assert h["kind"] == "full"
             await ws.close()
             await s.close()

@@ -273,11 +273,12 @@ class ScalarJob {
     return (1 - w) * c + w * lit;
   }
 
-  // Model section 9: mip, minip, average, classified with the straight opacity
+  // Model section 9: mip, minip, average, classified with the straight opacity (by label, model
+  // 5(g): by the label at the point the depth reports, the extreme's sample or the midpoint)
   Pixel projection_pixel(const reference::Ray<Real>& ray, const std::vector<reference::Chord<Real>>& pieces) const {
     auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
     const auto proj = reference::project_pieces(scene_.render.mode, pieces, step_, value);
-    const reference::Sample<Real> s = classify_value(proj.value);
+    const reference::Sample<Real> s = classify_value_at(proj.value, ray.origin + proj.depth * ray.direction);
     return {s.opacity * s.color, 1 - s.opacity, proj.depth + ray.t_offset, proj.samples};
   }
 
@@ -337,7 +338,7 @@ class ScalarJob {
     const Vec3<Real> g = volumes_ ? volumes_->surface_gradient(which, p) : gradient(p);
     // A surface is always shaded; where the gradient vanishes the normal faces the ray
     const Vec3<Real> N = length(g) > 0 ? reference::facing_normal(g, V) : V;
-    const Vec3<Real> c = volumes_ ? volumes_->surface_colour(which, iso) : classify_value(iso).color;
+    const Vec3<Real> c = volumes_ ? volumes_->surface_colour(which, iso) : classify_value_at(iso, p).color;
     const Real epsilon = Real(0.01) * min_spacing_;
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
       if (!scene_.render.shadows) return Real(1);
@@ -399,13 +400,20 @@ class ScalarJob {
     return labels_ ? (*label_classifier_)(value) : (*points_classifier_)(value);
   }
 
+  // Value `value` classified at p: by label (model 5(g)) by the function of the label volume's
+  // nearest voxel to p, else by the scene's function
+  reference::Sample<Real> classify_value_at(Real value, const Vec3<Real>& p) const {
+    if (slot_grid_) return slot_classifiers_[std::size_t(reference::sample_nearest(*slot_grid_, p))](value);
+    return classify_value(value);
+  }
+
   // Post-classification classifies the sampled value; pre-classification (model 5(e)) blends
   // the classified voxels of the trilinear cell (with nearest sampling both are the same)
   reference::Sample<Real> classify(const Vec3<Real>& p) const {
     // A 2D transfer function (model 5(f)): the value and the gradient's magnitude (model 7)
     if (boxes_classifier_) return (*boxes_classifier_)(sample(p), length(gradient(p)));
     // By label (model 5(g)): the function of the label volume's nearest voxel
-    if (slot_grid_) return slot_classifiers_[std::size_t(reference::sample_nearest(*slot_grid_, p))](sample(p));
+    if (slot_grid_) return classify_value_at(sample(p), p);
     if (pre_ && scene_.render.interpolation == Interpolation::trilinear)
       return reference::preclassify(grid_, p, scene_.render.classification == Classification::pre_weighted,
                                     [this](Real v) { return classify_value(v); });
