@@ -3,9 +3,10 @@
 # 2, 3 and 4 ranks (oversubscribed: this machine may have fewer cores) against the same scene
 # rendered by one process, within 1e-5 on every channel with early termination off (each rank
 # terminates on its own transmittance: with the default 0.99, within 1 - 0.99), composite and
-# mip, minip, average, isosurface, pre-integrated and by-label scenes (model 15: the extreme,
-# the sums of the clipped intervals, the nearest hit, segments by their back sample, each
-# brick's label slots); the EXR's
+# mip, minip, average, isosurface, pre-integrated and by-label scenes, composite, mip and
+# average (model 15: the extreme, the sums of the clipped intervals, the nearest hit, segments
+# by their back sample, each brick's label slots, the slot of the extreme's or the midpoint's
+# label); the EXR's
 # volcast:ranks and volcast:bricks; errors on any rank end every rank with status 1 and leave
 # an existing output as it was.
 #
@@ -23,6 +24,8 @@ ml='"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]}'
 light='"lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}]'
 # A transfer function that shows low values too (minip, average)
 low='"transfer": {"points": [[0, 0.2, 0.4, 1, 0.9], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.8]]}'
+# The paper phantom's labels over it, each label's function (label 0 not listed: transparent)
+by_label='"label_volume": {"generator": "paper", "dims": [41, 41, 41]}, "transfer": {"by_label": {"1": {"points": [[0, 1, 1, 1, 0.1], [1, 1, 1, 1, 0.6]]}, "2": {"points": [[0, 1, 0, 0, 0.3], [1, 1, 0.5, 0, 0.6]]}, "3": {"points": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}'
 declare -A scenes=(
   [shaded]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
   [orthographic]="{$ml, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
@@ -35,6 +38,8 @@ declare -A scenes=(
   [isosurface]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"isosurface\", \"iso_value\": 0.5, \"max_depth\": 0, \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
   [preintegrated]="{$ml, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.8, \"classification\": \"preintegrated\", \"early_termination\": 1}}"
   [by-label]="{$ml, \"label_volume\": {\"generator\": \"paper\", \"dims\": [41, 41, 41]}, \"transfer\": {\"by_label\": {\"1\": {\"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 0.2]]}, \"2\": {\"points\": [[0, 1, 0, 0, 0.1], [1, 1, 0.5, 0, 0.6]]}, \"3\": {\"points\": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1}}"
+  [by-label-mip]="{$ml, $by_label, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"mip\", \"early_termination\": 1}}"
+  [by-label-average]="{$ml, $by_label, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
   [average]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.5, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
 )
 for name in "${!scenes[@]}"; do

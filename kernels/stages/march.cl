@@ -401,8 +401,10 @@ static float vol_average_depth(float t_in, float t_out, int pieces, float t3) {
  * owns that point (model 15; whole, always) */
 static void vol_average_slot(const vc_grid* g, float3 origin, float3 dir, float t_in, float t_out, int pieces, float t3,
                              int* slot) {
+  if (!VC_IS_BY_LABEL(g->p)) return;
+  if (VC_MODE_OF(g->p) != VC_MODE_AVERAGE) return;  /* (a specialised mode is a constant: no &&) */
   float3 q;
-  if (VC_IS_BY_LABEL(g->p) && VC_MODE_OF(g->p) == VC_MODE_AVERAGE && pieces > 0 &&
+  if (pieces > 0 &&
       vol_projection_q(g, vol_voxel_coord(g, origin), dir * g->inv_spacing, vol_average_depth(t_in, t_out, pieces, t3), &q))
     *slot = vol_label_slot(g, q);
 }
