@@ -15,6 +15,7 @@ add_executable(volcast_tests
   test_volumes_clipping.cpp
   test_volumes_shadows.cpp
   test_volumes_modes.cpp
+  test_volumes_storage.cpp
   test_api.cpp
   test_camera.cpp
   test_check.cpp
@@ -56,7 +57,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -64,10 +65,11 @@ foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
 endforeach()
 # The portability matrix and the host-depth, clipping, label and several volumes' clipping,
-# shadow and modes closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
+# shadow, modes and storage closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes pairwise brick_modes)
+foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage pairwise
+              brick_modes)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
@@ -150,6 +152,14 @@ if(VOLCAST_CLANG)
   endforeach()
   # Half storage, the sampler image, and pre-integration (specialised, on half in an image)
   add_test(NAME kernel_syntax_generic_half COMMAND ${cl_check} -DVC_DTYPE=4 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # Several volumes (model 14): float32 voxels, and half ones with precomputed gradients
+  add_test(NAME kernel_syntax_generic_volumes COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  add_test(NAME kernel_syntax_specialised_volumes_half
+           COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_VOLUMES=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=1
+                   -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=1
+                   -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=0 -DVC_TABLE=0 -DVC_GRADIENTS=1
+                   ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # A brick of a volume (model 15)
   add_test(NAME kernel_syntax_generic_brick COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_BRICK=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_generic_image

@@ -148,4 +148,13 @@ std::shared_ptr<const Volume> sampled_volume(const std::shared_ptr<const Volume>
   return out;
 }
 
+std::shared_ptr<const Volume> sampled_volume_of(const std::shared_ptr<const Volume>& v, const RenderSettings& r,
+                                                std::size_t index) {
+  try {
+    return sampled_volume(v, r, false);
+  } catch (const InputError& e) {
+    throw InputError("volumes[" + std::to_string(index) + "]: " + e.what());
+  }
+}
+
 }  // namespace volcast

@@ -3,6 +3,7 @@
 // (interpolation bspline) and/or every value rounded to half precision (storage half).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -23,6 +24,11 @@ bool samples_derived_volume(const RenderSettings& r, bool labels);
 // (naming render.interpolation) when a B-spline coefficient is beyond float's.
 std::shared_ptr<const Volume> sampled_volume(const std::shared_ptr<const Volume>& v, const RenderSettings& r,
                                              bool labels);
+
+// sampled_volume of volume `index` of a scene of several (model 14; 0 the scene's first, never
+// a label map): its InputErrors name the entry, "volumes[index]: render.storage: ...".
+std::shared_ptr<const Volume> sampled_volume_of(const std::shared_ptr<const Volume>& v, const RenderSettings& r,
+                                                std::size_t index);
 
 // Cubic B-spline interpolation coefficients of the voxels, per axis the recursive filter of
 // Unser (pole sqrt(3) - 2, gain 6) with mirror-symmetric boundaries, computed in double.

@@ -4,26 +4,32 @@
  * them (vc_raycast_volumes). */
 /* ---- Several volumes (model section 14): one ray over up to four boxes ----
  *
- * Each volume's voxels as float32 in one buffer; per volume v, vint[8 v ..]: nx, ny, nz, its
- * first voxel (low and high 32 bits), its first control point and their count, the first of
- * its 8^3 blocks' transparency flags in `empty`; vflt[16 v ..]: origin (3), 1 / spacing (3),
- * box lo (3), box hi (3), 1 / opacity unit, the gradient threshold, 0, 0, box-centred as every
- * position here. The union of the chords is cut at every box face; in each interval
- * the volumes whose chords cover it contribute to every sample: their optical depths add and
- * their colours mix by extinction, each volume's colour shaded by its own gradient. The clip
- * planes and the crop box cut every volume's chord (model 3's vol_clip); shadow and ambient
- * occlusion rays march through every volume the same way (vol_volumes_transmittance, which
- * stages/shade.cl's vol_shadow_transmittance calls). Each volume is sampled through its view
+ * Each volume's voxels in one buffer (float32, or half under storage half), its precomputed
+ * gradients (where asked) in another at the same voxel index, 4 halves a voxel; per volume v,
+ * vint[8 v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first control point and
+ * their count, the first of its 8^3 blocks' transparency flags in `empty`; vflt[16 v ..]:
+ * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
+ * threshold, its gradients' 1 / (2 s) (0 on the fly), 0, box-centred as every position here.
+ * The union of the chords is cut at every box face; in each interval the volumes whose chords
+ * cover it contribute to every sample: their optical depths add and their colours mix by
+ * extinction, each volume's colour shaded by its own gradient. The clip planes and the crop
+ * box cut every volume's chord (model 3's vol_clip); shadow and ambient occlusion rays march
+ * through every volume the same way (vol_volumes_transmittance, which stages/shade.cl's
+ * vol_shadow_transmittance calls). Each volume is sampled through its view
  * (vol_volume_view) with the single volume's filters; post-classification. */
-/* Volume v as the one volume of a vc_grid: its voxels, their geometry, its box and its control
- * points (their count is vint[8 v + 6]), so the single volume's samplers (stages/sample.cl:
- * nearest, trilinear, Catmull-Rom, B-spline on its own coefficients), gradient (stages/shade.cl)
- * and projection (stages/march.cl) read it as they read one volume */
+/* Volume v as the one volume of a vc_grid: its voxels, their geometry, its box, its control
+ * points (their count is vint[8 v + 6]) and its precomputed gradients, so the single volume's
+ * samplers (stages/sample.cl: nearest, trilinear, Catmull-Rom, B-spline on its own
+ * coefficients), gradient (stages/shade.cl: on the fly or its own precomputed, with its own
+ * 1 / (2 s)) and projection (stages/march.cl) read it as they read one volume */
 static vc_grid vol_volume_view(const vc_grid* g, int v) {
   __global const int* vi = g->volume_ints + 8 * v;
   __global const float* vf = g->volume_floats + 16 * v;
   vc_grid view = *g;
-  view.data = g->volume_voxels + ((ulong)(uint)vi[3] | ((ulong)(uint)vi[4] << 32));
+  const ulong first = (ulong)(uint)vi[3] | ((ulong)(uint)vi[4] << 32);
+  view.data = g->volume_voxels + first;
+  view.gradients = g->volume_gradients + 4 * first;
+  view.gradient_unscale = vf[14];
   view.nx = (vc_index)vi[0];
   view.nxy = view.nx * (vc_index)vi[1];
   view.last_voxel = view.nxy * (vc_index)vi[2] - 1;

@@ -55,10 +55,10 @@ static vc_march vol_volumes_projection(const vc_grid* g, float3 origin, float3 d
   return m;
 }
 
-__kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __global const int* vint,
+__kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, __global const int* vint,
                                  __global const float* vflt, __global const float* tf_values,
                                  __global const float4* tf_colors, __global const float4* lights,
-                                 __global const uchar* empty, int volume_count,
+                                 __global const uchar* empty, int volume_count, __global const half* gradients,
                                  __global float4* image,
                                  __global float* depth_image, __global uint* sample_counts,
                                  __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
@@ -81,6 +81,7 @@ __kernel void vc_raycast_volumes(vc_params p, __global const float* voxels, __gl
   g.volume_floats = vflt;
   g.volume_empty = empty;
   g.volume_count = volume_count;
+  g.volume_gradients = gradients;
   const float t_host =
       VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
   /* Each volume's chord, clipped, and the cuts at the pieces' ends in order */

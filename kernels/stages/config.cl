@@ -175,12 +175,24 @@ typedef struct {
   __global const uchar* label_slots;     /* by label (model 5(g)): each voxel's slot */
   __global const int* slot_points;       /* by label: per slot, its first control point and their count */
 #if defined(VC_VOLUMES) && VC_VOLUMES
-  /* Several volumes (model 14, drivers/volumes.cl): every volume's voxels as float32, its
-   * integers and floats (vint, vflt), its transparent 8^3 blocks, and how many there are */
-  __global const float* volume_voxels;
+  /* Several volumes (model 14, drivers/volumes.cl): every volume's voxels (float32, or half
+   * under storage half), its integers and floats (vint, vflt), its transparent 8^3 blocks, how
+   * many there are, every volume's precomputed gradients (4 halves a voxel) and, in a volume's
+   * view, its own 1 / (2 s) */
+  __global const vc_voxel* volume_voxels;
   __global const int* volume_ints;
   __global const float* volume_floats;
   __global const uchar* volume_empty;
   int volume_count;
+  __global const half* volume_gradients;
+  float gradient_unscale;
 #endif
 } vc_grid;
+
+/* The precomputed gradients' 1 / (2 s) (model 7): the frame's, or, of several volumes, the
+ * volume's own (model 14) */
+#if defined(VC_VOLUMES) && VC_VOLUMES
+#define VC_GRADIENT_UNSCALE(g) ((g)->gradient_unscale)
+#else
+#define VC_GRADIENT_UNSCALE(g) ((g)->p->shade.gradient_unscale)
+#endif

@@ -34,7 +34,7 @@ static float3 vol_gradient_precomputed(const vc_grid* g, float3 q_in) {
   const float4 v011 = vload_half4(x0 + y1 + z1, d), v111 = vload_half4(x1 + y1 + z1, d);
   const float4 a = mix(mix(v000, v100, f.x), mix(v010, v110, f.x), f.y);
   const float4 b = mix(mix(v001, v101, f.x), mix(v011, v111, f.x), f.y);
-  return mix(a, b, f.z).xyz * g->p->shade.gradient_unscale * g->inv_spacing;
+  return mix(a, b, f.z).xyz * VC_GRADIENT_UNSCALE(g) * g->inv_spacing;
 }
 
 /* The gradient in world units: the analytic gradient of a tricubic filter, else central

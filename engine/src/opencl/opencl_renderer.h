@@ -64,8 +64,11 @@ class OpenClRenderer final : public Renderer {
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
   // Brick by brick (model 15): a volume whose device copy does not fit
   RenderResult render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress);
-  // Several volumes (model 14): vc_raycast_volumes over every volume as float32
+  // Several volumes (model 14): vc_raycast_volumes over every volume (float32, or half), its
+  // tables made by a VolumesTables and sent by send_volumes (several_volumes.cpp)
   RenderResult render_volumes(const Scene& scene, const ProgressFn& progress);
+  struct VolumesTables;
+  std::uint64_t send_volumes(const Scene& scene, VolumesTables& tables);
   RenderResult read_back(const Scene& scene, const cl::Buffer& image, const cl::Buffer& depth, const cl::Buffer& counts);
   Frame prepare(const Scene& scene, const BrickFrame* brick = nullptr);
   void preintegration(const Scene& scene, VcRenderParams& params);
@@ -94,12 +97,15 @@ class OpenClRenderer final : public Renderer {
     int size = 0;
     std::optional<TransferTable> table;
   } table_cache_;
-  // Several volumes (model 14): their float32 voxels on the device, kept while they stay
+  // Several volumes (model 14): their voxels on the device (float32, or half) and their
+  // precomputed gradients where a frame asked, kept while they stay
   struct VolumesUpload {
     std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
-    cl::Buffer voxels;
+    cl::Buffer voxels, gradients;     // (gradients: none until a frame precomputes them)
     std::vector<BlockRanges> ranges;  // each volume's, for its transparent blocks a frame
+    std::vector<double> unscale;      // each volume's gradients' 1 / (2 s)
     bool bspline = false;             // the voxels are the volumes' B-spline coefficients
+    bool half = false;                // ... rounded to half, held as halves
   } volumes_;
   // The output buffers of the last whole (unbricked) frame, reused by the next of the same
   // size: fresh ones cost a page fault per 4 KiB written (at 1024^2 about 24 MiB a frame)

@@ -1,6 +1,6 @@
-// The OpenCL renderer's frames of several volumes (model 14): every volume's voxels as
-// float32 in one buffer, their grids and transparency flags, one ray over all the boxes
-// (kernels/drivers/volumes.cl).
+// The OpenCL renderer's frames of several volumes (model 14): every volume's voxels in one
+// buffer (float32, or half under storage half), their precomputed gradients where asked, their
+// grids and transparency flags, one ray over all the boxes (kernels/drivers/volumes.cl).
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -8,6 +8,7 @@
 #include <tuple>
 #include <vector>
 
+#include "gradient_volume.h"
 #include "opencl/frame.h"
 #include "opencl/kernel_params.h"
 #include "opencl/opencl_renderer.h"
@@ -35,17 +36,23 @@ void append_as_float(const Volume& v, std::vector<float>& voxels) {
       for (std::uint64_t x = 0; x < n[0]; ++x) voxels[i++] = float(v.value(x, y, z));
 }
 
+// Whether the frame reads precomputed gradients (model 14: asked for; auto keeps them on the fly)
+bool volumes_precompute(const Scene& scene) { return scene.render.gradients == Gradients::precomputed; }
+
 // The parameters and build options of a frame of several volumes (model 14): the isosurface's
 // epsilon from the finest spacing of all the volumes, no single-volume skipping (each volume has
-// its own transparent blocks), 32-bit voxel indices only where every volume, not only the
-// first, has fewer than 2^32, and -DVC_VOLUMES=1
+// its own transparent blocks), half voxels under storage half, the precomputed gradients where
+// asked (each volume's own 1 / (2 s) is in its floats), 32-bit voxel indices only where every
+// volume, not only the first, has fewer than 2^32, and -DVC_VOLUMES=1
 std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams& params) {
   double finest = std::min({scene.volume->spacing().x, scene.volume->spacing().y, scene.volume->spacing().z});
   for (const SceneVolume& sv : scene.more_volumes)
     finest = std::min({finest, sv.volume->spacing().x, sv.volume->spacing().y, sv.volume->spacing().z});
   params.march.epsilon = float(0.01 * finest);
   params.skip.shift = -1;
-  std::string options = build_options(params, VC_DTYPE_FLOAT32, false, specialise, scene.render.kernel_math);
+  params.shade.precomputed_gradients = volumes_precompute(scene) ? 1 : 0;
+  const int dtype = scene.render.storage == Storage::half ? VC_DTYPE_HALF : VC_DTYPE_FLOAT32;
+  std::string options = build_options(params, dtype, false, specialise, scene.render.kernel_math);
   for (const SceneVolume& sv : scene.more_volumes)
     if (sv.volume->voxel_count() >= (std::uint64_t(1) << 32))
       if (const auto at = options.find(" -DVC_INDEX32=1"); at != std::string::npos) options.erase(at, 15);
@@ -60,38 +67,48 @@ std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> volumes_
   return key;
 }
 
+// The device's one allocation holds `bytes` of `what`, or a RuntimeError naming both
+void check_allocation(const DeviceInfo& info, std::uint64_t bytes, const std::string& what) {
+  if (bytes > info.max_allocation)
+    throw RuntimeError("volumes: " + what + " need " + std::to_string(bytes) + " bytes but device " + info.label() +
+                       " allows at most " + std::to_string(info.max_allocation) + " in one allocation");
+}
+
 }  // namespace
 
-RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  const DeviceInfo& info = device_->info;
-  VcRenderParams params = make_params(scene);
-  const std::string options = volumes_options(scene, options_.specialise, params);
-  const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
-  // Every volume's voxels as float32, with its geometry box-centred on the first's box (as the
-  // camera of make_params) and its control points
-  const Vec3d centre = scene.volume->box_centre();
-  std::vector<float> voxels, vflt, values, colors;
+// The tables of a frame of several volumes (kernels/drivers/volumes.cl's layout), each volume
+// added in the scene's order; the voxels, their block ranges and the gradients only when `send`
+struct OpenClRenderer::VolumesTables {
+  VolumesTables(const Scene& s, bool sending, bool precomputing, std::vector<BlockRanges>* blocks)
+      : scene(s), send(sending), precomputed(precomputing), ranges(blocks), centre(s.volume->box_centre()) {}
+  const Scene& scene;
+  bool send, precomputed;
+  std::vector<BlockRanges>* ranges;  // send: filled; else the cached ones, read
+  Vec3d centre;
+  std::vector<float> voxels, vflt, values, colors;  // (voxels as float32: halved when sent)
+  std::vector<cl_ushort> gradients;                 // 4 halves a voxel, every volume's
+  std::vector<double> unscale;                      // each volume's 1 / (2 s) (cached with the gradients)
   std::vector<cl_int> vint;
   std::vector<std::uint8_t> flags;  // each volume's transparent blocks
-  // (the voxels converted and sent only when a volume changed since the last frame)
-  const auto key = volumes_key(scene);
-  // (what is sampled: each volume's own B-spline coefficients for bspline, model 14)
-  const bool bspline = scene.render.interpolation == Interpolation::bspline;
-  const bool send = !(volumes_.voxels() && volumes_.key == key && volumes_.bspline == bspline);
   std::uint64_t total = 0;
-  std::vector<BlockRanges> ranges;  // (made again only with the voxels)
-  std::size_t added = 0;
-  auto add = [&](const std::shared_ptr<const Volume>& volume, const TransferFunction& tf) {
+
+  void add(const std::shared_ptr<const Volume>& volume, const TransferFunction& tf, std::size_t index) {
     const Volume& v = *volume;
-    const std::shared_ptr<const Volume> sampled = send ? sampled_volume(volume, scene.render, false) : nullptr;
-    if (send) ranges.push_back(block_ranges(*sampled, kVolumesBlock));
-    const BlockRanges& r = send ? ranges.back() : volumes_.ranges[added++];
+    const std::shared_ptr<const Volume> sampled = send ? sampled_volume_of(volume, scene.render, index) : nullptr;
+    if (send) {
+      ranges->push_back(block_ranges(*sampled, kVolumesBlock));
+      append_as_float(*sampled, voxels);
+      if (precomputed) {
+        // Its own gradients (model 14, as model 7): its sampled voxels' differences, its own s
+        const GradientVolume gv = build_gradient_volume(*sampled);
+        gradients.insert(gradients.end(), gv.halves.begin(), gv.halves.end());
+        unscale.push_back(1 / (2 * gv.scale));
+      }
+    }
+    const BlockRanges& r = (*ranges)[index];
     const std::uint64_t first = total;
     total += v.voxel_count();
-    const Dims n = v.dims();
-    if (send) append_as_float(*sampled, voxels);
-    for (std::uint64_t d : n) vint.push_back(cl_int(d));
+    for (std::uint64_t d : v.dims()) vint.push_back(cl_int(d));
     vint.push_back(cl_int(std::uint32_t(first & 0xffffffffu)));
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
     vint.push_back(cl_int(values.size()));
@@ -105,55 +122,92 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     vint.push_back(cl_int(flags.size()));
     flags.insert(flags.end(), empty.begin(), empty.end());
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
+    const double u = precomputed ? unscale[index] : 0.0;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
-                     1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), 0.0, 0.0})
+                     1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), u, 0.0})
       vflt.push_back(float(x));
     for (const ControlPoint& cp : tf.points()) {
       values.push_back(float(cp.value));
       for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) colors.push_back(float(ch));
     }
-  };
-  add(scene.volume, scene.transfer);
-  for (const SceneVolume& sv : scene.more_volumes) add(sv.volume, sv.transfer);
-  if (total * sizeof(float) > info.max_allocation)
-    throw RuntimeError("volumes: the volumes need " + std::to_string(total * sizeof(float)) +
-                       " bytes as float32 but device " + info.label() + " allows at most " +
-                       std::to_string(info.max_allocation) + " in one allocation");
+  }
+};
+
+// Sends what `t` made (the voxels, as halves under storage half, and the gradients) and keeps
+// it for the next frames of the same volumes; returns the bytes sent
+std::uint64_t OpenClRenderer::send_volumes(const Scene& scene, VolumesTables& t) {
+  const DeviceInfo& info = device_->info;
+  cl::Context& ctx = device_->context;
+  const bool half = scene.render.storage == Storage::half;
+  const std::uint64_t voxel_bytes = t.total * (half ? sizeof(cl_half) : sizeof(float));
+  check_allocation(info, voxel_bytes, std::string("the volumes as ") + (half ? "half floats" : "float32"));
+  if (t.precomputed) check_allocation(info, t.total * 4 * sizeof(cl_ushort), "the volumes' precomputed gradients");
+  volumes_.key.clear();
+  if (half) {
+    std::vector<cl_half> halves(t.voxels.size());
+    half_bits_of(t.voxels.data(), halves.size(), halves.data());
+    volumes_.voxels = input_buffer(ctx, halves);
+  } else {
+    volumes_.voxels = input_buffer(ctx, t.voxels);
+  }
+  volumes_.gradients = t.precomputed ? input_buffer(ctx, t.gradients) : cl::Buffer();
+  volumes_.unscale = t.unscale;
+  volumes_.bspline = scene.render.interpolation == Interpolation::bspline;
+  volumes_.half = half;
+  volumes_.key = volumes_key(scene);
+  return voxel_bytes + (t.precomputed ? t.total * 4 * sizeof(cl_ushort) : 0);
+}
+
+RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const DeviceInfo& info = device_->info;
+  VcRenderParams params = make_params(scene);
+  const std::string options = volumes_options(scene, options_.specialise, params);
+  const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
+  // Every volume's voxels (each its own B-spline coefficients for bspline, rounded to half under
+  // storage half, model 14), sent only when a volume or what is sampled changed since the last
+  // frame, or gradients are asked that were not made; its geometry box-centred on the first's
+  // box (as the camera of make_params), its control points
+  const bool precomputed = volumes_precompute(scene);
+  const bool send = !(volumes_.voxels() && volumes_.key == volumes_key(scene) &&
+                      volumes_.bspline == (scene.render.interpolation == Interpolation::bspline) &&
+                      volumes_.half == (scene.render.storage == Storage::half) &&
+                      (!precomputed || volumes_.gradients()));
+  std::vector<BlockRanges> ranges;  // (made again only with the voxels)
+  VolumesTables t(scene, send, precomputed, send ? &ranges : &volumes_.ranges);
+  if (!send) t.unscale = volumes_.unscale;
+  t.add(scene.volume, scene.transfer, 0);
+  for (std::size_t i = 0; i < scene.more_volumes.size(); ++i)
+    t.add(scene.more_volumes[i].volume, scene.more_volumes[i].transfer, i + 1);
+  const std::uint64_t sent = send ? send_volumes(scene, t) : 0;
+  if (send) volumes_.ranges = std::move(ranges);
   cl::Context& ctx = device_->context;
   const std::size_t pixels = std::size_t(scene.camera.width) * std::size_t(scene.camera.height);
   const cl::Buffer params_buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof params, &params);
-  if (send) {
-    volumes_.key.clear();
-    volumes_.voxels = input_buffer(ctx, voxels);
-    volumes_.ranges = std::move(ranges);
-    volumes_.key = key;
-    volumes_.bspline = bspline;
-  }
-  const cl::Buffer& voxel_buffer = volumes_.voxels;
-  const cl::Buffer vint_buffer = input_buffer(ctx, vint),
-                   vflt_buffer = input_buffer(ctx, vflt), values_buffer = input_buffer(ctx, values),
-                   colors_buffer = input_buffer(ctx, colors);
+  const cl::Buffer vint_buffer = input_buffer(ctx, t.vint), vflt_buffer = input_buffer(ctx, t.vflt),
+                   values_buffer = input_buffer(ctx, t.values), colors_buffer = input_buffer(ctx, t.colors);
   const cl::Buffer host_depth = input_buffer(ctx, scene.host ? scene.host->depth : std::vector<float>(1, 0.0f));
   const cl::Buffer host_rgba =
       input_buffer(ctx, scene.host && !scene.host->rgba.empty() ? scene.host->rgba : std::vector<float>(4, 0.0f));
+  const cl::Buffer gradients = precomputed ? volumes_.gradients : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
   cl::Buffer image(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float)), depth(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float)),
       counts(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
   cl::Kernel kernel(built.program, "vc_raycast_volumes");
   int arg = 0;
-  const cl::Buffer lights = input_buffer(ctx, light_table(scene)), flags_buffer = input_buffer(ctx, flags);
-  for (const cl::Buffer* b :
-       {&params_buffer, &voxel_buffer, &vint_buffer, &vflt_buffer, &values_buffer, &colors_buffer, &lights, &flags_buffer})
+  const cl::Buffer lights = input_buffer(ctx, light_table(scene)), flags_buffer = input_buffer(ctx, t.flags);
+  using BufferList = std::initializer_list<const cl::Buffer*>;
+  for (const cl::Buffer* b : BufferList{&params_buffer, &volumes_.voxels, &vint_buffer, &vflt_buffer, &values_buffer,
+                                     &colors_buffer, &lights, &flags_buffer})
     kernel.setArg(arg++, *b);
   kernel.setArg(arg++, cl_int(scene.more_volumes.size() + 1));
-  for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{&image, &depth, &counts, &host_depth, &host_rgba})
-    kernel.setArg(arg++, *b);
+  for (const cl::Buffer* b : BufferList{&gradients, &image, &depth, &counts, &host_depth, &host_rgba}) kernel.setArg(arg++, *b);
   const double kernel_seconds = dispatch(kernel, arg, 1, scene, progress);
 
   RenderResult result = read_back(scene, image, depth, counts);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = built.build_seconds;
-  result.stats.upload_bytes = send ? total * sizeof(float) : 0;
+  result.stats.upload_bytes = sent;
   result.stats.backend = "opencl";
   result.stats.device = info.name + " (" + info.platform + ")";
   result.stats.build_options = options;

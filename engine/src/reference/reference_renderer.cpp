@@ -31,7 +31,11 @@ std::uint64_t render_all(const Scene& scene, const Volume& sampled, Image& image
 template <class Real>
 std::uint64_t render_typed(const Scene& scene, Image& image, const ProgressFn& progress, int workers,
                            const std::atomic<bool>& cancel) {
-  const std::shared_ptr<const Volume> sampled = sampled_volume(scene.volume, scene.render, scene.transfer.kind() == TransferFunction::Kind::labels);
+  // (of several volumes, model 14, the first's errors name volumes[0])
+  const std::shared_ptr<const Volume> sampled =
+      scene.more_volumes.empty()
+          ? sampled_volume(scene.volume, scene.render, scene.transfer.kind() == TransferFunction::Kind::labels)
+          : sampled_volume_of(scene.volume, scene.render, 0);
   const Volume& v = *sampled;
   switch (v.type()) {
     case DataType::uint8: return render_all<Real, std::uint8_t>(scene, v, image, progress, workers, cancel);

@@ -98,7 +98,8 @@ class ScalarJob {
       min_spacing_ = volumes_->finest_spacing();
     }
     // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
-    if (uses_precomputed_gradients(scene)) {
+    // (several volumes precompute each their own, model 14)
+    if (!volumes_ && uses_precomputed_gradients(scene)) {
       const GradientVolume gv = build_gradient_volume(sampled);
       for (int a = 0; a < 3; ++a) {
         gradient_data_[a].resize(std::size_t(sampled.voxel_count()));

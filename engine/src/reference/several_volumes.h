@@ -2,8 +2,9 @@
 // by the clip planes and the crop box, the union of the pieces cut at every piece end, and
 // each interval marched with the optical depths of the volumes over it added, along camera
 // rays, shadow rays and ambient occlusion rays alike; each volume projected alone for mip,
-// minip and average; the nearest of the volumes' isosurfaces. Part of the oracle
-// (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
+// minip and average; the nearest of the volumes' isosurfaces; each volume's voxels as sampled
+// (half-rounded under storage half) and its own precomputed gradients where asked. Part of the
+// oracle (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
 #pragma once
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "gradient_volume.h"
 #include "reference/reference.h"
 #include "reference/shading.h"
 #include "sampled_volume.h"
@@ -92,18 +94,22 @@ class SeveralVolumes {
         shadows_(scene.shading_enabled() && scene.render.shadows),
         optical_depth_(scene.render.accumulation == Accumulation::optical_depth) {
     volumes_.reserve(scene.more_volumes.size() + 1);
-    // (each volume's own B-spline coefficients where the filter is bspline, model 14)
+    // (each volume's own B-spline coefficients where the filter is bspline, its values rounded
+    // to half under storage half, its own precomputed gradients where asked: model 14)
+    const bool precomputed = scene.render.gradients == Gradients::precomputed;
     auto add = [&](const std::shared_ptr<const Volume>& sampled, const Volume& v, const TransferFunction& tf) {
-      volumes_.push_back({as_floats(*sampled), std::nullopt, PointsClassifier<Real>(tf), Real(tf.opacity_unit_distance()),
-                          Real(volume_gradient_threshold(scene, v))});
+      One& one = volumes_.emplace_back(as_floats(*sampled), PointsClassifier<Real>(tf), Real(tf.opacity_unit_distance()),
+                                       Real(volume_gradient_threshold(scene, v)));
       Grid g = v.grid();
       g.origin = g.origin - centre;
-      volumes_.back().grid.emplace(volumes_.back().data.data(), g);
+      one.grid.emplace(one.data.data(), g);
+      if (precomputed) precompute_gradients(one, *sampled, g);
       boxes_.emplace_back(Vec3<Real>(v.box_lo() - centre), Vec3<Real>(v.box_hi() - centre));
     };
-    add(sampled_volume(scene.volume, scene.render, false), *scene.volume, scene.transfer);
-    for (const SceneVolume& sv : scene.more_volumes)
-      add(sampled_volume(sv.volume, scene.render, false), *sv.volume, sv.transfer);
+    add(sampled_volume_of(scene.volume, scene.render, 0), *scene.volume, scene.transfer);
+    for (std::size_t i = 0; i < scene.more_volumes.size(); ++i)
+      add(sampled_volume_of(scene.more_volumes[i].volume, scene.render, i + 1), *scene.more_volumes[i].volume,
+          scene.more_volumes[i].transfer);
   }
 
   // A camera ray's march (models 6 and 14) up to the host's surface at t_host (model 10), each
@@ -172,9 +178,7 @@ class SeveralVolumes {
   }
 
   // Volume i's surface at p (model 14): its gradient (its filter's) and its colour at iso
-  Vec3<Real> surface_gradient(std::size_t i, const Vec3<Real>& p) const {
-    return gradient(*volumes_[i].grid, p, interpolation_);
-  }
+  Vec3<Real> surface_gradient(std::size_t i, const Vec3<Real>& p) const { return volume_gradient(volumes_[i], p); }
   Vec3<Real> surface_colour(std::size_t i, Real iso) const { return volumes_[i].classify(iso).color; }
 
   // The finest spacing of all the volumes (model 14's epsilon)
@@ -205,12 +209,41 @@ class SeveralVolumes {
 
  private:
   struct One {
+    One(std::vector<float> voxels, PointsClassifier<Real> f, Real u, Real threshold)
+        : data(std::move(voxels)), classify(std::move(f)), unit(u), gradient_threshold(threshold) {}
     std::vector<float> data;
     std::optional<GridView<Real, float>> grid;
     PointsClassifier<Real> classify;
     Real unit;
     Real gradient_threshold;  // its own, as Scene::gradient_threshold of it
+    // Precomputed (model 14, as model 7): its own s D per axis, decoded from the halves, on its
+    // grid, and 1 / (2 s); none on the fly
+    std::vector<float> differences[3];
+    std::optional<GridView<Real, float>> difference_grids[3];
+    Real unscale = 0;
   };
+
+  // Volume `one`'s precomputed gradients (model 14): build_gradient_volume of its sampled
+  // voxels, with its own scale, as one volume's (model 7), on its box-centred grid g
+  static void precompute_gradients(One& one, const Volume& sampled, const Grid& g) {
+    const GradientVolume gv = build_gradient_volume(sampled);
+    for (std::size_t a = 0; a < 3; ++a) {
+      one.differences[a].resize(std::size_t(sampled.voxel_count()));
+      for (std::size_t i = 0; i < one.differences[a].size(); ++i) one.differences[a][i] = half_value(gv.halves[4 * i + a]);
+      one.difference_grids[a].emplace(one.differences[a].data(), g);
+    }
+    one.unscale = Real(1 / (2 * gv.scale));
+  }
+
+  // Volume v's gradient at p (models 7 and 14): its precomputed differences interpolated
+  // trilinearly, D / (2 s spacing), or its filter's on the fly
+  Vec3<Real> volume_gradient(const One& v, const Vec3<Real>& p) const {
+    if (!v.difference_grids[0]) return gradient(*v.grid, p, interpolation_);
+    Vec3<Real> g;
+    for (std::size_t a = 0; a < 3; ++a)
+      g[int(a)] = sample_trilinear(*v.difference_grids[a], p) * v.unscale / v.grid->spacing[int(a)];
+    return g;
+  }
 
   // The media of one segment (model 14): w_i = -log(1 - a_i) / u_i added, colours weighted
   // by w_i; where some a_i = 1, alpha = 1 and the mean of those volumes' colours
@@ -248,12 +281,12 @@ class SeveralVolumes {
 
   Sample<Real> classified(const One& v, const Vec3<Real>& p) const { return v.classify(sample(v, p)); }
 
-  // Volume v's sample shaded by its own gradient (model 14: its filter's, on the fly, its own
-  // fade), lit with the shadows and occlusion of every volume at p (model 14)
+  // Volume v's sample shaded by its own gradient (model 14: its filter's on the fly or its own
+  // precomputed, its own fade), lit with the shadows and occlusion of every volume at p (model 14)
   Sample<Real> shaded(const One& v, const Vec3<Real>& p, const Vec3<Real>& V) const {
     Sample<Real> s = classified(v, p);
     if (!shading_ || !(s.opacity > 0)) return s;
-    const Vec3<Real> g = gradient(*v.grid, p, interpolation_);
+    const Vec3<Real> g = volume_gradient(v, p);
     const Real w = std::min(Real(1), length(g) / v.gradient_threshold);
     if (!(w > 0)) return s;
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
