@@ -41,7 +41,7 @@
 #endif
 #include "drivers/one_ray.cl"
 #if defined(VC_VOLUMES) && VC_VOLUMES  /* (the frames of several volumes only: the host builds it
-                                          with -DVC_VOLUMES=1, for buffers) */
+                                          with -DVC_VOLUMES=1, for buffers or images) */
 #include "drivers/volumes.cl"
 #include "drivers/volumes_modes.cl"
 #endif

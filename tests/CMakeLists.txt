@@ -152,8 +152,11 @@ if(VOLCAST_CLANG)
   endforeach()
   # Half storage, the sampler image, and pre-integration (specialised, on half in an image)
   add_test(NAME kernel_syntax_generic_half COMMAND ${cl_check} -DVC_DTYPE=4 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
-  # Several volumes (model 14): float32 voxels, and half ones with precomputed gradients
+  # Several volumes (model 14): float32 voxels, an image a volume, and half voxels with
+  # precomputed gradients
   add_test(NAME kernel_syntax_generic_volumes COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  add_test(NAME kernel_syntax_generic_volumes_image
+           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 -DVC_IMAGE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_volumes_half
            COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_VOLUMES=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=1
                    -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0 -DVC_SHADING=1

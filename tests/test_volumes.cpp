@@ -185,7 +185,6 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
     const char* expected;
   };
   const Refused refused[] = {
-      {[](Scene& x) { x.render.sampler = Sampler::image; }, "render.sampler: image sampler with several volumes is not supported yet"},
       {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre with several volumes is not supported yet"},
       {[](Scene& x) { x.more_volumes[0].transfer = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}); },
        "volumes[1].transfer: label map with several volumes is not supported yet"},

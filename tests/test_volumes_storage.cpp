@@ -1,10 +1,11 @@
-// Several volumes with half storage and precomputed gradients (docs/model.md sections 4, 7 and
-// 14): a volume beside a transparent one gives its image alone with either storage and either
-// gradient; volumes whose voxels are halves already render under half storage as under native,
-// and the kernel holds them as halves; half storage rounds each volume's values as the oracle
-// does; each volume's precomputed gradients carry their own scale, so two linear fields of
-// different slopes fade by the closed form of their gradients, as on the fly; a value beyond
-// half's range names its entry.
+// Several volumes with half storage, the image sampler and precomputed gradients (docs/model.md
+// sections 4, 7 and 14): a volume beside a transparent one gives its image alone with either
+// storage, either sampler and either gradient; volumes whose voxels are halves already render
+// under half storage as under native, and the kernel holds them as halves; half storage rounds
+// each volume's values as the oracle does; an image a volume, each read with its own scale,
+// renders as the buffer; each volume's precomputed gradients carry their own scale, so two
+// linear fields of different slopes fade by the closed form of their gradients, as on the fly;
+// a value beyond half's range names its entry.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -82,9 +83,16 @@ Scene two_ramps(double a, double b, Gradients gradients) {
   return s;
 }
 
+void add_light_to(Scene& s) {
+  Light l;
+  l.type = Light::Type::directional;
+  l.direction = normalize(Vec3d(-0.3, 0.5, -1));
+  s.lights.push_back(l);
+}
+
 }  // namespace
 
-TEST_CASE("beside a transparent volume, one looks as it does alone with half storage and precomputed gradients") {
+TEST_CASE("beside a transparent volume, one looks as it does alone with half storage, images and precomputed gradients") {
   // Alone, the single volume's half voxels and precomputed gradients (model 4 and 7); beside,
   // each of several volumes' own (model 14): the same values, halves and scale
   const std::string transparent =
@@ -93,7 +101,9 @@ TEST_CASE("beside a transparent volume, one looks as it does alone with half sto
   for (const std::string render : {R"("storage": "half", "gradients": "on-the-fly")", R"("gradients": "precomputed")",
                                    R"("storage": "half", "gradients": "precomputed")",
                                    R"("storage": "half", "gradients": "on-the-fly", "interpolation": "catmull-rom")",
-                                   R"("storage": "half", "gradients": "precomputed", "mode": "isosurface", "iso_value": 0.5)"}) {
+                                   R"("storage": "half", "gradients": "precomputed", "mode": "isosurface", "iso_value": 0.5)",
+                                   R"("sampler": "image", "gradients": "on-the-fly")", R"("sampler": "image", "gradients": "precomputed")",
+                                   R"("sampler": "image", "mode": "mip")"}) {
     const Scene alone = parse_scene(R"({"volume": )" + kSignal + R"(, "transfer": )" + kPoints + ", " + rest(render), "s.json", "");
     Scene both = parse_scene(R"({"volumes": [{"volume": )" + kSignal + R"(, "transfer": )" + kPoints + "}, " + transparent +
                                  "], " + rest(render),
@@ -121,9 +131,7 @@ TEST_CASE("volumes whose voxels are halves already render under half storage as 
   native.camera.up = {0, 0, 1};
   native.camera.width = native.camera.height = 16;
   native.render.step = 0.5;
-  native.lights.push_back(Light{});
-  native.lights.back().type = Light::Type::directional;
-  native.lights.back().direction = normalize(Vec3d(-0.3, 0.5, -1));
+  add_light_to(native);
   for (const Interpolation filter : {Interpolation::trilinear, Interpolation::nearest, Interpolation::catmull_rom}) {
     Scene n = native;
     n.render.interpolation = filter;
@@ -161,6 +169,37 @@ TEST_CASE("half storage rounds each volume's values to binary16 on every backend
   for (const test::Backend& b : test::backends()) {
     INFO("backend ", b.name);
     CHECK(worst_difference(b.render(half).image, truth) < (b.is_float() ? 2e-5 : 1e-12));
+  }
+}
+
+TEST_CASE("under the image sampler each volume is an image of its own, read with its own scale, as the buffer") {
+  // A uint8 volume (a normalised-integer image, read times 255) and a float32 one (a float
+  // image) on PoCL, whose filter weights are float (model 4): the images' frame is the buffer's
+  // to float rounding, and both the oracle's
+  Scene s;
+  s.volume = volume_of(DataType::uint8, 12, {0, 0, 0}, [](double x, double y, double z) {
+    return std::min(255.0, std::round(200 * std::exp(-((x - 5) * (x - 5) + (y - 6) * (y - 6) + (z - 5) * (z - 5)) / 10) + 3 * x));
+  });
+  s.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {60, {0.2, 0.4, 1, 0.1}}, {255, {1, 0.8, 0.3, 0.6}}}, 2);
+  add_volume(s, volume_of(DataType::float32, 10, {3, 2, 1}, [](double x, double y, double z) { return 0.37 * x + 0.11 * y * z; }),
+             TransferFunction::from_points({{0, {0, 0, 0, 0}}, {8, {0.9, 0.2, 0.1, 0.4}}}, 3));
+  s.camera.eye = {30, -20, 25};
+  s.camera.center = {6, 6, 5};
+  s.camera.up = {0, 0, 1};
+  s.camera.width = s.camera.height = 16;
+  s.render.step = 0.5;
+  add_light_to(s);
+  Scene image = s;
+  image.render.sampler = Sampler::image;
+  const Image truth = test::backends()[0].render(s).image;
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    INFO("device ", d.label());
+    OpenClOptions o;
+    o.device = std::to_string(d.index);
+    const RenderResult r = make_opencl_renderer(o)->render(image);
+    CHECK(worst_difference(r.image, make_opencl_renderer(o)->render(s).image) < 2e-5);
+    CHECK(worst_difference(r.image, truth) < 5e-5);
+    CHECK(r.stats.upload_bytes == 12 * 12 * 12 * 1 + 10 * 10 * 10 * 4);  // (uint8 in its bytes)
   }
 }
 

@@ -141,9 +141,6 @@ std::vector<Exclusion> make_rows() {
        "several volumes mix their control-point functions by extinction (docs/model.md section 14): give each volume "
        "control points"},
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
-      {"several volumes", {"image sampler"}, false,
-       "their shared march reads every volume's voxels from one buffer (an image a volume is not built): use sampler "
-       "buffer"},
       // Functions by label (model 5(g))
       {"by label", kModes, false, "functions by label classify each composite sample: use composite"},
       {"by label", kPre, false, "functions by label classify after interpolation: use post"},

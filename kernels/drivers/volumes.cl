@@ -4,12 +4,15 @@
  * them (vc_raycast_volumes). */
 /* ---- Several volumes (model section 14): one ray over up to four boxes ----
  *
- * Each volume's voxels in one buffer (float32, or half under storage half), its precomputed
- * gradients (where asked) in another at the same voxel index, 4 halves a voxel; per volume v,
+ * Each volume's voxels in one buffer (float32, or half under storage half) or, under the image
+ * sampler (-DVC_IMAGE=1), in the kernel's image v (VC_READ_IMAGE, times vflt[16 v + 15]); its
+ * precomputed gradients (where asked) in another buffer at the same voxel index, 4 halves a
+ * voxel; per volume v,
  * vint[8 v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first control point and
  * their count, the first of its 8^3 blocks' transparency flags in `empty`; vflt[16 v ..]:
  * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
- * threshold, its gradients' 1 / (2 s) (0 on the fly), 0, box-centred as every position here.
+ * threshold, its gradients' 1 / (2 s) (0 on the fly), its image's read scale (0 for buffers),
+ * box-centred as every position here.
  * The union of the chords is cut at every box face; in each interval the volumes whose chords
  * cover it contribute to every sample: their optical depths add and their colours mix by
  * extinction, each volume's colour shaded by its own gradient. The clip planes and the crop
@@ -30,6 +33,8 @@ static vc_grid vol_volume_view(const vc_grid* g, int v) {
   view.data = g->volume_voxels + first;
   view.gradients = g->volume_gradients + 4 * first;
   view.gradient_unscale = vf[14];
+  view.image_index = v;
+  view.image_scale = vf[15];
   view.nx = (vc_index)vi[0];
   view.nxy = view.nx * (vc_index)vi[1];
   view.last_voxel = view.nxy * (vc_index)vi[2] - 1;
@@ -47,23 +52,23 @@ static vc_grid vol_volume_view(const vc_grid* g, int v) {
 
 /* Volume v's straight colour and opacity at voxel coordinate q of its view, unshaded (shadow
  * rays; apart from vol_volume_sample, which shadow rays would otherwise call back into) */
-static float4 vol_volume_classified(const vc_grid* g, const vc_grid* view, int v, float3 q) {
-  return vol_classify_points_in(view->tf_values, view->tf_colors, g->volume_ints[8 * v + 6], vol_sample(view, q));
+static float4 vol_volume_classified(const vc_grid* g VC_IMG_PARAM, const vc_grid* view, int v, float3 q) {
+  return vol_classify_points_in(view->tf_values, view->tf_colors, g->volume_ints[8 * v + 6], vol_sample(view VC_IMG, q));
 }
 
 /* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by
  * its own gradient, its filter's (vol_gradient: central differences of its trilinear field one
  * voxel apart, or a tricubic filter's analytic one), faded by its own threshold (model 7), lit
  * with the shadows and occlusion of every volume */
-static float4 vol_volume_sample(const vc_grid* g, int v, float3 pos, float3 V) {
+static float4 vol_volume_sample(const vc_grid* g VC_IMG_PARAM, int v, float3 pos, float3 V) {
   const vc_grid view = vol_volume_view(g, v);
   const float3 q = vol_voxel_coord(&view, pos);
-  float4 rgba = vol_volume_classified(g, &view, v, q);
+  float4 rgba = vol_volume_classified(g VC_IMG, &view, v, q);
   if (!VC_HAS_SHADING(g->p) || !(rgba.w > 0.0f)) return rgba;
-  const float3 grad = vol_gradient(&view, q);
+  const float3 grad = vol_gradient(&view VC_IMG, q);
   const float w = fmin(1.0f, length(grad) / g->volume_floats[16 * v + 13]);
   if (!(w > 0.0f)) return rgba;
-  rgba.xyz = mix(rgba.xyz, vol_local_illumination(g, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
+  rgba.xyz = mix(rgba.xyz, vol_local_illumination(g VC_IMG, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
   return rgba;
 }
 
@@ -127,13 +132,13 @@ static int vol_volumes_over(const vc_volume_cuts* c, int volume_count, float c0,
 /* One segment of length d at pos over the volumes in `set` (model 14): w_i = -log(1 - a_i) / u_i
  * added, colours weighted by w_i; where some a_i = 1, alpha = 1 and the mean of those volumes'
  * colours. Premultiplied colour and alpha */
-static float4 vol_volumes_segment(const vc_grid* g, int set, float3 pos, float3 V, float d) {
+static float4 vol_volumes_segment(const vc_grid* g VC_IMG_PARAM, int set, float3 pos, float3 V, float d) {
   float extinction = 0.0f;
   float3 c = (float3)(0.0f), c_opaque = (float3)(0.0f);
   int opaque = 0;
   for (int v = 0; v < g->volume_count; ++v) {
     if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
-    const float4 rgba = vol_volume_sample(g, v, pos, V);
+    const float4 rgba = vol_volume_sample(g VC_IMG, v, pos, V);
     if (rgba.w >= 1.0f) {
       ++opaque;
       c_opaque += rgba.xyz;
@@ -151,12 +156,12 @@ static float4 vol_volumes_segment(const vc_grid* g, int set, float3 pos, float3 
 
 /* The extinction sum_i w_i at pos over the volumes in `set` (model 14), INFINITY where some
  * a_i = 1 */
-static float vol_volumes_extinction(const vc_grid* g, int set, float3 pos) {
+static float vol_volumes_extinction(const vc_grid* g VC_IMG_PARAM, int set, float3 pos) {
   float extinction = 0.0f;
   for (int v = 0; v < g->volume_count; ++v) {
     if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
     const vc_grid view = vol_volume_view(g, v);
-    const float a = vol_volume_classified(g, &view, v, vol_voxel_coord(&view, pos)).w;
+    const float a = vol_volume_classified(g VC_IMG, &view, v, vol_voxel_coord(&view, pos)).w;
     if (a >= 1.0f) return INFINITY;
     if (a > 0.0f) extinction -= vc_log1p(-a) * g->volume_floats[16 * v + 12];
   }
@@ -166,7 +171,7 @@ static float vol_volumes_extinction(const vc_grid* g, int set, float3 pos) {
 /* The transmittance of [0, distance] from p along L through every volume (models 8 and 14):
  * each interval of the cuts in midpoint segments of shadow_step from its start, log S =
  * -sum d sum_i w_i; the early exit S <= 1 - et as log S <= log(1 - et) */
-static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, float distance) {
+static float vol_volumes_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float distance) {
   vc_volume_cuts c;
   vol_volumes_cut(g, p, L, 0.0f, distance, &c);
   const float step = g->p->shade.shadow_step;
@@ -180,7 +185,7 @@ static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, flo
     for (uint s = 0; s < n; ++s) {
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
-      const float e = vol_volumes_extinction(g, set, p + (t_k + 0.5f * d) * L);
+      const float e = vol_volumes_extinction(g VC_IMG, set, p + (t_k + 0.5f * d) * L);
       if (e == INFINITY) return 0.0f;
       log_s -= d * e;
       if (log_s <= g->log_shadow_stop) return vc_exp(log_s);
@@ -193,8 +198,8 @@ static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, flo
  * and 14): each volume's pieces (vol_volumes_cut from t_start) searched in order as one
  * volume's are (vol_find_iso_interval on its view); the smallest t (the first volume on ties)
  * and, where `which` is given, its volume */
-static int vol_volumes_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit,
-                                uint* samples, int* which) {
+static int vol_volumes_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max,
+                                float* t_hit, uint* samples, int* which) {
   vc_volume_cuts c;
   vol_volumes_cut(g, o, d, t_start, t_max, &c);
   int found = 0;
@@ -202,7 +207,7 @@ static int vol_volumes_find_iso(const vc_grid* g, float3 o, float3 d, float t_st
     const vc_grid view = vol_volume_view(g, v);
     for (int j = 0; j < c.count[v]; ++j) {
       float t;
-      if (vol_find_iso_interval(&view, o, d, c.piece[4 * v + 2 * j], c.piece[4 * v + 2 * j + 1], &t, samples)) {
+      if (vol_find_iso_interval(&view VC_IMG, o, d, c.piece[4 * v + 2 * j], c.piece[4 * v + 2 * j + 1], &t, samples)) {
         if (!found || t < *t_hit) {
           *t_hit = t;
           if (which) *which = v;

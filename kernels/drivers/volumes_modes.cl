@@ -7,7 +7,7 @@
 /* The composite march over the cuts (model 14): each interval in segments of step from its
  * start, sampled at t_k + j d_k (the pixel's quadrature, model 4), the volumes over it mixed
  * by extinction */
-static void vol_volumes_composite(const vc_grid* g, float3 origin, float3 dir, const vc_volume_cuts* c, float j,
+static void vol_volumes_composite(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, const vc_volume_cuts* c, float j,
                                   vc_march* m) {
   vc_params p = g->p;
   const float step = p->march.step, stop = vol_stop_transmittance(p->march.early_termination);
@@ -21,7 +21,7 @@ static void vol_volumes_composite(const vc_grid* g, float3 origin, float3 dir, c
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
       const float t_sample = t_k + j * d;
-      const float4 seg = vol_volumes_segment(g, set, origin + t_sample * dir, -dir, d);
+      const float4 seg = vol_volumes_segment(g VC_IMG, set, origin + t_sample * dir, -dir, d);
       vol_composite(p, seg, &m->C, &m->T, &m->tau, &m->compensation);
       ++m->samples;
       if (isinf(m->depth) && 1.0f - m->T >= 0.5f) m->depth = t_sample;
@@ -34,7 +34,7 @@ static void vol_volumes_composite(const vc_grid* g, float3 origin, float3 dir, c
  * average over its own pieces (vol_project_pieces on its view), classified by its own control
  * points; the pixel the most opaque of them (the first on ties), its depth that volume's, its
  * samples every volume's */
-static vc_march vol_volumes_projection(const vc_grid* g, float3 origin, float3 dir, const vc_volume_cuts* c) {
+static vc_march vol_volumes_projection(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, const vc_volume_cuts* c) {
   vc_march m = vol_march_start();
   float best = -1.0f;
   for (int v = 0; v < g->volume_count; ++v) {
@@ -42,7 +42,7 @@ static vc_march vol_volumes_projection(const vc_grid* g, float3 origin, float3 d
     const vc_grid view = vol_volume_view(g, v);
     const float* piece = c->piece + 4 * v;
     float depth = INFINITY;
-    const float x = vol_project_pieces(&view, origin, dir, piece[0], piece[1], c->count[v], piece[2], piece[3], &depth,
+    const float x = vol_project_pieces(&view VC_IMG, origin, dir, piece[0], piece[1], c->count[v], piece[2], piece[3], &depth,
                                        &m.samples);
     const float4 rgba = vol_classify_points_in(view.tf_values, view.tf_colors, g->volume_ints[8 * v + 6], x);
     if (rgba.w > best) {
@@ -58,7 +58,8 @@ static vc_march vol_volumes_projection(const vc_grid* g, float3 origin, float3 d
 __kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, __global const int* vint,
                                  __global const float* vflt, __global const float* tf_values,
                                  __global const float4* tf_colors, __global const float4* lights,
-                                 __global const uchar* empty, int volume_count, __global const half* gradients,
+                                 __global const uchar* empty, int volume_count,
+                                 __global const half* gradients VC_IMG_PARAM, /* (the sampler image: a volume's each) */
                                  __global float4* image,
                                  __global float* depth_image, __global uint* sample_counts,
                                  __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
@@ -91,14 +92,14 @@ __kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, _
   if (VC_MODE_OF(p) == VC_MODE_ISOSURFACE) {
     /* The nearest of the volumes' surfaces, with the Whitted recursion through them all */
     m = vol_march_start();
-    m.C = vol_trace_isosurface(&g, origin, dir, -t_a, t_host, &m.depth, &m.samples);
+    m.C = vol_trace_isosurface(&g VC_IMG, origin, dir, -t_a, t_host, &m.depth, &m.samples);
     if (m.depth < INFINITY) m.T = 0.0f;
     else m.C = (float3)(0.0f);
   } else if (VC_MODE_OF(p) == VC_MODE_COMPOSITE) {
     m = vol_march_start();
-    vol_volumes_composite(&g, origin, dir, &c, vol_sample_fraction(p, px, py), &m);
+    vol_volumes_composite(&g VC_IMG, origin, dir, &c, vol_sample_fraction(p, px, py), &m);
   } else {
-    m = vol_volumes_projection(&g, origin, dir, &c);
+    m = vol_volumes_projection(&g VC_IMG, origin, dir, &c);
   }
   vol_write_pixel(&g, px, py, &m, t_a, image, depth_image, sample_counts, host_depth, host_rgba);
 }

@@ -32,8 +32,25 @@ typedef half vc_voxel; /* only behind a pointer, read with vload_half: no cl_khr
 #define VC_IMAGE 0
 #endif
 #if VC_IMAGE
-#define VC_IMG_PARAM , read_only image3d_t img
+#if defined(VC_VOLUMES) && VC_VOLUMES
+/* Several volumes (model 14): an image a volume (VC_MAX_VOLUMES of them, unused ones 1 voxel),
+ * a volume's view naming its own (image_index) and its read's scale (image_scale) */
+#define VC_IMG_KERNEL_PARAM \
+  read_only image3d_t img0, read_only image3d_t img1, read_only image3d_t img2, read_only image3d_t img3
+#define VC_IMG , img0, img1, img2, img3
+#define VC_READ_IMAGE(g, c)                                                                \
+  ((g)->image_index == 0   ? read_imagef(img0, vc_linear, c)                               \
+   : (g)->image_index == 1 ? read_imagef(img1, vc_linear, c)                               \
+   : (g)->image_index == 2 ? read_imagef(img2, vc_linear, c)                               \
+                           : read_imagef(img3, vc_linear, c))
+#define VC_IMAGE_SCALE(g) ((g)->image_scale)
+#else
+#define VC_IMG_KERNEL_PARAM read_only image3d_t img
 #define VC_IMG , img
+#define VC_READ_IMAGE(g, c) read_imagef(img, vc_linear, c)
+#define VC_IMAGE_SCALE(g) ((g)->p->grid.image_scale)
+#endif
+#define VC_IMG_PARAM , VC_IMG_KERNEL_PARAM
 __constant sampler_t vc_linear = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_LINEAR;
 #else
 #define VC_IMG_PARAM
@@ -186,6 +203,8 @@ typedef struct {
   int volume_count;
   __global const half* volume_gradients;
   float gradient_unscale;
+  int image_index;    /* the sampler image: which of the kernel's images is the view's volume */
+  float image_scale;  /* ... and its read's scale (255 or 65535 for normalised integers, else 1) */
 #endif
 } vc_grid;
 

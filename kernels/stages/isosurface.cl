@@ -10,14 +10,14 @@ static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3
 #if defined(VC_VOLUMES) && VC_VOLUMES
 /* Several volumes (model 14, drivers/volumes.cl): the nearest crossing of any volume's surface
  * and which volume's; a volume as the one volume of a vc_grid */
-static int vol_volumes_find_iso(const vc_grid* g, float3 o, float3 d, float t_start, float t_max, float* t_hit,
-                                uint* samples, int* which);
+static int vol_volumes_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max,
+                                float* t_hit, uint* samples, int* which);
 static vc_grid vol_volume_view(const vc_grid* g, int v);
 #endif
 
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
 #if defined(VC_VOLUMES) && VC_VOLUMES
-  return vol_volumes_find_iso(g, o, d, t_start, t_max, t_hit, samples, 0);
+  return vol_volumes_find_iso(g VC_IMG, o, d, t_start, t_max, t_hit, samples, 0);
 #endif
   float t0, t1, t2 = 0.0f, t3 = 0.0f;
   if (!vol_intersect_box_from(o, d, g->box_lo, g->box_hi, t_start, &t0, &t1)) return 0;
@@ -126,7 +126,7 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
 #if defined(VC_VOLUMES) && VC_VOLUMES
     /* Several volumes (model 14): the nearest surface of any, its volume's gradient and colour */
     int which = 0;
-    const int hit = vol_volumes_find_iso(g, r.o, r.d, r.t_start, t_max, &t, counted, &which);
+    const int hit = vol_volumes_find_iso(g VC_IMG, r.o, r.d, r.t_start, t_max, &t, counted, &which);
     const vc_grid view = vol_volume_view(g, which);
     const vc_grid* surface = &view;
     c = vol_classify_points_in(view.tf_values, view.tf_colors, g->volume_ints[8 * which + 6], p->march.iso_value).xyz;

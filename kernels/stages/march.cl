@@ -53,7 +53,7 @@ static float vol_sample_fraction(vc_params p, int px, int py) {
 
 /* The buffers every ray reads, as the kernels receive them */
 #if VC_IMAGE
-#define VC_VOLUME_PARAM read_only image3d_t img
+#define VC_VOLUME_PARAM VC_IMG_KERNEL_PARAM
 #define VC_VOLUME_DATA 0
 #else
 #define VC_VOLUME_PARAM __global const vc_voxel* volume

@@ -57,7 +57,7 @@ static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
 #if VC_IMAGE
   /* Hardware linear filtering: texel i's centre is at i + 0.5 */
-  return read_imagef(img, vc_linear, (float4)(q + 0.5f, 0.0f)).x * g->p->grid.image_scale;
+  return VC_READ_IMAGE(g, (float4)(q + 0.5f, 0.0f)).x * VC_IMAGE_SCALE(g);
 #else
   float3 f;
   vc_index x0, y0, z0, x1, y1, z1;

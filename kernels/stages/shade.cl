@@ -177,13 +177,13 @@ static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L
  * clipped ray (model 3) marches what the clip keeps, interval after interval; with
  * several volumes, drivers/volumes.cl's march through them all */
 #if defined(VC_VOLUMES) && VC_VOLUMES
-static float vol_volumes_transmittance(const vc_grid* g, float3 p, float3 L, float distance);
+static float vol_volumes_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float distance);
 #endif
 
 static float vol_shadow_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L, float light_distance) {
 #if defined(VC_VOLUMES) && VC_VOLUMES
   /* Several volumes (model 14): through every volume, their optical depths added */
-  return vol_volumes_transmittance(g, p, L, light_distance);
+  return vol_volumes_transmittance(g VC_IMG, p, L, light_distance);
 #else
   float t0, t1, t2 = 0.0f, t3 = 0.0f;
   if (!vol_intersect_box(p, L, g->box_lo, g->box_hi, &t0, &t1)) return 1.0f;

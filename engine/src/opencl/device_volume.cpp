@@ -133,8 +133,15 @@ std::uint64_t DeviceVolume::upload_sampled() {
 // The sampler image: a one-channel 3D image in a format the device filters linearly
 // (storage half is refused with the image sampler: check_renderable)
 std::uint64_t DeviceVolume::upload_image(const Volume& v) {
-  const DeviceInfo& info = device_->info;
-  const cl::Device& dev = device_->device;
+  VolumeImage made = volume_image(*device_, v);
+  image_ = std::move(made.image);
+  image_scale_ = made.scale;
+  return made.bytes;
+}
+
+VolumeImage volume_image(const DeviceContext& device, const Volume& v) {
+  const DeviceInfo& info = device.info;
+  const cl::Device& dev = device.device;
   if (!dev.getInfo<CL_DEVICE_IMAGE_SUPPORT>())
     throw RuntimeError("render.sampler image: device " + info.label() + " has no image support; use sampler buffer");
   const std::size_t limits[3] = {dev.getInfo<CL_DEVICE_IMAGE3D_MAX_WIDTH>(), dev.getInfo<CL_DEVICE_IMAGE3D_MAX_HEIGHT>(),
@@ -145,7 +152,7 @@ std::uint64_t DeviceVolume::upload_image(const Volume& v) {
                          std::to_string(v.dims()[std::size_t(a)]) + " exceeds device " + info.label() +
                          "'s 3D image limit of " + std::to_string(limits[a]) + "; use sampler buffer");
   std::vector<cl::ImageFormat> formats;
-  device_->context.getSupportedImageFormats(CL_MEM_READ_ONLY, CL_MEM_OBJECT_IMAGE3D, &formats);
+  device.context.getSupportedImageFormats(CL_MEM_READ_ONLY, CL_MEM_OBJECT_IMAGE3D, &formats);
   auto supported = [&](cl_channel_type t) {
     return std::any_of(formats.begin(), formats.end(), [&](const cl::ImageFormat& f) {
       return f.image_channel_order == CL_R && f.image_channel_data_type == t;
@@ -154,11 +161,11 @@ std::uint64_t DeviceVolume::upload_image(const Volume& v) {
   // Normalised integers keep the voxel's bytes (read back times the scale); int16 and
   // float voxels go as float
   cl_channel_type type = CL_FLOAT;
-  image_scale_ = 1;
+  VolumeImage out;
   std::vector<float> as_float;
   void* host = const_cast<std::byte*>(v.data());
-  if (v.type() == DataType::uint8 && supported(CL_UNORM_INT8)) type = CL_UNORM_INT8, image_scale_ = 255;
-  else if (v.type() == DataType::uint16 && supported(CL_UNORM_INT16)) type = CL_UNORM_INT16, image_scale_ = 65535;
+  if (v.type() == DataType::uint8 && supported(CL_UNORM_INT8)) type = CL_UNORM_INT8, out.scale = 255;
+  else if (v.type() == DataType::uint16 && supported(CL_UNORM_INT16)) type = CL_UNORM_INT16, out.scale = 65535;
   if (!supported(type))
     throw RuntimeError("render.sampler image: device " + info.label() +
                        " cannot hold this volume in a one-channel 3D image format; use sampler buffer");
@@ -170,10 +177,10 @@ std::uint64_t DeviceVolume::upload_image(const Volume& v) {
         for (std::uint64_t i = 0; i < n[0]; ++i) as_float[std::size_t(v.index(i, j, k))] = float(v.value(i, j, k));
     host = as_float.data();
   }
-  image_ = cl::Image3D(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, cl::ImageFormat(CL_R, type),
-                              std::size_t(v.dims()[0]), std::size_t(v.dims()[1]), std::size_t(v.dims()[2]), 0, 0,
-                              host);
-  return v.voxel_count() * (type == CL_FLOAT ? 4 : type == CL_UNORM_INT16 ? 2 : 1);
+  out.image = cl::Image3D(device.context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, cl::ImageFormat(CL_R, type),
+                          std::size_t(v.dims()[0]), std::size_t(v.dims()[1]), std::size_t(v.dims()[2]), 0, 0, host);
+  out.bytes = v.voxel_count() * (type == CL_FLOAT ? 4 : type == CL_UNORM_INT16 ? 2 : 1);
+  return out;
 }
 
 }  // namespace volcast::ocl

@@ -16,6 +16,17 @@
 
 namespace volcast::ocl {
 
+// A one-channel 3D image of `v` that the device filters linearly (model 4's image sampler):
+// uint8 and uint16 voxels in their bytes as normalised integers (read back times `scale`, 255
+// or 65535) where the device takes them, others as float (`scale` 1); `bytes` the image's.
+// RuntimeError (naming render.sampler) where the device cannot hold it.
+struct VolumeImage {
+  cl::Image3D image;
+  float scale = 1;
+  std::uint64_t bytes = 0;
+};
+VolumeImage volume_image(const DeviceContext& device, const Volume& v);
+
 class DeviceVolume {
  public:
   explicit DeviceVolume(std::shared_ptr<DeviceContext> device) : device_(std::move(device)) {}

@@ -64,7 +64,7 @@ class OpenClRenderer final : public Renderer {
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
   // Brick by brick (model 15): a volume whose device copy does not fit
   RenderResult render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress);
-  // Several volumes (model 14): vc_raycast_volumes over every volume (float32, or half), its
+  // Several volumes (model 14): vc_raycast_volumes over every volume (float32, half or images), its
   // tables made by a VolumesTables and sent by send_volumes (several_volumes.cpp)
   RenderResult render_volumes(const Scene& scene, const ProgressFn& progress);
   struct VolumesTables;
@@ -97,15 +97,18 @@ class OpenClRenderer final : public Renderer {
     int size = 0;
     std::optional<TransferTable> table;
   } table_cache_;
-  // Several volumes (model 14): their voxels on the device (float32, or half) and their
-  // precomputed gradients where a frame asked, kept while they stay
+  // Several volumes (model 14): their voxels on the device (float32 or half in one buffer, or
+  // an image each) and their precomputed gradients where a frame asked, kept while they stay
   struct VolumesUpload {
     std::vector<std::tuple<const Volume*, const std::byte*, std::uint64_t>> key;
     cl::Buffer voxels, gradients;     // (gradients: none until a frame precomputes them)
+    std::vector<cl::Image3D> images;  // the image sampler's, a volume each
     std::vector<BlockRanges> ranges;  // each volume's, for its transparent blocks a frame
     std::vector<double> unscale;      // each volume's gradients' 1 / (2 s)
+    std::vector<float> image_scales;  // each image's read scale
     bool bspline = false;             // the voxels are the volumes' B-spline coefficients
     bool half = false;                // ... rounded to half, held as halves
+    bool image = false;               // ... in images
   } volumes_;
   // The output buffers of the last whole (unbricked) frame, reused by the next of the same
   // size: fresh ones cost a page fault per 4 KiB written (at 1024^2 about 24 MiB a frame)

@@ -1,6 +1,7 @@
 // The OpenCL renderer's frames of several volumes (model 14): every volume's voxels in one
-// buffer (float32, or half under storage half), their precomputed gradients where asked, their
-// grids and transparency flags, one ray over all the boxes (kernels/drivers/volumes.cl).
+// buffer (float32, or half under storage half) or each in its own image (the image sampler),
+// their precomputed gradients where asked, their grids and transparency flags, one ray over all
+// the boxes (kernels/drivers/volumes.cl).
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "gradient_volume.h"
+#include "opencl/device_volume.h"
 #include "opencl/frame.h"
 #include "opencl/kernel_params.h"
 #include "opencl/opencl_renderer.h"
@@ -41,7 +43,8 @@ bool volumes_precompute(const Scene& scene) { return scene.render.gradients == G
 
 // The parameters and build options of a frame of several volumes (model 14): the isosurface's
 // epsilon from the finest spacing of all the volumes, no single-volume skipping (each volume has
-// its own transparent blocks), half voxels under storage half, the precomputed gradients where
+// its own transparent blocks), half voxels under storage half, an image a volume under the image
+// sampler, the precomputed gradients where
 // asked (each volume's own 1 / (2 s) is in its floats), 32-bit voxel indices only where every
 // volume, not only the first, has fewer than 2^32, and -DVC_VOLUMES=1
 std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams& params) {
@@ -52,7 +55,8 @@ std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams&
   params.skip.shift = -1;
   params.shade.precomputed_gradients = volumes_precompute(scene) ? 1 : 0;
   const int dtype = scene.render.storage == Storage::half ? VC_DTYPE_HALF : VC_DTYPE_FLOAT32;
-  std::string options = build_options(params, dtype, false, specialise, scene.render.kernel_math);
+  std::string options =
+      build_options(params, dtype, scene.render.sampler == Sampler::image, specialise, scene.render.kernel_math);
   for (const SceneVolume& sv : scene.more_volumes)
     if (sv.volume->voxel_count() >= (std::uint64_t(1) << 32))
       if (const auto at = options.find(" -DVC_INDEX32=1"); at != std::string::npos) options.erase(at, 15);
@@ -77,17 +81,23 @@ void check_allocation(const DeviceInfo& info, std::uint64_t bytes, const std::st
 }  // namespace
 
 // The tables of a frame of several volumes (kernels/drivers/volumes.cl's layout), each volume
-// added in the scene's order; the voxels, their block ranges and the gradients only when `send`
+// added in the scene's order; the voxels (or images), their block ranges and the gradients only
+// when `send`
 struct OpenClRenderer::VolumesTables {
-  VolumesTables(const Scene& s, bool sending, bool precomputing, std::vector<BlockRanges>* blocks)
-      : scene(s), send(sending), precomputed(precomputing), ranges(blocks), centre(s.volume->box_centre()) {}
+  VolumesTables(const Scene& s, const DeviceContext& d, bool sending, bool precomputing, std::vector<BlockRanges>* blocks)
+      : scene(s), device(d), send(sending), precomputed(precomputing), image(s.render.sampler == Sampler::image),
+        ranges(blocks), centre(s.volume->box_centre()) {}
   const Scene& scene;
-  bool send, precomputed;
+  const DeviceContext& device;
+  bool send, precomputed, image;
   std::vector<BlockRanges>* ranges;  // send: filled; else the cached ones, read
   Vec3d centre;
   std::vector<float> voxels, vflt, values, colors;  // (voxels as float32: halved when sent)
   std::vector<cl_ushort> gradients;                 // 4 halves a voxel, every volume's
   std::vector<double> unscale;                      // each volume's 1 / (2 s) (cached with the gradients)
+  std::vector<cl::Image3D> images;                  // the image sampler's, a volume each (sent)
+  std::vector<float> image_scales;                  // each image's read scale (cached with them)
+  std::uint64_t image_bytes = 0;
   std::vector<cl_int> vint;
   std::vector<std::uint8_t> flags;  // each volume's transparent blocks
   std::uint64_t total = 0;
@@ -97,7 +107,19 @@ struct OpenClRenderer::VolumesTables {
     const std::shared_ptr<const Volume> sampled = send ? sampled_volume_of(volume, scene.render, index) : nullptr;
     if (send) {
       ranges->push_back(block_ranges(*sampled, kVolumesBlock));
-      append_as_float(*sampled, voxels);
+      if (image) {
+        // Its own image (model 14, as model 4's sampler), its errors naming its entry
+        try {
+          VolumeImage made = volume_image(device, *sampled);
+          images.push_back(std::move(made.image));
+          image_scales.push_back(made.scale);
+          image_bytes += made.bytes;
+        } catch (const RuntimeError& e) {
+          throw RuntimeError("volumes[" + std::to_string(index) + "]: " + e.what());
+        }
+      } else {
+        append_as_float(*sampled, voxels);
+      }
       if (precomputed) {
         // Its own gradients (model 14, as model 7): its sampled voxels' differences, its own s
         const GradientVolume gv = build_gradient_volume(*sampled);
@@ -122,9 +144,9 @@ struct OpenClRenderer::VolumesTables {
     vint.push_back(cl_int(flags.size()));
     flags.insert(flags.end(), empty.begin(), empty.end());
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
-    const double u = precomputed ? unscale[index] : 0.0;
+    const double u = precomputed ? unscale[index] : 0.0, image_scale = image ? double(image_scales[index]) : 0.0;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
-                     1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), u, 0.0})
+                     1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), u, image_scale})
       vflt.push_back(float(x));
     for (const ControlPoint& cp : tf.points()) {
       values.push_back(float(cp.value));
@@ -133,17 +155,22 @@ struct OpenClRenderer::VolumesTables {
   }
 };
 
-// Sends what `t` made (the voxels, as halves under storage half, and the gradients) and keeps
-// it for the next frames of the same volumes; returns the bytes sent
+// Sends what `t` made (the voxels, as halves under storage half, or the images, and the
+// gradients) and keeps it for the next frames of the same volumes; returns the bytes sent
 std::uint64_t OpenClRenderer::send_volumes(const Scene& scene, VolumesTables& t) {
   const DeviceInfo& info = device_->info;
   cl::Context& ctx = device_->context;
   const bool half = scene.render.storage == Storage::half;
-  const std::uint64_t voxel_bytes = t.total * (half ? sizeof(cl_half) : sizeof(float));
-  check_allocation(info, voxel_bytes, std::string("the volumes as ") + (half ? "half floats" : "float32"));
+  const std::uint64_t voxel_bytes = t.image ? t.image_bytes : t.total * (half ? sizeof(cl_half) : sizeof(float));
+  if (!t.image) check_allocation(info, voxel_bytes, std::string("the volumes as ") + (half ? "half floats" : "float32"));
   if (t.precomputed) check_allocation(info, t.total * 4 * sizeof(cl_ushort), "the volumes' precomputed gradients");
   volumes_.key.clear();
-  if (half) {
+  volumes_.images = std::move(t.images);
+  volumes_.image_scales = t.image_scales;
+  volumes_.image = t.image;
+  if (t.image) {
+    volumes_.voxels = input_buffer(ctx, std::vector<float>(1, 0.0f));  // (the kernel reads the images)
+  } else if (half) {
     std::vector<cl_half> halves(t.voxels.size());
     half_bits_of(t.voxels.data(), halves.size(), halves.data());
     volumes_.voxels = input_buffer(ctx, halves);
@@ -165,17 +192,18 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const std::string options = volumes_options(scene, options_.specialise, params);
   const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
   // Every volume's voxels (each its own B-spline coefficients for bspline, rounded to half under
-  // storage half, model 14), sent only when a volume or what is sampled changed since the last
-  // frame, or gradients are asked that were not made; its geometry box-centred on the first's
-  // box (as the camera of make_params), its control points
+  // storage half, its own image under the image sampler, model 14), sent only when a volume or
+  // what is sampled changed since the last frame, or gradients are asked that were not made;
+  // its geometry box-centred on the first's box (as the camera of make_params), its control points
   const bool precomputed = volumes_precompute(scene);
   const bool send = !(volumes_.voxels() && volumes_.key == volumes_key(scene) &&
                       volumes_.bspline == (scene.render.interpolation == Interpolation::bspline) &&
                       volumes_.half == (scene.render.storage == Storage::half) &&
+                      volumes_.image == (scene.render.sampler == Sampler::image) &&
                       (!precomputed || volumes_.gradients()));
   std::vector<BlockRanges> ranges;  // (made again only with the voxels)
-  VolumesTables t(scene, send, precomputed, send ? &ranges : &volumes_.ranges);
-  if (!send) t.unscale = volumes_.unscale;
+  VolumesTables t(scene, *device_, send, precomputed, send ? &ranges : &volumes_.ranges);
+  if (!send) t.unscale = volumes_.unscale, t.image_scales = volumes_.image_scales;
   t.add(scene.volume, scene.transfer, 0);
   for (std::size_t i = 0; i < scene.more_volumes.size(); ++i)
     t.add(scene.more_volumes[i].volume, scene.more_volumes[i].transfer, i + 1);
@@ -200,7 +228,12 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
                                      &colors_buffer, &lights, &flags_buffer})
     kernel.setArg(arg++, *b);
   kernel.setArg(arg++, cl_int(scene.more_volumes.size() + 1));
-  for (const cl::Buffer* b : BufferList{&gradients, &image, &depth, &counts, &host_depth, &host_rgba}) kernel.setArg(arg++, *b);
+  kernel.setArg(arg++, gradients);
+  // The image sampler's images, VC_MAX_VOLUMES of them (the first again where there are fewer)
+  if (volumes_.image)
+    for (std::size_t k = 0; k < VC_MAX_VOLUMES; ++k)
+      kernel.setArg(arg++, volumes_.images[k < volumes_.images.size() ? k : 0]);
+  for (const cl::Buffer* b : BufferList{&image, &depth, &counts, &host_depth, &host_rgba}) kernel.setArg(arg++, *b);
   const double kernel_seconds = dispatch(kernel, arg, 1, scene, progress);
 
   RenderResult result = read_back(scene, image, depth, counts);
