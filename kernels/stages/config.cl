@@ -32,8 +32,25 @@ typedef half vc_voxel; /* only behind a pointer, read with vload_half: no cl_khr
 #define VC_IMAGE 0
 #endif
 #if VC_IMAGE
-#define VC_IMG_PARAM , read_only image3d_t img
+#if defined(VC_VOLUMES) && VC_VOLUMES
+/* Several volumes (model 14): an image a volume (VC_MAX_VOLUMES of them, unused ones 1 voxel),
+ * a volume's view naming its own (image_index) and its read's scale (image_scale) */
+#define VC_IMG_KERNEL_PARAM \
+  read_only image3d_t img0, read_only image3d_t img1, read_only image3d_t img2, read_only image3d_t img3
+#define VC_IMG , img0, img1, img2, img3
+#define VC_READ_IMAGE(g, c)                                                                \
+  ((g)->image_index == 0   ? read_imagef(img0, vc_linear, c)                               \
+   : (g)->image_index == 1 ? read_imagef(img1, vc_linear, c)                               \
+   : (g)->image_index == 2 ? read_imagef(img2, vc_linear, c)                               \
+                           : read_imagef(img3, vc_linear, c))
+#define VC_IMAGE_SCALE(g) ((g)->image_scale)
+#else
+#define VC_IMG_KERNEL_PARAM read_only image3d_t img
 #define VC_IMG , img
+#define VC_READ_IMAGE(g, c) read_imagef(img, vc_linear, c)
+#define VC_IMAGE_SCALE(g) ((g)->p->grid.image_scale)
+#endif
+#define VC_IMG_PARAM , VC_IMG_KERNEL_PARAM
 __constant sampler_t vc_linear = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_LINEAR;
 #else
 #define VC_IMG_PARAM
@@ -175,12 +192,26 @@ typedef struct {
   __global const uchar* label_slots;     /* by label (model 5(g)): each voxel's slot */
   __global const int* slot_points;       /* by label: per slot, its first control point and their count */
 #if defined(VC_VOLUMES) && VC_VOLUMES
-  /* Several volumes (model 14, drivers/volumes.cl): every volume's voxels as float32, its
-   * integers and floats (vint, vflt), its transparent 8^3 blocks, and how many there are */
-  __global const float* volume_voxels;
+  /* Several volumes (model 14, drivers/volumes.cl): every volume's voxels (float32, or half
+   * under storage half), its integers and floats (vint, vflt), its transparent 8^3 blocks, how
+   * many there are, every volume's precomputed gradients (4 halves a voxel) and, in a volume's
+   * view, its own 1 / (2 s) */
+  __global const vc_voxel* volume_voxels;
   __global const int* volume_ints;
   __global const float* volume_floats;
   __global const uchar* volume_empty;
   int volume_count;
+  __global const half* volume_gradients;
+  float gradient_unscale;
+  int image_index;    /* the sampler image: which of the kernel's images is the view's volume */
+  float image_scale;  /* ... and its read's scale (255 or 65535 for normalised integers, else 1) */
 #endif
 } vc_grid;
+
+/* The precomputed gradients' 1 / (2 s) (model 7): the frame's, or, of several volumes, the
+ * volume's own (model 14) */
+#if defined(VC_VOLUMES) && VC_VOLUMES
+#define VC_GRADIENT_UNSCALE(g) ((g)->gradient_unscale)
+#else
+#define VC_GRADIENT_UNSCALE(g) ((g)->p->shade.gradient_unscale)
+#endif
