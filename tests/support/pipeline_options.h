@@ -98,7 +98,10 @@ inline const std::vector<PipelineOption>& pipeline_options() {
        }},
       {"clip planes", "", [](Scene& s) { s.render.clip_planes = {ClipPlane{s.volume->box_centre(), {0.6, 0.8, 0}}}; }},
       {"crop box", "", [](Scene& s) { s.render.crop = CropBox{{2, 1, 1}, {8.5, 9, 7}, false}; }},
-      {"cut-away", "", [](Scene& s) { s.render.crop = CropBox{{2, 1, 1}, {8.5, 9, 7}, true}; }},
+      // (its bottom at z 1.2, not 1: a chord from the box's face z = 0 to a cut at z = 1 would have
+      // its midpoint, where an average takes its label, on the label voxels' tie z = 0.5, where
+      // float and double may round to either neighbour: model 5(g)'s boundary, not a fault)
+      {"cut-away", "", [](Scene& s) { s.render.crop = CropBox{{2, 1, 1.2}, {8.5, 9, 7}, true}; }},
       {"nearest", "", [](Scene& s) { s.render.interpolation = Interpolation::nearest; }},
       {"catmull-rom", "", [](Scene& s) { s.render.interpolation = Interpolation::catmull_rom; }},
       {"bspline", "", [](Scene& s) { s.render.interpolation = Interpolation::bspline; }},
