@@ -154,6 +154,17 @@ void bind_transfer_and_camera(py::module_& m) {
             for (const ControlPoint& p : t.points()) out.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
             return out;
           }, "[(value, r, g, b, a), ...] of a function of control points (empty for the other kinds)");
+  m.def("colormaps", [] {
+    py::list out;
+    for (const Colormap& c : colormaps()) {
+      py::dict d;
+      d["name"] = c.name;
+      d["description"] = c.description;
+      d["categorical"] = c.categorical;
+      out.append(d);
+    }
+    return out;
+  }, "The colour maps cmap= takes (as the CLI's --colormap): name, description, categorical");
   m.def("transfer_presets", [] {
         py::list out;
         for (const TransferPreset& p : transfer_presets())

@@ -195,14 +195,70 @@ py::dict scene_json(const py::object& transfer, const py::object& camera, const 
   return root;
 }
 
+namespace {
+
+// The (lo, hi) of a clim= argument, or the volume's range where none is given
+std::pair<double, double> clim_of(const py::object& clim, const Volume& volume, const std::string& name) {
+  if (clim.is_none()) return volume.range();
+  const std::string expected = name + ": clim: expected (lo, hi), two finite numbers with lo < hi";
+  if (!py::isinstance<py::sequence>(clim) || py::isinstance<py::str>(clim) || py::len(clim) != 2) throw InputError(expected);
+  double lohi[2];
+  for (int i = 0; i < 2; ++i) {
+    const py::object v = clim.cast<py::sequence>()[std::size_t(i)];
+    if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v) ||
+                                          py::hasattr(v, "__float__")))
+      throw InputError(expected + ", got " + std::string(py::repr(clim)));
+    lohi[i] = v.cast<double>();
+  }
+  if (!std::isfinite(lohi[0]) || !std::isfinite(lohi[1]) || !(lohi[0] < lohi[1]))
+    throw InputError(expected + ", got " + std::string(py::repr(clim)));
+  return {lohi[0], lohi[1]};
+}
+
+// cmap= (a colour map's name, volcast.colormaps()) and clim=: the scene's transfer function's
+// colours replaced by the map's over clim (the volume's range by default), its opacity kept, as
+// the CLI's --colormap and --window/--level; a categorical map colours each integer label
+void apply_cmap(Scene& scene, const py::object& cmap, const py::object& clim, const std::string& name) {
+  if (cmap.is_none() && clim.is_none()) return;
+  if (!cmap.is_none() && !py::isinstance<py::str>(cmap))
+    throw InputError(name + ": cmap: expected a colour map's name (volcast.colormaps()), got " + std::string(py::repr(cmap)));
+  const Colormap& map = find_colormap(cmap.is_none() ? std::string("grey") : cmap.cast<std::string>());
+  const Volume& volume = *scene.volume;
+  if (map.categorical) {
+    if (volume.type() == DataType::float32)
+      throw InputError(name + ": cmap: '" + map.name + "' colours integer labels; the volume is float32");
+    if (!clim.is_none()) throw InputError(name + ": clim: a categorical colour map ('" + map.name + "') takes no clim");
+    py::module_ np = py::module_::import("numpy");
+    const py::array voxels(py::dtype(std::string(to_string(volume.type()))),
+                           {py::ssize_t(volume.grid().voxel_count())}, volume.data());
+    std::vector<std::int64_t> labels = np.attr("unique")(voxels).attr("astype")("int64").cast<std::vector<std::int64_t>>();
+    scene.transfer = label_palette(map, labels, 1.0, scene.transfer.opacity_unit_distance());
+    return;
+  }
+  const auto [lo, hi] = clim_of(clim, volume, name);
+  if (!(lo < hi)) throw InputError(name + ": cmap: the volume is constant (" + format_number(lo) + "): give clim=(lo, hi)");
+  scene.transfer = colormap_transfer(map, lo, hi, scene.transfer);
+}
+
+}  // namespace
+
 Scene scene_from(const std::shared_ptr<const Volume>& volume, const py::object& transfer, const py::object& camera,
                  const py::dict& kwargs, const std::string& name) {
-  Scene scene = make_scene(volume, json_dumps(scene_json(transfer, camera, kwargs), name), name);
+  py::dict settings;
+  py::object cmap = py::none(), clim = py::none();
+  for (const auto& [k, v] : kwargs) {
+    const std::string key = py::str(k);
+    if (key == "cmap") cmap = py::reinterpret_borrow<py::object>(v);
+    else if (key == "clim") clim = py::reinterpret_borrow<py::object>(v);
+    else settings[k] = v;
+  }
+  Scene scene = make_scene(volume, json_dumps(scene_json(transfer, camera, settings), name), name);
   if (py::isinstance<TransferFunction>(transfer)) scene.transfer = transfer.cast<TransferFunction>();
   if (py::isinstance<Camera>(camera)) {
     scene.camera = camera.cast<Camera>();
     scene.camera.validate(name + ": camera");
   }
+  apply_cmap(scene, cmap, clim, name);
   return scene;
 }
 

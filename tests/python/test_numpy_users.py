@@ -4,6 +4,7 @@ PNGs of a rendered array, reprs that say what an object is, FileNotFoundError fo
 Run by ctest with the module on PYTHONPATH (tests/CMakeLists.txt, test `python`).
 """
 import errno
+import json
 import math
 import os
 import warnings
@@ -227,3 +228,59 @@ def test_passes_average_the_frame_and_its_jittered_passes():
     np.testing.assert_array_equal(averaged, mean.astype(np.float32))
     with pytest.raises(volcast.InputError, match="render.passes: 2 jittered passes"):
         volcast.render(field, passes=2, classification="preintegrated", **kwargs)
+
+
+# ---- cmap= and clim=: the CLI's --colormap and --window/--level --------------------------
+
+def test_cmap_and_clim_colour_the_transfer_function_as_the_cli_does(tmp_path):
+    import subprocess
+    field = ramp(np.uint8, 0, 200)
+    names = [c["name"] for c in volcast.colormaps()]
+    assert {"grey", "bone", "hot", "viridis", "inferno", "cool-warm", "labels"} <= set(names)
+    transfer = [(0, 1, 1, 1, 0), (200, 1, 1, 1, 0.6)]
+    scene = volcast.Scene(field, transfer=transfer, cmap="viridis", clim=(20, 180))
+    # -> the opacity is the given function's; the colour the map's: viridis is dark blue-purple at
+    # its low end and yellow at its top (red and green high, blue low)
+    lo, hi = scene.transfer.lookup(20), scene.transfer.lookup(180)
+    assert lo[3] == pytest.approx(0.6 * 20 / 200) and hi[3] == pytest.approx(0.6 * 180 / 200)
+    assert lo[2] > lo[0] and hi[0] > 0.5 and hi[1] > 0.5 and hi[2] < 0.2
+    # -> the CLI's --colormap --window --level on the same scene gives the same image
+    path = tmp_path / "ramp.raw"
+    field.tofile(path)
+    scene_file = tmp_path / "s.json"
+    scene_file.write_text(json.dumps({"volume": {"file": str(path), "dims": [6, 5, 4], "dtype": "uint8"},
+                                      "transfer": {"points": [list(p) for p in transfer]},
+                                      "camera": {"width": 8, "height": 8}}))
+    out = tmp_path / "cli.exr"
+    subprocess.run([CLI, "render", str(scene_file), "--colormap", "viridis", "--window", "160", "--level", "100",
+                    "--backend", "scalar", "-q", "-o", str(out)], check=True)
+    image = volcast.render(field, transfer=transfer, cmap="viridis", clim=(20, 180), camera={"width": 8, "height": 8},
+                           backend="scalar")
+    np.testing.assert_allclose(image, volcast.read_exr(str(out)), atol=1e-6)
+
+
+def test_a_categorical_cmap_colours_each_label():
+    labels = np.zeros((3, 3, 3), dtype=np.uint8)
+    labels[1, 1, 1], labels[0, 0, 0] = 3, 1
+    scene = volcast.Scene(labels, cmap="labels")
+    assert scene.transfer.kind == "labels"
+    assert scene.transfer.lookup(0)[3] == 0 and scene.transfer.lookup(3)[3] > 0
+    assert scene.transfer.lookup(1)[:3] != scene.transfer.lookup(3)[:3]
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"cmap": "plasma-ish"}, "plasma-ish"),
+    ({"cmap": 3}, "cmap: expected a colour map's name"),
+    ({"cmap": "viridis", "clim": (5, 5)}, "clim: expected \\(lo, hi\\)"),
+    ({"cmap": "viridis", "clim": (1, float("nan"))}, "clim: expected"),
+    ({"cmap": "viridis", "clim": "0 1"}, "clim: expected"),
+    ({"cmap": "labels", "clim": (0, 1)}, "takes no clim"),
+])
+def test_bad_cmap_and_clim_are_refused(kwargs, message):
+    with pytest.raises(volcast.InputError, match=message):
+        volcast.Scene(ramp(np.uint8), **kwargs)
+
+
+def test_a_categorical_cmap_of_a_float_volume_is_refused():
+    with pytest.raises(volcast.InputError, match="colours integer labels; the volume is float32"):
+        volcast.Scene(ramp(np.float32), cmap="labels")
