@@ -32,6 +32,7 @@
 #include "volcast_commands.h"
 #include "volcast_render.h"
 #include "volcast_render_flags.h"
+#include "volcast_movie.h"
 #include "volcast_render_look.h"
 #if VOLCAST_WITH_MPI
 #include "volcast_mpi.h"
@@ -168,7 +169,9 @@ FramePlan plan_frames(const RenderArgs& a, const Scene& scene) {
 // (all the frames or none), none of them one of the files the scene was read from
 // (io/output_files.h)
 // Whether the frames are written as EXRs: always, unless --png is given without -o
-bool writes_exr(const RenderArgs& a) { return a.png.empty() || (a.output_option && a.output_option->count() > 0); }
+bool writes_exr(const RenderArgs& a) {
+  return (a.png.empty() || (a.output_option && a.output_option->count() > 0)) && !is_movie(a.output);
+}
 
 // A file name's extension, lower case ("" without one)
 std::string extension_of(const std::string& path) {
@@ -189,8 +192,7 @@ void check_output_format(const std::string& path, const char* flag, const std::s
   const bool movie = e == ".mp4" || e == ".gif" || e == ".webm" || e == ".mov" || e == ".avi" || e == ".mkv";
   throw InputError(std::string(flag) + " '" + path + "': writes " + (format == ".exr" ? "OpenEXR" : "PNG") + " images, named " +
                    format + (e.empty() ? "; the name has no extension" : ", not " + e) +
-                   (movie ? ": volcast does not write movies yet; write the frames as PNGs (--frames ... --png OUT.png) "
-                            "and join them with ffmpeg (ffmpeg -i OUT_%04d.png movie" + e + ")"
+                   (movie ? ": volcast writes a movie as -o OUT.mp4, OUT.webm or OUT.gif with --frames (or --time all)"
                           : ""));
 }
 
@@ -217,6 +219,7 @@ std::vector<io::OutputSpec> plan_outputs(const RenderArgs& a, const FramePlan& p
     if (exr) outputs.push_back({batch ? frame_path(a.output, i, batch->count()) : a.output, "-o"});
     if (!a.png.empty()) outputs.push_back({batch ? frame_path(a.png, i, batch->count()) : a.png, "--png"});
   }
+  if (is_movie(a.output)) outputs.push_back({a.output, "-o"});  // (the movie of every frame: the last output)
   return outputs;
 }
 
@@ -261,6 +264,7 @@ void report_frame(const RenderArgs& a, const Scene& scene, const FramePlan& plan
     std::snprintf(series, sizeof series, "time step %d of %d, ", scene.time, scene.time_steps());
   std::string written;
   for (std::size_t i = f * per_frame; i < (f + 1) * per_frame; ++i) written += (written.empty() ? "" : ", ") + outputs[i].path;
+  if (is_movie(a.output)) written += (written.empty() ? "" : ", ") + a.output + " (frame " + std::to_string(f + 1) + ")";
   std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s\n", series, scene.camera.width,
                scene.camera.height, frame.stats.backend.c_str(), frame.stats.device.c_str(), frame.stats.seconds,
                opencl, rate / 1e6, written.c_str());
@@ -287,6 +291,8 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   io::OutputFiles files(writer ? outputs : std::vector<io::OutputSpec>{}, scene.inputs);
   // (after the output rules, whose reasons come first: an input, a directory, a symlink)
   if (writes_exr(a)) check_output_format(a.output, "-o", ".exr");
+  if (is_movie(a.output)) check_movie(a, batch.has_value());
+  std::unique_ptr<MovieWriter> movie = is_movie(a.output) && writer ? std::make_unique<MovieWriter>(a.output, a.fps) : nullptr;
   if (!a.png.empty()) check_output_format(a.png, "--png", ".png");
 
   const std::unique_ptr<Renderer> renderer = make_render_renderer(a, session);
@@ -323,7 +329,7 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
     // frame's finishes, or throws, first); the transaction commits after the last
     if (writing.valid()) writing.get();
     auto frame = std::make_shared<RenderResult>(std::move(result));
-    writing = std::async(std::launch::async, [&files, &outputs, &a, frame, f, per_frame, exr,
+    writing = std::async(std::launch::async, [&files, &outputs, &a, &movie, frame, f, per_frame, exr,
                                               background = scene.render.background] {
       const std::size_t first = f * per_frame;
       if (exr)
@@ -334,6 +340,12 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
         files.write(first + std::size_t(exr), [&](const std::string& temp) {
           io::write_png_file(frame->image, outputs[first + std::size_t(exr)].path, temp, background);
         });
+      if (movie) {  // (the frames in order: one write in flight at a time)
+        const int w = frame->image.width(), h = frame->image.height();
+        if (!movie->started())
+          files.write(outputs.size() - 1, [&](const std::string& temp) { movie->start(temp, w, h); });
+        movie->add(srgb8(frame->image, background), w, h);
+      }
     });
     if (!a.quiet) {
       bar.finish();
@@ -343,6 +355,7 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   bar.finish();
   const double write_start = seconds_now();
   if (writing.valid()) writing.get();
+  if (movie && movie->started()) movie->finish();
   files.commit();
   if (session && writer && !a.quiet)
     std::fprintf(stderr, "volcast: mpi: write %.3f s (rank 0; the last frame's, after its render)\n", seconds_now() - write_start);

@@ -28,6 +28,7 @@ struct RenderArgs {
   std::string view;      // anterior | posterior | left | right | superior | inferior (volcast/views.h)
   std::optional<double> azimuth, elevation, zoom;
   bool fit = false;      // the camera framing the box of what the transfer function shows
+  int fps = 24;          // a movie's frames a second (-o OUT.mp4 | .webm | .gif with --frames)
   // One flag per render setting (settings_table.h): key -> the flag's text, when given
   std::map<std::string, std::string> settings;
   std::map<std::string, CLI::Option*> setting_options;

@@ -10,6 +10,7 @@
 #include "app_support.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
+#include "volcast_movie.h"
 #include "volcast_render_look.h"
 
 using namespace volcast;
@@ -157,6 +158,7 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   render->add_option("--light", r.light,
                      "headlight: one directional light along the view; none: no lights; replaces the scene's lights");
   add_look_options(*render, r);
+  add_movie_options(*render, r);
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   return render;

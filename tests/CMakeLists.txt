@@ -27,6 +27,7 @@ add_executable(volcast_tests
   test_opencl.cpp
   test_cli.cpp
   test_cli_look.cpp
+  test_cli_movies.cpp
   test_dicom.cpp
   test_image_io.cpp
   test_integrate.cpp

@@ -130,8 +130,8 @@ TEST_CASE("an output's extension is its format: --png alone writes no EXR, a mov
     std::string args, message;
   };
   const Case cases[] = {
-      {"-o movie.mp4 --frames orbit:3", "-o 'movie.mp4': writes OpenEXR images, named .exr, not .mp4: volcast does not write movies yet"},
-      {"-o keep.mp4", "-o 'keep.mp4': writes OpenEXR images, named .exr, not .mp4"},
+      {"-o movie.mov --frames orbit:3", "-o 'movie.mov': writes OpenEXR images, named .exr, not .mov: volcast writes a movie as -o OUT.mp4"},
+      {"-o keep.mp4", "-o 'keep.mp4': a movie is a batch of frames"},
       {"-o out.EXR --png shot.jpg", "--png 'shot.jpg': writes PNG images, named .png, not .jpg"},
       {"-o noextension", "-o 'noextension': writes OpenEXR images, named .exr; the name has no extension"},
   };
@@ -141,7 +141,7 @@ TEST_CASE("an output's extension is its format: --png alone writes no EXR, a mov
     CHECK(r.exit_code == 1);
     CHECK(r.output.find(c.message) != std::string::npos);
   }
-  for (const char* f : {"movie_0000.mp4", "movie.mp4", "out.EXR", "shot.jpg", "noextension"}) CHECK_FALSE(test::file_exists(dir.file(f)));
+  for (const char* f : {"movie_0000.mov", "movie.mov", "out.EXR", "shot.jpg", "noextension"}) CHECK_FALSE(test::file_exists(dir.file(f)));
   CHECK(test::read_file(dir.file("keep.mp4")) == "precious");
 }
 
