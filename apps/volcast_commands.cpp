@@ -7,6 +7,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -114,8 +115,10 @@ int run_info(const std::string& path) {
             << "  box:        " << vec_str(v.box_lo()) << " - " << vec_str(v.box_hi()) << "\n";
   const PatientFrame frame = volume_file_frame(s.volume_source);
   std::cout << "  frame:      "
-            << (frame.known() ? frame.axes + " (the file's patient frame, render --view's directions)"
-                              : std::string("none (render --view takes the grid's axes as RAS)"))
+            << (frame.known() ? frame.axes + " (the file's patient frame, render --view's directions; the default view "
+                                             "from the anterior-left-superior)"
+                              : std::string("none (render --view takes the grid's axes as RAS; the default view from "
+                                            "(1, 0.75, 0.6), up +z)"))
             << "\n";
   // A summary of the value distribution: the share of voxels in 8 equal bins over the range
   {
@@ -151,7 +154,9 @@ int run_info(const std::string& path) {
   }
   std::cout << ", opacity_unit_distance " << t.opacity_unit_distance() << "\n";
   const Camera& c = s.camera;
-  std::cout << "camera:       " << to_string(c.projection) << ", "
+  const bool camera_default = std::find(s.defaulted.begin(), s.defaulted.end(), "camera") != s.defaulted.end();
+  std::cout << "camera:       " << (camera_default ? "the default (see the notes), " : "the scene's, ")
+            << to_string(c.projection) << ", "
             << (c.projection == Projection::perspective ? "fov_y " + std::to_string(c.fov_y) + " deg"
                                                         : "view_height " + std::to_string(c.view_height))
             << ", " << c.width << "x" << c.height << "\n"
@@ -185,6 +190,8 @@ int run_info(const std::string& path) {
   std::cout << "material:     " << to_string(m.model) << ", ka " << m.ka << ", kd " << m.kd << ", ks " << m.ks << ", kt "
             << m.kt << ", roughness " << m.roughness << ", F0 " << m.fresnel_f0() << ", ior " << m.refraction_index()
             << ", shininess " << m.shininess << "; ambient " << vec_str(s.ambient) << "\n";
+  // What volcast chose where the scene says nothing (the notes render prints)
+  for (const std::string& n : s.notes) std::cout << "default:      " << n << "\n";
   return 0;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "volcast/colormaps.h"
+#include "volcast/defaults.h"
 #include "volcast/error.h"
 #include "volcast/views.h"
 #include "volcast_render_flags.h"
@@ -129,7 +130,24 @@ void apply_colormap_flag(const RenderArgs& a, Scene& scene) {
                                                {"transfer.labels", "--colormap"}});
 }
 
+namespace {
+
+bool defaulted(const Scene& scene, const char* key) {
+  return std::find(scene.defaulted.begin(), scene.defaulted.end(), key) != scene.defaulted.end();
+}
+
+}  // namespace
+
 void apply_camera_flags(const RenderArgs& a, Scene& scene, std::string* note) {
+  // The default camera frames what the transfer function shows: again for the flags' function
+  // (and for --size's aspect), and after --view, --azimuth and --elevation as --fit does
+  const bool one = !scene.by_label && scene.more_volumes.empty() && !scene.brick_of;
+  const bool reframe = one && defaulted(scene, "camera");
+  if (reframe && (!a.preset.empty() || !a.colormap.empty() || !a.lut.empty() || !a.size.empty())) {
+    Camera d = default_view_camera(*scene.volume, nullptr, volume_file_frame(scene.volume_source));
+    d.width = scene.camera.width, d.height = scene.camera.height;
+    scene.camera = frame_visible(d, *scene.volume, scene.transfer);
+  }
   Camera c = scene.camera;
   if (!a.view.empty()) {
     const PatientFrame frame = volume_file_frame(scene.volume_source);
@@ -150,6 +168,8 @@ void apply_camera_flags(const RenderArgs& a, Scene& scene, std::string* note) {
     const Grid g = scene.geometry();
     const auto [lo, hi] = whole ? std::pair<Vec3d, Vec3d>{g.box_lo(), g.box_hi()} : visible_box(*scene.volume, scene.transfer);
     c = fit_camera(c, lo, hi);
+  } else if (reframe && (!a.view.empty() || a.azimuth || a.elevation)) {
+    c = frame_visible(c, *scene.volume, scene.transfer);  // (the default camera keeps framing the content)
   }
   if (a.zoom) {
     if (!(*a.zoom >= 0.01 && *a.zoom <= 100))
@@ -158,6 +178,8 @@ void apply_camera_flags(const RenderArgs& a, Scene& scene, std::string* note) {
   }
   c.validate("--view/--azimuth/--elevation/--fit/--zoom: camera");
   scene.camera = c;
+  // (the default headlight stays one: along the view the flags chose)
+  if (defaulted(scene, "lights") && scene.lights.size() == 1) scene.lights = {headlight(scene.camera)};
 }
 
 namespace {

@@ -37,6 +37,7 @@ add_library(volcast_engine STATIC
   src/sampled_volume.cpp
   src/renderer.cpp
   src/scene.cpp
+  src/scene_view.cpp
   src/scene_files.cpp
   src/scene_state.cpp
   src/scene_transfer.cpp
@@ -49,6 +50,7 @@ add_library(volcast_engine STATIC
   src/colormaps.cpp
   src/colour_tables.cpp
   src/views.cpp
+  src/defaults.cpp
   src/volume.cpp
   # (the OpenCL backend's parts that need no OpenCL: built and tested in every build)
   src/opencl/bands.cpp

@@ -104,11 +104,13 @@ TEST_CASE("--preset, --window, --level and --light are the scene file's transfer
   const Image by_key = render("'" + keyed + "'", "k.exr");
   const Image by_flag = render("'" + plain + "' --preset ct-bone --window 900 --level 300 --light headlight", "f.exr");
   CHECK(diff_images(by_key, by_flag).max_abs == 0);
-  // ... and not the scene's own: its default ramp, unlit
+  // ... and not the scene's own: its default transfer function
   CHECK(diff_images(render("'" + plain + "'", "p.exr"), by_flag).max_abs > 1e-2);
-  // --light none: no lights, as the scene file without them
+  // --light none: no lights, as the scene file with "lights": [] (one without gets a headlight)
+  const std::string dark = dir.write("dark.json", base + R"(, "lights": []})");
   const Image unlit = render("'" + keyed + "' --light none", "n.exr");
-  CHECK(diff_images(unlit, render("'" + plain + "' --preset ct-bone --window 900 --level 300", "u.exr")).max_abs == 0);
+  CHECK(diff_images(unlit, render("'" + dark + "' --preset ct-bone --window 900 --level 300", "u.exr")).max_abs == 0);
+  CHECK(diff_images(unlit, render("'" + plain + "' --preset ct-bone --window 900 --level 300", "h.exr")).max_abs > 1e-3);
 }
 
 TEST_CASE("an output's extension is its format: --png alone writes no EXR, a movie or JPEG name is refused") {

@@ -31,8 +31,9 @@ using test::run_cli;
 
 // Values 0 to 160 along x (10 a world unit) on 17 x 3 x 3 voxels, seen along -z by an
 // orthographic camera whose pixel column px looks down x = 0.25 + 0.5 px: every sample of a
-// ray has that x's value, so its colour / alpha is the transfer function's colour at it
-const char* kRamp = R"({"volume": {"generator": "linear", "dims": [17, 3, 3], "v0": 0, "v1": 160},
+// ray has that x's value, so its colour / alpha is the transfer function's colour at it (no
+// lights: unshaded, where a scene without lights gets a headlight)
+const char* kRamp = R"({"volume": {"generator": "linear", "dims": [17, 3, 3], "v0": 0, "v1": 160}, "lights": [],
   "camera": {"projection": "orthographic", "view_height": 2, "eye": [8, 1, 50], "center": [8, 1, 1],
              "up": [0, 1, 0], "width": 32, "height": 4}})";
 
@@ -129,7 +130,7 @@ TEST_CASE("--colormap labels colours each label but 0 from the categorical palet
   test::TempDir dir;
   // label 7 inside a sphere, 0 outside
   const std::string labels = dir.write("labels.json", R"({"volume": {"generator": "sphere", "dims": [16, 16, 16],
-      "dtype": "uint8", "value": 7}, "camera": {"width": 20, "height": 20}})");
+      "dtype": "uint8", "value": 7}, "camera": {"width": 20, "height": 20}, "lights": []})");
   const Image img = render(dir, "'" + labels + "' --colormap labels", "l.exr");
   const Vec3d want = find_colormap("labels").colours[6];  // label L: colour (L - 1) mod 20
   const float* centre = img.pixel(10, 10);
@@ -142,7 +143,7 @@ TEST_CASE("--colormap labels colours each label but 0 from the categorical palet
   // label's opacity kept
   const std::string listed = dir.write("listed.json", R"({"volume": {"generator": "sphere", "dims": [16, 16, 16],
       "dtype": "uint8", "value": 7}, "transfer": {"labels": {"1": [1, 1, 1, 0.5], "7": [1, 1, 1, 0.25]}},
-      "camera": {"width": 20, "height": 20}})");
+      "camera": {"width": 20, "height": 20}, "lights": []})");
   const Image own = render(dir, "'" + listed + "'", "own.exr");
   const Image hot = render(dir, "'" + listed + "' --colormap hot", "hot.exr");
   const Image tab = render(dir, "'" + listed + "' --colormap labels", "tab.exr");
@@ -178,7 +179,7 @@ TEST_CASE("--colormap labels colours each label but 0 from the categorical palet
 TEST_CASE("--lut reads mricron's .lut, ITK-SNAP's and 3D Slicer's colour tables as a label map") {
   test::TempDir dir;
   const std::string labels = dir.write("labels.json", R"({"volume": {"generator": "sphere", "dims": [16, 16, 16],
-      "dtype": "uint8", "value": 7}, "camera": {"width": 20, "height": 20}})");
+      "dtype": "uint8", "value": 7}, "camera": {"width": 20, "height": 20}, "lights": []})");
   std::string lut(768, '\0');
   lut[7] = char(255), lut[256 + 7] = char(0), lut[512 + 7] = char(51);  // label 7: (255, 0, 51)
   auto linear = [](double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); };
@@ -248,7 +249,14 @@ TEST_CASE("a volume file's patient frame: NIfTI RAS, DICOM LPS, NRRD's space, el
   CHECK(anatomical_direction({""}, 'I') == Vec3d(0, 0, -1));
 }
 
-TEST_CASE("--view puts the eye on that side in the file's patient frame, at the default camera's distance") {
+// The scene of `volume` seen as the default camera before patient frames saw it (from (1, 0.75,
+// 0.6) at the distance framing the box's bounding sphere), a camera the flags then turn: a
+// volume file's own default camera frames its content again after them
+std::string framed_scene(const test::TempDir& dir, const std::string& name, const std::string& volume) {
+  return camera_scene(dir, name, volume, normalize(Vec3d(1, 0.75, 0.6)), {0, 0, 1});
+}
+
+TEST_CASE("--view puts the eye on that side in the file's patient frame, at the camera's distance") {
   test::TempDir dir;
   const std::string lps = write_nrrd(dir, "lps.nrrd", "left-posterior-superior");
   const std::string ras = write_nrrd(dir, "ras.nrrd", "right-anterior-superior");
@@ -266,15 +274,15 @@ TEST_CASE("--view puts the eye on that side in the file's patient frame, at the 
   };
   for (const Case& c : cases) {
     INFO(c.volume, " --view ", c.view);
-    // (one background: a volume file's default has one, a scene file's none)
-    const Image by_flag = render(dir, "'" + c.volume + "' --background 0.1,0.2,0.3 --size 24x20 --view " + c.view, "f.exr");
+    const Image by_flag = render(dir, "'" + framed_scene(dir, "b.json", c.volume) + "' --background 0.1,0.2,0.3 --view " + c.view,
+                                 "f.exr");
     const Image by_hand =
         render(dir, "'" + camera_scene(dir, "c.json", c.volume, c.to_eye, c.up) + "' --background 0.1,0.2,0.3", "h.exr");
     CHECK(diff_images(by_flag, by_hand).max_abs <= 1e-6);
   }
   // info names the frame; so does render's note; the same view from another side differs
   CHECK(run_cli("info '" + lps + "'").output.find("frame:      LPS (the file's patient frame") != std::string::npos);
-  CHECK(run_cli("info '" + none + "'").output.find("frame:      none (render --view takes the grid's axes as RAS)") !=
+  CHECK(run_cli("info '" + none + "'").output.find("frame:      none (render --view takes the grid's axes as RAS; the default view from (1, 0.75, 0.6)") !=
         std::string::npos);
   const Run r = run_cli("render --backend scalar '" + lps + "' --size 8x8 --view left -o '" + dir.file("n.exr") + "'");
   CHECK(r.output.find("view: left in the file's patient frame (LPS)") != std::string::npos);
@@ -316,7 +324,7 @@ TEST_CASE("--azimuth and --elevation turn the eye about the centre; --zoom narro
   auto same = [&](const std::string& a, const std::string& b) {
     return diff_images(render(dir, a, "a.exr"), render(dir, b, "b.exr")).max_abs;
   };
-  const std::string v = "'" + lps + "' --size 24x20 --background 0.1,0.2,0.3 ";
+  const std::string v = "'" + framed_scene(dir, "base.json", lps) + "' --background 0.1,0.2,0.3 ";
   // From the front the image's right is the patient's left: 90 degrees of azimuth is --view left
   CHECK(same(v + "--view anterior --azimuth 90", v + "--view left") <= 1e-6);
   CHECK(same(v + "--view anterior --azimuth -90", v + "--view right") <= 1e-6);
@@ -329,12 +337,13 @@ TEST_CASE("--azimuth and --elevation turn the eye about the centre; --zoom narro
              "'" + camera_scene(dir, "z.json", lps, {1, 0, 0}, {0, 0, 1}, ", \"fov_y\": " + num(fov)) +
                  "' --background 0.1,0.2,0.3") <= 1e-6);
   // --fit: an opaque sphere of radius 3 in a 33^3 box framed by its box: it spans the frame
-  // (1 / 1.05 of the shorter side, to the margin), where the default framing of the box's
-  // bounding sphere shows it small
+  // (1 / 1.05 of the shorter side, to the margin), where a camera framing the box's bounding
+  // sphere (view_height its diameter, 32 sqrt 3) shows it small
   const std::string ball = dir.write("ball.json", R"({"volume": {"generator": "sphere", "dims": [33, 33, 33],
       "dtype": "uint8", "value": 200, "center": [16, 16, 16], "radius": 3},
       "transfer": {"points": [[0, 1, 1, 1, 0], [100, 1, 1, 1, 0], [101, 1, 1, 1, 1]]},
-      "camera": {"projection": "orthographic", "width": 40, "height": 40}})");
+      "camera": {"projection": "orthographic", "width": 40, "height": 40, "eye": [80, 64, 54], "center": [16, 16, 16],
+                 "view_height": 55.42562584220407}})");
   auto covered = [](const Image& img) {
     int lo = img.width(), hi = -1;
     for (int x = 0; x < img.width(); ++x)

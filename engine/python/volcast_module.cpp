@@ -362,13 +362,13 @@ void bind_rendering(py::module_& m) {
         py::array_t<std::uint8_t> out({py::ssize_t(image.height()), py::ssize_t(image.width()), py::ssize_t(3)});
         std::memcpy(out.mutable_data(), bytes.data(), bytes.size());
         return out;
-      }, py::arg("rgba"), py::arg("background") = py::make_tuple(1, 1, 1),
+      }, py::arg("rgba"), py::arg("background") = py::make_tuple(0.02, 0.02, 0.03),
       "An (height, width, 3) uint8 sRGB image of a rendered (height, width, 4) premultiplied linear RGBA array, "
-      "composited over `background` (linear RGB, white by default): what save_png and the CLI's --png write");
+      "composited over `background` (linear RGB, by default the near-black 0.02, 0.02, 0.03): what save_png and the CLI's --png write");
   m.def("save_png", [](const py::array_t<float, py::array::c_style | py::array::forcecast>& rgba, const std::string& path,
                        const py::object& background) {
         write_png(image_from(rgba, py::none(), "save_png"), path, to_vec3(background, "background"));
-      }, py::arg("rgba"), py::arg("path"), py::arg("background") = py::make_tuple(1, 1, 1),
+      }, py::arg("rgba"), py::arg("path"), py::arg("background") = py::make_tuple(0.02, 0.02, 0.03),
       "Writes a rendered (height, width, 4) array as an 8-bit sRGB PNG over `background`, atomically");
   m.def("read_exr", [](const std::string& path, bool depth) -> py::object {
         const Image image = read_exr(path);

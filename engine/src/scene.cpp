@@ -11,6 +11,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -25,7 +26,9 @@
 #include "scene_parse.h"
 #include "scene_volume.h"
 #include "settings_table.h"
+#include "volcast/defaults.h"
 #include "volcast/error.h"
+#include "volcast/views.h"
 
 namespace volcast {
 
@@ -34,30 +37,10 @@ using namespace json_read;
 
 namespace {
 
-Camera parse_camera(const json& c, const Where& at, const Volume& volume) {
-  require_object(c, at);
-  check_keys(c, at, {"eye", "center", "up", "projection", "view_height", "fov_y", "width", "height"});
-  Camera cam = default_camera(volume);
-  if (c.contains("projection")) cam.projection = as_choice(c["projection"], at / "projection", parse_projection);
-  if (c.contains("center")) cam.center = as_vec3(c["center"], at / "center");
-  if (c.contains("eye")) {
-    cam.eye = as_vec3(c["eye"], at / "eye");
-  } else if (c.contains("center")) {
-    // Keep the default viewing direction and distance around the given centre
-    const Camera d = default_camera(volume);
-    cam.eye = cam.center + (d.eye - d.center);
-  }
-  if (c.contains("up")) cam.up = as_vec3(c["up"], at / "up");
-  if (c.contains("view_height")) cam.view_height = as_number(c["view_height"], at / "view_height");
-  if (c.contains("fov_y")) cam.fov_y = as_number(c["fov_y"], at / "fov_y");
-  if (c.contains("width")) cam.width = int(as_integer(c["width"], at / "width", 1, 1 << 16));
-  if (c.contains("height")) cam.height = int(as_integer(c["height"], at / "height", 1, 1 << 16));
-  cam.validate(at.prefix());
-  return cam;
-}
+}  // namespace
 
 // The settings of `r` over `base` (a scene's current settings), or over the defaults
-RenderSettings parse_render(const json& r, const Where& at, const Volume& volume, const RenderSettings* base = nullptr) {
+RenderSettings parse_render(const json& r, const Where& at, const Volume& volume, const RenderSettings* base) {
   require_object(r, at);
   check_keys(r, at, render_key_names());
   RenderSettings s;
@@ -71,54 +54,6 @@ RenderSettings parse_render(const json& r, const Where& at, const Volume& volume
   s.validate(at.prefix());
   return s;
 }
-
-std::vector<Light> parse_lights(const json& l, const Where& at) {
-  if (!l.is_array()) at.fail("expected an array of lights, got " + type_name(l));
-  std::vector<Light> lights;
-  for (std::size_t i = 0; i < l.size(); ++i) {
-    const Where li = at[i];
-    require_object(l[i], li);
-    check_keys(l[i], li, {"type", "position", "direction", "intensity"});
-    Light light;
-    const std::string type = l[i].contains("type") ? as_string(l[i]["type"], li / "type") : "point";
-    if (type == "point") {
-      light.type = Light::Type::point;
-      if (!l[i].contains("position")) (li / "position").fail("is required for a point light");
-      if (l[i].contains("direction")) (li / "direction").fail("applies to directional lights, this one is a point light");
-      light.position = as_vec3(l[i]["position"], li / "position");
-    } else if (type == "directional") {
-      light.type = Light::Type::directional;
-      if (!l[i].contains("direction")) (li / "direction").fail("is required for a directional light");
-      if (l[i].contains("position")) (li / "position").fail("applies to point lights, this one is directional");
-      light.direction = as_vec3(l[i]["direction"], li / "direction");
-      if (length(light.direction) == 0) (li / "direction").fail("must not be the zero vector");
-    } else {
-      (li / "type").fail("unknown light type '" + type + "', expected one of: point, directional");
-    }
-    if (l[i].contains("intensity")) light.intensity = as_colour(l[i]["intensity"], li / "intensity");
-    lights.push_back(light);
-  }
-  return lights;
-}
-
-Material parse_material(const json& m, const Where& at) {
-  require_object(m, at);
-  check_keys(m, at, {"model", "ka", "kd", "ks", "kt", "roughness", "ior", "f0", "shininess", "transmitted_highlight"});
-  Material mat;
-  if (m.contains("model")) mat.model = as_choice(m["model"], at / "model", parse_specular_model);
-  if (m.contains("ior") && m.contains("f0")) at.fail("give one of 'ior' and 'f0', not both");
-  for (auto [key, field] : {std::pair<const char*, double*>{"ka", &mat.ka}, {"kd", &mat.kd}, {"ks", &mat.ks},
-                            {"kt", &mat.kt}, {"roughness", &mat.roughness}, {"f0", &mat.f0},
-                            {"shininess", &mat.shininess}})
-    if (m.contains(key)) *field = as_number(m[key], at / key);
-  if (m.contains("ior")) mat.ior = as_number(m["ior"], at / "ior");
-  if (m.contains("transmitted_highlight"))
-    mat.transmitted_highlight = as_bool(m["transmitted_highlight"], at / "transmitted_highlight");
-  mat.validate(at.prefix());
-  return mat;
-}
-
-}  // namespace
 
 Camera default_camera(const Volume& volume) {
   const Vec3d lo = volume.box_lo(), hi = volume.box_hi();
@@ -193,14 +128,10 @@ double default_gradient_threshold(std::pair<double, double> range, const Vec3d& 
 
 namespace {
 
-// The sections after the volumes: camera (its defaults framing `box`), render (its defaults
-// from `volume`), lights, ambient, material
-void parse_view(const json& root, const Where& top, const Volume& box, const Volume& volume, Scene& scene) {
-  scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", box) : default_camera(box);
-  scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", volume);
-  if (root.contains("lights")) scene.lights = parse_lights(root["lights"], top / "lights");
-  if (root.contains("ambient")) scene.ambient = as_colour(root["ambient"], top / "ambient");
-  if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
+// The volume's file or directory ("" for a generator or host memory): what it says of itself
+std::string file_of(const ParsedVolume& v) {
+  struct stat st {};
+  return !v.paper && ::stat(v.source.c_str(), &st) == 0 ? v.source : "";
 }
 
 // Several volumes (model 14): each entry a volume and its control points; the first becomes
@@ -230,7 +161,7 @@ Volume parse_volumes(const json& root, const Where& top, const std::string& base
     if (list[i].contains("transfer")) {
       sv.transfer = parse_transfer(list[i]["transfer"], eat / "transfer", *pv.volume);
     } else {
-      sv.transfer = default_transfer(*pv.volume, &scene.notes.emplace_back());
+      sv.transfer = default_transfer_for(*pv.volume, file_of(pv), &scene.notes.emplace_back());
       scene.notes.back() = "volumes[" + std::to_string(i) + "]: " + scene.notes.back();
     }
     lo = Vec3d(std::min(lo.x, pv.volume->box_lo().x), std::min(lo.y, pv.volume->box_lo().y), std::min(lo.z, pv.volume->box_lo().z));
@@ -320,8 +251,8 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   if (!scene.by_label)
     scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
                      : v.paper                 ? paper_transfer_function()
-                                               : default_transfer(*scene.volume, &scene.notes.emplace_back());
-  parse_view(root, top, *scene.volume, *scene.volume, scene);
+                                               : default_transfer_for(*scene.volume, file_of(v), &scene.notes.emplace_back());
+  parse_view(root, top, *scene.volume, *scene.volume, scene, !v.paper);
   scene.inputs = recorder.files;
   // Every step's file, read now or later, is an input no output may overwrite
   for (const std::string& f : v.step_files)
@@ -354,6 +285,8 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
     updated.transfer = parse_transfer(root["transfer"], top / "transfer", *scene.volume);
     updated.defaulted.erase(std::remove(updated.defaulted.begin(), updated.defaulted.end(), "transfer"), updated.defaulted.end());
   }
+  if (root.contains("lights"))
+    updated.defaulted.erase(std::remove(updated.defaulted.begin(), updated.defaulted.end(), "lights"), updated.defaulted.end());
   if (root.contains("render"))
     updated.render = parse_render(root["render"], top / "render", *scene.volume, &scene.render);
   if (root.contains("lights")) updated.lights = parse_lights(root["lights"], top / "lights");

@@ -72,6 +72,8 @@ std::optional<Scene> load_scene_brick(const std::string& path,
   const json* t = root.contains("transfer") ? &root["transfer"] : nullptr;
   if (!t || !t->is_object() || !(t->contains("points") || t->contains("labels") || t->contains("boxes")))
     return no("its transfer function is not given as points, labels or boxes (a default or a preset reads every voxel)");
+  if (!root.contains("camera"))
+    return no("it gives no camera (the default frames the visible content, which reads every voxel)");
   // The scene around a stand-in of 2 x 2 x 2 voxels spanning the whole box (its camera's
   // defaults), the whole grid's step, then the brick's voxels
   const Grid whole = spec ? spec->grid : source->grid;
@@ -118,9 +120,8 @@ Scene load_scene(const std::string& given) {
   const std::string dir = slash == std::string::npos ? "" : slash == 0 ? "/" : path.substr(0, slash);
   // A volume file on its own: the scene of defaults around it (README, "volume files")
   if (!io::format_of(path).empty()) {
-    // (a dark background, so the default white opacity ramp shows)
-    json scene = {{"volume", {{"file", slash == std::string::npos ? path : path == "/" ? "." : path.substr(slash + 1)}}},
-                  {"render", {{"background", {0.02, 0.02, 0.03}}}}};
+    // (no background: a scene file's rule, docs/model.md "Defaults")
+    json scene = {{"volume", {{"file", slash == std::string::npos ? path : path == "/" ? "." : path.substr(slash + 1)}}}};
     return parse_scene(scene.dump(), path, dir);
   }
   const std::uint64_t size = io::check_input_file(path, "scene file");

@@ -7,6 +7,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "json_read.h"
 #include "volcast/scene.h"
@@ -29,8 +30,18 @@ void parse_by_label(const nlohmann::json& t, const json_read::Where& at, const V
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
                        std::shared_ptr<const Volume> given);
 
-// The scene's transfer function when it names none: a CT preset for Hounsfield-like values,
-// else a ramp over the value range; `note` says which
-TransferFunction default_transfer(const Volume& volume, std::string* note);
+// The render section over `base` (a scene's current settings), or over the defaults for
+// `volume` (scene.cpp); lights and material (scene_view.cpp); errors name the key under `at`
+RenderSettings parse_render(const nlohmann::json& r, const json_read::Where& at, const Volume& volume,
+                            const RenderSettings* base = nullptr);
+std::vector<Light> parse_lights(const nlohmann::json& l, const json_read::Where& at);
+Material parse_material(const nlohmann::json& m, const json_read::Where& at);
+
+// The sections after the volumes (scene_view.cpp): camera (its defaults framing `box`, or, with
+// `defaults`, one volume's visible content from the default view of its patient frame),
+// render (its defaults from `volume`), lights (with `defaults`, a headlight when the scene
+// gives none), ambient, material; the notes of what was chosen into scene.notes
+void parse_view(const nlohmann::json& root, const json_read::Where& top, const Volume& box, const Volume& volume,
+                Scene& scene, bool defaults = false);
 
 }  // namespace volcast

@@ -195,12 +195,4 @@ void parse_by_label(const json& t, const Where& at, const Volume& volume, const 
   }
 }
 
-// The scene's transfer function when it names none: a CT preset for Hounsfield-like values,
-// else an opacity ramp (volcast/transfer_function.h); `note` says which
-TransferFunction default_transfer(const Volume& volume, std::string* note) {
-  const auto [lo, hi] = volume.range();
-  const bool signed_or_float = volume.type() == DataType::int16 || volume.type() == DataType::float32;
-  return volcast::default_transfer(lo, hi, signed_or_float, note);
-}
-
 }  // namespace volcast

@@ -58,12 +58,17 @@ void write_exr(const Image& image, const std::string& path, ExrPixelType type = 
 // than the memory budget holds (checked from the header, before the pixels are allocated).
 Image read_exr(const std::string& path);
 
+// What a PNG (which has no alpha) shows where the image is transparent when no background is
+// given: a near-black, for the CLI's --png of a scene file and of a volume file alike, and
+// Python's to_srgb8 and save_png (docs/model.md, "Defaults"; render.background sets another)
+inline const Vec3d kPreviewBackground{0.02, 0.02, 0.03};
+
 // Writes an 8-bit sRGB PNG preview: the premultiplied image composited over `under`
-// (white when unset), atomically like write_exr.
+// (kPreviewBackground when unset), atomically like write_exr.
 void write_png(const Image& image, const std::string& path, std::optional<Vec3d> under = std::nullopt);
 
 // The 8-bit sRGB bytes of that preview, R G B per pixel, row 0 first: the premultiplied image
-// composited over `under` (white when unset), each channel clamped to [0, 1], through the
+// composited over `under` (kPreviewBackground when unset), each channel clamped to [0, 1], through the
 // sRGB curve (IEC 61966-2-1) and rounded to nearest
 std::vector<std::uint8_t> srgb8(const Image& image, std::optional<Vec3d> under = std::nullopt);
 

@@ -95,7 +95,7 @@ void write_png_file(const Image& image, const std::string& path, const std::stri
 }  // namespace io
 
 std::vector<std::uint8_t> srgb8(const Image& image, std::optional<Vec3d> under) {
-  const Vec3d bg = under.value_or(Vec3d(1, 1, 1));
+  const Vec3d bg = under.value_or(kPreviewBackground);
   // Composite the premultiplied image over the background: C + (1 - A) * bg
   std::vector<std::uint8_t> rgb(3 * std::size_t(image.width()) * std::size_t(image.height()));
   for (int y = 0; y < image.height(); ++y)
