@@ -142,7 +142,10 @@ void apply_camera_flags(const RenderArgs& a, Scene& scene, std::string* note) {
   // The default camera frames what the transfer function shows: again for the flags' function
   // (and for --size's aspect), and after --view, --azimuth and --elevation as --fit does
   const bool one = !scene.by_label && scene.more_volumes.empty() && !scene.brick_of;
-  const bool reframe = one && defaulted(scene, "camera");
+  // (the default view of section 16, whose note the scene carries; not the paper scene's camera)
+  const bool reframe = one && defaulted(scene, "camera") &&
+                       std::any_of(scene.notes.begin(), scene.notes.end(),
+                                   [](const std::string& n) { return n.rfind("camera: from ", 0) == 0; });
   if (reframe && (!a.preset.empty() || !a.colormap.empty() || !a.lut.empty() || !a.size.empty())) {
     Camera d = default_view_camera(*scene.volume, nullptr, volume_file_frame(scene.volume_source));
     d.width = scene.camera.width, d.height = scene.camera.height;

@@ -119,7 +119,8 @@ TEST_CASE("api: the OpenCL renderer uploads a volume once, and again only after 
   if (test::devices_under_test().empty()) return;
   std::vector<std::uint8_t> voxels(24 * 24 * 24, 0);
   auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(24), voxels.data()));
-  Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}, "render": {"early_termination": 1}})");
+  // (unlit: shading would upload gradients too)
+  Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}, "render": {"early_termination": 1}, "lights": []})");
   s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {255, {1, 1, 1, 1}}});
   auto r = make_opencl_renderer();
   RenderResult a = r->render(s);
@@ -180,7 +181,7 @@ TEST_CASE("api: a volume assigned over another, or touched through a copy, is up
   if (test::devices_under_test().empty()) return;
   std::vector<std::uint8_t> small(8 * 8 * 8, 0), large(40 * 40 * 40, 200);
   auto v = std::make_shared<Volume>(Volume::wrap(DataType::uint8, cube_grid(8), small.data()));
-  Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}})");
+  Scene s = make_scene(v, R"({"camera": {"width": 16, "height": 16}, "lights": []})");  // (unlit: no gradients)
   s.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0}}, {255, {1, 1, 1, 1}}});
   OpenClOptions o;
   o.skip_along_rays = 0;

@@ -194,10 +194,13 @@ TEST_CASE("content in one corner is framed: its box fills at least 70% of the fr
   for (std::uint64_t k = 4; k < 16; ++k)
     for (std::uint64_t j = 4; j < 16; ++j)
       for (std::uint64_t i = 4; i < 16; ++i) v->set_value(i, j, k, 1 + double(hash(i, j, k) % 1000) / 1000);
-  for (const char* size : {"", R"(, "camera": {"width": 300, "height": 200})"}) {
-    CAPTURE(size);
-    const Scene s = make_scene(v, std::string("{") + (size[0] ? size + 2 : "") + "}");
-    const Camera& c = s.camera;
+  const Scene s = make_scene(v);
+  CHECK(has_note(s, "camera: from (1, 0.75, 0.6)"));
+  // (and refitted to another aspect, as the CLI's --size does)
+  Camera wide = s.camera;
+  wide.width = 300, wide.height = 200;
+  for (const Camera& c : {s.camera, frame_visible(wide, *v, s.transfer)}) {
+    CAPTURE(c.width);
     const Vec3d u = c.u(), vv = c.v(), w = c.w();
     const double ty = std::tan(c.fov_y * M_PI / 360), tx = ty * double(c.width) / double(c.height);
     double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
@@ -219,7 +222,6 @@ TEST_CASE("content in one corner is framed: its box fills at least 70% of the fr
     CHECK(fill >= 0.7);
     // (the box's bounding sphere, the default before, filled less than half of it)
     CHECK(length(c.eye - c.center) < 0.5 * 32 * std::sqrt(3.0) / std::sin(15 * M_PI / 180));
-    CHECK(has_note(s, "camera: from (1, 0.75, 0.6)") == !size[0]);  // (a camera given in part: no note)
   }
 }
 

@@ -266,9 +266,14 @@ TEST_CASE("lights, material, ambient and the render modes resolve from the scene
   CHECK(s.shadow_step() == 0.5);
   CHECK(s.gradient_threshold() == 0.2);
   CHECK(s.shading_enabled());
-  // Defaults: shading follows the lights; the shadow step is the step
+  // Defaults: shading follows the lights (a headlight where the scene gives none, docs/model.md
+  // section 16; "lights": [] none); the shadow step is the step
   const Scene d = parse_scene(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8]}})", "s.json", "");
-  CHECK_FALSE(d.shading_enabled());
+  CHECK(d.shading_enabled());
+  REQUIRE(d.lights.size() == 1);
+  CHECK(d.lights[0].type == Light::Type::directional);
+  CHECK_FALSE(parse_scene(R"({"volume": {"generator": "sphere", "dims": [8, 8, 8]}, "lights": []})", "s.json", "")
+                  .shading_enabled());
   CHECK_FALSE(d.material.transmitted_highlight);
   CHECK(d.shadow_step() == d.render.step);
   CHECK(d.render.mode == RenderMode::composite);
@@ -430,7 +435,7 @@ TEST_CASE("a volume file in a scene takes its geometry from the file; other volu
   // A volume file on its own is a scene of defaults around it
   const Scene alone = load_scene(dir + "/metaimage/vtk_compressed.mha");
   CHECK(alone.volume->dims() == Dims{4, 3, 2});
-  CHECK(alone.render.background.has_value());
+  CHECK_FALSE(alone.render.background.has_value());  // (none, as a scene file: one rule, section 16)
   CHECK(alone.transfer.kind() == TransferFunction::Kind::points);
 }
 

@@ -195,10 +195,12 @@ TEST_CASE("without a transfer function, Hounsfield-like values get ct-bone and o
   CHECK(default_transfer(-1000, 200, true, &note).points().size() == 2);  // no bone
   CHECK(default_transfer(-3e38, 3e38, true, &note).points().size() == 2);  // not Hounsfield units
   CHECK(default_transfer(-3024, 3071, true, &note).points().size() == 4);  // outside the field of view
-  // A scene file of a float volume from -1000 to 1200 HU names its choice in notes
+  // A scene file of a float volume (0 to 1) names its choice in notes
   const Scene scan = parse_scene(R"({"volume": {"generator": "linear", "dims": [8, 8, 8], "dtype": "float32"}})", "s.json", "");
-  REQUIRE(scan.notes.size() == 1);
-  CHECK(scan.notes[0].rfind("transfer: ", 0) == 0);
+  REQUIRE(scan.notes.size() == 3);  // (and the default camera's and light's)
+  CHECK(scan.notes[0].rfind("transfer: a white opacity ramp over 0 to 1 (the 2nd to 99.8th percentile", 0) == 0);
+  CHECK(scan.notes[1].rfind("camera: ", 0) == 0);
+  CHECK(scan.notes[2].rfind("lights: a headlight", 0) == 0);
 }
 
 }  // TEST_SUITE

@@ -16,6 +16,7 @@
 #include "format.h"
 #include "volcast/colormaps.h"
 #include "volcast/error.h"
+#include "volcast/scene.h"
 
 namespace volcast {
 
@@ -198,10 +199,8 @@ VolumeKind classify_volume(const Volume& volume, const VolumeSummary& s, const s
   const bool integer = is_integer(volume.type());
   if (integer && !path.empty() && (file_says_labels(path) || !colour_table_beside(path).empty()))
     return VolumeKind::labels;
-  // Air at -1000 (-1024 to -3024 outside the field of view) and bone above 300; metal may reach
-  // the int16 limit, nothing a CT writes goes beyond it
   const bool signed_or_float = volume.type() == DataType::int16 || volume.type() == DataType::float32;
-  if (signed_or_float && s.lo >= -3100 && s.lo <= -500 && s.hi >= 300 && s.hi <= 32767) return VolumeKind::ct;
+  if (looks_like_hounsfield(s.lo, s.hi, signed_or_float)) return VolumeKind::ct;
   if (integer && s.distinct >= 2 && s.distinct <= kMaxLabels && s.equal_neighbours >= kLabelEquality)
     return VolumeKind::labels;
   if (integer && s.lo >= 0 && s.distinct > 16) return VolumeKind::mri;
@@ -312,16 +311,16 @@ Camera frame_visible(const Camera& camera, const Volume& volume, const TransferF
 
 Camera default_view_camera(const Volume& volume, const TransferFunction* transfer, const PatientFrame& frame,
                            std::string* note) {
-  Camera c;
-  c.projection = Projection::perspective;
-  c.fov_y = 30.0;
-  const Vec3d lo = volume.box_lo(), hi = volume.box_hi();
-  c.center = 0.5 * (lo + hi);
+  // The framing of the box's bounding sphere (whatever its size), turned to the direction: the
+  // framing below then moves the eye along it
+  Camera c = default_camera(volume);
+  const Vec3d d = c.eye - c.center;
+  const double m = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
+  c.eye = c.center + (m * length((1 / m) * d)) * default_view_direction(frame);
   c.up = default_view_up(frame);
-  // (any distance: the framing moves the eye along the direction)
-  c.eye = c.center + std::max(length(hi - lo), 1e-300) * default_view_direction(frame);
-  c = transfer ? frame_visible(c, volume, *transfer) : fit_camera(c, lo, hi);
-  c.view_height = std::max(length(hi - lo), std::numeric_limits<double>::min());
+  const double view_height = c.view_height;
+  c = transfer ? frame_visible(c, volume, *transfer) : fit_camera(c, volume.box_lo(), volume.box_hi());
+  c.view_height = view_height;
   if (note)
     *note = std::string("camera: from ") +
             (frame.known() ? "the anterior-left-superior (the file's patient frame, " + frame.axes + ")"

@@ -18,36 +18,26 @@ using namespace json_read;
 
 namespace {
 
-// What a scene without a camera (or its eye) gets: `base`; with `volume` set, the default
-// view refitted to the scene's own size and field of view (frame_visible of `transfer`, or the
-// volume's box where it is null) when the scene gives neither eye nor centre
-struct CameraDefault {
-  Camera base;
-  const Volume* volume = nullptr;
-  const TransferFunction* transfer = nullptr;
-};
-
-Camera parse_camera(const json& c, const Where& at, const CameraDefault& d) {
+// A camera section: the keys it gives over `base` (the framing of the box's bounding sphere:
+// a scene that gives a camera, even in part, keeps the camera it had before the defaults of
+// docs/model.md section 16, which are for scenes without one)
+Camera parse_camera(const json& c, const Where& at, const Camera& base) {
   require_object(c, at);
   check_keys(c, at, {"eye", "center", "up", "projection", "view_height", "fov_y", "width", "height"});
-  Camera cam = d.base;
+  Camera cam = base;
   if (c.contains("projection")) cam.projection = as_choice(c["projection"], at / "projection", parse_projection);
   if (c.contains("center")) cam.center = as_vec3(c["center"], at / "center");
   if (c.contains("eye")) {
     cam.eye = as_vec3(c["eye"], at / "eye");
   } else if (c.contains("center")) {
     // Keep the default viewing direction and distance around the given centre
-    cam.eye = cam.center + (d.base.eye - d.base.center);
+    cam.eye = cam.center + (base.eye - base.center);
   }
   if (c.contains("up")) cam.up = as_vec3(c["up"], at / "up");
   if (c.contains("view_height")) cam.view_height = as_number(c["view_height"], at / "view_height");
   if (c.contains("fov_y")) cam.fov_y = as_number(c["fov_y"], at / "fov_y");
   if (c.contains("width")) cam.width = int(as_integer(c["width"], at / "width", 1, 1 << 16));
   if (c.contains("height")) cam.height = int(as_integer(c["height"], at / "height", 1, 1 << 16));
-  if (d.volume && !c.contains("eye") && !c.contains("center")) {
-    cam.validate(at.prefix());
-    cam = d.transfer ? frame_visible(cam, *d.volume, *d.transfer) : fit_camera(cam, d.volume->box_lo(), d.volume->box_hi());
-  }
   cam.validate(at.prefix());
   return cam;
 }
@@ -105,15 +95,14 @@ Material parse_material(const json& m, const Where& at) {
 // from `volume`), lights (one volume: a headlight by default), ambient, material
 void parse_view(const json& root, const Where& top, const Volume& box, const Volume& volume, Scene& scene,
                 bool defaults) {
-  CameraDefault d{default_camera(box)};
-  std::string camera_note;
-  if (defaults) {
-    d.volume = &volume;
-    d.transfer = scene.by_label ? nullptr : &scene.transfer;
-    d.base = default_view_camera(volume, d.transfer, volume_file_frame(scene.volume_source), &camera_note);
+  if (root.contains("camera")) {
+    scene.camera = parse_camera(root["camera"], top / "camera", default_camera(box));
+  } else if (defaults) {
+    scene.camera = default_view_camera(volume, scene.by_label ? nullptr : &scene.transfer,
+                                       volume_file_frame(scene.volume_source), &scene.notes.emplace_back());
+  } else {
+    scene.camera = default_camera(box);
   }
-  scene.camera = root.contains("camera") ? parse_camera(root["camera"], top / "camera", d) : d.base;
-  if (defaults && !root.contains("camera")) scene.notes.push_back(camera_note);
   scene.render = parse_render(root.contains("render") ? root["render"] : json::object(), top / "render", volume);
   if (root.contains("lights")) {
     scene.lights = parse_lights(root["lights"], top / "lights");

@@ -159,10 +159,14 @@ TransferFunction preset_transfer(const TransferPreset& preset, double level, dou
   return TransferFunction::from_points(std::move(points), unit);
 }
 
-TransferFunction default_transfer(double lo, double hi, bool float_or_signed, std::string* note) {
+bool looks_like_hounsfield(double lo, double hi, bool float_or_signed) {
   // Air at -1000 (-1024 to -3024 outside the field of view) and bone above 300; metal may
   // reach the int16 limit, nothing a CT writes goes beyond it
-  if (float_or_signed && lo >= -3100 && lo <= -500 && hi >= 300 && hi <= 32767) {
+  return float_or_signed && lo >= -3100 && lo <= -500 && hi >= 300 && hi <= 32767;
+}
+
+TransferFunction default_transfer(double lo, double hi, bool float_or_signed, std::string* note) {
+  if (looks_like_hounsfield(lo, hi, float_or_signed)) {
     const TransferPreset& bone = find_preset("ct-bone");
     if (note)
       *note = "transfer: the ct-bone preset (the values, " + num(lo) + " to " + num(hi) +
@@ -170,7 +174,7 @@ TransferFunction default_transfer(double lo, double hi, bool float_or_signed, st
     return preset_transfer(bone, bone.level, bone.window);
   }
   if (note)
-    *note = "transfer: a white opacity ramp over the value range " + num(lo) + " to " + num(hi) +
+    *note = "transfer: a white opacity ramp over " + num(lo) + " to " + num(hi) +
             " (set \"transfer\" in a scene, e.g. {\"preset\": \"mri-default\"}, to choose another)";
   return TransferFunction::from_points({{lo, {1, 1, 1, 0}}, {hi, {1, 1, 1, 0.1}}}, 1.0);
 }

@@ -91,10 +91,15 @@ def test_to_srgb8_is_the_srgb_curve_over_the_background():
                       [0.002, 0.01, 0.2, 1.0]]], dtype=np.float32)
     out = volcast.to_srgb8(rgba)
     assert out.shape == (1, 4, 3) and out.dtype == np.uint8
-    # composited over white: C + (1 - A) * 1, clamped, through the curve
-    expected = [[srgb8_closed_form(float(c) + (1 - float(p[3]))) for c in p[:3]] for p in rgba[0]]
+    # composited over the default near-black (0.02, 0.02, 0.03): C + (1 - A) * bg, clamped,
+    # through the curve
+    bg = (0.02, 0.02, 0.03)
+    expected = [[srgb8_closed_form(float(c) + (1 - float(p[3])) * b) for c, b in zip(p[:3], bg)] for p in rgba[0]]
     assert out[0].tolist() == expected
-    assert out[0, 0].tolist() == [188, 188, 188] and out[0, 1].tolist() == [255, 255, 255]
+    assert out[0, 0].tolist() == [188, 188, 188] and out[0, 1].tolist() == [srgb8_closed_form(0.02)] * 2 + [
+        srgb8_closed_form(0.03)]
+    white = volcast.to_srgb8(rgba, background=(1, 1, 1))
+    assert white[0, 1].tolist() == [255, 255, 255]
     black = volcast.to_srgb8(rgba, background=(0, 0, 0))
     assert black[0, 1].tolist() == [0, 0, 0]
     assert black[0, 2].tolist() == [srgb8_closed_form(0.25), 0, 255]
@@ -138,7 +143,7 @@ def test_reprs_say_what_an_object_is():
     assert repr(transfer) == "volcast.TransferFunction(2 control points, opacity_unit_distance=2)"
     scene = volcast.Scene(np.zeros((3, 4, 5), dtype=np.uint8), transfer=transfer, camera=camera, mode="mip")
     assert repr(scene) == ("volcast.Scene(volume=(5, 4, 3) uint8, transfer=" + repr(transfer) +
-                           ", mode='mip', lights=0, camera=" + repr(camera) + ")")
+                           ", mode='mip', lights=1, camera=" + repr(camera) + ")")  # (the default headlight)
     assert "labels" in repr(volcast.TransferFunction.labels({1: (1, 0, 0, 1), 2: (0, 1, 0, 1)}))
 
 

@@ -89,6 +89,7 @@ def test_arrays_are_wrapped_without_a_copy_and_touch_reuploads():
     assert not volume.to_numpy().flags.writeable
     scene = volcast.Scene(volume, transfer=[(0, 1, 1, 1, 0), (255, 1, 1, 1, 1)], camera={"width": 8, "height": 8},
                           early_termination=1.0)
+    scene.set(lights=[])  # unlit (a scene without lights gets a headlight): no gradients uploaded
     for backend in BACKENDS:
         renderer = volcast.Renderer(backend)
         assert renderer.render(scene)[..., 3].max() == 0  # empty
@@ -110,6 +111,7 @@ def test_a_volume_beyond_max_device_bytes_renders_brick_by_brick():
     field = np.exp(-((x - 20) ** 2 + (y - 17) ** 2 + (z - 22) ** 2) / 120.0).astype(np.float32)
     scene = volcast.Scene(volcast.Volume(field), transfer=[(0.1, 1, 1, 1, 0), (1, 1, 0.5, 0.2, 0.6)],
                           camera={"width": 32, "height": 24}, step=0.7)
+    scene.set(lights=[])  # unlit, as this test was written (a scene without lights gets a headlight)
     renderer = volcast.Renderer("opencl")
     whole = renderer.render(scene)
     assert renderer.last_stats["bricks"] == ""

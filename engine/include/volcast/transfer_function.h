@@ -93,11 +93,14 @@ std::pair<double, double> preset_level_window(const TransferPreset& preset, doub
 // The preset's points moved and scaled from its own level and window to `level` and
 // `window` (> 0): x' = level + (x - L0) window / W0, colours and opacities unchanged.
 TransferFunction preset_transfer(const TransferPreset& preset, double level, double window, double opacity_unit_distance = 1);
-// The transfer function volcast picks for a volume whose scene names none, and one line
-// saying which and why: the ct-bone preset for values that look like CT Hounsfield units (a
-// signed or float volume with air at -500 or below but not below -3100, and bone at 300 or
-// above but not beyond 32767), else a white opacity
-// ramp over the value range.
+// Whether a volume of values [lo, hi] looks like a CT in Hounsfield units: signed or float
+// (`float_or_signed`), with air at -500 or below but not below -3100, and bone at 300 or above
+// but not beyond 32767.
+bool looks_like_hounsfield(double lo, double hi, bool float_or_signed);
+// The transfer function of a value range alone, and one line saying which and why: the ct-bone
+// preset where looks_like_hounsfield, else a white opacity ramp over [lo, hi]. A scene without a
+// transfer function takes default_transfer_for (volcast/defaults.h), which reads the voxels
+// (label maps, MRIs, the robust range) and uses the same Hounsfield rule.
 TransferFunction default_transfer(double lo, double hi, bool float_or_signed, std::string* note = nullptr);
 
 }  // namespace volcast

@@ -29,8 +29,11 @@ std::vector<Case> portability_cases() {
           "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.6]], "opacity_unit_distance": 4}},
          {"volume": {"generator": "gaussian", "dims": [21, 21, 21], "spacing": [1.5, 1.5, 1.5], "origin": [15, 8, 10]},
           "transfer": {"points": [[0, 0, 0, 0, 0], [0.4, 0.2, 0.5, 1, 0.05], [1, 0.2, 0.5, 1, 0.3]]}}])";
+  // (unlit unless the case names lights, as the cases were measured: a scene without lights
+  // would get the default headlight, docs/model.md section 16)
   auto scene = [](const std::string& volume, const std::string& camera, const std::string& render) {
-    return "{" + volume + ", \"camera\": {" + camera + "}, \"render\": {" + render + "}}";
+    const std::string lights = volume.find("\"lights\"") == std::string::npos ? ", \"lights\": []" : "";
+    return "{" + volume + lights + ", \"camera\": {" + camera + "}, \"render\": {" + render + "}}";
   };
   return {
       {"paper/perspective/labels/step1/96x96", scene(paper, R"("width": 96, "height": 96)", ""), kDiscrete, M{3.0e-7, 1.7e-8}},
