@@ -229,16 +229,17 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
   // Shaded (model 5(c)): lit at each segment's midpoint, its gradient's stencil in the ghosts
   const std::string lit = ml + R"("lights": [{"type": "directional", "direction": [-1, -0.5, -0.7]},
       {"type": "point", "position": [60, -20, 50], "intensity": [3000, 2500, 2000]}], )";
+  const std::string unlit = ml + R"("lights": [], )";  // (no headlight: as the cases were written)
   struct Case {
     std::string json;
     std::uint64_t bytes_per_voxel;  // on the device: 2x2x2 bricks of 24^3 voxels fit 24^3 times this
   };
   const std::vector<Case> cases = {
-      {ml + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "classification": "preintegrated",
+      {unlit + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "classification": "preintegrated",
           "early_termination": 1}})", 4},
-      {ml + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 1,
+      {unlit + R"("camera": {"width": 32, "height": 30, "projection": "orthographic"}, "render": {"step": 1,
           "classification": "preintegrated", "background": [0.1, 0.2, 0.3], "early_termination": 0.95}})", 4},
-      {ml + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
+      {unlit + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
           "render": {"step": 0.5, "classification": "preintegrated", "accumulation": "optical-depth", "early_termination": 1,
           "interpolation": "catmull-rom", "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}],
           "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}}})", 4},
@@ -300,11 +301,11 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
                                 "2": {"points": [[0, 1, 0, 0, 0.1], [1, 1, 0.5, 0, 0.6]]},
                                 "3": {"points": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}, )";
   const std::vector<std::string> cases = {
-      base + R"("camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "early_termination": 1}})",
+      base + R"("lights": [], "camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "early_termination": 1}})",
       base + R"("lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}], "camera": {"width": 32, "height": 30,
           "projection": "orthographic"}, "render": {"step": 0.6, "background": [0.1, 0.2, 0.3], "early_termination": 0.95,
           "gradients": "on-the-fly"}})",
-      base + R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
+      base + R"("lights": [], "camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80},
           "render": {"step": 0.5, "interpolation": "catmull-rom", "early_termination": 1,
           "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}]}})",
   };

@@ -322,7 +322,11 @@ TEST_CASE("load_scene_brick reads only the brick's voxels and keeps the whole vo
            {raw_scene(other, ""), "transfer function is not given"},
            {raw_scene(other, R"("transfer": {"preset": "ct-bone"})"), "transfer function is not given"},
            {other.write("g.json", R"({"volume": {"generator": "sphere", "dims": [20, 20, 20]}, "transfer": {"points": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}})"),
-            "not one raw"}}) {
+            "not one raw"},
+           // (the default camera frames the visible content: every voxel)
+           {other.write("n.json", R"({"volume": {"file": ")" + dir.file("ml.raw") + R"(", "dims": [41, 37, 45], "dtype": "float32"},
+                          "transfer": {"points": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 1]]}})"),
+            "it gives no camera"}}) {
     INFO(c.first);
     why.clear();
     CHECK_FALSE(load_scene_brick(c.first, [](const Grid& g) { return std::pair<Dims, Dims>{Dims{0, 0, 0}, g.dims}; }, &why));
@@ -441,7 +445,8 @@ TEST_CASE("a brick of a NRRD or NIfTI file read alone is that box of the whole r
   }
 
   // A scene over a NRRD reads only its brick
-  const std::string scene = dir.write("s.json", R"({"volume": {"file": "b.nrrd"}, "transfer": {"points": [[-100, 0, 0, 0, 0], [150, 1, 1, 1, 1]]}})");
+  const std::string scene = dir.write("s.json", R"({"volume": {"file": "b.nrrd"}, "transfer": {"points": [[-100, 0, 0, 0, 0], [150, 1, 1, 1, 1]]},
+      "camera": {"width": 16, "height": 12}})");
   std::string why;
   const Dims first{2, 3, 1}, dims{5, 4, 6};
   const std::optional<Scene> b = load_scene_brick(scene, [&](const Grid&) { return std::pair<Dims, Dims>{first, dims}; }, &why);
@@ -666,24 +671,25 @@ TEST_CASE("a frame rendered brick by brick is the whole frame's, bit for bit, on
     std::uint64_t bytes_per_voxel;  // on the device: 2x2x2 bricks of 24^3 voxels fit 24^3 times this
   };
   const std::string m = ml;
+  const std::string unlit = std::string(ml) + R"(, "lights": [])";  // (no headlight: as the cases were written)
   const std::vector<Case> cases = {
-      {"trilinear, table, perspective", "{" + m + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.7}})", 4},
-      {"orthographic", "{" + m + R"(, "camera": {"width": 40, "height": 36, "projection": "orthographic"}, "render": {"step": 0.7}})", 4},
+      {"trilinear, table, perspective", "{" + unlit + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.7}})", 4},
+      {"orthographic", "{" + unlit + R"(, "camera": {"width": 40, "height": 36, "projection": "orthographic"}, "render": {"step": 0.7}})", 4},
       {"the camera inside the volume",
-       "{" + m + R"(, "camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80}, "render": {"step": 0.5}})", 4},
+       "{" + unlit + R"(, "camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80}, "render": {"step": 0.5}})", 4},
       {"nearest, exact transfer, jittered, optical depth",
-       "{" + m + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.6, "interpolation": "nearest",
+       "{" + unlit + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.6, "interpolation": "nearest",
          "transfer_table": 0, "quadrature": "jittered", "seed": 5, "accumulation": "optical-depth"}})", 4},
       {"catmull-rom, shaded", "{" + m + ", " + light + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.8, "interpolation": "catmull-rom"}})", 4},
-      {"bspline", "{" + m + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.8, "interpolation": "bspline"}})", 4},
+      {"bspline", "{" + unlit + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.8, "interpolation": "bspline"}})", 4},
       {"shaded, on-the-fly gradients",
        "{" + m + ", " + light + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "gradients": "on-the-fly"}})", 4},
       {"shaded, precomputed gradients, early termination",
        "{" + m + ", " + light + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "gradients": "precomputed", "early_termination": 0.9}})", 12},
       {"half storage, background, clip plane and a cut-away crop",
-       "{" + m + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "storage": "half", "background": [0.1, 0.2, 0.3],
+       "{" + unlit + R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "storage": "half", "background": [0.1, 0.2, 0.3],
          "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}], "crop": {"min": [5, 5, 5], "max": [22, 30, 19], "invert": true}}})", 2},
-      {"pre-weighted classification", "{" + m + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.7, "classification": "pre-weighted"}})", 4},
+      {"pre-weighted classification", "{" + unlit + R"(, "camera": {"width": 32, "height": 30}, "render": {"step": 0.7, "classification": "pre-weighted"}})", 4},
       {"label map, shaded", R"({"volume": {"generator": "paper", "dims": [41, 41, 41]}, )" + std::string(light) +
                                 R"(, "camera": {"width": 40, "height": 36}, "render": {"step": 0.6, "gradients": "on-the-fly"}})", 1},
   };
@@ -718,7 +724,7 @@ TEST_CASE("bricks within the oracle's limits, with the default packet kernel for
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(d.index);
-    Scene s = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
+    Scene s = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]}, "lights": [],
         "camera": {"width": 40, "height": 36}, "render": {"step": 0.7}})", "bricks", "");
     const RenderResult oracle = test::render_scalar(s);
     const RenderResult whole = make_opencl_renderer(o)->render(s);

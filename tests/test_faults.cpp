@@ -46,8 +46,9 @@ TEST_SUITE("faults") {
 
 namespace {
 
+// (unlit: a scene without lights gets a headlight, and with it shading gradients)
 const char* kScene = R"({"volume": {"generator": "sphere", "dims": [16, 16, 16], "dtype": "uint8", "value": 200},
-  "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.5, 0.2, 0.3]]},
+  "transfer": {"points": [[0, 0, 0, 0, 0], [200, 1, 0.5, 0.2, 0.3]]}, "lights": [],
   "camera": {"width": 20, "height": 10}})";
 
 mode_t type_of(const std::string& path) {
