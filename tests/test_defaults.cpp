@@ -120,9 +120,9 @@ TEST_CASE("a float volume without a constant region gets a white ramp over its 2
         v->set_value(i, j, k, 0.1 * double(i + j + k) + 1e-6 * double(hash(i, j, k) % 100000));
   const Scene s = make_scene(v);
   const double p2 = percentile(*v, 0.02), p998 = percentile(*v, 0.998);
-  const auto [lo, hi] = v->range();
-  REQUIRE(p2 > lo);
-  REQUIRE(p998 < hi);
+  const std::pair<double, double> range = v->range();
+  REQUIRE(p2 > range.first);
+  REQUIRE(p998 < range.second);
   REQUIRE(s.transfer.kind() == TransferFunction::Kind::points);
   REQUIRE(s.transfer.points().size() == 2);
   CHECK(s.transfer.points()[0].value == p2);
