@@ -200,6 +200,9 @@ namespace {
 // An image for diff: a PNG or JPEG named as what it is (read_exr would call it a file without
 // OpenEXR's magic number)
 Image read_diff_input(const std::string& path) {
+  // (only a regular file is sniffed: opening a FIFO would block; read_exr names what it is)
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return read_exr(path);
   std::ifstream in(path, std::ios::binary);
   unsigned char m[8] = {};
   if (in.read(reinterpret_cast<char*>(m), sizeof m)) {
