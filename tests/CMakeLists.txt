@@ -10,6 +10,7 @@ add_executable(volcast_tests
   test_frames.cpp
   test_bricks.cpp
   test_brick_modes.cpp
+  test_bricks_sources.cpp
   test_label_volume.cpp
   test_label_modes.cpp
   test_volumes.cpp
@@ -60,7 +61,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -72,7 +73,7 @@ endforeach()
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
 foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage pairwise
-              brick_modes)
+              brick_modes brick_sources)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
@@ -168,6 +169,9 @@ if(VOLCAST_CLANG)
                    ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # A brick of a volume (model 15)
   add_test(NAME kernel_syntax_generic_brick COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_BRICK=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # A brick read through its own 3D image (model 15)
+  add_test(NAME kernel_syntax_generic_brick_image
+           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_BRICK=1 -DVC_IMAGE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_generic_image
            COMMAND ${cl_check} -DVC_DTYPE=1 -DVC_IMAGE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_preintegrated

@@ -6,7 +6,8 @@
 # mip, minip, average, isosurface, pre-integrated (unshaded and shaded) and by-label scenes,
 # composite, mip and average (model 15: the extreme, the sums of the clipped intervals, the
 # nearest hit, segments by their back sample, each brick's label slots, the slot of the
-# extreme's or the midpoint's label); the EXR's volcast:ranks and volcast:bricks; errors on any
+# extreme's or the midpoint's label), and a shaded image-sampler scene (each rank's brick its own
+# 3D image); the EXR's volcast:ranks and volcast:bricks; errors on any
 # rank end every rank with status 1 and leave an existing output as it was.
 #
 # Usage: tests/mpi_render.sh VOLCAST WORK_DIR
@@ -40,6 +41,7 @@ declare -A scenes=(
   [by-label]="{$ml, \"label_volume\": {\"generator\": \"paper\", \"dims\": [41, 41, 41]}, \"transfer\": {\"by_label\": {\"1\": {\"points\": [[0, 1, 1, 1, 0], [1, 1, 1, 1, 0.2]]}, \"2\": {\"points\": [[0, 1, 0, 0, 0.1], [1, 1, 0.5, 0, 0.6]]}, \"3\": {\"points\": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1}}"
   [by-label-mip]="{$ml, $by_label, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"mip\", \"early_termination\": 1}}"
   [by-label-average]="{$ml, $by_label, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
+  [image-sampler]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"sampler\": \"image\", \"gradients\": \"on-the-fly\", \"early_termination\": 1}}"
   [average]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.5, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
 )
 for name in "${!scenes[@]}"; do

@@ -755,7 +755,6 @@ TEST_CASE("scenes bricks do not serve are refused with the reason, naming the li
   const std::vector<std::pair<const char*, const char*>> cases = {
       {R"("render": {"mode": "isosurface", "iso_value": 0.5})", "render.max_depth: an isosurface through bricks"},
       {R"("lights": [{"type": "directional", "direction": [0, 0, -1]}], "render": {"shadows": true})", "render.shadows: shadow rays with bricks"},
-      {R"("render": {"sampler": "image"})", "render.sampler: image sampler with bricks"},
   };
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;

@@ -172,7 +172,10 @@ std::vector<Exclusion> make_rows() {
        "precomputed gradients replace the trilinear field's central differences; a cubic filter shades with its analytic "
        "gradient: use gradients auto or on-the-fly"},
       // Bricks in depth order (model 15)
-      {"bricks", {"image sampler", "several volumes"}, false, "a brick's march reads one volume from the buffer"},
+      {"bricks", {"several volumes"}, false,
+       "a brick's march reads one volume: bricks of several volumes need the world cut along the first volume's grid, "
+       "each brick carrying every volume's overlapping sub-box with its ghosts, and the several-volume march per brick; "
+       "render the volumes whole (render.max_device_bytes 0) on a device that holds them"},
       {"bricks", {"shadow rays", "ambient occlusion"}, false, "their rays leave the brick"},
       {"a rank's brick", {"bspline", "precomputed gradients"}, true,
        "a rank holds one brick: the B-spline prefilter and the gradients' scale need the whole volume, use catmull-rom "

@@ -57,7 +57,14 @@ static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);
 #if VC_IMAGE
   /* Hardware linear filtering: texel i's centre is at i + 0.5 */
-  return VC_READ_IMAGE(g, (float4)(q + 0.5f, 0.0f)).x * VC_IMAGE_SCALE(g);
+#if VC_BRICK
+  /* A brick's image: the coordinate rounded as the whole image's is (q + first + 0.5 is its
+   * coordinate there, and the difference back is exact; model 15) */
+  const float3 first = vload3(0, g->p->brick.offset), c = ((q + first) + 0.5f) - first;
+#else
+  const float3 c = q + 0.5f;
+#endif
+  return VC_READ_IMAGE(g, (float4)(c, 0.0f)).x * VC_IMAGE_SCALE(g);
 #else
   float3 f;
   vc_index x0, y0, z0, x1, y1, z1;

@@ -315,8 +315,35 @@ RenderResult OpenClRenderer::read_back(const Scene& scene, const cl::Buffer& ima
   return result;
 }
 
+namespace {
+
+// The several volumes' device copies (model 14), each volume counted as one volume's would be
+std::uint64_t volumes_device_bytes(const Scene& scene) {
+  Scene one = scene;
+  one.more_volumes.clear();
+  std::uint64_t sum = scene.volume->voxel_count() * device_bytes_per_voxel(one).total;
+  for (const SceneVolume& v : scene.more_volumes) {
+    one.volume = v.volume;
+    one.transfer = v.transfer;
+    sum += v.volume->voxel_count() * device_bytes_per_voxel(one).total;
+  }
+  return sum;
+}
+
+}  // namespace
+
 RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn& progress) {
-  if (!scene.more_volumes.empty()) return render_volumes(scene, progress);
+  if (!scene.more_volumes.empty()) {
+    // Several volumes beyond render.max_device_bytes would go into bricks (model 15), which
+    // they do not yet: the compatibility table's reason
+    const std::uint64_t cap = scene.render.max_device_bytes, needed = volumes_device_bytes(scene);
+    if (cap > 0 && needed > cap)
+      throw RuntimeError("the volumes need " + std::to_string(needed) + " bytes on device " + device_->info.label() +
+                         ", which allows " + std::to_string(cap) +
+                         " (render.max_device_bytes); bricks (docs/model.md section 15) would split them, but " +
+                         refusal(scene, RenderPath::bricks));
+    return render_volumes(scene, progress);
+  }
   // A volume whose device copy does not fit goes brick by brick (model 15)
   {
     const DeviceInfo& info = device_->info;
