@@ -17,6 +17,7 @@ add_executable(volcast_tests
   test_volumes_shadows.cpp
   test_volumes_modes.cpp
   test_volumes_storage.cpp
+  test_volumes_kinds.cpp
   test_api.cpp
   test_camera.cpp
   test_check.cpp
@@ -60,7 +61,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" camera check cli clipping compatibility pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -68,11 +69,11 @@ foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
 endforeach()
 # The portability matrix and the host-depth, clipping, label and several volumes' clipping,
-# shadow, modes and storage closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
+# shadow, modes, storage and kinds closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage pairwise
-              brick_modes)
+foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
+              volumes_kinds pairwise brick_modes)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)

@@ -131,7 +131,9 @@ TEST_CASE("every pair of a row is refused, naming the key, both options and the 
 TEST_CASE("a refused pair names where the scene sets it: each label's or each volume's function") {
   Scene several = with_options({"several volumes"});
   several.more_volumes[0].transfer = TransferFunction::from_boxes({{0, 255, 0, 1e300, {1, 1, 1, 0.5}}});
-  CHECK(refusal(several).rfind("volumes[1].transfer: 2D boxes with several volumes", 0) == 0);
+  CHECK(refusal(several).empty());
+  several.render.sampler = Sampler::image;
+  CHECK(refusal(several).rfind("volumes[1].transfer: 2D boxes with image sampler", 0) == 0);
   Scene labels = with_options({"by label"});
   std::map<std::int64_t, TransferFunction> functions = labels.by_label->functions;
   functions[2] = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}, 2.0);

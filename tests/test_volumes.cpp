@@ -186,8 +186,11 @@ TEST_CASE("bad volumes entries and unsupported settings are errors naming the ke
   };
   const Refused refused[] = {
       {[](Scene& x) { x.render.classification = Classification::pre; }, "render.classification: pre with several volumes is not supported yet"},
-      {[](Scene& x) { x.more_volumes[0].transfer = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}); },
-       "volumes[1].transfer: label map with several volumes is not supported yet"},
+      {[](Scene& x) {
+         x.more_volumes[0].transfer = TransferFunction::from_labels({{1, {1, 1, 1, 1}}});
+         x.render.storage = Storage::half;
+       },
+       "render.storage: half storage with label map cannot be"},
   };
   for (const test::Backend& b : test::backends())
     for (const Refused& r : refused) {

@@ -134,12 +134,10 @@ std::vector<Exclusion> make_rows() {
     return v;
   };
   return {
-      // Several volumes (model 14): one march of their own, post-classified
+      // Several volumes (model 14): one march of their own, post-classified, each volume by its
+      // own control points, label map or 2D boxes
       {"several volumes", {"time series", "by label"}, false,
        "each of several volumes is one grid at one time, classified by its own control points"},
-      {"several volumes", {"label map", "2D boxes"}, false,
-       "several volumes mix their control-point functions by extinction (docs/model.md section 14): give each volume "
-       "control points"},
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
       // Functions by label (model 5(g))
       {"by label", kPre, false, "functions by label classify after interpolation: use post"},

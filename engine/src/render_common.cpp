@@ -120,7 +120,7 @@ void check_value_bounds(const Scene& scene, bool float_arithmetic) {
   if (total > limit) refuse(scene.lights.empty() ? "ambient" : "lights", "a shaded colour", total);
 }
 
-// Several volumes (model 14): how many, and each one's voxels and control points (what they
+// Several volumes (model 14): how many, and each one's voxels and transfer function (what they
 // combine with is the compatibility table's); InputError naming the key
 void check_volumes(const Scene& scene) {
   auto refuse = [](const std::string& key, const std::string& why) {
@@ -134,6 +134,9 @@ void check_volumes(const Scene& scene) {
     if (!v.volume) refuse(at + ".volume", "the volume is null");
     if (v.transfer.kind() == TransferFunction::Kind::points && v.transfer.points().empty())
       refuse(at + ".transfer", "at least one control point is needed");
+    if (v.transfer.kind() == TransferFunction::Kind::labels && !is_integer(v.volume->type()))
+      refuse(at + ".transfer.labels", "a label map needs an integer volume (uint8, uint16, int16), the volume is " +
+                                          std::string(to_string(v.volume->type())));
     for (int a = 0; a < 3; ++a)
       if (v.volume->dims()[std::size_t(a)] < 2)
         refuse(at + ".volume.dims[" + std::to_string(a) + "]", "a volume needs at least 2 voxels on every axis");

@@ -429,8 +429,11 @@ void add_volume(Scene& scene, std::shared_ptr<const Volume> volume, TransferFunc
     throw InputError(at + ": a scene holds at most " + std::to_string(kMaxVolumes) + " volumes");
   if (transfer.kind() == TransferFunction::Kind::points && transfer.points().empty())
     throw InputError(at + ".transfer: at least one control point is needed");
-  // A pair the compatibility table refuses (a label map beside another volume) is refused now,
-  // the scene left as it was
+  if (transfer.kind() == TransferFunction::Kind::labels && !is_integer(volume->type()))
+    throw InputError(at + ".transfer.labels: a label map needs an integer volume (uint8, uint16, int16), the volume is " +
+                     std::string(to_string(volume->type())));
+  // A pair the compatibility table refuses (a label map with half storage) is refused now, the
+  // scene left as it was
   Scene with = scene;
   with.more_volumes.push_back({std::move(volume), std::move(transfer), source});
   if (const std::string why = refusal(with); !why.empty()) throw InputError(why);

@@ -8,8 +8,11 @@
  * sampler (-DVC_IMAGE=1), in the kernel's image v (VC_READ_IMAGE, times vflt[16 v + 15]); its
  * precomputed gradients (where asked) in another buffer at the same voxel index, 4 halves a
  * voxel; per volume v,
- * vint[8 v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first control point and
- * their count, the first of its 8^3 blocks' transparency flags in `empty`; vflt[16 v ..]:
+ * vint[12 v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first colour in
+ * tf_colors and how many (control points, boxes or label rows), the first of its 8^3 blocks'
+ * transparency flags in `empty`, its function's kind (VC_TRANSFER_POINTS, _LABELS or _BOXES),
+ * its first float in tf_values (a point's value, or a box's four bounds), its label map's
+ * first label and its last row (value - first label, clamped to [0, last]); vflt[16 v ..]:
  * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
  * threshold, its gradients' 1 / (2 s) (0 on the fly), its image's read scale (0 for buffers),
  * box-centred as every position here.
@@ -19,14 +22,18 @@
  * box cut every volume's chord (model 3's vol_clip); shadow and ambient occlusion rays march
  * through every volume the same way (vol_volumes_transmittance, which stages/shade.cl's
  * vol_shadow_transmittance calls). Each volume is sampled through its view
- * (vol_volume_view) with the single volume's filters; post-classification. */
-/* Volume v as the one volume of a vc_grid: its voxels, their geometry, its box, its control
- * points (their count is vint[8 v + 6]) and its precomputed gradients, so the single volume's
+ * (vol_volume_view) with the single volume's filters (a label map's nearest) and classified by
+ * its own function; post-classification. */
+/* The integers a volume has in vint */
+#define VC_VOLUME_INTS 12
+
+/* Volume v as the one volume of a vc_grid: its voxels, their geometry, its box, its function
+ * (its colours' count is vint[12 v + 6]) and its precomputed gradients, so the single volume's
  * samplers (stages/sample.cl: nearest, trilinear, Catmull-Rom, B-spline on its own
  * coefficients), gradient (stages/shade.cl: on the fly or its own precomputed, with its own
  * 1 / (2 s)) and projection (stages/march.cl) read it as they read one volume */
 static vc_grid vol_volume_view(const vc_grid* g, int v) {
-  __global const int* vi = g->volume_ints + 8 * v;
+  __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
   __global const float* vf = g->volume_floats + 16 * v;
   vc_grid view = *g;
   const ulong first = (ulong)(uint)vi[3] | ((ulong)(uint)vi[4] << 32);
@@ -45,15 +52,49 @@ static vc_grid vol_volume_view(const vc_grid* g, int v) {
   view.box_lo = vload3(2, vf);
   view.box_hi = vload3(3, vf);
   view.inv_unit = vf[12];
-  view.tf_values = g->tf_values + vi[5];
+  view.tf_values = g->tf_values + vi[9];
   view.tf_colors = g->tf_colors + vi[5];
+  view.view_labels = vi[8] == VC_TRANSFER_LABELS;
+  view.label_min = vi[10];
+  view.label_max = vi[11];
   return view;
 }
 
+/* Volume v's straight colour and opacity of value x by its control points or its label map
+ * (model 5(b): the row of the integer x; a label not listed has a transparent row) */
+static float4 vol_volume_value(const vc_grid* g, const vc_grid* view, int v, float x) {
+  __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
+  if (vi[8] == VC_TRANSFER_LABELS) return view->tf_colors[clamp((int)x - view->label_min, 0, view->label_max)];
+  return vol_classify_points_in(view->tf_values, view->tf_colors, vi[6], x);
+}
+
+/* Volume v's 2D boxes (model 5(f)) at value x and gradient magnitude m: the boxes holding
+ * (x, m) in list order, opacities as independent media, colours weighted by opacity, as one
+ * volume's (stages/shade.cl's vol_classify_boxes, over the view's own boxes) */
+static float4 vol_volume_boxes(const vc_grid* view, int n, float x, float m) {
+  float transmit = 1.0f, weight = 0.0f;
+  float3 c = (float3)(0.0f);
+  for (int i = 0; i < n; ++i) {
+    const float4 b = vload4(i, view->tf_values);
+    if (x >= b.x && x <= b.y && m >= b.z && m <= b.w) {
+      const float4 rgba = view->tf_colors[i];
+      transmit *= 1.0f - rgba.w;
+      weight += rgba.w;
+      c += rgba.w * rgba.xyz;
+    }
+  }
+  if (!(weight > 0.0f)) return (float4)(0.0f);
+  return (float4)(c * (1.0f / weight), 1.0f - transmit);
+}
+
 /* Volume v's straight colour and opacity at voxel coordinate q of its view, unshaded (shadow
- * rays; apart from vol_volume_sample, which shadow rays would otherwise call back into) */
+ * rays; apart from vol_volume_sample, which shadow rays would otherwise call back into): its
+ * value classified, or its 2D boxes at its value and its own gradient's magnitude */
 static float4 vol_volume_classified(const vc_grid* g VC_IMG_PARAM, const vc_grid* view, int v, float3 q) {
-  return vol_classify_points_in(view->tf_values, view->tf_colors, g->volume_ints[8 * v + 6], vol_sample(view VC_IMG, q));
+  __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
+  if (vi[8] == VC_TRANSFER_BOXES)
+    return vol_volume_boxes(view, vi[6], vol_sample(view VC_IMG, q), length(vol_gradient(view VC_IMG, q)));
+  return vol_volume_value(g, view, v, vol_sample(view VC_IMG, q));
 }
 
 /* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by
@@ -75,7 +116,7 @@ static float4 vol_volume_sample(const vc_grid* g VC_IMG_PARAM, int v, float3 pos
 /* Whether volume v's 8^3 block at pos is one the host found transparent (model 6: every sample
  * a segment can take there has opacity 0, so leaving it out changes nothing) */
 static int vol_volume_empty(const vc_grid* g, int v, float3 pos) {
-  __global const int* vi = g->volume_ints + 8 * v;
+  __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
   __global const float* vf = g->volume_floats + 16 * v;
   const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
   const int3 b = convert_int3(clamp((pos - vload3(0, vf)) * vload3(1, vf), (float3)(0.0f), q_max)) >> 3;

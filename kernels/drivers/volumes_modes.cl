@@ -32,8 +32,8 @@ static void vol_volumes_composite(const vc_grid* g VC_IMG_PARAM, float3 origin, 
 
 /* The projections of several volumes (models 9 and 14): each volume's own mip, minip or
  * average over its own pieces (vol_project_pieces on its view), classified by its own control
- * points; the pixel the most opaque of them (the first on ties), its depth that volume's, its
- * samples every volume's */
+ * points or label map; the pixel the most opaque of them (the first on ties), its depth that
+ * volume's, its samples every volume's */
 static vc_march vol_volumes_projection(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, const vc_volume_cuts* c) {
   vc_march m = vol_march_start();
   float best = -1.0f;
@@ -44,7 +44,7 @@ static vc_march vol_volumes_projection(const vc_grid* g VC_IMG_PARAM, float3 ori
     float depth = INFINITY;
     const float x = vol_project_pieces(&view VC_IMG, origin, dir, piece[0], piece[1], c->count[v], piece[2], piece[3], &depth,
                                        &m.samples);
-    const float4 rgba = vol_classify_points_in(view.tf_values, view.tf_colors, g->volume_ints[8 * v + 6], x);
+    const float4 rgba = vol_volume_value(g, &view, v, x);
     if (rgba.w > best) {
       best = rgba.w;
       m.C = rgba.w * rgba.xyz;

@@ -205,8 +205,18 @@ typedef struct {
   float gradient_unscale;
   int image_index;    /* the sampler image: which of the kernel's images is the view's volume */
   float image_scale;  /* ... and its read's scale (255 or 65535 for normalised integers, else 1) */
+  int view_labels;    /* the view's volume is classified by a label map: sampled nearest (model 5(b)) */
 #endif
 } vc_grid;
+
+/* Whether g samples labels: the scene's label map or, of several volumes (model 14), its view's
+ * volume's, so sampled nearest and shaded by its trilinear field's differences (a bitwise or:
+ * either may be a constant) */
+#if defined(VC_VOLUMES) && VC_VOLUMES
+#define VC_LABELS_AT(g) (VC_IS_LABELS((g)->p) | (g)->view_labels)
+#else
+#define VC_LABELS_AT(g) (VC_IS_LABELS((g)->p))
+#endif
 
 /* The precomputed gradients' 1 / (2 s) (model 7): the frame's, or, of several volumes, the
  * volume's own (model 14) */

@@ -13,6 +13,7 @@ static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3
 static int vol_volumes_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max,
                                 float* t_hit, uint* samples, int* which);
 static vc_grid vol_volume_view(const vc_grid* g, int v);
+static float4 vol_volume_value(const vc_grid* g, const vc_grid* view, int v, float x);
 #endif
 
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
@@ -136,7 +137,7 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
     const int hit = vol_volumes_find_iso(g VC_IMG, r.o, r.d, r.t_start, t_max, &t, counted, &which);
     const vc_grid view = vol_volume_view(g, which);
     const vc_grid* surface = &view;
-    c = vol_classify_points_in(view.tf_values, view.tf_colors, g->volume_ints[8 * which + 6], p->march.iso_value).xyz;
+    c = vol_volume_value(g, &view, which, p->march.iso_value).xyz;
 #else
     const int hit = vol_find_iso(g VC_IMG, r.o, r.d, r.t_start, t_max, &t, counted);
     const vc_grid* surface = g;

@@ -140,7 +140,7 @@ static float vol_sample_cubic(const vc_grid* g, float3 q_in, float3* grad) {
 
 /* The value the render samples: labels always nearest, so they never blend */
 static float vol_sample(const vc_grid* g VC_IMG_PARAM, float3 q) {
-  if (VC_IS_LABELS(g->p)) return vol_sample_nearest(g, q);
+  if (VC_LABELS_AT(g)) return vol_sample_nearest(g, q);
   if (VC_IS_CUBIC(g->p)) return vol_sample_cubic(g, q, 0);
   return VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear(g VC_IMG, q) : vol_sample_nearest(g, q);
 }

@@ -43,7 +43,7 @@ static float3 vol_gradient_precomputed(const vc_grid* g, float3 q_in) {
 static float3 vol_gradient(const vc_grid* g VC_IMG_PARAM, float3 q) {
   if (VC_HAS_GRADIENTS(g->p)) return vol_gradient_precomputed(g, q);
   if (VC_IS_CUBIC(g->p)) {
-    if (!VC_IS_LABELS(g->p)) {
+    if (!VC_LABELS_AT(g)) {
       float3 grad;
       vol_sample_cubic(g, q, &grad);
       return grad * g->inv_spacing;

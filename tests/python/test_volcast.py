@@ -432,8 +432,12 @@ def test_several_volumes_composite_where_they_overlap():
     assert scene.volume_count == 2
     alpha = volcast.Renderer("scalar").render(scene)[0, 0, 3]
     assert alpha == pytest.approx(1 - 0.8 ** 8 * 0.9 ** 8, rel=1e-5)
-    with pytest.raises(volcast.InputError, match="label map with several volumes is not supported yet"):
-        scene.add_volume(np.ones((4, 4, 4), dtype=np.uint8), volcast.TransferFunction.labels({1: (1, 1, 1, 1)}))
+    # A label map is a volume's function as control points are (model 14); a float entry is refused
+    scene.add_volume(np.ones((4, 4, 4), dtype=np.uint8), volcast.TransferFunction.labels({1: (1, 1, 1, 1)}),
+                     origin=(40, 40, 40))
+    assert scene.volume_count == 3
+    with pytest.raises(volcast.InputError, match="a label map needs an integer volume"):
+        scene.add_volume(np.ones((4, 4, 4), dtype=np.float32), volcast.TransferFunction.labels({1: (1, 1, 1, 1)}))
 
 
 def test_a_label_volume_picks_each_samples_transfer_function():

@@ -53,6 +53,9 @@ std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams&
     finest = std::min({finest, sv.volume->spacing().x, sv.volume->spacing().y, sv.volume->spacing().z});
   params.march.epsilon = float(0.01 * finest);
   params.skip.shift = -1;
+  // (each volume's function is its own, model 14: the scene's kind, the first volume's, would
+  // make the single volume's label map or boxes of every volume)
+  params.transfer.kind = VC_TRANSFER_POINTS;
   params.shade.precomputed_gradients = volumes_precompute(scene) ? 1 : 0;
   const int dtype = scene.render.storage == Storage::half ? VC_DTYPE_HALF : VC_DTYPE_FLOAT32;
   std::string options =
@@ -104,7 +107,10 @@ struct OpenClRenderer::VolumesTables {
 
   void add(const std::shared_ptr<const Volume>& volume, const TransferFunction& tf, std::size_t index) {
     const Volume& v = *volume;
-    const std::shared_ptr<const Volume> sampled = send ? sampled_volume_of(volume, scene.render, index) : nullptr;
+    // (a label map's voxels as they are, sampled nearest: model 5(b))
+    const bool labels = tf.kind() == TransferFunction::Kind::labels;
+    const std::shared_ptr<const Volume> sampled =
+        !send ? nullptr : labels ? volume : sampled_volume_of(volume, scene.render, index);
     if (send) {
       ranges->push_back(block_ranges(*sampled, kVolumesBlock));
       if (image) {
@@ -133,8 +139,11 @@ struct OpenClRenderer::VolumesTables {
     for (std::uint64_t d : v.dims()) vint.push_back(cl_int(d));
     vint.push_back(cl_int(std::uint32_t(first & 0xffffffffu)));
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
-    vint.push_back(cl_int(values.size()));
-    vint.push_back(cl_int(tf.points().size()));
+    const std::size_t first_colour = colors.size() / 4, first_value = values.size();
+    std::int64_t label_min = 0, rows = 0;
+    add_function(tf, v.type(), label_min, rows);
+    vint.push_back(cl_int(first_colour));
+    vint.push_back(cl_int(colors.size() / 4 - first_colour));
     // Its 8^3 blocks where every sample is transparent under its function (model 6), exact
     Scene alone = scene;
     alone.more_volumes.clear();
@@ -143,14 +152,44 @@ struct OpenClRenderer::VolumesTables {
     const std::vector<std::uint8_t> empty = empty_blocks(r, alone, nullptr);
     vint.push_back(cl_int(flags.size()));
     flags.insert(flags.end(), empty.begin(), empty.end());
+    const int kind = labels ? VC_TRANSFER_LABELS : tf.kind() == TransferFunction::Kind::boxes ? VC_TRANSFER_BOXES
+                                                                                                : VC_TRANSFER_POINTS;
+    for (std::int64_t x : {std::int64_t(kind), std::int64_t(first_value), label_min, rows - 1}) vint.push_back(cl_int(x));
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
     const double u = precomputed ? unscale[index] : 0.0, image_scale = image ? double(image_scales[index]) : 0.0;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
                      1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), u, image_scale})
       vflt.push_back(float(x));
-    for (const ControlPoint& cp : tf.points()) {
-      values.push_back(float(cp.value));
-      for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) colors.push_back(float(ch));
+  }
+
+  // Its function in the kernel's tables (model 14): control points (a value and a colour each),
+  // 2D boxes (four bounds and a colour each, model 5(f)) or a label map (a colour a value of
+  // its type from label_min, `rows` of them, transparent where not listed, model 5(b))
+  void add_function(const TransferFunction& tf, DataType type, std::int64_t& label_min, std::int64_t& rows) {
+    auto colour = [&](const Rgba& c) {
+      for (double ch : {c.r, c.g, c.b, c.a}) colors.push_back(float(ch));
+    };
+    if (tf.kind() == TransferFunction::Kind::labels) {
+      const auto [lo, hi] = type_limits(type);
+      label_min = std::int64_t(lo);
+      rows = std::int64_t(hi - lo + 1);
+      const std::size_t first = colors.size();
+      colors.resize(first + 4 * std::size_t(rows), 0.0f);
+      for (const auto& [label, c] : tf.labels())
+        if (label >= label_min && label < label_min + rows)
+          for (std::size_t ch = 0; ch < 4; ++ch)
+            colors[first + 4 * std::size_t(label - label_min) + ch] = float(ch == 0 ? c.r : ch == 1 ? c.g : ch == 2 ? c.b : c.a);
+    } else if (tf.kind() == TransferFunction::Kind::boxes) {
+      for (const TransferBox& b : tf.boxes()) {
+        for (double x : {b.value_lo, b.value_hi, b.gradient_lo, std::min(b.gradient_hi, 1e300)})
+          values.push_back(float(x));  // (a bound beyond float's range becomes infinity)
+        colour(b.rgba);
+      }
+    } else {
+      for (const ControlPoint& cp : tf.points()) {
+        values.push_back(float(cp.value));
+        colour(cp.rgba);
+      }
     }
   }
 };

@@ -3,7 +3,9 @@
 // each interval marched with the optical depths of the volumes over it added, along camera
 // rays, shadow rays and ambient occlusion rays alike; each volume projected alone for mip,
 // minip and average; the nearest of the volumes' isosurfaces; each volume's voxels as sampled
-// (half-rounded under storage half) and its own precomputed gradients where asked. Part of the
+// (half-rounded under storage half) and its own precomputed gradients where asked; each volume
+// classified by its own control points, label map (its voxels, nearest) or 2D boxes (its value
+// and its own gradient's magnitude). Part of the
 // oracle (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
 #pragma once
 
@@ -97,8 +99,12 @@ class SeveralVolumes {
     // (each volume's own B-spline coefficients where the filter is bspline, its values rounded
     // to half under storage half, its own precomputed gradients where asked: model 14)
     const bool precomputed = scene.render.gradients == Gradients::precomputed;
-    auto add = [&](const std::shared_ptr<const Volume>& sampled, const Volume& v, const TransferFunction& tf) {
-      One& one = volumes_.emplace_back(as_floats(*sampled), PointsClassifier<Real>(tf), Real(tf.opacity_unit_distance()),
+    // (a label map's volume is sampled as it is, nearest: model 5(b))
+    auto add = [&](const std::shared_ptr<const Volume>& volume, const TransferFunction& tf, std::size_t index) {
+      const Volume& v = *volume;
+      const std::shared_ptr<const Volume> sampled =
+          tf.kind() == TransferFunction::Kind::labels ? volume : sampled_volume_of(volume, scene.render, index);
+      One& one = volumes_.emplace_back(as_floats(*sampled), tf, v.type(), Real(tf.opacity_unit_distance()),
                                        Real(volume_gradient_threshold(scene, v)));
       Grid g = v.grid();
       g.origin = g.origin - centre;
@@ -106,10 +112,9 @@ class SeveralVolumes {
       if (precomputed) precompute_gradients(one, *sampled, g);
       boxes_.emplace_back(Vec3<Real>(v.box_lo() - centre), Vec3<Real>(v.box_hi() - centre));
     };
-    add(sampled_volume_of(scene.volume, scene.render, 0), *scene.volume, scene.transfer);
+    add(scene.volume, scene.transfer, 0);
     for (std::size_t i = 0; i < scene.more_volumes.size(); ++i)
-      add(sampled_volume_of(scene.more_volumes[i].volume, scene.render, i + 1), *scene.more_volumes[i].volume,
-          scene.more_volumes[i].transfer);
+      add(scene.more_volumes[i].volume, scene.more_volumes[i].transfer, i + 1);
   }
 
   // A camera ray's march (models 6 and 14) up to the host's surface at t_host (model 10), each
@@ -143,7 +148,7 @@ class SeveralVolumes {
       auto value = [&](Real t) { return sample(v, ray.origin + t * ray.direction); };
       const Projection<Real> p = project_pieces(mode_, pieces[i], step_, value);
       r.samples += p.samples;
-      const Sample<Real> s = v.classify(p.value);
+      const Sample<Real> s = v.classify_value(p.value);
       if (s.opacity > best) {
         best = s.opacity;
         r.color = s.opacity * s.color;
@@ -179,7 +184,7 @@ class SeveralVolumes {
 
   // Volume i's surface at p (model 14): its gradient (its filter's) and its colour at iso
   Vec3<Real> surface_gradient(std::size_t i, const Vec3<Real>& p) const { return volume_gradient(volumes_[i], p); }
-  Vec3<Real> surface_colour(std::size_t i, Real iso) const { return volumes_[i].classify(iso).color; }
+  Vec3<Real> surface_colour(std::size_t i, Real iso) const { return volumes_[i].classify_value(iso).color; }
 
   // The finest spacing of all the volumes (model 14's epsilon)
   Real finest_spacing() const {
@@ -209,11 +214,19 @@ class SeveralVolumes {
 
  private:
   struct One {
-    One(std::vector<float> voxels, PointsClassifier<Real> f, Real u, Real threshold)
-        : data(std::move(voxels)), classify(std::move(f)), unit(u), gradient_threshold(threshold) {}
+    One(std::vector<float> voxels, const TransferFunction& tf, DataType type, Real u, Real threshold)
+        : data(std::move(voxels)), points(tf), unit(u), gradient_threshold(threshold) {
+      if (tf.kind() == TransferFunction::Kind::labels) labels.emplace(tf, type);
+      if (tf.kind() == TransferFunction::Kind::boxes) boxes.emplace(tf);
+    }
     std::vector<float> data;
     std::optional<GridView<Real, float>> grid;
-    PointsClassifier<Real> classify;
+    // Its function (model 14): control points, a label map (model 5(b)) or 2D boxes (5(f))
+    PointsClassifier<Real> points;
+    std::optional<LabelClassifier<Real>> labels;
+    std::optional<BoxesClassifier<Real>> boxes;
+    // A value classified by its control points or its label map (not boxes: they need the gradient)
+    Sample<Real> classify_value(Real x) const { return labels ? (*labels)(x) : points(x); }
     Real unit;
     Real gradient_threshold;  // its own, as Scene::gradient_threshold of it
     // Precomputed (model 14, as model 7): its own s D per axis, decoded from the halves, on its
@@ -236,9 +249,10 @@ class SeveralVolumes {
   }
 
   // Volume v's gradient at p (models 7 and 14): its precomputed differences interpolated
-  // trilinearly, D / (2 s spacing), or its filter's on the fly
+  // trilinearly, D / (2 s spacing), or its filter's on the fly (a label map's: the central
+  // differences of its trilinear field, as one volume's, model 7)
   Vec3<Real> volume_gradient(const One& v, const Vec3<Real>& p) const {
-    if (!v.difference_grids[0]) return gradient(*v.grid, p, interpolation_);
+    if (!v.difference_grids[0]) return gradient(*v.grid, p, v.labels ? Interpolation::trilinear : interpolation_);
     Vec3<Real> g;
     for (std::size_t a = 0; a < 3; ++a)
       g[int(a)] = sample_trilinear(*v.difference_grids[a], p) * v.unscale / v.grid->spacing[int(a)];
@@ -268,8 +282,10 @@ class SeveralVolumes {
     }
   };
 
-  // Volume v's value at p with the scene's filter (model 4) on its own grid
+  // Volume v's value at p with the scene's filter (model 4) on its own grid; a label map's
+  // nearest, so labels never blend (model 5(b))
   Real sample(const One& v, const Vec3<Real>& p) const {
+    if (v.labels) return sample_nearest(*v.grid, p);
     switch (interpolation_) {
       case Interpolation::nearest: return sample_nearest(*v.grid, p);
       case Interpolation::catmull_rom: return sample_catmull_rom(*v.grid, p);
@@ -279,7 +295,12 @@ class SeveralVolumes {
     return sample_trilinear(*v.grid, p);
   }
 
-  Sample<Real> classified(const One& v, const Vec3<Real>& p) const { return v.classify(sample(v, p)); }
+  // Volume v's straight colour and opacity at p (model 14): its control points or label map at
+  // its value, its 2D boxes at its value and its own gradient's magnitude (model 5(f))
+  Sample<Real> classified(const One& v, const Vec3<Real>& p) const {
+    if (v.boxes) return (*v.boxes)(sample(v, p), length(volume_gradient(v, p)));
+    return v.classify_value(sample(v, p));
+  }
 
   // Volume v's sample shaded by its own gradient (model 14: its filter's on the fly or its own
   // precomputed, its own fade), lit with the shadows and occlusion of every volume at p (model 14)
