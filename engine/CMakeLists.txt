@@ -39,6 +39,7 @@ add_library(volcast_engine STATIC
   src/renderer.cpp
   src/scene.cpp
   src/scene_files.cpp
+  src/scene_sources.cpp
   src/scene_state.cpp
   src/scene_transfer.cpp
   src/scene_volume.cpp

@@ -141,9 +141,11 @@ TEST_CASE("a refused pair names where the scene sets it: each label's or each vo
   CHECK_THROWS_WITH_AS(set_label_transfer(labels, labels.by_label->labels, functions),
                        doctest::Contains("transfer.by_label.2: label map with by label"), InputError);
   CHECK(labels.by_label->functions.at(2).kind() == TransferFunction::Kind::points);
-  CHECK_THROWS_WITH_AS(add_volume(labels, test::pipeline_volume(2), test::pipeline_points()),
-                       doctest::Contains("transfer.by_label: by label with several volumes"), InputError);
-  CHECK(labels.more_volumes.empty());
+  // (functions by label for the first of several volumes, model 14)
+  add_volume(labels, test::pipeline_volume(2), test::pipeline_points());
+  CHECK(labels.more_volumes.size() == 1);
+  labels.render.sampler = Sampler::image;
+  CHECK(refusal(labels).rfind("render.sampler: image sampler with by label", 0) == 0);
 }
 
 }  // TEST_SUITE

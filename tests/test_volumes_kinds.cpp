@@ -2,7 +2,10 @@
 // label map (model 5(b)) and 2D boxes (5(f)) mix by extinction with the other volumes as
 // control points do, exactly for two homogeneous boxes; a label-map volume or a 2D-box volume
 // beside a transparent one gives its image alone, whatever the filter, the shading and the
-// gradients, on every backend within check's limits; what stays refused names its entry.
+// gradients, on every backend within check's limits; what stays refused names its entry. The
+// first volume may be a time series (its step t beside static volumes renders as the scene
+// built from step t) or have functions by label (beside a transparent volume, as the by-label
+// scene alone, in every mode); a series or labels in a later entry name it.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -15,6 +18,8 @@
 #include "check/cases.h"
 #include "check/tolerances.h"
 #include "support/backends.h"
+#include "support/scenes.h"
+#include "support/temp_dir.h"
 #include "volcast/check.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
@@ -253,6 +258,131 @@ TEST_CASE("what stays refused for a label map or 2D boxes among several volumes 
     INFO("backend ", b.name);
     CHECK_THROWS_WITH_AS(b.render(floats), doctest::Contains(expected), InputError);
   }
+}
+
+TEST_CASE("step t of the first volume's series beside a static volume renders as the scene built from step t directly") {
+  // One renderer moving between the steps sends the volumes again (the first's voxels changed)
+  // and shows the step; each step's frame is the frame of a scene of that step and the static
+  // volume, which stays as it was
+  auto step = [](double shift) {
+    return volume_of(DataType::uint8, 12, {0, 0, 0}, [shift](double x, double y, double z) {
+      const double r2 = (x - 4 - shift) * (x - 4 - shift) + (y - 5.5) * (y - 5.5) + (z - 5) * (z - 5);
+      return std::min(255.0, std::round(220 * std::exp(-r2 / 9) + 2 * y));
+    });
+  };
+  const std::shared_ptr<const Volume> step0 = step(0), step1 = step(3.5);
+  const TransferFunction points = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {60, {0.2, 0.4, 1, 0.1}}, {255, {1, 0.8, 0.3, 0.7}}}, 2);
+  const TransferFunction other = TransferFunction::from_points({{0.3, {0, 0, 0, 0}}, {1, {0.9, 0.3, 0.1, 0.5}}}, 3);
+  auto direct = [&](const std::shared_ptr<const Volume>& v) {
+    Scene s = lit_scene(v, points);
+    add_volume(s, blob(), other);
+    return s;
+  };
+  Scene series = direct(step0);
+  set_time_series(series, {step0, step1}, 0);
+  const Scene d0 = direct(step0), d1 = direct(step1);
+  const Image truth1 = test::backends()[0].render(d1).image;
+  auto worst = [](const Image& a, const Image& b) {
+    double w = 0;
+    for (std::size_t i = 0; i < a.rgba().size(); ++i) w = std::max(w, double(std::abs(a.rgba()[i] - b.rgba()[i])));
+    return w;
+  };
+  CHECK(worst(test::backends()[0].render(d0).image, truth1) > 0.02);  // (the step shows)
+  for (const test::Backend& b : test::backends()) {
+    INFO("backend ", b.name);
+    std::shared_ptr<Renderer> r;
+    if (b.device >= 0) {
+      OpenClOptions o;
+      o.device = std::to_string(b.device);
+      o.packets = b.packets;
+      r = make_opencl_renderer(o);
+    }
+    auto render = [&](Scene s) {
+      if (r) return r->render(s).image;
+      return b.render(std::move(s)).image;
+    };
+    Scene s = series;
+    CHECK(worst(render(s), render(d0)) <= 1e-6);
+    set_time(s, 1);
+    CHECK(s.more_volumes.size() == 1);
+    CHECK(worst(render(s), render(d1)) <= 1e-6);
+    check_within_limits(truth1, render(s), s, check::Kind::smooth, b);
+  }
+}
+
+TEST_CASE("the first volume by label beside a transparent one renders as the by-label scene alone, in every mode") {
+  // Its samples by the function of their label (model 5(g)): composite at each sample, a
+  // projection's value at its depth's point, a surface at its hit; the other by its own points
+  const std::shared_ptr<const Volume> field = volume_of(DataType::uint8, 12, {0, 0, 0}, [](double x, double y, double z) {
+    const double r2 = (x - 5.4) * (x - 5.4) + (y - 5.1) * (y - 5.1) + (z - 5.7) * (z - 5.7);
+    return std::min(255.0, std::round(200 * std::exp(-r2 / 14) + 3 * x));
+  });
+  Scene alone = lit_scene(field, TransferFunction::from_points({{0, {0, 0, 0, 0}}}, 2));
+  set_label_transfer(alone, label_ball(),
+                     {{1, TransferFunction::from_points({{0, {0, 0, 0, 0}}, {255, {1, 0.3, 0.2, 0.6}}}, 2)},
+                      {2, TransferFunction::from_points({{40, {0, 0, 0, 0}}, {200, {0.2, 1, 0.4, 0.9}}}, 2)},
+                      {3, TransferFunction::from_points({{0, {0.3, 0.3, 1, 0.2}}}, 2)}});
+  struct Variant {
+    const char* name;
+    RenderMode mode;
+    bool lit, shadows;
+    check::Kind kind;
+  };
+  const Variant variants[] = {{"composite, unlit", RenderMode::composite, false, false, check::Kind::discrete},
+                              {"composite, shadows", RenderMode::composite, true, true, check::Kind::discrete},
+                              {"mip", RenderMode::mip, false, false, check::Kind::discrete},
+                              {"average", RenderMode::average, false, false, check::Kind::discrete},
+                              {"isosurface", RenderMode::isosurface, true, false, check::Kind::surface}};
+  for (const Variant& v : variants) {
+    Scene one = alone;
+    one.render.mode = v.mode;
+    one.render.iso_value = 90;
+    one.render.shadows = v.shadows;
+    if (!v.lit) one.lights.clear();
+    Scene both = one;
+    add_transparent(both);
+    REQUIRE(both.by_label);
+    const Image truth = test::backends()[0].render(one).image;
+    for (const test::Backend& b : test::backends()) {
+      INFO(v.name, ", backend ", b.name);
+      check_within_limits(truth, b.render(both).image, both, v.kind, b);
+    }
+  }
+}
+
+TEST_CASE("a series or functions by label after the first entry are errors naming it; the first takes both") {
+  test::TempDir dir;
+  for (const char* name : {"a.raw", "b.raw"}) dir.write(name, std::string(64, char(name[0] == 'a' ? 10 : 200)));
+  dir.write("l.raw", std::string(64, char(1)));
+  const std::string series = R"({"files": ["a.raw", "b.raw"], "dims": [4, 4, 4], "dtype": "uint8")";
+  const std::string labels = R"("label_volume": {"file": "l.raw", "dims": [4, 4, 4], "dtype": "uint8"})";
+  const std::string by_label = R"("transfer": {"by_label": {"1": {"points": [[0, 1, 0, 0, 0.1]]}}})";
+  const std::string other = R"({"volume": {"generator": "constant", "dims": [5, 5, 5], "value": 1}})";
+  // The first: a series at time 1 with its functions by label, beside a static volume
+  const Scene s = parse_scene(R"({"volumes": [{"volume": )" + series + R"(, "time": 1}, )" + labels + ", " + by_label +
+                                  "}, " + other + "]}",
+                              "s.json", dir.path());
+  CHECK(s.time_steps() == 2);
+  CHECK(s.time == 1);
+  CHECK(s.volume->value(0, 0, 0) == 200);
+  REQUIRE(s.by_label);
+  CHECK(s.by_label->functions.count(1) == 1);
+  CHECK(s.more_volumes.size() == 1);
+  CHECK(std::count(s.inputs.begin(), s.inputs.end(), dir.file("a.raw")) == 1);
+  CHECK_NOTHROW(s.validate());
+  // A later entry
+  auto error_of = [&](const std::string& text) { return test::scene_error(text, dir.path()); };
+  CHECK(error_of(R"({"volumes": [)" + other + R"(, {"volume": )" + series + "}}]}").find(
+            "s.json: volumes[1].volume: is a time series: only the first volume (volumes[0]) may be one") !=
+        std::string::npos);
+  CHECK(error_of(R"({"volumes": [)" + other + R"(, {"volume": {"file": "a.raw", "dims": [4, 4, 4], "dtype": "uint8"}, )" +
+                 labels + ", " + by_label + "}]}")
+            .find("s.json: volumes[1].label_volume: only the first volume (volumes[0]) may have functions by label") !=
+        std::string::npos);
+  // The first's labels on another grid than its volume's name the entry
+  CHECK(error_of(R"({"volumes": [{"volume": )" + other.substr(11, other.size() - 12) + ", " + labels + ", " + by_label +
+                 "}, " + other + "]}")
+            .find("volumes[0].label_volume: has dims") != std::string::npos);
 }
 
 }  // TEST_SUITE

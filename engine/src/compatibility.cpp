@@ -135,9 +135,7 @@ std::vector<Exclusion> make_rows() {
   };
   return {
       // Several volumes (model 14): one march of their own, post-classified, each volume by its
-      // own control points, label map or 2D boxes
-      {"several volumes", {"time series", "by label"}, false,
-       "each of several volumes is one grid at one time, classified by its own control points"},
+      // own control points, label map or 2D boxes, the first also a time series or by label
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
       // Functions by label (model 5(g))
       {"by label", kPre, false, "functions by label classify after interpolation: use post"},

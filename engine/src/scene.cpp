@@ -1,5 +1,6 @@
 // Scene files: JSON parsing with key paths in every error, and the defaults (the volume
-// section is scene_volume.cpp, the transfer section scene_transfer.cpp, reading files
+// section is scene_volume.cpp, the transfer section scene_transfer.cpp, several volumes and the
+// label volume scene_sources.cpp, reading files
 // scene_files.cpp, the state as JSON scene_state.cpp, raw files io/raw_file.cpp).
 #include "volcast/scene.h"
 
@@ -214,79 +215,6 @@ void parse_view(const json& root, const Where& top, const Volume& box, const Vol
   if (root.contains("material")) scene.material = parse_material(root["material"], top / "material");
 }
 
-// Several volumes (model 14): each entry a volume and its control points; the first becomes
-// `volume` and `transfer`. Returns a stand-in spanning every box (for the camera's defaults)
-// and sets `finest` to the finest spacing (the default step)
-Volume parse_volumes(const json& root, const Where& top, const std::string& base_dir, Scene& scene, double& finest) {
-  const Where vat = top / "volumes";
-  for (const char* key : {"volume", "transfer", "label_volume"})
-    if (root.contains(key))
-      (top / key).fail("is not allowed with 'volumes': each entry of volumes has its own volume and transfer");
-  const json& list = root["volumes"];
-  if (!list.is_array() || list.size() < 2 || list.size() > kMaxVolumes)
-    vat.fail("expected a list of 2 to " + std::to_string(kMaxVolumes) +
-             " entries {\"volume\": {...}, \"transfer\": {...}}, got " + type_name(list));
-  Vec3d lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
-  finest = 1e300;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const Where eat = vat[i];
-    require_object(list[i], eat);
-    check_keys(list[i], eat, {"volume", "transfer"});
-    if (!list[i].contains("volume")) eat.fail("needs 'volume': a volume section");
-    ParsedVolume pv = parse_volume(list[i]["volume"], eat / "volume", base_dir, &scene.warnings);
-    if (pv.series) throw InputError(top.file + ": " + refusal_of("several volumes", "time series", (eat / "volume").path));
-    SceneVolume sv;
-    sv.volume = pv.volume;
-    sv.source = pv.source;
-    if (list[i].contains("transfer")) {
-      sv.transfer = parse_transfer(list[i]["transfer"], eat / "transfer", *pv.volume);
-    } else {
-      sv.transfer = default_transfer(*pv.volume, &scene.notes.emplace_back());
-      scene.notes.back() = "volumes[" + std::to_string(i) + "]: " + scene.notes.back();
-    }
-    lo = Vec3d(std::min(lo.x, pv.volume->box_lo().x), std::min(lo.y, pv.volume->box_lo().y), std::min(lo.z, pv.volume->box_lo().z));
-    hi = Vec3d(std::max(hi.x, pv.volume->box_hi().x), std::max(hi.y, pv.volume->box_hi().y), std::max(hi.z, pv.volume->box_hi().z));
-    const Vec3d sp = pv.volume->spacing();
-    finest = std::min({finest, sp.x, sp.y, sp.z});
-    if (i == 0) {
-      scene.volume = sv.volume;
-      scene.volume_source = sv.source;
-      scene.transfer = sv.transfer;
-    } else {
-      scene.more_volumes.push_back(std::move(sv));
-    }
-  }
-  Grid g;
-  g.dims = {2, 2, 2};
-  g.origin = lo;
-  g.spacing = Vec3d(std::max(hi.x - lo.x, 1e-12), std::max(hi.y - lo.y, 1e-12), std::max(hi.z - lo.z, 1e-12));
-  const std::uint8_t zeros[8] = {};
-  return Volume::copy(DataType::uint8, g, zeros);
-}
-
-// A segmentation over the volume (model 5(g)): integer labels on the volume's grid, and
-// transfer.by_label the function of each label
-void parse_label_volume(const json& root, const Where& top, const std::string& base_dir, Scene& scene) {
-  const bool by_label = root.contains("transfer") && root["transfer"].is_object() && root["transfer"].contains("by_label");
-  if (!root.contains("label_volume")) {
-    if (by_label) (top / "transfer" / "by_label").fail("needs a label_volume: the labels that pick each sample's function");
-    return;
-  }
-  const Where lat = top / "label_volume";
-  if (!by_label) lat.fail("needs transfer.by_label: the transfer function of each label");
-  ParsedVolume lv = parse_volume(root["label_volume"], lat, base_dir, &scene.warnings);
-  if (lv.series) lat.fail("is one volume; a time series of labels is not supported");
-  if (!is_integer(lv.volume->type()))
-    lat.fail("expected integer labels (uint8, uint16, int16), got " + std::string(to_string(lv.volume->type())) + " voxels");
-  std::map<std::int64_t, TransferFunction> functions;
-  parse_by_label(root["transfer"], top / "transfer", *scene.volume, *lv.volume, functions);
-  try {
-    set_label_transfer(scene, lv.volume, std::move(functions), lv.source);
-  } catch (const InputError& e) {
-    throw InputError(top.file + ": " + e.what());
-  }
-}
-
 ParsedVolume in_memory(std::shared_ptr<const Volume> volume, const char* source, bool paper) {
   ParsedVolume p;
   p.volume = std::move(volume);
@@ -312,10 +240,14 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   const bool step_given = root.contains("render") && root["render"].contains("step");
   if (root.contains("volumes")) {
     double finest = 0;
-    const Volume box = parse_volumes(root, top, base_dir, scene, finest);
+    std::vector<std::string> steps;
+    const Volume box = parse_volumes(root, top, base_dir, scene, finest, steps);
     parse_view(root, top, box, *scene.volume, scene);
     if (!step_given) scene.render.step = finest;
     scene.inputs = recorder.files;
+    // (the first volume's series: every step's file is an input no output may overwrite)
+    for (const std::string& f : steps)
+      if (std::find(scene.inputs.begin(), scene.inputs.end(), f) == scene.inputs.end()) scene.inputs.push_back(f);
     if (!root.contains("camera")) scene.defaulted.push_back("camera");
     if (!step_given) scene.defaulted.push_back("render.step");
     return scene;

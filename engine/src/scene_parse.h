@@ -1,5 +1,6 @@
-// What the scene files' parts share (scene.cpp, scene_transfer.cpp, scene_files.cpp): the
-// "transfer" section (scene_transfer.cpp) and the text's parse (scene.cpp).
+// What the scene files' parts share (scene.cpp, scene_transfer.cpp, scene_files.cpp,
+// scene_sources.cpp): the "transfer" section (scene_transfer.cpp), several volumes and the label
+// volume (scene_sources.cpp) and the text's parse (scene.cpp).
 #pragma once
 
 #include <cstdint>
@@ -7,6 +8,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "json_read.h"
 #include "volcast/scene.h"
@@ -28,6 +30,17 @@ void parse_by_label(const nlohmann::json& t, const json_read::Where& at, const V
 // not have one. parse_scene and make_scene (volcast/scene.h) are this.
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
                        std::shared_ptr<const Volume> given);
+
+// Several volumes (scene_sources.cpp, docs/model.md section 14): each entry a volume and its
+// transfer function; the first becomes `volume` and `transfer`, and may be a time series or have
+// functions by label. Returns a stand-in spanning every box (for the camera's defaults), sets
+// `finest` to the finest spacing (the default step) and `steps` to the series' step files
+Volume parse_volumes(const nlohmann::json& root, const json_read::Where& top, const std::string& base_dir, Scene& scene,
+                     double& finest, std::vector<std::string>& steps);
+
+// A segmentation over the scene's volume (scene_sources.cpp, model 5(g)): `root`'s label_volume
+// and transfer.by_label, errors named under `top`
+void parse_label_volume(const nlohmann::json& root, const json_read::Where& top, const std::string& base_dir, Scene& scene);
 
 // The scene's transfer function when it names none: a CT preset for Hounsfield-like values,
 // else a ramp over the value range; `note` says which

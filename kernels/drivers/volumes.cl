@@ -10,8 +10,10 @@
  * voxel; per volume v,
  * vint[12 v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first colour in
  * tf_colors and how many (control points, boxes or label rows), the first of its 8^3 blocks'
- * transparency flags in `empty`, its function's kind (VC_TRANSFER_POINTS, _LABELS or _BOXES),
- * its first float in tf_values (a point's value, or a box's four bounds), its label map's
+ * transparency flags in `empty`, its function's kind (VC_TRANSFER_POINTS, _LABELS, _BOXES or,
+ * the first volume only, _BY_LABEL: its label slots in label_slots on its grid, each slot's
+ * first point, from its own, and count in slot_points), its first float in tf_values (a
+ * point's value, or a box's four bounds), its label map's
  * first label and its last row (value - first label, clamped to [0, last]); vflt[16 v ..]:
  * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
  * threshold, its gradients' 1 / (2 s) (0 on the fly), its image's read scale (0 for buffers),
@@ -68,6 +70,15 @@ static float4 vol_volume_value(const vc_grid* g, const vc_grid* view, int v, flo
   return vol_classify_points_in(view->tf_values, view->tf_colors, vi[6], x);
 }
 
+/* Volume v's straight colour and opacity of value x at voxel coordinate q of its view: by label
+ * (model 5(g), the first volume) the control points of the slot of its label volume's nearest
+ * voxel to q, else vol_volume_value */
+static float4 vol_volume_value_at(const vc_grid* g, const vc_grid* view, int v, float x, float3 q) {
+  if (g->volume_ints[VC_VOLUME_INTS * v + 8] != VC_TRANSFER_BY_LABEL) return vol_volume_value(g, view, v, x);
+  const int slot = vol_label_slot(view, q), first = view->slot_points[2 * slot];
+  return vol_classify_points_in(view->tf_values + first, view->tf_colors + first, view->slot_points[2 * slot + 1], x);
+}
+
 /* Volume v's 2D boxes (model 5(f)) at value x and gradient magnitude m: the boxes holding
  * (x, m) in list order, opacities as independent media, colours weighted by opacity, as one
  * volume's (stages/shade.cl's vol_classify_boxes, over the view's own boxes) */
@@ -94,7 +105,7 @@ static float4 vol_volume_classified(const vc_grid* g VC_IMG_PARAM, const vc_grid
   __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
   if (vi[8] == VC_TRANSFER_BOXES)
     return vol_volume_boxes(view, vi[6], vol_sample(view VC_IMG, q), length(vol_gradient(view VC_IMG, q)));
-  return vol_volume_value(g, view, v, vol_sample(view VC_IMG, q));
+  return vol_volume_value_at(g, view, v, vol_sample(view VC_IMG, q), q);
 }
 
 /* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by

@@ -32,8 +32,9 @@ static void vol_volumes_composite(const vc_grid* g VC_IMG_PARAM, float3 origin, 
 
 /* The projections of several volumes (models 9 and 14): each volume's own mip, minip or
  * average over its own pieces (vol_project_pieces on its view), classified by its own control
- * points or label map; the pixel the most opaque of them (the first on ties), its depth that
- * volume's, its samples every volume's */
+ * points, label map or, by label, the function of the label at its depth's point; the pixel
+ * the most opaque of them (the first on ties), its depth that volume's, its samples every
+ * volume's */
 static vc_march vol_volumes_projection(const vc_grid* g VC_IMG_PARAM, float3 origin, float3 dir, const vc_volume_cuts* c) {
   vc_march m = vol_march_start();
   float best = -1.0f;
@@ -44,7 +45,8 @@ static vc_march vol_volumes_projection(const vc_grid* g VC_IMG_PARAM, float3 ori
     float depth = INFINITY;
     const float x = vol_project_pieces(&view VC_IMG, origin, dir, piece[0], piece[1], c->count[v], piece[2], piece[3], &depth,
                                        &m.samples);
-    const float4 rgba = vol_volume_value(g, &view, v, x);
+    /* (by label, the function of the label at its depth's point: model 5(g)) */
+    const float4 rgba = vol_volume_value_at(g, &view, v, x, vol_voxel_coord(&view, origin + depth * dir));
     if (rgba.w > best) {
       best = rgba.w;
       m.C = rgba.w * rgba.xyz;
@@ -59,7 +61,8 @@ __kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, _
                                  __global const float* vflt, __global const float* tf_values,
                                  __global const float4* tf_colors, __global const float4* lights,
                                  __global const uchar* empty, int volume_count,
-                                 __global const half* gradients VC_IMG_PARAM, /* (the sampler image: a volume's each) */
+                                 __global const half* gradients, __global const uchar* label_slots,
+                                 __global const int* slot_points VC_IMG_PARAM, /* (the sampler image: a volume's each) */
                                  __global float4* image,
                                  __global float* depth_image, __global uint* sample_counts,
                                  __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
@@ -83,6 +86,8 @@ __kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, _
   g.volume_empty = empty;
   g.volume_count = volume_count;
   g.volume_gradients = gradients;
+  g.label_slots = label_slots;
+  g.slot_points = slot_points;
   const float t_host =
       VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
   /* Each volume's chord, clipped, and the cuts at the pieces' ends in order */

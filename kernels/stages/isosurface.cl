@@ -13,7 +13,7 @@ static int vol_find_iso_interval(const vc_grid* g VC_IMG_PARAM, float3 o, float3
 static int vol_volumes_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max,
                                 float* t_hit, uint* samples, int* which);
 static vc_grid vol_volume_view(const vc_grid* g, int v);
-static float4 vol_volume_value(const vc_grid* g, const vc_grid* view, int v, float x);
+static float4 vol_volume_value_at(const vc_grid* g, const vc_grid* view, int v, float x, float3 q);
 #endif
 
 static int vol_find_iso(const vc_grid* g VC_IMG_PARAM, float3 o, float3 d, float t_start, float t_max, float* t_hit, uint* samples) {
@@ -137,7 +137,6 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
     const int hit = vol_volumes_find_iso(g VC_IMG, r.o, r.d, r.t_start, t_max, &t, counted, &which);
     const vc_grid view = vol_volume_view(g, which);
     const vc_grid* surface = &view;
-    c = vol_volume_value(g, &view, which, p->march.iso_value).xyz;
 #else
     const int hit = vol_find_iso(g VC_IMG, r.o, r.d, r.t_start, t_max, &t, counted);
     const vc_grid* surface = g;
@@ -150,7 +149,11 @@ static float3 vol_trace_isosurface(const vc_grid* g VC_IMG_PARAM, float3 origin,
     const float3 pos = r.o + t * r.d, V = -r.d;
     const float3 q = vol_voxel_coord(surface, pos);
     const float3 grad = vol_gradient(surface VC_IMG, q);
-    if (VC_IS_BY_LABEL(p)) c = vol_iso_colour(surface, q);  /* (several volumes take no labels) */
+#if defined(VC_VOLUMES) && VC_VOLUMES
+    c = vol_volume_value_at(g, surface, which, p->march.iso_value, q).xyz;  /* (its volume's, by label at q) */
+#else
+    if (VC_IS_BY_LABEL(p)) c = vol_iso_colour(surface, q);
+#endif
     const float3 N = length(grad) > 0.0f ? vol_facing_normal(grad, V) : V;
     /* The transmitted highlight's beta = eta behind / eta of the incoming ray's region */
     const float beta = p->material.transmitted_highlight ? (dot(grad, r.d) > 0.0f ? p->material.ior : 1.0f / p->material.ior)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gradient_volume.h"
+#include "label_slots.h"
 #include "opencl/device_volume.h"
 #include "opencl/frame.h"
 #include "opencl/kernel_params.h"
@@ -102,6 +103,7 @@ struct OpenClRenderer::VolumesTables {
   std::vector<float> image_scales;                  // each image's read scale (cached with them)
   std::uint64_t image_bytes = 0;
   std::vector<cl_int> vint;
+  std::vector<cl_int> slot_points;  // by label (the first volume): each slot's first point, from its own, and count
   std::vector<std::uint8_t> flags;  // each volume's transparent blocks
   std::uint64_t total = 0;
 
@@ -141,18 +143,26 @@ struct OpenClRenderer::VolumesTables {
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
     const std::size_t first_colour = colors.size() / 4, first_value = values.size();
     std::int64_t label_min = 0, rows = 0;
-    add_function(tf, v.type(), label_min, rows);
+    const bool by_label = index == 0 && scene.by_label;
+    if (by_label) {
+      add_slots();
+    } else {
+      add_function(tf, v.type(), label_min, rows);
+    }
     vint.push_back(cl_int(first_colour));
     vint.push_back(cl_int(colors.size() / 4 - first_colour));
-    // Its 8^3 blocks where every sample is transparent under its function (model 6), exact
+    // Its 8^3 blocks where every sample is transparent under its function (model 6; by label,
+    // under every label's), exact
     Scene alone = scene;
     alone.more_volumes.clear();
+    if (!by_label) alone.by_label = nullptr;
     alone.volume = std::shared_ptr<const Volume>(std::shared_ptr<const Volume>{}, &v);
     alone.transfer = tf;
     const std::vector<std::uint8_t> empty = empty_blocks(r, alone, nullptr);
     vint.push_back(cl_int(flags.size()));
     flags.insert(flags.end(), empty.begin(), empty.end());
-    const int kind = labels ? VC_TRANSFER_LABELS : tf.kind() == TransferFunction::Kind::boxes ? VC_TRANSFER_BOXES
+    const int kind = by_label ? VC_TRANSFER_BY_LABEL
+                     : labels ? VC_TRANSFER_LABELS : tf.kind() == TransferFunction::Kind::boxes ? VC_TRANSFER_BOXES
                                                                                                 : VC_TRANSFER_POINTS;
     for (std::int64_t x : {std::int64_t(kind), std::int64_t(first_value), label_min, rows - 1}) vint.push_back(cl_int(x));
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
@@ -160,6 +170,18 @@ struct OpenClRenderer::VolumesTables {
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
                      1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), u, image_scale})
       vflt.push_back(float(x));
+  }
+
+  // The first volume's functions by label (model 5(g)): every slot's control points one after
+  // another, each slot's first (from the volume's first value) and count in slot_points
+  void add_slots() {
+    const std::size_t first = values.size();
+    for (const TransferFunction& f : label_slot_functions(scene)) {
+      slot_points.push_back(cl_int(values.size() - first));
+      slot_points.push_back(cl_int(f.points().size()));
+      std::int64_t unused_min = 0, unused_rows = 0;  // (a label's function is control points)
+      add_function(f, DataType::float32, unused_min, unused_rows);
+    }
   }
 
   // Its function in the kernel's tables (model 14): control points (a value and a colour each),
@@ -246,6 +268,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   t.add(scene.volume, scene.transfer, 0);
   for (std::size_t i = 0; i < scene.more_volumes.size(); ++i)
     t.add(scene.more_volumes[i].volume, scene.more_volumes[i].transfer, i + 1);
+  std::uint64_t slots_sent = 0;
   const std::uint64_t sent = send ? send_volumes(scene, t) : 0;
   if (send) volumes_.ranges = std::move(ranges);
   cl::Context& ctx = device_->context;
@@ -268,6 +291,12 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     kernel.setArg(arg++, *b);
   kernel.setArg(arg++, cl_int(scene.more_volumes.size() + 1));
   kernel.setArg(arg++, gradients);
+  // The first volume's label slots and each slot's points (by label, model 5(g)), else a stand-in
+  const cl::Buffer label_slots =
+      scene.by_label ? volume_.label_slots(scene, slots_sent) : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
+  const cl::Buffer slot_points = input_buffer(ctx, t.slot_points.empty() ? std::vector<cl_int>(2, 0) : t.slot_points);
+  kernel.setArg(arg++, label_slots);
+  kernel.setArg(arg++, slot_points);
   // The image sampler's images, VC_MAX_VOLUMES of them (the first again where there are fewer)
   if (volumes_.image)
     for (std::size_t k = 0; k < VC_MAX_VOLUMES; ++k)
@@ -279,7 +308,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = built.build_seconds;
-  result.stats.upload_bytes = sent;
+  result.stats.upload_bytes = sent + slots_sent;
   result.stats.backend = "opencl";
   result.stats.device = info.name + " (" + info.platform + ")";
   result.stats.build_options = options;

@@ -343,7 +343,7 @@ class ScalarJob {
     const Vec3<Real> g = volumes_ ? volumes_->surface_gradient(which, p) : gradient(p);
     // A surface is always shaded; where the gradient vanishes the normal faces the ray
     const Vec3<Real> N = length(g) > 0 ? reference::facing_normal(g, V) : V;
-    const Vec3<Real> c = volumes_ ? volumes_->surface_colour(which, iso) : classify_value_at(iso, p).color;
+    const Vec3<Real> c = volumes_ ? volumes_->surface_colour(which, iso, p) : classify_value_at(iso, p).color;
     const Real epsilon = Real(0.01) * min_spacing_;
     auto shadow = [&](std::size_t, const Vec3<Real>& L, Real distance) {
       if (!scene_.render.shadows) return Real(1);

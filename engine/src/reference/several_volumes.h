@@ -5,7 +5,7 @@
 // minip and average; the nearest of the volumes' isosurfaces; each volume's voxels as sampled
 // (half-rounded under storage half) and its own precomputed gradients where asked; each volume
 // classified by its own control points, label map (its voxels, nearest) or 2D boxes (its value
-// and its own gradient's magnitude). Part of the
+// and its own gradient's magnitude), the first also by label. Part of the
 // oracle (reference_renderer.cpp includes it); positions are box-centred on the first volume's box.
 #pragma once
 
@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "gradient_volume.h"
+#include "label_slots.h"
 #include "reference/reference.h"
 #include "reference/shading.h"
 #include "sampled_volume.h"
@@ -110,6 +111,13 @@ class SeveralVolumes {
       g.origin = g.origin - centre;
       one.grid.emplace(one.data.data(), g);
       if (precomputed) precompute_gradients(one, *sampled, g);
+      // The first volume's functions by label (model 5(g)): its label volume's slots on its grid
+      if (index == 0 && scene.by_label) {
+        LabelSlots slots = label_slots(scene);
+        one.slots = std::move(slots.slot);
+        for (const TransferFunction& f : slots.functions) one.slot_classifiers.emplace_back(f);
+        one.slot_grid.emplace(one.slots.data(), g);
+      }
       boxes_.emplace_back(Vec3<Real>(v.box_lo() - centre), Vec3<Real>(v.box_hi() - centre));
     };
     add(scene.volume, scene.transfer, 0);
@@ -148,7 +156,8 @@ class SeveralVolumes {
       auto value = [&](Real t) { return sample(v, ray.origin + t * ray.direction); };
       const Projection<Real> p = project_pieces(mode_, pieces[i], step_, value);
       r.samples += p.samples;
-      const Sample<Real> s = v.classify_value(p.value);
+      // (by label, the function of the label at its depth's point: model 5(g))
+      const Sample<Real> s = v.classify_value_at(p.value, ray.origin + p.depth * ray.direction);
       if (s.opacity > best) {
         best = s.opacity;
         r.color = s.opacity * s.color;
@@ -182,9 +191,12 @@ class SeveralVolumes {
     return hit;
   }
 
-  // Volume i's surface at p (model 14): its gradient (its filter's) and its colour at iso
+  // Volume i's surface at p (model 14): its gradient (its filter's) and its colour at iso (by
+  // label, its label's at p)
   Vec3<Real> surface_gradient(std::size_t i, const Vec3<Real>& p) const { return volume_gradient(volumes_[i], p); }
-  Vec3<Real> surface_colour(std::size_t i, Real iso) const { return volumes_[i].classify_value(iso).color; }
+  Vec3<Real> surface_colour(std::size_t i, Real iso, const Vec3<Real>& p) const {
+    return volumes_[i].classify_value_at(iso, p).color;
+  }
 
   // The finest spacing of all the volumes (model 14's epsilon)
   Real finest_spacing() const {
@@ -225,8 +237,16 @@ class SeveralVolumes {
     PointsClassifier<Real> points;
     std::optional<LabelClassifier<Real>> labels;
     std::optional<BoxesClassifier<Real>> boxes;
-    // A value classified by its control points or its label map (not boxes: they need the gradient)
-    Sample<Real> classify_value(Real x) const { return labels ? (*labels)(x) : points(x); }
+    // By label (the first volume, model 5(g)): each voxel's slot and each slot's function
+    std::vector<std::uint8_t> slots;
+    std::optional<GridView<Real, std::uint8_t>> slot_grid;
+    std::vector<PointsClassifier<Real>> slot_classifiers;
+    // A value at p classified by its control points, its label map or, by label, the function of
+    // the label of p (not boxes: they need the gradient)
+    Sample<Real> classify_value_at(Real x, const Vec3<Real>& p) const {
+      if (slot_grid) return slot_classifiers[std::size_t(sample_nearest(*slot_grid, p))](x);
+      return labels ? (*labels)(x) : points(x);
+    }
     Real unit;
     Real gradient_threshold;  // its own, as Scene::gradient_threshold of it
     // Precomputed (model 14, as model 7): its own s D per axis, decoded from the halves, on its
@@ -299,7 +319,7 @@ class SeveralVolumes {
   // its value, its 2D boxes at its value and its own gradient's magnitude (model 5(f))
   Sample<Real> classified(const One& v, const Vec3<Real>& p) const {
     if (v.boxes) return (*v.boxes)(sample(v, p), length(volume_gradient(v, p)));
-    return v.classify_value(sample(v, p));
+    return v.classify_value_at(sample(v, p), p);
   }
 
   // Volume v's sample shaded by its own gradient (model 14: its filter's on the fly or its own
