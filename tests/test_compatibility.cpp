@@ -131,7 +131,9 @@ TEST_CASE("every pair of a row is refused, naming the key, both options and the 
 TEST_CASE("a refused pair names where the scene sets it: each label's or each volume's function") {
   Scene several = with_options({"several volumes"});
   several.more_volumes[0].transfer = TransferFunction::from_boxes({{0, 255, 0, 1e300, {1, 1, 1, 0.5}}});
-  CHECK(refusal(several).rfind("volumes[1].transfer: 2D boxes with several volumes", 0) == 0);
+  CHECK(refusal(several).empty());
+  several.render.sampler = Sampler::image;
+  CHECK(refusal(several).rfind("volumes[1].transfer: 2D boxes with image sampler", 0) == 0);
   Scene labels = with_options({"by label"});
   std::map<std::int64_t, TransferFunction> functions = labels.by_label->functions;
   functions[2] = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}, 2.0);
@@ -139,9 +141,11 @@ TEST_CASE("a refused pair names where the scene sets it: each label's or each vo
   CHECK_THROWS_WITH_AS(set_label_transfer(labels, labels.by_label->labels, functions),
                        doctest::Contains("transfer.by_label.2: label map with by label"), InputError);
   CHECK(labels.by_label->functions.at(2).kind() == TransferFunction::Kind::points);
-  CHECK_THROWS_WITH_AS(add_volume(labels, test::pipeline_volume(2), test::pipeline_points()),
-                       doctest::Contains("transfer.by_label: by label with several volumes"), InputError);
-  CHECK(labels.more_volumes.empty());
+  // (functions by label for the first of several volumes, model 14)
+  add_volume(labels, test::pipeline_volume(2), test::pipeline_points());
+  CHECK(labels.more_volumes.size() == 1);
+  labels.render.sampler = Sampler::image;
+  CHECK(refusal(labels).rfind("render.sampler: image sampler with by label", 0) == 0);
 }
 
 }  // TEST_SUITE

@@ -1,5 +1,6 @@
-// What the scene files' parts share (scene.cpp, scene_transfer.cpp, scene_files.cpp): the
-// "transfer" section (scene_transfer.cpp) and the text's parse (scene.cpp).
+// What the scene files' parts share (scene.cpp, scene_transfer.cpp, scene_files.cpp,
+// scene_sources.cpp): the "transfer" section (scene_transfer.cpp), several volumes and the label
+// volume (scene_sources.cpp) and the text's parse (scene.cpp).
 #pragma once
 
 #include <cstdint>
@@ -43,5 +44,20 @@ Material parse_material(const nlohmann::json& m, const json_read::Where& at);
 // gives none), ambient, material; the notes of what was chosen into scene.notes
 void parse_view(const nlohmann::json& root, const json_read::Where& top, const Volume& box, const Volume& volume,
                 Scene& scene, bool defaults = false);
+
+// Several volumes (scene_sources.cpp, docs/model.md section 14): each entry a volume and its
+// transfer function; the first becomes `volume` and `transfer`, and may be a time series or have
+// functions by label. Returns a stand-in spanning every box (for the camera's defaults), sets
+// `finest` to the finest spacing (the default step) and `steps` to the series' step files
+Volume parse_volumes(const nlohmann::json& root, const json_read::Where& top, const std::string& base_dir, Scene& scene,
+                     double& finest, std::vector<std::string>& steps);
+
+// A segmentation over the scene's volume (scene_sources.cpp, model 5(g)): `root`'s label_volume
+// and transfer.by_label, errors named under `top`
+void parse_label_volume(const nlohmann::json& root, const json_read::Where& top, const std::string& base_dir, Scene& scene);
+
+// The file a parsed volume was read from, for the defaults' look beside it (scene.cpp)
+struct ParsedVolume;
+std::string file_of(const ParsedVolume& v);
 
 }  // namespace volcast

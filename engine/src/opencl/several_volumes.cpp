@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "gradient_volume.h"
+#include "label_slots.h"
 #include "opencl/device_volume.h"
 #include "opencl/frame.h"
 #include "opencl/kernel_params.h"
@@ -53,6 +54,9 @@ std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams&
     finest = std::min({finest, sv.volume->spacing().x, sv.volume->spacing().y, sv.volume->spacing().z});
   params.march.epsilon = float(0.01 * finest);
   params.skip.shift = -1;
+  // (each volume's function is its own, model 14: the scene's kind, the first volume's, would
+  // make the single volume's label map or boxes of every volume)
+  params.transfer.kind = VC_TRANSFER_POINTS;
   params.shade.precomputed_gradients = volumes_precompute(scene) ? 1 : 0;
   const int dtype = scene.render.storage == Storage::half ? VC_DTYPE_HALF : VC_DTYPE_FLOAT32;
   std::string options =
@@ -99,12 +103,16 @@ struct OpenClRenderer::VolumesTables {
   std::vector<float> image_scales;                  // each image's read scale (cached with them)
   std::uint64_t image_bytes = 0;
   std::vector<cl_int> vint;
+  std::vector<cl_int> slot_points;  // by label (the first volume): each slot's first point, from its own, and count
   std::vector<std::uint8_t> flags;  // each volume's transparent blocks
   std::uint64_t total = 0;
 
   void add(const std::shared_ptr<const Volume>& volume, const TransferFunction& tf, std::size_t index) {
     const Volume& v = *volume;
-    const std::shared_ptr<const Volume> sampled = send ? sampled_volume_of(volume, scene.render, index) : nullptr;
+    // (a label map's voxels as they are, sampled nearest: model 5(b))
+    const bool labels = tf.kind() == TransferFunction::Kind::labels;
+    const std::shared_ptr<const Volume> sampled =
+        !send ? nullptr : labels ? volume : sampled_volume_of(volume, scene.render, index);
     if (send) {
       ranges->push_back(block_ranges(*sampled, kVolumesBlock));
       if (image) {
@@ -133,24 +141,77 @@ struct OpenClRenderer::VolumesTables {
     for (std::uint64_t d : v.dims()) vint.push_back(cl_int(d));
     vint.push_back(cl_int(std::uint32_t(first & 0xffffffffu)));
     vint.push_back(cl_int(std::uint32_t(first >> 32)));
-    vint.push_back(cl_int(values.size()));
-    vint.push_back(cl_int(tf.points().size()));
-    // Its 8^3 blocks where every sample is transparent under its function (model 6), exact
+    const std::size_t first_colour = colors.size() / 4, first_value = values.size();
+    std::int64_t label_min = 0, rows = 0;
+    const bool by_label = index == 0 && scene.by_label;
+    if (by_label) {
+      add_slots();
+    } else {
+      add_function(tf, v.type(), label_min, rows);
+    }
+    vint.push_back(cl_int(first_colour));
+    vint.push_back(cl_int(colors.size() / 4 - first_colour));
+    // Its 8^3 blocks where every sample is transparent under its function (model 6; by label,
+    // under every label's), exact
     Scene alone = scene;
     alone.more_volumes.clear();
+    if (!by_label) alone.by_label = nullptr;
     alone.volume = std::shared_ptr<const Volume>(std::shared_ptr<const Volume>{}, &v);
     alone.transfer = tf;
     const std::vector<std::uint8_t> empty = empty_blocks(r, alone, nullptr);
     vint.push_back(cl_int(flags.size()));
     flags.insert(flags.end(), empty.begin(), empty.end());
+    const int kind = by_label ? VC_TRANSFER_BY_LABEL
+                     : labels ? VC_TRANSFER_LABELS : tf.kind() == TransferFunction::Kind::boxes ? VC_TRANSFER_BOXES
+                                                                                                : VC_TRANSFER_POINTS;
+    for (std::int64_t x : {std::int64_t(kind), std::int64_t(first_value), label_min, rows - 1}) vint.push_back(cl_int(x));
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
     const double u = precomputed ? unscale[index] : 0.0, image_scale = image ? double(image_scales[index]) : 0.0;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
                      1 / tf.opacity_unit_distance(), volume_gradient_threshold(scene, v), u, image_scale})
       vflt.push_back(float(x));
-    for (const ControlPoint& cp : tf.points()) {
-      values.push_back(float(cp.value));
-      for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) colors.push_back(float(ch));
+  }
+
+  // The first volume's functions by label (model 5(g)): every slot's control points one after
+  // another, each slot's first (from the volume's first value) and count in slot_points
+  void add_slots() {
+    const std::size_t first = values.size();
+    for (const TransferFunction& f : label_slot_functions(scene)) {
+      slot_points.push_back(cl_int(values.size() - first));
+      slot_points.push_back(cl_int(f.points().size()));
+      std::int64_t unused_min = 0, unused_rows = 0;  // (a label's function is control points)
+      add_function(f, DataType::float32, unused_min, unused_rows);
+    }
+  }
+
+  // Its function in the kernel's tables (model 14): control points (a value and a colour each),
+  // 2D boxes (four bounds and a colour each, model 5(f)) or a label map (a colour a value of
+  // its type from label_min, `rows` of them, transparent where not listed, model 5(b))
+  void add_function(const TransferFunction& tf, DataType type, std::int64_t& label_min, std::int64_t& rows) {
+    auto colour = [&](const Rgba& c) {
+      for (double ch : {c.r, c.g, c.b, c.a}) colors.push_back(float(ch));
+    };
+    if (tf.kind() == TransferFunction::Kind::labels) {
+      const auto [lo, hi] = type_limits(type);
+      label_min = std::int64_t(lo);
+      rows = std::int64_t(hi - lo + 1);
+      const std::size_t first = colors.size();
+      colors.resize(first + 4 * std::size_t(rows), 0.0f);
+      for (const auto& [label, c] : tf.labels())
+        if (label >= label_min && label < label_min + rows)
+          for (std::size_t ch = 0; ch < 4; ++ch)
+            colors[first + 4 * std::size_t(label - label_min) + ch] = float(ch == 0 ? c.r : ch == 1 ? c.g : ch == 2 ? c.b : c.a);
+    } else if (tf.kind() == TransferFunction::Kind::boxes) {
+      for (const TransferBox& b : tf.boxes()) {
+        for (double x : {b.value_lo, b.value_hi, b.gradient_lo, std::min(b.gradient_hi, 1e300)})
+          values.push_back(float(x));  // (a bound beyond float's range becomes infinity)
+        colour(b.rgba);
+      }
+    } else {
+      for (const ControlPoint& cp : tf.points()) {
+        values.push_back(float(cp.value));
+        colour(cp.rgba);
+      }
     }
   }
 };
@@ -207,6 +268,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   t.add(scene.volume, scene.transfer, 0);
   for (std::size_t i = 0; i < scene.more_volumes.size(); ++i)
     t.add(scene.more_volumes[i].volume, scene.more_volumes[i].transfer, i + 1);
+  std::uint64_t slots_sent = 0;
   const std::uint64_t sent = send ? send_volumes(scene, t) : 0;
   if (send) volumes_.ranges = std::move(ranges);
   cl::Context& ctx = device_->context;
@@ -229,6 +291,12 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     kernel.setArg(arg++, *b);
   kernel.setArg(arg++, cl_int(scene.more_volumes.size() + 1));
   kernel.setArg(arg++, gradients);
+  // The first volume's label slots and each slot's points (by label, model 5(g)), else a stand-in
+  const cl::Buffer label_slots =
+      scene.by_label ? volume_.label_slots(scene, slots_sent) : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
+  const cl::Buffer slot_points = input_buffer(ctx, t.slot_points.empty() ? std::vector<cl_int>(2, 0) : t.slot_points);
+  kernel.setArg(arg++, label_slots);
+  kernel.setArg(arg++, slot_points);
   // The image sampler's images, VC_MAX_VOLUMES of them (the first again where there are fewer)
   if (volumes_.image)
     for (std::size_t k = 0; k < VC_MAX_VOLUMES; ++k)
@@ -240,7 +308,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = built.build_seconds;
-  result.stats.upload_bytes = sent;
+  result.stats.upload_bytes = sent + slots_sent;
   result.stats.backend = "opencl";
   result.stats.device = info.name + " (" + info.platform + ")";
   result.stats.build_options = options;
