@@ -138,7 +138,7 @@ int run_info(const std::string& path) {
   }
   const TransferFunction& t = s.transfer;
   if (s.by_label) {
-    std::cout << "transfer:     by label, " << s.by_label->functions.size() << " labels' control points (labels";
+    std::cout << "transfer:     by label, " << s.by_label->functions.size() << " labels' functions (labels";
     for (const auto& entry : s.by_label->functions) std::cout << " " << entry.first;
     std::cout << ") from the label volume " << s.by_label->source;
   } else if (t.kind() == TransferFunction::Kind::points) {

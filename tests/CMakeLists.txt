@@ -12,6 +12,7 @@ add_executable(volcast_tests
   test_brick_modes.cpp
   test_label_volume.cpp
   test_label_modes.cpp
+  test_label_kinds.cpp
   test_volumes.cpp
   test_volumes_clipping.cpp
   test_volumes_shadows.cpp

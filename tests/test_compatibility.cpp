@@ -132,12 +132,12 @@ TEST_CASE("a refused pair names where the scene sets it: each label's or each vo
   Scene several = with_options({"several volumes"});
   several.more_volumes[0].transfer = TransferFunction::from_boxes({{0, 255, 0, 1e300, {1, 1, 1, 0.5}}});
   CHECK(refusal(several).rfind("volumes[1].transfer: 2D boxes with several volumes", 0) == 0);
-  Scene labels = with_options({"by label"});
+  Scene labels = with_options({"by label", "image sampler"});
   std::map<std::int64_t, TransferFunction> functions = labels.by_label->functions;
   functions[2] = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}, 2.0);
   // (set_label_transfer refuses it, the scene left as it was)
   CHECK_THROWS_WITH_AS(set_label_transfer(labels, labels.by_label->labels, functions),
-                       doctest::Contains("transfer.by_label.2: label map with by label"), InputError);
+                       doctest::Contains("transfer.by_label.2: label map with image sampler cannot be"), InputError);
   CHECK(labels.by_label->functions.at(2).kind() == TransferFunction::Kind::points);
   CHECK_THROWS_WITH_AS(add_volume(labels, test::pipeline_volume(2), test::pipeline_points()),
                        doctest::Contains("transfer.by_label: by label with several volumes"), InputError);

@@ -143,9 +143,6 @@ std::vector<Exclusion> make_rows() {
       {"several volumes", kPre, false, "their shared march classifies each sample after interpolation: use post"},
       // Functions by label (model 5(g))
       {"by label", kPre, false, "functions by label classify after interpolation: use post"},
-      {"by label", {"label map", "2D boxes", "image sampler"}, false,
-       "each label's function is control points, looked up by the label's slot beside the buffer's voxels: give each "
-       "label control points, use sampler buffer"},
       // Transfer functions (model 5)
       {"2D boxes", but(kModes, {"pre", "pre-weighted", "preintegrated"}), true,
        "a 2D transfer function classifies each composite sample by its value and gradient, which a classification "

@@ -116,7 +116,9 @@ bool uses_precomputed_gradients(const Scene& scene) {
   if (cubic) return false;  // the analytic gradient of the filter
   if (r.gradients == Gradients::precomputed) return true;
   // Shading reads the gradient at every lit sample, a 2D transfer function at every sample
-  const bool boxes = scene.transfer.kind() == TransferFunction::Kind::boxes;
+  bool boxes = scene.transfer.kind() == TransferFunction::Kind::boxes;
+  if (scene.by_label)  // (a label's 2D boxes read it at every sample of that label, model 5(g))
+    for (const auto& entry : scene.by_label->functions) boxes = boxes || entry.second.kind() == TransferFunction::Kind::boxes;
   return r.mode == RenderMode::composite && (scene.shading_enabled() || boxes) &&
          8 * scene.volume->voxel_count() <= kMaxPrecomputedGradientBytes;
 }

@@ -24,10 +24,25 @@ void assign_slots(const Volume& labels, const std::unordered_map<std::int64_t, s
 
 std::vector<TransferFunction> label_slot_functions(const Scene& scene) {
   VOLCAST_CHECK(scene.by_label != nullptr);
-  std::vector<TransferFunction> functions{scene.transfer};  // slot 0: label 0's function, or transparent
+  // Slot 0: label 0's function (its control points are the scene's transfer), or transparent
+  const auto zero = scene.by_label->functions.find(0);
+  const bool own0 = zero != scene.by_label->functions.end() && zero->second.kind() != TransferFunction::Kind::points;
+  std::vector<TransferFunction> functions{own0 ? zero->second : scene.transfer};
   for (const auto& [label, f] : scene.by_label->functions)
     if (label != 0) functions.push_back(f);
   return functions;
+}
+
+TransferFunction unlisted_label_transfer(const std::map<std::int64_t, TransferFunction>& functions, double unit) {
+  const auto zero = functions.find(0);
+  if (zero != functions.end() && zero->second.kind() == TransferFunction::Kind::points) return zero->second;
+  return TransferFunction::from_points({ControlPoint{0.0, Rgba{0, 0, 0, 0}}}, unit);
+}
+
+bool label_slots_tabulated(const Scene& scene) {
+  for (const TransferFunction& f : label_slot_functions(scene))
+    if (f.kind() != TransferFunction::Kind::points) return false;
+  return true;
 }
 
 std::vector<TransferTable> label_slot_tables(const Scene& scene, double lo, double hi) {

@@ -152,6 +152,11 @@ void check_by_label(const Scene& scene) {
                      "volume's grid");
   if (scene.by_label->functions.size() > kMaxLabelFunctions)
     throw InputError("transfer.by_label: at most " + std::to_string(kMaxLabelFunctions) + " labels are supported");
+  // A label's label map (model 5(g)) colours the intensity's exact integers
+  for (const auto& [label, f] : scene.by_label->functions)
+    if (f.kind() == TransferFunction::Kind::labels && !is_integer(v.type()))
+      throw InputError("transfer.by_label." + std::to_string(label) + ".labels: a label map needs an integer volume, the "
+                       "volume is " + std::string(to_string(v.type())));
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "format.h"
+#include "label_slots.h"
 #include "io/volume_io.h"
 #include "volume_range.h"
 #include "json_read.h"
@@ -403,6 +404,8 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
                        std::to_string(std::int64_t(hi)) + "]");
     if (f.kind() == TransferFunction::Kind::points && f.points().empty())
       throw InputError(at + ": at least one control point is needed");
+    if (f.kind() == TransferFunction::Kind::labels && !is_integer(iv.type()))
+      throw InputError(at + ".labels: a label map needs an integer volume, the volume is " + std::string(to_string(iv.type())));
     if (f.opacity_unit_distance() != unit)
       throw InputError(at + ": opacity_unit_distance " + num(f.opacity_unit_distance()) + " differs from label " +
                        std::to_string(functions.begin()->first) + "'s " + num(unit) + "; the labels share one");
@@ -411,12 +414,9 @@ void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels, std:
   lt->labels = std::move(labels);
   lt->source = source;
   lt->functions = std::move(functions);
-  // A pair the compatibility table refuses (a label's function a label map) is refused now,
-  // the scene left as it was
+  // A pair the compatibility table refuses (a label's 2D boxes in a mip) is refused now, as given
   Scene with = scene;
-  const auto zero = lt->functions.find(0);
-  with.transfer = zero != lt->functions.end() ? zero->second
-                                              : TransferFunction::from_points({ControlPoint{0.0, Rgba{0, 0, 0, 0}}}, unit);
+  with.transfer = unlisted_label_transfer(lt->functions, unit);
   with.by_label = std::move(lt);
   if (const std::string why = refusal(with); !why.empty()) throw InputError(why);
   scene = std::move(with);

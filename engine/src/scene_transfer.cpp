@@ -163,7 +163,8 @@ TransferFunction parse_transfer(const json& t, const Where& at, const Volume& vo
 }
 
 // transfer.by_label (docs/model.md section 5(g)): label -> a control-point function (points or a
-// preset) of the intensity volume, all with the one transfer.opacity_unit_distance
+// preset), 2D boxes or a label map of the intensity volume, all with the one
+// transfer.opacity_unit_distance
 void parse_by_label(const json& t, const Where& at, const Volume& volume, const Volume& labels,
                                 std::map<std::int64_t, TransferFunction>& functions) {
   check_keys(t, at, {"by_label", "opacity_unit_distance"});
@@ -183,15 +184,13 @@ void parse_by_label(const json& t, const Where& at, const Volume& volume, const 
     const Where kat = mat / it.key();
     const std::int64_t label = parse_label_key(it.key(), kat, labels.type());
     require_object(it.value(), kat);
-    for (const char* key : {"labels", "boxes"})
-      if (it.value().contains(key))
-        (kat / key).fail("a label's function is control points ('points' or 'preset'); label maps and 2D boxes are not "
-                         "supported by label");
     if (it.value().contains("opacity_unit_distance"))
       (kat / "opacity_unit_distance")
           .fail("is set once for every label, as transfer.opacity_unit_distance");
     const TransferFunction f = parse_transfer(it.value(), kat, volume);
-    functions[label] = TransferFunction::from_points(f.points(), unit);
+    functions[label] = f.kind() == TransferFunction::Kind::boxes    ? TransferFunction::from_boxes(f.boxes(), unit)
+                       : f.kind() == TransferFunction::Kind::labels ? TransferFunction::from_labels(f.labels(), unit)
+                                                                    : TransferFunction::from_points(f.points(), unit);
   }
 }
 

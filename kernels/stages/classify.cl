@@ -66,12 +66,69 @@ static float4 vol_classify(const vc_grid* g, float x) {
   return vol_classify_points(g, x);
 }
 
-/* Straight colour and opacity of value x by the control points of slot `slot` (by label, model
- * 5(g); slot 0: the labels not listed), else vol_classify */
+/* A 2D transfer function (model 5(f)): the n boxes holding value x and gradient magnitude m,
+ * in list order, opacities as independent media, colours weighted by opacity; straight
+ * colour and opacity (transparent outside every box). `bounds` holds each box's value and
+ * gradient bounds, `rgba` its colour. */
+static float4 vol_classify_boxes_in(__global const float* bounds, __global const float4* rgba, int n, float x, float m) {
+  float transmit = 1.0f, weight = 0.0f;
+  float3 c = (float3)(0.0f);
+  for (int i = 0; i < n; ++i) {
+    const float4 b = vload4(i, bounds);
+    if (x >= b.x && x <= b.y && m >= b.z && m <= b.w) {
+      const float4 box = rgba[i];
+      transmit *= 1.0f - box.w;
+      weight += box.w;
+      c += box.w * box.xyz;
+    }
+  }
+  if (!(weight > 0.0f)) return (float4)(0.0f);
+  return (float4)(c * (1.0f / weight), 1.0f - transmit);
+}
+
+/* By label (model 5(g)): the kind of slot `slot`'s function, VC_TRANSFER_POINTS, _BOXES or
+ * _LABELS (slot_points holds, per slot, its first value (a label map: its smallest label), its
+ * first colour, its count (a label map: its rows, smallest to largest label) and its kind) */
+static int vol_slot_kind(const vc_grid* g, int slot) { return g->slot_points[4 * slot + 3]; }
+static int vol_slot_is_boxes(const vc_grid* g, int slot) { return vol_slot_kind(g, slot) == VC_TRANSFER_BOXES; }
+
+/* Straight colour and opacity of value x, gradient magnitude m, by slot `slot`'s control points,
+ * 2D boxes or label map (x an integer: vol_label_map_value's; a label not listed transparent) */
+static float4 vol_classify_slot_at(const vc_grid* g, int slot, float x, float m) {
+  __global const int* e = g->slot_points + 4 * slot;
+  if (e[3] == VC_TRANSFER_BOXES) return vol_classify_boxes_in(g->tf_values + e[0], g->tf_colors + e[1], e[2], x, m);
+  if (e[3] == VC_TRANSFER_LABELS) {
+    const int row = (int)x - e[0];
+    return row >= 0 && row < e[2] ? g->tf_colors[e[1] + row] : (float4)(0.0f);
+  }
+  return vol_classify_points_in(g->tf_values + e[0], g->tf_colors + e[1], e[2], x);
+}
+
+/* By label: the value a label map classifies at q, the intensity's nearest voxel; with the
+ * B-spline, whose voxels are its coefficients, its interpolant at that voxel, which is the
+ * voxel's value, rounded to the integer it is (the oracle's ByLabel::label_map_value) */
+static float vol_label_map_value(const vc_grid* g, float3 q) {
+  if (VC_IS_BSPLINE(g->p)) {
+    const float3 c = floor(fmin(clamp(q, (float3)(0.0f), g->q_max) + 0.5f, g->q_max));
+    return floor(vol_sample_cubic(g, c, 0) + 0.5f);
+  }
+  return vol_sample_nearest(g, q);
+}
+
+/* The sample at q as the function of its label reads it: by label a label map's
+ * vol_label_map_value, else vol_sample (the projections' samples, model 5(g)) */
+static float vol_sample_by_label(const vc_grid* g VC_IMG_PARAM, float3 q) {
+  if (VC_IS_BY_LABEL(g->p) && vol_slot_kind(g, vol_label_slot(g, q)) == VC_TRANSFER_LABELS) return vol_label_map_value(g, q);
+  return vol_sample(g VC_IMG, q);
+}
+
+/* Straight colour and opacity of value x by the function of slot `slot` (by label, model 5(g);
+ * slot 0: the labels not listed), else vol_classify. (A slot's 2D boxes at gradient 0 here: the
+ * compatibility table keeps boxes out of the modes that classify one value; composite samples
+ * take theirs with the gradient in vol_classify_by_label.) */
 static float4 vol_classify_slot(const vc_grid* g, int slot, float x) {
   if (!VC_IS_BY_LABEL(g->p)) return vol_classify(g, x);
-  const int first = g->slot_points[2 * slot];
-  return vol_classify_points_in(g->tf_values + first, g->tf_colors + first, g->slot_points[2 * slot + 1], x);
+  return vol_classify_slot_at(g, slot, x, 0.0f);
 }
 
 /* Straight colour and opacity of value x at voxel coordinate q: by label (model 5(g)) the

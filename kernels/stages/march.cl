@@ -363,7 +363,7 @@ static void vol_project_end(const vc_grid* g VC_IMG_PARAM, float3 q0, float3 dq,
                             float* depth, int* slot) {
   float3 q;
   if (!vol_projection_q(g, q0, dq, t_end, &q)) return;
-  const float x = vol_sample(g VC_IMG, q);
+  const float x = vol_sample_by_label(g VC_IMG, q);
   if (vol_projection_better(is_mip, x, t_end, *best, *depth)) vol_project_take(g, x, t_end, q, best, depth, slot);
 }
 
@@ -387,7 +387,7 @@ static void vol_project_interval(const vc_grid* g VC_IMG_PARAM, float3 origin, f
     const float t_mid = t_k + 0.5f * d;
     float3 q;
     if (!vol_projection_q(g, q0, dq, t_mid, &q)) continue;
-    const float x = vol_sample(g VC_IMG, q);
+    const float x = vol_sample_by_label(g VC_IMG, q);  /* (by label, a label map's nearest voxel) */
     ++*samples;
     if (average) {
       *sum += x * d;

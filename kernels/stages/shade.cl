@@ -67,30 +67,21 @@ static float3 vol_gradient(const vc_grid* g VC_IMG_PARAM, float3 q) {
   return (float3)(gx, gy, gz) * 0.5f * g->inv_spacing;
 }
 
-/* A 2D transfer function (model 5(f)): the boxes holding value x and gradient magnitude m,
- * in list order, opacities as independent media, colours weighted by opacity; straight
- * colour and opacity (transparent outside every box). tf_values holds each box's value and
- * gradient bounds, tf_colors its colour. */
+/* A 2D transfer function (model 5(f)): the scene's boxes (vol_classify_boxes_in) */
 static float4 vol_classify_boxes(const vc_grid* g, float x, float m) {
-  float transmit = 1.0f, weight = 0.0f;
-  float3 c = (float3)(0.0f);
-  for (int i = 0; i < g->p->transfer.point_count; ++i) {
-    const float4 b = vload4(i, g->tf_values);
-    if (x >= b.x && x <= b.y && m >= b.z && m <= b.w) {
-      const float4 rgba = g->tf_colors[i];
-      transmit *= 1.0f - rgba.w;
-      weight += rgba.w;
-      c += rgba.w * rgba.xyz;
-    }
-  }
-  if (!(weight > 0.0f)) return (float4)(0.0f);
-  return (float4)(c * (1.0f / weight), 1.0f - transmit);
+  return vol_classify_boxes_in(g->tf_values, g->tf_colors, g->p->transfer.point_count, x, m);
 }
 
-/* By label (model 5(g)): the control points of the slot of the label volume's nearest voxel
- * (slot 0: the labels not listed) at the sample's value */
+/* By label (model 5(g)): the function of the slot of the label volume's nearest voxel (slot 0:
+ * the labels not listed) at the sample's value: control points, 2D boxes with the gradient's
+ * magnitude as the scene's own boxes read it, or a label map at the nearest voxel's value */
 static float4 vol_classify_by_label(const vc_grid* g VC_IMG_PARAM, float3 q) {
-  return vol_classify_value_at(g, vol_sample(g VC_IMG, q), q);
+  const int slot = vol_label_slot(g, q);
+  const int kind = vol_slot_kind(g, slot);
+  if (kind == VC_TRANSFER_LABELS) return vol_classify_slot_at(g, slot, vol_label_map_value(g, q), 0.0f);
+  const float x = vol_sample(g VC_IMG, q);
+  if (kind == VC_TRANSFER_BOXES) return vol_classify_slot_at(g, slot, x, length(vol_gradient(g VC_IMG, q)));
+  return vol_classify_slot_at(g, slot, x, 0.0f);
 }
 
 /* The straight colour and opacity of the sample at q when it depends on more than the value:

@@ -85,7 +85,7 @@ inline constexpr std::size_t kMaxLabelFunctions = 255;  // labels transfer.by_la
 
 struct LabelTransfer {
   std::shared_ptr<const Volume> labels;                // integer voxels on the volume's grid
-  std::map<std::int64_t, TransferFunction> functions;  // label -> its control points (one opacity unit)
+  std::map<std::int64_t, TransferFunction> functions;  // label -> its control points, 2D boxes or label map (one unit)
   std::string source;                                  // the label volume's generator or file
 };
 
@@ -115,7 +115,7 @@ struct Scene {
   std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none
   std::shared_ptr<const TimeSeries> series;     // the volume's time steps; null: one volume
   // Transfer functions by label (null: `transfer` for every sample); when set, `transfer` is
-  // the function of the labels not listed (label 0's, or transparent)
+  // control points: label 0's, or transparent (label 0's 2D boxes or label map are by_label's alone)
   std::shared_ptr<const LabelTransfer> by_label;
   // Several volumes (model section 14): `volume` and `transfer` are the first, these the others
   // (empty: one volume)
@@ -180,9 +180,11 @@ std::string scene_state_json(const Scene& scene);
 void set_time(Scene& scene, int t, std::vector<std::string>* warnings = nullptr);
 
 // Classifies the scene by label (docs/model.md section 5(g)): `labels` integer voxels (uint8,
-// uint16, int16) on the volume's grid, `functions` label -> control points, all with one opacity
-// unit distance (at most kMaxLabelFunctions). Sets `by_label` and makes `transfer` the function
-// of the labels not listed (label 0's, or transparent). Throws InputError naming what is wrong.
+// uint16, int16) on the volume's grid, `functions` label -> control points, 2D boxes or a label
+// map, all with one opacity unit distance (at most kMaxLabelFunctions). Sets `by_label` and
+// makes `transfer` the function of the labels not listed (label 0's control points, or
+// transparent; label 0's 2D boxes or label map stay in by_label). Throws InputError naming what
+// is wrong.
 void set_label_transfer(Scene& scene, std::shared_ptr<const Volume> labels,
                         std::map<std::int64_t, TransferFunction> functions, const std::string& source = "host memory");
 

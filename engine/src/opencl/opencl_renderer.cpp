@@ -65,9 +65,10 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
     }
   }
   // Tabulated control points (model 5(d)) for composite rays with post-classification
+  // (by label where every label's function is control points)
   if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
-      params.march.mode == VC_MODE_COMPOSITE &&
-      scene.render.classification == Classification::post) {
+      params.march.mode == VC_MODE_COMPOSITE && scene.render.classification == Classification::post &&
+      (!scene.by_label || label_slots_tabulated(scene))) {
     const auto [lo, hi] = sample_range(volume_.sample_range(), scene.render.interpolation == Interpolation::catmull_rom);
     // By label (model 5(g)): one table a slot on one node grid; slot 0's gives the grid
     if (scene.by_label) {
@@ -191,7 +192,7 @@ cl::Kernel OpenClRenderer::bind(const Scene& scene, const Frame& f, Buffers& b, 
   b.preint = f.params.transfer.preintegrated ? preint_.buffer : input_buffer(ctx, std::vector<float>(4, 0.0f));
   b.blocks = f.need_blocks ? volume_.uniform_blocks() : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
   b.gradients = f.params.shade.precomputed_gradients ? volume_.gradient_buffer() : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
-  b.slot_points = input_buffer(ctx, transfer.slot_points.empty() ? std::vector<std::int32_t>(2, 0) : transfer.slot_points);
+  b.slot_points = input_buffer(ctx, transfer.slot_points.empty() ? std::vector<std::int32_t>(4, 0) : transfer.slot_points);
   std::uint64_t uploaded = 0;  // (counted when prepare sent them)
   b.label_slots = scene.by_label ? volume_.label_slots(scene, uploaded) : input_buffer(ctx, std::vector<cl_uchar>(1, 0));
   b.host_depth = input_buffer(ctx, scene.host ? scene.host->depth : std::vector<float>(1, 0.0f));

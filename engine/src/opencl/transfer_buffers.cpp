@@ -10,6 +10,35 @@
 
 namespace volcast::ocl {
 
+namespace {
+
+// 2D boxes (model 5(f)): four floats a box (value lo, hi, gradient lo, hi) and its colour
+void append_boxes(const TransferFunction& f, KernelTransfer& t) {
+  for (const TransferBox& b : f.boxes()) {
+    for (double v : {b.value_lo, b.value_hi, b.gradient_lo, std::min(b.gradient_hi, 1e300)})
+      t.values.push_back(float(v));  // (a bound beyond float's range becomes infinity)
+    for (double ch : {b.rgba.r, b.rgba.g, b.rgba.b, b.rgba.a}) t.colors.push_back(float(ch));
+  }
+}
+
+// A label's label map (model 5(g)): a row of straight RGBA per label from its smallest listed
+// label to its largest (those not listed transparent), and the slot's entry: that smallest label
+// in place of the first value, the first row, the rows, VC_TRANSFER_LABELS
+void append_label_map(const TransferFunction& f, KernelTransfer& t) {
+  const std::int64_t lo = f.labels().empty() ? 0 : f.labels().begin()->first;
+  const std::int64_t rows = f.labels().empty() ? 0 : f.labels().rbegin()->first - lo + 1;
+  for (std::int32_t v : {std::int32_t(lo), std::int32_t(t.colors.size() / 4), std::int32_t(rows), VC_TRANSFER_LABELS})
+    t.slot_points.push_back(v);
+  const std::size_t first = t.colors.size();
+  t.colors.resize(first + 4 * std::size_t(rows), 0.0f);
+  for (const auto& [label, c] : f.labels()) {
+    const std::size_t i = first + 4 * std::size_t(label - lo);
+    t.colors[i] = float(c.r), t.colors[i + 1] = float(c.g), t.colors[i + 2] = float(c.b), t.colors[i + 3] = float(c.a);
+  }
+}
+
+}  // namespace
+
 KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table,
                                const std::vector<TransferTable>* slot_tables) {
   KernelTransfer t;
@@ -34,24 +63,30 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
     return t;
   }
   if (params.transfer.kind == VC_TRANSFER_BOXES) {
-    // 2D boxes (model 5(f)): four floats a box (value lo, hi, gradient lo, hi) and its colour
-    for (const TransferBox& b : scene.transfer.boxes()) {
-      for (double v : {b.value_lo, b.value_hi, b.gradient_lo, std::min(b.gradient_hi, 1e300)})
-        t.values.push_back(float(v));  // (a bound beyond float's range becomes infinity)
-      for (double ch : {b.rgba.r, b.rgba.g, b.rgba.b, b.rgba.a}) t.colors.push_back(float(ch));
-    }
+    append_boxes(scene.transfer, t);
     return t;
   }
   if (params.transfer.kind == VC_TRANSFER_BY_LABEL) {
-    // By label (model 5(g)): every slot's control points one after another
+    // By label (model 5(g)): every slot's control points, 2D boxes or label map one after
+    // another, each slot's first value, first colour, count and kind
     for (const TransferFunction& f : label_slot_functions(scene)) {
+      if (f.kind() == TransferFunction::Kind::labels) {
+        append_label_map(f, t);
+        continue;
+      }
+      const bool boxes = f.kind() == TransferFunction::Kind::boxes;
       t.slot_points.push_back(std::int32_t(t.values.size()));
-      t.slot_points.push_back(std::int32_t(f.points().size()));
+      t.slot_points.push_back(std::int32_t(t.colors.size() / 4));
+      t.slot_points.push_back(std::int32_t(boxes ? f.boxes().size() : f.points().size()));
+      t.slot_points.push_back(boxes ? VC_TRANSFER_BOXES : VC_TRANSFER_POINTS);
+      if (boxes) append_boxes(f, t);
       for (const ControlPoint& cp : f.points()) {
         t.values.push_back(float(cp.value));
         for (double ch : {cp.rgba.r, cp.rgba.g, cp.rgba.b, cp.rgba.a}) t.colors.push_back(float(ch));
       }
     }
+    if (t.values.empty()) t.values.push_back(0.0f);  // (label maps alone: no values, a stand-in)
+    if (t.colors.empty()) t.colors.assign(4, 0.0f);
     if (slot_tables) {
       t.full_step.clear();
       t.log1m.clear();

@@ -20,7 +20,7 @@ struct KernelTransfer {
   std::vector<float> colors;            // RGBA per point or per label from params.transfer.label_min
   std::vector<float> full_step{0, 0, 0, 0};  // premultiplied RGB and alpha of one full step
   std::vector<float> log1m{0};          // log(1 - a) per label or table node (-inf when opaque)
-  std::vector<std::int32_t> slot_points;     // by label (model 5(g)): per slot, its first point and their count
+  std::vector<std::int32_t> slot_points;     // by label (model 5(g)): per slot, its first value and colour, count, kind
 };
 
 // `table` is the frame's tabulated classification of control points, or null

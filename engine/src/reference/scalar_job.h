@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "reference/by_label.h"
 #include "reference/reference.h"
 #include "reference/several_volumes.h"
 #include "reference/shading.h"
@@ -52,12 +53,7 @@ class ScalarJob {
         pre_(scene.render.classification == Classification::pre ||
              scene.render.classification == Classification::pre_weighted) {
     // Transfer functions by label (model 5(g)): each voxel's slot, and each slot's function
-    if (scene.by_label) {
-      LabelSlots slots = label_slots(scene);
-      slots_ = std::move(slots.slot);
-      for (const TransferFunction& f : slots.functions) slot_classifiers_.emplace_back(f);
-      slot_grid_.emplace(slots_.data(), shifted(scene.volume->grid(), centre_));
-    }
+    if (scene.by_label) by_label_.emplace(scene, grid_, shifted(scene.volume->grid(), centre_));
     if (labels_) label_classifier_.emplace(scene.transfer, scene.volume->type());
     else if (scene.transfer.kind() == TransferFunction::Kind::boxes) boxes_classifier_.emplace(scene.transfer);
     else points_classifier_.emplace(scene.transfer);
@@ -66,9 +62,10 @@ class ScalarJob {
       preintegration_.emplace(build_preintegration_table(scene.transfer, lo, hi, scene.render.step));
     }
     // Model 5(d): full steps of composite rays read the tabulated control points
+    // (by label where every label's function is control points)
     if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
-        scene.render.mode == RenderMode::composite &&
-        scene.render.classification == Classification::post) {
+        scene.render.mode == RenderMode::composite && scene.render.classification == Classification::post &&
+        (!scene.by_label || label_slots_tabulated(scene))) {
       const auto [lo, hi] = sample_range(sampled.range(), scene.render.interpolation == Interpolation::catmull_rom);
       // By label: one table a slot, on one node grid (model 5(g))
       if (scene.by_label) slot_tables_ = label_slot_tables(scene, lo, hi);
@@ -281,7 +278,8 @@ class ScalarJob {
   // Model section 9: mip, minip, average, classified with the straight opacity (by label, model
   // 5(g): by the label at the point the depth reports, the extreme's sample or the midpoint)
   Pixel projection_pixel(const reference::Ray<Real>& ray, const std::vector<reference::Chord<Real>>& pieces) const {
-    auto value = [&](Real t) { return sample(ray.origin + t * ray.direction); };
+    // (by label each sample as its label's function reads it: a label map's the nearest voxel)
+    auto value = [&](Real t) { return sample_by_label(ray.origin + t * ray.direction); };
     const auto proj = reference::project_pieces(scene_.render.mode, pieces, step_, value);
     const reference::Sample<Real> s = classify_value_at(proj.value, ray.origin + proj.depth * ray.direction);
     return {s.opacity * s.color, 1 - s.opacity, proj.depth + ray.t_offset, proj.samples};
@@ -398,7 +396,7 @@ class ScalarJob {
   const TransferTable* table_at(const Vec3<Real>& p) const {
     if (table_) return &*table_;
     if (slot_tables_.empty()) return nullptr;
-    return &slot_tables_[std::size_t(reference::sample_nearest(*slot_grid_, p))];
+    return &slot_tables_[by_label_->slot(p)];
   }
 
   reference::Sample<Real> classify_value(Real value) const {
@@ -407,9 +405,17 @@ class ScalarJob {
 
   // Value `value` classified at p: by label (model 5(g)) by the function of the label volume's
   // nearest voxel to p, else by the scene's function
+  // (a label's 2D boxes at gradient 0 here: the table keeps boxes out of the modes that classify
+  // one value, model 5(f); composite samples take theirs in classify)
   reference::Sample<Real> classify_value_at(Real value, const Vec3<Real>& p) const {
-    if (slot_grid_) return slot_classifiers_[std::size_t(reference::sample_nearest(*slot_grid_, p))](value);
+    if (by_label_) return (*by_label_)(by_label_->slot(p), value, Real(0));
     return classify_value(value);
+  }
+
+  // The sample at p as its label's function reads it (by label: a label map's nearest voxel)
+  Real sample_by_label(const Vec3<Real>& p) const {
+    if (by_label_ && by_label_->is_labels(by_label_->slot(p))) return by_label_->label_map_value(p);
+    return sample(p);
   }
 
   // Post-classification classifies the sampled value; pre-classification (model 5(e)) blends
@@ -417,8 +423,13 @@ class ScalarJob {
   reference::Sample<Real> classify(const Vec3<Real>& p) const {
     // A 2D transfer function (model 5(f)): the value and the gradient's magnitude (model 7)
     if (boxes_classifier_) return (*boxes_classifier_)(sample(p), length(gradient(p)));
-    // By label (model 5(g)): the function of the label volume's nearest voxel
-    if (slot_grid_) return classify_value_at(sample(p), p);
+    // By label (model 5(g)): the function of the label volume's nearest voxel, 2D boxes with the
+    // gradient's magnitude
+    if (by_label_) {
+      const std::size_t slot = by_label_->slot(p);
+      if (by_label_->is_labels(slot)) return (*by_label_)(slot, by_label_->label_map_value(p), Real(0));
+      return (*by_label_)(slot, sample(p), by_label_->is_boxes(slot) ? length(gradient(p)) : Real(0));
+    }
     if (pre_ && scene_.render.interpolation == Interpolation::trilinear)
       return reference::preclassify(grid_, p, scene_.render.classification == Classification::pre_weighted,
                                     [this](Real v) { return classify_value(v); });
@@ -455,9 +466,7 @@ class ScalarJob {
   std::optional<reference::PointsClassifier<Real>> points_classifier_;
   std::optional<reference::LabelClassifier<Real>> label_classifier_;
   std::optional<reference::BoxesClassifier<Real>> boxes_classifier_;
-  std::vector<std::uint8_t> slots_;  // by label (model 5(g)): each voxel's slot
-  std::optional<GridView<Real, std::uint8_t>> slot_grid_;
-  std::vector<reference::PointsClassifier<Real>> slot_classifiers_;
+  std::optional<reference::ByLabel<Real, Voxel>> by_label_;  // by label (model 5(g))
   std::optional<PreintegrationTable> preintegration_;
   std::optional<TransferTable> table_;
   std::vector<TransferTable> slot_tables_;  // by label: each slot's table
