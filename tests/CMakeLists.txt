@@ -196,6 +196,20 @@ if(VOLCAST_CLANG)
                    -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=2 -DVC_SKIP=2 -DVC_TABLE=0
                    -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # Functions by label of every kind (model 5(g)): the B-spline's label maps and 2D boxes shaded
+  # with shadows in a brick; the image sampler's tabulated control points in a mip
+  add_test(NAME kernel_syntax_specialised_by_label_bspline_brick
+           COMMAND ${cl_check} -DVC_DTYPE=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_BRICK=1 -DVC_PERSPECTIVE=1
+                   -DVC_TRILINEAR=0 -DVC_CUBIC=2 -DVC_LABELS=0 -DVC_BY_LABEL=1 -DVC_BACKGROUND=1 -DVC_MODE=0
+                   -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 -DVC_GRADIENTS=0
+                   ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  add_test(NAME kernel_syntax_specialised_by_label_image
+           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_IMAGE=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_PERSPECTIVE=0
+                   -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BY_LABEL=1 -DVC_BACKGROUND=0 -DVC_MODE=2
+                   -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=0
+                   ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # The packet kernel: tabulated points shaded with shadows, and labels
   add_test(NAME kernel_syntax_specialised_packets_points
            COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
