@@ -4,10 +4,11 @@
 # rendered by one process, within 1e-5 on every channel with early termination off (each rank
 # terminates on its own transmittance: with the default 0.99, within 1 - 0.99), composite and
 # mip, minip, average, isosurface, pre-integrated (unshaded and shaded) and by-label scenes,
-# composite, mip and average (model 15: the extreme, the sums of the clipped intervals, the
-# nearest hit, segments by their back sample, each brick's label slots, the slot of the
-# extreme's or the midpoint's label); the EXR's volcast:ranks and volcast:bricks; errors on any
-# rank end every rank with status 1 and leave an existing output as it was.
+# composite, mip and average, with labels of 2D boxes and label maps (model 15: the extreme, the
+# sums of the clipped intervals, the nearest hit, segments by their back sample, each brick's
+# label slots, the slot of the extreme's or the midpoint's label); the EXR's volcast:ranks and
+# volcast:bricks; errors on any rank end every rank with status 1 and leave an existing output as
+# it was.
 #
 # Usage: tests/mpi_render.sh VOLCAST WORK_DIR
 set -euo pipefail
@@ -25,7 +26,14 @@ light='"lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}]'
 low='"transfer": {"points": [[0, 0.2, 0.4, 1, 0.9], [0.5, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.8]]}'
 # The paper phantom's labels over it, each label's function (label 0 not listed: transparent)
 by_label='"label_volume": {"generator": "paper", "dims": [41, 41, 41]}, "transfer": {"by_label": {"1": {"points": [[0, 1, 1, 1, 0.1], [1, 1, 1, 1, 0.6]]}, "2": {"points": [[0, 1, 0, 0, 0.3], [1, 1, 0.5, 0, 0.6]]}, "3": {"points": [[0, 0, 0, 1, 0.4], [1, 1, 1, 0, 0.9]]}}}'
+# A label's 2D boxes (gradients on the fly: a rank's brick has no whole-volume scale) and a label
+# map inside a ball of label 2 over the paper phantom's integers (model 5(g))
+by_kinds='"transfer": {"by_label": {"1": {"boxes": [{"value": [0.3, 1], "gradient": [0.02, 1], "rgba": [1, 1, 1, 0.3]}]}, "2": {"points": [[0, 1, 0, 0, 0.3], [1, 1, 0.5, 0, 0.6]]}, "3": {"boxes": [{"value": [0, 0.6], "rgba": [0, 0, 1, 0.5]}]}}}'
+by_map='"volume": {"generator": "paper", "dims": [41, 41, 41]}, "label_volume": {"generator": "sphere", "dims": [41, 41, 41], "dtype": "uint8", "value": 2}, "transfer": {"by_label": {"0": {"points": [[0, 0, 0, 0, 0], [3, 0.6, 0.6, 0.6, 0.3]]}, "2": {"labels": {"1": [1, 1, 1, 0.1], "2": [1, 0.3, 0.2, 0.4], "3": [0.2, 0.4, 1, 0.9]}}}}'
 declare -A scenes=(
+  [by-label-boxes]="{$ml, \"label_volume\": {\"generator\": \"paper\", \"dims\": [41, 41, 41]}, $by_kinds, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"gradients\": \"on-the-fly\"}}"
+  [by-label-map]="{$by_map, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"gradients\": \"on-the-fly\"}}"
+  [by-label-map-mip]="{$by_map, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"mip\", \"early_termination\": 1}}"
   [shaded]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
   [orthographic]="{$ml, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
   [inside]="{$ml, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.5, \"early_termination\": 1}}"
