@@ -253,8 +253,8 @@ void bind_scene(py::module_& m) {
                                 std::move(map));
            }, py::arg("labels"), py::arg("functions"),
            "Classifies each sample by its label (docs/model.md section 5(g)): labels an integer Volume or (z, y, x) "
-           "array on the volume's grid, functions {label: TransferFunction.points(...)}; a label not listed takes "
-           "label 0's function, or none")
+           "array on the volume's grid, functions {label: TransferFunction.points(...), .boxes(...) or .labels(...)}; a "
+           "label not listed takes label 0's function, or none")
       .def_property_readonly("label_volume", [](const Scene& s) -> py::object {
              if (!s.by_label) return py::none();
              return py::cast(std::const_pointer_cast<Volume>(s.by_label->labels));
