@@ -45,12 +45,20 @@ const char* kBoxes = R"({"boxes": [{"value": [0.2, 0.8], "gradient": [0.05, 1], 
                                    {"value": [0.55, 1], "rgba": [0.2, 0.6, 1, 0.3]}]})";
 const char* kOther = R"({"points": [[0, 0, 1, 0, 0.5], [1, 0, 1, 0.5, 0.5]]})";
 
-// The loosest limits `volcast check` gives a case of `kind` over `pixels` pixels
-check::Tolerance loosest_limits(check::Kind kind, std::size_t pixels) {
+// The loosest limits `volcast check` gives a case of `kind` over `pixels` pixels (`hardware`: the
+// device filters the sampler image in hardware, as GPUs do)
+check::Tolerance loosest_limits(check::Kind kind, std::size_t pixels, bool hardware = false) {
   check::Measured m{0, 0};
   for (const check::Case& c : check::portability_cases())
     if (c.kind == kind) m = {std::max(m.max_abs, c.measured.max_abs), std::max(m.rmse, c.measured.rmse)};
-  return check::limits(kind, m, pixels, false);
+  return check::limits(kind, m, pixels, hardware);
+}
+
+// Whether backend b's device filters images in hardware (any but a CPU's PoCL)
+bool hardware_filtering(const test::Backend& b) {
+  for (const DeviceInfo& d : test::devices_under_test())
+    if (d.index == b.device) return d.type != "cpu";
+  return false;
 }
 
 // `actual` against `expected` within t (colour and depth)
@@ -214,7 +222,6 @@ TEST_CASE("the image sampler by label is the buffer sampler's frame within check
       Scene images = buffer;
       images.render.sampler = Sampler::image;
       const std::size_t pixels = std::size_t(buffer.camera.width) * std::size_t(buffer.camera.height);
-      const check::Tolerance image = loosest_limits(check::Kind::image, pixels);
       const check::Tolerance discrete = loosest_limits(check::Kind::discrete, pixels);
       const Image oracle = test::backends().front().render(buffer).image;
       CHECK(*std::max_element(oracle.rgba().begin(), oracle.rgba().end()) > 0.3f);
@@ -222,8 +229,9 @@ TEST_CASE("the image sampler by label is the buffer sampler's frame within check
         if (b.device < 0) continue;
         INFO(scene.volume_source, ", table ", table, " on ", b.name);
         const Image sampled = b.render(images).image;
-        check_within(b.render(buffer).image, sampled, images, image);
-        check_within(oracle, sampled, images, discrete);
+        check_within(b.render(buffer).image, sampled, images,
+                     loosest_limits(check::Kind::image, pixels, hardware_filtering(b)));
+        if (!hardware_filtering(b)) check_within(oracle, sampled, images, discrete);
       }
     }
 }
