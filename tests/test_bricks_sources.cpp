@@ -52,7 +52,9 @@ std::vector<ImageCase> image_cases() {
   const std::string inside = R"("camera": {"width": 40, "height": 36, "eye": [17, 22, 25], "center": [40, 0, 3], "fov_y": 80})";
   const std::string iso = R"("mode": "isosurface", "iso_value": 0.5, "max_depth": 0)";
   return {
-      {"float32 composite", "{" + ml + ", " + cam + R"(, "render": {"sampler": "image", "step": 0.7, "early_termination": 1}})"},
+      // (unlit: "lights": [] where no light is given, the default being a headlight whose shading
+      // under gradients auto precomputes in the whole frame and goes on the fly in bricks)
+      {"float32 composite", "{" + ml + ", " + cam + R"(, "lights": [], "render": {"sampler": "image", "step": 0.7, "early_termination": 1}})"},
       {"float32 composite shaded, clipped",
        "{" + ml + ", " + light + ", " + cam + R"(, "render": {"sampler": "image", "step": 0.7, "gradients": "on-the-fly",
            "background": [0.1, 0.2, 0.3], "clip_planes": [{"point": [20, 20, 20], "normal": [0.3, 1, 0.2]}]}})"},
@@ -66,7 +68,7 @@ std::vector<ImageCase> image_cases() {
       {"uint16 composite shaded", "{" + blob("uint16") + ", " + light + ", " + cam +
                                       R"(, "render": {"sampler": "image", "step": 0.6, "gradients": "on-the-fly"}})"},
       {"uint16 mip orthographic", "{" + blob("uint16") + ", " + ortho + R"(, "render": {"sampler": "image", "step": 0.6, "mode": "mip"}})"},
-      {"uint8 composite inside", "{" + blob("uint8") + ", " + inside + R"(, "render": {"sampler": "image", "step": 0.5}})"},
+      {"uint8 composite inside", "{" + blob("uint8") + ", " + inside + R"(, "lights": [], "render": {"sampler": "image", "step": 0.5}})"},
       {"uint8 isosurface", "{" + blob("uint8") + ", " + light + ", " + cam +
                                R"(, "render": {"sampler": "image", "step": 0.8, "mode": "isosurface", "iso_value": 0.6, "max_depth": 0}})"},
   };

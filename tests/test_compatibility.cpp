@@ -134,18 +134,17 @@ TEST_CASE("a refused pair names where the scene sets it: each label's or each vo
   CHECK(refusal(several).empty());
   several.render.sampler = Sampler::image;
   CHECK(refusal(several).rfind("volumes[1].transfer: 2D boxes with image sampler", 0) == 0);
-  Scene labels = with_options({"by label"});
+  Scene labels = with_options({"by label", "image sampler"});
   std::map<std::int64_t, TransferFunction> functions = labels.by_label->functions;
   functions[2] = TransferFunction::from_labels({{1, {1, 1, 1, 1}}}, 2.0);
   // (set_label_transfer refuses it, the scene left as it was)
   CHECK_THROWS_WITH_AS(set_label_transfer(labels, labels.by_label->labels, functions),
-                       doctest::Contains("transfer.by_label.2: label map with by label"), InputError);
+                       doctest::Contains("transfer.by_label.2: label map with image sampler cannot be"), InputError);
   CHECK(labels.by_label->functions.at(2).kind() == TransferFunction::Kind::points);
-  // (functions by label for the first of several volumes, model 14)
+  // (functions by label for the first of several volumes, model 14, with the image sampler)
   add_volume(labels, test::pipeline_volume(2), test::pipeline_points());
   CHECK(labels.more_volumes.size() == 1);
-  labels.render.sampler = Sampler::image;
-  CHECK(refusal(labels).rfind("render.sampler: image sampler with by label", 0) == 0);
+  CHECK(refusal(labels).empty());
 }
 
 }  // TEST_SUITE
