@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -236,6 +237,65 @@ TEST_CASE("packets of 8 rays pre-classify as the oracle and one ray per work-ite
         CHECK(off.stats.samples > b.stats.samples);
       }
     }
+}
+
+TEST_CASE("an integer volume pre-classifies through the host's value rows as a float volume does in the kernel") {
+  // int16 voxels from -350 to 549: a uniform slab (one value a cell), a checkerboard of two
+  // values (cells of two values: the two-row blend) and a scatter (cells of up to eight)
+  auto ints = std::make_shared<Volume>(DataType::int16, Grid{{40, 36, 32}, {1, 1, 1}, {0, 0, 0}});
+  auto floats = std::make_shared<Volume>(DataType::float32, ints->grid());
+  for (std::uint64_t z = 0; z < 32; ++z)
+    for (std::uint64_t y = 0; y < 36; ++y)
+      for (std::uint64_t x = 0; x < 40; ++x) {
+        const double v = z < 8 ? 400.0 : z < 16 ? ((x / 3 + y / 3) % 2 ? 450.0 : -200.0)
+                                                : double(std::int64_t((x * 37 + y * 91 + z * 53) % 900) - 350);
+        ints->set_value(x, y, z, v);
+        floats->set_value(x, y, z, v);
+      }
+  Scene s;
+  s.volume = ints;
+  s.transfer = TransferFunction::from_points({{-400, {0, 0, 0, 0}}, {0, {0, 0, 0, 0}}, {200, {1, 0.5, 0.2, 0.3}},
+                                              {500, {0.9, 0.9, 1, 0.8}}, {600, {1, 1, 1, 0.9}}}, 6.0);
+  s.camera.eye = {80, -40, 75};
+  s.camera.center = {20, 18, 16};
+  s.camera.up = {0, 0, 1};
+  s.camera.width = 29;
+  s.camera.height = 23;
+  s.render.step = 0.8;
+  s.render.early_termination = 1.0;
+  constexpr double kAgainstOracle = 6e-5;  // as the packets' test above
+  for (Classification c : {Classification::pre, Classification::pre_weighted}) {
+    s.render.classification = c;
+    Scene exact = s;
+    exact.render.precision = Precision::float64;
+    const Image oracle = make_scalar_renderer()->render(exact).image;
+    for (const DeviceInfo& d : test::devices_under_test())
+      for (int packets : {0, 1}) {
+        INFO("device ", d.label(), ", packets ", packets, ", ", c == Classification::pre ? "pre" : "pre-weighted");
+        OpenClOptions o;
+        o.device = std::to_string(d.index);
+        o.packets = packets;
+        auto renderer = make_opencl_renderer(o);
+        Scene as_floats = s;
+        as_floats.volume = floats;
+        const RenderResult rows = renderer->render(s), kernel = renderer->render(as_floats);
+        CHECK(rows.stats.build_options.find("-DVC_VALUE_ROWS=1") != std::string::npos);
+        CHECK(kernel.stats.build_options.find("-DVC_VALUE_ROWS=0") != std::string::npos);
+        double worst_oracle = 0, worst_floats = 0, sum = 0;
+        for (std::size_t i = 0; i < rows.image.rgba().size(); ++i) {
+          worst_oracle = std::max(worst_oracle, std::abs(double(rows.image.rgba()[i]) - oracle.rgba()[i]));
+          worst_floats = std::max(worst_floats, double(std::abs(rows.image.rgba()[i] - kernel.image.rgba()[i])));
+          sum += rows.image.rgba()[i];
+        }
+        CHECK(worst_oracle <= kAgainstOracle);
+        CHECK(worst_floats <= 1e-5);  // the same classification, rounded otherwise
+        CHECK(sum > 10);
+        // Empty-space skipping takes only samples of opacity 0: off, the same image
+        Scene off = s;
+        off.render.empty_space_block = 0;
+        CHECK(renderer->render(off).image.rgba() == rows.image.rgba());
+      }
+  }
 }
 
 TEST_CASE("pre-classification refuses what it cannot blend, naming render.classification") {

@@ -65,7 +65,7 @@ static int8 vol_label_rows8(const vc_grid* g, float8 x) {
 /* One corner voxel of 8 lanes classified (vol_classify), its colour weighted by its opacity
  * where pre-weighted (vol_pre_blend's VC_PRE_VOXEL) */
 static void vol_pre_corner8(const vc_grid* g, float8 x, float8* r, float8* gg, float8* b, float8* a) {
-  if (VC_IS_LABELS(g->p)) vol_rows8(g->tf_colors, vol_label_rows8(g, x), r, gg, b, a);
+  if (VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) vol_rows8(vol_value_rows(g), vol_label_rows8(g, x), r, gg, b, a);
   else vol_classify_points8(g, x, r, gg, b, a);
   if (VC_PRECLASSIFIED_OF(g->p) == VC_PRECLASSIFIED_WEIGHTED) *r *= *a, *gg *= *a, *b *= *a;
 }
@@ -96,38 +96,79 @@ static void vol_pre_blend8(const vc_grid* g, const float8* c, float8 fx, float8 
   vol_pre_unweight8(g, *a, r, gg, b);
 }
 
+/* log1p(x) for -1 < x <= 0 in 8 lanes: musl's log1pf (after FreeBSD's) without its branches,
+ * within 1 ulp; 1 + x >= sqrt(2) / 2 takes x itself, else 1 + x reduced to [sqrt(2) / 2,
+ * sqrt(2)) with the rounding of 1 + x as a correction term. (OpenCL's log1p and expm1 on
+ * float8 are 8 scalar calls on PoCL's CPU devices: most of a pre-classified step's time) */
+static float8 vc_log1p_neg8(float8 x) {
+  const float8 u = 1.0f + x;
+  uint8 iu = as_uint8(u) + (0x3f800000u - 0x3f3504f3u);
+  const int8 near = x >= -0x1.2bec32p-2f;
+  const float8 k = select(convert_float8(as_int8(iu >> 23) - 0x7f), (float8)(0.0f), near);
+  const float8 c = select((x - (u - 1.0f)) / u, (float8)(0.0f), near);
+  iu = (iu & 0x007fffffu) + 0x3f3504f3u;
+  const float8 f = select(as_float8(iu) - 1.0f, x, near);
+  const float8 s = f / (2.0f + f), z = s * s, w = z * z;
+  const float8 R = z * (0xaaaaaa.0p-24f + w * 0x91e9ee.0p-25f) + w * (0xccce13.0p-25f + w * 0xf89e26.0p-26f);
+  const float8 hfsq = 0.5f * f * f;
+  return s * (hfsq + R) + (k * 0x1.2fefa2p-17f + c) - hfsq + f + k * 0x1.62e3p-1f;
+}
+
+/* expm1(x) for x <= 0 in 8 lanes: musl's expm1f without its branches, within 1 ulp; x =
+ * k ln2 + r, |r| <= ln2 / 2, and -1 below -27 ln2 */
+static float8 vc_expm1_neg8(float8 x) {
+  const float8 k = select((float8)(0.0f), trunc(0x1.715476p+0f * x - 0.5f), x < -0x1.62e43p-2f);
+  const float8 hi = x - k * 0x1.62e3p-1f, lo = k * 0x1.2fefa2p-17f;
+  const float8 r = hi - lo, c = (hi - r) - lo;
+  const float8 hfx = 0.5f * r, hxs = r * hfx;
+  const float8 r1 = 1.0f + hxs * (-0x888868.0p-28f + hxs * 0xcf3010.0p-33f);
+  const float8 t = 3.0f - r1 * hfx;
+  const float8 e0 = hxs * ((r1 - t) / (6.0f - r * t));
+  const float8 e = (r * (e0 - c) - c) - hxs;
+  const float8 two_k = as_float8((convert_int8(k) + 0x7f) << 23);  /* 2^k, k >= -27 where taken */
+  float8 y = select((r - e + 1.0f) * two_k - 1.0f, 0.5f * (r - e) - 0.5f, k == -1.0f);
+  y = select(y, r - (r * e0 - hxs), k == 0.0f);
+  return select(y, (float8)(-1.0f), x <= -0x1.2b7088p+4f);
+}
+
+/* vol_segment_alpha for 8 lanes: alpha = -expm1(d_over_unit log1p(-a)), 1 for a >= 1, by
+ * the vector forms above (a NaN stays NaN); the native math's own forms where
+ * render.kernel_math is native */
+static float8 vol_segment_alpha8(float8 a, float d_over_unit) {
+#if defined(VC_NATIVE_MATH) && VC_NATIVE_MATH
+  const float8 alpha = -vc_expm1(d_over_unit * vc_log1p(-a));
+#else
+  const float8 alpha = -vc_expm1_neg8(d_over_unit * vc_log1p_neg8(-a));
+#endif
+  return select(alpha, (float8)(1.0f), a >= 1.0f);
+}
+
 /* The lanes' straight colour and opacity c, a as vol_segment_rgba finishes a full step (d =
- * step): a = 0 gives nothing, else alpha by vol_segment_alpha's formula and, unshaded, the
+ * step): a = 0 gives nothing, else alpha by vol_segment_alpha8 and, unshaded, the
  * colour premultiplied (shaded, the straight colour to shade); into the lanes of *r .. *a */
 static void vol_step_out8(const vc_grid* g, int8 lanes, float8 cr, float8 cg, float8 cb, float8 ca, float8* r,
                           float8* gg, float8* b, float8* a) {
-  const float8 alpha = select(-vc_expm1((g->p->march.step * g->inv_unit) * vc_log1p(-ca)), (float8)(1.0f), ca >= 1.0f);
+  const float8 alpha = vol_segment_alpha8(ca, g->p->march.step * g->inv_unit);
   if (!VC_HAS_SHADING(g->p)) cr *= alpha, cg *= alpha, cb *= alpha;
   const int8 seen = lanes & (ca > 0.0f);
   *r = select(*r, cr, seen), *gg = select(*gg, cg, seen), *b = select(*b, cb, seen), *a = select(*a, alpha, seen);
 }
 
-/* The lanes in `mask` (bit l: lane l) one by one with the one-ray kernel's stage code
- * (vol_pre_blend, vol_segment_alpha): where few lanes of a step blend, cheaper than all 8 lanes
- * of the vector blend (eight table rows per voxel, the transposes, expm1 and log1p in 8 lanes) */
+/* The lanes in `mask` (bit l: lane l) blended one by one with the one-ray kernel's stage code
+ * (vol_pre_blend), the straight colour and opacity into *r .. *a (0 in the other lanes), for
+ * vol_step_out8: where few lanes of a step blend, cheaper than all 8 lanes of the vector blend
+ * (eight table rows per voxel and the transposes) */
 static void vol_pre_lanes(const vc_grid* g, uint mask, const float8* c, float8 fx, float8 fy, float8 fz, float8* r,
                           float8* gg, float8* b, float8* a) {
   float v[8][VC_LANES], f[3][VC_LANES], out[4][VC_LANES];
   for (int k = 0; k < 8; ++k) vstore8(c[k], 0, v[k]);
   vstore8(fx, 0, f[0]), vstore8(fy, 0, f[1]), vstore8(fz, 0, f[2]);
-  vstore8(*r, 0, out[0]), vstore8(*gg, 0, out[1]), vstore8(*b, 0, out[2]), vstore8(*a, 0, out[3]);
-  const float d_over_unit = g->p->march.step * g->inv_unit;
+  for (int l = 0; l < VC_LANES; ++l) out[0][l] = out[1][l] = out[2][l] = out[3][l] = 0.0f;
   while (mask != 0u) {
     const int l = 31 - (int)clz(mask & (0u - mask));
     mask &= mask - 1u;
     const float8 u = (float8)(v[0][l], v[1][l], v[2][l], v[3][l], v[4][l], v[5][l], v[6][l], v[7][l]);
-    float4 rgba = vol_pre_blend(g, u, (float3)(f[0][l], f[1][l], f[2][l]));
-    if (rgba.w > 0.0f) {
-      rgba.w = vol_segment_alpha(rgba.w, d_over_unit);
-      if (!VC_HAS_SHADING(g->p)) rgba.xyz *= rgba.w;
-    } else {
-      rgba = (float4)(0.0f);
-    }
+    const float4 rgba = vol_pre_blend(g, u, (float3)(f[0][l], f[1][l], f[2][l]));
     out[0][l] = rgba.x, out[1][l] = rgba.y, out[2][l] = rgba.z, out[3][l] = rgba.w;
   }
   *r = vload8(0, out[0]), *gg = vload8(0, out[1]), *b = vload8(0, out[2]), *a = vload8(0, out[3]);
@@ -166,52 +207,71 @@ static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, f
   const int8 uniform = (c[0] == c[1]) & (c[0] == c[2]) & (c[0] == c[3]) & (c[0] == c[4]) & (c[0] == c[5]) &
                        (c[0] == c[6]) & (c[0] == c[7]);
   int8 lanes = active;  /* the lanes to classify */
-  if (VC_IS_LABELS(g->p)) {
-    /* One label: its full step from the host's table (the straight colour to shade from the rows) */
-    const int8 one = active & uniform;
+  if (!VC_IS_LABELS(g->p)) {
+    /* Control points: every voxel of the cell at one transparent end gives nothing. (min and
+     * max by compare and select, as vc_clamp8; a NaN voxel makes either answer 0, as its
+     * blend is NaN) */
+    const float8 lo = VC_MIN8(VC_MIN8(VC_MIN8(c[0], c[1]), VC_MIN8(c[2], c[3])), VC_MIN8(VC_MIN8(c[4], c[5]), VC_MIN8(c[6], c[7])));
+    const float8 hi = VC_MAX8(VC_MAX8(VC_MAX8(c[0], c[1]), VC_MAX8(c[2], c[3])), VC_MAX8(VC_MAX8(c[4], c[5]), VC_MAX8(c[6], c[7])));
+    lanes &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+  }
+  const int8 one = lanes & uniform;
+  if (VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) {
+    /* One label (value): its full step from the host's table (the straight colour to shade
+     * from the rows) */
     if (vc_any8(one)) {
       const int8 rows = vol_label_rows8(g, c[0]);
       float8 fr, fg, fb, fa;
       vol_rows8(g->tf_full_step, rows, &fr, &fg, &fb, &fa);
       if (VC_HAS_SHADING(g->p)) {
         float8 unused;
-        vol_rows8(g->tf_colors, rows, &fr, &fg, &fb, &unused);
+        vol_rows8(vol_value_rows(g), rows, &fr, &fg, &fb, &unused);
       }
       *r = select(*r, fr, one), *gg = select(*gg, fg, one), *b = select(*b, fb, one), *a = select(*a, fa, one);
     }
-    lanes &= ~uniform;
-  } else {
-    /* Every voxel of the cell at one transparent end: nothing. (min and max by compare and
-     * select, as vc_clamp8; a NaN voxel makes either answer 0, as its blend is NaN) */
-    const float8 lo = VC_MIN8(VC_MIN8(VC_MIN8(c[0], c[1]), VC_MIN8(c[2], c[3])), VC_MIN8(VC_MIN8(c[4], c[5]), VC_MIN8(c[6], c[7])));
-    const float8 hi = VC_MAX8(VC_MAX8(VC_MAX8(c[0], c[1]), VC_MAX8(c[2], c[3])), VC_MAX8(VC_MAX8(c[4], c[5]), VC_MAX8(c[6], c[7])));
-    lanes &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+  } else if (vc_any8(one)) {
     /* One value: classified once, and again only where it differs from the lane's last one */
-    const int8 one = lanes & uniform;
-    if (vc_any8(one)) {
-      const int8 fresh = one & (c[0] != memo->x);
-      if (vc_any8(fresh)) {
-        float8 cr, cg, cb, ca, fr = (float8)(0.0f), fg = fr, fb = fr, fa = fr;
-        vol_pre_corner8(g, c[0], &cr, &cg, &cb, &ca);
-        vol_pre_unweight8(g, ca, &cr, &cg, &cb);
-        vol_step_out8(g, fresh, cr, cg, cb, ca, &fr, &fg, &fb, &fa);
-        memo->x = select(memo->x, c[0], fresh);
-        memo->r = select(memo->r, fr, fresh), memo->g = select(memo->g, fg, fresh);
-        memo->b = select(memo->b, fb, fresh), memo->a = select(memo->a, fa, fresh);
-      }
-      *r = select(*r, memo->r, one), *gg = select(*gg, memo->g, one), *b = select(*b, memo->b, one);
-      *a = select(*a, memo->a, one);
+    const int8 fresh = one & (c[0] != memo->x);
+    if (vc_any8(fresh)) {
+      float8 cr, cg, cb, ca, fr = (float8)(0.0f), fg = fr, fb = fr, fa = fr;
+      vol_pre_corner8(g, c[0], &cr, &cg, &cb, &ca);
+      vol_pre_unweight8(g, ca, &cr, &cg, &cb);
+      vol_step_out8(g, fresh, cr, cg, cb, ca, &fr, &fg, &fb, &fa);
+      memo->x = select(memo->x, c[0], fresh);
+      memo->r = select(memo->r, fr, fresh), memo->g = select(memo->g, fg, fresh);
+      memo->b = select(memo->b, fb, fresh), memo->a = select(memo->a, fa, fresh);
     }
-    lanes &= ~uniform;
+    *r = select(*r, memo->r, one), *gg = select(*gg, memo->g, one), *b = select(*b, memo->b, one);
+    *a = select(*a, memo->a, one);
+  }
+  lanes &= ~uniform;
+  if ((VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) && vc_any8(lanes)) {
+    /* A cell of two values, c[0]'s and v's (at a label's boundary): its blend is (1 - w) times
+     * c[0]'s class plus w times v's, w the summed weight of v's voxels (VC_TRILERP of their
+     * indicators, so the same sum rounded otherwise): two rows a lane, not eight */
+    float8 v = c[7], in[8];
+    for (int k = 6; k >= 1; --k) v = select(v, c[k], c[k] != c[0]);
+    int8 two = lanes;
+    for (int k = 0; k < 8; ++k) {
+      two &= (c[k] == c[0]) | (c[k] == v);
+      in[k] = select((float8)(0.0f), (float8)(1.0f), c[k] == v);
+    }
+    if (vc_any8(two)) {
+      const float8 w = VC_TRILERP(in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], fx, fy, fz);
+      float8 r0, g0, b0, a0, r1, g1, b1, a1;
+      vol_pre_corner8(g, c[0], &r0, &g0, &b0, &a0);
+      vol_pre_corner8(g, v, &r1, &g1, &b1, &a1);
+      float8 br = mix(r0, r1, w), bg = mix(g0, g1, w), bb = mix(b0, b1, w), ba = mix(a0, a1, w);
+      vol_pre_unweight8(g, ba, &br, &bg, &bb);
+      vol_step_out8(g, two, br, bg, bb, ba, r, gg, b, a);
+      lanes &= ~two;
+    }
   }
   if (!vc_any8(lanes)) return;
   const uint mask = vc_lane_bits8(lanes);
-  if (popcount(mask) <= VC_PRE_LANE_BY_LANE) {
-    vol_pre_lanes(g, mask, c, fx, fy, fz, r, gg, b, a);
-    return;
-  }
   float8 br, bg, bb, ba;
-  vol_pre_blend8(g, c, fx, fy, fz, &br, &bg, &bb, &ba);
+  if (popcount(mask) <= VC_PRE_LANE_BY_LANE) vol_pre_lanes(g, mask, c, fx, fy, fz, &br, &bg, &bb, &ba);
+  else vol_pre_blend8(g, c, fx, fy, fz, &br, &bg, &bb, &ba);
   vol_step_out8(g, lanes, br, bg, bb, ba, r, gg, b, a);
 }
 

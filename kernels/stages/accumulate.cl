@@ -9,13 +9,13 @@ static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 p
   if (VC_PRECLASSIFIED_OF(g->p)) {
     float3 f;
     const float8 u = vol_pre_voxels(g, q, &f);
-    if (VC_IS_LABELS(g->p) && full_step && vol_pre_uniform(u)) {
-      /* One label in the whole cell: its full step from the host's table, as post does */
+    if ((VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) && full_step && vol_pre_uniform(u)) {
+      /* One label (value) in the whole cell: its full step from the host's table, as post does */
       const int row = vol_label_index(g, u.s0);
       const float4 full = g->tf_full_step[row];
       if (!(full.w > 0.0f)) return (float4)(0.0f);
       if (!VC_HAS_SHADING(g->p)) return full;
-      return (float4)(vol_shade(g VC_IMG, g->tf_colors[row].xyz, q, pos, V) * full.w, full.w);
+      return (float4)(vol_shade(g VC_IMG, vol_value_rows(g)[row].xyz, q, pos, V) * full.w, full.w);
     }
     float4 rgba = vol_pre_blend(g, u, f);
     if (!(rgba.w > 0.0f)) return (float4)(0.0f);

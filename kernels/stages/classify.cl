@@ -57,12 +57,19 @@ static float vol_table_log1m(const vc_grid* g, int base, float x) {
   return mix(g->tf_log1m[i], g->tf_log1m[i + 1], f);
 }
 
-/* Label map: the table row of an integer voxel value */
+/* Label map: the table row of an integer voxel value (value rows: the same) */
 static int vol_label_index(const vc_grid* g, float x) { return clamp((int)x - g->label_min, 0, g->label_max); }
 
-/* Straight colour and opacity of a value */
+/* The straight colour and opacity by integer voxel value from label_min on: a label map's
+ * colours, or, pre-classifying an integer volume through control points (model 5(e)), the
+ * host's classification of every value of the volume's range, after the points' colours */
+static __global const float4* vol_value_rows(const vc_grid* g) {
+  return VC_IS_LABELS(g->p) ? g->tf_colors : g->tf_colors + g->p->transfer.point_count;
+}
+
+/* Straight colour and opacity of a value (under VC_HAS_VALUE_ROWS, of a voxel's value) */
 static float4 vol_classify(const vc_grid* g, float x) {
-  if (VC_IS_LABELS(g->p)) return g->tf_colors[vol_label_index(g, x)];
+  if (VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) return vol_value_rows(g)[vol_label_index(g, x)];
   return vol_classify_points(g, x);
 }
 

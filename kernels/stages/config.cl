@@ -72,6 +72,10 @@ typedef ulong vc_index;
 #define VC_PRECLASSIFIED 0
 #endif
 #define VC_PRECLASSIFIED_OF(p) (VC_PRECLASSIFIED)
+#ifndef VC_VALUE_ROWS
+#define VC_VALUE_ROWS 0
+#endif
+#define VC_HAS_VALUE_ROWS(p) (VC_VALUE_ROWS)
 #define VC_HAS_SKIP(p) (VC_SKIP != 0)
 #define VC_SKIP_IN_RAY(p) (VC_SKIP == 2)
 #define VC_HAS_BACKGROUND(p) (VC_BACKGROUND)
@@ -111,6 +115,8 @@ typedef ulong vc_index;
 #define VC_IS_BY_LABEL(p) ((p)->transfer.kind == VC_TRANSFER_BY_LABEL)
 #define VC_IS_PREINTEGRATED(p) ((p)->transfer.preintegrated != 0)
 #define VC_PRECLASSIFIED_OF(p) ((p)->transfer.preclassified)
+#define VC_HAS_VALUE_ROWS(p) \
+  ((p)->transfer.preclassified != 0 && (p)->transfer.kind == VC_TRANSFER_POINTS && (p)->transfer.label_count > 0)
 #define VC_HAS_SKIP(p) ((p)->skip.shift >= 0)
 #define VC_SKIP_IN_RAY(p) ((p)->skip.in_ray != 0)
 #define VC_HAS_BACKGROUND(p) ((p)->march.has_background != 0)

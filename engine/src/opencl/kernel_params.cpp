@@ -201,6 +201,8 @@ std::string build_options(const VcRenderParams& p, int dtype, bool image, bool s
     o += " -DVC_CUBIC=" + std::to_string(cubic);
     o += " -DVC_PREINTEGRATED=" + std::to_string(p.transfer.preintegrated);
     o += " -DVC_PRECLASSIFIED=" + std::to_string(p.transfer.preclassified);
+    const bool value_rows = p.transfer.preclassified != 0 && p.transfer.kind == VC_TRANSFER_POINTS && p.transfer.label_count > 0;
+    o += " -DVC_VALUE_ROWS=" + std::to_string(value_rows ? 1 : 0);
     o += " -DVC_SKIP=" + std::to_string(p.skip.shift < 0 ? 0 : p.skip.in_ray ? 2 : 1);
     o += " -DVC_LABELS=" + std::to_string(labels ? 1 : 0);
     o += " -DVC_BOXES=" + std::to_string(p.transfer.kind == VC_TRANSFER_BOXES ? 1 : 0);

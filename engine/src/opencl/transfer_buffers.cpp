@@ -10,6 +10,39 @@
 
 namespace volcast::ocl {
 
+namespace {
+
+// The control points as the kernel gets them: values rounded to float, those below float's
+// normal range 0 (a device may flush them), as empty-space skipping takes them
+TransferFunction points_as_kernel_gets(const TransferFunction& tf) {
+  std::vector<ControlPoint> points = tf.points();
+  for (ControlPoint& p : points) {
+    const float f = float(p.value);
+    p.value = std::abs(f) < std::numeric_limits<float>::min() ? 0.0 : double(f);
+  }
+  return TransferFunction::from_points(std::move(points), tf.opacity_unit_distance());
+}
+
+void value_rows(const Scene& scene, const VcRenderParams& params, KernelTransfer& t) {
+  // Each value's straight colour and opacity in double, rounded to float, after the points'
+  // colours; its full step (premultiplied colour, 1 - (1 - a)^(step / unit)) in place of the
+  // table, which pre-classification does not read
+  const TransferFunction points = points_as_kernel_gets(scene.transfer);
+  const double d_over_unit = scene.render.step / scene.transfer.opacity_unit_distance();
+  const std::size_t count = std::size_t(params.transfer.label_count);
+  t.colors.reserve(t.colors.size() + 4 * count);
+  t.full_step.assign(4 * count, 0.0f);
+  for (std::size_t i = 0; i < count; ++i) {
+    const Rgba c = points.lookup(double(params.transfer.label_min) + double(i));
+    for (double ch : {c.r, c.g, c.b, c.a}) t.colors.push_back(float(ch));
+    const double alpha = c.a >= 1 ? 1.0 : -std::expm1(d_over_unit * std::log1p(-c.a));
+    const float full[4] = {float(c.r * alpha), float(c.g * alpha), float(c.b * alpha), float(alpha)};
+    std::copy(full, full + 4, t.full_step.begin() + std::ptrdiff_t(4 * i));
+  }
+}
+
+}  // namespace
+
 KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table,
                                const std::vector<TransferTable>* slot_tables) {
   KernelTransfer t;
@@ -74,7 +107,19 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
     VOLCAST_CHECK_EQ(t.full_step.size(), 4 * std::size_t(params.table.size));
   }
   VOLCAST_CHECK_EQ(t.colors.size(), 4 * t.values.size());
+  if (params.transfer.preclassified != 0 && params.transfer.label_count > 0) {
+    VOLCAST_CHECK(!table);
+    value_rows(scene, params, t);
+  }
   return t;
+}
+
+void put_value_rows(VcRenderParams& params, int dtype, bool image, std::pair<double, double> range) {
+  const bool integer = dtype == VC_DTYPE_UINT8 || dtype == VC_DTYPE_UINT16 || dtype == VC_DTYPE_INT16;
+  if (params.transfer.preclassified == 0 || params.transfer.kind != VC_TRANSFER_POINTS || !integer || image) return;
+  // (integer voxels: the range's ends are integers, at most 65536 values apart)
+  params.transfer.label_min = vc_i32(range.first);
+  params.transfer.label_count = vc_i32(range.second - range.first + 1);
 }
 
 PreintegrationKey PreintegrationKey::of(const Scene& scene, std::pair<double, double> range) {

@@ -17,8 +17,8 @@ namespace volcast::ocl {
 
 struct KernelTransfer {
   std::vector<float> values;            // control-point values (labels: one unused 0)
-  std::vector<float> colors;            // RGBA per point or per label from params.transfer.label_min
-  std::vector<float> full_step{0, 0, 0, 0};  // premultiplied RGB and alpha of one full step
+  std::vector<float> colors;            // RGBA per point (then per value row) or per label from params.transfer.label_min
+  std::vector<float> full_step{0, 0, 0, 0};  // premultiplied RGB and alpha of one full step (per label, node or value row)
   std::vector<float> log1m{0};          // log(1 - a) per label or table node (-inf when opaque)
   std::vector<std::int32_t> slot_points;     // by label (model 5(g)): per slot, its first point and their count
 };
@@ -27,6 +27,12 @@ struct KernelTransfer {
 // `slot_tables`, by label (model 5(g)), each slot's table, concatenated in slot order
 KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params, const TransferTable* table,
                                const std::vector<TransferTable>* slot_tables = nullptr);
+
+// Pre-classification of an integer volume through control points (model 5(e)): the value
+// rows' range, label_min and label_count, set to `range` (the volume's values) where the
+// kernel pre-classifies the native voxels of dtype (VC_DTYPE_*) from a buffer; kernel_transfer
+// then classifies every value of it once, the kernel reading a voxel's row for its class
+void put_value_rows(VcRenderParams& params, int dtype, bool image, std::pair<double, double> range);
 
 // What a pre-integration table depends on: the control points, the opacity unit, the step
 // and the volume's value range
