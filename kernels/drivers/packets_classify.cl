@@ -132,9 +132,11 @@ static float8 vc_expm1_neg8(float8 x) {
 }
 
 /* vol_segment_alpha for 8 lanes: alpha = -expm1(d_over_unit log1p(-a)), 1 for a >= 1, by
- * the vector forms above (a NaN stays NaN); the native math's own forms where
+ * the vector forms above (a NaN stays NaN); a itself where d is the opacity unit (the exact
+ * value, which the forms give to rounding); the native math's own forms where
  * render.kernel_math is native */
 static float8 vol_segment_alpha8(float8 a, float d_over_unit) {
+  if (d_over_unit == 1.0f) return select(a, (float8)(1.0f), a >= 1.0f);
 #if defined(VC_NATIVE_MATH) && VC_NATIVE_MATH
   const float8 alpha = -vc_expm1(d_over_unit * vc_log1p(-a));
 #else
@@ -195,6 +197,62 @@ typedef struct {
   float8 x, r, g, b, a;
 } vc_pre_memo;
 
+/* vol_cell8 for pre-classification: the fractions, c[0] and which lanes' cells hold one value;
+ * c[1] .. c[7] where some lane's cell holds more (where none does, they are not converted).
+ * Integer voxels are compared as the words vol_gather_pairs8 reads, a lane's x pair in one. */
+#if defined(__ENDIAN_LITTLE__) && (VC_DTYPE == VC_DTYPE_UINT8 || VC_DTYPE == VC_DTYPE_UINT16 || VC_DTYPE == VC_DTYPE_INT16)
+#if VC_DTYPE == VC_DTYPE_UINT8
+#define VC_PRE_WORD(d, i) as_ushort(vload2(0, (d) + (i)))
+#define VC_PRE_WORDS8(d, i)                                                                                   \
+  convert_uint8((ushort8)(VC_PRE_WORD(d, (i).s0), VC_PRE_WORD(d, (i).s1), VC_PRE_WORD(d, (i).s2),            \
+                          VC_PRE_WORD(d, (i).s3), VC_PRE_WORD(d, (i).s4), VC_PRE_WORD(d, (i).s5),            \
+                          VC_PRE_WORD(d, (i).s6), VC_PRE_WORD(d, (i).s7)))
+#define VC_PRE_LOW(w) convert_float8((w) & 0xFFu)
+#define VC_PRE_HIGH(w) convert_float8((w) >> 8)
+#define VC_PRE_HALVES_EQUAL(w) (((w) & 0xFFu) == ((w) >> 8))
+#else
+#define VC_PRE_WORD(d, i) as_uint(vload2(0, (d) + (i)))
+#define VC_PRE_WORDS8(d, i)                                                                                   \
+  (uint8)(VC_PRE_WORD(d, (i).s0), VC_PRE_WORD(d, (i).s1), VC_PRE_WORD(d, (i).s2), VC_PRE_WORD(d, (i).s3),    \
+          VC_PRE_WORD(d, (i).s4), VC_PRE_WORD(d, (i).s5), VC_PRE_WORD(d, (i).s6), VC_PRE_WORD(d, (i).s7))
+#if VC_DTYPE == VC_DTYPE_UINT16
+#define VC_PRE_LOW(w) convert_float8((w) & 0xFFFFu)
+#define VC_PRE_HIGH(w) convert_float8((w) >> 16)
+#else
+#define VC_PRE_LOW(w) convert_float8(as_int8((w) << 16) >> 16)
+#define VC_PRE_HIGH(w) convert_float8(as_int8(w) >> 16)
+#endif
+#define VC_PRE_HALVES_EQUAL(w) (((w) & 0xFFFFu) == ((w) >> 16))
+#endif
+static int8 vol_pre_cell8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float8* c, float8* fx,
+                          float8* fy, float8* fz) {
+  /* vol_cell8's cell and fractions */
+  qx = vc_clamp8(qx, g->q_max.x), qy = vc_clamp8(qy, g->q_max.y), qz = vc_clamp8(qz, g->q_max.z);
+  const int8 sx = min(convert_int8(qx), (int)g->cell_max.x), sy = min(convert_int8(qy), (int)g->cell_max.y),
+             sz = min(convert_int8(qz), (int)g->cell_max.z);
+  *fx = qx - convert_float8(sx), *fy = qy - convert_float8(sy), *fz = qz - convert_float8(sz);
+  const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
+  const uint8 i = as_uint8(sx) + as_uint8(sy) * nx + as_uint8(sz) * nxy;
+  __global const vc_voxel* d = g->data;
+  const uint8 w0 = VC_PRE_WORDS8(d, i), w1 = VC_PRE_WORDS8(d + nx, i), w2 = VC_PRE_WORDS8(d + nxy, i),
+              w3 = VC_PRE_WORDS8(d + nx + nxy, i);
+  const int8 uniform = (w0 == w1) & (w0 == w2) & (w0 == w3) & VC_PRE_HALVES_EQUAL(w0);
+  c[0] = VC_PRE_LOW(w0);
+  if (vc_any8(active & ~uniform)) {
+    c[1] = VC_PRE_HIGH(w0), c[2] = VC_PRE_LOW(w1), c[3] = VC_PRE_HIGH(w1);
+    c[4] = VC_PRE_LOW(w2), c[5] = VC_PRE_HIGH(w2), c[6] = VC_PRE_LOW(w3), c[7] = VC_PRE_HIGH(w3);
+  }
+  return uniform;
+}
+#else
+static int8 vol_pre_cell8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float8* c, float8* fx,
+                          float8* fy, float8* fz) {
+  vol_cell8(g, qx, qy, qz, c, fx, fy, fz);
+  return (c[0] == c[1]) & (c[0] == c[2]) & (c[0] == c[3]) & (c[0] == c[4]) & (c[0] == c[5]) & (c[0] == c[6]) &
+         (c[0] == c[7]);
+}
+#endif
+
 /* The full step (d = step) of 8 pre-classified samples: premultiplied RGBA unshaded; shaded,
  * the straight colour to shade and the opacity. Lanes not active, or of opacity 0, give 0.
  * A cell of one value classifies that value once, exactly what its blend gives (the blends of
@@ -202,20 +260,20 @@ typedef struct {
 static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float4 clear,
                           vc_pre_memo* memo, float8* r, float8* gg, float8* b, float8* a) {
   float8 c[8], fx, fy, fz;
-  vol_cell8(g, qx, qy, qz, c, &fx, &fy, &fz);
+  const int8 uniform = vol_pre_cell8(g, active, qx, qy, qz, c, &fx, &fy, &fz);
   *r = *gg = *b = *a = (float8)(0.0f);
-  const int8 uniform = (c[0] == c[1]) & (c[0] == c[2]) & (c[0] == c[3]) & (c[0] == c[4]) & (c[0] == c[5]) &
-                       (c[0] == c[6]) & (c[0] == c[7]);
-  int8 lanes = active;  /* the lanes to classify */
+  int8 one = active & uniform, lanes = active & ~uniform;  /* the lanes to classify */
   if (!VC_IS_LABELS(g->p)) {
     /* Control points: every voxel of the cell at one transparent end gives nothing. (min and
      * max by compare and select, as vc_clamp8; a NaN voxel makes either answer 0, as its
      * blend is NaN) */
-    const float8 lo = VC_MIN8(VC_MIN8(VC_MIN8(c[0], c[1]), VC_MIN8(c[2], c[3])), VC_MIN8(VC_MIN8(c[4], c[5]), VC_MIN8(c[6], c[7])));
-    const float8 hi = VC_MAX8(VC_MAX8(VC_MAX8(c[0], c[1]), VC_MAX8(c[2], c[3])), VC_MAX8(VC_MAX8(c[4], c[5]), VC_MAX8(c[6], c[7])));
-    lanes &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+    one &= ~(((c[0] <= clear.s0) & (c[0] < clear.s1)) | (c[0] >= clear.s2));
+    if (vc_any8(lanes)) {
+      const float8 lo = VC_MIN8(VC_MIN8(VC_MIN8(c[0], c[1]), VC_MIN8(c[2], c[3])), VC_MIN8(VC_MIN8(c[4], c[5]), VC_MIN8(c[6], c[7])));
+      const float8 hi = VC_MAX8(VC_MAX8(VC_MAX8(c[0], c[1]), VC_MAX8(c[2], c[3])), VC_MAX8(VC_MAX8(c[4], c[5]), VC_MAX8(c[6], c[7])));
+      lanes &= ~(((hi <= clear.s0) & (hi < clear.s1)) | (lo >= clear.s2));
+    }
   }
-  const int8 one = lanes & uniform;
   if (VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) {
     /* One label (value): its full step from the host's table (the straight colour to shade
      * from the rows) */
@@ -244,7 +302,6 @@ static void vol_pre_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, f
     *r = select(*r, memo->r, one), *gg = select(*gg, memo->g, one), *b = select(*b, memo->b, one);
     *a = select(*a, memo->a, one);
   }
-  lanes &= ~uniform;
   if ((VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) && vc_any8(lanes)) {
     /* A cell of two values, c[0]'s and v's (at a label's boundary): its blend is (1 - w) times
      * c[0]'s class plus w times v's, w the summed weight of v's voxels (VC_TRILERP of their
