@@ -240,10 +240,11 @@ TEST_CASE("packets of 8 rays pre-classify as the oracle and one ray per work-ite
 }
 
 TEST_CASE("an integer volume pre-classifies through the host's value rows as a float volume does in the kernel") {
-  // int16 voxels from -350 to 549: a uniform slab (one value a cell), a checkerboard of two
+  // int16 voxels (and a uint16 copy moved up by 400) from -350 to 549: a uniform slab (one value a cell), a checkerboard of two
   // values (cells of two values: the two-row blend) and a scatter (cells of up to eight)
   auto ints = std::make_shared<Volume>(DataType::int16, Grid{{40, 36, 32}, {1, 1, 1}, {0, 0, 0}});
   auto floats = std::make_shared<Volume>(DataType::float32, ints->grid());
+  auto shifted = std::make_shared<Volume>(DataType::uint16, ints->grid());  // the values + 400
   for (std::uint64_t z = 0; z < 32; ++z)
     for (std::uint64_t y = 0; y < 36; ++y)
       for (std::uint64_t x = 0; x < 40; ++x) {
@@ -251,6 +252,7 @@ TEST_CASE("an integer volume pre-classifies through the host's value rows as a f
                                                 : double(std::int64_t((x * 37 + y * 91 + z * 53) % 900) - 350);
         ints->set_value(x, y, z, v);
         floats->set_value(x, y, z, v);
+        shifted->set_value(x, y, z, v + 400);
       }
   Scene s;
   s.volume = ints;
@@ -278,17 +280,27 @@ TEST_CASE("an integer volume pre-classifies through the host's value rows as a f
         auto renderer = make_opencl_renderer(o);
         Scene as_floats = s;
         as_floats.volume = floats;
-        const RenderResult rows = renderer->render(s), kernel = renderer->render(as_floats);
+        // (uint16: the volume and the points moved up by 400, the same classes)
+        Scene as_uint16 = s;
+        as_uint16.volume = shifted;
+        std::vector<ControlPoint> moved = s.transfer.points();
+        for (ControlPoint& cp : moved) cp.value += 400;
+        as_uint16.transfer = TransferFunction::from_points(moved, s.transfer.opacity_unit_distance());
+        const RenderResult rows = renderer->render(s), kernel = renderer->render(as_floats),
+                           rows16 = renderer->render(as_uint16);
         CHECK(rows.stats.build_options.find("-DVC_VALUE_ROWS=1") != std::string::npos);
+        CHECK(rows16.stats.build_options.find("-DVC_VALUE_ROWS=1") != std::string::npos);
         CHECK(kernel.stats.build_options.find("-DVC_VALUE_ROWS=0") != std::string::npos);
-        double worst_oracle = 0, worst_floats = 0, sum = 0;
+        double worst_oracle = 0, worst_floats = 0, worst16 = 0, sum = 0;
         for (std::size_t i = 0; i < rows.image.rgba().size(); ++i) {
           worst_oracle = std::max(worst_oracle, std::abs(double(rows.image.rgba()[i]) - oracle.rgba()[i]));
           worst_floats = std::max(worst_floats, double(std::abs(rows.image.rgba()[i] - kernel.image.rgba()[i])));
+          worst16 = std::max(worst16, double(std::abs(rows.image.rgba()[i] - rows16.image.rgba()[i])));
           sum += rows.image.rgba()[i];
         }
         CHECK(worst_oracle <= kAgainstOracle);
         CHECK(worst_floats <= 1e-5);  // the same classification, rounded otherwise
+        CHECK(worst16 <= 1e-5);
         CHECK(sum > 10);
         // Empty-space skipping takes only samples of opacity 0: off, the same image
         Scene off = s;
