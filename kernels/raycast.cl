@@ -34,6 +34,7 @@
 #include "stages/isosurface.cl"
 #include "stages/accumulate.cl"
 #include "stages/march.cl"
+#include "stages/project.cl"
 
 /* The drivers over them */
 #if VC_BRICK

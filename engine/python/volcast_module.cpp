@@ -154,17 +154,6 @@ void bind_transfer_and_camera(py::module_& m) {
             for (const ControlPoint& p : t.points()) out.push_back({p.value, p.rgba.r, p.rgba.g, p.rgba.b, p.rgba.a});
             return out;
           }, "[(value, r, g, b, a), ...] of a function of control points (empty for the other kinds)");
-  m.def("colormaps", [] {
-    py::list out;
-    for (const Colormap& c : colormaps()) {
-      py::dict d;
-      d["name"] = c.name;
-      d["description"] = c.description;
-      d["categorical"] = c.categorical;
-      out.append(d);
-    }
-    return out;
-  }, "The colour maps cmap= takes (as the CLI's --colormap): name, description, categorical");
   m.def("transfer_presets", [] {
         py::list out;
         for (const TransferPreset& p : transfer_presets())
@@ -214,6 +203,21 @@ void bind_transfer_and_camera(py::module_& m) {
       .def("validate", [](const Camera& c) { c.validate("camera"); })
       .def("__repr__", &camera_repr);
 
+}
+
+// The colour maps cmap= takes (volcast/colormaps.h)
+void bind_colormaps(py::module_& m) {
+  m.def("colormaps", [] {
+    py::list out;
+    for (const Colormap& c : colormaps()) {
+      py::dict d;
+      d["name"] = c.name;
+      d["description"] = c.description;
+      d["categorical"] = c.categorical;
+      out.append(d);
+    }
+    return out;
+  }, "The colour maps cmap= takes (as the CLI's --colormap): name, description, categorical");
 }
 
 void bind_scene(py::module_& m) {
@@ -407,6 +411,7 @@ PYBIND11_MODULE(volcast, m) {
   bind_errors(m);
   bind_volume(m);
   bind_transfer_and_camera(m);
+  bind_colormaps(m);
   bind_scene(m);
   bind_rendering(m);
   bind_frames(m);
