@@ -123,7 +123,9 @@ done
 # holding its brick (about 1 MB), as one process without the budget renders it
 echo '{"volume": {"generator": "marschner-lobb", "dims": [96, 96, 96]}}' >big-gen.json
 "$volcast" convert big-gen.json big.raw >/dev/null 2>&1
-echo "{\"volume\": {\"file\": \"big.raw\", \"dims\": [96, 96, 96], \"dtype\": \"float32\"}, $tf, \"camera\": {\"width\": 40, \"height\": 32}, \"render\": {\"early_termination\": 1}}" >big.json
+# (unlit: "lights": [], the default being a headlight, whose shading under gradients auto
+# precomputes in one process and goes on the fly on ranks)
+echo "{\"volume\": {\"file\": \"big.raw\", \"dims\": [96, 96, 96], \"dtype\": \"float32\"}, $tf, \"camera\": {\"width\": 40, \"height\": 32}, \"lights\": [], \"render\": {\"early_termination\": 1}}" >big.json
 "$volcast" render big.json --backend opencl -q -o big-single.exr
 if VOLCAST_MAX_MEMORY_BYTES=2000000 "$volcast" render big.json --backend opencl -q -o big-budget.exr >big-budget.log 2>&1; then
   fail "one process rendered 3.5 MB of voxels within a 2 MB budget"

@@ -484,7 +484,9 @@ def test_volumes_of_extreme_values_start_the_viewer(tmp_path, name, voxels):
                     assert name != "flt-max-both-signs" or hello["device"] == "scalar"
                     break
                 msg = json.loads(m.data)
-                assert msg["type"] == "error" and name == "flt-max-both-signs" and "6.8e+38" in msg["message"], msg
+                # (the default ramp spans the 2nd to the 99.8th percentile: about 6.6e38, beyond float)
+                assert msg["type"] == "error" and name == "flt-max-both-signs" and \
+                    "is beyond float's largest value" in msg["message"], msg
                 break
             await ws.close()
             await s.close()
