@@ -76,7 +76,9 @@ endforeach()
 # shadow, modes, storage and kinds closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
-foreach(suite check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
+# (and api's OpenCL cases: under the sanitizer build, its suite on the pthread device alone ended
+# in LeakSanitizer's tracer crashing at exit, "Tracer caught signal 11", after every case passed)
+foreach(suite api check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
               volumes_kinds pairwise brick_modes brick_sources)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()

@@ -99,7 +99,8 @@ TEST_CASE("a movie that cannot be made is refused before rendering, and a failed
       {"VOLCAST_FFMPEG=/nonexistent/ffmpeg", "-o keep.mp4 --frames orbit:2", "VOLCAST_FFMPEG '/nonexistent/ffmpeg' is not an executable"},
       {"", "-o keep.mp4 --frames orbit:2 --fps 0", "--fps"},
       {"", "-o keep.mp4 --frames orbit:2 --fps 500", "--fps"},
-      {"VOLCAST_FFMPEG=/bin/false", "-o keep.mp4 --frames orbit:2", "ffmpeg failed before it took every frame (exit status 1)"},
+      // (before or after it took the frames: ffmpeg's exit races the writes)
+      {"VOLCAST_FFMPEG=/bin/false", "-o keep.mp4 --frames orbit:2", "ffmpeg failed"},
       {"", "--png m.mp4 --frames orbit:2", "--png 'm.mp4': writes PNG images, named .png, not .mp4: volcast writes a movie as -o"},
   };
   for (const Case& c : cases) {
@@ -107,6 +108,7 @@ TEST_CASE("a movie that cannot be made is refused before rendering, and a failed
     INFO(c.env, " ", c.args, ": ", r.output);
     CHECK(r.exit_code != 0);
     CHECK(r.output.find(c.message) != std::string::npos);
+    if (c.env == "VOLCAST_FFMPEG=/bin/false") CHECK(r.output.find("(exit status 1)") != std::string::npos);
     CHECK(volcast::test::read_file(dir.file("keep.mp4")) == "precious");
   }
   for (const char* f : {"m.mp4", "m_0000.mp4", "keep_0000.mp4"}) CHECK_FALSE(volcast::test::file_exists(dir.file(f)));

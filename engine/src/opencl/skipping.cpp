@@ -194,8 +194,13 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
     for (const auto& [label, c] : scene.transfer.labels())
       if (c.a > 0 && label >= base && label <= std::int64_t(type_hi)) visible[std::size_t(label - base + 1)] = 1;
     for (std::size_t i = 1; i < visible.size(); ++i) visible[i] += visible[i - 1];
+    // (the values a block's samples round to, clamped to the type's labels: a B-spline's
+    // coefficients, which a label's label map under bspline reads, may lie outside it)
+    const auto label_index = [&](double v) {
+      return std::size_t(std::clamp(std::int64_t(v), base, std::int64_t(type_hi)) - base);
+    };
     for (std::size_t b = 0; b < flags.size(); ++b) {
-      const std::size_t lo = std::size_t(std::int64_t(r.lo[b]) - base), hi = std::size_t(std::int64_t(r.hi[b]) - base);
+      const std::size_t lo = label_index(std::floor(double(r.lo[b]))), hi = label_index(std::ceil(double(r.hi[b])));
       flags[b] = visible[hi + 1] == visible[lo] ? 1 : 0;
     }
     return flags;
