@@ -196,9 +196,8 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
     for (std::size_t i = 1; i < visible.size(); ++i) visible[i] += visible[i - 1];
     // (the values a block's samples round to, clamped to the type's labels: a B-spline's
     // coefficients, which a label's label map under bspline reads, may lie outside it)
-    const auto label_index = [&](double v) {
-      return std::size_t(std::clamp(std::int64_t(v), base, std::int64_t(type_hi)) - base);
-    };
+    const std::int64_t top = std::int64_t(type_hi);  // (a structured binding no lambda may capture)
+    const auto label_index = [base, top](double v) { return std::size_t(std::clamp(std::int64_t(v), base, top) - base); };
     for (std::size_t b = 0; b < flags.size(); ++b) {
       const std::size_t lo = label_index(std::floor(double(r.lo[b]))), hi = label_index(std::ceil(double(r.hi[b])));
       flags[b] = visible[hi + 1] == visible[lo] ? 1 : 0;
