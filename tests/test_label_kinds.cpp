@@ -17,6 +17,7 @@
 
 #include "check/cases.h"
 #include "check/tolerances.h"
+#include "support/within_check.h"
 #include "support/backends.h"
 #include "support/pipeline_options.h"
 #include "support/scenes.h"
@@ -61,21 +62,7 @@ bool hardware_filtering(const test::Backend& b) {
   return false;
 }
 
-// `actual` against `expected` within t (colour and depth)
-void check_within(const Image& expected, const Image& actual, const Scene& s, const check::Tolerance& t) {
-  CaseResult r;
-  r.max_abs_limit = t.max_abs, r.rmse_limit = t.rmse, r.outlier_limit = t.outliers, r.outlier_cap = t.outlier_max_abs;
-  check::compare_colour(expected, actual, t, r);
-  check::compare_depth(expected, actual, s, r);
-  INFO(describe(r));
-  CHECK(r.max_abs <= r.max_abs_limit);
-  CHECK(r.rmse <= r.rmse_limit);
-  CHECK(r.outliers <= r.outlier_limit);
-  CHECK(r.outlier_max_abs <= r.outlier_cap);
-  CHECK(r.depth_max_abs <= r.depth_limit);
-  CHECK(r.depth_worst <= r.depth_cap);
-  CHECK(r.depth_mismatch <= check::kDepthOutliers);
-}
+using test::check_within;
 
 // x = 0 .. 16 along x (float32, 17^3) over labels `low` for x <= 7, `high` for x >= 8 (the
 // boundary on the midplane x = 7.5), seen along -x through (8, 8, 8) by one orthographic ray

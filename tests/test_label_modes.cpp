@@ -16,6 +16,7 @@
 
 #include "check/cases.h"
 #include "check/tolerances.h"
+#include "support/within_check.h"
 #include "support/backends.h"
 #include "support/scenes.h"
 #include "volcast/check.h"
@@ -190,19 +191,7 @@ TEST_CASE("by label in mip, minip, average and isosurface: the oracle and both k
     for (const test::Backend& b : backends) {
       if (b.device < 0) continue;
       INFO(std::string(name_of(m)), " on ", b.name);
-      CaseResult r;
-      r.max_abs_limit = t.max_abs, r.rmse_limit = t.rmse, r.outlier_limit = t.outliers, r.outlier_cap = t.outlier_max_abs;
-      const Image actual = b.render(scene).image;
-      check::compare_colour(expected, actual, t, r);
-      check::compare_depth(expected, actual, scene, r);
-      INFO(describe(r));
-      CHECK(r.max_abs <= r.max_abs_limit);
-      CHECK(r.rmse <= r.rmse_limit);
-      CHECK(r.outliers <= r.outlier_limit);
-      CHECK(r.outlier_max_abs <= r.outlier_cap);
-      CHECK(r.depth_max_abs <= r.depth_limit);
-      CHECK(r.depth_worst <= r.depth_cap);
-      CHECK(r.depth_mismatch <= check::kDepthOutliers);
+      test::check_within(expected, b.render(scene).image, scene, t);
     }
   }
 }

@@ -19,6 +19,7 @@
 #include "volcast/compatibility.h"
 #include "support/devices.h"
 #include "support/pipeline_options.h"
+#include "support/within_check.h"
 #include "volcast/check.h"
 #include "volcast/renderer.h"
 
@@ -220,18 +221,7 @@ TEST_CASE("every scene of the covering set renders on both kernel drivers within
     for (const Driver& d : drivers) {
       INFO(describe(a), " on ", d.name);
       const Image actual = d.renderer->render(s).image;
-      CaseResult r;
-      r.max_abs_limit = t.max_abs, r.rmse_limit = t.rmse, r.outlier_limit = t.outliers, r.outlier_cap = t.outlier_max_abs;
-      check::compare_colour(expected, actual, t, r);
-      check::compare_depth(expected, actual, s, r);
-      INFO(describe(r));
-      CHECK(r.max_abs <= r.max_abs_limit);
-      CHECK(r.rmse <= r.rmse_limit);
-      CHECK(r.outliers <= r.outlier_limit);
-      CHECK(r.outlier_max_abs <= r.outlier_cap);
-      CHECK(r.depth_max_abs <= r.depth_limit);
-      CHECK(r.depth_worst <= r.depth_cap);
-      CHECK(r.depth_mismatch <= check::kDepthOutliers);
+      test::check_within(expected, actual, s, t);
     }
   }
 }
