@@ -33,20 +33,12 @@ void add_look_options(CLI::App& render, RenderArgs& r) {
 
 namespace {
 
-// The integer labels of the volume (at most 65536 distinct: uint8, uint16, int16)
-std::vector<std::int64_t> volume_labels(const Volume& v) {
+// The integer labels of the volume (volcast/defaults.h), or why a float volume has none
+std::vector<std::int64_t> labels_for_colormap(const Volume& v) {
   if (v.type() == DataType::float32)
     throw InputError("--colormap labels: colours a label map's integer labels; the volume is float32 (a label map "
                      "is uint8, uint16 or int16)");
-  std::vector<bool> seen(65536 * 2, false);
-  const Dims n = v.dims();
-  for (std::uint64_t k = 0; k < n[2]; ++k)
-    for (std::uint64_t j = 0; j < n[1]; ++j)
-      for (std::uint64_t i = 0; i < n[0]; ++i) seen[std::size_t(std::int64_t(v.value(i, j, k)) + 65536)] = true;
-  std::vector<std::int64_t> labels;
-  for (std::size_t x = 0; x < seen.size(); ++x)
-    if (seen[x]) labels.push_back(std::int64_t(x) - 65536);
-  return labels;
+  return volume_labels(v);
 }
 
 // The range a ramp spans: --window/--level where given (the other from `range`), else
@@ -106,7 +98,7 @@ void apply_colormap_flag(const RenderArgs& a, Scene& scene) {
     t = {{"labels", labels}, {"opacity_unit_distance", unit}};
   } else if (map.categorical) {
     if (a.window || a.level) throw InputError("--colormap labels: colours labels; --window and --level span a range");
-    const TransferFunction f = label_palette(map, volume_labels(*scene.volume), 1.0, unit);
+    const TransferFunction f = label_palette(map, labels_for_colormap(*scene.volume), 1.0, unit);
     nlohmann::json labels = nlohmann::json::object();
     for (const auto& [label, c] : f.labels()) labels[std::to_string(label)] = {c.r, c.g, c.b, c.a};
     if (labels.empty())

@@ -2,6 +2,8 @@
 // volumes and images, Python values to vectors and scene JSON, stats to dicts.
 #include "volcast_python_support.h"
 
+#include "volcast/defaults.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -228,11 +230,7 @@ void apply_cmap(Scene& scene, const py::object& cmap, const py::object& clim, co
     if (volume.type() == DataType::float32)
       throw InputError(name + ": cmap: '" + map.name + "' colours integer labels; the volume is float32");
     if (!clim.is_none()) throw InputError(name + ": clim: a categorical colour map ('" + map.name + "') takes no clim");
-    py::module_ np = py::module_::import("numpy");
-    const py::array voxels(py::dtype(std::string(to_string(volume.type()))),
-                           {py::ssize_t(volume.grid().voxel_count())}, volume.data());
-    std::vector<std::int64_t> labels = np.attr("unique")(voxels).attr("astype")("int64").cast<std::vector<std::int64_t>>();
-    scene.transfer = label_palette(map, labels, 1.0, scene.transfer.opacity_unit_distance());
+    scene.transfer = label_palette(map, volume_labels(volume), 1.0, scene.transfer.opacity_unit_distance());
     return;
   }
   const auto [lo, hi] = clim_of(clim, volume, name);

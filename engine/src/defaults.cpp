@@ -207,6 +207,17 @@ VolumeKind classify_volume(const Volume& volume, const VolumeSummary& s, const s
   return VolumeKind::other;
 }
 
+std::vector<std::int64_t> volume_labels(const Volume& volume) {
+  if (!is_integer(volume.type()))
+    throw InputError("the volume is " + std::string(to_string(volume.type())) +
+                     ": labels are the integers of a uint8, uint16 or int16 volume");
+  const Histogram h = integer_histogram(volume);
+  std::vector<std::int64_t> labels;
+  for (std::size_t b = 0; b < h.counts.size(); ++b)
+    if (h.counts[b]) labels.push_back(std::int64_t(b) + h.offset);
+  return labels;
+}
+
 TransferFunction default_transfer_for(const Volume& volume, const std::string& path, std::string* note) {
   const VolumeSummary s = summarize_volume(volume);
   const VolumeKind kind = classify_volume(volume, s, path);
@@ -218,11 +229,7 @@ TransferFunction default_transfer_for(const Volume& volume, const std::string& p
       const std::string table = path.empty() ? "" : colour_table_beside(path);
       const bool told = !path.empty() && file_says_labels(path);
       std::vector<std::int64_t> labels = s.values;
-      if (labels.empty()) {  // (the file says labels: every distinct value)
-        const Histogram h = integer_histogram(volume);
-        for (std::size_t b = 0; b < h.counts.size(); ++b)
-          if (h.counts[b]) labels.push_back(std::int64_t(b) + h.offset);
-      }
+      if (labels.empty()) labels = volume_labels(volume);  // (the file says labels: every distinct value)
       const std::size_t shown = std::size_t(std::count_if(labels.begin(), labels.end(), [](std::int64_t l) { return l != 0; }));
       const std::string why = told ? std::string("the NIfTI intent_code is 1002, NIFTI_INTENT_LABEL")
                               : !table.empty() ? "a colour table lies beside it, " + table

@@ -61,6 +61,10 @@ VolumeKind classify_volume(const Volume& volume, const VolumeSummary& summary, c
 // `note` (when given) says which, and why, for the CLI's and volcast info's notes.
 TransferFunction default_transfer_for(const Volume& volume, const std::string& path, std::string* note = nullptr);
 
+// The distinct values of an integer volume (uint8, uint16, int16), ascending: its labels, as a
+// label map's palette colours them. Throws InputError for a float32 volume.
+std::vector<std::int64_t> volume_labels(const Volume& volume);
+
 // The camera turned nowhere (its direction, up, field of view and size kept) and moved to frame
 // what `transfer` shows of `volume`: perspective, the centre at the middle of the visible voxels'
 // extents across and along the view, the eye as close as lets every visible voxel's centre
