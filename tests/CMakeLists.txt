@@ -11,6 +11,8 @@ add_executable(volcast_tests
   test_bricks.cpp
   test_brick_modes.cpp
   test_bricks_sources.cpp
+  test_brick_shadows.cpp
+  test_brick_reads.cpp
   test_label_volume.cpp
   test_label_modes.cpp
   test_label_kinds.cpp
@@ -65,7 +67,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -79,7 +81,7 @@ endforeach()
 # (and api's OpenCL cases: under the sanitizer build, its suite on the pthread device alone ended
 # in LeakSanitizer's tracer crashing at exit, "Tracer caught signal 11", after every case passed)
 foreach(suite api check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
-              volumes_kinds pairwise brick_modes brick_sources)
+              volumes_kinds pairwise brick_modes brick_sources brick_shadows)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)

@@ -6,8 +6,9 @@
 # mip, minip, average, isosurface, pre-integrated (unshaded and shaded) and by-label scenes,
 # composite, mip and average, with labels of 2D boxes and label maps (model 15: the extreme, the
 # sums of the clipped intervals, the nearest hit, segments by their back sample, each brick's
-# label slots, the slot of the extreme's or the midpoint's label), and a shaded image-sampler
-# scene (each rank's brick its own 3D image); the EXR's volcast:ranks and volcast:bricks; errors
+# label slots, the slot of the extreme's or the midpoint's label), a shaded image-sampler
+# scene (each rank's brick its own 3D image), and shadow rays and ambient occlusion, composite
+# and isosurface (each rank holding the volume whole, marching its brick); the EXR's volcast:ranks and volcast:bricks; errors
 # on any rank end every rank with status 1 and leave an existing output as it was.
 #
 # Usage: tests/mpi_render.sh VOLCAST WORK_DIR
@@ -49,6 +50,9 @@ declare -A scenes=(
   [by-label-mip]="{$ml, $by_label, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"mip\", \"early_termination\": 1}}"
   [by-label-average]="{$ml, $by_label, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"step\": 0.6, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
   [image-sampler]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"sampler\": \"image\", \"gradients\": \"on-the-fly\", \"early_termination\": 1}}"
+  [shadows]="{$ml, \"lights\": [{\"type\": \"directional\", \"direction\": [-1, -0.4, -0.8]}, {\"type\": \"point\", \"position\": [60, 50, 70], \"intensity\": 2000}], \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"shadows\": true, \"early_termination\": 1, \"background\": [0.1, 0.1, 0.2]}}"
+  [occlusion]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.7, \"ambient_occlusion\": {\"radius\": 4, \"directions\": 6}, \"shadows\": true, \"early_termination\": 1}}"
+  [isosurface-shadows]="{$ml, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"mode\": \"isosurface\", \"iso_value\": 0.5, \"max_depth\": 0, \"shadows\": true, \"early_termination\": 1}}"
   [average]="{$ml, $low, \"camera\": {\"width\": 48, \"height\": 40, \"eye\": [17, 22, 25], \"center\": [40, 0, 3], \"fov_y\": 80}, \"render\": {\"step\": 0.5, \"mode\": \"average\", \"early_termination\": 1, \"clip_planes\": [{\"point\": [20, 20, 20], \"normal\": [0.3, 1, 0.2]}]}}"
 )
 for name in "${!scenes[@]}"; do
@@ -147,11 +151,24 @@ if "${mpi[@]}" -np 2 "$volcast" render nan.json -o nan.exr >nan.log 2>&1; then f
 grep -q "non-finite value at byte offset 40000" nan.log || { cat nan.log >&2; fail "no offset for the NaN"; }
 [[ ! -e nan.exr ]] || fail "nan.exr was written"
 
-# An error on the ranks (shadow rays, which bricks do not serve) ends them all with status 1;
-# the existing output stays as it was
+# A raw file's scene with shadow rays: every rank reads the volume whole, and says why (the
+# image is one process's: the scenes above)
+sed 's/"render": {/"render": {"shadows": true, /' raw-shaded.json >raw-shadows.json
+grep -q '"shadows": true' raw-shadows.json || fail "raw-shadows.json has no shadow rays"
+"$volcast" render raw-shadows.json --backend opencl -q -o raw-shadows-single.exr
+"${mpi[@]}" -np 3 "$volcast" render raw-shadows.json -o raw-shadows-3.exr >raw-shadows.log 2>&1 ||
+  { cat raw-shadows.log >&2; fail "raw-shadows.json over MPI failed"; }
+grep -q "every rank the whole volume: its shadow rays or ambient occlusion cross every brick" raw-shadows.log ||
+  { cat raw-shadows.log >&2; fail "no reason for reading whole for shadow rays"; }
+"$volcast" diff raw-shadows-single.exr raw-shadows-3.exr --max-abs 1e-5 >raw-shadows.diff ||
+  { cat raw-shadows.diff >&2; fail "raw-shadows over 3 ranks differs"; }
+
+# An error on the ranks (several volumes, which bricks do not serve) ends them all with status
+# 1; the existing output stays as it was
+echo "{\"volumes\": [{$ml}, {\"volume\": {\"generator\": \"gaussian\", \"dims\": [21, 21, 21], \"origin\": [10, 10, 10]}}], \"camera\": {\"width\": 16, \"height\": 16}}" >several.json
 echo "keep me" >kept.exr
-if "${mpi[@]}" -np 2 "$volcast" render shaded.json --shadows true -o kept.exr >refused.log 2>&1; then fail "shadow rays over MPI succeeded"; fi
-grep -q "shadow rays with bricks is not supported yet" refused.log || { cat refused.log >&2; fail "no reason in the error"; }
+if "${mpi[@]}" -np 2 "$volcast" render several.json -o kept.exr >refused.log 2>&1; then fail "several volumes over MPI succeeded"; fi
+grep -q "several volumes with bricks is not supported yet" refused.log || { cat refused.log >&2; fail "no reason in the error"; }
 [[ $(cat kept.exr) == "keep me" ]] || fail "the failed run changed kept.exr"
 # An output rank 0 refuses (a directory) ends every rank too
 mkdir -p a_directory

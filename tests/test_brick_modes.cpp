@@ -377,7 +377,7 @@ TEST_CASE("isosurfaces with Whitted or shadow rays are refused through bricks; a
       "render": {"mode": "isosurface", "iso_value": 0.5, "max_device_bytes": 60000)";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {R"(, "step": 0.5})", "render.max_depth: an isosurface through bricks"},
-      {R"(, "step": 0.5, "max_depth": 0, "shadows": true})", "render.shadows: shadow rays with bricks"},
+      {R"(, "step": 0.5, "max_depth": 0, "shadows": true})", "render.shadows: shadow rays with device bricks"},
   };
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;

@@ -95,7 +95,7 @@ TEST_CASE("every pair of a row is refused, naming the key, both options and the 
       Scene s = test::pipeline_scene();
       std::string why;
       try {
-        if (row.option == "bricks") {
+        if (row.option == "bricks" || row.option == "device bricks") {
           path = RenderPath::bricks;
           s = with_options({b});
         } else if (row.option == "a rank's brick") {
@@ -105,6 +105,8 @@ TEST_CASE("every pair of a row is refused, naming the key, both options and the 
           of->whole = s.volume->grid();
           of->value_range = of->sample_range = s.volume->range();
           s.brick_of = of;
+          // (a shaded rank's brick would otherwise refuse its automatic gradients first)
+          if (b != "precomputed gradients") s.render.gradients = Gradients::on_the_fly;
         } else {
           s = with_options({row.option, b});
         }

@@ -266,7 +266,17 @@ std::uint64_t brick_ghost(const Scene& scene) {
   return std::max<std::uint64_t>(kBrickGhost, 2 + std::uint64_t(std::ceil(step_voxels(scene))));
 }
 
-std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost) {
+bool brick_holds_whole(const Scene& scene) {
+  return scene.shading_enabled() && (scene.render.shadows || scene.render.ambient_occlusion.has_value());
+}
+
+Brick held_whole(Brick b, const Dims& n) {
+  b.first = {0, 0, 0};
+  b.dims = n;
+  return b;
+}
+
+std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost, bool whole) {
   const RenderSettings& r = scene.render;
   const bool iso = r.mode == RenderMode::isosurface;
   if (!pairs_samples(scene)) return "";
@@ -274,7 +284,7 @@ std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost) {
   if (iso && r.max_depth > 0 && (scene.material.ks > 0 || scene.material.kt > 0))
     return "render.max_depth: an isosurface through bricks takes the primary ray alone: its reflected and transmitted "
            "rays leave the brick" + model + "; set render.max_depth to 0, or material.ks and material.kt to 0";
-  if (iso && !scene.lights.empty() && (r.shadows || r.ambient_occlusion))
+  if (iso && !whole && !scene.lights.empty() && (r.shadows || r.ambient_occlusion))
     return std::string(r.shadows ? "render.shadows" : "render.ambient_occlusion") +
            ": an isosurface through bricks takes the primary ray alone: shadow and occlusion rays leave the brick" + model;
   if (step_voxels(scene) > double(ghost - 2))

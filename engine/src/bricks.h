@@ -93,13 +93,23 @@ void composite_states(float* front, const float* back, std::size_t pixels, Rende
 // and its stencil lie inside the brick owning the near one
 std::uint64_t brick_ghost(const Scene& scene);
 
+// Whether a data-parallel rank's brick holds the whole volume (model 15): the scene's shadow
+// rays or ambient occlusion leave the brick, so the rank's buffer is every voxel while its
+// march takes only the samples its owned box owns (the other ranks' voxels shade, the
+// frame's pieces still compose in depth order)
+bool brick_holds_whole(const Scene& scene);
+
+// Brick b held whole in a volume of dims n: its first voxel 0 and every voxel held, its
+// owned box kept
+Brick held_whole(Brick b, const Dims& n);
+
 // Why a scene the compatibility table lets through bricks of `ghost` voxels a side cannot go
 // for its values (model 15), as an error message naming the key, or "" where it can: an
 // isosurface takes the primary ray alone (no reflected or transmitted rays: render.max_depth
-// 0 or material ks and kt 0; no shadow rays or occlusion); an isosurface or pre-integration a
-// step of at most ghost - 2 times the smallest spacing (data-parallel ranks: kBrickGhost, so
-// the spacing)
-std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost);
+// 0 or material ks and kt 0; no shadow rays or occlusion unless the brick is held whole); an
+// isosurface or pre-integration a step of at most ghost - 2 times the smallest spacing
+// (data-parallel ranks: kBrickGhost, so the spacing)
+std::string brick_value_refusal(const Scene& scene, std::uint64_t ghost, bool whole = false);
 
 // The brick's voxels of `v` (its first and dims), a new volume on the same spacing
 std::shared_ptr<const Volume> crop_brick(const Volume& v, const Brick& b);

@@ -121,6 +121,7 @@ std::vector<StageOption> make_options() {
       {"output", "isosurface", "render.mode", mode_is(RenderMode::isosurface)},
       // paths (model 15): a volume larger than the device in bricks, or a data-parallel rank's
       {"path", "bricks", "volume", [](const Scene&, RenderPath p) { return p != RenderPath::frame; }},
+      {"path", "device bricks", "render.max_device_bytes", [](const Scene&, RenderPath p) { return p == RenderPath::bricks; }},
       {"path", "a rank's brick", "volume", [](const Scene& s, RenderPath p) { return p == RenderPath::rank && s.brick_of; }},
   };
 }
@@ -169,10 +170,14 @@ std::vector<Exclusion> make_rows() {
        "a brick's march reads one volume: bricks of several volumes need the world cut along the first volume's grid, "
        "each brick carrying every volume's overlapping sub-box with its ghosts, and the several-volume march per brick; "
        "render the volumes whole (render.max_device_bytes 0) on a device that holds them"},
-      {"bricks", {"shadow rays", "ambient occlusion"}, false, "their rays leave the brick"},
-      {"a rank's brick", {"bspline", "precomputed gradients"}, true,
-       "a rank holds one brick: the B-spline prefilter and the gradients' scale need the whole volume, use catmull-rom "
-       "and gradients on-the-fly, or a volume every rank reads whole"},
+      {"device bricks", {"shadow rays", "ambient occlusion"}, false,
+       "their rays leave the brick for voxels the device does not hold (the volume is in bricks because it does not "
+       "fit): exact shadows would need every brick a shadow ray crosses in one pass; render on a device that holds "
+       "the volume, or data-parallel ranks, each holding the volume whole for its shadow rays"},
+      {"a rank's brick", {"bspline", "precomputed gradients", "shadow rays", "ambient occlusion"}, true,
+       "a rank holds one brick: the B-spline prefilter, the gradients' scale, shadow and occlusion rays need the whole "
+       "volume, use catmull-rom and gradients on-the-fly, or a volume every rank reads whole (volcast render reads it "
+       "whole for shadow rays and ambient occlusion)"},
   };
 }
 

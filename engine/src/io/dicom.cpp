@@ -282,15 +282,15 @@ std::optional<BoxSource> dicom_box_source(const std::string& path, std::string* 
     grid.spacing = layout.grid.spacing;
     Volume f(DataType::float32, grid);
     std::vector<float> plane(std::size_t(n[0] * n[1]));
-    float* out = f.data_as<float>();
+    float* to = f.data_as<float>();
     // Only the slices the box crosses are decoded, one at a time; the box's rows kept
     for (std::uint64_t k = box.first[2]; k < box.first[2] + box.dims[2]; ++k) {
       Slice& s = (*slices)[std::size_t(k)];
       double slo = 0, shi = 0;
       bool sint = true, rounded = false;
       read_pixels(s, plane.data(), slo, shi, sint, rounded, warnings);
-      for (std::uint64_t y = 0; y < box.dims[1]; ++y, out += box.dims[0])
-        std::memcpy(out, plane.data() + (box.first[1] + y) * n[0] + box.first[0], std::size_t(box.dims[0]) * sizeof(float));
+      for (std::uint64_t y = 0; y < box.dims[1]; ++y, to += box.dims[0])
+        std::memcpy(to, plane.data() + (box.first[1] + y) * n[0] + box.first[0], std::size_t(box.dims[0]) * sizeof(float));
     }
     return orient_box(narrowed(f, kept), layout.axes, layout.grid.origin, box, o.grid, first, *what);
   };

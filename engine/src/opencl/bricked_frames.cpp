@@ -33,7 +33,12 @@ double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, Bric
                                  int index, const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress) {
   const Grid whole = scene.geometry();
   bf.brick = grid.brick(index, whole.dims);
-  if (scene.brick_of) {
+  // A rank whose shadow or occlusion rays leave its brick holds every voxel (model 15)
+  const bool held = !scene.brick_of && brick_holds_whole(scene);
+  if (held) bf.brick = held_whole(bf.brick, whole.dims);
+  if (held) {
+    bf.voxels = std::shared_ptr<const Volume>(std::shared_ptr<const Volume>{}, &sampled);
+  } else if (scene.brick_of) {
     // The scene holds this brick alone: it must be the grid's brick `index`
     if (!(scene.brick_of->first == bf.brick.first && sampled.dims() == bf.brick.dims))
       throw InputError("data-parallel frames: the scene holds voxels " + std::to_string(scene.brick_of->first[0]) + ", " +
@@ -45,13 +50,13 @@ double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, Bric
   }
   // By label (model 5(g)): the slots of the brick's voxels, from the same box of the label volume
   Scene labelled;
-  if (scene.by_label) {
+  if (scene.by_label && !held) {
     labelled = scene;
     auto l = std::make_shared<LabelTransfer>(*scene.by_label);
     l->labels = crop_brick(*scene.by_label->labels, bf.brick);
     labelled.by_label = std::move(l);
   }
-  const Scene& s = scene.by_label ? labelled : scene;
+  const Scene& s = scene.by_label && !held ? labelled : scene;
   pass.f = prepare(s, &bf);
   pass.b = Buffers();
   pass.kernel = bind(s, pass.f, pass.b, pass.tile_arg, &state);
@@ -125,7 +130,8 @@ std::vector<float> OpenClRenderer::march_brick(const Scene& scene, const BrickGr
   // compatibility table's
   if (const std::string why = refusal(scene, RenderPath::rank); !why.empty())
     throw InputError("data-parallel frames: " + why);
-  if (const std::string why = brick_value_refusal(scene, grid.ghost); !why.empty())
+  if (const std::string why = brick_value_refusal(scene, grid.ghost, !scene.brick_of && brick_holds_whole(scene));
+      !why.empty())
     throw InputError("data-parallel frames: " + why);
   VOLCAST_CHECK(index >= 0 && index < grid.size());
   cancel_ = false;
