@@ -1,6 +1,7 @@
 // Several volumes in one scene (docs/model.md section 14): two overlapping homogeneous boxes
 // have a closed form for any step, on every backend; a scene of several volumes defaults its
-// camera and step over all of them; and every bad "volumes" entry or unsupported setting is an
+// camera and step over all of them; the march jumps over the blocks every volume has
+// transparent, the same image from fewer samples; and every bad "volumes" entry or unsupported setting is an
 // error naming its key.
 #include <doctest/doctest.h>
 
@@ -154,6 +155,34 @@ TEST_CASE("shaded, each volume takes its own gradient: beside a transparent one,
     CHECK(worst < (b.is_float() ? 5e-5 : 1e-6));
   }
 }
+
+#ifdef VOLCAST_WITH_OPENCL
+TEST_CASE("the march jumps over the blocks transparent in every volume: the same image from fewer samples") {
+  // A ball in a 48^3 box (most blocks empty) and a Gaussian blob over one corner of it
+  const std::string json = R"({"volumes": [
+      {"volume": {"generator": "sphere", "dims": [48, 48, 48]},
+       "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [1, 1, 0.8, 0.6, 0.4]]}},
+      {"volume": {"generator": "gaussian", "dims": [21, 21, 21], "origin": [30, 30, 30]},
+       "transfer": {"points": [[0, 0, 0, 1, 0], [0.3, 0, 0, 1, 0], [1, 0, 0.4, 1, 0.8]]}}],
+    "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}],
+    "camera": {"width": 40, "height": 36}, "render": {"step": 0.7, "early_termination": 1)";
+  for (const DeviceInfo& d : test::devices_under_test())
+    for (const char* render : {R"(, "shading": false})", R"(, "shadows": true})", R"(, "quadrature": "left", "shading": false})"}) {
+      INFO(d.label(), ": ", std::string(render));
+      const Scene s = parse_scene(json + render + "}", "volumes", "");
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.skip_along_rays = 0;
+      const RenderResult every = make_opencl_renderer(o)->render(s);
+      o.skip_along_rays = -1;
+      const RenderResult jumped = make_opencl_renderer(o)->render(s);
+      CHECK(diff_images(every.image, jumped.image).max_abs <= 1e-6);
+      CHECK(every.image.depth() == jumped.image.depth());
+      CHECK(double(jumped.stats.samples) < 0.85 * double(every.stats.samples));  // (0.76 measured)
+      CHECK(diff_images(every.image, make_scalar_renderer()->render(s).image).max_abs <= 2e-3);
+    }
+}
+#endif
 
 TEST_CASE("bad volumes entries and unsupported settings are errors naming the key") {
   const std::string one = R"({"volume": {"generator": "constant", "dims": [4, 4, 4]}})";

@@ -135,6 +135,40 @@ static int vol_volume_empty(const vc_grid* g, int v, float3 pos) {
   return g->volume_empty[vi[7] + b.x + bx * (b.y + by * b.z)];
 }
 
+/* The empty-space jump of the several volumes' march (models 6 and 14): where every volume in
+ * `set` is, at o + t d, in a block the host found transparent, the t (less a margin for the
+ * rounding of positions) before which the ray stays in each of those blocks: every sample
+ * before it is transparent in every volume, so leaving it out changes nothing; else -INFINITY.
+ * A block spans voxel coordinates [8 b, 8 b + 8) of its volume, the first and the last to the
+ * box's ends (positions are clamped to the voxels before their block is found). */
+static float vol_volumes_clear_until(const vc_grid* g, int set, float3 o, float3 d, float t) {
+  float t_clear = INFINITY;
+  for (int v = 0; v < g->volume_count; ++v) {
+    if (!((set >> v) & 1)) continue;
+    __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
+    __global const float* vf = g->volume_floats + 16 * v;
+    const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
+    const float3 q = (o + t * d - vload3(0, vf)) * vload3(1, vf), dq = d * vload3(1, vf);
+    const int3 b = convert_int3(clamp(q, (float3)(0.0f), q_max)) >> 3, last = convert_int3(q_max) >> 3;
+    const int bx = (vi[0] + 7) >> 3, by = (vi[1] + 7) >> 3;
+    if (!g->volume_empty[vi[7] + b.x + bx * (b.y + by * b.z)]) return -INFINITY;
+    const float3 lo = convert_float3(b << 3), hi = convert_float3((b + 1) << 3);
+    const float lo_a[3] = {b.x == 0 ? -INFINITY : lo.x, b.y == 0 ? -INFINITY : lo.y, b.z == 0 ? -INFINITY : lo.z};
+    const float hi_a[3] = {b.x == last.x ? INFINITY : hi.x, b.y == last.y ? INFINITY : hi.y, b.z == last.z ? INFINITY : hi.z};
+    const float q_a[3] = {q.x, q.y, q.z}, dq_a[3] = {dq.x, dq.y, dq.z};
+    float exit = INFINITY, fastest = 0.0f;
+    for (int a = 0; a < 3; ++a) {
+      fastest = fmax(fastest, fabs(dq_a[a]));
+      if (dq_a[a] > 0.0f) exit = fmin(exit, (hi_a[a] - q_a[a]) / dq_a[a]);
+      else if (dq_a[a] < 0.0f) exit = fmin(exit, (lo_a[a] - q_a[a]) / dq_a[a]);
+    }
+    /* (1e-3 voxels and the rounding of far coordinates, in t) */
+    const float margin = (1e-3f + 1e-6f * fmax(fabs(q.x), fmax(fabs(q.y), fabs(q.z)))) / fmax(fastest, 1e-30f);
+    t_clear = fmin(t_clear, t + exit - margin);
+  }
+  return t_clear;
+}
+
 /* A ray's pieces and cuts (model 14): volume v's pieces [piece[4 v], piece[4 v + 1]] and, when
  * count[v] is 2, [piece[4 v + 2], piece[4 v + 3]]; every piece end in cuts, in order */
 typedef struct {
@@ -170,6 +204,16 @@ static void vol_volumes_cut(const vc_grid* g, float3 o, float3 d, float t_min, f
       c->cuts[j] = c->cuts[j - 1];
       c->cuts[j - 1] = t;
     }
+}
+
+/* The last full segment of an interval from c0 in segments of `step` (n of them, the last
+ * possibly shorter) whose sample t_k + j step lies before t_clear, or VC_NO_JUMP */
+#define VC_NO_JUMP 0xffffffffu
+static uint vol_volumes_jump(float t_clear, float c0, float j, float step, uint n) {
+  if (!(t_clear > c0)) return VC_NO_JUMP;
+  const float k = floor((t_clear - c0) / step - j);
+  if (!(k >= 0.0f)) return VC_NO_JUMP;
+  return (uint)fmin(k, (float)(n - 2));
 }
 
 /* The volumes with a piece over [c0, c1] (bit v: volume v) */
@@ -237,6 +281,14 @@ static float vol_volumes_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, 
     for (uint s = 0; s < n; ++s) {
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
+      /* Transparent blocks of every volume: the full segments before their end left out */
+      if (g->p->skip.volumes_jump && s + 1 < n) {
+        const uint last = vol_volumes_jump(vol_volumes_clear_until(g, set, p, L, t_k + 0.5f * d), c0, 0.5f, step, n);
+        if (last != VC_NO_JUMP && last >= s) {
+          s = last;
+          continue;
+        }
+      }
       const float e = vol_volumes_extinction(g VC_IMG, set, p + (t_k + 0.5f * d) * L);
       if (e == INFINITY) return 0.0f;
       log_s -= d * e;

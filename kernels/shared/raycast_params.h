@@ -172,7 +172,8 @@ typedef struct VcSkipParams {  /* empty-space skipping (model section 6) */
   vc_i32 blocks_y;
   vc_i32 in_ray;               /* 1: also skip transparent blocks along the ray (else the box only) */
   vc_i32 octant_blocks;        /* in_ray: the flags of one octant of directions (all blocks) */
-  vc_i32 pad[3];
+  vc_i32 volumes_jump;         /* several volumes (-DVC_VOLUMES=1): 1 jumps over the blocks every volume has transparent */
+  vc_i32 pad[2];
 } VcSkipParams;
 
 typedef struct VcClipParams {   /* clip planes and the crop box (model section 3), the host's depth (10) */
@@ -225,7 +226,7 @@ typedef struct VcRenderParams {
   X(material.kd) X(material.ks) X(material.kt) X(material.roughness) X(material.f0)                  \
   X(material.shininess) X(material.ior) \
   X(material.transmitted_highlight) X(material.pad) X(skip.lo) X(skip.hi) X(skip.shift) X(skip.blocks_x)          \
-  X(skip.blocks_y) X(skip.in_ray) X(skip.octant_blocks) X(skip.pad) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
+  X(skip.blocks_y) X(skip.in_ray) X(skip.octant_blocks) X(skip.volumes_jump) X(skip.pad) X(clip.planes) X(clip.crop_lo) X(clip.crop_hi) X(clip.plane_count)        \
   X(clip.crop) X(clip.host_depth) X(clip.host_colour) X(brick.lo) X(brick.hi) X(brick.offset) X(brick.last)    \
   X(brick.pad) X(pad)
 

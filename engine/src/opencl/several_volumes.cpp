@@ -251,6 +251,8 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const DeviceInfo& info = device_->info;
   VcRenderParams params = make_params(scene);
   const std::string options = volumes_options(scene, options_.specialise, params);
+  // Jumps over the blocks transparent in every volume (models 6 and 14; skip_along_rays 0: none)
+  params.skip.volumes_jump = options_.skip_along_rays != 0 ? 1 : 0;
   const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
   // Every volume's voxels (each its own B-spline coefficients for bspline, rounded to half under
   // storage half, its own image under the image sampler, model 14), sent only when a volume or
