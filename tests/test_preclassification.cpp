@@ -330,10 +330,12 @@ TEST_CASE("pre-classification refuses what it cannot blend, naming render.classi
   cubic.render.classification = Classification::pre_weighted;
   CHECK(message(cubic).find("render.interpolation: catmull-rom with pre-weighted cannot be") != std::string::npos);
   CHECK(message(cubic).find("catmull-rom") != std::string::npos);
+  // (the label map itself refuses the image sampler; control points take it, pre-classified)
   Scene image = s;
-  image.transfer = TransferFunction::from_points({{0, kFirst}, {2, kSecond}});
   image.render.sampler = Sampler::image;
-  CHECK(message(image).find("sampler buffer") != std::string::npos);
+  CHECK(message(image).find("transfer: label map with image sampler cannot be") != std::string::npos);
+  image.transfer = TransferFunction::from_points({{0, kFirst}, {2, kSecond}});
+  CHECK(message(image) == "(no error)");
 }
 
 }  // TEST_SUITE

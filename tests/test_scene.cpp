@@ -357,7 +357,7 @@ TEST_CASE("knob combinations no renderer serves are refused before rendering, na
   const std::string points = R"("volume": {"generator": "sphere", "dims": [8, 8, 8]})";
   const Case cases[] = {
       {R"("render": {"sampler": "image", "interpolation": "nearest"})", "render.interpolation", "device's trilinear filter"},
-      {R"("render": {"sampler": "image", "storage": "half"})", "render.storage", "half-float images"},
+      {R"("render": {"sampler": "image", "interpolation": "catmull-rom"})", "render.interpolation", "use sampler buffer"},
       {R"("render": {"classification": "preintegrated", "mode": "mip"})", "render.mode", "use composite"},
       {R"("render": {"classification": "preintegrated", "quadrature": "left"})", "render.quadrature", "midpoint"},
   };

@@ -156,8 +156,6 @@ std::vector<Exclusion> make_rows() {
       {"pre-weighted", but(kModes, {"catmull-rom", "bspline"}), true,
        "pre-classification blends classified voxels along composite rays, with the trilinear cell's weights (a cubic "
        "filter's negative weights would blend opacities outside [0, 1]): use composite, trilinear or nearest"},
-      {"image sampler", {"pre", "pre-weighted", "half storage"}, false,
-       "the image sampler filters raw values (PoCL 3.1 also reads half-float images wrongly): use sampler buffer"},
       {"image sampler", {"nearest", "catmull-rom", "bspline", "label map", "2D boxes"}, true,
        "the image sampler is the device's trilinear filter of the values, classified by control points: use sampler "
        "buffer"},

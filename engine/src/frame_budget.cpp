@@ -19,9 +19,12 @@ VoxelBytes device_bytes_per_voxel(const Scene& scene) {
   const DataType t = scene.volume->type();
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
   std::uint64_t voxel = bytes_per_voxel(t);
-  if (!labels && r.storage == Storage::half) voxel = 2;
+  // The sampler image holds uint8 and uint16 voxels in their bytes, everything else (int16,
+  // float32, half-rounded values) as float; the buffer holds binary16 under storage half
+  const bool derived = !labels && (r.storage == Storage::half || r.interpolation == Interpolation::bspline);
+  if (r.sampler == Sampler::image) voxel = !derived && (t == DataType::uint8 || t == DataType::uint16) ? voxel : 4;
+  else if (!labels && r.storage == Storage::half) voxel = 2;
   else if (!labels && r.interpolation == Interpolation::bspline) voxel = 4;
-  else if (r.sampler == Sampler::image && t != DataType::uint8 && t != DataType::uint16) voxel = 4;
   VoxelBytes b;
   b.total = voxel;
   b.largest = voxel;

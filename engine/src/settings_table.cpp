@@ -155,7 +155,8 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
   keys.push_back(choice("storage", "accuracy", &RenderSettings::storage, parse_storage,
                         "native | half: the voxels as sampled",
                         "`native` (default, the voxels' own type) or `half` (every voxel rounded to a 16-bit float "
-                        "first, in both renderers: half the device memory of float32)"));
+                        "first, in both renderers: half the device memory of float32; under `sampler image` a float "
+                        "image of the rounded values, 4 bytes a voxel)"));
   keys.push_back(integer("empty_space_block", "accuracy", &RenderSettings::empty_space_block, 0, 64,
                          "skipping block side in voxels (power of two, 2-64; 0 = off; OpenCL)",
                          "OpenCL only: the side in voxels of the blocks empty-space skipping classifies per transfer "
@@ -185,8 +186,9 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
   keys.push_back(choice("sampler", "accuracy", &RenderSettings::sampler, parse_sampler,
                         "buffer | image (OpenCL: hardware trilinear)",
                         "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "
-                        "device's linear filter: trilinear only; GPUs filter with low-precision weights, "
-                        "docs/model.md section 4)"));
+                        "device's linear filter: trilinear and control points only; uint8 and uint16 voxels in their "
+                        "bytes, other types and `storage half` as float, 4 bytes a voxel; GPUs filter with "
+                        "low-precision weights, docs/model.md section 4)"));
 }
 
 // An object-valued setting's JSON: false for null (the setting unset); otherwise an object

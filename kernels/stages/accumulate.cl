@@ -8,7 +8,7 @@
 static float4 vol_segment_rgba(const vc_grid* g VC_IMG_PARAM, float3 q, float3 pos, float3 V, float d, int full_step) {
   if (VC_PRECLASSIFIED_OF(g->p)) {
     float3 f;
-    const float8 u = vol_pre_voxels(g, q, &f);
+    const float8 u = vol_pre_voxels(g VC_IMG, q, &f);
     if ((VC_IS_LABELS(g->p) || VC_HAS_VALUE_ROWS(g->p)) && full_step && vol_pre_uniform(u)) {
       /* One label (value) in the whole cell: its full step from the host's table, as post does */
       const int row = vol_label_index(g, u.s0);

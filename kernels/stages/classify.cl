@@ -147,14 +147,25 @@ static float4 vol_classify_value_at(const vc_grid* g, float x, float3 q) {
 }
 
 /* Pre-classification (model 5(e)): the eight voxels of q's trilinear cell, as a float8 in
- * the order 000, 100, 010, 110, 001, 101, 011, 111 (x fastest), and the fractions *f */
-static float8 vol_pre_voxels(const vc_grid* g, float3 q_in, float3* f) {
+ * the order 000, 100, 010, 110, 001, 101, 011, 111 (x fastest), and the fractions *f; under
+ * the image sampler read from the image texel by texel, exactly (the buffer's values) */
+static float8 vol_pre_voxels(const vc_grid* g VC_IMG_PARAM, float3 q_in, float3* f) {
+#if VC_IMAGE
+  float3 c1;
+  const float3 c0 = vol_cell_corners(g, clamp(q_in, (float3)(0.0f), g->q_max), f, &c1);
+#define VC_CORNER(x, y, z) vol_image_voxel(g VC_IMG, (float3)(x, y, z))
+  return (float8)(VC_CORNER(c0.x, c0.y, c0.z), VC_CORNER(c1.x, c0.y, c0.z), VC_CORNER(c0.x, c1.y, c0.z),
+                  VC_CORNER(c1.x, c1.y, c0.z), VC_CORNER(c0.x, c0.y, c1.z), VC_CORNER(c1.x, c0.y, c1.z),
+                  VC_CORNER(c0.x, c1.y, c1.z), VC_CORNER(c1.x, c1.y, c1.z));
+#undef VC_CORNER
+#else
   vc_index x0, y0, z0, x1, y1, z1;
   vol_trilinear_cell(g, clamp(q_in, (float3)(0.0f), g->q_max), f, &x0, &y0, &z0, &x1, &y1, &z1);
   __global const vc_voxel* d = g->data;
   return (float8)(vc_load(d, x0 + y0 + z0), vc_load(d, x1 + y0 + z0), vc_load(d, x0 + y1 + z0),
                   vc_load(d, x1 + y1 + z0), vc_load(d, x0 + y0 + z1), vc_load(d, x1 + y0 + z1),
                   vc_load(d, x0 + y1 + z1), vc_load(d, x1 + y1 + z1));
+#endif
 }
 
 /* Whether the cell's eight voxels hold one value: its classification is then the sample's

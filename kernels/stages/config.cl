@@ -38,20 +38,24 @@ typedef half vc_voxel; /* only behind a pointer, read with vload_half: no cl_khr
 #define VC_IMG_KERNEL_PARAM \
   read_only image3d_t img0, read_only image3d_t img1, read_only image3d_t img2, read_only image3d_t img3
 #define VC_IMG , img0, img1, img2, img3
-#define VC_READ_IMAGE(g, c)                                                                \
-  ((g)->image_index == 0   ? read_imagef(img0, vc_linear, c)                               \
-   : (g)->image_index == 1 ? read_imagef(img1, vc_linear, c)                               \
-   : (g)->image_index == 2 ? read_imagef(img2, vc_linear, c)                               \
-                           : read_imagef(img3, vc_linear, c))
+#define VC_READ_IMAGE_WITH(g, sampler, c)                                                 \
+  ((g)->image_index == 0   ? read_imagef(img0, sampler, c)                                 \
+   : (g)->image_index == 1 ? read_imagef(img1, sampler, c)                                 \
+   : (g)->image_index == 2 ? read_imagef(img2, sampler, c)                                 \
+                           : read_imagef(img3, sampler, c))
 #define VC_IMAGE_SCALE(g) ((g)->image_scale)
 #else
 #define VC_IMG_KERNEL_PARAM read_only image3d_t img
 #define VC_IMG , img
-#define VC_READ_IMAGE(g, c) read_imagef(img, vc_linear, c)
+#define VC_READ_IMAGE_WITH(g, sampler, c) read_imagef(img, sampler, c)
 #define VC_IMAGE_SCALE(g) ((g)->p->grid.image_scale)
 #endif
 #define VC_IMG_PARAM , VC_IMG_KERNEL_PARAM
+/* The device's trilinear filter (the samples), and the texel itself (pre-classification's
+ * voxels, read exactly: model 5(e)) */
 __constant sampler_t vc_linear = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_LINEAR;
+__constant sampler_t vc_texel = CLK_NORMALIZED_COORDS_FALSE | CLK_ADDRESS_CLAMP_TO_EDGE | CLK_FILTER_NEAREST;
+#define VC_READ_IMAGE(g, c) VC_READ_IMAGE_WITH(g, vc_linear, c)
 #else
 #define VC_IMG_PARAM
 #define VC_IMG

@@ -32,15 +32,21 @@ static int vol_label_row_on_chord(const vc_grid* g, float3 q) {
 #endif
 }
 
-/* The trilinear cell of a clamped voxel coordinate q: its origin floor(q), kept below the
- * last voxel so the +1 neighbour exists (on an axis of one voxel q = 0 and both neighbours
- * are voxel 0), the fraction f within it, and the two indices per axis (y and z scaled by
- * the row and slice) */
-static void vol_trilinear_cell(const vc_grid* g, float3 q, float3* f, vc_index* x0, vc_index* y0, vc_index* z0,
-                               vc_index* x1, vc_index* y1, vc_index* z1) {
+/* The trilinear cell of a clamped voxel coordinate q: its origin c0 = floor(q) (returned),
+ * kept below the last voxel so the +1 neighbour exists (on an axis of one voxel q = 0 and
+ * both neighbours are voxel 0), its far corner *c1 and the fraction *f within it */
+static float3 vol_cell_corners(const vc_grid* g, float3 q, float3* f, float3* c1) {
   const float3 c0 = fmin(floor(q), g->cell_max);
   *f = q - c0;
-  const float3 c1 = fmin(c0 + 1.0f, g->q_max);
+  *c1 = fmin(c0 + 1.0f, g->q_max);
+  return c0;
+}
+
+/* vol_cell_corners as the two indices per axis (y and z scaled by the row and slice) */
+static void vol_trilinear_cell(const vc_grid* g, float3 q, float3* f, vc_index* x0, vc_index* y0, vc_index* z0,
+                               vc_index* x1, vc_index* y1, vc_index* z1) {
+  float3 c1;
+  const float3 c0 = vol_cell_corners(g, q, f, &c1);
   *x0 = (vc_index)c0.x, *y0 = (vc_index)c0.y * g->nx, *z0 = (vc_index)c0.z * g->nxy;
   *x1 = (vc_index)c1.x, *y1 = (vc_index)c1.y * g->nx, *z1 = (vc_index)c1.z * g->nxy;
 }
@@ -52,6 +58,18 @@ static void vol_trilinear_cell(const vc_grid* g, float3 q, float3* f, vc_index* 
   VC_BLEND_YZ(mix(v000, v100, fx), mix(v010, v110, fx), mix(v001, v101, fx), mix(v011, v111, fx), fy, fz)
 /* Its y and z blends of the four x blends (rows y0 z0, y1 z0, y0 z1, y1 z1) */
 #define VC_BLEND_YZ(x00, x10, x01, x11, fy, fz) mix(mix(x00, x10, fy), mix(x01, x11, fy), fz)
+
+#if VC_IMAGE
+/* The voxel at integer voxel coordinate c read from the sampler image exactly (model 5(e)'s
+ * voxels): the texel centred at c + 0.5, unfiltered (a brick's image at its own c: integers,
+ * exact); a normalised integer format reads v / 255 or v / 65535 rounded, which times the
+ * scale rounds back to the integer v; a float image reads the value itself */
+static float vol_image_voxel(const vc_grid* g VC_IMG_PARAM, float3 c) {
+  const float s = VC_IMAGE_SCALE(g);
+  const float x = VC_READ_IMAGE_WITH(g, vc_texel, (float4)(c + 0.5f, 0.0f)).x;
+  return s == 1.0f ? x : rint(x * s);
+}
+#endif
 
 static float vol_sample_trilinear(const vc_grid* g VC_IMG_PARAM, float3 q_in) {
   const float3 q = clamp(q_in, (float3)(0.0f), g->q_max);

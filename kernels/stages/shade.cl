@@ -130,7 +130,7 @@ static int vol_shadow_interval(const vc_grid* g VC_IMG_PARAM, float3 p, float3 L
     float log1m;
     if (VC_PRECLASSIFIED_OF(g->p)) {
       float3 f;
-      const float8 u = vol_pre_voxels(g, q, &f);
+      const float8 u = vol_pre_voxels(g VC_IMG, q, &f);
       if (VC_IS_LABELS(g->p) && vol_pre_uniform(u)) {
         log1m = g->tf_log1m[vol_label_index(g, u.s0)];
       } else {

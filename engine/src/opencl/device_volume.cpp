@@ -108,6 +108,11 @@ std::uint64_t DeviceVolume::upload_sampled() {
   buffer_ = cl::Buffer();
   image_ = cl::Image3D();
   const Volume& v = *sampled_;
+  if (key.image) {
+    // (under storage half sampled_ holds the half-rounded values as float32: a float image)
+    dtype_ = dtype_code(v.type());
+    return upload_image(v);
+  }
   std::vector<cl_half, UnsetAllocator<cl_half>> halves;  // (each one written by half_bits_of)
   if (key.half) {
     halves.resize(std::size_t(v.voxel_count()));
@@ -121,17 +126,14 @@ std::uint64_t DeviceVolume::upload_sampled() {
                        " allows at most " + std::to_string(info.max_allocation) + " bytes in one allocation (" +
                        std::to_string(info.global_memory) + " bytes of memory)");
   void* host = key.half ? static_cast<void*>(halves.data()) : const_cast<std::byte*>(v.data());
-  cl::Context& ctx = device_->context;
-  if (!key.image) {
-    buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(bytes), host);
-    image_scale_ = 1;
-    return bytes;
-  }
-  return upload_image(v);
+  buffer_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(bytes), host);
+  image_scale_ = 1;
+  return bytes;
 }
 
-// The sampler image: a one-channel 3D image in a format the device filters linearly
-// (storage half is refused with the image sampler: check_renderable)
+// The sampler image: a one-channel 3D image in a format the device filters linearly (under
+// storage half a FLOAT image of the half-rounded values: PoCL 3.1 reads HALF_FLOAT images
+// wrongly, and half to float is exact)
 std::uint64_t DeviceVolume::upload_image(const Volume& v) {
   VolumeImage made = volume_image(*device_, v);
   image_ = std::move(made.image);
@@ -169,6 +171,12 @@ VolumeImage volume_image(const DeviceContext& device, const Volume& v) {
   if (!supported(type))
     throw RuntimeError("render.sampler image: device " + info.label() +
                        " cannot hold this volume in a one-channel 3D image format; use sampler buffer");
+  out.bytes = v.voxel_count() * (type == CL_FLOAT ? 4 : type == CL_UNORM_INT16 ? 2 : 1);
+  // The image (or a brick's) must fit one allocation of this device
+  if (out.bytes > info.max_allocation || out.bytes > info.global_memory)
+    throw RuntimeError("render.sampler image: the volume's image needs " + std::to_string(out.bytes) +
+                       " bytes but device " + info.label() + " allows at most " + std::to_string(info.max_allocation) +
+                       " bytes in one allocation (" + std::to_string(info.global_memory) + " bytes of memory)");
   if (type == CL_FLOAT && v.type() != DataType::float32) {
     as_float.resize(std::size_t(v.voxel_count()));
     const Dims n = v.dims();
@@ -179,7 +187,6 @@ VolumeImage volume_image(const DeviceContext& device, const Volume& v) {
   }
   out.image = cl::Image3D(device.context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, cl::ImageFormat(CL_R, type),
                           std::size_t(v.dims()[0]), std::size_t(v.dims()[1]), std::size_t(v.dims()[2]), 0, 0, host);
-  out.bytes = v.voxel_count() * (type == CL_FLOAT ? 4 : type == CL_UNORM_INT16 ? 2 : 1);
   return out;
 }
 

@@ -55,7 +55,7 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
   VcRenderParams& params = f.params;
   params = make_params(scene);
   params.grid.image_scale = volume_.image_scale();
-  put_value_rows(params, volume_.dtype(), volume_.image(), volume_.value_range());
+  put_value_rows(params, volume_.dtype(), volume_.value_range());
   if (brick) {
     // The brick's voxels; positions, the box and the chords stay the whole volume's
     for (int a = 0; a < 3; ++a) {

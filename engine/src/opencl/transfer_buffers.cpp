@@ -145,9 +145,9 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
   return t;
 }
 
-void put_value_rows(VcRenderParams& params, int dtype, bool image, std::pair<double, double> range) {
+void put_value_rows(VcRenderParams& params, int dtype, std::pair<double, double> range) {
   const bool integer = dtype == VC_DTYPE_UINT8 || dtype == VC_DTYPE_UINT16 || dtype == VC_DTYPE_INT16;
-  if (params.transfer.preclassified == 0 || params.transfer.kind != VC_TRANSFER_POINTS || !integer || image) return;
+  if (params.transfer.preclassified == 0 || params.transfer.kind != VC_TRANSFER_POINTS || !integer) return;
   // (integer voxels: the range's ends are integers, at most 65536 values apart)
   params.transfer.label_min = vc_i32(range.first);
   params.transfer.label_count = vc_i32(range.second - range.first + 1);

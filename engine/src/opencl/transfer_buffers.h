@@ -30,9 +30,10 @@ KernelTransfer kernel_transfer(const Scene& scene, const VcRenderParams& params,
 
 // Pre-classification of an integer volume through control points (model 5(e)): the value
 // rows' range, label_min and label_count, set to `range` (the volume's values) where the
-// kernel pre-classifies the native voxels of dtype (VC_DTYPE_*) from a buffer; kernel_transfer
-// then classifies every value of it once, the kernel reading a voxel's row for its class
-void put_value_rows(VcRenderParams& params, int dtype, bool image, std::pair<double, double> range);
+// kernel pre-classifies the native voxels of dtype (VC_DTYPE_*), from a buffer or read exactly
+// from the sampler image; kernel_transfer then classifies every value of it once, the kernel
+// reading a voxel's row for its class
+void put_value_rows(VcRenderParams& params, int dtype, std::pair<double, double> range);
 
 // What a pre-integration table depends on: the control points, the opacity unit, the step
 // and the volume's value range
