@@ -11,6 +11,7 @@ add_executable(volcast_tests
   test_bricks.cpp
   test_brick_modes.cpp
   test_bricks_sources.cpp
+  test_image_sampler_kinds.cpp
   test_label_volume.cpp
   test_label_modes.cpp
   test_label_kinds.cpp
@@ -65,7 +66,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "image sampler kinds" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -73,13 +74,14 @@ foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
 endforeach()
 # The portability matrix and the host-depth, clipping, label and several volumes' clipping,
-# shadow, modes, storage and kinds closed forms also on PoCL's `basic` device (one work-item at a time, no work-group
+# shadow, modes, storage and kinds closed forms, the pairwise covering set, the bricks' modes and
+# sources and the image sampler's kinds also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
 # (and api's OpenCL cases: under the sanitizer build, its suite on the pthread device alone ended
 # in LeakSanitizer's tracer crashing at exit, "Tracer caught signal 11", after every case passed)
 foreach(suite api check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
-              volumes_kinds pairwise brick_modes brick_sources)
+              volumes_kinds pairwise brick_modes brick_sources image_sampler_kinds)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
@@ -205,6 +207,14 @@ if(VOLCAST_CLANG)
                    -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=2 -DVC_SKIP=2 -DVC_TABLE=0
                    -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # Pre-classification through the sampler image (model 5(e)): a uint16 brick's voxels read
+  # unfiltered into the value rows, shaded with shadows
+  add_test(NAME kernel_syntax_specialised_preclassified_image_brick
+           COMMAND ${cl_check} -DVC_DTYPE=1 -DVC_IMAGE=1 -DVC_BRICK=1 -DVC_SPECIALISED=1 -DVC_INDEX32=1
+                   -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0
+                   -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=1 -DVC_VALUE_ROWS=1 -DVC_SKIP=2
+                   -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   # Functions by label of every kind (model 5(g)): the B-spline's label maps and 2D boxes shaded
   # with shadows in a brick; the image sampler's tabulated control points in a mip
   add_test(NAME kernel_syntax_specialised_by_label_bspline_brick

@@ -1,7 +1,8 @@
 // Bricks with the image sampler (docs/model.md section 15): on every OpenCL device a frame
 // sampled through each brick's own 3D image (uint8, uint16 and float32 voxels: the whole
 // volume's image formats) against the same frame sampled through the whole volume's image, at
-// several brick counts, composite (unshaded and shaded), mip, minip, average and isosurface, on
+// several brick counts, composite (unshaded and shaded; pre-classified; half storage), mip,
+// minip, average and isosurface, on
 // both kernel drivers; the bricked frame against the oracle within the whole frame's distance
 // to it; bricks marched apart and composited (the data-parallel path without MPI); several
 // volumes, which bricks do not serve yet, refused beyond the cap.
@@ -71,6 +72,14 @@ std::vector<ImageCase> image_cases() {
       {"uint8 composite inside", "{" + blob("uint8") + ", " + inside + R"(, "lights": [], "render": {"sampler": "image", "step": 0.5}})"},
       {"uint8 isosurface", "{" + blob("uint8") + ", " + light + ", " + cam +
                                R"(, "render": {"sampler": "image", "step": 0.8, "mode": "isosurface", "iso_value": 0.6, "max_depth": 0}})"},
+      // Pre-classification (its cell's voxels read from the brick's image unfiltered) and half
+      // storage (a float image of the half-rounded values, 4 bytes a voxel)
+      {"uint16 pre composite shaded", "{" + blob("uint16") + ", " + light + ", " + cam +
+                                          R"(, "render": {"sampler": "image", "step": 0.6, "classification": "pre", "gradients": "on-the-fly"}})"},
+      {"uint8 pre-weighted composite half storage", "{" + blob("uint8") + ", " + cam +
+           R"(, "lights": [], "render": {"sampler": "image", "step": 0.6, "classification": "pre-weighted", "storage": "half"}})"},
+      {"float32 composite shaded half storage", "{" + ml + ", " + light + ", " + cam +
+                                                    R"(, "render": {"sampler": "image", "step": 0.7, "storage": "half", "gradients": "on-the-fly"}})"},
   };
 }
 
@@ -98,10 +107,12 @@ int brick_count(const std::string& label) {
   return n;
 }
 
-// The device's bytes a voxel: the image's texel (1, 2 or 4), with precomputed gradients 8 more
+// The device's bytes a voxel: the image's texel (1, 2 or 4; 4 under storage half, a float
+// image), with precomputed gradients 8 more
 std::uint64_t image_voxel_bytes(const Scene& s) {
   const DataType t = s.volume->type();
-  const std::uint64_t texel = t == DataType::uint8 ? 1 : t == DataType::uint16 ? 2 : 4;
+  const std::uint64_t texel =
+      s.render.storage == Storage::half ? 4 : t == DataType::uint8 ? 1 : t == DataType::uint16 ? 2 : 4;
   return texel + (s.render.gradients == Gradients::precomputed ? 8 : 0);
 }
 

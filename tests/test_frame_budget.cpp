@@ -92,7 +92,7 @@ TEST_CASE("the OpenCL frame's memory estimate counts at least every buffer the f
 #ifdef VOLCAST_WITH_OPENCL
   // Small frames on every device, as allocated (OpenClRenderer::last_frame_bytes), in the
   // configurations that allocate more: gradients, B-spline coefficients, half storage, the
-  // image sampler, a host layer, a second size on the same renderer
+  // image sampler (also of half-rounded values), a host layer, a second size on the same renderer
   auto variant = [](const std::string& json) {
     Scene s = make_scene(test::field_volume({21, 17, 13}, [](double x, double y, double z) { return x + y * z * 0.1; }), json);
     return s;
@@ -104,6 +104,8 @@ TEST_CASE("the OpenCL frame's memory estimate counts at least every buffer the f
       {"bspline", variant(R"({"camera": {"width": 40, "height": 30}, "render": {"interpolation": "bspline"}})")},
       {"half", variant(R"({"camera": {"width": 40, "height": 30}, "render": {"storage": "half"}})")},
       {"image sampler", variant(R"({"camera": {"width": 40, "height": 30}, "render": {"sampler": "image"}})")},
+      {"image sampler, half storage",
+       variant(R"({"camera": {"width": 40, "height": 30}, "render": {"sampler": "image", "storage": "half"}})")},
       {"larger", variant(R"({"camera": {"width": 97, "height": 61}})")},
   };
   Scene host = variant(R"({"camera": {"width": 40, "height": 30}})");
