@@ -301,32 +301,18 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   const std::size_t per_frame = std::size_t(exr) + std::size_t(!a.png.empty());
   const bool time_batch = batch && (a.frames.empty() || a.frames == "time");
   std::future<void> writing;  // the previous frame's files (after `files`: waited for before its rollback)
-  for (std::size_t f = 0; f < frames.size(); ++f) {
-    std::vector<std::string> warnings;
-    const int step = batch && !time_batch ? scene.time : frames[f];  // the time step this frame shows
-    const bool reads = scene.series && step != scene.time;             // (the scene's own step was read with it)
-    const double read_start = seconds_now();
-    if (batch) batch->apply(scene, frames[f], &warnings);
-    else set_time(scene, frames[f], &warnings);
-    const double read_seconds = seconds_now() - read_start;
+  // The frames in order, the next time step read ahead of its frame (render_frames); each
+  // frame is written while the next one renders (one write in flight: the previous frame's
+  // finishes, or throws, first); the transaction commits after the last
+  auto write_frame = [&](RenderedFrame& rendered) {
+    const std::size_t f = rendered.position;
     if (!a.quiet && writer)
-      for (const std::string& w : warnings) std::cerr << "volcast: warning: " << w << "\n";
-    // (the renderers' checks name key paths; the message names the scene too)
-    RenderResult result;
-    try {
-      result = render_passes(*renderer, scene,
-                             [&](double p) { bar.update((double(f) + p) / double(frames.size())); });
-    } catch (const InputError& e) {
-      const std::string m = e.what();
-      if (m.rfind(scene.source + ":", 0) == 0) throw;
-      throw InputError(scene.source + ": " + m);
-    }
-    if (!writer) continue;  // (the frame is rank 0's to write)
+      for (const std::string& w : rendered.warnings) std::cerr << "volcast: warning: " << w << "\n";
+    if (!writer) return;  // (the frame is rank 0's to write)
+    RenderResult& result = rendered.result;
     if (batch && !time_batch)
       result.image.metadata.strings["frame"] =
           std::to_string(frames[f]) + " of " + std::to_string(batch->count()) + " (" + a.frames + ": " + batch->describe(frames[f]) + ")";
-    // The frame is written while the next one renders (one write in flight: the previous
-    // frame's finishes, or throws, first); the transaction commits after the last
     if (writing.valid()) writing.get();
     auto frame = std::make_shared<RenderResult>(std::move(result));
     writing = std::async(std::launch::async, [&files, &outputs, &a, &movie, frame, f, per_frame, exr,
@@ -349,8 +335,17 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
     });
     if (!a.quiet) {
       bar.finish();
-      report_frame(a, scene, plan, f, *frame, outputs, reads, read_seconds);
+      report_frame(a, scene, plan, f, *frame, outputs, rendered.read, rendered.read_seconds);
     }
+  };
+  // (the renderers' checks name key paths; the message names the scene too)
+  try {
+    render_frames(*renderer, scene, batch ? &*batch : nullptr, frames, write_frame,
+                  [&](std::size_t f, double p) { bar.update((double(f) + p) / double(frames.size())); });
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    if (m.rfind(scene.source + ":", 0) == 0) throw;
+    throw InputError(scene.source + ": " + m);
   }
   bar.finish();
   const double write_start = seconds_now();

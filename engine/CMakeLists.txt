@@ -5,6 +5,7 @@ add_library(volcast_engine STATIC
   src/check/compare.cpp
   src/check/portability.cpp
   src/frames.cpp
+  src/frame_runs.cpp
   src/passes.cpp
   src/bricks.cpp
   src/generators.cpp

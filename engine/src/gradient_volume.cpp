@@ -2,6 +2,7 @@
 #include "gradient_volume.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -96,7 +97,14 @@ GradientVolume build_of(const Volume& v, double scale, int threads) {
 
 }  // namespace
 
+namespace {
+std::atomic<std::uint64_t> gradients_made{0};
+}  // namespace
+
+std::uint64_t gradient_volumes_made() { return gradients_made; }
+
 GradientVolume build_gradient_volume(const Volume& sampled, double scale, int threads) {
+  ++gradients_made;
   switch (sampled.type()) {
     case DataType::uint8: return build_of<std::uint8_t>(sampled, scale, threads);
     case DataType::uint16: return build_of<std::uint16_t>(sampled, scale, threads);

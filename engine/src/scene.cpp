@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "format.h"
+#include "invariant.h"
 #include "label_slots.h"
 #include "io/volume_io.h"
 #include "volume_range.h"
@@ -340,7 +341,11 @@ void set_time(Scene& scene, int t, std::vector<std::string>* warnings) {
                      (n == 1 ? " does not exist: the volume is one step (0); a series is volume.files or a 4D NIfTI"
                              : " is outside the series' steps 0 to " + std::to_string(n - 1)));
   if (t == scene.time) return;
-  auto next = std::make_shared<const Volume>(scene.series->read(t, warnings));
+  set_time(scene, t, std::make_shared<const Volume>(scene.series->read(t, warnings)));
+}
+
+void set_time(Scene& scene, int t, std::shared_ptr<const Volume> next) {
+  VOLCAST_CHECK(scene.series && next && t >= 0 && t < scene.time_steps());
   // Every step on the grid of the others: the camera, step and skipping were made for it
   const Volume& now = *scene.volume;
   auto close = [](const Vec3d& a, const Vec3d& b) {

@@ -17,9 +17,12 @@
 //                      window's level
 //   time               every step of the scene's time series (the same as --time all; one
 //                      frame for a volume that is not a series)
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "volcast/renderer.h"
 #include "volcast/scene.h"
 
 namespace volcast {
@@ -31,6 +34,8 @@ class FrameBatch {
   FrameBatch(const std::string& spec, const Scene& scene, const std::string& where = "frames");
 
   int count() const { return count_; }
+  // Whether frame i is time step i (the batch "time"); else every frame keeps the scene's step
+  bool steps_time() const { return kind_ == Kind::time; }
   const std::string& spec() const { return spec_; }
   // What frame i shows, for a log line: "orbit 90 degrees", "render.iso_value 120", ...
   std::string describe(int i) const;
@@ -51,6 +56,32 @@ class FrameBatch {
 
   double value(int i) const;  // the setting's or the shift's value at frame i
 };
+
+// One frame of render_frames: its position in the frames given, its number in the batch (its
+// time step without a batch), the image, the warnings of applying it (a time step's read), and
+// whether a time step was read for it and how long the frame waited for that read (what the
+// read-ahead left of it)
+struct RenderedFrame {
+  std::size_t position = 0;
+  int index = 0;
+  RenderResult result;
+  std::vector<std::string> warnings;
+  bool read = false;
+  double read_seconds = 0;
+};
+
+// Renders `frames` of `batch` (null: the scene's time steps `frames`) from `scene` in order,
+// each through render_passes after applying it (FrameBatch::apply, or set_time), and calls
+// `done` with each on this thread (`scene` is then that frame's, and `done` must not change
+// it). While a frame renders, the next frame's time step, where it is another, is read
+// (TimeSeries::read) and prefetched (Renderer::prefetch) on another thread: the images are
+// those of applying and rendering each frame in turn, and a read's error is thrown at the
+// frame that needs the step, as without the read-ahead. `progress` gets the frame's position
+// and its own progress (0 to 1).
+using FrameDoneFn = std::function<void(RenderedFrame&)>;
+using FrameProgressFn = std::function<void(std::size_t position, double progress)>;
+void render_frames(Renderer& renderer, Scene& scene, const FrameBatch* batch, const std::vector<int>& frames,
+                   const FrameDoneFn& done, const FrameProgressFn& progress = {});
 
 // The frames of a batch of `count` that shard K of N renders: i = K, K + N, K + 2N, ...
 // (round robin, so the shards' costs stay even along an orbit). Throws InputError unless

@@ -51,6 +51,13 @@ class Renderer {
   // Throws InputError for a scene the model rejects, RuntimeError for device failures and
   // Cancelled when cancel() stopped it.
   virtual RenderResult render(const Scene& scene, const ProgressFn& progress = {}) = 0;
+  // Makes on the host, ahead of its frame, what a frame of `next` derives from its volume (the
+  // OpenCL renderer: the voxels as sampled, their half floats, the precomputed gradients, the
+  // skipping block ranges and uniform blocks; the scalar renderer nothing), so that the frame
+  // of that volume only uploads them. May run on another thread while render() runs (a batch
+  // of time steps prefetches the next step during the current frame: render_frames in
+  // volcast/frames.h). Keeps the last; no image changes. Throws what the making throws.
+  virtual void prefetch(const Scene& next) { (void)next; }
   // The same over a host's opaque geometry (docs/model.md section 10; Scene::host): rays stop
   // at `host->depth`, the volume composites over `host->rgba`. Throws InputError for a layer
   // of the wrong size or with bad values (HostLayer::validate).

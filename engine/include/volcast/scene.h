@@ -178,6 +178,8 @@ std::string scene_state_json(const Scene& scene);
 // origin or voxel type differ from the scene's volume; `scene` is then unchanged. What reading
 // changed (non-finite voxels) goes to `warnings`.
 void set_time(Scene& scene, int t, std::vector<std::string>* warnings = nullptr);
+// The same with step t already read (TimeSeries::read(t)): its grid checked as set_time checks it
+void set_time(Scene& scene, int t, std::shared_ptr<const Volume> step);
 
 // Classifies the scene by label (docs/model.md section 5(g)): `labels` integer voxels (uint8,
 // uint16, int16) on the volume's grid, `functions` label -> control points, 2D boxes or a label

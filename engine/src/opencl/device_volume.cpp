@@ -2,6 +2,7 @@
 #include "opencl/device_volume.h"
 
 #include <algorithm>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -14,17 +15,58 @@
 
 namespace volcast::ocl {
 
-std::uint64_t DeviceVolume::ensure(const Scene& scene) {
-  const Volume& volume = *scene.volume;
+namespace {
+
+// How the scene's volume is sampled: bspline, half, image (a label map: neither of the first two)
+std::array<bool, 3> sampling_of(const Scene& scene) {
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-  const Key key{scene.volume.get(), volume.data(), volume.generation(),
-                !labels && scene.render.interpolation == Interpolation::bspline,
-                !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
+  return {!labels && scene.render.interpolation == Interpolation::bspline,
+          !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
+}
+
+}  // namespace
+
+HostDerived derive_on_host(const Scene& scene) {
+  HostDerived d;
+  const Volume& volume = *scene.volume;
+  const std::array<bool, 3> how = sampling_of(scene);
+  d.volume = scene.volume.get(), d.voxels = volume.data(), d.generation = volume.generation();
+  d.bspline = how[0], d.half = how[1], d.image = how[2];
+  d.holds = scene.volume;
+  d.sampled = sampled_volume(scene.volume, scene.render, scene.transfer.kind() == TransferFunction::Kind::labels);
+  const Volume& v = *d.sampled;
+  if (d.half && !d.image) {
+    d.halves.resize(std::size_t(v.voxel_count()));
+    half_bits_of(v.data_as<float>(), d.halves.size(), d.halves.data());
+  }
+  if (uses_precomputed_gradients(scene)) d.gradients = std::make_shared<const GradientVolume>(build_gradient_volume(v, 0));
+  if (scene.render.empty_space_block > 0) d.ranges = block_ranges(v, scene.render.empty_space_block);
+  if (scene.shading_enabled()) {
+    const Dims n = v.dims();
+    d.uniform = uniform_blocks(v, (n[0] + kUniformBlock - 1) / kUniformBlock, (n[1] + kUniformBlock - 1) / kUniformBlock,
+                               (n[2] + kUniformBlock - 1) / kUniformBlock);
+  }
+  return d;
+}
+
+std::uint64_t DeviceVolume::ensure(const Scene& scene, std::shared_ptr<HostDerived> prepared) {
+  const Volume& volume = *scene.volume;
+  const std::array<bool, 3> how = sampling_of(scene);
+  const Key key{scene.volume.get(), volume.data(), volume.generation(), how[0], how[1], how[2]};
   if (uploaded_ == scene.volume && key == key_) return 0;
   uploaded_.reset();
   key_ = key;
+  // (what was prefetched for this volume as it is sampled now)
+  const bool same = prepared && prepared->volume == key.volume && prepared->voxels == key.voxels &&
+                    prepared->generation == key.generation && prepared->bspline == key.bspline &&
+                    prepared->half == key.half && prepared->image == key.image;
+  prepared_ = same ? std::move(prepared) : nullptr;
   const std::uint64_t bytes = upload(scene);
   uploaded_ = scene.volume;
+  if (prepared_) {  // (the voxels' derivations are sent: the host copies go)
+    prepared_->halves = {};
+    prepared_->holds.reset();
+  }
   return bytes;
 }
 
@@ -37,6 +79,7 @@ std::uint64_t DeviceVolume::ensure_brick(const Scene& scene, std::shared_ptr<con
              !labels && scene.render.interpolation == Interpolation::bspline,
              !labels && scene.render.storage == Storage::half, scene.render.sampler == Sampler::image};
   sampled_ = std::move(brick);
+  prepared_.reset();
   value_range_ = value_range;
   sample_range_ = sample_range;
   gradient_scale_ = gradient_scale;
@@ -48,7 +91,8 @@ const cl::Buffer& DeviceVolume::uniform_blocks() {
     const Dims n = sampled_->dims();
     const std::uint64_t bx = (n[0] + kUniformBlock - 1) / kUniformBlock, by = (n[1] + kUniformBlock - 1) / kUniformBlock,
                         bz = (n[2] + kUniformBlock - 1) / kUniformBlock;
-    std::vector<std::uint8_t> flags = ocl::uniform_blocks(*sampled_, bx, by, bz);
+    std::vector<std::uint8_t> flags = prepared_ && !prepared_->uniform.empty() ? std::move(prepared_->uniform)
+                                                                                : ocl::uniform_blocks(*sampled_, bx, by, bz);
     VOLCAST_CHECK_EQ(flags.size(), std::size_t(bx * by * bz));
     uniform_blocks_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, flags.size(), flags.data());
   }
@@ -58,7 +102,11 @@ const cl::Buffer& DeviceVolume::uniform_blocks() {
 const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
   if (!gradients_()) {
     const DeviceInfo& info = device_->info;
-    const GradientVolume gv = build_gradient_volume(*sampled_, gradient_scale_);
+    // (the prefetched ones where they were made at this scale: the volume's own, 0)
+    std::shared_ptr<const GradientVolume> made =
+        prepared_ && prepared_->gradients && gradient_scale_ == 0 ? std::move(prepared_->gradients) : nullptr;
+    if (!made) made = std::make_shared<const GradientVolume>(build_gradient_volume(*sampled_, gradient_scale_));
+    const GradientVolume& gv = *made;
     if (gv.bytes() > info.max_allocation)
       throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(gv.bytes()) +
                          " bytes but device " + info.label() + " allows at most " +
@@ -91,7 +139,7 @@ const cl::Buffer& DeviceVolume::label_slots(const Scene& scene, std::uint64_t& u
 // Derives the sampled volume and uploads it as a buffer or a 3D image; returns the bytes sent
 std::uint64_t DeviceVolume::upload(const Scene& scene) {
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
-  sampled_ = sampled_volume(scene.volume, scene.render, labels);
+  sampled_ = prepared_ ? prepared_->sampled : sampled_volume(scene.volume, scene.render, labels);
   value_range_ = scene.volume->range();  // the values (not B-spline coefficients)
   sample_range_ = sampled_->range();     // what the kernel samples (B-spline coefficients)
   gradient_scale_ = 0;
@@ -103,6 +151,7 @@ std::uint64_t DeviceVolume::upload_sampled() {
   const Key& key = key_;
   const DeviceInfo& info = device_->info;
   skipping_.reset();
+  if (prepared_ && prepared_->ranges.side > 0) skipping_.adopt(prepared_->ranges);
   uniform_blocks_ = cl::Buffer();
   gradients_ = cl::Buffer();
   buffer_ = cl::Buffer();
@@ -114,7 +163,8 @@ std::uint64_t DeviceVolume::upload_sampled() {
     return upload_image(v);
   }
   std::vector<cl_half, UnsetAllocator<cl_half>> halves;  // (each one written by half_bits_of)
-  if (key.half) {
+  const bool prefetched_halves = key.half && prepared_ && !prepared_->halves.empty();
+  if (key.half && !prefetched_halves) {
     halves.resize(std::size_t(v.voxel_count()));
     half_bits_of(v.data_as<float>(), halves.size(), halves.data());
   }
@@ -125,7 +175,9 @@ std::uint64_t DeviceVolume::upload_sampled() {
     throw RuntimeError("the volume needs " + std::to_string(bytes) + " bytes but device " + info.label() +
                        " allows at most " + std::to_string(info.max_allocation) + " bytes in one allocation (" +
                        std::to_string(info.global_memory) + " bytes of memory)");
-  void* host = key.half ? static_cast<void*>(halves.data()) : const_cast<std::byte*>(v.data());
+  void* host = prefetched_halves ? const_cast<std::uint16_t*>(prepared_->halves.data())
+               : key.half        ? static_cast<void*>(halves.data())
+                                 : const_cast<std::byte*>(v.data());
   buffer_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(bytes), host);
   image_scale_ = 1;
   return bytes;

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "gradient_volume.h"
 #include "opencl/device.h"
 #include "opencl/skipping.h"
 #include "volcast/scene.h"
@@ -27,13 +28,32 @@ struct VolumeImage {
 };
 VolumeImage volume_image(const DeviceContext& device, const Volume& v);
 
+// What a frame derives on the host from its scene's volume before it uploads (Renderer::
+// prefetch): the voxels as sampled, their half floats under storage half, the precomputed
+// gradients where the frame reads them, the skipping block ranges and the uniform blocks of a
+// shaded frame; made by derive_on_host, on any thread, from the scene alone
+struct HostDerived {
+  const Volume* volume = nullptr;  // the volume it was made from, and how it is sampled
+  const std::byte* voxels = nullptr;
+  std::uint64_t generation = 0;
+  bool bspline = false, half = false, image = false;
+  std::shared_ptr<const Volume> holds;    // (keeps `volume` alive)
+  std::shared_ptr<const Volume> sampled;  // sampled_volume(...)
+  std::vector<std::uint16_t> halves;      // storage half's buffer (buffer sampler), else empty
+  std::shared_ptr<const GradientVolume> gradients;  // precomputed gradients read, else null
+  BlockRanges ranges;                     // side 0: not made
+  std::vector<std::uint8_t> uniform;      // shaded composites' uniform blocks, else empty
+};
+HostDerived derive_on_host(const Scene& scene);
+
 class DeviceVolume {
  public:
   explicit DeviceVolume(std::shared_ptr<DeviceContext> device) : device_(std::move(device)) {}
 
   // Uploads the scene's volume as it is sampled, unless it is there already; returns the
-  // bytes sent (0 when cached). Throws RuntimeError when the device cannot hold it.
-  std::uint64_t ensure(const Scene& scene);
+  // bytes sent (0 when cached). Throws RuntimeError when the device cannot hold it. What
+  // `prepared` holds of the same volume and sampling is taken instead of made again.
+  std::uint64_t ensure(const Scene& scene, std::shared_ptr<HostDerived> prepared = nullptr);
   // Uploads one brick of the scene's volume (model 15): `brick` holds the sampled voxels of
   // its box and ghosts (already derived: B-spline coefficients or half-rounded values); the
   // value ranges and the gradients' scale are the whole volume's, so its tables are the
@@ -75,6 +95,9 @@ class DeviceVolume {
     }
   };
   std::uint64_t upload(const Scene& scene);
+  // The prefetched derivations of the volume now uploaded not yet used (null: none match it;
+  // each is dropped once used)
+  std::shared_ptr<HostDerived> prepared_;
   std::uint64_t upload_sampled();
   std::uint64_t upload_image(const Volume& v);
 

@@ -45,13 +45,26 @@ RenderResult OpenClRenderer::render(const Scene& scene, const ProgressFn& progre
   }
 }
 
+void OpenClRenderer::prefetch(const Scene& next) {
+  auto made = std::make_shared<HostDerived>(derive_on_host(next));
+  std::lock_guard<std::mutex> lock(prefetch_mutex_);
+  prefetched_ = std::move(made);
+}
+
+std::shared_ptr<HostDerived> OpenClRenderer::take_prefetched(const Scene& scene) {
+  std::lock_guard<std::mutex> lock(prefetch_mutex_);
+  if (!prefetched_ || prefetched_->volume != scene.volume.get() || prefetched_->generation != scene.volume->generation())
+    return nullptr;
+  return std::move(prefetched_);
+}
+
 OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFrame* brick) {
   Frame f;
   // What the kernel samples: the volume, or one derived from it, uploaded once (or a brick
   // of it, model 15)
   f.upload_bytes = brick ? volume_.ensure_brick(scene, brick->voxels, brick->value_range, brick->sample_range,
                                                 brick->gradient_scale)
-                         : volume_.ensure(scene);
+                         : volume_.ensure(scene, take_prefetched(scene));
   VcRenderParams& params = f.params;
   params = make_params(scene);
   params.grid.image_scale = volume_.image_scale();

@@ -33,6 +33,7 @@ class OpenClRenderer final : public Renderer {
   void cancel() override { cancel_ = true; }
   using Renderer::render;
   RenderResult render(const Scene& scene, const ProgressFn& progress) override;
+  void prefetch(const Scene& next) override;
 
   // Data-parallel frames (data_parallel.h): brick `index` of `grid` alone, marched from the
   // start state; returns every pixel's march state (kBrickStateFloats each)
@@ -90,6 +91,10 @@ class OpenClRenderer final : public Renderer {
   std::shared_ptr<DeviceContext> device_;
   std::atomic<bool> cancel_{false};
   std::mutex render_mutex_;  // one render at a time: the device volume and tables are shared state
+  // The last prefetch (Renderer::prefetch), until a frame of its volume takes it
+  std::mutex prefetch_mutex_;
+  std::shared_ptr<HostDerived> prefetched_;
+  std::shared_ptr<HostDerived> take_prefetched(const Scene& scene);
   DeviceVolume volume_;
   struct TableCache {  // the last transfer table and what it was built from (model 5(d))
     TransferFunction transfer;

@@ -89,6 +89,8 @@ class EmptySpaceSkipping {
     ranges_ = BlockRanges();
     last_.reset();
   }
+  // Takes block ranges made ahead of the frame (of the sampled volume now uploaded)
+  void adopt(BlockRanges ranges) { ranges_ = std::move(ranges); }
   // The plan for this frame over `sampled` (what the kernel samples); `along` is
   // OpenClOptions::skip_along_rays (-1: skip_in_ray decides, 0: never, 1: always)
   // `slot_tables`: by label (model 5(g)), each slot's table (null: untabulated)
