@@ -212,15 +212,17 @@ static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, 
   q = select((float8)(0.0f), q, q > 0.0f);
   q = select((float8)(top), q, q < top);
   const int8 cell = min(convert_int8(q), n - 2);
-  /* By label: each lane's node in its slot's table (every table on one node grid) */
-  const int8 i = VC_IS_BY_LABEL(g->p) ? cell + vol_label_slot8(g, qx, qy, qz) * n : cell;
-  *rows = i;
+  *rows = cell;
   /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
-   * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md) */
+   * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md),
+   * nor by label a slot (the ends are every slot's table's) */
   if (!vc_any8(active & (q >= g->p->table.visible_lo) & (q < g->p->table.visible_hi))) {
     *r = *gg = *b = *a = (float8)(0.0f);
     return;
   }
+  /* By label: each lane's node in its slot's table (every table on one node grid) */
+  const int8 i = VC_IS_BY_LABEL(g->p) ? cell + vol_label_slot8(g, qx, qy, qz) * n : cell;
+  *rows = i;
   vol_rows_blend8(g->tf_full_step, i, q - convert_float8(cell), r, gg, b, a);
   *a = fmin(*a, 1.0f);
 }
