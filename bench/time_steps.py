@@ -12,7 +12,7 @@ difference of two runs:
 - a new step: (`--time all` of STEPS steps) - (`--time 0`), over STEPS - 1 frames: each frame
   reads its step, sends it and builds what it derives (gradients, skipping ranges), less what
   the read-ahead of render_frames overlapped with the frame before;
-- a steady frame: (`--time 0 --frames orbit:STEPS`) - (`--time 0`), over STEPS - 1 frames: the
+- a steady frame: (`--frames orbit:STEPS`, at step 0) - (`--time 0`), over STEPS - 1 frames: the
   camera moves, the volume stays.
 
 Usage: bench/time_steps.py BUILD_DIR [--old OLD_BUILD_DIR] [--steps N] [--rounds R]
@@ -79,7 +79,7 @@ def main():
     forms = {
         "all": lambda s: ["--time", "all"],
         "one": lambda s: ["--time", "0"],
-        "orbit": lambda s: ["--time", "0", "--frames", f"orbit:{args.steps}"],
+        "orbit": lambda s: ["--frames", f"orbit:{args.steps}"],
     }
     times = {}
     for r in range(args.rounds + 1):  # (the first round warms the caches and is not counted)

@@ -327,6 +327,13 @@ void bind_rendering(py::module_& m) {
            "An (height, width, 4) float32 RGBA array, premultiplied (and the (height, width) depth with depth=True). "
            "depth_in: the (height, width) depth of a host's opaque surfaces (t along the primary rays, +inf where none), "
            "where the rays end; colour_in: their (height, width, 4) premultiplied RGBA, under the volume")
+      .def("prefetch", [](PyRenderer& r, const Scene& next) {
+             py::gil_scoped_release release;
+             r.renderer->prefetch(next);
+           }, py::arg("scene"),
+           "Builds on the host what a frame of `scene` derives from its volume (OpenCL: the voxels as sampled, "
+           "gradients, skipping ranges), so that its frame only uploads them; may run on another thread while "
+           "render() runs (a player's next time step). Changes no image")
       .def("cancel", [](PyRenderer& r) { r.renderer->cancel(); })
       .def_property_readonly("name", [](const PyRenderer& r) { return r.renderer->name(); })
       .def_readonly("note", &PyRenderer::note, "Which backend was chosen and why")

@@ -289,3 +289,18 @@ def test_bad_cmap_and_clim_are_refused(kwargs, message):
 def test_a_categorical_cmap_of_a_float_volume_is_refused():
     with pytest.raises(volcast.InputError, match="colours integer labels; the volume is float32"):
         volcast.Scene(ramp(np.float32), cmap="labels")
+
+
+def test_a_prefetched_step_renders_as_without_the_prefetch():
+    # (Renderer.prefetch: the host's derivations of a volume made ahead of its frame)
+    steps = [np.ascontiguousarray(np.tile(ramp(np.uint8), (3, 3, 3)) // (t + 1)) for t in range(3)]
+    scene = volcast.Scene(steps[0])
+    scene.set_time_series([volcast.Volume(s) for s in steps])
+    scene.set(shading=True, gradients="precomputed")
+    backend = "opencl" if os.environ.get("CI") or volcast.devices() else "scalar"
+    ahead, plain = volcast.Renderer(backend), volcast.Renderer(backend)
+    ahead.render(scene)
+    for t in (2, 1):
+        scene.time = t
+        ahead.prefetch(scene)
+        assert np.array_equal(ahead.render(scene), plain.render(scene))
