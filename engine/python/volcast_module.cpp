@@ -415,4 +415,5 @@ PYBIND11_MODULE(volcast, m) {
   bind_scene(m);
   bind_rendering(m);
   bind_frames(m);
+  bind_looks(m);
 }

@@ -143,6 +143,9 @@ std::string scene_repr(const Scene& s);
 // volcast.FrameBatch, volcast.frames and volcast.orbit (volcast_frames.cpp)
 void bind_frames(py::module_& m);
 
+// volcast.patient_frame, anatomical_direction, anatomical_view, colormap_transfer (volcast_looks.cpp)
+void bind_looks(py::module_& m);
+
 std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const std::string& device);
 
 }  // namespace volcast::python
