@@ -27,7 +27,10 @@ CONVERGED = 1e-3               # the mean's largest change a pass, on any channe
 RENDER_KEYS = {"step", "mode", "iso_value", "interpolation", "clip_planes", "crop", "shading",
                "early_termination", "background"}
 CAMERA_KEYS = {"eye", "center", "up", "fov_y", "view_height", "projection"}
-MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render", "quality", "lights"}
+MESSAGE_KEYS = {"type", "seq", "interacting", "viewport", "camera", "transfer", "render", "quality", "lights",
+                "colormap"}
+COLORMAP_KEYS = {"name", "window", "level"}
+VIEWS = ("anterior", "posterior", "left", "right", "superior", "inferior")  # the CLI's --view
 LIGHTS = ("scene", "headlight", "none")  # the scene's own lights, one along the view (turning with it), none
 QUALITIES = ("scene", "draft", "interactive", "reference")  # "scene": the scene's own as loaded
 QUALITY_KEYS = ("step", "interpolation", "early_termination", "quadrature")  # what a preset sets
@@ -57,6 +60,25 @@ def object_of(value, allowed, what):
     return value
 
 
+def patient(scene):
+    """The patient frame the CLI's --view uses ('' where the file gives none: the grid's axes
+    taken as RAS), with the world's direction toward each of R, L, A, P, S, I"""
+    frame = volcast.patient_frame(scene)
+    return {"frame": frame, "directions": {d: volcast.anatomical_direction(frame, d) for d in "RLAPSI"}}
+
+
+def views(scene):
+    """The six anatomical views, each as the direction from the centre to the eye and the up
+    of the CLI's --view (volcast.anatomical_view): the page keeps the centre and the distance"""
+    frame, out = volcast.patient_frame(scene), {}
+    for name in VIEWS:
+        c = volcast.anatomical_view(scene.camera, name, frame)
+        offset = [e - o for e, o in zip(c.eye, c.center)]
+        r = math.sqrt(sum(x * x for x in offset))
+        out[name] = {"direction": [x / r for x in offset], "up": list(c.up)}
+    return out
+
+
 class Session:
     """One page's view and its frames"""
 
@@ -79,6 +101,7 @@ class Session:
         self.light = "scene"    # the lights of the view: LIGHTS
         self.full_metadata = {}  # the full frame's EXR metadata (the CLI's)
         self.passes_shown = 1    # the frames `shown` averages: the full frame and the passes so far
+        self.opacity = None      # the control points a colour map takes its opacity from (None: the view's own)
 
     def hello(self):
         s = self.server.source
@@ -94,6 +117,8 @@ class Session:
             "presets": [p["name"] for p in volcast.transfer_presets()],
             "camera": state["camera"], "render": state["render"],
             "shaded": state["render"]["shading"] if state["render"].get("shading") is not None else bool(state["lights"]),
+            "patient": patient(self.scene), "views": views(self.scene),
+            "colormaps": [c["name"] for c in volcast.colormaps() if not c["categorical"]],
             "box": [list(self.scene.volume.origin),
                     [o + (n - 1) * d for o, n, d in zip(self.scene.volume.origin, self.scene.volume.dims, sp)]],
         }
@@ -149,6 +174,13 @@ class Session:
                 if not isinstance(t["preset"], str):
                     raise BadMessage("transfer.preset: expected a preset's name")
                 trial.transfer = volcast.preset_transfer(t["preset"], trial.volume, unit)
+        opacity = self.opacity if "transfer" not in msg else None  # (new control points: a map takes theirs)
+        if "colormap" in msg:
+            if opacity is None:  # (a copy: trial.transfer is the scene's own, which the map replaces)
+                t = trial.transfer
+                opacity = t if t.kind != "points" else volcast.TransferFunction.points(
+                    [tuple(p) for p in t.control_points], t.opacity_unit_distance)
+            trial.transfer = self.colormap_transfer(msg["colormap"], opacity)
         if "quality" in msg:
             q = msg["quality"]
             if q not in QUALITIES:
@@ -183,11 +215,38 @@ class Session:
         check_view(trial, self.server.float_renderer or json.loads(trial.state_json())["render"]["precision"] == "float")
         self.scene = trial
         self.light = light
+        self.opacity = opacity
         self.interacting = bool(msg.get("interacting", False))
         self.seq = msg.get("seq", self.seq)
         self.version += 1
         self.full = None
         self.wake.set()
+
+    def colormap_transfer(self, c, opacity):
+        """The transfer function of the message's colormap {"name", "window", "level"} over the
+        control points `opacity`: the CLI's --colormap NAME --window W --level L, whose range
+        is the volume's where neither is given"""
+        c = object_of(c, COLORMAP_KEYS, "colormap")
+        if not self.server.source.editable:
+            raise BadMessage("colormap: this scene's transfer functions (by label, or of several volumes) are not "
+                             "edited here")
+        ramps = [m["name"] for m in volcast.colormaps() if not m["categorical"]]
+        if c.get("name") not in ramps:
+            raise BadMessage(f"colormap.name: expected one of {', '.join(ramps)}, got {json.dumps(c.get('name'))[:40]}")
+        lo, hi = self.server.source.range
+        if not hi > lo:
+            hi = lo + 1
+        window, level = c.get("window", hi - lo), c.get("level", 0.5 * (lo + hi))
+        if not (is_finite_number(window) and window > 0):
+            raise BadMessage(f"colormap.window: expected a number > 0 (the width of values the colour map spans), "
+                             f"got {json.dumps(window)[:40]}")
+        if not is_finite_number(level):
+            raise BadMessage(f"colormap.level: expected a finite number (the value at the map's centre), "
+                             f"got {json.dumps(level)[:40]}")
+        if opacity.kind != "points":
+            raise BadMessage(f"colormap: takes its opacity from control points; this view's transfer function is "
+                             f"{opacity.kind}: pick a preset or start control points first")
+        return volcast.colormap_transfer(c["name"], level - 0.5 * window, level + 0.5 * window, opacity)
 
     def draft_scene(self):
         s = self.scene.copy()

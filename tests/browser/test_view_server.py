@@ -1,6 +1,6 @@
 """volcast view's server without a browser (engine/python/volcast_view.py): the token, bad
-messages answered and changing nothing, a client leaving mid-frame, newest-wins frames,
-and the CLI's own errors. The page's side is tests/browser/test_view_browser.py.
+messages answered and changing nothing (a colour map's among them), a client leaving
+mid-frame, newest-wins frames, and the CLI's own errors. The page's side is tests/browser/test_view_browser.py.
 """
 import asyncio
 import json
@@ -10,9 +10,12 @@ import subprocess
 import urllib.error
 import urllib.request
 
+import numpy as np
 import pytest
 
 from conftest import CLI, Viewer
+
+import volcast
 
 if os.environ.get("CI"):
     import aiohttp  # (CI installs it: its absence is a failure there)
@@ -59,6 +62,15 @@ async def next_frame(ws, timeout=300):
         if m.type == aiohttp.WSMsgType.TEXT:
             msg = json.loads(m.data)
             assert msg["type"] != "error", msg
+
+
+async def next_text(ws, timeout=60):
+    """The next JSON message, past the frames still coming"""
+    while True:
+        m = await ws.receive(timeout=timeout)
+        if m.type == aiohttp.WSMsgType.TEXT:
+            return json.loads(m.data)
+        assert m.type == aiohttp.WSMsgType.BINARY, m
 
 
 def saved_scene(viewer, sid):
@@ -192,6 +204,48 @@ def test_a_quality_preset_sets_the_step_and_the_scene_s_own_comes_back(viewer):
             assert reply["type"] == "render" and reply["render"]["step"] == step, (quality, reply)
             saved = saved_scene(viewer, hello["session"])["render"]
             assert saved["step"] == step and saved["early_termination"] == termination, quality
+        await ws.close()
+        await s.close()
+    asyncio.run(run())
+
+
+def test_a_colour_map_message_is_checked_and_takes_the_scenes_opacity(viewer, ml_scene):
+    async def run():
+        s, ws, hello = await session(viewer)
+        assert hello["colormaps"] == ["grey", "bone", "hot", "viridis", "inferno", "cool-warm"]  # (the ramps)
+        assert set(hello["views"]) == {"anterior", "posterior", "left", "right", "superior", "inferior"}
+        assert hello["patient"]["frame"] == ""  # (a generator: the grid's axes taken as RAS)
+        await ws.send_json({"type": "state", "seq": 1, "viewport": [32, 32]})
+        assert (await next_frame(ws))["seq"] == 1
+        def view():  # (the saved scene but its passes, still refining)
+            saved = saved_scene(viewer, hello["session"])
+            saved["render"].pop("passes")
+            return saved
+        before = view()
+        bad = [({"colormap": "viridis"}, "colormap: expected an object"),
+               ({"colormap": {"name": "labels"}}, "colormap.name: expected one of grey, bone"),
+               ({"colormap": {"name": "viridis", "window": 0}}, "colormap.window: expected a number > 0"),
+               ({"colormap": {"name": "viridis", "window": True}}, "colormap.window: expected a number > 0"),
+               ({"colormap": {"name": "viridis", "level": "1"}}, "colormap.level: expected a finite number"),
+               ({"colormap": {"name": "viridis", "gamma": 2}}, "colormap: unknown key 'gamma'")]
+        for part, expected in bad:
+            await ws.send_json(dict(part, type="state"))
+            m = await next_text(ws)
+            assert m["type"] == "error" and m["message"].startswith(expected), (part, m)
+        await ws.send_str('{"type": "state", "colormap": {"name": "viridis", "level": NaN}}')
+        m = await next_text(ws)
+        assert m["type"] == "error" and m["message"].startswith("colormap.level: expected a finite number"), m
+        assert view() == before
+        # -> good ones: the points of volcast.colormap_transfer over level -+ window / 2, the
+        # opacity the scene's control points' each time (not the last map's: its points are not kept)
+        scene = volcast.load_scene(ml_scene)
+        for window, level in ((0.4, 0.5), (0.2, 0.55)):
+            expected = volcast.colormap_transfer("hot", level - window / 2, level + window / 2, scene.transfer)
+            await ws.send_json({"type": "state", "colormap": {"name": "hot", "window": window, "level": level}})
+            m = await next_text(ws)
+            assert m["type"] == "transfer", m
+            assert np.array(m["points"]) == pytest.approx(np.array(expected.control_points))
+            assert np.array(view()["transfer"]["points"]) == pytest.approx(np.array(expected.control_points))
         await ws.close()
         await s.close()
     asyncio.run(run())

@@ -1,7 +1,10 @@
 // volcast view's page (engine/python/volcast_view.py): sends the view as JSON state
 // messages over the WebSocket, draws the frames the server streams back. No framework, no
 // build step. window.volcastStats holds what the page measured (frames, input-to-display
-// latency by frame kind, errors): the browser tests and bench/run_view.sh read it.
+// latency by frame kind, errors): the browser tests and bench/run_view.sh read it. The parts
+// loaded before it (viewer_views.js, viewer_overlay.js) push themselves on window.volcastParts
+// and are handed `api` (below): start(api, hello), moved(cam) whenever the view is sent or
+// the canvas resized, transfer(points) when the server sends the control points.
 'use strict';
 (() => {
   const params = new URLSearchParams(location.search);
@@ -24,7 +27,7 @@
   let resizeTimer = null;
   window.addEventListener('resize', () => {
     clearTimeout(resizeTimer);
-    resizeTimer = setTimeout(() => { if (fitView()) schedule(false); }, 200);
+    resizeTimer = setTimeout(() => { if (fitView()) { tell('moved', cam); schedule(false); } }, 200);
   });
   const tfCanvas = $('tf'), tfCtx = tfCanvas.getContext('2d');
   const stats = window.volcastStats = {
@@ -39,8 +42,10 @@
   // --- the view ---
   let hello = null, ws = null, seq = 0;
   let cam = null, points = [], renderChanged = {}, transferChanged = null, qualityChanged = null, selected = -1;
-  let lightChanged = null;
+  let lightChanged = null, extra = {};
   const sentAt = new Map();
+  const parts = window.volcastParts || [];
+  const tell = (what, ...args) => parts.forEach((p) => p[what] && p[what](...args));
 
   let upAxis = [0, 1, 0];  // the volume's up axis: the scene camera's up as loaded (the turntable's axis)
   const basis = () => C.basis(cam);
@@ -68,6 +73,9 @@
     if (qualityChanged) { msg.quality = qualityChanged; qualityChanged = null; }
     if (lightChanged) { msg.lights = lightChanged; lightChanged = null; }
     if (Object.keys(renderChanged).length) { msg.render = renderChanged; renderChanged = {}; }
+    Object.assign(msg, extra);
+    extra = {};
+    tell('moved', cam);
     sentAt.set(seq, performance.now());
     if (sentAt.size > 500) sentAt.delete(sentAt.keys().next().value);
     stats.sent++;
@@ -114,7 +122,7 @@
       const msg = JSON.parse(e.data);
       if (msg.type === 'hello') start(msg);
       else if (msg.type === 'error') { stats.errors.push(msg.message); setMessage(msg.message, true); }
-      else if (msg.type === 'transfer') { points = msg.points; selected = -1; drawTransfer(); }
+      else if (msg.type === 'transfer') { points = msg.points; selected = -1; drawTransfer(); tell('transfer', points); }
       else if (msg.type === 'render') showStep(msg.render.step);
     };
     ws.onclose = () => { $('state').textContent = 'disconnected'; };
@@ -166,6 +174,7 @@
     if (locked.crop) lock(['crop-on', 'crop-invert'], locked.crop);
     if (locked.crop) cropSliders.forEach((s) => { s.disabled = true; s.title = locked.crop; });
     drawTransfer();
+    tell('start', api, h);
     schedule(false);
   }
   function showStep(step) {
@@ -380,6 +389,13 @@
       const r = tfCanvas.getBoundingClientRect();
       return [r.left + (tfX(points[i][0]) * r.width) / tfCanvas.width, r.top + (tfY(points[i][4]) * r.height) / tfCanvas.height];
     },
+  };
+
+  // What the parts may read and change: the camera (changed in place, then schedule), keys
+  // of the next message (send), the elements
+  const api = {
+    $, C, canvas, camera: () => cam, hello: () => hello, schedule,
+    send: (key, value) => { extra[key] = value; },
   };
 
   // --- orbit, pan and zoom: mouse, wheel and touch ---
