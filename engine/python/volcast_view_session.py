@@ -14,7 +14,7 @@ import struct
 import numpy as np
 
 import volcast
-from volcast_view_checks import BadMessage, check_view, locked_keys, refused_choices
+from volcast_view_checks import VALUE_LIMIT, BadMessage, check_view, locked_keys, refused_choices
 
 MAX_MESSAGE = 1 << 20          # bytes of one message from the page
 MAX_SIDE = 4096                # pixels of the viewport a side
@@ -119,6 +119,7 @@ class Session:
             "shaded": state["render"]["shading"] if state["render"].get("shading") is not None else bool(state["lights"]),
             "patient": patient(self.scene), "views": views(self.scene),
             "colormaps": [c["name"] for c in volcast.colormaps() if not c["categorical"]],
+            "labels": [[label, *rgba] for label, rgba in sorted(s.labels.items())],
             "box": [list(self.scene.volume.origin),
                     [o + (n - 1) * d for o, n, d in zip(self.scene.volume.origin, self.scene.volume.dims, sp)]],
         }
@@ -158,8 +159,9 @@ class Session:
             trial.camera = cam
         if "transfer" in msg:
             t = msg["transfer"]
-            if not isinstance(t, dict) or len(t) != 1 or not ({"points", "preset"} & set(t)):
-                raise BadMessage("transfer: expected {\"points\": [[value, r, g, b, a], ...]} or {\"preset\": name}")
+            if not isinstance(t, dict) or len(t) != 1 or not ({"points", "preset", "labels"} & set(t)):
+                raise BadMessage("transfer: expected {\"points\": [[value, r, g, b, a], ...]}, {\"labels\": {label: "
+                                 "[r, g, b, a], ...}} or {\"preset\": name}")
             if not self.server.source.editable:
                 raise BadMessage("transfer: this scene's transfer functions (by label, or of several volumes) are not "
                                  "edited here")
@@ -170,6 +172,8 @@ class Session:
                         isinstance(p, list) and len(p) == 5 and all(is_finite_number(x) for x in p) for p in pts)):
                     raise BadMessage("transfer.points: expected 1 to 256 points [value, r, g, b, a] of finite numbers")
                 trial.transfer = volcast.TransferFunction.points([tuple(float(x) for x in p) for p in pts], unit)
+            elif "labels" in t:
+                trial.transfer = volcast.TransferFunction.labels(self.labels_of(t["labels"]), unit)
             else:
                 if not isinstance(t["preset"], str):
                     raise BadMessage("transfer.preset: expected a preset's name")
@@ -221,6 +225,27 @@ class Session:
         self.version += 1
         self.full = None
         self.wake.set()
+
+    def labels_of(self, given):
+        """The label map of a message's transfer.labels {"LABEL": [r, g, b, a], ...}: the scene's
+        labels (a label left out is transparent), each colour >= 0, the opacity in [0, 1]"""
+        own = self.server.source.labels
+        if not own:
+            raise BadMessage("transfer.labels: this scene's transfer function is not a label map")
+        if not isinstance(given, dict):
+            raise BadMessage("transfer.labels: expected an object {label: [r, g, b, a], ...}")
+        out = {}
+        for key, c in given.items():
+            label = int(key) if isinstance(key, str) and key.lstrip("-").isdigit() and len(key) < 20 else None
+            if label not in own:
+                listed = ", ".join(str(k) for k in sorted(own)[:10]) + (", ..." if len(own) > 10 else "")
+                raise BadMessage(f"transfer.labels: {json.dumps(key)[:40]} is not one of this scene's labels ({listed})")
+            if not (isinstance(c, list) and len(c) == 4 and all(is_finite_number(x) for x in c) and
+                    all(0 <= x <= VALUE_LIMIT for x in c[:3]) and 0 <= c[3] <= 1):
+                raise BadMessage(f"transfer.labels.\"{label}\": expected [r, g, b, a], colours in [0, {VALUE_LIMIT:g}] and "
+                                 f"the opacity in [0, 1], got {json.dumps(c)[:80]}")
+            out[label] = tuple(float(x) for x in c)
+        return out
 
     def colormap_transfer(self, c, opacity):
         """The transfer function of the message's colormap {"name", "window", "level"} over the

@@ -75,6 +75,11 @@ class Source:
         # The transfer function is edited as control points where the scene's is one
         # (a label map or boxes is replaced by the control points the user starts)
         self.editable = self.scene.volume_count == 1 and self.scene.label_volume is None
+        # A label map's labels, each with its colour and opacity as the scene gives them (the
+        # page shows, hides and recolours each): {label: [r, g, b, a]}
+        own = json.loads(self.scene.state_json()).get("transfer", {})
+        self.labels = ({int(k): v for k, v in own["labels"].items()} if self.editable and self.scene.transfer.kind == "labels"
+                       else {})
 
     def saved(self, scene):
         """The scene file of `scene` (a view of this source)"""

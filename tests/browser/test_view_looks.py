@@ -91,11 +91,13 @@ def test_each_view_button_gives_the_clis_view(page, looks_viewer, scene_file, tm
 def test_the_colour_map_window_and_level_give_the_clis_transfer_function(page, looks_viewer, scene_file, tmp_path):
     from selenium.webdriver.common.keys import Keys
     from selenium.webdriver.support.ui import Select
+    frames = stats(page)["frames"]
     page.find_element("id", "reset-view").click()
-    converged(page, stats(page)["frames"])
+    converged(page, frames)
     before = canvas_pixels(page).astype(float)
+    frames = stats(page)["frames"]
     Select(page.find_element("id", "colormap")).select_by_visible_text("viridis")
-    converged(page, stats(page)["frames"])
+    converged(page, frames)
     viridis = canvas_pixels(page).astype(float)
     assert np.mean(np.abs(viridis - before)) > 1
     same(full_frame(page, looks_viewer, tmp_path / "viridis.exr"),
@@ -112,8 +114,9 @@ def test_the_colour_map_window_and_level_give_the_clis_transfer_function(page, l
     same(full_frame(page, looks_viewer, tmp_path / "narrow.exr"),
          cli_frame([scene_file, "--colormap", "viridis", "--window", "0.4", "--level", "0.62"], tmp_path / "cli-narrow.exr"))
     # -> another map over the same window and level: its opacity is still the scene's control points'
+    frames = stats(page)["frames"]
     Select(page.find_element("id", "colormap")).select_by_visible_text("hot")
-    converged(page, stats(page)["frames"])
+    converged(page, frames)
     assert np.mean(np.abs(canvas_pixels(page).astype(float) - narrow)) > 1
     same(full_frame(page, looks_viewer, tmp_path / "hot.exr"),
          cli_frame([scene_file, "--colormap", "hot", "--window", "0.4", "--level", "0.62"], tmp_path / "cli-hot.exr"))

@@ -55,8 +55,9 @@ def measured_bar(page, bar):
 
 def test_the_scale_bar_is_the_length_it_states(page):
     from selenium.webdriver.support.ui import Select
+    frames = stats(page)["frames"]
     page.find_element("id", "reset-view").click()
-    converged(page, stats(page)["frames"])
+    converged(page, frames)
     for projection in ("perspective", "orthographic"):
         if projection == "orthographic":
             frames = stats(page)["frames"]
@@ -73,8 +74,9 @@ def test_the_scale_bar_is_the_length_it_states(page):
         assert min(abs(mantissa - m) for m in (1, 2, 5)) < 1e-9, bar
         assert 0.1 * SIZE <= bar["length"] / per_pixel <= 0.25 * SIZE + 1e-9, bar
         assert abs(measured_bar(page, bar) - bar["length"] / per_pixel) <= 1, (projection, bar)
+    frames = stats(page)["frames"]
     Select(page.find_element("id", "projection")).select_by_visible_text("perspective")
-    converged(page, stats(page)["frames"])
+    converged(page, frames)
 
 
 def test_the_overlays_toggle_and_leave_the_frames_and_the_saved_scene(page, viewer):
