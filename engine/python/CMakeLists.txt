@@ -26,7 +26,7 @@ install(FILES volcast_batch.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONE
 foreach(f volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_session.py volcast_view_source.py)
   configure_file(${f} ${CMAKE_BINARY_DIR}/python/${f} COPYONLY)
 endforeach()
-foreach(f index.html viewer.js viewer_camera.js viewer_views.js viewer_overlay.js viewer_labels.js viewer.css)
+foreach(f index.html viewer.js viewer_camera.js viewer_views.js viewer_overlay.js viewer_labels.js viewer_clips.js viewer.css)
   configure_file(volcast_view_static/${f} ${CMAKE_BINARY_DIR}/python/volcast_view_static/${f} COPYONLY)
 endforeach()
 install(FILES volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_session.py volcast_view_source.py

@@ -4,7 +4,8 @@
 // latency by frame kind, errors): the browser tests and bench/run_view.sh read it. The parts
 // loaded before it (viewer_views.js, viewer_overlay.js) push themselves on window.volcastParts
 // and are handed `api` (below): start(api, hello), moved(cam) whenever the view is sent or
-// the canvas resized, transfer(points) when the server sends the control points.
+// the canvas resized, transfer(points) when the server sends the control points, ctrlDrag(dx,
+// dy) for a ctrl-drag on the image.
 'use strict';
 (() => {
   const params = new URLSearchParams(location.search);
@@ -37,7 +38,7 @@
 
   // --- vectors and the camera's turntable (viewer_camera.js) ---
   const C = window.volcastCamera;
-  const { add, sub, mul, len, unit } = C;
+  const { unit } = C;
 
   // --- the view ---
   let hello = null, ws = null, seq = 0;
@@ -220,8 +221,7 @@
     schedule(false);
   });
 
-  // The crop box: six sliders over the volume's box; the clip planes the scene has, each moved
-  // along its normal
+  // The crop box: six sliders over the volume's box (the clip planes: viewer_clips.js)
   let cropSliders = [];
   function cropValue() {
     const [lo, hi] = hello.box;
@@ -255,28 +255,6 @@
     $('crop-invert').checked = !!(crop && crop.invert);
     $('crop-on').addEventListener('change', () => cropChanged(false));
     $('crop-invert').addEventListener('change', () => { if ($('crop-on').checked) cropChanged(false); });
-    const planes = h.render.clip_planes || [];
-    const diag = len(sub(h.box[1], h.box[0])) || 1;
-    planes.forEach((p, i) => {
-      const label = document.createElement('label');
-      label.className = 'slider';
-      label.textContent = `clip plane ${i + 1} `;
-      const s = document.createElement('input');
-      s.type = 'range'; s.min = '-500'; s.max = '500'; s.value = '0';
-      const n = unit(p.normal);
-      const move = (interacting) => {
-        renderChanged.clip_planes = planes.map((q, j) => (j !== i ? q : {
-          point: add(p.point, mul(n, diag * Number(s.value) / 1000)), normal: p.normal }));
-        planes[i] = renderChanged.clip_planes[i];
-        p.point = planes[i].point;
-        s.value = '0';
-        schedule(interacting);
-      };
-      s.addEventListener('input', () => move(true));
-      s.addEventListener('change', () => move(false));
-      label.appendChild(s);
-      $('clips').appendChild(label);
-    });
   }
 
   // --- the transfer-function editor ---
@@ -396,6 +374,7 @@
   const api = {
     $, C, canvas, camera: () => cam, hello: () => hello, schedule,
     send: (key, value) => { extra[key] = value; },
+    render: (key, value) => { renderChanged[key] = value; },
   };
 
   // --- orbit, pan and zoom: mouse, wheel and touch ---
@@ -406,7 +385,8 @@
     if (!cam) return;
     canvas.setPointerCapture(e.pointerId);
     pointers.set(e.pointerId, [e.clientX, e.clientY]);
-    last = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+    // (ctrl-drag: the parts' (viewer_clips.js moves a clip plane); shift- or right-drag: pan)
+    last = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey, part: e.ctrlKey };
     if (pointers.size === 2) {
       const [a, b] = [...pointers.values()];
       pinch = Math.hypot(a[0] - b[0], a[1] - b[1]);
@@ -423,7 +403,7 @@
     } else {
       const dx = e.clientX - last.x, dy = e.clientY - last.y;
       last.x = e.clientX; last.y = e.clientY;
-      if (last.pan) pan(dx, dy); else orbit(dx, dy);
+      if (last.part) tell('ctrlDrag', dx, dy); else if (last.pan) pan(dx, dy); else orbit(dx, dy);
     }
     schedule(true);
   });

@@ -2,7 +2,7 @@
 // horizontal drag turns the eye about the volume's up axis (the scene camera's up as loaded),
 // a vertical drag changes its elevation above that axis's horizon, kept within 89 degrees, and
 // the camera's up stays that axis: the horizon stays level however far one drags. Also pan,
-// zoom, and the elevation the browser tests read.
+// zoom, a pixel's world length, and the elevation the browser tests read.
 'use strict';
 window.volcastCamera = (() => {
   const add = (a, b) => [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
@@ -42,12 +42,16 @@ window.volcastCamera = (() => {
     cam.eye = add(cam.center, offset);
     cam.up = axis.slice();
   }
-  function pan(cam, dx, dy, pixelsHigh) {
-    const b = basis(cam);
+  // The world length of a pixel of a view `pixelsHigh` pixels high, in the plane through the
+  // camera's centre (perspective: its height there, 2 d tan(fov_y / 2); orthographic: view_height)
+  function perPixel(cam, pixelsHigh) {
     const height = cam.projection === 'orthographic' ? cam.view_height
-      : 2 * b.dist * Math.tan((cam.fov_y * Math.PI) / 360);
-    const perPixel = height / pixelsHigh;
-    const move = add(mul(b.right, -dx * perPixel), mul(b.up, dy * perPixel));
+      : 2 * len(sub(cam.center, cam.eye)) * Math.tan((cam.fov_y * Math.PI) / 360);
+    return height / pixelsHigh;
+  }
+  function pan(cam, dx, dy, pixelsHigh) {
+    const b = basis(cam), each = perPixel(cam, pixelsHigh);
+    const move = add(mul(b.right, -dx * each), mul(b.up, dy * each));
     cam.eye = add(cam.eye, move);
     cam.center = add(cam.center, move);
   }
@@ -57,7 +61,7 @@ window.volcastCamera = (() => {
   }
   const degrees = (radians) => (radians * 180) / Math.PI;
   return {
-    add, sub, mul, dot, cross, len, unit, basis, orbit, pan, zoom,
+    add, sub, mul, dot, cross, len, unit, basis, orbit, pan, zoom, perPixel,
     // the eye's elevation above the horizon of `axis`, in degrees, and the camera's roll: the
     // angle between its up and the plane of the axis and the view (0: the horizon level)
     elevation: (cam, axis) => degrees(place(cam, axis).elevation),

@@ -12,13 +12,6 @@
   const AXES = [['R', 'L'], ['A', 'P'], ['S', 'I']];
   const COLOURS = { R: '#f66', L: '#f66', A: '#6d6', P: '#6d6', S: '#69f', I: '#69f' };
 
-  // The world length per pixel of the view at the camera's centre
-  function perPixel(cam, pixelsHigh) {
-    const C = api.C;
-    const height = cam.projection === 'orthographic' ? cam.view_height
-      : 2 * C.len(C.sub(cam.center, cam.eye)) * Math.tan((cam.fov_y * Math.PI) / 360);
-    return height / pixelsHigh;
-  }
   // 1, 2 or 5 x 10^k, the largest not over `x`
   function roundDown(x) {
     const p = Math.pow(10, Math.floor(Math.log10(x)));
@@ -56,7 +49,7 @@
   }
 
   function drawBar(ctx, cam, W, H) {
-    const each = perPixel(cam, H);
+    const each = api.C.perPixel(cam, H);
     const length = roundDown(0.25 * W * each), pixels = length / each;
     const x1 = W - 12, x0 = x1 - pixels, y = H - 14;
     ctx.fillStyle = '#000';
