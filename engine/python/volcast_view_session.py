@@ -158,26 +158,7 @@ class Session:
             cam.validate()
             trial.camera = cam
         if "transfer" in msg:
-            t = msg["transfer"]
-            if not isinstance(t, dict) or len(t) != 1 or not ({"points", "preset", "labels"} & set(t)):
-                raise BadMessage("transfer: expected {\"points\": [[value, r, g, b, a], ...]}, {\"labels\": {label: "
-                                 "[r, g, b, a], ...}} or {\"preset\": name}")
-            if not self.server.source.editable:
-                raise BadMessage("transfer: this scene's transfer functions (by label, or of several volumes) are not "
-                                 "edited here")
-            unit = trial.transfer.opacity_unit_distance
-            if "points" in t:
-                pts = t["points"]
-                if not (isinstance(pts, list) and 1 <= len(pts) <= 256 and all(
-                        isinstance(p, list) and len(p) == 5 and all(is_finite_number(x) for x in p) for p in pts)):
-                    raise BadMessage("transfer.points: expected 1 to 256 points [value, r, g, b, a] of finite numbers")
-                trial.transfer = volcast.TransferFunction.points([tuple(float(x) for x in p) for p in pts], unit)
-            elif "labels" in t:
-                trial.transfer = volcast.TransferFunction.labels(self.labels_of(t["labels"]), unit)
-            else:
-                if not isinstance(t["preset"], str):
-                    raise BadMessage("transfer.preset: expected a preset's name")
-                trial.transfer = volcast.preset_transfer(t["preset"], trial.volume, unit)
+            trial.transfer = self.transfer_of(msg["transfer"], trial)
         opacity = self.opacity if "transfer" not in msg else None  # (new control points: a map takes theirs)
         if "colormap" in msg:
             if opacity is None:  # (a copy: trial.transfer is the scene's own, which the map replaces)
@@ -225,6 +206,27 @@ class Session:
         self.version += 1
         self.full = None
         self.wake.set()
+
+    def transfer_of(self, t, trial):
+        """The transfer function of a message's transfer {"points"}, {"labels"} or {"preset"}"""
+        if not isinstance(t, dict) or len(t) != 1 or not ({"points", "preset", "labels"} & set(t)):
+            raise BadMessage("transfer: expected {\"points\": [[value, r, g, b, a], ...]}, {\"labels\": {label: "
+                             "[r, g, b, a], ...}} or {\"preset\": name}")
+        if not self.server.source.editable:
+            raise BadMessage("transfer: this scene's transfer functions (by label, or of several volumes) are not "
+                             "edited here")
+        unit = trial.transfer.opacity_unit_distance
+        if "points" in t:
+            pts = t["points"]
+            if not (isinstance(pts, list) and 1 <= len(pts) <= 256 and all(
+                    isinstance(p, list) and len(p) == 5 and all(is_finite_number(x) for x in p) for p in pts)):
+                raise BadMessage("transfer.points: expected 1 to 256 points [value, r, g, b, a] of finite numbers")
+            return volcast.TransferFunction.points([tuple(float(x) for x in p) for p in pts], unit)
+        if "labels" in t:
+            return volcast.TransferFunction.labels(self.labels_of(t["labels"]), unit)
+        if not isinstance(t["preset"], str):
+            raise BadMessage("transfer.preset: expected a preset's name")
+        return volcast.preset_transfer(t["preset"], trial.volume, unit)
 
     def labels_of(self, given):
         """The label map of a message's transfer.labels {"LABEL": [r, g, b, a], ...}: the scene's
