@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import CLI, ML_SCENE, Viewer
-from test_view_controls import SIZE, canvas_pixels, converged, saved_scene, stats, view
+from test_view_controls import SIZE, canvas_pixels, converged, drag, saved_scene, stats, view
 
 import volcast
 
@@ -29,7 +29,7 @@ def scene_file(tmp_path_factory):
     path = d / "ml-camera.json"
     path.write_text(json.dumps(ML_SCENE))
     cam = json.loads(volcast.load_scene(str(path)).state_json())["camera"]
-    cam.update(width=SIZE, height=SIZE)
+    cam.update(width=SIZE, height=SIZE, up=[0, 1, 0])  # (not S: after a view button the turntable turns about S)
     path.write_text(json.dumps(dict(ML_SCENE, camera=cam)))
     return str(path)
 
@@ -86,6 +86,20 @@ def test_each_view_button_gives_the_clis_view(page, looks_viewer, scene_file, tm
     for a, b in itertools.combinations(VIEWS, 2):
         assert np.mean(np.abs(images[a] - images[b])) > 1e-3, (a, b)
     assert stats(page)["errors"] == []
+
+
+def test_after_a_view_button_a_drag_turns_the_eye_about_the_patients_long_axis(page):
+    frames = stats(page)["frames"]
+    page.find_element("id", "view-anterior").click()
+    converged(page, frames)
+    frames = stats(page)["frames"]
+    drag(page, [(10, 0)] * 6)
+    converged(page, frames)
+    cam = view(page, "camera")
+    offset = np.array(cam["eye"]) - np.array(cam["center"])
+    # -> about S (z here): the eye stays on S's horizon, the up S, the turn 60 px of 0.008 rad
+    assert cam["up"] == pytest.approx([0, 0, 1]) and offset[2] == pytest.approx(0, abs=1e-9 * np.linalg.norm(offset))
+    assert abs(np.degrees(np.arctan2(offset[0], offset[1]))) == pytest.approx(np.degrees(60 * 0.008), abs=0.5)
 
 
 def test_the_colour_map_window_and_level_give_the_clis_transfer_function(page, looks_viewer, scene_file, tmp_path):

@@ -48,7 +48,9 @@
   const parts = window.volcastParts || [];
   const tell = (what, ...args) => parts.forEach((p) => p[what] && p[what](...args));
 
-  let upAxis = [0, 1, 0];  // the volume's up axis: the scene camera's up as loaded (the turntable's axis)
+  // The turntable's axis: the scene camera's up as loaded (Reset view), the patient's S after a
+  // view button (viewer_views.js)
+  let upAxis = [0, 1, 0];
   const basis = () => C.basis(cam);
   const orbit = (dx, dy) => C.orbit(cam, upAxis, dx, dy);
   const pan = (dx, dy) => C.pan(cam, dx, dy, canvas.height);
@@ -214,7 +216,11 @@
     if (lightChanged !== 'none' && !$('shading').checked) { $('shading').checked = true; renderChanged.shading = true; }
     schedule(false);
   });
-  $('reset-view').addEventListener('click', () => { cam = Object.assign({}, hello.camera); schedule(false); });
+  $('reset-view').addEventListener('click', () => {
+    cam = Object.assign({}, hello.camera);
+    upAxis = unit(hello.camera.up);
+    schedule(false);
+  });
   $('preset').addEventListener('change', () => {
     if (!$('preset').value) return;
     transferChanged = { preset: $('preset').value };
@@ -375,6 +381,7 @@
     $, C, canvas, camera: () => cam, hello: () => hello, schedule,
     send: (key, value) => { extra[key] = value; },
     render: (key, value) => { renderChanged[key] = value; },
+    setAxis: (axis) => { upAxis = unit(axis); },
   };
 
   // --- orbit, pan and zoom: mouse, wheel and touch ---

@@ -16,6 +16,8 @@
     const dist = C.len(C.sub(cam.eye, cam.center));
     cam.eye = C.add(cam.center, C.mul(v.direction, dist));
     cam.up = v.up.slice();
+    // (a drag then turns the eye about the patient's long axis, S, whatever the scene's up)
+    api.setAxis(api.hello().patient.directions.S);
     api.schedule(false);
   }
 
