@@ -58,7 +58,9 @@ from volcast_view_session import (DRAFT_MS, MAX_MESSAGE, MAX_PIXELS, MAX_SESSION
 from volcast_view_source import Source, display_bytes, encode
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
-STATIC_FILES = ("viewer.css", "viewer_camera.js", "viewer_views.js", "viewer_overlay.js", "viewer_labels.js", "viewer_clips.js", "viewer.js")  # the page's own files, asked for with the token
+# The page's own files, asked for with the token (viewer.js and its parts, volcast_view_static/)
+STATIC_FILES = ("viewer.css", "viewer_camera.js", "viewer_views.js", "viewer_overlay.js", "viewer_labels.js",
+                "viewer_clips.js", "viewer.js")
 
 class Server:
     def __init__(self, source, backend, passes=PASSES, draft_ms=DRAFT_MS, max_sessions=MAX_SESSIONS,
