@@ -1,6 +1,7 @@
 # The `volcast` Python module (docs/api.md, "Python"), built with pybind11 as
 # ${CMAKE_BINARY_DIR}/python/volcast.*.so: PYTHONPATH=build/python python3 -c "import volcast".
-pybind11_add_module(volcast_python MODULE volcast_module.cpp volcast_python_support.cpp volcast_frames.cpp)
+pybind11_add_module(volcast_python MODULE volcast_module.cpp volcast_python_support.cpp volcast_frames.cpp
+                      volcast_looks.cpp)
 set_target_properties(volcast_python PROPERTIES OUTPUT_NAME volcast
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(volcast_python PRIVATE volcast::engine volcast::warnings)
@@ -25,7 +26,7 @@ install(FILES volcast_batch.py DESTINATION ${VOLCAST_PYTHON_INSTALL_DIR} COMPONE
 foreach(f volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_session.py volcast_view_source.py)
   configure_file(${f} ${CMAKE_BINARY_DIR}/python/${f} COPYONLY)
 endforeach()
-foreach(f index.html viewer.js viewer_camera.js viewer.css)
+foreach(f index.html viewer.js viewer_camera.js viewer_views.js viewer_overlay.js viewer_labels.js viewer_clips.js viewer.css)
   configure_file(volcast_view_static/${f} ${CMAKE_BINARY_DIR}/python/volcast_view_static/${f} COPYONLY)
 endforeach()
 install(FILES volcast_view.py volcast_view_checks.py volcast_view_guard.py volcast_view_session.py volcast_view_source.py

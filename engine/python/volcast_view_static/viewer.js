@@ -1,7 +1,11 @@
 // volcast view's page (engine/python/volcast_view.py): sends the view as JSON state
 // messages over the WebSocket, draws the frames the server streams back. No framework, no
 // build step. window.volcastStats holds what the page measured (frames, input-to-display
-// latency by frame kind, errors): the browser tests and bench/run_view.sh read it.
+// latency by frame kind, errors): the browser tests and bench/run_view.sh read it. The parts
+// loaded before it (viewer_views.js, viewer_overlay.js) push themselves on window.volcastParts
+// and are handed `api` (below): start(api, hello), moved(cam) whenever the view is sent or
+// the canvas resized, transfer(points) when the server sends the control points, ctrlDrag(dx,
+// dy) for a ctrl-drag on the image.
 'use strict';
 (() => {
   const params = new URLSearchParams(location.search);
@@ -24,7 +28,7 @@
   let resizeTimer = null;
   window.addEventListener('resize', () => {
     clearTimeout(resizeTimer);
-    resizeTimer = setTimeout(() => { if (fitView()) schedule(false); }, 200);
+    resizeTimer = setTimeout(() => { if (fitView()) { tell('moved', cam); schedule(false); } }, 200);
   });
   const tfCanvas = $('tf'), tfCtx = tfCanvas.getContext('2d');
   const stats = window.volcastStats = {
@@ -34,15 +38,19 @@
 
   // --- vectors and the camera's turntable (viewer_camera.js) ---
   const C = window.volcastCamera;
-  const { add, sub, mul, len, unit } = C;
+  const { unit } = C;
 
   // --- the view ---
   let hello = null, ws = null, seq = 0;
   let cam = null, points = [], renderChanged = {}, transferChanged = null, qualityChanged = null, selected = -1;
-  let lightChanged = null;
+  let lightChanged = null, extra = {};
   const sentAt = new Map();
+  const parts = window.volcastParts || [];
+  const tell = (what, ...args) => parts.forEach((p) => p[what] && p[what](...args));
 
-  let upAxis = [0, 1, 0];  // the volume's up axis: the scene camera's up as loaded (the turntable's axis)
+  // The turntable's axis: the scene camera's up as loaded (Reset view), the patient's S after a
+  // view button (viewer_views.js)
+  let upAxis = [0, 1, 0];
   const basis = () => C.basis(cam);
   const orbit = (dx, dy) => C.orbit(cam, upAxis, dx, dy);
   const pan = (dx, dy) => C.pan(cam, dx, dy, canvas.height);
@@ -68,6 +76,9 @@
     if (qualityChanged) { msg.quality = qualityChanged; qualityChanged = null; }
     if (lightChanged) { msg.lights = lightChanged; lightChanged = null; }
     if (Object.keys(renderChanged).length) { msg.render = renderChanged; renderChanged = {}; }
+    Object.assign(msg, extra);
+    extra = {};
+    tell('moved', cam);
     sentAt.set(seq, performance.now());
     if (sentAt.size > 500) sentAt.delete(sentAt.keys().next().value);
     stats.sent++;
@@ -114,7 +125,7 @@
       const msg = JSON.parse(e.data);
       if (msg.type === 'hello') start(msg);
       else if (msg.type === 'error') { stats.errors.push(msg.message); setMessage(msg.message, true); }
-      else if (msg.type === 'transfer') { points = msg.points; selected = -1; drawTransfer(); }
+      else if (msg.type === 'transfer') { points = msg.points; selected = -1; drawTransfer(); tell('transfer', points); }
       else if (msg.type === 'render') showStep(msg.render.step);
     };
     ws.onclose = () => { $('state').textContent = 'disconnected'; };
@@ -166,6 +177,7 @@
     if (locked.crop) lock(['crop-on', 'crop-invert'], locked.crop);
     if (locked.crop) cropSliders.forEach((s) => { s.disabled = true; s.title = locked.crop; });
     drawTransfer();
+    tell('start', api, h);
     schedule(false);
   }
   function showStep(step) {
@@ -204,15 +216,18 @@
     if (lightChanged !== 'none' && !$('shading').checked) { $('shading').checked = true; renderChanged.shading = true; }
     schedule(false);
   });
-  $('reset-view').addEventListener('click', () => { cam = Object.assign({}, hello.camera); schedule(false); });
+  $('reset-view').addEventListener('click', () => {
+    cam = Object.assign({}, hello.camera);
+    upAxis = unit(hello.camera.up);
+    schedule(false);
+  });
   $('preset').addEventListener('change', () => {
     if (!$('preset').value) return;
     transferChanged = { preset: $('preset').value };
     schedule(false);
   });
 
-  // The crop box: six sliders over the volume's box; the clip planes the scene has, each moved
-  // along its normal
+  // The crop box: six sliders over the volume's box (the clip planes: viewer_clips.js)
   let cropSliders = [];
   function cropValue() {
     const [lo, hi] = hello.box;
@@ -246,28 +261,6 @@
     $('crop-invert').checked = !!(crop && crop.invert);
     $('crop-on').addEventListener('change', () => cropChanged(false));
     $('crop-invert').addEventListener('change', () => { if ($('crop-on').checked) cropChanged(false); });
-    const planes = h.render.clip_planes || [];
-    const diag = len(sub(h.box[1], h.box[0])) || 1;
-    planes.forEach((p, i) => {
-      const label = document.createElement('label');
-      label.className = 'slider';
-      label.textContent = `clip plane ${i + 1} `;
-      const s = document.createElement('input');
-      s.type = 'range'; s.min = '-500'; s.max = '500'; s.value = '0';
-      const n = unit(p.normal);
-      const move = (interacting) => {
-        renderChanged.clip_planes = planes.map((q, j) => (j !== i ? q : {
-          point: add(p.point, mul(n, diag * Number(s.value) / 1000)), normal: p.normal }));
-        planes[i] = renderChanged.clip_planes[i];
-        p.point = planes[i].point;
-        s.value = '0';
-        schedule(interacting);
-      };
-      s.addEventListener('input', () => move(true));
-      s.addEventListener('change', () => move(false));
-      label.appendChild(s);
-      $('clips').appendChild(label);
-    });
   }
 
   // --- the transfer-function editor ---
@@ -382,6 +375,15 @@
     },
   };
 
+  // What the parts may read and change: the camera (changed in place, then schedule), keys
+  // of the next message (send), the elements
+  const api = {
+    $, C, canvas, camera: () => cam, hello: () => hello, schedule,
+    send: (key, value) => { extra[key] = value; },
+    render: (key, value) => { renderChanged[key] = value; },
+    setAxis: (axis) => { upAxis = unit(axis); },
+  };
+
   // --- orbit, pan and zoom: mouse, wheel and touch ---
   const pointers = new Map();
   let last = null, pinch = 0, wheelTimer = null;
@@ -390,7 +392,8 @@
     if (!cam) return;
     canvas.setPointerCapture(e.pointerId);
     pointers.set(e.pointerId, [e.clientX, e.clientY]);
-    last = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey };
+    // (ctrl-drag: the parts' (viewer_clips.js moves a clip plane); shift- or right-drag: pan)
+    last = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey, part: e.ctrlKey };
     if (pointers.size === 2) {
       const [a, b] = [...pointers.values()];
       pinch = Math.hypot(a[0] - b[0], a[1] - b[1]);
@@ -407,7 +410,7 @@
     } else {
       const dx = e.clientX - last.x, dy = e.clientY - last.y;
       last.x = e.clientX; last.y = e.clientY;
-      if (last.pan) pan(dx, dy); else orbit(dx, dy);
+      if (last.part) tell('ctrlDrag', dx, dy); else if (last.pan) pan(dx, dy); else orbit(dx, dy);
     }
     schedule(true);
   });
