@@ -235,6 +235,11 @@ void bind_scene(py::module_& m) {
                     [](Scene& s, const std::shared_ptr<Volume>& v) { s.volume = v; })
       .def_readwrite("camera", &Scene::camera)
       .def_readwrite("transfer", &Scene::transfer)
+      .def_property_readonly("transfer_preset", [](const Scene& s) -> py::object {
+             const std::string name = s.transfer_preset_name();
+             return name.empty() ? py::object(py::none()) : py::object(py::str(name));
+           }, "The preset the transfer function was made from (a scene's \"preset\", --preset, the default's) while "
+              "it is still what that preset made, else None")
       .def("copy", [](const Scene& s) { return Scene(s); }, "A copy (the voxels shared) whose settings change apart")
       .def("__repr__", &scene_repr)
       .def("apply_quality", [](Scene& s, const std::string& quality) {

@@ -115,6 +115,7 @@ class Session:
             "transfer": {"kind": self.scene.transfer.kind,
                          "points": [list(p) for p in self.scene.transfer.control_points]},
             "presets": [p["name"] for p in volcast.transfer_presets()],
+            "preset": self.scene.transfer_preset,
             "camera": state["camera"], "render": state["render"],
             "shaded": state["render"]["shading"] if state["render"].get("shading") is not None else bool(state["lights"]),
             "patient": patient(self.scene), "views": views(self.scene),

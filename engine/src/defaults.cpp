@@ -218,7 +218,8 @@ std::vector<std::int64_t> volume_labels(const Volume& volume) {
   return labels;
 }
 
-TransferFunction default_transfer_for(const Volume& volume, const std::string& path, std::string* note) {
+TransferFunction default_transfer_for(const Volume& volume, const std::string& path, std::string* note,
+                                      std::string* preset) {
   const VolumeSummary s = summarize_volume(volume);
   const VolumeKind kind = classify_volume(volume, s, path);
   const Vec3d sp = volume.spacing();
@@ -244,6 +245,7 @@ TransferFunction default_transfer_for(const Volume& volume, const std::string& p
     }
     case VolumeKind::ct: {
       const TransferPreset& bone = find_preset("ct-bone");
+      if (preset) *preset = bone.name;
       if (note)
         *note = "transfer: the ct-bone preset (the values, " + num(s.lo) + " to " + num(s.hi) +
                 ", look like CT Hounsfield units); --preset or \"transfer\" in a scene choose another";
@@ -251,6 +253,7 @@ TransferFunction default_transfer_for(const Volume& volume, const std::string& p
     }
     case VolumeKind::mri: {
       const TransferPreset& mri = find_preset("mri-default");
+      if (preset) *preset = mri.name;
       const double lo = s.p998 > s.p2 ? s.p2 : s.lo, hi = s.p998 > s.p2 ? s.p998 : std::max(s.hi, s.lo + 1);
       if (note)
         *note = "transfer: the mri-default preset over " + num(lo) + " to " + num(hi) +

@@ -193,10 +193,14 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   scene.series = v.series;
   scene.time = v.time;
   parse_label_volume(root, top, base_dir, scene);
+  std::string preset;
   if (!scene.by_label)
     scene.transfer = root.contains("transfer") ? parse_transfer(root["transfer"], top / "transfer", *scene.volume)
                      : v.paper                 ? paper_transfer_function()
-                                               : default_transfer_for(*scene.volume, file_of(v), &scene.notes.emplace_back());
+                                               : default_transfer_for(*scene.volume, file_of(v), &scene.notes.emplace_back(), &preset);
+  if (!scene.by_label && root.contains("transfer") && root["transfer"].is_object() && root["transfer"].contains("preset"))
+    preset = root["transfer"]["preset"].get<std::string>();
+  if (!preset.empty()) scene.transfer_preset = Scene::PresetOrigin{preset, scene.transfer};
   parse_view(root, top, *scene.volume, *scene.volume, scene, !v.paper);
   scene.inputs = recorder.files;
   // Every step's file, read now or later, is an input no output may overwrite
@@ -228,6 +232,8 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
                                                                  : "a transfer function per volume (volumes[i].transfer)") +
                 ", which one transfer function cannot replace");
     updated.transfer = parse_transfer(root["transfer"], top / "transfer", *scene.volume);
+    if (root["transfer"].contains("preset"))
+      updated.transfer_preset = Scene::PresetOrigin{root["transfer"]["preset"].get<std::string>(), updated.transfer};
     updated.defaulted.erase(std::remove(updated.defaulted.begin(), updated.defaulted.end(), "transfer"), updated.defaulted.end());
   }
   if (root.contains("lights"))

@@ -304,3 +304,15 @@ def test_a_prefetched_step_renders_as_without_the_prefetch():
         scene.time = t
         ahead.prefetch(scene)
         assert np.array_equal(ahead.render(scene), plain.render(scene))
+
+
+def test_the_scenes_preset_is_named_while_its_transfer_function_is_the_presets(tmp_path):
+    volcast.write_volume(volcast.Volume(np.tile(ramp(np.uint8), (2, 2, 2))), str(tmp_path / "v.nrrd"))
+    (tmp_path / "p.json").write_text(json.dumps({"volume": {"file": "v.nrrd"}, "transfer": {"preset": "mri-brain"}}))
+    (tmp_path / "c.json").write_text(json.dumps({"volume": {"file": "v.nrrd"},
+                                                 "transfer": {"points": [[0, 1, 1, 1, 0], [200, 1, 1, 1, 1]]}}))
+    scene = volcast.load_scene(str(tmp_path / "p.json"))
+    assert scene.transfer_preset == "mri-brain"
+    assert volcast.load_scene(str(tmp_path / "c.json")).transfer_preset is None
+    scene.transfer = volcast.load_scene(str(tmp_path / "c.json")).transfer
+    assert scene.transfer_preset is None  # (no longer what the preset made)

@@ -59,7 +59,8 @@ VolumeKind classify_volume(const Volume& volume, const VolumeSummary& summary, c
 //   mri:    the mri-default preset spanning [p2, p99.8] of the values;
 //   other:  a white opacity ramp from 0 at p2 to 0.1 at p99.8 (and 0.1 above it).
 // `note` (when given) says which, and why, for the CLI's and volcast info's notes.
-TransferFunction default_transfer_for(const Volume& volume, const std::string& path, std::string* note = nullptr);
+TransferFunction default_transfer_for(const Volume& volume, const std::string& path, std::string* note = nullptr,
+                                      std::string* preset = nullptr);
 
 // The distinct values of an integer volume (uint8, uint16, int16), ascending: its labels, as a
 // label map's palette colours them. Throws InputError for a float32 volume.

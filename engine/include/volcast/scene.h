@@ -110,6 +110,17 @@ struct Scene {
   std::string volume_source;                    // generator name or volume file path
   std::vector<std::string> warnings;            // what loading changed (e.g. non-finite voxels)
   std::vector<std::string> notes;               // what volcast chose for the scene (the default transfer function)
+  // The preset `transfer` was made from (a scene's "preset", the CLI's --preset, the default
+  // one) and what it made; transfer_preset_name() gives the name while `transfer` is still that
+  struct PresetOrigin {
+    std::string name;
+    TransferFunction made;
+  };
+  std::optional<PresetOrigin> transfer_preset;
+  // The preset's name while the transfer function is the one it made, else ""
+  std::string transfer_preset_name() const {
+    return transfer_preset && transfer_preset->made == transfer ? transfer_preset->name : std::string();
+  }
   std::vector<std::string> inputs;              // the files read: the scene, volume and data files
   std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
   std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none

@@ -149,6 +149,7 @@
       o.textContent = name;
       $('preset').appendChild(o);
     }
+    if (h.preset) $('preset').value = h.preset;  // (the scene's own preset, not "-")
     $('preset').disabled = !h.editable;
     $('colour').disabled = !h.editable;
     largest = Math.min(4096, Math.floor(Math.sqrt(h.max_pixels)));

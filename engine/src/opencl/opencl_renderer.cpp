@@ -267,11 +267,19 @@ double OpenClRenderer::dispatch(cl::Kernel& kernel, int tile_arg, int lanes, con
       local = cl::NDRange(lx, ly);
     }
     cl::Event event;
+    const auto start = std::chrono::steady_clock::now();
     device_->queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(gx, gy), local, nullptr, &event);
     event.wait();
-    const cl_ulong t0 = event.getProfilingInfo<CL_PROFILING_COMMAND_START>();
-    const cl_ulong t1 = event.getProfilingInfo<CL_PROFILING_COMMAND_END>();
-    return double(t1 - t0) * 1e-9;
+    // The device's own times; where it has none for a finished event (PoCL 3.1's basic device,
+    // renders on several threads sharing its queue: CL_PROFILING_INFO_NOT_AVAILABLE, seen once
+    // in the api suite), the wall time of the enqueue and the wait
+    try {
+      const cl_ulong t0 = event.getProfilingInfo<CL_PROFILING_COMMAND_START>();
+      const cl_ulong t1 = event.getProfilingInfo<CL_PROFILING_COMMAND_END>();
+      return double(t1 - t0) * 1e-9;
+    } catch (const cl::Error&) {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
   };
   double seconds = 0;
   if (options_.tile_size > 0) {
