@@ -41,8 +41,19 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return d[a.size()][b.size()];
 }
 
+// What other tools call a flag volcast has (ParaView's sample distance, VTK's and Slicer's
+// words), for the hint: the name typed, the flag it means
+const std::pair<const char*, const char*> kFlagSynonyms[] = {
+    {"--sample-distance", "--step"}, {"--sampling-distance", "--step"}, {"--step-size", "--step"},
+    {"--spacing", "--step"},         {"--resolution", "--size"},        {"--width", "--size"},
+    {"--height", "--size"},          {"--image-size", "--size"},        {"--colour-map", "--colormap"},
+    {"--cmap", "--colormap"},        {"--lookup-table", "--lut"},       {"--color-table", "--lut"},
+    {"--out", "--output"},           {"--camera", "--view"},
+};
+
 // For each --flag of the command line its subcommand does not have, the nearest one it has
-// ("did you mean --preset?"), when one is near
+// ("did you mean --preset?"): another tool's name for it, a flag it starts with
+// (--step-size: --step), or one a few edits away
 std::string flag_hints(CLI::App& app, int argc, char** argv) {
   std::vector<CLI::App*> used = app.get_subcommands();
   CLI::App* sub = used.empty() ? &app : used.front();
@@ -59,6 +70,11 @@ std::string flag_hints(CLI::App& app, int argc, char** argv) {
     std::size_t best_d = std::max<std::size_t>(2, arg.size() / 3) + 1;
     for (const std::string& k : known)
       if (const std::size_t d = edit_distance(arg, k); d < best_d) best = k, best_d = d;
+    for (const std::string& k : known)  // (the longest flag the argument starts with, and a dash)
+      if (best.empty() && arg.size() > k.size() + 1 && arg.compare(0, k.size(), k) == 0 && arg[k.size()] == '-')
+        best = k;
+    for (const auto& [typed, meant] : kFlagSynonyms)
+      if (arg == typed && std::find(known.begin(), known.end(), meant) != known.end()) best = meant;
     if (!best.empty()) hints += "volcast: " + arg + " is not a flag of volcast " + sub->get_name() + "; did you mean " + best + "?\n";
   }
   return hints;

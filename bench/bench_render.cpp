@@ -2,7 +2,7 @@
 //
 // Usage: volcast_bench_render [--sizes 512,1024]
 //                             [--backends scalar,opencl,opencl-noskip,opencl-generic,opencl-nopackets,
-//                                         opencl-packets,opencl-exact,opencl-bricks=BYTES]
+//                                         opencl-packets,opencl-exact,opencl-noinray,opencl-bricks=BYTES]
 //                             [--scene SCENE.json] (default: the unshaded paper scene)
 //                             [--device SPEC] [--local WxH] [--tile N] [--runs N]
 // Prints ms per frame, rays per second and effective samples per second: box chord / step
@@ -11,7 +11,8 @@
 // build, empty-space classification) apart from the steady state. opencl-noskip turns
 // empty-space skipping off, opencl-nopackets turns the packet kernel off (one ray per work-item
 // instead), opencl-packets forces it wherever it covers the scene, opencl-exact turns the
-// transfer table off (render.transfer_table 0), opencl-bricks=BYTES sets render.max_device_bytes
+// transfer table off (render.transfer_table 0), opencl-noinray turns skipping along the ray off
+// (OpenClOptions::skip_along_rays 0: the box clip alone; several volumes: no jumps), opencl-bricks=BYTES sets render.max_device_bytes
 // (docs/model.md section 15: brick by brick beyond it; the grid follows the name).
 #include <algorithm>
 #include <cstdio>
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
       o.specialise = b != "opencl-generic";
       if (b == "opencl-nopackets") o.packets = 0;
       if (b == "opencl-packets") o.packets = 1;
+      if (b == "opencl-noinray") o.skip_along_rays = 0;
       if (b == "scalar") r = make_scalar_renderer();
       else r = make_opencl_renderer(o);
       Scene sc = scene;

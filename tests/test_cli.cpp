@@ -209,6 +209,10 @@ TEST_CASE("bad command-line values exit 1 with a message; device failures exit 2
       {"render '" + scene + "' --light sun" + out, 1, "--light: expected headlight or none, got 'sun'"},
       {"render '" + scene + "' --presets ct-bone" + out, 1, "--presets is not a flag of volcast render; did you mean --preset?"},
       {"render '" + scene + "' --stpe 0.5" + out, 1, "did you mean --step?"},
+      // Another tool's name, and a flag the argument starts with
+      {"render '" + scene + "' --sample-distance 0.5" + out, 1, "--sample-distance is not a flag of volcast render; did you mean --step?"},
+      {"render '" + scene + "' --step-length 0.5" + out, 1, "--step-length is not a flag of volcast render; did you mean --step?"},
+      {"render '" + scene + "' --cmap viridis" + out, 1, "did you mean --colormap?"},
       {"render '" + scene + "' --empty-space-block 6" + out, 1, "empty_space_block"},
       {"render '" + scene + "' --empty-space-block x" + out, 1, "--empty-space-block"},
       {"render '" + scene + "' --transfer-table 1" + out, 1, "transfer_table"},
