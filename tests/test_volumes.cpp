@@ -178,7 +178,7 @@ TEST_CASE("the march jumps over the blocks transparent in every volume: the same
       const RenderResult jumped = make_opencl_renderer(o)->render(s);
       CHECK(diff_images(every.image, jumped.image).max_abs <= 1e-6);
       CHECK(every.image.depth() == jumped.image.depth());
-      CHECK(double(jumped.stats.samples) < 0.85 * double(every.stats.samples));  // (0.76 measured)
+      CHECK(double(jumped.stats.samples) < 0.9 * double(every.stats.samples));  // (0.80 measured)
       CHECK(diff_images(every.image, make_scalar_renderer()->render(s).image).max_abs <= 2e-3);
     }
 }

@@ -228,12 +228,14 @@ static int vol_volumes_over(const vc_volume_cuts* c, int volume_count, float c0,
 /* One segment of length d at pos over the volumes in `set` (model 14): w_i = -log(1 - a_i) / u_i
  * added, colours weighted by w_i; where some a_i = 1, alpha = 1 and the mean of those volumes'
  * colours. Premultiplied colour and alpha */
-static float4 vol_volumes_segment(const vc_grid* g VC_IMG_PARAM, int set, float3 pos, float3 V, float d) {
+static float4 vol_volumes_segment(const vc_grid* g VC_IMG_PARAM, int set, float3 pos, float3 V, float d, int* empty) {
   float extinction = 0.0f;
   float3 c = (float3)(0.0f), c_opaque = (float3)(0.0f);
   int opaque = 0;
+  *empty = 1;
   for (int v = 0; v < g->volume_count; ++v) {
     if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
+    *empty = 0;
     const float4 rgba = vol_volume_sample(g VC_IMG, v, pos, V);
     if (rgba.w >= 1.0f) {
       ++opaque;
@@ -252,10 +254,12 @@ static float4 vol_volumes_segment(const vc_grid* g VC_IMG_PARAM, int set, float3
 
 /* The extinction sum_i w_i at pos over the volumes in `set` (model 14), INFINITY where some
  * a_i = 1 */
-static float vol_volumes_extinction(const vc_grid* g VC_IMG_PARAM, int set, float3 pos) {
+static float vol_volumes_extinction(const vc_grid* g VC_IMG_PARAM, int set, float3 pos, int* empty) {
   float extinction = 0.0f;
+  *empty = 1;
   for (int v = 0; v < g->volume_count; ++v) {
     if (!((set >> v) & 1) || vol_volume_empty(g, v, pos)) continue;
+    *empty = 0;
     const vc_grid view = vol_volume_view(g, v);
     const float a = vol_volume_classified(g VC_IMG, &view, v, vol_voxel_coord(&view, pos)).w;
     if (a >= 1.0f) return INFINITY;
@@ -281,18 +285,16 @@ static float vol_volumes_transmittance(const vc_grid* g VC_IMG_PARAM, float3 p, 
     for (uint s = 0; s < n; ++s) {
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
-      /* Transparent blocks of every volume: the full segments before their end left out */
-      if (g->p->skip.volumes_jump && s + 1 < n) {
-        const uint last = vol_volumes_jump(vol_volumes_clear_until(g, set, p, L, t_k + 0.5f * d), c0, 0.5f, step, n);
-        if (last != VC_NO_JUMP && last >= s) {
-          s = last;
-          continue;
-        }
-      }
-      const float e = vol_volumes_extinction(g VC_IMG, set, p + (t_k + 0.5f * d) * L);
+      int empty;
+      const float e = vol_volumes_extinction(g VC_IMG, set, p + (t_k + 0.5f * d) * L, &empty);
       if (e == INFINITY) return 0.0f;
       log_s -= d * e;
       if (log_s <= g->log_shadow_stop) return vc_exp(log_s);
+      /* In transparent blocks of every volume: the full segments before their end left out */
+      if (empty && g->p->skip.volumes_jump && s + 1 < n) {
+        const uint last = vol_volumes_jump(vol_volumes_clear_until(g, set, p, L, t_k + 0.5f * d), c0, 0.5f, step, n);
+        if (last != VC_NO_JUMP && last > s) s = last;
+      }
     }
   }
   return vc_exp(log_s);

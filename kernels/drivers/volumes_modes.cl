@@ -21,20 +21,18 @@ static void vol_volumes_composite(const vc_grid* g VC_IMG_PARAM, float3 origin, 
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
       const float t_sample = t_k + j * d;
-      /* Transparent blocks of every volume (models 6 and 14): the full segments whose samples
-       * lie before their end left out, exactly (each would add nothing) */
-      if (p->skip.volumes_jump && s + 1 < n) {
-        const uint last = vol_volumes_jump(vol_volumes_clear_until(g, set, origin, dir, t_sample), c0, j, step, n);
-        if (last != VC_NO_JUMP && last >= s) {
-          s = last;
-          continue;
-        }
-      }
-      const float4 seg = vol_volumes_segment(g VC_IMG, set, origin + t_sample * dir, -dir, d);
+      int empty;
+      const float4 seg = vol_volumes_segment(g VC_IMG, set, origin + t_sample * dir, -dir, d, &empty);
       vol_composite(p, seg, &m->C, &m->T, &m->tau, &m->compensation);
       ++m->samples;
       if (isinf(m->depth) && 1.0f - m->T >= 0.5f) m->depth = t_sample;
       if (m->T <= stop) return;
+      /* A sample in transparent blocks of every volume (models 6 and 14): the full segments
+       * whose samples lie before those blocks' end left out, exactly (each would add nothing) */
+      if (empty && p->skip.volumes_jump && s + 1 < n) {
+        const uint last = vol_volumes_jump(vol_volumes_clear_until(g, set, origin, dir, t_sample), c0, j, step, n);
+        if (last != VC_NO_JUMP && last > s) s = last;
+      }
     }
   }
 }
