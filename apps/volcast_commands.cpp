@@ -21,6 +21,7 @@
 
 #include "volcast/compatibility.h"
 #include "app_support.h"
+#include "io/zarr.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
@@ -88,7 +89,9 @@ int run_settings(bool markdown) {
 
 int run_convert(const std::string& in, const std::string& out) {
   // (the outputs checked before the read as well, so a bad one fails before a long read)
-  io::OutputFiles early({{out, "output"}}, {in});
+  std::optional<io::OutputFiles> early;
+  if (io::format_of(out) == "zarr") io::check_zarr_output(out, {in});  // (a directory: io/zarr.h's rules)
+  else early.emplace(std::vector<io::OutputSpec>{{out, "output"}}, std::vector<std::string>{in});
   const Scene s = load_scene(in);
   for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
   for (const std::string& written : io::write_volume_file(*s.volume, out, s.inputs))

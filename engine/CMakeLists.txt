@@ -26,6 +26,10 @@ add_library(volcast_engine STATIC
   src/io/volume_file.cpp
   src/io/volume_io.cpp
   src/io/volume_write.cpp
+  src/io/zarr.cpp
+  src/io/zarr_codecs.cpp
+  src/io/zarr_meta.cpp
+  src/io/zarr_write.cpp
   src/lighting.cpp
   src/reference/reference_renderer.cpp
   src/preintegration.cpp
@@ -72,7 +76,9 @@ target_include_directories(volcast_engine
 target_link_libraries(volcast_engine
   PUBLIC Threads::Threads
   PRIVATE volcast::warnings OpenEXR::OpenEXR OpenEXR::OpenEXRCore PNG::PNG ZLIB::ZLIB nlohmann_json::nlohmann_json
-          DCMTK::dcmdata DCMTK::dcmjpeg DCMTK::dcmjpls)  # DICOM: parsing, RLE; JPEG; JPEG-LS decoders
+          DCMTK::dcmdata DCMTK::dcmjpeg DCMTK::dcmjpls  # DICOM: parsing, RLE; JPEG; JPEG-LS decoders
+          ${VOLCAST_ZSTD_LIBRARY} ${VOLCAST_BLOSC_LIBRARY})  # OME-Zarr chunks: zstd, Blosc (engine/src/io/zarr_codecs.cpp)
+target_include_directories(volcast_engine PRIVATE ${VOLCAST_ZSTD_INCLUDE_DIR} ${VOLCAST_BLOSC_INCLUDE_DIR})
 
 # The OpenCL backend, with the kernels embedded in the library at build time
 set(VOLCAST_KERNELS raycast.cl layout_probe.cl)

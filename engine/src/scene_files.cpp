@@ -66,7 +66,7 @@ std::optional<Scene> load_scene_brick(const std::string& path,
     if (!file) return no("its volume is not one raw, NRRD, NIfTI or DICOM file");
     volume_path = file->path;
     std::string why;
-    source = io::box_source(file->path, file->time, &why);
+    source = io::box_source(file->path, file->time, &why, file->pick);
     if (!source) return no(why);
   }
   const json* t = root.contains("transfer") ? &root["transfer"] : nullptr;

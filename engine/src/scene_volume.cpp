@@ -184,8 +184,14 @@ std::optional<RawFileSpec> raw_volume_spec(const json& v, const Where& at, const
 std::optional<VolumeFileSpec> volume_file_spec(const json& v, const std::string& base_dir) {
   if (!v.is_object() || !v.contains("file") || !v["file"].is_string()) return std::nullopt;
   for (const auto& item : v.items())
-    if (item.key() != "file" && item.key() != "time") return std::nullopt;
+    if (item.key() != "file" && item.key() != "time" && item.key() != "level" && item.key() != "channel") return std::nullopt;
   VolumeFileSpec spec;
+  for (const char* key : {"level", "channel"})
+    if (v.contains(key)) {
+      if (!v[key].is_number_integer() || v[key].get<std::int64_t>() < 0 || v[key].get<std::int64_t>() > 1000000)
+        return std::nullopt;
+      (std::string(key) == "level" ? spec.pick.level : spec.pick.channel) = v[key].get<int>();
+    }
   if (v.contains("time")) {
     if (!v["time"].is_number_integer() || v["time"].get<std::int64_t>() < 0 ||
         v["time"].get<std::int64_t>() > std::numeric_limits<int>::max())
@@ -194,6 +200,7 @@ std::optional<VolumeFileSpec> volume_file_spec(const json& v, const std::string&
   }
   spec.path = resolve(base_dir, v["file"].get<std::string>());
   if (io::format_of(spec.path).empty() || !path_exists(spec.path)) return std::nullopt;
+  if ((v.contains("level") || v.contains("channel")) && io::format_of(spec.path) != "zarr") return std::nullopt;
   return spec;
 }
 
@@ -227,8 +234,8 @@ int parse_time(const json& t, const Where& at, std::int64_t steps) {
 // How step t of a file volume is read: a raw file by `raw`'s keys, else the file's format; its
 // errors name where step t is
 TimeSeriesRead step_reader(std::vector<std::string> paths, std::vector<std::string> step_at, std::string format,
-                           std::optional<RawFileSpec> raw, bool nifti_series, bool series) {
-  return [paths, step_at, format, raw, nifti_series, series](int t, std::vector<std::string>* w) {
+                           std::optional<RawFileSpec> raw, bool nifti_series, bool series, io::ZarrPick pick) {
+  return [paths, step_at, format, raw, nifti_series, series, pick](int t, std::vector<std::string>* w) {
     const std::string& path = nifti_series ? paths[0] : paths[std::size_t(t)];
     const std::string& where = step_at[nifti_series ? 0 : std::size_t(t)];
     if (raw) {
@@ -238,13 +245,14 @@ TimeSeriesRead step_reader(std::vector<std::string> paths, std::vector<std::stri
     }
     try {
       // (a series of files holds one volume a file)
-      if (!nifti_series && format == "nifti" && series) {
+      if (!nifti_series && (format == "nifti" || format == "zarr") && series) {
         const std::uint64_t n = io::volume_time_steps(path);
         if (n > 1)
           throw InputError("'" + path + "' holds " + std::to_string(n) +
-                           " time steps (dim[4]); each file of volume.files is one step (a 4D NIfTI is a series on its own: volume.file)");
+                           " time steps; each file of volume.files is one step (a 4D NIfTI or an OME-Zarr with a time axis "
+                           "is a series on its own: volume.file)");
       }
-      return io::read_volume_file(path, w, nifti_series ? t : -1);
+      return io::read_volume_file(path, w, nifti_series ? t : -1, pick);
     } catch (const InputError& e) {
       throw InputError(where + ": " + e.what());
     }
@@ -282,7 +290,12 @@ ParsedVolume parse_file_volume(const json& v, const Where& at, const std::string
   std::vector<std::string> keys{key, "time"};
   if (many && !list) keys.insert(keys.end(), {"first", "count"});
   if (raw) keys.insert(keys.end(), {"dims", "dtype", "spacing", "origin", "endian", "offset"});
+  if (format == "zarr") keys.insert(keys.end(), {"level", "channel"});
   check_keys(v, at, keys);
+  // An OME-Zarr store's level (0: full resolution) and channel, each checked by the read
+  io::ZarrPick pick;
+  if (v.contains("level")) pick.level = int(as_integer(v["level"], at / "level", 0, 1000000));
+  if (v.contains("channel")) pick.channel = int(as_integer(v["channel"], at / "channel", 0, 1000000));
 
   RawFileSpec spec;
   if (raw) {
@@ -291,13 +304,13 @@ ParsedVolume parse_file_volume(const json& v, const Where& at, const std::string
     read_raw_keys(v, at, spec);
   }
 
-  // The time steps: one a file, or a 4D NIfTI's dim[4]
-  const bool nifti_series = !many && format == "nifti";
+  // The time steps: one a file, or a 4D NIfTI's dim[4], or an OME-Zarr's time axis
+  const bool nifti_series = !many && (format == "nifti" || format == "zarr");
   const std::int64_t steps = nifti_series ? nifti_steps(paths[0], fat) : std::int64_t(paths.size());
   if (v.contains("time")) out.time = parse_time(v["time"], at / "time", steps);
   const bool series = many || steps > 1;
   const TimeSeriesRead read = step_reader(paths, step_at, format, raw ? std::optional<RawFileSpec>(spec) : std::nullopt,
-                                          nifti_series, series);
+                                          nifti_series, series, pick);
   out.volume = std::make_shared<const Volume>(read(out.time, warnings));
   out.source = paths[nifti_series ? 0 : std::size_t(out.time)];
   out.step_files = paths;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "io/volume_io.h"
 #include "json_read.h"
 #include "volcast/scene.h"
 #include "volcast/volume.h"
@@ -38,6 +39,7 @@ std::optional<RawFileSpec> raw_volume_spec(const nlohmann::json& v, const json_r
 struct VolumeFileSpec {
   std::string path;
   int time = -1;
+  io::ZarrPick pick;  // an OME-Zarr store's level and channel
 };
 std::optional<VolumeFileSpec> volume_file_spec(const nlohmann::json& v, const std::string& base_dir);
 

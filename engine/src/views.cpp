@@ -16,6 +16,7 @@
 #include <string>
 
 #include "format.h"
+#include "io/volume_io.h"
 #include "volcast/error.h"
 
 namespace volcast {
@@ -98,7 +99,8 @@ Vec3d rotate(const Vec3d& v, const Vec3d& k, double degrees) {
 PatientFrame volume_file_frame(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return {};
-  if (S_ISDIR(st.st_mode)) return {"LPS"};
+  // (a directory: a DICOM series in LPS, or an OME-Zarr store, which names no patient frame)
+  if (S_ISDIR(st.st_mode)) return io::format_of(path) == "zarr" ? PatientFrame{} : PatientFrame{"LPS"};
   const std::string p = lower(path);
   if (ends_with(p, ".nii") || ends_with(p, ".nii.gz")) return nifti_frame(path);
   if (ends_with(p, ".nrrd") || ends_with(p, ".nhdr")) return nrrd_frame(path);

@@ -2,8 +2,11 @@
 // handler that touches no allocator and takes no lock (temporaries.h).
 #include "io/temporaries.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -12,6 +15,7 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
 
 #include "volcast/error.h"
@@ -37,6 +41,7 @@ struct Node {
   std::atomic<Node*> next{nullptr};
   std::atomic<unsigned> seq{0};
   std::atomic<bool> live{false};
+  std::atomic<bool> tree{false};       // a directory, removed with everything in it
   std::size_t capacity = 0;            // chars in path, the NUL included
   std::atomic<char>* path = nullptr;   // read by the handler
   std::string name;                    // the same path, for lookups under g_mutex
@@ -69,7 +74,46 @@ bool same_handler(const struct sigaction& a, const struct sigaction& b) {
 bool is_default(const struct sigaction& a) { return !(a.sa_flags & SA_SIGINFO) && a.sa_handler == SIG_DFL; }
 bool is_ignored(const struct sigaction& a) { return !(a.sa_flags & SA_SIGINFO) && a.sa_handler == SIG_IGN; }
 
-// Every registered temporary unlinked; async-signal-safe (atomics, a stack buffer, unlink)
+// Everything in the directory `fd` removed, to a depth of 8 directories; async-signal-safe
+// (getdents64, openat, unlinkat and close through stack buffers; the listing is read again
+// from the start after each removal pass, as removals move the directory's entries)
+void remove_tree_at(int fd, int depth) {
+  char buf[2048];
+  for (int pass = 0; pass < 1 << 20; ++pass) {
+    ::lseek(fd, 0, SEEK_SET);
+    const long n = ::syscall(SYS_getdents64, fd, buf, sizeof buf);
+    if (n <= 0) return;
+    bool removed = false;
+    for (long at = 0; at < n;) {
+      const auto* d = reinterpret_cast<const struct dirent64*>(buf + at);
+      at += d->d_reclen;
+      const char* name = d->d_name;
+      if (name[0] == '.' && (name[1] == '\0' || (name[1] == '.' && name[2] == '\0'))) continue;
+      if (::unlinkat(fd, name, 0) == 0) {
+        removed = true;
+        continue;
+      }
+      if (depth >= 8) continue;
+      const int sub = ::openat(fd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+      if (sub < 0) continue;
+      remove_tree_at(sub, depth + 1);
+      ::close(sub);
+      if (::unlinkat(fd, name, AT_REMOVEDIR) == 0) removed = true;
+    }
+    if (!removed) return;
+  }
+}
+
+void remove_tree(const char* path) {
+  const int fd = ::open(path, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return;
+  remove_tree_at(fd, 0);
+  ::close(fd);
+  ::rmdir(path);
+}
+
+// Every registered temporary unlinked; async-signal-safe (atomics, a stack buffer, unlink,
+// remove_tree)
 void unlink_registered() {
   for (Node* n = g_head.load(std::memory_order_acquire); n; n = n->next.load(std::memory_order_acquire)) {
     const unsigned before = n->seq.load(std::memory_order_acquire);
@@ -80,7 +124,9 @@ void unlink_registered() {
       if ((copy[i] = n->path[i].load(std::memory_order_relaxed)) == '\0') break;
     copy[i] = '\0';
     std::atomic_thread_fence(std::memory_order_acquire);
-    if (n->seq.load(std::memory_order_relaxed) == before) ::unlink(copy);
+    if (n->seq.load(std::memory_order_relaxed) != before) continue;
+    if (n->tree.load(std::memory_order_relaxed)) remove_tree(copy);
+    else ::unlink(copy);
   }
 }
 
@@ -134,7 +180,7 @@ void uninstall(int s) {
   g_state[s].ours = false;
 }
 
-void register_path(const std::string& path) {
+void register_path(const std::string& path, bool tree = false) {
   std::lock_guard<std::mutex> lock(g_mutex);
   Node* node = nullptr;
   for (Node* n = g_head.load(std::memory_order_acquire); n && !node; n = n->next.load(std::memory_order_acquire))
@@ -149,6 +195,7 @@ void register_path(const std::string& path) {
   node->seq.fetch_add(1, std::memory_order_acq_rel);
   for (std::size_t i = 0; i <= path.size(); ++i) node->path[i].store(path.c_str()[i], std::memory_order_relaxed);
   node->name = path;
+  node->tree.store(tree, std::memory_order_relaxed);
   node->seq.fetch_add(1, std::memory_order_release);
   node->live.store(true, std::memory_order_release);
   if (fresh) {  // (published complete: the handler sees it whole or not at all)
@@ -163,9 +210,14 @@ void register_path(const std::string& path) {
 void release(const std::string& path, bool unlink_it) {
   if (path.empty()) return;
   std::lock_guard<std::mutex> lock(g_mutex);
-  if (unlink_it) ::unlink(path.c_str());
   for (Node* n = g_head.load(std::memory_order_acquire); n; n = n->next.load(std::memory_order_acquire))
     if (n->live.load(std::memory_order_relaxed) && n->name == path) {
+      if (unlink_it && n->tree.load(std::memory_order_relaxed)) {
+        std::error_code ec;
+        std::filesystem::remove_all(path, ec);
+      } else if (unlink_it) {
+        ::unlink(path.c_str());
+      }
       n->live.store(false, std::memory_order_release);
       if (--g_live == 0)
         for (int s = 0; s < 2; ++s) uninstall(s);
@@ -214,6 +266,23 @@ std::string create_temporary(const std::string& dir, const std::string& base, co
     release(path, false);  // (the name is another file's, or none was made)
   }
   throw RuntimeError("cannot write '" + target + "': cannot create a temporary file in '" + dir +
+                     "': " + std::strerror(error));
+}
+
+std::string create_temporary_directory(const std::string& dir, const std::string& base, const std::string& target) {
+  int error = EEXIST;
+  for (int attempt = 0; attempt < 100 && error == EEXIST; ++attempt) {
+    const std::string path = dir + "/." + base + ".tmp." + random_suffix();
+    if (path.size() >= PATH_MAX) {
+      error = ENAMETOOLONG;
+      break;
+    }
+    register_path(path, true);
+    if (::mkdir(path.c_str(), 0777) == 0) return path;
+    error = errno;
+    release(path, false);
+  }
+  throw RuntimeError("cannot write '" + target + "': cannot create a temporary directory in '" + dir +
                      "': " + std::strerror(error));
 }
 

@@ -18,7 +18,11 @@ namespace volcast::io {
 // registered for removal on SIGINT/SIGTERM before it is created. Throws RuntimeError
 // "cannot write 'target': cannot create a temporary file in 'dir': <reason>".
 std::string create_temporary(const std::string& dir, const std::string& base, const std::string& target);
-// Removes the temporary and its registration (nothing for an empty path)
+// The same for a directory (an OME-Zarr store being written): `dir`/.`base`.tmp.XXXXXX,
+// removed with everything in it on SIGINT/SIGTERM or by remove_temporary
+std::string create_temporary_directory(const std::string& dir, const std::string& base, const std::string& target);
+// Removes the temporary (a directory with its contents) and its registration (nothing for
+// an empty path)
 void remove_temporary(const std::string& path);
 // Drops the registration only: the temporary was renamed onto its target
 void forget_temporary(const std::string& path);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "io/zarr.h"
 #include "volcast/error.h"
 
 namespace volcast::io {
@@ -61,7 +62,12 @@ Volume orient_box(Volume v, const std::array<Vec3d, 3>& axes, const Vec3d& file_
   return Volume::wrap(keep->type(), exact, keep->data(), keep);
 }
 
-std::optional<BoxSource> box_source(const std::string& path, int time, std::string* why_not) {
+std::optional<BoxSource> box_source(const std::string& path, int time, std::string* why_not, const ZarrPick& pick) {
+  if (format_of(path) == "zarr") return zarr_box_source(path, pick, time);
+  if (pick.level != 0 || pick.channel != 0) {
+    *why_not = "only an OME-Zarr store has levels and channels";
+    return std::nullopt;
+  }
   if (format_of(path) == "dicom") {
     if (time > 0) {
       *why_not = "a DICOM series holds one time step";

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "format.h"
+#include "io/zarr.h"
 #include "volcast/error.h"
 #include "invariant.h"
 
@@ -418,6 +419,7 @@ std::string format_of(const std::string& path) {
   if (ends(".nrrd") || ends(".nhdr")) return "nrrd";
   if (ends(".mha") || ends(".mhd")) return "metaimage";
   if (ends(".nii") || ends(".nii.gz")) return "nifti";
+  if (ends(".zarr") || ends(".zarr/") || is_zarr_path(path)) return "zarr";
   // DICOM slices seldom carry an extension: a directory, or a file with the preamble, is one
   struct stat st {};
   if (ends(".dcm") || (::stat(path.c_str(), &st) == 0 && (S_ISDIR(st.st_mode) || is_dicom_file(path)))) return "dicom";
@@ -425,20 +427,24 @@ std::string format_of(const std::string& path) {
 }
 
 std::uint64_t volume_time_steps(const std::string& path) {
-  return format_of(path) == "nifti" ? nifti_time_steps(path) : 1;
+  const std::string f = format_of(path);
+  return f == "nifti" ? nifti_time_steps(path) : f == "zarr" ? zarr_time_steps(path) : 1;
 }
 
-Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings, int time) {
+Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings, int time, const ZarrPick& pick) {
   const std::string f = format_of(path);
+  if (f == "zarr") return read_zarr(path, pick, time, warnings);
+  if (pick.level != 0 || pick.channel != 0)
+    throw InputError("volume file '" + path + "': only an OME-Zarr store has levels and channels (volume.level, volume.channel)");
   if (f == "nifti") return read_nifti(path, warnings, time);
   if (time > 0)
     throw InputError("volume file '" + path + "' holds one volume, not time step " + std::to_string(time) +
-                     " (only a 4D NIfTI holds several; a series of files is a scene's volume.files)");
+                     " (only a 4D NIfTI or an OME-Zarr with a time axis holds several; a series of files is a scene's volume.files)");
   if (f == "nrrd") return read_nrrd(path, warnings);
   if (f == "metaimage") return read_metaimage(path, warnings);
   if (f == "dicom") return read_dicom_series(path, warnings);
   throw InputError("volume file '" + path +
-                   "': unknown format (expected .nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, a DICOM file or a directory of "
+                   "': unknown format (expected .nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store (.zarr), a DICOM file or a directory of "
                    "DICOM slices)");
 }
 

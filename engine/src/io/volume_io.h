@@ -18,6 +18,14 @@
 
 namespace volcast::io {
 
+// What a scene's volume section picks in an OME-Zarr store (volume.level, volume.channel):
+// the level (0: full resolution) and the channel, each 0 by default; other formats have
+// only level 0 and channel 0
+struct ZarrPick {
+  int level = 0;
+  int channel = 0;
+};
+
 // The voxel types files hold
 enum class SourceType { uint8, int8, uint16, int16, uint32, int32, uint64, int64, float32, float64 };
 std::size_t source_bytes(SourceType t);
@@ -189,8 +197,9 @@ struct BoxSource {
   std::function<Volume(const Dims& first, const Dims& dims, std::vector<std::string>* warnings)> read;
 };
 // NRRD and NIfTI through voxel_source and read_source_box; a DICOM series through
-// dicom_box_source. Else std::nullopt with the reason in `why_not`.
-std::optional<BoxSource> box_source(const std::string& path, int time, std::string* why_not);
+// dicom_box_source; an OME-Zarr store reading only the chunks a box overlaps (io/zarr.h).
+// Else std::nullopt with the reason in `why_not`.
+std::optional<BoxSource> box_source(const std::string& path, int time, std::string* why_not, const ZarrPick& pick = {});
 // A DICOM series (a directory, or a file standing for its series, as read_dicom_series reads
 // it): every slice's header read, each box decoding only the slices it crosses. Boxes are
 // kept in the smallest type that holds every value the headers allow (BitsStored,
@@ -212,13 +221,16 @@ double parse_number(const std::string& text, const std::string& what);
 std::uint64_t parse_count(const std::string& text, const std::string& what);
 
 // The volume in `path`, by its extension: .nrrd/.nhdr (NRRD), .mha/.mhd (MetaImage),
-// .nii/.nii.gz (NIfTI-1); else DICOM for a .dcm file, a directory, or a file with the DICOM
+// .nii/.nii.gz (NIfTI-1), an OME-Zarr store (io/zarr.h: a directory ending in .zarr or
+// holding .zattrs, .zgroup or zarr.json); else DICOM for a .dcm file, a directory, or a file with the DICOM
 // preamble ("DICM" at byte 128). `format_of` returns "" for anything else.
 std::string format_of(const std::string& path);
 // `time`: the time step of a file that holds volumes over time (a 4D NIfTI); -1 reads step 0
 // (with a warning when there are more), and a file of one volume has only step 0.
-Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings, int time = -1);
-// The number of time steps in `path`: a NIfTI's dim[4], 1 for every other format
+Volume read_volume_file(const std::string& path, std::vector<std::string>* warnings, int time = -1,
+                        const ZarrPick& pick = {});
+// The number of time steps in `path`: a NIfTI's dim[4], an OME-Zarr's time axis, 1 for every
+// other format
 std::uint64_t volume_time_steps(const std::string& path);
 
 // The readers (each in its own file)
@@ -247,7 +259,9 @@ namespace volcast::io {
 // atomically (nothing partial, an existing file undamaged; the .raw and its sidecar as one
 // transaction); throws InputError for another
 // extension. .nii/.nii.gz: NIfTI-1 with the grid in the sform (InputError beyond 32767
-// voxels per axis). Returns the paths written.
+// voxels per axis). .zarr / .ome.zarr: an OME-Zarr v0.4 store with its pyramid (io/zarr.h,
+// write_zarr: a directory, written beside the target and renamed onto it). Returns the
+// paths written.
 // Outputs follow io/output_files.h; none may be one of `inputs`.
 std::vector<std::string> write_volume_file(const Volume& v, const std::string& path,
                                            const std::vector<std::string>& inputs = {});

@@ -12,6 +12,7 @@
 #include "format.h"
 #include "io/output_files.h"
 #include "io/volume_io.h"
+#include "io/zarr.h"
 #include "volcast/error.h"
 #include "invariant.h"
 
@@ -131,6 +132,7 @@ std::vector<std::string> write_volume_file(const Volume& v, const std::string& p
   // Every format written here stores the machine's bytes: little endian on the hosts volcast builds on
   const bool host_little = host_endian() == Endian::little;
   if (!host_little) throw RuntimeError("volcast convert writes little-endian files and this machine is big endian");
+  if (format_of(path) == "zarr") return write_zarr(v, path, inputs);
   if (ends_with(path, ".raw")) {
     const std::size_t slash = path.find_last_of('/');
     const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
@@ -189,7 +191,7 @@ std::vector<std::string> write_volume_file(const Volume& v, const std::string& p
     return {path};
   }
   throw InputError("output '" + path + "': unknown format, expected a name ending in .raw (with a JSON sidecar), "
-                   ".nrrd, .mha, .nii or .nii.gz (volcast does not write DICOM)");
+                   ".nrrd, .mha, .nii, .nii.gz or .ome.zarr (volcast does not write DICOM)");
 }
 
 }  // namespace volcast::io
