@@ -55,9 +55,11 @@ add_executable(volcast_tests
   test_faults_outputs.cpp
   test_knobs.cpp
   test_nrrd.cpp
+  test_zarr.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
-target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG OpenEXR::OpenEXR)
+target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG OpenEXR::OpenEXR
+                      ZLIB::ZLIB ${VOLCAST_ZSTD_LIBRARY} ${VOLCAST_BLOSC_LIBRARY})  # (test_zarr.cpp encodes its own chunks)
 target_compile_definitions(volcast_tests PRIVATE VOLCAST_CLI="$<TARGET_FILE:volcast>"
                                                VOLCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                VOLCAST_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
@@ -68,7 +70,7 @@ add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
 set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
-    nrrd occlusion opencl paper preclassification preintegration sampling scene shading skipping transfer "transfer table")
+    nrrd occlusion opencl paper zarr preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
   add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")

@@ -57,13 +57,13 @@ std::optional<Scene> load_scene_brick(const std::string& path,
   if (!root.contains("volume")) return no("the scene has no volume section");
   for (const char* key : {"volumes", "label_volume"})
     if (root.contains(key)) return no(std::string("the scene has '") + key + "'");
-  // One raw file (its dims and dtype given), or one NRRD, NIfTI or DICOM series (io::box_source)
+  // One raw file (its dims and dtype given), or one NRRD, NIfTI, OME-Zarr or DICOM series (io::box_source)
   const std::optional<RawFileSpec> spec = raw_volume_spec(root["volume"], top / "volume", dir);
   std::optional<io::BoxSource> source;
   std::string volume_path = spec ? spec->path : "";
   if (!spec) {
     const std::optional<VolumeFileSpec> file = volume_file_spec(root["volume"], dir);
-    if (!file) return no("its volume is not one raw, NRRD, NIfTI or DICOM file");
+    if (!file) return no("its volume is not one raw, NRRD, NIfTI, OME-Zarr or DICOM file");
     volume_path = file->path;
     std::string why;
     source = io::box_source(file->path, file->time, &why, file->pick);

@@ -29,7 +29,7 @@ struct ZarrArray {
   std::string dtype;                    // as the metadata writes it
   std::vector<ZarrCodec> codecs;        // applied in this order when encoding (decoded in reverse)
   char separator = '.';                 // between chunk indices in a key
-  std::string key_prefix;               // v3 "default" keys: "c/"
+  std::string key_prefix;               // v3 "default" keys: "c" and the separator
   std::vector<std::uint8_t> fill;       // one voxel of the fill value, in the array's byte order
   // The key (a path under dir) of the chunk at grid index `index`
   std::string chunk_key(const std::vector<std::uint64_t>& index) const;

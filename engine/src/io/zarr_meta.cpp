@@ -124,8 +124,14 @@ void parse_fill(const json& j, const Where& at, ZarrArray& a) {
   else if (j.is_string() && is_float && j == "Infinity") v = std::numeric_limits<double>::infinity();
   else if (j.is_string() && is_float && j == "-Infinity") v = -std::numeric_limits<double>::infinity();
   else at.fail("expected a number (or NaN, Infinity, -Infinity for floats), got " + json_read::type_name(j));
-  if (!is_float && (j.is_number_float() || v < -9.3e18 || v > 1.85e19))
-    at.fail("expected an integer for the dtype " + a.dtype + ", got " + j.dump());
+  if (!is_float) {
+    const int bits = int(source_bytes(a.type)) * 8;
+    const bool is_signed = a.type == SourceType::int8 || a.type == SourceType::int16 || a.type == SourceType::int32 ||
+                           a.type == SourceType::int64;
+    const double lo = is_signed ? -std::ldexp(1.0, bits - 1) : 0, hi = std::ldexp(1.0, is_signed ? bits - 1 : bits);
+    if (j.is_number_float() || v < lo || v >= hi)
+      at.fail("expected an integer the dtype " + a.dtype + " holds, in [" + num(lo) + ", " + num(hi) + "), got " + j.dump());
+  }
   a.fill = encode_value(a.type, a.endian, v);
 }
 
@@ -208,12 +214,12 @@ void parse_v3_array(const json& z, const Where& at, ZarrArray& a) {
   const std::string encoding = json_read::as_string(require(keys, "name", k), k / "name");
   if (encoding != "default" && encoding != "v2") (k / "name").fail("expected \"default\" or \"v2\", got '" + encoding + "'");
   a.separator = encoding == "default" ? '/' : '.';
-  a.key_prefix = encoding == "default" ? "c/" : "";
   if (keys.contains("configuration") && keys["configuration"].contains("separator")) {
     const std::string s = json_read::as_string(keys["configuration"]["separator"], k / "configuration" / "separator");
     if (s != "." && s != "/") (k / "configuration" / "separator").fail("expected \".\" or \"/\", got '" + s + "'");
     a.separator = s[0];
   }
+  a.key_prefix = encoding == "default" ? std::string("c") + a.separator : "";  // ("c/0/1/2" or "c.0.1.2")
   if (z.contains("storage_transformers") && !(z["storage_transformers"].is_array() && z["storage_transformers"].empty()))
     (at / "storage_transformers").fail("storage transformers are not read");
   parse_v3_codecs(require(z, "codecs", at), at / "codecs", a);
