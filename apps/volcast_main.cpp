@@ -81,10 +81,10 @@ int main(int argc, char** argv) {
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;
   auto* convert = app.add_subcommand("convert", "write a volume (a volume file or a scene's) as .raw with a JSON "
-                                                "sidecar scene, .nrrd, .mha, .nii or .nii.gz");
-  convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) or scene JSON")
+                                                "sidecar scene, .nrrd, .mha, .nii, .nii.gz or an OME-Zarr store (.ome.zarr)");
+  convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store, or a DICOM directory or .dcm slice) or scene JSON")
       ->required();
-  convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd, OUT.mha, OUT.nii or OUT.nii.gz")->required();
+  convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd, OUT.mha, OUT.nii, OUT.nii.gz or OUT.ome.zarr (a pyramid)")->required();
   auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR; --out writes their difference");
   diff->add_option("a", diff_a, "first EXR")->required();
   diff->add_option("b", diff_b, "second EXR")->required();

@@ -6,6 +6,9 @@
 // outputs fail naming the file and key path, and a failed convert writes nothing.
 #include <doctest/doctest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -14,7 +17,9 @@
 
 #include "io/volume_io.h"
 #include "io/zarr.h"
+#include "io/temporaries.h"
 #include "support/cli.h"
+#include "support/processes.h"
 #include "support/temp_dir.h"
 #include "support/zarr_store.h"
 #include "volcast/error.h"
@@ -400,6 +405,32 @@ TEST_CASE("volcast convert writes OME-Zarr under the output rules and writes not
   CHECK(io::read_volume_file(dir.file("back.nrrd"), nullptr).dims() == Dims{30, 20, 9});
   for (const auto& e : fs::directory_iterator(dir.path()))
     CHECK(e.path().filename().string().find(".tmp.") == std::string::npos);
+}
+
+}  // TEST_SUITE
+
+TEST_SUITE("zarr") {
+
+TEST_CASE("SIGTERM while a store is written removes its temporary directory with everything in it") {
+  test::TempDir dir;
+  dir.write("keep.txt", "mine");
+  const int status = test::in_child([&] {
+    const std::string temp = io::create_temporary_directory(dir.path(), "out.ome.zarr", dir.file("out.ome.zarr"));
+    // A store's depth: level / z / y / x chunks, more entries than one getdents64 buffer holds
+    for (int z = 0; z < 3; ++z)
+      for (int y = 0; y < 40; ++y) {
+        const std::string row = temp + "/0/" + std::to_string(z) + "/" + std::to_string(y);
+        fs::create_directories(row);
+        for (int x = 0; x < 5; ++x) std::ofstream(row + "/" + std::to_string(x)) << "chunk";
+      }
+    std::ofstream(temp + "/.zattrs") << "{}";
+    if (io::registered_temporaries() != 1) return 3;
+    ::raise(SIGTERM);
+    return 0;
+  });
+  CHECK(WIFSIGNALED(status));
+  if (WIFSIGNALED(status)) CHECK(WTERMSIG(status) == SIGTERM);
+  CHECK(test::names_in(dir.path()) == std::vector<std::string>{"keep.txt"});
 }
 
 }  // TEST_SUITE

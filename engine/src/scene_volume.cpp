@@ -248,9 +248,10 @@ TimeSeriesRead step_reader(std::vector<std::string> paths, std::vector<std::stri
       if (!nifti_series && (format == "nifti" || format == "zarr") && series) {
         const std::uint64_t n = io::volume_time_steps(path);
         if (n > 1)
-          throw InputError("'" + path + "' holds " + std::to_string(n) +
-                           " time steps; each file of volume.files is one step (a 4D NIfTI or an OME-Zarr with a time axis "
-                           "is a series on its own: volume.file)");
+          throw InputError("'" + path + "' holds " + std::to_string(n) + " time steps (" +
+                           (format == "nifti" ? "dim[4]" : "its time axis") +
+                           "); each file of volume.files is one step (a 4D NIfTI or an OME-Zarr with a time axis is a "
+                           "series on its own: volume.file)");
       }
       return io::read_volume_file(path, w, nifti_series ? t : -1, pick);
     } catch (const InputError& e) {
