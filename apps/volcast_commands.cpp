@@ -87,14 +87,21 @@ int run_settings(bool markdown) {
   return 0;
 }
 
-int run_convert(const std::string& in, const std::string& out) {
+int run_convert(const std::string& in, const std::string& out, std::uint64_t chunk, bool raw_chunks) {
   // (the outputs checked before the read as well, so a bad one fails before a long read)
   std::optional<io::OutputFiles> early;
-  if (io::format_of(out) == "zarr") io::check_zarr_output(out, {in});  // (a directory: io/zarr.h's rules)
+  const bool zarr = io::format_of(out) == "zarr";
+  if ((chunk || raw_chunks) && !zarr)
+    throw InputError("convert: --chunk and --raw-chunks apply to an OME-Zarr output (OUT.ome.zarr), not '" + out + "'");
+  if (zarr) io::check_zarr_output(out, {in});  // (a directory: io/zarr.h's rules)
   else early.emplace(std::vector<io::OutputSpec>{{out, "output"}}, std::vector<std::string>{in});
   const Scene s = load_scene(in);
   for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
-  for (const std::string& written : io::write_volume_file(*s.volume, out, s.inputs))
+  io::ZarrWriteOptions options;
+  if (chunk) options.chunk = chunk;
+  options.raw = raw_chunks;
+  for (const std::string& written : zarr ? io::write_zarr(*s.volume, out, s.inputs, options)
+                                         : io::write_volume_file(*s.volume, out, s.inputs))
     std::cerr << "volcast: wrote " << written << "\n";
   return 0;
 }

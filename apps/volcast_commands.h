@@ -2,6 +2,7 @@
 // render (apps/volcast_main.cpp parses the flags and calls them).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -11,7 +12,8 @@ void check_output_dir(const std::string& path, const std::string& flag);
 int run_presets();                                                 // volcast presets
 int run_settings(bool markdown);                                   // volcast settings [--markdown]
 int run_compatibility(bool markdown);                              // volcast compatibility [--markdown]
-int run_convert(const std::string& in, const std::string& out);    // volcast convert IN OUT
+// volcast convert IN OUT; `chunk` (0: the default, 64) and `raw_chunks` for an OME-Zarr output only
+int run_convert(const std::string& in, const std::string& out, std::uint64_t chunk = 0, bool raw_chunks = false);
 int run_info(const std::string& path);                             // volcast info FILE
 // volcast diff A B [--max-abs E] [--out DIFF.exr]
 int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs, const std::string& out);

@@ -85,6 +85,11 @@ int main(int argc, char** argv) {
   convert->add_option("input", convert_in, "volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store, or a DICOM directory or .dcm slice) or scene JSON")
       ->required();
   convert->add_option("output", convert_out, "OUT.raw (+ OUT.raw.json), OUT.nrrd, OUT.mha, OUT.nii, OUT.nii.gz or OUT.ome.zarr (a pyramid)")->required();
+  std::uint64_t convert_chunk = 64;
+  bool convert_raw_chunks = false;
+  convert->add_option("--chunk", convert_chunk, "OME-Zarr output: voxels a chunk has along each axis (default 64)")
+      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(4096)));
+  convert->add_flag("--raw-chunks", convert_raw_chunks, "OME-Zarr output: chunks uncompressed (default zlib)");
   auto* diff = app.add_subcommand("diff", "compare two EXR images: max abs, RMSE, PSNR; --out writes their difference");
   diff->add_option("a", diff_a, "first EXR")->required();
   diff->add_option("b", diff_b, "second EXR")->required();
@@ -126,7 +131,7 @@ int main(int argc, char** argv) {
   try {
     if (*render) return run_render(r);
     if (*info) return run_info(info_path);
-    if (*convert) return run_convert(convert_in, convert_out);
+    if (*convert) return run_convert(convert_in, convert_out, convert->count("--chunk") ? convert_chunk : 0, convert_raw_chunks);
     if (*diff) return run_diff(diff_a, diff_b, diff_max_abs, diff_out);
     if (app.got_subcommand("devices")) return run_devices();
     if (app.got_subcommand("presets")) return run_presets();

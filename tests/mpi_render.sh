@@ -90,14 +90,16 @@ done
 [[ ! -e bad.exr ]] || fail "volcast-mpirun wrote bad.exr"
 echo "mpi_render: the docs' volcast-mpirun command equals one process"
 
-# A raw, NRRD, NIfTI or DICOM volume with a given transfer function: each rank reads only its
+# A raw, NRRD, NIfTI, OME-Zarr or DICOM volume with a given transfer function: each rank reads only its
 # brick (the log says so), and the frame is one process's; the paper labels (uint8) converted
-# to raw and NRRD, and the Marschner-Lobb field as raw (also in half storage), gzip NIfTI and
-# a DICOM series
+# to raw and NRRD, and the Marschner-Lobb field as raw (also in half storage), gzip NIfTI,
+# OME-Zarr and a DICOM series
 "$volcast" convert shaded.json ml.raw >/dev/null 2>&1
 "$volcast" convert labels.json paper.raw >/dev/null 2>&1
 "$volcast" convert shaded.json ml.nii.gz >/dev/null 2>&1
 "$volcast" convert labels.json paper.nrrd >/dev/null 2>&1
+# (an OME-Zarr store of 16^3 chunks, so that a rank's brick crosses several, and leaves others unread)
+rm -rf ml.ome.zarr && "$volcast" convert shaded.json ml.ome.zarr --chunk 16 >/dev/null 2>&1
 # The field as a DICOM series of int16 slices, 1000 x the value (bench/raw_to_dicom.py)
 rm -rf ml-dicom && /usr/bin/python3 "$(dirname "$(realpath "$0")")/../bench/raw_to_dicom.py" ml.raw 41 41 41 1 1.2 0.9 ml-dicom
 tf='"transfer": {"points": [[0, 0, 0, 0, 0], [0.45, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.3], [1, 1, 1, 1, 0.7]], "opacity_unit_distance": 3}'
@@ -107,6 +109,7 @@ declare -A raw_scenes=(
   [raw-half]="{$raw_ml, $tf, \"camera\": {\"width\": 48, \"height\": 40, \"projection\": \"orthographic\"}, \"render\": {\"early_termination\": 1, \"storage\": \"half\"}}"
   [raw-labels]="{\"volume\": {\"file\": \"paper.raw\", \"dims\": [45, 37, 41], \"dtype\": \"uint8\"}, \"transfer\": {\"labels\": {\"1\": [1, 1, 1, 0.05], \"2\": [1, 0, 0, 0.3], \"3\": [1, 1, 0, 0.9]}}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
   [nifti-gz-shaded]="{\"volume\": {\"file\": \"ml.nii.gz\"}, $tf, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"gradients\": \"on-the-fly\"}}"
+  [zarr-shaded]="{\"volume\": {\"file\": \"ml.ome.zarr\"}, $tf, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"gradients\": \"on-the-fly\"}}"
   [dicom-shaded]="{\"volume\": {\"file\": \"ml-dicom\"}, \"transfer\": {\"points\": [[0, 0, 0, 0, 0], [450, 0, 0, 0, 0], [600, 1, 0.6, 0.2, 0.3], [1000, 1, 1, 1, 0.7]], \"opacity_unit_distance\": 3}, $light, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.7, \"early_termination\": 1, \"gradients\": \"on-the-fly\"}}"
   [nrrd-labels]="{\"volume\": {\"file\": \"paper.nrrd\"}, \"transfer\": {\"labels\": {\"1\": [1, 1, 1, 0.05], \"2\": [1, 0, 0, 0.3], \"3\": [1, 1, 0, 0.9]}}, \"camera\": {\"width\": 48, \"height\": 40}, \"render\": {\"step\": 0.6, \"early_termination\": 1}}"
 )
