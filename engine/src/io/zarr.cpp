@@ -119,9 +119,9 @@ Volume read_zarr_box(const ZarrImage& im, std::uint64_t time, std::uint64_t chan
   grid.dims = dims;
   grid.spacing = im.grid.spacing;
   grid.origin = im.grid.position(first[0], first[1], first[2]);
-  const std::uint64_t count = grid.voxel_count();
-  check_fits_in_memory(count * bpv, im.what());
   check_fits_in_memory(checked_volume_bytes(dims, kept_type(a.type), im.what()), im.what());
+  const std::uint64_t count = grid.voxel_count();
+  check_fits_in_memory(count * bpv, im.what());  // (at most 8 bytes a voxel: the kept type's check bounds it)
   std::vector<std::uint8_t> bytes(std::size_t(count * bpv));
   const ArrayBox b = array_box(im, time, channel, first, dims);
   std::uint64_t chunk_voxels = 1;

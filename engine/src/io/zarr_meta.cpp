@@ -364,6 +364,11 @@ ZarrImage open_zarr(const std::string& given, int level, std::vector<std::string
   if (a.shape.size() != im.axis_names.size())
     Where{a.meta, "shape"}.fail("has " + std::to_string(a.shape.size()) + " axes, the multiscales name " +
                                 std::to_string(im.axis_names.size()) + " (" + group + ")");
+  std::uint64_t chunk_bytes = source_bytes(a.type);
+  for (std::uint64_t c : a.chunks)
+    if (__builtin_mul_overflow(chunk_bytes, c, &chunk_bytes))
+      Where{a.meta, "chunks"}.fail("a chunk's size overflows 64 bits");
+  check_fits_in_memory(chunk_bytes, a.meta + ": a chunk of " + std::to_string(chunk_bytes) + " bytes");
   const std::size_t ns = im.space_axes.size();
   for (std::size_t s = 0; s < ns; ++s) {
     const std::size_t w = ns - 1 - s;
