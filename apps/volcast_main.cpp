@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
   CLI::App* render = add_render_command(app, r);
   std::string info_path;
   auto* info = app.add_subcommand("info", "print what a scene resolves to, without rendering");
-  info->add_option("scene", info_path, "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice)")
+  info->add_option("scene", info_path, "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store, or a DICOM directory or .dcm slice)")
       ->required();
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;

@@ -116,7 +116,7 @@ void apply_light_flag(const RenderArgs& a, Scene& scene) {
 CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   CLI::App* render = app.add_subcommand("render", "render a scene (the built-in paper scene without one) to EXR");
   render->add_option("scene", r.scene_path,
-                     "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, or a DICOM directory or .dcm slice) rendered with defaults");
+                     "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store, or a DICOM directory or .dcm slice) rendered with defaults");
   r.output_option = render->add_option("-o,--output", r.output,
                                        "output EXR (default volcast.exr; none when --png is given without -o)");
   render->add_option("--png", r.png, "write an 8-bit sRGB PNG (beside the EXR when -o is given)");

@@ -105,7 +105,7 @@ void bind_volume(py::module_& m) {
         return v;
       }, py::arg("path"), "Reads a volume file (NRRD, MetaImage, NIfTI-1, a DICOM series directory or slice); conversions are reported as warnings");
   m.def("write_volume", &write_volume, py::arg("volume"), py::arg("path"),
-        "Writes .raw (with a JSON sidecar scene), .nrrd, .mha, .nii or .nii.gz; returns the paths written");
+        "Writes .raw (with a JSON sidecar scene), .nrrd, .mha, .nii, .nii.gz or .ome.zarr (an OME-Zarr store with its pyramid); returns the paths written");
 
 }
 

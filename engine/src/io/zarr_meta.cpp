@@ -124,6 +124,8 @@ void parse_fill(const json& j, const Where& at, ZarrArray& a) {
   else if (j.is_string() && is_float && j == "Infinity") v = std::numeric_limits<double>::infinity();
   else if (j.is_string() && is_float && j == "-Infinity") v = -std::numeric_limits<double>::infinity();
   else at.fail("expected a number (or NaN, Infinity, -Infinity for floats), got " + json_read::type_name(j));
+  if (a.type == SourceType::float32 && std::isfinite(v) && std::abs(v) > double(std::numeric_limits<float>::max()))
+    at.fail("expected a value float32 holds, got " + j.dump());
   if (!is_float) {
     const int bits = int(source_bytes(a.type)) * 8;
     const bool is_signed = a.type == SourceType::int8 || a.type == SourceType::int16 || a.type == SourceType::int32 ||
