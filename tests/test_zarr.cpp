@@ -210,6 +210,25 @@ TEST_CASE("missing chunks hold fill_value; big-endian and other dtypes convert a
     const bool converted = c.kept == DataType::float32 ? std::string(c.dtype) != "<f4" : std::string(c.dtype) == "|i1";
     CHECK(warnings.size() == (converted ? 1u : 0u));
   }
+  // Every chunk missing (here: chunks under nested keys the metadata does not declare) is
+  // the fill value everywhere, with a warning saying so
+  test::StoreArray nested;
+  nested.shape = {3, 3, 3};
+  nested.chunks = {2, 2, 2};
+  nested.separator = '/';
+  nested.fill = 5;
+  nested.value = f3;
+  const std::string store = dir.file("nested.zarr");
+  three_d_store(store, nested);
+  std::string meta = test::read_file(store + "/0/.zarray");
+  const std::string declared = "\"dimension_separator\": \"/\"";
+  meta.replace(meta.find(declared), declared.size(), "\"dimension_separator\": \".\"");
+  std::ofstream(store + "/0/.zarray") << meta;
+  std::vector<std::string> warnings;
+  const Volume v = io::read_volume_file(store, &warnings);
+  CHECK(v.value(2, 1, 0) == 5);
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0].find("none of its 8 chunk files exists (the first is '" + store + "/0/0.0.0')") != std::string::npos);
 }
 
 TEST_CASE("a scene's volume.time, volume.channel and volume.level pick a store's step, channel and level") {

@@ -133,7 +133,8 @@ Volume read_zarr_box(const ZarrImage& im, std::uint64_t time, std::uint64_t chan
   }
   std::vector<std::uint64_t> ci = c0;
   std::vector<std::uint8_t> stored;
-  for (;;) {
+  std::uint64_t chunks = 0, missing = 0;
+  for (;; ++chunks) {
     const std::string key = a.chunk_key(ci);
     if (read_chunk_file(key, stored)) {
       const std::vector<std::uint8_t> chunk = decode_chunk(std::move(stored), a.codecs, chunk_voxels * bpv,
@@ -141,6 +142,7 @@ Volume read_zarr_box(const ZarrImage& im, std::uint64_t time, std::uint64_t chan
       copy_chunk(a, b, ci, chunk.data(), bytes.data());
     } else {
       copy_chunk(a, b, ci, nullptr, bytes.data());
+      ++missing;
     }
     std::size_t d = nd;
     while (d-- > 0) {
@@ -149,6 +151,11 @@ Volume read_zarr_box(const ZarrImage& im, std::uint64_t time, std::uint64_t chan
     }
     if (d == std::size_t(-1)) break;
   }
+  // (every chunk missing: the right store with the wrong keys, such as nested chunks of a v2
+  // array that does not say dimension_separator "/", reads as nothing but the fill value)
+  if (whole && warnings && missing == chunks + 1)
+    warnings->push_back(im.what() + ": none of its " + std::to_string(missing) + " chunk files exists (the first is '" +
+                        a.chunk_key(c0) + "'): every voxel is the fill value");
   if (!whole) {
     const bool swap = bpv > 1 && (a.endian == Endian::little) != (host_endian() == Endian::little);
     if (a.type == SourceType::float32) refuse_non_finite<float>(bytes, swap, im.what());
