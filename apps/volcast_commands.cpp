@@ -115,6 +115,16 @@ int run_info(const std::string& path) {
             << "volume:       " << s.volume_source << "\n";
   if (s.series)
     std::cout << "  time steps: " << s.time_steps() << " (step " << s.time << " shown below; render --time picks one or all)\n";
+  if (io::format_of(s.volume_source) == "zarr") {
+    // An OME-Zarr's pyramid: each level's dims (volume.level picks one)
+    const io::ZarrImage level0 = io::open_zarr(s.volume_source, 0, nullptr);
+    std::cout << "  levels:     ";
+    for (std::size_t l = 0; l < level0.level_paths.size(); ++l) {
+      const Dims d = io::open_zarr(s.volume_source, int(l), nullptr).grid.dims;
+      std::cout << (l ? ", " : "") << l << ": " << d[0] << " x " << d[1] << " x " << d[2];
+    }
+    std::cout << " (OME-Zarr; volume.level picks one)\n";
+  }
   std::cout
             << "  dims:       " << v.dims()[0] << " x " << v.dims()[1] << " x " << v.dims()[2] << " ("
             << v.voxel_count() << " voxels, " << v.size_bytes() << " bytes)\n"
