@@ -106,6 +106,21 @@ int run_convert(const std::string& in, const std::string& out, std::uint64_t chu
   return 0;
 }
 
+namespace {
+
+// An OME-Zarr's pyramid: each level's dims (volume.level picks one)
+void print_zarr_levels(const std::string& store) {
+  const io::ZarrImage level0 = io::open_zarr(store, 0, nullptr);
+  std::cout << "  levels:     ";
+  for (std::size_t l = 0; l < level0.level_paths.size(); ++l) {
+    const Dims d = io::open_zarr(store, int(l), nullptr).grid.dims;
+    std::cout << (l ? ", " : "") << l << ": " << d[0] << " x " << d[1] << " x " << d[2];
+  }
+  std::cout << " (OME-Zarr; volume.level picks one)\n";
+}
+
+}  // namespace
+
 int run_info(const std::string& path) {
   const Scene s = load_scene(path);
   for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
@@ -115,16 +130,7 @@ int run_info(const std::string& path) {
             << "volume:       " << s.volume_source << "\n";
   if (s.series)
     std::cout << "  time steps: " << s.time_steps() << " (step " << s.time << " shown below; render --time picks one or all)\n";
-  if (io::format_of(s.volume_source) == "zarr") {
-    // An OME-Zarr's pyramid: each level's dims (volume.level picks one)
-    const io::ZarrImage level0 = io::open_zarr(s.volume_source, 0, nullptr);
-    std::cout << "  levels:     ";
-    for (std::size_t l = 0; l < level0.level_paths.size(); ++l) {
-      const Dims d = io::open_zarr(s.volume_source, int(l), nullptr).grid.dims;
-      std::cout << (l ? ", " : "") << l << ": " << d[0] << " x " << d[1] << " x " << d[2];
-    }
-    std::cout << " (OME-Zarr; volume.level picks one)\n";
-  }
+  if (io::format_of(s.volume_source) == "zarr") print_zarr_levels(s.volume_source);
   std::cout
             << "  dims:       " << v.dims()[0] << " x " << v.dims()[1] << " x " << v.dims()[2] << " ("
             << v.voxel_count() << " voxels, " << v.size_bytes() << " bytes)\n"
