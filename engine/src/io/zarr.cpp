@@ -2,6 +2,7 @@
 // volume-file entry points (the whole volume, its time steps, a box source for MPI ranks).
 #include <sys/stat.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -9,6 +10,7 @@
 #include <memory>
 
 #include "io/zarr.h"
+#include "parallel_for.h"
 #include "volcast/error.h"
 
 namespace volcast::io {
@@ -131,30 +133,35 @@ Volume read_zarr_box(const ZarrImage& im, std::uint64_t time, std::uint64_t chan
     c0[d] = b.lo[d] / a.chunks[d];
     c1[d] = (b.hi[d] - 1) / a.chunks[d];
   }
-  std::vector<std::uint64_t> ci = c0;
-  std::vector<std::uint8_t> stored;
-  std::uint64_t chunks = 0, missing = 0;
-  for (;; ++chunks) {
-    const std::string key = a.chunk_key(ci);
-    if (read_chunk_file(key, stored)) {
-      const std::vector<std::uint8_t> chunk = decode_chunk(std::move(stored), a.codecs, chunk_voxels * bpv,
-                                                           "the chunk '" + key + "' of " + im.what());
-      copy_chunk(a, b, ci, chunk.data(), bytes.data());
-    } else {
-      copy_chunk(a, b, ci, nullptr, bytes.data());
-      ++missing;
+  // The chunks the box overlaps, read and decoded on the host's threads (each writes only its
+  // own part of the box)
+  std::uint64_t chunks = 1;
+  for (std::size_t d = 0; d < nd; ++d) chunks *= c1[d] - c0[d] + 1;
+  std::atomic<std::uint64_t> missing{0};
+  parallel_for(chunks, [&](std::uint64_t begin, std::uint64_t end) {
+    std::vector<std::uint64_t> ci(nd);
+    std::vector<std::uint8_t> stored;
+    for (std::uint64_t i = begin; i < end; ++i) {
+      for (std::uint64_t rest = i, d = nd; d-- > 0;) {
+        const std::uint64_t n = c1[d] - c0[d] + 1;
+        ci[d] = c0[d] + rest % n;
+        rest /= n;
+      }
+      const std::string key = a.chunk_key(ci);
+      if (read_chunk_file(key, stored)) {
+        const std::vector<std::uint8_t> chunk = decode_chunk(std::move(stored), a.codecs, chunk_voxels * bpv,
+                                                             "the chunk '" + key + "' of " + im.what());
+        copy_chunk(a, b, ci, chunk.data(), bytes.data());
+      } else {
+        copy_chunk(a, b, ci, nullptr, bytes.data());
+        ++missing;
+      }
     }
-    std::size_t d = nd;
-    while (d-- > 0) {
-      if (++ci[d] <= c1[d]) break;
-      ci[d] = c0[d];
-    }
-    if (d == std::size_t(-1)) break;
-  }
+  });
   // (every chunk missing: the right store with the wrong keys, such as nested chunks of a v2
   // array that does not say dimension_separator "/", reads as nothing but the fill value)
-  if (whole && warnings && missing == chunks + 1)
-    warnings->push_back(im.what() + ": none of its " + std::to_string(missing) + " chunk files exists (the first is '" +
+  if (whole && warnings && missing == chunks)
+    warnings->push_back(im.what() + ": none of its " + std::to_string(chunks) + " chunk files exists (the first is '" +
                         a.chunk_key(c0) + "'): every voxel is the fill value");
   if (!whole) {
     const bool swap = bpv > 1 && (a.endian == Endian::little) != (host_endian() == Endian::little);
