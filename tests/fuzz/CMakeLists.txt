@@ -6,7 +6,7 @@
 # fixed, so a run explores the same inputs as any longer run before it. An input that ever
 # crashed a target is added to its seeds, where every run replays it.
 set(VOLCAST_FUZZ_SECONDS 30 CACHE STRING "seconds per bounded fuzz run")
-foreach(target nrrd metaimage nifti nifti_gz dicom scene render exr)
+foreach(target nrrd metaimage nifti nifti_gz dicom zarr scene render exr)
   add_executable(fuzz_${target} fuzz_reader.cpp)
   target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
@@ -25,6 +25,8 @@ target_compile_definitions(fuzz_nifti PRIVATE VOLCAST_FUZZ_EXTENSION=".nii")
 target_compile_definitions(fuzz_nifti_gz PRIVATE VOLCAST_FUZZ_EXTENSION=".nii.gz")
 # (one DICOM slice: the series of one file in its scratch directory; DCMTK parses it)
 target_compile_definitions(fuzz_dicom PRIVATE VOLCAST_FUZZ_EXTENSION=".dcm")
+# (an OME-Zarr store's .zattrs and level 0's .zarray, split at the first NUL byte)
+target_compile_definitions(fuzz_zarr PRIVATE VOLCAST_FUZZ_ZARR=1)
 target_compile_definitions(fuzz_scene PRIVATE VOLCAST_FUZZ_SCENE=1)
 # (the scene reader's inputs, each rendered tiny on the scalar and the OpenCL renderer:
 # issues 18 and 19; PoCL's compiler allocations are not leaks of ours, lsan_pocl.supp)

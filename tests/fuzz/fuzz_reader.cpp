@@ -7,9 +7,15 @@
 // renderer (the first device; with VOLCAST_REQUIRE_DEVICE=1 a missing device aborts), where
 // a non-finite image (the final guard's RuntimeError) or any other error than InputError is
 // a finding;
-// the EXR target (VOLCAST_FUZZ_EXR) reads the input as an EXR image.
+// the EXR target (VOLCAST_FUZZ_EXR) reads the input as an EXR image; the OME-Zarr target
+// (VOLCAST_FUZZ_ZARR) writes the input up to its first NUL byte as a store's .zattrs and the
+// rest (if any; else a fixed valid one) as its level 0's .zarray beside a fixed chunk, opens
+// the store and reads it whole where it has at most 4096 chunks (more are legitimate, and only
+// cost the reader's loop).
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstdint>
@@ -22,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/volume_io.h"
+#include "io/zarr.h"
 #include "volcast/error.h"
 #include "volcast/generators.h"
 #include "volcast/image.h"
@@ -126,6 +133,27 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if (volcast::Renderer* opencl = opencl_renderer()) (void)opencl->render(scene);
 #endif
+#elif defined(VOLCAST_FUZZ_ZARR)
+    const std::string text(reinterpret_cast<const char*>(data), size);
+    const std::size_t nul = text.find('\0');
+    const std::string store = path.substr(0, path.find_last_of('/')) + "/input.ome.zarr";
+    static const bool made = [&] {
+      ::mkdir(store.c_str(), 0700);
+      ::mkdir((store + "/0").c_str(), 0700);
+      std::ofstream(store + "/0/0.0.0", std::ios::binary) << std::string(16, '\x07');
+      return true;
+    }();
+    (void)made;
+    std::ofstream(store + "/.zattrs", std::ios::binary | std::ios::trunc) << text.substr(0, nul);
+    std::ofstream(store + "/0/.zarray", std::ios::binary | std::ios::trunc)
+        << (nul == std::string::npos ? std::string(R"({"zarr_format": 2, "shape": [2, 2, 2], "chunks": [2, 2, 2],
+            "dtype": "<u2", "compressor": null, "fill_value": 0, "order": "C", "filters": null})")
+                                     : text.substr(nul + 1));
+    const volcast::io::ZarrImage image = volcast::io::open_zarr(store, 0, &warnings);
+    double chunks = 1;
+    for (std::size_t d = 0; d < image.array.shape.size(); ++d)
+      chunks *= std::ceil(double(image.array.shape[d]) / double(image.array.chunks[d]));
+    if (chunks <= 4096) volcast::io::read_volume_file(store, &warnings);
 #elif defined(VOLCAST_FUZZ_EXR)
     (void)volcast::read_exr(path);
 #else
