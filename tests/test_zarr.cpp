@@ -210,6 +210,21 @@ TEST_CASE("missing chunks hold fill_value; big-endian and other dtypes convert a
     const bool converted = c.kept == DataType::float32 ? std::string(c.dtype) != "<f4" : std::string(c.dtype) == "|i1";
     CHECK(warnings.size() == (converted ? 1u : 0u));
   }
+  // Space axes of different units: one warning naming them
+  {
+    const std::string mixed = dir.file("units.zarr");
+    test::StoreArray m;
+    m.shape = {2, 2, 2};
+    m.chunks = {2, 2, 2};
+    m.value = f3;
+    test::write_group(mixed, R"([{"name": "z", "type": "space", "unit": "micrometer"}, {"name": "y", "type": "space"},
+        {"name": "x", "type": "space", "unit": "nanometer"}])", {"[1, 1, 1]"}, {"[0, 0, 0]"});
+    test::write_array(mixed + "/0", m);
+    std::vector<std::string> warnings;
+    io::read_volume_file(mixed, &warnings);
+    REQUIRE(warnings.size() == 1);
+    CHECK(warnings[0].find("axes: the space axes have different units (micrometer, nanometer)") != std::string::npos);
+  }
   // Every chunk missing (here: chunks under nested keys the metadata does not declare) is
   // the fill value everywhere, with a warning saying so
   test::StoreArray nested;

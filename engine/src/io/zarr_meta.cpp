@@ -304,9 +304,12 @@ void parse_axes(const json& axes, const Where& at, ZarrImage& im, std::vector<st
     at.fail("expected 2 or 3 space axes, got " + std::to_string(im.space_axes.size()));
   im.unit = units.back();
   for (const std::string& u : units)
-    if (u != im.unit && warnings)
-      warnings->push_back(at.prefix() + ": the space axes have different units (" + u + ", " + im.unit +
+    if (u != im.unit && warnings) {
+      warnings->push_back(at.prefix() + ": the space axes have different units (" + (u.empty() ? "none" : u) + ", " +
+                          (im.unit.empty() ? "none" : im.unit) +
                           "); spacing and origin are read as numbers, in each axis's own unit");
+      break;
+    }
 }
 
 }  // namespace
