@@ -21,6 +21,7 @@
 
 #include "volcast/compatibility.h"
 #include "app_support.h"
+#include "io/zarr.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
@@ -86,15 +87,39 @@ int run_settings(bool markdown) {
   return 0;
 }
 
-int run_convert(const std::string& in, const std::string& out) {
+int run_convert(const std::string& in, const std::string& out, std::uint64_t chunk, bool raw_chunks) {
   // (the outputs checked before the read as well, so a bad one fails before a long read)
-  io::OutputFiles early({{out, "output"}}, {in});
+  std::optional<io::OutputFiles> early;
+  const bool zarr = io::format_of(out) == "zarr";
+  if ((chunk || raw_chunks) && !zarr)
+    throw InputError("convert: --chunk and --raw-chunks apply to an OME-Zarr output (OUT.ome.zarr), not '" + out + "'");
+  if (zarr) io::check_zarr_output(out, {in});  // (a directory: io/zarr.h's rules)
+  else early.emplace(std::vector<io::OutputSpec>{{out, "output"}}, std::vector<std::string>{in});
   const Scene s = load_scene(in);
   for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
-  for (const std::string& written : io::write_volume_file(*s.volume, out, s.inputs))
+  io::ZarrWriteOptions options;
+  if (chunk) options.chunk = chunk;
+  options.raw = raw_chunks;
+  for (const std::string& written : zarr ? io::write_zarr(*s.volume, out, s.inputs, options)
+                                         : io::write_volume_file(*s.volume, out, s.inputs))
     std::cerr << "volcast: wrote " << written << "\n";
   return 0;
 }
+
+namespace {
+
+// An OME-Zarr's pyramid: each level's dims (volume.level picks one)
+void print_zarr_levels(const std::string& store) {
+  const io::ZarrImage level0 = io::open_zarr(store, 0, nullptr);
+  std::cout << "  levels:     ";
+  for (std::size_t l = 0; l < level0.level_paths.size(); ++l) {
+    const Dims d = io::open_zarr(store, int(l), nullptr).grid.dims;
+    std::cout << (l ? ", " : "") << l << ": " << d[0] << " x " << d[1] << " x " << d[2];
+  }
+  std::cout << " (OME-Zarr; volume.level picks one)\n";
+}
+
+}  // namespace
 
 int run_info(const std::string& path) {
   const Scene s = load_scene(path);
@@ -105,6 +130,7 @@ int run_info(const std::string& path) {
             << "volume:       " << s.volume_source << "\n";
   if (s.series)
     std::cout << "  time steps: " << s.time_steps() << " (step " << s.time << " shown below; render --time picks one or all)\n";
+  if (io::format_of(s.volume_source) == "zarr") print_zarr_levels(s.volume_source);
   std::cout
             << "  dims:       " << v.dims()[0] << " x " << v.dims()[1] << " x " << v.dims()[2] << " ("
             << v.voxel_count() << " voxels, " << v.size_bytes() << " bytes)\n"
