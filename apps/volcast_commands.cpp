@@ -21,7 +21,6 @@
 
 #include "volcast/compatibility.h"
 #include "app_support.h"
-#include "io/zarr.h"
 #include "volcast/check.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"

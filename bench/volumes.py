@@ -43,9 +43,11 @@ def write_scenes(build):
             "origin": [35 - 50, -10 - 50, 15 - 50]}
     colours = {"points": [[0, 0, 0, 0, 0], [0.3, 0.5, 0.05, 0.3, 0], [0.5, 0.85, 0.2, 0.3, 0.04],
                           [0.8, 0.98, 0.55, 0.05, 0.08], [1, 1, 1, 0.6, 0.2]]}
+    # (unlit, "lights": []: without lights one volume is lit by a headlight, docs/model.md
+    # section 16, and several volumes are not)
     scenes = {
-        "mri-alone": {"volume": mri, "transfer": grey},
-        "mri-dose": {"volumes": [{"volume": mri, "transfer": grey}, {"volume": dose, "transfer": colours}]},
+        "mri-alone": {"volume": mri, "transfer": grey, "lights": []},
+        "mri-dose": {"volumes": [{"volume": mri, "transfer": grey}, {"volume": dose, "transfer": colours}], "lights": []},
     }
     paths = []
     for name, scene in scenes.items():
