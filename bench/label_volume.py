@@ -99,8 +99,10 @@ def timings(volcast, paths):
         for path in paths:
             scene = load_sized(volcast, path, 512)
             camera = scene.camera
-            if shaded:
-                scene.set(lights=[{"type": "directional", "direction": list(np.subtract(camera.center, camera.eye))}])
+            # (unshaded: no lights, which a scene without them would get as a headlight since
+            # the defaults, docs/model.md section 16)
+            scene.set(lights=[{"type": "directional", "direction": list(np.subtract(camera.center, camera.eye))}]
+                      if shaded else [])
             scenes.append(scene)
         seconds = [[] for _ in scenes]
         samples = [0 for _ in scenes]

@@ -86,6 +86,19 @@ std::uint64_t DeviceVolume::ensure_brick(const Scene& scene, std::shared_ptr<con
   return upload_sampled();
 }
 
+cl::Buffer DeviceVolume::filled_buffer(cl::Buffer& spare, std::size_t bytes, const void* host) {
+  cl::Buffer out;
+  if (spare() && spare.getInfo<CL_MEM_SIZE>() == bytes) {
+    // (no kernel reads it: every dispatch waits for its kernel)
+    out = std::move(spare);
+    device_->queue.enqueueWriteBuffer(out, CL_TRUE, 0, bytes, host);
+  } else {
+    out = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes, const_cast<void*>(host));
+  }
+  spare = cl::Buffer();
+  return out;
+}
+
 const cl::Buffer& DeviceVolume::uniform_blocks() {
   if (!uniform_blocks_()) {
     const Dims n = sampled_->dims();
@@ -111,8 +124,7 @@ const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
       throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(gv.bytes()) +
                          " bytes but device " + info.label() + " allows at most " +
                          std::to_string(info.max_allocation) + " in one allocation; use gradients on-the-fly");
-    gradients_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(gv.bytes()),
-                            const_cast<std::uint16_t*>(gv.halves.data()));
+    gradients_ = filled_buffer(spare_gradients_, std::size_t(gv.bytes()), gv.halves.data());
     gradient_unscale_ = 1 / (2 * gv.scale);
     upload_bytes += gv.bytes();
   }
@@ -153,6 +165,9 @@ std::uint64_t DeviceVolume::upload_sampled() {
   skipping_.reset();
   if (prepared_ && prepared_->ranges.side > 0) skipping_.adopt(prepared_->ranges);
   uniform_blocks_ = cl::Buffer();
+  // (the last volume's buffers kept for the next of the same size: a time series' steps)
+  if (gradients_()) spare_gradients_ = std::move(gradients_);
+  if (buffer_()) spare_voxels_ = std::move(buffer_);
   gradients_ = cl::Buffer();
   buffer_ = cl::Buffer();
   image_ = cl::Image3D();
@@ -178,7 +193,7 @@ std::uint64_t DeviceVolume::upload_sampled() {
   void* host = prefetched_halves ? const_cast<std::uint16_t*>(prepared_->halves.data())
                : key.half        ? static_cast<void*>(halves.data())
                                  : const_cast<std::byte*>(v.data());
-  buffer_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(bytes), host);
+  buffer_ = filled_buffer(spare_voxels_, std::size_t(bytes), host);
   image_scale_ = 1;
   return bytes;
 }

@@ -67,6 +67,8 @@ class DeviceVolume {
   // sent to `upload_bytes`
   const cl::Buffer& gradients(std::uint64_t& upload_bytes);
   const cl::Buffer& gradient_buffer() const { return gradients_; }
+  // Frees the last volume's gradient buffer kept for reuse (a frame that reads none)
+  void drop_spare_gradients() { spare_gradients_ = cl::Buffer(); }
   // By label (model 5(g)): each voxel's slot (label_slots.h), uploaded when the label volume
   // or the labels listed change; adds the bytes sent to `upload_bytes`
   const cl::Buffer& label_slots(const Scene& scene, std::uint64_t& upload_bytes);
@@ -100,6 +102,10 @@ class DeviceVolume {
   std::shared_ptr<HostDerived> prepared_;
   std::uint64_t upload_sampled();
   std::uint64_t upload_image(const Volume& v);
+  // A read-only buffer of `bytes` holding `host`: `spare` written again where it has that size
+  // (a time series' next step; no allocation, no new pages), else a new one; `spare` released
+  cl::Buffer filled_buffer(cl::Buffer& spare, std::size_t bytes, const void* host);
+  cl::Buffer spare_voxels_, spare_gradients_;
 
   std::shared_ptr<DeviceContext> device_;
   std::shared_ptr<const Volume> uploaded_;

@@ -137,6 +137,7 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
   // By label (model 5(g)): each voxel's slot, sent when the labels change
   if (scene.by_label) volume_.label_slots(scene, f.upload_bytes);
   // Precomputed gradients (model 7): made and uploaded once per upload
+  if (!uses_precomputed_gradients(scene)) volume_.drop_spare_gradients();
   if (uses_precomputed_gradients(scene)) {
     volume_.gradients(f.upload_bytes);
     params.shade.precomputed_gradients = 1;
