@@ -11,6 +11,7 @@
 #include "label_slots.h"
 #include "opencl/kernel_params.h"
 #include "sampled_volume.h"
+#include "transfer_table.h"
 #include "volcast/error.h"
 
 namespace volcast::ocl {
@@ -26,7 +27,7 @@ std::array<bool, 3> sampling_of(const Scene& scene) {
 
 }  // namespace
 
-HostDerived derive_on_host(const Scene& scene) {
+HostDerived derive_on_host(const Scene& scene, int along) {
   HostDerived d;
   const Volume& volume = *scene.volume;
   const std::array<bool, 3> how = sampling_of(scene);
@@ -41,6 +42,17 @@ HostDerived derive_on_host(const Scene& scene) {
   }
   if (uses_precomputed_gradients(scene)) d.gradients = std::make_shared<const GradientVolume>(build_gradient_volume(v, 0));
   if (scene.render.empty_space_block > 0) d.ranges = block_ranges(v, scene.render.empty_space_block);
+  // The frame's plan, as prepare() will ask it: the same table of the same sampled range
+  if (!scene.by_label) {
+    d.skipping.emplace();
+    if (d.ranges.side > 0) d.skipping->adopt(d.ranges);
+    std::optional<TransferTable> table;
+    if (frame_tabulates(scene)) {
+      const auto [lo, hi] = sample_range(v.range(), scene.render.interpolation == Interpolation::catmull_rom);
+      table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
+    }
+    d.skipping->plan(scene, v, table ? &*table : nullptr, along);
+  }
   if (scene.shading_enabled()) {
     const Dims n = v.dims();
     d.uniform = uniform_blocks(v, (n[0] + kUniformBlock - 1) / kUniformBlock, (n[1] + kUniformBlock - 1) / kUniformBlock,
@@ -163,7 +175,8 @@ std::uint64_t DeviceVolume::upload_sampled() {
   const Key& key = key_;
   const DeviceInfo& info = device_->info;
   skipping_.reset();
-  if (prepared_ && prepared_->ranges.side > 0) skipping_.adopt(prepared_->ranges);
+  if (prepared_ && prepared_->skipping) skipping_ = std::move(*prepared_->skipping);
+  else if (prepared_ && prepared_->ranges.side > 0) skipping_.adopt(prepared_->ranges);
   uniform_blocks_ = cl::Buffer();
   // (the last volume's buffers kept for the next of the same size: a time series' steps)
   if (gradients_()) spare_gradients_ = std::move(gradients_);

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -43,8 +44,14 @@ struct HostDerived {
   std::shared_ptr<const GradientVolume> gradients;  // precomputed gradients read, else null
   BlockRanges ranges;                     // side 0: not made
   std::vector<std::uint8_t> uniform;      // shaded composites' uniform blocks, else empty
+  // The skipping of the frame's own transfer function and table (its ranges, its last plan),
+  // where the scene is not by label; else none
+  std::optional<EmptySpaceSkipping> skipping;
 };
-HostDerived derive_on_host(const Scene& scene);
+// Whether a frame of the scene classifies from a transfer table (model 5(d))
+bool frame_tabulates(const Scene& scene);
+// `along`: OpenClOptions::skip_along_rays
+HostDerived derive_on_host(const Scene& scene, int along);
 
 class DeviceVolume {
  public:

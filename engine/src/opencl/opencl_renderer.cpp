@@ -45,8 +45,14 @@ RenderResult OpenClRenderer::render(const Scene& scene, const ProgressFn& progre
   }
 }
 
+bool frame_tabulates(const Scene& scene) {
+  return scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
+         scene.render.mode == RenderMode::composite && scene.render.classification == Classification::post &&
+         (!scene.by_label || label_slots_tabulated(scene));
+}
+
 void OpenClRenderer::prefetch(const Scene& next) {
-  auto made = std::make_shared<HostDerived>(derive_on_host(next));
+  auto made = std::make_shared<HostDerived>(derive_on_host(next, options_.skip_along_rays));
   std::lock_guard<std::mutex> lock(prefetch_mutex_);
   prefetched_ = std::move(made);
 }
@@ -80,9 +86,7 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
   }
   // Tabulated control points (model 5(d)) for composite rays with post-classification
   // (by label where every label's function is control points)
-  if (scene.transfer.kind() == TransferFunction::Kind::points && scene.render.transfer_table > 0 &&
-      params.march.mode == VC_MODE_COMPOSITE && scene.render.classification == Classification::post &&
-      (!scene.by_label || label_slots_tabulated(scene))) {
+  if (frame_tabulates(scene)) {
     const auto [lo, hi] = sample_range(volume_.sample_range(), scene.render.interpolation == Interpolation::catmull_rom);
     // By label (model 5(g)): one table a slot on one node grid; slot 0's gives the grid
     if (scene.by_label) {
