@@ -53,7 +53,7 @@ class Renderer {
   virtual RenderResult render(const Scene& scene, const ProgressFn& progress = {}) = 0;
   // Makes on the host, ahead of its frame, what a frame of `next` derives from its volume (the
   // OpenCL renderer: the voxels as sampled, their half floats, the precomputed gradients, the
-  // skipping block ranges and uniform blocks; the scalar renderer nothing), so that the frame
+  // skipping block ranges and plan, and uniform blocks; the scalar renderer nothing), so that the frame
   // of that volume only uploads them. May run on another thread while render() runs (a batch
   // of time steps prefetches the next step during the current frame: render_frames in
   // volcast/frames.h). Keeps the last; no image changes. Throws what the making throws.
