@@ -15,6 +15,7 @@
 
 #include "bricks.h"
 #include "data_parallel.h"
+#include "support/bricks_apart.h"
 #include "support/devices.h"
 #include "volcast/renderer.h"
 #include "volcast/error.h"
@@ -281,16 +282,7 @@ TEST_CASE("a pre-integrated frame rendered brick by brick is the whole frame's, 
         // Bricks marched apart (from the start state each) and composited front to back:
         // "over" in another grouping, within float rounding
         s.render.max_device_bytes = 0;
-        const BrickGrid grid = bricks_for_count(s.volume->dims(), 3);
-        BrickMarcher marcher(o);
-        std::vector<float> composited;
-        for (int index : brick_order(grid, s.volume->grid(), s.camera)) {
-          RenderStats stats;
-          std::vector<float> part = marcher.march(s, grid, index, stats);
-          if (composited.empty()) composited = std::move(part);
-          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats);
-        }
-        CHECK(diff_images(marcher.finish(s, composited).image, whole.image).max_abs <= 1e-5);
+        CHECK(diff_images(test::marched_apart(o, s, 3).image, whole.image).max_abs <= 1e-5);
       }
     }
     // A step of 4.5 voxels with Catmull-Rom (a reach of 2): one device's bricks hold 2 + 5
@@ -352,16 +344,7 @@ TEST_CASE("a frame classified by label rendered brick by brick is the whole fram
         // Bricks marched apart and composited front to back: "over" grouped otherwise (mip,
         // minip and the nearest hit exact)
         s.render.max_device_bytes = 0;
-        const BrickGrid grid = bricks_for_count(s.volume->dims(), 4);
-        BrickMarcher marcher(o);
-        std::vector<float> composited;
-        for (int index : brick_order(grid, s.volume->grid(), s.camera)) {
-          RenderStats stats;
-          std::vector<float> part = marcher.march(s, grid, index, stats);
-          if (composited.empty()) composited = std::move(part);
-          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats, mode);
-        }
-        const Image apart = marcher.finish(s, composited).image;
+        const Image apart = test::marched_apart(o, s, 4).image;
         if (mode == RenderMode::composite || mode == RenderMode::average) CHECK(diff_images(apart, whole.image).max_abs <= 1e-5);
         else CHECK(apart.rgba() == whole.image.rgba());
         // (a composite's depth is the nearest brick's own where its T alone reaches 0.5)

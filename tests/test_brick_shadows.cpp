@@ -14,6 +14,7 @@
 
 #include "bricks.h"
 #include "data_parallel.h"
+#include "support/bricks_apart.h"
 #include "support/devices.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
@@ -55,20 +56,6 @@ std::vector<ShadowCase> shadow_cases() {
   };
 }
 
-// The bricks of `count` marched apart and composited in depth order
-Image marched_apart(const OpenClOptions& o, const Scene& s, int count) {
-  const BrickGrid grid = bricks_for_count(s.volume->dims(), count);
-  BrickMarcher marcher(o);
-  std::vector<float> composited;
-  for (int index : brick_order(grid, s.volume->grid(), s.camera)) {
-    RenderStats stats;
-    std::vector<float> part = marcher.march(s, grid, index, stats);
-    if (composited.empty()) composited = std::move(part);
-    else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats, s.render.mode);
-  }
-  return marcher.finish(s, composited).image;
-}
-
 }  // namespace
 
 TEST_CASE("bricks held whole mark their own samples and shade through the whole volume: the whole frame") {
@@ -94,7 +81,7 @@ TEST_CASE("bricks held whole mark their own samples and shade through the whole 
       CHECK(diff_images(make_opencl_renderer(o)->render(unshadowed).image, whole.image).max_abs > 0.02);
       for (int count : {1, 2, 3, 4}) {
         INFO(d.label(), ": ", std::string(c.name), ", ", count, " bricks");
-        const Image apart = marched_apart(o, s, count);
+        const Image apart = test::marched_apart(o, s, count).image;
         if (s.render.mode == RenderMode::isosurface) {
           CHECK(apart.rgba() == whole.image.rgba());
           CHECK(apart.depth() == whole.image.depth());

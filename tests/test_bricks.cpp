@@ -21,6 +21,7 @@
 #include "support/readers.h"
 #include "data_parallel.h"
 #include "sampled_volume.h"
+#include "support/bricks_apart.h"
 #include "support/devices.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
@@ -285,17 +286,7 @@ TEST_CASE("bricks marched apart and composited in the order are the whole frame 
       const RenderResult whole = make_opencl_renderer(o)->render(s);
       for (int count : {1, 2, 3, 4}) {
         INFO(d.label(), ", ", std::string(camera), ": ", count, " bricks");
-        const BrickGrid grid = bricks_for_count(s.volume->dims(), count);
-        const std::vector<int> order = brick_order(grid, s.volume->grid(), s.camera);
-        BrickMarcher marcher(o);
-        std::vector<float> composited;
-        for (int index : order) {
-          RenderStats stats;
-          std::vector<float> state = marcher.march(s, grid, index, stats);
-          if (composited.empty()) composited = std::move(state);
-          else composite_states(composited.data(), state.data(), composited.size() / kBrickStateFloats);
-        }
-        const RenderResult r = marcher.finish(s, composited);
+        const RenderResult r = test::marched_apart(o, s, count);
         const ImageDiff diff = diff_images(r.image, whole.image);
         CHECK(diff.max_abs <= 1e-5);
         // The depth is the nearest brick's own (where its T alone reaches 1/2): never nearer

@@ -16,6 +16,7 @@
 
 #include "bricks.h"
 #include "data_parallel.h"
+#include "support/bricks_apart.h"
 #include "support/devices.h"
 #include "support/scenes.h"
 #include "volcast/error.h"
@@ -192,16 +193,7 @@ TEST_CASE("image-sampler bricks marched apart and composited are the whole frame
       const RenderResult whole = make_opencl_renderer(o)->render(s);
       for (int count : {2, 3, 4}) {
         INFO(d.label(), ": ", std::string(c.name), ", ", count, " bricks");
-        const BrickGrid grid = bricks_for_count(s.volume->dims(), count);
-        BrickMarcher marcher(o);
-        std::vector<float> composited;
-        for (int index : brick_order(grid, s.volume->grid(), s.camera)) {
-          RenderStats stats;
-          std::vector<float> part = marcher.march(s, grid, index, stats);
-          if (composited.empty()) composited = std::move(part);
-          else composite_states(composited.data(), part.data(), part.size() / kBrickStateFloats, s.render.mode);
-        }
-        const Image apart = marcher.finish(s, composited).image;
+        const Image apart = test::marched_apart(o, s, count).image;
         // Composite and average: "over" and the sums grouped otherwise, within float
         // rounding; mip, minip and the nearest hit exact in any order
         const RenderMode mode = s.render.mode;

@@ -8,6 +8,7 @@
 #include <string>
 #include <sys/stat.h>
 
+#include "bricks.h"
 #include "io/volume_io.h"
 #include "json_read.h"
 #include "scene_parse.h"
@@ -93,8 +94,7 @@ std::optional<Scene> load_scene_brick(const std::string& path,
                                  std::make_shared<const Volume>(Volume::copy(type, stand_in, zeros)));
   if (!step_given) scene.render.step = std::min({s[0], s[1], s[2]});
   // Shadow and occlusion rays leave the brick (model 15): every rank holds the whole volume
-  if (scene.shading_enabled() && (scene.render.shadows || scene.render.ambient_occlusion))
-    return no("its shadow rays or ambient occlusion cross every brick");
+  if (brick_holds_whole(scene)) return no("its shadow rays or ambient occlusion cross every brick");
   const auto [first, dims] = choose(whole);
   scene.volume = std::make_shared<const Volume>(spec ? load_raw_box(*spec, first, dims, (top / "volume" / "file").prefix())
                                                      : source->read(first, dims, &scene.warnings));

@@ -126,19 +126,26 @@ static float4 vol_volume_sample(const vc_grid* g VC_IMG_PARAM, int v, float3 pos
 
 /* Whether volume v's 8^3 block at pos is one the host found transparent (model 6: every sample
  * a segment can take there has opacity 0, so leaving it out changes nothing) */
+/* Volume v's 8^3 block holding its voxel coordinate q (clamped to its voxels) */
+static int3 vol_volume_block(const vc_grid* g, int v, float3 q) {
+  __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
+  const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
+  return convert_int3(clamp(q, (float3)(0.0f), q_max)) >> 3;
+}
+
 static int vol_volume_empty(const vc_grid* g, int v, float3 pos) {
   __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
   __global const float* vf = g->volume_floats + 16 * v;
-  const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
-  const int3 b = convert_int3(clamp((pos - vload3(0, vf)) * vload3(1, vf), (float3)(0.0f), q_max)) >> 3;
+  const int3 b = vol_volume_block(g, v, (pos - vload3(0, vf)) * vload3(1, vf));
   const int bx = (vi[0] + 7) >> 3, by = (vi[1] + 7) >> 3;
   return g->volume_empty[vi[7] + b.x + bx * (b.y + by * b.z)];
 }
 
 /* The empty-space jump of the several volumes' march (models 6 and 14): where every volume in
- * `set` is, at o + t d, in a block the host found transparent, the t (less a margin for the
- * rounding of positions) before which the ray stays in each of those blocks: every sample
- * before it is transparent in every volume, so leaving it out changes nothing; else -INFINITY.
+ * `set` is, at o + t d, in a block the host found transparent (the caller's sample found them
+ * so: vol_volume_empty), the t (less a margin for the rounding of positions) before which the
+ * ray stays in each of those blocks: every sample before it is transparent in every volume, so
+ * leaving it out changes nothing.
  * A block spans voxel coordinates [8 b, 8 b + 8) of its volume, the first and the last to the
  * box's ends (positions are clamped to the voxels before their block is found). */
 static float vol_volumes_clear_until(const vc_grid* g, int set, float3 o, float3 d, float t) {
@@ -147,11 +154,8 @@ static float vol_volumes_clear_until(const vc_grid* g, int set, float3 o, float3
     if (!((set >> v) & 1)) continue;
     __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
     __global const float* vf = g->volume_floats + 16 * v;
-    const float3 q_max = (float3)((float)(vi[0] - 1), (float)(vi[1] - 1), (float)(vi[2] - 1));
     const float3 q = (o + t * d - vload3(0, vf)) * vload3(1, vf), dq = d * vload3(1, vf);
-    const int3 b = convert_int3(clamp(q, (float3)(0.0f), q_max)) >> 3, last = convert_int3(q_max) >> 3;
-    const int bx = (vi[0] + 7) >> 3, by = (vi[1] + 7) >> 3;
-    if (!g->volume_empty[vi[7] + b.x + bx * (b.y + by * b.z)]) return -INFINITY;
+    const int3 b = vol_volume_block(g, v, q), last = (int3)(vi[0] - 1, vi[1] - 1, vi[2] - 1) >> 3;
     const float3 lo = convert_float3(b << 3), hi = convert_float3((b + 1) << 3);
     const float lo_a[3] = {b.x == 0 ? -INFINITY : lo.x, b.y == 0 ? -INFINITY : lo.y, b.z == 0 ? -INFINITY : lo.z};
     const float hi_a[3] = {b.x == last.x ? INFINITY : hi.x, b.y == last.y ? INFINITY : hi.y, b.z == last.z ? INFINITY : hi.z};
