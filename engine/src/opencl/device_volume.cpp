@@ -41,17 +41,16 @@ HostDerived derive_on_host(const Scene& scene, int along) {
     half_bits_of(v.data_as<float>(), d.halves.size(), d.halves.data());
   }
   if (uses_precomputed_gradients(scene)) d.gradients = std::make_shared<const GradientVolume>(build_gradient_volume(v, 0));
-  if (scene.render.empty_space_block > 0) d.ranges = block_ranges(v, scene.render.empty_space_block);
-  // The frame's plan, as prepare() will ask it: the same table of the same sampled range
+  // The block ranges, and (not by label) the frame's plan as prepare() will ask it: the same
+  // table of the same sampled range
+  if (scene.render.empty_space_block > 0) d.skipping.adopt(block_ranges(v, scene.render.empty_space_block));
   if (!scene.by_label) {
-    d.skipping.emplace();
-    if (d.ranges.side > 0) d.skipping->adopt(d.ranges);
     std::optional<TransferTable> table;
     if (frame_tabulates(scene)) {
       const auto [lo, hi] = sample_range(v.range(), scene.render.interpolation == Interpolation::catmull_rom);
       table.emplace(build_transfer_table(scene.transfer, lo, hi, scene.render.step, scene.render.transfer_table));
     }
-    d.skipping->plan(scene, v, table ? &*table : nullptr, along);
+    d.skipping.plan(scene, v, table ? &*table : nullptr, along);
   }
   if (scene.shading_enabled()) {
     const Dims n = v.dims();
@@ -175,8 +174,7 @@ std::uint64_t DeviceVolume::upload_sampled() {
   const Key& key = key_;
   const DeviceInfo& info = device_->info;
   skipping_.reset();
-  if (prepared_ && prepared_->skipping) skipping_ = std::move(*prepared_->skipping);
-  else if (prepared_ && prepared_->ranges.side > 0) skipping_.adopt(prepared_->ranges);
+  if (prepared_) skipping_ = std::move(prepared_->skipping);
   uniform_blocks_ = cl::Buffer();
   // (the last volume's buffers kept for the next of the same size: a time series' steps)
   if (gradients_()) spare_gradients_ = std::move(gradients_);

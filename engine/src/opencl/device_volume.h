@@ -42,11 +42,10 @@ struct HostDerived {
   std::shared_ptr<const Volume> sampled;  // sampled_volume(...)
   std::vector<std::uint16_t> halves;      // storage half's buffer (buffer sampler), else empty
   std::shared_ptr<const GradientVolume> gradients;  // precomputed gradients read, else null
-  BlockRanges ranges;                     // side 0: not made
   std::vector<std::uint8_t> uniform;      // shaded composites' uniform blocks, else empty
-  // The skipping of the frame's own transfer function and table (its ranges, its last plan),
-  // where the scene is not by label; else none
-  std::optional<EmptySpaceSkipping> skipping;
+  // The skipping: its block ranges, and where the scene is not by label the plan of the
+  // frame's own transfer function and table
+  EmptySpaceSkipping skipping;
 };
 // Whether a frame of the scene classifies from a transfer table (model 5(d))
 bool frame_tabulates(const Scene& scene);
