@@ -87,7 +87,8 @@ set(VOLCAST_KERNELS raycast.cl layout_probe.cl)
 set(VOLCAST_KERNEL_PARTS shared/raycast_params.h
     stages/config.cl stages/sample.cl stages/classify.cl stages/intervals.cl stages/shade.cl stages/isosurface.cl
     stages/accumulate.cl stages/march.cl stages/project.cl
-    drivers/bricks.cl drivers/one_ray.cl drivers/volumes.cl drivers/volumes_modes.cl drivers/packets_sample.cl drivers/packets_classify.cl drivers/packets_shade.cl drivers/packets_march.cl)
+    drivers/bricks.cl drivers/one_ray.cl drivers/volumes.cl drivers/volumes_modes.cl drivers/packets_sample.cl
+    drivers/packets_classify.cl drivers/packets_shade.cl drivers/packets_march.cl drivers/volumes_packets.cl)
 set(VOLCAST_KERNEL_DEPENDS "")
 foreach(k IN LISTS VOLCAST_KERNELS VOLCAST_KERNEL_PARTS)
   list(APPEND VOLCAST_KERNEL_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/${k})

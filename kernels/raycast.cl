@@ -51,4 +51,7 @@
 #include "drivers/packets_classify.cl"
 #include "drivers/packets_shade.cl"
 #include "drivers/packets_march.cl"
+#if defined(VC_VOLUMES) && VC_VOLUMES  /* (several volumes in packets: the host adds -DVC_PACKETS=1) */
+#include "drivers/volumes_packets.cl"
+#endif
 #endif

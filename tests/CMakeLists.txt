@@ -24,6 +24,7 @@ add_executable(volcast_tests
   test_volumes_modes.cpp
   test_volumes_storage.cpp
   test_volumes_kinds.cpp
+  test_volumes_packets.cpp
   test_api.cpp
   test_camera.cpp
   test_check.cpp
@@ -71,7 +72,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "image sampler kinds" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "image sampler kinds" camera check cli clipping compatibility defaults pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" "volumes packets" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper zarr preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -79,14 +80,14 @@ foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   set_tests_properties(unit_${suite_name} PROPERTIES LABELS unit)
 endforeach()
 # The portability matrix and the host-depth, clipping, label and several volumes' clipping,
-# shadow, modes, storage and kinds closed forms, the pairwise covering set, the bricks' modes and
+# shadow, modes, storage and kinds closed forms, their packets against one ray, the pairwise covering set, the bricks' modes and
 # sources and the image sampler's kinds also on PoCL's `basic` device (one work-item at a time, no work-group
 # vectoriser: the scheduling other drivers take) beside `pthread`; every suite runs both kernel
 # drivers (tests/support/backends.h)
 # (and api's OpenCL cases: under the sanitizer build, its suite on the pthread device alone ended
 # in LeakSanitizer's tracer crashing at exit, "Tracer caught signal 11", after every case passed)
 foreach(suite api check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
-              volumes_kinds pairwise brick_modes brick_sources brick_shadows image_sampler_kinds)
+              volumes_kinds volumes_packets pairwise brick_modes brick_sources brick_shadows image_sampler_kinds)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)
@@ -172,6 +173,11 @@ if(VOLCAST_CLANG)
   # Several volumes (model 14): float32 voxels, an image a volume, and half voxels with
   # precomputed gradients
   add_test(NAME kernel_syntax_generic_volumes COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # ... and several volumes in packets of rays (drivers/volumes_packets.cl), float32 and half
+  add_test(NAME kernel_syntax_generic_volumes_packets
+           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 -DVC_PACKETS=1 -DVC_INDEX32=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  add_test(NAME kernel_syntax_generic_volumes_packets_half
+           COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_VOLUMES=1 -DVC_PACKETS=1 -DVC_INDEX32=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_generic_volumes_image
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 -DVC_IMAGE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_volumes_half

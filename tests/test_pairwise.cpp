@@ -205,11 +205,13 @@ TEST_CASE("every scene of the covering set renders on both kernel drivers within
   };
   std::vector<Driver> drivers;
   for (const DeviceInfo& d : devices)
-    for (int packets : {-1, 0}) {
+    for (int packets : {1, 0}) {
+      // (a CPU device's packet drivers wherever they cover the scene, lit or not; another
+      // device's default driver)
       if (packets == 0 && d.type != "cpu") continue;
       OpenClOptions o;
       o.device = std::to_string(d.index);
-      o.packets = packets;
+      o.packets = d.type == "cpu" ? packets : -1;
       o.specialise = false;  // one generic program a driver, not one a scene
       drivers.push_back({d.label() + (packets == 0 ? " [one ray]" : ""), make_opencl_renderer(o)});
     }

@@ -28,14 +28,12 @@ static float4 vol_points_clear_ends(const vc_grid* g) {
   return e;
 }
 
-/* vol_classify_points for 8 lanes: the first point's RGBA at or below it, the last's at or above
- * it, and between them the blend over the interval x_{i-1} <= x < x_i that the scalar search
+/* vol_classify_points_in for 8 lanes (the n points xs, c): the first point's RGBA at or below
+ * it, the last's at or above it, and between them the blend over the interval x_{i-1} <= x < x_i that the scalar search
  * finds (NaN stays NaN, as the scalar blend makes it); the search ends once every lane has its
  * interval, and intervals that no lane's value lies in are passed over */
-static void vol_classify_points8(const vc_grid* g, float8 x, float8* r, float8* gg, float8* b, float8* a) {
-  __global const float* xs = g->tf_values;
-  __global const float4* c = g->tf_colors;
-  const int n = g->p->transfer.point_count;
+static void vol_classify_points_in8(__global const float* xs, __global const float4* c, int n, float8 x, float8* r,
+                                    float8* gg, float8* b, float8* a) {
   const float4 c0 = c[0], cn = c[n - 1];
   const int8 below = x <= xs[0], above = x >= xs[n - 1];
   *r = select(select((float8)(NAN), (float8)(cn.x), above), (float8)(c0.x), below);
@@ -55,6 +53,11 @@ static void vol_classify_points8(const vc_grid* g, float8 x, float8* r, float8* 
     *b = select(*b, mix((float8)(lo.z), (float8)(hi.z), f), in);
     *a = select(*a, mix((float8)(lo.w), (float8)(hi.w), f), in);
   }
+}
+
+/* vol_classify_points8 over the frame's control points */
+static void vol_classify_points8(const vc_grid* g, float8 x, float8* r, float8* gg, float8* b, float8* a) {
+  vol_classify_points_in8(g->tf_values, g->tf_colors, g->p->transfer.point_count, x, r, gg, b, a);
 }
 
 /* vol_label_index for 8 voxel values */

@@ -8,13 +8,15 @@
  * sampler (-DVC_IMAGE=1), in the kernel's image v (VC_READ_IMAGE, times vflt[16 v + 15]); its
  * precomputed gradients (where asked) in another buffer at the same voxel index, 4 halves a
  * voxel; per volume v,
- * vint[12 v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first colour in
+ * vint[VC_VOLUME_INTS v ..]: nx, ny, nz, its first voxel (low and high 32 bits), its first colour in
  * tf_colors and how many (control points, boxes or label rows), the first of its 8^3 blocks'
  * transparency flags in `empty`, its function's kind (VC_TRANSFER_POINTS, _LABELS, _BOXES or,
  * the first volume only, _BY_LABEL: its label slots in label_slots on its grid, each slot's
  * first point, from its own, and count in slot_points), its first float in tf_values (a
  * point's value, or a box's four bounds), its label map's
- * first label and its last row (value - first label, clamped to [0, last]); vflt[16 v ..]:
+ * first label and its last row (value - first label, clamped to [0, last]), and the first and
+ * the last of its blocks that are not transparent per axis (x, y, z, then x, y, z; the first
+ * past the last where every block is); vflt[16 v ..]:
  * origin (3), 1 / spacing (3), box lo (3), box hi (3), 1 / opacity unit, the gradient
  * threshold, its gradients' 1 / (2 s) (0 on the fly), its image's read scale (0 for buffers),
  * box-centred as every position here.
@@ -26,11 +28,8 @@
  * vol_shadow_transmittance calls). Each volume is sampled through its view
  * (vol_volume_view) with the single volume's filters (a label map's nearest) and classified by
  * its own function; post-classification. */
-/* The integers a volume has in vint */
-#define VC_VOLUME_INTS 12
-
 /* Volume v as the one volume of a vc_grid: its voxels, their geometry, its box, its function
- * (its colours' count is vint[12 v + 6]) and its precomputed gradients, so the single volume's
+ * (its colours' count is vint[VC_VOLUME_INTS v + 6]) and its precomputed gradients, so the single volume's
  * samplers (stages/sample.cl: nearest, trilinear, Catmull-Rom, B-spline on its own
  * coefficients), gradient (stages/shade.cl: on the fly or its own precomputed, with its own
  * 1 / (2 s)) and projection (stages/march.cl) read it as they read one volume */
@@ -108,19 +107,25 @@ static float4 vol_volume_classified(const vc_grid* g VC_IMG_PARAM, const vc_grid
   return vol_volume_value_at(g, view, v, vol_sample(view VC_IMG, q), q);
 }
 
-/* Volume v's straight colour and opacity at the box-centred position pos, shaded (model 14) by
- * its own gradient, its filter's (vol_gradient: central differences of its trilinear field one
- * voxel apart, or a tricubic filter's analytic one), faded by its own threshold (model 7), lit
- * with the shadows and occlusion of every volume */
+/* Volume v's straight colour c at voxel coordinate q of its view (box-centred position pos),
+ * shaded (model 14) by its own gradient, its filter's (vol_gradient: central differences of
+ * its trilinear field one voxel apart, or a tricubic filter's analytic one), faded by its own
+ * threshold (model 7), lit with the shadows and occlusion of every volume; vol_volume_sample:
+ * its straight colour and opacity at pos, so shaded */
+static float3 vol_volume_shaded(const vc_grid* g VC_IMG_PARAM, const vc_grid* view, int v, float3 c, float3 q, float3 pos,
+                                float3 V) {
+  const float3 grad = vol_gradient(view VC_IMG, q);
+  const float w = fmin(1.0f, length(grad) / g->volume_floats[16 * v + 13]);
+  if (!(w > 0.0f)) return c;
+  return mix(c, vol_local_illumination(g VC_IMG, c, pos, vol_facing_normal(grad, V), V, 0.0f), w);
+}
+
 static float4 vol_volume_sample(const vc_grid* g VC_IMG_PARAM, int v, float3 pos, float3 V) {
   const vc_grid view = vol_volume_view(g, v);
   const float3 q = vol_voxel_coord(&view, pos);
   float4 rgba = vol_volume_classified(g VC_IMG, &view, v, q);
   if (!VC_HAS_SHADING(g->p) || !(rgba.w > 0.0f)) return rgba;
-  const float3 grad = vol_gradient(&view VC_IMG, q);
-  const float w = fmin(1.0f, length(grad) / g->volume_floats[16 * v + 13]);
-  if (!(w > 0.0f)) return rgba;
-  rgba.xyz = mix(rgba.xyz, vol_local_illumination(g VC_IMG, rgba.xyz, pos, vol_facing_normal(grad, V), V, 0.0f), w);
+  rgba.xyz = vol_volume_shaded(g VC_IMG, &view, v, rgba.xyz, q, pos, V);
   return rgba;
 }
 
@@ -218,6 +223,49 @@ static uint vol_volumes_jump(float t_clear, float c0, float j, float step, uint 
   const float k = floor((t_clear - c0) / step - j);
   if (!(k >= 0.0f)) return VC_NO_JUMP;
   return (uint)fmin(k, (float)(n - 2));
+}
+
+/* The segments [*first, *end) of an interval [c0, c1] of o + t d (n segments of `step` from
+ * c0, sampled at fraction j of each) whose samples may fall in a block that some volume of
+ * `set` does not find transparent: those inside the box of each one's blocks that are not
+ * (vint's last six), widened by 1e-3 voxels and the rounding of its coordinates. Every sample
+ * outside is transparent in every volume of the set (model 6), so leaving it out changes
+ * nothing; none where no volume has such a block */
+static void vol_volumes_span(const vc_grid* g, int set, float3 o, float3 d, float c0, float c1, float j, uint n,
+                             uint* first, uint* end) {
+  float t0 = INFINITY, t1 = -INFINITY;
+  for (int v = 0; v < g->volume_count; ++v) {
+    __global const int* vi = g->volume_ints + VC_VOLUME_INTS * v;
+    if (!((set >> v) & 1) || vi[12] > vi[15]) continue;
+    __global const float* vf = g->volume_floats + 16 * v;
+    const float3 q0 = (o - vload3(0, vf)) * vload3(1, vf), dq = d * vload3(1, vf);
+    const float3 qa = q0 + c0 * dq, qb = q0 + c1 * dq;
+    const float size = fmax(fmax(fmax(fabs(qa.x), fabs(qb.x)), fmax(fabs(qa.y), fabs(qb.y))), fmax(fabs(qa.z), fabs(qb.z)));
+    const float q_a[3] = {q0.x, q0.y, q0.z}, dq_a[3] = {dq.x, dq.y, dq.z};
+    float ta = -INFINITY, tb = INFINITY, fastest = 0.0f;
+    for (int a = 0; a < 3; ++a) {
+      const int last = (vi[a] - 1) >> 3;
+      const float lo = vi[12 + a] == 0 ? -INFINITY : (float)(vi[12 + a] << 3);
+      const float hi = vi[15 + a] == last ? INFINITY : (float)((vi[15 + a] + 1) << 3);
+      fastest = fmax(fastest, fabs(dq_a[a]));
+      if (dq_a[a] == 0.0f) {
+        if (q_a[a] < lo - 1e-3f || q_a[a] > hi + 1e-3f) ta = INFINITY;
+        continue;
+      }
+      const float u = (lo - q_a[a]) / dq_a[a], w = (hi - q_a[a]) / dq_a[a];
+      ta = fmax(ta, fmin(u, w));
+      tb = fmin(tb, fmax(u, w));
+    }
+    if (!(tb >= ta)) continue;
+    const float margin = (1e-3f + 1e-6f * size) / fmax(fastest, 1e-30f);
+    t0 = fmin(t0, ta - margin);
+    t1 = fmax(t1, tb + margin);
+  }
+  *first = *end = 0;
+  if (!(t1 >= t0)) return;
+  const float step = g->p->march.step, a = floor((t0 - c0) / step - j), b = floor((t1 - c0) / step - j) + 2.0f;
+  *first = a > 0.0f ? (uint)fmin(a, (float)n) : 0u;
+  *end = b < (float)n ? (b > 0.0f ? (uint)b : 0u) : n;
 }
 
 /* The volumes with a piece over [c0, c1] (bit v: volume v) */

@@ -17,7 +17,10 @@ static void vol_volumes_composite(const vc_grid* g VC_IMG_PARAM, float3 origin, 
     const int set = vol_volumes_over(c, g->volume_count, c0, c1);
     if (!set) continue;
     const uint n = (uint)ceil((c1 - c0) / step);
-    for (uint s = 0; s < n; ++s) {
+    /* (the segments before and after every volume's blocks that are not transparent left out) */
+    uint first, end;
+    vol_volumes_span(g, set, origin, dir, c0, c1, j, n, &first, &end);
+    for (uint s = first; s < end; ++s) {
       const float t_k = c0 + (float)s * step, d = fmin(step, c1 - t_k);
       if (!(d > 0.0f)) continue;
       const float t_sample = t_k + j * d;
@@ -64,22 +67,26 @@ static vc_march vol_volumes_projection(const vc_grid* g VC_IMG_PARAM, float3 ori
   return m;
 }
 
-__kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, __global const int* vint,
-                                 __global const float* vflt, __global const float* tf_values,
-                                 __global const float4* tf_colors, __global const float4* lights,
-                                 __global const uchar* empty, int volume_count,
-                                 __global const half* gradients, __global const uchar* label_slots,
-                                 __global const int* slot_points VC_IMG_PARAM, /* (the sampler image: a volume's each) */
-                                 __global float4* image,
-                                 __global float* depth_image, __global uint* sample_counts,
-                                 __global const float* host_depth, __global const float4* host_rgba, int tile_x0,
-                                 int tile_y0, int tile_w, int tile_h) {
-  const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
-  if (tx >= tile_w || ty >= tile_h) return;
-  const int px = tile_x0 + tx, py = tile_y0 + ty;
-  float3 origin, dir;
-  float t_a;
-  vol_camera_ray(p, px, py, &origin, &dir, &t_a);
+/* The arguments of the several volumes' kernels (vc_raycast_volumes, and the packets'
+ * vc_raycast_volumes_packets of drivers/volumes_packets.cl), one list the host binds in order
+ * (engine/src/opencl/several_volumes.cpp) */
+#define VC_VOLUMES_KERNEL_PARAMS                                                                                 \
+  vc_params p, __global const vc_voxel *voxels, __global const int *vint, __global const float *vflt,          \
+      __global const float *tf_values, __global const float4 *tf_colors, __global const float4 *lights,         \
+      __global const uchar *empty, int volume_count, __global const half *gradients,                           \
+      __global const uchar *label_slots, __global const int *slot_points VC_IMG_PARAM, __global float4 *image,  \
+      __global float *depth_image, __global uint *sample_counts, __global const float *host_depth,             \
+      __global const float4 *host_rgba, int tile_x0, int tile_y0, int tile_w, int tile_h
+#define VC_VOLUMES_GRID_ARGS \
+  p, voxels, vint, vflt, tf_values, tf_colors, lights, empty, volume_count, gradients, label_slots, slot_points
+
+/* Everything a ray over several volumes needs, set up once per work-item (each volume's own in
+ * its view, vol_volume_view) */
+static vc_grid vol_volumes_grid(vc_params p, __global const vc_voxel* voxels, __global const int* vint,
+                                __global const float* vflt, __global const float* tf_values,
+                                __global const float4* tf_colors, __global const float4* lights,
+                                __global const uchar* empty, int volume_count, __global const half* gradients,
+                                __global const uchar* label_slots, __global const int* slot_points) {
   vc_grid g;
   g.p = p;
   g.lights = lights;
@@ -95,6 +102,18 @@ __kernel void vc_raycast_volumes(vc_params p, __global const vc_voxel* voxels, _
   g.volume_gradients = gradients;
   g.label_slots = label_slots;
   g.slot_points = slot_points;
+  return g;
+}
+
+/* (the sampler image: a volume's each, in VC_IMG_PARAM) */
+__kernel void vc_raycast_volumes(VC_VOLUMES_KERNEL_PARAMS) {
+  const int tx = (int)get_global_id(0), ty = (int)get_global_id(1);
+  if (tx >= tile_w || ty >= tile_h) return;
+  const int px = tile_x0 + tx, py = tile_y0 + ty;
+  float3 origin, dir;
+  float t_a;
+  vol_camera_ray(p, px, py, &origin, &dir, &t_a);
+  const vc_grid g = vol_volumes_grid(VC_VOLUMES_GRID_ARGS);
   const float t_host =
       VC_HAS_HOST_DEPTH(p) ? host_depth[(size_t)py * (size_t)p->camera.width + (size_t)px] - t_a : INFINITY;
   /* Each volume's chord, clipped, and the cuts at the pieces' ends in order */

@@ -56,6 +56,9 @@ typedef float vc_f32;
 /* The most volumes one ray marches (model 14; the host's kMaxVolumes, tied to it by a
  * static_assert in several_volumes.cpp) */
 #define VC_MAX_VOLUMES 4
+/* The integers a volume has in the several volumes' vint (drivers/volumes.cl; the host's
+ * VolumesTables::add pushes them, checked against this) */
+#define VC_VOLUME_INTS 18
 /* The side of a uniform-block cell in voxels, 2^VC_BLOCK_SHIFT (the host's kUniformBlock) */
 #define VC_BLOCK_SHIFT 3
 /* Skipping flags along rays (the host's kSkipRunBase and octant_skip_distances), one set per

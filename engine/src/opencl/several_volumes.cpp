@@ -3,8 +3,10 @@
 // their precomputed gradients where asked, their grids and transparency flags, one ray over all
 // the boxes (kernels/drivers/volumes.cl).
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -65,6 +67,42 @@ std::string volumes_options(const Scene& scene, bool specialise, VcRenderParams&
     if (sv.volume->voxel_count() >= (std::uint64_t(1) << 32))
       if (const auto at = options.find(" -DVC_INDEX32=1"); at != std::string::npos) options.erase(at, 15);
   return options + " -DVC_VOLUMES=1";
+}
+
+// The first and the last of the 8^3 blocks not flagged transparent in `empty` (x fastest) per
+// axis, x, y, z then x, y, z; the first past the last where every block is (model 6: every
+// sample outside their box is transparent)
+std::array<cl_int, 6> visible_blocks(const std::vector<std::uint8_t>& empty, const Dims& n) {
+  const std::uint64_t bx = (n[0] + kVolumesBlock - 1) / kVolumesBlock, by = (n[1] + kVolumesBlock - 1) / kVolumesBlock,
+                      bz = (n[2] + kVolumesBlock - 1) / kVolumesBlock;
+  std::array<std::uint64_t, 3> lo{bx, by, bz}, hi{0, 0, 0};
+  bool any = false;
+  for (std::uint64_t z = 0; z < bz; ++z)
+    for (std::uint64_t y = 0; y < by; ++y)
+      for (std::uint64_t x = 0; x < bx; ++x) {
+        if (empty[x + bx * (y + by * z)]) continue;
+        any = true;
+        lo = {std::min(lo[0], x), std::min(lo[1], y), std::min(lo[2], z)};
+        hi = {std::max(hi[0], x), std::max(hi[1], y), std::max(hi[2], z)};
+      }
+  if (!any) return {1, 1, 1, 0, 0, 0};
+  return {cl_int(lo[0]), cl_int(lo[1]), cl_int(lo[2]), cl_int(hi[0]), cl_int(hi[1]), cl_int(hi[2])};
+}
+
+// Whether the several volumes' packets (vc_raycast_volumes_packets) cover the frame: the
+// composite mode with product accumulation from buffers (not the image sampler), 32-bit voxel
+// indices (every volume under 2^32 voxels) and short axes, as the one volume's packets
+// (packets_cover); every classification, filter and shading the one-ray march takes
+bool volumes_packets_cover(const Scene& scene, const VcRenderParams& p) {
+  if (p.march.mode != VC_MODE_COMPOSITE || p.march.optical_depth || scene.render.sampler == Sampler::image) return false;
+  std::vector<const Volume*> volumes{scene.volume.get()};
+  for (const SceneVolume& sv : scene.more_volumes) volumes.push_back(sv.volume.get());
+  for (const Volume* v : volumes) {
+    const Dims n = v->dims();
+    if (v->voxel_count() >= (std::uint64_t(1) << 32) || std::max({n[0], n[1], n[2]}) > (std::uint64_t(1) << 22))
+      return false;
+  }
+  return true;
 }
 
 // What identifies the volumes' voxels on the device: each volume, its data and its generation
@@ -165,6 +203,8 @@ struct OpenClRenderer::VolumesTables {
                      : labels ? VC_TRANSFER_LABELS : tf.kind() == TransferFunction::Kind::boxes ? VC_TRANSFER_BOXES
                                                                                                 : VC_TRANSFER_POINTS;
     for (std::int64_t x : {std::int64_t(kind), std::int64_t(first_value), label_min, rows - 1}) vint.push_back(cl_int(x));
+    for (cl_int x : visible_blocks(empty, v.dims())) vint.push_back(x);
+    if (vint.size() != VC_VOLUME_INTS * (index + 1)) throw std::logic_error("several volumes: vint out of step with VC_VOLUME_INTS");
     const Vec3d o = v.origin() - centre, sp = v.spacing(), lo = v.box_lo() - centre, hi = v.box_hi() - centre;
     const double u = precomputed ? unscale[index] : 0.0, image_scale = image ? double(image_scales[index]) : 0.0;
     for (double x : {o.x, o.y, o.z, 1 / sp.x, 1 / sp.y, 1 / sp.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z,
@@ -253,7 +293,14 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const std::string options = volumes_options(scene, options_.specialise, params);
   // Jumps over the blocks transparent in every volume (models 6 and 14; skip_along_rays 0: none)
   params.skip.volumes_jump = options_.skip_along_rays != 0 ? 1 : 0;
-  const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, options);
+  // Packets of 8 rays (vc_raycast_volumes_packets) on CPU devices where they cover the frame
+  // and shade nothing (shading goes lane by lane in them, slower on PoCL than one ray per
+  // work-item), wherever they cover it when forced; GPUs one ray per work-item
+  const bool covered = volumes_packets_cover(scene, params);
+  const bool packets = options_.packets != 0 && covered &&
+                       (options_.packets > 0 || (device_->info.type == "cpu" && !params.shade.shading));
+  const std::string program_options = options + (packets ? " -DVC_PACKETS=1" : "");
+  const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, program_options);
   // Every volume's voxels (each its own B-spline coefficients for bspline, rounded to half under
   // storage half, its own image under the image sampler, model 14), sent only when a volume or
   // what is sampled changed since the last frame, or gradients are asked that were not made;
@@ -284,7 +331,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const cl::Buffer gradients = precomputed ? volumes_.gradients : input_buffer(ctx, std::vector<cl_ushort>(4, 0));
   cl::Buffer image(ctx, CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float)), depth(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float)),
       counts(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
-  cl::Kernel kernel(built.program, "vc_raycast_volumes");
+  cl::Kernel kernel(built.program, packets ? "vc_raycast_volumes_packets" : "vc_raycast_volumes");
   int arg = 0;
   const cl::Buffer lights = input_buffer(ctx, light_table(scene)), flags_buffer = input_buffer(ctx, t.flags);
   using BufferList = std::initializer_list<const cl::Buffer*>;
@@ -304,7 +351,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     for (std::size_t k = 0; k < VC_MAX_VOLUMES; ++k)
       kernel.setArg(arg++, volumes_.images[k < volumes_.images.size() ? k : 0]);
   for (const cl::Buffer* b : BufferList{&image, &depth, &counts, &host_depth, &host_rgba}) kernel.setArg(arg++, *b);
-  const double kernel_seconds = dispatch(kernel, arg, 1, scene, progress);
+  const double kernel_seconds = dispatch(kernel, arg, packets ? VC_LANES : 1, scene, progress);
 
   RenderResult result = read_back(scene, image, depth, counts);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -313,7 +360,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   result.stats.upload_bytes = sent + slots_sent;
   result.stats.backend = "opencl";
   result.stats.device = info.name + " (" + info.platform + ")";
-  result.stats.build_options = options;
+  result.stats.build_options = program_options;
   fill_metadata(result.image, scene, result.stats, "volcast opencl");
   return result;
 }
