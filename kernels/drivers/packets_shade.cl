@@ -68,29 +68,10 @@ static void vol_gradient8(const vc_grid* g, int8 take, float8 qx, float8 qy, flo
   *gz_out = select((float8)(0.0f), vload8(0, gzs), use);
 }
 
-/* The specular term of model 7 for 8 lanes (Cook-Torrance or Blinn-Phong), with N, L, V and
- * the half vector H, and N.L, N.H */
-static float8 vol_specular8(vc_params p, float8 nx, float8 ny, float8 nz, float8 vx, float8 vy, float8 vz, float8 hx,
-                            float8 hy, float8 hz, float8 n_dot_l, float8 n_dot_h) {
-  if (VC_IS_COOK_TORRANCE(p)) {
-    const float8 n_dot_v = nx * vx + ny * vy + nz * vz, v_dot_h = vx * hx + vy * hy + vz * hz;
-    const float m2 = p->material.roughness * p->material.roughness;
-    const float8 one_minus = 1.0f - v_dot_h;
-    const float8 F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
-    const float8 cos2 = n_dot_h * n_dot_h;
-    const float8 D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
-    const float8 G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
-    return select((float8)(0.0f), p->material.ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),
-                  (n_dot_h > 0.0f) & (v_dot_h > 0.0f));
-  } else {
-    return p->material.ks * vol_specular_power8(fmax(n_dot_h, 0.0f), p->material.shininess);
-  }
-}
-
 /* vol_shade for 8 lanes at once (no shadow rays; precomputed gradients): c' = (1 - w) c + w
  * L_out(c) with the gradient, fade, normal and local illumination of model 7 in vector
- * arithmetic; lanes in uniform blocks, with w = 0 or not in `take` keep c. The gradient
- * fetch is per lane. */
+ * arithmetic (a light's terms one ray's, vol_light_terms8); lanes in uniform blocks, with w =
+ * 0 or not in `take` keep c. The gradient fetch is per lane. */
 static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8 qz, float8 px, float8 py, float8 pz,
                        float8 vx, float8 vy, float8 vz, float8* cr, float8* cg, float8* cb) {
   vc_params p = g->p;
@@ -123,12 +104,8 @@ static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8
     const float8 n_dot_l = nx * lx + ny * ly + nz * lz;
     const int8 on = lit & (n_dot_l > 0.0f);
     if (!vc_any8(on)) continue;
-    float8 hx = lx + vx, hy = ly + vy, hz = lz + vz;
-    const float8 h_inv = rsqrt(hx * hx + hy * hy + hz * hz);
-    hx *= h_inv, hy *= h_inv, hz *= h_inv;
-    const float8 n_dot_h = nx * hx + ny * hy + nz * hz;
-    const float8 spec = vol_specular8(p, nx, ny, nz, vx, vy, vz, hx, hy, hz, n_dot_l, n_dot_h);
-    const float8 kd_nl = p->material.kd * n_dot_l;
+    float8 kd_nl, spec;
+    vol_light_terms8(p, nx, ny, nz, vx, vy, vz, lx, ly, lz, n_dot_l, &kd_nl, &spec);
     outr = select(outr, outr + falloff * intensity.x * (kd_nl * *cr + spec), on);
     outg = select(outg, outg + falloff * intensity.y * (kd_nl * *cg + spec), on);
     outb = select(outb, outb + falloff * intensity.z * (kd_nl * *cb + spec), on);

@@ -20,6 +20,41 @@ static float vol_specular_power(float x, float e) VC_WHOLE_POWER(float)
 static float8 vol_specular_power8(float8 x, float e) VC_WHOLE_POWER(float8)
 #undef VC_WHOLE_POWER
 
+/* A light's terms of model 7 at a sample with normal N (facing V), view V and unit direction
+ * L towards the light, N.L > 0: the diffuse weight kd N.L and the specular term, Cook-Torrance
+ * (ks F D G / (pi max(N.V, 1e-4)): Schlick F, Beckmann D, Cook-Torrance G; 0 unless N.H > 0
+ * and V.H > 0) or Blinn-Phong (ks max(N.H, 0)^shininess), H the unit half vector of L and V.
+ * Written once for one ray (T float, vol_light_terms: vol_local_illumination) and for packets'
+ * vector lanes (T float8, vol_light_terms8: packets_shade.cl's vol_shade8); POWER is
+ * vol_specular_power of T */
+#define VC_LIGHT_TERMS(T, POWER)                                                                                  \
+  {                                                                                                               \
+    T hx = lx + vx, hy = ly + vy, hz = lz + vz;                                                                   \
+    const T h_inv = rsqrt(hx * hx + hy * hy + hz * hz);                                                           \
+    hx *= h_inv, hy *= h_inv, hz *= h_inv;                                                                        \
+    const T n_dot_h = nx * hx + ny * hy + nz * hz;                                                                \
+    *diffuse = p->material.kd * n_dot_l;                                                                          \
+    if (VC_IS_COOK_TORRANCE(p)) {                                                                                 \
+      const T n_dot_v = nx * vx + ny * vy + nz * vz, v_dot_h = vx * hx + vy * hy + vz * hz;                       \
+      const float m2 = p->material.roughness * p->material.roughness;                                            \
+      const T one_minus = 1.0f - v_dot_h;                                                                         \
+      const T F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus); \
+      const T cos2 = n_dot_h * n_dot_h;                                                                           \
+      const T D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);                                       \
+      const T G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);                                  \
+      *spec = select((T)(0.0f), p->material.ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f)),                     \
+                     (n_dot_h > 0.0f) & (v_dot_h > 0.0f));                                                        \
+    } else {                                                                                                      \
+      *spec = p->material.ks * POWER(fmax(n_dot_h, 0.0f), p->material.shininess);                                 \
+    }                                                                                                             \
+  }
+static void vol_light_terms(vc_params p, float nx, float ny, float nz, float vx, float vy, float vz, float lx, float ly,
+                            float lz, float n_dot_l, float* diffuse, float* spec) VC_LIGHT_TERMS(float, vol_specular_power)
+static void vol_light_terms8(vc_params p, float8 nx, float8 ny, float8 nz, float8 vx, float8 vy, float8 vz, float8 lx,
+                             float8 ly, float8 lz, float8 n_dot_l, float8* diffuse,
+                             float8* spec) VC_LIGHT_TERMS(float8, vol_specular_power8)
+#undef VC_LIGHT_TERMS
+
 /* The precomputed gradient: the voxels' central differences s D, interpolated trilinearly at
  * q as vol_sample_trilinear interpolates the voxels, times 1 / (2 s) per spacing; equal to
  * the central differences of the trilinear field one voxel apart (model 7) */
@@ -266,26 +301,9 @@ static float3 vol_local_illumination(const vc_grid* g VC_IMG_PARAM, float3 c, fl
     if (!(n_dot_l > 0.0f)) continue;
     const float S = vol_shadow(g VC_IMG, pos, L, distance);
     if (!(S > 0.0f)) continue;
-    const float3 H = normalize(L + V);
-    const float n_dot_h = dot(N, H);
-    float spec;
-    if (VC_IS_COOK_TORRANCE(p)) {
-      /* ks F D G / (pi max(N.V, 1e-4)): Schlick F, Beckmann D, Cook-Torrance G */
-      const float n_dot_v = dot(N, V), v_dot_h = dot(V, H);
-      spec = 0.0f;
-      if (n_dot_h > 0.0f && v_dot_h > 0.0f) {
-        const float m2 = p->material.roughness * p->material.roughness;
-        const float one_minus = 1.0f - v_dot_h;
-        const float F = p->material.f0 + (1.0f - p->material.f0) * (one_minus * one_minus * one_minus * one_minus * one_minus);
-        const float cos2 = n_dot_h * n_dot_h;
-        const float D = vc_exp((cos2 - 1.0f) / (cos2 * m2)) / (m2 * cos2 * cos2);
-        const float G = fmin(1.0f, 2.0f * n_dot_h * fmin(n_dot_v, n_dot_l) / v_dot_h);
-        spec = p->material.ks * F * D * G / (M_PI_F * fmax(n_dot_v, 1e-4f));
-      }
-    } else {
-      spec = p->material.ks * vol_specular_power(fmax(n_dot_h, 0.0f), p->material.shininess);
-    }
-    out += (S * falloff) * intensity * (p->material.kd * n_dot_l * c + spec);
+    float diffuse, spec;
+    vol_light_terms(p, N.x, N.y, N.z, V.x, V.y, V.z, L.x, L.y, L.z, n_dot_l, &diffuse, &spec);
+    out += (S * falloff) * intensity * (diffuse * c + spec);
   }
   return out;
 }
