@@ -220,6 +220,8 @@ void bind_colormaps(py::module_& m) {
   }, "The colour maps cmap= takes (as the CLI's --colormap): name, description, categorical");
 }
 
+void bind_scene_functions(py::module_& m);
+
 void bind_scene(py::module_& m) {
   py::class_<Scene>(m, "Scene",
       "Volume, transfer function, camera, settings and lights. Scene(volume, transfer=None, camera=None, "
@@ -307,6 +309,11 @@ void bind_scene(py::module_& m) {
              update_scene(s, json_dumps(scene_json(py::none(), py::none(), settings), "volcast.Scene.set"),
                           "volcast.Scene.set");
            }, "Changes the given settings (the scene file's 'render' keys, and lights, ambient, material); the others keep their values");
+  bind_scene_functions(m);
+}
+
+// The module's functions that make scenes or say what they may hold
+void bind_scene_functions(py::module_& m) {
   m.def("compatibility", [] {
     py::list rows;
     for (const Exclusion& e : exclusions())
@@ -319,7 +326,6 @@ void bind_scene(py::module_& m) {
   m.def("parse_scene", [](const std::string& text, const std::string& name) { return parse_scene(text, name, ""); },
         py::arg("text"), py::arg("name") = "scene", "A scene from JSON text");
   m.def("default_scene", &default_scene, "The built-in paper scene");
-
 }
 
 void bind_rendering(py::module_& m) {
