@@ -2,8 +2,8 @@
 // 14): with every option the compatibility table lets several volumes take, the packet driver
 // (forced) takes the one-ray driver's samples, the same count, and gives its image to float
 // rounding (the one-ray image the pairwise and several-volume suites hold to the oracle), on
-// every CPU device under test; and the renderer picks the packets by itself for an unshaded
-// composite frame on a CPU device, not for a lit one or a projection.
+// every CPU device under test; and the renderer picks the packets by itself for a composite
+// frame on a CPU device, lit or not, not for a projection.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -79,7 +79,7 @@ TEST_CASE("with every option several volumes take, the packets take the one-ray 
   }
 }
 
-TEST_CASE("an unshaded composite frame of several volumes on a CPU device runs in packets by default, a lit one not") {
+TEST_CASE("a composite frame of several volumes on a CPU device runs in packets by default, lit or not; a projection not") {
   std::vector<DeviceInfo> cpus;
   for (const DeviceInfo& d : test::devices_under_test())
     if (d.type == "cpu") cpus.push_back(d);
@@ -92,7 +92,7 @@ TEST_CASE("an unshaded composite frame of several volumes on a CPU device runs i
   const std::shared_ptr<Renderer> r = driver(cpus.front(), -1);
   CHECK(ran_packets(r->render(s)));
   test::add_light(s);
-  CHECK_FALSE(ran_packets(r->render(s)));
+  CHECK(ran_packets(r->render(s)));
   s.lights.clear();
   s.render.mode = RenderMode::mip;
   CHECK_FALSE(ran_packets(r->render(s)));
