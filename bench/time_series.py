@@ -74,7 +74,8 @@ def main():
     for name, volume in forms:
         path = os.path.join(work, "scene.json")
         with open(path, "w") as f:
-            json.dump({"volume": volume, "transfer": scan["transfer"], "camera": {"width": 512, "height": 512}}, f)
+            json.dump({"volume": volume, "transfer": scan["transfer"], "camera": {"width": 512, "height": 512},
+                       "lights": []}, f)  # (unlit: without lights one volume gets a headlight, model 16)
         scene = volcast.load_scene(path)
         assert scene.time_steps == args.steps, scene.time_steps
         for _ in range(3):

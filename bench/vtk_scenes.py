@@ -223,6 +223,8 @@ def make(args):
             scene["ambient"] = 1
             scene["material"] = {"model": "blinn-phong", "ka": 0.2, "kd": 0.7, "ks": 0.3, "shininess": 32}
             scene["render"]["shading"] = True
+        else:
+            scene["lights"] = []  # (unlit: a scene without lights gets a headlight, docs/model.md section 16)
         path = os.path.join(out, f"{name}.json")
         text = "{\n" + ",\n".join(f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in scene.items()) + "\n}\n"
         with open(path + ".tmp", "w") as f:
