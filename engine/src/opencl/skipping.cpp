@@ -236,11 +236,22 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
     return opaque_nodes[std::size_t(q1) + 1] == opaque_nodes[std::size_t(q0)];
   };
   const TransferFunction kernel_points = as_kernel_gets(scene.transfer);
-  for (std::size_t b = 0; b < flags.size(); ++b) {
-    const auto [lo, hi] = sample_interval(r, b, catmull_rom);
-    const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
-    flags[b] = kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack) ? 1 : 0;
-  }
+  // A flag is a function of the block's range alone: slabs of blocks on the host's threads,
+  // each block whose range is its predecessor's (the empty blocks around a scan) taking its flag
+  parallel_for(flags.size(), [&](std::uint64_t b0, std::uint64_t b1) {
+    float last_lo = 0, last_hi = 0;
+    std::uint8_t last = 0;
+    for (std::size_t b = std::size_t(b0); b < std::size_t(b1); ++b) {
+      if (b > b0 && r.lo[b] == last_lo && r.hi[b] == last_hi) {
+        flags[b] = last;
+        continue;
+      }
+      const auto [lo, hi] = sample_interval(r, b, catmull_rom);
+      const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
+      last = kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack) ? 1 : 0;
+      flags[b] = last, last_lo = r.lo[b], last_hi = r.hi[b];
+    }
+  }, 0, 4096);
   return flags;
 }
 
