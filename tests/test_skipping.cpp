@@ -28,13 +28,21 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
   // block of the other kind among b + m s (m >= 0 componentwise, s the octant's signs);
   // transparent blocks hold min(R, 127), the others 128 + min(R, 128) - 1
   std::mt19937 rng(29);
-  for (int trial = 0; trial < 30; ++trial) {
-    const std::uint64_t nx = 1 + rng() % 9, ny = 1 + rng() % 7, nz = 1 + rng() % 8;
-    const double density = trial % 5 == 0 ? 1.0 : trial % 5 == 1 ? 0.0 : 0.05 + 0.9 * double(rng() % 100) / 100.0;
+  // (the last two long along one axis, then another, mostly transparent, then mostly not: the caps reached)
+  for (int trial = 0; trial < 32; ++trial) {
+    const bool run = trial >= 30;
+    const std::uint64_t nx = trial == 30 ? 140 : 1 + rng() % 9, ny = trial == 31 ? 135 : 1 + rng() % 7,
+                        nz = run ? 2 : 1 + rng() % 8;
+    const double density = trial == 30   ? 0.004
+                           : trial == 31 ? 0.996
+                           : trial % 5 == 0 ? 1.0
+                           : trial % 5 == 1 ? 0.0
+                                            : 0.05 + 0.9 * double(rng() % 100) / 100.0;
     std::vector<std::uint8_t> transparent(nx * ny * nz);
     for (auto& t : transparent) t = double(rng() % 1000) / 1000.0 < density ? 0 : 1;
     const std::vector<std::uint8_t> d = octant_skip_distances(transparent, nx, ny, nz);
     REQUIRE(d.size() == 8 * transparent.size());
+    int capped = 0;
     for (int octant = 0; octant < 8; ++octant) {
       const std::int64_t s[3] = {octant & 1 ? -1 : 1, octant & 2 ? -1 : 1, octant & 4 ? -1 : 1};
       for (std::uint64_t b = 0; b < transparent.size(); ++b) {
@@ -49,6 +57,7 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
           if (mx >= 0 && my >= 0 && mz >= 0) nearest = std::min(nearest, c);
         }
         const int got = d[std::size_t(octant) * transparent.size() + b];
+        capped += got == 127 || got == 255;
         INFO("trial ", trial, " octant ", octant, " block ", b);
         if (transparent[b]) CHECK(got == std::min(nearest, 127));
         else CHECK(got == 128 + std::min(nearest, 128) - 1);
@@ -57,6 +66,7 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
         else CHECK(got >= 128 + std::min(around, 128) - 1);
       }
     }
+    if (run) CHECK(capped > 0);
   }
 }
 
