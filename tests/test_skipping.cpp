@@ -175,6 +175,44 @@ TEST_CASE("block ranges hold every voxel within one of each block, and the plan 
   CHECK(skipping.plan(s, *s.volume, nullptr, 0).shift == -1);
 }
 
+TEST_CASE("each block's flag is its range's alone: many ranges, repeated and not, flagged as each alone") {
+  // Blocks in slabs on several threads, each remembering the ranges it met: the flags equal
+  // those of one block at a time, for control points with and without a table and for Catmull-Rom
+  Scene s = make_scene(std::make_shared<const Volume>(small_cube()),
+                       R"({"transfer": {"points": [[0, 0, 0, 0, 0], [90, 0, 0, 0, 0], [130, 1, 1, 1, 0.4], [170, 0, 0, 0, 0]]}})");
+  std::mt19937 rng(41);
+  ocl::BlockRanges r;
+  r.side = 4, r.nx = 97, r.ny = 61, r.nz = 7;  // (more distinct ranges than any table of them holds)
+  for (std::uint64_t b = 0; b < r.nx * r.ny * r.nz; ++b) {
+    if (b > 0 && rng() % 3 == 0) {  // (a run: its predecessor's range)
+      r.lo.push_back(r.lo.back()), r.hi.push_back(r.hi.back());
+      continue;
+    }
+    // (few lows, many highs: ranges of one low meet in the table's entries, and the highs decide)
+    const float lo = float(rng() % 10) * 10, hi = lo + float(rng() % 1700) / 10;
+    r.lo.push_back(lo), r.hi.push_back(hi);
+  }
+  const TransferTable table = build_transfer_table(s.transfer, 0, 255, 1.0, 256);
+  for (const bool catmull_rom : {false, true})
+    for (const TransferTable* t : {static_cast<const TransferTable*>(nullptr), &table}) {
+      INFO("catmull-rom ", catmull_rom, ", table ", t != nullptr);
+      s.render.interpolation = catmull_rom ? Interpolation::catmull_rom : Interpolation::trilinear;
+      const std::vector<std::uint8_t> all = ocl::empty_blocks(r, s, t);
+      REQUIRE(all.size() == r.lo.size());
+      std::size_t mismatches = 0, transparent = 0;
+      for (std::size_t b = 0; b < all.size(); ++b) {
+        ocl::BlockRanges one;
+        one.side = 4, one.nx = one.ny = one.nz = 1;
+        one.lo = {r.lo[b]}, one.hi = {r.hi[b]};
+        mismatches += ocl::empty_blocks(one, s, t)[0] != all[b];
+        transparent += all[b];
+      }
+      CHECK(mismatches == 0);
+      CHECK(transparent > 0);  // (both kinds of block among them)
+      CHECK(transparent < all.size());
+    }
+}
+
 TEST_CASE("a plan is reused only while everything it is made from is unchanged") {
   // One EmptySpaceSkipping across frames against a fresh one each frame: the same plan after
   // every change of an input (the reuse must never keep a stale plan)

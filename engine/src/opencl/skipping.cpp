@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -168,6 +169,39 @@ TransferFunction as_kernel_gets(const TransferFunction& tf) {
   return TransferFunction::from_points(std::move(points), tf.opacity_unit_distance());
 }
 
+// The flags of the block ranges met so far, by the bits of (lo, hi): a direct-mapped table, a
+// later range replacing an earlier one in its entry
+class RangeFlags {
+ public:
+  RangeFlags() : entries_(kEntries) {}
+  std::uint8_t* find(float lo, float hi) {
+    Entry& e = entries_[index(bits(lo), bits(hi))];
+    return e.used && e.lo == bits(lo) && e.hi == bits(hi) ? &e.flag : nullptr;
+  }
+  std::uint8_t* add(float lo, float hi, bool flag) {
+    Entry& e = entries_[index(bits(lo), bits(hi))];
+    e = Entry{bits(lo), bits(hi), std::uint8_t(flag ? 1 : 0), true};
+    return &e.flag;
+  }
+
+ private:
+  static constexpr std::size_t kEntries = 4096;
+  struct Entry {
+    std::uint32_t lo = 0, hi = 0;
+    std::uint8_t flag = 0;
+    bool used = false;
+  };
+  static std::uint32_t bits(float f) {
+    std::uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    return u;
+  }
+  static std::size_t index(std::uint32_t lo, std::uint32_t hi) {
+    return std::size_t(((lo * 0x9E3779B1u) ^ (hi * 0x85EBCA77u)) >> 20) % kEntries;
+  }
+  std::vector<Entry> entries_;
+};
+
 }  // namespace
 
 std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table,
@@ -237,19 +271,18 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
   };
   const TransferFunction kernel_points = as_kernel_gets(scene.transfer);
   // A flag is a function of the block's range alone: slabs of blocks on the host's threads,
-  // each block whose range is its predecessor's (the empty blocks around a scan) taking its flag
+  // each remembering the flags of the ranges it met (a scan's blocks share a few thousand)
   parallel_for(flags.size(), [&](std::uint64_t b0, std::uint64_t b1) {
-    float last_lo = 0, last_hi = 0;
-    std::uint8_t last = 0;
+    RangeFlags known;
     for (std::size_t b = std::size_t(b0); b < std::size_t(b1); ++b) {
-      if (b > b0 && r.lo[b] == last_lo && r.hi[b] == last_hi) {
-        flags[b] = last;
-        continue;
+      std::uint8_t* flag = known.find(r.lo[b], r.hi[b]);
+      if (!flag) {
+        const auto [lo, hi] = sample_interval(r, b, catmull_rom);
+        const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
+        flag = known.add(r.lo[b], r.hi[b],
+                         kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack));
       }
-      const auto [lo, hi] = sample_interval(r, b, catmull_rom);
-      const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
-      last = kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack) ? 1 : 0;
-      flags[b] = last, last_lo = r.lo[b], last_hi = r.hi[b];
+      flags[b] = *flag;
     }
   }, 0, 4096);
   return flags;
