@@ -1,4 +1,4 @@
-// A transfer-function edit (docs/model.md section 16, "What a frame derives"): one OpenCL
+// A transfer-function edit (docs/model.md section 17, what a renderer derives): one OpenCL
 // renderer that renders a scene and then the scene with another transfer function renders
 // exactly what a fresh renderer renders for the edited scene, bit for bit, on every device and
 // both kernel drivers: control points (exact and tabulated, shaded and unshaded), a label map,
