@@ -29,3 +29,9 @@ target_link_libraries(volcast_bench_frames PRIVATE volcast::engine volcast::warn
 # The per-pixel cost of sort-last compositing ("over" and Z), for docs/scaling.md's model
 add_executable(volcast_bench_composite bench_composite.cpp)
 target_link_libraries(volcast_bench_composite PRIVATE volcast::warnings)
+
+# What a transfer-function edit makes again on the host: the table, the blocks' flags and the
+# octants' skip distances, each timed alone (docs/performance.md, "A transfer-function edit")
+add_executable(volcast_bench_edit_plan bench_edit_plan.cpp)
+target_include_directories(volcast_bench_edit_plan PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
+target_link_libraries(volcast_bench_edit_plan PRIVATE volcast::engine volcast::warnings)
