@@ -141,6 +141,37 @@ TEST_CASE("an edit renders what a fresh renderer renders for the edited scene, a
   }
 }
 
+TEST_CASE("an edit by label renders the new functions even where the old ones are freed first") {
+  // The viewer's and Python's set_label_transfer replace the scene's functions by label, and the
+  // old ones go: new ones may then be made at their address (they were, in half the rounds, before
+  // the plan held the functions it was made from, and the exact functions' plan was reused stale)
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    for (const int table : {4096, 0}) {  // (tabulated, and exact: the plan then reads no table)
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      Scene scene;
+      for (const Case& c : cases())
+        if (c.what == "by label") scene = c.scene;
+      REQUIRE(bool(scene.by_label));
+      scene.render.transfer_table = table;
+      const std::shared_ptr<Renderer> kept = make_opencl_renderer(o);
+      kept->render(scene);
+      for (int round = 0; round < 4; ++round) {
+        INFO(d.label(), ", table ", table, ", round ", round);
+        LabelTransfer copy = *scene.by_label;
+        const double at = round % 2 ? 0.3 : 0.6;  // (label 2 clear below `at`, in turn)
+        copy.functions[2] = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {at, {0, 1, 0, 0}}, {1, {0, 1, 0, 0.8}}});
+        scene.by_label.reset();  // (the old functions freed before the new are made)
+        scene.by_label = std::make_shared<const LabelTransfer>(std::move(copy));
+        const RenderResult after = kept->render(scene);
+        const RenderResult fresh = make_opencl_renderer(o)->render(scene);
+        CHECK(after.image.rgba() == fresh.image.rgba());
+        CHECK(after.stats.samples == fresh.stats.samples);
+      }
+    }
+  }
+}
+
 TEST_CASE("the edits change the image (the cases above compare different frames)") {
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;

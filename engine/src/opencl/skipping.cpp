@@ -326,7 +326,7 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   in.side = scene.render.empty_space_block;
   in.along = along;
   in.transfer = scene.transfer;
-  in.by_label = scene.by_label.get();
+  in.by_label = scene.by_label;
   in.mode = scene.render.mode;
   in.classification = scene.render.classification;
   in.iso_value = scene.render.iso_value;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -66,7 +67,9 @@ struct SkipPlanInputs {
   const Volume* sampled = nullptr;
   int side = 0, along = 0;
   TransferFunction transfer;
-  const void* by_label = nullptr;  // the scene's LabelTransfer (immutable: a new one is a new object)
+  // The scene's LabelTransfer (immutable: a new one is a new object), held so that no new one
+  // is made where it was while it is the last plan's
+  std::shared_ptr<const LabelTransfer> by_label;
   RenderMode mode = RenderMode::composite;
   Classification classification = Classification::post;
   double iso_value = 0;
