@@ -271,7 +271,8 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
   };
   const TransferFunction kernel_points = as_kernel_gets(scene.transfer);
   // A flag is a function of the block's range alone: slabs of blocks on the host's threads,
-  // each remembering the flags of the ranges it met (a scan's blocks share a few thousand)
+  // each remembering the flags of the ranges it met (a scan's blocks share far fewer ranges than
+  // there are blocks)
   parallel_for(flags.size(), [&](std::uint64_t b0, std::uint64_t b1) {
     RangeFlags known;
     for (std::size_t b = std::size_t(b0); b < std::size_t(b1); ++b) {

@@ -34,7 +34,8 @@ std::uint64_t block_ranges_made();
 // float kernel gets them), no node of the transfer table its values reach has opacity, or,
 // for isosurfaces, every sample lies on one side of the iso value. The value interval is
 // widened for what the float kernel may compute beyond the voxels (Catmull-Rom's negative
-// weights, and a relative 1e-5 for rounding).
+// weights, and a relative 1e-5 for rounding). Each flag is its block's range's alone (control
+// points: in slabs of blocks on the host's threads, the same flags on any number).
 std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table,
                                        const std::vector<TransferTable>* slot_tables = nullptr);
 
