@@ -1,10 +1,10 @@
 // A transfer-function edit (docs/model.md section 17, what a renderer derives): one OpenCL
 // renderer that renders a scene and then the scene with another transfer function renders
 // exactly what a fresh renderer renders for the edited scene, bit for bit, on every device and
-// both kernel drivers: control points (exact and tabulated, shaded and unshaded), a label map,
-// functions by label and several volumes. The edit derives only what depends on the transfer
-// function: neither the gradients nor the block ranges are made again, and nothing of the
-// volume is sent again (upload_bytes 0).
+// both kernel drivers: control points (moved, opacities, presets; exact and tabulated, shaded
+// and unshaded), a label map, functions by label and several volumes. The edit derives only
+// what depends on the transfer function: neither the gradients nor the block ranges are made
+// again, and nothing of the volume is sent again (upload_bytes 0).
 #include <doctest/doctest.h>
 
 #include <functional>
@@ -17,6 +17,7 @@
 #include "support/devices.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
+#include "volcast/transfer_function.h"
 
 using namespace volcast;
 
@@ -62,8 +63,14 @@ std::vector<Case> cases() {
     return std::vector<std::pair<std::string, std::function<void(Scene&)>>>{
         {"control points moved", [](Scene& s) { s.transfer = moved_points(); }},
         {"opacity halved", [](Scene& s) { s.transfer = halved(s.transfer); }},
-        {"a preset's opacity unit", [](Scene& s) {
+        {"the opacity unit doubled", [](Scene& s) {
            s.transfer = TransferFunction::from_points(s.transfer.points(), 2 * s.transfer.opacity_unit_distance());
+         }},
+        {"a preset (mri-brain over the values)", [](Scene& s) {
+           s.transfer = preset_transfer(find_preset("mri-brain"), 0.5, 1.0, s.transfer.opacity_unit_distance());
+         }},
+        {"another preset (viridis over the upper half)", [](Scene& s) {
+           s.transfer = preset_transfer(find_preset("viridis"), 0.75, 0.5, s.transfer.opacity_unit_distance());
          }}};
   };
   out.push_back({"points, exact, unshaded", blob(R"("lights": [])", R"(, "transfer_table": 0)"), point_edits()});
