@@ -237,6 +237,15 @@ TEST_CASE("a plan is reused only while everything it is made from is unchanged")
       {"a control point moved", [](Scene& x) {
          x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.5}}});
        }, nullptr, 1},
+      {"the opacity halved (the same transparent blocks)", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.25}}});
+       }, nullptr, 1},
+      {"the zeros made visible (no transparent block)", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0.05}}, {200, {1, 1, 1, 0.25}}});
+       }, nullptr, 1},
+      {"the zeros clear again (the transparent blocks of two plans before)", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.5}}});
+       }, nullptr, 1},
       {"a table", [](Scene&) {}, &table, 1},
       {"another table", [](Scene&) {}, &other_table, 1},
       {"the block side", [](Scene& x) { x.render.empty_space_block = 8; }, &other_table, 1},

@@ -385,8 +385,14 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   // Along the ray the flags are distances: a ray in a transparent block leaps the cube of
   // transparent blocks around it, one in a non-transparent block tests again only after
   // the cube of non-transparent blocks around it (model section 6)
-  if (plan.in_ray) plan.flags = octant_skip_distances(plan.flags, r.nx, r.ny, r.nz);
-  last_ = Last{std::move(in), plan};
+  // (the distances are the flags' alone: the last plan's where its flags were these, of these ranges)
+  std::vector<std::uint8_t> blocks = plan.flags;
+  if (plan.in_ray) {
+    const bool same = last_ && last_->plan.in_ray && last_->inputs.sampled == in.sampled && last_->inputs.side == in.side &&
+                      last_->transparent == blocks;
+    plan.flags = same ? last_->plan.flags : octant_skip_distances(blocks, r.nx, r.ny, r.nz);
+  }
+  last_ = Last{std::move(in), plan, std::move(blocks)};
   return plan;
 }
 

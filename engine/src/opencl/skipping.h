@@ -106,6 +106,9 @@ class EmptySpaceSkipping {
   struct Last {
     SkipPlanInputs inputs;
     SkipPlan plan;
+    // its blocks' flags before the distances (an edit that leaves them, as a new opacity
+    // often does, takes the distances made from them)
+    std::vector<std::uint8_t> transparent;
   };
   std::optional<Last> last_;  // the last frame's plan and what it was made from
 };
