@@ -28,13 +28,21 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
   // block of the other kind among b + m s (m >= 0 componentwise, s the octant's signs);
   // transparent blocks hold min(R, 127), the others 128 + min(R, 128) - 1
   std::mt19937 rng(29);
-  for (int trial = 0; trial < 30; ++trial) {
-    const std::uint64_t nx = 1 + rng() % 9, ny = 1 + rng() % 7, nz = 1 + rng() % 8;
-    const double density = trial % 5 == 0 ? 1.0 : trial % 5 == 1 ? 0.0 : 0.05 + 0.9 * double(rng() % 100) / 100.0;
+  // (the last two long along one axis, then another, mostly transparent, then mostly not: the caps reached)
+  for (int trial = 0; trial < 32; ++trial) {
+    const bool run = trial >= 30;
+    const std::uint64_t nx = trial == 30 ? 140 : 1 + rng() % 9, ny = trial == 31 ? 135 : 1 + rng() % 7,
+                        nz = run ? 2 : 1 + rng() % 8;
+    const double density = trial == 30   ? 0.004
+                           : trial == 31 ? 0.996
+                           : trial % 5 == 0 ? 1.0
+                           : trial % 5 == 1 ? 0.0
+                                            : 0.05 + 0.9 * double(rng() % 100) / 100.0;
     std::vector<std::uint8_t> transparent(nx * ny * nz);
     for (auto& t : transparent) t = double(rng() % 1000) / 1000.0 < density ? 0 : 1;
     const std::vector<std::uint8_t> d = octant_skip_distances(transparent, nx, ny, nz);
     REQUIRE(d.size() == 8 * transparent.size());
+    int capped = 0;
     for (int octant = 0; octant < 8; ++octant) {
       const std::int64_t s[3] = {octant & 1 ? -1 : 1, octant & 2 ? -1 : 1, octant & 4 ? -1 : 1};
       for (std::uint64_t b = 0; b < transparent.size(); ++b) {
@@ -49,6 +57,7 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
           if (mx >= 0 && my >= 0 && mz >= 0) nearest = std::min(nearest, c);
         }
         const int got = d[std::size_t(octant) * transparent.size() + b];
+        capped += got == 127 || got == 255;
         INFO("trial ", trial, " octant ", octant, " block ", b);
         if (transparent[b]) CHECK(got == std::min(nearest, 127));
         else CHECK(got == 128 + std::min(nearest, 128) - 1);
@@ -57,6 +66,7 @@ TEST_CASE("octant skip distances: each block's forward cube in each octant of di
         else CHECK(got >= 128 + std::min(around, 128) - 1);
       }
     }
+    if (run) CHECK(capped > 0);
   }
 }
 
@@ -165,6 +175,44 @@ TEST_CASE("block ranges hold every voxel within one of each block, and the plan 
   CHECK(skipping.plan(s, *s.volume, nullptr, 0).shift == -1);
 }
 
+TEST_CASE("each block's flag is its range's alone: many ranges, repeated and not, flagged as each alone") {
+  // Blocks in slabs on several threads, each remembering the ranges it met: the flags equal
+  // those of one block at a time, for control points with and without a table and for Catmull-Rom
+  Scene s = make_scene(std::make_shared<const Volume>(small_cube()),
+                       R"({"transfer": {"points": [[0, 0, 0, 0, 0], [90, 0, 0, 0, 0], [130, 1, 1, 1, 0.4], [170, 0, 0, 0, 0]]}})");
+  std::mt19937 rng(41);
+  ocl::BlockRanges r;
+  r.side = 4, r.nx = 97, r.ny = 61, r.nz = 7;  // (more distinct ranges than any table of them holds)
+  for (std::uint64_t b = 0; b < r.nx * r.ny * r.nz; ++b) {
+    if (b > 0 && rng() % 3 == 0) {  // (a run: its predecessor's range)
+      r.lo.push_back(r.lo.back()), r.hi.push_back(r.hi.back());
+      continue;
+    }
+    // (few lows, many highs: ranges of one low meet in the table's entries, and the highs decide)
+    const float lo = float(rng() % 10) * 10, hi = lo + float(rng() % 1700) / 10;
+    r.lo.push_back(lo), r.hi.push_back(hi);
+  }
+  const TransferTable table = build_transfer_table(s.transfer, 0, 255, 1.0, 256);
+  for (const bool catmull_rom : {false, true})
+    for (const TransferTable* t : {static_cast<const TransferTable*>(nullptr), &table}) {
+      INFO("catmull-rom ", catmull_rom, ", table ", t != nullptr);
+      s.render.interpolation = catmull_rom ? Interpolation::catmull_rom : Interpolation::trilinear;
+      const std::vector<std::uint8_t> all = ocl::empty_blocks(r, s, t);
+      REQUIRE(all.size() == r.lo.size());
+      std::size_t mismatches = 0, transparent = 0;
+      for (std::size_t b = 0; b < all.size(); ++b) {
+        ocl::BlockRanges one;
+        one.side = 4, one.nx = one.ny = one.nz = 1;
+        one.lo = {r.lo[b]}, one.hi = {r.hi[b]};
+        mismatches += ocl::empty_blocks(one, s, t)[0] != all[b];
+        transparent += all[b];
+      }
+      CHECK(mismatches == 0);
+      CHECK(transparent > 0);  // (both kinds of block among them)
+      CHECK(transparent < all.size());
+    }
+}
+
 TEST_CASE("a plan is reused only while everything it is made from is unchanged") {
   // One EmptySpaceSkipping across frames against a fresh one each frame: the same plan after
   // every change of an input (the reuse must never keep a stale plan)
@@ -187,6 +235,15 @@ TEST_CASE("a plan is reused only while everything it is made from is unchanged")
       {"a camera move", [](Scene& x) { x.camera.eye.x += 1; }, nullptr, 0},
       {"along the rays", [](Scene&) {}, nullptr, 1},
       {"a control point moved", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.5}}});
+       }, nullptr, 1},
+      {"the opacity halved (the same transparent blocks)", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.25}}});
+       }, nullptr, 1},
+      {"the zeros made visible (no transparent block)", [](Scene& x) {
+         x.transfer = TransferFunction::from_points({{0, {1, 1, 1, 0.05}}, {200, {1, 1, 1, 0.25}}});
+       }, nullptr, 1},
+      {"the zeros clear again (the transparent blocks of two plans before)", [](Scene& x) {
          x.transfer = TransferFunction::from_points({{0, {0, 0, 0, 0}}, {40, {0, 0, 0, 0}}, {200, {1, 1, 1, 0.5}}});
        }, nullptr, 1},
       {"a table", [](Scene&) {}, &table, 1},

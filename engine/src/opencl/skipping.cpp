@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -168,6 +169,39 @@ TransferFunction as_kernel_gets(const TransferFunction& tf) {
   return TransferFunction::from_points(std::move(points), tf.opacity_unit_distance());
 }
 
+// The flags of the block ranges met so far, by the bits of (lo, hi): a direct-mapped table, a
+// later range replacing an earlier one in its entry
+class RangeFlags {
+ public:
+  RangeFlags() : entries_(kEntries) {}
+  std::uint8_t* find(float lo, float hi) {
+    Entry& e = entries_[index(bits(lo), bits(hi))];
+    return e.used && e.lo == bits(lo) && e.hi == bits(hi) ? &e.flag : nullptr;
+  }
+  std::uint8_t* add(float lo, float hi, bool flag) {
+    Entry& e = entries_[index(bits(lo), bits(hi))];
+    e = Entry{bits(lo), bits(hi), std::uint8_t(flag ? 1 : 0), true};
+    return &e.flag;
+  }
+
+ private:
+  static constexpr std::size_t kEntries = 4096;
+  struct Entry {
+    std::uint32_t lo = 0, hi = 0;
+    std::uint8_t flag = 0;
+    bool used = false;
+  };
+  static std::uint32_t bits(float f) {
+    std::uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    return u;
+  }
+  static std::size_t index(std::uint32_t lo, std::uint32_t hi) {
+    return std::size_t(((lo * 0x9E3779B1u) ^ (hi * 0x85EBCA77u)) >> 20) % kEntries;
+  }
+  std::vector<Entry> entries_;
+};
+
 }  // namespace
 
 std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table,
@@ -236,11 +270,22 @@ std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene,
     return opaque_nodes[std::size_t(q1) + 1] == opaque_nodes[std::size_t(q0)];
   };
   const TransferFunction kernel_points = as_kernel_gets(scene.transfer);
-  for (std::size_t b = 0; b < flags.size(); ++b) {
-    const auto [lo, hi] = sample_interval(r, b, catmull_rom);
-    const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
-    flags[b] = kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack) ? 1 : 0;
-  }
+  // A flag is a function of the block's range alone: slabs of blocks on the host's threads,
+  // each remembering the flags of the ranges it met (a scan's blocks share far fewer ranges than
+  // there are blocks)
+  parallel_for(flags.size(), [&](std::uint64_t b0, std::uint64_t b1) {
+    RangeFlags known;
+    for (std::size_t b = std::size_t(b0); b < std::size_t(b1); ++b) {
+      std::uint8_t* flag = known.find(r.lo[b], r.hi[b]);
+      if (!flag) {
+        const auto [lo, hi] = sample_interval(r, b, catmull_rom);
+        const double slack = 1e-5 * (std::abs(lo) + std::abs(hi) + (hi - lo));  // 0 for a block of zeros: exact
+        flag = known.add(r.lo[b], r.hi[b],
+                         kernel_points.max_opacity_on(lo - slack, hi + slack) <= 0 && table_transparent(lo - slack, hi + slack));
+      }
+      flags[b] = *flag;
+    }
+  }, 0, 4096);
   return flags;
 }
 
@@ -282,7 +327,7 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   in.side = scene.render.empty_space_block;
   in.along = along;
   in.transfer = scene.transfer;
-  in.by_label = scene.by_label.get();
+  in.by_label = scene.by_label;
   in.mode = scene.render.mode;
   in.classification = scene.render.classification;
   in.iso_value = scene.render.iso_value;
@@ -340,8 +385,14 @@ SkipPlan EmptySpaceSkipping::plan(const Scene& scene, const Volume& sampled, con
   // Along the ray the flags are distances: a ray in a transparent block leaps the cube of
   // transparent blocks around it, one in a non-transparent block tests again only after
   // the cube of non-transparent blocks around it (model section 6)
-  if (plan.in_ray) plan.flags = octant_skip_distances(plan.flags, r.nx, r.ny, r.nz);
-  last_ = Last{std::move(in), plan};
+  // (the distances are the flags' alone: the last plan's where its flags were these, of these ranges)
+  std::vector<std::uint8_t> blocks = plan.flags;
+  if (plan.in_ray) {
+    const bool same = last_ && last_->plan.in_ray && last_->inputs.sampled == in.sampled && last_->inputs.side == in.side &&
+                      last_->transparent == blocks;
+    plan.flags = same ? last_->plan.flags : octant_skip_distances(blocks, r.nx, r.ny, r.nz);
+  }
+  last_ = Last{std::move(in), plan, std::move(blocks)};
   return plan;
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -33,7 +34,8 @@ std::uint64_t block_ranges_made();
 // float kernel gets them), no node of the transfer table its values reach has opacity, or,
 // for isosurfaces, every sample lies on one side of the iso value. The value interval is
 // widened for what the float kernel may compute beyond the voxels (Catmull-Rom's negative
-// weights, and a relative 1e-5 for rounding).
+// weights, and a relative 1e-5 for rounding). Each flag is its block's range's alone (control
+// points: in slabs of blocks on the host's threads, the same flags on any number).
 std::vector<std::uint8_t> empty_blocks(const BlockRanges& r, const Scene& scene, const TransferTable* table,
                                        const std::vector<TransferTable>* slot_tables = nullptr);
 
@@ -66,7 +68,9 @@ struct SkipPlanInputs {
   const Volume* sampled = nullptr;
   int side = 0, along = 0;
   TransferFunction transfer;
-  const void* by_label = nullptr;  // the scene's LabelTransfer (immutable: a new one is a new object)
+  // The scene's LabelTransfer (immutable: a new one is a new object), held so that no new one
+  // is made where it was while it is the last plan's
+  std::shared_ptr<const LabelTransfer> by_label;
   RenderMode mode = RenderMode::composite;
   Classification classification = Classification::post;
   double iso_value = 0;
@@ -102,6 +106,9 @@ class EmptySpaceSkipping {
   struct Last {
     SkipPlanInputs inputs;
     SkipPlan plan;
+    // its blocks' flags before the distances (an edit that leaves them, as a new opacity
+    // often does, takes the distances made from them)
+    std::vector<std::uint8_t> transparent;
   };
   std::optional<Last> last_;  // the last frame's plan and what it was made from
 };
