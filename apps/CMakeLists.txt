@@ -1,5 +1,5 @@
 # The `volcast` command-line tool.
-add_executable(volcast volcast_main.cpp volcast_render.cpp volcast_render_flags.cpp volcast_render_look.cpp volcast_commands.cpp volcast_movie.cpp)
+add_executable(volcast volcast_main.cpp volcast_render.cpp volcast_render_flags.cpp volcast_render_look.cpp volcast_commands.cpp volcast_movie.cpp volcast_estimate.cpp)
 target_link_libraries(volcast PRIVATE volcast::engine volcast::warnings CLI11::CLI11)
 # The volume writers of `volcast convert` are engine internals (engine/src/io)
 target_include_directories(volcast PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)

@@ -1,6 +1,7 @@
 // The CLI's commands beside render: presets, settings, convert, info, diff, devices, check
 // and view (volcast_commands.h).
 #include "volcast_commands.h"
+#include "volcast_estimate.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -120,7 +121,7 @@ void print_zarr_levels(const std::string& store) {
 
 }  // namespace
 
-int run_info(const std::string& path) {
+int run_info(const std::string& path, int estimate_rays) {
   const Scene s = load_scene(path);
   for (const std::string& w : s.warnings) std::cerr << "volcast: warning: " << w << "\n";
   const Volume& v = *s.volume;
@@ -217,6 +218,11 @@ int run_info(const std::string& path) {
             << ", shininess " << m.shininess << "; ambient " << vec_str(s.ambient) << "\n";
   // What volcast chose where the scene says nothing (the notes render prints)
   for (const std::string& n : s.notes) std::cout << "default:      " << n << "\n";
+  if (estimate_rays > 0) {
+    EstimateOptions options;
+    options.rays = estimate_rays;
+    print_estimate(s, options);
+  }
   return 0;
 }
 

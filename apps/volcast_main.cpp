@@ -94,6 +94,13 @@ int main(int argc, char** argv) {
   auto* info = app.add_subcommand("info", "print what a scene resolves to, without rendering");
   info->add_option("scene", info_path, "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store, or a DICOM directory or .dcm slice)")
       ->required();
+  bool info_estimate = false;
+  int info_rays = 256;
+  info->add_flag("--estimate", info_estimate,
+                 "also estimate the image's error against the converged integral, per source (docs/model.md \"Error "
+                 "estimate\"), from sampled pixels, without rendering the image");
+  info->add_option("--estimate-rays", info_rays, "pixels the estimate samples (16 to 65536, default 256)")
+      ->check(CLI::Range(16, 65536));
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;
   auto* convert = app.add_subcommand("convert", "write a volume (a volume file or a scene's) as .raw with a JSON "
@@ -146,7 +153,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (*render) return run_render(r);
-    if (*info) return run_info(info_path);
+    if (*info) {
+      if (info->count("--estimate-rays") && !info_estimate)
+        throw InputError("--estimate-rays " + std::to_string(info_rays) + ": the pixels of --estimate; give --estimate too");
+      return run_info(info_path, info_estimate ? info_rays : 0);
+    }
     if (*convert) return run_convert(convert_in, convert_out, convert->count("--chunk") ? convert_chunk : 0, convert_raw_chunks);
     if (*diff) return run_diff(diff_a, diff_b, diff_max_abs, diff_out);
     if (app.got_subcommand("devices")) return run_devices();

@@ -34,6 +34,7 @@
 #include "volcast_render_flags.h"
 #include "volcast_movie.h"
 #include "volcast_render_look.h"
+#include "volcast_estimate.h"
 #if VOLCAST_WITH_MPI
 #include "volcast_mpi.h"
 #endif
@@ -265,9 +266,9 @@ void report_frame(const RenderArgs& a, const Scene& scene, const FramePlan& plan
   std::string written;
   for (std::size_t i = f * per_frame; i < (f + 1) * per_frame; ++i) written += (written.empty() ? "" : ", ") + outputs[i].path;
   if (is_movie(a.output)) written += (written.empty() ? "" : ", ") + a.output + " (frame " + std::to_string(f + 1) + ")";
-  std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s -> %s\n", series, scene.camera.width,
+  std::fprintf(stderr, "volcast: %s%dx%d, %s on %s, %.3f s%s, %.1f M samples/s%s -> %s\n", series, scene.camera.width,
                scene.camera.height, frame.stats.backend.c_str(), frame.stats.device.c_str(), frame.stats.seconds,
-               opencl, rate / 1e6, written.c_str());
+               opencl, rate / 1e6, estimate_summary(frame).c_str(), written.c_str());
 }
 
 // `session`: a data-parallel frame over MPI (every rank runs this; rank 0 writes the files)
@@ -310,6 +311,11 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
       for (const std::string& w : rendered.warnings) std::cerr << "volcast: warning: " << w << "\n";
     if (!writer) return;  // (the frame is rank 0's to write)
     RenderResult& result = rendered.result;
+    // The frame's error estimate (docs/model.md, "Error estimate"), `scene` being the frame's
+    if (!a.no_estimate) {
+      const std::string why = record_estimate(scene, renderer->name(), result);
+      if (!why.empty() && !a.quiet) std::cerr << "volcast: no error estimate: " << why << "\n";
+    }
     if (batch && !time_batch)
       result.image.metadata.strings["frame"] =
           std::to_string(frames[f]) + " of " + std::to_string(batch->count()) + " (" + a.frames + ": " + batch->describe(frames[f]) + ")";

@@ -34,6 +34,7 @@ struct RenderArgs {
   std::map<std::string, CLI::Option*> setting_options;
   CLI::Option* output_option = nullptr;  // -o, to tell whether it was given
   bool half = false;
+  bool no_estimate = false;  // no error estimate in the EXR header and summary line
   bool quiet = false;
 };
 

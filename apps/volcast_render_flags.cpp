@@ -160,6 +160,9 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   add_look_options(*render, r);
   add_movie_options(*render, r);
   render->add_flag("--half", r.half, "write half-float EXR channels instead of 32-bit float");
+  render->add_flag("--no-estimate", r.no_estimate,
+                   "no error estimate (volcast:error_estimate in the EXR header and the summary line; it renders 256 "
+                   "sampled pixels with the oracle, docs/model.md \"Error estimate\")");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   return render;
 }

@@ -33,6 +33,8 @@ add_library(volcast_engine STATIC
   src/io/zarr_write.cpp
   src/lighting.cpp
   src/reference/reference_renderer.cpp
+  src/reference/pixel_list.cpp
+  src/estimate/error_estimate.cpp
   src/preintegration.cpp
   src/transfer_table.cpp
   src/label_slots.cpp

@@ -7,6 +7,7 @@
 #include "volcast/compatibility.h"
 #include "volcast/devices.h"
 #include "volcast/error.h"
+#include "volcast/error_estimate.h"
 #include "volcast/frames.h"
 #include "volcast/generators.h"
 #include "volcast/image.h"

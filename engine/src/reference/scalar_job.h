@@ -112,36 +112,41 @@ class ScalarJob {
   // Renders row py; returns the number of primary samples.
   std::uint64_t render_row(int py) const {
     std::uint64_t samples = 0;
-    for (int px = 0; px < scene_.camera.width; ++px) {
-      const Pixel r = render_pixel(px, py);
-      samples += r.samples;
-      Vec3<Real> c = r.color;
-      Real alpha = 1 - r.transmittance, behind = r.transmittance;  // T, then T (1 - A_h)
-      Real depth = r.depth;
-      // The host's colour under the volume, then its depth where the volume has none (model 10)
-      if (host_) {
-        const std::size_t i = std::size_t(py) * std::size_t(scene_.camera.width) + std::size_t(px);
-        if (!host_->rgba.empty()) {
-          const float* h = &host_->rgba[4 * i];
-          c = c + r.transmittance * Vec3<Real>(Real(h[0]), Real(h[1]), Real(h[2]));
-          behind = r.transmittance * (1 - Real(h[3]));
-          alpha = 1 - behind;
-        }
-        if (!(depth < std::numeric_limits<Real>::infinity())) depth = Real(host_->depth[i]);
-      }
-      // Composite the background under the volume: C += T * background, A = 1
-      if (scene_.render.background) {
-        c = c + behind * background_;
-        alpha = 1;
-      }
-      float* out = image_.pixel(px, py);
-      out[0] = float(c.x);
-      out[1] = float(c.y);
-      out[2] = float(c.z);
-      out[3] = float(alpha);
-      image_.depth(px, py) = float(depth);
-    }
+    for (int px = 0; px < scene_.camera.width; ++px) samples += render_at(px, py, image_.pixel(px, py), &image_.depth(px, py));
     return samples;
+  }
+
+  // Renders pixel (px, py) into out[0..3] and *depth, the volume's remaining transmittance
+  // (before the host's layer and the background) into *transmittance where given; returns
+  // the number of primary samples (the error estimate's rays, error_estimate.h, take this)
+  std::uint64_t render_at(int px, int py, float* out, float* depth_out, double* transmittance = nullptr) const {
+    const Pixel r = render_pixel(px, py);
+    if (transmittance) *transmittance = double(r.transmittance);
+    Vec3<Real> c = r.color;
+    Real alpha = 1 - r.transmittance, behind = r.transmittance;  // T, then T (1 - A_h)
+    Real depth = r.depth;
+    // The host's colour under the volume, then its depth where the volume has none (model 10)
+    if (host_) {
+      const std::size_t i = std::size_t(py) * std::size_t(scene_.camera.width) + std::size_t(px);
+      if (!host_->rgba.empty()) {
+        const float* h = &host_->rgba[4 * i];
+        c = c + r.transmittance * Vec3<Real>(Real(h[0]), Real(h[1]), Real(h[2]));
+        behind = r.transmittance * (1 - Real(h[3]));
+        alpha = 1 - behind;
+      }
+      if (!(depth < std::numeric_limits<Real>::infinity())) depth = Real(host_->depth[i]);
+    }
+    // Composite the background under the volume: C += T * background, A = 1
+    if (scene_.render.background) {
+      c = c + behind * background_;
+      alpha = 1;
+    }
+    out[0] = float(c.x);
+    out[1] = float(c.y);
+    out[2] = float(c.z);
+    out[3] = float(alpha);
+    *depth_out = float(depth);
+    return r.samples;
   }
 
  private:

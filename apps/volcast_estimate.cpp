@@ -1,0 +1,54 @@
+// The error estimate on the command line (apps/volcast_estimate.h).
+#include "volcast_estimate.h"
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "volcast/error.h"
+
+using namespace volcast;
+
+std::string record_estimate(const Scene& scene, const std::string& backend, RenderResult& result) {
+  if (scene.brick_of) return "a brick of a data-parallel frame: the estimate needs the whole volume";
+  EstimateOptions options;
+  // The scalar renderer in double computes what the oracle does; every other renderer in float
+  options.float_arithmetic = !(backend == "scalar" && scene.render.precision == Precision::float64);
+  const ErrorEstimate e = estimate_error(scene, options);
+  result.image.metadata.strings["error_estimate"] = describe_estimate(e);
+  result.image.metadata.numbers["error_estimate_time_s"] = e.seconds;
+  return "";
+}
+
+std::string estimate_summary(const RenderResult& result) {
+  const ImageMetadata& m = result.image.metadata;
+  const auto e = m.strings.find("error_estimate");
+  if (e == m.strings.end()) return "";
+  const auto t = m.numbers.find("error_estimate_time_s");
+  char seconds[32] = "";
+  if (t != m.numbers.end()) std::snprintf(seconds, sizeof seconds, " (%.3f s)", t->second);
+  return ", error estimate " + e->second + seconds;
+}
+
+void print_estimate(const Scene& scene, const EstimateOptions& options) {
+  const ErrorEstimate e = estimate_error(scene, options);
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "estimate:     RMSE %.3e, max %.3e against the converged integral (%d pixels, %.3f s, %.1f M oracle "
+                "samples)\n",
+                e.rmse, e.max, e.rays, e.seconds, double(e.samples) / 1e6);
+  std::cout << line;
+  auto part = [&](const char* name, const ErrorPart& p, const std::string& note) {
+    std::snprintf(line, sizeof line, "  %-17s RMSE %.3e, max %.3e", name, p.rmse, p.max);
+    std::cout << line << note << "\n";
+  };
+  part("step:", e.step, " (order " + std::to_string(e.order) + ", step " + std::to_string(scene.render.step) + ")");
+  char bound[96] = "";
+  if (scene.render.early_termination < 1)
+    std::snprintf(bound, sizeof bound, " (transmittance left where rays stopped: at most %.3e)",
+                  e.early_termination_bound);
+  part("early termination:", e.early_termination, bound);
+  part("transfer table:", e.transfer_table, "");
+  part("storage:", e.storage, "");
+  part("precision:", e.precision, options.float_arithmetic ? " (float against double)" : "");
+}

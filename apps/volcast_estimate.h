@@ -1,0 +1,22 @@
+// The error estimate on the command line (volcast/error_estimate.h): `volcast render` records
+// it in each frame's EXR header and summary line unless --no-estimate; `volcast info SCENE
+// --estimate` prints it per error source (apps/volcast_estimate.cpp).
+#pragma once
+
+#include <string>
+
+#include "volcast/error_estimate.h"
+#include "volcast/renderer.h"
+#include "volcast/scene.h"
+
+// Estimates the frame of `scene` that `backend` ("scalar", "opencl", ...) rendered into
+// `result` and records it in the image's metadata: volcast:error_estimate ("rmse R max M") and
+// volcast:error_estimate_time_s. A scene the estimate cannot take (a brick of a data-parallel
+// frame) gets no attribute: returns why, for a note ("" when recorded).
+std::string record_estimate(const volcast::Scene& scene, const std::string& backend, volcast::RenderResult& result);
+
+// What the summary line adds: ", error estimate rmse R max M (S s)", or "" without one
+std::string estimate_summary(const volcast::RenderResult& result);
+
+// volcast info --estimate: the estimate and each source's part, to standard output
+void print_estimate(const volcast::Scene& scene, const volcast::EstimateOptions& options);

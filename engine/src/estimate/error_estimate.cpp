@@ -1,0 +1,242 @@
+// The error estimate (volcast/error_estimate.h; docs/model.md, "Error estimate"): the scene's
+// sampled pixels rendered by the oracle at step h, h / 2 and h / 4 with exact knobs, and under
+// each knob the scene sets, combined per pixel and channel.
+#include "volcast/error_estimate.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "gradient_volume.h"
+#include "reference/pixel_list.h"
+#include "volcast/error.h"
+
+namespace volcast {
+
+namespace {
+
+using reference::PixelAt;
+using reference::RenderedPixel;
+using Rays = std::vector<RenderedPixel>;
+
+// lowbias32 (the jitter's hash, model section 4)
+std::uint32_t hash32(std::uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return x;
+}
+
+// One pixel in each cell of a gx x gy grid over the image (gx gy about `rays`, the cells
+// about square), at a hashed place in its cell; every pixel when the image has no more
+std::vector<PixelAt> stratified_pixels(int width, int height, int rays, std::uint32_t seed) {
+  std::vector<PixelAt> pixels;
+  if (std::int64_t(width) * height <= rays) {
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) pixels.push_back({x, y});
+    return pixels;
+  }
+  const double aspect = double(width) / double(height);
+  const int gx = std::clamp(int(std::lround(std::sqrt(double(rays) * aspect))), 1, width);
+  const int gy = std::clamp(int((rays + gx - 1) / gx), 1, height);
+  for (int j = 0; j < gy; ++j)
+    for (int i = 0; i < gx; ++i) {
+      const int x0 = int(std::int64_t(i) * width / gx), x1 = int(std::int64_t(i + 1) * width / gx);
+      const int y0 = int(std::int64_t(j) * height / gy), y1 = int(std::int64_t(j + 1) * height / gy);
+      const std::uint32_t h = hash32(std::uint32_t(i + gx * j) ^ (seed * 0x9E3779B9u));
+      pixels.push_back({x0 + int(h % std::uint32_t(x1 - x0)), y0 + int(hash32(h) % std::uint32_t(y1 - y0))});
+    }
+  return pixels;
+}
+
+// p of error(h) ~ C h^p (docs/model.md, "Error estimate"): 2 for the midpoint rule and for
+// pre-integrated segments on smooth data; 1 for the left and jittered rules, for nearest
+// samples and label maps (a step in the integrand), and for extremes and isosurface hits
+int step_order(const Scene& scene) {
+  const RenderSettings& r = scene.render;
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  if (labels || r.interpolation == Interpolation::nearest) return 1;
+  if (r.mode == RenderMode::average) return 2;
+  if (r.mode != RenderMode::composite) return 1;
+  if (r.classification == Classification::preintegrated) return 2;
+  return r.quadrature == Quadrature::midpoint ? 2 : 1;
+}
+
+// The scene with every knob but the step at its exact value (docs/accuracy.md's references)
+Scene exact_knobs(const Scene& scene) {
+  Scene s = scene;
+  s.render.early_termination = 1;
+  s.render.transfer_table = 0;
+  s.render.storage = Storage::native;
+  s.render.gradients = Gradients::on_the_fly;
+  s.render.precision = Precision::float64;
+  s.render.passes = 0;
+  return s;
+}
+
+struct Renders {
+  std::uint64_t samples = 0;
+  Rays operator()(const Scene& s, const std::vector<PixelAt>& pixels) {
+    std::uint64_t n = 0;
+    Rays r = reference::render_pixels(s, pixels, &n);
+    samples += n;
+    return r;
+  }
+};
+
+using Errors = std::vector<std::array<double, 4>>;  // per pixel and channel, signed
+
+Errors difference(const Rays& a, const Rays& b) {
+  Errors e(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 4; ++c) e[i][std::size_t(c)] = double(a[i].rgba[c]) - double(b[i].rgba[c]);
+  return e;
+}
+
+ErrorPart part_of(const Errors& e) {
+  ErrorPart p;
+  double sum = 0;
+  for (const auto& px : e)
+    for (double x : px) {
+      sum += x * x;
+      p.max = std::max(p.max, std::abs(x));
+    }
+  p.rmse = e.empty() ? 0 : std::sqrt(sum / double(4 * e.size()));
+  return p;
+}
+
+void add(Errors& to, const Errors& e) {
+  for (std::size_t i = 0; i < to.size(); ++i)
+    for (std::size_t c = 0; c < 4; ++c) to[i][c] += e[i][c];
+}
+
+// The step's part: (I_h - I_{h/2}) 2^p / (2^p - 1); with the order check also the error at
+// h / 2 extrapolated from h / 4 added to the difference, keeping the larger per channel
+Errors step_errors(const Scene& exact, const Rays& at_h, int p, bool check, const std::vector<PixelAt>& pixels,
+                   Renders& render) {
+  Scene half = exact;
+  half.render.step = exact.render.step / 2;
+  const Rays at_half = render(half, pixels);
+  const double factor = std::ldexp(1.0, p) / (std::ldexp(1.0, p) - 1);
+  Errors e = difference(at_h, at_half);
+  for (auto& px : e)
+    for (double& x : px) x *= factor;
+  if (!check) return e;
+  Scene quarter = exact;
+  quarter.render.step = exact.render.step / 4;
+  const Errors a = difference(at_h, at_half), b = difference(at_half, render(quarter, pixels));
+  for (std::size_t i = 0; i < e.size(); ++i)
+    for (std::size_t c = 0; c < 4; ++c) {
+      const double from_quarter = a[i][c] + factor * b[i][c];
+      if (std::abs(from_quarter) > std::abs(e[i][c])) e[i][c] = from_quarter;
+    }
+  return e;
+}
+
+// The knobs the scene sets away from their exact values, each alone over the exact scene
+struct KnobRenders {
+  Errors termination, table, storage, all;  // each against the exact render at h
+  Rays full;  // the double oracle under the scene's settings
+  double bound = 0;
+};
+
+KnobRenders knob_errors(const Scene& scene, const Scene& exact, const Rays& at_h, const std::vector<PixelAt>& pixels,
+                        Renders& render) {
+  KnobRenders k;
+  const std::size_t n = pixels.size();
+  k.termination = k.table = k.storage = k.all = Errors(n, {0, 0, 0, 0});
+  const RenderSettings& r = scene.render;
+  int knobs = 0;
+  Rays last;
+  if (r.early_termination < 1) {
+    Scene s = exact;
+    s.render.early_termination = r.early_termination;
+    last = render(s, pixels);
+    k.termination = difference(last, at_h);
+    for (const RenderedPixel& px : last)
+      if (px.transmittance <= 1 - r.early_termination) k.bound = std::max(k.bound, px.transmittance);
+    ++knobs;
+  }
+  if (r.transfer_table > 0 && r.mode == RenderMode::composite && r.classification == Classification::post &&
+      scene.transfer.kind() != TransferFunction::Kind::labels) {
+    Scene s = exact;
+    s.render.transfer_table = r.transfer_table;
+    last = render(s, pixels);
+    k.table = difference(last, at_h);
+    ++knobs;
+  }
+  if (r.storage == Storage::half || uses_precomputed_gradients(scene)) {
+    Scene s = exact;
+    s.render.storage = r.storage;
+    s.render.gradients = r.gradients;
+    last = render(s, pixels);
+    k.storage = difference(last, at_h);
+    ++knobs;
+  }
+  k.full = knobs == 0 ? at_h : last;
+  if (knobs > 1) {
+    Scene s = scene;
+    s.render.precision = Precision::float64;
+    s.render.passes = 0;
+    k.full = render(s, pixels);
+  }
+  k.all = difference(k.full, at_h);
+  return k;
+}
+
+}  // namespace
+
+void EstimateOptions::validate(const std::string& where) const {
+  if (rays < 16 || rays > 65536)
+    throw InputError(where + ".rays: " + std::to_string(rays) + " pixels; expected 16 to 65536");
+}
+
+ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options) {
+  options.validate();
+  const auto start = std::chrono::steady_clock::now();
+  ErrorEstimate est;
+  const std::vector<PixelAt> pixels =
+      stratified_pixels(scene.camera.width, scene.camera.height, options.rays, options.seed);
+  est.rays = int(pixels.size());
+  est.order = step_order(scene);
+  Renders render;
+  const Scene exact = exact_knobs(scene);
+  const Rays at_h = render(exact, pixels);
+  Errors total = step_errors(exact, at_h, est.order, options.check_order, pixels, render);
+  est.step = part_of(total);
+  const KnobRenders knobs = knob_errors(scene, exact, at_h, pixels, render);
+  est.early_termination = part_of(knobs.termination);
+  est.transfer_table = part_of(knobs.table);
+  est.storage = part_of(knobs.storage);
+  est.early_termination_bound = knobs.bound;
+  add(total, knobs.all);
+  if (options.float_arithmetic) {
+    // Float against double, both under the scene's settings
+    Scene single = scene;
+    single.render.precision = Precision::float32;
+    single.render.passes = 0;
+    const Errors precision = difference(render(single, pixels), knobs.full);
+    est.precision = part_of(precision);
+    add(total, precision);
+  }
+  const ErrorPart all = part_of(total);
+  est.rmse = all.rmse;
+  est.max = all.max;
+  est.samples = render.samples;
+  est.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return est;
+}
+
+std::string describe_estimate(const ErrorEstimate& e) {
+  char text[64];
+  std::snprintf(text, sizeof text, "rmse %.3e max %.3e", e.rmse, e.max);
+  return text;
+}
+
+}  // namespace volcast

@@ -1,0 +1,72 @@
+// The oracle on a list of pixels (reference/pixel_list.h): ScalarJob's pixels, in chunks on
+// the scalar renderer's threads.
+#include "reference/pixel_list.h"
+
+#include <algorithm>
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "reference/row_pool.h"
+#include "reference/scalar_job.h"
+#include "render_common.h"
+#include "sampled_volume.h"
+#include "volcast/error.h"
+
+namespace volcast::reference {
+
+namespace {
+
+constexpr int kChunk = 8;  // pixels a worker takes at a time
+
+template <class Real, class Voxel>
+std::uint64_t render_list(const Scene& scene, const Volume& sampled, const std::vector<PixelAt>& pixels,
+                          std::vector<RenderedPixel>& out) {
+  Image unused;  // (the job writes rows of this only through render_row, which is not called)
+  const ScalarJob<Real, Voxel> job(scene, sampled, unused);
+  const int chunks = int((pixels.size() + kChunk - 1) / kChunk);
+  const std::atomic<bool> cancel{false};
+  return run_rows(chunks, worker_count(scene.render), {}, cancel, [&](int c) {
+    std::uint64_t samples = 0;
+    const std::size_t end = std::min(pixels.size(), std::size_t(c + 1) * kChunk);
+    for (std::size_t i = std::size_t(c) * kChunk; i < end; ++i) {
+      float depth = 0;
+      samples += job.render_at(pixels[i].x, pixels[i].y, out[i].rgba, &depth, &out[i].transmittance);
+    }
+    return samples;
+  });
+}
+
+template <class Real>
+std::uint64_t render_typed(const Scene& scene, const std::vector<PixelAt>& pixels, std::vector<RenderedPixel>& out) {
+  const std::shared_ptr<const Volume> sampled =
+      scene.more_volumes.empty()
+          ? sampled_volume(scene.volume, scene.render, scene.transfer.kind() == TransferFunction::Kind::labels)
+          : sampled_volume_of(scene.volume, scene.render, 0);
+  const Volume& v = *sampled;
+  switch (v.type()) {
+    case DataType::uint8: return render_list<Real, std::uint8_t>(scene, v, pixels, out);
+    case DataType::uint16: return render_list<Real, std::uint16_t>(scene, v, pixels, out);
+    case DataType::int16: return render_list<Real, std::int16_t>(scene, v, pixels, out);
+    case DataType::float32: return render_list<Real, float>(scene, v, pixels, out);
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::vector<RenderedPixel> render_pixels(const Scene& scene, const std::vector<PixelAt>& pixels, std::uint64_t* samples) {
+  const bool single = scene.render.precision == Precision::float32;
+  check_renderable(scene, single);
+  refuse_brick_scene(scene);
+  for (const PixelAt& p : pixels)
+    if (p.x < 0 || p.y < 0 || p.x >= scene.camera.width || p.y >= scene.camera.height)
+      throw InputError("pixel (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ") is outside the " +
+                       std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height) + " camera");
+  std::vector<RenderedPixel> out(pixels.size());
+  const std::uint64_t n = single ? render_typed<float>(scene, pixels, out) : render_typed<double>(scene, pixels, out);
+  if (samples) *samples = n;
+  return out;
+}
+
+}  // namespace volcast::reference
