@@ -42,7 +42,10 @@ void print_estimate(const Scene& scene, const EstimateOptions& options) {
     std::snprintf(line, sizeof line, "  %-17s RMSE %.3e, max %.3e", name, p.rmse, p.max);
     std::cout << line << note << "\n";
   };
-  part("step:", e.step, " (order " + std::to_string(e.order) + ", step " + std::to_string(scene.render.step) + ")");
+  char step[160];
+  std::snprintf(step, sizeof step, " (step %g; order %d, observed %.2f, correlation of halvings %.2f, factor %.3f)",
+                scene.render.step, e.order, e.observed_order, e.step_correlation, e.step_factor);
+  part("step:", e.step, step);
   char bound[96] = "";
   if (scene.render.early_termination < 1)
     std::snprintf(bound, sizeof bound, " (transmittance left where rays stopped: at most %.3e)",

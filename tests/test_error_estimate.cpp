@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "reference/pixel_list.h"
+#include "reference/reference.h"
 #include "support/cli.h"
 #include "support/temp_dir.h"
 #include "support/backends.h"
@@ -78,6 +79,51 @@ Scene lobb(double step, bool shaded = false) {
 
 double image_rmse(const Image& a, const Image& b) { return diff_images(a, b).rmse; }
 
+// Two labels stacked along z (label 1 below z = 11.5, label 2 above: nearest sampling's
+// boundary), seen at an angle: every ray crosses the jump at its own place in its segment
+Scene two_labels(double step) {
+  auto v = std::make_shared<Volume>(DataType::uint8, Grid{{10, 10, 24}, {1, 1, 1}, {0, 0, 0}});
+  for (std::uint64_t k = 0; k < 24; ++k)
+    for (std::uint64_t j = 0; j < 10; ++j)
+      for (std::uint64_t i = 0; i < 10; ++i) v->set_value(i, j, k, k < 12 ? 1 : 2);
+  Scene s;
+  s.volume = v;
+  s.transfer = TransferFunction::from_labels({{1, {1, 0.3, 0.1, 0.08}}, {2, {0.2, 0.5, 1, 0.15}}});
+  s.camera.eye = {30, 22, 40};
+  s.camera.center = {4.5, 4.5, 11.5};
+  s.camera.up = {0, 0, 1};
+  s.camera.fov_y = 30;
+  s.camera.width = s.camera.height = 40;
+  s.render.step = step;
+  s.render.early_termination = 1;
+  return s;
+}
+
+// Its exact image: each label's chord homogeneous, T = (1 - a)^L, the upper slab in front
+Image two_labels_exact(const Scene& s) {
+  const Vec3d centre = s.volume->box_centre();
+  const reference::CameraRays<double> rays(s.camera, centre, centre);
+  const Vec3d lo = s.volume->box_lo() - centre, hi = s.volume->box_hi() - centre;
+  const double z_jump = 11.5 - centre.z;
+  Image out(s.camera.width, s.camera.height);
+  for (int y = 0; y < s.camera.height; ++y)
+    for (int x = 0; x < s.camera.width; ++x) {
+      float* px = out.pixel(x, y);
+      px[0] = px[1] = px[2] = px[3] = 0;
+      const reference::Ray<double> ray = rays.ray(x, y);
+      const auto chord = reference::intersect_box(ray, lo, hi);
+      if (!chord) continue;
+      const double t_jump = std::clamp((z_jump - ray.origin.z) / ray.direction.z, chord->t_in, chord->t_out);
+      const double upper = t_jump - chord->t_in, lower = chord->t_out - t_jump;  // (the eye is above)
+      const double t2 = std::pow(1 - 0.15, upper), t1 = std::pow(1 - 0.08, lower);
+      const double c[3] = {0.2 * (1 - t2) + t2 * 1 * (1 - t1), 0.5 * (1 - t2) + t2 * 0.3 * (1 - t1),
+                           1 * (1 - t2) + t2 * 0.1 * (1 - t1)};
+      for (int k = 0; k < 3; ++k) px[k] = float(c[k]);
+      px[3] = float(1 - t1 * t2);
+    }
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("the oracle's pixel list draws exactly the full render's pixels") {
@@ -94,6 +140,19 @@ TEST_CASE("the oracle's pixel list draws exactly the full render's pixels") {
       for (int c = 0; c < 4; ++c) CHECK(got[i].rgba[c] == image.pixel(pixels[i].x, pixels[i].y)[c]);
   }
   CHECK(full.pixel(20, 17)[3] > 0.05f);  // (the pixels checked include some the volume covers)
+  // Shaded with precomputed gradients, half storage: the cache's sampled volume and gradients,
+  // made by the first render and read by the next, give the full render's pixels too
+  Scene shaded = lobb(0.7, true);
+  shaded.render.storage = Storage::half;
+  reference::PixelCache cache;
+  const Image shaded_image = test::render_scalar(shaded).image;
+  for (int twice = 0; twice < 2; ++twice) {
+    const std::vector<reference::RenderedPixel> got = reference::render_pixels(shaded, pixels, nullptr, &cache);
+    for (std::size_t i = 0; i < pixels.size(); ++i)
+      for (int c = 0; c < 4; ++c) CHECK(got[i].rgba[c] == shaded_image.pixel(pixels[i].x, pixels[i].y)[c]);
+  }
+  CHECK(cache.sampled.size() == 1);
+  CHECK(cache.gradients.size() == 1);
   CHECK_THROWS_WITH_AS(reference::render_pixels(s, {{48, 0}}), doctest::Contains("outside the 48x40 camera"), InputError);
 }
 
@@ -126,6 +185,31 @@ TEST_CASE("the step's part is within 2x of the true error on a closed form and f
     CHECK(e.step.rmse >= truth / 2);
     if (previous > 0) CHECK(previous / e.step.rmse == doctest::Approx(2).epsilon(0.25));
     previous = e.step.rmse;
+  }
+}
+
+TEST_CASE("the order check: Richardson on smooth data; at a label jump, the erratic regime and still within 2x") {
+  const ErrorEstimate smooth = estimate_error(ramp_slab(2), double_frame());
+  CHECK(smooth.observed_order == doctest::Approx(2).epsilon(0.05));
+  CHECK(smooth.step_correlation > 0.9);
+  CHECK(smooth.step_factor == doctest::Approx(4.0 / 3).epsilon(0.05));
+  EstimateOptions unchecked = double_frame();
+  unchecked.check_order = false;
+  CHECK(estimate_error(ramp_slab(2), unchecked).step_factor == 4.0 / 3);
+  for (double step : {1.0, 0.5}) {
+    const Scene s = two_labels(step);
+    const double truth = image_rmse(test::render_scalar(s).image, two_labels_exact(s));
+    const ErrorEstimate e = estimate_error(s, double_frame());
+    INFO("step ", step, ": true ", truth, " estimate ", e.step.rmse, " (p ", e.observed_order, ", c ", e.step_correlation,
+         ", k ", e.step_factor, ")");
+    CHECK(e.order == 1);
+    REQUIRE(truth > 1e-4);
+    // The jump's errors at h and h / 2 correlate little (about -1/4, docs/model.md 17), so the
+    // factor falls well below Richardson's 2, which would overestimate by about 2.4x
+    CHECK(e.step_correlation < 0.5);
+    CHECK(e.step_factor < 1.5);
+    CHECK(e.step.rmse <= 2 * truth);
+    CHECK(e.step.rmse >= truth / 2);
   }
 }
 
@@ -261,7 +345,7 @@ TEST_CASE("volcast info --estimate prints each source's part; bad flags exit non
   const test::Run r = test::run_cli("info '" + scene + "' --estimate --estimate-rays 64");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
-  for (const char* line : {"estimate:     RMSE ", "(72 pixels", "  step:             RMSE ", "(order 2",
+  for (const char* line : {"estimate:     RMSE ", "(72 pixels", "  step:             RMSE ", "(step 0.8; order 2, observed ",
                            "  early termination: RMSE ", "  transfer table:   RMSE ", "  storage:          RMSE ",
                            "  precision:        RMSE "})
     CHECK(r.output.find(line) != std::string::npos);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "invariant.h"
+#include "sampled_volume.h"
 #include "parallel_for.h"
 #include "sampled_volume.h"
 
@@ -129,6 +130,18 @@ bool uses_precomputed_gradients(const Scene& scene) {
     for (const auto& entry : scene.by_label->functions) boxes = boxes || entry.second.kind() == TransferFunction::Kind::boxes;
   return r.mode == RenderMode::composite && (scene.shading_enabled() || boxes) &&
          8 * scene.volume->voxel_count() <= kMaxPrecomputedGradientBytes;
+}
+
+std::shared_ptr<const DecodedGradients> decode_gradients(const Volume& sampled) {
+  const GradientVolume gv = build_gradient_volume(sampled);
+  auto d = std::make_shared<DecodedGradients>();
+  for (auto& axis : d->data) axis.resize(std::size_t(sampled.voxel_count()));
+  parallel_for(sampled.voxel_count(), [&](std::uint64_t i0, std::uint64_t i1) {
+    for (std::size_t i = std::size_t(i0); i < std::size_t(i1); ++i)
+      for (std::size_t a = 0; a < 3; ++a) d->data[a][i] = half_value(gv.halves[4 * i + a]);
+  }, 0, 65536);
+  d->unscale = 1 / (2 * gv.scale);
+  return d;
 }
 
 }  // namespace volcast

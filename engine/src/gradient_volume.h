@@ -59,4 +59,12 @@ double gradient_scale(const Volume& sampled);
 // gradients take at most kMaxPrecomputedGradientBytes (8 bytes a voxel).
 bool uses_precomputed_gradients(const Scene& scene);
 
+// The gradients decoded from halves to float, s D per axis, and 1 / (2 s): what the oracle
+// reads (made once per sampled volume and shared by the jobs on it: the error estimate's renders)
+struct DecodedGradients {
+  std::vector<float> data[3];
+  double unscale = 1;
+};
+std::shared_ptr<const DecodedGradients> decode_gradients(const Volume& sampled);
+
 }  // namespace volcast

@@ -14,7 +14,7 @@ namespace volcast {
 struct EstimateOptions {
   int rays = 256;             // pixels sampled, one per cell of a grid over the image, in [16, 65536]
   std::uint32_t seed = 0;     // which pixel of each cell
-  bool check_order = true;    // also render at step / 4 and keep the larger of two extrapolations
+  bool check_order = true;    // also render at step / 4: the observed order and correlation set the step's factor
   bool float_arithmetic = true;  // the frame is computed in float (OpenCL; the oracle's float32)
   // Throws InputError naming the option (prefixed by `where`)
   void validate(const std::string& where = "estimate") const;
@@ -36,7 +36,11 @@ struct ErrorEstimate {
   // termination: it bounds each sampled ray's alpha error from termination (and, with colours
   // in [0, 1], every channel's); no ray anywhere stops with more than 1 - early_termination
   double early_termination_bound = 0;
-  int order = 2;  // p of the step's extrapolation, error(h) ~ C h^p
+  int order = 2;  // the model's p of the step's error, error(h) ~ C h^p
+  // The order check's findings: p as used (the model's, or the smaller observed), the
+  // correlation of the errors of successive halvings (1: smooth, Richardson's regime; near 0
+  // or below: erratic, as at jumps), and the factor k of step part = k (I_h - I_{h/2})
+  double observed_order = 2, step_correlation = 1, step_factor = 4.0 / 3;
   int rays = 0;   // pixels sampled
   std::uint64_t samples = 0;  // oracle samples taken, every render together
   double seconds = 0;

@@ -82,9 +82,10 @@ Scene exact_knobs(const Scene& scene) {
 
 struct Renders {
   std::uint64_t samples = 0;
+  reference::PixelCache cache;  // the sampled volumes and gradients, made once for every render
   Rays operator()(const Scene& s, const std::vector<PixelAt>& pixels) {
     std::uint64_t n = 0;
-    Rays r = reference::render_pixels(s, pixels, &n);
+    Rays r = reference::render_pixels(s, pixels, &n, &cache);
     samples += n;
     return r;
   }
@@ -116,26 +117,53 @@ void add(Errors& to, const Errors& e) {
     for (std::size_t c = 0; c < 4; ++c) to[i][c] += e[i][c];
 }
 
-// The step's part: (I_h - I_{h/2}) 2^p / (2^p - 1); with the order check also the error at
-// h / 2 extrapolated from h / 4 added to the difference, keeping the larger per channel
+double dot(const Errors& x, const Errors& y) {
+  double sum = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    for (std::size_t c = 0; c < 4; ++c) sum += x[i][c] * y[i][c];
+  return sum;
+}
+
+// The factor k of error(h) ~ k (I_h - I_{h/2}) (docs/model.md section 17): with errors of order
+// p whose successive halvings correlate by c, E[d1^2] = s^2 (1 + b - 2 c a) and
+// E[d1 d2] = s^2 (c a - c^2 b - b + c a b), a = 2^-p, b = 4^-p, s^2 = E[e_h^2]; c solved from the
+// sampled r = E[d1 d2] / E[d1^2], p the smaller of the model's and the observed
+// 0.5 log2(E[d1^2] / E[d2^2]) (at least 1/2). c = 1 is Richardson's 2^p / (2^p - 1).
+struct StepFactor {
+  double k, p, c;
+};
+
+StepFactor step_factor(const Errors& d1, const Errors& d2, int order) {
+  const double s11 = dot(d1, d1), s22 = dot(d2, d2), s12 = dot(d1, d2);
+  double p = order, c = 1;
+  if (s11 > 0 && s22 > 0) {
+    p = std::clamp(0.5 * std::log2(s11 / s22), 0.5, double(order));
+    const double a = std::exp2(-p), b = a * a, r = s12 / s11;
+    const double half = a * (1 + b + 2 * r), disc = half * half - 4 * b * (b + r * (1 + b));
+    c = disc < 0 ? 1 : std::clamp((half - std::sqrt(disc)) / (2 * b), -1.0, 1.0);
+  }
+  const double a = std::exp2(-p);
+  return {1 / std::sqrt(1 + a * a - 2 * c * a), p, c};
+}
+
+// The step's part: k (I_h - I_{h/2}); without the order check Richardson's k for the model's p
 Errors step_errors(const Scene& exact, const Rays& at_h, int p, bool check, const std::vector<PixelAt>& pixels,
-                   Renders& render) {
+                   Renders& render, ErrorEstimate& est) {
   Scene half = exact;
   half.render.step = exact.render.step / 2;
   const Rays at_half = render(half, pixels);
-  const double factor = std::ldexp(1.0, p) / (std::ldexp(1.0, p) - 1);
   Errors e = difference(at_h, at_half);
+  StepFactor f{std::ldexp(1.0, p) / (std::ldexp(1.0, p) - 1), double(p), 1};
+  if (check) {
+    Scene quarter = exact;
+    quarter.render.step = exact.render.step / 4;
+    f = step_factor(e, difference(at_half, render(quarter, pixels)), p);
+  }
   for (auto& px : e)
-    for (double& x : px) x *= factor;
-  if (!check) return e;
-  Scene quarter = exact;
-  quarter.render.step = exact.render.step / 4;
-  const Errors a = difference(at_h, at_half), b = difference(at_half, render(quarter, pixels));
-  for (std::size_t i = 0; i < e.size(); ++i)
-    for (std::size_t c = 0; c < 4; ++c) {
-      const double from_quarter = a[i][c] + factor * b[i][c];
-      if (std::abs(from_quarter) > std::abs(e[i][c])) e[i][c] = from_quarter;
-    }
+    for (double& x : px) x *= f.k;
+  est.observed_order = f.p;
+  est.step_correlation = f.c;
+  est.step_factor = f.k;
   return e;
 }
 
@@ -208,7 +236,7 @@ ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options)
   Renders render;
   const Scene exact = exact_knobs(scene);
   const Rays at_h = render(exact, pixels);
-  Errors total = step_errors(exact, at_h, est.order, options.check_order, pixels, render);
+  Errors total = step_errors(exact, at_h, est.order, options.check_order, pixels, render, est);
   est.step = part_of(total);
   const KnobRenders knobs = knob_errors(scene, exact, at_h, pixels, render);
   est.early_termination = part_of(knobs.termination);

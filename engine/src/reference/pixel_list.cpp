@@ -21,9 +21,9 @@ constexpr int kChunk = 8;  // pixels a worker takes at a time
 
 template <class Real, class Voxel>
 std::uint64_t render_list(const Scene& scene, const Volume& sampled, const std::vector<PixelAt>& pixels,
-                          std::vector<RenderedPixel>& out) {
+                          std::vector<RenderedPixel>& out, std::shared_ptr<const DecodedGradients> gradients) {
   Image unused;  // (the job writes rows of this only through render_row, which is not called)
-  const ScalarJob<Real, Voxel> job(scene, sampled, unused);
+  const ScalarJob<Real, Voxel> job(scene, sampled, unused, std::move(gradients));
   const int chunks = int((pixels.size() + kChunk - 1) / kChunk);
   const std::atomic<bool> cancel{false};
   return run_rows(chunks, worker_count(scene.render), {}, cancel, [&](int c) {
@@ -37,25 +37,43 @@ std::uint64_t render_list(const Scene& scene, const Volume& sampled, const std::
   });
 }
 
+// The volume the job samples and its decoded gradients where it reads them: from the cache,
+// or made (and kept there)
+std::shared_ptr<const Volume> sampled_of(const Scene& scene, PixelCache* cache,
+                                         std::shared_ptr<const DecodedGradients>* gradients) {
+  if (!scene.more_volumes.empty()) return sampled_volume_of(scene.volume, scene.render, 0);
+  const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
+  if (!cache) return sampled_volume(scene.volume, scene.render, labels);
+  std::shared_ptr<const Volume>& sampled =
+      cache->sampled[{scene.volume.get(), scene.render.storage, scene.render.interpolation}];
+  if (!sampled) sampled = sampled_volume(scene.volume, scene.render, labels);
+  if (uses_precomputed_gradients(scene)) {
+    std::shared_ptr<const DecodedGradients>& g = cache->gradients[sampled.get()];
+    if (!g) g = decode_gradients(*sampled);
+    *gradients = g;
+  }
+  return sampled;
+}
+
 template <class Real>
-std::uint64_t render_typed(const Scene& scene, const std::vector<PixelAt>& pixels, std::vector<RenderedPixel>& out) {
-  const std::shared_ptr<const Volume> sampled =
-      scene.more_volumes.empty()
-          ? sampled_volume(scene.volume, scene.render, scene.transfer.kind() == TransferFunction::Kind::labels)
-          : sampled_volume_of(scene.volume, scene.render, 0);
+std::uint64_t render_typed(const Scene& scene, const std::vector<PixelAt>& pixels, std::vector<RenderedPixel>& out,
+                           PixelCache* cache) {
+  std::shared_ptr<const DecodedGradients> g;
+  const std::shared_ptr<const Volume> sampled = sampled_of(scene, cache, &g);
   const Volume& v = *sampled;
   switch (v.type()) {
-    case DataType::uint8: return render_list<Real, std::uint8_t>(scene, v, pixels, out);
-    case DataType::uint16: return render_list<Real, std::uint16_t>(scene, v, pixels, out);
-    case DataType::int16: return render_list<Real, std::int16_t>(scene, v, pixels, out);
-    case DataType::float32: return render_list<Real, float>(scene, v, pixels, out);
+    case DataType::uint8: return render_list<Real, std::uint8_t>(scene, v, pixels, out, g);
+    case DataType::uint16: return render_list<Real, std::uint16_t>(scene, v, pixels, out, g);
+    case DataType::int16: return render_list<Real, std::int16_t>(scene, v, pixels, out, g);
+    case DataType::float32: return render_list<Real, float>(scene, v, pixels, out, g);
   }
   return 0;
 }
 
 }  // namespace
 
-std::vector<RenderedPixel> render_pixels(const Scene& scene, const std::vector<PixelAt>& pixels, std::uint64_t* samples) {
+std::vector<RenderedPixel> render_pixels(const Scene& scene, const std::vector<PixelAt>& pixels, std::uint64_t* samples,
+                                         PixelCache* cache) {
   const bool single = scene.render.precision == Precision::float32;
   check_renderable(scene, single);
   refuse_brick_scene(scene);
@@ -64,7 +82,7 @@ std::vector<RenderedPixel> render_pixels(const Scene& scene, const std::vector<P
       throw InputError("pixel (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ") is outside the " +
                        std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height) + " camera");
   std::vector<RenderedPixel> out(pixels.size());
-  const std::uint64_t n = single ? render_typed<float>(scene, pixels, out) : render_typed<double>(scene, pixels, out);
+  const std::uint64_t n = single ? render_typed<float>(scene, pixels, out, cache) : render_typed<double>(scene, pixels, out, cache);
   if (samples) *samples = n;
   return out;
 }

@@ -4,8 +4,12 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <tuple>
 #include <vector>
 
+#include "gradient_volume.h"
 #include "volcast/scene.h"
 
 namespace volcast::reference {
@@ -19,10 +23,19 @@ struct RenderedPixel {
   double transmittance = 1;      // the volume's, where its march ended (before the background)
 };
 
+// What several renders of one scene's pixels share (the error estimate's): the volumes sampled
+// (half-rounded, B-spline coefficients) by (volume, storage, interpolation), and their decoded
+// gradients (one scene volume; several volumes make their own)
+struct PixelCache {
+  std::map<std::tuple<const Volume*, Storage, Interpolation>, std::shared_ptr<const Volume>> sampled;
+  std::map<const Volume*, std::shared_ptr<const DecodedGradients>> gradients;
+};
+
 // Renders `pixels` of `scene` with the scalar oracle in the scene's precision, on
 // render.threads workers; `samples` (when given) gets the primary samples taken. Throws
 // InputError for a scene the scalar renderer refuses, or a pixel outside the camera.
+// `cache` (when given) keeps what it makes for the next render.
 std::vector<RenderedPixel> render_pixels(const Scene& scene, const std::vector<PixelAt>& pixels,
-                                         std::uint64_t* samples = nullptr);
+                                         std::uint64_t* samples = nullptr, PixelCache* cache = nullptr);
 
 }  // namespace volcast::reference

@@ -32,7 +32,9 @@ class ScalarJob {
  public:
   // Positions are box-centred (docs/model.md section 2): world minus the box centre
   // `sampled` is what the renderer samples: the scene's volume or one derived from it
-  ScalarJob(const Scene& scene, const Volume& sampled, Image& image)
+  // `gradients`: the sampled volume's decoded gradients where the caller has them (else made here)
+  ScalarJob(const Scene& scene, const Volume& sampled, Image& image,
+            std::shared_ptr<const DecodedGradients> gradients = nullptr)
       : scene_(scene),
         image_(image),
         centre_(scene.volume->box_centre()),
@@ -97,15 +99,10 @@ class ScalarJob {
     // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
     // (several volumes precompute each their own, model 14)
     if (!volumes_ && uses_precomputed_gradients(scene)) {
-      const GradientVolume gv = build_gradient_volume(sampled);
-      for (int a = 0; a < 3; ++a) {
-        gradient_data_[a].resize(std::size_t(sampled.voxel_count()));
-        for (std::size_t i = 0; i < gradient_data_[a].size(); ++i)
-          gradient_data_[a][i] = half_value(gv.halves[4 * i + std::size_t(a)]);
-      }
-      gradient_unscale_ = Real(1 / (2 * gv.scale));
+      gradients_ = gradients ? std::move(gradients) : decode_gradients(sampled);
+      gradient_unscale_ = Real(gradients_->unscale);
       for (int a = 0; a < 3; ++a)
-        gradient_grids_.emplace_back(gradient_data_[a].data(), shifted(sampled.grid(), centre_));
+        gradient_grids_.emplace_back(gradients_->data[a].data(), shifted(sampled.grid(), centre_));
     }
   }
 
@@ -476,7 +473,7 @@ class ScalarJob {
   std::optional<TransferTable> table_;
   std::vector<TransferTable> slot_tables_;  // by label: each slot's table
   std::optional<reference::SeveralVolumes<Real>> volumes_;  // several volumes (model 14)
-  std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis
+  std::shared_ptr<const DecodedGradients> gradients_;  // precomputed gradients: s D per axis
   std::vector<GridView<Real, float>> gradient_grids_;
   Real gradient_unscale_ = 1;
 };
