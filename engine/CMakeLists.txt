@@ -35,6 +35,7 @@ add_library(volcast_engine STATIC
   src/reference/reference_renderer.cpp
   src/reference/pixel_list.cpp
   src/estimate/error_estimate.cpp
+  src/estimate/estimate_pixels.cpp
   src/preintegration.cpp
   src/transfer_table.cpp
   src/label_slots.cpp

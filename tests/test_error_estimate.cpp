@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "estimate/estimate_pixels.h"
 #include "reference/pixel_list.h"
 #include "reference/reference.h"
 #include "support/cli.h"
@@ -210,6 +211,14 @@ TEST_CASE("the order check: Richardson on smooth data; at a label jump, the erra
     CHECK(e.step_factor < 1.5);
     CHECK(e.step.rmse <= 2 * truth);
     CHECK(e.step.rmse >= truth / 2);
+    // Drawn by the frame (more pixels where it changes, at the jump's silhouette), weighted
+    const Image frame = test::render_scalar(s).image;
+    EstimateOptions guided = double_frame();
+    guided.frame = &frame;
+    const ErrorEstimate g = estimate_error(s, guided);
+    INFO("guided: ", g.step.rmse);
+    CHECK(g.step.rmse <= 2 * truth);
+    CHECK(g.step.rmse >= truth / 2);
   }
 }
 
@@ -306,6 +315,37 @@ TEST_CASE("bad options are refused naming the option; every pixel when the image
   few.rays = 100;
   CHECK(estimate_error(lobb(1), few).rays == 110);  // an 11 x 10 grid over 48 x 40
   CHECK(describe_estimate(all).rfind("rmse ", 0) == 0);
+  const Image small(5, 5);
+  EstimateOptions framed = double_frame();
+  framed.frame = &small;
+  CHECK_THROWS_WITH_AS(estimate_error(lobb(1), framed), doctest::Contains("estimate.frame: 5x5; expected the camera's 48x40"),
+                       InputError);
+  // A frame without contrast draws uniformly: each pixel stands for its cell (4 x 4 pixels of
+  // 48 x 40 in 12 x 10 cells); a frame with an edge draws the edge's pixels, each standing for
+  // fewer, so that the weights still sum to the cells' pixels in expectation
+  Image flat(48, 40);
+  for (float& x : flat.rgba()) x = 0.5f;
+  const estimate::PixelSample uniform = estimate::sample_pixels(48, 40, 120, 0, &flat);
+  REQUIRE(uniform.pixels.size() == 120);
+  for (double weight : uniform.weights) CHECK(weight == doctest::Approx(16));
+  Image edge = flat;
+  for (int y = 0; y < 40; ++y) edge.pixel(21, y)[3] = 1.0f;  // a vertical line at x = 21
+  double on_line = 0, in_edge_cells = 0, total = 0;
+  for (std::uint32_t seed = 0; seed < 16; ++seed) {
+    const estimate::PixelSample guided = estimate::sample_pixels(48, 40, 120, seed, &edge);
+    for (std::size_t i = 0; i < guided.pixels.size(); ++i) {
+      if (guided.pixels[i].x / 4 == 5) {  // the cells of x in [20, 24)
+        ++in_edge_cells;
+        on_line += std::abs(guided.pixels[i].x - 21) <= 1 ? 1 : 0;
+      }
+      total += guided.weights[i];
+    }
+  }
+  // The line and its neighbours (g = 0.5) are 12 of each edge cell's 16 pixels, their density
+  // 1 + 3 g / mean g = 49 against 1: 99% of those cells' draws, against 75% uniformly
+  CHECK(in_edge_cells == 16 * 10);
+  CHECK(on_line / in_edge_cells > 0.95);
+  CHECK(total / 16 == doctest::Approx(48 * 40).epsilon(0.05));
 }
 
 TEST_CASE("volcast render records the estimate in the EXR header and the summary line; --no-estimate leaves it out") {
@@ -323,9 +363,11 @@ TEST_CASE("volcast render records the estimate in the EXR header and the summary
   CHECK(text.rfind("rmse ", 0) == 0);
   CHECK(text.find(" max ") != std::string::npos);
   CHECK(a.metadata.numbers.count("error_estimate_time_s") == 1);
-  // The header's numbers are the engine's for the same scene (the scalar renderer in double)
+  // The header's numbers are the engine's for the same scene (the scalar renderer in double),
+  // its pixels drawn by the frame (the EXR's, float32 as rendered)
   EstimateOptions o;
   o.float_arithmetic = false;
+  o.frame = &a;
   CHECK(text == describe_estimate(estimate_error(load_scene(scene), o)));
   const test::Run off = test::run_cli("render --backend scalar --no-estimate '" + scene + "' -o '" + dir.file("b.exr") + "'");
   REQUIRE(off.exit_code == 0);

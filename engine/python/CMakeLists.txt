@@ -1,7 +1,7 @@
 # The `volcast` Python module (docs/api.md, "Python"), built with pybind11 as
 # ${CMAKE_BINARY_DIR}/python/volcast.*.so: PYTHONPATH=build/python python3 -c "import volcast".
 pybind11_add_module(volcast_python MODULE volcast_module.cpp volcast_python_support.cpp volcast_frames.cpp
-                      volcast_looks.cpp)
+                      volcast_looks.cpp volcast_estimate.cpp)
 set_target_properties(volcast_python PROPERTIES OUTPUT_NAME volcast
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(volcast_python PRIVATE volcast::engine volcast::warnings)

@@ -428,4 +428,5 @@ PYBIND11_MODULE(volcast, m) {
   bind_rendering(m);
   bind_frames(m);
   bind_looks(m);
+  bind_estimate(m);
 }

@@ -145,6 +145,8 @@ void bind_frames(py::module_& m);
 
 // volcast.patient_frame, anatomical_direction, anatomical_view, colormap_transfer (volcast_looks.cpp)
 void bind_looks(py::module_& m);
+// volcast.estimate_error (volcast_estimate.cpp)
+void bind_estimate(py::module_& m);
 
 std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const std::string& device);
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "volcast/image.h"
 #include "volcast/scene.h"
 
 namespace volcast {
@@ -16,6 +17,10 @@ struct EstimateOptions {
   std::uint32_t seed = 0;     // which pixel of each cell
   bool check_order = true;    // also render at step / 4: the observed order and correlation set the step's factor
   bool float_arithmetic = true;  // the frame is computed in float (OpenCL; the oracle's float32)
+  // The frame rendered at the scene's settings, when there is one (volcast render's): each
+  // cell's pixel is drawn where the frame changes most, weighted to stay unbiased (model 17).
+  // Null: uniformly in its cell. Not owned; must match the camera's size.
+  const Image* frame = nullptr;
   // Throws InputError naming the option (prefixed by `where`)
   void validate(const std::string& where = "estimate") const;
 };

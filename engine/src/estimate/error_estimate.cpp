@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "estimate/estimate_pixels.h"
 #include "gradient_volume.h"
 #include "reference/pixel_list.h"
 #include "volcast/error.h"
@@ -22,38 +23,6 @@ namespace {
 using reference::PixelAt;
 using reference::RenderedPixel;
 using Rays = std::vector<RenderedPixel>;
-
-// lowbias32 (the jitter's hash, model section 4)
-std::uint32_t hash32(std::uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352du;
-  x ^= x >> 15;
-  x *= 0x846ca68bu;
-  x ^= x >> 16;
-  return x;
-}
-
-// One pixel in each cell of a gx x gy grid over the image (gx gy about `rays`, the cells
-// about square), at a hashed place in its cell; every pixel when the image has no more
-std::vector<PixelAt> stratified_pixels(int width, int height, int rays, std::uint32_t seed) {
-  std::vector<PixelAt> pixels;
-  if (std::int64_t(width) * height <= rays) {
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x) pixels.push_back({x, y});
-    return pixels;
-  }
-  const double aspect = double(width) / double(height);
-  const int gx = std::clamp(int(std::lround(std::sqrt(double(rays) * aspect))), 1, width);
-  const int gy = std::clamp(int((rays + gx - 1) / gx), 1, height);
-  for (int j = 0; j < gy; ++j)
-    for (int i = 0; i < gx; ++i) {
-      const int x0 = int(std::int64_t(i) * width / gx), x1 = int(std::int64_t(i + 1) * width / gx);
-      const int y0 = int(std::int64_t(j) * height / gy), y1 = int(std::int64_t(j + 1) * height / gy);
-      const std::uint32_t h = hash32(std::uint32_t(i + gx * j) ^ (seed * 0x9E3779B9u));
-      pixels.push_back({x0 + int(h % std::uint32_t(x1 - x0)), y0 + int(hash32(h) % std::uint32_t(y1 - y0))});
-    }
-  return pixels;
-}
 
 // p of error(h) ~ C h^p (docs/model.md, "Error estimate"): 2 for the midpoint rule and for
 // pre-integrated segments on smooth data; 1 for the left and jittered rules, for nearest
@@ -100,15 +69,19 @@ Errors difference(const Rays& a, const Rays& b) {
   return e;
 }
 
-ErrorPart part_of(const Errors& e) {
+// The weighted RMSE over the pixels' four channels (each pixel stands for `w` pixels of the
+// image) and the largest channel error
+ErrorPart part_of(const Errors& e, const std::vector<double>& w) {
   ErrorPart p;
-  double sum = 0;
-  for (const auto& px : e)
-    for (double x : px) {
-      sum += x * x;
+  double sum = 0, weight = 0;
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    for (double x : e[i]) {
+      sum += w[i] * x * x;
       p.max = std::max(p.max, std::abs(x));
     }
-  p.rmse = e.empty() ? 0 : std::sqrt(sum / double(4 * e.size()));
+    weight += 4 * w[i];
+  }
+  p.rmse = weight > 0 ? std::sqrt(sum / weight) : 0;
   return p;
 }
 
@@ -117,38 +90,42 @@ void add(Errors& to, const Errors& e) {
     for (std::size_t c = 0; c < 4; ++c) to[i][c] += e[i][c];
 }
 
-double dot(const Errors& x, const Errors& y) {
+double dot(const Errors& x, const Errors& y, const std::vector<double>& w) {
   double sum = 0;
   for (std::size_t i = 0; i < x.size(); ++i)
-    for (std::size_t c = 0; c < 4; ++c) sum += x[i][c] * y[i][c];
+    for (std::size_t c = 0; c < 4; ++c) sum += w[i] * x[i][c] * y[i][c];
   return sum;
 }
 
 // The factor k of error(h) ~ k (I_h - I_{h/2}) (docs/model.md section 17): with errors of order
 // p whose successive halvings correlate by c, E[d1^2] = s^2 (1 + b - 2 c a) and
 // E[d1 d2] = s^2 (c a - c^2 b - b + c a b), a = 2^-p, b = 4^-p, s^2 = E[e_h^2]; c solved from the
-// sampled r = E[d1 d2] / E[d1^2], p the smaller of the model's and the observed
-// 0.5 log2(E[d1^2] / E[d2^2]) (at least 1/2). c = 1 is Richardson's 2^p / (2^p - 1).
+// sampled r = E[d1 d2] / E[d1^2]. c = 1 is Richardson's 2^p / (2^p - 1).
 struct StepFactor {
   double k, p, c;
 };
 
-StepFactor step_factor(const Errors& d1, const Errors& d2, int order) {
-  const double s11 = dot(d1, d1), s22 = dot(d2, d2), s12 = dot(d1, d2);
-  double p = order, c = 1;
-  if (s11 > 0 && s22 > 0) {
-    p = std::clamp(0.5 * std::log2(s11 / s22), 0.5, double(order));
-    const double a = std::exp2(-p), b = a * a, r = s12 / s11;
-    const double half = a * (1 + b + 2 * r), disc = half * half - 4 * b * (b + r * (1 + b));
-    c = disc < 0 ? 1 : std::clamp((half - std::sqrt(disc)) / (2 * b), -1.0, 1.0);
-  }
-  const double a = std::exp2(-p);
-  return {1 / std::sqrt(1 + a * a - 2 * c * a), p, c};
+StepFactor factor_for(double p, double r) {
+  const double a = std::exp2(-p), b = a * a;
+  const double half = a * (1 + b + 2 * r), disc = half * half - 4 * b * (b + r * (1 + b));
+  const double c = disc < 0 ? 1 : std::clamp((half - std::sqrt(disc)) / (2 * b), -1.0, 1.0);
+  return {1 / std::sqrt(1 + b - 2 * c * a), p, c};
+}
+
+// The model's p and the observed p' = log2(E[d1^2] / E[d2^2]) / 2 (in [1/2, 4]): where they
+// disagree, the one giving the larger factor
+StepFactor step_factor(const Errors& d1, const Errors& d2, const std::vector<double>& w, int order) {
+  const double s11 = dot(d1, d1, w), s22 = dot(d2, d2, w), s12 = dot(d1, d2, w);
+  if (!(s11 > 0) || !(s22 > 0)) return {std::ldexp(1.0, order) / (std::ldexp(1.0, order) - 1), double(order), 1};
+  const double observed = std::clamp(0.5 * std::log2(s11 / s22), 0.5, 4.0);
+  const StepFactor model = factor_for(order, s12 / s11), seen = factor_for(observed, s12 / s11);
+  return seen.k > model.k ? seen : model;
 }
 
 // The step's part: k (I_h - I_{h/2}); without the order check Richardson's k for the model's p
-Errors step_errors(const Scene& exact, const Rays& at_h, int p, bool check, const std::vector<PixelAt>& pixels,
+Errors step_errors(const Scene& exact, const Rays& at_h, int p, bool check, const estimate::PixelSample& sample,
                    Renders& render, ErrorEstimate& est) {
+  const std::vector<PixelAt>& pixels = sample.pixels;
   Scene half = exact;
   half.render.step = exact.render.step / 2;
   const Rays at_half = render(half, pixels);
@@ -157,7 +134,7 @@ Errors step_errors(const Scene& exact, const Rays& at_h, int p, bool check, cons
   if (check) {
     Scene quarter = exact;
     quarter.render.step = exact.render.step / 4;
-    f = step_factor(e, difference(at_half, render(quarter, pixels)), p);
+    f = step_factor(e, difference(at_half, render(quarter, pixels)), sample.weights, p);
   }
   for (auto& px : e)
     for (double& x : px) x *= f.k;
@@ -229,19 +206,25 @@ ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options)
   options.validate();
   const auto start = std::chrono::steady_clock::now();
   ErrorEstimate est;
-  const std::vector<PixelAt> pixels =
-      stratified_pixels(scene.camera.width, scene.camera.height, options.rays, options.seed);
+  if (options.frame && (options.frame->width() != scene.camera.width || options.frame->height() != scene.camera.height))
+    throw InputError("estimate.frame: " + std::to_string(options.frame->width()) + "x" +
+                     std::to_string(options.frame->height()) + "; expected the camera's " +
+                     std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height));
+  const estimate::PixelSample sample =
+      estimate::sample_pixels(scene.camera.width, scene.camera.height, options.rays, options.seed, options.frame);
+  const std::vector<PixelAt>& pixels = sample.pixels;
+  const std::vector<double>& w = sample.weights;
   est.rays = int(pixels.size());
   est.order = step_order(scene);
   Renders render;
   const Scene exact = exact_knobs(scene);
   const Rays at_h = render(exact, pixels);
-  Errors total = step_errors(exact, at_h, est.order, options.check_order, pixels, render, est);
-  est.step = part_of(total);
+  Errors total = step_errors(exact, at_h, est.order, options.check_order, sample, render, est);
+  est.step = part_of(total, w);
   const KnobRenders knobs = knob_errors(scene, exact, at_h, pixels, render);
-  est.early_termination = part_of(knobs.termination);
-  est.transfer_table = part_of(knobs.table);
-  est.storage = part_of(knobs.storage);
+  est.early_termination = part_of(knobs.termination, w);
+  est.transfer_table = part_of(knobs.table, w);
+  est.storage = part_of(knobs.storage, w);
   est.early_termination_bound = knobs.bound;
   add(total, knobs.all);
   if (options.float_arithmetic) {
@@ -250,10 +233,10 @@ ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options)
     single.render.precision = Precision::float32;
     single.render.passes = 0;
     const Errors precision = difference(render(single, pixels), knobs.full);
-    est.precision = part_of(precision);
+    est.precision = part_of(precision, w);
     add(total, precision);
   }
-  const ErrorPart all = part_of(total);
+  const ErrorPart all = part_of(total, w);
   est.rmse = all.rmse;
   est.max = all.max;
   est.samples = render.samples;
