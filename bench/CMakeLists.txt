@@ -29,3 +29,7 @@ target_link_libraries(volcast_bench_frames PRIVATE volcast::engine volcast::warn
 # The per-pixel cost of sort-last compositing ("over" and Z), for docs/scaling.md's model
 add_executable(volcast_bench_composite bench_composite.cpp)
 target_link_libraries(volcast_bench_composite PRIVATE volcast::warnings)
+
+# The error estimate against the true error and its cost (docs/accuracy.md, "The error estimate")
+add_executable(volcast_bench_error_estimate bench_error_estimate.cpp)
+target_link_libraries(volcast_bench_error_estimate PRIVATE volcast::engine volcast::warnings)
