@@ -1,0 +1,40 @@
+"""volcast.estimate_error (engine/python/volcast_estimate.cpp): the engine's error estimate
+(docs/model.md section 17) from Python, the numbers `volcast info --estimate` prints, and its
+refusals.
+
+Run by ctest with the module on PYTHONPATH (tests/CMakeLists.txt, test `python`).
+"""
+import os
+import re
+import subprocess
+
+import pytest
+
+import volcast
+
+SCENE = """{"volume": {"generator": "marschner-lobb", "dims": [21, 21, 21], "dtype": "float32"},
+  "transfer": {"points": [[0, 1, 1, 1, 0], [1, 1, 0.6, 0.2, 0.5]]},
+  "camera": {"width": 32, "height": 24}, "render": {"step": 0.8, "transfer_table": 64}}"""
+
+
+def test_the_estimate_is_the_one_volcast_info_prints(tmp_path):
+    path = tmp_path / "s.json"
+    path.write_text(SCENE)
+    e = volcast.estimate_error(volcast.load_scene(str(path)))
+    for key in ("step", "early_termination", "transfer_table", "storage", "precision"):
+        assert set(e[key]) == {"rmse", "max"}
+    assert e["rays"] == 270  # (256 asked: an 18 x 15 grid over 32 x 24)
+    assert e["step"]["rmse"] > 0 and e["transfer_table"]["rmse"] > 0
+    assert 0 < e["early_termination_bound"] <= 1 - 0.99
+    out = subprocess.run([os.environ["VOLCAST_CLI"], "info", str(path), "--estimate"], capture_output=True, text=True,
+                         check=True).stdout
+    printed = re.search(r"estimate: +RMSE (\S+), max (\S+) ", out)
+    assert printed.group(1) == "%.3e" % e["rmse"]
+    assert printed.group(2) == "%.3e" % e["max"]
+    # In double, as the scalar renderer computes the frame: no precision part
+    assert volcast.estimate_error(volcast.load_scene(str(path)), float_arithmetic=False)["precision"]["rmse"] == 0
+
+
+def test_bad_options_are_refused():
+    with pytest.raises(volcast.InputError, match=r"estimate\.rays: 4 pixels; expected 16 to 65536"):
+        volcast.estimate_error(volcast.default_scene(), rays=4)
