@@ -10,6 +10,7 @@
 
 #include "estimate/estimate_pixels.h"
 #include "reference/pixel_list.h"
+#include "sampled_volume.h"
 #include "reference/reference.h"
 #include "support/cli.h"
 #include "support/temp_dir.h"
@@ -154,6 +155,20 @@ TEST_CASE("the oracle's pixel list draws exactly the full render's pixels") {
   }
   CHECK(cache.sampled.size() == 1);
   CHECK(cache.gradients.size() == 1);
+  // A large volume's gradients computed where the rays read them (reference/lazy_gradients.h):
+  // the same bits as the built ones, here forced on the small volume through the cache
+  for (Storage storage : {Storage::half, Storage::native}) {
+    shaded.render.storage = storage;
+    const Image built = test::render_scalar(shaded).image;
+    reference::PixelCache lazy;
+    const auto sampled = sampled_volume(shaded.volume, shaded.render, false);
+    lazy.sampled[{shaded.volume.get(), storage, shaded.render.interpolation}] = sampled;
+    lazy.gradients[sampled.get()] = lazy_gradients(*sampled);
+    REQUIRE(lazy.gradients[sampled.get()]->data[0].empty());
+    const std::vector<reference::RenderedPixel> got = reference::render_pixels(shaded, pixels, nullptr, &lazy);
+    for (std::size_t i = 0; i < pixels.size(); ++i)
+      for (int c = 0; c < 4; ++c) CHECK(got[i].rgba[c] == built.pixel(pixels[i].x, pixels[i].y)[c]);
+  }
   CHECK_THROWS_WITH_AS(reference::render_pixels(s, {{48, 0}}), doctest::Contains("outside the 48x40 camera"), InputError);
 }
 

@@ -140,7 +140,15 @@ std::shared_ptr<const DecodedGradients> decode_gradients(const Volume& sampled) 
     for (std::size_t i = std::size_t(i0); i < std::size_t(i1); ++i)
       for (std::size_t a = 0; a < 3; ++a) d->data[a][i] = half_value(gv.halves[4 * i + a]);
   }, 0, 65536);
+  d->scale = gv.scale;
   d->unscale = 1 / (2 * gv.scale);
+  return d;
+}
+
+std::shared_ptr<const DecodedGradients> lazy_gradients(const Volume& sampled) {
+  auto d = std::make_shared<DecodedGradients>();
+  d->scale = gradient_scale(sampled);
+  d->unscale = 1 / (2 * d->scale);
   return d;
 }
 

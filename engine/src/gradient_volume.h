@@ -59,12 +59,15 @@ double gradient_scale(const Volume& sampled);
 // gradients take at most kMaxPrecomputedGradientBytes (8 bytes a voxel).
 bool uses_precomputed_gradients(const Scene& scene);
 
-// The gradients decoded from halves to float, s D per axis, and 1 / (2 s): what the oracle
-// reads (made once per sampled volume and shared by the jobs on it: the error estimate's renders)
+// The gradients decoded from halves to float, s D per axis, s and 1 / (2 s): what the oracle
+// reads (made once per sampled volume and shared by the jobs on it: the error estimate's
+// renders). Without data (lazy_gradients) the oracle computes each voxel's where it reads it,
+// the same bits (reference/lazy_gradients.h).
 struct DecodedGradients {
   std::vector<float> data[3];
-  double unscale = 1;
+  double scale = 1, unscale = 1;
 };
 std::shared_ptr<const DecodedGradients> decode_gradients(const Volume& sampled);
+std::shared_ptr<const DecodedGradients> lazy_gradients(const Volume& sampled);
 
 }  // namespace volcast

@@ -18,6 +18,7 @@ namespace volcast::reference {
 namespace {
 
 constexpr int kChunk = 8;  // pixels a worker takes at a time
+constexpr std::uint64_t kLazyGradientVoxels = std::uint64_t(1) << 20;  // beyond: gradients computed where read
 
 template <class Real, class Voxel>
 std::uint64_t render_list(const Scene& scene, const Volume& sampled, const std::vector<PixelAt>& pixels,
@@ -49,7 +50,8 @@ std::shared_ptr<const Volume> sampled_of(const Scene& scene, PixelCache* cache,
   if (!sampled) sampled = sampled_volume(scene.volume, scene.render, labels);
   if (uses_precomputed_gradients(scene)) {
     std::shared_ptr<const DecodedGradients>& g = cache->gradients[sampled.get()];
-    if (!g) g = decode_gradients(*sampled);
+    // (a large volume's gradients computed where the few rays read them)
+    if (!g) g = sampled->voxel_count() > kLazyGradientVoxels ? lazy_gradients(*sampled) : decode_gradients(*sampled);
     *gradients = g;
   }
   return sampled;

@@ -25,7 +25,8 @@ struct RenderedPixel {
 
 // What several renders of one scene's pixels share (the error estimate's): the volumes sampled
 // (half-rounded, B-spline coefficients) by (volume, storage, interpolation), and their decoded
-// gradients (one scene volume; several volumes make their own)
+// gradients (one scene volume; several volumes make their own), or beyond 2^20 voxels their
+// scale alone, each voxel's computed where a ray reads it (the same bits)
 struct PixelCache {
   std::map<std::tuple<const Volume*, Storage, Interpolation>, std::shared_ptr<const Volume>> sampled;
   std::map<const Volume*, std::shared_ptr<const DecodedGradients>> gradients;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "reference/by_label.h"
+#include "reference/lazy_gradients.h"
 #include "reference/reference.h"
 #include "reference/several_volumes.h"
 #include "reference/shading.h"
@@ -101,7 +102,7 @@ class ScalarJob {
     if (!volumes_ && uses_precomputed_gradients(scene)) {
       gradients_ = gradients ? std::move(gradients) : decode_gradients(sampled);
       gradient_unscale_ = Real(gradients_->unscale);
-      for (int a = 0; a < 3; ++a)
+      for (int a = 0; a < 3 && !gradients_->data[0].empty(); ++a)
         gradient_grids_.emplace_back(gradients_->data[a].data(), shifted(sampled.grid(), centre_));
     }
   }
@@ -378,6 +379,8 @@ class ScalarJob {
   // Model 7: the gradient of the sampling filter, or the precomputed differences
   // interpolated trilinearly, D / (2 s spacing)
   Vec3<Real> gradient(const Vec3<Real>& p) const {
+    if (gradients_ && gradients_->data[0].empty())  // (computed where read, reference/lazy_gradients.h)
+      return reference::precomputed_gradient_at(grid_, p, gradients_->scale, gradient_unscale_);
     if (gradient_grids_.empty()) return reference::gradient(grid_, p, gradient_filter_);
     Vec3<Real> g;
     for (int a = 0; a < 3; ++a)
