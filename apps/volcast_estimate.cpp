@@ -15,6 +15,7 @@ std::string record_estimate(const Scene& scene, const std::string& backend, Rend
   // The scalar renderer in double computes what the oracle does; every other renderer in float
   options.float_arithmetic = !(backend == "scalar" && scene.render.precision == Precision::float64);
   options.frame = &result.image;  // (the pixels drawn where the frame changes most)
+  options.per_source = false;     // (the header holds the total)
   const ErrorEstimate e = estimate_error(scene, options);
   result.image.metadata.strings["error_estimate"] = describe_estimate(e);
   result.image.metadata.numbers["error_estimate_time_s"] = e.seconds;

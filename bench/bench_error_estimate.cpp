@@ -8,7 +8,8 @@
 //   --size: image width and height (default 128); --runs: timed frames, median (default 3,
 //   after one warm-up); --rays: the estimate's pixels (default 256); --seeds: estimates with
 //   seeds 0 .. N-1, whose spread the table gives (default 5); --cost-size: the image of the
-//   second table, the estimate's cost against a steady frame at the scenes' defaults (default
+//   second table, the estimate's cost (as volcast render makes it: drawn by the frame, the total
+//   only) against a steady frame at the scenes' defaults (default
 //   512, 0 for none); --scan: the scan's scene (default build/scan/ch2bet.json, from
 //   bench/fetch_scan.sh; left out when missing, and also rendered unshaded).
 // Prints Markdown tables on standard output, progress on standard error.
@@ -217,6 +218,7 @@ int main(int argc, char** argv) {
     EstimateOptions o;
     o.rays = opt.rays;
     o.frame = &image;
+    o.per_source = false;  // (what volcast render records: the total)
     const double e = estimate_error(c.scene, o).seconds;
     std::printf("| %s | %.3f | %.3f | %.2f |\n", c.name.c_str(), e, frame, e / frame);
   }

@@ -308,6 +308,15 @@ TEST_CASE("the total is within 2x of every backend's true error against the clos
   s.render.transfer_table = 4096;
   const ErrorEstimate e = estimate_error(s);
   CHECK(e.early_termination.rmse > 0);
+  // Without each source's part (volcast render's header), the same total from fewer renders
+  EstimateOptions total_only;
+  total_only.per_source = false;
+  const ErrorEstimate t = estimate_error(s, total_only);
+  CHECK(t.rmse == e.rmse);
+  CHECK(t.max == e.max);
+  CHECK(t.early_termination_bound == doctest::Approx(e.early_termination_bound).epsilon(0.01));  // (F: the table too)
+  CHECK(t.early_termination.rmse == 0);
+  CHECK(t.samples < e.samples);
   for (const test::Rendered& r : test::render_everywhere(s)) {
     const double truth = rmse_against_slab(r.image);
     INFO(r.backend, ": true ", truth, " estimate ", e.rmse, " (step ", e.step.rmse, ", termination ",

@@ -17,6 +17,9 @@ struct EstimateOptions {
   std::uint32_t seed = 0;     // which pixel of each cell
   bool check_order = true;    // also render at step / 4: the observed order and correlation set the step's factor
   bool float_arithmetic = true;  // the frame is computed in float (OpenCL; the oracle's float32)
+  // Each knob's part rendered alone (volcast info); false: only the total (volcast render's
+  // header), two renders fewer with the default knobs; the knobs' parts are then 0
+  bool per_source = true;
   // The frame rendered at the scene's settings, when there is one (volcast render's): each
   // cell's pixel is drawn where the frame changes most, weighted to stay unbiased (model 17).
   // Null: uniformly in its cell. Not owned; must match the camera's size.

@@ -151,45 +151,48 @@ struct KnobRenders {
   double bound = 0;
 };
 
+// The largest transmittance left where a ray's march stopped under `early_termination`
+double termination_bound(const Rays& rays, double early_termination) {
+  double bound = 0;
+  for (const RenderedPixel& px : rays)
+    if (px.transmittance <= 1 - early_termination) bound = std::max(bound, px.transmittance);
+  return bound;
+}
+
+// Each knob alone where `per_source` (else only all of them together)
 KnobRenders knob_errors(const Scene& scene, const Scene& exact, const Rays& at_h, const std::vector<PixelAt>& pixels,
-                        Renders& render) {
+                        bool per_source, Renders& render) {
   KnobRenders k;
-  const std::size_t n = pixels.size();
-  k.termination = k.table = k.storage = k.all = Errors(n, {0, 0, 0, 0});
+  k.termination = k.table = k.storage = k.all = Errors(pixels.size(), {0, 0, 0, 0});
   const RenderSettings& r = scene.render;
-  int knobs = 0;
-  Rays last;
-  if (r.early_termination < 1) {
+  const bool termination = r.early_termination < 1;
+  const bool table = r.transfer_table > 0 && r.mode == RenderMode::composite &&
+                     r.classification == Classification::post && scene.transfer.kind() != TransferFunction::Kind::labels;
+  const bool storage = r.storage == Storage::half || uses_precomputed_gradients(scene);
+  const int knobs = int(termination) + int(table) + int(storage);
+  auto alone = [&](auto&& set, Errors& part) {
     Scene s = exact;
-    s.render.early_termination = r.early_termination;
-    last = render(s, pixels);
-    k.termination = difference(last, at_h);
-    for (const RenderedPixel& px : last)
-      if (px.transmittance <= 1 - r.early_termination) k.bound = std::max(k.bound, px.transmittance);
-    ++knobs;
-  }
-  if (r.transfer_table > 0 && r.mode == RenderMode::composite && r.classification == Classification::post &&
-      scene.transfer.kind() != TransferFunction::Kind::labels) {
-    Scene s = exact;
-    s.render.transfer_table = r.transfer_table;
-    last = render(s, pixels);
-    k.table = difference(last, at_h);
-    ++knobs;
-  }
-  if (r.storage == Storage::half || uses_precomputed_gradients(scene)) {
-    Scene s = exact;
-    s.render.storage = r.storage;
-    s.render.gradients = r.gradients;
-    last = render(s, pixels);
-    k.storage = difference(last, at_h);
-    ++knobs;
-  }
-  k.full = knobs == 0 ? at_h : last;
-  if (knobs > 1) {
+    set(s.render);
+    k.full = render(s, pixels);
+    part = difference(k.full, at_h);
+    return k.full;
+  };
+  k.full = at_h;
+  if (per_source && termination)
+    k.bound = termination_bound(alone([&](RenderSettings& x) { x.early_termination = r.early_termination; }, k.termination),
+                                r.early_termination);
+  if (per_source && table) alone([&](RenderSettings& x) { x.transfer_table = r.transfer_table; }, k.table);
+  if (per_source && storage)
+    alone([&](RenderSettings& x) {
+      x.storage = r.storage;
+      x.gradients = r.gradients;
+    }, k.storage);
+  if (knobs > 1 || (!per_source && knobs == 1)) {
     Scene s = scene;
     s.render.precision = Precision::float64;
     s.render.passes = 0;
     k.full = render(s, pixels);
+    if (!per_source && termination) k.bound = termination_bound(k.full, r.early_termination);
   }
   k.all = difference(k.full, at_h);
   return k;
@@ -221,7 +224,7 @@ ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options)
   const Rays at_h = render(exact, pixels);
   Errors total = step_errors(exact, at_h, est.order, options.check_order, sample, render, est);
   est.step = part_of(total, w);
-  const KnobRenders knobs = knob_errors(scene, exact, at_h, pixels, render);
+  const KnobRenders knobs = knob_errors(scene, exact, at_h, pixels, options.per_source, render);
   est.early_termination = part_of(knobs.termination, w);
   est.transfer_table = part_of(knobs.table, w);
   est.storage = part_of(knobs.storage, w);
