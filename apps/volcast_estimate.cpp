@@ -32,7 +32,9 @@ std::string estimate_summary(const RenderResult& result) {
   return ", error estimate " + e->second + seconds;
 }
 
-void print_estimate(const Scene& scene, const EstimateOptions& options) {
+int print_estimate(const Scene& scene, int rays) {
+  EstimateOptions options;
+  options.rays = rays;
   const ErrorEstimate e = estimate_error(scene, options);
   char line[160];
   std::snprintf(line, sizeof line,
@@ -55,5 +57,6 @@ void print_estimate(const Scene& scene, const EstimateOptions& options) {
   part("early termination:", e.early_termination, bound);
   part("transfer table:", e.transfer_table, "");
   part("storage:", e.storage, "");
-  part("precision:", e.precision, options.float_arithmetic ? " (float against double)" : "");
+  part("precision:", e.precision, " (float against double)");
+  return 0;
 }
