@@ -218,7 +218,7 @@ int run_info(const std::string& path, int estimate_rays) {
             << ", shininess " << m.shininess << "; ambient " << vec_str(s.ambient) << "\n";
   // What volcast chose where the scene says nothing (the notes render prints)
   for (const std::string& n : s.notes) std::cout << "default:      " << n << "\n";
-  return estimate_rays > 0 ? print_estimate(s, estimate_rays) : 0;
+  return estimate_rays >= 0 ? print_estimate(s, estimate_rays) : 0;
 }
 
 namespace {

@@ -14,8 +14,9 @@ int run_settings(bool markdown);                                   // volcast se
 int run_compatibility(bool markdown);                              // volcast compatibility [--markdown]
 // volcast convert IN OUT; `chunk` (0: the default, 64) and `raw_chunks` for an OME-Zarr output only
 int run_convert(const std::string& in, const std::string& out, std::uint64_t chunk = 0, bool raw_chunks = false);
-// volcast info FILE [--estimate [--estimate-rays N]]: `estimate_rays` 0 for no estimate
-int run_info(const std::string& path, int estimate_rays = 0);
+// volcast info FILE [--estimate [--estimate-rays N]]: `estimate_rays` -1 for no estimate, 0 for
+// the estimate's default pixels
+int run_info(const std::string& path, int estimate_rays = -1);
 // volcast diff A B [--max-abs E] [--out DIFF.exr]
 int run_diff(const std::string& a, const std::string& b, std::optional<double> max_abs, const std::string& out);
 int run_devices();                                                 // volcast devices

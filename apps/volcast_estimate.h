@@ -18,6 +18,6 @@ std::string record_estimate(const volcast::Scene& scene, const std::string& back
 // What the summary line adds: ", error estimate rmse R max M (S s)", or "" without one
 std::string estimate_summary(const volcast::RenderResult& result);
 
-// volcast info --estimate: the estimate from `rays` pixels and each source's part, to standard
-// output; returns 0 (the exit status)
+// volcast info --estimate: the estimate from `rays` pixels (0: the default) and each source's
+// part, to standard output; returns 0 (the exit status)
 int print_estimate(const volcast::Scene& scene, int rays);

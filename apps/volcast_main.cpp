@@ -95,11 +95,11 @@ int main(int argc, char** argv) {
   info->add_option("scene", info_path, "scene JSON file ('-': standard input), or a volume file (.nrrd, .nhdr, .mha, .mhd, .nii, .nii.gz, an OME-Zarr store, or a DICOM directory or .dcm slice)")
       ->required();
   bool info_estimate = false;
-  int info_rays = 256;
+  int info_rays = 0;
   info->add_flag("--estimate", info_estimate,
                  "also estimate the image's error against the converged integral, per source (docs/model.md \"Error "
                  "estimate\"), from sampled pixels, without rendering the image");
-  info->add_option("--estimate-rays", info_rays, "pixels the estimate samples (16 to 65536, default 256)")
+  info->add_option("--estimate-rays", info_rays, "pixels the estimate samples (16 to 65536; default 256, 4096 for isosurfaces)")
       ->check(CLI::Range(16, 65536));
   std::string diff_a, diff_b;
   std::string convert_in, convert_out;
@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
     if (*info) {
       if (info->count("--estimate-rays") && !info_estimate)
         throw InputError("--estimate-rays " + std::to_string(info_rays) + ": the pixels of --estimate; give --estimate too");
-      return run_info(info_path, info_estimate ? info_rays : 0);
+      return run_info(info_path, info_estimate ? info_rays : -1);
     }
     if (*convert) return run_convert(convert_in, convert_out, convert->count("--chunk") ? convert_chunk : 0, convert_raw_chunks);
     if (*diff) return run_diff(diff_a, diff_b, diff_max_abs, diff_out);

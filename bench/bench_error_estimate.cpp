@@ -6,7 +6,7 @@
 // Usage: volcast_bench_error_estimate [--size N] [--runs N] [--rays N] [--seeds N] [--cost-size N] [--device SPEC]
 //                                     [--scan SCENE.json]
 //   --size: image width and height (default 128); --runs: timed frames, median (default 3,
-//   after one warm-up); --rays: the estimate's pixels (default 256); --seeds: estimates with
+//   after one warm-up); --rays: the estimate's pixels (default 0: 256, 4096 for isosurfaces); --seeds: estimates with
 //   seeds 0 .. N-1, whose spread the table gives (default 5); --cost-size: the image of the
 //   second table, the estimate's cost (as volcast render makes it: drawn by the frame, the total
 //   only) against a steady frame at the scenes' defaults (default
@@ -53,6 +53,10 @@ std::vector<Case> scenes(int size, const std::string& scan) {
   std::vector<Case> out;
   out.push_back({"marschner-lobb41", from_json(ml + ", \"lights\": []}", size), 1});
   out.push_back({"marschner-lobb41 shaded", from_json(ml + "}", size), 1});
+  // Other modes: the isosurface f = 0.5 (its hits converge slowly: 1/64 voxel) and MIP
+  out.push_back({"marschner-lobb41 isosurface",
+                 from_json(ml + R"(, "render": {"mode": "isosurface", "iso_value": 0.5}})", size), 1, 1.0 / 64});
+  out.push_back({"marschner-lobb41 mip", from_json(ml + R"(, "lights": [], "render": {"mode": "mip"}})", size), 1});
   out.push_back({"gaussian64", from_json(R"({"volume": {"generator": "gaussian", "dims": [64, 64, 64], "sigma": 0.3},
       "transfer": {"points": [[0, 0, 0, 0, 0], [0.1, 0.2, 0.4, 1, 0.004], [0.45, 0.3, 0.5, 1, 0.01], [0.55, 1, 0.5, 0.1, 0.06],
                               [0.8, 1, 0.8, 0.4, 0.02], [1, 1, 1, 1, 0.15]]}, "lights": []})", size), 1});
@@ -120,7 +124,7 @@ double steady_frame(Renderer& renderer, const Scene& s, int runs, Image* image) 
 }
 
 struct Options {
-  int size = 128, runs = 3, rays = 256, seeds = 5, cost_size = 512;
+  int size = 128, runs = 3, rays = 0, seeds = 5, cost_size = 512;
   std::string device, scan = "build/scan/ch2bet.json";
 };
 

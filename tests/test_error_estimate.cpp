@@ -329,7 +329,7 @@ TEST_CASE("the total is within 2x of every backend's true error against the clos
 TEST_CASE("bad options are refused naming the option; every pixel when the image has fewer") {
   EstimateOptions o;
   o.rays = 8;
-  CHECK_THROWS_WITH_AS(estimate_error(ramp_slab(2), o), doctest::Contains("estimate.rays: 8 pixels; expected 16 to 65536"),
+  CHECK_THROWS_WITH_AS(estimate_error(ramp_slab(2), o), doctest::Contains("estimate.rays: 8 pixels; expected 16 to 65536 (or 0: the mode's default)"),
                        InputError);
   o.rays = 70000;
   CHECK_THROWS_AS(o.validate(), InputError);
@@ -339,6 +339,13 @@ TEST_CASE("bad options are refused naming the option; every pixel when the image
   few.rays = 100;
   CHECK(estimate_error(lobb(1), few).rays == 110);  // an 11 x 10 grid over 48 x 40
   CHECK(describe_estimate(all).rfind("rmse ", 0) == 0);
+  // The default: 256 pixels, 4096 for an isosurface (a 64 x 64 grid over 128 x 128)
+  Scene iso = lobb(1);
+  iso.camera.width = iso.camera.height = 128;
+  CHECK(estimate_error(iso, double_frame()).rays == 256);
+  iso.render.mode = RenderMode::isosurface;
+  iso.render.iso_value = 0.5;
+  CHECK(estimate_error(iso, double_frame()).rays == 4096);
   const Image small(5, 5);
   EstimateOptions framed = double_frame();
   framed.frame = &small;

@@ -1,5 +1,5 @@
 // The error estimate (volcast/error_estimate.h, docs/model.md section 17) for Python hosts:
-// volcast.estimate_error(scene, rays=256, seed=0, check_order=True, float_arithmetic=True), a dict
+// volcast.estimate_error(scene, rays=0 (the mode's default), seed=0, check_order=True, float_arithmetic=True), a dict
 // of the total and each source's RMSE and max, as `volcast info --estimate` prints them.
 #include "volcast/error_estimate.h"
 #include "volcast_python_support.h"
@@ -27,9 +27,10 @@ void bind_estimate(py::module_& m) {
                         py::arg("observed_order") = e.observed_order, py::arg("step_correlation") = e.step_correlation,
                         py::arg("step_factor") = e.step_factor, py::arg("rays") = e.rays, py::arg("samples") = e.samples,
                         py::arg("seconds") = e.seconds);
-      }, py::arg("scene"), py::arg("rays") = 256, py::arg("seed") = 0, py::arg("check_order") = true,
+      }, py::arg("scene"), py::arg("rays") = 0, py::arg("seed") = 0, py::arg("check_order") = true,
       py::arg("float_arithmetic") = true,
-      "The scene's error against the converged integral (docs/model.md section 17), from `rays` sampled pixels rendered "
+      "The scene's error against the converged integral (docs/model.md section 17), from `rays` sampled pixels (0: 256, "
+      "4096 for isosurfaces) rendered "
       "by the oracle, without rendering the image: a dict of rmse and max (RGBA, as volcast diff computes them), and "
       "each source's {rmse, max}: step, early_termination, transfer_table, storage, precision; float_arithmetic=False "
       "for a frame the scalar renderer computes in double");

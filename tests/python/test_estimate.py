@@ -36,5 +36,5 @@ def test_the_estimate_is_the_one_volcast_info_prints(tmp_path):
 
 
 def test_bad_options_are_refused():
-    with pytest.raises(volcast.InputError, match=r"estimate\.rays: 4 pixels; expected 16 to 65536"):
+    with pytest.raises(volcast.InputError, match=r"estimate\.rays: 4 pixels; expected 16 to 65536 \(or 0: the mode's default\)"):
         volcast.estimate_error(volcast.default_scene(), rays=4)

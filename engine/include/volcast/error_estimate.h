@@ -13,7 +13,9 @@
 namespace volcast {
 
 struct EstimateOptions {
-  int rays = 256;             // pixels sampled, one per cell of a grid over the image, in [16, 65536]
+  // Pixels sampled, one per cell of a grid over the image, in [16, 65536]; 0: the mode's default,
+  // 256, or 4096 for isosurfaces (their error sits in the few pixels where a hit comes or goes)
+  int rays = 0;
   std::uint32_t seed = 0;     // which pixel of each cell
   bool check_order = true;    // also render at step / 4: the observed order and correlation set the step's factor
   bool float_arithmetic = true;  // the frame is computed in float (OpenCL; the oracle's float32)

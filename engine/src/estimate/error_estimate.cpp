@@ -37,6 +37,12 @@ int step_order(const Scene& scene) {
   return r.quadrature == Quadrature::midpoint ? 2 : 1;
 }
 
+// The pixels asked for, or the mode's default (docs/model.md 17)
+int rays_for(const Scene& scene, int rays) {
+  if (rays > 0) return rays;
+  return scene.render.mode == RenderMode::isosurface ? 4096 : 256;
+}
+
 // The scene with every knob but the step at its exact value (docs/accuracy.md's references)
 Scene exact_knobs(const Scene& scene) {
   Scene s = scene;
@@ -201,8 +207,8 @@ KnobRenders knob_errors(const Scene& scene, const Scene& exact, const Rays& at_h
 }  // namespace
 
 void EstimateOptions::validate(const std::string& where) const {
-  if (rays < 16 || rays > 65536)
-    throw InputError(where + ".rays: " + std::to_string(rays) + " pixels; expected 16 to 65536");
+  if (rays != 0 && (rays < 16 || rays > 65536))
+    throw InputError(where + ".rays: " + std::to_string(rays) + " pixels; expected 16 to 65536 (or 0: the mode's default)");
 }
 
 ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options) {
@@ -214,7 +220,8 @@ ErrorEstimate estimate_error(const Scene& scene, const EstimateOptions& options)
                      std::to_string(options.frame->height()) + "; expected the camera's " +
                      std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height));
   const estimate::PixelSample sample =
-      estimate::sample_pixels(scene.camera.width, scene.camera.height, options.rays, options.seed, options.frame);
+      estimate::sample_pixels(scene.camera.width, scene.camera.height, rays_for(scene, options.rays), options.seed,
+                              options.frame);
   const std::vector<PixelAt>& pixels = sample.pixels;
   const std::vector<double>& w = sample.weights;
   est.rays = int(pixels.size());
