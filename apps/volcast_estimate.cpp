@@ -16,7 +16,12 @@ std::string record_estimate(const Scene& scene, const std::string& backend, Rend
   options.float_arithmetic = !(backend == "scalar" && scene.render.precision == Precision::float64);
   options.frame = &result.image;  // (the pixels drawn where the frame changes most)
   options.per_source = false;     // (the header holds the total)
-  const ErrorEstimate e = estimate_error(scene, options);
+  ErrorEstimate e;
+  try {
+    e = estimate_error(scene, options);
+  } catch (const InputError& error) {  // (a scene the oracle refuses: the frame is written without)
+    return error.what();
+  }
   result.image.metadata.strings["error_estimate"] = describe_estimate(e);
   result.image.metadata.numbers["error_estimate_time_s"] = e.seconds;
   return "";

@@ -12,7 +12,7 @@
 // Estimates the frame of `scene` that `backend` ("scalar", "opencl", ...) rendered into
 // `result` and records it in the image's metadata: volcast:error_estimate ("rmse R max M") and
 // volcast:error_estimate_time_s. A scene the estimate cannot take (a brick of a data-parallel
-// frame) gets no attribute: returns why, for a note ("" when recorded).
+// frame, one the oracle refuses) gets no attribute: returns why, for a note ("" when recorded).
 std::string record_estimate(const volcast::Scene& scene, const std::string& backend, volcast::RenderResult& result);
 
 // What the summary line adds: ", error estimate rmse R max M (S s)", or "" without one
