@@ -35,3 +35,7 @@ target_link_libraries(volcast_bench_composite PRIVATE volcast::warnings)
 add_executable(volcast_bench_edit_plan bench_edit_plan.cpp)
 target_include_directories(volcast_bench_edit_plan PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(volcast_bench_edit_plan PRIVATE volcast::engine volcast::warnings)
+
+# The error estimate against the true error and its cost (docs/accuracy.md, "The error estimate")
+add_executable(volcast_bench_error_estimate bench_error_estimate.cpp)
+target_link_libraries(volcast_bench_error_estimate PRIVATE volcast::engine volcast::warnings)

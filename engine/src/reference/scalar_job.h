@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "reference/by_label.h"
+#include "reference/lazy_gradients.h"
 #include "reference/reference.h"
 #include "reference/several_volumes.h"
 #include "reference/shading.h"
@@ -32,7 +33,9 @@ class ScalarJob {
  public:
   // Positions are box-centred (docs/model.md section 2): world minus the box centre
   // `sampled` is what the renderer samples: the scene's volume or one derived from it
-  ScalarJob(const Scene& scene, const Volume& sampled, Image& image)
+  // `gradients`: the sampled volume's decoded gradients where the caller has them (else made here)
+  ScalarJob(const Scene& scene, const Volume& sampled, Image& image,
+            std::shared_ptr<const DecodedGradients> gradients = nullptr)
       : scene_(scene),
         image_(image),
         centre_(scene.volume->box_centre()),
@@ -97,51 +100,51 @@ class ScalarJob {
     // Model 7: precomputed gradients, the half-rounded voxel differences decoded to float
     // (several volumes precompute each their own, model 14)
     if (!volumes_ && uses_precomputed_gradients(scene)) {
-      const GradientVolume gv = build_gradient_volume(sampled);
-      for (int a = 0; a < 3; ++a) {
-        gradient_data_[a].resize(std::size_t(sampled.voxel_count()));
-        for (std::size_t i = 0; i < gradient_data_[a].size(); ++i)
-          gradient_data_[a][i] = half_value(gv.halves[4 * i + std::size_t(a)]);
-      }
-      gradient_unscale_ = Real(1 / (2 * gv.scale));
-      for (int a = 0; a < 3; ++a)
-        gradient_grids_.emplace_back(gradient_data_[a].data(), shifted(sampled.grid(), centre_));
+      gradients_ = gradients ? std::move(gradients) : decode_gradients(sampled);
+      gradient_unscale_ = Real(gradients_->unscale);
+      for (int a = 0; a < 3 && !gradients_->data[0].empty(); ++a)
+        gradient_grids_.emplace_back(gradients_->data[a].data(), shifted(sampled.grid(), centre_));
     }
   }
 
   // Renders row py; returns the number of primary samples.
   std::uint64_t render_row(int py) const {
     std::uint64_t samples = 0;
-    for (int px = 0; px < scene_.camera.width; ++px) {
-      const Pixel r = render_pixel(px, py);
-      samples += r.samples;
-      Vec3<Real> c = r.color;
-      Real alpha = 1 - r.transmittance, behind = r.transmittance;  // T, then T (1 - A_h)
-      Real depth = r.depth;
-      // The host's colour under the volume, then its depth where the volume has none (model 10)
-      if (host_) {
-        const std::size_t i = std::size_t(py) * std::size_t(scene_.camera.width) + std::size_t(px);
-        if (!host_->rgba.empty()) {
-          const float* h = &host_->rgba[4 * i];
-          c = c + r.transmittance * Vec3<Real>(Real(h[0]), Real(h[1]), Real(h[2]));
-          behind = r.transmittance * (1 - Real(h[3]));
-          alpha = 1 - behind;
-        }
-        if (!(depth < std::numeric_limits<Real>::infinity())) depth = Real(host_->depth[i]);
-      }
-      // Composite the background under the volume: C += T * background, A = 1
-      if (scene_.render.background) {
-        c = c + behind * background_;
-        alpha = 1;
-      }
-      float* out = image_.pixel(px, py);
-      out[0] = float(c.x);
-      out[1] = float(c.y);
-      out[2] = float(c.z);
-      out[3] = float(alpha);
-      image_.depth(px, py) = float(depth);
-    }
+    for (int px = 0; px < scene_.camera.width; ++px) samples += render_at(px, py, image_.pixel(px, py), &image_.depth(px, py));
     return samples;
+  }
+
+  // Renders pixel (px, py) into out[0..3] and *depth, the volume's remaining transmittance
+  // (before the host's layer and the background) into *transmittance where given; returns
+  // the number of primary samples (the error estimate's rays, error_estimate.h, take this)
+  std::uint64_t render_at(int px, int py, float* out, float* depth_out, double* transmittance = nullptr) const {
+    const Pixel r = render_pixel(px, py);
+    if (transmittance) *transmittance = double(r.transmittance);
+    Vec3<Real> c = r.color;
+    Real alpha = 1 - r.transmittance, behind = r.transmittance;  // T, then T (1 - A_h)
+    Real depth = r.depth;
+    // The host's colour under the volume, then its depth where the volume has none (model 10)
+    if (host_) {
+      const std::size_t i = std::size_t(py) * std::size_t(scene_.camera.width) + std::size_t(px);
+      if (!host_->rgba.empty()) {
+        const float* h = &host_->rgba[4 * i];
+        c = c + r.transmittance * Vec3<Real>(Real(h[0]), Real(h[1]), Real(h[2]));
+        behind = r.transmittance * (1 - Real(h[3]));
+        alpha = 1 - behind;
+      }
+      if (!(depth < std::numeric_limits<Real>::infinity())) depth = Real(host_->depth[i]);
+    }
+    // Composite the background under the volume: C += T * background, A = 1
+    if (scene_.render.background) {
+      c = c + behind * background_;
+      alpha = 1;
+    }
+    out[0] = float(c.x);
+    out[1] = float(c.y);
+    out[2] = float(c.z);
+    out[3] = float(alpha);
+    *depth_out = float(depth);
+    return r.samples;
   }
 
  private:
@@ -376,6 +379,8 @@ class ScalarJob {
   // Model 7: the gradient of the sampling filter, or the precomputed differences
   // interpolated trilinearly, D / (2 s spacing)
   Vec3<Real> gradient(const Vec3<Real>& p) const {
+    if (gradients_ && gradients_->data[0].empty())  // (computed where read, reference/lazy_gradients.h)
+      return reference::precomputed_gradient_at(grid_, p, gradients_->scale, gradient_unscale_);
     if (gradient_grids_.empty()) return reference::gradient(grid_, p, gradient_filter_);
     Vec3<Real> g;
     for (int a = 0; a < 3; ++a)
@@ -471,7 +476,7 @@ class ScalarJob {
   std::optional<TransferTable> table_;
   std::vector<TransferTable> slot_tables_;  // by label: each slot's table
   std::optional<reference::SeveralVolumes<Real>> volumes_;  // several volumes (model 14)
-  std::vector<float> gradient_data_[3];  // precomputed gradients: s D per axis
+  std::shared_ptr<const DecodedGradients> gradients_;  // precomputed gradients: s D per axis
   std::vector<GridView<Real, float>> gradient_grids_;
   Real gradient_unscale_ = 1;
 };
