@@ -3,7 +3,7 @@
 // (forced) takes the one-ray driver's samples, the same count, and gives its image to float
 // rounding (the one-ray image the pairwise and several-volume suites hold to the oracle), on
 // every CPU device under test; and the renderer picks the packets by itself for a composite
-// frame on a CPU device, lit or not, not for a projection.
+// frame on a CPU device, lit or not, not with shadow rays or for a projection.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -79,7 +79,7 @@ TEST_CASE("with every option several volumes take, the packets take the one-ray 
   }
 }
 
-TEST_CASE("a composite frame of several volumes on a CPU device runs in packets by default, lit or not; a projection not") {
+TEST_CASE("a composite frame of several volumes on a CPU device runs in packets by default, lit or not; with shadow rays or as a projection not") {
   std::vector<DeviceInfo> cpus;
   for (const DeviceInfo& d : test::devices_under_test())
     if (d.type == "cpu") cpus.push_back(d);
@@ -93,6 +93,9 @@ TEST_CASE("a composite frame of several volumes on a CPU device runs in packets 
   CHECK(ran_packets(r->render(s)));
   test::add_light(s);
   CHECK(ran_packets(r->render(s)));
+  s.render.shadows = true;
+  CHECK_FALSE(ran_packets(r->render(s)));
+  s.render.shadows = false;
   s.lights.clear();
   s.render.mode = RenderMode::mip;
   CHECK_FALSE(ran_packets(r->render(s)));

@@ -294,11 +294,12 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   // Jumps over the blocks transparent in every volume (models 6 and 14; skip_along_rays 0: none)
   params.skip.volumes_jump = options_.skip_along_rays != 0 ? 1 : 0;
   // Packets of 8 rays (vc_raycast_volumes_packets) on CPU devices where they cover the frame,
-  // lit or not (shaded lane by lane, they still beat one ray per work-item on PoCL: 814 against
-  // 1358 ms lit, even with shadow rays, docs/performance.md), and wherever they cover it when
-  // forced; GPUs one ray per work-item
+  // lit or not, without shadow rays or ambient occlusion (shaded lane by lane, they still beat
+  // one ray per work-item on PoCL lit: 269 against 562 ms; with shadow rays 2421 against 2176,
+  // docs/performance.md), and wherever they cover it when forced; GPUs one ray per work-item
+  const bool secondary = params.shade.shadows || params.shade.occlusion_directions > 0;
   const bool packets = options_.packets != 0 && volumes_packets_cover(scene, params) &&
-                       (options_.packets > 0 || device_->info.type == "cpu");
+                       (options_.packets > 0 || (device_->info.type == "cpu" && !secondary));
   const std::string program_options = options + (packets ? " -DVC_PACKETS=1" : "");
   const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, program_options);
   // Every volume's voxels (each its own B-spline coefficients for bspline, rounded to half under
