@@ -30,10 +30,21 @@ inline std::string source_dir() {
   return from_env && *from_env ? from_env : VOLCAST_SOURCE_DIR;
 }
 
+// LeakSanitizer's options for the CLI subprocesses (they matter only in the sanitizer build):
+// no TLS scanning, whose walk of a bogus dynamic-TLS entry crashed LSan's tracer at the CLI's
+// exit in some memory layouts (glibc 2.36, clang 14), with tests/lsan_cli.supp for what only
+// TLS holds; LSAN_OPTIONS from the environment where set
+inline std::string cli_lsan_options() {
+  const char* from_env = std::getenv("LSAN_OPTIONS");
+  if (from_env && *from_env) return from_env;
+  return "use_tls=0:print_suppressions=0:suppressions=" + source_dir() + "/tests/lsan_cli.supp";
+}
+
 // Runs the CLI with `env` (assignments such as "OCL_ICD_VENDORS=/none", or a shell prefix
 // such as "ulimit -v 400000;") before it.
 inline Run run_cli(const std::string& args, const std::string& env = "") {
-  const std::string cmd = env + " '" + cli_path() + "' " + args + " 2>&1";
+  const std::string cmd =
+      "export LSAN_OPTIONS='" + cli_lsan_options() + "'; " + env + " '" + cli_path() + "' " + args + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   REQUIRE(pipe);
   std::string out;

@@ -95,6 +95,7 @@ inline CliChild start_cli(std::vector<std::string> args) {
     ::sigprocmask(SIG_SETMASK, &none, nullptr);
     // (the CLI of VOLCAST_CLI where set: .ci/nonroot-faults runs a copy another user can reach)
     std::string cli = cli_path();
+    ::setenv("LSAN_OPTIONS", cli_lsan_options().c_str(), 1);
     args.insert(args.begin(), cli);
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
