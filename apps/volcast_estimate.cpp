@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string>
 
+#include "format.h"
 #include "volcast/error.h"
 
 using namespace volcast;
@@ -27,6 +28,24 @@ std::string record_estimate(const Scene& scene, const std::string& backend, Rend
   return "";
 }
 
+ToleranceChoice apply_tolerance(Scene& scene, const std::string& backend) {
+  if (scene.brick_of)
+    throw InputError("render.tolerance: a data-parallel frame's bricks cannot be estimated (the estimate needs the whole "
+                     "volume); give the settings instead");
+  ToleranceOptions options;
+  options.float_arithmetic = !(backend == "scalar" && scene.render.precision == Precision::float64);
+  ToleranceChoice choice = choose_settings_for_tolerance(scene, scene.render.tolerance, options);
+  scene = choice.scene;
+  return choice;
+}
+
+void record_tolerance(const ToleranceChoice& choice, RenderResult& result) {
+  ImageMetadata& m = result.image.metadata;
+  m.numbers["tolerance"] = choice.scene.render.tolerance;
+  m.numbers["transfer_table"] = choice.scene.render.transfer_table;
+  m.strings["tolerance_choice"] = choice.describe();
+}
+
 std::string estimate_summary(const RenderResult& result) {
   const ImageMetadata& m = result.image.metadata;
   const auto e = m.strings.find("error_estimate");
@@ -34,7 +53,11 @@ std::string estimate_summary(const RenderResult& result) {
   const auto t = m.numbers.find("error_estimate_time_s");
   char seconds[32] = "";
   if (t != m.numbers.end()) std::snprintf(seconds, sizeof seconds, " (%.3f s)", t->second);
-  return ", error estimate " + e->second + seconds;
+  std::string choice;
+  const auto c = m.strings.find("tolerance_choice");
+  const auto tol = m.numbers.find("tolerance");
+  if (c != m.strings.end() && tol != m.numbers.end()) choice = ", tolerance " + num(tol->second) + ": " + c->second;
+  return ", error estimate " + e->second + seconds + choice;
 }
 
 int print_estimate(const Scene& scene, int rays) {

@@ -8,6 +8,7 @@
 #include "volcast/error_estimate.h"
 #include "volcast/renderer.h"
 #include "volcast/scene.h"
+#include "volcast/tolerance.h"
 
 // Estimates the frame of `scene` that `backend` ("scalar", "opencl", ...) rendered into
 // `result` and records it in the image's metadata: volcast:error_estimate ("rmse R max M") and
@@ -21,3 +22,12 @@ std::string estimate_summary(const volcast::RenderResult& result);
 // volcast info --estimate: the estimate from `rays` pixels (0: the default) and each source's
 // part, to standard output; returns 0 (the exit status)
 int print_estimate(const volcast::Scene& scene, int rays);
+
+// volcast render with render.tolerance (docs/model.md 18.1): the settings chosen for it set in
+// `scene` (once, before any frame: a batch keeps one choice), for frames `backend` ("auto",
+// "scalar", "opencl") renders; returns the choice. A brick of a data-parallel frame is refused.
+volcast::ToleranceChoice apply_tolerance(volcast::Scene& scene, const std::string& backend);
+
+// The choice in a frame's metadata: volcast:tolerance, volcast:tolerance_choice and
+// volcast:transfer_table
+void record_tolerance(const volcast::ToleranceChoice& choice, volcast::RenderResult& result);

@@ -119,6 +119,9 @@ Scene load_render_scene(const RenderArgs& a, MpiSession* session, bool writer) {
   if (!a.quality.empty()) {
     const Vec3d sp = scene.geometry().spacing;
     scene.render.apply_quality(parse_flag("--quality", parse_quality, a.quality), std::min({sp.x, sp.y, sp.z}));
+    // (the preset's settings are the user's: a tolerance keeps them)
+    for (const char* key : {"render.step", "render.early_termination", "render.interpolation", "render.quadrature"})
+      if (std::find(scene.given.begin(), scene.given.end(), key) == scene.given.end()) scene.given.push_back(key);
   }
   if (!a.size.empty()) std::tie(scene.camera.width, scene.camera.height) = parse_size(a.size);
   apply_setting_flags(a, scene);
@@ -271,10 +274,25 @@ void report_frame(const RenderArgs& a, const Scene& scene, const FramePlan& plan
                opencl, rate / 1e6, estimate_summary(frame).c_str(), written.c_str());
 }
 
+// render.tolerance (docs/model.md 18.1): the settings chosen and set in `scene`, said on stderr
+std::optional<ToleranceChoice> choose_for_tolerance(const RenderArgs& a, Scene& scene, bool writer) {
+  if (!(scene.render.tolerance > 0)) return std::nullopt;
+  ToleranceChoice choice = apply_tolerance(scene, a.backend);
+  if (a.quiet || !writer) return choice;
+  std::cerr << "volcast: tolerance " << scene.render.tolerance << ": " << choice.describe() << "\n";
+  if (!choice.met)
+    std::cerr << "volcast: warning: render.tolerance " << scene.render.tolerance << " is predicted missed (estimate "
+              << describe_estimate(choice.estimate) << ")"
+              << (choice.kept.empty() ? "" : "; the settings the scene gives are kept") << "\n";
+  return choice;
+}
+
 // `session`: a data-parallel frame over MPI (every rank runs this; rank 0 writes the files)
 int run_render_in(const RenderArgs& a, MpiSession* session) {
   const bool writer = !session || session->rank() == 0;
   Scene scene = load_render_scene(a, session, writer);
+  // A tolerance chooses the settings once, before the batch is planned (every frame the same)
+  const std::optional<ToleranceChoice> tolerance = choose_for_tolerance(a, scene, writer);
   FramePlan plan = plan_frames(a, scene);
   std::optional<FrameBatch>& batch = plan.batch;
   const std::vector<int>& frames = plan.frames;
@@ -311,6 +329,7 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
       for (const std::string& w : rendered.warnings) std::cerr << "volcast: warning: " << w << "\n";
     if (!writer) return;  // (the frame is rank 0's to write)
     RenderResult& result = rendered.result;
+    if (tolerance) record_tolerance(*tolerance, result);
     // The frame's error estimate (docs/model.md, "Error estimate"), `scene` being the frame's
     if (!a.no_estimate) {
       const std::string why = record_estimate(scene, renderer->name(), result);

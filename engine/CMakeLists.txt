@@ -36,6 +36,7 @@ add_library(volcast_engine STATIC
   src/reference/pixel_list.cpp
   src/estimate/error_estimate.cpp
   src/estimate/estimate_pixels.cpp
+  src/estimate/tolerance.cpp
   src/preintegration.cpp
   src/transfer_table.cpp
   src/label_slots.cpp

@@ -156,6 +156,15 @@ ParsedVolume in_memory(std::shared_ptr<const Volume> volume, const char* source,
   return p;
 }
 
+// The render keys `root` gives, added to Scene::given once each
+void note_given_render(const json& root, Scene& scene) {
+  if (!root.contains("render") || !root["render"].is_object()) return;
+  for (const auto& item : root["render"].items()) {
+    const std::string key = "render." + item.key();
+    if (std::find(scene.given.begin(), scene.given.end(), key) == scene.given.end()) scene.given.push_back(key);
+  }
+}
+
 }  // namespace
 
 Scene parse_scene_with(const std::string& text, const std::string& name, const std::string& base_dir,
@@ -183,6 +192,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
       if (std::find(scene.inputs.begin(), scene.inputs.end(), f) == scene.inputs.end()) scene.inputs.push_back(f);
     if (!root.contains("camera")) scene.defaulted.push_back("camera");
     if (!step_given) scene.defaulted.push_back("render.step");
+    note_given_render(root, scene);
     return scene;
   }
   ParsedVolume v = given                   ? in_memory(std::move(given), "host memory", false)
@@ -210,6 +220,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
   for (const char* key : {"transfer", "camera"})
     if (!root.contains(key)) scene.defaulted.push_back(key);
   if (!step_given) scene.defaulted.push_back("render.step");
+  note_given_render(root, scene);
   return scene;
 }
 
@@ -240,6 +251,7 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
     updated.defaulted.erase(std::remove(updated.defaulted.begin(), updated.defaulted.end(), "lights"), updated.defaulted.end());
   if (root.contains("render"))
     updated.render = parse_render(root["render"], top / "render", *scene.volume, &scene.render);
+  note_given_render(root, updated);
   if (root.contains("lights")) updated.lights = parse_lights(root["lights"], top / "lights");
   if (root.contains("ambient")) updated.ambient = as_colour(root["ambient"], top / "ambient");
   if (root.contains("material")) updated.material = parse_material(root["material"], top / "material");

@@ -97,6 +97,8 @@ void RenderSettings::validate(const std::string& where) const {
         fail("crop", std::string("min must be below max on every axis; on ") + "xyz"[a] + " min is " + num(crop->min[a]) +
                          " and max " + num(crop->max[a]));
   }
+  if (!(std::isfinite(tolerance) && tolerance >= 0))
+    fail("tolerance", "must be a finite number > 0 (an RMSE bound), or 0 for off, got " + num(tolerance));
   if (ambient_occlusion) {
     if (!(std::isfinite(ambient_occlusion->radius) && ambient_occlusion->radius > 0))
       fail("ambient_occlusion.radius", "must be a finite number > 0 (world units), got " + num(ambient_occlusion->radius));

@@ -169,6 +169,12 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                          "and full-step opacity from the table, linearly interpolated, instead of searching the "
                          "control points and correcting the opacity per sample; 0 evaluates both exactly at every "
                          "sample. The table's error bound is derived in the model and measured in docs/accuracy.md"));
+  keys.push_back(number("tolerance", "accuracy", &RenderSettings::tolerance,
+                        "RMSE bound: volcast render chooses the settings (0 = off)",
+                        "an RMSE bound over R, G, B, A against the converged integral (docs/model.md section 18.1), "
+                        "a finite number > 0, or 0 (default) for off: `volcast render` chooses the step, early "
+                        "termination and transfer table the scene does not give to meet it, from the error "
+                        "estimate, and records the choice in the EXR header; the renderers themselves ignore it"));
   keys.push_back(choice("gradients", "accuracy", &RenderSettings::gradients, parse_gradients,
                         "auto | on-the-fly | precomputed: the shading gradient",
                         "`auto` (default), `on-the-fly` or `precomputed`: the shading gradient of the trilinear "

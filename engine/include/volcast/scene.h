@@ -123,6 +123,9 @@ struct Scene {
   }
   std::vector<std::string> inputs;              // the files read: the scene, volume and data files
   std::vector<std::string> defaulted;           // keys the scene left out and volcast derived ("camera", "render.step")
+  // Render keys the scene file, an update (update_scene: the CLI's flags, Python's keywords) or
+  // a quality preset gave ("render.step"): a tolerance keeps them (docs/model.md 18.1)
+  std::vector<std::string> given;
   std::shared_ptr<const HostLayer> host;        // the host's opaque geometry (not a scene-file key); null: none
   std::shared_ptr<const TimeSeries> series;     // the volume's time steps; null: one volume
   // Transfer functions by label (null: `transfer` for every sample); when set, `transfer` is
