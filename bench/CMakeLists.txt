@@ -39,3 +39,6 @@ target_link_libraries(volcast_bench_edit_plan PRIVATE volcast::engine volcast::w
 # The error estimate against the true error and its cost (docs/accuracy.md, "The error estimate")
 add_executable(volcast_bench_error_estimate bench_error_estimate.cpp)
 target_link_libraries(volcast_bench_error_estimate PRIVATE volcast::engine volcast::warnings)
+# A tolerance's choice against the true error and the cheapest step (docs/accuracy.md, "A tolerance")
+add_executable(volcast_bench_tolerance bench_tolerance.cpp)
+target_link_libraries(volcast_bench_tolerance PRIVATE volcast::engine volcast::warnings)

@@ -1,7 +1,10 @@
 // The error estimate (volcast/error_estimate.h, docs/model.md section 18) for Python hosts:
 // volcast.estimate_error(scene, rays=0 (the mode's default), seed=0, check_order=True, float_arithmetic=True), a dict
-// of the total and each source's RMSE and max, as `volcast info --estimate` prints them.
+// of the total and each source's RMSE and max, as `volcast info --estimate` prints them;
+// volcast.choose_settings_for_tolerance(scene, tolerance, rays=0, seed=0, float_arithmetic=True)
+// (volcast/tolerance.h, docs/model.md 18.1), a dict of the scene with the chosen settings and the choice.
 #include "volcast/error_estimate.h"
+#include "volcast/tolerance.h"
 #include "volcast_python_support.h"
 
 namespace volcast::python {
@@ -34,6 +37,26 @@ void bind_estimate(py::module_& m) {
       "by the oracle, without rendering the image: a dict of rmse and max (RGBA, as volcast diff computes them), and "
       "each source's {rmse, max}: step, early_termination, transfer_table, storage, precision; float_arithmetic=False "
       "for a frame the scalar renderer computes in double");
+  m.def("choose_settings_for_tolerance", [](const Scene& scene, double tolerance, int rays, std::uint32_t seed,
+                                            bool float_arithmetic) {
+        ToleranceOptions o;
+        o.rays = rays;
+        o.seed = seed;
+        o.float_arithmetic = float_arithmetic;
+        ToleranceChoice c;
+        {
+          py::gil_scoped_release release;
+          c = choose_settings_for_tolerance(scene, tolerance, o);
+        }
+        return py::dict(py::arg("scene") = c.scene, py::arg("met") = c.met, py::arg("rounds") = c.rounds,
+                        py::arg("kept") = c.kept, py::arg("choice") = c.describe(),
+                        py::arg("rmse") = c.estimate.rmse, py::arg("max") = c.estimate.max);
+      }, py::arg("scene"), py::arg("tolerance"), py::arg("rays") = 0, py::arg("seed") = 0,
+      py::arg("float_arithmetic") = true,
+      "The cheapest step, early termination and transfer table predicted to keep the image's RMSE against the "
+      "converged integral under `tolerance` (docs/model.md section 18.1), the settings the scene gives kept: a dict "
+      "of scene (a copy with the chosen settings, to render), met, rounds, kept, choice (what was chosen, as "
+      "volcast render's header says it) and the estimate's rmse and max at the chosen settings");
 }
 
 }  // namespace volcast::python

@@ -38,3 +38,19 @@ def test_the_estimate_is_the_one_volcast_info_prints(tmp_path):
 def test_bad_options_are_refused():
     with pytest.raises(volcast.InputError, match=r"estimate\.rays: 4 pixels; expected 16 to 65536 \(or 0: the mode's default\)"):
         volcast.estimate_error(volcast.default_scene(), rays=4)
+
+
+def test_a_tolerance_chooses_the_settings_volcast_render_would(tmp_path):
+    path = tmp_path / "s.json"
+    path.write_text(SCENE)
+    scene = volcast.load_scene(str(path))
+    c = volcast.choose_settings_for_tolerance(scene, 3e-3, float_arithmetic=False)
+    # The scene gives step and transfer_table: both kept; early termination chosen
+    assert c["kept"] == ["render.step", "render.transfer_table"]
+    assert "step 0.8 (kept)" in c["choice"] and "transfer_table 64 (kept)" in c["choice"]
+    assert c["rounds"] >= 1
+    # The returned scene's estimate is the one reported
+    e = volcast.estimate_error(c["scene"], float_arithmetic=False)
+    assert e["rmse"] == c["rmse"]
+    with pytest.raises(volcast.InputError, match=r"render\.tolerance: must be a finite number > 0"):
+        volcast.choose_settings_for_tolerance(scene, -1)

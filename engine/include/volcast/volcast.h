@@ -8,6 +8,7 @@
 #include "volcast/devices.h"
 #include "volcast/error.h"
 #include "volcast/error_estimate.h"
+#include "volcast/tolerance.h"
 #include "volcast/frames.h"
 #include "volcast/generators.h"
 #include "volcast/image.h"

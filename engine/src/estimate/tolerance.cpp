@@ -12,8 +12,9 @@ namespace volcast {
 
 namespace {
 
-constexpr double kSafety = 0.5;        // the budget: s E
-constexpr double kAccept = 0.75;       // an estimate at most 3 E / 4 is accepted
+constexpr double kSafety = 0.6;        // the budget: s E
+constexpr double kAccept = 0.8;        // an estimate at most 4 E / 5 is accepted
+constexpr double kWasteful = 0.3;      // one under 3 E / 10 with the step free to grow is refined
 constexpr double kKnobShare = 0.1;     // early termination's and the table's parts: at most E / 10
 constexpr double kStepCap = 2;         // the step: at most 2 finest voxels
 constexpr double kStepFloor = 1.0 / 64;  // and at least 1/64 of one
@@ -82,6 +83,12 @@ void choose_round(Scene& scene, const ErrorEstimate& e, double tol, const Tolera
   r.step = choose_step(r.step, e, budget, finest_spacing(scene));
 }
 
+// An estimate far under the tolerance where the step could still grow: the choice was too careful
+bool wasteful(const ToleranceChoice& c, double tol, const ToleranceOptions& o) {
+  return c.estimate.rmse < kWasteful * tol && !kept(c.scene, o, "render.step") &&
+         c.scene.render.step < kStepCap * finest_spacing(c.scene) * (1 - 1e-9);
+}
+
 std::string setting(const char* key, double now, double was, bool keep) {
   std::string s = std::string(key) + " " + num(now);
   if (keep) return s + " (kept)";
@@ -122,7 +129,7 @@ ToleranceChoice choose_settings_for_tolerance(const Scene& scene, double toleran
     if (same) break;  // (nothing left to change: the last estimate stands)
     c.estimate = estimate_error(c.scene, eo);
     ++c.rounds;
-    if (c.estimate.rmse <= kAccept * tolerance) break;
+    if (c.estimate.rmse <= kAccept * tolerance && !wasteful(c, tolerance, options)) break;
   }
   c.met = c.estimate.rmse <= kAccept * tolerance;
   return c;
