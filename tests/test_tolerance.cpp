@@ -9,8 +9,10 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "reference/reference.h"
+#include "support/backends.h"
 #include "support/cli.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
@@ -164,13 +166,15 @@ TEST_CASE("on the Marschner-Lobb the chosen settings' true RMSE against the conv
   finer.render.transfer_table = 0;
   REQUIRE(diff_images(test::render_scalar(finer).image, truth).rmse < 5e-5);
   check_tolerances(s, truth, "marschner-lobb");
-  // Rendered in float, the precision part counted
-  s.render.precision = Precision::float32;
-  ToleranceOptions in_float;
-  in_float.float_arithmetic = true;
-  const ToleranceChoice c = choose_settings_for_tolerance(s, 1e-3, in_float);
-  INFO(c.describe());
-  CHECK(diff_images(test::render_scalar(c.scene).image, truth).rmse <= 1e-3);
+  // Rendered in float (the float oracle and both kernel drivers), the precision part counted
+  for (double tol : kTolerances) {
+    const ToleranceChoice c = choose_settings_for_tolerance(s, tol);
+    for (const test::Rendered& r : test::render_everywhere(c.scene)) {
+      const double truth_rmse = diff_images(r.image, truth).rmse;
+      INFO(r.backend << ": tolerance " << tol << ": " << c.describe() << "; true " << truth_rmse);
+      CHECK(truth_rmse <= tol);
+    }
+  }
 }
 
 TEST_CASE("a looser tolerance chooses a step at least as large, and a tight one turns the knobs exact where they matter") {
@@ -224,11 +228,17 @@ TEST_CASE("bad tolerances are refused naming render.tolerance") {
   test::TempDir dir;
   const std::string scene = dir.write("s.json", R"({"volume": {"generator": "marschner-lobb", "dims": [11, 11, 11],
     "dtype": "float32"}, "camera": {"width": 8, "height": 8}})");
-  for (const char* flag : {"-1", "nan", "abc", "inf"}) {
-    const test::Run r = test::run_cli("render --backend scalar '" + scene + "' --tolerance " + flag + " -o '" + dir.file("a.exr") + "'");
-    INFO(flag << ": " << r.output);
+  const std::pair<const char*, const char*> flags[] = {
+      {"-1", "--tolerance (render.tolerance): must be a finite number > 0 (an RMSE bound), or 0 for off, got -1"},
+      {"nan", "--tolerance: expected a finite number, got 'nan'"},
+      {"inf", "--tolerance: expected a finite number, got 'inf'"},
+      {"abc", "--tolerance: expected a finite number, got 'abc'"}};
+  for (const auto& [flag, message] : flags) {
+    const std::string text = flag, expected = message;
+    const test::Run r = test::run_cli("render --backend scalar '" + scene + "' --tolerance " + text + " -o '" + dir.file("a.exr") + "'");
+    INFO(text << ": " << r.output);
     CHECK(r.exit_code != 0);
-    CHECK(r.output.find("tolerance") != std::string::npos);
+    CHECK(r.output.find(expected) != std::string::npos);
     CHECK(!test::file_exists(dir.file("a.exr")));
   }
   const std::string words = dir.write("w.json", R"({"volume": {"generator": "marschner-lobb", "dims": [11, 11, 11],
@@ -236,7 +246,15 @@ TEST_CASE("bad tolerances are refused naming render.tolerance") {
   const test::Run r = test::run_cli("render --backend scalar '" + words + "' -o '" + dir.file("a.exr") + "'");
   INFO(r.output);
   CHECK(r.exit_code != 0);
-  CHECK(r.output.find("render.tolerance") != std::string::npos);
+  CHECK(r.output.find("w.json: render.tolerance: expected a number, got string \"abc\"") != std::string::npos);
+  // 0 is off: the scene's own settings, no choice recorded
+  const test::Run off = test::run_cli("render --backend scalar '" + scene + "' --tolerance 0 -o '" + dir.file("b.exr") + "'");
+  INFO(off.output);
+  REQUIRE(off.exit_code == 0);
+  CHECK(off.output.find("tolerance") == std::string::npos);
+  const Image b = read_exr(dir.file("b.exr"));
+  CHECK(b.metadata.numbers.count("tolerance") == 0);
+  CHECK(b.metadata.numbers.at("step") == load_scene(scene).render.step);
 }
 
 TEST_CASE("volcast render --tolerance renders the chosen settings and writes them in the EXR header and the summary line") {

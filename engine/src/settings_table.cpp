@@ -371,7 +371,8 @@ json flag_value(const RenderKey& key, const std::string& text) {
   switch (key.kind) {
     case Kind::number: {
       double v = 0;
-      return number(text, &v) ? json(v) : fail("a number");
+      // (a number flag is finite: NaN and infinities have no JSON spelling, so no scene file gives them either)
+      return number(text, &v) && std::isfinite(v) ? json(v) : fail("a finite number");
     }
     case Kind::integer: {
       errno = 0;
