@@ -5,7 +5,7 @@
 #include <iostream>
 #include <string>
 
-#include "format.h"
+#include "app_support.h"
 #include "volcast/error.h"
 
 using namespace volcast;
