@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "format.h"
 #include "volcast/error.h"
@@ -121,6 +124,10 @@ ToleranceChoice choose_settings_for_tolerance(const Scene& scene, double toleran
     if (kept(scene, options, key)) c.kept.push_back(key);
   c.first = estimate_error(scene, eo);
   c.estimate = c.first;
+  // The last accepted settings and their estimate: a round that grows a wasteful choice too far
+  // and runs out of rounds falls back to them
+  std::optional<std::pair<RenderSettings, ErrorEstimate>> accepted;
+  auto ok = [&] { return c.estimate.rmse <= kAccept * tolerance; };
   while (c.rounds < options.max_rounds) {
     const RenderSettings before = c.scene.render;
     choose_round(c.scene, c.estimate, tolerance, options);
@@ -129,9 +136,11 @@ ToleranceChoice choose_settings_for_tolerance(const Scene& scene, double toleran
     if (same) break;  // (nothing left to change: the last estimate stands)
     c.estimate = estimate_error(c.scene, eo);
     ++c.rounds;
-    if (c.estimate.rmse <= kAccept * tolerance && !wasteful(c, tolerance, options)) break;
+    if (ok()) accepted = std::make_pair(c.scene.render, c.estimate);
+    if (ok() && !wasteful(c, tolerance, options)) break;
   }
-  c.met = c.estimate.rmse <= kAccept * tolerance;
+  if (!ok() && accepted) std::tie(c.scene.render, c.estimate) = *accepted;
+  c.met = ok();
   return c;
 }
 
