@@ -247,6 +247,11 @@ TEST_CASE("bad tolerances are refused naming render.tolerance") {
   INFO(r.output);
   CHECK(r.exit_code != 0);
   CHECK(r.output.find("w.json: render.tolerance: expected a number, got string \"abc\"") != std::string::npos);
+  // A batch chooses once: sweeping the tolerance over frames is refused, naming it
+  const test::Run swept = test::run_cli("render --backend scalar '" + scene + "' --frames tolerance:0.01:0.001:2 -o '" +
+                                        dir.file("f.exr") + "'");
+  CHECK(swept.exit_code != 0);
+  CHECK(swept.output.find("render.tolerance is not swept") != std::string::npos);
   // 0 is off: the scene's own settings, no choice recorded
   const test::Run off = test::run_cli("render --backend scalar '" + scene + "' --tolerance 0 -o '" + dir.file("b.exr") + "'");
   INFO(off.output);

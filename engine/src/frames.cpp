@@ -110,6 +110,9 @@ FrameBatch::FrameBatch(const std::string& spec, const Scene& scene, const std::s
     throw InputError(at + ": '" + key_ + "' is not a render setting (volcast settings lists them), nor orbit, shift or time");
   if (found->kind != RenderKey::Kind::number && found->kind != RenderKey::Kind::integer)
     throw InputError(at + ": render." + key_ + " is not a number; a sweep goes over a number or integer setting");
+  if (key_ == "tolerance")  // (docs/model.md 18.1: a batch keeps one choice, made before its frames)
+    throw InputError(at + ": render.tolerance is not swept: a batch chooses its settings once for every frame; "
+                          "render one batch per tolerance (--tolerance E)");
   integer_ = found->kind == RenderKey::Kind::integer;
   if (integer_) {  // the ends as given, before any conversion (1e300 to int64 overflows)
     check_integer_end(a_, parts[1], *found, at, "A (the first frame's value)");
