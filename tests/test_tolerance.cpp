@@ -283,6 +283,14 @@ TEST_CASE("volcast render --tolerance renders the chosen settings and writes the
   CHECK(r.output.find(", tolerance 0.003: step ") != std::string::npos);
   // The frame is the chosen scene's render
   CHECK(diff_images(a, test::render_scalar(c.scene).image).max_abs == 0);
+  // A flag's step is kept; a tolerance it cannot meet is rendered at it, and warned about
+  const test::Run kept = test::run_cli("render --backend scalar '" + scene + "' --step 0.5 --tolerance 1e-5 -o '" +
+                                       dir.file("b.exr") + "'");
+  INFO(kept.output);
+  REQUIRE(kept.exit_code == 0);
+  CHECK(kept.output.find("tolerance 1e-05: step 0.5 (kept)") != std::string::npos);
+  CHECK(kept.output.find("warning: render.tolerance 1e-05 is predicted missed") != std::string::npos);
+  CHECK(read_exr(dir.file("b.exr")).metadata.numbers.at("step") == 0.5);
 }
 
 }  // TEST_SUITE
