@@ -14,6 +14,7 @@
 #include "reference/reference.h"
 #include "support/backends.h"
 #include "support/cli.h"
+#include "support/estimate_scenes.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
@@ -65,16 +66,6 @@ Image uniform_image(int w, int h, double v) {
   return out;
 }
 
-// Marschner-Lobb under a perspective camera, unshaded: every pixel its own error
-Scene lobb() {
-  Scene s = parse_scene(R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41], "dtype": "float32"},
-    "transfer": {"points": [[0, 0.1, 0.2, 0.9, 0], [0.45, 0.2, 0.6, 0.9, 0.05], [0.55, 1, 0.7, 0.2, 0.6], [1, 1, 1, 1, 0.9]]},
-    "camera": {"eye": [70, 55, 45], "center": [20, 20, 20], "up": [0, 0, 1], "fov_y": 35, "width": 48, "height": 40}})",
-                        "lobb.json", "");
-  s.lights.clear();
-  return s;
-}
-
 // The converged oracle: double, no termination, no table, step 1/32 voxel
 Image converged(Scene s) {
   s.render.step = 1.0 / 32;
@@ -82,49 +73,6 @@ Image converged(Scene s) {
   s.render.transfer_table = 0;
   s.render.precision = Precision::float64;
   return test::render_scalar(s).image;
-}
-
-// Two labels stacked along z (1 below z = 11.5, 2 above), seen at an angle: each label's
-// chord is homogeneous, so T = (1 - a)^L exactly, the upper slab in front
-Scene two_labels() {
-  auto v = std::make_shared<Volume>(DataType::uint8, Grid{{10, 10, 24}, {1, 1, 1}, {0, 0, 0}});
-  for (std::uint64_t k = 0; k < 24; ++k)
-    for (std::uint64_t j = 0; j < 10; ++j)
-      for (std::uint64_t i = 0; i < 10; ++i) v->set_value(i, j, k, k < 12 ? 1 : 2);
-  Scene s;
-  s.volume = v;
-  s.transfer = TransferFunction::from_labels({{1, {1, 0.3, 0.1, 0.08}}, {2, {0.2, 0.5, 1, 0.15}}});
-  s.camera.eye = {30, 22, 40};
-  s.camera.center = {4.5, 4.5, 11.5};
-  s.camera.up = {0, 0, 1};
-  s.camera.fov_y = 30;
-  s.camera.width = s.camera.height = 40;
-  s.render.step = 1;
-  return s;
-}
-
-Image two_labels_exact(const Scene& s) {
-  const Vec3d centre = s.volume->box_centre();
-  const reference::CameraRays<double> rays(s.camera, centre, centre);
-  const Vec3d lo = s.volume->box_lo() - centre, hi = s.volume->box_hi() - centre;
-  const double z_jump = 11.5 - centre.z;
-  Image out(s.camera.width, s.camera.height);
-  for (int y = 0; y < s.camera.height; ++y)
-    for (int x = 0; x < s.camera.width; ++x) {
-      float* px = out.pixel(x, y);
-      px[0] = px[1] = px[2] = px[3] = 0;
-      const reference::Ray<double> ray = rays.ray(x, y);
-      const auto chord = reference::intersect_box(ray, lo, hi);
-      if (!chord) continue;
-      const double t_jump = std::clamp((z_jump - ray.origin.z) / ray.direction.z, chord->t_in, chord->t_out);
-      const double upper = t_jump - chord->t_in, lower = chord->t_out - t_jump;
-      const double t2 = std::pow(1 - 0.15, upper), t1 = std::pow(1 - 0.08, lower);
-      const double c[3] = {0.2 * (1 - t2) + t2 * 1 * (1 - t1), 0.5 * (1 - t2) + t2 * 0.3 * (1 - t1),
-                           1 * (1 - t2) + t2 * 0.1 * (1 - t1)};
-      for (int k = 0; k < 3; ++k) px[k] = float(c[k]);
-      px[3] = float(1 - t1 * t2);
-    }
-  return out;
 }
 
 // The chosen scene's true RMSE against `truth` under each tolerance, in double (and for the
@@ -151,12 +99,12 @@ TEST_CASE("on a closed-form slab the chosen settings' true RMSE is under each to
 }
 
 TEST_CASE("on a closed-form label scene the chosen settings' true RMSE is under each tolerance") {
-  const Scene s = two_labels();
-  check_tolerances(s, two_labels_exact(s), "labels");
+  const Scene s = test::two_labels_scene();
+  check_tolerances(s, test::two_labels_exact(s), "labels");
 }
 
 TEST_CASE("on the Marschner-Lobb the chosen settings' true RMSE against the converged oracle is under each tolerance") {
-  Scene s = lobb();
+  Scene s = test::lobb_scene();
   s.render.step = 1;
   const Image truth = converged(s);
   // (the oracle converged: halving its step again moves it far less than the tightest tolerance)
@@ -178,13 +126,13 @@ TEST_CASE("on the Marschner-Lobb the chosen settings' true RMSE against the conv
 }
 
 TEST_CASE("a looser tolerance chooses a step at least as large, and a tight one turns the knobs exact where they matter") {
-  const Scene s = lobb();
+  const Scene s = test::lobb_scene();
   const double loose = choose_settings_for_tolerance(s, 3e-2, in_double()).scene.render.step;
   const double tight = choose_settings_for_tolerance(s, 3e-4, in_double()).scene.render.step;
   CHECK(loose >= tight);
   CHECK(loose > 2 * tight);  // (an order-2 step: 100x the tolerance is 10x the step, within the caps)
   // A coarse table and early termination at 0.5: both parts above E / 10, both made exact or near
-  Scene coarse = lobb();
+  Scene coarse = test::lobb_scene();
   coarse.render.step = 1;
   coarse.render.early_termination = 0.5;
   coarse.render.transfer_table = 8;
@@ -220,7 +168,7 @@ TEST_CASE("settings the scene gives are kept") {
 }
 
 TEST_CASE("bad tolerances are refused naming render.tolerance") {
-  Scene s = lobb();
+  Scene s = test::lobb_scene();
   for (double bad : {-1.0, 0.0, std::nan(""), HUGE_VAL})
     CHECK_THROWS_WITH_AS(choose_settings_for_tolerance(s, bad), doctest::Contains("render.tolerance"), InputError);
   s.render.tolerance = -1;
