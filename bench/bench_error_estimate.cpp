@@ -23,28 +23,16 @@
 #include <string>
 #include <vector>
 
+#include "estimate_bench.h"
 #include "volcast/volcast.h"
 
 using namespace volcast;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-struct Case {
-  std::string name;
-  Scene scene;
-  double voxel;                 // the finest spacing: steps are given in voxels
-  double finest = 1.0 / 32;     // the reference's smallest step, in voxels
-};
-
-Scene from_json(const std::string& json, int size) {
-  Scene s = parse_scene(json, "bench", "");
-  s.camera.width = s.camera.height = size;
-  return s;
-}
+using bench::Case;
+using bench::from_json;
+using bench::steady_frame;
 
 std::vector<Case> scenes(int size, const std::string& scan) {
   const std::string ml = R"({"volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
@@ -109,19 +97,6 @@ struct Variant {
   int transfer_table;
 };
 
-
-// The steady frame: one warm-up (the kernel built, the volume uploaded), then the median of `runs`
-double steady_frame(Renderer& renderer, const Scene& s, int runs, Image* image) {
-  *image = renderer.render(s).image;
-  std::vector<double> seconds;
-  for (int r = 0; r < runs; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    *image = renderer.render(s).image;
-    seconds.push_back(seconds_since(t0));
-  }
-  std::sort(seconds.begin(), seconds.end());
-  return seconds[seconds.size() / 2];
-}
 
 struct Options {
   int size = 128, runs = 3, rays = 0, seeds = 5, cost_size = 512;

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "estimate_bench.h"
 #include "volcast/tolerance.h"
 #include "volcast/volcast.h"
 
@@ -27,22 +28,9 @@ using namespace volcast;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-struct Case {
-  std::string name;
-  Scene scene;
-  double voxel;              // the finest spacing
-  double finest = 1.0 / 32;  // the reference's smallest step, in voxels
-};
-
-Scene from_json(const std::string& json, int size) {
-  Scene s = parse_scene(json, "bench", "");
-  s.camera.width = s.camera.height = size;
-  return s;
-}
+using bench::Case;
+using bench::from_json;
+using bench::steady_frame;
 
 bool exists(const std::string& path) {
   struct stat st {};
@@ -102,19 +90,6 @@ Image converged(const Case& c, double* step_voxels, double* change) {
   }
   *step_voxels = step;
   return image;
-}
-
-// The steady frame: one warm-up, then the median of `runs`
-double steady_frame(Renderer& renderer, const Scene& s, int runs, Image* image) {
-  *image = renderer.render(s).image;
-  std::vector<double> seconds;
-  for (int r = 0; r < runs; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    *image = renderer.render(s).image;
-    seconds.push_back(seconds_since(t0));
-  }
-  std::sort(seconds.begin(), seconds.end());
-  return seconds[seconds.size() / 2];
 }
 
 // The largest step of the sweep (2 voxels, then down by sqrt 2 to 1/64 voxel) whose frame meets
