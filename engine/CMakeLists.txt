@@ -118,6 +118,7 @@ if(VOLCAST_WITH_OPENCL)
     src/opencl/bricked_frames.cpp
     src/opencl/several_volumes.cpp
     src/opencl/program_cache.cpp
+    src/opencl/program_store.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)
   target_link_libraries(volcast_engine PRIVATE OpenCL::OpenCL)
   target_compile_definitions(volcast_engine PUBLIC VOLCAST_WITH_OPENCL=1)

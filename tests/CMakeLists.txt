@@ -62,6 +62,7 @@ add_executable(volcast_tests
   test_tolerance.cpp
   test_nrrd.cpp
   test_zarr.cpp
+  test_program_store.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
 target_link_libraries(volcast_tests PRIVATE volcast::engine volcast::warnings doctest::doctest PNG::PNG OpenEXR::OpenEXR
@@ -76,7 +77,7 @@ add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
 set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "image sampler kinds" camera check cli clipping compatibility defaults "error estimate" tolerance pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" edits "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" "volumes packets" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
-    nrrd occlusion opencl paper zarr preclassification preintegration sampling scene shading skipping transfer "transfer table")
+    nrrd occlusion opencl "program store" paper zarr preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
   add_test(NAME unit_${suite_name} COMMAND volcast_tests "--test-suite=${suite}")

@@ -120,6 +120,51 @@ Volume small_cube() {
 
 }  // namespace
 
+TEST_CASE("block ranges of random volumes of every voxel type and odd sizes equal brute force, for every block side") {
+  std::mt19937 rng(41);
+  for (DataType type : {DataType::uint8, DataType::uint16, DataType::int16, DataType::float32}) {
+    CAPTURE(to_string(type));
+    const Dims n{37, 23, 19};
+    Volume v(type, Grid{n, {1, 1, 1}, {0, 0, 0}});
+    const double top = type == DataType::uint8 ? 255 : 30000, bottom = type == DataType::uint16 || type == DataType::uint8 ? 0 : -top;
+    std::uniform_real_distribution<double> value(bottom, top);
+    for (std::uint64_t k = 0; k < n[2]; ++k)
+      for (std::uint64_t j = 0; j < n[1]; ++j)
+        for (std::uint64_t i = 0; i < n[0]; ++i)
+          v.set_value(i, j, k, type == DataType::float32 ? value(rng) * 1e-3 : std::round(value(rng)));
+    for (int side : {4, 8, 16}) {
+      CAPTURE(side);
+      const ocl::BlockRanges r = ocl::block_ranges(v, side);
+      const std::uint64_t s = std::uint64_t(side);
+      REQUIRE(r.nx == (n[0] + s - 1) / s);
+      REQUIRE(r.ny == (n[1] + s - 1) / s);
+      REQUIRE(r.nz == (n[2] + s - 1) / s);
+      bool all = true;
+      for (std::uint64_t k = 0; k < r.nz; ++k)
+        for (std::uint64_t j = 0; j < r.ny; ++j)
+          for (std::uint64_t i = 0; i < r.nx; ++i) {
+            // Brute force over voxels [s b - 1, s (b + 1) + 1] clamped
+            double lo = 1e30, hi = -1e30;
+            const std::uint64_t b[3] = {i, j, k};
+            std::uint64_t a0[3], a1[3];
+            for (int a = 0; a < 3; ++a) {
+              a0[a] = b[a] * s >= 1 ? b[a] * s - 1 : 0;
+              a1[a] = std::min(n[std::size_t(a)] - 1, (b[a] + 1) * s + 1);
+            }
+            for (std::uint64_t z = a0[2]; z <= a1[2]; ++z)
+              for (std::uint64_t y = a0[1]; y <= a1[1]; ++y)
+                for (std::uint64_t x = a0[0]; x <= a1[0]; ++x) {
+                  lo = std::min(lo, v.value(x, y, z));
+                  hi = std::max(hi, v.value(x, y, z));
+                }
+            const std::size_t at = std::size_t(i + r.nx * (j + r.ny * k));
+            all = all && double(r.lo[at]) == double(float(lo)) && double(r.hi[at]) == double(float(hi));
+          }
+      CHECK(all);
+    }
+  }
+}
+
 TEST_CASE("block ranges hold every voxel within one of each block, and the plan marks the transparent blocks") {
   const Volume v = small_cube();
   const ocl::BlockRanges r = ocl::block_ranges(v, 4);

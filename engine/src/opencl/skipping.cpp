@@ -64,6 +64,16 @@ std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std:
 
 namespace {
 
+// lo = min(lo, a), hi = max(hi, b) over `count` entries (restrict: the voxel types alias
+// everything, which would otherwise keep the loop scalar)
+template <class V>
+void widen(V* __restrict lo, V* __restrict hi, const V* __restrict a, const V* __restrict b, std::uint64_t count) {
+  for (std::uint64_t i = 0; i < count; ++i) {
+    lo[i] = std::min(lo[i], a[i]);
+    hi[i] = std::max(hi[i], b[i]);
+  }
+}
+
 template <class V>
 BlockRanges block_ranges_of(const Volume& v, int side, int threads) {
   BlockRanges r;
@@ -75,53 +85,53 @@ BlockRanges block_ranges_of(const Volume& v, int side, int threads) {
   r.nz = (n[2] + s - 1) / s;
   auto first = [&](std::uint64_t b) { return b * s >= 1 ? b * s - 1 : 0; };
   auto last = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, (b + 1) * s + 1); };
-  // Separable: ranges over the x reach per (block x, y, z), then over y, then over z
+  // Separable, in the voxels' own type (min and max commute with the monotone conversion to
+  // float, and float voxels are finite): ranges over the z reach per (x, y, block z), then
+  // over the y reach per (x, block y, block z), both along whole rows of x (contiguous, so
+  // vectorised), then over the x reach of the remaining sixteenth. Each pass in slabs of
+  // blocks on the host's threads, each slab writing its own entries.
   const V* d = v.data_as<V>();
-  // (each pass in slabs of z on the host's threads, each slab writing its own entries)
-  std::vector<float> lo_x(std::size_t(r.nx * n[1] * n[2])), hi_x(lo_x.size());
-  parallel_for(n[2], [&](std::uint64_t z0, std::uint64_t z1) {
-    for (std::uint64_t z = z0; z < z1; ++z)
-      for (std::uint64_t y = 0; y < n[1]; ++y) {
-        const V* row = d + n[0] * (y + n[1] * z);
-        for (std::uint64_t i = 0; i < r.nx; ++i) {
-          float lo = float(row[first(i)]), hi = lo;
-          for (std::uint64_t x = first(i); x <= last(i, n[0]); ++x) {
-            lo = std::min(lo, float(row[x]));
-            hi = std::max(hi, float(row[x]));
-          }
-          lo_x[std::size_t(i + r.nx * (y + n[1] * z))] = lo;
-          hi_x[std::size_t(i + r.nx * (y + n[1] * z))] = hi;
-        }
-      }
-  }, threads);
-  std::vector<float> lo_y(std::size_t(r.nx * r.ny * n[2])), hi_y(lo_y.size());
-  parallel_for(n[2], [&](std::uint64_t z0, std::uint64_t z1) {
-    for (std::uint64_t z = z0; z < z1; ++z)
-      for (std::uint64_t j = 0; j < r.ny; ++j)
-        for (std::uint64_t i = 0; i < r.nx; ++i) {
-          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-          for (std::uint64_t y = first(j); y <= last(j, n[1]); ++y) {
-            lo = std::min(lo, lo_x[std::size_t(i + r.nx * (y + n[1] * z))]);
-            hi = std::max(hi, hi_x[std::size_t(i + r.nx * (y + n[1] * z))]);
-          }
-          lo_y[std::size_t(i + r.nx * (j + r.ny * z))] = lo;
-          hi_y[std::size_t(i + r.nx * (j + r.ny * z))] = hi;
-        }
-  }, threads);
-  r.lo.resize(std::size_t(r.nx * r.ny * r.nz));
-  r.hi.resize(r.lo.size());
+  const std::uint64_t nx = n[0], nxy = n[0] * n[1];
+  std::vector<V> lo_z(std::size_t(nxy * r.nz)), hi_z(lo_z.size());
   parallel_for(r.nz, [&](std::uint64_t k0, std::uint64_t k1) {
-    for (std::uint64_t k = k0; k < k1; ++k)
-      for (std::uint64_t j = 0; j < r.ny; ++j)
-        for (std::uint64_t i = 0; i < r.nx; ++i) {
-          float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-          for (std::uint64_t z = first(k); z <= last(k, n[2]); ++z) {
-            lo = std::min(lo, lo_y[std::size_t(i + r.nx * (j + r.ny * z))]);
-            hi = std::max(hi, hi_y[std::size_t(i + r.nx * (j + r.ny * z))]);
-          }
-          r.lo[std::size_t(i + r.nx * (j + r.ny * k))] = lo;
-          r.hi[std::size_t(i + r.nx * (j + r.ny * k))] = hi;
+    for (std::uint64_t k = k0; k < k1; ++k) {
+      V* lo = lo_z.data() + nxy * k;
+      V* hi = hi_z.data() + nxy * k;
+      std::copy(d + nxy * first(k), d + nxy * (first(k) + 1), lo);
+      std::copy(d + nxy * first(k), d + nxy * (first(k) + 1), hi);
+      for (std::uint64_t z = first(k) + 1; z <= last(k, n[2]); ++z) widen(lo, hi, d + nxy * z, d + nxy * z, nxy);
+    }
+  }, threads);
+  const std::uint64_t rows = r.ny * r.nz;  // (block y, block z)
+  std::vector<V> lo_y(std::size_t(nx * rows)), hi_y(lo_y.size());
+  parallel_for(rows, [&](std::uint64_t r0, std::uint64_t r1) {
+    for (std::uint64_t jk = r0; jk < r1; ++jk) {
+      const std::uint64_t j = jk % r.ny, k = jk / r.ny;
+      V* lo = lo_y.data() + nx * jk;
+      V* hi = hi_y.data() + nx * jk;
+      const V* lz = lo_z.data() + nxy * k;
+      const V* hz = hi_z.data() + nxy * k;
+      std::copy(lz + nx * first(j), lz + nx * (first(j) + 1), lo);
+      std::copy(hz + nx * first(j), hz + nx * (first(j) + 1), hi);
+      for (std::uint64_t y = first(j) + 1; y <= last(j, n[1]); ++y) widen(lo, hi, lz + nx * y, hz + nx * y, nx);
+    }
+  }, threads);
+  r.lo.resize(std::size_t(r.nx * rows));
+  r.hi.resize(r.lo.size());
+  parallel_for(rows, [&](std::uint64_t r0, std::uint64_t r1) {
+    for (std::uint64_t jk = r0; jk < r1; ++jk) {
+      const V* lo = lo_y.data() + nx * jk;
+      const V* hi = hi_y.data() + nx * jk;
+      for (std::uint64_t i = 0; i < r.nx; ++i) {
+        V l = lo[first(i)], h = hi[first(i)];
+        for (std::uint64_t x = first(i) + 1; x <= last(i, n[0]); ++x) {
+          l = std::min(l, lo[x]);
+          h = std::max(h, hi[x]);
         }
+        r.lo[std::size_t(i + r.nx * jk)] = float(l);
+        r.hi[std::size_t(i + r.nx * jk)] = float(h);
+      }
+    }
   }, threads);
   return r;
 }
