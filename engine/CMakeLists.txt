@@ -86,7 +86,7 @@ target_link_libraries(volcast_engine
 target_include_directories(volcast_engine PRIVATE ${VOLCAST_ZSTD_INCLUDE_DIR} ${VOLCAST_BLOSC_INCLUDE_DIR})
 
 # The OpenCL backend, with the kernels embedded in the library at build time
-set(VOLCAST_KERNELS raycast.cl layout_probe.cl)
+set(VOLCAST_KERNELS raycast.cl layout_probe.cl gradients.cl)
 # The files raycast.cl includes, one a stage (kernels/stages/) or a driver (kernels/drivers/)
 set(VOLCAST_KERNEL_PARTS shared/raycast_params.h
     stages/config.cl stages/sample.cl stages/classify.cl stages/intervals.cl stages/shade.cl stages/isosurface.cl
@@ -119,6 +119,7 @@ if(VOLCAST_WITH_OPENCL)
     src/opencl/several_volumes.cpp
     src/opencl/program_cache.cpp
     src/opencl/program_store.cpp
+    src/opencl/device_gradients.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)
   target_link_libraries(volcast_engine PRIVATE OpenCL::OpenCL)
   target_compile_definitions(volcast_engine PUBLIC VOLCAST_WITH_OPENCL=1)

@@ -3,12 +3,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "gradient_volume.h"
 #include "render_common.h"
 #include "sampled_volume.h"
 #include "support/devices.h"
+#ifdef VOLCAST_WITH_OPENCL
+#include "opencl/device.h"
+#include "opencl/device_gradients.h"
+#include "opencl/kernel_params.h"
+#endif
 #include "volcast/devices.h"
 #include "volcast/error.h"
 #include "volcast/renderer.h"
@@ -55,6 +63,59 @@ TEST_CASE("the precomputed differences are the voxels' central differences, clam
   CHECK(z.scale == 1);
   CHECK(std::all_of(z.halves.begin(), z.halves.end(), [](std::uint16_t h) { return h == 0; }));
 }
+
+#ifdef VOLCAST_WITH_OPENCL
+TEST_CASE("gradients made on the device are the host's bits, for every voxel type and half storage, at the volume's scale and a brick's") {
+  std::mt19937 rng(17);
+  const Dims n{37, 23, 19};
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    INFO("device ", d.label());
+    const auto device = ocl::device_context(d.index);
+    for (int kind = 0; kind < 5; ++kind) {  // uint8, uint16, int16, float32, half
+      const DataType type = kind == 0 ? DataType::uint8 : kind == 1 ? DataType::uint16 : kind == 2 ? DataType::int16 : DataType::float32;
+      CAPTURE(kind);
+      Volume v(type, Grid{n, {1, 1, 1}, {0, 0, 0}});
+      const double top = kind == 0 ? 255 : kind == 3 ? 3e4 : kind == 4 ? 6e4 : 32767, bottom = kind == 0 || kind == 1 ? 0 : -top;
+      std::uniform_real_distribution<double> value(bottom, kind == 1 ? 65535 : top);
+      for (std::uint64_t k = 0; k < n[2]; ++k)
+        for (std::uint64_t j = 0; j < n[1]; ++j)
+          for (std::uint64_t i = 0; i < n[0]; ++i) {
+            const double x = (i + j) % 7 == 0 ? 12 : value(rng);  // (some runs of equal voxels)
+            v.set_value(i, j, k, kind >= 3 ? x * (kind == 3 ? 1e-3 : 1) : std::round(x));
+          }
+      // Half storage: the device holds the halves, the host the half-rounded floats
+      std::vector<std::uint16_t> halves;
+      if (kind == 4) {
+        float* f = v.data_as<float>();
+        halves.resize(std::size_t(v.voxel_count()));
+        for (std::size_t i = 0; i < halves.size(); ++i) {
+          halves[i] = half_bits(f[i]);
+          f[i] = half_value(halves[i]);
+        }
+      }
+      const int dtype = kind == 4 ? VC_DTYPE_HALF : ocl::dtype_code(type);
+      const std::size_t voxel_bytes = kind == 4 ? halves.size() * 2 : std::size_t(v.size_bytes());
+      cl::Buffer voxels(device->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, voxel_bytes,
+                        kind == 4 ? static_cast<void*>(halves.data()) : static_cast<void*>(v.data_as<std::uint8_t>()));
+      for (const double given : {0.0, 4.0}) {  // the volume's own scale, and a brick's given one
+        CAPTURE(given);
+        const GradientVolume host = build_gradient_volume(v, given);
+        const std::optional<cl::Buffer> made = ocl::device_gradients(*device, voxels, dtype, n, host.scale, cl::Buffer());
+        REQUIRE(made);
+        std::vector<std::uint16_t> back(host.halves.size());
+        device->queue.enqueueReadBuffer(*made, CL_TRUE, 0, back.size() * 2, back.data());
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < back.size(); ++i) differ += back[i] != host.halves[i];
+        CHECK(differ == 0);
+      }
+    }
+    // A scale beyond float's normal range is left to the host
+    Volume tiny(DataType::uint8, Grid{{4, 4, 4}, {1, 1, 1}, {0, 0, 0}});
+    cl::Buffer voxels(device->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::size_t(64), static_cast<void*>(tiny.data_as<std::uint8_t>()));
+    CHECK_FALSE(ocl::device_gradients(*device, voxels, VC_DTYPE_UINT8, tiny.dims(), 1e300, cl::Buffer()));
+  }
+}
+#endif
 
 TEST_CASE("auto precomputes for shaded composites with a trilinear gradient; precomputed with a cubic filter is an input error") {
   const std::string lit = R"({"volume": {"generator": "marschner-lobb", "dims": [21, 21, 21]},

@@ -18,6 +18,9 @@
 #include "block_distance.h"
 #include "gradient_volume.h"
 #include "opencl/skipping.h"
+#ifdef VOLCAST_WITH_OPENCL
+#include "opencl/device_gradients.h"
+#endif
 #include "parallel_for.h"
 #include "sampled_volume.h"
 #include "support/devices.h"
@@ -193,6 +196,7 @@ TEST_CASE("half floats on several threads are half_bits of each value, and stora
   CHECK_THROWS_WITH_AS(sampled_volume(v, r, false), doctest::Contains("at linear index 9000 is -70000"), InputError);
 }
 
+#ifdef VOLCAST_WITH_OPENCL
 TEST_CASE("a camera move, new lights or a transfer-function edit reuse a shaded volume's gradients and uploads") {
   if (test::devices_under_test().empty()) return;
   auto v = std::make_shared<Volume>(odd_volume(DataType::int16, 38));
@@ -200,18 +204,25 @@ TEST_CASE("a camera move, new lights or a transfer-function edit reuse a shaded 
       "lights": [{"type": "directional", "direction": [-1, -0.4, -0.8]}]})");
   s.transfer = TransferFunction::from_points({{-30000, {1, 1, 1, 0}}, {30000, {1, 1, 1, 0.8}}});
   auto renderer = make_opencl_renderer();
+  // The voxels (2 bytes a voxel) sent, the gradients made on the device from them (8 bytes
+  // a voxel, sent by nothing), or where this device has no buffer path on the host and sent
+  const std::uint64_t gradients_made = gradient_volumes_made(), on_device = ocl::device_gradient_volumes_made();
   const RenderResult first = renderer->render(s);
-  // The voxels (2 bytes) and the gradients (8 bytes) a voxel
-  CHECK(first.stats.upload_bytes == 10 * v->voxel_count());
+  const bool device_made = ocl::device_gradient_volumes_made() == on_device + 1;
+  CHECK(device_made != (gradient_volumes_made() > gradients_made));
+  CHECK(first.stats.upload_bytes == (device_made ? 2 : 10) * v->voxel_count());
   s.camera.eye = s.camera.eye + Vec3d(4, -3, 2);
   CHECK(renderer->render(s).stats.upload_bytes == 0);
   s.transfer = TransferFunction::from_points({{-30000, {1, 0, 0, 0}}, {30000, {1, 0, 0, 0.4}}});
   CHECK(renderer->render(s).stats.upload_bytes == 0);
   s.lights.front().direction = Vec3d(0.3, -1, 0.2);
   CHECK(renderer->render(s).stats.upload_bytes == 0);
+  CHECK(ocl::device_gradient_volumes_made() == on_device + (device_made ? 1 : 0));  // (none made again)
   v->touch();  // new voxels: both again
-  CHECK(renderer->render(s).stats.upload_bytes == 10 * v->voxel_count());
+  CHECK(renderer->render(s).stats.upload_bytes == (device_made ? 2 : 10) * v->voxel_count());
+  CHECK(ocl::device_gradient_volumes_made() == on_device + (device_made ? 2 : 0));
 }
+#endif
 
 TEST_CASE("the block ranges are made once per volume: not again for a camera move or a transfer-function edit") {
   if (test::devices_under_test().empty()) return;

@@ -19,6 +19,48 @@ namespace volcast {
 
 namespace {
 
+// s = 2^floor(log2(32768 / max|D|)): the largest difference lands in [16384, 32768]
+double scale_of(double largest) { return largest > 0 ? std::ldexp(1.0, int(std::floor(std::log2(32768.0 / largest)))) : 1.0; }
+
+// max |D| over every voxel and axis of an integer volume (neighbours clamped, as build_of):
+// in int32 along whole rows, where the compiler vectorises it (restrict: the voxel types
+// alias everything)
+template <class V>
+std::int32_t largest_row_difference(const V* __restrict c, const V* __restrict y0, const V* __restrict y1,
+                                    const V* __restrict z0, const V* __restrict z1, std::uint64_t nx) {
+  std::int32_t m = 0;
+  for (std::uint64_t i = 0; i < nx; ++i) {
+    const std::int32_t dy = std::int32_t(y1[i]) - std::int32_t(y0[i]), dz = std::int32_t(z1[i]) - std::int32_t(z0[i]);
+    m = std::max(m, std::max(std::abs(dy), std::abs(dz)));
+  }
+  for (std::uint64_t i = 1; i + 1 < nx; ++i) m = std::max(m, std::abs(std::int32_t(c[i + 1]) - std::int32_t(c[i - 1])));
+  if (nx > 1) {
+    m = std::max(m, std::abs(std::int32_t(c[1]) - std::int32_t(c[0])));
+    m = std::max(m, std::abs(std::int32_t(c[nx - 1]) - std::int32_t(c[nx - 2])));
+  }
+  return m;
+}
+
+template <class V>
+double largest_integer_difference(const Volume& v, int threads) {
+  const Dims n = v.dims();
+  const V* d = v.data_as<V>();
+  const std::uint64_t nx = n[0], nxy = n[0] * n[1];
+  std::atomic<std::int32_t> largest{0};
+  parallel_for(n[2], [&](std::uint64_t k0, std::uint64_t k1) {
+    std::int32_t mine = 0;
+    for (std::uint64_t k = k0; k < k1; ++k)
+      for (std::uint64_t j = 0; j < n[1]; ++j)
+        mine = std::max(mine, largest_row_difference(d + nx * j + nxy * k, d + nx * (j > 0 ? j - 1 : 0) + nxy * k,
+                                                     d + nx * std::min(j + 1, n[1] - 1) + nxy * k,
+                                                     d + nx * j + nxy * (k > 0 ? k - 1 : 0),
+                                                     d + nx * j + nxy * std::min(k + 1, n[2] - 1), nx));
+    for (std::int32_t seen = largest.load(); mine > seen && !largest.compare_exchange_weak(seen, mine);) {
+    }
+  }, threads);
+  return double(largest.load());
+}
+
 template <class V>
 GradientVolume build_of(const Volume& v, double scale, int threads) {
   const Dims n = v.dims();
@@ -40,6 +82,8 @@ GradientVolume build_of(const Volume& v, double scale, int threads) {
   GradientVolume g;
   if (scale > 0) {
     g.scale = scale;
+  } else if constexpr (std::is_integral_v<V>) {
+    g.scale = scale_of(largest_integer_difference<V>(v, threads));
   } else {
     // Slabs of z on the host's threads: the largest of their largest (a NaN difference is
     // passed over as on one thread, std::max keeping its first argument)
@@ -57,8 +101,7 @@ GradientVolume build_of(const Volume& v, double scale, int threads) {
       const std::lock_guard<std::mutex> lock(largest_mutex);
       largest = std::max(largest, mine);
     }, threads);
-    // s = 2^floor(log2(32768 / max|D|)): the largest difference lands in [16384, 32768]
-    g.scale = largest > 0 ? std::ldexp(1.0, int(std::floor(std::log2(32768.0 / largest)))) : 1.0;
+    g.scale = scale_of(largest);
   }
   if (scale < 0) {
     g.halves.clear();  // (the scale alone)
@@ -105,7 +148,7 @@ std::atomic<std::uint64_t> gradients_made{0};
 std::uint64_t gradient_volumes_made() { return gradients_made; }
 
 GradientVolume build_gradient_volume(const Volume& sampled, double scale, int threads) {
-  ++gradients_made;
+  if (scale >= 0) ++gradients_made;  // (not the scale alone: gradient_scale)
   switch (sampled.type()) {
     case DataType::uint8: return build_of<std::uint8_t>(sampled, scale, threads);
     case DataType::uint16: return build_of<std::uint16_t>(sampled, scale, threads);

@@ -49,7 +49,8 @@ struct GradientVolume {
 // `scale` > 0 sets s (a brick takes its whole volume's, model 15); 0 derives it as above.
 // Slabs of z on `threads` threads (0: the machine's, parallel_for.h), the same bits on any number.
 GradientVolume build_gradient_volume(const Volume& sampled, double scale = 0, int threads = 0);
-// How many times build_gradient_volume has run in this process (tests: what a frame makes again)
+// How many gradient volumes build_gradient_volume has made in this process, the scale alone
+// (gradient_scale) not counted (tests: what a frame makes again)
 std::uint64_t gradient_volumes_made();
 // The s that build_gradient_volume derives for `sampled`, without the gradients
 double gradient_scale(const Volume& sampled);

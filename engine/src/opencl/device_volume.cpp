@@ -9,6 +9,7 @@
 #include "gradient_volume.h"
 #include "invariant.h"
 #include "label_slots.h"
+#include "opencl/device_gradients.h"
 #include "opencl/kernel_params.h"
 #include "sampled_volume.h"
 #include "transfer_table.h"
@@ -124,21 +125,32 @@ const cl::Buffer& DeviceVolume::uniform_blocks() {
 }
 
 const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
-  if (!gradients_()) {
-    const DeviceInfo& info = device_->info;
-    // (the prefetched ones where they were made at this scale: the volume's own, 0)
-    std::shared_ptr<const GradientVolume> made =
-        prepared_ && prepared_->gradients && gradient_scale_ == 0 ? std::move(prepared_->gradients) : nullptr;
-    if (!made) made = std::make_shared<const GradientVolume>(build_gradient_volume(*sampled_, gradient_scale_));
-    const GradientVolume& gv = *made;
-    if (gv.bytes() > info.max_allocation)
-      throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(gv.bytes()) +
-                         " bytes but device " + info.label() + " allows at most " +
-                         std::to_string(info.max_allocation) + " in one allocation; use gradients on-the-fly");
-    gradients_ = filled_buffer(spare_gradients_, std::size_t(gv.bytes()), gv.halves.data());
-    gradient_unscale_ = 1 / (2 * gv.scale);
-    upload_bytes += gv.bytes();
+  if (gradients_()) return gradients_;
+  const DeviceInfo& info = device_->info;
+  const std::uint64_t bytes = 8 * sampled_->voxel_count();
+  if (bytes > info.max_allocation)
+    throw RuntimeError("render.gradients: the precomputed gradients need " + std::to_string(bytes) + " bytes but device " +
+                       info.label() + " allows at most " + std::to_string(info.max_allocation) +
+                       " in one allocation; use gradients on-the-fly");
+  // (the prefetched ones where they were made at this scale: the volume's own, 0)
+  std::shared_ptr<const GradientVolume> made =
+      prepared_ && prepared_->gradients && gradient_scale_ == 0 ? std::move(prepared_->gradients) : nullptr;
+  // Else made on the device from the voxel buffer (the same bits), where it holds one
+  if (!made && buffer_()) {
+    const double scale = gradient_scale_ > 0 ? gradient_scale_ : gradient_scale(*sampled_);
+    if (std::optional<cl::Buffer> on_device =
+            device_gradients(*device_, buffer_, dtype_, sampled_->dims(), scale, std::move(spare_gradients_))) {
+      gradients_ = std::move(*on_device);
+      spare_gradients_ = cl::Buffer();
+      gradient_unscale_ = 1 / (2 * scale);
+      return gradients_;
+    }
   }
+  if (!made) made = std::make_shared<const GradientVolume>(build_gradient_volume(*sampled_, gradient_scale_));
+  const GradientVolume& gv = *made;
+  gradients_ = filled_buffer(spare_gradients_, std::size_t(gv.bytes()), gv.halves.data());
+  gradient_unscale_ = 1 / (2 * gv.scale);
+  upload_bytes += gv.bytes();
   return gradients_;
 }
 

@@ -69,8 +69,9 @@ class DeviceVolume {
   // The uniform-block flags of the sampled volume (kUniformBlock voxels a side), made and
   // uploaded on first use
   const cl::Buffer& uniform_blocks();
-  // The precomputed gradients (model 7), made and uploaded on first use; adds the bytes
-  // sent to `upload_bytes`
+  // The precomputed gradients (model 7), made on first use: the prefetched host ones where
+  // there are, else on the device from the voxel buffer (device_gradients.h), else (the image
+  // sampler) on the host and uploaded; adds the bytes sent to `upload_bytes`
   const cl::Buffer& gradients(std::uint64_t& upload_bytes);
   const cl::Buffer& gradient_buffer() const { return gradients_; }
   // Frees the last volume's gradient buffer kept for reuse (a frame that reads none)
