@@ -291,11 +291,12 @@ def build_points(vtk, points):
     return color, opacity
 
 
-def render_vtk(args):
+def vtk_pipeline(s, mapper_kind, threads):
+    """The VTK pipeline of a loaded scene (load_scene): a dict of the window, camera, image data,
+    volume property, its colour and opacity functions and the mapper (vtk_moments.py reuses it)."""
     import vtk
     from vtk.util import numpy_support
 
-    s = load_scene(args.scene, args.size)
     nx, ny, nz = s["dims"]
 
     # The volume: voxel (i, j, k) at origin + (i, j, k) * spacing, x fastest (as volcast)
@@ -330,9 +331,9 @@ def render_vtk(args):
         prop.ShadeOff()
 
     step = float(s["step"])
-    if args.mapper == "fixed":
+    if mapper_kind == "fixed":
         mapper = vtk.vtkFixedPointVolumeRayCastMapper()
-        mapper.SetNumberOfThreads(args.threads)
+        mapper.SetNumberOfThreads(threads)
         mapper.SetInteractiveSampleDistance(step)
         mapper.SetImageSampleDistance(1.0)
         mapper.SetMinimumImageSampleDistance(1.0)
@@ -381,6 +382,18 @@ def render_vtk(args):
     camera.SetViewAngle(s["fov_y"])
     camera.UseHorizontalViewAngleOff()
     renderer.ResetCameraClippingRange()
+
+    return {"vtk": vtk, "window": window, "camera": camera, "image": image, "property": prop, "color": color,
+            "opacity": opacity, "mapper": mapper}
+
+
+def render_vtk(args):
+    import vtk
+    from vtk.util import numpy_support
+
+    s = load_scene(args.scene, args.size)
+    p = vtk_pipeline(s, args.mapper, args.threads)
+    window, camera, mapper = p["window"], p["camera"], p["mapper"]
 
     # First frame (data upload, tables, gradients, shader build), then warm-up and timed
     # frames; camera.Modified() makes every frame a full re-render, WaitForCompletion a
