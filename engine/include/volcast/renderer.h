@@ -52,8 +52,9 @@ class Renderer {
   // Cancelled when cancel() stopped it.
   virtual RenderResult render(const Scene& scene, const ProgressFn& progress = {}) = 0;
   // Makes on the host, ahead of its frame, what a frame of `next` derives from its volume (the
-  // OpenCL renderer: the voxels as sampled, their half floats, the precomputed gradients, the
-  // skipping block ranges and plan, and uniform blocks; the scalar renderer nothing), so that the frame
+  // OpenCL renderer: the voxels as sampled, their half floats, the skipping block ranges and
+  // plan, uniform blocks, and the precomputed gradients of the image sampler (those of a voxel
+  // buffer are made on the device at the frame); the scalar renderer nothing), so that the frame
   // of that volume only uploads them. May run on another thread while render() runs (a batch
   // of time steps prefetches the next step during the current frame: render_frames in
   // volcast/frames.h). Keeps the last; no image changes. Throws what the making throws.

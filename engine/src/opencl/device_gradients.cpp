@@ -41,9 +41,13 @@ std::optional<cl::Buffer> device_gradients(const DeviceContext& device, const cl
   kernel.setArg(3, cl_uint(dims[1]));
   kernel.setArg(4, cl_uint(dims[2]));
   kernel.setArg(5, cl_float(scale));
-  device.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(std::size_t(dims[0]), std::size_t(dims[1]),
-                                                                       std::size_t(dims[2])));
-  device.queue.finish();
+  // (waited on by its event, as every dispatch is: the queue is shared by the renderers of
+  // this device, on any threads)
+  cl::Event done;
+  device.queue.enqueueNDRangeKernel(kernel, cl::NullRange,
+                                    cl::NDRange(std::size_t(dims[0]), std::size_t(dims[1]), std::size_t(dims[2])), cl::NullRange,
+                                    nullptr, &done);
+  done.wait();
   ++made;
   return out;
 }

@@ -41,7 +41,9 @@ HostDerived derive_on_host(const Scene& scene, int along) {
     d.halves.resize(std::size_t(v.voxel_count()));
     half_bits_of(v.data_as<float>(), d.halves.size(), d.halves.data());
   }
-  if (uses_precomputed_gradients(scene)) d.gradients = std::make_shared<const GradientVolume>(build_gradient_volume(v, 0));
+  // (the image sampler's gradients: a buffer's are made on the device from its voxels, in
+  // less time than the host's build and their upload, device_gradients.h)
+  if (uses_precomputed_gradients(scene) && d.image) d.gradients = std::make_shared<const GradientVolume>(build_gradient_volume(v, 0));
   // The block ranges, and (not by label) the frame's plan as prepare() will ask it: the same
   // table of the same sampled range
   if (scene.render.empty_space_block > 0) d.skipping.adopt(block_ranges(v, scene.render.empty_space_block));
@@ -135,8 +137,12 @@ const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
   // (the prefetched ones where they were made at this scale: the volume's own, 0)
   std::shared_ptr<const GradientVolume> made =
       prepared_ && prepared_->gradients && gradient_scale_ == 0 ? std::move(prepared_->gradients) : nullptr;
-  // Else made on the device from the voxel buffer (the same bits), where it holds one
-  if (!made && buffer_()) {
+  // Else made on the device from the voxel buffer (the same bits), where it holds one; not on
+  // PoCL's basic device, which runs each command in the thread that enqueues it and
+  // deadlocked there (in pocl_update_event_running) when renderers on several threads shared
+  // its queue (the api suite's threaded case)
+  const bool inline_device = info.platform == "Portable Computing Language" && info.name.rfind("basic", 0) == 0;
+  if (!made && buffer_() && !inline_device) {
     const double scale = gradient_scale_ > 0 ? gradient_scale_ : gradient_scale(*sampled_);
     if (std::optional<cl::Buffer> on_device =
             device_gradients(*device_, buffer_, dtype_, sampled_->dims(), scale, std::move(spare_gradients_))) {

@@ -31,7 +31,8 @@ VolumeImage volume_image(const DeviceContext& device, const Volume& v);
 
 // What a frame derives on the host from its scene's volume before it uploads (Renderer::
 // prefetch): the voxels as sampled, their half floats under storage half, the precomputed
-// gradients where the frame reads them, the skipping block ranges and the uniform blocks of a
+// gradients where the frame reads them from a 3D image (a buffer's are made on the device),
+// the skipping block ranges and the uniform blocks of a
 // shaded frame; made by derive_on_host, on any thread, from the scene alone
 struct HostDerived {
   const Volume* volume = nullptr;  // the volume it was made from, and how it is sampled
@@ -41,7 +42,7 @@ struct HostDerived {
   std::shared_ptr<const Volume> holds;    // (keeps `volume` alive)
   std::shared_ptr<const Volume> sampled;  // sampled_volume(...)
   std::vector<std::uint16_t> halves;      // storage half's buffer (buffer sampler), else empty
-  std::shared_ptr<const GradientVolume> gradients;  // precomputed gradients read, else null
+  std::shared_ptr<const GradientVolume> gradients;  // the image sampler's precomputed gradients, else null
   std::vector<std::uint8_t> uniform;      // shaded composites' uniform blocks, else empty
   // The skipping: its block ranges, and where the scene is not by label the plan of the
   // frame's own transfer function and table
