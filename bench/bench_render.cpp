@@ -2,7 +2,8 @@
 //
 // Usage: volcast_bench_render [--sizes 512,1024]
 //                             [--backends scalar,opencl,opencl-noskip,opencl-generic,opencl-nopackets,
-//                                         opencl-packets,opencl-exact,opencl-noinray,opencl-bricks=BYTES]
+//                                         opencl-packets,opencl-lanes8,opencl-lanes16,opencl-exact,
+//                                         opencl-noinray,opencl-bricks=BYTES]
 //                             [--scene SCENE.json] (default: the unshaded paper scene)
 //                             [--device SPEC] [--local WxH] [--tile N] [--runs N]
 // Prints ms per frame, rays per second and effective samples per second: box chord / step
@@ -10,7 +11,9 @@
 // actually taken (as a fraction of those); and the first frame's time (upload, program
 // build, empty-space classification) apart from the steady state. opencl-noskip turns
 // empty-space skipping off, opencl-nopackets turns the packet kernel off (one ray per work-item
-// instead), opencl-packets forces it wherever it covers the scene, opencl-exact turns the
+// instead), opencl-packets forces it wherever it covers the scene, opencl-lanes8 and
+// opencl-lanes16 force packets of 8 or 16 rays (OpenClOptions::packet_lanes; the packets
+// themselves where the renderer picks them), opencl-exact turns the
 // transfer table off (render.transfer_table 0), opencl-noinray turns skipping along the ray off
 // (OpenClOptions::skip_along_rays 0: the box clip alone; several volumes: no jumps), opencl-bricks=BYTES sets render.max_device_bytes
 // (docs/model.md section 15: brick by brick beyond it; the grid follows the name).
@@ -79,6 +82,8 @@ int main(int argc, char** argv) {
       if (b == "opencl-nopackets") o.packets = 0;
       if (b == "opencl-packets") o.packets = 1;
       if (b == "opencl-noinray") o.skip_along_rays = 0;
+      if (b == "opencl-lanes8") o.packet_lanes = 8;
+      if (b == "opencl-lanes16") o.packet_lanes = 16;
       if (b == "scalar") r = make_scalar_renderer();
       else r = make_opencl_renderer(o);
       Scene sc = scene;

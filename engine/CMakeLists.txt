@@ -88,7 +88,7 @@ target_include_directories(volcast_engine PRIVATE ${VOLCAST_ZSTD_INCLUDE_DIR} ${
 # The OpenCL backend, with the kernels embedded in the library at build time
 set(VOLCAST_KERNELS raycast.cl layout_probe.cl)
 # The files raycast.cl includes, one a stage (kernels/stages/) or a driver (kernels/drivers/)
-set(VOLCAST_KERNEL_PARTS shared/raycast_params.h
+set(VOLCAST_KERNEL_PARTS shared/raycast_params.h shared/lanes.h
     stages/config.cl stages/sample.cl stages/classify.cl stages/intervals.cl stages/shade.cl stages/isosurface.cl
     stages/accumulate.cl stages/march.cl stages/project.cl
     drivers/bricks.cl drivers/one_ray.cl drivers/volumes.cl drivers/volumes_modes.cl drivers/packets_sample.cl

@@ -19,11 +19,14 @@
  *                               the opacity, shadow and shading code
  *   -DVC_INDEX32=1              voxel indices fit 32 bits (fewer than 2^32 voxels);
  *                               otherwise they are 64-bit, for volumes of any size.
+ *   -DVC_PACKETS=1 -DVC_LANES=8|16  the packet drivers (drivers/packets_*.cl, CPU devices), VC_LANES
+ *                               rays per work-item in vector lanes (shared/lanes.h; 8 unless given)
  *   -DVC_BRICK=1                the buffer holds one brick of the volume (model section 15):
  *                               composite and projection rays take the samples the brick owns
  *                               and continue the march state of the bricks before it
  *                               (brick_state; drivers/bricks.cl). */
 #include "shared/raycast_params.h"
+#include "shared/lanes.h"  /* (the packet drivers' lanes, -DVC_LANES=8|16) */
 
 /* The stages, in the order each uses the ones before (docs/architecture.md) */
 #include "stages/config.cl"

@@ -176,11 +176,20 @@ if(VOLCAST_CLANG)
   # Several volumes (model 14): float32 voxels, an image a volume, and half voxels with
   # precomputed gradients
   add_test(NAME kernel_syntax_generic_volumes COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
-  # ... and several volumes in packets of rays (drivers/volumes_packets.cl), float32 and half
-  add_test(NAME kernel_syntax_generic_volumes_packets
-           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 -DVC_PACKETS=1 -DVC_INDEX32=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
-  add_test(NAME kernel_syntax_generic_volumes_packets_half
-           COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_VOLUMES=1 -DVC_PACKETS=1 -DVC_INDEX32=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # ... and several volumes in packets of rays (drivers/volumes_packets.cl), float32 and half, in
+  # packets of 8 rays and of 16 (shared/lanes.h: the names of the 8-lane tests stay as they were)
+  foreach(lanes 8 16)
+    set(suffix "")
+    if(lanes EQUAL 16)
+      set(suffix "_lanes16")
+    endif()
+    add_test(NAME kernel_syntax_generic_volumes_packets${suffix}
+             COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 -DVC_PACKETS=1 -DVC_LANES=${lanes} -DVC_INDEX32=1
+                     ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+    add_test(NAME kernel_syntax_generic_volumes_packets_half${suffix}
+             COMMAND ${cl_check} -DVC_DTYPE=4 -DVC_VOLUMES=1 -DVC_PACKETS=1 -DVC_LANES=${lanes} -DVC_INDEX32=1
+                     ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  endforeach()
   add_test(NAME kernel_syntax_generic_volumes_image
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_VOLUMES=1 -DVC_IMAGE=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_specialised_volumes_half
@@ -243,25 +252,31 @@ if(VOLCAST_CLANG)
                    -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
                    -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=0
                    ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
-  # The packet kernel: tabulated points shaded with shadows, and labels
-  add_test(NAME kernel_syntax_specialised_packets_points
-           COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
-                   -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0
-                   -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=2
-                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=1 -DVC_HOST_DEPTH=1
-                   -DVC_HOST_COLOUR=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
-  add_test(NAME kernel_syntax_specialised_packets_labels
-           COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
-                   -DVC_PERSPECTIVE=0 -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0
-                   -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
-                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
-  # The packet kernel pre-classifying (model 5(e)): opacity-weighted control points of int16, shaded
-  add_test(NAME kernel_syntax_specialised_packets_preclassified
-           COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
-                   -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=0 -DVC_MODE=0
-                   -DVC_SHADING=1 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
-                   -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=2 -DVC_SKIP=2 -DVC_TABLE=0
-                   -DVC_GRADIENTS=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  # The packet kernel, in packets of 8 rays and of 16: tabulated points shaded with shadows, and labels
+  foreach(lanes 8 16)
+    set(suffix "")
+    if(lanes EQUAL 16)
+      set(suffix "_lanes16")
+    endif()
+    add_test(NAME kernel_syntax_specialised_packets_points${suffix}
+             COMMAND ${cl_check} -DVC_DTYPE=2 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
+                     -DVC_LANES=${lanes} -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=1 -DVC_MODE=0
+                     -DVC_SHADING=1 -DVC_SHADOWS=1 -DVC_COOK_TORRANCE=1 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=2
+                     -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=1 -DVC_TABLE=1 -DVC_GRADIENTS=1 -DVC_HOST_DEPTH=1
+                     -DVC_HOST_COLOUR=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+    add_test(NAME kernel_syntax_specialised_packets_labels${suffix}
+             COMMAND ${cl_check} -DVC_DTYPE=0 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
+                     -DVC_LANES=${lanes} -DVC_PERSPECTIVE=0 -DVC_TRILINEAR=0 -DVC_CUBIC=0 -DVC_LABELS=1 -DVC_BACKGROUND=0 -DVC_MODE=0
+                     -DVC_SHADING=0 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                     -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_SKIP=2 -DVC_TABLE=0 -DVC_GRADIENTS=0 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+    # The packet kernel pre-classifying (model 5(e)): opacity-weighted control points of int16, shaded
+    add_test(NAME kernel_syntax_specialised_packets_preclassified${suffix}
+             COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_SPECIALISED=1 -DVC_INDEX32=1 -DVC_SHORT_AXES=1 -DVC_PACKETS=1
+                     -DVC_LANES=${lanes} -DVC_PERSPECTIVE=1 -DVC_TRILINEAR=1 -DVC_CUBIC=0 -DVC_LABELS=0 -DVC_BACKGROUND=0 -DVC_MODE=0
+                     -DVC_SHADING=1 -DVC_SHADOWS=0 -DVC_COOK_TORRANCE=0 -DVC_REFLECT=0 -DVC_REFRACT=0 -DVC_QUADRATURE=0
+                     -DVC_OPTICAL_DEPTH=0 -DVC_PREINTEGRATED=0 -DVC_PRECLASSIFIED=2 -DVC_SKIP=2 -DVC_TABLE=0
+                     -DVC_GRADIENTS=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
+  endforeach()
   add_test(NAME kernel_syntax_native_math
            COMMAND ${cl_check} -DVC_DTYPE=3 -DVC_NATIVE_MATH=1 ${PROJECT_SOURCE_DIR}/kernels/raycast.cl)
   add_test(NAME kernel_syntax_layout_probe COMMAND ${cl_check} ${PROJECT_SOURCE_DIR}/kernels/layout_probe.cl)

@@ -394,9 +394,9 @@ TEST_CASE("skipping along a very long axis stays exact for tricubic filters") {
   }
 }
 
-TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample for sample") {
+TEST_CASE("packets of 8 and of 16 rays render what one ray per work-item renders, sample for sample") {
   const std::string ml = kMarschnerLobbWithSpace;
-  // Widths that are not multiples of 8 leave lanes of the last packet of a row without a pixel
+  // Widths that are not multiples of 8 or 16 leave lanes of the last packet of a row without a pixel
   const std::vector<std::pair<std::string, std::string>> scenes = {
       {"paper labels", R"({"volume": {"generator": "paper", "dims": [64, 64, 64]}, "camera": {"width": 45, "height": 40}})"},
       {"paper labels, light, shadows",
@@ -430,36 +430,56 @@ TEST_CASE("packets of 8 rays render what one ray per work-item renders, sample f
           "crop": {"min": [20, -1, 20], "max": [41, 41, 41], "invert": true}}})"},
       {"paper labels cut-away", R"({"volume": {"generator": "paper", "dims": [48, 48, 48]}, "camera": {"width": 37, "height": 30},
           "render": {"crop": {"min": [24, -1, 24], "max": [60, 60, 60], "invert": true}}})"},
+      // Fewer pixels in a row than one packet of 16 has lanes
+      {"ml trilinear table, narrow", "{" + ml + R"(, "camera": {"width": 11, "height": 23}, "render": {"step": 0.5}})"},
   };
   for (int index : devices_under_test())
     for (int along : {0, 1}) {
-    OpenClOptions one, eight;
-    one.device = eight.device = std::to_string(index);
-    one.skip_along_rays = eight.skip_along_rays = along;
+    OpenClOptions one, eight, sixteen;
+    one.device = eight.device = sixteen.device = std::to_string(index);
+    one.skip_along_rays = eight.skip_along_rays = sixteen.skip_along_rays = along;
     one.packets = 0;
-    eight.packets = 1;
-    auto scalar = make_opencl_renderer(one), packets = make_opencl_renderer(eight);
+    eight.packets = sixteen.packets = 1;
+    eight.packet_lanes = 8;
+    sixteen.packet_lanes = 16;
+    auto scalar = make_opencl_renderer(one);
+    const std::vector<std::pair<int, std::shared_ptr<Renderer>>> packet_drivers = {
+        {8, make_opencl_renderer(eight)}, {16, make_opencl_renderer(sixteen)}};
     for (const auto& entry : scenes) {
-      INFO("device ", index, ", skip_along_rays ", along, ", scene ", entry.first);
       const Scene s = parse_scene(entry.second, entry.first, "");
-      const RenderResult a = scalar->render(s), b = packets->render(s);
+      const RenderResult a = scalar->render(s);
       CHECK(a.stats.build_options.find("VC_PACKETS") == std::string::npos);
-      CHECK(b.stats.build_options.find("-DVC_PACKETS=1") != std::string::npos);
-      CHECK(a.stats.samples == b.stats.samples);
-      double worst = 0, worst_depth = 0;
-      for (std::size_t i = 0; i < a.image.rgba().size(); ++i)
-        worst = std::max(worst, double(std::abs(a.image.rgba()[i] - b.image.rgba()[i])));
-      for (std::size_t i = 0; i < a.image.depth().size(); ++i) {
-        const float da = a.image.depth()[i], db = b.image.depth()[i];
-        CHECK(std::isinf(da) == std::isinf(db));
-        if (!std::isinf(da)) worst_depth = std::max(worst_depth, double(std::abs(da - db)));
+      std::vector<RenderResult> by_width;
+      for (const auto& driver : packet_drivers) {
+        const int lanes = driver.first;
+        INFO("device ", index, ", skip_along_rays ", along, ", scene ", entry.first, ", lanes ", lanes);
+        const RenderResult b = driver.second->render(s);
+        CHECK(b.stats.build_options.find("-DVC_PACKETS=1 -DVC_LANES=" + std::to_string(lanes)) != std::string::npos);
+        CHECK(a.stats.samples == b.stats.samples);
+        double worst = 0, worst_depth = 0;
+        for (std::size_t i = 0; i < a.image.rgba().size(); ++i)
+          worst = std::max(worst, double(std::abs(a.image.rgba()[i] - b.image.rgba()[i])));
+        for (std::size_t i = 0; i < a.image.depth().size(); ++i) {
+          const float da = a.image.depth()[i], db = b.image.depth()[i];
+          CHECK(std::isinf(da) == std::isinf(db));
+          if (!std::isinf(da)) worst_depth = std::max(worst_depth, double(std::abs(da - db)));
+        }
+        // The same float arithmetic per lane; only contraction into fused multiply-adds may differ
+        CHECK(worst <= 1e-5);
+        CHECK(worst_depth <= 1e-4);
+        double sum = 0;
+        for (float x : b.image.rgba()) sum += x;
+        CHECK(sum > 0);  // something was rendered
+        by_width.push_back(b);
       }
-      // The same float arithmetic per lane; only contraction into fused multiply-adds may differ
-      CHECK(worst <= 1e-5);
-      CHECK(worst_depth <= 1e-4);
-      double sum = 0;
-      for (float x : b.image.rgba()) sum += x;
-      CHECK(sum > 0);  // something was rendered
+      // The widths: each lane is one ray, so 16 lanes take 8 lanes' samples, to float rounding
+      REQUIRE(by_width.size() == 2);
+      INFO("device ", index, ", skip_along_rays ", along, ", scene ", entry.first, ": 16 lanes against 8");
+      CHECK(by_width[0].stats.samples == by_width[1].stats.samples);
+      double worst = 0;
+      for (std::size_t i = 0; i < by_width[0].image.rgba().size(); ++i)
+        worst = std::max(worst, double(std::abs(by_width[0].image.rgba()[i] - by_width[1].image.rgba()[i])));
+      CHECK(worst <= 1e-6);
     }
   }
 }

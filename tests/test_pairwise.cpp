@@ -205,15 +205,17 @@ TEST_CASE("every scene of the covering set renders on both kernel drivers within
   };
   std::vector<Driver> drivers;
   for (const DeviceInfo& d : devices)
-    for (int packets : {1, 0}) {
-      // (a CPU device's packet drivers wherever they cover the scene, lit or not; another
-      // device's default driver)
-      if (packets == 0 && d.type != "cpu") continue;
+    for (int packets : {16, 8, 0}) {
+      // (a CPU device's packet drivers of 16 and of 8 lanes wherever they cover the scene, lit
+      // or not, and its one-ray driver; another device's default driver)
+      if (packets != 16 && d.type != "cpu") continue;
       OpenClOptions o;
       o.device = std::to_string(d.index);
-      o.packets = d.type == "cpu" ? packets : -1;
+      o.packets = d.type == "cpu" ? (packets > 0 ? 1 : 0) : -1;
+      o.packet_lanes = d.type == "cpu" ? packets : 0;
       o.specialise = false;  // one generic program a driver, not one a scene
-      drivers.push_back({d.label() + (packets == 0 ? " [one ray]" : ""), make_opencl_renderer(o)});
+      const std::string lanes = packets > 0 ? " [packets of " + std::to_string(packets) + "]" : " [one ray]";
+      drivers.push_back({d.label() + (d.type == "cpu" ? lanes : ""), make_opencl_renderer(o)});
     }
   for (const Assignment& a : scenes) {
     const Scene s = scene_of(a);

@@ -1,9 +1,10 @@
-// Several volumes in packets of 8 rays (kernels/drivers/volumes_packets.cl, docs/model.md section
-// 14): with every option the compatibility table lets several volumes take, the packet driver
-// (forced) takes the one-ray driver's samples, the same count, and gives its image to float
-// rounding (the one-ray image the pairwise and several-volume suites hold to the oracle), on
-// every CPU device under test; and the renderer picks the packets by itself for a composite
-// frame on a CPU device, lit or not, not with shadow rays or for a projection.
+// Several volumes in packets of 8 or 16 rays (kernels/drivers/volumes_packets.cl, docs/model.md
+// section 14): with every option the compatibility table lets several volumes take, the packet
+// driver (forced) at either width takes the one-ray driver's samples, the same count, and gives
+// its image to float rounding (the one-ray image the pairwise and several-volume suites hold to
+// the oracle), on every CPU device under test, and the two widths give one image; and the
+// renderer picks the packets by itself for a composite frame on a CPU device, lit or not, not
+// with shadow rays or for a projection.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -29,10 +30,11 @@ double max_difference(const Image& a, const Image& b) {
   return worst;
 }
 
-std::shared_ptr<Renderer> driver(const DeviceInfo& d, int packets) {
+std::shared_ptr<Renderer> driver(const DeviceInfo& d, int packets, int lanes = 0) {
   OpenClOptions o;
   o.device = std::to_string(d.index);
   o.packets = packets;
+  o.packet_lanes = lanes;
   o.specialise = false;  // (one generic program a driver)
   return make_opencl_renderer(o);
 }
@@ -41,7 +43,7 @@ bool ran_packets(const RenderResult& r) { return r.stats.build_options.find("-DV
 
 }  // namespace
 
-TEST_CASE("with every option several volumes take, the packets take the one-ray driver's samples and its image") {
+TEST_CASE("with every option several volumes take, the packets of 8 and of 16 take the one-ray driver's samples and its image") {
   std::vector<DeviceInfo> cpus;
   for (const DeviceInfo& d : test::devices_under_test())
     if (d.type == "cpu") cpus.push_back(d);
@@ -56,9 +58,10 @@ TEST_CASE("with every option several volumes take, the packets take the one-ray 
       names.push_back(o.name);
   CHECK(names.size() > 15);
   for (const DeviceInfo& d : cpus) {
-    const std::shared_ptr<Renderer> packets = driver(d, 1), one_ray = driver(d, 0);
+    const std::shared_ptr<Renderer> packets = driver(d, 1, 8), sixteen = driver(d, 1, 16), one_ray = driver(d, 0);
     for (const std::string& name : names) {
       Scene s = test::pipeline_scene();
+      s.camera.width = 37, s.camera.height = 23;  // (rows that end in a part of a packet of 8 and of 16)
       test::pipeline_option("several volumes").apply(s);
       if (!name.empty()) {
         const test::PipelineOption& o = test::pipeline_option(name);
@@ -75,6 +78,17 @@ TEST_CASE("with every option several volumes take, the packets take the one-ray 
       const double diff = max_difference(a.image, b.image);
       INFO("max difference ", diff);
       CHECK(diff <= 1e-6);
+      // 16 lanes: the same rays, samples and image as 8 (and the 8-lane program where 8 run)
+      const RenderResult c = sixteen->render(s);
+      CHECK(ran_packets(c) == ran_packets(a));
+      if (ran_packets(a)) {
+        CHECK(a.stats.build_options.find("-DVC_LANES=8") != std::string::npos);
+        CHECK(c.stats.build_options.find("-DVC_LANES=16") != std::string::npos);
+      }
+      CHECK(c.stats.samples == b.stats.samples);
+      const double wide = max_difference(c.image, a.image);
+      INFO("16 lanes against 8: max difference ", wide);
+      CHECK(wide <= 1e-6);
     }
   }
 }

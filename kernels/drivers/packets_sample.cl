@@ -1,24 +1,25 @@
 /* kernels/drivers/packets_sample.cl (kernels/raycast.cl includes it, in order; embedded at build
- * time). Driver: packets of 8 rays (CPU devices), their sampling and classification in float8
- * lanes. */
-/* ---- Packets: 8 composite rays per work-item, marched in float8 lanes (CPU devices) ----
+ * time). Driver: packets of VC_LANES rays (CPU devices), their sampling and classification in
+ * vector lanes (shared/lanes.h). */
+/* ---- Packets: VC_LANES composite rays per work-item (8 or 16, the device's float vector
+ * width: docs/performance.md), marched in lanes of floatN (CPU devices) ----
  *
  * The same model and the same arithmetic per lane as vol_composite_ray, for the composite
  * mode with post-classification from the host's tables (control points tabulated, model
  * 5(d), or labels) or from the control points themselves, or pre-classification (model 5(e));
  * those two in packets_classify.cl. Nearest or trilinear buffer sampling, product
  * accumulation, 32-bit voxel indices and short axes; skipping by the box and along each lane's
- * ray.
+ * ray. A packet is VC_LANES neighbouring pixels of a row; lanes past the tile's edge march no
+ * ray and write nothing.
  * The voxel, table and gradient reads are per lane (x86 hardware gathers measured slower);
  * the ray setup, the march, the block tests and shading without shadow rays are vector.
  * Shading with shadow rays or on-the-fly gradients, the last segment and the pixel's
  * output run per lane with the scalar functions. The host picks this kernel and runs it in
  * work-groups of 4x4 packets (docs/performance.md). */
-#define VC_GATHER8(ptr, i)                                                                              \
-  (float8)(vc_load(ptr, (i).s0), vc_load(ptr, (i).s1), vc_load(ptr, (i).s2), vc_load(ptr, (i).s3),      \
-           vc_load(ptr, (i).s4), vc_load(ptr, (i).s5), vc_load(ptr, (i).s6), vc_load(ptr, (i).s7))
+/* Element i of every lane of an index vector, read with vc_load */
+#define VC_GATHER(ptr, i) VC_EACH_LANE(floatN, vc_load, ptr, i)
 
-/* any() of a lane mask (lanes 0 or -1) as an OR tree in vector registers and one sign test:
+/* any() of 8 lanes' mask (lanes 0 or -1) as an OR tree in vector registers and one sign test:
  * PoCL expands any(int8) into a shuffle, an extract and a branch per lane pair */
 static int vc_any8(int8 m) {
 #if defined(__x86_64__) && defined(__AVX__)
@@ -31,11 +32,31 @@ static int vc_any8(int8 m) {
 #endif
 }
 
+/* any() of the lanes' mask: 16 lanes as their halves ORed (one instruction), then vc_any8 */
+#if VC_LANES == 16
+static int vc_anyN(intN m) { return vc_any8(m.lo | m.hi); }
+#else
+#define vc_anyN vc_any8
+#endif
+
+/* The lanes of a mask (0 or -1) as bits, lane l at bit l */
+static uint vc_lane_bitsN(intN m) {
+  const intN bits = m & VC_LANE_BIT;
+#if VC_LANES == 16
+  const int8 b8 = bits.lo | bits.hi;
+#else
+  const int8 b8 = bits;
+#endif
+  const int4 b4 = b8.lo | b8.hi;
+  const int2 b2 = b4.lo | b4.hi;
+  return (uint)(b2.x | b2.y);
+}
+
 /* x clamped to [0, hi] by compare and select: NaN goes to 0, and no NaN-propagating fmin or
  * fmax (PoCL expands those into compare, min and blend per call) */
-static float8 vc_clamp8(float8 x, float hi) {
-  x = select((float8)(0.0f), x, x > 0.0f);
-  return select((float8)(hi), x, x < hi);
+static floatN vc_clampN(floatN x, float hi) {
+  x = select((floatN)(0.0f), x, x > 0.0f);
+  return select((floatN)(hi), x, x < hi);
 }
 
 /* Voxels i and i + 1 of each lane, as two vectors: one two-voxel read per lane */
@@ -50,95 +71,105 @@ static float8 vc_clamp8(float8 x, float hi) {
 /* 16-bit voxels: each lane's pair as one 32-bit word (little-endian: voxel i in the low
  * half), split by shifts; the even/odd shuffles of 16 shorts cost several times more */
 #define VC_WORD(d, i) as_uint(vload2(0, (d) + (i)))
-static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
-  const uint8 w = (uint8)(VC_WORD(d, i.s0), VC_WORD(d, i.s1), VC_WORD(d, i.s2), VC_WORD(d, i.s3), VC_WORD(d, i.s4),
-                          VC_WORD(d, i.s5), VC_WORD(d, i.s6), VC_WORD(d, i.s7));
+static void vol_gather_pairsN(__global const vc_voxel* d, uintN i, floatN* v0, floatN* v1) {
+  const uintN w = VC_EACH_LANE(uintN, VC_WORD, d, i);
 #if VC_DTYPE == VC_DTYPE_UINT16
-  *v0 = convert_float8(w & 0xFFFFu);
-  *v1 = convert_float8(w >> 16);
+  *v0 = convert_floatN(w & 0xFFFFu);
+  *v1 = convert_floatN(w >> 16);
 #else
-  *v0 = convert_float8(as_int8(w << 16) >> 16);
-  *v1 = convert_float8(as_int8(w) >> 16);
+  *v0 = convert_floatN(as_intN(w << 16) >> 16);
+  *v1 = convert_floatN(as_intN(w) >> 16);
 #endif
 }
 #undef VC_WORD
 #elif defined(__ENDIAN_LITTLE__) && VC_DTYPE == VC_DTYPE_UINT8
 /* 8-bit voxels: each lane's pair as one 16-bit word, split likewise */
 #define VC_WORD(d, i) as_ushort(vload2(0, (d) + (i)))
-static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
-  const uint8 w = convert_uint8((ushort8)(VC_WORD(d, i.s0), VC_WORD(d, i.s1), VC_WORD(d, i.s2), VC_WORD(d, i.s3),
-                                          VC_WORD(d, i.s4), VC_WORD(d, i.s5), VC_WORD(d, i.s6), VC_WORD(d, i.s7)));
-  *v0 = convert_float8(w & 0xFFu);
-  *v1 = convert_float8(w >> 8);
+static void vol_gather_pairsN(__global const vc_voxel* d, uintN i, floatN* v0, floatN* v1) {
+  const uintN w = convert_uintN(VC_EACH_LANE(ushortN, VC_WORD, d, i));
+  *v0 = convert_floatN(w & 0xFFu);
+  *v1 = convert_floatN(w >> 8);
 }
 #undef VC_WORD
 #else
+/* Other voxels: 8 lanes' pairs in one vector of 16, split by its even and odd components (16
+ * lanes as two halves of 8: OpenCL has no vector of 32) */
 static void vol_gather_pairs8(__global const vc_voxel* d, uint8 i, float8* v0, float8* v1) {
   const VC_PAIRS16 pairs = (VC_PAIRS16)(VC_PAIR(d, i.s0), VC_PAIR(d, i.s1), VC_PAIR(d, i.s2), VC_PAIR(d, i.s3),
                                         VC_PAIR(d, i.s4), VC_PAIR(d, i.s5), VC_PAIR(d, i.s6), VC_PAIR(d, i.s7));
   *v0 = convert_float8(pairs.even);
   *v1 = convert_float8(pairs.odd);
 }
+static void vol_gather_pairsN(__global const vc_voxel* d, uintN i, floatN* v0, floatN* v1) {
+#if VC_LANES == 16
+  float8 a0, a1, b0, b1;
+  vol_gather_pairs8(d, i.lo, &a0, &a1);
+  vol_gather_pairs8(d, i.hi, &b0, &b1);
+  *v0 = (float16)(a0, b0), *v1 = (float16)(a1, b1);
+#else
+  vol_gather_pairs8(d, i, v0, v1);
+#endif
+}
 #endif
 
-/* vol_trilinear_cell for 8 lanes: each lane's eight voxels c[0..7] in vol_pre_voxels' order
+/* vol_trilinear_cell in lanes: each lane's eight voxels c[0..7] in vol_pre_voxels' order
  * (000, 100, 010, 110, 001, 101, 011, 111) and its fractions */
-static void vol_cell8(const vc_grid* g, float8 qx, float8 qy, float8 qz, float8* c, float8* fx, float8* fy,
-                      float8* fz) {
+static void vol_cellN(const vc_grid* g, floatN qx, floatN qy, floatN qz, floatN* c, floatN* fx, floatN* fy,
+                      floatN* fz) {
   /* vol_trilinear_cell: q clamped to [0, q_max] (so floor is the truncation), the cell below
    * the last voxel */
-  qx = vc_clamp8(qx, g->q_max.x), qy = vc_clamp8(qy, g->q_max.y), qz = vc_clamp8(qz, g->q_max.z);
+  qx = vc_clampN(qx, g->q_max.x), qy = vc_clampN(qy, g->q_max.y), qz = vc_clampN(qz, g->q_max.z);
   /* (signed conversions, exact on [0, q_max]: the unsigned ones cost 5 instructions more a vector) */
-  const int8 sx = min(convert_int8(qx), (int)g->cell_max.x), sy = min(convert_int8(qy), (int)g->cell_max.y),
-             sz = min(convert_int8(qz), (int)g->cell_max.z);
-  *fx = qx - convert_float8(sx), *fy = qy - convert_float8(sy), *fz = qz - convert_float8(sz);
-  const uint8 cx = as_uint8(sx), cy = as_uint8(sy), cz = as_uint8(sz);
+  const intN sx = min(convert_intN(qx), (int)g->cell_max.x), sy = min(convert_intN(qy), (int)g->cell_max.y),
+             sz = min(convert_intN(qz), (int)g->cell_max.z);
+  *fx = qx - convert_floatN(sx), *fy = qy - convert_floatN(sy), *fz = qz - convert_floatN(sz);
+  const uintN cx = as_uintN(sx), cy = as_uintN(sy), cz = as_uintN(sz);
   const uint nx = (uint)g->nx, nxy = (uint)g->nxy;
   /* Every axis has at least 2 voxels (a render refuses one), so the cell's far corner is
    * inside (c <= n - 2): x1 = x0 + 1, y1 = y0 + nx, z1 = z0 + nxy. Each lane reads the x
    * neighbours as one pair, at one index from 4 row pointers. */
-  const uint8 i = cx + cy * nx + cz * nxy;
+  const uintN i = cx + cy * nx + cz * nxy;
   __global const vc_voxel* d = g->data;
-  vol_gather_pairs8(d, i, &c[0], &c[1]);
-  vol_gather_pairs8(d + nx, i, &c[2], &c[3]);
-  vol_gather_pairs8(d + nxy, i, &c[4], &c[5]);
-  vol_gather_pairs8(d + nx + nxy, i, &c[6], &c[7]);
+  vol_gather_pairsN(d, i, &c[0], &c[1]);
+  vol_gather_pairsN(d + nx, i, &c[2], &c[3]);
+  vol_gather_pairsN(d + nxy, i, &c[4], &c[5]);
+  vol_gather_pairsN(d + nx + nxy, i, &c[6], &c[7]);
 }
 
 /* vol_sample_trilinear, lane by lane */
-static float8 vol_sample_trilinear8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  float8 c[8], fx, fy, fz;
-  vol_cell8(g, qx, qy, qz, c, &fx, &fy, &fz);
+static floatN vol_sample_trilinearN(const vc_grid* g, floatN qx, floatN qy, floatN qz) {
+  floatN c[8], fx, fy, fz;
+  vol_cellN(g, qx, qy, qz, c, &fx, &fy, &fz);
   return VC_TRILERP(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], fx, fy, fz);
 }
 
 /* vol_sample_nearest, lane by lane */
-static float8 vol_sample_nearest8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  const float8 cx = vc_clamp8(vc_clamp8(qx, g->q_max.x) + 0.5f, g->q_max.x);
-  const float8 cy = vc_clamp8(vc_clamp8(qy, g->q_max.y) + 0.5f, g->q_max.y);
-  const float8 cz = vc_clamp8(vc_clamp8(qz, g->q_max.z) + 0.5f, g->q_max.z);
-  return VC_GATHER8(g->data, as_uint8(convert_int8(cx)) + as_uint8(convert_int8(cy)) * (uint)g->nx +
-                                 as_uint8(convert_int8(cz)) * (uint)g->nxy);
+static floatN vol_sample_nearestN(const vc_grid* g, floatN qx, floatN qy, floatN qz) {
+  const floatN cx = vc_clampN(vc_clampN(qx, g->q_max.x) + 0.5f, g->q_max.x);
+  const floatN cy = vc_clampN(vc_clampN(qy, g->q_max.y) + 0.5f, g->q_max.y);
+  const floatN cz = vc_clampN(vc_clampN(qz, g->q_max.z) + 0.5f, g->q_max.z);
+  return VC_GATHER(g->data, as_uintN(convert_intN(cx)) + as_uintN(convert_intN(cy)) * (uint)g->nx +
+                                 as_uintN(convert_intN(cz)) * (uint)g->nxy);
 }
 
-/* The nearest voxel's index of 8 samples on their chords, as vol_label_row_on_chord with short
+/* The nearest voxel's index of the lanes' samples on their chords, as vol_label_row_on_chord with short
  * axes: q + 0.5 > 0 there, the index bounded by the last voxel */
-static uint8 vol_nearest_index8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  return min(as_uint8(convert_int8(qx + 0.5f)) + as_uint8(convert_int8(qy + 0.5f)) * (uint)g->nx +
-                 as_uint8(convert_int8(qz + 0.5f)) * (uint)g->nxy,
+static uintN vol_nearest_indexN(const vc_grid* g, floatN qx, floatN qy, floatN qz) {
+  return min(as_uintN(convert_intN(qx + 0.5f)) + as_uintN(convert_intN(qy + 0.5f)) * (uint)g->nx +
+                 as_uintN(convert_intN(qz + 0.5f)) * (uint)g->nxy,
              (uint)g->last_voxel);
 }
 
-/* The label-table rows of 8 samples (vol_label_row_on_chord, lane by lane) */
-static int8 vol_label_row8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  return convert_int8(VC_GATHER8(g->data, vol_nearest_index8(g, qx, qy, qz))) - g->label_min;
+/* The label-table rows of the lanes' samples (vol_label_row_on_chord, lane by lane) */
+static intN vol_label_rowN(const vc_grid* g, floatN qx, floatN qy, floatN qz) {
+  return convert_intN(VC_GATHER(g->data, vol_nearest_indexN(g, qx, qy, qz))) - g->label_min;
 }
 
-/* By label (model 5(g)): the slots of the nearest voxels of 8 samples on their chords */
-static int8 vol_label_slot8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
-  const uint8 i = vol_nearest_index8(g, qx, qy, qz);
+/* By label (model 5(g)): the slots of the nearest voxels of the lanes' samples on their chords */
+static intN vol_label_slotN(const vc_grid* g, floatN qx, floatN qy, floatN qz) {
+  const uintN i = vol_nearest_indexN(g, qx, qy, qz);
   __global const uchar* s = g->label_slots;
-  return (int8)(s[i.s0], s[i.s1], s[i.s2], s[i.s3], s[i.s4], s[i.s5], s[i.s6], s[i.s7]);
+  return VC_EACH_LANE(intN, VC_AT, s, i);
 }
 
 /* An optimisation barrier on x86 with AVX: the register holds all of v, so LLVM does not
@@ -150,9 +181,9 @@ static int8 vol_label_slot8(const vc_grid* g, float8 qx, float8 qy, float8 qz) {
 #define VC_KEEP8(v) ((void)0)
 #endif
 
-/* Rows i of a float4 table as 4 vectors of 8 lanes (r, g, b, a): lanes K and K + 4 share
- * one 8-float register, transposed by 8 shuffles, where inserting 32 scalars cost several
- * times more */
+/* Rows i of a float4 table as 4 vectors of 8 lanes (r, g, b, a; vol_rowsN takes every 8
+ * lanes so): lanes K and K + 4 share one 8-float register, transposed by 8 shuffles, where
+ * inserting 32 scalars cost several times more */
 static void vol_rows8(__global const float4* t, int8 i, float8* r, float8* gg, float8* b, float8* a) {
   float8 m0 = (float8)(t[i.s0], t[i.s4]), m1 = (float8)(t[i.s1], t[i.s5]), m2 = (float8)(t[i.s2], t[i.s6]),
          m3 = (float8)(t[i.s3], t[i.s7]);
@@ -168,7 +199,7 @@ static void vol_rows8(__global const float4* t, int8 i, float8* r, float8* gg, f
 
 /* Rows i and i + 1 of a float4 table blended by f (vol_classify_table), as lanes: each lane
  * reads its two rows as one 8-float word, and an 8 x 8 transpose (24 shuffles) gives each
- * channel of both rows in 8 lanes */
+ * channel of both rows in 8 lanes (vol_rows_blendN takes every 8 lanes so) */
 static void vol_rows_blend8(__global const float4* t, int8 i, float8 f, float8* r, float8* gg, float8* b,
                             float8* a) {
   __global const float* base = (__global const float*)t;
@@ -195,34 +226,57 @@ static void vol_rows_blend8(__global const float4* t, int8 i, float8 f, float8* 
   *a = mix(shuffle2(u3, u7, pl), shuffle2(u3, u7, ph), f);
 }
 
-/* The full-step premultiplied RGBA of 8 samples (vol_segment_rgba's table paths, unshaded);
+/* vol_rows8 and vol_rows_blend8 over the lanes: 16 lanes as two halves of 8 (the 8 x 8
+ * transposes of 8-float words) */
+static void vol_rowsN(__global const float4* t, intN i, floatN* r, floatN* gg, floatN* b, floatN* a) {
+#if VC_LANES == 16
+  float8 r0, g0, b0, a0, r1, g1, b1, a1;
+  vol_rows8(t, i.lo, &r0, &g0, &b0, &a0);
+  vol_rows8(t, i.hi, &r1, &g1, &b1, &a1);
+  *r = (float16)(r0, r1), *gg = (float16)(g0, g1), *b = (float16)(b0, b1), *a = (float16)(a0, a1);
+#else
+  vol_rows8(t, i, r, gg, b, a);
+#endif
+}
+static void vol_rows_blendN(__global const float4* t, intN i, floatN f, floatN* r, floatN* gg, floatN* b, floatN* a) {
+#if VC_LANES == 16
+  float8 r0, g0, b0, a0, r1, g1, b1, a1;
+  vol_rows_blend8(t, i.lo, f.lo, &r0, &g0, &b0, &a0);
+  vol_rows_blend8(t, i.hi, f.hi, &r1, &g1, &b1, &a1);
+  *r = (float16)(r0, r1), *gg = (float16)(g0, g1), *b = (float16)(b0, b1), *a = (float16)(a0, a1);
+#else
+  vol_rows_blend8(t, i, f, r, gg, b, a);
+#endif
+}
+
+/* The full-step premultiplied RGBA of the lanes' samples (vol_segment_rgba's table paths, unshaded);
  * labels also give their rows (for the shaded colour) */
-static void vol_full_step8(const vc_grid* g, int8 active, float8 qx, float8 qy, float8 qz, float8* r, float8* gg,
-                           float8* b, float8* a, int8* rows) {
+static void vol_full_stepN(const vc_grid* g, intN active, floatN qx, floatN qy, floatN qz, floatN* r, floatN* gg,
+                           floatN* b, floatN* a, intN* rows) {
   if (VC_IS_LABELS(g->p)) {
-    *rows = vol_label_row8(g, qx, qy, qz);
-    vol_rows8(g->tf_full_step, *rows, r, gg, b, a);
+    *rows = vol_label_rowN(g, qx, qy, qz);
+    vol_rowsN(g->tf_full_step, *rows, r, gg, b, a);
     return;
   }
-  const float8 x = VC_IS_TRILINEAR(g->p) ? vol_sample_trilinear8(g, qx, qy, qz) : vol_sample_nearest8(g, qx, qy, qz);
+  const floatN x = VC_IS_TRILINEAR(g->p) ? vol_sample_trilinearN(g, qx, qy, qz) : vol_sample_nearestN(g, qx, qy, qz);
   /* vol_table_coordinate: clamp to [0, N - 1] with NaN to 0, the cell, the fraction */
   const int n = g->p->table.size;
   const float top = (float)(n - 1);
-  float8 q = (x - g->p->table.lo) * g->p->table.scale;
-  q = select((float8)(0.0f), q, q > 0.0f);
-  q = select((float8)(top), q, q < top);
-  const int8 cell = min(convert_int8(q), n - 2);
+  floatN q = (x - g->p->table.lo) * g->p->table.scale;
+  q = select((floatN)(0.0f), q, q > 0.0f);
+  q = select((floatN)(top), q, q < top);
+  const intN cell = min(convert_intN(q), n - 2);
   *rows = cell;
   /* Lanes at the table's transparent ends are alpha 0 exactly: when every active lane is, no
    * row is read (most steps inside the non-transparent blocks of a scan, docs/performance.md),
    * nor by label a slot (the ends are every slot's table's) */
-  if (!vc_any8(active & (q >= g->p->table.visible_lo) & (q < g->p->table.visible_hi))) {
-    *r = *gg = *b = *a = (float8)(0.0f);
+  if (!vc_anyN(active & (q >= g->p->table.visible_lo) & (q < g->p->table.visible_hi))) {
+    *r = *gg = *b = *a = (floatN)(0.0f);
     return;
   }
   /* By label: each lane's node in its slot's table (every table on one node grid) */
-  const int8 i = VC_IS_BY_LABEL(g->p) ? cell + vol_label_slot8(g, qx, qy, qz) * n : cell;
+  const intN i = VC_IS_BY_LABEL(g->p) ? cell + vol_label_slotN(g, qx, qy, qz) * n : cell;
   *rows = i;
-  vol_rows_blend8(g->tf_full_step, i, q - convert_float8(cell), r, gg, b, a);
+  vol_rows_blendN(g->tf_full_step, i, q - convert_floatN(cell), r, gg, b, a);
   *a = fmin(*a, 1.0f);
 }

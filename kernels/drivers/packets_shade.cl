@@ -1,27 +1,27 @@
 /* kernels/drivers/packets_shade.cl (kernels/raycast.cl includes it, in order; embedded at build
- * time). Driver: packets of 8 rays, their shading in float8 lanes. */
-/* vol_gradient_precomputed for 8 lanes: the gradient of each lane in `take` that is not in a
+ * time). Driver: packets of VC_LANES rays, their shading in vector lanes. */
+/* vol_gradient_precomputed in lanes: the gradient of each lane in `take` that is not in a
  * uniform block (vol_shade: gradient 0 exactly there), 0 in every other lane */
-static void vol_gradient8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8 qz, float8* gx_out, float8* gy_out,
-                          float8* gz_out) {
+static void vol_gradientN(const vc_grid* g, intN take, floatN qx, floatN qy, floatN qz, floatN* gx_out, floatN* gy_out,
+                          floatN* gz_out) {
   vc_params p = g->p;
-  /* vol_gradient_precomputed's cell (as vol_sample_trilinear8) and vol_shade's uniform-block
+  /* vol_gradient_precomputed's cell (as vol_sample_trilinearN) and vol_shade's uniform-block
    * flag in vector lanes; the eight half4 differences are read and blended lane by lane */
-  const float8 cqx = vc_clamp8(qx, g->q_max.x), cqy = vc_clamp8(qy, g->q_max.y), cqz = vc_clamp8(qz, g->q_max.z);
-  const int8 sx = convert_int8(cqx), sy = convert_int8(cqy), sz = convert_int8(cqz);
-  const uint8 tx = as_uint8(sx), ty = as_uint8(sy), tz = as_uint8(sz);
-  const uint8 block = (tx >> VC_BLOCK_SHIFT) + (uint)g->blocks_x * ((ty >> VC_BLOCK_SHIFT) +
+  const floatN cqx = vc_clampN(qx, g->q_max.x), cqy = vc_clampN(qy, g->q_max.y), cqz = vc_clampN(qz, g->q_max.z);
+  const intN sx = convert_intN(cqx), sy = convert_intN(cqy), sz = convert_intN(cqz);
+  const uintN tx = as_uintN(sx), ty = as_uintN(sy), tz = as_uintN(sz);
+  const uintN block = (tx >> VC_BLOCK_SHIFT) + (uint)g->blocks_x * ((ty >> VC_BLOCK_SHIFT) +
                                                                      (uint)g->blocks_y * (tz >> VC_BLOCK_SHIFT));
-  const int8 scx = min(sx, (int)g->cell_max.x), scy = min(sy, (int)g->cell_max.y), scz = min(sz, (int)g->cell_max.z);
-  const uint8 cx = as_uint8(scx), cy = as_uint8(scy), cz = as_uint8(scz);
-  /* The cell's far corner is inside (c <= n - 2, as in vol_sample_trilinear8): its corners
+  const intN scx = min(sx, (int)g->cell_max.x), scy = min(sy, (int)g->cell_max.y), scz = min(sz, (int)g->cell_max.z);
+  const uintN cx = as_uintN(scx), cy = as_uintN(scy), cz = as_uintN(scz);
+  /* The cell's far corner is inside (c <= n - 2, as in vol_sample_trilinearN): its corners
    * are the cell index plus 0, 1, nx, nxy and their sums */
   const uint row = (uint)g->nx, slice = (uint)g->nxy;
   float fxs[VC_LANES], fys[VC_LANES], fzs[VC_LANES], gxs[VC_LANES], gys[VC_LANES], gzs[VC_LANES];
   uint cell[VC_LANES], bs[VC_LANES];
-  vstore8(cqx - convert_float8(scx), 0, fxs), vstore8(cqy - convert_float8(scy), 0, fys);
-  vstore8(cqz - convert_float8(scz), 0, fzs), vstore8(block, 0, bs);
-  vstore8(cx + cy * row + cz * slice, 0, cell);
+  vstoreN(cqx - convert_floatN(scx), 0, fxs), vstoreN(cqy - convert_floatN(scy), 0, fys);
+  vstoreN(cqz - convert_floatN(scz), 0, fzs), vstoreN(block, 0, bs);
+  vstoreN(cx + cy * row + cz * slice, 0, cell);
   const uint corner[8] = {0, 1, row, row + 1, slice, slice + 1, slice + row, slice + row + 1};
   /* Only the lanes taking a sample read, two at a time (one in each half of a float8, the
    * same arithmetic per component as one lane's float4): their indices are packed first
@@ -30,13 +30,10 @@ static void vol_gradient8(const vc_grid* g, int8 take, float8 qx, float8 qy, flo
    * lane's gradient is 0 and unused (`use` below). */
   __global const half* d = g->gradients;
   int uniform[VC_LANES];
-  vstore8((float8)(0.0f), 0, gxs), vstore8((float8)(0.0f), 0, gys), vstore8((float8)(0.0f), 0, gzs);
-  vstore8((int8)(0), 0, uniform);
+  vstoreN((floatN)(0.0f), 0, gxs), vstoreN((floatN)(0.0f), 0, gys), vstoreN((floatN)(0.0f), 0, gzs);
+  vstoreN((intN)(0), 0, uniform);
   /* The taking lanes as bits, lowest first */
-  const int8 bits = take & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
-  const int4 b4 = bits.lo | bits.hi;
-  const int2 b2 = b4.lo | b4.hi;
-  uint mask = (uint)(b2.x | b2.y);
+  uint mask = vc_lane_bitsN(take);
 #define VC_GRAD_PAIR(c) (float8)(vload_half4(cell[l0] + corner[c], d), vload_half4(cell[l1] + corner[c], d))
   /* gradient_unscale is a power of two, so grad * (unscale * inv_spacing) is
    * vol_gradient_precomputed's (grad * unscale) * inv_spacing to the bit */
@@ -62,50 +59,50 @@ static void vol_gradient8(const vc_grid* g, int8 take, float8 qx, float8 qy, flo
   }
 #undef VC_GRAD_PAIR
   /* Lanes not taken, or in a uniform block (vol_shade: gradient 0 exactly), get 0 */
-  const int8 use = take & (vload8(0, uniform) == 0);
-  *gx_out = select((float8)(0.0f), vload8(0, gxs), use);
-  *gy_out = select((float8)(0.0f), vload8(0, gys), use);
-  *gz_out = select((float8)(0.0f), vload8(0, gzs), use);
+  const intN use = take & (vloadN(0, uniform) == 0);
+  *gx_out = select((floatN)(0.0f), vloadN(0, gxs), use);
+  *gy_out = select((floatN)(0.0f), vloadN(0, gys), use);
+  *gz_out = select((floatN)(0.0f), vloadN(0, gzs), use);
 }
 
-/* vol_shade for 8 lanes at once (no shadow rays; precomputed gradients): c' = (1 - w) c + w
+/* vol_shade for every lane at once (no shadow rays; precomputed gradients): c' = (1 - w) c + w
  * L_out(c) with the gradient, fade, normal and local illumination of model 7 in vector
- * arithmetic (a light's terms one ray's, vol_light_terms8); lanes in uniform blocks, with w =
+ * arithmetic (a light's terms one ray's, vol_light_termsN); lanes in uniform blocks, with w =
  * 0 or not in `take` keep c. The gradient fetch is per lane. */
-static void vol_shade8(const vc_grid* g, int8 take, float8 qx, float8 qy, float8 qz, float8 px, float8 py, float8 pz,
-                       float8 vx, float8 vy, float8 vz, float8* cr, float8* cg, float8* cb) {
+static void vol_shadeN(const vc_grid* g, intN take, floatN qx, floatN qy, floatN qz, floatN px, floatN py, floatN pz,
+                       floatN vx, floatN vy, floatN vz, floatN* cr, floatN* cg, floatN* cb) {
   vc_params p = g->p;
-  float8 gx, gy, gz;
-  vol_gradient8(g, take, qx, qy, qz, &gx, &gy, &gz);
-  const float8 len = sqrt(gx * gx + gy * gy + gz * gz);
-  const float8 w = fmin(1.0f, len / p->shade.gradient_threshold);
-  const int8 lit = take & (w > 0.0f);
-  if (!vc_any8(lit)) return;
+  floatN gx, gy, gz;
+  vol_gradientN(g, take, qx, qy, qz, &gx, &gy, &gz);
+  const floatN len = sqrt(gx * gx + gy * gy + gz * gz);
+  const floatN w = fmin(1.0f, len / p->shade.gradient_threshold);
+  const intN lit = take & (w > 0.0f);
+  if (!vc_anyN(lit)) return;
   /* N = -g / |g|, flipped to face V */
-  const float8 inv = select((float8)(0.0f), 1.0f / len, lit);
-  float8 nx = -gx * inv, ny = -gy * inv, nz = -gz * inv;
-  const float8 flip = select((float8)(1.0f), (float8)(-1.0f), nx * vx + ny * vy + nz * vz < 0.0f);
+  const floatN inv = select((floatN)(0.0f), 1.0f / len, lit);
+  floatN nx = -gx * inv, ny = -gy * inv, nz = -gz * inv;
+  const floatN flip = select((floatN)(1.0f), (floatN)(-1.0f), nx * vx + ny * vy + nz * vz < 0.0f);
   nx *= flip, ny *= flip, nz *= flip;
   const float3 ambient = p->material.ka * vload3(0, p->shade.ambient);
-  float8 outr = ambient.x * *cr, outg = ambient.y * *cg, outb = ambient.z * *cb;
+  floatN outr = ambient.x * *cr, outg = ambient.y * *cg, outb = ambient.z * *cb;
   for (int i = 0; i < p->shade.light_count; ++i) {
     const float4 geometry = g->lights[2 * i];
     const float3 intensity = g->lights[2 * i + 1].xyz;
-    float8 lx, ly, lz, falloff;
+    floatN lx, ly, lz, falloff;
     if (geometry.w == (float)VC_LIGHT_POINT) {
-      const float8 tx = geometry.x - px, ty = geometry.y - py, tz = geometry.z - pz;
-      const float8 d2 = tx * tx + ty * ty + tz * tz, distance = sqrt(d2);
+      const floatN tx = geometry.x - px, ty = geometry.y - py, tz = geometry.z - pz;
+      const floatN d2 = tx * tx + ty * ty + tz * tz, distance = sqrt(d2);
       lx = tx / distance, ly = ty / distance, lz = tz / distance;
       falloff = 1.0f / (distance * distance);
     } else {
-      lx = (float8)(geometry.x), ly = (float8)(geometry.y), lz = (float8)(geometry.z);
-      falloff = (float8)(1.0f);
+      lx = (floatN)(geometry.x), ly = (floatN)(geometry.y), lz = (floatN)(geometry.z);
+      falloff = (floatN)(1.0f);
     }
-    const float8 n_dot_l = nx * lx + ny * ly + nz * lz;
-    const int8 on = lit & (n_dot_l > 0.0f);
-    if (!vc_any8(on)) continue;
-    float8 kd_nl, spec;
-    vol_light_terms8(p, nx, ny, nz, vx, vy, vz, lx, ly, lz, n_dot_l, &kd_nl, &spec);
+    const floatN n_dot_l = nx * lx + ny * ly + nz * lz;
+    const intN on = lit & (n_dot_l > 0.0f);
+    if (!vc_anyN(on)) continue;
+    floatN kd_nl, spec;
+    vol_light_termsN(p, nx, ny, nz, vx, vy, vz, lx, ly, lz, n_dot_l, &kd_nl, &spec);
     outr = select(outr, outr + falloff * intensity.x * (kd_nl * *cr + spec), on);
     outg = select(outg, outg + falloff * intensity.y * (kd_nl * *cg + spec), on);
     outb = select(outb, outb + falloff * intensity.z * (kd_nl * *cb + spec), on);

@@ -65,8 +65,6 @@ typedef float vc_f32;
  * octant of ray directions: 1..R a transparent block whose forward cube of R blocks a side is
  * transparent, VC_SKIP_RUN_BASE + R - 1 a non-transparent one whose forward cube is too */
 #define VC_SKIP_RUN_BASE 128
-/* Rays per work-item of vc_raycast_packets (float8 lanes) */
-#define VC_LANES 8
 
 /* Voxel types, for -DVC_DTYPE=... */
 #define VC_DTYPE_UINT8 0

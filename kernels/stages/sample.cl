@@ -53,7 +53,7 @@ static void vol_trilinear_cell(const vc_grid* g, float3 q, float3* f, vc_index* 
 
 /* The trilinear blend of a cell's eight corner terms, along x, then y, then z (model 4, and
  * the classified corners of pre-classification, 5(e)): written once for every driver, the
- * terms scalar, float4 or 8 lanes */
+ * terms scalar, float4 or a packet's lanes */
 #define VC_TRILERP(v000, v100, v010, v110, v001, v101, v011, v111, fx, fy, fz) \
   VC_BLEND_YZ(mix(v000, v100, fx), mix(v010, v110, fx), mix(v001, v101, fx), mix(v011, v111, fx), fy, fz)
 /* Its y and z blends of the four x blends (rows y0 z0, y1 z0, y0 z1, y1 z1) */

@@ -17,7 +17,7 @@
     return r;                                                                                \
   }
 static float vol_specular_power(float x, float e) VC_WHOLE_POWER(float)
-static float8 vol_specular_power8(float8 x, float e) VC_WHOLE_POWER(float8)
+static floatN vol_specular_powerN(floatN x, float e) VC_WHOLE_POWER(floatN)
 #undef VC_WHOLE_POWER
 
 /* A light's terms of model 7 at a sample with normal N (facing V), view V and unit direction
@@ -25,7 +25,7 @@ static float8 vol_specular_power8(float8 x, float e) VC_WHOLE_POWER(float8)
  * (ks F D G / (pi max(N.V, 1e-4)): Schlick F, Beckmann D, Cook-Torrance G; 0 unless N.H > 0
  * and V.H > 0) or Blinn-Phong (ks max(N.H, 0)^shininess), H the unit half vector of L and V.
  * Written once for one ray (T float, vol_light_terms: vol_local_illumination) and for packets'
- * vector lanes (T float8, vol_light_terms8: packets_shade.cl's vol_shade8); POWER is
+ * vector lanes (T floatN, vol_light_termsN: packets_shade.cl's vol_shadeN); POWER is
  * vol_specular_power of T */
 #define VC_LIGHT_TERMS(T, POWER)                                                                                  \
   {                                                                                                               \
@@ -50,9 +50,9 @@ static float8 vol_specular_power8(float8 x, float e) VC_WHOLE_POWER(float8)
   }
 static void vol_light_terms(vc_params p, float nx, float ny, float nz, float vx, float vy, float vz, float lx, float ly,
                             float lz, float n_dot_l, float* diffuse, float* spec) VC_LIGHT_TERMS(float, vol_specular_power)
-static void vol_light_terms8(vc_params p, float8 nx, float8 ny, float8 nz, float8 vx, float8 vy, float8 vz, float8 lx,
-                             float8 ly, float8 lz, float8 n_dot_l, float8* diffuse,
-                             float8* spec) VC_LIGHT_TERMS(float8, vol_specular_power8)
+static void vol_light_termsN(vc_params p, floatN nx, floatN ny, floatN nz, floatN vx, floatN vy, floatN vz, floatN lx,
+                             floatN ly, floatN lz, floatN n_dot_l, floatN* diffuse,
+                             floatN* spec) VC_LIGHT_TERMS(floatN, vol_specular_powerN)
 #undef VC_LIGHT_TERMS
 
 /* The precomputed gradient: the voxels' central differences s D, interpolated trilinearly at

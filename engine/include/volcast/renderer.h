@@ -103,12 +103,17 @@ struct OpenClOptions {
   // Empty-space skipping along the ray (beyond the per-ray box): -1 decides per frame from
   // the share of transparent blocks (docs/model.md section 6), 0 never, 1 always
   int skip_along_rays = -1;
-  // Packets of 8 rays marched in float8 lanes (docs/performance.md): -1 on CPU devices for
+  // Packets of 8 or 16 rays marched in vector lanes (docs/performance.md): -1 on CPU devices for
   // the scenes the packet kernel covers (composite, post-classification from a table,
   // nearest or trilinear buffer sampling, product accumulation) and shades in vector lanes
   // (unshaded, or without shadow rays from precomputed gradients), 0 never, 1 wherever
   // covered (shadow rays and on-the-fly gradients lane by lane)
   int packets = -1;
+  // Rays per packet (the packet drivers' vector lanes, -DVC_LANES): 0 the device's float vector
+  // width, 16 where its native or preferred width is 16 (AVX-512), 8 otherwise; 8 or 16
+  // forces that width. The image does not depend on it (a lane is one ray: the same samples,
+  // docs/model.md section 4); the speed does (docs/performance.md, "16 lanes")
+  int packet_lanes = 0;
 };
 
 // The OpenCL renderer on the selected device. Throws RuntimeError when there is no such

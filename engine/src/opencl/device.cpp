@@ -65,6 +65,8 @@ std::vector<Found> discover() {
       i.max_allocation = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
       i.image_support = d.getInfo<CL_DEVICE_IMAGE_SUPPORT>() == CL_TRUE;
       i.double_support = d.getInfo<CL_DEVICE_DOUBLE_FP_CONFIG>() != 0;
+      i.native_float_width = d.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>();
+      i.preferred_float_width = d.getInfo<CL_DEVICE_PREFERRED_VECTOR_WIDTH_FLOAT>();
       i.opencl_c_version = trim(d.getInfo<CL_DEVICE_OPENCL_C_VERSION>());
       i.driver_version = trim(d.getInfo<CL_DRIVER_VERSION>());
       found.push_back(std::move(f));

@@ -27,7 +27,8 @@ struct OpenClRenderer::Frame {
   std::optional<TransferTable> table;  // the tabulated classification of control points (model 5(d))
   std::vector<TransferTable> slot_tables;  // by label (model 5(g)): each slot's, `table` slot 0's
   SkipPlan skip;
-  bool packets = false;     // vc_raycast_packets, 8 rays per work-item
+  bool packets = false;     // vc_raycast_packets, `lanes` rays per work-item
+  int lanes = 1;            // rays per work-item: 1, or the packets' 8 or 16 (packet_lanes)
   bool need_blocks = false;  // the uniform-block flags (shaded composites)
   std::string options;
   BuiltProgram built;

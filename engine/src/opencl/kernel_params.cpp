@@ -240,4 +240,12 @@ bool packets_cover(const VcRenderParams& p, bool image) {
          longest <= (std::uint64_t(1) << 22);
 }
 
+int packet_lanes(const DeviceInfo& device, int requested) {
+  if (requested == 8 || requested == 16) return requested;
+  if (requested != 0)
+    throw RuntimeError("OpenClOptions::packet_lanes: expected 0 (the device's width), 8 or 16 rays per packet, got " +
+                       std::to_string(requested));
+  return std::max(device.native_float_width, device.preferred_float_width) >= 16 ? 16 : 8;
+}
+
 }  // namespace volcast::ocl

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "../../../kernels/shared/raycast_params.h"
+#include "volcast/devices.h"
 #include "volcast/scene.h"
 
 namespace volcast::ocl {
@@ -27,10 +28,16 @@ std::vector<float> light_table(const Scene& s);
 // `dtype` is the VC_DTYPE_* of the buffer the kernel samples; `image` the sampler image.
 std::string build_options(const VcRenderParams& p, int dtype, bool image, bool specialise, KernelMath math);
 
-// Whether the packet kernel (vc_raycast_packets, 8 rays per work-item in float8 lanes)
+// Whether the packet kernel (vc_raycast_packets, 8 or 16 rays per work-item in vector lanes)
 // covers the frame: composite, labels or control points (tabulated or not, post- or
 // pre-classified, model 5(e); not 2D boxes, by label only tabulated), nearest or trilinear
 // from a buffer, product accumulation, 32-bit voxel indices and short axes
 bool packets_cover(const VcRenderParams& p, bool image);
+
+// The packet drivers' rays per work-item on `device` (-DVC_LANES): `requested` (OpenClOptions::
+// packet_lanes) when 8 or 16; 0 picks by the device, 16 where its native or preferred float
+// vector width is 16 or more, else 8 (docs/performance.md, "16 lanes"). Throws RuntimeError
+// for any other value.
+int packet_lanes(const DeviceInfo& device, int requested);
 
 }  // namespace volcast::ocl

@@ -26,7 +26,9 @@
 namespace volcast::ocl {
 
 OpenClRenderer::OpenClRenderer(const OpenClOptions& options, int device_index)
-    : options_(options), device_(device_context(device_index)), volume_(device_) {}
+    : options_(options), device_(device_context(device_index)), volume_(device_) {
+  packet_lanes(device_->info, options_.packet_lanes);  // (a bad width throws here, before any frame)
+}
 
 OpenClRenderer::~OpenClRenderer() = default;
 
@@ -154,8 +156,9 @@ OpenClRenderer::Frame OpenClRenderer::prepare(const Scene& scene, const BrickFra
   const bool vector_shading = !params.shade.shading || (!params.shade.shadows && params.shade.precomputed_gradients);
   f.packets = !brick && options_.packets != 0 && packets_cover(params, volume_.image()) &&
               (options_.packets > 0 || (device_->info.type == "cpu" && vector_shading));
+  f.lanes = f.packets ? packet_lanes(device_->info, options_.packet_lanes) : 1;
   f.options = build_options(params, volume_.dtype(), volume_.image(), options_.specialise, scene.render.kernel_math) +
-              (f.packets ? " -DVC_PACKETS=1" : "") + (brick ? " -DVC_BRICK=1" : "");
+              (f.packets ? " -DVC_PACKETS=1 -DVC_LANES=" + std::to_string(f.lanes) : "") + (brick ? " -DVC_BRICK=1" : "");
   f.built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, f.options);
   f.need_blocks = params.march.mode == VC_MODE_COMPOSITE && params.shade.shading;
   preintegration(scene, params);
@@ -404,7 +407,7 @@ RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn
   Buffers b;
   int tile_arg = 0;
   cl::Kernel kernel = bind(scene, f, b, tile_arg, nullptr, true);
-  const double kernel_seconds = dispatch(kernel, tile_arg, f.packets ? VC_LANES : 1, scene, progress);
+  const double kernel_seconds = dispatch(kernel, tile_arg, f.lanes, scene, progress);
 
   RenderResult result = read_back(scene, b.image, b.depth, b.counts);
   last_frame_bytes_ = read_back_bytes_ + (&volume_.sampled() == scene.volume.get() ? 0 : volume_.sampled().size_bytes()) +

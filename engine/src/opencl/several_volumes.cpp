@@ -293,14 +293,15 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
   const std::string options = volumes_options(scene, options_.specialise, params);
   // Jumps over the blocks transparent in every volume (models 6 and 14; skip_along_rays 0: none)
   params.skip.volumes_jump = options_.skip_along_rays != 0 ? 1 : 0;
-  // Packets of 8 rays (vc_raycast_volumes_packets) on CPU devices where they cover the frame,
+  // Packets of 8 or 16 rays (vc_raycast_volumes_packets, OpenClOptions::packet_lanes) on CPU devices where they cover the frame,
   // lit or not, without shadow rays or ambient occlusion (shaded lane by lane, they still beat
   // one ray per work-item on PoCL lit: 269 against 562 ms; with shadow rays 2421 against 2176,
   // docs/performance.md), and wherever they cover it when forced; GPUs one ray per work-item
   const bool secondary = params.shade.shadows || params.shade.occlusion_directions > 0;
   const bool packets = options_.packets != 0 && volumes_packets_cover(scene, params) &&
                        (options_.packets > 0 || (device_->info.type == "cpu" && !secondary));
-  const std::string program_options = options + (packets ? " -DVC_PACKETS=1" : "");
+  const int lanes = packets ? packet_lanes(device_->info, options_.packet_lanes) : 1;
+  const std::string program_options = options + (packets ? " -DVC_PACKETS=1 -DVC_LANES=" + std::to_string(lanes) : "");
   const BuiltProgram built = get_program(*device_, "kernels/raycast.cl", kKernel_raycast, program_options);
   // Every volume's voxels (each its own B-spline coefficients for bspline, rounded to half under
   // storage half, its own image under the image sampler, model 14), sent only when a volume or
@@ -352,7 +353,7 @@ RenderResult OpenClRenderer::render_volumes(const Scene& scene, const ProgressFn
     for (std::size_t k = 0; k < VC_MAX_VOLUMES; ++k)
       kernel.setArg(arg++, volumes_.images[k < volumes_.images.size() ? k : 0]);
   for (const cl::Buffer* b : BufferList{&image, &depth, &counts, &host_depth, &host_rgba}) kernel.setArg(arg++, *b);
-  const double kernel_seconds = dispatch(kernel, arg, packets ? VC_LANES : 1, scene, progress);
+  const double kernel_seconds = dispatch(kernel, arg, lanes, scene, progress);
 
   RenderResult result = read_back(scene, image, depth, counts);
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
