@@ -484,4 +484,31 @@ TEST_CASE("packets of 8 and of 16 rays render what one ray per work-item renders
   }
 }
 
+TEST_CASE("packets take the device's float vector width unless forced to 8 or 16; any other width is refused") {
+  const std::string paper = R"({"volume": {"generator": "paper", "dims": [32, 32, 32]}, "camera": {"width": 21, "height": 19}})";
+  const Scene s = parse_scene(paper, "paper", "");
+  for (const DeviceInfo& d : test::devices_under_test()) {
+    if (d.type != "cpu") continue;  // (packets by default on CPU devices only)
+    INFO(d.label(), ": native float width ", d.native_float_width, ", preferred ", d.preferred_float_width);
+    CHECK(d.native_float_width >= 1);
+    // docs/model.md section 6: 16 where the native or preferred width is 16 or more, else 8
+    const int wide = std::max(d.native_float_width, d.preferred_float_width) >= 16 ? 16 : 8;
+    for (int lanes : {0, 8, 16}) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.packets = 1;
+      o.packet_lanes = lanes;
+      const RenderResult r = make_opencl_renderer(o)->render(s);
+      CHECK(r.stats.build_options.find("-DVC_PACKETS=1 -DVC_LANES=" + std::to_string(lanes == 0 ? wide : lanes)) !=
+            std::string::npos);
+    }
+    for (int lanes : {-1, 4, 12, 32}) {
+      OpenClOptions o;
+      o.device = std::to_string(d.index);
+      o.packet_lanes = lanes;
+      CHECK_THROWS_WITH_AS(make_opencl_renderer(o), doctest::Contains("packet_lanes"), RuntimeError);
+    }
+  }
+}
+
 }  // TEST_SUITE

@@ -166,11 +166,11 @@ TEST_CASE("with nearest sampling both pre-classifications are post-classificatio
   }
 }
 
-TEST_CASE("packets of 8 rays pre-classify as the oracle and one ray per work-item do") {
+TEST_CASE("packets of 8 and of 16 rays pre-classify as the oracle and one ray per work-item do") {
   // Labels and control points, pre and pre-weighted, unshaded and shaded (in vector lanes, and
   // lane by lane with shadow rays), trilinear and nearest, skipping along the rays on and off
   // (and empty-space skipping off, which must change no pixel).
-  // Widths that are not multiples of 8 leave lanes of a row's last packet without a pixel.
+  // Widths that are not multiples of 8 or 16 leave lanes of a row's last packet without a pixel.
   const std::string paper = R"("volume": {"generator": "paper", "dims": [48, 48, 48]})";
   const std::string ml = R"("volume": {"generator": "marschner-lobb", "dims": [41, 41, 41]},
       "transfer": {"points": [[0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0], [0.6, 1, 0.6, 0.2, 0.4], [1, 1, 1, 1, 0.8]],
@@ -201,40 +201,43 @@ TEST_CASE("packets of 8 rays pre-classify as the oracle and one ray per work-ite
   constexpr double kAgainstOracle = 6e-5;
   for (const DeviceInfo& d : test::devices_under_test())
     for (int along : {0, 1}) {
-      OpenClOptions one, eight;
-      one.device = eight.device = std::to_string(d.index);
-      one.skip_along_rays = eight.skip_along_rays = along;
-      one.packets = 0;
-      eight.packets = 1;
-      auto scalar = make_opencl_renderer(one), packets = make_opencl_renderer(eight);
-      for (const auto& entry : scenes) {
-        const std::string& name = entry.first;
-        const std::string& json = entry.second;
-        INFO("device ", d.label(), ", skip_along_rays ", along, ", scene ", name);
-        Scene s = parse_scene(json, name, "");
-        const RenderResult a = scalar->render(s), b = packets->render(s);
-        CHECK(b.stats.build_options.find("-DVC_PACKETS=1") != std::string::npos);
-        const bool nearest = s.render.interpolation == Interpolation::nearest;
-        CHECK((b.stats.build_options.find("-DVC_PRECLASSIFIED=0") == std::string::npos) == !nearest);
-        CHECK(a.stats.samples == b.stats.samples);
-        Scene exact = s;
-        exact.render.precision = Precision::float64;
-        const Image oracle = make_scalar_renderer()->render(exact).image;
-        double worst = 0, worst_oracle = 0, sum = 0;
-        for (std::size_t i = 0; i < a.image.rgba().size(); ++i) {
-          worst = std::max(worst, double(std::abs(a.image.rgba()[i] - b.image.rgba()[i])));
-          worst_oracle = std::max(worst_oracle, std::abs(double(b.image.rgba()[i]) - oracle.rgba()[i]));
-          sum += b.image.rgba()[i];
+      for (int lanes : {8, 16}) {
+        OpenClOptions one, eight;
+        one.device = eight.device = std::to_string(d.index);
+        one.skip_along_rays = eight.skip_along_rays = along;
+        one.packets = 0;
+        eight.packets = 1;
+        eight.packet_lanes = lanes;
+        auto scalar = make_opencl_renderer(one), packets = make_opencl_renderer(eight);
+        for (const auto& entry : scenes) {
+          const std::string& name = entry.first;
+          const std::string& json = entry.second;
+          INFO("device ", d.label(), ", skip_along_rays ", along, ", lanes ", lanes, ", scene ", name);
+          Scene s = parse_scene(json, name, "");
+          const RenderResult a = scalar->render(s), b = packets->render(s);
+          CHECK(b.stats.build_options.find("-DVC_PACKETS=1 -DVC_LANES=" + std::to_string(lanes)) != std::string::npos);
+          const bool nearest = s.render.interpolation == Interpolation::nearest;
+          CHECK((b.stats.build_options.find("-DVC_PRECLASSIFIED=0") == std::string::npos) == !nearest);
+          CHECK(a.stats.samples == b.stats.samples);
+          Scene exact = s;
+          exact.render.precision = Precision::float64;
+          const Image oracle = make_scalar_renderer()->render(exact).image;
+          double worst = 0, worst_oracle = 0, sum = 0;
+          for (std::size_t i = 0; i < a.image.rgba().size(); ++i) {
+            worst = std::max(worst, double(std::abs(a.image.rgba()[i] - b.image.rgba()[i])));
+            worst_oracle = std::max(worst_oracle, std::abs(double(b.image.rgba()[i]) - oracle.rgba()[i]));
+            sum += b.image.rgba()[i];
+          }
+          // The same float arithmetic per lane; only contraction into fused multiply-adds may differ
+          CHECK(worst <= 1e-5);
+          CHECK(worst_oracle <= kAgainstOracle);
+          CHECK(sum > 0);  // something was rendered
+          // Empty-space skipping (model 6) takes only samples of opacity 0: off, the same image
+          s.render.empty_space_block = 0;
+          const RenderResult off = packets->render(s);
+          CHECK(off.image.rgba() == b.image.rgba());
+          CHECK(off.stats.samples > b.stats.samples);
         }
-        // The same float arithmetic per lane; only contraction into fused multiply-adds may differ
-        CHECK(worst <= 1e-5);
-        CHECK(worst_oracle <= kAgainstOracle);
-        CHECK(sum > 0);  // something was rendered
-        // Empty-space skipping (model 6) takes only samples of opacity 0: off, the same image
-        s.render.empty_space_block = 0;
-        const RenderResult off = packets->render(s);
-        CHECK(off.image.rgba() == b.image.rgba());
-        CHECK(off.stats.samples > b.stats.samples);
       }
     }
 }

@@ -93,7 +93,7 @@ TEST_CASE("with every option several volumes take, the packets of 8 and of 16 ta
   }
 }
 
-TEST_CASE("a composite frame of several volumes on a CPU device runs in packets by default, lit or not; with shadow rays or as a projection not") {
+TEST_CASE("a composite frame of several volumes on a CPU device runs in packets of its width by default, lit or not; with shadow rays or as a projection not") {
   std::vector<DeviceInfo> cpus;
   for (const DeviceInfo& d : test::devices_under_test())
     if (d.type == "cpu") cpus.push_back(d);
@@ -104,7 +104,13 @@ TEST_CASE("a composite frame of several volumes on a CPU device runs in packets 
   Scene s = test::pipeline_scene();
   test::pipeline_option("several volumes").apply(s);
   const std::shared_ptr<Renderer> r = driver(cpus.front(), -1);
-  CHECK(ran_packets(r->render(s)));
+  const RenderResult first = r->render(s);
+  CHECK(ran_packets(first));
+  // ... of the device's width (docs/model.md section 6: 16 where its native or preferred float
+  // vector width is 16 or more, else 8)
+  const DeviceInfo& d = cpus.front();
+  const int wide = std::max(d.native_float_width, d.preferred_float_width) >= 16 ? 16 : 8;
+  CHECK(first.stats.build_options.find("-DVC_LANES=" + std::to_string(wide)) != std::string::npos);
   test::add_light(s);
   CHECK(ran_packets(r->render(s)));
   s.render.shadows = true;

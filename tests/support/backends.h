@@ -1,6 +1,6 @@
 // Every backend a closed-form test holds to mathematics: the double oracle, the float
 // oracle and each OpenCL device under test (tests/support/devices.h), a CPU device twice:
-// its default driver (packets of 8 rays where they cover the scene) and one ray per
+// its default driver (packets of 8 or 16 rays, its width, where they cover the scene) and one ray per
 // work-item (the driver GPUs run), so every closed form reaches both kernel drivers.
 #pragma once
 
