@@ -20,8 +20,8 @@ struct DeviceInfo {
   std::uint64_t max_allocation = 0;  // bytes, CL_DEVICE_MAX_MEM_ALLOC_SIZE
   bool image_support = false;
   bool double_support = false;
-  // Floats in the device's vector registers (CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT; PoCL on
-  // AVX-512 reports 16, on AVX2 8) and the width it prefers for kernels
+  // Floats in the device's vector registers (CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT; PoCL's
+  // pthread-skylake-avx512 reports 16) and the width it prefers for kernels
   // (CL_DEVICE_PREFERRED_VECTOR_WIDTH_FLOAT): the packet drivers' lanes follow them
   // (OpenClOptions::packet_lanes)
   unsigned native_float_width = 0, preferred_float_width = 0;

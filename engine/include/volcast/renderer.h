@@ -112,7 +112,7 @@ struct OpenClOptions {
   // Rays per packet (the packet drivers' vector lanes, -DVC_LANES): 0 the device's float vector
   // width, 16 where its native or preferred width is 16 (AVX-512), 8 otherwise; 8 or 16
   // forces that width. The image does not depend on it (a lane is one ray: the same samples,
-  // docs/model.md section 4); the speed does (docs/performance.md, "16 lanes")
+  // docs/model.md section 6); the speed does (docs/performance.md, "16 lanes")
   int packet_lanes = 0;
 };
 
