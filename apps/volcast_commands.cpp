@@ -301,6 +301,8 @@ int run_devices() {
               << "    platform:        " << d.platform << "\n"
               << "    type:            " << d.type << "\n"
               << "    compute units:   " << d.compute_units << "\n"
+              << "    float vectors:   native " << d.native_float_width << ", preferred " << d.preferred_float_width
+              << "\n"
               << "    global memory:   " << mib(d.global_memory) << "\n"
               << "    max allocation:  " << mib(d.max_allocation) << "\n"
               << "    image support:   " << (d.image_support ? "yes" : "no") << "\n"

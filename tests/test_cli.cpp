@@ -315,8 +315,8 @@ TEST_CASE("volcast devices lists each device's properties") {
   INFO(r.output);
   CHECK(r.exit_code == 0);
   if (r.output.find("no OpenCL device") != std::string::npos) return;  // test_opencl.cpp decides if that is allowed
-  for (const char* field : {"0: ", "platform:", "type:", "compute units:", "global memory:", "max allocation:",
-                            "image support:", "double support:", "OpenCL C:", "driver:"})
+  for (const char* field : {"0: ", "platform:", "type:", "compute units:", "float vectors:   native ", "global memory:",
+                            "max allocation:", "image support:", "double support:", "OpenCL C:", "driver:"})
     CHECK(r.output.find(field) != std::string::npos);
 }
 
