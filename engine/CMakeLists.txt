@@ -53,6 +53,7 @@ add_library(volcast_engine STATIC
   src/scene_state.cpp
   src/scene_transfer.cpp
   src/scene_volume.cpp
+  src/scene_stream.cpp
   src/settings.cpp
   src/settings_table.cpp
   src/compatibility.cpp
@@ -116,6 +117,7 @@ if(VOLCAST_WITH_OPENCL)
     src/opencl/data_parallel.cpp
     src/opencl/opencl_renderer.cpp
     src/opencl/bricked_frames.cpp
+    src/opencl/streamed_bricks.cpp
     src/opencl/several_volumes.cpp
     src/opencl/program_cache.cpp
     ${CMAKE_CURRENT_BINARY_DIR}/kernel_sources.cpp)

@@ -15,6 +15,7 @@ add_executable(volcast_tests
   test_bricks_sources.cpp
   test_brick_shadows.cpp
   test_brick_reads.cpp
+  test_out_of_core.cpp
   test_image_sampler_kinds.cpp
   test_label_volume.cpp
   test_label_modes.cpp
@@ -75,7 +76,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "image sampler kinds" camera check cli clipping compatibility defaults "error estimate" tolerance pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" edits "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" "volumes packets" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "out of core" "image sampler kinds" camera check cli clipping compatibility defaults "error estimate" tolerance pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" edits "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" "volumes packets" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl paper zarr preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")
@@ -90,7 +91,7 @@ endforeach()
 # (and api's OpenCL cases: under the sanitizer build, its suite on the pthread device alone ended
 # in LeakSanitizer's tracer crashing at exit, "Tracer caught signal 11", after every case passed)
 foreach(suite api check host_depth clipping label_volume volumes_clipping volumes_shadows volumes_modes volumes_storage
-              volumes_kinds volumes_packets pairwise brick_modes brick_sources brick_shadows image_sampler_kinds)
+              volumes_kinds volumes_packets pairwise brick_modes brick_sources brick_shadows out_of_core image_sampler_kinds)
   set_tests_properties(unit_${suite} PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread basic")
 endforeach()
 list(JOIN VOLCAST_TEST_SUITES "," all_suites)

@@ -98,6 +98,13 @@ TEST_CASE("every pair of a row is refused, naming the key, both options and the 
         if (row.option == "bricks" || row.option == "device bricks") {
           path = RenderPath::bricks;
           s = with_options({b});
+        } else if (row.option == "bricks from the file") {
+          // (a volume file beyond the memory budget: the scene keeps the file, model 15.1)
+          path = RenderPath::bricks;
+          s = with_options({b});
+          auto streamed = std::make_shared<StreamedVolume>();
+          streamed->grid = s.volume->grid();
+          s.streamed = streamed;
         } else if (row.option == "a rank's brick") {
           path = RenderPath::rank;
           s = with_options({b});

@@ -272,6 +272,12 @@ py::dict stats_dict(const RenderStats& s) {
   d["backend"] = s.backend;
   d["device"] = s.device;
   d["bricks"] = s.bricks;
+  // (a volume streamed from its file, docs/model.md 15.1)
+  d["bricks_read"] = s.bricks_read;
+  d["bricks_skipped"] = s.bricks_skipped;
+  d["bytes_read"] = s.bytes_read;
+  d["cache_peak_bytes"] = s.cache_peak_bytes;
+  d["cache_bytes"] = s.cache_bytes;
   return d;
 }
 

@@ -123,6 +123,9 @@ std::vector<StageOption> make_options() {
       {"path", "bricks", "volume", [](const Scene&, RenderPath p) { return p != RenderPath::frame; }},
       {"path", "device bricks", "render.max_device_bytes", [](const Scene&, RenderPath p) { return p == RenderPath::bricks; }},
       {"path", "a rank's brick", "volume", [](const Scene& s, RenderPath p) { return p == RenderPath::rank && s.brick_of; }},
+      // a volume file larger than the memory budget, its bricks read from the file (model 15.1)
+      {"path", "bricks from the file", "volume",
+       [](const Scene& s, RenderPath p) { return p == RenderPath::bricks && s.streamed != nullptr; }},
   };
 }
 
@@ -164,6 +167,13 @@ std::vector<Exclusion> make_rows() {
        "precomputed gradients replace the trilinear field's central differences; a cubic filter shades with its analytic "
        "gradient: use gradients auto or on-the-fly"},
       // Bricks in depth order (model 15)
+      {"bricks from the file", {"several volumes", "time series", "by label", "bspline", "precomputed gradients", "shadow rays",
+                                "ambient occlusion"}, false,
+       "the volume is larger than the memory budget and stays in its file, a brick read at a time (docs/model.md section "
+       "15.1): several volumes, a time series and a label volume are read whole, the B-spline prefilter and the "
+       "precomputed gradients' scale are the whole volume's, and shadow and occlusion rays leave the brick; use one "
+       "volume, catmull-rom, gradients on-the-fly, no shadows or occlusion, or raise the memory budget (more memory, "
+       "or VOLCAST_MAX_MEMORY_BYTES) so the volume is read whole"},
       {"bricks", {"several volumes"}, false,
        "a brick's march reads one volume: bricks of several volumes need the world cut along the first volume's grid, "
        "each brick carrying every volume's overlapping sub-box with its ghosts, and the several-volume march per brick; "

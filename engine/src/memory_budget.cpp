@@ -123,7 +123,7 @@ std::string human_bytes(std::uint64_t bytes) {
 
 }  // namespace
 
-void check_fits_in_memory(std::uint64_t bytes, const std::string& what) {
+std::uint64_t memory_budget(std::string* why) {
   std::string limit;
   std::uint64_t available = available_memory_bytes(&limit);
   // A budget below the machine's (the fuzz targets set one): VOLCAST_MAX_MEMORY_BYTES
@@ -135,6 +135,13 @@ void check_fits_in_memory(std::uint64_t bytes, const std::string& what) {
       limit = "are allowed by VOLCAST_MAX_MEMORY_BYTES";
     }
   }
+  if (why) *why = limit;
+  return available;
+}
+
+void check_fits_in_memory(std::uint64_t bytes, const std::string& what) {
+  std::string limit;
+  const std::uint64_t available = memory_budget(&limit);
   if (available != 0 && bytes > available)
     throw InputError(what + ": needs " + std::to_string(bytes) + " bytes (" + human_bytes(bytes) + ") but only " +
                      std::to_string(available) + " bytes (" + human_bytes(available) + ") " + limit);

@@ -306,6 +306,16 @@ void refuse_brick_scene(const Scene& scene) {
                      "the ranks of that frame render it, together");
 }
 
+void refuse_streamed_scene(const Scene& scene, const std::string& what) {
+  if (!scene.streamed) return;
+  const StreamedVolume& s = *scene.streamed;
+  throw InputError("volume: the volume file '" + s.path + "' needs " + std::to_string(s.bytes) +
+                   " bytes, more than the memory budget of " + std::to_string(s.budget) +
+                   " bytes, so it stays in its file and only the OpenCL renderer streams it brick by brick (docs/model.md "
+                   "section 15.1); " + what + " reads the volume whole: render with --backend opencl, or raise the "
+                   "memory budget (more memory, or VOLCAST_MAX_MEMORY_BYTES)");
+}
+
 void check_finite_image(const Image& image, const std::string& renderer) {
   const std::vector<float>& rgba = image.rgba();
   const std::vector<float>& depth = image.depth();

@@ -21,6 +21,10 @@ void check_frame_memory(const Scene& scene, bool device_copies);
 // InputError for a scene holding one brick of a larger volume (Scene::brick_of): only a
 // data-parallel frame renders it
 void refuse_brick_scene(const Scene& scene);
+// InputError for a scene whose volume stays in its file (Scene::streamed, docs/model.md 15.1)
+// on a path that reads the volume whole (`what`: "the scalar renderer"), naming the file, its
+// bytes, the memory budget and what to do
+void refuse_streamed_scene(const Scene& scene, const std::string& what);
 
 // Both renderers take at most 2^24 segments per ray: float places no more exactly, and the
 // double oracle at that many already takes hours for a full image

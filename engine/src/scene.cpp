@@ -28,6 +28,7 @@
 #include "volcast/compatibility.h"
 #include "scene_parse.h"
 #include "scene_volume.h"
+#include "scene_stream.h"
 #include "settings_table.h"
 #include "volcast/defaults.h"
 #include "volcast/error.h"
@@ -127,7 +128,11 @@ void HostLayer::validate(int width, int height, const std::string& where) const 
   }
 }
 
-double Scene::gradient_threshold() const { return volume_gradient_threshold(*this, *volume); }
+double Scene::gradient_threshold() const {
+  // (a streamed volume's stand-in has its range, not its spacing: model 15.1)
+  if (streamed && !render.gradient_threshold) return default_gradient_threshold(streamed->value_range, streamed->grid.spacing);
+  return volume_gradient_threshold(*this, *volume);
+}
 
 double volume_gradient_threshold(const Scene& scene, const Volume& volume) {
   if (scene.render.gradient_threshold) return *scene.render.gradient_threshold;
@@ -147,6 +152,14 @@ std::string file_of(const ParsedVolume& v) {
 }
 
 namespace {
+
+// A streamed volume's stand-in (model 15.1), its file the source
+ParsedVolume streamed_parsed(const StreamedVolume& s) {
+  ParsedVolume p;
+  p.volume = streamed_stand_in(s);
+  p.source = s.path;
+  return p;
+}
 
 ParsedVolume in_memory(std::shared_ptr<const Volume> volume, const char* source, bool paper) {
   ParsedVolume p;
@@ -195,7 +208,11 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
     note_given_render(root, scene);
     return scene;
   }
+  // A volume file larger than the memory budget stays in its file (model 15.1)
+  if (!given && root.contains("volume")) scene.streamed = stream_volume_file(root["volume"], top / "volume", base_dir);
+  if (scene.streamed) check_streamed_scene(root, top, *scene.streamed);
   ParsedVolume v = given                   ? in_memory(std::move(given), "host memory", false)
+                   : scene.streamed        ? streamed_parsed(*scene.streamed)
                    : root.contains("volume") ? parse_volume(root["volume"], top / "volume", base_dir, &scene.warnings)
                                              : in_memory(std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true);
   scene.volume = v.volume;
@@ -212,7 +229,13 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
     preset = root["transfer"]["preset"].get<std::string>();
   if (!preset.empty()) scene.transfer_preset = Scene::PresetOrigin{preset, scene.transfer};
   parse_view(root, top, *scene.volume, *scene.volume, scene, !v.paper);
+  if (scene.streamed && !step_given) {  // (the stand-in's spacing is the whole box)
+    const Vec3d sp = scene.streamed->grid.spacing;
+    scene.render.step = std::min({sp.x, sp.y, sp.z});
+  }
   scene.inputs = recorder.files;
+  if (scene.streamed && std::find(scene.inputs.begin(), scene.inputs.end(), scene.streamed->path) == scene.inputs.end())
+    scene.inputs.push_back(scene.streamed->path);
   // Every step's file, read now or later, is an input no output may overwrite
   for (const std::string& f : v.step_files)
     if (std::find(scene.inputs.begin(), scene.inputs.end(), f) == scene.inputs.end()) scene.inputs.push_back(f);

@@ -189,6 +189,13 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                          "only). A volume beyond it, or beyond the device's limits, is rendered brick by brick: the same "
                          "image (docs/model.md section 15; every mode, an isosurface with max_depth 0; no shadow rays or "
                          "ambient occlusion)"));
+  keys.push_back(integer("cache_bytes", "sampling", &RenderSettings::cache_bytes, 0, std::int64_t(1) << 62,
+                         "host brick cache of a streamed volume file (0 = a quarter of the memory budget; OpenCL)",
+                         "OpenCL only: the most bytes the host brick cache may hold when the volume file is larger "
+                         "than the memory budget and streams from the file brick by brick (docs/model.md section "
+                         "15.1; default 0: a quarter of the budget). Least recently used bricks are evicted; bricks are "
+                         "sized so one brick's host copy, its read and its device copy fit it; more than the budget is "
+                         "an error naming this key"));
   keys.push_back(choice("sampler", "accuracy", &RenderSettings::sampler, parse_sampler,
                         "buffer | image (OpenCL: hardware trilinear)",
                         "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "

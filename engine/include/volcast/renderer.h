@@ -23,6 +23,10 @@ struct RenderStats {
   std::string device;          // e.g. "cpu (2 threads, double)"
   std::string build_options;   // OpenCL: the program's build options
   std::string bricks;          // OpenCL: the brick grid ("2x2x2") of a bricked frame (docs/model.md 15), else ""
+  // OpenCL, a volume streamed from its file (docs/model.md 15.1): the bricks read from the file
+  // this frame, those skipped unread (transparent by their value range), the voxel bytes read,
+  // and the most bytes the host brick cache held during the frame within its bound `cache_bytes`
+  std::uint64_t bricks_read = 0, bricks_skipped = 0, bytes_read = 0, cache_peak_bytes = 0, cache_bytes = 0;
 };
 
 struct RenderResult {

@@ -4,12 +4,14 @@
 // Relative file paths are relative to the scene file's directory.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "volcast/camera.h"
@@ -98,6 +100,28 @@ struct BrickOf {
   std::pair<double, double> value_range{0, 0}, sample_range{0, 0};
 };
 
+// A volume file larger than the memory budget, kept as its file (docs/model.md section 15.1):
+// the scene's `volume` is then a stand-in of 2 x 2 x 2 voxels over the same box with the same
+// value range, and the OpenCL renderer reads the bricks it marches from the file. Made by
+// parse_scene in one streaming pass over the file, box by box.
+struct StreamedVolume {
+  std::string path;                            // the volume file
+  Grid grid;                                   // the whole volume's
+  DataType type = DataType::uint8;             // as read (the kept type)
+  std::uint64_t bytes = 0;                     // what the voxels would take in memory
+  std::uint64_t source_bytes_per_voxel = 0;    // the file's bytes a voxel (a read's buffer)
+  std::uint64_t budget = 0;                    // the memory budget they exceed
+  std::pair<double, double> value_range{0, 0};
+  // The value range of every block of `block` voxels a side (x fastest), over its voxels
+  std::uint64_t block = 16;
+  std::array<std::uint64_t, 3> blocks{0, 0, 0};
+  std::vector<float> lo, hi;
+  // The box [first, first + dims) of the voxels, read from the file (on the whole grid's positions)
+  std::function<Volume(const Dims& first, const Dims& dims)> read;
+  // The value range of the voxels [first, first + dims): the blocks it overlaps
+  std::pair<double, double> range_of(const Dims& first, const Dims& dims) const;
+};
+
 struct Scene {
   std::shared_ptr<const Volume> volume;
   TransferFunction transfer;
@@ -137,6 +161,9 @@ struct Scene {
   int time = 0;                                 // the step `volume` holds
   // Set where `volume` is one brick of a larger volume: only data-parallel frames render it
   std::shared_ptr<const BrickOf> brick_of;
+  // Set where the volume file is larger than the memory budget: `volume` is a stand-in, the
+  // voxels stay in the file and only the OpenCL renderer renders it, brick by brick (model 15.1)
+  std::shared_ptr<const StreamedVolume> streamed;
 
   int time_steps() const { return series ? int(series->steps.size()) : 1; }
 
@@ -150,7 +177,7 @@ struct Scene {
   double gradient_threshold() const;
   // The grid rays are placed by (docs/model.md sections 1 and 2): the volume's, or the whole
   // volume's where `volume` is a brick of it
-  Grid geometry() const { return brick_of ? brick_of->whole : volume->grid(); }
+  Grid geometry() const { return brick_of ? brick_of->whole : streamed ? streamed->grid : volume->grid(); }
 };
 
 // The largest scene file read (16 MiB): scenes are text; volumes belong in volume files.

@@ -128,6 +128,11 @@ struct RenderSettings {
   // allocation, is rendered brick by brick (docs/model.md 15). 0: the device's limits only.
   std::uint64_t max_device_bytes = 0;
 
+  // OpenCL: the most bytes the host brick cache of a volume streamed from its file may hold
+  // (docs/model.md 15.1: a volume file larger than the memory budget); 0: a quarter of the
+  // memory budget. Bricks are sized so one brick's host copy, its read and its device copy fit it.
+  std::uint64_t cache_bytes = 0;
+
   // An RMSE bound against the converged integral (docs/model.md 18.1): finite, > 0, or 0 for
   // off. The renderers ignore it; choose_settings_for_tolerance (volcast/tolerance.h) and
   // `volcast render` choose the step, early termination and transfer table to meet it.

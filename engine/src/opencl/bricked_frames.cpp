@@ -56,14 +56,19 @@ double OpenClRenderer::march_one(const Scene& scene, const Volume& sampled, Bric
     l->labels = crop_brick(*scene.by_label->labels, bf.brick);
     labelled.by_label = std::move(l);
   }
-  const Scene& s = scene.by_label && !held ? labelled : scene;
-  pass.f = prepare(s, &bf);
+  return march_voxels(scene.by_label && !held ? labelled : scene, bf, state, pass, progress);
+}
+
+double OpenClRenderer::march_voxels(const Scene& scene, const BrickFrame& bf, const cl::Buffer& state, BrickPass& pass,
+                                    const ProgressFn& progress, bool march) {
+  pass.f = prepare(scene, &bf);
   pass.b = Buffers();
-  pass.kernel = bind(s, pass.f, pass.b, pass.tile_arg, &state);
+  pass.kernel = bind(scene, pass.f, pass.b, pass.tile_arg, &state);
   pass.state = state;
   pass.width = scene.camera.width, pass.height = scene.camera.height;
+  if (!march) return 0;
   // Only the pixels whose rays can meet the brick
-  const PixelRect rect = brick_footprint(bf.brick, whole, scene.camera);
+  const PixelRect rect = brick_footprint(bf.brick, scene.geometry(), scene.camera);
   return dispatch(pass.kernel, pass.tile_arg, 1, scene, progress, &rect);
 }
 
@@ -126,6 +131,7 @@ std::vector<float> OpenClRenderer::march_brick(const Scene& scene, const BrickGr
   std::lock_guard<std::mutex> lock(render_mutex_);
   const auto start = std::chrono::steady_clock::now();
   check_renderable(scene, true);
+  refuse_streamed_scene(scene, "a data-parallel frame");
   // Data-parallel frames render bricks (docs/model.md section 15): what they take is the
   // compatibility table's
   if (const std::string why = refusal(scene, RenderPath::rank); !why.empty())

@@ -361,6 +361,8 @@ std::uint64_t volumes_device_bytes(const Scene& scene) {
 }  // namespace
 
 RenderResult OpenClRenderer::render_checked(const Scene& scene, const ProgressFn& progress) {
+  // A volume file larger than the memory budget streams from the file (model 15.1)
+  if (scene.streamed) return render_streamed(scene, progress);
   if (!scene.more_volumes.empty()) {
     // Several volumes beyond render.max_device_bytes would go into bricks (model 15), which
     // they do not yet: the compatibility table's reason

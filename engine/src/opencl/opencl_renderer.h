@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "bricks.h"
+#include "opencl/brick_cache.h"
 #include "opencl/device.h"
 #include "transfer_table.h"
 #include "opencl/device_volume.h"
@@ -59,6 +60,14 @@ class OpenClRenderer final : public Renderer {
   // footprint; returns the kernel's seconds
   double march_one(const Scene& scene, const Volume& sampled, BrickFrame& bf, const BrickGrid& grid, int index,
                    const cl::Buffer& state, BrickPass& pass, const ProgressFn& progress);
+  // The brick of bf (its voxels set) prepared and bound over `state` into `pass`, then (where
+  // `march`) dispatched over its footprint; returns the kernel's seconds
+  double march_voxels(const Scene& scene, const BrickFrame& bf, const cl::Buffer& state, BrickPass& pass,
+                      const ProgressFn& progress, bool march = true);
+  // A volume streamed from its file (model 15.1): bricks read through the cache
+  // (streamed_bricks.cpp)
+  RenderResult render_streamed(const Scene& scene, const ProgressFn& progress);
+  BrickCache stream_cache_;
   cl::Buffer start_state(const Scene& scene);
   RenderResult write_pass(const Scene& scene, BrickPass& pass, double& kernel_seconds);
   std::unique_ptr<BrickPass> part_;  // the last march_brick's kernel, for finish_bricks

@@ -79,6 +79,7 @@ std::vector<RenderedPixel> render_pixels(const Scene& scene, const std::vector<P
   const bool single = scene.render.precision == Precision::float32;
   check_renderable(scene, single);
   refuse_brick_scene(scene);
+  refuse_streamed_scene(scene, "the scalar renderer");
   for (const PixelAt& p : pixels)
     if (p.x < 0 || p.y < 0 || p.x >= scene.camera.width || p.y >= scene.camera.height)
       throw InputError("pixel (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ") is outside the " +

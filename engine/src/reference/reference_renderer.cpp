@@ -56,6 +56,7 @@ class ScalarRenderer final : public Renderer {
   RenderResult render(const Scene& scene, const ProgressFn& progress) override {
     check_renderable(scene, scene.render.precision == Precision::float32);
     refuse_brick_scene(scene);
+    refuse_streamed_scene(scene, "the scalar renderer");
     check_frame_memory(scene, false);
     auto cancel = std::make_shared<std::atomic<bool>>(false);
     {
