@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_budget.h"
 #include "io/zarr.h"
 #include "support/devices.h"
 #include "support/scenes.h"
@@ -209,8 +210,9 @@ TEST_CASE("bricks whose range is transparent are never read; the cache holds at 
     CHECK(first.stats.bricks_skipped > 0);
     CHECK(first.stats.bricks_read + first.stats.bricks_skipped == bricks);
     CHECK(first.image.rgba() == whole.image.rgba());
-    // The cache's bound: a quarter of the budget by default, never exceeded
-    CHECK(first.stats.cache_bytes == 6000000 / 4);
+    // The cache's bound: a quarter of the budget by default, or half of what it leaves beside
+    // the frame's own buffers where that is less (here), never exceeded
+    CHECK(first.stats.cache_bytes == std::min<std::uint64_t>(6000000 / 4, (6000000 - frame_bytes(s, true)) / 2));
     CHECK(first.stats.cache_peak_bytes > 0);
     CHECK(first.stats.cache_peak_bytes <= first.stats.cache_bytes);
     // A bound given: held to it
@@ -248,9 +250,16 @@ TEST_CASE("render.cache_bytes is a byte count within the budget, and holds a bri
     o.device = std::to_string(d.index);
     MemoryCap cap(kCap);
     Scene s = load(dir, scene_over(false, R"(, "lights": [])"));
-    s.render.cache_bytes = 7000000;
+    // At most half of what the budget leaves beside the frame's own buffers
+    const std::uint64_t most = (6000000 - frame_bytes(s, true)) / 2;
+    s.render.cache_bytes = most + 1;
     CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s),
-                         doctest::Contains("render.cache_bytes: 7000000 bytes is more than the memory budget"), InputError);
+                         doctest::Contains(("render.cache_bytes: " + std::to_string(most + 1) + " bytes is more than half of "
+                                            "what the memory budget (6000000 bytes are allowed by VOLCAST_MAX_MEMORY_BYTES)")
+                                               .c_str()),
+                         InputError);
+    s.render.cache_bytes = most;
+    CHECK(make_opencl_renderer(o)->render(s).stats.cache_peak_bytes <= most);
     s.render.cache_bytes = 2000;
     CHECK_THROWS_WITH_AS(make_opencl_renderer(o)->render(s), doctest::Contains("render.cache_bytes: the cache of 2000"),
                          InputError);

@@ -3,6 +3,7 @@
 #include "scene_stream.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string>
@@ -38,35 +39,50 @@ std::pair<double, double> StreamedVolume::range_of(const Dims& first, const Dims
 
 namespace {
 
-// The one pass (model 15.1): slabs of whole blocks along z, each read, its blocks' ranges
-// taken and dropped; the slab within an eighth of the budget where it can be (one block thick
-// at the least)
+// The float nearest v at or below it (at or above it): a block's range holds its values
+float float_below(double v) {
+  const float f = float(v);
+  return double(f) > v ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+float float_above(double v) {
+  const float f = float(v);
+  return double(f) < v ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+
+// The one pass (model 15.1): boxes of whole blocks, each read, its blocks' ranges taken and
+// the box dropped: slabs along z, or where a slab one block thick exceeds an eighth of the
+// budget, rows of whole blocks along y of such a slab (one block of rows at the least)
 void scan_ranges(StreamedVolume& s) {
   const Dims n = s.grid.dims;
   for (std::size_t a = 0; a < 3; ++a) s.blocks[a] = (n[a] + s.block - 1) / s.block;
   const std::size_t count = std::size_t(s.blocks[0] * s.blocks[1] * s.blocks[2]);
   s.lo.assign(count, std::numeric_limits<float>::infinity());
   s.hi.assign(count, -std::numeric_limits<float>::infinity());
-  const std::uint64_t slice = n[0] * n[1] * (s.source_bytes_per_voxel + bytes_per_voxel(s.type));
-  const std::uint64_t fit = s.budget / 8 / std::max<std::uint64_t>(slice, 1) / s.block * s.block;
-  const std::uint64_t thick = std::max(s.block, fit);
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (std::uint64_t z0 = 0; z0 < n[2]; z0 += thick) {
-    const Volume slab = s.read(Dims{0, 0, z0}, Dims{n[0], n[1], std::min(thick, n[2] - z0)});
-    const Dims m = slab.dims();
-    for (std::uint64_t z = 0; z < m[2]; ++z)
-      for (std::uint64_t y = 0; y < m[1]; ++y) {
-        const std::size_t row = std::size_t(s.blocks[0] * ((y / s.block) + s.blocks[1] * ((z0 + z) / s.block)));
-        for (std::uint64_t x = 0; x < m[0]; ++x) {
-          const double v = slab.value(x, y, z);
-          const std::size_t b = row + std::size_t(x / s.block);
-          s.lo[b] = std::min(s.lo[b], float(v));
-          s.hi[b] = std::max(s.hi[b], float(v));
-          lo = std::min(lo, v);
-          hi = std::max(hi, v);
-        }
-      }
+  const std::uint64_t voxel = s.source_bytes_per_voxel + bytes_per_voxel(s.type), room = std::max<std::uint64_t>(s.budget / 8, 1);
+  const std::uint64_t slice = n[0] * n[1] * voxel;
+  std::uint64_t thick = std::max<std::uint64_t>(1, room / slice / s.block) * s.block, rows = n[1];
+  if (slice * s.block > room) {
+    thick = s.block;
+    rows = std::max<std::uint64_t>(1, room / (n[0] * s.block * voxel) / s.block) * s.block;
   }
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::uint64_t z0 = 0; z0 < n[2]; z0 += thick)
+    for (std::uint64_t y0 = 0; y0 < n[1]; y0 += rows) {
+      const Volume box = s.read(Dims{0, y0, z0}, Dims{n[0], std::min(rows, n[1] - y0), std::min(thick, n[2] - z0)});
+      const Dims m = box.dims();
+      for (std::uint64_t z = 0; z < m[2]; ++z)
+        for (std::uint64_t y = 0; y < m[1]; ++y) {
+          const std::size_t row = std::size_t(s.blocks[0] * ((y0 + y) / s.block + s.blocks[1] * ((z0 + z) / s.block)));
+          for (std::uint64_t x = 0; x < m[0]; ++x) {
+            const double v = box.value(x, y, z);
+            const std::size_t b = row + std::size_t(x / s.block);
+            s.lo[b] = std::min(s.lo[b], float_below(v));
+            s.hi[b] = std::max(s.hi[b], float_above(v));
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+        }
+    }
   s.value_range = {lo, hi};
 }
 

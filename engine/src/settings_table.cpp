@@ -193,9 +193,10 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                          "host brick cache of a streamed volume file (0 = a quarter of the memory budget; OpenCL)",
                          "OpenCL only: the most bytes the host brick cache may hold when the volume file is larger "
                          "than the memory budget and streams from the file brick by brick (docs/model.md section "
-                         "15.1; default 0: a quarter of the budget). Least recently used bricks are evicted; bricks are "
-                         "sized so one brick's host copy, its read and its device copy fit it; more than the budget is "
-                         "an error naming this key"));
+                         "15.1; default 0: a quarter of the budget, or half of what it leaves beside the frame where "
+                         "that is less). Least recently used bricks are evicted; bricks are "
+                         "sized so what one brick takes (its read, host and device copies) fits it; more than half of "
+                         "what the budget leaves beside the frame is an error naming this key"));
   keys.push_back(choice("sampler", "accuracy", &RenderSettings::sampler, parse_sampler,
                         "buffer | image (OpenCL: hardware trilinear)",
                         "OpenCL only: `buffer` (default, software interpolation) or `image` (a 3D image with the "

@@ -130,7 +130,8 @@ struct RenderSettings {
 
   // OpenCL: the most bytes the host brick cache of a volume streamed from its file may hold
   // (docs/model.md 15.1: a volume file larger than the memory budget); 0: a quarter of the
-  // memory budget. Bricks are sized so one brick's host copy, its read and its device copy fit it.
+  // memory budget, at most half of what the budget leaves beside the frame. Bricks are sized so
+  // what one brick takes (its read, host and device copies) fits it.
   std::uint64_t cache_bytes = 0;
 
   // An RMSE bound against the converged integral (docs/model.md 18.1): finite, > 0, or 0 for

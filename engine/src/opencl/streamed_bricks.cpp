@@ -27,9 +27,11 @@ bool frame_tabulates(const Scene& scene);  // (opencl_renderer.cpp)
 
 namespace {
 
-// What the frame may hold (model 15.1): the cache's bound and the voxels of one brick with
-// its ghosts, whose host copy, its read's buffer and its device copy fit the cache, and whose
-// device copy fits the device
+// What the frame may hold (model 15.1): the cache's bound, at most half of what the budget
+// leaves beside the frame's own buffers, and bricks whose held voxels' bytes (their read: the
+// file's bytes and the kept copy; the last brick's host copy, which the device's upload holds
+// until the next; two device copies, the last brick's freed when the next is bound) fit the
+// cache, and whose device copy fits the device
 struct StreamPlan {
   std::uint64_t cache = 0;
   BrickGrid grid;
@@ -38,17 +40,20 @@ struct StreamPlan {
 StreamPlan plan_stream(const Scene& scene, const DeviceInfo& info) {
   const StreamedVolume& sv = *scene.streamed;
   std::string why;
-  const std::uint64_t budget = memory_budget(&why);
+  const std::uint64_t budget = memory_budget(&why), frame = frame_bytes(scene, true);
+  const std::uint64_t most = budget > frame ? (budget - frame) / 2 : 0;
   StreamPlan p;
-  p.cache = scene.render.cache_bytes > 0 ? scene.render.cache_bytes : budget / 4;
-  if (budget > 0 && p.cache > budget)
-    throw InputError("render.cache_bytes: " + std::to_string(p.cache) + " bytes is more than the memory budget: only " +
-                     std::to_string(budget) + " bytes " + why + " (docs/model.md section 15.1); give at most that, or 0 "
-                     "for a quarter of it");
+  p.cache = scene.render.cache_bytes > 0 ? scene.render.cache_bytes : budget > 0 ? std::min(budget / 4, most) : 0;
+  if (budget > 0 && p.cache > most)
+    throw InputError("render.cache_bytes: " + std::to_string(p.cache) + " bytes is more than half of what the memory "
+                     "budget (" + std::to_string(budget) + " bytes " + why + ") leaves beside the frame's own " +
+                     std::to_string(frame) + " bytes, and a brick's read and copies come on top of the cache "
+                     "(docs/model.md section 15.1); give at most " + std::to_string(most) +
+                     ", or 0 for a quarter of the budget");
   const VoxelBytes per = device_bytes_per_voxel(scene);
   std::uint64_t device = std::min<std::uint64_t>(info.global_memory, info.max_allocation / per.largest * per.total);
   if (scene.render.max_device_bytes > 0) device = std::min<std::uint64_t>(device, scene.render.max_device_bytes);
-  const std::uint64_t host_per_voxel = bytes_per_voxel(sv.type) + sv.source_bytes_per_voxel + per.total;
+  const std::uint64_t host_per_voxel = sv.source_bytes_per_voxel + 2 * bytes_per_voxel(sv.type) + 2 * per.total;
   const std::uint64_t by_cache = p.cache / host_per_voxel, by_device = device / per.total;
   try {
     p.grid = plan_bricks(sv.grid.dims, 1, std::min(by_cache, by_device), brick_ghost(scene));
@@ -56,7 +61,7 @@ StreamPlan plan_stream(const Scene& scene, const DeviceInfo& info) {
     if (by_device < by_cache) throw;
     throw InputError("render.cache_bytes: the cache of " + std::to_string(p.cache) + " bytes holds no brick of " +
                      std::to_string(kMinBrickVoxels) + " voxels an axis with its ghosts (" +
-                     std::to_string(host_per_voxel) + " bytes a voxel: its host copy, its read and its device copy; "
+                     std::to_string(host_per_voxel) + " bytes a voxel: its read, two host and two device copies; "
                      "docs/model.md section 15.1): give more cache bytes, or raise the memory budget");
   }
   return p;
