@@ -289,6 +289,14 @@ TEST_CASE("the scalar renderer, and what does not compose with streaming yet, ar
   CHECK_THROWS_WITH_AS(load(dir, "{" + volume + ", " + kPoints + R"(, "camera": {"width": 8, "height": 8},
                            "label_volume": {"file": "v.raw", "dims": [128, 128, 128], "dtype": "uint8"}})"),
                        doctest::Contains("scene.json: label_volume: the volume file"), InputError);
+  // Several volumes read whole: a file beyond the budget among them says so before any read
+  CHECK_THROWS_WITH_AS(load(dir, R"({"volumes": [{)" + volume + ", " + kPoints + R"(},
+                           {"volume": {"generator": "sphere", "dims": [8, 8, 8]}, )" + kPoints + R"(}],
+                           "camera": {"width": 8, "height": 8}})"),
+                       doctest::Contains(("scene.json: volumes[0].volume: the volume file '" + file + "' needs 8388608 "
+                                          "bytes, more than the memory budget of 6000000 bytes: a volume that large "
+                                          "streams from its file only as a scene's one volume").c_str()),
+                       InputError);
   // The compatibility table's row, on the OpenCL renderer
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;

@@ -11,6 +11,7 @@
 #include "json_read.h"
 #include "scene_parse.h"
 #include "scene_volume.h"
+#include "scene_stream.h"
 #include "volcast/defaults.h"
 #include "volcast/error.h"
 #include "volcast/scene.h"
@@ -48,6 +49,10 @@ Volume parse_volumes(const json& root, const Where& top, const std::string& base
                 "function (docs/model.md section 14)");
     check_keys(list[i], eat, {"volume", "transfer", "label_volume"});
     if (!list[i].contains("volume")) eat.fail("needs 'volume': a volume section");
+    // (a volume file beyond the memory budget streams only as a scene's one volume, model 15.1)
+    if (const std::string why = refuse_streaming(list[i]["volume"], eat / "volume", base_dir, "several volumes");
+        !why.empty())
+      (eat / "volume").fail(why);
     ParsedVolume pv = parse_volume(list[i]["volume"], eat / "volume", base_dir, &scene.warnings);
     if (pv.series && i > 0)
       (eat / "volume")

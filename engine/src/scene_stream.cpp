@@ -144,6 +144,22 @@ std::shared_ptr<const StreamedVolume> stream_volume_file(const json& v, const Wh
   return s;
 }
 
+std::string refuse_streaming(const json& v, const Where& at, const std::string& base_dir, const std::string& what) {
+  StreamedVolume s;
+  try {
+    if (!probe(v, at, base_dir, s)) return "";
+    s.bytes = checked_volume_bytes(s.grid.dims, s.type, (at / "file").prefix());
+  } catch (const InputError&) {
+    return "";
+  }
+  const std::uint64_t budget = memory_budget();
+  if (budget == 0 || s.bytes <= budget) return "";
+  return "the volume file '" + s.path + "' needs " + std::to_string(s.bytes) + " bytes, more than the memory budget of " +
+         std::to_string(budget) + " bytes: a volume that large streams from its file only as a scene's one volume "
+         "(docs/model.md section 15.1), not among " + what + " yet; give it alone in \"volume\", or raise the memory "
+         "budget (more memory, or VOLCAST_MAX_MEMORY_BYTES)";
+}
+
 std::shared_ptr<const Volume> streamed_stand_in(const StreamedVolume& s) {
   Grid g;
   g.dims = {2, 2, 2};

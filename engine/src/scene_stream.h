@@ -19,6 +19,12 @@ namespace volcast {
 std::shared_ptr<const StreamedVolume> stream_volume_file(const nlohmann::json& v, const json_read::Where& at,
                                                          const std::string& base_dir);
 
+// Where the section is a file that would stream (one beyond the memory budget that the box
+// reader reads) on a path that reads its volume whole (`what`: "several volumes"), the reason
+// naming the file, its bytes, the budget and what to do; else "" (no voxel is read)
+std::string refuse_streaming(const nlohmann::json& v, const json_read::Where& at, const std::string& base_dir,
+                             const std::string& what);
+
 // The 2 x 2 x 2 voxels standing in for a streamed volume: its type, its box (origin and the
 // whole extent as spacing) and its value range (the first voxel the least value, the last the
 // greatest, the others the least)
