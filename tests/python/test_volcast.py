@@ -106,6 +106,32 @@ def test_arrays_are_wrapped_without_a_copy_and_touch_reuploads():
 
 
 @pytest.mark.skipif("opencl" not in BACKENDS, reason="no OpenCL device")
+@pytest.mark.skipif("opencl" not in BACKENDS, reason="no OpenCL device")
+def test_a_volume_file_beyond_the_memory_budget_streams_and_counts_its_reads(tmp_path, monkeypatch):
+    # 128^3 float32 voxels (8388608 bytes) under a budget of 6000000 (docs/model.md section 15.1)
+    z, y, x = np.mgrid[0:128, 0:128, 0:128].astype(np.float32)
+    field = np.exp(-((x - 60) ** 2 + (y - 70) ** 2 + (z - 40) ** 2) / 900.0).astype(np.float32)
+    field.tofile(tmp_path / "v.raw")
+    scene_path = tmp_path / "scene.json"
+    scene_path.write_text(json.dumps({"volume": {"file": "v.raw", "dims": [128, 128, 128], "dtype": "float32"},
+                                      "transfer": {"points": [[0.2, 0, 0, 0, 0], [1, 1, 0.5, 0.2, 0.6]]},
+                                      "camera": {"width": 24, "height": 20}, "lights": []}))
+    renderer = volcast.Renderer("opencl")
+    whole = renderer.render(volcast.load_scene(str(scene_path)))
+    assert renderer.last_stats["bricks_read"] == 0
+    monkeypatch.setenv("VOLCAST_MAX_MEMORY_BYTES", "6000000")
+    streamed = renderer.render(volcast.load_scene(str(scene_path)))
+    stats = renderer.last_stats
+    assert stats["bricks"] != ""
+    assert stats["bricks_read"] > 0 and stats["bricks_skipped"] > 0  # (the corners beyond the blob are clear)
+    assert stats["bytes_read"] > 0
+    assert 0 < stats["cache_peak_bytes"] <= stats["cache_bytes"]
+    assert whole[..., 3].max() > 0.3
+    np.testing.assert_allclose(streamed, whole, atol=1e-5)
+    with pytest.raises(volcast.InputError, match="the scalar renderer reads the volume whole"):
+        volcast.Renderer("scalar").render(volcast.load_scene(str(scene_path)))
+
+
 def test_a_volume_beyond_max_device_bytes_renders_brick_by_brick():
     z, y, x = np.mgrid[0:40, 0:40, 0:40].astype(np.float32)
     field = np.exp(-((x - 20) ** 2 + (y - 17) ** 2 + (z - 22) ** 2) / 120.0).astype(np.float32)
