@@ -41,7 +41,7 @@ TEST_CASE("the precomputed differences are the voxels' central differences, clam
   Volume v(DataType::int16, Grid{{6, 5, 4}, {1, 1, 1}, {0, 0, 0}});
   for (std::uint64_t k = 0; k < 4; ++k)
     for (std::uint64_t j = 0; j < 5; ++j)
-      for (std::uint64_t i = 0; i < 6; ++i) v.set_value(i, j, k, 3.0 * i + 5.0 * j - 7.0 * k + 100);
+      for (std::uint64_t i = 0; i < 6; ++i) v.set_value(i, j, k, 3.0 * double(i) + 5.0 * double(j) - 7.0 * double(k) + 100);
   const GradientVolume g = build_gradient_volume(v);
   CHECK(g.bytes() == 8 * 6 * 5 * 4);
   // max |D| = 14: s = 2^floor(log2(32768 / 14)) = 2048
