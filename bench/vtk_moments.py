@@ -217,8 +217,9 @@ def one_json(cmd, env):
 
 def run(args):
     work, build = os.path.abspath(args.work), os.path.abspath(args.build)
+    import vtk_scenes  # (the comparison's rows; WORK also holds the paper rows' base scene)
     rows = sorted(os.path.basename(p)[:-5] for p in glob.glob(os.path.join(work, "*.json"))
-                  if os.path.basename(p).count(".") == 1)
+                  if os.path.basename(p)[:-5] in vtk_scenes.ROWS)
     if args.rows:
         rows = [r for r in rows if any(fnmatch.fnmatch(r, pat) for pat in args.rows.split(","))]
     sizes = [int(x) for x in args.sizes.split(",")]

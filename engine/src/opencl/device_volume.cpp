@@ -19,6 +19,11 @@ namespace volcast::ocl {
 
 namespace {
 
+// PoCL's basic device, which runs each command in the thread that enqueues it
+bool runs_inline(const DeviceInfo& info) {
+  return info.platform == "Portable Computing Language" && info.name.rfind("basic", 0) == 0;
+}
+
 // How the scene's volume is sampled: bspline, half, image (a label map: neither of the first two)
 std::array<bool, 3> sampling_of(const Scene& scene) {
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
@@ -141,8 +146,7 @@ const cl::Buffer& DeviceVolume::gradients(std::uint64_t& upload_bytes) {
   // PoCL's basic device, which runs each command in the thread that enqueues it and
   // deadlocked there (in pocl_update_event_running) when renderers on several threads shared
   // its queue (the api suite's threaded case)
-  const bool inline_device = info.platform == "Portable Computing Language" && info.name.rfind("basic", 0) == 0;
-  if (!made && buffer_() && !inline_device) {
+  if (!made && buffer_() && !runs_inline(info)) {
     const double scale = gradient_scale_ > 0 ? gradient_scale_ : gradient_scale(*sampled_);
     if (std::optional<cl::Buffer> on_device =
             device_gradients(*device_, buffer_, dtype_, sampled_->dims(), scale, std::move(spare_gradients_))) {
@@ -196,9 +200,10 @@ std::uint64_t DeviceVolume::upload_sampled() {
   uniform_blocks_ = cl::Buffer();
   // (the last volume's buffers kept for the next of the same size: a time series' steps)
   if (gradients_()) spare_gradients_ = std::move(gradients_);
-  if (buffer_()) spare_voxels_ = std::move(buffer_);
+  if (buffer_() && !buffer_holds_) spare_voxels_ = std::move(buffer_);  // (a host-backed one is the host's memory)
   gradients_ = cl::Buffer();
   buffer_ = cl::Buffer();
+  buffer_holds_.reset();  // (after the buffer that read it)
   image_ = cl::Image3D();
   const Volume& v = *sampled_;
   if (key.image) {
@@ -222,7 +227,16 @@ std::uint64_t DeviceVolume::upload_sampled() {
   void* host = prefetched_halves ? const_cast<std::uint16_t*>(prepared_->halves.data())
                : key.half        ? static_cast<void*>(halves.data())
                                  : const_cast<std::byte*>(v.data());
-  buffer_ = filled_buffer(spare_voxels_, std::size_t(bytes), host);
+  // A CPU device reads the host's voxels where they are (CL_MEM_USE_HOST_PTR: no copy, no new
+  // pages), the volume kept alive with the buffer; elsewhere, or for voxels made for the upload
+  // (half floats), a copy
+  // (not on PoCL's basic device: see gradients() below; its threaded renders deadlocked there)
+  if (info.type == "cpu" && host == static_cast<const void*>(v.data()) && !runs_inline(info)) {
+    buffer_ = cl::Buffer(device_->context, CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, std::size_t(bytes), host);
+    buffer_holds_ = sampled_;
+  } else {
+    buffer_ = filled_buffer(spare_voxels_, std::size_t(bytes), host);
+  }
   image_scale_ = 1;
   return bytes;
 }

@@ -114,6 +114,7 @@ class DeviceVolume {
   // (a time series' next step; no allocation, no new pages), else a new one; `spare` released
   cl::Buffer filled_buffer(cl::Buffer& spare, std::size_t bytes, const void* host);
   cl::Buffer spare_voxels_, spare_gradients_;
+  std::shared_ptr<const Volume> buffer_holds_;  // the host voxels a CPU device's buffer_ reads in place
 
   std::shared_ptr<DeviceContext> device_;
   std::shared_ptr<const Volume> uploaded_;
