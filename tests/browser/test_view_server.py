@@ -54,6 +54,16 @@ async def session(viewer):
     return s, ws, hello
 
 
+async def next_text(ws, timeout=60):
+    """The next JSON message, passing over frames: an earlier state's refining passes may
+    arrive before the answer to a later message."""
+    while True:
+        m = await ws.receive(timeout=timeout)
+        if m.type == aiohttp.WSMsgType.TEXT:
+            return json.loads(m.data)
+        assert m.type == aiohttp.WSMsgType.BINARY, m
+
+
 async def next_frame(ws, timeout=300):
     while True:
         m = await ws.receive(timeout=timeout)
@@ -107,14 +117,15 @@ def test_bad_messages_are_answered_and_change_nothing(viewer):
         ]
         for text in bad:
             await ws.send_str(text)
-            m = await ws.receive_json(timeout=60)
+            m = await next_text(ws)
             assert m["type"] == "error" and m["message"], text
         await ws.send_bytes(b"\x00\x01")
-        assert (await ws.receive_json(timeout=60))["type"] == "error"
+        assert (await next_text(ws))["type"] == "error"
         assert saved_scene(viewer, hello["session"]) == before
-        # and the connection still serves
+        # and the connection still serves (the frames of seq 1's refining passes passed over)
         await ws.send_json(dict(good, seq=2, camera={"eye": [80, -60, 60]}))
-        assert (await next_frame(ws))["seq"] == 2
+        while (await next_frame(ws))["seq"] != 2:
+            pass
         assert saved_scene(viewer, hello["session"])["camera"]["eye"] == [80, -60, 60]
         await ws.close()
         await s.close()
