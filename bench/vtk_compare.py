@@ -387,9 +387,25 @@ def vtk_pipeline(s, mapper_kind, threads):
             "opacity": opacity, "mapper": mapper}
 
 
-def render_vtk(args):
+def read_back_rgb(window):
+    """The window's RGB, 8 bits per channel (the framebuffer's), as an (H, W, 3) uint8 array with
+    row 0 at the top (VTK's row 0 is the bottom)."""
     import vtk
     from vtk.util import numpy_support
+
+    grab = vtk.vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.ShouldRerenderOff()
+    grab.Update()
+    out = grab.GetOutput()
+    w, h, _ = out.GetDimensions()
+    return numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 3)[::-1]
+
+
+def render_vtk(args):
+    import vtk
 
     s = load_scene(args.scene, args.size)
     p = vtk_pipeline(s, args.mapper, args.threads)
@@ -411,17 +427,8 @@ def render_vtk(args):
         if i >= args.warmup:
             times.append(time.perf_counter() - t0)
 
-    # Read back RGB (8 bits per channel: the framebuffer's); VTK's row 0 is the bottom
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(window)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.ShouldRerenderOff()
-    grab.Update()
-    out = grab.GetOutput()
-    w, h, _ = out.GetDimensions()
-    rgb = numpy_support.vtk_to_numpy(out.GetPointData().GetScalars()).reshape(h, w, 3)
-    rgb = rgb[::-1].astype(np.float64) / 255.0
+    rgb = read_back_rgb(window).astype(np.float64) / 255.0
+    h, w, _ = rgb.shape
 
     caps = window.ReportCapabilities() or ""
     m = re.search(r"OpenGL renderer string:\s*(.*)", caps)

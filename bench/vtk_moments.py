@@ -183,21 +183,10 @@ def vtk_moments(args):
 
 def vtk_process(args):
     """A VTK script as a user runs it: read, build, render once, keep the image."""
-    from vtk.util import numpy_support
-
     s = vtk_compare.load_scene(args.scene, args.size)
     p = vtk_compare.vtk_pipeline(s, "fixed", args.threads)
     render(p["window"])
-    vtk = p["vtk"]
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(p["window"])
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.ShouldRerenderOff()
-    grab.Update()
-    o = grab.GetOutput()
-    w, h, _ = o.GetDimensions()
-    np.save(args.out, numpy_support.vtk_to_numpy(o.GetPointData().GetScalars()).reshape(h, w, 3)[::-1])
+    np.save(args.out, vtk_compare.read_back_rgb(p["window"]))
 
 
 # ---------------------------------------------------------------------------------------
