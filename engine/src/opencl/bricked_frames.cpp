@@ -96,7 +96,6 @@ RenderResult OpenClRenderer::write_pass(const Scene& scene, BrickPass& pass, dou
 
 RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid& grid, const ProgressFn& progress) {
   const auto start = std::chrono::steady_clock::now();
-  const DeviceInfo& info = device_->info;
   BrickFrame bf;
   const std::shared_ptr<const Volume> sampled = whole_sampled(scene, &bf.gradient_scale);
   bf.value_range = scene.volume->range();
@@ -114,7 +113,17 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
     build_seconds += pass.f.built.build_seconds;
     uploaded += pass.f.upload_bytes;
   }
+  return finish_bricked(scene, pass, kernel_seconds, build_seconds, uploaded, grid, start, RenderStats{});
+}
+
+RenderResult OpenClRenderer::finish_bricked(const Scene& scene, BrickPass& pass, double kernel_seconds, double build_seconds,
+                                            std::uint64_t uploaded, const BrickGrid& grid,
+                                            std::chrono::steady_clock::time_point start, const RenderStats& base) {
+  const DeviceInfo& info = device_->info;
   RenderResult result = write_pass(scene, pass, kernel_seconds);
+  const std::uint64_t samples = result.stats.samples;  // (all the read-back sets)
+  result.stats = base;
+  result.stats.samples = samples;
   result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   result.stats.kernel_seconds = kernel_seconds;
   result.stats.build_seconds = build_seconds;

@@ -5,6 +5,8 @@
 // several of these.
 #pragma once
 
+#include <chrono>
+
 #include <atomic>
 #include <cstdint>
 #include <limits>
@@ -70,6 +72,11 @@ class OpenClRenderer final : public Renderer {
   BrickCache stream_cache_;
   cl::Buffer start_state(const Scene& scene);
   RenderResult write_pass(const Scene& scene, BrickPass& pass, double& kernel_seconds);
+  // The write pass and the frame's statistics over `base` (a streamed frame's counts): what a
+  // bricked frame (bricked_frames.cpp, streamed_bricks.cpp) ends with
+  RenderResult finish_bricked(const Scene& scene, BrickPass& pass, double kernel_seconds, double build_seconds,
+                              std::uint64_t uploaded, const BrickGrid& grid, std::chrono::steady_clock::time_point start,
+                              const RenderStats& base);
   std::unique_ptr<BrickPass> part_;  // the last march_brick's kernel, for finish_bricks
   RenderResult render_checked(const Scene& scene, const ProgressFn& progress);
   // Brick by brick (model 15): a volume whose device copy does not fit

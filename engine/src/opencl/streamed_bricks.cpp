@@ -153,20 +153,7 @@ RenderResult OpenClRenderer::render_streamed(const Scene& given, const ProgressF
     for (std::size_t a = 0; a < 3; ++a) bf.brick.lo[a] = bf.brick.hi[a] = -kBrickUnbounded;
     march_voxels(scene, bf, state, pass, ProgressFn(), false);
   }
-  RenderResult result = write_pass(scene, pass, kernel_seconds);
-  const std::uint64_t samples = result.stats.samples;
-  result.stats = stats;
-  result.stats.samples = samples;
-  result.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.stats.kernel_seconds = kernel_seconds;
-  result.stats.build_seconds = build_seconds;
-  result.stats.upload_bytes = uploaded;
-  result.stats.backend = "opencl";
-  result.stats.device = info.name + " (" + info.platform + ")";
-  result.stats.build_options = pass.f.options;
-  result.stats.bricks = grid.label();
-  fill_metadata(result.image, scene, result.stats, "volcast opencl");
-  return result;
+  return finish_bricked(scene, pass, kernel_seconds, build_seconds, uploaded, grid, start, stats);
 }
 
 }  // namespace volcast::ocl
