@@ -74,15 +74,6 @@ async def next_frame(ws, timeout=300):
             assert msg["type"] != "error", msg
 
 
-async def next_text(ws, timeout=60):
-    """The next JSON message, past the frames still coming"""
-    while True:
-        m = await ws.receive(timeout=timeout)
-        if m.type == aiohttp.WSMsgType.TEXT:
-            return json.loads(m.data)
-        assert m.type == aiohttp.WSMsgType.BINARY, m
-
-
 def saved_scene(viewer, sid):
     with urllib.request.urlopen(f"{viewer.base}/scene.json?token={viewer.token}&session={sid}", timeout=60) as r:
         return json.load(r)
@@ -94,7 +85,12 @@ def test_bad_messages_are_answered_and_change_nothing(viewer):
         good = {"type": "state", "seq": 1, "viewport": [64, 48], "camera": {"eye": [90, -40, 70]}}
         await ws.send_json(good)
         assert (await next_frame(ws))["seq"] == 1
-        before = saved_scene(viewer, hello["session"])
+
+        def view():  # (the saved scene but its passes: seq 1 may still be refining)
+            saved = saved_scene(viewer, hello["session"])
+            saved["render"].pop("passes")
+            return saved
+        before = view()
         bad = [
             "not json",
             "[1, 2]",
@@ -121,7 +117,7 @@ def test_bad_messages_are_answered_and_change_nothing(viewer):
             assert m["type"] == "error" and m["message"], text
         await ws.send_bytes(b"\x00\x01")
         assert (await next_text(ws))["type"] == "error"
-        assert saved_scene(viewer, hello["session"]) == before
+        assert view() == before
         # and the connection still serves (the frames of seq 1's refining passes passed over)
         await ws.send_json(dict(good, seq=2, camera={"eye": [80, -60, 60]}))
         while (await next_frame(ws))["seq"] != 2:
