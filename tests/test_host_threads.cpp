@@ -129,6 +129,42 @@ TEST_CASE("the gradient volume is the same bits on several threads as on one, an
   }
 }
 
+TEST_CASE("a float volume's gradient scale is the brute force's wherever its largest difference lies") {
+  // (the scale pass runs along rows in lanes: the row's ends, its tail past the lanes, the
+  // first and last rows and slices)
+  const std::uint64_t nx = 21, ny = 5, nz = 4;
+  for (std::uint64_t at : {std::uint64_t(0), nx - 1, std::uint64_t(8), std::uint64_t(17), nx * ny - 1, nx * ny * nz - 1,
+                           nx * ny * 2 + nx + 9}) {
+    CAPTURE(at);
+    Volume v(DataType::float32, Grid{{nx, ny, nz}, {1, 1, 1}, {0, 0, 0}});
+    float* d = v.data_as<float>();
+    for (std::uint64_t i = 0; i < v.voxel_count(); ++i) d[i] = float(i % 7) * 0.25f;
+    d[at] = -3.5e3f;
+    double scale = 0;
+    gradients_one_at_a_time(v, &scale);
+    CHECK(gradient_scale(v) == scale);
+  }
+}
+
+TEST_CASE("a volume's range is its least and largest voxel, over chunks on the threads and the lanes' tail") {
+  std::mt19937 rng(35);
+  for (DataType type : kTypes) {
+    CAPTURE(to_string(type));
+    // (over 2^20 voxels: several chunks; 2^21 + 13 leaves a tail past the lanes)
+    Volume v(type, Grid{{(std::uint64_t(1) << 21) + 13, 1, 1}, {1, 1, 1}, {0, 0, 0}});
+    std::uniform_real_distribution<double> value(10, 200);
+    for (std::uint64_t i = 0; i < v.voxel_count(); ++i) v.set_value(i, 0, 0, std::round(value(rng)));
+    for (std::uint64_t lo_at : {std::uint64_t(0), std::uint64_t(1) << 20, v.voxel_count() - 1}) {
+      const std::uint64_t hi_at = v.voxel_count() - 1 - lo_at / 2;
+      v.set_value(lo_at, 0, 0, 3);
+      v.set_value(hi_at, 0, 0, 250);
+      CAPTURE(lo_at);
+      CHECK(v.range() == std::pair<double, double>(3, 250));
+      v.set_value(lo_at, 0, 0, 50), v.set_value(hi_at, 0, 0, 50);
+    }
+  }
+}
+
 TEST_CASE("block ranges and uniform blocks are the same bits on several threads as on one, for every voxel type") {
   for (DataType type : kTypes) {
     CAPTURE(to_string(type));

@@ -61,6 +61,31 @@ double largest_integer_difference(const Volume& v, int threads) {
   return double(largest.load());
 }
 
+// max |D| over a row of a float volume, in double as build_of takes the differences, kept as
+// std::max keeps it (a NaN difference never enters) in 8 lanes the compiler vectorises: the
+// same value as one pass in order
+double largest_float_row_difference(const float* __restrict c, const float* __restrict y0, const float* __restrict y1,
+                                    const float* __restrict z0, const float* __restrict z1, std::uint64_t nx) {
+  constexpr std::uint64_t kLanes = 8;
+  double m[kLanes] = {};
+  auto take = [](double& to, double d) { to = to < std::abs(d) ? std::abs(d) : to; };
+  std::uint64_t i = 0;
+  for (; i + kLanes <= nx; i += kLanes)
+    for (std::uint64_t k = 0; k < kLanes; ++k) {
+      take(m[k], double(y1[i + k]) - double(y0[i + k]));
+      take(m[k], double(z1[i + k]) - double(z0[i + k]));
+    }
+  for (; i < nx; ++i) take(m[0], double(y1[i]) - double(y0[i])), take(m[0], double(z1[i]) - double(z0[i]));
+  i = 1;
+  for (; i + kLanes < nx; i += kLanes)
+    for (std::uint64_t k = 0; k < kLanes; ++k) take(m[k], double(c[i + k + 1]) - double(c[i + k - 1]));
+  for (; i + 1 < nx; ++i) take(m[0], double(c[i + 1]) - double(c[i - 1]));
+  if (nx > 1) take(m[0], double(c[1]) - double(c[0])), take(m[0], double(c[nx - 1]) - double(c[nx - 2]));
+  double largest = 0;
+  for (double x : m) largest = std::max(largest, x);
+  return largest;
+}
+
 template <class V>
 GradientVolume build_of(const Volume& v, double scale, int threads) {
   const Dims n = v.dims();
@@ -93,11 +118,10 @@ GradientVolume build_of(const Volume& v, double scale, int threads) {
       double mine = 0;
       for (std::uint64_t k = k0; k < k1; ++k)
         for (std::uint64_t j = 0; j < n[1]; ++j)
-          row(j, k, [&](std::uint64_t, double dx, double dy, double dz) {
-            mine = std::max(mine, std::abs(dx));
-            mine = std::max(mine, std::abs(dy));
-            mine = std::max(mine, std::abs(dz));
-          });
+          mine = std::max(mine, largest_float_row_difference(
+                                    d + nx * j + nxy * k, d + nx * (j > 0 ? j - 1 : 0) + nxy * k,
+                                    d + nx * std::min(j + 1, n[1] - 1) + nxy * k, d + nx * j + nxy * (k > 0 ? k - 1 : 0),
+                                    d + nx * j + nxy * std::min(k + 1, n[2] - 1), nx));
       const std::lock_guard<std::mutex> lock(largest_mutex);
       largest = std::max(largest, mine);
     }, threads);

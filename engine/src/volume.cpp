@@ -14,8 +14,9 @@
 #include <string>
 
 #include "volcast/error.h"
-#include "volume_range.h"
 #include "invariant.h"
+#include "parallel_for.h"
+#include "volume_range.h"
 
 namespace volcast {
 
@@ -185,15 +186,40 @@ void Volume::set_value(std::uint64_t i, std::uint64_t j, std::uint64_t k, double
 }
 
 namespace {
+
+// The least and largest of data[0, n) into lo and hi (which start at a value of the data),
+// kept as std::min and std::max keep them (x < lo ? x : lo: a NaN never enters) in 16 lanes
+// that the compiler vectorises, then over the lanes: the same values as one pass in order
+template <class V>
+void minmax_run(const V* __restrict data, std::uint64_t n, V& lo, V& hi) {
+  constexpr std::uint64_t kLanes = 16;
+  V l[kLanes], h[kLanes];
+  for (std::uint64_t k = 0; k < kLanes; ++k) l[k] = lo, h[k] = hi;
+  std::uint64_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::uint64_t k = 0; k < kLanes; ++k) {
+      const V x = data[i + k];
+      l[k] = x < l[k] ? x : l[k];
+      h[k] = h[k] < x ? x : h[k];
+    }
+  for (; i < n; ++i) l[0] = std::min(l[0], data[i]), h[0] = std::max(h[0], data[i]);
+  for (std::uint64_t k = 0; k < kLanes; ++k) lo = std::min(lo, l[k]), hi = std::max(hi, h[k]);
+}
+
+// In chunks on the host's threads (a new time step's first frame scans it, docs/model.md 17)
 template <class V>
 std::pair<double, double> minmax_of(const V* data, std::uint64_t n) {
   V lo = data[0], hi = data[0];
-  for (std::uint64_t i = 1; i < n; ++i) {
-    lo = std::min(lo, data[i]);
-    hi = std::max(hi, data[i]);
-  }
+  std::mutex mutex;
+  parallel_for(n, [&](std::uint64_t i0, std::uint64_t i1) {
+    V l = data[i0], h = data[i0];
+    minmax_run(data + i0, i1 - i0, l, h);
+    const std::lock_guard<std::mutex> lock(mutex);
+    lo = std::min(lo, l), hi = std::max(hi, h);
+  }, 0, std::uint64_t(1) << 20);
   return {double(lo), double(hi)};
 }
+
 }  // namespace
 
 Volume::NonFinite Volume::replace_non_finite() {

@@ -99,7 +99,7 @@ RenderResult OpenClRenderer::render_bricked(const Scene& scene, const BrickGrid&
   BrickFrame bf;
   const std::shared_ptr<const Volume> sampled = whole_sampled(scene, &bf.gradient_scale);
   bf.value_range = scene.volume->range();
-  bf.sample_range = sampled->range();
+  bf.sample_range = sampled.get() == scene.volume.get() ? bf.value_range : sampled->range();
   const std::vector<int> order = brick_order(grid, scene.geometry(), scene.camera);
   // Every pixel's march state, carried from brick to brick
   const cl::Buffer state = start_state(scene);

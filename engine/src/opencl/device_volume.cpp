@@ -186,7 +186,8 @@ std::uint64_t DeviceVolume::upload(const Scene& scene) {
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;
   sampled_ = prepared_ ? prepared_->sampled : sampled_volume(scene.volume, scene.render, labels);
   value_range_ = scene.volume->range();  // the values (not B-spline coefficients)
-  sample_range_ = sampled_->range();     // what the kernel samples (B-spline coefficients)
+  // what the kernel samples (B-spline coefficients, half floats; else the voxels: not scanned twice)
+  sample_range_ = sampled_.get() == scene.volume.get() ? value_range_ : sampled_->range();
   gradient_scale_ = 0;
   return upload_sampled();
 }
