@@ -227,9 +227,9 @@ std::vector<io::OutputSpec> plan_outputs(const RenderArgs& a, const FramePlan& p
   return outputs;
 }
 
-// The renderer --backend and --device ask for; over MPI, each rank's OpenCL renderer
-std::unique_ptr<Renderer> make_render_renderer(const RenderArgs& a, MpiSession* session) {
-  std::string note;
+// The renderer --backend and --device ask for; over MPI, each rank's OpenCL renderer. `note`
+// gets what --backend auto chose (said by the caller)
+std::unique_ptr<Renderer> make_render_renderer(const RenderArgs& a, MpiSession* session, std::string& note) {
   OpenClOptions cl_options;
   cl_options.device = a.device;
   std::unique_ptr<Renderer> renderer;
@@ -241,9 +241,31 @@ std::unique_ptr<Renderer> make_render_renderer(const RenderArgs& a, MpiSession* 
   }
 #endif
   if (!renderer) renderer = make_renderer(parse_backend(a.backend), &note, cl_options);
-  if (!a.quiet && a.backend == "auto" && !session) std::cerr << "volcast: " << note << "\n";
   return renderer;
 }
+
+// The renderer made on its own thread while the scene and its volume are read (the OpenCL
+// platform's start-up, tens of milliseconds, overlaps the read: docs/performance.md); got,
+// with its error if it failed, where the frame needs it, after the scene's own errors. Over
+// MPI it is made in place (every rank joins the session's calls in order).
+class EarlyRenderer {
+ public:
+  EarlyRenderer(const RenderArgs& a, MpiSession* session) : a_(a), session_(session) {
+    if (!session && a.backend != "scalar")
+      made_ = std::async(std::launch::async, [this] { return make_render_renderer(a_, nullptr, note_); });
+  }
+  std::unique_ptr<Renderer> get() {
+    std::unique_ptr<Renderer> r = made_.valid() ? made_.get() : make_render_renderer(a_, session_, note_);
+    if (!a_.quiet && a_.backend == "auto" && !session_) std::cerr << "volcast: " << note_ << "\n";
+    return r;
+  }
+
+ private:
+  const RenderArgs& a_;
+  MpiSession* session_;
+  std::string note_;
+  std::future<std::unique_ptr<Renderer>> made_;  // (last: its thread is joined before note_ goes)
+};
 
 // The summary line of a frame written
 void report_frame(const RenderArgs& a, const Scene& scene, const FramePlan& plan, std::size_t f, const RenderResult& frame,
@@ -290,6 +312,7 @@ std::optional<ToleranceChoice> choose_for_tolerance(const RenderArgs& a, Scene& 
 // `session`: a data-parallel frame over MPI (every rank runs this; rank 0 writes the files)
 int run_render_in(const RenderArgs& a, MpiSession* session) {
   const bool writer = !session || session->rank() == 0;
+  EarlyRenderer early(a, session);
   Scene scene = load_render_scene(a, session, writer);
   // A tolerance chooses the settings once, before the batch is planned (every frame the same)
   const std::optional<ToleranceChoice> tolerance = choose_for_tolerance(a, scene, writer);
@@ -314,7 +337,7 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   std::unique_ptr<MovieWriter> movie = is_movie(a.output) && writer ? std::make_unique<MovieWriter>(a.output, a.fps) : nullptr;
   if (!a.png.empty()) check_output_format(a.png, "--png", ".png");
 
-  const std::unique_ptr<Renderer> renderer = make_render_renderer(a, session);
+  const std::unique_ptr<Renderer> renderer = early.get();
   ProgressBar bar(!a.quiet && writer && isatty(STDERR_FILENO));
   const bool exr = writes_exr(a);
   const std::size_t per_frame = std::size_t(exr) + std::size_t(!a.png.empty());
