@@ -23,6 +23,7 @@ add_library(volcast_engine STATIC
   src/io/nrrd_header.cpp
   src/io/volume_box.cpp
   src/io/png.cpp
+  src/io/srgb.cpp
   src/io/raw_file.cpp
   src/io/volume_file.cpp
   src/io/volume_io.cpp

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "support/devices.h"
@@ -24,6 +25,7 @@
 #include "support/backends.h"
 #include "support/temp_dir.h"
 #include "volcast/error.h"
+#include "io/srgb.h"
 #include "volcast/image.h"
 
 using namespace volcast;
@@ -309,6 +311,30 @@ TEST_CASE("a PNG write that fails (a file size limit, a full filesystem) names t
     CHECK(full_msg.find("No space left on device") != std::string::npos);
     CHECK(full_msg.find("[the directory") == std::string::npos);
   }
+}
+
+TEST_CASE("the sRGB bytes found among the byte's steps are the formula's: at every step, beside it and anywhere") {
+  // (the steps by bisection assume the formula is monotone: checked where it matters, the
+  // doubles next to each step, and on a million values across [-0.1, 1.1])
+  std::vector<double> xs = {0.0, -0.0, 1.0, 0.0031308, std::nextafter(0.0031308, 1.0), 1e-300, -1.0, 2.0,
+                            std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (int k = 0; k < 256; ++k) {
+    // the byte's centre, (k +- 0.5) / 255 through the inverse curve, and the doubles around them
+    for (double edge : {(k - 0.5) / 255.0, (k + 0.5) / 255.0}) {
+      const double s = std::clamp(edge, 0.0, 1.0);
+      double x = s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+      for (int i = 0; i < 4; ++i) x = std::nextafter(x, -1.0);
+      for (int i = 0; i < 9; ++i, x = std::nextafter(x, 2.0)) xs.push_back(x);
+    }
+  }
+  std::mt19937_64 rng(36);
+  std::uniform_real_distribution<double> any(-0.1, 1.1);
+  for (int i = 0; i < 1000000; ++i) xs.push_back(any(rng));
+  int wrong = 0;
+  for (double x : xs)
+    if (io::srgb8_of(x) != io::srgb8_formula(x) && ++wrong <= 5) FAIL_CHECK("sRGB of " << x);
+  CHECK(wrong == 0);
+  CHECK(io::srgb8_of(std::numeric_limits<double>::quiet_NaN()) == 0);
 }
 
 }  // TEST_SUITE

@@ -11,19 +11,14 @@
 
 #include "io/image_files.h"
 #include "io/output_files.h"
+#include "io/srgb.h"
+#include "parallel_for.h"
 #include "volcast/error.h"
 #include "volcast/image.h"
 
 namespace volcast {
 
 namespace {
-
-// The sRGB transfer curve (IEC 61966-2-1) of a linear value clamped to [0, 1]
-std::uint8_t to_srgb8(double linear) {
-  const double x = std::clamp(linear, 0.0, 1.0);
-  const double s = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055;
-  return static_cast<std::uint8_t>(std::lround(s * 255.0));
-}
 
 // libpng's output through stdio, keeping the system's reason for a failed write (ENOSPC,
 // EFBIG) and libpng's own message, which its defaults print to stderr and drop
@@ -97,14 +92,17 @@ void write_png_file(const Image& image, const std::string& path, const std::stri
 std::vector<std::uint8_t> srgb8(const Image& image, std::optional<Vec3d> under) {
   const Vec3d bg = under.value_or(kPreviewBackground);
   // Composite the premultiplied image over the background: C + (1 - A) * bg
+  // (rows on the host's threads: a viewer's frame is encoded at every pass)
   std::vector<std::uint8_t> rgb(3 * std::size_t(image.width()) * std::size_t(image.height()));
-  for (int y = 0; y < image.height(); ++y)
-    for (int x = 0; x < image.width(); ++x) {
-      const float* p = image.pixel(x, y);
-      const double t = 1.0 - double(p[3]);
-      std::uint8_t* o = &rgb[3 * (std::size_t(y) * image.width() + x)];
-      for (int c = 0; c < 3; ++c) o[c] = to_srgb8(double(p[c]) + t * bg[c]);
-    }
+  parallel_for(std::uint64_t(image.height()), [&](std::uint64_t y0, std::uint64_t y1) {
+    for (int y = int(y0); y < int(y1); ++y)
+      for (int x = 0; x < image.width(); ++x) {
+        const float* p = image.pixel(x, y);
+        const double t = 1.0 - double(p[3]);
+        std::uint8_t* o = &rgb[3 * (std::size_t(y) * image.width() + x)];
+        for (int c = 0; c < 3; ++c) o[c] = io::srgb8_of(double(p[c]) + t * bg[c]);
+      }
+  }, 0, 64);
   return rgb;
 }
 
