@@ -91,10 +91,13 @@ class Source:
         return out
 
 
-def display_bytes(rgba, fmt):
-    """The premultiplied linear RGBA frame over the page's grey, sRGB-encoded, as JPEG or PNG"""
-    # (the engine's sRGB bytes, as the CLI's --png writes them)
-    image = Image.fromarray(volcast.to_srgb8(rgba, background=(DISPLAY_BACKGROUND,) * 3), "RGB")
+def display_image(rgba):
+    """The premultiplied linear RGBA frame over the page's grey, sRGB-encoded (the engine's
+    sRGB bytes, as the CLI's --png writes them)"""
+    return Image.fromarray(volcast.to_srgb8(rgba, background=(DISPLAY_BACKGROUND,) * 3), "RGB")
+
+
+def image_bytes(image, fmt):
     out = io.BytesIO()
     if fmt == "jpeg":
         image.save(out, "JPEG", quality=88)
@@ -103,11 +106,17 @@ def display_bytes(rgba, fmt):
     return out.getvalue()
 
 
+def display_bytes(rgba, fmt):
+    """The frame as display_image shows it, as JPEG or PNG"""
+    return image_bytes(display_image(rgba), fmt)
+
+
 def encode(rgba, draft):
     """JPEG or PNG, chosen by size: drafts as JPEG; other frames as PNG (lossless) unless
-    the PNG is more than 1.5 times the JPEG"""
-    jpeg = display_bytes(rgba, "jpeg")
+    the PNG is more than 1.5 times the JPEG (the sRGB bytes made once for both)"""
+    image = display_image(rgba)
+    jpeg = image_bytes(image, "jpeg")
     if draft:
         return "jpeg", jpeg
-    png = display_bytes(rgba, "png")
+    png = image_bytes(image, "png")
     return ("png", png) if len(png) <= 1.5 * len(jpeg) else ("jpeg", jpeg)
