@@ -322,7 +322,8 @@ void bind_scene_functions(py::module_& m) {
     return rows;
   }, "The compatibility table's rows (docs/compatibility.md): option, the options refused with it, whether that is a "
      "true exclusion (else not built yet), and why");
-  m.def("load_scene", &load_scene, py::arg("path"), "Reads a scene file or a volume file (as the CLI does)");
+  m.def("load_scene", &load_scene, py::arg("path"), py::call_guard<py::gil_scoped_release>(),
+        "Reads a scene file or a volume file (as the CLI does), without holding the GIL");
   m.def("parse_scene", [](const std::string& text, const std::string& name) { return parse_scene(text, name, ""); },
         py::arg("text"), py::arg("name") = "scene", "A scene from JSON text");
   m.def("default_scene", &default_scene, "The built-in paper scene");

@@ -316,7 +316,11 @@ std::unique_ptr<PyRenderer> make_py_renderer(const std::string& backend, const s
   auto r = std::make_unique<PyRenderer>();
   OpenClOptions options;
   options.device = device;
-  r->renderer = make_renderer(parse_backend(backend), &r->note, options);
+  {
+    // (the OpenCL platform's start-up, without the GIL: the viewer imports its server meanwhile)
+    py::gil_scoped_release release;
+    r->renderer = make_renderer(parse_backend(backend), &r->note, options);
+  }
   return r;
 }
 

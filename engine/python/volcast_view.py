@@ -47,8 +47,9 @@ import sys
 import tempfile
 import time
 
+import threading
+
 import numpy as np
-from aiohttp import WSMsgType, web
 
 import volcast
 import volcast_view_guard as guard
@@ -56,6 +57,16 @@ from volcast_view_checks import BadMessage, box_of
 from volcast_view_session import (DRAFT_MS, MAX_MESSAGE, MAX_PIXELS, MAX_SESSIONS, MAX_SIDE, PASSES, Session,
                                    Superseded)
 from volcast_view_source import Source, display_bytes, encode
+
+# aiohttp's server (WSMsgType, web), imported by main() while the scene is read on another
+# thread (import_server: about 100 ms of the launch, docs/performance.md "volcast view")
+web = WSMsgType = None
+
+
+def import_server():
+    global web, WSMsgType
+    from aiohttp import WSMsgType, web  # noqa: F811  (the module's names, set here)
+
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "volcast_view_static")
 # The page's own files, asked for with the token (viewer.js and its parts, volcast_view_static/)
@@ -96,13 +107,9 @@ class Server:
         # first band from the last frame's time a pixel: a frame 1000 times costlier a pixel
         # than the last (a step 1000 times finer) would take minutes to stop. A first frame, or
         # one over 4 times costlier, comes after a 16x16 frame of its view, which sets the rate
-        cost = math.dist(*box_of(scene.volume)) / json.loads(scene.state_json())["render"]["step"]
+        cost = self.cost_of(scene)
         if self.last_cost is None or cost > 4 * self.last_cost:
-            probe = scene.copy()
-            cam = probe.camera
-            cam.width = cam.height = 16
-            probe.camera = cam
-            self.renderer.render(probe, progress)
+            self.renderer.render(self.probe_of(scene), progress)
         self.last_cost = cost
         start = time.perf_counter()
         rgba = self.renderer.render(scene, progress)
@@ -112,6 +119,33 @@ class Server:
         shown = rgba if mean is None else mean(rgba)
         fmt, data = encode(shown, draft)
         return rgba, ms, stats, fmt, data
+
+    @staticmethod
+    def cost_of(scene):
+        """The segments a ray of `scene` could take: the volume's diagonal over the step"""
+        return math.dist(*box_of(scene.volume)) / json.loads(scene.state_json())["render"]["step"]
+
+    @staticmethod
+    def probe_of(scene):
+        """`scene` at 16x16 pixels"""
+        probe = scene.copy()
+        cam = probe.camera
+        cam.width = cam.height = 16
+        probe.camera = cam
+        return probe
+
+    def warm_up(self):
+        """In the render thread, while the page loads: the scene's 16x16 frame, which makes what
+        a first frame derives (the program, the voxels on the device, gradients, skipping) and
+        sets the rate a first frame's bands are cut by. A failure says nothing here: the page's
+        own frame of the view answers it"""
+        if self.closing or self.last_cost is not None:
+            return
+        try:
+            self.renderer.render(self.probe_of(self.source.scene))
+            self.last_cost = self.cost_of(self.source.scene)
+        except Exception:  # noqa: BLE001  (the page's first frame reports it)
+            pass
 
     async def run(self, fn, *args):
         return await asyncio.get_running_loop().run_in_executor(self.pool, fn, *args)
@@ -312,12 +346,25 @@ def main(argv=None):
         print(f"volcast view: warning: listening on {a.host}: anyone who can reach it and has the URL's token "
               "can drive this viewer (and read the frames); the default, 127.0.0.1, is this machine only",
               file=sys.stderr)
-    try:
-        source = Source(a.scene)
-        server = Server(source, a.backend, a.passes, a.draft_ms, a.max_sessions, a.max_pixels)
-    except Exception as e:  # (volcast's InputError among them: the message names the file and key)
-        print(f"volcast view: error: {e}", file=sys.stderr)
+    # The scene read and the renderer made (both in C++, without the GIL) while aiohttp imports
+    made = {}
+
+    def make():
+        try:
+            made["server"] = Server(Source(a.scene), a.backend, a.passes, a.draft_ms, a.max_sessions, a.max_pixels)
+        except BaseException as e:  # noqa: BLE001  (raised again below, in the main thread)
+            made["error"] = e
+    reader = threading.Thread(target=make, name="volcast view: the scene")
+    reader.start()
+    import_server()
+    reader.join()
+    if isinstance(made.get("error"), Exception):  # (volcast's InputError among them: the message names the file and key)
+        print(f"volcast view: error: {made['error']}", file=sys.stderr)
         return 1
+    if "error" in made:
+        raise made["error"]  # (SystemExit: a scene that does not exist)
+    server = made["server"]
+    source = server.source
 
     async def serve():
         loop = asyncio.get_running_loop()
@@ -347,6 +394,9 @@ def main(argv=None):
         url = f"http://{host}:{port}/?token={server.token}"
         print(url, flush=True)
         print(f"volcast view: {source.name} on {server.device}; Ctrl-C stops", file=sys.stderr, flush=True)
+        # (the first frame's derived data made while the browser starts and loads the page: the
+        # render thread takes the page's frames after it)
+        loop.run_in_executor(server.pool, server.warm_up)
         # The browser: off the loop, and the token on no command line (guard.BrowserOpener)
         opener = None if a.no_open else guard.BrowserOpener(url)
         if opener:
