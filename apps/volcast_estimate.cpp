@@ -1,16 +1,20 @@
 // The error estimate on the command line (apps/volcast_estimate.h).
 #include "volcast_estimate.h"
 
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "app_support.h"
 #include "volcast/error.h"
 
 using namespace volcast;
 
-std::string record_estimate(const Scene& scene, const std::string& backend, RenderResult& result) {
+std::string record_estimate(const Scene& scene, const std::string& backend, RenderResult& result,
+                            ErrorEstimate* estimate) {
   if (scene.brick_of) return "a brick of a data-parallel frame: the estimate needs the whole volume";
   EstimateOptions options;
   // The scalar renderer in double computes what the oracle does; every other renderer in float
@@ -25,7 +29,38 @@ std::string record_estimate(const Scene& scene, const std::string& backend, Rend
   }
   result.image.metadata.strings["error_estimate"] = describe_estimate(e);
   result.image.metadata.numbers["error_estimate_time_s"] = e.seconds;
+  if (estimate) *estimate = e;
   return "";
+}
+
+void add_error_channel(Renderer& renderer, const Scene& scene, const ErrorEstimate& estimate, RenderResult& result) {
+  const auto start = std::chrono::steady_clock::now();
+  Scene half = scene;
+  half.render.step = scene.render.step / 2;  // (the shadow step, where it follows the step, halves too)
+  const Image at_half = render_passes(renderer, half).image;
+  Image& image = result.image;
+  const double k = estimate.step_factor;
+  // The termination part where the march stopped early: the transmittance left, 1 - A (a
+  // composite without a background, whose alpha is not 1 - T)
+  const RenderSettings& r = scene.render;
+  const double stop = r.mode == RenderMode::composite && !r.background && r.early_termination < 1
+                          ? 1 - r.early_termination : -1;
+  std::vector<float>& error = image.error();
+  error.assign(std::size_t(image.width()) * std::size_t(image.height()), 0.0f);
+  for (std::size_t i = 0; i < error.size(); ++i) {
+    const float* a = &image.rgba()[4 * i];
+    const float* b = &at_half.rgba()[4 * i];
+    double sum = 0;
+    for (int c = 0; c < 4; ++c) sum += (k * (double(a[c]) - double(b[c]))) * (k * (double(a[c]) - double(b[c])));
+    const double left = 1 - double(a[3]);
+    error[i] = float(std::sqrt(sum / 4) + (left <= stop ? left : 0.0));
+  }
+  char text[160];
+  std::snprintf(text, sizeof text, "rms over R, G, B, A of %.4g (I_h - I_h/2)%s", k,
+                stop >= 0 ? ", plus 1 - A where the march stopped early" : "");
+  image.metadata.strings["error_channel"] = text;
+  image.metadata.numbers["error_channel_time_s"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 ToleranceChoice apply_tolerance(Scene& scene, const std::string& backend) {

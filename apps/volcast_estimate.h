@@ -14,7 +14,16 @@
 // `result` and records it in the image's metadata: volcast:error_estimate ("rmse R max M") and
 // volcast:error_estimate_time_s. A scene the estimate cannot take (a brick of a data-parallel
 // frame, one the oracle refuses) gets no attribute: returns why, for a note ("" when recorded).
-std::string record_estimate(const volcast::Scene& scene, const std::string& backend, volcast::RenderResult& result);
+// `estimate`, where given, gets the estimate.
+std::string record_estimate(const volcast::Scene& scene, const std::string& backend, volcast::RenderResult& result,
+                            volcast::ErrorEstimate* estimate = nullptr);
+
+// --error-channel (docs/model.md section 18, "Per pixel"): `renderer` renders `scene` again at
+// half the step, and the image in `result` gets its per-pixel estimate (Image::error) from the
+// two frames and `estimate`'s step factor, and the metadata volcast:error_channel (what it holds)
+// and volcast:error_channel_time_s (its cost)
+void add_error_channel(volcast::Renderer& renderer, const volcast::Scene& scene, const volcast::ErrorEstimate& estimate,
+                       volcast::RenderResult& result);
 
 // What the summary line adds: ", error estimate rmse R max M (S s)", or "" without one
 std::string estimate_summary(const volcast::RenderResult& result);

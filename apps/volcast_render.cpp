@@ -333,6 +333,10 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
   io::OutputFiles files(writer ? outputs : std::vector<io::OutputSpec>{}, scene.inputs);
   // (after the output rules, whose reasons come first: an input, a directory, a symlink)
   if (writes_exr(a)) check_output_format(a.output, "-o", ".exr");
+  if (a.error_channel && !writes_exr(a))
+    throw InputError("--error-channel: the channel is written into the EXR; give -o OUT.exr");
+  if (a.error_channel && a.no_estimate)
+    throw InputError("--error-channel: the per-pixel estimate takes the error estimate's step factor; drop --no-estimate");
   if (is_movie(a.output)) check_movie(a, batch.has_value());
   std::unique_ptr<MovieWriter> movie = is_movie(a.output) && writer ? std::make_unique<MovieWriter>(a.output, a.fps) : nullptr;
   if (!a.png.empty()) check_output_format(a.png, "--png", ".png");
@@ -355,8 +359,11 @@ int run_render_in(const RenderArgs& a, MpiSession* session) {
     if (tolerance) record_tolerance(*tolerance, result);
     // The frame's error estimate (docs/model.md, "Error estimate"), `scene` being the frame's
     if (!a.no_estimate) {
-      const std::string why = record_estimate(scene, renderer->name(), result);
+      ErrorEstimate estimate;
+      const std::string why = record_estimate(scene, renderer->name(), result, &estimate);
+      if (!why.empty() && a.error_channel) throw InputError("--error-channel: no error estimate: " + why);
       if (!why.empty() && !a.quiet) std::cerr << "volcast: no error estimate: " << why << "\n";
+      if (a.error_channel) add_error_channel(*renderer, scene, estimate, result);
     }
     if (batch && !time_batch)
       result.image.metadata.strings["frame"] =

@@ -35,6 +35,7 @@ struct RenderArgs {
   CLI::Option* output_option = nullptr;  // -o, to tell whether it was given
   bool half = false;
   bool no_estimate = false;  // no error estimate in the EXR header and summary line
+  bool error_channel = false;  // the per-pixel estimate as the EXR's `error` channel
   bool quiet = false;
 };
 

@@ -163,6 +163,9 @@ CLI::App* add_render_command(CLI::App& app, RenderArgs& r) {
   render->add_flag("--no-estimate", r.no_estimate,
                    "no error estimate (volcast:error_estimate in the EXR header and the summary line; it renders 256 "
                    "sampled pixels with the oracle, docs/model.md \"Error estimate\")");
+  render->add_flag("--error-channel", r.error_channel,
+                   "add the per-pixel error estimate to the EXR as the channel `error` (a second frame at half the "
+                   "step, docs/model.md \"Error estimate\")");
   render->add_flag("-q,--quiet", r.quiet, "no progress bar and no summary line");
   return render;
 }

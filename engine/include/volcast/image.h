@@ -34,6 +34,10 @@ class Image {
   float depth(int x, int y) const { return depth_[static_cast<std::size_t>(y) * width_ + x]; }
   std::vector<float>& depth() { return depth_; }
   const std::vector<float>& depth() const { return depth_; }
+  // The per-pixel error estimate (docs/model.md section 18, "Per pixel"; the EXR's `error`
+  // channel), width x height row 0 first, or empty: an image without one
+  std::vector<float>& error() { return error_; }
+  const std::vector<float>& error() const { return error_; }
 
   ImageMetadata metadata;
 
@@ -41,11 +45,12 @@ class Image {
   int width_ = 0, height_ = 0;
   std::vector<float> rgba_;
   std::vector<float> depth_;
+  std::vector<float> error_;
 };
 
 enum class ExrPixelType { float32, half };
 
-// Writes R, G, B, A, Z (Z always 32-bit float) and the metadata (attribute names "volcast:<key>") atomically: to a
+// Writes R, G, B, A, Z (Z always 32-bit float), `error` where the image has one (32-bit float) and the metadata (attribute names "volcast:<key>") atomically: to a
 // temporary file in the same directory, then renamed over `path`. On failure nothing is
 // left behind and an existing `path` is untouched. The output rules of
 // docs/input-errors.md hold: a symlink is followed, an existing file keeps its mode, a
@@ -53,9 +58,10 @@ enum class ExrPixelType { float32, half };
 // refused (InputError, before anything is written). Write failures throw RuntimeError.
 void write_exr(const Image& image, const std::string& path, ExrPixelType type = ExrPixelType::float32);
 
-// Reads R, G, B, A, Z (a missing A reads as 1, a missing Z as +inf) and the volcast metadata. Throws InputError
-// naming the file when it cannot be read, is not a regular file, or declares more pixels
-// than the memory budget holds (checked from the header, before the pixels are allocated).
+// Reads R, G, B, A, Z (a missing A reads as 1, a missing Z as +inf), `error` where the file
+// has one, and the volcast metadata. Throws InputError naming the file when it cannot be
+// read, is not a regular file, or declares more pixels than the memory budget holds (checked
+// from the header, before the pixels are allocated).
 Image read_exr(const std::string& path);
 
 // What a PNG (which has no alpha) shows where the image is transparent when no background is

@@ -171,6 +171,8 @@ void write_exr_file(const Image& image, const std::string& path, const std::stri
       const Imf::PixelType pixel_type = type == ExrPixelType::half ? Imf::HALF : Imf::FLOAT;
       for (const char* c : kChannels) header.channels().insert(c, Imf::Channel(pixel_type));
       header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+      const bool error = !image.error().empty();
+      if (error) header.channels().insert("error", Imf::Channel(Imf::FLOAT));
       for (const auto& [key, value] : image.metadata.strings)
         header.insert(kPrefix + key, Imf::StringAttribute(value));
       for (const auto& [key, value] : image.metadata.numbers)
@@ -202,6 +204,9 @@ void write_exr_file(const Image& image, const std::string& path, const std::stri
       }
       frame.insert("Z", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(image.depth().data())),
                                    sizeof(float), sizeof(float) * std::size_t(image.width())));
+      if (error)
+        frame.insert("error", Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(image.error().data())),
+                                         sizeof(float), sizeof(float) * std::size_t(image.width())));
       // Compressed on every core: OpenEXR's pool compresses the line blocks in parallel (a
       // 512^2 frame's ZIP took 111 ms on one core of the 2-core EPYC, as long as its render)
       static std::once_flag pool;
@@ -244,6 +249,13 @@ Image read_exr(const std::string& path) {
                    std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(sizeof(float) * std::size_t(width)));
     frame.insert("Z", Imf::Slice(Imf::FLOAT, zbase, sizeof(float), sizeof(float) * std::size_t(width), 1, 1,
                                  double(std::numeric_limits<float>::infinity())));
+    if (file.header().channels().findChannel("error")) {  // (the per-pixel error estimate)
+      image.error().assign(std::size_t(width) * std::size_t(height), 0.0f);
+      char* ebase = reinterpret_cast<char*>(image.error().data()) -
+                    (std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(sizeof(float)) +
+                     std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(sizeof(float) * std::size_t(width)));
+      frame.insert("error", Imf::Slice(Imf::FLOAT, ebase, sizeof(float), sizeof(float) * std::size_t(width)));
+    }
     file.setFrameBuffer(frame);
     file.readPixels(dw.min.y, dw.max.y);
     const std::string prefix = kPrefix;
