@@ -88,6 +88,15 @@ class Server:
         self.device = self.renderer.name
         # (the OpenCL kernel computes in float; the scalar renderer as the scene's precision says)
         self.float_renderer = self.renderer.name != "scalar"
+        # render.tolerance (docs/model.md 18.1): the settings chosen once, at launch (as a batch
+        # of `volcast render` keeps one choice); every full frame is then estimated
+        self.tolerance = float(json.loads(source.scene.state_json())["render"].get("tolerance") or 0)
+        self.tolerance_choice = ""
+        if self.tolerance > 0:
+            choice = volcast.choose_settings_for_tolerance(source.scene, self.tolerance,
+                                                           float_arithmetic=self.float_renderer)
+            source.scene = choice["scene"]
+            self.tolerance_choice = choice["choice"]
         self.log = guard.RateLimitedLog()
         self.hosts = None        # the Host headers answered (guard.Hosts), once the port is known
         self.connections = None  # the guard.ConnectionGuard
@@ -133,6 +142,17 @@ class Server:
         cam.width = cam.height = 16
         probe.camera = cam
         return probe
+
+    def estimate(self, scene):
+        """In the render thread: the error estimate of a full frame of `scene` against
+        render.tolerance (docs/model.md 18), for its header; None where the oracle refuses the
+        scene (the frames go on without)"""
+        try:
+            e = volcast.estimate_error(scene, float_arithmetic=self.float_renderer)
+        except volcast.Error:
+            return None
+        return {"rmse": e["rmse"], "max": e["max"], "tolerance": self.tolerance, "met": e["rmse"] <= self.tolerance,
+                "seconds": round(e["seconds"], 4)}
 
     def warm_up(self):
         """In the render thread, while the page loads: the scene's 16x16 frame, which makes what

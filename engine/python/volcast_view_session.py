@@ -303,10 +303,13 @@ class Session:
             if message is not None:
                 await self.ws.send_bytes(message)
 
-    def header(self, kind, seq, ms, stats, fmt, width, height, k=0, converged=False):
-        return {"type": "frame", "kind": kind, "seq": seq, "pass": k, "converged": converged, "format": fmt,
-                "width": width, "height": height, "render_ms": round(ms, 2), "device": stats.get("device", self.server.device),
-                "backend": stats.get("backend", "")}
+    def header(self, kind, seq, ms, stats, fmt, width, height, k=0, converged=False, estimate=None):
+        h = {"type": "frame", "kind": kind, "seq": seq, "pass": k, "converged": converged, "format": fmt,
+             "width": width, "height": height, "render_ms": round(ms, 2), "device": stats.get("device", self.server.device),
+             "backend": stats.get("backend", "")}
+        if estimate is not None:
+            h["estimate"] = estimate  # (the full frame's, with render.tolerance: rmse, max, tolerance, met)
+        return h
 
     async def render_loop(self):
         """Renders the newest view, for ever: a frame that fails is answered with the error
@@ -349,14 +352,18 @@ class Session:
             return
         s = self.scene.copy()
         rgba, ms, stats, fmt, data = await srv.run(srv.render_and_encode, s, False, None, stop)
+        # With render.tolerance the full frame is estimated: the passes stop (none run) once the
+        # estimate is under the tolerance (docs/model.md 18.1)
+        estimate = await srv.run(srv.estimate, s) if srv.tolerance > 0 and v == self.version else None
         if v != self.version:
             return  # the view changed while it rendered: dropped, the newer one renders
         self.good = self.scene
         self.full, self.full_metadata = rgba, stats.get("metadata", {})
         self.shown, self.passes_shown = rgba.astype(np.float64), 1
         w, h = s.camera.width, s.camera.height
-        passes = srv.passes
-        self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, passes == 0), data)
+        met = estimate is not None and estimate["met"]
+        passes = 0 if met else srv.passes
+        self.post(self.header("full", seq, ms, stats, fmt, w, h, 0, passes == 0, estimate), data)
         for k in range(1, passes + 1):
             if v != self.version:
                 break

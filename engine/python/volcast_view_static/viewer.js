@@ -89,6 +89,7 @@
     $('message').className = error ? 'note error' : 'note';
   }
 
+  let lastEstimate = null;  // the last full frame's error estimate (render.tolerance), or null
   async function onFrame(buffer) {
     const view = new DataView(buffer);
     const n = view.getUint32(0);
@@ -110,7 +111,12 @@
     const what = header.kind === 'draft' ? `draft ${header.width}x${header.height}`
       : header.kind === 'full' ? `full ${header.width}x${header.height}`
       : `pass ${header.pass + 1}${header.converged ? ', converged' : ''}`;
-    $('state').textContent = what;
+    // (with render.tolerance: the full frame's error estimate, docs/model.md 18.1)
+    if (header.kind === 'full') lastEstimate = header.estimate || null;
+    const est = header.kind !== 'draft' && lastEstimate
+      ? `, error estimate RMSE ${lastEstimate.rmse.toExponential(1)} (tolerance ${lastEstimate.tolerance}: ` +
+        `${lastEstimate.met ? 'met' : 'above'})` : '';
+    $('state').textContent = what + est;
     $('device').textContent = `${header.backend} on ${header.device}`;
     const lat = t0 !== undefined ? `, input to display ${(performance.now() - t0).toFixed(0)} ms` : '';
     $('timing').textContent = `frame ${header.render_ms.toFixed(1)} ms${lat}`;
