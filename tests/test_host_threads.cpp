@@ -187,6 +187,40 @@ TEST_CASE("block ranges and uniform blocks are the same bits on several threads 
   }
 }
 
+TEST_CASE("uniform blocks are the blocks whose voxels within 2 all hold one value, for every voxel type") {
+  for (DataType type : kTypes) {
+    CAPTURE(to_string(type));
+    Volume v = odd_volume(type, 37);
+    if (type == DataType::float32) v.replace_non_finite();  // (the model's volumes are finite)
+    // (a constant corner and a lone different voxel in the constant slab, at a block's reach)
+    for (std::uint64_t k = 12; k < 19; ++k)
+      for (std::uint64_t j = 0; j < 12; ++j)
+        for (std::uint64_t i = 0; i < 20; ++i) v.set_value(i, j, k, 7);
+    v.set_value(17, 9, 5, 8);
+    const Dims n = v.dims();
+    const std::uint64_t bx = 5, by = 3, bz = 3;
+    const std::vector<std::uint8_t> flags = ocl::uniform_blocks(v, bx, by, bz);
+    REQUIRE(flags.size() == bx * by * bz);
+    for (std::uint64_t c = 0; c < bz; ++c)
+      for (std::uint64_t b = 0; b < by; ++b)
+        for (std::uint64_t a = 0; a < bx; ++a) {
+          // a voxel at a time, over [8 a - 2, 8 a + 10] per axis clamped to the volume
+          auto lo = [](std::uint64_t x) { return x * 8 >= 2 ? x * 8 - 2 : 0; };
+          auto hi = [](std::uint64_t x, std::uint64_t size) { return std::min(size - 1, x * 8 + 10); };
+          const double first = v.value(lo(a), lo(b), lo(c));
+          bool uniform = true;
+          for (std::uint64_t z = lo(c); z <= hi(c, n[2]); ++z)
+            for (std::uint64_t y = lo(b); y <= hi(b, n[1]); ++y)
+              for (std::uint64_t x = lo(a); x <= hi(a, n[0]); ++x) uniform = uniform && v.value(x, y, z) == first;
+          CAPTURE(a);
+          CAPTURE(b);
+          CAPTURE(c);
+          CHECK(flags[std::size_t(a + bx * (b + by * c))] == (uniform ? 1 : 0));
+        }
+    CHECK(std::count(flags.begin(), flags.end(), 1) > 0);
+  }
+}
+
 TEST_CASE("octant skip distances are the same on several threads as on one") {
   std::mt19937 rng(35);
   std::vector<std::uint8_t> transparent(37 * 23 * 19);

@@ -19,51 +19,6 @@ namespace volcast::ocl {
 
 namespace {
 
-template <class V>
-std::vector<std::uint8_t> uniform_blocks_of(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz,
-                                            int threads) {
-  // A block is uniform when every voxel within 2 of it (the reach of the trilinear gradient
-  // stencil of any sample whose voxel coordinate falls in the block) holds the same value
-  const Dims n = v.dims();
-  const V* d = v.data_as<V>();
-  std::vector<std::uint8_t> flags(std::size_t(bx * by * bz), 0);
-  auto lo = [](std::uint64_t b) { return b * kUniformBlock >= 2 ? b * kUniformBlock - 2 : 0; };
-  auto hi = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, b * kUniformBlock + kUniformBlock + 2); };
-  // Slabs of blocks along z on the host's threads, each writing its own flags
-  parallel_for(bz, [&](std::uint64_t k0, std::uint64_t k1) {
-    for (std::uint64_t k = k0; k < k1; ++k)
-      for (std::uint64_t j = 0; j < by; ++j)
-        for (std::uint64_t i = 0; i < bx; ++i) {
-          const V first = d[lo(i) + n[0] * (lo(j) + n[1] * lo(k))];
-          bool uniform = true;
-          for (std::uint64_t z = lo(k); uniform && z <= hi(k, n[2]); ++z)
-            for (std::uint64_t y = lo(j); uniform && y <= hi(j, n[1]); ++y)
-              for (std::uint64_t x = lo(i); x <= hi(i, n[0]); ++x)
-                if (!(d[x + n[0] * (y + n[1] * z)] == first)) {
-                  uniform = false;
-                  break;
-                }
-          flags[std::size_t(i + bx * (j + by * k))] = uniform ? 1 : 0;
-        }
-  }, threads);
-  return flags;
-}
-
-}  // namespace
-
-std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz,
-                                         int threads) {
-  switch (v.type()) {
-    case DataType::uint8: return uniform_blocks_of<std::uint8_t>(v, bx, by, bz, threads);
-    case DataType::uint16: return uniform_blocks_of<std::uint16_t>(v, bx, by, bz, threads);
-    case DataType::int16: return uniform_blocks_of<std::int16_t>(v, bx, by, bz, threads);
-    case DataType::float32: return uniform_blocks_of<float>(v, bx, by, bz, threads);
-  }
-  VOLCAST_UNREACHABLE("an enumerator outside the enumeration");
-}
-
-namespace {
-
 // lo = min(lo, a), hi = max(hi, b) over `count` entries (restrict: the voxel types alias
 // everything, which would otherwise keep the loop scalar)
 template <class V>
@@ -74,8 +29,10 @@ void widen(V* __restrict lo, V* __restrict hi, const V* __restrict a, const V* _
   }
 }
 
+// The range of every block of `side` voxels over its voxels and `reach` more on each side
+// (clamped to the volume)
 template <class V>
-BlockRanges block_ranges_of(const Volume& v, int side, int threads) {
+BlockRanges block_ranges_of(const Volume& v, int side, int threads, std::uint64_t reach = 1) {
   BlockRanges r;
   r.side = side;
   const Dims n = v.dims();
@@ -83,8 +40,8 @@ BlockRanges block_ranges_of(const Volume& v, int side, int threads) {
   r.nx = (n[0] + s - 1) / s;
   r.ny = (n[1] + s - 1) / s;
   r.nz = (n[2] + s - 1) / s;
-  auto first = [&](std::uint64_t b) { return b * s >= 1 ? b * s - 1 : 0; };
-  auto last = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, (b + 1) * s + 1); };
+  auto first = [&](std::uint64_t b) { return b * s >= reach ? b * s - reach : 0; };
+  auto last = [&](std::uint64_t b, std::uint64_t size) { return std::min(size - 1, (b + 1) * s + reach); };
   // Separable, in the voxels' own type (min and max commute with the monotone conversion to
   // float, and float voxels are finite): ranges over the z reach per (x, y, block z), then
   // over the y reach per (x, block y, block z), both along whole rows of x (contiguous, so
@@ -152,6 +109,26 @@ BlockRanges block_ranges(const Volume& v, int side, int threads) {
 }
 
 std::uint64_t block_ranges_made() { return ranges_made; }
+
+std::vector<std::uint8_t> uniform_blocks(const Volume& v, std::uint64_t bx, std::uint64_t by, std::uint64_t bz,
+                                         int threads) {
+  // A block is uniform when every voxel within 2 of it (the reach of the trilinear gradient
+  // stencil of any sample whose voxel coordinate falls in the block) holds the same value: its
+  // range over that reach is one value (the voxels are finite, docs/model.md section 1), found
+  // as block_ranges finds a block's, along whole rows
+  BlockRanges r;
+  switch (v.type()) {
+    case DataType::uint8: r = block_ranges_of<std::uint8_t>(v, int(kUniformBlock), threads, 2); break;
+    case DataType::uint16: r = block_ranges_of<std::uint16_t>(v, int(kUniformBlock), threads, 2); break;
+    case DataType::int16: r = block_ranges_of<std::int16_t>(v, int(kUniformBlock), threads, 2); break;
+    case DataType::float32: r = block_ranges_of<float>(v, int(kUniformBlock), threads, 2); break;
+  }
+  if (r.nx != bx || r.ny != by || r.nz != bz)
+    VOLCAST_UNREACHABLE("uniform blocks asked for another grid than kUniformBlock voxels a side");
+  std::vector<std::uint8_t> flags(r.lo.size());
+  for (std::size_t b = 0; b < flags.size(); ++b) flags[b] = r.lo[b] == r.hi[b] ? 1 : 0;
+  return flags;
+}
 
 // The values a sample in block b can take: its voxels' range, for Catmull-Rom widened by half
 // its spread on each side (the tensor weights' positive sum is below 1.5)
