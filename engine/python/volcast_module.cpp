@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "volcast/compatibility.h"
+#include "volcast/tolerance.h"
 #include "volcast/volcast.h"
 #include "volcast_python_support.h"
 
@@ -357,13 +358,22 @@ void bind_rendering(py::module_& m) {
   m.def("render", [](const py::object& volume, const py::object& spacing, const py::object& origin,
                      const py::object& transfer, const py::object& camera, const std::string& backend,
                      const std::string& device, const py::kwargs& settings) {
-        const Scene scene = scene_from(as_volume(volume, spacing, origin), transfer, camera, settings, "volcast.render");
-        return make_py_renderer(backend, device)->render(scene, py::none(), false, py::none(), py::none());
+        Scene scene = scene_from(as_volume(volume, spacing, origin), transfer, camera, settings, "volcast.render");
+        const std::unique_ptr<PyRenderer> renderer = make_py_renderer(backend, device);
+        if (scene.render.tolerance > 0) {
+          // tolerance=E: the settings volcast render would choose (docs/model.md 18.1), for this renderer
+          ToleranceOptions o;
+          o.float_arithmetic = !(renderer->renderer->name() == "scalar" && scene.render.precision == Precision::float64);
+          py::gil_scoped_release release;
+          scene = choose_settings_for_tolerance(scene, scene.render.tolerance, o).scene;
+        }
+        return renderer->render(scene, py::none(), false, py::none(), py::none());
       }, py::arg("volume"), py::arg("spacing") = py::none(), py::arg("origin") = py::none(),
       py::arg("transfer") = py::none(), py::arg("camera") = py::none(), py::arg("backend") = "auto",
       py::arg("device") = "",
       "Renders an array (z, y, x) or a Volume; returns (height, width, 4) float32 RGBA. Keyword settings are the "
-      "scene file's 'render' keys (step=0.5, interpolation='bspline', ...).");
+      "scene file's 'render' keys (step=0.5, interpolation='bspline', ...); tolerance=E renders at the settings "
+      "choose_settings_for_tolerance picks (those given kept), as volcast render --tolerance does.");
 
   m.def("devices", [] {
     py::list out;

@@ -54,3 +54,19 @@ def test_a_tolerance_chooses_the_settings_volcast_render_would(tmp_path):
     assert e["rmse"] == c["rmse"]
     with pytest.raises(volcast.InputError, match=r"render\.tolerance: must be a finite number > 0"):
         volcast.choose_settings_for_tolerance(scene, -1)
+
+
+def test_render_with_a_tolerance_renders_the_settings_chosen_for_it(tmp_path):
+    # (the scene file without render settings: volcast.render's scene from the same parts)
+    path = tmp_path / "plain.json"
+    path.write_text("""{"volume": {"generator": "marschner-lobb", "dims": [21, 21, 21], "dtype": "float32"},
+      "transfer": {"points": [[0, 1, 1, 1, 0], [1, 1, 0.6, 0.2, 0.5]]}, "camera": {"width": 32, "height": 24}}""")
+    scene = volcast.load_scene(str(path))
+    parts = dict(transfer=scene.transfer, camera=scene.camera, backend="scalar")
+    c = volcast.choose_settings_for_tolerance(scene, 0.02, float_arithmetic=False)
+    chosen = volcast.Renderer("scalar").render(c["scene"])
+    got = volcast.render(scene.volume, tolerance=0.02, **parts)
+    assert (got == chosen).all()
+    # -> the choice took effect: the scene's own settings render another image
+    assert not (volcast.render(scene.volume, **parts) == chosen).all()
+    assert "(was 1)" in c["choice"]  # (the step was chosen)
