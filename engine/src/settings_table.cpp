@@ -174,7 +174,9 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "an RMSE bound over R, G, B, A against the converged integral (docs/model.md section 18.1), "
                         "a finite number > 0, or 0 (default) for off: `volcast render` chooses the step, early "
                         "termination and transfer table the scene does not give to meet it, from the error "
-                        "estimate, and records the choice in the EXR header; the renderers themselves ignore it"));
+                        "estimate, and records the choice in the EXR header, `volcast view` chooses once at "
+                        "launch and estimates every full frame against it, Python's one-call "
+                        "`volcast.render(..., tolerance=E)` renders the choice; the renderers themselves ignore it"));
   keys.push_back(choice("gradients", "accuracy", &RenderSettings::gradients, parse_gradients,
                         "auto | on-the-fly | precomputed: the shading gradient",
                         "`auto` (default), `on-the-fly` or `precomputed`: the shading gradient of the trilinear "
