@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <cerrno>
+#include <csignal>
 #include <iostream>
 #include <map>
 #include <new>
@@ -244,6 +245,24 @@ std::unique_ptr<Renderer> make_render_renderer(const RenderArgs& a, MpiSession* 
   return renderer;
 }
 
+// A thread's alternate signal stack, put back when this goes: PoCL's LLVM gives the thread that
+// starts the OpenCL platform one of its own (malloc'ed), and the address sanitizer's runtime,
+// which unmaps the thread's own stack when the thread ends, then failed on LLVM's ("unable to
+// unmap") and ended the process
+class KeptSignalStack {
+ public:
+  KeptSignalStack() : kept_(sigaltstack(nullptr, &own_) == 0) {}
+  ~KeptSignalStack() {
+    if (kept_) sigaltstack(&own_, nullptr);
+  }
+  KeptSignalStack(const KeptSignalStack&) = delete;
+  KeptSignalStack& operator=(const KeptSignalStack&) = delete;
+
+ private:
+  stack_t own_{};
+  bool kept_;
+};
+
 // The renderer made on its own thread while the scene and its volume are read (the OpenCL
 // platform's start-up, tens of milliseconds, overlaps the read: docs/performance.md); got,
 // with its error if it failed, where the frame needs it, after the scene's own errors. Over
@@ -252,7 +271,10 @@ class EarlyRenderer {
  public:
   EarlyRenderer(const RenderArgs& a, MpiSession* session) : a_(a), session_(session) {
     if (!session && a.backend != "scalar")
-      made_ = std::async(std::launch::async, [this] { return make_render_renderer(a_, nullptr, note_); });
+      made_ = std::async(std::launch::async, [this] {
+        const KeptSignalStack kept;
+        return make_render_renderer(a_, nullptr, note_);
+      });
   }
   std::unique_ptr<Renderer> get() {
     std::unique_ptr<Renderer> r = made_.valid() ? made_.get() : make_render_renderer(a_, session_, note_);

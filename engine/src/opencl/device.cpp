@@ -164,6 +164,10 @@ std::vector<DeviceInfo> select_devices(const std::string& spec) {
 
 namespace ocl {
 
+bool runs_inline(const DeviceInfo& info) {
+  return info.platform == "Portable Computing Language" && info.name.rfind("basic", 0) == 0;
+}
+
 std::shared_ptr<DeviceContext> device_context(int index) {
   static std::mutex mutex;
   static std::map<int, std::shared_ptr<DeviceContext>> contexts;

@@ -19,11 +19,6 @@ namespace volcast::ocl {
 
 namespace {
 
-// PoCL's basic device, which runs each command in the thread that enqueues it
-bool runs_inline(const DeviceInfo& info) {
-  return info.platform == "Portable Computing Language" && info.name.rfind("basic", 0) == 0;
-}
-
 // How the scene's volume is sampled: bspline, half, image (a label map: neither of the first two)
 std::array<bool, 3> sampling_of(const Scene& scene) {
   const bool labels = scene.transfer.kind() == TransferFunction::Kind::labels;

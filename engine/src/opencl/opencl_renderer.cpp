@@ -34,6 +34,8 @@ OpenClRenderer::~OpenClRenderer() = default;
 
 RenderResult OpenClRenderer::render(const Scene& scene, const ProgressFn& progress) {
   std::lock_guard<std::mutex> lock(render_mutex_);
+  std::unique_lock<std::mutex> turn;  // (PoCL's basic device: one frame at a time in the process)
+  if (runs_inline(device_->info)) turn = std::unique_lock<std::mutex>(device_->turn);
   refuse_brick_scene(scene);
   check_renderable(scene, true);
   check_frame_memory(scene, true);
