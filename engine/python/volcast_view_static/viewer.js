@@ -122,12 +122,16 @@
     $('timing').textContent = `frame ${header.render_ms.toFixed(1)} ms${lat}`;
   }
 
+  let drawing = Promise.resolve();  // the frames drawn so far, in order
   function connect() {
     const scheme = location.protocol === 'https:' ? 'wss' : 'ws';
     ws = new WebSocket(`${scheme}://${location.host}/ws?token=${encodeURIComponent(token)}`);
     ws.binaryType = 'arraybuffer';
     ws.onmessage = (e) => {
-      if (typeof e.data !== 'string') { onFrame(e.data); return; }
+      // Frames are drawn in the order they came: each one's decoding waits for the one before
+      // (decoded at once, an older frame finishing after a newer one drew over it and left the
+      // page showing a pass before the last, never converged)
+      if (typeof e.data !== 'string') { drawing = drawing.then(() => onFrame(e.data)).catch(() => {}); return; }
       const msg = JSON.parse(e.data);
       if (msg.type === 'hello') start(msg);
       else if (msg.type === 'error') { stats.errors.push(msg.message); setMessage(msg.message, true); }
