@@ -108,15 +108,14 @@ int run_convert(const std::string& in, const std::string& out, std::uint64_t chu
 
 namespace {
 
-// An OME-Zarr's pyramid: each level's dims (volume.level picks one)
-void print_zarr_levels(const std::string& store) {
-  const io::ZarrImage level0 = io::open_zarr(store, 0, nullptr);
+// A multiscale volume's levels: each level's dims, and the one shown (docs/model.md 15.2)
+void print_levels(const Scene& s) {
   std::cout << "  levels:     ";
-  for (std::size_t l = 0; l < level0.level_paths.size(); ++l) {
-    const Dims d = io::open_zarr(store, int(l), nullptr).grid.dims;
+  for (std::size_t l = 0; l < s.levels->grids.size(); ++l) {
+    const Dims d = s.levels->grids[l].dims;
     std::cout << (l ? ", " : "") << l << ": " << d[0] << " x " << d[1] << " x " << d[2];
   }
-  std::cout << " (OME-Zarr; volume.level picks one)\n";
+  std::cout << " (OME-Zarr); " << describe_level(s) << " shown below (render.level or volume.level picks one)\n";
 }
 
 }  // namespace
@@ -130,7 +129,7 @@ int run_info(const std::string& path, int estimate_rays) {
             << "volume:       " << s.volume_source << "\n";
   if (s.series)
     std::cout << "  time steps: " << s.time_steps() << " (step " << s.time << " shown below; render --time picks one or all)\n";
-  if (io::format_of(s.volume_source) == "zarr") print_zarr_levels(s.volume_source);
+  if (s.levels && s.levels->grids.size() > 1) print_levels(s);
   std::cout
             << "  dims:       " << v.dims()[0] << " x " << v.dims()[1] << " x " << v.dims()[2] << " ("
             << v.voxel_count() << " voxels, " << v.size_bytes() << " bytes)\n"

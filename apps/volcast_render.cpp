@@ -134,6 +134,10 @@ Scene load_render_scene(const RenderArgs& a, MpiSession* session, bool writer) {
   apply_camera_flags(a, scene, &view_note);
   if (!a.quiet && writer && !view_note.empty()) std::cerr << "volcast: " << view_note << "\n";
   apply_light_flag(a, scene);
+  // render.level auto follows the camera and size the flags gave (docs/model.md 15.2)
+  apply_level(scene);
+  if (!a.quiet && writer && scene.levels && scene.levels->grids.size() > 1)
+    std::cerr << "volcast: " << scene.levels->path << ": " << describe_level(scene) << "\n";
   if (!a.depth_in.empty()) {
     scene.host = std::make_shared<HostLayer>(read_host_layer(a.depth_in, scene.camera.width, scene.camera.height));
     scene.inputs.push_back(a.depth_in);  // an input: never an output of this render

@@ -64,6 +64,15 @@ void update_from_flags(Scene& scene, const nlohmann::json& sections, const std::
       const std::string prefix = name + ": " + key + ":";
       if (m.rfind(prefix, 0) == 0) throw InputError(flag + " (" + key + "):" + m.substr(prefix.size()));
     }
+    for (const auto& [key, flag] : flags) {  // (a key under a render flag's: "render.level.auto")
+      const std::string under = name + ": " + key + ".";
+      if (key.rfind("render.", 0) != 0) continue;
+      if (m.rfind(under, 0) == 0) {
+        const std::string rest = m.substr(name.size() + 2);
+        const std::size_t colon = rest.find(':');
+        throw InputError(flag + " (" + rest.substr(0, colon) + ")" + rest.substr(colon));
+      }
+    }
     throw;
   }
 }

@@ -74,6 +74,14 @@ def write_inputs(build, factor):
         with open(path, "w") as f:
             json.dump(scene, f, indent=1)
         scenes[name] = path
+    # render.level auto (docs/model.md 15.2): chosen for the camera at the frame's size (the
+    # case's camera is set before the level is read again: one_case's apply_level)
+    for name, level in (("zarr-auto", "auto"), ("zarr-auto-2", {"auto": 2})):
+        scene = {"volume": {"file": "scan.ome.zarr"}, "transfer": mri["transfer"], "camera": camera, "lights": [],
+                 "render": {"level": level}}
+        scenes[name] = os.path.join(out_dir, name + ".json")
+        with open(scenes[name], "w") as f:
+            json.dump(scene, f, indent=1)
     # The runtime alone (Python, the module, PoCL and its compiler, the bricks' kernel): a small
     # volume through device bricks
     tiny = {"volume": {"generator": "marschner-lobb", "dims": [48, 48, 48]},
@@ -99,6 +107,10 @@ def one_case(build, scene_path, size):
     camera = scene.camera
     camera.width = camera.height = size
     scene.camera = camera
+    # (render.level auto follows the camera: the level for this size read now, in the load's time)
+    start = time.perf_counter()
+    scene.apply_level()
+    load += time.perf_counter() - start
     renderer = volcast.Renderer("opencl")
     start = time.perf_counter()
     renderer.render(scene)
@@ -111,7 +123,7 @@ def one_case(build, scene_path, size):
         steady.append(time.perf_counter() - start)
     print(json.dumps({"load": load, "first": first, "steady": statistics.median(steady), "first_stats": first_stats,
                       "steady_stats": dict(renderer.last_stats),
-                      "rss": peak_rss()}))
+                      "rss": peak_rss(), "level": scene.level}))
 
 
 def peak_rss():
@@ -166,9 +178,9 @@ def main():
              f"({mb(nbytes)} MB), {args.size}^2, unshaded; cap VOLCAST_MAX_MEMORY_BYTES = {cap} (a quarter of the "
              f"voxels); {os.cpu_count()} cores, {model} ({flags}); one process a case, median of 5 steady frames",
              "",
-             "| case | cap (MB) | cache (MB) | bricks | read / skipped, first frame | MB read, first / steady | "
+             "| case | level | cap (MB) | cache (MB) | bricks | read / skipped, first frame | MB read, first / steady | "
              "load (s) | first frame (s) | steady frame (s) | peak RSS (MB) | above the runtime's (MB) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     runtime = None
     # The cache's bound against bytes read and frame time: an eighth, a quarter (the default) and
     # three eighths of the cap (near the most allowed: half of what the cap leaves beside the frame)
@@ -185,11 +197,13 @@ def main():
                                  ("raw, streamed (cache 1/4 of the cap, the default)", scenes["raw"], True),
                                  ("raw, streamed, cache 3/8 of the cap", scenes["raw/3"], True),
                                  ("OME-Zarr, read whole", scenes["zarr"], False),
-                                 ("OME-Zarr, streamed", scenes["zarr"], True)):
+                                 ("OME-Zarr, streamed", scenes["zarr"], True),
+                                 ("OME-Zarr, level auto (1 pixel)", scenes["zarr-auto"], True),
+                                 ("OME-Zarr, level auto (2 pixels)", scenes["zarr-auto-2"], True)):
         r = run_case(build, path, args.size, cap if with_cap else 0)
         f, s = r["first_stats"], r["steady_stats"]
         streamed = bool(f.get("cache_bytes"))
-        lines.append(f"| {name} | {mb(cap) if with_cap else '-'} | {mb(f['cache_bytes']) if streamed else '-'} | "
+        lines.append(f"| {name} | {r['level']} | {mb(cap) if with_cap else '-'} | {mb(f['cache_bytes']) if streamed else '-'} | "
                      f"{f['bricks'] or 'whole'} | "
                      f"{str(f['bricks_read']) + ' / ' + str(f['bricks_skipped']) if streamed else '-'} | "
                      f"{mb(f['bytes_read']) + ' / ' + mb(s['bytes_read']) if streamed else '-'} | {r['load']:.2f} | "

@@ -57,6 +57,9 @@ add_library(volcast_engine STATIC
   src/scene_stream.cpp
   src/settings.cpp
   src/settings_table.cpp
+  src/settings_keys.cpp
+  src/levels.cpp
+  src/scene_levels.cpp
   src/compatibility.cpp
   src/transfer_function.cpp
   src/transfer_presets.cpp

@@ -64,6 +64,7 @@ add_executable(volcast_tests
   test_tolerance.cpp
   test_nrrd.cpp
   test_zarr.cpp
+  test_levels.cpp
   test_program_store.cpp
 )
 target_include_directories(volcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/engine/src)
@@ -78,7 +79,7 @@ endif()
 add_dependencies(volcast_tests volcast)
 # One ctest entry per doctest suite (each test file is one), so `ctest -j` runs them in
 # parallel and a failure names its suite; the last entry fails if any case is outside them
-set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "out of core" "image sampler kinds" camera check cli clipping compatibility defaults "error estimate" "error channel" tolerance pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" edits "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" "volumes packets" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
+set(VOLCAST_TEST_SUITES api bricks "brick modes" "brick sources" "brick shadows" "brick reads" "out of core" "image sampler kinds" levels camera check cli clipping compatibility defaults "error estimate" "error channel" tolerance pairwise "host depth" "host threads" "transfer 2d" "time series" frames "frame runs" edits "label volume" volumes "volumes clipping" "volumes shadows" "volumes modes" "volumes storage" "volumes kinds" "volumes packets" dicom extremes faults gradients "image io" integrate intersect knobs metaimage nifti
     nrrd occlusion opencl "program store" paper zarr preclassification preintegration sampling scene shading skipping transfer "transfer table")
 foreach(suite IN LISTS VOLCAST_TEST_SUITES)
   string(REPLACE " " "_" suite_name "${suite}")

@@ -16,6 +16,7 @@
 
 #include "frame_budget.h"
 #include "io/zarr.h"
+#include "support/memory_cap.h"
 #include "support/devices.h"
 #include "support/scenes.h"
 #include "support/temp_dir.h"
@@ -34,24 +35,6 @@ namespace {
 // The volume's voxels take 128^3 x 4 = 8388608 bytes; the budget in these cases is 6000000 (a
 // frame's own buffers take 4 MiB and more)
 constexpr const char* kCap = "6000000";
-
-// VOLCAST_MAX_MEMORY_BYTES set for the scope, then as it was
-class MemoryCap {
- public:
-  explicit MemoryCap(const char* bytes) {
-    if (const char* was = std::getenv("VOLCAST_MAX_MEMORY_BYTES")) before_ = was;
-    ::setenv("VOLCAST_MAX_MEMORY_BYTES", bytes, 1);
-  }
-  ~MemoryCap() {
-    if (before_) ::setenv("VOLCAST_MAX_MEMORY_BYTES", before_->c_str(), 1);
-    else ::unsetenv("VOLCAST_MAX_MEMORY_BYTES");
-  }
-  MemoryCap(const MemoryCap&) = delete;
-  MemoryCap& operator=(const MemoryCap&) = delete;
-
- private:
-  std::optional<std::string> before_;
-};
 
 // A Marschner-Lobb field of 128^3 float32 voxels, zero from z = 48 on (whole blocks of 16) (so the bricks beyond
 // are transparent under kPoints), as `file.raw` and as `file.ome.zarr` (chunks of 16^3)
@@ -105,7 +88,7 @@ TEST_CASE("a volume file beyond the budget stays in its file, its ranges from on
     const std::string json = scene_over(zarr, R"(, "lights": [])");
     const Scene whole = load(dir, json);
     CHECK_FALSE(whole.streamed);
-    MemoryCap cap(kCap);
+    test::MemoryCap cap(kCap);
     const Scene s = load(dir, json);
     REQUIRE(s.streamed);
     const StreamedVolume& sv = *s.streamed;
@@ -170,7 +153,7 @@ TEST_CASE("the streamed frame is the whole read's, on both drivers, lit and unli
           in_memory.render.gradients = Gradients::on_the_fly;
           const RenderResult whole = make_opencl_renderer(o)->render(in_memory);
           CHECK(whole.stats.bricks.empty());
-          MemoryCap cap(kCap);
+          test::MemoryCap cap(kCap);
           const Scene s = load(dir, json);
           REQUIRE(s.streamed);
           const RenderResult streamed = make_opencl_renderer(o)->render(s);
@@ -200,7 +183,7 @@ TEST_CASE("bricks whose range is transparent are never read; the cache holds at 
     o.packets = 0;
     const std::string json = scene_over(false, R"(, "lights": [], "render": {"step": 0.8})");
     const RenderResult whole = make_opencl_renderer(o)->render(load(dir, json));
-    MemoryCap cap(kCap);
+    test::MemoryCap cap(kCap);
     Scene s = load(dir, json);
     auto r = make_opencl_renderer(o);
     const RenderResult first = r->render(s);
@@ -248,7 +231,7 @@ TEST_CASE("render.cache_bytes is a byte count within the budget, and holds a bri
   for (const DeviceInfo& d : test::devices_under_test()) {
     OpenClOptions o;
     o.device = std::to_string(d.index);
-    MemoryCap cap(kCap);
+    test::MemoryCap cap(kCap);
     Scene s = load(dir, scene_over(false, R"(, "lights": [])"));
     // At most half of what the budget leaves beside the frame's own buffers
     const std::uint64_t most = (6000000 - frame_bytes(s, true)) / 2;
@@ -269,7 +252,7 @@ TEST_CASE("render.cache_bytes is a byte count within the budget, and holds a bri
 TEST_CASE("the scalar renderer, and what does not compose with streaming yet, are refused naming the key") {
   test::TempDir dir;
   write_volumes(dir);
-  MemoryCap cap(kCap);
+  test::MemoryCap cap(kCap);
   const Scene s = load(dir, scene_over(false, R"(, "lights": [])"));
   REQUIRE(s.streamed);
   const std::string file = dir.file("v.raw");

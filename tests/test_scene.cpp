@@ -471,6 +471,7 @@ TEST_CASE("the settings table defines every render key: the parser, the flags an
     else if (k.kind == RenderKey::Kind::integer) values = {std::to_string(k.lo == 0 && k.key == "empty_space_block" ? 16 : k.lo)};
     else if (k.kind == RenderKey::Kind::colour) values = {"0.5,0.25,1"};
     else if (k.kind == RenderKey::Kind::occlusion) values = {"2.5,12", "none"};
+    else if (k.kind == RenderKey::Kind::level) values = {"0", "auto", "auto:2"};
     else if (k.key == "clip_planes") values = {R"([{"point": [1, 2, 3], "normal": [0, 0.6, 0.8]}])", "[]"};
     else if (k.key == "crop") values = {R"({"min": [0, 0, 0], "max": [1, 2, 3], "invert": true})", "null"};
     else values = {"0.75"};

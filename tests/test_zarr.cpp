@@ -410,7 +410,7 @@ TEST_CASE("volcast convert writes OME-Zarr under the output rules and writes not
   REQUIRE(r.exit_code == 0);
   CHECK(io::open_zarr(out, 1, nullptr).grid.dims == Dims{35, 10, 4});
   r = test::run_cli("info '" + out + "'");
-  CHECK(r.output.find("levels:     0: 70 x 20 x 9, 1: 35 x 10 x 4 (OME-Zarr; volume.level picks one)") != std::string::npos);
+  CHECK(r.output.find("levels:     0: 70 x 20 x 9, 1: 35 x 10 x 4 (OME-Zarr); level 0 of 2 shown below") != std::string::npos);
   // A failed read: the existing store stays as it was, no temporary is left
   const std::string before = test::read_file(out + "/0/0/0/0");
   dir.write("bad.json", R"({"volume": {"generator": "sphere", "dims": [0, 20, 9]}})");

@@ -260,6 +260,14 @@ void bind_scene(py::module_& m) {
            },
            "The compatibility table's refusal of a pair of the scene's options (docs/compatibility.md), or None")
       .def_readonly("source", &Scene::source)
+      .def_property_readonly("level", [](const Scene& s) { return s.levels ? s.levels->level : 0; },
+                             "The level of a multiscale volume the scene holds (docs/model.md 15.2; 0: full resolution)")
+      .def_property_readonly("level_count", [](const Scene& s) { return s.levels ? int(s.levels->grids.size()) : 1; },
+                             "The levels of the scene's volume (1 unless it is a multiscale store)")
+      .def("describe_level", [](const Scene& s) { return describe_level(s); },
+           "The level held, of how many, and for render.level auto its voxel's size on screen")
+      .def("apply_level", [](Scene& s) { apply_level(s); },
+           "Reads the level render.level asks for with the camera the scene has now (auto follows a camera moved)")
       .def_readonly("warnings", &Scene::warnings)
       .def_property("time", [](const Scene& s) { return s.time; },
                     [](Scene& s, int t) { set_time(s, t, &s.warnings); },

@@ -82,6 +82,10 @@ class Server:
         self.max_sessions = max_sessions
         self.max_pixels = max_pixels
         self.renderer = volcast.Renderer(backend)
+        # A multiscale volume's drafts render on a coarser level (docs/model.md 15.2) with a
+        # renderer of their own, so that the view's level stays on the device between them
+        self.backend = backend
+        self.draft_renderer = None
         self.pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)  # one device, one frame at a time
         self.token = secrets.token_urlsafe(24)
         self.sessions = {}
@@ -116,15 +120,21 @@ class Server:
         # first band from the last frame's time a pixel: a frame 1000 times costlier a pixel
         # than the last (a step 1000 times finer) would take minutes to stop. A first frame, or
         # one over 4 times costlier, comes after a 16x16 frame of its view, which sets the rate
+        renderer = self.renderer
+        if draft and scene.level != self.source.scene.level:
+            if self.draft_renderer is None:
+                self.draft_renderer = volcast.Renderer(self.backend)
+            renderer = self.draft_renderer
         cost = self.cost_of(scene)
-        if self.last_cost is None or cost > 4 * self.last_cost:
-            self.renderer.render(self.probe_of(scene), progress)
-        self.last_cost = cost
+        if renderer is self.renderer and (self.last_cost is None or cost > 4 * self.last_cost):
+            renderer.render(self.probe_of(scene), progress)
+            self.last_cost = cost
         start = time.perf_counter()
-        rgba = self.renderer.render(scene, progress)
+        rgba = renderer.render(scene, progress)
         ms = 1000.0 * (time.perf_counter() - start)
-        stats = dict(self.renderer.last_stats)
-        stats["metadata"] = dict(self.renderer.last_metadata)  # (what the CLI's EXR of this frame holds)
+        stats = dict(renderer.last_stats)
+        stats["metadata"] = dict(renderer.last_metadata)  # (what the CLI's EXR of this frame holds)
+        stats["level"] = scene.level
         shown = rgba if mean is None else mean(rgba)
         fmt, data = encode(shown, draft)
         return rgba, ms, stats, fmt, data
@@ -174,6 +184,8 @@ class Server:
         """Stops the frame in flight (and any queued) so that exiting does not wait for it"""
         self.closing = True
         self.renderer.cancel()
+        if self.draft_renderer is not None:
+            self.draft_renderer.cancel()
         self.pool.shutdown(wait=False, cancel_futures=True)
 
 

@@ -282,6 +282,13 @@ class Session:
         cam.width = max(16, round(cam.width * self.draft_scale))
         cam.height = max(16, round(cam.height * self.draft_scale))
         s.camera = cam
+        # A multiscale volume drafts on the coarsest level whose voxel covers at most a pixel of
+        # the draft, never a finer one than the view's (docs/model.md 15.2)
+        if s.level_count > 1:
+            view = s.level
+            s.set(level="auto")
+            if s.level < view:
+                s.set(level=view)
         # The draft preset, at the view's step where that is coarser
         step = json.loads(s.state_json())["render"]["step"]
         s.apply_quality("draft")
@@ -306,7 +313,7 @@ class Session:
     def header(self, kind, seq, ms, stats, fmt, width, height, k=0, converged=False, estimate=None):
         h = {"type": "frame", "kind": kind, "seq": seq, "pass": k, "converged": converged, "format": fmt,
              "width": width, "height": height, "render_ms": round(ms, 2), "device": stats.get("device", self.server.device),
-             "backend": stats.get("backend", "")}
+             "backend": stats.get("backend", ""), "level": stats.get("level", 0)}
         if estimate is not None:
             h["estimate"] = estimate  # (the full frame's, with render.tolerance: rmse, max, tolerance, met)
         return h

@@ -367,6 +367,8 @@ void fill_metadata(Image& image, const Scene& scene, const RenderStats& stats, c
   m.numbers["height"] = scene.camera.height;
   m.numbers["render_time_s"] = stats.seconds;
   m.numbers["samples"] = double(stats.samples);
+  if ((scene.levels && scene.levels->grids.size() > 1) || scene.render.level || scene.render.level_auto)
+    m.strings["level"] = describe_level(scene);
   if (!stats.build_options.empty()) {
     m.strings["build_options"] = stats.build_options;
     m.numbers["kernel_time_s"] = stats.kernel_seconds;

@@ -153,14 +153,6 @@ std::string file_of(const ParsedVolume& v) {
 
 namespace {
 
-// A streamed volume's stand-in (model 15.1), its file the source
-ParsedVolume streamed_parsed(const StreamedVolume& s) {
-  ParsedVolume p;
-  p.volume = streamed_stand_in(s);
-  p.source = s.path;
-  return p;
-}
-
 ParsedVolume in_memory(std::shared_ptr<const Volume> volume, const char* source, bool paper) {
   ParsedVolume p;
   p.volume = std::move(volume);
@@ -206,14 +198,19 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
     if (!root.contains("camera")) scene.defaulted.push_back("camera");
     if (!step_given) scene.defaulted.push_back("render.step");
     note_given_render(root, scene);
+    LevelPlan plan{json(), std::make_shared<VolumeLevels>()};
+    plan.levels->fixed = "a scene of several volumes gives each its level (volumes[i].level, an OME-Zarr store's)";
+    finish_levels(plan, scene);
     return scene;
   }
-  // A volume file larger than the memory budget stays in its file (model 15.1)
-  if (!given && root.contains("volume")) scene.streamed = stream_volume_file(root["volume"], top / "volume", base_dir);
-  if (scene.streamed) check_streamed_scene(root, top, *scene.streamed);
-  ParsedVolume v = given                   ? in_memory(std::move(given), "host memory", false)
-                   : scene.streamed        ? streamed_parsed(*scene.streamed)
-                   : root.contains("volume") ? parse_volume(root["volume"], top / "volume", base_dir, &scene.warnings)
+  // The volume section at the level render.level reads first (model 15.2); a volume file
+  // larger than the memory budget stays in its file (model 15.1)
+  LevelPlan plan;
+  plan.levels = std::make_shared<VolumeLevels>();
+  if (given) plan.levels->fixed = "the volume is the host's (one level)";
+  if (!given && root.contains("volume")) plan = plan_levels(root, top, base_dir);
+  ParsedVolume v = given                     ? in_memory(std::move(given), "host memory", false)
+                   : root.contains("volume") ? read_volume_section(root, plan.section, top, base_dir, scene)
                                              : in_memory(std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true);
   scene.volume = v.volume;
   scene.volume_source = v.source;
@@ -244,6 +241,7 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
     if (!root.contains(key)) scene.defaulted.push_back(key);
   if (!step_given) scene.defaulted.push_back("render.step");
   note_given_render(root, scene);
+  finish_levels(plan, scene);
   return scene;
 }
 
@@ -275,6 +273,12 @@ void update_scene(Scene& scene, const std::string& json_text, const std::string&
   if (root.contains("render"))
     updated.render = parse_render(root["render"], top / "render", *scene.volume, &scene.render);
   note_given_render(root, updated);
+  // (a level asked for is read now, with the camera the scene has: model 15.2)
+  if (root.contains("render") && root["render"].contains("level")) try {
+      apply_level(updated);
+    } catch (const InputError& e) {
+      throw InputError(name + ": " + e.what());
+    }
   if (root.contains("lights")) updated.lights = parse_lights(root["lights"], top / "lights");
   if (root.contains("ambient")) updated.ambient = as_colour(root["ambient"], top / "ambient");
   if (root.contains("material")) updated.material = parse_material(root["material"], top / "material");

@@ -58,6 +58,8 @@ std::optional<Scene> load_scene_brick(const std::string& path,
   if (!root.contains("volume")) return no("the scene has no volume section");
   for (const char* key : {"volumes", "label_volume"})
     if (root.contains(key)) return no(std::string("the scene has '") + key + "'");
+  if (root.contains("render") && root["render"].is_object() && root["render"].contains("level"))
+    return no("it gives render.level (a level of the store, which every rank reads whole: docs/model.md 15.2)");
   // One raw file (its dims and dtype given), or one NRRD, NIfTI, OME-Zarr or DICOM series (io::box_source)
   const std::optional<RawFileSpec> spec = raw_volume_spec(root["volume"], top / "volume", dir);
   std::optional<io::BoxSource> source;

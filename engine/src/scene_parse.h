@@ -60,4 +60,19 @@ void parse_label_volume(const nlohmann::json& root, const json_read::Where& top,
 struct ParsedVolume;
 std::string file_of(const ParsedVolume& v);
 
+// A scene's one volume section and its levels (scene_levels.cpp, docs/model.md 15.2): the
+// section with the level to read first (a store's coarsest for render.level auto, so that the
+// camera and transfer function a scene leaves to volcast are made cheaply), and the store's levels
+struct LevelPlan {
+  nlohmann::json section;
+  std::shared_ptr<VolumeLevels> levels;
+};
+LevelPlan plan_levels(const nlohmann::json& root, const json_read::Where& top, const std::string& base_dir);
+// The section read: a file larger than the memory budget streams (scene.streamed, model 15.1)
+ParsedVolume read_volume_section(const nlohmann::json& root, const nlohmann::json& v, const json_read::Where& top,
+                                 const std::string& base_dir, Scene& scene);
+// Scene::levels from the plan (a volume of one level: its grid), and the level render.level
+// asks for read where the camera now wants another; InputError naming the scene
+void finish_levels(LevelPlan& plan, Scene& scene);
+
 }  // namespace volcast

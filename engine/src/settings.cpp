@@ -99,6 +99,10 @@ void RenderSettings::validate(const std::string& where) const {
   }
   if (!(std::isfinite(tolerance) && tolerance >= 0))
     fail("tolerance", "must be a finite number > 0 (an RMSE bound), or 0 for off, got " + num(tolerance));
+  if (level < 0 || level > kMaxLevel) fail("level", "must be an integer in [0, " + std::to_string(kMaxLevel) + "], got " + std::to_string(level));
+  if (level_auto && !(std::isfinite(*level_auto) && *level_auto > 0))
+    fail("level", "auto's pixels a voxel may cover must be a finite number > 0, got " + num(*level_auto));
+  if (level_auto && level != 0) fail("level", "give a level or auto, not both");
   if (ambient_occlusion) {
     if (!(std::isfinite(ambient_occlusion->radius) && ambient_occlusion->radius > 0))
       fail("ambient_occlusion.radius", "must be a finite number > 0 (world units), got " + num(ambient_occlusion->radius));

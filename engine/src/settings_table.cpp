@@ -12,13 +12,7 @@
 
 namespace volcast {
 
-namespace {
-
-using json = nlohmann::json;
-using json_read::Where;
-using Kind = RenderKey::Kind;
-
-RenderKey base(const char* key, const char* group, Kind kind, const char* help, const char* doc) {
+RenderKey table::make_key(const char* key, const char* group, RenderKey::Kind kind, const char* help, const char* doc) {
   RenderKey k;
   k.key = key;
   k.group = group;
@@ -26,6 +20,20 @@ RenderKey base(const char* key, const char* group, Kind kind, const char* help, 
   k.help = help;
   k.doc = doc;
   return k;
+}
+
+namespace {
+
+using json = nlohmann::json;
+using json_read::Where;
+using Kind = RenderKey::Kind;
+using table::clip_planes_key;
+using table::crop_key;
+using table::level_key;
+using table::settings_object;
+
+RenderKey base(const char* key, const char* group, Kind kind, const char* help, const char* doc) {
+  return table::make_key(key, group, kind, help, doc);
 }
 
 RenderKey number(const char* key, const char* group, double RenderSettings::*field, const char* help, const char* doc) {
@@ -207,74 +215,6 @@ void add_accuracy_keys(std::vector<RenderKey>& keys) {
                         "low-precision weights, docs/model.md section 4)"));
 }
 
-// An object-valued setting's JSON: false for null (the setting unset); otherwise an object
-// of `keys` only, with each of `required` present (the error adds the key's hint)
-bool settings_object(const json& v, const Where& at, std::initializer_list<const char*> keys,
-                     std::initializer_list<std::pair<const char*, const char*>> required) {
-  if (v.is_null()) return false;
-  json_read::require_object(v, at);
-  json_read::check_keys(v, at, keys);
-  for (const auto& [key, hint] : required)
-    if (!v.contains(key)) (at / key).fail(std::string("is required") + hint);
-  return true;
-}
-
-RenderKey clip_planes_key() {
-  RenderKey k = base("clip_planes", "sampling", Kind::json,
-                     "JSON [{\"point\": [x,y,z], \"normal\": [x,y,z]}, ...]: keep each normal's side",
-                     "`[{\"point\": [x, y, z], \"normal\": [x, y, z]}, ...]`, at most 8 (default none): world "
-                     "planes, each keeping the side its normal points to; every ray's interval is clipped "
-                     "analytically, so cut faces have no stair steps (docs/model.md section 3); on the CLI the "
-                     "JSON text");
-  k.read = [](RenderSettings& s, const json& v, const Where& at) {
-    if (!v.is_array()) at.fail("expected an array of {\"point\", \"normal\"} objects, got " + json_read::type_name(v));
-    s.clip_planes.clear();
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const Where e = at[i];
-      json_read::require_object(v[i], e);
-      json_read::check_keys(v[i], e, {"point", "normal"});
-      if (!v[i].contains("point")) (e / "point").fail("is required");
-      if (!v[i].contains("normal")) (e / "normal").fail("is required");
-      ClipPlane plane;
-      plane.point = json_read::as_vec3(v[i]["point"], e / "point");
-      plane.normal = json_read::as_vec3(v[i]["normal"], e / "normal");
-      s.clip_planes.push_back(plane);
-    }
-  };
-  k.show = [](const RenderSettings& s) {
-    json out = json::array();
-    for (const ClipPlane& p : s.clip_planes)
-      out.push_back({{"point", {p.point.x, p.point.y, p.point.z}}, {"normal", {p.normal.x, p.normal.y, p.normal.z}}});
-    return out.dump();
-  };
-  k.value = [show = k.show](const RenderSettings& s) { return json::parse(show(s)); };
-  return k;
-}
-
-RenderKey crop_key() {
-  RenderKey k = base("crop", "sampling", Kind::json, "JSON {\"min\": [x,y,z], \"max\": [x,y,z], \"invert\": false} or null",
-                     "`{\"min\": [x, y, z], \"max\": [x, y, z], \"invert\": false}` or null (default): a world box "
-                     "that keeps the volume inside it, or with `invert` true cuts it away (the cut-away view); clipped "
-                     "analytically like the planes (docs/model.md section 3); on the CLI the JSON text");
-  k.read = [](RenderSettings& s, const json& v, const Where& at) {
-    if (!settings_object(v, at, {"min", "max", "invert"}, {{"min", ""}, {"max", ""}})) {
-      s.crop.reset();
-      return;
-    }
-    CropBox box;
-    box.min = json_read::as_vec3(v["min"], at / "min");
-    box.max = json_read::as_vec3(v["max"], at / "max");
-    if (v.contains("invert")) box.invert = json_read::as_bool(v["invert"], at / "invert");
-    s.crop = box;
-  };
-  k.show = [](const RenderSettings& s) {
-    if (!s.crop) return std::string("null");
-    const CropBox& b = *s.crop;
-    return json{{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}}, {"invert", b.invert}}.dump();
-  };
-  k.value = [show = k.show](const RenderSettings& s) { return s.crop ? json::parse(show(s)) : json(); };
-  return k;
-}
 
 void add_mode_keys(std::vector<RenderKey>& keys) {
   keys.push_back(choice("mode", "modes", &RenderSettings::mode, parse_render_mode,
@@ -341,6 +281,7 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
 std::vector<RenderKey> make_keys() {
   std::vector<RenderKey> keys;
   add_sampling_keys(keys);
+  keys.push_back(level_key());
   keys.push_back(clip_planes_key());
   keys.push_back(crop_key());
   add_accuracy_keys(keys);
@@ -351,6 +292,7 @@ std::vector<RenderKey> make_keys() {
 }  // namespace
 
 std::string RenderKey::flag() const {
+  if (!flag_name.empty()) return flag_name;
   std::string f = "--" + key;
   for (char& c : f)
     if (c == '_') c = '-';
@@ -416,6 +358,18 @@ json flag_value(const RenderKey& key, const std::string& text) {
       const json v = json::parse(text, nullptr, false);
       if (v.is_discarded()) return fail("JSON text");
       return v;
+    }
+    case Kind::level: {
+      if (text == "auto") return json("auto");
+      double pixels = 0;
+      if (text.rfind("auto:", 0) == 0 && number(text.substr(5), &pixels) && std::isfinite(pixels))
+        return json{{"auto", pixels}};
+      errno = 0;
+      char* end = nullptr;
+      const long long v = std::strtoll(text.c_str(), &end, 10);
+      if (text.empty() || end != text.c_str() + text.size() || errno != 0)
+        return fail("a level (an integer >= 0), auto or auto:PIXELS");
+      return json(v);
     }
     case Kind::occlusion: {
       if (text == "none") return json(nullptr);

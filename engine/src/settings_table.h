@@ -10,6 +10,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -19,7 +21,7 @@
 namespace volcast {
 
 struct RenderKey {
-  enum class Kind { number, integer, boolean, choice, colour, occlusion, json };
+  enum class Kind { number, integer, boolean, choice, colour, occlusion, json, level };
   std::string key;       // under "render"
   std::string group;     // the README's group: "sampling", "accuracy" or "modes"
   Kind kind = Kind::number;
@@ -34,10 +36,24 @@ struct RenderKey {
   std::function<nlohmann::json(const RenderSettings&)> value;
   bool derived_default = false;  // the scene derives the default from the volume (step: one voxel)
 
-  std::string flag() const;  // "--early-termination"
+  std::string flag_name;         // the CLI flag where it is not made from the key
+  std::string flag() const;  // "--early-termination", or flag_name
 };
 
 const std::vector<RenderKey>& render_keys();
+
+// What the table is made of: a key's fields, and the keys whose values are structured
+// (settings_keys.cpp: render.level, clip_planes, crop)
+namespace table {
+RenderKey make_key(const char* key, const char* group, RenderKey::Kind kind, const char* help, const char* doc);
+RenderKey level_key();
+RenderKey clip_planes_key();
+RenderKey crop_key();
+// An object-valued setting's JSON: false for null (the setting unset); otherwise an object
+// of `keys` only, with each of `required` present (the error adds the key's hint)
+bool settings_object(const nlohmann::json& v, const json_read::Where& at, std::initializer_list<const char*> keys,
+                     std::initializer_list<std::pair<const char*, const char*>> required);
+}  // namespace table
 std::vector<std::string> render_key_names();
 
 // A flag's text as the JSON value of its key ("0.5" -> 0.5, "mip" -> "mip", "true" -> true,

@@ -16,6 +16,7 @@
 
 #include "volcast/camera.h"
 #include "volcast/generators.h"
+#include "volcast/levels.h"
 #include "volcast/lighting.h"
 #include "volcast/settings.h"
 #include "volcast/transfer_function.h"
@@ -164,6 +165,9 @@ struct Scene {
   // Set where the volume file is larger than the memory budget: `volume` is a stand-in, the
   // voxels stay in the file and only the OpenCL renderer renders it, brick by brick (model 15.1)
   std::shared_ptr<const StreamedVolume> streamed;
+  // The levels of a multiscale volume and the one `volume` is (volcast/levels.h, model 15.2);
+  // null where the volume is the host's or one of several
+  std::shared_ptr<const VolumeLevels> levels;
 
   int time_steps() const { return series ? int(series->steps.size()) : 1; }
 

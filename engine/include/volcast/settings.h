@@ -74,6 +74,7 @@ struct CropBox {
   bool invert = false;
 };
 constexpr int kMaxClipPlanes = 8;
+constexpr int kMaxLevel = 64;  // render.level: a pyramid has at most this many levels past the first
 
 struct RenderSettings {
   double step = 1.0;  // world units along the ray, > 0
@@ -138,6 +139,13 @@ struct RenderSettings {
   // off. The renderers ignore it; choose_settings_for_tolerance (volcast/tolerance.h) and
   // `volcast render` choose the step, early termination and transfer table to meet it.
   double tolerance = 0;
+
+  // Which level of a multiscale volume (an OME-Zarr store's pyramid) the scene renders
+  // (docs/model.md 15.2): `level` (0: full resolution), or with `level_auto` set the coarsest
+  // level whose voxel projects to at most `*level_auto` pixels (render.level "auto": 1). The
+  // renderers ignore it: the scene reads the level (volcast/levels.h).
+  int level = 0;
+  std::optional<double> level_auto;
 
   // Throws InputError naming the key (prefixed by `where`).
   void validate(const std::string& where = "render") const;

@@ -94,8 +94,8 @@ std::vector<std::string> write_zarr(const Volume& v, const std::string& path, co
                                     const ZarrWriteOptions& options = {});
 // The checks write_zarr makes before writing (volcast convert makes them before the read)
 void check_zarr_output(const std::string& path, const std::vector<std::string>& inputs);
-// The pyramid's next level: half the grid along each axis (rounded up: an odd last voxel
-// is averaged with itself), each voxel the mean of the 2 x 2 x 2 it covers (integer types
+// The pyramid's next level: half the grid along each axis (rounded down: an odd last voxel
+// is dropped), each voxel the mean of the 2 x 2 x 2 it covers (integer types
 // rounded to nearest), its spacing doubled and its origin at the centre of those voxels
 Volume downsample_half(const Volume& v);
 
