@@ -169,10 +169,23 @@ void check_boxes(const std::string& path, int time) {
   REQUIRE_MESSAGE(source, why);
   CHECK(io::orientation(source->layout.grid.dims, source->layout.axes, source->layout.grid.origin, "").grid.dims ==
         whole.dims());
+  // The bricks of a few grids, and narrow boxes (a file's rows read one a time where the rows
+  // between them are more than 7 times those kept: volume_box.cpp)
+  std::vector<Brick> boxes;
   for (int count : {1, 2, 3, 4, 8}) {
     const BrickGrid grid = bricks_for_count(whole.dims(), count);
-    for (int index = 0; index < count; ++index) {
-      const Brick b = grid.brick(index, whole.dims());
+    for (int index = 0; index < count; ++index) boxes.push_back(grid.brick(index, whole.dims()));
+  }
+  const Dims n = whole.dims();
+  for (const auto& [first, dims] : {std::pair<Dims, Dims>{{0, 0, 0}, {1, n[1], n[2]}}, {{3, 2, 1}, {2, 5, 4}},
+                                    {{n[0] - 1, n[1] - 3, 0}, {1, 3, 1}}, {{1, 0, 2}, {n[0] - 1, 1, 3}}}) {
+    Brick b;
+    b.first = first;
+    b.dims = dims;
+    boxes.push_back(b);
+  }
+  {
+    for (const Brick& b : boxes) {
       const Volume box = io::read_source_box(*source, b.first, b.dims, nullptr);
       REQUIRE(box.dims() == b.dims);
       CHECK(box.type() == whole.type());

@@ -227,6 +227,18 @@ Volume::NonFinite Volume::replace_non_finite() {
   if (type_ != DataType::float32) return r;
   float* f = data_as<float>();
   const std::uint64_t n = voxel_count();
+  // Most volumes have none: counted first by the exponent bits alone (all ones: NaN or an
+  // infinity), in vector lanes
+  std::uint64_t non_finite = 0;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, f + i, sizeof bits);
+    non_finite += (bits & 0x7f800000u) == 0x7f800000u;
+  }
+  if (non_finite == 0) {
+    r.smallest = r.largest = 0;
+    return r;
+  }
   // The finite range first, then the replacement
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
   for (std::uint64_t i = 0; i < n; ++i)

@@ -1,6 +1,10 @@
 // One box of a volume file's voxels, read without the rest (volume_io.h, read_source_box):
 // the bricks of a data-parallel frame, each rank reading its own (docs/scaling.md).
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -10,6 +14,7 @@
 
 #include "io/volume_io.h"
 #include "io/zarr.h"
+#include "parallel_for.h"
 #include "volcast/error.h"
 
 namespace volcast::io {
@@ -20,6 +25,15 @@ namespace {
 // (`at(i)`: the offset of the box's voxel i)
 template <class F, class At>
 void refuse_non_finite(const std::uint8_t* data, std::uint64_t count, bool swap, const At& at, const std::string& what) {
+  if (!swap && sizeof(F) == 4) {  // (most boxes have none: the exponent bits alone first, in vector lanes)
+    std::uint64_t bad = 0;
+    for (std::uint64_t i = 0; i < count; ++i) {
+      std::uint32_t bits;
+      std::memcpy(&bits, data + 4 * i, 4);
+      bad += (bits & 0x7f800000u) == 0x7f800000u;
+    }
+    if (bad == 0) return;
+  }
   for (std::uint64_t i = 0; i < count; ++i) {
     std::uint8_t b[sizeof(F)];
     std::memcpy(b, data + i * sizeof(F), sizeof(F));
@@ -31,6 +45,46 @@ void refuse_non_finite(const std::uint8_t* data, std::uint64_t count, bool swap,
                        "; a brick read alone (one a rank) cannot replace it with the volume's finite range: read the "
                        "volume whole");
   }
+}
+
+// The box's rows of `row` bytes each, row (y, z) of the box from the file's byte at(y, z), into
+// `out` (z, then y): each slice of the box by one pread of its rows' span where the rows it
+// skips between them are at most 7 times what it keeps (a box nearly as wide as the file, as
+// bricks are), else a pread a row; the slices over the host's threads (pread is safe to share)
+template <class At>
+void read_box_rows(const VoxelSource& s, const FileBox& box, std::uint64_t row, std::uint8_t* out, const At& at) {
+  const int fd = ::open(s.path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(s.what + ": cannot open '" + s.path + "': " + std::strerror(errno));
+  const auto closer = std::unique_ptr<int, void (*)(int*)>(new int(fd), [](int* f) {
+    ::close(*f);
+    delete f;
+  });
+  const std::uint64_t rows = box.dims[1];
+  const std::uint64_t stride = rows > 1 ? at(1, 0) - at(0, 0) : row;
+  const std::uint64_t span = (rows - 1) * stride + row;
+  const bool whole_span = span <= 8 * rows * row;
+  auto read_exactly = [&](std::uint8_t* to, std::uint64_t bytes, std::uint64_t offset) {
+    for (std::uint64_t done = 0; done < bytes;) {
+      const ssize_t got = ::pread(fd, to + done, std::size_t(bytes - done), off_t(offset + done));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0)
+        throw InputError(s.what + ": cannot read " + std::to_string(bytes) + " bytes at byte offset " + std::to_string(offset) +
+                         (got < 0 ? std::string(": ") + std::strerror(errno) : std::string(": the file ends first")));
+      done += std::uint64_t(got);
+    }
+  };
+  parallel_for(box.dims[2], [&](std::uint64_t z0, std::uint64_t z1) {
+    std::vector<std::uint8_t> scratch(whole_span && rows > 1 ? std::size_t(span) : 0);
+    for (std::uint64_t z = z0; z < z1; ++z) {
+      std::uint8_t* slice = out + z * rows * row;
+      if (whole_span && rows > 1) {
+        read_exactly(scratch.data(), span, at(0, z));
+        for (std::uint64_t y = 0; y < rows; ++y) std::memcpy(slice + y * row, scratch.data() + y * stride, std::size_t(row));
+      } else {
+        for (std::uint64_t y = 0; y < rows; ++y) read_exactly(slice + y * row, row, at(y, z));
+      }
+    }
+  }, 0, 4);
 }
 
 }  // namespace
@@ -125,16 +179,9 @@ Volume read_source_box(const VoxelSource& s, const Dims& first, const Dims& dims
     if (size != s.file_size)
       throw InputError(s.what + ": holds " + std::to_string(size) + " bytes, the header declares " +
                        std::to_string(s.file_size) + " (the voxels from byte " + std::to_string(s.offset) + ")");
-    std::ifstream in(s.path, std::ios::binary);
-    if (!in) throw InputError(s.what + ": cannot open '" + s.path + "'");
-    for (std::uint64_t z = 0; z < box.dims[2]; ++z)
-      for (std::uint64_t y = 0; y < box.dims[1]; ++y, out += row) {
-        const std::uint64_t at = s.offset + voxel_byte(box.first[0], box.first[1] + y, box.first[2] + z);
-        in.seekg(std::streamoff(at));
-        in.read(reinterpret_cast<char*>(out), std::streamsize(row));
-        if (!in || std::uint64_t(in.gcount()) != row)
-          throw InputError(s.what + ": cannot read " + std::to_string(row) + " bytes at byte offset " + std::to_string(at));
-      }
+    read_box_rows(s, box, row, out, [&](std::uint64_t y, std::uint64_t z) {
+      return s.offset + voxel_byte(box.first[0], box.first[1] + y, box.first[2] + z);
+    });
   } else {
     // No random access into a stream: decoded a slice at a time to the stream's end
     const std::vector<std::uint8_t> file = read_file_bytes(s.path);

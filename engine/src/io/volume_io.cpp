@@ -249,7 +249,17 @@ Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std
   check_fits_in_memory(count * bytes_per_voxel(kept), what);
   Volume v(kept, grid);
   double lo = 0, hi = 0;
-  switch (type) {
+  const bool kept_as_is = type == SourceType::uint8 || type == SourceType::uint16 || type == SourceType::int16 ||
+                          type == SourceType::float32;
+  if (kept_as_is) {
+    // (the voxels as they are, their bytes reversed where the order is not the host's: no
+    // range is needed, the warnings below are for types converted)
+    const std::size_t size = source_bytes(type);
+    auto* out = v.data_as<std::uint8_t>();
+    std::memcpy(out, data, std::size_t(expected));
+    if (swap)
+      for (std::uint64_t i = 0; i < count; ++i) std::reverse(out + i * size, out + (i + 1) * size);
+  } else switch (type) {
     case SourceType::uint8: convert<std::uint8_t>(data, v.data_as<std::uint8_t>(), count, false, lo, hi); break;
     case SourceType::int8: convert<std::int8_t>(data, v.data_as<std::int16_t>(), count, false, lo, hi); break;
     case SourceType::uint16: convert<std::uint16_t>(data, v.data_as<std::uint16_t>(), count, swap, lo, hi); break;
@@ -269,8 +279,6 @@ Volume make_volume(SourceType type, Endian endian, const std::uint8_t* data, std
       break;
     }
   }
-  const bool kept_as_is = type == SourceType::uint8 || type == SourceType::uint16 || type == SourceType::int16 ||
-                          type == SourceType::float32;
   if (!kept_as_is && warnings) {
     std::ostringstream w;
     w << what << ": " << to_string(type) << " voxels (values " << num(lo) << " to " << num(hi) << ") are kept as "
