@@ -52,8 +52,12 @@ def test_drafts_render_a_coarser_level_and_the_full_frame_the_views(store_scene)
             for i in range(6):
                 await ws.send_json({"type": "state", "seq": i, "interacting": True, "viewport": [128, 96],
                                     "camera": {"fov_y": 30 + 0.001 * i}})
-            await ws.send_json({"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
+            # (the release only once a draft came: a busy server may read the whole burst, and a
+            # release with it, before it renders any)
             seen = []
+            while not any(h["kind"] == "draft" for h in seen):
+                seen.append(await next_frame(ws))
+            await ws.send_json({"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
             while True:
                 h = await next_frame(ws)
                 seen.append(h)

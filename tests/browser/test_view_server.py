@@ -154,8 +154,12 @@ def test_newest_wins_drafts_while_dragging_then_the_full_frame_and_passes(viewer
             eye[0] -= 1
             await ws.send_json({"type": "state", "seq": i, "interacting": True, "viewport": [128, 96],
                                 "camera": {"eye": eye}})
-        await ws.send_json({"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
+        # (the release only once a draft came: a busy server may read the whole burst, and a
+        # release with it, before it renders any, and then renders the release alone)
         seen = []
+        while not any(h["kind"] == "draft" for h in seen):
+            seen.append(await next_frame(ws))
+        await ws.send_json({"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
         while True:
             h = await next_frame(ws)
             seen.append(h)
