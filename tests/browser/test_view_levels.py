@@ -35,14 +35,16 @@ def store_scene(tmp_path_factory):
 
 
 def test_drafts_render_a_coarser_level_and_the_full_frame_the_views(store_scene):
-    # The level a 64 x 48 draft of the default view asks for, as the library chooses it
-    s = volcast.load_scene(store_scene)
-    assert s.level_count == 3 and s.level == 0
-    cam = s.camera
-    cam.width, cam.height = 64, 48
-    s.camera = cam
-    s.set(level="auto")
-    want = s.level
+    # The level a draft of the default view of `width` x `height` asks for, as the library chooses it
+    def level_at(width, height):
+        s = volcast.load_scene(store_scene)
+        assert s.level_count == 3 and s.level == 0
+        cam = s.camera
+        cam.width, cam.height = width, height
+        s.camera = cam
+        s.set(level="auto")
+        return s.level
+    want = level_at(64, 48)
     assert want >= 1  # (else this case would not tell a coarser draft from a full-resolution one)
 
     v = Viewer([store_scene, "--passes", "1"], os.path.dirname(store_scene))
@@ -66,7 +68,8 @@ def test_drafts_render_a_coarser_level_and_the_full_frame_the_views(store_scene)
             drafts = [h for h in seen if h["kind"] == "draft"]
             assert drafts and drafts[0]["width"] == 64 and drafts[0]["height"] == 48
             assert drafts[0]["level"] == want
-            assert all(h["level"] >= 1 for h in drafts)  # (smaller drafts: the same level or coarser)
+            # (later drafts are sized by their render time: each at the level its size asks for)
+            assert all(h["level"] == level_at(h["width"], h["height"]) for h in drafts)
             final = [h for h in seen if h["seq"] == 100]
             assert final[0]["kind"] == "full" and final[0]["width"] == 128
             assert all(h["level"] == 0 for h in final)
