@@ -10,7 +10,7 @@ import subprocess
 import pytest
 
 from conftest import CLI, Viewer
-from test_view_server import next_frame, session
+from test_view_server import release_after_a_draft, session
 
 import volcast
 
@@ -54,17 +54,8 @@ def test_drafts_render_a_coarser_level_and_the_full_frame_the_views(store_scene)
             for i in range(6):
                 await ws.send_json({"type": "state", "seq": i, "interacting": True, "viewport": [128, 96],
                                     "camera": {"fov_y": 30 + 0.001 * i}})
-            # (the release only once a draft came: a busy server may read the whole burst, and a
-            # release with it, before it renders any)
-            seen = []
-            while not any(h["kind"] == "draft" for h in seen):
-                seen.append(await next_frame(ws))
-            await ws.send_json({"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
-            while True:
-                h = await next_frame(ws)
-                seen.append(h)
-                if h["seq"] == 100 and h["converged"]:
-                    break
+            seen = await release_after_a_draft(ws, {"type": "state", "seq": 100, "interacting": False,
+                                                    "viewport": [128, 96]})
             drafts = [h for h in seen if h["kind"] == "draft"]
             assert drafts and drafts[0]["width"] == 64 and drafts[0]["height"] == 48
             assert drafts[0]["level"] == want

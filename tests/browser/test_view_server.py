@@ -74,6 +74,22 @@ async def next_frame(ws, timeout=300):
             assert msg["type"] != "error", msg
 
 
+async def release_after_a_draft(ws, release):
+    """After a burst of dragging states: the frames until a draft comes, then `release` sent and
+    the frames until its converged one. (The release waits for a draft: a busy server may read
+    the whole burst, and a release with it, before it renders any, and then renders the release
+    alone.)"""
+    seen = []
+    while not any(h["kind"] == "draft" for h in seen):
+        seen.append(await next_frame(ws))
+    await ws.send_json(release)
+    while True:
+        h = await next_frame(ws)
+        seen.append(h)
+        if h["seq"] == release["seq"] and h["converged"]:
+            return seen
+
+
 def saved_scene(viewer, sid):
     with urllib.request.urlopen(f"{viewer.base}/scene.json?token={viewer.token}&session={sid}", timeout=60) as r:
         return json.load(r)
@@ -154,17 +170,7 @@ def test_newest_wins_drafts_while_dragging_then_the_full_frame_and_passes(viewer
             eye[0] -= 1
             await ws.send_json({"type": "state", "seq": i, "interacting": True, "viewport": [128, 96],
                                 "camera": {"eye": eye}})
-        # (the release only once a draft came: a busy server may read the whole burst, and a
-        # release with it, before it renders any, and then renders the release alone)
-        seen = []
-        while not any(h["kind"] == "draft" for h in seen):
-            seen.append(await next_frame(ws))
-        await ws.send_json({"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
-        while True:
-            h = await next_frame(ws)
-            seen.append(h)
-            if h["seq"] == 100 and h["converged"]:
-                break
+        seen = await release_after_a_draft(ws, {"type": "state", "seq": 100, "interacting": False, "viewport": [128, 96]})
         drafts = [h for h in seen if h["kind"] == "draft"]
         # (reduced: half the size a side first, then what the draft time aims at)
         assert drafts and drafts[0]["width"] == 64 and drafts[0]["height"] == 48
