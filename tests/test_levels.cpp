@@ -182,16 +182,16 @@ TEST_CASE("levels compose with a time axis and the memory budget, and a renderer
     INFO("kept ", kept);
     std::optional<test::MemoryCap> cap;
     if (!kept) cap.emplace("1000000");
-    Scene s = parse_scene(scene_at(64, "\"auto\""), "scene.json", dir.path());
-    REQUIRE(s.levels->level == 1);
-    const std::vector<std::uint8_t> level1 = voxels(*s.volume);
-    update_scene(s, R"({"render": {"level": 2}})");
+    Scene back = parse_scene(scene_at(64, "\"auto\""), "scene.json", dir.path());
+    REQUIRE(back.levels->level == 1);
+    const std::vector<std::uint8_t> level1 = voxels(*back.volume);
+    update_scene(back, R"({"render": {"level": 2}})");
     std::filesystem::rename(dir.file("s.ome.zarr/1"), dir.file("s.ome.zarr/1-away"));
     if (kept) {
-      update_scene(s, R"({"render": {"level": 1}})");
-      CHECK(voxels(*s.volume) == level1);
+      update_scene(back, R"({"render": {"level": 1}})");
+      CHECK(voxels(*back.volume) == level1);
     } else {
-      CHECK_THROWS_AS(update_scene(s, R"({"render": {"level": 1}})"), InputError);  // (its .zarray is gone)
+      CHECK_THROWS_AS(update_scene(back, R"({"render": {"level": 1}})"), InputError);  // (its .zarray is gone)
     }
     std::filesystem::rename(dir.file("s.ome.zarr/1-away"), dir.file("s.ome.zarr/1"));
   }
@@ -208,7 +208,9 @@ TEST_CASE("levels compose with a time axis and the memory budget, and a renderer
                           o.packets = packets;
                           return make_opencl_renderer(o);
                         }});
-  for (const auto& [name, make] : makers) {
+  for (const auto& maker : makers) {
+    const std::string& name = maker.first;
+    const auto& make = maker.second;
     INFO(name);
     Scene scene = parse_scene(scene_at(32, "\"auto\""), "scene.json", dir.path());
     const std::unique_ptr<Renderer> r = make();
