@@ -3,6 +3,13 @@
 # line for every device and no FAIL line. Without a device it fails where one is required
 # (VOLCAST_REQUIRE_DEVICE=1 or CI=true, as .ci/run sets) and skips (exit 77) otherwise.
 volcast="$1"
+# (LeakSanitizer's options as tests/support/cli.h gives the CLI's other runs: without TLS
+# scanning, whose walk crashed LSan's tracer at the CLI's exit in some memory layouts; they
+# matter only in the sanitizer build)
+if [ -z "${LSAN_OPTIONS:-}" ]; then
+  LSAN_OPTIONS="use_tls=0:print_suppressions=0:suppressions=$(cd "$(dirname "$0")" && pwd)/lsan_cli.supp"
+  export LSAN_OPTIONS
+fi
 out=$("$volcast" check 2>&1)
 status=$?
 printf '%s\n' "$out"
