@@ -198,17 +198,15 @@ Scene parse_scene_with(const std::string& text, const std::string& name, const s
     if (!root.contains("camera")) scene.defaulted.push_back("camera");
     if (!step_given) scene.defaulted.push_back("render.step");
     note_given_render(root, scene);
-    LevelPlan plan{json(), std::make_shared<VolumeLevels>()};
-    plan.levels->fixed = "a scene of several volumes gives each its level (volumes[i].level, an OME-Zarr store's)";
+    LevelPlan plan = one_level("a scene of several volumes gives each its level (volumes[i].level, an OME-Zarr store's)");
     finish_levels(plan, scene);
     return scene;
   }
   // The volume section at the level render.level reads first (model 15.2); a volume file
   // larger than the memory budget stays in its file (model 15.1)
-  LevelPlan plan;
-  plan.levels = std::make_shared<VolumeLevels>();
-  if (given) plan.levels->fixed = "the volume is the host's (one level)";
-  if (!given && root.contains("volume")) plan = plan_levels(root, top, base_dir);
+  LevelPlan plan = given                     ? one_level("the volume is the host's (one level)")
+                   : root.contains("volume") ? plan_levels(root, top, base_dir)
+                                             : one_level("");
   ParsedVolume v = given                     ? in_memory(std::move(given), "host memory", false)
                    : root.contains("volume") ? read_volume_section(root, plan.section, top, base_dir, scene)
                                              : in_memory(std::make_shared<const Volume>(generate(GeneratorParams{})), "paper", true);

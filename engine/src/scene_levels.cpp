@@ -84,35 +84,30 @@ class LevelCache {
 void read_level(const json& root, const Where& top, const std::string& base_dir, LevelCache& cache, Scene& scene,
                 int level) {
   const int time = scene.series ? scene.time : 0;
+  // (the level held until now, kept for its next turn once the new one is in)
+  LevelCache::Entry was;
+  was.level = scene.levels->level;
+  was.time = time;
+  was.volume.volume = scene.volume;
+  was.volume.source = scene.volume_source;
+  was.volume.series = scene.series;
+  was.volume.time = scene.time;
+  was.streamed = scene.streamed;
+  was.bytes = scene.volume->size_bytes();
   std::optional<LevelCache::Entry> kept = cache.find(level, time);
   if (!kept) {
     json v = root["volume"];
     v["level"] = level;
     if (scene.series) v["time"] = scene.time;  // (the step it shows)
-    Scene read = scene;
     LevelCache::Entry e;
     e.level = level;
     e.time = time;
-    e.volume = read_volume_section(root, v, top, base_dir, read);
-    e.streamed = read.streamed;
+    e.volume = read_volume_section(root, v, top, base_dir, scene);  // (scene.streamed: the level's)
+    e.streamed = scene.streamed;
     e.bytes = e.volume.volume->size_bytes();
-    scene.warnings = read.warnings;
-    kept = e;
+    kept = std::move(e);
   }
-  // (the level held until now kept for its next turn)
-  if (scene.levels) {
-    LevelCache::Entry was;
-    was.level = scene.levels->level;
-    was.time = time;
-    was.volume.volume = scene.volume;
-    was.volume.source = scene.volume_source;
-    was.volume.series = scene.series;
-    was.volume.time = scene.time;
-    was.volume.step_files = {};
-    was.streamed = scene.streamed;
-    was.bytes = scene.volume->size_bytes();
-    cache.keep(std::move(was));
-  }
+  cache.keep(std::move(was));
   const ParsedVolume& p = kept->volume;
   scene.streamed = kept->streamed;
   scene.volume = p.volume;
@@ -177,6 +172,13 @@ LevelPlan plan_levels(const json& root, const Where& top, const std::string& bas
   levels->read = [root, name = top.file, base_dir, cache = std::make_shared<LevelCache>()](Scene& scene, int level) {
     read_level(root, Where{name, ""}, base_dir, *cache, scene, level);
   };
+  return plan;
+}
+
+LevelPlan one_level(const std::string& why) {
+  LevelPlan plan;
+  plan.levels = std::make_shared<VolumeLevels>();
+  plan.levels->fixed = why;
   return plan;
 }
 

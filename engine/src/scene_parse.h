@@ -68,6 +68,9 @@ struct LevelPlan {
   std::shared_ptr<VolumeLevels> levels;
 };
 LevelPlan plan_levels(const nlohmann::json& root, const json_read::Where& top, const std::string& base_dir);
+// The plan of a volume that has its one level, another refused for `why` ("": a volume of one
+// level, any other is past its last)
+LevelPlan one_level(const std::string& why);
 // The section read: a file larger than the memory budget streams (scene.streamed, model 15.1)
 ParsedVolume read_volume_section(const nlohmann::json& root, const nlohmann::json& v, const json_read::Where& top,
                                  const std::string& base_dir, Scene& scene);

@@ -30,14 +30,11 @@ using Kind = RenderKey::Kind;
 using table::clip_planes_key;
 using table::crop_key;
 using table::level_key;
+using table::make_key;
 using table::settings_object;
 
-RenderKey base(const char* key, const char* group, Kind kind, const char* help, const char* doc) {
-  return table::make_key(key, group, kind, help, doc);
-}
-
 RenderKey number(const char* key, const char* group, double RenderSettings::*field, const char* help, const char* doc) {
-  RenderKey k = base(key, group, Kind::number, help, doc);
+  RenderKey k = make_key(key, group, Kind::number, help, doc);
   k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_number(v, at); };
   k.show = [field](const RenderSettings& s) { return num(s.*field); };
   k.value = [field](const RenderSettings& s) { return json(s.*field); };
@@ -47,7 +44,7 @@ RenderKey number(const char* key, const char* group, double RenderSettings::*fie
 // A number whose default is derived elsewhere (unset until given)
 RenderKey derived_number(const char* key, const char* group, std::optional<double> RenderSettings::*field,
                          const char* help, const char* doc) {
-  RenderKey k = base(key, group, Kind::number, help, doc);
+  RenderKey k = make_key(key, group, Kind::number, help, doc);
   k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_number(v, at); };
   k.show = [field](const RenderSettings& s) { return (s.*field) ? num(*(s.*field)) : std::string("derived"); };
   k.value = [field](const RenderSettings& s) { return (s.*field) ? json(*(s.*field)) : json(); };
@@ -57,7 +54,7 @@ RenderKey derived_number(const char* key, const char* group, std::optional<doubl
 template <class T>
 RenderKey integer(const char* key, const char* group, T RenderSettings::*field, std::int64_t lo, std::int64_t hi,
                   const char* help, const char* doc) {
-  RenderKey k = base(key, group, Kind::integer, help, doc);
+  RenderKey k = make_key(key, group, Kind::integer, help, doc);
   k.lo = lo;
   k.hi = hi;
   k.read = [field, lo, hi](RenderSettings& s, const json& v, const Where& at) {
@@ -69,7 +66,7 @@ RenderKey integer(const char* key, const char* group, T RenderSettings::*field, 
 }
 
 RenderKey boolean(const char* key, const char* group, bool RenderSettings::*field, const char* help, const char* doc) {
-  RenderKey k = base(key, group, Kind::boolean, help, doc);
+  RenderKey k = make_key(key, group, Kind::boolean, help, doc);
   k.read = [field](RenderSettings& s, const json& v, const Where& at) { s.*field = json_read::as_bool(v, at); };
   k.show = [field](const RenderSettings& s) { return std::string(s.*field ? "true" : "false"); };
   k.value = [field](const RenderSettings& s) { return json(bool(s.*field)); };
@@ -79,7 +76,7 @@ RenderKey boolean(const char* key, const char* group, bool RenderSettings::*fiel
 template <class E>
 RenderKey choice(const char* key, const char* group, E RenderSettings::*field, E (*parse)(std::string_view),
                  const char* help, const char* doc) {
-  RenderKey k = base(key, group, Kind::choice, help, doc);
+  RenderKey k = make_key(key, group, Kind::choice, help, doc);
   k.choices = names::list<E>();
   k.read = [field, parse](RenderSettings& s, const json& v, const Where& at) {
     s.*field = json_read::as_choice(v, at, parse);
@@ -105,7 +102,7 @@ void add_sampling_keys(std::vector<RenderKey>& keys) {
                         "in (0, 1], default 0.99: a ray stops once its opacity reaches it; 1 computes the exact "
                         "integral"));
   {
-    RenderKey k = base("background", "sampling", Kind::colour, "r,g,b composited under the volume, or none",
+    RenderKey k = make_key("background", "sampling", Kind::colour, "r,g,b composited under the volume, or none",
                        "`[r, g, b]` (or one number, grey) composited under the volume, making alpha 1; `null` or "
                        "absent: none, transparent (the default)");
     k.read = [](RenderSettings& s, const json& v, const Where& at) {
@@ -228,7 +225,7 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
   keys.push_back(integer("max_depth", "modes", &RenderSettings::max_depth, 0, kMaxDepthLimit,
                          "Whitted recursion depth", "Whitted recursion depth, 0 to 8, default 3"));
   {
-    RenderKey k = base("shading", "modes", Kind::boolean, "true | false: shade (default: when there are lights)",
+    RenderKey k = make_key("shading", "modes", Kind::boolean, "true | false: shade (default: when there are lights)",
                        "`true` or `false`; default: on when `lights` is not empty");
     k.read = [](RenderSettings& s, const json& v, const Where& at) { s.shading = json_read::as_bool(v, at); };
     k.show = [](const RenderSettings& s) {
@@ -248,7 +245,7 @@ void add_mode_keys(std::vector<RenderKey>& keys) {
   keys.push_back(derived_number("shadow_step", "modes", &RenderSettings::shadow_step, "the shadow rays' step",
                                 "the shadow rays' step in world units; default `step`"));
   {
-    RenderKey k = base("ambient_occlusion", "modes", Kind::occlusion,
+    RenderKey k = make_key("ambient_occlusion", "modes", Kind::occlusion,
                        "RADIUS,DIRECTIONS: local ambient occlusion, or none",
                        "`{\"radius\": R, \"directions\": N}` or null (default): local ambient occlusion, the "
                        "paper's occlusion coefficient f of the ambient term as the mean transmittance over N fixed "

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "volcast/error.h"
+#include "float_bits.h"
 #include "invariant.h"
 #include "parallel_for.h"
 #include "volume_range.h"
@@ -227,15 +228,8 @@ Volume::NonFinite Volume::replace_non_finite() {
   if (type_ != DataType::float32) return r;
   float* f = data_as<float>();
   const std::uint64_t n = voxel_count();
-  // Most volumes have none: counted first by the exponent bits alone (all ones: NaN or an
-  // infinity), in vector lanes
-  std::uint64_t non_finite = 0;
-  for (std::uint64_t i = 0; i < n; ++i) {
-    std::uint32_t bits;
-    std::memcpy(&bits, f + i, sizeof bits);
-    non_finite += (bits & 0x7f800000u) == 0x7f800000u;
-  }
-  if (non_finite == 0) {
+  // (most volumes have none: looked for by their bits first)
+  if (non_finite_floats(f, n) == 0) {
     r.smallest = r.largest = 0;
     return r;
   }

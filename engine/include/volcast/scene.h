@@ -165,8 +165,9 @@ struct Scene {
   // Set where the volume file is larger than the memory budget: `volume` is a stand-in, the
   // voxels stay in the file and only the OpenCL renderer renders it, brick by brick (model 15.1)
   std::shared_ptr<const StreamedVolume> streamed;
-  // The levels of a multiscale volume and the one `volume` is (volcast/levels.h, model 15.2);
-  // null where the volume is the host's or one of several
+  // The levels of the volume and the one `volume` is (volcast/levels.h, model 15.2): a store's
+  // pyramid, else one level (VolumeLevels::fixed says why no other can be read: the host's
+  // volume, several volumes, ...); every scene the parser makes has them
   std::shared_ptr<const VolumeLevels> levels;
 
   int time_steps() const { return series ? int(series->steps.size()) : 1; }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "io/volume_io.h"
+#include "float_bits.h"
 #include "io/zarr.h"
 #include "parallel_for.h"
 #include "volcast/error.h"
@@ -25,15 +26,7 @@ namespace {
 // (`at(i)`: the offset of the box's voxel i)
 template <class F, class At>
 void refuse_non_finite(const std::uint8_t* data, std::uint64_t count, bool swap, const At& at, const std::string& what) {
-  if (!swap && sizeof(F) == 4) {  // (most boxes have none: the exponent bits alone first, in vector lanes)
-    std::uint64_t bad = 0;
-    for (std::uint64_t i = 0; i < count; ++i) {
-      std::uint32_t bits;
-      std::memcpy(&bits, data + 4 * i, 4);
-      bad += (bits & 0x7f800000u) == 0x7f800000u;
-    }
-    if (bad == 0) return;
-  }
+  if (!swap && sizeof(F) == 4 && non_finite_floats(data, count) == 0) return;  // (most boxes have none)
   for (std::uint64_t i = 0; i < count; ++i) {
     std::uint8_t b[sizeof(F)];
     std::memcpy(b, data + i * sizeof(F), sizeof(F));
@@ -55,10 +48,10 @@ template <class At>
 void read_box_rows(const VoxelSource& s, const FileBox& box, std::uint64_t row, std::uint8_t* out, const At& at) {
   const int fd = ::open(s.path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw InputError(s.what + ": cannot open '" + s.path + "': " + std::strerror(errno));
-  const auto closer = std::unique_ptr<int, void (*)(int*)>(new int(fd), [](int* f) {
-    ::close(*f);
-    delete f;
-  });
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } const closer{fd};
   const std::uint64_t rows = box.dims[1];
   const std::uint64_t stride = rows > 1 ? at(1, 0) - at(0, 0) : row;
   const std::uint64_t span = (rows - 1) * stride + row;
